@@ -1,0 +1,47 @@
+cmake_minimum_required(VERSION 3.22)
+project(lvictl VERSION 0.1.0 LANGUAGES C CXX)
+
+# Release by default: the controller's timing targets are for optimised code.
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(LVI_WERROR "Treat warnings as errors (on in CI builds)" OFF)
+option(LVI_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(LVI_BUILD_BENCH "Build the benchmarks" ON)
+option(LVI_BUILD_JAVA "Build the LCM types jar for lcm-spy" ON)
+option(LVI_BUILD_FUZZ "Build libFuzzer targets (needs clang)" OFF)
+
+include(cmake/LviWarnings.cmake)
+include(cmake/LviDependencies.cmake)
+include(cmake/LcmGen.cmake)
+
+# One fact, one place: the default robot description every binary falls back to.
+set(LVI_DEFAULT_URDF "${CMAKE_CURRENT_SOURCE_DIR}/models/puma560/puma560.urdf")
+set(LVI_SOURCE_DIR "${CMAKE_CURRENT_SOURCE_DIR}")
+
+if(LVI_BUILD_TESTS)
+  enable_testing()
+  include(GoogleTest)
+endif()
+
+# The tree is the architecture (see docs/DESIGN.md):
+add_subdirectory(lcmtypes)              # message definitions -> C++ headers, Java jar
+add_subdirectory(controller/model)      # arm model: kinematics and dynamics from URDF (pure)
+add_subdirectory(controller/qp)         # the five QP schemes, conventional schemes, LVI solver (pure)
+add_subdirectory(controller/control)    # task, scenario, controller Step (pure)
+add_subdirectory(controller/lcm)        # controller <-> LCM adapter
+add_subdirectory(controller/main)       # lvi_controller: clock and transport
+add_subdirectory(plant)                 # Bullet plant core, LCM adapter, lvi_plant
+add_subdirectory(tools)                 # lvi_model, lvi_qp, lvi_sim, lvi_logger, scripts
+if(LVI_BUILD_TESTS)
+  add_subdirectory(tests)
+endif()
+if(LVI_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,1 @@
+# Owned by the controller/control module; filled in by its implementation.

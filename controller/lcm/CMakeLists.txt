@@ -1,0 +1,1 @@
+# Owned by the controller/lcm module; filled in by its implementation.

@@ -1,0 +1,1 @@
+# Owned by the controller/main module; filled in by its implementation.

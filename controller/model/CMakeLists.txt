@@ -1,0 +1,1 @@
+# Owned by the controller/model module; filled in by its implementation.

@@ -1,0 +1,1 @@
+# Owned by the controller/qp module; filled in by its implementation.

@@ -1,0 +1,14 @@
+# Message definitions (package lvi). Listed explicitly; see cmake/LcmGen.cmake.
+set(LVI_LCM_FILES
+  joint_state_t.lcm
+  joint_command_t.lcm
+  control_status_t.lcm)
+
+lvi_lcm_cpp(lvi_lcmtypes PACKAGE lvi FILES ${LVI_LCM_FILES})
+if(LVI_BUILD_JAVA)
+  lvi_lcm_java(lvi_lcmtypes_java PACKAGE lvi FILES ${LVI_LCM_FILES} JAR lvi_lcmtypes)
+endif()
+
+# Channel names in one place for C++ code.
+add_library(lvi_channels INTERFACE)
+target_include_directories(lvi_channels INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)

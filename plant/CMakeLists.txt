@@ -1,0 +1,1 @@
+# Owned by the plant module; filled in by its implementation.

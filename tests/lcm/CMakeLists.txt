@@ -1,0 +1,1 @@
+lvi_add_gtest(lcmtypes_test SOURCES lcmtypes_test.cc LIBS lvi_lcmtypes lvi_channels)
