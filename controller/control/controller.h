@@ -1,0 +1,135 @@
+#pragma once
+// The pure controller core: one Step per control tick, no clock, no LCM, no allocation.
+//
+// Per tick (paper, Fig. 1):
+//   1. model terms at the measured state: H, c, g, p, J, Jdot qd            (eq. 3)
+//   2. reference r_d, rd_d, rdd_d from the task at time t
+//   3. the scheme's QP: W, b, J, d, xi-, xi+                                  (eqs. 11-14, 19-22)
+//      acceleration level: d = rdd_d + Kd (rd_d - J qd) + Kp (r_d - p) - Jdot qd   (eq. 2 + feedback)
+//      velocity level:     d = rd_d + Kp (r_d - p)                                 (eq. 1 + feedback)
+//   4. the LVI solver: x (+ xdot for the velocity level)                      (eqs. 26-30)
+//   5. the torque law tau = H qdd_cmd + c + g                                 (eq. 3), with
+//      acceleration level: qdd_cmd = x + Kd_j (qd_ref - qd) + Kp_j (q_ref - q),
+//                          qd_ref, q_ref integrated from x (semi-implicit Euler, tick dt)
+//      velocity level:     qdd_cmd = xdot + Kd_j (x - qd) + Kp_j (q_ref - q), q_ref = integral of x
+//      Zero gains give the paper's law exactly.
+//   6. safety: fallback (hold with gravity compensation, qdd_cmd = -hold_kd qd) when the solver
+//      fails or returns a non-finite x; torques clamped at +-tau_max; never a NaN.
+//
+// Time: t is task time in seconds (0 at the task's start), supplied by the caller; the tick
+// length dt is the difference between successive t (the first tick uses 1/rate_hz).
+// The first Step after construction or Reset() initialises the joint references from the
+// measured state (q_ref = q, qd_ref = qd), so the first command has no jump.
+//
+// Bad input: a state with the wrong size or NaN/Inf entries is not an exception in Step
+// (the adapter rejects them first); the core answers it with the fallback computed at the
+// last valid configuration (zero torque if there was none) and status.fallback = true,
+// reason kBadState. Non-monotonic t is treated as dt = 0 (no integration).
+//
+// Determinism: the same sequence of (state, t) gives bit-identical commands (tau, x, qdd).
+// status.solve_us is the solver's own timing and is the only field that is not.
+
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include <Eigen/Core>
+
+#include "controller/control/scenario.h"
+#include "controller/control/task.h"
+#include "controller/model/arm_model.h"
+#include "controller/qp/lvi_solver.h"
+
+namespace lvi::control {
+
+// Measured joint state. Units: s, rad, rad/s.
+struct JointState {
+  double t = 0.0;        // plant time, s (informational; Step takes task time separately)
+  int64_t seq = 0;       // the state's sequence number, echoed in the command
+  Eigen::VectorXd q;     // n
+  Eigen::VectorXd qd;    // n
+};
+
+enum class FallbackReason {
+  kNone = 0,
+  kSolverFailed,    // solver status infeasible / max_iterations / invalid_input
+  kNonFinite,       // x, xdot or tau came out non-finite
+  kBadState,        // state of the wrong size or with NaN/Inf
+};
+const char* ToString(FallbackReason reason);  // "none", "solver_failed", "non_finite", "bad_state"
+
+struct ControlStatus {
+  const char* scheme = "";          // points into the controller (stable for its lifetime)
+  bool solver_used = false;         // false for the conventional (pseudoinverse) schemes
+  qp::Status solver_status = qp::Status::kInvalidInput;
+  const char* solver_status_name = "none";  // qp::ToString(...) or "none"
+  int iterations = 0;
+  double kkt_residual = 0.0;
+  double solve_us = 0.0;            // from the solver's Info (not deterministic)
+  bool fallback = false;
+  FallbackReason fallback_reason = FallbackReason::kNone;
+  int clamped_joints = 0;           // joints whose torque hit +-tau_max this tick
+  Eigen::Vector3d ee_position = Eigen::Vector3d::Zero();   // m, from the measured q
+  Eigen::Vector3d ee_reference = Eigen::Vector3d::Zero();  // m, r_d(t)
+  double ee_error = 0.0;            // |r_d - p|, m
+  Eigen::VectorXd x;                // QP solution (rad/s^2 or rad/s), n
+  Eigen::VectorXd qdd;              // qdd_cmd used in the torque law, rad/s^2, n
+};
+
+struct Command {
+  double t = 0.0;          // task time of the command, s
+  int64_t state_seq = -1;  // seq of the state answered
+  Eigen::VectorXd tau;     // N*m, n, clamped to +-tau_max, always finite
+  ControlStatus status;
+};
+
+// Counters over the controller's lifetime (since construction or Reset).
+struct ControllerCounters {
+  int64_t steps = 0;
+  int64_t fallbacks = 0;
+  int64_t clamped_ticks = 0;       // ticks with at least one clamped torque
+  int64_t bad_states = 0;
+  int64_t solver_not_solved = 0;   // status other than kSolved (incl. kInaccurate)
+  double max_ee_error = 0.0;       // m
+  int max_iterations = 0;
+};
+
+class Controller {
+ public:
+  // Loads the scenario's model (URDF + limit overrides). Throws ScenarioError / ModelError /
+  // std::invalid_argument on a bad scenario (unknown frame or scheme, q0 of the wrong size).
+  explicit Controller(const Scenario& scenario);
+  // Uses the given model as is (limits already applied); scenario.urdf/limits are ignored.
+  Controller(model::Model model, const Scenario& scenario);
+  ~Controller();
+  Controller(const Controller&) = delete;
+  Controller& operator=(const Controller&) = delete;
+
+  // One control tick. No allocation, never throws, never returns a NaN or a torque beyond
+  // the limit. The returned reference stays valid until the next Step or Reset.
+  const Command& Step(const JointState& state, double t);
+
+  // Forget the history: the next Step initialises from the measured state again, and the
+  // solver's warm start is dropped.
+  void Reset();
+
+  const model::Model& model() const;
+  const Scenario& scenario() const;
+  const LineTask& task() const;
+  const std::string& scheme() const;
+  bool velocity_level() const;  // mke, mvn, pinv_mvn
+  int num_joints() const;
+  int frame_id() const;
+  const ControllerCounters& counters() const;
+  // True when t >= duration + hold: the caller may stop.
+  bool Finished(double t) const;
+
+  // Test hook: forces the next `ticks` solver results to be treated as failed (fallback path).
+  void InjectSolverFailureForTest(int ticks);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace lvi::control

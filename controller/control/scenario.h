@@ -1,0 +1,118 @@
+#pragma once
+// Scenario files (TOML, read with toml++): everything that defines one run of the task.
+//
+// Every key (see docs/CONTROLLER.md for the full reference and scenarios/*.toml for examples):
+//
+//   name      = "paper"                       string, required
+//   urdf      = "models/puma560/puma560.urdf" string, optional (default: the PUMA560 URDF).
+//               A relative path is tried against the scenario file's folder first, then
+//               against the repository root (LVI_SOURCE_DIR, compiled in).
+//   frame     = "wrist_center"                string, end-effector frame (a URDF link name)
+//   q0        = [0.0, 0.785398, ...]          n numbers, rad: start configuration
+//   duration  = 10.0                          s, > 0: task duration T
+//   hold      = 0.5                           s, >= 0, optional (default 0): time after T
+//   rate_hz   = 1000.0                        Hz, in [1, 10000], optional (default 1000)
+//   scheme    = "mtn"                         optional (default "mtn"); see kSchemeNames
+//   [line]    start = "fk" | [x, y, z] (m);  delta = [dx, dy, dz] (m)
+//   [bounds]  eta_p = 0.9, mu_p = 20.0, mu_v = 20.0      (eqs. 9, 10, 22), optional
+//   [gains]   task_kp, task_kd (1/s^2, 1/s)   task-space feedback in d (0 = the paper)
+//             joint_kp, joint_kd (1/s^2, 1/s) joint-space tracking of the integrated reference
+//             hold_kd (1/s)                   damping of the fallback hold, optional
+//   [limits]  optional overrides of the URDF limits, each either a number (all joints) or n
+//             numbers: qd_max, qdd_max, tau_max (absolute values), q_min, q_max (rad),
+//             and scale factors qd_scale, qdd_scale, tau_scale (multiply the limit) and
+//             q_scale (shrinks [q_min, q_max] about its midpoint by the factor).
+//   [solver]  optional: tolerance, inaccurate_tolerance, max_iterations, method
+//             ("discrete" | "network"), warm_start (bool)
+//
+// Errors: unknown keys, wrong types, out-of-range values, a missing file or a TOML syntax
+// error throw ScenarioError with a one-line message that names the key, e.g.
+//   "scenario paper.toml: key 'gains.task_kp': expected a number, got string".
+// The joint count of q0 and of per-joint limit arrays is checked against the model by
+// ApplyLimits / the Controller (they know n).
+
+#include <array>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "controller/model/arm_model.h"
+#include "controller/qp/lvi_solver.h"
+
+namespace lvi::control {
+
+class ScenarioError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Scheme names accepted in scenario files and on the command line.
+inline constexpr std::array<const char*, 8> kSchemeNames = {
+    "mtn", "iwt", "man", "mke", "mvn", "conventional_mtn", "pinv_man", "pinv_mvn"};
+bool IsKnownScheme(const std::string& name);
+
+struct Gains {
+  double task_kp = 0.0;   // 1/s^2 (acceleration level) or 1/s (velocity level: d = rd + Kp e)
+  double task_kd = 0.0;   // 1/s (acceleration level only)
+  double joint_kp = 0.0;  // 1/s^2
+  double joint_kd = 0.0;  // 1/s
+  double hold_kd = 10.0;  // 1/s, fallback hold: qdd = -hold_kd qd
+};
+
+// One limit override: absent, one value for all joints, or one per joint.
+struct LimitValue {
+  std::vector<double> values;  // empty = absent; size 1 = every joint; else per joint
+  bool present() const { return !values.empty(); }
+};
+
+struct LimitOverrides {
+  LimitValue q_min, q_max, qd_max, qdd_max, tau_max;  // absolute (rad, rad/s, rad/s^2, N*m)
+  LimitValue q_scale, qd_scale, qdd_scale, tau_scale; // factors, applied after the absolutes
+};
+
+struct Scenario {
+  std::string name;
+  std::string source_path;  // the file it came from ("" for a string)
+  std::string urdf;         // resolved path of the URDF
+  std::string frame = "wrist_center";
+  std::vector<double> q0;   // rad
+
+  bool line_start_fk = true;                              // start = "fk"
+  Eigen::Vector3d line_start = Eigen::Vector3d::Zero();   // m, when !line_start_fk
+  Eigen::Vector3d line_delta = Eigen::Vector3d::Zero();   // m
+
+  double duration = 10.0;  // s
+  double hold = 0.0;       // s
+  double rate_hz = 1000.0;
+  std::string scheme = "mtn";
+
+  double eta_p = 0.9;  // eq. (9)
+  double mu_p = 20.0;  // eqs. (9), (22)
+  double mu_v = 20.0;  // eq. (10)
+
+  Gains gains;
+  LimitOverrides limits;
+  qp::Settings solver;
+
+  double total_time() const { return duration + hold; }
+};
+
+// Reads and validates a scenario file. Throws ScenarioError.
+Scenario LoadScenarioFile(const std::string& path);
+// Parses TOML text; relative URDF paths resolve against base_dir, then the repo root.
+Scenario ParseScenario(const std::string& toml_text, const std::string& base_dir = ".",
+                       const std::string& label = "<string>");
+
+// Applies scenario.limits to a model loaded from its URDF. Throws ScenarioError when a
+// per-joint array has the wrong length or a resulting limit is not valid
+// (q_min < q_max, qd_max/qdd_max/tau_max > 0).
+void ApplyLimits(const LimitOverrides& limits, model::Model& model);
+
+// Loads scenario.urdf and applies the limit overrides. Throws ScenarioError (wrapping the
+// model's error message) on failure.
+model::Model LoadScenarioModel(const Scenario& scenario);
+
+}  // namespace lvi::control

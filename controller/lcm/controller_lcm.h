@@ -1,0 +1,94 @@
+#pragma once
+// Adapter between the controller core's structs and the LCM messages (lvi::joint_state_t,
+// lvi::joint_command_t, lvi::control_status_t). Translation and checks only: no clock, no
+// transport, no control law. Namespace lvi::control (a namespace lvi::lcm would shadow
+// LCM's own ::lcm).
+//
+// State checks, in order (the first failure is the reason counted):
+//   kSize       num_joints != n, or an array (q, qd, tau) whose length is not num_joints
+//   kNonFinite  a NaN/Inf in utime-derived time, q or qd
+//   kDuplicate  seq equal to the last accepted seq (without FLAG_REPUBLISHED)
+//   kOutOfOrder seq lower than the last accepted seq, or negative
+// A state carrying FLAG_REPUBLISHED with the last accepted seq is kRepublished: not a new
+// state, but the caller should re-send its last command (the plant's lockstep timeout).
+// Before the first accepted state any non-negative seq is accepted.
+// Decode never throws and never allocates once `out` is sized (it is sized on the first call).
+
+#include <cstdint>
+
+#include "controller/control/controller.h"
+#include "lvi/control_status_t.hpp"
+#include "lvi/joint_command_t.hpp"
+#include "lvi/joint_state_t.hpp"
+
+namespace lvi::control {
+
+enum class StateCheck {
+  kAccepted = 0,
+  kRepublished,
+  kSize,
+  kNonFinite,
+  kDuplicate,
+  kOutOfOrder,
+};
+const char* ToString(StateCheck check);  // "accepted", "republished", "size", ...
+
+// The fields of a state message the loop needs besides the core's JointState.
+struct StateMeta {
+  int64_t utime = 0;               // plant time, us
+  int64_t publish_wall_utime = 0;  // us since the epoch (latency measurement only)
+  int32_t mode = 0;
+  int32_t flags = 0;
+  int64_t last_command_seq = -1;
+  int64_t active_session_id = 0;
+};
+
+struct StateDecoderCounters {
+  int64_t accepted = 0;
+  int64_t republished = 0;
+  int64_t rejected = 0;  // sum of the four below
+  int64_t size = 0;
+  int64_t non_finite = 0;
+  int64_t duplicate = 0;
+  int64_t out_of_order = 0;
+};
+
+class StateDecoder {
+ public:
+  explicit StateDecoder(int num_joints);
+
+  // Checks msg; on kAccepted fills `out` (t = utime * 1e-6 s, seq, q, qd) and `meta`.
+  // On any other result `out` is left unchanged. Never throws.
+  StateCheck Decode(const lvi::joint_state_t& msg, JointState& out, StateMeta& meta) noexcept;
+
+  const StateDecoderCounters& counters() const { return counters_; }
+  int64_t last_seq() const { return last_seq_; }  // -1 before the first accepted state
+  void Reset();  // forget the last seq (a new plant session)
+
+ private:
+  int n_;
+  int64_t last_seq_ = -1;
+  StateDecoderCounters counters_;
+};
+
+// Per-message fields that come from the loop, not the core.
+struct CommandEnvelope {
+  int64_t utime = 0;               // task time of the command, us
+  int64_t seq = 0;                 // command seq within the session
+  int64_t session_id = 0;          // random non-zero, drawn in main
+  int64_t publish_wall_utime = 0;  // CLOCK_REALTIME at publication, us
+  double tick_us = 0.0;            // compute time of this tick, us
+  int64_t deadline_misses = 0;
+  int64_t rejected_states = 0;
+};
+
+// Fill messages from the core's command. Resizes the message arrays to n (no allocation
+// once they have that size). Never throws.
+void ToLcm(const Command& command, const CommandEnvelope& env, lvi::joint_command_t& msg) noexcept;
+void ToLcm(const Command& command, const CommandEnvelope& env, lvi::control_status_t& msg) noexcept;
+
+// The inverse of ToLcm for the command (used by tests and the logger): checks the size and
+// finiteness of tau; returns false (and leaves tau unchanged) when they are wrong.
+bool FromLcm(const lvi::joint_command_t& msg, int num_joints, Eigen::VectorXd& tau) noexcept;
+
+}  // namespace lvi::control
