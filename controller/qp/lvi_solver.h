@@ -1,7 +1,6 @@
 #pragma once
 // Discrete-time LVI primal-dual solver for the unified QP (paper eqs. 26-30).
-// CONTRACT SKETCH written before the implementation; the solver's author refines it
-// (keep these names so the controller can call it).
+// See docs/SOLVER.md for the design and measurements.
 //
 //   u = [x; y], Omega = [xi-, xi+] x R^m, M = [[W, -J'], [J, 0]], q = [b; -d]   (26)-(27)
 //   find u* in Omega: (u - u*)'(M u* + q) >= 0 for all u in Omega                (28)
@@ -10,9 +9,12 @@
 // once in the constructor, the solution (x, y, xdot), and Info per solve.
 // No heap allocation inside Solve (tested with EIGEN_RUNTIME_NO_MALLOC).
 
+#include <vector>
+
 #include <Eigen/Core>
 
 #include "controller/qp/qp_problem.h"
+#include "controller/qp/schemes.h"
 
 namespace lvi::qp {
 
@@ -41,6 +43,11 @@ struct Settings {
   double gamma = 1e4;
   double network_dt = 1e-3;            // s of network time per controller tick
   int network_substeps = 100;
+  // Discrete method ingredients (each can be switched off to measure it, docs/SOLVER.md):
+  bool scaling = true;        // Jacobi scaling D = diag(W)^-1/2 of x and unit rows of J
+  bool active_set = true;     // exact KKT solve on the active set P_Omega identifies
+  int active_set_steps = 12;  // active-set (KKT) solves per attempt before projecting again
+  int projection_period = 10; // 94LVI projection iterations between active-set attempts
 };
 
 struct Info {
@@ -50,13 +57,28 @@ struct Info {
   double dual_residual = 0.0;     // stationarity of the LVI
   double kkt_residual = 0.0;      // ||u - P_Omega(u - (Mu + q))||_inf
   double solve_us = 0.0;
+  int kkt_solves = 0;             // exact active-set KKT solves (included in iterations)
+  int active_bounds = 0;          // bounds active at the returned solution
 };
 
+// Iterations: one 94LVI projection step or one active-set KKT solve counts as one.
+// Inverted box (xi_lower[i] > xi_upper[i], e.g. a joint already past a limit): that
+// variable is fixed at the midpoint (xi_lower[i] + xi_upper[i]) / 2 (the point that
+// violates both bounds least), the rest is solved as usual, and the status is kInfeasible.
+// Infeasible QP (no x in the box meets J x = d): x is the box-constrained least-squares
+// solution of J x = d (ties broken by the objective), y = 0, status kInfeasible; never NaN.
+// NaN/Inf in W, b, J, d (or NaN in a bound; +-inf bounds are allowed) or sizes that differ
+// from (n, m): kInvalidInput, x = y = xdot = 0, no iteration.
 class LviSolver {
  public:
   LviSolver(int n, int m, const Settings& settings = Settings());
   // Solves `qp`, warm-started from the previous solution when settings.warm_start.
+  // xdot() is 0 in the discrete method (use the overload below), the network's dx/dt in kNetwork.
   const Info& Solve(const QpProblem& qp);
+  // As Solve(qp), and in the discrete method also the exact sensitivity xdot of the
+  // solution: the time derivative of the KKT system on the final active set, with
+  // dqp holding dW/dt, db/dt, dJ/dt, dd/dt and dxi+-/dt (no numerical differentiation).
+  const Info& Solve(const QpProblem& qp, const QpDerivative& dqp);
   const Eigen::VectorXd& x() const;
   const Eigen::VectorXd& y() const;
   // dx/dt of the solution along the problem's motion (for velocity-level schemes,
@@ -64,6 +86,39 @@ class LviSolver {
   const Eigen::VectorXd& xdot() const;
   const Info& info() const;
   void Reset();  // forget the warm start
+  const Settings& settings() const { return settings_; }
+  int n() const { return n_; }
+  int m() const { return m_; }
+
+ private:
+  const Info& SolveImpl(const QpProblem& qp, const QpDerivative* dqp);
+  bool Validate(const QpProblem& qp);
+  void SolveDiscrete(const QpProblem& qp);
+  void SolveNetwork(const QpProblem& qp);
+  void ScaleProblem(const QpProblem& qp);
+  bool KktSolve();                       // on state_, fills xs_, ys_; false if singular
+  bool KktSolveDerivative(const QpProblem& qp, const QpDerivative& dqp);
+  double Residual(const QpProblem& qp);  // unscaled, from xs_/ys_ -> x_/y_; fills info_
+  bool IdentifyActiveSet();              // from xs_, ys_ (scaled); true if changed
+  void ProjectionStep();                 // one 94LVI step in the scaled space
+  bool SolveBoundedLeastSquares(const QpProblem& qp);
+  void FillInvalid();
+
+  int n_, m_;
+  Settings settings_;
+  Info info_;
+  Eigen::VectorXd x_, y_, xdot_;
+  // Workspace (sized once). Row-major raw buffers: scaled W (n x n), J (m x n), etc.
+  std::vector<double> ws_, js_, bs_, ds_, lo_, hi_, dscale_, rscale_;
+  std::vector<double> xs_, ys_, nu_, ex_, ey_, gx_, gy_, best_x_, best_y_;
+  std::vector<double> chol_, xmat_, smat_, tvec_, rhs_f_, rhs_m_, fixed_;
+  std::vector<int> state_, prev_state_, free_idx_;  // state: 0 free, -1 lower, +1 upper
+  int nfree_ = 0;
+  bool have_warm_ = false;
+  bool inverted_ = false;
+  // Network state u = [x; y] (unscaled) persists across calls in kNetwork.
+  std::vector<double> net_u_, net_du_;
+  bool net_init_ = false;
 };
 
 }  // namespace lvi::qp

@@ -1,0 +1,192 @@
+#pragma once
+// The redundancy-resolution schemes of the paper as one unified QP (eqs. 23-25), and the
+// conventional pseudoinverse schemes (no limits) for comparison.
+//
+//   acceleration level, x = qdd (rad/s^2):
+//     MTN  W = H^2, b = H (c + g)          (eq. 11, minimum torque norm)
+//     IWT  W = H,   b = c + g              (inertia-weighted torque)
+//     MAN  W = I,   b = 0                  (minimum acceleration norm)
+//     d = rdd_d + Kd (rd_d - J qd) + Kp (r_d - p) - Jdot qd     (eq. 12 with feedback)
+//     xi+- from eq. (14): joint limits through eq. (9), velocity limits through eq. (10),
+//     acceleration limits.
+//   velocity level, x = qd (rad/s):
+//     MKE  W = H,   b = 0                  (eq. 16, minimum kinetic energy)
+//     MVN  W = I,   b = 0                  (minimum velocity norm)
+//     d = rd_d + Kp (r_d - p)                                    (eq. 20 with feedback)
+//     xi+- from eq. (22).
+//   conventional (no limits; xi+- = -+inf; solved in closed form by PseudoinverseSolver):
+//     conventional_mtn  W = H^2, b = H (c + g), x = qdd   (Hollerbach-Suh local torque opt.)
+//     pinv_man          W = I,   b = 0,         x = qdd   (qdd = J^+ (rdd_a))
+//     pinv_mvn          W = I,   b = 0,         x = qd    (qd  = J^+ rd)
+//   With Kp = Kd = 0 (the defaults) these are exactly the paper's equations.
+//
+// Eq. (9) with theta- < 0 < theta+ (the paper's assumption) is used as written:
+//   mu_p (eta_p theta- - theta) <= qdd <= mu_p (eta_p theta+ - theta).
+// Otherwise (both limits on one side of zero, or one of them zero) eta_p theta+- is replaced by
+// the point a fraction eta_p of the way from the range's midpoint c to the limit,
+//   c + eta_p (theta+- - c),  c = (theta- + theta+)/2,
+// so the critical zones stay inside [theta-, theta+] at both ends with width
+// (1 - eta_p)(theta+ - theta-)/2 each, and the bound decelerates the joint when it enters them.
+// An infinite position limit (continuous joint) gives an infinite bound from (9)/(22).
+//
+// Units: H in kg m^2, c and g in N m, p and r in m (base frame), J in m/rad.
+// Pure code: no LCM, no clock, no allocation in Build*/Solve after construction.
+// Errors: wrong sizes or an unknown scheme name throw std::invalid_argument naming the value.
+
+#include <array>
+#include <string>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+
+#include "controller/model/arm_model.h"
+#include "controller/qp/qp_problem.h"
+
+namespace lvi::qp {
+
+enum class Scheme {
+  kMtn,
+  kIwt,
+  kMan,
+  kMke,
+  kMvn,
+  kConventionalMtn,
+  kPinvMan,
+  kPinvMvn,
+};
+
+// "mtn", "iwt", "man", "mke", "mvn", "conventional_mtn", "pinv_man", "pinv_mvn".
+inline constexpr std::array<const char*, 8> kSchemeNames = {
+    "mtn", "iwt", "man", "mke", "mvn", "conventional_mtn", "pinv_man", "pinv_mvn"};
+const char* ToString(Scheme scheme);
+// Throws std::invalid_argument("unknown scheme 'foo'; expected one of: mtn, iwt, ...").
+Scheme ParseScheme(const std::string& name);
+bool IsVelocityLevel(Scheme scheme);  // mke, mvn, pinv_mvn: x = qd
+bool IsConventional(Scheme scheme);   // conventional_mtn, pinv_man, pinv_mvn: no limits
+
+struct SchemeSettings {
+  double eta_p = 0.9;   // critical coefficient of eq. (9), in (0, 1)
+  double mu_p = 20.0;   // intensity of eq. (9) (1/s^2) and eq. (22) (1/s)
+  double mu_v = 20.0;   // intensity of eq. (10), 1/s
+  // Task-space feedback on the measured end-effector error (0 = the paper's equations).
+  double kp = 0.0;      // acceleration level: 1/s^2; velocity level: 1/s
+  double kd = 0.0;      // acceleration level only: 1/s
+};
+
+// Joint limits as the schemes use them (e.g. from model::Model). qd_max and qdd_max are
+// symmetric magnitudes (> 0; +inf allowed).
+struct JointLimits {
+  Eigen::VectorXd q_min, q_max;  // rad (+-inf allowed for continuous joints)
+  Eigen::VectorXd qd_max;        // rad/s
+  Eigen::VectorXd qdd_max;       // rad/s^2
+  static JointLimits FromModel(const model::Model& model) {
+    return JointLimits{model.q_min, model.q_max, model.qd_max, model.qdd_max};
+  }
+};
+
+// Desired end-effector motion at this tick (base frame).
+struct TaskReference {
+  Eigen::Vector3d r = Eigen::Vector3d::Zero();    // r_d, m
+  Eigen::Vector3d rd = Eigen::Vector3d::Zero();   // rdot_d, m/s
+  Eigen::Vector3d rdd = Eigen::Vector3d::Zero();  // rddot_d, m/s^2
+};
+
+// Time derivatives of the QP's data along the motion, for the exact sensitivity xdot of the
+// solution (LviSolver::Solve(qp, dqp)). Sized like the QP; entries of infinite bounds ignored.
+struct QpDerivative {
+  QpDerivative() = default;
+  QpDerivative(int n, int m) { Resize(n, m); }
+  void Resize(int n, int m) {
+    W.setZero(n, n);
+    b.setZero(n);
+    J.setZero(m, n);
+    d.setZero(m);
+    xi_lower.setZero(n);
+    xi_upper.setZero(n);
+  }
+  Eigen::MatrixXd W;         // dW/dt
+  Eigen::VectorXd b;         // db/dt
+  Eigen::MatrixXd J;         // dJ/dt (Jdot)
+  Eigen::VectorXd d;         // dd/dt
+  Eigen::VectorXd xi_lower;  // dxi-/dt
+  Eigen::VectorXd xi_upper;  // dxi+/dt
+};
+
+// Bounds of eq. (14) (acceleration level) into lower/upper (size n each).
+void AccelerationBounds(const SchemeSettings& settings, const JointLimits& limits,
+                        const Eigen::VectorXd& q, const Eigen::VectorXd& qd,
+                        Eigen::VectorXd& lower, Eigen::VectorXd& upper);
+// Bounds of eq. (22) (velocity level).
+void VelocityBounds(const SchemeSettings& settings, const JointLimits& limits,
+                    const Eigen::VectorXd& q, Eigen::VectorXd& lower, Eigen::VectorXd& upper);
+// The critical positions of eq. (9): eta_p theta+- when theta- < 0 < theta+, else
+// c + eta_p (theta+- - c) (see the header comment).
+void CriticalPositions(double eta_p, double q_min, double q_max, double* crit_lower,
+                       double* crit_upper);
+
+// Fills qp (resized to n x 3 if needed) for `scheme` from the model terms in `data`
+// (H, c, g, p, J, Jdot_qd already evaluated at q, qd, e.g. by model::ComputeAll).
+void BuildQp(Scheme scheme, const SchemeSettings& settings, const JointLimits& limits,
+             const model::Data& data, const Eigen::VectorXd& q, const Eigen::VectorXd& qd,
+             const TaskReference& ref, QpProblem& qp);
+
+// Fills dqp for a velocity-level scheme (x = qd): dW/dt = Hdot (MKE) or 0, dJ/dt = Jdot,
+// dd/dt = rdd_d + Kp (rd_d - J qd), dxi/dt = -mu_p qd on bounds set by eq. (22)'s position
+// term and 0 on velocity-limit bounds. Hdot and Jdot are the time derivatives of H and J
+// along qd (e.g. from DirectionalDerivatives). Throws for acceleration-level schemes.
+void BuildQpDerivative(Scheme scheme, const SchemeSettings& settings, const JointLimits& limits,
+                       const model::Data& data, const Eigen::MatrixXd& Hdot,
+                       const Eigen::MatrixXd& Jdot, const Eigen::VectorXd& q,
+                       const Eigen::VectorXd& qd, const TaskReference& ref, QpDerivative& dqp);
+
+// Hdot = dH/dt and Jdot = dJ/dt along qd, by a central difference of the model in q along
+// the direction qd (step h, in s): (H(q + h qd) - H(q - h qd)) / 2h. Uses `scratch` (a Data
+// of the same model); allocation-free.
+void DirectionalDerivatives(const model::Model& model, model::Data& scratch, int frame_id,
+                            const Eigen::VectorXd& q, const Eigen::VectorXd& qd,
+                            Eigen::MatrixXd& Hdot, Eigen::MatrixXd& Jdot, double h = 1e-6);
+
+// Closed-form solution of the equality-only QP (bounds ignored):
+//   x = W^-1 (J' y - b),  (J W^-1 J') y = d + J W^-1 b
+// i.e. the (W-weighted) pseudoinverse solution. Workspace sized once; allocation-free Solve.
+// A rank-deficient J W^-1 J' (singular J) is regularised by `damping` (default 1e-12 relative).
+class PseudoinverseSolver {
+ public:
+  PseudoinverseSolver(int n, int m);
+  const Eigen::VectorXd& Solve(const QpProblem& qp);  // throws on size mismatch
+  const Eigen::VectorXd& x() const { return x_; }
+  const Eigen::VectorXd& y() const { return y_; }
+
+ private:
+  int n_, m_;
+  Eigen::LLT<Eigen::MatrixXd> w_llt_, s_llt_;
+  Eigen::MatrixXd winv_jt_, s_;
+  Eigen::VectorXd winv_b_, rhs_, x_, y_;
+};
+
+// Convenience for the controller: one scheme bound to a model, owning its scratch data.
+class SchemeBuilder {
+ public:
+  SchemeBuilder(const model::Model& model, int frame_id, Scheme scheme,
+                const SchemeSettings& settings = SchemeSettings());
+  Scheme scheme() const { return scheme_; }
+  const SchemeSettings& settings() const { return settings_; }
+  const JointLimits& limits() const { return limits_; }
+  // BuildQp with this builder's scheme and settings.
+  void Build(const model::Data& data, const Eigen::VectorXd& q, const Eigen::VectorXd& qd,
+             const TaskReference& ref, QpProblem& qp) const;
+  // Velocity-level schemes: DirectionalDerivatives + BuildQpDerivative.
+  void BuildDerivative(const model::Data& data, const Eigen::VectorXd& q,
+                       const Eigen::VectorXd& qd, const TaskReference& ref, QpDerivative& dqp);
+
+ private:
+  const model::Model& model_;
+  int frame_id_;
+  Scheme scheme_;
+  SchemeSettings settings_;
+  JointLimits limits_;
+  model::Data scratch_;
+  Eigen::MatrixXd hdot_, jdot_;
+};
+
+}  // namespace lvi::qp
