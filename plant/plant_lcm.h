@@ -1,0 +1,88 @@
+#pragma once
+// LCM adapter of the plant: translates lvi::joint_command_t into CommandFilter offers and the
+// plant's state into lvi::joint_state_t. It never reads a clock: the loop tells it the time
+// (set_now) before it calls lcm.handle*(). It never throws through LCM's C callback: a message
+// that fails to decode (truncated, wrong fingerprint) is counted as malformed, any other
+// exception in the handler is counted too, and the loop keeps running.
+//
+// Rejections are reported on stderr at most once per `log_interval` seconds (one line with the
+// reason of the latest rejection and the number suppressed since the previous line).
+
+#include <cstdint>
+#include <string>
+
+#include <lcm/lcm-cpp.hpp>
+
+#include "lvi/joint_command_t.hpp"
+#include "lvi/joint_state_t.hpp"
+#include "plant/bullet_plant.h"
+#include "plant/command_filter.h"
+
+namespace lvi::plant {
+
+// A view of a decoded message (points into msg.tau).
+CommandView ViewOf(const lvi::joint_command_t& msg);
+
+// Fills msg from the plant and filter state. `seq` is the state's sequence number, flags the
+// FLAG_* bits, wall_utime the publication time (CLOCK_REALTIME, us). Resizes msg's arrays to n
+// (no allocation once they have that size).
+void FillState(const BulletPlant& plant, const CommandFilter& filter, int64_t seq,
+               int32_t flags, int64_t wall_utime, lvi::joint_state_t& msg);
+
+struct AdapterCounters {
+  int64_t received = 0;        // messages on the command channel
+  int64_t malformed = 0;       // failed decode (also counted in the filter)
+  int64_t handler_errors = 0;  // any other exception caught in the handler
+  int64_t answers = 0;         // accepted commands answering the current state (state_seq)
+};
+
+class PlantLcmAdapter {
+ public:
+  // Subscribes to command_channel on lcm. The filter and plant must outlive the adapter.
+  PlantLcmAdapter(lcm::LCM& lcm, const BulletPlant& plant, CommandFilter& filter,
+                  const std::string& state_channel, const std::string& command_channel,
+                  double log_interval = 1.0);
+  ~PlantLcmAdapter();
+  PlantLcmAdapter(const PlantLcmAdapter&) = delete;
+  PlantLcmAdapter& operator=(const PlantLcmAdapter&) = delete;
+
+  // Time (s, the loop's monotonic base) used for offers and log rate limiting.
+  void set_now(double t) { now_ = t; }
+  // The state sequence number a command must answer for answered() (lockstep).
+  void set_current_state_seq(int64_t seq) { current_state_seq_ = seq; answered_ = false; }
+  // True once an accepted command with state_seq == current state seq has arrived since the
+  // last set_current_state_seq().
+  bool answered() const { return answered_; }
+  // True if any command was accepted since the last ClearFresh() (real-time missing count).
+  bool fresh() const { return fresh_; }
+  void ClearFresh() { fresh_ = false; }
+
+  // Publishes the state with the given seq and flags (adds FLAG_COMMAND_REJECTED when the last
+  // offered command was rejected). Returns LCM's publish status (0 = ok).
+  int PublishState(int64_t seq, int32_t flags, int64_t wall_utime);
+
+  const AdapterCounters& counters() const { return counters_; }
+  const lvi::joint_state_t& last_state() const { return state_msg_; }
+
+ private:
+  void OnCommand(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
+
+  lcm::LCM& lcm_;
+  const BulletPlant& plant_;
+  CommandFilter& filter_;
+  std::string state_channel_;
+  lcm::Subscription* sub_ = nullptr;
+  double log_interval_;
+  double now_ = 0.0;
+  double last_log_ = -1e300;
+  int64_t suppressed_ = 0;
+  int64_t current_state_seq_ = -1;
+  bool answered_ = false;
+  bool fresh_ = false;
+  bool last_rejected_ = false;
+  lvi::joint_command_t cmd_msg_;
+  lvi::joint_state_t state_msg_;
+  AdapterCounters counters_;
+};
+
+}  // namespace lvi::plant

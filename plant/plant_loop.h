@@ -1,0 +1,69 @@
+#pragma once
+// The plant's loops: they own time and transport (LCM handle, the clock). Used by lvi_plant and
+// by tests that run the plant in a thread on memq://.
+//
+// Lockstep: publish state k, then wait for the accepted command that answers k (state_seq == k);
+// step with its torque, publish k+1. If no answer arrives within republish_timeout, the same
+// state (same seq, FLAG_REPUBLISHED) is published again, so one lost packet cannot stall the
+// loop. Simulation time advances only by steps: deterministic, as fast as the controller.
+// The watchdog does not run in lockstep (no step happens without a command).
+//
+// Real time: steps every dt on CLOCK_MONOTONIC with absolute deadlines (clock_nanosleep,
+// TIMER_ABSTIME), applies the newest valid command (zero-order hold), and in kWaiting/kSafe
+// applies the hold law. A step with no command accepted since the previous step counts as
+// "missing"; a deadline already passed counts the skipped periods as "late" (never caught up).
+//
+// Both stop when `stop` becomes true, after max_steps steps (if > 0) or after `duration` s of
+// simulation time (if > 0).
+
+#include <atomic>
+#include <cstdint>
+#include <string>
+
+#include <lcm/lcm-cpp.hpp>
+
+#include "controller/model/arm_model.h"
+#include "lvi/channels.h"
+#include "plant/bullet_plant.h"
+#include "plant/command_filter.h"
+
+namespace lvi::plant {
+
+enum class StepMode { kLockstep, kRealtime };
+
+struct LoopSettings {
+  StepMode mode = StepMode::kLockstep;
+  double republish_timeout = 0.05;   // s (lockstep)
+  int64_t max_steps = 0;             // 0 = unlimited
+  double duration = 0.0;             // s of simulation time, 0 = unlimited
+  double log_interval = 1.0;         // s between rejection lines on stderr
+  std::string state_channel = lvi::kStateChannel;
+  std::string command_channel = lvi::kCommandChannel;
+};
+
+struct LoopCounters {
+  int64_t steps = 0;
+  int64_t published = 0;             // every state publication, re-publications included
+  int64_t republished = 0;           // lockstep timeouts
+  int64_t late_cycles = 0;           // real time: periods skipped because a deadline passed
+  int64_t missing_commands = 0;      // real time: steps without a new accepted command
+  int64_t hold_steps = 0;            // steps in kWaiting or kSafe (hold law)
+  int64_t saturated_steps = 0;
+  int64_t limit_steps = 0;
+  int64_t publish_errors = 0;
+  int64_t received = 0, malformed = 0, handler_errors = 0;
+  FilterCounters filter;
+  double wall_seconds = 0.0;         // loop wall time
+  double sim_seconds = 0.0;
+};
+
+// Runs the loop until a stop condition. `model` is the controller model the plant was built
+// from (hold law: gravity). The plant state at entry is the start state (state seq 0).
+LoopCounters RunPlantLoop(lcm::LCM& lcm, BulletPlant& plant, const model::Model& model,
+                          CommandFilter& filter, const LoopSettings& settings,
+                          const std::atomic<bool>& stop);
+
+// One JSON object on one line (no trailing newline) with every counter.
+std::string CountersJson(const LoopCounters& c, StepMode mode);
+
+}  // namespace lvi::plant
