@@ -1,0 +1,314 @@
+#include "controller/control/controller.h"
+
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+#include <utility>
+
+#include "controller/control/safety.h"
+#include "controller/qp/schemes.h"
+
+namespace lvi::control {
+
+const char* ToString(FallbackReason reason) {
+  switch (reason) {
+    case FallbackReason::kNone: return "none";
+    case FallbackReason::kSolverFailed: return "solver_failed";
+    case FallbackReason::kNonFinite: return "non_finite";
+    case FallbackReason::kBadState: return "bad_state";
+  }
+  return "unknown";
+}
+
+struct Controller::Impl {
+  Impl(model::Model m, const Scenario& s)
+      : scenario(s),
+        model(std::move(m)),
+        data(model),
+        frame_id(model.FrameId(s.frame)),
+        scheme(qp::ParseScheme(s.scheme)),
+        scheme_name(qp::ToString(scheme)),
+        velocity(qp::IsVelocityLevel(scheme)),
+        conventional(qp::IsConventional(scheme)),
+        builder(model, frame_id, scheme, MakeSchemeSettings(s)),
+        qp(model.nq, 3),
+        qp_dot(model.nq, 3),
+        dqp(model.nq, 3),
+        solver(model.nq, 3, s.solver),
+        pinv(model.nq, 3) {
+    const int n = model.nq;
+    if (static_cast<int>(s.q0.size()) != n) {
+      std::ostringstream os;
+      os << "scenario " << s.name << ": q0: expected " << n << " joint positions, got " << s.q0.size();
+      throw ScenarioError(os.str());
+    }
+    q0 = Eigen::Map<const Eigen::VectorXd>(s.q0.data(), n);
+    for (int i = 0; i < n; ++i) {
+      if (q0[i] < model.q_min[i] || q0[i] > model.q_max[i]) {
+        std::ostringstream os;
+        os << "scenario " << s.name << ": q0[" << i << "] = " << q0[i] << " is outside the joint limits ["
+           << model.q_min[i] << ", " << model.q_max[i] << "]";
+        throw ScenarioError(os.str());
+      }
+    }
+    Eigen::Vector3d start = s.line_start;
+    if (s.line_start_fk) {
+      model::ComputeKinematics(model, data, frame_id, q0);
+      start = data.p;
+    }
+    task = LineTask(start, s.line_delta, s.duration);
+    q_ref.setZero(n);
+    qd_ref.setZero(n);
+    x_prev.setZero(n);
+    x.setZero(n);
+    xdot.setZero(n);
+    qdd_cmd.setZero(n);
+    last_q.setZero(n);
+    cmd.tau.setZero(n);
+    cmd.status.x.setZero(n);
+    cmd.status.qdd.setZero(n);
+    for (int i = 0; i < n; ++i) {
+      qp_dot.xi_lower[i] = -std::numeric_limits<double>::infinity();
+      qp_dot.xi_upper[i] = std::numeric_limits<double>::infinity();
+    }
+  }
+
+  static qp::SchemeSettings MakeSchemeSettings(const Scenario& s) {
+    qp::SchemeSettings ss;
+    ss.eta_p = s.eta_p;
+    ss.mu_p = s.mu_p;
+    ss.mu_v = s.mu_v;
+    ss.kp = s.gains.task_kp;
+    ss.kd = s.gains.task_kd;
+    return ss;
+  }
+
+  void Reset() {
+    initialized = false;
+    solver.Reset();
+    counters = ControllerCounters();
+    x_prev.setZero();
+  }
+
+  // Hold with gravity compensation: tau = H (-hold_kd qd) + c + g (eq. 3 with a braking qdd).
+  // Requires data.H, c, g evaluated at the measured state.
+  void Hold(const Eigen::VectorXd& qd, FallbackReason reason) {
+    qdd_cmd = -scenario.gains.hold_kd * qd;
+    cmd.tau.noalias() = data.H * qdd_cmd;
+    cmd.tau += data.c;
+    cmd.tau += data.g;
+    if (!AllFinite(cmd.tau)) {  // cannot happen with a finite state; keep the promise anyway
+      cmd.tau = data.g;
+      ZeroNonFinite(cmd.tau);
+    }
+    MarkFallback(reason);
+  }
+
+  void MarkFallback(FallbackReason reason) {
+    cmd.status.fallback = true;
+    cmd.status.fallback_reason = reason;
+    ++counters.fallbacks;
+    // Resume from the measured state when the solver recovers (no jump, no stale reference).
+    initialized = false;
+    solver.Reset();
+  }
+
+  const Command& Step(const JointState& state, double t) {
+    const int n = model.nq;
+    ControlStatus& st = cmd.status;
+    cmd.t = t;
+    cmd.state_seq = state.seq;
+    st.scheme = scheme_name.c_str();
+    st.solver_used = !conventional;
+    st.solver_status = qp::Status::kInvalidInput;
+    st.solver_status_name = "none";
+    st.iterations = 0;
+    st.kkt_residual = 0.0;
+    st.solve_us = 0.0;
+    st.fallback = false;
+    st.fallback_reason = FallbackReason::kNone;
+    st.clamped_joints = 0;
+    ++counters.steps;
+
+    const bool good = state.q.size() == n && state.qd.size() == n && std::isfinite(t) &&
+                      AllFinite(state.q) && AllFinite(state.qd);
+    if (!good) {
+      ++counters.bad_states;
+      if (have_last_q) {
+        model::ComputeGravity(model, data, last_q);
+        cmd.tau = data.g;
+      } else {
+        cmd.tau.setZero();
+      }
+      st.x.setZero();
+      st.qdd.setZero();
+      MarkFallback(FallbackReason::kBadState);
+      Finish();
+      return cmd;
+    }
+    const Eigen::VectorXd& q = state.q;
+    const Eigen::VectorXd& qd = state.qd;
+    last_q = q;
+    have_last_q = true;
+
+    // Reference integration of the previous tick's solution (semi-implicit Euler).
+    if (!initialized) {
+      q_ref = q;
+      qd_ref = qd;
+      x_prev.setZero();
+      initialized = true;
+      last_t = t;
+    } else {
+      const double dt = t > last_t ? t - last_t : 0.0;
+      last_t = t > last_t ? t : last_t;
+      if (velocity) {
+        q_ref += dt * x_prev;  // q_ref = integral of x
+      } else {
+        qd_ref += dt * x_prev;  // qd_ref = integral of x = qdd
+        q_ref += dt * qd_ref;
+      }
+    }
+
+    model::ComputeAll(model, data, frame_id, q, qd);
+    const TaskReference ref = task.At(t);
+    st.ee_position = data.p;
+    st.ee_reference = ref.r;
+    st.ee_error = (ref.r - data.p).norm();
+    qref.r = ref.r;
+    qref.rd = ref.rd;
+    qref.rdd = ref.rdd;
+
+    builder.Build(data, q, qd, qref, qp);  // eqs. (11)-(14) or (19)-(22)
+    bool solved = false;
+    if (conventional) {
+      x = pinv.Solve(qp);
+      if (velocity) {
+        // pinv_mvn: xdot from the derivative of the KKT system (no numerical differentiation):
+        // W xd + (Wdot x + bdot - Jdot' y) - J' yd = 0,  J xd = ddot - Jdot x.
+        builder.BuildDerivative(data, q, qd, qref, dqp);
+        qp_dot.W = qp.W;
+        qp_dot.J = qp.J;
+        qp_dot.b.noalias() = dqp.W * x;
+        qp_dot.b += dqp.b;
+        qp_dot.b.noalias() -= dqp.J.transpose() * pinv.y();
+        qp_dot.d = dqp.d;
+        qp_dot.d.noalias() -= dqp.J * x;
+        xdot = pinv.Solve(qp_dot);
+      }
+      solved = true;
+    } else {
+      const qp::Info* info = nullptr;
+      if (velocity) {
+        builder.BuildDerivative(data, q, qd, qref, dqp);
+        info = &solver.Solve(qp, dqp);  // x = qd, xdot = qdd (paper, after eq. 30)
+        xdot = solver.xdot();
+      } else {
+        info = &solver.Solve(qp);
+      }
+      x = solver.x();
+      st.solver_status = info->status;
+      st.solver_status_name = qp::ToString(info->status);
+      st.iterations = info->iterations;
+      st.kkt_residual = info->kkt_residual;
+      st.solve_us = info->solve_us;
+      solved = info->status == qp::Status::kSolved || info->status == qp::Status::kInaccurate;
+      if (info->status != qp::Status::kSolved) ++counters.solver_not_solved;
+      if (info->iterations > counters.max_iterations) counters.max_iterations = info->iterations;
+    }
+    if (inject_failures > 0) {
+      --inject_failures;
+      solved = false;
+    }
+
+    const Gains& k = scenario.gains;
+    if (!solved) {
+      st.x = x;
+      Hold(qd, FallbackReason::kSolverFailed);
+    } else if (!AllFinite(x) || (velocity && !AllFinite(xdot))) {
+      st.x.setZero();
+      Hold(qd, FallbackReason::kNonFinite);
+    } else {
+      if (velocity) {
+        // qdd_cmd = xdot + Kd_j (x - qd) + Kp_j (q_ref - q)
+        qdd_cmd = xdot;
+        qdd_cmd += k.joint_kd * (x - qd);
+        qdd_cmd += k.joint_kp * (q_ref - q);
+      } else {
+        // qdd_cmd = x + Kd_j (qd_ref - qd) + Kp_j (q_ref - q)
+        qdd_cmd = x;
+        qdd_cmd += k.joint_kd * (qd_ref - qd);
+        qdd_cmd += k.joint_kp * (q_ref - q);
+      }
+      cmd.tau.noalias() = data.H * qdd_cmd;  // eq. (3): tau = H qdd + c + g
+      cmd.tau += data.c;
+      cmd.tau += data.g;
+      st.x = x;
+      if (!AllFinite(cmd.tau)) {
+        Hold(qd, FallbackReason::kNonFinite);
+      } else {
+        x_prev = x;
+      }
+    }
+    st.qdd = qdd_cmd;
+    if (st.ee_error > counters.max_ee_error) counters.max_ee_error = st.ee_error;
+    Finish();
+    return cmd;
+  }
+
+  void Finish() {
+    cmd.status.clamped_joints = ClampTorque(model.tau_max, cmd.tau);
+    if (cmd.status.clamped_joints > 0) ++counters.clamped_ticks;
+  }
+
+  Scenario scenario;
+  model::Model model;
+  model::Data data;
+  int frame_id;
+  qp::Scheme scheme;
+  std::string scheme_name;
+  bool velocity;
+  bool conventional;
+  qp::SchemeBuilder builder;
+  qp::QpProblem qp, qp_dot;
+  qp::QpDerivative dqp;
+  qp::LviSolver solver;
+  qp::PseudoinverseSolver pinv;
+  qp::TaskReference qref;
+  LineTask task;
+  Eigen::VectorXd q0, q_ref, qd_ref, x_prev, x, xdot, qdd_cmd, last_q;
+  bool initialized = false;
+  bool have_last_q = false;
+  double last_t = 0.0;
+  int inject_failures = 0;
+  Command cmd;
+  ControllerCounters counters;
+};
+
+Controller::Controller(const Scenario& scenario)
+    : Controller(LoadScenarioModel(scenario), scenario) {}
+
+Controller::Controller(model::Model model, const Scenario& scenario) {
+  if (!IsKnownScheme(scenario.scheme)) {
+    throw ScenarioError("scheme: unknown scheme \"" + scenario.scheme +
+                        "\" (expected mtn, iwt, man, mke, mvn, conventional_mtn, pinv_man, pinv_mvn)");
+  }
+  impl_ = std::make_unique<Impl>(std::move(model), scenario);
+}
+
+Controller::~Controller() = default;
+
+const Command& Controller::Step(const JointState& state, double t) { return impl_->Step(state, t); }
+void Controller::Reset() { impl_->Reset(); }
+const model::Model& Controller::model() const { return impl_->model; }
+const Scenario& Controller::scenario() const { return impl_->scenario; }
+const LineTask& Controller::task() const { return impl_->task; }
+const std::string& Controller::scheme() const { return impl_->scheme_name; }
+bool Controller::velocity_level() const { return impl_->velocity; }
+int Controller::num_joints() const { return impl_->model.nq; }
+int Controller::frame_id() const { return impl_->frame_id; }
+const ControllerCounters& Controller::counters() const { return impl_->counters; }
+bool Controller::Finished(double t) const { return t >= impl_->scenario.total_time(); }
+void Controller::InjectSolverFailureForTest(int ticks) { impl_->inject_failures = ticks; }
+
+}  // namespace lvi::control

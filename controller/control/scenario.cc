@@ -1,0 +1,422 @@
+#include "controller/control/scenario.h"
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <utility>
+
+#include <toml++/toml.h>
+
+#ifndef LVI_DEFAULT_URDF
+#error "LVI_DEFAULT_URDF must be defined by the build"
+#endif
+#ifndef LVI_SOURCE_DIR
+#error "LVI_SOURCE_DIR must be defined by the build"
+#endif
+
+namespace lvi::control {
+namespace {
+
+namespace fs = std::filesystem;
+
+class Parser {
+ public:
+  explicit Parser(std::string label) : label_(std::move(label)) {}
+
+  [[noreturn]] void Fail(const std::string& key, const std::string& what) const {
+    throw ScenarioError("scenario " + label_ + ": key '" + key + "': " + what);
+  }
+
+  static std::string TypeName(const toml::node& node) {
+    switch (node.type()) {
+      case toml::node_type::string: return "string";
+      case toml::node_type::integer: return "integer";
+      case toml::node_type::floating_point: return "float";
+      case toml::node_type::boolean: return "boolean";
+      case toml::node_type::array: return "array";
+      case toml::node_type::table: return "table";
+      default: return "date/time";
+    }
+  }
+
+  double Number(const toml::node& node, const std::string& key) const {
+    double v = 0.0;
+    if (auto i = node.as_integer()) {
+      v = static_cast<double>(i->get());
+    } else if (auto f = node.as_floating_point()) {
+      v = f->get();
+    } else {
+      Fail(key, "expected a number, got " + TypeName(node));
+    }
+    if (!std::isfinite(v)) Fail(key, "expected a finite number, got " + std::to_string(v));
+    return v;
+  }
+
+  std::string String(const toml::node& node, const std::string& key) const {
+    auto s = node.as_string();
+    if (!s) Fail(key, "expected a string, got " + TypeName(node));
+    return s->get();
+  }
+
+  bool Bool(const toml::node& node, const std::string& key) const {
+    auto b = node.as_boolean();
+    if (!b) Fail(key, "expected a boolean, got " + TypeName(node));
+    return b->get();
+  }
+
+  int Integer(const toml::node& node, const std::string& key) const {
+    auto i = node.as_integer();
+    if (!i) Fail(key, "expected an integer, got " + TypeName(node));
+    const int64_t v = i->get();
+    if (v < 0 || v > 1000000000) Fail(key, "expected an integer in [0, 1e9], got " + std::to_string(v));
+    return static_cast<int>(v);
+  }
+
+  std::vector<double> Numbers(const toml::node& node, const std::string& key) const {
+    auto a = node.as_array();
+    if (!a) Fail(key, "expected an array of numbers, got " + TypeName(node));
+    std::vector<double> out;
+    for (size_t i = 0; i < a->size(); ++i) {
+      out.push_back(Number((*a)[i], key + "[" + std::to_string(i) + "]"));
+    }
+    return out;
+  }
+
+  // A number or an array of numbers (limit overrides).
+  std::vector<double> NumberOrNumbers(const toml::node& node, const std::string& key) const {
+    if (node.is_array()) {
+      auto v = Numbers(node, key);
+      if (v.empty()) Fail(key, "expected at least one number, got an empty array");
+      return v;
+    }
+    return {Number(node, key)};
+  }
+
+  Eigen::Vector3d Vector3(const toml::node& node, const std::string& key) const {
+    auto v = Numbers(node, key);
+    if (v.size() != 3) Fail(key, "expected 3 numbers (m), got " + std::to_string(v.size()));
+    return Eigen::Vector3d(v[0], v[1], v[2]);
+  }
+
+  const toml::table& Table(const toml::node& node, const std::string& key) const {
+    auto t = node.as_table();
+    if (!t) Fail(key, "expected a table, got " + TypeName(node));
+    return *t;
+  }
+
+  void Positive(double v, const std::string& key) const {
+    if (!(v > 0.0)) Fail(key, "expected a value > 0, got " + Format(v));
+  }
+  void NonNegative(double v, const std::string& key) const {
+    if (!(v >= 0.0)) Fail(key, "expected a value >= 0, got " + Format(v));
+  }
+  static std::string Format(double v) {
+    std::ostringstream os;
+    os << v;
+    return os.str();
+  }
+
+ private:
+  std::string label_;
+};
+
+std::string ResolveUrdf(const std::string& path, const std::string& base_dir) {
+  const fs::path p(path);
+  if (p.is_absolute()) return p.lexically_normal().string();
+  const fs::path local = fs::path(base_dir) / p;
+  std::error_code ec;
+  if (fs::exists(local, ec)) return local.lexically_normal().string();
+  return (fs::path(LVI_SOURCE_DIR) / p).lexically_normal().string();
+}
+
+void ParseLine(const Parser& P, const toml::table& t, Scenario& s) {
+  bool have_delta = false;
+  for (const auto& [k, node] : t) {
+    const std::string key(k.str());
+    const std::string full = "line." + key;
+    if (key == "start") {
+      if (node.is_string()) {
+        const std::string v = P.String(node, full);
+        if (v != "fk") P.Fail(full, "expected \"fk\" or 3 numbers, got \"" + v + "\"");
+        s.line_start_fk = true;
+      } else {
+        s.line_start = P.Vector3(node, full);
+        s.line_start_fk = false;
+      }
+    } else if (key == "delta") {
+      s.line_delta = P.Vector3(node, full);
+      have_delta = true;
+    } else {
+      P.Fail(full, "unknown key (expected start, delta)");
+    }
+  }
+  if (!have_delta) P.Fail("line.delta", "missing");
+}
+
+void ParseBounds(const Parser& P, const toml::table& t, Scenario& s) {
+  for (const auto& [k, node] : t) {
+    const std::string key(k.str());
+    const std::string full = "bounds." + key;
+    if (key == "eta_p") {
+      s.eta_p = P.Number(node, full);
+      if (!(s.eta_p > 0.0 && s.eta_p <= 1.0)) P.Fail(full, "expected a value in (0, 1], got " + Parser::Format(s.eta_p));
+    } else if (key == "mu_p") {
+      s.mu_p = P.Number(node, full);
+      P.Positive(s.mu_p, full);
+    } else if (key == "mu_v") {
+      s.mu_v = P.Number(node, full);
+      P.Positive(s.mu_v, full);
+    } else {
+      P.Fail(full, "unknown key (expected eta_p, mu_p, mu_v)");
+    }
+  }
+}
+
+void ParseGains(const Parser& P, const toml::table& t, Scenario& s) {
+  for (const auto& [k, node] : t) {
+    const std::string key(k.str());
+    const std::string full = "gains." + key;
+    double* target = nullptr;
+    if (key == "task_kp") target = &s.gains.task_kp;
+    else if (key == "task_kd") target = &s.gains.task_kd;
+    else if (key == "joint_kp") target = &s.gains.joint_kp;
+    else if (key == "joint_kd") target = &s.gains.joint_kd;
+    else if (key == "hold_kd") target = &s.gains.hold_kd;
+    else P.Fail(full, "unknown key (expected task_kp, task_kd, joint_kp, joint_kd, hold_kd)");
+    *target = P.Number(node, full);
+    P.NonNegative(*target, full);
+  }
+}
+
+void ParseLimits(const Parser& P, const toml::table& t, Scenario& s) {
+  for (const auto& [k, node] : t) {
+    const std::string key(k.str());
+    const std::string full = "limits." + key;
+    LimitValue* target = nullptr;
+    bool scale = false;
+    if (key == "q_min") target = &s.limits.q_min;
+    else if (key == "q_max") target = &s.limits.q_max;
+    else if (key == "qd_max") target = &s.limits.qd_max;
+    else if (key == "qdd_max") target = &s.limits.qdd_max;
+    else if (key == "tau_max") target = &s.limits.tau_max;
+    else if (key == "q_scale") { target = &s.limits.q_scale; scale = true; }
+    else if (key == "qd_scale") { target = &s.limits.qd_scale; scale = true; }
+    else if (key == "qdd_scale") { target = &s.limits.qdd_scale; scale = true; }
+    else if (key == "tau_scale") { target = &s.limits.tau_scale; scale = true; }
+    else {
+      P.Fail(full, "unknown key (expected q_min, q_max, qd_max, qdd_max, tau_max, q_scale, "
+                   "qd_scale, qdd_scale, tau_scale)");
+    }
+    target->values = P.NumberOrNumbers(node, full);
+    if (scale || key == "qd_max" || key == "qdd_max" || key == "tau_max") {
+      for (double v : target->values) P.Positive(v, full);
+    }
+  }
+}
+
+void ParseSolver(const Parser& P, const toml::table& t, Scenario& s) {
+  for (const auto& [k, node] : t) {
+    const std::string key(k.str());
+    const std::string full = "solver." + key;
+    if (key == "tolerance") {
+      s.solver.tolerance = P.Number(node, full);
+      P.Positive(s.solver.tolerance, full);
+    } else if (key == "inaccurate_tolerance") {
+      s.solver.inaccurate_tolerance = P.Number(node, full);
+      P.Positive(s.solver.inaccurate_tolerance, full);
+    } else if (key == "max_iterations") {
+      s.solver.max_iterations = P.Integer(node, full);
+      if (s.solver.max_iterations < 1) P.Fail(full, "expected an integer >= 1, got 0");
+    } else if (key == "time_cap_us") {
+      s.solver.time_cap_us = P.Number(node, full);
+      P.NonNegative(s.solver.time_cap_us, full);
+    } else if (key == "warm_start") {
+      s.solver.warm_start = P.Bool(node, full);
+    } else if (key == "method") {
+      const std::string m = P.String(node, full);
+      if (m == "discrete") s.solver.method = qp::Method::kDiscrete;
+      else if (m == "network") s.solver.method = qp::Method::kNetwork;
+      else P.Fail(full, "expected \"discrete\" or \"network\", got \"" + m + "\"");
+    } else if (key == "gamma") {
+      s.solver.gamma = P.Number(node, full);
+      P.Positive(s.solver.gamma, full);
+    } else if (key == "network_substeps") {
+      s.solver.network_substeps = P.Integer(node, full);
+      if (s.solver.network_substeps < 1) P.Fail(full, "expected an integer >= 1, got 0");
+    } else {
+      P.Fail(full, "unknown key (expected tolerance, inaccurate_tolerance, max_iterations, "
+                   "time_cap_us, warm_start, method, gamma, network_substeps)");
+    }
+  }
+}
+
+}  // namespace
+
+bool IsKnownScheme(const std::string& name) {
+  for (const char* s : kSchemeNames) {
+    if (name == s) return true;
+  }
+  return false;
+}
+
+Scenario ParseScenario(const std::string& toml_text, const std::string& base_dir,
+                       const std::string& label) {
+  const Parser P(label);
+  toml::table root;
+  try {
+    root = toml::parse(toml_text, label);
+  } catch (const toml::parse_error& e) {
+    std::ostringstream os;
+    os << "scenario " << label << ": TOML syntax error at line " << e.source().begin.line
+       << ": " << e.description();
+    throw ScenarioError(os.str());
+  }
+
+  Scenario s;
+  s.urdf = LVI_DEFAULT_URDF;
+  bool have_name = false, have_q0 = false, have_line = false, have_duration = false;
+  for (const auto& [k, node] : root) {
+    const std::string key(k.str());
+    if (key == "name") {
+      s.name = P.String(node, key);
+      if (s.name.empty()) P.Fail(key, "expected a non-empty string");
+      have_name = true;
+    } else if (key == "urdf") {
+      const std::string u = P.String(node, key);
+      if (u.empty()) P.Fail(key, "expected a non-empty path");
+      s.urdf = ResolveUrdf(u, base_dir);
+    } else if (key == "frame") {
+      s.frame = P.String(node, key);
+      if (s.frame.empty()) P.Fail(key, "expected a non-empty frame name");
+    } else if (key == "q0") {
+      const auto v = P.Numbers(node, key);
+      if (v.empty()) P.Fail(key, "expected at least one joint position (rad)");
+      s.q0 = v;
+      have_q0 = true;
+    } else if (key == "duration") {
+      s.duration = P.Number(node, key);
+      P.Positive(s.duration, key);
+      have_duration = true;
+    } else if (key == "hold") {
+      s.hold = P.Number(node, key);
+      P.NonNegative(s.hold, key);
+    } else if (key == "rate_hz") {
+      s.rate_hz = P.Number(node, key);
+      if (!(s.rate_hz >= 1.0 && s.rate_hz <= 10000.0)) {
+        P.Fail(key, "expected a rate in [1, 10000] Hz, got " + Parser::Format(s.rate_hz));
+      }
+    } else if (key == "scheme") {
+      s.scheme = P.String(node, key);
+      if (!IsKnownScheme(s.scheme)) {
+        P.Fail(key, "unknown scheme \"" + s.scheme +
+                        "\" (expected mtn, iwt, man, mke, mvn, conventional_mtn, pinv_man, pinv_mvn)");
+      }
+    } else if (key == "line") {
+      ParseLine(P, P.Table(node, key), s);
+      have_line = true;
+    } else if (key == "bounds") {
+      ParseBounds(P, P.Table(node, key), s);
+    } else if (key == "gains") {
+      ParseGains(P, P.Table(node, key), s);
+    } else if (key == "limits") {
+      ParseLimits(P, P.Table(node, key), s);
+    } else if (key == "solver") {
+      ParseSolver(P, P.Table(node, key), s);
+    } else {
+      P.Fail(key, "unknown key (expected name, urdf, frame, q0, duration, hold, rate_hz, scheme, "
+                  "line, bounds, gains, limits, solver)");
+    }
+  }
+  if (!have_name) P.Fail("name", "missing");
+  if (!have_q0) P.Fail("q0", "missing");
+  if (!have_line) P.Fail("line", "missing");
+  if (!have_duration) P.Fail("duration", "missing");
+  return s;
+}
+
+Scenario LoadScenarioFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ScenarioError("scenario " + path + ": cannot open file");
+  std::ostringstream os;
+  os << in.rdbuf();
+  const fs::path p(path);
+  const std::string base = p.has_parent_path() ? p.parent_path().string() : std::string(".");
+  Scenario s = ParseScenario(os.str(), base, p.filename().string());
+  s.source_path = path;
+  return s;
+}
+
+namespace {
+
+void Expand(const LimitValue& v, int n, const char* key, Eigen::VectorXd& out) {
+  if (!v.present()) return;
+  if (v.values.size() == 1) {
+    out.setConstant(n, v.values[0]);
+  } else if (static_cast<int>(v.values.size()) == n) {
+    for (int i = 0; i < n; ++i) out[i] = v.values[static_cast<size_t>(i)];
+  } else {
+    throw ScenarioError(std::string("scenario limits.") + key + ": expected 1 or " +
+                        std::to_string(n) + " values, got " + std::to_string(v.values.size()));
+  }
+}
+
+}  // namespace
+
+void ApplyLimits(const LimitOverrides& limits, model::Model& model) {
+  const int n = model.nq;
+  Expand(limits.q_min, n, "q_min", model.q_min);
+  Expand(limits.q_max, n, "q_max", model.q_max);
+  Expand(limits.qd_max, n, "qd_max", model.qd_max);
+  Expand(limits.qdd_max, n, "qdd_max", model.qdd_max);
+  Expand(limits.tau_max, n, "tau_max", model.tau_max);
+
+  Eigen::VectorXd f;
+  if (limits.q_scale.present()) {
+    f.setOnes(n);
+    Expand(limits.q_scale, n, "q_scale", f);
+    for (int i = 0; i < n; ++i) {
+      if (!std::isfinite(model.q_min[i]) || !std::isfinite(model.q_max[i])) continue;
+      const double mid = 0.5 * (model.q_min[i] + model.q_max[i]);
+      const double half = 0.5 * (model.q_max[i] - model.q_min[i]) * f[i];
+      model.q_min[i] = mid - half;
+      model.q_max[i] = mid + half;
+    }
+  }
+  const std::pair<const LimitValue*, Eigen::VectorXd*> scales[] = {
+      {&limits.qd_scale, &model.qd_max},
+      {&limits.qdd_scale, &model.qdd_max},
+      {&limits.tau_scale, &model.tau_max}};
+  const char* names[] = {"qd_scale", "qdd_scale", "tau_scale"};
+  for (int k = 0; k < 3; ++k) {
+    if (!scales[k].first->present()) continue;
+    f.setOnes(n);
+    Expand(*scales[k].first, n, names[k], f);
+    scales[k].second->array() *= f.array();
+  }
+
+  for (int i = 0; i < n; ++i) {
+    const std::string j = std::to_string(i);
+    if (!(model.q_min[i] < model.q_max[i])) {
+      throw ScenarioError("scenario limits: joint " + j + ": expected q_min < q_max, got " +
+                          Parser::Format(model.q_min[i]) + " >= " + Parser::Format(model.q_max[i]));
+    }
+    if (!(model.qd_max[i] > 0.0)) throw ScenarioError("scenario limits: joint " + j + ": qd_max must be > 0");
+    if (!(model.qdd_max[i] > 0.0)) throw ScenarioError("scenario limits: joint " + j + ": qdd_max must be > 0");
+    if (!(model.tau_max[i] > 0.0)) throw ScenarioError("scenario limits: joint " + j + ": tau_max must be > 0");
+  }
+}
+
+model::Model LoadScenarioModel(const Scenario& scenario) {
+  model::Model m;
+  try {
+    m = model::LoadUrdfFile(scenario.urdf);
+  } catch (const std::exception& e) {
+    throw ScenarioError("scenario " + scenario.name + ": urdf '" + scenario.urdf + "': " + e.what());
+  }
+  ApplyLimits(scenario.limits, m);
+  return m;
+}
+
+}  // namespace lvi::control

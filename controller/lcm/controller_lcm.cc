@@ -1,0 +1,130 @@
+#include "controller/lcm/controller_lcm.h"
+
+#include <cmath>
+
+namespace lvi::control {
+
+const char* ToString(StateCheck check) {
+  switch (check) {
+    case StateCheck::kAccepted: return "accepted";
+    case StateCheck::kRepublished: return "republished";
+    case StateCheck::kSize: return "size";
+    case StateCheck::kNonFinite: return "non_finite";
+    case StateCheck::kDuplicate: return "duplicate";
+    case StateCheck::kOutOfOrder: return "out_of_order";
+  }
+  return "unknown";
+}
+
+namespace {
+
+bool Finite(const std::vector<double>& v) {
+  for (double e : v) {
+    if (!std::isfinite(e)) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+StateDecoder::StateDecoder(int num_joints) : n_(num_joints) {}
+
+void StateDecoder::Reset() { last_seq_ = -1; }
+
+StateCheck StateDecoder::Decode(const lvi::joint_state_t& msg, JointState& out,
+                                StateMeta& meta) noexcept {
+  StateCheck result = StateCheck::kAccepted;
+  const size_t n = static_cast<size_t>(n_);
+  if (msg.num_joints != n_ || msg.q.size() != n || msg.qd.size() != n || msg.tau.size() != n) {
+    result = StateCheck::kSize;
+  } else if (!Finite(msg.q) || !Finite(msg.qd)) {
+    result = StateCheck::kNonFinite;
+  } else if (msg.seq < 0 || (last_seq_ >= 0 && msg.seq < last_seq_)) {
+    result = StateCheck::kOutOfOrder;
+  } else if (last_seq_ >= 0 && msg.seq == last_seq_) {
+    result = (msg.flags & lvi::joint_state_t::FLAG_REPUBLISHED) != 0 ? StateCheck::kRepublished
+                                                                    : StateCheck::kDuplicate;
+  }
+  switch (result) {
+    case StateCheck::kAccepted: ++counters_.accepted; break;
+    case StateCheck::kRepublished: ++counters_.republished; break;
+    case StateCheck::kSize: ++counters_.size; ++counters_.rejected; break;
+    case StateCheck::kNonFinite: ++counters_.non_finite; ++counters_.rejected; break;
+    case StateCheck::kDuplicate: ++counters_.duplicate; ++counters_.rejected; break;
+    case StateCheck::kOutOfOrder: ++counters_.out_of_order; ++counters_.rejected; break;
+  }
+  if (result != StateCheck::kAccepted) return result;
+
+  if (out.q.size() != n_) out.q.resize(n_);  // first call only
+  if (out.qd.size() != n_) out.qd.resize(n_);
+  for (int i = 0; i < n_; ++i) {
+    out.q[i] = msg.q[static_cast<size_t>(i)];
+    out.qd[i] = msg.qd[static_cast<size_t>(i)];
+  }
+  out.t = static_cast<double>(msg.utime) * 1e-6;
+  out.seq = msg.seq;
+  meta.utime = msg.utime;
+  meta.publish_wall_utime = msg.publish_wall_utime;
+  meta.mode = msg.mode;
+  meta.flags = msg.flags;
+  meta.last_command_seq = msg.last_command_seq;
+  meta.active_session_id = msg.active_session_id;
+  last_seq_ = msg.seq;
+  return result;
+}
+
+void ToLcm(const Command& command, const CommandEnvelope& env, lvi::joint_command_t& msg) noexcept {
+  const auto n = static_cast<size_t>(command.tau.size());
+  msg.utime = env.utime;
+  msg.seq = env.seq;
+  msg.state_seq = command.state_seq;
+  msg.session_id = env.session_id;
+  msg.publish_wall_utime = env.publish_wall_utime;
+  msg.num_joints = static_cast<int32_t>(n);
+  msg.tau.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    const double v = command.tau[static_cast<Eigen::Index>(i)];
+    msg.tau[i] = std::isfinite(v) ? v : 0.0;  // the core never sends NaN; the adapter makes sure
+  }
+}
+
+void ToLcm(const Command& command, const CommandEnvelope& env, lvi::control_status_t& msg) noexcept {
+  const ControlStatus& s = command.status;
+  const auto n = static_cast<size_t>(command.tau.size());
+  msg.utime = env.utime;
+  msg.command_seq = env.seq;
+  msg.state_seq = command.state_seq;
+  msg.session_id = env.session_id;
+  msg.scheme.assign(s.scheme);
+  msg.solver_status.assign(s.solver_used ? s.solver_status_name : "none");
+  msg.iterations = s.iterations;
+  msg.kkt_residual = s.kkt_residual;
+  msg.solve_us = s.solve_us;
+  msg.tick_us = env.tick_us;
+  msg.fallback = s.fallback ? 1 : 0;
+  for (int i = 0; i < 3; ++i) {
+    msg.ee_position[i] = s.ee_position[i];
+    msg.ee_reference[i] = s.ee_reference[i];
+  }
+  msg.ee_error = s.ee_error;
+  msg.deadline_misses = env.deadline_misses;
+  msg.rejected_states = env.rejected_states;
+  msg.num_joints = static_cast<int32_t>(n);
+  msg.x.resize(n);
+  msg.qdd.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    const auto k = static_cast<Eigen::Index>(i);
+    msg.x[i] = k < s.x.size() ? s.x[k] : 0.0;
+    msg.qdd[i] = k < s.qdd.size() ? s.qdd[k] : 0.0;
+  }
+}
+
+bool FromLcm(const lvi::joint_command_t& msg, int num_joints, Eigen::VectorXd& tau) noexcept {
+  const auto n = static_cast<size_t>(num_joints);
+  if (msg.num_joints != num_joints || msg.tau.size() != n || !Finite(msg.tau)) return false;
+  if (tau.size() != num_joints) tau.resize(num_joints);
+  for (int i = 0; i < num_joints; ++i) tau[i] = msg.tau[static_cast<size_t>(i)];
+  return true;
+}
+
+}  // namespace lvi::control
