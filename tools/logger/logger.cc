@@ -1,0 +1,175 @@
+#include "tools/logger/logger.h"
+
+#include <stdexcept>
+#include <utility>
+
+namespace lvi::tools {
+namespace {
+
+int32_t ReadInt32BE(const uint8_t* p) {
+  return static_cast<int32_t>((static_cast<uint32_t>(p[0]) << 24) | (static_cast<uint32_t>(p[1]) << 16) |
+                              (static_cast<uint32_t>(p[2]) << 8) | static_cast<uint32_t>(p[3]));
+}
+
+// lcm-gen's decoders trust length fields (a string length of 0 or a negative array size
+// is undefined behaviour; a huge one allocates gigabytes). The fixed-layout types are
+// checked against their exact encoded size; control_status_t's layout is walked here.
+bool StatusLayoutOk(const uint8_t* d, int len) {
+  int pos = 8 + 4 * 8;  // fingerprint, utime, command_seq, state_seq, session_id
+  for (int s = 0; s < 2; ++s) {  // scheme, solver_status
+    if (len - pos < 4) return false;
+    const int32_t slen = ReadInt32BE(d + pos);
+    pos += 4;
+    if (slen < 1 || slen > len - pos) return false;
+    pos += slen;
+  }
+  pos += 4 + 3 * 8 + 1 + 6 * 8 + 8 + 2 * 8;  // iterations .. rejected_states
+  if (len - pos < 4) return false;
+  const int32_t n = ReadInt32BE(d + pos);
+  pos += 4;
+  if (n < 0 || n > (len - pos) / 16) return false;
+  return len - pos == 16 * n;
+}
+
+int EncodedSizeForJoints(lvi::joint_state_t m, int n) {
+  m.num_joints = n;
+  m.q.assign(static_cast<std::size_t>(n), 0.0);
+  m.qd = m.q;
+  m.tau = m.q;
+  return m.getEncodedSize();
+}
+
+int EncodedSizeForJoints(lvi::joint_command_t m, int n) {
+  m.num_joints = n;
+  m.tau.assign(static_cast<std::size_t>(n), 0.0);
+  return m.getEncodedSize();
+}
+
+}  // namespace
+
+Logger::Logger(lcm::LCM& lcm, RunMetrics& metrics, LoggerSettings settings)
+    : lcm_(lcm), metrics_(metrics), settings_(std::move(settings)) {
+  state_size_ = EncodedSizeForJoints(lvi::joint_state_t{}, metrics_.num_joints());
+  command_size_ = EncodedSizeForJoints(lvi::joint_command_t{}, metrics_.num_joints());
+  if (!lcm_.good()) throw std::runtime_error("LCM is not initialised (bad --lcm-url?)");
+  if (!settings_.event_log_path.empty()) {
+    log_ = std::make_unique<lcm::LogFile>(settings_.event_log_path, "w");
+    if (!log_->good()) {
+      throw std::runtime_error("cannot open event log '" + settings_.event_log_path +
+                               "' for writing");
+    }
+  }
+  if (!settings_.csv_path.empty()) {
+    csv_.open(settings_.csv_path, std::ios::trunc);
+    if (!csv_) throw std::runtime_error("cannot open CSV '" + settings_.csv_path + "' for writing");
+    WriteCsvHeader(csv_, metrics_.num_joints());
+    metrics_.SetRowSink([this](const TickRow& row) { WriteCsvRow(csv_, row); });
+  }
+  for (const auto* name :
+       {&settings_.state_channel, &settings_.command_channel, &settings_.status_channel}) {
+    channels_[*name];
+  }
+  sub_ = lcm_.subscribe(".*", &Logger::OnMessage, this);
+  if (sub_ == nullptr) throw std::runtime_error("LCM subscribe to \".*\" failed");
+}
+
+Logger::~Logger() {
+  if (sub_ != nullptr) lcm_.unsubscribe(sub_);
+  if (!settings_.csv_path.empty()) metrics_.SetRowSink(nullptr);
+}
+
+void Logger::Flush() {
+  if (log_) std::fflush(log_->getFilePtr());
+  if (csv_.is_open()) csv_.flush();
+}
+
+void Logger::Finish() {
+  metrics_.Finish();
+  Flush();
+}
+
+void Logger::OnMessage(const lcm::ReceiveBuffer* rbuf, const std::string& channel) {
+  // Never throw through LCM's C callback.
+  try {
+    ++messages_received_;
+    last_recv_utime_ = rbuf->recv_utime;
+    ChannelCounters& cc = channels_[channel];
+    ++cc.received;
+    cc.bytes += rbuf->data_size;
+    if (log_) {
+      event_.timestamp = rbuf->recv_utime;
+      event_.channel = channel;
+      event_.datalen = static_cast<int32_t>(rbuf->data_size);
+      event_.data = rbuf->data;
+      if (log_->writeEvent(&event_) != 0) ++event_log_errors_;
+    }
+    Dispatch(rbuf, channel);
+  } catch (...) {
+    ++handler_errors_;
+  }
+}
+
+void Logger::Dispatch(const lcm::ReceiveBuffer* rbuf, const std::string& channel) {
+  const int n = metrics_.num_joints();
+  const int len = static_cast<int>(rbuf->data_size);
+  auto reject = [&](Channel c, RejectReason r) {
+    ++channels_[channel].rejected;
+    metrics_.OnRejected(c, r);
+  };
+
+  if (channel == settings_.state_channel) {
+    if (len != state_size_) return reject(Channel::kState, RejectReason::kSize);
+    if (state_.decode(rbuf->data, 0, len) != len) return reject(Channel::kState, RejectReason::kDecode);
+    StateView v;
+    v.utime = state_.utime;
+    v.seq = state_.seq;
+    v.publish_wall_utime = state_.publish_wall_utime;
+    v.mode = state_.mode;
+    v.flags = state_.flags;
+    v.n = state_.num_joints;
+    v.q = state_.q.data();
+    v.qd = state_.qd.data();
+    v.tau = state_.tau.data();
+    if (auto r = CheckState(v, n)) return reject(Channel::kState, *r);
+    metrics_.OnState(v, rbuf->recv_utime);
+  } else if (channel == settings_.command_channel) {
+    if (len != command_size_) return reject(Channel::kCommand, RejectReason::kSize);
+    if (command_.decode(rbuf->data, 0, len) != len) {
+      return reject(Channel::kCommand, RejectReason::kDecode);
+    }
+    CommandView v;
+    v.utime = command_.utime;
+    v.seq = command_.seq;
+    v.state_seq = command_.state_seq;
+    v.session_id = command_.session_id;
+    v.publish_wall_utime = command_.publish_wall_utime;
+    v.n = command_.num_joints;
+    v.tau = command_.tau.data();
+    if (auto r = CheckCommand(v, n)) return reject(Channel::kCommand, *r);
+    metrics_.OnCommand(v, rbuf->recv_utime);
+  } else if (channel == settings_.status_channel) {
+    if (!StatusLayoutOk(static_cast<const uint8_t*>(rbuf->data), len) ||
+        status_.decode(rbuf->data, 0, len) != len) {
+      return reject(Channel::kStatus, RejectReason::kDecode);
+    }
+    StatusView v;
+    v.utime = status_.utime;
+    v.command_seq = status_.command_seq;
+    v.state_seq = status_.state_seq;
+    v.session_id = status_.session_id;
+    v.scheme = status_.scheme;
+    v.solver_status = status_.solver_status;
+    v.iterations = status_.iterations;
+    v.kkt_residual = status_.kkt_residual;
+    v.solve_us = status_.solve_us;
+    v.tick_us = status_.tick_us;
+    v.fallback = status_.fallback != 0;
+    v.ee_error = status_.ee_error;
+    v.deadline_misses = status_.deadline_misses;
+    v.rejected_states = status_.rejected_states;
+    if (auto r = CheckStatus(v)) return reject(Channel::kStatus, *r);
+    metrics_.OnStatus(v, rbuf->recv_utime);
+  }
+}
+
+}  // namespace lvi::tools

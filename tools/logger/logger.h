@@ -1,0 +1,88 @@
+#pragma once
+// Logger: subscribes to every channel of an lcm::LCM, writes each message it receives to
+// an LCM event log (playable by lcm-logplayer), decodes the lvi types on the configured
+// channels, checks them and feeds RunMetrics, and writes RunMetrics' per-tick rows to CSV.
+//
+// Nothing received is lost: every message goes to the event log first, whatever its
+// channel and whether or not it decodes. A message that fails to decode (truncated, wrong
+// fingerprint) or is inconsistent (joint count differs from the limits, NaN/Inf) is counted
+// as rejected for its channel and not given to the metrics. Exceptions never leave the
+// LCM callback: they are caught and counted (handler_errors()).
+//
+// The logger owns no clock: it dates each message with LCM's receive time
+// (ReceiveBuffer::recv_utime), which is also the event log timestamp.
+
+#include <cstdint>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <string>
+
+#include <lcm/lcm-cpp.hpp>
+
+#include "lvi/control_status_t.hpp"
+#include "lvi/joint_command_t.hpp"
+#include "lvi/joint_state_t.hpp"
+#include "tools/logger/run_metrics.h"
+
+namespace lvi::tools {
+
+struct LoggerSettings {
+  std::string state_channel = "PUMA560_STATE";
+  std::string command_channel = "PUMA560_COMMAND";
+  std::string status_channel = "PUMA560_CONTROL_STATUS";
+  std::string event_log_path;  // empty: no event log
+  std::string csv_path;        // empty: no CSV
+};
+
+struct ChannelCounters {
+  int64_t received = 0;
+  int64_t rejected = 0;
+  int64_t bytes = 0;
+};
+
+class Logger {
+ public:
+  // Subscribes to ".*" on `lcm` and opens the outputs; throws std::runtime_error if a file
+  // cannot be opened. `metrics` must outlive the Logger.
+  Logger(lcm::LCM& lcm, RunMetrics& metrics, LoggerSettings settings);
+  ~Logger();
+  Logger(const Logger&) = delete;
+  Logger& operator=(const Logger&) = delete;
+
+  // Flushes the event log and the CSV to the OS (call periodically and at the end).
+  void Flush();
+  // Emits the last pending CSV row and flushes. Call once when the run ends.
+  void Finish();
+
+  int64_t messages_received() const { return messages_received_; }
+  int64_t last_recv_utime() const { return last_recv_utime_; }
+  int64_t handler_errors() const { return handler_errors_; }
+  int64_t event_log_errors() const { return event_log_errors_; }
+  const std::map<std::string, ChannelCounters>& channels() const { return channels_; }
+
+ private:
+  void OnMessage(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
+  void Dispatch(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
+
+  lcm::LCM& lcm_;
+  RunMetrics& metrics_;
+  LoggerSettings settings_;
+  lcm::Subscription* sub_ = nullptr;
+  std::unique_ptr<lcm::LogFile> log_;
+  std::ofstream csv_;
+  lcm::LogEvent event_{};
+
+  lvi::joint_state_t state_;
+  lvi::joint_command_t command_;
+  lvi::control_status_t status_;
+
+  std::map<std::string, ChannelCounters> channels_;
+  int state_size_ = 0, command_size_ = 0;
+  int64_t messages_received_ = 0;
+  int64_t last_recv_utime_ = 0;
+  int64_t handler_errors_ = 0;
+  int64_t event_log_errors_ = 0;
+};
+
+}  // namespace lvi::tools

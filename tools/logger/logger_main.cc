@@ -1,0 +1,249 @@
+// lvi_logger: records every LCM channel to an event log, a per-tick CSV and a summary JSON.
+// This file owns the clock, the signals and the transport; the metrics are in run_metrics.
+// See docs/RUNNING.md for the outputs and the definitions.
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+#include <string>
+
+#include <CLI/CLI.hpp>
+#include <lcm/lcm-cpp.hpp>
+
+#include "controller/model/arm_model.h"
+#include "lvi/channels.h"
+#include "tools/logger/logger.h"
+#include "tools/logger/run_metrics.h"
+
+namespace {
+
+volatile std::sig_atomic_t g_stop = 0;
+void OnSignal(int) { g_stop = 1; }
+
+constexpr const char* kHostUrl = "udpm://239.255.76.67:7667?ttl=0";
+
+lvi::tools::Limits LimitsFromUrdf(const std::string& path) {
+  const lvi::model::Model m = lvi::model::LoadUrdfFile(path);
+  auto vec = [](const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); };
+  lvi::tools::Limits l;
+  l.q_min = vec(m.q_min);
+  l.q_max = vec(m.q_max);
+  l.qd_max = vec(m.qd_max);
+  l.qdd_max = vec(m.qdd_max);
+  l.tau_max = vec(m.tau_max);
+  return l;
+}
+
+struct Options {
+  std::string lcm_url;
+  std::string out_dir;
+  std::string event_log, csv, summary;
+  std::string urdf = LVI_DEFAULT_URDF;
+  double duration = 0.0;
+  double idle_timeout = 2.0;
+  double task_duration = 0.0;
+  double progress = 1.0;
+  std::string scenario, scheme, mode = "realtime";
+  double rate = 0.0;
+  lvi::tools::LoggerSettings channels;
+  lvi::tools::MetricsSettings metrics;
+  bool quiet = false;
+};
+
+void PrintSummary(const nlohmann::json& j, std::ostream& os) {
+  auto num = [](const nlohmann::json& v) { return v.is_null() ? std::string("n/a") : v.dump(); };
+  const auto& lv = j["limit_violations"];
+  const auto& t = j["timing_us"];
+  os << "lvi_logger summary: scenario=" << j["scenario"].get<std::string>()
+     << " scheme=" << j["scheme"].get<std::string>() << " mode=" << j["mode"].get<std::string>()
+     << "\n  completed=" << (j["completed"].get<bool>() ? "yes" : "no")
+     << " ticks=" << j["ticks"] << " duration_s=" << num(j["duration_s"])
+     << "\n  ee_error_max_m=" << num(j["ee_error_max_m"]) << " ee_error_rms_m=" << num(j["ee_error_rms_m"])
+     << "\n  violations: position=" << lv["position"] << " velocity=" << lv["velocity"]
+     << " acceleration=" << lv["acceleration"] << " torque=" << lv["torque"]
+     << "\n  diverged=" << (j["diverged"].get<bool>() ? "yes at t=" + num(j["divergence_time_s"]) + " s" : "no")
+     << " deadline_misses=" << j["deadline_misses"] << " messages_lost=" << j["messages_lost"]
+     << "\n  timing_us p50/p99/max: period " << num(t["period"]["p50"]) << "/" << num(t["period"]["p99"])
+     << "/" << num(t["period"]["max"]) << ", latency " << num(t["latency"]["p50"]) << "/"
+     << num(t["latency"]["p99"]) << "/" << num(t["latency"]["max"]) << ", compute "
+     << num(t["compute"]["p50"]) << "/" << num(t["compute"]["p99"]) << "/" << num(t["compute"]["max"])
+     << ", solve " << num(t["solve"]["p50"]) << "/" << num(t["solve"]["p99"]) << "/"
+     << num(t["solve"]["max"]) << "\n  solver_status_counts=" << j["solver_status_counts"].dump()
+     << " iterations p50/max=" << num(j["solver_iterations"]["p50"]) << "/"
+     << num(j["solver_iterations"]["max"]) << " kkt_residual_max=" << num(j["kkt_residual_max"]) << "\n";
+}
+
+int Run(const Options& o) {
+  namespace fs = std::filesystem;
+  lvi::tools::LoggerSettings ls = o.channels;
+  std::string summary_path = o.summary;
+  ls.event_log_path = o.event_log;
+  ls.csv_path = o.csv;
+  if (!o.out_dir.empty()) {
+    std::error_code ec;
+    fs::create_directories(o.out_dir, ec);
+    if (ec) throw std::runtime_error("cannot create --out directory '" + o.out_dir + "': " + ec.message());
+    if (ls.event_log_path.empty()) ls.event_log_path = (fs::path(o.out_dir) / "events.lcmlog").string();
+    if (ls.csv_path.empty()) ls.csv_path = (fs::path(o.out_dir) / "ticks.csv").string();
+    if (summary_path.empty()) summary_path = (fs::path(o.out_dir) / "summary.json").string();
+  }
+
+  lvi::tools::MetricsSettings ms = o.metrics;
+  ms.rate_hz = o.rate;
+  lvi::tools::RunMetrics metrics(LimitsFromUrdf(o.urdf), ms);
+
+  std::string url = o.lcm_url;
+  if (url.empty()) {
+    const char* env = std::getenv("LCM_DEFAULT_URL");
+    url = (env != nullptr && *env != '\0') ? env : kHostUrl;
+  }
+  lcm::LCM lcm(url);
+  if (!lcm.good()) throw std::runtime_error("cannot open LCM at '" + url + "'");
+  lvi::tools::Logger logger(lcm, metrics, ls);
+
+  struct sigaction sa {};
+  sa.sa_handler = OnSignal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+
+  using Clock = std::chrono::steady_clock;
+  const auto start = Clock::now();
+  auto last_msg = start;
+  auto last_flush = start;
+  auto last_progress = start;
+  int64_t seen = 0;
+  std::string end_reason = "signal";
+  if (!o.quiet) {
+    std::cout << "lvi_logger: listening on " << url << (ls.event_log_path.empty() ? "" : ", log " + ls.event_log_path)
+              << std::endl;
+  }
+  while (g_stop == 0) {
+    const int r = lcm.handleTimeout(50);
+    const auto now = Clock::now();
+    if (r < 0 && g_stop == 0) {
+      throw std::runtime_error("LCM handle failed on '" + url + "'");
+    }
+    if (logger.messages_received() != seen) {
+      seen = logger.messages_received();
+      last_msg = now;
+    }
+    const double elapsed = std::chrono::duration<double>(now - start).count();
+    if (o.duration > 0.0 && elapsed >= o.duration) {
+      end_reason = "duration";
+      break;
+    }
+    if (o.idle_timeout > 0.0 && seen > 0 &&
+        std::chrono::duration<double>(now - last_msg).count() >= o.idle_timeout) {
+      end_reason = "idle";
+      break;
+    }
+    if (now - last_flush >= std::chrono::milliseconds(500)) {
+      logger.Flush();
+      last_flush = now;
+    }
+    if (!o.quiet && o.progress > 0.0 &&
+        std::chrono::duration<double>(now - last_progress).count() >= o.progress) {
+      last_progress = now;
+      std::printf("lvi_logger: wall %.1f s  plant t=%.3f s  ticks=%lld  ee_error_max=%.3g m  lost=%lld%s\n",
+                  elapsed, metrics.last_run_time_s(), static_cast<long long>(metrics.ticks()),
+                  metrics.ee_error_max_m(), static_cast<long long>(metrics.messages_lost()),
+                  metrics.diverged() ? "  DIVERGED" : "");
+      std::fflush(stdout);
+    }
+  }
+  // Drain whatever is already queued so nothing received is lost.
+  for (int i = 0; i < 100000 && lcm.handleTimeout(0) > 0; ++i) {
+  }
+  logger.Finish();
+
+  lvi::tools::RunInfo info;
+  info.scenario = o.scenario;
+  info.scheme = o.scheme;
+  info.mode = o.mode;
+  info.rate_hz = o.rate;
+  bool reached_end = end_reason != "signal";
+  if (o.task_duration > 0.0) {
+    const double slack = o.rate > 0.0 ? 1.5 / o.rate : 0.01;
+    reached_end = metrics.last_controller_time_s() + slack >= o.task_duration;
+  }
+  info.completed = metrics.ticks() > 0 && !metrics.diverged() && reached_end;
+  nlohmann::json j = metrics.Summary(info);
+  j["end_reason"] = end_reason;
+  j["task_duration_s"] = o.task_duration > 0.0 ? nlohmann::json(o.task_duration) : nlohmann::json(nullptr);
+  nlohmann::json ch = nlohmann::json::object();
+  for (const auto& [name, c] : logger.channels()) {
+    ch[name] = {{"received", c.received}, {"rejected", c.rejected}, {"bytes", c.bytes}};
+  }
+  j["channels"] = ch;
+  j["logger"] = {{"messages_received", logger.messages_received()},
+                 {"handler_errors", logger.handler_errors()},
+                 {"event_log_errors", logger.event_log_errors()}};
+  if (!summary_path.empty()) lvi::tools::WriteJsonFile(summary_path, j);
+  if (!o.quiet) {
+    PrintSummary(j, std::cout);
+    if (!summary_path.empty()) std::cout << "  summary: " << summary_path << "\n";
+    std::cout.flush();
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options o;
+  CLI::App app{"lvi_logger: records every LCM channel to an event log (lcm-logplayer), a per-tick "
+               "CSV and a summary JSON; stops on SIGINT/SIGTERM, --duration or --idle-timeout."};
+  app.add_option("--lcm-url", o.lcm_url,
+                 "LCM URL (default: $LCM_DEFAULT_URL, else udpm://239.255.76.67:7667?ttl=0)");
+  app.add_option("--out", o.out_dir, "output directory: events.lcmlog, ticks.csv, summary.json");
+  app.add_option("--event-log", o.event_log, "event log path (overrides --out)");
+  app.add_option("--csv", o.csv, "per-tick CSV path (overrides --out)");
+  app.add_option("--summary", o.summary, "summary JSON path (overrides --out)");
+  app.add_option("--urdf", o.urdf, "robot URDF with the hard limits")->capture_default_str();
+  app.add_option("--duration", o.duration, "stop after this many seconds of wall time (0 = no limit)")
+      ->check(CLI::NonNegativeNumber)->capture_default_str();
+  app.add_option("--idle-timeout", o.idle_timeout,
+                 "stop when no message arrived for this many seconds after the first one (0 = never)")
+      ->check(CLI::NonNegativeNumber)->capture_default_str();
+  app.add_option("--task-duration", o.task_duration,
+                 "task length, s: 'completed' requires the controller to reach it (0 = unknown)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--scenario", o.scenario, "scenario label for the summary");
+  app.add_option("--scheme", o.scheme, "scheme label (default: from the status messages)");
+  app.add_option("--mode", o.mode, "mode label: lockstep | realtime")
+      ->check(CLI::IsMember({"lockstep", "realtime", "sim"}))->capture_default_str();
+  app.add_option("--rate", o.rate, "nominal control rate, Hz (for period jitter)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--progress", o.progress, "progress line every this many seconds (0 = off)")
+      ->check(CLI::NonNegativeNumber)->capture_default_str();
+  app.add_option("--state-channel", o.channels.state_channel)->capture_default_str();
+  app.add_option("--command-channel", o.channels.command_channel)->capture_default_str();
+  app.add_option("--status-channel", o.channels.status_channel)->capture_default_str();
+  app.add_option("--divergence-velocity-factor", o.metrics.divergence_velocity_factor,
+                 "diverged when |qd| > factor * qd_max")->capture_default_str();
+  app.add_option("--divergence-torque-factor", o.metrics.divergence_torque_factor,
+                 "diverged when |tau_cmd| > factor * tau_max")->capture_default_str();
+  app.add_option("--divergence-ee-error", o.metrics.divergence_ee_error_m,
+                 "diverged when ee_error exceeds this, m")->capture_default_str();
+  app.add_flag("--quiet", o.quiet, "no progress or summary on stdout");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "lvi_logger: " << e.what() << " (see --help)\n";
+    return 2;
+  }
+  try {
+    return Run(o);
+  } catch (const std::exception& e) {
+    std::cerr << "lvi_logger: " << e.what() << "\n";
+    return 2;
+  }
+}

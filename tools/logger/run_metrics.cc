@@ -1,0 +1,561 @@
+#include "tools/logger/run_metrics.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iomanip>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+
+namespace lvi::tools {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+bool AllFinite(const double* v, int n) {
+  if (n > 0 && v == nullptr) return false;
+  for (int i = 0; i < n; ++i) {
+    if (!std::isfinite(v[i])) return false;
+  }
+  return true;
+}
+
+nlohmann::json NumberOrNull(double v) {
+  if (!std::isfinite(v)) return nullptr;
+  return v;
+}
+
+nlohmann::json PercentilesJson(const std::vector<double>& samples) {
+  const Percentiles p = ComputePercentiles(samples);
+  if (p.count == 0) return {{"p50", nullptr}, {"p99", nullptr}, {"max", nullptr}};
+  return {{"p50", p.p50}, {"p99", p.p99}, {"max", p.max}};
+}
+
+void WriteDouble(std::ostream& os, double v) {
+  if (std::isfinite(v)) os << v;  // NaN / Inf -> empty field
+}
+
+}  // namespace
+
+const char* ChannelName(Channel c) {
+  switch (c) {
+    case Channel::kState: return "state";
+    case Channel::kCommand: return "command";
+    case Channel::kStatus: return "status";
+  }
+  return "unknown";
+}
+
+const char* RejectReasonName(RejectReason r) {
+  switch (r) {
+    case RejectReason::kDecode: return "decode";
+    case RejectReason::kSize: return "size";
+    case RejectReason::kNonFinite: return "non_finite";
+  }
+  return "unknown";
+}
+
+std::optional<RejectReason> CheckState(const StateView& s, int n_expected) {
+  if (s.n != n_expected) return RejectReason::kSize;
+  if (!AllFinite(s.q, s.n) || !AllFinite(s.qd, s.n) || !AllFinite(s.tau, s.n)) {
+    return RejectReason::kNonFinite;
+  }
+  return std::nullopt;
+}
+
+std::optional<RejectReason> CheckCommand(const CommandView& c, int n_expected) {
+  if (c.n != n_expected) return RejectReason::kSize;
+  if (!AllFinite(c.tau, c.n)) return RejectReason::kNonFinite;
+  return std::nullopt;
+}
+
+std::optional<RejectReason> CheckStatus(const StatusView& s) {
+  // kkt_residual may legitimately be +inf (infeasible); the timing and error fields may not.
+  if (!std::isfinite(s.ee_error) || !std::isfinite(s.solve_us) || !std::isfinite(s.tick_us)) {
+    return RejectReason::kNonFinite;
+  }
+  return std::nullopt;
+}
+
+void CheckLimits(const Limits& l) {
+  const std::size_t n = l.q_min.size();
+  if (n == 0) throw std::invalid_argument("limits: expected at least 1 joint, got 0");
+  auto check_size = [n](const std::vector<double>& v, const char* name) {
+    if (v.size() != n) {
+      throw std::invalid_argument(std::string("limits: expected ") + std::to_string(n) + " " +
+                                  name + " values, got " + std::to_string(v.size()));
+    }
+  };
+  check_size(l.q_max, "q_max");
+  check_size(l.qd_max, "qd_max");
+  check_size(l.qdd_max, "qdd_max");
+  check_size(l.tau_max, "tau_max");
+  for (std::size_t i = 0; i < n; ++i) {
+    if (std::isnan(l.q_min[i]) || std::isnan(l.q_max[i]) || !(l.q_min[i] <= l.q_max[i])) {
+      throw std::invalid_argument("limits: expected q_min <= q_max for joint " +
+                                  std::to_string(i));
+    }
+    for (auto* v : {&l.qd_max, &l.qdd_max, &l.tau_max}) {
+      if (!((*v)[i] >= 0.0)) {
+        throw std::invalid_argument("limits: expected non-negative rate/torque limits for joint " +
+                                    std::to_string(i) + ", got " + std::to_string((*v)[i]));
+      }
+    }
+  }
+}
+
+Percentiles ComputePercentiles(std::vector<double> samples) {
+  samples.erase(std::remove_if(samples.begin(), samples.end(),
+                               [](double v) { return !std::isfinite(v); }),
+                samples.end());
+  Percentiles p;
+  p.count = samples.size();
+  if (samples.empty()) return p;
+  std::sort(samples.begin(), samples.end());
+  auto rank = [&](double pct) {
+    // Nearest rank: ceil(pct/100 * N), 1-based, clamped to [1, N].
+    const double r = std::ceil(pct / 100.0 * static_cast<double>(samples.size()));
+    const auto idx = static_cast<std::size_t>(std::max(1.0, r)) - 1;
+    return samples[std::min(idx, samples.size() - 1)];
+  };
+  p.p50 = rank(50.0);
+  p.p99 = rank(99.0);
+  p.max = samples.back();
+  return p;
+}
+
+void WriteCsvHeader(std::ostream& os, int n) {
+  os << "t_s,controller_t_s,command_seq,state_seq,period_us,latency_us,compute_us,solve_us,"
+        "iterations,solver_status,kkt_residual,fallback,ee_error_m,deadline_misses";
+  const char* groups[] = {"q", "qd", "qdd", "tau_cmd"};
+  const char* units[] = {"rad", "rad_s", "rad_s2", "nm"};
+  for (int g = 0; g < 4; ++g) {
+    for (int i = 0; i < n; ++i) os << ',' << groups[g] << i << '_' << units[g];
+  }
+  os << '\n';
+}
+
+void WriteCsvRow(std::ostream& os, const TickRow& r) {
+  const auto flags = os.flags();
+  const auto prec = os.precision();
+  os << std::setprecision(9);
+  WriteDouble(os, r.t_s);
+  os << ',';
+  WriteDouble(os, r.controller_t_s);
+  os << ',';
+  if (r.command_seq >= 0) os << r.command_seq;
+  os << ',';
+  if (r.state_seq >= 0) os << r.state_seq;
+  for (double v : {r.period_us, r.latency_us, r.compute_us, r.solve_us}) {
+    os << ',';
+    WriteDouble(os, v);
+  }
+  os << ',';
+  if (r.iterations >= 0) os << r.iterations;
+  os << ',' << r.solver_status << ',';
+  WriteDouble(os, r.kkt_residual);
+  os << ',';
+  if (r.fallback >= 0) os << r.fallback;
+  os << ',';
+  WriteDouble(os, r.ee_error_m);
+  os << ',';
+  if (r.deadline_misses >= 0) os << r.deadline_misses;
+  for (const auto* v : {&r.q, &r.qd, &r.qdd, &r.tau_cmd}) {
+    for (double x : *v) {
+      os << ',';
+      WriteDouble(os, x);
+    }
+  }
+  os << '\n';
+  os.flags(flags);
+  os.precision(prec);
+}
+
+RunMetrics::RunMetrics(Limits limits, MetricsSettings settings)
+    : limits_(std::move(limits)), settings_(settings) {
+  CheckLimits(limits_);
+  n_ = limits_.size();
+  ring_.resize(kRing);
+  for (auto& slot : ring_) {
+    slot.q.assign(n_, kNaN);
+    slot.qd.assign(n_, kNaN);
+    slot.qdd.assign(n_, kNaN);
+  }
+  last_qd_.assign(n_, 0.0);
+  qdd_scratch_.assign(n_, kNaN);
+  max_abs_tau_.assign(n_, 0.0);
+  for (auto& v : viol_) v.joints.assign(n_, JointViolation{});
+  for (auto* v : {&period_us_, &latency_us_, &compute_us_, &solve_us_, &iterations_}) {
+    v->reserve(settings_.reserve_ticks);
+  }
+  row_.q.assign(n_, kNaN);
+  row_.qd.assign(n_, kNaN);
+  row_.qdd.assign(n_, kNaN);
+  row_.tau_cmd.assign(n_, kNaN);
+  row_.solver_status.reserve(32);
+}
+
+const RunMetrics::StateSlot* RunMetrics::FindState(int64_t seq) const {
+  if (seq < 0) return nullptr;
+  const StateSlot& slot = ring_[static_cast<std::size_t>(seq % kRing)];
+  return slot.seq == seq ? &slot : nullptr;
+}
+
+double RunMetrics::TimeOfState(int64_t state_seq) const {
+  if (const StateSlot* s = FindState(state_seq)) return static_cast<double>(s->utime) * 1e-6;
+  return last_state_t_s_;
+}
+
+void RunMetrics::Diverge(double t, const std::string& reason) {
+  if (diverged_) return;
+  diverged_ = true;
+  divergence_time_s_ = t;
+  divergence_reason_ = reason;
+}
+
+void RunMetrics::Violate(Kind kind, int i, double excess, double t) {
+  JointViolation& j = viol_[kind].joints[static_cast<std::size_t>(i)];
+  if (j.count == 0) j.first_time_s = t;
+  ++j.count;
+  j.worst_excess = std::max(j.worst_excess, excess);
+}
+
+void RunMetrics::OnState(const StateView& s, int64_t /*recv_utime*/) {
+  ++states_received_;
+  const double t = static_cast<double>(s.utime) * 1e-6;
+
+  if (have_state_) {
+    if (s.seq == last_state_seq_) {
+      // Re-publication (lockstep timeout): same physics step, nothing new to check.
+      ++states_republished_;
+      return;
+    }
+    if (s.seq < last_state_seq_) {
+      if (s.seq == 0) {
+        ++plant_restarts_;  // a new plant run: sequence and FD history start again
+        have_qd_ = false;
+      } else {
+        ++states_reordered_;
+        return;
+      }
+    } else if (s.seq > last_state_seq_ + 1) {
+      states_lost_ += s.seq - last_state_seq_ - 1;
+    }
+  } else {
+    first_state_utime_ = s.utime;
+  }
+
+  // Finite-difference acceleration over plant time (see header).
+  const double dt = static_cast<double>(s.utime - last_state_utime_) * 1e-6;
+  const bool fd = have_qd_ && dt > 0.0;
+  for (int i = 0; i < n_; ++i) {
+    qdd_scratch_[static_cast<std::size_t>(i)] = fd ? (s.qd[i] - last_qd_[static_cast<std::size_t>(i)]) / dt : kNaN;
+  }
+
+  const double tol = settings_.limit_tolerance;
+  bool any[3] = {false, false, false};
+  for (int i = 0; i < n_; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    if (s.q[i] > limits_.q_max[k] + tol) {
+      Violate(kPosition, i, s.q[i] - limits_.q_max[k], t);
+      any[kPosition] = true;
+    } else if (s.q[i] < limits_.q_min[k] - tol) {
+      Violate(kPosition, i, limits_.q_min[k] - s.q[i], t);
+      any[kPosition] = true;
+    }
+    const double aqd = std::abs(s.qd[i]);
+    if (aqd > limits_.qd_max[k] + tol) {
+      Violate(kVelocity, i, aqd - limits_.qd_max[k], t);
+      any[kVelocity] = true;
+    }
+    if (aqd > settings_.divergence_velocity_factor * limits_.qd_max[k]) {
+      Diverge(t, "velocity of joint " + std::to_string(i) + " beyond " +
+                     std::to_string(settings_.divergence_velocity_factor) + " x qd_max");
+    }
+    const double aqdd = std::abs(qdd_scratch_[k]);
+    if (fd && aqdd > limits_.qdd_max[k] + tol) {
+      Violate(kAcceleration, i, aqdd - limits_.qdd_max[k], t);
+      any[kAcceleration] = true;
+    }
+  }
+  for (int kind = 0; kind < 3; ++kind) {
+    if (any[kind]) ++viol_[kind].ticks;
+  }
+
+  StateSlot& slot = ring_[static_cast<std::size_t>(s.seq % kRing)];
+  slot.seq = s.seq;
+  slot.utime = s.utime;
+  slot.publish_wall_utime = s.publish_wall_utime;
+  std::copy(s.q, s.q + n_, slot.q.begin());
+  std::copy(s.qd, s.qd + n_, slot.qd.begin());
+  std::copy(qdd_scratch_.begin(), qdd_scratch_.end(), slot.qdd.begin());
+
+  std::copy(s.qd, s.qd + n_, last_qd_.begin());
+  have_qd_ = true;
+  have_state_ = true;
+  last_state_seq_ = s.seq;
+  last_state_utime_ = s.utime;
+  last_state_t_s_ = t;
+}
+
+void RunMetrics::EmitPending() {
+  if (!pending_) return;
+  pending_ = false;
+  if (sink_) sink_(row_);
+}
+
+void RunMetrics::OnCommand(const CommandView& c, int64_t /*recv_utime*/) {
+  EmitPending();
+  ++commands_received_;
+  const double t = TimeOfState(c.state_seq);
+
+  double period = kNaN;
+  if (!have_command_ || c.session_id != session_id_) {
+    // A new controller session: its sequence starts afresh, nothing is lost across it.
+    ++sessions_;
+    if (!have_command_) first_command_utime_ = c.utime;
+    session_id_ = c.session_id;
+    last_command_seq_ = c.seq;
+    last_command_wall_ = c.publish_wall_utime;
+  } else if (c.seq <= last_command_seq_) {
+    ++commands_reordered_;
+  } else {
+    if (c.seq > last_command_seq_ + 1) commands_lost_ += c.seq - last_command_seq_ - 1;
+    if (c.publish_wall_utime > 0 && last_command_wall_ > 0) {
+      period = static_cast<double>(c.publish_wall_utime - last_command_wall_);
+      period_us_.push_back(period);
+    }
+    last_command_seq_ = c.seq;
+    last_command_wall_ = c.publish_wall_utime;
+  }
+  have_command_ = true;
+  last_command_utime_ = c.utime;
+  last_controller_t_s_ = static_cast<double>(c.utime) * 1e-6;
+
+  double latency = kNaN;
+  const StateSlot* st = FindState(c.state_seq);
+  if (st && c.publish_wall_utime > 0 && st->publish_wall_utime > 0) {
+    latency = static_cast<double>(c.publish_wall_utime - st->publish_wall_utime);
+    latency_us_.push_back(latency);
+  }
+
+  const double tol = settings_.limit_tolerance;
+  bool any = false;
+  for (int i = 0; i < n_; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    const double a = std::abs(c.tau[i]);
+    max_abs_tau_[k] = std::max(max_abs_tau_[k], a);
+    if (a > limits_.tau_max[k] + tol) {
+      Violate(kTorque, i, a - limits_.tau_max[k], t);
+      any = true;
+    }
+    if (a > settings_.divergence_torque_factor * limits_.tau_max[k]) {
+      Diverge(t, "commanded torque of joint " + std::to_string(i) + " beyond " +
+                     std::to_string(settings_.divergence_torque_factor) + " x tau_max");
+    }
+  }
+  if (any) ++viol_[kTorque].ticks;
+
+  row_.t_s = t;
+  row_.controller_t_s = static_cast<double>(c.utime) * 1e-6;
+  row_.command_seq = c.seq;
+  row_.state_seq = c.state_seq;
+  row_.period_us = period;
+  row_.latency_us = latency;
+  row_.compute_us = kNaN;
+  row_.solve_us = kNaN;
+  row_.iterations = -1;
+  row_.solver_status.clear();
+  row_.kkt_residual = kNaN;
+  row_.fallback = -1;
+  row_.ee_error_m = kNaN;
+  row_.deadline_misses = -1;
+  for (int i = 0; i < n_; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    row_.q[k] = st ? st->q[k] : kNaN;
+    row_.qd[k] = st ? st->qd[k] : kNaN;
+    row_.qdd[k] = st ? st->qdd[k] : kNaN;
+    row_.tau_cmd[k] = c.tau[i];
+  }
+  pending_ = true;
+}
+
+void RunMetrics::OnStatus(const StatusView& s, int64_t /*recv_utime*/) {
+  ++statuses_received_;
+  const double t = TimeOfState(s.state_seq);
+  if (!have_status_ || s.session_id != status_session_id_) {
+    status_session_id_ = s.session_id;
+    last_status_command_seq_ = s.command_seq;
+  } else if (s.command_seq > last_status_command_seq_) {
+    statuses_lost_ += s.command_seq - last_status_command_seq_ - 1;
+    last_status_command_seq_ = s.command_seq;
+  }
+  have_status_ = true;
+
+  compute_us_.push_back(s.tick_us);
+  solve_us_.push_back(s.solve_us);
+  iterations_.push_back(static_cast<double>(s.iterations));
+  auto it = status_counts_.find(std::string(s.solver_status));
+  if (it == status_counts_.end()) {
+    status_counts_.emplace(std::string(s.solver_status), 1);
+  } else {
+    ++it->second;
+  }
+  if (scheme_seen_.empty() && !s.scheme.empty()) scheme_seen_ = std::string(s.scheme);
+  if (std::isfinite(s.kkt_residual)) {
+    kkt_max_ = have_kkt_ ? std::max(kkt_max_, s.kkt_residual) : s.kkt_residual;
+    have_kkt_ = true;
+  }
+  if (s.fallback) ++fallback_ticks_;
+  ee_error_max_ = std::max(ee_error_max_, s.ee_error);
+  ee_error_sq_sum_ += s.ee_error * s.ee_error;
+  ++ee_error_count_;
+  deadline_misses_ = std::max(deadline_misses_, s.deadline_misses);
+  controller_rejected_states_ = std::max(controller_rejected_states_, s.rejected_states);
+  if (s.ee_error > settings_.divergence_ee_error_m) {
+    Diverge(t, "end-effector error beyond " + std::to_string(settings_.divergence_ee_error_m) +
+                   " m");
+  }
+
+  if (pending_ && row_.command_seq == s.command_seq) {
+    row_.compute_us = s.tick_us;
+    row_.solve_us = s.solve_us;
+    row_.iterations = s.iterations;
+    row_.solver_status.assign(s.solver_status.data(), s.solver_status.size());
+    row_.kkt_residual = s.kkt_residual;
+    row_.fallback = s.fallback ? 1 : 0;
+    row_.ee_error_m = s.ee_error;
+    row_.deadline_misses = s.deadline_misses;
+    EmitPending();
+  }
+}
+
+void RunMetrics::OnRejected(Channel channel, RejectReason reason) {
+  ++rejected_[static_cast<int>(channel)];
+  ++rejected_reason_[static_cast<int>(channel)][static_cast<int>(reason)];
+  if (channel == Channel::kState && reason == RejectReason::kNonFinite) {
+    Diverge(last_state_t_s_, "state with non-finite values");
+  }
+}
+
+void RunMetrics::Finish() { EmitPending(); }
+
+double RunMetrics::ee_error_rms_m() const {
+  if (ee_error_count_ == 0) return 0.0;
+  return std::sqrt(ee_error_sq_sum_ / static_cast<double>(ee_error_count_));
+}
+
+double RunMetrics::duration_s() const {
+  if (have_state_) return static_cast<double>(last_state_utime_ - first_state_utime_) * 1e-6;
+  if (have_command_) return static_cast<double>(last_command_utime_ - first_command_utime_) * 1e-6;
+  return 0.0;
+}
+
+nlohmann::json RunMetrics::Summary(const RunInfo& info) const {
+  using nlohmann::json;
+  json j;
+  j["scenario"] = info.scenario;
+  j["scheme"] = info.scheme.empty() ? scheme_seen_ : info.scheme;
+  j["mode"] = info.mode;
+  j["rate_hz"] = info.rate_hz;
+  j["duration_s"] = duration_s();
+  j["ticks"] = commands_received_;
+  j["completed"] = info.completed;
+  j["ee_error_max_m"] = ee_error_max_;
+  j["ee_error_rms_m"] = ee_error_rms_m();
+  const char* kinds[] = {"position", "velocity", "acceleration", "torque"};
+  json lv = json::object();
+  json details = json::object();
+  for (int k = 0; k < 4; ++k) {
+    lv[kinds[k]] = viol_[k].ticks;
+    json per_joint = json::array();
+    for (const auto& jv : viol_[k].joints) {
+      per_joint.push_back({{"count", jv.count},
+                           {"worst_excess", jv.worst_excess},
+                           {"first_time_s", jv.count > 0 ? json(jv.first_time_s) : json(nullptr)}});
+    }
+    details[kinds[k]] = per_joint;
+  }
+  j["limit_violations"] = lv;
+  j["max_abs_torque_nm"] = max_abs_tau_;
+  j["diverged"] = diverged_;
+  j["divergence_time_s"] = diverged_ ? json(divergence_time_s_) : json(nullptr);
+  j["deadline_misses"] = deadline_misses_;
+  j["messages_lost"] = messages_lost();
+  j["timing_us"] = {{"period", PercentilesJson(period_us_)},
+                    {"latency", PercentilesJson(latency_us_)},
+                    {"compute", PercentilesJson(compute_us_)},
+                    {"solve", PercentilesJson(solve_us_)}};
+  json counts = json::object();
+  for (const auto& [k, v] : status_counts_) counts[k] = v;
+  j["solver_status_counts"] = counts;
+  const Percentiles it = ComputePercentiles(iterations_);
+  j["solver_iterations"] = it.count ? json{{"p50", it.p50}, {"max", it.max}}
+                                    : json{{"p50", nullptr}, {"max", nullptr}};
+  j["kkt_residual_max"] = have_kkt_ ? json(kkt_max_) : json(nullptr);
+
+  // Extras (not part of the fixed key set).
+  j["limit_details"] = details;
+  j["limit_details"]["tolerance"] = settings_.limit_tolerance;
+  j["limit_details"]["acceleration_method"] =
+      "finite difference of successive measured qd over plant time";
+  j["divergence_reason"] = diverged_ ? json(divergence_reason_) : json(nullptr);
+  j["divergence_criteria"] = {{"velocity_factor", settings_.divergence_velocity_factor},
+                              {"torque_factor", settings_.divergence_torque_factor},
+                              {"ee_error_m", settings_.divergence_ee_error_m}};
+  double nominal = info.rate_hz > 0.0 ? 1e6 / info.rate_hz
+                                      : (settings_.rate_hz > 0.0 ? 1e6 / settings_.rate_hz : 0.0);
+  if (nominal <= 0.0) {
+    const Percentiles p = ComputePercentiles(period_us_);
+    nominal = p.count ? p.p50 : 0.0;
+  }
+  std::vector<double> jitter;
+  jitter.reserve(period_us_.size());
+  for (double p : period_us_) jitter.push_back(std::abs(p - nominal));
+  j["period_jitter_us"] = PercentilesJson(jitter);
+  j["period_jitter_us"]["nominal_period_us"] = NumberOrNull(nominal > 0.0 ? nominal : kNaN);
+  j["messages"] = {
+      {"states_received", states_received_},
+      {"states_lost", states_lost_},
+      {"states_republished", states_republished_},
+      {"states_out_of_order", states_reordered_},
+      {"plant_restarts", plant_restarts_},
+      {"commands_received", commands_received_},
+      {"commands_lost", commands_lost_},
+      {"commands_out_of_order", commands_reordered_},
+      {"command_sessions", sessions_},
+      {"statuses_received", statuses_received_},
+      {"statuses_lost", statuses_lost_},
+      {"fallback_ticks", fallback_ticks_},
+      {"controller_rejected_states", controller_rejected_states_},
+  };
+  json rej = json::object();
+  for (int c = 0; c < 3; ++c) {
+    rej[ChannelName(static_cast<Channel>(c))] = {
+        {"total", rejected_[c]},
+        {"decode", rejected_reason_[c][0]},
+        {"size", rejected_reason_[c][1]},
+        {"non_finite", rejected_reason_[c][2]}};
+  }
+  j["rejected"] = rej;
+  j["controller_time_s"] = last_controller_t_s_;
+  return j;
+}
+
+void WriteJsonFile(const std::string& path, const nlohmann::json& j) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream os(tmp, std::ios::trunc);
+    if (!os) throw std::runtime_error("cannot write summary '" + tmp + "'");
+    os << j.dump(2) << '\n';
+    os.flush();
+    if (!os) throw std::runtime_error("write failed for summary '" + tmp + "'");
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    throw std::runtime_error("cannot rename '" + tmp + "' to '" + path + "'");
+  }
+}
+
+}  // namespace lvi::tools

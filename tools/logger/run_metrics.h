@@ -1,0 +1,308 @@
+#pragma once
+// Run metrics: the pure core behind lvi_logger's summary and per-tick CSV, shared with the
+// in-process simulator (lvi_sim).
+//
+// Feed it decoded messages in the order they were received, each with its receive time
+// (passed in: this code never reads a clock and knows nothing of LCM). It computes timing,
+// message loss, per-joint hard-limit violations, end-effector error, solver statistics and
+// divergence, emits one TickRow per control tick (command), and builds the summary JSON.
+//
+// Time bases
+//   * "Run time" t (s) is plant time: joint_state_t.utime / 1e6. Events from a command or
+//     a status are dated with the plant time of the state they answer (state_seq), looked
+//     up in a small ring of recent states; if that state was never received, with the
+//     latest plant time seen.
+//   * Wall-clock fields (publish_wall_utime, recv_utime) are microseconds since the Unix
+//     epoch. A value <= 0 means "unknown" (the simulator has none) and is skipped.
+//
+// Timing definitions (all microseconds)
+//   period   = command[k].publish_wall_utime - command[k-1].publish_wall_utime over
+//              successive received commands of one session.
+//   latency  = command.publish_wall_utime - state(command.state_seq).publish_wall_utime
+//              (state -> command on the wall clock; skipped if that state was not seen).
+//   compute  = control_status_t.tick_us;   solve = control_status_t.solve_us.
+//   period jitter = |period - nominal|, nominal = 1e6 / rate_hz (or the median period
+//              when the rate is unknown).
+//
+// Loss: messages_lost = gaps in state seq + gaps in command seq (within one session). A
+// re-published state (same seq) is neither lost nor counted twice; a state seq that goes
+// backwards starts a new plant run; a new command session_id starts a new session. Status
+// gaps (by command_seq) are reported separately.
+//
+// Limit violations (hard limits from the URDF, via Limits):
+//   position     q < q_min - tol or q > q_max + tol          per state
+//   velocity     |qd| > qd_max + tol                         per state
+//   acceleration |qdd_fd| > qdd_max + tol, qdd_fd = (qd_k - qd_{k-1}) / (t_k - t_{k-1}),
+//                the finite difference of successive measured velocities over plant time
+//                (needs two states with increasing utime)  per state
+//   torque       |tau_cmd| > tau_max + tol (commanded torque)  per command
+//   The summary's limit_violations.{kind} counts messages (ticks) with any joint past the
+//   limit; limit_details.{kind}[joint] gives count, worst excess (limit units) and first
+//   run time.
+//
+// Divergence (first one wins, time in run time): |qd_i| > velocity_factor * qd_max_i,
+// |tau_cmd_i| > torque_factor * tau_max_i, ee_error > ee_error_m, or a state rejected for
+// non-finite values.
+//
+// Allocation: per-message calls allocate only when a timing sample vector outgrows the
+// capacity reserved at construction (Settings::reserve_ticks), or on the first status with
+// a new solver_status string. Summary() allocates (it sorts copies).
+//
+// Errors: the constructor throws std::invalid_argument on inconsistent limits. On*()
+// calls never throw on message content: sizes must already be checked by the adapter
+// (CheckState/CheckCommand/CheckStatus below return the reason a message is rejected).
+
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <optional>
+#include <ostream>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace lvi::tools {
+
+// Hard limits per joint; every vector has the same size n >= 1. +inf disables a check.
+struct Limits {
+  std::vector<double> q_min, q_max;  // rad
+  std::vector<double> qd_max;        // rad/s, symmetric
+  std::vector<double> qdd_max;       // rad/s^2, symmetric
+  std::vector<double> tau_max;       // N*m, symmetric
+  int size() const { return static_cast<int>(q_min.size()); }
+};
+
+struct MetricsSettings {
+  double rate_hz = 0.0;                  // nominal control rate for jitter; 0 = unknown
+  double limit_tolerance = 1e-9;         // absolute slack before a limit counts as violated
+  double divergence_velocity_factor = 3.0;
+  double divergence_torque_factor = 3.0;
+  double divergence_ee_error_m = 0.1;
+  std::size_t reserve_ticks = 65536;     // timing samples reserved up front
+};
+
+// Views of decoded messages (pointers valid for the call only). Arrays have n entries.
+struct StateView {
+  int64_t utime = 0;               // plant time, us
+  int64_t seq = 0;
+  int64_t publish_wall_utime = 0;  // us since epoch; <= 0 unknown
+  int32_t mode = 0;
+  int32_t flags = 0;
+  int n = 0;
+  const double* q = nullptr;       // rad
+  const double* qd = nullptr;      // rad/s
+  const double* tau = nullptr;     // N*m, applied
+};
+
+struct CommandView {
+  int64_t utime = 0;               // controller task time, us
+  int64_t seq = 0;
+  int64_t state_seq = 0;
+  int64_t session_id = 0;
+  int64_t publish_wall_utime = 0;  // us since epoch; <= 0 unknown
+  int n = 0;
+  const double* tau = nullptr;     // N*m
+};
+
+struct StatusView {
+  int64_t utime = 0;
+  int64_t command_seq = 0;
+  int64_t state_seq = 0;
+  int64_t session_id = 0;
+  std::string_view scheme;
+  std::string_view solver_status;
+  int32_t iterations = 0;
+  double kkt_residual = 0.0;       // non-finite values are ignored in the max
+  double solve_us = 0.0;
+  double tick_us = 0.0;
+  bool fallback = false;
+  double ee_error = 0.0;           // m
+  int64_t deadline_misses = 0;     // cumulative since controller start
+  int64_t rejected_states = 0;     // cumulative since controller start
+};
+
+enum class Channel { kState = 0, kCommand = 1, kStatus = 2 };
+const char* ChannelName(Channel c);
+
+enum class RejectReason { kDecode = 0, kSize = 1, kNonFinite = 2 };
+const char* RejectReasonName(RejectReason r);
+
+// Adapter-side consistency checks: the reason a decoded message must be rejected, or
+// nothing. n_expected is the joint count of the limits.
+std::optional<RejectReason> CheckState(const StateView& s, int n_expected);
+std::optional<RejectReason> CheckCommand(const CommandView& c, int n_expected);
+std::optional<RejectReason> CheckStatus(const StatusView& s);
+
+// One CSV row per control tick (command). NaN = not available. Units in WriteCsvHeader.
+struct TickRow {
+  double t_s = 0.0;                 // run (plant) time of the answered state, s
+  double controller_t_s = 0.0;      // command.utime / 1e6, s
+  int64_t command_seq = -1;
+  int64_t state_seq = -1;
+  double period_us = 0.0;
+  double latency_us = 0.0;
+  double compute_us = 0.0;
+  double solve_us = 0.0;
+  int64_t iterations = -1;
+  std::string solver_status;        // empty if no status for this tick
+  double kkt_residual = 0.0;
+  int fallback = -1;                // -1 unknown
+  double ee_error_m = 0.0;
+  int64_t deadline_misses = -1;
+  std::vector<double> q, qd, qdd, tau_cmd;  // size n each
+};
+
+void WriteCsvHeader(std::ostream& os, int n);
+void WriteCsvRow(std::ostream& os, const TickRow& row);
+
+struct Percentiles {
+  std::size_t count = 0;
+  double p50 = 0.0, p99 = 0.0, max = 0.0;  // meaningful only if count > 0
+};
+// Nearest-rank percentiles (p-th: the ceil(p/100 * N)-th smallest). Non-finite samples skipped.
+Percentiles ComputePercentiles(std::vector<double> samples);
+
+struct JointViolation {
+  int64_t count = 0;
+  double worst_excess = 0.0;        // amount beyond the limit, in the limit's unit
+  double first_time_s = 0.0;        // valid if count > 0
+};
+
+struct ViolationKind {
+  int64_t ticks = 0;                // messages with any joint past the limit
+  std::vector<JointViolation> joints;
+};
+
+// Labels of the run that the metrics cannot know (given by the caller).
+struct RunInfo {
+  std::string scenario;
+  std::string scheme;               // empty: taken from the statuses
+  std::string mode;                 // lockstep | realtime | sim
+  double rate_hz = 0.0;
+  bool completed = false;
+};
+
+class RunMetrics {
+ public:
+  using RowSink = std::function<void(const TickRow&)>;
+
+  explicit RunMetrics(Limits limits, MetricsSettings settings = {});
+
+  void SetRowSink(RowSink sink) { sink_ = std::move(sink); }
+
+  void OnState(const StateView& s, int64_t recv_utime);
+  void OnCommand(const CommandView& c, int64_t recv_utime);
+  void OnStatus(const StatusView& s, int64_t recv_utime);
+  void OnRejected(Channel channel, RejectReason reason);
+  // Emits the last tick's row if its status never came. Idempotent.
+  void Finish();
+
+  // --- results -------------------------------------------------------------------------
+  int num_joints() const { return n_; }
+  int64_t ticks() const { return commands_received_; }
+  int64_t states_received() const { return states_received_; }
+  int64_t statuses_received() const { return statuses_received_; }
+  int64_t states_lost() const { return states_lost_; }
+  int64_t commands_lost() const { return commands_lost_; }
+  int64_t statuses_lost() const { return statuses_lost_; }
+  int64_t messages_lost() const { return states_lost_ + commands_lost_; }
+  int64_t rejected(Channel c) const { return rejected_[static_cast<int>(c)]; }
+  bool diverged() const { return diverged_; }
+  double divergence_time_s() const { return divergence_time_s_; }
+  const std::string& divergence_reason() const { return divergence_reason_; }
+  double ee_error_max_m() const { return ee_error_max_; }
+  double ee_error_rms_m() const;
+  double last_run_time_s() const { return last_state_t_s_; }
+  double last_controller_time_s() const { return last_controller_t_s_; }
+  double duration_s() const;
+  int64_t deadline_misses() const { return deadline_misses_; }
+  const ViolationKind& position() const { return viol_[0]; }
+  const ViolationKind& velocity() const { return viol_[1]; }
+  const ViolationKind& acceleration() const { return viol_[2]; }
+  const ViolationKind& torque() const { return viol_[3]; }
+  const std::vector<double>& max_abs_torque() const { return max_abs_tau_; }
+  const std::map<std::string, int64_t>& solver_status_counts() const { return status_counts_; }
+  const std::string& scheme_seen() const { return scheme_seen_; }
+
+  // The summary JSON (keys in docs/RUNNING.md).
+  nlohmann::json Summary(const RunInfo& info) const;
+
+ private:
+  struct StateSlot {
+    int64_t seq = -1;
+    int64_t utime = 0;
+    int64_t publish_wall_utime = 0;
+    std::vector<double> q, qd, qdd;  // qdd: FD acceleration (NaN if unknown)
+  };
+  enum Kind { kPosition = 0, kVelocity = 1, kAcceleration = 2, kTorque = 3 };
+
+  const StateSlot* FindState(int64_t seq) const;
+  double TimeOfState(int64_t state_seq) const;
+  void Diverge(double t, const std::string& reason);
+  // Records a violation of `excess` (> 0) for joint i; returns true.
+  void Violate(Kind kind, int i, double excess, double t);
+  void EmitPending();
+
+  Limits limits_;
+  MetricsSettings settings_;
+  int n_ = 0;
+  RowSink sink_;
+
+  static constexpr int kRing = 256;
+  std::vector<StateSlot> ring_;
+
+  // States.
+  int64_t states_received_ = 0, states_lost_ = 0, states_republished_ = 0, states_reordered_ = 0;
+  int64_t plant_restarts_ = 0;
+  bool have_state_ = false;
+  int64_t last_state_seq_ = -1, last_state_utime_ = 0;
+  std::vector<double> last_qd_, qdd_scratch_;
+  bool have_qd_ = false;
+  int64_t first_state_utime_ = 0;
+  double last_state_t_s_ = 0.0;
+
+  // Commands.
+  int64_t commands_received_ = 0, commands_lost_ = 0, commands_reordered_ = 0, sessions_ = 0;
+  bool have_command_ = false;
+  int64_t session_id_ = 0, last_command_seq_ = -1, last_command_wall_ = 0;
+  int64_t first_command_utime_ = 0, last_command_utime_ = 0;
+  double last_controller_t_s_ = 0.0;
+  std::vector<double> max_abs_tau_;
+
+  // Statuses.
+  int64_t statuses_received_ = 0, statuses_lost_ = 0, fallback_ticks_ = 0;
+  bool have_status_ = false;
+  int64_t last_status_command_seq_ = -1, status_session_id_ = 0;
+  int64_t deadline_misses_ = 0, controller_rejected_states_ = 0;
+  double ee_error_max_ = 0.0, ee_error_sq_sum_ = 0.0;
+  int64_t ee_error_count_ = 0;
+  double kkt_max_ = 0.0;
+  bool have_kkt_ = false;
+  std::map<std::string, int64_t> status_counts_;
+  std::string scheme_seen_;
+
+  std::vector<double> period_us_, latency_us_, compute_us_, solve_us_, iterations_;
+
+  int64_t rejected_[3] = {0, 0, 0};
+  int64_t rejected_reason_[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
+
+  ViolationKind viol_[4];
+
+  bool diverged_ = false;
+  double divergence_time_s_ = 0.0;
+  std::string divergence_reason_;
+
+  bool pending_ = false;
+  TickRow row_;
+};
+
+// Limits checked for consistency (same sizes, n >= 1, q_min <= q_max, non-negative maxima);
+// throws std::invalid_argument naming the field otherwise.
+void CheckLimits(const Limits& limits);
+
+// Writes `j` to `path` atomically (temporary file + rename); throws std::runtime_error.
+void WriteJsonFile(const std::string& path, const nlohmann::json& j);
+
+}  // namespace lvi::tools
