@@ -9,6 +9,7 @@
 // once in the constructor, the solution (x, y, xdot), and Info per solve.
 // No heap allocation inside Solve (tested with EIGEN_RUNTIME_NO_MALLOC).
 
+#include <chrono>
 #include <vector>
 
 #include <Eigen/Core>
@@ -93,16 +94,19 @@ class LviSolver {
  private:
   const Info& SolveImpl(const QpProblem& qp, const QpDerivative* dqp);
   bool Validate(const QpProblem& qp);
+  void FillInvalid();
+  bool TimeUp() const;
   void SolveDiscrete(const QpProblem& qp);
   void SolveNetwork(const QpProblem& qp);
   void ScaleProblem(const QpProblem& qp);
-  bool KktSolve();                       // on state_, fills xs_, ys_; false if singular
-  bool KktSolveDerivative(const QpProblem& qp, const QpDerivative& dqp);
-  double Residual(const QpProblem& qp);  // unscaled, from xs_/ys_ -> x_/y_; fills info_
-  bool IdentifyActiveSet();              // from xs_, ys_ (scaled); true if changed
+  bool KktFactor();     // reduced KKT on state_'s free set; false if singular
+  void KktBackSolve();  // with the factors: rhs_f_/rhs_m_ -> tvec_ (x free), rhs_m_ (y)
+  bool KktSolve();      // factor + solve for the current bounds; fills xs_, ys_
+  bool KktSolveDerivative(const QpDerivative& dqp);  // fills xdot_
+  double Residual(const QpProblem& qp);  // unscaled LVI residual of xs_/ys_; fills x_, y_, nu_
+  bool IdentifyActiveSet();              // from xs_, nu_; true if state_ changed
   void ProjectionStep();                 // one 94LVI step in the scaled space
-  bool SolveBoundedLeastSquares(const QpProblem& qp);
-  void FillInvalid();
+  bool SolveBoundedLeastSquares(const QpProblem& qp);  // feasibility; false if infeasible
 
   int n_, m_;
   Settings settings_;
@@ -112,10 +116,12 @@ class LviSolver {
   std::vector<double> ws_, js_, bs_, ds_, lo_, hi_, dscale_, rscale_;
   std::vector<double> xs_, ys_, nu_, ex_, ey_, gx_, gy_, best_x_, best_y_;
   std::vector<double> chol_, xmat_, smat_, tvec_, rhs_f_, rhs_m_, fixed_;
-  std::vector<int> state_, prev_state_, free_idx_;  // state: 0 free, -1 lower, +1 upper
+  std::vector<double> qls_, cls_, xls_;
+  std::vector<int> state_, prev_state_, ls_state_, free_idx_;  // 0 free, -1 lower, +1 upper
   int nfree_ = 0;
   bool have_warm_ = false;
   bool inverted_ = false;
+  std::chrono::steady_clock::time_point t_start_;
   // Network state u = [x; y] (unscaled) persists across calls in kNetwork.
   std::vector<double> net_u_, net_du_;
   bool net_init_ = false;

@@ -141,10 +141,11 @@ void BuildQpDerivative(Scheme scheme, const SchemeSettings& settings, const Join
 
 // Hdot = dH/dt and Jdot = dJ/dt along qd, by a central difference of the model in q along
 // the direction qd (step h, in s): (H(q + h qd) - H(q - h qd)) / 2h. Uses `scratch` (a Data
-// of the same model); allocation-free.
+// of the same model) and `q_tmp` (size n); allocation-free once Hdot/Jdot are sized.
 void DirectionalDerivatives(const model::Model& model, model::Data& scratch, int frame_id,
                             const Eigen::VectorXd& q, const Eigen::VectorXd& qd,
-                            Eigen::MatrixXd& Hdot, Eigen::MatrixXd& Jdot, double h = 1e-6);
+                            Eigen::VectorXd& q_tmp, Eigen::MatrixXd& Hdot,
+                            Eigen::MatrixXd& Jdot, double h = 1e-6);
 
 // Closed-form solution of the equality-only QP (bounds ignored):
 //   x = W^-1 (J' y - b),  (J W^-1 J') y = d + J W^-1 b
@@ -187,6 +188,7 @@ class SchemeBuilder {
   JointLimits limits_;
   model::Data scratch_;
   Eigen::MatrixXd hdot_, jdot_;
+  Eigen::VectorXd q_tmp_;
 };
 
 }  // namespace lvi::qp
