@@ -20,6 +20,7 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
@@ -80,6 +81,14 @@ struct Model {
   int FrameId(const std::string& name) const;
 };
 
+// Builds a Model from a URDF: a serial chain of revolute/continuous joints (any n >= 1);
+// fixed joints merge their child link into the parent body (mass and inertia lumped) and
+// make it a frame. Motor data come from <transmission><actuator> (drake:rotor_inertia,
+// drake:gear_ratio, lvictl:viscous_friction, lvictl:coulomb_friction); a joint without
+// them gets a zero armature (G = 1, Jm = 0). Acceleration limits come from
+// <lvictl:limits acceleration=".."/> inside <joint>; a joint without one gets +inf.
+// Continuous joints get infinite position limits. Throws ModelError on a missing file,
+// malformed XML, a branching tree, an unsupported joint type or bad extra data.
 Model LoadUrdfFile(const std::string& path);
 Model LoadUrdfString(const std::string& xml);
 
@@ -95,10 +104,22 @@ struct Data {
   Eigen::Vector3d Jdot_qd;    // J'(q, q') q', m/s^2
 
   // Implementation buffers (sized in the constructor); not part of the contract.
-  std::vector<Eigen::Isometry3d> oMi;  // body poses in base frame
-  Eigen::MatrixXd scratch_nn;
-  Eigen::VectorXd scratch_n0, scratch_n1, scratch_n2;
-  std::vector<Eigen::Matrix<double, 6, 1>> v, a, f;  // spatial velocity/acc/force per body
+  // Everything below is expressed in the base frame and indexed by body (joint) i.
+  std::vector<Eigen::Isometry3d> oMi;  // body poses in base frame (valid after any Compute*)
+  std::vector<Eigen::Matrix3d> R_local;  // body i's rotation relative to body i-1 at q_i
+  std::vector<Eigen::Vector3d> axis;   // joint axis z_i in base frame
+  std::vector<Eigen::Vector3d> com;    // body COM in base frame
+  std::vector<Eigen::Matrix3d> inertia;  // body inertia about its COM, base-frame axes
+  std::vector<Eigen::Vector3d> w, wd;  // angular velocity and acceleration
+  std::vector<Eigen::Vector3d> acc;    // linear acceleration of the body origin (joint point)
+  std::vector<Eigen::Vector3d> force, moment;  // RNEA: force on body i from i-1, moment about its origin
+  // Composite-rigid-body data (body i and all its descendants), moments about the base origin.
+  std::vector<double> comp_mass;
+  std::vector<Eigen::Vector3d> comp_h;   // first moment sum m_j c_j
+  std::vector<Eigen::Matrix3d> comp_I;   // rotational inertia about the base origin
+  std::vector<Eigen::Matrix<double, 6, 1>> motion;  // S_i = [z_i; p_i x z_i] at base origin
+  Eigen::VectorXd tau_scratch;         // n
+  Eigen::LLT<Eigen::MatrixXd> llt;     // for ForwardDynamics, sized once
 };
 
 // All terms at once: H, c, g, p, J, Jdot_qd for frame `frame_id` (one tick's worth).
@@ -113,7 +134,27 @@ void InverseDynamics(const Model& model, Data& data, const Eigen::VectorXd& q,
                      const Eigen::VectorXd& qd, const Eigen::VectorXd& qdd,
                      Eigen::VectorXd& tau);
 
-// Throws ModelError unless v has model.nq finite entries. `what` names the vector.
+// H, c and g only (no frame terms): one tick's dynamics.
+void ComputeDynamics(const Model& model, Data& data, const Eigen::VectorXd& q,
+                     const Eigen::VectorXd& qd);
+
+// H(q) only (armature included), written to data.H.
+void ComputeMassMatrix(const Model& model, Data& data, const Eigen::VectorXd& q);
+
+// g(q) only, written to data.g.
+void ComputeGravity(const Model& model, Data& data, const Eigen::VectorXd& q);
+
+// Pose of frame `frame_id` in the base frame (also fills data.oMi).
+Eigen::Isometry3d FramePose(const Model& model, Data& data, int frame_id, const Eigen::VectorXd& q);
+
+// Forward dynamics: qdd = H^-1 (tau - c - g). Overwrites data.H, data.c, data.g.
+// Allocation-free; throws ModelError if tau is not a finite n-vector or H is not positive definite.
+void ForwardDynamics(const Model& model, Data& data, const Eigen::VectorXd& q,
+                     const Eigen::VectorXd& qd, const Eigen::VectorXd& tau, Eigen::VectorXd& qdd);
+
+// Throws ModelError unless v has model.nq finite entries. `what` names the vector:
+// "q", "qd", "qdd" and "tau" give "expected 6 joint positions, got 7" (velocities,
+// accelerations, torques); a NaN/Inf entry gives "q[2] is nan".
 void CheckJointVector(const Model& model, const Eigen::VectorXd& v, const char* what);
 
 }  // namespace lvi::model
