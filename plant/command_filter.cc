@@ -1,0 +1,111 @@
+#include "plant/command_filter.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace lvi::plant {
+
+const char* ModeName(Mode m) {
+  switch (m) {
+    case Mode::kWaiting: return "waiting";
+    case Mode::kRunning: return "running";
+    case Mode::kSafe: return "safe";
+  }
+  return "unknown";
+}
+
+const char* RejectReasonName(RejectReason r) {
+  switch (r) {
+    case RejectReason::kNone: return "none";
+    case RejectReason::kJointCount: return "joint_count";
+    case RejectReason::kNonFinite: return "non_finite";
+    case RejectReason::kWrongSession: return "wrong_session";
+    case RejectReason::kDuplicateSeq: return "duplicate_seq";
+    case RejectReason::kStaleSeq: return "stale_seq";
+    case RejectReason::kCount: break;
+  }
+  return "unknown";
+}
+
+CommandFilter::CommandFilter(int n, const FilterSettings& settings)
+    : n_(n), settings_(settings) {
+  if (n < 1) throw std::invalid_argument("expected at least 1 joint, got " + std::to_string(n));
+  if (!(settings.watchdog_timeout > 0.0) || !std::isfinite(settings.watchdog_timeout)) {
+    throw std::invalid_argument("expected watchdog_timeout > 0 s, got " +
+                                std::to_string(settings.watchdog_timeout));
+  }
+  if (!(settings.hold_damping >= 0.0) || !std::isfinite(settings.hold_damping)) {
+    throw std::invalid_argument("expected hold_damping >= 0, got " +
+                                std::to_string(settings.hold_damping));
+  }
+  tau_ = Eigen::VectorXd::Zero(n);
+}
+
+RejectReason CommandFilter::Offer(const CommandView& cmd, double t) {
+  RejectReason r = RejectReason::kNone;
+  if (cmd.num_joints != n_ || cmd.num_tau != n_ || (n_ > 0 && cmd.tau == nullptr)) {
+    r = RejectReason::kJointCount;
+  } else {
+    for (int i = 0; i < n_; ++i) {
+      if (!std::isfinite(cmd.tau[i])) {
+        r = RejectReason::kNonFinite;
+        break;
+      }
+    }
+  }
+  bool takeover = false;
+  if (r == RejectReason::kNone) {
+    if (cmd.session_id == 0) {
+      r = RejectReason::kWrongSession;
+    } else if (cmd.session_id != session_) {
+      // A live session keeps the arm; a new one may take over a waiting or safe plant.
+      if (mode_ == Mode::kRunning) {
+        r = RejectReason::kWrongSession;
+      } else {
+        takeover = true;
+      }
+    } else if (cmd.seq == last_seq_) {
+      r = RejectReason::kDuplicateSeq;
+    } else if (cmd.seq < last_seq_) {
+      r = RejectReason::kStaleSeq;
+    }
+  }
+  last_reason_ = r;
+  if (r != RejectReason::kNone) {
+    ++counters_.rejected;
+    ++counters_.by_reason[static_cast<size_t>(r)];
+    return r;
+  }
+  if (takeover) {
+    session_ = cmd.session_id;
+    ++counters_.sessions;
+  }
+  for (int i = 0; i < n_; ++i) tau_[i] = cmd.tau[i];
+  last_seq_ = cmd.seq;
+  last_state_seq_ = cmd.state_seq;
+  last_accept_t_ = t;
+  mode_ = Mode::kRunning;
+  ++counters_.accepted;
+  return r;
+}
+
+Mode CommandFilter::Update(double t) {
+  if (mode_ == Mode::kRunning && t - last_accept_t_ > settings_.watchdog_timeout) {
+    mode_ = Mode::kSafe;
+    ++counters_.watchdog_trips;
+  }
+  return mode_;
+}
+
+void HoldTorque(const model::Model& model, model::Data& data, const Eigen::VectorXd& q,
+                const Eigen::VectorXd& qd, double kd, Eigen::VectorXd& tau) {
+  model::ComputeGravity(model, data, q);
+  tau.noalias() = data.g - kd * qd;
+  for (int i = 0; i < tau.size(); ++i) {
+    tau[i] = std::clamp(tau[i], -model.tau_max[i], model.tau_max[i]);
+  }
+}
+
+}  // namespace lvi::plant
