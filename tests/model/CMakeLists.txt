@@ -9,7 +9,7 @@ lvi_add_gtest(arm_model_nomalloc_test
 target_include_directories(arm_model_nomalloc_test PRIVATE ${LVI_SOURCE_DIR})
 target_compile_definitions(arm_model_nomalloc_test PRIVATE EIGEN_RUNTIME_NO_MALLOC)
 target_compile_options(arm_model_nomalloc_test PRIVATE -UNDEBUG)
-#URDF_TEST
+lvi_add_gtest(urdf_test SOURCES urdf_test.cc LIBS lvi_model)
 if(TARGET lvi_model_cli)
   lvi_add_gtest(lvi_model_cli_test SOURCES lvi_model_cli_test.cc LIBS nlohmann_json::nlohmann_json)
   target_compile_definitions(lvi_model_cli_test PRIVATE LVI_MODEL_BIN="$<TARGET_FILE:lvi_model_cli>")
