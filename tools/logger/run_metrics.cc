@@ -397,7 +397,7 @@ void RunMetrics::OnStatus(const StatusView& s, int64_t /*recv_utime*/) {
   compute_us_.push_back(s.tick_us);
   solve_us_.push_back(s.solve_us);
   iterations_.push_back(static_cast<double>(s.iterations));
-  auto it = status_counts_.find(std::string(s.solver_status));
+  auto it = status_counts_.find(s.solver_status);
   if (it == status_counts_.end()) {
     status_counts_.emplace(std::string(s.solver_status), 1);
   } else {

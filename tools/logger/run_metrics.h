@@ -223,7 +223,7 @@ class RunMetrics {
   const ViolationKind& acceleration() const { return viol_[2]; }
   const ViolationKind& torque() const { return viol_[3]; }
   const std::vector<double>& max_abs_torque() const { return max_abs_tau_; }
-  const std::map<std::string, int64_t>& solver_status_counts() const { return status_counts_; }
+  const std::map<std::string, int64_t, std::less<>>& solver_status_counts() const { return status_counts_; }
   const std::string& scheme_seen() const { return scheme_seen_; }
 
   // The summary JSON (keys in docs/RUNNING.md).
@@ -280,7 +280,7 @@ class RunMetrics {
   int64_t ee_error_count_ = 0;
   double kkt_max_ = 0.0;
   bool have_kkt_ = false;
-  std::map<std::string, int64_t> status_counts_;
+  std::map<std::string, int64_t, std::less<>> status_counts_;
   std::string scheme_seen_;
 
   std::vector<double> period_us_, latency_us_, compute_us_, solve_us_, iterations_;

@@ -1,0 +1,247 @@
+// Logger over in-process LCM (memq://): every message reaches the event log, good ones
+// reach the metrics, bad ones (truncated, wrong fingerprint, wrong size, NaN, lying length
+// fields) are counted as rejected per channel and never crash it; the event log reads back
+// with lcm::LogFile; the CSV has one row per command.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include <lcm/lcm-cpp.hpp>
+
+#include "lvi/channels.h"
+#include "lvi/control_status_t.hpp"
+#include "lvi/joint_command_t.hpp"
+#include "lvi/joint_state_t.hpp"
+#include "tools/logger/logger.h"
+#include "tools/logger/run_metrics.h"
+
+namespace lvi::tools {
+namespace {
+
+namespace fs = std::filesystem;
+
+Limits SixJointLimits() {
+  Limits l;
+  l.q_min.assign(6, -3.0);
+  l.q_max.assign(6, 3.0);
+  l.qd_max.assign(6, 2.0);
+  l.qdd_max.assign(6, 20.0);
+  l.tau_max.assign(6, 100.0);
+  return l;
+}
+
+template <typename T>
+std::vector<uint8_t> Encode(const T& msg) {
+  std::vector<uint8_t> buf(static_cast<size_t>(msg.getEncodedSize()));
+  msg.encode(buf.data(), 0, static_cast<int>(buf.size()));
+  return buf;
+}
+
+lvi::joint_state_t MakeState(int64_t seq, int n = 6) {
+  lvi::joint_state_t s;
+  s.utime = 1000 * seq;
+  s.seq = seq;
+  s.publish_wall_utime = 1700000000000000 + 1000 * seq;
+  s.num_joints = n;
+  s.q.assign(static_cast<size_t>(n), 0.1);
+  s.qd.assign(static_cast<size_t>(n), 0.0);
+  s.tau.assign(static_cast<size_t>(n), 1.0);
+  s.mode = lvi::joint_state_t::MODE_RUNNING;
+  s.last_command_seq = seq - 1;
+  return s;
+}
+
+lvi::joint_command_t MakeCommand(int64_t seq) {
+  lvi::joint_command_t c;
+  c.utime = 1000 * seq;
+  c.seq = seq;
+  c.state_seq = seq;
+  c.session_id = 99;
+  c.publish_wall_utime = 1700000000000000 + 1000 * seq + 200;
+  c.num_joints = 6;
+  c.tau.assign(6, 2.0);
+  return c;
+}
+
+lvi::control_status_t MakeStatus(int64_t seq) {
+  lvi::control_status_t s{};
+  s.utime = 1000 * seq;
+  s.command_seq = seq;
+  s.state_seq = seq;
+  s.session_id = 99;
+  s.scheme = "mtn";
+  s.solver_status = "solved";
+  s.iterations = 30;
+  s.kkt_residual = 1e-10;
+  s.solve_us = 80.0;
+  s.tick_us = 150.0;
+  s.ee_error = 2e-5;
+  s.num_joints = 6;
+  s.x.assign(6, 0.0);
+  s.qdd.assign(6, 0.0);
+  return s;
+}
+
+class LoggerTest : public ::testing::Test {
+ protected:
+  LoggerTest() : lcm_("memq://"), metrics_(SixJointLimits()) {
+    dir_ = fs::temp_directory_path() /
+           ("lvi_logger_test_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::create_directories(dir_);
+    settings_.event_log_path = (dir_ / "events.lcmlog").string();
+    settings_.csv_path = (dir_ / "ticks.csv").string();
+  }
+  ~LoggerTest() override { fs::remove_all(dir_); }
+
+  void Publish(const std::string& channel, const std::vector<uint8_t>& bytes) {
+    ASSERT_EQ(lcm_.publish(channel, bytes.data(), static_cast<unsigned>(bytes.size())), 0);
+    published_.push_back({channel, bytes});
+  }
+  void Drain() {
+    while (lcm_.handleTimeout(0) > 0) {
+    }
+  }
+
+  struct Sent {
+    std::string channel;
+    std::vector<uint8_t> bytes;
+  };
+  lcm::LCM lcm_;
+  RunMetrics metrics_;
+  LoggerSettings settings_;
+  fs::path dir_;
+  std::vector<Sent> published_;
+};
+
+TEST_F(LoggerTest, GoodTrafficReachesMetricsLogAndCsv) {
+  ASSERT_TRUE(lcm_.good());
+  {
+    Logger dut(lcm_, metrics_, settings_);
+    for (int k = 0; k < 20; ++k) {
+      Publish(kStateChannel, Encode(MakeState(k)));
+      Publish(kCommandChannel, Encode(MakeCommand(k)));
+      Publish(kStatusChannel, Encode(MakeStatus(k)));
+    }
+    Publish("SOME_OTHER_CHANNEL", {1, 2, 3});
+    Drain();
+    dut.Finish();
+    EXPECT_EQ(dut.messages_received(), 61);
+    EXPECT_EQ(dut.handler_errors(), 0);
+    EXPECT_EQ(dut.event_log_errors(), 0);
+    EXPECT_EQ(dut.channels().at(kStateChannel).received, 20);
+    EXPECT_EQ(dut.channels().at("SOME_OTHER_CHANNEL").received, 1);
+  }
+  EXPECT_EQ(metrics_.ticks(), 20);
+  EXPECT_EQ(metrics_.states_received(), 20);
+  EXPECT_EQ(metrics_.statuses_received(), 20);
+  EXPECT_EQ(metrics_.messages_lost(), 0);
+  const auto j = metrics_.Summary({});
+  EXPECT_DOUBLE_EQ(j["timing_us"]["latency"]["p50"].get<double>(), 200.0);
+  EXPECT_DOUBLE_EQ(j["timing_us"]["period"]["max"].get<double>(), 1000.0);
+  EXPECT_DOUBLE_EQ(j["ee_error_max_m"].get<double>(), 2e-5);
+
+  // Event log round trip: every published message, in order, byte for byte.
+  lcm::LogFile log(settings_.event_log_path, "r");
+  ASSERT_TRUE(log.good());
+  size_t i = 0;
+  for (const lcm::LogEvent* e = log.readNextEvent(); e != nullptr; e = log.readNextEvent(), ++i) {
+    ASSERT_LT(i, published_.size());
+    EXPECT_EQ(e->channel, published_[i].channel);
+    ASSERT_EQ(static_cast<size_t>(e->datalen), published_[i].bytes.size());
+    EXPECT_EQ(0, std::memcmp(e->data, published_[i].bytes.data(), published_[i].bytes.size()));
+    EXPECT_GT(e->timestamp, 0);
+  }
+  EXPECT_EQ(i, published_.size());
+
+  // CSV: header + one row per command.
+  std::ifstream csv(settings_.csv_path);
+  std::string line;
+  int lines = 0;
+  while (std::getline(csv, line)) ++lines;
+  EXPECT_EQ(lines, 1 + 20);
+}
+
+TEST_F(LoggerTest, BadMessagesAreRejectedPerChannelAndStillLogged) {
+  Logger dut(lcm_, metrics_, settings_);
+  Publish(kStateChannel, Encode(MakeState(0)));
+
+  auto truncated = Encode(MakeState(1));
+  truncated.resize(truncated.size() - 5);
+  Publish(kStateChannel, truncated);                          // size
+  Publish(kStateChannel, Encode(MakeState(2, 7)));            // 7 joints: size
+  auto nan_state = MakeState(3);
+  nan_state.qd[2] = std::numeric_limits<double>::quiet_NaN();
+  Publish(kStateChannel, Encode(nan_state));                  // non-finite
+  Publish(kStateChannel, Encode(MakeCommand(0)));             // wrong type on the channel
+
+  auto wrong_fp = Encode(MakeCommand(0));
+  wrong_fp[0] ^= 0xFF;                                        // fingerprint
+  Publish(kCommandChannel, wrong_fp);
+  auto inf_cmd = MakeCommand(1);
+  inf_cmd.tau[0] = std::numeric_limits<double>::infinity();
+  Publish(kCommandChannel, Encode(inf_cmd));
+
+  auto st = Encode(MakeStatus(0));
+  auto st_trunc = st;
+  st_trunc.resize(st.size() / 2);
+  Publish(kStatusChannel, st_trunc);
+  // A status whose scheme length field is 0 (lcm-gen would read "len - 1" bytes) ...
+  auto st_zero = st;
+  st_zero[40] = st_zero[41] = st_zero[42] = st_zero[43] = 0;
+  Publish(kStatusChannel, st_zero);
+  // ... and one that claims 2^31-1 joints at the end.
+  auto st_huge = st;
+  const size_t nj = st_huge.size() - 16 * 6 - 4;
+  st_huge[nj] = 0x7F;
+  st_huge[nj + 1] = st_huge[nj + 2] = st_huge[nj + 3] = 0xFF;
+  Publish(kStatusChannel, st_huge);
+  Publish(kStatusChannel, {});                                // empty
+
+  Drain();
+  dut.Finish();
+  EXPECT_EQ(dut.handler_errors(), 0);
+  EXPECT_EQ(dut.channels().at(kStateChannel).received, 5);
+  EXPECT_EQ(dut.channels().at(kStateChannel).rejected, 4);
+  EXPECT_EQ(dut.channels().at(kCommandChannel).rejected, 2);
+  EXPECT_EQ(dut.channels().at(kStatusChannel).rejected, 4);
+  EXPECT_EQ(metrics_.rejected(Channel::kState), 4);
+  EXPECT_EQ(metrics_.rejected(Channel::kCommand), 2);
+  EXPECT_EQ(metrics_.rejected(Channel::kStatus), 4);
+  EXPECT_EQ(metrics_.states_received(), 1);
+  EXPECT_EQ(metrics_.ticks(), 0);
+  EXPECT_TRUE(metrics_.diverged());  // the NaN state
+  const auto j = metrics_.Summary({});
+  EXPECT_EQ(j["rejected"]["state"]["non_finite"], 1);
+  EXPECT_EQ(j["rejected"]["state"]["size"], 3);
+  EXPECT_EQ(j["rejected"]["command"]["decode"], 1);
+  EXPECT_EQ(j["rejected"]["command"]["non_finite"], 1);
+  EXPECT_EQ(j["rejected"]["status"]["decode"], 4);
+
+  // Still, every message is in the event log.
+  dut.Flush();
+  lcm::LogFile log(settings_.event_log_path, "r");
+  ASSERT_TRUE(log.good());
+  size_t events = 0;
+  while (log.readNextEvent() != nullptr) ++events;
+  EXPECT_EQ(events, published_.size());
+}
+
+TEST_F(LoggerTest, UnwritableOutputThrowsWithThePath) {
+  settings_.event_log_path = "/nonexistent-dir/x.lcmlog";
+  try {
+    Logger dut(lcm_, metrics_, settings_);
+    FAIL() << "expected a throw";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent-dir/x.lcmlog"), std::string::npos);
+  }
+}
+
+}  // namespace
+}  // namespace lvi::tools
