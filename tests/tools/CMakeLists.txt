@@ -5,3 +5,19 @@ endif()
 if(TARGET lvi_logger_core)
   lvi_add_gtest(logger_test SOURCES logger_test.cc LIBS lvi_logger_core)
 endif()
+
+# Stand-in plant/controller for the script tests.
+add_executable(lvi_fake_peer fake_peer.cc)
+target_link_libraries(lvi_fake_peer PRIVATE lvi_lcmtypes lvi_channels CLI11::CLI11 lvi_warnings)
+
+if(TARGET lvi_logger)
+  add_test(NAME scripts_usage_test
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/scripts_usage_test.sh ${LVI_SOURCE_DIR} $<TARGET_FILE:lvi_logger>)
+  set_tests_properties(scripts_usage_test PROPERTIES TIMEOUT 60)
+
+  # Multicast: runs only inside namespaces that launch.sh creates (needs root).
+  add_test(NAME launch_fake_netns_test
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/launch_fake_test.sh ${LVI_SOURCE_DIR}
+                   $<TARGET_FILE:lvi_logger> $<TARGET_FILE:lvi_fake_peer>)
+  set_tests_properties(launch_fake_netns_test PROPERTIES LABELS netns TIMEOUT 240 SKIP_RETURN_CODE 77)
+endif()

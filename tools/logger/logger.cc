@@ -71,6 +71,9 @@ Logger::Logger(lcm::LCM& lcm, RunMetrics& metrics, LoggerSettings settings)
   }
   sub_ = lcm_.subscribe(".*", &Logger::OnMessage, this);
   if (sub_ == nullptr) throw std::runtime_error("LCM subscribe to \".*\" failed");
+  // LCM drops messages beyond 30 queued per subscription by default; a logger descheduled for
+  // 10 ms at 3 messages/ms would lose some. Allow about a minute of traffic instead.
+  sub_->setQueueCapacity(kQueueCapacity);
 }
 
 Logger::~Logger() {

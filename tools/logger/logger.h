@@ -43,6 +43,8 @@ struct ChannelCounters {
 
 class Logger {
  public:
+  static constexpr int kQueueCapacity = 200000;  // messages queued in LCM before it drops
+
   // Subscribes to ".*" on `lcm` and opens the outputs; throws std::runtime_error if a file
   // cannot be opened. `metrics` must outlive the Logger.
   Logger(lcm::LCM& lcm, RunMetrics& metrics, LoggerSettings settings);

@@ -1,0 +1,89 @@
+#!/usr/bin/env bash
+# tools/launch.sh --netns end to end with stand-in plant and controller (lvi_fake_peer) and the
+# real lvi_logger: a clean run passes and writes every output; a failing controller, a
+# diverging run and an interrupted run exit non-zero; the namespace is always torn down and
+# no process is left behind. Needs root (network namespaces); ctest label "netns".
+# Usage: launch_fake_test.sh SOURCE_DIR LVI_LOGGER LVI_FAKE_PEER
+set -uo pipefail
+src="$1"
+logger="$2"
+fake="$3"
+[ "$(id -u)" -eq 0 ] || { echo "SKIP: needs root"; exit 77; }
+fails=0
+tmp="$(mktemp -d)"
+trap '[ -n "${KEEP:-}" ] || rm -rf "$tmp"' EXIT
+
+# A build directory whose plant and controller are the fake peer.
+b="$tmp/build"
+mkdir -p "$b/tools/logger" "$b/plant" "$b/controller/main"
+ln -s "$(cd "$(dirname "$logger")" && pwd)/$(basename "$logger")" "$b/tools/logger/lvi_logger"
+printf '#!/bin/sh\nexec "%s" --role plant --rate 1000 "$@"\n' "$fake" >"$b/plant/lvi_plant"
+printf '#!/bin/sh\nexec "%s" --role controller --ticks 600 "$@"\n' "$fake" >"$b/controller/main/lvi_controller"
+chmod +x "$b/plant/lvi_plant" "$b/controller/main/lvi_controller"
+printf 'name = "short"\nduration = 0.5 # s\n[line]\nduration = 99\n' >"$tmp/short.toml"
+printf 'name = "long"\nduration = 100.0\n' >"$tmp/long.toml"
+
+check() {  # check DESCRIPTION CONDITION...
+  local what="$1"; shift
+  if "$@"; then echo "ok: $what"; else echo "FAIL: $what"; fails=$((fails + 1)); fi
+}
+ns_of() { sed -n 's/^launch.sh: network namespace \(lvi-[0-9-]*\)$/\1/p' "$1" | head -n 1; }
+ns_gone() { local ns; ns="$(ns_of "$1")"; [ -n "$ns" ] && ! ip netns list | awk '{print $1}' | grep -qx "$ns"; }
+no_leftovers() { ! pgrep -f "lvi_fake_peer --role" >/dev/null && ! pgrep -f "$b/tools/logger" >/dev/null; }
+json_has() { grep -q "$2" "$1"; }
+
+run() {  # run NAME [launch args...]: sets rc
+  local name="$1"; shift
+  rc=0
+  timeout 60 "$src/tools/launch.sh" --netns --build "$b" --scenario "$tmp/short.toml" --mode lockstep \
+    --out "$tmp/$name" --quiet "$@" >"$tmp/$name.out" 2>&1 || rc=$?
+}
+
+# 1. A clean run.
+run ok
+check "clean run exits 0 (rc=$rc)" [ "$rc" -eq 0 ]
+check "summary completed" json_has "$tmp/ok/summary.json" '"completed": true'
+check "summary 600 ticks" json_has "$tmp/ok/summary.json" '"ticks": 600'
+check "summary not diverged" json_has "$tmp/ok/summary.json" '"diverged": false'
+check "summary scheme label" json_has "$tmp/ok/summary.json" '"scheme": "mtn"'
+check "summary printed" grep -q "^lvi_logger summary:" "$tmp/ok.out"
+check "CSV has a header and 600 rows" [ "$(wc -l <"$tmp/ok/ticks.csv")" -eq 601 ]
+check "event log written" [ -s "$tmp/ok/events.lcmlog" ]
+check "namespace torn down" ns_gone "$tmp/ok.out"
+check "no process left" no_leftovers
+[ "$rc" -eq 0 ] || cat "$tmp/ok.out"
+
+# 2. The controller dies: non-zero, with the reason.
+run fail --controller-arg --fail-at --controller-arg 100
+check "failing controller exits 1 (rc=$rc)" [ "$rc" -eq 1 ]
+check "failure names the controller" grep -q "lvi_controller exited with status 3" "$tmp/fail.out"
+check "namespace torn down after failure" ns_gone "$tmp/fail.out"
+check "no process left after failure" no_leftovers
+
+# 3. A diverging run (end-effector error 0.5 m): non-zero.
+run div --controller-arg --ee-error --controller-arg 0.5
+check "diverged run exits 1 (rc=$rc)" [ "$rc" -eq 1 ]
+check "summary says diverged" json_has "$tmp/div/summary.json" '"diverged": true'
+check "failure says diverged" grep -q "diverged" "$tmp/div.out"
+
+# 4. Interrupted mid-run: exits 130, the logger still writes its summary, everything is cleaned up.
+timeout 60 "$src/tools/launch.sh" --netns --build "$b" --scenario "$tmp/short.toml" --mode lockstep \
+  --out "$tmp/int" --quiet --scenario "$tmp/long.toml" --controller-arg --ticks --controller-arg 10000000 >"$tmp/int.out" 2>&1 &
+lp=$!
+for _ in $(seq 100); do grep -q "outputs in" "$tmp/int.out" 2>/dev/null && break; sleep 0.1; done
+sleep 2
+kill -TERM "$lp"
+rc=0
+wait "$lp" || rc=$?
+check "interrupted run exits 130 (rc=$rc)" [ "$rc" -eq 130 ]
+check "interrupted run still has a summary" [ -s "$tmp/int/summary.json" ]
+check "interrupted run is not completed" json_has "$tmp/int/summary.json" '"completed": false'
+check "namespace torn down after interrupt" ns_gone "$tmp/int.out"
+check "no process left after interrupt" no_leftovers
+
+if [ "$fails" -ne 0 ]; then
+  for f in "$tmp"/*.out; do echo "=== $f"; cat "$f"; done
+  echo "$fails check(s) failed"
+  exit 1
+fi
+echo "all checks passed"

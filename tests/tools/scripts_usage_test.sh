@@ -1,0 +1,69 @@
+#!/usr/bin/env bash
+# --help and argument errors of the scripts and of lvi_logger: --help exits 0 with usage text;
+# a bad argument exits 2 with exactly one line on stderr. Needs no network and no root.
+# Usage: scripts_usage_test.sh SOURCE_DIR LVI_LOGGER
+set -uo pipefail
+src="$1"
+logger="$2"
+fails=0
+tmp="$(mktemp -d)"
+trap 'rm -rf "$tmp"' EXIT
+
+expect_help() {  # expect_help WORD CMD...
+  local word="$1"; shift
+  local rc=0
+  "$@" >"$tmp/out" 2>"$tmp/err" || rc=$?
+  if [ "$rc" -ne 0 ] || ! grep -qi -- "$word" "$tmp/out"; then
+    echo "FAIL: '$*' should exit 0 and print '$word' (rc=$rc)"; cat "$tmp/out" "$tmp/err"; fails=$((fails + 1))
+  else
+    echo "ok: $*"
+  fi
+}
+expect_usage_error() {  # expect_usage_error PATTERN CMD...
+  local pattern="$1"; shift
+  local rc=0
+  "$@" >"$tmp/out" 2>"$tmp/err" || rc=$?
+  local lines
+  lines="$(wc -l <"$tmp/err")"
+  if [ "$rc" -ne 2 ] || [ "$lines" -ne 1 ] || ! grep -q -- "$pattern" "$tmp/err"; then
+    echo "FAIL: '$*' should exit 2 with one stderr line matching '$pattern' (rc=$rc, $lines lines)"
+    cat "$tmp/err"; fails=$((fails + 1))
+  else
+    echo "ok: $* -> $(cat "$tmp/err")"
+  fi
+}
+
+expect_help "usage" "$src/tools/launch.sh" --help
+expect_help "--netns" "$src/tools/launch.sh" -h
+expect_help "usage" "$src/tools/spy.sh" --help
+expect_help "run" "$src/tools/netns.sh" --help
+expect_help "--idle-timeout" "$logger" --help
+
+expect_usage_error "unknown option '--bogus'" "$src/tools/launch.sh" --bogus
+expect_usage_error "expected lockstep or realtime, got 'fast'" "$src/tools/launch.sh" --mode fast
+expect_usage_error "expected a positive number of Hz, got 'abc'" "$src/tools/launch.sh" --rate abc
+expect_usage_error "expected a positive number of Hz, got '0'" "$src/tools/launch.sh" --rate 0
+expect_usage_error "--scheme needs a value" "$src/tools/launch.sh" --scheme
+expect_usage_error "no such file '/nonexistent.toml'" "$src/tools/launch.sh" --scenario /nonexistent.toml
+expect_usage_error "expected a positive whole number" "$src/tools/launch.sh" --timeout -3
+expect_usage_error "missing binary '$tmp/none/tools/logger/lvi_logger'" "$src/tools/launch.sh" --build "$tmp/none"
+expect_usage_error "unknown option '--what'" "$src/tools/spy.sh" --what
+expect_usage_error "types jar '$tmp/none/lcmtypes/lvi_lcmtypes.jar' not found" "$src/tools/spy.sh" --build "$tmp/none"
+expect_usage_error "unknown command 'frobnicate'" "$src/tools/netns.sh" frobnicate
+expect_usage_error "run needs a command" "$src/tools/netns.sh" run --
+expect_usage_error "--bogus" "$logger" --bogus
+expect_usage_error "mode" "$logger" --mode fast --lcm-url memq://
+expect_usage_error "cannot open URDF" "$logger" --urdf /nonexistent.urdf --lcm-url memq://
+
+# A dry run shows the three commands and the namespace without running anything.
+rc=0
+"$src/tools/launch.sh" --dry-run --netns --mode lockstep --rate 500 --scheme mvn >"$tmp/out" 2>&1 || rc=$?
+if [ "$rc" -ne 0 ] || ! grep -q "^netns:" "$tmp/out" || ! grep -q "^controller:.*--scheme mvn --mode lockstep" "$tmp/out" ||
+   ! grep -q "^logger:.*--task-duration 10" "$tmp/out"; then
+  echo "FAIL: --dry-run output"; cat "$tmp/out"; fails=$((fails + 1))
+else
+  echo "ok: --dry-run"
+fi
+
+[ "$fails" -eq 0 ] || { echo "$fails check(s) failed"; exit 1; }
+echo "all checks passed"

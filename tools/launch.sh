@@ -1,0 +1,273 @@
+#!/usr/bin/env bash
+# Runs one experiment over LCM: starts lvi_logger, lvi_plant and lvi_controller for a scenario
+# and scheme, waits for the controller to finish the task, stops everything cleanly (also on
+# Ctrl-C), prints the summary and exits non-zero on failure.
+#
+# Usage: tools/launch.sh [options]
+#   --scenario FILE     scenario TOML (default: scenarios/paper.toml)
+#   --scheme NAME       redundancy-resolution scheme (default: mtn)
+#   --mode MODE         lockstep | realtime (default: realtime)
+#   --rate HZ           control rate (default: the scenario's)
+#   --out DIR           output directory (default: BUILD/runs/<UTC time>-<scheme>-<mode>)
+#   --netns             run every process in a fresh network namespace (needs root), torn
+#                       down afterwards even on Ctrl-C or failure: isolated, no cross-talk
+#   --lcm-url URL       LCM URL (default: $LCM_DEFAULT_URL, else udpm://239.255.76.67:7667?ttl=0,
+#                       which keeps traffic on this host)
+#   --spy               also start lcm-spy (tools/spy.sh) on the same URL (needs a display)
+#   --build DIR         build directory with the binaries (default: $LVI_BUILD_DIR or ./build)
+#   --timeout S         give up after S seconds of wall time (default: 600)
+#   --plant-arg ARG     extra argument for lvi_plant (repeatable)
+#   --controller-arg ARG  extra argument for lvi_controller (repeatable)
+#   --logger-arg ARG    extra argument for lvi_logger (repeatable)
+#   --quiet             no progress lines (the summary is still printed)
+#   --dry-run           print the commands and exit
+#   -h, --help          this text
+#
+# Outputs in DIR: events.lcmlog (lcm-logplayer), ticks.csv, summary.json, and each process's
+# output in logger.log, plant.log, controller.log. Exit status: 0 when every process ended
+# cleanly and the summary says completed and not diverged; 1 on failure; 2 on bad usage;
+# 130 when interrupted. See docs/RUNNING.md.
+set -uo pipefail
+
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+root="$(cd "$here/.." && pwd)"
+# shellcheck source=tools/netns.sh
+source "$here/netns.sh"
+
+usage() { sed -n '2,29p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+die_usage() { echo "launch.sh: $*" >&2; exit 2; }
+say() { echo "launch.sh: $*"; }
+
+scenario="$root/scenarios/paper.toml"
+scheme="mtn"
+mode="realtime"
+rate=""
+out=""
+use_netns=0
+lcm_url=""
+spy=0
+build="${LVI_BUILD_DIR:-$root/build}"
+timeout_s=600
+quiet=0
+dry_run=0
+plant_args=()
+controller_args=()
+logger_args=()
+
+need_value() { [ $# -ge 2 ] && [ -n "$2" ] || die_usage "$1 needs a value (see --help)"; }
+while [ $# -gt 0 ]; do
+  case "$1" in
+    -h|--help) usage; exit 0 ;;
+    --scenario) need_value "$@"; scenario="$2"; shift 2 ;;
+    --scheme) need_value "$@"; scheme="$2"; shift 2 ;;
+    --mode) need_value "$@"; mode="$2"; shift 2 ;;
+    --rate) need_value "$@"; rate="$2"; shift 2 ;;
+    --out) need_value "$@"; out="$2"; shift 2 ;;
+    --netns) use_netns=1; shift ;;
+    --lcm-url) need_value "$@"; lcm_url="$2"; shift 2 ;;
+    --spy) spy=1; shift ;;
+    --build) need_value "$@"; build="$2"; shift 2 ;;
+    --timeout) need_value "$@"; timeout_s="$2"; shift 2 ;;
+    --plant-arg) need_value "$@"; plant_args+=("$2"); shift 2 ;;
+    --controller-arg) need_value "$@"; controller_args+=("$2"); shift 2 ;;
+    --logger-arg) need_value "$@"; logger_args+=("$2"); shift 2 ;;
+    --quiet) quiet=1; shift ;;
+    --dry-run) dry_run=1; shift ;;
+    *) die_usage "unknown option '$1' (see --help)" ;;
+  esac
+done
+
+case "$mode" in lockstep|realtime) ;; *) die_usage "--mode: expected lockstep or realtime, got '$mode'" ;; esac
+if [ -n "$rate" ] && ! [[ "$rate" =~ ^[0-9]+([.][0-9]+)?$ && ! "$rate" =~ ^0+([.]0+)?$ ]]; then
+  die_usage "--rate: expected a positive number of Hz, got '$rate'"
+fi
+[[ "$timeout_s" =~ ^[0-9]+$ ]] && [ "$timeout_s" -gt 0 ] ||
+  die_usage "--timeout: expected a positive whole number of seconds, got '$timeout_s'"
+[[ "$scheme" =~ ^[A-Za-z0-9_]+$ ]] || die_usage "--scheme: expected a name like mtn, got '$scheme'"
+[ -f "$scenario" ] || die_usage "--scenario: no such file '$scenario'"
+scenario="$(cd "$(dirname "$scenario")" && pwd)/$(basename "$scenario")"
+
+if [ -z "$lcm_url" ]; then lcm_url="${LCM_DEFAULT_URL:-udpm://239.255.76.67:7667?ttl=0}"; fi
+export LCM_DEFAULT_URL="$lcm_url"
+
+logger_bin="$build/tools/logger/lvi_logger"
+plant_bin="$build/plant/lvi_plant"
+controller_bin="$build/controller/main/lvi_controller"
+if [ "$dry_run" -eq 0 ]; then
+  for b in "$logger_bin" "$plant_bin" "$controller_bin"; do
+    [ -x "$b" ] || die_usage "missing binary '$b' (build first: cmake --build $build, or pass --build DIR)"
+  done
+fi
+
+# Top-level `duration = X` of the scenario (before any [table]): the task length the
+# controller must reach for the run to count as completed.
+task_duration="$(awk '/^[[:space:]]*\[/{exit} /^[[:space:]]*duration[[:space:]]*=/{sub(/#.*/,""); sub(/^[^=]*=[[:space:]]*/,""); gsub(/[[:space:]]/,""); print; exit}' "$scenario")"
+[[ "$task_duration" =~ ^[0-9]+([.][0-9]*)?$ ]] || task_duration=""
+
+if [ -z "$out" ]; then out="$build/runs/$(date -u +%Y%m%dT%H%M%SZ)-$scheme-$mode"; fi
+
+scenario_label="$(basename "$scenario" .toml)"
+logger_cmd=("$logger_bin" --lcm-url "$lcm_url" --out "$out" --scenario "$scenario_label" --scheme "$scheme"
+            --mode "$mode" --idle-timeout 1.0)
+[ -n "$rate" ] && logger_cmd+=(--rate "$rate")
+[ -n "$task_duration" ] && logger_cmd+=(--task-duration "$task_duration")
+[ "$quiet" -eq 1 ] && logger_cmd+=(--progress 0)
+logger_cmd+=("${logger_args[@]}")
+plant_cmd=("$plant_bin" --mode "$mode" --lcm-url "$lcm_url" "${plant_args[@]}")
+controller_cmd=("$controller_bin" --scenario "$scenario" --scheme "$scheme" --mode "$mode" --lcm-url "$lcm_url")
+[ -n "$rate" ] && controller_cmd+=(--rate "$rate")
+controller_cmd+=("${controller_args[@]}")
+
+if [ "$dry_run" -eq 1 ]; then
+  [ "$use_netns" -eq 1 ] && echo "netns: <unique name> (ip netns add; lo up; multicast on; 224.0.0.0/4 dev lo)"
+  printf 'logger:'; printf ' %q' "${logger_cmd[@]}"; echo
+  printf 'plant:'; printf ' %q' "${plant_cmd[@]}"; echo
+  printf 'controller:'; printf ' %q' "${controller_cmd[@]}"; echo
+  exit 0
+fi
+
+if [ "$use_netns" -eq 1 ]; then
+  lvi_netns_require_root || exit 2
+fi
+mkdir -p "$out" || die_usage "cannot create --out directory '$out'"
+
+ns=""
+prefix=()
+declare -A pid=()
+interrupted=0
+
+stop_proc() {  # stop_proc NAME [grace seconds]: TERM, then KILL after the grace period
+  local name="$1" grace="${2:-5}" p="${pid[$1]:-}"
+  [ -n "$p" ] || return 0
+  if kill -0 "$p" 2>/dev/null; then
+    kill -TERM "$p" 2>/dev/null
+    local i=0
+    while kill -0 "$p" 2>/dev/null && [ "$i" -lt $((grace * 10)) ]; do sleep 0.1; i=$((i + 1)); done
+    if kill -0 "$p" 2>/dev/null; then
+      echo "launch.sh: $name did not stop within ${grace} s; killing it" >&2
+      kill -KILL "$p" 2>/dev/null
+    fi
+  fi
+}
+
+cleanup() {
+  trap - EXIT INT TERM
+  stop_proc spy 2
+  stop_proc controller 3
+  stop_proc plant 3
+  stop_proc logger 5
+  wait 2>/dev/null
+  if [ -n "$ns" ]; then lvi_netns_delete "$ns"; fi
+}
+on_interrupt() {
+  interrupted=1
+  echo >&2
+  echo "launch.sh: interrupted; stopping (the logger writes its summary)" >&2
+  stop_proc controller 3
+  stop_proc plant 3
+  stop_proc logger 5
+  wait "${pid[logger]:-}" 2>/dev/null
+  [ -f "$out/summary.json" ] && echo "launch.sh: partial summary in $out/summary.json" >&2
+  cleanup
+  exit 130
+}
+trap cleanup EXIT
+trap on_interrupt INT TERM
+
+if [ "$use_netns" -eq 1 ]; then
+  ns="$(lvi_netns_unique_name)"
+  lvi_netns_create "$ns" || { ns=""; exit 1; }
+  prefix=(ip netns exec "$ns")
+  say "network namespace $ns"
+fi
+
+start() {  # start NAME CMD...: output to $out/NAME.log (and the terminal for the logger)
+  local name="$1"
+  shift
+  if [ "$name" = logger ] && [ "$quiet" -eq 0 ]; then
+    "${prefix[@]}" "$@" > >(tee "$out/$name.log") 2>&1 &
+  else
+    "${prefix[@]}" "$@" >"$out/$name.log" 2>&1 &
+  fi
+  pid[$name]=$!
+}
+
+alive() { kill -0 "${pid[$1]}" 2>/dev/null; }
+status_of() { local rc=0; wait "${pid[$1]}" 2>/dev/null || rc=$?; echo "$rc"; }
+
+say "scenario $scenario_label, scheme $scheme, mode $mode${rate:+, rate $rate Hz}, LCM $lcm_url"
+say "outputs in $out"
+
+start logger "${logger_cmd[@]}"
+for _ in $(seq 50); do
+  grep -q "listening" "$out/logger.log" 2>/dev/null && break
+  alive logger || break
+  sleep 0.1
+done
+if ! alive logger; then
+  rc="$(status_of logger)"
+  echo "launch.sh: lvi_logger failed to start (exit $rc):" >&2
+  tail -n 5 "$out/logger.log" >&2
+  exit 1
+fi
+
+if [ "$spy" -eq 1 ]; then
+  if [ -z "${DISPLAY:-}" ]; then
+    echo "launch.sh: --spy needs a display (DISPLAY is not set); continuing without lcm-spy" >&2
+  else
+    start spy "$here/spy.sh" --lcm-url "$lcm_url" --build "$build"
+  fi
+fi
+
+start plant "${plant_cmd[@]}"
+start controller "${controller_cmd[@]}"
+
+failure=""
+start_time=$SECONDS
+while alive controller; do
+  if ! alive plant; then failure="lvi_plant exited early (exit $(status_of plant)); see $out/plant.log"; break; fi
+  if ! alive logger; then failure="lvi_logger exited early (exit $(status_of logger)); see $out/logger.log"; break; fi
+  if [ $((SECONDS - start_time)) -ge "$timeout_s" ]; then failure="timed out after $timeout_s s"; break; fi
+  sleep 0.2
+done
+
+controller_rc=""
+if [ -z "$failure" ]; then
+  controller_rc="$(status_of controller)"
+  [ "$controller_rc" -eq 0 ] || failure="lvi_controller exited with status $controller_rc; see $out/controller.log"
+fi
+
+# The task is over (or failed): stop the plant, let the logger see the silence and finish.
+plant_rc=""
+if alive plant; then
+  stop_proc plant 5
+  plant_rc="$(status_of plant)"
+  case "$plant_rc" in 0|143) ;; *) [ -n "$failure" ] || failure="lvi_plant exited with status $plant_rc on SIGTERM; see $out/plant.log" ;; esac
+fi
+stop_proc controller 3
+for _ in $(seq 50); do alive logger || break; sleep 0.1; done
+stop_proc logger 5
+logger_rc="$(status_of logger)"
+[ "$logger_rc" -eq 0 ] || [ -n "$failure" ] || failure="lvi_logger exited with status $logger_rc; see $out/logger.log"
+
+if [ "$quiet" -eq 1 ] && [ -f "$out/logger.log" ]; then
+  sed -n '/^lvi_logger summary:/,$p' "$out/logger.log"
+fi
+
+summary="$out/summary.json"
+if [ ! -f "$summary" ]; then
+  [ -n "$failure" ] || failure="no summary written ($summary)"
+else
+  grep -q '"diverged": false' "$summary" || [ -n "$failure" ] || failure="the run diverged (see $summary)"
+  grep -q '"completed": true' "$summary" || [ -n "$failure" ] || failure="the run did not complete (see $summary)"
+fi
+
+if [ -n "$failure" ]; then
+  echo "launch.sh: FAILED: $failure" >&2
+  for f in controller plant; do
+    if [ -s "$out/$f.log" ]; then echo "--- last lines of $out/$f.log" >&2; tail -n 5 "$out/$f.log" >&2; fi
+  done
+  exit 1
+fi
+say "OK: summary $summary"
+exit 0

@@ -1,0 +1,53 @@
+#!/usr/bin/env bash
+# Starts lcm-spy with lvictl's message types on the classpath, so every channel decodes.
+#
+# Usage: tools/spy.sh [options] [-- extra lcm-spy arguments]
+#   --lcm-url URL   LCM URL (default: $LCM_DEFAULT_URL, else udpm://239.255.76.67:7667?ttl=0)
+#   --jar PATH      types jar (default: BUILD/lcmtypes/lvi_lcmtypes.jar; target lvi_lcmtypes_java)
+#   --build DIR     build directory (default: $LVI_BUILD_DIR or ./build)
+#   --netns NAME    run inside an existing network namespace (see tools/netns.sh)
+#   -h, --help      this text
+#
+# Debian's /usr/bin/lcm-spy wrapper does not work with Java 17 (it passes -Xincgc and
+# overrides CLASSPATH), so this calls Java directly:
+#   java -Djava.net.preferIPv4Stack=true -cp lcm.jar:jchart2d.jar:TYPES.jar lcm.spy.Spy --lcm-url=URL
+# It needs a display (X11); under a headless machine use xvfb-run.
+set -euo pipefail
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+root="$(cd "$here/.." && pwd)"
+
+usage() { sed -n '2,15p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+die() { echo "spy.sh: $*" >&2; exit 2; }
+
+lcm_url="${LCM_DEFAULT_URL:-udpm://239.255.76.67:7667?ttl=0}"
+build="${LVI_BUILD_DIR:-$root/build}"
+jar=""
+ns=""
+extra=()
+while [ $# -gt 0 ]; do
+  case "$1" in
+    -h|--help) usage; exit 0 ;;
+    --lcm-url) [ -n "${2:-}" ] || die "--lcm-url needs a value"; lcm_url="$2"; shift 2 ;;
+    --jar) [ -n "${2:-}" ] || die "--jar needs a value"; jar="$2"; shift 2 ;;
+    --build) [ -n "${2:-}" ] || die "--build needs a value"; build="$2"; shift 2 ;;
+    --netns) [ -n "${2:-}" ] || die "--netns needs a value"; ns="$2"; shift 2 ;;
+    --) shift; extra=("$@"); break ;;
+    *) die "unknown option '$1' (see --help)" ;;
+  esac
+done
+[ -n "$jar" ] || jar="$build/lcmtypes/lvi_lcmtypes.jar"
+
+[ -f "$jar" ] || die "types jar '$jar' not found (build it: cmake --build $build --target lvi_lcmtypes_java)"
+command -v java >/dev/null 2>&1 || die "java not found (tools/install-deps.sh installs default-jdk-headless)"
+for j in /usr/share/java/lcm.jar /usr/share/java/jchart2d.jar; do
+  [ -f "$j" ] || die "'$j' not found (tools/install-deps.sh installs liblcm-java and libjchart2d-java)"
+done
+
+cmd=(java -Djava.net.preferIPv4Stack=true
+     -cp "/usr/share/java/lcm.jar:/usr/share/java/jchart2d.jar:$jar"
+     lcm.spy.Spy "--lcm-url=$lcm_url" "${extra[@]}")
+if [ -n "$ns" ]; then
+  [ "$(id -u)" -eq 0 ] || die "--netns needs root"
+  exec ip netns exec "$ns" "${cmd[@]}"
+fi
+exec "${cmd[@]}"
