@@ -55,6 +55,24 @@ void PrincipalAxes(const Eigen::Matrix3d& inertia, Eigen::Matrix3d& p, Eigen::Ve
   if (p.determinant() < 0.0) p.col(2) = -p.col(2);
 }
 
+// Bullet 3.24's btMultiBodyDynamicsWorld hands multibody constraints to the solver only through
+// simulation islands, which need colliders; with islands off it passes the number of *typed*
+// constraints as the number of multibody constraints (0 here), so joint limits would never act.
+// This world solves every multibody constraint (the joint limits) in one group instead.
+class PlantWorld : public btMultiBodyDynamicsWorld {
+ public:
+  using btMultiBodyDynamicsWorld::btMultiBodyDynamicsWorld;
+  void solveConstraints(btContactSolverInfo& info) override {
+    solveExternalForces(info);  // ABA and qd += h qdd; sorts the constraints
+    if (m_sortedMultiBodyConstraints.size() > 0) {
+      m_multiBodyConstraintSolver->solveMultiBodyGroup(
+          nullptr, 0, nullptr, 0, nullptr, 0, &m_sortedMultiBodyConstraints[0],
+          m_sortedMultiBodyConstraints.size(), info, nullptr, nullptr);
+    }
+    solveInternalConstraints(info);  // applies the constraint velocity changes
+  }
+};
+
 }  // namespace
 
 struct BulletPlant::Impl {
@@ -161,10 +179,8 @@ BulletPlant::Impl::Impl(const model::Model& m, const PlantSettings& s)
   dispatcher = new btCollisionDispatcher(config);
   broadphase = new btDbvtBroadphase();
   solver = new btMultiBodyConstraintSolver();
-  world = new btMultiBodyDynamicsWorld(dispatcher, broadphase, solver, config);
+  world = new PlantWorld(dispatcher, broadphase, solver, config);
   world->setGravity(ToBt(gravity));
-  // No colliders: every constraint goes to one solver call.
-  world->getSimulationIslandManager()->setSplitIslands(false);
   btContactSolverInfo& si = world->getSolverInfo();
   si.m_numIterations = s.solver_iterations;
   si.m_splitImpulse = false;
@@ -222,6 +238,7 @@ BulletPlant::Impl::Impl(const model::Model& m, const PlantSettings& s)
       if (std::isfinite(q_min[i]) && std::isfinite(q_max[i])) {
         auto* c = new btMultiBodyJointLimitConstraint(mb, i, q_min[i], q_max[i]);
         c->setMaxAppliedImpulse(1e9);
+        c->finalizeMultiDof();  // allocate its Jacobians now, not in the first Step()
         limits.push_back(c);
         world->addMultiBodyConstraint(c);
       }
@@ -293,6 +310,7 @@ void BulletPlant::Impl::DryRunAba(const Eigen::VectorXd& tau, Eigen::VectorXd& o
 void BulletPlant::Impl::ActuatorModel(const Eigen::VectorXd& tau_joint) {
   if (!settings.rotor_inertia || ia.isZero(0.0)) {
     link_tau = tau_joint;
+    DryRunAba(tau_joint, qdd_sol);
     return;
   }
   // qdd0 = H_b^-1 (tau - n_b): Bullet's own forward dynamics (also caches what
@@ -376,11 +394,27 @@ const StepInfo& BulletPlant::Step(const Eigen::VectorXd& tau) {
         s.tau_tot[i] += s.gear[i] * f_motor - s.visc[i] * s.qd[i];
       }
     }
-    s.ActuatorModel(s.tau_tot);
-    s.mb->clearForcesAndTorques();
-    for (int i = 0; i < s.n; ++i) s.mb->addJointTorque(i, s.link_tau[i]);
+    s.ActuatorModel(s.tau_tot);  // qdd_sol = (H_b + Ia)^-1 (tau - n_b), link_tau for Bullet
     s.qd_prev = s.qd;
-    s.world->stepSimulation(s.h, 0, s.h);
+    // Bullet creates joint-limit rows only for a joint at or past a stop at the start of the
+    // step. Without rows its world step is exactly qd1 = qd0 + h qdd, q1 = q0 + h qd1 on the
+    // acceleration just computed, so that case skips the world (collision, island and solver
+    // machinery) and applies the same update directly.
+    bool engaged = false;
+    if (s.settings.position_limits) {
+      for (int i = 0; i < s.n; ++i) engaged = engaged || s.q[i] <= s.q_min[i] || s.q[i] >= s.q_max[i];
+    }
+    if (engaged) {
+      s.mb->clearForcesAndTorques();
+      for (int i = 0; i < s.n; ++i) s.mb->addJointTorque(i, s.link_tau[i]);
+      s.world->stepSimulation(s.h, 0, s.h);
+    } else {
+      for (int i = 0; i < s.n; ++i) {
+        const double v = s.qd[i] + s.h * s.qdd_sol[i];
+        s.mb->setJointVel(i, v);
+        s.mb->setJointPos(i, s.q[i] + s.h * v);
+      }
+    }
     s.ReadState();
     s.qdd = (s.qd - s.qd_prev) / s.h;
   }

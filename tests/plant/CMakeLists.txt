@@ -1,0 +1,1 @@
+lvi_add_gtest(bullet_plant_test SOURCES bullet_plant_test.cc LIBS lvi_plant_core lvi_model)
