@@ -17,6 +17,7 @@ PACKAGES=(
   default-jdk-headless liblcm-java libjchart2d-java
   # namespaces for multicast tests, process tools
   iproute2 procps psmisc
+  xvfb xauth  # headless lcm-spy check (tests/tools/spy_test.sh)
   # figures
   python3 python3-matplotlib python3-numpy
   # fuzzing
