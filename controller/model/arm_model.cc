@@ -242,34 +242,29 @@ const char* JointVectorNoun(const std::string& what) {
   return nullptr;
 }
 
-// Body poses, joint axes, COMs and inertias in the base frame.
-void ForwardPositions(const Model& model, Data& data, const VectorXd& q) {
+enum class Need { kKinematics, kMassPoints, kInertias };
+
+// Body poses and joint axes in the base frame; with kMassPoints also the COMs, with
+// kInertias also the inertias about the COMs (base-frame axes).
+void ForwardPositions(const Model& model, Data& data, const VectorXd& q, Need need) {
   const int n = model.nq;
   Matrix3d R_parent = Matrix3d::Identity();
   Vector3d p_parent = Vector3d::Zero();
   for (int i = 0; i < n; ++i) {
     const std::size_t k = static_cast<std::size_t>(i);
-    const Isometry3d& X = model.joint_placement[k];
-    const Vector3d& a = model.joint_axis[k];
     const double s = std::sin(q[i]);
     const double c = std::cos(q[i]);
-    const double t = 1.0 - c;
-    // Rodrigues: Rot(a, q) = c I + s [a]x + (1 - c) a a^T.
-    Matrix3d rot;
-    rot << c + t * a.x() * a.x(), t * a.x() * a.y() - s * a.z(), t * a.x() * a.z() + s * a.y(),
-        t * a.x() * a.y() + s * a.z(), c + t * a.y() * a.y(), t * a.y() * a.z() - s * a.x(),
-        t * a.x() * a.z() - s * a.y(), t * a.y() * a.z() + s * a.x(), c + t * a.z() * a.z();
-    const Matrix3d R_rel = X.linear() * rot;
-    const Matrix3d R_joint = R_parent * X.linear();  // joint frame at q = 0
-    const Vector3d p = p_parent + R_parent * X.translation();
+    // R0 Rot(a, q) = R0 (a a^T) + c R0 (I - a a^T) + s R0 [a]x  (Rodrigues).
+    const Matrix3d R_rel = data.rot_C[k] + c * data.rot_D[k] + s * data.rot_B[k];
+    const Vector3d p = p_parent + R_parent * model.joint_placement[k].translation();
     const Matrix3d R = R_parent * R_rel;
     data.R_local[k] = R_rel;
     Isometry3d& oM = data.oMi[k];
     oM.linear() = R;
     oM.translation() = p;
-    data.axis[k] = R_joint * a;
-    data.com[k] = p + R * model.com[k];
-    data.inertia[k] = R * model.inertia_com[k] * R.transpose();
+    data.axis[k] = R * model.joint_axis[k];
+    if (need != Need::kKinematics) data.com[k] = p + R * model.com[k];
+    if (need == Need::kInertias) data.inertia[k] = R * model.inertia_com[k] * R.transpose();
     R_parent = R;
     p_parent = p;
   }
@@ -337,6 +332,13 @@ void CompositeTerms(const Model& model, Data& data, bool want_H, bool want_g) {
   Vector3d h_acc = Vector3d::Zero();
   Matrix3d I_acc = Matrix3d::Zero();
   const Vector3d minus_g = -model.gravity;
+  if (want_H) {
+    for (int i = 0; i < n; ++i) {
+      const std::size_t k = static_cast<std::size_t>(i);
+      const Vector3d& z = data.axis[k];
+      data.motion[k] << z, data.oMi[k].translation().cross(z);
+    }
+  }
   for (int i = n - 1; i >= 0; --i) {
     const std::size_t k = static_cast<std::size_t>(i);
     const double m = model.mass[k];
@@ -349,21 +351,17 @@ void CompositeTerms(const Model& model, Data& data, bool want_H, bool want_g) {
     if (want_g) data.g[i] = z.dot((h_acc - m_acc * p).cross(minus_g));
     if (want_H) {
       // S_i = [z; p x z]; F_i = I_c S_i = [I z + h x v; m v + z x h], v = p x z.
-      const Vector3d v = p.cross(z);
-      Vector6d S;
-      S << z, v;
-      data.motion[k] = S;
+      const Vector3d v = data.motion[k].tail<3>();
       const Vector3d K = I_acc * z + h_acc.cross(v);
       const Vector3d L = m_acc * v + z.cross(h_acc);
       data.comp_mass[k] = m_acc;
       data.comp_h[k] = h_acc;
       data.comp_I[k] = I_acc;
+      Vector6d F;
+      F << K, L;
       // H(j, i) = S_j . F_i for j <= i: S_j needs positions only, all known already.
       for (int j = 0; j <= i; ++j) {
-        const std::size_t kj = static_cast<std::size_t>(j);
-        const Vector3d& zj = data.axis[kj];
-        const Vector3d vj = data.oMi[kj].translation().cross(zj);
-        const double hji = zj.dot(K) + vj.dot(L);
+        const double hji = data.motion[static_cast<std::size_t>(j)].dot(F);
         data.H(j, i) = hji;
         data.H(i, j) = hji;
       }
@@ -466,6 +464,19 @@ Data::Data(const Model& model)
   const std::size_t n = static_cast<std::size_t>(model.nq);
   oMi.assign(n, Isometry3d::Identity());
   R_local.assign(n, Matrix3d::Identity());
+  rot_B.resize(n);
+  rot_C.resize(n);
+  rot_D.resize(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    const Matrix3d R0 = model.joint_placement[k].linear();
+    const Vector3d& a = model.joint_axis[k];
+    Matrix3d a_cross;
+    a_cross << 0.0, -a.z(), a.y(), a.z(), 0.0, -a.x(), -a.y(), a.x(), 0.0;
+    const Matrix3d aaT = a * a.transpose();
+    rot_B[k] = R0 * a_cross;
+    rot_C[k] = R0 * aaT;
+    rot_D[k] = R0 * (Matrix3d::Identity() - aaT);
+  }
   axis.assign(n, Vector3d::Zero());
   com.assign(n, Vector3d::Zero());
   inertia.assign(n, Matrix3d::Zero());
@@ -480,12 +491,15 @@ Data::Data(const Model& model)
   motion.assign(n, Vector6d::Zero());
 }
 
-void CheckJointVector(const Model& model, const VectorXd& v, const char* what) {
+namespace {
+
+[[noreturn]] void ThrowBadJointVector(const Model& model, const VectorXd& v, const char* what) {
   const std::string name = what != nullptr ? what : "vector";
   if (v.size() != model.nq) {
     const char* noun = JointVectorNoun(name);
     if (noun != nullptr) {
-      throw ModelError("expected " + std::to_string(model.nq) + " " + noun + ", got " + std::to_string(v.size()));
+      throw ModelError("expected " + std::to_string(model.nq) + " " + noun + ", got " +
+                       std::to_string(v.size()));
     }
     throw ModelError("expected " + std::to_string(model.nq) + " entries in " + name + ", got " +
                      std::to_string(v.size()));
@@ -498,19 +512,38 @@ void CheckJointVector(const Model& model, const VectorXd& v, const char* what) {
                        "; expected a finite number");
     }
   }
+  throw ModelError(name + ": invalid joint vector");  // not reached
+}
+
+void CheckData(const Model& model, const Data& data) {
+  if (data.H.rows() != model.nq || data.rot_B.size() != static_cast<std::size_t>(model.nq)) {
+    throw ModelError("Data was built for a model with " + std::to_string(data.H.rows()) +
+                     " joints; expected " + std::to_string(model.nq));
+  }
+}
+
+}  // namespace
+
+void CheckJointVector(const Model& model, const VectorXd& v, const char* what) {
+  if (v.size() != model.nq) ThrowBadJointVector(model, v, what);
+  bool finite = true;
+  for (Eigen::Index i = 0; i < v.size(); ++i) finite = finite && std::isfinite(v[i]);
+  if (!finite) ThrowBadJointVector(model, v, what);
 }
 
 void ComputeKinematics(const Model& model, Data& data, int frame_id, const VectorXd& q) {
   CheckJointVector(model, q, "q");
   CheckFrame(model, frame_id);
-  ForwardPositions(model, data, q);
+  CheckData(model, data);
+  ForwardPositions(model, data, q, Need::kKinematics);
   FrameTerms(model, data, frame_id, false);
 }
 
 Isometry3d FramePose(const Model& model, Data& data, int frame_id, const VectorXd& q) {
   CheckJointVector(model, q, "q");
   CheckFrame(model, frame_id);
-  ForwardPositions(model, data, q);
+  CheckData(model, data);
+  ForwardPositions(model, data, q, Need::kKinematics);
   const Frame& frame = model.frames[static_cast<std::size_t>(frame_id)];
   if (frame.link < 0) return frame.placement;
   return data.oMi[static_cast<std::size_t>(frame.link)] * frame.placement;
@@ -521,7 +554,8 @@ void ComputeAll(const Model& model, Data& data, int frame_id, const VectorXd& q,
   CheckJointVector(model, q, "q");
   CheckJointVector(model, qd, "qd");
   CheckFrame(model, frame_id);
-  ForwardPositions(model, data, q);
+  CheckData(model, data);
+  ForwardPositions(model, data, q, Need::kInertias);
   Rnea(model, data, qd, nullptr, Vector3d::Zero(), data.c);
   CompositeTerms(model, data, true, true);
   FrameTerms(model, data, frame_id, true);
@@ -530,20 +564,23 @@ void ComputeAll(const Model& model, Data& data, int frame_id, const VectorXd& q,
 void ComputeDynamics(const Model& model, Data& data, const VectorXd& q, const VectorXd& qd) {
   CheckJointVector(model, q, "q");
   CheckJointVector(model, qd, "qd");
-  ForwardPositions(model, data, q);
+  CheckData(model, data);
+  ForwardPositions(model, data, q, Need::kInertias);
   Rnea(model, data, qd, nullptr, Vector3d::Zero(), data.c);
   CompositeTerms(model, data, true, true);
 }
 
 void ComputeMassMatrix(const Model& model, Data& data, const VectorXd& q) {
   CheckJointVector(model, q, "q");
-  ForwardPositions(model, data, q);
+  CheckData(model, data);
+  ForwardPositions(model, data, q, Need::kInertias);
   CompositeTerms(model, data, true, false);
 }
 
 void ComputeGravity(const Model& model, Data& data, const VectorXd& q) {
   CheckJointVector(model, q, "q");
-  ForwardPositions(model, data, q);
+  CheckData(model, data);
+  ForwardPositions(model, data, q, Need::kMassPoints);
   CompositeTerms(model, data, false, true);
 }
 
@@ -552,8 +589,9 @@ void InverseDynamics(const Model& model, Data& data, const VectorXd& q, const Ve
   CheckJointVector(model, q, "q");
   CheckJointVector(model, qd, "qd");
   CheckJointVector(model, qdd, "qdd");
+  CheckData(model, data);
   if (tau.size() != model.nq) tau.resize(model.nq);
-  ForwardPositions(model, data, q);
+  ForwardPositions(model, data, q, Need::kInertias);
   Rnea(model, data, qd, &qdd, -model.gravity, tau);
   tau += model.armature.cwiseProduct(qdd);
 }

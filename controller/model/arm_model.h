@@ -92,7 +92,9 @@ struct Model {
 Model LoadUrdfFile(const std::string& path);
 Model LoadUrdfString(const std::string& xml);
 
-// Workspace for one Model. Construct once; reuse every tick.
+// Workspace for one Model. Construct once; reuse every tick. A Data belongs to the Model it
+// was built from (it caches per-joint constants); the Compute functions throw ModelError
+// if handed a Data of another size.
 struct Data {
   explicit Data(const Model& model);
 
@@ -107,6 +109,9 @@ struct Data {
   // Everything below is expressed in the base frame and indexed by body (joint) i.
   std::vector<Eigen::Isometry3d> oMi;  // body poses in base frame (valid after any Compute*)
   std::vector<Eigen::Matrix3d> R_local;  // body i's rotation relative to body i-1 at q_i
+  // R_local = rot_C + cos(q_i) rot_D + sin(q_i) rot_B (Rodrigues, premultiplied by the
+  // joint placement's rotation; constants of the Model computed in the constructor).
+  std::vector<Eigen::Matrix3d> rot_B, rot_C, rot_D;
   std::vector<Eigen::Vector3d> axis;   // joint axis z_i in base frame
   std::vector<Eigen::Vector3d> com;    // body COM in base frame
   std::vector<Eigen::Matrix3d> inertia;  // body inertia about its COM, base-frame axes
