@@ -21,3 +21,9 @@ if(TARGET lvi_logger)
                    $<TARGET_FILE:lvi_logger> $<TARGET_FILE:lvi_fake_peer>)
   set_tests_properties(launch_fake_netns_test PROPERTIES LABELS netns TIMEOUT 240 SKIP_RETURN_CODE 77)
 endif()
+
+# lcm-spy with the types jar, headless (Xvfb), inside a namespace.
+add_test(NAME spy_netns_test
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/spy_test.sh ${LVI_SOURCE_DIR} ${CMAKE_BINARY_DIR}
+                 $<TARGET_FILE:lvi_fake_peer>)
+set_tests_properties(spy_netns_test PROPERTIES LABELS netns TIMEOUT 60 SKIP_RETURN_CODE 77)
