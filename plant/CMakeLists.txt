@@ -7,3 +7,21 @@ target_link_libraries(lvi_plant_core
   PUBLIC lvi_model Eigen3::Eigen
   PRIVATE lvi::bullet lvi_warnings)
 
+# LCM adapter (message translation, checks) and the lockstep / real-time loops.
+add_library(lvi_plant_lcm plant_lcm.cc plant_loop.cc)
+target_include_directories(lvi_plant_lcm PUBLIC ${LVI_SOURCE_DIR})
+target_link_libraries(lvi_plant_lcm
+  PUBLIC lvi_plant_core lvi_lcmtypes lvi_channels PkgConfig::LCM
+  PRIVATE nlohmann_json::nlohmann_json Threads::Threads lvi_warnings)
+
+# Configuration (TOML file + flags).
+add_library(lvi_plant_config plant_config.cc)
+target_include_directories(lvi_plant_config PUBLIC ${LVI_SOURCE_DIR})
+target_link_libraries(lvi_plant_config
+  PUBLIC lvi_plant_lcm
+  PRIVATE tomlplusplus::tomlplusplus CLI11::CLI11 lvi_warnings)
+target_compile_definitions(lvi_plant_config PRIVATE
+  LVI_DEFAULT_URDF="${LVI_DEFAULT_URDF}" LVI_SOURCE_DIR="${LVI_SOURCE_DIR}")
+
+add_executable(lvi_plant plant_main.cc)
+target_link_libraries(lvi_plant PRIVATE lvi_plant_config lvi_plant_lcm lvi_warnings)

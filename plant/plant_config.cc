@@ -1,0 +1,287 @@
+#include "plant/plant_config.h"
+
+#include <cmath>
+#include <set>
+#include <sstream>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <toml++/toml.h>
+
+#ifndef LVI_DEFAULT_URDF
+#error "LVI_DEFAULT_URDF must be defined by the build"
+#endif
+
+namespace lvi::plant {
+namespace {
+
+class Reader {
+ public:
+  explicit Reader(std::string label) : label_(std::move(label)) {}
+
+  [[noreturn]] void Fail(const std::string& key, const std::string& what) const {
+    throw ConfigError("config " + label_ + ": key '" + key + "': " + what);
+  }
+
+  double Number(const toml::node& n, const std::string& key) const {
+    double v = 0.0;
+    if (auto i = n.as_integer()) {
+      v = static_cast<double>(i->get());
+    } else if (auto f = n.as_floating_point()) {
+      v = f->get();
+    } else {
+      Fail(key, "expected a number");
+    }
+    if (!std::isfinite(v)) Fail(key, "expected a finite number");
+    return v;
+  }
+  double Positive(const toml::node& n, const std::string& key) const {
+    const double v = Number(n, key);
+    if (!(v > 0.0)) Fail(key, "expected a value > 0, got " + Fmt(v));
+    return v;
+  }
+  double NonNegative(const toml::node& n, const std::string& key) const {
+    const double v = Number(n, key);
+    if (!(v >= 0.0)) Fail(key, "expected a value >= 0, got " + Fmt(v));
+    return v;
+  }
+  int64_t Integer(const toml::node& n, const std::string& key, int64_t lo, int64_t hi) const {
+    auto i = n.as_integer();
+    if (!i) Fail(key, "expected an integer");
+    const int64_t v = i->get();
+    if (v < lo || v > hi) {
+      Fail(key, "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) +
+                    "], got " + std::to_string(v));
+    }
+    return v;
+  }
+  bool Bool(const toml::node& n, const std::string& key) const {
+    auto b = n.as_boolean();
+    if (!b) Fail(key, "expected true or false");
+    return b->get();
+  }
+  std::string String(const toml::node& n, const std::string& key) const {
+    auto s = n.as_string();
+    if (!s) Fail(key, "expected a string");
+    return s->get();
+  }
+  Eigen::VectorXd Vector(const toml::node& n, const std::string& key) const {
+    auto a = n.as_array();
+    if (!a) Fail(key, "expected an array of numbers");
+    Eigen::VectorXd v(static_cast<Eigen::Index>(a->size()));
+    for (size_t i = 0; i < a->size(); ++i) {
+      v[static_cast<Eigen::Index>(i)] = Number((*a)[i], key + "[" + std::to_string(i) + "]");
+    }
+    return v;
+  }
+  const toml::table& Table(const toml::node& n, const std::string& key) const {
+    auto t = n.as_table();
+    if (!t) Fail(key, "expected a table");
+    return *t;
+  }
+  static std::string Fmt(double v) {
+    std::ostringstream os;
+    os << v;
+    return os.str();
+  }
+
+ private:
+  std::string label_;
+};
+
+StepMode ParseMode(const std::string& s, const std::string& where) {
+  if (s == "lockstep") return StepMode::kLockstep;
+  if (s == "realtime") return StepMode::kRealtime;
+  throw ConfigError(where + ": expected \"lockstep\" or \"realtime\", got \"" + s + "\"");
+}
+
+void Apply(const toml::table& root, const std::string& label, PlantConfig& cfg) {
+  Reader r(label);
+  for (const auto& [k, node] : root) {
+    const std::string key(k.str());
+    if (key == "urdf") {
+      cfg.urdf = r.String(node, key);
+    } else if (key == "plant") {
+      for (const auto& [k2, n] : r.Table(node, key)) {
+        const std::string name = key + "." + std::string(k2.str());
+        const std::string s(k2.str());
+        if (s == "dt") cfg.plant.dt = r.Positive(n, name);
+        else if (s == "substeps") cfg.plant.substeps = static_cast<int>(r.Integer(n, name, 1, 10000));
+        else if (s == "gravity") cfg.plant.gravity = r.Bool(n, name);
+        else if (s == "rotor_inertia") cfg.plant.rotor_inertia = r.Bool(n, name);
+        else if (s == "position_limits") cfg.plant.position_limits = r.Bool(n, name);
+        else if (s == "torque_saturation") cfg.plant.torque_saturation = r.Bool(n, name);
+        else if (s == "friction") cfg.plant.friction = r.Bool(n, name);
+        else if (s == "coulomb_smoothing") cfg.plant.coulomb_smoothing = r.Positive(n, name);
+        else if (s == "solver_iterations") cfg.plant.solver_iterations = static_cast<int>(r.Integer(n, name, 1, 100000));
+        else if (s == "limit_erp") cfg.plant.limit_erp = r.NonNegative(n, name);
+        else r.Fail(name, "unknown key");
+      }
+    } else if (key == "start") {
+      for (const auto& [k2, n] : r.Table(node, key)) {
+        const std::string name = key + "." + std::string(k2.str());
+        const std::string s(k2.str());
+        if (s == "q") cfg.q0 = r.Vector(n, name);
+        else if (s == "qd") cfg.qd0 = r.Vector(n, name);
+        else r.Fail(name, "unknown key");
+      }
+    } else if (key == "loop") {
+      for (const auto& [k2, n] : r.Table(node, key)) {
+        const std::string name = key + "." + std::string(k2.str());
+        const std::string s(k2.str());
+        if (s == "mode") cfg.loop.mode = ParseMode(r.String(n, name), "config " + label + ": key '" + name + "'");
+        else if (s == "republish_timeout") cfg.loop.republish_timeout = r.Positive(n, name);
+        else if (s == "max_steps") cfg.loop.max_steps = r.Integer(n, name, 0, INT64_MAX);
+        else if (s == "duration") cfg.loop.duration = r.NonNegative(n, name);
+        else if (s == "log_interval") cfg.loop.log_interval = r.NonNegative(n, name);
+        else r.Fail(name, "unknown key");
+      }
+    } else if (key == "watchdog") {
+      for (const auto& [k2, n] : r.Table(node, key)) {
+        const std::string name = key + "." + std::string(k2.str());
+        const std::string s(k2.str());
+        if (s == "timeout") cfg.filter.watchdog_timeout = r.Positive(n, name);
+        else if (s == "hold_damping") cfg.filter.hold_damping = r.NonNegative(n, name);
+        else r.Fail(name, "unknown key");
+      }
+    } else if (key == "lcm") {
+      for (const auto& [k2, n] : r.Table(node, key)) {
+        const std::string name = key + "." + std::string(k2.str());
+        const std::string s(k2.str());
+        if (s == "url") cfg.lcm_url = r.String(n, name);
+        else if (s == "state_channel") cfg.loop.state_channel = r.String(n, name);
+        else if (s == "command_channel") cfg.loop.command_channel = r.String(n, name);
+        else r.Fail(name, "unknown key");
+      }
+    } else {
+      r.Fail(key, "unknown key (expected urdf, plant, start, loop, watchdog, lcm)");
+    }
+  }
+}
+
+Eigen::VectorXd ParseList(const std::string& text, const std::string& flag) {
+  std::vector<double> v;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    try {
+      size_t pos = 0;
+      const double x = std::stod(item, &pos);
+      if (pos != item.size() && item.find_first_not_of(" \t", pos) != std::string::npos) throw std::invalid_argument(item);
+      if (!std::isfinite(x)) throw std::invalid_argument(item);
+      v.push_back(x);
+    } catch (const std::exception&) {
+      throw ConfigError(flag + ": expected comma-separated finite numbers, got \"" + text + "\"");
+    }
+  }
+  Eigen::VectorXd out(static_cast<Eigen::Index>(v.size()));
+  for (size_t i = 0; i < v.size(); ++i) out[static_cast<Eigen::Index>(i)] = v[i];
+  return out;
+}
+
+}  // namespace
+
+void LoadConfigString(const std::string& toml_text, const std::string& label, PlantConfig& cfg) {
+  toml::table root;
+  try {
+    root = toml::parse(toml_text, label);
+  } catch (const toml::parse_error& e) {
+    std::ostringstream os;
+    os << "config " << label << ": " << e.description() << " (line " << e.source().begin.line << ")";
+    throw ConfigError(os.str());
+  }
+  Apply(root, label, cfg);
+}
+
+void LoadConfigFile(const std::string& path, PlantConfig& cfg) {
+  toml::table root;
+  try {
+    root = toml::parse_file(path);
+  } catch (const toml::parse_error& e) {
+    std::ostringstream os;
+    os << "config " << path << ": " << e.description() << " (line " << e.source().begin.line << ")";
+    throw ConfigError(os.str());
+  }
+  Apply(root, path, cfg);
+}
+
+std::string UrdfPath(const PlantConfig& cfg) { return cfg.urdf.empty() ? LVI_DEFAULT_URDF : cfg.urdf; }
+
+bool ParseCommandLine(int argc, char** argv, PlantConfig& cfg) {
+  CLI::App app{"lvi_plant: Bullet PUMA560 plant over LCM (lockstep or real time)"};
+  std::string config, mode, q0, qd0, urdf, url, state_ch, cmd_ch;
+  double dt = 0, rate = 0, duration = -1, watchdog = 0, republish = 0;
+  int substeps = 0;
+  int64_t max_steps = -1;
+  bool friction = false, no_limits = false, no_rotor = false, no_saturation = false;
+  app.add_option("--config", config, "TOML config file (see config/plant.toml)");
+  app.add_option("--urdf", urdf, "robot URDF (default: the PUMA560 of this tree)");
+  app.add_option("--lcm-url", url, "LCM URL (default: LCM_DEFAULT_URL or LCM's default)");
+  app.add_option("--state-channel", state_ch, "state channel (default PUMA560_STATE)");
+  app.add_option("--command-channel", cmd_ch, "command channel (default PUMA560_COMMAND)");
+  app.add_option("--mode", mode, "lockstep or realtime (default lockstep)");
+  app.add_option("--dt", dt, "step, s (default 0.001)");
+  app.add_option("--rate", rate, "step rate, Hz (sets dt = 1/rate)");
+  app.add_option("--substeps", substeps, "Bullet substeps per step (default 1)");
+  app.add_option("--q0", q0, "start positions, rad, comma-separated");
+  app.add_option("--qd0", qd0, "start velocities, rad/s, comma-separated");
+  app.add_option("--max-steps", max_steps, "stop after this many steps (0 = no limit)");
+  app.add_option("--duration", duration, "stop after this much simulated time, s (0 = no limit)");
+  app.add_option("--watchdog-timeout", watchdog, "safe mode after this long without a valid command, s (default 0.02)");
+  app.add_option("--republish-timeout", republish, "lockstep: re-publish the state after this long, s (default 0.05)");
+  app.add_flag("--friction", friction, "enable motor viscous and Coulomb friction");
+  app.add_flag("--no-limits", no_limits, "disable the hard position stops");
+  app.add_flag("--no-rotor-inertia", no_rotor, "drop the rotor inertia (for experiments)");
+  app.add_flag("--no-saturation", no_saturation, "do not clamp torques at the effort limits");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp&) {
+    std::cout << app.help();
+    return false;
+  } catch (const CLI::ParseError& e) {
+    throw ConfigError(std::string(e.what()));
+  }
+  if (!config.empty()) LoadConfigFile(config, cfg);
+  if (!urdf.empty()) cfg.urdf = urdf;
+  if (!url.empty()) cfg.lcm_url = url;
+  if (!state_ch.empty()) cfg.loop.state_channel = state_ch;
+  if (!cmd_ch.empty()) cfg.loop.command_channel = cmd_ch;
+  if (!mode.empty()) cfg.loop.mode = ParseMode(mode, "--mode");
+  if (app.count("--dt") > 0) {
+    if (!(dt > 0.0) || !std::isfinite(dt)) throw ConfigError("--dt: expected a value > 0 s, got " + std::to_string(dt));
+    cfg.plant.dt = dt;
+  }
+  if (app.count("--rate") > 0) {
+    if (!(rate > 0.0) || !std::isfinite(rate)) throw ConfigError("--rate: expected a value > 0 Hz, got " + std::to_string(rate));
+    cfg.plant.dt = 1.0 / rate;
+  }
+  if (app.count("--substeps") > 0) {
+    if (substeps < 1) throw ConfigError("--substeps: expected an integer >= 1, got " + std::to_string(substeps));
+    cfg.plant.substeps = substeps;
+  }
+  if (!q0.empty()) cfg.q0 = ParseList(q0, "--q0");
+  if (!qd0.empty()) cfg.qd0 = ParseList(qd0, "--qd0");
+  if (app.count("--max-steps") > 0) {
+    if (max_steps < 0) throw ConfigError("--max-steps: expected an integer >= 0, got " + std::to_string(max_steps));
+    cfg.loop.max_steps = max_steps;
+  }
+  if (app.count("--duration") > 0) {
+    if (!(duration >= 0.0) || !std::isfinite(duration)) throw ConfigError("--duration: expected a value >= 0 s, got " + std::to_string(duration));
+    cfg.loop.duration = duration;
+  }
+  if (app.count("--watchdog-timeout") > 0) {
+    if (!(watchdog > 0.0) || !std::isfinite(watchdog)) throw ConfigError("--watchdog-timeout: expected a value > 0 s, got " + std::to_string(watchdog));
+    cfg.filter.watchdog_timeout = watchdog;
+  }
+  if (app.count("--republish-timeout") > 0) {
+    if (!(republish > 0.0) || !std::isfinite(republish)) throw ConfigError("--republish-timeout: expected a value > 0 s, got " + std::to_string(republish));
+    cfg.loop.republish_timeout = republish;
+  }
+  if (friction) cfg.plant.friction = true;
+  if (no_limits) cfg.plant.position_limits = false;
+  if (no_rotor) cfg.plant.rotor_inertia = false;
+  if (no_saturation) cfg.plant.torque_saturation = false;
+  return true;
+}
+
+}  // namespace lvi::plant

@@ -1,0 +1,43 @@
+#pragma once
+// Configuration of lvi_plant: a TOML file (config/plant.toml documents every key) and flags.
+// Flags override the file; the file overrides the defaults of PlantSettings, FilterSettings
+// and LoopSettings. Errors throw ConfigError with one line naming the key or flag and what was
+// expected; lvi_plant prints it and exits with status 2.
+
+#include <stdexcept>
+#include <string>
+
+#include <Eigen/Core>
+
+#include "plant/bullet_plant.h"
+#include "plant/command_filter.h"
+#include "plant/plant_loop.h"
+
+namespace lvi::plant {
+
+class ConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct PlantConfig {
+  std::string urdf;                 // empty = the PUMA560 URDF of this source tree
+  std::string lcm_url;              // empty = LCM_DEFAULT_URL or LCM's default
+  PlantSettings plant;
+  FilterSettings filter;
+  LoopSettings loop;
+  Eigen::VectorXd q0;               // rad; empty = the paper's start (0, pi/4, -5pi/6, 0, 0, 0)
+  Eigen::VectorXd qd0;              // rad/s; empty = zeros
+};
+
+// Reads a TOML file into cfg (only the keys present). Unknown keys are errors.
+void LoadConfigFile(const std::string& path, PlantConfig& cfg);
+void LoadConfigString(const std::string& toml_text, const std::string& label, PlantConfig& cfg);
+
+// Parses the command line. Returns true to run, false if --help was printed (exit 0).
+bool ParseCommandLine(int argc, char** argv, PlantConfig& cfg);
+
+// The URDF path to load (cfg.urdf or the default).
+std::string UrdfPath(const PlantConfig& cfg);
+
+}  // namespace lvi::plant

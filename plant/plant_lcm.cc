@@ -1,0 +1,111 @@
+#include "plant/plant_lcm.h"
+
+#include <cstdio>
+#include <exception>
+
+namespace lvi::plant {
+
+CommandView ViewOf(const lvi::joint_command_t& msg) {
+  CommandView v;
+  v.seq = msg.seq;
+  v.state_seq = msg.state_seq;
+  v.session_id = msg.session_id;
+  v.utime = msg.utime;
+  v.num_joints = msg.num_joints;
+  v.tau = msg.tau.empty() ? nullptr : msg.tau.data();
+  v.num_tau = static_cast<int>(msg.tau.size());
+  return v;
+}
+
+void FillState(const BulletPlant& plant, const CommandFilter& filter, int64_t seq,
+               int32_t flags, int64_t wall_utime, lvi::joint_state_t& msg) {
+  const int n = plant.nq();
+  msg.utime = static_cast<int64_t>(plant.step_count()) *
+              static_cast<int64_t>(plant.settings().dt * 1e6 + 0.5);
+  msg.seq = seq;
+  msg.publish_wall_utime = wall_utime;
+  msg.num_joints = n;
+  const auto un = static_cast<size_t>(n);
+  msg.q.resize(un);
+  msg.qd.resize(un);
+  msg.tau.resize(un);
+  for (int i = 0; i < n; ++i) {
+    const auto ui = static_cast<size_t>(i);
+    msg.q[ui] = plant.q()[i];
+    msg.qd[ui] = plant.qd()[i];
+    msg.tau[ui] = plant.applied_tau()[i];
+  }
+  msg.mode = static_cast<int32_t>(filter.mode());
+  msg.flags = flags;
+  msg.last_command_seq = filter.last_seq();
+  msg.active_session_id = filter.active_session();
+  msg.rejected_commands = filter.counters().rejected;
+}
+
+PlantLcmAdapter::PlantLcmAdapter(lcm::LCM& lcm, const BulletPlant& plant, CommandFilter& filter,
+                                 const std::string& state_channel,
+                                 const std::string& command_channel, double log_interval)
+    : lcm_(lcm), plant_(plant), filter_(filter), state_channel_(state_channel),
+      log_interval_(log_interval) {
+  sub_ = lcm_.subscribe(command_channel, &PlantLcmAdapter::OnCommand, this);
+  const auto un = static_cast<size_t>(plant.nq());
+  cmd_msg_.tau.reserve(un);
+  state_msg_.q.resize(un);
+  state_msg_.qd.resize(un);
+  state_msg_.tau.resize(un);
+}
+
+PlantLcmAdapter::~PlantLcmAdapter() {
+  if (sub_ != nullptr) lcm_.unsubscribe(sub_);
+}
+
+void PlantLcmAdapter::OnCommand(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
+  // Never let anything escape into LCM's C callback.
+  try {
+    ++counters_.received;
+    const int len = static_cast<int>(rbuf->data_size);
+    if (cmd_msg_.decode(rbuf->data, 0, len) < 0) {
+      ++counters_.malformed;
+      filter_.CountMalformed();
+      if (now_ - last_log_ >= log_interval_) {
+        std::fprintf(stderr, "lvi_plant: malformed command message (%d bytes), %lld malformed so far\n",
+                     len, static_cast<long long>(counters_.malformed));
+        last_log_ = now_;
+      }
+      return;
+    }
+    const RejectReason r = filter_.Offer(ViewOf(cmd_msg_), now_);
+    last_rejected_ = r != RejectReason::kNone;
+    if (last_rejected_) {
+      if (now_ - last_log_ >= log_interval_) {
+        std::fprintf(stderr,
+                     "lvi_plant: rejected command seq %lld session %lld: %s (%lld rejected, %lld "
+                     "lines suppressed)\n",
+                     static_cast<long long>(cmd_msg_.seq),
+                     static_cast<long long>(cmd_msg_.session_id), RejectReasonName(r),
+                     static_cast<long long>(filter_.counters().rejected),
+                     static_cast<long long>(suppressed_));
+        last_log_ = now_;
+        suppressed_ = 0;
+      } else {
+        ++suppressed_;
+      }
+      return;
+    }
+    fresh_ = true;
+    if (cmd_msg_.state_seq == current_state_seq_) {
+      answered_ = true;
+      ++counters_.answers;
+    }
+  } catch (...) {
+    ++counters_.handler_errors;
+  }
+}
+
+int PlantLcmAdapter::PublishState(int64_t seq, int32_t flags, int64_t wall_utime) {
+  if (last_rejected_) flags |= lvi::joint_state_t::FLAG_COMMAND_REJECTED;
+  FillState(plant_, filter_, seq, flags, wall_utime, state_msg_);
+  return lcm_.publish(state_channel_, &state_msg_);
+}
+
+}  // namespace lvi::plant

@@ -1,0 +1,184 @@
+#include "plant/plant_loop.h"
+
+#include <time.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+
+#include <nlohmann/json.hpp>
+
+#include "lvi/joint_state_t.hpp"
+#include "plant/plant_lcm.h"
+
+namespace lvi::plant {
+namespace {
+
+double MonoNow() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+int64_t WallUtime() {
+  timespec ts{};
+  clock_gettime(CLOCK_REALTIME, &ts);
+  return static_cast<int64_t>(ts.tv_sec) * 1000000 + ts.tv_nsec / 1000;
+}
+
+timespec ToTimespec(double t) {
+  timespec ts{};
+  ts.tv_sec = static_cast<time_t>(std::floor(t));
+  ts.tv_nsec = static_cast<long>((t - std::floor(t)) * 1e9);
+  if (ts.tv_nsec >= 1000000000L) {
+    ts.tv_sec += 1;
+    ts.tv_nsec -= 1000000000L;
+  }
+  return ts;
+}
+
+int32_t StepFlags(const StepInfo& info) {
+  int32_t f = 0;
+  if (info.torque_saturated) f |= lvi::joint_state_t::FLAG_TORQUE_SATURATED;
+  if (info.at_position_limit) f |= lvi::joint_state_t::FLAG_AT_POSITION_LIMIT;
+  return f;
+}
+
+bool Done(const LoopSettings& s, const BulletPlant& plant, const std::atomic<bool>& stop) {
+  if (stop.load(std::memory_order_relaxed)) return true;
+  if (s.max_steps > 0 && plant.step_count() >= s.max_steps) return true;
+  if (s.duration > 0.0 && plant.time() >= s.duration - 1e-12) return true;
+  return false;
+}
+
+void Account(const StepInfo& info, LoopCounters& c) {
+  ++c.steps;
+  if (info.torque_saturated) ++c.saturated_steps;
+  if (info.at_position_limit) ++c.limit_steps;
+}
+
+void Publish(PlantLcmAdapter& adapter, int64_t seq, int32_t flags, LoopCounters& c) {
+  ++c.published;
+  if (adapter.PublishState(seq, flags, WallUtime()) != 0) ++c.publish_errors;
+}
+
+}  // namespace
+
+LoopCounters RunPlantLoop(lcm::LCM& lcm, BulletPlant& plant, const model::Model& model,
+                          CommandFilter& filter, const LoopSettings& settings,
+                          const std::atomic<bool>& stop) {
+  LoopCounters c;
+  PlantLcmAdapter adapter(lcm, plant, filter, settings.state_channel, settings.command_channel,
+                          settings.log_interval);
+  model::Data data(model);
+  Eigen::VectorXd hold = Eigen::VectorXd::Zero(plant.nq());
+  const double wall0 = MonoNow();
+  int64_t seq = 0;
+  int32_t flags = StepFlags(plant.last_step());
+
+  if (settings.mode == StepMode::kLockstep) {
+    adapter.set_current_state_seq(seq);
+    adapter.set_now(MonoNow());
+    Publish(adapter, seq, flags, c);
+    double t_pub = MonoNow();
+    while (!Done(settings, plant, stop)) {
+      const double now = MonoNow();
+      adapter.set_now(now);
+      if (!adapter.answered()) {
+        const double remaining = settings.republish_timeout - (now - t_pub);
+        if (remaining <= 0.0) {
+          Publish(adapter, seq, flags | lvi::joint_state_t::FLAG_REPUBLISHED, c);
+          ++c.republished;
+          t_pub = MonoNow();
+          continue;
+        }
+        const int ms = std::max(1, static_cast<int>(std::ceil(remaining * 1e3)));
+        lcm.handleTimeout(std::min(ms, 100));  // bounded so that `stop` is seen promptly
+        continue;
+      }
+      const StepInfo& info = plant.Step(filter.tau());
+      Account(info, c);
+      flags = StepFlags(info);
+      ++seq;
+      adapter.set_current_state_seq(seq);
+      Publish(adapter, seq, flags, c);
+      t_pub = MonoNow();
+    }
+  } else {
+    const double period = plant.settings().dt;
+    adapter.set_now(MonoNow());
+    Publish(adapter, seq, flags, c);
+    double next = MonoNow() + period;
+    while (!Done(settings, plant, stop)) {
+      const timespec ts = ToTimespec(next);
+      while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+        if (stop.load(std::memory_order_relaxed)) break;
+      }
+      const double now = MonoNow();
+      adapter.set_now(now);
+      while (lcm.handleTimeout(0) > 0) {
+      }
+      const Mode mode = filter.Update(now);
+      const Eigen::VectorXd* tau = &filter.tau();
+      if (mode != Mode::kRunning) {
+        HoldTorque(model, data, plant.q(), plant.qd(), filter.settings().hold_damping, hold);
+        tau = &hold;
+        ++c.hold_steps;
+      }
+      if (filter.active_session() != 0 && !adapter.fresh()) ++c.missing_commands;
+      adapter.ClearFresh();
+      const StepInfo& info = plant.Step(*tau);
+      Account(info, c);
+      flags = StepFlags(info);
+      ++seq;
+      Publish(adapter, seq, flags, c);
+      next += period;
+      const double after = MonoNow();
+      if (after > next) {
+        // Overrun: skip the missed periods, never burst to catch up.
+        const auto missed = static_cast<int64_t>(std::floor((after - next) / period)) + 1;
+        c.late_cycles += missed;
+        next += static_cast<double>(missed) * period;
+      }
+    }
+  }
+  c.wall_seconds = MonoNow() - wall0;
+  c.sim_seconds = plant.time();
+  c.received = adapter.counters().received;
+  c.malformed = adapter.counters().malformed;
+  c.handler_errors = adapter.counters().handler_errors;
+  c.filter = filter.counters();
+  return c;
+}
+
+std::string CountersJson(const LoopCounters& c, StepMode mode) {
+  nlohmann::json j;
+  j["mode"] = mode == StepMode::kLockstep ? "lockstep" : "realtime";
+  j["steps"] = c.steps;
+  j["published"] = c.published;
+  j["republished"] = c.republished;
+  j["late_cycles"] = c.late_cycles;
+  j["missing_commands"] = c.missing_commands;
+  j["hold_steps"] = c.hold_steps;
+  j["saturated_steps"] = c.saturated_steps;
+  j["limit_steps"] = c.limit_steps;
+  j["publish_errors"] = c.publish_errors;
+  j["received"] = c.received;
+  j["malformed"] = c.malformed;
+  j["handler_errors"] = c.handler_errors;
+  j["accepted"] = c.filter.accepted;
+  j["rejected"] = c.filter.rejected;
+  nlohmann::json by;
+  for (int r = 1; r < static_cast<int>(RejectReason::kCount); ++r) {
+    by[RejectReasonName(static_cast<RejectReason>(r))] = c.filter.by_reason[static_cast<size_t>(r)];
+  }
+  j["rejected_by_reason"] = by;
+  j["watchdog_trips"] = c.filter.watchdog_trips;
+  j["sessions"] = c.filter.sessions;
+  j["wall_seconds"] = c.wall_seconds;
+  j["sim_seconds"] = c.sim_seconds;
+  j["realtime_factor"] = c.wall_seconds > 0.0 ? c.sim_seconds / c.wall_seconds : 0.0;
+  return j.dump();
+}
+
+}  // namespace lvi::plant

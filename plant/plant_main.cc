@@ -1,0 +1,61 @@
+// lvi_plant: the Bullet PUMA560 plant as a process. Publishes the joint state after every step
+// and takes torque commands, in lockstep or real time (plant/plant_loop.h). Any error in the
+// configuration or at start-up: one line on stderr, exit status 2. SIGINT/SIGTERM: stops
+// cleanly and prints its counters as one JSON line on stdout.
+#include <csignal>
+#include <cmath>
+#include <iostream>
+
+#include <lcm/lcm-cpp.hpp>
+
+#include "controller/model/arm_model.h"
+#include "plant/bullet_plant.h"
+#include "plant/command_filter.h"
+#include "plant/plant_config.h"
+#include "plant/plant_loop.h"
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+
+extern "C" void OnSignal(int /*sig*/) { g_stop.store(true); }
+
+void InstallSignals() {
+  struct sigaction sa {};
+  sa.sa_handler = OnSignal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = 0;  // no SA_RESTART: a blocking wait returns so that the loop sees the stop
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace lvi;
+  try {
+    plant::PlantConfig cfg;
+    if (!plant::ParseCommandLine(argc, argv, cfg)) return 0;
+    const model::Model model = model::LoadUrdfFile(plant::UrdfPath(cfg));
+    plant::BulletPlant dut(model, cfg.plant);
+    Eigen::VectorXd q0 = cfg.q0, qd0 = cfg.qd0;
+    if (q0.size() == 0) {
+      q0 = Eigen::VectorXd::Zero(model.nq);
+      if (model.nq == 6) q0 << 0.0, M_PI / 4.0, -5.0 * M_PI / 6.0, 0.0, 0.0, 0.0;
+    }
+    if (qd0.size() == 0) qd0 = Eigen::VectorXd::Zero(model.nq);
+    dut.Reset(q0, qd0);
+    plant::CommandFilter filter(model.nq, cfg.filter);
+    lcm::LCM lcm(cfg.lcm_url);
+    if (!lcm.good()) {
+      throw std::runtime_error("cannot open LCM with URL \"" + cfg.lcm_url + "\"");
+    }
+    InstallSignals();
+    const plant::LoopCounters c = plant::RunPlantLoop(lcm, dut, model, filter, cfg.loop, g_stop);
+    std::cout << plant::CountersJson(c, cfg.loop.mode) << std::endl;
+    return 0;
+  } catch (const std::exception& e) {
+    std::cerr << "lvi_plant: " << e.what() << std::endl;
+    return 2;
+  }
+}
