@@ -1,5 +1,7 @@
 // One full ComputeAll (H, c, g, p, J, Jdot*qd) for the PUMA560 at varying states.
 // Run: bench_model --benchmark_repetitions=10 --benchmark_report_aggregates_only=true
+#include <algorithm>
+#include <chrono>
 #include <random>
 #include <vector>
 
@@ -57,6 +59,32 @@ void BM_ComputeAll(benchmark::State& state) {
                           const Eigen::VectorXd& qd) { lvi::model::ComputeAll(m, d, frame, q, qd); });
 }
 BENCHMARK(BM_ComputeAll)->Arg(0)->Arg(1)->ArgName("tool0");
+
+// Each call timed on its own (steady_clock, about 20-40 ns of overhead included): per-call
+// median and p99 as counters, so scheduling hiccups on a shared machine show up in p99.
+void BM_ComputeAllPerCall(benchmark::State& state) {
+  const Model model = lvi::model::LoadUrdfFile(LVI_DEFAULT_URDF);
+  Data data(model);
+  const States s = MakeStates(model, 256);
+  const int frame = model.FrameId("tool0");
+  std::vector<double> ns;
+  ns.reserve(1 << 20);
+  std::size_t k = 0;
+  for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    lvi::model::ComputeAll(model, data, frame, s.q[k], s.qd[k]);
+    benchmark::DoNotOptimize(data.H.data());
+    benchmark::ClobberMemory();
+    const auto t1 = std::chrono::steady_clock::now();
+    if (ns.size() < ns.capacity()) ns.push_back(std::chrono::duration<double, std::nano>(t1 - t0).count());
+    k = (k + 1) & 255u;
+  }
+  if (ns.empty()) return;
+  std::sort(ns.begin(), ns.end());
+  state.counters["p50_ns"] = ns[ns.size() / 2];
+  state.counters["p99_ns"] = ns[ns.size() * 99 / 100];
+}
+BENCHMARK(BM_ComputeAllPerCall);
 
 void BM_ComputeKinematics(benchmark::State& state) {
   RunOverStates(state, [](const Model& m, Data& d, int frame, const Eigen::VectorXd& q,
