@@ -110,6 +110,7 @@ LviSolver::LviSolver(int n, int m, const Settings& settings) : n_(n), m_(m), set
   state_.assign(nn, 0);
   prev_state_.assign(nn, 0);
   ls_state_.assign(nn, 0);
+  last_state_.assign(nn, 0);
   free_idx_.assign(nn, 0);
   net_u_.assign(nn + mm, 0.0);
   net_du_.assign(nn + mm, 0.0);
@@ -376,6 +377,8 @@ double LviSolver::Residual(const QpProblem& qp) {
 
 bool LviSolver::IdentifyActiveSet() {
   bool changed = false;
+  double worst = -1.0;
+  worst_idx_ = -1;
   for (int i = 0; i < n_; ++i) {
     const double z = xs_[i] - nu_[i];
     int s = 0;
@@ -384,7 +387,17 @@ bool LviSolver::IdentifyActiveSet() {
     } else if (z >= hi_[i]) {
       s = 1;
     }
-    if (s != state_[i]) changed = true;
+    if (s != state_[i]) {
+      changed = true;
+      // Size of the violation that makes i change: a bound crossed or a wrong-sign multiplier.
+      const double v = state_[i] == 0 ? std::max(lo_[i] - xs_[i], xs_[i] - hi_[i])
+                                      : std::abs(nu_[i]);
+      if (v > worst) {
+        worst = v;
+        worst_idx_ = i;
+        worst_state_ = s;
+      }
+    }
     state_[i] = s;
   }
   return changed;
@@ -427,63 +440,97 @@ void LviSolver::ProjectionStep() {
   for (int k = 0; k < m; ++k) ys_[k] -= step * gy_[k];
 }
 
-// Box-constrained least squares of J x = d in the scaled space, ties broken by a small
-// multiple of the objective: min 1/2 |Js xs - ds|^2 + eps (1/2 xs' Ws xs + bs' xs), by
-// primal-dual active-set steps (Cholesky of the free block), result clamped into the box.
+// Box-constrained least squares of J x = d in the scaled space, ties broken by the smallest
+// scaled norm: min 1/2 |Js xs - ds|^2 + eps/2 |xs|^2, by a primal active-set method from a
+// box point (monotone: every step stays in the box and does not increase the objective).
 // Leaves the point in xs_ (ys_ = 0) and returns true if J x = d is met there.
 bool LviSolver::SolveBoundedLeastSquares(const QpProblem& qp) {
   const int n = n_, m = m_;
   double tr = 0.0;
   for (int i = 0; i < n; ++i)
     for (int k = 0; k < m; ++k) tr += js_[k * n + i] * js_[k * n + i];
-  const double eps = 1e-9 * std::max(tr / n, 1.0);
+  const double eps = 1e-12 * std::max(tr / n, 1.0);
   for (int i = 0; i < n; ++i) {
     for (int j = 0; j < n; ++j) {
-      double s = eps * ws_[i * n + j];
+      double s = i == j ? eps : 0.0;
       for (int k = 0; k < m; ++k) s += js_[k * n + i] * js_[k * n + j];
       qls_[i * n + j] = s;
     }
-    double c = eps * bs_[i];
+    double c = 0.0;
     for (int k = 0; k < m; ++k) c -= js_[k * n + i] * ds_[k];
     cls_[i] = c;
-    ls_state_[i] = lo_[i] == hi_[i] ? -1 : 0;
   }
-  for (int step = 0; step < 3 * n + 5; ++step) {
+  // Start: the box point nearest the warm/zero point; bounds it touches are active.
+  for (int i = 0; i < n; ++i) {
+    xls_[i] = Clamp(0.0, lo_[i], hi_[i]);
+    ls_state_[i] = lo_[i] == hi_[i] ? -1 : (xls_[i] == lo_[i] ? -1 : (xls_[i] == hi_[i] ? 1 : 0));
+  }
+  ls_converged_ = false;
+  for (int step = 0; step < 4 * n + 10; ++step) {
     int nf = 0;
-    for (int i = 0; i < n; ++i) {
-      fixed_[i] = ls_state_[i] < 0 ? lo_[i] : (ls_state_[i] > 0 ? hi_[i] : 0.0);
+    for (int i = 0; i < n; ++i)
       if (ls_state_[i] == 0) free_idx_[nf++] = i;
+    // Newton step on the free set: Q_FF p = -(Q x + c)_F.
+    for (int a2 = 0; a2 < nf; ++a2) {
+      const int i = free_idx_[a2];
+      for (int c2 = 0; c2 <= a2; ++c2) chol_[a2 * n + c2] = qls_[i * n + free_idx_[c2]];
+      double g = cls_[i];
+      for (int j = 0; j < n; ++j) g += qls_[i * n + j] * xls_[j];
+      tvec_[a2] = -g;
     }
-    for (int a = 0; a < nf; ++a) {
-      const int i = free_idx_[a];
-      for (int c = 0; c <= a; ++c) chol_[a * n + c] = qls_[i * n + free_idx_[c]];
-      double s = -cls_[i];
-      for (int j = 0; j < n; ++j)
-        if (ls_state_[j] != 0) s -= qls_[i * n + j] * fixed_[j];
-      tvec_[a] = s;
-    }
+    double pmax = 0.0;
     if (nf > 0) {
       if (!Cholesky(chol_.data(), nf, n)) break;
       ForwardSub(chol_.data(), nf, n, tvec_.data());
       BackSub(chol_.data(), nf, n, tvec_.data());
+      for (int a2 = 0; a2 < nf; ++a2) pmax = std::max(pmax, std::abs(tvec_[a2]));
     }
-    for (int i = 0; i < n; ++i) xls_[i] = fixed_[i];
-    for (int a = 0; a < nf; ++a) xls_[free_idx_[a]] = tvec_[a];
-    bool changed = false;
+    double xmax = 1.0;
+    for (int i = 0; i < n; ++i) xmax = std::max(xmax, std::abs(xls_[i]));
+    if (pmax > 1e-14 * xmax) {
+      double alpha = 1.0;
+      int block = -1, block_state = 0;
+      for (int a2 = 0; a2 < nf; ++a2) {
+        const int i = free_idx_[a2];
+        const double p = tvec_[a2];
+        if (p < 0.0 && xls_[i] + alpha * p < lo_[i]) {
+          alpha = (lo_[i] - xls_[i]) / p;
+          block = i;
+          block_state = -1;
+        } else if (p > 0.0 && xls_[i] + alpha * p > hi_[i]) {
+          alpha = (hi_[i] - xls_[i]) / p;
+          block = i;
+          block_state = 1;
+        }
+      }
+      for (int a2 = 0; a2 < nf; ++a2) {
+        const int i = free_idx_[a2];
+        xls_[i] = Clamp(xls_[i] + alpha * tvec_[a2], lo_[i], hi_[i]);
+      }
+      if (block >= 0) {
+        xls_[block] = block_state < 0 ? lo_[block] : hi_[block];
+        ls_state_[block] = block_state;
+        continue;
+      }
+    }
+    // At the minimum on this set: release the bound with the most wrong-signed multiplier.
+    int release = -1;
+    double worst = 1e-13;
     for (int i = 0; i < n; ++i) {
+      if (ls_state_[i] == 0 || lo_[i] == hi_[i]) continue;
       double g = cls_[i];
       for (int j = 0; j < n; ++j) g += qls_[i * n + j] * xls_[j];
-      const double z = xls_[i] - g / qls_[i * n + i];
-      int s = 0;
-      if (lo_[i] == hi_[i] || z <= lo_[i]) {
-        s = -1;
-      } else if (z >= hi_[i]) {
-        s = 1;
+      const double v = ls_state_[i] < 0 ? -g : g;  // > 0: moving inward decreases the objective
+      if (v > worst) {
+        worst = v;
+        release = i;
       }
-      if (s != ls_state_[i]) changed = true;
-      ls_state_[i] = s;
     }
-    if (!changed) break;
+    if (release < 0) {
+      ls_converged_ = true;
+      break;
+    }
+    ls_state_[release] = 0;
   }
   for (int i = 0; i < n; ++i) xs_[i] = Clamp(xls_[i], lo_[i], hi_[i]);
   for (int k = 0; k < m; ++k) ys_[k] = 0.0;
@@ -494,7 +541,71 @@ bool LviSolver::SolveBoundedLeastSquares(const QpProblem& qp) {
     rmax = std::max(rmax, std::abs(r));
     dmax = std::max(dmax, std::abs(qp.d[k]));
   }
-  return rmax <= 1e-7 * (1.0 + dmax);
+  // Only a converged least-squares solution can prove infeasibility.
+  return !ls_converged_ || rmax <= 1e-6 * (1.0 + dmax);
+}
+
+// Primal active-set method on the QP from a feasible point in xs_ (J x = d, inside the box)
+// with working set state_: minimise on the working set (reduced KKT), step towards that
+// minimiser until a bound blocks (add it), or, at the minimiser, release the bound whose
+// multiplier has the wrong sign. Finite; every iterate stays feasible. True when optimal.
+bool LviSolver::PrimalActiveSet(const QpProblem& qp, int* iters) {
+  const int n = n_;
+  std::copy(xs_.begin(), xs_.end(), xls_.begin());  // current feasible point
+  for (int step = 0; step < 6 * n + 20 && *iters < settings_.max_iterations; ++step) {
+    ++*iters;
+    ++info_.kkt_solves;
+    if (!KktSolve()) {
+      // Working set too large for J: free the first removable bound and retry.
+      int rel = -1;
+      for (int i = 0; i < n && rel < 0; ++i)
+        if (state_[i] != 0 && lo_[i] != hi_[i]) rel = i;
+      if (rel < 0) return false;
+      state_[rel] = 0;
+      continue;
+    }
+    // xs_ is the minimiser on the working set; p = xs_ - xls_.
+    double alpha = 1.0;
+    int block = -1, block_state = 0;
+    double pmax = 0.0, xmax = 1.0;
+    for (int i = 0; i < n; ++i) {
+      const double p = xs_[i] - xls_[i];
+      pmax = std::max(pmax, std::abs(p));
+      xmax = std::max(xmax, std::abs(xls_[i]));
+      if (state_[i] != 0) continue;
+      if (p < 0.0 && xls_[i] + alpha * p < lo_[i]) {
+        alpha = (lo_[i] - xls_[i]) / p;
+        block = i;
+        block_state = -1;
+      } else if (p > 0.0 && xls_[i] + alpha * p > hi_[i]) {
+        alpha = (hi_[i] - xls_[i]) / p;
+        block = i;
+        block_state = 1;
+      }
+    }
+    if (block >= 0 && pmax > 1e-15 * xmax) {
+      for (int i = 0; i < n; ++i) xls_[i] = Clamp(xls_[i] + alpha * (xs_[i] - xls_[i]), lo_[i], hi_[i]);
+      xls_[block] = block_state < 0 ? lo_[block] : hi_[block];
+      state_[block] = block_state;
+      continue;
+    }
+    std::copy(xs_.begin(), xs_.end(), xls_.begin());
+    const double r = Residual(qp);  // fills nu_
+    if (r <= settings_.tolerance) return true;
+    int rel = -1;
+    double worst = 0.0;
+    for (int i = 0; i < n; ++i) {
+      if (state_[i] == 0 || lo_[i] == hi_[i]) continue;
+      const double v = state_[i] < 0 ? -nu_[i] : nu_[i];
+      if (v > worst) {
+        worst = v;
+        rel = i;
+      }
+    }
+    if (rel < 0) return false;  // optimal set, residual above tolerance (round-off)
+    state_[rel] = 0;
+  }
+  return false;
 }
 
 void LviSolver::SolveDiscrete(const QpProblem& qp) {
@@ -520,16 +631,29 @@ void LviSolver::SolveDiscrete(const QpProblem& qp) {
       std::copy(state_.begin(), state_.end(), prev_state_.begin());
     }
   };
-  // Active-set attempts from the current state_; true when accepted.
+  // Active-set attempts from the current state_; true when accepted. When the full
+  // primal-dual update gives a singular reduced KKT system (too many bounds at once), fall
+  // back to changing only the most violated bound of the last consistent set.
   auto active_set_attempt = [&]() {
+    bool have_last = false;
     for (int s = 0; s < settings_.active_set_steps && iters < settings_.max_iterations; ++s) {
       ++iters;
       ++info_.kkt_solves;
-      if (!KktSolve()) return false;
+      if (!KktSolve()) {
+        if (!have_last || last_worst_ < 0) return false;
+        std::copy(last_state_.begin(), last_state_.end(), state_.begin());
+        state_[last_worst_] = last_worst_state_;
+        have_last = false;
+        continue;
+      }
       const double r = Residual(qp);
       keep_best(r);
       if (r <= tol) return true;
+      std::copy(state_.begin(), state_.end(), last_state_.begin());
       if (!IdentifyActiveSet()) return false;  // consistent set, residual from round-off
+      have_last = true;
+      last_worst_ = worst_idx_;
+      last_worst_state_ = worst_state_;
     }
     return false;
   };
@@ -556,6 +680,16 @@ void LviSolver::SolveDiscrete(const QpProblem& qp) {
       have_warm_ = true;
       return;
     }
+    if (settings_.active_set && ls_converged_) {
+      // Exact and finite: a primal active-set method from the feasible least-squares point.
+      for (int i = 0; i < n; ++i) state_[i] = ls_state_[i];
+      if (PrimalActiveSet(qp, &iters)) {
+        done = true;
+        keep_best(Residual(qp));
+      }
+    }
+  }
+  if (!done) {
     // Start the projection from the best point so far (or the least-squares point).
     if (best < kInf) {
       std::copy(best_x_.begin(), best_x_.end(), xs_.begin());
@@ -620,7 +754,8 @@ void LviSolver::SolveDiscrete(const QpProblem& qp) {
 }
 
 // The paper's network (30), du/dt = gamma (I + M') (P_Omega(u - (M u + q)) - u), integrated
-// by explicit Euler over network_dt with network_substeps steps; u persists across calls.
+// by explicit Euler over network_dt (at least network_substeps steps, more if needed for
+// stability); u persists across calls.
 void LviSolver::SolveNetwork(const QpProblem& qp) {
   const int n = n_, m = m_;
   inverted_ = false;
@@ -641,9 +776,27 @@ void LviSolver::SolveNetwork(const QpProblem& qp) {
   }
   double* u = net_u_.data();
   double* du = net_du_.data();
-  const double h = settings_.network_dt / settings_.network_substeps;
+  // Explicit Euler is stable for h gamma |I + M'| |M| < 2: take at least that many substeps
+  // (bounded by network_max_substeps), so a large gamma does not blow the network up.
+  double mnorm = 0.0;
+  for (int i = 0; i < n; ++i) {
+    double r = 0.0;
+    for (int j = 0; j < n; ++j) r += std::abs(qp.W(i, j));
+    for (int k = 0; k < m; ++k) r += std::abs(qp.J(k, i));
+    mnorm = std::max(mnorm, r);
+  }
+  for (int k = 0; k < m; ++k) {
+    double r = 0.0;
+    for (int j = 0; j < n; ++j) r += std::abs(qp.J(k, j));
+    mnorm = std::max(mnorm, r);
+  }
   const double gamma = settings_.gamma;
-  for (int s = 0; s < settings_.network_substeps; ++s) {
+  const double needed = std::ceil(settings_.network_dt * gamma * (1.0 + mnorm) * mnorm);
+  const int substeps = static_cast<int>(
+      std::min<double>(settings_.network_max_substeps,
+                       std::max<double>(settings_.network_substeps, needed)));
+  const double h = settings_.network_dt / substeps;
+  for (int s = 0; s < substeps; ++s) {
     for (int i = 0; i < n; ++i) {
       double g = qp.b[i];
       for (int j = 0; j < n; ++j) g += qp.W(i, j) * u[j];
@@ -674,7 +827,7 @@ void LviSolver::SolveNetwork(const QpProblem& qp) {
   }
   for (int k = 0; k < m; ++k) ys_[k] = u[n + k];
   const double r = Residual(qp);
-  info_.iterations = settings_.network_substeps;
+  info_.iterations = substeps;
   if (inverted_) {
     info_.status = Status::kInfeasible;
   } else if (r <= settings_.tolerance) {

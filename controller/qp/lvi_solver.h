@@ -43,7 +43,8 @@ struct Settings {
   // Network mode (eq. 30): gamma and the integration step per Solve call.
   double gamma = 1e4;
   double network_dt = 1e-3;            // s of network time per controller tick
-  int network_substeps = 100;
+  int network_substeps = 100;          // minimum Euler substeps per call
+  int network_max_substeps = 100000;   // upper bound on the stability-driven substep count
   // Discrete method ingredients (each can be switched off to measure it, docs/SOLVER.md):
   bool scaling = true;        // Jacobi scaling D = diag(W)^-1/2 of x and unit rows of J
   bool active_set = true;     // exact KKT solve on the active set P_Omega identifies
@@ -107,6 +108,7 @@ class LviSolver {
   bool IdentifyActiveSet();              // from xs_, nu_; true if state_ changed
   void ProjectionStep();                 // one 94LVI step in the scaled space
   bool SolveBoundedLeastSquares(const QpProblem& qp);  // feasibility; false if infeasible
+  bool PrimalActiveSet(const QpProblem& qp, int* iters);  // from a feasible xs_; true if solved
 
   int n_, m_;
   Settings settings_;
@@ -118,9 +120,12 @@ class LviSolver {
   std::vector<double> chol_, xmat_, smat_, tvec_, rhs_f_, rhs_m_, fixed_;
   std::vector<double> qls_, cls_, xls_;
   std::vector<int> state_, prev_state_, ls_state_, free_idx_;  // 0 free, -1 lower, +1 upper
+  std::vector<int> last_state_;
   int nfree_ = 0;
+  int worst_idx_ = -1, worst_state_ = 0, last_worst_ = -1, last_worst_state_ = 0;
   bool have_warm_ = false;
   bool inverted_ = false;
+  bool ls_converged_ = false;
   std::chrono::steady_clock::time_point t_start_;
   // Network state u = [x; y] (unscaled) persists across calls in kNetwork.
   std::vector<double> net_u_, net_du_;

@@ -1,0 +1,412 @@
+// Tests of the discrete-time LVI solver: optimality on random QPs against exact references,
+// infeasible and invalid input, warm start, no allocation, network mode, xdot.
+#define EIGEN_RUNTIME_NO_MALLOC
+#include <Eigen/Dense>
+
+#include <cmath>
+#include <limits>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "controller/qp/lvi_solver.h"
+#include "tests/qp/qp_test_util.h"
+
+namespace lvi::qp {
+namespace {
+
+using testing::KnownQp;
+using testing::LviResidual;
+using testing::MakeKnownQp;
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// Exact reference for small n, independent of the solver: enumerate every assignment of
+// {free, lower, upper} to the variables, solve the equality KKT system with a full-pivot LU,
+// and keep the feasible point with the right multiplier signs.
+bool EnumerateReference(const QpProblem& qp, Eigen::VectorXd* x_out) {
+  const int n = qp.n(), m = qp.m();
+  int total = 1;
+  for (int i = 0; i < n; ++i) total *= 3;
+  for (int code = 0; code < total; ++code) {
+    std::vector<int> st(n);
+    int c = code;
+    for (int i = 0; i < n; ++i) {
+      st[i] = c % 3 - 1;
+      c /= 3;
+    }
+    int na = 0;
+    for (int i = 0; i < n; ++i) na += st[i] != 0;
+    // Unknowns: x (n), y (m), nu_a (na). Rows: stationarity (n), Jx = d (m), x_a = bound (na).
+    const int dim = n + m + na;
+    Eigen::MatrixXd k = Eigen::MatrixXd::Zero(dim, dim);
+    Eigen::VectorXd r = Eigen::VectorXd::Zero(dim);
+    k.topLeftCorner(n, n) = qp.W;
+    k.block(0, n, n, m) = -qp.J.transpose();
+    r.head(n) = -qp.b;
+    k.block(n, 0, m, n) = qp.J;
+    r.segment(n, m) = qp.d;
+    int a = 0;
+    for (int i = 0; i < n; ++i) {
+      if (st[i] == 0) continue;
+      k(i, n + m + a) = -1.0;
+      k(n + m + a, i) = 1.0;
+      r[n + m + a] = st[i] < 0 ? qp.xi_lower[i] : qp.xi_upper[i];
+      ++a;
+    }
+    Eigen::FullPivLU<Eigen::MatrixXd> lu(k);
+    if (lu.rank() < dim) continue;
+    const Eigen::VectorXd s = lu.solve(r);
+    bool ok = true;
+    a = 0;
+    for (int i = 0; i < n && ok; ++i) {
+      if (st[i] == 0) {
+        ok = s[i] >= qp.xi_lower[i] - 1e-9 && s[i] <= qp.xi_upper[i] + 1e-9;
+      } else {
+        const double nu = s[n + m + a++];
+        ok = st[i] < 0 ? nu >= -1e-9 : nu <= 1e-9;
+      }
+    }
+    if (ok) {
+      *x_out = s.head(n);
+      return true;
+    }
+  }
+  return false;
+}
+
+TEST(LviSolverTest, MatchesEnumeratedReferenceOnSmallRandomQps) {
+  std::mt19937 rng(12345);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  int checked = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    const int n = 2 + trial % 5, m = 1 + trial % 3;
+    if (m >= n) continue;
+    QpProblem qp(n, m);
+    Eigen::MatrixXd a(n, n);
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j) a(i, j) = u(rng);
+    qp.W = a * a.transpose() + 0.05 * Eigen::MatrixXd::Identity(n, n);
+    for (int i = 0; i < n; ++i) qp.b[i] = 3.0 * u(rng);
+    for (int i = 0; i < m; ++i)
+      for (int j = 0; j < n; ++j) qp.J(i, j) = u(rng);
+    Eigen::VectorXd x0(n);
+    for (int i = 0; i < n; ++i) {
+      x0[i] = 0.5 * u(rng);
+      qp.xi_lower[i] = x0[i] - 0.2 - std::abs(u(rng));
+      qp.xi_upper[i] = x0[i] + 0.2 + std::abs(u(rng));
+    }
+    qp.d = qp.J * x0;  // feasible
+    Eigen::VectorXd ref;
+    ASSERT_TRUE(EnumerateReference(qp, &ref)) << "trial " << trial;
+    LviSolver dut(n, m);
+    const Info& info = dut.Solve(qp);
+    ASSERT_EQ(info.status, Status::kSolved) << "trial " << trial;
+    EXPECT_LE(LviResidual(qp, dut.x(), dut.y()), 1e-9);
+    EXPECT_LE((dut.x() - ref).cwiseAbs().maxCoeff(), 1e-7) << "trial " << trial;
+    ++checked;
+  }
+  EXPECT_GT(checked, 100);
+}
+
+struct Case {
+  int n, m;
+  double cond;
+  int n_lower, n_upper, n_degenerate;
+};
+
+class KnownSolutionTest : public ::testing::TestWithParam<Case> {};
+
+TEST_P(KnownSolutionTest, SolvesToTolerance) {
+  const Case c = GetParam();
+  std::mt19937 rng(777 + c.n * 31 + c.m);
+  for (int trial = 0; trial < 20; ++trial) {
+    KnownQp k = MakeKnownQp(rng, c.n, c.m, c.cond, c.n_lower, c.n_upper, c.n_degenerate);
+    LviSolver dut(c.n, c.m);
+    const Info& info = dut.Solve(k.qp);
+    ASSERT_EQ(info.status, Status::kSolved)
+        << "trial " << trial << " kkt " << info.kkt_residual << " iters " << info.iterations;
+    const double r = LviResidual(k.qp, dut.x(), dut.y());
+    EXPECT_LE(r, 1e-9) << "trial " << trial;
+    EXPECT_NEAR(r, info.kkt_residual, 1e-11);
+    // x is unique; its error is bounded by cond(W) times the residual.
+    EXPECT_LE((dut.x() - k.x).cwiseAbs().maxCoeff(), 1e-12 * c.cond * 1e3 + 1e-9)
+        << "trial " << trial;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Random, KnownSolutionTest,
+    ::testing::Values(Case{6, 3, 1e1, 0, 0, 0}, Case{6, 3, 1e2, 1, 1, 0}, Case{6, 3, 1e3, 2, 1, 1},
+                      Case{6, 3, 1e6, 2, 1, 0}, Case{6, 3, 1e6, 1, 1, 2},
+                      Case{10, 4, 1e4, 3, 3, 2}, Case{30, 6, 1e2, 8, 8, 3},
+                      Case{30, 6, 1e6, 10, 10, 4}, Case{30, 6, 1e6, 12, 12, 0},
+                      Case{20, 1, 1e5, 9, 9, 9}, Case{8, 0, 1e3, 3, 3, 1}));
+
+TEST(LviSolverTest, InfeasibleReturnsBestEffortInsideBox) {
+  // x1 + x2 = 5 with both in [0, 1]: out of reach.
+  QpProblem qp(2, 1);
+  qp.W.setIdentity();
+  qp.J << 1.0, 1.0;
+  qp.d << 5.0;
+  qp.xi_lower << 0.0, 0.0;
+  qp.xi_upper << 1.0, 1.0;
+  LviSolver dut(2, 1);
+  const Info& info = dut.Solve(qp);
+  EXPECT_EQ(info.status, Status::kInfeasible);
+  EXPECT_TRUE(dut.x().allFinite());
+  EXPECT_NEAR(dut.x()[0], 1.0, 1e-9);  // least squares on J x = d inside the box
+  EXPECT_NEAR(dut.x()[1], 1.0, 1e-9);
+  EXPECT_EQ(dut.y()[0], 0.0);
+}
+
+TEST(LviSolverTest, InfeasibleSixJointTarget) {
+  std::mt19937 rng(5);
+  KnownQp k = MakeKnownQp(rng, 6, 3, 100.0, 0, 0, 0);
+  k.qp.d *= 100.0;  // far out of reach of the box
+  LviSolver dut(6, 3);
+  const Info& info = dut.Solve(k.qp);
+  EXPECT_EQ(info.status, Status::kInfeasible);
+  for (int i = 0; i < 6; ++i) {
+    EXPECT_GE(dut.x()[i], k.qp.xi_lower[i] - 1e-12);
+    EXPECT_LE(dut.x()[i], k.qp.xi_upper[i] + 1e-12);
+  }
+  // Least squares: no box point does better (checked on random box points).
+  const double best = (k.qp.J * dut.x() - k.qp.d).norm();
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (int t = 0; t < 2000; ++t) {
+    Eigen::VectorXd z(6);
+    for (int i = 0; i < 6; ++i)
+      z[i] = k.qp.xi_lower[i] + u(rng) * (k.qp.xi_upper[i] - k.qp.xi_lower[i]);
+    EXPECT_GE((k.qp.J * z - k.qp.d).norm(), best - 1e-6);
+  }
+}
+
+TEST(LviSolverTest, InvertedBoxFixesMidpointAndReportsInfeasible) {
+  QpProblem qp(3, 1);
+  qp.W.setIdentity();
+  qp.J << 1.0, 1.0, 1.0;
+  qp.d << 1.0;
+  qp.xi_lower << -1.0, 0.4, -1.0;
+  qp.xi_upper << 1.0, 0.2, 1.0;  // joint 1 inverted
+  LviSolver dut(3, 1);
+  const Info& info = dut.Solve(qp);
+  EXPECT_EQ(info.status, Status::kInfeasible);
+  EXPECT_NEAR(dut.x()[1], 0.3, 1e-12);
+  EXPECT_NEAR(dut.x()[0], 0.35, 1e-9);
+  EXPECT_NEAR(dut.x()[2], 0.35, 1e-9);
+}
+
+TEST(LviSolverTest, NanOrInfIsInvalidInputWithoutIteration) {
+  std::mt19937 rng(9);
+  KnownQp k = MakeKnownQp(rng, 6, 3, 10.0, 1, 1, 0);
+  LviSolver dut(6, 3);
+  for (int which = 0; which < 5; ++which) {
+    QpProblem qp = k.qp;
+    const double bad = which % 2 ? std::numeric_limits<double>::quiet_NaN() : kInf;
+    if (which == 0) qp.W(1, 2) = bad;
+    if (which == 1) qp.b[3] = bad;
+    if (which == 2) qp.J(0, 0) = bad;
+    if (which == 3) qp.d[2] = bad;
+    if (which == 4) qp.xi_lower[0] = std::numeric_limits<double>::quiet_NaN();
+    const Info& info = dut.Solve(qp);
+    EXPECT_EQ(info.status, Status::kInvalidInput) << which;
+    EXPECT_EQ(info.iterations, 0);
+    EXPECT_TRUE(dut.x().allFinite());
+  }
+  QpProblem wrong(5, 3);
+  EXPECT_EQ(dut.Solve(wrong).status, Status::kInvalidInput);
+  EXPECT_STREQ(ToString(Status::kInvalidInput), "invalid_input");
+  EXPECT_STREQ(ToString(Status::kSolved), "solved");
+}
+
+TEST(LviSolverTest, InfiniteBoundsAreAllowed) {
+  std::mt19937 rng(3);
+  KnownQp k = MakeKnownQp(rng, 6, 3, 50.0, 0, 0, 0);
+  k.qp.xi_lower.setConstant(-kInf);
+  k.qp.xi_upper.setConstant(kInf);
+  LviSolver dut(6, 3);
+  EXPECT_EQ(dut.Solve(k.qp).status, Status::kSolved);
+  EXPECT_LE((dut.x() - k.x).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_EQ(dut.info().iterations, 1);  // one KKT solve
+}
+
+// A moving QP (smoothly varying data), solved tick by tick.
+QpProblem MovingQp(const KnownQp& base, double t) {
+  QpProblem qp = base.qp;
+  for (int i = 0; i < qp.n(); ++i) {
+    qp.b[i] += 0.3 * std::sin(2.0 * t + i);
+    qp.xi_lower[i] += 0.05 * std::sin(t + 0.5 * i);
+    qp.xi_upper[i] += 0.05 * std::cos(t + 0.3 * i);
+  }
+  for (int k = 0; k < qp.m(); ++k) qp.d[k] += 0.2 * std::sin(1.5 * t + k);
+  for (int j = 0; j < qp.n(); ++j) qp.J(0, j) += 0.1 * std::sin(t + j);
+  return qp;
+}
+
+TEST(LviSolverTest, WarmStartReducesIterations) {
+  std::mt19937 rng(42);
+  KnownQp k = MakeKnownQp(rng, 12, 4, 1e3, 3, 3, 0);
+  for (bool active_set : {true, false}) {
+    Settings warm, cold;
+    warm.active_set = cold.active_set = active_set;
+    warm.max_iterations = cold.max_iterations = 2000000;
+    cold.warm_start = false;
+    LviSolver dw(12, 4, warm), dc(12, 4, cold);
+    long iw = 0, ic = 0;
+    for (int tick = 0; tick < 50; ++tick) {
+      const QpProblem qp = MovingQp(k, 0.01 * tick);
+      ASSERT_EQ(dw.Solve(qp).status, Status::kSolved);
+      ASSERT_EQ(dc.Solve(qp).status, Status::kSolved);
+      iw += dw.info().iterations;
+      ic += dc.info().iterations;
+      EXPECT_LE((dw.x() - dc.x()).cwiseAbs().maxCoeff(), 1e-6);
+    }
+    EXPECT_LT(iw, ic) << "active_set " << active_set;
+  }
+}
+
+TEST(LviSolverTest, DeterministicBitIdentical) {
+  std::mt19937 rng(8);
+  KnownQp k = MakeKnownQp(rng, 6, 3, 1e4, 2, 1, 1);
+  LviSolver a(6, 3), b(6, 3);
+  for (int tick = 0; tick < 20; ++tick) {
+    const QpProblem qp = MovingQp(k, 0.02 * tick);
+    a.Solve(qp);
+    b.Solve(qp);
+    for (int i = 0; i < 6; ++i) EXPECT_EQ(a.x()[i], b.x()[i]);
+  }
+}
+
+TEST(LviSolverTest, SolveDoesNotAllocate) {
+  std::mt19937 rng(11);
+  KnownQp k = MakeKnownQp(rng, 6, 3, 1e3, 2, 1, 0);
+  QpDerivative dqp(6, 3);
+  dqp.b.setOnes();
+  LviSolver dut(6, 3), pure(6, 3, [] {
+    Settings s;
+    s.active_set = false;
+    s.max_iterations = 50;
+    return s;
+  }()), net(6, 3, [] {
+    Settings s;
+    s.method = Method::kNetwork;
+    return s;
+  }());
+  QpProblem infeasible = k.qp;
+  infeasible.d *= 100.0;
+  QpProblem nan = k.qp;
+  nan.b[0] = std::numeric_limits<double>::quiet_NaN();
+  Eigen::internal::set_is_malloc_allowed(false);
+  for (int tick = 0; tick < 10; ++tick) {
+    dut.Solve(k.qp);
+    dut.Solve(k.qp, dqp);
+    dut.Solve(infeasible);
+    dut.Solve(nan);
+    pure.Solve(k.qp);
+    net.Solve(k.qp);
+  }
+  Eigen::internal::set_is_malloc_allowed(true);
+  EXPECT_EQ(dut.Solve(k.qp).status, Status::kSolved);
+}
+
+TEST(LviSolverTest, PlainProjectionConvergesOnWellConditionedQp) {
+  std::mt19937 rng(21);
+  KnownQp k = MakeKnownQp(rng, 6, 3, 5.0, 1, 1, 0);
+  Settings s;
+  s.active_set = false;
+  s.max_iterations = 1000000;
+  LviSolver dut(6, 3, s);
+  const Info& info = dut.Solve(k.qp);
+  EXPECT_EQ(info.status, Status::kSolved);
+  EXPECT_EQ(info.kkt_solves, 0);
+  EXPECT_GT(info.iterations, 10);
+  EXPECT_LE((dut.x() - k.x).cwiseAbs().maxCoeff(), 1e-7);
+}
+
+TEST(LviSolverTest, NetworkModeConvergesOnFixedQp) {
+  std::mt19937 rng(4);
+  KnownQp k = MakeKnownQp(rng, 6, 3, 5.0, 1, 1, 0);
+  Settings s;
+  s.method = Method::kNetwork;
+  s.gamma = 1e4;
+  s.network_dt = 1e-3;
+  s.network_substeps = 200;
+  LviSolver dut(6, 3, s);
+  double first = 0.0;
+  for (int tick = 0; tick < 400; ++tick) {
+    dut.Solve(k.qp);
+    if (tick == 0) first = dut.info().kkt_residual;
+  }
+  EXPECT_GT(first, 100.0 * dut.info().kkt_residual);
+  EXPECT_LE((dut.x() - k.x).cwiseAbs().maxCoeff(), 1e-6);
+  EXPECT_LE(dut.info().kkt_residual, 1e-6);
+  // At equilibrium the network's xdot vanishes.
+  EXPECT_LE(dut.xdot().cwiseAbs().maxCoeff(), 1e-3);
+}
+
+TEST(LviSolverTest, XdotMatchesFiniteDifferenceAlongMovingQp) {
+  // QP(t) with analytic derivatives; xdot from the sensitivity vs central differences of
+  // independently solved QPs at t +- h.
+  std::mt19937 rng(31);
+  KnownQp k = MakeKnownQp(rng, 8, 3, 1e2, 2, 2, 0);
+  auto at = [&](double t, QpProblem* qp, QpDerivative* dqp) {
+    *qp = k.qp;
+    dqp->Resize(8, 3);
+    for (int i = 0; i < 8; ++i) {
+      qp->b[i] += 0.3 * std::sin(2.0 * t + i);
+      dqp->b[i] = 0.6 * std::cos(2.0 * t + i);
+      qp->xi_lower[i] += 0.05 * std::sin(t + 0.5 * i);
+      dqp->xi_lower[i] = 0.05 * std::cos(t + 0.5 * i);
+      qp->xi_upper[i] += 0.05 * std::cos(t + 0.3 * i);
+      dqp->xi_upper[i] = -0.05 * std::sin(t + 0.3 * i);
+      for (int j = 0; j < 8; ++j) {
+        qp->W(i, j) += 0.1 * std::sin(t) * (i == j ? 1.0 : 0.0) * k.qp.W(i, i);
+        dqp->W(i, j) = 0.1 * std::cos(t) * (i == j ? 1.0 : 0.0) * k.qp.W(i, i);
+      }
+    }
+    for (int c = 0; c < 3; ++c) {
+      qp->d[c] += 0.2 * std::sin(1.5 * t + c);
+      dqp->d[c] = 0.3 * std::cos(1.5 * t + c);
+      for (int j = 0; j < 8; ++j) {
+        qp->J(c, j) += 0.1 * std::sin(t + j + c);
+        dqp->J(c, j) = 0.1 * std::cos(t + j + c);
+      }
+    }
+  };
+  QpProblem qp, qp_p, qp_m;
+  QpDerivative dqp, dummy;
+  int checked = 0;
+  for (double t = 0.0; t < 3.0; t += 0.1) {
+    at(t, &qp, &dqp);
+    LviSolver dut(8, 3), plus(8, 3), minus(8, 3);
+    ASSERT_EQ(dut.Solve(qp, dqp).status, Status::kSolved);
+    const double h = 1e-6;
+    at(t + h, &qp_p, &dummy);
+    at(t - h, &qp_m, &dummy);
+    plus.Solve(qp_p);
+    minus.Solve(qp_m);
+    if (plus.info().active_bounds != dut.info().active_bounds ||
+        minus.info().active_bounds != dut.info().active_bounds)
+      continue;  // active set switches inside [t-h, t+h]: one-sided
+    const Eigen::VectorXd fd = (plus.x() - minus.x()) / (2.0 * h);
+    EXPECT_LE((dut.xdot() - fd).cwiseAbs().maxCoeff(), 1e-5 * (1.0 + fd.cwiseAbs().maxCoeff()))
+        << "t = " << t;
+    ++checked;
+  }
+  EXPECT_GT(checked, 20);
+  // Solve(qp) alone gives no derivative.
+  LviSolver dut(8, 3);
+  dut.Solve(qp);
+  EXPECT_EQ(dut.xdot().cwiseAbs().maxCoeff(), 0.0);
+}
+
+TEST(LviSolverTest, ConstructorRejectsBadSettings) {
+  Settings s;
+  s.tolerance = 0.0;
+  EXPECT_THROW(LviSolver(6, 3, s), std::invalid_argument);
+  EXPECT_THROW(LviSolver(0, 3), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace lvi::qp
