@@ -99,21 +99,42 @@ if [ "$dry_run" -eq 0 ]; then
   done
 fi
 
-# Top-level `duration = X` of the scenario (before any [table]): the task length the
-# controller must reach for the run to count as completed.
-task_duration="$(awk '/^[[:space:]]*\[/{exit} /^[[:space:]]*duration[[:space:]]*=/{sub(/#.*/,""); sub(/^[^=]*=[[:space:]]*/,""); gsub(/[[:space:]]/,""); print; exit}' "$scenario")"
+# toml_top KEY: the raw value of a top-level KEY of the scenario (before any [table]),
+# comment stripped. Enough for the numbers, strings and flat arrays launch.sh needs.
+toml_top() {
+  awk -v key="$1" '/^[[:space:]]*\[/{exit}
+    { line = $0; sub(/#.*/, "", line)
+      if (match(line, "^[[:space:]]*" key "[[:space:]]*=")) {
+        v = substr(line, RLENGTH + 1); gsub(/^[[:space:]]+|[[:space:]]+$/, "", v); print v; exit } }' "$scenario"
+}
+# The task length the controller must reach for the run to count as completed.
+task_duration="$(toml_top duration)"
 [[ "$task_duration" =~ ^[0-9]+([.][0-9]*)?$ ]] || task_duration=""
+# The plant starts where the scenario starts, with the same robot description.
+q0="$(toml_top q0 | tr -d '[] ')"
+[[ "$q0" =~ ^[-+0-9.eE,]+$ ]] || q0=""
+urdf="$(toml_top urdf | tr -d '"')"
+if [ -n "$urdf" ] && [ "${urdf#/}" = "$urdf" ]; then
+  if [ -f "$(dirname "$scenario")/$urdf" ]; then urdf="$(dirname "$scenario")/$urdf"; else urdf="$root/$urdf"; fi
+fi
+[ -z "$urdf" ] || [ -f "$urdf" ] || die_usage "the scenario's urdf '$urdf' does not exist"
+scenario_rate="$(toml_top rate_hz)"
+[[ "$scenario_rate" =~ ^[0-9]+([.][0-9]*)?$ ]] || scenario_rate=""
 
 if [ -z "$out" ]; then out="$build/runs/$(date -u +%Y%m%dT%H%M%SZ)-$scheme-$mode"; fi
 
 scenario_label="$(basename "$scenario" .toml)"
 logger_cmd=("$logger_bin" --lcm-url "$lcm_url" --out "$out" --scenario "$scenario_label" --scheme "$scheme"
             --mode "$mode" --idle-timeout 1.0)
-[ -n "$rate" ] && logger_cmd+=(--rate "$rate")
+if [ -n "$rate" ]; then logger_cmd+=(--rate "$rate"); elif [ -n "$scenario_rate" ]; then logger_cmd+=(--rate "$scenario_rate"); fi
 [ -n "$task_duration" ] && logger_cmd+=(--task-duration "$task_duration")
+[ -n "$urdf" ] && logger_cmd+=(--urdf "$urdf")
 [ "$quiet" -eq 1 ] && logger_cmd+=(--progress 0)
 logger_cmd+=("${logger_args[@]}")
-plant_cmd=("$plant_bin" --mode "$mode" --lcm-url "$lcm_url" "${plant_args[@]}")
+plant_cmd=("$plant_bin" --mode "$mode" --lcm-url "$lcm_url")
+[ -n "$q0" ] && plant_cmd+=(--q0 "$q0")
+[ -n "$urdf" ] && plant_cmd+=(--urdf "$urdf")
+plant_cmd+=("${plant_args[@]}")
 controller_cmd=("$controller_bin" --scenario "$scenario" --scheme "$scheme" --mode "$mode" --lcm-url "$lcm_url")
 [ -n "$rate" ] && controller_cmd+=(--rate "$rate")
 controller_cmd+=("${controller_args[@]}")

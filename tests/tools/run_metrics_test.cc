@@ -169,20 +169,42 @@ TEST_F(RunMetricsTest, LostMessagesFromSequenceGaps) {
   for (int64_t c : {0, 1, 3, 4}) Command(c, 5, {0, 0});                                   // 1 lost
   Command(0, 6, {0, 0}, -1, 8);  // new session: restarts numbering, nothing lost
   Command(1, 6, {0, 0}, -1, 8);
-  Command(1, 6, {0, 0}, -1, 8);  // duplicate: not lost, not counted as period
+  Command(1, 6, {0, 0}, -1, 8);  // re-sent: not lost, not a tick
   EXPECT_EQ(dut_.states_lost(), 5);
   EXPECT_EQ(dut_.commands_lost(), 1);
   EXPECT_EQ(dut_.messages_lost(), 6);
   const auto j = dut_.Summary({});
   EXPECT_EQ(j["messages_lost"], 6);
   EXPECT_EQ(j["messages"]["command_sessions"], 2);
-  EXPECT_EQ(j["messages"]["commands_out_of_order"], 1);
+  EXPECT_EQ(j["messages"]["commands_repeated_or_out_of_order"], 1);
+  EXPECT_EQ(dut_.ticks(), 6);
 }
 
 TEST_F(RunMetricsTest, StatusGapsAreReportedSeparately) {
   for (int64_t c : {0, 1, 4}) Status(c, c, 0.0);
   EXPECT_EQ(dut_.statuses_lost(), 2);
   EXPECT_EQ(dut_.messages_lost(), 0);
+}
+
+TEST_F(RunMetricsTest, ResentCommandAndStatusAreNotNewTicks) {
+  std::vector<TickRow> rows;
+  dut_.SetRowSink([&](const TickRow& r) { rows.push_back(r); });
+  Tick(0);
+  State(1, 1.0, {0.1, 0.2}, {0, 0});
+  Command(1, 1, {1.0, 2.0});
+  Status(1, 1, 1e-5, 500.0);
+  State(1, 1.0, {0.1, 0.2}, {0, 0});  // re-published state ...
+  Command(1, 1, {1.0, 2.0});          // ... answered with the last command again
+  Status(1, 1, 0.5, 9000.0);          // (and its status): ignored
+  Tick(2);
+  dut_.Finish();
+  EXPECT_EQ(dut_.ticks(), 3);
+  EXPECT_EQ(rows.size(), 3u);
+  EXPECT_FALSE(dut_.diverged());
+  const auto j = dut_.Summary({});
+  EXPECT_DOUBLE_EQ(j["timing_us"]["compute"]["max"].get<double>(), 500.0);
+  EXPECT_EQ(j["messages"]["statuses_repeated"], 1);
+  EXPECT_EQ(j["messages_lost"], 0);
 }
 
 TEST(Percentiles, NearestRank) {
@@ -409,10 +431,12 @@ TEST_F(RunMetricsTest, PerMessageCallsDoNotAllocate) {
   dut_.SetRowSink([&](const TickRow& r) { last.command_seq = r.command_seq; });
   // Warm-up: the first status of each solver_status string inserts into a map.
   Tick(0);
-  Status(0, 0, 0.0, 1.0, 1.0, "max_iterations");
+  State(1, 1.0, {0.1, 0.2}, {0.0, 0.0});
+  Command(1, 1, {1.0, 2.0});
+  Status(1, 1, 0.0, 1.0, 1.0, "max_iterations");
   std::vector<double> q{0.1, 0.2}, qd{0.0, 0.0}, tau{1.0, 2.0};
   lvi::test::ArmAllocCounter(true);
-  for (int k = 1; k < 2000; ++k) {
+  for (int k = 2; k < 2000; ++k) {
     StateView s;
     s.utime = 1000 * k;
     s.seq = k;

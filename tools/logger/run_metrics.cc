@@ -307,6 +307,12 @@ void RunMetrics::EmitPending() {
 }
 
 void RunMetrics::OnCommand(const CommandView& c, int64_t /*recv_utime*/) {
+  if (have_command_ && c.session_id == session_id_ && c.seq <= last_command_seq_) {
+    // A re-sent command (the controller answers a re-published state with its last command)
+    // or one out of order: not a new tick, no row, no timing sample.
+    ++commands_reordered_;
+    return;
+  }
   EmitPending();
   ++commands_received_;
   const double t = TimeOfState(c.state_seq);
@@ -319,8 +325,6 @@ void RunMetrics::OnCommand(const CommandView& c, int64_t /*recv_utime*/) {
     session_id_ = c.session_id;
     last_command_seq_ = c.seq;
     last_command_wall_ = c.publish_wall_utime;
-  } else if (c.seq <= last_command_seq_) {
-    ++commands_reordered_;
   } else {
     if (c.seq > last_command_seq_ + 1) commands_lost_ += c.seq - last_command_seq_ - 1;
     if (c.publish_wall_utime > 0 && last_command_wall_ > 0) {
@@ -391,6 +395,9 @@ void RunMetrics::OnStatus(const StatusView& s, int64_t /*recv_utime*/) {
   } else if (s.command_seq > last_status_command_seq_) {
     statuses_lost_ += s.command_seq - last_status_command_seq_ - 1;
     last_status_command_seq_ = s.command_seq;
+  } else {
+    ++statuses_repeated_;  // the status of a re-sent command: already counted
+    return;
   }
   have_status_ = true;
 
@@ -524,10 +531,11 @@ nlohmann::json RunMetrics::Summary(const RunInfo& info) const {
       {"plant_restarts", plant_restarts_},
       {"commands_received", commands_received_},
       {"commands_lost", commands_lost_},
-      {"commands_out_of_order", commands_reordered_},
+      {"commands_repeated_or_out_of_order", commands_reordered_},
       {"command_sessions", sessions_},
       {"statuses_received", statuses_received_},
       {"statuses_lost", statuses_lost_},
+      {"statuses_repeated", statuses_repeated_},
       {"fallback_ticks", fallback_ticks_},
       {"controller_rejected_states", controller_rejected_states_},
   };

@@ -25,7 +25,8 @@
 //              when the rate is unknown).
 //
 // Loss: messages_lost = gaps in state seq + gaps in command seq (within one session). A
-// re-published state (same seq) is neither lost nor counted twice; a state seq that goes
+// re-published state (same seq) and a re-sent command or status (same seq) are neither lost
+// nor counted twice (no tick, no CSV row, no timing sample); a state seq that goes
 // backwards starts a new plant run; a new command session_id starts a new session. Status
 // gaps (by command_seq) are reported separately.
 //
@@ -272,7 +273,7 @@ class RunMetrics {
   std::vector<double> max_abs_tau_;
 
   // Statuses.
-  int64_t statuses_received_ = 0, statuses_lost_ = 0, fallback_ticks_ = 0;
+  int64_t statuses_received_ = 0, statuses_lost_ = 0, statuses_repeated_ = 0, fallback_ticks_ = 0;
   bool have_status_ = false;
   int64_t last_status_command_seq_ = -1, status_session_id_ = 0;
   int64_t deadline_misses_ = 0, controller_rejected_states_ = 0;
