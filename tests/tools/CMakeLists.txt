@@ -27,3 +27,8 @@ add_test(NAME spy_netns_test
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/spy_test.sh ${LVI_SOURCE_DIR} ${CMAKE_BINARY_DIR}
                  $<TARGET_FILE:lvi_fake_peer>)
 set_tests_properties(spy_netns_test PROPERTIES LABELS netns TIMEOUT 60 SKIP_RETURN_CODE 77)
+
+# The paper's task end to end with the real plant and controller (skips until they are built).
+add_test(NAME launch_paper_netns_test
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/launch_paper_test.sh ${LVI_SOURCE_DIR} ${CMAKE_BINARY_DIR})
+set_tests_properties(launch_paper_netns_test PROPERTIES LABELS netns TIMEOUT 330 SKIP_RETURN_CODE 77)
