@@ -1,0 +1,228 @@
+// The plant's LCM adapter and lockstep loop over LCM's in-process memq:// provider. The test
+// controller subscribes on the same LCM instance and answers each state from inside the
+// callback, so the whole closed loop runs in one thread, deterministically.
+#include "plant/plant_lcm.h"
+
+#include <atomic>
+#include <cstring>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <lcm/lcm-cpp.hpp>
+
+#include "controller/model/arm_model.h"
+#include "lvi/channels.h"
+#include "lvi/joint_command_t.hpp"
+#include "lvi/joint_state_t.hpp"
+#include "plant/plant_loop.h"
+
+namespace lvi::plant {
+namespace {
+
+// Plays the controller: gravity compensation, one command per state.
+struct TestController {
+  TestController(lcm::LCM& lcm, const model::Model& m) : lcm_(lcm), model_(m), data_(m) {
+    lcm_.subscribe(lvi::kStateChannel, &TestController::OnState, this);
+  }
+  void OnState(const lcm::ReceiveBuffer*, const std::string&, const lvi::joint_state_t* s) {
+    states.push_back(*s);
+    if (drop_next > 0) {
+      --drop_next;
+      return;
+    }
+    lvi::joint_command_t c;
+    c.utime = s->utime;
+    c.seq = seq++;
+    c.state_seq = s->seq;
+    c.session_id = session;
+    c.publish_wall_utime = 0;
+    c.num_joints = joints;
+    Eigen::Map<const Eigen::VectorXd> q(s->q.data(), s->num_joints);
+    model::ComputeGravity(model_, data_, q);
+    c.tau.assign(data_.g.data(), data_.g.data() + data_.g.size());
+    c.tau.resize(static_cast<size_t>(joints), 0.0);
+    lcm_.publish(lvi::kCommandChannel, &c);
+  }
+  lcm::LCM& lcm_;
+  const model::Model& model_;
+  model::Data data_;
+  std::vector<lvi::joint_state_t> states;
+  int64_t seq = 0;
+  int64_t session = 7;
+  int32_t joints = 6;
+  int drop_next = 0;
+};
+
+class PlantLcmTest : public ::testing::Test {
+ protected:
+  PlantLcmTest()
+      : model_(model::LoadUrdfFile(LVI_DEFAULT_URDF)), lcm_("memq://"), plant_(model_),
+        filter_(model_.nq) {
+    Eigen::VectorXd q0(6);
+    q0 << 0.0, 0.7853981633974483, -2.6179938779914944, 0.0, 0.0, 0.0;
+    plant_.Reset(q0, Eigen::VectorXd::Zero(6));
+    // Long enough that a loaded machine never triggers it by accident; tests of the timeout
+    // shorten it.
+    settings_.republish_timeout = 2.0;
+  }
+  LoopCounters Run(int64_t steps) {
+    settings_.max_steps = steps;
+    return RunPlantLoop(lcm_, plant_, model_, filter_, settings_, stop_);
+  }
+
+  model::Model model_;
+  lcm::LCM lcm_;
+  BulletPlant plant_;
+  CommandFilter filter_;
+  LoopSettings settings_;
+  std::atomic<bool> stop_{false};
+};
+
+TEST_F(PlantLcmTest, LockstepStepsOncePerAnswer) {
+  ASSERT_TRUE(lcm_.good());
+  TestController ctl(lcm_, model_);
+  const LoopCounters c = Run(200);
+  EXPECT_EQ(c.steps, 200);
+  EXPECT_EQ(c.republished, 0);
+  EXPECT_EQ(c.filter.accepted, 200);
+  EXPECT_EQ(c.filter.rejected, 0);
+  EXPECT_EQ(plant_.step_count(), 200);
+  // States 0..200, consecutive seq, plant time 1 ms per step, running after the first answer.
+  ASSERT_GE(ctl.states.size(), 200u);
+  for (size_t k = 0; k < 200; ++k) {
+    EXPECT_EQ(ctl.states[k].seq, static_cast<int64_t>(k));
+    EXPECT_EQ(ctl.states[k].utime, static_cast<int64_t>(k) * 1000);
+    EXPECT_EQ(ctl.states[k].num_joints, 6);
+  }
+  EXPECT_EQ(ctl.states[0].mode, lvi::joint_state_t::MODE_WAITING);
+  EXPECT_EQ(ctl.states[1].mode, lvi::joint_state_t::MODE_RUNNING);
+  EXPECT_EQ(ctl.states[1].last_command_seq, 0);
+  EXPECT_EQ(ctl.states[1].active_session_id, 7);
+  // Gravity compensation from rest: the arm barely moves.
+  EXPECT_LT(plant_.qd().norm(), 1e-3);
+}
+
+TEST_F(PlantLcmTest, LockstepRepublishesAfterALostAnswer) {
+  TestController ctl(lcm_, model_);
+  ctl.drop_next = 1;  // the answer to state 0 is "lost"
+  settings_.republish_timeout = 0.005;
+  const LoopCounters c = Run(10);
+  EXPECT_EQ(c.steps, 10);
+  EXPECT_GE(c.republished, 1);
+  ASSERT_GE(ctl.states.size(), 2u);
+  EXPECT_EQ(ctl.states[1].seq, 0);
+  EXPECT_NE(ctl.states[1].flags & lvi::joint_state_t::FLAG_REPUBLISHED, 0);
+  EXPECT_EQ(ctl.states[0].flags & lvi::joint_state_t::FLAG_REPUBLISHED, 0);
+}
+
+TEST_F(PlantLcmTest, LockstepIsDeterministic) {
+  TestController ctl(lcm_, model_);
+  Run(300);
+  const Eigen::VectorXd q1 = plant_.q(), qd1 = plant_.qd();
+  lcm::LCM lcm2("memq://");
+  BulletPlant plant2(model_);
+  Eigen::VectorXd q0(6);
+  q0 << 0.0, 0.7853981633974483, -2.6179938779914944, 0.0, 0.0, 0.0;
+  plant2.Reset(q0, Eigen::VectorXd::Zero(6));
+  CommandFilter filter2(6);
+  TestController ctl2(lcm2, model_);
+  RunPlantLoop(lcm2, plant2, model_, filter2, settings_, stop_);
+  for (int i = 0; i < 6; ++i) {
+    EXPECT_EQ(q1[i], plant2.q()[i]);
+    EXPECT_EQ(qd1[i], plant2.qd()[i]);
+  }
+}
+
+TEST_F(PlantLcmTest, RejectedCommandsAreCountedAndFlagged) {
+  TestController ctl(lcm_, model_);
+  ctl.joints = 7;  // every command has the wrong joint count: the plant never steps
+  settings_.republish_timeout = 0.005;
+  settings_.max_steps = 0;
+  // Bound the run with a stop set by a second subscriber after a few states.
+  int seen = 0;
+  struct Stopper {
+    int* seen;
+    std::atomic<bool>* stop;
+    void On(const lcm::ReceiveBuffer*, const std::string&) {
+      if (++*seen >= 5) stop->store(true);
+    }
+  } stopper{&seen, &stop_};
+  lcm_.subscribe(lvi::kStateChannel, &Stopper::On, &stopper);
+  const LoopCounters c = RunPlantLoop(lcm_, plant_, model_, filter_, settings_, stop_);
+  EXPECT_EQ(c.steps, 0);
+  EXPECT_GE(c.filter.rejected, 4);
+  EXPECT_EQ(c.filter.rejected, c.filter.by_reason[static_cast<size_t>(RejectReason::kJointCount)]);
+  ASSERT_GE(ctl.states.size(), 3u);
+  const auto& last = ctl.states.back();
+  EXPECT_NE(last.flags & lvi::joint_state_t::FLAG_COMMAND_REJECTED, 0);
+  EXPECT_GE(last.rejected_commands, 1);
+  EXPECT_EQ(last.mode, lvi::joint_state_t::MODE_WAITING);
+}
+
+TEST_F(PlantLcmTest, MalformedMessagesAreCountedAndDoNotStopTheAdapter) {
+  PlantLcmAdapter adapter(lcm_, plant_, filter_, lvi::kStateChannel, lvi::kCommandChannel, 0.0);
+  lvi::joint_command_t c;
+  c.utime = 0;
+  c.seq = 0;
+  c.state_seq = 0;
+  c.session_id = 5;
+  c.publish_wall_utime = 0;
+  c.num_joints = 6;
+  c.tau.assign(6, 0.5);
+  std::vector<uint8_t> buf(static_cast<size_t>(c.getEncodedSize()));
+  ASSERT_GT(c.encode(buf.data(), 0, static_cast<int>(buf.size())), 0);
+  // Truncated.
+  lcm_.publish(lvi::kCommandChannel, buf.data(), static_cast<unsigned>(buf.size() / 2));
+  // Wrong fingerprint: a state message on the command channel, and a flipped hash byte.
+  lvi::joint_state_t s;
+  FillState(plant_, filter_, 0, 0, 0, s);
+  lcm_.publish(lvi::kCommandChannel, &s);
+  std::vector<uint8_t> bad = buf;
+  bad[0] ^= 0xFF;
+  lcm_.publish(lvi::kCommandChannel, bad.data(), static_cast<unsigned>(bad.size()));
+  lcm_.publish(lvi::kCommandChannel, buf.data(), 0u);
+  // Then a good one.
+  lcm_.publish(lvi::kCommandChannel, buf.data(), static_cast<unsigned>(buf.size()));
+  for (int k = 0; k < 5; ++k) lcm_.handleTimeout(10);
+  EXPECT_EQ(adapter.counters().received, 5);
+  EXPECT_EQ(adapter.counters().malformed, 4);
+  EXPECT_EQ(filter_.counters().malformed, 4);
+  EXPECT_EQ(adapter.counters().handler_errors, 0);
+  EXPECT_EQ(filter_.counters().accepted, 1);
+  EXPECT_EQ(filter_.tau()[0], 0.5);
+}
+
+TEST_F(PlantLcmTest, StateMessageCarriesPlantState) {
+  Eigen::VectorXd tau = Eigen::VectorXd::Zero(6);
+  tau[1] = 1000.0;  // saturates
+  plant_.Step(tau);
+  lvi::joint_state_t s;
+  FillState(plant_, filter_, 3, 2, 123, s);
+  EXPECT_EQ(s.seq, 3);
+  EXPECT_EQ(s.flags, 2);
+  EXPECT_EQ(s.publish_wall_utime, 123);
+  EXPECT_EQ(s.utime, 1000);
+  EXPECT_EQ(s.num_joints, 6);
+  for (int i = 0; i < 6; ++i) {
+    EXPECT_EQ(s.q[static_cast<size_t>(i)], plant_.q()[i]);
+    EXPECT_EQ(s.qd[static_cast<size_t>(i)], plant_.qd()[i]);
+    EXPECT_EQ(s.tau[static_cast<size_t>(i)], plant_.applied_tau()[i]);
+  }
+  EXPECT_EQ(s.tau[1], model_.tau_max[1]);
+  EXPECT_EQ(s.last_command_seq, -1);
+  EXPECT_EQ(s.active_session_id, 0);
+}
+
+TEST(LoopJsonTest, CountersAreOneJsonLine) {
+  LoopCounters c;
+  c.steps = 3;
+  c.filter.by_reason[static_cast<size_t>(RejectReason::kStaleSeq)] = 2;
+  const std::string j = CountersJson(c, StepMode::kLockstep);
+  EXPECT_EQ(j.find('\n'), std::string::npos);
+  EXPECT_NE(j.find("\"steps\":3"), std::string::npos);
+  EXPECT_NE(j.find("\"stale_seq\":2"), std::string::npos);
+  EXPECT_NE(j.find("\"mode\":\"lockstep\""), std::string::npos);
+}
+
+}  // namespace
+}  // namespace lvi::plant
