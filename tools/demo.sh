@@ -1,14 +1,41 @@
 #!/usr/bin/env bash
-# The main job: install dependencies, build, and run the demonstration.
-# (Until the controller lands this prints the PUMA560 model at the paper's start
-# configuration; it becomes the paper's task over LCM once it exists.)
+# The paper's task over LCM, from a fresh clone: installs the dependencies, configures and
+# builds, then runs the PUMA560 along the paper's straight line (scenarios/paper.toml) with the
+# MTN QP scheme, in real time, through tools/launch.sh, with progress on the terminal and the
+# summary at the end.
+#
+# Usage: tools/demo.sh [launch.sh options...]    e.g. tools/demo.sh --scheme mvn --mode lockstep
+#   -h, --help   this text
+# Environment: LVI_BUILD_DIR (default ./build), LVI_JOBS (build parallelism, default nproc).
+#
+# Networking: with root (directly or through passwordless sudo) every process runs in a
+# private network namespace (launch.sh --netns), deleted afterwards. Without root it uses the
+# host network with udpm://239.255.76.67:7667?ttl=0 (multicast stays on this host).
+# Exit status: launch.sh's (0 = completed cleanly).
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 root="$(cd "$here/.." && pwd)"
 build="${LVI_BUILD_DIR:-$root/build}"
+jobs="${LVI_JOBS:-$(nproc)}"
 
+for a in "$@"; do
+  case "$a" in -h|--help) sed -n '2,15p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;; esac
+done
+
+echo "demo: installing dependencies"
 "$here/install-deps.sh"
+echo "demo: configuring and building $build"
 cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release
-cmake --build "$build" -j "$(nproc)"
+cmake --build "$build" -j "$jobs"
 
-"$build/tools/lvi_model/lvi_model" --q 0,0.7853981633974483,-2.6179938779914944,0,0,0
+args=(--scenario "$root/scenarios/paper.toml" --scheme mtn --mode realtime --build "$build" "$@")
+if [ "$(id -u)" -eq 0 ]; then
+  echo "demo: running in a private network namespace"
+  exec "$here/launch.sh" --netns "${args[@]}"
+elif command -v sudo >/dev/null 2>&1 && sudo -n true 2>/dev/null; then
+  echo "demo: running in a private network namespace (through sudo)"
+  exec sudo -n --preserve-env=LCM_DEFAULT_URL,LVI_BUILD_DIR "$here/launch.sh" --netns "${args[@]}"
+else
+  echo "demo: no root: using the host network with ttl=0 (traffic stays on this host)"
+  exec "$here/launch.sh" "${args[@]}"
+fi
