@@ -19,7 +19,7 @@ build="${LVI_BUILD_DIR:-$root/build}"
 jobs="${LVI_JOBS:-$(nproc)}"
 
 for a in "$@"; do
-  case "$a" in -h|--help) sed -n '2,15p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;; esac
+  case "$a" in -h|--help) sed -n '2,14p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;; esac
 done
 
 echo "demo: installing dependencies"
