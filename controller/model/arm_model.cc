@@ -4,6 +4,7 @@
 #include <fstream>
 #include <limits>
 #include <memory>
+#include <mutex>
 #include <sstream>
 #include <string>
 #include <utility>
@@ -425,6 +426,9 @@ Model LoadUrdfString(const std::string& xml) {
   urdf::ModelInterfaceSharedPtr urdf_model;
   std::string urdf_error;
   {
+    // console_bridge's handler is process-wide: one parse at a time.
+    static std::mutex parse_mutex;
+    const std::lock_guard<std::mutex> lock(parse_mutex);
     ScopedCapture capture;
     try {
       urdf_model = urdf::parseURDF(xml);
@@ -452,8 +456,36 @@ Model LoadUrdfFile(const std::string& path) {
   }
 }
 
+namespace {
+
+// A Model assembled by hand must still be consistent before a Data is sized from it.
+const Model& ValidatedModel(const Model& model) {
+  const std::size_t n = model.nq < 0 ? 0 : static_cast<std::size_t>(model.nq);
+  auto check = [&](std::size_t size, const char* field) {
+    if (model.nq < 0 || size != n) {
+      throw ModelError(std::string("inconsistent Model: expected ") + std::to_string(model.nq) +
+                       " entries in " + field + ", got " + std::to_string(size));
+    }
+  };
+  check(model.joint_placement.size(), "joint_placement");
+  check(model.joint_axis.size(), "joint_axis");
+  check(model.mass.size(), "mass");
+  check(model.com.size(), "com");
+  check(model.inertia_com.size(), "inertia_com");
+  check(static_cast<std::size_t>(model.armature.size()), "armature");
+  for (const Frame& f : model.frames) {
+    if (f.link < -1 || f.link >= model.nq) {
+      throw ModelError("inconsistent Model: frame " + f.name + " rides on body " +
+                       std::to_string(f.link) + "; expected -1 .. " + std::to_string(model.nq - 1));
+    }
+  }
+  return model;
+}
+
+}  // namespace
+
 Data::Data(const Model& model)
-    : H(Eigen::MatrixXd::Zero(model.nq, model.nq)),
+    : H(Eigen::MatrixXd::Zero(ValidatedModel(model).nq, model.nq)),
       c(VectorXd::Zero(model.nq)),
       g(VectorXd::Zero(model.nq)),
       p(Vector3d::Zero()),

@@ -96,6 +96,7 @@ Model LoadUrdfString(const std::string& xml);
 // was built from (it caches per-joint constants); the Compute functions throw ModelError
 // if handed a Data of another size.
 struct Data {
+  // Throws ModelError if the Model's per-joint vectors are not all of size nq.
   explicit Data(const Model& model);
 
   Eigen::MatrixXd H;          // n x n joint-space inertia incl. armature, kg*m^2

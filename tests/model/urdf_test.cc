@@ -419,3 +419,52 @@ TEST(UrdfErrors, WrongLengthOnOtherModel) {
 
 }  // namespace
 }  // namespace lvi::model
+
+namespace lvi::model {
+namespace {
+
+// Damaged descriptions either load or throw ModelError: never crash, abort or print.
+TEST(UrdfRobustness, TruncatedAndMutatedPumaNeverCrash) {
+  std::ifstream f(LVI_DEFAULT_URDF);
+  std::ostringstream ss;
+  ss << f.rdbuf();
+  const std::string good = ss.str();
+  ASSERT_GT(good.size(), 1000u);
+  std::mt19937 rng(31337);
+  int loaded = 0, rejected = 0;
+  testing::internal::CaptureStderr();
+  for (int trial = 0; trial < 300; ++trial) {
+    std::string xml = good;
+    std::uniform_int_distribution<std::size_t> pos(0, xml.size() - 1);
+    switch (trial % 3) {
+      case 0: xml.resize(pos(rng)); break;                       // truncated
+      case 1: xml.erase(pos(rng), 1 + pos(rng) % 40); break;     // a chunk removed
+      default: xml[pos(rng)] = "<>\"=/ x0-"[trial % 9]; break;  // one character changed
+    }
+    try {
+      const Model m = LoadUrdfString(xml);
+      Data d(m);
+      ++loaded;
+    } catch (const ModelError&) {
+      ++rejected;
+    }
+  }
+  const std::string printed = testing::internal::GetCapturedStderr();
+  EXPECT_EQ(loaded + rejected, 300);
+  EXPECT_GT(rejected, 50);
+  EXPECT_EQ(printed, "");
+}
+
+TEST(UrdfRobustness, InconsistentHandBuiltModelIsRejectedByData) {
+  Model m = LoadUrdfString(PlanarTwoLink());
+  m.mass.pop_back();
+  try {
+    Data d(m);
+    FAIL();
+  } catch (const ModelError& e) {
+    EXPECT_STREQ(e.what(), "inconsistent Model: expected 2 entries in mass, got 1");
+  }
+}
+
+}  // namespace
+}  // namespace lvi::model
