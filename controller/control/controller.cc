@@ -79,8 +79,9 @@ struct Controller::Impl {
     ss.eta_p = s.eta_p;
     ss.mu_p = s.mu_p;
     ss.mu_v = s.mu_v;
-    ss.kp = s.gains.task_kp;
-    ss.kd = s.gains.task_kd;
+    const bool vel = qp::IsVelocityLevel(qp::ParseScheme(s.scheme));
+    ss.kp = vel ? s.gains.velocity_task_kp : s.gains.task_kp;
+    ss.kd = vel ? 0.0 : s.gains.task_kd;
     return ss;
   }
 
@@ -179,42 +180,14 @@ struct Controller::Impl {
     qref.rd = ref.rd;
     qref.rdd = ref.rdd;
 
-    builder.Build(data, q, qd, qref, qp);  // eqs. (11)-(14) or (19)-(22)
     bool solved = false;
-    if (conventional) {
-      x = pinv.Solve(qp);
-      if (velocity) {
-        // pinv_mvn: xdot from the derivative of the KKT system (no numerical differentiation):
-        // W xd + (Wdot x + bdot - Jdot' y) - J' yd = 0,  J xd = ddot - Jdot x.
-        builder.BuildDerivative(data, q, qd, qref, dqp);
-        qp_dot.W = qp.W;
-        qp_dot.J = qp.J;
-        qp_dot.b.noalias() = dqp.W * x;
-        qp_dot.b += dqp.b;
-        qp_dot.b.noalias() -= dqp.J.transpose() * pinv.y();
-        qp_dot.d = dqp.d;
-        qp_dot.d.noalias() -= dqp.J * x;
-        xdot = pinv.Solve(qp_dot);
-      }
-      solved = true;
-    } else {
-      const qp::Info* info = nullptr;
-      if (velocity) {
-        builder.BuildDerivative(data, q, qd, qref, dqp);
-        info = &solver.Solve(qp, dqp);  // x = qd, xdot = qdd (paper, after eq. 30)
-        xdot = solver.xdot();
-      } else {
-        info = &solver.Solve(qp);
-      }
-      x = solver.x();
-      st.solver_status = info->status;
-      st.solver_status_name = qp::ToString(info->status);
-      st.iterations = info->iterations;
-      st.kkt_residual = info->kkt_residual;
-      st.solve_us = info->solve_us;
-      solved = info->status == qp::Status::kSolved || info->status == qp::Status::kInaccurate;
-      if (info->status != qp::Status::kSolved) ++counters.solver_not_solved;
-      if (info->iterations > counters.max_iterations) counters.max_iterations = info->iterations;
+    try {
+      builder.Build(data, q, qd, qref, qp);  // eqs. (11)-(14) or (19)-(22)
+      solved = SolveQp(q, qd, st);
+    } catch (...) {
+      // Size errors cannot happen (sized here); a factorisation failure in the pseudoinverse
+      // schemes (e.g. W not positive definite) is a solver failure.
+      solved = false;
     }
     if (inject_failures > 0) {
       --inject_failures;
@@ -254,6 +227,45 @@ struct Controller::Impl {
     if (st.ee_error > counters.max_ee_error) counters.max_ee_error = st.ee_error;
     Finish();
     return cmd;
+  }
+
+  // Solves the QP built in `qp`: x (and xdot at the velocity level). True when x is usable.
+  bool SolveQp(const Eigen::VectorXd& q, const Eigen::VectorXd& qd, ControlStatus& st) {
+    if (conventional) {
+      x = pinv.Solve(qp);
+      if (velocity) {
+        // pinv_mvn: xdot from the derivative of the KKT system (no numerical differentiation):
+        // W xd + (Wdot x + bdot - Jdot' y) - J' yd = 0,  J xd = ddot - Jdot x.
+        builder.BuildDerivative(data, q, qd, qref, dqp);
+        qp_dot.W = qp.W;
+        qp_dot.J = qp.J;
+        qp_dot.b.noalias() = dqp.W * x;
+        qp_dot.b += dqp.b;
+        qp_dot.b.noalias() -= dqp.J.transpose() * pinv.y();
+        qp_dot.d = dqp.d;
+        qp_dot.d.noalias() -= dqp.J * x;
+        xdot = pinv.Solve(qp_dot);
+      }
+      return true;
+    } else {
+      const qp::Info* info = nullptr;
+      if (velocity) {
+        builder.BuildDerivative(data, q, qd, qref, dqp);
+        info = &solver.Solve(qp, dqp);  // x = qd, xdot = qdd (paper, after eq. 30)
+        xdot = solver.xdot();
+      } else {
+        info = &solver.Solve(qp);
+      }
+      x = solver.x();
+      st.solver_status = info->status;
+      st.solver_status_name = qp::ToString(info->status);
+      st.iterations = info->iterations;
+      st.kkt_residual = info->kkt_residual;
+      st.solve_us = info->solve_us;
+      if (info->status != qp::Status::kSolved) ++counters.solver_not_solved;
+      if (info->iterations > counters.max_iterations) counters.max_iterations = info->iterations;
+      return info->status == qp::Status::kSolved || info->status == qp::Status::kInaccurate;
+    }
   }
 
   void Finish() {

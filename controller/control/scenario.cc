@@ -181,10 +181,11 @@ void ParseGains(const Parser& P, const toml::table& t, Scenario& s) {
     double* target = nullptr;
     if (key == "task_kp") target = &s.gains.task_kp;
     else if (key == "task_kd") target = &s.gains.task_kd;
+    else if (key == "velocity_task_kp") target = &s.gains.velocity_task_kp;
     else if (key == "joint_kp") target = &s.gains.joint_kp;
     else if (key == "joint_kd") target = &s.gains.joint_kd;
     else if (key == "hold_kd") target = &s.gains.hold_kd;
-    else P.Fail(full, "unknown key (expected task_kp, task_kd, joint_kp, joint_kd, hold_kd)");
+    else P.Fail(full, "unknown key (expected task_kp, task_kd, velocity_task_kp, joint_kp, joint_kd, hold_kd)");
     *target = P.Number(node, full);
     P.NonNegative(*target, full);
   }

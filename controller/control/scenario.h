@@ -15,7 +15,9 @@
 //   scheme    = "mtn"                         optional (default "mtn"); see kSchemeNames
 //   [line]    start = "fk" | [x, y, z] (m);  delta = [dx, dy, dz] (m)
 //   [bounds]  eta_p = 0.9, mu_p = 20.0, mu_v = 20.0      (eqs. 9, 10, 22), optional
-//   [gains]   task_kp, task_kd (1/s^2, 1/s)   task-space feedback in d (0 = the paper)
+//   [gains]   task_kp, task_kd (1/s^2, 1/s)   task-space feedback in d, acceleration level
+//             velocity_task_kp (1/s)          task-space feedback in d, velocity level
+//                                             (all 0 = the paper's equations)
 //             joint_kp, joint_kd (1/s^2, 1/s) joint-space tracking of the integrated reference
 //             hold_kd (1/s)                   damping of the fallback hold, optional
 //   [limits]  optional overrides of the URDF limits, each either a number (all joints) or n
@@ -55,8 +57,9 @@ inline constexpr std::array<const char*, 8> kSchemeNames = {
 bool IsKnownScheme(const std::string& name);
 
 struct Gains {
-  double task_kp = 0.0;   // 1/s^2 (acceleration level) or 1/s (velocity level: d = rd + Kp e)
-  double task_kd = 0.0;   // 1/s (acceleration level only)
+  double task_kp = 0.0;   // 1/s^2, acceleration level: d = rdd_a + Kd (rd - J qd) + Kp e
+  double task_kd = 0.0;   // 1/s, acceleration level
+  double velocity_task_kp = 0.0;  // 1/s, velocity level: d = rd + Kp e
   double joint_kp = 0.0;  // 1/s^2
   double joint_kd = 0.0;  // 1/s
   double hold_kd = 10.0;  // 1/s, fallback hold: qdd = -hold_kd qd

@@ -1,1 +1,15 @@
-# Owned by the controller/main module; filled in by its implementation.
+# lvi_controller: the controller process (clock and transport around the pure core).
+if(NOT TARGET lvi_controller_lcm)
+  message(STATUS "controller/main: lvi_controller_lcm not defined; lvi_controller skipped")
+  return()
+endif()
+find_package(Threads REQUIRED)
+add_library(lvi_control_loop control_loop.cc)
+target_include_directories(lvi_control_loop PUBLIC ${LVI_SOURCE_DIR})
+target_link_libraries(lvi_control_loop
+  PUBLIC lvi_controller_lcm lvi_channels
+  PRIVATE nlohmann_json::nlohmann_json Threads::Threads lvi_warnings)
+
+add_executable(lvi_controller controller_main.cc)
+target_compile_definitions(lvi_controller PRIVATE LVI_SOURCE_DIR="${LVI_SOURCE_DIR}")
+target_link_libraries(lvi_controller PRIVATE lvi_control_loop CLI11::CLI11 lvi_warnings)

@@ -1,0 +1,11 @@
+# Controller core, scenario files and the controller's LCM adapter.
+if(NOT TARGET lvi_controller_lcm)
+  message(STATUS "tests/control: controller targets not defined; skipped")
+  return()
+endif()
+lvi_add_gtest(control_task_test SOURCES task_test.cc LIBS lvi_control)
+lvi_add_gtest(control_scenario_test SOURCES scenario_test.cc LIBS lvi_control)
+lvi_add_gtest(control_safety_test SOURCES safety_test.cc LIBS lvi_control)
+lvi_add_gtest(control_controller_test SOURCES controller_test.cc LIBS lvi_control)
+lvi_add_gtest(control_alloc_test SOURCES controller_alloc_test.cc LIBS lvi_control)
+lvi_add_gtest(control_lcm_test SOURCES controller_lcm_test.cc LIBS lvi_controller_lcm)
