@@ -206,7 +206,7 @@ start() {  # start NAME CMD...: output to $out/NAME.log (and the terminal for th
   local name="$1"
   shift
   if [ "$name" = logger ] && [ "$quiet" -eq 0 ]; then
-    "${prefix[@]}" "$@" > >(tee "$out/$name.log") 2>&1 &
+    "${prefix[@]}" "$@" > >(tee -i "$out/$name.log") 2>&1 &
   else
     "${prefix[@]}" "$@" >"$out/$name.log" 2>&1 &
   fi

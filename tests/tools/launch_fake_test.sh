@@ -66,20 +66,38 @@ check "diverged run exits 1 (rc=$rc)" [ "$rc" -eq 1 ]
 check "summary says diverged" json_has "$tmp/div/summary.json" '"diverged": true'
 check "failure says diverged" grep -q "diverged" "$tmp/div.out"
 
-# 4. Interrupted mid-run: exits 130, the logger still writes its summary, everything is cleaned up.
-timeout 60 "$src/tools/launch.sh" --netns --build "$b" --scenario "$tmp/short.toml" --mode lockstep \
-  --out "$tmp/int" --quiet --scenario "$tmp/long.toml" --controller-arg --ticks --controller-arg 10000000 >"$tmp/int.out" 2>&1 &
-lp=$!
-for _ in $(seq 100); do grep -q "outputs in" "$tmp/int.out" 2>/dev/null && break; sleep 0.1; done
-sleep 2
-kill -TERM "$lp"
+# 4. Ctrl-C mid-run: SIGINT to the whole process group, as a terminal sends it (python3 gives
+#    the run a new session with SIGINT at its default, which a background shell job lacks).
+#    It exits 130, the logger still writes its summary, everything is cleaned up.
 rc=0
-wait "$lp" || rc=$?
+timeout 60 python3 - "$src/tools/launch.sh" --netns --build "$b" --mode lockstep --out "$tmp/int" --quiet \
+    --scenario "$tmp/long.toml" --controller-arg --ticks --controller-arg 10000000 >"$tmp/int.out" 2>&1 <<'PY' || rc=$?
+import os, signal, subprocess, sys, time
+signal.signal(signal.SIGINT, signal.SIG_DFL)
+p = subprocess.Popen(sys.argv[1:], start_new_session=True)
+time.sleep(3)
+os.killpg(p.pid, signal.SIGINT)
+sys.exit(p.wait())
+PY
 check "interrupted run exits 130 (rc=$rc)" [ "$rc" -eq 130 ]
 check "interrupted run still has a summary" [ -s "$tmp/int/summary.json" ]
 check "interrupted run is not completed" json_has "$tmp/int/summary.json" '"completed": false'
 check "namespace torn down after interrupt" ns_gone "$tmp/int.out"
 check "no process left after interrupt" no_leftovers
+
+# 5. SIGTERM to launch.sh alone (e.g. from a supervisor): same clean stop.
+timeout 60 "$src/tools/launch.sh" --netns --build "$b" --mode lockstep --out "$tmp/term" --quiet \
+  --scenario "$tmp/long.toml" --controller-arg --ticks --controller-arg 10000000 >"$tmp/term.out" 2>&1 &
+lp=$!
+for _ in $(seq 100); do grep -q "outputs in" "$tmp/term.out" 2>/dev/null && break; sleep 0.1; done
+sleep 2
+kill -TERM "$lp"
+rc=0
+wait "$lp" || rc=$?
+check "terminated run exits 130 (rc=$rc)" [ "$rc" -eq 130 ]
+check "terminated run has a summary" [ -s "$tmp/term/summary.json" ]
+check "namespace torn down after SIGTERM" ns_gone "$tmp/term.out"
+check "no process left after SIGTERM" no_leftovers
 
 if [ "$fails" -ne 0 ]; then
   for f in "$tmp"/*.out; do echo "=== $f"; cat "$f"; done
