@@ -272,7 +272,8 @@ void ForwardPositions(const Model& model, Data& data, const VectorXd& q, Need ne
 }
 
 // Recursive Newton-Euler in the base frame, positions already computed. Returns the joint
-// torques (no armature) in `tau`. base_acc = -gravity to include gravity, 0 to exclude.
+// torques in `tau`, with armature .* qdd when qdd is given. `tau` may alias `qdd` or `qd`:
+// index i of them is read before tau[i] is written, and never again. base_acc = -gravity to include gravity, 0 to exclude.
 void Rnea(const Model& model, Data& data, const VectorXd& qd, const VectorXd* qdd,
           const Vector3d& base_acc, VectorXd& tau) {
   const int n = model.nq;
@@ -319,7 +320,9 @@ void Rnea(const Model& model, Data& data, const VectorXd& qd, const VectorXd* qd
     }
     data.force[k] = f;
     data.moment[k] = m;
-    tau[i] = data.axis[k].dot(m);
+    double t = data.axis[k].dot(m);
+    if (qdd != nullptr) t += model.armature[i] * (*qdd)[i];
+    tau[i] = t;
     f_next = f;
     n_next = m;
     p_next = p;
@@ -625,7 +628,6 @@ void InverseDynamics(const Model& model, Data& data, const VectorXd& q, const Ve
   if (tau.size() != model.nq) tau.resize(model.nq);
   ForwardPositions(model, data, q, Need::kInertias);
   Rnea(model, data, qd, &qdd, -model.gravity, tau);
-  tau += model.armature.cwiseProduct(qdd);
 }
 
 void ForwardDynamics(const Model& model, Data& data, const VectorXd& q, const VectorXd& qd,

@@ -135,7 +135,8 @@ void ComputeAll(const Model& model, Data& data, int frame_id,
 // Frame position and Jacobian only (p, J).
 void ComputeKinematics(const Model& model, Data& data, int frame_id, const Eigen::VectorXd& q);
 
-// Inverse dynamics: tau = H(q) qdd + c(q, qd) + g(q), armature included.
+// Inverse dynamics: tau = H(q) qdd + c(q, qd) + g(q), armature included. `tau` may alias
+// `qd` or `qdd`; it is resized (allocating) only if it does not have size nq.
 void InverseDynamics(const Model& model, Data& data, const Eigen::VectorXd& q,
                      const Eigen::VectorXd& qd, const Eigen::VectorXd& qdd,
                      Eigen::VectorXd& tau);
@@ -153,7 +154,8 @@ void ComputeGravity(const Model& model, Data& data, const Eigen::VectorXd& q);
 // Pose of frame `frame_id` in the base frame (also fills data.oMi).
 Eigen::Isometry3d FramePose(const Model& model, Data& data, int frame_id, const Eigen::VectorXd& q);
 
-// Forward dynamics: qdd = H^-1 (tau - c - g). Overwrites data.H, data.c, data.g.
+// Forward dynamics: qdd = H^-1 (tau - c - g). Overwrites data.H, data.c, data.g. `qdd` may
+// alias `tau`; it is resized (allocating) only if it does not have size nq.
 // Allocation-free; throws ModelError if tau is not a finite n-vector or H is not positive definite.
 void ForwardDynamics(const Model& model, Data& data, const Eigen::VectorXd& q,
                      const Eigen::VectorXd& qd, const Eigen::VectorXd& tau, Eigen::VectorXd& qdd);

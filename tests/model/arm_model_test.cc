@@ -238,6 +238,10 @@ TEST_F(PumaTest, HAndBiasMatchInverseDynamics) {
     const VectorXd qdd = RandomQd(rng);
     InverseDynamics(model_, d, q, qd, qdd, tau);
     EXPECT_LT((tau - (H * qdd + cg)).norm(), 1e-10);
+    // The output may alias the acceleration input.
+    VectorXd inout = qdd;
+    InverseDynamics(model_, d, q, qd, inout, inout);
+    EXPECT_EQ(inout, tau);
   }
 }
 
