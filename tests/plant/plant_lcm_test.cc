@@ -26,6 +26,8 @@ struct TestController {
   }
   void OnState(const lcm::ReceiveBuffer*, const std::string&, const lvi::joint_state_t* s) {
     states.push_back(*s);
+    if (s->seq >= silent_from && s->seq < silent_to) return;
+    if (s->seq >= silent_to && new_session != 0) session = new_session;
     if (drop_next > 0) {
       --drop_next;
       return;
@@ -51,6 +53,8 @@ struct TestController {
   int64_t session = 7;
   int32_t joints = 6;
   int drop_next = 0;
+  int64_t silent_from = -1, silent_to = -1;  // no answers to states in [from, to)
+  int64_t new_session = 0;                    // session id used from state silent_to on
 };
 
 class PlantLcmTest : public ::testing::Test {
@@ -211,6 +215,37 @@ TEST_F(PlantLcmTest, StateMessageCarriesPlantState) {
   EXPECT_EQ(s.tau[1], model_.tau_max[1]);
   EXPECT_EQ(s.last_command_seq, -1);
   EXPECT_EQ(s.active_session_id, 0);
+}
+
+// Real-time loop on memq: the controller answers, falls silent (watchdog -> safe, hold law),
+// then a new session takes over. Assertions are on modes and counters, not on speed: every
+// real-time step takes at least one 1 ms period, so 100 silent steps exceed the 20 ms watchdog.
+TEST_F(PlantLcmTest, RealtimeWatchdogSwitchesToSafeAndNewSessionTakesOver) {
+  TestController ctl(lcm_, model_);
+  ctl.silent_from = 50;
+  ctl.silent_to = 150;
+  ctl.new_session = 8;
+  settings_.mode = StepMode::kRealtime;
+  settings_.duration = 0.25;
+  const LoopCounters c = RunPlantLoop(lcm_, plant_, model_, filter_, settings_, stop_);
+  EXPECT_EQ(c.steps, 250);
+  EXPECT_GE(c.filter.watchdog_trips, 1);  // more only if this machine stalled > 20 ms
+  EXPECT_EQ(c.filter.sessions, 2);
+  EXPECT_GE(c.hold_steps, 100 - 25);
+  EXPECT_GE(c.missing_commands, 90);
+  bool saw_safe = false;
+  for (const auto& st : ctl.states) {
+    if (st.seq > 50 && st.seq < 150 && st.mode == lvi::joint_state_t::MODE_SAFE) saw_safe = true;
+    if (st.seq > 10 && st.seq < 50) {
+      EXPECT_EQ(st.mode, lvi::joint_state_t::MODE_RUNNING) << st.seq;
+    }
+  }
+  EXPECT_TRUE(saw_safe);
+  ASSERT_FALSE(ctl.states.empty());
+  EXPECT_EQ(ctl.states.back().mode, lvi::joint_state_t::MODE_RUNNING);
+  EXPECT_EQ(ctl.states.back().active_session_id, 8);
+  // Holding with gravity compensation and damping: the arm has not fallen.
+  EXPECT_LT(plant_.qd().norm(), 0.05);
 }
 
 TEST(LoopJsonTest, CountersAreOneJsonLine) {
