@@ -157,6 +157,23 @@ TEST_F(PumaTest, ToolFrameUsesWristJoints) {
   EXPECT_NEAR((data_.p - Position(wrist_, q)).norm(), 0.1, 1e-12);
 }
 
+TEST_F(PumaTest, FramePoseAndBaseFrame) {
+  const VectorXd q = Vec({0.1, 0.7, -2.2, 0.3, 0.5, -0.4});
+  const Eigen::Isometry3d wrist = FramePose(model_, data_, wrist_, q);
+  const Eigen::Isometry3d tool = FramePose(model_, data_, tool_, q);
+  EXPECT_LT((wrist.translation() - Vector3d(0.773584, -0.073186, 0.960298)).norm(), 1e-6);
+  EXPECT_LT((wrist.linear() * wrist.linear().transpose() - Eigen::Matrix3d::Identity()).norm(),
+            1e-12);
+  EXPECT_LT((tool.translation() - (wrist.translation() + 0.1 * wrist.linear().col(2))).norm(),
+            1e-12);
+  // The root link rides on the base: fixed position, zero Jacobian and Jdot*qd.
+  const int base = model_.FrameId("base_link");
+  ComputeAll(model_, data_, base, q, Vec({0.3, -0.2, 0.4, 0.5, -0.6, 0.7}));
+  EXPECT_EQ(data_.p, Vector3d::Zero());
+  EXPECT_EQ(data_.J, MatrixXd::Zero(3, 6));
+  EXPECT_EQ(data_.Jdot_qd, Vector3d::Zero());
+}
+
 TEST_F(PumaTest, JacobianMatchesFiniteDifferences) {
   std::mt19937 rng(12345);
   for (int trial = 0; trial < 20; ++trial) {
