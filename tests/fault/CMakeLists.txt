@@ -1,0 +1,41 @@
+# Scripted fault tests: tools/fault/fault_run.sh runs the three processes in real time inside a
+# network namespace it creates (LABEL netns: root), check_fault.py asserts on the logger's
+# summary, the plant's counters and the fault analysis of the event log. Real-time runs share
+# the CPU badly: they hold one resource lock so ctest -j never runs two at once.
+# The injector binary lvi_fault is built here because tools/CMakeLists.txt lists its folders.
+if(NOT TARGET lvi_fault)
+  add_subdirectory(${LVI_SOURCE_DIR}/tools/fault ${CMAKE_BINARY_DIR}/tools/fault)
+endif()
+if(NOT TARGET lvi_fault OR NOT TARGET lvi_plant OR NOT TARGET lvi_controller OR NOT TARGET lvi_logger)
+  message(STATUS "tests/fault: binaries not all defined; fault tests skipped")
+  return()
+endif()
+
+set(_ft ${CMAKE_CURRENT_SOURCE_DIR}/fault_test.sh)
+function(lvi_fault_test name fault)
+  add_test(NAME ${name} COMMAND ${_ft} ${fault} ${CMAKE_BINARY_DIR} ${ARGN})
+  set_tests_properties(${name} PROPERTIES LABELS "netns;fault" TIMEOUT 180 SKIP_RETURN_CODE 77
+                       RESOURCE_LOCK lvi_realtime)
+endfunction()
+
+lvi_fault_test(fault_kill_controller kill-controller)
+lvi_fault_test(fault_kill_plant kill-plant)
+lvi_fault_test(fault_drop_1pct drop --drop 0.01 --seed 11)
+set_tests_properties(fault_drop_1pct PROPERTIES ENVIRONMENT LVI_FAULT_SUFFIX=_1pct)
+lvi_fault_test(fault_drop_5pct drop --drop 0.05 --seed 12)
+set_tests_properties(fault_drop_5pct PROPERTIES ENVIRONMENT LVI_FAULT_SUFFIX=_5pct)
+lvi_fault_test(fault_impostor impostor)
+lvi_fault_test(fault_bad_commands bad-commands)
+lvi_fault_test(fault_bad_states bad-states)
+lvi_fault_test(fault_past_limit past-limit)
+
+# Controller and plant on two "hosts": two namespaces joined by a veth pair.
+add_test(NAME fault_twohost COMMAND ${LVI_SOURCE_DIR}/tools/fault/twohost.sh --build ${CMAKE_BINARY_DIR}
+         --out ${CMAKE_BINARY_DIR}/fault/twohost --check)
+set_tests_properties(fault_twohost PROPERTIES LABELS "netns;fault" TIMEOUT 180 SKIP_RETURN_CODE 77
+                     RESOURCE_LOCK lvi_realtime)
+
+# Malformed scenario / config / URDF files and flags: one line on stderr, exit status 2, for
+# every binary. No network (LCM_DEFAULT_URL=memq:// in case a binary got as far as LCM).
+add_test(NAME fault_bad_files COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bad_files_test.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(fault_bad_files PROPERTIES LABELS fault TIMEOUT 120 ENVIRONMENT LCM_DEFAULT_URL=memq://)

@@ -1,0 +1,69 @@
+#!/usr/bin/env bash
+# Malformed scenario, config and URDF files (and bad flags) for every binary: each case must end
+# with exactly one line on stderr and exit status 2, never a crash, a hang or a traceback.
+# Usage: bad_files_test.sh BUILD_DIR. Runs with memq:// only (no network).
+set -uo pipefail
+build="$1"
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
+plant="$build/plant/lvi_plant"; ctl="$build/controller/main/lvi_controller"
+logger="$build/tools/logger/lvi_logger"; fault="$build/tools/fault/lvi_fault"
+for b in "$plant" "$ctl" "$logger" "$fault"; do
+  [ -x "$b" ] || { echo "bad_files_test.sh: missing $b; skipped"; exit 77; }
+done
+export LCM_DEFAULT_URL=memq://
+tmp="$(mktemp -d)"; trap 'rm -rf "$tmp"' EXIT
+paper="$root/scenarios/paper.toml"
+
+# Files.
+printf 'name = "x"\nduration = [1, 2\n' >"$tmp/syntax.toml"
+sed 's/^duration = 10.0.*/duration = "ten"/' "$paper" >"$tmp/wrong_type.toml"
+sed 's/^duration = 10.0.*/duration = -1.0/' "$paper" >"$tmp/negative.toml"
+{ cat "$paper"; printf '\n[gains]\ntask_kq = 1.0\n'; } >"$tmp/dup_table.toml"
+sed 's/^frame = .*/frame = "no_such_link"/' "$paper" >"$tmp/frame.toml"
+sed 's/^q0 = .*/q0 = [0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6]/' "$paper" >"$tmp/q0_size.toml"
+sed 's/^q0 = .*/q0 = [0.0, nan, 0.2, 0.3, 0.4, 0.5]/' "$paper" >"$tmp/q0_nan.toml"
+sed 's/^scheme = .*/scheme = "fastest"/' "$paper" >"$tmp/scheme.toml"
+printf '<robot name="r"><link name="a"/><joint name="j" type="revolute"><parent link="a"/>' >"$tmp/truncated.urdf"
+printf 'not xml at all\n' >"$tmp/garbage.urdf"
+sed "s|^urdf = .*|urdf = \"$tmp/garbage.urdf\"|" "$paper" >"$tmp/bad_urdf.toml"
+printf '\x00\xff\xfe binary \x01\n' >"$tmp/binary.toml"
+printf '[plant]\ndt = -0.001\n' >"$tmp/plant_dt.toml"
+printf '[plant]\nsubstepz = 2\n' >"$tmp/plant_key.toml"
+printf '[watchdog]\ntimeout = "soon"\n' >"$tmp/plant_type.toml"
+printf '[start]\nq = [0.0, 0.1]\n' >"$tmp/plant_q.toml"
+printf '[plant\ndt = 0.001\n' >"$tmp/plant_syntax.toml"
+: >"$tmp/empty.urdf"
+
+pass=0; fail=0
+expect2() {  # expect2 LABEL CMD...: exit 2, exactly one non-empty line on stderr
+  local label="$1"; shift
+  local rc=0
+  timeout 20 "$@" >"$tmp/out" 2>"$tmp/err" </dev/null || rc=$?
+  local lines; lines="$(wc -l <"$tmp/err")"
+  if [ "$rc" -eq 2 ] && [ "$lines" -eq 1 ] && [ -s "$tmp/err" ]; then
+    pass=$((pass + 1)); echo "ok   $label: $(cat "$tmp/err")"
+  else
+    fail=$((fail + 1)); echo "FAIL $label: exit $rc, $lines stderr lines:"; head -5 "$tmp/err" | sed 's/^/     /'
+  fi
+}
+for f in syntax wrong_type negative dup_table frame q0_size q0_nan scheme bad_urdf binary; do
+  expect2 "lvi_controller --scenario $f.toml" "$ctl" --scenario "$tmp/$f.toml" --lcm-url memq://
+done
+expect2 "lvi_controller --scenario missing" "$ctl" --scenario "$tmp/none.toml" --lcm-url memq://
+expect2 "lvi_controller --rate -5" "$ctl" --rate -5 --lcm-url memq://
+expect2 "lvi_controller --mode fast" "$ctl" --mode fast --lcm-url memq://
+for f in plant_dt plant_key plant_type plant_q plant_syntax binary; do
+  expect2 "lvi_plant --config $f.toml" "$plant" --config "$tmp/$f.toml" --lcm-url memq://
+done
+expect2 "lvi_plant --config missing" "$plant" --config "$tmp/none.toml" --lcm-url memq://
+for f in truncated garbage empty; do
+  expect2 "lvi_plant --urdf $f.urdf" "$plant" --urdf "$tmp/$f.urdf" --lcm-url memq://
+  expect2 "lvi_logger --urdf $f.urdf" "$logger" --urdf "$tmp/$f.urdf" --lcm-url memq:// --out "$tmp/logout"
+done
+expect2 "lvi_plant --q0 1,2" "$plant" --q0 1,2 --lcm-url memq://
+expect2 "lvi_plant --watchdog-timeout -1" "$plant" --watchdog-timeout -1 --lcm-url memq://
+expect2 "lvi_logger --rate x" "$logger" --rate x --lcm-url memq://
+expect2 "lvi_fault resume-scenario syntax" "$fault" resume-scenario --scenario "$tmp/syntax.toml" --q 0,0,0,0,0,0 --out "$tmp/r.toml"
+expect2 "lvi_fault analyze missing log" "$fault" analyze --log "$tmp/none.lcmlog"
+echo "bad_files_test.sh: $pass passed, $fail failed"
+[ "$fail" -eq 0 ]

@@ -1,0 +1,188 @@
+#!/usr/bin/env python3
+"""Assertions of the scripted fault tests on the outputs of tools/fault/fault_run.sh.
+
+Usage: check_fault.py FAULT OUT_DIR [--drop P]
+Reads OUT_DIR/fault.json, analyze.json (lvi_fault analyze of the logger's event log),
+summary.json (the logger's), plant.out (the plant's counters, last JSON line) and
+controller*.out (the controller's summary). Prints every figure it checks, one per line, and
+exits 1 on the first failed bound (after printing all of them). The bounds are the ones stated
+in docs/RELIABILITY.md.
+"""
+import json
+import os
+import sys
+
+# Stated bounds (docs/RELIABILITY.md).
+WATCHDOG_MS = 20.0 + 1.0 + 0.5        # 20 ms watchdog + one 1 ms plant step (+ rounding)
+TAKEOVER_JUMP_NM = 10.0               # restarted controller's first torque vs the hold torque
+END_POINT_M = 1e-3                    # restarted task ends at the original end point
+PLANT_SILENCE_STOP_MS = 150.0         # controller stops commanding after the last state
+PLANT_SILENCE_EXIT_S = 1.6            # state timeout 0.1 s + grace 1.0 s + process exit
+EE_ERROR_DROP_M = 1e-3                # EE error bound with 1 % / 5 % loss
+EE_ERROR_IMPOSTOR_M = 1e-3            # EE error bound with an impostor on the channel
+
+failures = []
+
+
+def check(name, value, ok, bound):
+    print(f"{name}: {value} (bound {bound}) {'ok' if ok else 'FAILED'}")
+    if not ok:
+        failures.append(name)
+
+
+def load(path):
+    with open(path) as f:
+        return json.load(f)
+
+
+def last_json_line(path):
+    if not os.path.exists(path):
+        return None
+    obj = None
+    with open(path) as f:
+        for line in f:
+            line = line.strip()
+            if line.startswith("{"):
+                try:
+                    obj = json.loads(line)
+                except ValueError:
+                    pass
+    return obj
+
+
+def main():
+    if len(sys.argv) < 3:
+        print("usage: check_fault.py FAULT OUT_DIR [--drop P]", file=sys.stderr)
+        return 2
+    fault, out = sys.argv[1], sys.argv[2]
+    facts = load(os.path.join(out, "fault.json"))
+    an = load(os.path.join(out, "analyze.json"))
+    summ = load(os.path.join(out, "summary.json"))
+    plant = last_json_line(os.path.join(out, "plant.out"))
+    ctrl = last_json_line(os.path.join(out, "controller.out"))
+    print(json.dumps(facts))
+    lim = summ["limit_violations"]
+
+    if fault == "kill-controller":
+        tr = an["safe_transitions"]
+        check("safe_transitions", len(tr), len(tr) >= 1, ">= 1")
+        if tr:
+            check("safe_after_last_applied_command_ms (plant time)", tr[0]["since_last_applied_command_ms"],
+                  tr[0]["since_last_applied_command_ms"] <= WATCHDOG_MS, f"<= {WATCHDOG_MS}")
+            print(f"safe_after_last_command_received_ms (wall): {tr[0]['since_last_command_received_ms']:.2f}")
+        check("position_limit_max_excess_rad", an["position_limit_max_excess_rad"],
+              an["position_limit_max_excess_rad"] <= 1e-9, "<= 1e-9")
+        check("logger position violations", lim["position"], lim["position"] == 0, "== 0")
+        check("plant watchdog_trips", plant["watchdog_trips"], plant["watchdog_trips"] >= 1, ">= 1")
+        check("plant sessions", plant["sessions"], plant["sessions"] == 2, "== 2")
+        tk = an["takeovers"]
+        check("takeovers", len(tk), len(tk) == 1, "== 1")
+        if tk:
+            check("takeover max_abs_jump_nm", tk[0]["max_abs_jump_nm"],
+                  tk[0]["max_abs_jump_nm"] <= TAKEOVER_JUMP_NM, f"<= {TAKEOVER_JUMP_NM}")
+        check("restarted controller exit", facts.get("controller2_status"),
+              facts.get("controller2_status") == "0", '"0" (task finished)')
+        end = facts["resume"]["end"]
+        last = an["ee_position_last_m"]
+        d = sum((a - b) ** 2 for a, b in zip(end, last)) ** 0.5 if last else float("inf")
+        check("distance to the original end point_m", d, d <= END_POINT_M, f"<= {END_POINT_M}")
+        sess = an["sessions"]
+        if len(sess) == 2:
+            print(f"second session: max_tau_step_first_100_nm {sess[1]['max_tau_step_first_100_nm']:.3f}, "
+                  f"first session max_tau_step_nm {sess[0]['max_tau_step_nm']:.3f}")
+    elif fault == "kill-plant":
+        check("controller exit status", facts["controller_status"], facts["controller_status"] == "3",
+              '"3" (plant missing)')
+        check("controller_exit_after_kill_s", facts["controller_exit_after_kill_s"],
+              facts["controller_exit_after_kill_s"] <= PLANT_SILENCE_EXIT_S, f"<= {PLANT_SILENCE_EXIT_S}")
+        check("commands_after_last_state_ms", an["commands_after_last_state_ms"],
+              an["commands_after_last_state_ms"] <= PLANT_SILENCE_STOP_MS, f"<= {PLANT_SILENCE_STOP_MS}")
+        check("controller summary exit", ctrl and ctrl["exit"], bool(ctrl) and ctrl["exit"] == "plant_missing",
+              "plant_missing")
+        err = open(os.path.join(out, "controller.err")).read()
+        check("controller reported it on stderr", "plant" in err.lower(), "plant" in err.lower(), "mentions the plant")
+    elif fault == "drop":
+        relay = last_json_line(os.path.join(out, "relay.out"))
+        dropped = sum(v["dropped"] for v in relay["relay"].values())
+        lost = summ["messages_lost"]
+        print(f"relay: {json.dumps(relay)}")
+        check("controller exit", facts["controller_status"], facts["controller_status"] == "0", '"0"')
+        check("completed", summ["completed"], summ["completed"] is True, "true")
+        check("messages dropped by the relay", dropped, dropped > 0, "> 0")
+        check("logger messages_lost vs relay dropped", f"{lost} vs {dropped}",
+              dropped - 4 <= lost <= dropped, "dropped-4 <= lost <= dropped")
+        check("ee_error_max_m", summ["ee_error_max_m"], summ["ee_error_max_m"] <= EE_ERROR_DROP_M,
+              f"<= {EE_ERROR_DROP_M}")
+        check("limit violations", lim, all(v == 0 for v in lim.values()), "all 0")
+    elif fault == "impostor":
+        imp = facts["impostor"]["impostor"]
+        wrong = plant["rejected_by_reason"]["wrong_session"]
+        check("impostor commands sent", imp["sent"], imp["sent"] > 0, "> 0")
+        check("plant rejected wrong_session", f"{wrong} of {imp['sent']}",
+              wrong >= 0.98 * imp["sent"] and wrong <= imp["sent"], ">= 98 % of sent, <= sent")
+        sessions = {k: v for k, v in an["states_by_active_session"].items() if k != "0"}
+        check("sessions ever in force", list(sessions), len(sessions) == 1, "only the genuine one")
+        check("plant sessions", plant["sessions"], plant["sessions"] == 1, "== 1")
+        check("ee_error_max_m", summ["ee_error_max_m"], summ["ee_error_max_m"] <= EE_ERROR_IMPOSTOR_M,
+              f"<= {EE_ERROR_IMPOSTOR_M}")
+        check("controller exit", facts["controller_status"], facts["controller_status"] == "0", '"0"')
+    elif fault == "bad-commands":
+        inj = last_json_line(os.path.join(out, "injector.out"))
+        sent = inj["sent"]
+        by = plant["rejected_by_reason"]
+        print(f"injector: {json.dumps(inj)}")
+        check("plant alive after the bad commands", facts["plant_alive_after"], facts["plant_alive_after"] is True, "true")
+        check("plant exit on SIGTERM", facts["plant_status"], facts["plant_status"] == "0", '"0"')
+        check("rejected joint_count", by["joint_count"], by["joint_count"] == sent["joint_count"], sent["joint_count"])
+        nf = sent["nan"] + sent["inf"]
+        check("rejected non_finite", by["non_finite"], by["non_finite"] == nf, nf)
+        ws = sent["session_zero"] + sent["foreign_session"]
+        check("rejected wrong_session", by["wrong_session"], by["wrong_session"] == ws, ws)
+        check("rejected duplicate_seq", by["duplicate_seq"], by["duplicate_seq"] == sent["duplicate_seq"], sent["duplicate_seq"])
+        check("rejected stale_seq", by["stale_seq"], by["stale_seq"] == sent["stale_seq"], sent["stale_seq"])
+        mal = sent["truncated"] + sent["fingerprint"] + sent["length_lie"] + sent["garbage"]
+        check("malformed", plant["malformed"], plant["malformed"] == mal, mal)
+        check("handler_errors", plant["handler_errors"], plant["handler_errors"] == 0, 0)
+        check("huge torque: saturated steps", plant["saturated_steps"], plant["saturated_steps"] >= sent["huge"],
+              f">= {sent['huge']} (accepted, clamped at the effort limit)")
+        check("last state mode", inj["last_state"]["mode"], inj["last_state"]["mode"] == 1, "1 (running)")
+        rej = summ.get("rejected", {}).get("command", {})
+        print(f"logger command-channel rejections: {json.dumps(rej)}")
+        check("logger rejected commands", rej.get("total", 0), rej.get("total", 0) >= mal + sent["joint_count"] + nf,
+              f">= {mal + sent['joint_count'] + nf} (decode + size + non-finite)")
+    elif fault == "bad-states":
+        inj = facts["injector"]
+        sent = inj["sent"]
+        rj = ctrl["rejected"]
+        print(f"controller rejected: {json.dumps(rj)}; states_rejected {ctrl['states_rejected']}")
+        check("controller exit", facts["controller_status"], facts["controller_status"] == "0", '"0" (task finished)')
+        check("rejected size", rj["size"], rj["size"] == sent["joint_count"], sent["joint_count"])
+        nf = sent["nan"] + sent["inf"]
+        check("rejected non_finite", rj["non_finite"], rj["non_finite"] == nf, nf)
+        check("rejected duplicate", rj["duplicate"], rj["duplicate"] >= sent["duplicate"], f">= {sent['duplicate']}")
+        oo = sent["out_of_order"] + sent["negative_seq"]
+        check("rejected out_of_order", rj["out_of_order"], rj["out_of_order"] >= oo, f">= {oo}")
+        rej = summ.get("rejected", {}).get("state", {})
+        print(f"logger state-channel rejections: {json.dumps(rej)}")
+        dec = sent["truncated"] + sent["fingerprint"] + sent["joint_count"]
+        check("logger rejected states (decode+size)", rej.get("decode", 0) + rej.get("size", 0),
+              rej.get("decode", 0) + rej.get("size", 0) == dec, dec)
+        check("logger rejected non_finite", rej.get("non_finite", 0), rej.get("non_finite", 0) == nf, nf)
+    elif fault == "past-limit":
+        check("controller exit", facts["controller_status"], facts["controller_status"] in ("0",), '"0" (ran to the end)')
+        check("controller fallbacks or unsolved", (ctrl["fallbacks"], ctrl["solver_not_solved"]),
+              ctrl["fallbacks"] > 0 or ctrl["solver_not_solved"] > 0, "> 0")
+        check("torque violations", lim["torque"], lim["torque"] == 0, "== 0 (clamped)")
+        check("diverged", summ["diverged"], summ["diverged"] is False, "false")
+    else:
+        print(f"unknown fault {fault}", file=sys.stderr)
+        return 2
+    if failures:
+        print(f"check_fault.py: {fault}: FAILED: {', '.join(failures)}")
+        return 1
+    print(f"check_fault.py: {fault}: all checks passed")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

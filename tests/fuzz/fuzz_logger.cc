@@ -1,0 +1,54 @@
+// Fuzz target: the logger's per-channel decode and checks, exactly as lvi_logger runs them:
+// bytes published on an in-process LCM (memq://) to a Logger that feeds RunMetrics. The tag
+// byte picks the channel of each message (state, command, status, other). Invariants: the
+// handler never lets an exception out, every message is counted, the summary can be written.
+#include <cstdlib>
+#include <sstream>
+
+#include <lcm/lcm-cpp.hpp>
+
+#include "controller/model/arm_model.h"
+#include "tests/fuzz/fuzz_common.h"
+#include "tools/logger/logger.h"
+#include "tools/logger/run_metrics.h"
+
+namespace {
+lvi::tools::Limits PumaLimits() {
+  const lvi::model::Model m = lvi::model::LoadUrdfFile(LVI_DEFAULT_URDF);
+  auto vec = [](const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); };
+  lvi::tools::Limits l;
+  l.q_min = vec(m.q_min);
+  l.q_max = vec(m.q_max);
+  l.qd_max = vec(m.qd_max);
+  l.qdd_max = vec(m.qdd_max);
+  l.tau_max = vec(m.tau_max);
+  return l;
+}
+lcm::LCM& Lcm() {
+  static lcm::LCM* l = new lcm::LCM("memq://");
+  return *l;
+}
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  static const lvi::tools::Limits limits = PumaLimits();
+  static const char* kChannels[4] = {"PUMA560_STATE", "PUMA560_COMMAND", "PUMA560_CONTROL_STATUS",
+                                     "OTHER"};
+  lvi::tools::MetricsSettings ms;
+  ms.reserve_ticks = 16;
+  lvi::tools::RunMetrics metrics(limits, ms);
+  lvi::tools::Logger logger(Lcm(), metrics, lvi::tools::LoggerSettings{});
+  const lvi::fuzz::Messages m = lvi::fuzz::Split(data, size);
+  int i = 0;
+  for (const auto& p : m.parts) {
+    const char* ch = kChannels[(m.tag >> (2 + 2 * (i++ % 3))) & 3u];
+    Lcm().publish(ch, p.data(), static_cast<unsigned>(p.size()));
+    Lcm().handleTimeout(100);
+  }
+  logger.Finish();
+  if (logger.handler_errors() != 0) std::abort();
+  if (logger.messages_received() != static_cast<int64_t>(m.parts.size())) std::abort();
+  std::ostringstream os;
+  os << metrics.Summary(lvi::tools::RunInfo{}).dump();
+  return 0;
+}

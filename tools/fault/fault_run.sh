@@ -1,0 +1,217 @@
+#!/usr/bin/env bash
+# Runs one scripted fault against lvi_plant + lvi_controller + lvi_logger in real time, inside
+# a network namespace this script creates and deletes (also on failure or Ctrl-C), and writes
+# every figure the fault tests assert on into --out DIR.
+#
+# Usage: tools/fault/fault_run.sh --fault NAME --out DIR [options]
+#   --fault NAME     none | kill-controller | kill-plant | drop | impostor | bad-commands |
+#                    bad-states | past-limit
+#   --out DIR        outputs (created)
+#   --build DIR      build directory with the binaries (default: $LVI_BUILD_DIR or ./build)
+#   --scenario FILE  scenario (default: scenarios/paper.toml; past-limit uses its own)
+#   --drop P         drop probability of the drop fault, each direction (default 0.05)
+#   --seed S         relay seed (default 1)
+#   --kill-at S      s after the controller starts: kill -9 (controller or plant) (default 4)
+#   --restart-after S  kill-controller: restart this long after the kill (default 1)
+#   --timeout S      wall-time bound of the whole run (default 60)
+#   -h, --help       this text
+#
+# Outputs in DIR: NAME.out / NAME.err of every process (plant.out ends with its counters JSON,
+# controller*.out with the controller's summary JSON), summary.json / events.lcmlog /
+# ticks.csv of the logger, analyze.json (lvi_fault analyze of the event log) and fault.json
+# (what the script did and measured: kill times, exit statuses, reaction times).
+# Needs root (network namespaces). Exit status: 0 when the run went through (the tests decide
+# pass/fail from the outputs), 1 when a process could not be started, 2 on bad usage.
+set -uo pipefail
+
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+root="$(cd "$here/../.." && pwd)"
+# shellcheck source=tools/netns.sh
+source "$root/tools/netns.sh"
+
+usage() { sed -n '2,23p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+die_usage() { echo "fault_run.sh: $*" >&2; exit 2; }
+
+fault=""; out=""; build="${LVI_BUILD_DIR:-$root/build}"; scenario=""
+drop=0.05; seed=1; kill_at=4; restart_after=1; timeout_s=60
+need_value() { [ $# -ge 2 ] && [ -n "$2" ] || die_usage "$1 needs a value (see --help)"; }
+while [ $# -gt 0 ]; do
+  case "$1" in
+    -h|--help) usage; exit 0 ;;
+    --fault) need_value "$@"; fault="$2"; shift 2 ;;
+    --out) need_value "$@"; out="$2"; shift 2 ;;
+    --build) need_value "$@"; build="$2"; shift 2 ;;
+    --scenario) need_value "$@"; scenario="$2"; shift 2 ;;
+    --drop) need_value "$@"; drop="$2"; shift 2 ;;
+    --seed) need_value "$@"; seed="$2"; shift 2 ;;
+    --kill-at) need_value "$@"; kill_at="$2"; shift 2 ;;
+    --restart-after) need_value "$@"; restart_after="$2"; shift 2 ;;
+    --timeout) need_value "$@"; timeout_s="$2"; shift 2 ;;
+    *) die_usage "unknown option '$1' (see --help)" ;;
+  esac
+done
+case "$fault" in
+  none|kill-controller|kill-plant|drop|impostor|bad-commands|bad-states|past-limit) ;;
+  "") die_usage "--fault is required (see --help)" ;;
+  *) die_usage "--fault: unknown fault '$fault' (see --help)" ;;
+esac
+[ -n "$out" ] || die_usage "--out is required"
+[[ "$timeout_s" =~ ^[0-9]+$ ]] || die_usage "--timeout: expected whole seconds, got '$timeout_s'"
+if [ -z "$scenario" ]; then
+  if [ "$fault" = past-limit ]; then scenario="$root/tests/fault/past_limit.toml"
+  else scenario="$root/scenarios/paper.toml"; fi
+fi
+[ -f "$scenario" ] || die_usage "--scenario: no such file '$scenario'"
+scenario="$(cd "$(dirname "$scenario")" && pwd)/$(basename "$scenario")"
+
+logger_bin="$build/tools/logger/lvi_logger"
+plant_bin="$build/plant/lvi_plant"
+controller_bin="$build/controller/main/lvi_controller"
+fault_bin="$build/tools/fault/lvi_fault"
+for b in "$logger_bin" "$plant_bin" "$controller_bin" "$fault_bin"; do
+  [ -x "$b" ] || die_usage "missing binary '$b' (build first, or pass --build DIR)"
+done
+lvi_netns_require_root || exit 2
+mkdir -p "$out" || die_usage "cannot create '$out'"
+rm -f "$out"/*.out "$out"/*.err "$out"/summary.json "$out"/events.lcmlog "$out"/analyze.json "$out"/fault.json
+
+toml_top() {  # the raw value of a top-level key of the scenario
+  awk -v key="$1" '/^[[:space:]]*\[/{exit}
+    { line = $0; sub(/#.*/, "", line)
+      if (match(line, "^[[:space:]]*" key "[[:space:]]*=")) {
+        v = substr(line, RLENGTH + 1); gsub(/^[[:space:]]+|[[:space:]]+$/, "", v); print v; exit } }' "$scenario"
+}
+q0="$(toml_top q0 | tr -d '[] ')"
+task_duration="$(toml_top duration)"
+url="udpm://239.255.76.67:7667?ttl=0"
+
+ns="$(lvi_netns_unique_name)"
+declare -A pid=()
+cleanup() {
+  trap - EXIT INT TERM
+  for p in "${pid[@]}"; do kill -TERM "$p" 2>/dev/null; done
+  sleep 0.2
+  for p in "${pid[@]}"; do kill -KILL "$p" 2>/dev/null; done
+  wait 2>/dev/null
+  lvi_netns_delete "$ns"
+}
+trap cleanup EXIT
+trap 'exit 130' INT TERM
+lvi_netns_create "$ns" || exit 1
+
+start() {  # start NAME CMD...
+  local name="$1"; shift
+  ip netns exec "$ns" "$@" >"$out/$name.out" 2>"$out/$name.err" &
+  pid[$name]=$!
+}
+alive() { [ -n "${pid[$1]:-}" ] && kill -0 "${pid[$1]}" 2>/dev/null; }
+status_of() { local rc=0; wait "${pid[$1]}" 2>/dev/null || rc=$?; echo "$rc"; }
+now_ns() { date +%s%N; }
+stop() {  # stop NAME: SIGTERM, wait up to 5 s, then SIGKILL; prints the exit status
+  local name="$1" i=0
+  alive "$name" || { status_of "$name"; return; }
+  kill -TERM "${pid[$name]}" 2>/dev/null
+  while alive "$name" && [ $i -lt 50 ]; do sleep 0.1; i=$((i + 1)); done
+  alive "$name" && kill -KILL "${pid[$name]}" 2>/dev/null
+  status_of "$name"
+}
+wait_exit() {  # wait_exit NAME SECONDS: waits for NAME to exit; prints its status or "timeout"
+  local name="$1" limit=$(( $2 * 10 )) i=0
+  while alive "$name" && [ $i -lt "$limit" ]; do sleep 0.1; i=$((i + 1)); done
+  if alive "$name"; then echo timeout; else status_of "$name"; fi
+}
+ns_run() { ip netns exec "$ns" "$@"; }
+
+facts=()  # "key": value JSON fragments for fault.json
+fact() { facts+=("\"$1\": $2"); }
+
+logger_args=(--lcm-url "$url" --out "$out" --scenario "$(basename "$scenario" .toml)" --mode realtime
+             --idle-timeout 2.0 --progress 0 --urdf "$root/models/puma560/puma560.urdf")
+[ -n "$task_duration" ] && logger_args+=(--task-duration "$task_duration")
+plant_args=(--mode realtime --lcm-url "$url")
+[ -n "$q0" ] && plant_args+=(--q0 "$q0")
+controller_args=(--scenario "$scenario" --mode realtime --lcm-url "$url" --quiet)
+
+start logger "$logger_bin" "${logger_args[@]}"
+for _ in $(seq 50); do grep -q listening "$out/logger.out" "$out/logger.err" 2>/dev/null && break; sleep 0.1; done
+alive logger || { echo "fault_run.sh: lvi_logger failed to start" >&2; cat "$out/logger.err" >&2; exit 1; }
+
+relay_args=()
+case "$fault" in
+  drop)
+    plant_args+=(--state-channel PUMA560_STATE_RAW)
+    controller_args+=(--command-channel PUMA560_COMMAND_RAW)
+    start relay "$fault_bin" relay --lcm-url "$url" --pair PUMA560_STATE_RAW:PUMA560_STATE \
+      --pair PUMA560_COMMAND_RAW:PUMA560_COMMAND --drop "$drop" --seed "$seed"
+    sleep 0.3 ;;
+  past-limit)
+    plant_args+=(--no-limits) ;;
+esac
+
+start plant "$plant_bin" "${plant_args[@]}"
+sleep 0.3
+alive plant || { echo "fault_run.sh: lvi_plant failed to start" >&2; cat "$out/plant.err" >&2; exit 1; }
+
+t_start="$(now_ns)"
+if [ "$fault" = bad-commands ]; then
+  # The plant runs alone; lvi_fault is its controller and slips bad commands in.
+  start injector "$fault_bin" bad-commands --lcm-url "$url" --repeat 5
+  fact injector_status "\"$(wait_exit injector "$timeout_s")\""
+  fact plant_alive_after "$(alive plant && echo true || echo false)"
+  fact plant_status "\"$(stop plant)\""
+else
+  start controller "$controller_bin" "${controller_args[@]}"
+  case "$fault" in
+    kill-controller)
+      sleep "$kill_at"
+      t_kill="$(now_ns)"
+      kill -KILL "${pid[controller]}"
+      fact controller_status "\"$(status_of controller)\""
+      sleep "$restart_after"
+      q_now="$(ns_run "$fault_bin" snapshot --lcm-url "$url")"
+      fact restart_q "\"$q_now\""
+      "$fault_bin" resume-scenario --scenario "$scenario" --q "$q_now" --out "$out/resume.toml" >"$out/resume.json" 2>"$out/resume.err"
+      fact resume "$(cat "$out/resume.json" 2>/dev/null || echo null)"
+      t_restart="$(now_ns)"
+      fact restart_after_kill_s "$(awk -v a="$t_kill" -v b="$t_restart" 'BEGIN{printf "%.3f", (b-a)/1e9}')"
+      c2=("${controller_args[@]}")
+      c2[1]="$out/resume.toml"
+      start controller2 "$controller_bin" "${c2[@]}"
+      fact controller2_status "\"$(wait_exit controller2 "$timeout_s")\"" ;;
+    kill-plant)
+      sleep "$kill_at"
+      t_kill="$(now_ns)"
+      kill -KILL "${pid[plant]}"
+      fact plant_status "\"$(status_of plant)\""
+      st="$(wait_exit controller 10)"
+      t_exit="$(now_ns)"
+      fact controller_status "\"$st\""
+      fact controller_exit_after_kill_s "$(awk -v a="$t_kill" -v b="$t_exit" 'BEGIN{printf "%.3f", (b-a)/1e9}')" ;;
+    impostor)
+      sleep 3
+      ns_run "$fault_bin" impostor --lcm-url "$url" --tau 80 --rate 1000 --duration 2 >"$out/impostor.out" 2>"$out/impostor.err"
+      fact impostor "$(cat "$out/impostor.out")"
+      fact controller_status "\"$(wait_exit controller "$timeout_s")\"" ;;
+    bad-states)
+      sleep 1
+      ns_run "$fault_bin" bad-states --lcm-url "$url" --repeat 5 >"$out/injector.out" 2>"$out/injector.err"
+      fact injector "$(cat "$out/injector.out" 2>/dev/null || echo null)"
+      fact controller_status "\"$(wait_exit controller "$timeout_s")\"" ;;
+    none|drop|past-limit)
+      fact controller_status "\"$(wait_exit controller "$timeout_s")\"" ;;
+  esac
+  alive plant && fact plant_status "\"$(stop plant)\""
+fi
+[ -n "${pid[relay]:-}" ] && stop relay >/dev/null
+st="$(wait_exit logger 10)"
+[ "$st" = timeout ] && st="$(stop logger)"
+fact logger_status "\"$st\""
+t_end="$(now_ns)"
+fact wall_s "$(awk -v a="$t_start" -v b="$t_end" 'BEGIN{printf "%.3f", (b-a)/1e9}')"
+
+if [ -f "$out/events.lcmlog" ]; then
+  "$fault_bin" analyze --log "$out/events.lcmlog" >"$out/analyze.json" 2>"$out/analyze.err"
+fi
+{ printf '{"fault": "%s"' "$fault"; for f in "${facts[@]}"; do printf ', %s' "$f"; done; printf '}\n'; } >"$out/fault.json"
+echo "fault_run.sh: $fault done; outputs in $out"
+exit 0

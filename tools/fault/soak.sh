@@ -1,0 +1,83 @@
+#!/usr/bin/env bash
+# Opt-in soak: a 10-minute real-time run (tools/fault/soak.toml: the paper's line over 600 s) of
+# lvi_logger + lvi_plant + lvi_controller through tools/launch.sh, inside a network namespace
+# this script creates and deletes. Samples the resident memory (VmRSS) of each process every
+# --sample seconds and reports: messages lost (from the logger's summary), the deadline-miss
+# count, and each process's RSS growth after the first minute.
+#
+# Usage: tools/fault/soak.sh [--netns] [--build DIR] [--out DIR] [--scenario FILE] [--sample S]
+#   --netns is accepted for symmetry with launch.sh; the soak always runs in its own namespace.
+# Outputs in DIR: launch.log, rss.csv (t_s,process,pid,rss_kb), soak.json, and launch.sh's files.
+# Needs root. Exit status: 0 when the run completed with zero messages lost and no RSS growth of
+# the plant and the controller after the first minute; 1 otherwise; 2 bad usage.
+set -uo pipefail
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+root="$(cd "$here/../.." && pwd)"
+# shellcheck source=tools/netns.sh
+source "$root/tools/netns.sh"
+build="${LVI_BUILD_DIR:-$root/build}"; out=""; scenario="$here/soak.toml"; sample=5
+while [ $# -gt 0 ]; do
+  case "$1" in
+    -h|--help) sed -n '2,13p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    --netns) shift ;;
+    --build) build="${2:?--build needs a value}"; shift 2 ;;
+    --out) out="${2:?--out needs a value}"; shift 2 ;;
+    --scenario) scenario="${2:?--scenario needs a value}"; shift 2 ;;
+    --sample) sample="${2:?--sample needs a value}"; shift 2 ;;
+    *) echo "soak.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
+  esac
+done
+lvi_netns_require_root || exit 2
+[ -n "$out" ] || out="$build/runs/soak-$(date -u +%Y%m%dT%H%M%SZ)"
+mkdir -p "$out"
+ns="$(lvi_netns_unique_name)"
+trap 'lvi_netns_delete "$ns"' EXIT
+trap 'exit 130' INT TERM
+lvi_netns_create "$ns" || exit 1
+echo "soak.sh: namespace $ns, outputs in $out"
+t0=$(date +%s)
+ip netns exec "$ns" "$root/tools/launch.sh" --build "$build" --scenario "$scenario" --mode realtime \
+  --out "$out" --quiet --timeout 900 --lcm-url 'udpm://239.255.76.67:7667?ttl=0' >"$out/launch.log" 2>&1 &
+lpid=$!
+echo "t_s,process,pid,rss_kb" >"$out/rss.csv"
+while kill -0 "$lpid" 2>/dev/null; do
+  t=$(( $(date +%s) - t0 ))
+  for p in $(ip netns pids "$ns" 2>/dev/null); do
+    c="$(cat /proc/"$p"/comm 2>/dev/null)" || continue
+    case "$c" in lvi_plant|lvi_controller|lvi_logger)
+      r="$(awk '/^VmRSS:/{print $2}' /proc/"$p"/status 2>/dev/null)"
+      [ -n "$r" ] && echo "$t,$c,$p,$r" >>"$out/rss.csv" ;;
+    esac
+  done
+  sleep "$sample"
+done
+rc=0; wait "$lpid" || rc=$?
+python3 - "$out" "$rc" <<'PY'
+import csv, json, sys
+out, rc = sys.argv[1], int(sys.argv[2])
+rows = list(csv.DictReader(open(f"{out}/rss.csv")))
+rss = {}
+for r in rows:
+    rss.setdefault(r["process"], []).append((int(r["t_s"]), int(r["rss_kb"])))
+growth = {}
+for p, v in rss.items():
+    at60 = [kb for t, kb in v if t >= 60]
+    growth[p] = {"rss_kb_at_60s": at60[0] if at60 else None, "rss_kb_max_after_60s": max(at60) if at60 else None,
+                 "rss_kb_last": v[-1][1], "growth_kb_after_60s": (max(at60) - at60[0]) if at60 else None,
+                 "samples": len(v)}
+s = {}
+try:
+    s = json.load(open(f"{out}/summary.json"))
+except (OSError, ValueError):
+    pass
+res = {"launch_exit": rc, "completed": s.get("completed"), "duration_s": s.get("duration_s"),
+       "ticks": s.get("ticks"), "messages_lost": s.get("messages_lost"),
+       "statuses_lost": s.get("messages", {}).get("statuses_lost"),
+       "deadline_misses": s.get("deadline_misses"), "ee_error_max_m": s.get("ee_error_max_m"),
+       "limit_violations": s.get("limit_violations"), "timing_us": s.get("timing_us"), "rss": growth}
+json.dump(res, open(f"{out}/soak.json", "w"), indent=1)
+print(json.dumps(res, indent=1))
+ok = rc == 0 and s.get("messages_lost") == 0 and all(
+    (growth.get(p, {}).get("growth_kb_after_60s") or 0) == 0 for p in ("lvi_plant", "lvi_controller"))
+sys.exit(0 if ok else 1)
+PY
