@@ -1,0 +1,28 @@
+# Integration tests: the closed loop in one process (lvi_sim_core), deterministic replay,
+# the memq:// lockstep path through the real adapters, the lvi_sim CLI, and (label "netns",
+# root) tools/launch.sh over multicast in a network namespace.
+if(NOT TARGET lvi_sim_core)
+  message(STATUS "tests/integration: lvi_sim_core not defined; skipped")
+  return()
+endif()
+
+lvi_add_gtest(integration_sim_replay_test SOURCES sim_replay_test.cc LIBS lvi_sim_core)
+lvi_add_gtest(integration_closed_loop_memq_test SOURCES closed_loop_memq_test.cc LIBS lvi_sim_core)
+
+lvi_add_gtest(integration_lvi_sim_cli_test SOURCES lvi_sim_cli_test.cc LIBS nlohmann_json::nlohmann_json)
+target_compile_definitions(integration_lvi_sim_cli_test PRIVATE LVI_SIM_BIN="$<TARGET_FILE:lvi_sim>")
+add_dependencies(integration_lvi_sim_cli_test lvi_sim)
+
+# Not through lvi_add_gtest: it needs the "netns" label.
+add_executable(integration_launch_netns_test launch_netns_test.cc)
+target_link_libraries(integration_launch_netns_test PRIVATE
+  nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main lvi_warnings)
+target_compile_definitions(integration_launch_netns_test PRIVATE
+  LVI_SOURCE_DIR="${LVI_SOURCE_DIR}" LVI_BINARY_DIR="${CMAKE_BINARY_DIR}")
+foreach(bin lvi_logger lvi_plant lvi_controller)
+  if(TARGET ${bin})
+    add_dependencies(integration_launch_netns_test ${bin})
+  endif()
+endforeach()
+gtest_discover_tests(integration_launch_netns_test DISCOVERY_TIMEOUT 60
+  PROPERTIES TIMEOUT 600 LABELS netns)

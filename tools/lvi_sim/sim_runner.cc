@@ -1,0 +1,577 @@
+#include "tools/lvi_sim/sim_runner.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <ctime>
+#include <fstream>
+#include <memory>
+#include <sstream>
+#include <stdexcept>
+#include <vector>
+
+#include <lcm/lcm-cpp.hpp>
+
+#include "controller/control/controller.h"
+#include "controller/lcm/controller_lcm.h"
+#include "lvi/channels.h"
+#include "lvi/control_status_t.hpp"
+#include "lvi/joint_command_t.hpp"
+#include "lvi/joint_state_t.hpp"
+#include "plant/command_filter.h"
+#include "tools/logger/logger.h"
+
+#ifdef LVI_SIM_HAVE_PLANT_LCM
+#include "plant/plant_lcm.h"
+#include "plant/plant_loop.h"
+#endif
+
+namespace lvi::tools {
+
+namespace {
+
+using SteadyClock = std::chrono::steady_clock;
+
+int64_t WallUtime() {
+  timespec ts{};
+  clock_gettime(CLOCK_REALTIME, &ts);
+  return static_cast<int64_t>(ts.tv_sec) * 1000000 + ts.tv_nsec / 1000;
+}
+
+double Seconds(SteadyClock::time_point a, SteadyClock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
+
+// The run's parameters after the overrides, checked.
+struct Plan {
+  control::Scenario scenario;
+  double rate_hz = 0.0;
+  int64_t steps = 0;  // plant steps
+};
+
+Plan MakePlan(const control::Scenario& in, const SimSettings& s) {
+  Plan p;
+  p.scenario = in;
+  if (!s.scheme.empty()) {
+    if (!control::IsKnownScheme(s.scheme)) {
+      std::string known;
+      for (const char* k : control::kSchemeNames) known += std::string(known.empty() ? "" : ", ") + k;
+      throw std::invalid_argument("unknown scheme '" + s.scheme + "' (expected one of " + known + ")");
+    }
+    p.scenario.scheme = s.scheme;
+  }
+  if (s.rate_hz != 0.0) {
+    if (!std::isfinite(s.rate_hz) || s.rate_hz < 1.0 || s.rate_hz > 10000.0) {
+      std::ostringstream m;
+      m << "rate must be in [1, 10000] Hz, got " << s.rate_hz;
+      throw std::invalid_argument(m.str());
+    }
+    p.scenario.rate_hz = s.rate_hz;
+  }
+  p.rate_hz = p.scenario.rate_hz;
+  if (!std::isfinite(s.stop_time) || s.stop_time < 0.0) {
+    std::ostringstream m;
+    m << "stop time must be >= 0 s (0 = the scenario's duration + hold), got " << s.stop_time;
+    throw std::invalid_argument(m.str());
+  }
+  const double stop = s.stop_time > 0.0 ? s.stop_time : p.scenario.total_time();
+  p.steps = static_cast<int64_t>(std::llround(stop * p.rate_hz));
+  if (p.steps < 1) {
+    std::ostringstream m;
+    m << "stop time " << stop << " s is shorter than one tick at " << p.rate_hz << " Hz";
+    throw std::invalid_argument(m.str());
+  }
+  if (s.session_id == 0) throw std::invalid_argument("session id must be non-zero, got 0");
+  return p;
+}
+
+Eigen::VectorXd Q0Of(const control::Scenario& s, int n) {
+  if (static_cast<int>(s.q0.size()) != n) {
+    throw std::invalid_argument("scenario q0: expected " + std::to_string(n) + " joints, got " +
+                                std::to_string(s.q0.size()));
+  }
+  return Eigen::Map<const Eigen::VectorXd>(s.q0.data(), n);
+}
+
+StateView ViewOfState(const lvi::joint_state_t& m) {
+  StateView v;
+  v.utime = m.utime;
+  v.seq = m.seq;
+  v.publish_wall_utime = m.publish_wall_utime;
+  v.mode = m.mode;
+  v.flags = m.flags;
+  v.n = m.num_joints;
+  v.q = m.q.data();
+  v.qd = m.qd.data();
+  v.tau = m.tau.data();
+  return v;
+}
+
+CommandView ViewOfCommand(const lvi::joint_command_t& m) {
+  CommandView v;
+  v.utime = m.utime;
+  v.seq = m.seq;
+  v.state_seq = m.state_seq;
+  v.session_id = m.session_id;
+  v.publish_wall_utime = m.publish_wall_utime;
+  v.n = m.num_joints;
+  v.tau = m.tau.data();
+  return v;
+}
+
+StatusView ViewOfStatus(const lvi::control_status_t& m) {
+  StatusView v;
+  v.utime = m.utime;
+  v.command_seq = m.command_seq;
+  v.state_seq = m.state_seq;
+  v.session_id = m.session_id;
+  v.scheme = m.scheme;
+  v.solver_status = m.solver_status;
+  v.iterations = m.iterations;
+  v.kkt_residual = m.kkt_residual;
+  v.solve_us = m.solve_us;
+  v.tick_us = m.tick_us;
+  v.fallback = m.fallback != 0;
+  v.ee_error = m.ee_error;
+  v.deadline_misses = m.deadline_misses;
+  v.rejected_states = m.rejected_states;
+  return v;
+}
+
+// The controller's side of one lockstep tick, shared by both transports: state message in,
+// command and status messages out (the job lvi_controller's loop does per received state).
+class ControllerSide {
+ public:
+  ControllerSide(control::Controller& ctl, int64_t session_id, bool measure_timing)
+      : ctl_(ctl), decoder_(ctl.num_joints()), session_id_(session_id),
+        measure_timing_(measure_timing) {
+    const auto n = static_cast<size_t>(ctl.num_joints());
+    state_.q.setZero(ctl.num_joints());
+    state_.qd.setZero(ctl.num_joints());
+    command_.tau.resize(n);
+    status_.x.resize(n);
+    status_.qdd.resize(n);
+  }
+
+  // Returns true when command()/status() hold messages to publish for this state: a new
+  // command for an accepted state, or the previous command again for a re-published state.
+  bool OnState(const lvi::joint_state_t& msg) {
+    const auto start = SteadyClock::now();
+    const control::StateCheck check = decoder_.Decode(msg, state_, meta_);
+    if (check == control::StateCheck::kRepublished) return have_command_;
+    if (check != control::StateCheck::kAccepted) return false;
+    // Task time = plant time of the state answered (lockstep).
+    const double t = state_.t;
+    const control::Command& cmd = ctl_.Step(state_, t);
+    if (cmd.status.fallback) ++fallbacks_;
+    control::CommandEnvelope env;
+    env.utime = static_cast<int64_t>(std::llround(t * 1e6));
+    env.seq = next_seq_++;
+    env.session_id = session_id_;
+    env.deadline_misses = 0;  // lockstep: there is no deadline
+    env.rejected_states = decoder_.counters().rejected;
+    if (measure_timing_) {
+      env.tick_us = std::chrono::duration<double, std::micro>(SteadyClock::now() - start).count();
+      env.publish_wall_utime = WallUtime();
+    }
+    control::ToLcm(cmd, env, command_);
+    control::ToLcm(cmd, env, status_);
+    if (!measure_timing_) status_.solve_us = 0.0;
+    have_command_ = true;
+    return true;
+  }
+
+  const lvi::joint_command_t& command() const { return command_; }
+  const lvi::control_status_t& status() const { return status_; }
+  const control::StateDecoder& decoder() const { return decoder_; }
+  int64_t commands() const { return next_seq_; }
+  int64_t fallbacks() const { return fallbacks_; }
+  double last_t() const { return state_.t; }
+
+ private:
+  control::Controller& ctl_;
+  control::StateDecoder decoder_;
+  int64_t session_id_;
+  bool measure_timing_;
+  control::JointState state_;
+  control::StateMeta meta_;
+  lvi::joint_command_t command_;
+  lvi::control_status_t status_;
+  int64_t next_seq_ = 0;
+  int64_t fallbacks_ = 0;
+  bool have_command_ = false;
+};
+
+// Writes messages to an LCM event log (kDirect).
+class EventWriter {
+ public:
+  explicit EventWriter(const std::string& path) {
+    if (path.empty()) return;
+    file_ = std::make_unique<lcm::LogFile>(path, "w");
+    if (!file_->good()) throw std::runtime_error("cannot open event log '" + path + "' for writing");
+  }
+  template <typename Msg>
+  void Write(const std::string& channel, const Msg& msg, int64_t timestamp) {
+    if (!file_) return;
+    const int size = msg.getEncodedSize();
+    if (static_cast<int>(buf_.size()) < size) buf_.resize(static_cast<size_t>(size));
+    msg.encode(buf_.data(), 0, size);
+    lcm::LogEvent ev{};
+    ev.eventnum = eventnum_++;
+    ev.timestamp = timestamp;
+    ev.channel = channel;
+    ev.datalen = size;
+    ev.data = buf_.data();
+    if (file_->writeEvent(&ev) != 0) ++errors_;
+  }
+  int64_t errors() const { return errors_; }
+
+ private:
+  std::unique_ptr<lcm::LogFile> file_;
+  std::vector<uint8_t> buf_;
+  int64_t eventnum_ = 0;
+  int64_t errors_ = 0;
+};
+
+// The state message the plant adapter publishes: the same fields and formulas as
+// plant::FillState (kept in step with it; the memq-vs-direct test compares the two paths).
+void FillStateMsg(const plant::BulletPlant& p, const plant::CommandFilter& f, int64_t seq,
+                  int32_t flags, int64_t wall_utime, lvi::joint_state_t& msg) {
+  const int n = p.nq();
+  const auto un = static_cast<size_t>(n);
+  // Plant time in us exactly as the plant adapter computes it (step count * rounded dt).
+  msg.utime = static_cast<int64_t>(p.step_count()) * static_cast<int64_t>(p.settings().dt * 1e6 + 0.5);
+  msg.seq = seq;
+  msg.publish_wall_utime = wall_utime;
+  msg.num_joints = n;
+  msg.q.resize(un);
+  msg.qd.resize(un);
+  msg.tau.resize(un);
+  for (int i = 0; i < n; ++i) {
+    msg.q[static_cast<size_t>(i)] = p.q()[i];
+    msg.qd[static_cast<size_t>(i)] = p.qd()[i];
+    msg.tau[static_cast<size_t>(i)] = p.applied_tau()[i];
+  }
+  msg.mode = static_cast<int32_t>(f.mode());
+  msg.flags = flags;
+  msg.last_command_seq = f.last_seq();
+  msg.active_session_id = f.active_session();
+  msg.rejected_commands = f.counters().rejected;
+}
+
+int32_t FlagsOf(const plant::StepInfo& info) {
+  int32_t flags = 0;
+  if (info.torque_saturated) flags |= lvi::joint_state_t::FLAG_TORQUE_SATURATED;
+  if (info.at_position_limit) flags |= lvi::joint_state_t::FLAG_AT_POSITION_LIMIT;
+  return flags;
+}
+
+class CsvSink {
+ public:
+  CsvSink(const std::string& path, int n) {
+    if (path.empty()) return;
+    os_.open(path, std::ios::out | std::ios::trunc);
+    if (!os_) throw std::runtime_error("cannot open CSV '" + path + "' for writing");
+    WriteCsvHeader(os_, n);
+  }
+  bool enabled() const { return os_.is_open(); }
+  void Row(const TickRow& r) { WriteCsvRow(os_, r); }
+  void Close() {
+    if (!os_.is_open()) return;
+    os_.flush();
+    if (!os_) throw std::runtime_error("error writing the CSV");
+    os_.close();
+  }
+
+ private:
+  std::ofstream os_;
+};
+
+struct Progress {
+  const SimSettings& settings;
+  const RunMetrics& metrics;
+  SteadyClock::time_point start;
+  double next_t = 1.0;
+  void Maybe(double t, int64_t ticks) {
+    if (!settings.progress || t + 1e-9 < next_t) return;
+    while (next_t <= t + 1e-9) next_t += 1.0;
+    SimProgress p;
+    p.sim_time_s = t;
+    p.ticks = ticks;
+    p.ee_error_max_m = metrics.ee_error_max_m();
+    p.wall_s = Seconds(start, SteadyClock::now());
+    p.diverged = metrics.diverged();
+    settings.progress(p);
+  }
+};
+
+void RunDirect(const Plan& plan, const SimSettings& s, control::Controller& ctl,
+               plant::BulletPlant& plant, RunMetrics& metrics, SimResult& r) {
+  plant::CommandFilter filter(plant.nq());
+  ControllerSide side(ctl, s.session_id, s.measure_timing);
+  EventWriter log(s.event_log_path);
+  CsvSink csv(s.csv_path, plant.nq());
+  if (csv.enabled()) metrics.SetRowSink([&csv](const TickRow& row) { csv.Row(row); });
+
+  lvi::joint_state_t state;
+  const std::string state_ch = lvi::kStateChannel, cmd_ch = lvi::kCommandChannel,
+                    status_ch = lvi::kStatusChannel;
+  auto stamp = [&](int64_t plant_utime) { return s.measure_timing ? WallUtime() : plant_utime; };
+  Progress progress{s, metrics, SteadyClock::now()};
+  const auto t0 = SteadyClock::now();
+  int32_t flags = 0;
+  for (int64_t k = 0;; ++k) {
+    FillStateMsg(plant, filter, k, flags, s.measure_timing ? WallUtime() : 0, state);
+    log.Write(state_ch, state, s.measure_timing ? state.publish_wall_utime : state.utime);
+    metrics.OnState(ViewOfState(state), 0);
+    if (k == plan.steps) break;  // the final state is published, not answered
+
+    if (!side.OnState(state)) {
+      throw std::logic_error("controller rejected the plant's state seq " + std::to_string(k) + " (" +
+                             std::to_string(side.decoder().counters().rejected) + " rejected)");
+    }
+    const lvi::joint_command_t& cmd = side.command();
+    log.Write(cmd_ch, cmd, stamp(state.utime));
+    metrics.OnCommand(ViewOfCommand(cmd), 0);
+    log.Write(status_ch, side.status(), stamp(state.utime));
+    metrics.OnStatus(ViewOfStatus(side.status()), 0);
+    ++r.ticks;
+
+    // The plant's side: the same checks as its adapter, then one step with the torque in force.
+    plant::CommandView cv;
+    cv.seq = cmd.seq;
+    cv.state_seq = cmd.state_seq;
+    cv.session_id = cmd.session_id;
+    cv.utime = cmd.utime;
+    cv.num_joints = cmd.num_joints;
+    cv.tau = cmd.tau.data();
+    cv.num_tau = static_cast<int>(cmd.tau.size());
+    const plant::RejectReason why = filter.Offer(cv, plant.time());
+    if (why != plant::RejectReason::kNone) {
+      throw std::logic_error(std::string("plant rejected command seq ") + std::to_string(cmd.seq) +
+                             ": " + plant::RejectReasonName(why));
+    }
+    flags = FlagsOf(plant.Step(filter.tau()));
+    ++r.plant_steps;
+    progress.Maybe(plant.time(), r.ticks);
+  }
+  r.wall_s = Seconds(t0, SteadyClock::now());
+  metrics.Finish();
+  csv.Close();
+  r.controller_rejected_states = side.decoder().counters().rejected;
+  r.plant_rejected_commands = filter.counters().rejected;
+  r.fallbacks = side.fallbacks();
+  if (log.errors() > 0) {
+    throw std::runtime_error("event log: " + std::to_string(log.errors()) + " write errors");
+  }
+}
+
+#ifdef LVI_SIM_HAVE_PLANT_LCM
+// The controller as an LCM node on the plant loop's lcm::LCM: answers every state inside the
+// loop's handle(). Never throws through LCM's callback.
+class ControllerNode {
+ public:
+  // Answers states with seq < answer_below (the final state is published, not answered,
+  // as in kDirect).
+  ControllerNode(lcm::LCM& lcm, ControllerSide& side, Progress& progress, int64_t answer_below)
+      : lcm_(lcm), side_(side), progress_(progress), answer_below_(answer_below) {
+    sub_ = lcm_.subscribe(lvi::kStateChannel, &ControllerNode::OnState, this);
+  }
+  ~ControllerNode() { lcm_.unsubscribe(sub_); }
+  ControllerNode(const ControllerNode&) = delete;
+  ControllerNode& operator=(const ControllerNode&) = delete;
+
+  int64_t handler_errors() const { return handler_errors_; }
+  int64_t decode_errors() const { return decode_errors_; }
+
+ private:
+  void OnState(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
+    try {
+      const int len = static_cast<int>(rbuf->data_size);
+      if (msg_.decode(rbuf->data, 0, len) != len) {
+        ++decode_errors_;
+        return;
+      }
+      if (msg_.seq >= answer_below_) return;
+      if (side_.OnState(msg_)) {
+        if (lcm_.publish(lvi::kCommandChannel, &side_.command()) != 0) ++handler_errors_;
+        if (lcm_.publish(lvi::kStatusChannel, &side_.status()) != 0) ++handler_errors_;
+      }
+      progress_.Maybe(side_.last_t(), side_.commands());
+    } catch (...) {
+      ++handler_errors_;
+    }
+  }
+
+  lcm::LCM& lcm_;
+  ControllerSide& side_;
+  Progress& progress_;
+  int64_t answer_below_;
+  lcm::Subscription* sub_ = nullptr;
+  lvi::joint_state_t msg_;
+  int64_t handler_errors_ = 0;
+  int64_t decode_errors_ = 0;
+};
+
+void RunMemq(const Plan& plan, const SimSettings& s, control::Controller& ctl,
+             plant::BulletPlant& plant, const model::Model& plant_model, RunMetrics& metrics,
+             SimResult& r) {
+  lcm::LCM lcm("memq://");
+  if (!lcm.good()) throw std::runtime_error("cannot open LCM at 'memq://'");
+  plant::CommandFilter filter(plant.nq());
+  ControllerSide side(ctl, s.session_id, s.measure_timing);
+  LoggerSettings ls;
+  ls.event_log_path = s.event_log_path;
+  ls.csv_path = s.csv_path;
+  Logger logger(lcm, metrics, ls);
+  Progress progress{s, metrics, SteadyClock::now()};
+  ControllerNode node(lcm, side, progress, plan.steps);
+
+  plant::LoopSettings loop;
+  loop.mode = plant::StepMode::kLockstep;
+  loop.republish_timeout = s.republish_timeout;
+  loop.max_steps = plan.steps;
+  const std::atomic<bool> stop{false};
+  const auto t0 = SteadyClock::now();
+  const plant::LoopCounters c = plant::RunPlantLoop(lcm, plant, plant_model, filter, loop, stop);
+  // Deliver whatever is still queued (the last state's answer, statuses) to the logger.
+  for (int i = 0; i < 1000 && lcm.handleTimeout(0) > 0; ++i) {
+  }
+  r.wall_s = Seconds(t0, SteadyClock::now());
+  logger.Finish();
+  r.ticks = side.commands();
+  r.plant_steps = c.steps;
+  r.controller_rejected_states = side.decoder().counters().rejected;
+  r.plant_rejected_commands = c.filter.rejected;
+  r.fallbacks = side.fallbacks();
+  r.handler_errors = node.handler_errors() + node.decode_errors() + logger.handler_errors() +
+                     c.handler_errors;
+  if (logger.event_log_errors() > 0) {
+    throw std::runtime_error("event log: " + std::to_string(logger.event_log_errors()) +
+                             " write errors");
+  }
+}
+#endif
+
+}  // namespace
+
+const char* ToString(SimTransport t) {
+  switch (t) {
+    case SimTransport::kDirect: return "direct";
+    case SimTransport::kMemq: return "memq";
+  }
+  return "unknown";
+}
+
+SimTransport ParseSimTransport(const std::string& name) {
+  if (name == "direct") return SimTransport::kDirect;
+  if (name == "memq") return SimTransport::kMemq;
+  throw std::invalid_argument("unknown transport '" + name + "' (expected direct or memq)");
+}
+
+bool SimTransportAvailable(SimTransport t) {
+#ifdef LVI_SIM_HAVE_PLANT_LCM
+  (void)t;
+  return true;
+#else
+  return t == SimTransport::kDirect;
+#endif
+}
+
+Limits LimitsOf(const model::Model& m) {
+  auto vec = [](const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); };
+  Limits l;
+  l.q_min = vec(m.q_min);
+  l.q_max = vec(m.q_max);
+  l.qd_max = vec(m.qd_max);
+  l.qdd_max = vec(m.qdd_max);
+  l.tau_max = vec(m.tau_max);
+  return l;
+}
+
+SimResult RunSim(const control::Scenario& scenario, const SimSettings& settings) {
+  const Plan plan = MakePlan(scenario, settings);
+  if (!SimTransportAvailable(settings.transport)) {
+    throw std::invalid_argument(std::string("transport '") + ToString(settings.transport) +
+                                "' is not available in this build (needs lvi_plant_lcm)");
+  }
+  control::Controller ctl(plan.scenario);
+  // The physical arm: the URDF's own limits (the scenario's overrides are the controller's).
+  const model::Model plant_model = model::LoadUrdfFile(plan.scenario.urdf);
+  if (plant_model.nq != ctl.num_joints()) {
+    throw std::invalid_argument("plant model: expected " + std::to_string(ctl.num_joints()) +
+                                " joints, got " + std::to_string(plant_model.nq));
+  }
+  plant::PlantSettings ps = settings.plant;
+  ps.dt = 1.0 / plan.rate_hz;
+  plant::BulletPlant plant(plant_model, ps);
+  plant.Reset(Q0Of(plan.scenario, plant_model.nq), Eigen::VectorXd::Zero(plant_model.nq));
+
+  MetricsSettings ms = settings.metrics;
+  ms.rate_hz = plan.rate_hz;
+  ms.reserve_ticks = std::max<std::size_t>(ms.reserve_ticks, static_cast<std::size_t>(plan.steps + 2));
+  RunMetrics metrics(LimitsOf(plant_model), ms);
+
+  SimResult r;
+  r.planned_steps = plan.steps;
+  if (settings.transport == SimTransport::kDirect) {
+    RunDirect(plan, settings, ctl, plant, metrics, r);
+  } else {
+#ifdef LVI_SIM_HAVE_PLANT_LCM
+    RunMemq(plan, settings, ctl, plant, plant_model, metrics, r);
+#endif
+  }
+
+  r.completed = r.ticks == plan.steps && r.plant_steps == plan.steps && !metrics.diverged();
+  RunInfo info;
+  info.scenario = plan.scenario.name;
+  info.scheme = plan.scenario.scheme;
+  info.mode = "sim";
+  info.rate_hz = plan.rate_hz;
+  info.completed = r.completed;
+  r.summary = metrics.Summary(info);
+  r.summary["sim"] = {{"transport", ToString(settings.transport)},
+                      {"planned_steps", plan.steps},
+                      {"plant_steps", r.plant_steps},
+                      {"wall_s", r.wall_s},
+                      {"realtime_factor", r.wall_s > 0.0 ? plant.time() / r.wall_s : 0.0},
+                      {"fallbacks", r.fallbacks},
+                      {"controller_rejected_states", r.controller_rejected_states},
+                      {"plant_rejected_commands", r.plant_rejected_commands},
+                      {"handler_errors", r.handler_errors},
+                      {"measure_timing", settings.measure_timing},
+                      {"session_id", settings.session_id}};
+  return r;
+}
+
+SimResult RunSimFile(const std::string& scenario_path, const SimSettings& settings) {
+  return RunSim(control::LoadScenarioFile(scenario_path), settings);
+}
+
+std::string SummaryLine(const nlohmann::json& j) {
+  auto num = [](const nlohmann::json& v) {
+    if (v.is_null()) return std::string("n/a");
+    std::ostringstream o;
+    o.precision(3);
+    o << v.get<double>();
+    return o.str();
+  };
+  const auto& lv = j["limit_violations"];
+  double tau_max = 0.0;
+  for (const auto& v : j["max_abs_torque_nm"]) tau_max = std::max(tau_max, v.get<double>());
+  std::ostringstream o;
+  o << "scheme=" << j["scheme"].get<std::string>() << " completed=" << (j["completed"].get<bool>() ? "yes" : "no")
+    << " ticks=" << j["ticks"].get<int64_t>() << " ee_error_max_m=" << num(j["ee_error_max_m"])
+    << " ee_error_rms_m=" << num(j["ee_error_rms_m"]) << " violations(p/v/a/t)="
+    << lv["position"].get<int64_t>() << "/" << lv["velocity"].get<int64_t>() << "/"
+    << lv["acceleration"].get<int64_t>() << "/" << lv["torque"].get<int64_t>()
+    << " max_abs_torque_nm=" << num(nlohmann::json(tau_max))
+    << " diverged=" << (j["diverged"].get<bool>() ? "yes" : "no")
+    << " solver=" << j["solver_status_counts"].dump()
+    << " iterations_p50/max=" << num(j["solver_iterations"]["p50"]) << "/"
+    << num(j["solver_iterations"]["max"]) << " kkt_max=" << num(j["kkt_residual_max"]);
+  return o.str();
+}
+
+}  // namespace lvi::tools
