@@ -111,7 +111,8 @@ class BulletPlant {
 
   // Forward dynamics of the plant at (q, qd) with joint torque tau, no limits, no saturation,
   // no friction: qdd = (H_b + Ia)^-1 (tau - n_b), through the same actuator model as Step().
-  // Does not change the state (it restores Bullet's state). For tests and cross-checks.
+  // Restores the state (q, qd, time); link_tau() afterwards holds this call's link torque. Resizes
+  // qdd if it is not of size nq. For tests and cross-checks.
   void Acceleration(const Eigen::VectorXd& q, const Eigen::VectorXd& qd,
                     const Eigen::VectorXd& tau, Eigen::VectorXd& qdd);
 
