@@ -25,6 +25,16 @@ void OnSignal(int) { g_stop = 1; }
 
 constexpr const char* kHostUrl = "udpm://239.255.76.67:7667?ttl=0";
 
+// A udpm URL without recv_buf_size gets one: the kernel's default socket buffer (~200 KB)
+// overflows when traffic comes in bursts (lockstep runs, lcm-logplayer). The kernel caps it
+// at net.core.rmem_max.
+std::string WithReceiveBuffer(const std::string& url, int64_t bytes) {
+  if (bytes <= 0 || url.rfind("udpm://", 0) != 0 || url.find("recv_buf_size=") != std::string::npos) {
+    return url;
+  }
+  return url + (url.find('?') == std::string::npos ? "?" : "&") + "recv_buf_size=" + std::to_string(bytes);
+}
+
 lvi::tools::Limits LimitsFromUrdf(const std::string& path) {
   const lvi::model::Model m = lvi::model::LoadUrdfFile(path);
   auto vec = [](const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); };
@@ -48,6 +58,7 @@ struct Options {
   double progress = 1.0;
   std::string scenario, scheme, mode = "realtime";
   double rate = 0.0;
+  int64_t recv_buf_size = 8 * 1024 * 1024;
   lvi::tools::LoggerSettings channels;
   lvi::tools::MetricsSettings metrics;
   bool quiet = false;
@@ -100,6 +111,7 @@ int Run(const Options& o) {
     const char* env = std::getenv("LCM_DEFAULT_URL");
     url = (env != nullptr && *env != '\0') ? env : kHostUrl;
   }
+  url = WithReceiveBuffer(url, o.recv_buf_size);
   lcm::LCM lcm(url);
   if (!lcm.good()) throw std::runtime_error("cannot open LCM at '" + url + "'");
   lvi::tools::Logger logger(lcm, metrics, ls);
@@ -179,7 +191,8 @@ int Run(const Options& o) {
     ch[name] = {{"received", c.received}, {"rejected", c.rejected}, {"bytes", c.bytes}};
   }
   j["channels"] = ch;
-  j["logger"] = {{"messages_received", logger.messages_received()},
+  j["logger"] = {{"lcm_url", url},
+                 {"messages_received", logger.messages_received()},
                  {"handler_errors", logger.handler_errors()},
                  {"event_log_errors", logger.event_log_errors()}};
   if (!summary_path.empty()) lvi::tools::WriteJsonFile(summary_path, j);
@@ -229,6 +242,9 @@ int main(int argc, char** argv) {
                  "diverged when |tau_cmd| > factor * tau_max")->capture_default_str();
   app.add_option("--divergence-ee-error", o.metrics.divergence_ee_error_m,
                  "diverged when ee_error exceeds this, m")->capture_default_str();
+  app.add_option("--recv-buf-size", o.recv_buf_size,
+                 "udpm socket receive buffer, bytes, added to a udpm URL without one (0 = LCM's default)")
+      ->check(CLI::NonNegativeNumber)->capture_default_str();
   app.add_flag("--quiet", o.quiet, "no progress or summary on stdout");
   try {
     app.parse(argc, argv);
