@@ -5,7 +5,7 @@
 #
 # Usage: tools/launch.sh [options]
 #   --scenario FILE     scenario TOML (default: scenarios/paper.toml)
-#   --scheme NAME       redundancy-resolution scheme (default: mtn)
+#   --scheme NAME       redundancy-resolution scheme (default: the scenario's, else mtn)
 #   --mode MODE         lockstep | realtime (default: realtime)
 #   --rate HZ           control rate (default: the scenario's)
 #   --out DIR           output directory (default: BUILD/runs/<UTC time>-<scheme>-<mode>)
@@ -39,7 +39,7 @@ die_usage() { echo "launch.sh: $*" >&2; exit 2; }
 say() { echo "launch.sh: $*"; }
 
 scenario="$root/scenarios/paper.toml"
-scheme="mtn"
+scheme=""
 mode="realtime"
 rate=""
 out=""
@@ -83,7 +83,7 @@ if [ -n "$rate" ] && ! [[ "$rate" =~ ^[0-9]+([.][0-9]+)?$ && ! "$rate" =~ ^0+([.
 fi
 [[ "$timeout_s" =~ ^[0-9]+$ ]] && [ "$timeout_s" -gt 0 ] ||
   die_usage "--timeout: expected a positive whole number of seconds, got '$timeout_s'"
-[[ "$scheme" =~ ^[A-Za-z0-9_]+$ ]] || die_usage "--scheme: expected a name like mtn, got '$scheme'"
+[ -z "$scheme" ] || [[ "$scheme" =~ ^[A-Za-z0-9_]+$ ]] || die_usage "--scheme: expected a name like mtn, got '$scheme'"
 [ -f "$scenario" ] || die_usage "--scenario: no such file '$scenario'"
 scenario="$(cd "$(dirname "$scenario")" && pwd)/$(basename "$scenario")"
 
@@ -118,6 +118,10 @@ if [ -n "$urdf" ] && [ "${urdf#/}" = "$urdf" ]; then
   if [ -f "$(dirname "$scenario")/$urdf" ]; then urdf="$(dirname "$scenario")/$urdf"; else urdf="$root/$urdf"; fi
 fi
 [ -z "$urdf" ] || [ -f "$urdf" ] || die_usage "the scenario's urdf '$urdf' does not exist"
+if [ -z "$scheme" ]; then
+  scheme="$(toml_top scheme | tr -d '"')"
+  [[ "$scheme" =~ ^[A-Za-z0-9_]+$ ]] || scheme="mtn"
+fi
 scenario_rate="$(toml_top rate_hz)"
 [[ "$scenario_rate" =~ ^[0-9]+([.][0-9]*)?$ ]] || scenario_rate=""
 

@@ -57,7 +57,7 @@ expect_usage_error "cannot open URDF" "$logger" --urdf /nonexistent.urdf --lcm-u
 
 # A dry run shows the three commands and the namespace without running anything.
 rc=0
-"$src/tools/launch.sh" --dry-run --netns --mode lockstep --rate 500 --scheme mvn >"$tmp/out" 2>&1 || rc=$?
+"$src/tools/launch.sh" --dry-run --netns --mode lockstep --rate 500 --scheme mvn --scenario "$src/scenarios/paper.toml" >"$tmp/out" 2>&1 || rc=$?
 if [ "$rc" -ne 0 ] || ! grep -q "^netns:" "$tmp/out" || ! grep -q "^controller:.*--scheme mvn --mode lockstep" "$tmp/out" ||
    ! grep -q "^logger:.*--task-duration 10" "$tmp/out"; then
   echo "FAIL: --dry-run output"; cat "$tmp/out"; fails=$((fails + 1))
