@@ -249,7 +249,12 @@ start controller "${controller_cmd[@]}"
 
 failure=""
 start_time=$SECONDS
+spy_warned=0
 while alive controller; do
+  if [ -n "${pid[spy]:-}" ] && [ "$spy_warned" -eq 0 ] && ! alive spy; then
+    echo "launch.sh: lcm-spy exited (see $out/spy.log); the run goes on" >&2
+    spy_warned=1
+  fi
   if ! alive plant; then failure="lvi_plant exited early (exit $(status_of plant)); see $out/plant.log"; break; fi
   if ! alive logger; then failure="lvi_logger exited early (exit $(status_of logger)); see $out/logger.log"; break; fi
   if [ $((SECONDS - start_time)) -ge "$timeout_s" ]; then failure="timed out after $timeout_s s"; break; fi
