@@ -1,0 +1,20 @@
+# lvi_qp_bench: PUMA560 straight-line QP sequences, solved by the LVI solver and (when installed,
+# see setup_peers.sh) qpOASES (SQProblem hot start) and ProxQP (dense, warm start).
+add_executable(lvi_qp_bench qp_bench.cc)
+target_link_libraries(lvi_qp_bench PRIVATE lvi_qp lvi_model nlohmann_json::nlohmann_json lvi_warnings)
+target_compile_definitions(lvi_qp_bench PRIVATE LVI_DEFAULT_URDF="${LVI_DEFAULT_URDF}")
+find_package(qpOASES QUIET)
+if(qpOASES_FOUND)
+  target_include_directories(lvi_qp_bench SYSTEM PRIVATE ${qpOASES_INCLUDE_DIR})
+  target_link_libraries(lvi_qp_bench PRIVATE ${qpOASES_LIBRARY})
+  target_compile_definitions(lvi_qp_bench PRIVATE LVI_HAVE_QPOASES=1)
+  message(STATUS "lvi_qp_bench: qpOASES ${qpOASES_VERSION} found")
+endif()
+# ProxQP's dense solver is header-only. Its CMake config also requires cereal and simde
+# (serialisation and the vectorized variant, both unused here), so take the headers directly.
+find_path(LVI_PROXSUITE_INCLUDE proxsuite/proxqp/dense/dense.hpp)
+if(LVI_PROXSUITE_INCLUDE)
+  target_include_directories(lvi_qp_bench SYSTEM PRIVATE ${LVI_PROXSUITE_INCLUDE})
+  target_compile_definitions(lvi_qp_bench PRIVATE LVI_HAVE_PROXSUITE=1)
+  message(STATUS "lvi_qp_bench: proxsuite headers in ${LVI_PROXSUITE_INCLUDE}")
+endif()

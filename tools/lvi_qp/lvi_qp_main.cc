@@ -1,0 +1,188 @@
+// lvi_qp [FILE]            one QP as JSON from FILE or stdin -> one JSON result on stdout
+// lvi_qp --batch FILE.jsonl  one QP per line, each warm-started from the last -> one line each
+//
+// Input: {"W": [[..],..], "b": [..], "J": [[..],..], "d": [..], "lower": [..], "upper": [..]}
+// ("lower"/"upper" may hold null or +-1e300 for no bound; "J"/"d" may be empty: m = 0).
+// Output: {"x": [..], "y": [..], "status": "solved"|..., "iterations": N, "kkt_residual": r,
+//          "solve_us": t}
+// Errors (bad JSON, wrong dimensions, W not symmetric or not positive definite, NaN/Inf):
+// one line on stderr, exit status 2.
+#include <cmath>
+#include <fstream>
+#include <iostream>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+#include <CLI/CLI.hpp>
+#include <Eigen/Cholesky>
+#include <nlohmann/json.hpp>
+
+#include "controller/qp/lvi_solver.h"
+
+namespace {
+
+using nlohmann::json;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+struct InputError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+double Number(const json& v, const std::string& what, bool bound) {
+  if (bound && v.is_null()) return what.rfind("lower", 0) == 0 ? -kInf : kInf;
+  if (!v.is_number()) throw InputError(what + " is not a number");
+  const double x = v.get<double>();
+  if (!std::isfinite(x)) throw InputError(what + " is not finite");
+  if (bound && x <= -1e300) return -kInf;
+  if (bound && x >= 1e300) return kInf;
+  return x;
+}
+
+Eigen::VectorXd Vector(const json& j, const char* key, int expected, bool bound = false) {
+  if (!j.contains(key)) throw InputError(std::string("missing \"") + key + "\"");
+  const json& v = j[key];
+  if (!v.is_array()) throw InputError(std::string("\"") + key + "\" is not an array");
+  if (expected >= 0 && static_cast<int>(v.size()) != expected)
+    throw InputError(std::string("\"") + key + "\": expected " + std::to_string(expected) +
+                     " entries, got " + std::to_string(v.size()));
+  Eigen::VectorXd out(v.size());
+  for (size_t i = 0; i < v.size(); ++i)
+    out[i] = Number(v[i], std::string(key) + "[" + std::to_string(i) + "]", bound);
+  return out;
+}
+
+Eigen::MatrixXd Matrix(const json& j, const char* key, int rows, int cols) {
+  if (!j.contains(key)) throw InputError(std::string("missing \"") + key + "\"");
+  const json& v = j[key];
+  if (!v.is_array()) throw InputError(std::string("\"") + key + "\" is not an array of rows");
+  if (rows >= 0 && static_cast<int>(v.size()) != rows)
+    throw InputError(std::string("\"") + key + "\": expected " + std::to_string(rows) +
+                     " rows, got " + std::to_string(v.size()));
+  Eigen::MatrixXd out(v.size(), cols);
+  for (size_t r = 0; r < v.size(); ++r) {
+    if (!v[r].is_array() || static_cast<int>(v[r].size()) != cols)
+      throw InputError(std::string("\"") + key + "\" row " + std::to_string(r) + ": expected " +
+                       std::to_string(cols) + " entries");
+    for (int c = 0; c < cols; ++c)
+      out(r, c) = Number(v[r][c], std::string(key) + "[" + std::to_string(r) + "][" +
+                                      std::to_string(c) + "]", false);
+  }
+  return out;
+}
+
+lvi::qp::QpProblem Parse(const json& j) {
+  if (!j.is_object()) throw InputError("expected a JSON object with W, b, J, d, lower, upper");
+  const Eigen::VectorXd b = Vector(j, "b", -1);
+  const int n = static_cast<int>(b.size());
+  if (n < 1) throw InputError("\"b\": expected at least 1 entry");
+  const Eigen::VectorXd d = Vector(j, "d", -1);
+  const int m = static_cast<int>(d.size());
+  lvi::qp::QpProblem qp(n, m);
+  qp.b = b;
+  qp.d = d;
+  qp.W = Matrix(j, "W", n, n);
+  qp.J = Matrix(j, "J", m, n);
+  qp.xi_lower = Vector(j, "lower", n, true);
+  qp.xi_upper = Vector(j, "upper", n, true);
+  const double scale = std::max(1.0, qp.W.cwiseAbs().maxCoeff());
+  for (int r = 0; r < n; ++r)
+    for (int c = r + 1; c < n; ++c)
+      if (std::abs(qp.W(r, c) - qp.W(c, r)) > 1e-12 * scale)
+        throw InputError("\"W\" is not symmetric: W[" + std::to_string(r) + "][" +
+                         std::to_string(c) + "] != W[" + std::to_string(c) + "][" +
+                         std::to_string(r) + "]");
+  Eigen::LLT<Eigen::MatrixXd> llt(qp.W);
+  if (llt.info() != Eigen::Success) throw InputError("\"W\" is not positive definite");
+  return qp;
+}
+
+json Result(const lvi::qp::LviSolver& s) {
+  const auto& info = s.info();
+  return {{"x", std::vector<double>(s.x().data(), s.x().data() + s.x().size())},
+          {"y", std::vector<double>(s.y().data(), s.y().data() + s.y().size())},
+          {"status", lvi::qp::ToString(info.status)},
+          {"iterations", info.iterations},
+          {"kkt_residual", info.kkt_residual},
+          {"solve_us", info.solve_us}};
+}
+
+json ReadJson(const std::string& text, const std::string& where) {
+  try {
+    return json::parse(text);
+  } catch (const json::parse_error& e) {
+    throw InputError(where + ": bad JSON: " + e.what());
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Solve the unified QP  min 1/2 x'Wx + b'x  s.t.  Jx = d, lower <= x <= upper  "
+               "with the discrete-time LVI solver; input and output are JSON."};
+  std::string file, batch;
+  app.add_option("file", file, "QP as JSON (default: stdin)");
+  app.add_option("--batch", batch, "JSON lines: one QP per line, each warm-started from the last");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "lvi_qp: " << e.what() << "\n";
+    return 2;
+  }
+  try {
+    if (!batch.empty()) {
+      if (!file.empty()) throw InputError("give either FILE or --batch FILE.jsonl, not both");
+      std::ifstream in(batch);
+      if (!in) throw InputError("cannot open '" + batch + "'");
+      std::string line;
+      int lineno = 0;
+      std::unique_ptr<lvi::qp::LviSolver> solver;
+      std::ostringstream out;  // nothing printed unless every line is good
+      while (std::getline(in, line)) {
+        ++lineno;
+        if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+        const std::string where = batch + ":" + std::to_string(lineno);
+        lvi::qp::QpProblem qp;
+        try {
+          qp = Parse(ReadJson(line, where));
+        } catch (const InputError& e) {
+          const std::string msg = e.what();
+          throw InputError(msg.rfind(where, 0) == 0 ? msg : where + ": " + msg);
+        }
+        if (!solver || solver->n() != qp.n() || solver->m() != qp.m())
+          solver = std::make_unique<lvi::qp::LviSolver>(qp.n(), qp.m());
+        solver->Solve(qp);
+        out << Result(*solver).dump() << "\n";
+      }
+      if (lineno == 0) throw InputError(batch + ": empty");
+      std::cout << out.str();
+      return 0;
+    }
+    std::string text;
+    if (file.empty() || file == "-") {
+      std::stringstream ss;
+      ss << std::cin.rdbuf();
+      text = ss.str();
+    } else {
+      std::ifstream in(file);
+      if (!in) throw InputError("cannot open '" + file + "'");
+      std::stringstream ss;
+      ss << in.rdbuf();
+      text = ss.str();
+    }
+    const lvi::qp::QpProblem qp = Parse(ReadJson(text, file.empty() ? "stdin" : file));
+    lvi::qp::LviSolver solver(qp.n(), qp.m());
+    solver.Solve(qp);
+    std::cout << Result(solver).dump() << "\n";
+    return 0;
+  } catch (const std::exception& e) {
+    std::string msg = e.what();
+    for (char& c : msg)
+      if (c == '\n') c = ' ';
+    std::cerr << "lvi_qp: " << msg << "\n";
+    return 2;
+  }
+}
