@@ -159,8 +159,11 @@ def main():
         check("rejected size", rj["size"], rj["size"] == sent["joint_count"], sent["joint_count"])
         nf = sent["nan"] + sent["inf"]
         check("rejected non_finite", rj["non_finite"], rj["non_finite"] == nf, nf)
-        check("rejected duplicate", rj["duplicate"], rj["duplicate"] >= sent["duplicate"], f">= {sent['duplicate']}")
+        # An exact copy of the newest state is a duplicate, or out of order when the plant's next
+        # state overtook it: together they are exact.
         oo = sent["out_of_order"] + sent["negative_seq"]
+        check("rejected duplicate + out_of_order", rj["duplicate"] + rj["out_of_order"],
+              rj["duplicate"] + rj["out_of_order"] == sent["duplicate"] + oo, sent["duplicate"] + oo)
         check("rejected out_of_order", rj["out_of_order"], rj["out_of_order"] >= oo, f">= {oo}")
         rej = summ.get("rejected", {}).get("state", {})
         print(f"logger state-channel rejections: {json.dumps(rej)}")
@@ -173,7 +176,15 @@ def main():
         check("controller fallbacks or unsolved", (ctrl["fallbacks"], ctrl["solver_not_solved"]),
               ctrl["fallbacks"] > 0 or ctrl["solver_not_solved"] > 0, "> 0")
         check("torque violations", lim["torque"], lim["torque"] == 0, "== 0 (clamped)")
-        check("diverged", summ["diverged"], summ["diverged"] is False, "false")
+        # The controller holds (fallback) on every infeasible tick; it does not drive the joint back
+        # inside its limit. The arm must not go further past the limit, nor move fast.
+        check("position_limit_max_excess_rad", an["position_limit_max_excess_rad"],
+              an["position_limit_max_excess_rad"] <= 0.0735, "<= 0.0735 (start: 0.0730)")
+        check("velocity violations", lim["velocity"], lim["velocity"] == 0, "== 0")
+        check("every tick infeasible -> fallback", (ctrl["fallbacks"], ctrl["commands"]),
+              ctrl["fallbacks"] == ctrl["commands"] - ctrl["resent"], "fallbacks == ticks")
+        print(f"ee_error_max_m {summ['ee_error_max_m']:.4f} (the reference moves on, the arm holds); "
+              f"diverged {summ['diverged']} ({summ.get('divergence_reason')})")
     else:
         print(f"unknown fault {fault}", file=sys.stderr)
         return 2

@@ -14,6 +14,7 @@
 #   --kill-at S      s after the controller starts: kill -9 (controller or plant) (default 4)
 #   --restart-after S  kill-controller: restart this long after the kill (default 1)
 #   --timeout S      wall-time bound of the whole run (default 60)
+#   --no-rt          do not run the processes SCHED_FIFO (chrt -f 20, the default when allowed)
 #   -h, --help       this text
 #
 # Outputs in DIR: NAME.out / NAME.err of every process (plant.out ends with its counters JSON,
@@ -29,11 +30,11 @@ root="$(cd "$here/../.." && pwd)"
 # shellcheck source=tools/netns.sh
 source "$root/tools/netns.sh"
 
-usage() { sed -n '2,23p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,24p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 die_usage() { echo "fault_run.sh: $*" >&2; exit 2; }
 
 fault=""; out=""; build="${LVI_BUILD_DIR:-$root/build}"; scenario=""
-drop=0.05; seed=1; kill_at=4; restart_after=1; timeout_s=60
+drop=0.05; seed=1; use_rt=1; kill_at=4; restart_after=1; timeout_s=60
 need_value() { [ $# -ge 2 ] && [ -n "$2" ] || die_usage "$1 needs a value (see --help)"; }
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -47,6 +48,7 @@ while [ $# -gt 0 ]; do
     --kill-at) need_value "$@"; kill_at="$2"; shift 2 ;;
     --restart-after) need_value "$@"; restart_after="$2"; shift 2 ;;
     --timeout) need_value "$@"; timeout_s="$2"; shift 2 ;;
+    --no-rt) use_rt=0; shift ;;
     *) die_usage "unknown option '$1' (see --help)" ;;
   esac
 done
@@ -99,28 +101,42 @@ trap cleanup EXIT
 trap 'exit 130' INT TERM
 lvi_netns_create "$ns" || exit 1
 
+# The processes under test run SCHED_FIFO (chrt) unless --no-rt: on a loaded build machine the
+# plant and the controller otherwise lose 100 ms slices to compilers, which is a different
+# fault (a stalled host) from the one under test.
+rt=()
+if [ "$use_rt" -eq 1 ] && chrt -f 20 true 2>/dev/null; then rt=(chrt -f 20); fi
 start() {  # start NAME CMD...
   local name="$1"; shift
-  ip netns exec "$ns" "$@" >"$out/$name.out" 2>"$out/$name.err" &
+  ip netns exec "$ns" "${rt[@]}" "$@" >"$out/$name.out" 2>"$out/$name.err" &
   pid[$name]=$!
 }
 alive() { [ -n "${pid[$1]:-}" ] && kill -0 "${pid[$1]}" 2>/dev/null; }
-status_of() { local rc=0; wait "${pid[$1]}" 2>/dev/null || rc=$?; echo "$rc"; }
-now_ns() { date +%s%N; }
-stop() {  # stop NAME: SIGTERM, wait up to 5 s, then SIGKILL; prints the exit status
-  local name="$1" i=0
-  alive "$name" || { status_of "$name"; return; }
-  kill -TERM "${pid[$name]}" 2>/dev/null
-  while alive "$name" && [ $i -lt 50 ]; do sleep 0.1; i=$((i + 1)); done
-  alive "$name" && kill -KILL "${pid[$name]}" 2>/dev/null
-  status_of "$name"
+# Exit statuses are collected with `wait` in this shell (never in a $(...) subshell, which cannot
+# wait for our children) and kept in rc_of[NAME].
+declare -A rc_of=()
+reap() {  # reap NAME: waits for NAME (already exited or about to) and records its status
+  local rc=0
+  [ -n "${rc_of[$1]:-}" ] && return 0
+  wait "${pid[$1]}" 2>/dev/null || rc=$?
+  rc_of[$1]="$rc"
 }
-wait_exit() {  # wait_exit NAME SECONDS: waits for NAME to exit; prints its status or "timeout"
+now_ns() { date +%s%N; }
+stop() {  # stop NAME: SIGTERM, wait up to 5 s, then SIGKILL; status in rc_of[NAME]
+  local name="$1" i=0
+  if alive "$name"; then
+    kill -TERM "${pid[$name]}" 2>/dev/null
+    while alive "$name" && [ $i -lt 50 ]; do sleep 0.1; i=$((i + 1)); done
+    alive "$name" && kill -KILL "${pid[$name]}" 2>/dev/null
+  fi
+  reap "$name"
+}
+wait_exit() {  # wait_exit NAME SECONDS: waits for NAME to exit; rc_of[NAME] = status or "timeout"
   local name="$1" limit=$(( $2 * 10 )) i=0
   while alive "$name" && [ $i -lt "$limit" ]; do sleep 0.1; i=$((i + 1)); done
-  if alive "$name"; then echo timeout; else status_of "$name"; fi
+  if alive "$name"; then rc_of[$name]=timeout; else reap "$name"; fi
 }
-ns_run() { ip netns exec "$ns" "$@"; }
+ns_run() { ip netns exec "$ns" "${rt[@]}" "$@"; }
 
 facts=()  # "key": value JSON fragments for fault.json
 fact() { facts+=("\"$1\": $2"); }
@@ -145,7 +161,10 @@ case "$fault" in
       --pair PUMA560_COMMAND_RAW:PUMA560_COMMAND --drop "$drop" --seed "$seed"
     sleep 0.3 ;;
   past-limit)
-    plant_args+=(--no-limits) ;;
+    # The measured state starts past joint 3's lower limit (-3.927 rad); the plant's hard stops
+    # are off so that it can start there.
+    plant_args=(--mode realtime --lcm-url "$url" --no-limits
+                --q0 "$(echo "$q0" | awk -F, -v OFS=, '{$3 = -4.0; print}')") ;;
 esac
 
 start plant "$plant_bin" "${plant_args[@]}"
@@ -156,9 +175,9 @@ t_start="$(now_ns)"
 if [ "$fault" = bad-commands ]; then
   # The plant runs alone; lvi_fault is its controller and slips bad commands in.
   start injector "$fault_bin" bad-commands --lcm-url "$url" --repeat 5
-  fact injector_status "\"$(wait_exit injector "$timeout_s")\""
+  wait_exit injector "$timeout_s"; fact injector_status "\"${rc_of[injector]}\""
   fact plant_alive_after "$(alive plant && echo true || echo false)"
-  fact plant_status "\"$(stop plant)\""
+  stop plant; fact plant_status "\"${rc_of[plant]}\""
 else
   start controller "$controller_bin" "${controller_args[@]}"
   case "$fault" in
@@ -166,7 +185,7 @@ else
       sleep "$kill_at"
       t_kill="$(now_ns)"
       kill -KILL "${pid[controller]}"
-      fact controller_status "\"$(status_of controller)\""
+      reap controller; fact controller_status "\"${rc_of[controller]}\""
       sleep "$restart_after"
       q_now="$(ns_run "$fault_bin" snapshot --lcm-url "$url")"
       fact restart_q "\"$q_now\""
@@ -177,35 +196,35 @@ else
       c2=("${controller_args[@]}")
       c2[1]="$out/resume.toml"
       start controller2 "$controller_bin" "${c2[@]}"
-      fact controller2_status "\"$(wait_exit controller2 "$timeout_s")\"" ;;
+      wait_exit controller2 "$timeout_s"; fact controller2_status "\"${rc_of[controller2]}\"" ;;
     kill-plant)
       sleep "$kill_at"
       t_kill="$(now_ns)"
       kill -KILL "${pid[plant]}"
-      fact plant_status "\"$(status_of plant)\""
-      st="$(wait_exit controller 10)"
+      reap plant; fact plant_status "\"${rc_of[plant]}\""
+      wait_exit controller 10
       t_exit="$(now_ns)"
-      fact controller_status "\"$st\""
+      fact controller_status "\"${rc_of[controller]}\""
       fact controller_exit_after_kill_s "$(awk -v a="$t_kill" -v b="$t_exit" 'BEGIN{printf "%.3f", (b-a)/1e9}')" ;;
     impostor)
       sleep 3
       ns_run "$fault_bin" impostor --lcm-url "$url" --tau 80 --rate 1000 --duration 2 >"$out/impostor.out" 2>"$out/impostor.err"
       fact impostor "$(cat "$out/impostor.out")"
-      fact controller_status "\"$(wait_exit controller "$timeout_s")\"" ;;
+      wait_exit controller "$timeout_s"; fact controller_status "\"${rc_of[controller]}\"" ;;
     bad-states)
       sleep 1
       ns_run "$fault_bin" bad-states --lcm-url "$url" --repeat 5 >"$out/injector.out" 2>"$out/injector.err"
       fact injector "$(cat "$out/injector.out" 2>/dev/null || echo null)"
-      fact controller_status "\"$(wait_exit controller "$timeout_s")\"" ;;
+      wait_exit controller "$timeout_s"; fact controller_status "\"${rc_of[controller]}\"" ;;
     none|drop|past-limit)
-      fact controller_status "\"$(wait_exit controller "$timeout_s")\"" ;;
+      wait_exit controller "$timeout_s"; fact controller_status "\"${rc_of[controller]}\"" ;;
   esac
-  alive plant && fact plant_status "\"$(stop plant)\""
+  if [ -z "${rc_of[plant]:-}" ]; then stop plant; fact plant_status "\"${rc_of[plant]}\""; fi
 fi
 [ -n "${pid[relay]:-}" ] && stop relay >/dev/null
-st="$(wait_exit logger 10)"
-[ "$st" = timeout ] && st="$(stop logger)"
-fact logger_status "\"$st\""
+wait_exit logger 10
+[ "${rc_of[logger]}" = timeout ] && { unset 'rc_of[logger]'; stop logger; }
+fact logger_status "\"${rc_of[logger]}\""
 t_end="$(now_ns)"
 fact wall_s "$(awk -v a="$t_start" -v b="$t_end" 'BEGIN{printf "%.3f", (b-a)/1e9}')"
 

@@ -49,7 +49,7 @@
 #include <CLI/CLI.hpp>
 #include <lcm/lcm-cpp.hpp>
 #include <nlohmann/json.hpp>
-#include <toml++/toml.hpp>
+#include <toml++/toml.h>
 
 #include "controller/control/controller.h"
 #include "controller/control/scenario.h"
@@ -532,7 +532,7 @@ int RunAnalyze(const std::string& log_path, const std::string& urdf, const std::
         ns.first_recv = tr;
         ns.first_seq = c.seq;
         ns.first_tau = c.tau;
-        if (!last_state_tau.empty()) {
+        if (session_order.size() > 1 && !last_state_tau.empty()) {
           double jump = 0;
           json per;
           for (int i = 0; i < m.nq; ++i) {
