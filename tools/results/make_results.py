@@ -262,7 +262,8 @@ def claims_section(an):
         ok_sq = max(sq[s] for s in SMOOTH_SCHEMES) < min(sq[s] for s in ROUGH_SCHEMES)
         div = [s for s in present if a.m[s]["diverged"]]
         viol = [s for s in present if not a.keeps_limits(s)]
-        ratio_tv = min(tv[s] for s in ROUGH_SCHEMES) / max(tv[s] for s in SMOOTH_SCHEMES)
+        smooth_max = max(tv[s] for s in SMOOTH_SCHEMES)
+        ratio_tv = min(tv[s] for s in ROUGH_SCHEMES) / smooth_max if smooth_max > 0 else math.inf
         items.append(f"- `{name}`: TV(τ) " + ", ".join(f"{NAME[s]} {g(tv[s])}" for s in present) +
                      " N·m; ∫|τ̇|² dt " + ", ".join(f"{NAME[s]} {g(sq[s])}" for s in present) +
                      f" N²m²/s. min(MTN, IWT) / max(MVN, MKE, MAN) of TV = {ratio_tv:.3g}. "

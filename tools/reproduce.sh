@@ -1,0 +1,85 @@
+#!/usr/bin/env bash
+# Regenerates the paper reproduction: runs every scheme on every scenario through lvi_sim,
+# draws the figures and writes docs/RESULTS.md (both generated; never edit them by hand).
+#
+# Usage: tools/reproduce.sh [options]
+#   --build DIR       configured build directory (default: $LVI_BUILD_DIR or ./build); the
+#                     script builds lvi_sim and lvi_model in it, and fails if it is missing
+#   --runs DIR        where the raw runs go (default: BUILD/reproduce): DIR/<scenario>/<scheme>/
+#                     summary.json and ticks.csv
+#   --scenarios LIST  comma-separated scenario names in scenarios/ (default: paper,tool,limits)
+#   --docs DIR        output folder for RESULTS.md and figures/ (default: docs)
+#   --no-build        do not run cmake --build (the binaries must exist)
+#   -h, --help        this text
+#
+# Needs Debian's python3 with matplotlib, numpy and PIL (/usr/bin/python3; override with
+# $PYTHON). Takes about two to four minutes on the 2-core machine. Exit status: 0 on success,
+# 1 when a step failed, 2 on bad usage or a missing build directory. A scheme that does not
+# complete its task is a result, not a failure.
+set -uo pipefail
+
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+root="$(cd "$here/.." && pwd)"
+usage() { sed -n '2,18p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+die_usage() { echo "reproduce.sh: $*" >&2; exit 2; }
+fail() { echo "reproduce.sh: $*" >&2; exit 1; }
+say() { echo "reproduce.sh: $*"; }
+
+build="${LVI_BUILD_DIR:-$root/build}"
+runs=""
+scenarios="paper,tool,limits"
+docs="$root/docs"
+do_build=1
+while [[ $# -gt 0 ]]; do
+  case "$1" in
+    --build) [[ $# -ge 2 ]] || die_usage "--build needs a directory"; build="$2"; shift 2 ;;
+    --runs) [[ $# -ge 2 ]] || die_usage "--runs needs a directory"; runs="$2"; shift 2 ;;
+    --scenarios) [[ $# -ge 2 ]] || die_usage "--scenarios needs a list"; scenarios="$2"; shift 2 ;;
+    --docs) [[ $# -ge 2 ]] || die_usage "--docs needs a directory"; docs="$2"; shift 2 ;;
+    --no-build) do_build=0; shift ;;
+    -h|--help) usage; exit 0 ;;
+    *) die_usage "unknown argument '$1' (see --help)" ;;
+  esac
+done
+[[ -n "$runs" ]] || runs="$build/reproduce"
+python="${PYTHON:-/usr/bin/python3}"
+
+[[ -f "$build/CMakeCache.txt" ]] || die_usage "build directory '$build' is missing or not configured: run cmake -S $root -B $build -G Ninja -DLVI_WERROR=ON first (or pass --build DIR)"
+"$python" -c "import matplotlib, numpy, PIL" 2>/dev/null || die_usage "$python lacks matplotlib/numpy/PIL (Debian: apt-get install python3-matplotlib)"
+IFS=',' read -r -a names <<< "$scenarios"
+for s in "${names[@]}"; do
+  [[ -f "$root/scenarios/$s.toml" ]] || die_usage "no scenario file scenarios/$s.toml"
+done
+
+start=$(date +%s)
+if [[ $do_build -eq 1 ]]; then
+  say "building lvi_sim and lvi_model in $build"
+  cmake --build "$build" --target lvi_sim lvi_model_cli -j2 > "$build/reproduce-build.log" 2>&1 \
+    || fail "build failed, see $build/reproduce-build.log"
+fi
+sim="$build/tools/lvi_sim/lvi_sim"
+model="$build/tools/lvi_model/lvi_model"
+[[ -x "$sim" ]] || fail "missing $sim (build target lvi_sim)"
+[[ -x "$model" ]] || fail "missing $model (build target lvi_model_cli)"
+
+for s in "${names[@]}"; do
+  rm -rf "${runs:?}/$s"
+  mkdir -p "$runs/$s"
+  say "scenario $s: every scheme (lvi_sim --all-schemes)"
+  "$sim" --scenario "$root/scenarios/$s.toml" --all-schemes --out "$runs/$s" --quiet --no-event-log \
+    > "$runs/$s/lvi_sim.txt" 2> "$runs/$s/lvi_sim.err"
+  rc=$?
+  # 0 = every run completed, 1 = some did not (a measured result); 2 = an error.
+  [[ $rc -le 1 ]] || fail "lvi_sim failed on $s (status $rc): $(head -c 300 "$runs/$s/lvi_sim.err")"
+  sed 's/^/  /' "$runs/$s/lvi_sim.txt"
+done
+
+mkdir -p "$docs/figures"
+rm -f "$docs"/figures/*.png
+"$python" "$root/tools/plot/plot_figures.py" --runs "$runs" --scenarios "$scenarios" \
+  --out "$docs/figures" --lvi-model "$model" || fail "plot_figures.py failed"
+commit="$(git -C "$root" rev-parse --short HEAD 2>/dev/null || true)"
+"$python" "$root/tools/results/make_results.py" --runs "$runs" --scenarios "$scenarios" \
+  --figures "$docs/figures" --out "$docs/RESULTS.md" --commit "$commit" \
+  --command "tools/reproduce.sh" || fail "make_results.py failed"
+say "done in $(( $(date +%s) - start )) s: $docs/RESULTS.md, $docs/figures/ ($(du -sk "$docs/figures" | cut -f1) KiB), runs in $runs"
