@@ -60,6 +60,7 @@ class MemqTest : public ::testing::Test {
   static SimSettings Memq() {
     SimSettings s;
     s.transport = SimTransport::kMemq;
+    s.wall_timeout = 120.0;  // a hung loop fails the test instead of blocking ctest
     return s;
   }
 
@@ -158,7 +159,10 @@ TEST_F(MemqTest, RepublishedStatesDoNotChangeTheRun) {
   calm.event_log_path = Path("calm.lcmlog");
   RunSim(Paper("mvn"), calm);
   SimSettings storm = calm;
-  storm.republish_timeout = 1e-6;
+  // Shorter than one controller tick (~30 us), so most states are re-published at least once;
+  // the loop still handles between re-publications. The wall guard bounds the test.
+  storm.republish_timeout = 2e-5;
+  storm.wall_timeout = 60.0;
   storm.event_log_path = Path("storm.lcmlog");
   const SimResult r = RunSim(Paper("mvn"), storm);
   EXPECT_TRUE(r.completed);

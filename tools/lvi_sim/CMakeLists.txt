@@ -9,7 +9,7 @@ target_include_directories(lvi_sim_core PUBLIC ${LVI_SOURCE_DIR})
 # tools/logger is added after this folder; its targets are resolved at generate time.
 target_link_libraries(lvi_sim_core
   PUBLIC lvi_control lvi_controller_lcm lvi_plant_core lvi_metrics lvi_logger_core
-         lvi_lcmtypes lvi_channels PkgConfig::LCM nlohmann_json::nlohmann_json
+         lvi_lcmtypes lvi_channels PkgConfig::LCM nlohmann_json::nlohmann_json Threads::Threads
   PRIVATE lvi_warnings)
 # The memq transport needs the plant's LCM adapter and loops.
 if(TARGET lvi_plant_lcm)

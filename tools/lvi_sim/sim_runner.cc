@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <atomic>
+#include <condition_variable>
+#include <mutex>
+#include <thread>
 #include <chrono>
 #include <cmath>
 #include <ctime>
@@ -432,9 +435,30 @@ void RunMemq(const Plan& plan, const SimSettings& s, control::Controller& ctl,
   loop.mode = plant::StepMode::kLockstep;
   loop.republish_timeout = s.republish_timeout;
   loop.max_steps = plan.steps;
-  const std::atomic<bool> stop{false};
+  std::atomic<bool> stop{false};
   const auto t0 = SteadyClock::now();
+  // The wall-time guard: a thread that raises `stop` (the loop checks it every iteration).
+  std::mutex mu;
+  std::condition_variable cv;
+  bool done = false;
+  std::thread guard;
+  if (s.wall_timeout > 0.0) {
+    guard = std::thread([&] {
+      std::unique_lock<std::mutex> lock(mu);
+      if (!cv.wait_for(lock, std::chrono::duration<double>(s.wall_timeout), [&] { return done; })) {
+        stop.store(true);
+      }
+    });
+  }
   const plant::LoopCounters c = plant::RunPlantLoop(lcm, plant, plant_model, filter, loop, stop);
+  if (guard.joinable()) {
+    {
+      std::lock_guard<std::mutex> lock(mu);
+      done = true;
+    }
+    cv.notify_all();
+    guard.join();
+  }
   // Deliver whatever is still queued (the last state's answer, statuses) to the logger.
   for (int i = 0; i < 1000 && lcm.handleTimeout(0) > 0; ++i) {
   }

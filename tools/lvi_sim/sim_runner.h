@@ -86,6 +86,8 @@ struct SimSettings {
   // re-publication would only mean this process was descheduled for that long (a loaded machine);
   // the default keeps runs free of them. Tests set it small to exercise the path.
   double republish_timeout = 5.0;
+  // s of wall time after which a kMemq run is stopped (then not completed); 0 = no limit.
+  double wall_timeout = 0.0;
   std::function<void(const SimProgress&)> progress;  // empty = no progress
 };
 
