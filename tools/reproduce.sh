@@ -9,18 +9,21 @@
 #                     summary.json and ticks.csv
 #   --scenarios LIST  comma-separated scenario names in scenarios/ (default: paper,tool,limits)
 #   --docs DIR        output folder for RESULTS.md and figures/ (default: docs)
+#   --timing-runs N   extra runs of every scheme on the timing scenario, for solve-time medians
+#                     over several runs (default: 3; 0 = none)
+#   --timing-scenario NAME  scenario of those runs (default: paper)
 #   --no-build        do not run cmake --build (the binaries must exist)
 #   -h, --help        this text
 #
 # Needs Debian's python3 with matplotlib, numpy and PIL (/usr/bin/python3; override with
-# $PYTHON). Takes about two to four minutes on the 2-core machine. Exit status: 0 on success,
+# $PYTHON). Takes about three minutes on the 2-core machine. Exit status: 0 on success,
 # 1 when a step failed, 2 on bad usage or a missing build directory. A scheme that does not
 # complete its task is a result, not a failure.
 set -uo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 root="$(cd "$here/.." && pwd)"
-usage() { sed -n '2,18p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,21p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 die_usage() { echo "reproduce.sh: $*" >&2; exit 2; }
 fail() { echo "reproduce.sh: $*" >&2; exit 1; }
 say() { echo "reproduce.sh: $*"; }
@@ -30,12 +33,16 @@ runs=""
 scenarios="paper,tool,limits"
 docs="$root/docs"
 do_build=1
+timing_runs=3
+timing_scenario="paper"
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --build) [[ $# -ge 2 ]] || die_usage "--build needs a directory"; build="$2"; shift 2 ;;
     --runs) [[ $# -ge 2 ]] || die_usage "--runs needs a directory"; runs="$2"; shift 2 ;;
     --scenarios) [[ $# -ge 2 ]] || die_usage "--scenarios needs a list"; scenarios="$2"; shift 2 ;;
     --docs) [[ $# -ge 2 ]] || die_usage "--docs needs a directory"; docs="$2"; shift 2 ;;
+    --timing-runs) [[ $# -ge 2 && "$2" =~ ^[0-9]+$ ]] || die_usage "--timing-runs needs a whole number"; timing_runs="$2"; shift 2 ;;
+    --timing-scenario) [[ $# -ge 2 ]] || die_usage "--timing-scenario needs a name"; timing_scenario="$2"; shift 2 ;;
     --no-build) do_build=0; shift ;;
     -h|--help) usage; exit 0 ;;
     *) die_usage "unknown argument '$1' (see --help)" ;;
@@ -74,6 +81,20 @@ for s in "${names[@]}"; do
   sed 's/^/  /' "$runs/$s/lvi_sim.txt"
 done
 
+rm -rf "${runs:?}/timing"
+timing_args=()
+if [[ $timing_runs -gt 0 ]]; then
+  [[ -f "$root/scenarios/$timing_scenario.toml" ]] || die_usage "no scenario file scenarios/$timing_scenario.toml"
+  mkdir -p "$runs/timing"
+  for k in $(seq 1 "$timing_runs"); do
+    say "timing run $k/$timing_runs: $timing_scenario, every scheme"
+    "$sim" --scenario "$root/scenarios/$timing_scenario.toml" --all-schemes --json --quiet \
+      > "$runs/timing/$timing_scenario.$k.jsonl" 2> "$runs/timing/$timing_scenario.$k.err"
+    [[ $? -le 1 ]] || fail "lvi_sim timing run $k failed: $(head -c 300 "$runs/timing/$timing_scenario.$k.err")"
+  done
+  timing_args=(--timing "$runs/timing")
+fi
+
 mkdir -p "$docs/figures"
 rm -f "$docs"/figures/*.png
 "$python" "$root/tools/plot/plot_figures.py" --runs "$runs" --scenarios "$scenarios" \
@@ -81,5 +102,5 @@ rm -f "$docs"/figures/*.png
 commit="$(git -C "$root" rev-parse --short HEAD 2>/dev/null || true)"
 "$python" "$root/tools/results/make_results.py" --runs "$runs" --scenarios "$scenarios" \
   --figures "$docs/figures" --out "$docs/RESULTS.md" --commit "$commit" \
-  --command "tools/reproduce.sh" || fail "make_results.py failed"
+  --command "tools/reproduce.sh" "${timing_args[@]}" || fail "make_results.py failed"
 say "done in $(( $(date +%s) - start )) s: $docs/RESULTS.md, $docs/figures/ ($(du -sk "$docs/figures" | cut -f1) KiB), runs in $runs"

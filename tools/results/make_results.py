@@ -150,6 +150,14 @@ def scenario_section(a, figures_rel):
                          f"({a.m[s]['divergence_reason']}).")
         if s in a.m and a.m[s]["fallbacks"]:
             notes.append(f"{NAME[s]}: {a.m[s]['fallbacks']} fallback ticks; solver statuses {a.m[s]['statuses']}.")
+    # A QP scheme and its conventional counterpart with the same torques (to 1e-6 relative in
+    # the torque integral) means the bounds never changed the solution on this scenario.
+    for qp, conv in (("man", "pinv_man"), ("mvn", "pinv_mvn"), ("mtn", "conventional_mtn")):
+        if qp in a.m and conv in a.m:
+            e1, e2 = a.m[qp]["tau_energy"], a.m[conv]["tau_energy"]
+            if abs(e1 - e2) <= 1e-6 * max(abs(e1), abs(e2), 1e-300):
+                notes.append(f"{NAME[qp]} (QP) and {NAME[conv]} give the same torques (∫τᵀτ dt equal to 1e-6): "
+                             "the QP's bounds never changed the solution here.")
     if notes:
         out.append("Notes from the summaries: " + " ".join(notes) + "\n")
     figs = [f for f in sorted(os.listdir(figures_rel[0])) if f.endswith(f"_{a.name}.png")]
@@ -166,7 +174,7 @@ def verdict(ok):
 
 def claims_section(an):
     out = ["## The paper's claims, as measured\n",
-           "Each verdict below is computed by `tools/results/make_results.py` from the numbers above.\n"]
+           "Each verdict below is computed by `tools/results/make_results.py` from the measured numbers in the per-scenario tables further down; a verdict is per scenario, then over all of them.\n"]
     # 1. conventional MTN fails at ~6.2 s.
     out.append(f"### 1. The conventional MTN fails (paper: at t ≈ {PAPER_FAIL_TIME_S} s)\n")
     items = []
@@ -190,8 +198,22 @@ def claims_section(an):
         items.append(f"- `{name}`: {v}; {fv_s}; EE error max {g(m['ee_max'])} m. Verdict: {verdict(ok)}.")
     out.append("\n".join(items) + "\n")
     if paper_ok is not None:
+        shown = [n for n, a in an.items() if n != "paper" and "conventional_mtn" in a.m
+                 and a.m["conventional_mtn"]["diverged"]]
         out.append(f"On the paper scenario itself the claim {verdict(paper_ok)}"
-                   + ("" if paper_ok else "; where it is shown, it is on another scenario (above)") + ".\n")
+                   + ("" if paper_ok else
+                      (f"; the instability is shown on the variant(s) {', '.join(f'`{n}`' for n in shown)} (above)"
+                       if shown else "; no scenario here shows the instability")) + ".\n")
+    # The paper's remedy: the QP MTN itself should not fail where the conventional one does.
+    rem = []
+    for name, a in an.items():
+        if "mtn" in a.m and "conventional_mtn" in a.m and a.m["conventional_mtn"]["diverged"]:
+            m = a.m["mtn"]
+            rem.append(f"`{name}`: QP MTN " + (f"also diverges, at t = {m['divergence_time_s']:.3f} s ({m['divergence_reason']})"
+                                              if m["diverged"] else "does not diverge") +
+                       f". Verdict (QP MTN is a remedy): {verdict(not m['diverged'] and a.keeps_limits('mtn'))}.")
+    if rem:
+        out.append("Where the conventional MTN fails, the paper's QP MTN should not: " + " ".join(rem) + "\n")
     # 2. QP schemes keep every limit.
     out.append("### 2. The QP schemes keep every joint limit\n")
     items, all_ok = [], True
@@ -283,6 +305,41 @@ def claims_section(an):
     return "\n".join(out)
 
 
+def timing_section(timing_dir):
+    """Solve time over repeated runs: files <scenario>.<k>.jsonl of lvi_sim --all-schemes --json."""
+    import glob
+    import json
+    files = sorted(glob.glob(os.path.join(timing_dir, "*.jsonl")))
+    if not files:
+        return ""
+    per = {}
+    for f in files:
+        scen = os.path.basename(f).split(".")[0]
+        with open(f) as fh:
+            for line in fh:
+                if not line.strip():
+                    continue
+                j = json.loads(line)
+                sv = j.get("timing_us", {}).get("solve", {})
+                if j.get("scheme") in L.QP_SCHEMES and "p50" in sv:
+                    per.setdefault((scen, j["scheme"]), []).append((float(sv["p50"]), float(sv["p99"]), float(sv["max"])))
+    if not per:
+        return ""
+    out = ["## Solve time over repeated runs
+",
+           "Wall-clock time of the solver per tick (control_status_t.solve_us) from separate lvi_sim runs of the "
+           "same scenario on this shared 2-core machine: the median over runs of each run's p50 and p99, with the "
+           "range over runs in brackets. A benchmark proper is bench/qp.
+",
+           "| scenario | scheme | runs | solve p50 (µs): median [min, max] | solve p99 (µs): median [min, max] | max (µs): median |",
+           "|---|---|---|---|---|---|"]
+    for (scen, s), v in sorted(per.items(), key=lambda kv: (kv[0][0], L.QP_SCHEMES.index(kv[0][1]))):
+        a = np.array(v)
+        out.append(f"| {scen} | {NAME[s]} | {len(v)} | {np.median(a[:, 0]):.2f} [{a[:, 0].min():.2f}, {a[:, 0].max():.2f}] | "
+                   f"{np.median(a[:, 1]):.2f} [{a[:, 1].min():.2f}, {a[:, 1].max():.2f}] | {np.median(a[:, 2]):.0f} |")
+    return "\n".join(out) + "\n"
+
+
 def differences_section(an):
     out = ["## Where we differ from the paper, and why\n"]
     items = ["- The paper does not publish its start configuration or its joint velocity, acceleration and "
@@ -320,6 +377,7 @@ def main():
     ap.add_argument("--out", required=True, help="the Markdown file to write")
     ap.add_argument("--commit", default="", help="git commit the run was built from (printed)")
     ap.add_argument("--command", default="tools/reproduce.sh")
+    ap.add_argument("--timing", default=None, help="folder of <scenario>.<k>.jsonl from repeated runs")
     a = ap.parse_args()
     repo = os.path.abspath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))
     sdir = a.scenario_dir or os.path.join(repo, "scenarios")
@@ -340,6 +398,8 @@ def main():
     doc.append(claims_section(an))
     for name, x in an.items():
         doc.append(scenario_section(x, (a.figures, fig_rel)))
+    if a.timing:
+        doc.append(timing_section(a.timing))
     doc.append(differences_section(an))
     os.makedirs(os.path.dirname(os.path.abspath(a.out)), exist_ok=True)
     with open(a.out, "w") as f:
