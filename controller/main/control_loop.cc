@@ -281,6 +281,8 @@ LoopSummary RunControlLoop(Controller& controller, const LoopOptions& o) {
   };
   auto record = [&](const Command& c, double t) {
     ++s.ticks;
+    if (meta.flags & lvi::joint_state_t::FLAG_AT_POSITION_LIMIT) ++s.plant_at_limit_states;
+    if (meta.flags & lvi::joint_state_t::FLAG_TORQUE_SATURATED) ++s.plant_saturated_states;
     s.task_time = t;
     s.max_ee_error = std::max(s.max_ee_error, c.status.ee_error);
     if (t <= duration) s.max_ee_error_task = std::max(s.max_ee_error_task, c.status.ee_error);
@@ -301,7 +303,9 @@ LoopSummary RunControlLoop(Controller& controller, const LoopOptions& o) {
   if (snap.version == 0) {
     s.exit = g_stop.load() ? LoopExit::kInterrupted : LoopExit::kNoFirstState;
   } else if (o.mode == LoopMode::kRealtime) {
-    const int64_t grid0 = snap.arrival_ns + static_cast<int64_t>(o.phase_us * 1e3);
+    const int64_t phase_ns = static_cast<int64_t>(o.phase_us * 1e3);
+    int64_t grid0 = snap.arrival_ns + phase_ns;
+    const double t_plant0 = state.t;
     int64_t answered = 0;
     bool missing = false;
     int64_t k = 0;
@@ -317,7 +321,15 @@ LoopSummary RunControlLoop(Controller& controller, const LoopOptions& o) {
       int64_t until = deadline + static_cast<int64_t>(o.fresh_wait_us * 1e3);
       snap = inbox.WaitAndCopy(answered, INT64_MAX, until, state, meta, dc);
       const int64_t t_in = MonoNs();
-      if (snap.version == answered) ++s.stale_ticks;
+      if (snap.version == answered) {
+        ++s.stale_ticks;
+      } else {
+        // Phase lock to the plant: move the grid (slowly, at most 20 us per tick) so that ticks
+        // fall phase_us after state arrivals. The rate stays fixed; no tick is added or dropped.
+        int64_t err = (t_in - snap.arrival_ns) - phase_ns;
+        err = ((err + period_ns / 2) % period_ns + period_ns) % period_ns - period_ns / 2;
+        grid0 -= std::clamp<int64_t>(err / 8, -20000, 20000);
+      }
       if (t_in - snap.arrival_ns > timeout_ns) {
         if (!missing) {
           missing = true;
@@ -336,7 +348,7 @@ LoopSummary RunControlLoop(Controller& controller, const LoopOptions& o) {
           controller.Reset();
           std::fprintf(stderr, "lvi_controller: states resumed; controller re-initialised from the measured state\n");
         }
-        const double t = static_cast<double>(k) * period_s;
+        const double t = o.task_clock_plant ? state.t - t_plant0 : static_cast<double>(k) * period_s;
         const Command& c = controller.Step(state, t);
         publish(c, t, t_in, meta.publish_wall_utime);
         answered = snap.version;
@@ -468,6 +480,8 @@ std::string SummaryJson(const LoopSummary& s) {
       {"states_republished", s.states_republished},
       {"plant_missing_events", s.plant_missing_events},
       {"fallbacks", s.fallbacks},
+      {"plant_at_limit_states", s.plant_at_limit_states},
+      {"plant_saturated_states", s.plant_saturated_states},
       {"clamped_ticks", s.clamped_ticks},
       {"solver_not_solved", s.solver_not_solved},
       {"max_iterations", s.max_iterations},

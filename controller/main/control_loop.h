@@ -6,12 +6,16 @@
 // second LCM instance for publishing, so publish and handle never share an instance.
 //
 // Real time (Mode::kRealtime): wait for the first state, then tick at rate_hz on absolute
-// deadlines of CLOCK_MONOTONIC (clock_nanosleep with TIMER_ABSTIME). The tick grid is aligned
-// to the first state's arrival plus phase_us, so that with a plant at the same rate each tick
-// finds a fresh state; a tick that finds none waits up to fresh_wait_us for it before using
-// the newest one it has. A tick that ends after the next deadline is an overrun: the missed
-// cycles are counted (deadline_misses) and skipped, never caught up in a burst. Task time is
-// k / rate_hz for tick k (skipped cycles included).
+// deadlines of CLOCK_MONOTONIC (clock_nanosleep with TIMER_ABSTIME). The tick grid starts at
+// the first state's arrival plus phase_us and is then phase-locked to the state arrivals (the
+// grid origin moves by at most 20 us per tick towards "arrival + phase_us"), so that with a
+// plant at the same rate each tick finds a fresh state; a tick that finds none waits up to
+// fresh_wait_us for it before using the newest one it has. A tick that ends after the next deadline is an overrun: the missed
+// cycles are counted (deadline_misses) and skipped, never caught up in a burst. Task time is,
+// by default (task_clock_plant), the answered state's plant time minus that of the first state,
+// so the reference matches the time the plant is at even when a simulated plant falls behind
+// the wall clock; with task_clock_plant = false it is k / rate_hz for tick k (skipped cycles
+// included).
 // Lockstep (Mode::kLockstep): every new state is answered at once; task time is the plant's
 // time minus the plant time of the first state. A republished state (FLAG_REPUBLISHED, same
 // seq) gets the last command re-sent.
@@ -49,6 +53,7 @@ struct LoopOptions {
   double startup_timeout_s = 10.0;     // wait this long for the first state
   double phase_us = 100.0;             // real time: tick offset after the first state's arrival
   double fresh_wait_us = 300.0;        // real time: wait this long for a state not yet answered
+  bool task_clock_plant = true;        // real time: task time from the plant's state time
 };
 
 enum class LoopExit { kCompleted, kInterrupted, kPlantMissing, kNoFirstState };
@@ -77,6 +82,8 @@ struct LoopSummary {
   int64_t plant_missing_events = 0;
   int64_t fallbacks = 0;
   int64_t clamped_ticks = 0;
+  int64_t plant_at_limit_states = 0;   // answered states with FLAG_AT_POSITION_LIMIT (hard stop)
+  int64_t plant_saturated_states = 0;  // answered states with FLAG_TORQUE_SATURATED
   int64_t solver_not_solved = 0;
   int max_iterations = 0;
   double max_ee_error = 0.0;       // m over the whole run

@@ -76,6 +76,12 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
 
+  std::string task_clock = "plant";
+  app.add_option("--task-clock", task_clock,
+                 "real time: task time from the plant's state time (plant) or from the controller's "
+                 "tick count (controller)")
+      ->check(CLI::IsMember({"plant", "controller"}))
+      ->capture_default_str();
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -101,6 +107,7 @@ int main(int argc, char** argv) {
     o.rate_hz = sc.rate_hz;
     o.mode = mode == "lockstep" ? LoopMode::kLockstep : LoopMode::kRealtime;
     o.session_id = DrawSessionId();
+    o.task_clock_plant = task_clock == "plant";
     Controller controller(sc);
     std::signal(SIGINT, OnSignal);
     std::signal(SIGTERM, OnSignal);
