@@ -325,12 +325,10 @@ def timing_section(timing_dir):
                     per.setdefault((scen, j["scheme"]), []).append((float(sv["p50"]), float(sv["p99"]), float(sv["max"])))
     if not per:
         return ""
-    out = ["## Solve time over repeated runs
-",
+    out = ["## Solve time over repeated runs\n",
            "Wall-clock time of the solver per tick (control_status_t.solve_us) from separate lvi_sim runs of the "
            "same scenario on this shared 2-core machine: the median over runs of each run's p50 and p99, with the "
-           "range over runs in brackets. A benchmark proper is bench/qp.
-",
+           "range over runs in brackets. A benchmark proper is bench/qp.\n",
            "| scenario | scheme | runs | solve p50 (µs): median [min, max] | solve p99 (µs): median [min, max] | max (µs): median |",
            "|---|---|---|---|---|---|"]
     for (scen, s), v in sorted(per.items(), key=lambda kv: (kv[0][0], L.QP_SCHEMES.index(kv[0][1]))):
