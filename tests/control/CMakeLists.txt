@@ -9,3 +9,15 @@ lvi_add_gtest(control_safety_test SOURCES safety_test.cc LIBS lvi_control)
 lvi_add_gtest(control_controller_test SOURCES controller_test.cc LIBS lvi_control)
 lvi_add_gtest(control_alloc_test SOURCES controller_alloc_test.cc LIBS lvi_control)
 lvi_add_gtest(control_lcm_test SOURCES controller_lcm_test.cc LIBS lvi_controller_lcm)
+
+# Closed loop through LCM with the Bullet plant (lockstep, UDP multicast inside a private
+# network namespace; skipped without the privilege to create one).
+if(TARGET lvi_plant AND TARGET lvi_controller)
+  foreach(scheme iwt man mke mvn)
+    add_test(NAME control_lockstep_netns_${scheme}
+      COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/lockstep_netns_test.sh $<TARGET_FILE:lvi_plant>
+              $<TARGET_FILE:lvi_controller> ${LVI_SOURCE_DIR}/scenarios/paper.toml ${scheme})
+    set_tests_properties(control_lockstep_netns_${scheme} PROPERTIES
+      LABELS netns SKIP_RETURN_CODE 77 TIMEOUT 120 RUN_SERIAL TRUE)
+  endforeach()
+endif()
