@@ -268,7 +268,7 @@ const Eigen::VectorXd& PseudoinverseSolver::Solve(const QpProblem& qp) {
     rhs_[k] = r;
   }
   // Damping keeps a singular J (rank < m) from breaking the factorisation.
-  const double damp = 1e-12 * std::max(trace, 1e-300);
+  const double damp = 1e-15 * std::max(trace, 1e-300);
   for (int k = 0; k < m_; ++k) s_(k, k) += damp;
   s_llt_.compute(s_);
   y_ = rhs_;

@@ -150,7 +150,7 @@ void DirectionalDerivatives(const model::Model& model, model::Data& scratch, int
 // Closed-form solution of the equality-only QP (bounds ignored):
 //   x = W^-1 (J' y - b),  (J W^-1 J') y = d + J W^-1 b
 // i.e. the (W-weighted) pseudoinverse solution. Workspace sized once; allocation-free Solve.
-// A rank-deficient J W^-1 J' (singular J) is regularised by `damping` (default 1e-12 relative).
+// A rank-deficient J W^-1 J' (singular J) is regularised by a damping of 1e-15 trace(J W^-1 J').
 class PseudoinverseSolver {
  public:
   PseudoinverseSolver(int n, int m);
