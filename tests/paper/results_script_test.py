@@ -180,6 +180,13 @@ class ResultsScript(unittest.TestCase):
             self.assertEqual(p.returncode, 2, script)
             self.assertEqual(len(p.stderr.strip().splitlines()), 1, p.stderr)
 
+    def test_bad_flags_are_one_line_and_status_2(self):
+        for script in (RESULTS, PLOT):
+            p = subprocess.run([PY, script, "--bogus"], capture_output=True, text=True)
+            self.assertEqual(p.returncode, 2, script)
+            self.assertEqual(len(p.stderr.strip().splitlines()), 1, p.stderr)
+            self.assertIn("--help", p.stderr)
+
     def test_plots_are_written_small(self):
         self.baseline()
         p = subprocess.run([PY, PLOT, "--runs", self.runs, "--scenarios", "limits", "--scenario-dir", self.sdir,

@@ -236,8 +236,15 @@ def fig_limits(runs, name, scenario, out):
     return p
 
 
+class OneLineParser(argparse.ArgumentParser):
+    """Usage errors as one line on stderr, exit status 2 (the project's CLI convention)."""
+
+    def error(self, message):
+        self.exit(2, f"%s: %s (see --help)\n" % ("plot_figures", message))
+
+
 def main():
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap = OneLineParser(description=__doc__.split("\n")[0])
     ap.add_argument("--runs", required=True, help="directory with <scenario>/<scheme>/ run outputs")
     ap.add_argument("--scenarios", default="paper,tool,limits", help="comma-separated scenario names")
     ap.add_argument("--scenario-dir", default=None, help="folder of <scenario>.toml (default: repo scenarios/)")

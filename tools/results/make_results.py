@@ -100,6 +100,17 @@ class Analysis:
         return n == 0
 
 
+def leading_comment(path):
+    """The comment lines at the top of a scenario file (its documented purpose), without '# '."""
+    lines = []
+    with open(path) as f:
+        for ln in f:
+            if not ln.startswith("#"):
+                break
+            lines.append(ln[1:].strip())
+    return lines
+
+
 def scenario_section(a, figures_rel):
     sc, out = a.sc, []
     n = len(a.lim["q_min"])
@@ -111,6 +122,9 @@ def scenario_section(a, figures_rel):
                f"{g(float(sc.get('rate_hz', 1000)))} Hz; η_p = {g(b.get('eta_p', PAPER_ETA_P))}, "
                f"μ_p = {g(b.get('mu_p', PAPER_MU_P))}, μ_v = {g(b.get('mu_v', PAPER_MU_V))}. "
                f"Source: `scenarios/{a.name}.toml`.\n")
+    intro = leading_comment(sc["source_path"])
+    if intro:
+        out.append("From the scenario file's header:\n\n" + "\n".join(f"> {ln}" for ln in intro) + "\n")
     if a.overridden:
         rows = ["| limit | " + " | ".join(f"joint {i + 1}" for i in range(n)) + " |",
                 "|---|" + "---|" * n]
@@ -366,8 +380,15 @@ def differences_section(an):
     return "\n".join(out)
 
 
+class OneLineParser(argparse.ArgumentParser):
+    """Usage errors as one line on stderr, exit status 2 (the project's CLI convention)."""
+
+    def error(self, message):
+        self.exit(2, f"%s: %s (see --help)\n" % ("make_results", message))
+
+
 def main():
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap = OneLineParser(description=__doc__.split("\n")[0])
     ap.add_argument("--runs", required=True)
     ap.add_argument("--scenarios", default="paper,tool,limits")
     ap.add_argument("--scenario-dir", default=None)
