@@ -362,20 +362,27 @@ def differences_section(an):
         b = a.sc.get("bounds", {})
         if float(b.get("eta_p", PAPER_ETA_P)) != PAPER_ETA_P:
             items.append(f"- `{name}` uses η_p = {g(float(b['eta_p']))} instead of the paper's {PAPER_ETA_P}: "
-                         "the reason is documented in its scenario file (scenarios/" + name + ".toml).")
+                         "see the comments in scenarios/" + name + ".toml for why.")
         if float(b.get("mu_p", PAPER_MU_P)) != PAPER_MU_P or float(b.get("mu_v", PAPER_MU_V)) != PAPER_MU_V:
             items.append(f"- `{name}` uses μ_p = {g(float(b.get('mu_p', PAPER_MU_P)))}, μ_v = {g(float(b.get('mu_v', PAPER_MU_V)))}.")
+    # (per-scenario items above; the gains, grouped, below)
+    by_gains = {}
+    for name, a in an.items():
         gains = a.sc.get("gains", {})
-        nz = {k: v for k, v in gains.items() if k != "hold_kd" and float(v) != 0.0}
+        nz = tuple((k, float(v)) for k, v in gains.items() if k != "hold_kd" and float(v) != 0.0)
         if nz:
-            items.append(f"- `{name}` closes the loop with feedback gains " + ", ".join(f"{k} = {g(float(v))}" for k, v in nz.items()) +
-                         " (the paper's equations are open-loop; the Bullet plant is not the controller's model exactly).")
+            by_gains.setdefault(nz, []).append(name)
+    for nz, names in by_gains.items():
+        items.append("- " + ", ".join(f"`{n}`" for n in names) + " close the loop with feedback gains " +
+                     ", ".join(f"{k} = {g(v)}" for k, v in nz) +
+                     " (the paper's equations are open-loop; the Bullet plant is not the controller's model exactly).")
     items.append("- The plant is a Bullet multibody simulation with the PUMA560's rotor inertia (J_m G²) on the "
-                 "joint diagonal, stepped in lockstep at the control rate; the paper integrates its own model.")
+                 "joint diagonal, stepped in lockstep at the control rate; the paper does not say how its arm was simulated.")
     items.append("- The QP is solved by the project's discrete-time, scaled and active-set-finished LVI solver "
                  "(controller/qp), not by integrating the network (30); iterations and solve times are of that solver.")
-    items.append("- Solve times are wall-clock measurements from one run per scheme on a shared 2-core machine; "
-                 "they are indicative, not a benchmark (bench/qp is).")
+    items.append("- Solve times in the scenario tables are wall-clock measurements from the one run per scheme "
+                 "that produced the figures, on a shared 2-core machine (the repeated-runs section, when present, "
+                 "gives medians over several runs); they are indicative, not a benchmark (bench/qp is).")
     out.append("\n".join(items) + "\n")
     return "\n".join(out)
 
