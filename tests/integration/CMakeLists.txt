@@ -16,7 +16,7 @@ add_dependencies(integration_lvi_sim_cli_test lvi_sim)
 # Not through lvi_add_gtest: it needs the "netns" label.
 add_executable(integration_launch_netns_test launch_netns_test.cc)
 target_link_libraries(integration_launch_netns_test PRIVATE
-  nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main lvi_warnings)
+  lvi_sim_core nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main lvi_warnings)
 target_compile_definitions(integration_launch_netns_test PRIVATE
   LVI_SOURCE_DIR="${LVI_SOURCE_DIR}" LVI_BINARY_DIR="${CMAKE_BINARY_DIR}")
 foreach(bin lvi_logger lvi_plant lvi_controller)

@@ -1,6 +1,7 @@
 // End to end over UDP multicast: tools/launch.sh --netns runs lvi_logger, lvi_plant and
 // lvi_controller inside a fresh network namespace (only loopback; torn down by launch.sh),
 // in lockstep, for the paper scenario with MTN; the test asserts on the logger's summary JSON.
+// It also compares the physics with lvi_sim_core's in-process run of the same scenario.
 // Needs root (ip netns); skipped otherwise. ctest LABEL "netns".
 #include <sys/wait.h>
 #include <unistd.h>
@@ -9,10 +10,13 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+
+#include "tools/lvi_sim/sim_runner.h"
 
 namespace {
 
@@ -32,7 +36,9 @@ TEST(LaunchNetns, LockstepPaperMtnOverMulticastInANamespace) {
   const int st = std::system(cmd.c_str());
   const int rc = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
   std::ifstream log(out.string() + ".stdout");
-  const std::string text((std::istreambuf_iterator<char>(log)), std::istreambuf_iterator<char>());
+  std::stringstream ss;
+  ss << log.rdbuf();
+  const std::string text = ss.str();
   EXPECT_EQ(rc, 0) << text;
   const fs::path summary = out / "summary.json";
   ASSERT_TRUE(fs::exists(summary)) << text;
@@ -48,6 +54,18 @@ TEST(LaunchNetns, LockstepPaperMtnOverMulticastInANamespace) {
     EXPECT_EQ(j["limit_violations"][k].get<int64_t>(), 0) << k;
   }
   EXPECT_EQ(j["messages_lost"].get<int64_t>(), 0);
+  // Three processes over UDP in lockstep compute the same physics as the in-process simulator:
+  // the same worst EE error and per-joint torque maxima to the bit, the same violation counts.
+  // (lvi_controller also answers the final state: one tick more than lvi_sim's 10500.)
+  const lvi::tools::SimResult sim = lvi::tools::RunSimFile(LVI_SOURCE_DIR "/scenarios/paper.toml", [] {
+    lvi::tools::SimSettings s;
+    s.scheme = "mtn";
+    return s;
+  }());
+  EXPECT_EQ(j["ticks"].get<int64_t>(), sim.ticks + 1);
+  EXPECT_EQ(j["ee_error_max_m"].get<double>(), sim.summary["ee_error_max_m"].get<double>());
+  EXPECT_EQ(j["max_abs_torque_nm"], sim.summary["max_abs_torque_nm"]);
+  EXPECT_EQ(j["limit_violations"], sim.summary["limit_violations"]);
   // The namespace is gone afterwards (launch.sh tears it down).
   EXPECT_EQ(std::system("ip netns list | grep -q '^lvi-'"), 256 * 1) << "a lvi-* namespace is left over";
   fs::remove_all(out);
