@@ -187,6 +187,24 @@ class ResultsScript(unittest.TestCase):
             self.assertEqual(len(p.stderr.strip().splitlines()), 1, p.stderr)
             self.assertIn("--help", p.stderr)
 
+    def test_reproduce_sh_usage_errors(self):
+        script = os.path.join(ROOT, "tools", "reproduce.sh")
+        p = subprocess.run(["bash", script, "--help"], capture_output=True, text=True)
+        self.assertEqual(p.returncode, 0)
+        self.assertIn("--build DIR", p.stdout)
+        fake_build = os.path.join(self.tmp, "fake-build")
+        os.makedirs(fake_build)
+        open(os.path.join(fake_build, "CMakeCache.txt"), "w").close()
+        for args, why in ((["--bogus"], "unknown argument"),
+                          (["--build", os.path.join(self.tmp, "no-such-build")], "missing or not configured"),
+                          (["--build", fake_build, "--scenarios", "no_such_scenario"], "no scenario file"),
+                          (["--timing-runs", "x"], "whole number")):
+            p = subprocess.run(["bash", script] + args, capture_output=True, text=True)
+            self.assertEqual(p.returncode, 2, args)
+            self.assertEqual(len(p.stderr.strip().splitlines()), 1, p.stderr)
+            self.assertIn(why, p.stderr)
+            self.assertFalse(os.path.exists(os.path.join(self.tmp, "no-such-build")))
+
     def test_plots_are_written_small(self):
         self.baseline()
         p = subprocess.run([PY, PLOT, "--runs", self.runs, "--scenarios", "limits", "--scenario-dir", self.sdir,
