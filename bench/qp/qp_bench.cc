@@ -211,7 +211,7 @@ Stats RunProxQp(const Sequence& seq, int repeats) {
   for (int r = 0; r < repeats; ++r) {
     pq::dense::QP<double> solver(n, m, n);
     solver.settings.eps_abs = 1e-9;
-    solver.settings.max_iter = 1000;
+    solver.settings.max_iter = 200;  // bounded: at 1e-9 it often runs to the cap
     solver.settings.eps_rel = 0.0;
     solver.settings.initial_guess = pq::InitialGuessStatus::WARM_START_WITH_PREVIOUS_RESULT;
     solver.settings.verbose = false;
@@ -258,10 +258,11 @@ int main(int argc, char** argv) {
   std::string out = "qp_bench.json", frame_name = "tool0";
   int repeats = 3;
   bool ingredients = false;
+  std::string only;  // run just this sequence (e.g. "mtn" or "mke_tight")
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--help" || a == "-h") {
-      std::printf("lvi_qp_bench [--out FILE.json] [--repeats N] [--frame NAME] [--ingredients]\n");
+      std::printf("lvi_qp_bench [--out FILE.json] [--repeats N] [--frame NAME] [--only SEQ] [--ingredients]\n");
       return 0;
     } else if (a == "--out" && i + 1 < argc) {
       out = argv[++i];
@@ -269,6 +270,8 @@ int main(int argc, char** argv) {
       repeats = std::max(1, std::atoi(argv[++i]));
     } else if (a == "--frame" && i + 1 < argc) {
       frame_name = argv[++i];
+    } else if (a == "--only" && i + 1 < argc) {
+      only = argv[++i];
     } else if (a == "--ingredients") {
       ingredients = true;
     } else {
@@ -284,6 +287,8 @@ int main(int argc, char** argv) {
     report["repeats"] = repeats;
     for (const char* name : {"mtn", "iwt", "man", "mke", "mvn"}) {
       for (bool tight : {false, true}) {
+        const std::string seq_name = std::string(name) + (tight ? "_tight" : "");
+        if (!only.empty() && only != seq_name) continue;
         const Sequence seq = Record(model, frame, lvi::qp::ParseScheme(name), tight);
         nlohmann::json j;
         j["ticks"] = seq.qps.size();
