@@ -171,7 +171,17 @@ struct Controller::Impl {
       }
     }
 
-    model::ComputeAll(model, data, frame_id, q, qd);
+    try {
+      model::ComputeAll(model, data, frame_id, q, qd);
+    } catch (...) {
+      // Cannot happen for a finite state of the right size; keep the no-throw promise anyway.
+      cmd.tau.setZero();
+      st.x.setZero();
+      st.qdd.setZero();
+      MarkFallback(FallbackReason::kNonFinite);
+      Finish();
+      return cmd;
+    }
     const TaskReference ref = task.At(t);
     st.ee_position = data.p;
     st.ee_reference = ref.r;
