@@ -1,5 +1,5 @@
 # Command-line tools, one folder each.
-foreach(tool lvi_model lvi_qp lvi_sim logger)
+foreach(tool lvi_model lvi_qp lvi_sim logger fault)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${tool}/CMakeLists.txt)
     add_subdirectory(${tool})
   endif()
