@@ -396,12 +396,11 @@ class ControllerNode {
         ++decode_errors_;
         return;
       }
-      if (msg_.seq >= answer_below_) return;
-      if (side_.OnState(msg_)) {
+      if (msg_.seq < answer_below_ && side_.OnState(msg_)) {
         if (lcm_.publish(lvi::kCommandChannel, &side_.command()) != 0) ++handler_errors_;
         if (lcm_.publish(lvi::kStatusChannel, &side_.status()) != 0) ++handler_errors_;
       }
-      progress_.Maybe(side_.last_t(), side_.commands());
+      progress_.Maybe(static_cast<double>(msg_.utime) * 1e-6, side_.commands());
     } catch (...) {
       ++handler_errors_;
     }
