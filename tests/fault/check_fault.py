@@ -140,7 +140,8 @@ def main():
         check("rejected wrong_session", by["wrong_session"], by["wrong_session"] == ws, ws)
         check("rejected duplicate_seq", by["duplicate_seq"], by["duplicate_seq"] == sent["duplicate_seq"], sent["duplicate_seq"])
         check("rejected stale_seq", by["stale_seq"], by["stale_seq"] == sent["stale_seq"], sent["stale_seq"])
-        mal = sent["truncated"] + sent["fingerprint"] + sent["length_lie"] + sent["garbage"]
+        mal = (sent["truncated"] + sent["fingerprint"] + sent["length_lie"] + sent["garbage"]
+               + sent["length_negative"])
         check("malformed", plant["malformed"], plant["malformed"] == mal, mal)
         check("handler_errors", plant["handler_errors"], plant["handler_errors"] == 0, 0)
         check("huge torque: saturated steps", plant["saturated_steps"], plant["saturated_steps"] >= sent["huge"],
@@ -148,14 +149,21 @@ def main():
         check("last state mode", inj["last_state"]["mode"], inj["last_state"]["mode"] == 1, "1 (running)")
         rej = summ.get("rejected", {}).get("command", {})
         print(f"logger command-channel rejections: {json.dumps(rej)}")
-        check("logger rejected commands", rej.get("total", 0), rej.get("total", 0) >= mal + sent["joint_count"] + nf,
-              f">= {mal + sent['joint_count'] + nf} (decode + size + non-finite)")
+        # The logger checks the exact size first; a -1 length of the right size reaches lcm-gen's
+        # decoder, which throws: caught and counted as a handler error (the logger keeps running).
+        lh = summ.get("logger", {}).get("handler_errors", 0)
+        check("logger rejected + handler_errors", f"{rej.get('total', 0)} + {lh}",
+              rej.get("total", 0) + lh == mal + sent["joint_count"] + nf,
+              f"== {mal + sent['joint_count'] + nf} (decode + size + non-finite)")
     elif fault == "bad-states":
         inj = facts["injector"]
         sent = inj["sent"]
         rj = ctrl["rejected"]
         print(f"controller rejected: {json.dumps(rj)}; states_rejected {ctrl['states_rejected']}")
         check("controller exit", facts["controller_status"], facts["controller_status"] == "0", '"0" (task finished)')
+        mal = sent["truncated"] + sent["fingerprint"] + sent["length_lie"] + sent["length_negative"]
+        if "states_malformed" in ctrl:
+            check("controller states_malformed", ctrl["states_malformed"], ctrl["states_malformed"] == mal, mal)
         check("rejected size", rj["size"], rj["size"] == sent["joint_count"], sent["joint_count"])
         nf = sent["nan"] + sent["inf"]
         check("rejected non_finite", rj["non_finite"], rj["non_finite"] == nf, nf)
@@ -167,7 +175,8 @@ def main():
         check("rejected out_of_order", rj["out_of_order"], rj["out_of_order"] >= oo, f">= {oo}")
         rej = summ.get("rejected", {}).get("state", {})
         print(f"logger state-channel rejections: {json.dumps(rej)}")
-        dec = sent["truncated"] + sent["fingerprint"] + sent["joint_count"]
+        dec = (sent["truncated"] + sent["fingerprint"] + sent["joint_count"] + sent["length_lie"]
+               + sent["length_negative"])
         check("logger rejected states (decode+size)", rej.get("decode", 0) + rej.get("size", 0),
               rej.get("decode", 0) + rej.get("size", 0) == dec, dec)
         check("logger rejected non_finite", rej.get("non_finite", 0), rej.get("non_finite", 0) == nf, nf)

@@ -1,7 +1,9 @@
 // Fuzz target: the logger's per-channel decode and checks, exactly as lvi_logger runs them:
 // bytes published on an in-process LCM (memq://) to a Logger that feeds RunMetrics. The tag
-// byte picks the channel of each message (state, command, status, other). Invariants: the
-// handler never lets an exception out, every message is counted, the summary can be written.
+// byte picks the channel of each message (state, command, status, other). Invariants: every
+// message is counted, the summary can be written, and (libFuzzer's -malloc_limit_mb) no message
+// makes the logger allocate without bound. Exceptions caught in the handler are allowed (the
+// logger's contract counts them as handler_errors).
 #include <cstdlib>
 #include <sstream>
 
@@ -46,7 +48,6 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     Lcm().handleTimeout(100);
   }
   logger.Finish();
-  if (logger.handler_errors() != 0) std::abort();
   if (logger.messages_received() != static_cast<int64_t>(m.parts.size())) std::abort();
   std::ostringstream os;
   os << metrics.Summary(lvi::tools::RunInfo{}).dump();

@@ -12,11 +12,12 @@
 //       Acts as the controller of a plant running alone in real time (answers every state with
 //       the torque the plant applied: a hold) and slips hand-written bad commands between the
 //       good ones: wrong joint count, NaN, Inf, session 0, a foreign session, duplicate and
-//       stale seq, truncated bytes, wrong fingerprint, a lying length field, garbage, and huge
-//       torques. Prints what it sent per kind and the last state it saw.
+//       stale seq, truncated bytes, wrong fingerprint, lying length fields (1e6 and -1 joints),
+//       garbage, and huge torques. Prints what it sent per kind and the last state it saw.
 //   lvi_fault bad-states [--repeat R]
 //       Publishes bad states on the state channel next to a running plant: wrong joint count,
-//       NaN, Inf, duplicate, out-of-order and negative seq, truncated, wrong fingerprint.
+//       NaN, Inf, duplicate, out-of-order and negative seq, truncated, wrong fingerprint, and
+//       length fields that lie (1e6 joints, -1 joints).
 //   lvi_fault snapshot
 //       Waits for one state and prints its q as a comma-separated list.
 //   lvi_fault resume-scenario --scenario FILE --q LIST --out FILE [--speed-scale F]
@@ -29,6 +30,7 @@
 //
 // Every subcommand takes --lcm-url and the three --*-channel flags where it uses them. Bad
 // usage or any error: one line on stderr, exit status 2.
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -227,7 +229,9 @@ std::vector<uint8_t> Encode(const lvi::joint_state_t& m) {
 }
 
 int RunBadCommands(const std::string& url, const std::string& state_ch, const std::string& cmd_ch,
-                   int64_t session, int repeat, double warmup_s, double tail_s) {
+                   int64_t session, int repeat, double warmup_s, double tail_s, const std::string& urdf) {
+  const model::Model model = model::LoadUrdfFile(urdf);
+  model::Data mdata(model);
   lcm::LCM lcm(url);
   if (!lcm.good()) throw std::runtime_error("cannot open LCM with URL \"" + url + "\"");
   if (repeat < 1) throw std::runtime_error("--repeat: expected >= 1");
@@ -239,16 +243,30 @@ int RunBadCommands(const std::string& url, const std::string& state_ch, const st
     lcm.handleTimeout(50);
   }
   const int n = L.last.num_joints;
+  if (n != model.nq) {
+    throw std::runtime_error("expected " + std::to_string(model.nq) + " joints in the state, got " +
+                             std::to_string(n));
+  }
   int64_t seq = 0, good = 0, seen = L.count;
+  Eigen::VectorXd q(n), qd(n);
   lvi::joint_command_t cmd;
   cmd.session_id = session;
   cmd.num_joints = n;
   cmd.tau.assign(n, 0.0);
-  // A good command: the torque the plant applied at its last step (its own hold law).
+  // A good command: the plant's own hold law at the measured state, tau = g(q) - 10 qd.
   auto send_good = [&]() {
     cmd.session_id = session;
     cmd.num_joints = n;
-    cmd.tau = L.last.tau;
+    for (int i = 0; i < n; ++i) {
+      q[i] = L.last.q[static_cast<std::size_t>(i)];
+      qd[i] = L.last.qd[static_cast<std::size_t>(i)];
+    }
+    model::ComputeGravity(model, mdata, q);
+    cmd.tau.resize(static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) {
+      cmd.tau[static_cast<std::size_t>(i)] =
+          std::clamp(mdata.g[i] - 10.0 * qd[i], -model.tau_max[i], model.tau_max[i]);
+    }
     cmd.seq = seq++;
     cmd.state_seq = L.last.seq;
     cmd.utime = L.last.utime;
@@ -271,7 +289,7 @@ int RunBadCommands(const std::string& url, const std::string& state_ch, const st
   const std::vector<std::string> kinds = {
       "joint_count",  "nan",         "inf",          "session_zero", "foreign_session",
       "duplicate_seq", "stale_seq",  "truncated",    "fingerprint",  "length_lie",
-      "garbage",      "huge"};
+      "garbage",      "huge",        "length_negative"};
   std::map<std::string, int64_t> sent;
   std::mt19937_64 rng(7);
   for (int r = 0; r < repeat && !g_stop.load(); ++r) {
@@ -312,9 +330,12 @@ int RunBadCommands(const std::string& url, const std::string& state_ch, const st
         } else if (k == "fingerprint") {
           bytes[3] ^= 0x5a;
         } else if (k == "length_lie") {
-          // num_joints sits after fingerprint(8) + 5 int64 fields.
+          // num_joints sits after fingerprint(8) + 5 int64 fields: claim 1e6 joints.
           const std::size_t off = 8 + 5 * 8;
           bytes[off] = 0x00; bytes[off + 1] = 0x0f; bytes[off + 2] = 0x42; bytes[off + 3] = 0x40;
+        } else if (k == "length_negative") {
+          const std::size_t off = 8 + 5 * 8;  // num_joints = -1
+          bytes[off] = 0xff; bytes[off + 1] = 0xff; bytes[off + 2] = 0xff; bytes[off + 3] = 0xff;
         } else {  // garbage
           bytes.resize(40);
           for (auto& x : bytes) x = static_cast<uint8_t>(rng());
@@ -360,7 +381,7 @@ int RunBadStates(const std::string& url, const std::string& state_ch, int repeat
   HandleFor(lcm, wait_s);
   const std::vector<std::string> kinds = {"joint_count", "nan", "inf", "duplicate",
                                           "out_of_order", "negative_seq", "truncated",
-                                          "fingerprint"};
+                                          "fingerprint", "length_lie", "length_negative"};
   std::map<std::string, int64_t> sent;
   for (int r = 0; r < repeat && !g_stop.load(); ++r) {
     for (const std::string& k : kinds) {
@@ -386,8 +407,16 @@ int RunBadStates(const std::string& url, const std::string& state_ch, int repeat
       } else {
         raw = true;
         bytes = Encode(s);
-        if (k == "truncated") bytes.resize(bytes.size() / 3);
-        else bytes[5] ^= 0x33;  // fingerprint
+        const std::size_t off = 8 + 3 * 8;  // num_joints after fingerprint, utime, seq, wall time
+        if (k == "truncated") {
+          bytes.resize(bytes.size() / 3);
+        } else if (k == "length_lie") {  // claim 1e6 joints
+          bytes[off] = 0x00; bytes[off + 1] = 0x0f; bytes[off + 2] = 0x42; bytes[off + 3] = 0x40;
+        } else if (k == "length_negative") {  // num_joints = -1
+          bytes[off] = 0xff; bytes[off + 1] = 0xff; bytes[off + 2] = 0xff; bytes[off + 3] = 0xff;
+        } else {
+          bytes[5] ^= 0x33;  // fingerprint
+        }
       }
       if (raw) lcm.publish(state_ch, bytes.data(), static_cast<unsigned>(bytes.size()));
       else lcm.publish(state_ch, &s);
@@ -457,6 +486,17 @@ int RunResumeScenario(const std::string& path, const std::string& qtext, const s
 }
 
 // ---------------------------------------------------------------- analyze
+// lcm-gen's decoders resize arrays to the length field before they check the buffer (-1 throws,
+// 2^31 allocates 16 GB), so the fixed layouts are checked first: the message must be exactly
+// `fixed + per_joint * num_joints` bytes, num_joints read at `offset`.
+bool LayoutOk(const void* data, int len, int offset, int fixed, int per_joint) {
+  if (len < offset + 4) return false;
+  const auto* p = static_cast<const uint8_t*>(data) + offset;
+  const int32_t n = static_cast<int32_t>((static_cast<uint32_t>(p[0]) << 24) | (static_cast<uint32_t>(p[1]) << 16) |
+                                         (static_cast<uint32_t>(p[2]) << 8) | static_cast<uint32_t>(p[3]));
+  return n >= 0 && n <= 1024 && len == fixed + per_joint * n;
+}
+
 int RunAnalyze(const std::string& log_path, const std::string& urdf, const std::string& state_ch,
                const std::string& cmd_ch, const std::string& status_ch) {
   const model::Model m = model::LoadUrdfFile(urdf);
@@ -493,7 +533,12 @@ int RunAnalyze(const std::string& log_path, const std::string& urdf, const std::
     const double tr = (ev->timestamp - t_first) * 1e-6;
     if (ev->channel == state_ch) {
       lvi::joint_state_t s;
-      if (s.decode(ev->data, 0, ev->datalen) < 0 || s.num_joints != m.nq) { ++decode_errors; continue; }
+      // fingerprint 8, utime, seq, wall 24, num_joints 4, q qd tau 24 n, mode flags 8, 3 int64 24
+      if (!LayoutOk(ev->data, ev->datalen, 32, 68, 24) || s.decode(ev->data, 0, ev->datalen) < 0 ||
+          s.num_joints != m.nq) {
+        ++decode_errors;
+        continue;
+      }
       ++states;
       last_state_recv = tr;
       ++active_sessions[s.active_session_id];
@@ -519,7 +564,12 @@ int RunAnalyze(const std::string& log_path, const std::string& urdf, const std::
       last_state_tau = s.tau;
     } else if (ev->channel == cmd_ch) {
       lvi::joint_command_t c;
-      if (c.decode(ev->data, 0, ev->datalen) < 0 || c.num_joints != m.nq) { ++decode_errors; continue; }
+      // fingerprint 8, five int64 40, num_joints 4, tau 8 n
+      if (!LayoutOk(ev->data, ev->datalen, 48, 52, 8) || c.decode(ev->data, 0, ev->datalen) < 0 ||
+          c.num_joints != m.nq) {
+        ++decode_errors;
+        continue;
+      }
       bool finite = true;
       for (double x : c.tau) finite = finite && std::isfinite(x);
       if (!finite) continue;
@@ -559,7 +609,13 @@ int RunAnalyze(const std::string& log_path, const std::string& urdf, const std::
       S.last_tau = c.tau;
     } else if (ev->channel == status_ch) {
       lvi::control_status_t st;
-      if (st.decode(ev->data, 0, ev->datalen) < 0) { ++decode_errors; continue; }
+      bool ok = false;
+      try {
+        ok = st.decode(ev->data, 0, ev->datalen) == ev->datalen;
+      } catch (const std::exception&) {
+        ok = false;
+      }
+      if (!ok) { ++decode_errors; continue; }
       if (!std::isfinite(st.ee_error)) continue;
       ee_max = std::max(ee_max, st.ee_error);
       ee_max_by_session[st.session_id] = std::max(ee_max_by_session[st.session_id], st.ee_error);
@@ -638,6 +694,7 @@ int main(int argc, char** argv) {
   imp->add_option("--duration", imp_duration, "s")->check(CLI::PositiveNumber)->capture_default_str();
   imp->add_option("--num-joints", n, "joints")->check(CLI::Range(1, 64))->capture_default_str();
 
+  std::string urdf = LVI_DEFAULT_URDF;
   int repeat = 5;
   double warmup = 0.5, tail = 0.5, spacing = 0.05, wait_s = 0.5;
   int64_t bc_session = 4242;
@@ -647,6 +704,7 @@ int main(int argc, char** argv) {
   bc->add_option("--repeat", repeat, "rounds of every bad kind")->capture_default_str();
   bc->add_option("--warmup", warmup, "s of good commands first")->capture_default_str();
   bc->add_option("--tail", tail, "s of good commands at the end")->capture_default_str();
+  bc->add_option("--urdf", urdf, "URDF of the plant's arm (hold law of the good commands)")->capture_default_str();
 
   int bs_repeat = 5;
   auto* bs = app.add_subcommand("bad-states", "publish bad states next to a running plant");
@@ -666,7 +724,7 @@ int main(int argc, char** argv) {
   rs->add_option("--q", qtext, "measured q, comma-separated")->required();
   rs->add_option("--out", out_path, "scenario to write")->required();
 
-  std::string log_path, urdf = LVI_DEFAULT_URDF;
+  std::string log_path;
   auto* an = app.add_subcommand("analyze", "fault figures from an lvi_logger event log");
   common(an, false);
   an->add_option("--log", log_path, "events.lcmlog")->required();
@@ -686,7 +744,7 @@ int main(int argc, char** argv) {
     InstallSignals();
     if (*relay) return RunRelay(url, pairs, drop, seed, duration);
     if (*imp) return RunImpostor(url, cmd_ch, session, tau, rate, imp_duration, n);
-    if (*bc) return RunBadCommands(url, state_ch, cmd_ch, bc_session, repeat, warmup, tail);
+    if (*bc) return RunBadCommands(url, state_ch, cmd_ch, bc_session, repeat, warmup, tail, urdf);
     if (*bs) return RunBadStates(url, state_ch, bs_repeat, wait_s, spacing);
     if (*snap) return RunSnapshot(url, state_ch, snap_timeout);
     if (*rs) return RunResumeScenario(scenario, qtext, out_path);

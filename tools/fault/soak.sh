@@ -10,6 +10,7 @@
 # Outputs in DIR: launch.log, rss.csv (t_s,process,pid,rss_kb), soak.json, and launch.sh's files.
 # Needs root. Exit status: 0 when the run completed with zero messages lost and no RSS growth of
 # the plant and the controller after the first minute; 1 otherwise; 2 bad usage.
+# The processes run SCHED_FIFO priority 20 (chrt) when allowed, as the fault tests do.
 set -uo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 root="$(cd "$here/../.." && pwd)"
@@ -18,7 +19,7 @@ source "$root/tools/netns.sh"
 build="${LVI_BUILD_DIR:-$root/build}"; out=""; scenario="$here/soak.toml"; sample=5
 while [ $# -gt 0 ]; do
   case "$1" in
-    -h|--help) sed -n '2,13p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,14p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
     --netns) shift ;;
     --build) build="${2:?--build needs a value}"; shift 2 ;;
     --out) out="${2:?--out needs a value}"; shift 2 ;;
@@ -36,7 +37,9 @@ trap 'exit 130' INT TERM
 lvi_netns_create "$ns" || exit 1
 echo "soak.sh: namespace $ns, outputs in $out"
 t0=$(date +%s)
-ip netns exec "$ns" "$root/tools/launch.sh" --build "$build" --scenario "$scenario" --mode realtime \
+rt=()
+if chrt -f 20 true 2>/dev/null; then rt=(chrt -f 20); fi  # SCHED_FIFO, inherited by the three processes
+ip netns exec "$ns" "${rt[@]}" "$root/tools/launch.sh" --build "$build" --scenario "$scenario" --mode realtime \
   --out "$out" --quiet --timeout 900 --lcm-url 'udpm://239.255.76.67:7667?ttl=0' >"$out/launch.log" 2>&1 &
 lpid=$!
 echo "t_s,process,pid,rss_kb" >"$out/rss.csv"

@@ -83,16 +83,18 @@ toml_top() {
         v = substr(line, RLENGTH + 1); gsub(/^[[:space:]]+|[[:space:]]+$/, "", v); print v; exit } }' "$scenario"
 }
 q0="$(toml_top q0 | tr -d '[] ')"; dur="$(toml_top duration)"
+# SCHED_FIFO priority 20 when allowed, as in tools/fault/fault_run.sh.
+rt=(); if chrt -f 20 true 2>/dev/null; then rt=(chrt -f 20); fi
 
-ip netns exec "$nsp" "$build/tools/logger/lvi_logger" --lcm-url "$url" --out "$out" --scenario twohost \
+ip netns exec "$nsp" "${rt[@]}" "$build/tools/logger/lvi_logger" --lcm-url "$url" --out "$out" --scenario twohost \
   --mode "$mode" --idle-timeout 2.0 --progress 0 ${dur:+--task-duration "$dur"} >"$out/logger.out" 2>"$out/logger.err" &
 pids+=($!); lpid=$!
 for _ in $(seq 50); do grep -q listening "$out/logger.out" "$out/logger.err" 2>/dev/null && break; sleep 0.1; done
-ip netns exec "$nsp" "$build/plant/lvi_plant" --mode "$mode" --lcm-url "$url" ${q0:+--q0 "$q0"} \
+ip netns exec "$nsp" "${rt[@]}" "$build/plant/lvi_plant" --mode "$mode" --lcm-url "$url" ${q0:+--q0 "$q0"} \
   >"$out/plant.out" 2>"$out/plant.err" &
 pids+=($!); ppid_=$!
 sleep 0.3
-ip netns exec "$nsc" "$build/controller/main/lvi_controller" --scenario "$scenario" --mode "$mode" \
+ip netns exec "$nsc" "${rt[@]}" "$build/controller/main/lvi_controller" --scenario "$scenario" --mode "$mode" \
   --lcm-url "$url" --quiet >"$out/controller.out" 2>"$out/controller.err" &
 pids+=($!); cpid=$!
 i=0
@@ -118,7 +120,7 @@ checks = [
     ("plant accepted commands", plant["accepted"], plant["accepted"] > 1000),
     ("plant sessions", plant["sessions"], plant["sessions"] == 1),
 ]
-print(f"messages_lost {s['messages_lost']}, deadline_misses {s['deadline_misses']}, "
+print(f"solver_status_counts {json.dumps(s['solver_status_counts'])}, messages_lost {s['messages_lost']}, deadline_misses {s['deadline_misses']}, "
       f"latency_us {json.dumps(s['timing_us']['latency'])}")
 bad = [c for c in checks if not c[2]]
 for name, v, ok in checks:
