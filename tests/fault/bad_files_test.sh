@@ -20,6 +20,7 @@ sed 's/^duration = 10.0.*/duration = "ten"/' "$paper" >"$tmp/wrong_type.toml"
 sed 's/^duration = 10.0.*/duration = -1.0/' "$paper" >"$tmp/negative.toml"
 { cat "$paper"; printf '\n[gains]\ntask_kq = 1.0\n'; } >"$tmp/dup_table.toml"
 sed 's/^frame = .*/frame = "no_such_link"/' "$paper" >"$tmp/frame.toml"
+{ printf 'speed = 2.0\n'; cat "$paper"; } >"$tmp/unknown_key.toml"
 sed 's/^q0 = .*/q0 = [0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6]/' "$paper" >"$tmp/q0_size.toml"
 sed 's/^q0 = .*/q0 = [0.0, nan, 0.2, 0.3, 0.4, 0.5]/' "$paper" >"$tmp/q0_nan.toml"
 sed 's/^scheme = .*/scheme = "fastest"/' "$paper" >"$tmp/scheme.toml"
@@ -46,7 +47,7 @@ expect2() {  # expect2 LABEL CMD...: exit 2, exactly one non-empty line on stder
     fail=$((fail + 1)); echo "FAIL $label: exit $rc, $lines stderr lines:"; head -5 "$tmp/err" | sed 's/^/     /'
   fi
 }
-for f in syntax wrong_type negative dup_table frame q0_size q0_nan scheme bad_urdf binary; do
+for f in syntax wrong_type negative dup_table unknown_key frame q0_size q0_nan scheme bad_urdf binary; do
   expect2 "lvi_controller --scenario $f.toml" "$ctl" --scenario "$tmp/$f.toml" --lcm-url memq://
 done
 expect2 "lvi_controller --scenario missing" "$ctl" --scenario "$tmp/none.toml" --lcm-url memq://

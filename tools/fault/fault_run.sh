@@ -190,7 +190,7 @@ else
       q_now="$(ns_run "$fault_bin" snapshot --lcm-url "$url")"
       fact restart_q "\"$q_now\""
       "$fault_bin" resume-scenario --scenario "$scenario" --q "$q_now" --out "$out/resume.toml" >"$out/resume.json" 2>"$out/resume.err"
-      fact resume "$(cat "$out/resume.json" 2>/dev/null || echo null)"
+      if [ -s "$out/resume.json" ]; then fact resume "$(cat "$out/resume.json")"; else fact resume null; fi
       t_restart="$(now_ns)"
       fact restart_after_kill_s "$(awk -v a="$t_kill" -v b="$t_restart" 'BEGIN{printf "%.3f", (b-a)/1e9}')"
       c2=("${controller_args[@]}")
@@ -209,12 +209,12 @@ else
     impostor)
       sleep 3
       ns_run "$fault_bin" impostor --lcm-url "$url" --tau 80 --rate 1000 --duration 2 >"$out/impostor.out" 2>"$out/impostor.err"
-      fact impostor "$(cat "$out/impostor.out")"
+      if [ -s "$out/impostor.out" ]; then fact impostor "$(cat "$out/impostor.out")"; else fact impostor null; fi
       wait_exit controller "$timeout_s"; fact controller_status "\"${rc_of[controller]}\"" ;;
     bad-states)
       sleep 1
       ns_run "$fault_bin" bad-states --lcm-url "$url" --repeat 5 >"$out/injector.out" 2>"$out/injector.err"
-      fact injector "$(cat "$out/injector.out" 2>/dev/null || echo null)"
+      if [ -s "$out/injector.out" ]; then fact injector "$(cat "$out/injector.out")"; else fact injector null; fi
       wait_exit controller "$timeout_s"; fact controller_status "\"${rc_of[controller]}\"" ;;
     none|drop|past-limit)
       wait_exit controller "$timeout_s"; fact controller_status "\"${rc_of[controller]}\"" ;;

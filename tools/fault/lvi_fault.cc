@@ -176,12 +176,33 @@ int RunRelay(const std::string& url, const std::vector<std::string>& pairs, doub
   return 0;
 }
 
+// lcm-gen's decoders resize arrays to the length field before they check the buffer (-1 throws,
+// 2^31 allocates 16 GB), so the fixed layouts are checked first: the message must be exactly
+// `fixed + per_joint * num_joints` bytes, num_joints read at `offset`.
+bool LayoutOk(const void* data, int len, int offset, int fixed, int per_joint) {
+  if (len < offset + 4) return false;
+  const auto* p = static_cast<const uint8_t*>(data) + offset;
+  const int32_t n = static_cast<int32_t>((static_cast<uint32_t>(p[0]) << 24) | (static_cast<uint32_t>(p[1]) << 16) |
+                                         (static_cast<uint32_t>(p[2]) << 8) | static_cast<uint32_t>(p[3]));
+  return n >= 0 && n <= 1024 && len == fixed + per_joint * n;
+}
+
 // ---------------------------------------------------------------- state listener
+// Raw subscription with the layout check: the injectors also receive their own bad states.
 struct StateListener {
   lvi::joint_state_t last;
+  lvi::joint_state_t scratch;
   int64_t count = 0;
-  void On(const lcm::ReceiveBuffer*, const std::string&, const lvi::joint_state_t* m) {
-    last = *m;
+  void On(const lcm::ReceiveBuffer* rbuf, const std::string&) {
+    const int len = static_cast<int>(rbuf->data_size);
+    if (!LayoutOk(rbuf->data, len, 32, 68, 24) || scratch.decode(rbuf->data, 0, len) != len) return;
+    // Only the plant's own states: the same joint count as the first, finite, seq not going back.
+    if (scratch.num_joints < 1 || scratch.seq < 0) return;
+    if (count > 0 && (scratch.num_joints != last.num_joints || scratch.seq < last.seq)) return;
+    for (std::size_t i = 0; i < scratch.q.size(); ++i) {
+      if (!std::isfinite(scratch.q[i]) || !std::isfinite(scratch.qd[i])) return;
+    }
+    last = scratch;
     ++count;
   }
 };
@@ -486,17 +507,6 @@ int RunResumeScenario(const std::string& path, const std::string& qtext, const s
 }
 
 // ---------------------------------------------------------------- analyze
-// lcm-gen's decoders resize arrays to the length field before they check the buffer (-1 throws,
-// 2^31 allocates 16 GB), so the fixed layouts are checked first: the message must be exactly
-// `fixed + per_joint * num_joints` bytes, num_joints read at `offset`.
-bool LayoutOk(const void* data, int len, int offset, int fixed, int per_joint) {
-  if (len < offset + 4) return false;
-  const auto* p = static_cast<const uint8_t*>(data) + offset;
-  const int32_t n = static_cast<int32_t>((static_cast<uint32_t>(p[0]) << 24) | (static_cast<uint32_t>(p[1]) << 16) |
-                                         (static_cast<uint32_t>(p[2]) << 8) | static_cast<uint32_t>(p[3]));
-  return n >= 0 && n <= 1024 && len == fixed + per_joint * n;
-}
-
 int RunAnalyze(const std::string& log_path, const std::string& urdf, const std::string& state_ch,
                const std::string& cmd_ch, const std::string& status_ch) {
   const model::Model m = model::LoadUrdfFile(urdf);
