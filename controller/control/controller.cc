@@ -79,6 +79,7 @@ struct Controller::Impl {
     ss.eta_p = s.eta_p;
     ss.mu_p = s.mu_p;
     ss.mu_v = s.mu_v;
+    ss.joint_limit_conversion = s.joint_limit_conversion;
     const bool vel = qp::IsVelocityLevel(qp::ParseScheme(s.scheme));
     ss.kp = vel ? s.gains.velocity_task_kp : s.gains.task_kp;
     ss.kd = vel ? 0.0 : s.gains.task_kd;

@@ -168,8 +168,13 @@ void ParseBounds(const Parser& P, const toml::table& t, Scenario& s) {
     } else if (key == "mu_v") {
       s.mu_v = P.Number(node, full);
       P.Positive(s.mu_v, full);
+    } else if (key == "joint_limit_conversion") {
+      const std::string v = P.String(node, full);
+      if (v == "paper") s.joint_limit_conversion = qp::JointLimitConversion::kPaper;
+      else if (v == "cascaded") s.joint_limit_conversion = qp::JointLimitConversion::kCascaded;
+      else P.Fail(full, "expected \"paper\" or \"cascaded\", got \"" + v + "\"");
     } else {
-      P.Fail(full, "unknown key (expected eta_p, mu_p, mu_v)");
+      P.Fail(full, "unknown key (expected eta_p, mu_p, mu_v, joint_limit_conversion)");
     }
   }
 }

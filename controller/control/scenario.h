@@ -15,6 +15,8 @@
 //   scheme    = "mtn"                         optional (default "mtn"); see kSchemeNames
 //   [line]    start = "fk" | [x, y, z] (m);  delta = [dx, dy, dz] (m)
 //   [bounds]  eta_p = 0.9, mu_p = 20.0, mu_v = 20.0      (eqs. 9, 10, 22), optional
+//             joint_limit_conversion = "paper" | "cascaded"  optional (default "paper" = eq. 14
+//             exactly; "cascaded" = the velocity-aware form, see qp::JointLimitConversion)
 //   [gains]   task_kp, task_kd (1/s^2, 1/s)   task-space feedback in d, acceleration level
 //             velocity_task_kp (1/s)          task-space feedback in d, velocity level
 //                                             (all 0 = the paper's equations)
@@ -95,6 +97,7 @@ struct Scenario {
   double eta_p = 0.9;  // eq. (9)
   double mu_p = 20.0;  // eqs. (9), (22)
   double mu_v = 20.0;  // eq. (10)
+  qp::JointLimitConversion joint_limit_conversion = qp::JointLimitConversion::kPaper;
 
   Gains gains;
   LimitOverrides limits;

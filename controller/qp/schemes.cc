@@ -45,6 +45,17 @@ Scheme ParseScheme(const std::string& name) {
   throw std::invalid_argument("unknown scheme '" + name + "'; expected one of: " + valid);
 }
 
+const char* ToString(JointLimitConversion conversion) {
+  return conversion == JointLimitConversion::kCascaded ? "cascaded" : "paper";
+}
+
+JointLimitConversion ParseJointLimitConversion(const std::string& name) {
+  if (name == "paper") return JointLimitConversion::kPaper;
+  if (name == "cascaded") return JointLimitConversion::kCascaded;
+  throw std::invalid_argument("unknown joint limit conversion '" + name +
+                              "'; expected one of: paper, cascaded");
+}
+
 bool IsVelocityLevel(Scheme scheme) {
   return scheme == Scheme::kMke || scheme == Scheme::kMvn || scheme == Scheme::kPinvMvn;
 }
@@ -79,14 +90,25 @@ void AccelerationBounds(const SchemeSettings& s, const JointLimits& limits,
   CheckSize(qd, n, "qd");
   if (lower.size() != n) lower.resize(n);
   if (upper.size() != n) upper.resize(n);
+  const bool cascaded = s.joint_limit_conversion == JointLimitConversion::kCascaded;
   for (int i = 0; i < n; ++i) {
     double cl = 0.0, cu = 0.0;
     CriticalPositions(s.eta_p, limits.q_min[i], limits.q_max[i], &cl, &cu);
-    // eq. (14): max/min of eq. (9), eq. (10) and the acceleration limit.
-    lower[i] = std::max({Pull(s.mu_p, cl, q[i]), Pull(s.mu_v, -limits.qd_max[i], qd[i]),
-                         -limits.qdd_max[i]});
-    upper[i] = std::min({Pull(s.mu_p, cu, q[i]), Pull(s.mu_v, limits.qd_max[i], qd[i]),
-                         limits.qdd_max[i]});
+    const double pos_lower = Pull(s.mu_p, cl, q[i]);  // eq. (9)
+    const double pos_upper = Pull(s.mu_p, cu, q[i]);
+    if (cascaded) {
+      // Position -> velocity bound (eq. 22's form) -> acceleration bound (eq. 10's form).
+      const double v_lower = std::max(-limits.qd_max[i], pos_lower);
+      const double v_upper = std::min(limits.qd_max[i], pos_upper);
+      lower[i] = std::max({pos_lower, Pull(s.mu_v, v_lower, qd[i]), -limits.qdd_max[i]});
+      upper[i] = std::min({pos_upper, Pull(s.mu_v, v_upper, qd[i]), limits.qdd_max[i]});
+    } else {
+      // eq. (14): max/min of eq. (9), eq. (10) and the acceleration limit.
+      lower[i] = std::max({pos_lower, Pull(s.mu_v, -limits.qd_max[i], qd[i]),
+                           -limits.qdd_max[i]});
+      upper[i] = std::min({pos_upper, Pull(s.mu_v, limits.qd_max[i], qd[i]),
+                           limits.qdd_max[i]});
+    }
   }
 }
 

@@ -64,6 +64,34 @@ Scheme ParseScheme(const std::string& name);
 bool IsVelocityLevel(Scheme scheme);  // mke, mvn, pinv_mvn: x = qd
 bool IsConventional(Scheme scheme);   // conventional_mtn, pinv_man, pinv_mvn: no limits
 
+// How the acceleration-level bounds (eq. 14) treat the joint position limits.
+//   kPaper     exactly eq. (14): xi+ = min(mu_p (crit+ - q), mu_v (qd_max - qd), qdd_max).
+//              The position term of eq. (9) acts on the acceleration like a spring with no
+//              velocity term: a joint that enters the critical zone at speed v overshoots the
+//              critical position by about v / sqrt(mu_p) rad, and can pass the hard limit
+//              (measured: MTN's free-swinging wrist joint 5 on scenarios/paper_exact.toml).
+//   kCascaded  opt-in, not in the paper: the position limit is first turned into a velocity
+//              bound (as eq. 22 does at velocity level, with the critical position of eq. 9),
+//              then into an acceleration bound through eq. (10)'s form:
+//                xi+ = min(mu_p (crit+ - q), mu_v (min(qd_max, mu_p (crit+ - q)) - qd), qdd_max)
+//                xi- = max(mu_p (crit- - q), mu_v (max(-qd_max, mu_p (crit- - q)) - qd), -qdd_max)
+//              i.e. the paper's three terms plus mu_v (mu_p (crit+- - q) - qd). Within qd_max/mu_p
+//              of crit+ (and inside the zone) a joint pressed against the bound follows
+//              qdd = -mu_v qd - mu_v mu_p (q - crit+): a damped second-order system
+//              (omega = sqrt(mu_v mu_p), damping ratio sqrt(mu_v / mu_p) / 2, 0.5 at
+//              mu_p = mu_v = 20) instead of eq. (9)'s undamped spring (omega = sqrt(mu_p)), so the
+//              overshoot past crit+ shrinks from ~v / sqrt(mu_p) to a fraction of
+//              v / sqrt(mu_v mu_p). Where mu_p (crit+ - q) >= qd_max it equals kPaper.
+//              Feasibility: the velocity bound shrinks at mu_p |qd| rad/s^2 as the joint
+//              approaches; if that exceeds qdd_max the box inverts (xi- > xi+, the QP is
+//              infeasible). Choose mu_p <= qdd_max / qd_max per joint (e.g. mu_p = 5 for the
+//              PUMA560's 10/2 and 20/3; scenarios/paper.toml); measured: MTN on the paper
+//              scenario turns infeasible with mu_p >= 12 (tests/qp free-swing test shows it).
+enum class JointLimitConversion { kPaper, kCascaded };
+const char* ToString(JointLimitConversion conversion);  // "paper", "cascaded"
+// Throws std::invalid_argument("unknown joint limit conversion 'x'; expected one of: paper, cascaded").
+JointLimitConversion ParseJointLimitConversion(const std::string& name);
+
 struct SchemeSettings {
   double eta_p = 0.9;   // critical coefficient of eq. (9), in (0, 1)
   double mu_p = 20.0;   // intensity of eq. (9) (1/s^2) and eq. (22) (1/s)
@@ -71,6 +99,8 @@ struct SchemeSettings {
   // Task-space feedback on the measured end-effector error (0 = the paper's equations).
   double kp = 0.0;      // acceleration level: 1/s^2; velocity level: 1/s
   double kd = 0.0;      // acceleration level only: 1/s
+  // Acceleration level only (velocity-level eq. 22 is unchanged); see JointLimitConversion.
+  JointLimitConversion joint_limit_conversion = JointLimitConversion::kPaper;
 };
 
 // Joint limits as the schemes use them (e.g. from model::Model). qd_max and qdd_max are
@@ -112,7 +142,8 @@ struct QpDerivative {
   Eigen::VectorXd xi_upper;  // dxi+/dt
 };
 
-// Bounds of eq. (14) (acceleration level) into lower/upper (size n each).
+// Bounds of eq. (14) (acceleration level) into lower/upper (size n each); with
+// settings.joint_limit_conversion == kCascaded the cascaded form (see JointLimitConversion).
 void AccelerationBounds(const SchemeSettings& settings, const JointLimits& limits,
                         const Eigen::VectorXd& q, const Eigen::VectorXd& qd,
                         Eigen::VectorXd& lower, Eigen::VectorXd& upper);

@@ -58,22 +58,40 @@ TEST_P(PaperScheme, CompletesTheTaskWithinTolerance) {
   EXPECT_LT(r.final_ee_error, 1e-5);
 }
 
-INSTANTIATE_TEST_SUITE_P(QpSchemes, PaperScheme, ::testing::Values("iwt", "man", "mke", "mvn"));
+INSTANTIATE_TEST_SUITE_P(QpSchemes, PaperScheme,
+                         ::testing::Values("mtn", "iwt", "man", "mke", "mvn"));
 
-// Known limitation (measured, see docs/CONTROLLER.md): MTN tracks the line (|e| ~ 1e-7 m) but its
-// null-space motion drives wrist joint 5 into its critical zone at ~2.4 rad/s; the bound of
-// eq. (9) at mu_p = 20 is an undamped spring there (overshoot ~ v / sqrt(mu_p) = 0.54 rad), so
-// joint 5 passes its -100 deg limit (to about -126 deg) from t = 1.09 s. Larger mu_p makes the QP
-// infeasible against the 20 rad/s^2 acceleration limit instead. This test pins the behaviour; if
-// it goes red because the violation is gone, move "mtn" into the list above.
-TEST(PaperMtn, TracksButViolatesTheWristLimit) {
-  Controller dut(WithScheme(Load("paper"), "mtn"));
+// The limits finding (measured, docs/CONTROLLER.md), on scenarios/paper_exact.toml (the paper's
+// eq. 14, eta_p = 0.9, mu_p = mu_v = 20): MTN tracks the line but its null-space motion drives the
+// torque-free wrist joint 5 into its critical zone at ~3 rad/s; the bound of eq. (9) is an
+// undamped spring there (overshoot ~ v / sqrt(mu_p)), so joint 5 passes its -100 deg limit.
+// scenarios/paper.toml (cascaded conversion, mu_p = 5) completes it: PaperScheme above.
+TEST(PaperExactMtn, TracksButViolatesTheWristLimit) {
+  Controller dut(WithScheme(Load("paper_exact"), "mtn"));
+  EXPECT_EQ(dut.scenario().joint_limit_conversion, qp::JointLimitConversion::kPaper);
   const LoopResult r = RunClosedLoop(dut);
+  std::printf("[ paper_exact/mtn ] max|e| %.3e m, position violations %d ticks, fallbacks %d "
+              "(first: %s)\n", r.max_ee_error, r.position_violations, r.fallbacks,
+              r.first_failure.c_str());
   EXPECT_LE(r.max_ee_error, 1e-4);
-  EXPECT_EQ(r.fallbacks, 0);
   EXPECT_EQ(r.nonfinite, 0);
   EXPECT_GT(r.position_violations, 0);
+  // This plant has no hard stop: past the limit the box of eq. (14) inverts and the solver
+  // reports infeasible (measured: 3 fallback ticks).
+  if (r.fallbacks > 0) {
+    EXPECT_NE(r.first_failure.find("solver=infeasible"), std::string::npos) << r.first_failure;
+  }
 }
+
+class PaperExactScheme : public ::testing::TestWithParam<const char*> {};
+
+// The other QP schemes do not need the cascaded form on this path.
+TEST_P(PaperExactScheme, CompletesTheTaskWithinTolerance) {
+  Controller dut(WithScheme(Load("paper_exact"), GetParam()));
+  ExpectCompleted(RunClosedLoop(dut), std::string("paper_exact/") + GetParam());
+}
+
+INSTANTIATE_TEST_SUITE_P(QpSchemes, PaperExactScheme, ::testing::Values("iwt", "man", "mke", "mvn"));
 
 class ToolScheme : public ::testing::TestWithParam<const char*> {};
 
@@ -93,7 +111,8 @@ TEST_P(LimitsScheme, CompletesTheTaskWithinTolerance) {
   ExpectCompleted(RunClosedLoop(dut), std::string("limits/") + GetParam());
 }
 
-INSTANTIATE_TEST_SUITE_P(QpSchemes, LimitsScheme, ::testing::Values("iwt", "man", "mke", "mvn"));
+INSTANTIATE_TEST_SUITE_P(QpSchemes, LimitsScheme,
+                         ::testing::Values("mtn", "iwt", "man", "mke", "mvn"));
 
 // The conventional schemes run (no NaN, finite torques) for the first seconds of the task;
 // they ignore limits, so only their sanity is checked, not the tolerance.
@@ -266,12 +285,17 @@ TEST(Determinism, SameStatesGiveBitIdenticalCommands) {
   }
 }
 
-// Documents why scenarios/paper.toml uses eta_p = 0.95: at the paper's 0.9 the acceleration-level
-// QP becomes infeasible when joint 3 enters the critical zone of eq. (9), and the controller
-// falls back (holds) instead of producing a NaN or violating a limit.
-TEST(PaperEta09, AccelerationLevelIsInfeasible) {
+// Documents why scenarios/paper.toml does not start from puma560.md's q0 = (0, pi/4, -5 pi/6, 0,
+// 0, 0): from there, with the paper's bounds (eq. 14, eta_p = 0.9, mu_p = mu_v = 20), the
+// acceleration-level QP becomes infeasible when joint 3 enters the critical zone of eq. (9), and
+// the controller falls back (holds) instead of producing a NaN or violating a limit.
+TEST(PaperEta09, AccelerationLevelIsInfeasibleFromPuma560MdQ0) {
   Scenario s = WithScheme(Load("paper"), "man");
+  s.q0 = {0.0, M_PI / 4.0, -5.0 * M_PI / 6.0, 0.0, 0.0, 0.0};
   s.eta_p = 0.9;
+  s.mu_p = 20.0;
+  s.mu_v = 20.0;
+  s.joint_limit_conversion = qp::JointLimitConversion::kPaper;
   Controller dut(s);
   const LoopResult r = RunClosedLoop(dut, 5.0);
   EXPECT_GT(r.fallbacks, 0);
@@ -301,7 +325,7 @@ TEST(Controller, FinishedAfterTaskAndHold) {
   EXPECT_FALSE(dut.Finished(10.0));
   EXPECT_FALSE(dut.Finished(10.49));
   EXPECT_TRUE(dut.Finished(10.5));
-  EXPECT_NEAR((dut.task().start() - Eigen::Vector3d(0.717161, -0.15005, 0.845792)).norm(), 0.0, 1e-6);
+  EXPECT_NEAR((dut.task().start() - Eigen::Vector3d(0.805750, -0.15005, 0.86743)).norm(), 0.0, 1e-6);  // FK at paper.toml's q0
 }
 
 }  // namespace

@@ -45,13 +45,14 @@ TEST(Scenario, MinimalDefaults) {
   EXPECT_DOUBLE_EQ(s.eta_p, 0.9);
   EXPECT_DOUBLE_EQ(s.mu_p, 20.0);
   EXPECT_DOUBLE_EQ(s.mu_v, 20.0);
+  EXPECT_EQ(s.joint_limit_conversion, qp::JointLimitConversion::kPaper);
   EXPECT_DOUBLE_EQ(s.rate_hz, 1000.0);
   EXPECT_DOUBLE_EQ(s.hold, 0.0);
   EXPECT_DOUBLE_EQ(s.gains.task_kp, 0.0);
 }
 
 TEST(Scenario, ShippedFilesLoad) {
-  for (const char* f : {"paper", "tool", "limits"}) {
+  for (const char* f : {"paper", "paper_exact", "tool", "limits"}) {
     const Scenario s = LoadScenarioFile(std::string(LVI_SOURCE_DIR "/scenarios/") + f + ".toml");
     EXPECT_EQ(s.name, f);
     EXPECT_DOUBLE_EQ(s.duration, 10.0);
@@ -143,6 +144,18 @@ delta = [0, 0, 0])", "key 'q0[1]'");
 q0 = [0]
 duration = 1
 line = 3)", "key 'line': expected a table");
+}
+
+TEST(Scenario, JointLimitConversion) {
+  EXPECT_EQ(ParseScenario(kMinimal + "[bounds]\njoint_limit_conversion = \"cascaded\"\n").joint_limit_conversion,
+            qp::JointLimitConversion::kCascaded);
+  EXPECT_EQ(ParseScenario(kMinimal + "[bounds]\njoint_limit_conversion = \"paper\"\n").joint_limit_conversion,
+            qp::JointLimitConversion::kPaper);
+  const std::string bad = kMinimal + "[bounds]\njoint_limit_conversion = \"damped\"\n";
+  ExpectError(bad, "key 'bounds.joint_limit_conversion'");
+  ExpectError(bad, "\"paper\" or \"cascaded\"");
+  ExpectError(bad, "\"damped\"");
+  ExpectError(kMinimal + "[bounds]\njoint_limit_conversion = 1\n", "expected a string");
 }
 
 TEST(Scenario, BadValuesAreNamed) {

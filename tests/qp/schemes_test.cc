@@ -1,6 +1,9 @@
 // Schemes: W, b, d, xi+- against hand-computed values at a known state; eq. (9) other case;
 // names; pseudoinverse schemes; velocity-level xdot (= qdd) vs finite differences.
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <string>
 #include <limits>
 
 #include <gtest/gtest.h>
@@ -164,6 +167,138 @@ TEST_F(SchemesTest, Eq9OtherCase) {
   EXPECT_NEAR(lower[0], -20.0 * 0.9, 1e-12);
   EXPECT_LT(upper[1], 0.0);  // pushed back towards the middle
   EXPECT_NEAR(upper[1], 20.0 * (2.4 - 2.45), 1e-12);
+}
+
+TEST_F(SchemesTest, JointLimitConversionNames) {
+  EXPECT_EQ(SchemeSettings().joint_limit_conversion, JointLimitConversion::kPaper);
+  EXPECT_STREQ(ToString(ParseJointLimitConversion("paper")), "paper");
+  EXPECT_STREQ(ToString(ParseJointLimitConversion("cascaded")), "cascaded");
+  try {
+    ParseJointLimitConversion("damped");
+    FAIL() << "no throw";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("'damped'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("paper, cascaded"), std::string::npos) << e.what();
+  }
+}
+
+// Hand-computed: limits [-2, 2] rad, eta_p = 0.9 (critical positions +-1.8), mu_p = mu_v = 20,
+// qd_max = 1 rad/s, qdd_max = 5 rad/s^2.
+TEST_F(SchemesTest, CascadedBoundsByHand) {
+  SchemeSettings paper = s_;
+  SchemeSettings cascaded = s_;
+  cascaded.joint_limit_conversion = JointLimitConversion::kCascaded;
+  q_ << 1.78, 0.0, -1.9, 1.0, 0.0, 0.0;
+  qd_ << 0.5, 0.9, -0.2, 0.0, 0.0, 0.0;
+  Eigen::VectorXd pl, pu, cl, cu;
+  AccelerationBounds(paper, limits_, q_, qd_, pl, pu);
+  AccelerationBounds(cascaded, limits_, q_, qd_, cl, cu);
+  // Joint 0, 0.02 rad before the upper critical position, moving towards it at 0.5 rad/s:
+  //   paper:    min(20 (1.8 - 1.78) = 0.4, 20 (1 - 0.5) = 10, 5) = 0.4
+  //   cascaded: min(0.4, 20 (min(1, 0.4) - 0.5) = -2, 10, 5) = -2 (already braking)
+  EXPECT_NEAR(pu[0], 0.4, 1e-12);
+  EXPECT_NEAR(cu[0], -2.0, 1e-12);
+  //   lower: max(20 (-1.8 - 1.78) = -71.6, 20 (max(-1, -71.6) - 0.5) = -30, -5) = -5 (both)
+  EXPECT_NEAR(pl[0], -5.0, 1e-12);
+  EXPECT_NEAR(cl[0], -5.0, 1e-12);
+  // Joint 1 in the middle: mu_p (1.8 - 0) = 36 >= qd_max, the forms agree:
+  //   upper = min(36, 20 (1 - 0.9) = 2, 5) = 2; lower = max(-36, 20 (-1 - 0.9) = -38, -5) = -5.
+  EXPECT_NEAR(pu[1], 2.0, 1e-12);
+  EXPECT_NEAR(cu[1], 2.0, 1e-12);
+  EXPECT_NEAR(pl[1], -5.0, 1e-12);
+  EXPECT_NEAR(cl[1], -5.0, 1e-12);
+  // Joint 2, 0.1 rad inside the lower critical zone, still moving out at -0.2 rad/s:
+  //   paper lower:    max(20 (-1.8 + 1.9) = 2, 20 (-1 + 0.2) = -16, -5) = 2
+  //   cascaded lower: max(2, 20 (max(-1, 2) + 0.2) = 44, -5) = 44 (above qdd_max: an
+  //                   inverted box, the solver reports it infeasible)
+  //   upper (both):   min(20 (1.8 + 1.9) = 74, 20 (1 + 0.2) = 24, 5) = 5
+  EXPECT_NEAR(pl[2], 2.0, 1e-12);
+  EXPECT_NEAR(cl[2], 44.0, 1e-12);
+  EXPECT_NEAR(pu[2], 5.0, 1e-12);
+  EXPECT_NEAR(cu[2], 5.0, 1e-12);
+  // Joint 3 at q = 1 at rest: 20 (1.8 - 1) = 16 >= qd_max: upper = min(16, 20, 5) = 5.
+  EXPECT_NEAR(cu[3], 5.0, 1e-12);
+  EXPECT_NEAR(pu[3], 5.0, 1e-12);
+  // Continuous joint: infinite position terms stay infinite, the velocity term remains.
+  limits_.q_min[4] = -kInf;
+  limits_.q_max[4] = kInf;
+  limits_.qdd_max[4] = kInf;
+  qd_[4] = 0.25;
+  AccelerationBounds(cascaded, limits_, q_, qd_, cl, cu);
+  EXPECT_NEAR(cu[4], 20.0 * (1.0 - 0.25), 1e-12);
+  EXPECT_NEAR(cl[4], 20.0 * (-1.0 - 0.25), 1e-12);
+  // BuildQp uses the setting; velocity level (eq. 22) does not depend on it.
+  QpProblem a, b;
+  BuildQp(Scheme::kMan, cascaded, limits_, data_, q_, qd_, ref_, a);
+  EXPECT_NEAR(a.xi_upper[0], -2.0, 1e-12);
+  BuildQp(Scheme::kMvn, paper, limits_, data_, q_, qd_, ref_, a);
+  BuildQp(Scheme::kMvn, cascaded, limits_, data_, q_, qd_, ref_, b);
+  EXPECT_EQ(a.xi_lower, b.xi_lower);
+  EXPECT_EQ(a.xi_upper, b.xi_upper);
+}
+
+// One free joint (a double integrator, like MTN's torque-free wrist joint 5) coasting at
+// 2.4 rad/s towards its upper limit 100 deg, with the URDF's wrist limits (3 rad/s,
+// 20 rad/s^2), eta_p = 0.9, mu_v = 20. Each 1 ms tick the QP min |qdd - 0|^2 in the box gives
+// qdd = clamp(0, xi-, xi+) (xi+ when the box is inverted); semi-implicit Euler. The paper's
+// bound (9) is an undamped spring on the acceleration: the joint overshoots the critical
+// position 90 deg by about v / sqrt(mu_p) and passes the limit. The cascaded bound stops it.
+struct FreeSwing {
+  double q_max = 0.0;        // rad, largest position reached
+  double max_abs_qdd = 0.0;  // rad/s^2
+  int inverted_ticks = 0;    // ticks with xi- > xi+
+};
+
+FreeSwing RunFreeSwing(JointLimitConversion conversion, double mu_p) {
+  JointLimits lim;
+  lim.q_min = Eigen::VectorXd::Constant(1, -100.0 * M_PI / 180.0);
+  lim.q_max = Eigen::VectorXd::Constant(1, 100.0 * M_PI / 180.0);
+  lim.qd_max = Eigen::VectorXd::Constant(1, 3.0);
+  lim.qdd_max = Eigen::VectorXd::Constant(1, 20.0);
+  SchemeSettings s;
+  s.mu_p = mu_p;
+  s.joint_limit_conversion = conversion;
+  Eigen::VectorXd q = Eigen::VectorXd::Constant(1, 0.0), qd = Eigen::VectorXd::Constant(1, 2.4);
+  Eigen::VectorXd lo, hi;
+  FreeSwing r;
+  r.q_max = q[0];
+  const double dt = 1e-3;
+  for (int k = 0; k < 3000; ++k) {
+    AccelerationBounds(s, lim, q, qd, lo, hi);
+    r.inverted_ticks += lo[0] > hi[0];
+    const double qdd = std::min(std::max(0.0, lo[0]), hi[0]);
+    r.max_abs_qdd = std::max(r.max_abs_qdd, std::fabs(qdd));
+    qd[0] += dt * qdd;
+    q[0] += dt * qd[0];
+    r.q_max = std::max(r.q_max, q[0]);
+  }
+  return r;
+}
+
+TEST(JointLimitConversion, PaperFormOvershootsTheLimitCascadedDoesNot) {
+  const double limit = 100.0 * M_PI / 180.0, crit = 0.9 * limit;
+  const FreeSwing paper20 = RunFreeSwing(JointLimitConversion::kPaper, 20.0);
+  const FreeSwing paper5 = RunFreeSwing(JointLimitConversion::kPaper, 5.0);
+  const FreeSwing cascaded5 = RunFreeSwing(JointLimitConversion::kCascaded, 5.0);
+  const FreeSwing cascaded20 = RunFreeSwing(JointLimitConversion::kCascaded, 20.0);
+  std::printf("[ free swing ] max q: paper mu_p 20 %.4f, paper 5 %.4f, cascaded 5 %.4f, "
+              "cascaded 20 %.4f rad (critical %.4f, limit %.4f); cascaded 20: %d inverted ticks\n",
+              paper20.q_max, paper5.q_max, cascaded5.q_max, cascaded20.q_max, crit, limit,
+              cascaded20.inverted_ticks);
+  // Paper: about crit + 2.4 / sqrt(mu_p), past the 1.745 rad limit for both mu_p.
+  EXPECT_GT(paper20.q_max, limit);
+  EXPECT_NEAR(paper20.q_max, crit + 2.4 / std::sqrt(20.0), 0.02);
+  EXPECT_GT(paper5.q_max, limit);
+  // Cascaded, mu_p = 5 (mu_p qd_max <= qdd_max; damping ratio sqrt(mu_v / mu_p) / 2 = 1):
+  // no overshoot of the critical position (beyond the 1 ms discretisation), the acceleration
+  // limit holds, the box is never inverted.
+  EXPECT_LT(cascaded5.q_max, crit + 1e-3);
+  EXPECT_LE(cascaded5.max_abs_qdd, 20.0);
+  EXPECT_EQ(cascaded5.inverted_ticks, 0);
+  // Cascaded, mu_p = 20: the velocity bound mu_p (crit - q) shrinks at mu_p qd = 48 rad/s^2,
+  // faster than the 20 rad/s^2 limit can brake: the box inverts (the QP would be infeasible,
+  // as measured for MTN on the paper scenario with mu_p = 20).
+  EXPECT_GT(cascaded20.inverted_ticks, 0);
 }
 
 TEST_F(SchemesTest, ConventionalSchemesMatchClosedForm) {
