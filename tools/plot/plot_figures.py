@@ -251,7 +251,7 @@ def main():
     ap.add_argument("--out", required=True, help="output folder for the PNG files")
     ap.add_argument("--lvi-model", required=True, help="the lvi_model binary (for positions)")
     ap.add_argument("--motion", default="paper,tool", help="scenarios that get the 3-D motion figure")
-    ap.add_argument("--torques", default="paper,tool", help="scenarios that get the Fig. 3 and Fig. 4 figures")
+    ap.add_argument("--torques", default="paper,paper_exact,tool", help="scenarios that get the Fig. 3 and Fig. 4 figures")
     a = ap.parse_args()
     repo = os.path.abspath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))
     sdir = a.scenario_dir or os.path.join(repo, "scenarios")

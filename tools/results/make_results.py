@@ -20,6 +20,7 @@ import numpy as np  # noqa: E402
 PAPER_FAIL_TIME_S = 6.2      # paper, Remark 1: the conventional MTN fails at t = 6.2 s
 PAPER_EE_ERROR_M = 1e-4      # paper, Remark 3
 PAPER_ETA_P, PAPER_MU_P, PAPER_MU_V = 0.9, 20.0, 20.0
+PUMA_Q0 = (0.0, math.pi / 4, -5 * math.pi / 6, 0.0, 0.0, 0.0)  # /work/shared/puma560.md
 FAIL_TIME_WINDOW_S = 1.0     # |t - 6.2| <= 1 s counts as "at the paper's time"
 SMOOTH_SCHEMES = ["mvn", "mke", "man"]   # paper, Remark 2: smoother ...
 ROUGH_SCHEMES = ["mtn", "iwt"]           # ... than these, over long movements
@@ -120,7 +121,8 @@ def scenario_section(a, figures_rel):
     out.append(f"End-effector frame `{sc.get('frame')}`, q0 = ({q0}) rad, line Δ = {sc.get('line', {}).get('delta')} m "
                f"in T = {g(float(sc.get('duration')))} s, then {g(float(sc.get('hold', 0)))} s hold; "
                f"{g(float(sc.get('rate_hz', 1000)))} Hz; η_p = {g(b.get('eta_p', PAPER_ETA_P))}, "
-               f"μ_p = {g(b.get('mu_p', PAPER_MU_P))}, μ_v = {g(b.get('mu_v', PAPER_MU_V))}. "
+               f"μ_p = {g(b.get('mu_p', PAPER_MU_P))}, μ_v = {g(b.get('mu_v', PAPER_MU_V))}, "
+               f"joint-limit conversion {b.get('joint_limit_conversion', 'paper')}. "
                f"Source: `scenarios/{a.name}.toml`.\n")
     intro = leading_comment(sc["source_path"])
     if intro:
@@ -265,10 +267,17 @@ def claims_section(an):
         out.append("- Share of the task during which a QP scheme has some joint at ≥ 95 % of its velocity or "
                    f"acceleration limit or inside the critical zone of eq. (9) (η_p = {g(a.eta_p)}): " +
                    ", ".join(f"{NAME[s]} {100 * v:.1f} %" for s, v in act.items()) + ".")
-        ok = len(broke) == len(conv) and len(qp_keep) == len([s for s in L.QP_SCHEMES if s in a.m])
-        sizable = bool(act) and min(act.values()) >= 0.2
-        out.append(f"- Verdict (every conventional scheme breaks a limit and every QP scheme keeps them): {verdict(ok)}; "
-                   f"bounds active for a sizable part (≥ 20 % of the task for every QP scheme): {verdict(sizable)}.\n")
+        qp_all = [s for s in L.QP_SCHEMES if s in a.m]
+        qp_break = [s for s in qp_all if s not in qp_keep]
+        active = [s for s in qp_all if act[s] >= 0.2]
+        out.append(f"- Verdict, the conventional schemes break the limits: {verdict(bool(conv) and len(broke) == len(conv))}"
+                   + (f" (not: {', '.join(NAME[s] for s in conv if s not in broke)})" if len(broke) != len(conv) else "")
+                   + f". The QP schemes keep them: {verdict(not qp_break)}"
+                   + (f" (not: {', '.join(NAME[s] for s in qp_break)})" if qp_break else "")
+                   + ". Bounds active for a sizable part of the task (≥ 20 %): "
+                   + (f"for {', '.join(NAME[s] for s in active)}" if active else "for none")
+                   + (f"; not for {', '.join(f'{NAME[s]} ({100 * act[s]:.1f} %)' for s in qp_all if s not in active)}"
+                      if len(active) != len(qp_all) else "") + ".\n")
     # 3. EE error <= 1e-4 m.
     out.append(f"### 3. The end-effector error stays at or below {PAPER_EE_ERROR_M:g} m (QP schemes)\n")
     items, all_ok = [], True
@@ -363,6 +372,14 @@ def differences_section(an):
         if float(b.get("eta_p", PAPER_ETA_P)) != PAPER_ETA_P:
             items.append(f"- `{name}` uses η_p = {g(float(b['eta_p']))} instead of the paper's {PAPER_ETA_P}: "
                          "see the comments in scenarios/" + name + ".toml for why.")
+        conv = b.get("joint_limit_conversion", "paper")
+        if conv != "paper":
+            items.append(f"- `{name}` converts the joint position limits with joint_limit_conversion = \"{conv}\" "
+                         "instead of the paper's eqs. (9)/(14)/(22) as written; see scenarios/" + name + ".toml for why.")
+        q0 = [float(x) for x in a.sc.get("q0", [])]
+        if q0 and (len(q0) != len(PUMA_Q0) or max(abs(x - y) for x, y in zip(q0, PUMA_Q0)) > 1e-12):
+            items.append(f"- `{name}` starts from q0 = (" + ", ".join(f"{x:.4f}" for x in q0) +
+                         ") rad instead of puma560.md's (0, π/4, −5π/6, 0, 0, 0); see scenarios/" + name + ".toml for why.")
         if float(b.get("mu_p", PAPER_MU_P)) != PAPER_MU_P or float(b.get("mu_v", PAPER_MU_V)) != PAPER_MU_V:
             items.append(f"- `{name}` uses μ_p = {g(float(b.get('mu_p', PAPER_MU_P)))}, μ_v = {g(float(b.get('mu_v', PAPER_MU_V)))}.")
     # (per-scenario items above; the gains, grouped, below)
