@@ -33,6 +33,8 @@ COLORS = plt.rcParams["axes.prop_cycle"].by_key()["color"]
 SCHEME_LABEL = {"mtn": "MTN", "iwt": "IWT", "man": "MAN", "mke": "MKE", "mvn": "MVN",
                 "conventional_mtn": "conventional MTN", "pinv_man": "pseudoinverse MAN",
                 "pinv_mvn": "pseudoinverse MVN"}
+SCHEME_COLOR = {"mtn": "tab:blue", "iwt": "tab:orange", "man": "tab:green", "mke": "tab:red",
+                "mvn": "tab:purple", "conventional_mtn": "black", "pinv_man": "tab:brown", "pinv_mvn": "tab:gray"}
 # The arm drawn as a chain of frame origins (base -> shoulder -> elbow -> forearm -> wrist -> tool).
 STICK_FRAMES = ["base_link", "link2", "link3", "link4", "wrist_center", "tool0"]
 
@@ -72,14 +74,14 @@ def joint_lines(ax, t, y, ylabel, title):
 
 
 def save(fig, path):
-    """PNG at DPI, reduced to a 64-colour palette (line plots lose nothing visible; files are
+    """PNG at DPI, reduced to a 96-colour palette (line plots lose nothing visible; files are
     about a quarter of the size)."""
     fig.tight_layout()
     buf = io.BytesIO()
     fig.savefig(buf, dpi=DPI, format="png", metadata={"Software": None})
     plt.close(fig)
     buf.seek(0)
-    img = Image.open(buf).convert("RGB").quantize(colors=64, method=Image.Quantize.MEDIANCUT)
+    img = Image.open(buf).convert("RGB").quantize(colors=96, method=Image.Quantize.MEDIANCUT)
     img.save(path, optimize=True)
     print(f"plot_figures: wrote {path} ({os.path.getsize(path) // 1024} KiB)")
 
@@ -172,9 +174,9 @@ def fig5(runs, name, scenario, out, lvi_model, n_path=50, n_stick=8):
 
 def fig_ee_error(runs, name, out):
     fig, ax = plt.subplots(figsize=(8, 3.6))
-    for k, (s, r) in enumerate(runs.items()):
+    for s, r in runs.items():
         e = np.maximum(r.ee_error[::STRIDE], 1e-12)
-        ax.semilogy(r.t[::STRIDE], e, lw=0.9, color=COLORS[k % len(COLORS)],
+        ax.semilogy(r.t[::STRIDE], e, lw=0.9, color=SCHEME_COLOR[s],
                     ls="-" if r.is_qp else "--", label=SCHEME_LABEL[s] + (" (QP)" if r.is_qp else ""))
     ax.axhline(1e-4, color="k", lw=0.8, ls=":", label="1e-4 m")
     ax.set_xlabel("time t (s)")
@@ -190,9 +192,9 @@ def fig_ee_error(runs, name, out):
 def fig_solver(runs, name, out):
     schemes = [s for s in L.QP_SCHEMES if s in runs]
     fig, axes = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
-    for k, s in enumerate(schemes):
+    for s in schemes:
         r = runs[s]
-        c = COLORS[k % len(COLORS)]
+        c = SCHEME_COLOR[s]
         axes[0].plot(r.t, r.iterations, lw=0.6, color=c, label=SCHEME_LABEL[s])
         axes[1].semilogy(r.t, np.maximum(r.solve_us, 1e-2), lw=0.4, color=c, label=SCHEME_LABEL[s])
     axes[0].set_ylabel("solver iterations per tick")
@@ -212,8 +214,8 @@ def fig_limits(runs, name, scenario, out):
     """max_i |qd_i| / qd_max_i and max_i |qdd_i| / qdd_max_i over time (scenario limits)."""
     lim = scenario["limits_effective"]
     fig, axes = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
-    for k, (s, r) in enumerate(runs.items()):
-        c = COLORS[k % len(COLORS)]
+    for s, r in runs.items():
+        c = SCHEME_COLOR[s]
         ls = "-" if r.is_qp else "--"
         lab = SCHEME_LABEL[s] + (" (QP)" if r.is_qp else "")
         v = np.max(np.abs(r.qd) / lim["qd_max"], axis=1)
@@ -223,10 +225,13 @@ def fig_limits(runs, name, scenario, out):
         axes[1].plot(r.t[1::STRIDE], a[::STRIDE], lw=0.9, ls=ls, color=c, label=lab)
     for ax in axes:
         ax.axhline(1.0, color="k", lw=0.8, ls=":")
-        ax.grid(True, lw=0.3)
-    axes[0].set_ylabel("max_i |q̇_i| / q̇_max,i (–)")
-    axes[1].set_ylabel("max_i |q̈_i| / q̈_max,i (–)")
+        ax.grid(True, which="both", lw=0.3)
+    # Diverging runs reach 100x their limits; the interesting range is around 1.
+    axes[0].set_ylim(0.0, 2.0)
+    axes[0].set_ylabel("max_i |q̇_i| / q̇_max,i (–)\n(clipped at 2)")
+    axes[1].set_ylabel("max_i |q̈_i| / q̈_max,i (–)\n(log, clipped)")
     axes[1].set_yscale("log")
+    axes[1].set_ylim(1e-3, 1e2)
     axes[1].set_xlabel("time t (s)")
     axes[0].set_title(f"Scenario '{name}': use of the scenario's velocity and acceleration limits "
                       "(1 = at the limit)", fontsize=9)
