@@ -110,6 +110,8 @@ struct Stats {
   double median = 0, p99 = 0, max = 0, worst_residual = 0;
   long iterations = 0;
   int failures = 0;
+  int max_iterations_per_tick = 0;  // LVI only: the largest Info.iterations of one solve
+  int not_solved = 0;               // LVI only: ticks with a status other than solved/infeasible
 };
 
 Stats Summarise(std::vector<double>& t) {
@@ -133,6 +135,9 @@ Stats RunOurs(const Sequence& seq, int repeats, const lvi::qp::Settings& setting
       times.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
       if (r == 0) {
         agg.iterations += info.iterations;
+        agg.max_iterations_per_tick = std::max(agg.max_iterations_per_tick, info.iterations);
+        agg.not_solved += info.status != lvi::qp::Status::kSolved &&
+                          info.status != lvi::qp::Status::kInfeasible;
         const double res = Residual(qp, solver.x(), solver.y());
         if (info.status != lvi::qp::Status::kInfeasible) {
           agg.worst_residual = std::max(agg.worst_residual, res);
@@ -145,6 +150,8 @@ Stats RunOurs(const Sequence& seq, int repeats, const lvi::qp::Settings& setting
   s.iterations = agg.iterations;
   s.worst_residual = agg.worst_residual;
   s.failures = agg.failures;
+  s.max_iterations_per_tick = agg.max_iterations_per_tick;
+  s.not_solved = agg.not_solved;
   return s;
 }
 
@@ -258,11 +265,13 @@ int main(int argc, char** argv) {
   std::string out = "qp_bench.json", frame_name = "tool0";
   int repeats = 3;
   bool ingredients = false;
+  bool peers = true;
   std::string only;  // run just this sequence (e.g. "mtn" or "mke_tight")
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--help" || a == "-h") {
-      std::printf("lvi_qp_bench [--out FILE.json] [--repeats N] [--frame NAME] [--only SEQ] [--ingredients]\n");
+      std::printf("lvi_qp_bench [--out FILE.json] [--repeats N] [--frame NAME] [--only SEQ] [--ingredients] [--no-peers]\n"
+                  "  --no-peers: skip qpOASES/ProxQP even when compiled in (e.g. for --ingredients)\n");
       return 0;
     } else if (a == "--out" && i + 1 < argc) {
       out = argv[++i];
@@ -274,6 +283,8 @@ int main(int argc, char** argv) {
       only = argv[++i];
     } else if (a == "--ingredients") {
       ingredients = true;
+    } else if (a == "--no-peers") {
+      peers = false;
     } else {
       std::fprintf(stderr, "lvi_qp_bench: unknown argument '%s' (see --help)\n", a.c_str());
       return 2;
@@ -285,6 +296,7 @@ int main(int argc, char** argv) {
     nlohmann::json report;
     report["frame"] = frame_name;
     report["repeats"] = repeats;
+    report["peers"] = peers;
     for (const char* name : {"mtn", "iwt", "man", "mke", "mvn"}) {
       for (bool tight : {false, true}) {
         const std::string seq_name = std::string(name) + (tight ? "_tight" : "");
@@ -297,22 +309,30 @@ int main(int argc, char** argv) {
         j["infeasible_ticks"] = seq.infeasible;
         const Stats ours = RunOurs(seq, repeats, lvi::qp::Settings());
         j["lvi"] = ToJson(ours);
-        std::printf("%-10s active %5d changes %4d | lvi med %.2f p99 %.2f max %.1f us res %.1e",
+        j["lvi"]["max_iterations_per_tick"] = ours.max_iterations_per_tick;
+        j["lvi"]["ticks_not_solved"] = ours.not_solved;
+        std::printf("%-10s active %5d changes %4d infeasible %4d | lvi med %.2f p99 %.2f max %.1f us "
+                    "res %.1e it/tick max %d not_solved %d",
                     seq.name.c_str(), seq.ticks_with_active_bounds, seq.active_set_changes,
-                    ours.median, ours.p99, ours.max, ours.worst_residual);
+                    seq.infeasible, ours.median, ours.p99, ours.max, ours.worst_residual,
+                    ours.max_iterations_per_tick, ours.not_solved);
 #ifdef LVI_HAVE_QPOASES
+        if (peers) {
         const Stats qpo = RunQpOases(seq, repeats);
         j["qpoases"] = ToJson(qpo);
         j["ratio_median_vs_qpoases"] = ours.median / qpo.median;
         std::printf(" | qpOASES med %.2f p99 %.2f (x%.2f) res %.1e", qpo.median, qpo.p99,
                     ours.median / qpo.median, qpo.worst_residual);
+        }
 #endif
 #ifdef LVI_HAVE_PROXSUITE
+        if (peers) {
         const Stats prox = RunProxQp(seq, repeats);
         j["proxqp"] = ToJson(prox);
         j["ratio_median_vs_proxqp"] = ours.median / prox.median;
         std::printf(" | ProxQP med %.2f p99 %.2f (x%.2f) res %.1e", prox.median, prox.p99,
                     ours.median / prox.median, prox.worst_residual);
+        }
 #endif
         std::printf("\n");
         std::fflush(stdout);

@@ -13,7 +13,7 @@ lvi_add_gtest(control_lcm_test SOURCES controller_lcm_test.cc LIBS lvi_controlle
 # Closed loop through LCM with the Bullet plant (lockstep, UDP multicast inside a private
 # network namespace; skipped without the privilege to create one).
 if(TARGET lvi_plant AND TARGET lvi_controller)
-  foreach(scheme iwt man mke mvn)
+  foreach(scheme mtn iwt man mke mvn)
     add_test(NAME control_lockstep_netns_${scheme}
       COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/lockstep_netns_test.sh $<TARGET_FILE:lvi_plant>
               $<TARGET_FILE:lvi_controller> ${LVI_SOURCE_DIR}/scenarios/paper.toml ${scheme})
