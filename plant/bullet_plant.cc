@@ -78,6 +78,10 @@ class PlantWorld : public btMultiBodyDynamicsWorld {
 struct BulletPlant::Impl {
   explicit Impl(const model::Model& m, const PlantSettings& s);
   ~Impl();
+  // The constructor's work; it may throw PlantError after Bullet objects were allocated, so the
+  // constructor releases them (Release) before rethrowing (~Impl does not run then).
+  void Build(const model::Model& m, const PlantSettings& s);
+  void Release();
 
   void ReadState();
   // Rotor-inertia actuator model at the current Bullet state: fills link_tau from tau_joint.
@@ -121,6 +125,15 @@ struct BulletPlant::Impl {
 
 BulletPlant::Impl::Impl(const model::Model& m, const PlantSettings& s)
     : n(m.nq), settings(s), lu(m.nq > 0 ? m.nq : 1) {
+  try {
+    Build(m, s);
+  } catch (...) {
+    Release();
+    throw;
+  }
+}
+
+void BulletPlant::Impl::Build(const model::Model& m, const PlantSettings& s) {
   if (n < 1) throw PlantError("expected a model with at least 1 joint, got " + std::to_string(n));
   if (n > 32) throw PlantError("expected at most 32 joints, got " + std::to_string(n));
   if (!(s.dt > 0.0) || !std::isfinite(s.dt)) throw PlantError("expected dt > 0, got " + Str(s.dt));
@@ -262,7 +275,9 @@ BulletPlant::Impl::Impl(const model::Model& m, const PlantSettings& s)
   qdd = Eigen::VectorXd::Zero(n);
 }
 
-BulletPlant::Impl::~Impl() {
+BulletPlant::Impl::~Impl() { Release(); }
+
+void BulletPlant::Impl::Release() {
   if (world != nullptr) {
     for (auto* c : limits) world->removeMultiBodyConstraint(c);
     if (mb != nullptr) world->removeMultiBody(mb);
@@ -274,6 +289,13 @@ BulletPlant::Impl::~Impl() {
   delete broadphase;
   delete dispatcher;
   delete config;
+  limits.clear();
+  mb = nullptr;
+  world = nullptr;
+  solver = nullptr;
+  broadphase = nullptr;
+  dispatcher = nullptr;
+  config = nullptr;
 }
 
 void BulletPlant::Impl::ReadState() {
