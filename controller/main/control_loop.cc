@@ -55,6 +55,18 @@ std::chrono::steady_clock::time_point ToSteady(int64_t mono_ns) {
   return std::chrono::steady_clock::time_point(std::chrono::nanoseconds(mono_ns));
 }
 
+}  // namespace
+
+bool StateLayoutOk(const void* data, int len) {
+  if (data == nullptr || len < 36) return false;
+  const auto* p = static_cast<const unsigned char*>(data) + 32;
+  const auto nj = static_cast<int32_t>((static_cast<uint32_t>(p[0]) << 24) | (static_cast<uint32_t>(p[1]) << 16) |
+                                       (static_cast<uint32_t>(p[2]) << 8) | static_cast<uint32_t>(p[3]));
+  return nj >= 0 && (len - 68) % 24 == 0 && (len - 68) / 24 == nj;
+}
+
+namespace {
+
 // The newest accepted state, shared between the receive thread and the control thread.
 class StateInbox {
  public:
@@ -65,7 +77,25 @@ class StateInbox {
     latest_.qd.setZero(n);
   }
 
-  // LCM callback (receive thread). Never throws.
+  // Raw LCM callback (receive thread). Never throws. lcm-gen's decoder resizes the arrays to
+  // the num_joints field before it checks the buffer (-1 throws std::length_error through LCM's
+  // C callback, 2^31 - 1 allocates 3 x 16 GB), so the layout is checked first:
+  // fingerprint + utime + seq + wall time (32 bytes), num_joints (4), q, qd, tau (24 n), mode,
+  // flags, last_command_seq, active_session_id, rejected_commands (32). Failures: malformed().
+  void HandleRaw(const lcm::ReceiveBuffer* rbuf, const std::string& channel) {
+    try {
+      const int len = static_cast<int>(rbuf->data_size);
+      if (!StateLayoutOk(rbuf->data, len) || raw_msg_.decode(rbuf->data, 0, len) != len) {
+        malformed_.fetch_add(1);
+        return;
+      }
+      Handle(rbuf, channel, &raw_msg_);
+    } catch (...) {
+      exceptions_.fetch_add(1);
+    }
+  }
+
+  // Checks a decoded state (receive thread). Never throws.
   void Handle(const lcm::ReceiveBuffer*, const std::string&, const lvi::joint_state_t* msg) {
     try {
       const StateCheck r = decoder_.Decode(*msg, scratch_, scratch_meta_);
@@ -121,6 +151,7 @@ class StateInbox {
 
   void Wake() { cv_.notify_all(); }
   int64_t exceptions() const { return exceptions_.load(); }
+  int64_t malformed() const { return malformed_.load(); }
 
  private:
   StateDecoder decoder_;   // receive thread only
@@ -135,6 +166,8 @@ class StateInbox {
   int64_t republish_version_ = 0;
   StateDecoderCounters counters_;
   std::atomic<int64_t> exceptions_{0};
+  std::atomic<int64_t> malformed_{0};  // failed layout check or decode (receive thread)
+  lvi::joint_state_t raw_msg_;         // receive thread only
 };
 
 Percentiles Summarize(std::vector<double>& v) {
@@ -226,7 +259,7 @@ LoopSummary RunControlLoop(Controller& controller, const LoopOptions& o) {
     throw std::runtime_error("cannot open LCM with URL '" + o.lcm_url + "'");
   }
   StateInbox inbox(n);
-  lcm_in.subscribe(o.state_channel, &StateInbox::Handle, &inbox);
+  lcm_in.subscribe(o.state_channel, &StateInbox::HandleRaw, &inbox);
   std::atomic<bool> rx_done{false};
   std::thread rx([&lcm_in, &rx_done]() {
     while (!rx_done.load()) lcm_in.handleTimeout(20);
@@ -443,6 +476,7 @@ LoopSummary RunControlLoop(Controller& controller, const LoopOptions& o) {
   const ControllerCounters& cc = controller.counters();
   s.states_accepted = dc.accepted;
   s.states_rejected = dc.rejected;
+  s.states_malformed = inbox.malformed();
   s.rejected_size = dc.size;
   s.rejected_non_finite = dc.non_finite;
   s.rejected_duplicate = dc.duplicate;
@@ -475,6 +509,7 @@ std::string SummaryJson(const LoopSummary& s) {
       {"stale_ticks", s.stale_ticks},
       {"states_accepted", s.states_accepted},
       {"states_rejected", s.states_rejected},
+      {"states_malformed", s.states_malformed},
       {"rejected", {{"size", s.rejected_size}, {"non_finite", s.rejected_non_finite},
                     {"duplicate", s.rejected_duplicate}, {"out_of_order", s.rejected_out_of_order}}},
       {"states_republished", s.states_republished},

@@ -77,6 +77,7 @@ struct LoopSummary {
   int64_t stale_ticks = 0;       // real time: ticks that found no new state
   int64_t states_accepted = 0;
   int64_t states_rejected = 0;
+  int64_t states_malformed = 0;  // failed layout check or decode (truncated, fingerprint, lengths)
   int64_t rejected_size = 0, rejected_non_finite = 0, rejected_duplicate = 0, rejected_out_of_order = 0;
   int64_t states_republished = 0;
   int64_t plant_missing_events = 0;
@@ -95,6 +96,12 @@ struct LoopSummary {
   Percentiles wake_late_us;        // real time: wake-up after the deadline
   bool fifo_active = false, memory_locked = false, cpu_pinned = false;
 };
+
+// The receive thread's check before lcm-gen's decoder, which trusts the num_joints field (it
+// resizes the arrays first: -1 throws, 2^31 - 1 allocates 3 x 16 GB): true when the bytes have
+// exactly the layout of a joint_state_t with its own num_joints >= 0, i.e.
+// len == 68 + 24 * num_joints (num_joints at byte 32). Failures count as states_malformed.
+bool StateLayoutOk(const void* data, int len);
 
 // Async-signal-safe: asks a running loop to stop at the next tick.
 void RequestStop();
