@@ -39,3 +39,11 @@ set_tests_properties(fault_twohost PROPERTIES LABELS "netns;fault" TIMEOUT 180 S
 # every binary. No network (LCM_DEFAULT_URL=memq:// in case a binary got as far as LCM).
 add_test(NAME fault_bad_files COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bad_files_test.sh ${CMAKE_BINARY_DIR})
 set_tests_properties(fault_bad_files PROPERTIES LABELS fault TIMEOUT 120 ENVIRONMENT LCM_DEFAULT_URL=memq://)
+
+# Lying length fields against the plant's command adapter (memq://, no network).
+lvi_add_gtest(fault_lcm_length_test SOURCES lcm_length_test.cc LIBS lvi_plant_lcm lvi_model)
+
+# Two hosts (lockstep) give bit-identical results to one host (launch.sh --netns).
+add_test(NAME fault_twohost_same COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/twohost_same_test.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(fault_twohost_same PROPERTIES LABELS "netns;fault" TIMEOUT 300 SKIP_RETURN_CODE 77
+                     RESOURCE_LOCK lvi_realtime)

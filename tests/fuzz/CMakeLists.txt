@@ -10,7 +10,7 @@ option(LVI_FUZZ "build the libFuzzer targets (clang only)" OFF)
 
 set(_fuzz_targets plant_command controller_state logger scenario plant_config urdf)
 set(_libs_plant_command lvi_plant_lcm lvi_plant_core lvi_model lvi_lcmtypes PkgConfig::LCM)
-set(_libs_controller_state lvi_controller_lcm lvi_control lvi_lcmtypes)
+set(_libs_controller_state lvi_control_loop lvi_controller_lcm lvi_control lvi_lcmtypes)
 set(_libs_logger lvi_logger_core lvi_metrics lvi_model lvi_lcmtypes PkgConfig::LCM)
 set(_libs_scenario lvi_control lvi_model)
 set(_libs_plant_config lvi_plant_config lvi_plant_core lvi_model)

@@ -1,13 +1,13 @@
-// Fuzz target: the controller's state path. lvi_controller subscribes with LCM's typed handler,
-// which calls lvi::joint_state_t::decode on the received bytes and drops the message when that
-// fails; the receive thread then runs StateDecoder::Decode (size, NaN/Inf, seq order). Same here,
-// on 1..4 messages per input. Invariants: Decode never throws, an accepted state has n finite
+// Fuzz target: the controller's state path as lvi_controller's receive thread runs it: the
+// layout check StateLayoutOk (controller/main/control_loop.h), lvi::joint_state_t::decode, then
+// StateDecoder::Decode (size, NaN/Inf, seq order), on 1..4 messages per input. Invariants: Decode never throws, an accepted state has n finite
 // q/qd, the counters add up.
 #include <cmath>
 #include <cstdlib>
 
 #include "controller/control/controller.h"
 #include "controller/lcm/controller_lcm.h"
+#include "controller/main/control_loop.h"
 #include "lvi/joint_state_t.hpp"
 #include "tests/fuzz/fuzz_common.h"
 
@@ -20,7 +20,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const lvi::fuzz::Messages m = lvi::fuzz::Split(data, size);
   for (const auto& p : m.parts) {
     lvi::joint_state_t msg;
-    if (msg.decode(p.data(), 0, static_cast<int>(p.size())) < 0) continue;
+    const int len = static_cast<int>(p.size());
+    if (!lvi::control::StateLayoutOk(p.data(), len) || msg.decode(p.data(), 0, len) != len) continue;
     ++decoded;
     const lvi::control::StateCheck r = decoder.Decode(msg, out, meta);
     if (r == lvi::control::StateCheck::kAccepted) {
