@@ -177,8 +177,12 @@ def main():
         print(f"logger state-channel rejections: {json.dumps(rej)}")
         dec = (sent["truncated"] + sent["fingerprint"] + sent["joint_count"] + sent["length_lie"]
                + sent["length_negative"])
-        check("logger rejected states (decode+size)", rej.get("decode", 0) + rej.get("size", 0),
-              rej.get("decode", 0) + rej.get("size", 0) == dec, dec)
+        # As for commands: a -1 length in a message of the right size makes lcm-gen's decoder
+        # throw inside the logger; caught and counted as a handler error.
+        lh = summ.get("logger", {}).get("handler_errors", 0)
+        check("logger rejected states (decode+size) + handler_errors",
+              f"{rej.get('decode', 0) + rej.get('size', 0)} + {lh}",
+              rej.get("decode", 0) + rej.get("size", 0) + lh == dec, dec)
         check("logger rejected non_finite", rej.get("non_finite", 0), rej.get("non_finite", 0) == nf, nf)
     elif fault == "past-limit":
         check("controller exit", facts["controller_status"], facts["controller_status"] in ("0",), '"0" (ran to the end)')
