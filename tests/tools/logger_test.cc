@@ -233,6 +233,35 @@ TEST_F(LoggerTest, BadMessagesAreRejectedPerChannelAndStillLogged) {
   EXPECT_EQ(events, published_.size());
 }
 
+// A message of exactly the right size whose num_joints field lies: lcm-gen's decoder would
+// resize its arrays to that count before reading them (-1 throws, 2^31-1 allocates 16 GB).
+// The logger checks the field itself and counts these as size rejections. (Values that
+// cannot exhaust memory even if the check regresses: -1 and 1000.)
+TEST_F(LoggerTest, LyingJointCountIsRejectedBeforeDecode) {
+  Logger dut(lcm_, metrics_, settings_);
+  auto set_count = [](std::vector<uint8_t> b, size_t offset, int32_t n) {
+    const auto u = static_cast<uint32_t>(n);
+    b[offset] = static_cast<uint8_t>(u >> 24);
+    b[offset + 1] = static_cast<uint8_t>(u >> 16);
+    b[offset + 2] = static_cast<uint8_t>(u >> 8);
+    b[offset + 3] = static_cast<uint8_t>(u);
+    return b;
+  };
+  const auto state = Encode(MakeState(0));
+  const auto command = Encode(MakeCommand(0));
+  for (int32_t lie : {-1, 1000}) {
+    Publish(kStateChannel, set_count(state, 8 + 3 * 8, lie));
+    Publish(kCommandChannel, set_count(command, 8 + 5 * 8, lie));
+  }
+  Drain();
+  dut.Finish();
+  EXPECT_EQ(dut.handler_errors(), 0);
+  const auto j = metrics_.Summary({});
+  EXPECT_EQ(j["rejected"]["state"]["size"], 2);
+  EXPECT_EQ(j["rejected"]["command"]["size"], 2);
+  EXPECT_EQ(metrics_.states_received(), 0);
+}
+
 TEST_F(LoggerTest, UnwritableOutputThrowsWithThePath) {
   settings_.event_log_path = "/nonexistent-dir/x.lcmlog";
   try {

@@ -11,6 +11,11 @@ int32_t ReadInt32BE(const uint8_t* p) {
                               (static_cast<uint32_t>(p[2]) << 8) | static_cast<uint32_t>(p[3]));
 }
 
+// Offsets of num_joints in the encoded fixed-layout types: the 8-byte fingerprint, then
+// joint_state_t's three int64 fields / joint_command_t's five.
+constexpr int kStateNumJointsOffset = 8 + 3 * 8;
+constexpr int kCommandNumJointsOffset = 8 + 5 * 8;
+
 // lcm-gen's decoders trust length fields (a string length of 0 or a negative array size
 // is undefined behaviour; a huge one allocates gigabytes). The fixed-layout types are
 // checked against their exact encoded size; control_status_t's layout is walked here.
@@ -122,6 +127,11 @@ void Logger::Dispatch(const lcm::ReceiveBuffer* rbuf, const std::string& channel
 
   if (channel == settings_.state_channel) {
     if (len != state_size_) return reject(Channel::kState, RejectReason::kSize);
+    // The exact total size does not stop a lying num_joints (lcm-gen resizes the arrays to it
+    // before reading them): check the field itself too.
+    if (ReadInt32BE(static_cast<const uint8_t*>(rbuf->data) + kStateNumJointsOffset) != n) {
+      return reject(Channel::kState, RejectReason::kSize);
+    }
     if (state_.decode(rbuf->data, 0, len) != len) return reject(Channel::kState, RejectReason::kDecode);
     StateView v;
     v.utime = state_.utime;
@@ -137,6 +147,9 @@ void Logger::Dispatch(const lcm::ReceiveBuffer* rbuf, const std::string& channel
     metrics_.OnState(v, rbuf->recv_utime);
   } else if (channel == settings_.command_channel) {
     if (len != command_size_) return reject(Channel::kCommand, RejectReason::kSize);
+    if (ReadInt32BE(static_cast<const uint8_t*>(rbuf->data) + kCommandNumJointsOffset) != n) {
+      return reject(Channel::kCommand, RejectReason::kSize);
+    }
     if (command_.decode(rbuf->data, 0, len) != len) {
       return reject(Channel::kCommand, RejectReason::kDecode);
     }
