@@ -14,8 +14,9 @@ endif()
 set(_ft ${CMAKE_CURRENT_SOURCE_DIR}/fault_test.sh)
 function(lvi_fault_test name fault)
   add_test(NAME ${name} COMMAND ${_ft} ${fault} ${CMAKE_BINARY_DIR} ${ARGN})
+  # Real-time runs: alone on the machine (RUN_SERIAL), so ctest -j does not starve them.
   set_tests_properties(${name} PROPERTIES LABELS "netns;fault" TIMEOUT 180 SKIP_RETURN_CODE 77
-                       RESOURCE_LOCK lvi_realtime)
+                       RUN_SERIAL TRUE)
 endfunction()
 
 lvi_fault_test(fault_kill_controller kill-controller)
@@ -33,7 +34,7 @@ lvi_fault_test(fault_past_limit past-limit)
 add_test(NAME fault_twohost COMMAND ${LVI_SOURCE_DIR}/tools/fault/twohost.sh --build ${CMAKE_BINARY_DIR}
          --out ${CMAKE_BINARY_DIR}/fault/twohost --check)
 set_tests_properties(fault_twohost PROPERTIES LABELS "netns;fault" TIMEOUT 180 SKIP_RETURN_CODE 77
-                     RESOURCE_LOCK lvi_realtime)
+                     RUN_SERIAL TRUE)
 
 # Malformed scenario / config / URDF files and flags: one line on stderr, exit status 2, for
 # every binary. No network (LCM_DEFAULT_URL=memq:// in case a binary got as far as LCM).
