@@ -66,8 +66,16 @@ TEST(LaunchNetns, LockstepPaperMtnOverMulticastInANamespace) {
   EXPECT_EQ(j["ee_error_max_m"].get<double>(), sim.summary["ee_error_max_m"].get<double>());
   EXPECT_EQ(j["max_abs_torque_nm"], sim.summary["max_abs_torque_nm"]);
   EXPECT_EQ(j["limit_violations"], sim.summary["limit_violations"]);
-  // The namespace is gone afterwards (launch.sh tears it down).
-  EXPECT_EQ(std::system("ip netns list | grep -q '^lvi-'"), 256 * 1) << "a lvi-* namespace is left over";
+  // This run's namespace is gone afterwards (launch.sh tears it down). Only this run's: other
+  // netns tests may be running in parallel with namespaces of their own.
+  const std::string tag = "launch.sh: network namespace ";
+  const auto at = text.find(tag);
+  ASSERT_NE(at, std::string::npos) << "launch.sh did not name its namespace:\n" << text;
+  const auto begin = at + tag.size();
+  const std::string ns = text.substr(begin, text.find_first_of(" \n", begin) - begin);
+  ASSERT_FALSE(ns.empty());
+  const std::string check = "ip netns list | grep -q '^" + ns + "\\b'";
+  EXPECT_EQ(std::system(check.c_str()), 256 * 1) << "namespace " << ns << " is left over";
   fs::remove_all(out);
   fs::remove(out.string() + ".stdout");
 }
