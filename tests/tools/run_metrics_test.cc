@@ -326,7 +326,20 @@ TEST(Checks, RejectReasons) {
   c.n = 1;
   EXPECT_EQ(CheckCommand(c, 2), RejectReason::kSize);
   StatusView st;
+  EXPECT_EQ(CheckStatus(st), RejectReason::kDecode);  // empty names: not from a controller
+  st.scheme = "mtn";
+  st.solver_status = "solved";
   EXPECT_FALSE(CheckStatus(st).has_value());
+  const std::string long_name(65, 'x');
+  for (std::string_view bad_name : {std::string_view("mt\xffn"), std::string_view("a\nb"),
+                                    std::string_view(long_name)}) {
+    StatusView b = st;
+    b.scheme = bad_name;
+    EXPECT_EQ(CheckStatus(b), RejectReason::kDecode) << "scheme of " << bad_name.size() << " bytes";
+    b = st;
+    b.solver_status = bad_name;
+    EXPECT_EQ(CheckStatus(b), RejectReason::kDecode);
+  }
   st.kkt_residual = kInf;  // allowed: an infeasible solve may report it
   EXPECT_FALSE(CheckStatus(st).has_value());
   st.ee_error = kNaN;

@@ -71,7 +71,20 @@ std::optional<RejectReason> CheckCommand(const CommandView& c, int n_expected) {
   return std::nullopt;
 }
 
+// A scheme or solver-status name: 1-64 printable ASCII characters. Anything else (empty,
+// control bytes, invalid UTF-8 from a forged message) is not a name the controller sends, and
+// would make the summary JSON unwritable (nlohmann::json refuses invalid UTF-8 on dump).
+static bool PrintableName(std::string_view v) {
+  if (v.empty() || v.size() > 64) return false;
+  for (const char c : v) {
+    const auto u = static_cast<unsigned char>(c);
+    if (u < 0x20 || u > 0x7e) return false;
+  }
+  return true;
+}
+
 std::optional<RejectReason> CheckStatus(const StatusView& s) {
+  if (!PrintableName(s.scheme) || !PrintableName(s.solver_status)) return RejectReason::kDecode;
   // kkt_residual may legitimately be +inf (infeasible); the timing and error fields may not.
   if (!std::isfinite(s.ee_error) || !std::isfinite(s.solve_us) || !std::isfinite(s.tick_us)) {
     return RejectReason::kNonFinite;
@@ -557,7 +570,8 @@ void WriteJsonFile(const std::string& path, const nlohmann::json& j) {
   {
     std::ofstream os(tmp, std::ios::trunc);
     if (!os) throw std::runtime_error("cannot write summary '" + tmp + "'");
-    os << j.dump(2) << '\n';
+    // Strings from flags may hold any bytes: replace invalid UTF-8 rather than lose the file.
+    os << j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << '\n';
     os.flush();
     if (!os) throw std::runtime_error("write failed for summary '" + tmp + "'");
   }
