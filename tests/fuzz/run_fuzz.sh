@@ -60,7 +60,8 @@ for t in $targets; do
   cp -r "$here/corpus/$t/." "$work/"
   echo "run_fuzz.sh: fuzz_$t for $seconds s"
   log="$build/fuzz_$t.log"
-  if "$build/tests/fuzz/fuzz_$t" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
+  # A fixed seed: a run that finds something can be repeated exactly (LVI_FUZZ_SEED overrides).
+  if "$build/tests/fuzz/fuzz_$t" -seed="${LVI_FUZZ_SEED:-1}" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
        -malloc_limit_mb=1024 -max_len=16384 -close_fd_mask=3 -print_final_stats=1 \
        -artifact_prefix="$art/" "$work" >"$log" 2>&1; then
     echo "run_fuzz.sh: fuzz_$t: $(grep -E '^stat::number_of_executed_units' "$log" | awk '{print $2}') runs, no crash"
