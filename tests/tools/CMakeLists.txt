@@ -19,14 +19,18 @@ if(TARGET lvi_logger)
   add_test(NAME launch_fake_netns_test
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/launch_fake_test.sh ${LVI_SOURCE_DIR}
                    $<TARGET_FILE:lvi_logger> $<TARGET_FILE:lvi_fake_peer>)
-  set_tests_properties(launch_fake_netns_test PROPERTIES LABELS netns TIMEOUT 240 SKIP_RETURN_CODE 77)
+  # Both this test and spy_netns_test run lvi_fake_peer, and this one checks that no fake peer is
+  # left afterwards: they must not run at the same time.
+  set_tests_properties(launch_fake_netns_test PROPERTIES LABELS netns TIMEOUT 240 SKIP_RETURN_CODE 77
+                       RESOURCE_LOCK lvi_fake_peer)
 endif()
 
 # lcm-spy with the types jar, headless (Xvfb), inside a namespace.
 add_test(NAME spy_netns_test
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/spy_test.sh ${LVI_SOURCE_DIR} ${CMAKE_BINARY_DIR}
                  $<TARGET_FILE:lvi_fake_peer>)
-set_tests_properties(spy_netns_test PROPERTIES LABELS netns TIMEOUT 60 SKIP_RETURN_CODE 77)
+set_tests_properties(spy_netns_test PROPERTIES LABELS netns TIMEOUT 60 SKIP_RETURN_CODE 77
+                     RESOURCE_LOCK lvi_fake_peer)
 
 # The paper's task end to end with the real plant and controller (skips until they are built).
 add_test(NAME launch_paper_netns_test
