@@ -1,23 +1,11 @@
 #include "plant/plant_lcm.h"
 
+#include "lvi/wire_check.h"
+
 #include <cstdio>
 #include <exception>
 
 namespace lvi::plant {
-
-namespace {
-// lcm-gen's decoder resizes tau to the num_joints field before it checks the buffer: -1 throws
-// std::length_error, 2^31 - 1 allocates (and zero-fills) 16 GB. The fixed layout is therefore
-// checked first: fingerprint and five int64 (48 bytes), num_joints (4), tau (8 * num_joints).
-bool CommandLayoutOk(const void* data, int len) {
-  constexpr int kHeader = 8 + 5 * 8;
-  if (len < kHeader + 4) return false;
-  const auto* p = static_cast<const unsigned char*>(data) + kHeader;
-  const auto n = static_cast<int32_t>((static_cast<uint32_t>(p[0]) << 24) | (static_cast<uint32_t>(p[1]) << 16) |
-                                      (static_cast<uint32_t>(p[2]) << 8) | static_cast<uint32_t>(p[3]));
-  return n >= 0 && (len - kHeader - 4) / 8 == n && (len - kHeader - 4) % 8 == 0;
-}
-}  // namespace
 
 CommandView ViewOf(const lvi::joint_command_t& msg) {
   CommandView v;
@@ -78,7 +66,7 @@ void PlantLcmAdapter::OnCommand(const lcm::ReceiveBuffer* rbuf, const std::strin
   try {
     ++counters_.received;
     const int len = static_cast<int>(rbuf->data_size);
-    if (!CommandLayoutOk(rbuf->data, len) || cmd_msg_.decode(rbuf->data, 0, len) < 0) {
+    if (!lvi::JointCommandLayoutOk(rbuf->data, len) || cmd_msg_.decode(rbuf->data, 0, len) < 0) {
       ++counters_.malformed;
       filter_.CountMalformed();
       if (now_ - last_log_ >= log_interval_) {

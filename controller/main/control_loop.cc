@@ -1,5 +1,7 @@
 #include "controller/main/control_loop.h"
 
+#include "lvi/wire_check.h"
+
 #include <pthread.h>
 #include <sched.h>
 #include <sys/mman.h>
@@ -57,13 +59,7 @@ std::chrono::steady_clock::time_point ToSteady(int64_t mono_ns) {
 
 }  // namespace
 
-bool StateLayoutOk(const void* data, int len) {
-  if (data == nullptr || len < 36) return false;
-  const auto* p = static_cast<const unsigned char*>(data) + 32;
-  const auto nj = static_cast<int32_t>((static_cast<uint32_t>(p[0]) << 24) | (static_cast<uint32_t>(p[1]) << 16) |
-                                       (static_cast<uint32_t>(p[2]) << 8) | static_cast<uint32_t>(p[3]));
-  return nj >= 0 && (len - 68) % 24 == 0 && (len - 68) / 24 == nj;
-}
+bool StateLayoutOk(const void* data, int len) { return lvi::JointStateLayoutOk(data, len); }
 
 namespace {
 

@@ -9,6 +9,7 @@
 #include "lvi/control_status_t.hpp"
 #include "lvi/joint_command_t.hpp"
 #include "lvi/joint_state_t.hpp"
+#include "lvi/wire_check.h"
 
 namespace {
 
@@ -138,6 +139,30 @@ TEST(LcmTypes, WrongFingerprintIsRejected) {
   const auto buf = Encode(c);
   lvi::joint_state_t wrong;
   EXPECT_LT(wrong.decode(buf.data(), 0, static_cast<int>(buf.size())), 0);
+}
+
+// lvi/wire_check.h's offsets and sizes against the generated encoders, and a lying count.
+TEST(LcmTypes, WireLayoutMatchesTheEncoders) {
+  auto s = MakeState();
+  auto sbuf = Encode(s);
+  EXPECT_EQ(lvi::ReadInt32BigEndian(sbuf.data() + lvi::kJointStateNumJointsOffset), 6);
+  EXPECT_EQ(s.getEncodedSize(), lvi::kJointStateFixedBytes + 6 * lvi::kJointStateBytesPerJoint);
+  EXPECT_TRUE(lvi::JointStateLayoutOk(sbuf.data(), static_cast<int>(sbuf.size())));
+  EXPECT_FALSE(lvi::JointStateLayoutOk(sbuf.data(), static_cast<int>(sbuf.size()) - 1));
+  for (uint8_t b : {uint8_t{0xFF}, uint8_t{0x7F}}) {  // -1 and ~2^31 joints
+    auto lie = sbuf;
+    uint8_t* bytes = lie.data();
+    ASSERT_NE(bytes, nullptr);
+    bytes[lvi::kJointStateNumJointsOffset] = b;
+    EXPECT_FALSE(lvi::JointStateLayoutOk(lie.data(), static_cast<int>(lie.size())));
+  }
+  lvi::joint_command_t c;
+  c.num_joints = 5;
+  c.tau.assign(5, 0.5);
+  auto cbuf = Encode(c);
+  EXPECT_EQ(lvi::ReadInt32BigEndian(cbuf.data() + lvi::kJointCommandNumJointsOffset), 5);
+  EXPECT_EQ(c.getEncodedSize(), lvi::kJointCommandFixedBytes + 5 * lvi::kJointCommandBytesPerJoint);
+  EXPECT_TRUE(lvi::JointCommandLayoutOk(cbuf.data(), static_cast<int>(cbuf.size())));
 }
 
 TEST(LcmTypes, ChannelNames) {

@@ -1,20 +1,14 @@
 #include "tools/logger/logger.h"
 
+#include "lvi/wire_check.h"
+
 #include <stdexcept>
 #include <utility>
 
 namespace lvi::tools {
 namespace {
 
-int32_t ReadInt32BE(const uint8_t* p) {
-  return static_cast<int32_t>((static_cast<uint32_t>(p[0]) << 24) | (static_cast<uint32_t>(p[1]) << 16) |
-                              (static_cast<uint32_t>(p[2]) << 8) | static_cast<uint32_t>(p[3]));
-}
-
-// Offsets of num_joints in the encoded fixed-layout types: the 8-byte fingerprint, then
-// joint_state_t's three int64 fields / joint_command_t's five.
-constexpr int kStateNumJointsOffset = 8 + 3 * 8;
-constexpr int kCommandNumJointsOffset = 8 + 5 * 8;
+using lvi::ReadInt32BigEndian;
 
 // lcm-gen's decoders trust length fields (a string length of 0 or a negative array size
 // is undefined behaviour; a huge one allocates gigabytes). The fixed-layout types are
@@ -23,14 +17,14 @@ bool StatusLayoutOk(const uint8_t* d, int len) {
   int pos = 8 + 4 * 8;  // fingerprint, utime, command_seq, state_seq, session_id
   for (int s = 0; s < 2; ++s) {  // scheme, solver_status
     if (len - pos < 4) return false;
-    const int32_t slen = ReadInt32BE(d + pos);
+    const int32_t slen = ReadInt32BigEndian(d + pos);
     pos += 4;
     if (slen < 1 || slen > len - pos) return false;
     pos += slen;
   }
   pos += 4 + 3 * 8 + 1 + 6 * 8 + 8 + 2 * 8;  // iterations .. rejected_states
   if (len - pos < 4) return false;
-  const int32_t n = ReadInt32BE(d + pos);
+  const int32_t n = ReadInt32BigEndian(d + pos);
   pos += 4;
   if (n < 0 || n > (len - pos) / 16) return false;
   return len - pos == 16 * n;
@@ -129,7 +123,7 @@ void Logger::Dispatch(const lcm::ReceiveBuffer* rbuf, const std::string& channel
     if (len != state_size_) return reject(Channel::kState, RejectReason::kSize);
     // The exact total size does not stop a lying num_joints (lcm-gen resizes the arrays to it
     // before reading them): check the field itself too.
-    if (ReadInt32BE(static_cast<const uint8_t*>(rbuf->data) + kStateNumJointsOffset) != n) {
+    if (ReadInt32BigEndian(static_cast<const uint8_t*>(rbuf->data) + lvi::kJointStateNumJointsOffset) != n) {
       return reject(Channel::kState, RejectReason::kSize);
     }
     if (state_.decode(rbuf->data, 0, len) != len) return reject(Channel::kState, RejectReason::kDecode);
@@ -147,7 +141,7 @@ void Logger::Dispatch(const lcm::ReceiveBuffer* rbuf, const std::string& channel
     metrics_.OnState(v, rbuf->recv_utime);
   } else if (channel == settings_.command_channel) {
     if (len != command_size_) return reject(Channel::kCommand, RejectReason::kSize);
-    if (ReadInt32BE(static_cast<const uint8_t*>(rbuf->data) + kCommandNumJointsOffset) != n) {
+    if (ReadInt32BigEndian(static_cast<const uint8_t*>(rbuf->data) + lvi::kJointCommandNumJointsOffset) != n) {
       return reject(Channel::kCommand, RejectReason::kSize);
     }
     if (command_.decode(rbuf->data, 0, len) != len) {

@@ -1,0 +1,49 @@
+#pragma once
+// Checks on an encoded LCM buffer that must pass BEFORE lcm-gen's decode() sees it.
+//
+// lcm-gen's decoders resize each array to its length field before checking that the buffer
+// holds that many elements: num_joints = -1 throws std::length_error (std::terminate inside
+// LCM's C callback), 2^31 - 1 allocates and zero-fills gigabytes. Every adapter (plant,
+// controller, logger) therefore checks the layout first with the functions below.
+//
+// Encoding (big-endian): an 8-byte fingerprint, then the fields in order.
+//   joint_state_t:   3 x int64, int32 num_joints, 3 x double[num_joints], 2 x int32, 3 x int64
+//   joint_command_t: 5 x int64, int32 num_joints, double[num_joints]
+#include <cstdint>
+
+namespace lvi {
+
+inline constexpr int kJointStateNumJointsOffset = 8 + 3 * 8;    // 32
+inline constexpr int kJointStateFixedBytes = 68;                // size with num_joints = 0
+inline constexpr int kJointStateBytesPerJoint = 3 * 8;          // q, qd, tau
+inline constexpr int kJointCommandNumJointsOffset = 8 + 5 * 8;  // 48
+inline constexpr int kJointCommandFixedBytes = 52;
+inline constexpr int kJointCommandBytesPerJoint = 8;            // tau
+
+// The big-endian int32 at p (4 readable bytes).
+inline int32_t ReadInt32BigEndian(const uint8_t* p) {
+  return static_cast<int32_t>((static_cast<uint32_t>(p[0]) << 24) | (static_cast<uint32_t>(p[1]) << 16) |
+                              (static_cast<uint32_t>(p[2]) << 8) | static_cast<uint32_t>(p[3]));
+}
+
+// True when the num_joints field at `offset` is >= 0 and `len` is exactly the encoded size of a
+// message with that many joints. A consistent message of another joint count passes (decoding
+// it is safe); the caller's own joint-count check rejects it, so its reason stays visible.
+inline bool ArrayLayoutOk(const void* data, int len, int offset, int fixed_bytes,
+                          int bytes_per_joint) {
+  if (data == nullptr || len < offset + 4) return false;
+  const int32_t n = ReadInt32BigEndian(static_cast<const uint8_t*>(data) + offset);
+  return n >= 0 && (len - fixed_bytes) % bytes_per_joint == 0 &&
+         (len - fixed_bytes) / bytes_per_joint == n;
+}
+
+inline bool JointStateLayoutOk(const void* data, int len) {
+  return ArrayLayoutOk(data, len, kJointStateNumJointsOffset, kJointStateFixedBytes,
+                       kJointStateBytesPerJoint);
+}
+inline bool JointCommandLayoutOk(const void* data, int len) {
+  return ArrayLayoutOk(data, len, kJointCommandNumJointsOffset, kJointCommandFixedBytes,
+                       kJointCommandBytesPerJoint);
+}
+
+}  // namespace lvi
