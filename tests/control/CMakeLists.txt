@@ -9,6 +9,7 @@ lvi_add_gtest(control_safety_test SOURCES safety_test.cc LIBS lvi_control)
 lvi_add_gtest(control_controller_test SOURCES controller_test.cc LIBS lvi_control)
 lvi_add_gtest(control_alloc_test SOURCES controller_alloc_test.cc LIBS lvi_control)
 lvi_add_gtest(control_lcm_test SOURCES controller_lcm_test.cc LIBS lvi_controller_lcm)
+lvi_add_gtest(control_resume_test SOURCES resume_test.cc LIBS lvi_control)
 
 # Closed loop through LCM with the Bullet plant (lockstep, UDP multicast inside a private
 # network namespace; skipped without the privilege to create one).
