@@ -4,7 +4,7 @@ target_include_directories(lvi_metrics PUBLIC ${LVI_SOURCE_DIR})
 target_link_libraries(lvi_metrics PUBLIC nlohmann_json::nlohmann_json PRIVATE lvi_warnings)
 
 # lvi_logger_core: LCM subscription, event log, CSV (the adapter around lvi_metrics).
-add_library(lvi_logger_core logger.cc)
+add_library(lvi_logger_core logger.cc views.cc)
 target_include_directories(lvi_logger_core PUBLIC ${LVI_SOURCE_DIR})
 target_link_libraries(lvi_logger_core PUBLIC lvi_metrics lvi_lcmtypes lvi_channels PRIVATE lvi_warnings)
 
