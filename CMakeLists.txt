@@ -32,6 +32,7 @@ endif()
 
 # The tree is the architecture (see docs/DESIGN.md):
 add_subdirectory(lcmtypes)              # message definitions -> C++ headers, Java jar
+add_subdirectory(common)                # header-only pieces shared by controller and tools (lvi_stats)
 add_subdirectory(controller/model)      # arm model: kinematics and dynamics from URDF (pure)
 add_subdirectory(controller/qp)         # the five QP schemes, conventional schemes, LVI solver (pure)
 add_subdirectory(controller/control)    # task, scenario, controller Step (pure)
