@@ -53,7 +53,10 @@ lvi::joint_state_t MakeState(int64_t seq, int n = 6) {
   s.qd.assign(static_cast<size_t>(n), 0.0);
   s.tau.assign(static_cast<size_t>(n), 1.0);
   s.mode = lvi::joint_state_t::MODE_RUNNING;
+  s.flags = 0;
   s.last_command_seq = seq - 1;
+  s.active_session_id = 99;  // MakeCommand's session is in force
+  s.rejected_commands = 0;
   return s;
 }
 
@@ -260,6 +263,104 @@ TEST_F(LoggerTest, LyingJointCountIsRejectedBeforeDecode) {
   EXPECT_EQ(j["rejected"]["state"]["size"], 2);
   EXPECT_EQ(j["rejected"]["command"]["size"], 2);
   EXPECT_EQ(metrics_.states_received(), 0);
+}
+
+// A second controller (an impostor) on the command channel while the plant applies session 99:
+// the plant rejects its commands by session, so its over-limit torques are not torque
+// violations of the run. They are logged and counted as foreign-session commands; the genuine
+// session's ticks, sequence and timing are untouched.
+lvi::joint_state_t RunningState(int64_t seq, int64_t active_session, int32_t mode) {
+  lvi::joint_state_t s = MakeState(seq);
+  s.active_session_id = active_session;
+  s.mode = mode;
+  return s;
+}
+
+lvi::joint_command_t CommandOf(int64_t session, int64_t seq, double tau) {
+  lvi::joint_command_t c = MakeCommand(seq);
+  c.session_id = session;
+  c.tau.assign(6, tau);
+  return c;
+}
+
+constexpr int64_t kGenuine = 99;
+constexpr int64_t kImpostor = 0x5eedbad;
+
+TEST_F(LoggerTest, ImpostorCommandsAreForeignNotTorqueViolations) {
+  constexpr int kTicks = 30, kImpostorCommands = 25;
+  {
+    Logger dut(lcm_, metrics_, settings_);
+    for (int k = 0; k < kTicks; ++k) {
+      Publish(kStateChannel, Encode(RunningState(k, kGenuine, lvi::joint_state_t::MODE_RUNNING)));
+      Publish(kCommandChannel, Encode(CommandOf(kGenuine, k, 2.0)));
+      Publish(kStatusChannel, Encode(MakeStatus(k)));
+      if (k >= 3 && k < 3 + kImpostorCommands) {
+        Publish(kCommandChannel, Encode(CommandOf(kImpostor, k - 3, 150.0)));  // > tau_max 100
+        auto st = MakeStatus(k - 3);
+        st.session_id = kImpostor;
+        Publish(kStatusChannel, Encode(st));
+      }
+    }
+    Drain();
+    dut.Finish();
+    EXPECT_EQ(dut.handler_errors(), 0);
+    EXPECT_EQ(dut.foreign_session_commands(), kImpostorCommands);
+    EXPECT_EQ(dut.foreign_session_statuses(), kImpostorCommands);
+    EXPECT_EQ(dut.channels().at(kCommandChannel).received, kTicks + kImpostorCommands);
+    EXPECT_EQ(dut.channels().at(kCommandChannel).rejected, 0);
+  }
+  EXPECT_EQ(metrics_.torque().ticks, 0);
+  EXPECT_EQ(metrics_.ticks(), kTicks);
+  EXPECT_EQ(metrics_.messages_lost(), 0);
+  EXPECT_EQ(metrics_.statuses_lost(), 0);
+  EXPECT_FALSE(metrics_.diverged());
+  EXPECT_DOUBLE_EQ(metrics_.max_abs_torque()[0], 2.0);
+  const auto j = metrics_.Summary({});
+  EXPECT_EQ(j["messages"]["command_sessions"], 1);
+  EXPECT_EQ(j["limit_violations"]["torque"], 0);
+  // The impostor's commands are still in the event log, every one.
+  lcm::LogFile log(settings_.event_log_path, "r");
+  ASSERT_TRUE(log.good());
+  size_t events = 0;
+  while (log.readNextEvent() != nullptr) ++events;
+  EXPECT_EQ(events, published_.size());
+}
+
+// The same over-limit commands when the plant holds in safe mode (watchdog fired, a new session
+// may take over): they are the commands the plant will apply, so they count.
+TEST_F(LoggerTest, NewSessionInSafeModeIsTheAppliedOne) {
+  Logger dut(lcm_, metrics_, settings_);
+  for (int k = 0; k < 5; ++k) {
+    Publish(kStateChannel, Encode(RunningState(k, kGenuine, lvi::joint_state_t::MODE_RUNNING)));
+    Publish(kCommandChannel, Encode(CommandOf(kGenuine, k, 2.0)));
+  }
+  // The genuine controller dies; the plant's watchdog fires; a new session (77) takes over.
+  Publish(kStateChannel, Encode(RunningState(5, kGenuine, lvi::joint_state_t::MODE_SAFE)));
+  Publish(kCommandChannel, Encode(CommandOf(77, 0, 150.0)));
+  for (int k = 6; k < 10; ++k) {
+    Publish(kStateChannel, Encode(RunningState(k, 77, lvi::joint_state_t::MODE_RUNNING)));
+    Publish(kCommandChannel, Encode(CommandOf(77, k - 5, 150.0)));
+    // A late command of the old session is foreign now.
+    Publish(kCommandChannel, Encode(CommandOf(kGenuine, k, 2.0)));
+  }
+  Drain();
+  dut.Finish();
+  EXPECT_EQ(dut.foreign_session_commands(), 4);
+  EXPECT_EQ(metrics_.ticks(), 10);
+  EXPECT_EQ(metrics_.torque().ticks, 5);  // session 77's five commands
+  EXPECT_EQ(metrics_.Summary({})["messages"]["command_sessions"], 2);
+}
+
+// Before any state, and with states that name no active session (0), nothing is foreign.
+TEST_F(LoggerTest, NoActiveSessionKnownNothingIsForeign) {
+  Logger dut(lcm_, metrics_, settings_);
+  Publish(kCommandChannel, Encode(CommandOf(kImpostor, 0, 150.0)));
+  Publish(kStateChannel, Encode(RunningState(0, 0, lvi::joint_state_t::MODE_RUNNING)));
+  Publish(kCommandChannel, Encode(CommandOf(kImpostor, 1, 150.0)));
+  Drain();
+  dut.Finish();
+  EXPECT_EQ(dut.foreign_session_commands(), 0);
+  EXPECT_EQ(metrics_.torque().ticks, 2);
 }
 
 TEST_F(LoggerTest, UnwritableOutputThrowsWithThePath) {

@@ -1,6 +1,7 @@
 #include "tools/logger/logger.h"
 
 #include "lvi/wire_check.h"
+#include "tools/logger/views.h"
 
 #include <stdexcept>
 #include <utility>
@@ -127,17 +128,11 @@ void Logger::Dispatch(const lcm::ReceiveBuffer* rbuf, const std::string& channel
       return reject(Channel::kState, RejectReason::kSize);
     }
     if (state_.decode(rbuf->data, 0, len) != len) return reject(Channel::kState, RejectReason::kDecode);
-    StateView v;
-    v.utime = state_.utime;
-    v.seq = state_.seq;
-    v.publish_wall_utime = state_.publish_wall_utime;
-    v.mode = state_.mode;
-    v.flags = state_.flags;
-    v.n = state_.num_joints;
-    v.q = state_.q.data();
-    v.qd = state_.qd.data();
-    v.tau = state_.tau.data();
+    const StateView v = ViewOf(state_);
     if (auto r = CheckState(v, n)) return reject(Channel::kState, *r);
+    have_plant_state_ = true;
+    plant_mode_ = state_.mode;
+    plant_active_session_ = state_.active_session_id;
     metrics_.OnState(v, rbuf->recv_utime);
   } else if (channel == settings_.command_channel) {
     if (len != command_size_) return reject(Channel::kCommand, RejectReason::kSize);
@@ -147,39 +142,31 @@ void Logger::Dispatch(const lcm::ReceiveBuffer* rbuf, const std::string& channel
     if (command_.decode(rbuf->data, 0, len) != len) {
       return reject(Channel::kCommand, RejectReason::kDecode);
     }
-    CommandView v;
-    v.utime = command_.utime;
-    v.seq = command_.seq;
-    v.state_seq = command_.state_seq;
-    v.session_id = command_.session_id;
-    v.publish_wall_utime = command_.publish_wall_utime;
-    v.n = command_.num_joints;
-    v.tau = command_.tau.data();
+    const CommandView v = ViewOf(command_);
     if (auto r = CheckCommand(v, n)) return reject(Channel::kCommand, *r);
+    if (IsForeignSession(v.session_id)) {
+      ++foreign_session_commands_;
+      return;
+    }
     metrics_.OnCommand(v, rbuf->recv_utime);
   } else if (channel == settings_.status_channel) {
     if (!StatusLayoutOk(static_cast<const uint8_t*>(rbuf->data), len) ||
         status_.decode(rbuf->data, 0, len) != len) {
       return reject(Channel::kStatus, RejectReason::kDecode);
     }
-    StatusView v;
-    v.utime = status_.utime;
-    v.command_seq = status_.command_seq;
-    v.state_seq = status_.state_seq;
-    v.session_id = status_.session_id;
-    v.scheme = status_.scheme;
-    v.solver_status = status_.solver_status;
-    v.iterations = status_.iterations;
-    v.kkt_residual = status_.kkt_residual;
-    v.solve_us = status_.solve_us;
-    v.tick_us = status_.tick_us;
-    v.fallback = status_.fallback != 0;
-    v.ee_error = status_.ee_error;
-    v.deadline_misses = status_.deadline_misses;
-    v.rejected_states = status_.rejected_states;
+    const StatusView v = ViewOf(status_);
     if (auto r = CheckStatus(v)) return reject(Channel::kStatus, *r);
+    if (IsForeignSession(v.session_id)) {
+      ++foreign_session_statuses_;
+      return;
+    }
     metrics_.OnStatus(v, rbuf->recv_utime);
   }
+}
+
+bool Logger::IsForeignSession(int64_t session_id) const {
+  return have_plant_state_ && plant_mode_ == lvi::joint_state_t::MODE_RUNNING &&
+         plant_active_session_ != 0 && session_id != plant_active_session_;
 }
 
 }  // namespace lvi::tools

@@ -11,6 +11,16 @@
 //
 // The logger owns no clock: it dates each message with LCM's receive time
 // (ReceiveBuffer::recv_utime), which is also the event log timestamp.
+//
+// Sessions: the plant applies the commands of one controller session at a time (joint_state_t
+// active_session_id; plant/command_filter.h rule 3: while a session is in force, mode RUNNING,
+// another session's commands are rejected). A good command or status whose session_id differs
+// from the active_session_id of the newest accepted state while that state's mode is
+// MODE_RUNNING (and its active_session_id is non-zero) is a foreign session's: it goes to the
+// event log but not to the metrics (no tick, no torque-limit check, no timing sample), and is
+// counted in foreign_session_commands() / foreign_session_statuses(). In MODE_WAITING or
+// MODE_SAFE a new session may take over, so its messages count as the applied session's; so do
+// all messages before the first accepted state (nothing known about the plant yet).
 
 #include <cstdint>
 #include <fstream>
@@ -62,10 +72,15 @@ class Logger {
   int64_t handler_errors() const { return handler_errors_; }
   int64_t event_log_errors() const { return event_log_errors_; }
   const std::map<std::string, ChannelCounters>& channels() const { return channels_; }
+  // Good commands / statuses of a session the plant was not applying (see the header comment).
+  int64_t foreign_session_commands() const { return foreign_session_commands_; }
+  int64_t foreign_session_statuses() const { return foreign_session_statuses_; }
 
  private:
   void OnMessage(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
   void Dispatch(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
+  // True when the newest accepted state says the plant is applying another session.
+  bool IsForeignSession(int64_t session_id) const;
 
   lcm::LCM& lcm_;
   RunMetrics& metrics_;
@@ -85,6 +100,12 @@ class Logger {
   int64_t last_recv_utime_ = 0;
   int64_t handler_errors_ = 0;
   int64_t event_log_errors_ = 0;
+  // From the newest accepted state.
+  bool have_plant_state_ = false;
+  int32_t plant_mode_ = 0;
+  int64_t plant_active_session_ = 0;
+  int64_t foreign_session_commands_ = 0;
+  int64_t foreign_session_statuses_ = 0;
 };
 
 }  // namespace lvi::tools

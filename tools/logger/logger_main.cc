@@ -75,6 +75,7 @@ void PrintSummary(const nlohmann::json& j, std::ostream& os) {
      << "\n  ee_error_max_m=" << num(j["ee_error_max_m"]) << " ee_error_rms_m=" << num(j["ee_error_rms_m"])
      << "\n  violations: position=" << lv["position"] << " velocity=" << lv["velocity"]
      << " acceleration=" << lv["acceleration"] << " torque=" << lv["torque"]
+     << " (foreign_session_commands=" << j["foreign_session_commands"] << ")"
      << "\n  diverged=" << (j["diverged"].get<bool>() ? "yes at t=" + num(j["divergence_time_s"]) + " s" : "no")
      << " deadline_misses=" << j["deadline_misses"] << " messages_lost=" << j["messages_lost"]
      << "\n  timing_us p50/p99/max: period " << num(t["period"]["p50"]) << "/" << num(t["period"]["p99"])
@@ -191,6 +192,10 @@ int Run(const Options& o) {
     ch[name] = {{"received", c.received}, {"rejected", c.rejected}, {"bytes", c.bytes}};
   }
   j["channels"] = ch;
+  // Commands / statuses of a session the plant was not applying (an impostor, a second
+  // controller): logged, not in the metrics (see tools/logger/logger.h).
+  j["foreign_session_commands"] = logger.foreign_session_commands();
+  j["foreign_session_statuses"] = logger.foreign_session_statuses();
   j["logger"] = {{"lcm_url", url},
                  {"messages_received", logger.messages_received()},
                  {"handler_errors", logger.handler_errors()},

@@ -24,6 +24,7 @@
 #include "lvi/joint_state_t.hpp"
 #include "plant/command_filter.h"
 #include "tools/logger/logger.h"
+#include "tools/logger/views.h"
 
 #ifdef LVI_SIM_HAVE_PLANT_LCM
 #include "plant/plant_lcm.h"
@@ -95,51 +96,6 @@ Eigen::VectorXd Q0Of(const control::Scenario& s, int n) {
                                 std::to_string(s.q0.size()));
   }
   return Eigen::Map<const Eigen::VectorXd>(s.q0.data(), n);
-}
-
-StateView ViewOfState(const lvi::joint_state_t& m) {
-  StateView v;
-  v.utime = m.utime;
-  v.seq = m.seq;
-  v.publish_wall_utime = m.publish_wall_utime;
-  v.mode = m.mode;
-  v.flags = m.flags;
-  v.n = m.num_joints;
-  v.q = m.q.data();
-  v.qd = m.qd.data();
-  v.tau = m.tau.data();
-  return v;
-}
-
-CommandView ViewOfCommand(const lvi::joint_command_t& m) {
-  CommandView v;
-  v.utime = m.utime;
-  v.seq = m.seq;
-  v.state_seq = m.state_seq;
-  v.session_id = m.session_id;
-  v.publish_wall_utime = m.publish_wall_utime;
-  v.n = m.num_joints;
-  v.tau = m.tau.data();
-  return v;
-}
-
-StatusView ViewOfStatus(const lvi::control_status_t& m) {
-  StatusView v;
-  v.utime = m.utime;
-  v.command_seq = m.command_seq;
-  v.state_seq = m.state_seq;
-  v.session_id = m.session_id;
-  v.scheme = m.scheme;
-  v.solver_status = m.solver_status;
-  v.iterations = m.iterations;
-  v.kkt_residual = m.kkt_residual;
-  v.solve_us = m.solve_us;
-  v.tick_us = m.tick_us;
-  v.fallback = m.fallback != 0;
-  v.ee_error = m.ee_error;
-  v.deadline_misses = m.deadline_misses;
-  v.rejected_states = m.rejected_states;
-  return v;
 }
 
 // The controller's side of one lockstep tick, shared by both transports: state message in,
@@ -327,7 +283,7 @@ void RunDirect(const Plan& plan, const SimSettings& s, control::Controller& ctl,
   for (int64_t k = 0;; ++k) {
     FillStateMsg(plant, filter, k, flags, s.measure_timing ? WallUtime() : 0, state);
     log.Write(state_ch, state, s.measure_timing ? state.publish_wall_utime : state.utime);
-    metrics.OnState(ViewOfState(state), 0);
+    metrics.OnState(ViewOf(state), 0);
     if (k == plan.steps) break;  // the final state is published, not answered
 
     if (!side.OnState(state)) {
@@ -336,9 +292,9 @@ void RunDirect(const Plan& plan, const SimSettings& s, control::Controller& ctl,
     }
     const lvi::joint_command_t& cmd = side.command();
     log.Write(cmd_ch, cmd, stamp(state.utime));
-    metrics.OnCommand(ViewOfCommand(cmd), 0);
+    metrics.OnCommand(ViewOf(cmd), 0);
     log.Write(status_ch, side.status(), stamp(state.utime));
-    metrics.OnStatus(ViewOfStatus(side.status()), 0);
+    metrics.OnStatus(ViewOf(side.status()), 0);
     ++r.ticks;
 
     // The plant's side: the same checks as its adapter, then one step with the torque in force.
