@@ -7,7 +7,7 @@
 #                     script builds lvi_sim and lvi_model in it, and fails if it is missing
 #   --runs DIR        where the raw runs go (default: BUILD/reproduce): DIR/<scenario>/<scheme>/
 #                     summary.json and ticks.csv
-#   --scenarios LIST  comma-separated scenario names in scenarios/ (default: paper,paper_exact,tool,limits,limits_tool)
+#   --scenarios LIST  comma-separated scenario names in scenarios/ (default: paper,paper_exact,tool,tool_exact,limits)
 #   --docs DIR        output folder for RESULTS.md and figures/ (default: docs)
 #   --timing-runs N   extra runs of every scheme on the timing scenario, for solve-time medians
 #                     over several runs (default: 3; 0 = none)
@@ -30,7 +30,7 @@ say() { echo "reproduce.sh: $*"; }
 
 build="${LVI_BUILD_DIR:-$root/build}"
 runs=""
-scenarios="paper,paper_exact,tool,limits,limits_tool"
+scenarios="paper,paper_exact,tool,tool_exact,limits"
 docs="$root/docs"
 do_build=1
 timing_runs=3

@@ -83,6 +83,7 @@ struct Controller::Impl {
     const bool vel = qp::IsVelocityLevel(qp::ParseScheme(s.scheme));
     ss.kp = vel ? s.gains.velocity_task_kp : s.gains.task_kp;
     ss.kd = vel ? 0.0 : s.gains.task_kd;
+    ss.self_motion_damping = s.gains.self_motion_damping;
     return ss;
   }
 

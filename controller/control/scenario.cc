@@ -190,7 +190,8 @@ void ParseGains(const Parser& P, const toml::table& t, Scenario& s) {
     else if (key == "joint_kp") target = &s.gains.joint_kp;
     else if (key == "joint_kd") target = &s.gains.joint_kd;
     else if (key == "hold_kd") target = &s.gains.hold_kd;
-    else P.Fail(full, "unknown key (expected task_kp, task_kd, velocity_task_kp, joint_kp, joint_kd, hold_kd)");
+    else if (key == "self_motion_damping") target = &s.gains.self_motion_damping;
+    else P.Fail(full, "unknown key (expected task_kp, task_kd, velocity_task_kp, joint_kp, joint_kd, hold_kd, self_motion_damping)");
     *target = P.Number(node, full);
     P.NonNegative(*target, full);
   }

@@ -22,6 +22,8 @@
 //                                             (all 0 = the paper's equations)
 //             joint_kp, joint_kd (1/s^2, 1/s) joint-space tracking of the integrated reference
 //             hold_kd (1/s)                   damping of the fallback hold, optional
+//             self_motion_damping (1/s)       QP MTN/IWT/MAN only: b += lambda W qd, opt-in
+//                                             (0 = the paper; see qp::SchemeSettings)
 //   [limits]  optional overrides of the URDF limits, each either a number (all joints) or n
 //             numbers: qd_max, qdd_max, tau_max (absolute values), q_min, q_max (rad),
 //             and scale factors qd_scale, qdd_scale, tau_scale (multiply the limit) and
@@ -65,6 +67,7 @@ struct Gains {
   double joint_kp = 0.0;  // 1/s^2
   double joint_kd = 0.0;  // 1/s
   double hold_kd = 10.0;  // 1/s, fallback hold: qdd = -hold_kd qd
+  double self_motion_damping = 0.0;  // 1/s, qp::SchemeSettings::self_motion_damping
 };
 
 // One limit override: absent, one value for all joints, or one per joint.

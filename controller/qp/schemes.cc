@@ -168,6 +168,15 @@ void BuildQp(Scheme scheme, const SchemeSettings& s, const JointLimits& limits,
       qp.b.setZero();
       break;
   }
+  if (s.self_motion_damping != 0.0 &&
+      (scheme == Scheme::kMtn || scheme == Scheme::kIwt || scheme == Scheme::kMan)) {
+    // b += lambda W qd (see SchemeSettings::self_motion_damping).
+    for (int i = 0; i < n; ++i) {
+      double v = 0.0;
+      for (int j = 0; j < n; ++j) v += qp.W(i, j) * qd[j];
+      qp.b[i] += s.self_motion_damping * v;
+    }
+  }
   qp.J = data.J;
   if (IsVelocityLevel(scheme)) {
     for (int k = 0; k < m; ++k) qp.d[k] = ref.rd[k] + s.kp * (ref.r[k] - data.p[k]);

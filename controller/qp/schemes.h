@@ -101,6 +101,17 @@ struct SchemeSettings {
   double kd = 0.0;      // acceleration level only: 1/s
   // Acceleration level only (velocity-level eq. 22 is unchanged); see JointLimitConversion.
   JointLimitConversion joint_limit_conversion = JointLimitConversion::kPaper;
+  // Self-motion damping lambda (1/s), QP acceleration-level schemes only (MTN, IWT, MAN; the
+  // conventional schemes stay the paper's baseline). Opt-in, not in the paper; 0 = the paper.
+  // The objective becomes the scheme's W-norm of (qdd + lambda qd):
+  //   min 1/2 (x + lambda qd)' W (x + lambda qd) + b' x   =>   b += lambda W qd,
+  // i.e. of all accelerations that meet J x = d the one closest (in W) to the one that lets
+  // every joint velocity decay at the rate lambda. The constraint fixes the task-space part,
+  // so only the self-motion (null-space) velocity is damped. Why: at the acceleration level
+  // nothing in eqs. (11)-(13) acts on the self-motion velocity; on a redundant frame (tool0)
+  // it drifts (MAN: joint 5 at a steady 1 rad/s into its stop) or grows (MTN, IWT: the
+  // Hollerbach-Suh instability), and the bounds of eq. (14) can then no longer be met.
+  double self_motion_damping = 0.0;
 };
 
 // Joint limits as the schemes use them (e.g. from model::Model). qd_max and qdd_max are

@@ -17,6 +17,7 @@ struct LoopResult {
   double final_ee_error = 0.0;   // m
   int position_violations = 0;   // ticks with q outside [q_min, q_max]
   int velocity_violations = 0;   // ticks with |qd| > qd_max
+  double max_velocity_excess = 0.0;  // rad/s, max over ticks and joints of |qd| - qd_max (>= 0)
   int accel_violations = 0;      // ticks with |qdd| > qdd_max (qdd of the plant at the tick start)
   int torque_clamped_ticks = 0;
   int fallbacks = 0;
@@ -105,6 +106,7 @@ inline LoopResult RunClosedLoop(Controller& ctl, double until = -1.0) {
     for (int i = 0; i < n; ++i) {
       pv |= st.q[i] < m.q_min[i] - tol || st.q[i] > m.q_max[i] + tol;
       vv |= std::fabs(st.qd[i]) > m.qd_max[i] + tol;
+      r.max_velocity_excess = std::max(r.max_velocity_excess, std::fabs(st.qd[i]) - m.qd_max[i]);
       av |= std::fabs(qdd[i]) > m.qdd_max[i] + 1e-6;
       r.max_abs_qd = std::max(r.max_abs_qd, std::fabs(st.qd[i]));
       r.max_abs_qdd = std::max(r.max_abs_qdd, std::fabs(qdd[i]));

@@ -35,31 +35,34 @@ namespace {
 
 class NoAlloc : public ::testing::TestWithParam<const char*> {};
 
+// paper.toml (wrist_center, cascaded bounds) and tool.toml (tool0, self-motion damping).
 TEST_P(NoAlloc, StepAllocatesNothing) {
-  Scenario s = LoadScenarioFile(LVI_SOURCE_DIR "/scenarios/paper.toml");
-  s.scheme = GetParam();
-  Controller dut(s);
-  testing::ExactPlant plant(dut.model());
-  JointState st;
-  st.q = Eigen::Map<const Eigen::VectorXd>(s.q0.data(), 6);
-  st.qd = Eigen::VectorXd::Zero(6);
-  JointState bad = st;
-  bad.q[0] = NAN;
-  dut.Step(st, 0.0);  // the first call may size lazily-sized buffers inside the solver
-  long news = 0;
-  for (int k = 1; k < 400; ++k) {
-    const double t = 0.001 * k;
-    if (k == 200) dut.InjectSolverFailureForTest(2);  // the fallback path too
-    g_news = 0;
-    g_counting = true;
-    Eigen::internal::set_is_malloc_allowed(false);
-    const Command& c = dut.Step(k == 300 ? bad : st, t);
-    Eigen::internal::set_is_malloc_allowed(true);
-    g_counting = false;
-    news += g_news.load();
-    if (k != 300) plant.Step(st.q, st.qd, c.tau, 0.001);
+  for (const char* file : {"paper.toml", "tool.toml"}) {
+    Scenario s = LoadScenarioFile(std::string(LVI_SOURCE_DIR "/scenarios/") + file);
+    s.scheme = GetParam();
+    Controller dut(s);
+    testing::ExactPlant plant(dut.model());
+    JointState st;
+    st.q = Eigen::Map<const Eigen::VectorXd>(s.q0.data(), 6);
+    st.qd = Eigen::VectorXd::Zero(6);
+    JointState bad = st;
+    bad.q[0] = NAN;
+    dut.Step(st, 0.0);  // the first call may size lazily-sized buffers inside the solver
+    long news = 0;
+    for (int k = 1; k < 400; ++k) {
+      const double t = 0.001 * k;
+      if (k == 200) dut.InjectSolverFailureForTest(2);  // the fallback path too
+      g_news = 0;
+      g_counting = true;
+      Eigen::internal::set_is_malloc_allowed(false);
+      const Command& c = dut.Step(k == 300 ? bad : st, t);
+      Eigen::internal::set_is_malloc_allowed(true);
+      g_counting = false;
+      news += g_news.load();
+      if (k != 300) plant.Step(st.q, st.qd, c.tau, 0.001);
+    }
+    EXPECT_EQ(news, 0) << GetParam() << " " << file;
   }
-  EXPECT_EQ(news, 0) << GetParam();
 }
 
 INSTANTIATE_TEST_SUITE_P(AllSchemes, NoAlloc,

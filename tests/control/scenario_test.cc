@@ -89,6 +89,7 @@ velocity_task_kp = 3
 joint_kp = 4
 joint_kd = 5
 hold_kd = 6
+self_motion_damping = 7
 [limits]
 qd_scale = 0.5
 qdd_max = [1, 2, 3, 4, 5, 6]
@@ -108,6 +109,7 @@ warm_start = false
   EXPECT_DOUBLE_EQ(s.eta_p, 0.8);
   EXPECT_DOUBLE_EQ(s.gains.velocity_task_kp, 3.0);
   EXPECT_DOUBLE_EQ(s.gains.hold_kd, 6.0);
+  EXPECT_DOUBLE_EQ(s.gains.self_motion_damping, 7.0);
   EXPECT_EQ(s.limits.qdd_max.values.size(), 6u);
   EXPECT_EQ(s.solver.max_iterations, 500);
   EXPECT_FALSE(s.solver.warm_start);

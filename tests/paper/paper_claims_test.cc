@@ -8,9 +8,13 @@
 //     10.5 s run (the paper: fails at t = 6.2 s), tracks within 1e-4 m, but drives wrist joint 5
 //     past its -100 deg position limit within the first 1.2 s;
 //   * the conventional MTN on the tool scenario (all six joints redundant): diverges early;
-//   * the limits scenarios, judged against the SCENARIO's tightened limits (the summary's
-//     counts use the URDF's): the QP schemes keep them, the conventional ones do not
-//     (limits: wrist_center, joints 1-3 tightened; limits_tool: tool0, joint 3 at 0.2 rad/s).
+//     the five QP schemes complete it (with the cascaded conversion and self-motion damping);
+//   * tool_exact (the paper's schemes exactly at tool0), as measured: MTN and IWT turn
+//     infeasible within the first second, MAN drifts into joint 5's stop;
+//   * the limits scenario (tool0, joint 3 at 0.2 rad/s), judged against the SCENARIO's
+//     tightened limits (the summary's counts use the URDF's): the QP schemes keep them, the
+//     conventional ones do not; MAN, MKE, MVN complete with the bound active on a sizable share
+//     of the task, MTN and IWT turn infeasible mid-task (as measured).
 #include <unistd.h>
 
 #include <algorithm>
@@ -58,6 +62,12 @@ double FirstViolation(const nlohmann::json& summary, const std::string& kind, in
   return first;
 }
 
+// summary["solver_status_counts"][status], 0 when absent.
+int64_t StatusCount(const nlohmann::json& summary, const char* status) {
+  const nlohmann::json& counts = summary.at("solver_status_counts");
+  return counts.contains(status) ? counts.at(status).get<int64_t>() : 0;
+}
+
 TEST(PaperConventionalMtn, DoesNotDivergeButPassesTheWristPositionLimit) {
   const SimResult r = RunSim(Load("paper", "conventional_mtn"), Quiet());
   const nlohmann::json& j = r.summary;
@@ -87,6 +97,39 @@ TEST(ToolConventionalMtn, DivergesWithinTheFirstSecond) {
   EXPECT_GE(t, 0.2);
   EXPECT_LE(t, 1.0);
   EXPECT_GT(j["limit_violations"]["velocity"].get<int64_t>(), 0);
+}
+
+TEST(ToolQp, EverySchemeCompletesWithinTheLimits) {
+  for (const char* scheme : {"mtn", "iwt", "man", "mke", "mvn"}) {
+    const SimResult r = RunSim(Load("tool", scheme), Quiet());
+    const nlohmann::json& j = r.summary;
+    std::printf("[ tool ] %s\n", SummaryLine(j).c_str());
+    EXPECT_TRUE(r.completed) << scheme;
+    EXPECT_LE(j["ee_error_max_m"].get<double>(), 1e-4) << scheme;
+    for (const char* kind : {"position", "velocity", "acceleration", "torque"})
+      EXPECT_EQ(j["limit_violations"][kind].get<int64_t>(), 0) << scheme << " " << kind;
+  }
+}
+
+// As measured (scenarios/tool_exact.toml: eq. 14 as written, no self-motion damping).
+TEST(ToolExact, PaperSchemesFailAtTheToolPoint) {
+  for (const char* scheme : {"mtn", "iwt"}) {
+    const SimResult r = RunSim(Load("tool_exact", scheme), Quiet());
+    const nlohmann::json& j = r.summary;
+    std::printf("[ tool_exact ] %s\n", SummaryLine(j).c_str());
+    EXPECT_FALSE(r.completed) << scheme;
+    EXPECT_GT(StatusCount(j, "infeasible"), 5000) << scheme;  // measured 9752-9812 of 10500
+    EXPECT_GT(j["ee_error_max_m"].get<double>(), 0.1) << scheme;
+  }
+  // MAN: the self-motion drift takes joint 5 (index 4) into its stop late in the task
+  // (measured: first position violation at t = 6.281 s).
+  const SimResult r = RunSim(Load("tool_exact", "man"), Quiet());
+  std::printf("[ tool_exact ] %s\n", SummaryLine(r.summary).c_str());
+  int joint = -1;
+  const double t = FirstViolation(r.summary, "position", &joint);
+  EXPECT_EQ(joint, 4);
+  EXPECT_GE(t, 5.5);
+  EXPECT_LE(t, 7.0);
 }
 
 // Per-tick rows of the CSV as numbers by column name (empty fields -> NaN).
@@ -157,10 +200,25 @@ std::string CaseName(const ::testing::TestParamInfo<Case>& i) {
   return std::string(i.param.scenario) + "_" + i.param.scheme;
 }
 
+// Share of the task's rows [0, T] with some joint at >= 95 % of the scenario's velocity limit.
+double VelocityBoundShare(const Csv& csv, const model::Model& m, double duration) {
+  const int n = static_cast<int>(m.qd_max.size());
+  int64_t rows = 0, active = 0;
+  for (const auto& row : csv.rows) {
+    if (row.at(csv.Col("t_s")) > duration) break;
+    ++rows;
+    bool a = false;
+    for (int i = 0; i < n; ++i) a = a || std::abs(row.at(csv.Col("qd" + std::to_string(i) + "_rad_s"))) >= 0.95 * m.qd_max[i];
+    active += a;
+  }
+  return rows > 0 ? static_cast<double>(active) / static_cast<double>(rows) : 0.0;
+}
+
 class LimitsScenario : public ::testing::TestWithParam<Case> {
  protected:
-  // Runs the case, returns the violations of the scenario's limits; *ee gets the EE error max.
-  Violations RunAndCount(double* ee = nullptr) {
+  // Runs the case, returns the violations of the scenario's limits; *ee gets the EE error max,
+  // *share the VelocityBoundShare, *result the summary.
+  Violations RunAndCount(double* ee = nullptr, double* share = nullptr, SimResult* result = nullptr) {
     const std::string scheme = GetParam().scheme;
     const fs::path dir = fs::temp_directory_path() /
                          ("lvi_paper_" + std::string(GetParam().scenario) + "_" + scheme + "_" + std::to_string(::getpid()));
@@ -171,10 +229,13 @@ class LimitsScenario : public ::testing::TestWithParam<Case> {
     const SimResult r = RunSim(sc, s);
     std::printf("[ %s ] %s\n", GetParam().scenario, SummaryLine(r.summary).c_str());
     if (ee) *ee = r.summary["ee_error_max_m"].get<double>();
+    if (result) *result = r;
     const Csv csv = ReadCsv(s.csv_path);
     fs::remove_all(dir);
     EXPECT_GE(csv.Col("qdd0_rad_s2"), 0);
-    const Violations v = AgainstScenarioLimits(csv, control::LoadScenarioModel(sc));
+    const model::Model tight = control::LoadScenarioModel(sc);
+    if (share) *share = VelocityBoundShare(csv, tight, sc.duration);
+    const Violations v = AgainstScenarioLimits(csv, tight);
     EXPECT_EQ(v.rows, r.ticks) << scheme;
     std::printf("[ %s ] %s: scenario-limit violations p/v/a/t = %lld/%lld/%lld/%lld\n", GetParam().scenario,
                 scheme.c_str(), static_cast<long long>(v.position), static_cast<long long>(v.velocity),
@@ -185,42 +246,66 @@ class LimitsScenario : public ::testing::TestWithParam<Case> {
 
 // The scenario's limits must really be tighter than the URDF's, or the tests prove nothing.
 TEST(LimitsScenarioFiles, TightenTheUrdfLimits) {
-  for (const char* name : {"limits", "limits_tool"}) {
-    const control::Scenario sc = Load(name, "mvn");
-    const model::Model tight = control::LoadScenarioModel(sc);
-    const model::Model urdf = model::LoadUrdfFile(sc.urdf);
-    EXPECT_LT(tight.qd_max.sum() + tight.qdd_max.sum(), urdf.qd_max.sum() + urdf.qdd_max.sum()) << name;
-  }
+  const control::Scenario sc = Load("limits", "mvn");
+  const model::Model tight = control::LoadScenarioModel(sc);
+  const model::Model urdf = model::LoadUrdfFile(sc.urdf);
+  EXPECT_LT(tight.qd_max.sum() + tight.qdd_max.sum(), urdf.qd_max.sum() + urdf.qdd_max.sum());
 }
 
+// Every QP scheme keeps the tightened limits (MTN and IWT too, although they do not finish).
 using LimitsQp = LimitsScenario;
-TEST_P(LimitsQp, KeepsTheScenarioLimitsWithinTolerance) {
-  double ee = 0.0;
-  const Violations v = RunAndCount(&ee);
+TEST_P(LimitsQp, KeepsTheScenarioLimits) {
+  const Violations v = RunAndCount();
   EXPECT_EQ(v.total(), 0);
-  EXPECT_LE(ee, 1e-4);
 }
-// As measured. limits_tool (tool0, joint 3 at 0.2 rad/s): mtn and iwt are left out (the
-// acceleration-level QP turns infeasible early and the fallback loses the path, as on the tool
-// scenario; docs/RESULTS.md).
 INSTANTIATE_TEST_SUITE_P(QpSchemes, LimitsQp,
                          ::testing::Values(Case{"limits", "mtn"}, Case{"limits", "iwt"}, Case{"limits", "man"},
-                                           Case{"limits", "mke"},
-                                           Case{"limits", "mvn"}, Case{"limits_tool", "man"},
-                                           Case{"limits_tool", "mke"}, Case{"limits_tool", "mvn"}),
+                                           Case{"limits", "mke"}, Case{"limits", "mvn"}),
                          CaseName);
+
+// MAN, MKE, MVN finish the task on the bound: measured share of the task with joint 3 at
+// >= 95 % of 0.2 rad/s: MAN 28.6 %, MKE 18.7 %, MVN 28.7 %.
+using LimitsQpCompletes = LimitsScenario;
+TEST_P(LimitsQpCompletes, FinishesWithTheBoundActive) {
+  double ee = 0.0, share = 0.0;
+  SimResult r;
+  const Violations v = RunAndCount(&ee, &share, &r);
+  EXPECT_EQ(v.total(), 0);
+  EXPECT_TRUE(r.completed);
+  EXPECT_LE(ee, 1e-4);
+  std::printf("[ limits ] %s: velocity bound share %.3f\n", GetParam().scheme, share);
+  EXPECT_GE(share, 0.15);
+}
+INSTANTIATE_TEST_SUITE_P(QpSchemes, LimitsQpCompletes,
+                         ::testing::Values(Case{"limits", "man"}, Case{"limits", "mke"}, Case{"limits", "mvn"}),
+                         CaseName);
+
+// As measured: MTN and IWT park wrist joint 5 at its critical position (scenarios/tool.toml),
+// and with joint 3 on its bound the QP turns infeasible mid-task (first infeasible tick:
+// MTN 2.704 s, IWT 3.399 s); the fallback holds the arm, the path is lost.
+using LimitsQpInfeasible = LimitsScenario;
+TEST_P(LimitsQpInfeasible, TurnsInfeasibleMidTask) {
+  SimResult r;
+  const Violations v = RunAndCount(nullptr, nullptr, &r);
+  EXPECT_EQ(v.total(), 0);
+  EXPECT_FALSE(r.completed);
+  EXPECT_GT(StatusCount(r.summary, "infeasible"), 5000);  // measured 7101-7796
+  const int64_t solved = StatusCount(r.summary, "solved");
+  EXPECT_GE(solved, 2000);  // i.e. the first 2 s solved (measured 2704 / 3399 solved ticks)
+}
+INSTANTIATE_TEST_SUITE_P(QpSchemes, LimitsQpInfeasible,
+                         ::testing::Values(Case{"limits", "mtn"}, Case{"limits", "iwt"}), CaseName);
 
 using LimitsConventional = LimitsScenario;
 TEST_P(LimitsConventional, BreaksTheScenarioLimits) {
   const Violations v = RunAndCount();
-  EXPECT_GT(v.total(), 0);
+  EXPECT_GT(v.velocity, 0);
 }
-// As measured: on limits (wrist_center) the pseudoinverse MAN/MVN need less than the tightened
-// limits, so only the conventional MTN breaks them; on limits_tool all three do.
+// As measured: the conventional MTN diverges at 0.36 s; pinv MAN and pinv MVN track the line
+// but need up to 0.33 rad/s on joint 3 (~2 800 ticks over 0.2 rad/s).
 INSTANTIATE_TEST_SUITE_P(Conventional, LimitsConventional,
-                         ::testing::Values(Case{"limits", "conventional_mtn"},
-                                           Case{"limits_tool", "conventional_mtn"},
-                                           Case{"limits_tool", "pinv_man"}, Case{"limits_tool", "pinv_mvn"}),
+                         ::testing::Values(Case{"limits", "conventional_mtn"}, Case{"limits", "pinv_man"},
+                                           Case{"limits", "pinv_mvn"}),
                          CaseName);
 
 }  // namespace

@@ -117,6 +117,73 @@ TEST_F(SchemesTest, IwtManAndFeedback) {
   EXPECT_TRUE(qp.b.isZero());
 }
 
+// Self-motion damping (opt-in): b += lambda W qd for the QP acceleration-level schemes only.
+TEST_F(SchemesTest, SelfMotionDampingByHand) {
+  QpProblem plain, damped;
+  qd_ << 0.2, -0.1, 0.3, 0.4, -0.5, 0.6;
+  SchemeSettings d = s_;
+  d.self_motion_damping = 7.0;
+  for (Scheme sc : {Scheme::kMtn, Scheme::kIwt, Scheme::kMan}) {
+    BuildQp(sc, s_, limits_, data_, q_, qd_, ref_, plain);
+    BuildQp(sc, d, limits_, data_, q_, qd_, ref_, damped);
+    EXPECT_EQ(damped.W, plain.W) << ToString(sc);
+    const Eigen::VectorXd expect = plain.b + 7.0 * plain.W * qd_;
+    EXPECT_LT((damped.b - expect).cwiseAbs().maxCoeff(), 1e-12) << ToString(sc);
+    EXPECT_GT((damped.b - plain.b).norm(), 1.0) << ToString(sc);
+    EXPECT_EQ(damped.d, plain.d) << ToString(sc);
+    EXPECT_EQ(damped.xi_lower, plain.xi_lower) << ToString(sc);
+    EXPECT_EQ(damped.xi_upper, plain.xi_upper) << ToString(sc);
+  }
+  // The paper's baseline and the velocity-level schemes ignore it.
+  for (Scheme sc : {Scheme::kConventionalMtn, Scheme::kPinvMan, Scheme::kPinvMvn, Scheme::kMke, Scheme::kMvn}) {
+    BuildQp(sc, s_, limits_, data_, q_, qd_, ref_, plain);
+    BuildQp(sc, d, limits_, data_, q_, qd_, ref_, damped);
+    EXPECT_EQ(damped.b, plain.b) << ToString(sc);
+  }
+}
+
+// What the damping is for: with J fixed and the task at rest (d = 0), MAN leaves a self-motion
+// velocity untouched (x = 0); damped, the solver's x = -lambda P qd makes it decay as
+// (1 - lambda dt)^k while the task velocity J qd stays zero.
+TEST(SelfMotionDamping, SelfMotionVelocityDecays) {
+  const auto model = model::LoadUrdfFile(LVI_DEFAULT_URDF);
+  model::Data data(model);
+  const int n = model.nq;
+  Eigen::VectorXd q(n), qd0(n);
+  q << 0.1, 0.7, -2.4, 0.3, 0.5, 0.2;
+  model::ComputeAll(model, data, model.FrameId("tool0"), q, Eigen::VectorXd::Zero(n));
+  data.Jdot_qd.setZero();
+  // A self-motion velocity: the part of (1, ..., 1) in J's null space.
+  const Eigen::MatrixXd J = data.J;
+  const Eigen::MatrixXd P = Eigen::MatrixXd::Identity(n, n) - J.transpose() * (J * J.transpose()).inverse() * J;
+  qd0 = P * Eigen::VectorXd::Ones(n);
+  ASSERT_GT(qd0.norm(), 0.5);
+  JointLimits lim;
+  lim.q_min.setConstant(n, -kInf);
+  lim.q_max.setConstant(n, kInf);
+  lim.qd_max.setConstant(n, kInf);
+  lim.qdd_max.setConstant(n, kInf);
+  TaskReference ref;
+  ref.r = data.p;
+  const double dt = 1e-3;
+  const int steps = 200;
+  for (double lambda : {0.0, 10.0}) {
+    SchemeSettings s;
+    s.self_motion_damping = lambda;
+    LviSolver solver(n, 3);
+    QpProblem qp;
+    Eigen::VectorXd qd = qd0;
+    for (int k = 0; k < steps; ++k) {
+      BuildQp(Scheme::kMan, s, lim, data, q, qd, ref, qp);
+      ASSERT_EQ(solver.Solve(qp).status, Status::kSolved);
+      qd += dt * solver.x();
+    }
+    EXPECT_LT((J * qd).norm(), 1e-9) << lambda;
+    const double expect = std::pow(1.0 - lambda * dt, steps) * qd0.norm();
+    EXPECT_NEAR(qd.norm(), expect, 1e-6 * qd0.norm()) << lambda;
+  }
+}
+
 TEST_F(SchemesTest, VelocityLevelTermsByHand) {
   QpProblem qp;
   q_[3] = 1.98;

@@ -91,6 +91,7 @@ class Analysis:
                 "worst": r.worst_ratio(self.lim),
                 "fallbacks": int(r.summary.get("messages", {}).get("fallback_ticks", 0)),
                 "statuses": r.summary.get("solver_status_counts", {}),
+                "first_infeasible_s": next((float(t) for t, st in zip(r.t, r.status) if st == "infeasible"), None),
             }
 
     def keeps_limits(self, s):
@@ -268,6 +269,14 @@ def claims_section(an):
                    f"acceleration limit or inside the critical zone of eq. (9) (η_p = {g(a.eta_p)}): " +
                    ", ".join(f"{NAME[s]} {100 * v:.1f} %" for s, v in act.items()) + ".")
         qp_all = [s for s in L.QP_SCHEMES if s in a.m]
+        done = [s for s in qp_all if a.m[s]["completed"] and a.m[s]["ee_max"] <= PAPER_EE_ERROR_M]
+        out.append("- QP schemes that finish the task (completed, EE error ≤ "
+                   f"{PAPER_EE_ERROR_M:g} m): {', '.join(NAME[s] for s in done) or 'none'}"
+                   + ("; that do not: " + ", ".join(
+                       f"{NAME[s]} (" + (f"QP infeasible from t = {a.m[s]['first_infeasible_s']:.3f} s, "
+                                         if a.m[s]["first_infeasible_s"] is not None else "")
+                       + f"{a.m[s]['fallbacks']} fallback ticks, EE error max {g(a.m[s]['ee_max'])} m)"
+                       for s in qp_all if s not in done) if len(done) != len(qp_all) else "") + ".")
         qp_break = [s for s in qp_all if s not in qp_keep]
         active = [s for s in qp_all if act[s] >= 0.2]
         out.append(f"- Verdict, the conventional schemes break the limits: {verdict(bool(conv) and len(broke) == len(conv))}"
@@ -382,11 +391,17 @@ def differences_section(an):
                          ") rad instead of puma560.md's (0, π/4, −5π/6, 0, 0, 0); see scenarios/" + name + ".toml for why.")
         if float(b.get("mu_p", PAPER_MU_P)) != PAPER_MU_P or float(b.get("mu_v", PAPER_MU_V)) != PAPER_MU_V:
             items.append(f"- `{name}` uses μ_p = {g(float(b.get('mu_p', PAPER_MU_P)))}, μ_v = {g(float(b.get('mu_v', PAPER_MU_V)))}.")
+        lam = float(a.sc.get("gains", {}).get("self_motion_damping", 0.0))
+        if lam != 0.0:
+            items.append(f"- `{name}` adds self-motion damping λ = {g(lam)} 1/s to the QP MTN, IWT and MAN "
+                         "(objective: the scheme's W-norm of θ̈ + λθ̇, i.e. b += λ W θ̇; not in the paper; the "
+                         "conventional schemes stay undamped); see scenarios/" + name + ".toml for why.")
     # (per-scenario items above; the gains, grouped, below)
     by_gains = {}
     for name, a in an.items():
         gains = a.sc.get("gains", {})
-        nz = tuple((k, float(v)) for k, v in gains.items() if k != "hold_kd" and float(v) != 0.0)
+        nz = tuple((k, float(v)) for k, v in gains.items()
+                   if k not in ("hold_kd", "self_motion_damping") and float(v) != 0.0)
         if nz:
             by_gains.setdefault(nz, []).append(name)
     for nz, names in by_gains.items():
