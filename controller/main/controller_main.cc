@@ -2,19 +2,89 @@
 #include <csignal>
 #include <cstdio>
 #include <exception>
+#include <memory>
 #include <random>
 #include <string>
 
 #include <CLI/CLI.hpp>
+#include <lcm/lcm-cpp.hpp>
 
 #include "controller/control/controller.h"
+#include "controller/control/resume.h"
 #include "controller/control/scenario.h"
+#include "controller/lcm/controller_lcm.h"
 #include "controller/main/control_loop.h"
 #include "lvi/channels.h"
+#include "lvi/joint_state_t.hpp"
+#include "lvi/wire_check.h"
 
 namespace {
 
-void OnSignal(int) { lvi::control::RequestStop(); }
+volatile std::sig_atomic_t g_signalled = 0;
+void OnSignal(int) {
+  g_signalled = 1;
+  lvi::control::RequestStop();
+}
+
+// --resume: the first state that passes the same checks as the loop's (layout before lcm-gen's
+// decode, then StateDecoder: size, finite values, seq). Never throws out of the LCM callback.
+class FirstStateWaiter {
+ public:
+  explicit FirstStateWaiter(int n) : decoder_(n) {
+    state_.q.setZero(n);
+    state_.qd.setZero(n);
+  }
+  void HandleRaw(const lcm::ReceiveBuffer* rbuf, const std::string&) {
+    try {
+      if (have_) return;
+      const int len = static_cast<int>(rbuf->data_size);
+      if (!lvi::JointStateLayoutOk(rbuf->data, len) || msg_.decode(rbuf->data, 0, len) != len) return;
+      have_ = decoder_.Decode(msg_, state_, meta_) == lvi::control::StateCheck::kAccepted;
+    } catch (...) {
+      // counted as nothing: the next state is tried
+    }
+  }
+  bool have() const { return have_; }
+  const lvi::control::JointState& state() const { return state_; }
+
+ private:
+  lvi::control::StateDecoder decoder_;
+  lvi::joint_state_t msg_;
+  lvi::control::JointState state_;
+  lvi::control::StateMeta meta_;
+  bool have_ = false;
+};
+
+// Waits up to timeout_s for the first valid state; false on timeout or a signal.
+bool WaitFirstState(const lvi::control::LoopOptions& o, FirstStateWaiter& w) {
+  lcm::LCM lcm(o.lcm_url);
+  if (!lcm.good()) throw std::runtime_error("cannot open LCM with URL '" + o.lcm_url + "'");
+  lcm.subscribe(o.state_channel, &FirstStateWaiter::HandleRaw, &w);
+  const int rounds = static_cast<int>(o.startup_timeout_s * 1000.0 / 20.0) + 1;
+  for (int i = 0; i < rounds && !w.have() && g_signalled == 0; ++i) lcm.handleTimeout(20);
+  return w.have();
+}
+
+std::string Vec(const double* v, int n) {
+  std::string s = "[";
+  char buf[40];
+  for (int i = 0; i < n; ++i) {
+    std::snprintf(buf, sizeof(buf), i ? ",%.17g" : "%.17g", v[i]);
+    s += buf;
+  }
+  return s + "]";
+}
+
+// The resume facts as a JSON object (no JSON library in this binary).
+std::string ResumeJson(const lvi::control::ResumePlan& p, const lvi::control::JointState& st) {
+  char buf[160];
+  std::string s = "{\"state_seq\":" + std::to_string(st.seq) +
+                  ",\"q\":" + Vec(st.q.data(), static_cast<int>(st.q.size())) +
+                  ",\"start\":" + Vec(p.start.data(), 3) + ",\"end\":" + Vec(p.end.data(), 3);
+  std::snprintf(buf, sizeof(buf), ",\"remaining_m\":%.17g,\"original_length_m\":%.17g,\"duration\":%.17g}",
+                p.remaining_m, p.original_length_m, p.scenario.duration);
+  return s + buf;
+}
 
 int64_t DrawSessionId() {
   std::random_device rd;
@@ -57,6 +127,12 @@ int main(int argc, char** argv) {
   app.add_flag("--mlockall", o.lock_memory, "lock all memory (mlockall)");
   app.add_option("--cpu", o.cpu, "pin the control thread to this CPU")->check(CLI::NonNegativeNumber);
   app.add_flag("--quiet", o.quiet, "no progress lines on stderr");
+  bool resume = false;
+  app.add_flag("--resume", resume,
+               "take over a task in progress (a restarted controller): wait for the first valid "
+               "state, then finish the scenario's line from the measured configuration (q0 = "
+               "measured q, line from fk(q) to the scenario's end point, duration scaled by the "
+               "remaining length, at least 1 s); the summary gets a \"resume\" object");
   app.add_option("--state-timeout", o.state_timeout_s,
                  "s without a new state before the plant is reported missing; commanding stops")
       ->check(CLI::PositiveNumber)
@@ -94,6 +170,7 @@ int main(int argc, char** argv) {
   }
 
   LoopSummary summary;
+  std::string resume_json;
   try {
     Scenario sc = LoadScenarioFile(scenario_path);
     if (!scheme.empty()) {
@@ -108,20 +185,62 @@ int main(int argc, char** argv) {
     o.mode = mode == "lockstep" ? LoopMode::kLockstep : LoopMode::kRealtime;
     o.session_id = DrawSessionId();
     o.task_clock_plant = task_clock == "plant";
-    Controller controller(sc);
     std::signal(SIGINT, OnSignal);
     std::signal(SIGTERM, OnSignal);
-    if (!o.quiet) {
-      std::fprintf(stderr, "lvi_controller: scenario %s, scheme %s, %s at %.0f Hz, session %lld\n",
-                   sc.name.c_str(), sc.scheme.c_str(), mode.c_str(), o.rate_hz,
-                   static_cast<long long>(o.session_id));
+    std::unique_ptr<Controller> controller;
+    if (resume) {
+      lvi::model::Model model = LoadScenarioModel(sc);
+      FirstStateWaiter waiter(model.nq);
+      if (!WaitFirstState(o, waiter)) {
+        summary.mode = mode;
+        summary.scheme = sc.scheme;
+        summary.rate_hz = o.rate_hz;
+        summary.exit = g_signalled ? LoopExit::kInterrupted : LoopExit::kNoFirstState;
+        if (!g_signalled) {
+          std::fprintf(stderr, "lvi_controller: --resume: no valid state on %s within %.1f s\n",
+                       o.state_channel.c_str(), o.startup_timeout_s);
+        }
+      } else {
+        const ResumePlan plan = PlanResume(model, sc, waiter.state().q);
+        resume_json = ResumeJson(plan, waiter.state());
+        sc = plan.scenario;
+        if (!o.quiet) {
+          std::fprintf(stderr,
+                       "lvi_controller: --resume from state seq %lld: line (%.6f, %.6f, %.6f) -> (%.6f, "
+                       "%.6f, %.6f) m, %.6f of %.6f m left, duration %.3f s\n",
+                       static_cast<long long>(waiter.state().seq), plan.start.x(), plan.start.y(),
+                       plan.start.z(), plan.end.x(), plan.end.y(), plan.end.z(), plan.remaining_m,
+                       plan.original_length_m, sc.duration);
+        }
+        controller = std::make_unique<Controller>(std::move(model), sc);
+      }
+    } else {
+      controller = std::make_unique<Controller>(sc);
     }
-    summary = RunControlLoop(controller, o);
+    if (controller && g_signalled) {
+      // A signal during the --resume wait/plan: RunControlLoop would clear the stop request.
+      summary.mode = mode;
+      summary.scheme = sc.scheme;
+      summary.rate_hz = o.rate_hz;
+      summary.exit = LoopExit::kInterrupted;
+    } else if (controller) {
+      if (!o.quiet) {
+        std::fprintf(stderr, "lvi_controller: scenario %s, scheme %s, %s at %.0f Hz, session %lld\n",
+                     sc.name.c_str(), sc.scheme.c_str(), mode.c_str(), o.rate_hz,
+                     static_cast<long long>(o.session_id));
+      }
+      summary = RunControlLoop(*controller, o);
+    }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "lvi_controller: %s\n", e.what());
     return 2;
   }
-  std::printf("%s\n", SummaryJson(summary).c_str());
+  std::string js = SummaryJson(summary);
+  if (resume && !js.empty() && js.back() == '}') {
+    js.pop_back();
+    js += ",\"resume\":" + (resume_json.empty() ? std::string("null") : resume_json) + "}";
+  }
+  std::printf("%s\n", js.c_str());
   std::fflush(stdout);
   switch (summary.exit) {
     case LoopExit::kCompleted: return 0;

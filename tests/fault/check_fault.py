@@ -11,11 +11,13 @@ in docs/RELIABILITY.md.
 import json
 import os
 import sys
+import tomllib
 
 # Stated bounds (docs/RELIABILITY.md).
 WATCHDOG_MS = 20.0 + 1.0 + 0.5        # 20 ms watchdog + one 1 ms plant step (+ rounding)
 TAKEOVER_JUMP_NM = 10.0               # restarted controller's first torque vs the hold torque
 END_POINT_M = 1e-3                    # restarted task ends at the original end point
+RESUME_START_M = 1e-4                 # resumed line starts where the held arm is
 PLANT_SILENCE_STOP_MS = 150.0         # controller stops commanding after the last state
 PLANT_SILENCE_EXIT_S = 1.6            # state timeout 0.1 s + grace 1.0 s + process exit
 EE_ERROR_DROP_M = 1e-3                # EE error bound with 1 % / 5 % loss
@@ -28,6 +30,10 @@ def check(name, value, ok, bound):
     print(f"{name}: {value} (bound {bound}) {'ok' if ok else 'FAILED'}")
     if not ok:
         failures.append(name)
+
+
+def dist(a, b):
+    return sum((x - y) ** 2 for x, y in zip(a, b)) ** 0.5
 
 
 def load(path):
@@ -82,11 +88,36 @@ def main():
                   tk[0]["max_abs_jump_nm"] <= TAKEOVER_JUMP_NM, f"<= {TAKEOVER_JUMP_NM}")
         check("restarted controller exit", facts.get("controller2_status"),
               facts.get("controller2_status") == "0", '"0" (task finished)')
-        end = facts["resume"]["end"]
-        last = an["ee_position_last_m"]
-        d = sum((a - b) ** 2 for a, b in zip(end, last)) ** 0.5 if last else float("inf")
-        check("distance to the original end point_m", d, d <= END_POINT_M, f"<= {END_POINT_M}")
+        # lvi_controller --resume planned the rest of the line (its summary's "resume" object).
+        # The original end point is recomputed here without the resume code: the first session's
+        # reference at t = 0 (its line start) plus the scenario file's line.delta.
+        res = facts.get("resume")
+        check("restarted controller's resume plan", bool(res), bool(res), "present in its summary")
         sess = an["sessions"]
+        with open(facts["scenario"], "rb") as f:
+            scen = tomllib.load(f)
+        delta = scen["line"]["delta"]
+        start0 = scen["line"].get("start", "fk")
+        if start0 == "fk":
+            start0 = sess[0].get("first_ee_reference_m") if sess else None
+        end = [a + b for a, b in zip(start0, delta)] if start0 else [float("inf")] * 3
+        last = an["ee_position_last_m"]
+        d = dist(end, last) if last else float("inf")
+        check("distance to the original end point_m", d, d <= END_POINT_M, f"<= {END_POINT_M}")
+        if res:
+            check("resume end vs original end (start0 + delta)_m", dist(res["end"], end),
+                  dist(res["end"], end) <= 1e-9, "<= 1e-9")
+            length0 = dist(delta, [0.0, 0.0, 0.0])
+            expected = max(1.0, scen["duration"] * res["remaining_m"] / length0) if length0 > 0 else 1.0
+            check("resume duration_s", res["duration"], abs(res["duration"] - expected) <= 1e-9,
+                  f"max(1, T * remaining / L) = {expected:.6f}")
+            if len(sess) == 2 and "first_ee_position_m" in sess[1]:
+                # The line starts where the arm was held (fk of the q measured before the first tick).
+                ds = dist(res["start"], sess[1]["first_ee_position_m"])
+                check("resume start vs EE position at the first resumed tick_m", ds, ds <= RESUME_START_M,
+                      f"<= {RESUME_START_M}")
+                de = dist(sess[1]["last_ee_reference_m"], res["end"])
+                check("resumed session's last reference vs resume end_m", de, de <= 1e-9, "<= 1e-9")
         if len(sess) == 2:
             print(f"second session: max_tau_step_first_100_nm {sess[1]['max_tau_step_first_100_nm']:.3f}, "
                   f"first session max_tau_step_nm {sess[0]['max_tau_step_nm']:.3f}")
@@ -123,6 +154,14 @@ def main():
         sessions = {k: v for k, v in an["states_by_active_session"].items() if k != "0"}
         check("sessions ever in force", list(sessions), len(sessions) == 1, "only the genuine one")
         check("plant sessions", plant["sessions"], plant["sessions"] == 1, "== 1")
+        # The logger checks limits on the commands of the session in force only; the impostor's
+        # (80 N*m on every joint, over joints 4-6's limits) are counted apart.
+        foreign = summ.get("foreign_session_commands")
+        check("logger foreign_session_commands", f"{foreign} of {wrong} rejected by session",
+              foreign == wrong, "== plant wrong_session")
+        check("logger torque violations", lim["torque"], lim["torque"] == 0, "== 0 (impostor not applied)")
+        check("logger command sessions", summ["messages"]["command_sessions"],
+              summ["messages"]["command_sessions"] == 1, "== 1")
         check("ee_error_max_m", summ["ee_error_max_m"], summ["ee_error_max_m"] <= EE_ERROR_IMPOSTOR_M,
               f"<= {EE_ERROR_IMPOSTOR_M}")
         check("controller exit", facts["controller_status"], facts["controller_status"] == "0", '"0"')

@@ -140,6 +140,7 @@ ns_run() { ip netns exec "$ns" "${rt[@]}" "$@"; }
 
 facts=()  # "key": value JSON fragments for fault.json
 fact() { facts+=("\"$1\": $2"); }
+fact scenario "\"$scenario\""
 
 logger_args=(--lcm-url "$url" --out "$out" --scenario "$(basename "$scenario" .toml)" --mode realtime
              --idle-timeout 2.0 --progress 0 --urdf "$root/models/puma560/puma560.urdf")
@@ -187,16 +188,26 @@ else
       kill -KILL "${pid[controller]}"
       reap controller; fact controller_status "\"${rc_of[controller]}\""
       sleep "$restart_after"
-      q_now="$(ns_run "$fault_bin" snapshot --lcm-url "$url")"
-      fact restart_q "\"$q_now\""
-      "$fault_bin" resume-scenario --scenario "$scenario" --q "$q_now" --out "$out/resume.toml" >"$out/resume.json" 2>"$out/resume.err"
-      if [ -s "$out/resume.json" ]; then fact resume "$(cat "$out/resume.json")"; else fact resume null; fi
+      # The same command line plus --resume: the controller waits for the measured state and
+      # finishes the scenario's line from there (controller/control/resume.h).
       t_restart="$(now_ns)"
       fact restart_after_kill_s "$(awk -v a="$t_kill" -v b="$t_restart" 'BEGIN{printf "%.3f", (b-a)/1e9}')"
-      c2=("${controller_args[@]}")
-      c2[1]="$out/resume.toml"
-      start controller2 "$controller_bin" "${c2[@]}"
-      wait_exit controller2 "$timeout_s"; fact controller2_status "\"${rc_of[controller2]}\"" ;;
+      start controller2 "$controller_bin" "${controller_args[@]}" --resume
+      wait_exit controller2 "$timeout_s"; fact controller2_status "\"${rc_of[controller2]}\""
+      # Its plan, from the "resume" object of its summary (last JSON line on stdout): the
+      # measured q it resumed from, start fk(q), the original end point, the new duration.
+      resume_json="$(python3 -c '
+import json, sys
+obj = None
+for line in open(sys.argv[1]):
+    line = line.strip()
+    if line.startswith("{"):
+        try: obj = json.loads(line)
+        except ValueError: pass
+print(json.dumps(obj.get("resume")) if obj else "null")' "$out/controller2.out" 2>/dev/null)"
+      [ -n "$resume_json" ] || resume_json=null
+      fact resume "$resume_json"
+      fact restart_q "\"$(python3 -c 'import json, sys; r = json.loads(sys.argv[1]); print(",".join("%.17g" % x for x in r["q"]) if r else "")' "$resume_json" 2>/dev/null)\"" ;;
     kill-plant)
       sleep "$kill_at"
       t_kill="$(now_ns)"

@@ -20,12 +20,15 @@
 //       length fields that lie (1e6 joints, -1 joints).
 //   lvi_fault snapshot
 //       Waits for one state and prints its q as a comma-separated list.
-//   lvi_fault resume-scenario --scenario FILE --q LIST --out FILE [--speed-scale F]
-//       Writes a scenario that finishes FILE's line from the measured configuration LIST:
+//   lvi_fault resume-scenario --scenario FILE --q LIST --out FILE
+//       Writes a scenario that finishes FILE's line from the measured configuration LIST, the
+//       plan of lvi_controller --resume (control::PlanResume, controller/control/resume.h):
 //       q0 = LIST, line.start = "fk", line.delta = end - fk(LIST), duration scaled by the
-//       remaining length. Prints {"end": [...], "start": [...], "duration": ...}.
+//       remaining length (at least 1 s). Prints {"q", "start", "end", "remaining_m",
+//       "original_length_m", "duration"}.
 //   lvi_fault analyze --log FILE [--urdf FILE]
-//       Reads an event log written by lvi_logger and prints fault figures as JSON (sessions,
+//       Reads an event log written by lvi_logger and prints fault figures as JSON (sessions
+//       with their first/last reference and first measured EE position from the statuses,
 //       watchdog transitions, takeover torque jumps, limit margins, plant-silence reaction).
 //
 // Every subcommand takes --lcm-url and the three --*-channel flags where it uses them. Bad
@@ -54,6 +57,7 @@
 #include <toml++/toml.h>
 
 #include "controller/control/controller.h"
+#include "controller/control/resume.h"
 #include "controller/control/scenario.h"
 #include "controller/model/arm_model.h"
 #include "lvi/channels.h"
@@ -468,27 +472,25 @@ int RunSnapshot(const std::string& url, const std::string& state_ch, double time
 
 // ---------------------------------------------------------------- resume scenario
 int RunResumeScenario(const std::string& path, const std::string& qtext, const std::string& out_path) {
+  // The plan is control::PlanResume's (the same as lvi_controller --resume); this writes it as a
+  // scenario file: the original file with q0, duration, name, urdf and [line] replaced.
   const control::Scenario sc = control::LoadScenarioFile(path);
-  const control::Controller c(sc);
+  const model::Model m = control::LoadScenarioModel(sc);
   const std::vector<double> qv = ParseList(qtext, "--q");
-  if (static_cast<int>(qv.size()) != c.num_joints()) {
-    throw std::runtime_error("--q: expected " + std::to_string(c.num_joints()) + " joints, got " +
-                             std::to_string(qv.size()));
-  }
-  Eigen::VectorXd q = Eigen::Map<const Eigen::VectorXd>(qv.data(), static_cast<Eigen::Index>(qv.size()));
-  model::Data data(c.model());
-  const Eigen::Vector3d p = model::FramePose(c.model(), data, c.frame_id(), q).translation();
-  const Eigen::Vector3d end = c.task().end();
-  const Eigen::Vector3d delta = end - p;
-  const double frac = c.task().length() > 0 ? delta.norm() / c.task().length() : 0.0;
-  const double duration = std::max(1.0, sc.duration * frac);
+  const Eigen::VectorXd q = Eigen::Map<const Eigen::VectorXd>(qv.data(), static_cast<Eigen::Index>(qv.size()));
+  const control::ResumePlan plan = control::PlanResume(m, sc, q);
+  const control::Scenario& r = plan.scenario;
+  const Eigen::Vector3d& p = plan.start;
+  const Eigen::Vector3d& end = plan.end;
+  const Eigen::Vector3d& delta = r.line_delta;
+  const double duration = r.duration;
 
   toml::table t = toml::parse_file(path);
   toml::array q0;
   for (double x : qv) q0.push_back(x);
   t.insert_or_assign("q0", q0);
   t.insert_or_assign("duration", duration);
-  t.insert_or_assign("name", sc.name + "_resumed");
+  t.insert_or_assign("name", r.name);
   t.insert_or_assign("urdf", sc.urdf);  // absolute: the new file may live elsewhere
   toml::table line;
   line.insert_or_assign("start", "fk");
@@ -499,8 +501,9 @@ int RunResumeScenario(const std::string& path, const std::string& qtext, const s
   f << t << "\n";
   f.close();
   if (!f) throw std::runtime_error("--out: error writing \"" + out_path + "\"");
-  std::cout << json{{"start", {p.x(), p.y(), p.z()}}, {"end", {end.x(), end.y(), end.z()}},
-                    {"remaining_m", delta.norm()}, {"duration", duration}}
+  std::cout << json{{"q", qv}, {"start", {p.x(), p.y(), p.z()}}, {"end", {end.x(), end.y(), end.z()}},
+                    {"remaining_m", plan.remaining_m}, {"original_length_m", plan.original_length_m},
+                    {"duration", duration}}
                    .dump()
             << std::endl;
   return 0;
@@ -538,6 +541,10 @@ int RunAnalyze(const std::string& log_path, const std::string& urdf, const std::
   double ee_max = 0, last_ee = 0;
   std::vector<double> last_ee_pos;
   std::map<int64_t, double> ee_max_by_session;
+  struct StatusSeen {  // per session, from its control_status_t messages
+    std::vector<double> first_ref, last_ref, first_pos;
+  };
+  std::map<int64_t, StatusSeen> status_by_session;
   while (const lcm::LogEvent* ev = log.readNextEvent()) {
     if (t_first < 0) t_first = ev->timestamp;
     const double tr = (ev->timestamp - t_first) * 1e-6;
@@ -631,6 +638,12 @@ int RunAnalyze(const std::string& log_path, const std::string& urdf, const std::
       ee_max_by_session[st.session_id] = std::max(ee_max_by_session[st.session_id], st.ee_error);
       last_ee = st.ee_error;
       last_ee_pos = {st.ee_position[0], st.ee_position[1], st.ee_position[2]};
+      StatusSeen& seen = status_by_session[st.session_id];
+      seen.last_ref = {st.ee_reference[0], st.ee_reference[1], st.ee_reference[2]};
+      if (seen.first_ref.empty()) {
+        seen.first_ref = seen.last_ref;
+        seen.first_pos = last_ee_pos;
+      }
     }
   }
   json out;
@@ -642,6 +655,12 @@ int RunAnalyze(const std::string& log_path, const std::string& urdf, const std::
                   {"max_tau_step_nm", S.max_tau_step},
                   {"max_tau_step_first_100_nm", S.max_tau_step_first_100},
                   {"ee_error_max_m", ee_max_by_session.count(id) ? ee_max_by_session[id] : 0.0}});
+    const auto seen = status_by_session.find(id);
+    if (seen != status_by_session.end()) {
+      js.back()["first_ee_reference_m"] = seen->second.first_ref;
+      js.back()["last_ee_reference_m"] = seen->second.last_ref;
+      js.back()["first_ee_position_m"] = seen->second.first_pos;
+    }
   }
   out["sessions"] = js;
   out["states"] = states;
