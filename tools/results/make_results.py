@@ -233,11 +233,13 @@ def claims_section(an):
         out.append("Where the conventional MTN fails, the paper's QP MTN should not: " + " ".join(rem) + "\n")
     # 2. QP schemes keep every limit.
     out.append("### 2. The QP schemes keep every joint limit\n")
-    items, all_ok = [], True
+    items, all_ok, main_ok = [], True, True
     for name, a in an.items():
         bad = [s for s in L.QP_SCHEMES if s in a.m and not a.keeps_limits(s)]
         good = [s for s in L.QP_SCHEMES if s in a.m and a.keeps_limits(s)]
         all_ok = all_ok and not bad
+        if not name.endswith("_exact"):
+            main_ok = main_ok and not bad
         detail = "; ".join(
             f"{NAME[s]} URDF {viol_str(a.m[s]['viol_urdf'])}" +
             (f", scenario {viol_str(a.m[s]['viol_scen'])}" if a.overridden else "") +
@@ -248,7 +250,9 @@ def claims_section(an):
                      f"{', '.join(NAME[s] for s in good) or 'none'}; break them: {', '.join(NAME[s] for s in bad) or 'none'}"
                      + (f" ({detail})" if detail else "") + f". Verdict: {verdict(not bad)}.")
     out.append("\n".join(items) + "\n")
-    out.append(f"Over all scenarios the claim {verdict(all_ok)}.\n")
+    out.append(f"Over all scenarios the claim {verdict(all_ok)}; over the scenarios with the documented "
+               f"departures applied (all but the `*_exact` ones, which keep the paper's equations exactly) "
+               f"it {verdict(main_ok)}.\n")
     # 2b. limits scenario: conventional break, QP keep; bounds active.
     for name, a in an.items():
         if not a.overridden:
@@ -289,15 +293,18 @@ def claims_section(an):
                       if len(active) != len(qp_all) else "") + ".\n")
     # 3. EE error <= 1e-4 m.
     out.append(f"### 3. The end-effector error stays at or below {PAPER_EE_ERROR_M:g} m (QP schemes)\n")
-    items, all_ok = [], True
+    items, all_ok, main_ok = [], True, True
     for name, a in an.items():
         vals = {s: a.m[s]["ee_max"] for s in L.QP_SCHEMES if s in a.m}
         bad = [s for s, v in vals.items() if not v <= PAPER_EE_ERROR_M]
         all_ok = all_ok and not bad
+        if not name.endswith("_exact"):
+            main_ok = main_ok and not bad
         items.append(f"- `{name}`: max error " + ", ".join(f"{NAME[s]} {g(v)} m" for s, v in vals.items()) +
                      f". Verdict: {verdict(not bad)}" + (f" (above: {', '.join(NAME[s] for s in bad)})" if bad else "") + ".")
     out.append("\n".join(items) + "\n")
-    out.append(f"Over all scenarios the claim {verdict(all_ok)}.\n")
+    out.append(f"Over all scenarios the claim {verdict(all_ok)}; over the scenarios with the documented "
+               f"departures applied (all but the `*_exact` ones) it {verdict(main_ok)}.\n")
     # 4. smoothness.
     out.append("### 4. MVN, MKE and MAN give smoother torques than MTN and IWT\n")
     out.append("Smoothness measures over the task [0, T] from the commanded torques at every tick: the total "
