@@ -19,11 +19,11 @@
 #include <sstream>
 #include <stdexcept>
 #include <thread>
-#include <vector>
 
 #include <lcm/lcm-cpp.hpp>
 #include <nlohmann/json.hpp>
 
+#include "common/stats/histogram.h"
 #include "controller/lcm/controller_lcm.h"
 
 namespace lvi::control {
@@ -166,21 +166,17 @@ class StateInbox {
   lvi::joint_state_t raw_msg_;         // receive thread only
 };
 
-Percentiles Summarize(std::vector<double>& v) {
+Percentiles Summarize(const lvi::stats::Histogram& h) {
   Percentiles p;
-  p.count = static_cast<int64_t>(v.size());
-  if (v.empty()) return p;
-  double sum = 0.0;
-  for (double x : v) sum += x;
-  p.mean = sum / static_cast<double>(v.size());
-  std::sort(v.begin(), v.end());
-  auto at = [&v](double f) {
-    const size_t i = static_cast<size_t>(std::ceil(f * static_cast<double>(v.size()))) - 1;
-    return v[std::min(i, v.size() - 1)];
-  };
-  p.p50 = at(0.50);
-  p.p99 = at(0.99);
-  p.max = v.back();
+  if (h.empty()) return p;
+  const lvi::stats::HistogramSummary s = h.Summarize();
+  p.count = s.count;
+  p.p50 = s.p50;
+  p.p90 = s.p90;
+  p.p99 = s.p99;
+  p.p999 = s.p999;
+  p.max = s.max;
+  p.mean = s.mean;
   return p;
 }
 
@@ -267,12 +263,9 @@ LoopSummary RunControlLoop(Controller& controller, const LoopOptions& o) {
   const double period_s = static_cast<double>(period_ns) * 1e-9;
   const int64_t timeout_ns = static_cast<int64_t>(o.state_timeout_s * 1e9);
   const int64_t grace_ns = static_cast<int64_t>(o.grace_s * 1e9);
-  const double total = controller.scenario().total_time();
-  const size_t expected_ticks = static_cast<size_t>(total * o.rate_hz * 1.2) + 16;
-  std::vector<double> tick_us, latency_us, wake_us;
-  tick_us.reserve(expected_ticks);
-  latency_us.reserve(expected_ticks);
-  wake_us.reserve(expected_ticks);
+  // Timing statistics: fixed-size histograms allocated here, once (no growth with the run; the
+  // buckets are written at construction, so they are resident before mlockall matters).
+  lvi::stats::Histogram tick_us, latency_us, wake_us;
 
   JointState state;
   state.q.setZero(n);
@@ -304,8 +297,8 @@ LoopSummary RunControlLoop(Controller& controller, const LoopOptions& o) {
     ToLcm(c, env, status_msg);
     lcm_out.publish(o.status_channel, &status_msg);
     ++s.commands;
-    tick_us.push_back(env.tick_us);
-    if (state_wall_us > 0) latency_us.push_back(static_cast<double>(env.publish_wall_utime - state_wall_us));
+    tick_us.Add(env.tick_us);
+    if (state_wall_us > 0) latency_us.Add(static_cast<double>(env.publish_wall_utime - state_wall_us));
     have_command = true;
   };
   auto record = [&](const Command& c, double t) {
@@ -342,7 +335,7 @@ LoopSummary RunControlLoop(Controller& controller, const LoopOptions& o) {
       const int64_t deadline = grid0 + k * period_ns;
       SleepUntil(deadline);
       const int64_t wake = MonoNs();
-      wake_us.push_back(static_cast<double>(wake - deadline) * 1e-3);
+      wake_us.Add(static_cast<double>(wake - deadline) * 1e-3);
       if (g_stop.load()) {
         s.exit = LoopExit::kInterrupted;
         break;
@@ -490,7 +483,8 @@ LoopSummary RunControlLoop(Controller& controller, const LoopOptions& o) {
 
 std::string SummaryJson(const LoopSummary& s) {
   auto pct = [](const Percentiles& p) {
-    return nlohmann::json{{"count", p.count}, {"p50", p.p50}, {"p99", p.p99}, {"max", p.max}, {"mean", p.mean}};
+    return nlohmann::json{{"count", p.count}, {"p50", p.p50}, {"p90", p.p90}, {"p99", p.p99},
+                          {"p999", p.p999}, {"max", p.max}, {"mean", p.mean}};
   };
   nlohmann::json j = {
       {"exit", ToString(s.exit)},

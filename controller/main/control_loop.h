@@ -59,9 +59,13 @@ struct LoopOptions {
 enum class LoopExit { kCompleted, kInterrupted, kPlantMissing, kNoFirstState };
 const char* ToString(LoopExit e);  // "completed", "interrupted", "plant_missing", "no_first_state"
 
+// Timing statistics of a run, from a fixed-memory histogram filled online (common/stats/
+// histogram.h; allocated once before the loop, nothing grows with the run). count, max and mean
+// are exact; p50, p90, p99, p999 are nearest-rank estimates with relative error < 1/128 (0.78 %,
+// never above the true value; exact for the smallest and largest sample). All 0 when count == 0.
 struct Percentiles {
   int64_t count = 0;
-  double p50 = 0.0, p99 = 0.0, max = 0.0, mean = 0.0;  // us
+  double p50 = 0.0, p90 = 0.0, p99 = 0.0, p999 = 0.0, max = 0.0, mean = 0.0;  // us
 };
 
 struct LoopSummary {

@@ -27,11 +27,14 @@ nlohmann::json NumberOrNull(double v) {
   return v;
 }
 
-nlohmann::json PercentilesJson(const std::vector<double>& samples) {
-  const Percentiles p = ComputePercentiles(samples);
-  if (p.count == 0) return {{"p50", nullptr}, {"p99", nullptr}, {"max", nullptr}};
-  return {{"p50", p.p50}, {"p99", p.p99}, {"max", p.max}};
+// p50/p90/p99/p999 (bucket estimates) and max (exact); nulls when there is no sample.
+nlohmann::json PercentilesJson(const stats::HistogramSummary& p) {
+  if (p.count == 0) {
+    return {{"p50", nullptr}, {"p90", nullptr}, {"p99", nullptr}, {"p999", nullptr}, {"max", nullptr}};
+  }
+  return {{"p50", p.p50}, {"p90", p.p90}, {"p99", p.p99}, {"p999", p.p999}, {"max", p.max}};
 }
+nlohmann::json PercentilesJson(const stats::Histogram& h) { return PercentilesJson(h.Summarize()); }
 
 void WriteDouble(std::ostream& os, double v) {
   if (std::isfinite(v)) os << v;  // NaN / Inf -> empty field
@@ -200,9 +203,7 @@ RunMetrics::RunMetrics(Limits limits, MetricsSettings settings)
   qdd_scratch_.assign(n_, kNaN);
   max_abs_tau_.assign(n_, 0.0);
   for (auto& v : viol_) v.joints.assign(n_, JointViolation{});
-  for (auto* v : {&period_us_, &latency_us_, &compute_us_, &solve_us_, &iterations_}) {
-    v->reserve(settings_.reserve_ticks);
-  }
+  if (settings_.rate_hz > 0.0 && std::isfinite(settings_.rate_hz)) online_nominal_us_ = 1e6 / settings_.rate_hz;
   row_.q.assign(n_, kNaN);
   row_.qd.assign(n_, kNaN);
   row_.qdd.assign(n_, kNaN);
@@ -342,7 +343,8 @@ void RunMetrics::OnCommand(const CommandView& c, int64_t /*recv_utime*/) {
     if (c.seq > last_command_seq_ + 1) commands_lost_ += c.seq - last_command_seq_ - 1;
     if (c.publish_wall_utime > 0 && last_command_wall_ > 0) {
       period = static_cast<double>(c.publish_wall_utime - last_command_wall_);
-      period_us_.push_back(period);
+      period_us_.Add(period);
+      if (online_nominal_us_ > 0.0) jitter_us_.Add(std::abs(period - online_nominal_us_));
     }
     last_command_seq_ = c.seq;
     last_command_wall_ = c.publish_wall_utime;
@@ -355,7 +357,7 @@ void RunMetrics::OnCommand(const CommandView& c, int64_t /*recv_utime*/) {
   const StateSlot* st = FindState(c.state_seq);
   if (st && c.publish_wall_utime > 0 && st->publish_wall_utime > 0) {
     latency = static_cast<double>(c.publish_wall_utime - st->publish_wall_utime);
-    latency_us_.push_back(latency);
+    latency_us_.Add(latency);
   }
 
   const double tol = settings_.limit_tolerance;
@@ -414,14 +416,16 @@ void RunMetrics::OnStatus(const StatusView& s, int64_t /*recv_utime*/) {
   }
   have_status_ = true;
 
-  compute_us_.push_back(s.tick_us);
-  solve_us_.push_back(s.solve_us);
-  iterations_.push_back(static_cast<double>(s.iterations));
+  compute_us_.Add(s.tick_us);
+  solve_us_.Add(s.solve_us);
+  iterations_.Add(static_cast<double>(s.iterations));
   auto it = status_counts_.find(s.solver_status);
-  if (it == status_counts_.end()) {
+  if (it != status_counts_.end()) {
+    ++it->second;
+  } else if (status_counts_.size() < kMaxSolverStatusNames) {
     status_counts_.emplace(std::string(s.solver_status), 1);
   } else {
-    ++it->second;
+    ++status_counts_["(other)"];  // forged names cannot grow the map without bound
   }
   if (scheme_seen_.empty() && !s.scheme.empty()) scheme_seen_ = std::string(s.scheme);
   if (std::isfinite(s.kkt_residual)) {
@@ -511,7 +515,7 @@ nlohmann::json RunMetrics::Summary(const RunInfo& info) const {
   json counts = json::object();
   for (const auto& [k, v] : status_counts_) counts[k] = v;
   j["solver_status_counts"] = counts;
-  const Percentiles it = ComputePercentiles(iterations_);
+  const stats::HistogramSummary it = iterations_.Summarize();
   j["solver_iterations"] = it.count ? json{{"p50", it.p50}, {"max", it.max}}
                                     : json{{"p50", nullptr}, {"max", nullptr}};
   j["kkt_residual_max"] = have_kkt_ ? json(kkt_max_) : json(nullptr);
@@ -525,17 +529,7 @@ nlohmann::json RunMetrics::Summary(const RunInfo& info) const {
   j["divergence_criteria"] = {{"velocity_factor", settings_.divergence_velocity_factor},
                               {"torque_factor", settings_.divergence_torque_factor},
                               {"ee_error_m", settings_.divergence_ee_error_m}};
-  double nominal = info.rate_hz > 0.0 ? 1e6 / info.rate_hz
-                                      : (settings_.rate_hz > 0.0 ? 1e6 / settings_.rate_hz : 0.0);
-  if (nominal <= 0.0) {
-    const Percentiles p = ComputePercentiles(period_us_);
-    nominal = p.count ? p.p50 : 0.0;
-  }
-  std::vector<double> jitter;
-  jitter.reserve(period_us_.size());
-  for (double p : period_us_) jitter.push_back(std::abs(p - nominal));
-  j["period_jitter_us"] = PercentilesJson(jitter);
-  j["period_jitter_us"]["nominal_period_us"] = NumberOrNull(nominal > 0.0 ? nominal : kNaN);
+  j["period_jitter_us"] = JitterJson(info.rate_hz);
   j["messages"] = {
       {"states_received", states_received_},
       {"states_lost", states_lost_},
@@ -563,6 +557,36 @@ nlohmann::json RunMetrics::Summary(const RunInfo& info) const {
   j["rejected"] = rej;
   j["controller_time_s"] = last_controller_t_s_;
   return j;
+}
+
+nlohmann::json RunMetrics::JitterJson(double info_rate_hz) const {
+  using nlohmann::json;
+  double nominal = info_rate_hz > 0.0 && std::isfinite(info_rate_hz) ? 1e6 / info_rate_hz : online_nominal_us_;
+  if (nominal <= 0.0 && !period_us_.empty()) nominal = period_us_.Percentile(50.0);  // rate unknown
+  json out;
+  if (nominal <= 0.0 || period_us_.empty()) {
+    out = PercentilesJson(stats::HistogramSummary{});
+    out["source"] = nullptr;
+  } else if (nominal == online_nominal_us_) {
+    out = PercentilesJson(jitter_us_);
+    out["source"] = "online";
+  } else {
+    // The nominal period is known only now: map every period bucket to |bucket - nominal|.
+    // Each sample moves by less than its bucket's width (< period / 128). The exact period min
+    // and max give the exact jitter max and a lower bound.
+    stats::Histogram derived;
+    period_us_.ForEachBucket([&](double v, int64_t n) { derived.Add(std::abs(v - nominal), n); });
+    stats::HistogramSummary d = derived.Summarize();
+    const double pmin = period_us_.min(), pmax = period_us_.max();
+    const double jmax = std::max(std::abs(pmax - nominal), std::abs(pmin - nominal));
+    const double jmin = nominal < pmin ? pmin - nominal : (nominal > pmax ? nominal - pmax : 0.0);
+    for (double* v : {&d.p50, &d.p90, &d.p99, &d.p999}) *v = std::clamp(*v, jmin, jmax);
+    d.max = jmax;
+    out = PercentilesJson(d);
+    out["source"] = "period_buckets";
+  }
+  out["nominal_period_us"] = NumberOrNull(nominal > 0.0 ? nominal : kNaN);
+  return out;
 }
 
 void WriteJsonFile(const std::string& path, const nlohmann::json& j) {

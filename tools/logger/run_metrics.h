@@ -24,6 +24,14 @@
 //   period jitter = |period - nominal|, nominal = 1e6 / rate_hz (or the median period
 //              when the rate is unknown).
 //
+// Timing statistics use fixed memory (common/stats/histogram.h, one histogram per quantity,
+// allocated in the constructor): count and max are exact, p50/p90/p99/p999 are nearest-rank
+// estimates with relative error < 1/128 = 0.78 % (never above the true value; exact for values
+// on a bucket boundary, e.g. integers below 256, and for the largest sample). Jitter is filled
+// online when MetricsSettings::rate_hz > 0 and Summary's RunInfo::rate_hz is 0 or the same;
+// otherwise it is derived at Summary() from the period buckets (absolute error up to
+// period / 128 more; its max is exact either way). Nothing grows with the number of messages.
+//
 // Loss: messages_lost = gaps in state seq + gaps in command seq (within one session). A
 // re-published state (same seq) and a re-sent command or status (same seq) are neither lost
 // nor counted twice (no tick, no CSV row, no timing sample); a state seq that goes
@@ -45,9 +53,9 @@
 // |tau_cmd_i| > torque_factor * tau_max_i, ee_error > ee_error_m, or a state rejected for
 // non-finite values.
 //
-// Allocation: per-message calls allocate only when a timing sample vector outgrows the
-// capacity reserved at construction (Settings::reserve_ticks), or on the first status with
-// a new solver_status string. Summary() allocates (it sorts copies).
+// Allocation: per-message calls allocate only on the first status with a new solver_status
+// string (at most kMaxSolverStatusNames distinct names are kept; further ones are counted
+// under "(other)"). Summary() allocates.
 //
 // Errors: the constructor throws std::invalid_argument on inconsistent limits. On*()
 // calls never throw on message content: sizes must already be checked by the adapter
@@ -63,6 +71,8 @@
 #include <vector>
 
 #include <nlohmann/json.hpp>
+
+#include "common/stats/histogram.h"
 
 namespace lvi::tools {
 
@@ -81,7 +91,8 @@ struct MetricsSettings {
   double divergence_velocity_factor = 3.0;
   double divergence_torque_factor = 3.0;
   double divergence_ee_error_m = 0.1;
-  std::size_t reserve_ticks = 65536;     // timing samples reserved up front
+  std::size_t reserve_ticks = 65536;     // unused: timing samples are histograms now (kept for
+                                         // source compatibility of callers that set it)
 };
 
 // Views of decoded messages (pointers valid for the call only). Arrays have n entries.
@@ -162,7 +173,9 @@ struct Percentiles {
   std::size_t count = 0;
   double p50 = 0.0, p99 = 0.0, max = 0.0;  // meaningful only if count > 0
 };
-// Nearest-rank percentiles (p-th: the ceil(p/100 * N)-th smallest). Non-finite samples skipped.
+// Exact nearest-rank percentiles of a sample vector (p-th: the ceil(p/100 * N)-th smallest).
+// Non-finite samples skipped. The summary no longer uses it (histograms, see above); it stays
+// as the exact reference.
 Percentiles ComputePercentiles(std::vector<double> samples);
 
 struct JointViolation {
@@ -188,6 +201,7 @@ struct RunInfo {
 class RunMetrics {
  public:
   using RowSink = std::function<void(const TickRow&)>;
+  static constexpr std::size_t kMaxSolverStatusNames = 64;
 
   explicit RunMetrics(Limits limits, MetricsSettings settings = {});
 
@@ -245,6 +259,7 @@ class RunMetrics {
   // Records a violation of `excess` (> 0) for joint i; returns true.
   void Violate(Kind kind, int i, double excess, double t);
   void EmitPending();
+  nlohmann::json JitterJson(double info_rate_hz) const;  // period_jitter_us of the summary
 
   Limits limits_;
   MetricsSettings settings_;
@@ -284,7 +299,10 @@ class RunMetrics {
   std::map<std::string, int64_t, std::less<>> status_counts_;
   std::string scheme_seen_;
 
-  std::vector<double> period_us_, latency_us_, compute_us_, solve_us_, iterations_;
+  // Timing: fixed-size histograms (see the header comment); jitter_us_ is filled online
+  // against online_nominal_us_ (0: unknown at construction).
+  stats::Histogram period_us_, latency_us_, compute_us_, solve_us_, iterations_, jitter_us_;
+  double online_nominal_us_ = 0.0;
 
   int64_t rejected_[3] = {0, 0, 0};
   int64_t rejected_reason_[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
