@@ -189,8 +189,9 @@ int main(int argc, char** argv) {
     std::signal(SIGTERM, OnSignal);
     std::unique_ptr<Controller> controller;
     if (resume) {
-      lvi::model::Model model = LoadScenarioModel(sc);
-      FirstStateWaiter waiter(model.nq);
+      // The scenario is checked in full (q0, frame, scheme, limits) before the wait.
+      const Controller original(sc);
+      FirstStateWaiter waiter(original.num_joints());
       if (!WaitFirstState(o, waiter)) {
         summary.mode = mode;
         summary.scheme = sc.scheme;
@@ -201,7 +202,7 @@ int main(int argc, char** argv) {
                        o.state_channel.c_str(), o.startup_timeout_s);
         }
       } else {
-        const ResumePlan plan = PlanResume(model, sc, waiter.state().q);
+        const ResumePlan plan = PlanResume(original.model(), sc, waiter.state().q);
         resume_json = ResumeJson(plan, waiter.state());
         sc = plan.scenario;
         if (!o.quiet) {
@@ -212,7 +213,7 @@ int main(int argc, char** argv) {
                        plan.start.z(), plan.end.x(), plan.end.y(), plan.end.z(), plan.remaining_m,
                        plan.original_length_m, sc.duration);
         }
-        controller = std::make_unique<Controller>(std::move(model), sc);
+        controller = std::make_unique<Controller>(original.model(), sc);
       }
     } else {
       controller = std::make_unique<Controller>(sc);

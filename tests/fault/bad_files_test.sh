@@ -51,6 +51,11 @@ for f in syntax wrong_type negative dup_table unknown_key frame q0_size q0_nan s
   expect2 "lvi_controller --scenario $f.toml" "$ctl" --scenario "$tmp/$f.toml" --lcm-url memq://
 done
 expect2 "lvi_controller --scenario missing" "$ctl" --scenario "$tmp/none.toml" --lcm-url memq://
+# --resume checks the whole scenario before it waits for a state (no plant here: a wait would
+# end with exit 3 after the startup timeout, not 2).
+for f in syntax frame q0_size q0_nan scheme bad_urdf; do
+  expect2 "lvi_controller --resume --scenario $f.toml" "$ctl" --resume --scenario "$tmp/$f.toml" --lcm-url memq://
+done
 expect2 "lvi_controller --rate -5" "$ctl" --rate -5 --lcm-url memq://
 expect2 "lvi_controller --mode fast" "$ctl" --mode fast --lcm-url memq://
 for f in plant_dt plant_key plant_type plant_q plant_syntax binary; do
@@ -65,6 +70,9 @@ expect2 "lvi_plant --q0 1,2" "$plant" --q0 1,2 --lcm-url memq://
 expect2 "lvi_plant --watchdog-timeout -1" "$plant" --watchdog-timeout -1 --lcm-url memq://
 expect2 "lvi_logger --rate x" "$logger" --rate x --lcm-url memq://
 expect2 "lvi_fault resume-scenario syntax" "$fault" resume-scenario --scenario "$tmp/syntax.toml" --q 0,0,0,0,0,0 --out "$tmp/r.toml"
+expect2 "lvi_fault resume-scenario --q 5 joints" "$fault" resume-scenario --scenario "$paper" --q 0,0,0,0,0 --out "$tmp/r.toml"
+expect2 "lvi_fault resume-scenario --q nan" "$fault" resume-scenario --scenario "$paper" --q 0,nan,0,0,0,0 --out "$tmp/r.toml"
+expect2 "lvi_fault resume-scenario --q past a limit" "$fault" resume-scenario --scenario "$paper" --q 0,10,0,0,0,0 --out "$tmp/r.toml"
 expect2 "lvi_fault analyze missing log" "$fault" analyze --log "$tmp/none.lcmlog"
 echo "bad_files_test.sh: $pass passed, $fail failed"
 [ "$fail" -eq 0 ]

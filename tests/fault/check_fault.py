@@ -17,7 +17,10 @@ import tomllib
 WATCHDOG_MS = 20.0 + 1.0 + 0.5        # 20 ms watchdog + one 1 ms plant step (+ rounding)
 TAKEOVER_JUMP_NM = 10.0               # restarted controller's first torque vs the hold torque
 END_POINT_M = 1e-3                    # restarted task ends at the original end point
-RESUME_START_M = 1e-4                 # resumed line starts where the held arm is
+# The resumed line starts at fk(q) of the state --resume waited for; the first resumed tick comes
+# 1-6 plant steps later and the arm still creeps in safe mode (damping decays the velocity it had
+# at the kill: ~0.01-0.02 rad/s left after 1 s), so its measured EE position is 1e-5-1e-4 m away.
+RESUME_START_M = 1e-3
 PLANT_SILENCE_STOP_MS = 150.0         # controller stops commanding after the last state
 PLANT_SILENCE_EXIT_S = 1.6            # state timeout 0.1 s + grace 1.0 s + process exit
 EE_ERROR_DROP_M = 1e-3                # EE error bound with 1 % / 5 % loss
@@ -113,6 +116,10 @@ def main():
                   f"max(1, T * remaining / L) = {expected:.6f}")
             if len(sess) == 2 and "first_ee_position_m" in sess[1]:
                 # The line starts where the arm was held (fk of the q measured before the first tick).
+                if "first_state_seq" in sess[1]:
+                    print(f"first resumed tick answered state {sess[1]['first_state_seq']}, "
+                          f"{sess[1]['first_state_seq'] - res['state_seq']} plant steps after the state "
+                          f"--resume planned from")
                 ds = dist(res["start"], sess[1]["first_ee_position_m"])
                 check("resume start vs EE position at the first resumed tick_m", ds, ds <= RESUME_START_M,
                       f"<= {RESUME_START_M}")

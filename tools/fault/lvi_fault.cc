@@ -543,6 +543,7 @@ int RunAnalyze(const std::string& log_path, const std::string& urdf, const std::
   std::map<int64_t, double> ee_max_by_session;
   struct StatusSeen {  // per session, from its control_status_t messages
     std::vector<double> first_ref, last_ref, first_pos;
+    int64_t first_state_seq = -1;  // the state its first status answered
   };
   std::map<int64_t, StatusSeen> status_by_session;
   while (const lcm::LogEvent* ev = log.readNextEvent()) {
@@ -643,6 +644,7 @@ int RunAnalyze(const std::string& log_path, const std::string& urdf, const std::
       if (seen.first_ref.empty()) {
         seen.first_ref = seen.last_ref;
         seen.first_pos = last_ee_pos;
+        seen.first_state_seq = st.state_seq;
       }
     }
   }
@@ -660,6 +662,7 @@ int RunAnalyze(const std::string& log_path, const std::string& urdf, const std::
       js.back()["first_ee_reference_m"] = seen->second.first_ref;
       js.back()["last_ee_reference_m"] = seen->second.last_ref;
       js.back()["first_ee_position_m"] = seen->second.first_pos;
+      js.back()["first_state_seq"] = seen->second.first_state_seq;
     }
   }
   out["sessions"] = js;
