@@ -9,7 +9,8 @@
 #   --netns is accepted for symmetry with launch.sh; the soak always runs in its own namespace.
 # Outputs in DIR: launch.log, rss.csv (t_s,process,pid,rss_kb), soak.json, and launch.sh's files.
 # Needs root. Exit status: 0 when the run completed with zero messages lost and no RSS growth of
-# the plant and the controller after the first minute; 1 otherwise; 2 bad usage.
+# any of the three processes (plant, controller, logger; each must have been sampled after the
+# first minute); 1 otherwise; 2 bad usage.
 # The processes run SCHED_FIFO priority 20 (chrt) when allowed, as the fault tests do.
 set -uo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -73,14 +74,31 @@ try:
     s = json.load(open(f"{out}/summary.json"))
 except (OSError, ValueError):
     pass
+# The controller prints its summary as one JSON line on stdout (controller.log).
+ctl = {}
+try:
+    for line in open(f"{out}/controller.log", errors="replace"):
+        if line.startswith('{"exit"'):
+            ctl = json.loads(line)
+except (OSError, ValueError):
+    pass
 res = {"launch_exit": rc, "completed": s.get("completed"), "duration_s": s.get("duration_s"),
        "ticks": s.get("ticks"), "messages_lost": s.get("messages_lost"),
        "statuses_lost": s.get("messages", {}).get("statuses_lost"),
        "deadline_misses": s.get("deadline_misses"), "ee_error_max_m": s.get("ee_error_max_m"),
-       "limit_violations": s.get("limit_violations"), "timing_us": s.get("timing_us"), "rss": growth}
+       "limit_violations": s.get("limit_violations"), "timing_us": s.get("timing_us"),
+       "period_jitter_us": s.get("period_jitter_us"),
+       "controller": {k: ctl.get(k) for k in ("exit", "ticks", "deadline_misses", "overruns", "stale_ticks",
+                                              "tick_us", "latency_us", "wake_late_us", "fifo", "mlockall")},
+       "rss": growth}
 json.dump(res, open(f"{out}/soak.json", "w"), indent=1)
 print(json.dumps(res, indent=1))
-ok = rc == 0 and s.get("messages_lost") == 0 and all(
-    (growth.get(p, {}).get("growth_kb_after_60s") or 0) == 0 for p in ("lvi_plant", "lvi_controller"))
+procs = ("lvi_plant", "lvi_controller", "lvi_logger")
+grown = [p for p in procs if growth.get(p, {}).get("growth_kb_after_60s") != 0]
+res["verdict"] = {"ok": rc == 0 and s.get("messages_lost") == 0 and not grown,
+                  "rss_grew_or_unsampled": grown}
+json.dump(res, open(f"{out}/soak.json", "w"), indent=1)
+ok = res["verdict"]["ok"]
+print("soak.sh: verdict", json.dumps(res["verdict"]))
 sys.exit(0 if ok else 1)
 PY
