@@ -80,7 +80,7 @@ TEST_F(CommandLengthTest, LyingLengthFieldsAreMalformedNotExceptions) {
 
 TEST_F(CommandLengthTest, AWellFormedCommandOfAnotherJointCountIsAJointCountRejection) {
   PlantLcmAdapter adapter(lcm_, plant_, filter_, lvi::kStateChannel, lvi::kCommandChannel, 1e300);
-  lvi::joint_command_t c;
+  lvi::joint_command_t c{};
   c.session_id = 9;
   c.num_joints = 7;
   c.tau.assign(7, 1.0);
