@@ -46,7 +46,7 @@ std::string ErrorOf(const Scenario& s, const Eigen::VectorXd& q) {
   return "(no error)";
 }
 
-TEST(Resume, EndIsTheOriginalEndAndStartIsFkOfTheMeasuredQ) {
+TEST(ControlResume, EndIsTheOriginalEndAndStartIsFkOfTheMeasuredQ) {
   const Scenario sc = Paper();
   const model::Model m = LoadScenarioModel(sc);
   const Controller original(sc);
@@ -82,7 +82,7 @@ TEST(Resume, EndIsTheOriginalEndAndStartIsFkOfTheMeasuredQ) {
   EXPECT_EQ(r.frame, sc.frame);
 }
 
-TEST(Resume, DurationScalesWithTheRemainingLength) {
+TEST(ControlResume, DurationScalesWithTheRemainingLength) {
   const Scenario sc = Paper();
   const model::Model m = LoadScenarioModel(sc);
   // From q0 itself: the whole line is left, the whole duration.
@@ -106,7 +106,7 @@ TEST(Resume, DurationScalesWithTheRemainingLength) {
   EXPECT_EQ(tiny.scenario.duration, kMinResumeDuration);
 }
 
-TEST(Resume, ExplicitLineStartKeepsItsEndPoint) {
+TEST(ControlResume, ExplicitLineStartKeepsItsEndPoint) {
   Scenario sc = Paper();
   sc.line_start_fk = false;
   sc.line_start = Eigen::Vector3d(0.7, -0.1, 0.8);
@@ -118,7 +118,7 @@ TEST(Resume, ExplicitLineStartKeepsItsEndPoint) {
   EXPECT_TRUE(plan.scenario.line_start_fk);
 }
 
-TEST(Resume, NameGetsTheSuffixOnce) {
+TEST(ControlResume, NameGetsTheSuffixOnce) {
   const Scenario sc = Paper();
   const Scenario once = ResumeScenario(sc, Moved(sc));
   const Scenario twice = ResumeScenario(once, Moved(sc));
@@ -126,7 +126,7 @@ TEST(Resume, NameGetsTheSuffixOnce) {
   EXPECT_EQ(twice.name, "paper_resumed");
 }
 
-TEST(Resume, BadMeasuredQThrowsANamedError) {
+TEST(ControlResume, BadMeasuredQThrowsANamedError) {
   const Scenario sc = Paper();
   EXPECT_NE(ErrorOf(sc, Eigen::VectorXd::Zero(7)).find("measured q: expected 6 joints, got 7"), std::string::npos)
       << ErrorOf(sc, Eigen::VectorXd::Zero(7));
@@ -148,7 +148,7 @@ TEST(Resume, BadMeasuredQThrowsANamedError) {
       << ErrorOf(bad, Q0(sc));
 }
 
-TEST(Resume, RestartMidTaskFinishesAtTheOriginalEndPoint) {
+TEST(ControlResume, RestartMidTaskFinishesAtTheOriginalEndPoint) {
   // The original task in closed loop with the exact model for 4 s, then "killed": the arm is
   // held where it is (at rest, as the plant's safe mode does), a new controller resumes from
   // the measured q and runs its whole (shorter) task.
