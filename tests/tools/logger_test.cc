@@ -111,6 +111,14 @@ class LoggerTest : public ::testing::Test {
     while (lcm_.handleTimeout(0) > 0) {
     }
   }
+  // Events in the event log (-1 if it cannot be read).
+  long EventsInLog() const {
+    lcm::LogFile log(settings_.event_log_path, "r");
+    if (!log.good()) return -1;
+    long events = 0;
+    while (log.readNextEvent() != nullptr) ++events;
+    return events;
+  }
 
   struct Sent {
     std::string channel;
@@ -229,11 +237,7 @@ TEST_F(LoggerTest, BadMessagesAreRejectedPerChannelAndStillLogged) {
 
   // Still, every message is in the event log.
   dut.Flush();
-  lcm::LogFile log(settings_.event_log_path, "r");
-  ASSERT_TRUE(log.good());
-  size_t events = 0;
-  while (log.readNextEvent() != nullptr) ++events;
-  EXPECT_EQ(events, published_.size());
+  EXPECT_EQ(EventsInLog(), static_cast<long>(published_.size()));
 }
 
 // A message of exactly the right size whose num_joints field lies: lcm-gen's decoder would
@@ -319,11 +323,7 @@ TEST_F(LoggerTest, ImpostorCommandsAreForeignNotTorqueViolations) {
   EXPECT_EQ(j["messages"]["command_sessions"], 1);
   EXPECT_EQ(j["limit_violations"]["torque"], 0);
   // The impostor's commands are still in the event log, every one.
-  lcm::LogFile log(settings_.event_log_path, "r");
-  ASSERT_TRUE(log.good());
-  size_t events = 0;
-  while (log.readNextEvent() != nullptr) ++events;
-  EXPECT_EQ(events, published_.size());
+  EXPECT_EQ(EventsInLog(), static_cast<long>(published_.size()));
 }
 
 // The same over-limit commands when the plant holds in safe mode (watchdog fired, a new session
