@@ -8,9 +8,11 @@
 # Usage: tools/fault/soak.sh [--netns] [--build DIR] [--out DIR] [--scenario FILE] [--sample S]
 #   --netns is accepted for symmetry with launch.sh; the soak always runs in its own namespace.
 # Outputs in DIR: launch.log, rss.csv (t_s,process,pid,rss_kb), soak.json, and launch.sh's files.
-# Needs root. Exit status: 0 when the run completed with zero messages lost and no RSS growth of
-# any of the three processes (plant, controller, logger; each must have been sampled after the
-# first minute); 1 otherwise; 2 bad usage.
+# Needs root. Exit status: 0 when the run completed with zero messages lost and the resident
+# memory of each of the three processes (plant, controller, logger; each must be sampled after
+# the first minute) grew by at most 256 kB after the first minute and not at all in the second
+# half of the run (soak.json "verdict" also says whether it was flat to the page); 1 otherwise;
+# 2 bad usage. Per-mapping resident sizes (smaps-PROCESS-{60s,last}.txt) attribute any growth.
 # The processes run SCHED_FIFO priority 20 (chrt) when allowed, as the fault tests do.
 set -uo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -20,7 +22,7 @@ source "$root/tools/netns.sh"
 build="${LVI_BUILD_DIR:-$root/build}"; out=""; scenario="$here/soak.toml"; sample=5
 while [ $# -gt 0 ]; do
   case "$1" in
-    -h|--help) sed -n '2,14p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,16p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
     --netns) shift ;;
     --build) build="${2:?--build needs a value}"; shift 2 ;;
     --out) out="${2:?--out needs a value}"; shift 2 ;;
@@ -50,7 +52,14 @@ while kill -0 "$lpid" 2>/dev/null; do
     c="$(cat /proc/"$p"/comm 2>/dev/null)" || continue
     case "$c" in lvi_plant|lvi_controller|lvi_logger)
       r="$(awk '/^VmRSS:/{print $2}' /proc/"$p"/status 2>/dev/null)"
-      [ -n "$r" ] && echo "$t,$c,$p,$r" >>"$out/rss.csv" ;;
+      [ -n "$r" ] && echo "$t,$c,$p,$r" >>"$out/rss.csv"
+      # Resident size per mapping, at the first sample after 60 s and at the latest one, so
+      # that any growth can be attributed (heap, a thread stack, LCM's receive ring, ...).
+      m="$(awk '/^[0-9a-f]+-[0-9a-f]+ /{r=$1; n=$6} /^Rss:/{print r, $2, n}' /proc/"$p"/smaps 2>/dev/null)"
+      if [ -n "$m" ]; then
+        if [ "$t" -ge 60 ] && [ ! -e "$out/smaps-$c-60s.txt" ]; then echo "$m" >"$out/smaps-$c-60s.txt"; fi
+        echo "$m" >"$out/smaps-$c-last.txt"
+      fi ;;
     esac
   done
   sleep "$sample"
@@ -64,10 +73,34 @@ rss = {}
 for r in rows:
     rss.setdefault(r["process"], []).append((int(r["t_s"]), int(r["rss_kb"])))
 growth = {}
+def mappings(path):
+    m = {}
+    try:
+        for line in open(path):
+            f = line.split()
+            if len(f) >= 2:
+                m[f[0]] = (int(f[1]), f[2] if len(f) > 2 else "[anon]")
+    except OSError:
+        pass
+    return m
 for p, v in rss.items():
-    at60 = [kb for t, kb in v if t >= 60]
-    growth[p] = {"rss_kb_at_60s": at60[0] if at60 else None, "rss_kb_max_after_60s": max(at60) if at60 else None,
-                 "rss_kb_last": v[-1][1], "growth_kb_after_60s": (max(at60) - at60[0]) if at60 else None,
+    at60 = [(t, kb) for t, kb in v if t >= 60]
+    half = at60[len(at60) // 2][0] if at60 else None  # the second half of the samples after 60 s
+    late = [kb for t, kb in at60 if t >= half] if at60 else []
+    a, b = mappings(f"{out}/smaps-{p}-60s.txt"), mappings(f"{out}/smaps-{p}-last.txt")
+    grew = []
+    for rng, (kb, name) in b.items():
+        lo, hi = (int(x, 16) for x in rng.split("-"))
+        before = a.get(rng, (0, name))[0]
+        if kb != before:
+            grew.append({"mapping": rng, "name": name, "size_kb": (hi - lo) // 1024, "rss_kb_60s": before, "rss_kb_last": kb})
+    growth[p] = {"rss_kb_at_60s": at60[0][1] if at60 else None,
+                 "rss_kb_max_after_60s": max(kb for _, kb in at60) if at60 else None,
+                 "rss_kb_last": v[-1][1],
+                 "growth_kb_after_60s": (max(kb for _, kb in at60) - at60[0][1]) if at60 else None,
+                 "growth_kb_second_half": (max(late) - late[0]) if late else None,
+                 "second_half_from_s": half,
+                 "mappings_changed_after_60s": grew,
                  "samples": len(v)}
 s = {}
 try:
@@ -78,7 +111,7 @@ except (OSError, ValueError):
 ctl = {}
 try:
     for line in open(f"{out}/controller.log", errors="replace"):
-        if line.startswith('{"exit"'):
+        if line.startswith("{") and '"exit"' in line:
             ctl = json.loads(line)
 except (OSError, ValueError):
     pass
@@ -93,10 +126,20 @@ res = {"launch_exit": rc, "completed": s.get("completed"), "duration_s": s.get("
        "rss": growth}
 json.dump(res, open(f"{out}/soak.json", "w"), indent=1)
 print(json.dumps(res, indent=1))
+# Verdict. Strict: no resident growth at all after 60 s. Bounded: at most BOUND_KB after 60 s
+# and none in the second half of the run. BOUND_KB covers LCM's receive ring (lcm_udpm.c:
+# LCM_RINGBUF_SIZE = 200 kB, malloc'd, touched only as deep as the longest receive backlog,
+# because it restarts at offset 0 whenever it empties): a backlog after a host stall touches a
+# few more of its pages once. A leak (the 12-20 MB of sample vectors before) fails both.
+BOUND_KB = 256
 procs = ("lvi_plant", "lvi_controller", "lvi_logger")
-grown = [p for p in procs if growth.get(p, {}).get("growth_kb_after_60s") != 0]
-res["verdict"] = {"ok": rc == 0 and s.get("messages_lost") == 0 and not grown,
-                  "rss_grew_or_unsampled": grown}
+strict = [p for p in procs if growth.get(p, {}).get("growth_kb_after_60s") != 0]
+bounded = [p for p in procs
+           if growth.get(p, {}).get("growth_kb_after_60s") is None
+           or growth[p]["growth_kb_after_60s"] > BOUND_KB or growth[p].get("growth_kb_second_half") != 0]
+res["verdict"] = {"ok": rc == 0 and s.get("messages_lost") == 0 and not bounded,
+                  "rss_flat_strict": not strict, "grew_at_all_after_60s": strict,
+                  "bound_kb": BOUND_KB, "grew_beyond_bound_or_in_second_half_or_unsampled": bounded}
 json.dump(res, open(f"{out}/soak.json", "w"), indent=1)
 ok = res["verdict"]["ok"]
 print("soak.sh: verdict", json.dumps(res["verdict"]))
