@@ -80,8 +80,8 @@ class PlantLcmAdapter {
   bool answered_ = false;
   bool fresh_ = false;
   bool last_rejected_ = false;
-  lvi::joint_command_t cmd_msg_;
-  lvi::joint_state_t state_msg_;
+  lvi::joint_command_t cmd_msg_{};
+  lvi::joint_state_t state_msg_{};
   AdapterCounters counters_;
 };
 

@@ -163,7 +163,7 @@ class StateInbox {
   StateDecoderCounters counters_;
   std::atomic<int64_t> exceptions_{0};
   std::atomic<int64_t> malformed_{0};  // failed layout check or decode (receive thread)
-  lvi::joint_state_t raw_msg_;         // receive thread only
+  lvi::joint_state_t raw_msg_{};       // receive thread only
 };
 
 Percentiles Summarize(const lvi::stats::Histogram& h) {
@@ -272,8 +272,8 @@ LoopSummary RunControlLoop(Controller& controller, const LoopOptions& o) {
   state.qd.setZero(n);
   StateMeta meta;
   StateDecoderCounters dc;
-  lvi::joint_command_t cmd_msg;
-  lvi::control_status_t status_msg;
+  lvi::joint_command_t cmd_msg{};
+  lvi::control_status_t status_msg{};
   cmd_msg.tau.resize(static_cast<size_t>(n));
   status_msg.x.resize(static_cast<size_t>(n));
   status_msg.qdd.resize(static_cast<size_t>(n));

@@ -49,7 +49,7 @@ class FirstStateWaiter {
 
  private:
   lvi::control::StateDecoder decoder_;
-  lvi::joint_state_t msg_;
+  lvi::joint_state_t msg_{};
   lvi::control::JointState state_;
   lvi::control::StateMeta meta_;
   bool have_ = false;

@@ -120,7 +120,7 @@ TEST_F(StateDecoderTest, SurvivesGarbageBytes) {
       seed = seed * 6364136223846793005ULL + 1442695040888963407ULL;
       b = static_cast<uint8_t>(seed >> 56);
     }
-    lvi::joint_state_t m;
+    lvi::joint_state_t m{};
     if (m.decode(buf.data(), 0, static_cast<int>(buf.size())) < 0) continue;
     accepted += dut_.Decode(m, out_, meta_) == StateCheck::kAccepted;
   }
@@ -152,7 +152,7 @@ TEST(CommandLcm, ToLcmAndBack) {
   env.deadline_misses = 2;
   env.rejected_states = 4;
 
-  lvi::joint_command_t cm;
+  lvi::joint_command_t cm{};
   ToLcm(c, env, cm);
   EXPECT_EQ(cm.utime, 1500000);
   EXPECT_EQ(cm.seq, 3);
@@ -163,7 +163,7 @@ TEST(CommandLcm, ToLcmAndBack) {
   // Round trip through the wire format.
   std::vector<uint8_t> buf(static_cast<size_t>(cm.getEncodedSize()));
   ASSERT_EQ(cm.encode(buf.data(), 0, static_cast<int>(buf.size())), static_cast<int>(buf.size()));
-  lvi::joint_command_t back;
+  lvi::joint_command_t back{};
   ASSERT_GE(back.decode(buf.data(), 0, static_cast<int>(buf.size())), 0);
   Eigen::VectorXd tau;
   ASSERT_TRUE(FromLcm(back, 6, tau));
@@ -172,7 +172,7 @@ TEST(CommandLcm, ToLcmAndBack) {
   back.tau[2] = NAN;
   EXPECT_FALSE(FromLcm(back, 6, tau));
 
-  lvi::control_status_t sm;
+  lvi::control_status_t sm{};
   ToLcm(c, env, sm);
   EXPECT_EQ(sm.scheme, "conventional_mtn");
   EXPECT_EQ(sm.solver_status, "solved");
@@ -199,7 +199,7 @@ TEST(CommandLcm, NeverSendsNaN) {
   c.tau[1] = NAN;
   c.status.x = Eigen::VectorXd::Zero(6);
   c.status.qdd = Eigen::VectorXd::Zero(6);
-  lvi::joint_command_t cm;
+  lvi::joint_command_t cm{};
   ToLcm(c, CommandEnvelope(), cm);
   EXPECT_EQ(cm.tau[1], 0.0);
 }

@@ -42,7 +42,7 @@ class CommandLengthTest : public ::testing::Test {
 
   // A valid 6-joint command, encoded, with its num_joints field (offset 48) replaced.
   std::vector<uint8_t> WithLength(int32_t n) const {
-    lvi::joint_command_t c;
+    lvi::joint_command_t c{};
     c.utime = 0; c.seq = 0; c.state_seq = 0; c.session_id = 9; c.publish_wall_utime = 0;
     c.num_joints = 6;
     c.tau.assign(6, 1.0);

@@ -19,7 +19,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   int64_t decoded = 0;
   const lvi::fuzz::Messages m = lvi::fuzz::Split(data, size);
   for (const auto& p : m.parts) {
-    lvi::joint_state_t msg;
+    lvi::joint_state_t msg{};
     const int len = static_cast<int>(p.size());
     if (!lvi::control::StateLayoutOk(p.data(), len) || msg.decode(p.data(), 0, len) != len) continue;
     ++decoded;

@@ -29,14 +29,14 @@ void Write(const std::string& path, const std::vector<uint8_t>& b) {
   f.write(reinterpret_cast<const char*>(b.data()), static_cast<std::streamsize>(b.size()));
 }
 lvi::joint_command_t Cmd(int64_t seq, int64_t session) {
-  lvi::joint_command_t c;
+  lvi::joint_command_t c{};
   c.utime = seq * 1000; c.seq = seq; c.state_seq = seq; c.session_id = session;
   c.publish_wall_utime = 1700000000000000 + seq; c.num_joints = 6;
   c.tau = {0.0, 30.5, -10.25, 0.5, 0.1, -0.05};
   return c;
 }
 lvi::joint_state_t State(int64_t seq) {
-  lvi::joint_state_t s;
+  lvi::joint_state_t s{};
   s.utime = seq * 1000; s.seq = seq; s.publish_wall_utime = 1700000000000000 + seq; s.num_joints = 6;
   s.q = {0.0, 0.7853981633974483, -2.6179938779914944, 0.0, 0.0, 0.0};
   s.qd = {0.0, 0.01, -0.02, 0.0, 0.0, 0.0};
@@ -45,7 +45,7 @@ lvi::joint_state_t State(int64_t seq) {
   return s;
 }
 lvi::control_status_t Status(int64_t seq) {
-  lvi::control_status_t s;
+  lvi::control_status_t s{};
   s.utime = seq * 1000; s.command_seq = seq; s.state_seq = seq; s.session_id = 99;
   s.scheme = "mtn"; s.solver_status = "solved"; s.iterations = 12; s.kkt_residual = 1e-9;
   s.solve_us = 20; s.tick_us = 40; s.fallback = 0;

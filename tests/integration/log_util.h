@@ -123,7 +123,7 @@ ReplayResult Replay(const std::vector<Event>& events, control::Controller& ctl, 
   int64_t seq = 0;
   for (const Event& e : events) {
     if (e.channel == lvi::kStateChannel) {
-      lvi::joint_state_t s;
+      lvi::joint_state_t s{};
       if (!Decode(e, s)) continue;
       mutate(s);
       if (decoder.Decode(s, js, meta) != control::StateCheck::kAccepted) continue;

@@ -28,7 +28,7 @@ T Decode(const std::vector<uint8_t>& buf) {
 }
 
 lvi::joint_state_t MakeState() {
-  lvi::joint_state_t s;
+  lvi::joint_state_t s{};
   s.utime = 123456789;
   s.seq = 42;
   s.publish_wall_utime = 1765000000000000;
@@ -64,7 +64,7 @@ TEST(LcmTypes, JointStateRoundTrip) {
 }
 
 TEST(LcmTypes, JointCommandRoundTrip) {
-  lvi::joint_command_t c;
+  lvi::joint_command_t c{};
   c.utime = 5000;
   c.seq = 5;
   c.state_seq = 4;
@@ -83,7 +83,7 @@ TEST(LcmTypes, JointCommandRoundTrip) {
 }
 
 TEST(LcmTypes, ControlStatusRoundTrip) {
-  lvi::control_status_t st;
+  lvi::control_status_t st{};
   st.utime = 1;
   st.command_seq = 2;
   st.state_seq = 3;
@@ -126,18 +126,18 @@ TEST(LcmTypes, ControlStatusRoundTrip) {
 
 TEST(LcmTypes, TruncatedBufferIsRejected) {
   const auto buf = Encode(MakeState());
-  lvi::joint_state_t r;
+  lvi::joint_state_t r{};
   for (size_t len : {size_t{0}, size_t{4}, size_t{8}, buf.size() / 2, buf.size() - 1}) {
     EXPECT_LT(r.decode(buf.data(), 0, static_cast<int>(len)), 0) << "length " << len;
   }
 }
 
 TEST(LcmTypes, WrongFingerprintIsRejected) {
-  lvi::joint_command_t c;
+  lvi::joint_command_t c{};
   c.num_joints = 1;
   c.tau = {1.0};
   const auto buf = Encode(c);
-  lvi::joint_state_t wrong;
+  lvi::joint_state_t wrong{};
   EXPECT_LT(wrong.decode(buf.data(), 0, static_cast<int>(buf.size())), 0);
 }
 
@@ -156,7 +156,7 @@ TEST(LcmTypes, WireLayoutMatchesTheEncoders) {
     bytes[lvi::kJointStateNumJointsOffset] = b;
     EXPECT_FALSE(lvi::JointStateLayoutOk(lie.data(), static_cast<int>(lie.size())));
   }
-  lvi::joint_command_t c;
+  lvi::joint_command_t c{};
   c.num_joints = 5;
   c.tau.assign(5, 0.5);
   auto cbuf = Encode(c);

@@ -32,7 +32,7 @@ struct TestController {
       --drop_next;
       return;
     }
-    lvi::joint_command_t c;
+    lvi::joint_command_t c{};
     c.utime = s->utime;
     c.seq = seq++;
     c.state_seq = s->seq;
@@ -165,7 +165,7 @@ TEST_F(PlantLcmTest, RejectedCommandsAreCountedAndFlagged) {
 
 TEST_F(PlantLcmTest, MalformedMessagesAreCountedAndDoNotStopTheAdapter) {
   PlantLcmAdapter adapter(lcm_, plant_, filter_, lvi::kStateChannel, lvi::kCommandChannel, 0.0);
-  lvi::joint_command_t c;
+  lvi::joint_command_t c{};
   c.utime = 0;
   c.seq = 0;
   c.state_seq = 0;
@@ -178,7 +178,7 @@ TEST_F(PlantLcmTest, MalformedMessagesAreCountedAndDoNotStopTheAdapter) {
   // Truncated.
   lcm_.publish(lvi::kCommandChannel, buf.data(), static_cast<unsigned>(buf.size() / 2));
   // Wrong fingerprint: a state message on the command channel, and a flipped hash byte.
-  lvi::joint_state_t s;
+  lvi::joint_state_t s{};
   FillState(plant_, filter_, 0, 0, 0, s);
   lcm_.publish(lvi::kCommandChannel, &s);
   std::vector<uint8_t> bad = buf;
@@ -200,7 +200,7 @@ TEST_F(PlantLcmTest, StateMessageCarriesPlantState) {
   Eigen::VectorXd tau = Eigen::VectorXd::Zero(6);
   tau[1] = 1000.0;  // saturates
   plant_.Step(tau);
-  lvi::joint_state_t s;
+  lvi::joint_state_t s{};
   FillState(plant_, filter_, 3, 2, 123, s);
   EXPECT_EQ(s.seq, 3);
   EXPECT_EQ(s.flags, 2);

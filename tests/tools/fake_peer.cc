@@ -43,7 +43,7 @@ struct Controller {
       failed = true;
       return;
     }
-    lvi::joint_command_t c;
+    lvi::joint_command_t c{};
     c.utime = 1000 * sent;
     c.seq = sent;
     c.state_seq = s->seq;
@@ -102,7 +102,7 @@ int main(int argc, char** argv) {
     const auto period = std::chrono::duration<double>(1.0 / rate);
     auto next = std::chrono::steady_clock::now();
     for (int64_t k = 0; g_stop == 0; ++k) {
-      lvi::joint_state_t s;
+      lvi::joint_state_t s{};
       s.utime = static_cast<int64_t>(1e6 * static_cast<double>(k) / rate);
       s.seq = k;
       s.num_joints = 6;

@@ -44,7 +44,7 @@ std::vector<uint8_t> Encode(const T& msg) {
 }
 
 lvi::joint_state_t MakeState(int64_t seq, int n = 6) {
-  lvi::joint_state_t s;
+  lvi::joint_state_t s{};
   s.utime = 1000 * seq;
   s.seq = seq;
   s.publish_wall_utime = 1700000000000000 + 1000 * seq;
@@ -61,7 +61,7 @@ lvi::joint_state_t MakeState(int64_t seq, int n = 6) {
 }
 
 lvi::joint_command_t MakeCommand(int64_t seq) {
-  lvi::joint_command_t c;
+  lvi::joint_command_t c{};
   c.utime = 1000 * seq;
   c.seq = seq;
   c.state_seq = seq;

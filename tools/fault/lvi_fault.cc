@@ -194,8 +194,8 @@ bool LayoutOk(const void* data, int len, int offset, int fixed, int per_joint) {
 // ---------------------------------------------------------------- state listener
 // Raw subscription with the layout check: the injectors also receive their own bad states.
 struct StateListener {
-  lvi::joint_state_t last;
-  lvi::joint_state_t scratch;
+  lvi::joint_state_t last{};
+  lvi::joint_state_t scratch{};
   int64_t count = 0;
   void On(const lcm::ReceiveBuffer* rbuf, const std::string&) {
     const int len = static_cast<int>(rbuf->data_size);
@@ -217,7 +217,7 @@ int RunImpostor(const std::string& url, const std::string& cmd_ch, int64_t sessi
   lcm::LCM lcm(url);
   if (!lcm.good()) throw std::runtime_error("cannot open LCM with URL \"" + url + "\"");
   if (rate <= 0 || rate > 10000) throw std::runtime_error("--rate: expected (0, 10000] Hz");
-  lvi::joint_command_t cmd;
+  lvi::joint_command_t cmd{};
   cmd.session_id = session;
   cmd.num_joints = n;
   cmd.tau.assign(n, tau);
@@ -274,7 +274,7 @@ int RunBadCommands(const std::string& url, const std::string& state_ch, const st
   }
   int64_t seq = 0, good = 0, seen = L.count;
   Eigen::VectorXd q(n), qd(n);
-  lvi::joint_command_t cmd;
+  lvi::joint_command_t cmd{};
   cmd.session_id = session;
   cmd.num_joints = n;
   cmd.tau.assign(n, 0.0);
@@ -550,7 +550,7 @@ int RunAnalyze(const std::string& log_path, const std::string& urdf, const std::
     if (t_first < 0) t_first = ev->timestamp;
     const double tr = (ev->timestamp - t_first) * 1e-6;
     if (ev->channel == state_ch) {
-      lvi::joint_state_t s;
+      lvi::joint_state_t s{};
       // fingerprint 8, utime, seq, wall 24, num_joints 4, q qd tau 24 n, mode flags 8, 3 int64 24
       if (!LayoutOk(ev->data, ev->datalen, 32, 68, 24) || s.decode(ev->data, 0, ev->datalen) < 0 ||
           s.num_joints != m.nq) {
@@ -581,7 +581,7 @@ int RunAnalyze(const std::string& log_path, const std::string& urdf, const std::
       prev_mode = s.mode;
       last_state_tau = s.tau;
     } else if (ev->channel == cmd_ch) {
-      lvi::joint_command_t c;
+      lvi::joint_command_t c{};
       // fingerprint 8, five int64 40, num_joints 4, tau 8 n
       if (!LayoutOk(ev->data, ev->datalen, 48, 52, 8) || c.decode(ev->data, 0, ev->datalen) < 0 ||
           c.num_joints != m.nq) {
@@ -626,7 +626,7 @@ int RunAnalyze(const std::string& log_path, const std::string& urdf, const std::
       S.last_recv = tr;
       S.last_tau = c.tau;
     } else if (ev->channel == status_ch) {
-      lvi::control_status_t st;
+      lvi::control_status_t st{};
       bool ok = false;
       try {
         ok = st.decode(ev->data, 0, ev->datalen) == ev->datalen;

@@ -90,9 +90,9 @@ class Logger {
   std::ofstream csv_;
   lcm::LogEvent event_{};
 
-  lvi::joint_state_t state_;
-  lvi::joint_command_t command_;
-  lvi::control_status_t status_;
+  lvi::joint_state_t state_{};
+  lvi::joint_command_t command_{};
+  lvi::control_status_t status_{};
 
   std::map<std::string, ChannelCounters> channels_;
   int state_size_ = 0, command_size_ = 0;

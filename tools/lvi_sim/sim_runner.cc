@@ -155,8 +155,8 @@ class ControllerSide {
   bool measure_timing_;
   control::JointState state_;
   control::StateMeta meta_;
-  lvi::joint_command_t command_;
-  lvi::control_status_t status_;
+  lvi::joint_command_t command_{};
+  lvi::control_status_t status_{};
   int64_t next_seq_ = 0;
   int64_t fallbacks_ = 0;
   bool have_command_ = false;
@@ -273,7 +273,7 @@ void RunDirect(const Plan& plan, const SimSettings& s, control::Controller& ctl,
   CsvSink csv(s.csv_path, plant.nq());
   if (csv.enabled()) metrics.SetRowSink([&csv](const TickRow& row) { csv.Row(row); });
 
-  lvi::joint_state_t state;
+  lvi::joint_state_t state{};
   const std::string state_ch = lvi::kStateChannel, cmd_ch = lvi::kCommandChannel,
                     status_ch = lvi::kStatusChannel;
   auto stamp = [&](int64_t plant_utime) { return s.measure_timing ? WallUtime() : plant_utime; };
@@ -367,7 +367,7 @@ class ControllerNode {
   Progress& progress_;
   int64_t answer_below_;
   lcm::Subscription* sub_ = nullptr;
-  lvi::joint_state_t msg_;
+  lvi::joint_state_t msg_{};
   int64_t handler_errors_ = 0;
   int64_t decode_errors_ = 0;
 };
