@@ -9,7 +9,7 @@ function(lvi_add_gtest name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()
 
-foreach(area lcm model qp plant control integration tools paper fault fuzz)
+foreach(area common lcm model qp plant control integration tools paper fault fuzz)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
     add_subdirectory(${area})
   endif()

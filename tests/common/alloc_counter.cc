@@ -9,13 +9,13 @@ std::atomic<bool> g_armed{false};
 std::atomic<long> g_count{0};
 }  // namespace
 
-namespace lvi::test::common {
+namespace lvi::test {
 void ArmAllocCounter(bool on) {
   if (on) g_count = 0;
   g_armed = on;
 }
 long AllocCount() { return g_count.load(); }
-}  // namespace lvi::test::common
+}  // namespace lvi::test
 
 void* operator new(std::size_t size) {
   if (g_armed.load(std::memory_order_relaxed)) g_count.fetch_add(1, std::memory_order_relaxed);

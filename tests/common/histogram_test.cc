@@ -304,20 +304,20 @@ TEST(Histogram, AddAndSummarizeDoNotAllocate) {
   v[10] = kNaN;
   v[20] = 1e12;
   v[30] = -4.0;
-  test::common::ArmAllocCounter(true);
+  test::ArmAllocCounter(true);
   for (double x : v) h.Add(x);
   const HistogramSummary s = h.Summarize();
   const double p = h.Percentile(99.0);
-  test::common::ArmAllocCounter(false);
-  EXPECT_EQ(test::common::AllocCount(), 0);
+  test::ArmAllocCounter(false);
+  EXPECT_EQ(test::AllocCount(), 0);
   EXPECT_EQ(s.count, 99999);
   EXPECT_EQ(s.p99, p);
   // The counter works: a vector allocation is seen.
-  test::common::ArmAllocCounter(true);
+  test::ArmAllocCounter(true);
   std::vector<double> grow;
   grow.push_back(1.0);
-  test::common::ArmAllocCounter(false);
-  EXPECT_GE(test::common::AllocCount(), 1);
+  test::ArmAllocCounter(false);
+  EXPECT_GE(test::AllocCount(), 1);
 }
 
 TEST(Histogram, SameInputsGiveBitIdenticalSummaries) {

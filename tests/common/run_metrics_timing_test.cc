@@ -166,10 +166,10 @@ TEST(RunMetricsTiming, LongRunsDoNotAllocatePerMessage) {
   ms.rate_hz = 1000.0;
   RunMetrics m(OneJoint(), ms);
   Feed(m, 100, 1);  // first status name seen (the one allowed allocation)
-  test::common::ArmAllocCounter(true);
+  test::ArmAllocCounter(true);
   Feed(m, 200000, 2, /*keep=*/false);
-  test::common::ArmAllocCounter(false);
-  EXPECT_EQ(test::common::AllocCount(), 0);
+  test::ArmAllocCounter(false);
+  EXPECT_EQ(test::AllocCount(), 0);
   EXPECT_EQ(m.Summary({})["timing_us"]["period"]["p50"].get<double>(), 1000.0);
 }
 

@@ -37,7 +37,6 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   static const char* kChannels[4] = {"PUMA560_STATE", "PUMA560_COMMAND", "PUMA560_CONTROL_STATUS",
                                      "OTHER"};
   lvi::tools::MetricsSettings ms;
-  ms.reserve_ticks = 16;
   lvi::tools::RunMetrics metrics(limits, ms);
   lvi::tools::Logger logger(Lcm(), metrics, lvi::tools::LoggerSettings{});
   const lvi::fuzz::Messages m = lvi::fuzz::Split(data, size);

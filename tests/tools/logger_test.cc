@@ -179,6 +179,25 @@ TEST_F(LoggerTest, GoodTrafficReachesMetricsLogAndCsv) {
   EXPECT_EQ(lines, 1 + 20);
 }
 
+// Forged traffic on many channel names: the per-channel map stops at 64 names, the rest is
+// counted under "(other)"; every message is still logged.
+TEST_F(LoggerTest, ChannelCountersAreBounded) {
+  ASSERT_TRUE(lcm_.good());
+  Logger dut(lcm_, metrics_, settings_);
+  constexpr int kNames = 500;
+  for (int k = 0; k < kNames; ++k) Publish("FORGED_" + std::to_string(k), {1, 2, 3});
+  Drain();
+  dut.Finish();
+  EXPECT_EQ(dut.messages_received(), kNames);
+  EXPECT_LE(dut.channels().size(), 64u);
+  int64_t total = 0;
+  for (const auto& [name, c] : dut.channels()) total += c.received;
+  EXPECT_EQ(total, kNames);
+  ASSERT_EQ(dut.channels().count("(other)"), 1u);
+  EXPECT_GT(dut.channels().at("(other)").received, kNames - 64);
+  EXPECT_EQ(dut.channels().at("FORGED_0").received, 1);  // the first names keep their own entry
+}
+
 TEST_F(LoggerTest, BadMessagesAreRejectedPerChannelAndStillLogged) {
   Logger dut(lcm_, metrics_, settings_);
   Publish(kStateChannel, Encode(MakeState(0)));

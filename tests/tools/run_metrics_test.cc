@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "tests/tools/alloc_counter.h"
+#include "tests/common/alloc_counter.h"
 #include "tools/logger/run_metrics.h"
 
 namespace lvi::tools {

@@ -96,7 +96,7 @@ void Logger::OnMessage(const lcm::ReceiveBuffer* rbuf, const std::string& channe
   try {
     ++messages_received_;
     last_recv_utime_ = rbuf->recv_utime;
-    ChannelCounters& cc = channels_[channel];
+    ChannelCounters& cc = CountersFor(channel);
     ++cc.received;
     cc.bytes += rbuf->data_size;
     if (log_) {
@@ -112,11 +112,18 @@ void Logger::OnMessage(const lcm::ReceiveBuffer* rbuf, const std::string& channe
   }
 }
 
+ChannelCounters& Logger::CountersFor(const std::string& channel) {
+  const auto it = channels_.find(channel);
+  if (it != channels_.end()) return it->second;
+  if (channels_.size() + 1 >= kMaxChannels) return channels_["(other)"];
+  return channels_[channel];
+}
+
 void Logger::Dispatch(const lcm::ReceiveBuffer* rbuf, const std::string& channel) {
   const int n = metrics_.num_joints();
   const int len = static_cast<int>(rbuf->data_size);
   auto reject = [&](Channel c, RejectReason r) {
-    ++channels_[channel].rejected;
+    ++CountersFor(channel).rejected;
     metrics_.OnRejected(c, r);
   };
 

@@ -81,6 +81,9 @@ class Logger {
   void Dispatch(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
   // True when the newest accepted state says the plant is applying another session.
   bool IsForeignSession(int64_t session_id) const;
+  // The counters of `channel`; once kMaxChannels names are known, every new name shares the
+  // "(other)" entry, so forged traffic on many channels cannot grow the map without bound.
+  ChannelCounters& CountersFor(const std::string& channel);
 
   lcm::LCM& lcm_;
   RunMetrics& metrics_;
@@ -94,6 +97,7 @@ class Logger {
   lvi::joint_command_t command_{};
   lvi::control_status_t status_{};
 
+  static constexpr std::size_t kMaxChannels = 64;
   std::map<std::string, ChannelCounters> channels_;
   int state_size_ = 0, command_size_ = 0;
   int64_t messages_received_ = 0;

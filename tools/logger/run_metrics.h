@@ -91,8 +91,6 @@ struct MetricsSettings {
   double divergence_velocity_factor = 3.0;
   double divergence_torque_factor = 3.0;
   double divergence_ee_error_m = 0.1;
-  std::size_t reserve_ticks = 65536;     // unused: timing samples are histograms now (kept for
-                                         // source compatibility of callers that set it)
 };
 
 // Views of decoded messages (pointers valid for the call only). Arrays have n entries.

@@ -489,7 +489,6 @@ SimResult RunSim(const control::Scenario& scenario, const SimSettings& settings)
 
   MetricsSettings ms = settings.metrics;
   ms.rate_hz = plan.rate_hz;
-  ms.reserve_ticks = std::max<std::size_t>(ms.reserve_ticks, static_cast<std::size_t>(plan.steps + 2));
   RunMetrics metrics(LimitsOf(plant_model), ms);
 
   SimResult r;
