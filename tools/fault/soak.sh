@@ -6,7 +6,10 @@
 # count, and each process's RSS growth after the first minute.
 #
 # Usage: tools/fault/soak.sh [--netns] [--build DIR] [--out DIR] [--scenario FILE] [--sample S]
+#                            [--no-mlockall]
 #   --netns is accepted for symmetry with launch.sh; the soak always runs in its own namespace.
+#   The controller and the logger run with --mlockall (memory locked and resident from the
+#   start, as a real-time deployment runs them); --no-mlockall runs them with pageable memory.
 # Outputs in DIR: launch.log, rss.csv (t_s,process,pid,rss_kb), soak.json, and launch.sh's files.
 # Needs root. Exit status: 0 when the run completed with zero messages lost and the resident
 # memory of each of the three processes (plant, controller, logger; each must be sampled after
@@ -19,10 +22,11 @@ here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 root="$(cd "$here/../.." && pwd)"
 # shellcheck source=tools/netns.sh
 source "$root/tools/netns.sh"
-build="${LVI_BUILD_DIR:-$root/build}"; out=""; scenario="$here/soak.toml"; sample=5
+build="${LVI_BUILD_DIR:-$root/build}"; out=""; scenario="$here/soak.toml"; sample=5; lock=1
 while [ $# -gt 0 ]; do
   case "$1" in
-    -h|--help) sed -n '2,16p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,19p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    --no-mlockall) lock=0; shift ;;
     --netns) shift ;;
     --build) build="${2:?--build needs a value}"; shift 2 ;;
     --out) out="${2:?--out needs a value}"; shift 2 ;;
@@ -42,8 +46,10 @@ echo "soak.sh: namespace $ns, outputs in $out"
 t0=$(date +%s)
 rt=()
 if chrt -f 20 true 2>/dev/null; then rt=(chrt -f 20); fi  # SCHED_FIFO, inherited by the three processes
+lock_args=()
+if [ "$lock" = 1 ]; then lock_args=(--controller-arg --mlockall --logger-arg --mlockall); fi
 ip netns exec "$ns" "${rt[@]}" "$root/tools/launch.sh" --build "$build" --scenario "$scenario" --mode realtime \
-  --out "$out" --quiet --timeout 900 --lcm-url 'udpm://239.255.76.67:7667?ttl=0' >"$out/launch.log" 2>&1 &
+  "${lock_args[@]}" --out "$out" --quiet --timeout 900 --lcm-url 'udpm://239.255.76.67:7667?ttl=0' >"$out/launch.log" 2>&1 &
 lpid=$!
 echo "t_s,process,pid,rss_kb" >"$out/rss.csv"
 while kill -0 "$lpid" 2>/dev/null; do

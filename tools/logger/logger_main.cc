@@ -1,9 +1,13 @@
 // lvi_logger: records every LCM channel to an event log, a per-tick CSV and a summary JSON.
 // This file owns the clock, the signals and the transport; the metrics are in run_metrics.
 // See docs/RUNNING.md for the outputs and the definitions.
+#include <sys/mman.h>
+
 #include <atomic>
 #include <chrono>
+#include <cerrno>
 #include <csignal>
+#include <cstring>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -62,6 +66,7 @@ struct Options {
   lvi::tools::LoggerSettings channels;
   lvi::tools::MetricsSettings metrics;
   bool quiet = false;
+  bool lock_memory = false;
 };
 
 void PrintSummary(const nlohmann::json& j, std::ostream& os) {
@@ -116,6 +121,11 @@ int Run(const Options& o) {
   lcm::LCM lcm(url);
   if (!lcm.good()) throw std::runtime_error("cannot open LCM at '" + url + "'");
   lvi::tools::Logger logger(lcm, metrics, ls);
+  if (o.lock_memory && mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
+    // Not fatal: the logger still records everything, its pages are just not pinned.
+    std::fprintf(stderr, "lvi_logger: warning: mlockall failed (%s); running with pageable memory\n",
+                 std::strerror(errno));
+  }
 
   struct sigaction sa {};
   sa.sa_handler = OnSignal;
@@ -251,6 +261,8 @@ int main(int argc, char** argv) {
                  "udpm socket receive buffer, bytes, added to a udpm URL without one (0 = LCM's default)")
       ->check(CLI::NonNegativeNumber)->capture_default_str();
   app.add_flag("--quiet", o.quiet, "no progress or summary on stdout");
+  app.add_flag("--mlockall", o.lock_memory,
+               "lock all memory (mlockall MCL_CURRENT | MCL_FUTURE): no page faults, resident set fixed after start-up");
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
