@@ -236,7 +236,7 @@ LoopSummary RunControlLoop(Controller& controller, const LoopOptions& o) {
   }
   if (o.session_id == 0) throw std::runtime_error("session id must be non-zero");
   if (!(o.state_timeout_s > 0.0)) throw std::runtime_error("--state-timeout: expected a value > 0 s");
-  g_stop.store(false);
+  // g_stop is not cleared here: a stop requested before the loop starts must not be lost.
 
   LoopSummary s;
   s.mode = o.mode == LoopMode::kRealtime ? "realtime" : "lockstep";

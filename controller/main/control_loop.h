@@ -107,7 +107,9 @@ struct LoopSummary {
 // len == 68 + 24 * num_joints (num_joints at byte 32). Failures count as states_malformed.
 bool StateLayoutOk(const void* data, int len);
 
-// Async-signal-safe: asks a running loop to stop at the next tick.
+// Async-signal-safe: asks the loop to stop at the next tick. The request is never cleared, so
+// one that arrives before RunControlLoop starts (e.g. during lvi_controller --resume's wait)
+// still stops it at once.
 void RequestStop();
 
 // Runs the loop until one of the LoopExit conditions. Throws std::runtime_error on setup

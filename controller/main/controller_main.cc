@@ -219,7 +219,7 @@ int main(int argc, char** argv) {
       controller = std::make_unique<Controller>(sc);
     }
     if (controller && g_signalled) {
-      // A signal during the --resume wait/plan: RunControlLoop would clear the stop request.
+      // A signal during the --resume wait/plan: report it without starting the loop.
       summary.mode = mode;
       summary.scheme = sc.scheme;
       summary.rate_hz = o.rate_hz;
