@@ -45,7 +45,7 @@ struct HistogramSettings {
   int max_exponent = 24;    // clamped from 2^max_exponent. (min_exponent, 60]
 };
 
-// The summary most callers want, from one pass over the buckets.
+// The summary most callers want (Percentile at 50, 90, 99, 99.9).
 struct HistogramSummary {
   int64_t count = 0;     // accepted samples (clamped ones included)
   int64_t rejected = 0;  // NaN / Inf samples, not recorded
@@ -146,20 +146,10 @@ class Histogram {
     s.min = min_;
     s.max = max_;
     s.mean = mean();
-    const double ps[4] = {50.0, 90.0, 99.0, 99.9};
-    double* out[4] = {&s.p50, &s.p90, &s.p99, &s.p999};
-    int64_t ranks[4];
-    for (int k = 0; k < 4; ++k) ranks[k] = NearestRank(ps[k], count_);
-    int k = 0;
-    int64_t seen = 0;
-    for (std::size_t i = 0; i < counts_.size() && k < 4; ++i) {
-      seen += static_cast<int64_t>(counts_[i]);
-      while (k < 4 && seen >= ranks[k]) *out[k++] = std::clamp(Representative(i), min_, max_);
-    }
-    for (int j = 0; j < 4; ++j) {
-      if (ranks[j] == 1) *out[j] = min_;
-      if (ranks[j] == count_) *out[j] = max_;
-    }
+    s.p50 = Percentile(50.0);
+    s.p90 = Percentile(90.0);
+    s.p99 = Percentile(99.0);
+    s.p999 = Percentile(99.9);
     return s;
   }
 
