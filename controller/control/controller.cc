@@ -52,12 +52,7 @@ struct Controller::Impl {
         throw ScenarioError(os.str());
       }
     }
-    Eigen::Vector3d start = s.line_start;
-    if (s.line_start_fk) {
-      model::ComputeKinematics(model, data, frame_id, q0);
-      start = data.p;
-    }
-    task = LineTask(start, s.line_delta, s.duration);
+    task = LineTask(LineStart(model, s), s.line_delta, s.duration);
     q_ref.setZero(n);
     qd_ref.setZero(n);
     x_prev.setZero(n);

@@ -42,24 +42,14 @@ void CheckMeasured(const model::Model& model, const Eigen::VectorXd& q) {
 ResumePlan PlanResume(const model::Model& model, const Scenario& original,
                       const Eigen::VectorXd& q_measured) {
   CheckMeasured(model, q_measured);
-  const int frame = model.FrameId(original.frame);
-  model::Data data(model);
-
-  Eigen::Vector3d start0 = original.line_start;
-  if (original.line_start_fk) {
-    if (static_cast<int>(original.q0.size()) != model.nq) {
-      std::ostringstream os;
-      os << "resume: scenario " << original.name << ": q0: expected " << model.nq
-         << " joint positions, got " << original.q0.size();
-      throw ScenarioError(os.str());
-    }
-    const Eigen::VectorXd q0 =
-        Eigen::Map<const Eigen::VectorXd>(original.q0.data(), static_cast<Eigen::Index>(original.q0.size()));
-    model::ComputeKinematics(model, data, frame, q0);
-    start0 = data.p;
+  Eigen::Vector3d start0;
+  try {
+    start0 = LineStart(model, original);
+  } catch (const ScenarioError& e) {
+    throw ScenarioError(std::string("resume: ") + e.what());
   }
-  // The Controller computes its line start exactly so (ComputeKinematics at q0, data.p).
-  model::ComputeKinematics(model, data, frame, q_measured);
+  model::Data data(model);
+  model::ComputeKinematics(model, data, model.FrameId(original.frame), q_measured);
 
   ResumePlan plan;
   plan.start = data.p;

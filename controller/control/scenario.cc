@@ -426,4 +426,17 @@ model::Model LoadScenarioModel(const Scenario& scenario) {
   return m;
 }
 
+Eigen::Vector3d LineStart(const model::Model& model, const Scenario& s) {
+  if (!s.line_start_fk) return s.line_start;
+  if (static_cast<int>(s.q0.size()) != model.nq) {
+    std::ostringstream os;
+    os << "scenario " << s.name << ": q0: expected " << model.nq << " joint positions, got " << s.q0.size();
+    throw ScenarioError(os.str());
+  }
+  model::Data data(model);
+  model::ComputeKinematics(model, data, model.FrameId(s.frame),
+                           Eigen::Map<const Eigen::VectorXd>(s.q0.data(), model.nq));
+  return data.p;
+}
+
 }  // namespace lvi::control

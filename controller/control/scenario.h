@@ -124,4 +124,9 @@ void ApplyLimits(const LimitOverrides& limits, model::Model& model);
 // model's error message) on failure.
 model::Model LoadScenarioModel(const Scenario& scenario);
 
+// The start point of the scenario's line (m, base frame): fk(q0) of its frame when
+// line.start = "fk", else the explicit start. The one computation the Controller and
+// PlanResume (resume.h) share. Throws ScenarioError when q0 has not model.nq entries.
+Eigen::Vector3d LineStart(const model::Model& model, const Scenario& scenario);
+
 }  // namespace lvi::control
