@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "common/stats/histogram.h"
 #include "tests/common/alloc_counter.h"
 #include "tools/logger/run_metrics.h"
 
@@ -207,25 +208,32 @@ TEST_F(RunMetricsTest, ResentCommandAndStatusAreNotNewTicks) {
   EXPECT_EQ(j["messages_lost"], 0);
 }
 
+// The summaries' percentiles (common/stats/histogram.h): nearest rank, exact on integers < 256,
+// NaN/Inf rejected.
 TEST(Percentiles, NearestRank) {
+  auto summary = [](const std::vector<double>& v) {
+    stats::Histogram h;
+    for (double x : v) h.Add(x);
+    return h.Summarize();
+  };
   std::vector<double> v;
   for (int i = 100; i >= 1; --i) v.push_back(i);
-  Percentiles p = ComputePercentiles(v);
-  EXPECT_EQ(p.count, 100u);
+  stats::HistogramSummary p = summary(v);
+  EXPECT_EQ(p.count, 100);
   EXPECT_DOUBLE_EQ(p.p50, 50.0);
   EXPECT_DOUBLE_EQ(p.p99, 99.0);
   EXPECT_DOUBLE_EQ(p.max, 100.0);
 
-  p = ComputePercentiles({3.0, kNaN, 1.0, kInf, 2.0});
-  EXPECT_EQ(p.count, 3u);
+  p = summary({3.0, kNaN, 1.0, kInf, 2.0});
+  EXPECT_EQ(p.count, 3);
   EXPECT_DOUBLE_EQ(p.p50, 2.0);
   EXPECT_DOUBLE_EQ(p.p99, 3.0);
   EXPECT_DOUBLE_EQ(p.max, 3.0);
 
-  p = ComputePercentiles({7.0});
+  p = summary({7.0});
   EXPECT_DOUBLE_EQ(p.p50, 7.0);
   EXPECT_DOUBLE_EQ(p.p99, 7.0);
-  EXPECT_EQ(ComputePercentiles({}).count, 0u);
+  EXPECT_EQ(summary({}).count, 0);
 }
 
 TEST_F(RunMetricsTest, TimingFromWallClockAndStatus) {

@@ -122,26 +122,6 @@ void CheckLimits(const Limits& l) {
   }
 }
 
-Percentiles ComputePercentiles(std::vector<double> samples) {
-  samples.erase(std::remove_if(samples.begin(), samples.end(),
-                               [](double v) { return !std::isfinite(v); }),
-                samples.end());
-  Percentiles p;
-  p.count = samples.size();
-  if (samples.empty()) return p;
-  std::sort(samples.begin(), samples.end());
-  auto rank = [&](double pct) {
-    // Nearest rank: ceil(pct/100 * N), 1-based, clamped to [1, N].
-    const double r = std::ceil(pct / 100.0 * static_cast<double>(samples.size()));
-    const auto idx = static_cast<std::size_t>(std::max(1.0, r)) - 1;
-    return samples[std::min(idx, samples.size() - 1)];
-  };
-  p.p50 = rank(50.0);
-  p.p99 = rank(99.0);
-  p.max = samples.back();
-  return p;
-}
-
 void WriteCsvHeader(std::ostream& os, int n) {
   os << "t_s,controller_t_s,command_seq,state_seq,period_us,latency_us,compute_us,solve_us,"
         "iterations,solver_status,kkt_residual,fallback,ee_error_m,deadline_misses";

@@ -167,15 +167,6 @@ struct TickRow {
 void WriteCsvHeader(std::ostream& os, int n);
 void WriteCsvRow(std::ostream& os, const TickRow& row);
 
-struct Percentiles {
-  std::size_t count = 0;
-  double p50 = 0.0, p99 = 0.0, max = 0.0;  // meaningful only if count > 0
-};
-// Exact nearest-rank percentiles of a sample vector (p-th: the ceil(p/100 * N)-th smallest).
-// Non-finite samples skipped. The summary no longer uses it (histograms, see above); it stays
-// as the exact reference.
-Percentiles ComputePercentiles(std::vector<double> samples);
-
 struct JointViolation {
   int64_t count = 0;
   double worst_excess = 0.0;        // amount beyond the limit, in the limit's unit
