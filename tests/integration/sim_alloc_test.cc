@@ -7,10 +7,8 @@
 #include <gtest/gtest.h>
 
 #include "controller/control/scenario.h"
+#include "tests/common/alloc_counter.h"
 #include "tools/lvi_sim/sim_runner.h"
-
-// sim_alloc_counter.cc (a separate translation unit, so the replacement is not inlined here).
-long SimAllocCount();
 
 namespace lvi::tools {
 namespace {
@@ -20,11 +18,11 @@ long AllocationsOf(const control::Scenario& sc, const std::string& scheme, doubl
   s.scheme = scheme;
   s.stop_time = stop_time;
   s.measure_timing = false;
-  const long before = SimAllocCount();
+  test::ArmAllocCounter(true);
   const SimResult r = RunSim(sc, s);
-  const long after = SimAllocCount();
+  test::ArmAllocCounter(false);
   EXPECT_EQ(r.ticks, static_cast<int64_t>(stop_time * 1000.0 + 0.5));
-  return after - before;
+  return test::AllocCount();
 }
 
 class SimAllocTest : public ::testing::TestWithParam<const char*> {};
