@@ -119,6 +119,13 @@ const char* JointTypeName(int type) {
 void VisitLink(const urdf::ModelInterface& urdf_model, const urdf::Link& link, int body,
                const Isometry3d& X_body_link, Model* model, Lump* lump,
                std::vector<PendingJoint>* pending) {
+  // A link reached twice means a cycle (urdfdom accepts e.g. a joint whose child is its own
+  // parent); following it would never end.
+  for (const Frame& f : model->frames) {
+    if (f.name == link.name) {
+      throw ModelError("link " + link.name + " is reached twice (a cycle); expected a tree");
+    }
+  }
   Frame frame;
   frame.name = link.name;
   frame.link = body;

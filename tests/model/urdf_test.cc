@@ -353,6 +353,20 @@ TEST(UrdfErrors, BranchingTree) {
   EXPECT_TRUE(Contains(ErrorOf(xml2), "branching tree")) << ErrorOf(xml2);
 }
 
+// urdfdom accepts a joint whose child is its own parent; the loader must not follow the loop
+// (found by fuzz_urdf as a timeout: the loader never returned).
+TEST(UrdfErrors, CycleIsAnErrorNotAHang) {
+  const std::string moving =
+      Robot(Link("l1", 1, 0.1, 0.01) + Joint("j1", "revolute", "base", "l1", 0) +
+            Joint("j2", "continuous", "l1", "l1", 1.0));
+  const std::string err = ErrorOf(moving);
+  EXPECT_TRUE(Contains(err, "link l1 is reached twice (a cycle)")) << err;
+  const std::string fixed =
+      Robot(Link("l1", 1, 0.1, 0.01) + Joint("j1", "revolute", "base", "l1", 0) +
+            Joint("jf", "fixed", "l1", "l1", 1.0));
+  EXPECT_TRUE(Contains(ErrorOf(fixed), "reached twice (a cycle)")) << ErrorOf(fixed);
+}
+
 TEST(UrdfErrors, UnsupportedJointType) {
   const std::string xml =
       Robot(Link("l1", 1, 0.1, 0.01) +
