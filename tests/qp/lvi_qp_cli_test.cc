@@ -1,5 +1,6 @@
 // The lvi_qp CLI: good input, batch, and each bad-input case -> exit status 2 with one line.
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <fstream>
@@ -17,9 +18,9 @@ struct CliRun {
 };
 
 CliRun RunCli(const std::string& args, const std::string& stdin_text = "") {
-  const std::string dir = ::testing::TempDir();
-  const std::string in = dir + "/cli_in.json", out = dir + "/cli_out.txt",
-                    err = dir + "/cli_err.txt";
+  // ctest runs each test as its own process, in parallel: the files carry the pid.
+  const std::string base = ::testing::TempDir() + "lvi_qp_cli_" + std::to_string(::getpid());
+  const std::string in = base + "_in.json", out = base + "_out.txt", err = base + "_err.txt";
   std::ofstream(in) << stdin_text;
   const std::string cmd = std::string(LVI_QP_BIN) + " " + args + " < " + in + " > " + out +
                           " 2> " + err;
@@ -30,7 +31,11 @@ CliRun RunCli(const std::string& args, const std::string& stdin_text = "") {
     ss << f.rdbuf();
     return ss.str();
   };
-  return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, slurp(out), slurp(err)};
+  CliRun r{WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, slurp(out), slurp(err)};
+  std::remove(in.c_str());
+  std::remove(out.c_str());
+  std::remove(err.c_str());
+  return r;
 }
 
 int Lines(const std::string& s) {
