@@ -17,6 +17,10 @@ set_target_properties(lvi::bullet PROPERTIES INTERFACE_SYSTEM_INCLUDE_DIRECTORIE
 pkg_check_modules(LCM REQUIRED IMPORTED_TARGET lcm)
 find_program(LCM_GEN_EXECUTABLE lcm-gen REQUIRED)
 
+# Message authentication (lvi/wire_auth.h): libsodium's keyed BLAKE2b. OpenSSL's libcrypto is
+# only measured against it in bench/auth (docs/SECURITY.md, "Cost").
+pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)
+
 find_package(urdfdom REQUIRED)                          # urdfdom_model
 find_package(tinyxml2 REQUIRED)                         # tinyxml2::tinyxml2 (transmissions)
 find_package(CLI11 CONFIG QUIET)                        # CLI parsing (header-only)

@@ -12,3 +12,8 @@ endif()
 # Channel names in one place for C++ code.
 add_library(lvi_channels INTERFACE)
 target_include_directories(lvi_channels INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+
+# Message authentication (MAC over every encoded message), next to the layout checks.
+add_library(lvi_wire_auth STATIC wire_auth.cc)
+target_include_directories(lvi_wire_auth PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(lvi_wire_auth PUBLIC PkgConfig::SODIUM PRIVATE lvi_warnings)

@@ -24,6 +24,8 @@ const char* RejectReasonName(RejectReason r) {
     case RejectReason::kWrongSession: return "wrong_session";
     case RejectReason::kDuplicateSeq: return "duplicate_seq";
     case RejectReason::kStaleSeq: return "stale_seq";
+    case RejectReason::kWrongPlant: return "wrong_plant";
+    case RejectReason::kRetiredSession: return "retired_session";
     case RejectReason::kCount: break;
   }
   return "unknown";
@@ -57,12 +59,17 @@ RejectReason CommandFilter::Offer(const CommandView& cmd, double t) {
   }
   bool takeover = false;
   if (r == RejectReason::kNone) {
-    if (cmd.session_id == 0) {
+    if (settings_.plant_session_id != 0 && cmd.plant_session_id != settings_.plant_session_id) {
+      r = RejectReason::kWrongPlant;
+    } else if (cmd.session_id == 0) {
       r = RejectReason::kWrongSession;
     } else if (cmd.session_id != session_) {
-      // A live session keeps the arm; a new one may take over a waiting or safe plant.
+      // A live session keeps the arm; a new one may take over a waiting or safe plant, unless
+      // it held the arm before and was replaced (then it is a replay or a zombie).
       if (mode_ == Mode::kRunning) {
         r = RejectReason::kWrongSession;
+      } else if (IsRetired(cmd.session_id)) {
+        r = RejectReason::kRetiredSession;
       } else {
         takeover = true;
       }
@@ -79,6 +86,10 @@ RejectReason CommandFilter::Offer(const CommandView& cmd, double t) {
     return r;
   }
   if (takeover) {
+    if (session_ != 0) {
+      retired_[static_cast<size_t>(retired_next_)] = session_;
+      retired_next_ = (retired_next_ + 1) % kRetiredSessionSlots;
+    }
     session_ = cmd.session_id;
     ++counters_.sessions;
   }
@@ -89,6 +100,14 @@ RejectReason CommandFilter::Offer(const CommandView& cmd, double t) {
   mode_ = Mode::kRunning;
   ++counters_.accepted;
   return r;
+}
+
+bool CommandFilter::IsRetired(int64_t session) const {
+  if (session == 0) return false;
+  for (int64_t s : retired_) {
+    if (s == session) return true;
+  }
+  return false;
 }
 
 Mode CommandFilter::Update(double t) {

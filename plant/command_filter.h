@@ -2,16 +2,23 @@
 // Command checks and the watchdog of the plant, as pure code (no LCM, no clock: every time is
 // an argument, in seconds on any monotonic time base the caller chooses).
 //
+// Commands reach Offer() only after their MAC verified (lvi/wire_auth.h, in the LCM adapter):
+// these rules order the key holder's own messages; they are not what keeps strangers out.
 // Rules (applied in this order to every offered command):
 //   1. num_joints / tau size != n                        -> kJointCount
 //   2. any tau not finite                                -> kNonFinite
-//   3. session_id == 0, or != the active session while that session is alive (mode kRunning)
+//   3. plant_session_id != this plant run's id (when set) -> kWrongPlant
+//      (a command recorded in another run of the plant, replayed)
+//   4. session_id == 0, or != the active session while that session is alive (mode kRunning)
 //                                                        -> kWrongSession
+//   5. a session that was active and has been replaced by another -> kRetiredSession
+//      (a replay of an earlier controller of this run; it never comes back)
 //      A different non-zero session takes over when there is no active session (kWaiting) or
 //      the watchdog has fired (kSafe); its first command may carry any seq.
-//   4. same session, seq == last applied seq             -> kDuplicateSeq
-//   5. same session, seq <  last applied seq             -> kStaleSeq
-// A rejected command changes nothing but the counters: the last good command stays in force.
+//   6. same session, seq == last applied seq             -> kDuplicateSeq
+//   7. same session, seq <  last applied seq             -> kStaleSeq
+// A rejected command changes nothing but the counters: the last good command stays in force,
+// the watchdog keeps its time, the mode does not change.
 // Malformed messages (failed decode: truncated, wrong fingerprint) are counted with
 // CountMalformed(); they never reach Offer().
 //
@@ -41,6 +48,8 @@ enum class RejectReason : int {
   kWrongSession,
   kDuplicateSeq,
   kStaleSeq,
+  kWrongPlant,
+  kRetiredSession,
   kCount  // number of reasons + 1; not a reason
 };
 const char* RejectReasonName(RejectReason r);  // "joint_count", "non_finite", ...
@@ -48,13 +57,20 @@ const char* RejectReasonName(RejectReason r);  // "joint_count", "non_finite", .
 struct FilterSettings {
   double watchdog_timeout = 0.020;   // s without a valid command -> kSafe
   double hold_damping = 10.0;        // kd of the hold law, N*m*s/rad, every joint
+  // This plant run's id (joint_state_t.plant_session_id); commands must carry it. 0 = not
+  // checked (tests of the other rules only; lvi_plant always draws a random non-zero id).
+  int64_t plant_session_id = 0;
 };
+
+// How many replaced sessions the filter remembers (a ring: the oldest is forgotten first).
+inline constexpr int kRetiredSessionSlots = 64;
 
 // A decoded command, independent of the LCM type. tau points at num_tau doubles.
 struct CommandView {
   int64_t seq = 0;
   int64_t state_seq = 0;
   int64_t session_id = 0;
+  int64_t plant_session_id = 0;
   int64_t utime = 0;
   int32_t num_joints = 0;
   const double* tau = nullptr;
@@ -89,6 +105,8 @@ class CommandFilter {
   int64_t last_seq() const { return last_seq_; }          // -1 before any command
   int64_t last_state_seq() const { return last_state_seq_; }
   int64_t active_session() const { return session_; }     // 0 before any command
+  int64_t plant_session() const { return settings_.plant_session_id; }
+  bool IsRetired(int64_t session) const;
   double last_accept_time() const { return last_accept_t_; }
   RejectReason last_reason() const { return last_reason_; } // of the last Offer()
   const FilterCounters& counters() const { return counters_; }
@@ -105,6 +123,8 @@ class CommandFilter {
   double last_accept_t_ = 0.0;
   RejectReason last_reason_ = RejectReason::kNone;
   FilterCounters counters_;
+  std::array<int64_t, kRetiredSessionSlots> retired_{};  // 0 = empty slot
+  int retired_next_ = 0;
 };
 
 // Hold law of kWaiting/kSafe: tau = g(q) - kd qd, clamped to +-model.tau_max. Uses the

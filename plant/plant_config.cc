@@ -209,7 +209,8 @@ std::string UrdfPath(const PlantConfig& cfg) { return cfg.urdf.empty() ? LVI_DEF
 
 bool ParseCommandLine(int argc, char** argv, PlantConfig& cfg) {
   CLI::App app{"lvi_plant: Bullet PUMA560 plant over LCM (lockstep or real time)"};
-  std::string config, mode, q0, qd0, urdf, url, state_ch, cmd_ch;
+  std::string config, mode, q0, qd0, urdf, url, state_ch, cmd_ch, key_file;
+  bool insecure = false;
   double dt = 0, rate = 0, duration = -1, watchdog = 0, republish = 0;
   int substeps = 0;
   int64_t max_steps = -1;
@@ -217,6 +218,11 @@ bool ParseCommandLine(int argc, char** argv, PlantConfig& cfg) {
   app.add_option("--config", config, "TOML config file (see config/plant.toml)");
   app.add_option("--urdf", urdf, "robot URDF (default: the PUMA560 of this tree)");
   app.add_option("--lcm-url", url, "LCM URL (default: LCM_DEFAULT_URL or LCM's default)");
+  app.add_option("--key-file", key_file,
+                 "message-authentication key (32 bytes, mode 0600; lvi_keygen makes one); "
+                 "required unless --insecure")
+      ->envname("LVI_KEY_FILE");
+  app.add_flag("--insecure", insecure, "run without a key: sign and verify nothing (a warning)");
   app.add_option("--state-channel", state_ch, "state channel (default PUMA560_STATE)");
   app.add_option("--command-channel", cmd_ch, "command channel (default PUMA560_COMMAND)");
   app.add_option("--mode", mode, "lockstep or realtime (default lockstep)");
@@ -244,6 +250,8 @@ bool ParseCommandLine(int argc, char** argv, PlantConfig& cfg) {
   if (!config.empty()) LoadConfigFile(config, cfg);
   if (!urdf.empty()) cfg.urdf = urdf;
   if (!url.empty()) cfg.lcm_url = url;
+  cfg.key_file = key_file;
+  cfg.insecure = insecure;
   if (!state_ch.empty()) cfg.loop.state_channel = state_ch;
   if (!cmd_ch.empty()) cfg.loop.command_channel = cmd_ch;
   if (!mode.empty()) cfg.loop.mode = ParseMode(mode, "--mode");

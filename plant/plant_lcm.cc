@@ -12,6 +12,7 @@ CommandView ViewOf(const lvi::joint_command_t& msg) {
   v.seq = msg.seq;
   v.state_seq = msg.state_seq;
   v.session_id = msg.session_id;
+  v.plant_session_id = msg.plant_session_id;
   v.utime = msg.utime;
   v.num_joints = msg.num_joints;
   v.tau = msg.tau.empty() ? nullptr : msg.tau.data();
@@ -20,7 +21,8 @@ CommandView ViewOf(const lvi::joint_command_t& msg) {
 }
 
 void FillState(const BulletPlant& plant, const CommandFilter& filter, int64_t seq,
-               int32_t flags, int64_t wall_utime, lvi::joint_state_t& msg) {
+               int32_t flags, int64_t wall_utime, int64_t unauthenticated,
+               lvi::joint_state_t& msg) {
   const int n = plant.nq();
   msg.utime = static_cast<int64_t>(plant.step_count()) *
               static_cast<int64_t>(plant.settings().dt * 1e6 + 0.5);
@@ -42,19 +44,23 @@ void FillState(const BulletPlant& plant, const CommandFilter& filter, int64_t se
   msg.last_command_seq = filter.last_seq();
   msg.active_session_id = filter.active_session();
   msg.rejected_commands = filter.counters().rejected;
+  msg.plant_session_id = filter.plant_session();
+  msg.unauthenticated_commands = unauthenticated;
 }
 
 PlantLcmAdapter::PlantLcmAdapter(lcm::LCM& lcm, const BulletPlant& plant, CommandFilter& filter,
+                                 const wire::Authenticator& auth,
                                  const std::string& state_channel,
                                  const std::string& command_channel, double log_interval)
-    : lcm_(lcm), plant_(plant), filter_(filter), state_channel_(state_channel),
-      log_interval_(log_interval) {
+    : lcm_(lcm), plant_(plant), filter_(filter), auth_(auth), state_channel_(state_channel),
+      command_channel_(command_channel), log_interval_(log_interval) {
   sub_ = lcm_.subscribe(command_channel, &PlantLcmAdapter::OnCommand, this);
   const auto un = static_cast<size_t>(plant.nq());
   cmd_msg_.tau.reserve(un);
   state_msg_.q.resize(un);
   state_msg_.qd.resize(un);
   state_msg_.tau.resize(un);
+  state_buf_.resize(static_cast<size_t>(state_msg_.getEncodedSize()));
 }
 
 PlantLcmAdapter::~PlantLcmAdapter() {
@@ -66,6 +72,18 @@ void PlantLcmAdapter::OnCommand(const lcm::ReceiveBuffer* rbuf, const std::strin
   try {
     ++counters_.received;
     const int len = static_cast<int>(rbuf->data_size);
+    const wire::AuthCheck a = auth_.Verify(command_channel_, rbuf->data, len);
+    counters_.auth.Count(a);
+    if (a != wire::AuthCheck::kOk) {
+      if (now_ - last_log_ >= log_interval_) {
+        std::fprintf(stderr,
+                     "lvi_plant: dropped an unauthenticated command message (%s, %d bytes), %lld "
+                     "dropped so far\n",
+                     wire::ToString(a), len, static_cast<long long>(counters_.auth.dropped()));
+        last_log_ = now_;
+      }
+      return;
+    }
     if (!lvi::JointCommandLayoutOk(rbuf->data, len) || cmd_msg_.decode(rbuf->data, 0, len) < 0) {
       ++counters_.malformed;
       filter_.CountMalformed();
@@ -106,8 +124,10 @@ void PlantLcmAdapter::OnCommand(const lcm::ReceiveBuffer* rbuf, const std::strin
 
 int PlantLcmAdapter::PublishState(int64_t seq, int32_t flags, int64_t wall_utime) {
   if (last_rejected_) flags |= lvi::joint_state_t::FLAG_COMMAND_REJECTED;
-  FillState(plant_, filter_, seq, flags, wall_utime, state_msg_);
-  return lcm_.publish(state_channel_, &state_msg_);
+  FillState(plant_, filter_, seq, flags, wall_utime, counters_.auth.dropped(), state_msg_);
+  const int len = auth_.EncodeSigned(state_channel_, state_msg_, state_buf_);
+  if (len < 0) return -1;
+  return lcm_.publish(state_channel_, state_buf_.data(), static_cast<unsigned int>(len));
 }
 
 }  // namespace lvi::plant

@@ -1,9 +1,17 @@
 #pragma once
 // LCM adapter of the plant: translates lvi::joint_command_t into CommandFilter offers and the
 // plant's state into lvi::joint_state_t. It never reads a clock: the loop tells it the time
-// (set_now) before it calls lcm.handle*(). It never throws through LCM's C callback: a message
-// that fails to decode (truncated, wrong fingerprint) is counted as malformed, any other
-// exception in the handler is counted too, and the loop keeps running.
+// (set_now) before it calls lcm.handle*(). It never throws through LCM's C callback.
+//
+// Every command message goes through, in order:
+//   1. the MAC (lvi/wire_auth.h) over its raw bytes: a failure is dropped before any field is
+//      read, counted by reason (unauthenticated_commands in the state, AuthCounters here) and
+//      never reaches the filter: it cannot change the mode, the watchdog, the session or the
+//      FLAG_COMMAND_REJECTED bit;
+//   2. the layout check (lvi/wire_check.h) and lcm-gen's decode: a failure is malformed;
+//   3. the CommandFilter's rules (joint count, NaN/Inf, plant run, session, seq).
+// Any other exception in the handler is counted, and the loop keeps running. States are
+// published signed (EncodeSigned into a buffer sized once).
 //
 // Rejections are reported on stderr at most once per `log_interval` seconds (one line with the
 // reason of the latest rejection and the number suppressed since the previous line).
@@ -15,6 +23,7 @@
 
 #include "lvi/joint_command_t.hpp"
 #include "lvi/joint_state_t.hpp"
+#include "lvi/wire_auth.h"
 #include "plant/bullet_plant.h"
 #include "plant/command_filter.h"
 
@@ -26,22 +35,25 @@ CommandView ViewOf(const lvi::joint_command_t& msg);
 // Fills msg from the plant and filter state. `seq` is the state's sequence number, flags the
 // FLAG_* bits, wall_utime the publication time (CLOCK_REALTIME, us). Resizes msg's arrays to n
 // (no allocation once they have that size).
+// unauthenticated: messages dropped by the MAC check so far.
 void FillState(const BulletPlant& plant, const CommandFilter& filter, int64_t seq,
-               int32_t flags, int64_t wall_utime, lvi::joint_state_t& msg);
+               int32_t flags, int64_t wall_utime, int64_t unauthenticated,
+               lvi::joint_state_t& msg);
 
 struct AdapterCounters {
   int64_t received = 0;        // messages on the command channel
-  int64_t malformed = 0;       // failed decode (also counted in the filter)
+  wire::AuthCounters auth;     // MAC check of every received message
+  int64_t malformed = 0;       // authenticated, but failed layout/decode (also in the filter)
   int64_t handler_errors = 0;  // any other exception caught in the handler
   int64_t answers = 0;         // accepted commands answering the current state (state_seq)
 };
 
 class PlantLcmAdapter {
  public:
-  // Subscribes to command_channel on lcm. The filter and plant must outlive the adapter.
+  // Subscribes to command_channel on lcm. The filter, plant and auth must outlive the adapter.
   PlantLcmAdapter(lcm::LCM& lcm, const BulletPlant& plant, CommandFilter& filter,
-                  const std::string& state_channel, const std::string& command_channel,
-                  double log_interval = 1.0);
+                  const wire::Authenticator& auth, const std::string& state_channel,
+                  const std::string& command_channel, double log_interval = 1.0);
   ~PlantLcmAdapter();
   PlantLcmAdapter(const PlantLcmAdapter&) = delete;
   PlantLcmAdapter& operator=(const PlantLcmAdapter&) = delete;
@@ -70,7 +82,10 @@ class PlantLcmAdapter {
   lcm::LCM& lcm_;
   const BulletPlant& plant_;
   CommandFilter& filter_;
+  const wire::Authenticator& auth_;
   std::string state_channel_;
+  std::string command_channel_;
+  std::vector<uint8_t> state_buf_;
   lcm::Subscription* sub_ = nullptr;
   double log_interval_;
   double now_ = 0.0;

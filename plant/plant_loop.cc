@@ -68,8 +68,8 @@ LoopCounters RunPlantLoop(lcm::LCM& lcm, BulletPlant& plant, const model::Model&
                           CommandFilter& filter, const LoopSettings& settings,
                           const std::atomic<bool>& stop) {
   LoopCounters c;
-  PlantLcmAdapter adapter(lcm, plant, filter, settings.state_channel, settings.command_channel,
-                          settings.log_interval);
+  PlantLcmAdapter adapter(lcm, plant, filter, settings.auth, settings.state_channel,
+                          settings.command_channel, settings.log_interval);
   model::Data data(model);
   Eigen::VectorXd hold = Eigen::VectorXd::Zero(plant.nq());
   const double wall0 = MonoNow();
@@ -116,7 +116,7 @@ LoopCounters RunPlantLoop(lcm::LCM& lcm, BulletPlant& plant, const model::Model&
       }
       const double now = MonoNow();
       adapter.set_now(now);
-      while (lcm.handleTimeout(0) > 0) {
+      for (int k = 0; k < settings.max_messages_per_step && lcm.handleTimeout(0) > 0; ++k) {
       }
       const Mode mode = filter.Update(now);
       const Eigen::VectorXd* tau = &filter.tau();
@@ -147,6 +147,7 @@ LoopCounters RunPlantLoop(lcm::LCM& lcm, BulletPlant& plant, const model::Model&
   c.received = adapter.counters().received;
   c.malformed = adapter.counters().malformed;
   c.handler_errors = adapter.counters().handler_errors;
+  c.auth = adapter.counters().auth;
   c.filter = filter.counters();
   return c;
 }
@@ -166,6 +167,11 @@ std::string CountersJson(const LoopCounters& c, StepMode mode) {
   j["received"] = c.received;
   j["malformed"] = c.malformed;
   j["handler_errors"] = c.handler_errors;
+  j["authenticated"] = c.auth.ok;
+  j["unauthenticated"] = c.auth.dropped();
+  j["unauthenticated_by_reason"] = {{"too_short", c.auth.too_short},
+                                    {"unsigned", c.auth.unsigned_mac},
+                                    {"bad_mac", c.auth.bad_mac}};
   j["accepted"] = c.filter.accepted;
   j["rejected"] = c.filter.rejected;
   nlohmann::json by;

@@ -24,6 +24,7 @@
 
 #include "controller/model/arm_model.h"
 #include "lvi/channels.h"
+#include "lvi/wire_auth.h"
 #include "plant/bullet_plant.h"
 #include "plant/command_filter.h"
 
@@ -39,6 +40,12 @@ struct LoopSettings {
   double log_interval = 1.0;         // s between rejection lines on stderr
   std::string state_channel = lvi::kStateChannel;
   std::string command_channel = lvi::kCommandChannel;
+  // Signs the states, verifies every command (lvi/wire_auth.h). The default has no key
+  // (in-process tests); lvi_plant always sets it from --key-file or --insecure.
+  wire::Authenticator auth;
+  // Real time: at most this many messages are handled between two steps, so that a flood
+  // cannot stall the physics (the rest wait in LCM's receive queue).
+  int max_messages_per_step = 256;
 };
 
 struct LoopCounters {
@@ -52,6 +59,7 @@ struct LoopCounters {
   int64_t limit_steps = 0;
   int64_t publish_errors = 0;
   int64_t received = 0, malformed = 0, handler_errors = 0;
+  wire::AuthCounters auth;           // MAC check of every command-channel message
   FilterCounters filter;
   double wall_seconds = 0.0;         // loop wall time
   double sim_seconds = 0.0;

@@ -7,6 +7,7 @@
 #include <iostream>
 
 #include <lcm/lcm-cpp.hpp>
+#include <sodium.h>
 
 #include "controller/model/arm_model.h"
 #include "plant/bullet_plant.h"
@@ -36,6 +37,14 @@ int main(int argc, char** argv) {
   try {
     plant::PlantConfig cfg;
     if (!plant::ParseCommandLine(argc, argv, cfg)) return 0;
+    cfg.loop.auth = wire::Authenticator::FromOptions(cfg.key_file, cfg.insecure);
+    // This run's id: commands recorded in any other run of the plant are void (kWrongPlant).
+    int64_t plant_session = 0;
+    while (plant_session == 0) {
+      randombytes_buf(&plant_session, sizeof plant_session);
+      plant_session &= INT64_MAX;  // positive, as the controller's session ids
+    }
+    cfg.filter.plant_session_id = plant_session;
     const model::Model model = model::LoadUrdfFile(plant::UrdfPath(cfg));
     plant::BulletPlant dut(model, cfg.plant);
     Eigen::VectorXd q0 = cfg.q0, qd0 = cfg.qd0;
@@ -50,6 +59,8 @@ int main(int argc, char** argv) {
     if (!lcm.good()) {
       throw std::runtime_error("cannot open LCM with URL \"" + cfg.lcm_url + "\"");
     }
+    // Warned only once every input is valid, so that a bad file still gives one line.
+    if (!cfg.loop.auth.secure()) std::cerr << wire::InsecureWarning("lvi_plant") << std::endl;
     InstallSignals();
     const plant::LoopCounters c = plant::RunPlantLoop(lcm, dut, model, filter, cfg.loop, g_stop);
     std::cout << plant::CountersJson(c, cfg.loop.mode) << std::endl;

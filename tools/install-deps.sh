@@ -9,6 +9,8 @@ PACKAGES=(
   # libraries the code links against
   libeigen3-dev libbullet-dev libbullet-extras-dev liburdfdom-dev libtinyxml2-dev
   liblcm-dev liblcm-bin libglib2.0-dev
+  # message authentication (libsodium); OpenSSL's libcrypto only for the cost comparison bench
+  libsodium-dev libssl-dev
   # well-kept helpers: CLI parsing, JSON, TOML (see docs/DESIGN.md, "Dependencies")
   libcli11-dev nlohmann-json3-dev libtomlplusplus-dev
   # tests and benchmarks

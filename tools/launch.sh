@@ -13,6 +13,9 @@
 #                       down afterwards even on Ctrl-C or failure: isolated, no cross-talk
 #   --lcm-url URL       LCM URL (default: $LCM_DEFAULT_URL, else udpm://239.255.76.67:7667?ttl=0,
 #                       which keeps traffic on this host)
+#   --key-file FILE     message-authentication key for all three processes (32 bytes, mode
+#                       0600; default: a fresh key made for this run, DIR/lvi.key)
+#   --insecure          run without a key: nothing signed or verified (every process warns)
 #   --spy               also start lcm-spy (tools/spy.sh) on the same URL (needs a display)
 #   --build DIR         build directory with the binaries (default: $LVI_BUILD_DIR or ./build)
 #   --timeout S         give up after S seconds of wall time (default: 600)
@@ -23,7 +26,8 @@
 #   --dry-run           print the commands and exit
 #   -h, --help          this text
 #
-# Outputs in DIR: events.lcmlog (lcm-logplayer), ticks.csv, summary.json, and each process's
+# Outputs in DIR: lvi.key (unless --key-file or --insecure), events.lcmlog (lcm-logplayer),
+# ticks.csv, summary.json, and each process's
 # output in logger.log, plant.log, controller.log. Exit status: 0 when every process ended
 # cleanly and the summary says completed and not diverged; 1 on failure; 2 on bad usage;
 # 130 when interrupted. See docs/RUNNING.md.
@@ -34,7 +38,7 @@ root="$(cd "$here/.." && pwd)"
 # shellcheck source=tools/netns.sh
 source "$here/netns.sh"
 
-usage() { sed -n '2,29p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,33p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 die_usage() { echo "launch.sh: $*" >&2; exit 2; }
 say() { echo "launch.sh: $*"; }
 
@@ -48,6 +52,8 @@ lcm_url=""
 spy=0
 build="${LVI_BUILD_DIR:-$root/build}"
 timeout_s=600
+key_file=""
+insecure=0
 quiet=0
 dry_run=0
 plant_args=()
@@ -65,6 +71,8 @@ while [ $# -gt 0 ]; do
     --out) need_value "$@"; out="$2"; shift 2 ;;
     --netns) use_netns=1; shift ;;
     --lcm-url) need_value "$@"; lcm_url="$2"; shift 2 ;;
+    --key-file) need_value "$@"; key_file="$2"; shift 2 ;;
+    --insecure) insecure=1; shift ;;
     --spy) spy=1; shift ;;
     --build) need_value "$@"; build="$2"; shift 2 ;;
     --timeout) need_value "$@"; timeout_s="$2"; shift 2 ;;
@@ -90,11 +98,20 @@ scenario="$(cd "$(dirname "$scenario")" && pwd)/$(basename "$scenario")"
 if [ -z "$lcm_url" ]; then lcm_url="${LCM_DEFAULT_URL:-udpm://239.255.76.67:7667?ttl=0}"; fi
 export LCM_DEFAULT_URL="$lcm_url"
 
+[ "$insecure" -eq 1 ] && [ -n "$key_file" ] && die_usage "--key-file and --insecure exclude each other"
+if [ -n "$key_file" ]; then
+  [ -f "$key_file" ] || die_usage "--key-file: no such file '$key_file'"
+  key_file="$(cd "$(dirname "$key_file")" && pwd)/$(basename "$key_file")"
+fi
+
 logger_bin="$build/tools/logger/lvi_logger"
 plant_bin="$build/plant/lvi_plant"
 controller_bin="$build/controller/main/lvi_controller"
+keygen_bin="$build/tools/keygen/lvi_keygen"
 if [ "$dry_run" -eq 0 ]; then
-  for b in "$logger_bin" "$plant_bin" "$controller_bin"; do
+  bins=("$logger_bin" "$plant_bin" "$controller_bin")
+  [ "$insecure" -eq 0 ] && [ -z "$key_file" ] && bins+=("$keygen_bin")
+  for b in "${bins[@]}"; do
     [ -x "$b" ] || die_usage "missing binary '$b' (build first: cmake --build $build, or pass --build DIR)"
   done
 fi
@@ -128,18 +145,25 @@ scenario_rate="$(toml_top rate_hz)"
 if [ -z "$out" ]; then out="$build/runs/$(date -u +%Y%m%dT%H%M%SZ)-$scheme-$mode"; fi
 
 scenario_label="$(basename "$scenario" .toml)"
+# Authentication: the same key (or --insecure) for all three processes.
+if [ "$insecure" -eq 1 ]; then
+  auth_args=(--insecure)
+else
+  auth_args=(--key-file "${key_file:-$out/lvi.key}")
+fi
 logger_cmd=("$logger_bin" --lcm-url "$lcm_url" --out "$out" --scenario "$scenario_label" --scheme "$scheme"
-            --mode "$mode" --idle-timeout 1.0)
+            --mode "$mode" --idle-timeout 1.0 "${auth_args[@]}")
 if [ -n "$rate" ]; then logger_cmd+=(--rate "$rate"); elif [ -n "$scenario_rate" ]; then logger_cmd+=(--rate "$scenario_rate"); fi
 [ -n "$task_duration" ] && logger_cmd+=(--task-duration "$task_duration")
 [ -n "$urdf" ] && logger_cmd+=(--urdf "$urdf")
 [ "$quiet" -eq 1 ] && logger_cmd+=(--progress 0)
 logger_cmd+=("${logger_args[@]}")
-plant_cmd=("$plant_bin" --mode "$mode" --lcm-url "$lcm_url")
+plant_cmd=("$plant_bin" --mode "$mode" --lcm-url "$lcm_url" "${auth_args[@]}")
 [ -n "$q0" ] && plant_cmd+=(--q0 "$q0")
 [ -n "$urdf" ] && plant_cmd+=(--urdf "$urdf")
 plant_cmd+=("${plant_args[@]}")
-controller_cmd=("$controller_bin" --scenario "$scenario" --scheme "$scheme" --mode "$mode" --lcm-url "$lcm_url")
+controller_cmd=("$controller_bin" --scenario "$scenario" --scheme "$scheme" --mode "$mode" --lcm-url "$lcm_url"
+                "${auth_args[@]}")
 [ -n "$rate" ] && controller_cmd+=(--rate "$rate")
 controller_cmd+=("${controller_args[@]}")
 
@@ -155,6 +179,11 @@ if [ "$use_netns" -eq 1 ]; then
   lvi_netns_require_root || exit 2
 fi
 mkdir -p "$out" || die_usage "cannot create --out directory '$out'"
+if [ "$insecure" -eq 0 ] && [ -z "$key_file" ]; then
+  # A fresh key per run (the default is secure): made before any process starts.
+  rm -f "$out/lvi.key"
+  "$keygen_bin" "$out/lvi.key" 2>/dev/null || die_usage "cannot make a key in '$out/lvi.key' ($keygen_bin failed)"
+fi
 
 ns=""
 prefix=()
@@ -221,6 +250,11 @@ alive() { kill -0 "${pid[$1]}" 2>/dev/null; }
 status_of() { local rc=0; wait "${pid[$1]}" 2>/dev/null || rc=$?; echo "$rc"; }
 
 say "scenario $scenario_label, scheme $scheme, mode $mode${rate:+, rate $rate Hz}, LCM $lcm_url"
+if [ "$insecure" -eq 1 ]; then
+  echo "launch.sh: WARNING: --insecure: messages are neither signed nor verified" >&2
+else
+  say "key ${key_file:-$out/lvi.key}"
+fi
 say "outputs in $out"
 
 start logger "${logger_cmd[@]}"

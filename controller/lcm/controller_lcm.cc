@@ -12,6 +12,7 @@ const char* ToString(StateCheck check) {
     case StateCheck::kNonFinite: return "non_finite";
     case StateCheck::kDuplicate: return "duplicate";
     case StateCheck::kOutOfOrder: return "out_of_order";
+    case StateCheck::kWrongPlant: return "wrong_plant";
   }
   return "unknown";
 }
@@ -29,7 +30,10 @@ bool Finite(const std::vector<double>& v) {
 
 StateDecoder::StateDecoder(int num_joints) : n_(num_joints) {}
 
-void StateDecoder::Reset() { last_seq_ = -1; }
+void StateDecoder::Reset() {
+  last_seq_ = -1;
+  plant_session_ = 0;
+}
 
 StateCheck StateDecoder::Decode(const lvi::joint_state_t& msg, JointState& out,
                                 StateMeta& meta) noexcept {
@@ -39,6 +43,9 @@ StateCheck StateDecoder::Decode(const lvi::joint_state_t& msg, JointState& out,
     result = StateCheck::kSize;
   } else if (!Finite(msg.q) || !Finite(msg.qd)) {
     result = StateCheck::kNonFinite;
+  } else if (msg.plant_session_id == 0 ||
+             (plant_session_ != 0 && msg.plant_session_id != plant_session_)) {
+    result = StateCheck::kWrongPlant;
   } else if (msg.seq < 0 || (last_seq_ >= 0 && msg.seq < last_seq_)) {
     result = StateCheck::kOutOfOrder;
   } else if (last_seq_ >= 0 && msg.seq == last_seq_) {
@@ -52,6 +59,7 @@ StateCheck StateDecoder::Decode(const lvi::joint_state_t& msg, JointState& out,
     case StateCheck::kNonFinite: ++counters_.non_finite; ++counters_.rejected; break;
     case StateCheck::kDuplicate: ++counters_.duplicate; ++counters_.rejected; break;
     case StateCheck::kOutOfOrder: ++counters_.out_of_order; ++counters_.rejected; break;
+    case StateCheck::kWrongPlant: ++counters_.wrong_plant; ++counters_.rejected; break;
   }
   if (result != StateCheck::kAccepted) return result;
 
@@ -69,6 +77,8 @@ StateCheck StateDecoder::Decode(const lvi::joint_state_t& msg, JointState& out,
   meta.flags = msg.flags;
   meta.last_command_seq = msg.last_command_seq;
   meta.active_session_id = msg.active_session_id;
+  meta.plant_session_id = msg.plant_session_id;
+  plant_session_ = msg.plant_session_id;
   last_seq_ = msg.seq;
   return result;
 }
@@ -80,6 +90,7 @@ void ToLcm(const Command& command, const CommandEnvelope& env, lvi::joint_comman
   msg.state_seq = command.state_seq;
   msg.session_id = env.session_id;
   msg.publish_wall_utime = env.publish_wall_utime;
+  msg.plant_session_id = env.plant_session_id;
   msg.num_joints = static_cast<int32_t>(n);
   msg.tau.resize(n);
   for (size_t i = 0; i < n; ++i) {
@@ -109,6 +120,7 @@ void ToLcm(const Command& command, const CommandEnvelope& env, lvi::control_stat
   msg.ee_error = s.ee_error;
   msg.deadline_misses = env.deadline_misses;
   msg.rejected_states = env.rejected_states;
+  msg.unauthenticated_states = env.unauthenticated_states;
   msg.num_joints = static_cast<int32_t>(n);
   msg.x.resize(n);
   msg.qdd.resize(n);

@@ -7,8 +7,12 @@
 // State checks, in order (the first failure is the reason counted):
 //   kSize       num_joints != n, or an array (q, qd, tau) whose length is not num_joints
 //   kNonFinite  a NaN/Inf in utime-derived time, q or qd
+//   kWrongPlant plant_session_id == 0, or != that of the first accepted state (a state recorded
+//               in another run of the plant, replayed; or a second plant)
 //   kDuplicate  seq equal to the last accepted seq (without FLAG_REPUBLISHED)
 //   kOutOfOrder seq lower than the last accepted seq, or negative
+// These order the key holders' own messages: a state reaches Decode() only after its MAC
+// verified (lvi/wire_auth.h, in the loop's receive callback).
 // A state carrying FLAG_REPUBLISHED with the last accepted seq is kRepublished: not a new
 // state, but the caller should re-send its last command (the plant's lockstep timeout).
 // Before the first accepted state any non-negative seq is accepted.
@@ -30,6 +34,7 @@ enum class StateCheck {
   kNonFinite,
   kDuplicate,
   kOutOfOrder,
+  kWrongPlant,
 };
 const char* ToString(StateCheck check);  // "accepted", "republished", "size", ...
 
@@ -41,16 +46,18 @@ struct StateMeta {
   int32_t flags = 0;
   int64_t last_command_seq = -1;
   int64_t active_session_id = 0;
+  int64_t plant_session_id = 0;
 };
 
 struct StateDecoderCounters {
   int64_t accepted = 0;
   int64_t republished = 0;
-  int64_t rejected = 0;  // sum of the four below
+  int64_t rejected = 0;  // sum of the five below
   int64_t size = 0;
   int64_t non_finite = 0;
   int64_t duplicate = 0;
   int64_t out_of_order = 0;
+  int64_t wrong_plant = 0;
 };
 
 class StateDecoder {
@@ -63,11 +70,13 @@ class StateDecoder {
 
   const StateDecoderCounters& counters() const { return counters_; }
   int64_t last_seq() const { return last_seq_; }  // -1 before the first accepted state
-  void Reset();  // forget the last seq (a new plant session)
+  int64_t plant_session() const { return plant_session_; }  // 0 before the first
+  void Reset();  // forget the last seq and the plant run (a new plant session)
 
  private:
   int n_;
   int64_t last_seq_ = -1;
+  int64_t plant_session_ = 0;
   StateDecoderCounters counters_;
 };
 
@@ -76,10 +85,12 @@ struct CommandEnvelope {
   int64_t utime = 0;               // task time of the command, us
   int64_t seq = 0;                 // command seq within the session
   int64_t session_id = 0;          // random non-zero, drawn in main
+  int64_t plant_session_id = 0;    // of the state answered (StateMeta::plant_session_id)
   int64_t publish_wall_utime = 0;  // CLOCK_REALTIME at publication, us
   double tick_us = 0.0;            // compute time of this tick, us
   int64_t deadline_misses = 0;
   int64_t rejected_states = 0;
+  int64_t unauthenticated_states = 0;
 };
 
 // Fill messages from the core's command. Resizes the message arrays to n (no allocation

@@ -1,5 +1,6 @@
 #include "controller/main/control_loop.h"
 
+#include "lvi/wire_auth.h"
 #include "lvi/wire_check.h"
 
 #include <pthread.h>
@@ -8,6 +9,7 @@
 #include <time.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cerrno>
 #include <chrono>
@@ -66,21 +68,28 @@ namespace {
 // The newest accepted state, shared between the receive thread and the control thread.
 class StateInbox {
  public:
-  explicit StateInbox(int n) : decoder_(n) {
+  StateInbox(int n, const wire::Authenticator& auth, const std::string& channel)
+      : decoder_(n), auth_(auth), channel_(channel) {
     scratch_.q.setZero(n);
     scratch_.qd.setZero(n);
     latest_.q.setZero(n);
     latest_.qd.setZero(n);
   }
 
-  // Raw LCM callback (receive thread). Never throws. lcm-gen's decoder resizes the arrays to
-  // the num_joints field before it checks the buffer (-1 throws std::length_error through LCM's
-  // C callback, 2^31 - 1 allocates 3 x 16 GB), so the layout is checked first:
-  // fingerprint + utime + seq + wall time (32 bytes), num_joints (4), q, qd, tau (24 n), mode,
-  // flags, last_command_seq, active_session_id, rejected_commands (32). Failures: malformed().
+  // Raw LCM callback (receive thread). Never throws. First the MAC over the raw bytes
+  // (lvi/wire_auth.h): a message that fails is dropped before any field is read and counted by
+  // reason (unauthenticated()). Then the layout: lcm-gen's decoder resizes the arrays to the
+  // num_joints field before it checks the buffer (-1 throws std::length_error through LCM's C
+  // callback, 2^31 - 1 allocates 3 x 16 GB), so lvi::JointStateLayoutOk runs before decode.
+  // Failures: malformed().
   void HandleRaw(const lcm::ReceiveBuffer* rbuf, const std::string& channel) {
     try {
       const int len = static_cast<int>(rbuf->data_size);
+      const wire::AuthCheck a = auth_.Verify(channel_, rbuf->data, len);
+      if (a != wire::AuthCheck::kOk) {
+        auth_dropped_[static_cast<size_t>(a)].fetch_add(1);
+        return;
+      }
       if (!StateLayoutOk(rbuf->data, len) || raw_msg_.decode(rbuf->data, 0, len) != len) {
         malformed_.fetch_add(1);
         return;
@@ -148,9 +157,19 @@ class StateInbox {
   void Wake() { cv_.notify_all(); }
   int64_t exceptions() const { return exceptions_.load(); }
   int64_t malformed() const { return malformed_.load(); }
+  int64_t unauthenticated(wire::AuthCheck why) const {
+    return auth_dropped_[static_cast<size_t>(why)].load();
+  }
+  int64_t unauthenticated() const {
+    return unauthenticated(wire::AuthCheck::kTooShort) +
+           unauthenticated(wire::AuthCheck::kUnsigned) + unauthenticated(wire::AuthCheck::kBadMac);
+  }
 
  private:
   StateDecoder decoder_;   // receive thread only
+  const wire::Authenticator& auth_;
+  std::string channel_;
+  std::array<std::atomic<int64_t>, static_cast<size_t>(wire::AuthCheck::kCount)> auth_dropped_{};
   JointState scratch_;     // receive thread only
   StateMeta scratch_meta_;
   std::mutex mu_;
@@ -239,6 +258,7 @@ LoopSummary RunControlLoop(Controller& controller, const LoopOptions& o) {
   // g_stop is not cleared here: a stop requested before the loop starts must not be lost.
 
   LoopSummary s;
+  s.authenticated = o.auth.secure();
   s.mode = o.mode == LoopMode::kRealtime ? "realtime" : "lockstep";
   s.scheme = controller.scheme();
   s.rate_hz = o.rate_hz;
@@ -250,7 +270,7 @@ LoopSummary RunControlLoop(Controller& controller, const LoopOptions& o) {
   if (!lcm_in.good() || !lcm_out.good()) {
     throw std::runtime_error("cannot open LCM with URL '" + o.lcm_url + "'");
   }
-  StateInbox inbox(n);
+  StateInbox inbox(n, o.auth, o.state_channel);
   lcm_in.subscribe(o.state_channel, &StateInbox::HandleRaw, &inbox);
   std::atomic<bool> rx_done{false};
   std::thread rx([&lcm_in, &rx_done]() {
@@ -277,8 +297,17 @@ LoopSummary RunControlLoop(Controller& controller, const LoopOptions& o) {
   cmd_msg.tau.resize(static_cast<size_t>(n));
   status_msg.x.resize(static_cast<size_t>(n));
   status_msg.qdd.resize(static_cast<size_t>(n));
-  status_msg.scheme.reserve(32);
-  status_msg.solver_status.reserve(32);
+  status_msg.scheme.reserve(64);
+  status_msg.solver_status.reserve(64);
+  // Encoded, signed messages are built here (sized once: joint count fixed, names <= 64 chars).
+  std::vector<uint8_t> cmd_buf(static_cast<size_t>(cmd_msg.getEncodedSize()));
+  std::vector<uint8_t> status_buf(static_cast<size_t>(status_msg.getEncodedSize()) + 2 * 64);
+  auto send = [&](const std::string& channel, const auto& msg, std::vector<uint8_t>& buf) {
+    const int len = o.auth.EncodeSigned(channel, msg, buf);
+    if (len < 0 || lcm_out.publish(channel, buf.data(), static_cast<unsigned int>(len)) != 0) {
+      ++s.publish_errors;
+    }
+  };
   CommandEnvelope env;
   env.session_id = o.session_id;
   int64_t command_seq = 0;
@@ -289,13 +318,15 @@ LoopSummary RunControlLoop(Controller& controller, const LoopOptions& o) {
     env.seq = command_seq++;
     env.deadline_misses = s.deadline_misses;
     env.rejected_states = dc.rejected;
+    env.unauthenticated_states = inbox.unauthenticated();
+    env.plant_session_id = meta.plant_session_id;
     env.publish_wall_utime = WallUs();
     ToLcm(c, env, cmd_msg);
-    lcm_out.publish(o.command_channel, &cmd_msg);
+    send(o.command_channel, cmd_msg, cmd_buf);
     const int64_t t_out = MonoNs();
     env.tick_us = static_cast<double>(t_out - t_in_ns) * 1e-3;
     ToLcm(c, env, status_msg);
-    lcm_out.publish(o.status_channel, &status_msg);
+    send(o.status_channel, status_msg, status_buf);
     ++s.commands;
     tick_us.Add(env.tick_us);
     if (state_wall_us > 0) latency_us.Add(static_cast<double>(env.publish_wall_utime - state_wall_us));
@@ -437,8 +468,8 @@ LoopSummary RunControlLoop(Controller& controller, const LoopOptions& o) {
           cmd_msg.seq = env.seq;
           status_msg.command_seq = env.seq;
           cmd_msg.publish_wall_utime = WallUs();
-          lcm_out.publish(o.command_channel, &cmd_msg);
-          lcm_out.publish(o.status_channel, &status_msg);
+          send(o.command_channel, cmd_msg, cmd_buf);
+          send(o.status_channel, status_msg, status_buf);
           ++s.commands;
           ++s.resent;
         }
@@ -470,6 +501,11 @@ LoopSummary RunControlLoop(Controller& controller, const LoopOptions& o) {
   s.rejected_non_finite = dc.non_finite;
   s.rejected_duplicate = dc.duplicate;
   s.rejected_out_of_order = dc.out_of_order;
+  s.rejected_wrong_plant = dc.wrong_plant;
+  s.states_unauthenticated = inbox.unauthenticated();
+  s.unauthenticated_too_short = inbox.unauthenticated(wire::AuthCheck::kTooShort);
+  s.unauthenticated_unsigned = inbox.unauthenticated(wire::AuthCheck::kUnsigned);
+  s.unauthenticated_bad_mac = inbox.unauthenticated(wire::AuthCheck::kBadMac);
   s.states_republished = dc.republished;
   s.fallbacks = cc.fallbacks;
   s.clamped_ticks = cc.clamped_ticks;
@@ -501,7 +537,14 @@ std::string SummaryJson(const LoopSummary& s) {
       {"states_rejected", s.states_rejected},
       {"states_malformed", s.states_malformed},
       {"rejected", {{"size", s.rejected_size}, {"non_finite", s.rejected_non_finite},
-                    {"duplicate", s.rejected_duplicate}, {"out_of_order", s.rejected_out_of_order}}},
+                    {"duplicate", s.rejected_duplicate}, {"out_of_order", s.rejected_out_of_order},
+                    {"wrong_plant", s.rejected_wrong_plant}}},
+      {"states_unauthenticated", s.states_unauthenticated},
+      {"unauthenticated", {{"too_short", s.unauthenticated_too_short},
+                           {"unsigned", s.unauthenticated_unsigned},
+                           {"bad_mac", s.unauthenticated_bad_mac}}},
+      {"publish_errors", s.publish_errors},
+      {"authenticated", s.authenticated},
       {"states_republished", s.states_republished},
       {"plant_missing_events", s.plant_missing_events},
       {"fallbacks", s.fallbacks},

@@ -31,6 +31,7 @@
 #include <string>
 
 #include "controller/control/controller.h"
+#include "lvi/wire_auth.h"
 
 namespace lvi::control {
 
@@ -54,6 +55,10 @@ struct LoopOptions {
   double phase_us = 100.0;             // real time: tick offset after the first state's arrival
   double fresh_wait_us = 300.0;        // real time: wait this long for a state not yet answered
   bool task_clock_plant = true;        // real time: task time from the plant's state time
+  // Verifies every state before it is read and signs every command and status
+  // (lvi/wire_auth.h). The default has no key; lvi_controller sets it from --key-file or
+  // --insecure.
+  wire::Authenticator auth;
 };
 
 enum class LoopExit { kCompleted, kInterrupted, kPlantMissing, kNoFirstState };
@@ -83,6 +88,11 @@ struct LoopSummary {
   int64_t states_rejected = 0;
   int64_t states_malformed = 0;  // failed layout check or decode (truncated, fingerprint, lengths)
   int64_t rejected_size = 0, rejected_non_finite = 0, rejected_duplicate = 0, rejected_out_of_order = 0;
+  int64_t rejected_wrong_plant = 0;     // states of another plant run (plant_session_id)
+  int64_t states_unauthenticated = 0;   // dropped by the MAC check (sum of the three below)
+  int64_t unauthenticated_too_short = 0, unauthenticated_unsigned = 0, unauthenticated_bad_mac = 0;
+  bool authenticated = false;           // a key was in use (false: --insecure)
+  int64_t publish_errors = 0;           // encode or LCM publish failures
   int64_t states_republished = 0;
   int64_t plant_missing_events = 0;
   int64_t fallbacks = 0;
@@ -101,10 +111,10 @@ struct LoopSummary {
   bool fifo_active = false, memory_locked = false, cpu_pinned = false;
 };
 
-// The receive thread's check before lcm-gen's decoder, which trusts the num_joints field (it
+// The receive thread's layout check (after the MAC) before lcm-gen's decoder, which trusts the num_joints field (it
 // resizes the arrays first: -1 throws, 2^31 - 1 allocates 3 x 16 GB): true when the bytes have
 // exactly the layout of a joint_state_t with its own num_joints >= 0, i.e.
-// len == 68 + 24 * num_joints (num_joints at byte 32). Failures count as states_malformed.
+// len == 116 + 24 * num_joints (num_joints at byte 32). Failures count as states_malformed.
 bool StateLayoutOk(const void* data, int len);
 
 // Async-signal-safe: asks the loop to stop at the next tick. The request is never cleared, so

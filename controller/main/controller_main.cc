@@ -16,6 +16,7 @@
 #include "controller/main/control_loop.h"
 #include "lvi/channels.h"
 #include "lvi/joint_state_t.hpp"
+#include "lvi/wire_auth.h"
 #include "lvi/wire_check.h"
 
 namespace {
@@ -26,18 +27,22 @@ void OnSignal(int) {
   lvi::control::RequestStop();
 }
 
-// --resume: the first state that passes the same checks as the loop's (layout before lcm-gen's
-// decode, then StateDecoder: size, finite values, seq). Never throws out of the LCM callback.
+// --resume: the first state that passes the same checks as the loop's (the MAC, the layout
+// before lcm-gen's decode, then StateDecoder: size, finite values, plant run, seq). Never throws
+// out of the LCM callback.
 class FirstStateWaiter {
  public:
-  explicit FirstStateWaiter(int n) : decoder_(n) {
+  FirstStateWaiter(int n, const lvi::wire::Authenticator& auth) : decoder_(n), auth_(auth) {
     state_.q.setZero(n);
     state_.qd.setZero(n);
   }
-  void HandleRaw(const lcm::ReceiveBuffer* rbuf, const std::string&) {
+  void HandleRaw(const lcm::ReceiveBuffer* rbuf, const std::string& channel) {
     try {
       if (have_) return;
       const int len = static_cast<int>(rbuf->data_size);
+      const lvi::wire::AuthCheck a = auth_.Verify(channel, rbuf->data, len);
+      auth_counters_.Count(a);
+      if (a != lvi::wire::AuthCheck::kOk) return;
       if (!lvi::JointStateLayoutOk(rbuf->data, len) || msg_.decode(rbuf->data, 0, len) != len) return;
       have_ = decoder_.Decode(msg_, state_, meta_) == lvi::control::StateCheck::kAccepted;
     } catch (...) {
@@ -46,9 +51,12 @@ class FirstStateWaiter {
   }
   bool have() const { return have_; }
   const lvi::control::JointState& state() const { return state_; }
+  const lvi::wire::AuthCounters& auth() const { return auth_counters_; }
 
  private:
   lvi::control::StateDecoder decoder_;
+  const lvi::wire::Authenticator& auth_;
+  lvi::wire::AuthCounters auth_counters_;
   lvi::joint_state_t msg_{};
   lvi::control::JointState state_;
   lvi::control::StateMeta meta_;
@@ -119,6 +127,13 @@ int main(int argc, char** argv) {
   app.add_option("--rate", rate, "control rate in Hz, up to 10000 (default: the scenario's rate_hz)")
       ->check(CLI::Range(1.0, 10000.0));
   app.add_option("--lcm-url", o.lcm_url, "LCM URL (default: LCM_DEFAULT_URL or LCM's default)");
+  std::string key_file;
+  bool insecure = false;
+  app.add_option("--key-file", key_file,
+                 "message-authentication key (32 bytes, mode 0600; lvi_keygen makes one); "
+                 "required unless --insecure")
+      ->envname("LVI_KEY_FILE");
+  app.add_flag("--insecure", insecure, "run without a key: sign and verify nothing (a warning)");
   app.add_option("--state-channel", o.state_channel, "joint state channel")->capture_default_str();
   app.add_option("--command-channel", o.command_channel, "command channel")->capture_default_str();
   app.add_option("--status-channel", o.status_channel, "control status channel")->capture_default_str();
@@ -172,6 +187,7 @@ int main(int argc, char** argv) {
   LoopSummary summary;
   std::string resume_json;
   try {
+    o.auth = lvi::wire::Authenticator::FromOptions(key_file, insecure);
     Scenario sc = LoadScenarioFile(scenario_path);
     if (!scheme.empty()) {
       if (!IsKnownScheme(scheme)) {
@@ -188,16 +204,25 @@ int main(int argc, char** argv) {
     std::signal(SIGINT, OnSignal);
     std::signal(SIGTERM, OnSignal);
     std::unique_ptr<Controller> controller;
+    // Warned only once every input is valid, so that a bad file still gives one line.
+    const auto warn_insecure = [&o] {
+      if (!o.auth.secure()) std::fprintf(stderr, "%s\n", lvi::wire::InsecureWarning("lvi_controller").c_str());
+    };
     if (resume) {
       // The scenario is checked in full (q0, frame, scheme, limits) before the wait.
       const Controller original(sc);
-      FirstStateWaiter waiter(original.num_joints());
+      FirstStateWaiter waiter(original.num_joints(), o.auth);
+      warn_insecure();
       if (!WaitFirstState(o, waiter)) {
         summary.mode = mode;
         summary.scheme = sc.scheme;
         summary.rate_hz = o.rate_hz;
         summary.exit = g_signalled ? LoopExit::kInterrupted : LoopExit::kNoFirstState;
-        if (!g_signalled) {
+        summary.unauthenticated_bad_mac = waiter.auth().bad_mac;
+        summary.states_unauthenticated = waiter.auth().dropped();
+        if (!g_signalled && waiter.auth().ok == 0 && waiter.auth().bad_mac > 0) {
+          // Reported below as a wrong key.
+        } else if (!g_signalled) {
           std::fprintf(stderr, "lvi_controller: --resume: no valid state on %s within %.1f s\n",
                        o.state_channel.c_str(), o.startup_timeout_s);
         }
@@ -217,6 +242,7 @@ int main(int argc, char** argv) {
       }
     } else {
       controller = std::make_unique<Controller>(sc);
+      warn_insecure();
     }
     if (controller && g_signalled) {
       // A signal during the --resume wait/plan: report it without starting the loop.
@@ -234,6 +260,15 @@ int main(int argc, char** argv) {
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "lvi_controller: %s\n", e.what());
+    return 2;
+  }
+  if (summary.exit == LoopExit::kNoFirstState && summary.unauthenticated_bad_mac > 0 &&
+      summary.states_accepted == 0) {
+    // States arrived but none verified: not a missing plant but a key that differs.
+    std::fprintf(stderr,
+                 "lvi_controller: %lld state messages on %s failed authentication (bad MAC) and none "
+                 "verified: this key is not the plant's (wrong --key-file?)\n",
+                 static_cast<long long>(summary.unauthenticated_bad_mac), o.state_channel.c_str());
     return 2;
   }
   std::string js = SummaryJson(summary);

@@ -24,6 +24,7 @@ lvi::joint_state_t MakeState(int64_t seq, int n = 6) {
   m.last_command_seq = seq - 1;
   m.active_session_id = 7;
   m.rejected_commands = 0;
+  m.plant_session_id = 11;
   return m;
 }
 

@@ -15,6 +15,8 @@
 #include "controller/model/arm_model.h"
 #include "lvi/channels.h"
 #include "lvi/joint_command_t.hpp"
+#include "lvi/wire_auth.h"
+#include "lvi/wire_check.h"
 #include "plant/bullet_plant.h"
 #include "plant/command_filter.h"
 #include "plant/plant_lcm.h"
@@ -40,7 +42,8 @@ class CommandLengthTest : public ::testing::Test {
       : model_(model::LoadUrdfFile(LVI_DEFAULT_URDF)), plant_(model_), filter_(model_.nq),
         lcm_("memq://") {}
 
-  // A valid 6-joint command, encoded, with its num_joints field (offset 48) replaced.
+  // A valid 6-joint command, encoded, with its num_joints field replaced, then signed with the
+  // test's key: a key holder's own bug, which the layout check must still stop after the MAC.
   std::vector<uint8_t> WithLength(int32_t n) const {
     lvi::joint_command_t c{};
     c.utime = 0; c.seq = 0; c.state_seq = 0; c.session_id = 9; c.publish_wall_utime = 0;
@@ -49,10 +52,18 @@ class CommandLengthTest : public ::testing::Test {
     std::vector<uint8_t> b(static_cast<std::size_t>(c.getEncodedSize()));
     c.encode(b.data(), 0, static_cast<int>(b.size()));
     const auto u = static_cast<uint32_t>(n);
-    b[48] = static_cast<uint8_t>(u >> 24); b[49] = static_cast<uint8_t>(u >> 16);
-    b[50] = static_cast<uint8_t>(u >> 8); b[51] = static_cast<uint8_t>(u);
+    const size_t o = lvi::kJointCommandNumJointsOffset;
+    b[o] = static_cast<uint8_t>(u >> 24); b[o + 1] = static_cast<uint8_t>(u >> 16);
+    b[o + 2] = static_cast<uint8_t>(u >> 8); b[o + 3] = static_cast<uint8_t>(u);
+    auth_.Sign(lvi::kCommandChannel, b.data(), static_cast<int>(b.size()));
     return b;
   }
+  static wire::Key TestKey() {
+    wire::Key k{};
+    for (size_t i = 0; i < k.size(); ++i) k[i] = static_cast<uint8_t>(i * 7 + 1);
+    return k;
+  }
+  const wire::Authenticator auth_{TestKey()};
 
   model::Model model_;
   BulletPlant plant_;
@@ -61,7 +72,7 @@ class CommandLengthTest : public ::testing::Test {
 };
 
 TEST_F(CommandLengthTest, LyingLengthFieldsAreMalformedNotExceptions) {
-  PlantLcmAdapter adapter(lcm_, plant_, filter_, lvi::kStateChannel, lvi::kCommandChannel, 1e300);
+  PlantLcmAdapter adapter(lcm_, plant_, filter_, auth_, lvi::kStateChannel, lvi::kCommandChannel, 1e300);
   const std::vector<int32_t> lengths = {-1, -6, 0x7fffffff, 1 << 26, 1000000, 7, 5, 0};
   for (int32_t n : lengths) {
     const std::vector<uint8_t> b = WithLength(n);
@@ -79,12 +90,15 @@ TEST_F(CommandLengthTest, LyingLengthFieldsAreMalformedNotExceptions) {
 }
 
 TEST_F(CommandLengthTest, AWellFormedCommandOfAnotherJointCountIsAJointCountRejection) {
-  PlantLcmAdapter adapter(lcm_, plant_, filter_, lvi::kStateChannel, lvi::kCommandChannel, 1e300);
+  PlantLcmAdapter adapter(lcm_, plant_, filter_, auth_, lvi::kStateChannel, lvi::kCommandChannel, 1e300);
   lvi::joint_command_t c{};
   c.session_id = 9;
   c.num_joints = 7;
   c.tau.assign(7, 1.0);
-  lcm_.publish(lvi::kCommandChannel, &c);
+  std::vector<uint8_t> buf;
+  const int len = auth_.EncodeSigned(lvi::kCommandChannel, c, buf);
+  ASSERT_GT(len, 0);
+  lcm_.publish(lvi::kCommandChannel, buf.data(), static_cast<unsigned>(len));
   lcm_.handleTimeout(100);
   EXPECT_EQ(adapter.counters().malformed, 0);
   EXPECT_EQ(filter_.counters().by_reason[static_cast<int>(RejectReason::kJointCount)], 1);

@@ -4,6 +4,8 @@
 // with lcm::LogFile; the CSV has one row per command.
 #include <gtest/gtest.h>
 
+#include "lvi/wire_check.h"
+
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -228,7 +230,7 @@ TEST_F(LoggerTest, BadMessagesAreRejectedPerChannelAndStillLogged) {
   Publish(kStatusChannel, st_zero);
   // ... and one that claims 2^31-1 joints at the end.
   auto st_huge = st;
-  const size_t nj = st_huge.size() - 16 * 6 - 4;
+  const size_t nj = st_huge.size() - lvi::kMacFieldBytes - 16 * 6 - 4;
   st_huge[nj] = 0x7F;
   st_huge[nj + 1] = st_huge[nj + 2] = st_huge[nj + 3] = 0xFF;
   Publish(kStatusChannel, st_huge);
@@ -276,8 +278,8 @@ TEST_F(LoggerTest, LyingJointCountIsRejectedBeforeDecode) {
   const auto state = Encode(MakeState(0));
   const auto command = Encode(MakeCommand(0));
   for (int32_t lie : {-1, 1000}) {
-    Publish(kStateChannel, set_count(state, 8 + 3 * 8, lie));
-    Publish(kCommandChannel, set_count(command, 8 + 5 * 8, lie));
+    Publish(kStateChannel, set_count(state, lvi::kJointStateNumJointsOffset, lie));
+    Publish(kCommandChannel, set_count(command, lvi::kJointCommandNumJointsOffset, lie));
   }
   Drain();
   dut.Finish();

@@ -53,7 +53,7 @@ expect_usage_error "unknown command 'frobnicate'" "$src/tools/netns.sh" frobnica
 expect_usage_error "run needs a command" "$src/tools/netns.sh" run --
 expect_usage_error "--bogus" "$logger" --bogus
 expect_usage_error "mode" "$logger" --mode fast --lcm-url memq://
-expect_usage_error "cannot open URDF" "$logger" --urdf /nonexistent.urdf --lcm-url memq://
+expect_usage_error "cannot open URDF" "$logger" --urdf /nonexistent.urdf --lcm-url memq:// --insecure
 
 # A dry run shows the three commands and the namespace without running anything.
 rc=0

@@ -6,7 +6,7 @@ target_link_libraries(lvi_metrics PUBLIC nlohmann_json::nlohmann_json lvi_stats 
 # lvi_logger_core: LCM subscription, event log, CSV (the adapter around lvi_metrics).
 add_library(lvi_logger_core logger.cc views.cc)
 target_include_directories(lvi_logger_core PUBLIC ${LVI_SOURCE_DIR})
-target_link_libraries(lvi_logger_core PUBLIC lvi_metrics lvi_lcmtypes lvi_channels PRIVATE lvi_warnings)
+target_link_libraries(lvi_logger_core PUBLIC lvi_metrics lvi_lcmtypes lvi_channels lvi_wire_auth PRIVATE lvi_warnings)
 
 # lvi_logger: the binary (clock, signals, flags).
 add_executable(lvi_logger logger_main.cc)

@@ -23,12 +23,13 @@ bool StatusLayoutOk(const uint8_t* d, int len) {
     if (slen < 1 || slen > len - pos) return false;
     pos += slen;
   }
-  pos += 4 + 3 * 8 + 1 + 6 * 8 + 8 + 2 * 8;  // iterations .. rejected_states
+  pos += 4 + 3 * 8 + 1 + 6 * 8 + 8 + 3 * 8;  // iterations .. unauthenticated_states
   if (len - pos < 4) return false;
   const int32_t n = ReadInt32BigEndian(d + pos);
   pos += 4;
-  if (n < 0 || n > (len - pos) / 16) return false;
-  return len - pos == 16 * n;
+  const int rest = len - pos - lvi::kMacFieldBytes;  // x, qdd, then the MAC
+  if (n < 0 || rest < 0 || n > rest / 16) return false;
+  return rest == 16 * n;
 }
 
 int EncodedSizeForJoints(lvi::joint_state_t m, int n) {
@@ -126,6 +127,15 @@ void Logger::Dispatch(const lcm::ReceiveBuffer* rbuf, const std::string& channel
     ++CountersFor(channel).rejected;
     metrics_.OnRejected(c, r);
   };
+  const bool ours = channel == settings_.state_channel || channel == settings_.command_channel ||
+                    channel == settings_.status_channel;
+  if (!ours) return;
+  const wire::AuthCheck a = settings_.auth.Verify(channel, rbuf->data, len);
+  if (a != wire::AuthCheck::kOk) {
+    auth_.Count(a);
+    ++CountersFor(channel).unauthenticated;
+    return;
+  }
 
   if (channel == settings_.state_channel) {
     if (len != state_size_) return reject(Channel::kState, RejectReason::kSize);

@@ -4,7 +4,12 @@
 // channels, checks them and feeds RunMetrics, and writes RunMetrics' per-tick rows to CSV.
 //
 // Nothing received is lost: every message goes to the event log first, whatever its
-// channel and whether or not it decodes. A message that fails to decode (truncated, wrong
+// channel, whether or not it is authentic and whether or not it decodes.
+//
+// Authentication (lvi/wire_auth.h): on the three lvi channels the MAC is checked before any
+// field is read. A message that fails is counted per channel and reason (unauthenticated())
+// and given to nothing else: the metrics (ticks, limits, loss, reordering, sessions) see only
+// authenticated messages, so traffic without the key cannot poison them. A message that fails to decode (truncated, wrong
 // fingerprint) or is inconsistent (joint count differs from the limits, NaN/Inf) is counted
 // as rejected for its channel and not given to the metrics. Exceptions never leave the
 // LCM callback: they are caught and counted (handler_errors()).
@@ -33,6 +38,7 @@
 #include "lvi/control_status_t.hpp"
 #include "lvi/joint_command_t.hpp"
 #include "lvi/joint_state_t.hpp"
+#include "lvi/wire_auth.h"
 #include "tools/logger/run_metrics.h"
 
 namespace lvi::tools {
@@ -43,11 +49,13 @@ struct LoggerSettings {
   std::string status_channel = "PUMA560_CONTROL_STATUS";
   std::string event_log_path;  // empty: no event log
   std::string csv_path;        // empty: no CSV
+  wire::Authenticator auth;    // no key by default (tests); lvi_logger sets --key-file/--insecure
 };
 
 struct ChannelCounters {
   int64_t received = 0;
-  int64_t rejected = 0;
+  int64_t rejected = 0;          // authenticated, but malformed or inconsistent
+  int64_t unauthenticated = 0;   // failed the MAC check (lvi channels only)
   int64_t bytes = 0;
 };
 
@@ -75,6 +83,8 @@ class Logger {
   // Good commands / statuses of a session the plant was not applying (see the header comment).
   int64_t foreign_session_commands() const { return foreign_session_commands_; }
   int64_t foreign_session_statuses() const { return foreign_session_statuses_; }
+  // Messages on the lvi channels that failed the MAC check, by reason (all channels together).
+  const wire::AuthCounters& auth() const { return auth_; }
 
  private:
   void OnMessage(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
@@ -110,6 +120,7 @@ class Logger {
   int64_t plant_active_session_ = 0;
   int64_t foreign_session_commands_ = 0;
   int64_t foreign_session_statuses_ = 0;
+  wire::AuthCounters auth_;
 };
 
 }  // namespace lvi::tools

@@ -67,6 +67,8 @@ struct Options {
   lvi::tools::MetricsSettings metrics;
   bool quiet = false;
   bool lock_memory = false;
+  std::string key_file;
+  bool insecure = false;
 };
 
 void PrintSummary(const nlohmann::json& j, std::ostream& os) {
@@ -80,7 +82,8 @@ void PrintSummary(const nlohmann::json& j, std::ostream& os) {
      << "\n  ee_error_max_m=" << num(j["ee_error_max_m"]) << " ee_error_rms_m=" << num(j["ee_error_rms_m"])
      << "\n  violations: position=" << lv["position"] << " velocity=" << lv["velocity"]
      << " acceleration=" << lv["acceleration"] << " torque=" << lv["torque"]
-     << " (foreign_session_commands=" << j["foreign_session_commands"] << ")"
+     << " (foreign_session_commands=" << j["foreign_session_commands"]
+     << " unauthenticated=" << j["unauthenticated_messages"] << ")"
      << "\n  diverged=" << (j["diverged"].get<bool>() ? "yes at t=" + num(j["divergence_time_s"]) + " s" : "no")
      << " deadline_misses=" << j["deadline_misses"] << " messages_lost=" << j["messages_lost"]
      << "\n  timing_us p50/p99/max: period " << num(t["period"]["p50"]) << "/" << num(t["period"]["p99"])
@@ -96,6 +99,7 @@ void PrintSummary(const nlohmann::json& j, std::ostream& os) {
 int Run(const Options& o) {
   namespace fs = std::filesystem;
   lvi::tools::LoggerSettings ls = o.channels;
+  ls.auth = lvi::wire::Authenticator::FromOptions(o.key_file, o.insecure);
   std::string summary_path = o.summary;
   ls.event_log_path = o.event_log;
   ls.csv_path = o.csv;
@@ -121,6 +125,8 @@ int Run(const Options& o) {
   lcm::LCM lcm(url);
   if (!lcm.good()) throw std::runtime_error("cannot open LCM at '" + url + "'");
   lvi::tools::Logger logger(lcm, metrics, ls);
+  // Warned only once every input is valid, so that a bad file still gives one line.
+  if (!ls.auth.secure()) std::cerr << lvi::wire::InsecureWarning("lvi_logger") << std::endl;
   if (o.lock_memory && mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
     // Not fatal: the logger still records everything, its pages are just not pinned.
     std::fprintf(stderr, "lvi_logger: warning: mlockall failed (%s); running with pageable memory\n",
@@ -199,9 +205,17 @@ int Run(const Options& o) {
   j["task_duration_s"] = o.task_duration > 0.0 ? nlohmann::json(o.task_duration) : nlohmann::json(nullptr);
   nlohmann::json ch = nlohmann::json::object();
   for (const auto& [name, c] : logger.channels()) {
-    ch[name] = {{"received", c.received}, {"rejected", c.rejected}, {"bytes", c.bytes}};
+    ch[name] = {{"received", c.received}, {"rejected", c.rejected},
+                {"unauthenticated", c.unauthenticated}, {"bytes", c.bytes}};
   }
   j["channels"] = ch;
+  // Messages without a valid MAC on the lvi channels: recorded in the event log, kept out of
+  // every metric above (docs/SECURITY.md).
+  j["authenticated"] = ls.auth.secure();
+  j["unauthenticated_messages"] = logger.auth().dropped();
+  j["unauthenticated_by_reason"] = {{"too_short", logger.auth().too_short},
+                                    {"unsigned", logger.auth().unsigned_mac},
+                                    {"bad_mac", logger.auth().bad_mac}};
   // Commands / statuses of a session the plant was not applying (an impostor, a second
   // controller): logged, not in the metrics (see tools/logger/logger.h).
   j["foreign_session_commands"] = logger.foreign_session_commands();
@@ -228,6 +242,11 @@ int main(int argc, char** argv) {
   app.add_option("--lcm-url", o.lcm_url,
                  "LCM URL (default: $LCM_DEFAULT_URL, else udpm://239.255.76.67:7667?ttl=0)");
   app.add_option("--out", o.out_dir, "output directory: events.lcmlog, ticks.csv, summary.json");
+  app.add_option("--key-file", o.key_file,
+                 "message-authentication key (32 bytes, mode 0600; lvi_keygen makes one); "
+                 "required unless --insecure")
+      ->envname("LVI_KEY_FILE");
+  app.add_flag("--insecure", o.insecure, "verify nothing: count every message (a warning)");
   app.add_option("--event-log", o.event_log, "event log path (overrides --out)");
   app.add_option("--csv", o.csv, "per-tick CSV path (overrides --out)");
   app.add_option("--summary", o.summary, "summary JSON path (overrides --out)");

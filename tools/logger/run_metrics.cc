@@ -12,6 +12,20 @@
 namespace lvi::tools {
 namespace {
 
+// Messages missing between seq `prev` and a later seq `next` (> prev): next - prev - 1,
+// computed without overflow for any int64 pair and capped at INT64_MAX.
+int64_t SeqGap(int64_t prev, int64_t next) {
+  const uint64_t d = static_cast<uint64_t>(next) - static_cast<uint64_t>(prev) - 1u;
+  return d > static_cast<uint64_t>(INT64_MAX) ? INT64_MAX : static_cast<int64_t>(d);
+}
+
+// acc += v, saturating at INT64_MAX (v >= 0).
+void AddSaturating(int64_t& acc, int64_t v) { acc = v > INT64_MAX - acc ? INT64_MAX : acc + v; }
+
+}  // namespace
+
+namespace {
+
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 bool AllFinite(const double* v, int n) {
@@ -234,8 +248,8 @@ void RunMetrics::OnState(const StateView& s, int64_t /*recv_utime*/) {
         ++states_reordered_;
         return;
       }
-    } else if (s.seq > last_state_seq_ + 1) {
-      states_lost_ += s.seq - last_state_seq_ - 1;
+    } else {
+      AddSaturating(states_lost_, SeqGap(last_state_seq_, s.seq));
     }
   } else {
     first_state_utime_ = s.utime;
@@ -320,7 +334,7 @@ void RunMetrics::OnCommand(const CommandView& c, int64_t /*recv_utime*/) {
     last_command_seq_ = c.seq;
     last_command_wall_ = c.publish_wall_utime;
   } else {
-    if (c.seq > last_command_seq_ + 1) commands_lost_ += c.seq - last_command_seq_ - 1;
+    AddSaturating(commands_lost_, SeqGap(last_command_seq_, c.seq));  // c.seq > last here
     if (c.publish_wall_utime > 0 && last_command_wall_ > 0) {
       period = static_cast<double>(c.publish_wall_utime - last_command_wall_);
       period_us_.Add(period);
@@ -388,7 +402,7 @@ void RunMetrics::OnStatus(const StatusView& s, int64_t /*recv_utime*/) {
     status_session_id_ = s.session_id;
     last_status_command_seq_ = s.command_seq;
   } else if (s.command_seq > last_status_command_seq_) {
-    statuses_lost_ += s.command_seq - last_status_command_seq_ - 1;
+    AddSaturating(statuses_lost_, SeqGap(last_status_command_seq_, s.command_seq));
     last_status_command_seq_ = s.command_seq;
   } else {
     ++statuses_repeated_;  // the status of a re-sent command: already counted

@@ -211,7 +211,10 @@ class RunMetrics {
   int64_t states_lost() const { return states_lost_; }
   int64_t commands_lost() const { return commands_lost_; }
   int64_t statuses_lost() const { return statuses_lost_; }
-  int64_t messages_lost() const { return states_lost_ + commands_lost_; }
+  // Saturates at INT64_MAX (so do the counts it adds): no hostile seq can wrap it.
+  int64_t messages_lost() const {
+    return states_lost_ > INT64_MAX - commands_lost_ ? INT64_MAX : states_lost_ + commands_lost_;
+  }
   int64_t rejected(Channel c) const { return rejected_[static_cast<int>(c)]; }
   bool diverged() const { return diverged_; }
   double divergence_time_s() const { return divergence_time_s_; }

@@ -130,6 +130,7 @@ class ControllerSide {
     env.session_id = session_id_;
     env.deadline_misses = 0;  // lockstep: there is no deadline
     env.rejected_states = decoder_.counters().rejected;
+    env.plant_session_id = meta_.plant_session_id;
     if (measure_timing_) {
       env.tick_us = std::chrono::duration<double, std::micro>(SteadyClock::now() - start).count();
       env.publish_wall_utime = WallUtime();
@@ -217,6 +218,18 @@ void FillStateMsg(const plant::BulletPlant& p, const plant::CommandFilter& f, in
   msg.last_command_seq = f.last_seq();
   msg.active_session_id = f.active_session();
   msg.rejected_commands = f.counters().rejected;
+  msg.plant_session_id = f.plant_session();
+  msg.unauthenticated_commands = 0;  // in-process: no bus, nothing to authenticate
+}
+
+// The plant run id of in-process runs (lvi_plant draws a random one; here the run is one
+// process and deterministic).
+constexpr int64_t kSimPlantSession = 1;
+
+plant::FilterSettings SimFilterSettings() {
+  plant::FilterSettings fs;
+  fs.plant_session_id = kSimPlantSession;
+  return fs;
 }
 
 int32_t FlagsOf(const plant::StepInfo& info) {
@@ -267,7 +280,7 @@ struct Progress {
 
 void RunDirect(const Plan& plan, const SimSettings& s, control::Controller& ctl,
                plant::BulletPlant& plant, RunMetrics& metrics, SimResult& r) {
-  plant::CommandFilter filter(plant.nq());
+  plant::CommandFilter filter(plant.nq(), SimFilterSettings());
   ControllerSide side(ctl, s.session_id, s.measure_timing);
   EventWriter log(s.event_log_path);
   CsvSink csv(s.csv_path, plant.nq());
@@ -302,6 +315,7 @@ void RunDirect(const Plan& plan, const SimSettings& s, control::Controller& ctl,
     cv.seq = cmd.seq;
     cv.state_seq = cmd.state_seq;
     cv.session_id = cmd.session_id;
+    cv.plant_session_id = cmd.plant_session_id;
     cv.utime = cmd.utime;
     cv.num_joints = cmd.num_joints;
     cv.tau = cmd.tau.data();
@@ -377,7 +391,7 @@ void RunMemq(const Plan& plan, const SimSettings& s, control::Controller& ctl,
              SimResult& r) {
   lcm::LCM lcm("memq://");
   if (!lcm.good()) throw std::runtime_error("cannot open LCM at 'memq://'");
-  plant::CommandFilter filter(plant.nq());
+  plant::CommandFilter filter(plant.nq(), SimFilterSettings());
   ControllerSide side(ctl, s.session_id, s.measure_timing);
   LoggerSettings ls;
   ls.event_log_path = s.event_log_path;

@@ -6,18 +6,21 @@
 // LCM's C callback), 2^31 - 1 allocates and zero-fills gigabytes. Every adapter (plant,
 // controller, logger) therefore checks the layout first with the functions below.
 //
-// Encoding (big-endian): an 8-byte fingerprint, then the fields in order.
-//   joint_state_t:   3 x int64, int32 num_joints, 3 x double[num_joints], 2 x int32, 3 x int64
-//   joint_command_t: 5 x int64, int32 num_joints, double[num_joints]
+// Encoding (big-endian): an 8-byte fingerprint, then the fields in order; every type ends with
+// its 32-byte MAC (lvi/wire_auth.h), which is checked before this layout check.
+//   joint_state_t:   3 x int64, int32 num_joints, 3 x double[num_joints], 2 x int32, 5 x int64,
+//                    int8[32] mac
+//   joint_command_t: 6 x int64, int32 num_joints, double[num_joints], int8[32] mac
 #include <cstdint>
 
 namespace lvi {
 
+inline constexpr int kMacFieldBytes = 32;                       // int8_t mac[32], always last
 inline constexpr int kJointStateNumJointsOffset = 8 + 3 * 8;    // 32
-inline constexpr int kJointStateFixedBytes = 68;                // size with num_joints = 0
+inline constexpr int kJointStateFixedBytes = 8 + 3 * 8 + 4 + 2 * 4 + 5 * 8 + kMacFieldBytes;  // 116
 inline constexpr int kJointStateBytesPerJoint = 3 * 8;          // q, qd, tau
-inline constexpr int kJointCommandNumJointsOffset = 8 + 5 * 8;  // 48
-inline constexpr int kJointCommandFixedBytes = 52;
+inline constexpr int kJointCommandNumJointsOffset = 8 + 6 * 8;  // 56
+inline constexpr int kJointCommandFixedBytes = 8 + 6 * 8 + 4 + kMacFieldBytes;  // 92
 inline constexpr int kJointCommandBytesPerJoint = 8;            // tau
 
 // The big-endian int32 at p (4 readable bytes).
