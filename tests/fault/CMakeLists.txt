@@ -29,6 +29,10 @@ lvi_fault_test(fault_impostor impostor)
 lvi_fault_test(fault_bad_commands bad-commands)
 lvi_fault_test(fault_bad_states bad-states)
 lvi_fault_test(fault_past_limit past-limit)
+# Authentication (docs/SECURITY.md): a keyless hostile publisher for 5 s of the run, and a second
+# controller started by mistake without the key.
+lvi_fault_test(fault_hostile hostile)
+lvi_fault_test(fault_keyless_controller keyless-controller)
 
 # Controller and plant on two "hosts": two namespaces joined by a veth pair.
 add_test(NAME fault_twohost COMMAND ${LVI_SOURCE_DIR}/tools/fault/twohost.sh --build ${CMAKE_BINARY_DIR}

@@ -25,6 +25,7 @@ PLANT_SILENCE_STOP_MS = 150.0         # controller stops commanding after the la
 PLANT_SILENCE_EXIT_S = 1.6            # state timeout 0.1 s + grace 1.0 s + process exit
 EE_ERROR_DROP_M = 1e-3                # EE error bound with 1 % / 5 % loss
 EE_ERROR_IMPOSTOR_M = 1e-3            # EE error bound with an impostor on the channel
+EE_ERROR_HOSTILE_M = 1e-4             # hostile traffic without the key: the paper's bound
 
 failures = []
 
@@ -153,19 +154,24 @@ def main():
               f"<= {EE_ERROR_DROP_M}")
         check("limit violations", lim, all(v == 0 for v in lim.values()), "all 0")
     elif fault == "impostor":
+        # A second controller without the key: every one of its commands fails the MAC check,
+        # is dropped before any field is read and never reaches the session rules.
         imp = facts["impostor"]["impostor"]
-        wrong = plant["rejected_by_reason"]["wrong_session"]
+        unauth = plant["unauthenticated_by_reason"]["unsigned"]
         check("impostor commands sent", imp["sent"], imp["sent"] > 0, "> 0")
-        check("plant rejected wrong_session", f"{wrong} of {imp['sent']}",
-              wrong >= 0.98 * imp["sent"] and wrong <= imp["sent"], ">= 98 % of sent, <= sent")
+        check("plant dropped unsigned", f"{unauth} of {imp['sent']}",
+              imp["sent"] * 0.98 <= unauth <= imp["sent"], ">= 98 % of sent, <= sent")
+        check("plant rejected (authenticated) commands", plant["rejected"], plant["rejected"] == 0, "== 0")
         sessions = {k: v for k, v in an["states_by_active_session"].items() if k != "0"}
         check("sessions ever in force", list(sessions), len(sessions) == 1, "only the genuine one")
         check("plant sessions", plant["sessions"], plant["sessions"] == 1, "== 1")
-        # The logger checks limits on the commands of the session in force only; the impostor's
-        # (80 N*m on every joint, over joints 4-6's limits) are counted apart.
-        foreign = summ.get("foreign_session_commands")
-        check("logger foreign_session_commands", f"{foreign} of {wrong} rejected by session",
-              foreign == wrong, "== plant wrong_session")
+        # The logger verifies too: the impostor's commands (80 N*m on every joint, over joints
+        # 4-6's limits) are counted as unauthenticated and never reach the metrics.
+        lu = summ["channels"]["PUMA560_COMMAND"]["unauthenticated"]
+        check("logger unauthenticated commands", f"{lu} of {imp['sent']}",
+              imp["sent"] * 0.98 <= lu <= imp["sent"], ">= 98 % of sent, <= sent")
+        check("logger foreign_session_commands", summ.get("foreign_session_commands"),
+              summ.get("foreign_session_commands") == 0, "== 0 (none authenticated)")
         check("logger torque violations", lim["torque"], lim["torque"] == 0, "== 0 (impostor not applied)")
         check("logger command sessions", summ["messages"]["command_sessions"],
               summ["messages"]["command_sessions"] == 1, "== 1")
@@ -230,6 +236,52 @@ def main():
               f"{rej.get('decode', 0) + rej.get('size', 0)} + {lh}",
               rej.get("decode", 0) + rej.get("size", 0) + lh == dec, dec)
         check("logger rejected non_finite", rej.get("non_finite", 0), rej.get("non_finite", 0) == nf, nf)
+    elif fault in ("hostile", "keyless-controller"):
+        # Traffic without the key next to a real-time run of the paper's task: the run is as if
+        # it were not there (docs/SECURITY.md).
+        check("controller exit", facts["controller_status"], facts["controller_status"] == "0", '"0" (task finished)')
+        check("completed", summ["completed"], summ["completed"] is True, "true")
+        check("ee_error_max_m", summ["ee_error_max_m"], summ["ee_error_max_m"] <= EE_ERROR_HOSTILE_M,
+              f"<= {EE_ERROR_HOSTILE_M}")
+        check("limit violations", lim, all(v == 0 for v in lim.values()), "all 0")
+        # The plant goes safe once when the controller, done, stops commanding; never before.
+        early = [t for t in an["safe_transitions"] if t["recv_time_s"] <= an["last_command_recv_s"]]
+        check("safe-mode transitions while the controller ran", len(early), len(early) == 0, "== 0")
+        check("plant watchdog_trips", plant["watchdog_trips"], plant["watchdog_trips"] <= 1,
+              "<= 1 (the one after the last command)")
+        check("plant sessions", plant["sessions"], plant["sessions"] == 1, "== 1")
+        sessions = {k: v for k, v in an["states_by_active_session"].items() if k != "0"}
+        check("sessions ever in force", list(sessions), len(sessions) == 1, "only the genuine one")
+        check("plant unauthenticated commands", plant["unauthenticated"], plant["unauthenticated"] > 0, "> 0")
+        lost = summ["messages_lost"]
+        check("logger messages_lost", lost, 0 <= lost <= 2, "0..2 (authenticated only, no overflow)")
+        check("logger unauthenticated messages", summ["unauthenticated_messages"],
+              summ["unauthenticated_messages"] > 0, "> 0")
+        check("logger command sessions", summ["messages"]["command_sessions"],
+              summ["messages"]["command_sessions"] == 1, "== 1")
+        if fault == "hostile":
+            h = facts["hostile"]["hostile"]
+            print(f"hostile: {json.dumps(h)}")
+            check("hostile messages sent", h["total"], h["total"] > 1000, "> 1000")
+            # Byte-exact replays of genuine commands carry a valid MAC: the seq rules stop them.
+            replays = h["sent"].get("cmd_replay_newest", 0) + h["sent"].get("cmd_replay_old", 0)
+            by = plant["rejected_by_reason"]
+            stopped = by["duplicate_seq"] + by["stale_seq"]
+            check("authenticated command replays rejected by seq", f"{stopped} of {replays}",
+                  replays > 0 and stopped >= 0.98 * replays and plant["rejected"] == stopped,
+                  ">= 98 % of replays; nothing else rejected")
+            check("controller dropped unauthenticated states", ctrl["states_unauthenticated"],
+                  ctrl["states_unauthenticated"] > 0, "> 0")
+            sr = h["sent"].get("state_replay", 0)
+            cr = ctrl["rejected"]["duplicate"] + ctrl["rejected"]["out_of_order"]
+            check("controller rejected replayed states by seq", f"{cr} of {sr}",
+                  sr > 0 and cr >= 0.98 * sr, ">= 98 % of replays")
+        else:
+            keyless = last_json_line(os.path.join(out, "keyless.out"))
+            print(f"keyless controller: status {facts.get('keyless_status')}, summary {json.dumps(keyless)[:300]}")
+            check("plant dropped unsigned commands", plant["unauthenticated_by_reason"]["unsigned"],
+                  plant["unauthenticated_by_reason"]["unsigned"] > 100, "> 100")
+            check("plant rejected (authenticated) commands", plant["rejected"], plant["rejected"] == 0, "== 0")
     elif fault == "past-limit":
         check("controller exit", facts["controller_status"], facts["controller_status"] in ("0",), '"0" (ran to the end)')
         check("controller fallbacks or unsolved", (ctrl["fallbacks"], ctrl["solver_not_solved"]),

@@ -8,7 +8,7 @@ endif()
 
 # Stand-in plant/controller for the script tests.
 add_executable(lvi_fake_peer fake_peer.cc)
-target_link_libraries(lvi_fake_peer PRIVATE lvi_lcmtypes lvi_channels CLI11::CLI11 lvi_warnings)
+target_link_libraries(lvi_fake_peer PRIVATE lvi_lcmtypes lvi_channels lvi_wire_auth CLI11::CLI11 lvi_warnings)
 
 if(TARGET lvi_logger)
   add_test(NAME scripts_usage_test
@@ -18,7 +18,7 @@ if(TARGET lvi_logger)
   # Multicast: runs only inside namespaces that launch.sh creates (needs root).
   add_test(NAME launch_fake_netns_test
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/launch_fake_test.sh ${LVI_SOURCE_DIR}
-                   $<TARGET_FILE:lvi_logger> $<TARGET_FILE:lvi_fake_peer>)
+                   $<TARGET_FILE:lvi_logger> $<TARGET_FILE:lvi_fake_peer> $<TARGET_FILE:lvi_keygen>)
   # Both this test and spy_netns_test run lvi_fake_peer, and this one checks that no fake peer is
   # left afterwards: they must not run at the same time.
   set_tests_properties(launch_fake_netns_test PROPERTIES LABELS netns TIMEOUT 240 SKIP_RETURN_CODE 77

@@ -4,13 +4,15 @@
 //   --role plant       publishes joint_state_t (seq 0, 1, ...) at --rate Hz until SIGTERM
 //   --role controller  answers each new state with joint_command_t + control_status_t and
 //                      exits 0 after --ticks commands (or with status 3 at --fail-at)
-// Unknown flags (--mode, --scenario, --scheme, ...) are accepted and ignored.
+// --key-file FILE signs every message (as the real processes do); --insecure or neither leaves
+// the MAC zero. Unknown flags (--mode, --scenario, --scheme, ...) are accepted and ignored.
 #include <chrono>
 #include <csignal>
 #include <cstdio>
 #include <iostream>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 #include <lcm/lcm-cpp.hpp>
@@ -19,6 +21,7 @@
 #include "lvi/control_status_t.hpp"
 #include "lvi/joint_command_t.hpp"
 #include "lvi/joint_state_t.hpp"
+#include "lvi/wire_auth.h"
 
 namespace {
 
@@ -31,8 +34,18 @@ int64_t WallUs() {
       .count();
 }
 
+// Publishes msg signed with auth (MAC zero without a key).
+template <class Msg>
+int PublishSigned(lcm::LCM& lcm, const lvi::wire::Authenticator& auth, const std::string& ch,
+                  const Msg& msg) {
+  std::vector<uint8_t> buf;
+  const int len = auth.EncodeSigned(ch, msg, buf);
+  return len < 0 ? -1 : lcm.publish(ch, buf.data(), static_cast<unsigned>(len));
+}
+
 struct Controller {
   lcm::LCM* lcm = nullptr;
+  const lvi::wire::Authenticator* auth = nullptr;
   int64_t ticks = 0, fail_at = -1, sent = 0, last_state = -1, publish_errors = 0;
   double ee_error = 1e-5;
   bool failed = false;
@@ -48,10 +61,11 @@ struct Controller {
     c.seq = sent;
     c.state_seq = s->seq;
     c.session_id = 4242;
+    c.plant_session_id = s->plant_session_id;
     c.num_joints = s->num_joints;
     c.tau.assign(static_cast<size_t>(s->num_joints), 1.0);
     c.publish_wall_utime = WallUs();
-    if (lcm->publish(lvi::kCommandChannel, &c) != 0) ++publish_errors;
+    if (PublishSigned(*lcm, *auth, lvi::kCommandChannel, c) != 0) ++publish_errors;
     lvi::control_status_t st{};
     st.utime = c.utime;
     st.command_seq = c.seq;
@@ -67,7 +81,7 @@ struct Controller {
     st.num_joints = s->num_joints;
     st.x.assign(static_cast<size_t>(s->num_joints), 0.0);
     st.qdd = st.x;
-    if (lcm->publish(lvi::kStatusChannel, &st) != 0) ++publish_errors;
+    if (PublishSigned(*lcm, *auth, lvi::kStatusChannel, st) != 0) ++publish_errors;
     ++sent;
   }
 };
@@ -75,7 +89,8 @@ struct Controller {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string role, url;
+  std::string role, url, key_file;
+  bool insecure = false;
   double rate = 1000.0, ee_error = 1e-5;
   int64_t ticks = 100, fail_at = -1;
   CLI::App app{"lvi_fake_peer: stand-in plant/controller for script tests"};
@@ -86,10 +101,19 @@ int main(int argc, char** argv) {
   app.add_option("--ticks", ticks)->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
   app.add_option("--fail-at", fail_at);
   app.add_option("--ee-error", ee_error);
+  app.add_option("--key-file", key_file);
+  app.add_flag("--insecure", insecure);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
+  }
+  lvi::wire::Authenticator auth;
+  try {
+    if (!key_file.empty()) auth = lvi::wire::Authenticator(lvi::wire::LoadKeyFile(key_file));
+  } catch (const std::exception& e) {
+    std::cerr << "lvi_fake_peer: " << e.what() << "\n";
+    return 2;
   }
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
@@ -112,7 +136,8 @@ int main(int argc, char** argv) {
       s.mode = lvi::joint_state_t::MODE_RUNNING;
       s.last_command_seq = k - 1;
       s.publish_wall_utime = WallUs();
-      lcm.publish(lvi::kStateChannel, &s);
+      s.plant_session_id = 77;
+      PublishSigned(lcm, auth, lvi::kStateChannel, s);
       while (lcm.handleTimeout(0) > 0) {
       }
       next += std::chrono::duration_cast<std::chrono::steady_clock::duration>(period);
@@ -123,6 +148,7 @@ int main(int argc, char** argv) {
   }
   Controller c;
   c.lcm = &lcm;
+  c.auth = &auth;
   c.ticks = ticks;
   c.fail_at = fail_at;
   c.ee_error = ee_error;

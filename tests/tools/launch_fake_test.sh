@@ -3,11 +3,12 @@
 # real lvi_logger: a clean run passes and writes every output; a failing controller, a
 # diverging run and an interrupted run exit non-zero; the namespace is always torn down and
 # no process is left behind. Needs root (network namespaces); ctest label "netns".
-# Usage: launch_fake_test.sh SOURCE_DIR LVI_LOGGER LVI_FAKE_PEER
+# Usage: launch_fake_test.sh SOURCE_DIR LVI_LOGGER LVI_FAKE_PEER LVI_KEYGEN
 set -uo pipefail
 src="$1"
 logger="$2"
 fake="$3"
+keygen="$4"
 [ "$(id -u)" -eq 0 ] || { echo "SKIP: needs root"; exit 77; }
 fails=0
 tmp="$(mktemp -d)"
@@ -15,8 +16,9 @@ trap '[ -n "${KEEP:-}" ] || rm -rf "$tmp"' EXIT
 
 # A build directory whose plant and controller are the fake peer.
 b="$tmp/build"
-mkdir -p "$b/tools/logger" "$b/plant" "$b/controller/main"
+mkdir -p "$b/tools/logger" "$b/plant" "$b/controller/main" "$b/tools/keygen"
 ln -s "$(cd "$(dirname "$logger")" && pwd)/$(basename "$logger")" "$b/tools/logger/lvi_logger"
+ln -s "$(cd "$(dirname "$keygen")" && pwd)/$(basename "$keygen")" "$b/tools/keygen/lvi_keygen"
 printf '#!/bin/sh\nexec "%s" --role plant --rate 1000 "$@"\n' "$fake" >"$b/plant/lvi_plant"
 printf '#!/bin/sh\nexec "%s" --role controller --ticks 600 "$@"\n' "$fake" >"$b/controller/main/lvi_controller"
 chmod +x "$b/plant/lvi_plant" "$b/controller/main/lvi_controller"
@@ -51,6 +53,10 @@ check "summary scheme label" json_has "$tmp/ok/summary.json" '"scheme": "mtn"'
 check "summary printed" grep -q "^lvi_logger summary:" "$tmp/ok.out"
 check "CSV has a header and 600 rows" [ "$(wc -l <"$tmp/ok/ticks.csv")" -eq 601 ]
 check "event log written" [ -s "$tmp/ok/events.lcmlog" ]
+check "a fresh key made for the run, mode 0600, 32 bytes" \
+  [ "$(stat -c '%a %s' "$tmp/ok/lvi.key" 2>/dev/null)" = "600 32" ]
+check "summary: authenticated, nothing unauthenticated" \
+  json_has "$tmp/ok/summary.json" '"unauthenticated_messages": 0'
 check "namespace torn down" ns_gone "$tmp/ok.out"
 check "no process left" no_leftovers
 [ "$rc" -eq 0 ] || cat "$tmp/ok.out"

@@ -5,7 +5,10 @@
 #
 # Usage: tools/fault/fault_run.sh --fault NAME --out DIR [options]
 #   --fault NAME     none | kill-controller | kill-plant | drop | impostor | bad-commands |
-#                    bad-states | past-limit
+#                    bad-states | past-limit | hostile | keyless-controller
+#                    (hostile: lvi_fault hostile, a keyless publisher of garbage, forgeries and
+#                    replays, for --hostile-duration s from 2 s on; keyless-controller: a
+#                    second lvi_controller started by mistake with --insecure at 2 s)
 #   --out DIR        outputs (created)
 #   --build DIR      build directory with the binaries (default: $LVI_BUILD_DIR or ./build)
 #   --scenario FILE  scenario (default: scenarios/paper.toml; past-limit uses its own)
@@ -14,9 +17,13 @@
 #   --kill-at S      s after the controller starts: kill -9 (controller or plant) (default 4)
 #   --restart-after S  kill-controller: restart this long after the kill (default 1)
 #   --timeout S      wall-time bound of the whole run (default 60)
+#   --hostile-duration S  hostile: seconds of hostile traffic (default 5)
+#   --hostile-rate HZ     hostile: messages per second (default 2000)
 #   --no-rt          do not run the processes SCHED_FIFO (chrt -f 20, the default when allowed)
 #   -h, --help       this text
 #
+# Every process gets the run's key (DIR/lvi.key, made fresh); the injectors that play a
+# stranger (impostor, hostile, the keyless controller) run without it.
 # Outputs in DIR: NAME.out / NAME.err of every process (plant.out ends with its counters JSON,
 # controller*.out with the controller's summary JSON), summary.json / events.lcmlog /
 # ticks.csv of the logger, analyze.json (lvi_fault analyze of the event log) and fault.json
@@ -30,11 +37,12 @@ root="$(cd "$here/../.." && pwd)"
 # shellcheck source=tools/netns.sh
 source "$root/tools/netns.sh"
 
-usage() { sed -n '2,24p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,31p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 die_usage() { echo "fault_run.sh: $*" >&2; exit 2; }
 
 fault=""; out=""; build="${LVI_BUILD_DIR:-$root/build}"; scenario=""
 drop=0.05; seed=1; use_rt=1; kill_at=4; restart_after=1; timeout_s=60
+hostile_duration=5; hostile_rate=2000
 need_value() { [ $# -ge 2 ] && [ -n "$2" ] || die_usage "$1 needs a value (see --help)"; }
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -48,12 +56,14 @@ while [ $# -gt 0 ]; do
     --kill-at) need_value "$@"; kill_at="$2"; shift 2 ;;
     --restart-after) need_value "$@"; restart_after="$2"; shift 2 ;;
     --timeout) need_value "$@"; timeout_s="$2"; shift 2 ;;
+    --hostile-duration) need_value "$@"; hostile_duration="$2"; shift 2 ;;
+    --hostile-rate) need_value "$@"; hostile_rate="$2"; shift 2 ;;
     --no-rt) use_rt=0; shift ;;
     *) die_usage "unknown option '$1' (see --help)" ;;
   esac
 done
 case "$fault" in
-  none|kill-controller|kill-plant|drop|impostor|bad-commands|bad-states|past-limit) ;;
+  none|kill-controller|kill-plant|drop|impostor|bad-commands|bad-states|past-limit|hostile|keyless-controller) ;;
   "") die_usage "--fault is required (see --help)" ;;
   *) die_usage "--fault: unknown fault '$fault' (see --help)" ;;
 esac
@@ -70,12 +80,16 @@ logger_bin="$build/tools/logger/lvi_logger"
 plant_bin="$build/plant/lvi_plant"
 controller_bin="$build/controller/main/lvi_controller"
 fault_bin="$build/tools/fault/lvi_fault"
-for b in "$logger_bin" "$plant_bin" "$controller_bin" "$fault_bin"; do
+keygen_bin="$build/tools/keygen/lvi_keygen"
+for b in "$logger_bin" "$plant_bin" "$controller_bin" "$fault_bin" "$keygen_bin"; do
   [ -x "$b" ] || die_usage "missing binary '$b' (build first, or pass --build DIR)"
 done
 lvi_netns_require_root || exit 2
 mkdir -p "$out" || die_usage "cannot create '$out'"
 rm -f "$out"/*.out "$out"/*.err "$out"/summary.json "$out"/events.lcmlog "$out"/analyze.json "$out"/fault.json
+rm -f "$out/lvi.key"
+"$keygen_bin" "$out/lvi.key" 2>/dev/null || die_usage "cannot make a key in '$out/lvi.key'"
+key=(--key-file "$out/lvi.key")
 
 toml_top() {  # the raw value of a top-level key of the scenario
   awk -v key="$1" '/^[[:space:]]*\[/{exit}
@@ -143,11 +157,11 @@ fact() { facts+=("\"$1\": $2"); }
 fact scenario "\"$scenario\""
 
 logger_args=(--lcm-url "$url" --out "$out" --scenario "$(basename "$scenario" .toml)" --mode realtime
-             --idle-timeout 2.0 --progress 0 --urdf "$root/models/puma560/puma560.urdf")
+             --idle-timeout 2.0 --progress 0 --urdf "$root/models/puma560/puma560.urdf" "${key[@]}")
 [ -n "$task_duration" ] && logger_args+=(--task-duration "$task_duration")
-plant_args=(--mode realtime --lcm-url "$url")
+plant_args=(--mode realtime --lcm-url "$url" "${key[@]}")
 [ -n "$q0" ] && plant_args+=(--q0 "$q0")
-controller_args=(--scenario "$scenario" --mode realtime --lcm-url "$url" --quiet)
+controller_args=(--scenario "$scenario" --mode realtime --lcm-url "$url" --quiet "${key[@]}")
 
 start logger "$logger_bin" "${logger_args[@]}"
 for _ in $(seq 50); do grep -q listening "$out/logger.out" "$out/logger.err" 2>/dev/null && break; sleep 0.1; done
@@ -158,13 +172,13 @@ case "$fault" in
   drop)
     plant_args+=(--state-channel PUMA560_STATE_RAW)
     controller_args+=(--command-channel PUMA560_COMMAND_RAW)
-    start relay "$fault_bin" relay --lcm-url "$url" --pair PUMA560_STATE_RAW:PUMA560_STATE \
+    start relay "$fault_bin" relay --lcm-url "$url" "${key[@]}" --pair PUMA560_STATE_RAW:PUMA560_STATE \
       --pair PUMA560_COMMAND_RAW:PUMA560_COMMAND --drop "$drop" --seed "$seed"
     sleep 0.3 ;;
   past-limit)
     # The measured state starts past joint 3's lower limit (-3.927 rad); the plant's hard stops
     # are off so that it can start there.
-    plant_args=(--mode realtime --lcm-url "$url" --no-limits
+    plant_args=(--mode realtime --lcm-url "$url" "${key[@]}" --no-limits
                 --q0 "$(echo "$q0" | awk -F, -v OFS=, '{$3 = -4.0; print}')") ;;
 esac
 
@@ -175,7 +189,7 @@ alive plant || { echo "fault_run.sh: lvi_plant failed to start" >&2; cat "$out/p
 t_start="$(now_ns)"
 if [ "$fault" = bad-commands ]; then
   # The plant runs alone; lvi_fault is its controller and slips bad commands in.
-  start injector "$fault_bin" bad-commands --lcm-url "$url" --repeat 5
+  start injector "$fault_bin" bad-commands --lcm-url "$url" "${key[@]}" --repeat 5
   wait_exit injector "$timeout_s"; fact injector_status "\"${rc_of[injector]}\""
   fact plant_alive_after "$(alive plant && echo true || echo false)"
   stop plant; fact plant_status "\"${rc_of[plant]}\""
@@ -224,9 +238,26 @@ print(json.dumps(obj.get("resume")) if obj else "null")' "$out/controller2.out" 
       wait_exit controller "$timeout_s"; fact controller_status "\"${rc_of[controller]}\"" ;;
     bad-states)
       sleep 1
-      ns_run "$fault_bin" bad-states --lcm-url "$url" --repeat 5 >"$out/injector.out" 2>"$out/injector.err"
+      ns_run "$fault_bin" bad-states --lcm-url "$url" "${key[@]}" --repeat 5 >"$out/injector.out" 2>"$out/injector.err"
       if [ -s "$out/injector.out" ]; then fact injector "$(cat "$out/injector.out")"; else fact injector null; fi
       wait_exit controller "$timeout_s"; fact controller_status "\"${rc_of[controller]}\"" ;;
+    hostile)
+      sleep 2
+      ns_run "$fault_bin" hostile --lcm-url "$url" --capture 0.5 --duration "$hostile_duration" \
+        --rate "$hostile_rate" --seed "$seed" >"$out/hostile.out" 2>"$out/hostile.err"
+      if [ -s "$out/hostile.out" ]; then fact hostile "$(cat "$out/hostile.out")"; else fact hostile null; fi
+      wait_exit controller "$timeout_s"; fact controller_status "\"${rc_of[controller]}\"" ;;
+    keyless-controller)
+      sleep 2
+      # The same command line, but --insecure instead of the key: a second controller started
+      # by mistake. Its commands carry no MAC; the plant must drop every one.
+      keyless_args=()
+      for a in "${controller_args[@]}"; do
+        case "$a" in --key-file|"$out/lvi.key") ;; *) keyless_args+=("$a") ;; esac
+      done
+      start keyless "$controller_bin" "${keyless_args[@]}" --insecure --startup-timeout 2
+      wait_exit controller "$timeout_s"; fact controller_status "\"${rc_of[controller]}\""
+      stop keyless; fact keyless_status "\"${rc_of[keyless]}\"" ;;
     none|drop|past-limit)
       wait_exit controller "$timeout_s"; fact controller_status "\"${rc_of[controller]}\"" ;;
   esac
@@ -240,7 +271,7 @@ t_end="$(now_ns)"
 fact wall_s "$(awk -v a="$t_start" -v b="$t_end" 'BEGIN{printf "%.3f", (b-a)/1e9}')"
 
 if [ -f "$out/events.lcmlog" ]; then
-  "$fault_bin" analyze --log "$out/events.lcmlog" >"$out/analyze.json" 2>"$out/analyze.err"
+  "$fault_bin" analyze --log "$out/events.lcmlog" "${key[@]}" >"$out/analyze.json" 2>"$out/analyze.err"
 fi
 { printf '{"fault": "%s"' "$fault"; for f in "${facts[@]}"; do printf ', %s' "$f"; done; printf '}\n'; } >"$out/fault.json"
 echo "fault_run.sh: $fault done; outputs in $out"

@@ -26,13 +26,20 @@
 //       q0 = LIST, line.start = "fk", line.delta = end - fk(LIST), duration scaled by the
 //       remaining length (at least 1 s). Prints {"q", "start", "end", "remaining_m",
 //       "original_length_m", "duration"}.
+//   lvi_fault hostile [--capture S] [--duration S] [--rate HZ] [--seed S] [--flood]
+//       A publisher without the key (tools/fault/hostile.h): captures genuine traffic, then sends
+//       garbage, truncated, bit-flipped and forged copies, wrong joint counts, NaN, other
+//       sessions, unsigned commands, and byte-exact replays of genuine states, commands and
+//       statuses. Prints {"hostile": {"sent": {kind: n}, ...}}.
 //   lvi_fault analyze --log FILE [--urdf FILE]
 //       Reads an event log written by lvi_logger and prints fault figures as JSON (sessions
 //       with their first/last reference and first measured EE position from the statuses,
 //       watchdog transitions, takeover torque jumps, limit margins, plant-silence reaction).
 //
-// Every subcommand takes --lcm-url and the three --*-channel flags where it uses them. Bad
-// usage or any error: one line on stderr, exit status 2.
+// Every subcommand takes --lcm-url and the three --*-channel flags where it uses them, and
+// --key-file: with it, what lvi_fault publishes is signed and what it reads is verified (the
+// relay re-signs what it forwards for the new channel); without it nothing is signed and
+// nothing verified. Bad usage or any error: one line on stderr, exit status 2.
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -61,6 +68,9 @@
 #include "controller/control/scenario.h"
 #include "controller/model/arm_model.h"
 #include "lvi/channels.h"
+#include "lvi/wire_auth.h"
+#include "tools/fault/hostile.h"
+#include "lvi/wire_check.h"
 #include "lvi/control_status_t.hpp"
 #include "lvi/joint_command_t.hpp"
 #include "lvi/joint_state_t.hpp"
@@ -92,6 +102,24 @@ int64_t WallUs() {
 }
 
 // Handles LCM traffic for up to `seconds` (returns early on a signal).
+// --key-file of every subcommand: what lvi_fault publishes is signed with it and what it reads
+// is verified with it (lvi/wire_auth.h). Without a key nothing is signed (the MAC stays zero:
+// a stranger's traffic, which every lvictl process with a key drops) and nothing is verified.
+lvi::wire::Authenticator g_auth;
+
+template <class Msg>
+int PublishMsg(lcm::LCM& lcm, const std::string& channel, const Msg& msg) {
+  std::vector<uint8_t> buf;
+  const int len = g_auth.EncodeSigned(channel, msg, buf);
+  return len < 0 ? -1 : lcm.publish(channel, buf.data(), static_cast<unsigned>(len));
+}
+// Raw bytes signed as they are (a key holder's own malformed message; it passes the MAC and
+// must be stopped by the checks after it). Too short to carry a MAC: sent unchanged.
+int PublishBytes(lcm::LCM& lcm, const std::string& channel, std::vector<uint8_t> bytes) {
+  g_auth.Sign(channel, bytes.data(), static_cast<int>(bytes.size()));
+  return lcm.publish(channel, bytes.data(), static_cast<unsigned>(bytes.size()));
+}
+
 void HandleFor(lcm::LCM& lcm, double seconds) {
   const double end = NowS() + seconds;
   while (!g_stop.load()) {
@@ -121,7 +149,7 @@ std::vector<double> ParseList(const std::string& text, const std::string& flag) 
 // ---------------------------------------------------------------- relay
 struct RelayPair {
   std::string from, to;
-  int64_t received = 0, forwarded = 0, dropped = 0;
+  int64_t received = 0, forwarded = 0, dropped = 0, unverified = 0;
 };
 
 int RunRelay(const std::string& url, const std::vector<std::string>& pairs, double drop,
@@ -160,7 +188,19 @@ int RunRelay(const std::string& url, const std::vector<std::string>& pairs, doub
             ++c->pair->dropped;
             return;
           }
-          c->lcm->publish(c->pair->to, rbuf->data, rbuf->data_size);
+          // The MAC binds the channel: with the key, a verified message is re-signed for the
+          // channel it goes out on (a trusted relay); anything else is forwarded unchanged.
+          const int len = static_cast<int>(rbuf->data_size);
+          if (g_auth.secure() &&
+              g_auth.Verify(c->pair->from, rbuf->data, len) == lvi::wire::AuthCheck::kOk) {
+            std::vector<uint8_t> b(static_cast<const uint8_t*>(rbuf->data),
+                                   static_cast<const uint8_t*>(rbuf->data) + len);
+            g_auth.Sign(c->pair->to, b.data(), len);
+            c->lcm->publish(c->pair->to, b.data(), static_cast<unsigned>(len));
+          } else {
+            if (g_auth.secure()) ++c->pair->unverified;
+            c->lcm->publish(c->pair->to, rbuf->data, rbuf->data_size);
+          }
           ++c->pair->forwarded;
         },
         &ctx[i]);
@@ -173,7 +213,7 @@ int RunRelay(const std::string& url, const std::vector<std::string>& pairs, doub
   json out;
   for (const RelayPair& r : relays) {
     out["relay"][r.from] = {{"to", r.to}, {"received", r.received}, {"forwarded", r.forwarded},
-                            {"dropped", r.dropped}};
+                            {"dropped", r.dropped}, {"unverified", r.unverified}};
   }
   out["drop_probability"] = drop;
   std::cout << out.dump() << std::endl;
@@ -181,25 +221,18 @@ int RunRelay(const std::string& url, const std::vector<std::string>& pairs, doub
 }
 
 // lcm-gen's decoders resize arrays to the length field before they check the buffer (-1 throws,
-// 2^31 allocates 16 GB), so the fixed layouts are checked first: the message must be exactly
-// `fixed + per_joint * num_joints` bytes, num_joints read at `offset`.
-bool LayoutOk(const void* data, int len, int offset, int fixed, int per_joint) {
-  if (len < offset + 4) return false;
-  const auto* p = static_cast<const uint8_t*>(data) + offset;
-  const int32_t n = static_cast<int32_t>((static_cast<uint32_t>(p[0]) << 24) | (static_cast<uint32_t>(p[1]) << 16) |
-                                         (static_cast<uint32_t>(p[2]) << 8) | static_cast<uint32_t>(p[3]));
-  return n >= 0 && n <= 1024 && len == fixed + per_joint * n;
-}
+// 2^31 allocates 16 GB), so the layouts are checked first (lvi/wire_check.h, as the processes do).
 
 // ---------------------------------------------------------------- state listener
-// Raw subscription with the layout check: the injectors also receive their own bad states.
+// Raw subscription with the MAC and layout checks: the injectors also receive their own bad states.
 struct StateListener {
   lvi::joint_state_t last{};
   lvi::joint_state_t scratch{};
   int64_t count = 0;
-  void On(const lcm::ReceiveBuffer* rbuf, const std::string&) {
+  void On(const lcm::ReceiveBuffer* rbuf, const std::string& channel) {
     const int len = static_cast<int>(rbuf->data_size);
-    if (!LayoutOk(rbuf->data, len, 32, 68, 24) || scratch.decode(rbuf->data, 0, len) != len) return;
+    if (g_auth.Verify(channel, rbuf->data, len) != lvi::wire::AuthCheck::kOk) return;
+    if (!lvi::JointStateLayoutOk(rbuf->data, len) || scratch.decode(rbuf->data, 0, len) != len) return;
     // Only the plant's own states: the same joint count as the first, finite, seq not going back.
     if (scratch.num_joints < 1 || scratch.seq < 0) return;
     if (count > 0 && (scratch.num_joints != last.num_joints || scratch.seq < last.seq)) return;
@@ -230,7 +263,7 @@ int RunImpostor(const std::string& url, const std::string& cmd_ch, int64_t sessi
     cmd.state_seq = sent;
     cmd.utime = static_cast<int64_t>((NowS() - start) * 1e6);
     cmd.publish_wall_utime = WallUs();
-    lcm.publish(cmd_ch, &cmd);
+    PublishMsg(lcm, cmd_ch, cmd);
     ++sent;
     next += period;
     const double wait = next - NowS();
@@ -295,8 +328,9 @@ int RunBadCommands(const std::string& url, const std::string& state_ch, const st
     cmd.seq = seq++;
     cmd.state_seq = L.last.seq;
     cmd.utime = L.last.utime;
+    cmd.plant_session_id = L.last.plant_session_id;
     cmd.publish_wall_utime = WallUs();
-    lcm.publish(cmd_ch, &cmd);
+    PublishMsg(lcm, cmd_ch, cmd);
     ++good;
   };
   // Answers every new state for `s` seconds.
@@ -355,11 +389,11 @@ int RunBadCommands(const std::string& url, const std::string& state_ch, const st
         } else if (k == "fingerprint") {
           bytes[3] ^= 0x5a;
         } else if (k == "length_lie") {
-          // num_joints sits after fingerprint(8) + 5 int64 fields: claim 1e6 joints.
-          const std::size_t off = 8 + 5 * 8;
+          // claim 1e6 joints in the num_joints field
+          const std::size_t off = lvi::kJointCommandNumJointsOffset;
           bytes[off] = 0x00; bytes[off + 1] = 0x0f; bytes[off + 2] = 0x42; bytes[off + 3] = 0x40;
         } else if (k == "length_negative") {
-          const std::size_t off = 8 + 5 * 8;  // num_joints = -1
+          const std::size_t off = lvi::kJointCommandNumJointsOffset;  // num_joints = -1
           bytes[off] = 0xff; bytes[off + 1] = 0xff; bytes[off + 2] = 0xff; bytes[off + 3] = 0xff;
         } else {  // garbage
           bytes.resize(40);
@@ -367,9 +401,9 @@ int RunBadCommands(const std::string& url, const std::string& state_ch, const st
         }
       }
       if (raw) {
-        lcm.publish(cmd_ch, bytes.data(), static_cast<unsigned>(bytes.size()));
+        PublishBytes(lcm, cmd_ch, bytes);
       } else {
-        lcm.publish(cmd_ch, &b);
+        PublishMsg(lcm, cmd_ch, b);
         if (k == "huge") cmd.seq = b.seq;  // accepted (finite): it becomes the last applied
       }
       ++sent[k];
@@ -432,7 +466,7 @@ int RunBadStates(const std::string& url, const std::string& state_ch, int repeat
       } else {
         raw = true;
         bytes = Encode(s);
-        const std::size_t off = 8 + 3 * 8;  // num_joints after fingerprint, utime, seq, wall time
+        const std::size_t off = lvi::kJointStateNumJointsOffset;
         if (k == "truncated") {
           bytes.resize(bytes.size() / 3);
         } else if (k == "length_lie") {  // claim 1e6 joints
@@ -443,8 +477,8 @@ int RunBadStates(const std::string& url, const std::string& state_ch, int repeat
           bytes[5] ^= 0x33;  // fingerprint
         }
       }
-      if (raw) lcm.publish(state_ch, bytes.data(), static_cast<unsigned>(bytes.size()));
-      else lcm.publish(state_ch, &s);
+      if (raw) PublishBytes(lcm, state_ch, bytes);
+      else PublishMsg(lcm, state_ch, s);
       ++sent[k];
     }
   }
@@ -525,7 +559,7 @@ int RunAnalyze(const std::string& log_path, const std::string& urdf, const std::
   };
   std::map<int64_t, Session> sessions;
   std::vector<int64_t> session_order;
-  int64_t states = 0, decode_errors = 0;
+  int64_t states = 0, decode_errors = 0, unauthenticated = 0;
   int64_t t_first = -1;
   double last_state_recv = 0, last_cmd_recv = 0;
   std::map<int64_t, int64_t> active_sessions;  // active_session_id -> states
@@ -549,10 +583,15 @@ int RunAnalyze(const std::string& log_path, const std::string& urdf, const std::
   while (const lcm::LogEvent* ev = log.readNextEvent()) {
     if (t_first < 0) t_first = ev->timestamp;
     const double tr = (ev->timestamp - t_first) * 1e-6;
+    // With --key-file only authenticated messages count (the processes dropped the others).
+    if ((ev->channel == state_ch || ev->channel == cmd_ch || ev->channel == status_ch) &&
+        g_auth.Verify(ev->channel, ev->data, ev->datalen) != lvi::wire::AuthCheck::kOk) {
+      ++unauthenticated;
+      continue;
+    }
     if (ev->channel == state_ch) {
       lvi::joint_state_t s{};
-      // fingerprint 8, utime, seq, wall 24, num_joints 4, q qd tau 24 n, mode flags 8, 3 int64 24
-      if (!LayoutOk(ev->data, ev->datalen, 32, 68, 24) || s.decode(ev->data, 0, ev->datalen) < 0 ||
+      if (!lvi::JointStateLayoutOk(ev->data, ev->datalen) || s.decode(ev->data, 0, ev->datalen) < 0 ||
           s.num_joints != m.nq) {
         ++decode_errors;
         continue;
@@ -582,8 +621,7 @@ int RunAnalyze(const std::string& log_path, const std::string& urdf, const std::
       last_state_tau = s.tau;
     } else if (ev->channel == cmd_ch) {
       lvi::joint_command_t c{};
-      // fingerprint 8, five int64 40, num_joints 4, tau 8 n
-      if (!LayoutOk(ev->data, ev->datalen, 48, 52, 8) || c.decode(ev->data, 0, ev->datalen) < 0 ||
+      if (!lvi::JointCommandLayoutOk(ev->data, ev->datalen) || c.decode(ev->data, 0, ev->datalen) < 0 ||
           c.num_joints != m.nq) {
         ++decode_errors;
         continue;
@@ -668,6 +706,7 @@ int RunAnalyze(const std::string& log_path, const std::string& urdf, const std::
   out["sessions"] = js;
   out["states"] = states;
   out["decode_errors"] = decode_errors;
+  out["unauthenticated"] = unauthenticated;
   json as = json::object();
   for (const auto& [id, cnt] : active_sessions) as[std::to_string(id)] = cnt;
   out["states_by_active_session"] = as;
@@ -699,8 +738,12 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   std::string url, state_ch = lvi::kStateChannel, cmd_ch = lvi::kCommandChannel,
                    status_ch = lvi::kStatusChannel;
+  std::string key_file;
   auto common = [&](CLI::App* s, bool lcm_flags) {
     if (lcm_flags) s->add_option("--lcm-url", url, "LCM URL (default: LCM_DEFAULT_URL)");
+    s->add_option("--key-file", key_file,
+                  "sign what is published and verify what is read with this key (default: no "
+                  "key: nothing signed, nothing verified)");
     s->add_option("--state-channel", state_ch)->capture_default_str();
     s->add_option("--command-channel", cmd_ch)->capture_default_str();
     s->add_option("--status-channel", status_ch)->capture_default_str();
@@ -756,6 +799,16 @@ int main(int argc, char** argv) {
   rs->add_option("--q", qtext, "measured q, comma-separated")->required();
   rs->add_option("--out", out_path, "scenario to write")->required();
 
+  HostileOptions ho;
+  auto* ho_cmd = app.add_subcommand(
+      "hostile", "publish hostile traffic without the key: garbage, forgeries, replays (see hostile.h)");
+  common(ho_cmd, true);
+  ho_cmd->add_option("--capture", ho.capture_s, "s of genuine traffic to capture first")->capture_default_str();
+  ho_cmd->add_option("--duration", ho.duration_s, "s of hostile traffic")->check(CLI::PositiveNumber)->capture_default_str();
+  ho_cmd->add_option("--rate", ho.rate_hz, "messages per second")->capture_default_str();
+  ho_cmd->add_option("--seed", ho.seed, "random seed")->capture_default_str();
+  ho_cmd->add_flag("--flood", ho.flood_only, "only random command-sized bytes (load measurement)");
+
   std::string log_path;
   auto* an = app.add_subcommand("analyze", "fault figures from an lvi_logger event log");
   common(an, false);
@@ -773,6 +826,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
+    if (!key_file.empty()) g_auth = lvi::wire::Authenticator(lvi::wire::LoadKeyFile(key_file));
     InstallSignals();
     if (*relay) return RunRelay(url, pairs, drop, seed, duration);
     if (*imp) return RunImpostor(url, cmd_ch, session, tau, rate, imp_duration, n);
@@ -780,6 +834,13 @@ int main(int argc, char** argv) {
     if (*bs) return RunBadStates(url, state_ch, bs_repeat, wait_s, spacing);
     if (*snap) return RunSnapshot(url, state_ch, snap_timeout);
     if (*rs) return RunResumeScenario(scenario, qtext, out_path);
+    if (*ho_cmd) {
+      ho.lcm_url = url;
+      ho.state_channel = state_ch;
+      ho.command_channel = cmd_ch;
+      ho.status_channel = status_ch;
+      return RunHostile(ho);
+    }
     if (*an) return RunAnalyze(log_path, urdf, state_ch, cmd_ch, status_ch);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "lvi_fault: %s\n", e.what());
