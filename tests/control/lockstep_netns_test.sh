@@ -15,11 +15,15 @@ ip -n "$NS" link set lo up && ip -n "$NS" link set lo multicast on &&
 URL="udpm://239.255.76.67:7667?ttl=0"
 Q0=$(sed -n 's/^q0 *= *\[\(.*\)\].*/\1/p' "$SCENARIO" | tr -d ' ')
 OUT=$(mktemp)
-ip netns exec "$NS" "$PLANT" --mode lockstep --lcm-url "$URL" --q0 "$Q0" >/dev/null 2>&1 &
+KEY="$(mktemp -u)"
+# The documented way to make a key without lvi_keygen (docs/SECURITY.md).
+(umask 077; head -c 32 /dev/urandom >"$KEY")
+trap 'cleanup; rm -f "$KEY" "$OUT"' EXIT
+ip netns exec "$NS" "$PLANT" --mode lockstep --lcm-url "$URL" --q0 "$Q0" --key-file "$KEY" >/dev/null 2>&1 &
 PP=$!
 sleep 0.3
 ip netns exec "$NS" "$CTL" --mode lockstep --lcm-url "$URL" --scenario "$SCENARIO" --scheme "$SCHEME" \
-  --quiet --startup-timeout 5 >"$OUT"
+  --quiet --startup-timeout 5 --key-file "$KEY" >"$OUT"
 RC=$?
 cat "$OUT"
 [ "$RC" -eq 0 ] || { echo "lvi_controller exit $RC"; exit 1; }

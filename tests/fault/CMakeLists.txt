@@ -40,6 +40,10 @@ add_test(NAME fault_twohost COMMAND ${LVI_SOURCE_DIR}/tools/fault/twohost.sh --b
 set_tests_properties(fault_twohost PROPERTIES LABELS "netns;fault" TIMEOUT 180 SKIP_RETURN_CODE 77
                      RUN_SERIAL TRUE)
 
+# A controller with another key than the plant's: exit 2, one line (docs/SECURITY.md).
+add_test(NAME fault_wrong_key COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/wrong_key_test.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(fault_wrong_key PROPERTIES LABELS "netns;fault" TIMEOUT 60)
+
 # Malformed scenario / config / URDF files and flags: one line on stderr, exit status 2, for
 # every binary. No network (LCM_DEFAULT_URL=memq:// in case a binary got as far as LCM).
 add_test(NAME fault_bad_files COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bad_files_test.sh ${CMAKE_BINARY_DIR})

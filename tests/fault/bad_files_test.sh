@@ -7,7 +7,8 @@ build="$1"
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 plant="$build/plant/lvi_plant"; ctl="$build/controller/main/lvi_controller"
 logger="$build/tools/logger/lvi_logger"; fault="$build/tools/fault/lvi_fault"
-for b in "$plant" "$ctl" "$logger" "$fault"; do
+keygen="$build/tools/keygen/lvi_keygen"
+for b in "$plant" "$ctl" "$logger" "$fault" "$keygen"; do
   [ -x "$b" ] || { echo "bad_files_test.sh: missing $b; skipped"; exit 77; }
 done
 export LCM_DEFAULT_URL=memq://
@@ -35,11 +36,27 @@ printf '[start]\nq = [0.0, 0.1]\n' >"$tmp/plant_q.toml"
 printf '[plant\ndt = 0.001\n' >"$tmp/plant_syntax.toml"
 : >"$tmp/empty.urdf"
 
+# Key files (docs/SECURITY.md): 32 bytes, no group/other permission bits.
+"$keygen" "$tmp/good.key" 2>/dev/null
+cp "$tmp/good.key" "$tmp/world.key"; chmod 644 "$tmp/world.key"
+cp "$tmp/good.key" "$tmp/group.key"; chmod 640 "$tmp/group.key"
+(umask 077; head -c 31 /dev/urandom >"$tmp/short.key"; head -c 33 /dev/urandom >"$tmp/long.key"
+ head -c 32 /dev/zero >"$tmp/zero.key"; : >"$tmp/empty.key")
+mkdir -p "$tmp/dir.key"; chmod 700 "$tmp/dir.key"
+
 pass=0; fail=0
+expect2p() {  # expect2p LABEL PATTERN CMD...: as expect2, and the line matches PATTERN
+  local label="$1" pattern="$2"; shift 2
+  expect2 "$label" "$@"
+  if [ "$rc_last" -eq 2 ] && ! grep -q -- "$pattern" "$tmp/err"; then
+    pass=$((pass - 1)); fail=$((fail + 1)); echo "FAIL $label: stderr does not match '$pattern'"
+  fi
+}
 expect2() {  # expect2 LABEL CMD...: exit 2, exactly one non-empty line on stderr
   local label="$1"; shift
   local rc=0
   timeout 20 "$@" >"$tmp/out" 2>"$tmp/err" </dev/null || rc=$?
+  rc_last=$rc
   local lines; lines="$(wc -l <"$tmp/err")"
   if [ "$rc" -eq 2 ] && [ "$lines" -eq 1 ] && [ -s "$tmp/err" ]; then
     pass=$((pass + 1)); echo "ok   $label: $(cat "$tmp/err")"
@@ -48,31 +65,57 @@ expect2() {  # expect2 LABEL CMD...: exit 2, exactly one non-empty line on stder
   fi
 }
 for f in syntax wrong_type negative dup_table unknown_key frame q0_size q0_nan scheme bad_urdf binary; do
-  expect2 "lvi_controller --scenario $f.toml" "$ctl" --scenario "$tmp/$f.toml" --lcm-url memq://
+  expect2 "lvi_controller --scenario $f.toml" "$ctl" --scenario "$tmp/$f.toml" --lcm-url memq:// --insecure
 done
-expect2 "lvi_controller --scenario missing" "$ctl" --scenario "$tmp/none.toml" --lcm-url memq://
+expect2 "lvi_controller --scenario missing" "$ctl" --scenario "$tmp/none.toml" --lcm-url memq:// --insecure
 # --resume checks the whole scenario before it waits for a state (no plant here: a wait would
 # end with exit 3 after the startup timeout, not 2).
 for f in syntax frame q0_size q0_nan scheme bad_urdf; do
-  expect2 "lvi_controller --resume --scenario $f.toml" "$ctl" --resume --scenario "$tmp/$f.toml" --lcm-url memq://
+  expect2 "lvi_controller --resume --scenario $f.toml" "$ctl" --resume --scenario "$tmp/$f.toml" --lcm-url memq:// --insecure
 done
-expect2 "lvi_controller --rate -5" "$ctl" --rate -5 --lcm-url memq://
-expect2 "lvi_controller --mode fast" "$ctl" --mode fast --lcm-url memq://
+expect2 "lvi_controller --rate -5" "$ctl" --rate -5 --lcm-url memq:// --insecure
+expect2 "lvi_controller --mode fast" "$ctl" --mode fast --lcm-url memq:// --insecure
 for f in plant_dt plant_key plant_type plant_q plant_syntax binary; do
-  expect2 "lvi_plant --config $f.toml" "$plant" --config "$tmp/$f.toml" --lcm-url memq://
+  expect2 "lvi_plant --config $f.toml" "$plant" --config "$tmp/$f.toml" --lcm-url memq:// --insecure
 done
-expect2 "lvi_plant --config missing" "$plant" --config "$tmp/none.toml" --lcm-url memq://
+expect2 "lvi_plant --config missing" "$plant" --config "$tmp/none.toml" --lcm-url memq:// --insecure
 for f in truncated garbage empty; do
-  expect2 "lvi_plant --urdf $f.urdf" "$plant" --urdf "$tmp/$f.urdf" --lcm-url memq://
-  expect2 "lvi_logger --urdf $f.urdf" "$logger" --urdf "$tmp/$f.urdf" --lcm-url memq:// --out "$tmp/logout"
+  expect2 "lvi_plant --urdf $f.urdf" "$plant" --urdf "$tmp/$f.urdf" --lcm-url memq:// --insecure
+  expect2 "lvi_logger --urdf $f.urdf" "$logger" --urdf "$tmp/$f.urdf" --lcm-url memq:// --out "$tmp/logout" --insecure
 done
-expect2 "lvi_plant --q0 1,2" "$plant" --q0 1,2 --lcm-url memq://
-expect2 "lvi_plant --watchdog-timeout -1" "$plant" --watchdog-timeout -1 --lcm-url memq://
-expect2 "lvi_logger --rate x" "$logger" --rate x --lcm-url memq://
+expect2 "lvi_plant --q0 1,2" "$plant" --q0 1,2 --lcm-url memq:// --insecure
+expect2 "lvi_plant --watchdog-timeout -1" "$plant" --watchdog-timeout -1 --lcm-url memq:// --insecure
+expect2 "lvi_logger --rate x" "$logger" --rate x --lcm-url memq:// --insecure
 expect2 "lvi_fault resume-scenario syntax" "$fault" resume-scenario --scenario "$tmp/syntax.toml" --q 0,0,0,0,0,0 --out "$tmp/r.toml"
 expect2 "lvi_fault resume-scenario --q 5 joints" "$fault" resume-scenario --scenario "$paper" --q 0,0,0,0,0 --out "$tmp/r.toml"
 expect2 "lvi_fault resume-scenario --q nan" "$fault" resume-scenario --scenario "$paper" --q 0,nan,0,0,0,0 --out "$tmp/r.toml"
 expect2 "lvi_fault resume-scenario --q past a limit" "$fault" resume-scenario --scenario "$paper" --q 0,10,0,0,0,0 --out "$tmp/r.toml"
 expect2 "lvi_fault analyze missing log" "$fault" analyze --log "$tmp/none.lcmlog"
+
+# Keys: every binary that talks LCM refuses to run without a usable key (or --insecure).
+for b in plant ctl logger; do
+  bin="${!b}"
+  extra=(); [ "$b" = logger ] && extra=(--out "$tmp/logout")
+  expect2p "$b without --key-file or --insecure" "no key" "$bin" "${extra[@]}"
+  expect2p "$b --key-file missing" "No such file" "$bin" --key-file "$tmp/none.key" "${extra[@]}"
+  expect2p "$b --key-file mode 0644" "mode 0644" "$bin" --key-file "$tmp/world.key" "${extra[@]}"
+  expect2p "$b --key-file mode 0640" "mode 0640" "$bin" --key-file "$tmp/group.key" "${extra[@]}"
+  expect2p "$b --key-file 31 bytes" "31 bytes" "$bin" --key-file "$tmp/short.key" "${extra[@]}"
+  expect2p "$b --key-file 33 bytes" "33 bytes" "$bin" --key-file "$tmp/long.key" "${extra[@]}"
+  expect2p "$b --key-file empty" "0 bytes" "$bin" --key-file "$tmp/empty.key" "${extra[@]}"
+  expect2p "$b --key-file all zero" "all zero" "$bin" --key-file "$tmp/zero.key" "${extra[@]}"
+  expect2p "$b --key-file a directory" "not a regular file" "$bin" --key-file "$tmp/dir.key" "${extra[@]}"
+  expect2p "$b --key-file and --insecure" "exclude each other" "$bin" --key-file "$tmp/good.key" --insecure "${extra[@]}"
+done
+expect2p "lvi_keygen onto an existing file" "File exists" "$keygen" "$tmp/good.key"
+expect2p "lvi_keygen into a missing folder" "No such file" "$keygen" "$tmp/none/x.key"
+expect2p "lvi_keygen --check mode 0644" "mode 0644" "$keygen" --check "$tmp/world.key"
+expect2 "lvi_keygen without a file" "$keygen"
+expect2p "lvi_fault --key-file mode 0644" "mode 0644" "$fault" snapshot --key-file "$tmp/world.key"
+if [ "$(stat -c '%a %s' "$tmp/good.key")" = "600 32" ]; then
+  pass=$((pass + 1)); echo "ok   lvi_keygen writes 32 bytes with mode 0600"
+else
+  fail=$((fail + 1)); echo "FAIL lvi_keygen: $(stat -c '%a %s' "$tmp/good.key")"
+fi
 echo "bad_files_test.sh: $pass passed, $fail failed"
 [ "$fail" -eq 0 ]

@@ -9,6 +9,9 @@ endif()
 lvi_add_gtest(integration_sim_replay_test SOURCES sim_replay_test.cc LIBS lvi_sim_core)
 lvi_add_gtest(integration_sim_alloc_test SOURCES sim_alloc_test.cc ${LVI_SOURCE_DIR}/tests/common/alloc_counter.cc LIBS lvi_sim_core)
 lvi_add_gtest(integration_closed_loop_memq_test SOURCES closed_loop_memq_test.cc LIBS lvi_sim_core)
+# Hostile traffic without the key against the real plant loop and a keyed controller (memq://).
+lvi_add_gtest(integration_auth_memq_test SOURCES auth_memq_test.cc
+              LIBS lvi_plant_lcm lvi_controller_lcm lvi_fault_hostile)
 
 lvi_add_gtest(integration_lvi_sim_cli_test SOURCES lvi_sim_cli_test.cc LIBS nlohmann_json::nlohmann_json)
 target_compile_definitions(integration_lvi_sim_cli_test PRIVATE LVI_SIM_BIN="$<TARGET_FILE:lvi_sim>")

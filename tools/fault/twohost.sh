@@ -32,11 +32,14 @@ done
 case "$mode" in realtime|lockstep) ;; *) echo "twohost.sh: --mode: expected realtime or lockstep, got '$mode'" >&2; exit 2 ;; esac
 [ -f "$scenario" ] || { echo "twohost.sh: --scenario: no such file '$scenario'" >&2; exit 2; }
 if [ "$(id -u)" -ne 0 ]; then echo "twohost.sh: needs root (network namespaces); skipped"; exit 77; fi
-for b in plant/lvi_plant controller/main/lvi_controller tools/logger/lvi_logger tools/fault/lvi_fault; do
+for b in plant/lvi_plant controller/main/lvi_controller tools/logger/lvi_logger tools/fault/lvi_fault tools/keygen/lvi_keygen; do
   [ -x "$build/$b" ] || { echo "twohost.sh: missing $build/$b (build first)" >&2; exit 2; }
 done
 [ -n "$out" ] || out="$build/runs/twohost-$(date -u +%Y%m%dT%H%M%SZ)"
-mkdir -p "$out"; rm -f "$out"/summary.json "$out"/*.out "$out"/*.err
+mkdir -p "$out"; rm -f "$out"/summary.json "$out"/*.out "$out"/*.err "$out/lvi.key"
+# One key for both hosts (on real hosts: made once, copied to each with mode 0600).
+"$build/tools/keygen/lvi_keygen" "$out/lvi.key" 2>/dev/null || { echo "twohost.sh: cannot make a key in $out" >&2; exit 2; }
+key=(--key-file "$out/lvi.key")
 
 tag="$$$RANDOM"; tag="${tag: -6}"
 nsc="lvi-ctl-$tag"; nsp="lvi-plant-$tag"; vc="lvC$tag"; vp="lvP$tag"
@@ -87,15 +90,15 @@ q0="$(toml_top q0 | tr -d '[] ')"; dur="$(toml_top duration)"
 rt=(); if chrt -f 20 true 2>/dev/null; then rt=(chrt -f 20); fi
 
 ip netns exec "$nsp" "${rt[@]}" "$build/tools/logger/lvi_logger" --lcm-url "$url" --out "$out" --scenario twohost \
-  --mode "$mode" --idle-timeout 2.0 --progress 0 ${dur:+--task-duration "$dur"} >"$out/logger.out" 2>"$out/logger.err" &
+  --mode "$mode" --idle-timeout 2.0 --progress 0 ${dur:+--task-duration "$dur"} "${key[@]}" >"$out/logger.out" 2>"$out/logger.err" &
 pids+=($!); lpid=$!
 for _ in $(seq 50); do grep -q listening "$out/logger.out" "$out/logger.err" 2>/dev/null && break; sleep 0.1; done
-ip netns exec "$nsp" "${rt[@]}" "$build/plant/lvi_plant" --mode "$mode" --lcm-url "$url" ${q0:+--q0 "$q0"} \
+ip netns exec "$nsp" "${rt[@]}" "$build/plant/lvi_plant" --mode "$mode" --lcm-url "$url" ${q0:+--q0 "$q0"} "${key[@]}" \
   >"$out/plant.out" 2>"$out/plant.err" &
 pids+=($!); ppid_=$!
 sleep 0.3
 ip netns exec "$nsc" "${rt[@]}" "$build/controller/main/lvi_controller" --scenario "$scenario" --mode "$mode" \
-  --lcm-url "$url" --quiet >"$out/controller.out" 2>"$out/controller.err" &
+  --lcm-url "$url" --quiet "${key[@]}" >"$out/controller.out" 2>"$out/controller.err" &
 pids+=($!); cpid=$!
 i=0
 while kill -0 "$cpid" 2>/dev/null && [ $i -lt $((timeout_s * 10)) ]; do sleep 0.1; i=$((i + 1)); done
