@@ -4,6 +4,7 @@
 // with lcm::LogFile; the CSV has one row per command.
 #include <gtest/gtest.h>
 
+#include "lvi/wire_auth.h"
 #include "lvi/wire_check.h"
 
 #include <cmath>
@@ -392,6 +393,86 @@ TEST_F(LoggerTest, UnwritableOutputThrowsWithThePath) {
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("/nonexistent-dir/x.lcmlog"), std::string::npos);
   }
+}
+
+}  // namespace
+}  // namespace lvi::tools
+
+namespace lvi::tools {
+namespace {
+
+wire::Key LoggerKey() {
+  wire::Key k{};
+  for (size_t i = 0; i < k.size(); ++i) k[i] = static_cast<uint8_t>(200 - i);
+  return k;
+}
+
+template <typename T>
+std::vector<uint8_t> Signed(const wire::Authenticator& auth, const std::string& ch, const T& msg) {
+  std::vector<uint8_t> buf;
+  EXPECT_GT(auth.EncodeSigned(ch, msg, buf), 0);
+  return buf;
+}
+
+// With a key, the logger's metrics see only authenticated messages: a keyless sender's states,
+// commands and statuses (well formed, unsigned or with a wrong MAC), including seq values built
+// to overflow the loss counters, are logged and counted apart, and the genuine run's ticks,
+// loss and sessions are those of a run without them.
+TEST_F(LoggerTest, WithAKeyOnlyAuthenticatedMessagesReachTheMetrics) {
+  const wire::Authenticator auth(LoggerKey());
+  const wire::Authenticator other(wire::Key{1, 2, 3});  // another key
+  settings_.auth = auth;
+  Logger dut(lcm_, metrics_, settings_);
+  for (int64_t k = 0; k < 20; ++k) {
+    Publish(kStateChannel, Signed(auth, kStateChannel, MakeState(k)));
+    Publish(kCommandChannel, Signed(auth, kCommandChannel, MakeCommand(k)));
+    Publish(kStatusChannel, Signed(auth, kStatusChannel, MakeStatus(k)));
+    // Hostile, between the genuine messages: an unsigned state far ahead, a command with the
+    // other key and seq near INT64_MAX, a status copied with its seq changed (MAC kept).
+    Publish(kStateChannel, Encode(MakeState(k + (int64_t{1} << 62))));
+    Publish(kCommandChannel, Signed(other, kCommandChannel, MakeCommand(INT64_MAX - k)));
+    auto st = Signed(auth, kStatusChannel, MakeStatus(k));
+    st[8 + 8] ^= 0x40;  // command_seq, after the fingerprint and utime
+    Publish(kStatusChannel, st);
+    // A genuine state signed for another channel (moved between channels).
+    Publish(kStateChannel, Signed(auth, kCommandChannel, MakeState(k)));
+  }
+  Drain();
+  dut.Finish();
+  EXPECT_EQ(dut.handler_errors(), 0);
+  EXPECT_EQ(metrics_.ticks(), 20);
+  EXPECT_EQ(metrics_.messages_lost(), 0);
+  EXPECT_EQ(metrics_.states_received(), 20);
+  const auto j = metrics_.Summary({});
+  EXPECT_EQ(j["messages"]["command_sessions"], 1);
+  EXPECT_EQ(j["messages"]["statuses_lost"], 0);
+  EXPECT_EQ(dut.auth().unsigned_mac, 20);
+  EXPECT_EQ(dut.auth().bad_mac, 60);
+  EXPECT_EQ(dut.channels().at(kStateChannel).unauthenticated, 40);
+  EXPECT_EQ(dut.channels().at(kCommandChannel).unauthenticated, 20);
+  EXPECT_EQ(dut.channels().at(kStatusChannel).unauthenticated, 20);
+  // Everything is still in the event log.
+  dut.Flush();
+  EXPECT_EQ(EventsInLog(), static_cast<long>(published_.size()));
+}
+
+// Without a key (--insecure) hostile seq values reach the metrics, but no counter wraps: a jump
+// from seq 0 to INT64_MAX and back counts as a saturated loss, never a negative one.
+TEST_F(LoggerTest, LossCountersSaturateInsteadOfOverflowing) {
+  Logger dut(lcm_, metrics_, settings_);
+  Publish(kStateChannel, Encode(MakeState(0)));
+  Publish(kCommandChannel, Encode(MakeCommand(0)));
+  Publish(kStateChannel, Encode(MakeState(INT64_MAX)));
+  Publish(kCommandChannel, Encode(MakeCommand(INT64_MAX)));
+  Publish(kStatusChannel, Encode(MakeStatus(0)));
+  Publish(kStatusChannel, Encode(MakeStatus(INT64_MAX)));
+  Drain();
+  dut.Finish();
+  EXPECT_EQ(metrics_.states_lost(), INT64_MAX - 1);
+  EXPECT_EQ(metrics_.commands_lost(), INT64_MAX - 1);
+  EXPECT_EQ(metrics_.statuses_lost(), INT64_MAX - 1);
+  EXPECT_EQ(metrics_.messages_lost(), INT64_MAX);  // saturated, not wrapped to a negative count
+  EXPECT_GE(metrics_.messages_lost(), 0);
 }
 
 }  // namespace

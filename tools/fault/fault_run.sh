@@ -19,6 +19,8 @@
 #   --timeout S      wall-time bound of the whole run (default 60)
 #   --hostile-duration S  hostile: seconds of hostile traffic (default 5)
 #   --hostile-rate HZ     hostile: messages per second (default 2000)
+#   --hostile-flood       hostile: only random command-sized bytes (the flood of docs/SECURITY.md)
+#   --hostile-start S     hostile: seconds after the controller starts (default 2)
 #   --no-rt          do not run the processes SCHED_FIFO (chrt -f 20, the default when allowed)
 #   -h, --help       this text
 #
@@ -37,12 +39,12 @@ root="$(cd "$here/../.." && pwd)"
 # shellcheck source=tools/netns.sh
 source "$root/tools/netns.sh"
 
-usage() { sed -n '2,31p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,33p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 die_usage() { echo "fault_run.sh: $*" >&2; exit 2; }
 
 fault=""; out=""; build="${LVI_BUILD_DIR:-$root/build}"; scenario=""
 drop=0.05; seed=1; use_rt=1; kill_at=4; restart_after=1; timeout_s=60
-hostile_duration=5; hostile_rate=2000
+hostile_duration=5; hostile_rate=2000; hostile_flood=(); hostile_start=2
 need_value() { [ $# -ge 2 ] && [ -n "$2" ] || die_usage "$1 needs a value (see --help)"; }
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -58,6 +60,8 @@ while [ $# -gt 0 ]; do
     --timeout) need_value "$@"; timeout_s="$2"; shift 2 ;;
     --hostile-duration) need_value "$@"; hostile_duration="$2"; shift 2 ;;
     --hostile-rate) need_value "$@"; hostile_rate="$2"; shift 2 ;;
+    --hostile-flood) hostile_flood=(--flood); shift ;;
+    --hostile-start) need_value "$@"; hostile_start="$2"; shift 2 ;;
     --no-rt) use_rt=0; shift ;;
     *) die_usage "unknown option '$1' (see --help)" ;;
   esac
@@ -242,9 +246,9 @@ print(json.dumps(obj.get("resume")) if obj else "null")' "$out/controller2.out" 
       if [ -s "$out/injector.out" ]; then fact injector "$(cat "$out/injector.out")"; else fact injector null; fi
       wait_exit controller "$timeout_s"; fact controller_status "\"${rc_of[controller]}\"" ;;
     hostile)
-      sleep 2
+      sleep "$hostile_start"
       ns_run "$fault_bin" hostile --lcm-url "$url" --capture 0.5 --duration "$hostile_duration" \
-        --rate "$hostile_rate" --seed "$seed" >"$out/hostile.out" 2>"$out/hostile.err"
+        --rate "$hostile_rate" --seed "$seed" "${hostile_flood[@]}" >"$out/hostile.out" 2>"$out/hostile.err"
       if [ -s "$out/hostile.out" ]; then fact hostile "$(cat "$out/hostile.out")"; else fact hostile null; fi
       wait_exit controller "$timeout_s"; fact controller_status "\"${rc_of[controller]}\"" ;;
     keyless-controller)
