@@ -1,7 +1,7 @@
 # Plant: Bullet physics core (pure), LCM adapter and loops, and the lvi_plant binary.
 
 # Pure core: no LCM, no clock.
-add_library(lvi_plant_core bullet_plant.cc command_filter.cc)
+add_library(lvi_plant_core bullet_plant.cc command_filter.cc safe_stop.cc)
 target_include_directories(lvi_plant_core PUBLIC ${LVI_SOURCE_DIR})
 target_link_libraries(lvi_plant_core
   PUBLIC lvi_model Eigen3::Eigen

@@ -36,10 +36,6 @@ CommandFilter::CommandFilter(int n, const FilterSettings& settings)
     throw std::invalid_argument("expected watchdog_timeout > 0 s, got " +
                                 std::to_string(settings.watchdog_timeout));
   }
-  if (!(settings.hold_damping >= 0.0) || !std::isfinite(settings.hold_damping)) {
-    throw std::invalid_argument("expected hold_damping >= 0, got " +
-                                std::to_string(settings.hold_damping));
-  }
   tau_ = Eigen::VectorXd::Zero(n);
 }
 
@@ -97,15 +93,6 @@ Mode CommandFilter::Update(double t) {
     ++counters_.watchdog_trips;
   }
   return mode_;
-}
-
-void HoldTorque(const model::Model& model, model::Data& data, const Eigen::VectorXd& q,
-                const Eigen::VectorXd& qd, double kd, Eigen::VectorXd& tau) {
-  model::ComputeGravity(model, data, q);
-  tau.noalias() = data.g - kd * qd;
-  for (int i = 0; i < tau.size(); ++i) {
-    tau[i] = std::clamp(tau[i], -model.tau_max[i], model.tau_max[i]);
-  }
 }
 
 }  // namespace lvi::plant

@@ -16,10 +16,10 @@
 // CountMalformed(); they never reach Offer().
 //
 // Watchdog: Update(t) switches kRunning -> kSafe when no valid command arrived for
-// `watchdog_timeout` seconds. In kWaiting and kSafe the plant holds: HoldTorque() gives
-// gravity compensation plus joint damping, tau = g(q) - kd qd, clamped at tau_max.
+// `watchdog_timeout` seconds. In kWaiting and kSafe the plant brings the arm to a controlled
+// stop and holds it there (SafeStop, plant/safe_stop.h).
 //
-// Heap-free after construction (Offer, Update, HoldTorque).
+// Heap-free after construction (Offer, Update).
 
 #include <array>
 #include <cstdint>
@@ -47,7 +47,6 @@ const char* RejectReasonName(RejectReason r);  // "joint_count", "non_finite", .
 
 struct FilterSettings {
   double watchdog_timeout = 0.020;   // s without a valid command -> kSafe
-  double hold_damping = 10.0;        // kd of the hold law, N*m*s/rad, every joint
 };
 
 // A decoded command, independent of the LCM type. tau points at num_tau doubles.
@@ -106,10 +105,5 @@ class CommandFilter {
   RejectReason last_reason_ = RejectReason::kNone;
   FilterCounters counters_;
 };
-
-// Hold law of kWaiting/kSafe: tau = g(q) - kd qd, clamped to +-model.tau_max. Uses the
-// controller model's gravity (data.g is overwritten). Heap-free.
-void HoldTorque(const model::Model& model, model::Data& data, const Eigen::VectorXd& q,
-                const Eigen::VectorXd& qd, double kd, Eigen::VectorXd& tau);
 
 }  // namespace lvi::plant

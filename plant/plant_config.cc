@@ -141,7 +141,23 @@ void Apply(const toml::table& root, const std::string& label, PlantConfig& cfg) 
         const std::string name = key + "." + std::string(k2.str());
         const std::string s(k2.str());
         if (s == "timeout") cfg.filter.watchdog_timeout = r.Positive(n, name);
-        else if (s == "hold_damping") cfg.filter.hold_damping = r.NonNegative(n, name);
+        else if (s == "hold_damping") r.Fail(name, "no longer used: the hold is the [safe_stop] table (docs/PLANT.md)");
+        else r.Fail(name, "unknown key");
+      }
+    } else if (key == "safe_stop") {
+      SafeStopSettings& st = cfg.loop.safe_stop;
+      for (const auto& [k2, n] : r.Table(node, key)) {
+        const std::string name = key + "." + std::string(k2.str());
+        const std::string s(k2.str());
+        if (s == "synchronized") st.synchronized = r.Bool(n, name);
+        else if (s == "decel_scale") {
+          st.decel_scale = r.Positive(n, name);
+          if (st.decel_scale > 1.0) r.Fail(name, "expected a value in (0, 1], got " + Reader::Fmt(st.decel_scale));
+        }
+        else if (s == "kp") st.kp = r.NonNegative(n, name);
+        else if (s == "kd") st.kd = r.NonNegative(n, name);
+        else if (s == "standstill_velocity") st.standstill_velocity = r.Positive(n, name);
+        else if (s == "standstill_time") st.standstill_time = r.NonNegative(n, name);
         else r.Fail(name, "unknown key");
       }
     } else if (key == "lcm") {
@@ -154,7 +170,7 @@ void Apply(const toml::table& root, const std::string& label, PlantConfig& cfg) 
         else r.Fail(name, "unknown key");
       }
     } else {
-      r.Fail(key, "unknown key (expected urdf, plant, start, loop, watchdog, lcm)");
+      r.Fail(key, "unknown key (expected urdf, plant, start, loop, watchdog, safe_stop, lcm)");
     }
   }
 }

@@ -70,8 +70,7 @@ LoopCounters RunPlantLoop(lcm::LCM& lcm, BulletPlant& plant, const model::Model&
   LoopCounters c;
   PlantLcmAdapter adapter(lcm, plant, filter, settings.state_channel, settings.command_channel,
                           settings.log_interval);
-  model::Data data(model);
-  Eigen::VectorXd hold = Eigen::VectorXd::Zero(plant.nq());
+  SafeStop safe_stop(model, plant.settings().dt, settings.safe_stop);
   const double wall0 = MonoNow();
   int64_t seq = 0;
   int32_t flags = StepFlags(plant.last_step());
@@ -120,10 +119,10 @@ LoopCounters RunPlantLoop(lcm::LCM& lcm, BulletPlant& plant, const model::Model&
       }
       const Mode mode = filter.Update(now);
       const Eigen::VectorXd* tau = &filter.tau();
-      if (mode != Mode::kRunning) {
-        HoldTorque(model, data, plant.q(), plant.qd(), filter.settings().hold_damping, hold);
-        tau = &hold;
+      if (safe_stop.Step(mode, plant.q(), plant.qd())) {
+        tau = &safe_stop.tau();
         ++c.hold_steps;
+        if (safe_stop.standstill()) ++c.standstill_steps;
       }
       if (filter.active_session() != 0 && !adapter.fresh()) ++c.missing_commands;
       adapter.ClearFresh();
@@ -160,6 +159,7 @@ std::string CountersJson(const LoopCounters& c, StepMode mode) {
   j["late_cycles"] = c.late_cycles;
   j["missing_commands"] = c.missing_commands;
   j["hold_steps"] = c.hold_steps;
+  j["standstill_steps"] = c.standstill_steps;
   j["saturated_steps"] = c.saturated_steps;
   j["limit_steps"] = c.limit_steps;
   j["publish_errors"] = c.publish_errors;

@@ -10,8 +10,8 @@
 //
 // Real time: steps every dt on CLOCK_MONOTONIC with absolute deadlines (clock_nanosleep,
 // TIMER_ABSTIME), applies the newest valid command (zero-order hold), and in kWaiting/kSafe
-// applies the hold law. A step with no command accepted since the previous step counts as
-// "missing"; a deadline already passed counts the skipped periods as "late" (never caught up).
+// hands the arm to the controlled stop (SafeStop: brake at the acceleration limits, then hold).
+// A step with no command accepted since the previous step counts as "missing"; a deadline already passed counts the skipped periods as "late" (never caught up).
 //
 // Both stop when `stop` becomes true, after max_steps steps (if > 0) or after `duration` s of
 // simulation time (if > 0).
@@ -26,6 +26,7 @@
 #include "lvi/channels.h"
 #include "plant/bullet_plant.h"
 #include "plant/command_filter.h"
+#include "plant/safe_stop.h"
 
 namespace lvi::plant {
 
@@ -39,6 +40,7 @@ struct LoopSettings {
   double log_interval = 1.0;         // s between rejection lines on stderr
   std::string state_channel = lvi::kStateChannel;
   std::string command_channel = lvi::kCommandChannel;
+  SafeStopSettings safe_stop;        // real time: the stop and hold of kWaiting/kSafe
 };
 
 struct LoopCounters {
@@ -47,7 +49,8 @@ struct LoopCounters {
   int64_t republished = 0;           // lockstep timeouts
   int64_t late_cycles = 0;           // real time: periods skipped because a deadline passed
   int64_t missing_commands = 0;      // real time: steps without a new accepted command
-  int64_t hold_steps = 0;            // steps in kWaiting or kSafe (hold law)
+  int64_t hold_steps = 0;            // steps in kWaiting or kSafe (SafeStop)
+  int64_t standstill_steps = 0;      // hold steps that started at a monitored standstill
   int64_t saturated_steps = 0;
   int64_t limit_steps = 0;
   int64_t publish_errors = 0;
@@ -58,7 +61,7 @@ struct LoopCounters {
 };
 
 // Runs the loop until a stop condition. `model` is the controller model the plant was built
-// from (hold law: gravity). The plant state at entry is the start state (state seq 0).
+// from (SafeStop: its dynamics and limits). The plant state at entry is the start state (state seq 0).
 LoopCounters RunPlantLoop(lcm::LCM& lcm, BulletPlant& plant, const model::Model& model,
                           CommandFilter& filter, const LoopSettings& settings,
                           const std::atomic<bool>& stop);

@@ -14,6 +14,7 @@
 #include "controller/model/arm_model.h"
 #include "plant/bullet_plant.h"
 #include "plant/command_filter.h"
+#include "plant/safe_stop.h"
 
 extern "C" {
 void* __libc_malloc(size_t);
@@ -91,7 +92,6 @@ TEST(BulletPlantAllocTest, StepAllocatesNothingFreeOrAtAStop) {
   PlantSettings s;
   s.substeps = 2;
   BulletPlant dut(m, s);
-  model::Data data(m);
   Eigen::VectorXd q(6), qd = Eigen::VectorXd::Zero(6), tau(6);
   q << 0.1, 0.7, -2.2, 0.3, 0.5, -0.4;
   dut.Reset(q, qd);
@@ -112,16 +112,32 @@ TEST(BulletPlantAllocTest, StepAllocatesNothingFreeOrAtAStop) {
   });
   EXPECT_TRUE(dut.at_limit());
   EXPECT_EQ(stop_allocs, 0) << "allocations in 3000 steps reaching and holding a stop";
-  Eigen::VectorXd hold(6);
   CommandFilter filter(6);
+  SafeStop stop(m, s.dt);
+  // The safe stop from a moving state: engage, brake, hold, release, engage again.
+  Eigen::VectorXd qd_moving(6);
+  qd_moving << 1.5, -1.5, 1.5, -2.5, 2.5, -2.5;
+  dut.Reset(q, qd_moving);
+  int64_t braked = 0;
   const long hold_allocs = CountAllocs([&] {
-    HoldTorque(m, data, dut.q(), dut.qd(), 10.0, hold);
-    filter.Update(1.0);
-    dut.Step(hold);
+    for (int k = 0; k < 1000; ++k) {
+      filter.Update(1.0);
+      stop.Step(Mode::kSafe, dut.q(), dut.qd());
+      dut.Step(stop.tau());
+    }
+    braked = stop.braking_steps();
+    stop.Step(Mode::kRunning, dut.q(), dut.qd());
+    for (int k = 0; k < 100; ++k) {
+      stop.Step(Mode::kWaiting, dut.q(), dut.qd());
+      dut.Step(stop.tau());
+    }
     dut.KineticEnergy();
     dut.PotentialEnergy();
   });
   EXPECT_EQ(hold_allocs, 0);
+  EXPECT_EQ(stop.phase(), StopPhase::kHolding);  // the path covered braking and holding
+  EXPECT_EQ(stop.engagements(), 2);
+  EXPECT_GE(braked, 100);  // 1.5 rad/s at 10 rad/s^2: 150 steps of braking were counted
 }
 
 }  // namespace

@@ -128,19 +128,5 @@ TEST_F(CommandFilterTest, ConfigurableTimeout) {
   EXPECT_THROW(CommandFilter(0), std::invalid_argument);
 }
 
-TEST(HoldTorqueTest, IsGravityMinusDampingClampedAtEffort) {
-  const model::Model m = model::LoadUrdfFile(LVI_DEFAULT_URDF);
-  model::Data d(m);
-  Eigen::VectorXd q(6), qd(6), tau(6);
-  q << 0.1, 0.7, -2.2, 0.3, 0.5, -0.4;
-  qd << 0.3, -0.2, 0.4, 0.5, -0.6, 0.7;
-  HoldTorque(m, d, q, qd, 10.0, tau);
-  model::ComputeGravity(m, d, q);
-  for (int i = 0; i < 6; ++i) EXPECT_NEAR(tau[i], d.g[i] - 10.0 * qd[i], 1e-12);
-  qd.setConstant(100.0);
-  HoldTorque(m, d, q, qd, 10.0, tau);
-  for (int i = 0; i < 6; ++i) EXPECT_DOUBLE_EQ(tau[i], -m.tau_max[i]);
-}
-
 }  // namespace
 }  // namespace lvi::plant

@@ -72,5 +72,38 @@ TEST(PlantConfigTest, BadFlagsThrow) {
   }
 }
 
+TEST(PlantConfigTest, SafeStopTable) {
+  PlantConfig file;
+  LoadConfigFile(std::string(LVI_SOURCE_DIR) + "/config/plant.toml", file);
+  const SafeStopSettings defaults;
+  EXPECT_EQ(file.loop.safe_stop.synchronized, defaults.synchronized);
+  EXPECT_DOUBLE_EQ(file.loop.safe_stop.kp, defaults.kp);
+  EXPECT_DOUBLE_EQ(file.loop.safe_stop.standstill_time, defaults.standstill_time);
+  PlantConfig cfg;
+  LoadConfigString("[safe_stop]\nsynchronized = true\ndecel_scale = 0.5\nkp = 100\nkd = 20\n"
+                   "standstill_velocity = 0.002\nstandstill_time = 0.1\n", "t", cfg);
+  EXPECT_TRUE(cfg.loop.safe_stop.synchronized);
+  EXPECT_DOUBLE_EQ(cfg.loop.safe_stop.decel_scale, 0.5);
+  EXPECT_DOUBLE_EQ(cfg.loop.safe_stop.kp, 100.0);
+  EXPECT_DOUBLE_EQ(cfg.loop.safe_stop.kd, 20.0);
+  EXPECT_DOUBLE_EQ(cfg.loop.safe_stop.standstill_velocity, 0.002);
+  EXPECT_DOUBLE_EQ(cfg.loop.safe_stop.standstill_time, 0.1);
+  auto message = [&](const std::string& text) {
+    try {
+      LoadConfigString(text, "t", cfg);
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(message("[safe_stop]\ndecel_scale = 1.5\n"),
+            "config t: key 'safe_stop.decel_scale': expected a value in (0, 1], got 1.5");
+  EXPECT_EQ(message("[safe_stop]\nkp = -1\n"), "config t: key 'safe_stop.kp': expected a value >= 0, got -1");
+  EXPECT_EQ(message("[safe_stop]\nbrake = 1\n"), "config t: key 'safe_stop.brake': unknown key");
+  EXPECT_EQ(message("[watchdog]\nhold_damping = 10.0\n"),
+            "config t: key 'watchdog.hold_damping': no longer used: the hold is the [safe_stop] table "
+            "(docs/PLANT.md)");
+}
+
 }  // namespace
 }  // namespace lvi::plant

@@ -232,6 +232,10 @@ TEST_F(PlantLcmTest, RealtimeWatchdogSwitchesToSafeAndNewSessionTakesOver) {
   EXPECT_GE(c.filter.watchdog_trips, 1);  // more only if this machine stalled > 20 ms
   EXPECT_EQ(c.filter.sessions, 2);
   EXPECT_GE(c.hold_steps, 100 - 25);
+  // SafeStop brought the arm to a monitored standstill inside the silent 100 steps (watchdog
+  // ~21 steps, braking from the slow motion here a few, then the 50-step dwell).
+  EXPECT_GT(c.standstill_steps, 0);
+  EXPECT_LT(c.standstill_steps, c.hold_steps);
   EXPECT_GE(c.missing_commands, 90);
   bool saw_safe = false;
   for (const auto& st : ctl.states) {
@@ -244,7 +248,7 @@ TEST_F(PlantLcmTest, RealtimeWatchdogSwitchesToSafeAndNewSessionTakesOver) {
   ASSERT_FALSE(ctl.states.empty());
   EXPECT_EQ(ctl.states.back().mode, lvi::joint_state_t::MODE_RUNNING);
   EXPECT_EQ(ctl.states.back().active_session_id, 8);
-  // Holding with gravity compensation and damping: the arm has not fallen.
+  // Stopped and held in safe mode, then taken over: the arm has not fallen.
   EXPECT_LT(plant_.qd().norm(), 0.05);
 }
 

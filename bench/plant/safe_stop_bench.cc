@@ -1,0 +1,154 @@
+// Safe stop after a controller kill, measured in process (tests/plant/kill_stop_run.h): the
+// controller core runs the scenario against the Bullet plant core and falls silent at the step of
+// highest joint speed; the plant's watchdog and hold law take over. Prints one table per scheme
+// (markdown) and, with --json, one JSON object per scheme on a line.
+//
+// Usage: safe_stop_bench [--scenario FILE] [--scheme S | --all-schemes] [--law stop|damping]
+//                        [--synchronized] [--cut-time T] [--json]
+// Bad input: one line on stderr, exit status 2.
+#include <cmath>
+#include <cstdio>
+#include <exception>
+#include <limits>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include "controller/control/scenario.h"
+#include "tests/plant/kill_stop_run.h"
+
+namespace {
+
+using lvi::plant::testing::HoldLaw;
+using lvi::plant::testing::KillStopResult;
+using lvi::plant::testing::KillStopSettings;
+
+std::vector<double> Vec(const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
+
+// |q(t_trip + t) - q_engage| per joint from the trace (the previous session's "1.5 s" figure).
+Eigen::VectorXd MotionAt(const KillStopResult& r, double t) {
+  const double t_abs = static_cast<double>(r.trip_step) * r.dt + t;
+  for (size_t i = 0; i < r.trace_t.size(); ++i) {
+    if (r.trace_t[i] >= t_abs - 1e-9) return (r.trace_q[i] - r.q_engage).cwiseAbs();
+  }
+  return Eigen::VectorXd::Constant(r.n, std::numeric_limits<double>::quiet_NaN());
+}
+
+void PrintTable(const std::string& scheme, const KillStopResult& r, const lvi::model::Model& m) {
+  const double dt = r.dt;
+  std::printf("\nscheme %s: cut at t = %.3f s (joint %d fastest, %.4f rad/s); watchdog trip %.0f ms later\n",
+              scheme.c_str(), static_cast<double>(r.cut_step) * dt, r.peak_joint + 1,
+              std::fabs(r.qd_cut[r.peak_joint]), static_cast<double>(r.trip_step - r.cut_step) * dt * 1e3);
+  if (r.standstill_step >= 0) {
+    std::printf("standstill flag %.1f ms after the trip (%.1f ms after the cut); all |qd| <= band for good "
+                "%.1f ms after the trip; reference braking %.1f ms\n",
+                static_cast<double>(r.standstill_step - r.trip_step) * dt * 1e3,
+                static_cast<double>(r.standstill_step - r.cut_step) * dt * 1e3,
+                r.settled_step >= 0 ? static_cast<double>(r.settled_step - r.trip_step) * dt * 1e3 : std::numeric_limits<double>::quiet_NaN(),
+                static_cast<double>(r.braking_steps) * dt * 1e3);
+  } else {
+    std::printf("no standstill within the run (%.1f s after the trip)\n",
+                static_cast<double>(r.trace_t.size()) * dt - static_cast<double>(r.trip_step - r.cut_step) * dt);
+  }
+  std::printf("max |tau|/tau_max %.4f, max |qdd|/qdd_max %.4f (after the trip), non-finite steps %lld, "
+              "standstill lost %lld steps\n",
+              r.max_tau_ratio, r.max_qdd_ratio, static_cast<long long>(r.nonfinite),
+              static_cast<long long>(r.standstill_lost_steps));
+  const Eigen::VectorXd m15 = MotionAt(r, 1.5);
+  std::printf("| joint | qd at trip (rad/s) | bound qd^2/(2 qdd_max) (rad) | stop distance (rad) | "
+              "max excursion (rad) | motion at trip+1.5 s (rad) | drift next %.0f s (rad) | qd at end (rad/s) |\n",
+              10.0);
+  std::printf("|---|---|---|---|---|---|---|---|\n");
+  for (int i = 0; i < r.n; ++i) {
+    const double v = r.qd_engage[i];
+    std::printf("| %d | %+.4f | %.3e | %s | %.3e | %.3e | %s | %.1e |\n", i + 1, v,
+                v * v / (2.0 * m.qdd_max[i]),
+                r.standstill_step >= 0 ? (std::to_string(r.stop_distance[i])).c_str() : "-",
+                r.max_excursion[i], m15[i],
+                r.standstill_step >= 0 ? ([&] { char b[32]; std::snprintf(b, sizeof b, "%.2e", r.drift[i]); return std::string(b); }()).c_str() : "-",
+                r.qd_end[i]);
+  }
+}
+
+nlohmann::json ToJson(const std::string& scheme, const KillStopResult& r, const lvi::model::Model& m) {
+  nlohmann::json j;
+  j["scheme"] = scheme;
+  j["cut_time_s"] = static_cast<double>(r.cut_step) * r.dt;
+  j["peak_joint"] = r.peak_joint + 1;
+  j["qd_cut"] = Vec(r.qd_cut);
+  j["trip_after_cut_ms"] = static_cast<double>(r.trip_step - r.cut_step) * r.dt * 1e3;
+  j["qd_trip"] = Vec(r.qd_engage);
+  Eigen::VectorXd bound(r.n);
+  for (int i = 0; i < r.n; ++i) bound[i] = r.qd_engage[i] * r.qd_engage[i] / (2.0 * m.qdd_max[i]);
+  j["distance_bound_rad"] = Vec(bound);
+  j["standstill"] = r.standstill_step >= 0;
+  if (r.standstill_step >= 0) {
+    j["standstill_after_trip_ms"] = static_cast<double>(r.standstill_step - r.trip_step) * r.dt * 1e3;
+    j["stop_distance_rad"] = Vec(r.stop_distance);
+    j["drift_rad"] = Vec(r.drift);
+    j["drift_max_rad"] = r.drift.maxCoeff();
+  }
+  j["settled_after_trip_ms"] =
+      r.settled_step >= 0 ? static_cast<double>(r.settled_step - r.trip_step) * r.dt * 1e3 : -1.0;
+  j["braking_ms"] = static_cast<double>(r.braking_steps) * r.dt * 1e3;
+  j["max_excursion_rad"] = Vec(r.max_excursion);
+  j["motion_at_1_5s_rad"] = Vec(MotionAt(r, 1.5));
+  j["qd_end"] = Vec(r.qd_end);
+  j["max_tau_ratio"] = r.max_tau_ratio;
+  j["max_qdd_ratio"] = r.max_qdd_ratio;
+  j["nonfinite_steps"] = r.nonfinite;
+  j["standstill_lost_steps"] = r.standstill_lost_steps;
+  j["clamped_steps"] = r.clamped_steps;
+  return j;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string scenario_path = std::string(LVI_SOURCE_DIR) + "/scenarios/paper.toml";
+  std::string scheme, law = "stop";
+  bool all = false, sync = false, json = false;
+  double cut_time = -1.0;
+  CLI::App app{"Safe stop after a controller kill at the highest joint speed, in process"};
+  app.add_option("--scenario", scenario_path, "scenario file")->capture_default_str();
+  app.add_option("--scheme", scheme, "scheme (default: the scenario's)");
+  app.add_flag("--all-schemes", all, "mtn iwt man mke mvn");
+  app.add_option("--law", law, "hold law: stop (SafeStop) or damping (the previous g - 10 qd)")
+      ->check(CLI::IsMember({"stop", "damping"}));
+  app.add_flag("--synchronized", sync, "SafeStop: all joints stop together");
+  app.add_option("--cut-time", cut_time, "kill at this plant time (s) instead of at the highest speed");
+  app.add_flag("--json", json, "one JSON line per scheme instead of tables");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "safe_stop_bench: " << e.what() << "\n";
+    return 2;
+  }
+  try {
+    const lvi::control::Scenario sc = lvi::control::LoadScenarioFile(scenario_path);
+    const lvi::model::Model m = lvi::model::LoadUrdfFile(sc.urdf);
+    std::vector<std::string> schemes;
+    if (all) schemes = {"mtn", "iwt", "man", "mke", "mvn"};
+    else schemes = {scheme.empty() ? sc.scheme : scheme};
+    for (const std::string& s : schemes) {
+      KillStopSettings ks;
+      ks.scheme = s;
+      ks.cut_time = cut_time;
+      ks.law = law == "stop" ? HoldLaw::kSafeStop : HoldLaw::kDamping;
+      ks.stop.synchronized = sync;
+      if (ks.law == HoldLaw::kDamping) ks.max_stop_time = 11.5;  // it never reaches the band
+      const KillStopResult r = lvi::plant::testing::RunKillStop(sc, ks);
+      if (json) std::cout << ToJson(s, r, m).dump() << "\n";
+      else PrintTable(s, r, m);
+    }
+  } catch (const std::exception& e) {
+    std::cerr << "safe_stop_bench: " << e.what() << "\n";
+    return 2;
+  }
+  return 0;
+}
