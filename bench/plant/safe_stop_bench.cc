@@ -6,6 +6,7 @@
 // Usage: safe_stop_bench [--scenario FILE] [--scheme S | --all-schemes] [--law stop|damping]
 //                        [--synchronized] [--cut-time T] [--json]
 //        safe_stop_bench --timing [--runs R] [--steps N]   (wall time of SafeStop::Step per call)
+//        safe_stop_bench --friction-check                   (friction chatter of the plant)
 // Bad input: one line on stderr, exit status 2.
 #include <algorithm>
 #include <chrono>
@@ -167,6 +168,37 @@ void Timing(const lvi::model::Model& m, int runs, int steps) {
               Percentile(ratio, 0.5), Percentile(med_plant, 0.5));
 }
 
+// The plant with friction on, driven by tau = g(q) exactly (no stop law) and by SafeStop, from
+// rest at a pose except joint 3 at 0.01 rad/s: max |qd_i| over the last of 3 s. With a friction
+// model that let the arm settle this would be ~0.
+void FrictionCheck(const lvi::model::Model& m) {
+  Eigen::VectorXd q(6), qd0 = Eigen::VectorXd::Zero(6);
+  q << 0.1, 0.7, -2.2, 0.3, 0.5, -0.4;
+  qd0[2] = 0.01;
+  lvi::plant::PlantSettings ps;
+  ps.friction = true;
+  for (int law = 0; law < 2; ++law) {
+    lvi::plant::BulletPlant plant(m, ps);
+    plant.Reset(q, qd0);
+    lvi::model::Data data(m);
+    lvi::plant::SafeStop stop(m, ps.dt);
+    Eigen::VectorXd vmax = Eigen::VectorXd::Zero(6);
+    for (int k = 0; k < 3000; ++k) {
+      if (law == 0) {
+        lvi::model::ComputeGravity(m, data, plant.q());
+        plant.Step(data.g);
+      } else {
+        stop.Step(lvi::plant::Mode::kSafe, plant.q(), plant.qd());
+        plant.Step(stop.tau());
+      }
+      if (k >= 2000) vmax = vmax.cwiseMax(plant.qd().cwiseAbs());
+    }
+    std::printf("friction on, %s: max |qd_i| over t in [2, 3] s:", law == 0 ? "tau = g(q)" : "SafeStop");
+    for (int i = 0; i < 6; ++i) std::printf(" %.2e", vmax[i]);
+    std::printf(" rad/s\n");
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -174,7 +206,7 @@ int main(int argc, char** argv) {
   std::string scheme, law = "stop";
   bool all = false, sync = false, json = false;
   double cut_time = -1.0;
-  bool timing = false;
+  bool timing = false, friction = false;
   int runs = 5, steps = 20000;
   CLI::App app{"Safe stop after a controller kill at the highest joint speed, in process"};
   app.add_option("--scenario", scenario_path, "scenario file")->capture_default_str();
@@ -186,6 +218,7 @@ int main(int argc, char** argv) {
   app.add_option("--cut-time", cut_time, "kill at this plant time (s) instead of at the highest speed");
   app.add_flag("--json", json, "one JSON line per scheme instead of tables");
   app.add_flag("--timing", timing, "time SafeStop::Step per call instead (median, p99 per run)");
+  app.add_flag("--friction-check", friction, "the plant's friction chatter under tau = g(q) and SafeStop");
   app.add_option("--runs", runs, "--timing: runs")->check(CLI::Range(1, 1000));
   app.add_option("--steps", steps, "--timing: calls per run")->check(CLI::Range(1, 10000000));
   try {
@@ -199,6 +232,10 @@ int main(int argc, char** argv) {
   try {
     const lvi::control::Scenario sc = lvi::control::LoadScenarioFile(scenario_path);
     const lvi::model::Model m = lvi::model::LoadUrdfFile(sc.urdf);
+    if (friction) {
+      FrictionCheck(m);
+      return 0;
+    }
     if (timing) {
       Timing(m, runs, steps);
       return 0;
