@@ -39,8 +39,7 @@ SafeStop::SafeStop(const model::Model& model, double dt, const SafeStopSettings&
   ValidateSafeStopSettings(settings);
   Require(dt > 0.0 && std::isfinite(dt), "dt > 0 s", dt);
   for (int i = 0; i < n_; ++i) {
-    Require(model.tau_max[i] > 0.0 && std::isfinite(model.tau_max[i]),
-            "a finite tau_max > 0 for joint " + std::to_string(i + 1), model.tau_max[i]);
+    Require(model.tau_max[i] > 0.0, "tau_max > 0 for joint " + std::to_string(i + 1), model.tau_max[i]);
     Require(model.qdd_max[i] > 0.0, "qdd_max > 0 for joint " + std::to_string(i + 1), model.qdd_max[i]);
   }
   // Steps the band must hold (standstill_time 0 = one step).

@@ -23,7 +23,7 @@
 // so in the hold phase it is gravity compensation plus a stiff PD around the stopped position
 // (stiffness H kp, damping H kd). qdd_lim is qdd_max (the commanded acceleration never exceeds
 // the limit). A joint without an acceleration limit (qdd_max = inf) brakes at
-// 0.5 tau_max_i / H_ii(q0). qr is kept inside the position limits (widened to include q0 if the
+// 0.5 tau_max_i / H_ii(q0); one with neither limit (the URDF gives none) stops in one step. qr is kept inside the position limits (widened to include q0 if the
 // arm was engaged outside them: the stop never drives a joint back from past its limit).
 //
 // Standstill is monitored, not assumed: standstill() is true once, in the hold phase, every
@@ -61,8 +61,8 @@ const char* StopPhaseName(StopPhase p);  // "off", "braking", "holding"
 class SafeStop {
  public:
   // `model` (kept by reference: it must outlive this) is the plant's arm; dt the plant step (s).
-  // Throws std::invalid_argument on a bad setting or dt, or a model with a non-positive or
-  // non-finite tau_max.
+  // Throws std::invalid_argument on a bad setting or dt, or a model with a tau_max or qdd_max
+  // that is not > 0 (+inf, no limit, is allowed).
   SafeStop(const model::Model& model, double dt, const SafeStopSettings& settings = SafeStopSettings());
 
   // Once per plant step, before the step, with the state the step starts from: in kRunning the

@@ -239,6 +239,19 @@ TEST_F(SafeStopTest, WithoutAccelerationLimitsBrakesOnHalfTheEffort) {
     plant.Step(stop.tau());
   }
   EXPECT_TRUE(stop.standstill());
+  // Neither limit (a URDF without effort or acceleration limits): a one-step stop, finite.
+  model::Model bare = m;
+  bare.tau_max.setConstant(std::numeric_limits<double>::infinity());
+  SafeStop stop2(bare, kH, ss_);
+  PlantSettings free;
+  free.torque_saturation = false;
+  BulletPlant plant2(bare, free);
+  plant2.Reset(q, qd0);
+  stop2.Step(Mode::kSafe, plant2.q(), plant2.qd());
+  ASSERT_TRUE(stop2.tau().allFinite());
+  plant2.Step(stop2.tau());
+  EXPECT_LE(plant2.qd().cwiseAbs().maxCoeff(), 1e-6);
+  EXPECT_EQ(stop2.phase(), StopPhase::kHolding);
 }
 
 TEST_F(SafeStopTest, ReleasedWhileRunningAndReEngagedFromTheNewState) {
