@@ -70,8 +70,7 @@ LoopCounters RunPlantLoop(lcm::LCM& lcm, BulletPlant& plant, const model::Model&
   LoopCounters c;
   PlantLcmAdapter adapter(lcm, plant, filter, settings.auth, settings.state_channel,
                           settings.command_channel, settings.log_interval);
-  model::Data data(model);
-  Eigen::VectorXd hold = Eigen::VectorXd::Zero(plant.nq());
+  SafeStop safe_stop(model, plant.settings().dt, settings.safe_stop);
   const double wall0 = MonoNow();
   int64_t seq = 0;
   int32_t flags = StepFlags(plant.last_step());
@@ -120,16 +119,19 @@ LoopCounters RunPlantLoop(lcm::LCM& lcm, BulletPlant& plant, const model::Model&
       }
       const Mode mode = filter.Update(now);
       const Eigen::VectorXd* tau = &filter.tau();
-      if (mode != Mode::kRunning) {
-        HoldTorque(model, data, plant.q(), plant.qd(), filter.settings().hold_damping, hold);
-        tau = &hold;
+      bool standstill = false;
+      if (safe_stop.Step(mode, plant.q(), plant.qd())) {
+        tau = &safe_stop.tau();
         ++c.hold_steps;
+        standstill = safe_stop.standstill();
+        if (standstill) ++c.standstill_steps;
       }
       if (filter.active_session() != 0 && !adapter.fresh()) ++c.missing_commands;
       adapter.ClearFresh();
       const StepInfo& info = plant.Step(*tau);
       Account(info, c);
       flags = StepFlags(info);
+      if (standstill) flags |= lvi::joint_state_t::FLAG_STANDSTILL;
       ++seq;
       Publish(adapter, seq, flags, c);
       next += period;
@@ -161,6 +163,7 @@ std::string CountersJson(const LoopCounters& c, StepMode mode) {
   j["late_cycles"] = c.late_cycles;
   j["missing_commands"] = c.missing_commands;
   j["hold_steps"] = c.hold_steps;
+  j["standstill_steps"] = c.standstill_steps;
   j["saturated_steps"] = c.saturated_steps;
   j["limit_steps"] = c.limit_steps;
   j["publish_errors"] = c.publish_errors;
