@@ -42,6 +42,7 @@ lvi::joint_state_t State(int64_t seq) {
   s.qd = {0.0, 0.01, -0.02, 0.0, 0.0, 0.0};
   s.tau = {0.0, 30.5, -10.25, 0.5, 0.1, -0.05};
   s.mode = 1; s.flags = 0; s.last_command_seq = seq - 1; s.active_session_id = 99; s.rejected_commands = 0;
+  s.plant_session_id = 5;
   return s;
 }
 lvi::control_status_t Status(int64_t seq) {
