@@ -35,17 +35,11 @@ for r in $(seq "$runs"); do
   "$root/tools/fault/fault_run.sh" --fault none --build "$build" --out "$out/clean$r" >/dev/null 2>&1
   "$root/tools/fault/fault_run.sh" --fault hostile --hostile-flood --hostile-rate "$rate" \
     --hostile-start 1 --hostile-duration 10 --build "$build" --out "$out/flood$r" >/dev/null 2>&1
-  python3 - "$out" "$r" "$rate" "$(uptime | sed 's/.*load average: //')" <<'PY'
+  LVI_FAULT_DIR="$root/tests/fault" python3 - "$out" "$r" "$rate" "$(uptime | sed 's/.*load average: //')" <<'PY'
 import json, os, sys
+sys.path.insert(0, os.environ["LVI_FAULT_DIR"])
+from check_fault import last_json_line as last_json
 out, r, rate, load = sys.argv[1], sys.argv[2], float(sys.argv[3]), sys.argv[4]
-def last_json(p):
-    obj = None
-    for line in open(p):
-        line = line.strip()
-        if line.startswith("{"):
-            try: obj = json.loads(line)
-            except ValueError: pass
-    return obj
 def cyclic(p):
     hist, over, mx = [], 0, 0
     for line in open(p):

@@ -29,10 +29,12 @@ lvi_fault_test(fault_impostor impostor)
 lvi_fault_test(fault_bad_commands bad-commands)
 lvi_fault_test(fault_bad_states bad-states)
 lvi_fault_test(fault_past_limit past-limit)
-# Authentication (docs/SECURITY.md): a keyless hostile publisher for 5 s of the run, and a second
-# controller started by mistake without the key.
+# Authentication (docs/SECURITY.md): a keyless hostile publisher for 5 s of the run (the plant's,
+# controller's and logger's accounting checked in detail); and tools/launch.sh, as a user runs
+# it, with a hostile publisher and a second controller started by mistake with --insecure.
 lvi_fault_test(fault_hostile hostile)
-lvi_fault_test(fault_keyless_controller keyless-controller)
+add_test(NAME fault_launch_hostile COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/launch_hostile_test.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(fault_launch_hostile PROPERTIES LABELS "netns;fault" TIMEOUT 120 RUN_SERIAL TRUE)
 
 # Controller and plant on two "hosts": two namespaces joined by a veth pair.
 add_test(NAME fault_twohost COMMAND ${LVI_SOURCE_DIR}/tools/fault/twohost.sh --build ${CMAKE_BINARY_DIR}

@@ -6,22 +6,10 @@
 # Usage: wrong_key_test.sh BUILD_DIR
 set -uo pipefail
 build="$1"
-root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
-# shellcheck source=tools/netns.sh
-source "$root/tools/netns.sh"
-lvi_netns_require_root || exit 1
-tmp="$(mktemp -d)"
-ns="$(lvi_netns_unique_name)"
-pids=()
-cleanup() {
-  for p in "${pids[@]}"; do kill -TERM "$p" 2>/dev/null; done
-  wait 2>/dev/null
-  lvi_netns_delete "$ns"
-  rm -rf "$tmp"
-}
-trap cleanup EXIT
-lvi_netns_create "$ns" || exit 1
-url="udpm://239.255.76.67:7667?ttl=0"
+lvi_test_root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
+root="$lvi_test_root"
+# shellcheck source=tests/fault/netns_test_lib.sh
+source "$root/tests/fault/netns_test_lib.sh"
 "$build/tools/keygen/lvi_keygen" "$tmp/a.key" 2>/dev/null
 "$build/tools/keygen/lvi_keygen" "$tmp/b.key" 2>/dev/null
 ip netns exec "$ns" "$build/plant/lvi_plant" --mode realtime --lcm-url "$url" --key-file "$tmp/a.key" \

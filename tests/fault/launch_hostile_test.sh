@@ -1,0 +1,72 @@
+#!/usr/bin/env bash
+# The user's view of authenticated traffic: tools/launch.sh runs the paper's task in real time
+# (a fresh key made for the run) while, in the same network namespace, a keyless hostile
+# publisher (lvi_fault hostile: garbage, forgeries, byte-exact replays, 2 000 messages/s from
+# t = 2 s for 5 s) and a second lvi_controller started by mistake with --insecure (from t = 3 s)
+# share the bus. Checks: launch.sh exits 0; the logger's summary says completed, EE error
+# <= 1e-4 m, zero limit violations, one command session, nothing lost, unauthenticated traffic
+# counted; the plant applied one session and rejected nothing but replays.
+# Needs root (a network namespace this script creates and deletes). Usage: launch_hostile_test.sh BUILD_DIR
+set -uo pipefail
+build="$1"
+lvi_test_root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
+root="$lvi_test_root"
+# shellcheck source=tests/fault/netns_test_lib.sh
+source "$root/tests/fault/netns_test_lib.sh"
+rt=(); if chrt -f 20 true 2>/dev/null; then rt=(chrt -f 20); fi
+
+# launch.sh without --netns inside our namespace: its processes use this namespace's network.
+ip netns exec "$ns" "${rt[@]}" "$root/tools/launch.sh" --build "$build" --scenario "$root/scenarios/paper.toml" \
+  --scheme mtn --mode realtime --lcm-url "$url" --out "$tmp/run" --quiet >"$tmp/launch.out" 2>&1 &
+lpid=$!
+sleep 2
+ip netns exec "$ns" "$build/tools/fault/lvi_fault" hostile --lcm-url "$url" --capture 0.5 --duration 5 \
+  --rate 2000 --seed 3 >"$tmp/hostile.out" 2>"$tmp/hostile.err" &
+pids+=($!)
+sleep 1
+ip netns exec "$ns" "$build/controller/main/lvi_controller" --scenario "$root/scenarios/paper.toml" \
+  --mode realtime --lcm-url "$url" --insecure --quiet --startup-timeout 2 >"$tmp/keyless.out" 2>"$tmp/keyless.err" &
+kpid=$!; pids+=($kpid)
+rc=0; wait "$lpid" || rc=$?
+kill -TERM "$kpid" 2>/dev/null; wait "$kpid" 2>/dev/null
+fails=0
+if [ "$rc" -eq 0 ]; then echo "ok: launch.sh exit 0"; else echo "FAIL: launch.sh exit $rc"; tail -20 "$tmp/launch.out"; fails=1; fi
+grep -q "WARNING: --insecure" "$tmp/keyless.err" && echo "ok: the keyless controller warned on stderr" ||
+  { echo "FAIL: no --insecure warning from the keyless controller"; fails=1; }
+LVI_FAULT_DIR="$root/tests/fault" python3 - "$tmp" <<'PY' || fails=1
+import json, os, sys
+sys.path.insert(0, os.environ["LVI_FAULT_DIR"])
+from check_fault import last_json_line as last_json
+d = sys.argv[1]
+s = json.load(open(os.path.join(d, "run", "summary.json")))
+plant = last_json(os.path.join(d, "run", "plant.log"))
+h = last_json(os.path.join(d, "hostile.out"))["hostile"]
+keyless = last_json(os.path.join(d, "keyless.out")) or {}
+lim = s["limit_violations"]
+replays = h["sent"].get("cmd_replay_newest", 0) + h["sent"].get("cmd_replay_old", 0)
+checks = [
+    ("completed", s["completed"] is True),
+    (f"ee_error_max_m {s['ee_error_max_m']:.3g} <= 1e-4", s["ee_error_max_m"] <= 1e-4),
+    (f"limit violations {lim} all 0", all(v == 0 for v in lim.values())),
+    (f"messages_lost {s['messages_lost']} == 0", s["messages_lost"] == 0),
+    (f"command sessions {s['messages']['command_sessions']} == 1", s["messages"]["command_sessions"] == 1),
+    (f"logger unauthenticated {s['unauthenticated_messages']} > 0", s["unauthenticated_messages"] > 0),
+    (f"hostile sent {h['total']} > 5000", h["total"] > 5000),
+    # It verifies nothing, so it also believes the hostile node's forged states: the first one
+    # with a seq far ahead makes it reject every genuine state after it (out of order), and it
+    # stops commanding. What it did publish must all have been dropped.
+    (f"keyless controller published {keyless.get('commands', 0)} > 50", keyless.get("commands", 0) > 50),
+    (f"plant sessions {plant['sessions']} == 1", plant["sessions"] == 1),
+    (f"plant unsigned {plant['unauthenticated_by_reason']['unsigned']} >= keyless commands",
+     plant["unauthenticated_by_reason"]["unsigned"] >= keyless.get("commands", 0)),
+    (f"plant rejected {plant['rejected']} (stale/duplicate only) <= replays {replays}",
+     plant["rejected"] == plant["rejected_by_reason"]["stale_seq"] + plant["rejected_by_reason"]["duplicate_seq"]
+     and plant["rejected"] <= replays),
+]
+bad = 0
+for what, ok in checks:
+    print(("ok: " if ok else "FAIL: ") + what)
+    bad += not ok
+sys.exit(1 if bad else 0)
+PY
+[ "$fails" -eq 0 ]
