@@ -1,6 +1,6 @@
 // Fuzz target: the controller's state path as lvi_controller's receive thread runs it: the
 // layout check StateLayoutOk (controller/main/control_loop.h), lvi::joint_state_t::decode, then
-// StateDecoder::Decode (size, NaN/Inf, seq order), on 1..4 messages per input. Invariants: Decode never throws, an accepted state has n finite
+// StateDecoder::Decode (size, NaN/Inf, plant run, seq order), on 1..4 messages per input. Invariants: Decode never throws, an accepted state has n finite
 // q/qd, the counters add up.
 #include <cmath>
 #include <cstdlib>
@@ -31,6 +31,6 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   }
   const auto& c = decoder.counters();
   if (c.accepted + c.republished + c.rejected != decoded) std::abort();
-  if (c.rejected != c.size + c.non_finite + c.duplicate + c.out_of_order) std::abort();
+  if (c.rejected != c.size + c.non_finite + c.duplicate + c.out_of_order + c.wrong_plant) std::abort();
   return 0;
 }

@@ -11,7 +11,11 @@
 // state machine (mode, sessions, accepted commands) is unchanged; everything the hostile node
 // sent is accounted for: dropped by the MAC (by reason) or, for the byte-exact replays that
 // carry a genuine MAC, rejected by the seq rules.
+#include <chrono>
+#include <condition_variable>
 #include <cstring>
+#include <mutex>
+#include <thread>
 #include <map>
 #include <string>
 #include <vector>
@@ -150,11 +154,26 @@ RunRecord RunPaper(bool hostile, int64_t steps) {
   Node node(lcm, ctl, auth, hostile, steps, rec);
   plant::LoopSettings loop;
   loop.mode = plant::StepMode::kLockstep;
-  loop.republish_timeout = 5.0;  // never on a loaded machine: no re-publication in either run
+  loop.republish_timeout = 0.5;  // never on a loaded machine: no re-publication in either run
   loop.max_steps = steps;
   loop.auth = auth;
+  // A regression that lets a forgery through can stall the lockstep loop (the plant waits for
+  // an answer it then rejects): a wall-clock guard ends the run, and the comparisons fail.
   std::atomic<bool> stop{false};
+  std::mutex mu;
+  std::condition_variable cv;
+  bool done = false;
+  std::thread guard([&] {
+    std::unique_lock<std::mutex> lock(mu);
+    if (!cv.wait_for(lock, std::chrono::seconds(20), [&] { return done; })) stop.store(true);
+  });
   rec.plant = plant::RunPlantLoop(lcm, plant, model, filter, loop, stop);
+  {
+    std::lock_guard<std::mutex> lock(mu);
+    done = true;
+  }
+  cv.notify_all();
+  guard.join();
   // What the node published after the plant's last step (its final batch) reaches nobody but
   // the node itself: deliver it, so that every hostile state is accounted for.
   while (lcm.handleTimeout(0) > 0) {
