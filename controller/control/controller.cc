@@ -7,6 +7,7 @@
 #include <utility>
 
 #include "controller/control/safety.h"
+#include "controller/qp/qp_solver.h"
 #include "controller/qp/schemes.h"
 
 namespace lvi::control {
@@ -35,7 +36,7 @@ struct Controller::Impl {
         qp(model.nq, 3),
         qp_dot(model.nq, 3),
         dqp(model.nq, 3),
-        solver(model.nq, 3, s.solver),
+        solver(model.nq, 3, MakeSolverSettings(s)),
         pinv(model.nq, 3) {
     const int n = model.nq;
     if (static_cast<int>(s.q0.size()) != n) {
@@ -67,6 +68,13 @@ struct Controller::Impl {
       qp_dot.xi_lower[i] = -std::numeric_limits<double>::infinity();
       qp_dot.xi_upper[i] = std::numeric_limits<double>::infinity();
     }
+  }
+
+  // The scenario's solver settings; the network integrates one tick (1 / rate_hz) per Solve.
+  static qp::Settings MakeSolverSettings(const Scenario& s) {
+    qp::Settings q = s.solver;
+    q.network_dt = 1.0 / s.rate_hz;
+    return q;
   }
 
   static qp::SchemeSettings MakeSchemeSettings(const Scenario& s) {
@@ -109,7 +117,7 @@ struct Controller::Impl {
     ++counters.fallbacks;
     // Resume from the measured state when the solver recovers (no jump, no stale reference).
     initialized = false;
-    solver.Reset();
+    solver.ResetAfterFailure();  // the network keeps its state (qp_solver.h)
   }
 
   const Command& Step(const JointState& state, double t) {
@@ -291,7 +299,7 @@ struct Controller::Impl {
   qp::SchemeBuilder builder;
   qp::QpProblem qp, qp_dot;
   qp::QpDerivative dqp;
-  qp::LviSolver solver;
+  qp::QpSolver solver;
   qp::PseudoinverseSolver pinv;
   qp::TaskReference qref;
   LineTask task;

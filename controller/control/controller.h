@@ -7,7 +7,7 @@
 //   3. the scheme's QP: W, b, J, d, xi-, xi+                                  (eqs. 11-14, 19-22)
 //      acceleration level: d = rdd_d + Kd (rd_d - J qd) + Kp (r_d - p) - Jdot qd   (eq. 2 + feedback)
 //      velocity level:     d = rd_d + Kp (r_d - p)                                 (eq. 1 + feedback)
-//   4. the LVI solver: x (+ xdot for the velocity level)                      (eqs. 26-30)
+//   4. the QP solver, [solver] method (qp::QpSolver): x (+ xdot for the velocity level) (26-30)
 //   5. the torque law tau = H qdd_cmd + c + g                                 (eq. 3), with
 //      acceleration level: qdd_cmd = x + Kd_j (qd_ref - qd) + Kp_j (q_ref - q),
 //                          qd_ref, q_ref integrated from x (semi-implicit Euler, tick dt)

@@ -245,7 +245,8 @@ void ParseSolver(const Parser& P, const toml::table& t, Scenario& s) {
       const std::string m = P.String(node, full);
       if (m == "discrete") s.solver.method = qp::Method::kDiscrete;
       else if (m == "network") s.solver.method = qp::Method::kNetwork;
-      else P.Fail(full, "expected \"discrete\" or \"network\", got \"" + m + "\"");
+      else if (m == "projection") s.solver.method = qp::Method::kProjection;
+      else P.Fail(full, "expected \"discrete\", \"projection\" or \"network\", got \"" + m + "\"");
     } else if (key == "gamma") {
       s.solver.gamma = P.Number(node, full);
       P.Positive(s.solver.gamma, full);

@@ -28,8 +28,12 @@
 //             numbers: qd_max, qdd_max, tau_max (absolute values), q_min, q_max (rad),
 //             and scale factors qd_scale, qdd_scale, tau_scale (multiply the limit) and
 //             q_scale (shrinks [q_min, q_max] about its midpoint by the factor).
-//   [solver]  optional: tolerance, inaccurate_tolerance, max_iterations, method
-//             ("discrete" | "network"), warm_start (bool)
+//   [solver]  optional: tolerance, inaccurate_tolerance, max_iterations, time_cap_us,
+//             warm_start (bool), gamma, network_substeps, method:
+//             "discrete"   (default) active-set method with Cholesky KKT solves (qp::LviSolver)
+//             "projection" the paper's inversion-free LVI iteration (qp::PcSolver)
+//             "network"    the paper's network (30) against the moving QP (qp::LviNetwork);
+//                          its integration step network_dt is 1 / rate_hz (set by the Controller)
 //
 // Errors: unknown keys, wrong types, out-of-range values, a missing file or a TOML syntax
 // error throw ScenarioError with a one-line message that names the key, e.g.

@@ -90,6 +90,8 @@ LviSolver::LviSolver(int n, int m, const Settings& settings) : n_(n), m_(m), set
   if (settings.max_iterations < 1)
     throw std::invalid_argument("LviSolver: expected max_iterations >= 1, got " +
                                 std::to_string(settings.max_iterations));
+  if (settings.method == Method::kProjection)
+    throw std::invalid_argument("LviSolver: method projection is qp::PcSolver / qp::QpSolver");
   if (settings.network_substeps < 1)
     throw std::invalid_argument("LviSolver: expected network_substeps >= 1, got " +
                                 std::to_string(settings.network_substeps));

@@ -1,6 +1,10 @@
 #pragma once
-// Discrete-time LVI primal-dual solver for the unified QP (paper eqs. 26-30).
-// See docs/SOLVER.md for the design and measurements.
+// Solver for the unified QP on the paper's LVI (eqs. 26-29). The default method is NOT the
+// paper's solver: it is a primal-dual active-set (semismooth Newton) method on the LVI's
+// projection equation with exact KKT solves by Cholesky factorisation (and safeguards).
+// The paper's inversion-free discrete iteration is qp::PcSolver (pc_solver.h, method
+// "projection"); its network (30) against the moving QP is qp::LviNetwork (lvi_network.h).
+// The controller picks among the three with qp::QpSolver (qp_solver.h). docs/SOLVER.md.
 //
 //   u = [x; y], Omega = [xi-, xi+] x R^m, M = [[W, -J'], [J, 0]], q = [b; -d]   (26)-(27)
 //   find u* in Omega: (u - u*)'(M u* + q) >= 0 for all u in Omega                (28)
@@ -29,8 +33,10 @@ enum class Status {
 const char* ToString(Status status);  // "solved", "inaccurate", "infeasible", "max_iterations", "invalid_input"
 
 enum class Method {
-  kDiscrete,   // fast exact discrete-time method (default)
-  kNetwork,    // the paper's continuous network (30), integrated in step with the controller
+  kDiscrete,   // active-set method with Cholesky KKT solves (default; LviSolver)
+  kNetwork,    // the paper's network (30); LviSolver: QP held over network_dt per call;
+               // qp::QpSolver / qp::LviNetwork: against the QP interpolated between ticks
+  kProjection, // the paper's inversion-free iteration: qp::PcSolver (not LviSolver)
 };
 
 struct Settings {

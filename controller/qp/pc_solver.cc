@@ -1,0 +1,412 @@
+// Inversion-free projection-contraction solver for the LVI (28). See pc_solver.h and
+// docs/SOLVER.md. Only products with M, M' and the clamp onto the box.
+#include "controller/qp/pc_solver.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+namespace lvi::qp {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+double Clamp(double v, double lo, double hi) { return v < lo ? lo : (v > hi ? hi : v); }
+
+}  // namespace
+
+const char* ToString(PcStatus status) {
+  switch (status) {
+    case PcStatus::kSolved: return "solved";
+    case PcStatus::kInaccurate: return "inaccurate";
+    case PcStatus::kInfeasible: return "infeasible";
+    case PcStatus::kMaxIterations: return "max_iterations";
+    case PcStatus::kInvalidInput: return "invalid_input";
+  }
+  return "unknown";
+}
+
+const char* ToString(PcVariant variant) {
+  switch (variant) {
+    case PcVariant::k94Lvi: return "94lvi";
+    case PcVariant::kHeAdaptive: return "he_adaptive";
+  }
+  return "unknown";
+}
+
+PcSolver::PcSolver(int n, int m, const PcSettings& s) : n_(n), m_(m), settings_(s) {
+  auto fail = [](const std::string& what) { throw std::invalid_argument("PcSolver: " + what); };
+  if (n < 1) fail("expected n >= 1, got " + std::to_string(n));
+  if (m < 0) fail("expected m >= 0, got " + std::to_string(m));
+  if (!(s.tolerance > 0.0)) fail("expected tolerance > 0, got " + std::to_string(s.tolerance));
+  if (!(s.inaccurate_tolerance > 0.0))
+    fail("expected inaccurate_tolerance > 0, got " + std::to_string(s.inaccurate_tolerance));
+  if (s.max_iterations < 1)
+    fail("expected max_iterations >= 1, got " + std::to_string(s.max_iterations));
+  if (!(s.nu > 0.0 && s.nu < 1.0)) fail("expected 0 < nu < 1, got " + std::to_string(s.nu));
+  if (!(s.mu > 0.0 && s.mu <= s.nu)) fail("expected 0 < mu <= nu, got " + std::to_string(s.mu));
+  if (!(s.beta_grow >= 1.0)) fail("expected beta_grow >= 1, got " + std::to_string(s.beta_grow));
+  if (!(s.beta0 > 0.0)) fail("expected beta0 > 0, got " + std::to_string(s.beta0));
+  if (!(s.relaxation > 0.0 && s.relaxation < 2.0))
+    fail("expected 0 < relaxation < 2, got " + std::to_string(s.relaxation));
+  x_.setZero(n);
+  y_.setZero(m);
+  xdot_.setZero(n);
+  const auto nn = static_cast<size_t>(n), mm = static_cast<size_t>(m);
+  ws_.assign(nn * nn, 0.0);
+  js_.assign(mm * nn, 0.0);
+  for (auto* v : {&bs_, &lo_, &hi_, &dsc_, &xs_, &fx_, &tx_, &ex_, &mx_, &vx_, &gb_, &vlo_, &vhi_, &dxp_})
+    v->assign(nn, 0.0);
+  for (auto* v : {&ds_, &rsc_, &ys_, &fy_, &ty_, &ey_, &my_, &vy_, &gd_, &dyp_}) v->assign(mm, 0.0);
+  state_.assign(nn, 0);
+  beta_ = dbeta_ = s.beta0;
+}
+
+void PcSolver::Reset() {
+  have_warm_ = have_dwarm_ = solved_ = false;
+  beta_ = dbeta_ = settings_.beta0;
+  x_.setZero();
+  y_.setZero();
+  xdot_.setZero();
+  std::fill(dxp_.begin(), dxp_.end(), 0.0);
+  std::fill(dyp_.begin(), dyp_.end(), 0.0);
+}
+
+bool PcSolver::Validate(const QpProblem& qp) const {
+  if (qp.W.rows() != n_ || qp.W.cols() != n_ || qp.b.size() != n_ || qp.J.rows() != m_ ||
+      qp.J.cols() != n_ || qp.d.size() != m_ || qp.xi_lower.size() != n_ ||
+      qp.xi_upper.size() != n_)
+    return false;
+  for (int i = 0; i < n_; ++i) {
+    if (!std::isfinite(qp.b[i]) || std::isnan(qp.xi_lower[i]) || std::isnan(qp.xi_upper[i]) ||
+        qp.xi_lower[i] == kInf || qp.xi_upper[i] == -kInf)
+      return false;
+    for (int j = 0; j < n_; ++j)
+      if (!std::isfinite(qp.W(i, j))) return false;
+    if (!(qp.W(i, i) > 0.0)) return false;
+  }
+  for (int k = 0; k < m_; ++k) {
+    if (!std::isfinite(qp.d[k])) return false;
+    for (int j = 0; j < n_; ++j)
+      if (!std::isfinite(qp.J(k, j))) return false;
+  }
+  return true;
+}
+
+void PcSolver::Scale(const QpProblem& qp) {
+  const int n = n_, m = m_;
+  inverted_ = false;
+  for (int i = 0; i < n; ++i) dsc_[i] = settings_.scaling ? 1.0 / std::sqrt(qp.W(i, i)) : 1.0;
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) ws_[i * n + j] = dsc_[i] * qp.W(i, j) * dsc_[j];
+  for (int k = 0; k < m; ++k) {
+    double s = 0.0;
+    for (int j = 0; j < n; ++j) {
+      const double v = qp.J(k, j) * dsc_[j];
+      s += v * v;
+    }
+    rsc_[k] = (settings_.scaling && s > 0.0) ? 1.0 / std::sqrt(s) : 1.0;
+    for (int j = 0; j < n; ++j) js_[k * n + j] = rsc_[k] * qp.J(k, j) * dsc_[j];
+    ds_[k] = rsc_[k] * qp.d[k];
+  }
+  for (int i = 0; i < n; ++i) {
+    bs_[i] = dsc_[i] * qp.b[i];
+    double lo = qp.xi_lower[i], hi = qp.xi_upper[i];
+    if (lo > hi) {
+      lo = hi = 0.5 * (lo + hi);
+      inverted_ = true;
+    }
+    lo_[i] = lo / dsc_[i];
+    hi_[i] = hi / dsc_[i];
+  }
+}
+
+void PcSolver::Apply(const double* xs, const double* ys, const double* bq, const double* dq,
+                     double* fx, double* fy) const {
+  const int n = n_, m = m_;
+  for (int i = 0; i < n; ++i) {
+    double s = bq[i];
+    const double* wr = &ws_[static_cast<size_t>(i) * n];
+    for (int j = 0; j < n; ++j) s += wr[j] * xs[j];
+    fx[i] = s;
+  }
+  for (int k = 0; k < m; ++k) {
+    const double* jr = &js_[static_cast<size_t>(k) * n];
+    double s = -dq[k];
+    for (int j = 0; j < n; ++j) {
+      s += jr[j] * xs[j];
+      fx[j] -= jr[j] * ys[k];
+    }
+    fy[k] = s;
+  }
+}
+
+// With x = D xs, y = R ys: nu = W x + b - J'y = fx / D and J x - d = fy / R (row scaling).
+double PcSolver::ScaledResidual(const double* xs, const double* fx, const double* fy,
+                                const double* lo, const double* hi, double* primal,
+                                double* dual) const {
+  double p = 0.0, du = 0.0;
+  for (int i = 0; i < n_; ++i) {
+    const double d = dsc_[i];
+    const double x = d * xs[i], nu = fx[i] / d, l = d * lo[i], h = d * hi[i];
+    du = std::max(du, std::abs(x - Clamp(x - nu, l, h)));
+    p = std::max(p, std::max(l - x, x - h));
+  }
+  for (int k = 0; k < m_; ++k) p = std::max(p, std::abs(fy[k] / rsc_[k]));
+  *primal = p;
+  *dual = du;
+  return std::max(p, du);
+}
+
+int PcSolver::Iterate(const double* bq, const double* dq, const double* lo, const double* hi,
+                      double* xs, double* ys, double* beta_io, double target, int budget,
+                      PcInfo* info) {
+  const int n = n_, m = m_;
+  const PcSettings& s = settings_;
+  double* fx = fx_.data();
+  double* fy = fy_.data();
+  double* tx = tx_.data();
+  double* ty = ty_.data();
+  double* ex = ex_.data();
+  double* ey = ey_.data();
+  double* mx = mx_.data();
+  double* my = my_.data();
+  Apply(xs, ys, bq, dq, fx, fy);
+  ++info->matvecs;
+  double beta = *beta_io;
+  int it = 0;
+  double primal = 0.0, dual = 0.0;
+  for (;;) {
+    const double r = ScaledResidual(xs, fx, fy, lo, hi, &primal, &dual);
+    if (r <= target || it >= budget) break;
+    ++it;
+    if (s.variant == PcVariant::k94Lvi) {
+      // e = u - P(u - F(u)); g = (I + M') e; u <- u - (|e|^2 / |g|^2) g.
+      double ee = 0.0;
+      for (int i = 0; i < n; ++i) {
+        ex[i] = xs[i] - Clamp(xs[i] - fx[i], lo[i], hi[i]);
+        ee += ex[i] * ex[i];
+      }
+      for (int k = 0; k < m; ++k) {
+        ey[k] = fy[k];  // y is unconstrained: e_y = F_y
+        ee += ey[k] * ey[k];
+      }
+      // M' = [[W, J'], [-J, 0]] (W symmetric): (M'e)_x = W ex + J' ey, (M'e)_y = -J ex.
+      for (int i = 0; i < n; ++i) {
+        double v = ex[i];
+        const double* wr = &ws_[static_cast<size_t>(i) * n];
+        for (int j = 0; j < n; ++j) v += wr[j] * ex[j];
+        tx[i] = v;
+      }
+      for (int k = 0; k < m; ++k) {
+        const double* jr = &js_[static_cast<size_t>(k) * n];
+        double v = ey[k];
+        for (int j = 0; j < n; ++j) {
+          v -= jr[j] * ex[j];
+          tx[j] += jr[j] * ey[k];
+        }
+        ty[k] = v;
+      }
+      ++info->matvecs;
+      double gg = 0.0;
+      for (int i = 0; i < n; ++i) gg += tx[i] * tx[i];
+      for (int k = 0; k < m; ++k) gg += ty[k] * ty[k];
+      if (!(gg > 0.0)) break;
+      const double rho = ee / gg;
+      for (int i = 0; i < n; ++i) xs[i] -= rho * tx[i];
+      for (int k = 0; k < m; ++k) ys[k] -= rho * ty[k];
+      Apply(xs, ys, bq, dq, fx, fy);
+      ++info->matvecs;
+      continue;
+    }
+    // He's PC method with self-adaptive beta.
+    double ratio = 0.0, ee = 0.0;
+    for (int trial = 0; trial < 60; ++trial) {
+      ee = 0.0;
+      for (int i = 0; i < n; ++i) {
+        ex[i] = xs[i] - Clamp(xs[i] - beta * fx[i], lo[i], hi[i]);
+        ee += ex[i] * ex[i];
+      }
+      for (int k = 0; k < m; ++k) {
+        ey[k] = beta * fy[k];
+        ee += ey[k] * ey[k];
+      }
+      // M e: (M e)_x = W ex - J' ey, (M e)_y = J ex.
+      for (int i = 0; i < n; ++i) {
+        double v = 0.0;
+        const double* wr = &ws_[static_cast<size_t>(i) * n];
+        for (int j = 0; j < n; ++j) v += wr[j] * ex[j];
+        mx[i] = v;
+      }
+      for (int k = 0; k < m; ++k) {
+        const double* jr = &js_[static_cast<size_t>(k) * n];
+        double v = 0.0;
+        for (int j = 0; j < n; ++j) {
+          v += jr[j] * ex[j];
+          mx[j] -= jr[j] * ey[k];
+        }
+        my[k] = v;
+      }
+      ++info->matvecs;
+      double me = 0.0;
+      for (int i = 0; i < n; ++i) me += mx[i] * mx[i];
+      for (int k = 0; k < m; ++k) me += my[k] * my[k];
+      if (!(ee > 0.0)) break;
+      ratio = beta * std::sqrt(me / ee);
+      if (ratio <= s.nu) break;
+      beta *= 0.9 * s.nu / ratio;
+    }
+    if (!(ee > 0.0)) break;
+    // d = e - beta M e, alpha = e'd / |d|^2; u <- P(u - relaxation alpha beta F(u~)),
+    // F(u~) = F(u) - M e.
+    double ed = 0.0, dd = 0.0;
+    for (int i = 0; i < n; ++i) {
+      const double d = ex[i] - beta * mx[i];
+      ed += ex[i] * d;
+      dd += d * d;
+    }
+    for (int k = 0; k < m; ++k) {
+      const double d = ey[k] - beta * my[k];
+      ed += ey[k] * d;
+      dd += d * d;
+    }
+    if (!(dd > 0.0) || !(ed > 0.0)) break;
+    const double step = s.relaxation * (ed / dd) * beta;
+    for (int i = 0; i < n; ++i) xs[i] = Clamp(xs[i] - step * (fx[i] - mx[i]), lo[i], hi[i]);
+    for (int k = 0; k < m; ++k) ys[k] -= step * (fy[k] - my[k]);
+    Apply(xs, ys, bq, dq, fx, fy);
+    ++info->matvecs;
+    if (ratio < s.mu) beta *= s.beta_grow;
+  }
+  *beta_io = beta;
+  info->iterations += it;
+  info->primal_residual = primal;
+  info->dual_residual = dual;
+  info->kkt_residual = std::max(primal, dual);
+  return it;
+}
+
+// Status from the residual (29) recomputed from the original data at the returned x, y.
+void PcSolver::Finish(const QpProblem& qp, PcInfo* info) const {
+  double primal = 0.0, dual = 0.0;
+  for (int i = 0; i < n_; ++i) {
+    double nu = qp.b[i];
+    for (int j = 0; j < n_; ++j) nu += qp.W(i, j) * x_[j];
+    for (int k = 0; k < m_; ++k) nu -= qp.J(k, i) * y_[k];
+    const double lo = lo_[i] * dsc_[i], hi = hi_[i] * dsc_[i];
+    dual = std::max(dual, std::abs(x_[i] - Clamp(x_[i] - nu, lo, hi)));
+    primal = std::max(primal, std::max(lo - x_[i], x_[i] - hi));
+  }
+  for (int k = 0; k < m_; ++k) {
+    double r = -qp.d[k];
+    for (int j = 0; j < n_; ++j) r += qp.J(k, j) * x_[j];
+    primal = std::max(primal, std::abs(r));
+  }
+  info->primal_residual = primal;
+  info->dual_residual = dual;
+  info->kkt_residual = std::max(primal, dual);
+  if (inverted_) {
+    info->status = PcStatus::kInfeasible;
+  } else if (info->kkt_residual <= settings_.tolerance) {
+    info->status = PcStatus::kSolved;
+  } else if (info->kkt_residual <= settings_.inaccurate_tolerance) {
+    info->status = PcStatus::kInaccurate;
+  } else {
+    info->status = PcStatus::kMaxIterations;
+  }
+}
+
+const PcInfo& PcSolver::Solve(const QpProblem& qp) {
+  info_ = PcInfo();
+  solved_ = false;
+  if (!Validate(qp)) {
+    x_.setZero();
+    y_.setZero();
+    xdot_.setZero();
+    info_.status = PcStatus::kInvalidInput;
+    info_.kkt_residual = info_.primal_residual = info_.dual_residual = kInf;
+    return info_;
+  }
+  const int n = n_, m = m_;
+  Scale(qp);
+  const bool warm = settings_.warm_start && have_warm_;
+  if (!warm) beta_ = settings_.beta0;
+  for (int i = 0; i < n; ++i) xs_[i] = Clamp(warm ? x_[i] / dsc_[i] : 0.0, lo_[i], hi_[i]);
+  for (int k = 0; k < m; ++k) ys_[k] = warm ? y_[k] / rsc_[k] : 0.0;
+  // The loop tests the residual (29) derived from the scaled iterate; Finish recomputes it
+  // from the original data. When round-off puts the two on opposite sides of the tolerance,
+  // iterate on with a tighter target (at most 3 rounds, within the same iteration cap).
+  double target = settings_.tolerance;
+  for (int round = 0; round < 4; ++round) {
+    Iterate(bs_.data(), ds_.data(), lo_.data(), hi_.data(), xs_.data(), ys_.data(), &beta_,
+            target, settings_.max_iterations - info_.iterations, &info_);
+    for (int i = 0; i < n; ++i) x_[i] = dsc_[i] * xs_[i];
+    for (int k = 0; k < m; ++k) y_[k] = rsc_[k] * ys_[k];
+    Finish(qp, &info_);
+    if (info_.status != PcStatus::kMaxIterations && info_.status != PcStatus::kInaccurate) break;
+    if (info_.iterations >= settings_.max_iterations) break;
+    target *= 0.25;
+  }
+  // Active set read off the projection (fx_ holds D nu at the returned point).
+  info_.active_bounds = 0;
+  for (int i = 0; i < n; ++i) {
+    const double z = xs_[i] - fx_[i];
+    state_[i] = (lo_[i] == hi_[i] || z <= lo_[i]) ? -1 : (z >= hi_[i] ? 1 : 0);
+    info_.active_bounds += state_[i] != 0;
+  }
+  have_warm_ = true;
+  solved_ = info_.status == PcStatus::kSolved || info_.status == PcStatus::kInaccurate;
+  return info_;
+}
+
+const PcInfo& PcSolver::SolveDerivative(const QpProblem& qp, const Eigen::VectorXd& g,
+                                        const Eigen::VectorXd& h, const Eigen::VectorXd& dlo,
+                                        const Eigen::VectorXd& dhi) {
+  const int n = n_, m = m_;
+  dinfo_ = PcInfo();
+  xdot_.setZero();
+  if (!solved_ || g.size() != n || h.size() != m || dlo.size() != n || dhi.size() != n ||
+      !g.allFinite() || !h.allFinite()) {
+    dinfo_.status = PcStatus::kInvalidInput;
+    return dinfo_;
+  }
+  (void)qp;  // the scaled data of the last Solve (same qp) are reused
+  // Derivative system in the scaled space: min 1/2 vs'Ws vs + (D g)'vs, Js vs = R h,
+  // vs_i = dxi_i / D_i on the active bounds (a degenerate box), free elsewhere.
+  for (int i = 0; i < n; ++i) {
+    gb_[i] = dsc_[i] * g[i];
+    if (state_[i] == 0) {
+      vlo_[i] = -kInf;
+      vhi_[i] = kInf;
+    } else {
+      double v = state_[i] < 0 ? dlo[i] : dhi[i];
+      if (lo_[i] == hi_[i]) v = 0.5 * (dlo[i] + dhi[i]);
+      v = std::isfinite(v) ? v / dsc_[i] : 0.0;
+      vlo_[i] = vhi_[i] = v;
+    }
+  }
+  for (int k = 0; k < m; ++k) gd_[k] = rsc_[k] * h[k];
+  const bool warm = settings_.warm_start && have_dwarm_;
+  if (!warm) dbeta_ = settings_.beta0;
+  // Warm start: the previous tick's derivative (original variables) in the current scaling.
+  for (int i = 0; i < n; ++i) vx_[i] = Clamp(warm ? dxp_[i] / dsc_[i] : 0.0, vlo_[i], vhi_[i]);
+  for (int k = 0; k < m; ++k) vy_[k] = warm ? dyp_[k] / rsc_[k] : 0.0;
+  Iterate(gb_.data(), gd_.data(), vlo_.data(), vhi_.data(), vx_.data(), vy_.data(), &dbeta_,
+          settings_.tolerance, settings_.max_iterations, &dinfo_);
+  for (int i = 0; i < n; ++i) xdot_[i] = dxp_[i] = dsc_[i] * vx_[i];
+  for (int k = 0; k < m; ++k) dyp_[k] = rsc_[k] * vy_[k];
+  dinfo_.status = dinfo_.kkt_residual <= settings_.tolerance
+                      ? PcStatus::kSolved
+                      : (dinfo_.kkt_residual <= settings_.inaccurate_tolerance
+                             ? PcStatus::kInaccurate
+                             : PcStatus::kMaxIterations);
+  have_dwarm_ = true;
+  if (dinfo_.status == PcStatus::kMaxIterations) xdot_.setZero();
+  return dinfo_;
+}
+
+}  // namespace lvi::qp
+
+#include "controller/qp/inversion_free_check.h"  // last: no decomposition module above

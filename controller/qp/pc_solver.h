@@ -1,0 +1,140 @@
+#pragma once
+// Inversion-free solver for the unified QP: the paper's discrete-time primal-dual LVI
+// iteration (Zhang, Ge & Lee 2004, eqs. 26-29) and nothing else. Design, measurements:
+// docs/SOLVER.md, section "Inversion-free projection method".
+//
+//   u = [x; y], Omega = [xi-, xi+] x R^m, M = [[W, -J'], [J, 0]], q = [b; -d]   (26)-(27)
+//   find u* in Omega: (u - u*)'(M u* + q) >= 0 for all u in Omega                (28)
+//   residual e(u) = u - P_Omega(u - (M u + q))                                   (29)
+//
+// Only matrix-vector products with M and M' and the projection onto Omega (a clamp of x into
+// the box): no factorisation, no least squares, no linear solve of any kind. This file and
+// pc_solver.cc include only <Eigen/Core>; pc_solver.cc ends with a compile-time check that no
+// Eigen decomposition module (Cholesky, LU, QR, SVD, Eigenvalues) was included
+// (controller/qp/inversion_free_check.h; ctest qp_inversion_free_guard_fires shows it fires).
+//
+// Two members of the projection-contraction family (PcSettings::variant):
+//   k94Lvi      the paper's 94LVI step exactly: u <- u - rho (I + M') e(u),
+//               rho = |e(u)|^2 / |(I + M') e(u)|^2.
+//   kHeAdaptive (default) He's projection-contraction method with a self-adaptive step beta
+//               (B. He, Appl. Math. Optim. 35:69-76, 1997; B. He, L.-Z. Liao, JOTA 112:111-128,
+//               2002): u~ = P(u - beta F(u)), beta shrunk until beta |M (u - u~)| <= nu |u - u~|,
+//               d = (u - u~) - beta M (u - u~), alpha = (u - u~)'d / |d|^2,
+//               u <- P(u - relaxation alpha beta F(u~)); beta grows again when the test has slack.
+// Both run in the Jacobi-scaled space (x = D xs, D = diag(W)^-1/2; rows of J D scaled to unit
+// norm), which keeps the box a box, and start from the previous tick's u (warm start).
+//
+// Stopping: the residual (29) in the original (unscaled) variables <= tolerance, or
+// max_iterations iterations (an iteration cap, never a wall-clock cap: the same inputs give
+// bit-identical outputs). No clock is read here; the caller times the call.
+//
+// xdot (SolveDerivative): the time derivative of the solution on the active set the last
+// Solve identified, found by the same iteration on the differentiated KKT system (the
+// equality-constrained QP min 1/2 v'Wv + g'v, J v = h, v_i = dxi_i/dt on the active bounds),
+// warm-started from the previous tick's xdot. Still only matrix-vector products.
+//
+// Contract (as LviSolver's, docs/SOLVER.md): NaN/Inf in W, b, J, d, NaN in a bound, W_ii <= 0,
+// wrong sizes -> kInvalidInput, x = y = 0, no iteration. Inverted box (xi-_i > xi+_i): x_i
+// fixed at the midpoint, status kInfeasible. A QP with no feasible point: the iteration does
+// not converge and stops at the cap with status kMaxIterations (finite x, never NaN).
+// No heap allocation in Solve/SolveDerivative (workspace sized in the constructor).
+
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "controller/qp/qp_problem.h"
+
+namespace lvi::qp {
+
+enum class PcStatus {
+  kSolved,         // residual (29) <= tolerance
+  kInaccurate,     // iteration cap reached with residual <= inaccurate_tolerance
+  kInfeasible,     // inverted box (a variable fixed at its midpoint)
+  kMaxIterations,  // iteration cap reached, residual above inaccurate_tolerance
+  kInvalidInput,   // NaN/Inf or inconsistent sizes; no iteration
+};
+const char* ToString(PcStatus status);  // same names as ToString(qp::Status)
+
+enum class PcVariant { k94Lvi, kHeAdaptive };
+const char* ToString(PcVariant variant);  // "94lvi", "he_adaptive"
+
+struct PcSettings {
+  PcVariant variant = PcVariant::kHeAdaptive;
+  double tolerance = 1e-9;            // residual (29), infinity norm, original variables
+  double inaccurate_tolerance = 1e-6;
+  int max_iterations = 10000;         // per Solve and per SolveDerivative
+  bool warm_start = true;
+  bool scaling = true;                // Jacobi scaling of x and unit rows of J
+  // kHeAdaptive: beta shrinks while beta |M e| > nu |e|, grows by beta_grow when below mu |e|.
+  double nu = 0.9;
+  double mu = 0.4;
+  double beta_grow = 1.5;
+  double beta0 = 1.0;
+  double relaxation = 1.8;            // in (0, 2)
+};
+
+struct PcInfo {
+  PcStatus status = PcStatus::kInvalidInput;
+  int iterations = 0;        // projection-contraction steps
+  int matvecs = 0;           // products with M or M' (the cost measure; includes beta trials)
+  double primal_residual = 0.0;  // ||Jx - d||_inf and box violation
+  double dual_residual = 0.0;    // x part of (29)
+  double kkt_residual = 0.0;     // (29), infinity norm, original variables
+  int active_bounds = 0;
+};
+
+class PcSolver {
+ public:
+  // Throws std::invalid_argument for n < 1, m < 0 or settings out of range.
+  PcSolver(int n, int m, const PcSettings& settings = PcSettings());
+
+  const PcInfo& Solve(const QpProblem& qp);
+  // After a Solve of the same qp that returned kSolved or kInaccurate: xdot, the solution's
+  // time derivative. g = dW/dt x + db/dt - dJ/dt' y (n), h = dd/dt - dJ/dt x (m), dlo / dhi the
+  // bounds' derivatives (n). Returns the derivative system's info; xdot() = 0 unless it
+  // converged (kSolved / kInaccurate).
+  const PcInfo& SolveDerivative(const QpProblem& qp, const Eigen::VectorXd& g,
+                                const Eigen::VectorXd& h, const Eigen::VectorXd& dlo,
+                                const Eigen::VectorXd& dhi);
+
+  const Eigen::VectorXd& x() const { return x_; }
+  const Eigen::VectorXd& y() const { return y_; }
+  const Eigen::VectorXd& xdot() const { return xdot_; }
+  const PcInfo& info() const { return info_; }
+  const PcInfo& derivative_info() const { return dinfo_; }
+  void Reset();  // forget the warm start (x, y, xdot, beta)
+  const PcSettings& settings() const { return settings_; }
+  int n() const { return n_; }
+  int m() const { return m_; }
+
+ private:
+  bool Validate(const QpProblem& qp) const;
+  void Scale(const QpProblem& qp);
+  // F = M u + q in the scaled space for u = (xs, ys) and the linear term (bq, dq).
+  void Apply(const double* xs, const double* ys, const double* bq, const double* dq, double* fx,
+             double* fy) const;
+  // Residual (29) in the original variables from the scaled iterate and its F.
+  double ScaledResidual(const double* xs, const double* fx, const double* fy, const double* lo,
+                        const double* hi, double* primal, double* dual) const;
+  // The iteration on the scaled LVI with linear term (bq, dq) and box [lo, hi]; u in (xs, ys)
+  // is the start and the result. Returns the iterations; fills info's residuals.
+  // Stops at residual <= target or after `budget` iterations (added to info->iterations).
+  int Iterate(const double* bq, const double* dq, const double* lo, const double* hi,
+              double* xs, double* ys, double* beta, double target, int budget, PcInfo* info);
+  void Finish(const QpProblem& qp, PcInfo* info) const;
+
+  int n_, m_;
+  PcSettings settings_;
+  PcInfo info_, dinfo_;
+  Eigen::VectorXd x_, y_, xdot_;
+  // Workspace (sized once). Row-major: scaled W (n x n), scaled J (m x n).
+  std::vector<double> ws_, js_, bs_, ds_, lo_, hi_, dsc_, rsc_;
+  std::vector<double> xs_, ys_, fx_, fy_, tx_, ty_, ex_, ey_, mx_, my_;
+  std::vector<double> vx_, vy_, gb_, gd_, vlo_, vhi_, dxp_, dyp_;  // dxp_/dyp_: last derivative
+  std::vector<int> state_;  // -1 lower, 0 free, +1 upper (from the last Solve)
+  double beta_ = 1.0, dbeta_ = 1.0;
+  bool have_warm_ = false, have_dwarm_ = false, inverted_ = false, solved_ = false;
+};
+
+}  // namespace lvi::qp
