@@ -250,12 +250,18 @@ void ParseSolver(const Parser& P, const toml::table& t, Scenario& s) {
     } else if (key == "gamma") {
       s.solver.gamma = P.Number(node, full);
       P.Positive(s.solver.gamma, full);
+    } else if (key == "network_settle_time") {
+      s.solver.network_settle_time = P.Number(node, full);
+      P.NonNegative(s.solver.network_settle_time, full);
+    } else if (key == "network_scaling") {
+      s.solver.network_scaling = P.Bool(node, full);
     } else if (key == "network_substeps") {
       s.solver.network_substeps = P.Integer(node, full);
       if (s.solver.network_substeps < 1) P.Fail(full, "expected an integer >= 1, got 0");
     } else {
       P.Fail(full, "unknown key (expected tolerance, inaccurate_tolerance, max_iterations, "
-                   "time_cap_us, warm_start, method, gamma, network_substeps)");
+                   "time_cap_us, warm_start, method, gamma, network_substeps, network_settle_time, "
+                   "network_scaling)");
     }
   }
 }

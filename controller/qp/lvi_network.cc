@@ -36,11 +36,12 @@ LviNetwork::LviNetwork(int n, int m, const NetworkSettings& s) : n_(n), m_(m), s
   y_.setZero(m);
   xdot_.setZero(n);
   const auto nn = static_cast<size_t>(n), mm = static_cast<size_t>(m);
-  for (auto* v : {&w0_, &w1_, &wb_}) v->assign(nn * nn, 0.0);
-  for (auto* v : {&j0_, &j1_, &jb_}) v->assign(mm * nn, 0.0);
-  for (auto* v : {&b0_, &b1_, &bb_, &lo0_, &lo1_, &lob_, &hi0_, &hi1_, &hib_, &ex_})
+  for (auto* v : {&w0_, &w1_, &wb_, &cw_, &pw_}) v->assign(nn * nn, 0.0);
+  for (auto* v : {&j0_, &j1_, &jb_, &cj_, &pj_}) v->assign(mm * nn, 0.0);
+  for (auto* v : {&b0_, &b1_, &bb_, &lo0_, &lo1_, &lob_, &hi0_, &hi1_, &hib_, &ex_, &cb_, &pb_,
+                  &clo_, &chi_, &plo_, &phi_, &dsc_})
     v->assign(nn, 0.0);
-  for (auto* v : {&d0_, &d1_, &db_, &ey_}) v->assign(mm, 0.0);
+  for (auto* v : {&d0_, &d1_, &db_, &ey_, &cd_, &pd_, &rsc_}) v->assign(mm, 0.0);
   u_.assign(nn + mm, 0.0);
   du_.assign(nn + mm, 0.0);
 }
@@ -73,6 +74,31 @@ bool LviNetwork::Validate(const QpProblem& qp) const {
       if (!std::isfinite(qp.J(k, j))) return false;
   }
   return true;
+}
+
+void LviNetwork::ScaleInto(const std::vector<double>& w, const std::vector<double>& j,
+                           const std::vector<double>& b, const std::vector<double>& d,
+                           const std::vector<double>& lo, const std::vector<double>& hi,
+                           std::vector<double>& ws, std::vector<double>& js, std::vector<double>& bs,
+                           std::vector<double>& ds, std::vector<double>& los,
+                           std::vector<double>& his) const {
+  const int n = n_, m = m_;
+  for (int i = 0; i < n; ++i) {
+    for (int c = 0; c < n; ++c) {
+      const size_t ic = static_cast<size_t>(i) * n + c;
+      ws[ic] = dsc_[i] * w[ic] * dsc_[c];
+    }
+    bs[i] = dsc_[i] * b[i];
+    los[i] = lo[i] / dsc_[i];
+    his[i] = hi[i] / dsc_[i];
+  }
+  for (int k = 0; k < m; ++k) {
+    for (int c = 0; c < n; ++c) {
+      const size_t kc = static_cast<size_t>(k) * n + c;
+      js[kc] = rsc_[k] * j[kc] * dsc_[c];
+    }
+    ds[k] = rsc_[k] * d[k];
+  }
 }
 
 void LviNetwork::Blend(double lambda) {
@@ -145,32 +171,38 @@ const PcInfo& LviNetwork::Step(const QpProblem& qp) {
     return info_;
   }
   const int n = n_, m = m_;
-  // This tick's QP into the "1" buffers; the previous one is in "0" (or this one, first Step).
+  // This tick's QP, raw (inverted boxes fixed at the midpoint), into the c* buffers.
   inverted_ = false;
   for (int i = 0; i < n; ++i) {
-    for (int j = 0; j < n; ++j) w1_[static_cast<size_t>(i) * n + j] = qp.W(i, j);
-    b1_[i] = qp.b[i];
+    for (int j = 0; j < n; ++j) cw_[static_cast<size_t>(i) * n + j] = qp.W(i, j);
+    cb_[i] = qp.b[i];
     double lo = qp.xi_lower[i], hi = qp.xi_upper[i];
     if (lo > hi) {
       lo = hi = 0.5 * (lo + hi);
       inverted_ = true;
     }
-    lo1_[i] = lo;
-    hi1_[i] = hi;
+    clo_[i] = lo;
+    chi_[i] = hi;
   }
   for (int k = 0; k < m; ++k) {
-    for (int j = 0; j < n; ++j) j1_[static_cast<size_t>(k) * n + j] = qp.J(k, j);
-    d1_[k] = qp.d[k];
+    for (int j = 0; j < n; ++j) cj_[static_cast<size_t>(k) * n + j] = qp.J(k, j);
+    cd_[k] = qp.d[k];
+  }
+  // Scaling from this tick's QP (D = diag(W)^-1/2, unit rows of J D), or none.
+  for (int i = 0; i < n; ++i) dsc_[i] = settings_.scaling ? 1.0 / std::sqrt(qp.W(i, i)) : 1.0;
+  for (int k = 0; k < m; ++k) {
+    double sq = 0.0;
+    for (int j = 0; j < n; ++j) sq += (qp.J(k, j) * dsc_[j]) * (qp.J(k, j) * dsc_[j]);
+    rsc_[k] = (settings_.scaling && sq > 0.0) ? 1.0 / std::sqrt(sq) : 1.0;
   }
   const bool interp = settings_.interpolate && have_prev_;
-  if (!interp) {
-    w0_ = w1_;  // same sizes: copies, no allocation
-    j0_ = j1_;
-    b0_ = b1_;
-    d0_ = d1_;
-    lo0_ = lo1_;
-    hi0_ = hi1_;
-  }
+  // The two ends of the tick in the scaled variables: "0" = previous QP, "1" = this one.
+  ScaleInto(cw_, cj_, cb_, cd_, clo_, chi_, w1_, j1_, b1_, d1_, lo1_, hi1_);
+  if (interp) ScaleInto(pw_, pj_, pb_, pd_, plo_, phi_, w0_, j0_, b0_, d0_, lo0_, hi0_);
+  else ScaleInto(cw_, cj_, cb_, cd_, clo_, chi_, w0_, j0_, b0_, d0_, lo0_, hi0_);
+  // The state persists unscaled; integrate it in this tick's scaling.
+  for (int i = 0; i < n; ++i) u_[i] /= dsc_[i];
+  for (int k = 0; k < m; ++k) u_[n + k] /= rsc_[k];
   // |M| (max absolute row sum) over both ends, for the stability-driven substep count.
   double mnorm = 0.0;
   for (const auto* w : {&w0_, &w1_}) {
@@ -194,29 +226,59 @@ const PcInfo& LviNetwork::Step(const QpProblem& qp) {
   const double h = dt / substeps;
   double* u = u_.data();
   double* du = du_.data();
+  int settle_steps = 0;
+  if (!have_prev_ && settings_.settle_time > 0.0) {
+    // Start-up: the network runs on the first QP (held) until its residual (29) is at most
+    // tolerance or settle_time s of network time have passed, checked every 100 substeps.
+    Blend(1.0);
+    const long cap = static_cast<long>(std::ceil(settings_.settle_time / h));
+    for (long s = 0; s < cap; ++s) {
+      Field(u, du);
+      if (s % 100 == 0) {
+        double r = 0.0;
+        for (int i = 0; i < n; ++i)
+          r = std::max(r, std::max(std::abs(ex_[i]), std::max(lo1_[i] - u[i], u[i] - hi1_[i])));
+        for (int k = 0; k < m; ++k) r = std::max(r, std::abs(ey_[k]));
+        if (r <= settings_.tolerance) break;
+      }
+      for (int i = 0; i < n + m; ++i) u[i] += h * du[i];
+      ++settle_steps;
+    }
+  }
   for (int s = 0; s < substeps; ++s) {
     if (interp) Blend(static_cast<double>(s) / substeps);
     else if (s == 0) Blend(1.0);
     Field(u, du);
     for (int i = 0; i < n + m; ++i) u[i] += h * du[i];
   }
-  // End of the tick: this tick's QP; xdot = the network's dx/dt there.
+  // End of the tick: this tick's QP; xdot = the network's dx/dt there (original variables).
   Blend(1.0);
   Field(u, du);
   for (int i = 0; i < n; ++i) {
+    u[i] *= dsc_[i];
     x_[i] = u[i];
-    xdot_[i] = du[i];
+    xdot_[i] = dsc_[i] * du[i];
   }
-  for (int k = 0; k < m; ++k) y_[k] = u[n + k];
-  // Residual (29) of the end state, from ex_/ey_ left by Field (P(u - F) - u).
+  for (int k = 0; k < m; ++k) {
+    u[n + k] *= rsc_[k];
+    y_[k] = u[n + k];
+  }
+  // Residual (29) of the end state with this tick's original data.
   double primal = 0.0, dual = 0.0;
   for (int i = 0; i < n; ++i) {
-    dual = std::max(dual, std::abs(ex_[i]));
-    primal = std::max(primal, std::max(lo1_[i] - u[i], u[i] - hi1_[i]));
+    double nu = cb_[i];
+    for (int j = 0; j < n; ++j) nu += cw_[static_cast<size_t>(i) * n + j] * x_[j];
+    for (int k = 0; k < m; ++k) nu -= cj_[static_cast<size_t>(k) * n + i] * y_[k];
+    dual = std::max(dual, std::abs(x_[i] - Clamp(x_[i] - nu, clo_[i], chi_[i])));
+    primal = std::max(primal, std::max(clo_[i] - x_[i], x_[i] - chi_[i]));
   }
-  for (int k = 0; k < m; ++k) primal = std::max(primal, std::abs(ey_[k]));
-  info_.iterations = substeps;
-  info_.matvecs = 2 * (substeps + 1);
+  for (int k = 0; k < m; ++k) {
+    double r = -cd_[k];
+    for (int j = 0; j < n; ++j) r += cj_[static_cast<size_t>(k) * n + j] * x_[j];
+    primal = std::max(primal, std::abs(r));
+  }
+  info_.iterations = substeps + settle_steps;
+  info_.matvecs = 2 * (substeps + settle_steps + 1);
   info_.primal_residual = primal;
   info_.dual_residual = dual;
   info_.kkt_residual = std::max(primal, dual);
@@ -224,13 +286,13 @@ const PcInfo& LviNetwork::Step(const QpProblem& qp) {
   else if (info_.kkt_residual <= settings_.tolerance) info_.status = PcStatus::kSolved;
   else if (info_.kkt_residual <= settings_.inaccurate_tolerance) info_.status = PcStatus::kInaccurate;
   else info_.status = PcStatus::kMaxIterations;
-  // This QP becomes the start of the next tick's interpolation.
-  w0_ = w1_;
-  j0_ = j1_;
-  b0_ = b1_;
-  d0_ = d1_;
-  lo0_ = lo1_;
-  hi0_ = hi1_;
+  // This QP (raw) becomes the start of the next tick's interpolation.
+  pw_ = cw_;  // same sizes: copies, no allocation
+  pj_ = cj_;
+  pb_ = cb_;
+  pd_ = cd_;
+  plo_ = clo_;
+  phi_ = chi_;
   have_prev_ = true;
   return info_;
 }

@@ -41,6 +41,14 @@ struct NetworkSettings {
   double tolerance = 1e-9;
   double inaccurate_tolerance = 1e-6;
   bool interpolate = true;       // false: hold this Step's QP constant over dt (the old mode)
+  // false (default) = the paper's network on the original LVI. true = the same dynamics on the
+  // Jacobi-scaled LVI (x = D xs, D = diag(W)^-1/2, unit rows of J D; same solution, the box
+  // stays a box), which is far better conditioned for MTN/IWT (not in the paper).
+  bool scaling = false;
+  // s of network time, first Step after construction / Reset only: the network first runs on
+  // that QP (held) until its residual is <= tolerance or this much time has passed, so the
+  // task starts from a settled network (the paper starts it from an arbitrary state). 0 = off.
+  double settle_time = 0.0;
 };
 
 class LviNetwork {
@@ -58,9 +66,14 @@ class LviNetwork {
 
  private:
   bool Validate(const QpProblem& qp) const;
-  // F(u) = M u + q and the projection residual for the blended data at lambda in [0, 1].
+  // The blended (scaled) data at lambda in [0, 1] between the previous tick's QP and this one's.
   void Blend(double lambda);
-  void Field(const double* u, double* du);  // du = gamma (I + M')(P(u - F(u)) - u), blended data
+  void Field(const double* u, double* du);
+  void ScaleInto(const std::vector<double>& w, const std::vector<double>& j,
+                 const std::vector<double>& b, const std::vector<double>& d,
+                 const std::vector<double>& lo, const std::vector<double>& hi,
+                 std::vector<double>& ws, std::vector<double>& js, std::vector<double>& bs,
+                 std::vector<double>& ds, std::vector<double>& los, std::vector<double>& his) const;  // du = gamma (I + M')(P(u - F(u)) - u), blended data
 
   int n_, m_;
   NetworkSettings settings_;
@@ -69,6 +82,8 @@ class LviNetwork {
   // Previous and current QP (row-major), blended copy, state and scratch.
   std::vector<double> w0_, w1_, wb_, j0_, j1_, jb_, b0_, b1_, bb_, d0_, d1_, db_;
   std::vector<double> lo0_, lo1_, lob_, hi0_, hi1_, hib_;
+  // Raw (unscaled) data of this tick's QP (c*) and of the previous one (p*); scaling D, R.
+  std::vector<double> cw_, cj_, cb_, cd_, clo_, chi_, pw_, pj_, pb_, pd_, plo_, phi_, dsc_, rsc_;
   std::vector<double> u_, du_, ex_, ey_;
   bool have_prev_ = false, inverted_ = false;
 };

@@ -51,6 +51,8 @@ struct Settings {
   double network_dt = 1e-3;            // s of network time per controller tick
   int network_substeps = 100;          // minimum Euler substeps per call
   int network_max_substeps = 100000;   // upper bound on the stability-driven substep count
+  double network_settle_time = 0.0;    // qp::LviNetwork only: start-up settling, s (lvi_network.h)
+  bool network_scaling = false;        // qp::LviNetwork only: run (30) on the Jacobi-scaled LVI
   // Discrete method ingredients (each can be switched off to measure it, docs/SOLVER.md):
   bool scaling = true;        // Jacobi scaling D = diag(W)^-1/2 of x and unit rows of J
   bool active_set = true;     // exact KKT solve on the active set P_Omega identifies

@@ -31,6 +31,8 @@ NetworkSettings MakeNetworkSettings(const Settings& s) {
   p.max_substeps = std::max(s.network_max_substeps, s.network_substeps);
   p.tolerance = s.tolerance;
   p.inaccurate_tolerance = s.inaccurate_tolerance;
+  p.settle_time = s.network_settle_time;
+  p.scaling = s.network_scaling;
   return p;
 }
 
