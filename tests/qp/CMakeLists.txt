@@ -1,5 +1,17 @@
 lvi_add_gtest(lvi_solver_test SOURCES lvi_solver_test.cc LIBS lvi_qp)
 lvi_add_gtest(schemes_test SOURCES schemes_test.cc LIBS lvi_qp lvi_model)
+lvi_add_gtest(pc_solver_test SOURCES pc_solver_test.cc ${LVI_SOURCE_DIR}/tests/common/alloc_counter.cc LIBS lvi_qp)
+lvi_add_gtest(lvi_network_test SOURCES lvi_network_test.cc LIBS lvi_qp)
+# Negative compile test of controller/qp/inversion_free_check.h: a translation unit that
+# includes <Eigen/Cholesky> before the guard must fail with the guard's message.
+add_executable(qp_inversion_free_negative EXCLUDE_FROM_ALL inversion_free_negative.cc)
+target_link_libraries(qp_inversion_free_negative PRIVATE Eigen3::Eigen)
+target_include_directories(qp_inversion_free_negative PRIVATE ${LVI_SOURCE_DIR})
+add_test(NAME qp_inversion_free_guard_fires
+  COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target qp_inversion_free_negative)
+set_tests_properties(qp_inversion_free_guard_fires PROPERTIES
+  PASS_REGULAR_EXPRESSION "lvi: inversion-free translation unit includes an Eigen decomposition module"
+  TIMEOUT 120)
 if(TARGET lvi_qp_tool)
   lvi_add_gtest(lvi_qp_cli_test SOURCES lvi_qp_cli_test.cc LIBS nlohmann_json::nlohmann_json)
   target_compile_definitions(lvi_qp_cli_test PRIVATE LVI_QP_BIN="$<TARGET_FILE:lvi_qp_tool>")

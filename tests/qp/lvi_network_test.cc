@@ -1,0 +1,147 @@
+// Tests of the paper's network (30) run against the moving QP (qp::LviNetwork, and through
+// qp::QpSolver with method network).
+#include <Eigen/Dense>
+
+#include <cmath>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "controller/qp/lvi_network.h"
+#include "controller/qp/qp_solver.h"
+#include "tests/qp/qp_test_util.h"
+
+namespace lvi::qp {
+namespace {
+
+using testing::KnownQp;
+using testing::LviResidual;
+using testing::MakeKnownQp;
+
+TEST(LviNetworkTest, ConvergesOnFixedQp) {
+  std::mt19937 rng(21);
+  const KnownQp k = MakeKnownQp(rng, 6, 3, 10, 1, 1, 0);
+  LviNetwork net(6, 3);
+  double first = 0.0;
+  for (int tick = 0; tick < 3000; ++tick) {
+    net.Step(k.qp);
+    if (tick == 0) first = net.info().kkt_residual;
+  }
+  EXPECT_GT(first, 1e3 * net.info().kkt_residual);
+  EXPECT_LE(LviResidual(k.qp, net.x(), net.y()), 1e-7);
+  EXPECT_LE((net.x() - k.x).cwiseAbs().maxCoeff(), 1e-5);
+  EXPECT_LE(net.xdot().cwiseAbs().maxCoeff(), 1e-3);  // at equilibrium dx/dt vanishes
+}
+
+// A QP whose solution moves at a known constant rate: x*(t) = x0 + t v with v = 0 on the
+// active bounds (so the active set and the multipliers nu stay fixed), y*(t) = y0 + t w,
+// b(t) = nu - W x*(t) + J' y*(t), d(t) = J x*(t); W, J and the bounds fixed.
+struct MovingKnown {
+  KnownQp k;
+  Eigen::VectorXd v, w, nu;
+  QpProblem At(double t) const {
+    QpProblem qp = k.qp;
+    const Eigen::VectorXd x = k.x + t * v, y = k.y + t * w;
+    qp.b = nu - qp.W * x + qp.J.transpose() * y;
+    qp.d = qp.J * x;
+    return qp;
+  }
+};
+
+MovingKnown MakeMoving(int seed) {
+  std::mt19937 rng(seed);
+  MovingKnown mk;
+  mk.k = MakeKnownQp(rng, 6, 3, 10, 1, 1, 0);
+  const QpProblem& qp = mk.k.qp;
+  mk.nu = qp.W * mk.k.x + qp.b - qp.J.transpose() * mk.k.y;
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  mk.v.resize(6);
+  mk.w.resize(3);
+  for (int i = 0; i < 6; ++i) {
+    const bool active = mk.k.x[i] <= qp.xi_lower[i] || mk.k.x[i] >= qp.xi_upper[i];
+    mk.v[i] = active ? 0.0 : 0.5 * u(rng);  // |v| <= 0.5/s: over 0.3 s the free x move <= 0.15
+  }
+  for (int c = 0; c < 3; ++c) mk.w[c] = 0.5 * u(rng);
+  return mk;
+}
+
+// For data that move linearly in t, the explicit-Euler network has an affine steady state
+// u_k = alpha + k h v': its increments equal the solution's, so its dx/dt is exactly v (up to
+// round-off) once the transient has decayed. That is what the velocity-level schemes use as
+// the joint acceleration. Holding the QP over the tick instead (interpolate = false, the old
+// mode) leaves dx/dt the decayed transient of a relaxation, nowhere near v.
+TEST(LviNetworkTest, XdotOfTheMovingQpIsTheSolutionsRate) {
+  const MovingKnown mk = MakeMoving(23);
+  NetworkSettings s;
+  s.gamma = 1e5;
+  s.dt = 1e-3;
+  NetworkSettings held = s;
+  held.interpolate = false;
+  LviNetwork net(6, 3, s), old(6, 3, held);
+  const int ticks = 300;
+  for (int tick = 0; tick <= ticks; ++tick) {
+    const QpProblem qp = mk.At(tick * s.dt);
+    net.Step(qp);
+    old.Step(qp);
+  }
+  const double vmax = mk.v.cwiseAbs().maxCoeff();
+  ASSERT_GT(vmax, 0.1);
+  EXPECT_LE((net.xdot() - mk.v).cwiseAbs().maxCoeff(), 1e-6 * vmax);
+  EXPECT_GE((old.xdot() - mk.v).cwiseAbs().maxCoeff(), 0.5 * vmax);
+  // x lags the moving solution by a small constant: the lag (gamma A)^-1 v is O(v / gamma).
+  const Eigen::VectorXd xstar = mk.k.x + ticks * s.dt * mk.v;
+  EXPECT_LE((net.x() - xstar).cwiseAbs().maxCoeff(), 1e-3);
+}
+
+TEST(LviNetworkTest, StateSurvivesAFailedTickOnlyResetClearsIt) {
+  const MovingKnown mk = MakeMoving(29);
+  Settings s;
+  s.method = Method::kNetwork;
+  QpSolver a(6, 3, s), b(6, 3, s);
+  for (int tick = 0; tick < 50; ++tick) {
+    const QpProblem qp = mk.At(tick * 1e-3);
+    a.Solve(qp);
+    b.Solve(qp);
+    b.ResetAfterFailure();  // what the controller calls on a fallback tick
+    for (int i = 0; i < 6; ++i) ASSERT_EQ(a.x()[i], b.x()[i]) << "tick " << tick;
+  }
+  b.Reset();
+  b.Solve(mk.At(50e-3));
+  a.Solve(mk.At(50e-3));
+  EXPECT_GT((a.x() - b.x()).cwiseAbs().maxCoeff(), 1e-3);  // Reset starts from u = 0 again
+}
+
+TEST(LviNetworkTest, SettleTimeStartsFromASettledNetwork) {
+  const MovingKnown mk = MakeMoving(31);
+  NetworkSettings s;
+  s.settle_time = 1.0;
+  LviNetwork net(6, 3, s);
+  net.Step(mk.At(0.0));
+  EXPECT_LE(LviResidual(mk.At(0.0), net.x(), net.y()), 1e-8);
+  EXPECT_GT(net.info().iterations, s.min_substeps);
+}
+
+TEST(LviNetworkTest, SubstepsFollowDtAndGammaAndBadInputIsRejected) {
+  std::mt19937 rng(33);
+  const KnownQp k = MakeKnownQp(rng, 6, 3, 10, 1, 1, 0);
+  NetworkSettings s1, s2;
+  s1.dt = 1e-3;
+  s2.dt = 2e-3;
+  LviNetwork a(6, 3, s1), b(6, 3, s2);
+  a.Step(k.qp);
+  b.Step(k.qp);
+  // Stability-driven count ceil(dt gamma (1 + |M|) |M|): proportional to dt (within rounding).
+  EXPECT_NEAR(b.info().iterations, 2 * a.info().iterations, 2);
+  QpProblem nan = k.qp;
+  nan.d[0] = std::nan("");
+  EXPECT_EQ(a.Step(nan).status, PcStatus::kInvalidInput);
+  EXPECT_THROW(LviNetwork(6, 3, [] {
+                 NetworkSettings s;
+                 s.dt = 0.0;
+                 return s;
+               }()),
+               std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace lvi::qp
