@@ -335,6 +335,7 @@ bool Controller::velocity_level() const { return impl_->velocity; }
 int Controller::num_joints() const { return impl_->model.nq; }
 int Controller::frame_id() const { return impl_->frame_id; }
 const ControllerCounters& Controller::counters() const { return impl_->counters; }
+const qp::Settings& Controller::solver_settings() const { return impl_->solver.settings(); }
 bool Controller::Finished(double t) const { return t >= impl_->scenario.total_time(); }
 void Controller::InjectSolverFailureForTest(int ticks) { impl_->inject_failures = ticks; }
 

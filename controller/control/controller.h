@@ -121,6 +121,8 @@ class Controller {
   int num_joints() const;
   int frame_id() const;
   const ControllerCounters& counters() const;
+  // The solver settings in use: the scenario's [solver], with network_dt = 1 / rate_hz.
+  const qp::Settings& solver_settings() const;
   // True when t >= duration + hold: the caller may stop.
   bool Finished(double t) const;
 

@@ -22,3 +22,8 @@ if(TARGET lvi_plant AND TARGET lvi_controller)
       LABELS netns SKIP_RETURN_CODE 77 TIMEOUT 120 RUN_SERIAL TRUE)
   endforeach()
 endif()
+
+# The solver method per scenario; closed loop with the Bullet plant through lvi_sim's core.
+if(TARGET lvi_sim_core)
+  lvi_add_gtest(control_solver_method_test SOURCES solver_method_test.cc LIBS lvi_sim_core)
+endif()
