@@ -18,3 +18,6 @@ if(LVI_PROXSUITE_INCLUDE)
   target_compile_definitions(lvi_qp_bench PRIVATE LVI_HAVE_PROXSUITE=1)
   message(STATUS "lvi_qp_bench: proxsuite headers in ${LVI_PROXSUITE_INCLUDE}")
 endif()
+# lvi_pc_bench: the inversion-free projection method on generated QPs (docs/SOLVER.md).
+add_executable(lvi_pc_bench pc_generated_bench.cc)
+target_link_libraries(lvi_pc_bench PRIVATE lvi_qp lvi_warnings)

@@ -1,0 +1,118 @@
+#!/usr/bin/env python3
+"""Closed-loop comparison of the solver methods ([solver] method) with lvi_sim (Bullet plant,
+direct transport): per scheme and scenario, iterations and solve time per tick (median, p99,
+max over the ticks of a run, read from the run's ticks.csv), the end-effector error and the
+limit violations (the run's summary). Each configuration runs --repeats times, the methods
+interleaved, and the table gives the median over the runs of each statistic plus the ratio of
+the median solve times (method / discrete) within each run group.
+
+Usage (from the repository root, after building lvi_sim):
+  bench/qp/closed_loop_methods.py --sim build/tools/lvi_sim/lvi_sim --repeats 3 \
+      --methods discrete projection --scenarios paper tool
+  bench/qp/closed_loop_methods.py --sim build/tools/lvi_sim/lvi_sim --repeats 1 \
+      --methods network --scenarios paper --solver 'gamma = 1e5' --solver 'network_scaling = true'
+Extra [solver] lines (--solver) apply to every method but discrete.
+"""
+import argparse
+import csv
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+
+SCHEMES = ["mtn", "iwt", "man", "mke", "mvn"]
+
+
+def pct(values, p):
+    v = sorted(values)
+    if not v:
+        return float("nan")
+    k = max(0, min(len(v) - 1, int(round(p / 100.0 * len(v) + 0.5)) - 1))  # nearest rank
+    return v[k]
+
+
+def run(sim, scenario_path, scheme, out_dir, timeout):
+    cmd = [sim, "--scenario", scenario_path, "--scheme", scheme, "--json", "--quiet",
+           "--out", out_dir, "--no-event-log"]
+    try:
+        p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        return None
+    if p.returncode == 2:
+        sys.exit("lvi_sim failed: " + p.stderr.strip())
+    with open(os.path.join(out_dir, "summary.json")) as f:
+        summary = json.load(f)
+    iters, solve = [], []
+    with open(os.path.join(out_dir, "ticks.csv")) as f:
+        for row in csv.DictReader(f):
+            iters.append(float(row["iterations"]))
+            solve.append(float(row["solve_us"]))
+    lv = summary["limit_violations"]
+    return {
+        "completed": summary["completed"],
+        "ee_max": summary["ee_error_max_m"],
+        "violations": lv["position"] + lv["velocity"] + lv["acceleration"] + lv["torque"],
+        "fallbacks": summary["messages"]["fallback_ticks"],
+        "status": summary["solver_status_counts"],
+        "it": (statistics.median(iters), pct(iters, 99), max(iters)),
+        "us": (statistics.median(solve), pct(solve, 99), max(solve)),
+    }
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--sim", required=True)
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--methods", nargs="+", default=["discrete", "projection"])
+    ap.add_argument("--scenarios", nargs="+", default=["paper", "tool"])
+    ap.add_argument("--schemes", nargs="+", default=SCHEMES)
+    ap.add_argument("--solver", action="append", default=[], help="extra [solver] line")
+    ap.add_argument("--timeout", type=float, default=600.0, help="s per run")
+    ap.add_argument("--json", help="write every run's numbers here")
+    a = ap.parse_args()
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    tmp = tempfile.mkdtemp(prefix="lvi_methods_")
+    results = {}
+    for sc in a.scenarios:
+        base = open(os.path.join(root, "scenarios", sc + ".toml")).read()
+        paths = {}
+        for m in a.methods:
+            extra = "" if m == "discrete" else "".join(l + "\n" for l in a.solver)
+            path = os.path.join(tmp, f"{sc}_{m}.toml")
+            with open(path, "w") as f:
+                f.write(base + f'\n[solver]\nmethod = "{m}"\n' + extra)
+            paths[m] = path
+        for scheme in a.schemes:
+            for r in range(a.repeats):
+                for m in a.methods:
+                    out = os.path.join(tmp, f"{sc}_{m}_{scheme}_{r}")
+                    res = run(a.sim, paths[m], scheme, out, a.timeout)
+                    results.setdefault((sc, scheme, m), []).append(res)
+    print("| scenario | scheme | method | completed | EE max (m) | violations | fallbacks | "
+          "iterations median / p99 / max | solve us median / p99 / max | median ratio to discrete |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for (sc, scheme, m), runs in results.items():
+        ok = [x for x in runs if x is not None]
+        if not ok:
+            print(f"| {sc} | {scheme} | {m} | timeout ({a.timeout:.0f} s) | | | | | | |")
+            continue
+        med = lambda key, i: statistics.median(x[key][i] for x in ok)
+        ratio = ""
+        base = results.get((sc, scheme, "discrete"))
+        if m != "discrete" and base:
+            rs = [x["us"][0] / b["us"][0] for x, b in zip(runs, base) if x and b and b["us"][0] > 0]
+            ratio = f"{statistics.median(rs):.1f}" if rs else ""
+        comp = "/".join("yes" if x["completed"] else "no" for x in ok)
+        print(f"| {sc} | {scheme} | {m} | {comp} | {max(x['ee_max'] for x in ok):.2g} | "
+              f"{max(x['violations'] for x in ok)} | {max(x['fallbacks'] for x in ok)} | "
+              f"{med('it', 0):.0f} / {med('it', 1):.0f} / {med('it', 2):.0f} | "
+              f"{med('us', 0):.1f} / {med('us', 1):.1f} / {med('us', 2):.0f} | {ratio} |")
+    if a.json:
+        with open(a.json, "w") as f:
+            json.dump({"|".join(k): v for k, v in results.items()}, f, indent=1)
+
+
+if __name__ == "__main__":
+    main()
