@@ -417,8 +417,10 @@ def differences_section(an):
                      " (the paper's equations are open-loop; the Bullet plant is not the controller's model exactly).")
     items.append("- The plant is a Bullet multibody simulation with the PUMA560's rotor inertia (J_m G²) on the "
                  "joint diagonal, stepped in lockstep at the control rate; the paper does not say how its arm was simulated.")
-    items.append("- The QP is solved by the project's discrete-time, scaled and active-set-finished LVI solver "
-                 "(controller/qp), not by integrating the network (30); iterations and solve times are of that solver.")
+    items.append("- The QP is solved by the default method ([solver] method = \"discrete\"): a primal-dual "
+                 "active-set method on the LVI's projection equation with Cholesky KKT solves, not the paper's "
+                 "inversion-free solver; iterations and solve times in the tables are of that method. The "
+                 "paper's discrete iteration and its network (30) are compared in \"Solver methods in closed loop\".")
     items.append("- Solve times in the scenario tables are wall-clock measurements from the one run per scheme "
                  "that produced the figures, on a shared 2-core machine (the repeated-runs section, when present, "
                  "gives medians over several runs); they are indicative, not a benchmark (bench/qp is).")
@@ -465,6 +467,11 @@ def main():
         doc.append(scenario_section(x, (a.figures, fig_rel)))
     if a.timing:
         doc.append(timing_section(a.timing))
+    # Hand-written section (bench/qp/closed_loop_methods.py measures it), kept across regenerations.
+    methods = os.path.join(repo, "docs", "results", "solver_methods.md")
+    if os.path.exists(methods):
+        with open(methods) as f:
+            doc.append(f.read())
     doc.append(differences_section(an))
     os.makedirs(os.path.dirname(os.path.abspath(a.out)), exist_ok=True)
     with open(a.out, "w") as f:

@@ -1,0 +1,57 @@
+// Controller::Step allocates nothing after construction with the paper's solvers too
+// ([solver] method = "projection" and "network"): every operator new in this binary is counted
+// and Eigen's guard (EIGEN_RUNTIME_NO_MALLOC) is armed around each Step, fallback path included.
+#define EIGEN_RUNTIME_NO_MALLOC
+#include <string>
+#include <tuple>
+
+#include <Eigen/Core>
+#include <gtest/gtest.h>
+
+#include "controller/control/controller.h"
+#include "tests/common/alloc_counter.h"
+#include "tests/control/closed_loop.h"
+
+namespace lvi::control {
+namespace {
+
+class MethodNoAlloc
+    : public ::testing::TestWithParam<std::tuple<const char*, qp::Method>> {};
+
+TEST_P(MethodNoAlloc, StepAllocatesNothing) {
+  for (const char* file : {"paper.toml", "tool.toml"}) {
+    Scenario s = LoadScenarioFile(std::string(LVI_SOURCE_DIR "/scenarios/") + file);
+    s.scheme = std::get<0>(GetParam());
+    s.solver.method = std::get<1>(GetParam());
+    s.solver.inaccurate_tolerance = 1e-3;
+    Controller dut(s);
+    testing::ExactPlant plant(dut.model());
+    JointState st;
+    st.q = Eigen::Map<const Eigen::VectorXd>(s.q0.data(), 6);
+    st.qd = Eigen::VectorXd::Zero(6);
+    JointState bad = st;
+    bad.q[0] = NAN;
+    dut.Step(st, 0.0);
+    long news = 0;
+    for (int k = 1; k < 300; ++k) {
+      const double t = 0.001 * k;
+      if (k == 150) dut.InjectSolverFailureForTest(2);
+      test::ArmAllocCounter(true);
+      Eigen::internal::set_is_malloc_allowed(false);
+      const Command& c = dut.Step(k == 250 ? bad : st, t);
+      Eigen::internal::set_is_malloc_allowed(true);
+      test::ArmAllocCounter(false);
+      news += test::AllocCount();
+      if (k != 250) plant.Step(st.q, st.qd, c.tau, 0.001);
+    }
+    EXPECT_EQ(news, 0) << std::get<0>(GetParam()) << " " << file;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Methods, MethodNoAlloc,
+    ::testing::Combine(::testing::Values("mtn", "iwt", "man", "mke", "mvn"),
+                       ::testing::Values(qp::Method::kProjection, qp::Method::kNetwork)));
+
+}  // namespace
+}  // namespace lvi::control
