@@ -90,7 +90,9 @@ TEST(SolverMethodTest, NetworkStateSurvivesAFallbackTick) {
     st.seq = k;
     const Command& c = ctl.Step(st, k * dt);
     if (k == 2000) x_before = c.status.x;
-    if (k == 2001) EXPECT_TRUE(c.status.fallback);
+    if (k == 2001) {
+      EXPECT_TRUE(c.status.fallback);
+    }
     if (k == 2002) {
       EXPECT_FALSE(c.status.fallback);
       EXPECT_NE(c.status.solver_status, qp::Status::kMaxIterations);
