@@ -3,7 +3,7 @@
 // and Eigen's guard (EIGEN_RUNTIME_NO_MALLOC) is armed around each Step, fallback path included.
 #define EIGEN_RUNTIME_NO_MALLOC
 #include <string>
-#include <tuple>
+#include <ostream>
 
 #include <Eigen/Core>
 #include <gtest/gtest.h>
@@ -15,14 +15,25 @@
 namespace lvi::control {
 namespace {
 
-class MethodNoAlloc
-    : public ::testing::TestWithParam<std::tuple<const char*, qp::Method>> {};
+struct MethodRun {
+  const char* scheme;
+  qp::Method method;
+};
+void PrintTo(const MethodRun& r, std::ostream* os) {
+  *os << r.scheme << "/" << (r.method == qp::Method::kProjection ? "projection" : "network");
+}
+std::string RunName(const ::testing::TestParamInfo<MethodRun>& info) {
+  return std::string(info.param.scheme) +
+         (info.param.method == qp::Method::kProjection ? "_projection" : "_network");
+}
+
+class MethodNoAlloc : public ::testing::TestWithParam<MethodRun> {};
 
 TEST_P(MethodNoAlloc, StepAllocatesNothing) {
   for (const char* file : {"paper.toml", "tool.toml"}) {
     Scenario s = LoadScenarioFile(std::string(LVI_SOURCE_DIR "/scenarios/") + file);
-    s.scheme = std::get<0>(GetParam());
-    s.solver.method = std::get<1>(GetParam());
+    s.scheme = GetParam().scheme;
+    s.solver.method = GetParam().method;
     s.solver.inaccurate_tolerance = 1e-3;
     Controller dut(s);
     testing::ExactPlant plant(dut.model());
@@ -44,14 +55,22 @@ TEST_P(MethodNoAlloc, StepAllocatesNothing) {
       news += test::AllocCount();
       if (k != 250) plant.Step(st.q, st.qd, c.tau, 0.001);
     }
-    EXPECT_EQ(news, 0) << std::get<0>(GetParam()) << " " << file;
+    EXPECT_EQ(news, 0) << GetParam().scheme << " " << file;
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    Methods, MethodNoAlloc,
-    ::testing::Combine(::testing::Values("mtn", "iwt", "man", "mke", "mvn"),
-                       ::testing::Values(qp::Method::kProjection, qp::Method::kNetwork)));
+INSTANTIATE_TEST_SUITE_P(Methods, MethodNoAlloc,
+                         ::testing::Values(MethodRun{"mtn", qp::Method::kProjection},
+                                           MethodRun{"mtn", qp::Method::kNetwork},
+                                           MethodRun{"iwt", qp::Method::kProjection},
+                                           MethodRun{"iwt", qp::Method::kNetwork},
+                                           MethodRun{"man", qp::Method::kProjection},
+                                           MethodRun{"man", qp::Method::kNetwork},
+                                           MethodRun{"mke", qp::Method::kProjection},
+                                           MethodRun{"mke", qp::Method::kNetwork},
+                                           MethodRun{"mvn", qp::Method::kProjection},
+                                           MethodRun{"mvn", qp::Method::kNetwork}),
+                         RunName);
 
 }  // namespace
 }  // namespace lvi::control

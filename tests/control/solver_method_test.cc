@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <ostream>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -198,6 +199,8 @@ struct Run {
   const char* scenario;
   const char* scheme;
 };
+// gtest (and ctest's test names) print the parameter with this, not as raw bytes.
+void PrintTo(const Run& r, std::ostream* os) { *os << r.scenario << "/" << r.scheme; }
 std::string RunName(const ::testing::TestParamInfo<Run>& info) {
   return std::string(info.param.scenario) + "_" + info.param.scheme;
 }
