@@ -15,7 +15,8 @@
 // velocity-level schemes use as the joint acceleration, as in the paper (after eq. 30).
 //
 // Integration: explicit Euler with S substeps, S >= min_substeps and
-// S >= ceil(dt gamma (1 + |M|) |M|) (|M| the largest absolute row sum of M over both end QPs,
+// S >= ceil(dt gamma (1 + |M|) |M|) (|M| the largest absolute row sum of the integrated M over
+// both end QPs,
 // which keeps explicit Euler stable for a large gamma), S <= max_substeps.
 // No factorisation (pc_solver.h's rule; inversion_free_check.h is included last in the .cc),
 // no heap allocation in Step, no clock, deterministic.
@@ -46,7 +47,8 @@ struct NetworkSettings {
   // stays a box), which is far better conditioned for MTN/IWT (not in the paper).
   bool scaling = false;
   // s of network time, first Step after construction / Reset only: the network first runs on
-  // that QP (held) until its residual is <= tolerance or this much time has passed, so the
+  // that QP (held) until its residual (in the integrated, possibly scaled, variables; checked
+  // every 100 substeps) is <= tolerance or this much time has passed, so the
   // task starts from a settled network (the paper starts it from an arbitrary state). 0 = off.
   double settle_time = 0.0;
 };
@@ -68,12 +70,14 @@ class LviNetwork {
   bool Validate(const QpProblem& qp) const;
   // The blended (scaled) data at lambda in [0, 1] between the previous tick's QP and this one's.
   void Blend(double lambda);
+  // du = gamma (I + M')(P(u - F(u)) - u) with the blended data.
   void Field(const double* u, double* du);
+  // Raw data scaled with this tick's D, R.
   void ScaleInto(const std::vector<double>& w, const std::vector<double>& j,
                  const std::vector<double>& b, const std::vector<double>& d,
                  const std::vector<double>& lo, const std::vector<double>& hi,
                  std::vector<double>& ws, std::vector<double>& js, std::vector<double>& bs,
-                 std::vector<double>& ds, std::vector<double>& los, std::vector<double>& his) const;  // du = gamma (I + M')(P(u - F(u)) - u), blended data
+                 std::vector<double>& ds, std::vector<double>& los, std::vector<double>& his) const;
 
   int n_, m_;
   NetworkSettings settings_;
