@@ -16,8 +16,7 @@
 //
 // Integration: explicit Euler with S substeps, S >= min_substeps and
 // S >= ceil(dt gamma (1 + |M|) |M|) (|M| the largest absolute row sum of the integrated M over
-// both end QPs,
-// which keeps explicit Euler stable for a large gamma), S <= max_substeps.
+// both end QPs, which keeps explicit Euler stable for a large gamma), S <= max_substeps.
 // No factorisation (pc_solver.h's rule; inversion_free_check.h is included last in the .cc),
 // no heap allocation in Step, no clock, deterministic.
 //
