@@ -17,6 +17,7 @@ import argparse
 import csv
 import json
 import os
+import shutil
 import statistics
 import subprocess
 import sys
@@ -71,6 +72,7 @@ def main():
     ap.add_argument("--solver", action="append", default=[], help="extra [solver] line")
     ap.add_argument("--timeout", type=float, default=600.0, help="s per run")
     ap.add_argument("--json", help="write every run's numbers here")
+    ap.add_argument("--keep", action="store_true", help="keep the runs' folders (printed)")
     a = ap.parse_args()
     root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     tmp = tempfile.mkdtemp(prefix="lvi_methods_")
@@ -112,6 +114,10 @@ def main():
     if a.json:
         with open(a.json, "w") as f:
             json.dump({"|".join(k): v for k, v in results.items()}, f, indent=1)
+    if a.keep:
+        print(f"runs kept in {tmp}", file=sys.stderr)
+    else:
+        shutil.rmtree(tmp, ignore_errors=True)
 
 
 if __name__ == "__main__":
