@@ -1,0 +1,302 @@
+// The paper's network (30) against the moving QP. See lvi_network.h.
+#include "controller/qp/lvi_network.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+namespace lvi::qp {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+double Clamp(double v, double lo, double hi) { return v < lo ? lo : (v > hi ? hi : v); }
+
+// Linear blend of two bounds; an infinite end keeps the current (this tick's) value.
+double BlendBound(double a, double b, double lambda) {
+  if (!std::isfinite(a) || !std::isfinite(b)) return b;
+  return a + lambda * (b - a);
+}
+
+}  // namespace
+
+LviNetwork::LviNetwork(int n, int m, const NetworkSettings& s) : n_(n), m_(m), settings_(s) {
+  auto fail = [](const std::string& what) { throw std::invalid_argument("LviNetwork: " + what); };
+  if (n < 1) fail("expected n >= 1, got " + std::to_string(n));
+  if (m < 0) fail("expected m >= 0, got " + std::to_string(m));
+  if (!(s.gamma > 0.0)) fail("expected gamma > 0, got " + std::to_string(s.gamma));
+  if (!(s.dt > 0.0)) fail("expected dt > 0, got " + std::to_string(s.dt));
+  if (s.min_substeps < 1) fail("expected min_substeps >= 1, got " + std::to_string(s.min_substeps));
+  if (s.max_substeps < s.min_substeps)
+    fail("expected max_substeps >= min_substeps, got " + std::to_string(s.max_substeps));
+  if (!(s.tolerance > 0.0) || !(s.inaccurate_tolerance > 0.0)) fail("expected tolerances > 0");
+  x_.setZero(n);
+  y_.setZero(m);
+  xdot_.setZero(n);
+  const auto nn = static_cast<size_t>(n), mm = static_cast<size_t>(m);
+  for (auto* v : {&w0_, &w1_, &wb_, &cw_, &pw_}) v->assign(nn * nn, 0.0);
+  for (auto* v : {&j0_, &j1_, &jb_, &cj_, &pj_}) v->assign(mm * nn, 0.0);
+  for (auto* v : {&b0_, &b1_, &bb_, &lo0_, &lo1_, &lob_, &hi0_, &hi1_, &hib_, &ex_, &cb_, &pb_,
+                  &clo_, &chi_, &plo_, &phi_, &dsc_})
+    v->assign(nn, 0.0);
+  for (auto* v : {&d0_, &d1_, &db_, &ey_, &cd_, &pd_, &rsc_}) v->assign(mm, 0.0);
+  u_.assign(nn + mm, 0.0);
+  du_.assign(nn + mm, 0.0);
+}
+
+void LviNetwork::Reset() {
+  have_prev_ = false;
+  std::fill(u_.begin(), u_.end(), 0.0);
+  std::fill(du_.begin(), du_.end(), 0.0);
+  x_.setZero();
+  y_.setZero();
+  xdot_.setZero();
+}
+
+bool LviNetwork::Validate(const QpProblem& qp) const {
+  if (qp.W.rows() != n_ || qp.W.cols() != n_ || qp.b.size() != n_ || qp.J.rows() != m_ ||
+      qp.J.cols() != n_ || qp.d.size() != m_ || qp.xi_lower.size() != n_ ||
+      qp.xi_upper.size() != n_)
+    return false;
+  for (int i = 0; i < n_; ++i) {
+    if (!std::isfinite(qp.b[i]) || std::isnan(qp.xi_lower[i]) || std::isnan(qp.xi_upper[i]) ||
+        qp.xi_lower[i] == kInf || qp.xi_upper[i] == -kInf)
+      return false;
+    for (int j = 0; j < n_; ++j)
+      if (!std::isfinite(qp.W(i, j))) return false;
+    if (!(qp.W(i, i) > 0.0)) return false;
+  }
+  for (int k = 0; k < m_; ++k) {
+    if (!std::isfinite(qp.d[k])) return false;
+    for (int j = 0; j < n_; ++j)
+      if (!std::isfinite(qp.J(k, j))) return false;
+  }
+  return true;
+}
+
+void LviNetwork::ScaleInto(const std::vector<double>& w, const std::vector<double>& j,
+                           const std::vector<double>& b, const std::vector<double>& d,
+                           const std::vector<double>& lo, const std::vector<double>& hi,
+                           std::vector<double>& ws, std::vector<double>& js, std::vector<double>& bs,
+                           std::vector<double>& ds, std::vector<double>& los,
+                           std::vector<double>& his) const {
+  const int n = n_, m = m_;
+  for (int i = 0; i < n; ++i) {
+    for (int c = 0; c < n; ++c) {
+      const size_t ic = static_cast<size_t>(i) * n + c;
+      ws[ic] = dsc_[i] * w[ic] * dsc_[c];
+    }
+    bs[i] = dsc_[i] * b[i];
+    los[i] = lo[i] / dsc_[i];
+    his[i] = hi[i] / dsc_[i];
+  }
+  for (int k = 0; k < m; ++k) {
+    for (int c = 0; c < n; ++c) {
+      const size_t kc = static_cast<size_t>(k) * n + c;
+      js[kc] = rsc_[k] * j[kc] * dsc_[c];
+    }
+    ds[k] = rsc_[k] * d[k];
+  }
+}
+
+void LviNetwork::Blend(double lambda) {
+  const size_t nn = static_cast<size_t>(n_) * n_, mn = static_cast<size_t>(m_) * n_;
+  if (lambda >= 1.0) {
+    std::copy(w1_.begin(), w1_.end(), wb_.begin());
+    std::copy(j1_.begin(), j1_.end(), jb_.begin());
+    std::copy(b1_.begin(), b1_.end(), bb_.begin());
+    std::copy(d1_.begin(), d1_.end(), db_.begin());
+    std::copy(lo1_.begin(), lo1_.end(), lob_.begin());
+    std::copy(hi1_.begin(), hi1_.end(), hib_.begin());
+    return;
+  }
+  const double a = 1.0 - lambda;
+  for (size_t i = 0; i < nn; ++i) wb_[i] = a * w0_[i] + lambda * w1_[i];
+  for (size_t i = 0; i < mn; ++i) jb_[i] = a * j0_[i] + lambda * j1_[i];
+  for (int i = 0; i < n_; ++i) {
+    bb_[i] = a * b0_[i] + lambda * b1_[i];
+    lob_[i] = BlendBound(lo0_[i], lo1_[i], lambda);
+    hib_[i] = BlendBound(hi0_[i], hi1_[i], lambda);
+  }
+  for (int k = 0; k < m_; ++k) db_[k] = a * d0_[k] + lambda * d1_[k];
+}
+
+void LviNetwork::Field(const double* u, double* du) {
+  const int n = n_, m = m_;
+  const double* y = u + n;
+  // e = P(u - (M u + q)) - u:  x part clamp(x - (W x + b - J'y)) - x, y part -(J x - d).
+  for (int i = 0; i < n; ++i) {
+    double g = bb_[i];
+    const double* wr = &wb_[static_cast<size_t>(i) * n];
+    for (int j = 0; j < n; ++j) g += wr[j] * u[j];
+    ex_[i] = g;
+  }
+  for (int k = 0; k < m; ++k) {
+    const double* jr = &jb_[static_cast<size_t>(k) * n];
+    double g = -db_[k];
+    for (int j = 0; j < n; ++j) {
+      g += jr[j] * u[j];
+      ex_[j] -= jr[j] * y[k];
+    }
+    ey_[k] = -g;
+  }
+  for (int i = 0; i < n; ++i) ex_[i] = Clamp(u[i] - ex_[i], lob_[i], hib_[i]) - u[i];
+  // du = gamma (I + M') e, M' = [[W, J'], [-J, 0]].
+  const double gamma = settings_.gamma;
+  for (int i = 0; i < n; ++i) {
+    double v = ex_[i];
+    const double* wr = &wb_[static_cast<size_t>(i) * n];  // W symmetric: row i = column i
+    for (int j = 0; j < n; ++j) v += wr[j] * ex_[j];
+    du[i] = v;
+  }
+  for (int k = 0; k < m; ++k) {
+    const double* jr = &jb_[static_cast<size_t>(k) * n];
+    double v = ey_[k];
+    for (int j = 0; j < n; ++j) {
+      v -= jr[j] * ex_[j];
+      du[j] += jr[j] * ey_[k];
+    }
+    du[n + k] = v;
+  }
+  for (int i = 0; i < n + m; ++i) du[i] *= gamma;
+}
+
+const PcInfo& LviNetwork::Step(const QpProblem& qp) {
+  info_ = PcInfo();
+  if (!Validate(qp)) {
+    info_.status = PcStatus::kInvalidInput;
+    info_.kkt_residual = info_.primal_residual = info_.dual_residual = kInf;
+    return info_;
+  }
+  const int n = n_, m = m_;
+  // This tick's QP, raw (inverted boxes fixed at the midpoint), into the c* buffers.
+  inverted_ = false;
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) cw_[static_cast<size_t>(i) * n + j] = qp.W(i, j);
+    cb_[i] = qp.b[i];
+    double lo = qp.xi_lower[i], hi = qp.xi_upper[i];
+    if (lo > hi) {
+      lo = hi = 0.5 * (lo + hi);
+      inverted_ = true;
+    }
+    clo_[i] = lo;
+    chi_[i] = hi;
+  }
+  for (int k = 0; k < m; ++k) {
+    for (int j = 0; j < n; ++j) cj_[static_cast<size_t>(k) * n + j] = qp.J(k, j);
+    cd_[k] = qp.d[k];
+  }
+  // Scaling from this tick's QP (D = diag(W)^-1/2, unit rows of J D), or none.
+  for (int i = 0; i < n; ++i) dsc_[i] = settings_.scaling ? 1.0 / std::sqrt(qp.W(i, i)) : 1.0;
+  for (int k = 0; k < m; ++k) {
+    double sq = 0.0;
+    for (int j = 0; j < n; ++j) sq += (qp.J(k, j) * dsc_[j]) * (qp.J(k, j) * dsc_[j]);
+    rsc_[k] = (settings_.scaling && sq > 0.0) ? 1.0 / std::sqrt(sq) : 1.0;
+  }
+  const bool interp = settings_.interpolate && have_prev_;
+  // The two ends of the tick in the scaled variables: "0" = previous QP, "1" = this one.
+  ScaleInto(cw_, cj_, cb_, cd_, clo_, chi_, w1_, j1_, b1_, d1_, lo1_, hi1_);
+  if (interp) ScaleInto(pw_, pj_, pb_, pd_, plo_, phi_, w0_, j0_, b0_, d0_, lo0_, hi0_);
+  else ScaleInto(cw_, cj_, cb_, cd_, clo_, chi_, w0_, j0_, b0_, d0_, lo0_, hi0_);
+  // The state persists unscaled; integrate it in this tick's scaling.
+  for (int i = 0; i < n; ++i) u_[i] /= dsc_[i];
+  for (int k = 0; k < m; ++k) u_[n + k] /= rsc_[k];
+  // |M| (max absolute row sum) over both ends, for the stability-driven substep count.
+  double mnorm = 0.0;
+  for (const auto* w : {&w0_, &w1_}) {
+    const auto& jm = (w == &w0_) ? j0_ : j1_;
+    for (int i = 0; i < n; ++i) {
+      double r = 0.0;
+      for (int j = 0; j < n; ++j) r += std::abs((*w)[static_cast<size_t>(i) * n + j]);
+      for (int k = 0; k < m; ++k) r += std::abs(jm[static_cast<size_t>(k) * n + i]);
+      mnorm = std::max(mnorm, r);
+    }
+    for (int k = 0; k < m; ++k) {
+      double r = 0.0;
+      for (int j = 0; j < n; ++j) r += std::abs(jm[static_cast<size_t>(k) * n + j]);
+      mnorm = std::max(mnorm, r);
+    }
+  }
+  const double dt = settings_.dt;
+  const double needed = std::ceil(dt * settings_.gamma * (1.0 + mnorm) * mnorm);
+  const int substeps = static_cast<int>(std::min<double>(
+      settings_.max_substeps, std::max<double>(settings_.min_substeps, needed)));
+  const double h = dt / substeps;
+  double* u = u_.data();
+  double* du = du_.data();
+  int settle_steps = 0;
+  if (!have_prev_ && settings_.settle_time > 0.0) {
+    // Start-up: the network runs on the first QP (held) until its residual (29) is at most
+    // tolerance or settle_time s of network time have passed, checked every 100 substeps.
+    Blend(1.0);
+    const long cap = static_cast<long>(std::ceil(settings_.settle_time / h));
+    for (long s = 0; s < cap; ++s) {
+      Field(u, du);
+      if (s % 100 == 0) {
+        double r = 0.0;
+        for (int i = 0; i < n; ++i)
+          r = std::max(r, std::max(std::abs(ex_[i]), std::max(lo1_[i] - u[i], u[i] - hi1_[i])));
+        for (int k = 0; k < m; ++k) r = std::max(r, std::abs(ey_[k]));
+        if (r <= settings_.tolerance) break;
+      }
+      for (int i = 0; i < n + m; ++i) u[i] += h * du[i];
+      ++settle_steps;
+    }
+  }
+  for (int s = 0; s < substeps; ++s) {
+    if (interp) Blend(static_cast<double>(s) / substeps);
+    else if (s == 0) Blend(1.0);
+    Field(u, du);
+    for (int i = 0; i < n + m; ++i) u[i] += h * du[i];
+  }
+  // End of the tick: this tick's QP; xdot = the network's dx/dt there (original variables).
+  Blend(1.0);
+  Field(u, du);
+  for (int i = 0; i < n; ++i) {
+    u[i] *= dsc_[i];
+    x_[i] = u[i];
+    xdot_[i] = dsc_[i] * du[i];
+  }
+  for (int k = 0; k < m; ++k) {
+    u[n + k] *= rsc_[k];
+    y_[k] = u[n + k];
+  }
+  // Residual (29) of the end state with this tick's original data.
+  double primal = 0.0, dual = 0.0;
+  for (int i = 0; i < n; ++i) {
+    double nu = cb_[i];
+    for (int j = 0; j < n; ++j) nu += cw_[static_cast<size_t>(i) * n + j] * x_[j];
+    for (int k = 0; k < m; ++k) nu -= cj_[static_cast<size_t>(k) * n + i] * y_[k];
+    dual = std::max(dual, std::abs(x_[i] - Clamp(x_[i] - nu, clo_[i], chi_[i])));
+    primal = std::max(primal, std::max(clo_[i] - x_[i], x_[i] - chi_[i]));
+  }
+  for (int k = 0; k < m; ++k) {
+    double r = -cd_[k];
+    for (int j = 0; j < n; ++j) r += cj_[static_cast<size_t>(k) * n + j] * x_[j];
+    primal = std::max(primal, std::abs(r));
+  }
+  info_.iterations = substeps + settle_steps;
+  info_.matvecs = 2 * (substeps + settle_steps + 1);
+  info_.primal_residual = primal;
+  info_.dual_residual = dual;
+  info_.kkt_residual = std::max(primal, dual);
+  if (inverted_) info_.status = PcStatus::kInfeasible;
+  else if (info_.kkt_residual <= settings_.tolerance) info_.status = PcStatus::kSolved;
+  else if (info_.kkt_residual <= settings_.inaccurate_tolerance) info_.status = PcStatus::kInaccurate;
+  else info_.status = PcStatus::kMaxIterations;
+  // This QP (raw) becomes the start of the next tick's interpolation.
+  pw_ = cw_;  // same sizes: copies, no allocation
+  pj_ = cj_;
+  pb_ = cb_;
+  pd_ = cd_;
+  plo_ = clo_;
+  phi_ = chi_;
+  have_prev_ = true;
+  return info_;
+}
+
+}  // namespace lvi::qp
+
+#include "controller/qp/inversion_free_check.h"  // last: no decomposition module above
