@@ -467,8 +467,13 @@ TEST_F(LoggerTest, LossCountersSaturateInsteadOfOverflowing) {
   Publish(kStatusChannel, Encode(MakeStatus(0)));
   Publish(kStatusChannel, Encode(MakeStatus(INT64_MAX)));
   Drain();
-  dut.Finish();
   EXPECT_EQ(metrics_.states_lost(), INT64_MAX - 1);
+  // A plant restart (seq 0 again) and a second jump: the sum of the two gaps saturates.
+  Publish(kStateChannel, Encode(MakeState(0)));
+  Publish(kStateChannel, Encode(MakeState(INT64_MAX)));
+  Drain();
+  dut.Finish();
+  EXPECT_EQ(metrics_.states_lost(), INT64_MAX);
   EXPECT_EQ(metrics_.commands_lost(), INT64_MAX - 1);
   EXPECT_EQ(metrics_.statuses_lost(), INT64_MAX - 1);
   EXPECT_EQ(metrics_.messages_lost(), INT64_MAX);  // saturated, not wrapped to a negative count
