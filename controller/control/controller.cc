@@ -1,5 +1,6 @@
 #include "controller/control/controller.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -8,6 +9,7 @@
 
 #include "controller/control/safety.h"
 #include "controller/qp/schemes.h"
+#include "controller/qp/soft_task.h"
 
 namespace lvi::control {
 
@@ -56,6 +58,7 @@ struct Controller::Impl {
     q_ref.setZero(n);
     qd_ref.setZero(n);
     x_prev.setZero(n);
+    x_band.setZero(n);
     x.setZero(n);
     xdot.setZero(n);
     qdd_cmd.setZero(n);
@@ -89,10 +92,11 @@ struct Controller::Impl {
     x_prev.setZero();
   }
 
-  // Hold with gravity compensation: tau = H (-hold_kd qd) + c + g (eq. 3 with a braking qdd).
+  // Hold with gravity compensation: tau = H qdd_brake + c + g (eq. 3 with a braking qdd),
+  // qdd_brake = -hold_kd qd saturated at kHoldAccelFraction qdd_max: a ramp to rest.
   // Requires data.H, c, g evaluated at the measured state.
   void Hold(const Eigen::VectorXd& qd, FallbackReason reason) {
-    qdd_cmd = -scenario.gains.hold_kd * qd;
+    BrakingAcceleration(qd, model.qdd_max, scenario.gains.hold_kd, kHoldAccelFraction, qdd_cmd);
     cmd.tau.noalias() = data.H * qdd_cmd;
     cmd.tau += data.c;
     cmd.tau += data.g;
@@ -121,6 +125,8 @@ struct Controller::Impl {
     st.solver_used = !conventional;
     st.solver_status = qp::Status::kInvalidInput;
     st.solver_status_name = "none";
+    st.task_relaxed = false;
+    st.task_residual = 0.0;
     st.iterations = 0;
     st.kkt_residual = 0.0;
     st.solve_us = 0.0;
@@ -155,6 +161,7 @@ struct Controller::Impl {
       q_ref = q;
       qd_ref = qd;
       x_prev.setZero();
+      x_band = qd;
       initialized = true;
       last_t = t;
     } else {
@@ -220,6 +227,11 @@ struct Controller::Impl {
         qdd_cmd += k.joint_kd * (qd_ref - qd);
         qdd_cmd += k.joint_kp * (q_ref - q);
       }
+      if (!conventional) {
+        // Tracking feedback on top of a bounded x must not carry a joint past its velocity limit.
+        GuardVelocityLimit(qd, model.qd_max, model.qdd_max, 1.0 / scenario.rate_hz,
+                           kVelocityGuardMargin, qdd_cmd);
+      }
       cmd.tau.noalias() = data.H * qdd_cmd;  // eq. (3): tau = H qdd + c + g
       cmd.tau += data.c;
       cmd.tau += data.g;
@@ -228,6 +240,7 @@ struct Controller::Impl {
         Hold(qd, FallbackReason::kNonFinite);
       } else {
         x_prev = x;
+        x_band = x;
       }
     }
     st.qdd = qdd_cmd;
@@ -255,23 +268,61 @@ struct Controller::Impl {
       }
       return true;
     } else {
-      const qp::Info* info = nullptr;
+      // The scheme's QP; if J x = d cannot be met inside the box, its soft-task relaxation.
+      const qp::SoftTaskInfo* info = nullptr;
       if (velocity) {
         builder.BuildDerivative(data, q, qd, qref, dqp);
+        ApplyAccelerationBand();
         info = &solver.Solve(qp, dqp);  // x = qd, xdot = qdd (paper, after eq. 30)
         xdot = solver.xdot();
+        ClampToBand(xdot);
       } else {
         info = &solver.Solve(qp);
       }
       x = solver.x();
       st.solver_status = info->status;
-      st.solver_status_name = qp::ToString(info->status);
+      st.solver_status_name = info->status_name;
+      st.task_relaxed = info->relaxed;
+      st.task_residual = info->task_residual;
       st.iterations = info->iterations;
       st.kkt_residual = info->kkt_residual;
       st.solve_us = info->solve_us;
       if (info->status != qp::Status::kSolved) ++counters.solver_not_solved;
+      if (info->relaxed) ++counters.relaxed_ticks;
       if (info->iterations > counters.max_iterations) counters.max_iterations = info->iterations;
-      return info->status == qp::Status::kSolved || info->status == qp::Status::kInaccurate;
+      return info->usable;
+    }
+  }
+
+  // Velocity level: eq. (22) has no acceleration limit, so x is also kept within
+  // kVelocityLevelAccelFraction qdd_max * (1 / rate_hz) of the previous tick's x (of the
+  // measured qd after (re)initialisation): |x_k - x_k-1| / dt stays inside the limit. On a joint
+  // where that band is the tighter bound, the bound moves at +-a (its xdot when active).
+  // Where the band would cross eq. (22)'s box, the box wins (the position/velocity limit).
+  void ApplyAccelerationBand() {
+    const double h = 1.0 / scenario.rate_hz;
+    for (int i = 0; i < model.nq; ++i) {
+      const double a = kVelocityLevelAccelFraction * model.qdd_max[i];
+      if (!std::isfinite(a)) continue;
+      const double lo = std::min(x_band[i] - a * h, qp.xi_upper[i]);
+      const double hi = std::max(x_band[i] + a * h, qp.xi_lower[i]);
+      if (lo > qp.xi_lower[i]) {
+        qp.xi_lower[i] = lo;
+        dqp.xi_lower[i] = -a;
+      }
+      if (hi < qp.xi_upper[i]) {
+        qp.xi_upper[i] = hi;
+        dqp.xi_upper[i] = a;
+      }
+    }
+  }
+
+  // The feed-forward xdot keeps to the band's rate too: near a singularity the sensitivity of
+  // an exact solution can be far larger than the band lets x change.
+  void ClampToBand(Eigen::VectorXd& v) const {
+    for (int i = 0; i < model.nq; ++i) {
+      const double a = kVelocityLevelAccelFraction * model.qdd_max[i];
+      if (std::isfinite(a)) v[i] = std::clamp(v[i], -a, a);
     }
   }
 
@@ -291,11 +342,11 @@ struct Controller::Impl {
   qp::SchemeBuilder builder;
   qp::QpProblem qp, qp_dot;
   qp::QpDerivative dqp;
-  qp::LviSolver solver;
+  qp::SoftTaskSolver solver;
   qp::PseudoinverseSolver pinv;
   qp::TaskReference qref;
   LineTask task;
-  Eigen::VectorXd q0, q_ref, qd_ref, x_prev, x, xdot, qdd_cmd, last_q;
+  Eigen::VectorXd q0, q_ref, qd_ref, x_prev, x_band, x, xdot, qdd_cmd, last_q;
   bool initialized = false;
   bool have_last_q = false;
   double last_t = 0.0;

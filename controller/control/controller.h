@@ -13,8 +13,13 @@
 //                          qd_ref, q_ref integrated from x (semi-implicit Euler, tick dt)
 //      velocity level:     qdd_cmd = xdot + Kd_j (x - qd) + Kp_j (q_ref - q), q_ref = integral of x
 //      Zero gains give the paper's law exactly.
-//   6. safety: fallback (hold with gravity compensation, qdd_cmd = -hold_kd qd) when the solver
-//      fails or returns a non-finite x; torques clamped at +-tau_max; never a NaN.
+//   4a. hard limits, soft task (qp::SoftTaskSolver): when J x = d cannot be met inside the box,
+//      x is the box-constrained least-squares approximation of the task with the scheme's
+//      objective in the freedom left (status "task_relaxed"); the command follows it as usual.
+//   6. safety: fallback (hold with gravity compensation, qdd_cmd = -hold_kd qd saturated at
+//      kHoldAccelFraction qdd_max per joint: a ramp to rest inside the acceleration limits) when
+//      the solver fails (iteration cap, invalid input, a relaxation that did not solve) or
+//      returns a non-finite x; torques clamped at +-tau_max; never a NaN.
 //
 // Time: t is task time in seconds (0 at the task's start), supplied by the caller; the tick
 // length dt is the difference between successive t (the first tick uses 1/rate_hz).
@@ -42,6 +47,16 @@
 
 namespace lvi::control {
 
+// The fallback hold brakes each joint at no more than this fraction of its acceleration limit
+// (the margin covers the plant's departure from the model's H, c, g).
+inline constexpr double kHoldAccelFraction = 0.9;
+// Velocity-level schemes: x may change by at most this fraction of qdd_max per second
+// (Controller's acceleration band; eq. 22 alone has no acceleration limit).
+inline constexpr double kVelocityLevelAccelFraction = 0.8;
+// QP schemes: qdd_cmd is lowered where one tick of it would take a joint beyond
+// (1 - kVelocityGuardMargin) qd_max (GuardVelocityLimit in safety.h).
+inline constexpr double kVelocityGuardMargin = 0.0;
+
 // Measured joint state. Units: s, rad, rad/s.
 struct JointState {
   double t = 0.0;        // plant time, s (informational; Step takes task time separately)
@@ -52,7 +67,7 @@ struct JointState {
 
 enum class FallbackReason {
   kNone = 0,
-  kSolverFailed,    // solver status infeasible / max_iterations / invalid_input
+  kSolverFailed,    // solver status max_iterations / invalid_input, or infeasible and not relaxed
   kNonFinite,       // x, xdot or tau came out non-finite
   kBadState,        // state of the wrong size or with NaN/Inf
 };
@@ -62,7 +77,10 @@ struct ControlStatus {
   const char* scheme = "";          // points into the controller (stable for its lifetime)
   bool solver_used = false;         // false for the conventional (pseudoinverse) schemes
   qp::Status solver_status = qp::Status::kInvalidInput;
-  const char* solver_status_name = "none";  // qp::ToString(...) or "none"
+  // qp::ToString(...), qp::kTaskRelaxedName ("task_relaxed") or "none".
+  const char* solver_status_name = "none";
+  bool task_relaxed = false;        // x from the soft-task relaxation (solver_status: infeasible)
+  double task_residual = 0.0;       // |J x - d| of the commanded x, units of d (0 unless relaxed)
   int iterations = 0;
   double kkt_residual = 0.0;
   double solve_us = 0.0;            // from the solver's Info (not deterministic)
@@ -90,6 +108,7 @@ struct ControllerCounters {
   int64_t clamped_ticks = 0;       // ticks with at least one clamped torque
   int64_t bad_states = 0;
   int64_t solver_not_solved = 0;   // status other than kSolved (incl. kInaccurate)
+  int64_t relaxed_ticks = 0;       // ticks commanded from a task_relaxed solution
   double max_ee_error = 0.0;       // m
   int max_iterations = 0;
 };

@@ -1,0 +1,179 @@
+#include "controller/qp/soft_task.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace lvi::qp {
+
+namespace {
+
+// s = |J|_F^2 / tr(W): the scale that puts eps s W on the scale of J'J. 1 when J = 0.
+double TaskScale(const QpProblem& qp) {
+  const double tr_w = qp.W.trace();
+  const double jj = qp.J.squaredNorm();
+  return (jj > 0.0 && tr_w > 0.0) ? jj / tr_w : 1.0;
+}
+
+Settings Stage2Settings(Settings s, int cap) {
+  if (cap > 0 && cap < s.max_iterations) s.max_iterations = cap;
+  return s;
+}
+
+}  // namespace
+
+double BuildTaskLeastSquares(const QpProblem& qp, double epsilon, QpProblem& qp1) {
+  const double s = TaskScale(qp);
+  const double w = epsilon * s;
+  qp1.W.noalias() = qp.J.transpose() * qp.J;
+  qp1.W += w * qp.W;
+  qp1.b.noalias() = -qp.J.transpose() * qp.d;
+  qp1.b += w * qp.b;
+  qp1.xi_lower = qp.xi_lower;
+  qp1.xi_upper = qp.xi_upper;
+  return s;
+}
+
+void BuildTaskLeastSquaresDerivative(const QpProblem& qp, const QpDerivative& dqp, double epsilon,
+                                     QpDerivative& dqp1) {
+  const double tr_w = qp.W.trace();
+  const double jj = qp.J.squaredNorm();
+  double s = 1.0, sdot = 0.0;
+  if (jj > 0.0 && tr_w > 0.0) {
+    s = jj / tr_w;
+    sdot = 2.0 * (qp.J.array() * dqp.J.array()).sum() / tr_w - jj * dqp.W.trace() / (tr_w * tr_w);
+  }
+  dqp1.W.noalias() = dqp.J.transpose() * qp.J;
+  dqp1.W.noalias() += qp.J.transpose() * dqp.J;
+  dqp1.W += (epsilon * sdot) * qp.W;
+  dqp1.W += (epsilon * s) * dqp.W;
+  dqp1.b.noalias() = -dqp.J.transpose() * qp.d;
+  dqp1.b.noalias() -= qp.J.transpose() * dqp.d;
+  dqp1.b += (epsilon * sdot) * qp.b;
+  dqp1.b += (epsilon * s) * dqp.b;
+  dqp1.xi_lower = dqp.xi_lower;
+  dqp1.xi_upper = dqp.xi_upper;
+}
+
+SoftTaskSolver::SoftTaskSolver(int n, int m, const Settings& settings, const SoftTaskSettings& soft)
+    : n_(n),
+      m_(m),
+      soft_(soft),
+      exact_(n, m, settings),
+      stage1_(n, 0, settings),
+      stage2_(n, m, Stage2Settings(settings, soft_.stage2_max_iterations)),
+      qp1_(n, 0),
+      qp2_(n, m),
+      dqp1_(n, 0),
+      dqp2_(n, m) {
+  x_.setZero(n);
+  xdot_.setZero(n);
+  x1_.setZero(n);
+  x1dot_.setZero(n);
+  r_.setZero(m);
+}
+
+void SoftTaskSolver::Reset() {
+  exact_.Reset();
+  stage1_.Reset();
+  stage2_.Reset();
+}
+
+const SoftTaskInfo& SoftTaskSolver::Solve(const QpProblem& qp) { return SolveImpl(qp, nullptr); }
+
+const SoftTaskInfo& SoftTaskSolver::Solve(const QpProblem& qp, const QpDerivative& dqp) {
+  return SolveImpl(qp, &dqp);
+}
+
+void SoftTaskSolver::Account(const Info& info) {
+  info_.iterations += info.iterations;
+  info_.solve_us += info.solve_us;
+}
+
+int SoftTaskSolver::CopyBox(const QpProblem& from, QpProblem& to) const {
+  int inverted = 0;
+  for (int i = 0; i < n_; ++i) {
+    double lo = from.xi_lower[i], hi = from.xi_upper[i];
+    if (lo > hi) {
+      lo = hi = 0.5 * (lo + hi);
+      ++inverted;
+    }
+    to.xi_lower[i] = lo;
+    to.xi_upper[i] = hi;
+  }
+  return inverted;
+}
+
+const SoftTaskInfo& SoftTaskSolver::SolveImpl(const QpProblem& qp, const QpDerivative* dqp) {
+  info_ = SoftTaskInfo();
+  const Info& e = dqp != nullptr ? exact_.Solve(qp, *dqp) : exact_.Solve(qp);
+  Account(e);
+  info_.status = e.status;
+  info_.kkt_residual = e.kkt_residual;
+  info_.status_name = ToString(e.status);
+  x_ = exact_.x();
+  xdot_ = exact_.xdot();
+  info_.usable = e.status == Status::kSolved || e.status == Status::kInaccurate;
+  // Only infeasibility relaxes; an iteration cap or bad input stays a failure of the solve.
+  if (e.status == Status::kInfeasible && soft_.enabled) Relax(qp, dqp);
+  return info_;
+}
+
+void SoftTaskSolver::Relax(const QpProblem& qp, const QpDerivative* dqp) {
+  // Stage 1: the best task approximation inside the box.
+  BuildTaskLeastSquares(qp, soft_.epsilon, qp1_);
+  info_.inverted_bounds = CopyBox(qp, qp1_);
+  const Info* i1 = nullptr;
+  if (dqp != nullptr) {
+    BuildTaskLeastSquaresDerivative(qp, *dqp, soft_.epsilon, dqp1_);
+    i1 = &stage1_.Solve(qp1_, dqp1_);
+  } else {
+    i1 = &stage1_.Solve(qp1_);
+  }
+  Account(*i1);
+  info_.stage1_status = i1->status;
+  if (i1->status != Status::kSolved && i1->status != Status::kInaccurate) return;  // not usable
+  // Clip into the (repaired) box so that stage 2 is feasible exactly, not up to the tolerance.
+  x1_ = stage1_.x().cwiseMax(qp1_.xi_lower).cwiseMin(qp1_.xi_upper);
+  x1dot_ = stage1_.xdot();
+
+  // Stage 2: the scheme's objective among the x with J x = J x1.
+  qp2_.W = qp.W;
+  qp2_.b = qp.b;
+  qp2_.J = qp.J;
+  qp2_.d.noalias() = qp.J * x1_;
+  CopyBox(qp, qp2_);
+  const Info* i2 = nullptr;
+  if (dqp != nullptr) {
+    dqp2_.W = dqp->W;
+    dqp2_.b = dqp->b;
+    dqp2_.J = dqp->J;
+    dqp2_.d.noalias() = dqp->J * x1_;
+    dqp2_.d.noalias() += qp.J * x1dot_;
+    dqp2_.xi_lower = dqp->xi_lower;
+    dqp2_.xi_upper = dqp->xi_upper;
+    i2 = &stage2_.Solve(qp2_, dqp2_);
+  } else {
+    i2 = &stage2_.Solve(qp2_);
+  }
+  Account(*i2);
+  info_.stage2_status = i2->status;
+  info_.stage2_used = i2->status == Status::kSolved || i2->status == Status::kInaccurate;
+  if (info_.stage2_used) {
+    x_ = stage2_.x().cwiseMax(qp2_.xi_lower).cwiseMin(qp2_.xi_upper);
+    // With fewer than m free joints stage 2's sensitivity is undefined (the solver returns 0).
+    xdot_ = (n_ - i2->active_bounds >= m_) ? stage2_.xdot() : x1dot_;
+    info_.kkt_residual = i2->kkt_residual;
+  } else {
+    x_ = x1_;
+    xdot_ = x1dot_;
+    info_.kkt_residual = i1->kkt_residual;
+  }
+  r_.noalias() = qp.J * x_;
+  r_ -= qp.d;
+  info_.task_residual = r_.norm();
+  info_.relaxed = true;
+  info_.usable = true;
+  info_.status_name = kTaskRelaxedName;
+}
+
+}  // namespace lvi::qp

@@ -1,0 +1,106 @@
+#pragma once
+// Hard limits, soft task: the scheme's QP with the joint box xi+- kept hard and the task
+// equality J x = d allowed to give way when the box cannot meet it (a target out of reach, a
+// path at or near a singularity, a joint pressed against its bound).
+//
+//   exact:   the scheme's QP   min 1/2 x'Wx + b'x,  J x = d,  xi- <= x <= xi+   (eqs. 23-25)
+//   relaxed: when that QP is infeasible, the lexicographic problem
+//     stage 1 (task):   x1 = argmin 1/2 |J x - d|^2 + eps s (1/2 x'Wx + b'x),  xi- <= x <= xi+
+//                       (m = 0: a bound-constrained QP; s = |J|_F^2 / tr(W) puts the tiny
+//                       scheme term on the scale of J'J, so it only makes x1 unique)
+//     stage 2 (scheme): x2 = argmin 1/2 x'Wx + b'x,  J x = J x1,  xi- <= x <= xi+
+//                       feasible by construction (x1 is in the box), so the scheme's own
+//                       objective decides the freedom the task leaves.
+//   The task metric is the Euclidean one of d's space (m/s^2 at acceleration level, m/s at
+//   velocity level: the three position components share a unit). The set of stage-1
+//   minimisers (eps -> 0) has one image J x = r* (the projection of d onto J(box), a convex
+//   set), so stage 2 returns the scheme's optimum among the best task approximations.
+//   If stage 2 does not solve (degenerate face, iteration cap), x = x1 (still in the box,
+//   the task as close as it can be). Status "task_relaxed" (kTaskRelaxedName).
+//
+// Inverted box (xi-[i] > xi+[i], the converted bounds of a joint contradict each other): no x
+// meets the box; every stage then fixes that joint at the midpoint (the point that violates
+// both bounds least, as LviSolver documents) and info.inverted_bounds counts the joints.
+//
+// Velocity-level schemes (Solve(qp, dqp)): xdot from the solver's exact sensitivity of each
+// stage: stage 1 with dW1 = Jdot'J + J'Jdot + eps (sdot W + s Wdot), db1 = -(Jdot'd + J'ddot)
+// + eps (sdot b + s bdot); stage 2 with d2dot = Jdot x1 + J x1dot. Where stage 2's active set
+// leaves fewer than m free joints (its KKT sensitivity is undefined), xdot = x1dot.
+//
+// Three LviSolver instances (the scheme's, stage 1 with m = 0, stage 2), each warm-started
+// from its own previous solve; every buffer sized in the constructor: no heap allocation in
+// Solve. Pure code: no clock of its own (solve_us sums the solvers' Info), no LCM.
+
+#include <Eigen/Core>
+
+#include "controller/qp/lvi_solver.h"
+#include "controller/qp/qp_problem.h"
+#include "controller/qp/schemes.h"
+
+namespace lvi::qp {
+
+// Status name of a relaxed solution (control_status_t.solver_status).
+inline constexpr const char* kTaskRelaxedName = "task_relaxed";
+
+struct SoftTaskSettings {
+  bool enabled = true;     // false: the scheme's QP only (infeasible stays infeasible)
+  double epsilon = 1e-6;   // weight of the scheme's objective in stage 1, relative (see above)
+  // Iteration cap of stage 2 (<= Settings::max_iterations; 0 = that). On a degenerate face
+  // (J x = J x1 met by few points of the box) stage 2 can take the solver's full budget;
+  // past the cap x = x1, whose tiny eps term already follows the scheme's objective.
+  int stage2_max_iterations = 200;
+};
+
+struct SoftTaskInfo {
+  Status status = Status::kInvalidInput;   // the scheme QP's own status (first solve)
+  bool relaxed = false;                    // stages 1-2 produced x
+  bool usable = false;                     // x (and xdot) can be commanded
+  Status stage1_status = Status::kInvalidInput;
+  Status stage2_status = Status::kInvalidInput;
+  bool stage2_used = false;                // false in a relaxed tick: x = x1
+  int inverted_bounds = 0;                 // joints with xi- > xi+
+  int iterations = 0;                      // summed over the solves of this call
+  double kkt_residual = 0.0;               // of the solve whose x is returned
+  double solve_us = 0.0;                   // summed over the solvers' own timing
+  double task_residual = 0.0;              // |J x - d|_2 of the returned x (0 when exact)
+  // "solved", "inaccurate", ... (qp::ToString of status) or kTaskRelaxedName.
+  const char* status_name = "invalid_input";
+};
+
+// Stage 1 of the relaxation as a QP with m = 0 (exposed for tests): W1 = J'J + eps s W,
+// b1 = -J'd + eps s b, the box of qp; qp1 must be sized (n, 0). Returns s.
+double BuildTaskLeastSquares(const QpProblem& qp, double epsilon, QpProblem& qp1);
+// Its time derivative (velocity level): dqp1 sized (n, 0).
+void BuildTaskLeastSquaresDerivative(const QpProblem& qp, const QpDerivative& dqp, double epsilon,
+                                     QpDerivative& dqp1);
+
+class SoftTaskSolver {
+ public:
+  // n joints, m task rows, the LVI solver's settings (shared by the three instances).
+  SoftTaskSolver(int n, int m, const Settings& settings = Settings(),
+                 const SoftTaskSettings& soft = SoftTaskSettings());
+  const SoftTaskInfo& Solve(const QpProblem& qp);
+  // As Solve(qp), with xdot (velocity-level schemes).
+  const SoftTaskInfo& Solve(const QpProblem& qp, const QpDerivative& dqp);
+  const Eigen::VectorXd& x() const { return x_; }
+  const Eigen::VectorXd& xdot() const { return xdot_; }
+  const SoftTaskInfo& info() const { return info_; }
+  const SoftTaskSettings& soft_settings() const { return soft_; }
+  void Reset();  // forget every warm start
+
+ private:
+  const SoftTaskInfo& SolveImpl(const QpProblem& qp, const QpDerivative* dqp);
+  void Relax(const QpProblem& qp, const QpDerivative* dqp);
+  void Account(const Info& info);
+  int CopyBox(const QpProblem& from, QpProblem& to) const;  // repairs an inverted box
+
+  int n_, m_;
+  SoftTaskSettings soft_;
+  LviSolver exact_, stage1_, stage2_;
+  QpProblem qp1_, qp2_;
+  QpDerivative dqp1_, dqp2_;
+  Eigen::VectorXd x_, xdot_, x1_, x1dot_, r_;
+  SoftTaskInfo info_;
+};
+
+}  // namespace lvi::qp
