@@ -22,6 +22,8 @@ struct LoopResult {
   int torque_clamped_ticks = 0;
   int fallbacks = 0;
   int not_solved = 0;
+  int relaxed = 0;               // ticks commanded from a task_relaxed solution
+  double first_relaxed_t = -1.0; // s, task time of the first relaxed tick (-1: none)
   int nonfinite = 0;
   int ticks = 0;
   int max_iterations = 0;
@@ -98,6 +100,10 @@ inline LoopResult RunClosedLoop(Controller& ctl, double until = -1.0) {
       ++r.fallbacks;
     }
     if (cs.solver_used && cs.solver_status != qp::Status::kSolved) ++r.not_solved;
+    if (cs.task_relaxed && !cs.fallback) {
+      if (r.relaxed == 0) r.first_relaxed_t = t;
+      ++r.relaxed;
+    }
     if (cs.clamped_joints > 0) ++r.torque_clamped_ticks;
     if (!c.tau.allFinite()) ++r.nonfinite;
     r.max_iterations = std::max(r.max_iterations, cs.iterations);

@@ -2,6 +2,7 @@
 // behaviour (first command, fallback, clamp, bad input) and determinism.
 #include "controller/control/controller.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <string>
@@ -203,15 +204,67 @@ TEST(Fallback, OnInjectedSolverFailureHoldsWithGravityCompensation) {
 }
 
 TEST(Fallback, OnARealSolverFailure) {
-  // A joint beyond its position limit inverts the box of eq. (14): the solver reports
-  // infeasible and the controller holds.
+  // One iteration and no inaccurate acceptance: neither the scheme's QP nor the relaxation's
+  // stage 1 can finish (a failure of the solve, not of the task), and the controller holds.
+  Scenario s = WithScheme(Load("paper"), "mtn");
+  s.solver.max_iterations = 1;
+  s.solver.tolerance = 1e-300;
+  s.solver.inaccurate_tolerance = 1e-300;
+  Controller dut(s);
+  JointState st = AtRest(dut);
+  st.qd << 0.2, -0.1, 0.3, 0.5, -0.4, 0.2;
+  const Command& c = dut.Step(st, 0.5);
+  EXPECT_NE(c.status.solver_status, qp::Status::kSolved) << c.status.solver_status_name;
+  EXPECT_NE(c.status.solver_status, qp::Status::kInaccurate) << c.status.solver_status_name;
+  EXPECT_TRUE(c.status.fallback) << c.status.solver_status_name;
+  EXPECT_EQ(c.status.fallback_reason, FallbackReason::kSolverFailed);
+  EXPECT_FALSE(c.status.task_relaxed);
+  EXPECT_TRUE(c.tau.allFinite());
+  EXPECT_LE((c.tau.cwiseAbs() - dut.model().tau_max).maxCoeff(), 0.0);
+}
+
+TEST(SoftTask, AJointPastItsLimitIsRelaxedNotHeld) {
+  // A joint beyond its position limit can invert the box (eq. 14's position term against the
+  // acceleration limit): no x meets it, the scheme's QP is infeasible. The soft task fixes that
+  // joint at the box's midpoint and meets the task as closely as it can; no hold.
   Controller dut(Load("paper"));
   JointState st = AtRest(dut);
   st.q[2] = dut.model().q_min[2] - 0.05;
   const Command& c = dut.Step(st, 0.5);
-  EXPECT_TRUE(c.status.fallback) << c.status.solver_status_name;
+  EXPECT_EQ(c.status.solver_status, qp::Status::kInfeasible);
+  EXPECT_TRUE(c.status.task_relaxed);
+  EXPECT_STREQ(c.status.solver_status_name, "task_relaxed");
+  EXPECT_FALSE(c.status.fallback);
   EXPECT_TRUE(c.tau.allFinite());
+  EXPECT_TRUE(c.status.x.allFinite());
   EXPECT_LE((c.tau.cwiseAbs() - dut.model().tau_max).maxCoeff(), 0.0);
+  EXPECT_EQ(dut.counters().relaxed_ticks, 1);
+}
+
+// Entering the hold keeps the acceleration limits: a fast arm brakes on a ramp at no more than
+// kHoldAccelFraction of each joint's limit (the model's qdd under the hold torque, exactly).
+TEST(Fallback, HoldBrakesWithinTheAccelerationLimits) {
+  Controller dut(WithScheme(Load("paper"), "man"));
+  const model::Model& m = dut.model();
+  JointState st = AtRest(dut);
+  st.qd = 0.9 * m.qd_max;  // hold_kd * qd = 18 rad/s^2 > qdd_max on every joint
+  testing::ExactPlant plant(m);
+  dut.InjectSolverFailureForTest(1000);
+  double max_ratio = 0.0;
+  for (int k = 0; k < 1000; ++k) {
+    const Command& c = dut.Step(st, 0.001 * k);
+    ASSERT_TRUE(c.status.fallback);
+    const Eigen::VectorXd& qdd = plant.Accel(st.q, st.qd, c.tau);
+    for (int i = 0; i < m.nq; ++i) max_ratio = std::max(max_ratio, std::fabs(qdd[i]) / m.qdd_max[i]);
+    plant.Step(st.q, st.qd, c.tau, 0.001);
+  }
+  std::printf("[ hold ] max |qdd| / qdd_max = %.6f, |qd| after 1 s = %.3e rad/s\n", max_ratio,
+              st.qd.cwiseAbs().maxCoeff());
+  EXPECT_LE(max_ratio, kHoldAccelFraction + 1e-9);
+  EXPECT_GT(max_ratio, 0.5 * kHoldAccelFraction);  // it does brake hard, not gently
+  // At rest: 2.7 rad/s falls to 0.9 rad/s on the 9 rad/s^2 ramp in 0.2 s, then decays as
+  // exp(-hold_kd t): 0.9 exp(-8) = 3e-4 rad/s after 1 s.
+  EXPECT_LT(st.qd.cwiseAbs().maxCoeff(), 1e-3);
 }
 
 TEST(Fallback, NonFiniteOrMissizedStateNeverGivesNaN) {
@@ -300,7 +353,8 @@ TEST(Determinism, SameStatesGiveBitIdenticalCommands) {
 // Documents why scenarios/paper.toml does not start from puma560.md's q0 = (0, pi/4, -5 pi/6, 0,
 // 0, 0): from there, with the paper's bounds (eq. 14, eta_p = 0.9, mu_p = mu_v = 20), the
 // acceleration-level QP becomes infeasible when joint 3 enters the critical zone of eq. (9), and
-// the controller falls back (holds) instead of producing a NaN or violating a limit.
+// the controller (since the soft task) commands the relaxed solution instead of holding,
+// without a NaN, a fallback or a position violation.
 TEST(PaperEta09, AccelerationLevelIsInfeasibleFromPuma560MdQ0) {
   Scenario s = WithScheme(Load("paper"), "man");
   s.q0 = {0.0, M_PI / 4.0, -5.0 * M_PI / 6.0, 0.0, 0.0, 0.0};
@@ -310,9 +364,12 @@ TEST(PaperEta09, AccelerationLevelIsInfeasibleFromPuma560MdQ0) {
   s.joint_limit_conversion = qp::JointLimitConversion::kPaper;
   Controller dut(s);
   const LoopResult r = RunClosedLoop(dut, 5.0);
-  EXPECT_GT(r.fallbacks, 0);
-  EXPECT_NE(r.first_failure.find("solver=infeasible"), std::string::npos) << r.first_failure;
-  EXPECT_NE(r.first_failure.find("t=4.2"), std::string::npos) << r.first_failure;
+  std::printf("[ closed-loop ] puma560.md q0, eq. (14): first relaxed tick t = %.3f s, %d relaxed, "
+              "max|e| %.3e m\n", r.first_relaxed_t, r.relaxed, r.max_ee_error);
+  EXPECT_GT(r.relaxed, 0);
+  EXPECT_GE(r.first_relaxed_t, 4.2);  // the infeasibility itself (before the soft task: 4.29 s)
+  EXPECT_LT(r.first_relaxed_t, 4.4);
+  EXPECT_EQ(r.fallbacks, 0) << r.first_failure;
   EXPECT_EQ(r.nonfinite, 0);
   EXPECT_EQ(r.position_violations, 0);
 }

@@ -10,11 +10,12 @@
 //   * the conventional MTN on the tool scenario (all six joints redundant): diverges early;
 //     the five QP schemes complete it (with the cascaded conversion and self-motion damping);
 //   * tool_exact (the paper's schemes exactly at tool0), as measured: MTN and IWT turn
-//     infeasible within the first second, MAN drifts into joint 5's stop;
+//     infeasible within the first second (the soft task relaxes them; joint 5 is at its stop by
+//     then), MAN drifts into joint 5's stop;
 //   * the limits scenario (tool0, joint 3 at 0.2 rad/s), judged against the SCENARIO's
 //     tightened limits (the summary's counts use the URDF's): the QP schemes keep them, the
 //     conventional ones do not; MAN, MKE, MVN complete with the bound active on a sizable share
-//     of the task, MTN and IWT turn infeasible mid-task (as measured).
+//     of the task, MTN and IWT turn infeasible mid-task and finish relaxed (as measured).
 #include <unistd.h>
 
 #include <algorithm>
@@ -23,6 +24,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -112,14 +114,26 @@ TEST(ToolQp, EverySchemeCompletesWithinTheLimits) {
 }
 
 // As measured (scenarios/tool_exact.toml: eq. 14 as written, no self-motion damping).
+// MTN and IWT: eq. (14)'s undamped spring lets wrist joint 5 (index 4) run into its stop at
+// t = 0.687 s / 0.747 s (the same first violations as before the soft task); the QP turns infeasible
+// there. Before the soft task the controller held the arm and lost the path (error 1.14 m);
+// now every infeasible tick is relaxed and the arm stays within centimetres of the line, with
+// joint 5 against its stop. Regression values (measured, not a bound from elsewhere).
 TEST(ToolExact, PaperSchemesFailAtTheToolPoint) {
-  for (const char* scheme : {"mtn", "iwt"}) {
+  const std::pair<const char*, double> cases[] = {{"mtn", 0.687}, {"iwt", 0.747}};
+  for (const auto& [scheme, first_violation_s] : cases) {
     const SimResult r = RunSim(Load("tool_exact", scheme), Quiet());
     const nlohmann::json& j = r.summary;
     std::printf("[ tool_exact ] %s\n", SummaryLine(j).c_str());
-    EXPECT_FALSE(r.completed) << scheme;
-    EXPECT_GT(StatusCount(j, "infeasible"), 5000) << scheme;  // measured 9752-9812 of 10500
-    EXPECT_GT(j["ee_error_max_m"].get<double>(), 0.1) << scheme;
+    EXPECT_EQ(StatusCount(j, "infeasible"), 0) << scheme;      // every infeasible tick relaxed
+    EXPECT_GT(StatusCount(j, "task_relaxed"), 300) << scheme;  // measured 534 / 1351 of 10500
+    EXPECT_EQ(r.fallbacks, 0) << scheme;
+    EXPECT_GT(j["ee_error_max_m"].get<double>(), 1e-3) << scheme;  // measured 0.013 / 0.035 m
+    EXPECT_LT(j["ee_error_max_m"].get<double>(), 0.1) << scheme;
+    int joint = -1;
+    const double t = FirstViolation(j, "position", &joint);
+    EXPECT_EQ(joint, 4) << scheme;
+    EXPECT_NEAR(t, first_violation_s, 0.01) << scheme;
   }
   // MAN: the self-motion drift takes joint 5 (index 4) into its stop late in the task
   // (measured: first position violation at t = 6.281 s).
@@ -282,16 +296,21 @@ INSTANTIATE_TEST_SUITE_P(QpSchemes, LimitsQpCompletes,
 
 // As measured: MTN and IWT park wrist joint 5 at its critical position (scenarios/tool.toml),
 // and with joint 3 on its bound the QP turns infeasible mid-task (first infeasible tick:
-// MTN 2.704 s, IWT 3.399 s); the fallback holds the arm, the path is lost.
+// MTN 2.704 s, IWT 3.399 s). Before the soft task the fallback held the arm and the path was
+// lost (error 0.99 / 0.88 m); now those ticks are relaxed and every scenario limit still holds.
+// Regression values (measured): 3522 / 2354 relaxed ticks, error max 0.101 / 0.051 m.
 using LimitsQpInfeasible = LimitsScenario;
 TEST_P(LimitsQpInfeasible, TurnsInfeasibleMidTask) {
+  double ee = 0.0;
   SimResult r;
-  const Violations v = RunAndCount(nullptr, nullptr, &r);
+  const Violations v = RunAndCount(&ee, nullptr, &r);
   EXPECT_EQ(v.total(), 0);
-  EXPECT_FALSE(r.completed);
-  EXPECT_GT(StatusCount(r.summary, "infeasible"), 5000);  // measured 7101-7796
+  EXPECT_EQ(r.fallbacks, 0);
+  EXPECT_EQ(StatusCount(r.summary, "infeasible"), 0);
+  EXPECT_GT(StatusCount(r.summary, "task_relaxed"), 2000);
   const int64_t solved = StatusCount(r.summary, "solved");
-  EXPECT_GE(solved, 2000);  // i.e. the first 2 s solved (measured 2704 / 3399 solved ticks)
+  EXPECT_GE(solved, 2000);  // i.e. the first 2 s solved (measured 6978 / 8146 solved ticks)
+  EXPECT_LT(ee, 0.15);      // the hold lost the path (0.99 / 0.88 m)
 }
 INSTANTIATE_TEST_SUITE_P(QpSchemes, LimitsQpInfeasible,
                          ::testing::Values(Case{"limits", "mtn"}, Case{"limits", "iwt"}), CaseName);
