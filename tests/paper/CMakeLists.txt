@@ -2,6 +2,7 @@
 # script's verdict logic (tools/results) on synthetic runs.
 if(TARGET lvi_sim_core)
   lvi_add_gtest(paper_claims_test SOURCES paper_claims_test.cc LIBS lvi_sim_core)
+  lvi_add_gtest(paper_soft_task_test SOURCES soft_task_scenarios_test.cc LIBS lvi_sim_core)
 else()
   message(STATUS "tests/paper: lvi_sim_core not defined; paper_claims_test skipped")
 endif()
