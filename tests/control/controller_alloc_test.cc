@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "controller/control/controller.h"
+#include "controller/qp/schemes.h"
 #include "tests/common/alloc_counter.h"  // the binary's operator new, counted while armed
 #include "tests/control/closed_loop.h"
 
@@ -42,6 +43,37 @@ TEST_P(NoAlloc, StepAllocatesNothing) {
     }
     EXPECT_EQ(news, 0) << GetParam() << " " << file;
   }
+}
+
+// Ticks that relax the task (scenarios/reach.toml: the line leaves the workspace at ~1.55 s)
+// allocate nothing either: the three solver instances and both stage problems are sized once.
+TEST_P(NoAlloc, RelaxedTicksAllocateNothing) {
+  Scenario s = LoadScenarioFile(LVI_SOURCE_DIR "/scenarios/reach.toml");
+  s.scheme = GetParam();
+  Controller dut(s);
+  testing::ExactPlant plant(dut.model());
+  JointState st;
+  st.q = Eigen::Map<const Eigen::VectorXd>(s.q0.data(), 6);
+  st.qd = Eigen::VectorXd::Zero(6);
+  const int start = 1400, end = 2400;  // 1.4 s .. 2.4 s: the switch to relaxed and after
+  long news = 0;
+  for (int k = 0; k < end; ++k) {
+    const bool armed = k >= start;
+    if (armed) {
+      test::ArmAllocCounter(true);
+      Eigen::internal::set_is_malloc_allowed(false);
+    }
+    const Command& c = dut.Step(st, 0.001 * k);
+    if (armed) {
+      Eigen::internal::set_is_malloc_allowed(true);
+      test::ArmAllocCounter(false);
+      news += test::AllocCount();
+    }
+    plant.Step(st.q, st.qd, c.tau, 0.001);
+  }
+  EXPECT_EQ(news, 0) << GetParam();
+  if (qp::IsConventional(qp::ParseScheme(GetParam()))) return;  // no QP, nothing to relax
+  EXPECT_GT(dut.counters().relaxed_ticks, 100) << GetParam();  // else this proves nothing
 }
 
 INSTANTIATE_TEST_SUITE_P(AllSchemes, NoAlloc,
