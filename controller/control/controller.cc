@@ -59,6 +59,8 @@ struct Controller::Impl {
     qd_ref.setZero(n);
     x_prev.setZero(n);
     x_band.setZero(n);
+    relax_lo.setConstant(n, -kInf);
+    relax_hi.setConstant(n, kInf);
     x.setZero(n);
     xdot.setZero(n);
     qdd_cmd.setZero(n);
@@ -277,6 +279,8 @@ struct Controller::Impl {
         xdot = solver.xdot();
         ClampToBand(xdot);
       } else {
+        DampedPositionBounds(q, qd);
+        solver.SetRelaxationBounds(relax_lo, relax_hi);
         info = &solver.Solve(qp);
       }
       x = solver.x();
@@ -317,6 +321,26 @@ struct Controller::Impl {
     }
   }
 
+  // Acceleration level, relaxed ticks only (qp::SoftTaskSolver's relaxation bounds): the
+  // position limits in the damped, cascaded form, mu_v (clamp(mu_p (crit -+ q), +-qd_max) - qd)
+  // (the term qp::JointLimitConversion::kCascaded adds; implied there already). With eq. (14)
+  // as written the task's least squares can pull a joint through its critical position against
+  // an undamped spring and into its stop (tests/fault past_limit: 0.158 rad past the limit
+  // without this, vs 0.073 at the start).
+  void DampedPositionBounds(const Eigen::VectorXd& q, const Eigen::VectorXd& qd) {
+    const qp::SchemeSettings& ss = builder.settings();
+    const qp::JointLimits& lim = builder.limits();
+    for (int i = 0; i < model.nq; ++i) {
+      double cl = 0.0, cu = 0.0;
+      qp::CriticalPositions(ss.eta_p, lim.q_min[i], lim.q_max[i], &cl, &cu);
+      const double vmax = lim.qd_max[i];
+      const double vlo = std::isfinite(cl) ? std::clamp(ss.mu_p * (cl - q[i]), -vmax, vmax) : -vmax;
+      const double vhi = std::isfinite(cu) ? std::clamp(ss.mu_p * (cu - q[i]), -vmax, vmax) : vmax;
+      relax_lo[i] = std::isfinite(vlo) ? ss.mu_v * (vlo - qd[i]) : -kInf;
+      relax_hi[i] = std::isfinite(vhi) ? ss.mu_v * (vhi - qd[i]) : kInf;
+    }
+  }
+
   // The feed-forward xdot keeps to the band's rate too: near a singularity the sensitivity of
   // an exact solution can be far larger than the band lets x change.
   void ClampToBand(Eigen::VectorXd& v) const {
@@ -346,7 +370,8 @@ struct Controller::Impl {
   qp::PseudoinverseSolver pinv;
   qp::TaskReference qref;
   LineTask task;
-  Eigen::VectorXd q0, q_ref, qd_ref, x_prev, x_band, x, xdot, qdd_cmd, last_q;
+  Eigen::VectorXd q0, q_ref, qd_ref, x_prev, x_band, x, xdot, qdd_cmd, last_q, relax_lo, relax_hi;
+  static constexpr double kInf = std::numeric_limits<double>::infinity();
   bool initialized = false;
   bool have_last_q = false;
   double last_t = 0.0;

@@ -16,6 +16,12 @@
 //   4a. hard limits, soft task (qp::SoftTaskSolver): when J x = d cannot be met inside the box,
 //      x is the box-constrained least-squares approximation of the task with the scheme's
 //      objective in the freedom left (status "task_relaxed"); the command follows it as usual.
+//      Relaxed ticks at the acceleration level also keep the damped (cascaded) form of the
+//      position limits, mu_v (clamp(mu_p (crit -+ q), +-qd_max) - qd), whatever the scenario's
+//      conversion. Velocity level: x is also kept within kVelocityLevelAccelFraction qdd_max / rate
+//      of the previous x, and xdot within +-kVelocityLevelAccelFraction qdd_max (eq. 22 alone has
+//      no acceleration limit). QP schemes: qdd_cmd never takes a joint past qd_max in one tick
+//      (GuardVelocityLimit).
 //   6. safety: fallback (hold with gravity compensation, qdd_cmd = -hold_kd qd saturated at
 //      kHoldAccelFraction qdd_max per joint: a ramp to rest inside the acceleration limits) when
 //      the solver fails (iteration cap, invalid input, a relaxation that did not solve) or

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace lvi::qp {
 
@@ -70,6 +71,18 @@ SoftTaskSolver::SoftTaskSolver(int n, int m, const Settings& settings, const Sof
   x1_.setZero(n);
   x1dot_.setZero(n);
   r_.setZero(m);
+  ClearRelaxationBounds();
+}
+
+void SoftTaskSolver::SetRelaxationBounds(const Eigen::Ref<const Eigen::VectorXd>& lower,
+                                         const Eigen::Ref<const Eigen::VectorXd>& upper) {
+  relax_lo_ = lower;
+  relax_hi_ = upper;
+}
+
+void SoftTaskSolver::ClearRelaxationBounds() {
+  relax_lo_.setConstant(n_, -std::numeric_limits<double>::infinity());
+  relax_hi_.setConstant(n_, std::numeric_limits<double>::infinity());
 }
 
 void SoftTaskSolver::Reset() {
@@ -96,6 +109,12 @@ int SoftTaskSolver::CopyBox(const QpProblem& from, QpProblem& to) const {
     if (lo > hi) {
       lo = hi = 0.5 * (lo + hi);
       ++inverted;
+    } else {
+      // Tighten by the relaxation bounds, each clipped so that the box stays non-empty.
+      const double tlo = std::max(lo, std::min(relax_lo_[i], hi));
+      const double thi = std::min(hi, std::max(relax_hi_[i], tlo));
+      lo = tlo;
+      hi = thi;
     }
     to.xi_lower[i] = lo;
     to.xi_upper[i] = hi;

@@ -18,6 +18,11 @@
 //   If stage 2 does not solve (degenerate face, iteration cap), x = x1 (still in the box,
 //   the task as close as it can be). Status "task_relaxed" (kTaskRelaxedName).
 //
+// Relaxation bounds (optional, SetRelaxationBounds): extra bounds that only the relaxed stages
+// use, intersected with the box without ever inverting it (each is clipped to the other side of
+// the QP's own box). The controller passes a damped form of the position limits there: a tick
+// that gives the task up may as well be conservative about the limits.
+//
 // Inverted box (xi-[i] > xi+[i], the converted bounds of a joint contradict each other): no x
 // meets the box; every stage then fixes that joint at the midpoint (the point that violates
 // both bounds least, as LviSolver documents) and info.inverted_bounds counts the joints.
@@ -86,6 +91,11 @@ class SoftTaskSolver {
   const Eigen::VectorXd& xdot() const { return xdot_; }
   const SoftTaskInfo& info() const { return info_; }
   const SoftTaskSettings& soft_settings() const { return soft_; }
+  // Extra bounds for the relaxed stages (size n; -inf/+inf = none, the default). They stay in
+  // force until set again or cleared. No allocation.
+  void SetRelaxationBounds(const Eigen::Ref<const Eigen::VectorXd>& lower,
+                           const Eigen::Ref<const Eigen::VectorXd>& upper);
+  void ClearRelaxationBounds();
   void Reset();  // forget every warm start
 
  private:
@@ -99,7 +109,7 @@ class SoftTaskSolver {
   LviSolver exact_, stage1_, stage2_;
   QpProblem qp1_, qp2_;
   QpDerivative dqp1_, dqp2_;
-  Eigen::VectorXd x_, xdot_, x1_, x1dot_, r_;
+  Eigen::VectorXd x_, xdot_, x1_, x1dot_, r_, relax_lo_, relax_hi_;
   SoftTaskInfo info_;
 };
 

@@ -221,6 +221,31 @@ TEST(SoftTask, InvertedBoxFixesThatJointAtTheMidpoint) {
   EXPECT_TRUE(dut.x().allFinite());
 }
 
+TEST(SoftTask, RelaxationBoundsTightenOnlyRelaxedTicksAndNeverInvert) {
+  std::mt19937 rng(13);
+  SoftTaskSolver dut(kN, kM);
+  Problem p = RandomInfeasible(rng);
+  const QpProblem& qp = p.qp;
+  Eigen::VectorXd lo = Eigen::VectorXd::Constant(kN, -INFINITY), hi = Eigen::VectorXd::Constant(kN, INFINITY);
+  const double mid0 = 0.5 * (qp.xi_lower[0] + qp.xi_upper[0]);
+  lo[0] = mid0;                      // inside the box: tightens joint 0 to [mid0, xi+]
+  hi[1] = qp.xi_lower[1] - 1.0;      // below the box: clipped to xi-, joint 1 pinned there
+  dut.SetRelaxationBounds(lo, hi);
+  ASSERT_TRUE(dut.Solve(qp).relaxed);
+  EXPECT_GE(dut.x()[0], mid0);
+  EXPECT_EQ(dut.x()[1], qp.xi_lower[1]);
+  for (int i = 0; i < kN; ++i) {
+    EXPECT_GE(dut.x()[i], qp.xi_lower[i]);
+    EXPECT_LE(dut.x()[i], qp.xi_upper[i]);
+  }
+  // A feasible problem ignores them: the scheme's own solution.
+  p.qp.d = p.qp.J * (0.5 * (p.qp.xi_lower + p.qp.xi_upper));
+  LviSolver ref(kN, kM);
+  ref.Solve(p.qp);
+  ASSERT_FALSE(dut.Solve(p.qp).relaxed);
+  EXPECT_EQ((dut.x() - ref.x()).cwiseAbs().maxCoeff(), 0.0);
+}
+
 TEST(SoftTask, StageOneObjectiveIsLeastSquaresPlusTheScaledScheme) {
   std::mt19937 rng(11);
   std::uniform_real_distribution<double> u(-1.0, 1.0);

@@ -235,13 +235,13 @@ def main():
         check("controller fallbacks or unsolved", (ctrl["fallbacks"], ctrl["solver_not_solved"]),
               ctrl["fallbacks"] > 0 or ctrl["solver_not_solved"] > 0, "> 0")
         check("torque violations", lim["torque"], lim["torque"] == 0, "== 0 (clamped)")
-        # The controller holds (fallback) on every infeasible tick; it does not drive the joint back
-        # inside its limit. The arm must not go further past the limit, nor move fast.
+        # Every infeasible tick is relaxed (soft task: the box is kept, the task gives way, with
+        # the damped position bounds in relaxed ticks); no hold. The arm must not go further past
+        # the limit, nor move fast.
         check("position_limit_max_excess_rad", an["position_limit_max_excess_rad"],
               an["position_limit_max_excess_rad"] <= 0.0735, "<= 0.0735 (start: 0.0730)")
         check("velocity violations", lim["velocity"], lim["velocity"] == 0, "== 0")
-        check("every tick infeasible -> fallback", (ctrl["fallbacks"], ctrl["commands"]),
-              ctrl["fallbacks"] == ctrl["commands"] - ctrl["resent"], "fallbacks == ticks")
+        check("infeasible ticks relaxed, no fallback", ctrl["fallbacks"], ctrl["fallbacks"] == 0, "== 0")
         print(f"ee_error_max_m {summ['ee_error_max_m']:.4f} (the reference moves on, the arm holds); "
               f"diverged {summ['diverged']} ({summ.get('divergence_reason')})")
     else:
