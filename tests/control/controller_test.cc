@@ -77,11 +77,9 @@ TEST(PaperExactMtn, TracksButViolatesTheWristLimit) {
   EXPECT_LE(r.max_ee_error, 1e-4);
   EXPECT_EQ(r.nonfinite, 0);
   EXPECT_GT(r.position_violations, 0);
-  // This plant has no hard stop: past the limit the box of eq. (14) inverts and the solver
-  // reports infeasible (measured: 3 fallback ticks).
-  if (r.fallbacks > 0) {
-    EXPECT_NE(r.first_failure.find("solver=infeasible"), std::string::npos) << r.first_failure;
-  }
+  // This plant has no hard stop: past the limit the box of eq. (14) inverts and the scheme's QP
+  // is infeasible; before the soft task those ticks held (3 fallbacks), now they are relaxed.
+  EXPECT_EQ(r.fallbacks, 0) << r.first_failure;
 }
 
 class PaperExactScheme : public ::testing::TestWithParam<const char*> {};
