@@ -60,6 +60,7 @@ struct Controller::Impl {
     x_prev.setZero(n);
     x_band.setZero(n);
     relax_lo.setConstant(n, -kInf);
+    relax_target.setZero(n);
     relax_hi.setConstant(n, kInf);
     x.setZero(n);
     xdot.setZero(n);
@@ -281,6 +282,9 @@ struct Controller::Impl {
       } else {
         DampedPositionBounds(q, qd);
         solver.SetRelaxationBounds(relax_lo, relax_hi);
+        // Damp, at the task's own rate, the motion the relaxed task cannot use (below).
+        relax_target = -scenario.gains.task_kd * qd;
+        solver.SetRelaxationTarget(relax_target);
         info = &solver.Solve(qp);
       }
       x = solver.x();
@@ -370,7 +374,9 @@ struct Controller::Impl {
   qp::PseudoinverseSolver pinv;
   qp::TaskReference qref;
   LineTask task;
-  Eigen::VectorXd q0, q_ref, qd_ref, x_prev, x_band, x, xdot, qdd_cmd, last_q, relax_lo, relax_hi;
+  Eigen::VectorXd q0, q_ref, qd_ref, x_prev, x_band, x, xdot, qdd_cmd, last_q, relax_lo, relax_hi,
+      relax_target;
+
   static constexpr double kInf = std::numeric_limits<double>::infinity();
   bool initialized = false;
   bool have_last_q = false;

@@ -71,6 +71,10 @@ SoftTaskSolver::SoftTaskSolver(int n, int m, const Settings& settings, const Sof
   x1_.setZero(n);
   x1dot_.setZero(n);
   r_.setZero(m);
+  r1_.setZero(n);
+  target_.setZero(n);
+  jjt_.setZero(m, m);
+  eig_ = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(m);
   ClearRelaxationBounds();
 }
 
@@ -78,6 +82,10 @@ void SoftTaskSolver::SetRelaxationBounds(const Eigen::Ref<const Eigen::VectorXd>
                                          const Eigen::Ref<const Eigen::VectorXd>& upper) {
   relax_lo_ = lower;
   relax_hi_ = upper;
+}
+
+void SoftTaskSolver::SetRelaxationTarget(const Eigen::Ref<const Eigen::VectorXd>& x0) {
+  target_ = x0;
 }
 
 void SoftTaskSolver::ClearRelaxationBounds() {
@@ -100,6 +108,18 @@ const SoftTaskInfo& SoftTaskSolver::Solve(const QpProblem& qp, const QpDerivativ
 void SoftTaskSolver::Account(const Info& info) {
   info_.iterations += info.iterations;
   info_.solve_us += info.solve_us;
+}
+
+double SoftTaskSolver::Epsilon(const QpProblem& qp) {
+  if (m_ == 0 || !(soft_.damping_max > soft_.epsilon) || !(soft_.singular_ratio > 0.0)) return soft_.epsilon;
+  const double mean = qp.J.squaredNorm() / m_;
+  if (!(mean > 0.0)) return soft_.damping_max;
+  jjt_.noalias() = qp.J * qp.J.transpose();
+  eig_.compute(jjt_, Eigen::EigenvaluesOnly);
+  const double rho = std::max(0.0, eig_.eigenvalues()[0]) / mean;  // ascending
+  if (rho >= soft_.singular_ratio) return soft_.epsilon;
+  const double u = 1.0 - rho / soft_.singular_ratio;
+  return soft_.epsilon + (soft_.damping_max - soft_.epsilon) * u * u;
 }
 
 int SoftTaskSolver::CopyBox(const QpProblem& from, QpProblem& to) const {
@@ -139,11 +159,16 @@ const SoftTaskInfo& SoftTaskSolver::SolveImpl(const QpProblem& qp, const QpDeriv
 
 void SoftTaskSolver::Relax(const QpProblem& qp, const QpDerivative* dqp) {
   // Stage 1: the best task approximation inside the box.
-  BuildTaskLeastSquares(qp, soft_.epsilon, qp1_);
+  const double eps = Epsilon(qp);
+  info_.epsilon = eps;
+  BuildTaskLeastSquares(qp, eps, qp1_);
+  // Regularise toward the relaxation target x0: + eps s (1/2 (x - x0)'W(x - x0)) adds -eps s W x0.
+  r1_.noalias() = qp.W * target_;
+  qp1_.b -= (eps * TaskScale(qp)) * r1_;
   info_.inverted_bounds = CopyBox(qp, qp1_);
   const Info* i1 = nullptr;
   if (dqp != nullptr) {
-    BuildTaskLeastSquaresDerivative(qp, *dqp, soft_.epsilon, dqp1_);
+    BuildTaskLeastSquaresDerivative(qp, *dqp, eps, dqp1_);
     i1 = &stage1_.Solve(qp1_, dqp1_);
   } else {
     i1 = &stage1_.Solve(qp1_);

@@ -4,17 +4,25 @@
 // path at or near a singularity, a joint pressed against its bound).
 //
 //   exact:   the scheme's QP   min 1/2 x'Wx + b'x,  J x = d,  xi- <= x <= xi+   (eqs. 23-25)
-//   relaxed: when that QP is infeasible, the lexicographic problem
-//     stage 1 (task):   x1 = argmin 1/2 |J x - d|^2 + eps s (1/2 x'Wx + b'x),  xi- <= x <= xi+
-//                       (m = 0: a bound-constrained QP; s = |J|_F^2 / tr(W) puts the tiny
-//                       scheme term on the scale of J'J, so it only makes x1 unique)
+//   relaxed: when that QP is infeasible,
+//     stage 1 (task):   x1 = argmin 1/2 |J x - d|^2 + eps s (1/2 (x - x0)'W(x - x0) + b'x),
+//                       xi- <= x <= xi+  (m = 0: a bound-constrained QP; s = |J|_F^2 / tr(W)
+//                       puts the scheme term on the scale of J'J; x0 the relaxation target,
+//                       0 unless set)
 //     stage 2 (scheme): x2 = argmin 1/2 x'Wx + b'x,  J x = J x1,  xi- <= x <= xi+
 //                       feasible by construction (x1 is in the box), so the scheme's own
 //                       objective decides the freedom the task leaves.
 //   The task metric is the Euclidean one of d's space (m/s^2 at acceleration level, m/s at
-//   velocity level: the three position components share a unit). The set of stage-1
-//   minimisers (eps -> 0) has one image J x = r* (the projection of d onto J(box), a convex
-//   set), so stage 2 returns the scheme's optimum among the best task approximations.
+//   velocity level: the three position components share a unit). As eps -> 0 the stage-1
+//   minimisers have one image J x = r* (the projection of d onto J(box), a convex set) and
+//   stage 2 returns the scheme's optimum among the best task approximations (tested with
+//   eps = 1e-9). Near a singularity eps grows to damping_max = 1e-2 (SoftTaskSettings): a
+//   damped least squares on purpose, so that a task direction of small singular value sigma is
+//   followed with a gain that falls to zero at the singularity instead of 1/sigma. Measured on
+//   scenarios/reach.toml: with eps = 1e-6 throughout, the arm cycled through the elbow's
+//   stretch singularity at full acceleration (+-10 rad/s^2, period ~0.7 s, for as long as the
+//   target stayed out of reach); with the damping (and the controller's x0 = -task_kd qd) it
+//   comes to rest at the reachable minimum.
 //   If stage 2 does not solve (degenerate face, iteration cap), x = x1 (still in the box,
 //   the task as close as it can be). Status "task_relaxed" (kTaskRelaxedName).
 //
@@ -37,6 +45,7 @@
 // Solve. Pure code: no clock of its own (solve_us sums the solvers' Info), no LCM.
 
 #include <Eigen/Core>
+#include <Eigen/Eigenvalues>
 
 #include "controller/qp/lvi_solver.h"
 #include "controller/qp/qp_problem.h"
@@ -49,10 +58,16 @@ inline constexpr const char* kTaskRelaxedName = "task_relaxed";
 
 struct SoftTaskSettings {
   bool enabled = true;     // false: the scheme's QP only (infeasible stays infeasible)
-  double epsilon = 1e-6;   // weight of the scheme's objective in stage 1, relative (see above)
+  // Weight eps of the scheme's term in stage 1, relative (see above), by closeness to a
+  // singularity: rho = sigma_min(J)^2 / (|J|_F^2 / m) in [0, 1]; eps = epsilon where
+  // rho >= singular_ratio, rising as (1 - rho / singular_ratio)^2 to damping_max at rho = 0
+  // (variable damping, Nakamura & Hanafusa 1986 style). Treated as constant within a tick in xdot.
+  double epsilon = 1e-6;
+  double damping_max = 1e-2;
+  double singular_ratio = 0.05;
   // Iteration cap of stage 2 (<= Settings::max_iterations; 0 = that). On a degenerate face
   // (J x = J x1 met by few points of the box) stage 2 can take the solver's full budget;
-  // past the cap x = x1, whose tiny eps term already follows the scheme's objective.
+  // past the cap x = x1, whose eps term already follows the scheme's objective.
   int stage2_max_iterations = 200;
 };
 
@@ -68,6 +83,7 @@ struct SoftTaskInfo {
   double kkt_residual = 0.0;               // of the solve whose x is returned
   double solve_us = 0.0;                   // summed over the solvers' own timing
   double task_residual = 0.0;              // |J x - d|_2 of the returned x (0 when exact)
+  double epsilon = 0.0;                    // stage 1's eps this tick (0 when exact)
   // "solved", "inaccurate", ... (qp::ToString of status) or kTaskRelaxedName.
   const char* status_name = "invalid_input";
 };
@@ -96,6 +112,10 @@ class SoftTaskSolver {
   void SetRelaxationBounds(const Eigen::Ref<const Eigen::VectorXd>& lower,
                            const Eigen::Ref<const Eigen::VectorXd>& upper);
   void ClearRelaxationBounds();
+  // Target x0 of stage 1's regulariser: eps s (1/2 (x - x0)'W(x - x0) + b'x) (default 0; the
+  // controller passes -task_kd qd at the acceleration level, a damping of the motion the task
+  // cannot use). Its time derivative is taken as 0 in xdot. Size n; no allocation.
+  void SetRelaxationTarget(const Eigen::Ref<const Eigen::VectorXd>& x0);
   void Reset();  // forget every warm start
 
  private:
@@ -109,7 +129,11 @@ class SoftTaskSolver {
   LviSolver exact_, stage1_, stage2_;
   QpProblem qp1_, qp2_;
   QpDerivative dqp1_, dqp2_;
-  Eigen::VectorXd x_, xdot_, x1_, x1dot_, r_, relax_lo_, relax_hi_;
+  double Epsilon(const QpProblem& qp);  // eps of this tick (see SoftTaskSettings)
+
+  Eigen::VectorXd x_, xdot_, x1_, x1dot_, r_, r1_, target_, relax_lo_, relax_hi_;
+  Eigen::MatrixXd jjt_;
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig_;
   SoftTaskInfo info_;
 };
 

@@ -12,6 +12,7 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <vector>
 
 #include <Eigen/Dense>
 #include <gtest/gtest.h>
@@ -160,20 +161,80 @@ TEST(SoftTask, InfeasibleTaskMatchesTheLexicographicReference) {
   }
 }
 
-// The shipped settings (eps = 1e-6, stage-2 cap 200): r* moves by O(eps), so x does too
-// (measured worst 1.0e-6 over 200 problems, whether stage 2 solved or gave way to x1).
-TEST(SoftTask, DefaultEpsilonStaysCloseToTheReference) {
+// min 1/2 x'Qx + c'x over the box by enumeration of the 3^n faces (Q positive definite): the
+// face optimum that lies in the box and has the least objective.
+Eigen::VectorXd EnumerateBoxQp(const Eigen::MatrixXd& Q, const Eigen::VectorXd& c, const QpProblem& box) {
+  double best = std::numeric_limits<double>::infinity();
+  Eigen::VectorXd best_x = Eigen::VectorXd::Constant(kN, NAN);
+  int faces = 1;
+  for (int i = 0; i < kN; ++i) faces *= 3;
+  for (int code = 0; code < faces; ++code) {
+    int cc = code;
+    int state[kN];
+    std::vector<int> fr;
+    Eigen::VectorXd x = Eigen::VectorXd::Zero(kN);
+    for (int i = 0; i < kN; ++i) {
+      state[i] = cc % 3 - 1;
+      cc /= 3;
+      if (state[i] == 0) fr.push_back(i);
+      else x[i] = state[i] < 0 ? box.xi_lower[i] : box.xi_upper[i];
+    }
+    const int nf = static_cast<int>(fr.size());
+    if (nf > 0) {
+      Eigen::MatrixXd qf(nf, nf);
+      Eigen::VectorXd rhs(nf);
+      for (int a = 0; a < nf; ++a) {
+        rhs[a] = -c[fr[a]];
+        for (int j = 0; j < kN; ++j)
+          if (state[j] != 0) rhs[a] -= Q(fr[a], j) * x[j];
+        for (int b2 = 0; b2 < nf; ++b2) qf(a, b2) = Q(fr[a], fr[b2]);
+      }
+      const Eigen::VectorXd xf = qf.ldlt().solve(rhs);
+      for (int a = 0; a < nf; ++a) x[fr[a]] = xf[a];
+    }
+    bool inside = true;
+    for (int i = 0; i < kN; ++i) inside &= x[i] >= box.xi_lower[i] - 1e-12 && x[i] <= box.xi_upper[i] + 1e-12;
+    if (!inside) continue;
+    const double f = 0.5 * x.dot(Q * x) + c.dot(x);
+    if (f < best) {
+      best = f;
+      best_x = x;
+    }
+  }
+  return best_x;
+}
+
+// Damped settings (eps = 1e-2 everywhere: damping_max = epsilon) with a relaxation target x0:
+// stage 1's minimiser of 1/2 |J x - d|^2 + eps s (1/2 (x - x0)'W(x - x0) + b'x) over the box,
+// enumerated here from that definition, then the scheme's optimum with J x = J x1 (enumerated).
+TEST(SoftTask, DefaultDampedLeastSquaresMatchesItsReference) {
   std::mt19937 rng(34);
-  SoftTaskSolver dut(kN, kM);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  SoftTaskSettings soft;
+  soft.epsilon = soft.damping_max = 1e-2;
+  SoftTaskSolver dut(kN, kM, Settings(), soft);
+  const double eps = soft.epsilon;
+  int stage2 = 0;
   for (int trial = 0; trial < 50; ++trial) {
     const Problem p = RandomInfeasible(rng);
     const QpProblem& qp = p.qp;
-    ASSERT_TRUE(dut.Solve(qp).relaxed);
-    const Eigen::VectorXd rstar = qp.J * ProjectedGradientLeastSquares(qp, 200000);
-    EXPECT_LE((qp.J * dut.x() - qp.d).norm(), (rstar - qp.d).norm() + 1e-5) << trial;
-    const Eigen::VectorXd xref = EnumerateEqualityQp(qp, rstar);
-    EXPECT_LT((dut.x() - xref).norm(), 1e-5) << trial;
+    Eigen::VectorXd x0(kN);
+    for (int i = 0; i < kN; ++i) x0[i] = u(rng);
+    dut.SetRelaxationTarget(x0);
+    const SoftTaskInfo& info = dut.Solve(qp);
+    ASSERT_TRUE(info.relaxed) << trial;
+    const double w = eps * qp.J.squaredNorm() / qp.W.trace();
+    const Eigen::MatrixXd q1 = qp.J.transpose() * qp.J + w * qp.W;
+    const Eigen::VectorXd c1 = -qp.J.transpose() * qp.d + w * (qp.b - qp.W * x0);
+    const Eigen::VectorXd x1 = EnumerateBoxQp(q1, c1, qp);
+    ASSERT_TRUE(x1.allFinite()) << trial;
+    const Eigen::VectorXd xref = EnumerateEqualityQp(qp, qp.J * x1);
+    ASSERT_TRUE(xref.allFinite()) << trial;
+    EXPECT_LT((dut.x() - (info.stage2_used ? xref : x1)).norm(), 1e-6) << trial;
+    EXPECT_LT((qp.J * dut.x() - qp.J * x1).norm(), 1e-6) << trial;  // the task part is stage 1's
+    stage2 += info.stage2_used;
   }
+  std::printf("[ soft_task ] damped settings: stage 2 used in %d of 50\n", stage2);
 }
 
 TEST(SoftTask, FeasibleTaskIsTheSchemesOwnSolution) {
@@ -246,6 +307,26 @@ TEST(SoftTask, RelaxationBoundsTightenOnlyRelaxedTicksAndNeverInvert) {
   EXPECT_EQ((dut.x() - ref.x()).cwiseAbs().maxCoeff(), 0.0);
 }
 
+// The variable damping: eps = epsilon away from a singularity, damping_max at a rank-deficient J.
+TEST(SoftTask, DampingGrowsTowardASingularity) {
+  std::mt19937 rng(17);
+  SoftTaskSolver dut(kN, kM);
+  const SoftTaskSettings d;
+  Problem p = RandomInfeasible(rng);
+  p.qp.J << 1.0, 2.0, 0.0, 0.0,
+            0.0, 0.0, 1.0, 0.0;  // sigma_min^2 / mean = 1 / 3: well conditioned
+  p.qp.d << 40.0, 40.0;
+  ASSERT_TRUE(dut.Solve(p.qp).relaxed);
+  EXPECT_EQ(dut.info().epsilon, d.epsilon);
+  p.qp.J.row(1) = p.qp.J.row(0);  // rank 1: at the singularity
+  ASSERT_TRUE(dut.Solve(p.qp).relaxed);
+  EXPECT_NEAR(dut.info().epsilon, d.damping_max, 1e-15);
+  p.qp.J(1, 2) = 0.2;  // sigma_min small but not zero: in between
+  ASSERT_TRUE(dut.Solve(p.qp).relaxed);
+  EXPECT_GT(dut.info().epsilon, d.epsilon);
+  EXPECT_LT(dut.info().epsilon, d.damping_max);
+}
+
 TEST(SoftTask, StageOneObjectiveIsLeastSquaresPlusTheScaledScheme) {
   std::mt19937 rng(11);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
@@ -296,7 +377,9 @@ TEST(SoftTask, RelaxedSensitivityMatchesFiniteDifferences) {
       return q;
     };
     const double h = 1e-6;
-    SoftTaskSolver s0(kN, kM), sp(kN, kM), sm(kN, kM);
+    SoftTaskSettings fixed;  // eps constant in t (the variable damping is not differentiated)
+    fixed.damping_max = fixed.epsilon;
+    SoftTaskSolver s0(kN, kM, Settings(), fixed), sp(kN, kM, Settings(), fixed), sm(kN, kM, Settings(), fixed);
     const SoftTaskInfo& i0 = s0.Solve(p.qp, dqp);
     const SoftTaskInfo& ip = sp.Solve(at(h));
     const SoftTaskInfo& im = sm.Solve(at(-h));

@@ -9,6 +9,8 @@
 //   * reach: the final distance to the target within 2 cm of the smallest distance the arm can
 //     reach inside its joint limits, found here by a dense grid over joints 1-3 refined by a
 //     pattern search (the wrist centre does not depend on joints 4-6, checked here too);
+//   * reach: at rest at the end (|qd| <= 0.05 rad/s over the last 0.5 s of the hold), not
+//     cycling through the stretch singularity (what an undamped least squares did);
 //   * singular: the (reachable) end point reached within 1 mm;
 //   * both scenarios really exercise the relaxation (task_relaxed ticks > 0).
 #include <unistd.h>
@@ -69,6 +71,7 @@ Table ReadTable(const std::string& path) {
 struct Check {
   int rows = 0, position = 0, velocity = 0, acceleration = 0, torque = 0, nonfinite = 0;
   double max_acc_ratio = 0.0;  // max |qdd| / qdd_max
+  double tail_max_qd = 0.0;    // max |qd| over the last 0.5 s, rad/s
   std::vector<double> q_last;
   int total() const { return position + velocity + acceleration + torque + nonfinite; }
 };
@@ -118,8 +121,12 @@ Check AgainstUrdfLimits(const Table& t, const model::Model& m, double dt) {
     c.nonfinite += nf;
     prev = &r;
   }
-  if (!t.rows.empty())
+  if (!t.rows.empty()) {
     for (int i = 0; i < n; ++i) c.q_last.push_back(t.rows.back()[cq[i]]);
+    const double t_end = t.rows.back()[ct];
+    for (auto it = t.rows.rbegin(); it != t.rows.rend() && (*it)[ct] >= t_end - 0.5; ++it)
+      for (int i = 0; i < n; ++i) c.tail_max_qd = std::max(c.tail_max_qd, std::fabs((*it)[cqd[i]]));
+  }
   return c;
 }
 
@@ -260,12 +267,14 @@ TEST_P(SoftTaskScenario, ReachEndsAsCloseAsTheArmCanGet) {
   const double d_min = MinReachableDistance(*urdf_, urdf_->FrameId("wrist_center"), r.target);
   const double d_final = (r.p_last - r.target).norm();
   std::printf("[ reach ] %s: final distance %.5f m, reachable minimum %.5f m (+%.2f mm), "
-              "relaxed %lld ticks, max |qdd|/qdd_max %.6f\n",
+              "relaxed %lld ticks, max |qdd|/qdd_max %.6f, max |qd| last 0.5 s %.4f\n",
               GetParam(), d_final, d_min, 1e3 * (d_final - d_min),
-              static_cast<long long>(Count(r.summary, "task_relaxed")), r.check.max_acc_ratio);
+              static_cast<long long>(Count(r.summary, "task_relaxed")), r.check.max_acc_ratio,
+              r.check.tail_max_qd);
   EXPECT_GT(d_min, 0.05);  // the target is out of reach (else the test proves nothing)
   EXPECT_GE(d_final, d_min - 1e-9);
   EXPECT_LE(d_final, d_min + 0.02);
+  EXPECT_LE(r.check.tail_max_qd, 0.05);
 }
 
 TEST_P(SoftTaskScenario, SingularPathIsFollowedWithinTheLimits) {
