@@ -126,7 +126,7 @@ TEST(ToolExact, PaperSchemesFailAtTheToolPoint) {
     const nlohmann::json& j = r.summary;
     std::printf("[ tool_exact ] %s\n", SummaryLine(j).c_str());
     EXPECT_EQ(StatusCount(j, "infeasible"), 0) << scheme;      // every infeasible tick relaxed
-    EXPECT_GT(StatusCount(j, "task_relaxed"), 300) << scheme;  // measured 550 / 1310 of 10500
+    EXPECT_GT(StatusCount(j, "task_relaxed"), 300) << scheme;  // measured 550 / 1316 of 10500
     EXPECT_EQ(r.fallbacks, 0) << scheme;
     EXPECT_GT(j["ee_error_max_m"].get<double>(), 1e-3) << scheme;  // measured 0.029 / 0.027 m
     EXPECT_LT(j["ee_error_max_m"].get<double>(), 0.1) << scheme;
