@@ -165,8 +165,13 @@ const SoftTaskInfo& SoftTaskSolver::SolveImpl(const QpProblem& qp, const QpDeriv
   x_ = exact_.x();
   xdot_ = exact_.xdot();
   info_.usable = e.status == Status::kSolved || e.status == Status::kInaccurate;
-  // Only infeasibility relaxes; an iteration cap or bad input stays a failure of the solve.
-  if (e.status == Status::kInfeasible && soft_.enabled) Relax(qp, dqp);
+  // Infeasibility relaxes. The discrete method decides it exactly; the projection method and
+  // the network cannot (an infeasible QP ends at their iteration cap), so for them a capped
+  // solve is handed to the relaxation too, whose stage 1 (discrete) then decides: a feasible
+  // QP comes back as its exact solution (task residual ~0), an infeasible one relaxed. Bad
+  // input, and a capped discrete solve, stay failures of the solve.
+  const bool undecided = e.status == Status::kMaxIterations && exact_.method() != Method::kDiscrete;
+  if ((e.status == Status::kInfeasible || undecided) && soft_.enabled) Relax(qp, dqp);
   return info_;
 }
 

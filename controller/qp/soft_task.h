@@ -42,7 +42,10 @@
 //
 // The scheme's QP is solved with the scenario's method (QpSolver: discrete, projection or
 // network); the two relaxation stages always with the default discrete method (LviSolver),
-// which reports infeasibility exactly. Three solver instances, each warm-started
+// which reports infeasibility exactly. The projection method and the network cannot certify
+// infeasibility (an infeasible QP ends at their iteration cap): for them a capped solve is
+// relaxed too, and stage 1 decides (a feasible QP then comes back exactly, task residual ~0).
+// Those ticks use factorisations: they are counted as relaxed. Three solver instances, each warm-started
 // from its own previous solve; every buffer sized in the constructor: no heap allocation in
 // Solve. Pure code: no clock of its own (solve_us sums the solvers' Info), no LCM.
 

@@ -15,6 +15,8 @@
 //   * both scenarios really exercise the relaxation (task_relaxed ticks > 0).
 #include <unistd.h>
 
+#include "controller/qp/qp_solver.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -185,11 +187,14 @@ struct SimRun {
   Eigen::Vector3d target = Eigen::Vector3d::Zero();
 };
 
-SimRun RunScenario(const std::string& name, const std::string& scheme, const model::Model& urdf) {
+SimRun RunScenario(const std::string& name, const std::string& scheme, const model::Model& urdf,
+                   qp::Method method = qp::Method::kDiscrete) {
   control::Scenario sc = control::LoadScenarioFile(LVI_SOURCE_DIR "/scenarios/" + name + ".toml");
   sc.scheme = scheme;
+  sc.solver.method = method;
   const fs::path dir = fs::temp_directory_path() /
-                       ("lvi_softtask_" + name + "_" + scheme + "_" + std::to_string(::getpid()));
+                       ("lvi_softtask_" + name + "_" + scheme + "_" + qp::ToString(method) + "_" +
+                        std::to_string(::getpid()));
   fs::create_directories(dir);
   SimSettings s;
   s.measure_timing = false;
@@ -260,6 +265,40 @@ TEST(SoftTaskReach, WristCentreDoesNotDependOnTheWristJoints) {
   q.tail<3>() << 1.1, -0.8, 2.0;
   EXPECT_LT((model::FramePose(m, d, f, q).translation() - p0).norm(), 1e-12);
 }
+
+void ExpectReachAsCloseAsItCan(const SimRun& r, const model::Model& urdf, const char* what) {
+  ExpectWithinLimits(r, std::string("reach/") + what);
+  const double d_min = MinReachableDistance(urdf, urdf.FrameId("wrist_center"), r.target);
+  const double d_final = (r.p_last - r.target).norm();
+  std::printf("[ reach ] %s: final distance %.5f m, reachable minimum %.5f m (+%.2f mm), "
+              "relaxed %lld ticks, max |qdd|/qdd_max %.6f, max |qd| last 0.5 s %.4f\n",
+              what, d_final, d_min, 1e3 * (d_final - d_min),
+              static_cast<long long>(Count(r.summary, "task_relaxed")), r.check.max_acc_ratio,
+              r.check.tail_max_qd);
+  EXPECT_GT(d_min, 0.05);  // the target is out of reach (else the test proves nothing)
+  EXPECT_GE(d_final, d_min - 1e-9);
+  EXPECT_LE(d_final, d_min + 0.02);
+  EXPECT_LE(r.check.tail_max_qd, 0.05);
+}
+
+// The paper's inversion-free method (qp_solver.h, "projection") on the same scenarios: it cannot
+// certify infeasibility, so its capped ticks go to the relaxation (soft_task.h); the limits and
+// the reach bound are the same.
+class ProjectionSoftTaskScenario : public SoftTaskScenario {};
+
+TEST_P(ProjectionSoftTaskScenario, ReachEndsAsCloseAsTheArmCanGet) {
+  const SimRun r = RunScenario("reach", GetParam(), *urdf_, qp::Method::kProjection);
+  ExpectReachAsCloseAsItCan(r, *urdf_, (std::string("projection/") + GetParam()).c_str());
+}
+
+TEST_P(ProjectionSoftTaskScenario, SingularPathIsFollowedWithinTheLimits) {
+  const SimRun r = RunScenario("singular", GetParam(), *urdf_, qp::Method::kProjection);
+  ExpectWithinLimits(r, std::string("projection/singular/") + GetParam());
+  EXPECT_LE((r.p_last - r.target).norm(), 1e-3);
+}
+
+INSTANTIATE_TEST_SUITE_P(QpSchemes, ProjectionSoftTaskScenario,
+                         ::testing::Values("mtn", "iwt", "man", "mke", "mvn"));
 
 TEST_P(SoftTaskScenario, ReachEndsAsCloseAsTheArmCanGet) {
   const SimRun r = RunScenario("reach", GetParam(), *urdf_);
