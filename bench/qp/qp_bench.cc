@@ -1,4 +1,4 @@
-// PUMA560 straight-line task (docs: /work/shared/puma560.md) integrated in process at 1 kHz
+// PUMA560 straight-line task (docs: docs/PUMA560.md) integrated in process at 1 kHz
 // for 10 s with each scheme, recording every tick's QP; then each sequence is solved tick by
 // tick, warm-started, by the LVI solver and the peers, all to KKT residual <= 1e-9, and the
 // per-solve times are summarised (median, p99, max) as text and JSON.

@@ -2,7 +2,7 @@
 // The end-effector task: a straight-line Cartesian path with a smooth rest-to-rest profile.
 //
 //   r_d(t)  = start + u s(t),                u = delta / |delta|, L = |delta|
-//   s(t)    = L (t/T - sin(2 pi t/T) / (2 pi))            (puma560.md, "a feasible version")
+//   s(t)    = L (t/T - sin(2 pi t/T) / (2 pi))            (docs/PUMA560.md, "a feasible version")
 //   s'(t)   = (L/T) (1 - cos(2 pi t/T))
 //   s''(t)  = (2 pi L / T^2) sin(2 pi t/T)
 //

@@ -348,7 +348,7 @@ TEST(Determinism, SameStatesGiveBitIdenticalCommands) {
   }
 }
 
-// Documents why scenarios/paper.toml does not start from puma560.md's q0 = (0, pi/4, -5 pi/6, 0,
+// Documents why scenarios/paper.toml does not start from docs/PUMA560.md's q0 = (0, pi/4, -5 pi/6, 0,
 // 0, 0): from there, with the paper's bounds (eq. 14, eta_p = 0.9, mu_p = mu_v = 20), the
 // acceleration-level QP becomes infeasible when joint 3 enters the critical zone of eq. (9), and
 // the controller (since the soft task) commands the relaxed solution instead of holding,
@@ -362,7 +362,7 @@ TEST(PaperEta09, AccelerationLevelIsInfeasibleFromPuma560MdQ0) {
   s.joint_limit_conversion = qp::JointLimitConversion::kPaper;
   Controller dut(s);
   const LoopResult r = RunClosedLoop(dut, 5.0);
-  std::printf("[ closed-loop ] puma560.md q0, eq. (14): first relaxed tick t = %.3f s, %d relaxed, "
+  std::printf("[ closed-loop ] docs/PUMA560.md q0, eq. (14): first relaxed tick t = %.3f s, %d relaxed, "
               "max|e| %.3e m\n", r.first_relaxed_t, r.relaxed, r.max_ee_error);
   EXPECT_GT(r.relaxed, 0);
   EXPECT_GE(r.first_relaxed_t, 4.2);  // the infeasibility itself (before the soft task: 4.29 s)

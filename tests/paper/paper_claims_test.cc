@@ -80,7 +80,7 @@ TEST(PaperConventionalMtn, DoesNotDivergeButPassesTheWristPositionLimit) {
   EXPECT_TRUE(j["divergence_time_s"].is_null());
   EXPECT_LE(j["ee_error_max_m"].get<double>(), 1e-4);
   // ... but the null-space motion takes joint 5 (index 4) past its position limit at t in
-  // [0.8, 1.2] s (measured: 0.912 s from q0 = (0, pi/6, -2 pi/3, 0, 0, 0); 1.09 s from puma560.md's q0).
+  // [0.8, 1.2] s (measured: 0.912 s from q0 = (0, pi/6, -2 pi/3, 0, 0, 0); 1.09 s from docs/PUMA560.md's q0).
   int joint = -1;
   const double t = FirstViolation(j, "position", &joint);
   EXPECT_EQ(joint, 4);

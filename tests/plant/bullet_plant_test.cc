@@ -166,7 +166,7 @@ TEST_F(BulletPlantTest, EnergyDriftOfFreeSwing) {
 
 TEST_F(BulletPlantTest, MatchesPublishedPuma560ReferenceValues) {
   // Independent of the controller model's code: H, g, c recovered from the plant's own
-  // accelerations, checked against shared/puma560.md (6 published decimals).
+  // accelerations, checked against docs/PUMA560.md (6 published decimals).
   PlantSettings s;
   s.position_limits = false;
   s.torque_saturation = false;

@@ -20,7 +20,7 @@ import numpy as np  # noqa: E402
 PAPER_FAIL_TIME_S = 6.2      # paper, Remark 1: the conventional MTN fails at t = 6.2 s
 PAPER_EE_ERROR_M = 1e-4      # paper, Remark 3
 PAPER_ETA_P, PAPER_MU_P, PAPER_MU_V = 0.9, 20.0, 20.0
-PUMA_Q0 = (0.0, math.pi / 4, -5 * math.pi / 6, 0.0, 0.0, 0.0)  # /work/shared/puma560.md
+PUMA_Q0 = (0.0, math.pi / 4, -5 * math.pi / 6, 0.0, 0.0, 0.0)  # docs/PUMA560.md
 FAIL_TIME_WINDOW_S = 1.0     # |t - 6.2| <= 1 s counts as "at the paper's time"
 SMOOTH_SCHEMES = ["mvn", "mke", "man"]   # paper, Remark 2: smoother ...
 ROUGH_SCHEMES = ["mtn", "iwt"]           # ... than these, over long movements
@@ -380,7 +380,7 @@ def timing_section(timing_dir):
 def differences_section(an):
     out = ["## Where we differ from the paper, and why\n"]
     items = ["- The paper does not publish its start configuration or its joint velocity, acceleration and "
-             "torque limits. We use q0 and the line of /work/shared/puma560.md (a feasible version of the task) "
+             "torque limits. We use q0 and the line of docs/PUMA560.md (a feasible version of the task) "
              "and the limits in models/puma560/puma560.urdf (position: published PUMA560 ranges; velocity, "
              "acceleration, effort: the project's choice, documented in the URDF)."]
     for name, a in an.items():
@@ -395,7 +395,7 @@ def differences_section(an):
         q0 = [float(x) for x in a.sc.get("q0", [])]
         if q0 and (len(q0) != len(PUMA_Q0) or max(abs(x - y) for x, y in zip(q0, PUMA_Q0)) > 1e-12):
             items.append(f"- `{name}` starts from q0 = (" + ", ".join(f"{x:.4f}" for x in q0) +
-                         ") rad instead of puma560.md's (0, π/4, −5π/6, 0, 0, 0); see scenarios/" + name + ".toml for why.")
+                         ") rad instead of docs/PUMA560.md's (0, π/4, −5π/6, 0, 0, 0); see scenarios/" + name + ".toml for why.")
         if float(b.get("mu_p", PAPER_MU_P)) != PAPER_MU_P or float(b.get("mu_v", PAPER_MU_V)) != PAPER_MU_V:
             items.append(f"- `{name}` uses μ_p = {g(float(b.get('mu_p', PAPER_MU_P)))}, μ_v = {g(float(b.get('mu_v', PAPER_MU_V)))}.")
         lam = float(a.sc.get("gains", {}).get("self_motion_damping", 0.0))

@@ -1,7 +1,7 @@
 <?xml version="1.0"?>
 <!--
   Unimation PUMA 560, the standard-DH parameter set of Corke & Armstrong-Helouvry (ICRA 1994),
-  as tabulated in shared/puma560.md (see docs/MODEL.md).
+  as tabulated in docs/PUMA560.md (see docs/MODEL.md).
 
   Frame convention: link<i> is DH frame i-1 turned by theta_i about its z axis, so that
   DH frame i = link<i> * Tz(d_i) Tx(a_i) Rx(alpha_i). Joint i+1's origin in link<i> is that
