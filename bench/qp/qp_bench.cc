@@ -349,6 +349,7 @@ int main(int argc, char** argv) {
             s.warm_start = v.warm;
             s.active_set = v.active;
             s.max_iterations = 200000;
+            s.time_cap_us = 0.0;  // iteration counts, not a real-time solve
             lvi::qp::LviSolver solver(6, 3, s);
             std::vector<int> it;
             int unsolved = 0;

@@ -2,16 +2,21 @@
 //
 // Discrete method, in the Jacobi-scaled space xs = D^-1 x (D = diag(W)^-1/2), rows of J
 // scaled to unit norm (R), so the box stays a box and W's diagonal is 1:
-//   1. Guess the active set (previous tick's when warm-starting, else all free).
-//   2. Solve the equality-constrained KKT system on the free variables exactly (dense
-//      Cholesky of W_FF and of the Schur complement J_F W_FF^-1 J_F', hand-written loops on
-//      preallocated buffers), map back, check the LVI residual (29) in the original space.
-//   3. If not accepted, identify the next active set from the LVI projection,
-//      P_Omega(u - (M u + q)): x_i - nu_i below/above its bound -> active there (this is
-//      the primal-dual active-set / semismooth-Newton step on the projection equation).
-//   4. If that cycles or hits a singular reduced system: check feasibility (box-constrained
-//      least squares); then run 94LVI projection-contraction steps from the best point and
-//      retry 2-3 every projection_period steps.
+//   Phase 0. Primal-dual active set (semismooth Newton on the LVI's projection equation,
+//      P_Omega(u - (M u + q)) = u) from the previous tick's active set: solve the
+//      equality-constrained KKT system on the free variables exactly (Cholesky of W_FF, then a
+//      Householder QR with column pivoting of X = L^-1 J_F', which reveals a rank-deficient J_F
+//      and never squares cond(J)), accept by the scale-aware KKT test, else read the next set
+//      off the projection. Almost every tick ends here after one or two solves.
+//   Phase 1. Box-constrained least squares min |J x - d|_2 over the box (primal active set with
+//      rank-revealing QR steps, Bland's rule after a degenerate step, a just-freed bound never
+//      re-added at zero step). Its optimum decides feasibility with the same primal tolerance.
+//   Phase 2. Primal active set on the QP from that feasible point (for an infeasible QP: on
+//      the QP with d replaced by the reachable J x): working set kept linearly independent
+//      (dependency check by pivoted QR before a bound is added), Bland's rule after a
+//      degenerate step, the just-freed bound never re-added at zero step. Finite; every
+//      iterate is feasible, so a stop by the time cap returns a feasible point.
+//   (Settings::active_set = false: the paper's 94LVI projection-contraction method only.)
 #include "controller/qp/lvi_solver.h"
 
 #include <algorithm>
@@ -68,6 +73,65 @@ void BackSub(const double* l, int k, int ld, double* v) {
   }
 }
 
+// Householder QR with column pivoting of the rows x cols column-major matrix a (column j at
+// a + j * ld): a P = Q R. R is left in the upper triangle, the Householder vectors (unit
+// leading entry implicit) below it, their coefficients in tau, and perm[j] is the original
+// index of column j. Stops at the first pivot whose remaining column norm is not above
+// rank_tol times the first pivot's; returns that numerical rank (0 for a zero matrix).
+int PivotedQr(double* a, int rows, int cols, int ld, double rank_tol, double* tau, int* perm) {
+  for (int j = 0; j < cols; ++j) perm[j] = j;
+  const int kmax = std::min(rows, cols);
+  double first = 0.0;
+  for (int j = 0; j < kmax; ++j) {
+    int best = j;
+    double bn = -1.0;
+    for (int c = j; c < cols; ++c) {
+      const double* col = a + static_cast<size_t>(c) * ld;
+      double s = 0.0;
+      for (int i = j; i < rows; ++i) s += col[i] * col[i];
+      if (s > bn) {
+        bn = s;
+        best = c;
+      }
+    }
+    bn = std::sqrt(bn);
+    if (j == 0) first = bn;
+    if (!(bn > 0.0) || !(bn > rank_tol * first)) return j;
+    if (best != j) {
+      double* cj = a + static_cast<size_t>(j) * ld;
+      double* cb = a + static_cast<size_t>(best) * ld;
+      for (int i = 0; i < rows; ++i) std::swap(cj[i], cb[i]);
+      std::swap(perm[j], perm[best]);
+    }
+    double* x = a + static_cast<size_t>(j) * ld;
+    const double alpha = x[j];
+    const double beta = alpha >= 0.0 ? -bn : bn;
+    tau[j] = (beta - alpha) / beta;
+    const double scale = 1.0 / (alpha - beta);
+    for (int i = j + 1; i < rows; ++i) x[i] *= scale;
+    x[j] = beta;
+    for (int c = j + 1; c < cols; ++c) {
+      double* col = a + static_cast<size_t>(c) * ld;
+      double s = col[j];
+      for (int i = j + 1; i < rows; ++i) s += x[i] * col[i];
+      s *= tau[j];
+      col[j] -= s;
+      for (int i = j + 1; i < rows; ++i) col[i] -= s * x[i];
+    }
+  }
+  return kmax;
+}
+
+// v <- H_j v for the reflector j of PivotedQr (H_j = I - tau_j v_j v_j').
+void ApplyReflector(const double* a, int rows, int ld, const double* tau, int j, double* v) {
+  const double* x = a + static_cast<size_t>(j) * ld;
+  double s = v[j];
+  for (int i = j + 1; i < rows; ++i) s += x[i] * v[i];
+  s *= tau[j];
+  v[j] -= s;
+  for (int i = j + 1; i < rows; ++i) v[i] -= s * x[i];
+}
+
 }  // namespace
 
 const char* ToString(Status status) {
@@ -87,31 +151,46 @@ LviSolver::LviSolver(int n, int m, const Settings& settings) : n_(n), m_(m), set
   if (!(settings.tolerance > 0.0))
     throw std::invalid_argument("LviSolver: expected tolerance > 0, got " +
                                 std::to_string(settings.tolerance));
+  if (!(settings.tolerance_rel >= 0.0))
+    throw std::invalid_argument("LviSolver: expected tolerance_rel >= 0, got " +
+                                std::to_string(settings.tolerance_rel));
   if (settings.max_iterations < 1)
     throw std::invalid_argument("LviSolver: expected max_iterations >= 1, got " +
                                 std::to_string(settings.max_iterations));
   if (settings.network_substeps < 1)
     throw std::invalid_argument("LviSolver: expected network_substeps >= 1, got " +
                                 std::to_string(settings.network_substeps));
+  if (!(settings.time_cap_us >= 0.0))
+    throw std::invalid_argument("LviSolver: expected time_cap_us >= 0, got " +
+                                std::to_string(settings.time_cap_us));
+  if (!(settings.rank_tolerance > 0.0 && settings.rank_tolerance < 1.0))
+    throw std::invalid_argument("LviSolver: expected 0 < rank_tolerance < 1, got " +
+                                std::to_string(settings.rank_tolerance));
   x_.setZero(n);
   y_.setZero(m);
   xdot_.setZero(n);
   const auto nn = static_cast<size_t>(n), mm = static_cast<size_t>(m);
+  const size_t mn1 = std::max<size_t>(mm, 1);
   ws_.assign(nn * nn, 0.0);
   js_.assign(mm * nn, 0.0);
   for (auto* v : {&bs_, &lo_, &hi_, &dscale_, &xs_, &nu_, &ex_, &gx_, &best_x_, &tvec_, &rhs_f_,
-                  &fixed_, &cls_, &xls_})
+                  &fixed_, &xls_, &xcur_})
     v->assign(nn, 0.0);
-  for (auto* v : {&ds_, &rscale_, &ys_, &ey_, &gy_, &best_y_, &rhs_m_}) v->assign(mm, 0.0);
+  for (auto* v : {&ds_, &rscale_, &ys_, &ey_, &gy_, &best_y_, &rhs_m_, &target_, &ev_})
+    v->assign(mm, 0.0);
   chol_.assign(nn * nn, 0.0);
-  qls_.assign(nn * nn, 0.0);
-  xmat_.assign(nn * std::max<size_t>(mm, 1), 0.0);
-  smat_.assign(std::max<size_t>(mm * mm, 1), 0.0);
+  xmat_.assign(nn * mn1, 0.0);
+  qa_.assign(nn * mn1, 0.0);
+  ac_.assign(nn * mn1, 0.0);
+  tau_.assign(std::max(nn, mm) + 1, 0.0);
   state_.assign(nn, 0);
   prev_state_.assign(nn, 0);
   ls_state_.assign(nn, 0);
-  last_state_.assign(nn, 0);
+  two_ago_.assign(nn, 0);
   free_idx_.assign(nn, 0);
+  perm_.assign(std::max(nn, mm) + 1, 0);
+  qperm_.assign(std::max(nn, mm) + 1, 0);
+  no_release_.assign(nn, 0);
   net_u_.assign(nn + mm, 0.0);
   net_du_.assign(nn + mm, 0.0);
 }
@@ -141,6 +220,7 @@ void LviSolver::FillInvalid() {
   xdot_.setZero();
   info_.status = Status::kInvalidInput;
   info_.kkt_residual = info_.primal_residual = info_.dual_residual = kInf;
+  info_.relative_residual = kInf;
 }
 
 bool LviSolver::Validate(const QpProblem& qp) {
@@ -176,6 +256,8 @@ const Info& LviSolver::SolveImpl(const QpProblem& qp, const QpDerivative* dqp) {
     FillInvalid();
   } else {
     t_start_ = t0;
+    qp_ = &qp;
+    for (int k = 0; k < m_; ++k) target_[k] = qp.d[k];
     if (settings_.method == Method::kNetwork) {
       SolveNetwork(qp);
     } else {
@@ -186,24 +268,28 @@ const Info& LviSolver::SolveImpl(const QpProblem& qp, const QpDerivative* dqp) {
         if (!KktSolveDerivative(*dqp)) xdot_.setZero();
       }
     }
+    qp_ = nullptr;
   }
   info_.solve_us =
       std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
   return info_;
 }
 
-bool LviSolver::TimeUp() const {
+bool LviSolver::TimeUp() {
   if (settings_.time_cap_us <= 0.0) return false;
-  return std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t_start_)
-             .count() > settings_.time_cap_us;
+  if (std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t_start_)
+          .count() <= settings_.time_cap_us)
+    return false;
+  info_.time_capped = true;
+  return true;
 }
 
 void LviSolver::ScaleProblem(const QpProblem& qp) {
   const int n = n_, m = m_;
   inverted_ = false;
   for (int i = 0; i < n; ++i) dscale_[i] = settings_.scaling ? 1.0 / std::sqrt(qp.W(i, i)) : 1.0;
-  for (int i = 0; i < n; ++i)
-    for (int j = 0; j < n; ++j) ws_[i * n + j] = dscale_[i] * qp.W(i, j) * dscale_[j];
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) ws_[i * n + j] = dscale_[i] * qp.W(i, j) * dscale_[j];
   for (int k = 0; k < m; ++k) {
     double s = 0.0;
     for (int j = 0; j < n; ++j) {
@@ -226,57 +312,61 @@ void LviSolver::ScaleProblem(const QpProblem& qp) {
   }
 }
 
-// Reduced KKT on the free set: factorises W_FF and S = J_F W_FF^-1 J_F' into chol_/smat_
-// (X = L^-1 J_F' kept in xmat_). Returns false if either is singular or nf < m.
+// Reduced KKT on the free set F (scaled space):  W_FF xF - J_F' y = rf,  J_F xF = rm.
+// W_FF = L L' (Cholesky); X = L^-1 J_F' (nf x m) is factorised by Householder QR with column
+// pivoting, X P = Q R, with numerical rank r (pivots below rank_tolerance * the first are
+// dropped). This solves rank-deficient J_F (a basic y, the unique x when rm is consistent)
+// and works on X itself, so cond(J) is not squared as in the Schur complement X'X.
 bool LviSolver::KktFactor() {
   const int n = n_, m = m_;
   nfree_ = 0;
   for (int i = 0; i < n; ++i)
     if (state_[i] == 0) free_idx_[nfree_++] = i;
   const int nf = nfree_;
-  if (nf < m) return false;
   for (int a = 0; a < nf; ++a)
     for (int c = 0; c <= a; ++c) chol_[a * n + c] = ws_[free_idx_[a] * n + free_idx_[c]];
   if (nf > 0 && !Cholesky(chol_.data(), nf, n)) return false;
-  if (m == 0) return true;
+  rank_ = 0;
+  if (m == 0 || nf == 0) return true;
   // xmat_ column-major by constraint: xmat_[k * n + a].
   for (int k = 0; k < m; ++k) {
     double* col = &xmat_[static_cast<size_t>(k) * n];
     for (int a = 0; a < nf; ++a) col[a] = js_[k * n + free_idx_[a]];
     ForwardSub(chol_.data(), nf, n, col);
   }
-  for (int k = 0; k < m; ++k)
-    for (int l = 0; l <= k; ++l) {
-      double s = 0.0;
-      const double* ck = &xmat_[static_cast<size_t>(k) * n];
-      const double* cl = &xmat_[static_cast<size_t>(l) * n];
-      for (int a = 0; a < nf; ++a) s += ck[a] * cl[a];
-      smat_[k * m + l] = s;
-    }
-  return Cholesky(smat_.data(), m, m);
+  rank_ = PivotedQr(xmat_.data(), nf, m, n, settings_.rank_tolerance, tau_.data(), perm_.data());
+  return true;
 }
 
-// Solves W_FF xF - J_F' y = rhs_f_ (size nf), J_F xF = rhs_m_ with the factors; writes
-// xF into tvec_[0..nf) and y into rhs_m_.
+// With z = L' xF and t = L^-1 rf the system is z - X y = t, X' z = rm. In Q's basis
+// (zt = Q'z, tt = Q't): R11' zt1 = (P'rm)_1..r, zt2 = tt2, R11 (P'y)_1..r = zt1 - tt1, (P'y)_r.. = 0.
+// Writes xF into tvec_[0..nf) and y into rhs_m_.
 void LviSolver::KktBackSolve() {
-  const int n = n_, m = m_, nf = nfree_;
+  const int n = n_, m = m_, nf = nfree_, r = rank_;
   double* t = tvec_.data();
   for (int a = 0; a < nf; ++a) t[a] = rhs_f_[a];
   if (nf > 0) ForwardSub(chol_.data(), nf, n, t);
   if (m > 0) {
-    for (int k = 0; k < m; ++k) {
-      const double* ck = &xmat_[static_cast<size_t>(k) * n];
-      double s = 0.0;
-      for (int a = 0; a < nf; ++a) s += ck[a] * t[a];
-      rhs_m_[k] -= s;
+    const double* xm = xmat_.data();
+    for (int j = 0; j < r; ++j) ApplyReflector(xm, nf, n, tau_.data(), j, t);  // t <- Q't
+    double* h = ev_.data();
+    for (int j = 0; j < r; ++j) {  // zt1 = R11'^-1 (P'rm)_1..r
+      double s = rhs_m_[perm_[j]];
+      for (int p = 0; p < j; ++p) s -= xm[static_cast<size_t>(j) * n + p] * h[p];
+      h[j] = s / xm[static_cast<size_t>(j) * n + j];
     }
-    ForwardSub(smat_.data(), m, m, rhs_m_.data());
-    BackSub(smat_.data(), m, m, rhs_m_.data());
-    for (int k = 0; k < m; ++k) {
-      const double* ck = &xmat_[static_cast<size_t>(k) * n];
-      const double yk = rhs_m_[k];
-      for (int a = 0; a < nf; ++a) t[a] += ck[a] * yk;
+    for (int j = 0; j < r; ++j) {  // c = zt1 - tt1 into gy_, zt1 into t
+      gy_[j] = h[j] - t[j];
+      t[j] = h[j];
     }
+    for (int j = r - 1; j >= 0; --j) {  // R11 w = c
+      double s = gy_[j];
+      for (int p = j + 1; p < r; ++p) s -= xm[static_cast<size_t>(p) * n + j] * gy_[p];
+      gy_[j] = s / xm[static_cast<size_t>(j) * n + j];
+    }
+    for (int k = 0; k < m; ++k) rhs_m_[k] = 0.0;
+    for (int j = 0; j < r; ++j) rhs_m_[perm_[j]] = gy_[j];
+    for (int j = r - 1; j >= 0; --j) ApplyReflector(xm, nf, n, tau_.data(), j, t);  // z = Q zt
   }
   if (nf > 0) BackSub(chol_.data(), nf, n, t);
 }
@@ -348,37 +438,49 @@ bool LviSolver::KktSolveDerivative(const QpDerivative& dqp) {
   return true;
 }
 
-// LVI residual (29) in the original space for the scaled iterate (xs_, ys_); writes x_, y_
-// and nu_ (scaled bound multipliers D (W x + b - J' y)).
-double LviSolver::Residual(const QpProblem& qp) {
+// KKT residuals of the scaled iterate (xs_, ys_) in the original space against target_ (d,
+// or the reachable J x for an infeasible QP); writes x_, y_, nu_ (scaled multipliers
+// D (W x + b - J'y)) and the tolerances ptol_, dtol_. True when both tests pass.
+bool LviSolver::Residual() {
+  const QpProblem& qp = *qp_;
   const int n = n_, m = m_;
   for (int i = 0; i < n; ++i) x_[i] = dscale_[i] * xs_[i];
   for (int k = 0; k < m; ++k) y_[k] = rscale_[k] * ys_[k];
-  double dual = 0.0, primal = 0.0;
+  double dual = 0.0, primal = 0.0, wx_max = 0.0, b_max = 0.0, jty_max = 0.0;
   for (int i = 0; i < n; ++i) {
-    double nu = qp.b[i];
-    for (int j = 0; j < n; ++j) nu += qp.W(i, j) * x_[j];
-    for (int k = 0; k < m; ++k) nu -= qp.J(k, i) * y_[k];
+    double wx = 0.0, jty = 0.0;
+    for (int j = 0; j < n; ++j) wx += qp.W(i, j) * x_[j];
+    for (int k = 0; k < m; ++k) jty += qp.J(k, i) * y_[k];
+    const double nu = wx + qp.b[i] - jty;
+    wx_max = std::max(wx_max, std::abs(wx));
+    b_max = std::max(b_max, std::abs(qp.b[i]));
+    jty_max = std::max(jty_max, std::abs(jty));
     nu_[i] = dscale_[i] * nu;
     const double lo = lo_[i] * dscale_[i], hi = hi_[i] * dscale_[i];
     dual = std::max(dual, std::abs(x_[i] - Clamp(x_[i] - nu, lo, hi)));
     primal = std::max(primal, std::max(lo - x_[i], x_[i] - hi));
   }
+  double jx_max = 0.0, d_max = 0.0;
   for (int k = 0; k < m; ++k) {
-    double r = -qp.d[k];
-    for (int j = 0; j < n; ++j) r += qp.J(k, j) * x_[j];
-    primal = std::max(primal, std::abs(r));
+    double jx = 0.0;
+    for (int j = 0; j < n; ++j) jx += qp.J(k, j) * x_[j];
+    jx_max = std::max(jx_max, std::abs(jx));
+    d_max = std::max(d_max, std::abs(target_[k]));
+    primal = std::max(primal, std::abs(jx - target_[k]));
   }
+  const double pscale = std::max(jx_max, d_max);
+  const double dscale = std::max(wx_max, std::max(b_max, jty_max));
+  ptol_ = settings_.tolerance + settings_.tolerance_rel * pscale;
+  dtol_ = settings_.tolerance + settings_.tolerance_rel * dscale;
   info_.primal_residual = primal;
   info_.dual_residual = dual;
   info_.kkt_residual = std::max(primal, dual);
-  return info_.kkt_residual;
+  info_.relative_residual = std::max(primal / (1.0 + pscale), dual / (1.0 + dscale));
+  return primal <= ptol_ && dual <= dtol_;
 }
 
 bool LviSolver::IdentifyActiveSet() {
   bool changed = false;
-  double worst = -1.0;
-  worst_idx_ = -1;
   for (int i = 0; i < n_; ++i) {
     const double z = xs_[i] - nu_[i];
     int s = 0;
@@ -387,20 +489,25 @@ bool LviSolver::IdentifyActiveSet() {
     } else if (z >= hi_[i]) {
       s = 1;
     }
-    if (s != state_[i]) {
-      changed = true;
-      // Size of the violation that makes i change: a bound crossed or a wrong-sign multiplier.
-      const double v = state_[i] == 0 ? std::max(lo_[i] - xs_[i], xs_[i] - hi_[i])
-                                      : std::abs(nu_[i]);
-      if (v > worst) {
-        worst = v;
-        worst_idx_ = i;
-        worst_state_ = s;
-      }
-    }
+    changed |= s != state_[i];
     state_[i] = s;
   }
   return changed;
+}
+
+// Numerical rank of the scaled J restricted to state_'s free columns (pivoted QR).
+int LviSolver::RankOfFree() {
+  const int n = n_, m = m_;
+  if (m == 0) return 0;
+  int nf = 0;
+  for (int i = 0; i < n; ++i) {
+    if (state_[i] != 0) continue;
+    double* col = &qa_[static_cast<size_t>(nf) * m];
+    for (int k = 0; k < m; ++k) col[k] = js_[k * n + i];
+    ++nf;
+  }
+  if (nf == 0) return 0;
+  return PivotedQr(qa_.data(), m, nf, m, settings_.rank_tolerance, tau_.data(), qperm_.data());
 }
 
 // One 94LVI projection-contraction step on u = [xs; ys] (scaled problem):
@@ -440,170 +547,255 @@ void LviSolver::ProjectionStep() {
   for (int k = 0; k < m; ++k) ys_[k] -= step * gy_[k];
 }
 
-// Box-constrained least squares of J x = d in the scaled space, ties broken by the smallest
-// scaled norm: min 1/2 |Js xs - ds|^2 + eps/2 |xs|^2, by a primal active-set method from a
-// box point (monotone: every step stays in the box and does not increase the objective).
-// Leaves the point in xs_ (ys_ = 0) and returns true if J x = d is met there.
-bool LviSolver::SolveBoundedLeastSquares(const QpProblem& qp) {
+// Phase 1: min 1/2 |A x - d|_2^2 over the box, A = J D (original rows, scaled columns), by a
+// primal active-set method from xls_ (in the box). Each step is the basic least-squares
+// solution on the free columns (pivoted QR of A_F, rank-revealing, no regularisation); a
+// blocking bound joins the working set; at a face minimiser the bound whose gradient points
+// most inward (Bland: the lowest index, once a zero-length step has happened) is freed; a
+// bound freed and blocking again at zero step (round-off) is put back and not freed again
+// until a step of positive length. Stops as soon as the primal test of Residual() holds
+// (returns 1), or at the optimum with the residual above it (0: infeasible), or at its
+// budget or the time cap (-1). xls_ stays in the box and |A x - d| never increases.
+int LviSolver::BoxLeastSquares(int* iters) {
   const int n = n_, m = m_;
-  double tr = 0.0;
-  for (int i = 0; i < n; ++i)
-    for (int k = 0; k < m; ++k) tr += js_[k * n + i] * js_[k * n + i];
-  const double eps = 1e-12 * std::max(tr / n, 1.0);
+  for (int k = 0; k < m; ++k)
+    for (int j = 0; j < n; ++j) ac_[k * n + j] = js_[k * n + j] / rscale_[k];
   for (int i = 0; i < n; ++i) {
-    for (int j = 0; j < n; ++j) {
-      double s = i == j ? eps : 0.0;
-      for (int k = 0; k < m; ++k) s += js_[k * n + i] * js_[k * n + j];
-      qls_[i * n + j] = s;
-    }
-    double c = 0.0;
-    for (int k = 0; k < m; ++k) c -= js_[k * n + i] * ds_[k];
-    cls_[i] = c;
+    xls_[i] = Clamp(xls_[i], lo_[i], hi_[i]);
+    ls_state_[i] = lo_[i] == hi_[i] || xls_[i] == lo_[i] ? -1 : (xls_[i] == hi_[i] ? 1 : 0);
+    no_release_[i] = 0;
   }
-  // Start: the box point nearest the warm/zero point; bounds it touches are active.
-  for (int i = 0; i < n; ++i) {
-    xls_[i] = Clamp(0.0, lo_[i], hi_[i]);
-    ls_state_[i] = lo_[i] == hi_[i] ? -1 : (xls_[i] == lo_[i] ? -1 : (xls_[i] == hi_[i] ? 1 : 0));
-  }
-  ls_converged_ = false;
-  for (int step = 0; step < 4 * n + 10; ++step) {
-    int nf = 0;
-    for (int i = 0; i < n; ++i)
-      if (ls_state_[i] == 0) free_idx_[nf++] = i;
-    // Newton step on the free set: Q_FF p = -(Q x + c)_F.
-    for (int a2 = 0; a2 < nf; ++a2) {
-      const int i = free_idx_[a2];
-      for (int c2 = 0; c2 <= a2; ++c2) chol_[a2 * n + c2] = qls_[i * n + free_idx_[c2]];
-      double g = cls_[i];
-      for (int j = 0; j < n; ++j) g += qls_[i * n + j] * xls_[j];
-      tvec_[a2] = -g;
+  int just_freed = -1;
+  bool bland = false, at_min = false;
+  const int cap = 5 * n + 10;
+  for (int step = 0; step < cap; ++step) {
+    if (*iters >= settings_.max_iterations || TimeUp()) return -1;
+    ++*iters;
+    double emax = 0.0, axmax = 0.0, dmax = 0.0, e2 = 0.0;
+    for (int k = 0; k < m; ++k) {
+      double ax = 0.0;
+      for (int j = 0; j < n; ++j) ax += ac_[k * n + j] * xls_[j];
+      const double e = target_[k] - ax;
+      ey_[k] = e;
+      emax = std::max(emax, std::abs(e));
+      axmax = std::max(axmax, std::abs(ax));
+      dmax = std::max(dmax, std::abs(target_[k]));
+      e2 += e * e;
     }
-    double pmax = 0.0;
-    if (nf > 0) {
-      if (!Cholesky(chol_.data(), nf, n)) break;
-      ForwardSub(chol_.data(), nf, n, tvec_.data());
-      BackSub(chol_.data(), nf, n, tvec_.data());
-      for (int a2 = 0; a2 < nf; ++a2) pmax = std::max(pmax, std::abs(tvec_[a2]));
-    }
-    double xmax = 1.0;
-    for (int i = 0; i < n; ++i) xmax = std::max(xmax, std::abs(xls_[i]));
-    if (pmax > 1e-14 * xmax) {
-      double alpha = 1.0;
-      int block = -1, block_state = 0;
-      for (int a2 = 0; a2 < nf; ++a2) {
-        const int i = free_idx_[a2];
-        const double p = tvec_[a2];
-        if (p < 0.0 && xls_[i] + alpha * p < lo_[i]) {
-          alpha = (lo_[i] - xls_[i]) / p;
-          block = i;
-          block_state = -1;
-        } else if (p > 0.0 && xls_[i] + alpha * p > hi_[i]) {
-          alpha = (hi_[i] - xls_[i]) / p;
-          block = i;
-          block_state = 1;
+    if (emax <= settings_.tolerance + settings_.tolerance_rel * std::max(axmax, dmax)) return 1;
+    if (!at_min) {
+      int nf = 0;
+      for (int i = 0; i < n; ++i) {
+        gx_[i] = 0.0;
+        if (ls_state_[i] != 0) continue;
+        double* col = &qa_[static_cast<size_t>(nf) * m];
+        for (int k = 0; k < m; ++k) col[k] = ac_[k * n + i];
+        free_idx_[nf++] = i;
+      }
+      if (nf > 0) {
+        const int r =
+            PivotedQr(qa_.data(), m, nf, m, settings_.rank_tolerance, tau_.data(), qperm_.data());
+        for (int k = 0; k < m; ++k) gy_[k] = ey_[k];
+        for (int j = 0; j < r; ++j) ApplyReflector(qa_.data(), m, m, tau_.data(), j, gy_.data());
+        for (int j = r - 1; j >= 0; --j) {
+          double s = gy_[j];
+          for (int p = j + 1; p < r; ++p) s -= qa_[static_cast<size_t>(p) * m + j] * gy_[p];
+          gy_[j] = s / qa_[static_cast<size_t>(j) * m + j];
         }
+        for (int j = 0; j < r; ++j) gx_[free_idx_[qperm_[j]]] = gy_[j];
       }
-      for (int a2 = 0; a2 < nf; ++a2) {
-        const int i = free_idx_[a2];
-        xls_[i] = Clamp(xls_[i] + alpha * tvec_[a2], lo_[i], hi_[i]);
+      double pmax = 0.0, xmax = 1.0;
+      for (int i = 0; i < n; ++i) {
+        pmax = std::max(pmax, std::abs(gx_[i]));
+        xmax = std::max(xmax, std::abs(xls_[i]));
       }
-      if (block >= 0) {
-        xls_[block] = block_state < 0 ? lo_[block] : hi_[block];
-        ls_state_[block] = block_state;
+      if (pmax > 1e-14 * xmax) {
+        double alpha = 1.0;
+        int block = -1, side = 0;
+        for (int a = 0; a < nf; ++a) {
+          const int i = free_idx_[a];
+          const double p = gx_[i];
+          if (p < 0.0 && xls_[i] + alpha * p < lo_[i]) {
+            alpha = std::max(0.0, (lo_[i] - xls_[i]) / p);
+            block = i;
+            side = -1;
+          } else if (p > 0.0 && xls_[i] + alpha * p > hi_[i]) {
+            alpha = std::max(0.0, (hi_[i] - xls_[i]) / p);
+            block = i;
+            side = 1;
+          }
+        }
+        if (block >= 0 && block == just_freed && alpha <= 0.0) {
+          ls_state_[block] = side;  // freed by round-off: back, and not freed again for now
+          no_release_[block] = 1;
+          just_freed = -1;
+          at_min = true;
+          continue;
+        }
+        for (int a = 0; a < nf; ++a) {
+          const int i = free_idx_[a];
+          xls_[i] = Clamp(xls_[i] + alpha * gx_[i], lo_[i], hi_[i]);
+        }
+        if (block >= 0) {
+          xls_[block] = side < 0 ? lo_[block] : hi_[block];
+          ls_state_[block] = side;
+        }
+        if (alpha > 0.0) {
+          std::fill(no_release_.begin(), no_release_.end(), 0);
+          just_freed = -1;
+        } else {
+          bland = true;
+        }
+        at_min = block < 0;
         continue;
       }
     }
-    // At the minimum on this set: release the bound with the most wrong-signed multiplier.
-    int release = -1;
-    double worst = 1e-13;
+    at_min = false;
+    // At the minimum on this face: free the bound whose gradient points inward.
+    const double enorm = std::sqrt(e2);
+    int rel = -1;
+    double best = 0.0;
     for (int i = 0; i < n; ++i) {
-      if (ls_state_[i] == 0 || lo_[i] == hi_[i]) continue;
-      double g = cls_[i];
-      for (int j = 0; j < n; ++j) g += qls_[i * n + j] * xls_[j];
-      const double v = ls_state_[i] < 0 ? -g : g;  // > 0: moving inward decreases the objective
-      if (v > worst) {
-        worst = v;
-        release = i;
+      if (ls_state_[i] == 0 || lo_[i] == hi_[i] || no_release_[i]) continue;
+      double g = 0.0, an = 0.0;
+      for (int k = 0; k < m; ++k) {
+        g -= ac_[k * n + i] * ey_[k];
+        an += ac_[k * n + i] * ac_[k * n + i];
+      }
+      an = std::sqrt(an);
+      const double v = ls_state_[i] < 0 ? -g : g;  // > 0: moving inward decreases |A x - d|
+      if (!(v > 1e-12 * an * enorm)) continue;
+      if (bland) {
+        rel = i;
+        break;
+      }
+      if (v / an > best) {
+        best = v / an;
+        rel = i;
       }
     }
-    if (release < 0) {
-      ls_converged_ = true;
-      break;
-    }
-    ls_state_[release] = 0;
+    if (rel < 0) return 0;
+    ls_state_[rel] = 0;
+    just_freed = rel;
   }
-  for (int i = 0; i < n; ++i) xs_[i] = Clamp(xls_[i], lo_[i], hi_[i]);
-  for (int k = 0; k < m; ++k) ys_[k] = 0.0;
-  double dmax = 0.0, rmax = 0.0;
-  for (int k = 0; k < m; ++k) {
-    double r = -qp.d[k];
-    for (int j = 0; j < n; ++j) r += qp.J(k, j) * dscale_[j] * xs_[j];
-    rmax = std::max(rmax, std::abs(r));
-    dmax = std::max(dmax, std::abs(qp.d[k]));
-  }
-  // Only a converged least-squares solution can prove infeasibility.
-  return !ls_converged_ || rmax <= 1e-6 * (1.0 + dmax);
+  return -1;
 }
 
-// Primal active-set method on the QP from a feasible point in xs_ (J x = d, inside the box)
-// with working set state_: minimise on the working set (reduced KKT), step towards that
-// minimiser until a bound blocks (add it), or, at the minimiser, release the bound whose
-// multiplier has the wrong sign. Finite; every iterate stays feasible. True when optimal.
-bool LviSolver::PrimalActiveSet(const QpProblem& qp, int* iters) {
+// Phase 2: primal active-set method on the QP from the feasible point xls_ (in the box,
+// J x = target_). The working set starts with the bounds phase 1 ended on, each kept only if
+// it is linearly independent of J and the bounds before it (rank of J_F unchanged), so the
+// multipliers are unique. Each step minimises on the working set (KktSolve) and moves
+// towards that minimiser until a bound blocks; a blocking bound that would make the working
+// set dependent is a round-off artefact (its step component is zero in exact arithmetic) and
+// is skipped. At a minimiser: accepted by Residual(), or the bound with the most wrong-signed
+// multiplier (Bland: the lowest index, once a zero-length step has happened) is freed; a
+// bound freed and blocking again at zero step is put back and not freed again until a step
+// of positive length. Every iterate xcur_ is feasible. True when accepted.
+bool LviSolver::PrimalActiveSet(int* iters) {
   const int n = n_;
-  std::copy(xs_.begin(), xs_.end(), xls_.begin());  // current feasible point
-  for (int step = 0; step < 6 * n + 20 && *iters < settings_.max_iterations; ++step) {
+  for (int i = 0; i < n; ++i) {
+    xcur_[i] = xls_[i];
+    state_[i] = lo_[i] == hi_[i] ? -1 : 0;
+    no_release_[i] = 0;
+  }
+  const int rj = RankOfFree();
+  bool any = false;
+  for (int i = 0; i < n; ++i)
+    if (lo_[i] != hi_[i] && ls_state_[i] != 0) {
+      state_[i] = ls_state_[i];
+      any = true;
+    }
+  if (any && RankOfFree() < rj) {  // dependent: rebuild greedily in index order
+    for (int i = 0; i < n; ++i)
+      if (lo_[i] != hi_[i]) state_[i] = 0;
+    for (int i = 0; i < n; ++i) {
+      if (lo_[i] == hi_[i] || ls_state_[i] == 0) continue;
+      state_[i] = ls_state_[i];
+      if (RankOfFree() < rj) state_[i] = 0;
+    }
+  }
+  int just_freed = -1;
+  bool bland = false;
+  const int cap = 5 * n + 10;
+  for (int step = 0; step < cap; ++step) {
+    if (*iters >= settings_.max_iterations || TimeUp()) return false;
     ++*iters;
     ++info_.kkt_solves;
-    if (!KktSolve()) {
-      // Working set too large for J: free the first removable bound and retry.
-      int rel = -1;
-      for (int i = 0; i < n && rel < 0; ++i)
-        if (state_[i] != 0 && lo_[i] != hi_[i]) rel = i;
-      if (rel < 0) return false;
-      state_[rel] = 0;
-      continue;
-    }
-    // xs_ is the minimiser on the working set; p = xs_ - xls_.
-    double alpha = 1.0;
-    int block = -1, block_state = 0;
+    if (!KktSolve()) return false;
     double pmax = 0.0, xmax = 1.0;
     for (int i = 0; i < n; ++i) {
-      const double p = xs_[i] - xls_[i];
-      pmax = std::max(pmax, std::abs(p));
-      xmax = std::max(xmax, std::abs(xls_[i]));
-      if (state_[i] != 0) continue;
-      if (p < 0.0 && xls_[i] + alpha * p < lo_[i]) {
-        alpha = (lo_[i] - xls_[i]) / p;
-        block = i;
-        block_state = -1;
-      } else if (p > 0.0 && xls_[i] + alpha * p > hi_[i]) {
-        alpha = (hi_[i] - xls_[i]) / p;
-        block = i;
-        block_state = 1;
+      pmax = std::max(pmax, std::abs(xs_[i] - xcur_[i]));
+      xmax = std::max(xmax, std::abs(xcur_[i]));
+      two_ago_[i] = 0;  // here: excluded from the ratio test
+    }
+    double alpha = 1.0;
+    int block = -1, side = 0;
+    if (pmax > 1e-14 * xmax) {
+      for (;;) {
+        alpha = 1.0;
+        block = -1;
+        for (int i = 0; i < n; ++i) {
+          if (state_[i] != 0 || two_ago_[i]) continue;
+          const double p = xs_[i] - xcur_[i];
+          if (p < 0.0 && xcur_[i] + alpha * p < lo_[i]) {
+            alpha = std::max(0.0, (lo_[i] - xcur_[i]) / p);
+            block = i;
+            side = -1;
+          } else if (p > 0.0 && xcur_[i] + alpha * p > hi_[i]) {
+            alpha = std::max(0.0, (hi_[i] - xcur_[i]) / p);
+            block = i;
+            side = 1;
+          }
+        }
+        if (block < 0 || (block == just_freed && alpha <= 0.0)) break;
+        state_[block] = side;  // dependency check before adding the bound
+        const bool dependent = m_ > 0 && RankOfFree() < rj;
+        state_[block] = 0;
+        if (!dependent) break;
+        two_ago_[block] = 1;
       }
     }
-    if (block >= 0 && pmax > 1e-15 * xmax) {
-      for (int i = 0; i < n; ++i) xls_[i] = Clamp(xls_[i] + alpha * (xs_[i] - xls_[i]), lo_[i], hi_[i]);
-      xls_[block] = block_state < 0 ? lo_[block] : hi_[block];
-      state_[block] = block_state;
+    if (block >= 0) {
+      if (block == just_freed && alpha <= 0.0) {
+        state_[block] = side;
+        no_release_[block] = 1;
+        just_freed = -1;
+        continue;
+      }
+      for (int i = 0; i < n; ++i)
+        if (state_[i] == 0)
+          xcur_[i] = Clamp(xcur_[i] + alpha * (xs_[i] - xcur_[i]), lo_[i], hi_[i]);
+      xcur_[block] = side < 0 ? lo_[block] : hi_[block];
+      state_[block] = side;
+      if (alpha > 0.0) {
+        std::fill(no_release_.begin(), no_release_.end(), 0);
+        just_freed = -1;
+      } else {
+        bland = true;
+      }
       continue;
     }
-    std::copy(xs_.begin(), xs_.end(), xls_.begin());
-    const double r = Residual(qp);  // fills nu_
-    if (r <= settings_.tolerance) return true;
+    for (int i = 0; i < n; ++i) xcur_[i] = xs_[i] = Clamp(xs_[i], lo_[i], hi_[i]);
+    if (Residual()) return true;
     int rel = -1;
     double worst = 0.0;
     for (int i = 0; i < n; ++i) {
-      if (state_[i] == 0 || lo_[i] == hi_[i]) continue;
-      const double v = state_[i] < 0 ? -nu_[i] : nu_[i];
+      if (state_[i] == 0 || lo_[i] == hi_[i] || no_release_[i]) continue;
+      const double nu = nu_[i] / dscale_[i];  // original units, as dtol_
+      const double v = state_[i] < 0 ? -nu : nu;
+      if (!(v > dtol_)) continue;
+      if (bland) {
+        rel = i;
+        break;
+      }
       if (v > worst) {
         worst = v;
         rel = i;
       }
     }
-    if (rel < 0) return false;  // optimal set, residual above tolerance (round-off)
+    if (rel < 0) return false;  // no bound to free, yet not accepted (round-off)
     state_[rel] = 0;
+    just_freed = rel;
   }
   return false;
 }
@@ -612,145 +804,156 @@ void LviSolver::SolveDiscrete(const QpProblem& qp) {
   const int n = n_, m = m_;
   ScaleProblem(qp);
   const bool warm = settings_.warm_start && have_warm_;
+  have_warm_ = true;
+  if (!settings_.active_set) {
+    SolveProjection(qp, warm);
+    return;
+  }
   for (int i = 0; i < n; ++i) {
     state_[i] = warm ? prev_state_[i] : 0;
     if (lo_[i] == hi_[i]) state_[i] = -1;
     if ((state_[i] < 0 && lo_[i] == -kInf) || (state_[i] > 0 && hi_[i] == kInf)) state_[i] = 0;
-    xs_[i] = Clamp(warm ? x_[i] / dscale_[i] : 0.0, lo_[i], hi_[i]);
   }
-  for (int k = 0; k < m; ++k) ys_[k] = warm ? y_[k] / rscale_[k] : 0.0;
-
-  const double tol = settings_.tolerance;
   int iters = 0;
+  bool done = false;
   double best = kInf;
-  auto keep_best = [&](double r) {
-    if (r < best) {
-      best = r;
+  // Phase 0: primal-dual active set from the warm set.
+  for (int s = 0; s < settings_.active_set_steps; ++s) {
+    if (s > 0 && (iters >= settings_.max_iterations || TimeUp())) break;
+    ++iters;
+    ++info_.kkt_solves;
+    if (!KktSolve()) break;
+    const bool ok = Residual();
+    if (info_.relative_residual < best) {
+      best = info_.relative_residual;
       std::copy(xs_.begin(), xs_.end(), best_x_.begin());
       std::copy(ys_.begin(), ys_.end(), best_y_.begin());
-      std::copy(state_.begin(), state_.end(), prev_state_.begin());
     }
-  };
-  // Active-set attempts from the current state_; true when accepted. When the full
-  // primal-dual update gives a singular reduced KKT system (too many bounds at once), fall
-  // back to changing only the most violated bound of the last consistent set.
-  auto active_set_attempt = [&]() {
-    bool have_last = false;
-    for (int s = 0; s < settings_.active_set_steps && iters < settings_.max_iterations; ++s) {
-      ++iters;
-      ++info_.kkt_solves;
-      if (!KktSolve()) {
-        if (!have_last || last_worst_ < 0) return false;
-        std::copy(last_state_.begin(), last_state_.end(), state_.begin());
-        state_[last_worst_] = last_worst_state_;
-        have_last = false;
-        continue;
-      }
-      const double r = Residual(qp);
-      keep_best(r);
-      if (r <= tol) return true;
-      std::copy(state_.begin(), state_.end(), last_state_.begin());
-      if (!IdentifyActiveSet()) return false;  // consistent set, residual from round-off
-      have_last = true;
-      last_worst_ = worst_idx_;
-      last_worst_state_ = worst_state_;
+    if (ok) {
+      done = true;
+      break;
     }
-    return false;
-  };
-
-  bool done = false;
-  if (settings_.active_set) done = active_set_attempt();
-  if (!done) {
-    // Feasibility first: an infeasible QP never converges, so report it at once.
-    if (!SolveBoundedLeastSquares(qp)) {
-      ++iters;
-      Residual(qp);
-      std::fill(state_.begin(), state_.end(), 0);
-      for (int i = 0; i < n; ++i) {
-        if (xs_[i] <= lo_[i]) state_[i] = -1;
-        if (xs_[i] >= hi_[i]) state_[i] = 1;
+    std::copy(state_.begin(), state_.end(), ls_state_.begin());
+    if (!IdentifyActiveSet()) break;  // consistent set that does not pass: the exact phases
+    if (s > 0 && std::equal(state_.begin(), state_.end(), two_ago_.begin())) break;  // 2-cycle
+    std::copy(ls_state_.begin(), ls_state_.end(), two_ago_.begin());
+  }
+  int feasible = 1;  // phase 1's answer: 1 feasible, 0 infeasible, -1 stopped
+  int reached = 0;   // last phase entered
+  if (!done && !info_.time_capped && iters < settings_.max_iterations) {
+    reached = 1;
+    for (int i = 0; i < n; ++i)
+      xls_[i] = best < kInf ? best_x_[i] : (warm ? x_[i] / dscale_[i] : 0.0);
+    feasible = BoxLeastSquares(&iters);
+    if (feasible == 0) {  // out of reach: the QP on the reachable target J x_ls
+      for (int k = 0; k < m; ++k) {
+        double s = 0.0;
+        for (int j = 0; j < n; ++j) s += qp.J(k, j) * dscale_[j] * xls_[j];
+        target_[k] = s;
+        ds_[k] = rscale_[k] * s;
       }
-      std::copy(state_.begin(), state_.end(), prev_state_.begin());
-      info_.iterations = iters;
-      info_.status = Status::kInfeasible;
-      info_.active_bounds = 0;
-      for (int i = 0; i < n; ++i) info_.active_bounds += state_[i] != 0;
-      for (int i = 0; i < n; ++i) x_[i] = dscale_[i] * xs_[i];
-      y_.setZero();
-      have_warm_ = true;
-      return;
     }
-    if (settings_.active_set && ls_converged_) {
-      // Exact and finite: a primal active-set method from the feasible least-squares point.
-      for (int i = 0; i < n; ++i) state_[i] = ls_state_[i];
-      if (PrimalActiveSet(qp, &iters)) {
-        done = true;
-        keep_best(Residual(qp));
-      }
+    if (feasible >= 0) {
+      reached = 2;
+      done = PrimalActiveSet(&iters);
     }
   }
+  info_.phase = reached;
   if (!done) {
-    // Start the projection from the best point so far (or the least-squares point).
-    if (best < kInf) {
-      std::copy(best_x_.begin(), best_x_.end(), xs_.begin());
+    // Stopped (time cap, budget, or round-off): the best point found that is in the box.
+    if (reached == 2) {
+      for (int i = 0; i < n; ++i) xs_[i] = xcur_[i];  // feasible
+    } else if (reached == 1) {
+      for (int i = 0; i < n; ++i) xs_[i] = xls_[i];  // in the box, |Jx - d| not above the start
+      std::fill(ys_.begin(), ys_.end(), 0.0);
+    } else if (best < kInf) {
+      for (int i = 0; i < n; ++i) xs_[i] = Clamp(best_x_[i], lo_[i], hi_[i]);
       std::copy(best_y_.begin(), best_y_.end(), ys_.begin());
-    } else if (warm) {
-      for (int i = 0; i < n; ++i) xs_[i] = Clamp(x_[i] / dscale_[i], lo_[i], hi_[i]);
-      for (int k = 0; k < m; ++k) ys_[k] = y_[k] / rscale_[k];
-    }
-    if (!settings_.active_set && !warm) {
-      std::fill(xs_.begin(), xs_.end(), 0.0);
+    } else {
       for (int i = 0; i < n; ++i) xs_[i] = Clamp(0.0, lo_[i], hi_[i]);
       std::fill(ys_.begin(), ys_.end(), 0.0);
     }
-    const int period = std::max(1, settings_.projection_period);
-    int since = 0;
-    while (iters < settings_.max_iterations) {
-      if (TimeUp()) break;
-      ProjectionStep();
-      ++iters;
-      const double r = Residual(qp);
-      IdentifyActiveSet();
-      keep_best(r);
-      if (r <= tol) {
-        done = true;
-        break;
-      }
-      if (settings_.active_set && ++since >= period) {
-        since = 0;
-        // Try the exact finish on the identified set, then resume from the iterate.
-        std::copy(xs_.begin(), xs_.end(), ex_.begin());
-        std::copy(ys_.begin(), ys_.end(), ey_.begin());
-        if (active_set_attempt()) {
-          done = true;
-          break;
-        }
-        std::copy(ex_.begin(), ex_.end(), xs_.begin());
-        std::copy(ey_.begin(), ey_.end(), ys_.begin());
-      }
+    for (int i = 0; i < n; ++i) {
+      state_[i] = lo_[i] == hi_[i] || xs_[i] <= lo_[i] ? -1 : (xs_[i] >= hi_[i] ? 1 : 0);
+      if ((state_[i] < 0 && lo_[i] == -kInf) || (state_[i] > 0 && hi_[i] == kInf)) state_[i] = 0;
     }
   }
-  if (!done) {
-    std::copy(best_x_.begin(), best_x_.end(), xs_.begin());
-    std::copy(best_y_.begin(), best_y_.end(), ys_.begin());
+  if (feasible == 0) {
+    for (int k = 0; k < m; ++k) {
+      target_[k] = qp.d[k];
+      ds_[k] = rscale_[k] * qp.d[k];
+    }
+    std::fill(ys_.begin(), ys_.end(), 0.0);
   }
-  const double r = Residual(qp);
-  if (done) {
-    std::copy(state_.begin(), state_.end(), prev_state_.begin());
-  }
+  if (feasible == 0 || !done) Residual();
+  std::copy(state_.begin(), state_.end(), prev_state_.begin());
   info_.iterations = iters;
   info_.active_bounds = 0;
-  for (int i = 0; i < n; ++i) info_.active_bounds += prev_state_[i] != 0;
-  if (inverted_) {
+  for (int i = 0; i < n; ++i) info_.active_bounds += state_[i] != 0;
+  if (inverted_ || feasible == 0) {
     info_.status = Status::kInfeasible;
-  } else if (r <= tol) {
+  } else if (done) {
     info_.status = Status::kSolved;
-  } else if (r <= settings_.inaccurate_tolerance) {
+  } else if (info_.relative_residual <= settings_.inaccurate_tolerance) {
     info_.status = Status::kInaccurate;
   } else {
     info_.status = Status::kMaxIterations;
   }
-  have_warm_ = true;
+}
+
+// Settings::active_set = false: the paper's 94LVI projection-contraction method, from the
+// warm point (or 0), until accepted, max_iterations or the time cap. An infeasible QP is
+// detected first by phase 1 and answered with its box least-squares point.
+void LviSolver::SolveProjection(const QpProblem& qp, bool warm) {
+  (void)qp;
+  const int n = n_, m = m_;
+  info_.phase = 3;
+  int iters = 0;
+  for (int i = 0; i < n; ++i) xls_[i] = warm ? x_[i] / dscale_[i] : 0.0;
+  const int feasible = m > 0 ? BoxLeastSquares(&iters) : 1;
+  if (feasible == 0) {
+    for (int i = 0; i < n; ++i) xs_[i] = xls_[i];
+    std::fill(ys_.begin(), ys_.end(), 0.0);
+  } else {
+    for (int i = 0; i < n; ++i) xs_[i] = Clamp(warm ? x_[i] / dscale_[i] : 0.0, lo_[i], hi_[i]);
+    for (int k = 0; k < m; ++k) ys_[k] = warm ? y_[k] / rscale_[k] : 0.0;
+  }
+  bool done = false;
+  double best = kInf;
+  while (feasible != 0 && iters < settings_.max_iterations) {
+    if (TimeUp()) break;
+    ProjectionStep();
+    ++iters;
+    const bool ok = Residual();
+    if (info_.relative_residual < best) {
+      best = info_.relative_residual;
+      std::copy(xs_.begin(), xs_.end(), best_x_.begin());
+      std::copy(ys_.begin(), ys_.end(), best_y_.begin());
+    }
+    if (ok) {
+      done = true;
+      break;
+    }
+  }
+  if (feasible != 0 && !done && best < kInf) {
+    for (int i = 0; i < n; ++i) xs_[i] = Clamp(best_x_[i], lo_[i], hi_[i]);
+    std::copy(best_y_.begin(), best_y_.end(), ys_.begin());
+  }
+  Residual();
+  for (int i = 0; i < n; ++i)
+    prev_state_[i] = lo_[i] == hi_[i] || xs_[i] <= lo_[i] ? -1 : (xs_[i] >= hi_[i] ? 1 : 0);
+  info_.iterations = iters;
+  info_.active_bounds = 0;
+  for (int i = 0; i < n; ++i) info_.active_bounds += prev_state_[i] != 0;
+  if (inverted_ || feasible == 0) {
+    info_.status = Status::kInfeasible;
+  } else if (done) {
+    info_.status = Status::kSolved;
+  } else if (info_.relative_residual <= settings_.inaccurate_tolerance) {
+    info_.status = Status::kInaccurate;
+  } else {
+    info_.status = Status::kMaxIterations;
+  }
 }
 
 // The paper's network (30), du/dt = gamma (I + M') (P_Omega(u - (M u + q)) - u), integrated
@@ -826,13 +1029,13 @@ void LviSolver::SolveNetwork(const QpProblem& qp) {
     xdot_[i] = du[i];
   }
   for (int k = 0; k < m; ++k) ys_[k] = u[n + k];
-  const double r = Residual(qp);
+  const bool ok = Residual();
   info_.iterations = substeps;
   if (inverted_) {
     info_.status = Status::kInfeasible;
-  } else if (r <= settings_.tolerance) {
+  } else if (ok) {
     info_.status = Status::kSolved;
-  } else if (r <= settings_.inaccurate_tolerance) {
+  } else if (info_.relative_residual <= settings_.inaccurate_tolerance) {
     info_.status = Status::kInaccurate;
   } else {
     info_.status = Status::kMaxIterations;

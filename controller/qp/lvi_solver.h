@@ -20,10 +20,10 @@
 namespace lvi::qp {
 
 enum class Status {
-  kSolved,         // KKT residual <= tolerance
-  kInaccurate,     // stopped early (time cap or iteration cap) with residual <= inaccurate_tolerance
-  kInfeasible,     // J x = d cannot be met inside the box; best effort returned
-  kMaxIterations,  // iteration cap reached, residual above inaccurate_tolerance
+  kSolved,         // KKT conditions met: primal and stationarity residuals within eps_abs + eps_rel * scale
+  kInaccurate,     // stopped early (time cap or phase budget) with relative residual <= inaccurate_tolerance
+  kInfeasible,     // J x = d cannot be met inside the box (or an inverted box); best effort returned
+  kMaxIterations,  // stopped early, relative residual above inaccurate_tolerance (x still inside the box)
   kInvalidInput,   // NaN/Inf or inconsistent sizes; no iteration was made
 };
 const char* ToString(Status status);  // "solved", "inaccurate", "infeasible", "max_iterations", "invalid_input"
@@ -35,10 +35,18 @@ enum class Method {
 
 struct Settings {
   Method method = Method::kDiscrete;
-  double tolerance = 1e-9;             // KKT residual (infinity norm) for kSolved
-  double inaccurate_tolerance = 1e-6;
-  int max_iterations = 10000;
-  double time_cap_us = 0.0;            // 0 = no cap (keeps runs deterministic)
+  // Acceptance (one scale-aware test, as OSQP / ProxQP), in the original variables:
+  //   primal:       max(|J x - d|_inf, box violation) <= tolerance + tolerance_rel * max(|J x|, |d|)
+  //   stationarity: |x - P_box(x - nu)|_inf          <= tolerance + tolerance_rel * max(|W x|, |b|, |J'y|)
+  // with nu = W x + b - J'y. The same primal test decides infeasibility (docs/SOLVER.md).
+  double tolerance = 1e-9;             // eps_abs
+  double tolerance_rel = 1e-9;         // eps_rel
+  double inaccurate_tolerance = 1e-6;  // on Info::relative_residual, for kInaccurate
+  int max_iterations = 10000;          // total iterations (all phases; the projection mode's cap)
+  // Wall-clock cap per Solve, checked in every loop of every phase (0 = off). When it trips the
+  // answer is the best point found that is inside the box (docs/SOLVER.md); a run whose cap
+  // never trips is deterministic, one where it trips depends on timing.
+  double time_cap_us = 200.0;
   bool warm_start = true;
   // Network mode (eq. 30): gamma and the integration step per Solve call.
   double gamma = 1e4;
@@ -47,9 +55,10 @@ struct Settings {
   int network_max_substeps = 100000;   // upper bound on the stability-driven substep count
   // Discrete method ingredients (each can be switched off to measure it, docs/SOLVER.md):
   bool scaling = true;        // Jacobi scaling D = diag(W)^-1/2 of x and unit rows of J
-  bool active_set = true;     // exact KKT solve on the active set P_Omega identifies
-  int active_set_steps = 12;  // active-set (KKT) solves per attempt before projecting again
-  int projection_period = 10; // 94LVI projection iterations between active-set attempts
+  bool active_set = true;     // active-set phases (off: 94LVI projection-contraction only)
+  int active_set_steps = 12;  // primal-dual active-set (KKT) solves before the exact fallback
+  int projection_period = 10; // 94LVI projection iterations between active-set attempts (active_set off: unused)
+  double rank_tolerance = 1e-10;  // pivoted-QR rank decision, relative to the first pivot
 };
 
 struct Info {
@@ -57,18 +66,23 @@ struct Info {
   int iterations = 0;
   double primal_residual = 0.0;   // ||Jx - d||_inf and box violation
   double dual_residual = 0.0;     // stationarity of the LVI
-  double kkt_residual = 0.0;      // ||u - P_Omega(u - (Mu + q))||_inf
+  double kkt_residual = 0.0;      // ||u - P_Omega(u - (Mu + q))||_inf (absolute)
+  double relative_residual = 0.0; // max(primal / (1 + max(|Jx|,|d|)), dual / (1 + max(|Wx|,|b|,|J'y|)))
   double solve_us = 0.0;
   int kkt_solves = 0;             // exact active-set KKT solves (included in iterations)
   int active_bounds = 0;          // bounds active at the returned solution
+  int phase = 0;                  // last phase run: 0 primal-dual active set, 1 box least squares,
+                                  // 2 primal active set, 3 projection (active_set off)
+  bool time_capped = false;       // the time cap stopped this solve
 };
 
 // Iterations: one 94LVI projection step or one active-set KKT solve counts as one.
 // Inverted box (xi_lower[i] > xi_upper[i], e.g. a joint already past a limit): that
 // variable is fixed at the midpoint (xi_lower[i] + xi_upper[i]) / 2 (the point that
 // violates both bounds least), the rest is solved as usual, and the status is kInfeasible.
-// Infeasible QP (no x in the box meets J x = d): x is the box-constrained least-squares
-// solution of J x = d (ties broken by the objective), y = 0, status kInfeasible; never NaN.
+// Infeasible QP (no x in the box meets J x = d within the primal tolerance): x minimises
+// |J x - d|_2 over the box, ties broken by the objective (the QP with d replaced by the
+// reachable J x), y = 0, status kInfeasible; never NaN.
 // NaN/Inf in W, b, J, d (or NaN in a bound; +-inf bounds are allowed) or sizes that differ
 // from (n, m): kInvalidInput, x = y = xdot = 0, no iteration.
 class LviSolver {
@@ -96,36 +110,38 @@ class LviSolver {
   const Info& SolveImpl(const QpProblem& qp, const QpDerivative* dqp);
   bool Validate(const QpProblem& qp);
   void FillInvalid();
-  bool TimeUp() const;
+  bool TimeUp();
   void SolveDiscrete(const QpProblem& qp);
+  void SolveProjection(const QpProblem& qp, bool warm);
   void SolveNetwork(const QpProblem& qp);
   void ScaleProblem(const QpProblem& qp);
-  bool KktFactor();     // reduced KKT on state_'s free set; false if singular
+  bool KktFactor();     // reduced KKT on state_'s free set (rank-revealing); false if W_FF singular
   void KktBackSolve();  // with the factors: rhs_f_/rhs_m_ -> tvec_ (x free), rhs_m_ (y)
   bool KktSolve();      // factor + solve for the current bounds; fills xs_, ys_
   bool KktSolveDerivative(const QpDerivative& dqp);  // fills xdot_
-  double Residual(const QpProblem& qp);  // unscaled LVI residual of xs_/ys_; fills x_, y_, nu_
+  bool Residual();      // of xs_/ys_ against target_; fills x_, y_, nu_, info_; true if accepted
   bool IdentifyActiveSet();              // from xs_, nu_; true if state_ changed
   void ProjectionStep();                 // one 94LVI step in the scaled space
-  bool SolveBoundedLeastSquares(const QpProblem& qp);  // feasibility; false if infeasible
-  bool PrimalActiveSet(const QpProblem& qp, int* iters);  // from a feasible xs_; true if solved
+  int RankOfFree();                      // rank of the scaled J on state_'s free columns
+  int BoxLeastSquares(int* iters);       // 1 feasible, 0 infeasible, -1 stopped (cap)
+  bool PrimalActiveSet(int* iters);      // from the feasible xls_; true if accepted
 
   int n_, m_;
   Settings settings_;
   Info info_;
+  const QpProblem* qp_ = nullptr;
   Eigen::VectorXd x_, y_, xdot_;
   // Workspace (sized once). Row-major raw buffers: scaled W (n x n), J (m x n), etc.
-  std::vector<double> ws_, js_, bs_, ds_, lo_, hi_, dscale_, rscale_;
+  std::vector<double> ws_, js_, bs_, ds_, lo_, hi_, dscale_, rscale_, target_;
   std::vector<double> xs_, ys_, nu_, ex_, ey_, gx_, gy_, best_x_, best_y_;
-  std::vector<double> chol_, xmat_, smat_, tvec_, rhs_f_, rhs_m_, fixed_;
-  std::vector<double> qls_, cls_, xls_;
-  std::vector<int> state_, prev_state_, ls_state_, free_idx_;  // 0 free, -1 lower, +1 upper
-  std::vector<int> last_state_;
-  int nfree_ = 0;
-  int worst_idx_ = -1, worst_state_ = 0, last_worst_ = -1, last_worst_state_ = 0;
+  std::vector<double> chol_, xmat_, tvec_, rhs_f_, rhs_m_, fixed_, tau_, qa_, ac_, ev_;
+  std::vector<double> xls_, xcur_;
+  std::vector<int> state_, prev_state_, ls_state_, free_idx_, perm_, qperm_, two_ago_;
+  std::vector<char> no_release_;
+  int nfree_ = 0, rank_ = 0;
+  double ptol_ = 0.0, dtol_ = 0.0;
   bool have_warm_ = false;
   bool inverted_ = false;
-  bool ls_converged_ = false;
   std::chrono::steady_clock::time_point t_start_;
   // Network state u = [x; y] (unscaled) persists across calls in kNetwork.
   std::vector<double> net_u_, net_du_;

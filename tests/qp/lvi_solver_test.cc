@@ -122,10 +122,13 @@ TEST_P(KnownSolutionTest, SolvesToTolerance) {
   std::mt19937 rng(777 + c.n * 31 + c.m);
   for (int trial = 0; trial < 20; ++trial) {
     KnownQp k = MakeKnownQp(rng, c.n, c.m, c.cond, c.n_lower, c.n_upper, c.n_degenerate);
-    LviSolver dut(c.n, c.m);
+    Settings s;
+    s.time_cap_us = 0.0;  // exactness, not timing (a preempted solve would trip the cap)
+    LviSolver dut(c.n, c.m, s);
     const Info& info = dut.Solve(k.qp);
     ASSERT_EQ(info.status, Status::kSolved)
-        << "trial " << trial << " kkt " << info.kkt_residual << " iters " << info.iterations;
+        << "trial " << trial << " kkt " << info.kkt_residual << " iters " << info.iterations
+        << " phase " << info.phase;
     const double r = LviResidual(k.qp, dut.x(), dut.y());
     EXPECT_LE(r, 1e-9) << "trial " << trial;
     EXPECT_NEAR(r, info.kkt_residual, 1e-11);
@@ -251,6 +254,7 @@ TEST(LviSolverTest, WarmStartReducesIterations) {
     Settings warm, cold;
     warm.active_set = cold.active_set = active_set;
     warm.max_iterations = cold.max_iterations = 2000000;
+    warm.time_cap_us = cold.time_cap_us = 0.0;  // the projection runs are long: no cap
     cold.warm_start = false;
     LviSolver dw(12, 4, warm), dc(12, 4, cold);
     long iw = 0, ic = 0;
@@ -316,6 +320,7 @@ TEST(LviSolverTest, PlainProjectionConvergesOnWellConditionedQp) {
   Settings s;
   s.active_set = false;
   s.max_iterations = 1000000;
+  s.time_cap_us = 0.0;
   LviSolver dut(6, 3, s);
   const Info& info = dut.Solve(k.qp);
   EXPECT_EQ(info.status, Status::kSolved);
