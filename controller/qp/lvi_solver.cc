@@ -22,14 +22,25 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <limits>
 #include <stdexcept>
 #include <string>
+
+#ifdef LVI_QP_TRACE
+#include <cstdio>
+#define TRACE(...) std::fprintf(stderr, __VA_ARGS__)
+#else
+#define TRACE(...) (void)0
+#endif
 
 namespace lvi::qp {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+// Rank decisions on J itself (dependency of a bound, phase 1's least-squares steps): only
+// pivots at round-off level count as zero; the rows of J are unit-norm here or nearly.
+constexpr double kDependencyTolerance = 1e-13;
 
 double Clamp(double v, double lo, double hi) { return v < lo ? lo : (v > hi ? hi : v); }
 
@@ -173,7 +184,7 @@ LviSolver::LviSolver(int n, int m, const Settings& settings) : n_(n), m_(m), set
   const size_t mn1 = std::max<size_t>(mm, 1);
   ws_.assign(nn * nn, 0.0);
   js_.assign(mm * nn, 0.0);
-  for (auto* v : {&bs_, &lo_, &hi_, &dscale_, &xs_, &nu_, &ex_, &gx_, &best_x_, &tvec_, &rhs_f_,
+  for (auto* v : {&bs_, &lo_, &hi_, &lo0_, &hi0_, &dscale_, &xs_, &nu_, &ex_, &gx_, &best_x_, &tvec_, &rhs_f_,
                   &fixed_, &xls_, &xcur_})
     v->assign(nn, 0.0);
   for (auto* v : {&ds_, &rscale_, &ys_, &ey_, &gy_, &best_y_, &rhs_m_, &target_, &ev_})
@@ -187,6 +198,7 @@ LviSolver::LviSolver(int n, int m, const Settings& settings) : n_(n), m_(m), set
   prev_state_.assign(nn, 0);
   ls_state_.assign(nn, 0);
   two_ago_.assign(nn, 0);
+  last_state_.assign(nn, 0);
   free_idx_.assign(nn, 0);
   perm_.assign(std::max(nn, mm) + 1, 0);
   qperm_.assign(std::max(nn, mm) + 1, 0);
@@ -202,6 +214,7 @@ const Info& LviSolver::info() const { return info_; }
 
 void LviSolver::Reset() {
   have_warm_ = false;
+  prev_infeasible_ = false;
   net_init_ = false;
   std::fill(prev_state_.begin(), prev_state_.end(), 0);
   x_.setZero();
@@ -255,7 +268,8 @@ const Info& LviSolver::SolveImpl(const QpProblem& qp, const QpDerivative* dqp) {
         !dqp->b.allFinite() || !dqp->J.allFinite() || !dqp->d.allFinite()))) {
     FillInvalid();
   } else {
-    t_start_ = t0;
+    cpu_start_ns_ = -1.0;
+    time_checks_ = 0;
     qp_ = &qp;
     for (int k = 0; k < m_; ++k) target_[k] = qp.d[k];
     if (settings_.method == Method::kNetwork) {
@@ -275,11 +289,23 @@ const Info& LviSolver::SolveImpl(const QpProblem& qp, const QpDerivative* dqp) {
   return info_;
 }
 
+// The time cap counts this thread's CPU time (CLOCK_THREAD_CPUTIME_ID), not wall time, so
+// that a preempted solve does not trip it (and change the answer) on a loaded machine; it
+// starts at the first check (the loops check from their first repeated step; the clock is
+// read at every fourth check, ~0.5 us a read here), so normal ticks never read it.
 bool LviSolver::TimeUp() {
   if (settings_.time_cap_us <= 0.0) return false;
-  if (std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t_start_)
-          .count() <= settings_.time_cap_us)
+  const auto now_ns = []() {
+    timespec ts{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return static_cast<double>(ts.tv_sec) * 1e9 + static_cast<double>(ts.tv_nsec);
+  };
+  if (cpu_start_ns_ < 0.0) {
+    cpu_start_ns_ = now_ns();
     return false;
+  }
+  if ((++time_checks_ & 3) != 0) return false;
+  if (now_ns() - cpu_start_ns_ <= 1e3 * settings_.time_cap_us) return false;
   info_.time_capped = true;
   return true;
 }
@@ -307,6 +333,8 @@ void LviSolver::ScaleProblem(const QpProblem& qp) {
       lo = hi = 0.5 * (lo + hi);
       inverted_ = true;
     }
+    lo0_[i] = lo;
+    hi0_[i] = hi;
     lo_[i] = lo / dscale_[i];
     hi_[i] = hi / dscale_[i];
   }
@@ -394,6 +422,31 @@ bool LviSolver::KktSolve() {
   for (int i = 0; i < n; ++i) xs_[i] = fixed_[i];
   for (int a = 0; a < nf; ++a) xs_[free_idx_[a]] = tvec_[a];
   for (int k = 0; k < m; ++k) ys_[k] = rhs_m_[k];
+  // One step of iterative refinement when the equality rows are not met to near round-off
+  // (ill-conditioned J_F: the first solve is accurate only to ~eps cond): same factors,
+  // right-hand side = the residuals of both block rows.
+  if (m > 0 && nf > 0) {
+    double rmax = 0.0, dmax = 0.0;
+    for (int k = 0; k < m; ++k) {
+      double r = ds_[k];
+      for (int j = 0; j < n; ++j) r -= js_[k * n + j] * xs_[j];
+      rhs_m_[k] = r;
+      rmax = std::max(rmax, std::abs(r));
+      dmax = std::max(dmax, std::abs(ds_[k]));
+    }
+    if (rmax > 1e-13 * (1.0 + dmax)) {
+      for (int a = 0; a < nf; ++a) {
+        const int i = free_idx_[a];
+        double r = -bs_[i];
+        for (int j = 0; j < n; ++j) r -= ws_[i * n + j] * xs_[j];
+        for (int k = 0; k < m; ++k) r += js_[k * n + i] * ys_[k];
+        rhs_f_[a] = r;
+      }
+      KktBackSolve();
+      for (int a = 0; a < nf; ++a) xs_[free_idx_[a]] += tvec_[a];
+      for (int k = 0; k < m; ++k) ys_[k] += rhs_m_[k];
+    }
+  }
   return true;
 }
 
@@ -444,34 +497,58 @@ bool LviSolver::KktSolveDerivative(const QpDerivative& dqp) {
 bool LviSolver::Residual() {
   const QpProblem& qp = *qp_;
   const int n = n_, m = m_;
-  for (int i = 0; i < n; ++i) x_[i] = dscale_[i] * xs_[i];
-  for (int k = 0; k < m; ++k) y_[k] = rscale_[k] * ys_[k];
-  double dual = 0.0, primal = 0.0, wx_max = 0.0, b_max = 0.0, jty_max = 0.0;
   for (int i = 0; i < n; ++i) {
-    double wx = 0.0, jty = 0.0;
-    for (int j = 0; j < n; ++j) wx += qp.W(i, j) * x_[j];
-    for (int k = 0; k < m; ++k) jty += qp.J(k, i) * y_[k];
+    // Points clamped in the scaled box come back within rounding of the original one: snap.
+    double v = dscale_[i] * xs_[i];
+    const double lo = lo0_[i], hi = hi0_[i];
+    if (v < lo && lo - v <= 1e-13 * (1.0 + std::abs(lo))) v = lo;
+    if (v > hi && v - hi <= 1e-13 * (1.0 + std::abs(hi))) v = hi;
+    x_[i] = v;
+  }
+  for (int k = 0; k < m; ++k) y_[k] = rscale_[k] * ys_[k];
+  double dual = 0.0, primal = 0.0, wx_max = 0.0, b_max = 0.0, jty_max = 0.0, dfloor = 0.0;
+  for (int i = 0; i < n; ++i) {
+    double wx = 0.0, jty = 0.0, sum_abs = std::abs(qp.b[i]);
+    for (int j = 0; j < n; ++j) {
+      const double t = qp.W(i, j) * x_[j];
+      wx += t;
+      sum_abs += std::abs(t);
+    }
+    for (int k = 0; k < m; ++k) {
+      const double t = qp.J(k, i) * y_[k];
+      jty += t;
+      sum_abs += std::abs(t);
+    }
+    dfloor = std::max(dfloor, sum_abs);
     const double nu = wx + qp.b[i] - jty;
     wx_max = std::max(wx_max, std::abs(wx));
     b_max = std::max(b_max, std::abs(qp.b[i]));
     jty_max = std::max(jty_max, std::abs(jty));
     nu_[i] = dscale_[i] * nu;
-    const double lo = lo_[i] * dscale_[i], hi = hi_[i] * dscale_[i];
+    const double lo = lo0_[i], hi = hi0_[i];
     dual = std::max(dual, std::abs(x_[i] - Clamp(x_[i] - nu, lo, hi)));
     primal = std::max(primal, std::max(lo - x_[i], x_[i] - hi));
   }
-  double jx_max = 0.0, d_max = 0.0;
+  double jx_max = 0.0, d_max = 0.0, pfloor = 0.0;
   for (int k = 0; k < m; ++k) {
-    double jx = 0.0;
-    for (int j = 0; j < n; ++j) jx += qp.J(k, j) * x_[j];
+    double jx = 0.0, sum_abs = std::abs(target_[k]);
+    for (int j = 0; j < n; ++j) {
+      const double t = qp.J(k, j) * x_[j];
+      jx += t;
+      sum_abs += std::abs(t);
+    }
+    pfloor = std::max(pfloor, sum_abs);
     jx_max = std::max(jx_max, std::abs(jx));
     d_max = std::max(d_max, std::abs(target_[k]));
     primal = std::max(primal, std::abs(jx - target_[k]));
   }
   const double pscale = std::max(jx_max, d_max);
   const double dscale = std::max(wx_max, std::max(b_max, jty_max));
-  ptol_ = settings_.tolerance + settings_.tolerance_rel * pscale;
-  dtol_ = settings_.tolerance + settings_.tolerance_rel * dscale;
+  // Plus the rounding floor: a sum of terms t_j is known to ~(terms) eps sum |t_j|, so no
+  // test can ask for less (it matters when cancellation is large: multipliers ~1e6 or more).
+  const double eps_round = 4.0 * (n + m + 1) * std::numeric_limits<double>::epsilon();
+  ptol_ = settings_.tolerance + settings_.tolerance_rel * pscale + eps_round * pfloor;
+  dtol_ = settings_.tolerance + settings_.tolerance_rel * dscale + eps_round * dfloor;
   info_.primal_residual = primal;
   info_.dual_residual = dual;
   info_.kkt_residual = std::max(primal, dual);
@@ -507,7 +584,7 @@ int LviSolver::RankOfFree() {
     ++nf;
   }
   if (nf == 0) return 0;
-  return PivotedQr(qa_.data(), m, nf, m, settings_.rank_tolerance, tau_.data(), qperm_.data());
+  return PivotedQr(qa_.data(), m, nf, m, kDependencyTolerance, tau_.data(), qperm_.data());
 }
 
 // One 94LVI projection-contraction step on u = [xs; ys] (scaled problem):
@@ -565,24 +642,36 @@ int LviSolver::BoxLeastSquares(int* iters) {
     ls_state_[i] = lo_[i] == hi_[i] || xls_[i] == lo_[i] ? -1 : (xls_[i] == hi_[i] ? 1 : 0);
     no_release_[i] = 0;
   }
-  int just_freed = -1;
-  bool bland = false, at_min = false;
+  int just_freed = -1, full_steps = 0;
+  bool bland = false, at_min = false, met = false;
   const int cap = 5 * n + 10;
   for (int step = 0; step < cap; ++step) {
-    if (*iters >= settings_.max_iterations || TimeUp()) return -1;
+    if (*iters >= settings_.max_iterations || TimeUp()) return met ? 2 : -1;
     ++*iters;
+    // The zero-step re-add rule covers only the step right after a release.
+    const int freed_last = just_freed;
+    just_freed = -1;
+    // The residual in extended precision: near a thin reachable set (ill-conditioned J) the
+    // gradient A'e is of the order of the rounding of e in double, and its signs decide.
     double emax = 0.0, axmax = 0.0, dmax = 0.0, e2 = 0.0;
     for (int k = 0; k < m; ++k) {
-      double ax = 0.0;
-      for (int j = 0; j < n; ++j) ax += ac_[k * n + j] * xls_[j];
-      const double e = target_[k] - ax;
+      long double axl = 0.0L;
+      for (int j = 0; j < n; ++j)
+        axl += static_cast<long double>(qp_->J(k, j)) *
+               (static_cast<long double>(dscale_[j]) * static_cast<long double>(xls_[j]));
+      const double ax = static_cast<double>(axl);
+      const double e = static_cast<double>(static_cast<long double>(target_[k]) - axl);
       ey_[k] = e;
       emax = std::max(emax, std::abs(e));
       axmax = std::max(axmax, std::abs(ax));
       dmax = std::max(dmax, std::abs(target_[k]));
       e2 += e * e;
     }
-    if (emax <= settings_.tolerance + settings_.tolerance_rel * std::max(axmax, dmax)) return 1;
+    // Feasible when the primal test holds; but go on to within 1e-3 of it (or the optimum)
+    // so that phase 2, which keeps J x where this leaves it, does not start at its edge.
+    const double ptol = settings_.tolerance + settings_.tolerance_rel * std::max(axmax, dmax);
+    if (emax <= 1e-3 * ptol) return 1;
+    met = emax <= ptol;
     if (!at_min) {
       int nf = 0;
       for (int i = 0; i < n; ++i) {
@@ -594,7 +683,7 @@ int LviSolver::BoxLeastSquares(int* iters) {
       }
       if (nf > 0) {
         const int r =
-            PivotedQr(qa_.data(), m, nf, m, settings_.rank_tolerance, tau_.data(), qperm_.data());
+            PivotedQr(qa_.data(), m, nf, m, kDependencyTolerance, tau_.data(), qperm_.data());
         for (int k = 0; k < m; ++k) gy_[k] = ey_[k];
         for (int j = 0; j < r; ++j) ApplyReflector(qa_.data(), m, m, tau_.data(), j, gy_.data());
         for (int j = r - 1; j >= 0; --j) {
@@ -609,6 +698,7 @@ int LviSolver::BoxLeastSquares(int* iters) {
         pmax = std::max(pmax, std::abs(gx_[i]));
         xmax = std::max(xmax, std::abs(xls_[i]));
       }
+      TRACE("p1 step %d emax %g ptol %g nf %d pmax %g\n", step, emax, settings_.tolerance + settings_.tolerance_rel * std::max(axmax, dmax), nf, pmax);
       if (pmax > 1e-14 * xmax) {
         double alpha = 1.0;
         int block = -1, side = 0;
@@ -625,10 +715,27 @@ int LviSolver::BoxLeastSquares(int* iters) {
             side = 1;
           }
         }
-        if (block >= 0 && block == just_freed && alpha <= 0.0) {
-          ls_state_[block] = side;  // freed by round-off: back, and not freed again for now
+        if (block >= 0 && block == freed_last && alpha <= 0.0) {
+          // The variable just freed (its gradient points inward) is pushed outward by the
+          // face step: that step is not accurate enough here (nearly dependent columns).
+          // Take the exact minimising step along that coordinate alone (strict descent); if
+          // that does not move it either, put it back and do not free it again for now.
+          const int i = block;
+          double ae = 0.0, aa = 0.0;
+          for (int k = 0; k < m; ++k) {
+            ae += ac_[k * n + i] * ey_[k];
+            aa += ac_[k * n + i] * ac_[k * n + i];
+          }
+          const double xi = aa > 0.0 ? Clamp(xls_[i] + ae / aa, lo_[i], hi_[i]) : xls_[i];
+          if (xi != xls_[i]) {
+            xls_[i] = xi;
+            ls_state_[i] = xi == lo_[i] ? -1 : (xi == hi_[i] ? 1 : 0);
+            std::fill(no_release_.begin(), no_release_.end(), 0);
+            at_min = false;
+            continue;
+          }
+          ls_state_[block] = side;
           no_release_[block] = 1;
-          just_freed = -1;
           at_min = true;
           continue;
         }
@@ -642,15 +749,18 @@ int LviSolver::BoxLeastSquares(int* iters) {
         }
         if (alpha > 0.0) {
           std::fill(no_release_.begin(), no_release_.end(), 0);
-          just_freed = -1;
         } else {
           bland = true;
         }
-        at_min = block < 0;
+        // A full step reaches the face's minimiser up to the QR's round-off (~eps cond(A_F));
+        // one more step on the same face refines it, then the face counts as minimised.
+        full_steps = block < 0 ? full_steps + 1 : 0;
+        at_min = full_steps >= 2;
         continue;
       }
     }
     at_min = false;
+    full_steps = 0;
     // At the minimum on this face: free the bound whose gradient points inward.
     const double enorm = std::sqrt(e2);
     int rel = -1;
@@ -664,6 +774,7 @@ int LviSolver::BoxLeastSquares(int* iters) {
       }
       an = std::sqrt(an);
       const double v = ls_state_[i] < 0 ? -g : g;  // > 0: moving inward decreases |A x - d|
+      TRACE("   rel? %d state %d g %g v %g thr %g\n", i, ls_state_[i], g, v, 1e-12 * std::sqrt(an) * enorm);
       if (!(v > 1e-12 * an * enorm)) continue;
       if (bland) {
         rel = i;
@@ -674,11 +785,14 @@ int LviSolver::BoxLeastSquares(int* iters) {
         rel = i;
       }
     }
-    if (rel < 0) return 0;
+    TRACE("p1 step %d at min: emax %g rel %d\n", step, emax, rel);
+    // The optimum: one tolerance decides. Within it but not exact (2): the target is at the
+    // edge of reach, and phase 2 works on the reachable target J x.
+    if (rel < 0) return emax <= ptol ? 2 : 0;
     ls_state_[rel] = 0;
     just_freed = rel;
   }
-  return -1;
+  return met ? 2 : -1;
 }
 
 // Phase 2: primal active-set method on the QP from the feasible point xls_ (in the box,
@@ -721,6 +835,8 @@ bool LviSolver::PrimalActiveSet(int* iters) {
     if (*iters >= settings_.max_iterations || TimeUp()) return false;
     ++*iters;
     ++info_.kkt_solves;
+    const int freed_last = just_freed;  // the zero-step rule covers the step after a release
+    just_freed = -1;
     if (!KktSolve()) return false;
     double pmax = 0.0, xmax = 1.0;
     for (int i = 0; i < n; ++i) {
@@ -747,7 +863,7 @@ bool LviSolver::PrimalActiveSet(int* iters) {
             side = 1;
           }
         }
-        if (block < 0 || (block == just_freed && alpha <= 0.0)) break;
+        if (block < 0 || (block == freed_last && alpha <= 0.0)) break;
         state_[block] = side;  // dependency check before adding the bound
         const bool dependent = m_ > 0 && RankOfFree() < rj;
         state_[block] = 0;
@@ -755,11 +871,11 @@ bool LviSolver::PrimalActiveSet(int* iters) {
         two_ago_[block] = 1;
       }
     }
+    TRACE("p2 step %d block %d alpha %g freed_last %d\n", step, block, alpha, freed_last);
     if (block >= 0) {
-      if (block == just_freed && alpha <= 0.0) {
+      if (block == freed_last && alpha <= 0.0) {
         state_[block] = side;
         no_release_[block] = 1;
-        just_freed = -1;
         continue;
       }
       for (int i = 0; i < n; ++i)
@@ -769,7 +885,6 @@ bool LviSolver::PrimalActiveSet(int* iters) {
       state_[block] = side;
       if (alpha > 0.0) {
         std::fill(no_release_.begin(), no_release_.end(), 0);
-        just_freed = -1;
       } else {
         bland = true;
       }
@@ -777,6 +892,9 @@ bool LviSolver::PrimalActiveSet(int* iters) {
     }
     for (int i = 0; i < n; ++i) xcur_[i] = xs_[i] = Clamp(xs_[i], lo_[i], hi_[i]);
     if (Residual()) return true;
+    TRACE("p2 step %d at min: p %g d %g rank %d/%d state", step, info_.primal_residual, info_.dual_residual, rank_, rj);
+    for (int i = 0; i < n; ++i) TRACE(" %d%s(%.3g)", state_[i], no_release_[i] ? "*" : "", nu_[i] / dscale_[i]);
+    TRACE("\n");
     int rel = -1;
     double worst = 0.0;
     for (int i = 0; i < n; ++i) {
@@ -818,44 +936,63 @@ void LviSolver::SolveDiscrete(const QpProblem& qp) {
   bool done = false;
   double best = kInf;
   // Phase 0: primal-dual active set from the warm set.
-  for (int s = 0; s < settings_.active_set_steps; ++s) {
-    if (s > 0 && (iters >= settings_.max_iterations || TimeUp())) break;
-    ++iters;
-    ++info_.kkt_solves;
-    if (!KktSolve()) break;
-    const bool ok = Residual();
-    if (info_.relative_residual < best) {
-      best = info_.relative_residual;
-      std::copy(xs_.begin(), xs_.end(), best_x_.begin());
-      std::copy(ys_.begin(), ys_.end(), best_y_.begin());
+  auto phase0 = [&]() {
+    for (int s = 0; s < settings_.active_set_steps; ++s) {
+      if (s > 0 && iters >= settings_.max_iterations) break;
+      if (s > 1 && TimeUp()) break;  // from the third solve (normal ticks need one or two)
+      ++iters;
+      ++info_.kkt_solves;
+      if (!KktSolve()) break;
+      const bool ok = Residual();
+      if (info_.relative_residual < best) {
+        best = info_.relative_residual;
+        std::copy(xs_.begin(), xs_.end(), best_x_.begin());
+        std::copy(ys_.begin(), ys_.end(), best_y_.begin());
+      }
+      if (ok) return true;
+      std::copy(state_.begin(), state_.end(), last_state_.begin());
+      if (!IdentifyActiveSet()) break;  // consistent set that does not pass: exact phases
+      if (s > 0 && std::equal(state_.begin(), state_.end(), two_ago_.begin())) break;  // 2-cycle
+      std::copy(last_state_.begin(), last_state_.end(), two_ago_.begin());
     }
-    if (ok) {
-      done = true;
-      break;
-    }
-    std::copy(state_.begin(), state_.end(), ls_state_.begin());
-    if (!IdentifyActiveSet()) break;  // consistent set that does not pass: the exact phases
-    if (s > 0 && std::equal(state_.begin(), state_.end(), two_ago_.begin())) break;  // 2-cycle
-    std::copy(ls_state_.begin(), ls_state_.end(), two_ago_.begin());
-  }
+    return false;
+  };
   int feasible = 1;  // phase 1's answer: 1 feasible, 0 infeasible, -1 stopped
   int reached = 0;   // last phase entered
-  if (!done && !info_.time_capped && iters < settings_.max_iterations) {
+  auto relax = [&]() {  // out of reach: the QP on the reachable target J x_ls
+    for (int k = 0; k < m; ++k) {
+      double s = 0.0;
+      for (int j = 0; j < n; ++j) s += qp.J(k, j) * dscale_[j] * xls_[j];
+      target_[k] = s;
+      ds_[k] = rscale_[k] * s;
+    }
+  };
+  if (warm && prev_infeasible_) {
+    // The previous tick was out of reach (typically so is this one): phase 1 first, from the
+    // previous point, then phase 0 from the previous set on the QP it leaves.
     reached = 1;
-    for (int i = 0; i < n; ++i)
-      xls_[i] = best < kInf ? best_x_[i] : (warm ? x_[i] / dscale_[i] : 0.0);
+    for (int i = 0; i < n; ++i) xls_[i] = x_[i] / dscale_[i];
     feasible = BoxLeastSquares(&iters);
-    if (feasible == 0) {  // out of reach: the QP on the reachable target J x_ls
-      for (int k = 0; k < m; ++k) {
-        double s = 0.0;
-        for (int j = 0; j < n; ++j) s += qp.J(k, j) * dscale_[j] * xls_[j];
-        target_[k] = s;
-        ds_[k] = rscale_[k] * s;
+    if (feasible == 0 || feasible == 2) relax();
+    if (feasible >= 0) {
+      done = phase0();
+      if (!done && !info_.time_capped && iters < settings_.max_iterations) {
+        reached = 2;
+        done = PrimalActiveSet(&iters);
       }
     }
-    if (feasible >= 0) {
-      reached = 2;
-      done = PrimalActiveSet(&iters);
+  } else {
+    done = phase0();
+    if (!done && !info_.time_capped && iters < settings_.max_iterations) {
+      reached = 1;
+      for (int i = 0; i < n; ++i)
+        xls_[i] = best < kInf ? best_x_[i] : (warm ? x_[i] / dscale_[i] : 0.0);
+      feasible = BoxLeastSquares(&iters);
+      if (feasible == 0 || feasible == 2) relax();
+      if (feasible >= 0) {
+        reached = 2;
+        done = PrimalActiveSet(&iters);
+      }
     }
   }
   info_.phase = reached;
@@ -878,18 +1015,34 @@ void LviSolver::SolveDiscrete(const QpProblem& qp) {
       if ((state_[i] < 0 && lo_[i] == -kInf) || (state_[i] > 0 && hi_[i] == kInf)) state_[i] = 0;
     }
   }
-  if (feasible == 0) {
+  if (feasible == 0 || feasible == 2) {  // report against d; y stays the reachable-target QP's
     for (int k = 0; k < m; ++k) {
       target_[k] = qp.d[k];
       ds_[k] = rscale_[k] * qp.d[k];
     }
-    std::fill(ys_.begin(), ys_.end(), 0.0);
   }
-  if (feasible == 0 || !done) Residual();
+  if (feasible == 2) {
+    done = Residual() && done;  // the edge-of-reach answer must pass the test against d
+  } else if (feasible == 0 || !done) {
+    Residual();
+  }
+  {
+    // The answer is always inside the box: an accepted phase-0 point may leave it by up to
+    // the primal tolerance; clamp it and re-check (the status is that of the clamped point).
+    bool out = false;
+    for (int i = 0; i < n; ++i) out |= x_[i] < lo0_[i] || x_[i] > hi0_[i];
+    if (out) {
+      for (int i = 0; i < n; ++i) xs_[i] = Clamp(x_[i], lo0_[i], hi0_[i]) / dscale_[i];
+      const bool ok = Residual();
+      for (int i = 0; i < n; ++i) x_[i] = Clamp(x_[i], lo0_[i], hi0_[i]);
+      done = done && ok;
+    }
+  }
   std::copy(state_.begin(), state_.end(), prev_state_.begin());
   info_.iterations = iters;
   info_.active_bounds = 0;
   for (int i = 0; i < n; ++i) info_.active_bounds += state_[i] != 0;
+  prev_infeasible_ = feasible == 0;
   if (inverted_ || feasible == 0) {
     info_.status = Status::kInfeasible;
   } else if (done) {
@@ -921,7 +1074,7 @@ void LviSolver::SolveProjection(const QpProblem& qp, bool warm) {
   bool done = false;
   double best = kInf;
   while (feasible != 0 && iters < settings_.max_iterations) {
-    if (TimeUp()) break;
+    if ((iters & 15) == 0 && TimeUp()) break;
     ProjectionStep();
     ++iters;
     const bool ok = Residual();
@@ -940,6 +1093,7 @@ void LviSolver::SolveProjection(const QpProblem& qp, bool warm) {
     std::copy(best_y_.begin(), best_y_.end(), ys_.begin());
   }
   Residual();
+  for (int i = 0; i < n; ++i) x_[i] = Clamp(x_[i], lo0_[i], hi0_[i]);
   for (int i = 0; i < n; ++i)
     prev_state_[i] = lo_[i] == hi_[i] || xs_[i] <= lo_[i] ? -1 : (xs_[i] >= hi_[i] ? 1 : 0);
   info_.iterations = iters;
@@ -969,8 +1123,8 @@ void LviSolver::SolveNetwork(const QpProblem& qp) {
       lo = hi = 0.5 * (lo + hi);
       inverted_ = true;
     }
-    lo_[i] = lo;
-    hi_[i] = hi;
+    lo_[i] = lo0_[i] = lo;
+    hi_[i] = hi0_[i] = hi;
   }
   for (int k = 0; k < m; ++k) rscale_[k] = 1.0;
   if (!net_init_ || !settings_.warm_start) {

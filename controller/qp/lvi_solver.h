@@ -43,9 +43,10 @@ struct Settings {
   double tolerance_rel = 1e-9;         // eps_rel
   double inaccurate_tolerance = 1e-6;  // on Info::relative_residual, for kInaccurate
   int max_iterations = 10000;          // total iterations (all phases; the projection mode's cap)
-  // Wall-clock cap per Solve, checked in every loop of every phase (0 = off). When it trips the
-  // answer is the best point found that is inside the box (docs/SOLVER.md); a run whose cap
-  // never trips is deterministic, one where it trips depends on timing.
+  // Cap on the solve's CPU time (this thread's, so preemption does not count), checked in
+  // every loop of every phase from its first repeated step (0 = off). When it trips the answer
+  // is the best point found that is inside the box (docs/SOLVER.md). A solve whose cap does
+  // not trip is deterministic; one whose cap trips depends on the CPU's speed.
   double time_cap_us = 200.0;
   bool warm_start = true;
   // Network mode (eq. 30): gamma and the integration step per Solve call.
@@ -82,7 +83,7 @@ struct Info {
 // violates both bounds least), the rest is solved as usual, and the status is kInfeasible.
 // Infeasible QP (no x in the box meets J x = d within the primal tolerance): x minimises
 // |J x - d|_2 over the box, ties broken by the objective (the QP with d replaced by the
-// reachable J x), y = 0, status kInfeasible; never NaN.
+// reachable J x), y = that QP's multipliers, status kInfeasible; never NaN.
 // NaN/Inf in W, b, J, d (or NaN in a bound; +-inf bounds are allowed) or sizes that differ
 // from (n, m): kInvalidInput, x = y = xdot = 0, no iteration.
 class LviSolver {
@@ -132,17 +133,19 @@ class LviSolver {
   const QpProblem* qp_ = nullptr;
   Eigen::VectorXd x_, y_, xdot_;
   // Workspace (sized once). Row-major raw buffers: scaled W (n x n), J (m x n), etc.
-  std::vector<double> ws_, js_, bs_, ds_, lo_, hi_, dscale_, rscale_, target_;
+  std::vector<double> ws_, js_, bs_, ds_, lo_, hi_, lo0_, hi0_, dscale_, rscale_, target_;
   std::vector<double> xs_, ys_, nu_, ex_, ey_, gx_, gy_, best_x_, best_y_;
   std::vector<double> chol_, xmat_, tvec_, rhs_f_, rhs_m_, fixed_, tau_, qa_, ac_, ev_;
   std::vector<double> xls_, xcur_;
-  std::vector<int> state_, prev_state_, ls_state_, free_idx_, perm_, qperm_, two_ago_;
+  std::vector<int> state_, prev_state_, ls_state_, last_state_, free_idx_, perm_, qperm_, two_ago_;
   std::vector<char> no_release_;
   int nfree_ = 0, rank_ = 0;
   double ptol_ = 0.0, dtol_ = 0.0;
   bool have_warm_ = false;
+  bool prev_infeasible_ = false;
   bool inverted_ = false;
-  std::chrono::steady_clock::time_point t_start_;
+  double cpu_start_ns_ = -1.0;  // thread CPU time at the first cap check of this solve
+  int time_checks_ = 0;
   // Network state u = [x; y] (unscaled) persists across calls in kNetwork.
   std::vector<double> net_u_, net_du_;
   bool net_init_ = false;

@@ -132,9 +132,24 @@ TEST_P(KnownSolutionTest, SolvesToTolerance) {
     const double r = LviResidual(k.qp, dut.x(), dut.y());
     EXPECT_LE(r, 1e-9) << "trial " << trial;
     EXPECT_NEAR(r, info.kkt_residual, 1e-11);
-    // x is unique; its error is bounded by cond(W) times the residual.
-    EXPECT_LE((dut.x() - k.x).cwiseAbs().maxCoeff(), 1e-12 * c.cond * 1e3 + 1e-9)
-        << "trial " << trial;
+    // x is unique. (x, y) is the exact KKT point of the QP with b and d perturbed by the
+    // residuals: b -> x is 1/lambda_min(W)-Lipschitz (W-projection onto a fixed set), and a
+    // d perturbation moves x by at most sqrt(cond W) |dd| / sigma_min(J). Here lambda_min(W)
+    // = |W|/cond and sigma_min(J) is computed, so the bound is the residual's, not cond's.
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(k.qp.W);
+    const double lmin = es.eigenvalues().minCoeff(), lmax = es.eigenvalues().maxCoeff();
+    const double smin =
+        c.m > 0 ? Eigen::JacobiSVD<Eigen::MatrixXd>(k.qp.J).singularValues().minCoeff() : 1.0;
+    const Eigen::VectorXd nu = k.qp.W * dut.x() + k.qp.b - k.qp.J.transpose() * dut.y();
+    double dual = 0.0, primal = c.m > 0 ? (k.qp.J * dut.x() - k.qp.d).cwiseAbs().maxCoeff() : 0.0;
+    for (int i = 0; i < c.n; ++i)
+      dual = std::max(dual, std::abs(dut.x()[i] - std::clamp(dut.x()[i] - nu[i], k.qp.xi_lower[i],
+                                                             k.qp.xi_upper[i])));
+    const double bound =
+        10.0 * std::sqrt(double(c.n)) * (dual / lmin + primal * std::sqrt(lmax / lmin) / smin) +
+        1e-13;
+    EXPECT_LE((dut.x() - k.x).cwiseAbs().maxCoeff(), bound) << "trial " << trial;
+    EXPECT_LT(bound, 1e-3);  // meaningful: well below the scale of x (|x| ~ 1)
   }
 }
 
@@ -160,7 +175,10 @@ TEST(LviSolverTest, InfeasibleReturnsBestEffortInsideBox) {
   EXPECT_TRUE(dut.x().allFinite());
   EXPECT_NEAR(dut.x()[0], 1.0, 1e-9);  // least squares on J x = d inside the box
   EXPECT_NEAR(dut.x()[1], 1.0, 1e-9);
-  EXPECT_EQ(dut.y()[0], 0.0);
+  // y: the multipliers of the QP on the reachable target J x = 2 (x = (1, 1) there).
+  QpProblem reach = qp;
+  reach.d << 2.0;
+  EXPECT_LE(LviResidual(reach, dut.x(), dut.y()), 1e-9);
 }
 
 TEST(LviSolverTest, InfeasibleSixJointTarget) {

@@ -1,0 +1,235 @@
+#pragma once
+// Generators of hard QPs (n <= 10, m <= 6) for the solver tests and the worst-case benchmark
+// (lvi_qp_bench --generate). Each class is built so that what the answer must be is known by
+// construction: feasible or infeasible, and for kDegenerate the exact minimiser.
+//
+//   random           random J, d = J x0 with x0 inside the box (feasible)
+//   rank_deficient   J = A B with rank r < m (or repeated rows), d = J x0 (feasible)
+//   ill_conditioned  J = U diag(s) V', cond(J) = 10^U(4, 8), d = J x0 (feasible)
+//   degenerate       known minimiser x* with k > n - m bounds active (the active constraints
+//                    are linearly dependent), some multipliers zero (feasible, x* known)
+//   edge_of_reach    d on (or within 1e-12..1e-3 of) the boundary of the reachable set
+//                    {J x : x in box}: feasible set a vertex or a sliver (feasible)
+//   infeasible       d beyond that boundary by 1e-6..1 relative (infeasible)
+//   inverted         one or two inverted boxes (lo > hi), the rest feasible with those
+//                    variables at their midpoints (status kInfeasible by contract)
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <Eigen/Dense>
+
+#include "controller/qp/qp_problem.h"
+
+namespace lvi::qp::testing {
+
+enum class HardClass {
+  kRandom,
+  kRankDeficient,
+  kIllConditioned,
+  kDegenerate,
+  kEdgeOfReach,
+  kInfeasible,
+  kInverted,
+};
+
+inline const std::vector<HardClass>& AllHardClasses() {
+  static const std::vector<HardClass> all = {
+      HardClass::kRandom,     HardClass::kRankDeficient, HardClass::kIllConditioned,
+      HardClass::kDegenerate, HardClass::kEdgeOfReach,   HardClass::kInfeasible,
+      HardClass::kInverted};
+  return all;
+}
+
+inline const char* ToString(HardClass c) {
+  switch (c) {
+    case HardClass::kRandom: return "random";
+    case HardClass::kRankDeficient: return "rank_deficient";
+    case HardClass::kIllConditioned: return "ill_conditioned";
+    case HardClass::kDegenerate: return "degenerate";
+    case HardClass::kEdgeOfReach: return "edge_of_reach";
+    case HardClass::kInfeasible: return "infeasible";
+    case HardClass::kInverted: return "inverted";
+  }
+  return "unknown";
+}
+
+struct GeneratedQp {
+  QpProblem qp;
+  bool feasible = true;        // by construction (for kInverted: once the inverted are fixed)
+  bool has_x = false;          // the exact minimiser is known (kDegenerate)
+  Eigen::VectorXd x;           // that minimiser
+  double cond_j = 1.0;         // cond(J) it was built with (1 if not controlled)
+  int rank_j = 0;              // rank(J) by construction
+  std::vector<int> inverted;   // kInverted: the inverted variables
+};
+
+namespace gen_detail {
+
+inline Eigen::MatrixXd RandomOrthogonal(std::mt19937& rng, int k) {
+  std::normal_distribution<double> g(0.0, 1.0);
+  Eigen::MatrixXd a(k, k);
+  for (int i = 0; i < k; ++i)
+    for (int j = 0; j < k; ++j) a(i, j) = g(rng);
+  Eigen::HouseholderQR<Eigen::MatrixXd> qr(a);
+  return qr.householderQ();
+}
+
+// SPD W with cond 10^U(0, 3), rotated and with a diagonal spread, entries <= 1.
+inline Eigen::MatrixXd RandomW(std::mt19937& rng, int n) {
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const double cond = std::pow(10.0, 3.0 * u(rng));
+  const Eigen::MatrixXd q = RandomOrthogonal(rng, n);
+  Eigen::VectorXd ev(n), sd(n);
+  for (int i = 0; i < n; ++i) {
+    ev[i] = std::pow(cond, n == 1 ? 0.0 : double(i) / (n - 1));
+    sd[i] = std::exp(1.0 * (2.0 * u(rng) - 1.0));
+  }
+  Eigen::MatrixXd w = sd.asDiagonal() * (q * ev.asDiagonal() * q.transpose()) * sd.asDiagonal();
+  w = 0.5 * (w + w.transpose()).eval();
+  return w / w.cwiseAbs().maxCoeff();
+}
+
+// J (m x n) with singular values log-spaced from 1 to 1/cond (rank min(m, n)).
+inline Eigen::MatrixXd JWithCond(std::mt19937& rng, int m, int n, double cond) {
+  const Eigen::MatrixXd u = RandomOrthogonal(rng, m), v = RandomOrthogonal(rng, n);
+  Eigen::MatrixXd s = Eigen::MatrixXd::Zero(m, n);
+  const int k = std::min(m, n);
+  for (int i = 0; i < k; ++i) s(i, i) = std::pow(cond, k == 1 ? 0.0 : -double(i) / (k - 1));
+  return u * s * v.transpose();
+}
+
+}  // namespace gen_detail
+
+// One QP of class c. n in [2, 10], m in [1, min(6, n - 1)] unless given (>= 0).
+inline GeneratedQp GenerateHardQp(HardClass c, std::mt19937& rng, int n = -1, int m = -1) {
+  using namespace gen_detail;
+  std::uniform_real_distribution<double> u(-1.0, 1.0), u01(0.0, 1.0);
+  if (n < 0) n = 2 + static_cast<int>(u01(rng) * 9.0) % 9;  // 2..10
+  if (m < 0) m = 1 + static_cast<int>(u01(rng) * 6.0) % std::min(6, n - 1);
+  if (c == HardClass::kRankDeficient && m < 2) m = std::min(2, n);
+  GeneratedQp g;
+  QpProblem& qp = g.qp;
+  qp.Resize(n, m);
+  qp.W = RandomW(rng, n);
+  Eigen::VectorXd x0(n);
+  for (int i = 0; i < n; ++i) {
+    x0[i] = u(rng);
+    qp.xi_lower[i] = x0[i] - (0.1 + u01(rng));
+    qp.xi_upper[i] = x0[i] + (0.1 + u01(rng));
+  }
+  for (int i = 0; i < n; ++i) qp.b[i] = 2.0 * u(rng);
+  g.rank_j = std::min(m, n);
+  switch (c) {
+    case HardClass::kRandom:
+    case HardClass::kEdgeOfReach:
+    case HardClass::kInfeasible:
+    case HardClass::kInverted:
+      for (int k = 0; k < m; ++k)
+        for (int j = 0; j < n; ++j) qp.J(k, j) = u(rng);
+      break;
+    case HardClass::kRankDeficient: {
+      const int r = 1 + static_cast<int>(u01(rng) * (m - 1)) % (m - 1);  // 1..m-1
+      if (u01(rng) < 0.3) {  // repeated rows (exactly dependent in floating point)
+        for (int k = 0; k < r; ++k)
+          for (int j = 0; j < n; ++j) qp.J(k, j) = u(rng);
+        for (int k = r; k < m; ++k) qp.J.row(k) = (u01(rng) < 0.5 ? 1.0 : -2.0) * qp.J.row(k % r);
+      } else {
+        Eigen::MatrixXd a(m, r), bm(r, n);
+        for (int i = 0; i < m; ++i)
+          for (int j = 0; j < r; ++j) a(i, j) = u(rng);
+        for (int i = 0; i < r; ++i)
+          for (int j = 0; j < n; ++j) bm(i, j) = u(rng);
+        qp.J = a * bm;
+      }
+      g.rank_j = r;
+      break;
+    }
+    case HardClass::kIllConditioned:
+      g.cond_j = std::pow(10.0, 4.0 + 4.0 * u01(rng));
+      qp.J = JWithCond(rng, m, n, g.cond_j);
+      break;
+    case HardClass::kDegenerate: {
+      for (int k = 0; k < m; ++k)
+        for (int j = 0; j < n; ++j) qp.J(k, j) = u(rng);
+      // k > n - m active bounds at x* (the working set cannot hold them all independently).
+      const int kmin = n - m + 1;
+      const int k_act = kmin + static_cast<int>(u01(rng) * (n - kmin + 1)) % (n - kmin + 1);
+      std::vector<int> idx(n);
+      for (int i = 0; i < n; ++i) idx[i] = i;
+      std::shuffle(idx.begin(), idx.end(), rng);
+      Eigen::VectorXd nu = Eigen::VectorXd::Zero(n), y(m);
+      for (int k = 0; k < m; ++k) y[k] = 3.0 * u(rng);
+      for (int a = 0; a < k_act; ++a) {
+        const int i = idx[a];
+        const bool lower = u01(rng) < 0.5;
+        const double mag = u01(rng) < 0.3 ? 0.0 : 0.05 + u01(rng);  // some degenerate (zero)
+        if (lower) {
+          qp.xi_lower[i] = x0[i];
+          nu[i] = mag;
+        } else {
+          qp.xi_upper[i] = x0[i];
+          nu[i] = -mag;
+        }
+      }
+      qp.b = nu - qp.W * x0 + qp.J.transpose() * y;
+      g.has_x = true;
+      g.x = x0;
+      break;
+    }
+  }
+  if (c == HardClass::kDegenerate) {
+    qp.d = qp.J * x0;
+    return g;
+  }
+  if (c == HardClass::kEdgeOfReach || c == HardClass::kInfeasible) {
+    // Vertex maximising c'J x over the box: J x_v is on the boundary of the reachable set.
+    Eigen::VectorXd dir(m);
+    for (int k = 0; k < m; ++k) dir[k] = u(rng);
+    dir.normalize();
+    const Eigen::VectorXd jc = qp.J.transpose() * dir;
+    Eigen::VectorXd xv(n), xc(n);
+    for (int i = 0; i < n; ++i) {
+      xv[i] = jc[i] >= 0.0 ? qp.xi_upper[i] : qp.xi_lower[i];
+      xc[i] = 0.5 * (qp.xi_lower[i] + qp.xi_upper[i]);
+    }
+    const Eigen::VectorXd dv = qp.J * xv;
+    if (c == HardClass::kEdgeOfReach) {
+      const double deltas[] = {0.0, 1e-12, 1e-9, 1e-6, 1e-3};
+      const double delta = deltas[static_cast<int>(u01(rng) * 5.0) % 5];
+      qp.d = qp.J * (xc + (1.0 - delta) * (xv - xc));  // a box point: feasible
+    } else {
+      // dir'd > max over the box of dir'J x = dir'dv: no box point meets J x = d.
+      const double rel = std::pow(10.0, -6.0 + 6.0 * u01(rng));
+      qp.d = dv + rel * (1.0 + dv.norm()) * dir;
+      g.feasible = false;
+    }
+    return g;
+  }
+  if (c == HardClass::kInverted) {
+    const int ninv = 1 + (n > 2 && u01(rng) < 0.5 ? 1 : 0);
+    std::vector<int> idx(n);
+    for (int i = 0; i < n; ++i) idx[i] = i;
+    std::shuffle(idx.begin(), idx.end(), rng);
+    for (int a = 0; a < ninv; ++a) {
+      const int i = idx[a];
+      const double mid = qp.xi_lower[i] + 0.5 * (qp.xi_upper[i] - qp.xi_lower[i]) * u01(rng) * 2.0;
+      const double gap = 0.01 + 0.5 * u01(rng);
+      qp.xi_lower[i] = mid + gap;
+      qp.xi_upper[i] = mid - gap;
+      x0[i] = mid;
+      g.inverted.push_back(i);
+    }
+    std::sort(g.inverted.begin(), g.inverted.end());
+    // The remaining problem is feasible only if J's free part can absorb it: keep x0 inside.
+    for (int i = 0; i < n; ++i)
+      if (!std::binary_search(g.inverted.begin(), g.inverted.end(), i))
+        x0[i] = std::clamp(x0[i], qp.xi_lower[i], qp.xi_upper[i]);
+  }
+  qp.d = qp.J * x0;
+  return g;
+}
+
+}  // namespace lvi::qp::testing
