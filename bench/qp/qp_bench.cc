@@ -1,15 +1,25 @@
-// PUMA560 straight-line task (docs: /work/shared/puma560.md) integrated in process at 1 kHz
-// for 10 s with each scheme, recording every tick's QP; then each sequence is solved tick by
-// tick, warm-started, by the LVI solver and the peers, all to KKT residual <= 1e-9, and the
-// per-solve times are summarised (median, p99, max) as text and JSON.
+// Two benchmarks of the LVI solver (docs/SOLVER.md):
+//  * sequences: the PUMA560 straight-line task (docs/SOLVER.md "Benchmark") integrated in
+//    process at 1 kHz for 10 s with each scheme, recording every tick's QP; each sequence is
+//    solved tick by tick, warm-started, by the LVI solver and the peers (qpOASES with its
+//    default, MPC and reliable options, ProxQP with native box constraints), and every answer
+//    is checked by the same KKT test (RelativeKkt below);
+//  * --generate N: N generated QPs of each hard class (tests/qp/qp_generators.h), each solved
+//    cold by the LVI solver with its default settings (time cap on); per class: solved (the
+//    answer the class requires, checked independently), max relative KKT residual, median /
+//    p99 / max microseconds. Markdown table on stdout, JSON in --out.
 //
-// lvi_qp_bench [--out FILE.json] [--repeats N] [--frame tool0|wrist_center]
+// lvi_qp_bench [--out FILE.json] [--repeats N] [--frame tool0|wrist_center] [--generate N]
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <limits>
+#include <map>
+#include <memory>
+#include <random>
 #include <iostream>
 #include <string>
 #include <vector>
@@ -19,6 +29,8 @@
 #include "controller/model/arm_model.h"
 #include "controller/qp/lvi_solver.h"
 #include "controller/qp/schemes.h"
+#include "tests/qp/qp_certificate.h"
+#include "tests/qp/qp_generators.h"
 
 #ifdef LVI_HAVE_QPOASES
 #include <qpOASES.hpp>
@@ -40,13 +52,56 @@ struct Sequence {
   int infeasible = 0;
 };
 
-// Independent LVI residual (eq. 29) of (x, y).
-double Residual(const QpProblem& qp, const Eigen::VectorXd& x, const Eigen::VectorXd& y) {
-  double r = 0.0;
-  for (int k = 0; k < qp.m(); ++k) r = std::max(r, std::abs(qp.J.row(k).dot(x) - qp.d[k]));
-  const Eigen::VectorXd g = qp.W * x + qp.b - qp.J.transpose() * y;
-  for (int i = 0; i < qp.n(); ++i)
-    r = std::max(r, std::abs(x[i] - std::clamp(x[i] - g[i], qp.xi_lower[i], qp.xi_upper[i])));
+// The one KKT test every solver's answer is checked with (written here from the definition,
+// independent of the solvers): primal max(|J x - d|, box violation), stationarity
+// |x - P_box(x - nu)| with nu = W x + b - J'y; relative = max(primal / (1 + max(|Jx|, |d|)),
+// stationarity / (1 + max(|Wx|, |b|, |J'y|))); `pass` when both are within
+// 1e-9 (1 + scale) plus the rounding floor 4 (n + m + 1) eps (sum of |terms|) of their rows.
+struct Kkt {
+  double absolute = 0.0, relative = 0.0;
+  bool pass = false;
+};
+
+Kkt RelativeKkt(const QpProblem& qp, const Eigen::VectorXd& x, const Eigen::VectorXd& y) {
+  const int n = qp.n(), m = qp.m();
+  const double er = 4.0 * (n + m + 1) * std::numeric_limits<double>::epsilon(), eps = 1e-9;
+  double p = 0.0, s = 0.0, jx_max = 0.0, d_max = 0.0, wx_max = 0.0, b_max = 0.0, jty_max = 0.0;
+  double pfloor = 0.0, dfloor = 0.0;
+  for (int k = 0; k < m; ++k) {
+    double jx = 0.0, a = std::abs(qp.d[k]);
+    for (int j = 0; j < n; ++j) {
+      jx += qp.J(k, j) * x[j];
+      a += std::abs(qp.J(k, j) * x[j]);
+    }
+    p = std::max(p, std::abs(jx - qp.d[k]));
+    jx_max = std::max(jx_max, std::abs(jx));
+    d_max = std::max(d_max, std::abs(qp.d[k]));
+    pfloor = std::max(pfloor, er * a);
+  }
+  for (int i = 0; i < n; ++i) {
+    double wx = 0.0, jty = 0.0, a = std::abs(qp.b[i]);
+    for (int j = 0; j < n; ++j) {
+      wx += qp.W(i, j) * x[j];
+      a += std::abs(qp.W(i, j) * x[j]);
+    }
+    for (int k = 0; k < m; ++k) {
+      jty += qp.J(k, i) * y[k];
+      a += std::abs(qp.J(k, i) * y[k]);
+    }
+    const double nu = wx + qp.b[i] - jty;
+    s = std::max(s, std::abs(x[i] - std::clamp(x[i] - nu, qp.xi_lower[i], qp.xi_upper[i])));
+    p = std::max({p, qp.xi_lower[i] - x[i], x[i] - qp.xi_upper[i]});
+    wx_max = std::max(wx_max, std::abs(wx));
+    b_max = std::max(b_max, std::abs(qp.b[i]));
+    jty_max = std::max(jty_max, std::abs(jty));
+    dfloor = std::max(dfloor, er * a);
+  }
+  const double ps = std::max(jx_max, d_max), ds = std::max({wx_max, b_max, jty_max});
+  Kkt r;
+  r.absolute = std::max(p, s);
+  r.relative = std::max(p / (1.0 + ps), s / (1.0 + ds));
+  r.pass = p <= eps * (1.0 + ps) + pfloor && s <= eps * (1.0 + ds) + dfloor;
+  if (!x.allFinite() || !y.allFinite()) r = Kkt{INFINITY, INFINITY, false};
   return r;
 }
 
@@ -107,7 +162,7 @@ Sequence Record(const lvi::model::Model& model, int frame, lvi::qp::Scheme schem
 }
 
 struct Stats {
-  double median = 0, p99 = 0, max = 0, worst_residual = 0;
+  double median = 0, p99 = 0, max = 0, worst_residual = 0;  // worst relative KKT residual
   long iterations = 0;
   int failures = 0;
   int max_iterations_per_tick = 0;  // LVI only: the largest Info.iterations of one solve
@@ -138,10 +193,10 @@ Stats RunOurs(const Sequence& seq, int repeats, const lvi::qp::Settings& setting
         agg.max_iterations_per_tick = std::max(agg.max_iterations_per_tick, info.iterations);
         agg.not_solved += info.status != lvi::qp::Status::kSolved &&
                           info.status != lvi::qp::Status::kInfeasible;
-        const double res = Residual(qp, solver.x(), solver.y());
         if (info.status != lvi::qp::Status::kInfeasible) {
-          agg.worst_residual = std::max(agg.worst_residual, res);
-          agg.failures += res > 1e-9;
+          const Kkt k = RelativeKkt(qp, solver.x(), solver.y());
+          agg.worst_residual = std::max(agg.worst_residual, k.relative);
+          agg.failures += !k.pass;
         }
       }
     }
@@ -156,7 +211,11 @@ Stats RunOurs(const Sequence& seq, int repeats, const lvi::qp::Settings& setting
 }
 
 #ifdef LVI_HAVE_QPOASES
-Stats RunQpOases(const Sequence& seq, int repeats) {
+// variant: "default" (qpOASES::Options() as constructed), "mpc" (setToMPC, its real-time
+// set) or "reliable" (setToReliable). Accuracy is checked on the ticks the LVI solver
+// reports feasible (`feasible`); an infeasible QP has no KKT point.
+Stats RunQpOases(const Sequence& seq, int repeats, const std::string& variant,
+                 const std::vector<char>& feasible) {
   using namespace qpOASES;
   std::vector<double> times;
   Stats agg;
@@ -164,13 +223,14 @@ Stats RunQpOases(const Sequence& seq, int repeats) {
   for (int r = 0; r < repeats; ++r) {
     SQProblem solver(n, m);
     Options opt;
-    opt.setToReliable();
+    if (variant == "mpc") opt.setToMPC();
+    if (variant == "reliable") opt.setToReliable();
     opt.printLevel = PL_NONE;
-    opt.terminationTolerance = 1e-12;
     solver.setOptions(opt);
     bool first = true;
     real_t H[36], g[6], A[18], lb[6], ub[6], lbA[3], ubA[3], x[6], dual[9];
-    for (const auto& qp : seq.qps) {
+    for (size_t t = 0; t < seq.qps.size(); ++t) {
+      const auto& qp = seq.qps[t];
       for (int i = 0; i < n; ++i) {
         for (int j = 0; j < n; ++j) H[i * n + j] = qp.W(i, j);
         g[i] = qp.b[i];
@@ -183,20 +243,28 @@ Stats RunQpOases(const Sequence& seq, int repeats) {
       }
       int_t nwsr = 200;
       const auto t0 = Clock::now();
-      const returnValue rv = first ? solver.init(H, g, A, lb, ub, lbA, ubA, nwsr)
-                                   : solver.hotstart(H, g, A, lb, ub, lbA, ubA, nwsr);
+      returnValue rv = first ? solver.init(H, g, A, lb, ub, lbA, ubA, nwsr)
+                             : solver.hotstart(H, g, A, lb, ub, lbA, ubA, nwsr);
+      if (rv != SUCCESSFUL_RETURN) {  // qpOASES's own recovery: a fresh init next tick
+        solver.reset();
+        first = true;
+      } else {
+        first = false;
+      }
       solver.getPrimalSolution(x);
       const auto t1 = Clock::now();
-      first = false;
       times.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
       if (r == 0) {
         solver.getDualSolution(dual);
         Eigen::VectorXd ex(n), ey(m);
         for (int i = 0; i < n; ++i) ex[i] = x[i];
         for (int k = 0; k < m; ++k) ey[k] = dual[n + k];  // H x + g = A' yA + yB
-        const double res = Residual(qp, ex, ey);
-        agg.worst_residual = std::max(agg.worst_residual, res);
-        agg.failures += (rv != SUCCESSFUL_RETURN) || res > 1e-9;
+        if (feasible[t]) {
+          const Kkt k = RelativeKkt(qp, ex, ey);
+          agg.worst_residual = std::max(agg.worst_residual, k.relative);
+          agg.failures += !k.pass;
+        }
+        agg.not_solved += rv != SUCCESSFUL_RETURN;
         agg.iterations += nwsr;
       }
     }
@@ -205,42 +273,53 @@ Stats RunQpOases(const Sequence& seq, int repeats) {
   s.iterations = agg.iterations;
   s.worst_residual = agg.worst_residual;
   s.failures = agg.failures;
+  s.not_solved = agg.not_solved;
   return s;
 }
 #endif
 
 #ifdef LVI_HAVE_PROXSUITE
-Stats RunProxQp(const Sequence& seq, int repeats) {
+// ProxQP 0.8 dense with its native box constraints (box_constraints = true, no C matrix),
+// eps_abs = eps_rel = 1e-9 (its relative criterion is the same form as ours), warm start
+// from the previous result, max_iter 200 (outer loop).
+Stats RunProxQp(const Sequence& seq, int repeats, const std::vector<char>& feasible) {
   namespace pq = proxsuite::proxqp;
   std::vector<double> times;
   Stats agg;
   const int n = 6, m = 3;
   for (int r = 0; r < repeats; ++r) {
-    pq::dense::QP<double> solver(n, m, n);
+    pq::dense::QP<double> solver(n, m, 0, true);
     solver.settings.eps_abs = 1e-9;
-    solver.settings.max_iter = 200;  // bounded: at 1e-9 it often runs to the cap
-    solver.settings.eps_rel = 0.0;
+    solver.settings.eps_rel = 1e-9;
+    // Bounded as before: on an infeasible tick ProxQP runs its outer loop to this cap (with
+    // the default 10000 a _tight sequence takes many minutes).
+    solver.settings.max_iter = 200;
     solver.settings.initial_guess = pq::InitialGuessStatus::WARM_START_WITH_PREVIOUS_RESULT;
     solver.settings.verbose = false;
-    const Eigen::MatrixXd C = Eigen::MatrixXd::Identity(n, n);
+    const Eigen::MatrixXd C(0, n);
+    const Eigen::VectorXd l(0), u(0);
     bool first = true;
-    for (const auto& qp : seq.qps) {
+    for (size_t t = 0; t < seq.qps.size(); ++t) {
+      const auto& qp = seq.qps[t];
       const auto t0 = Clock::now();
       if (first) {
-        solver.init(qp.W, qp.b, qp.J, qp.d, C, qp.xi_lower, qp.xi_upper);
+        solver.init(qp.W, qp.b, qp.J, qp.d, C, l, u, qp.xi_lower, qp.xi_upper);
       } else {
-        solver.update(qp.W, qp.b, qp.J, qp.d, C, qp.xi_lower, qp.xi_upper);
+        solver.update(qp.W, qp.b, qp.J, qp.d, C, l, u, qp.xi_lower, qp.xi_upper);
       }
       solver.solve();
       const auto t1 = Clock::now();
       first = false;
       times.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
       if (r == 0) {
-        // ProxQP: H x + g + A' y + C' z = 0, so our y (W x + b - J' y = nu) is -y.
+        // ProxQP: H x + g + A' y + z_box = 0, so our y (W x + b - J' y = nu) is -y.
         const Eigen::VectorXd ey = -solver.results.y;
-        const double res = Residual(qp, solver.results.x, ey);
-        agg.worst_residual = std::max(agg.worst_residual, res);
-        agg.failures += res > 1e-9;
+        if (feasible[t]) {
+          const Kkt k = RelativeKkt(qp, solver.results.x, ey);
+          agg.worst_residual = std::max(agg.worst_residual, k.relative);
+          agg.failures += !k.pass;
+        }
+        agg.not_solved += solver.results.info.status != pq::QPSolverOutput::PROXQP_SOLVED;
         agg.iterations += solver.results.info.iter;
       }
     }
@@ -249,14 +328,94 @@ Stats RunProxQp(const Sequence& seq, int repeats) {
   s.iterations = agg.iterations;
   s.worst_residual = agg.worst_residual;
   s.failures = agg.failures;
+  s.not_solved = agg.not_solved;
   return s;
 }
 #endif
 
+// --generate: n_per_class QPs of each hard class, each solved cold with default settings.
+nlohmann::json RunGenerated(int n_per_class, double time_cap_us) {
+  using namespace lvi::qp;
+  namespace tq = lvi::qp::testing;
+  nlohmann::json out;
+  std::printf("| class | QPs | solved | max relative KKT residual | median us | p99 us | max us | "
+              "past phase 0 | time capped |\n|---|---|---|---|---|---|---|---|---|\n");
+  for (tq::HardClass c : tq::AllHardClasses()) {
+    std::mt19937 rng(2026 + static_cast<int>(c));
+    std::map<int, std::unique_ptr<LviSolver>> pool;
+    std::vector<double> times;
+    times.reserve(n_per_class);
+    int solved = 0, fallback = 0, capped = 0;
+    double worst = 0.0;
+    std::string first_failure;
+    for (int t = 0; t < n_per_class; ++t) {
+      const tq::GeneratedQp g = tq::GenerateHardQp(c, rng);
+      const int n = g.qp.n(), m = g.qp.m();
+      auto& s = pool[n * 16 + m];
+      if (!s) {
+        Settings st;
+        if (time_cap_us >= 0.0) st.time_cap_us = time_cap_us;
+        s = std::make_unique<LviSolver>(n, m, st);
+      }
+      // Per-QP time: the fastest of 3 cold solves (Reset, then Solve; the answers are
+      // bit-identical), which removes preemption on the shared machine from the figure.
+      double best_us = INFINITY;
+      for (int rep = 0; rep < 3; ++rep) {
+        s->Reset();
+        const auto t0 = Clock::now();
+        s->Solve(g.qp);
+        const auto t1 = Clock::now();
+        best_us = std::min(best_us, std::chrono::duration<double, std::micro>(t1 - t0).count());
+      }
+      const Info& info = s->info();
+      times.push_back(best_us);
+      fallback += info.phase > 0;
+      capped += info.time_capped;
+      // What the class requires, checked with RelativeKkt on the right QP.
+      QpProblem ref = g.qp;
+      bool ok = true;
+      if (!g.inverted.empty()) {
+        for (int i : g.inverted)
+          ref.xi_lower[i] = ref.xi_upper[i] = 0.5 * (g.qp.xi_lower[i] + g.qp.xi_upper[i]);
+        ok = info.status == Status::kInfeasible;
+        for (int i : g.inverted) ok = ok && s->x()[i] == ref.xi_lower[i];
+      } else if (!g.feasible) {
+        ok = info.status == Status::kInfeasible;
+        // Box least squares optimality of x (sufficient, convex; tests/qp/qp_certificate.h),
+        // then the KKT test on the QP with the reachable target J x.
+        ok = ok && tq::CertifyBoxLeastSquares(g.qp, s->x()) <= 1e-8;
+        ref.d = g.qp.J * s->x();
+      } else {
+        ok = info.status == Status::kSolved;
+      }
+      const Kkt k = RelativeKkt(ref, s->x(), s->y());
+      worst = std::max(worst, k.relative);
+      ok = ok && k.pass;
+      solved += ok;
+      if (!ok && first_failure.empty())
+        first_failure = "#" + std::to_string(t) + " n " + std::to_string(n) + " m " +
+                        std::to_string(m) + " status " + ToString(info.status) + " phase " +
+                        std::to_string(info.phase) + " rel " + std::to_string(k.relative);
+    }
+    Stats st = Summarise(times);
+    std::printf("| %s | %d | %d | %.1e | %.2f | %.2f | %.1f | %d | %d |\n", tq::ToString(c),
+                n_per_class, solved, worst, st.median, st.p99, st.max, fallback, capped);
+    std::fflush(stdout);
+    out[tq::ToString(c)] = {{"qps", n_per_class},      {"solved", solved},
+                            {"max_relative_kkt", worst}, {"median_us", st.median},
+                            {"p99_us", st.p99},         {"max_us", st.max},
+                            {"past_phase0", fallback},  {"time_capped", capped},
+                            {"first_failure", first_failure}};
+    if (!first_failure.empty()) std::fprintf(stderr, "%s: first failure %s\n", tq::ToString(c), first_failure.c_str());
+  }
+  return out;
+}
+
 nlohmann::json ToJson(const Stats& s) {
   return {{"median_us", s.median},         {"p99_us", s.p99},
           {"max_us", s.max},               {"iterations_total", s.iterations},
-          {"worst_kkt_residual", s.worst_residual}, {"ticks_above_1e-9", s.failures}};
+          {"worst_relative_kkt", s.worst_residual}, {"ticks_failing_kkt", s.failures},
+          {"ticks_not_solved_by_own_status", s.not_solved}};
 }
 
 }  // namespace
@@ -267,12 +426,25 @@ int main(int argc, char** argv) {
   bool ingredients = false;
   bool peers = true;
   std::string only;  // run just this sequence (e.g. "mtn" or "mke_tight")
+  int generate = 0;  // --generate N: the hard-class worst-case table instead of the sequences
+  double time_cap_us = -1.0;  // --time-cap-us X: override the solver's default cap (0 = off)
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--help" || a == "-h") {
       std::printf("lvi_qp_bench [--out FILE.json] [--repeats N] [--frame NAME] [--only SEQ] [--ingredients] [--no-peers]\n"
-                  "  --no-peers: skip qpOASES/ProxQP even when compiled in (e.g. for --ingredients)\n");
+                  "             [--generate N] [--time-cap-us X]\n"
+                  "  --no-peers: skip qpOASES/ProxQP even when compiled in (e.g. for --ingredients)\n"
+                  "  --generate N: N generated QPs of each hard class (n <= 10, m <= 6), LVI only\n"
+                  "  --time-cap-us X: the LVI solver's time cap (default: its default, 200; 0 = off)\n");
       return 0;
+    } else if (a == "--time-cap-us" && i + 1 < argc) {
+      time_cap_us = std::atof(argv[++i]);
+    } else if (a == "--generate" && i + 1 < argc) {
+      generate = std::atoi(argv[++i]);
+      if (generate < 1) {
+        std::fprintf(stderr, "lvi_qp_bench: --generate expects a count >= 1, got '%s'\n", argv[i]);
+        return 2;
+      }
     } else if (a == "--out" && i + 1 < argc) {
       out = argv[++i];
     } else if (a == "--repeats" && i + 1 < argc) {
@@ -291,6 +463,13 @@ int main(int argc, char** argv) {
     }
   }
   try {
+    if (generate > 0) {
+      nlohmann::json report;
+      report["generate"] = RunGenerated(generate, time_cap_us);
+      std::ofstream(out) << report.dump(2) << "\n";
+      std::printf("wrote %s\n", out.c_str());
+      return 0;
+    }
     const auto model = lvi::model::LoadUrdfFile(LVI_DEFAULT_URDF);
     const int frame = model.FrameId(frame_name);
     nlohmann::json report;
@@ -307,31 +486,45 @@ int main(int argc, char** argv) {
         j["ticks_with_active_bounds"] = seq.ticks_with_active_bounds;
         j["active_set_changes"] = seq.active_set_changes;
         j["infeasible_ticks"] = seq.infeasible;
-        const Stats ours = RunOurs(seq, repeats, lvi::qp::Settings());
+        lvi::qp::Settings lvi_settings;
+        if (time_cap_us >= 0.0) lvi_settings.time_cap_us = time_cap_us;
+        const Stats ours = RunOurs(seq, repeats, lvi_settings);
         j["lvi"] = ToJson(ours);
         j["lvi"]["max_iterations_per_tick"] = ours.max_iterations_per_tick;
         j["lvi"]["ticks_not_solved"] = ours.not_solved;
         std::printf("%-10s active %5d changes %4d infeasible %4d | lvi med %.2f p99 %.2f max %.1f us "
-                    "res %.1e it/tick max %d not_solved %d",
+                    "rel %.1e it/tick max %d not_solved %d",
                     seq.name.c_str(), seq.ticks_with_active_bounds, seq.active_set_changes,
                     seq.infeasible, ours.median, ours.p99, ours.max, ours.worst_residual,
                     ours.max_iterations_per_tick, ours.not_solved);
+        std::vector<char> feasible;
+        {
+          lvi::qp::LviSolver probe(6, 3);
+          for (const auto& qp : seq.qps)
+            feasible.push_back(probe.Solve(qp).status != lvi::qp::Status::kInfeasible);
+        }
 #ifdef LVI_HAVE_QPOASES
         if (peers) {
-        const Stats qpo = RunQpOases(seq, repeats);
-        j["qpoases"] = ToJson(qpo);
-        j["ratio_median_vs_qpoases"] = ours.median / qpo.median;
-        std::printf(" | qpOASES med %.2f p99 %.2f (x%.2f) res %.1e", qpo.median, qpo.p99,
-                    ours.median / qpo.median, qpo.worst_residual);
+          for (const char* variant : {"default", "mpc", "reliable"}) {
+            const Stats qpo = RunQpOases(seq, repeats, variant, feasible);
+            const std::string key = std::string("qpoases_") + variant;
+            j[key] = ToJson(qpo);
+            j["ratio_median_vs_" + key] = ours.median / qpo.median;
+            j["ratio_p99_vs_" + key] = ours.p99 / qpo.p99;
+            std::printf(" | qpOASES-%s med %.2f p99 %.2f (x%.2f) rel %.1e fail %d", variant,
+                        qpo.median, qpo.p99, ours.median / qpo.median, qpo.worst_residual,
+                        qpo.failures);
+          }
         }
 #endif
 #ifdef LVI_HAVE_PROXSUITE
         if (peers) {
-        const Stats prox = RunProxQp(seq, repeats);
-        j["proxqp"] = ToJson(prox);
-        j["ratio_median_vs_proxqp"] = ours.median / prox.median;
-        std::printf(" | ProxQP med %.2f p99 %.2f (x%.2f) res %.1e", prox.median, prox.p99,
-                    ours.median / prox.median, prox.worst_residual);
+          const Stats prox = RunProxQp(seq, repeats, feasible);
+          j["proxqp_box"] = ToJson(prox);
+          j["ratio_median_vs_proxqp_box"] = ours.median / prox.median;
+          j["ratio_p99_vs_proxqp_box"] = ours.p99 / prox.p99;
+          std::printf(" | ProxQP-box med %.2f p99 %.2f (x%.2f) rel %.1e fail %d", prox.median,
+                      prox.p99, ours.median / prox.median, prox.worst_residual, prox.failures);
         }
 #endif
         std::printf("\n");

@@ -27,13 +27,6 @@
 #include <stdexcept>
 #include <string>
 
-#ifdef LVI_QP_TRACE
-#include <cstdio>
-#define TRACE(...) std::fprintf(stderr, __VA_ARGS__)
-#else
-#define TRACE(...) (void)0
-#endif
-
 namespace lvi::qp {
 namespace {
 
@@ -292,7 +285,7 @@ const Info& LviSolver::SolveImpl(const QpProblem& qp, const QpDerivative* dqp) {
 // The time cap counts this thread's CPU time (CLOCK_THREAD_CPUTIME_ID), not wall time, so
 // that a preempted solve does not trip it (and change the answer) on a loaded machine; it
 // starts at the first check (the loops check from their first repeated step; the clock is
-// read at every fourth check, ~0.5 us a read here), so normal ticks never read it.
+// read at every eighth check, ~0.5 us a read here), so normal ticks never read it.
 bool LviSolver::TimeUp() {
   if (settings_.time_cap_us <= 0.0) return false;
   const auto now_ns = []() {
@@ -304,7 +297,7 @@ bool LviSolver::TimeUp() {
     cpu_start_ns_ = now_ns();
     return false;
   }
-  if ((++time_checks_ & 3) != 0) return false;
+  if ((++time_checks_ & 7) != 0) return false;
   if (now_ns() - cpu_start_ns_ <= 1e3 * settings_.time_cap_us) return false;
   info_.time_capped = true;
   return true;
@@ -698,7 +691,6 @@ int LviSolver::BoxLeastSquares(int* iters) {
         pmax = std::max(pmax, std::abs(gx_[i]));
         xmax = std::max(xmax, std::abs(xls_[i]));
       }
-      TRACE("p1 step %d emax %g ptol %g nf %d pmax %g\n", step, emax, settings_.tolerance + settings_.tolerance_rel * std::max(axmax, dmax), nf, pmax);
       if (pmax > 1e-14 * xmax) {
         double alpha = 1.0;
         int block = -1, side = 0;
@@ -774,7 +766,6 @@ int LviSolver::BoxLeastSquares(int* iters) {
       }
       an = std::sqrt(an);
       const double v = ls_state_[i] < 0 ? -g : g;  // > 0: moving inward decreases |A x - d|
-      TRACE("   rel? %d state %d g %g v %g thr %g\n", i, ls_state_[i], g, v, 1e-12 * std::sqrt(an) * enorm);
       if (!(v > 1e-12 * an * enorm)) continue;
       if (bland) {
         rel = i;
@@ -785,7 +776,6 @@ int LviSolver::BoxLeastSquares(int* iters) {
         rel = i;
       }
     }
-    TRACE("p1 step %d at min: emax %g rel %d\n", step, emax, rel);
     // The optimum: one tolerance decides. Within it but not exact (2): the target is at the
     // edge of reach, and phase 2 works on the reachable target J x.
     if (rel < 0) return emax <= ptol ? 2 : 0;
@@ -871,7 +861,6 @@ bool LviSolver::PrimalActiveSet(int* iters) {
         two_ago_[block] = 1;
       }
     }
-    TRACE("p2 step %d block %d alpha %g freed_last %d\n", step, block, alpha, freed_last);
     if (block >= 0) {
       if (block == freed_last && alpha <= 0.0) {
         state_[block] = side;
@@ -892,9 +881,6 @@ bool LviSolver::PrimalActiveSet(int* iters) {
     }
     for (int i = 0; i < n; ++i) xcur_[i] = xs_[i] = Clamp(xs_[i], lo_[i], hi_[i]);
     if (Residual()) return true;
-    TRACE("p2 step %d at min: p %g d %g rank %d/%d state", step, info_.primal_residual, info_.dual_residual, rank_, rj);
-    for (int i = 0; i < n; ++i) TRACE(" %d%s(%.3g)", state_[i], no_release_[i] ? "*" : "", nu_[i] / dscale_[i]);
-    TRACE("\n");
     int rel = -1;
     double worst = 0.0;
     for (int i = 0; i < n; ++i) {
