@@ -636,8 +636,8 @@ int LviSolver::BoxLeastSquares(int* iters) {
     no_release_[i] = 0;
   }
   int just_freed = -1, full_steps = 0;
-  bool bland = false, at_min = false, met = false;
-  const int cap = 5 * n + 10;
+  bool bland = false, at_min = false, met = false, restarted = false;
+  const int cap = 8 * n + 10;  // the restart below can need a second pass
   for (int step = 0; step < cap; ++step) {
     if (*iters >= settings_.max_iterations || TimeUp()) return met ? 2 : -1;
     ++*iters;
@@ -747,7 +747,7 @@ int LviSolver::BoxLeastSquares(int* iters) {
         // A full step reaches the face's minimiser up to the QR's round-off (~eps cond(A_F));
         // one more step on the same face refines it, then the face counts as minimised.
         full_steps = block < 0 ? full_steps + 1 : 0;
-        at_min = full_steps >= 2;
+        at_min = full_steps >= 4;
         continue;
       }
     }
@@ -775,6 +775,18 @@ int LviSolver::BoxLeastSquares(int* iters) {
         best = v / an;
         rel = i;
       }
+    }
+    if (rel < 0 && emax > ptol && !restarted) {
+      // An optimum by first-order signs that misses the tolerance. Near a thin reachable set
+      // (cond(J) ~ 1e8) those signs are at the 1e-17 level and can hide a descent that needs
+      // several bounds freed at once: free every bound once and go on (monotone, so this
+      // cannot lose what was found).
+      restarted = true;
+      for (int i = 0; i < n; ++i)
+        if (lo_[i] != hi_[i]) ls_state_[i] = 0;
+      std::fill(no_release_.begin(), no_release_.end(), 0);
+      bland = false;
+      continue;
     }
     // The optimum: one tolerance decides. Within it but not exact (2): the target is at the
     // edge of reach, and phase 2 works on the reachable target J x.

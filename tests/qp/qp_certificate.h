@@ -62,7 +62,9 @@ inline double CertifyBoxLeastSquares(const QpProblem& qp, const Eigen::VectorXd&
   double worst = 0.0;
   for (int i = 0; i < qp.n(); ++i) {
     const double lo = qp.xi_lower[i], hi = qp.xi_upper[i];
-    const double tol = 1e-12 * (1.0 + std::abs(x[i]));
+    // "At a bound" within the primal tolerance (1e-9): phase 2 may leave a bound it is not
+    // asked to hold by that much along a direction that keeps J x (and so |J x - d|).
+    const double tol = 1e-9 * (1.0 + std::abs(x[i]));
     double v;
     if (x[i] <= lo + tol && x[i] >= hi - tol) v = 0.0;  // fixed
     else if (x[i] <= lo + tol) v = std::max(0.0, -g[i]);
