@@ -776,11 +776,12 @@ int LviSolver::BoxLeastSquares(int* iters) {
         rel = i;
       }
     }
-    if (rel < 0 && emax > ptol && !restarted) {
-      // An optimum by first-order signs that misses the tolerance. Near a thin reachable set
-      // (cond(J) ~ 1e8) those signs are at the 1e-17 level and can hide a descent that needs
-      // several bounds freed at once: free every bound once and go on (monotone, so this
-      // cannot lose what was found).
+    if (rel < 0 && emax > ptol && emax <= 1e3 * ptol && !restarted) {
+      // An optimum by first-order signs that misses the tolerance by less than 1000x. Near a
+      // thin reachable set (cond(J) ~ 1e8) those signs are at the 1e-17 level and can hide a
+      // descent that needs several bounds freed at once: free every bound once and go on
+      // (monotone, so this cannot lose what was found). A clear miss (a target out of reach,
+      // the common infeasible tick) is not re-checked.
       restarted = true;
       for (int i = 0; i < n; ++i)
         if (lo_[i] != hi_[i]) ls_state_[i] = 0;
