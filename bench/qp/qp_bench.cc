@@ -167,6 +167,7 @@ struct Stats {
   int failures = 0;
   int max_iterations_per_tick = 0;  // LVI only: the largest Info.iterations of one solve
   int not_solved = 0;               // LVI only: ticks with a status other than solved/infeasible
+  int phase_ticks[4] = {0, 0, 0, 0};  // LVI only: ticks by the last phase run (Info::phase)
 };
 
 Stats Summarise(std::vector<double>& t) {
@@ -193,6 +194,7 @@ Stats RunOurs(const Sequence& seq, int repeats, const lvi::qp::Settings& setting
         agg.max_iterations_per_tick = std::max(agg.max_iterations_per_tick, info.iterations);
         agg.not_solved += info.status != lvi::qp::Status::kSolved &&
                           info.status != lvi::qp::Status::kInfeasible;
+        agg.phase_ticks[std::min(info.phase, 3)]++;
         if (info.status != lvi::qp::Status::kInfeasible) {
           const Kkt k = RelativeKkt(qp, solver.x(), solver.y());
           agg.worst_residual = std::max(agg.worst_residual, k.relative);
@@ -207,6 +209,7 @@ Stats RunOurs(const Sequence& seq, int repeats, const lvi::qp::Settings& setting
   s.failures = agg.failures;
   s.max_iterations_per_tick = agg.max_iterations_per_tick;
   s.not_solved = agg.not_solved;
+  for (int k = 0; k < 4; ++k) s.phase_ticks[k] = agg.phase_ticks[k];
   return s;
 }
 
@@ -492,11 +495,13 @@ int main(int argc, char** argv) {
         j["lvi"] = ToJson(ours);
         j["lvi"]["max_iterations_per_tick"] = ours.max_iterations_per_tick;
         j["lvi"]["ticks_not_solved"] = ours.not_solved;
+        j["lvi"]["ticks_by_phase"] = {ours.phase_ticks[0], ours.phase_ticks[1], ours.phase_ticks[2]};
         std::printf("%-10s active %5d changes %4d infeasible %4d | lvi med %.2f p99 %.2f max %.1f us "
-                    "rel %.1e it/tick max %d not_solved %d",
+                    "rel %.1e it/tick max %d not_solved %d phases %d/%d/%d",
                     seq.name.c_str(), seq.ticks_with_active_bounds, seq.active_set_changes,
                     seq.infeasible, ours.median, ours.p99, ours.max, ours.worst_residual,
-                    ours.max_iterations_per_tick, ours.not_solved);
+                    ours.max_iterations_per_tick, ours.not_solved, ours.phase_ticks[0],
+                    ours.phase_ticks[1], ours.phase_ticks[2]);
         std::vector<char> feasible;
         {
           lvi::qp::LviSolver probe(6, 3);
