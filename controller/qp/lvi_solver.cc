@@ -948,7 +948,16 @@ void LviSolver::SolveDiscrete(const QpProblem& qp) {
         std::copy(xs_.begin(), xs_.end(), best_x_.begin());
         std::copy(ys_.begin(), ys_.end(), best_y_.begin());
       }
-      if (ok) return true;
+      if (ok) {
+        // Accepted, but a phase-0 point may leave the box by up to the primal tolerance: the
+        // answer is the clamped point, which must pass too; else the exact phases decide.
+        bool out = false;
+        for (int i = 0; i < n; ++i) out |= x_[i] < lo0_[i] || x_[i] > hi0_[i];
+        if (!out) return true;
+        for (int i = 0; i < n; ++i) xs_[i] = Clamp(x_[i], lo0_[i], hi0_[i]) / dscale_[i];
+        if (Residual()) return true;
+        break;
+      }
       std::copy(state_.begin(), state_.end(), last_state_.begin());
       if (!IdentifyActiveSet()) break;  // consistent set that does not pass: exact phases
       if (s > 0 && std::equal(state_.begin(), state_.end(), two_ago_.begin())) break;  // 2-cycle
