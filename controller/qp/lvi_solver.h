@@ -21,7 +21,7 @@ namespace lvi::qp {
 
 enum class Status {
   kSolved,         // KKT conditions met: primal and stationarity residuals within eps_abs + eps_rel * scale
-  kInaccurate,     // stopped early (time cap or phase budget) with relative residual <= inaccurate_tolerance
+  kInaccurate,     // not accepted (time cap, phase budget or round-off), relative residual <= inaccurate_tolerance
   kInfeasible,     // J x = d cannot be met inside the box (or an inverted box); best effort returned
   kMaxIterations,  // stopped early, relative residual above inaccurate_tolerance (x still inside the box)
   kInvalidInput,   // NaN/Inf or inconsistent sizes; no iteration was made
@@ -43,8 +43,8 @@ struct Settings {
   double tolerance_rel = 1e-9;         // eps_rel
   double inaccurate_tolerance = 1e-6;  // on Info::relative_residual, for kInaccurate
   int max_iterations = 10000;          // total iterations (all phases; the projection mode's cap)
-  // Cap on the solve's CPU time (this thread's, so preemption does not count), checked in
-  // every loop of every phase from its first repeated step (0 = off). When it trips the answer
+  // Cap on the solve's CPU time (this thread's, so preemption by the OS does not count; steal
+  // time of a VM may), checked in every loop of every phase from its first repeated step (0 = off). When it trips the answer
   // is the best point found that is inside the box (docs/SOLVER.md). A solve whose cap does
   // not trip is deterministic; one whose cap trips depends on the CPU's speed.
   double time_cap_us = 200.0;
@@ -58,8 +58,10 @@ struct Settings {
   bool scaling = true;        // Jacobi scaling D = diag(W)^-1/2 of x and unit rows of J
   bool active_set = true;     // active-set phases (off: 94LVI projection-contraction only)
   int active_set_steps = 12;  // primal-dual active-set (KKT) solves before the exact fallback
-  int projection_period = 10; // 94LVI projection iterations between active-set attempts (active_set off: unused)
-  double rank_tolerance = 1e-10;  // pivoted-QR rank decision, relative to the first pivot
+  int projection_period = 10; // unused since the exact phases replaced the projection fallback
+                              // (kept for source compatibility)
+  double rank_tolerance = 1e-10;  // KKT solve: pivoted-QR rank decision, relative to the first
+                                  // pivot (dependency checks and phase 1 use 1e-13)
 };
 
 struct Info {
