@@ -7,7 +7,8 @@
 //      equality-constrained KKT system on the free variables exactly (Cholesky of W_FF, then a
 //      Householder QR with column pivoting of X = L^-1 J_F', which reveals a rank-deficient J_F
 //      and never squares cond(J)), accept by the scale-aware KKT test, else read the next set
-//      off the projection. Almost every tick ends here after one or two solves.
+//      off the projection. Almost every warm-started controller tick ends here after one or
+//      two solves (cold, on hard QPs, most go on to the exact phases).
 //   Phase 1. Box-constrained least squares min |J x - d|_2 over the box (primal active set with
 //      rank-revealing QR steps, Bland's rule after a degenerate step, a just-freed bound never
 //      re-added at zero step). Its optimum decides feasibility with the same primal tolerance.
