@@ -1,4 +1,5 @@
 lvi_add_gtest(lvi_solver_test SOURCES lvi_solver_test.cc LIBS lvi_qp)
+lvi_add_gtest(lvi_solver_hard_test SOURCES lvi_solver_hard_test.cc LIBS lvi_qp)
 lvi_add_gtest(schemes_test SOURCES schemes_test.cc LIBS lvi_qp lvi_model)
 lvi_add_gtest(pc_solver_test SOURCES pc_solver_test.cc ${LVI_SOURCE_DIR}/tests/common/alloc_counter.cc LIBS lvi_qp)
 lvi_add_gtest(lvi_network_test SOURCES lvi_network_test.cc LIBS lvi_qp)

@@ -122,16 +122,34 @@ TEST_P(KnownSolutionTest, SolvesToTolerance) {
   std::mt19937 rng(777 + c.n * 31 + c.m);
   for (int trial = 0; trial < 20; ++trial) {
     KnownQp k = MakeKnownQp(rng, c.n, c.m, c.cond, c.n_lower, c.n_upper, c.n_degenerate);
-    LviSolver dut(c.n, c.m);
+    Settings s;
+    s.time_cap_us = 0.0;  // exactness, not timing (a preempted solve would trip the cap)
+    LviSolver dut(c.n, c.m, s);
     const Info& info = dut.Solve(k.qp);
     ASSERT_EQ(info.status, Status::kSolved)
-        << "trial " << trial << " kkt " << info.kkt_residual << " iters " << info.iterations;
+        << "trial " << trial << " kkt " << info.kkt_residual << " iters " << info.iterations
+        << " phase " << info.phase;
     const double r = LviResidual(k.qp, dut.x(), dut.y());
     EXPECT_LE(r, 1e-9) << "trial " << trial;
     EXPECT_NEAR(r, info.kkt_residual, 1e-11);
-    // x is unique; its error is bounded by cond(W) times the residual.
-    EXPECT_LE((dut.x() - k.x).cwiseAbs().maxCoeff(), 1e-12 * c.cond * 1e3 + 1e-9)
-        << "trial " << trial;
+    // x is unique. (x, y) is the exact KKT point of the QP with b and d perturbed by the
+    // residuals: b -> x is 1/lambda_min(W)-Lipschitz (W-projection onto a fixed set), and a
+    // d perturbation moves x by at most sqrt(cond W) |dd| / sigma_min(J). Here lambda_min(W)
+    // = |W|/cond and sigma_min(J) is computed, so the bound is the residual's, not cond's.
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(k.qp.W);
+    const double lmin = es.eigenvalues().minCoeff(), lmax = es.eigenvalues().maxCoeff();
+    const double smin =
+        c.m > 0 ? Eigen::JacobiSVD<Eigen::MatrixXd>(k.qp.J).singularValues().minCoeff() : 1.0;
+    const Eigen::VectorXd nu = k.qp.W * dut.x() + k.qp.b - k.qp.J.transpose() * dut.y();
+    double dual = 0.0, primal = c.m > 0 ? (k.qp.J * dut.x() - k.qp.d).cwiseAbs().maxCoeff() : 0.0;
+    for (int i = 0; i < c.n; ++i)
+      dual = std::max(dual, std::abs(dut.x()[i] - std::clamp(dut.x()[i] - nu[i], k.qp.xi_lower[i],
+                                                             k.qp.xi_upper[i])));
+    const double bound =
+        10.0 * std::sqrt(double(c.n)) * (dual / lmin + primal * std::sqrt(lmax / lmin) / smin) +
+        1e-13;
+    EXPECT_LE((dut.x() - k.x).cwiseAbs().maxCoeff(), bound) << "trial " << trial;
+    EXPECT_LT(bound, 1e-3);  // meaningful: well below the scale of x (|x| ~ 1)
   }
 }
 
@@ -157,7 +175,10 @@ TEST(LviSolverTest, InfeasibleReturnsBestEffortInsideBox) {
   EXPECT_TRUE(dut.x().allFinite());
   EXPECT_NEAR(dut.x()[0], 1.0, 1e-9);  // least squares on J x = d inside the box
   EXPECT_NEAR(dut.x()[1], 1.0, 1e-9);
-  EXPECT_EQ(dut.y()[0], 0.0);
+  // y: the multipliers of the QP on the reachable target J x = 2 (x = (1, 1) there).
+  QpProblem reach = qp;
+  reach.d << 2.0;
+  EXPECT_LE(LviResidual(reach, dut.x(), dut.y()), 1e-9);
 }
 
 TEST(LviSolverTest, InfeasibleSixJointTarget) {
@@ -251,6 +272,7 @@ TEST(LviSolverTest, WarmStartReducesIterations) {
     Settings warm, cold;
     warm.active_set = cold.active_set = active_set;
     warm.max_iterations = cold.max_iterations = 2000000;
+    warm.time_cap_us = cold.time_cap_us = 0.0;  // the projection runs are long: no cap
     cold.warm_start = false;
     LviSolver dw(12, 4, warm), dc(12, 4, cold);
     long iw = 0, ic = 0;
@@ -316,6 +338,7 @@ TEST(LviSolverTest, PlainProjectionConvergesOnWellConditionedQp) {
   Settings s;
   s.active_set = false;
   s.max_iterations = 1000000;
+  s.time_cap_us = 0.0;
   LviSolver dut(6, 3, s);
   const Info& info = dut.Solve(k.qp);
   EXPECT_EQ(info.status, Status::kSolved);
