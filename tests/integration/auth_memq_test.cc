@@ -140,6 +140,9 @@ RunRecord RunPaper(bool hostile, int64_t steps) {
   RunRecord rec;
   control::Scenario sc = control::LoadScenarioFile(LVI_SOURCE_DIR "/scenarios/paper.toml");
   sc.scheme = "mtn";
+  // The solver's CPU-time cap (on by default) could trip in one run and not the other on a
+  // loaded machine; this test is about the transport, so the solve is made load-independent.
+  sc.solver.time_cap_us = 0.0;
   control::Controller ctl(sc);
   const model::Model& model = ctl.model();
   plant::BulletPlant plant(model);
