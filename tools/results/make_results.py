@@ -467,11 +467,13 @@ def main():
         doc.append(scenario_section(x, (a.figures, fig_rel)))
     if a.timing:
         doc.append(timing_section(a.timing))
-    # Hand-written section (bench/qp/closed_loop_methods.py measures it), kept across regenerations.
-    methods = os.path.join(repo, "docs", "results", "solver_methods.md")
-    if os.path.exists(methods):
-        with open(methods) as f:
-            doc.append(f.read())
+    # Hand-written sections, kept across regenerations: solver methods (bench/qp/
+    # closed_loop_methods.py measures it) and the reach/singular scenarios (docs/results/soft_task.md).
+    for extra in ("solver_methods.md", "soft_task.md"):
+        path = os.path.join(repo, "docs", "results", extra)
+        if os.path.exists(path):
+            with open(path) as f:
+                doc.append(f.read())
     doc.append(differences_section(an))
     os.makedirs(os.path.dirname(os.path.abspath(a.out)), exist_ok=True)
     with open(a.out, "w") as f:
