@@ -9,6 +9,15 @@ function(lvi_add_gtest name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()
 
+include(${LVI_SOURCE_DIR}/cmake/LviTestHelpers.cmake)
+# Copies of the per-tick libraries with Eigen's allocation guard compiled in, for the allocation
+# tests only (dependencies first: each copy links the copies of the ones before it).
+foreach(_lib lvi_model lvi_qp lvi_control lvi_plant_core)
+  if(TARGET ${_lib})
+    lvi_nomalloc_copy(${_lib})
+  endif()
+endforeach()
+
 foreach(area common lcm model qp plant control integration tools paper fault fuzz)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
     add_subdirectory(${area})

@@ -7,7 +7,7 @@ lvi_add_gtest(control_task_test SOURCES task_test.cc LIBS lvi_control)
 lvi_add_gtest(control_scenario_test SOURCES scenario_test.cc LIBS lvi_control)
 lvi_add_gtest(control_safety_test SOURCES safety_test.cc LIBS lvi_control)
 lvi_add_gtest(control_controller_test SOURCES controller_test.cc LIBS lvi_control)
-lvi_add_gtest(control_alloc_test SOURCES controller_alloc_test.cc ${LVI_SOURCE_DIR}/tests/common/alloc_counter.cc LIBS lvi_control)
+lvi_add_alloc_gtest(control_alloc_test SOURCES controller_alloc_test.cc LIBS lvi_control_nomalloc)
 lvi_add_gtest(control_lcm_test SOURCES controller_lcm_test.cc LIBS lvi_controller_lcm)
 lvi_add_gtest(control_resume_test SOURCES resume_test.cc LIBS lvi_control)
 

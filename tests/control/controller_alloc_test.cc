@@ -1,17 +1,26 @@
-// Step allocates nothing after construction: every operator new in this binary is counted,
-// and Eigen's own guard (EIGEN_RUNTIME_NO_MALLOC) is armed around the calls made here.
-#define EIGEN_RUNTIME_NO_MALLOC
+// Controller::Step allocates nothing after construction. Two independent detectors, both live
+// inside the library code under test:
+//   - malloc, calloc, realloc, free, the aligned allocators and every operator new of this
+//     process are counted (tests/common/malloc_counter.cc): Eigen, the C++ library and glibc
+//     all allocate through them;
+//   - Eigen's runtime guard (EIGEN_RUNTIME_NO_MALLOC, assertions on) is compiled into the
+//     controller, QP and model libraries this test links (lvi_control_nomalloc and the copies
+//     it links, cmake/LviTestHelpers.cmake): an Eigen allocation while it is armed aborts.
+#include <cmath>
 #include <string>
+#include <utility>
+#include <vector>
 
-#include <Eigen/Core>
 #include <gtest/gtest.h>
 
 #include "controller/control/controller.h"
-#include "tests/common/alloc_counter.h"  // the binary's operator new, counted while armed
+#include "tests/common/no_heap.h"
 #include "tests/control/closed_loop.h"
 
 namespace lvi::control {
 namespace {
+
+void* volatile g_sink = nullptr;
 
 class NoAlloc : public ::testing::TestWithParam<const char*> {};
 
@@ -28,19 +37,18 @@ TEST_P(NoAlloc, StepAllocatesNothing) {
     JointState bad = st;
     bad.q[0] = NAN;
     dut.Step(st, 0.0);  // the first call may size lazily-sized buffers inside the solver
-    long news = 0;
+    long allocs = 0, frees = 0;
     for (int k = 1; k < 400; ++k) {
       const double t = 0.001 * k;
       if (k == 200) dut.InjectSolverFailureForTest(2);  // the fallback path too
-      test::ArmAllocCounter(true);
-      Eigen::internal::set_is_malloc_allowed(false);
-      const Command& c = dut.Step(k == 300 ? bad : st, t);
-      Eigen::internal::set_is_malloc_allowed(true);
-      test::ArmAllocCounter(false);
-      news += test::AllocCount();
-      if (k != 300) plant.Step(st.q, st.qd, c.tau, 0.001);
+      const Command* c = nullptr;
+      const test::HeapUse h = test::NoHeap([&] { c = &dut.Step(k == 300 ? bad : st, t); });
+      allocs += h.allocs;
+      frees += h.frees;
+      if (k != 300) plant.Step(st.q, st.qd, c->tau, 0.001);
     }
-    EXPECT_EQ(news, 0) << GetParam() << " " << file;
+    EXPECT_EQ(allocs, 0) << GetParam() << " " << file << ": heap allocations in 399 ticks";
+    EXPECT_EQ(frees, 0) << GetParam() << " " << file << ": frees in 399 ticks";
   }
 }
 
@@ -48,13 +56,33 @@ INSTANTIATE_TEST_SUITE_P(AllSchemes, NoAlloc,
                          ::testing::Values("mtn", "iwt", "man", "mke", "mvn", "conventional_mtn",
                                            "pinv_man", "pinv_mvn"));
 
-// The counter works (so a zero above means something).
-TEST(NoAllocSelfCheck, CounterSeesAllocations) {
-  test::ArmAllocCounter(true);
-  auto* v = new std::string(100, 'x');
-  test::ArmAllocCounter(false);
-  delete v;
-  EXPECT_GE(test::AllocCount(), 1);
+// The detectors work in this binary (so a zero above means something): glibc's own
+// allocations, a plain malloc and an operator new reach the counter...
+TEST(NoAllocSelfCheck, CounterSeesMallocAndNew) {
+  ASSERT_TRUE(test::MallocIsInterposed());
+  const test::HeapUse h = test::NoHeap([] {
+    auto* v = new std::vector<int>(3);  // two allocations: the vector and its buffer
+    g_sink = v;                         // escape both (volatile): neither can be elided
+    g_sink = v->data();
+    delete v;
+  });
+  EXPECT_EQ(h.allocs, 2);
+  EXPECT_EQ(h.frees, 2);
+}
+
+// ...and Eigen's guard is armed inside the libraries' code, not only in this file: the
+// Controller constructor (the model is moved in, so nothing Eigen allocates at this call site)
+// sizes its Eigen workspaces in the library and must abort under the guard.
+TEST(NoAllocSelfCheckDeathTest, EigenGuardIsLiveInTheLibraries) {
+  const Scenario s = LoadScenarioFile(LVI_SOURCE_DIR "/scenarios/paper.toml");
+  const model::Model m = model::LoadUrdfFile(LVI_DEFAULT_URDF);
+  EXPECT_DEATH(
+      {
+        model::Model moved = m;
+        Eigen::internal::set_is_malloc_allowed(false);
+        Controller dut(std::move(moved), s);
+      },
+      "heap allocation is forbidden");
 }
 
 }  // namespace

@@ -7,7 +7,7 @@ if(NOT TARGET lvi_sim_core)
 endif()
 
 lvi_add_gtest(integration_sim_replay_test SOURCES sim_replay_test.cc LIBS lvi_sim_core)
-lvi_add_gtest(integration_sim_alloc_test SOURCES sim_alloc_test.cc ${LVI_SOURCE_DIR}/tests/common/alloc_counter.cc LIBS lvi_sim_core)
+lvi_add_alloc_gtest(integration_sim_alloc_test SOURCES sim_alloc_test.cc LIBS lvi_sim_core)
 lvi_add_gtest(integration_closed_loop_memq_test SOURCES closed_loop_memq_test.cc LIBS lvi_sim_core)
 
 lvi_add_gtest(integration_lvi_sim_cli_test SOURCES lvi_sim_cli_test.cc LIBS nlohmann_json::nlohmann_json)

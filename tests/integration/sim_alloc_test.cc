@@ -1,13 +1,15 @@
 // The simulator's per-tick loop allocates nothing: the number of heap allocations of a whole
 // RunSim (construction, loop, summary) is the same for 1 s and for 3 s of simulated time, so the
 // 2000 extra ticks (state fill, StateDecoder, Controller::Step, ToLcm, CommandFilter, BulletPlant,
-// RunMetrics) made no allocation. Counted by replacing the global operator new in this binary.
+// RunMetrics) made no allocation. Counted at the malloc level (tests/common/malloc_counter.cc:
+// malloc, calloc, realloc, the aligned allocators and operator new of the whole process, so
+// Eigen's and Bullet's allocations too), not only operator new.
 #include <cstdio>
 
 #include <gtest/gtest.h>
 
 #include "controller/control/scenario.h"
-#include "tests/common/alloc_counter.h"
+#include "tests/common/malloc_counter.h"
 #include "tools/lvi_sim/sim_runner.h"
 
 namespace lvi::tools {
@@ -33,6 +35,7 @@ TEST_P(SimAllocTest, PerTickLoopIsHeapFree) {
   const long one = AllocationsOf(sc, GetParam(), 1.0);
   const long three = AllocationsOf(sc, GetParam(), 3.0);
   std::printf("[ alloc ] %s: %ld allocations for 1 s, %ld for 3 s\n", GetParam(), one, three);
+  ASSERT_TRUE(test::MallocIsInterposed());
   EXPECT_GT(one, 0);  // the counter counts
   EXPECT_EQ(three, one) << (three - one) << " allocations in 2000 extra ticks";
 }

@@ -1,12 +1,8 @@
-// Proves that BulletPlant::Step() allocates nothing after construction: this binary replaces
-// malloc and friends (which Eigen, Bullet's btAlignedAlloc and operator new all end in) with
-// counting wrappers around glibc's, and also runs the step under Eigen's
-// EIGEN_RUNTIME_NO_MALLOC guard.
-#define EIGEN_RUNTIME_NO_MALLOC
-#include <Eigen/Core>
-
-#include <atomic>
-#include <cstddef>
+// Proves that BulletPlant::Step() allocates nothing after construction: this binary counts
+// malloc and friends (which Eigen, Bullet's btAlignedAlloc and operator new all end in;
+// tests/common/malloc_counter.cc), and runs the step under Eigen's EIGEN_RUNTIME_NO_MALLOC
+// guard, which is compiled into the plant and model libraries it links (lvi_plant_core_nomalloc,
+// cmake/LviTestHelpers.cmake).
 #include <cstdlib>
 
 #include <gtest/gtest.h>
@@ -14,68 +10,25 @@
 #include "controller/model/arm_model.h"
 #include "plant/bullet_plant.h"
 #include "plant/command_filter.h"
-
-extern "C" {
-void* __libc_malloc(size_t);
-void* __libc_calloc(size_t, size_t);
-void* __libc_realloc(void*, size_t);
-void* __libc_memalign(size_t, size_t);
-void __libc_free(void*);
-}
+#include "tests/common/no_heap.h"
 
 namespace {
-std::atomic<bool> g_armed{false};
-std::atomic<long> g_allocs{0};
 void* volatile g_sink = nullptr;
-void Count() {
-  if (g_armed.load(std::memory_order_relaxed)) g_allocs.fetch_add(1, std::memory_order_relaxed);
-}
 }  // namespace
-
-extern "C" {
-void* malloc(size_t n) {
-  Count();
-  return __libc_malloc(n);
-}
-void* calloc(size_t a, size_t b) {
-  Count();
-  return __libc_calloc(a, b);
-}
-void* realloc(void* p, size_t n) {
-  Count();
-  return __libc_realloc(p, n);
-}
-void* memalign(size_t a, size_t n) {
-  Count();
-  return __libc_memalign(a, n);
-}
-void* aligned_alloc(size_t a, size_t n) {
-  Count();
-  return __libc_memalign(a, n);
-}
-int posix_memalign(void** p, size_t a, size_t n) {
-  Count();
-  *p = __libc_memalign(a, n);
-  return *p == nullptr ? 12 : 0;
-}
-void free(void* p) { __libc_free(p); }
-}
 
 namespace lvi::plant {
 namespace {
 
-long CountAllocs(const std::function<void()>& f) {
-  g_allocs = 0;
-  g_armed = true;
-  Eigen::internal::set_is_malloc_allowed(false);
-  f();
-  Eigen::internal::set_is_malloc_allowed(true);
-  g_armed = false;
-  return g_allocs.load();
+template <class F>
+long CountAllocs(F&& f) {
+  const test::HeapUse h = test::NoHeap(f);
+  EXPECT_EQ(h.frees, h.allocs) << "frees while armed";
+  return h.allocs;
 }
 
 TEST(BulletPlantAllocTest, CounterSeesAllocations) {
   // The counter must be able to fail.
+  ASSERT_TRUE(test::MallocIsInterposed());
   const long n = CountAllocs([&] {
     g_sink = std::malloc(64);  // stored in a volatile: the allocation cannot be elided
     std::free(g_sink);
@@ -122,6 +75,18 @@ TEST(BulletPlantAllocTest, StepAllocatesNothingFreeOrAtAStop) {
     dut.PotentialEnergy();
   });
   EXPECT_EQ(hold_allocs, 0);
+}
+
+// Eigen's guard is armed inside the plant library's code: the constructor sizes its Eigen
+// members in bullet_plant.cc (the model is loaded before the guard goes up).
+TEST(BulletPlantAllocDeathTest, EigenGuardIsLiveInThePlantLibrary) {
+  const model::Model m = model::LoadUrdfFile(LVI_DEFAULT_URDF);
+  EXPECT_DEATH(
+      {
+        Eigen::internal::set_is_malloc_allowed(false);
+        BulletPlant dut(m, PlantSettings{});
+      },
+      "heap allocation is forbidden");
 }
 
 }  // namespace

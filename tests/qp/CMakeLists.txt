@@ -1,4 +1,5 @@
 lvi_add_gtest(lvi_solver_test SOURCES lvi_solver_test.cc LIBS lvi_qp)
+lvi_add_alloc_gtest(lvi_solver_alloc_test SOURCES lvi_solver_alloc_test.cc LIBS lvi_qp_nomalloc)
 lvi_add_gtest(schemes_test SOURCES schemes_test.cc LIBS lvi_qp lvi_model)
 if(TARGET lvi_qp_tool)
   lvi_add_gtest(lvi_qp_cli_test SOURCES lvi_qp_cli_test.cc LIBS nlohmann_json::nlohmann_json)

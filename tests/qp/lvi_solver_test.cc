@@ -278,37 +278,8 @@ TEST(LviSolverTest, DeterministicBitIdentical) {
   }
 }
 
-TEST(LviSolverTest, SolveDoesNotAllocate) {
-  std::mt19937 rng(11);
-  KnownQp k = MakeKnownQp(rng, 6, 3, 1e3, 2, 1, 0);
-  QpDerivative dqp(6, 3);
-  dqp.b.setOnes();
-  LviSolver dut(6, 3), pure(6, 3, [] {
-    Settings s;
-    s.active_set = false;
-    s.max_iterations = 50;
-    return s;
-  }()), net(6, 3, [] {
-    Settings s;
-    s.method = Method::kNetwork;
-    return s;
-  }());
-  QpProblem infeasible = k.qp;
-  infeasible.d *= 100.0;
-  QpProblem nan = k.qp;
-  nan.b[0] = std::numeric_limits<double>::quiet_NaN();
-  Eigen::internal::set_is_malloc_allowed(false);
-  for (int tick = 0; tick < 10; ++tick) {
-    dut.Solve(k.qp);
-    dut.Solve(k.qp, dqp);
-    dut.Solve(infeasible);
-    dut.Solve(nan);
-    pure.Solve(k.qp);
-    net.Solve(k.qp);
-  }
-  Eigen::internal::set_is_malloc_allowed(true);
-  EXPECT_EQ(dut.Solve(k.qp).status, Status::kSolved);
-}
+// SolveDoesNotAllocate lives in lvi_solver_alloc_test.cc: it needs the malloc counter and the
+// solver library built with Eigen's allocation guard (lvi_qp_nomalloc).
 
 TEST(LviSolverTest, PlainProjectionConvergesOnWellConditionedQp) {
   std::mt19937 rng(21);
