@@ -31,8 +31,9 @@ function(lvi_lcm_java target)
   find_package(Java COMPONENTS Development)
   find_file(LCM_JAR lcm.jar PATHS /usr/share/java NO_DEFAULT_PATH)
   if(NOT Java_FOUND OR NOT LCM_JAR)
-    message(STATUS "lcm-spy types jar: skipped (needs a JDK and liblcm-java)")
-    return()
+    # The README promises lcm-spy with our types (tools/spy.sh, tests/tools/spy_test.sh).
+    message(FATAL_ERROR "lcm-spy types jar: needs a JDK and liblcm-java (tools/install-deps.sh), "
+                        "or configure with -DLVI_BUILD_JAVA=OFF")
   endif()
   include(UseJava)
   set(out_dir "${CMAKE_CURRENT_BINARY_DIR}/java")

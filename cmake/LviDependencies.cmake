@@ -30,6 +30,40 @@ find_package(tomlplusplus REQUIRED)                     # tomlplusplus::tomlplus
 
 if(LVI_BUILD_TESTS)
   find_package(GTest REQUIRED)
+  # What the test suite needs beyond the libraries; the README promises every one of these tests,
+  # so a missing tool stops the configuration instead of silently dropping or skipping tests.
+  # tools/install-deps.sh installs them all.
+  #   python3 + matplotlib + numpy: paper_results_script_test, lockstep/fault checks, figures
+  find_program(LVI_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+  if(NOT LVI_PYTHON3)
+    message(FATAL_ERROR "tests: python3 not found (Debian's /usr/bin/python3; tools/install-deps.sh)")
+  endif()
+  execute_process(COMMAND ${LVI_PYTHON3} -c "import matplotlib, numpy, tomllib"
+                  RESULT_VARIABLE _py_rc OUTPUT_QUIET ERROR_QUIET)
+  if(NOT _py_rc EQUAL 0)
+    message(FATAL_ERROR "tests: ${LVI_PYTHON3} cannot import matplotlib, numpy and tomllib "
+                        "(python3-matplotlib python3-numpy; tools/install-deps.sh)")
+  endif()
+  #   java + xvfb-run: spy_netns_test (lcm-spy with the types jar, headless)
+  find_program(LVI_JAVA java)
+  find_program(LVI_XVFB_RUN xvfb-run)
+  if(NOT LVI_JAVA OR NOT LVI_XVFB_RUN)
+    message(FATAL_ERROR "tests: spy_netns_test needs java and xvfb-run (default-jdk-headless xvfb xauth; "
+                        "tools/install-deps.sh)")
+  endif()
+  #   clang + libFuzzer: fuzz_libfuzzer (tests/fuzz/run_fuzz.sh builds the targets with clang)
+  find_program(LVI_CLANGXX NAMES clang++ clang++-14)
+  if(NOT LVI_CLANGXX)
+    message(FATAL_ERROR "tests: fuzz_libfuzzer needs clang++ (clang; tools/install-deps.sh)")
+  endif()
+  set(_fz "${CMAKE_BINARY_DIR}/CMakeFiles/lvi_libfuzzer_check.cc")
+  file(WRITE "${_fz}" "extern \"C\" int LLVMFuzzerTestOneInput(const char*, unsigned long) { return 0; }\n")
+  execute_process(COMMAND ${LVI_CLANGXX} -fsanitize=fuzzer "${_fz}" -o "${_fz}.bin"
+                  RESULT_VARIABLE _fz_rc OUTPUT_QUIET ERROR_QUIET)
+  if(NOT _fz_rc EQUAL 0)
+    message(FATAL_ERROR "tests: ${LVI_CLANGXX} cannot link -fsanitize=fuzzer (libclang-rt-14-dev; "
+                        "tools/install-deps.sh)")
+  endif()
 endif()
 if(LVI_BUILD_BENCH)
   find_package(benchmark REQUIRED)

@@ -1,7 +1,6 @@
 # Controller core, scenario files and the controller's LCM adapter.
 if(NOT TARGET lvi_controller_lcm)
-  message(STATUS "tests/control: controller targets not defined; skipped")
-  return()
+  message(FATAL_ERROR "tests/control: lvi_controller_lcm not defined: the controller tests cannot be registered")
 endif()
 lvi_add_gtest(control_task_test SOURCES task_test.cc LIBS lvi_control)
 lvi_add_gtest(control_scenario_test SOURCES scenario_test.cc LIBS lvi_control)
@@ -12,9 +11,12 @@ lvi_add_gtest(control_lcm_test SOURCES controller_lcm_test.cc LIBS lvi_controlle
 lvi_add_gtest(control_resume_test SOURCES resume_test.cc LIBS lvi_control)
 
 # Closed loop through LCM with the Bullet plant (lockstep, UDP multicast inside a private
-# network namespace; skipped without the privilege to create one).
+# network namespace; needs root). One scheme, at velocity level (the launch.sh lockstep runs in
+# integration_launch_netns_test and fault_twohost_same use MTN and MAN): the transport does not
+# depend on the scheme, and every scheme already runs through the real LCM adapters on memq://
+# (integration_closed_loop_memq_test).
 if(TARGET lvi_plant AND TARGET lvi_controller)
-  foreach(scheme mtn iwt man mke mvn)
+  foreach(scheme mvn)
     add_test(NAME control_lockstep_netns_${scheme}
       COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/lockstep_netns_test.sh $<TARGET_FILE:lvi_plant>
               $<TARGET_FILE:lvi_controller> ${LVI_SOURCE_DIR}/scenarios/paper.toml ${scheme})

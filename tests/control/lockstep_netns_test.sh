@@ -3,11 +3,13 @@
 # network namespace this script creates and removes. Checks: lvi_controller exits 0 (task
 # completed), EE error max <= 1e-4 m, no fallback, no plant hard-stop state.
 # usage: lockstep_netns_test.sh LVI_PLANT LVI_CONTROLLER SCENARIO SCHEME
-# Exit 77 (skipped) when a namespace cannot be created (needs root / CAP_NET_ADMIN).
+# Exit 77 (skipped) without root; as root, a namespace that cannot be created is a failure
+# (exit 1), not a skip. tools/test.sh fails on any skip.
 set -u
 PLANT=$1; CTL=$2; SCENARIO=$3; SCHEME=$4
 NS="lvictl-ctest-$$"
-ip netns add "$NS" 2>/dev/null || { echo "cannot create a network namespace: skipped"; exit 77; }
+if [ "$(id -u)" -ne 0 ]; then echo "SKIP: needs root (ip netns add)"; exit 77; fi
+ip netns add "$NS" || { echo "FAIL: running as root and 'ip netns add $NS' failed"; exit 1; }
 cleanup() { [ -n "${PP:-}" ] && kill "$PP" 2>/dev/null; wait 2>/dev/null; ip netns del "$NS" 2>/dev/null; }
 trap cleanup EXIT
 ip -n "$NS" link set lo up && ip -n "$NS" link set lo multicast on &&

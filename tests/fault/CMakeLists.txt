@@ -7,8 +7,7 @@ if(NOT TARGET lvi_fault)
   add_subdirectory(${LVI_SOURCE_DIR}/tools/fault ${CMAKE_BINARY_DIR}/tools/fault)
 endif()
 if(NOT TARGET lvi_fault OR NOT TARGET lvi_plant OR NOT TARGET lvi_controller OR NOT TARGET lvi_logger)
-  message(STATUS "tests/fault: binaries not all defined; fault tests skipped")
-  return()
+  message(FATAL_ERROR "tests/fault: lvi_fault, lvi_plant, lvi_controller or lvi_logger not defined: the fault tests cannot be registered")
 endif()
 
 set(_ft ${CMAKE_CURRENT_SOURCE_DIR}/fault_test.sh)
@@ -21,13 +20,17 @@ endfunction()
 
 lvi_fault_test(fault_kill_controller kill-controller)
 lvi_fault_test(fault_kill_plant kill-plant)
-lvi_fault_test(fault_drop_1pct drop --drop 0.01 --seed 11)
+# Where the fault is the point and not the line (message loss, an impostor, bad messages), the
+# run uses the paper's task shortened to 6 s (short_paper.toml; tools/test.sh time). The kill
+# faults keep the paper's 10 s line: the restarted controller resumes what is left of it.
+set(_short --scenario ${CMAKE_CURRENT_SOURCE_DIR}/short_paper.toml)
+lvi_fault_test(fault_drop_1pct drop --drop 0.01 --seed 11 ${_short})
 set_tests_properties(fault_drop_1pct PROPERTIES ENVIRONMENT LVI_FAULT_SUFFIX=_1pct)
-lvi_fault_test(fault_drop_5pct drop --drop 0.05 --seed 12)
+lvi_fault_test(fault_drop_5pct drop --drop 0.05 --seed 12 ${_short})
 set_tests_properties(fault_drop_5pct PROPERTIES ENVIRONMENT LVI_FAULT_SUFFIX=_5pct)
-lvi_fault_test(fault_impostor impostor)
-lvi_fault_test(fault_bad_commands bad-commands)
-lvi_fault_test(fault_bad_states bad-states)
+lvi_fault_test(fault_impostor impostor ${_short})
+lvi_fault_test(fault_bad_commands bad-commands ${_short})
+lvi_fault_test(fault_bad_states bad-states ${_short})
 lvi_fault_test(fault_past_limit past-limit)
 
 # Controller and plant on two "hosts": two namespaces joined by a veth pair.

@@ -19,8 +19,7 @@ set(_libs_urdf lvi_plant_core lvi_model)
 foreach(_t ${_fuzz_targets})
   foreach(_l ${_libs_${_t}})
     if(NOT TARGET ${_l})
-      message(STATUS "tests/fuzz: ${_l} not defined; fuzz targets skipped")
-      return()
+      message(FATAL_ERROR "tests/fuzz: ${_l} not defined: the fuzz targets cannot be built")
     endif()
   endforeach()
 endforeach()
@@ -54,14 +53,40 @@ foreach(_t ${_fuzz_targets})
   set_tests_properties(fuzz_replay_${_t} PROPERTIES TIMEOUT 300 ENVIRONMENT "LCM_DEFAULT_URL=memq://")
 endforeach()
 
+# The findings (reproducers of fixed crashes, tests/fuzz/findings/<target>_<what>) replayed through
+# the same entry point in every build: fuzz_findings_<target>. A file that names no target is a
+# configuration error, so a finding cannot be committed and then never run.
+file(GLOB _findings RELATIVE ${CMAKE_CURRENT_SOURCE_DIR}/findings ${CMAKE_CURRENT_SOURCE_DIR}/findings/*)
+set(_claimed)
+foreach(_t ${_fuzz_targets})
+  set(_mine)
+  foreach(_f ${_findings})
+    if(_f MATCHES "^${_t}_")
+      list(APPEND _mine ${CMAKE_CURRENT_SOURCE_DIR}/findings/${_f})
+      list(APPEND _claimed ${_f})
+    endif()
+  endforeach()
+  if(_mine)
+    add_test(NAME fuzz_findings_${_t} COMMAND fuzz_${_t}_replay ${_mine})
+    set_tests_properties(fuzz_findings_${_t} PROPERTIES TIMEOUT 120 ENVIRONMENT "LCM_DEFAULT_URL=memq://")
+  endif()
+endforeach()
+foreach(_f ${_findings})
+  if(NOT _f IN_LIST _claimed)
+    message(FATAL_ERROR "tests/fuzz/findings/${_f}: the name must start with a target name and '_' "
+                        "(${_fuzz_targets})")
+  endif()
+endforeach()
+
 # Seed inputs for the message targets (run once; output committed under corpus/).
 add_executable(lvi_fuzz_make_corpus make_corpus.cc)
 target_include_directories(lvi_fuzz_make_corpus PRIVATE ${LVI_SOURCE_DIR})
 target_link_libraries(lvi_fuzz_make_corpus PRIVATE lvi_lcmtypes lvi_warnings)
 
-# libFuzzer in CI: a separate clang build, LVI_FUZZ_SECONDS per target (default 40 s: 6 targets,
-# 4 minutes of fuzzing). Skipped (exit 77) when clang or libFuzzer is missing.
-set(LVI_FUZZ_SECONDS 40 CACHE STRING "seconds of libFuzzer per target in the fuzz_libfuzzer test")
+# libFuzzer in CI: a separate clang build, LVI_FUZZ_SECONDS per target (default 10 s: 6 targets,
+# 1 minute of fuzzing; tools/test.sh --full: 300 s each). Configuration fails without clang and
+# libFuzzer (cmake/LviDependencies.cmake); run_fuzz.sh's exit 77 is a failure in tools/test.sh.
+set(LVI_FUZZ_SECONDS 10 CACHE STRING "seconds of libFuzzer per target in the fuzz_libfuzzer test")
 add_test(NAME fuzz_libfuzzer
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_fuzz.sh --seconds ${LVI_FUZZ_SECONDS}
                  --build ${CMAKE_BINARY_DIR}/fuzz-clang)

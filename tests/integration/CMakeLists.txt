@@ -2,8 +2,7 @@
 # the memq:// lockstep path through the real adapters, the lvi_sim CLI, and (label "netns",
 # root) tools/launch.sh over multicast in a network namespace.
 if(NOT TARGET lvi_sim_core)
-  message(STATUS "tests/integration: lvi_sim_core not defined; skipped")
-  return()
+  message(FATAL_ERROR "tests/integration: lvi_sim_core not defined: the integration tests cannot be registered")
 endif()
 
 lvi_add_gtest(integration_sim_replay_test SOURCES sim_replay_test.cc LIBS lvi_sim_core)

@@ -1,15 +1,12 @@
 # The paper reproduction (issue 6): claims checked through lvi_sim_core, and the results
 # script's verdict logic (tools/results) on synthetic runs.
-if(TARGET lvi_sim_core)
-  lvi_add_gtest(paper_claims_test SOURCES paper_claims_test.cc LIBS lvi_sim_core)
-else()
-  message(STATUS "tests/paper: lvi_sim_core not defined; paper_claims_test skipped")
+if(NOT TARGET lvi_sim_core)
+  message(FATAL_ERROR "tests/paper: lvi_sim_core not defined: paper_claims_test cannot be built")
 endif()
+lvi_add_gtest(paper_claims_test SOURCES paper_claims_test.cc LIBS lvi_sim_core)
 
-find_program(LVI_DEBIAN_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
-if(LVI_DEBIAN_PYTHON3)
-  add_test(NAME paper_results_script_test
-           COMMAND ${LVI_DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/results_script_test.py)
-  set_tests_properties(paper_results_script_test PROPERTIES TIMEOUT 300
-                       ENVIRONMENT "LVI_SOURCE_DIR=${LVI_SOURCE_DIR}")
-endif()
+# Debian's python3 with matplotlib and numpy (cmake/LviDependencies.cmake checks them).
+add_test(NAME paper_results_script_test
+         COMMAND ${LVI_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/results_script_test.py)
+set_tests_properties(paper_results_script_test PROPERTIES TIMEOUT 300
+                     ENVIRONMENT "LVI_SOURCE_DIR=${LVI_SOURCE_DIR}")

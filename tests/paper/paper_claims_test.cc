@@ -4,17 +4,16 @@
 // Not duplicated here: tests/integration/closed_loop_memq_test.cc already runs every QP scheme
 // on the paper scenario (EE error <= 1e-4 m, no violation of the URDF limits).
 //
-//   * the conventional MTN on the paper scenario, as measured: it does NOT diverge within the
-//     10.5 s run (the paper: fails at t = 6.2 s), tracks within 1e-4 m, but drives wrist joint 5
-//     past its -100 deg position limit within the first 1.2 s;
-//   * the conventional MTN on the tool scenario (all six joints redundant): diverges early;
-//     the five QP schemes complete it (with the cascaded conversion and self-motion damping);
-//   * tool_exact (the paper's schemes exactly at tool0), as measured: MTN and IWT turn
-//     infeasible within the first second, MAN drifts into joint 5's stop;
-//   * the limits scenario (tool0, joint 3 at 0.2 rad/s), judged against the SCENARIO's
-//     tightened limits (the summary's counts use the URDF's): the QP schemes keep them, the
-//     conventional ones do not; MAN, MKE, MVN complete with the bound active on a sizable share
-//     of the task, MTN and IWT turn infeasible mid-task (as measured).
+// Two kinds of test, kept apart by name:
+//   * claims, each with a bound that does not come from our own measurement: the URDF's or the
+//     scenario's limits, the 1e-4 m tracking bound of the issue, "completes"/"diverges", and
+//     comparisons inside one run (a QP scheme against the conventional scheme it replaces);
+//   * suites named Regression*: values pinned from our own measured runs (docs/RESULTS.md) -
+//     the first-violation windows, the divergence window, the infeasible-tick counts, "the
+//     conventional MTN does not diverge on the paper scenario" (the paper: it fails at 6.2 s).
+//     They guard the reproduction's documented findings against unnoticed change; a deliberate
+//     fix may move them, and then they are re-measured and re-pinned with docs/RESULTS.md, not
+//     read as the paper being wrong or right.
 #include <unistd.h>
 
 #include <algorithm>
@@ -68,35 +67,56 @@ int64_t StatusCount(const nlohmann::json& summary, const char* status) {
   return counts.contains(status) ? counts.at(status).get<int64_t>() : 0;
 }
 
-TEST(PaperConventionalMtn, DoesNotDivergeButPassesTheWristPositionLimit) {
+// The conventional (pseudoinverse) MTN ignores the joint limits, the QP MTN keeps them: on the
+// same scenario the conventional one breaks a URDF position limit and the QP one does not.
+TEST(PaperConventionalMtn, BreaksAPositionLimitTheQpMtnKeeps) {
+  const SimResult conv = RunSim(Load("paper", "conventional_mtn"), Quiet());
+  const SimResult qp = RunSim(Load("paper", "mtn"), Quiet());
+  std::printf("[ paper ] %s\n[ paper ] %s\n", SummaryLine(conv.summary).c_str(), SummaryLine(qp.summary).c_str());
+  EXPECT_GT(conv.summary["limit_violations"]["position"].get<int64_t>(), 0);
+  EXPECT_TRUE(qp.completed);
+  for (const char* kind : {"position", "velocity", "acceleration", "torque"})
+    EXPECT_EQ(qp.summary["limit_violations"][kind].get<int64_t>(), 0) << kind;
+}
+
+// Regression (measured, docs/RESULTS.md): no divergence over the whole 10.5 s (task + hold), so
+// no failure at ~6.2 s as in the paper, tracking within 1e-4 m, and the null-space motion takes
+// joint 5 (index 4) past its position limit at t in [0.8, 1.2] s (measured: 0.912 s from
+// q0 = (0, pi/6, -2 pi/3, 0, 0, 0); 1.09 s from puma560.md's q0).
+TEST(RegressionPaperConventionalMtn, DoesNotDivergeAndPassesJoint5LimitNear0p9s) {
   const SimResult r = RunSim(Load("paper", "conventional_mtn"), Quiet());
   const nlohmann::json& j = r.summary;
-  std::printf("[ paper ] %s\n", SummaryLine(j).c_str());
-  // As measured: no divergence over the whole 10.5 s (task + hold), so no failure at ~6.2 s.
   EXPECT_TRUE(r.completed);
   EXPECT_FALSE(j["diverged"].get<bool>()) << j["divergence_reason"];
   EXPECT_TRUE(j["divergence_time_s"].is_null());
   EXPECT_LE(j["ee_error_max_m"].get<double>(), 1e-4);
-  // ... but the null-space motion takes joint 5 (index 4) past its position limit at t in
-  // [0.8, 1.2] s (measured: 0.912 s from q0 = (0, pi/6, -2 pi/3, 0, 0, 0); 1.09 s from puma560.md's q0).
   int joint = -1;
   const double t = FirstViolation(j, "position", &joint);
   EXPECT_EQ(joint, 4);
   EXPECT_GE(t, 0.8);
   EXPECT_LE(t, 1.2);
-  EXPECT_GT(j["limit_violations"]["position"].get<int64_t>(), 0);
 }
 
-TEST(ToolConventionalMtn, DivergesWithinTheFirstSecond) {
-  const SimResult r = RunSim(Load("tool", "conventional_mtn"), Quiet());
+// At the tool point (all six joints redundant) the conventional MTN diverges before the task
+// ends (the paper's Fig. 3: it fails), breaking a velocity limit on the way.
+TEST(ToolConventionalMtn, DivergesBeforeTheTaskEnds) {
+  const control::Scenario sc = Load("tool", "conventional_mtn");
+  const SimResult r = RunSim(sc, Quiet());
   const nlohmann::json& j = r.summary;
   std::printf("[ tool ] %s\n", SummaryLine(j).c_str());
   EXPECT_FALSE(r.completed);
   ASSERT_TRUE(j["diverged"].get<bool>());
-  const double t = j["divergence_time_s"].get<double>();
+  EXPECT_LT(j["divergence_time_s"].get<double>(), sc.duration);
+  EXPECT_GT(j["limit_violations"]["velocity"].get<int64_t>(), 0);
+}
+
+// Regression (measured: 0.36 s): the divergence comes within the first second.
+TEST(RegressionToolConventionalMtn, DivergesWithinTheFirstSecond) {
+  const SimResult r = RunSim(Load("tool", "conventional_mtn"), Quiet());
+  ASSERT_TRUE(r.summary["diverged"].get<bool>());
+  const double t = r.summary["divergence_time_s"].get<double>();
   EXPECT_GE(t, 0.2);
   EXPECT_LE(t, 1.0);
-  EXPECT_GT(j["limit_violations"]["velocity"].get<int64_t>(), 0);
 }
 
 TEST(ToolQp, EverySchemeCompletesWithinTheLimits) {
@@ -111,18 +131,20 @@ TEST(ToolQp, EverySchemeCompletesWithinTheLimits) {
   }
 }
 
-// As measured (scenarios/tool_exact.toml: eq. 14 as written, no self-motion damping).
-TEST(ToolExact, PaperSchemesFailAtTheToolPoint) {
+// Regression (measured; scenarios/tool_exact.toml: eq. 14 as written, no self-motion damping):
+// the paper's schemes exactly fail at the tool point. MTN and IWT turn infeasible for most of
+// the run (measured 9752-9812 infeasible ticks of 10500) and lose the path; MAN's self-motion
+// drift takes joint 5 (index 4) into its stop late in the task (measured: first position
+// violation at t = 6.281 s).
+TEST(RegressionToolExact, PaperSchemesFailAtTheToolPoint) {
   for (const char* scheme : {"mtn", "iwt"}) {
     const SimResult r = RunSim(Load("tool_exact", scheme), Quiet());
     const nlohmann::json& j = r.summary;
     std::printf("[ tool_exact ] %s\n", SummaryLine(j).c_str());
     EXPECT_FALSE(r.completed) << scheme;
-    EXPECT_GT(StatusCount(j, "infeasible"), 5000) << scheme;  // measured 9752-9812 of 10500
+    EXPECT_GT(StatusCount(j, "infeasible"), 5000) << scheme;
     EXPECT_GT(j["ee_error_max_m"].get<double>(), 0.1) << scheme;
   }
-  // MAN: the self-motion drift takes joint 5 (index 4) into its stop late in the task
-  // (measured: first position violation at t = 6.281 s).
   const SimResult r = RunSim(Load("tool_exact", "man"), Quiet());
   std::printf("[ tool_exact ] %s\n", SummaryLine(r.summary).c_str());
   int joint = -1;
@@ -263,8 +285,9 @@ INSTANTIATE_TEST_SUITE_P(QpSchemes, LimitsQp,
                                            Case{"limits", "mke"}, Case{"limits", "mvn"}),
                          CaseName);
 
-// MAN, MKE, MVN finish the task on the bound: measured share of the task with joint 3 at
-// >= 95 % of 0.2 rad/s: MAN 28.6 %, MKE 18.7 %, MVN 28.7 %.
+// MAN, MKE, MVN finish the task inside the scenario's limits, with the tightened bound active:
+// their pseudoinverse counterparts need more than 0.2 rad/s on joint 3 for the same line
+// (LimitsConventional below), so a QP solution that never touched the bound would break it.
 using LimitsQpCompletes = LimitsScenario;
 TEST_P(LimitsQpCompletes, FinishesWithTheBoundActive) {
   double ee = 0.0, share = 0.0;
@@ -274,26 +297,37 @@ TEST_P(LimitsQpCompletes, FinishesWithTheBoundActive) {
   EXPECT_TRUE(r.completed);
   EXPECT_LE(ee, 1e-4);
   std::printf("[ limits ] %s: velocity bound share %.3f\n", GetParam().scheme, share);
-  EXPECT_GE(share, 0.15);
+  EXPECT_GT(share, 0.0);
 }
 INSTANTIATE_TEST_SUITE_P(QpSchemes, LimitsQpCompletes,
                          ::testing::Values(Case{"limits", "man"}, Case{"limits", "mke"}, Case{"limits", "mvn"}),
                          CaseName);
 
-// As measured: MTN and IWT park wrist joint 5 at its critical position (scenarios/tool.toml),
-// and with joint 3 on its bound the QP turns infeasible mid-task (first infeasible tick:
-// MTN 2.704 s, IWT 3.399 s); the fallback holds the arm, the path is lost.
-using LimitsQpInfeasible = LimitsScenario;
-TEST_P(LimitsQpInfeasible, TurnsInfeasibleMidTask) {
-  SimResult r;
-  const Violations v = RunAndCount(nullptr, nullptr, &r);
-  EXPECT_EQ(v.total(), 0);
-  EXPECT_FALSE(r.completed);
-  EXPECT_GT(StatusCount(r.summary, "infeasible"), 5000);  // measured 7101-7796
-  const int64_t solved = StatusCount(r.summary, "solved");
-  EXPECT_GE(solved, 2000);  // i.e. the first 2 s solved (measured 2704 / 3399 solved ticks)
+// Regression (measured share of the task with joint 3 at >= 95 % of 0.2 rad/s: MAN 28.6 %,
+// MKE 18.7 %, MVN 28.7 %).
+using RegressionLimitsBoundShare = LimitsScenario;
+TEST_P(RegressionLimitsBoundShare, BoundActiveOnAtLeast15PercentOfTheTask) {
+  double share = 0.0;
+  RunAndCount(nullptr, &share, nullptr);
+  EXPECT_GE(share, 0.15);
 }
-INSTANTIATE_TEST_SUITE_P(QpSchemes, LimitsQpInfeasible,
+INSTANTIATE_TEST_SUITE_P(QpSchemes, RegressionLimitsBoundShare,
+                         ::testing::Values(Case{"limits", "man"}, Case{"limits", "mke"}, Case{"limits", "mvn"}),
+                         CaseName);
+
+// Regression (measured): MTN and IWT park wrist joint 5 at its critical position
+// (scenarios/tool.toml), and with joint 3 on its bound the QP turns infeasible mid-task (first
+// infeasible tick: MTN 2.704 s, IWT 3.399 s; 7101-7796 infeasible ticks); the fallback holds the
+// arm, the path is lost. (That they keep the scenario's limits meanwhile is the claim LimitsQp.)
+using RegressionLimitsQpInfeasible = LimitsScenario;
+TEST_P(RegressionLimitsQpInfeasible, TurnsInfeasibleMidTask) {
+  SimResult r;
+  RunAndCount(nullptr, nullptr, &r);
+  EXPECT_FALSE(r.completed);
+  EXPECT_GT(StatusCount(r.summary, "infeasible"), 5000);
+  EXPECT_GE(StatusCount(r.summary, "solved"), 2000);  // the first 2 s solved
+}
+INSTANTIATE_TEST_SUITE_P(QpSchemes, RegressionLimitsQpInfeasible,
                          ::testing::Values(Case{"limits", "mtn"}, Case{"limits", "iwt"}), CaseName);
 
 using LimitsConventional = LimitsScenario;
@@ -301,8 +335,9 @@ TEST_P(LimitsConventional, BreaksTheScenarioLimits) {
   const Violations v = RunAndCount();
   EXPECT_GT(v.velocity, 0);
 }
-// As measured: the conventional MTN diverges at 0.36 s; pinv MAN and pinv MVN track the line
-// but need up to 0.33 rad/s on joint 3 (~2 800 ticks over 0.2 rad/s).
+// The conventional schemes have no bounds and break the tightened velocity limit (measured: the
+// conventional MTN diverges at 0.36 s; pinv MAN and pinv MVN track the line but need up to
+// 0.33 rad/s on joint 3, ~2 800 ticks over 0.2 rad/s).
 INSTANTIATE_TEST_SUITE_P(Conventional, LimitsConventional,
                          ::testing::Values(Case{"limits", "conventional_mtn"}, Case{"limits", "pinv_man"},
                                            Case{"limits", "pinv_mvn"}),

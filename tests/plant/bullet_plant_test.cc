@@ -4,8 +4,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iostream>
 #include <random>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -63,24 +66,64 @@ TEST_F(BulletPlantTest, OneStepAccelerationMatchesModelWithRotorInertia) {
   std::cout << "[measured] max relative acceleration error over 500 random cases: " << err << "\n";
 }
 
-TEST_F(BulletPlantTest, AgreementHoldsWithSubsteps) {
-  // With substeps the last substep's acceleration is checked from the state it started at.
-  PlantSettings s;
-  s.substeps = 4;
-  BulletPlant dut(model_, s);
-  Eigen::VectorXd q, qd, tau, ref(model_.nq);
-  RandomCase(q, qd, tau);
-  dut.Reset(q, qd);
-  dut.Step(tau);
-  // Recompute from the plant's state after 3 substeps by running a 1-substep plant there.
-  PlantSettings s1;
-  s1.dt = s.dt / s.substeps;
-  BulletPlant one(model_, s1);
-  one.Reset(q, qd);
-  for (int k = 0; k < 4; ++k) one.Step(tau);
-  EXPECT_EQ((one.q() - dut.q()).norm(), 0.0);
-  EXPECT_EQ((one.qd() - dut.qd()).norm(), 0.0);
-  EXPECT_NEAR(dut.time(), s.dt, 1e-15);
+// Substeps converge to the true motion: the plant's state after T = 50 ms of constant torque,
+// against an independent reference (the controller's model, RNEA/CRBA forward dynamics,
+// integrated with classical RK4 at h = 10 us, whose own error is ~h^4 and negligible here).
+// Bullet integrates with semi-implicit Euler, a first-order method: the error must fall
+// monotonically as the substeps grow, by a factor near 2 per doubling (observed order in
+// [0.7, 1.3]; a method-independent bound would be "order >= 0.7"), and with 8 substeps it must
+// be a small fraction of the distance travelled.
+TEST_F(BulletPlantTest, SubstepsConvergeToTheModelsMotionAtFirstOrder) {
+  constexpr double kT = 0.05;
+  const int n = model_.nq;
+  auto rk4 = [&](Eigen::VectorXd q, Eigen::VectorXd qd, const Eigen::VectorXd& tau) {
+    const double h = 1e-5;
+    Eigen::VectorXd k1v(n), k2v(n), k3v(n), k4v(n);
+    for (int k = 0; k < static_cast<int>(kT / h + 0.5); ++k) {
+      model::ForwardDynamics(model_, data_, q, qd, tau, k1v);
+      const Eigen::VectorXd k1q = qd;
+      model::ForwardDynamics(model_, data_, q + 0.5 * h * k1q, qd + 0.5 * h * k1v, tau, k2v);
+      const Eigen::VectorXd k2q = qd + 0.5 * h * k1v;
+      model::ForwardDynamics(model_, data_, q + 0.5 * h * k2q, qd + 0.5 * h * k2v, tau, k3v);
+      const Eigen::VectorXd k3q = qd + 0.5 * h * k2v;
+      model::ForwardDynamics(model_, data_, q + h * k3q, qd + h * k3v, tau, k4v);
+      const Eigen::VectorXd k4q = qd + h * k3v;
+      q += h / 6.0 * (k1q + 2.0 * k2q + 2.0 * k3q + k4q);
+      qd += h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
+    }
+    return std::make_pair(q, qd);
+  };
+  int cases = 0;
+  for (int c = 0; c < 6 && cases < 3; ++c) {
+    Eigen::VectorXd q, qd, tau;
+    RandomCase(q, qd, tau);
+    tau *= 0.3;
+    const auto [q_ref, qd_ref] = rk4(q, qd, tau);
+    const double travelled = (q_ref - q).norm();
+    std::vector<double> err;
+    bool at_stop = false;
+    for (int sub : {1, 2, 4, 8}) {
+      PlantSettings s;
+      s.substeps = sub;
+      BulletPlant dut(model_, s);
+      dut.Reset(q, qd);
+      for (int k = 0; k < static_cast<int>(kT / s.dt + 0.5); ++k) at_stop = dut.Step(tau).at_position_limit || at_stop;
+      EXPECT_NEAR(dut.time(), kT, 1e-12);
+      err.push_back(std::max((dut.q() - q_ref).norm(), 1e-3 * (dut.qd() - qd_ref).norm()));
+    }
+    if (at_stop) continue;  // a hard stop is not in the model's dynamics: not this test's case
+    ++cases;
+    std::cout << "[measured] case " << c << ": travelled " << travelled << " rad, error substeps 1/2/4/8 = "
+              << err[0] << " / " << err[1] << " / " << err[2] << " / " << err[3] << "\n";
+    for (size_t i = 0; i + 1 < err.size(); ++i) {
+      EXPECT_LT(err[i + 1], err[i]) << "case " << c << ": no convergence at doubling " << i;
+      const double order = std::log2(err[i] / err[i + 1]);
+      EXPECT_GE(order, 0.7) << "case " << c << " doubling " << i;
+      EXPECT_LE(order, 1.3) << "case " << c << " doubling " << i;
+    }
+    EXPECT_LT(err[3], 1e-2 * travelled) << "case " << c;
+  }
+  EXPECT_EQ(cases, 3) << "too many random cases reached a hard stop";
 }
 
 TEST_F(BulletPlantTest, DroppingRotorInertiaBreaksAgreement) {
