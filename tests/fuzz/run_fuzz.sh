@@ -39,9 +39,12 @@ if ! echo 'extern "C" int LLVMFuzzerTestOneInput(const char*, unsigned long){ret
      "$cxx" -x c++ -fsanitize=fuzzer -o /dev/null - 2>/dev/null; then
   echo "run_fuzz.sh: libFuzzer not available (libclang-rt-14-dev); skipping" >&2; exit 77
 fi
-flags="-O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=undefined -fsanitize=fuzzer-no-link"
+# Build type "None": no per-configuration flags, so these are the flags (RelWithDebInfo used to
+# append -O2 -g, which overrode the -O1 here and made the clang build ~1.5x slower). NDEBUG as
+# before; line tables are enough for symbolised ASan/UBSan stack traces.
+flags="-O1 -gline-tables-only -DNDEBUG -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=undefined -fsanitize=fuzzer-no-link"
 echo "run_fuzz.sh: configuring $build (clang, ASan+UBSan)"
-cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_C_COMPILER="$cc" \
+cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=None -DCMAKE_C_COMPILER="$cc" \
   -DCMAKE_CXX_COMPILER="$cxx" -DCMAKE_CXX_FLAGS="$flags" -DCMAKE_C_FLAGS="$flags" -DLVI_FUZZ=ON \
   -DLVI_WERROR=OFF >"$build.configure.log" 2>&1 || { echo "run_fuzz.sh: configure failed:" >&2; tail -20 "$build.configure.log" >&2; exit 1; }
 bins=()
