@@ -18,6 +18,10 @@ foreach(_lib lvi_model lvi_qp lvi_control lvi_plant_core)
   endif()
 endforeach()
 
+# The checker tools/test.sh trusts to say what ran (tests/check_junit.py) fails when it should.
+add_test(NAME check_junit_test COMMAND ${LVI_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/check_junit_test.py)
+set_tests_properties(check_junit_test PROPERTIES TIMEOUT 60)
+
 foreach(area common lcm model qp plant control integration tools paper fault fuzz)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
     add_subdirectory(${area})

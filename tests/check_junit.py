@@ -44,7 +44,8 @@ def main():
     seen = len(passed) + len(failed) + len(notrun)
     ran = len(passed) + len(failed)
     print(f"check_junit: {seen} tests reported of {args.registered} registered: {len(passed)} passed, "
-          f"{len(failed)} failed, {len(notrun)} skipped or not run; declared minimum {args.min}")
+          f"{len(failed)} failed, {len(notrun)} skipped or not run; "
+          + (f"declared minimum {args.min}" if args.min > 0 else "no minimum checked (a selection)"))
     ok = True
     for n in failed:
         print(f"check_junit: FAILED {n}")

@@ -33,9 +33,10 @@ lvi_fault_test(fault_bad_commands bad-commands ${_short})
 lvi_fault_test(fault_bad_states bad-states ${_short})
 lvi_fault_test(fault_past_limit past-limit)
 
-# Controller and plant on two "hosts": two namespaces joined by a veth pair.
+# Controller and plant on two "hosts": two namespaces joined by a veth pair, in real time, on the
+# short line (the transport is the point; fault_twohost_same runs the full paper line in lockstep).
 add_test(NAME fault_twohost COMMAND ${LVI_SOURCE_DIR}/tools/fault/twohost.sh --build ${CMAKE_BINARY_DIR}
-         --out ${CMAKE_BINARY_DIR}/fault/twohost --check)
+         --out ${CMAKE_BINARY_DIR}/fault/twohost --check ${_short})
 set_tests_properties(fault_twohost PROPERTIES LABELS "netns;fault" TIMEOUT 180 SKIP_RETURN_CODE 77
                      RUN_SERIAL TRUE)
 
