@@ -7,8 +7,8 @@
 #
 # Usage: tools/test.sh [--full] [extra ctest args]
 #   --full   also the long variants: libFuzzer for LVI_FUZZ_FULL_SECONDS per target (default
-#            300) instead of LVI_FUZZ_SECONDS (default 10), and the 10-minute real-time soak
-#            (tools/fault/soak.sh --netns)
+#            300, clang build at -O1) instead of LVI_FUZZ_SECONDS (default 10, -O0), and the
+#            10-minute real-time soak (tools/fault/soak.sh --netns)
 #   extra ctest args (e.g. -R fault_) select a subset; the declared minimum is then not checked,
 #   but every selected test must still run and pass.
 # Environment: LVI_BUILD_DIR (default ./build), LVI_JOBS (default nproc), CI (non-empty:
@@ -36,12 +36,12 @@ done
 
 werror=OFF
 if [ -n "${CI:-}" ]; then werror=ON; fi   # CI builds are -Werror
-fuzz_seconds="${LVI_FUZZ_SECONDS:-10}"
-if [ "$full" -eq 1 ]; then fuzz_seconds="${LVI_FUZZ_FULL_SECONDS:-300}"; fi
+fuzz_seconds="${LVI_FUZZ_SECONDS:-10}"; fuzz_opt=0
+if [ "$full" -eq 1 ]; then fuzz_seconds="${LVI_FUZZ_FULL_SECONDS:-300}"; fuzz_opt=1; fi
 
-echo "test.sh: configuring $build (LVI_WERROR=$werror, $fuzz_seconds s of libFuzzer per target)"
+echo "test.sh: configuring $build (LVI_WERROR=$werror, $fuzz_seconds s of libFuzzer per target at -O$fuzz_opt)"
 cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DLVI_WERROR="$werror" \
-  -DLVI_FUZZ_SECONDS="$fuzz_seconds"
+  -DLVI_FUZZ_SECONDS="$fuzz_seconds" -DLVI_FUZZ_OPT="$fuzz_opt"
 echo "test.sh: building"
 cmake --build "$build" -j "$jobs"
 

@@ -86,9 +86,12 @@ target_link_libraries(lvi_fuzz_make_corpus PRIVATE lvi_lcmtypes lvi_warnings)
 # libFuzzer in CI: a separate clang build, LVI_FUZZ_SECONDS per target (default 10 s: 6 targets,
 # 1 minute of fuzzing; tools/test.sh --full: 300 s each). Configuration fails without clang and
 # libFuzzer (cmake/LviDependencies.cmake); run_fuzz.sh's exit 77 is a failure in tools/test.sh.
+# LVI_FUZZ_OPT: the clang build's -O level, 0 by default (it compiles in about half the time of -O1;
+# tools/test.sh --full uses 1 for its long runs).
 set(LVI_FUZZ_SECONDS 10 CACHE STRING "seconds of libFuzzer per target in the fuzz_libfuzzer test")
+set(LVI_FUZZ_OPT 0 CACHE STRING "optimisation level (0-3) of the fuzz_libfuzzer clang build")
 add_test(NAME fuzz_libfuzzer
-         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_fuzz.sh --seconds ${LVI_FUZZ_SECONDS}
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_fuzz.sh --seconds ${LVI_FUZZ_SECONDS} --opt ${LVI_FUZZ_OPT}
                  --build ${CMAKE_BINARY_DIR}/fuzz-clang)
 set_tests_properties(fuzz_libfuzzer PROPERTIES LABELS fuzz TIMEOUT 2400 SKIP_RETURN_CODE 77
                      RUN_SERIAL TRUE)

@@ -4,8 +4,10 @@
 # new inputs go to a scratch copy). Exit status: 0 when no target crashed, 1 on a crash (the
 # reproducer is in BUILD/artifacts/<target>/), 2 on bad usage, 77 when clang/libFuzzer is missing.
 #
-# Usage: tests/fuzz/run_fuzz.sh [--seconds S] [--build DIR] [--targets "a b"] [--long] [--merge]
-#   --seconds S   fuzzing time per target (default 40; CI keeps the total under 5 minutes)
+# Usage: tests/fuzz/run_fuzz.sh [--seconds S] [--opt N] [--build DIR] [--targets "a b"] [--long] [--merge]
+#   --seconds S   fuzzing time per target (default 40; ctest fuzz_libfuzzer: LVI_FUZZ_SECONDS)
+#   --opt N       optimisation level of the clang build, 0-3 (default 1; ctest: LVI_FUZZ_OPT,
+#                 0 in CI, where the build costs more than the 10 s of fuzzing it serves)
 #   --long        opt-in long run: 600 s per target
 #   --build DIR   clang build directory (default: build/fuzz-clang)
 #   --targets L   subset of: plant_command controller_state logger scenario plant_config urdf
@@ -15,14 +17,17 @@ set -uo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 root="$(cd "$here/../.." && pwd)"
 seconds=40
+opt=1
 build="$root/build/fuzz-clang"
 targets="plant_command controller_state logger scenario plant_config urdf"
 merge=0
 while [ $# -gt 0 ]; do
   case "$1" in
-    -h|--help) sed -n '2,13p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,15p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
     --seconds) [[ "${2:-}" =~ ^[0-9]+$ ]] || { echo "run_fuzz.sh: --seconds needs a whole number" >&2; exit 2; }
                seconds="$2"; shift 2 ;;
+    --opt) [[ "${2:-}" =~ ^[0-3]$ ]] || { echo "run_fuzz.sh: --opt needs 0, 1, 2 or 3" >&2; exit 2; }
+           opt="$2"; shift 2 ;;
     --long) seconds=600; shift ;;
     --build) [ -n "${2:-}" ] || { echo "run_fuzz.sh: --build needs a value" >&2; exit 2; }
              build="$2"; shift 2 ;;
@@ -40,10 +45,11 @@ if ! echo 'extern "C" int LLVMFuzzerTestOneInput(const char*, unsigned long){ret
   echo "run_fuzz.sh: libFuzzer not available (libclang-rt-14-dev); skipping" >&2; exit 77
 fi
 # Build type "None": no per-configuration flags, so these are the flags (RelWithDebInfo used to
-# append -O2 -g, which overrode the -O1 here and made the clang build ~1.5x slower). NDEBUG as
+# append -O2 -g, which overrode the -O1 asked for here). -O0 compiles in about half the time of
+# -O1 and runs the targets more slowly. NDEBUG as
 # before; line tables are enough for symbolised ASan/UBSan stack traces.
-flags="-O1 -gline-tables-only -DNDEBUG -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=undefined -fsanitize=fuzzer-no-link"
-echo "run_fuzz.sh: configuring $build (clang, ASan+UBSan)"
+flags="-O$opt -gline-tables-only -DNDEBUG -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=undefined -fsanitize=fuzzer-no-link"
+echo "run_fuzz.sh: configuring $build (clang -O$opt, ASan+UBSan)"
 cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=None -DCMAKE_C_COMPILER="$cc" \
   -DCMAKE_CXX_COMPILER="$cxx" -DCMAKE_CXX_FLAGS="$flags" -DCMAKE_C_FLAGS="$flags" -DLVI_FUZZ=ON \
   -DLVI_WERROR=OFF >"$build.configure.log" 2>&1 || { echo "run_fuzz.sh: configure failed:" >&2; tail -20 "$build.configure.log" >&2; exit 1; }
