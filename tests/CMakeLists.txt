@@ -6,6 +6,10 @@ function(lvi_add_gtest name)
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main lvi_warnings)
   target_compile_definitions(${name} PRIVATE
     LVI_DEFAULT_URDF="${LVI_DEFAULT_URDF}" LVI_SOURCE_DIR="${LVI_SOURCE_DIR}")
+  # The test's own sources at -O1 in Release (after -O3 on the command line, so it wins): they
+  # compile in about three quarters of the time (tools/test.sh time, docs/TESTING.md); the code
+  # under test is the libraries, which keep the build type's flags.
+  target_compile_options(${name} PRIVATE $<$<CONFIG:Release>:-O1>)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()
 

@@ -47,6 +47,9 @@ set_tests_properties(fault_bad_files PROPERTIES LABELS fault TIMEOUT 120 ENVIRON
 
 # Lying length fields against the plant's command adapter (memq://, no network).
 lvi_add_gtest(fault_lcm_length_test SOURCES lcm_length_test.cc LIBS lvi_plant_lcm lvi_model)
+# Keeps -O3: the file replaces operator new next to its malloc/free, which GCC 12 flags at -O1
+# (-Wmismatched-new-delete); the file is being changed for the LCM message MAC, so not edited here.
+target_compile_options(fault_lcm_length_test PRIVATE $<$<CONFIG:Release>:-O3>)
 
 # Two hosts (lockstep) give bit-identical results to one host (launch.sh --netns).
 add_test(NAME fault_twohost_same COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/twohost_same_test.sh ${CMAKE_BINARY_DIR})

@@ -1,29 +1,18 @@
-// Per-tick evaluations allocate nothing once Data exists (Eigen's EIGEN_RUNTIME_NO_MALLOC
-// guard plus a global operator new counter for non-Eigen allocations).
-#ifndef EIGEN_RUNTIME_NO_MALLOC
-#define EIGEN_RUNTIME_NO_MALLOC
-#endif
-#include <atomic>
+// Per-tick evaluations allocate nothing once Data exists: Eigen's EIGEN_RUNTIME_NO_MALLOC guard
+// (compiled into lvi_model_nomalloc) plus the malloc-level counter of tests/common/malloc_counter.cc
+// (every malloc-family call and operator new) for everything else.
 #include <cstdlib>
-#include <new>
 #include <vector>
 
 #include <Eigen/Core>
 #include <gtest/gtest.h>
 
 #include "controller/model/arm_model.h"
+#include "tests/common/no_heap.h"
 
 namespace {
-std::atomic<long> g_news{0};
+void* volatile g_sink = nullptr;
 }  // namespace
-
-void* operator new(std::size_t size) {
-  g_news.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 namespace lvi::model {
 namespace {
@@ -38,21 +27,21 @@ TEST(ArmModelNoMalloc, PerTickCallsDoNotAllocate) {
   qdd << 0.1, 0.2, 0.3, -0.1, -0.2, -0.3;
   tau << 1, 2, 3, 0.1, 0.2, 0.3;
 
-  const long before = g_news.load();
-  Eigen::internal::set_is_malloc_allowed(false);
-  for (int k = 0; k < 3; ++k) {
-    ComputeAll(model, data, frame, q, qd);
-    ComputeKinematics(model, data, frame, q);
-    ComputeDynamics(model, data, q, qd);
-    ComputeMassMatrix(model, data, q);
-    ComputeGravity(model, data, q);
-    InverseDynamics(model, data, q, qd, qdd, out);
-    ForwardDynamics(model, data, q, qd, tau, out);
-    (void)FramePose(model, data, frame, q);
-    q[0] += 0.01;
-  }
-  Eigen::internal::set_is_malloc_allowed(true);
-  EXPECT_EQ(g_news.load() - before, 0);
+  const test::HeapUse h = test::NoHeap([&] {
+    for (int k = 0; k < 3; ++k) {
+      ComputeAll(model, data, frame, q, qd);
+      ComputeKinematics(model, data, frame, q);
+      ComputeDynamics(model, data, q, qd);
+      ComputeMassMatrix(model, data, q);
+      ComputeGravity(model, data, q);
+      InverseDynamics(model, data, q, qd, qdd, out);
+      ForwardDynamics(model, data, q, qd, tau, out);
+      (void)FramePose(model, data, frame, q);
+      q[0] += 0.01;
+    }
+  });
+  EXPECT_EQ(h.allocs, 0);
+  EXPECT_EQ(h.frees, 0);
 }
 
 // The guards themselves work in this binary: a heap-allocating Eigen expression aborts
@@ -68,10 +57,15 @@ TEST(ArmModelNoMallocDeathTest, EigenGuardIsActive) {
 }
 
 TEST(ArmModelNoMalloc, NewCounterIsActive) {
-  const long before = g_news.load();
-  auto* v = new std::vector<int>(3);
-  EXPECT_GE(g_news.load() - before, 1);
-  delete v;
+  ASSERT_TRUE(test::MallocIsInterposed());
+  const test::HeapUse h = test::NoHeap([] {
+    auto* v = new std::vector<int>(3);  // the vector and its buffer, both escaped (volatile)
+    g_sink = v;
+    g_sink = v->data();
+    delete v;
+  });
+  EXPECT_EQ(h.allocs, 2);
+  EXPECT_EQ(h.frees, 2);
 }
 
 // A wrongly-sized output is the one place a call may allocate (it resizes): the guard sees it.
