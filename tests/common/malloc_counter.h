@@ -7,6 +7,8 @@
 // takes heap memory in the process ends in one of them: Eigen (aligned_malloc -> malloc),
 // Bullet (btAlignedAlloc -> malloc), the C++ library (operator new) and glibc itself (it calls
 // malloc through its PLT so that it can be replaced; glibc manual, "Replacing malloc").
+// Not interposed: reallocarray (glibc forwards it to its internal realloc; nothing on the per-tick
+// paths calls it) and memory that is not heap (mmap, stack).
 //
 // It implements the alloc_counter.h interface (ArmAllocCounter / AllocCount), counting
 // allocations at the malloc level instead of operator new only; link one of the two, never
