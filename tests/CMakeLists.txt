@@ -6,8 +6,25 @@ function(lvi_add_gtest name)
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main lvi_warnings)
   target_compile_definitions(${name} PRIVATE
     LVI_DEFAULT_URDF="${LVI_DEFAULT_URDF}" LVI_SOURCE_DIR="${LVI_SOURCE_DIR}")
+  # The test's own sources at -O1 in Release (after -O3 on the command line, so it wins): they
+  # compile in about three quarters of the time (tools/test.sh time, docs/TESTING.md); the code
+  # under test is the libraries, which keep the build type's flags.
+  target_compile_options(${name} PRIVATE $<$<CONFIG:Release>:-O1>)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()
+
+include(${LVI_SOURCE_DIR}/cmake/LviTestHelpers.cmake)
+# Copies of the per-tick libraries with Eigen's allocation guard compiled in, for the allocation
+# tests only (dependencies first: each copy links the copies of the ones before it).
+foreach(_lib lvi_model lvi_qp lvi_control lvi_plant_core)
+  if(TARGET ${_lib})
+    lvi_nomalloc_copy(${_lib})
+  endif()
+endforeach()
+
+# The checker tools/test.sh trusts to say what ran (tests/check_junit.py) fails when it should.
+add_test(NAME check_junit_test COMMAND ${LVI_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/check_junit_test.py)
+set_tests_properties(check_junit_test PROPERTIES TIMEOUT 60)
 
 foreach(area common lcm model qp plant control integration tools paper fault fuzz)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)

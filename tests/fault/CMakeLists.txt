@@ -7,8 +7,7 @@ if(NOT TARGET lvi_fault)
   add_subdirectory(${LVI_SOURCE_DIR}/tools/fault ${CMAKE_BINARY_DIR}/tools/fault)
 endif()
 if(NOT TARGET lvi_fault OR NOT TARGET lvi_plant OR NOT TARGET lvi_controller OR NOT TARGET lvi_logger)
-  message(STATUS "tests/fault: binaries not all defined; fault tests skipped")
-  return()
+  message(FATAL_ERROR "tests/fault: lvi_fault, lvi_plant, lvi_controller or lvi_logger not defined: the fault tests cannot be registered")
 endif()
 
 set(_ft ${CMAKE_CURRENT_SOURCE_DIR}/fault_test.sh)
@@ -21,13 +20,17 @@ endfunction()
 
 lvi_fault_test(fault_kill_controller kill-controller)
 lvi_fault_test(fault_kill_plant kill-plant)
-lvi_fault_test(fault_drop_1pct drop --drop 0.01 --seed 11)
+# Where the fault is the point and not the line (message loss, an impostor, bad messages), the
+# run uses the paper's task shortened to 6 s (short_paper.toml; tools/test.sh time). The kill
+# faults keep the paper's 10 s line: the restarted controller resumes what is left of it.
+set(_short --scenario ${CMAKE_CURRENT_SOURCE_DIR}/short_paper.toml)
+lvi_fault_test(fault_drop_1pct drop --drop 0.01 --seed 11 ${_short})
 set_tests_properties(fault_drop_1pct PROPERTIES ENVIRONMENT LVI_FAULT_SUFFIX=_1pct)
-lvi_fault_test(fault_drop_5pct drop --drop 0.05 --seed 12)
+lvi_fault_test(fault_drop_5pct drop --drop 0.05 --seed 12 ${_short})
 set_tests_properties(fault_drop_5pct PROPERTIES ENVIRONMENT LVI_FAULT_SUFFIX=_5pct)
-lvi_fault_test(fault_impostor impostor)
-lvi_fault_test(fault_bad_commands bad-commands)
-lvi_fault_test(fault_bad_states bad-states)
+lvi_fault_test(fault_impostor impostor ${_short})
+lvi_fault_test(fault_bad_commands bad-commands ${_short})
+lvi_fault_test(fault_bad_states bad-states ${_short})
 lvi_fault_test(fault_past_limit past-limit)
 # Authentication (docs/SECURITY.md): a keyless hostile publisher for 5 s of the run (the plant's,
 # controller's and logger's accounting checked in detail); and tools/launch.sh, as a user runs
@@ -36,9 +39,10 @@ lvi_fault_test(fault_hostile hostile)
 add_test(NAME fault_launch_hostile COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/launch_hostile_test.sh ${CMAKE_BINARY_DIR})
 set_tests_properties(fault_launch_hostile PROPERTIES LABELS "netns;fault" TIMEOUT 120 RUN_SERIAL TRUE)
 
-# Controller and plant on two "hosts": two namespaces joined by a veth pair.
+# Controller and plant on two "hosts": two namespaces joined by a veth pair, in real time, on the
+# short line (the transport is the point; fault_twohost_same runs the full paper line in lockstep).
 add_test(NAME fault_twohost COMMAND ${LVI_SOURCE_DIR}/tools/fault/twohost.sh --build ${CMAKE_BINARY_DIR}
-         --out ${CMAKE_BINARY_DIR}/fault/twohost --check)
+         --out ${CMAKE_BINARY_DIR}/fault/twohost --check ${_short})
 set_tests_properties(fault_twohost PROPERTIES LABELS "netns;fault" TIMEOUT 180 SKIP_RETURN_CODE 77
                      RUN_SERIAL TRUE)
 
@@ -53,6 +57,9 @@ set_tests_properties(fault_bad_files PROPERTIES LABELS fault TIMEOUT 120 ENVIRON
 
 # Lying length fields against the plant's command adapter (memq://, no network).
 lvi_add_gtest(fault_lcm_length_test SOURCES lcm_length_test.cc LIBS lvi_plant_lcm lvi_model)
+# Keeps -O3: the file replaces operator new next to its malloc/free, which GCC 12 flags at -O1
+# (-Wmismatched-new-delete); the file is being changed for the LCM message MAC, so not edited here.
+target_compile_options(fault_lcm_length_test PRIVATE $<$<CONFIG:Release>:-O3>)
 
 # Two hosts (lockstep) give bit-identical results to one host (launch.sh --netns).
 add_test(NAME fault_twohost_same COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/twohost_same_test.sh ${CMAKE_BINARY_DIR})

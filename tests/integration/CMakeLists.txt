@@ -2,12 +2,11 @@
 # the memq:// lockstep path through the real adapters, the lvi_sim CLI, and (label "netns",
 # root) tools/launch.sh over multicast in a network namespace.
 if(NOT TARGET lvi_sim_core)
-  message(STATUS "tests/integration: lvi_sim_core not defined; skipped")
-  return()
+  message(FATAL_ERROR "tests/integration: lvi_sim_core not defined: the integration tests cannot be registered")
 endif()
 
 lvi_add_gtest(integration_sim_replay_test SOURCES sim_replay_test.cc LIBS lvi_sim_core)
-lvi_add_gtest(integration_sim_alloc_test SOURCES sim_alloc_test.cc ${LVI_SOURCE_DIR}/tests/common/alloc_counter.cc LIBS lvi_sim_core)
+lvi_add_alloc_gtest(integration_sim_alloc_test SOURCES sim_alloc_test.cc LIBS lvi_sim_core)
 lvi_add_gtest(integration_closed_loop_memq_test SOURCES closed_loop_memq_test.cc LIBS lvi_sim_core)
 # Hostile traffic without the key against the real plant loop and a keyed controller (memq://).
 lvi_add_gtest(integration_auth_memq_test SOURCES auth_memq_test.cc
