@@ -232,26 +232,7 @@ void LviSolver::FillInvalid() {
   info_.relative_residual = kInf;
 }
 
-bool LviSolver::Validate(const QpProblem& qp) {
-  if (qp.W.rows() != n_ || qp.W.cols() != n_ || qp.b.size() != n_ || qp.J.rows() != m_ ||
-      qp.J.cols() != n_ || qp.d.size() != m_ || qp.xi_lower.size() != n_ ||
-      qp.xi_upper.size() != n_)
-    return false;
-  for (int i = 0; i < n_; ++i) {
-    if (!std::isfinite(qp.b[i]) || std::isnan(qp.xi_lower[i]) || std::isnan(qp.xi_upper[i]) ||
-        qp.xi_lower[i] == kInf || qp.xi_upper[i] == -kInf)
-      return false;
-    for (int j = 0; j < n_; ++j)
-      if (!std::isfinite(qp.W(i, j))) return false;
-    if (!(qp.W(i, i) > 0.0)) return false;  // W must be positive definite
-  }
-  for (int k = 0; k < m_; ++k) {
-    if (!std::isfinite(qp.d[k])) return false;
-    for (int j = 0; j < n_; ++j)
-      if (!std::isfinite(qp.J(k, j))) return false;
-  }
-  return true;
-}
+bool LviSolver::Validate(const QpProblem& qp) { return QpInputOk(qp, n_, m_); }
 
 const Info& LviSolver::SolveImpl(const QpProblem& qp, const QpDerivative* dqp) {
   const auto t0 = std::chrono::steady_clock::now();

@@ -74,26 +74,7 @@ void PcSolver::Reset() {
   std::fill(dyp_.begin(), dyp_.end(), 0.0);
 }
 
-bool PcSolver::Validate(const QpProblem& qp) const {
-  if (qp.W.rows() != n_ || qp.W.cols() != n_ || qp.b.size() != n_ || qp.J.rows() != m_ ||
-      qp.J.cols() != n_ || qp.d.size() != m_ || qp.xi_lower.size() != n_ ||
-      qp.xi_upper.size() != n_)
-    return false;
-  for (int i = 0; i < n_; ++i) {
-    if (!std::isfinite(qp.b[i]) || std::isnan(qp.xi_lower[i]) || std::isnan(qp.xi_upper[i]) ||
-        qp.xi_lower[i] == kInf || qp.xi_upper[i] == -kInf)
-      return false;
-    for (int j = 0; j < n_; ++j)
-      if (!std::isfinite(qp.W(i, j))) return false;
-    if (!(qp.W(i, i) > 0.0)) return false;
-  }
-  for (int k = 0; k < m_; ++k) {
-    if (!std::isfinite(qp.d[k])) return false;
-    for (int j = 0; j < n_; ++j)
-      if (!std::isfinite(qp.J(k, j))) return false;
-  }
-  return true;
-}
+bool PcSolver::Validate(const QpProblem& qp) const { return QpInputOk(qp, n_, m_); }
 
 void PcSolver::Scale(const QpProblem& qp) {
   const int n = n_, m = m_;

@@ -5,6 +5,9 @@
 // velocities (rad/s, velocity-level schemes); J is m x n.
 // Storage is sized once (Resize) and reused every tick.
 
+#include <cmath>
+#include <limits>
+
 #include <Eigen/Core>
 
 namespace lvi::qp {
@@ -30,5 +33,30 @@ struct QpProblem {
   Eigen::VectorXd xi_lower;  // n  (eq. 14 or 22)
   Eigen::VectorXd xi_upper;  // n
 };
+
+// The input check every solver applies before it iterates (LviSolver, PcSolver, LviNetwork):
+// sizes (n, m); W, b, J, d finite; W's diagonal positive (W positive definite is assumed, its
+// diagonal is checked); bounds not NaN, xi_lower != +inf and xi_upper != -inf (an infinite bound
+// on its own side is allowed). Heap-free.
+inline bool QpInputOk(const QpProblem& qp, int n, int m) {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  if (qp.W.rows() != n || qp.W.cols() != n || qp.b.size() != n || qp.J.rows() != m ||
+      qp.J.cols() != n || qp.d.size() != m || qp.xi_lower.size() != n || qp.xi_upper.size() != n)
+    return false;
+  for (int i = 0; i < n; ++i) {
+    if (!std::isfinite(qp.b[i]) || std::isnan(qp.xi_lower[i]) || std::isnan(qp.xi_upper[i]) ||
+        qp.xi_lower[i] == kInf || qp.xi_upper[i] == -kInf)
+      return false;
+    for (int j = 0; j < n; ++j)
+      if (!std::isfinite(qp.W(i, j))) return false;
+    if (!(qp.W(i, i) > 0.0)) return false;
+  }
+  for (int k = 0; k < m; ++k) {
+    if (!std::isfinite(qp.d[k])) return false;
+    for (int j = 0; j < n; ++j)
+      if (!std::isfinite(qp.J(k, j))) return false;
+  }
+  return true;
+}
 
 }  // namespace lvi::qp
