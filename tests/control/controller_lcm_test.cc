@@ -3,6 +3,7 @@
 #include "controller/lcm/controller_lcm.h"
 
 #include <cmath>
+#include <limits>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -111,21 +112,88 @@ TEST_F(StateDecoderTest, RepublishedStateIsNotADuplicate) {
   EXPECT_EQ(dut_.counters().rejected, 0);
 }
 
-TEST_F(StateDecoderTest, SurvivesGarbageBytes) {
-  // Random bytes into decode(): either LCM rejects them or our checks do; nothing throws.
+// Random states that reach the decoder: well-formed encodings (the real fingerprint and layout,
+// so lcm-gen's decode succeeds) with random joint counts, NaN/Inf and huge values, seq moves
+// (back, equal, forward, negative) and plant run ids. Each verdict is compared with an
+// independent statement of the rules written here (controller_lcm.h's list), message by message.
+// (It replaced a test of raw random bytes that never passed LCM's fingerprint check, so its
+// "0 accepted" could not fail.) Mutations that turn it red (tried): the plant-run comparison
+// removed from StateDecoder::Decode (message 19: out_of_order instead of wrong_plant), the qd
+// finiteness check removed (message 151: accepted instead of non_finite).
+TEST_F(StateDecoderTest, RandomWellFormedStatesGetTheDocumentedVerdict) {
   std::uint64_t seed = 99;
-  std::vector<uint8_t> buf(400);
-  int accepted = 0;
-  for (int k = 0; k < 2000; ++k) {
-    for (auto& b : buf) {
-      seed = seed * 6364136223846793005ULL + 1442695040888963407ULL;
-      b = static_cast<uint8_t>(seed >> 56);
+  auto next = [&seed]() {
+    seed = seed * 6364136223846793005ULL + 1442695040888963407ULL;
+    return seed >> 33;
+  };
+  auto value = [&]() {
+    const auto r = next() % 100;
+    if (r < 4) return std::numeric_limits<double>::quiet_NaN();
+    if (r < 7) return (r % 2 ? 1.0 : -1.0) * std::numeric_limits<double>::infinity();
+    if (r < 9) return 1e300;
+    return (static_cast<double>(next() % 20001) - 10000.0) * 1e-3;
+  };
+  int64_t last = -1, plant = 0;
+  int counts[8] = {};
+  for (int k = 0; k < 4000; ++k) {
+    lvi::joint_state_t m = MakeState(0);
+    const int n = next() % 10 == 0 ? 5 + static_cast<int>(next() % 3) : 6;  // mostly 6
+    m.num_joints = n;
+    m.q.resize(static_cast<size_t>(n));
+    m.qd.resize(static_cast<size_t>(n));
+    m.tau.resize(static_cast<size_t>(n));
+    bool finite = true;
+    for (int i = 0; i < n; ++i) {
+      const bool rare = next() % 20 == 0;
+      m.q[static_cast<size_t>(i)] = rare ? value() : 0.01 * i;
+      m.qd[static_cast<size_t>(i)] = next() % 20 == 0 ? value() : -0.02 * i;
+      finite = finite && std::isfinite(m.q[static_cast<size_t>(i)]) &&
+               std::isfinite(m.qd[static_cast<size_t>(i)]);
     }
-    lvi::joint_state_t m{};
-    if (m.decode(buf.data(), 0, static_cast<int>(buf.size())) < 0) continue;
-    accepted += dut_.Decode(m, out_, meta_) == StateCheck::kAccepted;
+    const int64_t step = static_cast<int64_t>(next() % 7) - 2;  // -2 .. 4
+    m.seq = next() % 50 == 0 ? -1 - static_cast<int64_t>(next() % 5) : std::max<int64_t>(0, last) + step;
+    m.plant_session_id = next() % 25 == 0 ? static_cast<int64_t>(next() % 3) : 11;  // 0, 1, 2 rarely
+    m.flags = next() % 10 == 0 ? lvi::joint_state_t::FLAG_REPUBLISHED : 0;
+    m.utime = 1000 * std::max<int64_t>(0, m.seq);
+    // Through the bytes, as the receive thread sees it.
+    std::vector<uint8_t> buf(static_cast<size_t>(m.getEncodedSize()));
+    ASSERT_EQ(m.encode(buf.data(), 0, static_cast<int>(buf.size())), static_cast<int>(buf.size()));
+    lvi::joint_state_t d{};
+    ASSERT_EQ(d.decode(buf.data(), 0, static_cast<int>(buf.size())), static_cast<int>(buf.size()));
+    // The rules, in order.
+    StateCheck want;
+    if (n != 6) {
+      want = StateCheck::kSize;
+    } else if (!finite) {
+      want = StateCheck::kNonFinite;
+    } else if (m.plant_session_id == 0 || (plant != 0 && m.plant_session_id != plant)) {
+      want = StateCheck::kWrongPlant;
+    } else if (m.seq < 0 || (last >= 0 && m.seq < last)) {
+      want = StateCheck::kOutOfOrder;
+    } else if (last >= 0 && m.seq == last) {
+      want = (m.flags & lvi::joint_state_t::FLAG_REPUBLISHED) ? StateCheck::kRepublished
+                                                             : StateCheck::kDuplicate;
+    } else {
+      want = StateCheck::kAccepted;
+    }
+    const StateCheck got = dut_.Decode(d, out_, meta_);
+    ASSERT_EQ(got, want) << "message " << k << ": got " << ToString(got) << ", want " << ToString(want);
+    ++counts[static_cast<int>(got)];
+    if (got == StateCheck::kAccepted) {
+      last = m.seq;
+      plant = m.plant_session_id;
+      ASSERT_EQ(out_.q.size(), 6);
+      ASSERT_TRUE(out_.q.allFinite() && out_.qd.allFinite());
+    }
   }
-  EXPECT_EQ(accepted, 0);
+  // Every verdict was reached, so the comparison above covered each rule.
+  for (StateCheck c : {StateCheck::kAccepted, StateCheck::kRepublished, StateCheck::kSize,
+                       StateCheck::kNonFinite, StateCheck::kDuplicate, StateCheck::kOutOfOrder,
+                       StateCheck::kWrongPlant}) {
+    EXPECT_GT(counts[static_cast<int>(c)], 0) << ToString(c);
+  }
+  const auto& c = dut_.counters();
+  EXPECT_EQ(c.rejected, c.size + c.non_finite + c.duplicate + c.out_of_order + c.wrong_plant);
 }
 
 TEST(CommandLcm, ToLcmAndBack) {
