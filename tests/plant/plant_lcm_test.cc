@@ -43,6 +43,7 @@ struct TestController {
     model::ComputeGravity(model_, data_, q);
     c.tau.assign(data_.g.data(), data_.g.data() + data_.g.size());
     c.tau.resize(static_cast<size_t>(joints), 0.0);
+    if (extra_joint >= 0 && extra_joint < joints) c.tau[static_cast<size_t>(extra_joint)] += extra_tau;
     lcm_.publish(lvi::kCommandChannel, &c);
   }
   lcm::LCM& lcm_;
@@ -55,6 +56,8 @@ struct TestController {
   int drop_next = 0;
   int64_t silent_from = -1, silent_to = -1;  // no answers to states in [from, to)
   int64_t new_session = 0;                    // session id used from state silent_to on
+  int extra_joint = -1;                       // add extra_tau to this joint's command
+  double extra_tau = 0.0;
 };
 
 class PlantLcmTest : public ::testing::Test {
@@ -135,6 +138,47 @@ TEST_F(PlantLcmTest, LockstepIsDeterministic) {
     EXPECT_EQ(q1[i], plant2.q()[i]);
     EXPECT_EQ(qd1[i], plant2.qd()[i]);
   }
+}
+
+// The flags are set by what the plant did, not copied from an input: a command beyond joint 2's
+// effort limit is saturated (FLAG_TORQUE_SATURATED in the states that follow, the applied torque
+// at the limit), and a steady push drives joint 3 into its hard stop (FLAG_AT_POSITION_LIMIT once
+// q reaches the URDF limit, never before). Limits and the expected torque come from the model.
+// Mutations that turn it red (tried): either flag no longer set in plant_loop.cc's StepFlags.
+TEST_F(PlantLcmTest, SaturationAndHardStopsSetTheirFlags) {
+  TestController ctl(lcm_, model_);
+  ctl.extra_joint = 1;
+  ctl.extra_tau = 3.0 * model_.tau_max[1];
+  Run(20);
+  ASSERT_GE(ctl.states.size(), 20u);
+  EXPECT_EQ(ctl.states[0].flags & lvi::joint_state_t::FLAG_TORQUE_SATURATED, 0);  // before any command
+  for (size_t k = 1; k < 20; ++k) {
+    EXPECT_NE(ctl.states[k].flags & lvi::joint_state_t::FLAG_TORQUE_SATURATED, 0) << k;
+    EXPECT_EQ(ctl.states[k].tau[1], model_.tau_max[1]) << k;
+  }
+
+  // Joint 3 (index 2) pushed down from q0 = -2.618 rad towards its lower stop (q_min).
+  lcm::LCM lcm2("memq://");
+  BulletPlant plant2(model_);
+  Eigen::VectorXd q0(6);
+  q0 << 0.0, 0.7853981633974483, -2.6179938779914944, 0.0, 0.0, 0.0;
+  plant2.Reset(q0, Eigen::VectorXd::Zero(6));
+  CommandFilter filter2(6);
+  TestController push(lcm2, model_);
+  push.extra_joint = 2;
+  push.extra_tau = -0.5 * model_.tau_max[2];
+  settings_.max_steps = 3000;
+  RunPlantLoop(lcm2, plant2, model_, filter2, settings_, stop_);
+  const double lo = model_.q_min[2];
+  size_t first_flag = 0;
+  for (size_t k = 0; k < push.states.size(); ++k) {
+    const bool flagged = (push.states[k].flags & lvi::joint_state_t::FLAG_AT_POSITION_LIMIT) != 0;
+    if (flagged && first_flag == 0) first_flag = k;
+    if (!flagged && first_flag == 0) EXPECT_GT(push.states[k].q[2], lo - 1e-9) << k;
+  }
+  ASSERT_GT(first_flag, 0u) << "joint 3 never reached its stop";
+  EXPECT_LE(push.states[first_flag].q[2], lo + 1e-3);  // at the stop when first flagged
+  EXPECT_NE(push.states.back().flags & lvi::joint_state_t::FLAG_AT_POSITION_LIMIT, 0);  // held there
 }
 
 TEST_F(PlantLcmTest, RejectedCommandsAreCountedAndFlagged) {
