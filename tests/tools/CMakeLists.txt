@@ -36,3 +36,8 @@ set_tests_properties(spy_netns_test PROPERTIES LABELS netns TIMEOUT 60 SKIP_RETU
 add_test(NAME launch_paper_netns_test
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/launch_paper_test.sh ${LVI_SOURCE_DIR} ${CMAKE_BINARY_DIR})
 set_tests_properties(launch_paper_netns_test PROPERTIES LABELS netns TIMEOUT 330 SKIP_RETURN_CODE 77)
+
+# lcm-logplayer plays a recorded run's event log into a fresh lvi_logger with the same summary.
+add_test(NAME logplayer_netns_test
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/logplayer_test.sh ${LVI_SOURCE_DIR} ${CMAKE_BINARY_DIR})
+set_tests_properties(logplayer_netns_test PROPERTIES LABELS netns TIMEOUT 120)
