@@ -174,7 +174,9 @@ TEST_F(PlantLcmTest, SaturationAndHardStopsSetTheirFlags) {
   for (size_t k = 0; k < push.states.size(); ++k) {
     const bool flagged = (push.states[k].flags & lvi::joint_state_t::FLAG_AT_POSITION_LIMIT) != 0;
     if (flagged && first_flag == 0) first_flag = k;
-    if (!flagged && first_flag == 0) EXPECT_GT(push.states[k].q[2], lo - 1e-9) << k;
+    if (!flagged && first_flag == 0) {
+      EXPECT_GT(push.states[k].q[2], lo - 1e-9) << k;
+    }
   }
   ASSERT_GT(first_flag, 0u) << "joint 3 never reached its stop";
   EXPECT_LE(push.states[first_flag].q[2], lo + 1e-3);  // at the stop when first flagged
