@@ -1,6 +1,7 @@
 #include "plant/plant_lcm.h"
 
 #include "lvi/wire_check.h"
+#include "lvi/wire_publish.h"
 
 #include <cstdio>
 #include <exception>
@@ -67,6 +68,12 @@ PlantLcmAdapter::~PlantLcmAdapter() {
   if (sub_ != nullptr) lcm_.unsubscribe(sub_);
 }
 
+bool PlantLcmAdapter::LogDue() {
+  if (now_ - last_log_ < log_interval_) return false;
+  last_log_ = now_;
+  return true;
+}
+
 void PlantLcmAdapter::OnCommand(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
   // Never let anything escape into LCM's C callback.
   try {
@@ -75,29 +82,27 @@ void PlantLcmAdapter::OnCommand(const lcm::ReceiveBuffer* rbuf, const std::strin
     const wire::AuthCheck a = auth_.Verify(command_channel_, rbuf->data, len);
     counters_.auth.Count(a);
     if (a != wire::AuthCheck::kOk) {
-      if (now_ - last_log_ >= log_interval_) {
+      if (LogDue()) {
         std::fprintf(stderr,
                      "lvi_plant: dropped an unauthenticated command message (%s, %d bytes), %lld "
                      "dropped so far\n",
                      wire::ToString(a), len, static_cast<long long>(counters_.auth.dropped()));
-        last_log_ = now_;
       }
       return;
     }
     if (!lvi::JointCommandLayoutOk(rbuf->data, len) || cmd_msg_.decode(rbuf->data, 0, len) < 0) {
       ++counters_.malformed;
       filter_.CountMalformed();
-      if (now_ - last_log_ >= log_interval_) {
+      if (LogDue()) {
         std::fprintf(stderr, "lvi_plant: malformed command message (%d bytes), %lld malformed so far\n",
                      len, static_cast<long long>(counters_.malformed));
-        last_log_ = now_;
       }
       return;
     }
     const RejectReason r = filter_.Offer(ViewOf(cmd_msg_), now_);
     last_rejected_ = r != RejectReason::kNone;
     if (last_rejected_) {
-      if (now_ - last_log_ >= log_interval_) {
+      if (LogDue()) {
         std::fprintf(stderr,
                      "lvi_plant: rejected command seq %lld session %lld: %s (%lld rejected, %lld "
                      "lines suppressed)\n",
@@ -105,7 +110,6 @@ void PlantLcmAdapter::OnCommand(const lcm::ReceiveBuffer* rbuf, const std::strin
                      static_cast<long long>(cmd_msg_.session_id), RejectReasonName(r),
                      static_cast<long long>(filter_.counters().rejected),
                      static_cast<long long>(suppressed_));
-        last_log_ = now_;
         suppressed_ = 0;
       } else {
         ++suppressed_;
@@ -125,9 +129,7 @@ void PlantLcmAdapter::OnCommand(const lcm::ReceiveBuffer* rbuf, const std::strin
 int PlantLcmAdapter::PublishState(int64_t seq, int32_t flags, int64_t wall_utime) {
   if (last_rejected_) flags |= lvi::joint_state_t::FLAG_COMMAND_REJECTED;
   FillState(plant_, filter_, seq, flags, wall_utime, counters_.auth.dropped(), state_msg_);
-  const int len = auth_.EncodeSigned(state_channel_, state_msg_, state_buf_);
-  if (len < 0) return -1;
-  return lcm_.publish(state_channel_, state_buf_.data(), static_cast<unsigned int>(len));
+  return wire::PublishSigned(lcm_, auth_, state_channel_, state_msg_, state_buf_);
 }
 
 }  // namespace lvi::plant

@@ -78,6 +78,8 @@ class PlantLcmAdapter {
 
  private:
   void OnCommand(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
+  // True (and the rate limiter restarted) when a stderr line is due (log_interval).
+  bool LogDue();
 
   lcm::LCM& lcm_;
   const BulletPlant& plant_;

@@ -2,6 +2,7 @@
 
 #include "lvi/wire_auth.h"
 #include "lvi/wire_check.h"
+#include "lvi/wire_publish.h"
 
 #include <pthread.h>
 #include <sched.h>
@@ -303,10 +304,7 @@ LoopSummary RunControlLoop(Controller& controller, const LoopOptions& o) {
   std::vector<uint8_t> cmd_buf(static_cast<size_t>(cmd_msg.getEncodedSize()));
   std::vector<uint8_t> status_buf(static_cast<size_t>(status_msg.getEncodedSize()) + 2 * 64);
   auto send = [&](const std::string& channel, const auto& msg, std::vector<uint8_t>& buf) {
-    const int len = o.auth.EncodeSigned(channel, msg, buf);
-    if (len < 0 || lcm_out.publish(channel, buf.data(), static_cast<unsigned int>(len)) != 0) {
-      ++s.publish_errors;
-    }
+    if (wire::PublishSigned(lcm_out, o.auth, channel, msg, buf) != 0) ++s.publish_errors;
   };
   CommandEnvelope env;
   env.session_id = o.session_id;

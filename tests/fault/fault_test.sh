@@ -19,16 +19,11 @@ run_once() {
   python3 "$here/check_fault.py" "$fault" "$out"
 }
 host_stall_us() {  # the controller's largest wake-up delay in the last run, us (0 if unknown)
-  python3 - "$out" <<'PY'
-import json, os, sys
-obj = None
-p = os.path.join(sys.argv[1], "controller.out")
-if os.path.exists(p):
-    for line in open(p):
-        line = line.strip()
-        if line.startswith("{"):
-            try: obj = json.loads(line)
-            except ValueError: pass
+  LVI_FAULT_DIR="$here" python3 - "$out" <<'PY'
+import os, sys
+sys.path.insert(0, os.environ["LVI_FAULT_DIR"])
+from check_fault import last_json_line
+obj = last_json_line(os.path.join(sys.argv[1], "controller.out"))
 print(int((obj or {}).get("wake_late_us", {}).get("max", 0) or 0))
 PY
 }

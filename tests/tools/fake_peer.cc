@@ -22,6 +22,7 @@
 #include "lvi/joint_command_t.hpp"
 #include "lvi/joint_state_t.hpp"
 #include "lvi/wire_auth.h"
+#include "lvi/wire_publish.h"
 
 namespace {
 
@@ -39,8 +40,7 @@ template <class Msg>
 int PublishSigned(lcm::LCM& lcm, const lvi::wire::Authenticator& auth, const std::string& ch,
                   const Msg& msg) {
   std::vector<uint8_t> buf;
-  const int len = auth.EncodeSigned(ch, msg, buf);
-  return len < 0 ? -1 : lcm.publish(ch, buf.data(), static_cast<unsigned>(len));
+  return lvi::wire::PublishSigned(lcm, auth, ch, msg, buf);
 }
 
 struct Controller {

@@ -71,6 +71,7 @@
 #include "lvi/wire_auth.h"
 #include "tools/fault/hostile.h"
 #include "lvi/wire_check.h"
+#include "lvi/wire_publish.h"
 #include "lvi/control_status_t.hpp"
 #include "lvi/joint_command_t.hpp"
 #include "lvi/joint_state_t.hpp"
@@ -110,8 +111,7 @@ lvi::wire::Authenticator g_auth;
 template <class Msg>
 int PublishMsg(lcm::LCM& lcm, const std::string& channel, const Msg& msg) {
   std::vector<uint8_t> buf;
-  const int len = g_auth.EncodeSigned(channel, msg, buf);
-  return len < 0 ? -1 : lcm.publish(channel, buf.data(), static_cast<unsigned>(len));
+  return lvi::wire::PublishSigned(lcm, g_auth, channel, msg, buf);
 }
 // Raw bytes signed as they are (a key holder's own malformed message; it passes the MAC and
 // must be stopped by the checks after it). Too short to carry a MAC: sent unchanged.
