@@ -33,12 +33,14 @@ endif()
 # The tree is the architecture (see docs/DESIGN.md):
 add_subdirectory(lcmtypes)              # message definitions -> C++ headers, Java jar
 add_subdirectory(common)                # header-only pieces shared by controller and tools (lvi_stats)
-add_subdirectory(controller/model)      # arm model: kinematics and dynamics from URDF (pure)
+add_subdirectory(model)                 # arm model: kinematics and dynamics from URDF (pure; plant and controller)
 add_subdirectory(controller/qp)         # the five QP schemes, conventional schemes, LVI solver (pure)
 add_subdirectory(controller/control)    # task, scenario, controller Step (pure)
 add_subdirectory(controller/lcm)        # controller <-> LCM adapter
 add_subdirectory(controller/main)       # lvi_controller: clock and transport
 add_subdirectory(plant)                 # Bullet plant core, LCM adapter, lvi_plant
+add_subdirectory(metrics)               # run metrics (pure) and the logger's LCM core
+add_subdirectory(sim)                   # in-process closed loop and the hostile-traffic generator
 add_subdirectory(tools)                 # lvi_model, lvi_qp, lvi_sim, lvi_logger, scripts
 if(LVI_BUILD_TESTS)
   add_subdirectory(tests)

@@ -7,3 +7,12 @@ target_include_directories(lvi_stats INTERFACE ${LVI_SOURCE_DIR})
 target_compile_features(lvi_stats INTERFACE cxx_std_17)
 
 # Its tests live in tests/common/ (added by tests/CMakeLists.txt).
+
+# lvi_clock: the one set of clock helpers (common/clock/clock.h).
+add_library(lvi_clock INTERFACE)
+target_include_directories(lvi_clock INTERFACE ${LVI_SOURCE_DIR})
+
+# lvi_cli: RunMain, the one mapping of parse errors and exceptions to exit codes (common/cli).
+add_library(lvi_cli INTERFACE)
+target_include_directories(lvi_cli INTERFACE ${LVI_SOURCE_DIR})
+target_link_libraries(lvi_cli INTERFACE CLI11::CLI11)

@@ -33,7 +33,7 @@
 
 #include <Eigen/Core>
 
-#include "controller/model/arm_model.h"
+#include "model/arm_model.h"
 
 namespace lvi::plant {
 

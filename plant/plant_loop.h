@@ -22,7 +22,7 @@
 
 #include <lcm/lcm-cpp.hpp>
 
-#include "controller/model/arm_model.h"
+#include "model/arm_model.h"
 #include "lvi/channels.h"
 #include "lvi/wire_auth.h"
 #include "plant/bullet_plant.h"

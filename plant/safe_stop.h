@@ -16,7 +16,7 @@
 //      min(a_i, |vr_i| / dt)), so it reaches vr = 0 exactly, on a step.
 //   2. Holding: qr stays at the stopped position, vr = ar = 0.
 //
-// Both phases use the same computed-torque law on the plant's arm model (controller/model: H with
+// Both phases use the same computed-torque law on the plant's arm model (model: H with
 // the rotor inertia, c, g; the plant is built from the same URDF):
 //     qdd_cmd = clamp(ar + kp (qr - q) + kd (vr - qd), +-qdd_lim)
 //     tau     = clamp(H(q) qdd_cmd + c(q, qd) + g(q), +-tau_max)
@@ -37,7 +37,7 @@
 
 #include <Eigen/Core>
 
-#include "controller/model/arm_model.h"
+#include "model/arm_model.h"
 #include "plant/command_filter.h"
 
 namespace lvi::plant {

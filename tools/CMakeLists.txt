@@ -1,6 +1,4 @@
-# Command-line tools, one folder each.
+# tools/: the command-line mains and scripts only; their libraries live in model/, metrics/, sim/.
 foreach(tool lvi_model lvi_qp lvi_sim logger fault keygen)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${tool}/CMakeLists.txt)
-    add_subdirectory(${tool})
-  endif()
+  add_subdirectory(${tool})
 endforeach()

@@ -13,7 +13,7 @@
 #include <benchmark/benchmark.h>
 
 #include "controller/control/controller.h"
-#include "controller/model/arm_model.h"
+#include "model/arm_model.h"
 
 namespace {
 

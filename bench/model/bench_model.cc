@@ -7,7 +7,7 @@
 
 #include <benchmark/benchmark.h>
 
-#include "controller/model/arm_model.h"
+#include "model/arm_model.h"
 
 namespace {
 

@@ -18,7 +18,7 @@
 #include <lcm/lcm-cpp.hpp>
 #include <nlohmann/json.hpp>
 
-#include "controller/model/arm_model.h"
+#include "model/arm_model.h"
 #include "lvi/channels.h"
 #include "lvi/joint_command_t.hpp"
 #include "lvi/joint_state_t.hpp"

@@ -17,7 +17,7 @@
 #include <CLI/CLI.hpp>
 #include <lcm/lcm-cpp.hpp>
 
-#include "controller/model/arm_model.h"
+#include "model/arm_model.h"
 #include "lvi/channels.h"
 #include "lvi/joint_state_t.hpp"
 

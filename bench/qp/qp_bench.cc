@@ -26,7 +26,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "controller/model/arm_model.h"
+#include "model/arm_model.h"
 #include "controller/qp/lvi_solver.h"
 #include "controller/qp/schemes.h"
 #include "tests/qp/qp_certificate.h"

@@ -48,7 +48,7 @@
 
 #include "controller/control/scenario.h"
 #include "controller/control/task.h"
-#include "controller/model/arm_model.h"
+#include "model/arm_model.h"
 #include "controller/qp/lvi_solver.h"
 
 namespace lvi::control {

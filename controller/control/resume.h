@@ -24,7 +24,7 @@
 #include <Eigen/Core>
 
 #include "controller/control/scenario.h"
-#include "controller/model/arm_model.h"
+#include "model/arm_model.h"
 
 namespace lvi::control {
 

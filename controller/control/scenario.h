@@ -49,7 +49,7 @@
 
 #include <Eigen/Core>
 
-#include "controller/model/arm_model.h"
+#include "model/arm_model.h"
 #include "controller/qp/lvi_solver.h"
 
 namespace lvi::control {

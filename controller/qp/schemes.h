@@ -39,7 +39,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 
-#include "controller/model/arm_model.h"
+#include "model/arm_model.h"
 #include "controller/qp/qp_problem.h"
 
 namespace lvi::qp {

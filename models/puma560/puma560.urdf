@@ -13,7 +13,7 @@
   Motor data (rotor inertia Jm, gear ratio G, motor-side viscous B and Coulomb Tc) live in the
   <transmission> elements in the form Drake reads (drake:rotor_inertia, drake:gear_ratio);
   friction and acceleration limits use the lvictl: namespace. urdfdom ignores all of these;
-  controller/model/urdf_extras.cc reads them.
+  model/urdf_extras.cc reads them.
 -->
 <robot name="puma560" xmlns:drake="http://drake.mit.edu" xmlns:lvictl="https://github.com/lvictl/lvictl">
   <link name="base_link"/>

@@ -3,7 +3,7 @@
 // bound documented in docs/RUNNING.md; jitter filled online and derived from the period buckets;
 // a long run does not allocate per message and its summary does not depend on the run length
 // for memory. (RunMetrics' own behaviour is in tests/tools/run_metrics_test.cc.)
-#include "tools/logger/run_metrics.h"
+#include "metrics/run_metrics.h"
 
 #include "tests/common/alloc_counter.h"
 

@@ -7,7 +7,7 @@
 #include <string>
 
 #include "controller/control/controller.h"
-#include "controller/model/arm_model.h"
+#include "model/arm_model.h"
 
 namespace lvi::control::testing {
 

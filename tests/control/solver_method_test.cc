@@ -20,9 +20,9 @@
 #include "controller/control/controller.h"
 #include "controller/control/scenario.h"
 #include "controller/control/task.h"
-#include "controller/model/arm_model.h"
+#include "model/arm_model.h"
 #include "tests/control/closed_loop.h"
-#include "tools/lvi_sim/sim_runner.h"
+#include "sim/sim_runner.h"
 
 namespace lvi::control {
 namespace {

@@ -2,10 +2,6 @@
 # network namespace it creates (LABEL netns: root), check_fault.py asserts on the logger's
 # summary, the plant's counters and the fault analysis of the event log. Real-time runs share
 # the CPU badly: they hold one resource lock so ctest -j never runs two at once.
-# The injector binary lvi_fault is built here because tools/CMakeLists.txt lists its folders.
-if(NOT TARGET lvi_fault)
-  add_subdirectory(${LVI_SOURCE_DIR}/tools/fault ${CMAKE_BINARY_DIR}/tools/fault)
-endif()
 if(NOT TARGET lvi_fault OR NOT TARGET lvi_plant OR NOT TARGET lvi_controller OR NOT TARGET lvi_logger)
   message(FATAL_ERROR "tests/fault: lvi_fault, lvi_plant, lvi_controller or lvi_logger not defined: the fault tests cannot be registered")
 endif()

@@ -9,10 +9,10 @@
 
 #include <lcm/lcm-cpp.hpp>
 
-#include "controller/model/arm_model.h"
+#include "model/arm_model.h"
 #include "tests/fuzz/fuzz_common.h"
-#include "tools/logger/logger.h"
-#include "tools/logger/run_metrics.h"
+#include "metrics/logger.h"
+#include "metrics/run_metrics.h"
 
 namespace {
 lvi::tools::Limits PumaLimits() {

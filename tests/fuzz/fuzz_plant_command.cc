@@ -13,7 +13,7 @@
 
 #include <lcm/lcm-cpp.hpp>
 
-#include "controller/model/arm_model.h"
+#include "model/arm_model.h"
 #include "plant/bullet_plant.h"
 #include "plant/command_filter.h"
 #include "plant/plant_lcm.h"

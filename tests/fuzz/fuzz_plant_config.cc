@@ -4,7 +4,7 @@
 // exceptions may come out.
 #include <string>
 
-#include "controller/model/arm_model.h"
+#include "model/arm_model.h"
 #include "plant/bullet_plant.h"
 #include "plant/command_filter.h"
 #include "plant/plant_config.h"

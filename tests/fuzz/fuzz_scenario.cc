@@ -7,7 +7,7 @@
 
 #include "controller/control/controller.h"
 #include "controller/control/scenario.h"
-#include "controller/model/arm_model.h"
+#include "model/arm_model.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);

@@ -3,7 +3,7 @@
 // plant built from it. Only ModelError / PlantError may come out.
 #include <string>
 
-#include "controller/model/arm_model.h"
+#include "model/arm_model.h"
 #include "plant/bullet_plant.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {

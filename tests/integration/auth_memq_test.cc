@@ -2,7 +2,7 @@
 // (plant::RunPlantLoop, PlantLcmAdapter, CommandFilter, BulletPlant) with a key, and the
 // controller (MAC check, layout check, decode, StateDecoder, Controller::Step, ToLcm, signed
 // publish) with the same key, on one lcm::LCM. A hostile node without the key
-// (tools/fault/hostile.h: random bytes, truncated, bit-flipped and forged copies, seq jumps, NaN,
+// (sim/hostile.h: random bytes, truncated, bit-flipped and forged copies, seq jumps, NaN,
 // wrong joint counts, another session, unsigned commands, byte-exact replays of genuine
 // commands, states and statuses) publishes after every tick.
 //
@@ -26,7 +26,7 @@
 #include "controller/control/controller.h"
 #include "controller/control/scenario.h"
 #include "controller/lcm/controller_lcm.h"
-#include "controller/model/arm_model.h"
+#include "model/arm_model.h"
 #include "lvi/channels.h"
 #include "lvi/control_status_t.hpp"
 #include "lvi/joint_command_t.hpp"
@@ -36,7 +36,7 @@
 #include "plant/bullet_plant.h"
 #include "plant/command_filter.h"
 #include "plant/plant_loop.h"
-#include "tools/fault/hostile.h"
+#include "sim/hostile.h"
 
 namespace lvi {
 namespace {

@@ -16,7 +16,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "tools/lvi_sim/sim_runner.h"
+#include "sim/sim_runner.h"
 
 namespace {
 

@@ -10,7 +10,7 @@
 
 #include "controller/control/scenario.h"
 #include "tests/common/malloc_counter.h"
-#include "tools/lvi_sim/sim_runner.h"
+#include "sim/sim_runner.h"
 
 namespace lvi::tools {
 namespace {

@@ -14,7 +14,7 @@
 #include "controller/control/controller.h"
 #include "controller/control/scenario.h"
 #include "tests/integration/log_util.h"
-#include "tools/lvi_sim/sim_runner.h"
+#include "sim/sim_runner.h"
 
 namespace lvi::tools {
 namespace {

@@ -7,7 +7,7 @@
 #include <Eigen/Core>
 #include <gtest/gtest.h>
 
-#include "controller/model/arm_model.h"
+#include "model/arm_model.h"
 #include "tests/common/no_heap.h"
 
 namespace {

@@ -1,6 +1,6 @@
 // PUMA560 model: reference values of docs/PUMA560.md, finite-difference checks of J and
 // Jdot*qd, H against inverse dynamics, SPD-ness, and the power identity along a motion.
-#include "controller/model/arm_model.h"
+#include "model/arm_model.h"
 
 #include <cmath>
 #include <random>

@@ -31,7 +31,7 @@
 #include <gtest/gtest.h>
 
 #include "controller/control/scenario.h"
-#include "tools/lvi_sim/sim_runner.h"
+#include "sim/sim_runner.h"
 
 namespace lvi::tools {
 namespace {

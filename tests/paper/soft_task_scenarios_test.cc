@@ -32,8 +32,8 @@
 
 #include "controller/control/scenario.h"
 #include "controller/control/task.h"
-#include "controller/model/arm_model.h"
-#include "tools/lvi_sim/sim_runner.h"
+#include "model/arm_model.h"
+#include "sim/sim_runner.h"
 
 namespace lvi::tools {
 namespace {

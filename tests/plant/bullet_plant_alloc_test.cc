@@ -7,7 +7,7 @@
 
 #include <gtest/gtest.h>
 
-#include "controller/model/arm_model.h"
+#include "model/arm_model.h"
 #include "plant/bullet_plant.h"
 #include "plant/command_filter.h"
 #include "plant/safe_stop.h"

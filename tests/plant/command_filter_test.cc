@@ -7,7 +7,7 @@
 
 #include <gtest/gtest.h>
 
-#include "controller/model/arm_model.h"
+#include "model/arm_model.h"
 
 namespace lvi::plant {
 namespace {

@@ -24,7 +24,7 @@
 
 #include "controller/control/controller.h"
 #include "controller/control/scenario.h"
-#include "controller/model/arm_model.h"
+#include "model/arm_model.h"
 #include "plant/bullet_plant.h"
 #include "plant/command_filter.h"
 #include "plant/safe_stop.h"

@@ -10,7 +10,7 @@
 #include <gtest/gtest.h>
 #include <lcm/lcm-cpp.hpp>
 
-#include "controller/model/arm_model.h"
+#include "model/arm_model.h"
 #include "lvi/channels.h"
 #include "lvi/joint_command_t.hpp"
 #include "lvi/joint_state_t.hpp"

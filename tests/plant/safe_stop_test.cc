@@ -16,7 +16,7 @@
 
 #include <gtest/gtest.h>
 
-#include "controller/model/arm_model.h"
+#include "model/arm_model.h"
 #include "plant/bullet_plant.h"
 
 namespace lvi::plant {

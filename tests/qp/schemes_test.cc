@@ -8,7 +8,7 @@
 
 #include <gtest/gtest.h>
 
-#include "controller/model/arm_model.h"
+#include "model/arm_model.h"
 #include "controller/qp/lvi_solver.h"
 #include "controller/qp/schemes.h"
 

@@ -21,8 +21,8 @@
 #include "lvi/control_status_t.hpp"
 #include "lvi/joint_command_t.hpp"
 #include "lvi/joint_state_t.hpp"
-#include "tools/logger/logger.h"
-#include "tools/logger/run_metrics.h"
+#include "metrics/logger.h"
+#include "metrics/run_metrics.h"
 
 namespace lvi::tools {
 namespace {

@@ -11,7 +11,7 @@
 
 #include "common/stats/histogram.h"
 #include "tests/common/alloc_counter.h"
-#include "tools/logger/run_metrics.h"
+#include "metrics/run_metrics.h"
 
 namespace lvi::tools {
 namespace {

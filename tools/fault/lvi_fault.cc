@@ -27,7 +27,7 @@
 //       remaining length (at least 1 s). Prints {"q", "start", "end", "remaining_m",
 //       "original_length_m", "duration"}.
 //   lvi_fault hostile [--capture S] [--duration S] [--rate HZ] [--seed S] [--flood]
-//       A publisher without the key (tools/fault/hostile.h): captures genuine traffic, then sends
+//       A publisher without the key (sim/hostile.h): captures genuine traffic, then sends
 //       garbage, truncated, bit-flipped and forged copies, wrong joint counts, NaN, other
 //       sessions, unsigned commands, and byte-exact replays of genuine states, commands and
 //       statuses. Prints {"hostile": {"sent": {kind: n}, ...}}.
@@ -66,10 +66,10 @@
 #include "controller/control/controller.h"
 #include "controller/control/resume.h"
 #include "controller/control/scenario.h"
-#include "controller/model/arm_model.h"
+#include "model/arm_model.h"
 #include "lvi/channels.h"
 #include "lvi/wire_auth.h"
-#include "tools/fault/hostile.h"
+#include "sim/hostile.h"
 #include "lvi/wire_check.h"
 #include "lvi/wire_publish.h"
 #include "lvi/control_status_t.hpp"

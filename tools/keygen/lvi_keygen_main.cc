@@ -7,26 +7,20 @@
 
 #include <CLI/CLI.hpp>
 
+#include "common/cli/run_main.h"
+
 #include "lvi/wire_auth.h"
 
 int main(int argc, char** argv) {
   CLI::App app{
       "lvi_keygen: make a message-authentication key for lvi_plant, lvi_controller and lvi_logger "
-      "(32 random bytes, mode 0600; the file must not exist yet)"};
+      "(32 random bytes, mode 0600; the file must not exist yet)",
+      "lvi_keygen"};
   std::string path;
   bool check = false;
   app.add_option("file", path, "key file to create")->required();
   app.add_flag("--check", check, "only check that FILE is a usable key file (size, mode)");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::CallForHelp&) {
-    std::cout << app.help();
-    return 0;
-  } catch (const CLI::ParseError& e) {
-    std::cerr << "lvi_keygen: " << e.what() << " (see --help)" << std::endl;
-    return 2;
-  }
-  try {
+  return lvi::cli::RunMain(app, argc, argv, [&] {
     if (check) {
       (void)lvi::wire::LoadKeyFile(path);
     } else {
@@ -34,8 +28,5 @@ int main(int argc, char** argv) {
       std::cerr << "lvi_keygen: wrote a new key to " << path << " (mode 0600)" << std::endl;
     }
     return 0;
-  } catch (const std::exception& e) {
-    std::cerr << "lvi_keygen: " << e.what() << std::endl;
-    return 2;
-  }
+  });
 }

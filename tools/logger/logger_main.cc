@@ -17,10 +17,10 @@
 #include <CLI/CLI.hpp>
 #include <lcm/lcm-cpp.hpp>
 
-#include "controller/model/arm_model.h"
+#include "model/arm_model.h"
 #include "lvi/channels.h"
-#include "tools/logger/logger.h"
-#include "tools/logger/run_metrics.h"
+#include "metrics/logger.h"
+#include "metrics/run_metrics.h"
 
 namespace {
 
@@ -217,7 +217,7 @@ int Run(const Options& o) {
                                     {"unsigned", logger.auth().unsigned_mac},
                                     {"bad_mac", logger.auth().bad_mac}};
   // Commands / statuses of a session the plant was not applying (an impostor, a second
-  // controller): logged, not in the metrics (see tools/logger/logger.h).
+  // controller): logged, not in the metrics (see metrics/logger.h).
   j["foreign_session_commands"] = logger.foreign_session_commands();
   j["foreign_session_statuses"] = logger.foreign_session_statuses();
   j["logger"] = {{"lcm_url", url},

@@ -12,7 +12,7 @@
 #include <Eigen/SVD>
 #include <nlohmann/json.hpp>
 
-#include "controller/model/arm_model.h"
+#include "model/arm_model.h"
 
 namespace lvi::tools {
 namespace {

@@ -11,8 +11,8 @@
 #include <CLI/CLI.hpp>
 
 #include "controller/control/scenario.h"
-#include "tools/logger/run_metrics.h"
-#include "tools/lvi_sim/sim_runner.h"
+#include "metrics/run_metrics.h"
+#include "sim/sim_runner.h"
 
 namespace {
 

@@ -3,7 +3,7 @@
 Shared by tools/results/make_results.py and tools/plot/plot_figures.py. Pure functions of the
 files: no clock, no randomness, so the same run directory gives the same numbers.
 
-Units follow the logger's CSV (tools/logger/run_metrics.cc WriteCsvHeader): s, rad, rad/s,
+Units follow the logger's CSV (metrics/run_metrics.cc WriteCsvHeader): s, rad, rad/s,
 rad/s^2, N*m, us, m.
 """
 import csv

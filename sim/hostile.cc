@@ -1,4 +1,4 @@
-#include "tools/fault/hostile.h"
+#include "sim/hostile.h"
 
 #include <time.h>
 

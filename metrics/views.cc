@@ -1,4 +1,4 @@
-#include "tools/logger/views.h"
+#include "metrics/views.h"
 
 namespace lvi::tools {
 

@@ -1,4 +1,4 @@
-#include "tools/lvi_sim/sim_runner.h"
+#include "sim/sim_runner.h"
 
 #include <algorithm>
 #include <atomic>
@@ -23,8 +23,8 @@
 #include "lvi/joint_command_t.hpp"
 #include "lvi/joint_state_t.hpp"
 #include "plant/command_filter.h"
-#include "tools/logger/logger.h"
-#include "tools/logger/views.h"
+#include "metrics/logger.h"
+#include "metrics/views.h"
 
 #ifdef LVI_SIM_HAVE_PLANT_LCM
 #include "plant/plant_lcm.h"

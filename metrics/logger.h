@@ -39,7 +39,7 @@
 #include "lvi/joint_command_t.hpp"
 #include "lvi/joint_state_t.hpp"
 #include "lvi/wire_auth.h"
-#include "tools/logger/run_metrics.h"
+#include "metrics/run_metrics.h"
 
 namespace lvi::tools {
 

@@ -1,4 +1,4 @@
-#include "controller/model/arm_model.h"
+#include "model/arm_model.h"
 
 #include <cmath>
 #include <fstream>
@@ -13,7 +13,7 @@
 #include <console_bridge/console.h>
 #include <urdf_parser/urdf_parser.h>
 
-#include "controller/model/urdf_extras.h"
+#include "model/urdf_extras.h"
 
 namespace lvi::model {
 namespace {

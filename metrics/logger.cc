@@ -1,7 +1,7 @@
-#include "tools/logger/logger.h"
+#include "metrics/logger.h"
 
 #include "lvi/wire_check.h"
-#include "tools/logger/views.h"
+#include "metrics/views.h"
 
 #include <stdexcept>
 #include <utility>

@@ -50,7 +50,7 @@
 
 #include "controller/control/scenario.h"
 #include "plant/bullet_plant.h"
-#include "tools/logger/run_metrics.h"
+#include "metrics/run_metrics.h"
 
 namespace lvi::tools {
 

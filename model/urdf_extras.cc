@@ -1,4 +1,4 @@
-#include "controller/model/urdf_extras.h"
+#include "model/urdf_extras.h"
 
 #include <cctype>
 #include <cmath>

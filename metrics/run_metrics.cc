@@ -1,4 +1,4 @@
-#include "tools/logger/run_metrics.h"
+#include "metrics/run_metrics.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,7 +1,7 @@
 #pragma once
 // The one conversion of each decoded lvi message to the run-metrics view (tools/logger/
 // run_metrics.h): used by the logger's LCM adapter (logger.cc) and by the in-process simulator
-// (tools/lvi_sim/sim_runner.cc). Translation only: no checks (CheckState / CheckCommand /
+// (sim/sim_runner.cc). Translation only: no checks (CheckState / CheckCommand /
 // CheckStatus do those), no allocation, never throws.
 //
 // A view points into the message it was made from (arrays, strings): it is valid while that
@@ -10,7 +10,7 @@
 #include "lvi/control_status_t.hpp"
 #include "lvi/joint_command_t.hpp"
 #include "lvi/joint_state_t.hpp"
-#include "tools/logger/run_metrics.h"
+#include "metrics/run_metrics.h"
 
 namespace lvi::tools {
 
