@@ -16,3 +16,10 @@ target_include_directories(lvi_clock INTERFACE ${LVI_SOURCE_DIR})
 add_library(lvi_cli INTERFACE)
 target_include_directories(lvi_cli INTERFACE ${LVI_SOURCE_DIR})
 target_link_libraries(lvi_cli INTERFACE CLI11::CLI11)
+
+# lvi_toml: the one TOML reader of the configuration files (common/config/toml_reader.h): typed
+# getters, unknown-key errors, one-line "<kind> <file>: key '<key>': <problem>" messages.
+# Used by the scenario files (lvi_control) and lvi_plant's config (lvi_plant_config).
+add_library(lvi_toml config/toml_reader.cc)
+target_include_directories(lvi_toml PUBLIC ${LVI_SOURCE_DIR})
+target_link_libraries(lvi_toml PUBLIC tomlplusplus::tomlplusplus PRIVATE lvi_warnings)

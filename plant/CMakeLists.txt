@@ -19,7 +19,7 @@ add_library(lvi_plant_config plant_config.cc)
 target_include_directories(lvi_plant_config PUBLIC ${LVI_SOURCE_DIR})
 target_link_libraries(lvi_plant_config
   PUBLIC lvi_plant_lcm
-  PRIVATE tomlplusplus::tomlplusplus CLI11::CLI11 lvi_warnings)
+  PRIVATE lvi_toml lvi_cli CLI11::CLI11 lvi_warnings)
 target_compile_definitions(lvi_plant_config PRIVATE
   LVI_DEFAULT_URDF="${LVI_DEFAULT_URDF}" LVI_SOURCE_DIR="${LVI_SOURCE_DIR}")
 

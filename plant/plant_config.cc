@@ -8,6 +8,10 @@
 #include <CLI/CLI.hpp>
 #include <toml++/toml.h>
 
+#include "common/cli/parse_list.h"
+#include "common/config/toml_reader.h"
+#include "lvi/channels.h"
+
 #ifndef LVI_DEFAULT_URDF
 #error "LVI_DEFAULT_URDF must be defined by the build"
 #endif
@@ -15,79 +19,13 @@
 namespace lvi::plant {
 namespace {
 
-class Reader {
- public:
-  explicit Reader(std::string label) : label_(std::move(label)) {}
+using Reader = config::TomlReader;
 
-  [[noreturn]] void Fail(const std::string& key, const std::string& what) const {
-    throw ConfigError("config " + label_ + ": key '" + key + "': " + what);
-  }
+[[noreturn]] void ThrowConfigError(const std::string& message) { throw ConfigError(message); }
 
-  double Number(const toml::node& n, const std::string& key) const {
-    double v = 0.0;
-    if (auto i = n.as_integer()) {
-      v = static_cast<double>(i->get());
-    } else if (auto f = n.as_floating_point()) {
-      v = f->get();
-    } else {
-      Fail(key, "expected a number");
-    }
-    if (!std::isfinite(v)) Fail(key, "expected a finite number");
-    return v;
-  }
-  double Positive(const toml::node& n, const std::string& key) const {
-    const double v = Number(n, key);
-    if (!(v > 0.0)) Fail(key, "expected a value > 0, got " + Fmt(v));
-    return v;
-  }
-  double NonNegative(const toml::node& n, const std::string& key) const {
-    const double v = Number(n, key);
-    if (!(v >= 0.0)) Fail(key, "expected a value >= 0, got " + Fmt(v));
-    return v;
-  }
-  int64_t Integer(const toml::node& n, const std::string& key, int64_t lo, int64_t hi) const {
-    auto i = n.as_integer();
-    if (!i) Fail(key, "expected an integer");
-    const int64_t v = i->get();
-    if (v < lo || v > hi) {
-      Fail(key, "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) +
-                    "], got " + std::to_string(v));
-    }
-    return v;
-  }
-  bool Bool(const toml::node& n, const std::string& key) const {
-    auto b = n.as_boolean();
-    if (!b) Fail(key, "expected true or false");
-    return b->get();
-  }
-  std::string String(const toml::node& n, const std::string& key) const {
-    auto s = n.as_string();
-    if (!s) Fail(key, "expected a string");
-    return s->get();
-  }
-  Eigen::VectorXd Vector(const toml::node& n, const std::string& key) const {
-    auto a = n.as_array();
-    if (!a) Fail(key, "expected an array of numbers");
-    Eigen::VectorXd v(static_cast<Eigen::Index>(a->size()));
-    for (size_t i = 0; i < a->size(); ++i) {
-      v[static_cast<Eigen::Index>(i)] = Number((*a)[i], key + "[" + std::to_string(i) + "]");
-    }
-    return v;
-  }
-  const toml::table& Table(const toml::node& n, const std::string& key) const {
-    auto t = n.as_table();
-    if (!t) Fail(key, "expected a table");
-    return *t;
-  }
-  static std::string Fmt(double v) {
-    std::ostringstream os;
-    os << v;
-    return os.str();
-  }
-
- private:
-  std::string label_;
-};
+Eigen::VectorXd ToVector(const std::vector<double>& v) {
+  return Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size()));
+}
 
 StepMode ParseMode(const std::string& s, const std::string& where) {
   if (s == "lockstep") return StepMode::kLockstep;
@@ -95,8 +33,7 @@ StepMode ParseMode(const std::string& s, const std::string& where) {
   throw ConfigError(where + ": expected \"lockstep\" or \"realtime\", got \"" + s + "\"");
 }
 
-void Apply(const toml::table& root, const std::string& label, PlantConfig& cfg) {
-  Reader r(label);
+void Apply(const toml::table& root, const Reader& r, PlantConfig& cfg) {
   for (const auto& [k, node] : root) {
     const std::string key(k.str());
     if (key == "urdf") {
@@ -115,26 +52,26 @@ void Apply(const toml::table& root, const std::string& label, PlantConfig& cfg) 
         else if (s == "coulomb_smoothing") cfg.plant.coulomb_smoothing = r.Positive(n, name);
         else if (s == "solver_iterations") cfg.plant.solver_iterations = static_cast<int>(r.Integer(n, name, 1, 100000));
         else if (s == "limit_erp") cfg.plant.limit_erp = r.NonNegative(n, name);
-        else r.Fail(name, "unknown key");
+        else r.Unknown(name);
       }
     } else if (key == "start") {
       for (const auto& [k2, n] : r.Table(node, key)) {
         const std::string name = key + "." + std::string(k2.str());
         const std::string s(k2.str());
-        if (s == "q") cfg.q0 = r.Vector(n, name);
-        else if (s == "qd") cfg.qd0 = r.Vector(n, name);
-        else r.Fail(name, "unknown key");
+        if (s == "q") cfg.q0 = ToVector(r.Numbers(n, name));
+        else if (s == "qd") cfg.qd0 = ToVector(r.Numbers(n, name));
+        else r.Unknown(name);
       }
     } else if (key == "loop") {
       for (const auto& [k2, n] : r.Table(node, key)) {
         const std::string name = key + "." + std::string(k2.str());
         const std::string s(k2.str());
-        if (s == "mode") cfg.loop.mode = ParseMode(r.String(n, name), "config " + label + ": key '" + name + "'");
+        if (s == "mode") cfg.loop.mode = ParseMode(r.String(n, name), r.Where(name));
         else if (s == "republish_timeout") cfg.loop.republish_timeout = r.Positive(n, name);
         else if (s == "max_steps") cfg.loop.max_steps = r.Integer(n, name, 0, INT64_MAX);
         else if (s == "duration") cfg.loop.duration = r.NonNegative(n, name);
         else if (s == "log_interval") cfg.loop.log_interval = r.NonNegative(n, name);
-        else r.Fail(name, "unknown key");
+        else r.Unknown(name);
       }
     } else if (key == "watchdog") {
       for (const auto& [k2, n] : r.Table(node, key)) {
@@ -142,7 +79,7 @@ void Apply(const toml::table& root, const std::string& label, PlantConfig& cfg) 
         const std::string s(k2.str());
         if (s == "timeout") cfg.filter.watchdog_timeout = r.Positive(n, name);
         else if (s == "hold_damping") r.Fail(name, "no longer used: the hold is the [safe_stop] table (docs/PLANT.md)");
-        else r.Fail(name, "unknown key");
+        else r.Unknown(name);
       }
     } else if (key == "safe_stop") {
       SafeStopSettings& st = cfg.loop.safe_stop;
@@ -152,13 +89,13 @@ void Apply(const toml::table& root, const std::string& label, PlantConfig& cfg) 
         if (s == "synchronized") st.synchronized = r.Bool(n, name);
         else if (s == "decel_scale") {
           st.decel_scale = r.Positive(n, name);
-          if (st.decel_scale > 1.0) r.Fail(name, "expected a value in (0, 1], got " + Reader::Fmt(st.decel_scale));
+          if (st.decel_scale > 1.0) r.Fail(name, "expected a value in (0, 1], got " + Reader::Format(st.decel_scale));
         }
         else if (s == "kp") st.kp = r.NonNegative(n, name);
         else if (s == "kd") st.kd = r.NonNegative(n, name);
         else if (s == "standstill_velocity") st.standstill_velocity = r.Positive(n, name);
         else if (s == "standstill_time") st.standstill_time = r.NonNegative(n, name);
-        else r.Fail(name, "unknown key");
+        else r.Unknown(name);
       }
     } else if (key == "lcm") {
       for (const auto& [k2, n] : r.Table(node, key)) {
@@ -167,58 +104,32 @@ void Apply(const toml::table& root, const std::string& label, PlantConfig& cfg) 
         if (s == "url") cfg.lcm_url = r.String(n, name);
         else if (s == "state_channel") cfg.loop.state_channel = r.String(n, name);
         else if (s == "command_channel") cfg.loop.command_channel = r.String(n, name);
-        else r.Fail(name, "unknown key");
+        else r.Unknown(name);
       }
     } else {
-      r.Fail(key, "unknown key (expected urdf, plant, start, loop, watchdog, safe_stop, lcm)");
+      r.Unknown(key, "urdf, plant, start, loop, watchdog, safe_stop, lcm");
     }
   }
 }
 
 Eigen::VectorXd ParseList(const std::string& text, const std::string& flag) {
-  std::vector<double> v;
-  std::stringstream ss(text);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    try {
-      size_t pos = 0;
-      const double x = std::stod(item, &pos);
-      if (pos != item.size() && item.find_first_not_of(" \t", pos) != std::string::npos) throw std::invalid_argument(item);
-      if (!std::isfinite(x)) throw std::invalid_argument(item);
-      v.push_back(x);
-    } catch (const std::exception&) {
-      throw ConfigError(flag + ": expected comma-separated finite numbers, got \"" + text + "\"");
-    }
+  try {
+    return ToVector(cli::ParseList(text, flag));
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError(e.what());
   }
-  Eigen::VectorXd out(static_cast<Eigen::Index>(v.size()));
-  for (size_t i = 0; i < v.size(); ++i) out[static_cast<Eigen::Index>(i)] = v[i];
-  return out;
 }
 
 }  // namespace
 
 void LoadConfigString(const std::string& toml_text, const std::string& label, PlantConfig& cfg) {
-  toml::table root;
-  try {
-    root = toml::parse(toml_text, label);
-  } catch (const toml::parse_error& e) {
-    std::ostringstream os;
-    os << "config " << label << ": " << e.description() << " (line " << e.source().begin.line << ")";
-    throw ConfigError(os.str());
-  }
-  Apply(root, label, cfg);
+  const Reader r("config", label, ThrowConfigError);
+  Apply(r.Parse(toml_text), r, cfg);
 }
 
 void LoadConfigFile(const std::string& path, PlantConfig& cfg) {
-  toml::table root;
-  try {
-    root = toml::parse_file(path);
-  } catch (const toml::parse_error& e) {
-    std::ostringstream os;
-    os << "config " << path << ": " << e.description() << " (line " << e.source().begin.line << ")";
-    throw ConfigError(os.str());
-  }
-  Apply(root, path, cfg);
+  const Reader r("config", path, ThrowConfigError);
+  Apply(r.ParseFile(path), r, cfg);
 }
 
 std::string UrdfPath(const PlantConfig& cfg) { return cfg.urdf.empty() ? LVI_DEFAULT_URDF : cfg.urdf; }
@@ -239,8 +150,8 @@ bool ParseCommandLine(int argc, char** argv, PlantConfig& cfg) {
                  "required unless --insecure")
       ->envname("LVI_KEY_FILE");
   app.add_flag("--insecure", insecure, "run without a key: sign and verify nothing (a warning)");
-  app.add_option("--state-channel", state_ch, "state channel (default PUMA560_STATE)");
-  app.add_option("--command-channel", cmd_ch, "command channel (default PUMA560_COMMAND)");
+  app.add_option("--state-channel", state_ch, std::string("state channel (default ") + kStateChannel + ")");
+  app.add_option("--command-channel", cmd_ch, std::string("command channel (default ") + kCommandChannel + ")");
   app.add_option("--mode", mode, "lockstep or realtime (default lockstep)");
   app.add_option("--dt", dt, "step, s (default 0.001)");
   app.add_option("--rate", rate, "step rate, Hz (sets dt = 1/rate)");

@@ -59,9 +59,7 @@ Plan MakePlan(const control::Scenario& in, const SimSettings& s) {
   p.scenario = in;
   if (!s.scheme.empty()) {
     if (!control::IsKnownScheme(s.scheme)) {
-      std::string known;
-      for (const char* k : control::kSchemeNames) known += std::string(known.empty() ? "" : ", ") + k;
-      throw std::invalid_argument("unknown scheme '" + s.scheme + "' (expected one of " + known + ")");
+      throw std::invalid_argument(control::UnknownSchemeMessage(s.scheme));
     }
     p.scenario.scheme = s.scheme;
   }

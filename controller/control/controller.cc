@@ -197,13 +197,11 @@ struct Controller::Impl {
       Finish();
       return cmd;
     }
-    const TaskReference ref = task.At(t);
+    qref = task.At(t);
+    const TaskReference& ref = qref;
     st.ee_position = data.p;
     st.ee_reference = ref.r;
     st.ee_error = (ref.r - data.p).norm();
-    qref.r = ref.r;
-    qref.rd = ref.rd;
-    qref.rdd = ref.rdd;
 
     bool solved = false;
     try {
@@ -380,7 +378,7 @@ struct Controller::Impl {
   qp::QpDerivative dqp;
   qp::SoftTaskSolver solver;  // the scheme QP with the scenario's method, and its relaxation
   qp::PseudoinverseSolver pinv;
-  qp::TaskReference qref;
+  TaskReference qref;  // this tick's reference; the schemes read its qp::TaskReference part
   LineTask task;
   Eigen::VectorXd q0, q_ref, qd_ref, x_prev, x_band, x, xdot, qdd_cmd, last_q, relax_lo, relax_hi,
       relax_target;
@@ -399,8 +397,7 @@ Controller::Controller(const Scenario& scenario)
 
 Controller::Controller(model::Model model, const Scenario& scenario) {
   if (!IsKnownScheme(scenario.scheme)) {
-    throw ScenarioError("scheme: unknown scheme \"" + scenario.scheme +
-                        "\" (expected mtn, iwt, man, mke, mvn, conventional_mtn, pinv_man, pinv_mvn)");
+    throw ScenarioError("scheme: " + UnknownSchemeMessage(scenario.scheme));
   }
   impl_ = std::make_unique<Impl>(std::move(model), scenario);
 }

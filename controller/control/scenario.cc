@@ -9,6 +9,8 @@
 
 #include <toml++/toml.h>
 
+#include "common/config/toml_reader.h"
+
 #ifndef LVI_DEFAULT_URDF
 #error "LVI_DEFAULT_URDF must be defined by the build"
 #endif
@@ -21,106 +23,15 @@ namespace {
 
 namespace fs = std::filesystem;
 
-class Parser {
- public:
-  explicit Parser(std::string label) : label_(std::move(label)) {}
+using Parser = config::TomlReader;
 
-  [[noreturn]] void Fail(const std::string& key, const std::string& what) const {
-    throw ScenarioError("scenario " + label_ + ": key '" + key + "': " + what);
-  }
+[[noreturn]] void ThrowScenarioError(const std::string& message) { throw ScenarioError(message); }
 
-  static std::string TypeName(const toml::node& node) {
-    switch (node.type()) {
-      case toml::node_type::string: return "string";
-      case toml::node_type::integer: return "integer";
-      case toml::node_type::floating_point: return "float";
-      case toml::node_type::boolean: return "boolean";
-      case toml::node_type::array: return "array";
-      case toml::node_type::table: return "table";
-      default: return "date/time";
-    }
-  }
-
-  double Number(const toml::node& node, const std::string& key) const {
-    double v = 0.0;
-    if (auto i = node.as_integer()) {
-      v = static_cast<double>(i->get());
-    } else if (auto f = node.as_floating_point()) {
-      v = f->get();
-    } else {
-      Fail(key, "expected a number, got " + TypeName(node));
-    }
-    if (!std::isfinite(v)) Fail(key, "expected a finite number, got " + std::to_string(v));
-    return v;
-  }
-
-  std::string String(const toml::node& node, const std::string& key) const {
-    auto s = node.as_string();
-    if (!s) Fail(key, "expected a string, got " + TypeName(node));
-    return s->get();
-  }
-
-  bool Bool(const toml::node& node, const std::string& key) const {
-    auto b = node.as_boolean();
-    if (!b) Fail(key, "expected a boolean, got " + TypeName(node));
-    return b->get();
-  }
-
-  int Integer(const toml::node& node, const std::string& key) const {
-    auto i = node.as_integer();
-    if (!i) Fail(key, "expected an integer, got " + TypeName(node));
-    const int64_t v = i->get();
-    if (v < 0 || v > 1000000000) Fail(key, "expected an integer in [0, 1e9], got " + std::to_string(v));
-    return static_cast<int>(v);
-  }
-
-  std::vector<double> Numbers(const toml::node& node, const std::string& key) const {
-    auto a = node.as_array();
-    if (!a) Fail(key, "expected an array of numbers, got " + TypeName(node));
-    std::vector<double> out;
-    for (size_t i = 0; i < a->size(); ++i) {
-      out.push_back(Number((*a)[i], key + "[" + std::to_string(i) + "]"));
-    }
-    return out;
-  }
-
-  // A number or an array of numbers (limit overrides).
-  std::vector<double> NumberOrNumbers(const toml::node& node, const std::string& key) const {
-    if (node.is_array()) {
-      auto v = Numbers(node, key);
-      if (v.empty()) Fail(key, "expected at least one number, got an empty array");
-      return v;
-    }
-    return {Number(node, key)};
-  }
-
-  Eigen::Vector3d Vector3(const toml::node& node, const std::string& key) const {
-    auto v = Numbers(node, key);
-    if (v.size() != 3) Fail(key, "expected 3 numbers (m), got " + std::to_string(v.size()));
-    return Eigen::Vector3d(v[0], v[1], v[2]);
-  }
-
-  const toml::table& Table(const toml::node& node, const std::string& key) const {
-    auto t = node.as_table();
-    if (!t) Fail(key, "expected a table, got " + TypeName(node));
-    return *t;
-  }
-
-  void Positive(double v, const std::string& key) const {
-    if (!(v > 0.0)) Fail(key, "expected a value > 0, got " + Format(v));
-  }
-  void NonNegative(double v, const std::string& key) const {
-    if (!(v >= 0.0)) Fail(key, "expected a value >= 0, got " + Format(v));
-  }
-  static std::string Format(double v) {
-    std::ostringstream os;
-    os << v;
-    return os.str();
-  }
-
- private:
-  std::string label_;
-};
+Eigen::Vector3d Vector3(const Parser& P, const toml::node& node, const std::string& key) {
+  const auto v = P.Numbers(node, key);
+  if (v.size() != 3) P.Fail(key, "expected 3 numbers (m), got " + std::to_string(v.size()));
+  return Eigen::Vector3d(v[0], v[1], v[2]);
+}
 
 std::string ResolveUrdf(const std::string& path, const std::string& base_dir) {
   const fs::path p(path);
@@ -142,14 +53,14 @@ void ParseLine(const Parser& P, const toml::table& t, Scenario& s) {
         if (v != "fk") P.Fail(full, "expected \"fk\" or 3 numbers, got \"" + v + "\"");
         s.line_start_fk = true;
       } else {
-        s.line_start = P.Vector3(node, full);
+        s.line_start = Vector3(P, node, full);
         s.line_start_fk = false;
       }
     } else if (key == "delta") {
-      s.line_delta = P.Vector3(node, full);
+      s.line_delta = Vector3(P, node, full);
       have_delta = true;
     } else {
-      P.Fail(full, "unknown key (expected start, delta)");
+      P.Unknown(full, "start, delta");
     }
   }
   if (!have_delta) P.Fail("line.delta", "missing");
@@ -164,17 +75,17 @@ void ParseBounds(const Parser& P, const toml::table& t, Scenario& s) {
       if (!(s.eta_p > 0.0 && s.eta_p <= 1.0)) P.Fail(full, "expected a value in (0, 1], got " + Parser::Format(s.eta_p));
     } else if (key == "mu_p") {
       s.mu_p = P.Number(node, full);
-      P.Positive(s.mu_p, full);
+      P.RequirePositive(s.mu_p, full);
     } else if (key == "mu_v") {
       s.mu_v = P.Number(node, full);
-      P.Positive(s.mu_v, full);
+      P.RequirePositive(s.mu_v, full);
     } else if (key == "joint_limit_conversion") {
       const std::string v = P.String(node, full);
       if (v == "paper") s.joint_limit_conversion = qp::JointLimitConversion::kPaper;
       else if (v == "cascaded") s.joint_limit_conversion = qp::JointLimitConversion::kCascaded;
       else P.Fail(full, "expected \"paper\" or \"cascaded\", got \"" + v + "\"");
     } else {
-      P.Fail(full, "unknown key (expected eta_p, mu_p, mu_v, joint_limit_conversion)");
+      P.Unknown(full, "eta_p, mu_p, mu_v, joint_limit_conversion");
     }
   }
 }
@@ -191,9 +102,9 @@ void ParseGains(const Parser& P, const toml::table& t, Scenario& s) {
     else if (key == "joint_kd") target = &s.gains.joint_kd;
     else if (key == "hold_kd") target = &s.gains.hold_kd;
     else if (key == "self_motion_damping") target = &s.gains.self_motion_damping;
-    else P.Fail(full, "unknown key (expected task_kp, task_kd, velocity_task_kp, joint_kp, joint_kd, hold_kd, self_motion_damping)");
+    else P.Unknown(full, "task_kp, task_kd, velocity_task_kp, joint_kp, joint_kd, hold_kd, self_motion_damping");
     *target = P.Number(node, full);
-    P.NonNegative(*target, full);
+    P.RequireNonNegative(*target, full);
   }
 }
 
@@ -213,12 +124,12 @@ void ParseLimits(const Parser& P, const toml::table& t, Scenario& s) {
     else if (key == "qdd_scale") { target = &s.limits.qdd_scale; scale = true; }
     else if (key == "tau_scale") { target = &s.limits.tau_scale; scale = true; }
     else {
-      P.Fail(full, "unknown key (expected q_min, q_max, qd_max, qdd_max, tau_max, q_scale, "
-                   "qd_scale, qdd_scale, tau_scale)");
+      P.Unknown(full, "q_min, q_max, qd_max, qdd_max, tau_max, q_scale, "
+                   "qd_scale, qdd_scale, tau_scale");
     }
     target->values = P.NumberOrNumbers(node, full);
     if (scale || key == "qd_max" || key == "qdd_max" || key == "tau_max") {
-      for (double v : target->values) P.Positive(v, full);
+      for (double v : target->values) P.RequirePositive(v, full);
     }
   }
 }
@@ -229,16 +140,16 @@ void ParseSolver(const Parser& P, const toml::table& t, Scenario& s) {
     const std::string full = "solver." + key;
     if (key == "tolerance") {
       s.solver.tolerance = P.Number(node, full);
-      P.Positive(s.solver.tolerance, full);
+      P.RequirePositive(s.solver.tolerance, full);
     } else if (key == "inaccurate_tolerance") {
       s.solver.inaccurate_tolerance = P.Number(node, full);
-      P.Positive(s.solver.inaccurate_tolerance, full);
+      P.RequirePositive(s.solver.inaccurate_tolerance, full);
     } else if (key == "max_iterations") {
-      s.solver.max_iterations = P.Integer(node, full);
+      s.solver.max_iterations = static_cast<int>(P.Integer(node, full, 0, 1000000000));
       if (s.solver.max_iterations < 1) P.Fail(full, "expected an integer >= 1, got 0");
     } else if (key == "time_cap_us") {
       s.solver.time_cap_us = P.Number(node, full);
-      P.NonNegative(s.solver.time_cap_us, full);
+      P.RequireNonNegative(s.solver.time_cap_us, full);
     } else if (key == "warm_start") {
       s.solver.warm_start = P.Bool(node, full);
     } else if (key == "method") {
@@ -249,19 +160,18 @@ void ParseSolver(const Parser& P, const toml::table& t, Scenario& s) {
       else P.Fail(full, "expected \"discrete\", \"projection\" or \"network\", got \"" + m + "\"");
     } else if (key == "gamma") {
       s.solver.gamma = P.Number(node, full);
-      P.Positive(s.solver.gamma, full);
+      P.RequirePositive(s.solver.gamma, full);
     } else if (key == "network_settle_time") {
       s.solver.network_settle_time = P.Number(node, full);
-      P.NonNegative(s.solver.network_settle_time, full);
+      P.RequireNonNegative(s.solver.network_settle_time, full);
     } else if (key == "network_scaling") {
       s.solver.network_scaling = P.Bool(node, full);
     } else if (key == "network_substeps") {
-      s.solver.network_substeps = P.Integer(node, full);
+      s.solver.network_substeps = static_cast<int>(P.Integer(node, full, 0, 1000000000));
       if (s.solver.network_substeps < 1) P.Fail(full, "expected an integer >= 1, got 0");
     } else {
-      P.Fail(full, "unknown key (expected tolerance, inaccurate_tolerance, max_iterations, "
-                   "time_cap_us, warm_start, method, gamma, network_substeps, network_settle_time, "
-                   "network_scaling)");
+      P.Unknown(full, "tolerance, inaccurate_tolerance, max_iterations, time_cap_us, warm_start, "
+                      "method, gamma, network_substeps, network_settle_time, network_scaling");
     }
   }
 }
@@ -275,18 +185,14 @@ bool IsKnownScheme(const std::string& name) {
   return false;
 }
 
+std::string UnknownSchemeMessage(const std::string& name) {
+  return "unknown scheme \"" + name + "\" (expected " + SchemeNameList() + ")";
+}
+
 Scenario ParseScenario(const std::string& toml_text, const std::string& base_dir,
                        const std::string& label) {
-  const Parser P(label);
-  toml::table root;
-  try {
-    root = toml::parse(toml_text, label);
-  } catch (const toml::parse_error& e) {
-    std::ostringstream os;
-    os << "scenario " << label << ": TOML syntax error at line " << e.source().begin.line
-       << ": " << e.description();
-    throw ScenarioError(os.str());
-  }
+  const Parser P("scenario", label, ThrowScenarioError);
+  const toml::table root = P.Parse(toml_text);
 
   Scenario s;
   s.urdf = LVI_DEFAULT_URDF;
@@ -311,11 +217,11 @@ Scenario ParseScenario(const std::string& toml_text, const std::string& base_dir
       have_q0 = true;
     } else if (key == "duration") {
       s.duration = P.Number(node, key);
-      P.Positive(s.duration, key);
+      P.RequirePositive(s.duration, key);
       have_duration = true;
     } else if (key == "hold") {
       s.hold = P.Number(node, key);
-      P.NonNegative(s.hold, key);
+      P.RequireNonNegative(s.hold, key);
     } else if (key == "rate_hz") {
       s.rate_hz = P.Number(node, key);
       if (!(s.rate_hz >= 1.0 && s.rate_hz <= 10000.0)) {
@@ -324,8 +230,7 @@ Scenario ParseScenario(const std::string& toml_text, const std::string& base_dir
     } else if (key == "scheme") {
       s.scheme = P.String(node, key);
       if (!IsKnownScheme(s.scheme)) {
-        P.Fail(key, "unknown scheme \"" + s.scheme +
-                        "\" (expected mtn, iwt, man, mke, mvn, conventional_mtn, pinv_man, pinv_mvn)");
+        P.Fail(key, UnknownSchemeMessage(s.scheme));
       }
     } else if (key == "line") {
       ParseLine(P, P.Table(node, key), s);
@@ -339,8 +244,8 @@ Scenario ParseScenario(const std::string& toml_text, const std::string& base_dir
     } else if (key == "solver") {
       ParseSolver(P, P.Table(node, key), s);
     } else {
-      P.Fail(key, "unknown key (expected name, urdf, frame, q0, duration, hold, rate_hz, scheme, "
-                  "line, bounds, gains, limits, solver)");
+      P.Unknown(key, "name, urdf, frame, q0, duration, hold, rate_hz, scheme, "
+                  "line, bounds, gains, limits, solver");
     }
   }
   if (!have_name) P.Fail("name", "missing");

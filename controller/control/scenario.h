@@ -51,6 +51,7 @@
 
 #include "model/arm_model.h"
 #include "controller/qp/lvi_solver.h"
+#include "controller/qp/schemes.h"
 
 namespace lvi::control {
 
@@ -59,10 +60,14 @@ class ScenarioError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// Scheme names accepted in scenario files and on the command line.
-inline constexpr std::array<const char*, 8> kSchemeNames = {
-    "mtn", "iwt", "man", "mke", "mvn", "conventional_mtn", "pinv_man", "pinv_mvn"};
+// Scheme names accepted in scenario files and on the command line: the one list is
+// qp::kSchemeNames (controller/qp/schemes.h); SchemeNameList() joins it for messages and --help.
+using qp::kSchemeNames;
+using qp::SchemeNameList;
 bool IsKnownScheme(const std::string& name);
+// "unknown scheme \"<name>\" (expected mtn, iwt, ..., pinv_mvn)": the one message for a bad
+// scheme name, in scenario files, in the Controller and for --scheme flags.
+std::string UnknownSchemeMessage(const std::string& name);
 
 struct Gains {
   double task_kp = 0.0;   // 1/s^2, acceleration level: d = rdd_a + Kd (rd - J qd) + Kp e
@@ -101,9 +106,10 @@ struct Scenario {
   double rate_hz = 1000.0;
   std::string scheme = "mtn";
 
-  double eta_p = 0.9;  // eq. (9)
-  double mu_p = 20.0;  // eqs. (9), (22)
-  double mu_v = 20.0;  // eq. (10)
+  // Defaults: qp::SchemeSettings's (the one place they are defined).
+  double eta_p = qp::SchemeSettings().eta_p;  // eq. (9)
+  double mu_p = qp::SchemeSettings().mu_p;    // eqs. (9), (22)
+  double mu_v = qp::SchemeSettings().mu_v;    // eq. (10)
   qp::JointLimitConversion joint_limit_conversion = qp::JointLimitConversion::kPaper;
 
   Gains gains;

@@ -15,14 +15,14 @@
 
 #include <Eigen/Core>
 
+#include "controller/qp/schemes.h"
+
 namespace lvi::control {
 
-// Reference position, velocity and acceleration at one instant (m, m/s, m/s^2).
-struct TaskReference {
-  Eigen::Vector3d r = Eigen::Vector3d::Zero();    // r_d
-  Eigen::Vector3d rd = Eigen::Vector3d::Zero();   // dr_d/dt
-  Eigen::Vector3d rdd = Eigen::Vector3d::Zero();  // d^2 r_d/dt^2
-  double s = 0.0, sd = 0.0, sdd = 0.0;            // path coordinate and its derivatives
+// Reference position, velocity and acceleration at one instant (m, m/s, m/s^2): the schemes'
+// qp::TaskReference (r, rd, rdd; defined once in controller/qp/schemes.h) plus the path coordinate.
+struct TaskReference : qp::TaskReference {
+  double s = 0.0, sd = 0.0, sdd = 0.0;  // path coordinate and its derivatives
 };
 
 class LineTask {

@@ -1,8 +1,4 @@
 # lvi_controller_lcm: translates between the controller core's structs and the LCM messages.
-if(NOT TARGET lvi_control)
-  message(STATUS "controller/lcm: lvi_control not defined; lvi_controller_lcm skipped")
-  return()
-endif()
 add_library(lvi_controller_lcm controller_lcm.cc)
 target_include_directories(lvi_controller_lcm PUBLIC ${LVI_SOURCE_DIR})
 target_link_libraries(lvi_controller_lcm

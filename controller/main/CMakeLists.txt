@@ -1,9 +1,4 @@
 # lvi_controller: the controller process (clock and transport around the pure core).
-if(NOT TARGET lvi_controller_lcm)
-  message(STATUS "controller/main: lvi_controller_lcm not defined; lvi_controller skipped")
-  return()
-endif()
-find_package(Threads REQUIRED)
 add_library(lvi_control_loop control_loop.cc)
 target_include_directories(lvi_control_loop PUBLIC ${LVI_SOURCE_DIR})
 target_link_libraries(lvi_control_loop

@@ -118,8 +118,7 @@ int main(int argc, char** argv) {
   o.command_channel = lvi::kCommandChannel;
   o.status_channel = lvi::kStatusChannel;
   app.add_option("--scenario", scenario_path, "scenario TOML file")->capture_default_str();
-  app.add_option("--scheme", scheme, "override the scenario's scheme: mtn, iwt, man, mke, mvn, "
-                                     "conventional_mtn, pinv_man, pinv_mvn");
+  app.add_option("--scheme", scheme, "override the scenario's scheme: " + SchemeNameList());
   app.add_option("--mode", mode, "realtime (fixed rate on the monotonic clock) or lockstep "
                                  "(driven by state messages)")
       ->check(CLI::IsMember({"realtime", "lockstep"}))
@@ -191,8 +190,7 @@ int main(int argc, char** argv) {
     Scenario sc = LoadScenarioFile(scenario_path);
     if (!scheme.empty()) {
       if (!IsKnownScheme(scheme)) {
-        throw ScenarioError("--scheme: unknown scheme \"" + scheme +
-                            "\" (expected mtn, iwt, man, mke, mvn, conventional_mtn, pinv_man, pinv_mvn)");
+        throw ScenarioError("--scheme: " + UnknownSchemeMessage(scheme));
       }
       sc.scheme = scheme;
     }

@@ -37,12 +37,16 @@ const char* ToString(Scheme scheme) { return kSchemeNames[static_cast<size_t>(sc
 Scheme ParseScheme(const std::string& name) {
   for (size_t i = 0; i < kSchemeNames.size(); ++i)
     if (name == kSchemeNames[i]) return static_cast<Scheme>(i);
-  std::string valid;
+  throw std::invalid_argument("unknown scheme '" + name + "'; expected one of: " + SchemeNameList());
+}
+
+std::string SchemeNameList() {
+  std::string list;
   for (size_t i = 0; i < kSchemeNames.size(); ++i) {
-    if (i > 0) valid += ", ";
-    valid += kSchemeNames[i];
+    if (i > 0) list += ", ";
+    list += kSchemeNames[i];
   }
-  throw std::invalid_argument("unknown scheme '" + name + "'; expected one of: " + valid);
+  return list;
 }
 
 const char* ToString(JointLimitConversion conversion) {

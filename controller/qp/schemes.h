@@ -59,6 +59,8 @@ enum class Scheme {
 inline constexpr std::array<const char*, 8> kSchemeNames = {
     "mtn", "iwt", "man", "mke", "mvn", "conventional_mtn", "pinv_man", "pinv_mvn"};
 const char* ToString(Scheme scheme);
+// kSchemeNames joined by ", " ("mtn, iwt, ..., pinv_mvn"): the one list for messages and --help.
+std::string SchemeNameList();
 // Throws std::invalid_argument("unknown scheme 'foo'; expected one of: mtn, iwt, ...").
 Scheme ParseScheme(const std::string& name);
 bool IsVelocityLevel(Scheme scheme);  // mke, mvn, pinv_mvn: x = qd

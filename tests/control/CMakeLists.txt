@@ -1,7 +1,4 @@
 # Controller core, scenario files and the controller's LCM adapter.
-if(NOT TARGET lvi_controller_lcm)
-  message(FATAL_ERROR "tests/control: lvi_controller_lcm not defined: the controller tests cannot be registered")
-endif()
 lvi_add_gtest(control_task_test SOURCES task_test.cc LIBS lvi_control)
 lvi_add_gtest(control_scenario_test SOURCES scenario_test.cc LIBS lvi_control)
 lvi_add_gtest(control_safety_test SOURCES safety_test.cc LIBS lvi_control)

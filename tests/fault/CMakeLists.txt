@@ -2,10 +2,6 @@
 # network namespace it creates (LABEL netns: root), check_fault.py asserts on the logger's
 # summary, the plant's counters and the fault analysis of the event log. Real-time runs share
 # the CPU badly: they hold one resource lock so ctest -j never runs two at once.
-if(NOT TARGET lvi_fault OR NOT TARGET lvi_plant OR NOT TARGET lvi_controller OR NOT TARGET lvi_logger)
-  message(FATAL_ERROR "tests/fault: lvi_fault, lvi_plant, lvi_controller or lvi_logger not defined: the fault tests cannot be registered")
-endif()
-
 set(_ft ${CMAKE_CURRENT_SOURCE_DIR}/fault_test.sh)
 function(lvi_fault_test name fault)
   add_test(NAME ${name} COMMAND ${_ft} ${fault} ${CMAKE_BINARY_DIR} ${ARGN})

@@ -1,10 +1,6 @@
 # Integration tests: the closed loop in one process (lvi_sim_core), deterministic replay,
 # the memq:// lockstep path through the real adapters, the lvi_sim CLI, and (label "netns",
 # root) tools/launch.sh over multicast in a network namespace.
-if(NOT TARGET lvi_sim_core)
-  message(FATAL_ERROR "tests/integration: lvi_sim_core not defined: the integration tests cannot be registered")
-endif()
-
 lvi_add_gtest(integration_sim_replay_test SOURCES sim_replay_test.cc LIBS lvi_sim_core)
 lvi_add_alloc_gtest(integration_sim_alloc_test SOURCES sim_alloc_test.cc LIBS lvi_sim_core)
 lvi_add_gtest(integration_closed_loop_memq_test SOURCES closed_loop_memq_test.cc LIBS lvi_sim_core)

@@ -1,8 +1,5 @@
 # The paper reproduction (issue 6): claims checked through lvi_sim_core, and the results
 # script's verdict logic (tools/results) on synthetic runs.
-if(NOT TARGET lvi_sim_core)
-  message(FATAL_ERROR "tests/paper: lvi_sim_core not defined: paper_claims_test cannot be built")
-endif()
 lvi_add_gtest(paper_claims_test SOURCES paper_claims_test.cc LIBS lvi_sim_core)
 lvi_add_gtest(paper_soft_task_test SOURCES soft_task_scenarios_test.cc LIBS lvi_sim_core)
 

@@ -39,7 +39,7 @@ TEST(PlantConfigTest, BadValuesNameTheKey) {
   EXPECT_EQ(message("[loop]\nmode = \"fast\"\n"),
             "config t: key 'loop.mode': expected \"lockstep\" or \"realtime\", got \"fast\"");
   EXPECT_NE(message("[plant\n").find("config t:"), std::string::npos);
-  EXPECT_EQ(message("[start]\nq = [1, \"a\"]\n"), "config t: key 'start.q[1]': expected a number");
+  EXPECT_EQ(message("[start]\nq = [1, \"a\"]\n"), "config t: key 'start.q[1]': expected a number, got string");
 }
 
 TEST(PlantConfigTest, FlagsOverride) {

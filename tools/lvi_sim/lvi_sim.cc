@@ -86,9 +86,7 @@ int Run(const Options& o) {
   // Check every flag before the first run starts.
   for (const auto& s : schemes) {
     if (!s.empty() && !lvi::control::IsKnownScheme(s)) {
-      std::string known;
-      for (const char* k : lvi::control::kSchemeNames) known += std::string(known.empty() ? "" : ", ") + k;
-      throw std::invalid_argument("--scheme: unknown scheme '" + s + "' (expected one of " + known + ")");
+      throw std::invalid_argument("--scheme: " + lvi::control::UnknownSchemeMessage(s));
     }
   }
   bool all_completed = true;
