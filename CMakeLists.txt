@@ -21,9 +21,19 @@ include(cmake/LviWarnings.cmake)
 include(cmake/LviDependencies.cmake)
 include(cmake/LcmGen.cmake)
 
-# One fact, one place: the default robot description every binary falls back to.
-set(LVI_DEFAULT_URDF "${CMAKE_CURRENT_SOURCE_DIR}/models/puma560/puma560.urdf")
+include(GNUInstallDirs)
+
+# The source tree, for include paths and for tests and benchmarks (which read the tree's files).
+# No binary has a path of this machine compiled in: they find models/, scenarios/ and config/
+# through common/paths (share/lvictl beside an ancestor of the executable). In the build tree
+# that is <build>/share/lvictl, a link to the source tree made here; installed, it is
+# <prefix>/share/lvictl (cmake/LviInstall.cmake).
 set(LVI_SOURCE_DIR "${CMAKE_CURRENT_SOURCE_DIR}")
+set(LVI_DEFAULT_URDF "${LVI_SOURCE_DIR}/models/puma560/puma560.urdf")  # tests and benchmarks only
+file(MAKE_DIRECTORY "${CMAKE_BINARY_DIR}/share")
+if(NOT EXISTS "${CMAKE_BINARY_DIR}/share/lvictl")
+  file(CREATE_LINK "${LVI_SOURCE_DIR}" "${CMAKE_BINARY_DIR}/share/lvictl" SYMBOLIC)
+endif()
 
 if(LVI_BUILD_TESTS)
   enable_testing()

@@ -23,3 +23,10 @@ target_link_libraries(lvi_cli INTERFACE CLI11::CLI11)
 add_library(lvi_toml config/toml_reader.cc)
 target_include_directories(lvi_toml PUBLIC ${LVI_SOURCE_DIR})
 target_link_libraries(lvi_toml PUBLIC tomlplusplus::tomlplusplus PRIVATE lvi_warnings)
+
+# lvi_paths: where the binaries find models/, scenarios/ and config/ (common/paths/paths.h):
+# $LVI_DATA_DIR, else share/lvictl beside an ancestor of the executable's directory (installed:
+# <prefix>/share/lvictl; build tree: the link <build>/share/lvictl made by the top CMakeLists.txt).
+add_library(lvi_paths paths/paths.cc)
+target_include_directories(lvi_paths PUBLIC ${LVI_SOURCE_DIR})
+target_link_libraries(lvi_paths PRIVATE lvi_warnings)

@@ -19,9 +19,7 @@ add_library(lvi_plant_config plant_config.cc)
 target_include_directories(lvi_plant_config PUBLIC ${LVI_SOURCE_DIR})
 target_link_libraries(lvi_plant_config
   PUBLIC lvi_plant_lcm
-  PRIVATE lvi_toml lvi_cli CLI11::CLI11 lvi_warnings)
-target_compile_definitions(lvi_plant_config PRIVATE
-  LVI_DEFAULT_URDF="${LVI_DEFAULT_URDF}" LVI_SOURCE_DIR="${LVI_SOURCE_DIR}")
+  PRIVATE lvi_toml lvi_paths lvi_cli CLI11::CLI11 lvi_warnings)
 
 add_executable(lvi_plant plant_main.cc)
 target_link_libraries(lvi_plant PRIVATE lvi_plant_config lvi_plant_lcm lvi_warnings)

@@ -10,11 +10,9 @@
 
 #include "common/cli/parse_list.h"
 #include "common/config/toml_reader.h"
+#include "common/paths/paths.h"
 #include "lvi/channels.h"
 
-#ifndef LVI_DEFAULT_URDF
-#error "LVI_DEFAULT_URDF must be defined by the build"
-#endif
 
 namespace lvi::plant {
 namespace {
@@ -132,7 +130,7 @@ void LoadConfigFile(const std::string& path, PlantConfig& cfg) {
   Apply(r.ParseFile(path), r, cfg);
 }
 
-std::string UrdfPath(const PlantConfig& cfg) { return cfg.urdf.empty() ? LVI_DEFAULT_URDF : cfg.urdf; }
+std::string UrdfPath(const PlantConfig& cfg) { return cfg.urdf.empty() ? paths::DefaultUrdf() : cfg.urdf; }
 
 bool ParseCommandLine(int argc, char** argv, PlantConfig& cfg) {
   CLI::App app{"lvi_plant: Bullet PUMA560 plant over LCM (lockstep or real time)"};

@@ -21,7 +21,7 @@ class ConfigError : public std::runtime_error {
 };
 
 struct PlantConfig {
-  std::string urdf;                 // empty = the PUMA560 URDF of this source tree
+  std::string urdf;                 // empty = paths::DefaultUrdf() (the PUMA560 of the data directory)
   std::string lcm_url;              // empty = LCM_DEFAULT_URL or LCM's default
   std::string key_file;             // --key-file (or LVI_KEY_FILE): message-authentication key
   bool insecure = false;            // --insecure: no key, nothing signed or verified

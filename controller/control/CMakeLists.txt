@@ -2,8 +2,6 @@
 # (no LCM, no clock).
 add_library(lvi_control task.cc scenario.cc safety.cc controller.cc resume.cc)
 target_include_directories(lvi_control PUBLIC ${LVI_SOURCE_DIR})
-target_compile_definitions(lvi_control PRIVATE
-  LVI_DEFAULT_URDF="${LVI_DEFAULT_URDF}" LVI_SOURCE_DIR="${LVI_SOURCE_DIR}")
 target_link_libraries(lvi_control
   PUBLIC lvi_model lvi_qp Eigen3::Eigen
-  PRIVATE lvi_toml lvi_warnings)
+  PRIVATE lvi_toml lvi_paths lvi_warnings)

@@ -10,13 +10,8 @@
 #include <toml++/toml.h>
 
 #include "common/config/toml_reader.h"
+#include "common/paths/paths.h"
 
-#ifndef LVI_DEFAULT_URDF
-#error "LVI_DEFAULT_URDF must be defined by the build"
-#endif
-#ifndef LVI_SOURCE_DIR
-#error "LVI_SOURCE_DIR must be defined by the build"
-#endif
 
 namespace lvi::control {
 namespace {
@@ -39,7 +34,7 @@ std::string ResolveUrdf(const std::string& path, const std::string& base_dir) {
   const fs::path local = fs::path(base_dir) / p;
   std::error_code ec;
   if (fs::exists(local, ec)) return local.lexically_normal().string();
-  return (fs::path(LVI_SOURCE_DIR) / p).lexically_normal().string();
+  return fs::path(paths::ResolveData(path)).lexically_normal().string();
 }
 
 void ParseLine(const Parser& P, const toml::table& t, Scenario& s) {
@@ -195,7 +190,7 @@ Scenario ParseScenario(const std::string& toml_text, const std::string& base_dir
   const toml::table root = P.Parse(toml_text);
 
   Scenario s;
-  s.urdf = LVI_DEFAULT_URDF;
+  s.urdf = paths::DefaultUrdf();
   bool have_name = false, have_q0 = false, have_line = false, have_duration = false;
   for (const auto& [k, node] : root) {
     const std::string key(k.str());
@@ -255,7 +250,8 @@ Scenario ParseScenario(const std::string& toml_text, const std::string& base_dir
   return s;
 }
 
-Scenario LoadScenarioFile(const std::string& path) {
+Scenario LoadScenarioFile(const std::string& name_or_path) {
+  const std::string path = paths::ResolveScenario(name_or_path);
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ScenarioError("scenario " + path + ": cannot open file");
   std::ostringstream os;

@@ -6,7 +6,8 @@
 //   name      = "paper"                       string, required
 //   urdf      = "models/puma560/puma560.urdf" string, optional (default: the PUMA560 URDF).
 //               A relative path is tried against the scenario file's folder first, then
-//               against the repository root (LVI_SOURCE_DIR, compiled in).
+//               against the data directory (common/paths/paths.h: the installed
+//               share/lvictl or, in the build tree, the source tree).
 //   frame     = "wrist_center"                string, end-effector frame (a URDF link name)
 //   q0        = [0.0, 0.785398, ...]          n numbers, rad: start configuration
 //   duration  = 10.0                          s, > 0: task duration T
@@ -119,9 +120,10 @@ struct Scenario {
   double total_time() const { return duration + hold; }
 };
 
-// Reads and validates a scenario file. Throws ScenarioError.
-Scenario LoadScenarioFile(const std::string& path);
-// Parses TOML text; relative URDF paths resolve against base_dir, then the repo root.
+// Reads and validates a scenario file. A bare name ("paper") is scenarios/paper.toml of the data
+// directory (paths::ResolveScenario). Throws ScenarioError.
+Scenario LoadScenarioFile(const std::string& name_or_path);
+// Parses TOML text; relative URDF paths resolve against base_dir, then the data directory.
 Scenario ParseScenario(const std::string& toml_text, const std::string& base_dir = ".",
                        const std::string& label = "<string>");
 

@@ -6,5 +6,4 @@ target_link_libraries(lvi_control_loop
   PRIVATE lvi_stats nlohmann_json::nlohmann_json Threads::Threads lvi_warnings)
 
 add_executable(lvi_controller controller_main.cc)
-target_compile_definitions(lvi_controller PRIVATE LVI_SOURCE_DIR="${LVI_SOURCE_DIR}")
 target_link_libraries(lvi_controller PRIVATE lvi_control_loop CLI11::CLI11 lvi_warnings)

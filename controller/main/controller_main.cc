@@ -109,7 +109,7 @@ int64_t DrawSessionId() {
 int main(int argc, char** argv) {
   using namespace lvi::control;
   CLI::App app{"lvi_controller: QP redundancy resolution + LVI solver + torque law, over LCM"};
-  std::string scenario_path = std::string(LVI_SOURCE_DIR) + "/scenarios/paper.toml";
+  std::string scenario_path = "paper";  // scenarios/paper.toml of the data directory (common/paths)
   std::string scheme;
   std::string mode = "realtime";
   double rate = 0.0;
@@ -117,7 +117,7 @@ int main(int argc, char** argv) {
   o.state_channel = lvi::kStateChannel;
   o.command_channel = lvi::kCommandChannel;
   o.status_channel = lvi::kStatusChannel;
-  app.add_option("--scenario", scenario_path, "scenario TOML file")->capture_default_str();
+  app.add_option("--scenario", scenario_path, "scenario TOML file, or a name in the data directory's scenarios/ (paper, tool, ...)")->capture_default_str();
   app.add_option("--scheme", scheme, "override the scenario's scheme: " + SchemeNameList());
   app.add_option("--mode", mode, "realtime (fixed rate on the monotonic clock) or lockstep "
                                  "(driven by state messages)")

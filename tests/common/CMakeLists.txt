@@ -4,3 +4,6 @@
 lvi_add_gtest(histogram_test SOURCES histogram_test.cc malloc_counter.cc LIBS lvi_stats)
 # RunMetrics' timing summary (lvi_logger, lvi_sim).
 lvi_add_gtest(run_metrics_timing_test SOURCES run_metrics_timing_test.cc malloc_counter.cc LIBS lvi_metrics)
+# The one TOML reader (common/config) and the data-directory lookup (common/paths).
+lvi_add_gtest(toml_reader_test SOURCES toml_reader_test.cc LIBS lvi_toml)
+lvi_add_gtest(paths_test SOURCES paths_test.cc LIBS lvi_paths)

@@ -2,4 +2,4 @@
 add_executable(lvi_fault lvi_fault.cc)
 target_link_libraries(lvi_fault PRIVATE lvi_fault_hostile lvi_control lvi_model lvi_lcmtypes lvi_channels lvi_wire_auth PkgConfig::LCM
   CLI11::CLI11 nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus lvi_warnings)
-target_compile_definitions(lvi_fault PRIVATE LVI_DEFAULT_URDF="${LVI_DEFAULT_URDF}")
+target_link_libraries(lvi_fault PRIVATE lvi_paths)

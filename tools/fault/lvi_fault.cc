@@ -63,6 +63,7 @@
 #include <nlohmann/json.hpp>
 #include <toml++/toml.h>
 
+#include "common/paths/paths.h"
 #include "controller/control/controller.h"
 #include "controller/control/resume.h"
 #include "controller/control/scenario.h"
@@ -769,7 +770,7 @@ int main(int argc, char** argv) {
   imp->add_option("--duration", imp_duration, "s")->check(CLI::PositiveNumber)->capture_default_str();
   imp->add_option("--num-joints", n, "joints")->check(CLI::Range(1, 64))->capture_default_str();
 
-  std::string urdf = LVI_DEFAULT_URDF;
+  std::string urdf = lvi::paths::DefaultUrdf();
   int repeat = 5;
   double warmup = 0.5, tail = 0.5, spacing = 0.05, wait_s = 0.5;
   int64_t bc_session = 4242;

@@ -17,6 +17,7 @@
 #include <CLI/CLI.hpp>
 #include <lcm/lcm-cpp.hpp>
 
+#include "common/paths/paths.h"
 #include "model/arm_model.h"
 #include "lvi/channels.h"
 #include "metrics/logger.h"
@@ -55,7 +56,7 @@ struct Options {
   std::string lcm_url;
   std::string out_dir;
   std::string event_log, csv, summary;
-  std::string urdf = LVI_DEFAULT_URDF;
+  std::string urdf = lvi::paths::DefaultUrdf();
   double duration = 0.0;
   double idle_timeout = 2.0;
   double task_duration = 0.0;

@@ -4,4 +4,4 @@ add_executable(lvi_model_cli lvi_model_main.cc)
 set_target_properties(lvi_model_cli PROPERTIES OUTPUT_NAME lvi_model)
 target_link_libraries(lvi_model_cli PRIVATE lvi_model CLI11::CLI11 nlohmann_json::nlohmann_json
                                             lvi_warnings)
-target_compile_definitions(lvi_model_cli PRIVATE LVI_DEFAULT_URDF="${LVI_DEFAULT_URDF}")
+target_link_libraries(lvi_model_cli PRIVATE lvi_paths)

@@ -12,6 +12,7 @@
 #include <Eigen/SVD>
 #include <nlohmann/json.hpp>
 
+#include "common/paths/paths.h"
 #include "model/arm_model.h"
 
 namespace lvi::tools {
@@ -64,7 +65,7 @@ int Run(int argc, char** argv) {
       "Jdot_qd, H (rows), c, g and cond_H (2-norm condition number of H). Units: SI; "
       "positions and Jacobians in the URDF base frame; H includes the rotor inertia G^2 Jm."};
   app.name("lvi_model");
-  std::string urdf = LVI_DEFAULT_URDF;
+  std::string urdf = lvi::paths::DefaultUrdf();
   std::string frame = "wrist_center";
   std::string q_text, qd_text;
   app.add_option("--urdf", urdf, "robot description (URDF)")->capture_default_str();

@@ -10,6 +10,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "common/paths/paths.h"
 #include "controller/control/scenario.h"
 #include "metrics/run_metrics.h"
 #include "sim/sim_runner.h"
@@ -40,14 +41,8 @@ struct Options {
   bool no_event_log = false;
 };
 
-// A relative scenario path is tried against the working directory, then the repository root.
-std::string ResolveScenario(const std::string& path) {
-  const fs::path p(path);
-  if (p.is_absolute() || fs::exists(p)) return path;
-  const fs::path in_repo = fs::path(LVI_SOURCE_DIR) / p;
-  if (fs::exists(in_repo)) return in_repo.string();
-  return path;  // LoadScenarioFile reports the missing file
-}
+// A scenario path as given, else under the data directory; a bare name is scenarios/<name>.toml.
+std::string ResolveScenario(const std::string& path) { return lvi::paths::ResolveScenario(path); }
 
 lvi::tools::SimSettings SettingsFor(const Options& o, const std::string& scheme, const std::string& out_dir) {
   lvi::tools::SimSettings s;
