@@ -52,6 +52,7 @@ add_subdirectory(plant)                 # Bullet plant core, LCM adapter, lvi_pl
 add_subdirectory(metrics)               # run metrics (pure) and the logger's LCM core
 add_subdirectory(sim)                   # in-process closed loop and the hostile-traffic generator
 add_subdirectory(tools)                 # lvi_model, lvi_qp, lvi_sim, lvi_logger, scripts
+include(cmake/LviInstall.cmake)        # cmake --install and find_package(lvictl)
 if(LVI_BUILD_TESTS)
   add_subdirectory(tests)
 endif()

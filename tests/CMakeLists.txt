@@ -17,17 +17,13 @@ include(${LVI_SOURCE_DIR}/cmake/LviTestHelpers.cmake)
 # Copies of the per-tick libraries with Eigen's allocation guard compiled in, for the allocation
 # tests only (dependencies first: each copy links the copies of the ones before it).
 foreach(_lib lvi_model lvi_qp lvi_control lvi_plant_core)
-  if(TARGET ${_lib})
-    lvi_nomalloc_copy(${_lib})
-  endif()
+  lvi_nomalloc_copy(${_lib})
 endforeach()
 
 # The checker tools/test.sh trusts to say what ran (tests/check_junit.py) fails when it should.
 add_test(NAME check_junit_test COMMAND ${LVI_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/check_junit_test.py)
 set_tests_properties(check_junit_test PROPERTIES TIMEOUT 60)
 
-foreach(area common lcm model qp plant control integration tools paper fault fuzz)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
-    add_subdirectory(${area})
-  endif()
+foreach(area common lcm model qp plant control integration tools paper fault fuzz install)
+  add_subdirectory(${area})
 endforeach()

@@ -1,0 +1,54 @@
+#!/usr/bin/env bash
+# cmake --install into a temporary prefix, move the prefix (nothing may depend on where it was
+# installed), then: the promised files are there; no binary holds a path of the source tree; the
+# installed lvi_sim runs the scenario named "paper" from another directory; and a one-file project
+# outside the tree (tests/install/consumer) finds the package with find_package(lvictl), links the
+# model, the QP schemes and solver and the controller core, and its run passes.
+# Runs from a temporary directory, so nothing is found through the working directory.
+# Usage: install_test.sh BUILD_DIR SOURCE_DIR CMAKE GENERATOR
+set -euo pipefail
+build=$1 src=$2 cmake=$3 generator=$4
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+fail() { echo "install_test: FAIL: $*" >&2; exit 1; }
+
+"$cmake" --install "$build" --prefix "$tmp/prefix" > "$tmp/install.log" || { cat "$tmp/install.log"; fail "cmake --install"; }
+mv "$tmp/prefix" "$tmp/moved"
+p=$tmp/moved
+
+for f in bin/lvi_controller bin/lvi_plant bin/lvi_logger bin/lvi_sim bin/lvi_model bin/lvi_qp \
+         bin/lvi_keygen bin/lvi_fault \
+         share/lvictl/models/puma560/puma560.urdf share/lvictl/scenarios/paper.toml \
+         share/lvictl/config/plant.toml share/lvictl/java/lvi_lcmtypes.jar share/lvictl/tools/launch.sh \
+         lib/liblvi_model.a lib/liblvi_qp.a lib/liblvi_control.a \
+         include/lvictl/model/arm_model.h include/lvictl/controller/qp/schemes.h \
+         include/lvictl/controller/control/controller.h \
+         lib/cmake/lvictl/lvictlConfig.cmake lib/cmake/lvictl/lvictlConfigVersion.cmake \
+         lib/cmake/lvictl/lvictlTargets.cmake; do
+  [ -e "$p/$f" ] || fail "not installed: $f"
+done
+
+for b in "$p"/bin/*; do
+  if grep -qaF -e "$src/models" -e "$src/scenarios" "$b"; then fail "$b holds a source-tree path"; fi
+done
+
+out=$(cd "$tmp" && env -u LVI_DATA_DIR "$p/bin/lvi_sim" --scenario paper --until 0.02 --quiet) \
+  || fail "installed lvi_sim --scenario paper"
+case "$out" in *"scenario=paper"*"completed=yes"*) ;; *) fail "lvi_sim: $out" ;; esac
+(cd "$tmp" && env -u LVI_DATA_DIR "$p/bin/lvi_model" --q 0,0,0,0,0,0 > /dev/null) \
+  || fail "installed lvi_model with its default URDF"
+
+launcher=()
+if command -v ccache > /dev/null; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
+"$cmake" -S "$src/tests/install/consumer" -B "$tmp/consumer" -G "$generator" \
+  -DCMAKE_PREFIX_PATH="$p" "${launcher[@]}" > "$tmp/consumer.log" 2>&1 \
+  || { cat "$tmp/consumer.log"; fail "configure the consumer"; }
+"$cmake" --build "$tmp/consumer" > "$tmp/consumer_build.log" 2>&1 \
+  || { cat "$tmp/consumer_build.log"; fail "build the consumer"; }
+# The consumer's binary is not under the prefix: it names the data directory by $LVI_DATA_DIR
+# (common/paths), which the scenario's relative URDF path then resolves against.
+out=$(cd "$tmp" && LVI_DATA_DIR="$p/share/lvictl" "$tmp/consumer/consumer" "$p/share/lvictl") \
+  || fail "the consumer's run: $out"
+echo "$out"
+case "$out" in *"urdf $p/share/lvictl/models/puma560/puma560.urdf"*) ;; *) fail "scenario URDF not from the prefix" ;; esac
+echo "install_test: ok"
