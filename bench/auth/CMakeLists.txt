@@ -3,4 +3,4 @@
 #   build/bench/auth/auth_bench
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 add_executable(auth_bench auth_bench.cc)
-target_link_libraries(auth_bench PRIVATE lvi_wire_auth lvi_lcmtypes OpenSSL::Crypto PkgConfig::SODIUM lvi_warnings)
+target_link_libraries(auth_bench PRIVATE lvi_wire_auth lvi_lcmtypes lvi_channels OpenSSL::Crypto PkgConfig::SODIUM lvi_warnings)

@@ -28,6 +28,7 @@
 #include <string>
 #include <vector>
 
+#include "lvi/channels.h"
 #include "lvi/control_status_t.hpp"
 #include "lvi/joint_command_t.hpp"
 #include "lvi/joint_state_t.hpp"
@@ -149,14 +150,14 @@ int main(int argc, char** argv) {
     lvi::joint_state_t s{};
     s.num_joints = 6;
     s.q.assign(6, 0.1); s.qd.assign(6, 0.2); s.tau.assign(6, 0.3);
-    Msg m{"joint_state_t", "PUMA560_STATE", {}};
+    Msg m{"joint_state_t", lvi::kStateChannel, {}};
     auth.EncodeSigned(m.channel, s, m.bytes);
     m.bytes.resize(static_cast<size_t>(s.getEncodedSize()));
     msgs.push_back(m);
     lvi::joint_command_t c{};
     c.num_joints = 6;
     c.tau.assign(6, 1.0);
-    Msg mc{"joint_command_t", "PUMA560_COMMAND", {}};
+    Msg mc{"joint_command_t", lvi::kCommandChannel, {}};
     auth.EncodeSigned(mc.channel, c, mc.bytes);
     mc.bytes.resize(static_cast<size_t>(c.getEncodedSize()));
     msgs.push_back(mc);
@@ -165,7 +166,7 @@ int main(int argc, char** argv) {
     st.solver_status = "solved";
     st.num_joints = 6;
     st.x.assign(6, 0.0); st.qdd.assign(6, 0.0);
-    Msg ms{"control_status_t", "PUMA560_CONTROL_STATUS", {}};
+    Msg ms{"control_status_t", lvi::kStatusChannel, {}};
     auth.EncodeSigned(ms.channel, st, ms.bytes);
     ms.bytes.resize(static_cast<size_t>(st.getEncodedSize()));
     msgs.push_back(ms);

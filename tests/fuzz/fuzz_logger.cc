@@ -13,6 +13,7 @@
 #include "tests/fuzz/fuzz_common.h"
 #include "metrics/logger.h"
 #include "metrics/run_metrics.h"
+#include "lvi/channels.h"
 
 namespace {
 lvi::tools::Limits PumaLimits() {
@@ -34,7 +35,7 @@ lcm::LCM& Lcm() {
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   static const lvi::tools::Limits limits = PumaLimits();
-  static const char* kChannels[4] = {"PUMA560_STATE", "PUMA560_COMMAND", "PUMA560_CONTROL_STATUS",
+  static const char* kChannels[4] = {lvi::kStateChannel, lvi::kCommandChannel, lvi::kStatusChannel,
                                      "OTHER"};
   lvi::tools::MetricsSettings ms;
   lvi::tools::RunMetrics metrics(limits, ms);

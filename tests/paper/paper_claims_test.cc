@@ -86,7 +86,7 @@ TEST(PaperConventionalMtn, BreaksAPositionLimitTheQpMtnKeeps) {
 // Regression (measured, docs/RESULTS.md): no divergence over the whole 10.5 s (task + hold), so
 // no failure at ~6.2 s as in the paper, tracking within 1e-4 m, and the null-space motion takes
 // joint 5 (index 4) past its position limit at t in [0.8, 1.2] s (measured: 0.912 s from
-// q0 = (0, pi/6, -2 pi/3, 0, 0, 0); 1.09 s from puma560.md's q0).
+// q0 = (0, pi/6, -2 pi/3, 0, 0, 0); 1.09 s from docs/PUMA560.md's q0).
 TEST(RegressionPaperConventionalMtn, DoesNotDivergeAndPassesJoint5LimitNear0p9s) {
   const SimResult r = RunSim(Load("paper", "conventional_mtn"), Quiet());
   const nlohmann::json& j = r.summary;
