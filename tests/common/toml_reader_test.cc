@@ -43,6 +43,7 @@ TEST(TomlReader, GettersReadValuesAndNameKeyAndTypeOnError) {
   EXPECT_EQ(ErrorOf([&] { r.Table(*t.get("b"), "b"); }), "kind f.toml: key 'b': expected a table, got float");
   EXPECT_EQ(ErrorOf([&] { r.Integer(*t.get("b"), "b", 0, 5); }), "kind f.toml: key 'b': expected an integer, got float");
   EXPECT_EQ(ErrorOf([&] { r.Integer(*t.get("a"), "a", 3, 5); }), "kind f.toml: key 'a': expected an integer in [3, 5], got 2");
+  EXPECT_EQ(ErrorOf([&] { r.Integer(*t.get("a"), "a", 0, 1); }), "kind f.toml: key 'a': expected an integer in [0, 1], got 2");
   EXPECT_EQ(ErrorOf([&] { r.Numbers(*t.get("a"), "a"); }), "kind f.toml: key 'a': expected an array of numbers, got integer");
 }
 
