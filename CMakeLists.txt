@@ -31,8 +31,8 @@ include(GNUInstallDirs)
 set(LVI_SOURCE_DIR "${CMAKE_CURRENT_SOURCE_DIR}")
 set(LVI_DEFAULT_URDF "${LVI_SOURCE_DIR}/models/puma560/puma560.urdf")  # tests and benchmarks only
 file(MAKE_DIRECTORY "${CMAKE_BINARY_DIR}/share")
-if(NOT EXISTS "${CMAKE_BINARY_DIR}/share/lvictl")
-  file(CREATE_LINK "${LVI_SOURCE_DIR}" "${CMAKE_BINARY_DIR}/share/lvictl" SYMBOLIC)
+if(IS_SYMLINK "${CMAKE_BINARY_DIR}/share/lvictl" OR NOT EXISTS "${CMAKE_BINARY_DIR}/share/lvictl")
+  file(CREATE_LINK "${LVI_SOURCE_DIR}" "${CMAKE_BINARY_DIR}/share/lvictl" SYMBOLIC)  # (re)points it here
 endif()
 
 if(LVI_BUILD_TESTS)

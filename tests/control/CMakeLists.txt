@@ -14,17 +14,13 @@ lvi_add_gtest(control_solver_method_alloc_test SOURCES solver_method_alloc_test.
 # integration_launch_netns_test and fault_twohost_same use MTN and MAN): the transport does not
 # depend on the scheme, and every scheme already runs through the real LCM adapters on memq://
 # (integration_closed_loop_memq_test).
-if(TARGET lvi_plant AND TARGET lvi_controller)
-  foreach(scheme mvn)
-    add_test(NAME control_lockstep_netns_${scheme}
-      COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/lockstep_netns_test.sh $<TARGET_FILE:lvi_plant>
-              $<TARGET_FILE:lvi_controller> ${LVI_SOURCE_DIR}/scenarios/paper.toml ${scheme})
-    set_tests_properties(control_lockstep_netns_${scheme} PROPERTIES
-      LABELS netns SKIP_RETURN_CODE 77 TIMEOUT 120 RUN_SERIAL TRUE)
-  endforeach()
-endif()
+foreach(scheme mvn)
+  add_test(NAME control_lockstep_netns_${scheme}
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/lockstep_netns_test.sh $<TARGET_FILE:lvi_plant>
+            $<TARGET_FILE:lvi_controller> ${LVI_SOURCE_DIR}/scenarios/paper.toml ${scheme})
+  set_tests_properties(control_lockstep_netns_${scheme} PROPERTIES
+    LABELS netns SKIP_RETURN_CODE 77 TIMEOUT 120 RUN_SERIAL TRUE)
+endforeach()
 
 # The solver method per scenario; closed loop with the Bullet plant through lvi_sim's core.
-if(TARGET lvi_sim_core)
-  lvi_add_gtest(control_solver_method_test SOURCES solver_method_test.cc LIBS lvi_sim_core)
-endif()
+lvi_add_gtest(control_solver_method_test SOURCES solver_method_test.cc LIBS lvi_sim_core)

@@ -19,9 +19,7 @@ target_link_libraries(integration_launch_netns_test PRIVATE
 target_compile_definitions(integration_launch_netns_test PRIVATE
   LVI_SOURCE_DIR="${LVI_SOURCE_DIR}" LVI_BINARY_DIR="${CMAKE_BINARY_DIR}")
 foreach(bin lvi_logger lvi_plant lvi_controller)
-  if(TARGET ${bin})
-    add_dependencies(integration_launch_netns_test ${bin})
-  endif()
+  add_dependencies(integration_launch_netns_test ${bin})
 endforeach()
 gtest_discover_tests(integration_launch_netns_test DISCOVERY_TIMEOUT 60
   PROPERTIES TIMEOUT 600 LABELS netns)

@@ -14,8 +14,6 @@ add_test(NAME qp_inversion_free_guard_fires
 set_tests_properties(qp_inversion_free_guard_fires PROPERTIES
   PASS_REGULAR_EXPRESSION "lvi: inversion-free translation unit includes an Eigen decomposition module"
   TIMEOUT 120)
-if(TARGET lvi_qp_tool)
-  lvi_add_gtest(lvi_qp_cli_test SOURCES lvi_qp_cli_test.cc LIBS nlohmann_json::nlohmann_json)
-  target_compile_definitions(lvi_qp_cli_test PRIVATE LVI_QP_BIN="$<TARGET_FILE:lvi_qp_tool>")
-  add_dependencies(lvi_qp_cli_test lvi_qp_tool)
-endif()
+lvi_add_gtest(lvi_qp_cli_test SOURCES lvi_qp_cli_test.cc LIBS nlohmann_json::nlohmann_json)
+target_compile_definitions(lvi_qp_cli_test PRIVATE LVI_QP_BIN="$<TARGET_FILE:lvi_qp_tool>")
+add_dependencies(lvi_qp_cli_test lvi_qp_tool)

@@ -1,29 +1,23 @@
 # Tests for tools/: the run-metrics core, the logger adapter, and the scripts.
-if(TARGET lvi_metrics)
-  lvi_add_gtest(run_metrics_test SOURCES run_metrics_test.cc ${LVI_SOURCE_DIR}/tests/common/alloc_counter.cc LIBS lvi_metrics)
-endif()
-if(TARGET lvi_logger_core)
-  lvi_add_gtest(logger_test SOURCES logger_test.cc LIBS lvi_logger_core)
-endif()
+lvi_add_gtest(run_metrics_test SOURCES run_metrics_test.cc ${LVI_SOURCE_DIR}/tests/common/alloc_counter.cc LIBS lvi_metrics)
+lvi_add_gtest(logger_test SOURCES logger_test.cc LIBS lvi_logger_core)
 
 # Stand-in plant/controller for the script tests.
 add_executable(lvi_fake_peer fake_peer.cc)
 target_link_libraries(lvi_fake_peer PRIVATE lvi_lcmtypes lvi_channels lvi_wire_auth CLI11::CLI11 lvi_warnings)
 
-if(TARGET lvi_logger)
-  add_test(NAME scripts_usage_test
-           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/scripts_usage_test.sh ${LVI_SOURCE_DIR} $<TARGET_FILE:lvi_logger>)
-  set_tests_properties(scripts_usage_test PROPERTIES TIMEOUT 60)
+add_test(NAME scripts_usage_test
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/scripts_usage_test.sh ${LVI_SOURCE_DIR} $<TARGET_FILE:lvi_logger>)
+set_tests_properties(scripts_usage_test PROPERTIES TIMEOUT 60)
 
-  # Multicast: runs only inside namespaces that launch.sh creates (needs root).
-  add_test(NAME launch_fake_netns_test
-           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/launch_fake_test.sh ${LVI_SOURCE_DIR}
-                   $<TARGET_FILE:lvi_logger> $<TARGET_FILE:lvi_fake_peer> $<TARGET_FILE:lvi_keygen>)
-  # Both this test and spy_netns_test run lvi_fake_peer, and this one checks that no fake peer is
-  # left afterwards: they must not run at the same time.
-  set_tests_properties(launch_fake_netns_test PROPERTIES LABELS netns TIMEOUT 240 SKIP_RETURN_CODE 77
-                       RESOURCE_LOCK lvi_fake_peer)
-endif()
+# Multicast: runs only inside namespaces that launch.sh creates (needs root).
+add_test(NAME launch_fake_netns_test
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/launch_fake_test.sh ${LVI_SOURCE_DIR}
+                 $<TARGET_FILE:lvi_logger> $<TARGET_FILE:lvi_fake_peer> $<TARGET_FILE:lvi_keygen>)
+# Both this test and spy_netns_test run lvi_fake_peer, and this one checks that no fake peer is
+# left afterwards: they must not run at the same time.
+set_tests_properties(launch_fake_netns_test PROPERTIES LABELS netns TIMEOUT 240 SKIP_RETURN_CODE 77
+                     RESOURCE_LOCK lvi_fake_peer)
 
 # lcm-spy with the types jar, headless (Xvfb), inside a namespace.
 add_test(NAME spy_netns_test
