@@ -3,7 +3,6 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <set>
 #include <sstream>
 #include <utility>
 
@@ -11,7 +10,6 @@
 
 #include "common/config/toml_reader.h"
 #include "common/paths/paths.h"
-
 
 namespace lvi::control {
 namespace {
@@ -34,7 +32,9 @@ std::string ResolveUrdf(const std::string& path, const std::string& base_dir) {
   const fs::path local = fs::path(base_dir) / p;
   std::error_code ec;
   if (fs::exists(local, ec)) return local.lexically_normal().string();
-  return fs::path(paths::ResolveData(path)).lexically_normal().string();
+  // Then the data directory (without one: relative to the working directory).
+  const std::string& data = paths::DataDir();
+  return (data.empty() ? p : fs::path(data) / p).lexically_normal().string();
 }
 
 void ParseLine(const Parser& P, const toml::table& t, Scenario& s) {
