@@ -130,7 +130,7 @@ void LoadConfigFile(const std::string& path, PlantConfig& cfg) {
   Apply(r.ParseFile(path), r, cfg);
 }
 
-std::string UrdfPath(const PlantConfig& cfg) { return cfg.urdf.empty() ? paths::DefaultUrdf() : cfg.urdf; }
+std::string UrdfPath(const PlantConfig& cfg) { return cfg.urdf.empty() ? paths::DefaultUrdf() : paths::ResolveData(cfg.urdf); }
 
 bool ParseCommandLine(int argc, char** argv, PlantConfig& cfg) {
   CLI::App app{"lvi_plant: Bullet PUMA560 plant over LCM (lockstep or real time)"};
@@ -141,7 +141,7 @@ bool ParseCommandLine(int argc, char** argv, PlantConfig& cfg) {
   int64_t max_steps = -1;
   bool friction = false, no_limits = false, no_rotor = false, no_saturation = false;
   app.add_option("--config", config, "TOML config file (see config/plant.toml)");
-  app.add_option("--urdf", urdf, "robot URDF (default: the PUMA560 of this tree)");
+  app.add_option("--urdf", urdf, "robot URDF (default: models/puma560/puma560.urdf of the data directory, docs/RUNNING.md)");
   app.add_option("--lcm-url", url, "LCM URL (default: LCM_DEFAULT_URL or LCM's default)");
   app.add_option("--key-file", key_file,
                  "message-authentication key (32 bytes, mode 0600; lvi_keygen makes one); "

@@ -39,7 +39,8 @@ void LoadConfigString(const std::string& toml_text, const std::string& label, Pl
 // Parses the command line. Returns true to run, false if --help was printed (exit 0).
 bool ParseCommandLine(int argc, char** argv, PlantConfig& cfg);
 
-// The URDF path to load (cfg.urdf or the default).
+// The URDF path to load: cfg.urdf (a relative one found as paths::ResolveData does: the working
+// directory, then the data directory), or paths::DefaultUrdf() when empty.
 std::string UrdfPath(const PlantConfig& cfg);
 
 }  // namespace lvi::plant
