@@ -17,3 +17,8 @@ target_include_directories(lvi_channels INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/in
 add_library(lvi_wire_auth STATIC wire_auth.cc)
 target_include_directories(lvi_wire_auth PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(lvi_wire_auth PUBLIC PkgConfig::SODIUM PRIVATE lvi_warnings)
+
+# The one checked conversion of each received message into a view (MAC, layout, decode, fields).
+add_library(lvi_wire_view STATIC wire_view.cc)
+target_include_directories(lvi_wire_view PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(lvi_wire_view PUBLIC lvi_lcmtypes lvi_wire_auth PRIVATE lvi_warnings)

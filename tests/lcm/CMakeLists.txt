@@ -9,3 +9,5 @@ add_test(NAME java_decode_test
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/java_decode_test.sh ${LVI_SOURCE_DIR}
                  $<TARGET_FILE:lvi_encode_samples> ${CMAKE_BINARY_DIR}/lcmtypes/lvi_lcmtypes.jar)
 set_tests_properties(java_decode_test PROPERTIES TIMEOUT 120)
+# lvi/wire_view.h: reasons in order and no allocation per message (malloc interposed).
+lvi_add_alloc_gtest(wire_view_test SOURCES wire_view_test.cc LIBS lvi_wire_view lvi_lcmtypes)

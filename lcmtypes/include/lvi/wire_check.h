@@ -11,6 +11,9 @@
 //   joint_state_t:   3 x int64, int32 num_joints, 3 x double[num_joints], 2 x int32, 5 x int64,
 //                    int8[32] mac
 //   joint_command_t: 6 x int64, int32 num_joints, double[num_joints], int8[32] mac
+//   control_status_t: 4 x int64, 2 x string (int32 length incl. the NUL, bytes), int32,
+//                    3 x double, int8, 6 x double, double, 3 x int64, int32 num_joints,
+//                    2 x double[num_joints], int8[32] mac
 #include <cstdint>
 
 namespace lvi {
@@ -47,6 +50,35 @@ inline bool JointStateLayoutOk(const void* data, int len) {
 inline bool JointCommandLayoutOk(const void* data, int len) {
   return ArrayLayoutOk(data, len, kJointCommandNumJointsOffset, kJointCommandFixedBytes,
                        kJointCommandBytesPerJoint);
+}
+
+// control_status_t has two strings before its array: walk the layout. True when both string
+// lengths (which count the NUL) are in [1, max_string_bytes + 1] and inside the buffer, and `len`
+// is exactly the encoded size for the num_joints field found (>= 0), stored in *num_joints.
+inline constexpr int kStatusStringsOffset = 8 + 4 * 8;  // fingerprint, utime .. session_id
+inline constexpr int kStatusBetweenStringsAndJoints = 4 + 3 * 8 + 1 + 6 * 8 + 8 + 3 * 8;
+inline constexpr int kStatusBytesPerJoint = 2 * 8;      // x, qdd
+inline bool ControlStatusLayoutOk(const void* data, int len, int max_string_bytes,
+                                  int32_t* num_joints) {
+  if (data == nullptr) return false;
+  const auto* d = static_cast<const uint8_t*>(data);
+  int pos = kStatusStringsOffset;
+  for (int s = 0; s < 2; ++s) {  // scheme, solver_status
+    if (len - pos < 4) return false;
+    const int32_t slen = ReadInt32BigEndian(d + pos);
+    pos += 4;
+    if (slen < 1 || slen > max_string_bytes + 1 || slen > len - pos) return false;
+    pos += slen;
+  }
+  pos += kStatusBetweenStringsAndJoints;
+  if (len - pos < 4) return false;
+  const int32_t n = ReadInt32BigEndian(d + pos);
+  pos += 4;
+  const int rest = len - pos - kMacFieldBytes;  // x, qdd, then the MAC
+  if (n < 0 || rest < 0 || n > rest / kStatusBytesPerJoint) return false;
+  if (rest != kStatusBytesPerJoint * n) return false;
+  *num_joints = n;
+  return true;
 }
 
 }  // namespace lvi

@@ -1,0 +1,219 @@
+#include "lvi/wire_view.h"
+
+#include <cmath>
+#include <cstddef>
+#include <stdexcept>
+
+#include "lvi/wire_check.h"
+
+namespace lvi::wire {
+
+const char* ToString(ViewCheck check) {
+  switch (check) {
+    case ViewCheck::kOk: return "ok";
+    case ViewCheck::kTooShort: return "too_short";
+    case ViewCheck::kUnsigned: return "unsigned";
+    case ViewCheck::kBadMac: return "bad_mac";
+    case ViewCheck::kLayout: return "layout";
+    case ViewCheck::kJointCount: return "joint_count";
+    case ViewCheck::kDecode: return "decode";
+    case ViewCheck::kNonFinite: return "non_finite";
+    case ViewCheck::kBadName: return "bad_name";
+    case ViewCheck::kCount: break;
+  }
+  return "unknown";
+}
+
+AuthCheck AuthOf(ViewCheck c) {
+  switch (c) {
+    case ViewCheck::kTooShort: return AuthCheck::kTooShort;
+    case ViewCheck::kUnsigned: return AuthCheck::kUnsigned;
+    case ViewCheck::kBadMac: return AuthCheck::kBadMac;
+    default: return AuthCheck::kOk;
+  }
+}
+
+namespace {
+
+ViewCheck FromAuth(AuthCheck a) {
+  switch (a) {
+    case AuthCheck::kOk: return ViewCheck::kOk;
+    case AuthCheck::kTooShort: return ViewCheck::kTooShort;
+    case AuthCheck::kUnsigned: return ViewCheck::kUnsigned;
+    default: return ViewCheck::kBadMac;
+  }
+}
+
+bool AllFinite(const double* v, int n) {
+  for (int i = 0; i < n; ++i) {
+    if (!std::isfinite(v[i])) return false;
+  }
+  return true;
+}
+
+// 1-kMaxNameBytes printable ASCII characters: anything else (empty, control bytes, invalid
+// UTF-8 from a forged message) is not a name the controller sends, and would make a summary
+// JSON unwritable (nlohmann::json refuses invalid UTF-8 on dump).
+bool PrintableName(std::string_view v) {
+  if (v.empty() || v.size() > static_cast<std::size_t>(kMaxNameBytes)) return false;
+  for (const char c : v) {
+    const auto u = static_cast<unsigned char>(c);
+    if (u < 0x20 || u > 0x7e) return false;
+  }
+  return true;
+}
+
+int RequireJoints(int n) {
+  if (n < 1) throw std::invalid_argument("wire view: expected num_joints >= 1, got " + std::to_string(n));
+  return n;
+}
+
+}  // namespace
+
+JointStateView ViewOf(const lvi::joint_state_t& m) noexcept {
+  JointStateView v;
+  v.utime_us = m.utime;
+  v.seq = m.seq;
+  v.publish_wall_utime_us = m.publish_wall_utime;
+  v.num_joints = m.num_joints;
+  v.q_rad = m.q.data();
+  v.qd_rad_s = m.qd.data();
+  v.tau_nm = m.tau.data();
+  v.mode = m.mode;
+  v.flags = m.flags;
+  v.last_command_seq = m.last_command_seq;
+  v.active_session_id = m.active_session_id;
+  v.rejected_commands = m.rejected_commands;
+  v.plant_session_id = m.plant_session_id;
+  v.unauthenticated_commands = m.unauthenticated_commands;
+  return v;
+}
+
+JointCommandView ViewOf(const lvi::joint_command_t& m) noexcept {
+  JointCommandView v;
+  v.utime_us = m.utime;
+  v.seq = m.seq;
+  v.state_seq = m.state_seq;
+  v.session_id = m.session_id;
+  v.publish_wall_utime_us = m.publish_wall_utime;
+  v.plant_session_id = m.plant_session_id;
+  v.num_joints = m.num_joints;
+  v.tau_nm = m.tau.data();
+  return v;
+}
+
+ControlStatusView ViewOf(const lvi::control_status_t& m) noexcept {
+  ControlStatusView v;
+  v.utime_us = m.utime;
+  v.command_seq = m.command_seq;
+  v.state_seq = m.state_seq;
+  v.session_id = m.session_id;
+  v.scheme = m.scheme;
+  v.solver_status = m.solver_status;
+  v.iterations = m.iterations;
+  v.kkt_residual = m.kkt_residual;
+  v.solve_us = m.solve_us;
+  v.tick_us = m.tick_us;
+  v.fallback = m.fallback != 0;
+  v.ee_position_m = m.ee_position;
+  v.ee_reference_m = m.ee_reference;
+  v.ee_error_m = m.ee_error;
+  v.deadline_misses = m.deadline_misses;
+  v.rejected_states = m.rejected_states;
+  v.unauthenticated_states = m.unauthenticated_states;
+  v.num_joints = m.num_joints;
+  v.x = m.x.data();
+  v.qdd_rad_s2 = m.qdd.data();
+  return v;
+}
+
+ViewCheck CheckFields(const JointStateView& v) {
+  const int n = v.num_joints;
+  if (n > 0 && (v.q_rad == nullptr || v.qd_rad_s == nullptr || v.tau_nm == nullptr)) {
+    return ViewCheck::kJointCount;
+  }
+  if (!AllFinite(v.q_rad, n) || !AllFinite(v.qd_rad_s, n) || !AllFinite(v.tau_nm, n)) {
+    return ViewCheck::kNonFinite;
+  }
+  return ViewCheck::kOk;
+}
+
+ViewCheck CheckFields(const JointCommandView& v) {
+  if (v.num_joints > 0 && v.tau_nm == nullptr) return ViewCheck::kJointCount;
+  return AllFinite(v.tau_nm, v.num_joints) ? ViewCheck::kOk : ViewCheck::kNonFinite;
+}
+
+ViewCheck CheckFields(const ControlStatusView& v) {
+  if (!PrintableName(v.scheme) || !PrintableName(v.solver_status)) return ViewCheck::kBadName;
+  // kkt_residual may legitimately be +inf (infeasible); the timing and error fields may not.
+  if (!std::isfinite(v.ee_error_m) || !std::isfinite(v.solve_us) || !std::isfinite(v.tick_us)) {
+    return ViewCheck::kNonFinite;
+  }
+  return ViewCheck::kOk;
+}
+
+// --- readers --------------------------------------------------------------------------------
+
+StateReader::StateReader(int num_joints) : n_(RequireJoints(num_joints)) {
+  const auto un = static_cast<std::size_t>(n_);
+  msg_.num_joints = n_;
+  msg_.q.resize(un);
+  msg_.qd.resize(un);
+  msg_.tau.resize(un);
+}
+
+ViewCheck StateReader::Read(const Authenticator& auth, const std::string& channel,
+                            const void* data, int len) noexcept {
+  const ViewCheck a = FromAuth(auth.Verify(channel, data, len));
+  if (a != ViewCheck::kOk) return a;
+  if (!JointStateLayoutOk(data, len)) return ViewCheck::kLayout;
+  if (ReadInt32BigEndian(static_cast<const uint8_t*>(data) + kJointStateNumJointsOffset) != n_) {
+    return ViewCheck::kJointCount;
+  }
+  // The layout and joint count are checked: decode resizes the arrays to their current size.
+  if (msg_.decode(data, 0, len) != len) return ViewCheck::kDecode;
+  view_ = ViewOf(msg_);
+  return CheckFields(view_);
+}
+
+CommandReader::CommandReader(int num_joints) : n_(RequireJoints(num_joints)) {
+  msg_.num_joints = n_;
+  msg_.tau.resize(static_cast<std::size_t>(n_));
+}
+
+ViewCheck CommandReader::Read(const Authenticator& auth, const std::string& channel,
+                              const void* data, int len) noexcept {
+  const ViewCheck a = FromAuth(auth.Verify(channel, data, len));
+  if (a != ViewCheck::kOk) return a;
+  if (!JointCommandLayoutOk(data, len)) return ViewCheck::kLayout;
+  if (ReadInt32BigEndian(static_cast<const uint8_t*>(data) + kJointCommandNumJointsOffset) != n_) {
+    return ViewCheck::kJointCount;
+  }
+  if (msg_.decode(data, 0, len) != len) return ViewCheck::kDecode;
+  view_ = ViewOf(msg_);
+  return CheckFields(view_);
+}
+
+StatusReader::StatusReader(int num_joints) : n_(RequireJoints(num_joints)) {
+  const auto un = static_cast<std::size_t>(n_);
+  msg_.num_joints = n_;
+  msg_.x.resize(un);
+  msg_.qdd.resize(un);
+  // std::string::assign reuses capacity: the longest name the layout check lets through fits.
+  msg_.scheme.reserve(kMaxNameBytes + 1);
+  msg_.solver_status.reserve(kMaxNameBytes + 1);
+}
+
+ViewCheck StatusReader::Read(const Authenticator& auth, const std::string& channel,
+                             const void* data, int len) noexcept {
+  const ViewCheck a = FromAuth(auth.Verify(channel, data, len));
+  if (a != ViewCheck::kOk) return a;
+  int32_t n = -1;
+  if (!ControlStatusLayoutOk(data, len, kMaxNameBytes, &n)) return ViewCheck::kLayout;
+  if (n != n_) return ViewCheck::kJointCount;
+  if (msg_.decode(data, 0, len) != len) return ViewCheck::kDecode;
+  view_ = ViewOf(msg_);
+  return CheckFields(view_);
+}
+
+}  // namespace lvi::wire
