@@ -22,3 +22,6 @@ target_link_libraries(lvi_wire_auth PUBLIC PkgConfig::SODIUM PRIVATE lvi_warning
 add_library(lvi_wire_view STATIC wire_view.cc)
 target_include_directories(lvi_wire_view PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(lvi_wire_view PUBLIC lvi_lcmtypes lvi_wire_auth PRIVATE lvi_warnings)
+# The view structs alone (no LCM header): what the pure cores take.
+add_library(lvi_message_views INTERFACE)
+target_include_directories(lvi_message_views INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)

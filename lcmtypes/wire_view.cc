@@ -167,7 +167,10 @@ ViewCheck StateReader::Read(const Authenticator& auth, const std::string& channe
   const ViewCheck a = FromAuth(auth.Verify(channel, data, len));
   if (a != ViewCheck::kOk) return a;
   if (!JointStateLayoutOk(data, len)) return ViewCheck::kLayout;
-  if (ReadInt32BigEndian(static_cast<const uint8_t*>(data) + kJointStateNumJointsOffset) != n_) {
+  const int32_t n = ReadInt32BigEndian(static_cast<const uint8_t*>(data) + kJointStateNumJointsOffset);
+  if (n != n_) {
+    view_ = {};
+    view_.num_joints = n;
     return ViewCheck::kJointCount;
   }
   // The layout and joint count are checked: decode resizes the arrays to their current size.
@@ -186,7 +189,10 @@ ViewCheck CommandReader::Read(const Authenticator& auth, const std::string& chan
   const ViewCheck a = FromAuth(auth.Verify(channel, data, len));
   if (a != ViewCheck::kOk) return a;
   if (!JointCommandLayoutOk(data, len)) return ViewCheck::kLayout;
-  if (ReadInt32BigEndian(static_cast<const uint8_t*>(data) + kJointCommandNumJointsOffset) != n_) {
+  const int32_t n = ReadInt32BigEndian(static_cast<const uint8_t*>(data) + kJointCommandNumJointsOffset);
+  if (n != n_) {
+    view_ = {};
+    view_.num_joints = n;
     return ViewCheck::kJointCount;
   }
   if (msg_.decode(data, 0, len) != len) return ViewCheck::kDecode;
@@ -210,7 +216,11 @@ ViewCheck StatusReader::Read(const Authenticator& auth, const std::string& chann
   if (a != ViewCheck::kOk) return a;
   int32_t n = -1;
   if (!ControlStatusLayoutOk(data, len, kMaxNameBytes, &n)) return ViewCheck::kLayout;
-  if (n != n_) return ViewCheck::kJointCount;
+  if (n != n_) {
+    view_ = {};
+    view_.num_joints = n;
+    return ViewCheck::kJointCount;
+  }
   if (msg_.decode(data, 0, len) != len) return ViewCheck::kDecode;
   view_ = ViewOf(msg_);
   return CheckFields(view_);

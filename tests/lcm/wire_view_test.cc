@@ -152,6 +152,8 @@ TEST(WireView, ReasonsInOrder) {
   EXPECT_EQ(r.Read(auth, kCh, lying.data(), Len(lying)), ViewCheck::kBadMac);
   const auto five = Signed(auth, State(5));
   EXPECT_EQ(r.Read(auth, kCh, five.data(), Len(five)), ViewCheck::kJointCount);
+  EXPECT_EQ(r.view().num_joints, 5);
+  EXPECT_EQ(r.view().q_rad, nullptr);
   auto fp = b;
   fp[0] ^= 1;  // fingerprint
   EXPECT_EQ(r.Read(insecure, kCh, fp.data(), Len(fp)), ViewCheck::kDecode);

@@ -13,9 +13,10 @@
 //   4. the field checks: every array value finite; for control_status_t the names printable
 //      and the timing and error fields finite.
 //
-// The first failing step is the returned ViewCheck; on kOk the reader's view() is valid until
-// the next Read(). Field names carry their unit (_us, _rad, _rad_s, _nm, _m); a pointer field
-// points at num_joints doubles inside the reader.
+// The first failing step is the returned ViewCheck. The reader's view() is valid until the next
+// Read(): on kOk and kNonFinite it is the whole decoded message; on kJointCount only num_joints
+// (the message's) is set and its arrays are null; after any other reason it is stale. The view structs are in lvi/message_views.h (no LCM header, so that the pure
+// cores take them: plant/command_filter.h, metrics/run_metrics.h).
 //
 // Heap-free after construction: Read() never allocates (tests/lcm/wire_view_test.cc proves it
 // with malloc interposed), never throws and never reads outside [data, data + len).
@@ -27,6 +28,7 @@
 #include "lvi/control_status_t.hpp"
 #include "lvi/joint_command_t.hpp"
 #include "lvi/joint_state_t.hpp"
+#include "lvi/message_views.h"
 #include "lvi/wire_auth.h"
 
 namespace lvi::wire {
@@ -53,60 +55,6 @@ inline bool IsAuthFailure(ViewCheck c) {
 }
 // The AuthCheck of a ViewCheck (kOk for every reason after the MAC check).
 AuthCheck AuthOf(ViewCheck c);
-
-// joint_state_t (lcmtypes/joint_state_t.lcm documents each field).
-struct JointStateView {
-  int64_t utime_us = 0;               // plant time
-  int64_t seq = 0;
-  int64_t publish_wall_utime_us = 0;  // since the Unix epoch; <= 0 unknown
-  int32_t num_joints = 0;
-  const double* q_rad = nullptr;
-  const double* qd_rad_s = nullptr;
-  const double* tau_nm = nullptr;     // applied
-  int32_t mode = 0;
-  int32_t flags = 0;
-  int64_t last_command_seq = -1;
-  int64_t active_session_id = 0;
-  int64_t rejected_commands = 0;
-  int64_t plant_session_id = 0;
-  int64_t unauthenticated_commands = 0;
-};
-
-// joint_command_t.
-struct JointCommandView {
-  int64_t utime_us = 0;               // controller task time
-  int64_t seq = 0;
-  int64_t state_seq = 0;
-  int64_t session_id = 0;
-  int64_t publish_wall_utime_us = 0;  // since the Unix epoch; <= 0 unknown
-  int64_t plant_session_id = 0;
-  int32_t num_joints = 0;
-  const double* tau_nm = nullptr;
-};
-
-// control_status_t.
-struct ControlStatusView {
-  int64_t utime_us = 0;
-  int64_t command_seq = 0;
-  int64_t state_seq = 0;
-  int64_t session_id = 0;
-  std::string_view scheme;
-  std::string_view solver_status;
-  int32_t iterations = 0;
-  double kkt_residual = 0.0;          // may be +inf (infeasible)
-  double solve_us = 0.0;
-  double tick_us = 0.0;
-  bool fallback = false;
-  const double* ee_position_m = nullptr;   // 3 values
-  const double* ee_reference_m = nullptr;  // 3 values
-  double ee_error_m = 0.0;
-  int64_t deadline_misses = 0;
-  int64_t rejected_states = 0;
-  int64_t unauthenticated_states = 0;
-  int32_t num_joints = 0;
-  const double* x = nullptr;          // rad/s^2 (acceleration level) or rad/s (velocity level)
-  const double* qdd_rad_s2 = nullptr;
-};
 
 // Views of messages decoded in this process (lvi_sim, tests): translation only, no checks; the
 // view points into `m` and is valid while m lives unchanged.

@@ -1,0 +1,68 @@
+#pragma once
+// Plain views of the three lvi messages, one struct per message type, made by the checked readers
+// of lvi/wire_view.h (received bytes) or by lvi::wire::ViewOf (a message of this process). The
+// pure cores (plant/command_filter.h, metrics/run_metrics.h) take these and no LCM type.
+//
+// Field names carry their unit (_us, _rad, _rad_s, _rad_s2, _nm, _m); lcmtypes/*.lcm documents
+// each field. A pointer field points at num_joints doubles (3 for the end-effector vectors) owned
+// by whatever made the view; a view never owns memory.
+#include <cstdint>
+#include <string_view>
+
+namespace lvi::wire {
+
+// joint_state_t (lcmtypes/joint_state_t.lcm documents each field).
+struct JointStateView {
+  int64_t utime_us = 0;               // plant time
+  int64_t seq = 0;
+  int64_t publish_wall_utime_us = 0;  // since the Unix epoch; <= 0 unknown
+  int32_t num_joints = 0;
+  const double* q_rad = nullptr;
+  const double* qd_rad_s = nullptr;
+  const double* tau_nm = nullptr;     // applied
+  int32_t mode = 0;
+  int32_t flags = 0;
+  int64_t last_command_seq = -1;
+  int64_t active_session_id = 0;
+  int64_t rejected_commands = 0;
+  int64_t plant_session_id = 0;
+  int64_t unauthenticated_commands = 0;
+};
+
+// joint_command_t.
+struct JointCommandView {
+  int64_t utime_us = 0;               // controller task time
+  int64_t seq = 0;
+  int64_t state_seq = 0;
+  int64_t session_id = 0;
+  int64_t publish_wall_utime_us = 0;  // since the Unix epoch; <= 0 unknown
+  int64_t plant_session_id = 0;
+  int32_t num_joints = 0;
+  const double* tau_nm = nullptr;
+};
+
+// control_status_t.
+struct ControlStatusView {
+  int64_t utime_us = 0;
+  int64_t command_seq = 0;
+  int64_t state_seq = 0;
+  int64_t session_id = 0;
+  std::string_view scheme;
+  std::string_view solver_status;
+  int32_t iterations = 0;
+  double kkt_residual = 0.0;          // may be +inf (infeasible)
+  double solve_us = 0.0;
+  double tick_us = 0.0;
+  bool fallback = false;
+  const double* ee_position_m = nullptr;   // 3 values
+  const double* ee_reference_m = nullptr;  // 3 values
+  double ee_error_m = 0.0;
+  int64_t deadline_misses = 0;
+  int64_t rejected_states = 0;
+  int64_t unauthenticated_states = 0;
+  int32_t num_joints = 0;
+  const double* x = nullptr;          // rad/s^2 (acceleration level) or rad/s (velocity level)
+  const double* qdd_rad_s2 = nullptr;
+};
+
+}  // namespace lvi::wire
