@@ -42,12 +42,24 @@ CommandFilter::CommandFilter(int n, const FilterSettings& settings)
 }
 
 RejectReason CommandFilter::Offer(const CommandView& cmd, double t) {
+  wire::JointCommandView v;
+  v.utime_us = cmd.utime;
+  v.seq = cmd.seq;
+  v.state_seq = cmd.state_seq;
+  v.session_id = cmd.session_id;
+  v.plant_session_id = cmd.plant_session_id;
+  v.num_joints = cmd.num_tau == cmd.num_joints ? cmd.num_joints : -1;
+  v.tau_nm = cmd.tau;
+  return Offer(v, t);
+}
+
+RejectReason CommandFilter::Offer(const wire::JointCommandView& cmd, double t) {
   RejectReason r = RejectReason::kNone;
-  if (cmd.num_joints != n_ || cmd.num_tau != n_ || (n_ > 0 && cmd.tau == nullptr)) {
+  if (cmd.num_joints != n_ || (n_ > 0 && cmd.tau_nm == nullptr)) {
     r = RejectReason::kJointCount;
   } else {
     for (int i = 0; i < n_; ++i) {
-      if (!std::isfinite(cmd.tau[i])) {
+      if (!std::isfinite(cmd.tau_nm[i])) {
         r = RejectReason::kNonFinite;
         break;
       }
@@ -89,7 +101,7 @@ RejectReason CommandFilter::Offer(const CommandView& cmd, double t) {
     session_ = cmd.session_id;
     ++counters_.sessions;
   }
-  for (int i = 0; i < n_; ++i) tau_[i] = cmd.tau[i];
+  for (int i = 0; i < n_; ++i) tau_[i] = cmd.tau_nm[i];
   last_seq_ = cmd.seq;
   last_state_seq_ = cmd.state_seq;
   last_accept_t_ = t;

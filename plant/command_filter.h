@@ -34,6 +34,7 @@
 #include <Eigen/Core>
 
 #include "model/arm_model.h"
+#include "lvi/message_views.h"
 
 namespace lvi::plant {
 
@@ -64,7 +65,13 @@ struct FilterSettings {
 // How many replaced sessions the filter remembers (a ring: the oldest is forgotten first).
 inline constexpr int kRetiredSessionSlots = 64;
 
-// A decoded command, independent of the LCM type. tau points at num_tau doubles.
+// The command the filter takes is the one command view, lvi::wire::JointCommandView
+// (lvi/message_views.h: no LCM type): tau_nm points at num_joints doubles.
+//
+// Transitional: the older struct below (num_tau separate from num_joints) is kept only for the
+// callers outside plant/ that still build it (sim/sim_runner.cc, tests/integration/
+// auth_memq_test.cc); Offer converts it (num_tau != num_joints is a joint-count rejection).
+// Remove it once they use lvi::wire::ViewOf.
 struct CommandView {
   int64_t seq = 0;
   int64_t state_seq = 0;
@@ -92,7 +99,8 @@ class CommandFilter {
 
   // Checks cmd received at time t (s). On acceptance the command is in force, the mode becomes
   // kRunning and the watchdog restarts. Returns the reason (kNone = accepted).
-  RejectReason Offer(const CommandView& cmd, double t);
+  RejectReason Offer(const wire::JointCommandView& cmd, double t);
+  RejectReason Offer(const CommandView& cmd, double t);  // transitional, see CommandView
   void CountMalformed() { ++counters_.malformed; }
 
   // Watchdog at time t (s); returns the mode now in force.

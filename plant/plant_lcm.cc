@@ -1,25 +1,11 @@
 #include "plant/plant_lcm.h"
 
-#include "lvi/wire_check.h"
 #include "lvi/wire_publish.h"
 
 #include <cstdio>
 #include <exception>
 
 namespace lvi::plant {
-
-CommandView ViewOf(const lvi::joint_command_t& msg) {
-  CommandView v;
-  v.seq = msg.seq;
-  v.state_seq = msg.state_seq;
-  v.session_id = msg.session_id;
-  v.plant_session_id = msg.plant_session_id;
-  v.utime = msg.utime;
-  v.num_joints = msg.num_joints;
-  v.tau = msg.tau.empty() ? nullptr : msg.tau.data();
-  v.num_tau = static_cast<int>(msg.tau.size());
-  return v;
-}
 
 void FillState(const BulletPlant& plant, const CommandFilter& filter, int64_t seq,
                int32_t flags, int64_t wall_utime, int64_t unauthenticated,
@@ -54,10 +40,9 @@ PlantLcmAdapter::PlantLcmAdapter(lcm::LCM& lcm, const BulletPlant& plant, Comman
                                  const std::string& state_channel,
                                  const std::string& command_channel, double log_interval)
     : lcm_(lcm), plant_(plant), filter_(filter), auth_(auth), state_channel_(state_channel),
-      command_channel_(command_channel), log_interval_(log_interval) {
+      command_channel_(command_channel), log_interval_(log_interval), reader_(plant.nq()) {
   sub_ = lcm_.subscribe(command_channel, &PlantLcmAdapter::OnCommand, this);
   const auto un = static_cast<size_t>(plant.nq());
-  cmd_msg_.tau.reserve(un);
   state_msg_.q.resize(un);
   state_msg_.qd.resize(un);
   state_msg_.tau.resize(un);
@@ -79,18 +64,18 @@ void PlantLcmAdapter::OnCommand(const lcm::ReceiveBuffer* rbuf, const std::strin
   try {
     ++counters_.received;
     const int len = static_cast<int>(rbuf->data_size);
-    const wire::AuthCheck a = auth_.Verify(command_channel_, rbuf->data, len);
-    counters_.auth.Count(a);
-    if (a != wire::AuthCheck::kOk) {
+    const wire::ViewCheck check = reader_.Read(auth_, command_channel_, rbuf->data, len);
+    counters_.auth.Count(wire::AuthOf(check));
+    if (wire::IsAuthFailure(check)) {
       if (LogDue()) {
         std::fprintf(stderr,
                      "lvi_plant: dropped an unauthenticated command message (%s, %d bytes), %lld "
                      "dropped so far\n",
-                     wire::ToString(a), len, static_cast<long long>(counters_.auth.dropped()));
+                     wire::ToString(check), len, static_cast<long long>(counters_.auth.dropped()));
       }
       return;
     }
-    if (!lvi::JointCommandLayoutOk(rbuf->data, len) || cmd_msg_.decode(rbuf->data, 0, len) < 0) {
+    if (check == wire::ViewCheck::kLayout || check == wire::ViewCheck::kDecode) {
       ++counters_.malformed;
       filter_.CountMalformed();
       if (LogDue()) {
@@ -99,15 +84,17 @@ void PlantLcmAdapter::OnCommand(const lcm::ReceiveBuffer* rbuf, const std::strin
       }
       return;
     }
-    const RejectReason r = filter_.Offer(ViewOf(cmd_msg_), now_);
+    // kOk, kJointCount, kNonFinite: the filter rejects the last two under its own reason.
+    const wire::JointCommandView& cmd = reader_.view();
+    const RejectReason r = filter_.Offer(cmd, now_);
     last_rejected_ = r != RejectReason::kNone;
     if (last_rejected_) {
       if (LogDue()) {
         std::fprintf(stderr,
                      "lvi_plant: rejected command seq %lld session %lld: %s (%lld rejected, %lld "
                      "lines suppressed)\n",
-                     static_cast<long long>(cmd_msg_.seq),
-                     static_cast<long long>(cmd_msg_.session_id), RejectReasonName(r),
+                     static_cast<long long>(cmd.seq),
+                     static_cast<long long>(cmd.session_id), RejectReasonName(r),
                      static_cast<long long>(filter_.counters().rejected),
                      static_cast<long long>(suppressed_));
         suppressed_ = 0;
@@ -117,7 +104,7 @@ void PlantLcmAdapter::OnCommand(const lcm::ReceiveBuffer* rbuf, const std::strin
       return;
     }
     fresh_ = true;
-    if (cmd_msg_.state_seq == current_state_seq_) {
+    if (cmd.state_seq == current_state_seq_) {
       answered_ = true;
       ++counters_.answers;
     }

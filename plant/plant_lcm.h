@@ -3,13 +3,16 @@
 // plant's state into lvi::joint_state_t. It never reads a clock: the loop tells it the time
 // (set_now) before it calls lcm.handle*(). It never throws through LCM's C callback.
 //
-// Every command message goes through, in order:
+// Every command message goes through the one checked reader, lvi::wire::CommandReader
+// (lvi/wire_view.h), then the filter:
 //   1. the MAC (lvi/wire_auth.h) over its raw bytes: a failure is dropped before any field is
 //      read, counted by reason (unauthenticated_commands in the state, AuthCounters here) and
 //      never reaches the filter: it cannot change the mode, the watchdog, the session or the
 //      FLAG_COMMAND_REJECTED bit;
 //   2. the layout check (lvi/wire_check.h) and lcm-gen's decode: a failure is malformed;
-//   3. the CommandFilter's rules (joint count, NaN/Inf, plant run, session, seq).
+//   3. the CommandFilter's rules (joint count, NaN/Inf, plant run, session, seq): a message the
+//      reader refused for its joint count or a NaN/Inf is offered as well, so that the filter
+//      counts it under its reason (its seq is then unknown, 0, for a wrong joint count).
 // Any other exception in the handler is counted, and the loop keeps running. States are
 // published signed (EncodeSigned into a buffer sized once).
 //
@@ -24,13 +27,11 @@
 #include "lvi/joint_command_t.hpp"
 #include "lvi/joint_state_t.hpp"
 #include "lvi/wire_auth.h"
+#include "lvi/wire_view.h"
 #include "plant/bullet_plant.h"
 #include "plant/command_filter.h"
 
 namespace lvi::plant {
-
-// A view of a decoded message (points into msg.tau).
-CommandView ViewOf(const lvi::joint_command_t& msg);
 
 // Fills msg from the plant and filter state. `seq` is the state's sequence number, flags the
 // FLAG_* bits, wall_utime the publication time (CLOCK_REALTIME, us). Resizes msg's arrays to n
@@ -97,7 +98,7 @@ class PlantLcmAdapter {
   bool answered_ = false;
   bool fresh_ = false;
   bool last_rejected_ = false;
-  lvi::joint_command_t cmd_msg_{};
+  wire::CommandReader reader_;
   lvi::joint_state_t state_msg_{};
   AdapterCounters counters_;
 };
