@@ -1,7 +1,5 @@
 #include "metrics/logger.h"
 
-#include "lvi/wire_check.h"
-#include "metrics/views.h"
 
 #include <stdexcept>
 #include <utility>
@@ -9,49 +7,25 @@
 namespace lvi::tools {
 namespace {
 
-using lvi::ReadInt32BigEndian;
-
-// lcm-gen's decoders trust length fields (a string length of 0 or a negative array size
-// is undefined behaviour; a huge one allocates gigabytes). The fixed-layout types are
-// checked against their exact encoded size; control_status_t's layout is walked here.
-bool StatusLayoutOk(const uint8_t* d, int len) {
-  int pos = 8 + 4 * 8;  // fingerprint, utime, command_seq, state_seq, session_id
-  for (int s = 0; s < 2; ++s) {  // scheme, solver_status
-    if (len - pos < 4) return false;
-    const int32_t slen = ReadInt32BigEndian(d + pos);
-    pos += 4;
-    if (slen < 1 || slen > len - pos) return false;
-    pos += slen;
+// The metrics' reason for a reader's: a wrong size or joint count is kSize for the fixed-layout
+// types; control_status_t's layout (lengths of its strings) and a bad name are kDecode, as is
+// any failed decode.
+RejectReason MetricsReason(wire::ViewCheck c, Channel channel) {
+  switch (c) {
+    case wire::ViewCheck::kLayout:
+      return channel == Channel::kStatus ? RejectReason::kDecode : RejectReason::kSize;
+    case wire::ViewCheck::kJointCount: return RejectReason::kSize;
+    case wire::ViewCheck::kNonFinite: return RejectReason::kNonFinite;
+    default: return RejectReason::kDecode;
   }
-  pos += 4 + 3 * 8 + 1 + 6 * 8 + 8 + 3 * 8;  // iterations .. unauthenticated_states
-  if (len - pos < 4) return false;
-  const int32_t n = ReadInt32BigEndian(d + pos);
-  pos += 4;
-  const int rest = len - pos - lvi::kMacFieldBytes;  // x, qdd, then the MAC
-  if (n < 0 || rest < 0 || n > rest / 16) return false;
-  return rest == 16 * n;
-}
-
-int EncodedSizeForJoints(lvi::joint_state_t m, int n) {
-  m.num_joints = n;
-  m.q.assign(static_cast<std::size_t>(n), 0.0);
-  m.qd = m.q;
-  m.tau = m.q;
-  return m.getEncodedSize();
-}
-
-int EncodedSizeForJoints(lvi::joint_command_t m, int n) {
-  m.num_joints = n;
-  m.tau.assign(static_cast<std::size_t>(n), 0.0);
-  return m.getEncodedSize();
 }
 
 }  // namespace
 
 Logger::Logger(lcm::LCM& lcm, RunMetrics& metrics, LoggerSettings settings)
-    : lcm_(lcm), metrics_(metrics), settings_(std::move(settings)) {
-  state_size_ = EncodedSizeForJoints(lvi::joint_state_t{}, metrics_.num_joints());
-  command_size_ = EncodedSizeForJoints(lvi::joint_command_t{}, metrics_.num_joints());
+    : lcm_(lcm), metrics_(metrics), settings_(std::move(settings)),
+      state_(metrics_.num_joints()), command_(metrics_.num_joints()),
+      status_(metrics_.num_joints()) {
   if (!lcm_.good()) throw std::runtime_error("LCM is not initialised (bad --lcm-url?)");
   if (!settings_.event_log_path.empty()) {
     log_ = std::make_unique<lcm::LogFile>(settings_.event_log_path, "w");
@@ -93,21 +67,26 @@ void Logger::Finish() {
 }
 
 void Logger::OnMessage(const lcm::ReceiveBuffer* rbuf, const std::string& channel) {
+  Handle(channel, rbuf->data, static_cast<int>(rbuf->data_size), rbuf->recv_utime);
+}
+
+void Logger::Handle(const std::string& channel, const void* data, int len,
+                    int64_t recv_utime) noexcept {
   // Never throw through LCM's C callback.
   try {
     ++messages_received_;
-    last_recv_utime_ = rbuf->recv_utime;
+    last_recv_utime_ = recv_utime;
     ChannelCounters& cc = CountersFor(channel);
     ++cc.received;
-    cc.bytes += rbuf->data_size;
+    cc.bytes += len;
     if (log_) {
-      event_.timestamp = rbuf->recv_utime;
+      event_.timestamp = recv_utime;
       event_.channel = channel;
-      event_.datalen = static_cast<int32_t>(rbuf->data_size);
-      event_.data = rbuf->data;
+      event_.datalen = len;
+      event_.data = const_cast<void*>(data);
       if (log_->writeEvent(&event_) != 0) ++event_log_errors_;
     }
-    Dispatch(rbuf, channel);
+    Dispatch(channel, data, len, recv_utime);
   } catch (...) {
     ++handler_errors_;
   }
@@ -120,64 +99,56 @@ ChannelCounters& Logger::CountersFor(const std::string& channel) {
   return channels_[channel];
 }
 
-void Logger::Dispatch(const lcm::ReceiveBuffer* rbuf, const std::string& channel) {
-  const int n = metrics_.num_joints();
-  const int len = static_cast<int>(rbuf->data_size);
-  auto reject = [&](Channel c, RejectReason r) {
-    ++CountersFor(channel).rejected;
-    metrics_.OnRejected(c, r);
-  };
-  const bool ours = channel == settings_.state_channel || channel == settings_.command_channel ||
-                    channel == settings_.status_channel;
-  if (!ours) return;
-  const wire::AuthCheck a = settings_.auth.Verify(channel, rbuf->data, len);
-  if (a != wire::AuthCheck::kOk) {
-    auth_.Count(a);
+void Logger::Dispatch(const std::string& channel, const void* data, int len,
+                      int64_t recv_utime) {
+  Channel which;
+  if (channel == settings_.state_channel) {
+    which = Channel::kState;
+  } else if (channel == settings_.command_channel) {
+    which = Channel::kCommand;
+  } else if (channel == settings_.status_channel) {
+    which = Channel::kStatus;
+  } else {
+    return;  // not ours: in the event log only
+  }
+  const wire::Authenticator& auth = settings_.auth;
+  const wire::ViewCheck check =
+      which == Channel::kState     ? state_.Read(auth, channel, data, len)
+      : which == Channel::kCommand ? command_.Read(auth, channel, data, len)
+                                   : status_.Read(auth, channel, data, len);
+  if (wire::IsAuthFailure(check)) {
+    auth_.Count(wire::AuthOf(check));
     ++CountersFor(channel).unauthenticated;
     return;
   }
-
-  if (channel == settings_.state_channel) {
-    if (len != state_size_) return reject(Channel::kState, RejectReason::kSize);
-    // The exact total size does not stop a lying num_joints (lcm-gen resizes the arrays to it
-    // before reading them): check the field itself too.
-    if (ReadInt32BigEndian(static_cast<const uint8_t*>(rbuf->data) + lvi::kJointStateNumJointsOffset) != n) {
-      return reject(Channel::kState, RejectReason::kSize);
+  if (check != wire::ViewCheck::kOk) {
+    ++CountersFor(channel).rejected;
+    metrics_.OnRejected(which, MetricsReason(check, which));
+    return;
+  }
+  switch (which) {
+    case Channel::kState: {
+      const StateView& v = state_.view();
+      have_plant_state_ = true;
+      plant_mode_ = v.mode;
+      plant_active_session_ = v.active_session_id;
+      metrics_.OnState(v, recv_utime);
+      break;
     }
-    if (state_.decode(rbuf->data, 0, len) != len) return reject(Channel::kState, RejectReason::kDecode);
-    const StateView v = ViewOf(state_);
-    if (auto r = CheckState(v, n)) return reject(Channel::kState, *r);
-    have_plant_state_ = true;
-    plant_mode_ = state_.mode;
-    plant_active_session_ = state_.active_session_id;
-    metrics_.OnState(v, rbuf->recv_utime);
-  } else if (channel == settings_.command_channel) {
-    if (len != command_size_) return reject(Channel::kCommand, RejectReason::kSize);
-    if (ReadInt32BigEndian(static_cast<const uint8_t*>(rbuf->data) + lvi::kJointCommandNumJointsOffset) != n) {
-      return reject(Channel::kCommand, RejectReason::kSize);
-    }
-    if (command_.decode(rbuf->data, 0, len) != len) {
-      return reject(Channel::kCommand, RejectReason::kDecode);
-    }
-    const CommandView v = ViewOf(command_);
-    if (auto r = CheckCommand(v, n)) return reject(Channel::kCommand, *r);
-    if (IsForeignSession(v.session_id)) {
-      ++foreign_session_commands_;
-      return;
-    }
-    metrics_.OnCommand(v, rbuf->recv_utime);
-  } else if (channel == settings_.status_channel) {
-    if (!StatusLayoutOk(static_cast<const uint8_t*>(rbuf->data), len) ||
-        status_.decode(rbuf->data, 0, len) != len) {
-      return reject(Channel::kStatus, RejectReason::kDecode);
-    }
-    const StatusView v = ViewOf(status_);
-    if (auto r = CheckStatus(v)) return reject(Channel::kStatus, *r);
-    if (IsForeignSession(v.session_id)) {
-      ++foreign_session_statuses_;
-      return;
-    }
-    metrics_.OnStatus(v, rbuf->recv_utime);
+    case Channel::kCommand:
+      if (IsForeignSession(command_.view().session_id)) {
+        ++foreign_session_commands_;
+      } else {
+        metrics_.OnCommand(command_.view(), recv_utime);
+      }
+      break;
+    case Channel::kStatus:
+      if (IsForeignSession(status_.view().session_id)) {
+        ++foreign_session_statuses_;
+      } else {
+        metrics_.OnStatus(status_.view(), recv_utime);
+      }
+      break;
   }
 }
 

@@ -39,6 +39,7 @@
 #include "lvi/joint_command_t.hpp"
 #include "lvi/joint_state_t.hpp"
 #include "lvi/wire_auth.h"
+#include "lvi/wire_view.h"
 #include "metrics/run_metrics.h"
 
 namespace lvi::tools {
@@ -75,6 +76,12 @@ class Logger {
   // Emits the last pending CSV row and flushes. Call once when the run ends.
   void Finish();
 
+  // The per-message path (the LCM callback calls it): event log, then the checked reader of the
+  // channel (lvi/wire_view.h), then the metrics. Never throws; heap-free once every channel
+  // seen has its counters and the event log has written one event of each channel name
+  // (tests/tools/logger_alloc_test.cc).
+  void Handle(const std::string& channel, const void* data, int len, int64_t recv_utime) noexcept;
+
   int64_t messages_received() const { return messages_received_; }
   int64_t last_recv_utime() const { return last_recv_utime_; }
   int64_t handler_errors() const { return handler_errors_; }
@@ -88,7 +95,7 @@ class Logger {
 
  private:
   void OnMessage(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
-  void Dispatch(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
+  void Dispatch(const std::string& channel, const void* data, int len, int64_t recv_utime);
   // True when the newest accepted state says the plant is applying another session.
   bool IsForeignSession(int64_t session_id) const;
   // The counters of `channel`; once kMaxChannels names are known, every new name shares the
@@ -103,13 +110,12 @@ class Logger {
   std::ofstream csv_;
   lcm::LogEvent event_{};
 
-  lvi::joint_state_t state_{};
-  lvi::joint_command_t command_{};
-  lvi::control_status_t status_{};
+  wire::StateReader state_;
+  wire::CommandReader command_;
+  wire::StatusReader status_;
 
   static constexpr std::size_t kMaxChannels = 64;
   std::map<std::string, ChannelCounters> channels_;
-  int state_size_ = 0, command_size_ = 0;
   int64_t messages_received_ = 0;
   int64_t last_recv_utime_ = 0;
   int64_t handler_errors_ = 0;

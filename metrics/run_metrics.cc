@@ -28,14 +28,6 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-bool AllFinite(const double* v, int n) {
-  if (n > 0 && v == nullptr) return false;
-  for (int i = 0; i < n; ++i) {
-    if (!std::isfinite(v[i])) return false;
-  }
-  return true;
-}
-
 nlohmann::json NumberOrNull(double v) {
   if (!std::isfinite(v)) return nullptr;
   return v;
@@ -72,41 +64,6 @@ const char* RejectReasonName(RejectReason r) {
     case RejectReason::kNonFinite: return "non_finite";
   }
   return "unknown";
-}
-
-std::optional<RejectReason> CheckState(const StateView& s, int n_expected) {
-  if (s.n != n_expected) return RejectReason::kSize;
-  if (!AllFinite(s.q, s.n) || !AllFinite(s.qd, s.n) || !AllFinite(s.tau, s.n)) {
-    return RejectReason::kNonFinite;
-  }
-  return std::nullopt;
-}
-
-std::optional<RejectReason> CheckCommand(const CommandView& c, int n_expected) {
-  if (c.n != n_expected) return RejectReason::kSize;
-  if (!AllFinite(c.tau, c.n)) return RejectReason::kNonFinite;
-  return std::nullopt;
-}
-
-// A scheme or solver-status name: 1-64 printable ASCII characters. Anything else (empty,
-// control bytes, invalid UTF-8 from a forged message) is not a name the controller sends, and
-// would make the summary JSON unwritable (nlohmann::json refuses invalid UTF-8 on dump).
-static bool PrintableName(std::string_view v) {
-  if (v.empty() || v.size() > 64) return false;
-  for (const char c : v) {
-    const auto u = static_cast<unsigned char>(c);
-    if (u < 0x20 || u > 0x7e) return false;
-  }
-  return true;
-}
-
-std::optional<RejectReason> CheckStatus(const StatusView& s) {
-  if (!PrintableName(s.scheme) || !PrintableName(s.solver_status)) return RejectReason::kDecode;
-  // kkt_residual may legitimately be +inf (infeasible); the timing and error fields may not.
-  if (!std::isfinite(s.ee_error) || !std::isfinite(s.solve_us) || !std::isfinite(s.tick_us)) {
-    return RejectReason::kNonFinite;
-  }
-  return std::nullopt;
 }
 
 void CheckLimits(const Limits& l) {
@@ -232,7 +189,7 @@ void RunMetrics::Violate(Kind kind, int i, double excess, double t) {
 
 void RunMetrics::OnState(const StateView& s, int64_t /*recv_utime*/) {
   ++states_received_;
-  const double t = static_cast<double>(s.utime) * 1e-6;
+  const double t = static_cast<double>(s.utime_us) * 1e-6;
 
   if (have_state_) {
     if (s.seq == last_state_seq_) {
@@ -252,28 +209,28 @@ void RunMetrics::OnState(const StateView& s, int64_t /*recv_utime*/) {
       AddSaturating(states_lost_, SeqGap(last_state_seq_, s.seq));
     }
   } else {
-    first_state_utime_ = s.utime;
+    first_state_utime_ = s.utime_us;
   }
 
   // Finite-difference acceleration over plant time (see header).
-  const double dt = static_cast<double>(s.utime - last_state_utime_) * 1e-6;
+  const double dt = static_cast<double>(s.utime_us - last_state_utime_) * 1e-6;
   const bool fd = have_qd_ && dt > 0.0;
   for (int i = 0; i < n_; ++i) {
-    qdd_scratch_[static_cast<std::size_t>(i)] = fd ? (s.qd[i] - last_qd_[static_cast<std::size_t>(i)]) / dt : kNaN;
+    qdd_scratch_[static_cast<std::size_t>(i)] = fd ? (s.qd_rad_s[i] - last_qd_[static_cast<std::size_t>(i)]) / dt : kNaN;
   }
 
   const double tol = settings_.limit_tolerance;
   bool any[3] = {false, false, false};
   for (int i = 0; i < n_; ++i) {
     const auto k = static_cast<std::size_t>(i);
-    if (s.q[i] > limits_.q_max[k] + tol) {
-      Violate(kPosition, i, s.q[i] - limits_.q_max[k], t);
+    if (s.q_rad[i] > limits_.q_max[k] + tol) {
+      Violate(kPosition, i, s.q_rad[i] - limits_.q_max[k], t);
       any[kPosition] = true;
-    } else if (s.q[i] < limits_.q_min[k] - tol) {
-      Violate(kPosition, i, limits_.q_min[k] - s.q[i], t);
+    } else if (s.q_rad[i] < limits_.q_min[k] - tol) {
+      Violate(kPosition, i, limits_.q_min[k] - s.q_rad[i], t);
       any[kPosition] = true;
     }
-    const double aqd = std::abs(s.qd[i]);
+    const double aqd = std::abs(s.qd_rad_s[i]);
     if (aqd > limits_.qd_max[k] + tol) {
       Violate(kVelocity, i, aqd - limits_.qd_max[k], t);
       any[kVelocity] = true;
@@ -294,17 +251,17 @@ void RunMetrics::OnState(const StateView& s, int64_t /*recv_utime*/) {
 
   StateSlot& slot = ring_[static_cast<std::size_t>(s.seq % kRing)];
   slot.seq = s.seq;
-  slot.utime = s.utime;
-  slot.publish_wall_utime = s.publish_wall_utime;
-  std::copy(s.q, s.q + n_, slot.q.begin());
-  std::copy(s.qd, s.qd + n_, slot.qd.begin());
+  slot.utime = s.utime_us;
+  slot.publish_wall_utime = s.publish_wall_utime_us;
+  std::copy(s.q_rad, s.q_rad + n_, slot.q.begin());
+  std::copy(s.qd_rad_s, s.qd_rad_s + n_, slot.qd.begin());
   std::copy(qdd_scratch_.begin(), qdd_scratch_.end(), slot.qdd.begin());
 
-  std::copy(s.qd, s.qd + n_, last_qd_.begin());
+  std::copy(s.qd_rad_s, s.qd_rad_s + n_, last_qd_.begin());
   have_qd_ = true;
   have_state_ = true;
   last_state_seq_ = s.seq;
-  last_state_utime_ = s.utime;
+  last_state_utime_ = s.utime_us;
   last_state_t_s_ = t;
 }
 
@@ -329,28 +286,28 @@ void RunMetrics::OnCommand(const CommandView& c, int64_t /*recv_utime*/) {
   if (!have_command_ || c.session_id != session_id_) {
     // A new controller session: its sequence starts afresh, nothing is lost across it.
     ++sessions_;
-    if (!have_command_) first_command_utime_ = c.utime;
+    if (!have_command_) first_command_utime_ = c.utime_us;
     session_id_ = c.session_id;
     last_command_seq_ = c.seq;
-    last_command_wall_ = c.publish_wall_utime;
+    last_command_wall_ = c.publish_wall_utime_us;
   } else {
     AddSaturating(commands_lost_, SeqGap(last_command_seq_, c.seq));  // c.seq > last here
-    if (c.publish_wall_utime > 0 && last_command_wall_ > 0) {
-      period = static_cast<double>(c.publish_wall_utime - last_command_wall_);
+    if (c.publish_wall_utime_us > 0 && last_command_wall_ > 0) {
+      period = static_cast<double>(c.publish_wall_utime_us - last_command_wall_);
       period_us_.Add(period);
       if (online_nominal_us_ > 0.0) jitter_us_.Add(std::abs(period - online_nominal_us_));
     }
     last_command_seq_ = c.seq;
-    last_command_wall_ = c.publish_wall_utime;
+    last_command_wall_ = c.publish_wall_utime_us;
   }
   have_command_ = true;
-  last_command_utime_ = c.utime;
-  last_controller_t_s_ = static_cast<double>(c.utime) * 1e-6;
+  last_command_utime_ = c.utime_us;
+  last_controller_t_s_ = static_cast<double>(c.utime_us) * 1e-6;
 
   double latency = kNaN;
   const StateSlot* st = FindState(c.state_seq);
-  if (st && c.publish_wall_utime > 0 && st->publish_wall_utime > 0) {
-    latency = static_cast<double>(c.publish_wall_utime - st->publish_wall_utime);
+  if (st && c.publish_wall_utime_us > 0 && st->publish_wall_utime > 0) {
+    latency = static_cast<double>(c.publish_wall_utime_us - st->publish_wall_utime);
     latency_us_.Add(latency);
   }
 
@@ -358,7 +315,7 @@ void RunMetrics::OnCommand(const CommandView& c, int64_t /*recv_utime*/) {
   bool any = false;
   for (int i = 0; i < n_; ++i) {
     const auto k = static_cast<std::size_t>(i);
-    const double a = std::abs(c.tau[i]);
+    const double a = std::abs(c.tau_nm[i]);
     max_abs_tau_[k] = std::max(max_abs_tau_[k], a);
     if (a > limits_.tau_max[k] + tol) {
       Violate(kTorque, i, a - limits_.tau_max[k], t);
@@ -372,7 +329,7 @@ void RunMetrics::OnCommand(const CommandView& c, int64_t /*recv_utime*/) {
   if (any) ++viol_[kTorque].ticks;
 
   row_.t_s = t;
-  row_.controller_t_s = static_cast<double>(c.utime) * 1e-6;
+  row_.controller_t_s = static_cast<double>(c.utime_us) * 1e-6;
   row_.command_seq = c.seq;
   row_.state_seq = c.state_seq;
   row_.period_us = period;
@@ -390,7 +347,7 @@ void RunMetrics::OnCommand(const CommandView& c, int64_t /*recv_utime*/) {
     row_.q[k] = st ? st->q[k] : kNaN;
     row_.qd[k] = st ? st->qd[k] : kNaN;
     row_.qdd[k] = st ? st->qdd[k] : kNaN;
-    row_.tau_cmd[k] = c.tau[i];
+    row_.tau_cmd[k] = c.tau_nm[i];
   }
   pending_ = true;
 }
@@ -427,12 +384,12 @@ void RunMetrics::OnStatus(const StatusView& s, int64_t /*recv_utime*/) {
     have_kkt_ = true;
   }
   if (s.fallback) ++fallback_ticks_;
-  ee_error_max_ = std::max(ee_error_max_, s.ee_error);
-  ee_error_sq_sum_ += s.ee_error * s.ee_error;
+  ee_error_max_ = std::max(ee_error_max_, s.ee_error_m);
+  ee_error_sq_sum_ += s.ee_error_m * s.ee_error_m;
   ++ee_error_count_;
   deadline_misses_ = std::max(deadline_misses_, s.deadline_misses);
   controller_rejected_states_ = std::max(controller_rejected_states_, s.rejected_states);
-  if (s.ee_error > settings_.divergence_ee_error_m) {
+  if (s.ee_error_m > settings_.divergence_ee_error_m) {
     Diverge(t, "end-effector error beyond " + std::to_string(settings_.divergence_ee_error_m) +
                    " m");
   }
@@ -444,7 +401,7 @@ void RunMetrics::OnStatus(const StatusView& s, int64_t /*recv_utime*/) {
     row_.solver_status.assign(s.solver_status.data(), s.solver_status.size());
     row_.kkt_residual = s.kkt_residual;
     row_.fallback = s.fallback ? 1 : 0;
-    row_.ee_error_m = s.ee_error;
+    row_.ee_error_m = s.ee_error_m;
     row_.deadline_misses = s.deadline_misses;
     EmitPending();
   }

@@ -58,8 +58,8 @@
 // under "(other)"). Summary() allocates.
 //
 // Errors: the constructor throws std::invalid_argument on inconsistent limits. On*()
-// calls never throw on message content: sizes must already be checked by the adapter
-// (CheckState/CheckCommand/CheckStatus below return the reason a message is rejected).
+// calls never throw on message content: sizes and values must already be checked by the
+// adapter (the logger reads through lvi/wire_view.h's readers, which check them).
 
 #include <cstdint>
 #include <functional>
@@ -73,6 +73,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/stats/histogram.h"
+#include "lvi/message_views.h"
 
 namespace lvi::tools {
 
@@ -93,57 +94,18 @@ struct MetricsSettings {
   double divergence_ee_error_m = 0.1;
 };
 
-// Views of decoded messages (pointers valid for the call only). Arrays have n entries.
-struct StateView {
-  int64_t utime = 0;               // plant time, us
-  int64_t seq = 0;
-  int64_t publish_wall_utime = 0;  // us since epoch; <= 0 unknown
-  int32_t mode = 0;
-  int32_t flags = 0;
-  int n = 0;
-  const double* q = nullptr;       // rad
-  const double* qd = nullptr;      // rad/s
-  const double* tau = nullptr;     // N*m, applied
-};
-
-struct CommandView {
-  int64_t utime = 0;               // controller task time, us
-  int64_t seq = 0;
-  int64_t state_seq = 0;
-  int64_t session_id = 0;
-  int64_t publish_wall_utime = 0;  // us since epoch; <= 0 unknown
-  int n = 0;
-  const double* tau = nullptr;     // N*m
-};
-
-struct StatusView {
-  int64_t utime = 0;
-  int64_t command_seq = 0;
-  int64_t state_seq = 0;
-  int64_t session_id = 0;
-  std::string_view scheme;
-  std::string_view solver_status;
-  int32_t iterations = 0;
-  double kkt_residual = 0.0;       // non-finite values are ignored in the max
-  double solve_us = 0.0;
-  double tick_us = 0.0;
-  bool fallback = false;
-  double ee_error = 0.0;           // m
-  int64_t deadline_misses = 0;     // cumulative since controller start
-  int64_t rejected_states = 0;     // cumulative since controller start
-};
+// Views of decoded messages (pointers valid for the call only; lvi/message_views.h): the one
+// view struct per message type, made by the checked readers of lvi/wire_view.h (the logger) or
+// by lvi::wire::ViewOf (lvi_sim). Arrays have num_joints entries.
+using StateView = wire::JointStateView;
+using CommandView = wire::JointCommandView;
+using StatusView = wire::ControlStatusView;
 
 enum class Channel { kState = 0, kCommand = 1, kStatus = 2 };
 const char* ChannelName(Channel c);
 
 enum class RejectReason { kDecode = 0, kSize = 1, kNonFinite = 2 };
 const char* RejectReasonName(RejectReason r);
-
-// Adapter-side consistency checks: the reason a decoded message must be rejected, or
-// nothing. n_expected is the joint count of the limits.
-std::optional<RejectReason> CheckState(const StateView& s, int n_expected);
-std::optional<RejectReason> CheckCommand(const CommandView& c, int n_expected);
-std::optional<RejectReason> CheckStatus(const StatusView& s);
 
 // One CSV row per control tick (command). NaN = not available. Units in WriteCsvHeader.
 struct TickRow {

@@ -52,33 +52,33 @@ Stream Feed(RunMetrics& m, int ticks, uint64_t seed, bool keep = true) {
     if (u(rng) < 1e-3) step += 20000;  // a scheduling hiccup
     wall += std::max<int64_t>(step, 1);
     StateView s;
-    s.utime = 1000LL * k;
+    s.utime_us = 1000LL * k;
     s.seq = k;
-    s.publish_wall_utime = wall;
-    s.n = 1;
-    s.q = &q;
-    s.qd = &qd;
-    s.tau = &tau;
+    s.publish_wall_utime_us = wall;
+    s.num_joints = 1;
+    s.q_rad = &q;
+    s.qd_rad_s = &qd;
+    s.tau_nm = &tau;
     m.OnState(s, wall);
     const int64_t lat_us = std::llround(lat(rng));
     CommandView c;
-    c.utime = 1000LL * k;
+    c.utime_us = 1000LL * k;
     c.seq = k;
     c.state_seq = k;
     c.session_id = 3;
-    c.publish_wall_utime = wall + lat_us;
-    c.n = 1;
-    c.tau = &tau;
+    c.publish_wall_utime_us = wall + lat_us;
+    c.num_joints = 1;
+    c.tau_nm = &tau;
     m.OnCommand(c, wall + lat_us);
     if (k > 0 && keep) {
-      const double p = static_cast<double>(c.publish_wall_utime - last_cmd);
+      const double p = static_cast<double>(c.publish_wall_utime_us - last_cmd);
       out.period.push_back(p);
       out.jitter.push_back(std::abs(p - 1000.0));
     }
-    last_cmd = c.publish_wall_utime;
+    last_cmd = c.publish_wall_utime_us;
     if (keep) out.latency.push_back(static_cast<double>(lat_us));
     StatusView st;
-    st.utime = c.utime;
+    st.utime_us = c.utime_us;
     st.command_seq = k;
     st.state_seq = k;
     st.session_id = 3;
@@ -88,7 +88,7 @@ Stream Feed(RunMetrics& m, int ticks, uint64_t seed, bool keep = true) {
     st.kkt_residual = 1e-9;
     st.tick_us = comp(rng);
     st.solve_us = st.tick_us * frac(rng);
-    st.ee_error = 1e-6;
+    st.ee_error_m = 1e-6;
     if (keep) {
       out.compute.push_back(st.tick_us);
       out.solve.push_back(st.solve_us);

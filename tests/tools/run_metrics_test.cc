@@ -12,6 +12,7 @@
 #include "common/stats/histogram.h"
 #include "tests/common/alloc_counter.h"
 #include "metrics/run_metrics.h"
+#include "lvi/wire_view.h"
 
 namespace lvi::tools {
 namespace {
@@ -40,35 +41,35 @@ class RunMetricsTest : public ::testing::Test {
     qd_ = std::move(qd);
     tau_.assign(q_.size(), 0.0);
     StateView s;
-    s.utime = static_cast<int64_t>(std::llround(t_ms * 1000.0));
+    s.utime_us = static_cast<int64_t>(std::llround(t_ms * 1000.0));
     s.seq = seq;
-    s.publish_wall_utime = wall >= 0 ? wall : 1000000000 + 1000 * seq;
-    s.n = static_cast<int>(q_.size());
-    s.q = q_.data();
-    s.qd = qd_.data();
-    s.tau = tau_.data();
-    dut_.OnState(s, s.publish_wall_utime + 10);
+    s.publish_wall_utime_us = wall >= 0 ? wall : 1000000000 + 1000 * seq;
+    s.num_joints = static_cast<int>(q_.size());
+    s.q_rad = q_.data();
+    s.qd_rad_s = qd_.data();
+    s.tau_nm = tau_.data();
+    dut_.OnState(s, s.publish_wall_utime_us + 10);
   }
 
   void Command(int64_t seq, int64_t state_seq, std::vector<double> tau, int64_t wall = -1,
                int64_t session = 7) {
     ctau_ = std::move(tau);
     CommandView c;
-    c.utime = 1000 * seq;
+    c.utime_us = 1000 * seq;
     c.seq = seq;
     c.state_seq = state_seq;
     c.session_id = session;
-    c.publish_wall_utime = wall >= 0 ? wall : 1000000000 + 1000 * state_seq + 150;
-    c.n = static_cast<int>(ctau_.size());
-    c.tau = ctau_.data();
-    dut_.OnCommand(c, c.publish_wall_utime + 10);
+    c.publish_wall_utime_us = wall >= 0 ? wall : 1000000000 + 1000 * state_seq + 150;
+    c.num_joints = static_cast<int>(ctau_.size());
+    c.tau_nm = ctau_.data();
+    dut_.OnCommand(c, c.publish_wall_utime_us + 10);
   }
 
   void Status(int64_t command_seq, int64_t state_seq, double ee_error, double tick_us = 100.0,
               double solve_us = 50.0, const char* status = "solved", int32_t iterations = 10,
               double kkt = 1e-9, int64_t session = 7) {
     StatusView s;
-    s.utime = 1000 * command_seq;
+    s.utime_us = 1000 * command_seq;
     s.command_seq = command_seq;
     s.state_seq = state_seq;
     s.session_id = session;
@@ -78,7 +79,7 @@ class RunMetricsTest : public ::testing::Test {
     s.kkt_residual = kkt;
     s.solve_us = solve_us;
     s.tick_us = tick_us;
-    s.ee_error = ee_error;
+    s.ee_error_m = ee_error;
     dut_.OnStatus(s, 0);
   }
 
@@ -292,13 +293,13 @@ TEST_F(RunMetricsTest, DivergenceOnEndEffectorErrorAndTorque) {
   RunMetrics other(TwoJointLimits());
   std::vector<double> q{0, 0}, tau{16.0, 0};
   StateView s;
-  s.utime = 5000;
-  s.n = 2;
-  s.q = s.qd = s.tau = q.data();
+  s.utime_us = 5000;
+  s.num_joints = 2;
+  s.q_rad = s.qd_rad_s = s.tau_nm = q.data();
   other.OnState(s, 0);
   CommandView c;
-  c.n = 2;
-  c.tau = tau.data();
+  c.num_joints = 2;
+  c.tau_nm = tau.data();
   other.OnCommand(c, 0);
   EXPECT_TRUE(other.diverged());
   EXPECT_DOUBLE_EQ(other.divergence_time_s(), 0.005);
@@ -321,37 +322,36 @@ TEST_F(RunMetricsTest, NonFiniteStateRejectionMeansDivergence) {
 TEST(Checks, RejectReasons) {
   std::vector<double> ok{0.0, 1.0}, bad{0.0, kNaN};
   StateView s;
-  s.n = 2;
-  s.q = s.qd = s.tau = ok.data();
-  EXPECT_FALSE(CheckState(s, 2).has_value());
-  EXPECT_EQ(CheckState(s, 6), RejectReason::kSize);
-  s.qd = bad.data();
-  EXPECT_EQ(CheckState(s, 2), RejectReason::kNonFinite);
+  s.num_joints = 2;
+  s.q_rad = s.qd_rad_s = s.tau_nm = ok.data();
+  EXPECT_EQ(wire::CheckFields(s), wire::ViewCheck::kOk);
+  s.qd_rad_s = bad.data();
+  EXPECT_EQ(wire::CheckFields(s), wire::ViewCheck::kNonFinite);
   CommandView c;
-  c.n = 2;
-  c.tau = bad.data();
-  EXPECT_EQ(CheckCommand(c, 2), RejectReason::kNonFinite);
-  c.n = 1;
-  EXPECT_EQ(CheckCommand(c, 2), RejectReason::kSize);
+  c.num_joints = 2;
+  c.tau_nm = bad.data();
+  EXPECT_EQ(wire::CheckFields(c), wire::ViewCheck::kNonFinite);
+  c.tau_nm = ok.data();
+  EXPECT_EQ(wire::CheckFields(c), wire::ViewCheck::kOk);
   StatusView st;
-  EXPECT_EQ(CheckStatus(st), RejectReason::kDecode);  // empty names: not from a controller
+  EXPECT_EQ(wire::CheckFields(st), wire::ViewCheck::kBadName);  // empty names: not from a controller
   st.scheme = "mtn";
   st.solver_status = "solved";
-  EXPECT_FALSE(CheckStatus(st).has_value());
+  EXPECT_EQ(wire::CheckFields(st), wire::ViewCheck::kOk);
   const std::string long_name(65, 'x');
   for (std::string_view bad_name : {std::string_view("mt\xffn"), std::string_view("a\nb"),
                                     std::string_view(long_name)}) {
     StatusView b = st;
     b.scheme = bad_name;
-    EXPECT_EQ(CheckStatus(b), RejectReason::kDecode) << "scheme of " << bad_name.size() << " bytes";
+    EXPECT_EQ(wire::CheckFields(b), wire::ViewCheck::kBadName) << "scheme of " << bad_name.size() << " bytes";
     b = st;
     b.solver_status = bad_name;
-    EXPECT_EQ(CheckStatus(b), RejectReason::kDecode);
+    EXPECT_EQ(wire::CheckFields(b), wire::ViewCheck::kBadName);
   }
   st.kkt_residual = kInf;  // allowed: an infeasible solve may report it
-  EXPECT_FALSE(CheckStatus(st).has_value());
-  st.ee_error = kNaN;
-  EXPECT_EQ(CheckStatus(st), RejectReason::kNonFinite);
+  EXPECT_EQ(wire::CheckFields(st), wire::ViewCheck::kOk);
+  st.ee_error_m = kNaN;
+  EXPECT_EQ(wire::CheckFields(st), wire::ViewCheck::kNonFinite);
 }
 
 TEST(Checks, BadLimitsThrowWithTheField) {
@@ -459,22 +459,22 @@ TEST_F(RunMetricsTest, PerMessageCallsDoNotAllocate) {
   lvi::test::ArmAllocCounter(true);
   for (int k = 2; k < 2000; ++k) {
     StateView s;
-    s.utime = 1000 * k;
+    s.utime_us = 1000 * k;
     s.seq = k;
-    s.publish_wall_utime = 1000000 + 1000 * k;
-    s.n = 2;
-    s.q = q.data();
-    s.qd = qd.data();
-    s.tau = tau.data();
+    s.publish_wall_utime_us = 1000000 + 1000 * k;
+    s.num_joints = 2;
+    s.q_rad = q.data();
+    s.qd_rad_s = qd.data();
+    s.tau_nm = tau.data();
     dut_.OnState(s, 0);
     CommandView c;
-    c.utime = 1000 * k;
+    c.utime_us = 1000 * k;
     c.seq = k;
     c.state_seq = k;
     c.session_id = 7;
-    c.publish_wall_utime = s.publish_wall_utime + 100;
-    c.n = 2;
-    c.tau = tau.data();
+    c.publish_wall_utime_us = s.publish_wall_utime_us + 100;
+    c.num_joints = 2;
+    c.tau_nm = tau.data();
     dut_.OnCommand(c, 0);
     StatusView st;
     st.command_seq = k;
