@@ -24,4 +24,4 @@ target_compile_definitions(lvi_plant_config PRIVATE
   LVI_DEFAULT_URDF="${LVI_DEFAULT_URDF}" LVI_SOURCE_DIR="${LVI_SOURCE_DIR}")
 
 add_executable(lvi_plant plant_main.cc)
-target_link_libraries(lvi_plant PRIVATE lvi_plant_config lvi_plant_lcm lvi_warnings)
+target_link_libraries(lvi_plant PRIVATE lvi_plant_config lvi_plant_lcm CLI11::CLI11 lvi_warnings)

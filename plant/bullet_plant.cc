@@ -81,6 +81,15 @@ struct BulletPlant::Impl {
   // The constructor's work; it may throw PlantError after Bullet objects were allocated, so the
   // constructor releases them (Release) before rethrowing (~Impl does not run then).
   void Build(const model::Model& m, const PlantSettings& s);
+  void CheckSettings(const PlantSettings& s) const;
+  void CheckModelSizes(const model::Model& m) const;
+  void CopyJointParameters(const model::Model& m, const PlantSettings& s);
+  void MakeWorld(const PlantSettings& s);
+  void MakeMultiBody(const model::Model& m, const PlantSettings& s);
+  void SetupLink(const model::Model& m, const PlantSettings& s, int i, Eigen::Matrix3d& p_parent,
+                 const Eigen::Vector3d& c_parent);
+  void AddPositionLimits();
+  void AllocateScratch();
   void Release();
 
   void ReadState();
@@ -134,6 +143,16 @@ BulletPlant::Impl::Impl(const model::Model& m, const PlantSettings& s)
 }
 
 void BulletPlant::Impl::Build(const model::Model& m, const PlantSettings& s) {
+  CheckSettings(s);
+  CheckModelSizes(m);
+  CopyJointParameters(m, s);
+  MakeWorld(s);
+  MakeMultiBody(m, s);
+  if (s.position_limits) AddPositionLimits();
+  AllocateScratch();
+}
+
+void BulletPlant::Impl::CheckSettings(const PlantSettings& s) const {
   if (n < 1) throw PlantError("expected a model with at least 1 joint, got " + std::to_string(n));
   if (n > 32) throw PlantError("expected at most 32 joints, got " + std::to_string(n));
   if (!(s.dt > 0.0) || !std::isfinite(s.dt)) throw PlantError("expected dt > 0, got " + Str(s.dt));
@@ -153,6 +172,9 @@ void BulletPlant::Impl::Build(const model::Model& m, const PlantSettings& s) {
   if (!(s.coulomb_smoothing > 0.0)) {
     throw PlantError("expected coulomb_smoothing > 0, got " + Str(s.coulomb_smoothing));
   }
+}
+
+void BulletPlant::Impl::CheckModelSizes(const model::Model& m) const {
   const auto un = static_cast<size_t>(n);
   if (m.joint_placement.size() != un || m.joint_axis.size() != un || m.mass.size() != un ||
       m.com.size() != un || m.inertia_com.size() != un || m.q_min.size() != n ||
@@ -161,6 +183,10 @@ void BulletPlant::Impl::Build(const model::Model& m, const PlantSettings& s) {
     throw PlantError("expected every per-joint array of the model to have " + std::to_string(n) +
                      " entries");
   }
+}
+
+// Limits, rotor inertia, friction and gears (joint side unless noted), gravity.
+void BulletPlant::Impl::CopyJointParameters(const model::Model& m, const PlantSettings& s) {
   h = s.dt / s.substeps;
   q_min = m.q_min;
   q_max = m.q_max;
@@ -187,7 +213,9 @@ void BulletPlant::Impl::Build(const model::Model& m, const PlantSettings& s) {
     coul_neg[i] = act.coulomb_neg;
   }
   gravity = s.gravity ? m.gravity : Eigen::Vector3d::Zero();
+}
 
+void BulletPlant::Impl::MakeWorld(const PlantSettings& s) {
   config = new btDefaultCollisionConfiguration();
   dispatcher = new btCollisionDispatcher(config);
   broadphase = new btDbvtBroadphase();
@@ -199,65 +227,77 @@ void BulletPlant::Impl::Build(const model::Model& m, const PlantSettings& s) {
   si.m_splitImpulse = false;
   si.m_erp = s.limit_erp;
   si.m_erp2 = s.limit_erp;
+}
 
-  // Fixed base at the origin, base frame = URDF root frame.
+// Fixed base at the origin, base frame = URDF root frame; one revolute link per joint.
+void BulletPlant::Impl::MakeMultiBody(const model::Model& m, const PlantSettings& s) {
   mb = new btMultiBody(n, 0.0, btVector3(0, 0, 0), /*fixedBase=*/true, /*canSleep=*/false);
   mb->setLinearDamping(0.0);
   mb->setAngularDamping(0.0);
   mb->setMaxCoordinateVelocity(1e6);
   mb->setUseGyroTerm(true);
   mb->setHasSelfCollision(false);
-
   // Bullet's link frame i sits at the COM with principal axes: L_i = F_i * (c_i, P_i).
   Eigen::Matrix3d p_parent = Eigen::Matrix3d::Identity();
   Eigen::Vector3d c_parent = Eigen::Vector3d::Zero();
-  link_mass.resize(un);
+  link_mass.resize(static_cast<size_t>(n));
   for (int i = 0; i < n; ++i) {
-    const auto ui = static_cast<size_t>(i);
-    const double mass = m.mass[ui];
-    if (!(mass >= 0.0) || !std::isfinite(mass)) {
-      throw PlantError("expected mass[" + std::to_string(i) + "] >= 0, got " + Str(mass));
-    }
-    Eigen::Matrix3d p;
-    Eigen::Vector3d d;
-    PrincipalAxes(m.inertia_com[ui], p, d);
-    for (int k = 0; k < 3; ++k) {
-      if (d[k] < -1e-12) {
-        throw PlantError("expected a positive semi-definite inertia for link " + std::to_string(i) +
-                         ", got principal moment " + Str(d[k]));
-      }
-      d[k] = std::max(d[k], s.min_link_inertia);
-    }
-    const double bt_mass = std::max(mass, s.min_link_mass);
-    link_mass[ui] = bt_mass;
-    const Eigen::Isometry3d& pl = m.joint_placement[ui];
-    const Eigen::Vector3d axis = m.joint_axis[ui].normalized();
-    const Eigen::Matrix3d r_pl = p_parent.transpose() * pl.linear() * p;  // L_i in L_{i-1}, q = 0
-    const Eigen::Vector3d e = p_parent.transpose() * (pl.translation() - c_parent);
-    const Eigen::Vector3d dv = p.transpose() * m.com[ui];
-    const Eigen::Vector3d axis_local = p.transpose() * axis;
-    mb->setupRevolute(i, bt_mass, ToBt(d), i - 1, ToBtQuat(r_pl.transpose()), ToBt(axis_local),
-                      ToBt(e), ToBt(dv), true);
-    mb->getLink(i).m_jointDamping = 0.0;
-    mb->getLink(i).m_jointFriction = 0.0;
-    p_parent = p;
-    c_parent = m.com[ui];
+    SetupLink(m, s, i, p_parent, c_parent);
+    c_parent = m.com[static_cast<size_t>(i)];
   }
   mb->finalizeMultiDof();
   world->addMultiBody(mb);
+}
 
-  if (s.position_limits) {
-    for (int i = 0; i < n; ++i) {
-      if (std::isfinite(q_min[i]) && std::isfinite(q_max[i])) {
-        auto* c = new btMultiBodyJointLimitConstraint(mb, i, q_min[i], q_max[i]);
-        c->setMaxAppliedImpulse(1e9);
-        c->finalizeMultiDof();  // allocate its Jacobians now, not in the first Step()
-        limits.push_back(c);
-        world->addMultiBodyConstraint(c);
-      }
+// Link i from its mass, COM and inertia (principal axes p, moments clamped to the minima);
+// p_parent becomes link i's principal axes.
+void BulletPlant::Impl::SetupLink(const model::Model& m, const PlantSettings& s, int i,
+                                  Eigen::Matrix3d& p_parent, const Eigen::Vector3d& c_parent) {
+  const auto ui = static_cast<size_t>(i);
+  const double mass = m.mass[ui];
+  if (!(mass >= 0.0) || !std::isfinite(mass)) {
+    throw PlantError("expected mass[" + std::to_string(i) + "] >= 0, got " + Str(mass));
+  }
+  Eigen::Matrix3d p;
+  Eigen::Vector3d d;
+  PrincipalAxes(m.inertia_com[ui], p, d);
+  for (int k = 0; k < 3; ++k) {
+    if (d[k] < -1e-12) {
+      throw PlantError("expected a positive semi-definite inertia for link " + std::to_string(i) +
+                       ", got principal moment " + Str(d[k]));
+    }
+    d[k] = std::max(d[k], s.min_link_inertia);
+  }
+  const double bt_mass = std::max(mass, s.min_link_mass);
+  link_mass[ui] = bt_mass;
+  const Eigen::Isometry3d& pl = m.joint_placement[ui];
+  const Eigen::Vector3d axis = m.joint_axis[ui].normalized();
+  const Eigen::Matrix3d r_pl = p_parent.transpose() * pl.linear() * p;  // L_i in L_{i-1}, q = 0
+  const Eigen::Vector3d e = p_parent.transpose() * (pl.translation() - c_parent);
+  const Eigen::Vector3d dv = p.transpose() * m.com[ui];
+  const Eigen::Vector3d axis_local = p.transpose() * axis;
+  mb->setupRevolute(i, bt_mass, ToBt(d), i - 1, ToBtQuat(r_pl.transpose()), ToBt(axis_local),
+                    ToBt(e), ToBt(dv), true);
+  mb->getLink(i).m_jointDamping = 0.0;
+  mb->getLink(i).m_jointFriction = 0.0;
+  p_parent = p;
+}
+
+// One joint-limit constraint per joint with finite limits (the hard stops).
+void BulletPlant::Impl::AddPositionLimits() {
+  for (int i = 0; i < n; ++i) {
+    if (std::isfinite(q_min[i]) && std::isfinite(q_max[i])) {
+      auto* c = new btMultiBodyJointLimitConstraint(mb, i, q_min[i], q_max[i]);
+      c->setMaxAppliedImpulse(1e9);
+      c->finalizeMultiDof();  // allocate its Jacobians now, not in the first Step()
+      limits.push_back(c);
+      world->addMultiBodyConstraint(c);
     }
   }
+}
 
+// Every per-step buffer at its final size: Step() never allocates.
+void BulletPlant::Impl::AllocateScratch() {
   force.resize(6 + n, 0.0);
   delta.resize(6 + n, 0.0);
   omega.resize(n + 1);

@@ -1,41 +1,21 @@
 #include "plant/plant_loop.h"
 
-#include <time.h>
-
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
 
 #include <nlohmann/json.hpp>
 
+#include "common/clock/clock.h"
 #include "lvi/joint_state_t.hpp"
 #include "plant/plant_lcm.h"
 
 namespace lvi::plant {
 namespace {
 
-double MonoNow() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
+double MonoNow() { return clock::MonotonicS(); }
 
-int64_t WallUtime() {
-  timespec ts{};
-  clock_gettime(CLOCK_REALTIME, &ts);
-  return static_cast<int64_t>(ts.tv_sec) * 1000000 + ts.tv_nsec / 1000;
-}
-
-timespec ToTimespec(double t) {
-  timespec ts{};
-  ts.tv_sec = static_cast<time_t>(std::floor(t));
-  ts.tv_nsec = static_cast<long>((t - std::floor(t)) * 1e9);
-  if (ts.tv_nsec >= 1000000000L) {
-    ts.tv_sec += 1;
-    ts.tv_nsec -= 1000000000L;
-  }
-  return ts;
-}
+}  // namespace
 
 int32_t StepFlags(const StepInfo& info) {
   int32_t f = 0;
@@ -43,6 +23,8 @@ int32_t StepFlags(const StepInfo& info) {
   if (info.at_position_limit) f |= lvi::joint_state_t::FLAG_AT_POSITION_LIMIT;
   return f;
 }
+
+namespace {
 
 bool Done(const LoopSettings& s, const BulletPlant& plant, const std::atomic<bool>& stop) {
   if (stop.load(std::memory_order_relaxed)) return true;
@@ -59,7 +41,7 @@ void Account(const StepInfo& info, LoopCounters& c) {
 
 void Publish(PlantLcmAdapter& adapter, int64_t seq, int32_t flags, LoopCounters& c) {
   ++c.published;
-  if (adapter.PublishState(seq, flags, WallUtime()) != 0) ++c.publish_errors;
+  if (adapter.PublishState(seq, flags, clock::WallUs()) != 0) ++c.publish_errors;
 }
 
 }  // namespace
@@ -109,10 +91,8 @@ LoopCounters RunPlantLoop(lcm::LCM& lcm, BulletPlant& plant, const model::Model&
     Publish(adapter, seq, flags, c);
     double next = MonoNow() + period;
     while (!Done(settings, plant, stop)) {
-      const timespec ts = ToTimespec(next);
-      while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
-        if (stop.load(std::memory_order_relaxed)) break;
-      }
+      clock::SleepUntilNs(static_cast<int64_t>(next * 1e9),
+                          [&] { return stop.load(std::memory_order_relaxed); });
       const double now = MonoNow();
       adapter.set_now(now);
       for (int k = 0; k < settings.max_messages_per_step && lcm.handleTimeout(0) > 0; ++k) {

@@ -77,4 +77,7 @@ LoopCounters RunPlantLoop(lcm::LCM& lcm, BulletPlant& plant, const model::Model&
 // One JSON object on one line (no trailing newline) with every counter.
 std::string CountersJson(const LoopCounters& c, StepMode mode);
 
+// The joint_state_t FLAG_* bits of a step (FLAG_TORQUE_SATURATED, FLAG_AT_POSITION_LIMIT).
+int32_t StepFlags(const StepInfo& info);
+
 }  // namespace lvi::plant

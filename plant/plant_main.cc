@@ -2,6 +2,7 @@
 // and takes torque commands, in lockstep or real time (plant/plant_loop.h). Any error in the
 // configuration or at start-up: one line on stderr, exit status 2. SIGINT/SIGTERM: stops
 // cleanly and prints its counters as one JSON line on stdout.
+#include <atomic>
 #include <csignal>
 #include <cmath>
 #include <iostream>
@@ -9,6 +10,7 @@
 #include <lcm/lcm-cpp.hpp>
 #include <sodium.h>
 
+#include "common/cli/run_main.h"
 #include "model/arm_model.h"
 #include "plant/bullet_plant.h"
 #include "plant/command_filter.h"
@@ -30,43 +32,43 @@ void InstallSignals() {
   sigaction(SIGTERM, &sa, nullptr);
 }
 
+// The plant's configuration and state at start; throws on anything bad (one line by Guard).
+int Run(int argc, char** argv) {
+  using namespace lvi;
+  plant::PlantConfig cfg;
+  if (!plant::ParseCommandLine(argc, argv, cfg)) return 0;
+  cfg.loop.auth = wire::Authenticator::FromOptions(cfg.key_file, cfg.insecure);
+  // This run's id: commands recorded in any other run of the plant are void (kWrongPlant).
+  int64_t plant_session = 0;
+  while (plant_session == 0) {
+    randombytes_buf(&plant_session, sizeof plant_session);
+    plant_session &= INT64_MAX;  // positive, as the controller's session ids
+  }
+  cfg.filter.plant_session_id = plant_session;
+  const model::Model model = model::LoadUrdfFile(plant::UrdfPath(cfg));
+  plant::BulletPlant dut(model, cfg.plant);
+  Eigen::VectorXd q0 = cfg.q0, qd0 = cfg.qd0;
+  if (q0.size() == 0) {
+    q0 = Eigen::VectorXd::Zero(model.nq);
+    if (model.nq == 6) q0 << 0.0, M_PI / 4.0, -5.0 * M_PI / 6.0, 0.0, 0.0, 0.0;
+  }
+  if (qd0.size() == 0) qd0 = Eigen::VectorXd::Zero(model.nq);
+  dut.Reset(q0, qd0);
+  plant::CommandFilter filter(model.nq, cfg.filter);
+  lcm::LCM lcm(cfg.lcm_url);
+  if (!lcm.good()) throw std::runtime_error("cannot open LCM with URL \"" + cfg.lcm_url + "\"");
+  // Warned only once every input is valid, so that a bad file still gives one line.
+  if (!cfg.loop.auth.secure()) std::cerr << wire::InsecureWarning("lvi_plant") << std::endl;
+  InstallSignals();
+  const plant::LoopCounters c = plant::RunPlantLoop(lcm, dut, model, filter, cfg.loop, g_stop);
+  std::cout << plant::CountersJson(c, cfg.loop.mode) << std::endl;
+  return 0;
+}
+
 }  // namespace
 
+// plant::ParseCommandLine (plant/plant_config.h) parses and prints --help itself; everything that
+// escapes, its errors included, is mapped by lvi::cli::Guard (common/cli/run_main.h).
 int main(int argc, char** argv) {
-  using namespace lvi;
-  try {
-    plant::PlantConfig cfg;
-    if (!plant::ParseCommandLine(argc, argv, cfg)) return 0;
-    cfg.loop.auth = wire::Authenticator::FromOptions(cfg.key_file, cfg.insecure);
-    // This run's id: commands recorded in any other run of the plant are void (kWrongPlant).
-    int64_t plant_session = 0;
-    while (plant_session == 0) {
-      randombytes_buf(&plant_session, sizeof plant_session);
-      plant_session &= INT64_MAX;  // positive, as the controller's session ids
-    }
-    cfg.filter.plant_session_id = plant_session;
-    const model::Model model = model::LoadUrdfFile(plant::UrdfPath(cfg));
-    plant::BulletPlant dut(model, cfg.plant);
-    Eigen::VectorXd q0 = cfg.q0, qd0 = cfg.qd0;
-    if (q0.size() == 0) {
-      q0 = Eigen::VectorXd::Zero(model.nq);
-      if (model.nq == 6) q0 << 0.0, M_PI / 4.0, -5.0 * M_PI / 6.0, 0.0, 0.0, 0.0;
-    }
-    if (qd0.size() == 0) qd0 = Eigen::VectorXd::Zero(model.nq);
-    dut.Reset(q0, qd0);
-    plant::CommandFilter filter(model.nq, cfg.filter);
-    lcm::LCM lcm(cfg.lcm_url);
-    if (!lcm.good()) {
-      throw std::runtime_error("cannot open LCM with URL \"" + cfg.lcm_url + "\"");
-    }
-    // Warned only once every input is valid, so that a bad file still gives one line.
-    if (!cfg.loop.auth.secure()) std::cerr << wire::InsecureWarning("lvi_plant") << std::endl;
-    InstallSignals();
-    const plant::LoopCounters c = plant::RunPlantLoop(lcm, dut, model, filter, cfg.loop, g_stop);
-    std::cout << plant::CountersJson(c, cfg.loop.mode) << std::endl;
-    return 0;
-  } catch (const std::exception& e) {
-    std::cerr << "lvi_plant: " << e.what() << std::endl;
-    return 2;
-  }
+  return lvi::cli::Guard("lvi_plant", [&] { return Run(argc, argv); });
 }

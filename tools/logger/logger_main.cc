@@ -4,7 +4,6 @@
 #include <sys/mman.h>
 
 #include <atomic>
-#include <chrono>
 #include <cerrno>
 #include <csignal>
 #include <cstring>
@@ -17,6 +16,8 @@
 #include <CLI/CLI.hpp>
 #include <lcm/lcm-cpp.hpp>
 
+#include "common/cli/run_main.h"
+#include "common/clock/clock.h"
 #include "model/arm_model.h"
 #include "lvi/channels.h"
 #include "metrics/logger.h"
@@ -96,86 +97,62 @@ void PrintSummary(const nlohmann::json& j, std::ostream& os) {
      << num(j["solver_iterations"]["max"]) << " kkt_residual_max=" << num(j["kkt_residual_max"]) << "\n";
 }
 
-int Run(const Options& o) {
+// The output paths: explicit flags win over --out DIR's defaults (creates DIR).
+void ResolvePaths(const Options& o, lvi::tools::LoggerSettings& ls, std::string& summary_path) {
   namespace fs = std::filesystem;
-  lvi::tools::LoggerSettings ls = o.channels;
-  ls.auth = lvi::wire::Authenticator::FromOptions(o.key_file, o.insecure);
-  std::string summary_path = o.summary;
+  summary_path = o.summary;
   ls.event_log_path = o.event_log;
   ls.csv_path = o.csv;
-  if (!o.out_dir.empty()) {
-    std::error_code ec;
-    fs::create_directories(o.out_dir, ec);
-    if (ec) throw std::runtime_error("cannot create --out directory '" + o.out_dir + "': " + ec.message());
-    if (ls.event_log_path.empty()) ls.event_log_path = (fs::path(o.out_dir) / "events.lcmlog").string();
-    if (ls.csv_path.empty()) ls.csv_path = (fs::path(o.out_dir) / "ticks.csv").string();
-    if (summary_path.empty()) summary_path = (fs::path(o.out_dir) / "summary.json").string();
-  }
+  if (o.out_dir.empty()) return;
+  std::error_code ec;
+  fs::create_directories(o.out_dir, ec);
+  if (ec) throw std::runtime_error("cannot create --out directory '" + o.out_dir + "': " + ec.message());
+  if (ls.event_log_path.empty()) ls.event_log_path = (fs::path(o.out_dir) / "events.lcmlog").string();
+  if (ls.csv_path.empty()) ls.csv_path = (fs::path(o.out_dir) / "ticks.csv").string();
+  if (summary_path.empty()) summary_path = (fs::path(o.out_dir) / "summary.json").string();
+}
 
-  lvi::tools::MetricsSettings ms = o.metrics;
-  ms.rate_hz = o.rate;
-  lvi::tools::RunMetrics metrics(LimitsFromUrdf(o.urdf), ms);
-
+std::string ResolveUrl(const Options& o) {
   std::string url = o.lcm_url;
   if (url.empty()) {
     const char* env = std::getenv("LCM_DEFAULT_URL");
     url = (env != nullptr && *env != '\0') ? env : kHostUrl;
   }
-  url = WithReceiveBuffer(url, o.recv_buf_size);
-  lcm::LCM lcm(url);
-  if (!lcm.good()) throw std::runtime_error("cannot open LCM at '" + url + "'");
-  lvi::tools::Logger logger(lcm, metrics, ls);
-  // Warned only once every input is valid, so that a bad file still gives one line.
-  if (!ls.auth.secure()) std::cerr << lvi::wire::InsecureWarning("lvi_logger") << std::endl;
-  if (o.lock_memory && mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
-    // Not fatal: the logger still records everything, its pages are just not pinned.
-    std::fprintf(stderr, "lvi_logger: warning: mlockall failed (%s); running with pageable memory\n",
-                 std::strerror(errno));
-  }
+  return WithReceiveBuffer(url, o.recv_buf_size);
+}
 
+void InstallSignals() {
   struct sigaction sa {};
   sa.sa_handler = OnSignal;
   sigemptyset(&sa.sa_mask);
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
+}
 
-  using Clock = std::chrono::steady_clock;
-  const auto start = Clock::now();
-  auto last_msg = start;
-  auto last_flush = start;
-  auto last_progress = start;
+// Handles messages until a signal, --duration or --idle-timeout; returns the end reason
+// ("signal", "duration", "idle"). Flushes every 500 ms, prints progress lines.
+std::string Record(const Options& o, const std::string& url, lcm::LCM& lcm,
+                   lvi::tools::Logger& logger, const lvi::tools::RunMetrics& metrics) {
+  using lvi::clock::MonotonicS;
+  const double start = MonotonicS();
+  double last_msg = start, last_flush = start, last_progress = start;
   int64_t seen = 0;
-  std::string end_reason = "signal";
-  if (!o.quiet) {
-    std::cout << "lvi_logger: listening on " << url << (ls.event_log_path.empty() ? "" : ", log " + ls.event_log_path)
-              << std::endl;
-  }
   while (g_stop == 0) {
     const int r = lcm.handleTimeout(50);
-    const auto now = Clock::now();
-    if (r < 0 && g_stop == 0) {
-      throw std::runtime_error("LCM handle failed on '" + url + "'");
-    }
+    const double now = MonotonicS();
+    if (r < 0 && g_stop == 0) throw std::runtime_error("LCM handle failed on '" + url + "'");
     if (logger.messages_received() != seen) {
       seen = logger.messages_received();
       last_msg = now;
     }
-    const double elapsed = std::chrono::duration<double>(now - start).count();
-    if (o.duration > 0.0 && elapsed >= o.duration) {
-      end_reason = "duration";
-      break;
-    }
-    if (o.idle_timeout > 0.0 && seen > 0 &&
-        std::chrono::duration<double>(now - last_msg).count() >= o.idle_timeout) {
-      end_reason = "idle";
-      break;
-    }
-    if (now - last_flush >= std::chrono::milliseconds(500)) {
+    const double elapsed = now - start;
+    if (o.duration > 0.0 && elapsed >= o.duration) return "duration";
+    if (o.idle_timeout > 0.0 && seen > 0 && now - last_msg >= o.idle_timeout) return "idle";
+    if (now - last_flush >= 0.5) {
       logger.Flush();
       last_flush = now;
     }
-    if (!o.quiet && o.progress > 0.0 &&
-        std::chrono::duration<double>(now - last_progress).count() >= o.progress) {
+    if (!o.quiet && o.progress > 0.0 && now - last_progress >= o.progress) {
       last_progress = now;
       std::printf("lvi_logger: wall %.1f s  plant t=%.3f s  ticks=%lld  ee_error_max=%.3g m  lost=%lld%s\n",
                   elapsed, metrics.last_run_time_s(), static_cast<long long>(metrics.ticks()),
@@ -184,11 +161,12 @@ int Run(const Options& o) {
       std::fflush(stdout);
     }
   }
-  // Drain whatever is already queued so nothing received is lost.
-  for (int i = 0; i < 100000 && lcm.handleTimeout(0) > 0; ++i) {
-  }
-  logger.Finish();
+  return "signal";
+}
 
+nlohmann::json Summary(const Options& o, const std::string& url, const std::string& end_reason,
+                       const lvi::tools::Logger& logger, const lvi::tools::RunMetrics& metrics,
+                       bool secure) {
   lvi::tools::RunInfo info;
   info.scenario = o.scenario;
   info.scheme = o.scheme;
@@ -211,7 +189,7 @@ int Run(const Options& o) {
   j["channels"] = ch;
   // Messages without a valid MAC on the lvi channels: recorded in the event log, kept out of
   // every metric above (docs/SECURITY.md).
-  j["authenticated"] = ls.auth.secure();
+  j["authenticated"] = secure;
   j["unauthenticated_messages"] = logger.auth().dropped();
   j["unauthenticated_by_reason"] = {{"too_short", logger.auth().too_short},
                                     {"unsigned", logger.auth().unsigned_mac},
@@ -224,6 +202,39 @@ int Run(const Options& o) {
                  {"messages_received", logger.messages_received()},
                  {"handler_errors", logger.handler_errors()},
                  {"event_log_errors", logger.event_log_errors()}};
+  return j;
+}
+
+int Run(const Options& o) {
+  lvi::tools::LoggerSettings ls = o.channels;
+  ls.auth = lvi::wire::Authenticator::FromOptions(o.key_file, o.insecure);
+  std::string summary_path;
+  ResolvePaths(o, ls, summary_path);
+  lvi::tools::MetricsSettings ms = o.metrics;
+  ms.rate_hz = o.rate;
+  lvi::tools::RunMetrics metrics(LimitsFromUrdf(o.urdf), ms);
+  const std::string url = ResolveUrl(o);
+  lcm::LCM lcm(url);
+  if (!lcm.good()) throw std::runtime_error("cannot open LCM at '" + url + "'");
+  lvi::tools::Logger logger(lcm, metrics, ls);
+  // Warned only once every input is valid, so that a bad file still gives one line.
+  if (!ls.auth.secure()) std::cerr << lvi::wire::InsecureWarning("lvi_logger") << std::endl;
+  if (o.lock_memory && mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
+    // Not fatal: the logger still records everything, its pages are just not pinned.
+    std::fprintf(stderr, "lvi_logger: warning: mlockall failed (%s); running with pageable memory\n",
+                 std::strerror(errno));
+  }
+  InstallSignals();
+  if (!o.quiet) {
+    std::cout << "lvi_logger: listening on " << url << (ls.event_log_path.empty() ? "" : ", log " + ls.event_log_path)
+              << std::endl;
+  }
+  const std::string end_reason = Record(o, url, lcm, logger, metrics);
+  // Drain whatever is already queued so nothing received is lost.
+  for (int i = 0; i < 100000 && lcm.handleTimeout(0) > 0; ++i) {
+  }
+  logger.Finish();
+  const nlohmann::json j = Summary(o, url, end_reason, logger, metrics, ls.auth.secure());
   if (!summary_path.empty()) lvi::tools::WriteJsonFile(summary_path, j);
   if (!o.quiet) {
     PrintSummary(j, std::cout);
@@ -238,7 +249,8 @@ int Run(const Options& o) {
 int main(int argc, char** argv) {
   Options o;
   CLI::App app{"lvi_logger: records every LCM channel to an event log (lcm-logplayer), a per-tick "
-               "CSV and a summary JSON; stops on SIGINT/SIGTERM, --duration or --idle-timeout."};
+               "CSV and a summary JSON; stops on SIGINT/SIGTERM, --duration or --idle-timeout.",
+               "lvi_logger"};
   app.add_option("--lcm-url", o.lcm_url,
                  "LCM URL (default: $LCM_DEFAULT_URL, else udpm://239.255.76.67:7667?ttl=0)");
   app.add_option("--out", o.out_dir, "output directory: events.lcmlog, ticks.csv, summary.json");
@@ -282,20 +294,5 @@ int main(int argc, char** argv) {
   app.add_flag("--quiet", o.quiet, "no progress or summary on stdout");
   app.add_flag("--mlockall", o.lock_memory,
                "lock all memory (mlockall MCL_CURRENT | MCL_FUTURE): no page faults, resident set fixed after start-up");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::CallForAllHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    std::cerr << "lvi_logger: " << e.what() << " (see --help)\n";
-    return 2;
-  }
-  try {
-    return Run(o);
-  } catch (const std::exception& e) {
-    std::cerr << "lvi_logger: " << e.what() << "\n";
-    return 2;
-  }
+  return lvi::cli::RunMain(app, argc, argv, [&] { return Run(o); });
 }
