@@ -4,6 +4,8 @@ if(TARGET lvi_metrics)
 endif()
 if(TARGET lvi_logger_core)
   lvi_add_gtest(logger_test SOURCES logger_test.cc LIBS lvi_logger_core)
+  # Issue 15: zero allocations per message on the logger's path (malloc interposed).
+  lvi_add_alloc_gtest(logger_alloc_test SOURCES logger_alloc_test.cc LIBS lvi_logger_core)
 endif()
 
 # Stand-in plant/controller for the script tests.
