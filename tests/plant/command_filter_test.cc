@@ -16,14 +16,13 @@ class CommandFilterTest : public ::testing::Test {
  protected:
   CommandFilterTest() : dut_(6), tau_(6, 1.0) {}
 
-  CommandView Cmd(int64_t seq, int64_t session = 42) {
-    CommandView v;
+  wire::JointCommandView Cmd(int64_t seq, int64_t session = 42) {
+    wire::JointCommandView v;
     v.seq = seq;
     v.state_seq = seq;
     v.session_id = session;
-    v.num_joints = 6;
-    v.tau = tau_.data();
-    v.num_tau = static_cast<int>(tau_.size());
+    v.num_joints = static_cast<int32_t>(tau_.size());
+    v.tau_nm = tau_.data();
     return v;
   }
 
@@ -50,13 +49,20 @@ TEST_F(CommandFilterTest, AcceptsAValidCommand) {
 }
 
 TEST_F(CommandFilterTest, RejectsWrongJointCount) {
-  CommandView c = Cmd(0);
+  wire::JointCommandView c = Cmd(0);
   c.num_joints = 7;
   EXPECT_EQ(dut_.Offer(c, 0.0), RejectReason::kJointCount);
   c = Cmd(0);
-  c.num_tau = 5;
+  c.tau_nm = nullptr;  // a reader's kJointCount view: the count only, no array
   EXPECT_EQ(dut_.Offer(c, 0.0), RejectReason::kJointCount);
-  EXPECT_EQ(dut_.counters().by_reason[static_cast<size_t>(RejectReason::kJointCount)], 2);
+  // The transitional struct (sim_runner): an array length other than num_joints.
+  CommandView legacy;
+  legacy.session_id = 42;
+  legacy.num_joints = 6;
+  legacy.tau = tau_.data();
+  legacy.num_tau = 5;
+  EXPECT_EQ(dut_.Offer(legacy, 0.0), RejectReason::kJointCount);
+  EXPECT_EQ(dut_.counters().by_reason[static_cast<size_t>(RejectReason::kJointCount)], 3);
   EXPECT_EQ(dut_.mode(), Mode::kWaiting);
 }
 

@@ -127,13 +127,12 @@ inline KillStopResult RunOnce(const control::Scenario& scenario, const model::Mo
       st.q = q;
       st.qd = qd;
       const control::Command& cmd = ctl.Step(st, t);
-      CommandView cv;
+      wire::JointCommandView cv;
       cv.seq = k;
       cv.state_seq = k;
       cv.session_id = 1;
-      cv.num_joints = n;
-      cv.tau = cmd.tau.data();
-      cv.num_tau = static_cast<int>(cmd.tau.size());
+      cv.num_joints = static_cast<int32_t>(cmd.tau.size());
+      cv.tau_nm = cmd.tau.data();
       filter.Offer(cv, t);
     }
     const Mode mode = filter.Update(t);
