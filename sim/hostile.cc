@@ -2,7 +2,6 @@
 
 #include <time.h>
 
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <deque>
@@ -17,6 +16,7 @@
 #include <lcm/lcm-cpp.hpp>
 #include <nlohmann/json.hpp>
 
+#include "common/clock/clock.h"
 #include "lvi/control_status_t.hpp"
 #include "lvi/joint_command_t.hpp"
 #include "lvi/joint_state_t.hpp"
@@ -27,11 +27,7 @@ namespace {
 
 using Bytes = std::vector<uint8_t>;
 
-double Now() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
+double Now() { return lvi::clock::MonotonicS(); }
 
 struct Listener {
   HostileGenerator* gen = nullptr;
@@ -212,8 +208,7 @@ int RunHostile(const HostileOptions& o) {
       ++skipped[kind];
     }
     next += period;
-    const double wait = next - Now();
-    if (wait > 0) std::this_thread::sleep_for(std::chrono::duration<double>(wait));
+    if (next > Now()) lvi::clock::SleepUntilNs(static_cast<int64_t>(next * 1e9));
     while (lcm.handleTimeout(0) > 0) {
     }
   }

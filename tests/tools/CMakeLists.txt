@@ -11,6 +11,7 @@ endif()
 # Stand-in plant/controller for the script tests.
 add_executable(lvi_fake_peer fake_peer.cc)
 target_link_libraries(lvi_fake_peer PRIVATE lvi_lcmtypes lvi_channels lvi_wire_auth CLI11::CLI11 lvi_warnings)
+target_include_directories(lvi_fake_peer PRIVATE ${LVI_SOURCE_DIR})
 
 if(TARGET lvi_logger)
   add_test(NAME scripts_usage_test

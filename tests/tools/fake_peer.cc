@@ -6,17 +6,17 @@
 //                      exits 0 after --ticks commands (or with status 3 at --fail-at)
 // --key-file FILE signs every message (as the real processes do); --insecure or neither leaves
 // the MAC zero. Unknown flags (--mode, --scenario, --scheme, ...) are accepted and ignored.
-#include <chrono>
 #include <csignal>
 #include <cstdio>
 #include <iostream>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include <CLI/CLI.hpp>
 #include <lcm/lcm-cpp.hpp>
 
+#include "common/cli/run_main.h"
+#include "common/clock/clock.h"
 #include "lvi/channels.h"
 #include "lvi/control_status_t.hpp"
 #include "lvi/joint_command_t.hpp"
@@ -29,11 +29,7 @@ namespace {
 volatile std::sig_atomic_t g_stop = 0;
 void OnSignal(int) { g_stop = 1; }
 
-int64_t WallUs() {
-  return std::chrono::duration_cast<std::chrono::microseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
+int64_t WallUs() { return lvi::clock::WallUs(); }
 
 // Publishes msg signed with auth (MAC zero without a key).
 template <class Msg>
@@ -93,7 +89,7 @@ int main(int argc, char** argv) {
   bool insecure = false;
   double rate = 1000.0, ee_error = 1e-5;
   int64_t ticks = 100, fail_at = -1;
-  CLI::App app{"lvi_fake_peer: stand-in plant/controller for script tests"};
+  CLI::App app{"lvi_fake_peer: stand-in plant/controller for script tests", "lvi_fake_peer"};
   app.allow_extras();
   app.add_option("--role", role)->required()->check(CLI::IsMember({"plant", "controller"}));
   app.add_option("--lcm-url", url);
@@ -103,63 +99,55 @@ int main(int argc, char** argv) {
   app.add_option("--ee-error", ee_error);
   app.add_option("--key-file", key_file);
   app.add_flag("--insecure", insecure);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e);
-  }
-  lvi::wire::Authenticator auth;
-  try {
+  return lvi::cli::RunMain(app, argc, argv, [&] {
+    lvi::wire::Authenticator auth;
     if (!key_file.empty()) auth = lvi::wire::Authenticator(lvi::wire::LoadKeyFile(key_file));
-  } catch (const std::exception& e) {
-    std::cerr << "lvi_fake_peer: " << e.what() << "\n";
-    return 2;
-  }
-  std::signal(SIGINT, OnSignal);
-  std::signal(SIGTERM, OnSignal);
-  lcm::LCM lcm(url);
-  if (!lcm.good()) {
-    std::cerr << "lvi_fake_peer: cannot open LCM '" << url << "'\n";
-    return 2;
-  }
-  if (role == "plant") {
-    const auto period = std::chrono::duration<double>(1.0 / rate);
-    auto next = std::chrono::steady_clock::now();
-    for (int64_t k = 0; g_stop == 0; ++k) {
-      lvi::joint_state_t s{};
-      s.utime = static_cast<int64_t>(1e6 * static_cast<double>(k) / rate);
-      s.seq = k;
-      s.num_joints = 6;
-      s.q = {0.0, 0.785, -2.6, 0.0, 0.0, 0.0};
-      s.qd.assign(6, 0.0);
-      s.tau.assign(6, 0.0);
-      s.mode = lvi::joint_state_t::MODE_RUNNING;
-      s.last_command_seq = k - 1;
-      s.publish_wall_utime = WallUs();
-      s.plant_session_id = 77;
-      PublishSigned(lcm, auth, lvi::kStateChannel, s);
-      while (lcm.handleTimeout(0) > 0) {
-      }
-      next += std::chrono::duration_cast<std::chrono::steady_clock::duration>(period);
-      std::this_thread::sleep_until(next);
+    std::signal(SIGINT, OnSignal);
+    std::signal(SIGTERM, OnSignal);
+    lcm::LCM lcm(url);
+    if (!lcm.good()) {
+      std::cerr << "lvi_fake_peer: cannot open LCM '" << url << "'\n";
+      return 2;
     }
-    std::printf("lvi_fake_peer plant: stopped\n");
-    return 0;
-  }
-  Controller c;
-  c.lcm = &lcm;
-  c.auth = &auth;
-  c.ticks = ticks;
-  c.fail_at = fail_at;
-  c.ee_error = ee_error;
-  lcm.subscribe(lvi::kStateChannel, &Controller::OnState, &c);
-  while (g_stop == 0 && c.sent < c.ticks && !c.failed) lcm.handleTimeout(100);
-  if (c.failed) {
-    std::fprintf(stderr, "lvi_fake_peer controller: failing at tick %lld as asked\n",
-                 static_cast<long long>(fail_at));
-    return 3;
-  }
-  std::printf("lvi_fake_peer controller: sent %lld commands, %lld publish errors\n",
-              static_cast<long long>(c.sent), static_cast<long long>(c.publish_errors));
-  return g_stop ? 1 : 0;
+    if (role == "plant") {
+      const auto period_ns = static_cast<int64_t>(1e9 / rate);
+      int64_t next = lvi::clock::MonotonicNs();
+      for (int64_t k = 0; g_stop == 0; ++k) {
+        lvi::joint_state_t s{};
+        s.utime = static_cast<int64_t>(1e6 * static_cast<double>(k) / rate);
+        s.seq = k;
+        s.num_joints = 6;
+        s.q = {0.0, 0.785, -2.6, 0.0, 0.0, 0.0};
+        s.qd.assign(6, 0.0);
+        s.tau.assign(6, 0.0);
+        s.mode = lvi::joint_state_t::MODE_RUNNING;
+        s.last_command_seq = k - 1;
+        s.publish_wall_utime = WallUs();
+        s.plant_session_id = 77;
+        PublishSigned(lcm, auth, lvi::kStateChannel, s);
+        while (lcm.handleTimeout(0) > 0) {
+        }
+        next += period_ns;
+        lvi::clock::SleepUntilNs(next, [] { return g_stop != 0; });
+      }
+      std::printf("lvi_fake_peer plant: stopped\n");
+      return 0;
+    }
+    Controller c;
+    c.lcm = &lcm;
+    c.auth = &auth;
+    c.ticks = ticks;
+    c.fail_at = fail_at;
+    c.ee_error = ee_error;
+    lcm.subscribe(lvi::kStateChannel, &Controller::OnState, &c);
+    while (g_stop == 0 && c.sent < c.ticks && !c.failed) lcm.handleTimeout(100);
+    if (c.failed) {
+      std::fprintf(stderr, "lvi_fake_peer controller: failing at tick %lld as asked\n",
+                   static_cast<long long>(fail_at));
+      return 3;
+    }
+    std::printf("lvi_fake_peer controller: sent %lld commands, %lld publish errors\n",
+                static_cast<long long>(c.sent), static_cast<long long>(c.publish_errors));
+    return g_stop ? 1 : 0;
+  });
 }
