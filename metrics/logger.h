@@ -35,6 +35,7 @@
 
 #include <lcm/lcm-cpp.hpp>
 
+#include "lvi/channels.h"
 #include "lvi/control_status_t.hpp"
 #include "lvi/joint_command_t.hpp"
 #include "lvi/joint_state_t.hpp"
@@ -45,9 +46,9 @@
 namespace lvi::tools {
 
 struct LoggerSettings {
-  std::string state_channel = "PUMA560_STATE";
-  std::string command_channel = "PUMA560_COMMAND";
-  std::string status_channel = "PUMA560_CONTROL_STATUS";
+  std::string state_channel = lvi::kStateChannel;
+  std::string command_channel = lvi::kCommandChannel;
+  std::string status_channel = lvi::kStatusChannel;
   std::string event_log_path;  // empty: no event log
   std::string csv_path;        // empty: no CSV
   wire::Authenticator auth;    // no key by default (tests); lvi_logger sets --key-file/--insecure
