@@ -134,7 +134,7 @@ std::vector<uint8_t> MakeBadBytes(const std::string& k, lvi::joint_command_t b, 
   if (k == "truncated") {
     bytes.resize(bytes.size() / 2);
   } else if (k == "fingerprint") {
-    bytes[3] ^= 0x5a;
+    bytes[lvi::kFingerprintBytes / 2 - 1] ^= 0x5a;  // a byte of the type hash
   } else if (k == "length_lie") {
     PutNumJoints(bytes, lvi::kJointCommandNumJointsOffset, 1000000);
   } else if (k == "length_negative") {

@@ -61,7 +61,7 @@ std::vector<uint8_t> MakeBadBytes(const std::string& k, const lvi::joint_state_t
   } else if (k == "length_negative") {
     PutNumJoints(bytes, lvi::kJointStateNumJointsOffset, -1);
   } else {
-    bytes[5] ^= 0x33;  // fingerprint
+    bytes[lvi::kFingerprintBytes - 3] ^= 0x33;  // a byte of the type hash
   }
   return bytes;
 }

@@ -18,6 +18,7 @@
 
 namespace lvi {
 
+inline constexpr int kFingerprintBytes = 8;                     // lcm-gen's type hash, first
 inline constexpr int kMacFieldBytes = 32;                       // int8_t mac[32], always last
 inline constexpr int kJointStateNumJointsOffset = 8 + 3 * 8;    // 32
 inline constexpr int kJointStateFixedBytes = 8 + 3 * 8 + 4 + 2 * 4 + 5 * 8 + kMacFieldBytes;  // 116
