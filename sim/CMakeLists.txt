@@ -6,7 +6,6 @@ target_link_libraries(lvi_sim_core
   PUBLIC lvi_control lvi_controller_lcm lvi_plant_core lvi_plant_lcm lvi_metrics lvi_logger_core
          lvi_lcmtypes lvi_channels PkgConfig::LCM nlohmann_json::nlohmann_json Threads::Threads
   PRIVATE lvi_warnings)
-target_compile_definitions(lvi_sim_core PUBLIC LVI_SIM_HAVE_PLANT_LCM=1)
 
 # lvi_fault_hostile: the hostile-traffic generator (lvi_fault hostile, tests/integration).
 add_library(lvi_fault_hostile STATIC hostile.cc)

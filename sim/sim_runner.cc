@@ -16,8 +16,11 @@
 
 #include <lcm/lcm-cpp.hpp>
 
+#include "common/clock/clock.h"
+
 #include "controller/control/controller.h"
 #include "controller/lcm/controller_lcm.h"
+#include "controller/lcm/controller_node.h"
 #include "lvi/channels.h"
 #include "lvi/control_status_t.hpp"
 #include "lvi/joint_command_t.hpp"
@@ -25,11 +28,8 @@
 #include "plant/command_filter.h"
 #include "metrics/logger.h"
 #include "metrics/views.h"
-
-#ifdef LVI_SIM_HAVE_PLANT_LCM
 #include "plant/plant_lcm.h"
 #include "plant/plant_loop.h"
-#endif
 
 namespace lvi::tools {
 
@@ -37,11 +37,9 @@ namespace {
 
 using SteadyClock = std::chrono::steady_clock;
 
-int64_t WallUtime() {
-  timespec ts{};
-  clock_gettime(CLOCK_REALTIME, &ts);
-  return static_cast<int64_t>(ts.tv_sec) * 1000000 + ts.tv_nsec / 1000;
-}
+using control::Publisher;
+using lvi::clock::WallUs;
+int64_t SteadyNs() { return lvi::clock::MonotonicNs(); }
 
 double Seconds(SteadyClock::time_point a, SteadyClock::time_point b) {
   return std::chrono::duration<double>(b - a).count();
@@ -98,70 +96,29 @@ Eigen::VectorXd Q0Of(const control::Scenario& s, int n) {
   return Eigen::Map<const Eigen::VectorXd>(s.q0.data(), n);
 }
 
-// The controller's side of one lockstep tick, shared by both transports: state message in,
-// command and status messages out (the job lvi_controller's loop does per received state).
-class ControllerSide {
- public:
-  ControllerSide(control::Controller& ctl, int64_t session_id, bool measure_timing)
-      : ctl_(ctl), decoder_(ctl.num_joints()), session_id_(session_id),
-        measure_timing_(measure_timing) {
-    const auto n = static_cast<size_t>(ctl.num_joints());
-    state_.q.setZero(ctl.num_joints());
-    state_.qd.setZero(ctl.num_joints());
-    command_.tau.resize(n);
-    status_.x.resize(n);
-    status_.qdd.resize(n);
-  }
+// The controller's node (controller/lcm/controller_node.h, the one lvi_controller's loops use),
+// set up for a lockstep run in one process: no key (zero MAC), wall-clock fields only with
+// measure_timing.
+control::NodeOptions SimNodeOptions(const SimSettings& s) {
+  control::NodeOptions n;
+  n.session_id = s.session_id;
+  n.state_channel = lvi::kStateChannel;
+  n.command_channel = lvi::kCommandChannel;
+  n.status_channel = lvi::kStatusChannel;
+  n.measure_timing = s.measure_timing;
+  return n;
+}
 
-  // Returns true when command()/status() hold messages to publish for this state: a new
-  // command for an accepted state, or the previous command again for a re-published state.
-  bool OnState(const lvi::joint_state_t& msg) {
-    const auto start = SteadyClock::now();
-    const control::StateCheck check = decoder_.Decode(msg, state_, meta_);
-    if (check == control::StateCheck::kRepublished) return have_command_;
-    if (check != control::StateCheck::kAccepted) return false;
-    // Task time = plant time of the state answered (lockstep).
-    const double t = state_.t;
-    const control::Command& cmd = ctl_.Step(state_, t);
-    if (cmd.status.fallback) ++fallbacks_;
-    control::CommandEnvelope env;
-    env.utime = static_cast<int64_t>(std::llround(t * 1e6));
-    env.seq = next_seq_++;
-    env.session_id = session_id_;
-    env.deadline_misses = 0;  // lockstep: there is no deadline
-    env.rejected_states = decoder_.counters().rejected;
-    env.plant_session_id = meta_.plant_session_id;
-    if (measure_timing_) {
-      env.tick_us = std::chrono::duration<double, std::micro>(SteadyClock::now() - start).count();
-      env.publish_wall_utime = WallUtime();
-    }
-    control::ToLcm(cmd, env, command_);
-    control::ToLcm(cmd, env, status_);
-    if (!measure_timing_) status_.solve_us = 0.0;
-    have_command_ = true;
-    return true;
-  }
-
-  const lvi::joint_command_t& command() const { return command_; }
-  const lvi::control_status_t& status() const { return status_; }
-  const control::StateDecoder& decoder() const { return decoder_; }
-  int64_t commands() const { return next_seq_; }
-  int64_t fallbacks() const { return fallbacks_; }
-  double last_t() const { return state_.t; }
-
- private:
-  control::Controller& ctl_;
-  control::StateDecoder decoder_;
-  int64_t session_id_;
-  bool measure_timing_;
-  control::JointState state_;
-  control::StateMeta meta_;
-  lvi::joint_command_t command_{};
-  lvi::control_status_t status_{};
-  int64_t next_seq_ = 0;
-  int64_t fallbacks_ = 0;
-  bool have_command_ = false;
-};
+// One lockstep answer of the node: true when node.command_msg()/status_msg() hold messages to
+// publish for this state (a new command, or the last one again for a re-published state).
+bool Answer(control::ControllerNode& node, control::StateEvent e, Publisher* out) {
+  if (e == control::StateEvent::kRepublished) return node.Resend(out);
+  if (e != control::StateEvent::kNew) return false;
+  // Task time = plant time of the state answered (lockstep).
+  const int64_t t_in = SteadyNs();
+  node.Tick(node.receiver().state().t, t_in, 0, out);
+  return true;
+}
 
 // Writes messages to an LCM event log (kDirect).
 class EventWriter {
@@ -193,34 +150,6 @@ class EventWriter {
   int64_t eventnum_ = 0;
   int64_t errors_ = 0;
 };
-
-// The state message the plant adapter publishes: the same fields and formulas as
-// plant::FillState (kept in step with it; the memq-vs-direct test compares the two paths).
-void FillStateMsg(const plant::BulletPlant& p, const plant::CommandFilter& f, int64_t seq,
-                  int32_t flags, int64_t wall_utime, lvi::joint_state_t& msg) {
-  const int n = p.nq();
-  const auto un = static_cast<size_t>(n);
-  // Plant time in us exactly as the plant adapter computes it (step count * rounded dt).
-  msg.utime = static_cast<int64_t>(p.step_count()) * static_cast<int64_t>(p.settings().dt * 1e6 + 0.5);
-  msg.seq = seq;
-  msg.publish_wall_utime = wall_utime;
-  msg.num_joints = n;
-  msg.q.resize(un);
-  msg.qd.resize(un);
-  msg.tau.resize(un);
-  for (int i = 0; i < n; ++i) {
-    msg.q[static_cast<size_t>(i)] = p.q()[i];
-    msg.qd[static_cast<size_t>(i)] = p.qd()[i];
-    msg.tau[static_cast<size_t>(i)] = p.applied_tau()[i];
-  }
-  msg.mode = static_cast<int32_t>(f.mode());
-  msg.flags = flags;
-  msg.last_command_seq = f.last_seq();
-  msg.active_session_id = f.active_session();
-  msg.rejected_commands = f.counters().rejected;
-  msg.plant_session_id = f.plant_session();
-  msg.unauthenticated_commands = 0;  // in-process: no bus, nothing to authenticate
-}
 
 // The plant run id of in-process runs (lvi_plant draws a random one; here the run is one
 // process and deterministic).
@@ -281,7 +210,7 @@ struct Progress {
 void RunDirect(const Plan& plan, const SimSettings& s, control::Controller& ctl,
                plant::BulletPlant& plant, RunMetrics& metrics, SimResult& r) {
   plant::CommandFilter filter(plant.nq(), SimFilterSettings());
-  ControllerSide side(ctl, s.session_id, s.measure_timing);
+  control::ControllerNode node(ctl, SimNodeOptions(s));
   EventWriter log(s.event_log_path);
   CsvSink csv(s.csv_path, plant.nq());
   if (csv.enabled()) metrics.SetRowSink([&csv](const TickRow& row) { csv.Row(row); });
@@ -289,25 +218,25 @@ void RunDirect(const Plan& plan, const SimSettings& s, control::Controller& ctl,
   lvi::joint_state_t state{};
   const std::string state_ch = lvi::kStateChannel, cmd_ch = lvi::kCommandChannel,
                     status_ch = lvi::kStatusChannel;
-  auto stamp = [&](int64_t plant_utime) { return s.measure_timing ? WallUtime() : plant_utime; };
+  auto stamp = [&](int64_t plant_utime) { return s.measure_timing ? WallUs() : plant_utime; };
   Progress progress{s, metrics, SteadyClock::now()};
   const auto t0 = SteadyClock::now();
   int32_t flags = 0;
   for (int64_t k = 0;; ++k) {
-    FillStateMsg(plant, filter, k, flags, s.measure_timing ? WallUtime() : 0, state);
+    plant::FillState(plant, filter, k, flags, s.measure_timing ? WallUs() : 0, 0, state);
     log.Write(state_ch, state, s.measure_timing ? state.publish_wall_utime : state.utime);
     metrics.OnState(ViewOf(state), 0);
     if (k == plan.steps) break;  // the final state is published, not answered
 
-    if (!side.OnState(state)) {
+    if (!Answer(node, node.OnMessage(state), nullptr)) {
       throw std::logic_error("controller rejected the plant's state seq " + std::to_string(k) + " (" +
-                             std::to_string(side.decoder().counters().rejected) + " rejected)");
+                             std::to_string(node.receiver().counters().rejected) + " rejected)");
     }
-    const lvi::joint_command_t& cmd = side.command();
+    const lvi::joint_command_t& cmd = node.command_msg();
     log.Write(cmd_ch, cmd, stamp(state.utime));
     metrics.OnCommand(ViewOf(cmd), 0);
-    log.Write(status_ch, side.status(), stamp(state.utime));
-    metrics.OnStatus(ViewOf(side.status()), 0);
+    log.Write(status_ch, node.status_msg(), stamp(state.utime));
+    metrics.OnStatus(ViewOf(node.status_msg()), 0);
     ++r.ticks;
 
     // The plant's side: the same checks as its adapter, then one step with the torque in force.
@@ -332,58 +261,54 @@ void RunDirect(const Plan& plan, const SimSettings& s, control::Controller& ctl,
   r.wall_s = Seconds(t0, SteadyClock::now());
   metrics.Finish();
   csv.Close();
-  r.controller_rejected_states = side.decoder().counters().rejected;
+  r.controller_rejected_states = node.receiver().counters().rejected;
   r.plant_rejected_commands = filter.counters().rejected;
-  r.fallbacks = side.fallbacks();
+  r.fallbacks = ctl.counters().fallbacks;
   if (log.errors() > 0) {
     throw std::runtime_error("event log: " + std::to_string(log.errors()) + " write errors");
   }
 }
 
-#ifdef LVI_SIM_HAVE_PLANT_LCM
-// The controller as an LCM node on the plant loop's lcm::LCM: answers every state inside the
-// loop's handle(). Never throws through LCM's callback.
-class ControllerNode {
+// The node on the plant loop's lcm::LCM (memq:// delivers on the publishing instance): answers
+// every state inside the loop's handle(), publishing on the same instance. Never throws through
+// LCM's callback.
+class MemqController final : public Publisher {
  public:
   // Answers states with seq < answer_below (the final state is published, not answered,
   // as in kDirect).
-  ControllerNode(lcm::LCM& lcm, ControllerSide& side, Progress& progress, int64_t answer_below)
-      : lcm_(lcm), side_(side), progress_(progress), answer_below_(answer_below) {
-    sub_ = lcm_.subscribe(lvi::kStateChannel, &ControllerNode::OnState, this);
+  MemqController(lcm::LCM& lcm, control::ControllerNode& node, Progress& progress, int64_t answer_below)
+      : lcm_(lcm), node_(node), progress_(progress), answer_below_(answer_below) {
+    sub_ = lcm_.subscribe(lvi::kStateChannel, &MemqController::OnState, this);
   }
-  ~ControllerNode() { lcm_.unsubscribe(sub_); }
-  ControllerNode(const ControllerNode&) = delete;
-  ControllerNode& operator=(const ControllerNode&) = delete;
+  ~MemqController() override { lcm_.unsubscribe(sub_); }
+  MemqController(const MemqController&) = delete;
+  MemqController& operator=(const MemqController&) = delete;
 
-  int64_t handler_errors() const { return handler_errors_; }
-  int64_t decode_errors() const { return decode_errors_; }
+  int Publish(const std::string& channel, const uint8_t* data, int len) override {
+    return lcm_.publish(channel, data, static_cast<unsigned int>(len));
+  }
+  int64_t handler_errors() const { return handler_errors_ + node_.counters().publish_errors; }
+  int64_t decode_errors() const { return node_.receiver().malformed(); }
 
  private:
   void OnState(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
     try {
-      const int len = static_cast<int>(rbuf->data_size);
-      if (msg_.decode(rbuf->data, 0, len) != len) {
-        ++decode_errors_;
-        return;
-      }
-      if (msg_.seq < answer_below_ && side_.OnState(msg_)) {
-        if (lcm_.publish(lvi::kCommandChannel, &side_.command()) != 0) ++handler_errors_;
-        if (lcm_.publish(lvi::kStatusChannel, &side_.status()) != 0) ++handler_errors_;
-      }
-      progress_.Maybe(static_cast<double>(msg_.utime) * 1e-6, side_.commands());
+      const control::StateEvent e = node_.OnBytes(rbuf->data, static_cast<int>(rbuf->data_size));
+      if (e == control::StateEvent::kDropped) return;
+      const control::JointState& st = node_.receiver().state();
+      if (st.seq < answer_below_) Answer(node_, e, this);
+      progress_.Maybe(st.t, node_.counters().ticks);
     } catch (...) {
       ++handler_errors_;
     }
   }
 
   lcm::LCM& lcm_;
-  ControllerSide& side_;
+  control::ControllerNode& node_;
   Progress& progress_;
   int64_t answer_below_;
   lcm::Subscription* sub_ = nullptr;
-  lvi::joint_state_t msg_{};
   int64_t handler_errors_ = 0;
-  int64_t decode_errors_ = 0;
 };
 
 void RunMemq(const Plan& plan, const SimSettings& s, control::Controller& ctl,
@@ -392,13 +317,13 @@ void RunMemq(const Plan& plan, const SimSettings& s, control::Controller& ctl,
   lcm::LCM lcm("memq://");
   if (!lcm.good()) throw std::runtime_error("cannot open LCM at 'memq://'");
   plant::CommandFilter filter(plant.nq(), SimFilterSettings());
-  ControllerSide side(ctl, s.session_id, s.measure_timing);
+  control::ControllerNode node(ctl, SimNodeOptions(s));
   LoggerSettings ls;
   ls.event_log_path = s.event_log_path;
   ls.csv_path = s.csv_path;
   Logger logger(lcm, metrics, ls);
   Progress progress{s, metrics, SteadyClock::now()};
-  ControllerNode node(lcm, side, progress, plan.steps);
+  MemqController controller(lcm, node, progress, plan.steps);
 
   plant::LoopSettings loop;
   loop.mode = plant::StepMode::kLockstep;
@@ -433,19 +358,18 @@ void RunMemq(const Plan& plan, const SimSettings& s, control::Controller& ctl,
   }
   r.wall_s = Seconds(t0, SteadyClock::now());
   logger.Finish();
-  r.ticks = side.commands();
+  r.ticks = node.counters().ticks;
   r.plant_steps = c.steps;
-  r.controller_rejected_states = side.decoder().counters().rejected;
+  r.controller_rejected_states = node.receiver().counters().rejected;
   r.plant_rejected_commands = c.filter.rejected;
-  r.fallbacks = side.fallbacks();
-  r.handler_errors = node.handler_errors() + node.decode_errors() + logger.handler_errors() +
+  r.fallbacks = ctl.counters().fallbacks;
+  r.handler_errors = controller.handler_errors() + controller.decode_errors() + logger.handler_errors() +
                      c.handler_errors;
   if (logger.event_log_errors() > 0) {
     throw std::runtime_error("event log: " + std::to_string(logger.event_log_errors()) +
                              " write errors");
   }
 }
-#endif
 
 }  // namespace
 
@@ -463,14 +387,7 @@ SimTransport ParseSimTransport(const std::string& name) {
   throw std::invalid_argument("unknown transport '" + name + "' (expected direct or memq)");
 }
 
-bool SimTransportAvailable(SimTransport t) {
-#ifdef LVI_SIM_HAVE_PLANT_LCM
-  (void)t;
-  return true;
-#else
-  return t == SimTransport::kDirect;
-#endif
-}
+bool SimTransportAvailable(SimTransport /*t*/) { return true; }
 
 Limits LimitsOf(const model::Model& m) {
   auto vec = [](const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); };
@@ -510,9 +427,7 @@ SimResult RunSim(const control::Scenario& scenario, const SimSettings& settings)
   if (settings.transport == SimTransport::kDirect) {
     RunDirect(plan, settings, ctl, plant, metrics, r);
   } else {
-#ifdef LVI_SIM_HAVE_PLANT_LCM
     RunMemq(plan, settings, ctl, plant, plant_model, metrics, r);
-#endif
   }
 
   r.completed = r.ticks == plan.steps && r.plant_steps == plan.steps && !metrics.diverged();

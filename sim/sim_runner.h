@@ -5,18 +5,17 @@
 // Two transports, same loop semantics (the plant's lockstep: state k -> command answering k ->
 // one plant step of 1/rate s -> state k+1):
 //
-//   kDirect  direct calls, no LCM: the runner builds the same joint_state_t the plant adapter
-//            would publish, decodes it with the controller's StateDecoder, runs Controller::Step,
-//            encodes joint_command_t / control_status_t with the controller's ToLcm, offers the
+//   kDirect  direct calls, no LCM: the runner builds the joint_state_t the plant adapter
+//            publishes (plant::FillState), hands it to the controller's ControllerNode
+//            (controller/lcm/controller_node.h: StateDecoder, Controller::Step, ToLcm), offers the
 //            command to the plant's CommandFilter and steps BulletPlant with the torque in
 //            force. The fastest path; bit-for-bit the messages of a lockstep run.
 //   kMemq    the real adapters over one lcm::LCM("memq://"): the plant's own lockstep loop
-//            (plant::RunPlantLoop with its PlantLcmAdapter) publishes states; a controller node
-//            subscribed on the same LCM (StateDecoder -> Controller::Step -> ToLcm -> publish
-//            command then status) answers them inside the loop's handle(); a Logger (the
-//            lvi_logger core) subscribed to every channel feeds RunMetrics and writes the event
-//            log and CSV. Only available when the plant's LCM target (lvi_plant_lcm) is built:
-//            see SimTransportAvailable().
+//            (plant::RunPlantLoop with its PlantLcmAdapter) publishes states; the same
+//            ControllerNode, subscribed on the same LCM (bytes -> MAC -> layout -> decode ->
+//            checks -> Controller::Step -> command then status published), answers them inside
+//            the loop's handle(); a Logger (the lvi_logger core) subscribed to every channel
+//            feeds RunMetrics and writes the event log and CSV.
 //
 // Either way RunMetrics (the logger's core) computes the summary, with mode = "sim".
 //
@@ -58,7 +57,7 @@ enum class SimTransport { kDirect, kMemq };
 const char* ToString(SimTransport t);                 // "direct", "memq"
 // Parses "direct" / "memq"; throws std::invalid_argument otherwise.
 SimTransport ParseSimTransport(const std::string& name);
-// False for kMemq when this build has no lvi_plant_lcm (the plant's adapter and loops).
+// True for both (lvi_sim_core always links the plant's adapter and loops; kept for callers).
 bool SimTransportAvailable(SimTransport t);
 
 // Called about once per simulated second (and never from inside an LCM callback's error path).

@@ -1,10 +1,11 @@
-# lvi_controller_lcm: translates between the controller core's structs and the LCM messages.
+# lvi_controller_lcm: translates between the controller core's structs and the LCM messages,
+# and the ControllerNode (controller_node.h) every controller loop and lvi_sim use.
 if(NOT TARGET lvi_control)
   message(STATUS "controller/lcm: lvi_control not defined; lvi_controller_lcm skipped")
   return()
 endif()
-add_library(lvi_controller_lcm controller_lcm.cc)
+add_library(lvi_controller_lcm controller_lcm.cc controller_node.cc)
 target_include_directories(lvi_controller_lcm PUBLIC ${LVI_SOURCE_DIR})
 target_link_libraries(lvi_controller_lcm
-  PUBLIC lvi_control lvi_lcmtypes
+  PUBLIC lvi_control lvi_lcmtypes lvi_wire_auth
   PRIVATE lvi_warnings)

@@ -4,7 +4,7 @@ if(NOT TARGET lvi_controller_lcm)
   return()
 endif()
 find_package(Threads REQUIRED)
-add_library(lvi_control_loop control_loop.cc)
+add_library(lvi_control_loop control_loop.cc node_transport.cc)
 target_include_directories(lvi_control_loop PUBLIC ${LVI_SOURCE_DIR})
 target_link_libraries(lvi_control_loop
   PUBLIC lvi_controller_lcm lvi_channels lvi_wire_auth

@@ -1,36 +1,46 @@
 #pragma once
-// The lvi_controller loop: owns time and transport around the pure Controller.
+// The lvi_controller loop: owns time and transport around one ControllerNode
+// (controller/lcm/controller_node.h: bytes in -> MAC, layout, decode, checks -> Controller::Step
+// -> command, then status, out).
 //
-// Threads: a receive thread runs LCM's handle() on its own LCM instance, decodes and checks
-// every state (StateDecoder) and keeps only the newest accepted one. The control thread owns a
-// second LCM instance for publishing, so publish and handle never share an instance.
+// One thread, one transport (node_transport.h: one lcm::LCM, or a mailbox in tests): the loop
+// thread waits for the next state message itself and the tick starts when the state it answers
+// arrives, so no hand-over between threads sits between a state and its command. SCHED_FIFO,
+// mlockall and CPU pinning (LoopOptions) apply to that one thread.
 //
-// Real time (Mode::kRealtime): wait for the first state, then tick at rate_hz on absolute
-// deadlines of CLOCK_MONOTONIC (clock_nanosleep with TIMER_ABSTIME). The tick grid starts at
-// the first state's arrival plus phase_us and is then phase-locked to the state arrivals (the
-// grid origin moves by at most 20 us per tick towards "arrival + phase_us"), so that with a
-// plant at the same rate each tick finds a fresh state; a tick that finds none waits up to
-// fresh_wait_us for it before using the newest one it has. A tick that ends after the next deadline is an overrun: the missed
-// cycles are counted (deadline_misses) and skipped, never caught up in a burst. Task time is,
-// by default (task_clock_plant), the answered state's plant time minus that of the first state,
-// so the reference matches the time the plant is at even when a simulated plant falls behind
-// the wall clock; with task_clock_plant = false it is k / rate_hz for tick k (skipped cycles
-// included).
+// Both modes share the tick (ControllerNode::Tick: Step, the command published first, then the
+// status, then the statistics) and the plant-missing rule (below).
+//
+// Real time (Mode::kRealtime): a fixed-rate grid of releases on CLOCK_MONOTONIC, release k =
+// grid0 + k / rate_hz. Tick k waits (in the transport) for a state it has not answered, from its
+// release until release + fresh_wait_us (at most 80 % of the period); it starts the moment that
+// state arrives, never before its release (a state that comes early waits for the release with
+// clock_nanosleep TIMER_ABSTIME: never two ticks in one period). With no new state in that window
+// it ticks on the newest state it has (a stale tick, counted). The grid is phase-locked to the
+// state arrivals: grid0 moves by at most 20 us per tick towards "arrival - phase_us", so the
+// release opens phase_us before the state is due and the tick starts on its arrival. A tick that
+// ends after the next release is an overrun: the missed cycles are counted (deadline_misses) and
+// skipped, never caught up in a burst. Task time is, by default (task_clock_plant), the answered
+// state's plant time minus that of the first state; with task_clock_plant = false it is
+// k / rate_hz for tick k (skipped cycles included).
 // Lockstep (Mode::kLockstep): every new state is answered at once; task time is the plant's
 // time minus the plant time of the first state. A republished state (FLAG_REPUBLISHED, same
-// seq) gets the last command re-sent.
+// seq) gets the last command re-sent unchanged (same seq: ControllerNode::Resend).
 //
-// Plant missing: no new state for state_timeout_s -> the loop stops commanding and reports it
-// on stderr; if states resume within grace_s, the controller is Reset (it initialises from the
-// measured state again) and commanding resumes; otherwise the loop exits with kPlantMissing.
-// The loop ends with kCompleted when the task (duration + hold) is done, kInterrupted on
-// SIGINT/SIGTERM (see RequestStop), kPlantMissing as above, kNoFirstState when no state came
-// within startup_timeout_s.
+// Plant missing (both modes): no state for state_timeout_s -> the loop stops commanding and
+// reports it on stderr; if states resume within grace_s, the controller is Reset (it
+// initialises from the measured state again) and commanding resumes; otherwise the loop exits
+// with kPlantMissing. The loop ends with kCompleted when the task (duration + hold) is done,
+// kInterrupted when the stop flag is raised (SIGINT/SIGTERM, see RequestStop), kPlantMissing as
+// above, kNoFirstState when no state came within startup_timeout_s.
 
+#include <atomic>
 #include <cstdint>
 #include <string>
 
 #include "controller/control/controller.h"
+#include "controller/lcm/controller_node.h"
+#include "controller/main/node_transport.h"
 #include "lvi/wire_auth.h"
 
 namespace lvi::control {
@@ -52,13 +62,16 @@ struct LoopOptions {
   double state_timeout_s = 0.1;        // no new state for this long -> plant missing
   double grace_s = 1.0;                // ... and exit if none arrives within this much more
   double startup_timeout_s = 10.0;     // wait this long for the first state
-  double phase_us = 100.0;             // real time: tick offset after the first state's arrival
-  double fresh_wait_us = 300.0;        // real time: wait this long for a state not yet answered
+  double phase_us = 100.0;             // real time: a release opens this long before the state is due
+  double fresh_wait_us = 300.0;        // real time: wait this long after a release for a new state
   bool task_clock_plant = true;        // real time: task time from the plant's state time
   // Verifies every state before it is read and signs every command and status
   // (lvi/wire_auth.h). The default has no key; lvi_controller sets it from --key-file or
   // --insecure.
   wire::Authenticator auth;
+  // The stop flag the loop polls (at least every 20 ms); nullptr = the process-wide one that
+  // RequestStop() raises.
+  const std::atomic<bool>* stop = nullptr;
 };
 
 enum class LoopExit { kCompleted, kInterrupted, kPlantMissing, kNoFirstState };
@@ -111,7 +124,7 @@ struct LoopSummary {
   bool fifo_active = false, memory_locked = false, cpu_pinned = false;
 };
 
-// The receive thread's layout check (after the MAC) before lcm-gen's decoder, which trusts the num_joints field (it
+// The layout check (after the MAC) before lcm-gen's decoder, which trusts the num_joints field (it
 // resizes the arrays first: -1 throws, 2^31 - 1 allocates 3 x 16 GB): true when the bytes have
 // exactly the layout of a joint_state_t with its own num_joints >= 0, i.e.
 // len == 116 + 24 * num_joints (num_joints at byte 32). Failures count as states_malformed.
@@ -122,9 +135,19 @@ bool StateLayoutOk(const void* data, int len);
 // still stops it at once.
 void RequestStop();
 
-// Runs the loop until one of the LoopExit conditions. Throws std::runtime_error on setup
-// errors (LCM URL not usable, bad options); never throws once running.
+// Runs the loop on `transport` until one of the LoopExit conditions. Throws std::runtime_error
+// on bad options; never throws once running.
+LoopSummary RunControlLoop(Controller& controller, NodeTransport& transport, const LoopOptions& options);
+// The same on one lcm::LCM opened at options.lcm_url (throws when it cannot be opened).
 LoopSummary RunControlLoop(Controller& controller, const LoopOptions& options);
+
+// lvi_controller --resume: waits up to options.startup_timeout_s for the first state `receiver`
+// accepts (the same MAC, layout and decoder checks as the loop's). False on timeout or stop.
+bool WaitFirstState(NodeTransport& transport, StateReceiver& receiver, const LoopOptions& options);
+
+// SCHED_FIFO, CPU pinning and mlockall for the calling thread as options ask; a one-line
+// warning on stderr for each that is not permitted. Records what took effect in summary.
+void ApplyRealtimeOptions(const LoopOptions& options, LoopSummary& summary);
 
 // The summary as one line of JSON.
 std::string SummaryJson(const LoopSummary& summary);

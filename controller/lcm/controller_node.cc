@@ -1,0 +1,112 @@
+#include "controller/lcm/controller_node.h"
+
+#include <cmath>
+#include <utility>
+
+#include "common/clock/clock.h"
+#include "lvi/wire_check.h"
+
+namespace lvi::control {
+
+StateReceiver::StateReceiver(int num_joints, const wire::Authenticator& auth, std::string channel)
+    : decoder_(num_joints), auth_(auth), channel_(std::move(channel)) {
+  state_.q.setZero(num_joints);
+  state_.qd.setZero(num_joints);
+  const auto n = static_cast<size_t>(num_joints);
+  msg_.q.reserve(n);
+  msg_.qd.reserve(n);
+  msg_.tau.reserve(n);
+}
+
+int64_t StateReceiver::unauthenticated() const {
+  return unauthenticated(wire::AuthCheck::kTooShort) + unauthenticated(wire::AuthCheck::kUnsigned) +
+         unauthenticated(wire::AuthCheck::kBadMac);
+}
+
+StateEvent StateReceiver::OnBytes(const void* data, int len) noexcept {
+  try {
+    const wire::AuthCheck a = auth_.Verify(channel_, data, len);
+    if (a != wire::AuthCheck::kOk) {
+      ++auth_dropped_[static_cast<size_t>(a)];
+      return StateEvent::kDropped;
+    }
+    ++verified_;
+    // lcm-gen's decoder resizes the arrays to num_joints before it checks the buffer (-1 throws,
+    // 2^31 - 1 allocates 3 x 16 GB): the layout check comes first.
+    if (!lvi::JointStateLayoutOk(data, len) || msg_.decode(data, 0, len) != len) {
+      ++malformed_;
+      return StateEvent::kDropped;
+    }
+  } catch (...) {
+    ++malformed_;
+    return StateEvent::kDropped;
+  }
+  return OnMessage(msg_);
+}
+
+StateEvent StateReceiver::OnMessage(const lvi::joint_state_t& msg) noexcept {
+  switch (decoder_.Decode(msg, state_, meta_)) {
+    case StateCheck::kAccepted: ++version_; return StateEvent::kNew;
+    case StateCheck::kRepublished: ++republished_; return StateEvent::kRepublished;
+    default: return StateEvent::kRejected;
+  }
+}
+
+ControllerNode::ControllerNode(Controller& controller, const NodeOptions& options)
+    : controller_(controller), o_(options), rx_(controller.num_joints(), options.auth, options.state_channel) {
+  const auto n = static_cast<size_t>(controller.num_joints());
+  env_.session_id = o_.session_id;
+  cmd_msg_.tau.resize(n);
+  status_msg_.x.resize(n);
+  status_msg_.qdd.resize(n);
+  status_msg_.scheme.reserve(64);
+  status_msg_.solver_status.reserve(64);
+  cmd_buf_.resize(static_cast<size_t>(cmd_msg_.getEncodedSize()));
+  status_buf_.resize(static_cast<size_t>(status_msg_.getEncodedSize()) + 2 * 64);
+}
+
+void ControllerNode::Send(const std::string& channel, const lvi::joint_command_t& m, Publisher* out) noexcept {
+  if (out == nullptr) return;
+  const int len = o_.auth.EncodeSigned(channel, m, cmd_buf_);
+  if (len < 0 || out->Publish(channel, cmd_buf_.data(), len) != 0) ++counters_.publish_errors;
+}
+
+void ControllerNode::Send(const std::string& channel, const lvi::control_status_t& m, Publisher* out) noexcept {
+  if (out == nullptr) return;
+  const int len = o_.auth.EncodeSigned(channel, m, status_buf_);
+  if (len < 0 || out->Publish(channel, status_buf_.data(), len) != 0) ++counters_.publish_errors;
+}
+
+const Command& ControllerNode::Tick(double t, int64_t t_in_ns, int64_t deadline_misses, Publisher* out) noexcept {
+  const Command& c = controller_.Step(rx_.state(), t);
+  env_.utime = static_cast<int64_t>(std::llround(t * 1e6));
+  env_.seq = next_seq_++;
+  env_.deadline_misses = deadline_misses;
+  env_.rejected_states = rx_.counters().rejected;
+  env_.unauthenticated_states = rx_.unauthenticated();
+  env_.plant_session_id = rx_.meta().plant_session_id;
+  env_.publish_wall_utime = o_.measure_timing ? lvi::clock::WallUs() : 0;
+  ToLcm(c, env_, cmd_msg_);
+  Send(o_.command_channel, cmd_msg_, out);  // the command first: nothing else delays it
+  env_.tick_us = o_.measure_timing ? 1e-3 * static_cast<double>(lvi::clock::MonotonicNs() - t_in_ns) : 0.0;
+  ToLcm(c, env_, status_msg_);
+  if (!o_.measure_timing) status_msg_.solve_us = 0.0;
+  Send(o_.status_channel, status_msg_, out);
+  ++counters_.ticks;
+  ++counters_.commands;
+  have_command_ = true;
+  return c;
+}
+
+bool ControllerNode::Resend(Publisher* out) noexcept {
+  if (!have_command_) return false;
+  // Same seq and state_seq: the same command, not a new one (see the header).
+  cmd_msg_.publish_wall_utime = o_.measure_timing ? lvi::clock::WallUs() : 0;
+  Send(o_.command_channel, cmd_msg_, out);
+  Send(o_.status_channel, status_msg_, out);
+  ++counters_.commands;
+  ++counters_.resent;
+  return true;
+}
+
+}  // namespace lvi::control

@@ -1,0 +1,136 @@
+#pragma once
+// The controller as a node: bytes in, command and status out. One class for every way the
+// controller meets the plant: lvi_controller's real-time and lockstep loops
+// (controller/main/control_loop.h), its --resume wait for the first state, and lvi_sim's
+// in-process controller (sim/sim_runner.cc, direct and memq://).
+//
+//   bytes in -> MAC (lvi/wire_auth.h) -> layout check (lvi/wire_check.h: lcm-gen's decoder
+//   trusts num_joints) -> decode -> StateDecoder checks (controller_lcm.h) -> newest state
+//   Tick():   Controller::Step on the newest state -> command encoded, signed, PUBLISHED FIRST
+//             -> then the status (with the tick's compute time) -> counters
+//   Resend(): the last command again, byte for byte the same fields (same seq, same state_seq),
+//             only publish_wall_utime and the MAC are new: the answer to a lockstep state the
+//             plant re-published because it did not get the answer. A receiver that did get the
+//             first copy sees a duplicate (the plant: duplicate_seq; RunMetrics: not a new tick).
+//
+// No clock of its own beyond the wall stamp of the messages (common/clock/clock.h), no
+// transport: the caller passes a Publisher (or nullptr to only fill the messages). Not thread
+// safe: one thread calls everything. After construction nothing allocates: the messages and
+// the encode buffers are sized for n joints and names of up to 64 characters.
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "controller/control/controller.h"
+#include "controller/lcm/controller_lcm.h"
+#include "lvi/control_status_t.hpp"
+#include "lvi/joint_command_t.hpp"
+#include "lvi/joint_state_t.hpp"
+#include "lvi/wire_auth.h"
+
+namespace lvi::control {
+
+// Where the node's encoded, signed messages go (an lcm::LCM, a test's mailbox).
+class Publisher {
+ public:
+  virtual ~Publisher() = default;
+  // Returns 0 on success.
+  virtual int Publish(const std::string& channel, const uint8_t* data, int len) = 0;
+};
+
+// What one received message was.
+enum class StateEvent {
+  kNew,          // an accepted state: the newest one, not yet answered
+  kRepublished,  // the last accepted state again with FLAG_REPUBLISHED: re-send the answer
+  kRejected,     // decoded but failed a StateDecoder check (counted there by reason)
+  kDropped,      // failed the MAC, the layout check or the decode (counted here)
+};
+
+// The receiving half: MAC, layout, decode, checks. Used alone by lvi_controller --resume.
+class StateReceiver {
+ public:
+  StateReceiver(int num_joints, const wire::Authenticator& auth, std::string channel);
+
+  // Raw bytes as they came off the bus. Never throws, never allocates once sized.
+  StateEvent OnBytes(const void* data, int len) noexcept;
+  // An already decoded and verified message (lvi_sim's direct path). Never throws.
+  StateEvent OnMessage(const lvi::joint_state_t& msg) noexcept;
+
+  const JointState& state() const { return state_; }  // the newest accepted state
+  const StateMeta& meta() const { return meta_; }
+  const StateDecoderCounters& counters() const { return decoder_.counters(); }
+  int64_t malformed() const { return malformed_; }  // failed layout or decode
+  int64_t unauthenticated(wire::AuthCheck why) const { return auth_dropped_[static_cast<size_t>(why)]; }
+  int64_t unauthenticated() const;                  // the three reasons together
+  int64_t verified() const { return verified_; }    // passed the MAC
+  int64_t accepted_version() const { return version_; }      // +1 per kNew
+  int64_t republished_version() const { return republished_; }  // +1 per kRepublished
+
+ private:
+  StateDecoder decoder_;
+  wire::Authenticator auth_;
+  std::string channel_;
+  lvi::joint_state_t msg_{};
+  JointState state_;
+  StateMeta meta_;
+  std::array<int64_t, static_cast<size_t>(wire::AuthCheck::kCount)> auth_dropped_{};
+  int64_t malformed_ = 0, verified_ = 0, version_ = 0, republished_ = 0;
+};
+
+struct NodeOptions {
+  int64_t session_id = 1;  // non-zero
+  std::string state_channel = "PUMA560_STATE";
+  std::string command_channel = "PUMA560_COMMAND";
+  std::string status_channel = "PUMA560_CONTROL_STATUS";
+  wire::Authenticator auth;   // verifies states, signs command and status (no key: zero MAC)
+  bool measure_timing = true; // false: tick_us, solve_us and publish_wall_utime are 0 (lvi_sim)
+};
+
+struct NodeCounters {
+  int64_t ticks = 0;           // Tick() calls
+  int64_t commands = 0;        // commands published or filled (re-sent ones included)
+  int64_t resent = 0;
+  int64_t publish_errors = 0;  // encode or publish failures
+};
+
+class ControllerNode {
+ public:
+  ControllerNode(Controller& controller, const NodeOptions& options);
+  ControllerNode(const ControllerNode&) = delete;
+  ControllerNode& operator=(const ControllerNode&) = delete;
+
+  StateEvent OnBytes(const void* data, int len) noexcept { return rx_.OnBytes(data, len); }
+  StateEvent OnMessage(const lvi::joint_state_t& msg) noexcept { return rx_.OnMessage(msg); }
+
+  // One tick on the newest accepted state at task time t (s): Step, then the command (to `out`
+  // first, when not null), then the status with tick_us = now - t_in_ns (CLOCK_MONOTONIC ns at
+  // the start of the tick). deadline_misses goes into the status. Never throws.
+  const Command& Tick(double t, int64_t t_in_ns, int64_t deadline_misses, Publisher* out) noexcept;
+  // The last command again (see the header comment); false when there is none yet.
+  bool Resend(Publisher* out) noexcept;
+
+  Controller& controller() { return controller_; }
+  const StateReceiver& receiver() const { return rx_; }
+  const NodeCounters& counters() const { return counters_; }
+  bool have_command() const { return have_command_; }
+  const lvi::joint_command_t& command_msg() const { return cmd_msg_; }
+  const lvi::control_status_t& status_msg() const { return status_msg_; }
+
+ private:
+  void Send(const std::string& channel, const lvi::joint_command_t& m, Publisher* out) noexcept;
+  void Send(const std::string& channel, const lvi::control_status_t& m, Publisher* out) noexcept;
+
+  Controller& controller_;
+  NodeOptions o_;
+  StateReceiver rx_;
+  CommandEnvelope env_;
+  lvi::joint_command_t cmd_msg_{};
+  lvi::control_status_t status_msg_{};
+  std::vector<uint8_t> cmd_buf_, status_buf_;
+  int64_t next_seq_ = 0;
+  bool have_command_ = false;
+  NodeCounters counters_;
+};
+
+}  // namespace lvi::control

@@ -1,0 +1,99 @@
+#include "controller/main/node_transport.h"
+
+#include <poll.h>
+
+#include <cerrno>
+#include <chrono>
+#include <cstring>
+
+#include "common/clock/clock.h"
+
+namespace lvi::control {
+
+LcmTransport::LcmTransport(lcm::LCM& lcm, const std::string& state_channel) : lcm_(lcm) {
+  sub_ = lcm_.subscribe(state_channel, &LcmTransport::OnRaw, this);
+}
+
+LcmTransport::~LcmTransport() {
+  if (sub_ != nullptr) lcm_.unsubscribe(sub_);
+}
+
+int LcmTransport::Publish(const std::string& channel, const uint8_t* data, int len) {
+  return lcm_.publish(channel, data, static_cast<unsigned int>(len));
+}
+
+void LcmTransport::OnRaw(const lcm::ReceiveBuffer* rbuf, const std::string&) {
+  if (sink_ == nullptr) return;
+  ++delivered_;
+  sink_->OnStateBytes(rbuf->data, static_cast<int>(rbuf->data_size), lvi::clock::MonotonicNs());
+}
+
+int LcmTransport::Receive(int64_t until_ns, StateSink& sink) {
+  const int64_t left = until_ns - lvi::clock::MonotonicNs();
+  pollfd pfd{};
+  pfd.fd = lcm_.getFileno();
+  pfd.events = POLLIN;
+  const timespec ts = lvi::clock::ToTimespec(left > 0 ? left : 0);
+  const int r = ppoll(&pfd, 1, &ts, nullptr);
+  if (r < 0) return errno == EINTR ? 0 : -1;
+  if (r == 0) return 0;
+  sink_ = &sink;
+  delivered_ = 0;
+  const int h = lcm_.handleTimeout(0);  // one message (the fd is readable)
+  sink_ = nullptr;
+  if (h < 0) return -1;
+  return delivered_ > 0 ? 1 : 0;  // a message of another channel counts as nothing
+}
+
+MailboxTransport::MailboxTransport(lcm::LCM& lcm, const std::string& state_channel) : lcm_(lcm) {
+  sub_ = lcm_.subscribe(state_channel, &MailboxTransport::OnRaw, this);
+}
+
+MailboxTransport::~MailboxTransport() {
+  if (sub_ != nullptr) lcm_.unsubscribe(sub_);
+}
+
+int MailboxTransport::Publish(const std::string& channel, const uint8_t* data, int len) {
+  return lcm_.publish(channel, data, static_cast<unsigned int>(len));
+}
+
+void MailboxTransport::OnRaw(const lcm::ReceiveBuffer* rbuf, const std::string&) {
+  const int len = static_cast<int>(rbuf->data_size);
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (count_ == kSlots || len > kSlotBytes || len < 0) {
+      ++overflowed_;
+      return;
+    }
+    Slot& s = ring_[static_cast<size_t>((head_ + count_) % kSlots)];
+    s.len = len;
+    s.arrival_ns = lvi::clock::MonotonicNs();
+    std::memcpy(s.data.data(), rbuf->data, static_cast<size_t>(len));
+    ++count_;
+  }
+  cv_.notify_one();
+}
+
+int MailboxTransport::Receive(int64_t until_ns, StateSink& sink) {
+  {
+    std::unique_lock<std::mutex> lock(mu_);
+    // steady_clock is CLOCK_MONOTONIC on Linux (libstdc++).
+    const std::chrono::steady_clock::time_point until{std::chrono::nanoseconds(until_ns)};
+    if (!cv_.wait_until(lock, until, [this] { return count_ > 0; })) return 0;
+    const Slot& s = ring_[static_cast<size_t>(head_)];
+    out_.len = s.len;
+    out_.arrival_ns = s.arrival_ns;
+    std::memcpy(out_.data.data(), s.data.data(), static_cast<size_t>(s.len));
+    head_ = (head_ + 1) % kSlots;
+    --count_;
+  }
+  sink.OnStateBytes(out_.data.data(), out_.len, out_.arrival_ns);
+  return 1;
+}
+
+int64_t MailboxTransport::overflowed() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return overflowed_;
+}
+
+}  // namespace lvi::control

@@ -1,0 +1,87 @@
+#pragma once
+// The one transport a control loop uses (controller/main/control_loop.h): publish bytes, and
+// wait for the next state message. Two implementations:
+//
+//   LcmTransport      one lcm::LCM the loop's own thread owns: publish, and wait for the LCM
+//                     file descriptor with ppoll (nanosecond timeout) then handle one message.
+//                     lvi_controller uses it (udpm:// or any URL of a separate process).
+//   MailboxTransport  a subscription on an lcm::LCM whose handle() ANOTHER thread runs (in one
+//                     process over memq://, LCM delivers on the instance that published, so the
+//                     plant loop's thread runs every callback): the callback copies the state
+//                     bytes into a fixed ring (no allocation) and the loop waits on it. Publish
+//                     goes to the same instance (LCM's publish is thread safe). Tests use it to
+//                     run the real loop against the real plant loop in one process.
+//
+// Neither allocates per message (LCM's memq provider itself does; a test that proves the loop
+// heap-free uses a transport of its own, tests/node/).
+#include <array>
+#include <condition_variable>
+#include <cstdint>
+#include <mutex>
+#include <string>
+
+#include <lcm/lcm-cpp.hpp>
+
+#include "controller/lcm/controller_node.h"
+
+namespace lvi::control {
+
+// Receives raw state bytes (the loop's ControllerNode::OnBytes).
+class StateSink {
+ public:
+  virtual ~StateSink() = default;
+  virtual void OnStateBytes(const void* data, int len, int64_t arrival_ns) = 0;
+};
+
+class NodeTransport : public Publisher {
+ public:
+  // Waits until one message arrives (then hands it to sink and returns 1) or until the absolute
+  // CLOCK_MONOTONIC time until_ns (returns 0), or a signal interrupts the wait (returns 0).
+  // Returns -1 on a transport error. Never throws.
+  virtual int Receive(int64_t until_ns, StateSink& sink) = 0;
+};
+
+class LcmTransport final : public NodeTransport {
+ public:
+  // Subscribes to state_channel on lcm (which must outlive this).
+  LcmTransport(lcm::LCM& lcm, const std::string& state_channel);
+  ~LcmTransport() override;
+  int Publish(const std::string& channel, const uint8_t* data, int len) override;
+  int Receive(int64_t until_ns, StateSink& sink) override;
+
+ private:
+  void OnRaw(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
+  lcm::LCM& lcm_;
+  lcm::Subscription* sub_ = nullptr;
+  StateSink* sink_ = nullptr;  // set during Receive
+  int delivered_ = 0;
+};
+
+class MailboxTransport final : public NodeTransport {
+ public:
+  static constexpr int kSlots = 16;
+  static constexpr int kSlotBytes = 4096;  // a 6-joint state is 300 bytes; larger ones dropped
+  MailboxTransport(lcm::LCM& lcm, const std::string& state_channel);
+  ~MailboxTransport() override;
+  int Publish(const std::string& channel, const uint8_t* data, int len) override;
+  int Receive(int64_t until_ns, StateSink& sink) override;
+  int64_t overflowed() const;  // messages dropped: ring full or too large
+
+ private:
+  void OnRaw(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
+  struct Slot {
+    int len = 0;
+    int64_t arrival_ns = 0;
+    std::array<uint8_t, kSlotBytes> data{};
+  };
+  lcm::LCM& lcm_;
+  lcm::Subscription* sub_ = nullptr;
+  mutable std::mutex mu_;
+  std::condition_variable cv_;
+  std::array<Slot, kSlots> ring_{};
+  int head_ = 0, count_ = 0;
+  int64_t overflowed_ = 0;
+  Slot out_;  // the loop thread's copy of the slot it hands on
+};
+
+}  // namespace lvi::control
