@@ -97,7 +97,9 @@ struct Run final : StateSink {
 };
 
 // Receives until a new state (or, with republished, a re-publication) is pending, `until_ns`
-// passes or the stop flag is raised.
+// passes or the stop flag is raised; then takes what is already queued without waiting (at most
+// kDrainMax messages), so that a tick after a stall answers the newest state, not a backlog.
+constexpr int kDrainMax = 64;
 void ReceiveUntil(Run& r, int64_t until_ns, bool republished) {
   while (!r.pending_new && !(republished && r.pending_rep) && !r.stopped()) {
     const int64_t now = MonotonicNs();
@@ -106,6 +108,8 @@ void ReceiveUntil(Run& r, int64_t until_ns, bool republished) {
       ++r.receive_errors;  // do not spin on a broken transport
       lvi::clock::SleepUntilNs(std::min(until_ns, now + 1000000));
     }
+  }
+  for (int i = 0; i < kDrainMax && r.tr.Receive(0, r) > 0; ++i) {
   }
 }
 

@@ -1,0 +1,252 @@
+// The real controller loop (RunControlLoop: ControllerNode, the shared tick, both modes) against
+// the real plant loop (plant::RunPlantLoop with its adapter, filter and Bullet plant) in one
+// process over memq://, without root. See loop_fixture.h for the wiring.
+#include <signal.h>
+#include <sys/wait.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "metrics/logger.h"
+#include "metrics/run_metrics.h"
+#include "sim/sim_runner.h"
+#include "tests/node/loop_fixture.h"
+
+namespace lvi::test {
+namespace {
+
+using control::LoopExit;
+using control::LoopMode;
+using control::LoopSummary;
+
+constexpr double kRate = 1000.0;
+
+struct Bed {
+  explicit Bed(double duration, plant::StepMode mode) : sc(ShortScenario(duration, kRate)), plant(lcm, sc, mode), tr(lcm) {}
+  lcm::LCM lcm{"memq://"};
+  control::Scenario sc;
+  PlantThread plant;
+  TestTransport tr;
+  std::atomic<bool> stop{false};
+};
+
+TEST(NodeLoop, LockstepAnswersEveryStateOfThePlantLoop) {
+  Bed b(0.3, plant::StepMode::kLockstep);
+  ASSERT_TRUE(b.lcm.good());
+  control::Controller ctl(b.sc);
+  b.plant.Start();
+  const LoopSummary s = control::RunControlLoop(ctl, b.tr, Options(LoopMode::kLockstep, kRate, &b.stop));
+  b.plant.Stop();
+  EXPECT_EQ(s.exit, LoopExit::kCompleted);
+  // Task time 0, 1 ms, ..., 300 ms: one tick per plant state, each accepted by the plant.
+  EXPECT_EQ(s.ticks, 301);
+  EXPECT_EQ(s.commands, s.ticks);
+  EXPECT_EQ(s.states_rejected, 0);
+  EXPECT_EQ(b.plant.counters().filter.accepted, s.ticks);
+  EXPECT_EQ(b.plant.counters().filter.rejected, 0);
+  EXPECT_EQ(s.deadline_misses, 0);
+}
+
+TEST(NodeLoop, RealtimeCompletesAgainstTheRealtimePlant) {
+  Bed b(0.5, plant::StepMode::kRealtime);
+  control::Controller ctl(b.sc);
+  b.plant.Start();
+  const LoopSummary s = control::RunControlLoop(ctl, b.tr, Options(LoopMode::kRealtime, kRate, &b.stop));
+  b.plant.Stop();
+  EXPECT_EQ(s.exit, LoopExit::kCompleted);
+  // 0.5 s of plant time at 1 kHz: at most one tick per release; every cycle is a tick or a miss.
+  EXPECT_LE(s.ticks, 501 + s.stale_ticks);
+  EXPECT_GE(s.ticks + s.deadline_misses + s.stale_ticks, 450);
+  EXPECT_LE(s.overruns, s.deadline_misses);
+  EXPECT_EQ(s.states_rejected, 0);
+  EXPECT_EQ(b.plant.counters().filter.rejected, 0);
+}
+
+// A tick that stalls 5.5 ms inside its publish misses at least 5 releases of 1 ms; they are
+// counted and skipped: in the 10 ms after the stall no more than 11 commands go out (a
+// catch-up burst would send the 5 missed ones too).
+TEST(NodeLoop, RealtimeCountsAStallAsMissedDeadlinesWithoutCatchUp) {
+  Bed b(0.4, plant::StepMode::kRealtime);
+  b.tr.stall_publish_at = 100;
+  b.tr.stall_ns = 5500000;
+  control::Controller ctl(b.sc);
+  b.plant.Start();
+  const LoopSummary s = control::RunControlLoop(ctl, b.tr, Options(LoopMode::kRealtime, kRate, &b.stop));
+  b.plant.Stop();
+  EXPECT_EQ(s.exit, LoopExit::kCompleted);
+  EXPECT_GE(s.deadline_misses, 5);
+  EXPECT_GE(s.overruns, 1);
+  ASSERT_GT(b.tr.command_ns.size(), 120u);
+  const int64_t after = b.tr.command_ns[99];  // the stalled command, published after the stall
+  int64_t in_window = 0;
+  for (int64_t t : b.tr.command_ns) in_window += (t > after && t <= after + 10000000) ? 1 : 0;
+  EXPECT_LE(in_window, 11);
+}
+
+// The plant stops after 50 steps: the loop reports it missing after state_timeout and exits
+// (lvi_controller's exit status 3) after the grace, not before.
+TEST(NodeLoop, PlantMissingExitsAfterTheGrace) {
+  for (LoopMode mode : {LoopMode::kLockstep, LoopMode::kRealtime}) {
+    Bed b(5.0, mode == LoopMode::kLockstep ? plant::StepMode::kLockstep : plant::StepMode::kRealtime);
+    b.plant.loop().max_steps = 50;
+    control::Controller ctl(b.sc);
+    control::LoopOptions o = Options(mode, kRate, &b.stop);
+    o.state_timeout_s = 0.05;
+    o.grace_s = 0.1;
+    b.plant.Start();
+    const LoopSummary s = control::RunControlLoop(ctl, b.tr, o);
+    const int64_t end = lvi::clock::MonotonicNs();
+    b.plant.Join();
+    EXPECT_EQ(s.exit, LoopExit::kPlantMissing);
+    EXPECT_EQ(s.plant_missing_events, 1);
+    ASSERT_GT(b.tr.last_state_ns, 0);
+    const double silent_s = 1e-9 * static_cast<double>(end - b.tr.last_state_ns);
+    EXPECT_GE(silent_s, 0.15 - 0.001);  // timeout + grace after the last state
+    EXPECT_LE(silent_s, 0.15 + 0.1);    // ... checked at least every 20 ms, plus a loaded machine
+  }
+}
+
+// States stop reaching the controller for 80 ms (> the 30 ms timeout, < the 1 s grace): the loop
+// reports the plant missing once, stops commanding, and completes the task when states resume.
+TEST(NodeLoop, StatesResumingWithinTheGraceResumeTheTask) {
+  for (LoopMode mode : {LoopMode::kLockstep, LoopMode::kRealtime}) {
+    Bed b(0.3, mode == LoopMode::kLockstep ? plant::StepMode::kLockstep : plant::StepMode::kRealtime);
+    b.tr.gate_after = 50;
+    b.tr.gate_ns = 80000000;
+    control::Controller ctl(b.sc);
+    control::LoopOptions o = Options(mode, kRate, &b.stop);
+    o.state_timeout_s = 0.03;
+    o.grace_s = 1.0;
+    b.plant.Start();
+    const LoopSummary s = control::RunControlLoop(ctl, b.tr, o);
+    b.plant.Stop();
+    EXPECT_EQ(s.exit, LoopExit::kCompleted) << static_cast<int>(mode);
+    EXPECT_EQ(s.plant_missing_events, 1) << static_cast<int>(mode);
+  }
+}
+
+// One lost command: the lockstep plant re-publishes the state, the loop re-sends the same command
+// (same seq), the plant accepts it as new (it never saw it) and the run completes.
+TEST(NodeLoop, LockstepResendsOnARepublishedState) {
+  Bed b(0.2, plant::StepMode::kLockstep);
+  b.tr.drop_publish_at = 40;
+  control::Controller ctl(b.sc);
+  b.plant.Start();
+  const LoopSummary s = control::RunControlLoop(ctl, b.tr, Options(LoopMode::kLockstep, kRate, &b.stop));
+  b.plant.Stop();
+  EXPECT_EQ(s.exit, LoopExit::kCompleted);
+  EXPECT_EQ(s.resent, 1);
+  EXPECT_GE(b.plant.counters().republished, 1);
+  EXPECT_EQ(b.plant.counters().filter.rejected, 0);
+  EXPECT_EQ(b.plant.counters().filter.accepted, s.ticks);
+}
+
+// The fault_twohost_same flake: the controller stalls 40 ms before reading state N; the plant
+// re-publishes N meanwhile; the loop answers N, then finds the re-publications queued and
+// re-sends. The re-send keeps the seq, so the logger (RunMetrics) counts one tick per answered
+// state and the plant sees a duplicate, not a new command. With a new seq for the re-send the
+// logger counted one tick more than the controller ran.
+TEST(NodeLoop, ResendAfterAStallIsNotCountedAsATick) {
+  Bed b(0.2, plant::StepMode::kLockstep);
+  b.tr.stall_receive_after = 60;
+  b.tr.stall_ns = 40000000;
+  tools::MetricsSettings ms;
+  ms.rate_hz = kRate;
+  tools::RunMetrics metrics(tools::LimitsOf(model::LoadUrdfFile(b.sc.urdf)), ms);
+  tools::Logger logger(b.lcm, metrics, tools::LoggerSettings{});
+  control::Controller ctl(b.sc);
+  b.plant.Start();
+  const LoopSummary s = control::RunControlLoop(ctl, b.tr, Options(LoopMode::kLockstep, kRate, &b.stop));
+  b.plant.Stop();
+  for (int i = 0; i < 1000 && b.lcm.handleTimeout(0) > 0; ++i) {
+  }
+  EXPECT_EQ(s.exit, LoopExit::kCompleted);
+  ASSERT_GE(s.resent, 1);
+  EXPECT_EQ(metrics.ticks(), s.ticks);
+  EXPECT_EQ(b.plant.counters().filter.accepted, s.ticks);
+  EXPECT_EQ(b.plant.counters().filter.by_reason[static_cast<size_t>(plant::RejectReason::kDuplicateSeq)], s.resent);
+}
+
+std::atomic<bool>* g_test_stop = nullptr;
+void OnTerm(int) { g_test_stop->store(true); }
+
+// SIGTERM (a handler that raises the loop's stop flag, as lvi_controller's does) ends a running
+// loop with kInterrupted within a poll slice (20 ms) plus scheduling.
+TEST(NodeLoop, SigtermStopsTheLoop) {
+  for (LoopMode mode : {LoopMode::kLockstep, LoopMode::kRealtime}) {
+    Bed b(30.0, mode == LoopMode::kLockstep ? plant::StepMode::kLockstep : plant::StepMode::kRealtime);
+    g_test_stop = &b.stop;
+    struct sigaction sa {};
+    sa.sa_handler = OnTerm;
+    struct sigaction old {};
+    ASSERT_EQ(sigaction(SIGTERM, &sa, &old), 0);
+    control::Controller ctl(b.sc);
+    b.plant.Start();
+    int64_t sent = 0;
+    std::thread killer([&sent] {
+      std::this_thread::sleep_for(std::chrono::milliseconds(200));
+      sent = lvi::clock::MonotonicNs();
+      kill(getpid(), SIGTERM);
+    });
+    const LoopSummary s = control::RunControlLoop(ctl, b.tr, Options(mode, kRate, &b.stop));
+    const int64_t end = lvi::clock::MonotonicNs();
+    killer.join();
+    b.plant.Stop();
+    sigaction(SIGTERM, &old, nullptr);
+    EXPECT_EQ(s.exit, LoopExit::kInterrupted);
+    EXPECT_GT(s.ticks, 10);
+    EXPECT_LE(1e-9 * static_cast<double>(end - sent), 0.02 + 0.1);
+  }
+}
+
+// lvi_controller itself: no plant on the bus -> exit status 3 after --startup-timeout, with the
+// summary's exit "no_first_state"; the binary runs over memq:// (nothing else in its process).
+TEST(NodeLoop, ControllerBinaryExits3WithoutAPlant) {
+  const std::string cmd = std::string(LVI_CONTROLLER_BIN) +
+                          " --lcm-url memq:// --insecure --quiet --startup-timeout 0.2 > /dev/null 2>&1";
+  const int rc = std::system(cmd.c_str());
+  ASSERT_TRUE(WIFEXITED(rc));
+  EXPECT_EQ(WEXITSTATUS(rc), 3);
+}
+
+// The plant's command watchdog over memq: the controller stops (stop flag), the real-time plant
+// goes to kSafe watchdog_timeout after the last command it got. The plant applies commands at
+// its steps (every dt) and trips at the first step more than the timeout after the accepting
+// step, so the state with mode kSafe follows the last command by (timeout, timeout + 2 dt];
+// 10 ms more is allowed for a thread that is not real time on a loaded machine.
+TEST(NodeLoop, WatchdogTripsWithinItsTimeoutWhenTheControllerStops) {
+  Bed b(30.0, plant::StepMode::kRealtime);
+  struct Recorder {
+    void OnState(const lcm::ReceiveBuffer*, const std::string&, const lvi::joint_state_t* m) {
+      if (safe_ns == 0 && m->mode == static_cast<int32_t>(plant::Mode::kSafe)) safe_ns = lvi::clock::MonotonicNs();
+    }
+    std::atomic<int64_t> safe_ns{0};
+  } rec;
+  lcm::Subscription* sub = b.lcm.subscribe(lvi::kStateChannel, &Recorder::OnState, &rec);
+  control::Controller ctl(b.sc);
+  b.plant.Start();
+  std::thread stopper([&b] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    b.stop.store(true);
+  });
+  const LoopSummary s = control::RunControlLoop(ctl, b.tr, Options(LoopMode::kRealtime, kRate, &b.stop));
+  stopper.join();
+  const int64_t last_cmd = b.tr.command_ns.back();
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  b.plant.Stop();
+  b.lcm.unsubscribe(sub);
+  EXPECT_EQ(s.exit, LoopExit::kInterrupted);
+  ASSERT_GT(rec.safe_ns.load(), 0) << "no kSafe state";
+  const double dt_ms = 1e-6 * static_cast<double>(rec.safe_ns.load() - last_cmd);
+  const double timeout_ms = 1e3 * plant::FilterSettings{}.watchdog_timeout;
+  std::printf("[ watchdog ] kSafe %.3f ms after the last command (timeout %.1f ms)\n", dt_ms, timeout_ms);
+  EXPECT_GT(dt_ms, timeout_ms);
+  EXPECT_LE(dt_ms, timeout_ms + 2.0 + 10.0);
+  EXPECT_EQ(b.plant.counters().filter.watchdog_trips, 1);
+}
+
+}  // namespace
+}  // namespace lvi::test

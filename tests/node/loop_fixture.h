@@ -1,0 +1,141 @@
+#pragma once
+// The real controller loop (RunControlLoop) against the real plant loop (plant::RunPlantLoop) in
+// one process over memq://: one lcm::LCM whose handle() the plant thread runs (memq:// delivers
+// on the publishing instance), the controller on a MailboxTransport subscribed to it, wrapped in
+// a TestTransport that can stall, gate or record.
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <lcm/lcm-cpp.hpp>
+
+#include "common/clock/clock.h"
+#include "controller/control/controller.h"
+#include "controller/control/scenario.h"
+#include "controller/main/control_loop.h"
+#include "controller/main/node_transport.h"
+#include "lvi/channels.h"
+#include "model/arm_model.h"
+#include "plant/bullet_plant.h"
+#include "plant/command_filter.h"
+#include "plant/plant_loop.h"
+
+namespace lvi::test {
+
+inline control::Scenario ShortScenario(double duration_s, double rate_hz) {
+  control::Scenario sc = control::LoadScenarioFile(LVI_SOURCE_DIR "/scenarios/paper.toml");
+  sc.duration = duration_s;
+  sc.hold = 0.0;
+  sc.rate_hz = rate_hz;
+  return sc;
+}
+
+// The plant in its own thread: RunPlantLoop on the shared lcm.
+class PlantThread {
+ public:
+  PlantThread(lcm::LCM& lcm, const control::Scenario& sc, plant::StepMode mode)
+      : lcm_(lcm), model_(model::LoadUrdfFile(sc.urdf)), plant_(model_, Settings(sc)),
+        filter_(model_.nq, Filter()) {
+    plant_.Reset(Eigen::Map<const Eigen::VectorXd>(sc.q0.data(), model_.nq), Eigen::VectorXd::Zero(model_.nq));
+    loop_.mode = mode;
+    loop_.republish_timeout = 0.01;
+  }
+  ~PlantThread() { Stop(); }
+  plant::LoopSettings& loop() { return loop_; }
+  void Start() {
+    thread_ = std::thread([this] { counters_ = plant::RunPlantLoop(lcm_, plant_, model_, filter_, loop_, stop_); });
+  }
+  void Stop() {
+    stop_.store(true);
+    if (thread_.joinable()) thread_.join();
+  }
+  void Join() {
+    if (thread_.joinable()) thread_.join();
+  }
+  const plant::LoopCounters& counters() const { return counters_; }  // after Stop/Join
+
+ private:
+  static plant::PlantSettings Settings(const control::Scenario& sc) {
+    plant::PlantSettings ps;
+    ps.dt = 1.0 / sc.rate_hz;
+    return ps;
+  }
+  static plant::FilterSettings Filter() {
+    plant::FilterSettings fs;
+    fs.plant_session_id = 7;
+    return fs;
+  }
+  lcm::LCM& lcm_;
+  model::Model model_;
+  plant::BulletPlant plant_;
+  plant::CommandFilter filter_;
+  plant::LoopSettings loop_;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+  plant::LoopCounters counters_;
+};
+
+// A MailboxTransport with test hooks. Command publish times are recorded (preallocated).
+class TestTransport final : public control::NodeTransport {
+ public:
+  TestTransport(lcm::LCM& lcm) : inner_(lcm, lvi::kStateChannel) { command_ns.reserve(100000); }
+  int Publish(const std::string& channel, const uint8_t* data, int len) override {
+    if (channel == lvi::kCommandChannel) {
+      ++commands;
+      if (commands == stall_publish_at) std::this_thread::sleep_for(std::chrono::nanoseconds(stall_ns));
+      if (commands == drop_publish_at) return 0;  // "sent", but lost
+      if (command_ns.size() < command_ns.capacity()) command_ns.push_back(lvi::clock::MonotonicNs());
+    }
+    return inner_.Publish(channel, data, len);
+  }
+  int Receive(int64_t until_ns, control::StateSink& sink) override {
+    if (received == stall_receive_after && !stalled_) {
+      stalled_ = true;
+      std::this_thread::sleep_for(std::chrono::nanoseconds(stall_ns));
+    }
+    if (received >= gate_after && !gated_) {  // drop every state for gate_ns
+      gated_ = true;
+      const int64_t end = lvi::clock::MonotonicNs() + gate_ns;
+      Discard discard;
+      while (lvi::clock::MonotonicNs() < end) inner_.Receive(end, discard);
+    }
+    const int r = inner_.Receive(until_ns, sink);
+    if (r > 0) {
+      ++received;
+      last_state_ns = lvi::clock::MonotonicNs();
+    }
+    return r;
+  }
+
+  int64_t commands = 0, received = 0;
+  int64_t stall_publish_at = -1, stall_receive_after = -1, drop_publish_at = -1, gate_after = INT64_MAX;
+  int64_t stall_ns = 0, gate_ns = 0;
+  int64_t last_state_ns = 0;  // when the last state message was handed to the loop
+  std::vector<int64_t> command_ns;
+
+ private:
+  struct Discard final : control::StateSink {
+    void OnStateBytes(const void*, int, int64_t) override {}
+  };
+  control::MailboxTransport inner_;
+  bool stalled_ = false, gated_ = false;
+};
+
+inline control::LoopOptions Options(control::LoopMode mode, double rate_hz, const std::atomic<bool>* stop) {
+  control::LoopOptions o;
+  o.mode = mode;
+  o.rate_hz = rate_hz;
+  o.quiet = true;
+  o.stop = stop;
+  o.state_channel = lvi::kStateChannel;
+  o.command_channel = lvi::kCommandChannel;
+  o.status_channel = lvi::kStatusChannel;
+  o.startup_timeout_s = 5.0;
+  return o;
+}
+
+}  // namespace lvi::test
