@@ -1,0 +1,134 @@
+// The control loop's per-tick path allocates nothing, in both modes: RunControlLoop (the real
+// loop: ControllerNode with a key -- MAC check, layout check, decode, StateDecoder, Controller::Step,
+// ToLcm, encode and sign, publish command then status --, the statistics, the real-time grid)
+// on a fake plant transport that builds each state in fixed buffers on the loop's own thread.
+// After a warm-up of kWarmup ticks the transport arms two guards for kTicks ticks:
+//   - the malloc-level counter (tests/common/malloc_counter.cc: malloc, calloc, realloc, free,
+//     the aligned allocators and operator new of the whole process), and
+//   - Eigen's runtime guard (set_is_malloc_allowed(false)), compiled into the _nomalloc copies
+//     of lvi_control_loop, lvi_controller_lcm, lvi_control, lvi_qp and lvi_model: any Eigen heap
+//     allocation aborts the test.
+// (LCM's memq provider mallocs a copy of every message, so the proof cannot run over memq://;
+// the transport is the one part of the loop not covered here.)
+#include <cstdio>
+#include <vector>
+
+#include <Eigen/Core>
+#include <gtest/gtest.h>
+
+#include "common/clock/clock.h"
+#include "controller/control/controller.h"
+#include "controller/control/scenario.h"
+#include "controller/main/control_loop.h"
+#include "lvi/channels.h"
+#include "lvi/joint_state_t.hpp"
+#include "tests/common/malloc_counter.h"
+
+#ifndef EIGEN_RUNTIME_NO_MALLOC
+#error "loop_alloc_test: link the *_nomalloc library copies (they define EIGEN_RUNTIME_NO_MALLOC)"
+#endif
+
+namespace lvi::control {
+namespace {
+
+constexpr int64_t kWarmup = 50;
+constexpr int64_t kTicks = 400;
+
+wire::Key TestKey() {
+  wire::Key k{};
+  for (size_t i = 0; i < k.size(); ++i) k[i] = static_cast<uint8_t>(5 * i + 1);
+  return k;
+}
+
+// A plant that does not move: state k (q0, utime k/rate) is ready when the command answering
+// k - 1 went out (lockstep) or at start + k periods (real time).
+class FakePlant final : public NodeTransport {
+ public:
+  FakePlant(const Scenario& sc, bool realtime)
+      : auth_(TestKey()), realtime_(realtime), period_ns_(static_cast<int64_t>(1e9 / sc.rate_hz)) {
+    const auto n = sc.q0.size();
+    msg_.num_joints = static_cast<int32_t>(n);
+    msg_.q = sc.q0;
+    msg_.qd.assign(n, 0.0);
+    msg_.tau.assign(n, 0.0);
+    msg_.plant_session_id = 3;
+    buf_.resize(static_cast<size_t>(msg_.getEncodedSize()));
+  }
+  int Publish(const std::string& channel, const uint8_t*, int) override {
+    if (channel == lvi::kCommandChannel) ++answered_;
+    return 0;
+  }
+  int Receive(int64_t until_ns, StateSink& sink) override {
+    if (t0_ == 0) t0_ = lvi::clock::MonotonicNs();
+    if (realtime_) {
+      const int64_t due = t0_ + seq_ * period_ns_;
+      if (lvi::clock::MonotonicNs() < due) {
+        lvi::clock::SleepUntilNs(std::min(due, until_ns));
+        if (lvi::clock::MonotonicNs() < due) return 0;
+      }
+    } else if (answered_ < seq_) {
+      return 0;  // lockstep: waits for the answer (never reached: the loop answers at once)
+    }
+    if (seq_ == kWarmup) Arm(true);
+    if (seq_ == kWarmup + kTicks) Arm(false);
+    msg_.seq = seq_;
+    msg_.utime = seq_ * period_ns_ / 1000;
+    msg_.publish_wall_utime = lvi::clock::WallUs();
+    const int len = auth_.EncodeSigned(lvi::kStateChannel, msg_, buf_);
+    ++seq_;
+    sink.OnStateBytes(buf_.data(), len, lvi::clock::MonotonicNs());
+    return 1;
+  }
+  bool armed_window_done() const { return seq_ > kWarmup + kTicks; }
+
+ private:
+  static void Arm(bool on) {
+    if (on) {
+      test::ArmAllocCounter(true);
+      Eigen::internal::set_is_malloc_allowed(false);
+    } else {
+      Eigen::internal::set_is_malloc_allowed(true);
+      test::ArmAllocCounter(false);
+    }
+  }
+  wire::Authenticator auth_;
+  bool realtime_;
+  int64_t period_ns_;
+  lvi::joint_state_t msg_{};
+  std::vector<uint8_t> buf_;
+  int64_t seq_ = 0, answered_ = 0, t0_ = 0;
+};
+
+void ExpectHeapFreeTicks(LoopMode mode) {
+  Scenario sc = LoadScenarioFile(LVI_SOURCE_DIR "/scenarios/paper.toml");
+  sc.rate_hz = 2000.0;
+  sc.hold = 0.0;
+  sc.duration = static_cast<double>(kWarmup + kTicks + 20) / sc.rate_hz;
+  Controller ctl(sc);
+  FakePlant plant(sc, mode == LoopMode::kRealtime);
+  LoopOptions o;
+  o.mode = mode;
+  o.rate_hz = sc.rate_hz;
+  o.quiet = true;
+  o.auth = wire::Authenticator(TestKey());
+  std::atomic<bool> stop{false};
+  o.stop = &stop;
+  const LoopSummary s = RunControlLoop(ctl, plant, o);
+  ASSERT_EQ(s.exit, LoopExit::kCompleted);
+  ASSERT_TRUE(plant.armed_window_done());
+  ASSERT_TRUE(test::MallocIsInterposed());
+  std::printf("[ alloc ] %s: %ld allocations, %ld frees in %lld ticks after %lld warm-up ticks\n",
+              mode == LoopMode::kRealtime ? "realtime" : "lockstep", test::AllocCount(), test::FreeCount(),
+              static_cast<long long>(kTicks), static_cast<long long>(kWarmup));
+  std::printf("[ alloc ] ticks %lld, deadline misses %lld, stale %lld\n", static_cast<long long>(s.ticks),
+              static_cast<long long>(s.deadline_misses), static_cast<long long>(s.stale_ticks));
+  EXPECT_GE(s.ticks, kTicks / 4);  // the window held ticks (misses on a loaded machine skip some)
+  EXPECT_EQ(test::AllocCount(), 0);
+  EXPECT_EQ(test::FreeCount(), 0);
+}
+
+TEST(LoopAlloc, LockstepTicksAreHeapFree) { ExpectHeapFreeTicks(LoopMode::kLockstep); }
+TEST(LoopAlloc, RealtimeTicksAreHeapFree) { ExpectHeapFreeTicks(LoopMode::kRealtime); }
+
+}  // namespace
+}  // namespace lvi::control
