@@ -7,7 +7,10 @@
 #   --scenario FILE     scenario TOML (default: scenarios/paper.toml)
 #   --scheme NAME       redundancy-resolution scheme (default: the scenario's, else mtn)
 #   --mode MODE         lockstep | realtime (default: realtime)
-#   --rate HZ           control rate (default: the scenario's)
+#   --rate HZ           control and plant step rate (default: the scenario's)
+#   --no-rt             realtime mode: do not ask for SCHED_FIFO, mlockall and CPU pinning (on by
+#                       default where permitted: controller --fifo 80 --mlockall on the last CPU,
+#                       plant chrt -f 79 on the one before; a one-line warning where not)
 #   --out DIR           output directory (default: BUILD/runs/<UTC time>-<scheme>-<mode>)
 #   --netns             run every process in a fresh network namespace (needs root), torn
 #                       down afterwards even on Ctrl-C or failure: isolated, no cross-talk
@@ -38,7 +41,7 @@ root="$(cd "$here/.." && pwd)"
 # shellcheck source=tools/netns.sh
 source "$here/netns.sh"
 
-usage() { sed -n '2,33p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,36p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 die_usage() { echo "launch.sh: $*" >&2; exit 2; }
 say() { echo "launch.sh: $*"; }
 
@@ -56,6 +59,7 @@ key_file=""
 insecure=0
 quiet=0
 dry_run=0
+rt=1
 plant_args=()
 controller_args=()
 logger_args=()
@@ -80,6 +84,7 @@ while [ $# -gt 0 ]; do
     --controller-arg) need_value "$@"; controller_args+=("$2"); shift 2 ;;
     --logger-arg) need_value "$@"; logger_args+=("$2"); shift 2 ;;
     --quiet) quiet=1; shift ;;
+    --no-rt) rt=0; shift ;;
     --dry-run) dry_run=1; shift ;;
     *) die_usage "unknown option '$1' (see --help)" ;;
   esac
@@ -165,6 +170,24 @@ plant_cmd+=("${plant_args[@]}")
 controller_cmd=("$controller_bin" --scenario "$scenario" --scheme "$scheme" --mode "$mode" --lcm-url "$lcm_url"
                 "${auth_args[@]}")
 [ -n "$rate" ] && controller_cmd+=(--rate "$rate")
+[ -n "$rate" ] && plant_cmd+=(--rate "$rate")
+# Real time: the controller's own SCHED_FIFO, mlockall and pinning; the plant through chrt and
+# taskset. Each only where this host permits it (root or an rtprio limit; two CPUs or more).
+if [ "$mode" = realtime ] && [ "$rt" -eq 1 ]; then
+  ncpu="$(nproc 2>/dev/null || echo 1)"
+  if chrt -f 1 true 2>/dev/null; then
+    controller_cmd+=(--fifo 80 --mlockall)
+    plant_cmd=(chrt -f 79 "${plant_cmd[@]}")
+  else
+    echo "launch.sh: warning: SCHED_FIFO not permitted here (needs root or an rtprio limit); real time on the default scheduler" >&2
+  fi
+  if [ "$ncpu" -ge 2 ] && command -v taskset >/dev/null; then
+    controller_cmd+=(--cpu "$((ncpu - 1))")
+    plant_cmd=(taskset -c "$((ncpu - 2))" "${plant_cmd[@]}")
+  else
+    echo "launch.sh: warning: fewer than 2 CPUs (or no taskset): controller and plant not pinned" >&2
+  fi
+fi
 controller_cmd+=("${controller_args[@]}")
 
 if [ "$dry_run" -eq 1 ]; then

@@ -187,13 +187,18 @@ LoopExit RunLockstep(Run& r) {
   }
 }
 
-// Moves the grid (at most 20 us per tick) so that releases fall phase_us before state arrivals.
-// The rate stays fixed; no tick is added or dropped.
+// Phase lock: moves the grid so that releases fall phase_us before state arrivals. A small error
+// is corrected by at most 20 us per tick; an error of more than half a period (after a stall or
+// an overrun the state answered belongs to a release the grid skipped) re-anchors the grid on
+// this arrival at once, so that a slip never leaves every later tick waiting a period for its
+// release. The rate stays fixed: releases stay one period apart.
 void PhaseLock(Run& r, int64_t release, int64_t lead_ns, int64_t& grid0) {
-  const int64_t p = r.period_ns;
-  int64_t err = (r.new_arrival_ns - release) - lead_ns;
-  err = ((err + p / 2) % p + p) % p - p / 2;
-  grid0 += std::clamp<int64_t>(err / 8, -20000, 20000);
+  const int64_t err = (r.new_arrival_ns - release) - lead_ns;
+  if (err > r.period_ns / 2 || err < -r.period_ns / 2) {
+    grid0 += err;
+  } else {
+    grid0 += std::clamp<int64_t>(err / 8, -20000, 20000);
+  }
 }
 
 LoopExit RunRealtime(Run& r) {
@@ -201,14 +206,18 @@ LoopExit RunRealtime(Run& r) {
   const int64_t window_ns = std::min(static_cast<int64_t>(r.o.fresh_wait_us * 1e3), r.period_ns * 4 / 5);
   int64_t grid0 = r.new_arrival_ns - lead_ns;  // the first state is answered at once
   const double period_s = static_cast<double>(r.period_ns) * 1e-9;
+  int64_t last_start = 0;
   for (int64_t k = 0;;) {
     const int64_t release = grid0 + k * r.period_ns;
     ReceiveUntil(r, release + window_ns, false);
     if (r.stopped()) return LoopExit::kInterrupted;
-    if (MonotonicNs() < release) lvi::clock::SleepUntilNs(release, [&r] { return r.stopped(); });
+    // Never two ticks within half a period (a burst of queued states is one tick: the newest).
+    const int64_t earliest = last_start + r.period_ns / 2;
+    if (MonotonicNs() < earliest) lvi::clock::SleepUntilNs(earliest, [&r] { return r.stopped(); });
     const int64_t t_in = MonotonicNs();
+    last_start = t_in;
     if (r.pending_new) {
-      r.wake_us.Add(1e-3 * static_cast<double>(t_in - std::max(release, r.new_arrival_ns)));
+      r.wake_us.Add(1e-3 * static_cast<double>(t_in - std::max(earliest, r.new_arrival_ns)));
       PhaseLock(r, release, lead_ns, grid0);
     } else {
       ++r.s.stale_ticks;
@@ -354,7 +363,7 @@ LoopSummary RunControlLoop(Controller& controller, NodeTransport& transport, con
   r.s.mode = o.mode == LoopMode::kRealtime ? "realtime" : "lockstep";
   r.s.scheme = controller.scheme();
   r.s.rate_hz = o.rate_hz;
-  ApplyRealtimeOptions(o, r.s);
+  if (o.apply_realtime) ApplyRealtimeOptions(o, r.s);
 
   ReceiveUntil(r, MonotonicNs() + static_cast<int64_t>(o.startup_timeout_s * 1e9), false);
   if (!r.pending_new) {

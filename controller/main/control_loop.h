@@ -58,6 +58,9 @@ struct LoopOptions {
   int fifo_priority = 0;               // 0 = no SCHED_FIFO; 1..99
   bool lock_memory = false;            // mlockall(MCL_CURRENT | MCL_FUTURE)
   int cpu = -1;                        // pin the control thread to this CPU; -1 = no pinning
+  // RunControlLoop applies the three above to its thread. lvi_controller applies them itself
+  // before it opens LCM (so that LCM's own receive thread inherits them) and sets this false.
+  bool apply_realtime = true;
   bool quiet = false;                  // no progress lines on stderr
   double state_timeout_s = 0.1;        // no new state for this long -> plant missing
   double grace_s = 1.0;                // ... and exit if none arrives within this much more

@@ -154,6 +154,11 @@ int Run(Cli& c) {
   o.task_clock_plant = c.task_clock == "plant";
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
+  // SCHED_FIFO, pinning and mlockall first: LCM's receive thread (started by the subscription
+  // below) inherits them, so nothing between the socket and the tick runs at normal priority.
+  LoopSummary rt;
+  ApplyRealtimeOptions(o, rt);
+  o.apply_realtime = false;
   lcm::LCM lcm(o.lcm_url);
   if (!lcm.good()) throw std::runtime_error("cannot open LCM with URL '" + o.lcm_url + "'");
   LcmTransport transport(lcm, o.state_channel);  // the one transport: --resume's wait, then the loop
@@ -175,6 +180,9 @@ int Run(Cli& c) {
                                static_cast<long long>(o.session_id));
     summary = RunControlLoop(*controller, transport, o);
   }
+  summary.fifo_active = rt.fifo_active;
+  summary.memory_locked = rt.memory_locked;
+  summary.cpu_pinned = rt.cpu_pinned;
   const int code = Exit(summary, o);
   nlohmann::json j = nlohmann::json::parse(SummaryJson(summary));
   if (c.resume) j["resume"] = resume_json;

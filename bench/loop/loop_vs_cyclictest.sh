@@ -1,0 +1,143 @@
+#!/usr/bin/env bash
+# The controller loop against cyclictest, same machine, same run of this script, same period and
+# duration: cyclictest (rt-tests) first, then the three processes (lvi_logger, lvi_plant,
+# lvi_controller) through tools/launch.sh --netns --mode realtime (SCHED_FIFO, mlockall and CPU
+# pinning as launch.sh sets them). Prints one JSON object: both sides, their ratios, and the
+# loop's goals (docs/CONTROLLER.md) with pass/fail.
+#
+# Usage: bench/loop/loop_vs_cyclictest.sh [options]
+#   --period-us US    period, us (default 1000 = 1 kHz; 250 = 4 kHz)
+#   --duration S      seconds of task time, and cyclictest for as long (default 10.5)
+#   --scheme NAME     scheme (default: the scenario's)
+#   --scenario FILE   scenario TOML (default scenarios/paper.toml; its duration is replaced)
+#   --build DIR       build directory (default: $LVI_BUILD_DIR or ./build)
+#   --out DIR         where the run and cyclictest's histogram go (default: a temporary directory)
+#   -h, --help        this text
+# Needs root (network namespace; SCHED_FIFO for both sides). cyclictest runs as
+#   cyclictest -m -p 80 -a CPU -i PERIOD -l LOOPS -h HMAX -q
+# on the CPU the controller is pinned to (the last one). Its "wake-ups later than the period"
+# are the samples with latency > PERIOD; the loop's counterpart is deadline_misses.
+set -euo pipefail
+
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+root="$(cd "$here/../.." && pwd)"
+usage() { sed -n '2,21p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+die() { echo "loop_vs_cyclictest.sh: $*" >&2; exit 2; }
+
+period_us=1000
+duration=10.5
+scheme=""
+scenario="$root/scenarios/paper.toml"
+build="${LVI_BUILD_DIR:-$root/build}"
+out=""
+while [ $# -gt 0 ]; do
+  case "$1" in
+    -h|--help) usage; exit 0 ;;
+    --period-us) [ $# -ge 2 ] || die "--period-us needs a value"; period_us="$2"; shift 2 ;;
+    --duration) [ $# -ge 2 ] || die "--duration needs a value"; duration="$2"; shift 2 ;;
+    --scheme) [ $# -ge 2 ] || die "--scheme needs a value"; scheme="$2"; shift 2 ;;
+    --scenario) [ $# -ge 2 ] || die "--scenario needs a value"; scenario="$2"; shift 2 ;;
+    --build) [ $# -ge 2 ] || die "--build needs a value"; build="$2"; shift 2 ;;
+    --out) [ $# -ge 2 ] || die "--out needs a value"; out="$2"; shift 2 ;;
+    *) die "unknown option '$1' (see --help)" ;;
+  esac
+done
+[[ "$period_us" =~ ^[0-9]+$ ]] && [ "$period_us" -ge 100 ] && [ "$period_us" -le 1000000 ] ||
+  die "--period-us: expected a whole number of us in [100, 1000000], got '$period_us'"
+[[ "$duration" =~ ^[0-9]+([.][0-9]+)?$ ]] || die "--duration: expected seconds, got '$duration'"
+[ -f "$scenario" ] || die "--scenario: no such file '$scenario'"
+command -v cyclictest >/dev/null || die "cyclictest not found (Debian package rt-tests)"
+[ "$(id -u)" -eq 0 ] || die "needs root (network namespace, SCHED_FIFO)"
+if [ -z "$out" ]; then out="$(mktemp -d /tmp/loop_vs_cyclictest.XXXXXX)"; fi
+mkdir -p "$out"
+
+rate="$(awk -v p="$period_us" 'BEGIN { printf "%.6g", 1e6 / p }')"
+loops="$(awk -v d="$duration" -v p="$period_us" 'BEGIN { printf "%d", d * 1e6 / p + 0.5 }')"
+cpu=$(( $(nproc) - 1 ))
+hmax=$(( period_us * 20 ))
+load_before="$(cut -d' ' -f1-3 /proc/loadavg)"
+
+echo "loop_vs_cyclictest.sh: cyclictest -m -p 80 -a $cpu -i $period_us -l $loops (${duration} s)" >&2
+cyclictest -m -p 80 -a "$cpu" -i "$period_us" -l "$loops" -h "$hmax" -q > "$out/cyclictest.txt" 2>&1 ||
+  die "cyclictest failed (see $out/cyclictest.txt)"
+
+# The scenario with the same duration (the hold is set to 0: task time = duration).
+sc="$out/scenario.toml"
+sed -e "s/^duration *=.*/duration = $duration/" -e "s/^hold *=.*/hold = 0.0/" "$scenario" > "$sc"
+echo "loop_vs_cyclictest.sh: tools/launch.sh --netns --mode realtime --rate $rate (${duration} s)" >&2
+args=(--netns --mode realtime --rate "$rate" --scenario "$sc" --out "$out/run" --quiet)
+[ -n "$scheme" ] && args+=(--scheme "$scheme")
+launch_rc=0
+"$root/tools/launch.sh" "${args[@]}" --build "$build" > "$out/launch.log" 2>&1 || launch_rc=$?
+load_after="$(cut -d' ' -f1-3 /proc/loadavg)"
+
+python3 - "$out" "$period_us" "$rate" "$duration" "$launch_rc" "$load_before" "$load_after" <<'EOF'
+import json, sys
+out, period, rate, duration, launch_rc, load_before, load_after = sys.argv[1:]
+period = int(period)
+
+# cyclictest -h: "NNNNNN CCCCCC" lines per us bucket, then "# Histogram Overflows: N".
+hist, overflow, maxlat = {}, 0, None
+for line in open(out + "/cyclictest.txt"):
+    if line.startswith("#"):
+        if "Histogram Overflows" in line:
+            overflow = int(line.split(":")[1].split()[0])
+        if "Max Latencies" in line:
+            maxlat = int(line.split(":")[1].split()[0])
+        continue
+    f = line.split()
+    if len(f) >= 2 and f[0].isdigit():
+        hist[int(f[0])] = int(f[1])
+n = sum(hist.values()) + overflow
+def pct(p):
+    want, acc = p * n, 0
+    for us in sorted(hist):
+        acc += hist[us]
+        if acc >= want:
+            return us
+    return maxlat
+late = sum(c for us, c in hist.items() if us > period) + overflow
+cyc = {"samples": n, "p50_us": pct(0.5), "p99_us": pct(0.99), "max_us": maxlat,
+       "wakeups_later_than_period": late}
+
+summary = None
+try:
+    for line in open(out + "/run/controller.log"):
+        line = line.strip()
+        if line.startswith("{"):
+            summary = json.loads(line)
+except OSError:
+    pass
+if summary is None:
+    print(json.dumps({"error": "no controller summary", "launch_rc": int(launch_rc), "out": out}))
+    sys.exit(1)
+lat, tick = summary["latency_us"], summary["tick_us"]
+loop = {"exit": summary["exit"], "ticks": summary["ticks"], "latency_p50_us": lat["p50"],
+        "latency_p99_us": lat["p99"], "latency_max_us": lat["max"], "tick_p50_us": tick["p50"],
+        "tick_p99_us": tick["p99"], "deadline_misses": summary["deadline_misses"],
+        "overruns": summary["overruns"], "stale_ticks": summary["stale_ticks"],
+        "fifo": summary["fifo"], "mlockall": summary["mlockall"], "cpu_pinned": summary["cpu_pinned"]}
+ratio = lambda a, b: (a / b) if b else None
+goals = {
+    "latency_p50_le_40us": lat["p50"] <= 40,
+    "latency_p99_le_cyclictest_p99_plus_40us": lat["p99"] <= cyc["p99_us"] + 40,
+    "tick_p99_le_20us": tick["p99"] <= 20,
+    "misses_le_cyclictest_late_wakeups": summary["deadline_misses"] <= late,
+}
+res = {"period_us": period, "rate_hz": float(rate), "duration_s": float(duration),
+       "load_before": load_before, "load_after": load_after, "launch_rc": int(launch_rc),
+       "cyclictest": cyc, "loop": loop,
+       "ratios": {"latency_p50_over_cyclictest_p50": ratio(lat["p50"], cyc["p50_us"]),
+                  "latency_p99_over_cyclictest_p99": ratio(lat["p99"], cyc["p99_us"]),
+                  "misses_over_cyclictest_late": ratio(summary["deadline_misses"], late)},
+       "goals": goals, "out": out}
+print(json.dumps(res))
+print("%-34s %12s %12s %8s" % ("", "cyclictest", "loop", "ratio"), file=sys.stderr)
+print("%-34s %12s %12s %8.2f" % ("p50 us (wake / state->command)", cyc["p50_us"], lat["p50"],
+      res["ratios"]["latency_p50_over_cyclictest_p50"] or 0), file=sys.stderr)
+print("%-34s %12s %12s %8.2f" % ("p99 us", cyc["p99_us"], lat["p99"],
+      res["ratios"]["latency_p99_over_cyclictest_p99"] or 0), file=sys.stderr)
+print("%-34s %12s %12s" % ("late wake-ups / deadline misses", late, summary["deadline_misses"]), file=sys.stderr)
+print("%-34s %12s %12s" % ("tick compute p50 / p99 us", "", "%s / %s" % (tick["p50"], tick["p99"])), file=sys.stderr)
+print("goals: " + ", ".join("%s=%s" % (k, "pass" if v else "MISS") for k, v in goals.items()), file=sys.stderr)
+EOF
