@@ -27,7 +27,7 @@ void OnSignal(int) {
 
 struct Cli {
   std::string scenario = std::string(LVI_SOURCE_DIR) + "/scenarios/paper.toml";
-  std::string scheme, mode = "realtime", key_file, task_clock = "plant";
+  std::string scheme, mode = "realtime", key_file, task_clock = "plant", transport = "auto";
   double rate = 0.0;
   bool insecure = false, resume = false;
   LoopOptions o;
@@ -57,6 +57,9 @@ void AddOptions(CLI::App& app, Cli& c) {
   app.add_flag("--mlockall", o.lock_memory, "lock all memory (mlockall)");
   app.add_option("--cpu", o.cpu, "pin the control thread to this CPU")->check(CLI::NonNegativeNumber);
   app.add_flag("--quiet", o.quiet, "no progress lines on stderr");
+  app.add_option("--transport", c.transport, "auto: udpm (LCM's multicast wire format read by the loop's own thread) for a "
+                                             "udpm:// URL, lcm (lcm::LCM) for any other; or force lcm")
+      ->check(CLI::IsMember({"auto", "lcm"}))->capture_default_str();
   app.add_flag("--resume", c.resume,
                "take over a task in progress (a restarted controller): wait for the first valid state, then finish "
                "the scenario's line from the measured configuration (q0 = measured q, line from fk(q) to the "
@@ -159,9 +162,16 @@ int Run(Cli& c) {
   LoopSummary rt;
   ApplyRealtimeOptions(o, rt);
   o.apply_realtime = false;
-  lcm::LCM lcm(o.lcm_url);
-  if (!lcm.good()) throw std::runtime_error("cannot open LCM with URL '" + o.lcm_url + "'");
-  LcmTransport transport(lcm, o.state_channel);  // the one transport: --resume's wait, then the loop
+  // The one transport: --resume's wait, then the loop.
+  std::unique_ptr<lcm::LCM> lcm;
+  std::unique_ptr<NodeTransport> transport;
+  if (c.transport == "auto" && UdpmTransport::Handles(o.lcm_url)) {
+    transport = std::make_unique<UdpmTransport>(o.lcm_url, o.state_channel);
+  } else {
+    lcm = std::make_unique<lcm::LCM>(o.lcm_url);
+    if (!lcm->good()) throw std::runtime_error("cannot open LCM with URL '" + o.lcm_url + "'");
+    transport = std::make_unique<LcmTransport>(*lcm, o.state_channel);
+  }
   LoopSummary summary;
   summary.mode = c.mode;
   summary.scheme = sc.scheme;
@@ -171,14 +181,14 @@ int Run(Cli& c) {
   std::unique_ptr<Controller> controller = std::make_unique<Controller>(sc);
   // Warned only once every input is valid, so that a bad file still gives one line.
   if (!o.auth.secure()) std::fprintf(stderr, "%s\n", lvi::wire::InsecureWarning("lvi_controller").c_str());
-  if (c.resume) controller = Resume(c, *controller, sc, transport, summary, resume_json);
+  if (c.resume) controller = Resume(c, *controller, sc, *transport, summary, resume_json);
   if (controller && g_signalled) {
     summary.exit = LoopExit::kInterrupted;  // a signal during the --resume wait: no loop
   } else if (controller) {
     if (!o.quiet) std::fprintf(stderr, "lvi_controller: scenario %s, scheme %s, %s at %.0f Hz, session %lld\n",
                                sc.name.c_str(), sc.scheme.c_str(), c.mode.c_str(), o.rate_hz,
                                static_cast<long long>(o.session_id));
-    summary = RunControlLoop(*controller, transport, o);
+    summary = RunControlLoop(*controller, *transport, o);
   }
   summary.fifo_active = rt.fifo_active;
   summary.memory_locked = rt.memory_locked;

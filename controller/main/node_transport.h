@@ -12,7 +12,15 @@
 //                     goes to the same instance (LCM's publish is thread safe). Tests use it to
 //                     run the real loop against the real plant loop in one process.
 //
-// Neither allocates per message (LCM's memq provider itself does; a test that proves the loop
+//   UdpmTransport     LCM's UDP multicast wire format (udpm://GROUP:PORT?ttl=N, short messages
+//                     "LC02": magic, sequence number, channel, NUL, payload) on one socket that
+//                     the loop's thread reads itself: no LCM receive thread and no notify pipe
+//                     between the socket and the tick (one wake-up per state instead of two),
+//                     and its own commands, looped back by the kernel, cost a read, not a thread
+//                     wake-up. Interoperates with every LCM udpm peer (lvi_plant, lvi_logger,
+//                     lcm-spy). lvi_controller uses it for udpm:// URLs (--transport).
+//
+// None allocates per message (LCM's memq provider itself does; a test that proves the loop
 // heap-free uses a transport of its own, tests/node/).
 #include <array>
 #include <condition_variable>
@@ -55,6 +63,30 @@ class LcmTransport final : public NodeTransport {
   lcm::Subscription* sub_ = nullptr;
   StateSink* sink_ = nullptr;  // set during Receive
   int delivered_ = 0;
+};
+
+class UdpmTransport final : public NodeTransport {
+ public:
+  static constexpr int kMaxBytes = 65000;  // short LCM messages only (a state is ~300 bytes)
+  // Parses url ("udpm://239.255.76.67:7667?ttl=0"; "" = LCM_DEFAULT_URL or LCM's default),
+  // joins the group. Throws std::runtime_error on a bad URL or a socket error.
+  UdpmTransport(const std::string& url, const std::string& state_channel);
+  ~UdpmTransport() override;
+  UdpmTransport(const UdpmTransport&) = delete;
+  UdpmTransport& operator=(const UdpmTransport&) = delete;
+  int Publish(const std::string& channel, const uint8_t* data, int len) override;
+  int Receive(int64_t until_ns, StateSink& sink) override;
+  // True when url is a udpm:// URL this transport handles.
+  static bool Handles(const std::string& url);
+
+ private:
+  int fd_ = -1;
+  std::string state_channel_;
+  uint32_t group_ = 0;  // network order
+  uint16_t port_ = 0;   // network order
+  uint32_t seqno_ = 0;
+  std::array<uint8_t, kMaxBytes> rx_{};
+  std::array<uint8_t, 8 + 256> header_{};
 };
 
 class MailboxTransport final : public NodeTransport {
