@@ -75,6 +75,7 @@ struct Run final : StateSink {
       alive_ns = arrival_ns;
     } else if (e == StateEvent::kRepublished) {
       pending_rep = true;
+      rep_arrival_ns = arrival_ns;
       alive_ns = arrival_ns;
     }
   }
@@ -93,6 +94,8 @@ struct Run final : StateSink {
   lvi::stats::Histogram tick_us, latency_us, wake_us;
   bool pending_new = false, pending_rep = false, missing = false;
   int64_t new_arrival_ns = 0, alive_ns = 0, receive_errors = 0, next_progress = 0;
+  int64_t last_command_ns = 0;  // CLOCK_MONOTONIC when the last command was published
+  int64_t rep_arrival_ns = 0;   // arrival of the newest re-publication
   double t_plant0 = 0.0;
 };
 
@@ -140,6 +143,7 @@ void Record(Run& r, const Command& c, double t) {
 bool Tick(Run& r, double t, int64_t t_in) {
   r.pending_new = false;
   const Command& c = r.node.Tick(t, t_in, r.s.deadline_misses, &r.tr);
+  r.last_command_ns = MonotonicNs();
   Record(r, c, t);
   return r.controller.Finished(t);
 }
@@ -180,7 +184,12 @@ LoopExit RunLockstep(Run& r) {
       if (Tick(r, r.node.receiver().state().t - r.t_plant0, t_in)) return LoopExit::kCompleted;
     } else if (r.pending_rep) {
       r.pending_rep = false;
-      r.node.Resend(&r.tr);  // the plant did not get our answer: the same command again
+      // A re-publication that arrived before our last command went out asked for an answer the
+      // plant has since been sent (the loop was late, e.g. a host stall): not answered again.
+      if (r.rep_arrival_ns > r.last_command_ns) {
+        r.node.Resend(&r.tr);  // the plant did not get our answer: the same command again
+        r.last_command_ns = MonotonicNs();
+      }
     } else if (CheckPlant(r, t_in) == Health::kGone) {
       return LoopExit::kPlantMissing;
     }

@@ -25,7 +25,9 @@
 // k / rate_hz for tick k (skipped cycles included).
 // Lockstep (Mode::kLockstep): every new state is answered at once; task time is the plant's
 // time minus the plant time of the first state. A republished state (FLAG_REPUBLISHED, same
-// seq) gets the last command re-sent unchanged (same seq: ControllerNode::Resend).
+// seq) that arrived after the last command went out gets that command re-sent unchanged (same
+// seq: ControllerNode::Resend); one that arrived before it (the loop was late: the plant asked
+// for the answer it has since been sent) is not answered again.
 //
 // Plant missing (both modes): no state for state_timeout_s -> the loop stops commanding and
 // reports it on stderr; if states resume within grace_s, the controller is Reset (it

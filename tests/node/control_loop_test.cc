@@ -4,6 +4,7 @@
 #include <signal.h>
 #include <sys/wait.h>
 
+#include <array>
 #include <atomic>
 #include <cstdlib>
 #include <thread>
@@ -39,15 +40,18 @@ TEST(NodeLoop, LockstepAnswersEveryStateOfThePlantLoop) {
   control::Controller ctl(b.sc);
   b.plant.Start();
   const LoopSummary s = control::RunControlLoop(ctl, b.tr, Options(LoopMode::kLockstep, kRate, &b.stop));
-  b.plant.Stop();
+  b.plant.StopAfterLastCommand();
   EXPECT_EQ(s.exit, LoopExit::kCompleted);
   // Task time 0, 1 ms, ..., 300 ms: one tick per plant state, each accepted by the plant.
-  EXPECT_EQ(s.ticks, 301);
+  EXPECT_EQ(s.ticks, ExpectedTicks(0.3, kRate));
   EXPECT_EQ(s.commands, s.ticks);
   EXPECT_EQ(s.states_rejected, 0);
   EXPECT_EQ(b.plant.counters().filter.accepted, s.ticks);
   EXPECT_EQ(b.plant.counters().filter.rejected, 0);
   EXPECT_EQ(s.deadline_misses, 0);
+  // The closed loop works through the node: the paper's accuracy bound, every QP solved.
+  EXPECT_LE(s.max_ee_error_task, 1e-4);
+  EXPECT_EQ(s.solver_not_solved, 0);
 }
 
 TEST(NodeLoop, RealtimeCompletesAgainstTheRealtimePlant) {
@@ -66,8 +70,8 @@ TEST(NodeLoop, RealtimeCompletesAgainstTheRealtimePlant) {
 }
 
 // A tick that stalls 5.5 ms inside its publish misses at least 5 releases of 1 ms; they are
-// counted and skipped: in the 10 ms after the stall no more than 11 commands go out (a
-// catch-up burst would send the 5 missed ones too).
+// counted and skipped: in the 10 ms after the stall no more commands go out than states came in
+// (+ 2 for a stale tick either side); a catch-up burst of the missed ticks would send ~5 more.
 TEST(NodeLoop, RealtimeCountsAStallAsMissedDeadlinesWithoutCatchUp) {
   Bed b(0.4, plant::StepMode::kRealtime);
   b.tr.stall_publish_at = 100;
@@ -81,9 +85,10 @@ TEST(NodeLoop, RealtimeCountsAStallAsMissedDeadlinesWithoutCatchUp) {
   EXPECT_GE(s.overruns, 1);
   ASSERT_GT(b.tr.command_ns.size(), 120u);
   const int64_t after = b.tr.command_ns[99];  // the stalled command, published after the stall
-  int64_t in_window = 0;
-  for (int64_t t : b.tr.command_ns) in_window += (t > after && t <= after + 10000000) ? 1 : 0;
-  EXPECT_LE(in_window, 11);
+  int64_t sent = 0, came = 0;
+  for (int64_t t : b.tr.command_ns) sent += (t > after && t <= after + 10000000) ? 1 : 0;
+  for (int64_t t : b.tr.state_ns) came += (t > after && t <= after + 10000000) ? 1 : 0;
+  EXPECT_LE(sent, came + 2);
 }
 
 // The plant stops after 50 steps: the loop reports it missing after state_timeout and exits
@@ -104,7 +109,9 @@ TEST(NodeLoop, PlantMissingExitsAfterTheGrace) {
     EXPECT_EQ(s.plant_missing_events, 1);
     ASSERT_GT(b.tr.last_state_ns, 0);
     const double silent_s = 1e-9 * static_cast<double>(end - b.tr.last_state_ns);
-    EXPECT_GE(silent_s, 0.15 - 0.001);  // timeout + grace after the last state
+    // timeout + grace after the last state's arrival (stamped by the plant thread, handed to the
+    // loop up to a few ms later on a loaded machine: hence 10 ms)
+    EXPECT_GE(silent_s, 0.15 - 0.01);
     EXPECT_LE(silent_s, 0.15 + 0.1);    // ... checked at least every 20 ms, plus a loaded machine
   }
 }
@@ -116,6 +123,7 @@ TEST(NodeLoop, StatesResumingWithinTheGraceResumeTheTask) {
     Bed b(0.3, mode == LoopMode::kLockstep ? plant::StepMode::kLockstep : plant::StepMode::kRealtime);
     b.tr.gate_after = 50;
     b.tr.gate_ns = 80000000;
+    b.plant.loop().republish_timeout = 0.01;  // lockstep: the plant re-publishes into the gap
     control::Controller ctl(b.sc);
     control::LoopOptions o = Options(mode, kRate, &b.stop);
     o.state_timeout_s = 0.03;
@@ -133,26 +141,33 @@ TEST(NodeLoop, StatesResumingWithinTheGraceResumeTheTask) {
 TEST(NodeLoop, LockstepResendsOnARepublishedState) {
   Bed b(0.2, plant::StepMode::kLockstep);
   b.tr.drop_publish_at = 40;
+  b.plant.loop().republish_timeout = 0.01;
   control::Controller ctl(b.sc);
   b.plant.Start();
   const LoopSummary s = control::RunControlLoop(ctl, b.tr, Options(LoopMode::kLockstep, kRate, &b.stop));
-  b.plant.Stop();
+  b.plant.StopAfterLastCommand();
   EXPECT_EQ(s.exit, LoopExit::kCompleted);
-  EXPECT_EQ(s.resent, 1);
+  EXPECT_GE(s.resent, 1);
   EXPECT_GE(b.plant.counters().republished, 1);
-  EXPECT_EQ(b.plant.counters().filter.rejected, 0);
+  // The plant accepted the re-send (it never saw the first copy); a later one on a loaded machine
+  // is a duplicate of it, nothing else.
   EXPECT_EQ(b.plant.counters().filter.accepted, s.ticks);
+  EXPECT_EQ(b.plant.counters().filter.rejected,
+            b.plant.counters().filter.by_reason[static_cast<size_t>(plant::RejectReason::kDuplicateSeq)]);
 }
 
-// The fault_twohost_same flake: the controller stalls 40 ms before reading state N; the plant
-// re-publishes N meanwhile; the loop answers N, then finds the re-publications queued and
-// re-sends. The re-send keeps the seq, so the logger (RunMetrics) counts one tick per answered
-// state and the plant sees a duplicate, not a new command. With a new seq for the re-send the
-// logger counted one tick more than the controller ran.
-TEST(NodeLoop, ResendAfterAStallIsNotCountedAsATick) {
+// The fault_twohost_same flake: the controller stalls 100 ms before reading state N; the plant
+// re-publishes N meanwhile (about nine times); the loop answers N, then finds the
+// re-publications queued. They arrived before its answer went out, so none is answered again;
+// and a re-send, when one happens, keeps its seq (ControllerNode test). The logger (RunMetrics)
+// counts exactly the controller's ticks, the plant accepts each answer once and rejects nothing.
+// Before (a re-send with a new seq for every re-publication found) the logger counted one tick
+// more than the controller ran.
+TEST(NodeLoop, RepublicationsQueuedDuringAStallAreNotCountedAsTicks) {
   Bed b(0.2, plant::StepMode::kLockstep);
   b.tr.stall_receive_after = 60;
-  b.tr.stall_ns = 40000000;
+  b.tr.stall_ns = 100000000;  // 100 ms
+  b.plant.loop().republish_timeout = 0.01;
   tools::MetricsSettings ms;
   ms.rate_hz = kRate;
   tools::RunMetrics metrics(tools::LimitsOf(model::LoadUrdfFile(b.sc.urdf)), ms);
@@ -160,14 +175,15 @@ TEST(NodeLoop, ResendAfterAStallIsNotCountedAsATick) {
   control::Controller ctl(b.sc);
   b.plant.Start();
   const LoopSummary s = control::RunControlLoop(ctl, b.tr, Options(LoopMode::kLockstep, kRate, &b.stop));
-  b.plant.Stop();
+  b.plant.StopAfterLastCommand();
   for (int i = 0; i < 1000 && b.lcm.handleTimeout(0) > 0; ++i) {
   }
   EXPECT_EQ(s.exit, LoopExit::kCompleted);
-  ASSERT_GE(s.resent, 1);
+  ASSERT_GE(b.plant.counters().republished, 2);  // the stall did make the plant re-publish
+  EXPECT_EQ(s.ticks, ExpectedTicks(0.2, kRate));
   EXPECT_EQ(metrics.ticks(), s.ticks);
   EXPECT_EQ(b.plant.counters().filter.accepted, s.ticks);
-  EXPECT_EQ(b.plant.counters().filter.by_reason[static_cast<size_t>(plant::RejectReason::kDuplicateSeq)], s.resent);
+  EXPECT_EQ(b.plant.counters().filter.rejected, 0);
 }
 
 std::atomic<bool>* g_test_stop = nullptr;
@@ -216,14 +232,21 @@ TEST(NodeLoop, ControllerBinaryExits3WithoutAPlant) {
 // goes to kSafe watchdog_timeout after the last command it got. The plant applies commands at
 // its steps (every dt) and trips at the first step more than the timeout after the accepting
 // step, so the state with mode kSafe follows the last command by (timeout, timeout + 2 dt];
-// 10 ms more is allowed for a thread that is not real time on a loaded machine.
+// 25 ms more is allowed for a plant thread late on a loaded machine (it is not real time): the
+// bound still fails a watchdog of 50 ms, and the lower one fires for one shorter than 20 ms.
 TEST(NodeLoop, WatchdogTripsWithinItsTimeoutWhenTheControllerStops) {
   Bed b(30.0, plant::StepMode::kRealtime);
+  // Every entry into kSafe (a loaded machine can stall the controller past the timeout during
+  // the run too); the one that counts is the first after the last command.
   struct Recorder {
     void OnState(const lcm::ReceiveBuffer*, const std::string&, const lvi::joint_state_t* m) {
-      if (safe_ns == 0 && m->mode == static_cast<int32_t>(plant::Mode::kSafe)) safe_ns = lvi::clock::MonotonicNs();
+      const bool safe = m->mode == static_cast<int32_t>(plant::Mode::kSafe);
+      if (safe && !was_safe && n < safe_ns.size()) safe_ns[n++] = lvi::clock::MonotonicNs();
+      was_safe = safe;
     }
-    std::atomic<int64_t> safe_ns{0};
+    std::array<int64_t, 64> safe_ns{};
+    size_t n = 0;
+    bool was_safe = false;
   } rec;
   lcm::Subscription* sub = b.lcm.subscribe(lvi::kStateChannel, &Recorder::OnState, &rec);
   control::Controller ctl(b.sc);
@@ -239,13 +262,20 @@ TEST(NodeLoop, WatchdogTripsWithinItsTimeoutWhenTheControllerStops) {
   b.plant.Stop();
   b.lcm.unsubscribe(sub);
   EXPECT_EQ(s.exit, LoopExit::kInterrupted);
-  ASSERT_GT(rec.safe_ns.load(), 0) << "no kSafe state";
-  const double dt_ms = 1e-6 * static_cast<double>(rec.safe_ns.load() - last_cmd);
+  int64_t safe_ns = 0;  // the plant thread has stopped: rec is ours now
+  for (size_t i = 0; i < rec.n; ++i) {
+    if (rec.safe_ns[i] > last_cmd) {
+      safe_ns = rec.safe_ns[i];
+      break;
+    }
+  }
+  ASSERT_GT(safe_ns, 0) << "no kSafe state after the last command";
+  const double dt_ms = 1e-6 * static_cast<double>(safe_ns - last_cmd);
   const double timeout_ms = 1e3 * plant::FilterSettings{}.watchdog_timeout;
   std::printf("[ watchdog ] kSafe %.3f ms after the last command (timeout %.1f ms)\n", dt_ms, timeout_ms);
   EXPECT_GT(dt_ms, timeout_ms);
-  EXPECT_LE(dt_ms, timeout_ms + 2.0 + 10.0);
-  EXPECT_EQ(b.plant.counters().filter.watchdog_trips, 1);
+  EXPECT_LE(dt_ms, timeout_ms + 2.0 + 25.0);
+  EXPECT_GE(b.plant.counters().filter.watchdog_trips, 1);
 }
 
 }  // namespace

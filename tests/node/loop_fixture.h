@@ -26,8 +26,22 @@
 
 namespace lvi::test {
 
+// The ticks a lockstep run of `duration_s` at `rate_hz` answers: states k = 0, 1, ... with plant
+// time k * round(1e6 / rate) us (the plant adapter's utime) until the first with t >= duration
+// (Controller::Finished), that one included.
+inline int64_t ExpectedTicks(double duration_s, double rate_hz) {
+  const int64_t dt_us = std::llround(1e6 / rate_hz);
+  int64_t k = 0;
+  while (static_cast<double>(k * dt_us) * 1e-6 < duration_s) ++k;
+  return k + 1;
+}
+
 inline control::Scenario ShortScenario(double duration_s, double rate_hz) {
   control::Scenario sc = control::LoadScenarioFile(LVI_SOURCE_DIR "/scenarios/paper.toml");
+  // The paper's line scaled so that its accelerations stay the paper's (length ~ duration^2):
+  // a short task the arm can follow, not a 1.13 m line in a fraction of a second.
+  const double k = duration_s / sc.duration;
+  sc.line_delta *= k * k;
   sc.duration = duration_s;
   sc.hold = 0.0;
   sc.rate_hz = rate_hz;
@@ -42,12 +56,19 @@ class PlantThread {
         filter_(model_.nq, Filter()) {
     plant_.Reset(Eigen::Map<const Eigen::VectorXd>(sc.q0.data(), model_.nq), Eigen::VectorXd::Zero(model_.nq));
     loop_.mode = mode;
-    loop_.republish_timeout = 0.01;
+    // Long: a loaded machine must not make the plant re-publish (tests of it set it short).
+    loop_.republish_timeout = 1.0;
   }
   ~PlantThread() { Stop(); }
   plant::LoopSettings& loop() { return loop_; }
   void Start() {
     thread_ = std::thread([this] { counters_ = plant::RunPlantLoop(lcm_, plant_, model_, filter_, loop_, stop_); });
+  }
+  // Lets the plant take the loop's last command (it answers a state, then the loop returns),
+  // then stops it.
+  void StopAfterLastCommand() {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    Stop();
   }
   void Stop() {
     stop_.store(true);
@@ -82,7 +103,10 @@ class PlantThread {
 // A MailboxTransport with test hooks. Command publish times are recorded (preallocated).
 class TestTransport final : public control::NodeTransport {
  public:
-  TestTransport(lcm::LCM& lcm) : inner_(lcm, lvi::kStateChannel) { command_ns.reserve(100000); }
+  explicit TestTransport(lcm::LCM& lcm) : inner_(lcm, lvi::kStateChannel) {
+    command_ns.reserve(100000);
+    state_ns.reserve(100000);
+  }
   int Publish(const std::string& channel, const uint8_t* data, int len) override {
     if (channel == lvi::kCommandChannel) {
       ++commands;
@@ -107,6 +131,7 @@ class TestTransport final : public control::NodeTransport {
     if (r > 0) {
       ++received;
       last_state_ns = lvi::clock::MonotonicNs();
+      if (state_ns.size() < state_ns.capacity()) state_ns.push_back(last_state_ns);
     }
     return r;
   }
@@ -115,7 +140,7 @@ class TestTransport final : public control::NodeTransport {
   int64_t stall_publish_at = -1, stall_receive_after = -1, drop_publish_at = -1, gate_after = INT64_MAX;
   int64_t stall_ns = 0, gate_ns = 0;
   int64_t last_state_ns = 0;  // when the last state message was handed to the loop
-  std::vector<int64_t> command_ns;
+  std::vector<int64_t> command_ns, state_ns;  // publish / hand-over times
 
  private:
   struct Discard final : control::StateSink {
