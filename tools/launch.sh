@@ -156,7 +156,14 @@ if [ "$insecure" -eq 1 ]; then
 else
   auth_args=(--key-file "${key_file:-$out/lvi.key}")
 fi
-logger_cmd=("$logger_bin" --lcm-url "$lcm_url" --out "$out" --scenario "$scenario_label" --scheme "$scheme"
+# The logger records every message; in lockstep the loop runs as fast as the three processes
+# allow (~30 us a tick), so a 4 MB socket receive buffer (LCM's recv_buf_size; the kernel caps it
+# at net.core.rmem_max) gives it ~4000 ticks of slack for a stall instead of ~200 with the default.
+logger_url="$lcm_url"
+if [[ "$lcm_url" == udpm://* && "$lcm_url" != *recv_buf_size* ]]; then
+  if [[ "$lcm_url" == *\?* ]]; then logger_url="$lcm_url&recv_buf_size=4194304"; else logger_url="$lcm_url?recv_buf_size=4194304"; fi
+fi
+logger_cmd=("$logger_bin" --lcm-url "$logger_url" --out "$out" --scenario "$scenario_label" --scheme "$scheme"
             --mode "$mode" --idle-timeout 1.0 "${auth_args[@]}")
 if [ -n "$rate" ]; then logger_cmd+=(--rate "$rate"); elif [ -n "$scenario_rate" ]; then logger_cmd+=(--rate "$scenario_rate"); fi
 [ -n "$task_duration" ] && logger_cmd+=(--task-duration "$task_duration")

@@ -57,9 +57,9 @@ void AddOptions(CLI::App& app, Cli& c) {
   app.add_flag("--mlockall", o.lock_memory, "lock all memory (mlockall)");
   app.add_option("--cpu", o.cpu, "pin the control thread to this CPU")->check(CLI::NonNegativeNumber);
   app.add_flag("--quiet", o.quiet, "no progress lines on stderr");
-  app.add_option("--transport", c.transport, "auto: udpm (LCM's multicast wire format read by the loop's own thread) for a "
-                                             "udpm:// URL, lcm (lcm::LCM) for any other; or force lcm")
-      ->check(CLI::IsMember({"auto", "lcm"}))->capture_default_str();
+  app.add_option("--transport", c.transport, "auto: in real time with a udpm:// URL, udpm (LCM's multicast wire format read "
+                                             "by the loop's own thread), else lcm (lcm::LCM); lcm: always lcm; udpm: always udpm")
+      ->check(CLI::IsMember({"auto", "lcm", "udpm"}))->capture_default_str();
   app.add_flag("--resume", c.resume,
                "take over a task in progress (a restarted controller): wait for the first valid state, then finish "
                "the scenario's line from the measured configuration (q0 = measured q, line from fk(q) to the "
@@ -165,7 +165,12 @@ int Run(Cli& c) {
   // The one transport: --resume's wait, then the loop.
   std::unique_ptr<lcm::LCM> lcm;
   std::unique_ptr<NodeTransport> transport;
-  if (c.transport == "auto" && UdpmTransport::Handles(o.lcm_url)) {
+  // auto: udpm only in real time. In lockstep the loop's speed is the whole pipeline's, and with
+  // udpm it outruns lvi_logger's recording on a loaded machine (dropped messages); lockstep
+  // latency is not a goal.
+  const bool udpm = c.transport == "udpm" || (c.transport == "auto" && o.mode == LoopMode::kRealtime &&
+                                              UdpmTransport::Handles(o.lcm_url));
+  if (udpm) {
     transport = std::make_unique<UdpmTransport>(o.lcm_url, o.state_channel);
   } else {
     lcm = std::make_unique<lcm::LCM>(o.lcm_url);
