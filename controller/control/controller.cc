@@ -79,7 +79,7 @@ struct Controller::Impl {
   // The scenario's solver settings; the network integrates one tick (1 / rate_hz) per Solve.
   static qp::Settings MakeSolverSettings(const Scenario& s) {
     qp::Settings q = s.solver;
-    q.network_dt = 1.0 / s.rate_hz;
+    q.network_dt_s = 1.0 / s.rate_hz;
     return q;
   }
 

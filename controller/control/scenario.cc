@@ -251,8 +251,8 @@ void ParseSolver(const Parser& P, const toml::table& t, Scenario& s) {
       s.solver.gamma = P.Number(node, full);
       P.Positive(s.solver.gamma, full);
     } else if (key == "network_settle_time") {
-      s.solver.network_settle_time = P.Number(node, full);
-      P.NonNegative(s.solver.network_settle_time, full);
+      s.solver.network_settle_time_s = P.Number(node, full);
+      P.NonNegative(s.solver.network_settle_time_s, full);
     } else if (key == "network_scaling") {
       s.solver.network_scaling = P.Bool(node, full);
     } else if (key == "network_substeps") {

@@ -27,7 +27,7 @@ LviNetwork::LviNetwork(int n, int m, const NetworkSettings& s) : n_(n), m_(m), s
   if (n < 1) fail("expected n >= 1, got " + std::to_string(n));
   if (m < 0) fail("expected m >= 0, got " + std::to_string(m));
   if (!(s.gamma > 0.0)) fail("expected gamma > 0, got " + std::to_string(s.gamma));
-  if (!(s.dt > 0.0)) fail("expected dt > 0, got " + std::to_string(s.dt));
+  if (!(s.dt_s > 0.0)) fail("expected dt > 0, got " + std::to_string(s.dt_s));
   if (s.min_substeps < 1) fail("expected min_substeps >= 1, got " + std::to_string(s.min_substeps));
   if (s.max_substeps < s.min_substeps)
     fail("expected max_substeps >= min_substeps, got " + std::to_string(s.max_substeps));
@@ -170,12 +170,7 @@ const PcInfo& LviNetwork::Step(const QpProblem& qp) {
     cd_[k] = qp.d[k];
   }
   // Scaling from this tick's QP (D = diag(W)^-1/2, unit rows of J D), or none.
-  for (int i = 0; i < n; ++i) dsc_[i] = settings_.scaling ? 1.0 / std::sqrt(qp.W(i, i)) : 1.0;
-  for (int k = 0; k < m; ++k) {
-    double sq = 0.0;
-    for (int j = 0; j < n; ++j) sq += (qp.J(k, j) * dsc_[j]) * (qp.J(k, j) * dsc_[j]);
-    rsc_[k] = (settings_.scaling && sq > 0.0) ? 1.0 / std::sqrt(sq) : 1.0;
-  }
+  JacobiScaling(qp, settings_.scaling, dsc_.data(), rsc_.data());
   const bool interp = settings_.interpolate && have_prev_;
   // The two ends of the tick in the scaled variables: "0" = previous QP, "1" = this one.
   ScaleInto(cw_, cj_, cb_, cd_, clo_, chi_, w1_, j1_, b1_, d1_, lo1_, hi1_);
@@ -200,7 +195,7 @@ const PcInfo& LviNetwork::Step(const QpProblem& qp) {
       mnorm = std::max(mnorm, r);
     }
   }
-  const double dt = settings_.dt;
+  const double dt = settings_.dt_s;
   const double needed = std::ceil(dt * settings_.gamma * (1.0 + mnorm) * mnorm);
   const int substeps = static_cast<int>(std::min<double>(
       settings_.max_substeps, std::max<double>(settings_.min_substeps, needed)));
@@ -208,11 +203,11 @@ const PcInfo& LviNetwork::Step(const QpProblem& qp) {
   double* u = u_.data();
   double* du = du_.data();
   int settle_steps = 0;
-  if (!have_prev_ && settings_.settle_time > 0.0) {
+  if (!have_prev_ && settings_.settle_time_s > 0.0) {
     // Start-up: the network runs on the first QP (held) until its residual (29) is at most
     // tolerance or settle_time s of network time have passed, checked every 100 substeps.
     Blend(1.0);
-    const long cap = static_cast<long>(std::ceil(settings_.settle_time / h));
+    const long cap = static_cast<long>(std::ceil(settings_.settle_time_s / h));
     for (long s = 0; s < cap; ++s) {
       Field(u, du);
       if (s % 100 == 0) {

@@ -35,7 +35,7 @@ namespace lvi::qp {
 
 struct NetworkSettings {
   double gamma = 1e4;            // 1/s, eq. (30)
-  double dt = 1e-3;              // s of network time per Step (controller: 1 / rate_hz)
+  double dt_s = 1e-3;             // s of network time per Step (controller: 1 / rate_hz)
   int min_substeps = 100;
   int max_substeps = 100000;
   double tolerance = 1e-9;
@@ -49,7 +49,7 @@ struct NetworkSettings {
   // that QP (held) until its residual (in the integrated, possibly scaled, variables; checked
   // every 100 substeps) is <= tolerance or this much time has passed, so the
   // task starts from a settled network (the paper starts it from an arbitrary state). 0 = off.
-  double settle_time = 0.0;
+  double settle_time_s = 0.0;
 };
 
 class LviNetwork {

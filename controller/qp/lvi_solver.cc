@@ -150,6 +150,15 @@ const char* ToString(Status status) {
   return "unknown";
 }
 
+const char* ToString(Method method) {
+  switch (method) {
+    case Method::kDiscrete: return "discrete";
+    case Method::kNetwork: return "network";
+    case Method::kProjection: return "projection";
+  }
+  return "unknown";
+}
+
 LviSolver::LviSolver(int n, int m, const Settings& settings) : n_(n), m_(m), settings_(settings) {
   if (n < 1) throw std::invalid_argument("LviSolver: expected n >= 1, got " + std::to_string(n));
   if (m < 0) throw std::invalid_argument("LviSolver: expected m >= 0, got " + std::to_string(m));
@@ -176,31 +185,35 @@ LviSolver::LviSolver(int n, int m, const Settings& settings) : n_(n), m_(m), set
   x_.setZero(n);
   y_.setZero(m);
   xdot_.setZero(n);
+  w_.Resize(n, m);
+}
+
+void LviSolver::Workspace::Resize(int n, int m) {
   const auto nn = static_cast<size_t>(n), mm = static_cast<size_t>(m);
   const size_t mn1 = std::max<size_t>(mm, 1);
-  ws_.assign(nn * nn, 0.0);
-  js_.assign(mm * nn, 0.0);
-  for (auto* v : {&bs_, &lo_, &hi_, &lo0_, &hi0_, &dscale_, &xs_, &nu_, &ex_, &gx_, &best_x_, &tvec_, &rhs_f_,
-                  &fixed_, &xls_, &xcur_})
+  ws.assign(nn * nn, 0.0);
+  js.assign(mm * nn, 0.0);
+  for (auto* v : {&bs, &lo, &hi, &lo0, &hi0, &dscale, &xs, &nu, &ex, &gx, &best_x, &tvec, &rhs_f,
+                  &fixed, &xls, &xcur})
     v->assign(nn, 0.0);
-  for (auto* v : {&ds_, &rscale_, &ys_, &ey_, &gy_, &best_y_, &rhs_m_, &target_, &ev_})
+  for (auto* v : {&ds, &rscale, &ys, &ey, &gy, &best_y, &rhs_m, &target, &ev})
     v->assign(mm, 0.0);
-  chol_.assign(nn * nn, 0.0);
-  xmat_.assign(nn * mn1, 0.0);
-  qa_.assign(nn * mn1, 0.0);
-  ac_.assign(nn * mn1, 0.0);
-  tau_.assign(std::max(nn, mm) + 1, 0.0);
-  state_.assign(nn, 0);
-  prev_state_.assign(nn, 0);
-  ls_state_.assign(nn, 0);
-  two_ago_.assign(nn, 0);
-  last_state_.assign(nn, 0);
-  free_idx_.assign(nn, 0);
-  perm_.assign(std::max(nn, mm) + 1, 0);
-  qperm_.assign(std::max(nn, mm) + 1, 0);
-  no_release_.assign(nn, 0);
-  net_u_.assign(nn + mm, 0.0);
-  net_du_.assign(nn + mm, 0.0);
+  chol.assign(nn * nn, 0.0);
+  xmat.assign(nn * mn1, 0.0);
+  qa.assign(nn * mn1, 0.0);
+  ac.assign(nn * mn1, 0.0);
+  tau.assign(std::max(nn, mm) + 1, 0.0);
+  state.assign(nn, 0);
+  prev_state.assign(nn, 0);
+  ls_state.assign(nn, 0);
+  two_ago.assign(nn, 0);
+  last_state.assign(nn, 0);
+  free_idx.assign(nn, 0);
+  perm.assign(std::max(nn, mm) + 1, 0);
+  qperm.assign(std::max(nn, mm) + 1, 0);
+  no_release.assign(nn, 0);
+  net_u.assign(nn + mm, 0.0);
+  net_du.assign(nn + mm, 0.0);
 }
 
 const Eigen::VectorXd& LviSolver::x() const { return x_; }
@@ -212,7 +225,7 @@ void LviSolver::Reset() {
   have_warm_ = false;
   prev_infeasible_ = false;
   net_init_ = false;
-  std::fill(prev_state_.begin(), prev_state_.end(), 0);
+  std::fill(w_.prev_state.begin(), w_.prev_state.end(), 0);
   x_.setZero();
   y_.setZero();
   xdot_.setZero();
@@ -248,7 +261,7 @@ const Info& LviSolver::SolveImpl(const QpProblem& qp, const QpDerivative* dqp) {
     cpu_start_ns_ = -1.0;
     time_checks_ = 0;
     qp_ = &qp;
-    for (int k = 0; k < m_; ++k) target_[k] = qp.d[k];
+    for (int k = 0; k < m_; ++k) w_.target[k] = qp.d[k];
     if (settings_.method == Method::kNetwork) {
       SolveNetwork(qp);
     } else {
@@ -290,30 +303,24 @@ bool LviSolver::TimeUp() {
 void LviSolver::ScaleProblem(const QpProblem& qp) {
   const int n = n_, m = m_;
   inverted_ = false;
-  for (int i = 0; i < n; ++i) dscale_[i] = settings_.scaling ? 1.0 / std::sqrt(qp.W(i, i)) : 1.0;
+  JacobiScaling(qp, settings_.scaling, w_.dscale.data(), w_.rscale.data());
   for (int j = 0; j < n; ++j)
-    for (int i = 0; i < n; ++i) ws_[i * n + j] = dscale_[i] * qp.W(i, j) * dscale_[j];
+    for (int i = 0; i < n; ++i) w_.ws[i * n + j] = w_.dscale[i] * qp.W(i, j) * w_.dscale[j];
   for (int k = 0; k < m; ++k) {
-    double s = 0.0;
-    for (int j = 0; j < n; ++j) {
-      const double v = qp.J(k, j) * dscale_[j];
-      s += v * v;
-    }
-    rscale_[k] = (settings_.scaling && s > 0.0) ? 1.0 / std::sqrt(s) : 1.0;
-    for (int j = 0; j < n; ++j) js_[k * n + j] = rscale_[k] * qp.J(k, j) * dscale_[j];
-    ds_[k] = rscale_[k] * qp.d[k];
+    for (int j = 0; j < n; ++j) w_.js[k * n + j] = w_.rscale[k] * qp.J(k, j) * w_.dscale[j];
+    w_.ds[k] = w_.rscale[k] * qp.d[k];
   }
   for (int i = 0; i < n; ++i) {
-    bs_[i] = dscale_[i] * qp.b[i];
+    w_.bs[i] = w_.dscale[i] * qp.b[i];
     double lo = qp.xi_lower[i], hi = qp.xi_upper[i];
     if (lo > hi) {
       lo = hi = 0.5 * (lo + hi);
       inverted_ = true;
     }
-    lo0_[i] = lo;
-    hi0_[i] = hi;
-    lo_[i] = lo / dscale_[i];
-    hi_[i] = hi / dscale_[i];
+    w_.lo0[i] = lo;
+    w_.hi0[i] = hi;
+    w_.lo[i] = lo / w_.dscale[i];
+    w_.hi[i] = hi / w_.dscale[i];
   }
 }
 
@@ -324,104 +331,104 @@ void LviSolver::ScaleProblem(const QpProblem& qp) {
 // and works on X itself, so cond(J) is not squared as in the Schur complement X'X.
 bool LviSolver::KktFactor() {
   const int n = n_, m = m_;
-  nfree_ = 0;
+  w_.nfree = 0;
   for (int i = 0; i < n; ++i)
-    if (state_[i] == 0) free_idx_[nfree_++] = i;
-  const int nf = nfree_;
+    if (w_.state[i] == 0) w_.free_idx[w_.nfree++] = i;
+  const int nf = w_.nfree;
   for (int a = 0; a < nf; ++a)
-    for (int c = 0; c <= a; ++c) chol_[a * n + c] = ws_[free_idx_[a] * n + free_idx_[c]];
-  if (nf > 0 && !Cholesky(chol_.data(), nf, n)) return false;
-  rank_ = 0;
+    for (int c = 0; c <= a; ++c) w_.chol[a * n + c] = w_.ws[w_.free_idx[a] * n + w_.free_idx[c]];
+  if (nf > 0 && !Cholesky(w_.chol.data(), nf, n)) return false;
+  w_.rank = 0;
   if (m == 0 || nf == 0) return true;
-  // xmat_ column-major by constraint: xmat_[k * n + a].
+  // w_.xmat column-major by constraint: w_.xmat[k * n + a].
   for (int k = 0; k < m; ++k) {
-    double* col = &xmat_[static_cast<size_t>(k) * n];
-    for (int a = 0; a < nf; ++a) col[a] = js_[k * n + free_idx_[a]];
-    ForwardSub(chol_.data(), nf, n, col);
+    double* col = &w_.xmat[static_cast<size_t>(k) * n];
+    for (int a = 0; a < nf; ++a) col[a] = w_.js[k * n + w_.free_idx[a]];
+    ForwardSub(w_.chol.data(), nf, n, col);
   }
-  rank_ = PivotedQr(xmat_.data(), nf, m, n, settings_.rank_tolerance, tau_.data(), perm_.data());
+  w_.rank = PivotedQr(w_.xmat.data(), nf, m, n, settings_.rank_tolerance, w_.tau.data(), w_.perm.data());
   return true;
 }
 
 // With z = L' xF and t = L^-1 rf the system is z - X y = t, X' z = rm. In Q's basis
 // (zt = Q'z, tt = Q't): R11' zt1 = (P'rm)_1..r, zt2 = tt2, R11 (P'y)_1..r = zt1 - tt1, (P'y)_r.. = 0.
-// Writes xF into tvec_[0..nf) and y into rhs_m_.
+// Writes xF into w_.tvec[0..nf) and y into w_.rhs_m.
 void LviSolver::KktBackSolve() {
-  const int n = n_, m = m_, nf = nfree_, r = rank_;
-  double* t = tvec_.data();
-  for (int a = 0; a < nf; ++a) t[a] = rhs_f_[a];
-  if (nf > 0) ForwardSub(chol_.data(), nf, n, t);
+  const int n = n_, m = m_, nf = w_.nfree, r = w_.rank;
+  double* t = w_.tvec.data();
+  for (int a = 0; a < nf; ++a) t[a] = w_.rhs_f[a];
+  if (nf > 0) ForwardSub(w_.chol.data(), nf, n, t);
   if (m > 0) {
-    const double* xm = xmat_.data();
-    for (int j = 0; j < r; ++j) ApplyReflector(xm, nf, n, tau_.data(), j, t);  // t <- Q't
-    double* h = ev_.data();
+    const double* xm = w_.xmat.data();
+    for (int j = 0; j < r; ++j) ApplyReflector(xm, nf, n, w_.tau.data(), j, t);  // t <- Q't
+    double* h = w_.ev.data();
     for (int j = 0; j < r; ++j) {  // zt1 = R11'^-1 (P'rm)_1..r
-      double s = rhs_m_[perm_[j]];
+      double s = w_.rhs_m[w_.perm[j]];
       for (int p = 0; p < j; ++p) s -= xm[static_cast<size_t>(j) * n + p] * h[p];
       h[j] = s / xm[static_cast<size_t>(j) * n + j];
     }
-    for (int j = 0; j < r; ++j) {  // c = zt1 - tt1 into gy_, zt1 into t
-      gy_[j] = h[j] - t[j];
+    for (int j = 0; j < r; ++j) {  // c = zt1 - tt1 into w_.gy, zt1 into t
+      w_.gy[j] = h[j] - t[j];
       t[j] = h[j];
     }
     for (int j = r - 1; j >= 0; --j) {  // R11 w = c
-      double s = gy_[j];
-      for (int p = j + 1; p < r; ++p) s -= xm[static_cast<size_t>(p) * n + j] * gy_[p];
-      gy_[j] = s / xm[static_cast<size_t>(j) * n + j];
+      double s = w_.gy[j];
+      for (int p = j + 1; p < r; ++p) s -= xm[static_cast<size_t>(p) * n + j] * w_.gy[p];
+      w_.gy[j] = s / xm[static_cast<size_t>(j) * n + j];
     }
-    for (int k = 0; k < m; ++k) rhs_m_[k] = 0.0;
-    for (int j = 0; j < r; ++j) rhs_m_[perm_[j]] = gy_[j];
-    for (int j = r - 1; j >= 0; --j) ApplyReflector(xm, nf, n, tau_.data(), j, t);  // z = Q zt
+    for (int k = 0; k < m; ++k) w_.rhs_m[k] = 0.0;
+    for (int j = 0; j < r; ++j) w_.rhs_m[w_.perm[j]] = w_.gy[j];
+    for (int j = r - 1; j >= 0; --j) ApplyReflector(xm, nf, n, w_.tau.data(), j, t);  // z = Q zt
   }
-  if (nf > 0) BackSub(chol_.data(), nf, n, t);
+  if (nf > 0) BackSub(w_.chol.data(), nf, n, t);
 }
 
 bool LviSolver::KktSolve() {
   const int n = n_, m = m_;
   if (!KktFactor()) return false;
   for (int i = 0; i < n; ++i)
-    fixed_[i] = state_[i] < 0 ? lo_[i] : (state_[i] > 0 ? hi_[i] : 0.0);
-  const int nf = nfree_;
+    w_.fixed[i] = w_.state[i] < 0 ? w_.lo[i] : (w_.state[i] > 0 ? w_.hi[i] : 0.0);
+  const int nf = w_.nfree;
   for (int a = 0; a < nf; ++a) {
-    const int i = free_idx_[a];
-    double s = -bs_[i];
+    const int i = w_.free_idx[a];
+    double s = -w_.bs[i];
     for (int j = 0; j < n; ++j)
-      if (state_[j] != 0) s -= ws_[i * n + j] * fixed_[j];
-    rhs_f_[a] = s;
+      if (w_.state[j] != 0) s -= w_.ws[i * n + j] * w_.fixed[j];
+    w_.rhs_f[a] = s;
   }
   for (int k = 0; k < m; ++k) {
-    double s = ds_[k];
+    double s = w_.ds[k];
     for (int j = 0; j < n; ++j)
-      if (state_[j] != 0) s -= js_[k * n + j] * fixed_[j];
-    rhs_m_[k] = s;
+      if (w_.state[j] != 0) s -= w_.js[k * n + j] * w_.fixed[j];
+    w_.rhs_m[k] = s;
   }
   KktBackSolve();
-  for (int i = 0; i < n; ++i) xs_[i] = fixed_[i];
-  for (int a = 0; a < nf; ++a) xs_[free_idx_[a]] = tvec_[a];
-  for (int k = 0; k < m; ++k) ys_[k] = rhs_m_[k];
+  for (int i = 0; i < n; ++i) w_.xs[i] = w_.fixed[i];
+  for (int a = 0; a < nf; ++a) w_.xs[w_.free_idx[a]] = w_.tvec[a];
+  for (int k = 0; k < m; ++k) w_.ys[k] = w_.rhs_m[k];
   // One step of iterative refinement when the equality rows are not met to near round-off
   // (ill-conditioned J_F: the first solve is accurate only to ~eps cond): same factors,
   // right-hand side = the residuals of both block rows.
   if (m > 0 && nf > 0) {
     double rmax = 0.0, dmax = 0.0;
     for (int k = 0; k < m; ++k) {
-      double r = ds_[k];
-      for (int j = 0; j < n; ++j) r -= js_[k * n + j] * xs_[j];
-      rhs_m_[k] = r;
+      double r = w_.ds[k];
+      for (int j = 0; j < n; ++j) r -= w_.js[k * n + j] * w_.xs[j];
+      w_.rhs_m[k] = r;
       rmax = std::max(rmax, std::abs(r));
-      dmax = std::max(dmax, std::abs(ds_[k]));
+      dmax = std::max(dmax, std::abs(w_.ds[k]));
     }
     if (rmax > 1e-13 * (1.0 + dmax)) {
       for (int a = 0; a < nf; ++a) {
-        const int i = free_idx_[a];
-        double r = -bs_[i];
-        for (int j = 0; j < n; ++j) r -= ws_[i * n + j] * xs_[j];
-        for (int k = 0; k < m; ++k) r += js_[k * n + i] * ys_[k];
-        rhs_f_[a] = r;
+        const int i = w_.free_idx[a];
+        double r = -w_.bs[i];
+        for (int j = 0; j < n; ++j) r -= w_.ws[i * n + j] * w_.xs[j];
+        for (int k = 0; k < m; ++k) r += w_.js[k * n + i] * w_.ys[k];
+        w_.rhs_f[a] = r;
       }
       KktBackSolve();
-      for (int a = 0; a < nf; ++a) xs_[free_idx_[a]] += tvec_[a];
-      for (int k = 0; k < m; ++k) ys_[k] += rhs_m_[k];
+      for (int a = 0; a < nf; ++a) w_.xs[w_.free_idx[a]] += w_.tvec[a];
+      for (int k = 0; k < m; ++k) w_.ys[k] += w_.rhs_m[k];
     }
   }
   return true;
@@ -432,57 +439,57 @@ bool LviSolver::KktSolve() {
 // Js xsd = dsd - Jsd xs, xsd_i = dxi_i / D_i on active bounds.
 bool LviSolver::KktSolveDerivative(const QpDerivative& dqp) {
   const int n = n_, m = m_;
-  for (int i = 0; i < n; ++i) state_[i] = prev_state_[i];
+  for (int i = 0; i < n; ++i) w_.state[i] = w_.prev_state[i];
   if (!KktFactor()) return false;
-  // fixed_ holds the active bounds' scaled derivatives.
+  // w_.fixed holds the active bounds' scaled derivatives.
   for (int i = 0; i < n; ++i) {
     double v = 0.0;
-    if (state_[i] < 0) v = dqp.xi_lower[i];
-    if (state_[i] > 0) v = dqp.xi_upper[i];
-    if (inverted_ && lo_[i] == hi_[i]) v = 0.5 * (dqp.xi_lower[i] + dqp.xi_upper[i]);
-    fixed_[i] = std::isfinite(v) ? v / dscale_[i] : 0.0;
+    if (w_.state[i] < 0) v = dqp.xi_lower[i];
+    if (w_.state[i] > 0) v = dqp.xi_upper[i];
+    if (inverted_ && w_.lo[i] == w_.hi[i]) v = 0.5 * (dqp.xi_lower[i] + dqp.xi_upper[i]);
+    w_.fixed[i] = std::isfinite(v) ? v / w_.dscale[i] : 0.0;
   }
-  const int nf = nfree_;
+  const int nf = w_.nfree;
   for (int a = 0; a < nf; ++a) {
-    const int i = free_idx_[a];
+    const int i = w_.free_idx[a];
     // -(Wdot x + bdot - Jdot' y)_i in the original space, times D_i.
     double s = dqp.b[i];
     for (int j = 0; j < n; ++j) s += dqp.W(i, j) * x_[j];
     for (int k = 0; k < m; ++k) s -= dqp.J(k, i) * y_[k];
-    s = -dscale_[i] * s;
+    s = -w_.dscale[i] * s;
     for (int j = 0; j < n; ++j)
-      if (state_[j] != 0) s -= ws_[i * n + j] * fixed_[j];
-    rhs_f_[a] = s;
+      if (w_.state[j] != 0) s -= w_.ws[i * n + j] * w_.fixed[j];
+    w_.rhs_f[a] = s;
   }
   for (int k = 0; k < m; ++k) {
     double s = dqp.d[k];
     for (int j = 0; j < n; ++j) s -= dqp.J(k, j) * x_[j];
-    s *= rscale_[k];
+    s *= w_.rscale[k];
     for (int j = 0; j < n; ++j)
-      if (state_[j] != 0) s -= js_[k * n + j] * fixed_[j];
-    rhs_m_[k] = s;
+      if (w_.state[j] != 0) s -= w_.js[k * n + j] * w_.fixed[j];
+    w_.rhs_m[k] = s;
   }
   KktBackSolve();
-  for (int i = 0; i < n; ++i) xdot_[i] = dscale_[i] * fixed_[i];
-  for (int a = 0; a < nf; ++a) xdot_[free_idx_[a]] = dscale_[free_idx_[a]] * tvec_[a];
+  for (int i = 0; i < n; ++i) xdot_[i] = w_.dscale[i] * w_.fixed[i];
+  for (int a = 0; a < nf; ++a) xdot_[w_.free_idx[a]] = w_.dscale[w_.free_idx[a]] * w_.tvec[a];
   return true;
 }
 
-// KKT residuals of the scaled iterate (xs_, ys_) in the original space against target_ (d,
-// or the reachable J x for an infeasible QP); writes x_, y_, nu_ (scaled multipliers
+// KKT residuals of the scaled iterate (w_.xs, w_.ys) in the original space against w_.target (d,
+// or the reachable J x for an infeasible QP); writes x_, y_, w_.nu (scaled multipliers
 // D (W x + b - J'y)) and the tolerances ptol_, dtol_. True when both tests pass.
 bool LviSolver::Residual() {
   const QpProblem& qp = *qp_;
   const int n = n_, m = m_;
   for (int i = 0; i < n; ++i) {
     // Points clamped in the scaled box come back within rounding of the original one: snap.
-    double v = dscale_[i] * xs_[i];
-    const double lo = lo0_[i], hi = hi0_[i];
+    double v = w_.dscale[i] * w_.xs[i];
+    const double lo = w_.lo0[i], hi = w_.hi0[i];
     if (v < lo && lo - v <= 1e-13 * (1.0 + std::abs(lo))) v = lo;
     if (v > hi && v - hi <= 1e-13 * (1.0 + std::abs(hi))) v = hi;
     x_[i] = v;
   }
-  for (int k = 0; k < m; ++k) y_[k] = rscale_[k] * ys_[k];
+  for (int k = 0; k < m; ++k) y_[k] = w_.rscale[k] * w_.ys[k];
   double dual = 0.0, primal = 0.0, wx_max = 0.0, b_max = 0.0, jty_max = 0.0, dfloor = 0.0;
   for (int i = 0; i < n; ++i) {
     double wx = 0.0, jty = 0.0, sum_abs = std::abs(qp.b[i]);
@@ -501,14 +508,14 @@ bool LviSolver::Residual() {
     wx_max = std::max(wx_max, std::abs(wx));
     b_max = std::max(b_max, std::abs(qp.b[i]));
     jty_max = std::max(jty_max, std::abs(jty));
-    nu_[i] = dscale_[i] * nu;
-    const double lo = lo0_[i], hi = hi0_[i];
+    w_.nu[i] = w_.dscale[i] * nu;
+    const double lo = w_.lo0[i], hi = w_.hi0[i];
     dual = std::max(dual, std::abs(x_[i] - Clamp(x_[i] - nu, lo, hi)));
     primal = std::max(primal, std::max(lo - x_[i], x_[i] - hi));
   }
   double jx_max = 0.0, d_max = 0.0, pfloor = 0.0;
   for (int k = 0; k < m; ++k) {
-    double jx = 0.0, sum_abs = std::abs(target_[k]);
+    double jx = 0.0, sum_abs = std::abs(w_.target[k]);
     for (int j = 0; j < n; ++j) {
       const double t = qp.J(k, j) * x_[j];
       jx += t;
@@ -516,8 +523,8 @@ bool LviSolver::Residual() {
     }
     pfloor = std::max(pfloor, sum_abs);
     jx_max = std::max(jx_max, std::abs(jx));
-    d_max = std::max(d_max, std::abs(target_[k]));
-    primal = std::max(primal, std::abs(jx - target_[k]));
+    d_max = std::max(d_max, std::abs(w_.target[k]));
+    primal = std::max(primal, std::abs(jx - w_.target[k]));
   }
   const double pscale = std::max(jx_max, d_max);
   const double dscale = std::max(wx_max, std::max(b_max, jty_max));
@@ -536,32 +543,32 @@ bool LviSolver::Residual() {
 bool LviSolver::IdentifyActiveSet() {
   bool changed = false;
   for (int i = 0; i < n_; ++i) {
-    const double z = xs_[i] - nu_[i];
+    const double z = w_.xs[i] - w_.nu[i];
     int s = 0;
-    if (lo_[i] == hi_[i] || z <= lo_[i]) {
+    if (w_.lo[i] == w_.hi[i] || z <= w_.lo[i]) {
       s = -1;
-    } else if (z >= hi_[i]) {
+    } else if (z >= w_.hi[i]) {
       s = 1;
     }
-    changed |= s != state_[i];
-    state_[i] = s;
+    changed |= s != w_.state[i];
+    w_.state[i] = s;
   }
   return changed;
 }
 
-// Numerical rank of the scaled J restricted to state_'s free columns (pivoted QR).
+// Numerical rank of the scaled J restricted to w_.state's free columns (pivoted QR).
 int LviSolver::RankOfFree() {
   const int n = n_, m = m_;
   if (m == 0) return 0;
   int nf = 0;
   for (int i = 0; i < n; ++i) {
-    if (state_[i] != 0) continue;
-    double* col = &qa_[static_cast<size_t>(nf) * m];
-    for (int k = 0; k < m; ++k) col[k] = js_[k * n + i];
+    if (w_.state[i] != 0) continue;
+    double* col = &w_.qa[static_cast<size_t>(nf) * m];
+    for (int k = 0; k < m; ++k) col[k] = w_.js[k * n + i];
     ++nf;
   }
   if (nf == 0) return 0;
-  return PivotedQr(qa_.data(), m, nf, m, kDependencyTolerance, tau_.data(), qperm_.data());
+  return PivotedQr(w_.qa.data(), m, nf, m, kDependencyTolerance, w_.tau.data(), w_.qperm.data());
 }
 
 // One 94LVI projection-contraction step on u = [xs; ys] (scaled problem):
@@ -569,55 +576,55 @@ int LviSolver::RankOfFree() {
 void LviSolver::ProjectionStep() {
   const int n = n_, m = m_;
   for (int i = 0; i < n; ++i) {
-    double g = bs_[i];
-    for (int j = 0; j < n; ++j) g += ws_[i * n + j] * xs_[j];
-    for (int k = 0; k < m; ++k) g -= js_[k * n + i] * ys_[k];
-    ex_[i] = xs_[i] - Clamp(xs_[i] - g, lo_[i], hi_[i]);
+    double g = w_.bs[i];
+    for (int j = 0; j < n; ++j) g += w_.ws[i * n + j] * w_.xs[j];
+    for (int k = 0; k < m; ++k) g -= w_.js[k * n + i] * w_.ys[k];
+    w_.ex[i] = w_.xs[i] - Clamp(w_.xs[i] - g, w_.lo[i], w_.hi[i]);
   }
   for (int k = 0; k < m; ++k) {
-    double g = -ds_[k];
-    for (int j = 0; j < n; ++j) g += js_[k * n + j] * xs_[j];
-    ey_[k] = g;
+    double g = -w_.ds[k];
+    for (int j = 0; j < n; ++j) g += w_.js[k * n + j] * w_.xs[j];
+    w_.ey[k] = g;
   }
   double ee = 0.0, hh = 0.0;
   for (int i = 0; i < n; ++i) {
-    double h = ex_[i];
-    for (int j = 0; j < n; ++j) h += ws_[j * n + i] * ex_[j];
-    for (int k = 0; k < m; ++k) h += js_[k * n + i] * ey_[k];
-    gx_[i] = h;
-    ee += ex_[i] * ex_[i];
+    double h = w_.ex[i];
+    for (int j = 0; j < n; ++j) h += w_.ws[j * n + i] * w_.ex[j];
+    for (int k = 0; k < m; ++k) h += w_.js[k * n + i] * w_.ey[k];
+    w_.gx[i] = h;
+    ee += w_.ex[i] * w_.ex[i];
     hh += h * h;
   }
   for (int k = 0; k < m; ++k) {
-    double h = ey_[k];
-    for (int j = 0; j < n; ++j) h -= js_[k * n + j] * ex_[j];
-    gy_[k] = h;
-    ee += ey_[k] * ey_[k];
+    double h = w_.ey[k];
+    for (int j = 0; j < n; ++j) h -= w_.js[k * n + j] * w_.ex[j];
+    w_.gy[k] = h;
+    ee += w_.ey[k] * w_.ey[k];
     hh += h * h;
   }
   if (!(hh > 0.0)) return;
   const double step = ee / hh;
-  for (int i = 0; i < n; ++i) xs_[i] -= step * gx_[i];
-  for (int k = 0; k < m; ++k) ys_[k] -= step * gy_[k];
+  for (int i = 0; i < n; ++i) w_.xs[i] -= step * w_.gx[i];
+  for (int k = 0; k < m; ++k) w_.ys[k] -= step * w_.gy[k];
 }
 
 // Phase 1: min 1/2 |A x - d|_2^2 over the box, A = J D (original rows, scaled columns), by a
-// primal active-set method from xls_ (in the box). Each step is the basic least-squares
+// primal active-set method from w_.xls (in the box). Each step is the basic least-squares
 // solution on the free columns (pivoted QR of A_F, rank-revealing, no regularisation); a
 // blocking bound joins the working set; at a face minimiser the bound whose gradient points
 // most inward (Bland: the lowest index, once a zero-length step has happened) is freed; a
 // bound freed and blocking again at zero step (round-off) is put back and not freed again
 // until a step of positive length. Stops as soon as the primal test of Residual() holds
 // (returns 1), or at the optimum with the residual above it (0: infeasible), or at its
-// budget or the time cap (-1). xls_ stays in the box and |A x - d| never increases.
+// budget or the time cap (-1). w_.xls stays in the box and |A x - d| never increases.
 int LviSolver::BoxLeastSquares(int* iters) {
   const int n = n_, m = m_;
   for (int k = 0; k < m; ++k)
-    for (int j = 0; j < n; ++j) ac_[k * n + j] = js_[k * n + j] / rscale_[k];
+    for (int j = 0; j < n; ++j) w_.ac[k * n + j] = w_.js[k * n + j] / w_.rscale[k];
   for (int i = 0; i < n; ++i) {
-    xls_[i] = Clamp(xls_[i], lo_[i], hi_[i]);
-    ls_state_[i] = lo_[i] == hi_[i] || xls_[i] == lo_[i] ? -1 : (xls_[i] == hi_[i] ? 1 : 0);
-    no_release_[i] = 0;
+    w_.xls[i] = Clamp(w_.xls[i], w_.lo[i], w_.hi[i]);
+    w_.ls_state[i] = w_.lo[i] == w_.hi[i] || w_.xls[i] == w_.lo[i] ? -1 : (w_.xls[i] == w_.hi[i] ? 1 : 0);
+    w_.no_release[i] = 0;
   }
   int just_freed = -1, full_steps = 0;
   bool bland = false, at_min = false, met = false, restarted = false;
@@ -635,13 +642,13 @@ int LviSolver::BoxLeastSquares(int* iters) {
       long double axl = 0.0L;
       for (int j = 0; j < n; ++j)
         axl += static_cast<long double>(qp_->J(k, j)) *
-               (static_cast<long double>(dscale_[j]) * static_cast<long double>(xls_[j]));
+               (static_cast<long double>(w_.dscale[j]) * static_cast<long double>(w_.xls[j]));
       const double ax = static_cast<double>(axl);
-      const double e = static_cast<double>(static_cast<long double>(target_[k]) - axl);
-      ey_[k] = e;
+      const double e = static_cast<double>(static_cast<long double>(w_.target[k]) - axl);
+      w_.ey[k] = e;
       emax = std::max(emax, std::abs(e));
       axmax = std::max(axmax, std::abs(ax));
-      dmax = std::max(dmax, std::abs(target_[k]));
+      dmax = std::max(dmax, std::abs(w_.target[k]));
       e2 += e * e;
     }
     // Feasible when the primal test holds; but go on to within 1e-3 of it (or the optimum)
@@ -652,41 +659,41 @@ int LviSolver::BoxLeastSquares(int* iters) {
     if (!at_min) {
       int nf = 0;
       for (int i = 0; i < n; ++i) {
-        gx_[i] = 0.0;
-        if (ls_state_[i] != 0) continue;
-        double* col = &qa_[static_cast<size_t>(nf) * m];
-        for (int k = 0; k < m; ++k) col[k] = ac_[k * n + i];
-        free_idx_[nf++] = i;
+        w_.gx[i] = 0.0;
+        if (w_.ls_state[i] != 0) continue;
+        double* col = &w_.qa[static_cast<size_t>(nf) * m];
+        for (int k = 0; k < m; ++k) col[k] = w_.ac[k * n + i];
+        w_.free_idx[nf++] = i;
       }
       if (nf > 0) {
         const int r =
-            PivotedQr(qa_.data(), m, nf, m, kDependencyTolerance, tau_.data(), qperm_.data());
-        for (int k = 0; k < m; ++k) gy_[k] = ey_[k];
-        for (int j = 0; j < r; ++j) ApplyReflector(qa_.data(), m, m, tau_.data(), j, gy_.data());
+            PivotedQr(w_.qa.data(), m, nf, m, kDependencyTolerance, w_.tau.data(), w_.qperm.data());
+        for (int k = 0; k < m; ++k) w_.gy[k] = w_.ey[k];
+        for (int j = 0; j < r; ++j) ApplyReflector(w_.qa.data(), m, m, w_.tau.data(), j, w_.gy.data());
         for (int j = r - 1; j >= 0; --j) {
-          double s = gy_[j];
-          for (int p = j + 1; p < r; ++p) s -= qa_[static_cast<size_t>(p) * m + j] * gy_[p];
-          gy_[j] = s / qa_[static_cast<size_t>(j) * m + j];
+          double s = w_.gy[j];
+          for (int p = j + 1; p < r; ++p) s -= w_.qa[static_cast<size_t>(p) * m + j] * w_.gy[p];
+          w_.gy[j] = s / w_.qa[static_cast<size_t>(j) * m + j];
         }
-        for (int j = 0; j < r; ++j) gx_[free_idx_[qperm_[j]]] = gy_[j];
+        for (int j = 0; j < r; ++j) w_.gx[w_.free_idx[w_.qperm[j]]] = w_.gy[j];
       }
       double pmax = 0.0, xmax = 1.0;
       for (int i = 0; i < n; ++i) {
-        pmax = std::max(pmax, std::abs(gx_[i]));
-        xmax = std::max(xmax, std::abs(xls_[i]));
+        pmax = std::max(pmax, std::abs(w_.gx[i]));
+        xmax = std::max(xmax, std::abs(w_.xls[i]));
       }
       if (pmax > 1e-14 * xmax) {
         double alpha = 1.0;
         int block = -1, side = 0;
         for (int a = 0; a < nf; ++a) {
-          const int i = free_idx_[a];
-          const double p = gx_[i];
-          if (p < 0.0 && xls_[i] + alpha * p < lo_[i]) {
-            alpha = std::max(0.0, (lo_[i] - xls_[i]) / p);
+          const int i = w_.free_idx[a];
+          const double p = w_.gx[i];
+          if (p < 0.0 && w_.xls[i] + alpha * p < w_.lo[i]) {
+            alpha = std::max(0.0, (w_.lo[i] - w_.xls[i]) / p);
             block = i;
             side = -1;
-          } else if (p > 0.0 && xls_[i] + alpha * p > hi_[i]) {
-            alpha = std::max(0.0, (hi_[i] - xls_[i]) / p);
+          } else if (p > 0.0 && w_.xls[i] + alpha * p > w_.hi[i]) {
+            alpha = std::max(0.0, (w_.hi[i] - w_.xls[i]) / p);
             block = i;
             side = 1;
           }
@@ -699,32 +706,32 @@ int LviSolver::BoxLeastSquares(int* iters) {
           const int i = block;
           double ae = 0.0, aa = 0.0;
           for (int k = 0; k < m; ++k) {
-            ae += ac_[k * n + i] * ey_[k];
-            aa += ac_[k * n + i] * ac_[k * n + i];
+            ae += w_.ac[k * n + i] * w_.ey[k];
+            aa += w_.ac[k * n + i] * w_.ac[k * n + i];
           }
-          const double xi = aa > 0.0 ? Clamp(xls_[i] + ae / aa, lo_[i], hi_[i]) : xls_[i];
-          if (xi != xls_[i]) {
-            xls_[i] = xi;
-            ls_state_[i] = xi == lo_[i] ? -1 : (xi == hi_[i] ? 1 : 0);
-            std::fill(no_release_.begin(), no_release_.end(), 0);
+          const double xi = aa > 0.0 ? Clamp(w_.xls[i] + ae / aa, w_.lo[i], w_.hi[i]) : w_.xls[i];
+          if (xi != w_.xls[i]) {
+            w_.xls[i] = xi;
+            w_.ls_state[i] = xi == w_.lo[i] ? -1 : (xi == w_.hi[i] ? 1 : 0);
+            std::fill(w_.no_release.begin(), w_.no_release.end(), 0);
             at_min = false;
             continue;
           }
-          ls_state_[block] = side;
-          no_release_[block] = 1;
+          w_.ls_state[block] = side;
+          w_.no_release[block] = 1;
           at_min = true;
           continue;
         }
         for (int a = 0; a < nf; ++a) {
-          const int i = free_idx_[a];
-          xls_[i] = Clamp(xls_[i] + alpha * gx_[i], lo_[i], hi_[i]);
+          const int i = w_.free_idx[a];
+          w_.xls[i] = Clamp(w_.xls[i] + alpha * w_.gx[i], w_.lo[i], w_.hi[i]);
         }
         if (block >= 0) {
-          xls_[block] = side < 0 ? lo_[block] : hi_[block];
-          ls_state_[block] = side;
+          w_.xls[block] = side < 0 ? w_.lo[block] : w_.hi[block];
+          w_.ls_state[block] = side;
         }
         if (alpha > 0.0) {
-          std::fill(no_release_.begin(), no_release_.end(), 0);
+          std::fill(w_.no_release.begin(), w_.no_release.end(), 0);
         } else {
           bland = true;
         }
@@ -742,14 +749,14 @@ int LviSolver::BoxLeastSquares(int* iters) {
     int rel = -1;
     double best = 0.0;
     for (int i = 0; i < n; ++i) {
-      if (ls_state_[i] == 0 || lo_[i] == hi_[i] || no_release_[i]) continue;
+      if (w_.ls_state[i] == 0 || w_.lo[i] == w_.hi[i] || w_.no_release[i]) continue;
       double g = 0.0, an = 0.0;
       for (int k = 0; k < m; ++k) {
-        g -= ac_[k * n + i] * ey_[k];
-        an += ac_[k * n + i] * ac_[k * n + i];
+        g -= w_.ac[k * n + i] * w_.ey[k];
+        an += w_.ac[k * n + i] * w_.ac[k * n + i];
       }
       an = std::sqrt(an);
-      const double v = ls_state_[i] < 0 ? -g : g;  // > 0: moving inward decreases |A x - d|
+      const double v = w_.ls_state[i] < 0 ? -g : g;  // > 0: moving inward decreases |A x - d|
       if (!(v > 1e-12 * an * enorm)) continue;
       if (bland) {
         rel = i;
@@ -768,22 +775,22 @@ int LviSolver::BoxLeastSquares(int* iters) {
       // the common infeasible tick) is not re-checked.
       restarted = true;
       for (int i = 0; i < n; ++i)
-        if (lo_[i] != hi_[i]) ls_state_[i] = 0;
-      std::fill(no_release_.begin(), no_release_.end(), 0);
+        if (w_.lo[i] != w_.hi[i]) w_.ls_state[i] = 0;
+      std::fill(w_.no_release.begin(), w_.no_release.end(), 0);
       bland = false;
       continue;
     }
     // The optimum: one tolerance decides. Within it but not exact (2): the target is at the
     // edge of reach, and phase 2 works on the reachable target J x.
     if (rel < 0) return emax <= ptol ? 2 : 0;
-    ls_state_[rel] = 0;
+    w_.ls_state[rel] = 0;
     just_freed = rel;
   }
   return met ? 2 : -1;
 }
 
-// Phase 2: primal active-set method on the QP from the feasible point xls_ (in the box,
-// J x = target_). The working set starts with the bounds phase 1 ended on, each kept only if
+// Phase 2: primal active-set method on the QP from the feasible point w_.xls (in the box,
+// J x = w_.target). The working set starts with the bounds phase 1 ended on, each kept only if
 // it is linearly independent of J and the bounds before it (rank of J_F unchanged), so the
 // multipliers are unique. Each step minimises on the working set (KktSolve) and moves
 // towards that minimiser until a bound blocks; a blocking bound that would make the working
@@ -791,28 +798,28 @@ int LviSolver::BoxLeastSquares(int* iters) {
 // is skipped. At a minimiser: accepted by Residual(), or the bound with the most wrong-signed
 // multiplier (Bland: the lowest index, once a zero-length step has happened) is freed; a
 // bound freed and blocking again at zero step is put back and not freed again until a step
-// of positive length. Every iterate xcur_ is feasible. True when accepted.
+// of positive length. Every iterate w_.xcur is feasible. True when accepted.
 bool LviSolver::PrimalActiveSet(int* iters) {
   const int n = n_;
   for (int i = 0; i < n; ++i) {
-    xcur_[i] = xls_[i];
-    state_[i] = lo_[i] == hi_[i] ? -1 : 0;
-    no_release_[i] = 0;
+    w_.xcur[i] = w_.xls[i];
+    w_.state[i] = w_.lo[i] == w_.hi[i] ? -1 : 0;
+    w_.no_release[i] = 0;
   }
   const int rj = RankOfFree();
   bool any = false;
   for (int i = 0; i < n; ++i)
-    if (lo_[i] != hi_[i] && ls_state_[i] != 0) {
-      state_[i] = ls_state_[i];
+    if (w_.lo[i] != w_.hi[i] && w_.ls_state[i] != 0) {
+      w_.state[i] = w_.ls_state[i];
       any = true;
     }
   if (any && RankOfFree() < rj) {  // dependent: rebuild greedily in index order
     for (int i = 0; i < n; ++i)
-      if (lo_[i] != hi_[i]) state_[i] = 0;
+      if (w_.lo[i] != w_.hi[i]) w_.state[i] = 0;
     for (int i = 0; i < n; ++i) {
-      if (lo_[i] == hi_[i] || ls_state_[i] == 0) continue;
-      state_[i] = ls_state_[i];
-      if (RankOfFree() < rj) state_[i] = 0;
+      if (w_.lo[i] == w_.hi[i] || w_.ls_state[i] == 0) continue;
+      w_.state[i] = w_.ls_state[i];
+      if (RankOfFree() < rj) w_.state[i] = 0;
     }
   }
   int just_freed = -1;
@@ -827,9 +834,9 @@ bool LviSolver::PrimalActiveSet(int* iters) {
     if (!KktSolve()) return false;
     double pmax = 0.0, xmax = 1.0;
     for (int i = 0; i < n; ++i) {
-      pmax = std::max(pmax, std::abs(xs_[i] - xcur_[i]));
-      xmax = std::max(xmax, std::abs(xcur_[i]));
-      two_ago_[i] = 0;  // here: excluded from the ratio test
+      pmax = std::max(pmax, std::abs(w_.xs[i] - w_.xcur[i]));
+      xmax = std::max(xmax, std::abs(w_.xcur[i]));
+      w_.two_ago[i] = 0;  // here: excluded from the ratio test
     }
     double alpha = 1.0;
     int block = -1, side = 0;
@@ -838,52 +845,52 @@ bool LviSolver::PrimalActiveSet(int* iters) {
         alpha = 1.0;
         block = -1;
         for (int i = 0; i < n; ++i) {
-          if (state_[i] != 0 || two_ago_[i]) continue;
-          const double p = xs_[i] - xcur_[i];
-          if (p < 0.0 && xcur_[i] + alpha * p < lo_[i]) {
-            alpha = std::max(0.0, (lo_[i] - xcur_[i]) / p);
+          if (w_.state[i] != 0 || w_.two_ago[i]) continue;
+          const double p = w_.xs[i] - w_.xcur[i];
+          if (p < 0.0 && w_.xcur[i] + alpha * p < w_.lo[i]) {
+            alpha = std::max(0.0, (w_.lo[i] - w_.xcur[i]) / p);
             block = i;
             side = -1;
-          } else if (p > 0.0 && xcur_[i] + alpha * p > hi_[i]) {
-            alpha = std::max(0.0, (hi_[i] - xcur_[i]) / p);
+          } else if (p > 0.0 && w_.xcur[i] + alpha * p > w_.hi[i]) {
+            alpha = std::max(0.0, (w_.hi[i] - w_.xcur[i]) / p);
             block = i;
             side = 1;
           }
         }
         if (block < 0 || (block == freed_last && alpha <= 0.0)) break;
-        state_[block] = side;  // dependency check before adding the bound
+        w_.state[block] = side;  // dependency check before adding the bound
         const bool dependent = m_ > 0 && RankOfFree() < rj;
-        state_[block] = 0;
+        w_.state[block] = 0;
         if (!dependent) break;
-        two_ago_[block] = 1;
+        w_.two_ago[block] = 1;
       }
     }
     if (block >= 0) {
       if (block == freed_last && alpha <= 0.0) {
-        state_[block] = side;
-        no_release_[block] = 1;
+        w_.state[block] = side;
+        w_.no_release[block] = 1;
         continue;
       }
       for (int i = 0; i < n; ++i)
-        if (state_[i] == 0)
-          xcur_[i] = Clamp(xcur_[i] + alpha * (xs_[i] - xcur_[i]), lo_[i], hi_[i]);
-      xcur_[block] = side < 0 ? lo_[block] : hi_[block];
-      state_[block] = side;
+        if (w_.state[i] == 0)
+          w_.xcur[i] = Clamp(w_.xcur[i] + alpha * (w_.xs[i] - w_.xcur[i]), w_.lo[i], w_.hi[i]);
+      w_.xcur[block] = side < 0 ? w_.lo[block] : w_.hi[block];
+      w_.state[block] = side;
       if (alpha > 0.0) {
-        std::fill(no_release_.begin(), no_release_.end(), 0);
+        std::fill(w_.no_release.begin(), w_.no_release.end(), 0);
       } else {
         bland = true;
       }
       continue;
     }
-    for (int i = 0; i < n; ++i) xcur_[i] = xs_[i] = Clamp(xs_[i], lo_[i], hi_[i]);
+    for (int i = 0; i < n; ++i) w_.xcur[i] = w_.xs[i] = Clamp(w_.xs[i], w_.lo[i], w_.hi[i]);
     if (Residual()) return true;
     int rel = -1;
     double worst = 0.0;
     for (int i = 0; i < n; ++i) {
-      if (state_[i] == 0 || lo_[i] == hi_[i] || no_release_[i]) continue;
-      const double nu = nu_[i] / dscale_[i];  // original units, as dtol_
-      const double v = state_[i] < 0 ? -nu : nu;
+      if (w_.state[i] == 0 || w_.lo[i] == w_.hi[i] || w_.no_release[i]) continue;
+      const double nu = w_.nu[i] / w_.dscale[i];  // original units, as dtol_
+      const double v = w_.state[i] < 0 ? -nu : nu;
       if (!(v > dtol_)) continue;
       if (bland) {
         rel = i;
@@ -895,14 +902,15 @@ bool LviSolver::PrimalActiveSet(int* iters) {
       }
     }
     if (rel < 0) return false;  // no bound to free, yet not accepted (round-off)
-    state_[rel] = 0;
+    w_.state[rel] = 0;
     just_freed = rel;
   }
   return false;
 }
 
+// The discrete method: scale, then the phases (file comment) until one accepts, then the
+// answer in the original variables with its status. Each step below is one function.
 void LviSolver::SolveDiscrete(const QpProblem& qp) {
-  const int n = n_, m = m_;
   ScaleProblem(qp);
   const bool warm = settings_.warm_start && have_warm_;
   have_warm_ = true;
@@ -910,134 +918,166 @@ void LviSolver::SolveDiscrete(const QpProblem& qp) {
     SolveProjection(qp, warm);
     return;
   }
-  for (int i = 0; i < n; ++i) {
-    state_[i] = warm ? prev_state_[i] : 0;
-    if (lo_[i] == hi_[i]) state_[i] = -1;
-    if ((state_[i] < 0 && lo_[i] == -kInf) || (state_[i] > 0 && hi_[i] == kInf)) state_[i] = 0;
+  StartActiveSet(warm);
+  DiscreteRun run;
+  RunPhases(warm, &run);
+  info_.phase = run.reached;
+  if (!run.done) FallBackToBestPoint(run);
+  FinishDiscrete(&run);
+}
+
+// The first working set: the previous solve's (warm) or all free; fixed variables (lo = hi)
+// at their bound; never a bound at infinity.
+void LviSolver::StartActiveSet(bool warm) {
+  for (int i = 0; i < n_; ++i) {
+    int& s = w_.state[i];
+    s = warm ? w_.prev_state[i] : 0;
+    if (w_.lo[i] == w_.hi[i]) s = -1;
+    if ((s < 0 && w_.lo[i] == -kInf) || (s > 0 && w_.hi[i] == kInf)) s = 0;
   }
-  int iters = 0;
-  bool done = false;
-  double best = kInf;
-  // Phase 0: primal-dual active set from the warm set.
-  auto phase0 = [&]() {
-    for (int s = 0; s < settings_.active_set_steps; ++s) {
-      if (s > 0 && iters >= settings_.max_iterations) break;
-      if (s > 1 && TimeUp()) break;  // from the third solve (normal ticks need one or two)
-      ++iters;
-      ++info_.kkt_solves;
-      if (!KktSolve()) break;
-      const bool ok = Residual();
-      if (info_.relative_residual < best) {
-        best = info_.relative_residual;
-        std::copy(xs_.begin(), xs_.end(), best_x_.begin());
-        std::copy(ys_.begin(), ys_.end(), best_y_.begin());
-      }
-      if (ok) {
-        // Accepted, but a phase-0 point may leave the box by up to the primal tolerance: the
-        // answer is the clamped point, which must pass too; else the exact phases decide.
-        bool out = false;
-        for (int i = 0; i < n; ++i) out |= x_[i] < lo0_[i] || x_[i] > hi0_[i];
-        if (!out) return true;
-        for (int i = 0; i < n; ++i) xs_[i] = Clamp(x_[i], lo0_[i], hi0_[i]) / dscale_[i];
-        if (Residual()) return true;
-        break;
-      }
-      std::copy(state_.begin(), state_.end(), last_state_.begin());
-      if (!IdentifyActiveSet()) break;  // consistent set that does not pass: exact phases
-      if (s > 0 && std::equal(state_.begin(), state_.end(), two_ago_.begin())) break;  // 2-cycle
-      std::copy(last_state_.begin(), last_state_.end(), two_ago_.begin());
+}
+
+// Phase 0: primal-dual active set from the current working set. Keeps the best point (by
+// relative residual) in best_x / best_y. True when accepted.
+bool LviSolver::PhaseZero(DiscreteRun* run) {
+  const int n = n_;
+  for (int s = 0; s < settings_.active_set_steps; ++s) {
+    if (s > 0 && run->iters >= settings_.max_iterations) break;
+    if (s > 1 && TimeUp()) break;  // from the third solve (normal ticks need one or two)
+    ++run->iters;
+    ++info_.kkt_solves;
+    if (!KktSolve()) break;
+    const bool ok = Residual();
+    if (info_.relative_residual < run->best) {
+      run->best = info_.relative_residual;
+      std::copy(w_.xs.begin(), w_.xs.end(), w_.best_x.begin());
+      std::copy(w_.ys.begin(), w_.ys.end(), w_.best_y.begin());
     }
-    return false;
-  };
-  int feasible = 1;  // phase 1's answer: 1 feasible, 0 infeasible, -1 stopped
-  int reached = 0;   // last phase entered
-  auto relax = [&]() {  // out of reach: the QP on the reachable target J x_ls
-    for (int k = 0; k < m; ++k) {
-      double s = 0.0;
-      for (int j = 0; j < n; ++j) s += qp.J(k, j) * dscale_[j] * xls_[j];
-      target_[k] = s;
-      ds_[k] = rscale_[k] * s;
+    if (ok) {
+      // Accepted, but a phase-0 point may leave the box by up to the primal tolerance: the
+      // answer is the clamped point, which must pass too; else the exact phases decide.
+      bool out = false;
+      for (int i = 0; i < n; ++i) out |= x_[i] < w_.lo0[i] || x_[i] > w_.hi0[i];
+      if (!out) return true;
+      for (int i = 0; i < n; ++i) w_.xs[i] = Clamp(x_[i], w_.lo0[i], w_.hi0[i]) / w_.dscale[i];
+      if (Residual()) return true;
+      break;
     }
-  };
+    std::copy(w_.state.begin(), w_.state.end(), w_.last_state.begin());
+    if (!IdentifyActiveSet()) break;  // consistent set that does not pass: exact phases
+    if (s > 0 && std::equal(w_.state.begin(), w_.state.end(), w_.two_ago.begin())) break;  // 2-cycle
+    std::copy(w_.last_state.begin(), w_.last_state.end(), w_.two_ago.begin());
+  }
+  return false;
+}
+
+// Out of reach: the rows' target becomes the reachable J x_ls (phase 1's point).
+void LviSolver::RelaxTarget() {
+  const QpProblem& qp = *qp_;
+  for (int k = 0; k < m_; ++k) {
+    double s = 0.0;
+    for (int j = 0; j < n_; ++j) s += qp.J(k, j) * w_.dscale[j] * w_.xls[j];
+    w_.target[k] = s;
+    w_.ds[k] = w_.rscale[k] * s;
+  }
+}
+
+// Phase 1 from the point in xls; relaxes the target when the QP is out of reach.
+void LviSolver::RunBoxLeastSquares(DiscreteRun* run) {
+  run->reached = 1;
+  run->feasible = BoxLeastSquares(&run->iters);
+  if (run->feasible == 0 || run->feasible == 2) RelaxTarget();
+}
+
+bool LviSolver::CanContinue(const DiscreteRun& run) const {
+  return !run.done && !info_.time_capped && run.iters < settings_.max_iterations;
+}
+
+// The phases in their order. After an out-of-reach tick (typically so is this one): phase 1
+// first, from the previous point, then phase 0 from the previous set on the QP it leaves,
+// then phase 2. Else phase 0, then phases 1 and 2 from its best point.
+void LviSolver::RunPhases(bool warm, DiscreteRun* run) {
+  const int n = n_;
   if (warm && prev_infeasible_) {
-    // The previous tick was out of reach (typically so is this one): phase 1 first, from the
-    // previous point, then phase 0 from the previous set on the QP it leaves.
-    reached = 1;
-    for (int i = 0; i < n; ++i) xls_[i] = x_[i] / dscale_[i];
-    feasible = BoxLeastSquares(&iters);
-    if (feasible == 0 || feasible == 2) relax();
-    if (feasible >= 0) {
-      done = phase0();
-      if (!done && !info_.time_capped && iters < settings_.max_iterations) {
-        reached = 2;
-        done = PrimalActiveSet(&iters);
-      }
-    }
+    for (int i = 0; i < n; ++i) w_.xls[i] = x_[i] / w_.dscale[i];
+    RunBoxLeastSquares(run);
+    if (run->feasible < 0) return;
+    run->done = PhaseZero(run);
+    if (!CanContinue(*run)) return;
   } else {
-    done = phase0();
-    if (!done && !info_.time_capped && iters < settings_.max_iterations) {
-      reached = 1;
-      for (int i = 0; i < n; ++i)
-        xls_[i] = best < kInf ? best_x_[i] : (warm ? x_[i] / dscale_[i] : 0.0);
-      feasible = BoxLeastSquares(&iters);
-      if (feasible == 0 || feasible == 2) relax();
-      if (feasible >= 0) {
-        reached = 2;
-        done = PrimalActiveSet(&iters);
-      }
+    run->done = PhaseZero(run);
+    if (!CanContinue(*run)) return;
+    for (int i = 0; i < n; ++i)
+      w_.xls[i] = run->best < kInf ? w_.best_x[i] : (warm ? x_[i] / w_.dscale[i] : 0.0);
+    RunBoxLeastSquares(run);
+    if (run->feasible < 0) return;  // (phase 2 runs even if phase 1 met the cap: it stops itself)
+  }
+  run->reached = 2;
+  run->done = PrimalActiveSet(&run->iters);
+}
+
+// Stopped (time cap, budget, or round-off): the best point found that is in the box, and the
+// active set read off it.
+void LviSolver::FallBackToBestPoint(const DiscreteRun& run) {
+  const int n = n_;
+  if (run.reached == 2) {
+    for (int i = 0; i < n; ++i) w_.xs[i] = w_.xcur[i];  // feasible
+  } else if (run.reached == 1) {
+    for (int i = 0; i < n; ++i) w_.xs[i] = w_.xls[i];  // in the box, |Jx - d| not above the start
+    std::fill(w_.ys.begin(), w_.ys.end(), 0.0);
+  } else if (run.best < kInf) {
+    for (int i = 0; i < n; ++i) w_.xs[i] = Clamp(w_.best_x[i], w_.lo[i], w_.hi[i]);
+    std::copy(w_.best_y.begin(), w_.best_y.end(), w_.ys.begin());
+  } else {
+    for (int i = 0; i < n; ++i) w_.xs[i] = Clamp(0.0, w_.lo[i], w_.hi[i]);
+    std::fill(w_.ys.begin(), w_.ys.end(), 0.0);
+  }
+  for (int i = 0; i < n; ++i) {
+    int& s = w_.state[i];
+    s = w_.lo[i] == w_.hi[i] || w_.xs[i] <= w_.lo[i] ? -1 : (w_.xs[i] >= w_.hi[i] ? 1 : 0);
+    if ((s < 0 && w_.lo[i] == -kInf) || (s > 0 && w_.hi[i] == kInf)) s = 0;
+  }
+}
+
+// The answer against d (an out-of-reach run solved against the reachable target), inside the
+// box, the warm start for the next solve, and the status.
+void LviSolver::FinishDiscrete(DiscreteRun* run) {
+  const QpProblem& qp = *qp_;
+  const int n = n_;
+  const bool out_of_reach = run->feasible == 0 || run->feasible == 2;
+  if (out_of_reach) {  // report against d; y stays the reachable-target QP's
+    for (int k = 0; k < m_; ++k) {
+      w_.target[k] = qp.d[k];
+      w_.ds[k] = w_.rscale[k] * qp.d[k];
     }
   }
-  info_.phase = reached;
-  if (!done) {
-    // Stopped (time cap, budget, or round-off): the best point found that is in the box.
-    if (reached == 2) {
-      for (int i = 0; i < n; ++i) xs_[i] = xcur_[i];  // feasible
-    } else if (reached == 1) {
-      for (int i = 0; i < n; ++i) xs_[i] = xls_[i];  // in the box, |Jx - d| not above the start
-      std::fill(ys_.begin(), ys_.end(), 0.0);
-    } else if (best < kInf) {
-      for (int i = 0; i < n; ++i) xs_[i] = Clamp(best_x_[i], lo_[i], hi_[i]);
-      std::copy(best_y_.begin(), best_y_.end(), ys_.begin());
-    } else {
-      for (int i = 0; i < n; ++i) xs_[i] = Clamp(0.0, lo_[i], hi_[i]);
-      std::fill(ys_.begin(), ys_.end(), 0.0);
-    }
-    for (int i = 0; i < n; ++i) {
-      state_[i] = lo_[i] == hi_[i] || xs_[i] <= lo_[i] ? -1 : (xs_[i] >= hi_[i] ? 1 : 0);
-      if ((state_[i] < 0 && lo_[i] == -kInf) || (state_[i] > 0 && hi_[i] == kInf)) state_[i] = 0;
-    }
-  }
-  if (feasible == 0 || feasible == 2) {  // report against d; y stays the reachable-target QP's
-    for (int k = 0; k < m; ++k) {
-      target_[k] = qp.d[k];
-      ds_[k] = rscale_[k] * qp.d[k];
-    }
-  }
-  if (feasible == 2) {
-    done = Residual() && done;  // the edge-of-reach answer must pass the test against d
-  } else if (feasible == 0 || !done) {
+  if (run->feasible == 2) {
+    run->done = Residual() && run->done;  // the edge-of-reach answer must pass the test against d
+  } else if (run->feasible == 0 || !run->done) {
     Residual();
   }
-  {
-    // The answer is always inside the box: an accepted phase-0 point may leave it by up to
-    // the primal tolerance; clamp it and re-check (the status is that of the clamped point).
-    bool out = false;
-    for (int i = 0; i < n; ++i) out |= x_[i] < lo0_[i] || x_[i] > hi0_[i];
-    if (out) {
-      for (int i = 0; i < n; ++i) xs_[i] = Clamp(x_[i], lo0_[i], hi0_[i]) / dscale_[i];
-      const bool ok = Residual();
-      for (int i = 0; i < n; ++i) x_[i] = Clamp(x_[i], lo0_[i], hi0_[i]);
-      done = done && ok;
-    }
+  // The answer is always inside the box: an accepted phase-0 point may leave it by up to
+  // the primal tolerance; clamp it and re-check (the status is that of the clamped point).
+  bool out = false;
+  for (int i = 0; i < n; ++i) out |= x_[i] < w_.lo0[i] || x_[i] > w_.hi0[i];
+  if (out) {
+    for (int i = 0; i < n; ++i) w_.xs[i] = Clamp(x_[i], w_.lo0[i], w_.hi0[i]) / w_.dscale[i];
+    const bool ok = Residual();
+    for (int i = 0; i < n; ++i) x_[i] = Clamp(x_[i], w_.lo0[i], w_.hi0[i]);
+    run->done = run->done && ok;
   }
-  std::copy(state_.begin(), state_.end(), prev_state_.begin());
-  info_.iterations = iters;
+  std::copy(w_.state.begin(), w_.state.end(), w_.prev_state.begin());
+  info_.iterations = run->iters;
   info_.active_bounds = 0;
-  for (int i = 0; i < n; ++i) info_.active_bounds += state_[i] != 0;
-  prev_infeasible_ = feasible == 0;
-  if (inverted_ || feasible == 0) {
+  for (int i = 0; i < n; ++i) info_.active_bounds += w_.state[i] != 0;
+  prev_infeasible_ = run->feasible == 0;
+  SetStatus(run->done, run->feasible == 0);
+}
+
+void LviSolver::SetStatus(bool accepted, bool infeasible) {
+  if (inverted_ || infeasible) {
     info_.status = Status::kInfeasible;
-  } else if (done) {
+  } else if (accepted) {
     info_.status = Status::kSolved;
   } else if (info_.relative_residual <= settings_.inaccurate_tolerance) {
     info_.status = Status::kInaccurate;
@@ -1054,14 +1094,14 @@ void LviSolver::SolveProjection(const QpProblem& qp, bool warm) {
   const int n = n_, m = m_;
   info_.phase = 3;
   int iters = 0;
-  for (int i = 0; i < n; ++i) xls_[i] = warm ? x_[i] / dscale_[i] : 0.0;
+  for (int i = 0; i < n; ++i) w_.xls[i] = warm ? x_[i] / w_.dscale[i] : 0.0;
   const int feasible = m > 0 ? BoxLeastSquares(&iters) : 1;
   if (feasible == 0) {
-    for (int i = 0; i < n; ++i) xs_[i] = xls_[i];
-    std::fill(ys_.begin(), ys_.end(), 0.0);
+    for (int i = 0; i < n; ++i) w_.xs[i] = w_.xls[i];
+    std::fill(w_.ys.begin(), w_.ys.end(), 0.0);
   } else {
-    for (int i = 0; i < n; ++i) xs_[i] = Clamp(warm ? x_[i] / dscale_[i] : 0.0, lo_[i], hi_[i]);
-    for (int k = 0; k < m; ++k) ys_[k] = warm ? y_[k] / rscale_[k] : 0.0;
+    for (int i = 0; i < n; ++i) w_.xs[i] = Clamp(warm ? x_[i] / w_.dscale[i] : 0.0, w_.lo[i], w_.hi[i]);
+    for (int k = 0; k < m; ++k) w_.ys[k] = warm ? y_[k] / w_.rscale[k] : 0.0;
   }
   bool done = false;
   double best = kInf;
@@ -1072,8 +1112,8 @@ void LviSolver::SolveProjection(const QpProblem& qp, bool warm) {
     const bool ok = Residual();
     if (info_.relative_residual < best) {
       best = info_.relative_residual;
-      std::copy(xs_.begin(), xs_.end(), best_x_.begin());
-      std::copy(ys_.begin(), ys_.end(), best_y_.begin());
+      std::copy(w_.xs.begin(), w_.xs.end(), w_.best_x.begin());
+      std::copy(w_.ys.begin(), w_.ys.end(), w_.best_y.begin());
     }
     if (ok) {
       done = true;
@@ -1081,50 +1121,42 @@ void LviSolver::SolveProjection(const QpProblem& qp, bool warm) {
     }
   }
   if (feasible != 0 && !done && best < kInf) {
-    for (int i = 0; i < n; ++i) xs_[i] = Clamp(best_x_[i], lo_[i], hi_[i]);
-    std::copy(best_y_.begin(), best_y_.end(), ys_.begin());
+    for (int i = 0; i < n; ++i) w_.xs[i] = Clamp(w_.best_x[i], w_.lo[i], w_.hi[i]);
+    std::copy(w_.best_y.begin(), w_.best_y.end(), w_.ys.begin());
   }
   Residual();
-  for (int i = 0; i < n; ++i) x_[i] = Clamp(x_[i], lo0_[i], hi0_[i]);
+  for (int i = 0; i < n; ++i) x_[i] = Clamp(x_[i], w_.lo0[i], w_.hi0[i]);
   for (int i = 0; i < n; ++i)
-    prev_state_[i] = lo_[i] == hi_[i] || xs_[i] <= lo_[i] ? -1 : (xs_[i] >= hi_[i] ? 1 : 0);
+    w_.prev_state[i] = w_.lo[i] == w_.hi[i] || w_.xs[i] <= w_.lo[i] ? -1 : (w_.xs[i] >= w_.hi[i] ? 1 : 0);
   info_.iterations = iters;
   info_.active_bounds = 0;
-  for (int i = 0; i < n; ++i) info_.active_bounds += prev_state_[i] != 0;
-  if (inverted_ || feasible == 0) {
-    info_.status = Status::kInfeasible;
-  } else if (done) {
-    info_.status = Status::kSolved;
-  } else if (info_.relative_residual <= settings_.inaccurate_tolerance) {
-    info_.status = Status::kInaccurate;
-  } else {
-    info_.status = Status::kMaxIterations;
-  }
+  for (int i = 0; i < n; ++i) info_.active_bounds += w_.prev_state[i] != 0;
+  SetStatus(done, feasible == 0);
 }
 
 // The paper's network (30), du/dt = gamma (I + M') (P_Omega(u - (M u + q)) - u), integrated
-// by explicit Euler over network_dt (at least network_substeps steps, more if needed for
+// by explicit Euler over network_dt_s (at least network_substeps steps, more if needed for
 // stability); u persists across calls.
 void LviSolver::SolveNetwork(const QpProblem& qp) {
   const int n = n_, m = m_;
   inverted_ = false;
   for (int i = 0; i < n; ++i) {
-    dscale_[i] = 1.0;
+    w_.dscale[i] = 1.0;
     double lo = qp.xi_lower[i], hi = qp.xi_upper[i];
     if (lo > hi) {
       lo = hi = 0.5 * (lo + hi);
       inverted_ = true;
     }
-    lo_[i] = lo0_[i] = lo;
-    hi_[i] = hi0_[i] = hi;
+    w_.lo[i] = w_.lo0[i] = lo;
+    w_.hi[i] = w_.hi0[i] = hi;
   }
-  for (int k = 0; k < m; ++k) rscale_[k] = 1.0;
+  for (int k = 0; k < m; ++k) w_.rscale[k] = 1.0;
   if (!net_init_ || !settings_.warm_start) {
-    std::fill(net_u_.begin(), net_u_.end(), 0.0);
+    std::fill(w_.net_u.begin(), w_.net_u.end(), 0.0);
     net_init_ = true;
   }
-  double* u = net_u_.data();
-  double* du = net_du_.data();
+  double* u = w_.net_u.data();
+  double* du = w_.net_du.data();
   // Explicit Euler is stable for h gamma |I + M'| |M| < 2: take at least that many substeps
   // (bounded by network_max_substeps), so a large gamma does not blow the network up.
   double mnorm = 0.0;
@@ -1140,52 +1172,44 @@ void LviSolver::SolveNetwork(const QpProblem& qp) {
     mnorm = std::max(mnorm, r);
   }
   const double gamma = settings_.gamma;
-  const double needed = std::ceil(settings_.network_dt * gamma * (1.0 + mnorm) * mnorm);
+  const double needed = std::ceil(settings_.network_dt_s * gamma * (1.0 + mnorm) * mnorm);
   const int substeps = static_cast<int>(
       std::min<double>(settings_.network_max_substeps,
                        std::max<double>(settings_.network_substeps, needed)));
-  const double h = settings_.network_dt / substeps;
+  const double h = settings_.network_dt_s / substeps;
   for (int s = 0; s < substeps; ++s) {
     for (int i = 0; i < n; ++i) {
       double g = qp.b[i];
       for (int j = 0; j < n; ++j) g += qp.W(i, j) * u[j];
       for (int k = 0; k < m; ++k) g -= qp.J(k, i) * u[n + k];
-      ex_[i] = Clamp(u[i] - g, lo_[i], hi_[i]) - u[i];  // P(u - (Mu + q)) - u, x part
+      w_.ex[i] = Clamp(u[i] - g, w_.lo[i], w_.hi[i]) - u[i];  // P(u - (Mu + q)) - u, x part
     }
     for (int k = 0; k < m; ++k) {
       double g = -qp.d[k];
       for (int j = 0; j < n; ++j) g += qp.J(k, j) * u[j];
-      ey_[k] = -g;
+      w_.ey[k] = -g;
     }
     for (int i = 0; i < n; ++i) {
-      double v = ex_[i];
-      for (int j = 0; j < n; ++j) v += qp.W(j, i) * ex_[j];
-      for (int k = 0; k < m; ++k) v += qp.J(k, i) * ey_[k];
+      double v = w_.ex[i];
+      for (int j = 0; j < n; ++j) v += qp.W(j, i) * w_.ex[j];
+      for (int k = 0; k < m; ++k) v += qp.J(k, i) * w_.ey[k];
       du[i] = gamma * v;
     }
     for (int k = 0; k < m; ++k) {
-      double v = ey_[k];
-      for (int j = 0; j < n; ++j) v -= qp.J(k, j) * ex_[j];
+      double v = w_.ey[k];
+      for (int j = 0; j < n; ++j) v -= qp.J(k, j) * w_.ex[j];
       du[n + k] = gamma * v;
     }
     for (int i = 0; i < n + m; ++i) u[i] += h * du[i];
   }
   for (int i = 0; i < n; ++i) {
-    xs_[i] = u[i];
+    w_.xs[i] = u[i];
     xdot_[i] = du[i];
   }
-  for (int k = 0; k < m; ++k) ys_[k] = u[n + k];
+  for (int k = 0; k < m; ++k) w_.ys[k] = u[n + k];
   const bool ok = Residual();
   info_.iterations = substeps;
-  if (inverted_) {
-    info_.status = Status::kInfeasible;
-  } else if (ok) {
-    info_.status = Status::kSolved;
-  } else if (info_.relative_residual <= settings_.inaccurate_tolerance) {
-    info_.status = Status::kInaccurate;
-  } else {
-    info_.status = Status::kMaxIterations;
-  }
+  SetStatus(ok, false);
 }
 
 }  // namespace lvi::qp

@@ -14,6 +14,7 @@
 // No heap allocation inside Solve (tested with EIGEN_RUNTIME_NO_MALLOC).
 
 #include <chrono>
+#include <limits>
 #include <vector>
 
 #include <Eigen/Core>
@@ -34,10 +35,11 @@ const char* ToString(Status status);  // "solved", "inaccurate", "infeasible", "
 
 enum class Method {
   kDiscrete,   // active-set method with Cholesky KKT solves (default; LviSolver)
-  kNetwork,    // the paper's network (30); LviSolver: QP held over network_dt per call;
+  kNetwork,    // the paper's network (30); LviSolver: QP held over network_dt_s per call;
                // qp::QpSolver / qp::LviNetwork: against the QP interpolated between ticks
   kProjection, // the paper's inversion-free iteration: qp::PcSolver (not LviSolver)
 };
+const char* ToString(Method method);  // "discrete", "network", "projection"
 
 struct Settings {
   Method method = Method::kDiscrete;
@@ -57,17 +59,15 @@ struct Settings {
   bool warm_start = true;
   // Network mode (eq. 30): gamma and the integration step per Solve call.
   double gamma = 1e4;
-  double network_dt = 1e-3;            // s of network time per controller tick
+  double network_dt_s = 1e-3;            // s of network time per controller tick
   int network_substeps = 100;          // minimum Euler substeps per call
   int network_max_substeps = 100000;   // upper bound on the stability-driven substep count
-  double network_settle_time = 0.0;    // qp::LviNetwork only: start-up settling, s (lvi_network.h)
+  double network_settle_time_s = 0.0;    // qp::LviNetwork only: start-up settling, s (lvi_network.h)
   bool network_scaling = false;        // qp::LviNetwork only: run (30) on the Jacobi-scaled LVI
   // Discrete method ingredients (each can be switched off to measure it, docs/SOLVER.md):
   bool scaling = true;        // Jacobi scaling D = diag(W)^-1/2 of x and unit rows of J
   bool active_set = true;     // active-set phases (off: 94LVI projection-contraction only)
   int active_set_steps = 12;  // primal-dual active-set (KKT) solves before the exact fallback
-  int projection_period = 10; // unused since the exact phases replaced the projection fallback
-                              // (kept for source compatibility)
   double rank_tolerance = 1e-10;  // KKT solve: pivoted-QR rank decision, relative to the first
                                   // pivot (dependency checks and phase 1 use 1e-13)
 };
@@ -122,7 +122,24 @@ class LviSolver {
   bool Validate(const QpProblem& qp);
   void FillInvalid();
   bool TimeUp();
+  // One discrete solve's progress across its phases (SolveDiscrete and its steps).
+  struct DiscreteRun {
+    int iters = 0;            // iterations so far (all phases)
+    bool done = false;        // a phase accepted its point
+    double best = std::numeric_limits<double>::infinity();  // best phase-0 relative residual
+    int feasible = 1;         // phase 1's answer: 1 feasible, 0 infeasible, 2 edge of reach, -1 stopped
+    int reached = 0;          // last phase entered (Info::phase)
+  };
   void SolveDiscrete(const QpProblem& qp);
+  void StartActiveSet(bool warm);
+  bool PhaseZero(DiscreteRun* run);
+  void RelaxTarget();
+  void RunBoxLeastSquares(DiscreteRun* run);
+  bool CanContinue(const DiscreteRun& run) const;
+  void RunPhases(bool warm, DiscreteRun* run);
+  void FallBackToBestPoint(const DiscreteRun& run);
+  void FinishDiscrete(DiscreteRun* run);
+  void SetStatus(bool accepted, bool infeasible);
   void SolveProjection(const QpProblem& qp, bool warm);
   void SolveNetwork(const QpProblem& qp);
   void ScaleProblem(const QpProblem& qp);
@@ -142,23 +159,63 @@ class LviSolver {
   Info info_;
   const QpProblem* qp_ = nullptr;
   Eigen::VectorXd x_, y_, xdot_;
-  // Workspace (sized once). Row-major raw buffers: scaled W (n x n), J (m x n), etc.
-  std::vector<double> ws_, js_, bs_, ds_, lo_, hi_, lo0_, hi0_, dscale_, rscale_, target_;
-  std::vector<double> xs_, ys_, nu_, ex_, ey_, gx_, gy_, best_x_, best_y_;
-  std::vector<double> chol_, xmat_, tvec_, rhs_f_, rhs_m_, fixed_, tau_, qa_, ac_, ev_;
-  std::vector<double> xls_, xcur_;
-  std::vector<int> state_, prev_state_, ls_state_, last_state_, free_idx_, perm_, qperm_, two_ago_;
-  std::vector<char> no_release_;
-  int nfree_ = 0, rank_ = 0;
-  double ptol_ = 0.0, dtol_ = 0.0;
-  bool have_warm_ = false;
-  bool prev_infeasible_ = false;
-  bool inverted_ = false;
-  double cpu_start_ns_ = -1.0;  // thread CPU time at the first cap check of this solve
+  // Everything a solve works in, sized once by Resize (the constructor); nothing in Solve
+  // allocates. "Scaled" = the Jacobi-scaled space of ScaleProblem: x = D xs, D = diag(W)^-1/2,
+  // rows of J D scaled to unit norm by R (JacobiScaling, qp_problem.h). Matrices are row-major
+  // raw buffers unless noted. n = variables, m = equality rows.
+  struct Workspace {
+    void Resize(int n, int m);
+    // The scaled problem (ScaleProblem).
+    std::vector<double> ws;      // n x n  D W D
+    std::vector<double> js;      // m x n  R J D
+    std::vector<double> bs;      // n      D b
+    std::vector<double> ds;      // m      R d (or R times the reachable target)
+    std::vector<double> lo, hi;  // n      scaled box D^-1 xi-+ (inverted box: midpoint)
+    std::vector<double> lo0, hi0;  // n    the same box unscaled
+    std::vector<double> dscale;  // n      D
+    std::vector<double> rscale;  // m      R
+    std::vector<double> target;  // m      the rows' target: d, or J x_ls when out of reach
+    // Iterates and residual vectors (scaled).
+    std::vector<double> xs, ys;  // n, m   current primal / equality-dual iterate
+    std::vector<double> nu;      // n      D (W x + b - J'y), the box multipliers
+    std::vector<double> ex, ey;  // n, m   LVI residual e(u) (projection step, network)
+    std::vector<double> gx, gy;  // n, m   (I + M')e, least-squares steps, R11 solves
+    std::vector<double> best_x, best_y;  // n, m  best phase-0 / projection point so far
+    // KKT factorisation (KktFactor / KktBackSolve).
+    std::vector<double> chol;    // n x n  Cholesky factor L of W_FF (stride n)
+    std::vector<double> xmat;    // n x max(m,1), column-major: X = L^-1 J_F', then its QR
+    std::vector<double> tvec;    // n      the free part of the solve's x
+    std::vector<double> rhs_f;   // n      right-hand side, free rows
+    std::vector<double> rhs_m;   // m      right-hand side of the rows; y on return
+    std::vector<double> fixed;   // n      values of the fixed (active) variables
+    std::vector<double> tau;     // max(n,m)+1  Householder coefficients
+    std::vector<double> qa;      // m x n, column-major: J_F for rank checks / least squares
+    std::vector<double> ac;      // m x n  J D (rows unscaled) for phase 1
+    std::vector<double> ev;      // m      R11' solve scratch
+    std::vector<double> xls;     // n      phase 1's box least-squares point
+    std::vector<double> xcur;    // n      phase 2's feasible iterate
+    // Active sets (-1 lower, 0 free, +1 upper).
+    std::vector<int> state;      // n      current working / active set
+    std::vector<int> prev_state; // n      the previous solve's final set (warm start, xdot)
+    std::vector<int> ls_state;   // n      phase 1's set
+    std::vector<int> last_state; // n      phase 0: the set before the last update
+    std::vector<int> two_ago;    // n      phase 0: two updates ago (2-cycle test); phase 2 skip marks
+    std::vector<int> free_idx;   // n      indices of the free variables
+    std::vector<int> perm, qperm;  // max(n,m)+1  column permutations of the pivoted QRs
+    std::vector<char> no_release;  // n    bounds not to free again until a positive step
+    int nfree = 0;               // free variables in the last factorisation
+    int rank = 0;                // numerical rank of X in the last factorisation
+    // Network state u = [x; y] (unscaled), persists across calls in kNetwork.
+    std::vector<double> net_u, net_du;  // n + m
+  };
+  Workspace w_;
+  double ptol_ = 0.0, dtol_ = 0.0;  // the last Residual()'s primal / stationarity tolerances
+  bool have_warm_ = false;          // a previous solve exists (warm start)
+  bool prev_infeasible_ = false;    // the previous solve was out of reach
+  bool inverted_ = false;           // this QP has an inverted box (xi-_i > xi+_i)
+  double cpu_start_ns_ = -1.0;      // thread CPU time at the first cap check of this solve, ns
   int time_checks_ = 0;
-  // Network state u = [x; y] (unscaled) persists across calls in kNetwork.
-  std::vector<double> net_u_, net_du_;
-  bool net_init_ = false;
+  bool net_init_ = false;           // kNetwork: net_u holds a state
 };
 
 }  // namespace lvi::qp

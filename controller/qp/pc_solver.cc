@@ -79,16 +79,10 @@ bool PcSolver::Validate(const QpProblem& qp) const { return QpInputOk(qp, n_, m_
 void PcSolver::Scale(const QpProblem& qp) {
   const int n = n_, m = m_;
   inverted_ = false;
-  for (int i = 0; i < n; ++i) dsc_[i] = settings_.scaling ? 1.0 / std::sqrt(qp.W(i, i)) : 1.0;
+  JacobiScaling(qp, settings_.scaling, dsc_.data(), rsc_.data());
   for (int i = 0; i < n; ++i)
     for (int j = 0; j < n; ++j) ws_[i * n + j] = dsc_[i] * qp.W(i, j) * dsc_[j];
   for (int k = 0; k < m; ++k) {
-    double s = 0.0;
-    for (int j = 0; j < n; ++j) {
-      const double v = qp.J(k, j) * dsc_[j];
-      s += v * v;
-    }
-    rsc_[k] = (settings_.scaling && s > 0.0) ? 1.0 / std::sqrt(s) : 1.0;
     for (int j = 0; j < n; ++j) js_[k * n + j] = rsc_[k] * qp.J(k, j) * dsc_[j];
     ds_[k] = rsc_[k] * qp.d[k];
   }

@@ -59,4 +59,21 @@ inline bool QpInputOk(const QpProblem& qp, int n, int m) {
   return true;
 }
 
+// The Jacobi scaling every solver runs in (LviSolver, PcSolver, LviNetwork; one definition):
+// x = D xs with D = diag(W)^-1/2 (so the scaled W has a unit diagonal and the box stays a box),
+// and each row k of J D scaled by R_k to unit norm (R_k = 1 for a zero row). enabled = false:
+// D = R = 1. dscale has n entries, rscale m; heap-free. Assumes QpInputOk(qp).
+inline void JacobiScaling(const QpProblem& qp, bool enabled, double* dscale, double* rscale) {
+  const int n = qp.n(), m = qp.m();
+  for (int i = 0; i < n; ++i) dscale[i] = enabled ? 1.0 / std::sqrt(qp.W(i, i)) : 1.0;
+  for (int k = 0; k < m; ++k) {
+    double s = 0.0;
+    for (int j = 0; j < n; ++j) {
+      const double v = qp.J(k, j) * dscale[j];
+      s += v * v;
+    }
+    rscale[k] = (enabled && s > 0.0) ? 1.0 / std::sqrt(s) : 1.0;
+  }
+}
+
 }  // namespace lvi::qp

@@ -26,23 +26,14 @@ PcSettings MakePcSettings(const Settings& s) {
 NetworkSettings MakeNetworkSettings(const Settings& s) {
   NetworkSettings p;
   p.gamma = s.gamma;
-  p.dt = s.network_dt;
+  p.dt_s = s.network_dt_s;
   p.min_substeps = s.network_substeps;
   p.max_substeps = std::max(s.network_max_substeps, s.network_substeps);
   p.tolerance = s.tolerance;
   p.inaccurate_tolerance = s.inaccurate_tolerance;
-  p.settle_time = s.network_settle_time;
+  p.settle_time_s = s.network_settle_time_s;
   p.scaling = s.network_scaling;
   return p;
-}
-
-const char* ToString(Method method) {
-  switch (method) {
-    case Method::kDiscrete: return "discrete";
-    case Method::kNetwork: return "network";
-    case Method::kProjection: return "projection";
-  }
-  return "unknown";
 }
 
 Status ToStatus(PcStatus status) {

@@ -10,7 +10,7 @@
 //                LVI iteration, inversion-free (matrix-vector products and the projection onto
 //                Omega only); xdot from the same iteration on the differentiated KKT system.
 //   kNetwork     "network": LviNetwork (lvi_network.h), the paper's network (30) integrated
-//                over each tick (network_dt, the controller sets 1 / rate_hz) against the QP
+//                over each tick (network_dt_s, the controller sets 1 / rate_hz) against the QP
 //                interpolated between ticks; xdot is the network's own dx/dt.
 //
 // Info is LviSolver's: iterations = projection steps of the solution plus those of the
@@ -30,7 +30,6 @@ namespace lvi::qp {
 
 PcSettings MakePcSettings(const Settings& s);
 NetworkSettings MakeNetworkSettings(const Settings& s);
-const char* ToString(Method method);  // "discrete", "network", "projection"
 Status ToStatus(PcStatus status);
 
 class QpSolver {

@@ -59,7 +59,7 @@ TEST(SolverMethodTest, ScenarioSelectsTheMethod) {
     EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
   }
   const Scenario s = WithSolver("paper", "network_settle_time = 0.5\nnetwork_scaling = true\n");
-  EXPECT_EQ(s.solver.network_settle_time, 0.5);
+  EXPECT_EQ(s.solver.network_settle_time_s, 0.5);
   EXPECT_TRUE(s.solver.network_scaling);
   EXPECT_THROW(WithSolver("paper", "network_settle_time = -1.0\n"), ScenarioError);
 }
@@ -69,7 +69,7 @@ TEST(SolverMethodTest, NetworkStepFollowsTheRate) {
     Scenario s = WithSolver("paper", "method = \"network\"\n");
     s.rate_hz = rate;
     Controller ctl(s);
-    EXPECT_DOUBLE_EQ(ctl.solver_settings().network_dt, 1.0 / rate);
+    EXPECT_DOUBLE_EQ(ctl.solver_settings().network_dt_s, 1.0 / rate);
   }
 }
 

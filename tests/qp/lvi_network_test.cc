@@ -74,13 +74,13 @@ TEST(LviNetworkTest, XdotOfTheMovingQpIsTheSolutionsRate) {
   const MovingKnown mk = MakeMoving(23);
   NetworkSettings s;
   s.gamma = 1e5;
-  s.dt = 1e-3;
+  s.dt_s = 1e-3;
   NetworkSettings held = s;
   held.interpolate = false;
   LviNetwork net(6, 3, s), old(6, 3, held);
   const int ticks = 300;
   for (int tick = 0; tick <= ticks; ++tick) {
-    const QpProblem qp = mk.At(tick * s.dt);
+    const QpProblem qp = mk.At(tick * s.dt_s);
     net.Step(qp);
     old.Step(qp);
   }
@@ -89,7 +89,7 @@ TEST(LviNetworkTest, XdotOfTheMovingQpIsTheSolutionsRate) {
   EXPECT_LE((net.xdot() - mk.v).cwiseAbs().maxCoeff(), 1e-6 * vmax);
   EXPECT_GE((old.xdot() - mk.v).cwiseAbs().maxCoeff(), 0.5 * vmax);
   // x lags the moving solution by a small constant: the lag (gamma A)^-1 v is O(v / gamma).
-  const Eigen::VectorXd xstar = mk.k.x + ticks * s.dt * mk.v;
+  const Eigen::VectorXd xstar = mk.k.x + ticks * s.dt_s * mk.v;
   EXPECT_LE((net.x() - xstar).cwiseAbs().maxCoeff(), 1e-3);
 }
 
@@ -114,7 +114,7 @@ TEST(LviNetworkTest, StateSurvivesAFailedTickOnlyResetClearsIt) {
 TEST(LviNetworkTest, SettleTimeStartsFromASettledNetwork) {
   const MovingKnown mk = MakeMoving(31);
   NetworkSettings s;
-  s.settle_time = 1.0;
+  s.settle_time_s = 1.0;
   LviNetwork net(6, 3, s);
   net.Step(mk.At(0.0));
   EXPECT_LE(LviResidual(mk.At(0.0), net.x(), net.y()), 1e-8);
@@ -125,8 +125,8 @@ TEST(LviNetworkTest, SubstepsFollowDtAndGammaAndBadInputIsRejected) {
   std::mt19937 rng(33);
   const KnownQp k = MakeKnownQp(rng, 6, 3, 10, 1, 1, 0);
   NetworkSettings s1, s2;
-  s1.dt = 1e-3;
-  s2.dt = 2e-3;
+  s1.dt_s = 1e-3;
+  s2.dt_s = 2e-3;
   LviNetwork a(6, 3, s1), b(6, 3, s2);
   a.Step(k.qp);
   b.Step(k.qp);
@@ -137,7 +137,7 @@ TEST(LviNetworkTest, SubstepsFollowDtAndGammaAndBadInputIsRejected) {
   EXPECT_EQ(a.Step(nan).status, PcStatus::kInvalidInput);
   EXPECT_THROW(LviNetwork(6, 3, [] {
                  NetworkSettings s;
-                 s.dt = 0.0;
+                 s.dt_s = 0.0;
                  return s;
                }()),
                std::invalid_argument);

@@ -324,7 +324,7 @@ TEST(LviSolverTest, NetworkModeConvergesOnFixedQp) {
   Settings s;
   s.method = Method::kNetwork;
   s.gamma = 1e4;
-  s.network_dt = 1e-3;
+  s.network_dt_s = 1e-3;
   s.network_substeps = 200;
   LviSolver dut(6, 3, s);
   double first = 0.0;
