@@ -188,6 +188,45 @@ LviSolver::LviSolver(int n, int m, const Settings& settings) : n_(n), m_(m), set
   w_.Resize(n, m);
 }
 
+LviSolver::LviSolver(int n, int m, int r, const Settings& settings) : LviSolver(n, m, settings) {
+  if (r < 0) throw std::invalid_argument("LviSolver: expected r >= 0, got " + std::to_string(r));
+  if (r > 0 && settings.method == Method::kNetwork)
+    throw std::invalid_argument("LviSolver: method network does not take inequality rows (r = " +
+                                std::to_string(r) + "); use discrete or projection");
+  r_ = r;
+  lambda_.setZero(r);
+  if (r > 0) {
+    lift_ = std::make_unique<RowLift>(n, m, r);
+    inner_ = std::make_unique<LviSolver>(n + r, m + r, settings);
+  }
+}
+
+const Info& LviSolver::SolveRows(const QpProblem& qp, const QpDerivative* dqp) {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (!QpInputOk(qp, n_, m_, r_) || (dqp != nullptr && !DerivativeOk(*dqp, n_, m_, r_))) {
+    info_ = Info();
+    FillInvalid();
+    lambda_.setZero();
+  } else {
+    lift_->Build(qp);
+    const QpProblem& l = lift_->lifted();
+    if (dqp != nullptr) lift_->BuildDerivative(qp, *dqp);
+    info_ = dqp != nullptr ? inner_->Solve(l, lift_->lifted_derivative()) : inner_->Solve(l);
+    x_ = inner_->x().head(n_);
+    y_ = inner_->y().head(m_);
+    lambda_ = inner_->y().tail(r_);
+    xdot_ = inner_->xdot().head(n_);
+    int box = 0;  // the box bounds at x (the inner count includes the slacks)
+    for (int i = 0; i < n_; ++i) box += x_[i] == qp.xi_lower[i] || x_[i] == qp.xi_upper[i];
+    info_.active_bounds = box;
+    info_.active_rows = ActiveRows(lambda_);
+    info_.row_violation = RowViolation(qp, x_);
+  }
+  info_.solve_us =
+      std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
+  return info_;
+}
+
 void LviSolver::Workspace::Resize(int n, int m) {
   const auto nn = static_cast<size_t>(n), mm = static_cast<size_t>(m);
   const size_t mn1 = std::max<size_t>(mm, 1);
@@ -229,6 +268,8 @@ void LviSolver::Reset() {
   x_.setZero();
   y_.setZero();
   xdot_.setZero();
+  lambda_.setZero();
+  if (inner_) inner_->Reset();
 }
 
 const Info& LviSolver::Solve(const QpProblem& qp) { return SolveImpl(qp, nullptr); }
@@ -248,6 +289,7 @@ void LviSolver::FillInvalid() {
 bool LviSolver::Validate(const QpProblem& qp) { return QpInputOk(qp, n_, m_); }
 
 const Info& LviSolver::SolveImpl(const QpProblem& qp, const QpDerivative* dqp) {
+  if (r_ > 0) return SolveRows(qp, dqp);
   const auto t0 = std::chrono::steady_clock::now();
   info_ = Info();
   if (!Validate(qp) ||

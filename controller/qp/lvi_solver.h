@@ -15,11 +15,13 @@
 
 #include <chrono>
 #include <limits>
+#include <memory>
 #include <vector>
 
 #include <Eigen/Core>
 
 #include "controller/qp/qp_problem.h"
+#include "controller/qp/row_lift.h"
 #include "controller/qp/schemes.h"
 
 namespace lvi::qp {
@@ -85,6 +87,10 @@ struct Info {
   int phase = 0;                  // last phase run: 0 primal-dual active set, 1 box least squares,
                                   // 2 primal active set, 3 projection (active_set off)
   bool time_capped = false;       // the time cap stopped this solve
+  // Inequality rows (r > 0 only; their residuals are part of primal/dual/kkt above, which are
+  // those of the lifted QP, row_lift.h):
+  int active_rows = 0;            // rows with a nonzero multiplier at the returned solution
+  double row_violation = 0.0;     // max_k max(a-_k - A_k x, A_k x - a+_k, 0) at the returned x
 };
 
 // Iterations: one 94LVI projection step or one active-set KKT solve counts as one.
@@ -96,9 +102,17 @@ struct Info {
 // reachable J x), y = that QP's multipliers, status kInfeasible; never NaN.
 // NaN/Inf in W, b, J, d (or NaN in a bound; +-inf bounds are allowed) or sizes that differ
 // from (n, m): kInvalidInput, x = y = xdot = 0, no iteration.
+//
+// Inequality rows a- <= A x <= a+ (r > 0, the constructor's r; the QP must then carry exactly r
+// rows): solved as the lifted QP of row_lift.h in z = [x; s] by an inner LviSolver of size
+// (n + r, m + r); x, y as above, lambda() the rows' multipliers (>= 0 at an active lower side,
+// <= 0 at an active upper side, 0 inactive). Rows with no common point with the box and J x = d
+// (or a- > a+): status kInfeasible, as for the box (the row's slack is then fixed at the
+// midpoint of an inverted row). Method kNetwork does not take rows (the constructor throws).
 class LviSolver {
  public:
   LviSolver(int n, int m, const Settings& settings = Settings());
+  LviSolver(int n, int m, int r, const Settings& settings);
   // Solves `qp`, warm-started from the previous solution when settings.warm_start.
   // xdot() is 0 in the discrete method (use the overload below), the network's dx/dt in kNetwork.
   const Info& Solve(const QpProblem& qp);
@@ -111,14 +125,17 @@ class LviSolver {
   // dx/dt of the solution along the problem's motion (for velocity-level schemes,
   // this is the joint acceleration). See the implementation header for how.
   const Eigen::VectorXd& xdot() const;
+  const Eigen::VectorXd& lambda() const { return lambda_; }  // r: the rows' multipliers
   const Info& info() const;
   void Reset();  // forget the warm start
   const Settings& settings() const { return settings_; }
   int n() const { return n_; }
   int m() const { return m_; }
+  int r() const { return r_; }
 
  private:
   const Info& SolveImpl(const QpProblem& qp, const QpDerivative* dqp);
+  const Info& SolveRows(const QpProblem& qp, const QpDerivative* dqp);  // r > 0
   bool Validate(const QpProblem& qp);
   void FillInvalid();
   bool TimeUp();
@@ -154,11 +171,14 @@ class LviSolver {
   int BoxLeastSquares(int* iters);       // 1 feasible, 0 infeasible, -1 stopped (cap)
   bool PrimalActiveSet(int* iters);      // from the feasible xls_; true if accepted
 
-  int n_, m_;
+  int n_, m_, r_ = 0;
   Settings settings_;
   Info info_;
   const QpProblem* qp_ = nullptr;
-  Eigen::VectorXd x_, y_, xdot_;
+  Eigen::VectorXd x_, y_, xdot_, lambda_;
+  // r > 0: the lifted QP and the solver of size (n + r, m + r) that solves it.
+  std::unique_ptr<RowLift> lift_;
+  std::unique_ptr<LviSolver> inner_;
   // Everything a solve works in, sized once by Resize (the constructor); nothing in Solve
   // allocates. "Scaled" = the Jacobi-scaled space of ScaleProblem: x = D xs, D = diag(W)^-1/2,
   // rows of J D scaled to unit norm by R (JacobiScaling, qp_problem.h). Matrices are row-major

@@ -62,6 +62,51 @@ PcSolver::PcSolver(int n, int m, const PcSettings& s) : n_(n), m_(m), settings_(
   for (auto* v : {&ds_, &rsc_, &ys_, &fy_, &ty_, &ey_, &my_, &vy_, &gd_, &dyp_}) v->assign(mm, 0.0);
   state_.assign(nn, 0);
   beta_ = dbeta_ = s.beta0;
+  gq_.setZero(n);
+  hq_.setZero(m);
+}
+
+PcSolver::PcSolver(int n, int m, int r, const PcSettings& s) : PcSolver(n, m, s) {
+  if (r < 0) throw std::invalid_argument("PcSolver: expected r >= 0, got " + std::to_string(r));
+  r_ = r;
+  lambda_.setZero(r);
+  if (r > 0) {
+    lift_ = std::make_unique<RowLift>(n, m, r);
+    inner_ = std::make_unique<PcSolver>(n + r, m + r, s);
+  }
+}
+
+const PcInfo& PcSolver::SolveDerivative(const QpProblem& qp, const QpDerivative& dqp) {
+  if (r_ > 0) {
+    xdot_.setZero();
+    if (!solved_ || !DerivativeOk(dqp, n_, m_, r_)) {
+      dinfo_ = PcInfo();
+      dinfo_.status = PcStatus::kInvalidInput;
+      return dinfo_;
+    }
+    lift_->BuildDerivative(qp, dqp);
+    dinfo_ = inner_->SolveDerivative(lift_->lifted(), lift_->lifted_derivative());
+    xdot_ = inner_->xdot().head(n_);
+    return dinfo_;
+  }
+  if (!DerivativeOk(dqp, n_, m_, 0)) {
+    dinfo_ = PcInfo();
+    dinfo_.status = PcStatus::kInvalidInput;
+    xdot_.setZero();
+    return dinfo_;
+  }
+  for (int i = 0; i < n_; ++i) {
+    double g = dqp.b[i];
+    for (int j = 0; j < n_; ++j) g += dqp.W(i, j) * x_[j];
+    for (int k = 0; k < m_; ++k) g -= dqp.J(k, i) * y_[k];
+    gq_[i] = g;
+  }
+  for (int k = 0; k < m_; ++k) {
+    double h = dqp.d[k];
+    for (int j = 0; j < n_; ++j) h -= dqp.J(k, j) * x_[j];
+    hq_[k] = h;
+  }
+  return SolveDerivative(qp, gq_, hq_, dqp.xi_lower, dqp.xi_upper);
 }
 
 void PcSolver::Reset() {
@@ -72,6 +117,8 @@ void PcSolver::Reset() {
   xdot_.setZero();
   std::fill(dxp_.begin(), dxp_.end(), 0.0);
   std::fill(dyp_.begin(), dyp_.end(), 0.0);
+  lambda_.setZero();
+  if (inner_) inner_->Reset();
 }
 
 bool PcSolver::Validate(const QpProblem& qp) const { return QpInputOk(qp, n_, m_); }
@@ -296,6 +343,26 @@ void PcSolver::Finish(const QpProblem& qp, PcInfo* info) const {
 const PcInfo& PcSolver::Solve(const QpProblem& qp) {
   info_ = PcInfo();
   solved_ = false;
+  if (r_ > 0) {
+    if (!QpInputOk(qp, n_, m_, r_)) {
+      x_.setZero();
+      y_.setZero();
+      lambda_.setZero();
+      info_.status = PcStatus::kInvalidInput;
+      info_.kkt_residual = info_.primal_residual = info_.dual_residual = kInf;
+      return info_;
+    }
+    lift_->Build(qp);
+    info_ = inner_->Solve(lift_->lifted());
+    x_ = inner_->x().head(n_);
+    y_ = inner_->y().head(m_);
+    lambda_ = inner_->y().tail(r_);
+    int box = 0;
+    for (int i = 0; i < n_; ++i) box += x_[i] == qp.xi_lower[i] || x_[i] == qp.xi_upper[i];
+    info_.active_bounds = box;
+    solved_ = info_.status == PcStatus::kSolved || info_.status == PcStatus::kInaccurate;
+    return info_;
+  }
   if (!Validate(qp)) {
     x_.setZero();
     y_.setZero();
@@ -342,7 +409,7 @@ const PcInfo& PcSolver::SolveDerivative(const QpProblem& qp, const Eigen::Vector
   const int n = n_, m = m_;
   dinfo_ = PcInfo();
   xdot_.setZero();
-  if (!solved_ || g.size() != n || h.size() != m || dlo.size() != n || dhi.size() != n ||
+  if (r_ > 0 || !solved_ || g.size() != n || h.size() != m || dlo.size() != n || dhi.size() != n ||
       !g.allFinite() || !h.allFinite()) {
     dinfo_.status = PcStatus::kInvalidInput;
     return dinfo_;

@@ -39,11 +39,13 @@
 // not converge and stops at the cap with status kMaxIterations (finite x, never NaN).
 // No heap allocation in Solve/SolveDerivative (workspace sized in the constructor).
 
+#include <memory>
 #include <vector>
 
 #include <Eigen/Core>
 
 #include "controller/qp/qp_problem.h"
+#include "controller/qp/row_lift.h"
 
 namespace lvi::qp {
 
@@ -88,6 +90,10 @@ class PcSolver {
  public:
   // Throws std::invalid_argument for n < 1, m < 0 or settings out of range.
   PcSolver(int n, int m, const PcSettings& settings = PcSettings());
+  // With r inequality rows a- <= A x <= a+ (QpProblem::A): the same iteration on the lifted
+  // LVI of row_lift.h (u = [x; s; y; lambda], Omega = box x [a-, a+] x R^(m+r)) by an inner
+  // PcSolver of size (n + r, m + r); still only products with M and the projection.
+  PcSolver(int n, int m, int r, const PcSettings& settings);
 
   const PcInfo& Solve(const QpProblem& qp);
   // After a Solve of the same qp that returned kSolved or kInaccurate: xdot, the solution's
@@ -97,16 +103,22 @@ class PcSolver {
   const PcInfo& SolveDerivative(const QpProblem& qp, const Eigen::VectorXd& g,
                                 const Eigen::VectorXd& h, const Eigen::VectorXd& dlo,
                                 const Eigen::VectorXd& dhi);
+  // The same from the QP's derivative: g = dW x + db - dJ'y, h = dd - dJ x (r = 0), or the
+  // lifted derivative (row_lift.h) on the inner solver (r > 0; the overload above is then
+  // kInvalidInput). Heap-free.
+  const PcInfo& SolveDerivative(const QpProblem& qp, const QpDerivative& dqp);
 
   const Eigen::VectorXd& x() const { return x_; }
   const Eigen::VectorXd& y() const { return y_; }
   const Eigen::VectorXd& xdot() const { return xdot_; }
+  const Eigen::VectorXd& lambda() const { return lambda_; }  // r: the rows' multipliers
   const PcInfo& info() const { return info_; }
   const PcInfo& derivative_info() const { return dinfo_; }
   void Reset();  // forget the warm start (x, y, xdot, beta)
   const PcSettings& settings() const { return settings_; }
   int n() const { return n_; }
   int m() const { return m_; }
+  int r() const { return r_; }
 
  private:
   bool Validate(const QpProblem& qp) const;
@@ -124,10 +136,13 @@ class PcSolver {
               double* xs, double* ys, double* beta, double target, int budget, PcInfo* info);
   void Finish(const QpProblem& qp, PcInfo* info) const;
 
-  int n_, m_;
+  int n_, m_, r_ = 0;
   PcSettings settings_;
   PcInfo info_, dinfo_;
-  Eigen::VectorXd x_, y_, xdot_;
+  Eigen::VectorXd x_, y_, xdot_, lambda_;
+  Eigen::VectorXd gq_, hq_;  // SolveDerivative(qp, dqp): g and h
+  std::unique_ptr<RowLift> lift_;     // r > 0
+  std::unique_ptr<PcSolver> inner_;   // r > 0: size (n + r, m + r)
   // Workspace (sized once). Row-major: scaled W (n x n), scaled J (m x n).
   std::vector<double> ws_, js_, bs_, ds_, lo_, hi_, dsc_, rsc_;
   std::vector<double> xs_, ys_, fx_, fy_, tx_, ty_, ex_, ey_, mx_, my_;

@@ -1,8 +1,10 @@
 #pragma once
-// The unified QP of the paper (eqs. 23-25):
-//   min 1/2 x'Wx + b'x   s.t.   J x = d,   xi_lower <= x <= xi_upper
+// The unified QP of the paper (eqs. 23-25), with optional general inequality rows:
+//   min 1/2 x'Wx + b'x   s.t.   J x = d,   xi_lower <= x <= xi_upper,   a_lower <= A x <= a_upper
 // x is n joint accelerations (rad/s^2, acceleration-level schemes) or n joint
-// velocities (rad/s, velocity-level schemes); J is m x n.
+// velocities (rad/s, velocity-level schemes); J is m x n; A is r x n (r = 0 by default: the
+// paper's QP). A row may be one-sided (a_lower = -inf or a_upper = +inf). docs/SOLVER.md,
+// "Inequality rows", derives the LVI these rows give and how the solvers treat them.
 // Storage is sized once (Resize) and reused every tick.
 
 #include <cmath>
@@ -14,17 +16,22 @@ namespace lvi::qp {
 
 struct QpProblem {
   QpProblem() = default;
-  QpProblem(int n, int m) { Resize(n, m); }
-  void Resize(int n, int m) {
+  QpProblem(int n, int m, int r = 0) { Resize(n, m, r); }
+  // Rows start unconstrained (a_lower = -inf, a_upper = +inf).
+  void Resize(int n, int m, int r = 0) {
     W.setZero(n, n);
     b.setZero(n);
     J.setZero(m, n);
     d.setZero(m);
     xi_lower.setZero(n);
     xi_upper.setZero(n);
+    A.setZero(r, n);
+    a_lower.setConstant(r, -std::numeric_limits<double>::infinity());
+    a_upper.setConstant(r, std::numeric_limits<double>::infinity());
   }
   int n() const { return static_cast<int>(b.size()); }
   int m() const { return static_cast<int>(d.size()); }
+  int r() const { return static_cast<int>(a_lower.size()); }
 
   Eigen::MatrixXd W;         // n x n, symmetric positive definite
   Eigen::VectorXd b;         // n
@@ -32,13 +39,47 @@ struct QpProblem {
   Eigen::VectorXd d;         // m
   Eigen::VectorXd xi_lower;  // n  (eq. 14 or 22)
   Eigen::VectorXd xi_upper;  // n
+  Eigen::MatrixXd A;         // r x n  inequality rows (empty: none)
+  Eigen::VectorXd a_lower;   // r      (-inf allowed: no lower side)
+  Eigen::VectorXd a_upper;   // r      (+inf allowed: no upper side)
+};
+
+// Time derivatives of the QP's data along the motion, for the exact sensitivity xdot of the
+// solution (LviSolver::Solve(qp, dqp)). Sized like the QP; entries of infinite bounds ignored.
+struct QpDerivative {
+  QpDerivative() = default;
+  QpDerivative(int n, int m, int r = 0) { Resize(n, m, r); }
+  void Resize(int n, int m, int r = 0) {
+    W.setZero(n, n);
+    b.setZero(n);
+    J.setZero(m, n);
+    d.setZero(m);
+    xi_lower.setZero(n);
+    xi_upper.setZero(n);
+    A.setZero(r, n);
+    a_lower.setZero(r);
+    a_upper.setZero(r);
+  }
+  Eigen::MatrixXd W;         // dW/dt
+  Eigen::VectorXd b;         // db/dt
+  Eigen::MatrixXd J;         // dJ/dt (Jdot)
+  Eigen::VectorXd d;         // dd/dt
+  Eigen::VectorXd xi_lower;  // dxi-/dt
+  Eigen::VectorXd xi_upper;  // dxi+/dt
+  // Inequality rows (QpProblem::A): dA/dt, da-/dt, da+/dt. Left empty (0 rows) for a QP with
+  // rows, they count as zero (rows fixed in time).
+  Eigen::MatrixXd A;
+  Eigen::VectorXd a_lower;
+  Eigen::VectorXd a_upper;
 };
 
 // The input check every solver applies before it iterates (LviSolver, PcSolver, LviNetwork):
 // sizes (n, m); W, b, J, d finite; W's diagonal positive (W positive definite is assumed, its
 // diagonal is checked); bounds not NaN, xi_lower != +inf and xi_upper != -inf (an infinite bound
-// on its own side is allowed). Heap-free.
-inline bool QpInputOk(const QpProblem& qp, int n, int m) {
+// on its own side is allowed). Rows: exactly r of them (r = 0: A has no rows, a_lower and
+// a_upper are empty), A finite, a_lower/a_upper not NaN, a_lower != +inf, a_upper != -inf
+// (a_lower > a_upper is allowed here: the solvers report it as infeasible). Heap-free.
+inline bool QpInputOk(const QpProblem& qp, int n, int m, int r = 0) {
   constexpr double kInf = std::numeric_limits<double>::infinity();
   if (qp.W.rows() != n || qp.W.cols() != n || qp.b.size() != n || qp.J.rows() != m ||
       qp.J.cols() != n || qp.d.size() != m || qp.xi_lower.size() != n || qp.xi_upper.size() != n)
@@ -55,6 +96,15 @@ inline bool QpInputOk(const QpProblem& qp, int n, int m) {
     if (!std::isfinite(qp.d[k])) return false;
     for (int j = 0; j < n; ++j)
       if (!std::isfinite(qp.J(k, j))) return false;
+  }
+  if (qp.A.rows() != r || qp.a_lower.size() != r || qp.a_upper.size() != r) return false;
+  if (r > 0 && qp.A.cols() != n) return false;
+  for (int k = 0; k < r; ++k) {
+    if (std::isnan(qp.a_lower[k]) || std::isnan(qp.a_upper[k]) || qp.a_lower[k] == kInf ||
+        qp.a_upper[k] == -kInf)
+      return false;
+    for (int j = 0; j < n; ++j)
+      if (!std::isfinite(qp.A(k, j))) return false;
   }
   return true;
 }

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <stdexcept>
+#include <string>
 
 namespace lvi::qp {
 namespace {
@@ -9,6 +11,15 @@ namespace {
 Settings DiscreteOnly(Settings s) {
   s.method = Method::kDiscrete;
   return s;
+}
+
+int CheckRows(int r, const Settings& s) {
+  if (r < 0) throw std::invalid_argument("QpSolver: expected r >= 0, got " + std::to_string(r));
+  if (r > 0 && s.method == Method::kNetwork)
+    throw std::invalid_argument(
+        "QpSolver: method network does not take inequality rows (r = " + std::to_string(r) +
+        "); use discrete or projection");
+  return r;
 }
 
 }  // namespace
@@ -47,13 +58,20 @@ Status ToStatus(PcStatus status) {
   return Status::kInvalidInput;
 }
 
-QpSolver::QpSolver(int n, int m, const Settings& settings)
+QpSolver::QpSolver(int n, int m, const Settings& settings) : QpSolver(n, m, 0, settings) {}
+
+QpSolver::QpSolver(int n, int m, int r, const Settings& settings)
     : settings_(settings),
-      lvi_(n, m, DiscreteOnly(settings)),
-      pc_(n, m, MakePcSettings(settings)),
+      r_(CheckRows(r, settings)),
+      lvi_(n, m, r, DiscreteOnly(settings)),
+      pc_(n, m, r, MakePcSettings(settings)),
       net_(n, m, MakeNetworkSettings(settings)) {
   g_.setZero(n);
   h_.setZero(m);
+}
+
+const Eigen::VectorXd& QpSolver::lambda() const {
+  return settings_.method == Method::kProjection ? pc_.lambda() : lvi_.lambda();
 }
 
 const Eigen::VectorXd& QpSolver::x() const {
@@ -117,7 +135,20 @@ const Info& QpSolver::SolveImpl(const QpProblem& qp, const QpDerivative* dqp) {
     FromPc(net_.Step(qp));
   } else {
     FromPc(pc_.Solve(qp));
-    if (dqp != nullptr && (info_.status == Status::kSolved || info_.status == Status::kInaccurate)) {
+    if (r_ > 0) {
+      if (info_.status != Status::kInvalidInput) {
+        info_.active_rows = ActiveRows(pc_.lambda());
+        info_.row_violation = RowViolation(qp, pc_.x());
+      }
+      if (dqp != nullptr &&
+          (info_.status == Status::kSolved || info_.status == Status::kInaccurate)) {
+        const PcInfo& di = pc_.SolveDerivative(qp, *dqp);
+        last_dit_ = di.iterations;
+        info_.iterations += di.iterations;
+        if (di.status != PcStatus::kSolved && di.status != PcStatus::kInaccurate) ++dfail_;
+      }
+    } else if (dqp != nullptr &&
+               (info_.status == Status::kSolved || info_.status == Status::kInaccurate)) {
       // Differentiated KKT system: g = Wdot x + bdot - Jdot' y, h = ddot - Jdot x.
       const bool sizes_ok = dqp->W.rows() == qp.W.rows() && dqp->W.cols() == qp.W.cols() &&
                             dqp->b.size() == g_.size() && dqp->J.rows() == qp.J.rows() &&

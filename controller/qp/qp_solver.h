@@ -35,12 +35,16 @@ Status ToStatus(PcStatus status);
 class QpSolver {
  public:
   QpSolver(int n, int m, const Settings& settings = Settings());
+  // With r inequality rows (QpProblem::A; r = 0 is the constructor above): kDiscrete and
+  // kProjection take them (lifted, row_lift.h); kNetwork throws std::invalid_argument.
+  QpSolver(int n, int m, int r, const Settings& settings);
   const Info& Solve(const QpProblem& qp);
   // Velocity-level schemes: also xdot (see the method list above).
   const Info& Solve(const QpProblem& qp, const QpDerivative& dqp);
   const Eigen::VectorXd& x() const;
   const Eigen::VectorXd& y() const;
   const Eigen::VectorXd& xdot() const;
+  const Eigen::VectorXd& lambda() const;  // r: the rows' multipliers (kDiscrete, kProjection)
   const Info& info() const { return info_; }
   // Forget everything (warm starts, the network's state).
   void Reset();
@@ -53,12 +57,14 @@ class QpSolver {
   // those solves since construction / Reset did not converge (xdot = 0 then).
   int last_derivative_iterations() const { return last_dit_; }
   long derivative_failures() const { return dfail_; }
+  int r() const { return r_; }
 
  private:
   const Info& SolveImpl(const QpProblem& qp, const QpDerivative* dqp);
   void FromPc(const PcInfo& pi);
 
   Settings settings_;
+  int r_ = 0;
   LviSolver lvi_;
   PcSolver pc_;
   LviNetwork net_;

@@ -136,7 +136,10 @@ void BuildQp(Scheme scheme, const SchemeSettings& s, const JointLimits& limits,
     throw std::invalid_argument("expected a 3 x " + std::to_string(n) + " Jacobian, got " +
                                 std::to_string(data.J.rows()) + " x " +
                                 std::to_string(data.J.cols()));
-  if (qp.n() != n || qp.m() != m || qp.W.rows() != n || qp.J.rows() != m) qp.Resize(n, m);
+  const int r = TorqueRowCount(scheme, s, n);
+  if (r > 0) CheckSize(limits.tau_max, n, "tau_max");
+  if (qp.n() != n || qp.m() != m || qp.W.rows() != n || qp.J.rows() != m || qp.r() != r)
+    qp.Resize(n, m, r);
   const Eigen::MatrixXd& H = data.H;
   switch (scheme) {
     case Scheme::kMtn:
@@ -196,6 +199,19 @@ void BuildQp(Scheme scheme, const SchemeSettings& s, const JointLimits& limits,
   } else {
     AccelerationBounds(s, limits, q, qd, qp.xi_lower, qp.xi_upper);
   }
+  // Torque rows: -tau_max - (c + g) <= H qdd <= tau_max - (c + g).
+  for (int k = 0; k < r; ++k) {
+    for (int j = 0; j < n; ++j) qp.A(k, j) = H(k, j);
+    const double bias = data.c[k] + data.g[k];
+    const double t = limits.tau_max[k];
+    qp.a_lower[k] = std::isinf(t) ? -kInf : -t - bias;
+    qp.a_upper[k] = std::isinf(t) ? kInf : t - bias;
+  }
+}
+
+int TorqueRowCount(Scheme scheme, const SchemeSettings& settings, int n) {
+  const bool qp_acc = scheme == Scheme::kMtn || scheme == Scheme::kIwt || scheme == Scheme::kMan;
+  return settings.torque_rows && qp_acc ? n : 0;
 }
 
 void BuildQpDerivative(Scheme scheme, const SchemeSettings& s, const JointLimits& limits,

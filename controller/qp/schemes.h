@@ -112,7 +112,18 @@ struct SchemeSettings {
   // it drifts (MAN: joint 5 at a steady 1 rad/s into its stop) or grows (MTN, IWT: the
   // Hollerbach-Suh instability), and the bounds of eq. (14) can then no longer be met.
   double self_motion_damping = 0.0;
+  // Joint torque limits as inequality rows of the QP, acceleration-level QP schemes only (MTN,
+  // IWT, MAN). Opt-in, not in the paper; false = the paper's QP (no rows, bit-identical).
+  // tau = H qdd + c + g must stay within +-tau_max (JointLimits::tau_max), so the QP gets the
+  // n rows   -tau_max - (c + g) <= H qdd <= tau_max - (c + g)   (A = H; an infinite tau_max_i
+  // leaves row i unconstrained): a constraint the solver meets together with J qdd = d and the
+  // box, instead of a clamp of tau after the fact. docs/SOLVER.md, "Torque rows".
+  bool torque_rows = false;
 };
+
+// Rows that BuildQp adds for (scheme, settings): n with torque_rows on an MTN/IWT/MAN scheme,
+// else 0. Size the solver (QpSolver / SoftTaskSolver's r) with it.
+int TorqueRowCount(Scheme scheme, const SchemeSettings& settings, int n);
 
 // Joint limits as the schemes use them (e.g. from model::Model). qd_max and qdd_max are
 // symmetric magnitudes (> 0; +inf allowed).
@@ -120,8 +131,9 @@ struct JointLimits {
   Eigen::VectorXd q_min, q_max;  // rad (+-inf allowed for continuous joints)
   Eigen::VectorXd qd_max;        // rad/s
   Eigen::VectorXd qdd_max;       // rad/s^2
+  Eigen::VectorXd tau_max;       // N m, symmetric (> 0; +inf allowed); used by torque_rows only
   static JointLimits FromModel(const model::Model& model) {
-    return JointLimits{model.q_min, model.q_max, model.qd_max, model.qdd_max};
+    return JointLimits{model.q_min, model.q_max, model.qd_max, model.qdd_max, model.tau_max};
   }
 };
 
@@ -132,26 +144,8 @@ struct TaskReference {
   Eigen::Vector3d rdd = Eigen::Vector3d::Zero();  // rddot_d, m/s^2
 };
 
-// Time derivatives of the QP's data along the motion, for the exact sensitivity xdot of the
-// solution (LviSolver::Solve(qp, dqp)). Sized like the QP; entries of infinite bounds ignored.
-struct QpDerivative {
-  QpDerivative() = default;
-  QpDerivative(int n, int m) { Resize(n, m); }
-  void Resize(int n, int m) {
-    W.setZero(n, n);
-    b.setZero(n);
-    J.setZero(m, n);
-    d.setZero(m);
-    xi_lower.setZero(n);
-    xi_upper.setZero(n);
-  }
-  Eigen::MatrixXd W;         // dW/dt
-  Eigen::VectorXd b;         // db/dt
-  Eigen::MatrixXd J;         // dJ/dt (Jdot)
-  Eigen::VectorXd d;         // dd/dt
-  Eigen::VectorXd xi_lower;  // dxi-/dt
-  Eigen::VectorXd xi_upper;  // dxi+/dt
-};
+// QpDerivative (the QP data's time derivatives) is in qp_problem.h.
+
 
 // Bounds of eq. (14) (acceleration level) into lower/upper (size n each); with
 // settings.joint_limit_conversion == kCascaded the cascaded form (see JointLimitConversion).
@@ -166,8 +160,9 @@ void VelocityBounds(const SchemeSettings& settings, const JointLimits& limits,
 void CriticalPositions(double eta_p, double q_min, double q_max, double* crit_lower,
                        double* crit_upper);
 
-// Fills qp (resized to n x 3 if needed) for `scheme` from the model terms in `data`
-// (H, c, g, p, J, Jdot_qd already evaluated at q, qd, e.g. by model::ComputeAll).
+// Fills qp (resized to n x 3, with TorqueRowCount rows, if needed) for `scheme` from the model
+// terms in `data` (H, c, g, p, J, Jdot_qd already evaluated at q, qd, e.g. by
+// model::ComputeAll). With settings.torque_rows: limits.tau_max must have n entries.
 void BuildQp(Scheme scheme, const SchemeSettings& settings, const JointLimits& limits,
              const model::Data& data, const Eigen::VectorXd& q, const Eigen::VectorXd& qd,
              const TaskReference& ref, QpProblem& qp);

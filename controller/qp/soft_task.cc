@@ -63,16 +63,21 @@ void BuildTaskLeastSquaresDerivative(const QpProblem& qp, const QpDerivative& dq
 }
 
 SoftTaskSolver::SoftTaskSolver(int n, int m, const Settings& settings, const SoftTaskSettings& soft)
+    : SoftTaskSolver(n, m, 0, settings, soft) {}
+
+SoftTaskSolver::SoftTaskSolver(int n, int m, int r, const Settings& settings,
+                               const SoftTaskSettings& soft)
     : n_(n),
       m_(m),
+      rows_(r),
       soft_(soft),
-      exact_(n, m, settings),
-      stage1_(n, 0, DiscreteSettings(settings)),
-      stage2_(n, m, Stage2Settings(DiscreteSettings(settings), soft_.stage2_max_iterations)),
-      qp1_(n, 0),
-      qp2_(n, m),
-      dqp1_(n, 0),
-      dqp2_(n, m) {
+      exact_(n, m, r, settings),
+      stage1_(n, 0, r, DiscreteSettings(settings)),
+      stage2_(n, m, r, Stage2Settings(DiscreteSettings(settings), soft_.stage2_max_iterations)),
+      qp1_(n, 0, r),
+      qp2_(n, m, r),
+      dqp1_(n, 0, r),
+      dqp2_(n, m, r) {
   x_.setZero(n);
   xdot_.setZero(n);
   x1_.setZero(n);
@@ -155,6 +160,25 @@ int SoftTaskSolver::CopyBox(const QpProblem& from, QpProblem& to) const {
   return inverted;
 }
 
+void SoftTaskSolver::CopyRows(const QpProblem& from, QpProblem& to) const {
+  if (rows_ == 0 || from.r() != rows_) return;  // (a mis-sized qp: the exact solve rejected it)
+  to.A = from.A;
+  to.a_lower = from.a_lower;
+  to.a_upper = from.a_upper;
+}
+
+void SoftTaskSolver::CopyRows(const QpDerivative& from, QpDerivative& to) const {
+  if (rows_ == 0) return;
+  if (from.A.rows() == rows_ && from.A.cols() == n_) to.A = from.A; else to.A.setZero();
+  if (from.a_lower.size() == rows_ && from.a_upper.size() == rows_) {
+    to.a_lower = from.a_lower;
+    to.a_upper = from.a_upper;
+  } else {
+    to.a_lower.setZero();
+    to.a_upper.setZero();
+  }
+}
+
 const SoftTaskInfo& SoftTaskSolver::SolveImpl(const QpProblem& qp, const QpDerivative* dqp) {
   info_ = SoftTaskInfo();
   const Info& e = dqp != nullptr ? exact_.Solve(qp, *dqp) : exact_.Solve(qp);
@@ -184,9 +208,11 @@ void SoftTaskSolver::Relax(const QpProblem& qp, const QpDerivative* dqp) {
   r1_.noalias() = qp.W * target_;
   qp1_.b -= (eps * TaskScale(qp)) * r1_;
   info_.inverted_bounds = CopyBox(qp, qp1_);
+  CopyRows(qp, qp1_);
   const Info* i1 = nullptr;
   if (dqp != nullptr) {
     BuildTaskLeastSquaresDerivative(qp, *dqp, eps, dqp1_);
+    CopyRows(*dqp, dqp1_);
     i1 = &stage1_.Solve(qp1_, dqp1_);
   } else {
     i1 = &stage1_.Solve(qp1_);
@@ -204,6 +230,7 @@ void SoftTaskSolver::Relax(const QpProblem& qp, const QpDerivative* dqp) {
   qp2_.J = qp.J;
   qp2_.d.noalias() = qp.J * x1_;
   CopyBox(qp, qp2_);
+  CopyRows(qp, qp2_);
   const Info* i2 = nullptr;
   if (dqp != nullptr) {
     dqp2_.W = dqp->W;
@@ -213,6 +240,7 @@ void SoftTaskSolver::Relax(const QpProblem& qp, const QpDerivative* dqp) {
     dqp2_.d.noalias() += qp.J * x1dot_;
     dqp2_.xi_lower = dqp->xi_lower;
     dqp2_.xi_upper = dqp->xi_upper;
+    CopyRows(*dqp, dqp2_);
     i2 = &stage2_.Solve(qp2_, dqp2_);
   } else {
     i2 = &stage2_.Solve(qp2_);

@@ -106,6 +106,10 @@ class SoftTaskSolver {
   // n joints, m task rows, the LVI solver's settings (shared by the three instances).
   SoftTaskSolver(int n, int m, const Settings& settings = Settings(),
                  const SoftTaskSettings& soft = SoftTaskSettings());
+  // With r inequality rows (QpProblem::A, e.g. SchemeSettings::torque_rows): every stage keeps
+  // them hard, as the box (the relaxation gives way on the task only).
+  SoftTaskSolver(int n, int m, int r, const Settings& settings,
+                 const SoftTaskSettings& soft = SoftTaskSettings());
   const SoftTaskInfo& Solve(const QpProblem& qp);
   // As Solve(qp), with xdot (velocity-level schemes).
   const SoftTaskInfo& Solve(const QpProblem& qp, const QpDerivative& dqp);
@@ -133,8 +137,10 @@ class SoftTaskSolver {
   void Relax(const QpProblem& qp, const QpDerivative* dqp);
   void Account(const Info& info);
   int CopyBox(const QpProblem& from, QpProblem& to) const;  // repairs an inverted box
+  void CopyRows(const QpProblem& from, QpProblem& to) const;
+  void CopyRows(const QpDerivative& from, QpDerivative& to) const;
 
-  int n_, m_;
+  int n_, m_, rows_ = 0;
   SoftTaskSettings soft_;
   QpSolver exact_;
   LviSolver stage1_, stage2_;
