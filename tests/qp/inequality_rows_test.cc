@@ -1,0 +1,356 @@
+// General inequality rows a- <= A x <= a+ in LviSolver (discrete), PcSolver (projection) and
+// QpSolver, against this file's own reference: for a strictly convex QP the minimiser is the
+// equality-constrained minimiser of some active set (each bound / row side at equality or
+// not) that is feasible, and no feasible equality-constrained minimiser has a lower objective;
+// so enumerating all active sets (3^(n + r) for small n, r) and keeping the feasible candidate
+// of least objective gives x* exactly, and "no feasible candidate" means infeasible.
+#include <cmath>
+#include <limits>
+#include <random>
+#include <stdexcept>
+#include <string>
+
+#include <Eigen/Dense>
+#include <gtest/gtest.h>
+
+#include "controller/qp/lvi_solver.h"
+#include "controller/qp/pc_solver.h"
+#include "controller/qp/qp_solver.h"
+
+namespace lvi::qp {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+struct Reference {
+  bool feasible = false;
+  Eigen::VectorXd x;
+  double objective = kInf;
+};
+
+double Objective(const QpProblem& qp, const Eigen::VectorXd& x) {
+  return 0.5 * x.dot(qp.W * x) + qp.b.dot(x);
+}
+
+// Max violation of all constraints of qp at x.
+double Violation(const QpProblem& qp, const Eigen::VectorXd& x) {
+  double v = qp.m() > 0 ? (qp.J * x - qp.d).cwiseAbs().maxCoeff() : 0.0;
+  for (int i = 0; i < qp.n(); ++i) v = std::max({v, qp.xi_lower[i] - x[i], x[i] - qp.xi_upper[i]});
+  for (int k = 0; k < qp.r(); ++k) {
+    const double ax = qp.A.row(k).dot(x);
+    v = std::max({v, qp.a_lower[k] - ax, ax - qp.a_upper[k]});
+  }
+  return v;
+}
+
+Reference Enumerate(const QpProblem& qp) {
+  const int n = qp.n(), m = qp.m(), r = qp.r(), c = n + r;
+  Reference best;
+  long total = 1;
+  for (int i = 0; i < c; ++i) total *= 3;
+  for (long code = 0; code < total; ++code) {
+    long t = code;
+    Eigen::MatrixXd C(m + c, n);
+    Eigen::VectorXd e(m + c);
+    int rows = 0;
+    C.topRows(m) = qp.J;
+    e.head(m) = qp.d;
+    rows = m;
+    bool skip = false;
+    for (int i = 0; i < c; ++i) {
+      const int side = static_cast<int>(t % 3) - 1;  // -1 lower, 0 off, +1 upper
+      t /= 3;
+      if (side == 0) continue;
+      const double bound = i < n ? (side < 0 ? qp.xi_lower[i] : qp.xi_upper[i])
+                                 : (side < 0 ? qp.a_lower[i - n] : qp.a_upper[i - n]);
+      if (!std::isfinite(bound)) {
+        skip = true;
+        break;
+      }
+      C.row(rows) = i < n ? Eigen::RowVectorXd::Unit(n, i) : Eigen::RowVectorXd(qp.A.row(i - n));
+      e[rows] = bound;
+      ++rows;
+    }
+    if (skip) continue;
+    Eigen::MatrixXd K = Eigen::MatrixXd::Zero(n + rows, n + rows);
+    K.topLeftCorner(n, n) = qp.W;
+    K.topRightCorner(n, rows) = C.topRows(rows).transpose();
+    K.bottomLeftCorner(rows, n) = C.topRows(rows);
+    Eigen::VectorXd rhs(n + rows);
+    rhs.head(n) = -qp.b;
+    rhs.tail(rows) = e.head(rows);
+    const Eigen::VectorXd sol = K.completeOrthogonalDecomposition().solve(rhs);
+    const Eigen::VectorXd x = sol.head(n);
+    if (!x.allFinite()) continue;
+    // The candidate must meet its own equalities (a dependent, inconsistent set does not).
+    if (rows > 0 && (C.topRows(rows) * x - e.head(rows)).cwiseAbs().maxCoeff() > 1e-9) continue;
+    if (Violation(qp, x) > 1e-9) continue;
+    const double f = Objective(qp, x);
+    if (f < best.objective) {
+      best.feasible = true;
+      best.objective = f;
+      best.x = x;
+    }
+  }
+  return best;
+}
+
+// A random QP with rows: W SPD, box around x0, m equality rows through x0, r rows with bounds
+// placed around A x0 so that some are active at the optimum and some are not; some one-sided.
+QpProblem RandomRowQp(std::mt19937& rng, int n, int m, int r) {
+  std::uniform_real_distribution<double> u(-1.0, 1.0), u01(0.0, 1.0);
+  QpProblem qp(n, m, r);
+  Eigen::MatrixXd a(n, n);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) a(i, j) = u(rng);
+  qp.W = a * a.transpose() + 0.5 * Eigen::MatrixXd::Identity(n, n);
+  Eigen::VectorXd x0(n);
+  for (int i = 0; i < n; ++i) {
+    x0[i] = 0.5 * u(rng);
+    qp.xi_lower[i] = x0[i] - (0.2 + u01(rng));
+    qp.xi_upper[i] = x0[i] + (0.2 + u01(rng));
+    qp.b[i] = 3.0 * u(rng);
+  }
+  for (int k = 0; k < m; ++k)
+    for (int j = 0; j < n; ++j) qp.J(k, j) = u(rng);
+  qp.d = qp.J * x0;
+  for (int k = 0; k < r; ++k) {
+    for (int j = 0; j < n; ++j) qp.A(k, j) = u(rng);
+    const double ax = qp.A.row(k).dot(x0);
+    const double kind = u01(rng);
+    qp.a_lower[k] = ax - 0.05 - 0.3 * u01(rng);
+    qp.a_upper[k] = ax + 0.05 + 0.3 * u01(rng);
+    if (kind < 0.25) qp.a_lower[k] = -kInf;       // upper side only
+    else if (kind < 0.5) qp.a_upper[k] = kInf;    // lower side only
+  }
+  return qp;
+}
+
+Settings Exact() {
+  Settings s;
+  s.time_cap_us = 0.0;  // exactness, not timing
+  return s;
+}
+
+Settings Projection() {
+  Settings s = Exact();
+  s.method = Method::kProjection;
+  s.max_iterations = 200000;
+  s.tolerance = 1e-10;
+  return s;
+}
+
+// Stationarity and sign conditions of the returned multipliers, checked independently:
+// W x + b - J'y - A'lambda = nu with nu >= 0 at a lower bound, <= 0 at an upper one, 0 free;
+// lambda_k >= 0 only if the lower side is active, <= 0 only if the upper one is.
+void ExpectKktSigns(const QpProblem& qp, const Eigen::VectorXd& x, const Eigen::VectorXd& y,
+                    const Eigen::VectorXd& lambda, double tol, const std::string& what) {
+  const Eigen::VectorXd nu = qp.W * x + qp.b - qp.J.transpose() * y - qp.A.transpose() * lambda;
+  for (int i = 0; i < qp.n(); ++i) {
+    const bool lo = std::abs(x[i] - qp.xi_lower[i]) <= tol, hi = std::abs(x[i] - qp.xi_upper[i]) <= tol;
+    if (!lo) {
+      EXPECT_LE(nu[i], tol) << what << " box " << i;
+    }
+    if (!hi) {
+      EXPECT_GE(nu[i], -tol) << what << " box " << i;
+    }
+  }
+  for (int k = 0; k < qp.r(); ++k) {
+    const double ax = qp.A.row(k).dot(x);
+    const bool lo = std::abs(ax - qp.a_lower[k]) <= tol, hi = std::abs(ax - qp.a_upper[k]) <= tol;
+    if (!lo) {
+      EXPECT_LE(lambda[k], tol) << what << " row " << k;
+    }
+    if (!hi) {
+      EXPECT_GE(lambda[k], -tol) << what << " row " << k;
+    }
+  }
+}
+
+TEST(InequalityRowsTest, DiscreteMatchesEnumeratedReference) {
+  std::mt19937 rng(101);
+  int active_rows = 0, inactive_rows = 0, one_sided_active = 0, cases = 0;
+  for (int t = 0; t < 60; ++t) {
+    const int n = 3 + t % 3, m = t % 3 == 0 ? 0 : 1 + t % 2, r = 1 + t % 3;
+    const QpProblem qp = RandomRowQp(rng, n, m, r);
+    const Reference ref = Enumerate(qp);
+    if (!ref.feasible) continue;
+    ++cases;
+    LviSolver dut(n, m, r, Exact());
+    const Info& info = dut.Solve(qp);
+    ASSERT_EQ(info.status, Status::kSolved) << "case " << t;
+    EXPECT_LE((dut.x() - ref.x).cwiseAbs().maxCoeff(), 1e-7) << "case " << t;
+    EXPECT_LE(info.row_violation, 1e-9);
+    ExpectKktSigns(qp, dut.x(), dut.y(), dut.lambda(), 1e-7, "case " + std::to_string(t));
+    for (int k = 0; k < r; ++k) {
+      const double ax = qp.A.row(k).dot(ref.x);
+      const bool act = std::abs(ax - qp.a_lower[k]) < 1e-9 || std::abs(ax - qp.a_upper[k]) < 1e-9;
+      active_rows += act;
+      inactive_rows += !act;
+      one_sided_active += act && (std::isinf(qp.a_lower[k]) || std::isinf(qp.a_upper[k]));
+    }
+  }
+  EXPECT_GE(cases, 40);
+  // The cases exercised both kinds of rows, and one-sided rows at their bound.
+  EXPECT_GE(active_rows, 10);
+  EXPECT_GE(inactive_rows, 10);
+  EXPECT_GE(one_sided_active, 3);
+}
+
+TEST(InequalityRowsTest, ProjectionMatchesEnumeratedReference) {
+  std::mt19937 rng(202);
+  int cases = 0;
+  for (int t = 0; t < 25; ++t) {
+    const int n = 3 + t % 2, m = t % 2, r = 1 + t % 3;
+    const QpProblem qp = RandomRowQp(rng, n, m, r);
+    const Reference ref = Enumerate(qp);
+    if (!ref.feasible) continue;
+    ++cases;
+    QpSolver dut(n, m, r, Projection());
+    const Info& info = dut.Solve(qp);
+    ASSERT_EQ(info.status, Status::kSolved) << "case " << t;
+    // Residual (29) <= 1e-10 bounds |x - x*| by ~cond * 1e-10; 1e-6 leaves room for cond ~1e4.
+    EXPECT_LE((dut.x() - ref.x).cwiseAbs().maxCoeff(), 1e-6) << "case " << t;
+    ExpectKktSigns(qp, dut.x(), dut.y(), dut.lambda(), 1e-6, "case " + std::to_string(t));
+  }
+  EXPECT_GE(cases, 15);
+}
+
+// A row that no point of the box meets: infeasible by the reference; the discrete method says
+// kInfeasible (x finite, inside the box); an inverted row (a- > a+) too, in both methods.
+TEST(InequalityRowsTest, InfeasibleRowsAreReportedInfeasible) {
+  std::mt19937 rng(303);
+  QpProblem qp = RandomRowQp(rng, 4, 1, 2);
+  qp.A.row(1) = Eigen::RowVectorXd::Unit(4, 0);
+  qp.a_lower[1] = qp.xi_upper[0] + 0.5;  // x0 >= beyond its upper bound
+  qp.a_upper[1] = kInf;
+  ASSERT_FALSE(Enumerate(qp).feasible);
+  LviSolver dut(4, 1, 2, Exact());
+  const Info& info = dut.Solve(qp);
+  EXPECT_EQ(info.status, Status::kInfeasible);
+  EXPECT_STREQ(ToString(info.status), "infeasible");
+  EXPECT_TRUE(dut.x().allFinite());
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_GE(dut.x()[i], qp.xi_lower[i]);
+    EXPECT_LE(dut.x()[i], qp.xi_upper[i]);
+  }
+  EXPECT_GT(info.row_violation, 0.4);  // reported: how far the row is from being met
+
+  QpProblem inverted = RandomRowQp(rng, 4, 1, 2);
+  inverted.a_lower[0] = 1.0;
+  inverted.a_upper[0] = 0.5;
+  EXPECT_EQ(LviSolver(4, 1, 2, Exact()).Solve(inverted).status, Status::kInfeasible);
+  EXPECT_EQ(QpSolver(4, 1, 2, Projection()).Solve(inverted).status, Status::kInfeasible);
+}
+
+// Degenerate rows: a row repeated (both copies active: their multipliers are not unique, x is),
+// a zero row that holds (0 in [a-, a+]) and one that cannot (0 outside).
+TEST(InequalityRowsTest, DegenerateRowsDuplicateAndZero) {
+  std::mt19937 rng(404);
+  int active_duplicates = 0;
+  for (int t = 0; t < 12; ++t) {
+    QpProblem qp = RandomRowQp(rng, 4, 1, 3);
+    qp.A.row(1) = qp.A.row(0);
+    qp.a_lower[1] = qp.a_lower[0];
+    qp.a_upper[1] = qp.a_upper[0];
+    qp.A.row(2).setZero();
+    qp.a_lower[2] = -0.1;
+    qp.a_upper[2] = t % 2 == 0 ? 0.2 : kInf;
+    const Reference ref = Enumerate(qp);
+    if (!ref.feasible) continue;
+    const double ax = qp.A.row(0).dot(ref.x);
+    active_duplicates += std::abs(ax - qp.a_lower[0]) < 1e-9 || std::abs(ax - qp.a_upper[0]) < 1e-9;
+    LviSolver dut(4, 1, 3, Exact());
+    ASSERT_EQ(dut.Solve(qp).status, Status::kSolved) << t;
+    EXPECT_LE((dut.x() - ref.x).cwiseAbs().maxCoeff(), 1e-7) << t;
+    QpSolver pc(4, 1, 3, Projection());
+    ASSERT_EQ(pc.Solve(qp).status, Status::kSolved) << t;
+    EXPECT_LE((pc.x() - ref.x).cwiseAbs().maxCoeff(), 1e-6) << t;
+    // The duplicated constraint's total multiplier is unique.
+    EXPECT_NEAR(dut.lambda()[0] + dut.lambda()[1], pc.lambda()[0] + pc.lambda()[1], 1e-5) << t;
+  }
+  EXPECT_GE(active_duplicates, 3);
+  QpProblem qp = RandomRowQp(rng, 4, 1, 1);
+  qp.A.row(0).setZero();
+  qp.a_lower[0] = 0.1;  // 0 >= 0.1: never
+  ASSERT_FALSE(Enumerate(qp).feasible);
+  EXPECT_EQ(LviSolver(4, 1, 1, Exact()).Solve(qp).status, Status::kInfeasible);
+}
+
+TEST(InequalityRowsTest, BadRowInputIsInvalidAndNetworkRejectsRows) {
+  std::mt19937 rng(505);
+  QpProblem qp = RandomRowQp(rng, 4, 1, 2);
+  QpProblem nan = qp;
+  nan.A(1, 2) = std::numeric_limits<double>::quiet_NaN();
+  QpProblem wrong = qp;
+  wrong.A.resize(1, 4);
+  wrong.a_lower.resize(1);
+  wrong.a_upper.resize(1);
+  QpProblem plus_inf_lower = qp;
+  plus_inf_lower.a_lower[0] = kInf;
+  LviSolver dut(4, 1, 2, Exact());
+  EXPECT_EQ(dut.Solve(nan).status, Status::kInvalidInput);
+  EXPECT_EQ(dut.Solve(wrong).status, Status::kInvalidInput);
+  EXPECT_EQ(dut.Solve(plus_inf_lower).status, Status::kInvalidInput);
+  EXPECT_EQ(dut.info().iterations, 0);
+  EXPECT_TRUE(dut.x().isZero());
+  // A solver sized without rows does not silently drop them.
+  EXPECT_EQ(LviSolver(4, 1, Exact()).Solve(qp).status, Status::kInvalidInput);
+  EXPECT_EQ(QpSolver(4, 1, 2, Projection()).Solve(nan).status, Status::kInvalidInput);
+  Settings net = Exact();
+  net.method = Method::kNetwork;
+  try {
+    QpSolver bad(4, 1, 2, net);
+    FAIL() << "network with rows constructed";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("network does not take inequality rows"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_NO_THROW(QpSolver(4, 1, 0, net));
+}
+
+// Rows moving in time: xdot from the differentiated lifted KKT system equals the central
+// difference of the solution along the motion (active set fixed over the step).
+TEST(InequalityRowsTest, XdotWithRowsMatchesFiniteDifference) {
+  std::mt19937 rng(606);
+  int checked = 0;
+  for (int t = 0; t < 20 && checked < 6; ++t) {
+    const QpProblem q0 = RandomRowQp(rng, 5, 1, 2);
+    QpDerivative dq(5, 1, 2);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    for (int i = 0; i < 5; ++i) dq.b[i] = u(rng);
+    dq.d[0] = u(rng);
+    for (int k = 0; k < 2; ++k) {
+      for (int j = 0; j < 5; ++j) dq.A(k, j) = 0.3 * u(rng);
+      dq.a_lower[k] = std::isinf(q0.a_lower[k]) ? 0.0 : 0.2 * u(rng);
+      dq.a_upper[k] = std::isinf(q0.a_upper[k]) ? 0.0 : 0.2 * u(rng);
+    }
+    auto at = [&](double h) {
+      QpProblem q = q0;
+      q.b += h * dq.b;
+      q.d += h * dq.d;
+      q.A += h * dq.A;
+      for (int k = 0; k < 2; ++k) {
+        if (std::isfinite(q.a_lower[k])) q.a_lower[k] += h * dq.a_lower[k];
+        if (std::isfinite(q.a_upper[k])) q.a_upper[k] += h * dq.a_upper[k];
+      }
+      return q;
+    };
+    LviSolver dut(5, 1, 2, Exact()), plus(5, 1, 2, Exact()), minus(5, 1, 2, Exact());
+    if (dut.Solve(q0, dq).status != Status::kSolved) continue;
+    if (dut.info().active_rows == 0) continue;  // only cases with an active row
+    const double h = 1e-6;
+    plus.Solve(at(h));
+    minus.Solve(at(-h));
+    const Eigen::VectorXd fd = (plus.x() - minus.x()) / (2 * h);
+    // Same active set on both sides (else the derivative is one-sided): skip those.
+    if ((plus.lambda().array() != 0.0).matrix() != (minus.lambda().array() != 0.0).matrix()) continue;
+    EXPECT_LE((dut.xdot() - fd).cwiseAbs().maxCoeff(), 1e-5 * (1.0 + fd.cwiseAbs().maxCoeff()))
+        << "case " << t;
+    ++checked;
+  }
+  EXPECT_GE(checked, 3);
+}
+
+}  // namespace
+}  // namespace lvi::qp
