@@ -22,14 +22,14 @@ DistanceTerms Distance(const Eigen::Vector3d& p, const Eigen::MatrixXd& J,
 
 namespace {
 void NormalRow(const Eigen::Vector3d& nrm, const Eigen::MatrixXd& J,
-               Eigen::Ref<Eigen::RowVectorXd> a) {
+               RowRef a) {
   for (int j = 0; j < J.cols(); ++j) a[j] = nrm[0] * J(0, j) + nrm[1] * J(1, j) + nrm[2] * J(2, j);
 }
 }  // namespace
 
 double VelocityDistanceRow(const Eigen::Vector3d& p, const Eigen::MatrixXd& J,
                            const Sphere& sphere, double margin, double k,
-                           Eigen::Ref<Eigen::RowVectorXd> a) {
+                           RowRef a) {
   const DistanceTerms t = Distance(p, J, Eigen::VectorXd(), sphere, margin);
   NormalRow(t.normal, J, a);
   return -k * t.distance;
@@ -38,7 +38,7 @@ double VelocityDistanceRow(const Eigen::Vector3d& p, const Eigen::MatrixXd& J,
 double AccelerationDistanceRow(const Eigen::Vector3d& p, const Eigen::MatrixXd& J,
                                const Eigen::Vector3d& Jdot_qd, const Eigen::VectorXd& thetadot,
                                const Sphere& sphere, double margin, double k1, double k2,
-                               Eigen::Ref<Eigen::RowVectorXd> a) {
+                               RowRef a) {
   const DistanceTerms t = Distance(p, J, thetadot, sphere, margin);
   NormalRow(t.normal, J, a);
   return -k1 * t.rate - k2 * t.distance - t.normal.dot(Jdot_qd);

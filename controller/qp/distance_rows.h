@@ -23,6 +23,9 @@
 
 namespace lvi::qp {
 
+// A row of QpProblem::A (column-major: strided) or any row vector.
+using RowRef = Eigen::Ref<Eigen::RowVectorXd, 0, Eigen::InnerStride<>>;
+
 struct Sphere {
   Eigen::Vector3d center = Eigen::Vector3d::Zero();  // m, base frame
   double radius = 0.0;                               // m
@@ -41,13 +44,13 @@ DistanceTerms Distance(const Eigen::Vector3d& p, const Eigen::MatrixXd& J,
 // Velocity-level row: a = n' J (size n, written into `a`), returns the lower bound -k d.
 double VelocityDistanceRow(const Eigen::Vector3d& p, const Eigen::MatrixXd& J,
                            const Sphere& sphere, double margin, double k,
-                           Eigen::Ref<Eigen::RowVectorXd> a);
+                           RowRef a);
 
 // Acceleration-level row: a = n' J, returns -k1 dd - k2 d - n' Jdot_qd (Jdot_qd = Jdot thetadot,
 // m/s^2, as model::Data::Jdot_qd).
 double AccelerationDistanceRow(const Eigen::Vector3d& p, const Eigen::MatrixXd& J,
                                const Eigen::Vector3d& Jdot_qd, const Eigen::VectorXd& thetadot,
                                const Sphere& sphere, double margin, double k1, double k2,
-                               Eigen::Ref<Eigen::RowVectorXd> a);
+                               RowRef a);
 
 }  // namespace lvi::qp

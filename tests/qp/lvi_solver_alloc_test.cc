@@ -13,6 +13,8 @@
 #include <gtest/gtest.h>
 
 #include "controller/qp/lvi_solver.h"
+#include "controller/qp/qp_solver.h"
+#include "controller/qp/soft_task.h"
 #include "tests/common/no_heap.h"
 #include "tests/qp/qp_test_util.h"
 
@@ -61,6 +63,65 @@ TEST(LviSolverTest, SolveDoesNotAllocate) {
   EXPECT_NE(inf, Status::kSolved);
   EXPECT_EQ(bad, Status::kInvalidInput);
   EXPECT_EQ(dut.Solve(k.qp).status, Status::kSolved);
+}
+
+// The same with inequality rows (r = 4, one-sided and two-sided, some active): the lifted
+// problem and the inner solvers are sized in the constructors; the discrete and the projection
+// method, with and without xdot, a feasible, an infeasible-row and a NaN-row QP, and the
+// soft-task solver that the controller uses.
+TEST(LviSolverTest, SolveWithRowsDoesNotAllocate) {
+  std::mt19937 rng(12);
+  KnownQp k = MakeKnownQp(rng, 6, 3, 1e3, 2, 1, 0);
+  QpProblem qp(6, 3, 4);
+  qp.W = k.qp.W;
+  qp.b = k.qp.b;
+  qp.J = k.qp.J;
+  qp.d = k.qp.d;
+  qp.xi_lower = k.qp.xi_lower;
+  qp.xi_upper = k.qp.xi_upper;
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int r = 0; r < 4; ++r) {
+    for (int j = 0; j < 6; ++j) qp.A(r, j) = u(rng);
+    const double ax = qp.A.row(r).dot(k.x);
+    qp.a_lower[r] = r == 1 ? -std::numeric_limits<double>::infinity() : ax - 0.01;
+    qp.a_upper[r] = r == 2 ? std::numeric_limits<double>::infinity() : ax + 0.01;
+  }
+  QpDerivative dqp(6, 3, 4);
+  dqp.b.setOnes();
+  dqp.A.setConstant(0.1);
+  QpProblem infeasible = qp;
+  infeasible.a_lower[0] = 1e3;
+  infeasible.a_upper[0] = 2e3;
+  QpProblem nan = qp;
+  nan.A(3, 3) = std::numeric_limits<double>::quiet_NaN();
+  Settings ps;
+  ps.method = Method::kProjection;
+  ps.max_iterations = 2000;
+  LviSolver dut(6, 3, 4, Settings());
+  QpSolver proj(6, 3, 4, ps);
+  SoftTaskSolver soft(6, 3, 4, Settings());
+  Status first = Status::kInvalidInput, inf = Status::kSolved, bad = Status::kSolved;
+  Status pfirst = Status::kInvalidInput, soft_inf = Status::kSolved;
+  const test::HeapUse h = test::NoHeap([&] {
+    for (int tick = 0; tick < 10; ++tick) {
+      first = dut.Solve(qp).status;
+      dut.Solve(qp, dqp);
+      inf = dut.Solve(infeasible).status;
+      bad = dut.Solve(nan).status;
+      pfirst = proj.Solve(qp).status;
+      proj.Solve(qp, dqp);
+      soft.Solve(qp);
+      soft_inf = soft.Solve(infeasible).status;
+    }
+  });
+  EXPECT_EQ(h.allocs, 0) << "heap allocations in 80 solves with rows";
+  EXPECT_EQ(h.frees, 0);
+  EXPECT_EQ(first, Status::kSolved);
+  EXPECT_EQ(inf, Status::kInfeasible);
+  EXPECT_EQ(bad, Status::kInvalidInput);
+  EXPECT_NE(pfirst, Status::kInvalidInput);
+  EXPECT_EQ(soft_inf, Status::kInfeasible);
+  EXPECT_GT(dut.Solve(qp).active_rows, 0);  // the rows were active, not decorative
 }
 
 // The detectors work in this binary: glibc's and operator new's allocations are counted...
