@@ -138,4 +138,44 @@ TEST(LviQpCliTest, EachBadInputIsOneLineAndExit2) {
   EXPECT_NE(batch.err.find(":2"), std::string::npos) << batch.err;
 }
 
+// Optional inequality rows: min x1^2 + x2^2/2 s.t. x1 + x2 = 1 has x = (1/3, 2/3); the row
+// x1 >= 0.5 (one-sided: a_upper null) moves it to x = (0.5, 0.5) with lambda = 1 - 1/2 = 0.5
+// (stationarity: 2 x1 - y - lambda = 0, x2 - y = 0 -> y = 0.5, lambda = 0.5); an inactive row
+// x2 <= 5 changes nothing and has lambda = 0.
+TEST(LviQpCliTest, SolvesInequalityRows) {
+  const CliRun r = RunCli("",
+      R"({"W": [[2, 0], [0, 1]], "b": [0, 0], "J": [[1, 1]], "d": [1], "lower": [-1, -1],
+          "upper": [1, 1], "A": [[1, 0], [0, 1]], "a_lower": [0.5, null], "a_upper": [null, 5]})");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["status"], "solved");
+  EXPECT_NEAR(j["x"][0].get<double>(), 0.5, 1e-12);
+  EXPECT_NEAR(j["x"][1].get<double>(), 0.5, 1e-12);
+  EXPECT_NEAR(j["lambda"][0].get<double>(), 0.5, 1e-9);
+  EXPECT_NEAR(j["lambda"][1].get<double>(), 0.0, 1e-12);
+  // Today's JSON (no rows) keeps working, with an empty lambda.
+  const CliRun plain = RunCli("", kGood);
+  ASSERT_EQ(plain.status, 0) << plain.err;
+  EXPECT_TRUE(nlohmann::json::parse(plain.out)["lambda"].empty());
+}
+
+// An unknown key (a typo such as "uper", or rows under another name) is an error, not ignored;
+// so are incomplete rows and rows of the wrong width.
+TEST(LviQpCliTest, UnknownKeyAndBadRowsAreErrors) {
+  const char* cases[] = {
+      R"({"W": [[1, 0], [0, 1]], "b": [0, 0], "J": [[1, 1]], "d": [1], "lower": [-1, -1], "upper": [1, 1], "uper": [1, 1]})",
+      R"({"W": [[1, 0], [0, 1]], "b": [0, 0], "J": [[1, 1]], "d": [1], "lower": [-1, -1], "upper": [1, 1], "A": [[1, 0]]})",
+      R"({"W": [[1, 0], [0, 1]], "b": [0, 0], "J": [[1, 1]], "d": [1], "lower": [-1, -1], "upper": [1, 1], "A": [[1, 0, 0]], "a_lower": [0], "a_upper": [1]})",
+      R"({"W": [[1, 0], [0, 1]], "b": [0, 0], "J": [[1, 1]], "d": [1], "lower": [-1, -1], "upper": [1, 1], "A": [[1, 0]], "a_lower": [0, 1], "a_upper": [1]})",
+  };
+  for (const char* c : cases) {
+    const CliRun r = RunCli("", c);
+    EXPECT_EQ(r.status, 2) << c;
+    EXPECT_EQ(Lines(r.err), 1) << c << " -> " << r.err;
+    EXPECT_TRUE(r.out.empty()) << c;
+  }
+  const CliRun typo = RunCli("", cases[0]);
+  EXPECT_NE(typo.err.find("unknown key \"uper\""), std::string::npos) << typo.err;
+}
+
 }  // namespace

@@ -1,12 +1,15 @@
 // lvi_qp [FILE]            one QP as JSON from FILE or stdin -> one JSON result on stdout
 // lvi_qp --batch FILE.jsonl  one QP per line, each warm-started from the last -> one line each
 //
-// Input: {"W": [[..],..], "b": [..], "J": [[..],..], "d": [..], "lower": [..], "upper": [..]}
-// ("lower"/"upper" may hold null or +-1e300 for no bound; "J"/"d" may be empty: m = 0).
-// Output: {"x": [..], "y": [..], "status": "solved"|..., "iterations": N, "kkt_residual": r,
-//          "solve_us": t}
-// Errors (bad JSON, wrong dimensions, W not symmetric or not positive definite, NaN/Inf):
-// one line on stderr, exit status 2.
+// Input: {"W": [[..],..], "b": [..], "J": [[..],..], "d": [..], "lower": [..], "upper": [..],
+//         "A": [[..],..], "a_lower": [..], "a_upper": [..]}
+// ("lower"/"upper"/"a_lower"/"a_upper" may hold null or +-1e300 for no bound; "J"/"d" may be
+// empty: m = 0; "A", "a_lower", "a_upper" are optional (all three or none): inequality rows
+// a_lower <= A x <= a_upper, r = rows of A).
+// Output: {"x": [..], "y": [..], "lambda": [..] (rows' multipliers; [] without rows),
+//          "status": "solved"|..., "iterations": N, "kkt_residual": r, "solve_us": t}
+// Errors (bad JSON, an unknown key, wrong dimensions, W not symmetric or not positive
+// definite, NaN/Inf): one line on stderr, exit status 2 (lvi::cli::RunMain).
 #include <cmath>
 #include <fstream>
 #include <iostream>
@@ -19,6 +22,7 @@
 #include <Eigen/Cholesky>
 #include <nlohmann/json.hpp>
 
+#include "common/cli/run_main.h"
 #include "controller/qp/lvi_solver.h"
 
 namespace {
@@ -31,7 +35,8 @@ struct InputError : std::runtime_error {
 };
 
 double Number(const json& v, const std::string& what, bool bound) {
-  if (bound && v.is_null()) return what.rfind("lower", 0) == 0 ? -kInf : kInf;
+  if (bound && v.is_null())
+    return what.rfind("lower", 0) == 0 || what.rfind("a_lower", 0) == 0 ? -kInf : kInf;
   if (!v.is_number()) throw InputError(what + " is not a number");
   const double x = v.get<double>();
   if (!std::isfinite(x)) throw InputError(what + " is not finite");
@@ -74,12 +79,32 @@ Eigen::MatrixXd Matrix(const json& j, const char* key, int rows, int cols) {
 
 lvi::qp::QpProblem Parse(const json& j) {
   if (!j.is_object()) throw InputError("expected a JSON object with W, b, J, d, lower, upper");
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    static const char* const kKeys[] = {"W", "b", "J", "d", "lower", "upper", "A", "a_lower", "a_upper"};
+    bool known = false;
+    for (const char* k : kKeys) known |= it.key() == k;
+    if (!known)
+      throw InputError("unknown key \"" + it.key() +
+                       "\" (expected W, b, J, d, lower, upper, A, a_lower, a_upper)");
+  }
   const Eigen::VectorXd b = Vector(j, "b", -1);
   const int n = static_cast<int>(b.size());
   if (n < 1) throw InputError("\"b\": expected at least 1 entry");
   const Eigen::VectorXd d = Vector(j, "d", -1);
   const int m = static_cast<int>(d.size());
-  lvi::qp::QpProblem qp(n, m);
+  const int rows_given = j.contains("A") + j.contains("a_lower") + j.contains("a_upper");
+  if (rows_given != 0 && rows_given != 3)
+    throw InputError("inequality rows need all of \"A\", \"a_lower\", \"a_upper\"");
+  const int r = rows_given == 3 && j["A"].is_array() ? static_cast<int>(j["A"].size()) : 0;
+  lvi::qp::QpProblem qp(n, m, r);
+  if (rows_given == 3) {
+    qp.A = Matrix(j, "A", r, n);
+    qp.a_lower = Vector(j, "a_lower", r, true);
+    qp.a_upper = Vector(j, "a_upper", r, true);
+    for (int k = 0; k < r; ++k)
+      if (qp.a_lower[k] == kInf || qp.a_upper[k] == -kInf)
+        throw InputError("row " + std::to_string(k) + ": a_lower = +inf or a_upper = -inf");
+  }
   qp.b = b;
   qp.d = d;
   qp.W = Matrix(j, "W", n, n);
@@ -87,12 +112,12 @@ lvi::qp::QpProblem Parse(const json& j) {
   qp.xi_lower = Vector(j, "lower", n, true);
   qp.xi_upper = Vector(j, "upper", n, true);
   const double scale = std::max(1.0, qp.W.cwiseAbs().maxCoeff());
-  for (int r = 0; r < n; ++r)
-    for (int c = r + 1; c < n; ++c)
-      if (std::abs(qp.W(r, c) - qp.W(c, r)) > 1e-12 * scale)
-        throw InputError("\"W\" is not symmetric: W[" + std::to_string(r) + "][" +
+  for (int row = 0; row < n; ++row)
+    for (int c = row + 1; c < n; ++c)
+      if (std::abs(qp.W(row, c) - qp.W(c, row)) > 1e-12 * scale)
+        throw InputError("\"W\" is not symmetric: W[" + std::to_string(row) + "][" +
                          std::to_string(c) + "] != W[" + std::to_string(c) + "][" +
-                         std::to_string(r) + "]");
+                         std::to_string(row) + "]");
   Eigen::LLT<Eigen::MatrixXd> llt(qp.W);
   if (llt.info() != Eigen::Success) throw InputError("\"W\" is not positive definite");
   return qp;
@@ -102,6 +127,7 @@ json Result(const lvi::qp::LviSolver& s) {
   const auto& info = s.info();
   return {{"x", std::vector<double>(s.x().data(), s.x().data() + s.x().size())},
           {"y", std::vector<double>(s.y().data(), s.y().data() + s.y().size())},
+          {"lambda", std::vector<double>(s.lambda().data(), s.lambda().data() + s.lambda().size())},
           {"status", lvi::qp::ToString(info.status)},
           {"iterations", info.iterations},
           {"kkt_residual", info.kkt_residual},
@@ -119,20 +145,13 @@ json ReadJson(const std::string& text, const std::string& where) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"Solve the unified QP  min 1/2 x'Wx + b'x  s.t.  Jx = d, lower <= x <= upper  "
-               "with the discrete-time LVI solver; input and output are JSON."};
+  CLI::App app{"Solve the unified QP  min 1/2 x'Wx + b'x  s.t.  Jx = d, lower <= x <= upper, "
+               "a_lower <= Ax <= a_upper  with the discrete-time LVI solver; input and output are "
+               "JSON.", "lvi_qp"};
   std::string file, batch;
   app.add_option("file", file, "QP as JSON (default: stdin)");
   app.add_option("--batch", batch, "JSON lines: one QP per line, each warm-started from the last");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    std::cerr << "lvi_qp: " << e.what() << "\n";
-    return 2;
-  }
-  try {
+  return lvi::cli::RunMain(app, argc, argv, [&]() -> int {
     if (!batch.empty()) {
       if (!file.empty()) throw InputError("give either FILE or --batch FILE.jsonl, not both");
       std::ifstream in(batch);
@@ -152,8 +171,9 @@ int main(int argc, char** argv) {
           const std::string msg = e.what();
           throw InputError(msg.rfind(where, 0) == 0 ? msg : where + ": " + msg);
         }
-        if (!solver || solver->n() != qp.n() || solver->m() != qp.m())
-          solver = std::make_unique<lvi::qp::LviSolver>(qp.n(), qp.m());
+        if (!solver || solver->n() != qp.n() || solver->m() != qp.m() || solver->r() != qp.r())
+          solver = std::make_unique<lvi::qp::LviSolver>(qp.n(), qp.m(), qp.r(),
+                                                        lvi::qp::Settings());
         solver->Solve(qp);
         out << Result(*solver).dump() << "\n";
       }
@@ -174,15 +194,9 @@ int main(int argc, char** argv) {
       text = ss.str();
     }
     const lvi::qp::QpProblem qp = Parse(ReadJson(text, file.empty() ? "stdin" : file));
-    lvi::qp::LviSolver solver(qp.n(), qp.m());
+    lvi::qp::LviSolver solver(qp.n(), qp.m(), qp.r(), lvi::qp::Settings());
     solver.Solve(qp);
     std::cout << Result(solver).dump() << "\n";
     return 0;
-  } catch (const std::exception& e) {
-    std::string msg = e.what();
-    for (char& c : msg)
-      if (c == '\n') c = ' ';
-    std::cerr << "lvi_qp: " << msg << "\n";
-    return 2;
-  }
+  });
 }
