@@ -3,12 +3,17 @@
 add_executable(lvi_qp_bench qp_bench.cc)
 target_link_libraries(lvi_qp_bench PRIVATE lvi_qp lvi_model nlohmann_json::nlohmann_json lvi_warnings)
 target_compile_definitions(lvi_qp_bench PRIVATE LVI_DEFAULT_URDF="${LVI_DEFAULT_URDF}")
+# lvi_rows_bench: the Panda-sized QP with inequality rows (rows_bench.cc), vs qpOASES.
+add_executable(lvi_rows_bench rows_bench.cc)
+target_link_libraries(lvi_rows_bench PRIVATE lvi_qp CLI11::CLI11 nlohmann_json::nlohmann_json lvi_warnings)
 find_package(qpOASES QUIET)
 if(qpOASES_FOUND)
-  target_include_directories(lvi_qp_bench SYSTEM PRIVATE ${qpOASES_INCLUDE_DIR})
-  target_link_libraries(lvi_qp_bench PRIVATE ${qpOASES_LIBRARY})
-  target_compile_definitions(lvi_qp_bench PRIVATE LVI_HAVE_QPOASES=1)
-  message(STATUS "lvi_qp_bench: qpOASES ${qpOASES_VERSION} found")
+  foreach(t lvi_qp_bench lvi_rows_bench)
+    target_include_directories(${t} SYSTEM PRIVATE ${qpOASES_INCLUDE_DIR})
+    target_link_libraries(${t} PRIVATE ${qpOASES_LIBRARY})
+    target_compile_definitions(${t} PRIVATE LVI_HAVE_QPOASES=1)
+  endforeach()
+  message(STATUS "lvi_qp_bench, lvi_rows_bench: qpOASES ${qpOASES_VERSION} found")
 endif()
 # ProxQP's dense solver is header-only. Its CMake config also requires cereal and simde
 # (serialisation and the vectorized variant, both unused here), so take the headers directly.
