@@ -198,7 +198,80 @@ LviSolver::LviSolver(int n, int m, int r, const Settings& settings) : LviSolver(
   if (r > 0) {
     lift_ = std::make_unique<RowLift>(n, m, r);
     inner_ = std::make_unique<LviSolver>(n + r, m + r, settings);
+    Settings fast = settings;
+    fast.max_iterations = 2;  // phase 0 only: two KKT solves at most, then the lifted solve
+    for (int a = 0; a <= r; ++a) {
+      reduced_.push_back(std::make_unique<LviSolver>(n, m + a, fast));
+      reduced_qp_.emplace_back(n, m + a);
+    }
+    row_state_.assign(static_cast<size_t>(r), 0);
+    row_of_.assign(static_cast<size_t>(r), 0);
   }
+}
+
+bool LviSolver::FastRows(const QpProblem& qp) {
+  const int n = n_, m = m_, r = r_;
+  int act = 0;
+  for (int k = 0; k < r; ++k) {
+    int& side = row_state_[k];
+    if ((side < 0 && !std::isfinite(qp.a_lower[k])) || (side > 0 && !std::isfinite(qp.a_upper[k])))
+      side = 0;
+    if (side != 0) row_of_[act++] = k;
+  }
+  QpProblem& q = reduced_qp_[act];
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) q.W(i, j) = qp.W(i, j);
+  for (int i = 0; i < n; ++i) {
+    q.b[i] = qp.b[i];
+    q.xi_lower[i] = qp.xi_lower[i];
+    q.xi_upper[i] = qp.xi_upper[i];
+  }
+  for (int e = 0; e < m; ++e) {
+    for (int j = 0; j < n; ++j) q.J(e, j) = qp.J(e, j);
+    q.d[e] = qp.d[e];
+  }
+  for (int e = 0; e < act; ++e) {
+    const int k = row_of_[e];
+    for (int j = 0; j < n; ++j) q.J(m + e, j) = qp.A(k, j);
+    q.d[m + e] = row_state_[k] < 0 ? qp.a_lower[k] : qp.a_upper[k];
+  }
+  // Warm start: the box set of the last reduced solve (whatever its row count).
+  LviSolver& red = *reduced_[act];
+  if (act != last_reduced_) {
+    const LviSolver& last = *reduced_[last_reduced_];
+    red.w_.prev_state = last.w_.prev_state;  // same size n: no allocation
+    red.have_warm_ = last.have_warm_;
+    red.prev_infeasible_ = false;
+    last_reduced_ = act;
+  }
+  const Info& ri = red.Solve(q);
+  if (ri.status != Status::kSolved) return false;
+  const Eigen::VectorXd& x = red.x();
+  const Eigen::VectorXd& y = red.y();
+  // The original QP's KKT conditions beyond the reduced QP's: inactive rows met (primal test
+  // of Residual(): tolerance + tolerance_rel * scale) and the active rows' multipliers signed.
+  double lmax = 0.0;
+  for (int e = 0; e < act; ++e) lmax = std::max(lmax, std::abs(y[m + e]));
+  const double ltol = settings_.tolerance + settings_.tolerance_rel * lmax;
+  for (int e = 0; e < act; ++e)
+    if (row_state_[row_of_[e]] * y[m + e] > ltol) return false;  // lower: lambda >= 0, upper <= 0
+  for (int k = 0; k < r; ++k) {
+    if (row_state_[k] != 0) continue;
+    double ax = 0.0;
+    for (int j = 0; j < n; ++j) ax += qp.A(k, j) * x[j];
+    const double lo = qp.a_lower[k], hi = qp.a_upper[k];
+    const double scale = std::max(std::abs(ax), std::max(std::isfinite(lo) ? std::abs(lo) : 0.0,
+                                                         std::isfinite(hi) ? std::abs(hi) : 0.0));
+    const double tol = settings_.tolerance + settings_.tolerance_rel * scale;
+    if (ax < lo - tol || ax > hi + tol) return false;
+  }
+  info_ = ri;
+  x_ = x;
+  y_ = y.head(m);
+  lambda_.setZero();
+  for (int e = 0; e < act; ++e) lambda_[row_of_[e]] = y[m + e];
+  xdot_.setZero();
+  return true;
 }
 
 const Info& LviSolver::SolveRows(const QpProblem& qp, const QpDerivative* dqp) {
@@ -208,14 +281,27 @@ const Info& LviSolver::SolveRows(const QpProblem& qp, const QpDerivative* dqp) {
     FillInvalid();
     lambda_.setZero();
   } else {
-    lift_->Build(qp);
-    const QpProblem& l = lift_->lifted();
-    if (dqp != nullptr) lift_->BuildDerivative(qp, *dqp);
-    info_ = dqp != nullptr ? inner_->Solve(l, lift_->lifted_derivative()) : inner_->Solve(l);
-    x_ = inner_->x().head(n_);
-    y_ = inner_->y().head(m_);
-    lambda_ = inner_->y().tail(r_);
-    xdot_ = inner_->xdot().head(n_);
+    const bool fast = dqp == nullptr && settings_.warm_start && FastRows(qp);
+    if (!fast) {
+      lift_->Build(qp);
+      const QpProblem& l = lift_->lifted();
+      if (dqp != nullptr) lift_->BuildDerivative(qp, *dqp);
+      info_ = dqp != nullptr ? inner_->Solve(l, lift_->lifted_derivative()) : inner_->Solve(l);
+      x_ = inner_->x().head(n_);
+      y_ = inner_->y().head(m_);
+      xdot_ = inner_->xdot().head(n_);
+      // A row is active when its slack is in the inner solver's final active set; an
+      // inactive row's multiplier is zero (its round-off is dropped).
+      const Eigen::VectorXd& yz = inner_->y();
+      for (int k = 0; k < r_; ++k) {
+        const int side = inner_->w_.prev_state[static_cast<size_t>(n_ + k)];
+        row_state_[k] = side;
+        lambda_[k] = side != 0 ? yz[m_ + k] : 0.0;
+      }
+    } else {
+      for (int k = 0; k < r_; ++k)
+        if (lambda_[k] == 0.0) row_state_[k] = 0;
+    }
     int box = 0;  // the box bounds at x (the inner count includes the slacks)
     for (int i = 0; i < n_; ++i) box += x_[i] == qp.xi_lower[i] || x_[i] == qp.xi_upper[i];
     info_.active_bounds = box;
@@ -270,6 +356,8 @@ void LviSolver::Reset() {
   xdot_.setZero();
   lambda_.setZero();
   if (inner_) inner_->Reset();
+  for (auto& red : reduced_) red->Reset();
+  std::fill(row_state_.begin(), row_state_.end(), 0);
 }
 
 const Info& LviSolver::Solve(const QpProblem& qp) { return SolveImpl(qp, nullptr); }

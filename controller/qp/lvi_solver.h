@@ -179,6 +179,16 @@ class LviSolver {
   // r > 0: the lifted QP and the solver of size (n + r, m + r) that solves it.
   std::unique_ptr<RowLift> lift_;
   std::unique_ptr<LviSolver> inner_;
+  // r > 0, fast path: the previous solve's a active rows (-1 lower side, +1 upper, 0 inactive)
+  // as equality rows of a QP of size (n, m + a), solved by reduced_[a] (one per count, all
+  // sized in the constructor) from the previous solve's box set; accepted only if the inactive
+  // rows hold and the active rows' multipliers have their sign (then it is the QP's KKT point),
+  // else the lifted solve decides.
+  bool FastRows(const QpProblem& qp);
+  std::vector<std::unique_ptr<LviSolver>> reduced_;
+  std::vector<QpProblem> reduced_qp_;
+  std::vector<int> row_state_, row_of_;  // row_of_[e]: the row behind equality m + e
+  int last_reduced_ = 0;
   // Everything a solve works in, sized once by Resize (the constructor); nothing in Solve
   // allocates. "Scaled" = the Jacobi-scaled space of ScaleProblem: x = D xs, D = diag(W)^-1/2,
   // rows of J D scaled to unit norm by R (JacobiScaling, qp_problem.h). Matrices are row-major

@@ -197,6 +197,38 @@ TEST(InequalityRowsTest, DiscreteMatchesEnumeratedReference) {
   EXPECT_GE(one_sided_active, 3);
 }
 
+// Warm-started along a moving QP (the controller's use): from the second tick on, the
+// solver first tries the previous tick's active rows as equalities (lvi_solver.h, fast path);
+// every tick must still be the reference's minimiser, with active rows changing on the way.
+TEST(InequalityRowsTest, WarmSequenceMatchesEnumeratedReference) {
+  std::mt19937 rng(707);
+  const QpProblem base = RandomRowQp(rng, 5, 2, 3);
+  LviSolver dut(5, 2, 3, Exact());
+  int changes = 0, prev_active = -1, ticks = 0;
+  for (int t = 0; t < 80; ++t) {
+    QpProblem qp = base;
+    const double s = 0.05 * t;
+    for (int i = 0; i < 5; ++i) qp.b[i] += 2.0 * std::sin(s + i);
+    for (int k = 0; k < 3; ++k) {
+      if (std::isfinite(qp.a_lower[k])) qp.a_lower[k] += 0.1 * std::sin(2.0 * s + k);
+      if (std::isfinite(qp.a_upper[k])) qp.a_upper[k] += 0.1 * std::sin(2.0 * s + k);
+    }
+    const Reference ref = Enumerate(qp);
+    if (!ref.feasible) continue;
+    ++ticks;
+    const Info& info = dut.Solve(qp);
+    ASSERT_EQ(info.status, Status::kSolved) << "tick " << t;
+    EXPECT_LE((dut.x() - ref.x).cwiseAbs().maxCoeff(), 1e-7) << "tick " << t;
+    ExpectKktSigns(qp, dut.x(), dut.y(), dut.lambda(), 1e-7, "tick " + std::to_string(t));
+    int pattern = 0;
+    for (int k = 0; k < 3; ++k) pattern = 3 * pattern + (dut.lambda()[k] > 0 ? 1 : (dut.lambda()[k] < 0 ? 2 : 0));
+    changes += prev_active >= 0 && pattern != prev_active;
+    prev_active = pattern;
+  }
+  EXPECT_GE(ticks, 60);
+  EXPECT_GE(changes, 2);  // the active rows changed along the sequence
+}
+
 TEST(InequalityRowsTest, ProjectionMatchesEnumeratedReference) {
   std::mt19937 rng(202);
   int cases = 0;

@@ -86,6 +86,9 @@ TEST(LviSolverTest, SolveWithRowsDoesNotAllocate) {
     qp.a_lower[r] = r == 1 ? -std::numeric_limits<double>::infinity() : ax - 0.01;
     qp.a_upper[r] = r == 2 ? std::numeric_limits<double>::infinity() : ax + 0.01;
   }
+  // Row 0 excludes the row-free optimum k.x: it must be active at the solution.
+  qp.a_lower[0] += 0.02;
+  qp.a_upper[0] += 0.05;
   QpDerivative dqp(6, 3, 4);
   dqp.b.setOnes();
   dqp.A.setConstant(0.1);
