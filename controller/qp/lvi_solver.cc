@@ -209,7 +209,7 @@ LviSolver::LviSolver(int n, int m, int r, const Settings& settings) : LviSolver(
   }
 }
 
-bool LviSolver::FastRows(const QpProblem& qp) {
+bool LviSolver::FastRows(const QpProblem& qp, double* solve_us) {
   const int n = n_, m = m_, r = r_;
   int act = 0;
   for (int k = 0; k < r; ++k) {
@@ -245,6 +245,7 @@ bool LviSolver::FastRows(const QpProblem& qp) {
     last_reduced_ = act;
   }
   const Info& ri = red.Solve(q);
+  *solve_us += ri.solve_us;
   if (ri.status != Status::kSolved) return false;
   const Eigen::VectorXd& x = red.x();
   const Eigen::VectorXd& y = red.y();
@@ -275,18 +276,21 @@ bool LviSolver::FastRows(const QpProblem& qp) {
 }
 
 const Info& LviSolver::SolveRows(const QpProblem& qp, const QpDerivative* dqp) {
-  const auto t0 = std::chrono::steady_clock::now();
+  // solve_us: the wall time of the solves inside (fast path and / or lifted), read by them;
+  // the copies into the reduced / lifted QP (O(n (n + m + r))) are not in it.
+  double inner_us = 0.0;
   if (!QpInputOk(qp, n_, m_, r_) || (dqp != nullptr && !DerivativeOk(*dqp, n_, m_, r_))) {
     info_ = Info();
     FillInvalid();
     lambda_.setZero();
   } else {
-    const bool fast = dqp == nullptr && settings_.warm_start && FastRows(qp);
+    const bool fast = dqp == nullptr && settings_.warm_start && FastRows(qp, &inner_us);
     if (!fast) {
       lift_->Build(qp);
       const QpProblem& l = lift_->lifted();
       if (dqp != nullptr) lift_->BuildDerivative(qp, *dqp);
       info_ = dqp != nullptr ? inner_->Solve(l, lift_->lifted_derivative()) : inner_->Solve(l);
+      inner_us += info_.solve_us;
       x_ = inner_->x().head(n_);
       y_ = inner_->y().head(m_);
       xdot_ = inner_->xdot().head(n_);
@@ -308,8 +312,7 @@ const Info& LviSolver::SolveRows(const QpProblem& qp, const QpDerivative* dqp) {
     info_.active_rows = ActiveRows(lambda_);
     info_.row_violation = RowViolation(qp, x_);
   }
-  info_.solve_us =
-      std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
+  info_.solve_us = inner_us;
   return info_;
 }
 

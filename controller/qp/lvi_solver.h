@@ -184,7 +184,7 @@ class LviSolver {
   // sized in the constructor) from the previous solve's box set; accepted only if the inactive
   // rows hold and the active rows' multipliers have their sign (then it is the QP's KKT point),
   // else the lifted solve decides.
-  bool FastRows(const QpProblem& qp);
+  bool FastRows(const QpProblem& qp, double* solve_us);
   std::vector<std::unique_ptr<LviSolver>> reduced_;
   std::vector<QpProblem> reduced_qp_;
   std::vector<int> row_state_, row_of_;  // row_of_[e]: the row behind equality m + e
