@@ -81,7 +81,7 @@ struct Info {
   double dual_residual = 0.0;     // stationarity of the LVI
   double kkt_residual = 0.0;      // ||u - P_Omega(u - (Mu + q))||_inf (absolute)
   double relative_residual = 0.0; // max(primal / (1 + max(|Jx|,|d|)), dual / (1 + max(|Wx|,|b|,|J'y|)))
-  double solve_us = 0.0;
+  double solve_us = 0.0;          // wall time of the call (with rows: of the solves inside it)
   int kkt_solves = 0;             // exact active-set KKT solves (included in iterations)
   int active_bounds = 0;          // bounds active at the returned solution
   int phase = 0;                  // last phase run: 0 primal-dual active set, 1 box least squares,
