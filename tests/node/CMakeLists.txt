@@ -1,8 +1,5 @@
 # The controller node and its loop (controller/lcm/controller_node.h, controller/main/control_loop.h):
 # the real loop against the real plant loop over memq:// (no root), and the allocation proofs.
-if(NOT TARGET lvi_control_loop OR NOT TARGET lvi_sim_core)
-  message(FATAL_ERROR "tests/node: lvi_control_loop or lvi_sim_core not defined: the loop tests cannot be registered")
-endif()
 lvi_add_gtest(node_control_loop_test SOURCES control_loop_test.cc LIBS lvi_control_loop lvi_sim_core)
 target_include_directories(node_control_loop_test PRIVATE ${LVI_SOURCE_DIR})
 target_compile_definitions(node_control_loop_test PRIVATE LVI_CONTROLLER_BIN="$<TARGET_FILE:lvi_controller>")

@@ -41,13 +41,11 @@ set_tests_properties(logplayer_netns_test PROPERTIES LABELS netns TIMEOUT 120)
 
 # Issue 15: a lockstep 3-process run's event log replayed into a fresh Controller, bit-identical
 # torques (tests/tools/replay_netns_test.sh; needs root for the namespace).
-if(TARGET lvi_control)
-  add_executable(lvi_replay_check replay_check.cc)
-  target_include_directories(lvi_replay_check PRIVATE ${LVI_SOURCE_DIR})
-  target_link_libraries(lvi_replay_check PRIVATE lvi_control lvi_wire_view lvi_lcmtypes lvi_channels
-    PkgConfig::LCM CLI11::CLI11 lvi_warnings)
-  add_test(NAME replay_netns_test
-           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/replay_netns_test.sh ${LVI_SOURCE_DIR} ${CMAKE_BINARY_DIR}
-                   $<TARGET_FILE:lvi_replay_check>)
-  set_tests_properties(replay_netns_test PROPERTIES LABELS netns TIMEOUT 180 RUN_SERIAL TRUE)
-endif()
+add_executable(lvi_replay_check replay_check.cc)
+target_include_directories(lvi_replay_check PRIVATE ${LVI_SOURCE_DIR})
+target_link_libraries(lvi_replay_check PRIVATE lvi_control lvi_wire_view lvi_lcmtypes lvi_channels
+  PkgConfig::LCM CLI11::CLI11 lvi_warnings)
+add_test(NAME replay_netns_test
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/replay_netns_test.sh ${LVI_SOURCE_DIR} ${CMAKE_BINARY_DIR}
+                 $<TARGET_FILE:lvi_replay_check>)
+set_tests_properties(replay_netns_test PROPERTIES LABELS netns TIMEOUT 180 RUN_SERIAL TRUE)
