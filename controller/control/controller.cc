@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "controller/control/obstacle.h"
 #include "controller/control/safety.h"
 #include "controller/qp/qp_solver.h"
 #include "controller/qp/schemes.h"
@@ -35,10 +36,14 @@ struct Controller::Impl {
         velocity(qp::IsVelocityLevel(scheme)),
         conventional(qp::IsConventional(scheme)),
         builder(model, frame_id, scheme, MakeSchemeSettings(s)),
-        qp(model.nq, 3),
+        torque_rows(qp::TorqueRowCount(scheme, builder.settings(), model.nq)),
+        obstacle(s.obstacle.enabled ? std::make_unique<ObstacleRows>(model, s.obstacle) : nullptr),
+        obstacle_rows(obstacle && !conventional ? obstacle->rows() : 0),
+        qp(model.nq, 3, torque_rows),
         qp_dot(model.nq, 3),
+        qp_rows(model.nq, 3, torque_rows + obstacle_rows),
         dqp(model.nq, 3),
-        solver(model.nq, 3, MakeSolverSettings(s)),
+        solver(model.nq, 3, torque_rows + obstacle_rows, MakeSolverSettings(s)),
         pinv(model.nq, 3) {
     const int n = model.nq;
     if (static_cast<int>(s.q0.size()) != n) {
@@ -93,6 +98,7 @@ struct Controller::Impl {
     ss.kp = vel ? s.gains.velocity_task_kp : s.gains.task_kp;
     ss.kd = vel ? 0.0 : s.gains.task_kd;
     ss.self_motion_damping = s.gains.self_motion_damping;
+    ss.torque_rows = s.torque_rows;
     return ss;
   }
 
@@ -144,6 +150,8 @@ struct Controller::Impl {
     st.fallback = false;
     st.fallback_reason = FallbackReason::kNone;
     st.clamped_joints = 0;
+    st.tau_ratio = 0.0;
+    st.clearance = kInf;
     ++counters.steps;
 
     const bool good = state.q.size() == n && state.qd.size() == n && std::isfinite(t) &&
@@ -202,6 +210,10 @@ struct Controller::Impl {
     st.ee_position = data.p;
     st.ee_reference = ref.r;
     st.ee_error = (ref.r - data.p).norm();
+    if (obstacle) {
+      st.clearance = obstacle->Clearance(q);
+      if (st.clearance < counters.min_clearance) counters.min_clearance = st.clearance;
+    }
 
     bool solved = false;
     try {
@@ -282,7 +294,7 @@ struct Controller::Impl {
       if (velocity) {
         builder.BuildDerivative(data, q, qd, qref, dqp);
         ApplyAccelerationBand();
-        info = &solver.Solve(qp, dqp);  // x = qd, xdot = qdd (paper, after eq. 30)
+        info = &solver.Solve(WithObstacleRows(q, qd), dqp);  // x = qd, xdot = qdd (after eq. 30)
         xdot = solver.xdot();
         ClampToBand(xdot);
       } else {
@@ -291,7 +303,7 @@ struct Controller::Impl {
         // Damp, at the task's own rate, the motion the relaxed task cannot use (below).
         relax_target = -scenario.gains.task_kd * qd;
         solver.SetRelaxationTarget(relax_target);
-        info = &solver.Solve(qp);
+        info = &solver.Solve(WithObstacleRows(q, qd));
       }
       x = solver.x();
       st.solver_status = info->status;
@@ -306,6 +318,25 @@ struct Controller::Impl {
       if (info->iterations > counters.max_iterations) counters.max_iterations = info->iterations;
       return info->usable;
     }
+  }
+
+  // The QP to solve: `qp` itself, or (with [obstacle]) a copy with one distance row per point
+  // appended after the torque rows. Copies between equal sizes: no allocation.
+  const qp::QpProblem& WithObstacleRows(const Eigen::VectorXd& q, const Eigen::VectorXd& qd) {
+    if (obstacle_rows == 0) return qp;
+    qp_rows.W = qp.W;
+    qp_rows.b = qp.b;
+    qp_rows.J = qp.J;
+    qp_rows.d = qp.d;
+    qp_rows.xi_lower = qp.xi_lower;
+    qp_rows.xi_upper = qp.xi_upper;
+    for (int k = 0; k < torque_rows; ++k) {
+      qp_rows.A.row(k) = qp.A.row(k);
+      qp_rows.a_lower[k] = qp.a_lower[k];
+      qp_rows.a_upper[k] = qp.a_upper[k];
+    }
+    obstacle->Build(q, qd, velocity, qp_rows, torque_rows);
+    return qp_rows;
   }
 
   // Velocity level: eq. (22) has no acceleration limit, so x is also kept within
@@ -361,6 +392,13 @@ struct Controller::Impl {
   }
 
   void Finish() {
+    double ratio = 0.0;  // max_i |tau_i| / tau_max_i before the clamp
+    for (int i = 0; i < model.nq; ++i) {
+      const double t = model.tau_max[i];
+      if (std::isfinite(t) && t > 0.0) ratio = std::max(ratio, std::abs(cmd.tau[i]) / t);
+    }
+    cmd.status.tau_ratio = ratio;
+    if (ratio > counters.max_tau_ratio) counters.max_tau_ratio = ratio;
     cmd.status.clamped_joints = ClampTorque(model.tau_max, cmd.tau);
     if (cmd.status.clamped_joints > 0) ++counters.clamped_ticks;
   }
@@ -374,7 +412,11 @@ struct Controller::Impl {
   bool velocity;
   bool conventional;
   qp::SchemeBuilder builder;
+  int torque_rows;                         // qp::TorqueRowCount (0 unless [bounds] torque_rows)
+  std::unique_ptr<ObstacleRows> obstacle;  // [obstacle] (null: none)
+  int obstacle_rows;                       // its rows in the QP (0 for conventional schemes)
   qp::QpProblem qp, qp_dot;
+  qp::QpProblem qp_rows;  // qp with the obstacle rows (used when obstacle_rows > 0)
   qp::QpDerivative dqp;
   qp::SoftTaskSolver solver;  // the scheme QP with the scenario's method, and its relaxation
   qp::PseudoinverseSolver pinv;

@@ -22,6 +22,10 @@
 //      of the previous x, and xdot within +-kVelocityLevelAccelFraction qdd_max (eq. 22 alone has
 //      no acceleration limit). QP schemes: qdd_cmd never takes a joint past qd_max in one tick
 //      (GuardVelocityLimit).
+//   4b. rows (opt-in, QP schemes only): [bounds] torque_rows adds -tau_max - (c + g) <= H qdd
+//      <= tau_max - (c + g) (MTN/IWT/MAN; qp::SchemeSettings::torque_rows), [obstacle] one
+//      distance row per listed point (obstacle.h; velocity level for MKE/MVN, acceleration
+//      level for MTN/IWT/MAN). The solver is sized for them once; the relaxation keeps them hard.
 //   6. safety: fallback (hold with gravity compensation, qdd_cmd = -hold_kd qd saturated at
 //      kHoldAccelFraction qdd_max per joint: a ramp to rest inside the acceleration limits) when
 //      the solver fails (iteration cap, invalid input, a relaxation that did not solve) or
@@ -41,6 +45,7 @@
 // status.solve_us is the solver's own timing and is the only field that is not.
 
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <string>
 
@@ -93,6 +98,9 @@ struct ControlStatus {
   bool fallback = false;
   FallbackReason fallback_reason = FallbackReason::kNone;
   int clamped_joints = 0;           // joints whose torque hit +-tau_max this tick
+  double tau_ratio = 0.0;           // max_i |tau_i| / tau_max_i before the clamp (> 1: clamped)
+  // [obstacle]: min over its points of |p - c| - R at the measured q (m; no margin), else +inf.
+  double clearance = std::numeric_limits<double>::infinity();
   Eigen::Vector3d ee_position = Eigen::Vector3d::Zero();   // m, from the measured q
   Eigen::Vector3d ee_reference = Eigen::Vector3d::Zero();  // m, r_d(t)
   double ee_error = 0.0;            // |r_d - p|, m
@@ -117,6 +125,8 @@ struct ControllerCounters {
   int64_t relaxed_ticks = 0;       // ticks commanded from a task_relaxed solution
   double max_ee_error = 0.0;       // m
   int max_iterations = 0;
+  double max_tau_ratio = 0.0;      // max of ControlStatus::tau_ratio (before the clamp)
+  double min_clearance = std::numeric_limits<double>::infinity();  // m, [obstacle] only
 };
 
 class Controller {

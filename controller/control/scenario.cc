@@ -79,9 +79,60 @@ void ParseBounds(const Parser& P, const toml::table& t, Scenario& s) {
       if (v == "paper") s.joint_limit_conversion = qp::JointLimitConversion::kPaper;
       else if (v == "cascaded") s.joint_limit_conversion = qp::JointLimitConversion::kCascaded;
       else P.Fail(full, "expected \"paper\" or \"cascaded\", got \"" + v + "\"");
+    } else if (key == "torque_rows") {
+      s.torque_rows = P.Bool(node, full);
     } else {
-      P.Unknown(full, "eta_p, mu_p, mu_v, joint_limit_conversion");
+      P.Unknown(full, "eta_p, mu_p, mu_v, joint_limit_conversion, torque_rows");
     }
+  }
+}
+
+void ParseObstacle(const Parser& P, const toml::table& t, Scenario& s) {
+  ObstacleSpec& o = s.obstacle;
+  o.enabled = true;
+  bool have_center = false, have_radius = false, have_points = false;
+  for (const auto& [k, node] : t) {
+    const std::string key(k.str());
+    const std::string full = "obstacle." + key;
+    if (key == "center") {
+      o.center = Vector3(P, node, full);
+      have_center = true;
+    } else if (key == "radius") {
+      o.radius = P.Number(node, full);
+      P.RequirePositive(o.radius, full);
+      have_radius = true;
+    } else if (key == "margin") {
+      o.margin = P.Number(node, full);
+      P.RequireNonNegative(o.margin, full);
+    } else if (key == "k") {
+      o.k = P.Number(node, full);
+      P.RequirePositive(o.k, full);
+    } else if (key == "k1") {
+      o.k1 = P.Number(node, full);
+      P.RequirePositive(o.k1, full);
+    } else if (key == "k2") {
+      o.k2 = P.Number(node, full);
+      P.RequirePositive(o.k2, full);
+    } else if (key == "points") {
+      const toml::array* a = node.as_array();
+      if (a == nullptr || a->empty()) P.Fail(full, "expected a non-empty array of frame names");
+      o.points.clear();
+      for (const auto& e : *a) {
+        const auto* v = e.as_string();
+        if (v == nullptr || v->get().empty()) P.Fail(full, "expected frame names (strings)");
+        o.points.push_back(v->get());
+      }
+      have_points = true;
+    } else {
+      P.Unknown(full, "center, radius, margin, points, k, k1, k2");
+    }
+  }
+  if (!have_center) P.Fail("obstacle.center", "missing");
+  if (!have_radius) P.Fail("obstacle.radius", "missing");
+  if (!have_points) P.Fail("obstacle.points", "missing");
+  if (o.k1 * o.k1 < 4.0 * o.k2) {
+    P.Fail("obstacle.k1", "expected k1^2 >= 4 k2 (no overshoot into the sphere), got k1 = " +
+                              Parser::Format(o.k1) + ", k2 = " + Parser::Format(o.k2));
   }
 }
 
@@ -232,6 +283,8 @@ Scenario ParseScenario(const std::string& toml_text, const std::string& base_dir
       have_line = true;
     } else if (key == "bounds") {
       ParseBounds(P, P.Table(node, key), s);
+    } else if (key == "obstacle") {
+      ParseObstacle(P, P.Table(node, key), s);
     } else if (key == "gains") {
       ParseGains(P, P.Table(node, key), s);
     } else if (key == "limits") {
@@ -240,7 +293,7 @@ Scenario ParseScenario(const std::string& toml_text, const std::string& base_dir
       ParseSolver(P, P.Table(node, key), s);
     } else {
       P.Unknown(key, "name, urdf, frame, q0, duration, hold, rate_hz, scheme, "
-                  "line, bounds, gains, limits, solver");
+                  "line, bounds, obstacle, gains, limits, solver");
     }
   }
   if (!have_name) P.Fail("name", "missing");

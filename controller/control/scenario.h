@@ -18,6 +18,14 @@
 //   [bounds]  eta_p = 0.9, mu_p = 20.0, mu_v = 20.0      (eqs. 9, 10, 22), optional
 //             joint_limit_conversion = "paper" | "cascaded"  optional (default "paper" = eq. 14
 //             exactly; "cascaded" = the velocity-aware form, see qp::JointLimitConversion)
+//             torque_rows = false | true  optional (default false = the paper's QP): the torque
+//             limits as QP rows, MTN/IWT/MAN only (qp::SchemeSettings::torque_rows)
+//   [obstacle] optional: one sphere the listed points keep clear of, QP schemes only (one
+//             distance row per point, qp::VelocityDistanceRow / AccelerationDistanceRow):
+//             center = [x, y, z] (m), radius = R (m, > 0), margin (m, >= 0, default 0.02),
+//             points = ["frame", ...] (frame names of the model, >= 1),
+//             k (1/s, default 5, velocity level), k1 (1/s, default 20), k2 (1/s^2, default 100;
+//             k1^2 >= 4 k2 required, acceleration level)
 //   [gains]   task_kp, task_kd (1/s^2, 1/s)   task-space feedback in d, acceleration level
 //             velocity_task_kp (1/s)          task-space feedback in d, velocity level
 //                                             (all 0 = the paper's equations)
@@ -91,6 +99,18 @@ struct LimitOverrides {
   LimitValue q_scale, qd_scale, qdd_scale, tau_scale; // factors, applied after the absolutes
 };
 
+// [obstacle]: a sphere and the points kept outside it (obstacle.h builds the rows).
+struct ObstacleSpec {
+  bool enabled = false;
+  Eigen::Vector3d center = Eigen::Vector3d::Zero();  // m, base frame
+  double radius = 0.0;                               // m
+  double margin = 0.02;                              // m
+  std::vector<std::string> points;                   // frame names
+  double k = 5.0;     // 1/s, velocity level: n'J x >= -k d
+  double k1 = 20.0;   // 1/s, acceleration level
+  double k2 = 100.0;  // 1/s^2 (critically damped with k1 = 20)
+};
+
 struct Scenario {
   std::string name;
   std::string source_path;  // the file it came from ("" for a string)
@@ -112,6 +132,8 @@ struct Scenario {
   double mu_p = qp::SchemeSettings().mu_p;    // eqs. (9), (22)
   double mu_v = qp::SchemeSettings().mu_v;    // eq. (10)
   qp::JointLimitConversion joint_limit_conversion = qp::JointLimitConversion::kPaper;
+  bool torque_rows = false;  // [bounds] torque_rows (qp::SchemeSettings::torque_rows)
+  ObstacleSpec obstacle;
 
   Gains gains;
   LimitOverrides limits;
