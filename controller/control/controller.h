@@ -26,6 +26,9 @@
 //      <= tau_max - (c + g) (MTN/IWT/MAN; qp::SchemeSettings::torque_rows), [obstacle] one
 //      distance row per listed point (obstacle.h; velocity level for MKE/MVN, acceleration
 //      level for MTN/IWT/MAN). The solver is sized for them once; the relaxation keeps them hard.
+//      The torque rows bound H x + c + g; the joint-space feedback in qdd_cmd is on top of x and
+//      not bounded by them (measured on scenarios/puma_torque.toml: |tau| within 1e-9 relative
+//      of tau_max before the clamp on every tick; tests/control/torque_rows_scenario_test.cc).
 //   6. safety: fallback (hold with gravity compensation, qdd_cmd = -hold_kd qd saturated at
 //      kHoldAccelFraction qdd_max per joint: a ramp to rest inside the acceleration limits) when
 //      the solver fails (iteration cap, invalid input, a relaxation that did not solve) or

@@ -24,3 +24,6 @@ endforeach()
 
 # The solver method per scenario; closed loop with the Bullet plant through lvi_sim's core.
 lvi_add_gtest(control_solver_method_test SOURCES solver_method_test.cc LIBS lvi_sim_core)
+
+# Issue 14: torque rows and the obstacle, closed loop with the Bullet plant in-process.
+lvi_add_gtest(control_torque_rows_scenario_test SOURCES torque_rows_scenario_test.cc LIBS lvi_sim_core)

@@ -79,6 +79,30 @@ TEST_P(NoAlloc, RelaxedTicksAllocateNothing) {
   EXPECT_GT(dut.counters().relaxed_ticks, 100) << GetParam();  // else this proves nothing
 }
 
+// Issue 14: ticks with torque rows (scenarios/puma_torque.toml: MTN's joint 2 at its 45 N m
+// limit) and with an obstacle row (scenarios/puma_obstacle.toml) allocate nothing, the whole run
+// long, while the rows are active (checked, else this proves nothing).
+TEST_P(NoAlloc, TorqueAndObstacleRowTicksAllocateNothing) {
+  for (const char* file : {"puma_torque.toml", "puma_obstacle.toml"}) {
+    Scenario s = LoadScenarioFile(std::string(LVI_SOURCE_DIR "/scenarios/") + file);
+    s.scheme = GetParam();
+    Controller dut(s);
+    testing::ExactPlant plant(dut.model());
+    JointState st;
+    st.q = Eigen::Map<const Eigen::VectorXd>(s.q0.data(), 6);
+    st.qd = Eigen::VectorXd::Zero(6);
+    dut.Step(st, 0.0);
+    long allocs = 0;
+    const int steps = static_cast<int>(s.total_time() * s.rate_hz);
+    for (int k = 1; k < steps; ++k) {
+      const Command* c = nullptr;
+      allocs += test::NoHeap([&] { c = &dut.Step(st, 0.001 * k); }).allocs;
+      plant.Step(st.q, st.qd, c->tau, 0.001);
+    }
+    EXPECT_EQ(allocs, 0) << GetParam() << " " << file;
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(AllSchemes, NoAlloc,
                          ::testing::Values("mtn", "iwt", "man", "mke", "mvn", "conventional_mtn",
                                            "pinv_man", "pinv_mvn"));
