@@ -1,5 +1,6 @@
 #include "model/arm_model.h"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <limits>
@@ -114,11 +115,33 @@ const char* JointTypeName(int type) {
   }
 }
 
+// A prismatic joint held fixed (LoadOptions::prismatic_position): the translation along its
+// axis at that position (a <mimic> joint at multiplier * position + offset), clamped into
+// [lower, upper].
+Isometry3d PrismaticOffset(const urdf::Joint& joint, const LoadOptions& options) {
+  double s = options.prismatic_position;
+  if (joint.mimic) s = joint.mimic->multiplier * s + joint.mimic->offset;
+  if (!std::isfinite(s)) {
+    throw ModelError("joint " + joint.name + ": expected a finite prismatic position, got " +
+                     std::to_string(s));
+  }
+  if (joint.limits && joint.limits->lower <= joint.limits->upper) {
+    s = std::min(std::max(s, joint.limits->lower), joint.limits->upper);
+  }
+  Vector3d axis(joint.axis.x, joint.axis.y, joint.axis.z);
+  if (!axis.allFinite() || axis.norm() < 1e-12) {
+    throw ModelError("joint " + joint.name + ": expected a non-zero axis");
+  }
+  Isometry3d X = Isometry3d::Identity();
+  X.translation() = s * axis.normalized();
+  return X;
+}
+
 // Adds `link` (already placed at X_body_link in body `body`) as a frame, lumps its inertia,
 // follows fixed joints, and collects the moving joints found below it.
 void VisitLink(const urdf::ModelInterface& urdf_model, const urdf::Link& link, int body,
-               const Isometry3d& X_body_link, Model* model, Lump* lump,
-               std::vector<PendingJoint>* pending) {
+               const Isometry3d& X_body_link, const LoadOptions& options, Model* model,
+               Lump* lump, std::vector<PendingJoint>* pending) {
   // A link reached twice means a cycle (urdfdom accepts e.g. a joint whose child is its own
   // parent); following it would never end.
   for (const Frame& f : model->frames) {
@@ -135,17 +158,18 @@ void VisitLink(const urdf::ModelInterface& urdf_model, const urdf::Link& link, i
 
   for (const urdf::JointSharedPtr& joint : link.child_joints) {
     const int type = joint->type;
-    if (type == urdf::Joint::FIXED) {
+    if (type == urdf::Joint::FIXED || type == urdf::Joint::PRISMATIC) {
       urdf::LinkConstSharedPtr child = urdf_model.getLink(joint->child_link_name);
       if (!child) throw ModelError("joint " + joint->name + ": child link not found");
-      VisitLink(urdf_model, *child, body,
-                X_body_link * ToIsometry(joint->parent_to_joint_origin_transform), model, lump,
-                pending);
+      Isometry3d X = X_body_link * ToIsometry(joint->parent_to_joint_origin_transform);
+      if (type == urdf::Joint::PRISMATIC) X = X * PrismaticOffset(*joint, options);
+      VisitLink(urdf_model, *child, body, X, options, model, lump, pending);
     } else if (type == urdf::Joint::REVOLUTE || type == urdf::Joint::CONTINUOUS) {
       pending->push_back(PendingJoint{joint, X_body_link});
     } else {
       throw ModelError("joint " + joint->name + ": unsupported joint type \"" +
-                       JointTypeName(type) + "\"; expected revolute, continuous or fixed");
+                       JointTypeName(type) +
+                       "\"; expected revolute, continuous, fixed or prismatic (held fixed)");
     }
   }
 }
@@ -161,7 +185,8 @@ void Finish(const Lump& lump, Model* model) {
   model->inertia_com.push_back(I);
 }
 
-Model BuildModel(const urdf::ModelInterface& urdf_model, const std::string& xml) {
+Model BuildModel(const urdf::ModelInterface& urdf_model, const std::string& xml,
+                 const LoadOptions& options) {
   Model model;
   model.name = urdf_model.getName();
   urdf::LinkConstSharedPtr root = urdf_model.getRoot();
@@ -169,7 +194,7 @@ Model BuildModel(const urdf::ModelInterface& urdf_model, const std::string& xml)
 
   std::vector<PendingJoint> pending;
   Lump base_lump;
-  VisitLink(urdf_model, *root, -1, Isometry3d::Identity(), &model, &base_lump, &pending);
+  VisitLink(urdf_model, *root, -1, Isometry3d::Identity(), options, &model, &base_lump, &pending);
 
   std::vector<double> q_min, q_max, qd_max, tau_max;
   while (!pending.empty()) {
@@ -215,7 +240,7 @@ Model BuildModel(const urdf::ModelInterface& urdf_model, const std::string& xml)
     urdf::LinkConstSharedPtr child = urdf_model.getLink(joint.child_link_name);
     if (!child) throw ModelError("joint " + joint.name + ": child link not found");
     Lump lump;
-    VisitLink(urdf_model, *child, body, Isometry3d::Identity(), &model, &lump, &pending);
+    VisitLink(urdf_model, *child, body, Isometry3d::Identity(), options, &model, &lump, &pending);
     Finish(lump, &model);
   }
   if (model.nq == 0) {
@@ -394,15 +419,21 @@ void FrameTerms(const Model& model, Data& data, int frame_id, bool want_jdot) {
   const Frame& frame = model.frames[static_cast<std::size_t>(frame_id)];
   const int body = frame.link;
   data.J.setZero();
+  data.J_pose.setZero();
   if (body < 0) {
     data.p = frame.placement.translation();
-    if (want_jdot) data.Jdot_qd.setZero();
+    data.R = frame.placement.linear();
+    if (want_jdot) {
+      data.Jdot_qd.setZero();
+      data.Jdot_qd_pose.setZero();
+    }
     return;
   }
   const std::size_t kb = static_cast<std::size_t>(body);
   const Isometry3d& oM = data.oMi[kb];
   const Vector3d p = oM.linear() * frame.placement.translation() + oM.translation();
   data.p = p;
+  data.R.noalias() = oM.linear() * frame.placement.linear();
   // Column i = z_i x (p - p_i), formed in body i's coordinates and rotated to the base:
   // a joint whose axis passes through the point then gives an exact zero column.
   Vector3d r = frame.placement.translation();  // the point in body i's frame
@@ -411,10 +442,16 @@ void FrameTerms(const Model& model, Data& data, int frame_id, bool want_jdot) {
     data.J.col(i) = data.oMi[k].linear() * model.joint_axis[k].cross(r);
     r = model.joint_placement[k].translation() + data.R_local[k] * r;
   }
+  // Angular rows: the frame turns with body `body`, whose angular velocity is sum z_i qd_i.
+  data.J_pose.topRows<3>() = data.J;
+  for (int i = 0; i <= body; ++i) data.J_pose.block<3, 1>(3, i) = data.axis[static_cast<std::size_t>(i)];
   if (want_jdot) {
     const Vector3d d = p - oM.translation();
     const Vector3d& w = data.w[kb];
     data.Jdot_qd = data.acc[kb] + data.wd[kb].cross(d) + w.cross(w.cross(d));
+    // The velocity pass ran with qdd = 0: wd = sum_i (w_{i-1} x z_i) qd_i = Jdot_w qd.
+    data.Jdot_qd_pose.head<3>() = data.Jdot_qd;
+    data.Jdot_qd_pose.tail<3>() = data.wd[kb];
   }
 }
 
@@ -432,7 +469,7 @@ int Model::FrameId(const std::string& frame_name) const {
   throw ModelError("unknown frame \"" + frame_name + "\"; expected one of: " + known);
 }
 
-Model LoadUrdfString(const std::string& xml) {
+Model LoadUrdfString(const std::string& xml, const LoadOptions& options) {
   urdf::ModelInterfaceSharedPtr urdf_model;
   std::string urdf_error;
   {
@@ -450,17 +487,17 @@ Model LoadUrdfString(const std::string& xml) {
   if (!urdf_model) {
     throw ModelError("could not parse URDF" + (urdf_error.empty() ? std::string() : ": " + urdf_error));
   }
-  return BuildModel(*urdf_model, xml);
+  return BuildModel(*urdf_model, xml, options);
 }
 
-Model LoadUrdfFile(const std::string& path) {
+Model LoadUrdfFile(const std::string& path, const LoadOptions& options) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ModelError("cannot open URDF file \"" + path + "\"");
   std::ostringstream ss;
   ss << in.rdbuf();
   if (in.bad()) throw ModelError("cannot read URDF file \"" + path + "\"");
   try {
-    return LoadUrdfString(ss.str());
+    return LoadUrdfString(ss.str(), options);
   } catch (const ModelError& e) {
     throw ModelError(path + ": " + e.what());
   }
@@ -501,6 +538,9 @@ Data::Data(const Model& model)
       p(Vector3d::Zero()),
       J(Eigen::MatrixXd::Zero(3, model.nq)),
       Jdot_qd(Vector3d::Zero()),
+      R(Matrix3d::Identity()),
+      J_pose(Eigen::MatrixXd::Zero(6, model.nq)),
+      Jdot_qd_pose(Vector6d::Zero()),
       tau_scratch(VectorXd::Zero(model.nq)),
       llt(model.nq) {
   const std::size_t n = static_cast<std::size_t>(model.nq);

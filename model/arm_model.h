@@ -81,16 +81,24 @@ struct Model {
   int FrameId(const std::string& name) const;
 };
 
+// How LoadUrdf* treats joints it does not model as moving.
+struct LoadOptions {
+  // Every prismatic joint (e.g. the Panda's two finger joints) is held fixed at this position
+  // (m), clamped into its [lower, upper] limits; a <mimic> joint at multiplier * position +
+  // offset, clamped likewise. Its child link is then lumped like a fixed joint's. Must be finite.
+  double prismatic_position = 0.0;
+};
+
 // Builds a Model from a URDF: a serial chain of revolute/continuous joints (any n >= 1);
 // fixed joints merge their child link into the parent body (mass and inertia lumped) and
-// make it a frame. Motor data come from <transmission><actuator> (drake:rotor_inertia,
+// make it a frame; prismatic joints are fixed at LoadOptions::prismatic_position the same way. Motor data come from <transmission><actuator> (drake:rotor_inertia,
 // drake:gear_ratio, lvictl:viscous_friction, lvictl:coulomb_friction); a joint without
 // them gets a zero armature (G = 1, Jm = 0). Acceleration limits come from
 // <lvictl:limits acceleration=".."/> inside <joint>; a joint without one gets +inf.
 // Continuous joints get infinite position limits. Throws ModelError on a missing file,
 // malformed XML, a branching tree, an unsupported joint type or bad extra data.
-Model LoadUrdfFile(const std::string& path);
-Model LoadUrdfString(const std::string& xml);
+Model LoadUrdfFile(const std::string& path, const LoadOptions& options = LoadOptions());
+Model LoadUrdfString(const std::string& xml, const LoadOptions& options = LoadOptions());
 
 // Workspace for one Model. Construct once; reuse every tick. A Data belongs to the Model it
 // was built from (it caches per-joint constants); the Compute functions throw ModelError
@@ -105,6 +113,11 @@ struct Data {
   Eigen::Vector3d p;          // frame position, m
   Eigen::MatrixXd J;          // 3 x n position Jacobian of the frame, m/rad
   Eigen::Vector3d Jdot_qd;    // J'(q, q') q', m/s^2
+  // Full pose of the same frame (filled wherever p and J are; Jdot_qd_pose where Jdot_qd is):
+  Eigen::Matrix3d R;          // frame rotation in the base frame (columns = frame axes)
+  Eigen::MatrixXd J_pose;     // 6 x n: rows 0-2 = J (linear, m/rad), rows 3-5 angular (rad/rad),
+                              // base frame: [v; w] = J_pose q'
+  Eigen::Matrix<double, 6, 1> Jdot_qd_pose;  // J_pose'(q, q') q': [Jdot_qd; angular part]
 
   // Implementation buffers (sized in the constructor); not part of the contract.
   // Everything below is expressed in the base frame and indexed by body (joint) i.
@@ -128,11 +141,12 @@ struct Data {
   Eigen::LLT<Eigen::MatrixXd> llt;     // for ForwardDynamics, sized once
 };
 
-// All terms at once: H, c, g, p, J, Jdot_qd for frame `frame_id` (one tick's worth).
+// All terms at once: H, c, g, p, J, Jdot_qd, R, J_pose, Jdot_qd_pose for frame `frame_id`
+// (one tick's worth).
 void ComputeAll(const Model& model, Data& data, int frame_id,
                 const Eigen::VectorXd& q, const Eigen::VectorXd& qd);
 
-// Frame position and Jacobian only (p, J).
+// Frame position, rotation and Jacobians only (p, J, R, J_pose).
 void ComputeKinematics(const Model& model, Data& data, int frame_id, const Eigen::VectorXd& q);
 
 // Inverse dynamics: tau = H(q) qdd + c(q, qd) + g(q), armature included. `tau` may alias

@@ -110,7 +110,7 @@ TEST(LviModelCli, BadInputIsOneLineAndExitTwo) {
   ExpectOneLineError(RunCli("--q 1,2"), "expected 6 joint positions, got 2");
   ExpectOneLineError(RunCli("--qd 0,0,0,0,0,0,0"), "expected 6 joint velocities, got 7");
   ExpectOneLineError(RunCli("--q 1,a,3"), "bad element \"a\"");
-  ExpectOneLineError(RunCli("--q nan,0,0,0,0,0"), "q[0] is nan");
+  ExpectOneLineError(RunCli("--q nan,0,0,0,0,0"), "bad element \"nan\"");
   ExpectOneLineError(RunCli("--urdf /nonexistent.urdf"), "cannot open URDF file");
   ExpectOneLineError(RunCli("--frame nowhere"), "unknown frame \"nowhere\"");
   ExpectOneLineError(RunCli("--bogus"), "bogus");
@@ -129,8 +129,7 @@ TEST(LviModelCli, MalformedUrdfIsOneLine) {
   {
     std::ofstream f(path);
     f << "<robot name=\"x\"><link name=\"a\"/><link name=\"b\"/><joint name=\"j\" "
-         "type=\"prismatic\"><parent link=\"a\"/><child link=\"b\"/><limit effort=\"1\" "
-         "velocity=\"1\" lower=\"0\" upper=\"1\"/></joint></robot>";
+         "type=\"floating\"><parent link=\"a\"/><child link=\"b\"/></joint></robot>";
   }
   ExpectOneLineError(RunCli("--urdf '" + path + "'"), "unsupported joint type");
   std::filesystem::remove(path);

@@ -370,11 +370,10 @@ TEST(UrdfErrors, CycleIsAnErrorNotAHang) {
 TEST(UrdfErrors, UnsupportedJointType) {
   const std::string xml =
       Robot(Link("l1", 1, 0.1, 0.01) +
-            "<joint name=\"slide\" type=\"prismatic\"><parent link=\"base\"/><child "
-            "link=\"l1\"/><axis xyz=\"1 0 0\"/><limit lower=\"0\" upper=\"1\" effort=\"1\" "
-            "velocity=\"1\"/></joint>");
+            "<joint name=\"slide\" type=\"floating\"><parent link=\"base\"/><child "
+            "link=\"l1\"/></joint>");
   const std::string err = ErrorOf(xml);
-  EXPECT_TRUE(Contains(err, "joint slide: unsupported joint type \"prismatic\"")) << err;
+  EXPECT_TRUE(Contains(err, "joint slide: unsupported joint type \"floating\"")) << err;
 }
 
 TEST(UrdfErrors, NoMovingJoints) {

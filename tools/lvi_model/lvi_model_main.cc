@@ -1,10 +1,8 @@
-// lvi_model --urdf FILE --frame NAME --q a,b,... [--qd a,b,...]
-// Prints one JSON object: p, J (rows), Jdot_qd, H (rows), c, g, cond_H (2-norm).
-// Any error: one line on stderr, exit status 2.
-#include <cerrno>
-#include <cstdlib>
+// lvi_model --urdf FILE --frame NAME --q a,b,... [--qd a,b,...] [--prismatic-position S]
+// Prints one JSON object: p, R (rows), J (rows), J_pose (rows), Jdot_qd, Jdot_qd_pose,
+// H (rows), c, g, cond_H (2-norm), nq, frame.
+// Any error: one line on stderr, exit status 2 (lvi::cli::RunMain).
 #include <iostream>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -12,35 +10,12 @@
 #include <Eigen/SVD>
 #include <nlohmann/json.hpp>
 
+#include "common/cli/parse_list.h"
+#include "common/cli/run_main.h"
 #include "model/arm_model.h"
 
 namespace lvi::tools {
 namespace {
-
-// "a,b,c" -> vector; throws naming the flag and the bad element.
-Eigen::VectorXd ParseList(const std::string& text, const std::string& flag) {
-  std::vector<double> values;
-  std::size_t start = 0;
-  while (true) {
-    const std::size_t comma = text.find(',', start);
-    const std::string item =
-        text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
-    const std::size_t b = item.find_first_not_of(" \t");
-    const std::size_t e = item.find_last_not_of(" \t");
-    const std::string trimmed = b == std::string::npos ? "" : item.substr(b, e - b + 1);
-    char* end = nullptr;
-    errno = 0;
-    const double v = std::strtod(trimmed.c_str(), &end);
-    if (trimmed.empty() || end != trimmed.c_str() + trimmed.size() || errno == ERANGE) {
-      throw model::ModelError(flag + ": expected a comma-separated list of numbers, got \"" +
-                              text + "\" (bad element \"" + trimmed + "\")");
-    }
-    values.push_back(v);
-    if (comma == std::string::npos) break;
-    start = comma + 1;
-  }
-  return Eigen::Map<const Eigen::VectorXd>(values.data(), static_cast<Eigen::Index>(values.size()));
-}
 
 nlohmann::json Rows(const Eigen::MatrixXd& m) {
   nlohmann::json rows = nlohmann::json::array();
@@ -58,72 +33,64 @@ nlohmann::json List(const Eigen::VectorXd& v) {
   return out;
 }
 
-int Run(int argc, char** argv) {
-  CLI::App app{
-      "Evaluate the arm model at one state and print one JSON object with p, J (rows), "
-      "Jdot_qd, H (rows), c, g and cond_H (2-norm condition number of H). Units: SI; "
-      "positions and Jacobians in the URDF base frame; H includes the rotor inertia G^2 Jm."};
-  app.name("lvi_model");
-  std::string urdf = LVI_DEFAULT_URDF;
-  std::string frame = "wrist_center";
-  std::string q_text, qd_text;
-  app.add_option("--urdf", urdf, "robot description (URDF)")->capture_default_str();
-  app.add_option("--frame", frame, "frame whose position, J and Jdot*qd are printed")
-      ->capture_default_str();
-  app.add_option("--q", q_text, "joint positions, rad, comma-separated (default: zeros)")
-      ->allow_extra_args(false);
-  app.add_option("--qd", qd_text, "joint velocities, rad/s, comma-separated (default: zeros)")
-      ->allow_extra_args(false);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::CallForHelp&) {
-    std::cout << app.help();
-    return 0;
-  } catch (const CLI::ParseError& e) {
-    std::cerr << "lvi_model: " << e.what() << " (see --help)\n";
-    return 2;
-  }
-
-  const model::Model m = model::LoadUrdfFile(urdf);
-  const int frame_id = m.FrameId(frame);
-  const Eigen::VectorXd q = q_text.empty() ? Eigen::VectorXd::Zero(m.nq) : ParseList(q_text, "--q");
-  const Eigen::VectorXd qd =
-      qd_text.empty() ? Eigen::VectorXd::Zero(m.nq) : ParseList(qd_text, "--qd");
-  model::Data d(m);
-  model::ComputeAll(m, d, frame_id, q, qd);
-  Eigen::JacobiSVD<Eigen::MatrixXd> svd(d.H);
-  const Eigen::VectorXd& s = svd.singularValues();
-
-  nlohmann::json out;
-  out["p"] = List(d.p);
-  out["J"] = Rows(d.J);
-  out["Jdot_qd"] = List(d.Jdot_qd);
-  out["H"] = Rows(d.H);
-  out["c"] = List(d.c);
-  out["g"] = List(d.g);
-  out["cond_H"] = s[0] / s[s.size() - 1];
-  std::cout << out.dump() << "\n";
-  return 0;
-}
-
-// One line: newlines in a message would break the one-line contract.
-std::string OneLine(std::string text) {
-  for (char& ch : text) {
-    if (ch == '\n' || ch == '\r') ch = ' ';
-  }
-  return text;
+Eigen::VectorXd Vector(const std::string& text, const std::string& flag, int n) {
+  if (text.empty()) return Eigen::VectorXd::Zero(n);
+  const std::vector<double> v = cli::ParseList(text, flag);
+  return Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size()));
 }
 
 }  // namespace
 }  // namespace lvi::tools
 
 int main(int argc, char** argv) {
-  try {
-    return lvi::tools::Run(argc, argv);
-  } catch (const std::exception& e) {
-    std::cerr << "lvi_model: " << lvi::tools::OneLine(e.what()) << "\n";
-  } catch (...) {
-    std::cerr << "lvi_model: unknown error\n";
-  }
-  return 2;
+  CLI::App app{
+      "Evaluate the arm model at one state and print one JSON object with p, R (rows), J (rows), "
+      "J_pose (6 x n rows: linear then angular), Jdot_qd, Jdot_qd_pose, H (rows), c, g and "
+      "cond_H (2-norm condition number of H) for any link (--frame). Units: SI; positions, "
+      "rotations and Jacobians in the URDF base frame; H includes the rotor inertia G^2 Jm.",
+      "lvi_model"};
+  std::string urdf = LVI_DEFAULT_URDF;
+  std::string frame = "wrist_center";
+  std::string q_text, qd_text;
+  double prismatic = 0.0;
+  app.add_option("--urdf", urdf, "robot description (URDF)")->capture_default_str();
+  app.add_option("--frame", frame, "link (frame) whose p, R, J, J_pose and Jdot*qd are printed")
+      ->capture_default_str();
+  app.add_option("--q", q_text, "joint positions, rad, comma-separated (default: zeros)")
+      ->allow_extra_args(false);
+  app.add_option("--qd", qd_text, "joint velocities, rad/s, comma-separated (default: zeros)")
+      ->allow_extra_args(false);
+  app.add_option("--prismatic-position", prismatic,
+                 "position (m) at which prismatic joints (e.g. fingers) are held fixed")
+      ->capture_default_str();
+  return lvi::cli::RunMain(app, argc, argv, [&] {
+    using lvi::tools::List;
+    using lvi::tools::Rows;
+    lvi::model::LoadOptions options;
+    options.prismatic_position = prismatic;
+    const lvi::model::Model m = lvi::model::LoadUrdfFile(urdf, options);
+    const int frame_id = m.FrameId(frame);
+    const Eigen::VectorXd q = lvi::tools::Vector(q_text, "--q", m.nq);
+    const Eigen::VectorXd qd = lvi::tools::Vector(qd_text, "--qd", m.nq);
+    lvi::model::Data d(m);
+    lvi::model::ComputeAll(m, d, frame_id, q, qd);
+    Eigen::JacobiSVD<Eigen::MatrixXd> svd(d.H);
+    const Eigen::VectorXd& s = svd.singularValues();
+
+    nlohmann::json out;
+    out["nq"] = m.nq;
+    out["frame"] = frame;
+    out["p"] = List(d.p);
+    out["R"] = Rows(d.R);
+    out["J"] = Rows(d.J);
+    out["J_pose"] = Rows(d.J_pose);
+    out["Jdot_qd"] = List(d.Jdot_qd);
+    out["Jdot_qd_pose"] = List(d.Jdot_qd_pose);
+    out["H"] = Rows(d.H);
+    out["c"] = List(d.c);
+    out["g"] = List(d.g);
+    out["cond_H"] = s[0] / s[s.size() - 1];
+    std::cout << out.dump() << "\n";
+    return 0;
+  });
 }
