@@ -643,6 +643,35 @@ void ComputeAll(const Model& model, Data& data, int frame_id, const VectorXd& q,
   FrameTerms(model, data, frame_id, true);
 }
 
+void PoseJacobianDerivative(const Model& model, const Data& data, int frame_id,
+                            const VectorXd& qd, Eigen::MatrixXd& Jdot_pose) {
+  CheckJointVector(model, qd, "qd");
+  CheckFrame(model, frame_id);
+  CheckData(model, data);
+  const int n = model.nq;
+  if (Jdot_pose.rows() != 6 || Jdot_pose.cols() != n) Jdot_pose.resize(6, n);
+  Jdot_pose.setZero();
+  const int body = model.frames[static_cast<std::size_t>(frame_id)].link;
+  if (body < 0) return;
+  const Vector3d& p = data.p;
+  // v_p = J qd (the frame point's velocity).
+  Vector3d vp = Vector3d::Zero();
+  for (int j = 0; j <= body; ++j) vp += data.J.col(j) * qd[j];
+  Vector3d v = Vector3d::Zero();  // origin velocity of body i (body 0's origin is on its axis)
+  Vector3d w_prev = Vector3d::Zero();
+  for (int i = 0; i <= body; ++i) {
+    const std::size_t k = static_cast<std::size_t>(i);
+    const Vector3d pi = data.oMi[k].translation();
+    if (i > 0) v += w_prev.cross(pi - data.oMi[k - 1].translation());
+    const Vector3d& z = data.axis[k];
+    const Vector3d w = w_prev + z * qd[i];
+    const Vector3d zd = w.cross(z);
+    Jdot_pose.block<3, 1>(0, i) = zd.cross(p - pi) + z.cross(vp - v);
+    Jdot_pose.block<3, 1>(3, i) = zd;
+    w_prev = w;
+  }
+}
+
 void ComputeDynamics(const Model& model, Data& data, const VectorXd& q, const VectorXd& qd) {
   CheckJointVector(model, q, "q");
   CheckJointVector(model, qd, "qd");

@@ -146,6 +146,16 @@ struct Data {
 void ComputeAll(const Model& model, Data& data, int frame_id,
                 const Eigen::VectorXd& q, const Eigen::VectorXd& qd);
 
+// dJ_pose/dt (6 x n, base frame) of frame `frame_id` along qd, in closed form, from the terms
+// ComputeAll(model, data, frame_id, q, qd) left in `data` (body poses, axes and angular
+// velocities); call it right after that ComputeAll. Column i (i <= the frame's body):
+//   angular  dz_i/dt = w_i x z_i
+//   linear   (w_i x z_i) x (p - p_i) + z_i x (v_p - v_i)
+// with w_i, v_i the angular velocity and origin velocity of body i, v_p the frame point's.
+// Jdot_pose * qd equals data.Jdot_qd_pose. Allocation-free once Jdot_pose is 6 x n.
+void PoseJacobianDerivative(const Model& model, const Data& data, int frame_id,
+                            const Eigen::VectorXd& qd, Eigen::MatrixXd& Jdot_pose);
+
 // Frame position, rotation and Jacobians only (p, J, R, J_pose).
 void ComputeKinematics(const Model& model, Data& data, int frame_id, const Eigen::VectorXd& q);
 

@@ -35,11 +35,16 @@ struct Controller::Impl {
         velocity(qp::IsVelocityLevel(scheme)),
         conventional(qp::IsConventional(scheme)),
         builder(model, frame_id, scheme, MakeSchemeSettings(s)),
-        qp(model.nq, 3),
-        qp_dot(model.nq, 3),
-        dqp(model.nq, 3),
-        solver(model.nq, 3, MakeSolverSettings(s)),
-        pinv(model.nq, 3) {
+        task_type(ParseTaskType(s.task_type)),
+        rows(TaskRows(task_type)),
+        qp(model.nq, rows),
+        qp_dot(model.nq, rows),
+        dqp(model.nq, rows),
+        qp3(model.nq, 3),
+        dqp3(model.nq, 3),
+        jdot_pose(Eigen::MatrixXd::Zero(6, model.nq)),
+        solver(model.nq, rows, MakeSolverSettings(s)),
+        pinv(model.nq, rows) {
     const int n = model.nq;
     if (static_cast<int>(s.q0.size()) != n) {
       std::ostringstream os;
@@ -56,6 +61,8 @@ struct Controller::Impl {
       }
     }
     task = LineTask(LineStart(model, s), s.line_delta, s.duration);
+    rot_task = OrientationTask(model::FramePose(model, data, frame_id, q0).linear(),
+                               s.task_rotation, s.duration);
     q_ref.setZero(n);
     qd_ref.setZero(n);
     x_prev.setZero(n);
@@ -198,16 +205,19 @@ struct Controller::Impl {
       return cmd;
     }
     const TaskReference ref = task.At(t);
+    rot_ref = rot_task.At(t);
+    line_ref = ref;
     st.ee_position = data.p;
     st.ee_reference = ref.r;
     st.ee_error = (ref.r - data.p).norm();
+    st.orientation_error = OrientationError(rot_ref.R, data.R).norm();
     qref.r = ref.r;
     qref.rd = ref.rd;
     qref.rdd = ref.rdd;
 
     bool solved = false;
     try {
-      builder.Build(data, q, qd, qref, qp);  // eqs. (11)-(14) or (19)-(22)
+      BuildTaskQp(q, qd, ref);  // eqs. (11)-(14) or (19)-(22)
       solved = SolveQp(q, qd, st);
     } catch (...) {
       // Size errors cannot happen (sized here); a factorisation failure in the pseudoinverse
@@ -256,8 +266,44 @@ struct Controller::Impl {
     }
     st.qdd = qdd_cmd;
     if (st.ee_error > counters.max_ee_error) counters.max_ee_error = st.ee_error;
+    if (st.orientation_error > counters.max_orientation_error) {
+      counters.max_orientation_error = st.orientation_error;
+    }
     Finish();
     return cmd;
+  }
+
+  // The scheme's QP into `qp`. A position task is qp::BuildQp's exactly. Orientation and pose
+  // tasks: W, b and the bounds from qp::BuildQp (into the 3-row scratch qp3, whose task rows
+  // are not used), the m task rows from FillTaskRows. Allocation-free.
+  void BuildTaskQp(const Eigen::VectorXd& q, const Eigen::VectorXd& qd, const TaskReference& ref) {
+    if (task_type == TaskType::kPosition) {
+      builder.Build(data, q, qd, qref, qp);
+      return;
+    }
+    builder.Build(data, q, qd, qref, qp3);
+    qp.W = qp3.W;
+    qp.b = qp3.b;
+    qp.xi_lower = qp3.xi_lower;
+    qp.xi_upper = qp3.xi_upper;
+    const qp::SchemeSettings& ss = builder.settings();
+    FillTaskRows(task_type, velocity, ss.kp, ss.kd, data, qd, ref, rot_ref, qp.J, qp.d);
+  }
+
+  // The velocity-level derivative data into `dqp`, like BuildTaskQp.
+  void BuildTaskDerivative(const Eigen::VectorXd& q, const Eigen::VectorXd& qd) {
+    if (task_type == TaskType::kPosition) {
+      builder.BuildDerivative(data, q, qd, qref, dqp);
+      return;
+    }
+    builder.BuildDerivative(data, q, qd, qref, dqp3);
+    dqp.W = dqp3.W;
+    dqp.b = dqp3.b;
+    dqp.xi_lower = dqp3.xi_lower;
+    dqp.xi_upper = dqp3.xi_upper;
+    model::PoseJacobianDerivative(model, data, frame_id, qd, jdot_pose);
+    FillTaskRowsDerivative(task_type, builder.settings().kp, data, jdot_pose, qd,
+                           line_ref, rot_ref, dqp.J, dqp.d);
   }
 
   // Solves the QP built in `qp`: x (and xdot at the velocity level). True when x is usable.
@@ -267,7 +313,7 @@ struct Controller::Impl {
       if (velocity) {
         // pinv_mvn: xdot from the derivative of the KKT system (no numerical differentiation):
         // W xd + (Wdot x + bdot - Jdot' y) - J' yd = 0,  J xd = ddot - Jdot x.
-        builder.BuildDerivative(data, q, qd, qref, dqp);
+        BuildTaskDerivative(q, qd);
         qp_dot.W = qp.W;
         qp_dot.J = qp.J;
         qp_dot.b.noalias() = dqp.W * x;
@@ -282,7 +328,7 @@ struct Controller::Impl {
       // The scheme's QP; if J x = d cannot be met inside the box, its soft-task relaxation.
       const qp::SoftTaskInfo* info = nullptr;
       if (velocity) {
-        builder.BuildDerivative(data, q, qd, qref, dqp);
+        BuildTaskDerivative(q, qd);
         ApplyAccelerationBand();
         info = &solver.Solve(qp, dqp);  // x = qd, xdot = qdd (paper, after eq. 30)
         xdot = solver.xdot();
@@ -376,8 +422,16 @@ struct Controller::Impl {
   bool velocity;
   bool conventional;
   qp::SchemeBuilder builder;
+  TaskType task_type;
+  int rows;  // task rows: 3 (position, orientation) or 6 (pose)
   qp::QpProblem qp, qp_dot;
   qp::QpDerivative dqp;
+  qp::QpProblem qp3;          // orientation/pose tasks: W, b, bounds from qp::BuildQp
+  qp::QpDerivative dqp3;
+  Eigen::MatrixXd jdot_pose;  // 6 x n
+  OrientationTask rot_task;
+  OrientationReference rot_ref;
+  TaskReference line_ref;
   qp::SoftTaskSolver solver;  // the scheme QP with the scenario's method, and its relaxation
   qp::PseudoinverseSolver pinv;
   qp::TaskReference qref;

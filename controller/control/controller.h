@@ -3,7 +3,8 @@
 //
 // Per tick (paper, Fig. 1):
 //   1. model terms at the measured state: H, c, g, p, J, Jdot qd            (eq. 3)
-//   2. reference r_d, rd_d, rdd_d from the task at time t
+//   2. reference r_d, rd_d, rdd_d from the task at time t (and R_d, w_d, wd_d: orientation and
+//      pose tasks, [task] type; m = 3 or 6 task rows, control::FillTaskRows)
 //   3. the scheme's QP: W, b, J, d, xi-, xi+                                  (eqs. 11-14, 19-22)
 //      acceleration level: d = rdd_d + Kd (rd_d - J qd) + Kp (r_d - p) - Jdot qd   (eq. 2 + feedback)
 //      velocity level:     d = rd_d + Kp (r_d - p)                                 (eq. 1 + feedback)
@@ -96,6 +97,7 @@ struct ControlStatus {
   Eigen::Vector3d ee_position = Eigen::Vector3d::Zero();   // m, from the measured q
   Eigen::Vector3d ee_reference = Eigen::Vector3d::Zero();  // m, r_d(t)
   double ee_error = 0.0;            // |r_d - p|, m
+  double orientation_error = 0.0;   // |Log(R_d R^T)|, rad (R_d: the orientation reference)
   Eigen::VectorXd x;                // QP solution (rad/s^2 or rad/s), n
   Eigen::VectorXd qdd;              // qdd_cmd used in the torque law, rad/s^2, n
 };
@@ -116,6 +118,7 @@ struct ControllerCounters {
   int64_t solver_not_solved = 0;   // status other than kSolved (incl. kInaccurate)
   int64_t relaxed_ticks = 0;       // ticks commanded from a task_relaxed solution
   double max_ee_error = 0.0;       // m
+  double max_orientation_error = 0.0;  // rad
   int max_iterations = 0;
 };
 

@@ -155,6 +155,25 @@ void ParseLine(const Parser& P, const toml::table& t, Scenario& s) {
   if (!have_delta) P.Fail("line.delta", "missing");
 }
 
+void ParseTask(const Parser& P, const toml::table& t, Scenario& s) {
+  for (const auto& [k, node] : t) {
+    const std::string key(k.str());
+    const std::string full = "task." + key;
+    if (key == "type") {
+      s.task_type = P.String(node, full);
+      if (s.task_type != "position" && s.task_type != "orientation" && s.task_type != "pose")
+        P.Fail(full, "expected \"position\", \"orientation\" or \"pose\", got \"" + s.task_type + "\"");
+    } else if (key == "frame") {
+      s.frame = P.String(node, full);
+      if (s.frame.empty()) P.Fail(full, "expected a non-empty frame name");
+    } else if (key == "rotation") {
+      s.task_rotation = P.Vector3(node, full);
+    } else {
+      P.Fail(full, "unknown key (expected type, frame, rotation)");
+    }
+  }
+}
+
 void ParseBounds(const Parser& P, const toml::table& t, Scenario& s) {
   for (const auto& [k, node] : t) {
     const std::string key(k.str());
@@ -330,6 +349,8 @@ Scenario ParseScenario(const std::string& toml_text, const std::string& base_dir
     } else if (key == "line") {
       ParseLine(P, P.Table(node, key), s);
       have_line = true;
+    } else if (key == "task") {
+      ParseTask(P, P.Table(node, key), s);
     } else if (key == "bounds") {
       ParseBounds(P, P.Table(node, key), s);
     } else if (key == "gains") {
@@ -340,7 +361,7 @@ Scenario ParseScenario(const std::string& toml_text, const std::string& base_dir
       ParseSolver(P, P.Table(node, key), s);
     } else {
       P.Fail(key, "unknown key (expected name, urdf, frame, q0, duration, hold, rate_hz, scheme, "
-                  "line, bounds, gains, limits, solver)");
+                  "line, task, bounds, gains, limits, solver)");
     }
   }
   if (!have_name) P.Fail("name", "missing");

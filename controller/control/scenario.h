@@ -14,6 +14,10 @@
 //   rate_hz   = 1000.0                        Hz, in [1, 10000], optional (default 1000)
 //   scheme    = "mtn"                         optional (default "mtn"); see kSchemeNames
 //   [line]    start = "fk" | [x, y, z] (m);  delta = [dx, dy, dz] (m)
+//   [task]    optional: type = "position" (default, 3 rows) | "orientation" (3) | "pose" (6);
+//             frame = "link name" (same as the top-level frame); rotation = [rx, ry, rz]
+//             (rad, base-frame rotation vector the orientation turns by over the task, default 0:
+//             the orientation at q0 held constant; control::OrientationTask)
 //   [bounds]  eta_p = 0.9, mu_p = 20.0, mu_v = 20.0      (eqs. 9, 10, 22), optional
 //             joint_limit_conversion = "paper" | "cascaded"  optional (default "paper" = eq. 14
 //             exactly; "cascaded" = the velocity-aware form, see qp::JointLimitConversion)
@@ -90,6 +94,8 @@ struct Scenario {
   std::string source_path;  // the file it came from ("" for a string)
   std::string urdf;         // resolved path of the URDF
   std::string frame = "wrist_center";
+  std::string task_type = "position";                          // [task] type
+  Eigen::Vector3d task_rotation = Eigen::Vector3d::Zero();     // [task] rotation, rad
   std::vector<double> q0;   // rad
 
   bool line_start_fk = true;                              // start = "fk"
