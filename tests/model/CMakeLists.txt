@@ -10,3 +10,5 @@ if(TARGET lvi_model_cli)
   target_compile_definitions(lvi_model_cli_test PRIVATE LVI_MODEL_BIN="$<TARGET_FILE:lvi_model_cli>")
   add_dependencies(lvi_model_cli_test lvi_model_cli)
 endif()
+# The Panda against oracles written in the test (URDF read with tinyxml2, independent kinematics).
+lvi_add_gtest(panda_model_test SOURCES panda_test.cc LIBS lvi_model tinyxml2::tinyxml2)
