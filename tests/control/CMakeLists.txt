@@ -31,3 +31,6 @@ endif()
 if(TARGET lvi_sim_core)
   lvi_add_gtest(control_solver_method_test SOURCES solver_method_test.cc LIBS lvi_sim_core)
 endif()
+
+# Full-pose tasks (orientation error on SO(3), m = 6) and the Panda in closed loop.
+lvi_add_gtest(control_pose_task_test SOURCES pose_task_test.cc LIBS lvi_control)
