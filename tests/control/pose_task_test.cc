@@ -235,5 +235,43 @@ TEST(PoseTaskWiring, OrientationOnlyHoldsTheOrientationWhileThePositionIsFree) {
   EXPECT_GT(r.max_ee_error, 1e-3);
 }
 
+// Feedback on the log-map error: the plant starts 0.05 rad away on joint 7 (the flange roll,
+// which moves the orientation about the TCP axis and not the TCP point) from the scenario's q0,
+// whose orientation is the reference. Critically damped at 20 rad/s (kp = 400, kd = 40) or
+// first order at 20 1/s (velocity level): after the 4.5 s run the initial 0.05 rad is below
+// 0.05 e^-20 ~ 1e-10 rad plus the tracking error, so 1e-4 rad holds with room; without the
+// kp e term (or with its sign flipped) it stays near 0.05 rad or grows.
+class PandaOffset : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(PandaOffset, OrientationFeedbackRemovesAnInitialError) {
+  Scenario s = LoadScenarioFile(LVI_SOURCE_DIR "/scenarios/panda_line.toml");
+  s.scheme = GetParam();
+  Controller ctl(s);
+  const model::Model& m = ctl.model();
+  testing::ExactPlant plant(m);
+  JointState st;
+  st.q = Eigen::Map<const VectorXd>(s.q0.data(), 7);
+  st.q[6] += 0.05;
+  st.qd = VectorXd::Zero(7);
+  const double dt = 1.0 / s.rate_hz;
+  const int steps = static_cast<int>(std::llround(s.total_time() / dt));
+  double first = -1.0, last = 0.0;
+  int fallbacks = 0;
+  for (int k = 0; k <= steps; ++k) {
+    st.t = k * dt;
+    st.seq = k;
+    const Command& c = ctl.Step(st, k * dt);
+    if (first < 0) first = c.status.orientation_error;
+    last = c.status.orientation_error;
+    fallbacks += c.status.fallback;
+    if (k < steps) plant.Step(st.q, st.qd, c.tau, dt);
+  }
+  EXPECT_NEAR(first, 0.05, 1e-12);  // a rotation of joint 7 alone: the angle is 0.05 rad
+  EXPECT_LT(last, 1e-4) << GetParam();
+  EXPECT_EQ(fallbacks, 0);
+}
+
+INSTANTIATE_TEST_SUITE_P(AccelerationAndVelocityLevel, PandaOffset, ::testing::Values("man", "mvn"));
+
 }  // namespace
 }  // namespace lvi::control
