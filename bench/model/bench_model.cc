@@ -109,7 +109,7 @@ void BM_ComputeKinematics(benchmark::State& state) {
 BENCHMARK(BM_ComputeKinematics)->Arg(0);
 
 void BM_InverseDynamics(benchmark::State& state) {
-  Eigen::VectorXd tau(6);
+  Eigen::VectorXd tau;  // sized (once) by the first call
   RunOverStates(state, [&tau](const Model& m, Data& d, int, const Eigen::VectorXd& q,
                               const Eigen::VectorXd& qd) {
     lvi::model::InverseDynamics(m, d, q, qd, qd, tau);
@@ -119,7 +119,7 @@ void BM_InverseDynamics(benchmark::State& state) {
 BENCHMARK(BM_InverseDynamics)->Arg(0);
 
 void BM_ForwardDynamics(benchmark::State& state) {
-  Eigen::VectorXd qdd(6);
+  Eigen::VectorXd qdd;  // sized (once) by the first call
   RunOverStates(state, [&qdd](const Model& m, Data& d, int, const Eigen::VectorXd& q,
                               const Eigen::VectorXd& qd) {
     lvi::model::ForwardDynamics(m, d, q, qd, qd, qdd);

@@ -144,6 +144,27 @@ TEST(OrientationTaskTest, SlerpRestToRestWithItsOwnAngularVelocity) {
   EXPECT_THROW(ParseTaskType("Pose"), std::invalid_argument);
 }
 
+TEST(PoseTaskScenario, TaskKeysParseAndBadOnesNameTheKey) {
+  const std::string base = "name = \"t\"\nq0 = [0.0]\nduration = 1.0\n[line]\ndelta = [0.0, 0.0, 0.0]\n";
+  const Scenario s = ParseScenario(base + "[task]\ntype = \"orientation\"\nframe = \"tool0\"\n"
+                                          "rotation = [0.1, 0.2, 0.3]\n");
+  EXPECT_EQ(s.task_type, "orientation");
+  EXPECT_EQ(s.frame, "tool0");
+  EXPECT_EQ(s.task_rotation, Vector3d(0.1, 0.2, 0.3));
+  EXPECT_EQ(ParseScenario(base).task_type, "position");  // the default: the paper's task
+  auto error = [&](const std::string& task) {
+    try {
+      ParseScenario(base + "[task]\n" + task);
+    } catch (const ScenarioError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(error("type = \"full\"\n").find("task.type"), std::string::npos) << error("type = \"full\"\n");
+  EXPECT_NE(error("rotation = [1.0]\n").find("task.rotation"), std::string::npos);
+  EXPECT_NE(error("frames = \"x\"\n").find("task.frames"), std::string::npos);
+}
+
 // The Panda on scenarios/panda_line.toml in closed loop with the exact model (RK4, torque held
 // over each 1 ms tick): every QP scheme tracks position and orientation and keeps the limits.
 //

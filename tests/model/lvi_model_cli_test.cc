@@ -99,6 +99,38 @@ TEST(LviModelCli, GeneralStateAndFrame) {
   EXPECT_NE(jt["J"][0][3].get<double>(), 0.0);
 }
 
+// Any link of the Panda as --frame: R is a rotation, J_pose is 6 x 7 with J as its first three
+// rows, and the angular rows of panda_link4 (body 4 of 7) are the base-frame axes of joints 1-4
+// and zero beyond: at q = 0, joint 1's axis is the base z axis.
+TEST(LviModelCli, PandaFrameRotationAndPoseJacobian) {
+  const std::string urdf = LVI_SOURCE_DIR "/models/panda/panda.urdf";
+  const Result r = RunCli("--urdf '" + urdf + "' --frame panda_link4 --q=0.3,-0.4,0.2,-2.0,0.1,1.5,0.7");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["nq"].get<int>(), 7);
+  ASSERT_EQ(j["R"].size(), 3u);
+  ASSERT_EQ(j["J_pose"].size(), 6u);
+  ASSERT_EQ(j["J_pose"][0].size(), 7u);
+  for (int a = 0; a < 3; ++a) {
+    for (int b = 0; b < 3; ++b) {
+      double dot = 0.0;  // (R' R)(a, b)
+      for (int k = 0; k < 3; ++k) dot += j["R"][k][a].get<double>() * j["R"][k][b].get<double>();
+      EXPECT_NEAR(dot, a == b ? 1.0 : 0.0, 1e-14);
+    }
+  }
+  for (int row = 0; row < 3; ++row)
+    for (int c = 0; c < 7; ++c)
+      EXPECT_EQ(j["J_pose"][row][c].get<double>(), j["J"][row][c].get<double>());
+  for (int row = 3; row < 6; ++row)
+    for (int c = 4; c < 7; ++c) EXPECT_EQ(j["J_pose"][row][c].get<double>(), 0.0);
+  EXPECT_EQ(j["J_pose"][3][0].get<double>(), 0.0);
+  EXPECT_EQ(j["J_pose"][4][0].get<double>(), 0.0);
+  EXPECT_EQ(j["J_pose"][5][0].get<double>(), 1.0);
+  ExpectOneLineError(RunCli("--urdf '" + urdf + "' --prismatic-position nan"),
+                     "expected a finite prismatic position");
+  ExpectOneLineError(RunCli("--urdf '" + urdf + "' --frame panda_link9"), "unknown frame");
+}
+
 TEST(LviModelCli, HelpExitsZero) {
   const Result r = RunCli("--help");
   EXPECT_EQ(r.status, 0);
