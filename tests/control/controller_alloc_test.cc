@@ -53,6 +53,29 @@ TEST_P(NoAlloc, StepAllocatesNothing) {
   }
 }
 
+// The Panda's pose task (scenarios/panda_line.toml: m = 6, n = 7, orientation rows, the closed-form
+// dJ_pose/dt at velocity level) allocates nothing per tick either.
+TEST_P(NoAlloc, PoseTaskStepAllocatesNothing) {
+  Scenario s = LoadScenarioFile(LVI_SOURCE_DIR "/scenarios/panda_line.toml");
+  s.scheme = GetParam();
+  Controller dut(s);
+  testing::ExactPlant plant(dut.model());
+  JointState st;
+  st.q = Eigen::Map<const Eigen::VectorXd>(s.q0.data(), 7);
+  st.qd = Eigen::VectorXd::Zero(7);
+  dut.Step(st, 0.0);
+  long allocs = 0, frees = 0;
+  for (int k = 1; k < 400; ++k) {
+    const Command* c = nullptr;
+    const test::HeapUse h = test::NoHeap([&] { c = &dut.Step(st, 0.001 * k); });
+    allocs += h.allocs;
+    frees += h.frees;
+    plant.Step(st.q, st.qd, c->tau, 0.001);
+  }
+  EXPECT_EQ(allocs, 0) << GetParam();
+  EXPECT_EQ(frees, 0) << GetParam();
+}
+
 // Ticks that relax the task (scenarios/reach.toml: the line leaves the workspace at ~1.55 s)
 // allocate nothing either: the three solver instances and both stage problems are sized once.
 TEST_P(NoAlloc, RelaxedTicksAllocateNothing) {
