@@ -15,7 +15,7 @@
 //   scheme    = "mtn"                         optional (default "mtn"); see kSchemeNames
 //   [line]    start = "fk" | [x, y, z] (m);  delta = [dx, dy, dz] (m)
 //   [task]    optional: type = "position" (default, 3 rows) | "orientation" (3) | "pose" (6);
-//             frame = "link name" (same as the top-level frame); rotation = [rx, ry, rz]
+//             frame = "link name" (the top-level frame; given both, [task]'s); rotation = [rx, ry, rz]
 //             (rad, base-frame rotation vector the orientation turns by over the task, default 0:
 //             the orientation at q0 held constant; control::OrientationTask)
 //   [bounds]  eta_p = 0.9, mu_p = 20.0, mu_v = 20.0      (eqs. 9, 10, 22), optional
