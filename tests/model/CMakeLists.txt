@@ -8,3 +8,5 @@ lvi_add_gtest(urdf_test SOURCES urdf_test.cc LIBS lvi_model)
 lvi_add_gtest(lvi_model_cli_test SOURCES lvi_model_cli_test.cc LIBS nlohmann_json::nlohmann_json)
 target_compile_definitions(lvi_model_cli_test PRIVATE LVI_MODEL_BIN="$<TARGET_FILE:lvi_model_cli>")
 add_dependencies(lvi_model_cli_test lvi_model_cli)
+# The Panda against oracles written in the test (URDF read with tinyxml2, independent kinematics).
+lvi_add_gtest(panda_model_test SOURCES panda_test.cc LIBS lvi_model tinyxml2::tinyxml2)
