@@ -36,15 +36,20 @@ struct Controller::Impl {
         velocity(qp::IsVelocityLevel(scheme)),
         conventional(qp::IsConventional(scheme)),
         builder(model, frame_id, scheme, MakeSchemeSettings(s)),
+        task_type(ParseTaskType(s.task_type)),
+        rows(TaskRows(task_type)),
         torque_rows(qp::TorqueRowCount(scheme, builder.settings(), model.nq)),
         obstacle(s.obstacle.enabled ? std::make_unique<ObstacleRows>(model, s.obstacle) : nullptr),
         obstacle_rows(obstacle && !conventional ? obstacle->rows() : 0),
-        qp(model.nq, 3, torque_rows),
-        qp_dot(model.nq, 3),
-        qp_rows(model.nq, 3, torque_rows + obstacle_rows),
-        dqp(model.nq, 3),
-        solver(model.nq, 3, torque_rows + obstacle_rows, MakeSolverSettings(s)),
-        pinv(model.nq, 3) {
+        qp(model.nq, rows, torque_rows),
+        qp_dot(model.nq, rows),
+        qp_rows(model.nq, rows, torque_rows + obstacle_rows),
+        dqp(model.nq, rows),
+        qp3(model.nq, 3, torque_rows),
+        dqp3(model.nq, 3),
+        jdot_pose(Eigen::MatrixXd::Zero(6, model.nq)),
+        solver(model.nq, rows, torque_rows + obstacle_rows, MakeSolverSettings(s)),
+        pinv(model.nq, rows) {
     const int n = model.nq;
     if (static_cast<int>(s.q0.size()) != n) {
       std::ostringstream os;
@@ -61,6 +66,8 @@ struct Controller::Impl {
       }
     }
     task = LineTask(LineStart(model, s), s.line_delta, s.duration);
+    rot_task = OrientationTask(model::FramePose(model, data, frame_id, q0).linear(),
+                               s.task_rotation, s.duration);
     q_ref.setZero(n);
     qd_ref.setZero(n);
     x_prev.setZero(n);
@@ -207,9 +214,12 @@ struct Controller::Impl {
     }
     qref = task.At(t);
     const TaskReference& ref = qref;
+    rot_ref = rot_task.At(t);
+    line_ref = ref;
     st.ee_position = data.p;
     st.ee_reference = ref.r;
     st.ee_error = (ref.r - data.p).norm();
+    st.orientation_error = OrientationError(rot_ref.R, data.R).norm();
     if (obstacle) {
       st.clearance = obstacle->Clearance(q);
       if (st.clearance < counters.min_clearance) counters.min_clearance = st.clearance;
@@ -217,7 +227,7 @@ struct Controller::Impl {
 
     bool solved = false;
     try {
-      builder.Build(data, q, qd, qref, qp);  // eqs. (11)-(14) or (19)-(22)
+      BuildTaskQp(q, qd, ref);  // eqs. (11)-(14) or (19)-(22)
       solved = SolveQp(q, qd, st);
     } catch (...) {
       // Size errors cannot happen (sized here); a factorisation failure in the pseudoinverse
@@ -266,8 +276,49 @@ struct Controller::Impl {
     }
     st.qdd = qdd_cmd;
     if (st.ee_error > counters.max_ee_error) counters.max_ee_error = st.ee_error;
+    if (st.orientation_error > counters.max_orientation_error) {
+      counters.max_orientation_error = st.orientation_error;
+    }
     Finish();
     return cmd;
+  }
+
+  // The scheme's QP into `qp`. A position task is qp::BuildQp's exactly. Orientation and pose
+  // tasks: W, b and the bounds from qp::BuildQp (into the 3-row scratch qp3, whose task rows
+  // are not used), the m task rows from FillTaskRows. Allocation-free.
+  void BuildTaskQp(const Eigen::VectorXd& q, const Eigen::VectorXd& qd, const TaskReference& ref) {
+    if (task_type == TaskType::kPosition) {
+      builder.Build(data, q, qd, qref, qp);
+      return;
+    }
+    builder.Build(data, q, qd, qref, qp3);
+    qp.W = qp3.W;
+    qp.b = qp3.b;
+    qp.xi_lower = qp3.xi_lower;
+    qp.xi_upper = qp3.xi_upper;
+    if (torque_rows > 0) {  // the torque rows do not depend on the task rows
+      qp.A = qp3.A;
+      qp.a_lower = qp3.a_lower;
+      qp.a_upper = qp3.a_upper;
+    }
+    const qp::SchemeSettings& ss = builder.settings();
+    FillTaskRows(task_type, velocity, ss.kp, ss.kd, data, qd, ref, rot_ref, qp.J, qp.d);
+  }
+
+  // The velocity-level derivative data into `dqp`, like BuildTaskQp.
+  void BuildTaskDerivative(const Eigen::VectorXd& q, const Eigen::VectorXd& qd) {
+    if (task_type == TaskType::kPosition) {
+      builder.BuildDerivative(data, q, qd, qref, dqp);
+      return;
+    }
+    builder.BuildDerivative(data, q, qd, qref, dqp3);
+    dqp.W = dqp3.W;
+    dqp.b = dqp3.b;
+    dqp.xi_lower = dqp3.xi_lower;
+    dqp.xi_upper = dqp3.xi_upper;
+    model::PoseJacobianDerivative(model, data, frame_id, qd, jdot_pose);
+    FillTaskRowsDerivative(task_type, builder.settings().kp, data, jdot_pose, qd,
+                           line_ref, rot_ref, dqp.J, dqp.d);
   }
 
   // Solves the QP built in `qp`: x (and xdot at the velocity level). True when x is usable.
@@ -277,7 +328,7 @@ struct Controller::Impl {
       if (velocity) {
         // pinv_mvn: xdot from the derivative of the KKT system (no numerical differentiation):
         // W xd + (Wdot x + bdot - Jdot' y) - J' yd = 0,  J xd = ddot - Jdot x.
-        builder.BuildDerivative(data, q, qd, qref, dqp);
+        BuildTaskDerivative(q, qd);
         qp_dot.W = qp.W;
         qp_dot.J = qp.J;
         qp_dot.b.noalias() = dqp.W * x;
@@ -292,7 +343,7 @@ struct Controller::Impl {
       // The scheme's QP; if J x = d cannot be met inside the box, its soft-task relaxation.
       const qp::SoftTaskInfo* info = nullptr;
       if (velocity) {
-        builder.BuildDerivative(data, q, qd, qref, dqp);
+        BuildTaskDerivative(q, qd);
         ApplyAccelerationBand();
         info = &solver.Solve(WithObstacleRows(q, qd), dqp);  // x = qd, xdot = qdd (after eq. 30)
         xdot = solver.xdot();
@@ -412,12 +463,20 @@ struct Controller::Impl {
   bool velocity;
   bool conventional;
   qp::SchemeBuilder builder;
+  TaskType task_type;
+  int rows;  // task rows: 3 (position, orientation) or 6 (pose)
   int torque_rows;                         // qp::TorqueRowCount (0 unless [bounds] torque_rows)
   std::unique_ptr<ObstacleRows> obstacle;  // [obstacle] (null: none)
   int obstacle_rows;                       // its rows in the QP (0 for conventional schemes)
   qp::QpProblem qp, qp_dot;
   qp::QpProblem qp_rows;  // qp with the obstacle rows (used when obstacle_rows > 0)
   qp::QpDerivative dqp;
+  qp::QpProblem qp3;          // orientation/pose tasks: W, b, bounds from qp::BuildQp
+  qp::QpDerivative dqp3;
+  Eigen::MatrixXd jdot_pose;  // 6 x n
+  OrientationTask rot_task;
+  OrientationReference rot_ref;
+  TaskReference line_ref;
   qp::SoftTaskSolver solver;  // the scheme QP with the scenario's method, and its relaxation
   qp::PseudoinverseSolver pinv;
   TaskReference qref;  // this tick's reference; the schemes read its qp::TaskReference part

@@ -27,3 +27,6 @@ lvi_add_gtest(control_solver_method_test SOURCES solver_method_test.cc LIBS lvi_
 
 # Issue 14: torque rows and the obstacle, closed loop with the Bullet plant in-process.
 lvi_add_gtest(control_torque_rows_scenario_test SOURCES torque_rows_scenario_test.cc LIBS lvi_sim_core)
+
+# Full-pose tasks (orientation error on SO(3), m = 6) and the Panda in closed loop.
+lvi_add_gtest(control_pose_task_test SOURCES pose_task_test.cc LIBS lvi_control)
