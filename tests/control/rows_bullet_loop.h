@@ -20,6 +20,7 @@ namespace lvi::control::testing {
 struct RowsLoopResult {
   int ticks = 0;
   double ee_max = 0.0, ee_rms = 0.0;       // m, over every tick
+  double rot_max = 0.0, rot_rms = 0.0;     // rad, orientation error (orientation/pose tasks)
   double max_tau_ratio = 0.0;              // max |tau_i| / tau_max_i before the clamp
   int tau_over_ticks = 0;                  // ticks with a ratio > 1 + 1e-9
   int limit_violation_ticks = 0;           // q outside [q_min, q_max] or |qd| > qd_max (measured)
@@ -47,7 +48,7 @@ inline RowsLoopResult RunRowsBullet(const Scenario& s, const std::vector<std::st
   plant.Reset(st.q, st.qd);
   RowsLoopResult r;
   const int steps = static_cast<int>(std::llround(s.total_time() * s.rate_hz));
-  double sq = 0.0;
+  double sq = 0.0, sq_rot = 0.0;
   for (int k = 0; k < steps; ++k) {
     const double t = k / s.rate_hz;
     st.q = plant.q();
@@ -69,6 +70,8 @@ inline RowsLoopResult RunRowsBullet(const Scenario& s, const std::vector<std::st
     if (c.status.tau_ratio > 1.0 + 1e-9) ++r.tau_over_ticks;  // rounding at the bound
     r.ee_max = std::max(r.ee_max, c.status.ee_error);
     sq += c.status.ee_error * c.status.ee_error;
+    r.rot_max = std::max(r.rot_max, c.status.orientation_error);
+    sq_rot += c.status.orientation_error * c.status.orientation_error;
     if (c.status.task_relaxed) ++r.relaxed;
     if (c.status.fallback) ++r.fallbacks;
     r.solve_us.push_back(c.status.solve_us);
@@ -76,6 +79,7 @@ inline RowsLoopResult RunRowsBullet(const Scenario& s, const std::vector<std::st
     ++r.ticks;
   }
   r.ee_rms = r.ticks > 0 ? std::sqrt(sq / r.ticks) : 0.0;
+  r.rot_rms = r.ticks > 0 ? std::sqrt(sq_rot / r.ticks) : 0.0;
   return r;
 }
 

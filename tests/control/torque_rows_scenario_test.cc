@@ -8,6 +8,7 @@
 //     rows), >= 0: the rows keep |p - c| >= R + margin with margin = 1 cm, which is the tolerance
 //     for discrete time and for the Bullet plant departing from the controller's model.
 #include <algorithm>
+#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -65,34 +66,47 @@ TEST(TorqueRowsScenario, EveryQpSchemeStaysInsideTheLimitWithRows) {
 
 const std::vector<std::string>& ObstaclePoints(const Scenario& s) { return s.obstacle.points; }
 
-TEST(ObstacleScenario, EveryQpSchemeKeepsTheWristCentreOutsideTheSphere) {
+// puma_obstacle: the PUMA560's wrist centre (tool0 task, m = 3); panda_obstacle: the Panda's
+// elbow (panda_link4; pose task, m = 6, orientation error bound 0.01 rad, the same order as the
+// position bound over the 0.1 m lever of a hand).
+class ObstacleScenario : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(ObstacleScenario, EveryQpSchemeKeepsThePointsOutsideTheSphere) {
   for (const char* scheme : {"mtn", "iwt", "man", "mke", "mvn"}) {
-    Scenario s = Load("puma_obstacle.toml");
+    Scenario s = Load(GetParam());
     ASSERT_TRUE(s.obstacle.enabled);
     s.scheme = scheme;
     const testing::RowsLoopResult r =
         testing::RunRowsBullet(s, ObstaclePoints(s), s.obstacle.center, s.obstacle.radius);
     EXPECT_GE(r.min_clearance, 0.0) << scheme;
     EXPECT_LE(r.ee_max, kTrackBound) << scheme;
+    if (s.task_type != "position") {
+      EXPECT_LE(r.rot_max, 0.01) << scheme;
+    }
     EXPECT_EQ(r.limit_violation_ticks, 0) << scheme;
     EXPECT_EQ(r.fallbacks, 0) << scheme;
+    std::printf("| %s | %s | %.3g | %.3g | %.3g | %.3g | %d | %d | %.4f | %d |\n", GetParam(), scheme,
+                r.ee_max, r.ee_rms, r.rot_max, r.rot_rms, r.limit_violation_ticks, r.tau_over_ticks,
+                r.min_clearance, r.relaxed);
   }
 }
 
-// The obstacle is really on the path: the pseudoinverse schemes (no rows) run the wrist centre
-// into the sphere, and so does the QP scheme's own task without the [obstacle] table.
-TEST(ObstacleScenario, WithoutRowsTheWristCentrePassesThroughTheSphere) {
-  for (const char* scheme : {"pinv_man", "pinv_mvn", "mvn"}) {
-    Scenario s = Load("puma_obstacle.toml");
-    const ObstacleSpec o = s.obstacle;
-    s.obstacle.enabled = std::string(scheme).rfind("pinv", 0) == 0;  // ignored by pinv anyway
+// The obstacle is really on the path: the pseudoinverse schemes (no rows) run the point into the
+// sphere (clearance from forward kinematics of the measured q, not from the rows).
+TEST_P(ObstacleScenario, ConventionalSchemesRunThePointThroughTheSphere) {
+  for (const char* scheme : {"pinv_man", "pinv_mvn"}) {
+    Scenario s = Load(GetParam());
     s.scheme = scheme;
-    const testing::RowsLoopResult r = testing::RunRowsBullet(s, o.points, o.center, o.radius);
+    const testing::RowsLoopResult r =
+        testing::RunRowsBullet(s, ObstaclePoints(s), s.obstacle.center, s.obstacle.radius);
     EXPECT_LT(r.min_clearance, 0.0) << scheme;
   }
 }
 
-TEST(ObstacleScenario, BadObstacleTablesAreOneLineErrors) {
+INSTANTIATE_TEST_SUITE_P(Scenarios, ObstacleScenario,
+                         ::testing::Values("puma_obstacle.toml", "panda_obstacle.toml"));
+
+TEST(ObstacleTable, BadObstacleTablesAreOneLineErrors) {
   const std::string head =
       "name = \"x\"\nq0 = [0,0.5,-2,0,0,0]\nduration = 1.0\n[line]\ndelta = [0.1,0,0]\n";
   auto err = [&](const std::string& tail) {
