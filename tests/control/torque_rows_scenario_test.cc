@@ -50,6 +50,8 @@ TEST(TorqueRowsScenario, WithoutRowsMtnExceedsTheLimitBeforeTheClampAndLosesTheL
   EXPECT_GT(r.tau_over_ticks, 0);
   EXPECT_GT(r.max_tau_ratio, 1.0);
   EXPECT_GT(r.ee_max, kTrackBound);
+  std::printf("| puma_torque, torque_rows = false | mtn | %.3g | %.3g | %d | %d | %.4f | %d |\n", r.ee_max,
+              r.ee_rms, r.limit_violation_ticks, r.tau_over_ticks, r.max_tau_ratio, r.relaxed);
 }
 
 // Every QP scheme keeps the limit before the clamp with the rows (IWT and MAN have them; MKE and
@@ -61,6 +63,8 @@ TEST(TorqueRowsScenario, EveryQpSchemeStaysInsideTheLimitWithRows) {
     const testing::RowsLoopResult r = testing::RunRowsBullet(s);
     EXPECT_EQ(r.tau_over_ticks, 0) << scheme;
     EXPECT_LE(r.ee_max, kTrackBound) << scheme;
+    std::printf("| puma_torque | %s | %.3g | %.3g | %d | %d | %.4f | %d |\n", scheme, r.ee_max, r.ee_rms,
+                r.limit_violation_ticks, r.tau_over_ticks, r.max_tau_ratio, r.relaxed);
   }
 }
 
@@ -100,6 +104,9 @@ TEST_P(ObstacleScenario, ConventionalSchemesRunThePointThroughTheSphere) {
     const testing::RowsLoopResult r =
         testing::RunRowsBullet(s, ObstaclePoints(s), s.obstacle.center, s.obstacle.radius);
     EXPECT_LT(r.min_clearance, 0.0) << scheme;
+    std::printf("| %s | %s | %.3g | %.3g | %.3g | %.3g | %d | %d | %.4f | %d |\n", GetParam(), scheme,
+                r.ee_max, r.ee_rms, r.rot_max, r.rot_rms, r.limit_violation_ticks, r.tau_over_ticks,
+                r.min_clearance, r.relaxed);
   }
 }
 
