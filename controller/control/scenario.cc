@@ -73,7 +73,7 @@ void ParseTask(const Parser& P, const toml::table& t, Scenario& s) {
       s.frame = P.String(node, full);
       if (s.frame.empty()) P.Fail(full, "expected a non-empty frame name");
     } else if (key == "rotation") {
-      s.task_rotation = P.Vector3(node, full);
+      s.task_rotation = Vector3(P, node, full);
     } else {
       P.Unknown(full, "type, frame, rotation");
     }
