@@ -41,18 +41,6 @@ CommandFilter::CommandFilter(int n, const FilterSettings& settings)
   tau_ = Eigen::VectorXd::Zero(n);
 }
 
-RejectReason CommandFilter::Offer(const CommandView& cmd, double t) {
-  wire::JointCommandView v;
-  v.utime_us = cmd.utime;
-  v.seq = cmd.seq;
-  v.state_seq = cmd.state_seq;
-  v.session_id = cmd.session_id;
-  v.plant_session_id = cmd.plant_session_id;
-  v.num_joints = cmd.num_tau == cmd.num_joints ? cmd.num_joints : -1;
-  v.tau_nm = cmd.tau;
-  return Offer(v, t);
-}
-
 RejectReason CommandFilter::Offer(const wire::JointCommandView& cmd, double t) {
   RejectReason r = RejectReason::kNone;
   if (cmd.num_joints != n_ || (n_ > 0 && cmd.tau_nm == nullptr)) {

@@ -66,22 +66,9 @@ struct FilterSettings {
 inline constexpr int kRetiredSessionSlots = 64;
 
 // The command the filter takes is the one command view, lvi::wire::JointCommandView
-// (lvi/message_views.h: no LCM type): tau_nm points at num_joints doubles.
-//
-// Transitional: the older struct below (num_tau separate from num_joints) is kept only for the
-// callers outside plant/ that still build it (sim/sim_runner.cc, tests/integration/
-// auth_memq_test.cc); Offer converts it (num_tau != num_joints is a joint-count rejection).
-// Remove it once they use lvi::wire::ViewOf.
-struct CommandView {
-  int64_t seq = 0;
-  int64_t state_seq = 0;
-  int64_t session_id = 0;
-  int64_t plant_session_id = 0;
-  int64_t utime = 0;
-  int32_t num_joints = 0;
-  const double* tau = nullptr;
-  int num_tau = 0;
-};
+// (lvi/message_views.h: no LCM type): tau_nm points at num_joints doubles. A message of this
+// process is viewed with lvi::wire::ViewOf (lvi/wire_view.h), received bytes through
+// lvi::wire::CommandReader.
 
 struct FilterCounters {
   int64_t accepted = 0;
@@ -100,7 +87,6 @@ class CommandFilter {
   // Checks cmd received at time t (s). On acceptance the command is in force, the mode becomes
   // kRunning and the watchdog restarts. Returns the reason (kNone = accepted).
   RejectReason Offer(const wire::JointCommandView& cmd, double t);
-  RejectReason Offer(const CommandView& cmd, double t);  // transitional, see CommandView
   void CountMalformed() { ++counters_.malformed; }
 
   // Watchdog at time t (s); returns the mode now in force.

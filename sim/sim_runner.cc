@@ -25,9 +25,9 @@
 #include "lvi/control_status_t.hpp"
 #include "lvi/joint_command_t.hpp"
 #include "lvi/joint_state_t.hpp"
+#include "lvi/wire_view.h"
 #include "plant/command_filter.h"
 #include "metrics/logger.h"
-#include "metrics/views.h"
 #include "plant/plant_lcm.h"
 #include "plant/plant_loop.h"
 
@@ -223,7 +223,7 @@ void RunDirect(const Plan& plan, const SimSettings& s, control::Controller& ctl,
   for (int64_t k = 0;; ++k) {
     plant::FillState(plant, filter, k, flags, s.measure_timing ? WallUs() : 0, 0, state);
     log.Write(state_ch, state, s.measure_timing ? state.publish_wall_utime : state.utime);
-    metrics.OnState(ViewOf(state), 0);
+    metrics.OnState(wire::ViewOf(state), 0);
     if (k == plan.steps) break;  // the final state is published, not answered
 
     if (!Answer(node, node.OnMessage(state), nullptr)) {
@@ -232,22 +232,13 @@ void RunDirect(const Plan& plan, const SimSettings& s, control::Controller& ctl,
     }
     const lvi::joint_command_t& cmd = node.command_msg();
     log.Write(cmd_ch, cmd, stamp(state.utime));
-    metrics.OnCommand(ViewOf(cmd), 0);
+    metrics.OnCommand(wire::ViewOf(cmd), 0);
     log.Write(status_ch, node.status_msg(), stamp(state.utime));
-    metrics.OnStatus(ViewOf(node.status_msg()), 0);
+    metrics.OnStatus(wire::ViewOf(node.status_msg()), 0);
     ++r.ticks;
 
     // The plant's side: the same checks as its adapter, then one step with the torque in force.
-    plant::CommandView cv;
-    cv.seq = cmd.seq;
-    cv.state_seq = cmd.state_seq;
-    cv.session_id = cmd.session_id;
-    cv.plant_session_id = cmd.plant_session_id;
-    cv.utime = cmd.utime;
-    cv.num_joints = cmd.num_joints;
-    cv.tau = cmd.tau.data();
-    cv.num_tau = static_cast<int>(cmd.tau.size());
-    const plant::RejectReason why = filter.Offer(cv, plant.time());
+    const plant::RejectReason why = filter.Offer(wire::ViewOf(cmd), plant.time());
     if (why != plant::RejectReason::kNone) {
       throw std::logic_error(std::string("plant rejected command seq ") + std::to_string(cmd.seq) +
                              ": " + plant::RejectReasonName(why));

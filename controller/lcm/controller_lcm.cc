@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "lvi/wire_view.h"
+
 namespace lvi::control {
 
 const char* ToString(StateCheck check) {
@@ -19,9 +21,9 @@ const char* ToString(StateCheck check) {
 
 namespace {
 
-bool Finite(const std::vector<double>& v) {
-  for (double e : v) {
-    if (!std::isfinite(e)) return false;
+bool Finite(const double* v, int n) {
+  for (int i = 0; i < n; ++i) {
+    if (!std::isfinite(v[i])) return false;
   }
   return true;
 }
@@ -35,23 +37,7 @@ void StateDecoder::Reset() {
   plant_session_ = 0;
 }
 
-StateCheck StateDecoder::Decode(const lvi::joint_state_t& msg, JointState& out,
-                                StateMeta& meta) noexcept {
-  StateCheck result = StateCheck::kAccepted;
-  const size_t n = static_cast<size_t>(n_);
-  if (msg.num_joints != n_ || msg.q.size() != n || msg.qd.size() != n || msg.tau.size() != n) {
-    result = StateCheck::kSize;
-  } else if (!Finite(msg.q) || !Finite(msg.qd)) {
-    result = StateCheck::kNonFinite;
-  } else if (msg.plant_session_id == 0 ||
-             (plant_session_ != 0 && msg.plant_session_id != plant_session_)) {
-    result = StateCheck::kWrongPlant;
-  } else if (msg.seq < 0 || (last_seq_ >= 0 && msg.seq < last_seq_)) {
-    result = StateCheck::kOutOfOrder;
-  } else if (last_seq_ >= 0 && msg.seq == last_seq_) {
-    result = (msg.flags & lvi::joint_state_t::FLAG_REPUBLISHED) != 0 ? StateCheck::kRepublished
-                                                                    : StateCheck::kDuplicate;
-  }
+StateCheck StateDecoder::Count(StateCheck result) noexcept {
   switch (result) {
     case StateCheck::kAccepted: ++counters_.accepted; break;
     case StateCheck::kRepublished: ++counters_.republished; break;
@@ -61,25 +47,52 @@ StateCheck StateDecoder::Decode(const lvi::joint_state_t& msg, JointState& out,
     case StateCheck::kOutOfOrder: ++counters_.out_of_order; ++counters_.rejected; break;
     case StateCheck::kWrongPlant: ++counters_.wrong_plant; ++counters_.rejected; break;
   }
+  return result;
+}
+
+StateCheck StateDecoder::Decode(const lvi::joint_state_t& msg, JointState& out,
+                                StateMeta& meta) noexcept {
+  const size_t n = static_cast<size_t>(n_);
+  if (msg.q.size() != n || msg.qd.size() != n || msg.tau.size() != n) return Count(StateCheck::kSize);
+  return Decode(wire::ViewOf(msg), out, meta);
+}
+
+StateCheck StateDecoder::Decode(const wire::JointStateView& v, JointState& out,
+                                StateMeta& meta) noexcept {
+  StateCheck result = StateCheck::kAccepted;
+  if (v.num_joints != n_ || v.q_rad == nullptr || v.qd_rad_s == nullptr || v.tau_nm == nullptr) {
+    result = StateCheck::kSize;
+  } else if (!Finite(v.q_rad, n_) || !Finite(v.qd_rad_s, n_)) {
+    result = StateCheck::kNonFinite;
+  } else if (v.plant_session_id == 0 ||
+             (plant_session_ != 0 && v.plant_session_id != plant_session_)) {
+    result = StateCheck::kWrongPlant;
+  } else if (v.seq < 0 || (last_seq_ >= 0 && v.seq < last_seq_)) {
+    result = StateCheck::kOutOfOrder;
+  } else if (last_seq_ >= 0 && v.seq == last_seq_) {
+    result = (v.flags & lvi::joint_state_t::FLAG_REPUBLISHED) != 0 ? StateCheck::kRepublished
+                                                                  : StateCheck::kDuplicate;
+  }
+  Count(result);
   if (result != StateCheck::kAccepted) return result;
 
   if (out.q.size() != n_) out.q.resize(n_);  // first call only
   if (out.qd.size() != n_) out.qd.resize(n_);
   for (int i = 0; i < n_; ++i) {
-    out.q[i] = msg.q[static_cast<size_t>(i)];
-    out.qd[i] = msg.qd[static_cast<size_t>(i)];
+    out.q[i] = v.q_rad[i];
+    out.qd[i] = v.qd_rad_s[i];
   }
-  out.t = static_cast<double>(msg.utime) * 1e-6;
-  out.seq = msg.seq;
-  meta.utime = msg.utime;
-  meta.publish_wall_utime = msg.publish_wall_utime;
-  meta.mode = msg.mode;
-  meta.flags = msg.flags;
-  meta.last_command_seq = msg.last_command_seq;
-  meta.active_session_id = msg.active_session_id;
-  meta.plant_session_id = msg.plant_session_id;
-  plant_session_ = msg.plant_session_id;
-  last_seq_ = msg.seq;
+  out.t = static_cast<double>(v.utime_us) * 1e-6;
+  out.seq = v.seq;
+  meta.utime = v.utime_us;
+  meta.publish_wall_utime = v.publish_wall_utime_us;
+  meta.mode = v.mode;
+  meta.flags = v.flags;
+  meta.last_command_seq = v.last_command_seq;
+  meta.active_session_id = v.active_session_id;
+  meta.plant_session_id = v.plant_session_id;
+  plant_session_ = v.plant_session_id;
+  last_seq_ = v.seq;
   return result;
 }
 
@@ -133,7 +146,7 @@ void ToLcm(const Command& command, const CommandEnvelope& env, lvi::control_stat
 
 bool FromLcm(const lvi::joint_command_t& msg, int num_joints, Eigen::VectorXd& tau) noexcept {
   const auto n = static_cast<size_t>(num_joints);
-  if (msg.num_joints != num_joints || msg.tau.size() != n || !Finite(msg.tau)) return false;
+  if (msg.num_joints != num_joints || msg.tau.size() != n || !Finite(msg.tau.data(), num_joints)) return false;
   if (tau.size() != num_joints) tau.resize(num_joints);
   for (int i = 0; i < num_joints; ++i) tau[i] = msg.tau[static_cast<size_t>(i)];
   return true;

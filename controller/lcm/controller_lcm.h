@@ -5,14 +5,16 @@
 // LCM's own ::lcm).
 //
 // State checks, in order (the first failure is the reason counted):
-//   kSize       num_joints != n, or an array (q, qd, tau) whose length is not num_joints
-//   kNonFinite  a NaN/Inf in utime-derived time, q or qd
+//   kSize       num_joints != n, or an array (q, qd, tau) whose length is not num_joints (a view
+//               without arrays: lvi::wire::StateReader's kJointCount)
+//   kNonFinite  a NaN/Inf in q or qd (tau, the applied torque reported, is not a control input)
 //   kWrongPlant plant_session_id == 0, or != that of the first accepted state (a state recorded
 //               in another run of the plant, replayed; or a second plant)
 //   kDuplicate  seq equal to the last accepted seq (without FLAG_REPUBLISHED)
 //   kOutOfOrder seq lower than the last accepted seq, or negative
-// These order the key holders' own messages: a state reaches Decode() only after its MAC
-// verified (lvi/wire_auth.h, in the loop's receive callback).
+// These order the key holders' own messages: received bytes reach Decode() only through
+// lvi::wire::StateReader (lvi/wire_view.h: MAC, layout, joint count, decode), in
+// StateReceiver (controller_node.h).
 // A state carrying FLAG_REPUBLISHED with the last accepted seq is kRepublished: not a new
 // state, but the caller should re-send its last command (the plant's lockstep timeout).
 // Before the first accepted state any non-negative seq is accepted.
@@ -24,6 +26,7 @@
 #include "lvi/control_status_t.hpp"
 #include "lvi/joint_command_t.hpp"
 #include "lvi/joint_state_t.hpp"
+#include "lvi/message_views.h"
 
 namespace lvi::control {
 
@@ -66,6 +69,8 @@ class StateDecoder {
 
   // Checks msg; on kAccepted fills `out` (t = utime * 1e-6 s, seq, q, qd) and `meta`.
   // On any other result `out` is left unchanged. Never throws.
+  StateCheck Decode(const wire::JointStateView& v, JointState& out, StateMeta& meta) noexcept;
+  // A message of this process: its array lengths checked against num_joints, then as above.
   StateCheck Decode(const lvi::joint_state_t& msg, JointState& out, StateMeta& meta) noexcept;
 
   const StateDecoderCounters& counters() const { return counters_; }
@@ -74,6 +79,8 @@ class StateDecoder {
   void Reset();  // forget the last seq and the plant run (a new plant session)
 
  private:
+  StateCheck Count(StateCheck result) noexcept;
+
   int n_;
   int64_t last_seq_ = -1;
   int64_t plant_session_ = 0;

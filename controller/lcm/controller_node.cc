@@ -4,18 +4,23 @@
 #include <utility>
 
 #include "common/clock/clock.h"
-#include "lvi/wire_check.h"
 
 namespace lvi::control {
 
+const char* ToString(StateEvent e) {
+  switch (e) {
+    case StateEvent::kNew: return "new";
+    case StateEvent::kRepublished: return "republished";
+    case StateEvent::kRejected: return "rejected";
+    case StateEvent::kDropped: return "dropped";
+  }
+  return "unknown";
+}
+
 StateReceiver::StateReceiver(int num_joints, const wire::Authenticator& auth, std::string channel)
-    : decoder_(num_joints), auth_(auth), channel_(std::move(channel)) {
+    : decoder_(num_joints), auth_(auth), channel_(std::move(channel)), reader_(num_joints) {
   state_.q.setZero(num_joints);
   state_.qd.setZero(num_joints);
-  const auto n = static_cast<size_t>(num_joints);
-  msg_.q.reserve(n);
-  msg_.qd.reserve(n);
-  msg_.tau.reserve(n);
 }
 
 int64_t StateReceiver::unauthenticated() const {
@@ -24,28 +29,27 @@ int64_t StateReceiver::unauthenticated() const {
 }
 
 StateEvent StateReceiver::OnBytes(const void* data, int len) noexcept {
-  try {
-    const wire::AuthCheck a = auth_.Verify(channel_, data, len);
-    if (a != wire::AuthCheck::kOk) {
-      ++auth_dropped_[static_cast<size_t>(a)];
-      return StateEvent::kDropped;
-    }
-    ++verified_;
-    // lcm-gen's decoder resizes the arrays to num_joints before it checks the buffer (-1 throws,
-    // 2^31 - 1 allocates 3 x 16 GB): the layout check comes first.
-    if (!lvi::JointStateLayoutOk(data, len) || msg_.decode(data, 0, len) != len) {
-      ++malformed_;
-      return StateEvent::kDropped;
-    }
-  } catch (...) {
+  const wire::ViewCheck c = reader_.Read(auth_, channel_, data, len);
+  if (wire::IsAuthFailure(c)) {
+    ++auth_dropped_[static_cast<size_t>(wire::AuthOf(c))];
+    return StateEvent::kDropped;
+  }
+  ++verified_;
+  if (c == wire::ViewCheck::kLayout || c == wire::ViewCheck::kDecode) {
     ++malformed_;
     return StateEvent::kDropped;
   }
-  return OnMessage(msg_);
+  // kOk, kJointCount (StateDecoder: kSize) and kNonFinite: the reader's kNonFinite covers tau
+  // too, which the controller does not use; StateDecoder judges q and qd.
+  return Decide(decoder_.Decode(reader_.view(), state_, meta_));
 }
 
 StateEvent StateReceiver::OnMessage(const lvi::joint_state_t& msg) noexcept {
-  switch (decoder_.Decode(msg, state_, meta_)) {
+  return Decide(decoder_.Decode(msg, state_, meta_));
+}
+
+StateEvent StateReceiver::Decide(StateCheck check) noexcept {
+  switch (check) {
     case StateCheck::kAccepted: ++version_; return StateEvent::kNew;
     case StateCheck::kRepublished: ++republished_; return StateEvent::kRepublished;
     default: return StateEvent::kRejected;

@@ -4,8 +4,9 @@
 // (controller/main/control_loop.h), its --resume wait for the first state, and lvi_sim's
 // in-process controller (sim/sim_runner.cc, direct and memq://).
 //
-//   bytes in -> MAC (lvi/wire_auth.h) -> layout check (lvi/wire_check.h: lcm-gen's decoder
-//   trusts num_joints) -> decode -> StateDecoder checks (controller_lcm.h) -> newest state
+//   bytes in -> lvi::wire::StateReader (lvi/wire_view.h: MAC, layout, joint count, decode into
+//   storage sized once) -> StateDecoder checks (controller_lcm.h: size, q/qd finite, plant run,
+//   seq) -> newest state
 //   Tick():   Controller::Step on the newest state -> command encoded, signed, PUBLISHED FIRST
 //             -> then the status (with the tick's compute time) -> counters
 //   Resend(): the last command again, byte for byte the same fields (same seq, same state_seq),
@@ -28,6 +29,7 @@
 #include "lvi/joint_command_t.hpp"
 #include "lvi/joint_state_t.hpp"
 #include "lvi/wire_auth.h"
+#include "lvi/wire_view.h"
 
 namespace lvi::control {
 
@@ -43,11 +45,14 @@ class Publisher {
 enum class StateEvent {
   kNew,          // an accepted state: the newest one, not yet answered
   kRepublished,  // the last accepted state again with FLAG_REPUBLISHED: re-send the answer
-  kRejected,     // decoded but failed a StateDecoder check (counted there by reason)
+  kRejected,     // failed a StateDecoder check (counted there by reason; another joint count
+                 // is kSize there, before any decode)
   kDropped,      // failed the MAC, the layout check or the decode (counted here)
 };
+const char* ToString(StateEvent e);  // "new", "republished", "rejected", "dropped"
 
-// The receiving half: MAC, layout, decode, checks. Used alone by lvi_controller --resume.
+// The receiving half: the checked reader (MAC, layout, joint count, decode), then StateDecoder.
+// Used alone by lvi_controller --resume.
 class StateReceiver {
  public:
   StateReceiver(int num_joints, const wire::Authenticator& auth, std::string channel);
@@ -68,10 +73,12 @@ class StateReceiver {
   int64_t republished_version() const { return republished_; }  // +1 per kRepublished
 
  private:
+  StateEvent Decide(StateCheck check) noexcept;
+
   StateDecoder decoder_;
   wire::Authenticator auth_;
   std::string channel_;
-  lvi::joint_state_t msg_{};
+  wire::StateReader reader_;
   JointState state_;
   StateMeta meta_;
   std::array<int64_t, static_cast<size_t>(wire::AuthCheck::kCount)> auth_dropped_{};

@@ -1,7 +1,7 @@
 // Authenticated traffic, in process (memq://, lockstep): the plant's real loop and adapter
 // (plant::RunPlantLoop, PlantLcmAdapter, CommandFilter, BulletPlant) with a key, and the
-// controller (MAC check, layout check, decode, StateDecoder, Controller::Step, ToLcm, signed
-// publish) with the same key, on one lcm::LCM. A hostile node without the key
+// controller's node (control::ControllerNode: MAC check, layout check, decode, StateDecoder,
+// Controller::Step, ToLcm, signed publish) with the same key, on one lcm::LCM. A hostile node without the key
 // (sim/hostile.h: random bytes, truncated, bit-flipped and forged copies, seq jumps, NaN,
 // wrong joint counts, another session, unsigned commands, byte-exact replays of genuine
 // commands, states and statuses) publishes after every tick.
@@ -25,14 +25,13 @@
 
 #include "controller/control/controller.h"
 #include "controller/control/scenario.h"
-#include "controller/lcm/controller_lcm.h"
+#include "controller/lcm/controller_node.h"
 #include "model/arm_model.h"
 #include "lvi/channels.h"
 #include "lvi/control_status_t.hpp"
 #include "lvi/joint_command_t.hpp"
 #include "lvi/joint_state_t.hpp"
 #include "lvi/wire_auth.h"
-#include "lvi/wire_check.h"
 #include "plant/bullet_plant.h"
 #include "plant/command_filter.h"
 #include "plant/plant_loop.h"
@@ -53,51 +52,68 @@ struct RunRecord {
   plant::LoopCounters plant;
   control::StateDecoderCounters decoder;
   wire::AuthCounters controller_auth;
+  int64_t controller_malformed = 0;  // verified but failed the layout check or the decode
+  int64_t publish_errors = 0;
   std::map<std::string, int64_t> hostile_sent;
   int32_t last_mode = -1;
 };
 
-// The controller node, and (when hostile) a keyless neighbour that publishes after each tick.
-class Node {
+// The controller's node (controller/lcm/controller_node.h, the one lvi_controller and lvi_sim
+// use: MAC, layout, decode, StateDecoder, Step, signed publish) with the key, and (when
+// hostile) a keyless neighbour that publishes after each tick.
+class Node final : public control::Publisher {
  public:
   // Answers states with seq < answer_below (the plant's last state is published, not answered).
   Node(lcm::LCM& lcm, control::Controller& ctl, const wire::Authenticator& auth, bool hostile,
        int64_t answer_below, RunRecord& rec)
-      : lcm_(lcm), ctl_(ctl), auth_(auth), decoder_(ctl.num_joints()), rec_(rec),
-        hostile_(hostile), answer_below_(answer_below),
+      : lcm_(lcm), node_(ctl, Options(auth)), rec_(rec), hostile_(hostile),
+        answer_below_(answer_below),
         gen_(kStateChannel, kCommandChannel, kStatusChannel, /*seed=*/5) {
-    state_.q.setZero(ctl.num_joints());
-    state_.qd.setZero(ctl.num_joints());
     lcm_.subscribe(kStateChannel, &Node::OnState, this);
   }
 
+  int Publish(const std::string& channel, const uint8_t* data, int len) override {
+    if (channel == kCommandChannel) gen_.CaptureCommand(data, len);
+    else gen_.CaptureStatus(data, len);
+    return lcm_.publish(channel, data, static_cast<unsigned>(len));
+  }
+
+  // The node's receive counters, copied into the record (call after the run).
+  void Record() const {
+    const control::StateReceiver& rx = node_.receiver();
+    rec_.decoder = rx.counters();
+    rec_.controller_auth.ok = rx.verified();
+    rec_.controller_auth.too_short = rx.unauthenticated(wire::AuthCheck::kTooShort);
+    rec_.controller_auth.unsigned_mac = rx.unauthenticated(wire::AuthCheck::kUnsigned);
+    rec_.controller_auth.bad_mac = rx.unauthenticated(wire::AuthCheck::kBadMac);
+    rec_.controller_malformed = rx.malformed();
+    rec_.publish_errors = node_.counters().publish_errors;
+  }
+
  private:
-  void OnState(const lcm::ReceiveBuffer* rbuf, const std::string& channel) {
+  static control::NodeOptions Options(const wire::Authenticator& auth) {
+    control::NodeOptions o;
+    o.session_id = 77;
+    o.state_channel = kStateChannel;
+    o.command_channel = kCommandChannel;
+    o.status_channel = kStatusChannel;
+    o.auth = auth;
+    o.measure_timing = false;
+    return o;
+  }
+
+  void OnState(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
     const int len = static_cast<int>(rbuf->data_size);
-    const wire::AuthCheck a = auth_.Verify(channel, rbuf->data, len);
-    rec_.controller_auth.Count(a);
-    if (a != wire::AuthCheck::kOk) return;
-    ASSERT_TRUE(JointStateLayoutOk(rbuf->data, len));
-    ASSERT_EQ(msg_.decode(rbuf->data, 0, len), len);
-    if (msg_.seq >= answer_below_) return;
-    const control::StateCheck check = decoder_.Decode(msg_, state_, meta_);
-    rec_.decoder = decoder_.counters();
-    if (check != control::StateCheck::kAccepted) return;
+    const control::StateEvent e = node_.OnBytes(rbuf->data, len);
+    if (e != control::StateEvent::kNew) return;  // no re-publication in these runs (asserted)
+    const control::JointState& st = node_.receiver().state();
+    if (st.seq >= answer_below_) return;
     gen_.CaptureState(rbuf->data, len);
-    rec_.last_mode = meta_.mode;
-    const control::Command& c = ctl_.Step(state_, state_.t);
-    control::CommandEnvelope env;
-    env.utime = static_cast<int64_t>(state_.t * 1e6 + 0.5);
-    env.seq = seq_++;
-    env.session_id = 77;
-    env.plant_session_id = meta_.plant_session_id;
-    control::ToLcm(c, env, cmd_);
-    control::ToLcm(c, env, status_);
-    Send(kCommandChannel, cmd_, true);
-    Send(kStatusChannel, status_, false);
-    rec_.taus.emplace_back(cmd_.tau);
-    std::vector<double> s(msg_.q);
-    s.insert(s.end(), msg_.qd.begin(), msg_.qd.end());
+    rec_.last_mode = node_.receiver().meta().mode;
+    node_.Tick(st.t, 0, 0, this);
+    rec_.taus.emplace_back(node_.command_msg().tau);
+    std::vector<double> s(st.q.data(), st.q.data() + st.q.size());
+    s.insert(s.end(), st.qd.data(), st.qd.data() + st.qd.size());
     rec_.states.push_back(std::move(s));
     if (!hostile_) return;
     // A few hostile messages per tick: with 15 kinds every kind comes every 5 ticks.
@@ -110,30 +126,13 @@ class Node {
       }
     }
   }
-  template <class Msg>
-  void Send(const std::string& ch, const Msg& m, bool command) {
-    const int len = auth_.EncodeSigned(ch, m, buf_);
-    ASSERT_GT(len, 0);
-    ASSERT_EQ(lcm_.publish(ch, buf_.data(), static_cast<unsigned>(len)), 0);
-    if (command) gen_.CaptureCommand(buf_.data(), len);
-    else gen_.CaptureStatus(buf_.data(), len);
-  }
 
   lcm::LCM& lcm_;
-  control::Controller& ctl_;
-  const wire::Authenticator& auth_;
-  control::StateDecoder decoder_;
+  control::ControllerNode node_;
   RunRecord& rec_;
   bool hostile_;
   int64_t answer_below_;
   tools::HostileGenerator gen_;
-  control::JointState state_;
-  control::StateMeta meta_;
-  joint_state_t msg_{};
-  joint_command_t cmd_{};
-  control_status_t status_{};
-  std::vector<uint8_t> buf_;
-  int64_t seq_ = 0;
 };
 
 RunRecord RunPaper(bool hostile, int64_t steps) {
@@ -181,6 +180,7 @@ RunRecord RunPaper(bool hostile, int64_t steps) {
   // the node itself: deliver it, so that every hostile state is accounted for.
   while (lcm.handleTimeout(0) > 0) {
   }
+  node.Record();
   return rec;
 }
 
@@ -244,6 +244,8 @@ TEST(AuthMemq, HostileTrafficWithoutTheKeyChangesNothing) {
   EXPECT_EQ(hostile.decoder.duplicate + hostile.decoder.out_of_order, state_replays);
   EXPECT_EQ(hostile.decoder.accepted, clean.decoder.accepted);
   EXPECT_EQ(hostile.decoder.wrong_plant, 0);
+  EXPECT_EQ(hostile.controller_malformed, 0);  // nothing without the key reaches the decoder
+  EXPECT_EQ(hostile.publish_errors, 0);
 }
 
 // The plant run id: a command signed with the key but recorded in another run of the plant
@@ -254,12 +256,11 @@ TEST(AuthMemq, CommandsForAnotherPlantRunAreRejected) {
   fs.plant_session_id = 1000;
   plant::CommandFilter f(6, fs);
   const double tau[6] = {1, 2, 3, 4, 5, 6};
-  plant::CommandView c;
+  wire::JointCommandView c;
   c.session_id = 9;
   c.plant_session_id = 999;  // another run's
   c.num_joints = 6;
-  c.tau = tau;
-  c.num_tau = 6;
+  c.tau_nm = tau;
   EXPECT_EQ(f.Offer(c, 0.0), plant::RejectReason::kWrongPlant);
   EXPECT_EQ(f.mode(), plant::Mode::kWaiting);
   EXPECT_EQ(f.active_session(), 0);
@@ -276,16 +277,15 @@ TEST(AuthMemq, AReplacedSessionCannotTakeTheSafePlantBack) {
   fs.watchdog_timeout = 0.02;
   plant::CommandFilter f(6, fs);
   const double tau[6] = {0, 0, 0, 0, 0, 0};
-  plant::CommandView a;
+  wire::JointCommandView a;
   a.session_id = 1;
   a.num_joints = 6;
-  a.tau = tau;
-  a.num_tau = 6;
+  a.tau_nm = tau;
   a.seq = 500;
   ASSERT_EQ(f.Offer(a, 0.0), plant::RejectReason::kNone);
   f.Update(0.1);  // watchdog: safe
   ASSERT_EQ(f.mode(), plant::Mode::kSafe);
-  plant::CommandView b = a;
+  wire::JointCommandView b = a;
   b.session_id = 2;  // the restarted controller
   b.seq = 0;
   ASSERT_EQ(f.Offer(b, 0.11), plant::RejectReason::kNone);
@@ -296,7 +296,7 @@ TEST(AuthMemq, AReplacedSessionCannotTakeTheSafePlantBack) {
   EXPECT_EQ(f.mode(), plant::Mode::kSafe);
   EXPECT_EQ(f.active_session(), 2);
   // A fresh session still may.
-  plant::CommandView c = a;
+  wire::JointCommandView c = a;
   c.session_id = 3;
   EXPECT_EQ(f.Offer(c, 0.22), plant::RejectReason::kNone);
   EXPECT_EQ(f.active_session(), 3);

@@ -8,8 +8,8 @@
 #include "controller/control/scenario.h"
 #include "controller/lcm/controller_node.h"
 #include "lvi/channels.h"
+#include "lvi/wire_view.h"
 #include "metrics/run_metrics.h"
-#include "metrics/views.h"
 #include "model/arm_model.h"
 #include "sim/sim_runner.h"
 
@@ -133,9 +133,9 @@ TEST(ControllerNode, ResendKeepsTheSeqSoTheLoggerCountsOneTick) {
   tools::MetricsSettings ms;
   ms.rate_hz = 1000.0;
   tools::RunMetrics metrics(tools::LimitsOf(model::LoadUrdfFile(b.sc.urdf)), ms);
-  metrics.OnState(tools::ViewOf(StateMsg(b.sc, 0, 0)), 0);
-  metrics.OnCommand(tools::ViewOf(first), 0);
-  metrics.OnCommand(tools::ViewOf(again), 0);
+  metrics.OnState(wire::ViewOf(StateMsg(b.sc, 0, 0)), 0);
+  metrics.OnCommand(wire::ViewOf(first), 0);
+  metrics.OnCommand(wire::ViewOf(again), 0);
   EXPECT_EQ(metrics.ticks(), 1);
 }
 

@@ -55,14 +55,7 @@ TEST_F(CommandFilterTest, RejectsWrongJointCount) {
   c = Cmd(0);
   c.tau_nm = nullptr;  // a reader's kJointCount view: the count only, no array
   EXPECT_EQ(dut_.Offer(c, 0.0), RejectReason::kJointCount);
-  // The transitional struct (sim_runner): an array length other than num_joints.
-  CommandView legacy;
-  legacy.session_id = 42;
-  legacy.num_joints = 6;
-  legacy.tau = tau_.data();
-  legacy.num_tau = 5;
-  EXPECT_EQ(dut_.Offer(legacy, 0.0), RejectReason::kJointCount);
-  EXPECT_EQ(dut_.counters().by_reason[static_cast<size_t>(RejectReason::kJointCount)], 3);
+  EXPECT_EQ(dut_.counters().by_reason[static_cast<size_t>(RejectReason::kJointCount)], 2);
   EXPECT_EQ(dut_.mode(), Mode::kWaiting);
 }
 
