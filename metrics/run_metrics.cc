@@ -48,7 +48,7 @@ void WriteDouble(std::ostream& os, double v) {
 
 }  // namespace
 
-const char* ChannelName(Channel c) {
+const char* ToString(Channel c) {
   switch (c) {
     case Channel::kState: return "state";
     case Channel::kCommand: return "command";
@@ -57,7 +57,7 @@ const char* ChannelName(Channel c) {
   return "unknown";
 }
 
-const char* RejectReasonName(RejectReason r) {
+const char* ToString(RejectReason r) {
   switch (r) {
     case RejectReason::kDecode: return "decode";
     case RejectReason::kSize: return "size";
@@ -499,7 +499,7 @@ nlohmann::json RunMetrics::Summary(const RunInfo& info) const {
   };
   json rej = json::object();
   for (int c = 0; c < 3; ++c) {
-    rej[ChannelName(static_cast<Channel>(c))] = {
+    rej[ToString(static_cast<Channel>(c))] = {
         {"total", rejected_[c]},
         {"decode", rejected_reason_[c][0]},
         {"size", rejected_reason_[c][1]},

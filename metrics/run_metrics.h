@@ -102,10 +102,10 @@ using CommandView = wire::JointCommandView;
 using StatusView = wire::ControlStatusView;
 
 enum class Channel { kState = 0, kCommand = 1, kStatus = 2 };
-const char* ChannelName(Channel c);
+const char* ToString(Channel c);
 
 enum class RejectReason { kDecode = 0, kSize = 1, kNonFinite = 2 };
-const char* RejectReasonName(RejectReason r);
+const char* ToString(RejectReason r);
 
 // One CSV row per control tick (command). NaN = not available. Units in WriteCsvHeader.
 struct TickRow {

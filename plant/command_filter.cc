@@ -7,7 +7,7 @@
 
 namespace lvi::plant {
 
-const char* ModeName(Mode m) {
+const char* ToString(Mode m) {
   switch (m) {
     case Mode::kWaiting: return "waiting";
     case Mode::kRunning: return "running";
@@ -16,7 +16,7 @@ const char* ModeName(Mode m) {
   return "unknown";
 }
 
-const char* RejectReasonName(RejectReason r) {
+const char* ToString(RejectReason r) {
   switch (r) {
     case RejectReason::kNone: return "none";
     case RejectReason::kJointCount: return "joint_count";

@@ -40,7 +40,7 @@ namespace lvi::plant {
 
 // Same numbers as lvi::joint_state_t::MODE_*.
 enum class Mode : int32_t { kWaiting = 0, kRunning = 1, kSafe = 2 };
-const char* ModeName(Mode m);
+const char* ToString(Mode m);
 
 enum class RejectReason : int {
   kNone = 0,
@@ -53,7 +53,7 @@ enum class RejectReason : int {
   kRetiredSession,
   kCount  // number of reasons + 1; not a reason
 };
-const char* RejectReasonName(RejectReason r);  // "joint_count", "non_finite", ...
+const char* ToString(RejectReason r);  // "joint_count", "non_finite", ...
 
 struct FilterSettings {
   double watchdog_timeout = 0.020;   // s without a valid command -> kSafe

@@ -25,9 +25,9 @@ Eigen::VectorXd ToVector(const std::vector<double>& v) {
   return Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size()));
 }
 
-StepMode ParseMode(const std::string& s, const std::string& where) {
-  if (s == "lockstep") return StepMode::kLockstep;
-  if (s == "realtime") return StepMode::kRealtime;
+LoopMode ParseMode(const std::string& s, const std::string& where) {
+  LoopMode m = LoopMode::kLockstep;
+  if (ParseLoopMode(s, &m)) return m;
   throw ConfigError(where + ": expected \"lockstep\" or \"realtime\", got \"" + s + "\"");
 }
 

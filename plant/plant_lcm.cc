@@ -94,7 +94,7 @@ void PlantLcmAdapter::OnCommand(const lcm::ReceiveBuffer* rbuf, const std::strin
                      "lvi_plant: rejected command seq %lld session %lld: %s (%lld rejected, %lld "
                      "lines suppressed)\n",
                      static_cast<long long>(cmd.seq),
-                     static_cast<long long>(cmd.session_id), RejectReasonName(r),
+                     static_cast<long long>(cmd.session_id), ToString(r),
                      static_cast<long long>(filter_.counters().rejected),
                      static_cast<long long>(suppressed_));
         suppressed_ = 0;

@@ -57,7 +57,7 @@ LoopCounters RunPlantLoop(lcm::LCM& lcm, BulletPlant& plant, const model::Model&
   int64_t seq = 0;
   int32_t flags = StepFlags(plant.last_step());
 
-  if (settings.mode == StepMode::kLockstep) {
+  if (settings.mode == LoopMode::kLockstep) {
     adapter.set_current_state_seq(seq);
     adapter.set_now(MonoNow());
     Publish(adapter, seq, flags, c);
@@ -134,9 +134,9 @@ LoopCounters RunPlantLoop(lcm::LCM& lcm, BulletPlant& plant, const model::Model&
   return c;
 }
 
-std::string CountersJson(const LoopCounters& c, StepMode mode) {
+std::string CountersJson(const LoopCounters& c, LoopMode mode) {
   nlohmann::json j;
-  j["mode"] = mode == StepMode::kLockstep ? "lockstep" : "realtime";
+  j["mode"] = ToString(mode);
   j["steps"] = c.steps;
   j["published"] = c.published;
   j["republished"] = c.republished;
@@ -159,7 +159,7 @@ std::string CountersJson(const LoopCounters& c, StepMode mode) {
   j["rejected"] = c.filter.rejected;
   nlohmann::json by;
   for (int r = 1; r < static_cast<int>(RejectReason::kCount); ++r) {
-    by[RejectReasonName(static_cast<RejectReason>(r))] = c.filter.by_reason[static_cast<size_t>(r)];
+    by[ToString(static_cast<RejectReason>(r))] = c.filter.by_reason[static_cast<size_t>(r)];
   }
   j["rejected_by_reason"] = by;
   j["watchdog_trips"] = c.filter.watchdog_trips;

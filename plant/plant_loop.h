@@ -22,6 +22,8 @@
 
 #include <lcm/lcm-cpp.hpp>
 
+#include "common/loop/loop_mode.h"
+
 #include "model/arm_model.h"
 #include "lvi/channels.h"
 #include "lvi/wire_auth.h"
@@ -31,10 +33,10 @@
 
 namespace lvi::plant {
 
-enum class StepMode { kLockstep, kRealtime };
+using lvi::LoopMode;  // common/loop/loop_mode.h: the one loop-mode enum
 
 struct LoopSettings {
-  StepMode mode = StepMode::kLockstep;
+  LoopMode mode = LoopMode::kLockstep;
   double republish_timeout = 0.05;   // s (lockstep)
   int64_t max_steps = 0;             // 0 = unlimited
   double duration = 0.0;             // s of simulation time, 0 = unlimited
@@ -75,7 +77,7 @@ LoopCounters RunPlantLoop(lcm::LCM& lcm, BulletPlant& plant, const model::Model&
                           const std::atomic<bool>& stop);
 
 // One JSON object on one line (no trailing newline) with every counter.
-std::string CountersJson(const LoopCounters& c, StepMode mode);
+std::string CountersJson(const LoopCounters& c, LoopMode mode);
 
 // The joint_state_t FLAG_* bits of a step (FLAG_TORQUE_SATURATED, FLAG_AT_POSITION_LIMIT).
 int32_t StepFlags(const StepInfo& info);

@@ -25,7 +25,7 @@ void ValidateSafeStopSettings(const SafeStopSettings& s) {
           s.standstill_time);
 }
 
-const char* StopPhaseName(StopPhase p) {
+const char* ToString(StopPhase p) {
   switch (p) {
     case StopPhase::kOff: return "off";
     case StopPhase::kBraking: return "braking";

@@ -56,7 +56,7 @@ struct SafeStopSettings {
 void ValidateSafeStopSettings(const SafeStopSettings& s);
 
 enum class StopPhase : int { kOff = 0, kBraking = 1, kHolding = 2 };
-const char* StopPhaseName(StopPhase p);  // "off", "braking", "holding"
+const char* ToString(StopPhase p);  // "off", "braking", "holding"
 
 class SafeStop {
  public:

@@ -241,7 +241,7 @@ void RunDirect(const Plan& plan, const SimSettings& s, control::Controller& ctl,
     const plant::RejectReason why = filter.Offer(wire::ViewOf(cmd), plant.time());
     if (why != plant::RejectReason::kNone) {
       throw std::logic_error(std::string("plant rejected command seq ") + std::to_string(cmd.seq) +
-                             ": " + plant::RejectReasonName(why));
+                             ": " + plant::ToString(why));
     }
     flags = FlagsOf(plant.Step(filter.tau()));
     ++r.plant_steps;
@@ -315,7 +315,7 @@ void RunMemq(const Plan& plan, const SimSettings& s, control::Controller& ctl,
   MemqController controller(lcm, node, progress, plan.steps);
 
   plant::LoopSettings loop;
-  loop.mode = plant::StepMode::kLockstep;
+  loop.mode = plant::LoopMode::kLockstep;
   loop.republish_timeout = s.republish_timeout;
   loop.max_steps = plan.steps;
   std::atomic<bool> stop{false};

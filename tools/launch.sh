@@ -11,7 +11,8 @@
 #   --no-rt             realtime mode: do not ask for SCHED_FIFO, mlockall and CPU pinning (on by
 #                       default where permitted: controller --fifo 80 --mlockall on the last CPU,
 #                       plant chrt -f 79 on the one before; a one-line warning where not)
-#   --out DIR           output directory (default: BUILD/runs/<UTC time>-<scheme>-<mode>)
+#   --out DIR           output directory (default: BUILD/runs/<UTC time>-<scheme>-<mode>; from
+#                       an install: ./runs/<UTC time>-<scheme>-<mode>)
 #   --netns             run every process in a fresh network namespace (needs root), torn
 #                       down afterwards even on Ctrl-C or failure: isolated, no cross-talk
 #   --lcm-url URL       LCM URL (default: $LCM_DEFAULT_URL, else udpm://239.255.76.67:7667?ttl=0,
@@ -20,7 +21,9 @@
 #                       0600; default: a fresh key made for this run, DIR/lvi.key)
 #   --insecure          run without a key: nothing signed or verified (every process warns)
 #   --spy               also start lcm-spy (tools/spy.sh) on the same URL (needs a display)
-#   --build DIR         build directory with the binaries (default: $LVI_BUILD_DIR or ./build)
+#   --build DIR         build directory with the binaries (default: $LVI_BUILD_DIR, else the
+#                       build/ beside tools/; where there is none, as installed by cmake --install,
+#                       the binaries in PREFIX/bin beside PREFIX/share/lvictl/tools/launch.sh)
 #   --timeout S         give up after S seconds of wall time (default: 600)
 #   --plant-arg ARG     extra argument for lvi_plant (repeatable)
 #   --controller-arg ARG  extra argument for lvi_controller (repeatable)
@@ -41,7 +44,7 @@ root="$(cd "$here/.." && pwd)"
 # shellcheck source=tools/netns.sh
 source "$here/netns.sh"
 
-usage() { sed -n '2,36p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,39p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 die_usage() { echo "launch.sh: $*" >&2; exit 2; }
 say() { echo "launch.sh: $*"; }
 
@@ -53,7 +56,7 @@ out=""
 use_netns=0
 lcm_url=""
 spy=0
-build="${LVI_BUILD_DIR:-$root/build}"
+build="${LVI_BUILD_DIR:-}"
 timeout_s=600
 key_file=""
 insecure=0
@@ -109,15 +112,30 @@ if [ -n "$key_file" ]; then
   key_file="$(cd "$(dirname "$key_file")" && pwd)/$(basename "$key_file")"
 fi
 
-logger_bin="$build/tools/logger/lvi_logger"
-plant_bin="$build/plant/lvi_plant"
-controller_bin="$build/controller/main/lvi_controller"
-keygen_bin="$build/tools/keygen/lvi_keygen"
+# The binaries: a build tree (--build, $LVI_BUILD_DIR, else build/ beside tools/ when it has the
+# controller), else an install (<prefix>/share/lvictl/tools/launch.sh, binaries in <prefix>/bin).
+installed_bin="$(cd "$here/../../.." 2>/dev/null && pwd)/bin"
+if [ -z "$build" ] && [ ! -x "$root/build/controller/main/lvi_controller" ] &&
+   [ -x "$installed_bin/lvi_controller" ]; then
+  build=""
+  logger_bin="$installed_bin/lvi_logger"
+  plant_bin="$installed_bin/lvi_plant"
+  controller_bin="$installed_bin/lvi_controller"
+  keygen_bin="$installed_bin/lvi_keygen"
+  runs_dir="$PWD/runs"
+else
+  build="${build:-$root/build}"
+  logger_bin="$build/tools/logger/lvi_logger"
+  plant_bin="$build/plant/lvi_plant"
+  controller_bin="$build/controller/main/lvi_controller"
+  keygen_bin="$build/tools/keygen/lvi_keygen"
+  runs_dir="$build/runs"
+fi
 if [ "$dry_run" -eq 0 ]; then
   bins=("$logger_bin" "$plant_bin" "$controller_bin")
   [ "$insecure" -eq 0 ] && [ -z "$key_file" ] && bins+=("$keygen_bin")
   for b in "${bins[@]}"; do
-    [ -x "$b" ] || die_usage "missing binary '$b' (build first: cmake --build $build, or pass --build DIR)"
+    [ -x "$b" ] || die_usage "missing binary '$b' (build first: cmake --build ${build:-build}, or pass --build DIR)"
   done
 fi
 
@@ -147,7 +165,7 @@ fi
 scenario_rate="$(toml_top rate_hz)"
 [[ "$scenario_rate" =~ ^[0-9]+([.][0-9]*)?$ ]] || scenario_rate=""
 
-if [ -z "$out" ]; then out="$build/runs/$(date -u +%Y%m%dT%H%M%SZ)-$scheme-$mode"; fi
+if [ -z "$out" ]; then out="$runs_dir/$(date -u +%Y%m%dT%H%M%SZ)-$scheme-$mode"; fi
 
 scenario_label="$(basename "$scenario" .toml)"
 # Authentication: the same key (or --insecure) for all three processes.
@@ -304,7 +322,7 @@ if [ "$spy" -eq 1 ]; then
   if [ -z "${DISPLAY:-}" ]; then
     echo "launch.sh: --spy needs a display (DISPLAY is not set); continuing without lcm-spy" >&2
   else
-    start spy "$here/spy.sh" --lcm-url "$lcm_url" --build "$build"
+    start spy "$here/spy.sh" --lcm-url "$lcm_url" ${build:+--build "$build"}
   fi
 fi
 

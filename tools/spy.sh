@@ -3,8 +3,10 @@
 #
 # Usage: tools/spy.sh [options] [-- extra lcm-spy arguments]
 #   --lcm-url URL   LCM URL (default: $LCM_DEFAULT_URL, else udpm://239.255.76.67:7667?ttl=0)
-#   --jar PATH      types jar (default: BUILD/lcmtypes/lvi_lcmtypes.jar; target lvi_lcmtypes_java)
-#   --build DIR     build directory (default: $LVI_BUILD_DIR or ./build)
+#   --jar PATH      types jar (default: BUILD/lcmtypes/lvi_lcmtypes.jar, target lvi_lcmtypes_java;
+#                   from an install: PREFIX/share/lvictl/java/lvi_lcmtypes.jar)
+#   --build DIR     build directory (default: $LVI_BUILD_DIR, else the build/ beside tools/;
+#                   where there is none, the installed jar beside this script)
 #   --netns NAME    run inside an existing network namespace (see tools/netns.sh)
 #   -h, --help      this text
 #
@@ -16,11 +18,11 @@ set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 root="$(cd "$here/.." && pwd)"
 
-usage() { sed -n '2,14p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,16p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 die() { echo "spy.sh: $*" >&2; exit 2; }
 
 lcm_url="${LCM_DEFAULT_URL:-udpm://239.255.76.67:7667?ttl=0}"
-build="${LVI_BUILD_DIR:-$root/build}"
+build="${LVI_BUILD_DIR:-}"
 jar=""
 ns=""
 extra=()
@@ -35,9 +37,17 @@ while [ $# -gt 0 ]; do
     *) die "unknown option '$1' (see --help)" ;;
   esac
 done
-[ -n "$jar" ] || jar="$build/lcmtypes/lvi_lcmtypes.jar"
+if [ -z "$jar" ]; then
+  # A build tree (--build, $LVI_BUILD_DIR, build/ beside tools/), else an install
+  # (<prefix>/share/lvictl/tools/spy.sh beside <prefix>/share/lvictl/java/).
+  if [ -z "$build" ] && [ ! -f "$root/build/lcmtypes/lvi_lcmtypes.jar" ] && [ -f "$root/java/lvi_lcmtypes.jar" ]; then
+    jar="$root/java/lvi_lcmtypes.jar"
+  else
+    jar="${build:-$root/build}/lcmtypes/lvi_lcmtypes.jar"
+  fi
+fi
 
-[ -f "$jar" ] || die "types jar '$jar' not found (build it: cmake --build $build --target lvi_lcmtypes_java)"
+[ -f "$jar" ] || die "types jar '$jar' not found (build it: cmake --build ${build:-build} --target lvi_lcmtypes_java)"
 command -v java >/dev/null 2>&1 || die "java not found (tools/install-deps.sh installs default-jdk-headless)"
 for j in /usr/share/java/lcm.jar /usr/share/java/jchart2d.jar; do
   [ -f "$j" ] || die "'$j' not found (tools/install-deps.sh installs liblcm-java and libjchart2d-java)"

@@ -25,6 +25,7 @@
 
 #include "controller/control/controller.h"
 #include "controller/lcm/controller_lcm.h"
+#include "lvi/channels.h"
 #include "lvi/control_status_t.hpp"
 #include "lvi/joint_command_t.hpp"
 #include "lvi/joint_state_t.hpp"
@@ -87,9 +88,9 @@ class StateReceiver {
 
 struct NodeOptions {
   int64_t session_id = 1;  // non-zero
-  std::string state_channel = "PUMA560_STATE";
-  std::string command_channel = "PUMA560_COMMAND";
-  std::string status_channel = "PUMA560_CONTROL_STATUS";
+  std::string state_channel = lvi::kStateChannel;
+  std::string command_channel = lvi::kCommandChannel;
+  std::string status_channel = lvi::kStatusChannel;
   wire::Authenticator auth;   // verifies states, signs command and status (no key: zero MAC)
   bool measure_timing = true; // false: tick_us, solve_us and publish_wall_utime are 0 (lvi_sim)
 };

@@ -369,7 +369,7 @@ LoopSummary RunControlLoop(Controller& controller, NodeTransport& transport, con
   auto run = std::make_unique<Run>(controller, transport, o);
   Run& r = *run;
   r.s.authenticated = o.auth.secure();
-  r.s.mode = o.mode == LoopMode::kRealtime ? "realtime" : "lockstep";
+  r.s.mode = ToString(o.mode);
   r.s.scheme = controller.scheme();
   r.s.rate_hz = o.rate_hz;
   if (o.apply_realtime) ApplyRealtimeOptions(o, r.s);

@@ -43,19 +43,21 @@
 #include "controller/control/controller.h"
 #include "controller/lcm/controller_node.h"
 #include "controller/main/node_transport.h"
+#include "common/loop/loop_mode.h"
+#include "lvi/channels.h"
 #include "lvi/wire_auth.h"
 
 namespace lvi::control {
 
-enum class LoopMode { kRealtime, kLockstep };
+using lvi::LoopMode;  // common/loop/loop_mode.h: the one loop-mode enum (the plant's too)
 
 struct LoopOptions {
   LoopMode mode = LoopMode::kRealtime;
   double rate_hz = 1000.0;             // (0, 10000]
   std::string lcm_url;                 // "" = LCM's default (LCM_DEFAULT_URL)
-  std::string state_channel = "PUMA560_STATE";
-  std::string command_channel = "PUMA560_COMMAND";
-  std::string status_channel = "PUMA560_CONTROL_STATUS";
+  std::string state_channel = lvi::kStateChannel;
+  std::string command_channel = lvi::kCommandChannel;
+  std::string status_channel = lvi::kStatusChannel;
   int64_t session_id = 1;              // non-zero; drawn at random by main
   int fifo_priority = 0;               // 0 = no SCHED_FIFO; 1..99
   bool lock_memory = false;            // mlockall(MCL_CURRENT | MCL_FUTURE)

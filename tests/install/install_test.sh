@@ -5,9 +5,14 @@
 # outside the tree (tests/install/consumer) finds the package with find_package(lvictl), links the
 # model, the QP schemes and solver and the controller core, and its run passes.
 # Runs from a temporary directory, so nothing is found through the working directory.
-# Usage: install_test.sh BUILD_DIR SOURCE_DIR CMAKE GENERATOR
+# With a fifth argument "launch" (install_launch_netns_test, root): instead of the consumer, the
+# installed share/lvictl/tools/launch.sh (no build tree beside it: it must find PREFIX/bin) prints
+# its --help and runs a short lockstep task over UDP multicast inside its own network namespace
+# (--netns); exit 77 (skipped) when not root.
+# Usage: install_test.sh BUILD_DIR SOURCE_DIR CMAKE GENERATOR [launch]
 set -euo pipefail
-build=$1 src=$2 cmake=$3 generator=$4
+build=$1 src=$2 cmake=$3 generator=$4 what=${5:-consumer}
+if [ "$what" = launch ] && [ "$(id -u)" -ne 0 ]; then echo "install_test: launch needs root (netns): skipped"; exit 77; fi
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 fail() { echo "install_test: FAIL: $*" >&2; exit 1; }
@@ -37,6 +42,22 @@ out=$(cd "$tmp" && env -u LVI_DATA_DIR "$p/bin/lvi_sim" --scenario paper --until
 case "$out" in *"scenario=paper"*"completed=yes"*) ;; *) fail "lvi_sim: $out" ;; esac
 (cd "$tmp" && env -u LVI_DATA_DIR "$p/bin/lvi_model" --q 0,0,0,0,0,0 > /dev/null) \
   || fail "installed lvi_model with its default URDF"
+
+if [ "$what" = launch ]; then
+  launch=$p/share/lvictl/tools/launch.sh
+  help=$(cd "$tmp" && env -u LVI_BUILD_DIR "$launch" --help) || fail "installed launch.sh --help"
+  case "$help" in *"--no-rt"*) ;; *) fail "launch.sh --help: $help" ;; esac
+  # A 0.3 s task (of the installed paper scenario, in a copy) in lockstep, as fast as it runs.
+  # Its relative urdf resolves in the installed data directory (common/paths; launch.sh likewise).
+  sed -e 's/^duration = .*/duration = 0.3/' -e 's/^hold = .*/hold = 0.1/' \
+      "$p/share/lvictl/scenarios/paper.toml" > "$tmp/short.toml"
+  (cd "$tmp" && env -u LVI_BUILD_DIR -u LVI_DATA_DIR timeout 60 "$launch" --netns --mode lockstep --no-rt \
+     --scenario "$tmp/short.toml" --scheme mtn --timeout 30 --quiet --out "$tmp/run") > "$tmp/launch.log" 2>&1 \
+    || { cat "$tmp/launch.log"; fail "installed launch.sh lockstep run"; }
+  grep -q '"completed": *true' "$tmp/run/summary.json" || { cat "$tmp/launch.log"; fail "summary: not completed"; }
+  echo "install_test: launch ok"
+  exit 0
+fi
 
 launcher=()
 if command -v ccache > /dev/null; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi

@@ -155,7 +155,7 @@ RunRecord RunPaper(bool hostile, int64_t steps) {
   const wire::Authenticator auth(TestKey(3));
   Node node(lcm, ctl, auth, hostile, steps, rec);
   plant::LoopSettings loop;
-  loop.mode = plant::StepMode::kLockstep;
+  loop.mode = plant::LoopMode::kLockstep;
   loop.republish_timeout = 0.5;  // never on a loaded machine: no re-publication in either run
   loop.max_steps = steps;
   loop.auth = auth;

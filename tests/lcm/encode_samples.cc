@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "lvi/channels.h"
 #include "lvi/control_status_t.hpp"
 #include "lvi/joint_command_t.hpp"
 #include "lvi/joint_state_t.hpp"
@@ -96,9 +97,9 @@ int main(int argc, char** argv) {
   st.num_joints = 2;
   st.x = {0.5, -0.5};
   st.qdd = {2.0, -4.0};
-  if (!Write(dir + "/state.bin", auth, "PUMA560_STATE", s) ||
-      !Write(dir + "/command.bin", auth, "PUMA560_COMMAND", c) ||
-      !Write(dir + "/status.bin", auth, "PUMA560_CONTROL_STATUS", st)) {
+  if (!Write(dir + "/state.bin", auth, lvi::kStateChannel, s) ||
+      !Write(dir + "/command.bin", auth, lvi::kCommandChannel, c) ||
+      !Write(dir + "/status.bin", auth, lvi::kStatusChannel, st)) {
     std::fprintf(stderr, "lvi_encode_samples: cannot write into %s\n", dir.c_str());
     return 2;
   }
@@ -139,7 +140,7 @@ int main(int argc, char** argv) {
   Arr("status.qdd", st.qdd);
   // The MAC too: the Java class must carry the 32 bytes the C++ side signed.
   std::vector<uint8_t> buf;
-  const int len = auth.EncodeSigned("PUMA560_STATE", s, buf);
+  const int len = auth.EncodeSigned(lvi::kStateChannel, s, buf);
   std::printf("state.mac=");
   for (int i = len - 32; i < len; ++i) {
     std::printf("%d%s", static_cast<int8_t>(buf[static_cast<size_t>(i)]), i + 1 < len ? "," : "\n");

@@ -13,6 +13,7 @@
 
 #include <gtest/gtest.h>
 
+#include "lvi/channels.h"
 #include "lvi/joint_command_t.hpp"
 #include "lvi/joint_state_t.hpp"
 #include "lvi/wire_check.h"
@@ -49,6 +50,7 @@ TEST(WireAuth, MacMatchesAnIndependentBlake2bImplementation) {
   std::vector<uint8_t> msg(100 + kMacBytes);
   for (int i = 0; i < 100; ++i) msg[static_cast<size_t>(i)] = static_cast<uint8_t>((i * 7 + 3) % 256);
   const Authenticator auth(CountingKey());
+  // The channel string is part of the known answer: the literal, not lvi::kCommandChannel.
   ASSERT_TRUE(auth.Sign("PUMA560_COMMAND", msg.data(), static_cast<int>(msg.size())));
   char hex[2 * kMacBytes + 1];
   for (int i = 0; i < kMacBytes; ++i) std::snprintf(hex + 2 * i, 3, "%02x", msg[100 + static_cast<size_t>(i)]);
@@ -61,14 +63,14 @@ TEST(WireAuth, MacMatchesAnIndependentBlake2bImplementation) {
 TEST(WireAuth, EveryBitFlipIsDetected) {
   const Authenticator auth(CountingKey());
   std::vector<uint8_t> buf;
-  const int len = auth.EncodeSigned("PUMA560_COMMAND", Command(), buf);
+  const int len = auth.EncodeSigned(kCommandChannel, Command(), buf);
   ASSERT_EQ(len, kJointCommandFixedBytes + 6 * kJointCommandBytesPerJoint);
-  ASSERT_EQ(auth.Verify("PUMA560_COMMAND", buf.data(), len), AuthCheck::kOk);
+  ASSERT_EQ(auth.Verify(kCommandChannel, buf.data(), len), AuthCheck::kOk);
   int detected = 0;
   for (int bit = 0; bit < 8 * len; ++bit) {
     std::vector<uint8_t> b(buf.begin(), buf.begin() + len);
     b[static_cast<size_t>(bit / 8)] ^= static_cast<uint8_t>(1u << (bit % 8));
-    const AuthCheck r = auth.Verify("PUMA560_COMMAND", b.data(), len);
+    const AuthCheck r = auth.Verify(kCommandChannel, b.data(), len);
     if (r == AuthCheck::kBadMac) ++detected;
   }
   EXPECT_EQ(detected, 8 * len);
@@ -80,21 +82,21 @@ TEST(WireAuth, ChannelKeyLengthAndZeroMacAreBound) {
   other_key[31] ^= 1;
   const Authenticator other(other_key);
   std::vector<uint8_t> buf;
-  const int len = auth.EncodeSigned("PUMA560_COMMAND", Command(), buf);
-  EXPECT_EQ(auth.Verify("PUMA560_STATE", buf.data(), len), AuthCheck::kBadMac);   // moved
-  EXPECT_EQ(other.Verify("PUMA560_COMMAND", buf.data(), len), AuthCheck::kBadMac);  // other key
-  EXPECT_EQ(auth.Verify("PUMA560_COMMAND", buf.data(), len - 1), AuthCheck::kBadMac);  // truncated
-  EXPECT_EQ(auth.Verify("PUMA560_COMMAND", buf.data(), 39), AuthCheck::kTooShort);
-  EXPECT_EQ(auth.Verify("PUMA560_COMMAND", nullptr, 0), AuthCheck::kTooShort);
+  const int len = auth.EncodeSigned(kCommandChannel, Command(), buf);
+  EXPECT_EQ(auth.Verify(kStateChannel, buf.data(), len), AuthCheck::kBadMac);   // moved
+  EXPECT_EQ(other.Verify(kCommandChannel, buf.data(), len), AuthCheck::kBadMac);  // other key
+  EXPECT_EQ(auth.Verify(kCommandChannel, buf.data(), len - 1), AuthCheck::kBadMac);  // truncated
+  EXPECT_EQ(auth.Verify(kCommandChannel, buf.data(), 39), AuthCheck::kTooShort);
+  EXPECT_EQ(auth.Verify(kCommandChannel, nullptr, 0), AuthCheck::kTooShort);
   // A keyless sender: the MAC stays zero and is reported as unsigned.
   const Authenticator insecure;
   std::vector<uint8_t> plain;
-  const int plen = insecure.EncodeSigned("PUMA560_COMMAND", Command(), plain);
+  const int plen = insecure.EncodeSigned(kCommandChannel, Command(), plain);
   ASSERT_EQ(plen, len);
   for (int i = len - kMacBytes; i < len; ++i) EXPECT_EQ(plain[static_cast<size_t>(i)], 0);
-  EXPECT_EQ(auth.Verify("PUMA560_COMMAND", plain.data(), plen), AuthCheck::kUnsigned);
+  EXPECT_EQ(auth.Verify(kCommandChannel, plain.data(), plen), AuthCheck::kUnsigned);
   // ... and an insecure receiver accepts anything (that is what --insecure means).
-  EXPECT_EQ(insecure.Verify("PUMA560_COMMAND", buf.data(), 3), AuthCheck::kOk);
+  EXPECT_EQ(insecure.Verify(kCommandChannel, buf.data(), 3), AuthCheck::kOk);
   EXPECT_FALSE(insecure.secure());
 }
 
@@ -102,10 +104,10 @@ TEST(WireAuth, EncodeSignedReusesItsBuffer) {
   const Authenticator auth(CountingKey());
   std::vector<uint8_t> buf;
   const joint_command_t c = Command();
-  ASSERT_GT(auth.EncodeSigned("PUMA560_COMMAND", c, buf), 0);
+  ASSERT_GT(auth.EncodeSigned(kCommandChannel, c, buf), 0);
   const uint8_t* data = buf.data();
   const size_t cap = buf.capacity();
-  for (int i = 0; i < 10; ++i) ASSERT_GT(auth.EncodeSigned("PUMA560_COMMAND", c, buf), 0);
+  for (int i = 0; i < 10; ++i) ASSERT_GT(auth.EncodeSigned(kCommandChannel, c, buf), 0);
   EXPECT_EQ(buf.data(), data);
   EXPECT_EQ(buf.capacity(), cap);
 }
@@ -114,7 +116,7 @@ TEST(WireAuth, MessagesDecodeWithTheMacAsTheirLastField) {
   // The MAC is an ordinary field: lcm-gen's decoders (and lcm-spy) read the message as usual.
   const Authenticator auth(CountingKey());
   std::vector<uint8_t> buf;
-  const int len = auth.EncodeSigned("PUMA560_COMMAND", Command(), buf);
+  const int len = auth.EncodeSigned(kCommandChannel, Command(), buf);
   joint_command_t d{};
   ASSERT_EQ(d.decode(buf.data(), 0, len), len);
   EXPECT_EQ(d.seq, 42);

@@ -26,7 +26,7 @@ using control::LoopSummary;
 constexpr double kRate = 1000.0;
 
 struct Bed {
-  explicit Bed(double duration, plant::StepMode mode) : sc(ShortScenario(duration, kRate)), plant(lcm, sc, mode), tr(lcm) {}
+  explicit Bed(double duration, LoopMode mode) : sc(ShortScenario(duration, kRate)), plant(lcm, sc, mode), tr(lcm) {}
   lcm::LCM lcm{"memq://"};
   control::Scenario sc;
   PlantThread plant;
@@ -35,7 +35,7 @@ struct Bed {
 };
 
 TEST(NodeLoop, LockstepAnswersEveryStateOfThePlantLoop) {
-  Bed b(0.3, plant::StepMode::kLockstep);
+  Bed b(0.3, LoopMode::kLockstep);
   ASSERT_TRUE(b.lcm.good());
   control::Controller ctl(b.sc);
   b.plant.Start();
@@ -55,7 +55,7 @@ TEST(NodeLoop, LockstepAnswersEveryStateOfThePlantLoop) {
 }
 
 TEST(NodeLoop, RealtimeCompletesAgainstTheRealtimePlant) {
-  Bed b(0.5, plant::StepMode::kRealtime);
+  Bed b(0.5, LoopMode::kRealtime);
   control::Controller ctl(b.sc);
   b.plant.Start();
   const LoopSummary s = control::RunControlLoop(ctl, b.tr, Options(LoopMode::kRealtime, kRate, &b.stop));
@@ -73,7 +73,7 @@ TEST(NodeLoop, RealtimeCompletesAgainstTheRealtimePlant) {
 // counted and skipped: in the 10 ms after the stall no more commands go out than states came in
 // (+ 2 for a stale tick either side); a catch-up burst of the missed ticks would send ~5 more.
 TEST(NodeLoop, RealtimeCountsAStallAsMissedDeadlinesWithoutCatchUp) {
-  Bed b(0.4, plant::StepMode::kRealtime);
+  Bed b(0.4, LoopMode::kRealtime);
   b.tr.stall_publish_at = 100;
   b.tr.stall_ns = 5500000;
   control::Controller ctl(b.sc);
@@ -95,7 +95,7 @@ TEST(NodeLoop, RealtimeCountsAStallAsMissedDeadlinesWithoutCatchUp) {
 // (lvi_controller's exit status 3) after the grace, not before.
 TEST(NodeLoop, PlantMissingExitsAfterTheGrace) {
   for (LoopMode mode : {LoopMode::kLockstep, LoopMode::kRealtime}) {
-    Bed b(5.0, mode == LoopMode::kLockstep ? plant::StepMode::kLockstep : plant::StepMode::kRealtime);
+    Bed b(5.0, mode);
     b.plant.loop().max_steps = 50;
     control::Controller ctl(b.sc);
     control::LoopOptions o = Options(mode, kRate, &b.stop);
@@ -120,7 +120,7 @@ TEST(NodeLoop, PlantMissingExitsAfterTheGrace) {
 // reports the plant missing once, stops commanding, and completes the task when states resume.
 TEST(NodeLoop, StatesResumingWithinTheGraceResumeTheTask) {
   for (LoopMode mode : {LoopMode::kLockstep, LoopMode::kRealtime}) {
-    Bed b(0.3, mode == LoopMode::kLockstep ? plant::StepMode::kLockstep : plant::StepMode::kRealtime);
+    Bed b(0.3, mode);
     b.tr.gate_after = 50;
     b.tr.gate_ns = 80000000;
     b.plant.loop().republish_timeout = 0.01;  // lockstep: the plant re-publishes into the gap
@@ -139,7 +139,7 @@ TEST(NodeLoop, StatesResumingWithinTheGraceResumeTheTask) {
 // One lost command: the lockstep plant re-publishes the state, the loop re-sends the same command
 // (same seq), the plant accepts it as new (it never saw it) and the run completes.
 TEST(NodeLoop, LockstepResendsOnARepublishedState) {
-  Bed b(0.2, plant::StepMode::kLockstep);
+  Bed b(0.2, LoopMode::kLockstep);
   b.tr.drop_publish_at = 40;
   b.plant.loop().republish_timeout = 0.01;
   control::Controller ctl(b.sc);
@@ -164,7 +164,7 @@ TEST(NodeLoop, LockstepResendsOnARepublishedState) {
 // Before (a re-send with a new seq for every re-publication found) the logger counted one tick
 // more than the controller ran.
 TEST(NodeLoop, RepublicationsQueuedDuringAStallAreNotCountedAsTicks) {
-  Bed b(0.2, plant::StepMode::kLockstep);
+  Bed b(0.2, LoopMode::kLockstep);
   b.tr.stall_receive_after = 60;
   b.tr.stall_ns = 100000000;  // 100 ms
   b.plant.loop().republish_timeout = 0.01;
@@ -193,7 +193,7 @@ void OnTerm(int) { g_test_stop->store(true); }
 // loop with kInterrupted within a poll slice (20 ms) plus scheduling.
 TEST(NodeLoop, SigtermStopsTheLoop) {
   for (LoopMode mode : {LoopMode::kLockstep, LoopMode::kRealtime}) {
-    Bed b(30.0, mode == LoopMode::kLockstep ? plant::StepMode::kLockstep : plant::StepMode::kRealtime);
+    Bed b(30.0, mode);
     g_test_stop = &b.stop;
     struct sigaction sa {};
     sa.sa_handler = OnTerm;
@@ -235,7 +235,7 @@ TEST(NodeLoop, ControllerBinaryExits3WithoutAPlant) {
 // 25 ms more is allowed for a plant thread late on a loaded machine (it is not real time): the
 // bound still fails a watchdog of 50 ms, and the lower one fires for one shorter than 20 ms.
 TEST(NodeLoop, WatchdogTripsWithinItsTimeoutWhenTheControllerStops) {
-  Bed b(30.0, plant::StepMode::kRealtime);
+  Bed b(30.0, LoopMode::kRealtime);
   // Every entry into kSafe (a loaded machine can stall the controller past the timeout during
   // the run too); the one that counts is the first after the last command.
   struct Recorder {

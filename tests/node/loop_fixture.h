@@ -51,7 +51,7 @@ inline control::Scenario ShortScenario(double duration_s, double rate_hz) {
 // The plant in its own thread: RunPlantLoop on the shared lcm.
 class PlantThread {
  public:
-  PlantThread(lcm::LCM& lcm, const control::Scenario& sc, plant::StepMode mode)
+  PlantThread(lcm::LCM& lcm, const control::Scenario& sc, plant::LoopMode mode)
       : lcm_(lcm), model_(model::LoadUrdfFile(sc.urdf)), plant_(model_, Settings(sc)),
         filter_(model_.nq, Filter()) {
     plant_.Reset(Eigen::Map<const Eigen::VectorXd>(sc.q0.data(), model_.nq), Eigen::VectorXd::Zero(model_.nq));

@@ -15,7 +15,7 @@ TEST(PlantConfigTest, DefaultFileParsesToDefaults) {
   EXPECT_EQ(cfg.plant.substeps, 1);
   EXPECT_TRUE(cfg.plant.rotor_inertia);
   EXPECT_FALSE(cfg.plant.friction);
-  EXPECT_EQ(cfg.loop.mode, StepMode::kLockstep);
+  EXPECT_EQ(cfg.loop.mode, LoopMode::kLockstep);
   EXPECT_DOUBLE_EQ(cfg.filter.watchdog_timeout, 0.02);
   EXPECT_EQ(cfg.loop.state_channel, "PUMA560_STATE");
   ASSERT_EQ(cfg.q0.size(), 6);
@@ -50,7 +50,7 @@ TEST(PlantConfigTest, FlagsOverride) {
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
   ASSERT_TRUE(ParseCommandLine(static_cast<int>(argv.size()), argv.data(), cfg));
-  EXPECT_EQ(cfg.loop.mode, StepMode::kRealtime);
+  EXPECT_EQ(cfg.loop.mode, LoopMode::kRealtime);
   EXPECT_DOUBLE_EQ(cfg.plant.dt, 0.002);
   EXPECT_EQ(cfg.loop.max_steps, 10);
   EXPECT_EQ(cfg.lcm_url, "memq://");

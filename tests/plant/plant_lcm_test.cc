@@ -272,7 +272,7 @@ TEST_F(PlantLcmTest, RealtimeWatchdogSwitchesToSafeAndNewSessionTakesOver) {
   ctl.silent_from = 50;
   ctl.silent_to = 150;
   ctl.new_session = 8;
-  settings_.mode = StepMode::kRealtime;
+  settings_.mode = LoopMode::kRealtime;
   settings_.duration = 0.25;
   const LoopCounters c = RunPlantLoop(lcm_, plant_, model_, filter_, settings_, stop_);
   EXPECT_EQ(c.steps, 250);
@@ -303,7 +303,7 @@ TEST(LoopJsonTest, CountersAreOneJsonLine) {
   LoopCounters c;
   c.steps = 3;
   c.filter.by_reason[static_cast<size_t>(RejectReason::kStaleSeq)] = 2;
-  const std::string j = CountersJson(c, StepMode::kLockstep);
+  const std::string j = CountersJson(c, LoopMode::kLockstep);
   EXPECT_EQ(j.find('\n'), std::string::npos);
   EXPECT_NE(j.find("\"steps\":3"), std::string::npos);
   EXPECT_NE(j.find("\"stale_seq\":2"), std::string::npos);

@@ -360,7 +360,7 @@ TEST_F(SafeStopTest, BadSettingsAreRejected) {
   bad([](SafeStopSettings& s) { s.standstill_time = -0.1; });
   EXPECT_THROW(SafeStop(m_, 0.0, ss_), std::invalid_argument);
   EXPECT_NO_THROW(SafeStop(m_, kH, ss_));
-  EXPECT_STREQ(StopPhaseName(StopPhase::kHolding), "holding");
+  EXPECT_STREQ(ToString(StopPhase::kHolding), "holding");
 }
 
 }  // namespace
