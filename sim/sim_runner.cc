@@ -99,10 +99,7 @@ Eigen::VectorXd Q0Of(const control::Scenario& s, int n) {
 // measure_timing.
 control::NodeOptions SimNodeOptions(const SimSettings& s) {
   control::NodeOptions n;
-  n.session_id = s.session_id;
-  n.state_channel = lvi::kStateChannel;
-  n.command_channel = lvi::kCommandChannel;
-  n.status_channel = lvi::kStatusChannel;
+  n.session_id = s.session_id;  // channels: the lvi/channels.h defaults
   n.measure_timing = s.measure_timing;
   return n;
 }

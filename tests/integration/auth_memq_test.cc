@@ -93,10 +93,7 @@ class Node final : public control::Publisher {
  private:
   static control::NodeOptions Options(const wire::Authenticator& auth) {
     control::NodeOptions o;
-    o.session_id = 77;
-    o.state_channel = kStateChannel;
-    o.command_channel = kCommandChannel;
-    o.status_channel = kStatusChannel;
+    o.session_id = 77;  // channels: the lvi/channels.h defaults
     o.auth = auth;
     o.measure_timing = false;
     return o;

@@ -1,5 +1,6 @@
 // ControllerNode (controller/lcm/controller_node.h) on its own: bytes in, command then status out.
 #include <cstring>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -63,10 +64,7 @@ struct NodeBed {
   NodeBed() : sc(LoadScenarioFile(LVI_SOURCE_DIR "/scenarios/paper.toml")), ctl(sc), node(ctl, Opts()) {}
   NodeOptions Opts() {
     NodeOptions o;
-    o.session_id = 11;
-    o.state_channel = lvi::kStateChannel;
-    o.command_channel = lvi::kCommandChannel;
-    o.status_channel = lvi::kStatusChannel;
+    o.session_id = 11;  // channels: the lvi/channels.h defaults
     o.auth = wire::Authenticator(TestKey());
     return o;
   }
@@ -107,6 +105,37 @@ TEST(ControllerNode, DropsBadMacAndBadLayoutBeforeDecoding) {
   EXPECT_EQ(b.node.OnBytes(bytes.data(), static_cast<int>(bytes.size())), StateEvent::kDropped);
   EXPECT_EQ(b.node.receiver().malformed(), 1);
   EXPECT_EQ(b.node.receiver().counters().accepted, 0);
+}
+
+// The reasons through the checked reader are StateDecoder's, as before the reader: a signed,
+// consistent state for another joint count is a `size` rejection (not malformed), a NaN in q a
+// `non_finite` one, and a NaN only in the reported applied tau is accepted (not a control
+// input; the reader itself says kNonFinite for it).
+TEST(ControllerNode, ReaderVerdictsKeepTheDecoderReasons) {
+  NodeBed b;
+  const wire::Authenticator auth(TestKey());
+  lvi::joint_state_t seven = StateMsg(b.sc, 0, 0);
+  seven.num_joints = 7;
+  seven.q.push_back(0.0);
+  seven.qd.push_back(0.0);
+  seven.tau.push_back(0.0);
+  const auto s7 = Signed(auth, seven);
+  EXPECT_EQ(b.node.OnBytes(s7.data(), static_cast<int>(s7.size())), StateEvent::kRejected);
+  EXPECT_EQ(b.node.receiver().counters().size, 1);
+  EXPECT_EQ(b.node.receiver().malformed(), 0);
+  lvi::joint_state_t nan_q = StateMsg(b.sc, 0, 0);
+  nan_q.q[2] = std::numeric_limits<double>::quiet_NaN();
+  const auto sq = Signed(auth, nan_q);
+  EXPECT_EQ(b.node.OnBytes(sq.data(), static_cast<int>(sq.size())), StateEvent::kRejected);
+  EXPECT_EQ(b.node.receiver().counters().non_finite, 1);
+  lvi::joint_state_t nan_tau = StateMsg(b.sc, 0, 0);
+  nan_tau.tau[1] = std::numeric_limits<double>::quiet_NaN();
+  const auto st = Signed(auth, nan_tau);
+  EXPECT_EQ(b.node.OnBytes(st.data(), static_cast<int>(st.size())), StateEvent::kNew);
+  EXPECT_EQ(b.node.receiver().counters().accepted, 1);
+  EXPECT_EQ(b.node.receiver().counters().rejected, 2);
+  EXPECT_EQ(b.node.receiver().verified(), 3);
+  EXPECT_STREQ(ToString(StateEvent::kRejected), "rejected");
 }
 
 // A re-published state gets the last command again with the SAME seq and state_seq and the same
