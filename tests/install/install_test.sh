@@ -47,9 +47,12 @@ if [ "$what" = launch ]; then
   launch=$p/share/lvictl/tools/launch.sh
   help=$(cd "$tmp" && env -u LVI_BUILD_DIR "$launch" --help) || fail "installed launch.sh --help"
   case "$help" in *"--no-rt"*) ;; *) fail "launch.sh --help: $help" ;; esac
-  # A 0.3 s task (of the installed paper scenario, in a copy) in lockstep, as fast as it runs.
-  # Its relative urdf resolves in the installed data directory (common/paths; launch.sh likewise).
-  sed -e 's/^duration = .*/duration = 0.3/' -e 's/^hold = .*/hold = 0.1/' \
+  # A 0.5 s task in lockstep, as fast as it runs: the installed paper scenario (in a copy) with
+  # its line scaled by (0.5 / 10)^2, so that its accelerations stay the paper's (tests/node's
+  # ShortScenario). Its relative urdf resolves in the installed data directory (common/paths;
+  # launch.sh likewise).
+  sed -e 's/^duration = .*/duration = 0.5/' -e 's/^hold = .*/hold = 0.1/' \
+      -e 's/^delta = .*/delta = [-0.002, 0.002, 0.0]/' \
       "$p/share/lvictl/scenarios/paper.toml" > "$tmp/short.toml"
   (cd "$tmp" && env -u LVI_BUILD_DIR -u LVI_DATA_DIR timeout 60 "$launch" --netns --mode lockstep --no-rt \
      --scenario "$tmp/short.toml" --scheme mtn --timeout 30 --quiet --out "$tmp/run") > "$tmp/launch.log" 2>&1 \
