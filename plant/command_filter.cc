@@ -7,7 +7,7 @@
 
 namespace lvi::plant {
 
-const char* ModeName(Mode m) {
+const char* ToString(Mode m) {
   switch (m) {
     case Mode::kWaiting: return "waiting";
     case Mode::kRunning: return "running";
@@ -16,7 +16,7 @@ const char* ModeName(Mode m) {
   return "unknown";
 }
 
-const char* RejectReasonName(RejectReason r) {
+const char* ToString(RejectReason r) {
   switch (r) {
     case RejectReason::kNone: return "none";
     case RejectReason::kJointCount: return "joint_count";
@@ -39,18 +39,6 @@ CommandFilter::CommandFilter(int n, const FilterSettings& settings)
                                 std::to_string(settings.watchdog_timeout));
   }
   tau_ = Eigen::VectorXd::Zero(n);
-}
-
-RejectReason CommandFilter::Offer(const CommandView& cmd, double t) {
-  wire::JointCommandView v;
-  v.utime_us = cmd.utime;
-  v.seq = cmd.seq;
-  v.state_seq = cmd.state_seq;
-  v.session_id = cmd.session_id;
-  v.plant_session_id = cmd.plant_session_id;
-  v.num_joints = cmd.num_tau == cmd.num_joints ? cmd.num_joints : -1;
-  v.tau_nm = cmd.tau;
-  return Offer(v, t);
 }
 
 RejectReason CommandFilter::Offer(const wire::JointCommandView& cmd, double t) {

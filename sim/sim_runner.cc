@@ -25,9 +25,9 @@
 #include "lvi/control_status_t.hpp"
 #include "lvi/joint_command_t.hpp"
 #include "lvi/joint_state_t.hpp"
+#include "lvi/wire_view.h"
 #include "plant/command_filter.h"
 #include "metrics/logger.h"
-#include "metrics/views.h"
 #include "plant/plant_lcm.h"
 #include "plant/plant_loop.h"
 
@@ -99,10 +99,7 @@ Eigen::VectorXd Q0Of(const control::Scenario& s, int n) {
 // measure_timing.
 control::NodeOptions SimNodeOptions(const SimSettings& s) {
   control::NodeOptions n;
-  n.session_id = s.session_id;
-  n.state_channel = lvi::kStateChannel;
-  n.command_channel = lvi::kCommandChannel;
-  n.status_channel = lvi::kStatusChannel;
+  n.session_id = s.session_id;  // channels: the lvi/channels.h defaults
   n.measure_timing = s.measure_timing;
   return n;
 }
@@ -223,7 +220,7 @@ void RunDirect(const Plan& plan, const SimSettings& s, control::Controller& ctl,
   for (int64_t k = 0;; ++k) {
     plant::FillState(plant, filter, k, flags, s.measure_timing ? WallUs() : 0, 0, state);
     log.Write(state_ch, state, s.measure_timing ? state.publish_wall_utime : state.utime);
-    metrics.OnState(ViewOf(state), 0);
+    metrics.OnState(wire::ViewOf(state), 0);
     if (k == plan.steps) break;  // the final state is published, not answered
 
     if (!Answer(node, node.OnMessage(state), nullptr)) {
@@ -232,25 +229,16 @@ void RunDirect(const Plan& plan, const SimSettings& s, control::Controller& ctl,
     }
     const lvi::joint_command_t& cmd = node.command_msg();
     log.Write(cmd_ch, cmd, stamp(state.utime));
-    metrics.OnCommand(ViewOf(cmd), 0);
+    metrics.OnCommand(wire::ViewOf(cmd), 0);
     log.Write(status_ch, node.status_msg(), stamp(state.utime));
-    metrics.OnStatus(ViewOf(node.status_msg()), 0);
+    metrics.OnStatus(wire::ViewOf(node.status_msg()), 0);
     ++r.ticks;
 
     // The plant's side: the same checks as its adapter, then one step with the torque in force.
-    plant::CommandView cv;
-    cv.seq = cmd.seq;
-    cv.state_seq = cmd.state_seq;
-    cv.session_id = cmd.session_id;
-    cv.plant_session_id = cmd.plant_session_id;
-    cv.utime = cmd.utime;
-    cv.num_joints = cmd.num_joints;
-    cv.tau = cmd.tau.data();
-    cv.num_tau = static_cast<int>(cmd.tau.size());
-    const plant::RejectReason why = filter.Offer(cv, plant.time());
+    const plant::RejectReason why = filter.Offer(wire::ViewOf(cmd), plant.time());
     if (why != plant::RejectReason::kNone) {
       throw std::logic_error(std::string("plant rejected command seq ") + std::to_string(cmd.seq) +
-                             ": " + plant::RejectReasonName(why));
+                             ": " + plant::ToString(why));
     }
     flags = FlagsOf(plant.Step(filter.tau()));
     ++r.plant_steps;
@@ -324,7 +312,7 @@ void RunMemq(const Plan& plan, const SimSettings& s, control::Controller& ctl,
   MemqController controller(lcm, node, progress, plan.steps);
 
   plant::LoopSettings loop;
-  loop.mode = plant::StepMode::kLockstep;
+  loop.mode = plant::LoopMode::kLockstep;
   loop.republish_timeout = s.republish_timeout;
   loop.max_steps = plan.steps;
   std::atomic<bool> stop{false};
