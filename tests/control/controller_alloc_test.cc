@@ -123,6 +123,16 @@ TEST_P(NoAlloc, TorqueAndObstacleRowTicksAllocateNothing) {
       plant.Step(st.q, st.qd, c->tau, 0.001);
     }
     EXPECT_EQ(allocs, 0) << GetParam() << " " << file;
+    // The rows were active (else a zero proves nothing): MTN at its joint-2 torque limit on
+    // puma_torque; MAN and MVN within 5 mm of the obstacle's margin on puma_obstacle.
+    const std::string scheme = GetParam();
+    if (s.torque_rows && scheme == "mtn") {
+      EXPECT_GE(dut.counters().max_tau_ratio, 1.0 - 1e-6) << file;
+    }
+    if (s.obstacle.enabled && (scheme == "man" || scheme == "mvn")) {
+      EXPECT_LT(dut.counters().min_clearance, s.obstacle.radius + s.obstacle.margin + 0.005)
+          << scheme << " " << file;
+    }
   }
 }
 
