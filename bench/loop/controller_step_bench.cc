@@ -12,6 +12,7 @@
 
 #include <benchmark/benchmark.h>
 
+#include "common/clock/clock.h"
 #include "controller/control/controller.h"
 #include "model/arm_model.h"
 
@@ -21,11 +22,7 @@ using lvi::control::Controller;
 using lvi::control::JointState;
 using lvi::control::Scenario;
 
-double NowUs() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<double>(ts.tv_sec) * 1e6 + static_cast<double>(ts.tv_nsec) * 1e-3;
-}
+double NowUs() { return 1e-3 * static_cast<double>(lvi::clock::MonotonicNs()); }
 
 struct Recorded {
   std::vector<JointState> states;

@@ -18,6 +18,7 @@
 //      degenerate step, the just-freed bound never re-added at zero step. Finite; every
 //      iterate is feasible, so a stop by the time cap returns a feasible point.
 //   (Settings::active_set = false: the paper's 94LVI projection-contraction method only.)
+#include "common/clock/clock.h"
 #include "controller/qp/lvi_solver.h"
 
 #include <algorithm>
@@ -418,11 +419,7 @@ const Info& LviSolver::SolveImpl(const QpProblem& qp, const QpDerivative* dqp) {
 // read at every eighth check, ~0.5 us a read here), so normal ticks never read it.
 bool LviSolver::TimeUp() {
   if (settings_.time_cap_us <= 0.0) return false;
-  const auto now_ns = []() {
-    timespec ts{};
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-    return static_cast<double>(ts.tv_sec) * 1e9 + static_cast<double>(ts.tv_nsec);
-  };
+  const auto now_ns = []() { return static_cast<double>(clock::ThreadCpuNs()); };
   if (cpu_start_ns_ < 0.0) {
     cpu_start_ns_ = now_ns();
     return false;

@@ -10,6 +10,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "common/cli/run_main.h"
 #include "common/paths/paths.h"
 #include "controller/control/scenario.h"
 #include "metrics/run_metrics.h"
@@ -18,14 +19,6 @@
 namespace {
 
 namespace fs = std::filesystem;
-
-// Errors are one line on stderr.
-std::string OneLine(std::string s) {
-  for (char& c : s) {
-    if (c == '\n' || c == '\r') c = ' ';
-  }
-  return s;
-}
 
 struct Options {
   std::string scenario = "scenarios/paper.toml";
@@ -109,12 +102,12 @@ int main(int argc, char** argv) {
   Options o;
   CLI::App app{"lvi_sim: the controller core and the Bullet plant core in one process, in lockstep, "
                "as fast as possible; prints the logger's summary (mode = sim). Exit 0 = completed, "
-               "1 = a run did not complete, 2 = error."};
+               "1 = a run did not complete, 2 = error.", "lvi_sim"};
   app.add_option("--scenario", o.scenario,
                  "scenario TOML; a relative path is tried in the working directory, then the repository")
       ->capture_default_str();
-  app.add_option("--scheme", o.scheme, "redundancy-resolution scheme (default: the scenario's): "
-                 "mtn iwt man mke mvn conventional_mtn pinv_man pinv_mvn");
+  app.add_option("--scheme", o.scheme, "redundancy-resolution scheme (default: the scenario's): " +
+                 lvi::control::SchemeNameList());
   app.add_option("--rate", o.rate, "control rate and plant step rate, Hz (default: the scenario's)");
   app.add_option("--until", o.until, "stop after this much plant time, s (default: duration + hold)");
   app.add_option("--out", o.out, "output directory: summary.json, ticks.csv, events.lcmlog "
@@ -127,25 +120,5 @@ int main(int argc, char** argv) {
                "outputs are bit-identical between runs (direct transport)");
   app.add_flag("--no-event-log", o.no_event_log, "with --out: do not write events.lcmlog");
   app.add_flag("--quiet", o.quiet, "no progress lines on stderr");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::CallForHelp&) {
-    std::cout << app.help();
-    return 0;
-  } catch (const CLI::CallForAllHelp&) {
-    std::cout << app.help();
-    return 0;
-  } catch (const CLI::ParseError& e) {
-    std::cerr << "lvi_sim: " << OneLine(e.what()) << " (see --help)\n";
-    return 2;
-  }
-  try {
-    return Run(o);
-  } catch (const std::exception& e) {
-    std::cerr << "lvi_sim: " << OneLine(e.what()) << "\n";
-    return 2;
-  } catch (...) {
-    std::cerr << "lvi_sim: unknown error\n";
-    return 2;
-  }
+  return lvi::cli::RunMain(app, argc, argv, [&] { return Run(o); });
 }
