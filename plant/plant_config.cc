@@ -133,7 +133,7 @@ void LoadConfigFile(const std::string& path, PlantConfig& cfg) {
 std::string UrdfPath(const PlantConfig& cfg) { return cfg.urdf.empty() ? paths::DefaultUrdf() : paths::ResolveData(cfg.urdf); }
 
 bool ParseCommandLine(int argc, char** argv, PlantConfig& cfg) {
-  CLI::App app{"lvi_plant: Bullet PUMA560 plant over LCM (lockstep or real time)"};
+  CLI::App app{"lvi_plant: the Bullet plant of the arm in a URDF (PUMA560 by default) over LCM (lockstep or real time)"};
   std::string config, mode, q0, qd0, urdf, url, state_ch, cmd_ch, key_file;
   bool insecure = false;
   double dt = 0, rate = 0, duration = -1, watchdog = 0, republish = 0;
@@ -154,7 +154,7 @@ bool ParseCommandLine(int argc, char** argv, PlantConfig& cfg) {
   app.add_option("--dt", dt, "step, s (default 0.001)");
   app.add_option("--rate", rate, "step rate, Hz (sets dt = 1/rate)");
   app.add_option("--substeps", substeps, "Bullet substeps per step (default 1)");
-  app.add_option("--q0", q0, "start positions, rad, comma-separated");
+  app.add_option("--q0", q0, "start positions, rad, comma-separated (default: [start] q, else q = 0 clamped into the joint limits)");
   app.add_option("--qd0", qd0, "start velocities, rad/s, comma-separated");
   app.add_option("--max-steps", max_steps, "stop after this many steps (0 = no limit)");
   app.add_option("--duration", duration, "stop after this much simulated time, s (0 = no limit)");

@@ -1,4 +1,4 @@
-// lvi_plant: the Bullet PUMA560 plant as a process. Publishes the joint state after every step
+// lvi_plant: the Bullet plant of the URDF's arm (PUMA560 by default) as a process. Publishes the joint state after every step
 // and takes torque commands, in lockstep or real time (plant/plant_loop.h). Any error in the
 // configuration or at start-up: one line on stderr, exit status 2. SIGINT/SIGTERM: stops
 // cleanly and prints its counters as one JSON line on stdout.
@@ -48,10 +48,9 @@ int Run(int argc, char** argv) {
   const model::Model model = model::LoadUrdfFile(plant::UrdfPath(cfg));
   plant::BulletPlant dut(model, cfg.plant);
   Eigen::VectorXd q0 = cfg.q0, qd0 = cfg.qd0;
-  if (q0.size() == 0) {
-    q0 = Eigen::VectorXd::Zero(model.nq);
-    if (model.nq == 6) q0 << 0.0, M_PI / 4.0, -5.0 * M_PI / 6.0, 0.0, 0.0, 0.0;
-  }
+  // No --q0 and no [start] q: q = 0 clamped into each joint's limits, for any arm (launch.sh
+  // passes the scenario's q0; config/plant.toml holds the paper task's start for the PUMA560).
+  if (q0.size() == 0) q0 = Eigen::VectorXd::Zero(model.nq).cwiseMax(model.q_min).cwiseMin(model.q_max);
   if (qd0.size() == 0) qd0 = Eigen::VectorXd::Zero(model.nq);
   dut.Reset(q0, qd0);
   plant::CommandFilter filter(model.nq, cfg.filter);

@@ -3,7 +3,7 @@
 torques as exact hex doubles (float.hex), so two runs can be compared bit for bit with diff.
 The wall-clock, session and MAC fields are left out (they differ by design between runs).
 
-Usage: bench/loop/dump_commands.py events.lcmlog [CHANNEL]   (default PUMA560_COMMAND)
+Usage: bench/loop/dump_commands.py events.lcmlog [CHANNEL]   (default LVI_COMMAND)
 """
 import struct
 import sys
@@ -28,7 +28,7 @@ def main():
     if len(sys.argv) < 2 or sys.argv[1] in ("-h", "--help"):
         print(__doc__)
         return 0 if len(sys.argv) >= 2 else 2
-    channel = sys.argv[2] if len(sys.argv) > 2 else "PUMA560_COMMAND"
+    channel = sys.argv[2] if len(sys.argv) > 2 else "LVI_COMMAND"
     for ch, msg in events(sys.argv[1]):
         if ch != channel:
             continue

@@ -167,7 +167,7 @@ def main():
         check("plant sessions", plant["sessions"], plant["sessions"] == 1, "== 1")
         # The logger verifies too: the impostor's commands (80 N*m on every joint, over joints
         # 4-6's limits) are counted as unauthenticated and never reach the metrics.
-        lu = summ["channels"]["PUMA560_COMMAND"]["unauthenticated"]
+        lu = summ["channels"]["LVI_COMMAND"]["unauthenticated"]
         check("logger unauthenticated commands", f"{lu} of {imp['sent']}",
               imp["sent"] * 0.98 <= lu <= imp["sent"], ">= 98 % of sent, <= sent")
         check("logger foreign_session_commands", summ.get("foreign_session_commands"),

@@ -32,7 +32,7 @@ python3 - "$tmp/summary.json" <<'PY' || fails=$((fails + 1))
 import json, sys
 s = json.load(open(sys.argv[1]))
 ok = s["unauthenticated_by_reason"]["bad_mac"] > 100 and s["messages"]["states_received"] == 0 \
-     and s["channels"]["PUMA560_STATE"]["unauthenticated"] == s["channels"]["PUMA560_STATE"]["received"]
+     and s["channels"]["LVI_STATE"]["unauthenticated"] == s["channels"]["LVI_STATE"]["received"]
 print(("ok" if ok else "FAIL") + ": logger with the wrong key: unauthenticated", s["unauthenticated_by_reason"],
       "states received", s["messages"]["states_received"])
 sys.exit(0 if ok else 1)

@@ -166,9 +166,9 @@ TEST(LcmTypes, WireLayoutMatchesTheEncoders) {
 }
 
 TEST(LcmTypes, ChannelNames) {
-  EXPECT_STREQ(lvi::kStateChannel, "PUMA560_STATE");
-  EXPECT_STREQ(lvi::kCommandChannel, "PUMA560_COMMAND");
-  EXPECT_STREQ(lvi::kStatusChannel, "PUMA560_CONTROL_STATUS");
+  EXPECT_STREQ(lvi::kStateChannel, "LVI_STATE");
+  EXPECT_STREQ(lvi::kCommandChannel, "LVI_COMMAND");
+  EXPECT_STREQ(lvi::kStatusChannel, "LVI_CONTROL_STATUS");
 }
 
 }  // namespace

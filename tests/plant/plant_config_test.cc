@@ -17,7 +17,7 @@ TEST(PlantConfigTest, DefaultFileParsesToDefaults) {
   EXPECT_FALSE(cfg.plant.friction);
   EXPECT_EQ(cfg.loop.mode, LoopMode::kLockstep);
   EXPECT_DOUBLE_EQ(cfg.filter.watchdog_timeout, 0.02);
-  EXPECT_EQ(cfg.loop.state_channel, "PUMA560_STATE");
+  EXPECT_EQ(cfg.loop.state_channel, "LVI_STATE");
   ASSERT_EQ(cfg.q0.size(), 6);
   EXPECT_NEAR(cfg.q0[2], -2.6179938779914944, 1e-15);
 }

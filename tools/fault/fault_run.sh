@@ -174,10 +174,10 @@ alive logger || { echo "fault_run.sh: lvi_logger failed to start" >&2; cat "$out
 relay_args=()
 case "$fault" in
   drop)
-    plant_args+=(--state-channel PUMA560_STATE_RAW)
-    controller_args+=(--command-channel PUMA560_COMMAND_RAW)
-    start relay "$fault_bin" relay --lcm-url "$url" "${key[@]}" --pair PUMA560_STATE_RAW:PUMA560_STATE \
-      --pair PUMA560_COMMAND_RAW:PUMA560_COMMAND --drop "$drop" --seed "$seed"
+    plant_args+=(--state-channel LVI_STATE_RAW)
+    controller_args+=(--command-channel LVI_COMMAND_RAW)
+    start relay "$fault_bin" relay --lcm-url "$url" "${key[@]}" --pair LVI_STATE_RAW:LVI_STATE \
+      --pair LVI_COMMAND_RAW:LVI_COMMAND --drop "$drop" --seed "$seed"
     sleep 0.3 ;;
   past-limit)
     # The measured state starts past joint 3's lower limit (-3.927 rad); the plant's hard stops

@@ -1,7 +1,7 @@
 #pragma once
 // Default LCM channel names. Every binary takes --*-channel flags that default to these.
 namespace lvi {
-inline constexpr const char* kStateChannel = "PUMA560_STATE";
-inline constexpr const char* kCommandChannel = "PUMA560_COMMAND";
-inline constexpr const char* kStatusChannel = "PUMA560_CONTROL_STATUS";
+inline constexpr const char* kStateChannel = "LVI_STATE";
+inline constexpr const char* kCommandChannel = "LVI_COMMAND";
+inline constexpr const char* kStatusChannel = "LVI_CONTROL_STATUS";
 }  // namespace lvi
