@@ -165,6 +165,10 @@ logger_args=(--lcm-url "$url" --out "$out" --scenario "$(basename "$scenario" .t
 [ -n "$task_duration" ] && logger_args+=(--task-duration "$task_duration")
 plant_args=(--mode realtime --lcm-url "$url" "${key[@]}")
 [ -n "$q0" ] && plant_args+=(--q0 "$q0")
+# bad-commands tests the command checks, not the watchdog: lvi_fault feeds the plant every 20 ms,
+# and on a loaded 2-core machine one late feed tripped the 20 ms watchdog (mode safe at the end,
+# a flake). 200 ms keeps the watchdog out of it; the watchdog has its own tests.
+if [ "$fault" = bad-commands ]; then plant_args+=(--watchdog-timeout 0.2); fi
 controller_args=(--scenario "$scenario" --mode realtime --lcm-url "$url" --quiet "${key[@]}")
 
 start logger "$logger_bin" "${logger_args[@]}"
