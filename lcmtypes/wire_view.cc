@@ -152,6 +152,24 @@ ViewCheck CheckFields(const ControlStatusView& v) {
   return ViewCheck::kOk;
 }
 
+// The readers' common second half, once the MAC and the layout are checked and the joint count
+// n read from the bytes: a count other than the reader's is kJointCount (the view carries it);
+// else decode into the storage sized at construction (the arrays keep their size, so nothing is
+// allocated), convert, check the fields.
+namespace {
+template <class Msg, class View>
+ViewCheck DecodeAndCheck(int32_t n, int expected, const void* data, int len, Msg& msg, View& view) {
+  if (n != expected) {
+    view = {};
+    view.num_joints = n;
+    return ViewCheck::kJointCount;
+  }
+  if (msg.decode(data, 0, len) != len) return ViewCheck::kDecode;
+  view = ViewOf(msg);
+  return CheckFields(view);
+}
+}  // namespace
+
 // --- readers --------------------------------------------------------------------------------
 
 StateReader::StateReader(int num_joints) : n_(RequireJoints(num_joints)) {
@@ -168,15 +186,7 @@ ViewCheck StateReader::Read(const Authenticator& auth, const std::string& channe
   if (a != ViewCheck::kOk) return a;
   if (!JointStateLayoutOk(data, len)) return ViewCheck::kLayout;
   const int32_t n = ReadInt32BigEndian(static_cast<const uint8_t*>(data) + kJointStateNumJointsOffset);
-  if (n != n_) {
-    view_ = {};
-    view_.num_joints = n;
-    return ViewCheck::kJointCount;
-  }
-  // The layout and joint count are checked: decode resizes the arrays to their current size.
-  if (msg_.decode(data, 0, len) != len) return ViewCheck::kDecode;
-  view_ = ViewOf(msg_);
-  return CheckFields(view_);
+  return DecodeAndCheck(n, n_, data, len, msg_, view_);
 }
 
 CommandReader::CommandReader(int num_joints) : n_(RequireJoints(num_joints)) {
@@ -190,14 +200,7 @@ ViewCheck CommandReader::Read(const Authenticator& auth, const std::string& chan
   if (a != ViewCheck::kOk) return a;
   if (!JointCommandLayoutOk(data, len)) return ViewCheck::kLayout;
   const int32_t n = ReadInt32BigEndian(static_cast<const uint8_t*>(data) + kJointCommandNumJointsOffset);
-  if (n != n_) {
-    view_ = {};
-    view_.num_joints = n;
-    return ViewCheck::kJointCount;
-  }
-  if (msg_.decode(data, 0, len) != len) return ViewCheck::kDecode;
-  view_ = ViewOf(msg_);
-  return CheckFields(view_);
+  return DecodeAndCheck(n, n_, data, len, msg_, view_);
 }
 
 StatusReader::StatusReader(int num_joints) : n_(RequireJoints(num_joints)) {
@@ -216,14 +219,7 @@ ViewCheck StatusReader::Read(const Authenticator& auth, const std::string& chann
   if (a != ViewCheck::kOk) return a;
   int32_t n = -1;
   if (!ControlStatusLayoutOk(data, len, kMaxNameBytes, &n)) return ViewCheck::kLayout;
-  if (n != n_) {
-    view_ = {};
-    view_.num_joints = n;
-    return ViewCheck::kJointCount;
-  }
-  if (msg_.decode(data, 0, len) != len) return ViewCheck::kDecode;
-  view_ = ViewOf(msg_);
-  return CheckFields(view_);
+  return DecodeAndCheck(n, n_, data, len, msg_, view_);
 }
 
 }  // namespace lvi::wire
