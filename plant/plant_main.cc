@@ -10,6 +10,7 @@
 #include <lcm/lcm-cpp.hpp>
 #include <sodium.h>
 
+#include "common/cli/signals.h"
 #include "common/cli/run_main.h"
 #include "model/arm_model.h"
 #include "plant/bullet_plant.h"
@@ -22,15 +23,6 @@ namespace {
 std::atomic<bool> g_stop{false};
 
 extern "C" void OnSignal(int /*sig*/) { g_stop.store(true); }
-
-void InstallSignals() {
-  struct sigaction sa {};
-  sa.sa_handler = OnSignal;
-  sigemptyset(&sa.sa_mask);
-  sa.sa_flags = 0;  // no SA_RESTART: a blocking wait returns so that the loop sees the stop
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
-}
 
 // The plant's configuration and state at start; throws on anything bad (one line by Guard).
 int Run(int argc, char** argv) {
@@ -58,7 +50,7 @@ int Run(int argc, char** argv) {
   if (!lcm.good()) throw std::runtime_error("cannot open LCM with URL \"" + cfg.lcm_url + "\"");
   // Warned only once every input is valid, so that a bad file still gives one line.
   if (!cfg.loop.auth.secure()) std::cerr << wire::InsecureWarning("lvi_plant") << std::endl;
-  InstallSignals();
+  lvi::cli::InstallStopSignals(OnSignal);
   const plant::LoopCounters c = plant::RunPlantLoop(lcm, dut, model, filter, cfg.loop, g_stop);
   std::cout << plant::CountersJson(c, cfg.loop.mode) << std::endl;
   return 0;

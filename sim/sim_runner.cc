@@ -375,17 +375,6 @@ SimTransport ParseSimTransport(const std::string& name) {
 
 bool SimTransportAvailable(SimTransport /*t*/) { return true; }
 
-Limits LimitsOf(const model::Model& m) {
-  auto vec = [](const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); };
-  Limits l;
-  l.q_min = vec(m.q_min);
-  l.q_max = vec(m.q_max);
-  l.qd_max = vec(m.qd_max);
-  l.qdd_max = vec(m.qdd_max);
-  l.tau_max = vec(m.tau_max);
-  return l;
-}
-
 SimResult RunSim(const control::Scenario& scenario, const SimSettings& settings) {
   const Plan plan = MakePlan(scenario, settings);
   if (!SimTransportAvailable(settings.transport)) {

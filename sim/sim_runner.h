@@ -49,6 +49,7 @@
 
 #include "controller/control/scenario.h"
 #include "plant/bullet_plant.h"
+#include "metrics/model_limits.h"
 #include "metrics/run_metrics.h"
 
 namespace lvi::tools {
@@ -108,9 +109,6 @@ SimResult RunSim(const control::Scenario& scenario, const SimSettings& settings)
 
 // Loads `path` and runs it (ScenarioError for a bad file).
 SimResult RunSimFile(const std::string& scenario_path, const SimSettings& settings);
-
-// RunMetrics limits from a model (q_min, q_max, qd_max, qdd_max, tau_max).
-Limits LimitsOf(const model::Model& model);
 
 // One human-readable line: scheme, completed, ticks, EE error max/rms, violations, torque, solver.
 std::string SummaryLine(const nlohmann::json& summary);

@@ -12,20 +12,13 @@
 #include "model/arm_model.h"
 #include "tests/fuzz/fuzz_common.h"
 #include "metrics/logger.h"
+#include "metrics/model_limits.h"
 #include "metrics/run_metrics.h"
 #include "lvi/channels.h"
 
 namespace {
 lvi::tools::Limits PumaLimits() {
-  const lvi::model::Model m = lvi::model::LoadUrdfFile(LVI_DEFAULT_URDF);
-  auto vec = [](const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); };
-  lvi::tools::Limits l;
-  l.q_min = vec(m.q_min);
-  l.q_max = vec(m.q_max);
-  l.qd_max = vec(m.qd_max);
-  l.qdd_max = vec(m.qdd_max);
-  l.tau_max = vec(m.tau_max);
-  return l;
+  return lvi::tools::LimitsOf(lvi::model::LoadUrdfFile(LVI_DEFAULT_URDF));
 }
 lcm::LCM& Lcm() {
   static lcm::LCM* l = new lcm::LCM("memq://");

@@ -1,3 +1,4 @@
+#include "common/cli/signals.h"
 #include "tools/fault/fault_common.h"
 
 #include <algorithm>
@@ -37,13 +38,7 @@ void SetKeyFile(const std::string& key_file) {
   if (!key_file.empty()) g_auth = wire::Authenticator(wire::LoadKeyFile(key_file));
 }
 
-void InstallSignals() {
-  struct sigaction sa {};
-  sa.sa_handler = OnSignal;
-  sigemptyset(&sa.sa_mask);
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
-}
+void InstallSignals() { cli::InstallStopSignals(OnSignal); }
 
 bool Stopped() { return g_stop.load(); }
 

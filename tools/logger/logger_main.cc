@@ -16,12 +16,14 @@
 #include <CLI/CLI.hpp>
 #include <lcm/lcm-cpp.hpp>
 
+#include "common/cli/signals.h"
 #include "common/paths/paths.h"
 #include "common/cli/run_main.h"
 #include "common/clock/clock.h"
 #include "model/arm_model.h"
 #include "lvi/channels.h"
 #include "metrics/logger.h"
+#include "metrics/model_limits.h"
 #include "metrics/run_metrics.h"
 
 namespace {
@@ -39,18 +41,6 @@ std::string WithReceiveBuffer(const std::string& url, int64_t bytes) {
     return url;
   }
   return url + (url.find('?') == std::string::npos ? "?" : "&") + "recv_buf_size=" + std::to_string(bytes);
-}
-
-lvi::tools::Limits LimitsFromUrdf(const std::string& path) {
-  const lvi::model::Model m = lvi::model::LoadUrdfFile(path);
-  auto vec = [](const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); };
-  lvi::tools::Limits l;
-  l.q_min = vec(m.q_min);
-  l.q_max = vec(m.q_max);
-  l.qd_max = vec(m.qd_max);
-  l.qdd_max = vec(m.qdd_max);
-  l.tau_max = vec(m.tau_max);
-  return l;
 }
 
 struct Options {
@@ -122,13 +112,6 @@ std::string ResolveUrl(const Options& o) {
   return WithReceiveBuffer(url, o.recv_buf_size);
 }
 
-void InstallSignals() {
-  struct sigaction sa {};
-  sa.sa_handler = OnSignal;
-  sigemptyset(&sa.sa_mask);
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
-}
 
 // Handles messages until a signal, --duration or --idle-timeout; returns the end reason
 // ("signal", "duration", "idle"). Flushes every 500 ms, prints progress lines.
@@ -213,7 +196,7 @@ int Run(const Options& o) {
   ResolvePaths(o, ls, summary_path);
   lvi::tools::MetricsSettings ms = o.metrics;
   ms.rate_hz = o.rate;
-  lvi::tools::RunMetrics metrics(LimitsFromUrdf(o.urdf), ms);
+  lvi::tools::RunMetrics metrics(lvi::tools::LimitsOf(lvi::model::LoadUrdfFile(o.urdf)), ms);
   const std::string url = ResolveUrl(o);
   lcm::LCM lcm(url);
   if (!lcm.good()) throw std::runtime_error("cannot open LCM at '" + url + "'");
@@ -225,7 +208,7 @@ int Run(const Options& o) {
     std::fprintf(stderr, "lvi_logger: warning: mlockall failed (%s); running with pageable memory\n",
                  std::strerror(errno));
   }
-  InstallSignals();
+  lvi::cli::InstallStopSignals(OnSignal);
   if (!o.quiet) {
     std::cout << "lvi_logger: listening on " << url << (ls.event_log_path.empty() ? "" : ", log " + ls.event_log_path)
               << std::endl;
