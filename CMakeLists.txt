@@ -44,7 +44,7 @@ endif()
 add_subdirectory(lcmtypes)              # message definitions -> C++ headers, Java jar
 add_subdirectory(common)                # header-only pieces shared by controller and tools (lvi_stats)
 add_subdirectory(model)                 # arm model: kinematics and dynamics from URDF (pure; plant and controller)
-add_subdirectory(controller/qp)         # the five QP schemes, conventional schemes, LVI solver (pure)
+add_subdirectory(qp)                    # the five QP schemes, conventional schemes, LVI solver (pure)
 add_subdirectory(controller/control)    # task, scenario, controller Step (pure)
 add_subdirectory(controller/lcm)        # controller <-> LCM adapter
 add_subdirectory(controller/main)       # lvi_controller: clock and transport

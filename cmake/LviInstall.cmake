@@ -6,7 +6,7 @@
 #   <prefix>/share/lvictl/            models/ scenarios/ config/ (found by the binaries relative to
 #                                     themselves: common/paths), java/lvi_lcmtypes.jar, tools/ (scripts)
 #   <prefix>/lib/                     liblvi_model.a liblvi_qp.a liblvi_control.a (+ lvi_toml, lvi_paths)
-#   <prefix>/include/lvictl/          model/ controller/qp/ controller/control/ common/{config,paths}/
+#   <prefix>/include/lvictl/          model/ qp/ controller/control/ common/{config,paths}/
 #   <prefix>/lib/cmake/lvictl/        lvictlConfig.cmake, lvictlConfigVersion.cmake, lvictlTargets.cmake
 #
 # A consumer:  find_package(lvictl 0.1 REQUIRED)
@@ -49,7 +49,7 @@ endforeach()
 install(TARGETS ${_lvi_exported} EXPORT lvictlTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
-foreach(_d model controller/qp controller/control common/config common/paths)
+foreach(_d model qp controller/control common/config common/paths)
   install(DIRECTORY ${LVI_SOURCE_DIR}/${_d}/ DESTINATION ${LVI_INSTALL_INCLUDEDIR}/${_d}
           FILES_MATCHING PATTERN "*.h")
 endforeach()

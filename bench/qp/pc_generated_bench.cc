@@ -12,8 +12,8 @@
 #include <string>
 #include <vector>
 
-#include "controller/qp/lvi_solver.h"
-#include "controller/qp/pc_solver.h"
+#include "qp/lvi_solver.h"
+#include "qp/pc_solver.h"
 #include "tests/qp/qp_test_util.h"
 
 namespace {

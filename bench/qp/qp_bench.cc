@@ -27,8 +27,8 @@
 #include <nlohmann/json.hpp>
 
 #include "model/arm_model.h"
-#include "controller/qp/lvi_solver.h"
-#include "controller/qp/schemes.h"
+#include "qp/lvi_solver.h"
+#include "qp/schemes.h"
 #include "tests/qp/qp_certificate.h"
 #include "tests/qp/qp_generators.h"
 

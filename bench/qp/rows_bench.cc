@@ -26,8 +26,8 @@
 
 #include "common/cli/run_main.h"
 #include "common/clock/clock.h"
-#include "controller/qp/lvi_solver.h"
-#include "controller/qp/qp_problem.h"
+#include "qp/lvi_solver.h"
+#include "qp/qp_problem.h"
 
 #ifdef LVI_HAVE_QPOASES
 #include <qpOASES.hpp>

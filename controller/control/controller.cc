@@ -9,9 +9,9 @@
 
 #include "controller/control/obstacle.h"
 #include "controller/control/safety.h"
-#include "controller/qp/qp_solver.h"
-#include "controller/qp/schemes.h"
-#include "controller/qp/soft_task.h"
+#include "qp/qp_solver.h"
+#include "qp/schemes.h"
+#include "qp/soft_task.h"
 
 namespace lvi::control {
 

@@ -58,7 +58,7 @@
 #include "controller/control/scenario.h"
 #include "controller/control/task.h"
 #include "model/arm_model.h"
-#include "controller/qp/lvi_solver.h"
+#include "qp/lvi_solver.h"
 
 namespace lvi::control {
 

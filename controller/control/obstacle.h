@@ -11,8 +11,8 @@
 #include <Eigen/Core>
 
 #include "controller/control/scenario.h"
-#include "controller/qp/distance_rows.h"
-#include "controller/qp/qp_problem.h"
+#include "qp/distance_rows.h"
+#include "qp/qp_problem.h"
 #include "model/arm_model.h"
 
 namespace lvi::control {

@@ -63,8 +63,8 @@
 #include <Eigen/Core>
 
 #include "model/arm_model.h"
-#include "controller/qp/lvi_solver.h"
-#include "controller/qp/schemes.h"
+#include "qp/lvi_solver.h"
+#include "qp/schemes.h"
 
 namespace lvi::control {
 
@@ -74,7 +74,7 @@ class ScenarioError : public std::runtime_error {
 };
 
 // Scheme names accepted in scenario files and on the command line: the one list is
-// qp::kSchemeNames (controller/qp/schemes.h); SchemeNameList() joins it for messages and --help.
+// qp::kSchemeNames (qp/schemes.h); SchemeNameList() joins it for messages and --help.
 using qp::kSchemeNames;
 using qp::SchemeNameList;
 bool IsKnownScheme(const std::string& name);

@@ -17,7 +17,7 @@
 
 #include <Eigen/Core>
 
-#include "controller/qp/schemes.h"
+#include "qp/schemes.h"
 #include "model/arm_model.h"
 
 namespace lvi::control {
@@ -40,7 +40,7 @@ Eigen::Vector3d LogSO3(const Eigen::Matrix3d& R);
 Eigen::Vector3d OrientationError(const Eigen::Matrix3d& R_d, const Eigen::Matrix3d& R);
 
 // Reference position, velocity and acceleration at one instant (m, m/s, m/s^2): the schemes'
-// qp::TaskReference (r, rd, rdd; defined once in controller/qp/schemes.h) plus the path coordinate.
+// qp::TaskReference (r, rd, rdd; defined once in qp/schemes.h) plus the path coordinate.
 struct TaskReference : qp::TaskReference {
   double s = 0.0, sd = 0.0, sdd = 0.0;  // path coordinate and its derivatives
 };

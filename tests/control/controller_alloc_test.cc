@@ -14,7 +14,7 @@
 #include <gtest/gtest.h>
 
 #include "controller/control/controller.h"
-#include "controller/qp/schemes.h"
+#include "qp/schemes.h"
 #include "tests/common/no_heap.h"
 #include "tests/control/closed_loop.h"
 

@@ -7,7 +7,7 @@
 //     the best point that lies in the box.
 // Small n (4) and m (2), with a zero column and two parallel columns in J so that stage 2 has
 // freedom left to decide. Fixed seeds.
-#include "controller/qp/soft_task.h"
+#include "qp/soft_task.h"
 
 #include <cmath>
 #include <limits>

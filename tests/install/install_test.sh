@@ -26,7 +26,7 @@ for f in bin/lvi_controller bin/lvi_plant bin/lvi_logger bin/lvi_sim bin/lvi_mod
          share/lvictl/models/puma560/puma560.urdf share/lvictl/scenarios/paper.toml \
          share/lvictl/config/plant.toml share/lvictl/java/lvi_lcmtypes.jar share/lvictl/tools/launch.sh \
          lib/liblvi_model.a lib/liblvi_qp.a lib/liblvi_control.a \
-         include/lvictl/model/arm_model.h include/lvictl/controller/qp/schemes.h \
+         include/lvictl/model/arm_model.h include/lvictl/qp/schemes.h \
          include/lvictl/controller/control/controller.h \
          lib/cmake/lvictl/lvictlConfig.cmake lib/cmake/lvictl/lvictlConfigVersion.cmake \
          lib/cmake/lvictl/lvictlTargets.cmake; do

@@ -14,7 +14,7 @@
 //     They guard the reproduction's documented findings against unnoticed change; a deliberate
 //     fix may move them, and then they are re-measured and re-pinned with docs/RESULTS.md, not
 //     read as the paper being wrong or right.
-// Since the soft task (controller/qp/soft_task.h) an infeasible QP tick is relaxed inside the
+// Since the soft task (qp/soft_task.h) an infeasible QP tick is relaxed inside the
 // joint box instead of held: the Regression* values of tool_exact and limits are those measured
 // with it.
 #include <unistd.h>

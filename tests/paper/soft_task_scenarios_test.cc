@@ -15,7 +15,7 @@
 //   * both scenarios really exercise the relaxation (task_relaxed ticks > 0).
 #include <unistd.h>
 
-#include "controller/qp/qp_solver.h"
+#include "qp/qp_solver.h"
 
 #include <algorithm>
 #include <cmath>

@@ -13,9 +13,9 @@
 #include <Eigen/Dense>
 #include <gtest/gtest.h>
 
-#include "controller/qp/lvi_solver.h"
-#include "controller/qp/pc_solver.h"
-#include "controller/qp/qp_solver.h"
+#include "qp/lvi_solver.h"
+#include "qp/pc_solver.h"
+#include "qp/qp_solver.h"
 
 namespace lvi::qp {
 namespace {

@@ -2,6 +2,6 @@
 // Built only by ctest qp_inversion_free_guard_fires, which expects the guard's #error.
 #include <Eigen/Cholesky>
 
-#include "controller/qp/inversion_free_check.h"
+#include "qp/inversion_free_check.h"
 
 int main() { return 0; }

@@ -7,8 +7,8 @@
 
 #include <gtest/gtest.h>
 
-#include "controller/qp/lvi_network.h"
-#include "controller/qp/qp_solver.h"
+#include "qp/lvi_network.h"
+#include "qp/qp_solver.h"
 #include "tests/qp/qp_test_util.h"
 
 namespace lvi::qp {

@@ -12,9 +12,9 @@
 
 #include <gtest/gtest.h>
 
-#include "controller/qp/lvi_solver.h"
-#include "controller/qp/qp_solver.h"
-#include "controller/qp/soft_task.h"
+#include "qp/lvi_solver.h"
+#include "qp/qp_solver.h"
+#include "qp/soft_task.h"
 #include "tests/common/no_heap.h"
 #include "tests/qp/qp_test_util.h"
 

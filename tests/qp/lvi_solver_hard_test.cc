@@ -13,7 +13,7 @@
 
 #include <gtest/gtest.h>
 
-#include "controller/qp/lvi_solver.h"
+#include "qp/lvi_solver.h"
 #include "tests/qp/qp_certificate.h"
 #include "tests/qp/qp_generators.h"
 

@@ -9,7 +9,7 @@
 
 #include <gtest/gtest.h>
 
-#include "controller/qp/lvi_solver.h"
+#include "qp/lvi_solver.h"
 #include "tests/qp/qp_test_util.h"
 
 namespace lvi::qp {

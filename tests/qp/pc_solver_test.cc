@@ -15,9 +15,9 @@
 
 #include <gtest/gtest.h>
 
-#include "controller/qp/lvi_solver.h"
-#include "controller/qp/pc_solver.h"
-#include "controller/qp/qp_solver.h"
+#include "qp/lvi_solver.h"
+#include "qp/pc_solver.h"
+#include "qp/qp_solver.h"
 #include "tests/common/alloc_counter.h"
 #include "tests/qp/qp_test_util.h"
 
@@ -381,8 +381,8 @@ TEST(PcSolverTest, SourceIsInversionFree) {
       "Eigen/Sparse", "Eigen/Householder", "Eigen/Jacobi", "lvi_solver.h", "schemes.h",
       ".llt(", ".ldlt(", ".lu(", "inverse(", ".solve(", "solveInPlace", "LLT<", "LDLT<", "PartialPivLU",
       "FullPivLU", "HouseholderQR", "triangularView", "Cholesky("};
-  for (const std::string file : {"controller/qp/pc_solver.h", "controller/qp/pc_solver.cc",
-                                  "controller/qp/lvi_network.h", "controller/qp/lvi_network.cc"}) {
+  for (const std::string file : {"qp/pc_solver.h", "qp/pc_solver.cc",
+                                  "qp/lvi_network.h", "qp/lvi_network.cc"}) {
     const std::string src = ReadSource(file);
     ASSERT_GT(src.size(), 1000u) << file;
     // Comments may name what the code avoids; check the code only.
@@ -395,7 +395,7 @@ TEST(PcSolverTest, SourceIsInversionFree) {
     for (const std::string& f : forbidden)
       EXPECT_EQ(code.find(f), std::string::npos) << file << " contains " << f;
     if (file.size() > 3 && file.compare(file.size() - 3, 3, ".cc") == 0) {
-      EXPECT_NE(code.find("#include \"controller/qp/inversion_free_check.h\""), std::string::npos)
+      EXPECT_NE(code.find("#include \"qp/inversion_free_check.h\""), std::string::npos)
           << file;
     }
   }

@@ -7,7 +7,7 @@
 
 #include <Eigen/Dense>
 
-#include "controller/qp/qp_problem.h"
+#include "qp/qp_problem.h"
 
 namespace lvi::qp::testing {
 

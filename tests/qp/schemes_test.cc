@@ -9,8 +9,8 @@
 #include <gtest/gtest.h>
 
 #include "model/arm_model.h"
-#include "controller/qp/lvi_solver.h"
-#include "controller/qp/schemes.h"
+#include "qp/lvi_solver.h"
+#include "qp/schemes.h"
 
 namespace lvi::qp {
 namespace {

@@ -1,5 +1,5 @@
 // Torque rows of the acceleration-level schemes (SchemeSettings::torque_rows) on the PUMA560
-// model, and the distance rows of controller/qp/distance_rows.h against finite differences of
+// model, and the distance rows of qp/distance_rows.h against finite differences of
 // the model's own kinematics.
 #include <cmath>
 #include <limits>
@@ -7,9 +7,9 @@
 
 #include <gtest/gtest.h>
 
-#include "controller/qp/distance_rows.h"
-#include "controller/qp/qp_solver.h"
-#include "controller/qp/schemes.h"
+#include "qp/distance_rows.h"
+#include "qp/qp_solver.h"
+#include "qp/schemes.h"
 #include "model/arm_model.h"
 
 namespace lvi::qp {

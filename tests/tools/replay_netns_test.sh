@@ -5,7 +5,7 @@
 #
 # The solver's CPU-time cap: with the default [solver] time_cap_us = 200 a solve that runs out of
 # CPU time returns its best point so far, so a torque can depend on the machine's load
-# (controller/qp/lvi_solver.h). The run here uses a copy of tests/fault/short_paper.toml with
+# (qp/lvi_solver.h). The run here uses a copy of tests/fault/short_paper.toml with
 # time_cap_us = 0 (cap off), and the replay the same file: every solve is then a function of its
 # inputs only. (At ~1 us per discrete solve the default cap does not trip on an idle machine
 # either, but a test must not depend on the load.)

@@ -23,7 +23,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/cli/run_main.h"
-#include "controller/qp/lvi_solver.h"
+#include "qp/lvi_solver.h"
 
 namespace {
 

@@ -9,8 +9,8 @@
 #include <Eigen/Core>
 
 #include "controller/control/scenario.h"
-#include "controller/qp/lvi_solver.h"
-#include "controller/qp/schemes.h"
+#include "qp/lvi_solver.h"
+#include "qp/schemes.h"
 #include "model/arm_model.h"
 
 int main(int argc, char** argv) {

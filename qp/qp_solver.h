@@ -20,11 +20,11 @@
 
 #include <Eigen/Core>
 
-#include "controller/qp/lvi_network.h"
-#include "controller/qp/lvi_solver.h"
-#include "controller/qp/pc_solver.h"
-#include "controller/qp/qp_problem.h"
-#include "controller/qp/schemes.h"
+#include "qp/lvi_network.h"
+#include "qp/lvi_solver.h"
+#include "qp/pc_solver.h"
+#include "qp/qp_problem.h"
+#include "qp/schemes.h"
 
 namespace lvi::qp {
 

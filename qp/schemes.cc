@@ -1,4 +1,4 @@
-#include "controller/qp/schemes.h"
+#include "qp/schemes.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "controller/qp/soft_task.h"
+#include "qp/soft_task.h"
 
 #include <algorithm>
 #include <cmath>

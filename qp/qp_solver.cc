@@ -1,4 +1,4 @@
-#include "controller/qp/qp_solver.h"
+#include "qp/qp_solver.h"
 
 #include <algorithm>
 #include <chrono>

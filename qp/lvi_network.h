@@ -28,8 +28,8 @@
 
 #include <Eigen/Core>
 
-#include "controller/qp/pc_solver.h"
-#include "controller/qp/qp_problem.h"
+#include "qp/pc_solver.h"
+#include "qp/qp_problem.h"
 
 namespace lvi::qp {
 

@@ -52,10 +52,10 @@
 #include <Eigen/Core>
 #include <Eigen/Eigenvalues>
 
-#include "controller/qp/lvi_solver.h"
-#include "controller/qp/qp_solver.h"
-#include "controller/qp/qp_problem.h"
-#include "controller/qp/schemes.h"
+#include "qp/lvi_solver.h"
+#include "qp/qp_solver.h"
+#include "qp/qp_problem.h"
+#include "qp/schemes.h"
 
 namespace lvi::qp {
 

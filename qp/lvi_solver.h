@@ -20,9 +20,9 @@
 
 #include <Eigen/Core>
 
-#include "controller/qp/qp_problem.h"
-#include "controller/qp/row_lift.h"
-#include "controller/qp/schemes.h"
+#include "qp/qp_problem.h"
+#include "qp/row_lift.h"
+#include "qp/schemes.h"
 
 namespace lvi::qp {
 

@@ -19,7 +19,7 @@
 //      iterate is feasible, so a stop by the time cap returns a feasible point.
 //   (Settings::active_set = false: the paper's 94LVI projection-contraction method only.)
 #include "common/clock/clock.h"
-#include "controller/qp/lvi_solver.h"
+#include "qp/lvi_solver.h"
 
 #include <algorithm>
 #include <chrono>

@@ -1,6 +1,6 @@
 // Inversion-free projection-contraction solver for the LVI (28). See pc_solver.h and
 // docs/SOLVER.md. Only products with M, M' and the clamp onto the box.
-#include "controller/qp/pc_solver.h"
+#include "qp/pc_solver.h"
 
 #include <algorithm>
 #include <cmath>
@@ -451,4 +451,4 @@ const PcInfo& PcSolver::SolveDerivative(const QpProblem& qp, const Eigen::Vector
 
 }  // namespace lvi::qp
 
-#include "controller/qp/inversion_free_check.h"  // last: no decomposition module above
+#include "qp/inversion_free_check.h"  // last: no decomposition module above

@@ -11,7 +11,7 @@
 // the box): no factorisation, no least squares, no linear solve of any kind. This file and
 // pc_solver.cc include only <Eigen/Core>; pc_solver.cc ends with a compile-time check that no
 // Eigen decomposition module (Cholesky, LU, QR, SVD, Eigenvalues) was included
-// (controller/qp/inversion_free_check.h; ctest qp_inversion_free_guard_fires shows it fires).
+// (qp/inversion_free_check.h; ctest qp_inversion_free_guard_fires shows it fires).
 //
 // Two members of the projection-contraction family (PcSettings::variant):
 //   k94Lvi      the paper's 94LVI step exactly: u <- u - rho (I + M') e(u),
@@ -44,8 +44,8 @@
 
 #include <Eigen/Core>
 
-#include "controller/qp/qp_problem.h"
-#include "controller/qp/row_lift.h"
+#include "qp/qp_problem.h"
+#include "qp/row_lift.h"
 
 namespace lvi::qp {
 

@@ -1,4 +1,4 @@
-#include "controller/qp/row_lift.h"
+#include "qp/row_lift.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "controller/qp/distance_rows.h"
+#include "qp/distance_rows.h"
 
 #include <cmath>
 

@@ -20,7 +20,7 @@
 
 #include <Eigen/Core>
 
-#include "controller/qp/qp_problem.h"
+#include "qp/qp_problem.h"
 
 namespace lvi::qp {
 

@@ -40,7 +40,7 @@
 #include <Eigen/Core>
 
 #include "model/arm_model.h"
-#include "controller/qp/qp_problem.h"
+#include "qp/qp_problem.h"
 
 namespace lvi::qp {
 

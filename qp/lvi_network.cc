@@ -1,5 +1,5 @@
 // The paper's network (30) against the moving QP. See lvi_network.h.
-#include "controller/qp/lvi_network.h"
+#include "qp/lvi_network.h"
 
 #include <algorithm>
 #include <cmath>
@@ -275,4 +275,4 @@ const PcInfo& LviNetwork::Step(const QpProblem& qp) {
 
 }  // namespace lvi::qp
 
-#include "controller/qp/inversion_free_check.h"  // last: no decomposition module above
+#include "qp/inversion_free_check.h"  // last: no decomposition module above
