@@ -31,7 +31,7 @@ if(LVI_BUILD_JAVA)
   install_jar(lvi_lcmtypes_java DESTINATION ${LVI_INSTALL_DATADIR}/java)
 endif()
 install(PROGRAMS ${LVI_SOURCE_DIR}/tools/launch.sh ${LVI_SOURCE_DIR}/tools/spy.sh
-                 ${LVI_SOURCE_DIR}/tools/netns.sh
+                 ${LVI_SOURCE_DIR}/tools/netns.sh ${LVI_SOURCE_DIR}/tools/scenario_settings.sh
         DESTINATION ${LVI_INSTALL_DATADIR}/tools)
 
 # Libraries for other projects: the arm model, the QP schemes and solvers, the controller core

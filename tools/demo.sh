@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
-# The paper's task over LCM, from a fresh clone: installs the dependencies, configures and
-# builds, then runs the PUMA560 along the paper's straight line (scenarios/paper.toml) with the
-# MTN QP scheme, in real time, through tools/launch.sh, with progress on the terminal and the
-# summary at the end.
+# The paper's task over LCM, from a fresh clone: installs what the binaries need
+# (tools/install-deps.sh --runtime), configures and builds only the binaries the run uses (no
+# tests, benchmarks, fuzzers or Java jar: tools/test.sh builds everything), then runs the
+# PUMA560 along the paper's straight line (scenarios/paper.toml) with the MTN QP scheme, in real
+# time, through tools/launch.sh, with progress on the terminal and the summary at the end.
 #
 # Usage: tools/demo.sh [launch.sh options...]    e.g. tools/demo.sh --scheme mvn --mode lockstep
 #   -h, --help   this text
@@ -19,14 +20,16 @@ build="${LVI_BUILD_DIR:-$root/build}"
 jobs="${LVI_JOBS:-$(nproc)}"
 
 for a in "$@"; do
-  case "$a" in -h|--help) sed -n '2,14p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;; esac
+  case "$a" in -h|--help) sed -n '2,15p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;; esac
 done
 
-echo "demo: installing dependencies"
-"$here/install-deps.sh"
-echo "demo: configuring and building $build"
-cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release
-cmake --build "$build" -j "$jobs"
+echo "demo: installing what the binaries need"
+"$here/install-deps.sh" --runtime
+echo "demo: configuring and building the binaries in $build"
+cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DLVI_BUILD_TESTS=OFF \
+  -DLVI_BUILD_BENCH=OFF -DLVI_BUILD_JAVA=OFF -DLVI_BUILD_FUZZ=OFF
+# What launch.sh runs: the three processes, the key maker and lvi_sim (it reads the scenario).
+cmake --build "$build" -j "$jobs" --target lvi_controller lvi_plant lvi_logger lvi_keygen lvi_sim
 
 args=(--scenario "$root/scenarios/paper.toml" --scheme mtn --mode realtime --build "$build" "$@")
 if [ "$(id -u)" -eq 0 ]; then

@@ -1,30 +1,53 @@
 #!/usr/bin/env bash
-# Installs every Debian 12 package that lvictl's build, tests and tools need.
-# Idempotent: packages already present are left alone. Works as root or through sudo.
+# Installs the Debian 12 packages lvictl needs. Idempotent: packages already present are left
+# alone. Works as root or through sudo.
+#
+# Usage: tools/install-deps.sh [--runtime]
+#   (no option)  everything: the build, the tests, benchmarks, fuzzers, lcm-spy, figures (tools/test.sh)
+#   --runtime    only what the binaries need to build and run (tools/demo.sh)
 set -euo pipefail
 
-PACKAGES=(
+runtime_only=0
+for a in "$@"; do
+  case "$a" in
+    --runtime) runtime_only=1 ;;
+    -h|--help) sed -n '2,8p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    *) echo "install-deps: unknown option '$a' (see --help)" >&2; exit 2 ;;
+  esac
+done
+
+# What the binaries need to build and run (tools/demo.sh): the toolchain, the libraries they
+# link, and the tools launch.sh uses.
+RUNTIME_PACKAGES=(
   # toolchain
   build-essential cmake ninja-build pkg-config git
   # libraries the code links against
   libeigen3-dev libbullet-dev libbullet-extras-dev liburdfdom-dev libtinyxml2-dev
   liblcm-dev liblcm-bin libglib2.0-dev
-  # message authentication (libsodium); OpenSSL's libcrypto only for the cost comparison bench
-  libsodium-dev libssl-dev
+  # message authentication (libsodium)
+  libsodium-dev
   # well-kept helpers: CLI parsing, JSON, TOML (see docs/DESIGN.md, "Dependencies")
   libcli11-dev nlohmann-json3-dev libtomlplusplus-dev
+  # namespaces for multicast runs (launch.sh --netns), process tools
+  iproute2 procps psmisc
+)
+# Everything else the tests, benchmarks, fuzzers, lcm-spy and the figures need (tools/test.sh).
+TEST_PACKAGES=(
+  # OpenSSL's libcrypto only for the cost comparison bench
+  libssl-dev
   # tests and benchmarks
   libgtest-dev googletest libbenchmark-dev
   # lcm-spy and the Java types jar
   default-jdk-headless liblcm-java libjchart2d-java
-  # namespaces for multicast tests, process tools
-  iproute2 procps psmisc
   xvfb xauth  # headless lcm-spy check (tests/tools/spy_test.sh)
   # figures
   python3 python3-matplotlib python3-numpy
   # fuzzing
   clang libclang-rt-14-dev
 )
+
+PACKAGES=("${RUNTIME_PACKAGES[@]}")
+[ "$runtime_only" -eq 1 ] || PACKAGES+=("${TEST_PACKAGES[@]}")
 
 if [ "$(id -u)" -eq 0 ]; then SUDO=(); else SUDO=(sudo); fi
 

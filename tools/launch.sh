@@ -43,6 +43,8 @@ here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 root="$(cd "$here/.." && pwd)"
 # shellcheck source=tools/netns.sh
 source "$here/netns.sh"
+# shellcheck source=tools/scenario_settings.sh
+source "$here/scenario_settings.sh"
 
 usage() { sed -n '2,39p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 die_usage() { echo "launch.sh: $*" >&2; exit 2; }
@@ -122,6 +124,7 @@ if [ -z "$build" ] && [ ! -x "$root/build/controller/main/lvi_controller" ] &&
   plant_bin="$installed_bin/lvi_plant"
   controller_bin="$installed_bin/lvi_controller"
   keygen_bin="$installed_bin/lvi_keygen"
+  sim_bin="$installed_bin/lvi_sim"
   runs_dir="$PWD/runs"
 else
   build="${build:-$root/build}"
@@ -129,6 +132,7 @@ else
   plant_bin="$build/plant/lvi_plant"
   controller_bin="$build/controller/main/lvi_controller"
   keygen_bin="$build/tools/keygen/lvi_keygen"
+  sim_bin="$build/tools/lvi_sim/lvi_sim"
   runs_dir="$build/runs"
 fi
 if [ "$dry_run" -eq 0 ]; then
@@ -139,31 +143,18 @@ if [ "$dry_run" -eq 0 ]; then
   done
 fi
 
-# toml_top KEY: the raw value of a top-level KEY of the scenario (before any [table]),
-# comment stripped. Enough for the numbers, strings and flat arrays launch.sh needs.
-toml_top() {
-  awk -v key="$1" '/^[[:space:]]*\[/{exit}
-    { line = $0; sub(/#.*/, "", line)
-      if (match(line, "^[[:space:]]*" key "[[:space:]]*=")) {
-        v = substr(line, RLENGTH + 1); gsub(/^[[:space:]]+|[[:space:]]+$/, "", v); print v; exit } }' "$scenario"
-}
+# The scenario's settings come from the binaries' own parser (tools/scenario_settings.sh:
+# lvi_sim --print-scenario), never from a reader of this script's.
+lvi_scenario_load "$sim_bin" "$scenario" || exit 2
+scenario_get() { lvi_scenario_get "$1"; }
 # The task length the controller must reach for the run to count as completed.
-task_duration="$(toml_top duration)"
-[[ "$task_duration" =~ ^[0-9]+([.][0-9]*)?$ ]] || task_duration=""
+task_duration="$(scenario_get duration)"
 # The plant starts where the scenario starts, with the same robot description.
-q0="$(toml_top q0 | tr -d '[] ')"
-[[ "$q0" =~ ^[-+0-9.eE,]+$ ]] || q0=""
-urdf="$(toml_top urdf | tr -d '"')"
-if [ -n "$urdf" ] && [ "${urdf#/}" = "$urdf" ]; then
-  if [ -f "$(dirname "$scenario")/$urdf" ]; then urdf="$(dirname "$scenario")/$urdf"; else urdf="$root/$urdf"; fi
-fi
+q0="$(scenario_get q0)"
+urdf="$(scenario_get urdf)"
 [ -z "$urdf" ] || [ -f "$urdf" ] || die_usage "the scenario's urdf '$urdf' does not exist"
-if [ -z "$scheme" ]; then
-  scheme="$(toml_top scheme | tr -d '"')"
-  [[ "$scheme" =~ ^[A-Za-z0-9_]+$ ]] || scheme="mtn"
-fi
-scenario_rate="$(toml_top rate_hz)"
-[[ "$scenario_rate" =~ ^[0-9]+([.][0-9]*)?$ ]] || scenario_rate=""
+if [ -z "$scheme" ]; then scheme="$(scenario_get scheme)"; fi
+scenario_rate="$(scenario_get rate_hz)"
 
 if [ -z "$out" ]; then out="$runs_dir/$(date -u +%Y%m%dT%H%M%SZ)-$scheme-$mode"; fi
 

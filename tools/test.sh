@@ -40,7 +40,9 @@ fuzz_seconds="${LVI_FUZZ_SECONDS:-10}"; fuzz_opt=0
 if [ "$full" -eq 1 ]; then fuzz_seconds="${LVI_FUZZ_FULL_SECONDS:-300}"; fuzz_opt=1; fi
 
 echo "test.sh: configuring $build (LVI_WERROR=$werror, $fuzz_seconds s of libFuzzer per target at -O$fuzz_opt)"
+# Everything on (a build directory that tools/demo.sh configured has tests, benchmarks and Java off).
 cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DLVI_WERROR="$werror" \
+  -DLVI_BUILD_TESTS=ON -DLVI_BUILD_BENCH=ON -DLVI_BUILD_JAVA=ON \
   -DLVI_FUZZ_SECONDS="$fuzz_seconds" -DLVI_FUZZ_OPT="$fuzz_opt"
 echo "test.sh: building"
 cmake --build "$build" -j "$jobs"

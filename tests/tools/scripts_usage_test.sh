@@ -5,6 +5,7 @@
 set -uo pipefail
 src="$1"
 logger="$2"
+build="$(cd "$(dirname "$logger")/../.." && pwd)"  # <build>/tools/logger/lvi_logger
 fails=0
 tmp="$(mktemp -d)"
 trap 'rm -rf "$tmp"' EXIT
@@ -57,13 +58,38 @@ expect_usage_error "cannot open URDF" "$logger" --urdf /nonexistent.urdf --lcm-u
 
 # A dry run shows the three commands and the namespace without running anything.
 rc=0
-"$src/tools/launch.sh" --dry-run --netns --mode lockstep --rate 500 --scheme mvn --scenario "$src/scenarios/paper.toml" >"$tmp/out" 2>&1 || rc=$?
+"$src/tools/launch.sh" --dry-run --netns --build "$build" --mode lockstep --rate 500 --scheme mvn --scenario "$src/scenarios/paper.toml" >"$tmp/out" 2>&1 || rc=$?
 if [ "$rc" -ne 0 ] || ! grep -q "^netns:" "$tmp/out" || ! grep -q "^controller:.*--scheme mvn --mode lockstep" "$tmp/out" ||
    ! grep -q "^logger:.*--task-duration 10" "$tmp/out"; then
   echo "FAIL: --dry-run output"; cat "$tmp/out"; fails=$((fails + 1))
 else
   echo "ok: --dry-run"
 fi
+
+# launch.sh reads the scenario through the controller's parser (lvi_sim --print-scenario): a
+# valid TOML q0 spread over lines with comments reaches the plant exactly as written, the same
+# start as the controller's (its awk reader of old saw only one-line values and dropped it).
+cat >"$tmp/multiline.toml" <<'TOML'
+name = "multiline"
+scheme = "mvn"  # a comment
+duration = 2.5
+q0 = [ 0.125,   # joint 1
+       0.5, -2.0,
+       0.0, 0.25, -0.375 ]
+[line]
+delta = [0.05, 0.0, 0.0]
+TOML
+rc=0
+"$src/tools/launch.sh" --dry-run --build "$build" --scenario "$tmp/multiline.toml" >"$tmp/raw" 2>&1 || rc=$?
+tr -d '\\' <"$tmp/raw" >"$tmp/out"  # the dry run prints the arguments shell-quoted (printf %q)
+if [ "$rc" -ne 0 ] || ! grep -q -- "^plant:.* --q0 0.125,0.5,-2,0,0.25,-0.375\( \|$\)" "$tmp/out" ||
+   ! grep -q "^controller:.*--scheme mvn" "$tmp/out" || ! grep -q "^logger:.*--task-duration 2.5" "$tmp/out"; then
+  echo "FAIL: a multi-line q0 must reach the plant as written"; cat "$tmp/out"; fails=$((fails + 1))
+else
+  echo "ok: multi-line q0, scheme and duration from the controller's parser"
+fi
+printf 'name = "broken"\nq0 = [0.1,\n' >"$tmp/broken.toml"
+expect_usage_error "broken.toml" "$src/tools/launch.sh" --dry-run --build "$build" --scenario "$tmp/broken.toml"
 
 [ "$fails" -eq 0 ] || { echo "$fails check(s) failed"; exit 1; }
 echo "all checks passed"

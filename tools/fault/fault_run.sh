@@ -38,6 +38,8 @@ here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 root="$(cd "$here/../.." && pwd)"
 # shellcheck source=tools/netns.sh
 source "$root/tools/netns.sh"
+# shellcheck source=tools/scenario_settings.sh
+source "$root/tools/scenario_settings.sh"
 
 usage() { sed -n '2,33p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 die_usage() { echo "fault_run.sh: $*" >&2; exit 2; }
@@ -95,14 +97,9 @@ rm -f "$out/lvi.key"
 "$keygen_bin" "$out/lvi.key" 2>/dev/null || die_usage "cannot make a key in '$out/lvi.key'"
 key=(--key-file "$out/lvi.key")
 
-toml_top() {  # the raw value of a top-level key of the scenario
-  awk -v key="$1" '/^[[:space:]]*\[/{exit}
-    { line = $0; sub(/#.*/, "", line)
-      if (match(line, "^[[:space:]]*" key "[[:space:]]*=")) {
-        v = substr(line, RLENGTH + 1); gsub(/^[[:space:]]+|[[:space:]]+$/, "", v); print v; exit } }' "$scenario"
-}
-q0="$(toml_top q0 | tr -d '[] ')"
-task_duration="$(toml_top duration)"
+lvi_scenario_load "$build/tools/lvi_sim/lvi_sim" "$scenario" || exit 2
+q0="$(lvi_scenario_get q0)"
+task_duration="$(lvi_scenario_get duration)"
 url="udpm://239.255.76.67:7667?ttl=0"
 
 ns="$(lvi_netns_unique_name)"

@@ -79,13 +79,10 @@ echo "twohost.sh: namespaces $nsc (controller) and $nsp (plant, logger), veth $v
 ip -n "$nsc" -brief addr >"$out/net_ctl.txt"; ip -n "$nsp" -brief addr >"$out/net_plant.txt"
 ip -n "$nsc" route >>"$out/net_ctl.txt"; ip -n "$nsp" route >>"$out/net_plant.txt"
 
-toml_top() {
-  awk -v key="$1" '/^[[:space:]]*\[/{exit}
-    { line = $0; sub(/#.*/, "", line)
-      if (match(line, "^[[:space:]]*" key "[[:space:]]*=")) {
-        v = substr(line, RLENGTH + 1); gsub(/^[[:space:]]+|[[:space:]]+$/, "", v); print v; exit } }' "$scenario"
-}
-q0="$(toml_top q0 | tr -d '[] ')"; dur="$(toml_top duration)"
+# shellcheck source=tools/scenario_settings.sh
+source "$root/tools/scenario_settings.sh"
+lvi_scenario_load "$build/tools/lvi_sim/lvi_sim" "$scenario" || exit 2
+q0="$(lvi_scenario_get q0)"; dur="$(lvi_scenario_get duration)"
 # SCHED_FIFO priority 20 when allowed, as in tools/fault/fault_run.sh.
 rt=(); if chrt -f 20 true 2>/dev/null; then rt=(chrt -f 20); fi
 

@@ -32,6 +32,7 @@ struct Options {
   bool all_schemes = false;
   bool no_timing = false;
   bool no_event_log = false;
+  bool print_scenario = false;
 };
 
 // A scenario path as given, else under the data directory; a bare name is scenarios/<name>.toml.
@@ -62,8 +63,44 @@ lvi::tools::SimSettings SettingsFor(const Options& o, const std::string& scheme,
   return s;
 }
 
+// --print-scenario: the values other programs need to start a run of this scenario, read by the
+// same parser as the controller's (tools/launch.sh reads nothing of a scenario itself). One
+// `key=value` line each; q0 comma-separated in rad (empty when the scenario sets none), the URDF
+// as the absolute path the controller resolves, numbers to full precision (%.17g).
+void PrintScenario(lvi::control::Scenario sc, const Options& o) {
+  if (!o.scheme.empty()) {
+    if (!lvi::control::IsKnownScheme(o.scheme)) {
+      throw std::invalid_argument("--scheme: " + lvi::control::UnknownSchemeMessage(o.scheme));
+    }
+    sc.scheme = o.scheme;
+  }
+  if (o.rate > 0.0) sc.rate_hz = o.rate;
+  auto number = [](double v) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%.17g", v);
+    return std::string(b);
+  };
+  std::string q0;
+  for (std::size_t i = 0; i < sc.q0.size(); ++i) q0 += (i ? "," : "") + number(sc.q0[i]);
+  const std::string urdf = sc.urdf.empty() ? std::string() : fs::absolute(sc.urdf).lexically_normal().string();
+  std::cout << "name=" << sc.name << "\n"
+            << "source=" << sc.source_path << "\n"
+            << "urdf=" << urdf << "\n"
+            << "frame=" << sc.frame << "\n"
+            << "task_type=" << sc.task_type << "\n"
+            << "scheme=" << sc.scheme << "\n"
+            << "duration=" << number(sc.duration) << "\n"
+            << "hold=" << number(sc.hold) << "\n"
+            << "rate_hz=" << number(sc.rate_hz) << "\n"
+            << "q0=" << q0 << "\n";
+}
+
 int Run(const Options& o) {
   const lvi::control::Scenario scenario = lvi::control::LoadScenarioFile(ResolveScenario(o.scenario));
+  if (o.print_scenario) {
+    PrintScenario(scenario, o);
+    return 0;
+  }
   std::vector<std::string> schemes;
   if (o.all_schemes) {
     if (!o.scheme.empty()) throw std::invalid_argument("--scheme and --all-schemes exclude each other");
@@ -120,5 +157,8 @@ int main(int argc, char** argv) {
                "outputs are bit-identical between runs (direct transport)");
   app.add_flag("--no-event-log", o.no_event_log, "with --out: do not write events.lcmlog");
   app.add_flag("--quiet", o.quiet, "no progress lines on stderr");
+  app.add_flag("--print-scenario", o.print_scenario,
+               "print the scenario's run settings (name, source, urdf, frame, task_type, scheme, duration, hold, "
+               "rate_hz, q0) as key=value lines, after --scheme and --rate, and exit; runs nothing");
   return lvi::cli::RunMain(app, argc, argv, [&] { return Run(o); });
 }
