@@ -115,33 +115,11 @@ const char* JointTypeName(int type) {
   }
 }
 
-// A prismatic joint held fixed (LoadOptions::prismatic_position): the translation along its
-// axis at that position (a <mimic> joint at multiplier * position + offset), clamped into
-// [lower, upper].
-Isometry3d PrismaticOffset(const urdf::Joint& joint, const LoadOptions& options) {
-  double s = options.prismatic_position;
-  if (joint.mimic) s = joint.mimic->multiplier * s + joint.mimic->offset;
-  if (!std::isfinite(s)) {
-    throw ModelError("joint " + joint.name + ": expected a finite prismatic position, got " +
-                     std::to_string(s));
-  }
-  if (joint.limits && joint.limits->lower <= joint.limits->upper) {
-    s = std::min(std::max(s, joint.limits->lower), joint.limits->upper);
-  }
-  Vector3d axis(joint.axis.x, joint.axis.y, joint.axis.z);
-  if (!axis.allFinite() || axis.norm() < 1e-12) {
-    throw ModelError("joint " + joint.name + ": expected a non-zero axis");
-  }
-  Isometry3d X = Isometry3d::Identity();
-  X.translation() = s * axis.normalized();
-  return X;
-}
-
 // Adds `link` (already placed at X_body_link in body `body`) as a frame, lumps its inertia,
 // follows fixed joints, and collects the moving joints found below it.
 void VisitLink(const urdf::ModelInterface& urdf_model, const urdf::Link& link, int body,
-               const Isometry3d& X_body_link, const LoadOptions& options, Model* model,
-               Lump* lump, std::vector<PendingJoint>* pending) {
+               const Isometry3d& X_body_link, Model* model, Lump* lump,
+               std::vector<PendingJoint>* pending) {
   // A link reached twice means a cycle (urdfdom accepts e.g. a joint whose child is its own
   // parent); following it would never end.
   for (const Frame& f : model->frames) {
@@ -158,18 +136,23 @@ void VisitLink(const urdf::ModelInterface& urdf_model, const urdf::Link& link, i
 
   for (const urdf::JointSharedPtr& joint : link.child_joints) {
     const int type = joint->type;
-    if (type == urdf::Joint::FIXED || type == urdf::Joint::PRISMATIC) {
+    if (type == urdf::Joint::FIXED) {
       urdf::LinkConstSharedPtr child = urdf_model.getLink(joint->child_link_name);
       if (!child) throw ModelError("joint " + joint->name + ": child link not found");
-      Isometry3d X = X_body_link * ToIsometry(joint->parent_to_joint_origin_transform);
-      if (type == urdf::Joint::PRISMATIC) X = X * PrismaticOffset(*joint, options);
-      VisitLink(urdf_model, *child, body, X, options, model, lump, pending);
-    } else if (type == urdf::Joint::REVOLUTE || type == urdf::Joint::CONTINUOUS) {
+      const Isometry3d X = X_body_link * ToIsometry(joint->parent_to_joint_origin_transform);
+      VisitLink(urdf_model, *child, body, X, model, lump, pending);
+    } else if (type == urdf::Joint::REVOLUTE || type == urdf::Joint::CONTINUOUS ||
+               type == urdf::Joint::PRISMATIC) {
+      if (joint->mimic) {
+        throw ModelError("joint " + joint->name + ": <mimic> joints are not supported (a joint " +
+                         "driven by joint " + joint->mimic->joint_name +
+                         " is not an independent joint of a serial chain); make it fixed");
+      }
       pending->push_back(PendingJoint{joint, X_body_link});
     } else {
       throw ModelError("joint " + joint->name + ": unsupported joint type \"" +
                        JointTypeName(type) +
-                       "\"; expected revolute, continuous, fixed or prismatic (held fixed)");
+                       "\"; expected revolute, continuous, prismatic or fixed");
     }
   }
 }
@@ -185,8 +168,7 @@ void Finish(const Lump& lump, Model* model) {
   model->inertia_com.push_back(I);
 }
 
-Model BuildModel(const urdf::ModelInterface& urdf_model, const std::string& xml,
-                 const LoadOptions& options) {
+Model BuildModel(const urdf::ModelInterface& urdf_model, const std::string& xml) {
   Model model;
   model.name = urdf_model.getName();
   urdf::LinkConstSharedPtr root = urdf_model.getRoot();
@@ -194,14 +176,15 @@ Model BuildModel(const urdf::ModelInterface& urdf_model, const std::string& xml,
 
   std::vector<PendingJoint> pending;
   Lump base_lump;
-  VisitLink(urdf_model, *root, -1, Isometry3d::Identity(), options, &model, &base_lump, &pending);
+  VisitLink(urdf_model, *root, -1, Isometry3d::Identity(), &model, &base_lump, &pending);
 
   std::vector<double> q_min, q_max, qd_max, tau_max;
   while (!pending.empty()) {
     if (pending.size() > 1) {
       throw ModelError("branching tree: joints " + pending[0].joint->name + " and " +
                        pending[1].joint->name +
-                       " both move the same body; expected a serial chain");
+                       " both hang from the same body (a second moving chain); expected a " +
+                       "serial chain, with side branches (e.g. fingers) as fixed joints");
     }
     const PendingJoint pj = pending.front();
     pending.clear();
@@ -217,10 +200,12 @@ Model BuildModel(const urdf::ModelInterface& urdf_model, const std::string& xml,
       throw ModelError("joint " + joint.name + ": expected a non-zero axis");
     }
     model.joint_axis.push_back(axis.normalized());
+    model.joint_type.push_back(joint.type == urdf::Joint::PRISMATIC ? JointType::kPrismatic
+                                                                    : JointType::kRevolute);
 
     double lo = -kInf, hi = kInf, vel = kInf, eff = kInf;
     if (joint.limits) {
-      if (joint.type == urdf::Joint::REVOLUTE) {
+      if (joint.type != urdf::Joint::CONTINUOUS) {
         lo = joint.limits->lower;
         hi = joint.limits->upper;
       }
@@ -240,11 +225,12 @@ Model BuildModel(const urdf::ModelInterface& urdf_model, const std::string& xml,
     urdf::LinkConstSharedPtr child = urdf_model.getLink(joint.child_link_name);
     if (!child) throw ModelError("joint " + joint.name + ": child link not found");
     Lump lump;
-    VisitLink(urdf_model, *child, body, Isometry3d::Identity(), options, &model, &lump, &pending);
+    VisitLink(urdf_model, *child, body, Isometry3d::Identity(), &model, &lump, &pending);
     Finish(lump, &model);
   }
   if (model.nq == 0) {
-    throw ModelError("URDF " + model.name + ": expected at least one revolute joint, got none");
+    throw ModelError("URDF " + model.name +
+                     ": expected at least one revolute, continuous or prismatic joint, got none");
   }
 
   const int n = model.nq;
@@ -258,6 +244,7 @@ Model BuildModel(const urdf::ModelInterface& urdf_model, const std::string& xml,
 
   UrdfExtras extras = ReadUrdfExtras(xml, model.joint_names);
   model.actuators = std::move(extras.actuators);
+  model.notes = std::move(extras.notes);
   model.qdd_max = extras.qdd_max;
   model.armature.resize(n);
   for (int i = 0; i < n; ++i) {
@@ -285,13 +272,21 @@ void ForwardPositions(const Model& model, Data& data, const VectorXd& q, Need ne
   Vector3d p_parent = Vector3d::Zero();
   for (int i = 0; i < n; ++i) {
     const std::size_t k = static_cast<std::size_t>(i);
-    const double s = std::sin(q[i]);
-    const double c = std::cos(q[i]);
-    // R0 Rot(a, q) = R0 (a a^T) + c R0 (I - a a^T) + s R0 [a]x  (Rodrigues).
-    const Matrix3d R_rel = data.rot_C[k] + c * data.rot_D[k] + s * data.rot_B[k];
-    const Vector3d p = p_parent + R_parent * model.joint_placement[k].translation();
+    Matrix3d R_rel;
+    Vector3d t = model.joint_placement[k].translation();
+    if (model.joint_type[k] == JointType::kRevolute) {
+      const double s = std::sin(q[i]);
+      const double c = std::cos(q[i]);
+      // R0 Rot(a, q) = R0 (a a^T) + c R0 (I - a a^T) + s R0 [a]x  (Rodrigues).
+      R_rel = data.rot_C[k] + c * data.rot_D[k] + s * data.rot_B[k];
+    } else {
+      R_rel = data.rot_C[k];  // the placement's rotation: a prismatic joint does not turn
+      t += R_rel * (model.joint_axis[k] * q[i]);
+    }
+    const Vector3d p = p_parent + R_parent * t;
     const Matrix3d R = R_parent * R_rel;
     data.R_local[k] = R_rel;
+    data.t_local[k] = t;
     Isometry3d& oM = data.oMi[k];
     oM.linear() = R;
     oM.translation() = p;
@@ -319,10 +314,18 @@ void Rnea(const Model& model, Data& data, const VectorXd& qd, const VectorXd* qd
     const Vector3d p = data.oMi[k].translation();
     const Vector3d d = p - p_prev;
     const Vector3d zqd = z * qd[i];
-    const Vector3d w = w_prev + zqd;
-    Vector3d wd = wd_prev + w_prev.cross(zqd);
-    if (qdd != nullptr) wd += z * (*qdd)[i];
-    const Vector3d acc = acc_prev + wd_prev.cross(d) + w_prev.cross(w_prev.cross(d));
+    Vector3d w = w_prev;
+    Vector3d wd = wd_prev;
+    Vector3d acc = acc_prev + wd_prev.cross(d) + w_prev.cross(w_prev.cross(d));
+    if (model.joint_type[k] == JointType::kRevolute) {
+      w += zqd;
+      wd += w_prev.cross(zqd);
+      if (qdd != nullptr) wd += z * (*qdd)[i];
+    } else {
+      // The origin slides along z: Coriolis 2 w x z qd, and z qdd.
+      acc += 2.0 * w_prev.cross(zqd);
+      if (qdd != nullptr) acc += z * (*qdd)[i];
+    }
     data.w[k] = w;
     data.wd[k] = wd;
     data.acc[k] = acc;
@@ -352,7 +355,9 @@ void Rnea(const Model& model, Data& data, const VectorXd& qd, const VectorXd* qd
     }
     data.force[k] = f;
     data.moment[k] = m;
-    double t = data.axis[k].dot(m);
+    // A revolute joint carries the moment about its axis, a prismatic one the force along it.
+    double t = model.joint_type[k] == JointType::kRevolute ? data.axis[k].dot(m)
+                                                           : data.axis[k].dot(f);
     if (qdd != nullptr) t += model.armature[i] * (*qdd)[i];
     tau[i] = t;
     f_next = f;
@@ -372,7 +377,11 @@ void CompositeTerms(const Model& model, Data& data, bool want_H, bool want_g) {
     for (int i = 0; i < n; ++i) {
       const std::size_t k = static_cast<std::size_t>(i);
       const Vector3d& z = data.axis[k];
-      data.motion[k] << z, data.oMi[k].translation().cross(z);
+      if (model.joint_type[k] == JointType::kRevolute) {
+        data.motion[k] << z, data.oMi[k].translation().cross(z);
+      } else {
+        data.motion[k] << Vector3d::Zero(), z;
+      }
     }
   }
   for (int i = n - 1; i >= 0; --i) {
@@ -384,12 +393,22 @@ void CompositeTerms(const Model& model, Data& data, bool want_H, bool want_g) {
     if (want_H) I_acc += data.inertia[k] + ParallelAxis(m, c);
     const Vector3d& z = data.axis[k];
     const Vector3d p = data.oMi[k].translation();
-    if (want_g) data.g[i] = z.dot((h_acc - m_acc * p).cross(minus_g));
+    const bool revolute = model.joint_type[k] == JointType::kRevolute;
+    if (want_g) {
+      // Revolute: the moment of the composite's weight about the axis; prismatic: the weight
+      // along the axis.
+      data.g[i] = revolute ? z.dot((h_acc - m_acc * p).cross(minus_g)) : m_acc * z.dot(minus_g);
+    }
     if (want_H) {
-      // S_i = [z; p x z]; F_i = I_c S_i = [I z + h x v; m v + z x h], v = p x z.
+      // S_i = [u; v] (revolute u = z, v = p x z; prismatic u = 0, v = z);
+      // F_i = I_c S_i = [I u + h x v; m v + u x h].
       const Vector3d v = data.motion[k].tail<3>();
-      const Vector3d K = I_acc * z + h_acc.cross(v);
-      const Vector3d L = m_acc * v + z.cross(h_acc);
+      Vector3d K = h_acc.cross(v);
+      Vector3d L = m_acc * v;
+      if (revolute) {
+        K = I_acc * z + h_acc.cross(v);
+        L = m_acc * v + z.cross(h_acc);
+      }
       data.comp_mass[k] = m_acc;
       data.comp_h[k] = h_acc;
       data.comp_I[k] = I_acc;
@@ -437,14 +456,23 @@ void FrameTerms(const Model& model, Data& data, int frame_id, bool want_jdot) {
   // Column i = z_i x (p - p_i), formed in body i's coordinates and rotated to the base:
   // a joint whose axis passes through the point then gives an exact zero column.
   Vector3d r = frame.placement.translation();  // the point in body i's frame
+  // A prismatic column is the axis itself, with no angular part.
   for (int i = body; i >= 0; --i) {
     const std::size_t k = static_cast<std::size_t>(i);
-    data.J.col(i) = data.oMi[k].linear() * model.joint_axis[k].cross(r);
-    r = model.joint_placement[k].translation() + data.R_local[k] * r;
+    if (model.joint_type[k] == JointType::kRevolute) {
+      data.J.col(i) = data.oMi[k].linear() * model.joint_axis[k].cross(r);
+    } else {
+      data.J.col(i) = data.axis[k];
+    }
+    r = data.t_local[k] + data.R_local[k] * r;
   }
-  // Angular rows: the frame turns with body `body`, whose angular velocity is sum z_i qd_i.
+  // Angular rows: the frame turns with body `body`, whose angular velocity is the sum of
+  // z_i qd_i over its revolute joints.
   data.J_pose.topRows<3>() = data.J;
-  for (int i = 0; i <= body; ++i) data.J_pose.block<3, 1>(3, i) = data.axis[static_cast<std::size_t>(i)];
+  for (int i = 0; i <= body; ++i) {
+    const std::size_t k = static_cast<std::size_t>(i);
+    if (model.joint_type[k] == JointType::kRevolute) data.J_pose.block<3, 1>(3, i) = data.axis[k];
+  }
   if (want_jdot) {
     const Vector3d d = p - oM.translation();
     const Vector3d& w = data.w[kb];
@@ -469,7 +497,7 @@ int Model::FrameId(const std::string& frame_name) const {
   throw ModelError("unknown frame \"" + frame_name + "\"; expected one of: " + known);
 }
 
-Model LoadUrdfString(const std::string& xml, const LoadOptions& options) {
+Model LoadUrdfString(const std::string& xml) {
   urdf::ModelInterfaceSharedPtr urdf_model;
   std::string urdf_error;
   {
@@ -487,17 +515,17 @@ Model LoadUrdfString(const std::string& xml, const LoadOptions& options) {
   if (!urdf_model) {
     throw ModelError("could not parse URDF" + (urdf_error.empty() ? std::string() : ": " + urdf_error));
   }
-  return BuildModel(*urdf_model, xml, options);
+  return BuildModel(*urdf_model, xml);
 }
 
-Model LoadUrdfFile(const std::string& path, const LoadOptions& options) {
+Model LoadUrdfFile(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ModelError("cannot open URDF file \"" + path + "\"");
   std::ostringstream ss;
   ss << in.rdbuf();
   if (in.bad()) throw ModelError("cannot read URDF file \"" + path + "\"");
   try {
-    return LoadUrdfString(ss.str(), options);
+    return LoadUrdfString(ss.str());
   } catch (const ModelError& e) {
     throw ModelError(path + ": " + e.what());
   }
@@ -516,6 +544,7 @@ const Model& ValidatedModel(const Model& model) {
   };
   check(model.joint_placement.size(), "joint_placement");
   check(model.joint_axis.size(), "joint_axis");
+  check(model.joint_type.size(), "joint_type");
   check(model.mass.size(), "mass");
   check(model.com.size(), "com");
   check(model.inertia_com.size(), "inertia_com");
@@ -555,10 +584,17 @@ Data::Data(const Model& model)
     Matrix3d a_cross;
     a_cross << 0.0, -a.z(), a.y(), a.z(), 0.0, -a.x(), -a.y(), a.x(), 0.0;
     const Matrix3d aaT = a * a.transpose();
+    if (model.joint_type[k] == JointType::kPrismatic) {
+      rot_B[k].setZero();
+      rot_C[k] = R0;
+      rot_D[k].setZero();
+      continue;
+    }
     rot_B[k] = R0 * a_cross;
     rot_C[k] = R0 * aaT;
     rot_D[k] = R0 * (Matrix3d::Identity() - aaT);
   }
+  t_local.assign(n, Vector3d::Zero());
   axis.assign(n, Vector3d::Zero());
   com.assign(n, Vector3d::Zero());
   inertia.assign(n, Matrix3d::Zero());
@@ -664,6 +700,13 @@ void PoseJacobianDerivative(const Model& model, const Data& data, int frame_id,
     const Vector3d pi = data.oMi[k].translation();
     if (i > 0) v += w_prev.cross(pi - data.oMi[k - 1].translation());
     const Vector3d& z = data.axis[k];
+    if (model.joint_type[k] == JointType::kPrismatic) {
+      // Column z_i: dz_i/dt = w_i x z_i (w_i = w_{i-1}); no angular part. The body's origin
+      // slides: its velocity gains z_i qd_i.
+      Jdot_pose.block<3, 1>(0, i) = w_prev.cross(z);
+      v += z * qd[i];
+      continue;
+    }
     const Vector3d w = w_prev + z * qd[i];
     const Vector3d zd = w.cross(z);
     Jdot_pose.block<3, 1>(0, i) = zd.cross(p - pi) + z.cross(vp - v);

@@ -1,19 +1,21 @@
 #pragma once
-// Arm model for a serial chain of revolute joints, read from a URDF.
+// Arm model for a serial chain of revolute and prismatic joints, read from a URDF.
 //
 // Model/Data split (Pinocchio style): `Model` is the read-only description built once
 // from a URDF; `Data` is a workspace sized once from a Model. The evaluation functions
 // write into Data and allocate nothing (checked with EIGEN_RUNTIME_NO_MALLOC in tests).
 //
 // Units: SI throughout (m, rad, kg, s, N*m). Positions and Jacobians are in the URDF
-// base (root link) frame. Joint order is the chain order, root to tip.
+// base (root link) frame. Joint order is the chain order, root to tip. A prismatic joint's
+// entries are in its own units: q in m, q' in m/s, q'' in m/s^2, tau (a force) in N, its limits
+// likewise, its Jacobian columns in m/m (linear) and 0 (angular).
 //
 // Dynamics: H(q) q'' + c(q, q') + g(q) = tau, where H includes the reflected rotor
 // inertia G^2 Jm on its diagonal (the "armature"), and tau is the joint-side torque.
 // Friction is not part of H, c or g.
 //
-// Errors: caller errors (a missing or malformed file, a branching tree, a non-revolute
-// moving joint, an unknown frame, a joint vector of the wrong length, NaN/Inf) throw
+// Errors: caller errors (a missing or malformed file, a branching tree, a mimic joint, a
+// floating or planar joint, an unknown frame, a joint vector of the wrong length, NaN/Inf) throw
 // lvi::model::ModelError with a message naming the value and what was expected.
 
 #include <stdexcept>
@@ -40,6 +42,8 @@ struct Actuator {
   double coulomb_neg = 0.0;     // Tc-, N*m, motor side (negative number)
 };
 
+enum class JointType { kRevolute, kPrismatic };  // revolute also stands for URDF "continuous"
+
 // A named point rigidly attached to a link (e.g. "wrist_center", "tool0").
 struct Frame {
   std::string name;
@@ -49,15 +53,18 @@ struct Frame {
 
 struct Model {
   std::string name;
-  int nq = 0;                           // number of revolute joints (= nv)
+  int nq = 0;                           // number of moving joints (= nv)
 
   std::vector<std::string> joint_names; // size nq
   std::vector<std::string> link_names;  // child link of each joint, size nq
 
   // Kinematic tree, one entry per joint i: body i's frame relative to body i-1's
-  // frame (body -1 = base) at q_i = 0, and the joint axis (unit) in body i's frame.
+  // frame (body -1 = base) at q_i = 0, the joint axis (unit) in body i's frame, and the joint's
+  // type (a revolute joint turns body i about the axis through its origin, a prismatic one
+  // moves it along the axis by q_i metres).
   std::vector<Eigen::Isometry3d> joint_placement;
   std::vector<Eigen::Vector3d> joint_axis;
+  std::vector<JointType> joint_type;
 
   // Inertia of body i (the joint's child link plus any links fixed to it), in body i's frame.
   std::vector<double> mass;                  // kg
@@ -67,9 +74,10 @@ struct Model {
   Eigen::Vector3d gravity{0.0, 0.0, -9.81};  // m/s^2, base frame
 
   // Limits (from the URDF; acceleration from <lvictl:limits acceleration=.../>).
+  // Prismatic joints: m, m/s, m/s^2, N.
   Eigen::VectorXd q_min, q_max;   // rad
   Eigen::VectorXd qd_max;         // rad/s, symmetric
-  Eigen::VectorXd qdd_max;        // rad/s^2, symmetric
+  Eigen::VectorXd qdd_max;        // rad/s^2, symmetric; +inf where the URDF gives none
   Eigen::VectorXd tau_max;        // N*m, symmetric (URDF effort)
 
   std::vector<Actuator> actuators;  // size nq
@@ -77,28 +85,26 @@ struct Model {
 
   std::vector<Frame> frames;        // every link name is a frame, plus fixed children
 
+  // What the loader ignored, one line each (e.g. a <transmission> on a fixed joint).
+  std::vector<std::string> notes;
+
   // Index into `frames`; throws ModelError naming the frame and listing known ones.
   int FrameId(const std::string& name) const;
 };
 
-// How LoadUrdf* treats joints it does not model as moving.
-struct LoadOptions {
-  // Every prismatic joint (e.g. the Panda's two finger joints) is held fixed at this position
-  // (m), clamped into its [lower, upper] limits; a <mimic> joint at multiplier * position +
-  // offset, clamped likewise. Its child link is then lumped like a fixed joint's. Must be finite.
-  double prismatic_position = 0.0;
-};
-
-// Builds a Model from a URDF: a serial chain of revolute/continuous joints (any n >= 1);
-// fixed joints merge their child link into the parent body (mass and inertia lumped) and
-// make it a frame; prismatic joints are fixed at LoadOptions::prismatic_position the same way. Motor data come from <transmission><actuator> (drake:rotor_inertia,
-// drake:gear_ratio, lvictl:viscous_friction, lvictl:coulomb_friction); a joint without
-// them gets a zero armature (G = 1, Jm = 0). Acceleration limits come from
-// <lvictl:limits acceleration=".."/> inside <joint>; a joint without one gets +inf.
-// Continuous joints get infinite position limits. Throws ModelError on a missing file,
-// malformed XML, a branching tree, an unsupported joint type or bad extra data.
-Model LoadUrdfFile(const std::string& path, const LoadOptions& options = LoadOptions());
-Model LoadUrdfString(const std::string& xml, const LoadOptions& options = LoadOptions());
+// Builds a Model from a URDF: a serial chain of revolute, continuous and prismatic joints (any
+// n >= 1); fixed joints, anywhere in the chain or in side branches (a gripper's fingers), merge
+// their child link into the body they hang from (mass and inertia lumped) and make it a frame.
+// Motor data come from <transmission><actuator> (drake:rotor_inertia, drake:gear_ratio,
+// lvictl:viscous_friction, lvictl:coulomb_friction); a joint without them gets a zero armature
+// (G = 1, Jm = 0); a transmission on a fixed joint is ignored with a line in Model::notes.
+// Acceleration limits come from <lvictl:limits acceleration=".."/> inside <joint>; a joint
+// without one gets +inf (no acceleration bound; docs/MODEL.md). Continuous joints get infinite
+// position limits. Throws ModelError on a missing file, malformed XML, a branching tree (two
+// moving joints below one body: a second moving chain), a <mimic> joint, a floating or planar
+// joint, or bad extra data.
+Model LoadUrdfFile(const std::string& path);
+Model LoadUrdfString(const std::string& xml);
 
 // Workspace for one Model. Construct once; reuse every tick. A Data belongs to the Model it
 // was built from (it caches per-joint constants); the Compute functions throw ModelError
@@ -123,8 +129,10 @@ struct Data {
   // Everything below is expressed in the base frame and indexed by body (joint) i.
   std::vector<Eigen::Isometry3d> oMi;  // body poses in base frame (valid after any Compute*)
   std::vector<Eigen::Matrix3d> R_local;  // body i's rotation relative to body i-1 at q_i
+  std::vector<Eigen::Vector3d> t_local;  // body i's origin in body i-1's frame at q_i
   // R_local = rot_C + cos(q_i) rot_D + sin(q_i) rot_B (Rodrigues, premultiplied by the
-  // joint placement's rotation; constants of the Model computed in the constructor).
+  // joint placement's rotation; constants of the Model computed in the constructor). A
+  // prismatic joint's R_local is its placement's rotation (rot_C; rot_B = rot_D = 0).
   std::vector<Eigen::Matrix3d> rot_B, rot_C, rot_D;
   std::vector<Eigen::Vector3d> axis;   // joint axis z_i in base frame
   std::vector<Eigen::Vector3d> com;    // body COM in base frame

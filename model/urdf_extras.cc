@@ -60,6 +60,15 @@ int JointIndex(const std::vector<std::string>& names, const std::string& name) {
   return -1;
 }
 
+bool HasJoint(const tinyxml2::XMLElement* robot, const char* name) {
+  for (const tinyxml2::XMLElement* j = robot->FirstChildElement("joint"); j != nullptr;
+       j = j->NextSiblingElement("joint")) {
+    const char* n = j->Attribute("name");
+    if (n != nullptr && std::string(n) == name) return true;
+  }
+  return false;
+}
+
 }  // namespace
 
 UrdfExtras ReadUrdfExtras(const std::string& xml, const std::vector<std::string>& joint_names) {
@@ -109,8 +118,13 @@ UrdfExtras ReadUrdfExtras(const std::string& xml, const std::vector<std::string>
     if (jname == nullptr) throw ModelError(where + ": <joint> has no name");
     const int i = JointIndex(joint_names, jname);
     if (i < 0) {
-      throw ModelError(where + ": names joint \"" + std::string(jname) +
-                       "\", which is not a moving joint of the chain");
+      if (!HasJoint(robot, jname)) {
+        throw ModelError(where + ": names joint \"" + std::string(jname) +
+                         "\", which the URDF does not have");
+      }
+      out.notes.push_back(where + " on joint " + jname +
+                          " ignored: the joint does not move (fixed)");
+      continue;
     }
     if (out.has_actuator[i]) {
       throw ModelError(where + ": joint " + std::string(jname) + " already has a transmission");

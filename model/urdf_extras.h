@@ -22,11 +22,13 @@ struct UrdfExtras {
   std::vector<Actuator> actuators;  // per joint; defaults (Jm = 0, G = 1) where absent
   std::vector<bool> has_actuator;   // per joint
   Eigen::VectorXd qdd_max;          // per joint; +inf where absent
+  std::vector<std::string> notes;   // what was ignored, one line each
 };
 
-// `joint_names` are the chain's moving joints in order. Throws ModelError on malformed
-// XML, a non-numeric or out-of-range value (Jm < 0, G = 0, B < 0, acceleration <= 0),
-// a transmission naming a joint that is not a moving joint of the chain, or two
+// `joint_names` are the chain's moving joints in order. A transmission on a joint of the URDF
+// that is not one of them (a fixed joint) is ignored with a line in `notes`. Throws ModelError
+// on malformed XML, a non-numeric or out-of-range value (Jm < 0, G = 0, B < 0,
+// acceleration <= 0), a transmission naming a joint the URDF does not have, or two
 // transmissions for one joint.
 UrdfExtras ReadUrdfExtras(const std::string& xml, const std::vector<std::string>& joint_names);
 

@@ -176,7 +176,8 @@ void BulletPlant::Impl::CheckSettings(const PlantSettings& s) const {
 
 void BulletPlant::Impl::CheckModelSizes(const model::Model& m) const {
   const auto un = static_cast<size_t>(n);
-  if (m.joint_placement.size() != un || m.joint_axis.size() != un || m.mass.size() != un ||
+  if (m.joint_placement.size() != un || m.joint_axis.size() != un ||
+      m.joint_type.size() != un || m.mass.size() != un ||
       m.com.size() != un || m.inertia_com.size() != un || m.q_min.size() != n ||
       m.q_max.size() != n || m.tau_max.size() != n || m.armature.size() != n ||
       m.actuators.size() != un) {
@@ -229,7 +230,7 @@ void BulletPlant::Impl::MakeWorld(const PlantSettings& s) {
   si.m_erp2 = s.limit_erp;
 }
 
-// Fixed base at the origin, base frame = URDF root frame; one revolute link per joint.
+// Fixed base at the origin, base frame = URDF root frame; one link per joint (revolute or prismatic, as the Model says).
 void BulletPlant::Impl::MakeMultiBody(const model::Model& m, const PlantSettings& s) {
   mb = new btMultiBody(n, 0.0, btVector3(0, 0, 0), /*fixedBase=*/true, /*canSleep=*/false);
   mb->setLinearDamping(0.0);
@@ -276,8 +277,15 @@ void BulletPlant::Impl::SetupLink(const model::Model& m, const PlantSettings& s,
   const Eigen::Vector3d e = p_parent.transpose() * (pl.translation() - c_parent);
   const Eigen::Vector3d dv = p.transpose() * m.com[ui];
   const Eigen::Vector3d axis_local = p.transpose() * axis;
-  mb->setupRevolute(i, bt_mass, ToBt(d), i - 1, ToBtQuat(r_pl.transpose()), ToBt(axis_local),
-                    ToBt(e), ToBt(dv), true);
+  // Both joint types take the same frame data (Bullet: the axis in the link's frame); a
+  // prismatic link slides along it by q metres.
+  if (m.joint_type[ui] == model::JointType::kPrismatic) {
+    mb->setupPrismatic(i, bt_mass, ToBt(d), i - 1, ToBtQuat(r_pl.transpose()), ToBt(axis_local),
+                       ToBt(e), ToBt(dv), true);
+  } else {
+    mb->setupRevolute(i, bt_mass, ToBt(d), i - 1, ToBtQuat(r_pl.transpose()), ToBt(axis_local),
+                      ToBt(e), ToBt(dv), true);
+  }
   mb->getLink(i).m_jointDamping = 0.0;
   mb->getLink(i).m_jointFriction = 0.0;
   p_parent = p;

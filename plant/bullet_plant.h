@@ -1,5 +1,6 @@
 #pragma once
-// Bullet (double precision) simulation of a serial revolute arm, built from lvi::model::Model.
+// Bullet (double precision) simulation of a serial arm of revolute and prismatic joints, built
+// from lvi::model::Model.
 //
 // Pure code: no LCM, no clock. Time is the simulation time advanced by Step().
 //

@@ -36,10 +36,8 @@ import json, subprocess, sys
 import numpy as np
 import pinocchio as pin
 urdf, cli = sys.argv[1], sys.argv[2]
-full = pin.buildModelFromUrdf(urdf)
-# The fingers held closed, as lvi_model does by default (LoadOptions::prismatic_position = 0).
-fingers = [full.getJointId(n) for n in ("panda_finger_joint1", "panda_finger_joint2")]
-model = pin.buildReducedModel(full, fingers, pin.neutral(full))
+# The shipped Panda's finger joints are fixed (models/panda/README.md): 7 joints in both readers.
+model = pin.buildModelFromUrdf(urdf)
 data = model.createData()
 fid = model.getFrameId("panda_hand_tcp")
 rng = np.random.default_rng(7)

@@ -8,7 +8,8 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 plant="$build/plant/lvi_plant"; ctl="$build/controller/main/lvi_controller"
 logger="$build/tools/logger/lvi_logger"; fault="$build/tools/fault/lvi_fault"
 keygen="$build/tools/keygen/lvi_keygen"
-for b in "$plant" "$ctl" "$logger" "$fault" "$keygen"; do
+model_bin="$build/tools/lvi_model/lvi_model"; sim="$build/tools/lvi_sim/lvi_sim"
+for b in "$plant" "$ctl" "$logger" "$fault" "$keygen" "$model_bin" "$sim"; do
   [ -x "$b" ] || { echo "bad_files_test.sh: missing $b; skipped"; exit 77; }
 done
 export LCM_DEFAULT_URL=memq://
@@ -35,6 +36,20 @@ printf '[watchdog]\ntimeout = "soon"\n' >"$tmp/plant_type.toml"
 printf '[start]\nq = [0.0, 0.1]\n' >"$tmp/plant_q.toml"
 printf '[plant\ndt = 0.001\n' >"$tmp/plant_syntax.toml"
 : >"$tmp/empty.urdf"
+# What a URDF may not hold (docs/MODEL.md): a <mimic> joint, a second moving chain (a moving
+# side branch), a floating joint; each refused with a line that says why.
+ur5="$root/models/ur5/ur5.urdf"
+sed 's#<joint name="elbow_joint" type="revolute">#&<mimic joint="shoulder_lift_joint"/>#' "$ur5" >"$tmp/mimic.urdf"
+sed 's#<joint name="base_link-base_fixed_joint" type="fixed">#<joint name="base_link-base_fixed_joint" type="revolute"><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/>#' \
+  "$ur5" >"$tmp/branch.urdf"
+sed 's#<joint name="wrist_3_link-tool0_fixed_joint" type="fixed">#<joint name="wrist_3_link-tool0_fixed_joint" type="floating">#' \
+  "$ur5" >"$tmp/floating.urdf"
+sed 's#<joint name="shoulder_pan_joint" type="revolute">#<joint name="shoulder_pan_joint" type="planar">#' \
+  "$ur5" >"$tmp/planar.urdf"
+ur5_line="$root/scenarios/ur5_line.toml"
+for f in mimic branch floating planar; do
+  sed "s|^urdf = .*|urdf = \"$tmp/$f.urdf\"|" "$ur5_line" >"$tmp/urdf_$f.toml"
+done
 
 # Key files (docs/SECURITY.md): 32 bytes, no group/other permission bits.
 "$keygen" "$tmp/good.key" 2>/dev/null
@@ -82,6 +97,14 @@ expect2 "lvi_plant --config missing" "$plant" --config "$tmp/none.toml" --lcm-ur
 for f in truncated garbage empty; do
   expect2 "lvi_plant --urdf $f.urdf" "$plant" --urdf "$tmp/$f.urdf" --lcm-url memq:// --insecure
   expect2 "lvi_logger --urdf $f.urdf" "$logger" --urdf "$tmp/$f.urdf" --lcm-url memq:// --out "$tmp/logout" --insecure
+done
+for f in mimic:"mimic" branch:"second moving chain" floating:"unsupported joint type" planar:"unsupported joint type"; do
+  u="${f%%:*}"; why="${f#*:}"
+  expect2p "lvi_plant --urdf $u.urdf" "$why" "$plant" --urdf "$tmp/$u.urdf" --lcm-url memq:// --insecure
+  expect2p "lvi_logger --urdf $u.urdf" "$why" "$logger" --urdf "$tmp/$u.urdf" --lcm-url memq:// --out "$tmp/logout" --insecure
+  expect2p "lvi_controller --scenario urdf_$u.toml" "$why" "$ctl" --scenario "$tmp/urdf_$u.toml" --lcm-url memq:// --insecure
+  expect2p "lvi_model --urdf $u.urdf" "$why" "$model_bin" --urdf "$tmp/$u.urdf"
+  expect2p "lvi_sim --scenario urdf_$u.toml" "$why" "$sim" --scenario "$tmp/urdf_$u.toml" --quiet
 done
 expect2 "lvi_plant --q0 1,2" "$plant" --q0 1,2 --lcm-url memq:// --insecure
 expect2 "lvi_plant --watchdog-timeout -1" "$plant" --watchdog-timeout -1 --lcm-url memq:// --insecure

@@ -10,3 +10,5 @@ target_compile_definitions(lvi_model_cli_test PRIVATE LVI_MODEL_BIN="$<TARGET_FI
 add_dependencies(lvi_model_cli_test lvi_model_cli)
 # The Panda against oracles written in the test (URDF read with tinyxml2, independent kinematics).
 lvi_add_gtest(panda_model_test SOURCES panda_test.cc LIBS lvi_model tinyxml2::tinyxml2)
+# Prismatic joints (the UR5 on a rail, random mixed chains) against oracles written in the test.
+lvi_add_gtest(prismatic_model_test SOURCES prismatic_test.cc LIBS lvi_model tinyxml2::tinyxml2)

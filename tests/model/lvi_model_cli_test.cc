@@ -126,8 +126,6 @@ TEST(LviModelCli, PandaFrameRotationAndPoseJacobian) {
   EXPECT_EQ(j["J_pose"][3][0].get<double>(), 0.0);
   EXPECT_EQ(j["J_pose"][4][0].get<double>(), 0.0);
   EXPECT_EQ(j["J_pose"][5][0].get<double>(), 1.0);
-  ExpectOneLineError(RunCli("--urdf '" + urdf + "' --prismatic-position nan"),
-                     "expected a finite prismatic position");
   ExpectOneLineError(RunCli("--urdf '" + urdf + "' --frame panda_link9"), "unknown frame");
 }
 

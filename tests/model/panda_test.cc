@@ -7,6 +7,7 @@
 //     symbols of the model's CRBA H (so RNEA is checked against CRBA), J_pose and Jdot*qd and
 //     dJ_pose/dt by finite differences.
 #include <cmath>
+#include <fstream>
 #include <map>
 #include <random>
 #include <sstream>
@@ -104,8 +105,8 @@ class RefPanda {
     }
   }
 
-  // Every link's pose in the base (panda_link0) frame; prismatic joints at `opening`.
-  std::map<std::string, Isometry3d> Poses(const VectorXd& q, double opening = 0.0) const {
+  // Every link's pose in the base (panda_link0) frame.
+  std::map<std::string, Isometry3d> Poses(const VectorXd& q) const {
     std::map<std::string, Isometry3d> pose;
     pose["panda_link0"] = Isometry3d::Identity();
     bool grew = true;
@@ -118,8 +119,6 @@ class RefPanda {
           int k = 0;
           while (revolute[static_cast<std::size_t>(k)] != j.name) ++k;
           motion.linear() = Eigen::AngleAxisd(q[k], j.axis).toRotationMatrix();
-        } else if (j.type == "prismatic") {
-          motion.translation() = opening * j.axis;
         }
         pose[j.child] = pose[j.parent] * j.origin * motion;
         grew = true;
@@ -216,26 +215,47 @@ TEST_F(PandaTest, TheUrdfsOwnNumbers) {
   }
 }
 
-TEST_F(PandaTest, FingerOpeningMovesTheFingerMassAsWritten) {
-  LoadOptions open;
-  open.prismatic_position = 0.04;
-  const Model m_open = LoadUrdfFile(kPandaUrdf, open);
-  // The fingers move symmetrically (finger 2 mimics finger 1 along -y): same COM, and the
-  // inertia gains 2 m s^2 (I - a a') about it, a = the hand's y axis in body 6's frame.
-  const double mf = ref_.links.at("panda_leftfinger").mass, s = 0.04;
-  EXPECT_LT((m_open.com[6] - model_.com[6]).norm(), 1e-15);
-  const Vector3d a = Eigen::AngleAxisd(-M_PI / 4, Vector3d::UnitZ()) * Vector3d::UnitY();
-  const Matrix3d expected = 2.0 * mf * s * s * (Matrix3d::Identity() - a * a.transpose());
-  EXPECT_LT((m_open.inertia_com[6] - model_.inertia_com[6] - expected).norm(), 1e-15);
-  // Past the upper limit: clamped to it.
-  open.prismatic_position = 1.0;
-  EXPECT_LT((LoadUrdfFile(kPandaUrdf, open).inertia_com[6] - m_open.inertia_com[6]).norm(), 1e-18);
-  const Model m_open_tcp = m_open;
-  const int lf = m_open.FrameId("panda_leftfinger");
-  Data d(m_open);
-  const VectorXd q = VectorXd::Zero(7);
-  const Isometry3d X = FramePose(m_open, d, lf, q);
-  EXPECT_LT((X.translation() - ref_.Poses(q, 0.04).at("panda_leftfinger").translation()).norm(), 1e-14);
+std::string LoadError(const std::string& xml) {
+  try {
+    LoadUrdfString(xml);
+  } catch (const ModelError& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+// The fingers are a fixed side branch (models/panda/README.md): frames on body 6 where the
+// independent kinematics puts them, and the original's prismatic + <mimic> fingers are refused
+// with a line that says why.
+TEST_F(PandaTest, FingersAreAFixedSideBranchOfFrames) {
+  Data d(model_);
+  std::mt19937 rng(24);
+  for (int trial = 0; trial < 5; ++trial) {
+    const VectorXd q = RandomQ(rng);
+    const auto poses = ref_.Poses(q);
+    for (const char* finger : {"panda_leftfinger", "panda_rightfinger"}) {
+      const int id = model_.FrameId(finger);
+      EXPECT_EQ(model_.frames[static_cast<std::size_t>(id)].link, 6);
+      const Isometry3d X = FramePose(model_, d, id, q);
+      EXPECT_LT((X.matrix() - poses.at(finger).matrix()).norm(), 1e-13) << finger;
+    }
+  }
+  std::ifstream in(kPandaUrdf);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::string xml = ss.str();
+  for (const char* j : {"panda_finger_joint1", "panda_finger_joint2"}) {
+    const std::string from = std::string("name=\"") + j + "\" type=\"fixed\"";
+    const std::size_t at = xml.find(from);
+    ASSERT_NE(at, std::string::npos);
+    xml.replace(at, from.size(), std::string("name=\"") + j + "\" type=\"prismatic\"");
+  }
+  // Two moving joints below the hand: a second moving chain.
+  EXPECT_NE(LoadError(xml).find("second moving chain"), std::string::npos) << LoadError(xml);
+  const std::string tag = "<joint name=\"panda_finger_joint2\" type=\"prismatic\">";
+  xml.replace(xml.find(tag), tag.size(), tag + "<mimic joint=\"panda_finger_joint1\"/>");
+  EXPECT_NE(LoadError(xml).find("<mimic> joints are not supported"), std::string::npos)
+      << LoadError(xml);
 }
 
 TEST_F(PandaTest, FramesMatchTheIndependentKinematics) {

@@ -378,7 +378,7 @@ TEST(UrdfErrors, UnsupportedJointType) {
 
 TEST(UrdfErrors, NoMovingJoints) {
   const std::string err = ErrorOf(Robot(""));
-  EXPECT_TRUE(Contains(err, "expected at least one revolute joint")) << err;
+  EXPECT_TRUE(Contains(err, "expected at least one revolute, continuous or prismatic joint")) << err;
 }
 
 TEST(UrdfErrors, BadExtras) {
@@ -407,6 +407,69 @@ TEST(UrdfErrors, BadExtras) {
       "</actuator></transmission>";
   const Model m = LoadUrdfString(with("", t_mech));
   EXPECT_NEAR(m.armature[0], 0.25, 1e-15);
+}
+
+// A <mimic> joint is refused with a line that says why (it is not an independent joint).
+TEST(UrdfErrors, MimicJointIsRefused) {
+  const std::string xml =
+      Robot(Link("l1", 1, 0.1, 0.01) + Link("l2", 1, 0.1, 0.01) +
+            Joint("j1", "revolute", "base", "l1", 0) +
+            Joint("j2", "revolute", "l1", "l2", 0.5, "<mimic joint=\"j1\" multiplier=\"2\"/>"));
+  const std::string err = ErrorOf(xml);
+  EXPECT_TRUE(Contains(err, "joint j2: <mimic> joints are not supported")) << err;
+  EXPECT_TRUE(Contains(err, "driven by joint j1")) << err;
+}
+
+// A moving side branch (a second moving chain: here a prismatic finger beside the tip joint,
+// behind a fixed joint) is refused; the same finger as a fixed joint is a frame.
+TEST(UrdfErrors, MovingSideBranchIsRefusedAndFixedOneIsAFrame) {
+  auto arm = [](const std::string& finger_type) {
+    return Robot(Link("l1", 1, 0.1, 0.01) + Link("l2", 1, 0.1, 0.01) + Link("hand", 0.5, 0.05, 0.01) +
+                 Link("finger", 0.1, 0.02, 0.001) + Joint("j1", "revolute", "base", "l1", 0) +
+                 Joint("hand_joint", "fixed", "l1", "hand", 0.3) +
+                 Joint("j2", "revolute", "l1", "l2", 0.5) +
+                 Joint("finger_joint", finger_type, "hand", "finger", 0.1));
+  };
+  const std::string err = ErrorOf(arm("prismatic"));
+  EXPECT_TRUE(Contains(err, "branching tree")) << err;
+  EXPECT_TRUE(Contains(err, "second moving chain")) << err;
+  const Model m = LoadUrdfString(arm("fixed"));
+  EXPECT_EQ(m.nq, 2);
+  EXPECT_EQ(m.frames[static_cast<size_t>(m.FrameId("finger"))].link, 0);
+  EXPECT_NEAR(m.mass[0], 1.6, 1e-15);  // l1 + hand + finger lumped
+}
+
+// A <transmission> on a joint that does not move is ignored with a note; on a joint the URDF
+// does not have it is still an error.
+TEST(UrdfNotes, TransmissionOnFixedJointIsIgnoredWithANote) {
+  const std::string t_fixed =
+      "<transmission name=\"t_tip\"><joint name=\"tip_joint\"/><actuator name=\"m\">"
+      "<drake:rotor_inertia value=\"1\"/></actuator></transmission>";
+  const Model plain = LoadUrdfString(PlanarTwoLink());
+  std::string xml = PlanarTwoLink();
+  xml.insert(xml.find("</robot>"), t_fixed);
+  const Model m = LoadUrdfString(xml);
+  ASSERT_EQ(m.notes.size(), 1u);
+  EXPECT_EQ(m.notes[0], "transmission t_tip on joint tip_joint ignored: the joint does not move (fixed)");
+  EXPECT_TRUE(plain.notes.empty());
+  EXPECT_EQ(m.armature, plain.armature);
+}
+
+// Fixed joints anywhere in the chain: a revolute-fixed-prismatic-fixed-revolute chain loads as
+// 3 joints with the fixed links' placements folded into the next joint's.
+TEST(UrdfFixed, FixedJointsBetweenMovingJoints) {
+  const std::string xml =
+      Robot(Link("l1", 1, 0.1, 0.01) + Link("m1", 0.2, 0.05, 0.01) + Link("l2", 1, 0.1, 0.01) +
+            Link("m2", 0.2, 0.05, 0.01) + Link("l3", 1, 0.1, 0.01) +
+            Joint("j1", "revolute", "base", "l1", 0) + Joint("f1", "fixed", "l1", "m1", 0.3) +
+            Joint("j2", "prismatic", "m1", "l2", 0.2) + Joint("f2", "fixed", "l2", "m2", 0.1) +
+            Joint("j3", "revolute", "m2", "l3", 0.4));
+  const Model m = LoadUrdfString(xml);
+  ASSERT_EQ(m.nq, 3);
+  EXPECT_EQ(m.joint_type[1], JointType::kPrismatic);
+  EXPECT_NEAR(m.joint_placement[1].translation().x(), 0.5, 1e-15);
+  EXPECT_NEAR(m.joint_placement[2].translation().x(), 0.5, 1e-15);
+  EXPECT_EQ(m.frames[static_cast<size_t>(m.FrameId("m2"))].link, 1);
 }
 
 TEST(UrdfErrors, UnknownFrame) {

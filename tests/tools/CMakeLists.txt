@@ -49,3 +49,8 @@ add_test(NAME replay_netns_test
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/replay_netns_test.sh ${LVI_SOURCE_DIR} ${CMAKE_BINARY_DIR}
                  $<TARGET_FILE:lvi_replay_check>)
 set_tests_properties(replay_netns_test PROPERTIES LABELS netns TIMEOUT 180 RUN_SERIAL TRUE)
+
+# docs/YOUR_ARM.md's fenced sh blocks run as written (lvi_model, lvi_sim, launch.sh --netns).
+add_test(NAME your_arm_doc_netns_test
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/your_arm_doc_test.sh ${LVI_SOURCE_DIR} ${CMAKE_BINARY_DIR})
+set_tests_properties(your_arm_doc_netns_test PROPERTIES LABELS netns TIMEOUT 300)

@@ -1,6 +1,7 @@
-// lvi_model --urdf FILE --frame NAME --q a,b,... [--qd a,b,...] [--prismatic-position S]
+// lvi_model --urdf FILE --frame NAME --q a,b,... [--qd a,b,...]
 // Prints one JSON object: p, R (rows), J (rows), J_pose (rows), Jdot_qd, Jdot_qd_pose,
-// H (rows), c, g, cond_H (2-norm), nq, frame.
+// H (rows), c, g, cond_H (2-norm), nq, frame, joints (name, type, limits; an infinite limit is
+// null), notes (what the loader ignored).
 // Any error: one line on stderr, exit status 2 (lvi::cli::RunMain).
 #include <iostream>
 #include <string>
@@ -40,6 +41,23 @@ Eigen::VectorXd Vector(const std::string& text, const std::string& flag, int n) 
   return Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size()));
 }
 
+// Name, type and limits of each joint (rad or m; an infinite limit dumps as null).
+nlohmann::json Joints(const model::Model& m) {
+  nlohmann::json out = nlohmann::json::array();
+  for (int i = 0; i < m.nq; ++i) {
+    const bool prismatic = m.joint_type[static_cast<std::size_t>(i)] == model::JointType::kPrismatic;
+    out.push_back({{"name", m.joint_names[static_cast<std::size_t>(i)]},
+                   {"type", prismatic ? "prismatic" : "revolute"},
+                   {"q_min", m.q_min[i]},
+                   {"q_max", m.q_max[i]},
+                   {"qd_max", m.qd_max[i]},
+                   {"qdd_max", m.qdd_max[i]},
+                   {"tau_max", m.tau_max[i]},
+                   {"armature", m.armature[i]}});
+  }
+  return out;
+}
+
 }  // namespace
 }  // namespace lvi::tools
 
@@ -47,29 +65,27 @@ int main(int argc, char** argv) {
   CLI::App app{
       "Evaluate the arm model at one state and print one JSON object with p, R (rows), J (rows), "
       "J_pose (6 x n rows: linear then angular), Jdot_qd, Jdot_qd_pose, H (rows), c, g and "
-      "cond_H (2-norm condition number of H) for any link (--frame). Units: SI; positions, "
+      "cond_H (2-norm condition number of H) for any link (--frame), each joint's name, type and "
+      "limits (null = none) and the loader's notes. Units: SI; positions, "
       "rotations and Jacobians in the URDF base frame; H includes the rotor inertia G^2 Jm.",
       "lvi_model"};
   std::string urdf = lvi::paths::DefaultUrdf();
   std::string frame = "wrist_center";
   std::string q_text, qd_text;
-  double prismatic = 0.0;
   app.add_option("--urdf", urdf, "robot description (URDF)")->capture_default_str();
   app.add_option("--frame", frame, "link (frame) whose p, R, J, J_pose and Jdot*qd are printed")
       ->capture_default_str();
-  app.add_option("--q", q_text, "joint positions, rad, comma-separated (default: zeros)")
+  app.add_option("--q", q_text,
+                 "joint positions, rad (m for a prismatic joint), comma-separated (default: zeros)")
       ->allow_extra_args(false);
-  app.add_option("--qd", qd_text, "joint velocities, rad/s, comma-separated (default: zeros)")
+  app.add_option("--qd", qd_text,
+                 "joint velocities, rad/s (m/s for a prismatic joint), comma-separated "
+                 "(default: zeros)")
       ->allow_extra_args(false);
-  app.add_option("--prismatic-position", prismatic,
-                 "position (m) at which prismatic joints (e.g. fingers) are held fixed")
-      ->capture_default_str();
   return lvi::cli::RunMain(app, argc, argv, [&] {
     using lvi::tools::List;
     using lvi::tools::Rows;
-    lvi::model::LoadOptions options;
-    options.prismatic_position = prismatic;
-    const lvi::model::Model m = lvi::model::LoadUrdfFile(urdf, options);
+    const lvi::model::Model m = lvi::model::LoadUrdfFile(urdf);
     const int frame_id = m.FrameId(frame);
     const Eigen::VectorXd q = lvi::tools::Vector(q_text, "--q", m.nq);
     const Eigen::VectorXd qd = lvi::tools::Vector(qd_text, "--qd", m.nq);
@@ -91,6 +107,8 @@ int main(int argc, char** argv) {
     out["c"] = List(d.c);
     out["g"] = List(d.g);
     out["cond_H"] = s[0] / s[s.size() - 1];
+    out["joints"] = lvi::tools::Joints(m);
+    out["notes"] = m.notes;
     std::cout << out.dump() << "\n";
     return 0;
   });
