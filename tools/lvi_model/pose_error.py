@@ -8,7 +8,7 @@ For each CSV prints one JSON line: the largest angle (rad) between the frame's o
 the measured q of each tick and the reference, the frame's orientation at the scenario's q0
 (a fixed-orientation task; [task] rotation must be 0), i.e. max over ticks of
 acos((tr(R(q0)^T R(q)) - 1) / 2). The kinematics are computed here from the URDF's <origin>,
-<axis> and joint types (prismatic joints at 0), in plain Python. The CSV's q has 9 significant
+<axis> and joint types (a prismatic joint does not turn), in plain Python. The CSV's q has 9 significant
 digits, so angles below ~1e-8 rad are at the rounding floor. Exit 2 with one line on bad input.
 """
 import argparse
@@ -52,22 +52,25 @@ def chain(urdf_path, frame):
         n = math.sqrt(sum(a * a for a in axis))
         by_child[j.find("child").get("link")] = (j.get("type"), j.find("parent").get("link"),
                                                  xyz, rpy(*ang), [a / n for a in axis], j.get("name"))
-    revolute = [j.get("name") for j in root.findall("joint") if j.get("type") in ("revolute", "continuous")]
     path, link = [], frame
     while link in by_child:
         path.append(by_child[link])
         link = by_child[link][1]
     if not path and frame not in [l.get("name") for l in root.findall("link")]:
         raise ValueError(f"unknown frame {frame!r}")
-    return list(reversed(path)), revolute
+    path = list(reversed(path))
+    # q's order: the moving joints from the root to the frame (a serial chain; the frame is at or
+    # beyond the last moving joint); a prismatic joint takes a q entry but does not turn it.
+    moving = [p[5] for p in path if p[0] in ("revolute", "continuous", "prismatic")]
+    return path, moving
 
 
-def rotation(path, revolute, q):
+def rotation(path, moving, q):
     R = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
     for typ, _parent, _xyz, Ro, axis, name in path:
         R = matmul(R, Ro)
         if typ in ("revolute", "continuous"):
-            R = matmul(R, rot_axis(axis, q[revolute.index(name)]))
+            R = matmul(R, rot_axis(axis, q[moving.index(name)]))
     return R
 
 
@@ -89,14 +92,14 @@ def main():
         q0 = [float(v) for v in sc["q0"]]
         if any(v != 0.0 for v in sc.get("task", {}).get("rotation", [0.0, 0.0, 0.0])):
             raise ValueError("the scenario's [task] rotation is not 0: not a fixed-orientation task")
-        path, revolute = chain(a.urdf, a.frame)
-        R0 = rotation(path, revolute, q0)
+        path, moving = chain(a.urdf, a.frame)
+        R0 = rotation(path, moving, q0)
         for name in a.csv:
             worst, rows = 0.0, 0
             with open(name, newline="") as f:
                 for row in csv.DictReader(f):
-                    q = [float(row[f"q{i}_rad"]) for i in range(len(revolute))]
-                    worst = max(worst, angle(R0, rotation(path, revolute, q)))
+                    q = [float(row[f"q{i}_rad"]) for i in range(len(moving))]
+                    worst = max(worst, angle(R0, rotation(path, moving, q)))
                     rows += 1
             print(json.dumps({"csv": name, "ticks": rows, "max_orientation_error_rad": worst}))
     except (OSError, KeyError, ValueError, tomllib.TOMLDecodeError) as e:
