@@ -66,6 +66,36 @@ TEST(ArmModelNoMalloc, PandaPoseTermsDoNotAllocate) {
   EXPECT_EQ(h.frees, 0);
 }
 
+// The prismatic code paths (the UR5 on a rail: joint 1 prismatic) allocate nothing either.
+TEST(ArmModelNoMalloc, PrismaticJointDoesNotAllocate) {
+  const Model model = LoadUrdfFile(LVI_SOURCE_DIR "/models/ur5/ur5_rail.urdf");
+  ASSERT_EQ(model.joint_type[0], JointType::kPrismatic);
+  Data data(model);
+  const int frame = model.FrameId("tool0");
+  Eigen::VectorXd q(7), qd(7), qdd(7), tau(7), out(7);
+  q << 0.1, 0.1, -1.5, 1.5, -1.5, -1.5, 0.2;
+  qd << 0.2, 0.3, -0.2, 0.4, 0.5, -0.6, 0.7;
+  qdd << 0.3, 0.1, 0.2, 0.3, -0.1, -0.2, -0.3;
+  tau << 20, 1, 2, 3, 0.1, 0.2, 0.3;
+  Eigen::MatrixXd Jdot(6, 7);
+  const test::HeapUse h = test::NoHeap([&] {
+    for (int k = 0; k < 3; ++k) {
+      ComputeAll(model, data, frame, q, qd);
+      PoseJacobianDerivative(model, data, frame, qd, Jdot);
+      ComputeKinematics(model, data, frame, q);
+      ComputeDynamics(model, data, q, qd);
+      ComputeMassMatrix(model, data, q);
+      ComputeGravity(model, data, q);
+      InverseDynamics(model, data, q, qd, qdd, out);
+      ForwardDynamics(model, data, q, qd, tau, out);
+      (void)FramePose(model, data, frame, q);
+      q[0] += 0.01;
+    }
+  });
+  EXPECT_EQ(h.allocs, 0);
+  EXPECT_EQ(h.frees, 0);
+}
+
 // The guards themselves work in this binary: a heap-allocating Eigen expression aborts
 // while forbidden, and operator new is counted.
 TEST(ArmModelNoMallocDeathTest, EigenGuardIsActive) {
