@@ -19,6 +19,7 @@
 #include <tinyxml2.h>
 
 #include "model/arm_model.h"
+#include "tests/model/ref_urdf.h"
 
 namespace lvi::model {
 namespace {
@@ -31,28 +32,8 @@ using Eigen::VectorXd;
 
 const char* const kPandaUrdf = LVI_SOURCE_DIR "/models/panda/panda.urdf";
 
-Vector3d Triple(const char* text, const Vector3d& fallback) {
-  if (text == nullptr) return fallback;
-  std::istringstream in(text);
-  Vector3d v;
-  in >> v.x() >> v.y() >> v.z();
-  return v;
-}
-
-Isometry3d Origin(const tinyxml2::XMLElement* parent) {
-  Isometry3d X = Isometry3d::Identity();
-  const tinyxml2::XMLElement* o = parent ? parent->FirstChildElement("origin") : nullptr;
-  if (o == nullptr) return X;
-  const Vector3d xyz = Triple(o->Attribute("xyz"), Vector3d::Zero());
-  const Vector3d rpy = Triple(o->Attribute("rpy"), Vector3d::Zero());
-  // URDF: R = Rz(yaw) Ry(pitch) Rx(roll).
-  X.linear() = (Eigen::AngleAxisd(rpy.z(), Vector3d::UnitZ()) *
-                Eigen::AngleAxisd(rpy.y(), Vector3d::UnitY()) *
-                Eigen::AngleAxisd(rpy.x(), Vector3d::UnitX()))
-                   .toRotationMatrix();
-  X.translation() = xyz;
-  return X;
-}
+using ref::Origin;
+using ref::Triple;
 
 // The URDF as this test reads it.
 struct RefJoint {
