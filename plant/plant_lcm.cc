@@ -7,12 +7,11 @@
 
 namespace lvi::plant {
 
-void FillState(const BulletPlant& plant, const CommandFilter& filter, int64_t seq,
+void FillState(const RobotState& robot, const CommandFilter& filter, int64_t seq,
                int32_t flags, int64_t wall_utime, int64_t unauthenticated,
                lvi::joint_state_t& msg) {
-  const int n = plant.nq();
-  msg.utime = static_cast<int64_t>(plant.step_count()) *
-              static_cast<int64_t>(plant.settings().dt * 1e6 + 0.5);
+  const int n = static_cast<int>(robot.q_rad.size());
+  msg.utime = robot.utime_us;
   msg.seq = seq;
   msg.publish_wall_utime = wall_utime;
   msg.num_joints = n;
@@ -22,9 +21,9 @@ void FillState(const BulletPlant& plant, const CommandFilter& filter, int64_t se
   msg.tau.resize(un);
   for (int i = 0; i < n; ++i) {
     const auto ui = static_cast<size_t>(i);
-    msg.q[ui] = plant.q()[i];
-    msg.qd[ui] = plant.qd()[i];
-    msg.tau[ui] = plant.applied_tau()[i];
+    msg.q[ui] = robot.q_rad[i];
+    msg.qd[ui] = robot.qd_rad_s[i];
+    msg.tau[ui] = robot.tau_nm[i];
   }
   msg.mode = static_cast<int32_t>(filter.mode());
   msg.flags = flags;
@@ -35,14 +34,14 @@ void FillState(const BulletPlant& plant, const CommandFilter& filter, int64_t se
   msg.unauthenticated_commands = unauthenticated;
 }
 
-PlantLcmAdapter::PlantLcmAdapter(lcm::LCM& lcm, const BulletPlant& plant, CommandFilter& filter,
+PlantLcmAdapter::PlantLcmAdapter(lcm::LCM& lcm, int num_joints, CommandFilter& filter,
                                  const wire::Authenticator& auth,
                                  const std::string& state_channel,
                                  const std::string& command_channel, double log_interval)
-    : lcm_(lcm), plant_(plant), filter_(filter), auth_(auth), state_channel_(state_channel),
-      command_channel_(command_channel), log_interval_(log_interval), reader_(plant.nq()) {
+    : lcm_(lcm), filter_(filter), auth_(auth), state_channel_(state_channel),
+      command_channel_(command_channel), log_interval_(log_interval), reader_(num_joints) {
   sub_ = lcm_.subscribe(command_channel, &PlantLcmAdapter::OnCommand, this);
-  const auto un = static_cast<size_t>(plant.nq());
+  const auto un = static_cast<size_t>(num_joints);
   state_msg_.q.resize(un);
   state_msg_.qd.resize(un);
   state_msg_.tau.resize(un);
@@ -113,9 +112,10 @@ void PlantLcmAdapter::OnCommand(const lcm::ReceiveBuffer* rbuf, const std::strin
   }
 }
 
-int PlantLcmAdapter::PublishState(int64_t seq, int32_t flags, int64_t wall_utime) {
+int PlantLcmAdapter::PublishState(const RobotState& robot, int64_t seq, int32_t flags,
+                                  int64_t wall_utime) {
   if (last_rejected_) flags |= lvi::joint_state_t::FLAG_COMMAND_REJECTED;
-  FillState(plant_, filter_, seq, flags, wall_utime, counters_.auth.dropped(), state_msg_);
+  FillState(robot, filter_, seq, flags, wall_utime, counters_.auth.dropped(), state_msg_);
   return wire::PublishSigned(lcm_, auth_, state_channel_, state_msg_, state_buf_);
 }
 

@@ -1,6 +1,8 @@
 #pragma once
 // LCM adapter of the plant: translates lvi::joint_command_t into CommandFilter offers and the
-// plant's state into lvi::joint_state_t. It never reads a clock: the loop tells it the time
+// plant's state into lvi::joint_state_t. It is the robot side's one endpoint on the bus, for the
+// Bullet plant (plant/plant_loop.cc) and for any robot bridge (installed as lvictl::lvi_robot_side,
+// docs/HARDWARE.md): no Bullet, the robot's state comes in as a plant::RobotState. It never reads a clock: the loop tells it the time
 // (set_now) before it calls lcm.handle*(). It never throws through LCM's C callback.
 //
 // Every command message goes through the one checked reader, lvi::wire::CommandReader
@@ -28,16 +30,16 @@
 #include "lvi/joint_state_t.hpp"
 #include "lvi/wire_auth.h"
 #include "lvi/wire_view.h"
-#include "plant/bullet_plant.h"
 #include "plant/command_filter.h"
+#include "plant/robot_state.h"
 
 namespace lvi::plant {
 
-// Fills msg from the plant and filter state. `seq` is the state's sequence number, flags the
-// FLAG_* bits, wall_utime the publication time (CLOCK_REALTIME, us). Resizes msg's arrays to n
-// (no allocation once they have that size).
+// Fills msg from the robot's measured state and the filter's state. `seq` is the state's sequence
+// number, flags the FLAG_* bits, wall_utime the publication time (CLOCK_REALTIME, us). Resizes
+// msg's arrays to the robot's joint count (no allocation once they have that size).
 // unauthenticated: messages dropped by the MAC check so far.
-void FillState(const BulletPlant& plant, const CommandFilter& filter, int64_t seq,
+void FillState(const RobotState& robot, const CommandFilter& filter, int64_t seq,
                int32_t flags, int64_t wall_utime, int64_t unauthenticated,
                lvi::joint_state_t& msg);
 
@@ -51,8 +53,9 @@ struct AdapterCounters {
 
 class PlantLcmAdapter {
  public:
-  // Subscribes to command_channel on lcm. The filter, plant and auth must outlive the adapter.
-  PlantLcmAdapter(lcm::LCM& lcm, const BulletPlant& plant, CommandFilter& filter,
+  // Subscribes to command_channel on lcm, for an arm of num_joints joints (>= 1, else
+  // std::invalid_argument). The filter and auth must outlive the adapter.
+  PlantLcmAdapter(lcm::LCM& lcm, int num_joints, CommandFilter& filter,
                   const wire::Authenticator& auth, const std::string& state_channel,
                   const std::string& command_channel, double log_interval = 1.0);
   ~PlantLcmAdapter();
@@ -72,7 +75,7 @@ class PlantLcmAdapter {
 
   // Publishes the state with the given seq and flags (adds FLAG_COMMAND_REJECTED when the last
   // offered command was rejected). Returns LCM's publish status (0 = ok).
-  int PublishState(int64_t seq, int32_t flags, int64_t wall_utime);
+  int PublishState(const RobotState& robot, int64_t seq, int32_t flags, int64_t wall_utime);
 
   const AdapterCounters& counters() const { return counters_; }
   const lvi::joint_state_t& last_state() const { return state_msg_; }
@@ -83,7 +86,6 @@ class PlantLcmAdapter {
   bool LogDue();
 
   lcm::LCM& lcm_;
-  const BulletPlant& plant_;
   CommandFilter& filter_;
   const wire::Authenticator& auth_;
   std::string state_channel_;

@@ -17,6 +17,12 @@ double MonoNow() { return clock::MonotonicS(); }
 
 }  // namespace
 
+RobotState StateOf(const BulletPlant& plant) {
+  const int64_t utime =
+      plant.step_count() * static_cast<int64_t>(plant.settings().dt * 1e6 + 0.5);
+  return RobotState{utime, plant.q(), plant.qd(), plant.applied_tau()};
+}
+
 int32_t StepFlags(const StepInfo& info) {
   int32_t f = 0;
   if (info.torque_saturated) f |= lvi::joint_state_t::FLAG_TORQUE_SATURATED;
@@ -39,9 +45,10 @@ void Account(const StepInfo& info, LoopCounters& c) {
   if (info.at_position_limit) ++c.limit_steps;
 }
 
-void Publish(PlantLcmAdapter& adapter, int64_t seq, int32_t flags, LoopCounters& c) {
+void Publish(PlantLcmAdapter& adapter, const BulletPlant& plant, int64_t seq, int32_t flags,
+             LoopCounters& c) {
   ++c.published;
-  if (adapter.PublishState(seq, flags, clock::WallUs()) != 0) ++c.publish_errors;
+  if (adapter.PublishState(StateOf(plant), seq, flags, clock::WallUs()) != 0) ++c.publish_errors;
 }
 
 }  // namespace
@@ -50,7 +57,7 @@ LoopCounters RunPlantLoop(lcm::LCM& lcm, BulletPlant& plant, const model::Model&
                           CommandFilter& filter, const LoopSettings& settings,
                           const std::atomic<bool>& stop) {
   LoopCounters c;
-  PlantLcmAdapter adapter(lcm, plant, filter, settings.auth, settings.state_channel,
+  PlantLcmAdapter adapter(lcm, plant.nq(), filter, settings.auth, settings.state_channel,
                           settings.command_channel, settings.log_interval);
   SafeStop safe_stop(model, plant.settings().dt, settings.safe_stop);
   const double wall0 = MonoNow();
@@ -60,7 +67,7 @@ LoopCounters RunPlantLoop(lcm::LCM& lcm, BulletPlant& plant, const model::Model&
   if (settings.mode == LoopMode::kLockstep) {
     adapter.set_current_state_seq(seq);
     adapter.set_now(MonoNow());
-    Publish(adapter, seq, flags, c);
+    Publish(adapter, plant, seq, flags, c);
     double t_pub = MonoNow();
     while (!Done(settings, plant, stop)) {
       const double now = MonoNow();
@@ -68,7 +75,7 @@ LoopCounters RunPlantLoop(lcm::LCM& lcm, BulletPlant& plant, const model::Model&
       if (!adapter.answered()) {
         const double remaining = settings.republish_timeout - (now - t_pub);
         if (remaining <= 0.0) {
-          Publish(adapter, seq, flags | lvi::joint_state_t::FLAG_REPUBLISHED, c);
+          Publish(adapter, plant, seq, flags | lvi::joint_state_t::FLAG_REPUBLISHED, c);
           ++c.republished;
           t_pub = MonoNow();
           continue;
@@ -82,13 +89,13 @@ LoopCounters RunPlantLoop(lcm::LCM& lcm, BulletPlant& plant, const model::Model&
       flags = StepFlags(info);
       ++seq;
       adapter.set_current_state_seq(seq);
-      Publish(adapter, seq, flags, c);
+      Publish(adapter, plant, seq, flags, c);
       t_pub = MonoNow();
     }
   } else {
     const double period = plant.settings().dt;
     adapter.set_now(MonoNow());
-    Publish(adapter, seq, flags, c);
+    Publish(adapter, plant, seq, flags, c);
     double next = MonoNow() + period;
     while (!Done(settings, plant, stop)) {
       clock::SleepUntilNs(static_cast<int64_t>(next * 1e9),
@@ -113,7 +120,7 @@ LoopCounters RunPlantLoop(lcm::LCM& lcm, BulletPlant& plant, const model::Model&
       flags = StepFlags(info);
       if (standstill) flags |= lvi::joint_state_t::FLAG_STANDSTILL;
       ++seq;
-      Publish(adapter, seq, flags, c);
+      Publish(adapter, plant, seq, flags, c);
       next += period;
       const double after = MonoNow();
       if (after > next) {

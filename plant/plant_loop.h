@@ -29,6 +29,7 @@
 #include "lvi/wire_auth.h"
 #include "plant/bullet_plant.h"
 #include "plant/command_filter.h"
+#include "plant/robot_state.h"
 #include "plant/safe_stop.h"
 
 namespace lvi::plant {
@@ -78,6 +79,10 @@ LoopCounters RunPlantLoop(lcm::LCM& lcm, BulletPlant& plant, const model::Model&
 
 // One JSON object on one line (no trailing newline) with every counter.
 std::string CountersJson(const LoopCounters& c, LoopMode mode);
+
+// The Bullet plant's measured state as the adapter publishes it (plant/robot_state.h): time =
+// steps x dt in whole microseconds; the vectors are the plant's own (valid until its next Step).
+RobotState StateOf(const BulletPlant& plant);
 
 // The joint_state_t FLAG_* bits of a step (FLAG_TORQUE_SATURATED, FLAG_AT_POSITION_LIMIT).
 int32_t StepFlags(const StepInfo& info);

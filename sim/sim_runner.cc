@@ -218,7 +218,7 @@ void RunDirect(const Plan& plan, const SimSettings& s, control::Controller& ctl,
   const auto t0 = SteadyClock::now();
   int32_t flags = 0;
   for (int64_t k = 0;; ++k) {
-    plant::FillState(plant, filter, k, flags, s.measure_timing ? WallUs() : 0, 0, state);
+    plant::FillState(plant::StateOf(plant), filter, k, flags, s.measure_timing ? WallUs() : 0, 0, state);
     log.Write(state_ch, state, s.measure_timing ? state.publish_wall_utime : state.utime);
     metrics.OnState(wire::ViewOf(state), 0);
     if (k == plan.steps) break;  // the final state is published, not answered

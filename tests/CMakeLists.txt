@@ -16,7 +16,7 @@ endfunction()
 include(${LVI_SOURCE_DIR}/cmake/LviTestHelpers.cmake)
 # Copies of the per-tick libraries with Eigen's allocation guard compiled in, for the allocation
 # tests only (dependencies first: each copy links the copies of the ones before it).
-foreach(_lib lvi_model lvi_qp lvi_control lvi_plant_core)
+foreach(_lib lvi_model lvi_qp lvi_control lvi_robot_core lvi_plant_core)
   lvi_nomalloc_copy(${_lib})
 endforeach()
 

@@ -72,7 +72,7 @@ class CommandLengthTest : public ::testing::Test {
 };
 
 TEST_F(CommandLengthTest, LyingLengthFieldsAreMalformedNotExceptions) {
-  PlantLcmAdapter adapter(lcm_, plant_, filter_, auth_, lvi::kStateChannel, lvi::kCommandChannel, 1e300);
+  PlantLcmAdapter adapter(lcm_, plant_.nq(), filter_, auth_, lvi::kStateChannel, lvi::kCommandChannel, 1e300);
   const std::vector<int32_t> lengths = {-1, -6, 0x7fffffff, 1 << 26, 1000000, 7, 5, 0};
   for (int32_t n : lengths) {
     const std::vector<uint8_t> b = WithLength(n);
@@ -90,7 +90,7 @@ TEST_F(CommandLengthTest, LyingLengthFieldsAreMalformedNotExceptions) {
 }
 
 TEST_F(CommandLengthTest, AWellFormedCommandOfAnotherJointCountIsAJointCountRejection) {
-  PlantLcmAdapter adapter(lcm_, plant_, filter_, auth_, lvi::kStateChannel, lvi::kCommandChannel, 1e300);
+  PlantLcmAdapter adapter(lcm_, plant_.nq(), filter_, auth_, lvi::kStateChannel, lvi::kCommandChannel, 1e300);
   lvi::joint_command_t c{};
   c.session_id = 9;
   c.num_joints = 7;

@@ -37,7 +37,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   lvi::wire::Key key{};
   for (size_t i = 0; i < key.size(); ++i) key[i] = static_cast<uint8_t>(0xA5 ^ i);
   const lvi::wire::Authenticator auth(key);
-  lvi::plant::PlantLcmAdapter adapter(w.lcm, w.plant, filter, auth, "FUZZ_STATE", "FUZZ_COMMAND", 1e300);
+  lvi::plant::PlantLcmAdapter adapter(w.lcm, w.plant.nq(), filter, auth, "FUZZ_STATE", "FUZZ_COMMAND", 1e300);
   const lvi::fuzz::Messages m = lvi::fuzz::Split(data, size);
   double t = 0.0;
   int64_t signed_parts = 0;

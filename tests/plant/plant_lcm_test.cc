@@ -211,7 +211,7 @@ TEST_F(PlantLcmTest, RejectedCommandsAreCountedAndFlagged) {
 
 TEST_F(PlantLcmTest, MalformedMessagesAreCountedAndDoNotStopTheAdapter) {
   const wire::Authenticator insecure;
-  PlantLcmAdapter adapter(lcm_, plant_, filter_, insecure, lvi::kStateChannel, lvi::kCommandChannel, 0.0);
+  PlantLcmAdapter adapter(lcm_, plant_.nq(), filter_, insecure, lvi::kStateChannel, lvi::kCommandChannel, 0.0);
   lvi::joint_command_t c{};
   c.utime = 0;
   c.seq = 0;
@@ -226,7 +226,7 @@ TEST_F(PlantLcmTest, MalformedMessagesAreCountedAndDoNotStopTheAdapter) {
   lcm_.publish(lvi::kCommandChannel, buf.data(), static_cast<unsigned>(buf.size() / 2));
   // Wrong fingerprint: a state message on the command channel, and a flipped hash byte.
   lvi::joint_state_t s{};
-  FillState(plant_, filter_, 0, 0, 0, 0, s);
+  FillState(StateOf(plant_), filter_, 0, 0, 0, 0, s);
   lcm_.publish(lvi::kCommandChannel, &s);
   std::vector<uint8_t> bad = buf;
   bad[0] ^= 0xFF;
@@ -248,7 +248,7 @@ TEST_F(PlantLcmTest, StateMessageCarriesPlantState) {
   tau[1] = 1000.0;  // saturates
   plant_.Step(tau);
   lvi::joint_state_t s{};
-  FillState(plant_, filter_, 3, 2, 123, 0, s);
+  FillState(StateOf(plant_), filter_, 3, 2, 123, 0, s);
   EXPECT_EQ(s.seq, 3);
   EXPECT_EQ(s.flags, 2);
   EXPECT_EQ(s.publish_wall_utime, 123);

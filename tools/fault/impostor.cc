@@ -1,6 +1,8 @@
-// lvi_fault impostor [--session ID] [--tau T] [--rate HZ] [--duration S] [--num-joints N]
+// lvi_fault impostor [--session ID] [--plant-session ID] [--tau T] [--rate HZ] [--duration S]
+//                    [--num-joints N]
 //   A second controller: publishes well-formed commands (tau = T on every joint) of its own
-//   session on the command channel. Prints {"impostor": {sent, session_id, tau}}.
+//   session on the command channel, for plant run --plant-session (0: none; a forger that read
+//   the run id off the states, which are not secret, gives it so that only the MAC stops it). Prints {"impostor": {sent, session_id, tau}}.
 #include <iostream>
 #include <memory>
 #include <stdexcept>
@@ -16,6 +18,7 @@ namespace {
 
 struct ImpostorOptions {
   int64_t session = 0x5eedbad;
+  int64_t plant_session = 0;
   double tau = 50.0, rate = 1000.0, duration = 2.0;
   int n = 6;
 };
@@ -26,6 +29,7 @@ int RunImpostor(const CommonOptions& c, const ImpostorOptions& o) {
   if (o.rate <= 0 || o.rate > 10000) throw std::runtime_error("--rate: expected (0, 10000] Hz");
   lvi::joint_command_t cmd{};
   cmd.session_id = o.session;
+  cmd.plant_session_id = o.plant_session;
   cmd.num_joints = o.n;
   cmd.tau.assign(static_cast<std::size_t>(o.n), o.tau);
   int64_t sent = 0;
@@ -54,6 +58,8 @@ Subcommand AddImpostor(CLI::App& app, CommonOptions& c) {
   CLI::App* s = app.add_subcommand("impostor", "a second controller on the command channel");
   AddCommonOptions(s, c, true);
   s->add_option("--session", o->session, "session id")->capture_default_str();
+  s->add_option("--plant-session", o->plant_session, "plant run id the commands carry (0: none)")
+      ->capture_default_str();
   s->add_option("--tau", o->tau, "torque on every joint, N*m")->capture_default_str();
   s->add_option("--rate", o->rate, "Hz")->capture_default_str();
   s->add_option("--duration", o->duration, "s")->check(CLI::PositiveNumber)->capture_default_str();
