@@ -8,8 +8,9 @@
 // The robot here is examples/sim_robot.h (the model's own dynamics, semi-implicit Euler); a real
 // one would be franka::Robot with franka::Torques. The run is the scenario's whole task; at the
 // end one line reports it, and the exit status says whether it met the paper's bounds:
-//   completed (Controller::Finished), max EE error <= 1e-4 m (the paper's tracking bound,
-//   docs/PAPER.md), no fallback tick, and no heap allocation inside any callback (counted at
+//   completed (Controller::Finished), max EE error <= 1e-4 m (the paper's tracking bound; the
+//   error of the simulated arm's own q against the task's r_d(t), not of the state the
+//   controller was fed), no fallback tick, and no heap allocation inside any callback (counted at
 //   the malloc level: alloc_count.h).
 // Usage: embed_step SCENARIO [--realtime]   (SCENARIO: a TOML file or a name in the data
 // directory's scenarios/; --realtime paces the loop at the scenario's rate on CLOCK_MONOTONIC,
@@ -111,6 +112,8 @@ int Run(const std::string& scenario_name, bool realtime) {
   lvi::control::JointState js;
   js.q = Eigen::VectorXd::Zero(model.nq);
   js.qd = Eigen::VectorXd::Zero(model.nq);
+  Eigen::VectorXd js_true = Eigen::VectorXd::Zero(model.nq);  // the robot's q (the error's oracle)
+  lvi::model::Data data(model);
   Tally tally;
   const int n = model.nq;
   const int64_t ticks = robot.control([&](const RobotState& s, double /*period_s*/) {
@@ -118,6 +121,7 @@ int Run(const std::string& scenario_name, bool realtime) {
     for (int i = 0; i < n; ++i) {
       js.q[i] = s.q[static_cast<size_t>(i)];
       js.qd[i] = s.dq[static_cast<size_t>(i)];
+      js_true[i] = s.q[static_cast<size_t>(i)];
     }
     js.t = s.time_s;
     js.seq = s.seq;
@@ -127,7 +131,11 @@ int Run(const std::string& scenario_name, bool realtime) {
     } else {
       const lvi::control::Command& cmd = controller.Step(js, s.time_s);
       for (int i = 0; i < n; ++i) out.tau[static_cast<size_t>(i)] = cmd.tau[i];
-      if (cmd.status.ee_error > tally.max_ee_error) tally.max_ee_error = cmd.status.ee_error;
+      // The error of the arm itself, not of the state the controller was given: r_d(t) against
+      // the end point at the robot's own q this period.
+      lvi::model::ComputeKinematics(model, data, controller.frame_id(), js_true);
+      const double e = (cmd.status.ee_reference - data.p).norm();
+      if (e > tally.max_ee_error) tally.max_ee_error = e;
       if (cmd.status.fallback) ++tally.fallbacks;
     }
     example::ArmAllocCounter(false);
@@ -138,7 +146,7 @@ int Run(const std::string& scenario_name, bool realtime) {
   const bool counted = example::MallocIsInterposed();
   const bool ok = tally.max_ee_error <= kPaperEeBound && tally.fallbacks == 0 &&
                   tally.allocations == 0 && counted && ticks > 1;
-  std::printf("embed_step: scenario=%s scheme=%s ticks=%lld completed=yes max_ee_error_m=%.3g "
+  std::printf("embed_step: scenario=%s scheme=%s ticks=%lld completed=yes max_ee_error_m=%.4g "
               "(bound %.0e) fallbacks=%lld callback_allocations=%ld (malloc counted: %s) -> %s\n",
               scenario.name.c_str(), controller.scheme().c_str(), static_cast<long long>(ticks),
               tally.max_ee_error, kPaperEeBound, static_cast<long long>(tally.fallbacks),
