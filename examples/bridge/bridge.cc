@@ -143,12 +143,13 @@ struct BridgeCounters {
 int Run(const Options& o) {
   namespace plant = lvi::plant;
   const lvi::wire::Authenticator auth = lvi::wire::Authenticator::FromOptions(o.key_file, o.insecure);
-  if (!auth.secure()) std::fprintf(stderr, "%s\n", lvi::wire::InsecureWarning("bridge").c_str());
   const lvi::model::Model model = lvi::model::LoadUrdfFile(o.urdf);
   if (static_cast<int>(o.q0.size()) != model.nq) {
     throw UsageError("--q0 has " + std::to_string(o.q0.size()) + " values, the arm has " +
                      std::to_string(model.nq) + " joints");
   }
+  // After the inputs were checked, so that a bad one gives exactly one line.
+  if (!auth.secure()) std::fprintf(stderr, "%s\n", lvi::wire::InsecureWarning("bridge").c_str());
   const double dt = 1.0 / o.rate;
   example::SimRobot robot(model, Eigen::Map<const Eigen::VectorXd>(o.q0.data(), model.nq), dt,
                           o.drive_gravity_comp);
