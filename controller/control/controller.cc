@@ -66,8 +66,13 @@ struct Controller::Impl {
       }
     }
     task = LineTask(LineStart(model, s), s.line_delta, s.duration);
-    rot_task = OrientationTask(model::FramePose(model, data, frame_id, q0).linear(),
-                               s.task_rotation, s.duration);
+    const Eigen::Isometry3d X0 = model::FramePose(model, data, frame_id, q0);
+    rot_task = OrientationTask(X0.linear(), s.task_rotation, s.duration);
+    if (s.path == Scenario::Path::kWaypoints) {
+      waypoints = WaypointPath(X0.translation(), X0.linear(), s.waypoints);
+    } else if (s.path == Scenario::Path::kCircle) {
+      circle = CirclePath(X0.translation(), X0.linear(), s.circle);
+    }
     q_ref.setZero(n);
     qd_ref.setZero(n);
     x_prev.setZero(n);
@@ -212,9 +217,8 @@ struct Controller::Impl {
       Finish();
       return cmd;
     }
-    qref = task.At(t);
+    Reference(t, qref, rot_ref);
     const TaskReference& ref = qref;
-    rot_ref = rot_task.At(t);
     line_ref = ref;
     st.ee_position = data.p;
     st.ee_reference = ref.r;
@@ -281,6 +285,18 @@ struct Controller::Impl {
     }
     Finish();
     return cmd;
+  }
+
+  // The reference at task time t from the scenario's path table.
+  void Reference(double t, TaskReference& pos, OrientationReference& rot) const {
+    switch (scenario.path) {
+      case Scenario::Path::kLine:
+        pos = task.At(t);
+        rot = rot_task.At(t);
+        return;
+      case Scenario::Path::kWaypoints: waypoints.At(t, pos, rot); return;
+      case Scenario::Path::kCircle: circle.At(t, pos, rot); return;
+    }
   }
 
   // The scheme's QP into `qp`. A position task is qp::BuildQp's exactly. Orientation and pose
@@ -481,6 +497,8 @@ struct Controller::Impl {
   qp::PseudoinverseSolver pinv;
   TaskReference qref;  // this tick's reference; the schemes read its qp::TaskReference part
   LineTask task;
+  WaypointPath waypoints;  // [waypoints]
+  CirclePath circle;       // [circle]
   Eigen::VectorXd q0, q_ref, qd_ref, x_prev, x_band, x, xdot, qdd_cmd, last_q, relax_lo, relax_hi,
       relax_target;
 
@@ -510,6 +528,9 @@ void Controller::Reset() { impl_->Reset(); }
 const model::Model& Controller::model() const { return impl_->model; }
 const Scenario& Controller::scenario() const { return impl_->scenario; }
 const LineTask& Controller::task() const { return impl_->task; }
+void Controller::Reference(double t, TaskReference& pos, OrientationReference& rot) const {
+  impl_->Reference(t, pos, rot);
+}
 const std::string& Controller::scheme() const { return impl_->scheme_name; }
 bool Controller::velocity_level() const { return impl_->velocity; }
 int Controller::num_joints() const { return impl_->model.nq; }

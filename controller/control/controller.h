@@ -156,7 +156,10 @@ class Controller {
 
   const model::Model& model() const;
   const Scenario& scenario() const;
-  const LineTask& task() const;
+  const LineTask& task() const;  // [line] (a zero-length line at the start for other paths)
+  // The reference at task time t (s) from the scenario's path ([line], [waypoints], [circle]):
+  // what Step tracks. Allocation-free.
+  void Reference(double t, TaskReference& pos, OrientationReference& rot) const;
   const std::string& scheme() const;
   bool velocity_level() const;  // mke, mvn, pinv_mvn
   int num_joints() const;

@@ -42,6 +42,10 @@ void CheckMeasured(const model::Model& model, const Eigen::VectorXd& q) {
 ResumePlan PlanResume(const model::Model& model, const Scenario& original,
                       const Eigen::VectorXd& q_measured) {
   CheckMeasured(model, q_measured);
+  if (original.path != Scenario::Path::kLine) {
+    throw ScenarioError("resume: scenario " + original.name +
+                        ": only a [line] task can be resumed (waypoints and circles cannot)");
+  }
   Eigen::Vector3d start0;
   try {
     start0 = LineStart(model, original);

@@ -1,5 +1,6 @@
 #include "controller/control/scenario.h"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -59,6 +60,93 @@ void ParseLine(const Parser& P, const toml::table& t, Scenario& s) {
     }
   }
   if (!have_delta) P.Fail("line.delta", "missing");
+}
+
+std::vector<Eigen::Vector3d> Vectors3(const Parser& P, const toml::node& node, const std::string& key) {
+  const toml::array* a = node.as_array();
+  if (a == nullptr || a->empty()) P.Fail(key, "expected a non-empty array of [x, y, z] arrays");
+  std::vector<Eigen::Vector3d> out;
+  for (size_t i = 0; i < a->size(); ++i) {
+    out.push_back(Vector3(P, *a->get(i), key + "[" + std::to_string(i) + "]"));
+  }
+  return out;
+}
+
+void ParseWaypoints(const Parser& P, const toml::table& t, Scenario& s) {
+  bool have_points = false, have_times = false;
+  WaypointSpec& w = s.waypoints;
+  for (const auto& [k, node] : t) {
+    const std::string key(k.str());
+    const std::string full = "waypoints." + key;
+    if (key == "points") {
+      w.points = Vectors3(P, node, full);
+      have_points = true;
+    } else if (key == "times") {
+      w.times = P.Numbers(node, full);
+      have_times = true;
+    } else if (key == "rotations") {
+      w.rotations = Vectors3(P, node, full);
+    } else {
+      P.Unknown(full, "points, times, rotations");
+    }
+  }
+  if (!have_points) P.Fail("waypoints.points", "missing");
+  if (!have_times) P.Fail("waypoints.times", "missing");
+  if (w.times.size() != w.points.size()) {
+    P.Fail("waypoints.times", "expected one time per point (" + std::to_string(w.points.size()) +
+                                  "), got " + std::to_string(w.times.size()));
+  }
+  double last = 0.0;
+  for (size_t i = 0; i < w.times.size(); ++i) {
+    if (!(w.times[i] > last)) {
+      P.Fail("waypoints.times", "expected times > 0 and strictly increasing, got " +
+                                    Parser::Format(w.times[i]) + " after " + Parser::Format(last));
+    }
+    last = w.times[i];
+  }
+  if (!w.rotations.empty() && w.rotations.size() != w.points.size()) {
+    P.Fail("waypoints.rotations", "expected one rotation per point (" +
+                                      std::to_string(w.points.size()) + "), got " +
+                                      std::to_string(w.rotations.size()));
+  }
+}
+
+void ParseCircle(const Parser& P, const toml::table& t, Scenario& s) {
+  bool have_center = false, have_normal = false, have_turns = false, have_period = false,
+       have_ramp = false;
+  CircleSpec& c = s.circle;
+  for (const auto& [k, node] : t) {
+    const std::string key(k.str());
+    const std::string full = "circle." + key;
+    if (key == "center") {
+      c.center = Vector3(P, node, full);
+      have_center = true;
+    } else if (key == "normal") {
+      c.normal = Vector3(P, node, full);
+      if (!(c.normal.norm() > 1e-9)) P.Fail(full, "expected a non-zero vector");
+      have_normal = true;
+    } else if (key == "turns") {
+      c.turns = P.Positive(node, full);
+      have_turns = true;
+    } else if (key == "period") {
+      c.period = P.Positive(node, full);
+      have_period = true;
+    } else if (key == "ramp") {
+      c.ramp = P.Positive(node, full);
+      have_ramp = true;
+    } else {
+      P.Unknown(full, "center, normal, turns, period, ramp");
+    }
+  }
+  if (!have_center) P.Fail("circle.center", "missing");
+  if (!have_normal) P.Fail("circle.normal", "missing");
+  if (!have_turns) P.Fail("circle.turns", "missing");
+  if (!have_period) P.Fail("circle.period", "missing");
+  if (!have_ramp) c.ramp = std::min(c.period, c.turns * c.period);
+  if (c.ramp > c.turns * c.period) {
+    P.Fail("circle.ramp", "expected a value <= turns * period = " +
+                              Parser::Format(c.turns * c.period) + " s, got " + Parser::Format(c.ramp));
+  }
 }
 
 void ParseTask(const Parser& P, const toml::table& t, Scenario& s) {
@@ -241,6 +329,39 @@ void ParseSolver(const Parser& P, const toml::table& t, Scenario& s) {
   }
 }
 
+// Exactly one reference table, and its keys consistent with [task] and the duration.
+void CheckPathTables(const Parser& P, const std::vector<std::string>& paths, bool have_rotation,
+                     const Scenario& s) {
+  if (paths.empty()) P.Fail("line", "missing: expected one of [line], [waypoints], [circle]");
+  if (paths.size() > 1) {
+    P.Fail(paths[1], "expected one of [line], [waypoints], [circle], got both [" + paths[0] +
+                         "] and [" + paths[1] + "]");
+  }
+  if (s.path != Scenario::Path::kLine && have_rotation) {
+    P.Fail("task.rotation", "only with [line] (the waypoints give their own rotations)");
+  }
+  const bool oriented = s.task_type != "position";
+  if (s.path == Scenario::Path::kWaypoints) {
+    if (oriented && s.waypoints.rotations.empty()) {
+      P.Fail("waypoints.rotations", "missing (required for an orientation or pose task)");
+    }
+    if (!oriented && !s.waypoints.rotations.empty()) {
+      P.Fail("waypoints.rotations", "not allowed for a position task");
+    }
+    if (s.waypoints.times.back() > s.duration) {
+      P.Fail("waypoints.times", "the last time " + Parser::Format(s.waypoints.times.back()) +
+                                    " s is after duration = " + Parser::Format(s.duration) + " s");
+    }
+  }
+  if (s.path == Scenario::Path::kCircle) {
+    const double end = s.circle.turns * s.circle.period + s.circle.ramp;
+    if (end > s.duration) {
+      P.Fail("circle", "turns * period + ramp = " + Parser::Format(end) +
+                           " s is longer than duration = " + Parser::Format(s.duration) + " s");
+    }
+  }
+}
+
 }  // namespace
 
 bool IsKnownScheme(const std::string& name) {
@@ -261,7 +382,8 @@ Scenario ParseScenario(const std::string& toml_text, const std::string& base_dir
 
   Scenario s;
   s.urdf = paths::DefaultUrdf();
-  bool have_name = false, have_q0 = false, have_line = false, have_duration = false;
+  bool have_name = false, have_q0 = false, have_duration = false, have_rotation = false;
+  std::vector<std::string> paths;  // the reference tables given
   for (const auto& [k, node] : root) {
     const std::string key(k.str());
     if (key == "name") {
@@ -299,9 +421,19 @@ Scenario ParseScenario(const std::string& toml_text, const std::string& base_dir
       }
     } else if (key == "line") {
       ParseLine(P, P.Table(node, key), s);
-      have_line = true;
+      s.path = Scenario::Path::kLine;
+      paths.push_back(key);
+    } else if (key == "waypoints") {
+      ParseWaypoints(P, P.Table(node, key), s);
+      s.path = Scenario::Path::kWaypoints;
+      paths.push_back(key);
+    } else if (key == "circle") {
+      ParseCircle(P, P.Table(node, key), s);
+      s.path = Scenario::Path::kCircle;
+      paths.push_back(key);
     } else if (key == "task") {
       ParseTask(P, P.Table(node, key), s);
+      have_rotation = P.Table(node, key).contains("rotation");
     } else if (key == "bounds") {
       ParseBounds(P, P.Table(node, key), s);
     } else if (key == "obstacle") {
@@ -314,13 +446,13 @@ Scenario ParseScenario(const std::string& toml_text, const std::string& base_dir
       ParseSolver(P, P.Table(node, key), s);
     } else {
       P.Unknown(key, "name, urdf, frame, q0, duration, hold, rate_hz, scheme, "
-                  "line, task, bounds, obstacle, gains, limits, solver");
+                  "line, waypoints, circle, task, bounds, obstacle, gains, limits, solver");
     }
   }
   if (!have_name) P.Fail("name", "missing");
   if (!have_q0) P.Fail("q0", "missing");
-  if (!have_line) P.Fail("line", "missing");
   if (!have_duration) P.Fail("duration", "missing");
+  CheckPathTables(P, paths, have_rotation, s);
   return s;
 }
 

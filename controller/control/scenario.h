@@ -14,7 +14,17 @@
 //   hold      = 0.5                           s, >= 0, optional (default 0): time after T
 //   rate_hz   = 1000.0                        Hz, in [1, 10000], optional (default 1000)
 //   scheme    = "mtn"                         optional (default "mtn"); see kSchemeNames
+//   The reference comes from exactly one of [line], [waypoints], [circle] (two, or none, is an
+//   error; control::ReferencePath, path.h):
 //   [line]    start = "fk" | [x, y, z] (m);  delta = [dx, dy, dz] (m)
+//   [waypoints] points = [[x, y, z], ...] (m, base frame), times = [t1, ...] (s, strictly
+//             increasing, one per point, last <= duration), rotations = [[rx, ry, rz], ...] (rad,
+//             base-frame rotation vectors, one per point; required for orientation and pose
+//             tasks, not allowed for position tasks); control::WaypointPath
+//   [circle]  center = [x, y, z] (m), normal = [nx, ny, nz] (plane normal, rotation axis),
+//             turns (> 0), period (s per turn, > 0), ramp (s to speed up / slow down, optional,
+//             default min(period, turns * period)); turns * period + ramp <= duration;
+//             control::CirclePath
 //   [task]    optional: type = "position" (default, 3 rows) | "orientation" (3) | "pose" (6);
 //             frame = "link name" (the top-level frame; given both, [task]'s); rotation = [rx, ry, rz]
 //             (rad, base-frame rotation vector the orientation turns by over the task, default 0:
@@ -62,6 +72,7 @@
 
 #include <Eigen/Core>
 
+#include "controller/control/path.h"
 #include "model/arm_model.h"
 #include "qp/lvi_solver.h"
 #include "qp/schemes.h"
@@ -123,6 +134,12 @@ struct Scenario {
   std::string task_type = "position";                          // [task] type
   Eigen::Vector3d task_rotation = Eigen::Vector3d::Zero();     // [task] rotation, rad
   std::vector<double> q0;   // rad
+
+  // Which table gives the reference (exactly one in a file).
+  enum class Path { kLine, kWaypoints, kCircle };
+  Path path = Path::kLine;
+  WaypointSpec waypoints;  // [waypoints], when path == kWaypoints
+  CircleSpec circle;       // [circle], when path == kCircle
 
   bool line_start_fk = true;                              // start = "fk"
   Eigen::Vector3d line_start = Eigen::Vector3d::Zero();   // m, when !line_start_fk

@@ -1,5 +1,6 @@
 # Controller core, scenario files and the controller's LCM adapter.
 lvi_add_gtest(control_task_test SOURCES task_test.cc LIBS lvi_control)
+lvi_add_gtest(control_path_test SOURCES path_test.cc LIBS lvi_control)
 lvi_add_gtest(control_scenario_test SOURCES scenario_test.cc LIBS lvi_control)
 lvi_add_gtest(control_safety_test SOURCES safety_test.cc LIBS lvi_control)
 lvi_add_gtest(control_soft_task_test SOURCES soft_task_test.cc LIBS lvi_control)
