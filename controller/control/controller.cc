@@ -72,6 +72,8 @@ struct Controller::Impl {
       waypoints = WaypointPath(X0.translation(), X0.linear(), s.waypoints);
     } else if (s.path == Scenario::Path::kCircle) {
       circle = CirclePath(X0.translation(), X0.linear(), s.circle);
+    } else if (s.path == Scenario::Path::kTargets) {
+      targets = TargetPlanner(X0.translation(), s.targets);
     }
     q_ref.setZero(n);
     qd_ref.setZero(n);
@@ -217,6 +219,7 @@ struct Controller::Impl {
       Finish();
       return cmd;
     }
+    if (scenario.path == Scenario::Path::kTargets) PlanPendingTarget(t, q, qd);
     Reference(t, qref, rot_ref);
     const TaskReference& ref = qref;
     line_ref = ref;
@@ -224,6 +227,7 @@ struct Controller::Impl {
     st.ee_reference = ref.r;
     st.ee_error = (ref.r - data.p).norm();
     st.orientation_error = OrientationError(rot_ref.R, data.R).norm();
+    if (scenario.path == Scenario::Path::kTargets) UpdateTarget(t, st);
     if (obstacle) {
       st.clearance = obstacle->Clearance(q);
       if (st.clearance < counters.min_clearance) counters.min_clearance = st.clearance;
@@ -296,7 +300,77 @@ struct Controller::Impl {
         return;
       case Scenario::Path::kWaypoints: waypoints.At(t, pos, rot); return;
       case Scenario::Path::kCircle: circle.At(t, pos, rot); return;
+      case Scenario::Path::kTargets:
+        targets.At(t, pos);
+        rot = rot_task.At(0.0);  // the start orientation, held
+        return;
     }
+  }
+
+  TargetReject SubmitTarget(const Target& g, const char* frame) {
+    ++counters.targets_received;
+    const TargetReject why = CheckTarget(g, frame);
+    if (why != TargetReject::kNone) {
+      ++counters.targets_rejected[static_cast<size_t>(why)];
+      return why;
+    }
+    ++counters.targets_accepted;
+    last_target_seq = g.seq;
+    pending_target = g;
+    have_pending_target = true;
+    return why;
+  }
+
+  TargetReject CheckTarget(const Target& g, const char* frame) const {
+    if (!g.position.allFinite() || !g.rotation.allFinite() || !std::isfinite(g.max_speed) ||
+        !std::isfinite(g.max_acceleration)) {
+      return TargetReject::kNonFinite;
+    }
+    if (g.max_speed < 0.0 || g.max_acceleration < 0.0) return TargetReject::kBadLimit;
+    if (frame == nullptr || scenario.frame.compare(frame) != 0) return TargetReject::kUnknownFrame;
+    if (scenario.path != Scenario::Path::kTargets) return TargetReject::kNotTargets;
+    if (g.seq <= last_target_seq) return TargetReject::kOutOfOrder;
+    if (g.has_rotation) return TargetReject::kRotation;
+    return TargetReject::kNone;
+  }
+
+  // A target submitted since the last tick: planned from this tick's reference (or the measured
+  // p and J_v qd; TargetPlanner::Plan). data holds this tick's model terms. A plan from the
+  // measured state (the reference jumps to the arm: after a give-up or a fallback) restarts the
+  // joint references from the measured state too, as after (re)initialisation: the joint
+  // feedback must not pull back towards where the relaxed task had left them.
+  void PlanPendingTarget(double t, const Eigen::VectorXd& q, const Eigen::VectorXd& qd) {
+    if (!have_pending_target) return;
+    have_pending_target = false;
+    Eigen::Vector3d v = Eigen::Vector3d::Zero();
+    for (int k = 0; k < 3; ++k) {
+      for (int j = 0; j < model.nq; ++j) v[k] += data.J_pose(k, j) * qd[j];
+    }
+    if (targets.Plan(pending_target, t, data.p, v)) {
+      q_ref = q;
+      qd_ref = qd;
+      x_band = qd;
+    }
+  }
+
+  void UpdateTarget(double t, ControlStatus& st) {
+    const TargetState before = targets.state();
+    const TargetState now = targets.Update(t, data.p);
+    if (now != before && now == TargetState::kReached) {
+      const double s = targets.reached_after();
+      const int64_t k = counters.targets_reached++;
+      if (k < ControllerCounters::kReachTimes) {
+        counters.reach_s[static_cast<size_t>(k)] = s;
+        counters.reach_seq[static_cast<size_t>(k)] = targets.seq();
+      }
+      counters.sum_reach_s += s;
+      counters.max_reach_s = std::max(counters.max_reach_s, s);
+    } else if (now != before && now == TargetState::kGivenUp) {
+      ++counters.targets_given_up;
+    }
+    st.target_seq = targets.seq();
+    st.target_state = now;
+    st.target_distance = now == TargetState::kNone ? 0.0 : (targets.goal() - data.p).norm();
   }
 
   // The scheme's QP into `qp`. A position task is qp::BuildQp's exactly. Orientation and pose
@@ -499,6 +573,10 @@ struct Controller::Impl {
   LineTask task;
   WaypointPath waypoints;  // [waypoints]
   CirclePath circle;       // [circle]
+  TargetPlanner targets;   // [targets]
+  Target pending_target;   // submitted, planned at the next Step
+  bool have_pending_target = false;
+  int64_t last_target_seq = std::numeric_limits<int64_t>::min();
   Eigen::VectorXd q0, q_ref, qd_ref, x_prev, x_band, x, xdot, qdd_cmd, last_q, relax_lo, relax_hi,
       relax_target;
 
@@ -528,6 +606,9 @@ void Controller::Reset() { impl_->Reset(); }
 const model::Model& Controller::model() const { return impl_->model; }
 const Scenario& Controller::scenario() const { return impl_->scenario; }
 const LineTask& Controller::task() const { return impl_->task; }
+TargetReject Controller::SubmitTarget(const Target& target, const char* frame) {
+  return impl_->SubmitTarget(target, frame);
+}
 void Controller::Reference(double t, TaskReference& pos, OrientationReference& rot) const {
   impl_->Reference(t, pos, rot);
 }

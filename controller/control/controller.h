@@ -48,6 +48,7 @@
 // Determinism: the same sequence of (state, t) gives bit-identical commands (tau, x, qdd).
 // status.solve_us is the solver's own timing and is the only field that is not.
 
+#include <array>
 #include <cstdint>
 #include <limits>
 #include <memory>
@@ -56,6 +57,7 @@
 #include <Eigen/Core>
 
 #include "controller/control/scenario.h"
+#include "controller/control/target.h"
 #include "controller/control/task.h"
 #include "model/arm_model.h"
 #include "qp/lvi_solver.h"
@@ -109,6 +111,10 @@ struct ControlStatus {
   Eigen::Vector3d ee_reference = Eigen::Vector3d::Zero();  // m, r_d(t)
   double ee_error = 0.0;            // |r_d - p|, m
   double orientation_error = 0.0;   // |Log(R_d R^T)|, rad (R_d: the orientation reference)
+  // [targets]: the current target's seq (-1: none yet), state and |target - p| (m; 0: none).
+  int64_t target_seq = -1;
+  TargetState target_state = TargetState::kNone;
+  double target_distance = 0.0;
   Eigen::VectorXd x;                // QP solution (rad/s^2 or rad/s), n
   Eigen::VectorXd qdd;              // qdd_cmd used in the torque law, rad/s^2, n
 };
@@ -133,6 +139,14 @@ struct ControllerCounters {
   int max_iterations = 0;
   double max_tau_ratio = 0.0;      // max of ControlStatus::tau_ratio (before the clamp)
   double min_clearance = std::numeric_limits<double>::infinity();  // m, [obstacle] only
+  // [targets] (SubmitTarget): every target submitted, those planned, reached and given up, the
+  // rejected ones by reason (index: TargetReject), and the time from arrival to reached.
+  int64_t targets_received = 0, targets_accepted = 0, targets_reached = 0, targets_given_up = 0;
+  std::array<int64_t, static_cast<size_t>(TargetReject::kCount)> targets_rejected{};
+  double max_reach_s = 0.0, sum_reach_s = 0.0;
+  static constexpr int kReachTimes = 64;        // the first 64 reach times, in order
+  std::array<double, kReachTimes> reach_s{};    // s; reach_s[k] for the k-th reached target
+  std::array<int64_t, kReachTimes> reach_seq{}; // its seq
 };
 
 class Controller {
@@ -149,6 +163,13 @@ class Controller {
   // One control tick. No allocation, never throws, never returns a NaN or a torque beyond
   // the limit. The returned reference stays valid until the next Step or Reset.
   const Command& Step(const JointState& state, double t);
+
+  // [targets]: a new target for the task's frame `frame` (compared with the scenario's, no
+  // allocation). Checked (finite, limits >= 0, the frame, seq greater than the last accepted,
+  // a [targets] scenario, no rotation); a rejected target changes nothing but its counter. An
+  // accepted one is planned at the next Step's t. Returns the reason (kNone: accepted).
+  // Never throws, never allocates.
+  TargetReject SubmitTarget(const Target& target, const char* frame);
 
   // Forget the history: the next Step initialises from the measured state again, and the
   // solver's warm start is dropped.

@@ -41,7 +41,7 @@ QuinticSegment QuinticSegment::Make(double t0, double T, const Eigen::Vector3d& 
   q.c[2] = 0.5 * a0;
   q.c[3] = (20.0 * dp - (8.0 * v1 + 12.0 * v0) * T - (3.0 * a0 - a1) * T2) / (2.0 * T3);
   q.c[4] = (-30.0 * dp + (14.0 * v1 + 16.0 * v0) * T + (3.0 * a0 - 2.0 * a1) * T2) / (2.0 * T4);
-  q.c[5] = (12.0 * dp - 6.0 * (v1 + v0) * T - (a1 - a0) * T2) / (2.0 * T5);
+  q.c[5] = (12.0 * dp - 6.0 * (v1 + v0) * T + (a1 - a0) * T2) / (2.0 * T5);
   return q;
 }
 
@@ -161,39 +161,57 @@ CirclePath::CirclePath(const Eigen::Vector3d& start, const Eigen::Matrix3d& star
   if (!(radius_ > 1e-6)) Fail("circle: the start point is on the axis (radius < 1e-6 m)");
   e1_ = r / radius_;
   e2_ = n.cross(e1_);
-  rate_ = kTwoPi / spec.period;
-  ramp_ = spec.ramp;
-  total_ = kTwoPi * spec.turns;
-  end_time_ = spec.turns * spec.period + spec.ramp;
+  angle_.rate = kTwoPi / spec.period;
+  angle_.ramp = spec.ramp;
+  angle_.total = kTwoPi * spec.turns;
+}
+
+void RampProfile::Eval(double t, double& x, double& xd, double& xdd) const {
+  x = xd = xdd = 0.0;
+  if (!(total > 0.0) || !std::isfinite(t) || t <= 0.0) return;
+  const double end = end_time();
+  if (t >= end) {
+    x = total;
+    return;
+  }
+  // Speed-up over [0, ramp]: xd = rate sigma(u), x = rate ramp (u^6 - 3 u^5 + 2.5 u^4).
+  const auto up = [this](double tau, double& a, double& ad, double& add) {
+    const double u = tau / ramp;
+    double s = 0.0, sd = 0.0, sdd = 0.0;
+    Smoothstep5(u, s, sd, sdd);
+    const double u4 = u * u * u * u;
+    a = rate * ramp * u4 * (2.5 + u * (-3.0 + u));
+    ad = rate * s;
+    add = rate * sd / ramp;
+  };
+  if (t < ramp) {
+    up(t, x, xd, xdd);
+  } else if (t <= end - ramp) {
+    x = rate * (0.5 * ramp + (t - ramp));
+    xd = rate;
+  } else {
+    up(end - t, x, xd, xdd);
+    x = total - x;
+    xdd = -xdd;
+  }
+}
+
+RampProfile RampProfile::Fastest(double total, double max_rate, double max_accel) {
+  constexpr double kPeak = 1.875;  // max sigma' = 30 / 16
+  RampProfile p;
+  p.total = total > 0.0 ? total : 0.0;
+  p.rate = max_rate;
+  p.ramp = kPeak * max_rate / max_accel;
+  if (p.total < p.rate * p.ramp) {  // no room to cruise: total = rate * ramp = kPeak rate^2 / a
+    p.rate = std::sqrt(p.total * max_accel / kPeak);
+    p.ramp = p.rate > 0.0 ? kPeak * p.rate / max_accel : 1.0;
+    if (!(p.rate > 0.0)) p.rate = 1.0;
+  }
+  return p;
 }
 
 void CirclePath::Angle(double t, double& th, double& thd, double& thdd) const {
-  th = thd = thdd = 0.0;
-  if (!std::isfinite(t) || t <= 0.0) return;
-  if (t >= end_time_) {
-    th = total_;
-    return;
-  }
-  // Speed-up over [0, ramp]: thd = w_c sigma(x), th = w_c ramp (x^6 - 3 x^5 + 2.5 x^4).
-  const auto up = [this](double tau, double& a, double& ad, double& add) {
-    const double x = tau / ramp_;
-    double s = 0.0, sd = 0.0, sdd = 0.0;
-    Smoothstep5(x, s, sd, sdd);
-    const double x4 = x * x * x * x;
-    a = rate_ * ramp_ * x4 * (2.5 + x * (-3.0 + x));
-    ad = rate_ * s;
-    add = rate_ * sd / ramp_;
-  };
-  if (t < ramp_) {
-    up(t, th, thd, thdd);
-  } else if (t <= end_time_ - ramp_) {
-    th = rate_ * (0.5 * ramp_ + (t - ramp_));
-    thd = rate_;
-  } else {
-    up(end_time_ - t, th, thd, thdd);
-    th = total_ - th;
-    thdd = -thdd;
-  }
+  angle_.Eval(t, th, thd, thdd);
 }
 
 void CirclePath::At(double t, TaskReference& pos, OrientationReference& rot) const {

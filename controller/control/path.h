@@ -88,12 +88,28 @@ class WaypointPath {
   std::vector<double> angles_;             // N, rad
 };
 
+// A rest-to-rest scalar profile with smooth ramps: the rate speeds up from 0 to `rate` over
+// `ramp` s as rate * sigma(t / ramp) (sigma = Smoothstep5; the acceleration is continuous and
+// zero at both ends of the ramp, its peak 1.875 rate / ramp), cruises, and slows down
+// symmetrically, covering `total` (> 0) in end_time = total / rate + ramp. total >= rate * ramp
+// is required (else no cruise phase fits). The circle's angle and a target's path coordinate.
+struct RampProfile {
+  double rate = 1.0, ramp = 1.0, total = 0.0;
+  double end_time() const { return total > 0.0 ? total / rate + ramp : 0.0; }
+  // The value and its first two derivatives at t (t <= 0: 0; t >= end_time: total; at rest).
+  void Eval(double t, double& x, double& xd, double& xdd) const;
+  // The fastest profile covering `total` with a rate <= max_rate and an acceleration <=
+  // max_accel (peak 1.875 rate / ramp): cruise at max_rate when the distance allows, else a
+  // lower peak with no cruise. total = 0 gives end_time 0.
+  static RampProfile Fastest(double total, double max_rate, double max_accel);
+};
+
 class CirclePath {
  public:
   CirclePath() = default;
   CirclePath(const Eigen::Vector3d& start, const Eigen::Matrix3d& start_R, const CircleSpec& spec);
   void At(double t, TaskReference& pos, OrientationReference& rot) const;
-  double end_time() const { return end_time_; }
+  double end_time() const { return angle_.end_time(); }
   const Eigen::Vector3d& center() const { return center_; }  // c', in the plane
   double radius() const { return radius_; }
   // theta and its derivatives at t (rad, rad/s, rad/s^2).
@@ -103,7 +119,8 @@ class CirclePath {
   Eigen::Vector3d center_ = Eigen::Vector3d::Zero(), e1_ = Eigen::Vector3d::UnitX(),
                   e2_ = Eigen::Vector3d::UnitY();
   Eigen::Matrix3d R0_ = Eigen::Matrix3d::Identity();
-  double radius_ = 0.0, rate_ = 0.0, ramp_ = 1.0, total_ = 0.0, end_time_ = 0.0;
+  double radius_ = 0.0;
+  RampProfile angle_;
 };
 
 // The rest-to-rest quintic smoothstep on [0, 1]: s = 10 x^3 - 15 x^4 + 6 x^5 and its first two

@@ -149,6 +149,19 @@ void ParseCircle(const Parser& P, const toml::table& t, Scenario& s) {
   }
 }
 
+void ParseTargets(const Parser& P, const toml::table& t, Scenario& s) {
+  TargetDefaults& d = s.targets;
+  for (const auto& [k, node] : t) {
+    const std::string key(k.str());
+    const std::string full = "targets." + key;
+    if (key == "max_speed") d.max_speed = P.Positive(node, full);
+    else if (key == "max_acceleration") d.max_acceleration = P.Positive(node, full);
+    else if (key == "tolerance") d.tolerance = P.Positive(node, full);
+    else if (key == "give_up_after") d.give_up_after = P.NonNegative(node, full);
+    else P.Unknown(full, "max_speed, max_acceleration, tolerance, give_up_after");
+  }
+}
+
 void ParseTask(const Parser& P, const toml::table& t, Scenario& s) {
   for (const auto& [k, node] : t) {
     const std::string key(k.str());
@@ -332,9 +345,11 @@ void ParseSolver(const Parser& P, const toml::table& t, Scenario& s) {
 // Exactly one reference table, and its keys consistent with [task] and the duration.
 void CheckPathTables(const Parser& P, const std::vector<std::string>& paths, bool have_rotation,
                      const Scenario& s) {
-  if (paths.empty()) P.Fail("line", "missing: expected one of [line], [waypoints], [circle]");
+  if (paths.empty()) {
+    P.Fail("line", "missing: expected one of [line], [waypoints], [circle], [targets]");
+  }
   if (paths.size() > 1) {
-    P.Fail(paths[1], "expected one of [line], [waypoints], [circle], got both [" + paths[0] +
+    P.Fail(paths[1], "expected one of [line], [waypoints], [circle], [targets], got both [" + paths[0] +
                          "] and [" + paths[1] + "]");
   }
   if (s.path != Scenario::Path::kLine && have_rotation) {
@@ -431,6 +446,10 @@ Scenario ParseScenario(const std::string& toml_text, const std::string& base_dir
       ParseCircle(P, P.Table(node, key), s);
       s.path = Scenario::Path::kCircle;
       paths.push_back(key);
+    } else if (key == "targets") {
+      ParseTargets(P, P.Table(node, key), s);
+      s.path = Scenario::Path::kTargets;
+      paths.push_back(key);
     } else if (key == "task") {
       ParseTask(P, P.Table(node, key), s);
       have_rotation = P.Table(node, key).contains("rotation");
@@ -446,7 +465,7 @@ Scenario ParseScenario(const std::string& toml_text, const std::string& base_dir
       ParseSolver(P, P.Table(node, key), s);
     } else {
       P.Unknown(key, "name, urdf, frame, q0, duration, hold, rate_hz, scheme, "
-                  "line, waypoints, circle, task, bounds, obstacle, gains, limits, solver");
+                  "line, waypoints, circle, targets, task, bounds, obstacle, gains, limits, solver");
     }
   }
   if (!have_name) P.Fail("name", "missing");

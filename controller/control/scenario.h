@@ -14,8 +14,8 @@
 //   hold      = 0.5                           s, >= 0, optional (default 0): time after T
 //   rate_hz   = 1000.0                        Hz, in [1, 10000], optional (default 1000)
 //   scheme    = "mtn"                         optional (default "mtn"); see kSchemeNames
-//   The reference comes from exactly one of [line], [waypoints], [circle] (two, or none, is an
-//   error; control::ReferencePath, path.h):
+//   The reference comes from exactly one of [line], [waypoints], [circle], [targets] (two, or
+//   none, is an error; Controller::Reference):
 //   [line]    start = "fk" | [x, y, z] (m);  delta = [dx, dy, dz] (m)
 //   [waypoints] points = [[x, y, z], ...] (m, base frame), times = [t1, ...] (s, strictly
 //             increasing, one per point, last <= duration), rotations = [[rx, ry, rz], ...] (rad,
@@ -25,6 +25,11 @@
 //             turns (> 0), period (s per turn, > 0), ramp (s to speed up / slow down, optional,
 //             default min(period, turns * period)); turns * period + ramp <= duration;
 //             control::CirclePath
+//   [targets] streamed targets (control::TargetPlanner, target.h): the start position held until
+//             the first target arrives (Controller::SubmitTarget); all keys optional:
+//             max_speed (m/s, > 0, default 0.1), max_acceleration (m/s^2, > 0, default 0.5),
+//             tolerance (m, > 0, default 0.001: "reached"), give_up_after (s, >= 0, default 2:
+//             after the planned arrival). Orientation and pose tasks hold the start orientation.
 //   [task]    optional: type = "position" (default, 3 rows) | "orientation" (3) | "pose" (6);
 //             frame = "link name" (the top-level frame; given both, [task]'s); rotation = [rx, ry, rz]
 //             (rad, base-frame rotation vector the orientation turns by over the task, default 0:
@@ -73,6 +78,7 @@
 #include <Eigen/Core>
 
 #include "controller/control/path.h"
+#include "controller/control/target.h"
 #include "model/arm_model.h"
 #include "qp/lvi_solver.h"
 #include "qp/schemes.h"
@@ -136,10 +142,11 @@ struct Scenario {
   std::vector<double> q0;   // rad
 
   // Which table gives the reference (exactly one in a file).
-  enum class Path { kLine, kWaypoints, kCircle };
+  enum class Path { kLine, kWaypoints, kCircle, kTargets };
   Path path = Path::kLine;
   WaypointSpec waypoints;  // [waypoints], when path == kWaypoints
   CircleSpec circle;       // [circle], when path == kCircle
+  TargetDefaults targets;  // [targets], when path == kTargets
 
   bool line_start_fk = true;                              // start = "fk"
   Eigen::Vector3d line_start = Eigen::Vector3d::Zero();   // m, when !line_start_fk

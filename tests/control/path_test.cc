@@ -127,6 +127,19 @@ TEST_F(WaypointPathTest, AnalyticRatesMatchFiniteDifferences) {
   ExpectDerivativesMatchFiniteDifferences(dut_, 0.0, 3.5);
 }
 
+TEST(QuinticSegment, MeetsAllSixBoundaryValues) {
+  const Vector3d p0(0.1, -0.2, 0.3), v0(0.5, 0.0, -0.4), a0(-1.0, 2.0, 0.5);
+  const Vector3d p1(0.4, 0.1, 0.0), v1(-0.2, 0.3, 0.1), a1(0.7, -0.3, -2.0);
+  const QuinticSegment q = QuinticSegment::Make(3.0, 0.7, p0, v0, a0, p1, v1, a1);
+  Vector3d p, v, a;
+  q.Eval(0.0, p, v, a);
+  EXPECT_LT((p - p0).norm() + (v - v0).norm() + (a - a0).norm(), 1e-12);
+  q.Eval(0.7, p, v, a);
+  EXPECT_LT((p - p1).norm(), 1e-12);
+  EXPECT_LT((v - v1).norm(), 1e-11);
+  EXPECT_LT((a - a1).norm(), 1e-10);
+}
+
 TEST(WaypointPath, RejectsBadInput) {
   WaypointSpec w;
   EXPECT_THROW(WaypointPath(Vector3d::Zero(), Matrix3d::Identity(), w), std::invalid_argument);
