@@ -101,7 +101,7 @@ void WriteCsvHeader(std::ostream& os, int n) {
   for (int g = 0; g < 4; ++g) {
     for (int i = 0; i < n; ++i) os << ',' << groups[g] << i << '_' << units[g];
   }
-  os << '\n';
+  os << ",ref_x_m,ref_y_m,ref_z_m\n";
 }
 
 void WriteCsvRow(std::ostream& os, const TickRow& r) {
@@ -134,6 +134,10 @@ void WriteCsvRow(std::ostream& os, const TickRow& r) {
       os << ',';
       WriteDouble(os, x);
     }
+  }
+  for (double x : r.ref_m) {
+    os << ',';
+    WriteDouble(os, x);
   }
   os << '\n';
   os.flags(flags);
@@ -341,6 +345,7 @@ void RunMetrics::OnCommand(const CommandView& c, int64_t /*recv_utime*/) {
   row_.kkt_residual = kNaN;
   row_.fallback = -1;
   row_.ee_error_m = kNaN;
+  for (double& x : row_.ref_m) x = kNaN;
   row_.deadline_misses = -1;
   for (int i = 0; i < n_; ++i) {
     const auto k = static_cast<std::size_t>(i);
@@ -402,6 +407,7 @@ void RunMetrics::OnStatus(const StatusView& s, int64_t /*recv_utime*/) {
     row_.kkt_residual = s.kkt_residual;
     row_.fallback = s.fallback ? 1 : 0;
     row_.ee_error_m = s.ee_error_m;
+    for (int k = 0; k < 3; ++k) row_.ref_m[k] = s.ee_reference_m ? s.ee_reference_m[k] : kNaN;
     row_.deadline_misses = s.deadline_misses;
     EmitPending();
   }

@@ -124,6 +124,7 @@ struct TickRow {
   double ee_error_m = 0.0;
   int64_t deadline_misses = -1;
   std::vector<double> q, qd, qdd, tau_cmd;  // size n each
+  double ref_m[3] = {0.0, 0.0, 0.0};         // the reference position r_d (status ee_reference), m
 };
 
 void WriteCsvHeader(std::ostream& os, int n);

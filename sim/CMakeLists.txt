@@ -1,6 +1,6 @@
 # lvi_sim_core: controller core + Bullet plant core in one process, directly or over memq://
 # (sim_runner.h); lvi_sim (tools/lvi_sim) and tests/integration link it.
-add_library(lvi_sim_core sim_runner.cc)
+add_library(lvi_sim_core sim_runner.cc targets_file.cc)
 target_include_directories(lvi_sim_core PUBLIC ${LVI_SOURCE_DIR})
 target_link_libraries(lvi_sim_core
   PUBLIC lvi_control lvi_controller_lcm lvi_plant_core lvi_plant_lcm lvi_metrics lvi_logger_core

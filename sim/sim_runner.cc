@@ -217,8 +217,13 @@ void RunDirect(const Plan& plan, const SimSettings& s, control::Controller& ctl,
   Progress progress{s, metrics, SteadyClock::now()};
   const auto t0 = SteadyClock::now();
   int32_t flags = 0;
+  size_t next_target = 0;
   for (int64_t k = 0;; ++k) {
     plant::FillState(plant, filter, k, flags, s.measure_timing ? WallUs() : 0, 0, state);
+    // Task time of this tick: the plant's time (the first state's is 0).
+    while (next_target < s.targets.size() && s.targets[next_target].t <= plant.time() + 1e-9) {
+      ctl.SubmitTarget(s.targets[next_target++].target, plan.scenario.frame.c_str());
+    }
     log.Write(state_ch, state, s.measure_timing ? state.publish_wall_utime : state.utime);
     metrics.OnState(wire::ViewOf(state), 0);
     if (k == plan.steps) break;  // the final state is published, not answered
@@ -397,6 +402,9 @@ SimResult RunSim(const control::Scenario& scenario, const SimSettings& settings)
   ms.rate_hz = plan.rate_hz;
   RunMetrics metrics(LimitsOf(plant_model), ms);
 
+  if (!settings.targets.empty() && settings.transport != SimTransport::kDirect) {
+    throw std::invalid_argument("targets: only with the direct transport");
+  }
   SimResult r;
   r.planned_steps = plan.steps;
   if (settings.transport == SimTransport::kDirect) {
@@ -424,6 +432,9 @@ SimResult RunSim(const control::Scenario& scenario, const SimSettings& settings)
                       {"handler_errors", r.handler_errors},
                       {"measure_timing", settings.measure_timing},
                       {"session_id", settings.session_id}};
+  if (plan.scenario.path == control::Scenario::Path::kTargets) {
+    r.summary["targets"] = TargetCountsJson(ctl.counters());
+  }
   return r;
 }
 

@@ -48,6 +48,7 @@
 #include <nlohmann/json.hpp>
 
 #include "controller/control/scenario.h"
+#include "sim/targets_file.h"
 #include "plant/bullet_plant.h"
 #include "metrics/model_limits.h"
 #include "metrics/run_metrics.h"
@@ -89,6 +90,9 @@ struct SimSettings {
   // s of wall time after which a kMemq run is stopped (then not completed); 0 = no limit.
   double wall_timeout = 0.0;
   std::function<void(const SimProgress&)> progress;  // empty = no progress
+  // [targets] scenarios, kDirect only: each submitted to the controller (Controller::SubmitTarget,
+  // the scenario's frame) before the first tick whose task time is >= its t.
+  std::vector<TimedTarget> targets;
 };
 
 struct SimResult {

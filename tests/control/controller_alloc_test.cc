@@ -76,6 +76,50 @@ TEST_P(NoAlloc, PoseTaskStepAllocatesNothing) {
   EXPECT_EQ(frees, 0) << GetParam();
 }
 
+// Issue 22: waypoint and circle ticks, and streamed targets (SubmitTarget, accepted and rejected,
+// the replan on the next Step, a replan in mid-move) allocate nothing.
+TEST_P(NoAlloc, PathAndTargetTicksAllocateNothing) {
+  for (const char* file : {"puma_waypoints.toml", "panda_circle.toml", "panda_targets.toml"}) {
+    Scenario s = LoadScenarioFile(std::string(LVI_SOURCE_DIR "/scenarios/") + file);
+    s.scheme = GetParam();
+    Controller dut(s);
+    const int n = dut.num_joints();
+    testing::ExactPlant plant(dut.model());
+    JointState st;
+    st.q = Eigen::Map<const Eigen::VectorXd>(s.q0.data(), n);
+    st.qd = Eigen::VectorXd::Zero(n);
+    dut.Step(st, 0.0);
+    long allocs = 0, frees = 0;
+    Target g;
+    g.position = Eigen::Vector3d(0.35, 0.05, 0.45);
+    Target hostile = g;
+    hostile.position.x() = NAN;
+    for (int k = 1; k < 1200; ++k) {
+      const Command* c = nullptr;
+      const test::HeapUse h = test::NoHeap([&] {
+        if (k == 100 || k == 600) {  // a target at rest and one in mid-move
+          g.seq = k;
+          g.position.y() += 0.05;
+          dut.SubmitTarget(g, s.frame.c_str());
+          dut.SubmitTarget(g, s.frame.c_str());  // a replay
+          dut.SubmitTarget(hostile, s.frame.c_str());
+          dut.SubmitTarget(g, "no_such_frame");
+        }
+        c = &dut.Step(st, 0.001 * k);
+      });
+      allocs += h.allocs;
+      frees += h.frees;
+      plant.Step(st.q, st.qd, c->tau, 0.001);
+    }
+    EXPECT_EQ(allocs, 0) << GetParam() << " " << file;
+    EXPECT_EQ(frees, 0) << GetParam() << " " << file;
+    if (s.path == Scenario::Path::kTargets) {
+      EXPECT_EQ(dut.counters().targets_accepted, 2) << "else this proves nothing";
+      EXPECT_EQ(dut.counters().targets_received, 8);
+    }
+  }
+}
+
 // Ticks that relax the task (scenarios/reach.toml: the line leaves the workspace at ~1.55 s)
 // allocate nothing either: the three solver instances and both stage problems are sized once.
 TEST_P(NoAlloc, RelaxedTicksAllocateNothing) {

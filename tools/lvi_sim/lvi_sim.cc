@@ -32,6 +32,7 @@ struct Options {
   bool all_schemes = false;
   bool no_timing = false;
   bool no_event_log = false;
+  std::string targets;
 };
 
 // A scenario path as given, else under the data directory; a bare name is scenarios/<name>.toml.
@@ -44,6 +45,7 @@ lvi::tools::SimSettings SettingsFor(const Options& o, const std::string& scheme,
   s.stop_time = o.until;
   s.transport = lvi::tools::ParseSimTransport(o.transport);
   s.measure_timing = !o.no_timing;
+  if (!o.targets.empty()) s.targets = lvi::tools::ReadTargetsFile(o.targets);
   if (!out_dir.empty()) {
     std::error_code ec;
     fs::create_directories(out_dir, ec);
@@ -114,6 +116,8 @@ int main(int argc, char** argv) {
                  "(with --all-schemes one sub-directory per scheme)");
   app.add_option("--transport", o.transport, "direct (function calls) or memq (the LCM adapters over memq://)")
       ->capture_default_str();
+  app.add_option("--targets", o.targets, "[targets] scenarios: a target list (t_s, x, y, z[, max_speed, "
+                 "max_acceleration] per line, sim/targets_file.h), each submitted at its task time; direct transport");
   app.add_flag("--json", o.json, "print the summary JSON on stdout (one line per scheme with --all-schemes)");
   app.add_flag("--all-schemes", o.all_schemes, "run every scheme (the five QP ones and the conventional ones)");
   app.add_flag("--no-timing", o.no_timing, "do not read the clock inside the loop: timing fields are 0 and the "

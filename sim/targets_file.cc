@@ -1,0 +1,81 @@
+#include "sim/targets_file.h"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+namespace lvi::tools {
+
+std::vector<TimedTarget> ParseTargets(const std::string& text, const std::string& label) {
+  std::vector<TimedTarget> out;
+  std::istringstream in(text);
+  std::string line;
+  for (int no = 1; std::getline(in, line); ++no) {
+    const auto fail = [&](const std::string& what) {
+      throw std::runtime_error(label + ":" + std::to_string(no) + ": " + what);
+    };
+    size_t first = line.find_first_not_of(" \t\r");
+    if (first == std::string::npos || line[first] == '#') continue;
+    if (no == 1 && std::isalpha(static_cast<unsigned char>(line[first]))) continue;  // header
+    std::vector<double> v;
+    std::istringstream ls(line);
+    for (std::string cell; std::getline(ls, cell, ',');) {
+      size_t used = 0;
+      double x = 0.0;
+      try {
+        x = std::stod(cell, &used);
+      } catch (const std::exception&) {
+        fail("expected a number, got '" + cell + "'");
+      }
+      if (cell.find_first_not_of(" \t\r", used) != std::string::npos) {
+        fail("expected a number, got '" + cell + "'");
+      }
+      if (!std::isfinite(x)) fail("expected a finite number, got '" + cell + "'");
+      v.push_back(x);
+    }
+    if (v.size() != 4 && v.size() != 6) fail("expected 4 or 6 numbers, got " + std::to_string(v.size()));
+    TimedTarget t{};
+    t.t = v[0];
+    if (!out.empty() && t.t < out.back().t) fail("times must not decrease");
+    t.target.seq = static_cast<int64_t>(out.size()) + 1;
+    t.target.position = Eigen::Vector3d(v[1], v[2], v[3]);
+    if (v.size() == 6) {
+      if (v[4] < 0.0 || v[5] < 0.0) fail("max_speed and max_acceleration must be >= 0");
+      t.target.max_speed = v[4];
+      t.target.max_acceleration = v[5];
+    }
+    out.push_back(t);
+  }
+  return out;
+}
+
+std::vector<TimedTarget> ReadTargetsFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error(path + ": cannot open file");
+  std::ostringstream os;
+  os << in.rdbuf();
+  return ParseTargets(os.str(), path);
+}
+
+nlohmann::json TargetCountsJson(const control::ControllerCounters& c) {
+  nlohmann::json rejected = nlohmann::json::object();
+  for (int k = 1; k < static_cast<int>(control::TargetReject::kCount); ++k) {
+    rejected[control::ToString(static_cast<control::TargetReject>(k))] =
+        c.targets_rejected[static_cast<size_t>(k)];
+  }
+  nlohmann::json reach_s = nlohmann::json::array(), reach_seq = nlohmann::json::array();
+  const int64_t listed = std::min<int64_t>(c.targets_reached, control::ControllerCounters::kReachTimes);
+  for (int64_t k = 0; k < listed; ++k) {
+    reach_s.push_back(c.reach_s[static_cast<size_t>(k)]);
+    reach_seq.push_back(c.reach_seq[static_cast<size_t>(k)]);
+  }
+  return {{"received", c.targets_received}, {"accepted", c.targets_accepted},
+          {"reached", c.targets_reached},   {"given_up", c.targets_given_up},
+          {"rejected", rejected},           {"reach_s", reach_s},
+          {"reach_seq", reach_seq},         {"max_reach_s", c.max_reach_s}};
+}
+
+}  // namespace lvi::tools

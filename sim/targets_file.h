@@ -1,0 +1,36 @@
+#pragma once
+// Target lists (lvi_sim --targets, lvi_target --from-file): one target per line,
+//   t_s, x, y, z [, max_speed, max_acceleration]
+// t_s: s of task time when lvi_sim submits it (lvi_target --from-file ignores it and sends each
+// after the last was reached); x, y, z: m, base frame; max_speed (m/s), max_acceleration
+// (m/s^2): optional, 0 or absent = the scenario's [targets] defaults. Blank lines and lines
+// starting with '#' are skipped, and so is a first line that starts with a letter (a header).
+// Targets get seq 1, 2, ... in file order; times must not decrease.
+// Errors: throws std::runtime_error with a one-line message naming the file and line
+// ("targets.csv:3: expected 4 or 6 numbers, got 2") for an unreadable file, a bad number, a
+// non-finite value, a negative limit or a decreasing time.
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "controller/control/controller.h"
+#include "controller/control/target.h"
+
+namespace lvi::tools {
+
+struct TimedTarget {
+  double t = 0.0;  // s, task time
+  control::Target target;
+};
+
+std::vector<TimedTarget> ReadTargetsFile(const std::string& path);
+// The same from text (label names it in messages).
+std::vector<TimedTarget> ParseTargets(const std::string& text, const std::string& label);
+
+// The controller's target counters as the summaries print them: {"received", "accepted",
+// "reached", "given_up", "rejected": {reason: count}, "reach_s": [...], "reach_seq": [...],
+// "max_reach_s"}.
+nlohmann::json TargetCountsJson(const control::ControllerCounters& c);
+
+}  // namespace lvi::tools
