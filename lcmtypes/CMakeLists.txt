@@ -2,7 +2,8 @@
 set(LVI_LCM_FILES
   joint_state_t.lcm
   joint_command_t.lcm
-  control_status_t.lcm)
+  control_status_t.lcm
+  task_target_t.lcm)
 
 lvi_lcm_cpp(lvi_lcmtypes PACKAGE lvi FILES ${LVI_LCM_FILES})
 if(LVI_BUILD_JAVA)

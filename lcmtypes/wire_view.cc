@@ -121,6 +121,9 @@ ControlStatusView ViewOf(const lvi::control_status_t& m) noexcept {
   v.deadline_misses = m.deadline_misses;
   v.rejected_states = m.rejected_states;
   v.unauthenticated_states = m.unauthenticated_states;
+  v.target_seq = m.target_seq;
+  v.target_state = m.target_state;
+  v.target_distance = m.target_distance;
   v.num_joints = m.num_joints;
   v.x = m.x.data();
   v.qdd_rad_s2 = m.qdd.data();
@@ -146,10 +149,32 @@ ViewCheck CheckFields(const JointCommandView& v) {
 ViewCheck CheckFields(const ControlStatusView& v) {
   if (!PrintableName(v.scheme) || !PrintableName(v.solver_status)) return ViewCheck::kBadName;
   // kkt_residual may legitimately be +inf (infeasible); the timing and error fields may not.
-  if (!std::isfinite(v.ee_error_m) || !std::isfinite(v.solve_us) || !std::isfinite(v.tick_us)) {
+  if (!std::isfinite(v.ee_error_m) || !std::isfinite(v.solve_us) || !std::isfinite(v.tick_us) ||
+      !std::isfinite(v.target_distance)) {
     return ViewCheck::kNonFinite;
   }
   return ViewCheck::kOk;
+}
+
+TaskTargetView ViewOf(const lvi::task_target_t& m) noexcept {
+  TaskTargetView v;
+  v.utime_us = m.utime;
+  v.seq = m.seq;
+  v.session_id = m.session_id;
+  v.frame = m.frame;
+  v.position_m = m.position;
+  v.has_rotation = m.has_rotation != 0;
+  v.rotation = m.rotation;
+  v.max_speed = m.max_speed;
+  v.max_acceleration = m.max_acceleration;
+  return v;
+}
+
+ViewCheck CheckFields(const TaskTargetView& v) {
+  if (!v.frame.empty() && !PrintableName(v.frame)) return ViewCheck::kBadName;  // "": the task's
+  bool finite = std::isfinite(v.max_speed) && std::isfinite(v.max_acceleration);
+  for (int k = 0; k < 3; ++k) finite = finite && std::isfinite(v.position_m[k]) && std::isfinite(v.rotation[k]);
+  return finite ? ViewCheck::kOk : ViewCheck::kNonFinite;
 }
 
 // The readers' common second half, once the MAC and the layout are checked and the joint count
@@ -220,6 +245,18 @@ ViewCheck StatusReader::Read(const Authenticator& auth, const std::string& chann
   int32_t n = -1;
   if (!ControlStatusLayoutOk(data, len, kMaxNameBytes, &n)) return ViewCheck::kLayout;
   return DecodeAndCheck(n, n_, data, len, msg_, view_);
+}
+
+TargetReader::TargetReader() { msg_.frame.reserve(kMaxNameBytes + 1); }
+
+ViewCheck TargetReader::Read(const Authenticator& auth, const std::string& channel,
+                             const void* data, int len) noexcept {
+  const ViewCheck a = FromAuth(auth.Verify(channel, data, len));
+  if (a != ViewCheck::kOk) return a;
+  if (!TaskTargetLayoutOk(data, len, kMaxNameBytes)) return ViewCheck::kLayout;
+  if (msg_.decode(data, 0, len) != len) return ViewCheck::kDecode;
+  view_ = ViewOf(msg_);
+  return CheckFields(view_);
 }
 
 }  // namespace lvi::wire

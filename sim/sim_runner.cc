@@ -21,6 +21,7 @@
 #include "controller/control/controller.h"
 #include "controller/lcm/controller_lcm.h"
 #include "controller/lcm/controller_node.h"
+#include "controller/lcm/target_summary.h"
 #include "lvi/channels.h"
 #include "lvi/control_status_t.hpp"
 #include "lvi/joint_command_t.hpp"
@@ -433,7 +434,7 @@ SimResult RunSim(const control::Scenario& scenario, const SimSettings& settings)
                       {"measure_timing", settings.measure_timing},
                       {"session_id", settings.session_id}};
   if (plan.scenario.path == control::Scenario::Path::kTargets) {
-    r.summary["targets"] = TargetCountsJson(ctl.counters());
+    r.summary["targets"] = control::TargetCountsJson(ctl.counters(), control::NodeTargetCounters());
   }
   return r;
 }

@@ -1,6 +1,5 @@
 #include "sim/targets_file.h"
 
-#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <fstream>
@@ -58,24 +57,6 @@ std::vector<TimedTarget> ReadTargetsFile(const std::string& path) {
   std::ostringstream os;
   os << in.rdbuf();
   return ParseTargets(os.str(), path);
-}
-
-nlohmann::json TargetCountsJson(const control::ControllerCounters& c) {
-  nlohmann::json rejected = nlohmann::json::object();
-  for (int k = 1; k < static_cast<int>(control::TargetReject::kCount); ++k) {
-    rejected[control::ToString(static_cast<control::TargetReject>(k))] =
-        c.targets_rejected[static_cast<size_t>(k)];
-  }
-  nlohmann::json reach_s = nlohmann::json::array(), reach_seq = nlohmann::json::array();
-  const int64_t listed = std::min<int64_t>(c.targets_reached, control::ControllerCounters::kReachTimes);
-  for (int64_t k = 0; k < listed; ++k) {
-    reach_s.push_back(c.reach_s[static_cast<size_t>(k)]);
-    reach_seq.push_back(c.reach_seq[static_cast<size_t>(k)]);
-  }
-  return {{"received", c.targets_received}, {"accepted", c.targets_accepted},
-          {"reached", c.targets_reached},   {"given_up", c.targets_given_up},
-          {"rejected", rejected},           {"reach_s", reach_s},
-          {"reach_seq", reach_seq},         {"max_reach_s", c.max_reach_s}};
 }
 
 }  // namespace lvi::tools

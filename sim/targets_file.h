@@ -12,9 +12,6 @@
 #include <string>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
-#include "controller/control/controller.h"
 #include "controller/control/target.h"
 
 namespace lvi::tools {
@@ -27,10 +24,5 @@ struct TimedTarget {
 std::vector<TimedTarget> ReadTargetsFile(const std::string& path);
 // The same from text (label names it in messages).
 std::vector<TimedTarget> ParseTargets(const std::string& text, const std::string& label);
-
-// The controller's target counters as the summaries print them: {"received", "accepted",
-// "reached", "given_up", "rejected": {reason: count}, "reach_s": [...], "reach_seq": [...],
-// "max_reach_s"}.
-nlohmann::json TargetCountsJson(const control::ControllerCounters& c);
 
 }  // namespace lvi::tools

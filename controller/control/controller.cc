@@ -327,7 +327,10 @@ struct Controller::Impl {
       return TargetReject::kNonFinite;
     }
     if (g.max_speed < 0.0 || g.max_acceleration < 0.0) return TargetReject::kBadLimit;
-    if (frame == nullptr || scenario.frame.compare(frame) != 0) return TargetReject::kUnknownFrame;
+    // "" names the task's frame.
+    if (frame == nullptr || (frame[0] != '\0' && scenario.frame.compare(frame) != 0)) {
+      return TargetReject::kUnknownFrame;
+    }
     if (scenario.path != Scenario::Path::kTargets) return TargetReject::kNotTargets;
     if (g.seq <= last_target_seq) return TargetReject::kOutOfOrder;
     if (g.has_rotation) return TargetReject::kRotation;

@@ -165,7 +165,7 @@ class Controller {
   const Command& Step(const JointState& state, double t);
 
   // [targets]: a new target for the task's frame `frame` (compared with the scenario's, no
-  // allocation). Checked (finite, limits >= 0, the frame, seq greater than the last accepted,
+  // allocation; "" = the task's frame). Checked (finite, limits >= 0, the frame, seq greater than the last accepted,
   // a [targets] scenario, no rotation); a rejected target changes nothing but its counter. An
   // accepted one is planned at the next Step's t. Returns the reason (kNone: accepted).
   // Never throws, never allocates.

@@ -134,6 +134,9 @@ void ToLcm(const Command& command, const CommandEnvelope& env, lvi::control_stat
   msg.deadline_misses = env.deadline_misses;
   msg.rejected_states = env.rejected_states;
   msg.unauthenticated_states = env.unauthenticated_states;
+  msg.target_seq = command.status.target_seq;
+  msg.target_state = static_cast<int8_t>(command.status.target_state);
+  msg.target_distance = command.status.target_distance;
   msg.num_joints = static_cast<int32_t>(n);
   msg.x.resize(n);
   msg.qdd.resize(n);

@@ -102,6 +102,45 @@ const Command& ControllerNode::Tick(double t, int64_t t_in_ns, int64_t deadline_
   return c;
 }
 
+const char* ToString(TargetEvent e) {
+  switch (e) {
+    case TargetEvent::kAccepted: return "accepted";
+    case TargetEvent::kUnauthenticated: return "unauthenticated";
+    case TargetEvent::kMalformed: return "malformed";
+    case TargetEvent::kStale: return "stale";
+    case TargetEvent::kRejected: return "rejected";
+  }
+  return "unknown";
+}
+
+TargetEvent ControllerNode::OnTargetBytes(const void* data, int len) noexcept {
+  const wire::ViewCheck c = target_reader_.Read(o_.auth, o_.target_channel, data, len);
+  if (wire::IsAuthFailure(c)) {
+    ++target_counters_.unauthenticated;
+    return TargetEvent::kUnauthenticated;
+  }
+  const wire::TaskTargetView& v = target_reader_.view();
+  // kNonFinite goes on to SubmitTarget, which rejects and counts it (reason non_finite).
+  if (c != wire::ViewCheck::kOk && c != wire::ViewCheck::kNonFinite) {
+    ++target_counters_.malformed;
+    return TargetEvent::kMalformed;
+  }
+  if (v.session_id != o_.session_id) {
+    ++target_counters_.stale;
+    return TargetEvent::kStale;
+  }
+  Target g;
+  g.seq = v.seq;
+  g.position = Eigen::Vector3d(v.position_m[0], v.position_m[1], v.position_m[2]);
+  g.has_rotation = v.has_rotation;
+  g.rotation = Eigen::Vector3d(v.rotation[0], v.rotation[1], v.rotation[2]);
+  g.max_speed = v.max_speed;
+  g.max_acceleration = v.max_acceleration;
+  // The decoded frame is NUL-terminated std::string storage (lcm-gen), so c_str() is safe.
+  const TargetReject why = controller_.SubmitTarget(g, target_reader_.message().frame.c_str());
+  return why == TargetReject::kNone ? TargetEvent::kAccepted : TargetEvent::kRejected;
+}
+
 bool ControllerNode::Resend(Publisher* out) noexcept {
   if (!have_command_) return false;
   // Same seq and state_seq: the same command, not a new one (see the header).

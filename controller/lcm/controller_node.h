@@ -86,12 +86,27 @@ class StateReceiver {
   int64_t malformed_ = 0, verified_ = 0, version_ = 0, republished_ = 0;
 };
 
+// What one received task_target_t was (ControllerNode::OnTargetBytes).
+enum class TargetEvent {
+  kAccepted,        // passed every check: planned at the next Tick
+  kUnauthenticated, // failed the MAC (too short, unsigned, bad MAC)
+  kMalformed,       // failed the layout check, the decode or the frame name check
+  kStale,           // session_id is not this controller's (an old session's target: replayed)
+  kRejected,        // failed Controller::SubmitTarget (counted there by reason)
+};
+const char* ToString(TargetEvent e);  // "accepted", "unauthenticated", "malformed", "stale", "rejected"
+
+struct NodeTargetCounters {
+  int64_t unauthenticated = 0, malformed = 0, stale = 0;  // the rest: ControllerCounters
+};
+
 struct NodeOptions {
   int64_t session_id = 1;  // non-zero
   std::string state_channel = lvi::kStateChannel;
   std::string command_channel = lvi::kCommandChannel;
   std::string status_channel = lvi::kStatusChannel;
-  wire::Authenticator auth;   // verifies states, signs command and status (no key: zero MAC)
+  std::string target_channel = lvi::kTargetChannel;
+  wire::Authenticator auth;   // verifies states and targets, signs command and status (no key: zero MAC)
   bool measure_timing = true; // false: tick_us, solve_us and publish_wall_utime are 0 (lvi_sim)
 };
 
@@ -110,6 +125,12 @@ class ControllerNode {
 
   StateEvent OnBytes(const void* data, int len) noexcept { return rx_.OnBytes(data, len); }
   StateEvent OnMessage(const lvi::joint_state_t& msg) noexcept { return rx_.OnMessage(msg); }
+  // A task_target_t as it came off the bus: the MAC first, then the layout and decode
+  // (wire::TargetReader), then the session id (must be options.session_id: the freshness
+  // contract, docs/SECURITY.md), then Controller::SubmitTarget (finite, limits, frame, seq order).
+  // A failing target changes nothing but a counter. Never throws, never allocates.
+  TargetEvent OnTargetBytes(const void* data, int len) noexcept;
+  const NodeTargetCounters& target_counters() const { return target_counters_; }
 
   // One tick on the newest accepted state at task time t (s): Step, then the command (to `out`
   // first, when not null), then the status with tick_us = now - t_in_ns (CLOCK_MONOTONIC ns at
@@ -132,6 +153,8 @@ class ControllerNode {
   Controller& controller_;
   NodeOptions o_;
   StateReceiver rx_;
+  wire::TargetReader target_reader_;
+  NodeTargetCounters target_counters_;
   CommandEnvelope env_;
   lvi::joint_command_t cmd_msg_{};
   lvi::control_status_t status_msg_{};

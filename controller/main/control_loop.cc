@@ -17,6 +17,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/clock/clock.h"
+#include "controller/lcm/target_summary.h"
 #include "common/stats/histogram.h"
 #include "lvi/wire_check.h"
 
@@ -61,9 +62,13 @@ struct Run final : StateSink {
     n.state_channel = o.state_channel;
     n.command_channel = o.command_channel;
     n.status_channel = o.status_channel;
+    n.target_channel = o.target_channel;
     n.auth = o.auth;
     return n;
   }
+
+  // Transport callback: a target goes through the node's checks (planned at the next tick).
+  void OnTargetBytes(const void* data, int len) override { node.OnTargetBytes(data, len); }
 
   // Transport callback: every state message goes through the node's checks.
   void OnStateBytes(const void* data, int len, int64_t arrival_ns) override {
@@ -274,6 +279,9 @@ void FillSummary(Run& r) {
   s.unauthenticated_bad_mac = rx.unauthenticated(wire::AuthCheck::kBadMac);
   s.states_republished = dc.republished;
   s.fallbacks = cc.fallbacks;
+  s.targets = r.controller.scenario().path == Scenario::Path::kTargets;
+  s.controller_counters = cc;
+  s.target_counters = r.node.target_counters();
   s.clamped_ticks = cc.clamped_ticks;
   s.solver_not_solved = cc.solver_not_solved;
   s.max_iterations = cc.max_iterations;
@@ -389,7 +397,7 @@ LoopSummary RunControlLoop(Controller& controller, const LoopOptions& o) {
   CheckOptions(o);
   lcm::LCM lcm(o.lcm_url);
   if (!lcm.good()) throw std::runtime_error("cannot open LCM with URL '" + o.lcm_url + "'");
-  LcmTransport transport(lcm, o.state_channel);
+  LcmTransport transport(lcm, o.state_channel, o.target_channel);
   return RunControlLoop(controller, transport, o);
 }
 
@@ -440,6 +448,7 @@ std::string SummaryJson(const LoopSummary& s) {
       {"mlockall", s.memory_locked},
       {"cpu_pinned", s.cpu_pinned},
   };
+  if (s.targets) j["targets"] = TargetCountsJson(s.controller_counters, s.target_counters);
   return j.dump();
 }
 

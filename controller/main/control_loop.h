@@ -58,6 +58,7 @@ struct LoopOptions {
   std::string state_channel = lvi::kStateChannel;
   std::string command_channel = lvi::kCommandChannel;
   std::string status_channel = lvi::kStatusChannel;
+  std::string target_channel = lvi::kTargetChannel;  // task_target_t ([targets] scenarios)
   int64_t session_id = 1;              // non-zero; drawn at random by main
   int fifo_priority = 0;               // 0 = no SCHED_FIFO; 1..99
   bool lock_memory = false;            // mlockall(MCL_CURRENT | MCL_FUTURE)
@@ -129,6 +130,10 @@ struct LoopSummary {
   Percentiles latency_us;          // state publication -> command publication (wall clock)
   Percentiles wake_late_us;        // real time: wake-up after the deadline
   bool fifo_active = false, memory_locked = false, cpu_pinned = false;
+  // [targets] scenarios: the controller's and the node's target counters (the "targets" object).
+  bool targets = false;
+  ControllerCounters controller_counters;
+  NodeTargetCounters target_counters;
 };
 
 // The layout check (after the MAC) before lcm-gen's decoder, which trusts the num_joints field (it

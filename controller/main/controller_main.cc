@@ -49,6 +49,8 @@ void AddOptions(CLI::App& app, Cli& c) {
                                            "required unless --insecure")->envname("LVI_KEY_FILE");
   app.add_flag("--insecure", c.insecure, "run without a key: sign and verify nothing (a warning)");
   app.add_option("--state-channel", o.state_channel, "joint state channel")->capture_default_str();
+  app.add_option("--target-channel", o.target_channel, "task_target_t channel ([targets] scenarios)")
+      ->capture_default_str();
   app.add_option("--command-channel", o.command_channel, "command channel")->capture_default_str();
   app.add_option("--status-channel", o.status_channel, "control status channel")->capture_default_str();
   app.add_option("--fifo", o.fifo_priority, "run the control thread SCHED_FIFO at this priority (1-99)")
@@ -169,11 +171,11 @@ int Run(Cli& c) {
   const bool udpm = c.transport == "udpm" || (c.transport == "auto" && o.mode == LoopMode::kRealtime &&
                                               UdpmTransport::Handles(o.lcm_url));
   if (udpm) {
-    transport = std::make_unique<UdpmTransport>(o.lcm_url, o.state_channel);
+    transport = std::make_unique<UdpmTransport>(o.lcm_url, o.state_channel, o.target_channel);
   } else {
     lcm = std::make_unique<lcm::LCM>(o.lcm_url);
     if (!lcm->good()) throw std::runtime_error("cannot open LCM with URL '" + o.lcm_url + "'");
-    transport = std::make_unique<LcmTransport>(*lcm, o.state_channel);
+    transport = std::make_unique<LcmTransport>(*lcm, o.state_channel, o.target_channel);
   }
   LoopSummary summary;
   summary.mode = c.mode;

@@ -17,12 +17,24 @@
 
 namespace lvi::control {
 
-LcmTransport::LcmTransport(lcm::LCM& lcm, const std::string& state_channel) : lcm_(lcm) {
+LcmTransport::LcmTransport(lcm::LCM& lcm, const std::string& state_channel,
+                           const std::string& target_channel)
+    : lcm_(lcm) {
   sub_ = lcm_.subscribe(state_channel, &LcmTransport::OnRaw, this);
+  if (!target_channel.empty()) {
+    target_sub_ = lcm_.subscribe(target_channel, &LcmTransport::OnTargetRaw, this);
+  }
 }
 
 LcmTransport::~LcmTransport() {
   if (sub_ != nullptr) lcm_.unsubscribe(sub_);
+  if (target_sub_ != nullptr) lcm_.unsubscribe(target_sub_);
+}
+
+void LcmTransport::OnTargetRaw(const lcm::ReceiveBuffer* rbuf, const std::string&) {
+  if (sink_ == nullptr) return;
+  ++delivered_;
+  sink_->OnTargetBytes(rbuf->data, static_cast<int>(rbuf->data_size));
 }
 
 int LcmTransport::Publish(const std::string& channel, const uint8_t* data, int len) {
@@ -163,8 +175,9 @@ bool UdpmTransport::Handles(const std::string& url) {
   return ParseUdpm(EffectiveUrl(url), u);
 }
 
-UdpmTransport::UdpmTransport(const std::string& url_in, const std::string& state_channel)
-    : state_channel_(state_channel) {
+UdpmTransport::UdpmTransport(const std::string& url_in, const std::string& state_channel,
+                             const std::string& target_channel)
+    : state_channel_(state_channel), target_channel_(target_channel) {
   const std::string url = EffectiveUrl(url_in);
   UdpmUrl u;
   if (!ParseUdpm(url, u)) throw std::runtime_error("not a udpm:// URL this transport handles: '" + url + "'");
@@ -230,9 +243,16 @@ int UdpmTransport::Receive(int64_t until_ns, StateSink& sink) {
       // fragmented message (LC03: never a state), is read and skipped.
       const auto len = static_cast<size_t>(n);
       uint32_t magic = 0;
-      if (len < 8 + clen + 1) continue;
+      if (len < 8 + 1) continue;
       std::memcpy(&magic, rx_.data(), 4);
-      if (ntohl(magic) != kMagicShort || std::memcmp(rx_.data() + 8, state_channel_.c_str(), clen + 1) != 0) continue;
+      if (ntohl(magic) != kMagicShort) continue;
+      const size_t tlen = target_channel_.size();
+      if (tlen > 0 && len >= 8 + tlen + 1 &&
+          std::memcmp(rx_.data() + 8, target_channel_.c_str(), tlen + 1) == 0) {
+        sink.OnTargetBytes(rx_.data() + 8 + tlen + 1, static_cast<int>(len - 8 - tlen - 1));
+        return 1;
+      }
+      if (len < 8 + clen + 1 || std::memcmp(rx_.data() + 8, state_channel_.c_str(), clen + 1) != 0) continue;
       const size_t off = 8 + clen + 1;
       sink.OnStateBytes(rx_.data() + off, static_cast<int>(len - off), lvi::clock::MonotonicNs());
       return 1;

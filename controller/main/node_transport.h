@@ -39,6 +39,8 @@ class StateSink {
  public:
   virtual ~StateSink() = default;
   virtual void OnStateBytes(const void* data, int len, int64_t arrival_ns) = 0;
+  // Raw task_target_t bytes (transports given a target channel); ignored by default.
+  virtual void OnTargetBytes(const void* /*data*/, int /*len*/) {}
 };
 
 class NodeTransport : public Publisher {
@@ -51,16 +53,19 @@ class NodeTransport : public Publisher {
 
 class LcmTransport final : public NodeTransport {
  public:
-  // Subscribes to state_channel on lcm (which must outlive this).
-  LcmTransport(lcm::LCM& lcm, const std::string& state_channel);
+  // Subscribes to state_channel on lcm (which must outlive this), and to target_channel unless
+  // it is empty (its messages go to the sink's OnTargetBytes).
+  LcmTransport(lcm::LCM& lcm, const std::string& state_channel, const std::string& target_channel = "");
   ~LcmTransport() override;
   int Publish(const std::string& channel, const uint8_t* data, int len) override;
   int Receive(int64_t until_ns, StateSink& sink) override;
 
  private:
   void OnRaw(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
+  void OnTargetRaw(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
   lcm::LCM& lcm_;
   lcm::Subscription* sub_ = nullptr;
+  lcm::Subscription* target_sub_ = nullptr;
   StateSink* sink_ = nullptr;  // set during Receive
   int delivered_ = 0;
 };
@@ -70,7 +75,9 @@ class UdpmTransport final : public NodeTransport {
   static constexpr int kMaxBytes = 65000;  // short LCM messages only (a state is ~300 bytes)
   // Parses url ("udpm://239.255.76.67:7667?ttl=0"; "" = LCM_DEFAULT_URL or LCM's default),
   // joins the group. Throws std::runtime_error on a bad URL or a socket error.
-  UdpmTransport(const std::string& url, const std::string& state_channel);
+  // target_channel: as LcmTransport's ("" = none).
+  UdpmTransport(const std::string& url, const std::string& state_channel,
+                const std::string& target_channel = "");
   ~UdpmTransport() override;
   UdpmTransport(const UdpmTransport&) = delete;
   UdpmTransport& operator=(const UdpmTransport&) = delete;
@@ -81,7 +88,7 @@ class UdpmTransport final : public NodeTransport {
 
  private:
   int fd_ = -1;
-  std::string state_channel_;
+  std::string state_channel_, target_channel_;
   uint32_t group_ = 0;  // network order
   uint16_t port_ = 0;   // network order
   uint32_t seqno_ = 0;

@@ -10,3 +10,4 @@ lvi_add_gtest(node_controller_node_test SOURCES controller_node_test.cc LIBS lvi
 lvi_nomalloc_copy(lvi_controller_lcm)
 lvi_nomalloc_copy(lvi_control_loop)
 lvi_add_alloc_gtest(node_loop_alloc_test SOURCES loop_alloc_test.cc LIBS lvi_control_loop_nomalloc)
+lvi_add_gtest(node_target_node_test SOURCES target_node_test.cc LIBS lvi_controller_lcm)

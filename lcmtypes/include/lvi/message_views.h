@@ -60,9 +60,25 @@ struct ControlStatusView {
   int64_t deadline_misses = 0;
   int64_t rejected_states = 0;
   int64_t unauthenticated_states = 0;
+  int64_t target_seq = -1;            // [targets]: -1 none
+  int8_t target_state = 0;            // 0 none, 1 moving, 2 reached, 3 given up
+  double target_distance = 0.0;       // m
   int32_t num_joints = 0;
   const double* x = nullptr;          // rad/s^2 (acceleration level) or rad/s (velocity level)
   const double* qdd_rad_s2 = nullptr;
+};
+
+// task_target_t.
+struct TaskTargetView {
+  int64_t utime_us = 0;
+  int64_t seq = 0;
+  int64_t session_id = 0;
+  std::string_view frame;
+  const double* position_m = nullptr;  // 3 values
+  bool has_rotation = false;
+  const double* rotation = nullptr;    // 3 values, rad
+  double max_speed = 0.0;              // m/s
+  double max_acceleration = 0.0;       // m/s^2
 };
 
 }  // namespace lvi::wire

@@ -12,8 +12,11 @@
 //                    int8[32] mac
 //   joint_command_t: 6 x int64, int32 num_joints, double[num_joints], int8[32] mac
 //   control_status_t: 4 x int64, 2 x string (int32 length incl. the NUL, bytes), int32,
-//                    3 x double, int8, 6 x double, double, 3 x int64, int32 num_joints,
-//                    2 x double[num_joints], int8[32] mac
+//                    3 x double, int8, 6 x double, double, 3 x int64,
+//                    int64 target_seq, int8 target_state, double target_distance,
+//                    int32 num_joints, 2 x double[num_joints], int8[32] mac
+//   task_target_t:   3 x int64, string frame, 3 x double, int8, 3 x double, 2 x double,
+//                    int8[32] mac
 #include <cstdint>
 
 namespace lvi {
@@ -57,7 +60,9 @@ inline bool JointCommandLayoutOk(const void* data, int len) {
 // lengths (which count the NUL) are in [1, max_string_bytes + 1] and inside the buffer, and `len`
 // is exactly the encoded size for the num_joints field found (>= 0), stored in *num_joints.
 inline constexpr int kStatusStringsOffset = 8 + 4 * 8;  // fingerprint, utime .. session_id
-inline constexpr int kStatusBetweenStringsAndJoints = 4 + 3 * 8 + 1 + 6 * 8 + 8 + 3 * 8;
+inline constexpr int kStatusTargetBytes = 8 + 1 + 8;  // target_seq, target_state, target_distance
+inline constexpr int kStatusBetweenStringsAndJoints =
+    4 + 3 * 8 + 1 + 6 * 8 + 8 + 3 * 8 + kStatusTargetBytes;
 inline constexpr int kStatusBytesPerJoint = 2 * 8;      // x, qdd
 inline bool ControlStatusLayoutOk(const void* data, int len, int max_string_bytes,
                                   int32_t* num_joints) {
@@ -80,6 +85,17 @@ inline bool ControlStatusLayoutOk(const void* data, int len, int max_string_byte
   if (rest != kStatusBytesPerJoint * n) return false;
   *num_joints = n;
   return true;
+}
+
+// task_target_t: one string (the frame) between fixed parts. True when its length (counting the
+// NUL) is in [1, max_string_bytes + 1] and `len` is exactly the encoded size.
+inline constexpr int kTargetStringOffset = 8 + 3 * 8;                       // fingerprint, 3 x int64
+inline constexpr int kTargetAfterString = 3 * 8 + 1 + 3 * 8 + 2 * 8 + kMacFieldBytes;  // 97
+inline bool TaskTargetLayoutOk(const void* data, int len, int max_string_bytes) {
+  if (data == nullptr || len < kTargetStringOffset + 4) return false;
+  const int32_t slen = ReadInt32BigEndian(static_cast<const uint8_t*>(data) + kTargetStringOffset);
+  if (slen < 1 || slen > max_string_bytes + 1) return false;
+  return len == kTargetStringOffset + 4 + slen + kTargetAfterString;
 }
 
 }  // namespace lvi

@@ -28,6 +28,7 @@
 #include "lvi/control_status_t.hpp"
 #include "lvi/joint_command_t.hpp"
 #include "lvi/joint_state_t.hpp"
+#include "lvi/task_target_t.hpp"
 #include "lvi/message_views.h"
 #include "lvi/wire_auth.h"
 
@@ -61,11 +62,15 @@ AuthCheck AuthOf(ViewCheck c);
 JointStateView ViewOf(const lvi::joint_state_t& m) noexcept;
 JointCommandView ViewOf(const lvi::joint_command_t& m) noexcept;
 ControlStatusView ViewOf(const lvi::control_status_t& m) noexcept;
+TaskTargetView ViewOf(const lvi::task_target_t& m) noexcept;
 
 // Field checks of step 4 on a view (also usable on ViewOf() of an in-process message).
 ViewCheck CheckFields(const JointStateView& v);
 ViewCheck CheckFields(const JointCommandView& v);
 ViewCheck CheckFields(const ControlStatusView& v);
+// task_target_t: the frame empty (the task's frame) or 1-64 printable characters (kBadName), every number finite
+// (kNonFinite; the controller counts these as its own non_finite rejections).
+ViewCheck CheckFields(const TaskTargetView& v);
 
 // The longest scheme or solver_status name a status may carry.
 inline constexpr int kMaxNameBytes = 64;
@@ -115,6 +120,21 @@ class StatusReader {
   int n_;
   lvi::control_status_t msg_{};
   ControlStatusView view_{};
+};
+
+// task_target_t (no joint count): MAC, layout (TaskTargetLayoutOk), decode into storage reserved
+// at construction, field checks.
+class TargetReader {
+ public:
+  TargetReader();
+  ViewCheck Read(const Authenticator& auth, const std::string& channel, const void* data,
+                 int len) noexcept;
+  const TaskTargetView& view() const { return view_; }
+  const lvi::task_target_t& message() const { return msg_; }
+
+ private:
+  lvi::task_target_t msg_{};
+  TaskTargetView view_{};
 };
 
 }  // namespace lvi::wire
