@@ -57,3 +57,8 @@ target_compile_options(fault_lcm_length_test PRIVATE $<$<CONFIG:Release>:-O3>)
 add_test(NAME fault_twohost_same COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/twohost_same_test.sh ${CMAKE_BINARY_DIR})
 set_tests_properties(fault_twohost_same PROPERTIES LABELS "netns;fault" TIMEOUT 300 SKIP_RETURN_CODE 77
                      RESOURCE_LOCK lvi_realtime)
+
+# Issue 22: ten streamed targets with lvi_target --wait against launch.sh in real time, and two
+# hostile ones (another key, an unknown frame).
+add_test(NAME fault_targets_netns COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/targets_netns_test.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(fault_targets_netns PROPERTIES LABELS "netns;fault" TIMEOUT 120 RUN_SERIAL TRUE)
