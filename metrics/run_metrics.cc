@@ -357,6 +357,28 @@ void RunMetrics::OnCommand(const CommandView& c, int64_t /*recv_utime*/) {
   pending_ = true;
 }
 
+void RunMetrics::OnTargetStatus(const StatusView& s, double t) {
+  if (s.target_seq < 0) return;
+  if (s.target_seq != target_seq_) {
+    target_seq_ = s.target_seq;
+    target_state_ = 1;
+    target_start_t_ = t;
+    ++targets_seen_;
+  }
+  if (s.target_state == target_state_) return;
+  if (s.target_state == 2) {
+    const double dt = t - target_start_t_;
+    if (targets_reached_ < static_cast<int64_t>(reach_s_.size())) {
+      reach_s_[static_cast<size_t>(targets_reached_)] = dt;
+    }
+    ++targets_reached_;
+    max_reach_s_ = std::max(max_reach_s_, dt);
+  } else if (s.target_state == 3) {
+    ++targets_given_up_;
+  }
+  target_state_ = s.target_state;
+}
+
 void RunMetrics::OnStatus(const StatusView& s, int64_t /*recv_utime*/) {
   ++statuses_received_;
   const double t = TimeOfState(s.state_seq);
@@ -389,6 +411,7 @@ void RunMetrics::OnStatus(const StatusView& s, int64_t /*recv_utime*/) {
     have_kkt_ = true;
   }
   if (s.fallback) ++fallback_ticks_;
+  OnTargetStatus(s, t);
   ee_error_max_ = std::max(ee_error_max_, s.ee_error_m);
   ee_error_sq_sum_ += s.ee_error_m * s.ee_error_m;
   ++ee_error_count_;
@@ -487,6 +510,14 @@ nlohmann::json RunMetrics::Summary(const RunInfo& info) const {
                               {"torque_factor", settings_.divergence_torque_factor},
                               {"ee_error_m", settings_.divergence_ee_error_m}};
   j["period_jitter_us"] = JitterJson(info.rate_hz);
+  if (targets_seen_ > 0) {  // [targets] runs: what the statuses said
+    json reach = json::array();
+    for (int64_t k = 0; k < std::min<int64_t>(targets_reached_, static_cast<int64_t>(reach_s_.size())); ++k) {
+      reach.push_back(reach_s_[static_cast<size_t>(k)]);
+    }
+    j["targets"] = {{"seen", targets_seen_}, {"reached", targets_reached_},
+                    {"given_up", targets_given_up_}, {"reach_s", reach}, {"max_reach_s", max_reach_s_}};
+  }
   j["messages"] = {
       {"states_received", states_received_},
       {"states_lost", states_lost_},

@@ -61,6 +61,7 @@
 // calls never throw on message content: sizes and values must already be checked by the
 // adapter (the logger reads through lvi/wire_view.h's readers, which check them).
 
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <map>
@@ -253,6 +254,13 @@ class RunMetrics {
   bool have_kkt_ = false;
   std::map<std::string, int64_t, std::less<>> status_counts_;
   std::string scheme_seen_;
+  // [targets] (control_status_t target_seq / target_state): targets seen, reached, given up,
+  // and the time from the first status with a seq to the first that says reached (state time).
+  void OnTargetStatus(const StatusView& s, double t);
+  int64_t target_seq_ = -1, targets_seen_ = 0, targets_reached_ = 0, targets_given_up_ = 0;
+  int8_t target_state_ = 0;
+  double target_start_t_ = 0.0, max_reach_s_ = 0.0;
+  std::array<double, 64> reach_s_{};  // the first 64 reach times
 
   // Timing: fixed-size histograms (see the header comment); jitter_us_ is filled online
   // against online_nominal_us_ (0: unknown at construction).
