@@ -406,6 +406,9 @@ SimResult RunSim(const control::Scenario& scenario, const SimSettings& settings)
   if (!settings.targets.empty() && settings.transport != SimTransport::kDirect) {
     throw std::invalid_argument("targets: only with the direct transport");
   }
+  if (!settings.targets.empty() && plan.scenario.path != control::Scenario::Path::kTargets) {
+    throw std::invalid_argument("targets: scenario " + plan.scenario.name + " has no [targets] table");
+  }
   SimResult r;
   r.planned_steps = plan.steps;
   if (settings.transport == SimTransport::kDirect) {

@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include "controller/control/controller.h"
+#include "controller/control/resume.h"
 #include "tests/control/closed_loop.h"
 
 namespace lvi::control {
@@ -120,6 +121,19 @@ TEST(PathReference, ControllerReferenceIsTheScenarioPath) {
   cc.Reference(c.circle.ramp + c.circle.period / 3.0, rh, rot);
   EXPECT_LT((r0.r - r1.r).norm(), 1e-12);
   EXPECT_NEAR((r0.r - rh.r).norm(), 0.2, 1e-5);  // radius 0.1 m (the centre is given to 1e-5 m)
+}
+
+// --resume re-plans a line from where the arm is; a path of another kind cannot be resumed, and
+// says so in one line instead of resuming something else.
+TEST(PathReference, OnlyALineCanBeResumed) {
+  const Scenario w = LoadScenarioFile(LVI_SOURCE_DIR "/scenarios/puma_waypoints.toml");
+  const model::Model m = LoadScenarioModel(w);
+  try {
+    PlanResume(m, w, Eigen::Map<const VectorXd>(w.q0.data(), m.nq));
+    ADD_FAILURE() << "no error";
+  } catch (const ScenarioError& e) {
+    EXPECT_NE(std::string(e.what()).find("only a [line] task can be resumed"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace
