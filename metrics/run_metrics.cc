@@ -101,7 +101,7 @@ void WriteCsvHeader(std::ostream& os, int n) {
   for (int g = 0; g < 4; ++g) {
     for (int i = 0; i < n; ++i) os << ',' << groups[g] << i << '_' << units[g];
   }
-  os << '\n';
+  os << ",ref_x_m,ref_y_m,ref_z_m\n";
 }
 
 void WriteCsvRow(std::ostream& os, const TickRow& r) {
@@ -134,6 +134,10 @@ void WriteCsvRow(std::ostream& os, const TickRow& r) {
       os << ',';
       WriteDouble(os, x);
     }
+  }
+  for (double x : r.ref_m) {
+    os << ',';
+    WriteDouble(os, x);
   }
   os << '\n';
   os.flags(flags);
@@ -341,6 +345,7 @@ void RunMetrics::OnCommand(const CommandView& c, int64_t /*recv_utime*/) {
   row_.kkt_residual = kNaN;
   row_.fallback = -1;
   row_.ee_error_m = kNaN;
+  for (double& x : row_.ref_m) x = kNaN;
   row_.deadline_misses = -1;
   for (int i = 0; i < n_; ++i) {
     const auto k = static_cast<std::size_t>(i);
@@ -350,6 +355,28 @@ void RunMetrics::OnCommand(const CommandView& c, int64_t /*recv_utime*/) {
     row_.tau_cmd[k] = c.tau_nm[i];
   }
   pending_ = true;
+}
+
+void RunMetrics::OnTargetStatus(const StatusView& s, double t) {
+  if (s.target_seq < 0) return;
+  if (s.target_seq != target_seq_) {
+    target_seq_ = s.target_seq;
+    target_state_ = 1;
+    target_start_t_ = t;
+    ++targets_seen_;
+  }
+  if (s.target_state == target_state_) return;
+  if (s.target_state == 2) {
+    const double dt = t - target_start_t_;
+    if (targets_reached_ < static_cast<int64_t>(reach_s_.size())) {
+      reach_s_[static_cast<size_t>(targets_reached_)] = dt;
+    }
+    ++targets_reached_;
+    max_reach_s_ = std::max(max_reach_s_, dt);
+  } else if (s.target_state == 3) {
+    ++targets_given_up_;
+  }
+  target_state_ = s.target_state;
 }
 
 void RunMetrics::OnStatus(const StatusView& s, int64_t /*recv_utime*/) {
@@ -384,6 +411,7 @@ void RunMetrics::OnStatus(const StatusView& s, int64_t /*recv_utime*/) {
     have_kkt_ = true;
   }
   if (s.fallback) ++fallback_ticks_;
+  OnTargetStatus(s, t);
   ee_error_max_ = std::max(ee_error_max_, s.ee_error_m);
   ee_error_sq_sum_ += s.ee_error_m * s.ee_error_m;
   ++ee_error_count_;
@@ -402,6 +430,7 @@ void RunMetrics::OnStatus(const StatusView& s, int64_t /*recv_utime*/) {
     row_.kkt_residual = s.kkt_residual;
     row_.fallback = s.fallback ? 1 : 0;
     row_.ee_error_m = s.ee_error_m;
+    for (int k = 0; k < 3; ++k) row_.ref_m[k] = s.ee_reference_m ? s.ee_reference_m[k] : kNaN;
     row_.deadline_misses = s.deadline_misses;
     EmitPending();
   }
@@ -481,6 +510,14 @@ nlohmann::json RunMetrics::Summary(const RunInfo& info) const {
                               {"torque_factor", settings_.divergence_torque_factor},
                               {"ee_error_m", settings_.divergence_ee_error_m}};
   j["period_jitter_us"] = JitterJson(info.rate_hz);
+  if (targets_seen_ > 0) {  // [targets] runs: what the statuses said
+    json reach = json::array();
+    for (int64_t k = 0; k < std::min<int64_t>(targets_reached_, static_cast<int64_t>(reach_s_.size())); ++k) {
+      reach.push_back(reach_s_[static_cast<size_t>(k)]);
+    }
+    j["targets"] = {{"seen", targets_seen_}, {"reached", targets_reached_},
+                    {"given_up", targets_given_up_}, {"reach_s", reach}, {"max_reach_s", max_reach_s_}};
+  }
   j["messages"] = {
       {"states_received", states_received_},
       {"states_lost", states_lost_},
