@@ -15,6 +15,7 @@ option(LVI_WERROR "Treat warnings as errors (on in CI builds)" OFF)
 option(LVI_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(LVI_BUILD_BENCH "Build the benchmarks" ON)
 option(LVI_BUILD_JAVA "Build the LCM types jar for lcm-spy" ON)
+option(LVI_BUILD_PYTHON "Build the Python package lvictl (python/, docs/PYTHON.md)" ON)
 option(LVI_BUILD_FUZZ "Build libFuzzer targets (needs clang)" OFF)
 
 include(cmake/LviWarnings.cmake)
@@ -52,6 +53,9 @@ add_subdirectory(plant)                 # Bullet plant core, LCM adapter, lvi_pl
 add_subdirectory(metrics)               # run metrics (pure) and the logger's LCM core
 add_subdirectory(sim)                   # in-process closed loop and the hostile-traffic generator
 add_subdirectory(tools)                 # lvi_model, lvi_qp, lvi_sim, lvi_logger, scripts
+if(LVI_BUILD_PYTHON)
+  add_subdirectory(python)              # import lvictl: bindings of the above (docs/PYTHON.md)
+endif()
 include(cmake/LviInstall.cmake)        # cmake --install and find_package(lvictl)
 if(LVI_BUILD_TESTS)
   add_subdirectory(tests)

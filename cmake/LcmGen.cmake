@@ -52,3 +52,23 @@ function(lvi_lcm_java target)
   endforeach()
   add_jar(${target} SOURCES ${sources} INCLUDE_JARS "${LCM_JAR}" OUTPUT_NAME ${ARG_JAR})
 endfunction()
+
+# lvi_lcm_python(<target> PACKAGE <pkg> FILES ... OUT_DIR <dir>)
+#   Runs lcm-gen --python into <dir>/<pkg> (the Python package lvictl reads event logs with).
+function(lvi_lcm_python target)
+  cmake_parse_arguments(ARG "" "PACKAGE;OUT_DIR" "FILES" ${ARGN})
+  set(outputs)
+  foreach(f IN LISTS ARG_FILES)
+    get_filename_component(abs "${f}" ABSOLUTE)
+    get_filename_component(name "${f}" NAME_WE)
+    set(py "${ARG_OUT_DIR}/${ARG_PACKAGE}/${name}.py")
+    add_custom_command(
+      OUTPUT "${py}"
+      COMMAND "${LCM_GEN_EXECUTABLE}" --python --ppath "${ARG_OUT_DIR}" "${abs}"
+      DEPENDS "${abs}"
+      COMMENT "lcm-gen --python ${name}.lcm"
+      VERBATIM)
+    list(APPEND outputs "${py}")
+  endforeach()
+  add_custom_target(${target} DEPENDS ${outputs})
+endfunction()

@@ -8,6 +8,9 @@ lvi_lcm_cpp(lvi_lcmtypes PACKAGE lvi FILES ${LVI_LCM_FILES})
 if(LVI_BUILD_JAVA)
   lvi_lcm_java(lvi_lcmtypes_java PACKAGE lvi FILES ${LVI_LCM_FILES} JAR lvi_lcmtypes)
 endif()
+if(LVI_BUILD_PYTHON)  # the package lvi next to lvictl (python/CMakeLists.txt)
+  lvi_lcm_python(lvi_lcmtypes_python PACKAGE lvi FILES ${LVI_LCM_FILES} OUT_DIR "${CMAKE_BINARY_DIR}/python")
+endif()
 
 # Channel names in one place for C++ code.
 add_library(lvi_channels INTERFACE)

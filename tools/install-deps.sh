@@ -1,7 +1,15 @@
 #!/usr/bin/env bash
-# Installs every Debian 12 package that lvictl's build, tests and tools need.
+# Installs every Debian 12 package that lvictl's build, tests and tools need, and the Python
+# virtual environment the package lvictl is built and tested with (python/, docs/PYTHON.md):
+# $LVI_VENV (default /opt/lvictl/venv), made from Debian's /usr/bin/python3 (3.11, the Python
+# of Debian 12 and so of CI; not a pyenv one on PATH) with --system-site-packages (Debian's
+# numpy and matplotlib) plus the pinned PyPI packages below.
 # Idempotent: packages already present are left alone. Works as root or through sudo.
 set -euo pipefail
+
+# PyPI packages of the venv, pinned: the module's build (nanobind, scikit-build-core), its tests
+# (pytest) and lvictl's event-log reader (lcm's EventLog).
+VENV_PACKAGES=(nanobind==2.15.0 scikit-build-core==1.2.1 pytest==9.2.0 lcm==1.5.3)
 
 PACKAGES=(
   # toolchain
@@ -22,6 +30,8 @@ PACKAGES=(
   xvfb xauth  # headless lcm-spy check (tests/tools/spy_test.sh)
   # figures
   python3 python3-matplotlib python3-numpy
+  # the Python package (python/): headers and venv for Debian's python3 (the rest from PyPI, below)
+  python3-dev python3-venv python3-pip
   # fuzzing
   clang libclang-rt-14-dev
 )
@@ -37,11 +47,23 @@ done
 
 if [ ${#missing[@]} -eq 0 ]; then
   echo "install-deps: all ${#PACKAGES[@]} packages already installed"
-  exit 0
+else
+  echo "install-deps: installing ${#missing[@]} package(s): ${missing[*]}"
+  export DEBIAN_FRONTEND=noninteractive
+  "${SUDO[@]}" apt-get update -qq
+  "${SUDO[@]}" env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}"
+  echo "install-deps: done"
 fi
 
-echo "install-deps: installing ${#missing[@]} package(s): ${missing[*]}"
-export DEBIAN_FRONTEND=noninteractive
-"${SUDO[@]}" apt-get update -qq
-"${SUDO[@]}" env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}"
-echo "install-deps: done"
+venv="${LVI_VENV:-/opt/lvictl/venv}"
+stamp="$venv/.lvictl-packages"
+if [ -x "$venv/bin/python" ] && [ "$(cat "$stamp" 2>/dev/null)" = "${VENV_PACKAGES[*]}" ]; then
+  echo "install-deps: venv $venv up to date"
+  exit 0
+fi
+echo "install-deps: venv $venv: ${VENV_PACKAGES[*]}"
+"${SUDO[@]}" mkdir -p "$(dirname "$venv")"
+"${SUDO[@]}" /usr/bin/python3 -m venv --system-site-packages "$venv"
+"${SUDO[@]}" "$venv/bin/python" -m pip install -q --disable-pip-version-check "${VENV_PACKAGES[@]}"
+echo "${VENV_PACKAGES[*]}" | "${SUDO[@]}" tee "$stamp" >/dev/null
+echo "install-deps: venv done"

@@ -283,6 +283,18 @@ struct Controller::Impl {
     return cmd;
   }
 
+  // Controller::SchemeQp: the model terms, the references at t, the scheme's QP and its rows.
+  const qp::QpProblem& SchemeQp(const Eigen::VectorXd& q, const Eigen::VectorXd& qd, double t) {
+    model::CheckJointVector(model, q, "q");
+    model::CheckJointVector(model, qd, "qd");
+    model::ComputeAll(model, data, frame_id, q, qd);
+    qref = task.At(t);
+    rot_ref = rot_task.At(t);
+    line_ref = qref;
+    BuildTaskQp(q, qd, qref);
+    return WithObstacleRows(q, qd);
+  }
+
   // The scheme's QP into `qp`. A position task is qp::BuildQp's exactly. Orientation and pose
   // tasks: W, b and the bounds from qp::BuildQp (into the 3-row scratch qp3, whose task rows
   // are not used), the m task rows from FillTaskRows. Allocation-free.
@@ -507,6 +519,10 @@ Controller::~Controller() = default;
 
 const Command& Controller::Step(const JointState& state, double t) { return impl_->Step(state, t); }
 void Controller::Reset() { impl_->Reset(); }
+const qp::QpProblem& Controller::SchemeQp(const Eigen::VectorXd& q, const Eigen::VectorXd& qd,
+                                          double t) {
+  return impl_->SchemeQp(q, qd, t);
+}
 const model::Model& Controller::model() const { return impl_->model; }
 const Scenario& Controller::scenario() const { return impl_->scenario; }
 const LineTask& Controller::task() const { return impl_->task; }

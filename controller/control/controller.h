@@ -150,6 +150,13 @@ class Controller {
   // the limit. The returned reference stays valid until the next Step or Reset.
   const Command& Step(const JointState& state, double t);
 
+  // The QP Step would hand the solver at (q, qd) and task time t: the scheme's W, b, J, d and
+  // bounds (eqs. 11-14 or 19-22, the task rows of [task] type) and the inequality rows ([bounds]
+  // torque_rows, then [obstacle]). Velocity-level schemes: without the acceleration band on x
+  // (it depends on the previous tick's x). For tools and the Python package (lvictl.scheme_qp);
+  // allocates nothing and leaves the history alone (Step after it is as without it). Throws
+  // ModelError for a q or qd of the wrong size or with NaN/Inf.
+  const qp::QpProblem& SchemeQp(const Eigen::VectorXd& q, const Eigen::VectorXd& qd, double t);
   // Forget the history: the next Step initialises from the measured state again, and the
   // solver's warm start is dropped.
   void Reset();

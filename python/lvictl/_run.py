@@ -1,0 +1,133 @@
+"""Run: one lvi_sim / tools/launch.sh --out directory (summary.json, ticks.csv, events.lcmlog),
+or the result of lvictl.simulate."""
+from __future__ import annotations
+
+import json
+import os
+from typing import Any, Dict, Iterator, NamedTuple, Optional, Union
+
+import numpy as np
+
+PathLike = Union[str, "os.PathLike[str]"]
+
+# ticks.csv's one text column (metrics/run_metrics.cc WriteCsvHeader); every other one is a number.
+_TEXT_COLUMNS = ("solver_status",)
+
+
+def read_ticks(path: PathLike) -> Dict[str, np.ndarray]:
+    """ticks.csv as a dict of arrays, one per column: float64 (an empty field is NaN), the
+    solver_status column as an array of str. FileNotFoundError / ValueError (one line)."""
+    path = os.fspath(path)
+    with open(path) as f:
+        text = f.read()
+    lines = text.splitlines()
+    if not lines or not lines[0]:
+        raise ValueError(f"{path}: empty file, expected a header row")
+    header = lines[0].split(",")
+    rows = lines[1:]
+    if not rows:
+        raise ValueError(f"{path}: no data rows")
+    ncol = len(header)
+    text_idx = [i for i, h in enumerate(header) if h in _TEXT_COLUMNS]
+    cells = [r.split(",") for r in rows]
+    for k, c in enumerate(cells):
+        if len(c) != ncol:
+            raise ValueError(f"{path}: row {k + 2}: expected {ncol} fields, got {len(c)}")
+    table = np.array(cells, dtype=object)
+    out: Dict[str, np.ndarray] = {}
+    for i, name in enumerate(header):
+        col = table[:, i]
+        if i in text_idx:
+            out[name] = col.astype(str)
+            continue
+        col = np.where(col == "", "nan", col)
+        try:
+            out[name] = col.astype(np.float64)
+        except ValueError as e:
+            raise ValueError(f"{path}: column {name}: {e}") from None
+    return out
+
+
+class Event(NamedTuple):
+    """One event of an event log: its channel, timestamp (us), raw bytes and decoded message
+    (an lcm-gen type of the package lvi; None for a message of no lvictl type)."""
+    channel: str
+    timestamp_us: int
+    data: bytes
+    message: Any
+
+
+class Run:
+    """A finished run: `summary` (the summary JSON as a dict, lvi_sim's keys), `ticks` (a dict
+    of NumPy arrays, one per column of ticks.csv), `directory` (None for an in-memory run
+    without out=), and events() from its event log."""
+
+    def __init__(self, summary: dict, ticks: Dict[str, np.ndarray], directory: Optional[str] = None,
+                 key: Any = None, completed: Optional[bool] = None):
+        self.summary = summary
+        self.ticks = ticks
+        self.directory = directory
+        self._key = key
+        self.completed = bool(summary.get("completed", completed)) if completed is None else completed
+
+    @property
+    def scheme(self) -> str:
+        return self.summary.get("scheme", "")
+
+    @property
+    def nq(self) -> int:
+        n = 0
+        while f"q{n}_rad" in self.ticks:
+            n += 1
+        return n
+
+    def joint_matrix(self, prefix: str, unit: str) -> np.ndarray:
+        """(ticks, nq) from the columns prefix{i}_unit, e.g. joint_matrix("q", "rad")."""
+        return np.column_stack([self.ticks[f"{prefix}{i}_{unit}"] for i in range(self.nq)])
+
+    def events(self) -> Iterator[Event]:
+        """The event log's events in order, decoded with lcm-gen's Python types (by their
+        fingerprint). With a key (read_run's key_file), each one's MAC is checked first and a
+        message that fails raises ValueError naming the event. Needs PyPI's lcm."""
+        if self.directory is None:
+            raise FileNotFoundError("this run has no event log (simulate(..., out=DIR) writes one)")
+        path = os.path.join(self.directory, "events.lcmlog")
+        if not os.path.exists(path):
+            raise FileNotFoundError(f"{path}: missing (lvi_sim --out without --no-event-log writes it)")
+        import lcm  # PyPI's lcm (EventLog); imported here so the rest works without it
+        from . import _lvictl, lcmtypes
+        by_fp = {t._get_packed_fingerprint(): t for t in
+                 (getattr(lcmtypes, name) for name in dir(lcmtypes) if name.endswith("_t"))}
+        log = lcm.EventLog(path, "r")
+        try:
+            for k, ev in enumerate(log):
+                data = bytes(ev.data)
+                if self._key is not None:
+                    reason = _lvictl.auth_check(ev.channel, data, self._key)
+                    if reason != "ok":
+                        raise ValueError(f"{path}: event {k} on {ev.channel}: {reason}")
+                t = by_fp.get(data[:8])
+                yield Event(ev.channel, ev.timestamp, data, t.decode(data) if t is not None else None)
+        finally:
+            log.close()
+
+
+def read_run(directory: PathLike, key_file: Optional[PathLike] = None) -> Run:
+    """The Run in an lvi_sim --out (or tools/launch.sh --out) directory. With key_file, events()
+    verifies every message's MAC. FileNotFoundError when summary.json or ticks.csv is missing."""
+    directory = os.fspath(directory)
+    spath = os.path.join(directory, "summary.json")
+    tpath = os.path.join(directory, "ticks.csv")
+    for p in (spath, tpath):
+        if not os.path.exists(p):
+            raise FileNotFoundError(f"{p}: missing (expected lvi_sim --out output)")
+    with open(spath) as f:
+        try:
+            summary = json.load(f)
+        except json.JSONDecodeError as e:
+            raise ValueError(f"{spath}: bad JSON: {e}") from None
+    if key_file is not None:
+        key_file = os.fspath(key_file)
+        if not os.path.exists(key_file):
+            raise FileNotFoundError(f"key file {key_file}: cannot open")
+    return Run(summary, read_ticks(tpath), directory, key_file)

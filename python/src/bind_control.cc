@@ -1,0 +1,182 @@
+// lvictl.Scenario, lvictl.scheme_qp and the simulator behind lvictl.simulate (lvictl/__init__.py
+// wraps _simulate into a Run).
+#include <cmath>
+#include <filesystem>
+#include <string>
+#include <tuple>
+
+#include <nanobind/stl/optional.h>
+#include <nanobind/stl/string.h>
+#include <nanobind/stl/tuple.h>
+
+#include "bind_qp.h"
+#include "bindings.h"
+#include "common/paths/paths.h"
+#include "controller/control/controller.h"
+#include "controller/control/scenario.h"
+#include "convert.h"
+#include "sim/sim_runner.h"
+
+namespace lvi::python {
+
+namespace {
+
+namespace fs = std::filesystem;
+using control::Scenario;
+
+Scenario LoadScenario(const std::string& name_or_path) {
+  const std::string path = paths::ResolveScenario(name_or_path);
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) throw FileMissing("scenario " + path + ": cannot open file");
+  return control::LoadScenarioFile(path);
+}
+
+Eigen::Vector3d Vec3(const InArray& a, const char* what) {
+  Eigen::VectorXd v;
+  ToVector(a, 3, what, v);
+  for (int i = 0; i < 3; ++i)
+    if (!std::isfinite(v[i])) throw std::invalid_argument(std::string(what) + "[" + std::to_string(i) + "] is not finite");
+  return v;
+}
+
+// The controller a scheme_qp call uses, kept while the scenario and scheme stay the same.
+nb::dict SchemeQp(const Scenario& scenario, const std::string& scheme, const InArray& q,
+                  const InArray& qd, double t) {
+  if (!control::IsKnownScheme(scheme))
+    throw std::invalid_argument("scheme: " + control::UnknownSchemeMessage(scheme));
+  if (!std::isfinite(t)) throw std::invalid_argument("t: expected a finite task time, got " + std::to_string(t));
+  Scenario s = scenario;
+  s.scheme = scheme;
+  control::Controller controller(s);
+  Eigen::VectorXd qv, qdv;
+  ToVector(q, controller.num_joints(), "q", qv);
+  ToVector(qd, controller.num_joints(), "qd", qdv);
+  const qp::QpProblem& p = controller.SchemeQp(qv, qdv, t);
+  nb::dict d;
+  d["W"] = NewMatrix(p.W);
+  d["b"] = NewVector(p.b);
+  d["J"] = NewMatrix(p.J);
+  d["d"] = NewVector(p.d);
+  d["lower"] = NewVector(p.xi_lower);
+  d["upper"] = NewVector(p.xi_upper);
+  d["A"] = NewMatrix(p.A);
+  d["a_lower"] = NewVector(p.a_lower);
+  d["a_upper"] = NewVector(p.a_upper);
+  return d;
+}
+
+// One lvi_sim run in process (kDirect, as lvi_sim's default). Returns (summary JSON text,
+// completed, wall_s). The GIL is released for the loop; the scenario is copied first.
+std::tuple<std::string, bool, double> Simulate(const Scenario& scenario, const std::optional<std::string>& scheme,
+                                               std::optional<double> rate, std::optional<double> until,
+                                               const std::string& csv_path, const std::string& event_log_path,
+                                               bool measure_timing) {
+  tools::SimSettings s;
+  if (scheme) {
+    if (!control::IsKnownScheme(*scheme))
+      throw std::invalid_argument("--scheme: " + control::UnknownSchemeMessage(*scheme));
+    s.scheme = *scheme;
+  }
+  if (rate) {
+    if (!(*rate >= 1.0 && *rate <= 10000.0))
+      throw std::invalid_argument("rate: expected a rate in [1, 10000] Hz, got " + std::to_string(*rate));
+    s.rate_hz = *rate;
+  }
+  if (until) {
+    if (!(*until > 0.0) || !std::isfinite(*until))
+      throw std::invalid_argument("until: expected a finite time > 0 s, got " + std::to_string(*until));
+    s.stop_time = *until;
+  }
+  s.csv_path = csv_path;
+  s.event_log_path = event_log_path;
+  s.measure_timing = measure_timing;
+  const Scenario copy = scenario;
+  tools::SimResult r;
+  {
+    nb::gil_scoped_release release;
+    r = tools::RunSim(copy, s);
+  }
+  return {r.summary.dump(2), r.completed, r.wall_s};
+}
+
+}  // namespace
+
+void BindControl(nb::module_& m) {
+  nb::class_<control::Gains>(m, "Gains", "The scenario's [gains] (controller/control/scenario.h).")
+      .def_rw("task_kp", &control::Gains::task_kp, "1/s^2, acceleration-level task feedback.")
+      .def_rw("task_kd", &control::Gains::task_kd, "1/s, acceleration-level task feedback.")
+      .def_rw("velocity_task_kp", &control::Gains::velocity_task_kp, "1/s, velocity-level task feedback.")
+      .def_rw("joint_kp", &control::Gains::joint_kp, "1/s^2, joint-space feedback.")
+      .def_rw("joint_kd", &control::Gains::joint_kd, "1/s, joint-space feedback.")
+      .def_rw("hold_kd", &control::Gains::hold_kd, "1/s, fallback hold.")
+      .def_rw("self_motion_damping", &control::Gains::self_motion_damping, "1/s.");
+
+  nb::class_<Scenario>(m, "Scenario",
+      "A scenario (scenarios/*.toml, docs/SCENARIOS.md): a shipped one by name (\"paper\") or a "
+      "TOML file. Its fields are readable and settable; simulate() checks them all (q0's size, "
+      "limits, frame) before it runs. FileNotFoundError for a missing file, ValueError for a bad "
+      "one (lvi_sim's one-line message).")
+      .def(nb::init<>(), "The defaults of an empty scenario file (PUMA560, no motion).")
+      .def("__init__", [](Scenario* self, const std::string& name) { new (self) Scenario(LoadScenario(name)); },
+           nb::arg("name_or_path"))
+      .def_static("from_toml", [](const std::string& text, const std::string& base_dir) {
+                    return control::ParseScenario(text, base_dir);
+                  }, nb::arg("text"), nb::arg("base_dir") = ".",
+                  "A scenario from TOML text (relative paths from base_dir).")
+      .def("copy", [](const Scenario& s) { return Scenario(s); }, "An independent copy.")
+      .def_rw("name", &Scenario::name)
+      .def_ro("source_path", &Scenario::source_path, "The file it came from (\"\" for text).")
+      .def_rw("urdf", &Scenario::urdf, "Path of the URDF (resolved).")
+      .def_rw("frame", &Scenario::frame, "The task frame (default wrist_center).")
+      .def_rw("task_type", &Scenario::task_type, "\"position\", \"orientation\" or \"pose\".")
+      .def_prop_rw("task_rotation", [](const Scenario& s) { return nb::cast(NewVector(s.task_rotation)); },
+                   [](Scenario& s, const InArray& a) { s.task_rotation = Vec3(a, "task_rotation"); },
+                   "[task] rotation (3,), rad (axis * angle over the task).")
+      .def_prop_rw("q0", [](const Scenario& s) { return nb::cast(NewVector(s.q0.data(), static_cast<long>(s.q0.size()))); },
+                   [](Scenario& s, const InArray& a) {
+                     Eigen::VectorXd v;
+                     ToVector(a, -1, "q0", v);
+                     for (long i = 0; i < v.size(); ++i)
+                       if (!std::isfinite(v[i])) throw std::invalid_argument("q0[" + std::to_string(i) + "] is not finite");
+                     s.q0.assign(v.data(), v.data() + v.size());
+                   }, "Initial joint positions (nq,), rad.")
+      .def_rw("line_start_fk", &Scenario::line_start_fk, "True: the line starts at FK(q0).")
+      .def_prop_rw("line_start", [](const Scenario& s) { return nb::cast(NewVector(s.line_start)); },
+                   [](Scenario& s, const InArray& a) { s.line_start = Vec3(a, "line_start"); },
+                   "Start of the line (3,), m (when line_start_fk is False).")
+      .def_prop_rw("line_delta", [](const Scenario& s) { return nb::cast(NewVector(s.line_delta)); },
+                   [](Scenario& s, const InArray& a) { s.line_delta = Vec3(a, "line_delta"); },
+                   "The line's displacement (3,), m.")
+      .def_rw("duration", &Scenario::duration, "Task duration, s.")
+      .def_rw("hold", &Scenario::hold, "Hold after the task, s.")
+      .def_rw("rate_hz", &Scenario::rate_hz, "Control rate, Hz.")
+      .def_prop_rw("scheme", [](const Scenario& s) { return s.scheme; },
+                   [](Scenario& s, const std::string& v) {
+                     if (!control::IsKnownScheme(v))
+                       throw std::invalid_argument("scheme: " + control::UnknownSchemeMessage(v));
+                     s.scheme = v;
+                   }, "Scheme name (mtn, iwt, man, mke, mvn, conventional_mtn, pinv_man, pinv_mvn).")
+      .def_rw("eta_p", &Scenario::eta_p, "Critical-zone fraction, eq. (9).")
+      .def_rw("mu_p", &Scenario::mu_p, "eqs. (9), (22).")
+      .def_rw("mu_v", &Scenario::mu_v, "eq. (10).")
+      .def_rw("torque_rows", &Scenario::torque_rows, "[bounds] torque_rows.")
+      .def_rw("gains", &Scenario::gains, "[gains] (a Gains, changed in place).")
+      .def_prop_rw("solver_method", &ScenarioSolverMethod, &SetScenarioSolverMethod,
+                   "[solver] method: \"active_set\", \"projection\" or \"network\".")
+      .def_prop_ro("total_time", &Scenario::total_time, "duration + hold, s.")
+      .def("__repr__", [](const Scenario& s) {
+        return "Scenario(name=" + s.name + ", scheme=" + s.scheme + ", duration=" + std::to_string(s.duration) + ")";
+      });
+
+  m.def("scheme_qp", &SchemeQp, nb::arg("scenario"), nb::arg("scheme"), nb::arg("q"), nb::arg("qd"),
+        nb::arg("t"),
+        "The QP the controller builds for `scheme` on `scenario` at joint state (q, qd) and task "
+        "time t (s): a dict of float64 arrays W, b, J, d, lower, upper, A, a_lower, a_upper "
+        "(A has 0 rows without [bounds] torque_rows or [obstacle]). Velocity-level schemes (mke, "
+        "mvn, pinv_mvn): x = qd, without the controller's per-tick acceleration band.");
+  m.def("_simulate", &Simulate, nb::arg("scenario"), nb::arg("scheme").none(), nb::arg("rate").none(),
+        nb::arg("until").none(), nb::arg("csv_path"), nb::arg("event_log_path"), nb::arg("measure_timing"),
+        "lvi_sim's in-process loop (use lvictl.simulate).");
+}
+
+}  // namespace lvi::python

@@ -1,0 +1,43 @@
+#pragma once
+// NumPy <-> Eigen for the bindings, and the Python exceptions they raise.
+//
+// Inputs are nanobind ndarrays of float64 (nanobind converts other dtypes and array-likes that
+// export a buffer; a list or a wrong type is a TypeError from nanobind itself). Shapes are
+// checked here and give ValueError with one line naming the argument ("q: expected shape (6,),
+// got (7,)"). Any strides are accepted (views need no copy on the Python side); the values are
+// copied into the caller's pre-sized Eigen storage, which the C++ cores take by reference.
+// Outputs are new C-contiguous float64 arrays that own their memory.
+#include <stdexcept>
+#include <string>
+
+#include <Eigen/Core>
+#include <nanobind/nanobind.h>
+#include <nanobind/ndarray.h>
+
+namespace lvi::python {
+
+namespace nb = nanobind;
+
+using InArray = nb::ndarray<const double, nb::device::cpu>;
+using OutArray = nb::ndarray<nb::numpy, double>;
+
+// Thrown for a missing file; the module maps it to FileNotFoundError (module.cc).
+class FileMissing : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// "(6,)", "(3, 6)": a shape as NumPy prints it.
+std::string ShapeString(const InArray& a);
+
+// Copies a 1-D array of exactly n entries (n < 0: any length) into out (resized only when its
+// size differs). Throws std::invalid_argument "what: expected shape (n,), got (...)".
+void ToVector(const InArray& a, long n, const char* what, Eigen::VectorXd& out);
+// Copies a 2-D array of exactly rows x cols (negative: any) into out. Throws like ToVector.
+void ToMatrix(const InArray& a, long rows, long cols, const char* what, Eigen::MatrixXd& out);
+
+OutArray NewVector(const double* data, long n);
+OutArray NewVector(const Eigen::VectorXd& v);
+OutArray NewMatrix(const Eigen::MatrixXd& m);
+
+}  // namespace lvi::python
