@@ -1,0 +1,219 @@
+"""lvictl.solve_qp / QpSolver against a reference written here in NumPy: every active set of the
+box (and of the rows) enumerated, the KKT system of each solved, and the one that is primal and
+dual feasible kept (the unique optimum of a strictly convex QP)."""
+import itertools
+
+import numpy as np
+import pytest
+
+import lvictl
+
+RNG = np.random.default_rng(3)
+
+
+def reference(W, b, J, d, lo, hi, A=None, al=None, au=None):
+    """The optimum by enumeration: each variable free, at its lower or at its upper bound; each
+    row inactive, at a_lower or at a_upper. None if no KKT point is feasible (infeasible QP)."""
+    n, m = len(b), len(d)
+    A = np.zeros((0, n)) if A is None else A
+    al = np.zeros(0) if al is None else al
+    au = np.zeros(0) if au is None else au
+    r = len(al)
+    best = None
+    for sx in itertools.product((0, -1, 1), repeat=n):
+        if any((s == -1 and not np.isfinite(lo[i])) or (s == 1 and not np.isfinite(hi[i])) for i, s in enumerate(sx)):
+            continue
+        for sr in itertools.product((0, -1, 1), repeat=r):
+            if any((s == -1 and not np.isfinite(al[k])) or (s == 1 and not np.isfinite(au[k])) for k, s in enumerate(sr)):
+                continue
+            # Equalities: J x = d, x_i = bound for fixed i, A_k x = bound for active k.
+            rows, rhs = [J], [d]
+            for i, s in enumerate(sx):
+                if s:
+                    e = np.zeros((1, n))
+                    e[0, i] = 1
+                    rows.append(e)
+                    rhs.append([lo[i] if s < 0 else hi[i]])
+            for k, s in enumerate(sr):
+                if s:
+                    rows.append(A[k:k + 1])
+                    rhs.append([al[k] if s < 0 else au[k]])
+            C = np.vstack(rows)
+            c = np.concatenate([np.atleast_1d(v) for v in rhs])
+            K = np.block([[W, C.T], [C, np.zeros((len(c), len(c)))]])
+            try:
+                sol = np.linalg.solve(K, np.concatenate([-b, c]))
+            except np.linalg.LinAlgError:
+                continue
+            x, mult = sol[:n], sol[n:]
+            if np.linalg.norm(K @ sol - np.concatenate([-b, c])) > 1e-9 * (1 + np.linalg.norm(K) * np.linalg.norm(sol)):
+                continue
+            tol = 1e-9 * (1 + np.abs(x).max())
+            if np.any(x < lo - tol) or np.any(x > hi + tol) or (r and (np.any(A @ x < al - tol) or np.any(A @ x > au + tol))):
+                continue
+            # W x + b + C' mult = 0: a bound multiplier -mult_i must push inward.
+            mu = mult[m:]
+            mtol = 1e-9 * (1 + np.abs(mult).max())
+            ok, j = True, 0
+            for s in list(sx) + list(sr):
+                if s:
+                    if (s < 0 and mu[j] > mtol) or (s > 0 and mu[j] < -mtol):
+                        ok = False
+                    j += 1
+            if ok:
+                best = x
+                return best
+    return best
+
+
+def random_qp(n, m, r=0, tight=False):
+    M = RNG.normal(size=(n, n))
+    W = M @ M.T + n * np.eye(n)
+    b = RNG.normal(size=n)
+    J = RNG.normal(size=(m, n))
+    x0 = RNG.uniform(-0.5, 0.5, n)  # a feasible point, so the QP is feasible
+    d = J @ x0
+    width = 0.6 if tight else 3.0
+    lo, hi = x0 - RNG.uniform(0.05, width, n), x0 + RNG.uniform(0.05, width, n)
+    if r:
+        A = RNG.normal(size=(r, n))
+        al, au = A @ x0 - RNG.uniform(0.01, 0.5, r), A @ x0 + RNG.uniform(0.01, 0.5, r)
+        return W, b, J, d, lo, hi, A, al, au
+    return W, b, J, d, lo, hi
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_solve_qp_matches_enumeration(seed):
+    n, m = 5, 2
+    qp = random_qp(n, m, tight=seed % 2 == 0)
+    ref = reference(*qp)
+    r = lvictl.solve_qp(*qp)
+    assert r.status == "solved"
+    assert np.allclose(r.x, ref, atol=1e-7)
+    assert r.x.shape == (n,) and r.y.shape == (m,) and r.lam.shape == (0,)
+    assert r.iterations >= 1 and r.solve_us >= 0
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_rows_match_enumeration(seed):
+    qp = random_qp(4, 1, r=2, tight=True)
+    ref = reference(*qp)
+    r = lvictl.solve_qp(*qp[:6], A=qp[6], a_lower=qp[7], a_upper=qp[8])
+    assert r.status == "solved" and r.lam.shape == (2,)
+    assert np.allclose(r.x, ref, atol=1e-7)
+
+
+def test_puma_mtn_qp_matches_enumeration():
+    # A state the closed loop passes through (MTN on the paper's task, t = 2.5 s).
+    sc = lvictl.Scenario("paper")
+    run = lvictl.simulate(sc, scheme="mtn", until=2.6)
+    k = int(np.argmin(np.abs(run.ticks["t_s"] - 2.5)))
+    q, qd = run.joint_matrix("q", "rad")[k], run.joint_matrix("qd", "rad_s")[k]
+    P = lvictl.scheme_qp(sc, "mtn", q, qd, run.ticks["t_s"][k])
+    r = lvictl.solve_qp(P["W"], P["b"], P["J"], P["d"], P["lower"], P["upper"])
+    ref = reference(P["W"], P["b"], P["J"], P["d"], P["lower"], P["upper"])
+    assert ref is not None and r.status == "solved"
+    assert np.allclose(r.x, ref, atol=1e-7)
+
+
+def test_methods_agree_and_reuse_warm_starts():
+    qps = [random_qp(5, 2) for _ in range(5)]
+    s = lvictl.QpSolver(5, 2)
+    p = lvictl.QpSolver(5, 2, method="projection", time_cap_us=0, max_iterations=200000)
+    assert s.method == "active_set" and p.method == "projection" and (s.n, s.m, s.r) == (5, 2, 0)
+    for qp in qps:
+        ref = reference(*qp)
+        a = s.solve(*qp)
+        assert a.status == "solved" and np.allclose(a.x, ref, atol=1e-7)
+        b = p.solve(*qp)
+        assert b.status in ("solved", "inaccurate") and np.allclose(b.x, ref, atol=1e-4)
+    net = lvictl.QpSolver(5, 2, method="network")
+    assert net.solve(*qps[0]).x.shape == (5,)
+    with pytest.raises(ValueError):
+        lvictl.QpSolver(5, 2, r=1, method="network")
+
+
+def test_infeasible_qp_reports_infeasible():
+    W, b = np.eye(2), np.zeros(2)
+    r = lvictl.solve_qp(W, b, np.array([[1.0, 1.0]]), np.array([5.0]), -np.ones(2), np.ones(2))
+    assert r.status == "infeasible"
+    assert np.all(np.isfinite(r.x)) and np.all(np.abs(r.x) <= 1 + 1e-12)
+
+
+def test_infinite_bounds_and_no_task_rows():
+    W = np.diag([2.0, 4.0])
+    b = np.array([-2.0, 4.0])
+    r = lvictl.solve_qp(W, b, np.zeros((0, 2)), np.zeros(0), np.array([-np.inf, 0.0]), np.array([np.inf, np.inf]))
+    assert r.status == "solved" and np.allclose(r.x, [1.0, 0.0])
+
+
+GOOD = (np.eye(3), np.zeros(3), np.ones((1, 3)), np.ones(1), -np.ones(3), np.ones(3))
+
+
+def replace(i, v):
+    args = list(GOOD)
+    args[i] = v
+    return args
+
+
+@pytest.mark.parametrize("args, kwargs, message", [
+    (replace(0, np.eye(4)), {}, "W: expected shape (3, 3), got (4, 4)"),
+    (replace(2, np.ones((1, 4))), {}, "J: expected shape (1, 3), got (1, 4)"),
+    (replace(4, -np.ones(2)), {}, "lower: expected shape (3,), got (2,)"),
+    (replace(1, np.array([0, np.nan, 0])), {}, "b[1] is not finite"),
+    (replace(0, np.array([[1, 2, 0], [0, 1, 0], [0, 0, 1.0]])), {}, "W is not symmetric"),
+    (replace(0, -np.eye(3)), {}, "W is not positive definite"),
+    (replace(5, np.array([1, np.nan, 1])), {}, "upper[1] is nan"),
+    (list(GOOD), {"method": "simplex"}, 'method: unknown "simplex" (expected active_set, projection, network)'),
+    (list(GOOD), {"A": np.ones((1, 3))}, "inequality rows need all of A, a_lower, a_upper"),
+])
+def test_bad_input_raises_value_error(args, kwargs, message):
+    with pytest.raises(ValueError) as e:
+        lvictl.solve_qp(*args, **kwargs)
+    assert message in str(e.value)
+    assert lvictl.solve_qp(*GOOD).status == "solved"
+
+
+def test_bad_settings():
+    with pytest.raises(ValueError, match='unknown setting "tol"'):
+        lvictl.QpSolver(3, 1, tol=1e-6)
+    with pytest.raises(ValueError, match="max_iterations"):
+        lvictl.QpSolver(3, 1, max_iterations=0)
+    with pytest.raises(ValueError, match="expected 1 <= n"):
+        lvictl.QpSolver(0, 1)
+    s = lvictl.QpSolver(3, 1, r=1)
+    with pytest.raises(ValueError, match="pass A, a_lower, a_upper"):
+        s.solve(*GOOD)
+
+
+@pytest.mark.parametrize("scheme", lvictl.SCHEMES)
+def test_scheme_qp_is_the_papers_qp(scheme):
+    """W, b and J of every scheme as the paper defines them (qp/schemes.h), from lvictl.Model's
+    H, c + g and Jacobian at the same state (self-motion damping off, so b is the paper's)."""
+    sc = lvictl.Scenario("paper")
+    sc.gains.self_motion_damping = 0.0
+    m = lvictl.Model(sc.urdf)
+    q = np.asarray(sc.q0) + 0.05
+    qd = np.full(m.nq, 0.1)
+    P = lvictl.scheme_qp(sc, scheme, q, qd, 1.0)
+    H, cg = m.mass_matrix(q), m.bias(q, qd)
+    W, b = {"mtn": (H @ H, H @ cg), "iwt": (H, cg), "man": (np.eye(6), np.zeros(6)),
+            "mke": (H, np.zeros(6)), "mvn": (np.eye(6), np.zeros(6)),
+            "conventional_mtn": (H @ H, H @ cg), "pinv_man": (np.eye(6), np.zeros(6)),
+            "pinv_mvn": (np.eye(6), np.zeros(6))}[scheme]
+    assert np.allclose(P["W"], W, rtol=1e-12, atol=1e-12)
+    assert np.allclose(P["b"], b, rtol=1e-12, atol=1e-12)
+    assert np.allclose(P["J"], m.jacobian(q, sc.frame), atol=1e-14)
+    assert P["d"].shape == (3,) and P["A"].shape == (0, 6)
+    if scheme in lvictl.QP_SCHEMES:
+        assert np.all(P["lower"] <= P["upper"])
+
+
+def test_scheme_qp_bad_input():
+    sc = lvictl.Scenario("paper")
+    with pytest.raises(ValueError, match="scheme"):
+        lvictl.scheme_qp(sc, "fastest", np.zeros(6), np.zeros(6), 0.0)
+    with pytest.raises(ValueError, match=r"q: expected shape \(6,\)"):
+        lvictl.scheme_qp(sc, "mtn", np.zeros(5), np.zeros(6), 0.0)
+    with pytest.raises(ValueError, match="is nan"):
+        lvictl.scheme_qp(sc, "mtn", np.zeros(6), np.full(6, np.nan), 0.0)
