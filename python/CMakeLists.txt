@@ -69,7 +69,8 @@ if(NOT _nb_rc EQUAL 0)
 endif()
 find_package(nanobind CONFIG REQUIRED)
 
-set(LVI_PY_DIR "${CMAKE_BINARY_DIR}/python")
+set(LVI_PY_DIR "${CMAKE_BINARY_DIR}/python" CACHE INTERNAL "PYTHONPATH of the built lvictl package")
+set(LVI_PY_EXECUTABLE "${Python_EXECUTABLE}" CACHE INTERNAL "The interpreter lvictl is built for")
 set(LVI_PY_PKG "${LVI_PY_DIR}/lvictl")
 
 nanobind_add_module(_lvictl NB_STATIC

@@ -15,8 +15,8 @@
 #   --no-build        do not run cmake --build (the binaries must exist)
 #   -h, --help        this text
 #
-# Needs Debian's python3 with matplotlib, numpy and PIL (/usr/bin/python3; override with
-# $PYTHON). Takes about three minutes on the 2-core machine. Exit status: 0 on success,
+# Needs the venv of tools/install-deps.sh (Debian's python3 with matplotlib, numpy and PIL;
+# override with $PYTHON) and this build's lvictl package (PYTHONPATH=<build>/python). Takes about three minutes on the 2-core machine. Exit status: 0 on success,
 # 1 when a step failed, 2 on bad usage or a missing build directory. A scheme that does not
 # complete its task is a result, not a failure.
 set -uo pipefail
@@ -49,10 +49,11 @@ while [[ $# -gt 0 ]]; do
   esac
 done
 [[ -n "$runs" ]] || runs="$build/reproduce"
-python="${PYTHON:-/usr/bin/python3}"
+python="${PYTHON:-${LVI_VENV:-/opt/lvictl/venv}/bin/python}"  # tools/install-deps.sh makes it
 
 [[ -f "$build/CMakeCache.txt" ]] || die_usage "build directory '$build' is missing or not configured: run cmake -S $root -B $build -G Ninja -DLVI_WERROR=ON first (or pass --build DIR)"
-"$python" -c "import matplotlib, numpy, PIL" 2>/dev/null || die_usage "$python lacks matplotlib/numpy/PIL (Debian: apt-get install python3-matplotlib)"
+export PYTHONPATH="$build/python${PYTHONPATH:+:$PYTHONPATH}"   # the lvictl package of this build
+"$python" -c "import matplotlib, numpy, PIL" 2>/dev/null || die_usage "$python lacks matplotlib/numpy/PIL (Debian: apt-get install python3-matplotlib; tools/install-deps.sh)"
 IFS=',' read -r -a names <<< "$scenarios"
 for s in "${names[@]}"; do
   [[ -f "$root/scenarios/$s.toml" ]] || die_usage "no scenario file scenarios/$s.toml"
@@ -61,7 +62,7 @@ done
 start=$(date +%s)
 if [[ $do_build -eq 1 ]]; then
   say "building lvi_sim and lvi_model in $build"
-  cmake --build "$build" --target lvi_sim lvi_model_cli -j2 > "$build/reproduce-build.log" 2>&1 \
+  cmake --build "$build" --target lvi_sim lvi_model_cli lvictl_stub -j2 > "$build/reproduce-build.log" 2>&1 \
     || fail "build failed, see $build/reproduce-build.log"
 fi
 sim="$build/tools/lvi_sim/lvi_sim"
@@ -98,7 +99,7 @@ fi
 mkdir -p "$docs/figures"
 rm -f "$docs"/figures/*.png
 "$python" "$root/tools/plot/plot_figures.py" --runs "$runs" --scenarios "$scenarios" \
-  --out "$docs/figures" --lvi-model "$model" || fail "plot_figures.py failed"
+  --out "$docs/figures" || fail "plot_figures.py failed"
 commit="$(git -C "$root" rev-parse --short HEAD 2>/dev/null || true)"
 "$python" "$root/tools/results/make_results.py" --runs "$runs" --scenarios "$scenarios" \
   --figures "$docs/figures" --out "$docs/RESULTS.md" --commit "$commit" \

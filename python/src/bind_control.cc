@@ -164,6 +164,18 @@ void BindControl(nb::module_& m) {
       .def_prop_rw("solver_method", &ScenarioSolverMethod, &SetScenarioSolverMethod,
                    "[solver] method: \"active_set\", \"projection\" or \"network\".")
       .def_prop_ro("total_time", &Scenario::total_time, "duration + hold, s.")
+      .def("limits", [](const Scenario& s) {
+             const model::Model mm = control::LoadScenarioModel(s);
+             nb::dict d;
+             d["q_min"] = NewVector(mm.q_min);
+             d["q_max"] = NewVector(mm.q_max);
+             d["qd_max"] = NewVector(mm.qd_max);
+             d["qdd_max"] = NewVector(mm.qdd_max);
+             d["tau_max"] = NewVector(mm.tau_max);
+             return d;
+           },
+           "The limits the controller uses: the URDF's with the scenario's [limits] overrides "
+           "applied (absolutes, then scale factors), a dict like Model.limits.")
       .def("__repr__", [](const Scenario& s) {
         return "Scenario(name=" + s.name + ", scheme=" + s.scheme + ", duration=" + std::to_string(s.duration) + ")";
       });

@@ -1,4 +1,4 @@
-#!/usr/bin/python3
+#!/usr/bin/env python3
 """Tests of tools/results/make_results.py and tools/plot/plot_figures.py on synthetic runs:
 the verdicts of docs/RESULTS.md follow the numbers (flip a number, the verdict flips), the
 scenario-limit violations are counted against the scenario's overrides, and bad input gives one
@@ -15,8 +15,7 @@ ROOT = os.environ.get("LVI_SOURCE_DIR") or os.path.abspath(os.path.join(os.path.
 PY = sys.executable
 RESULTS = os.path.join(ROOT, "tools", "results", "make_results.py")
 PLOT = os.path.join(ROOT, "tools", "plot", "plot_figures.py")
-sys.path.insert(0, os.path.join(ROOT, "tools", "results"))
-import lvi_runs as L  # noqa: E402
+import lvictl.results as L  # noqa: E402  (PYTHONPATH=<build>/python: tests/paper/CMakeLists.txt)
 
 SCHEMES = L.ALL_SCHEMES
 N = 6
@@ -174,7 +173,7 @@ class ResultsScript(unittest.TestCase):
 
     def test_missing_runs_are_one_line_and_status_2(self):
         for script, extra in ((RESULTS, ["--figures", self.figs, "--out", os.path.join(self.tmp, "x.md")]),
-                              (PLOT, ["--out", self.figs, "--lvi-model", "/bin/false"])):
+                              (PLOT, ["--out", self.figs])):
             p = subprocess.run([PY, script, "--runs", os.path.join(self.tmp, "nothing"), "--scenarios", "paper",
                                 "--scenario-dir", self.sdir] + extra, capture_output=True, text=True)
             self.assertEqual(p.returncode, 2, script)
@@ -208,7 +207,7 @@ class ResultsScript(unittest.TestCase):
     def test_plots_are_written_small(self):
         self.baseline()
         p = subprocess.run([PY, PLOT, "--runs", self.runs, "--scenarios", "limits", "--scenario-dir", self.sdir,
-                            "--out", self.figs, "--lvi-model", "/bin/false", "--motion", ""],
+                            "--out", self.figs, "--motion", ""],
                            capture_output=True, text=True)
         self.assertEqual(p.returncode, 0, p.stderr)
         pngs = sorted(f for f in os.listdir(self.figs) if f.endswith(".png"))

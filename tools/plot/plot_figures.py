@@ -1,31 +1,30 @@
-#!/usr/bin/python3
+#!/usr/bin/env python3
 """Figures of the paper reproduction from lvi_sim outputs (the logger's per-tick CSV).
 
-  plot_figures.py --runs DIR --scenarios paper,tool,limits --out docs/figures --lvi-model BIN
+  plot_figures.py --runs DIR --scenarios paper,tool,limits --out docs/figures
 
 DIR/<scenario>/<scheme>/{summary.json,ticks.csv} as written by
 `lvi_sim --scenario scenarios/<scenario>.toml --all-schemes --out DIR/<scenario>`.
-End-effector positions (3-D path, stick figures) come from `lvi_model --q ... --frame NAME` on a
-subsample of rows: the CSV has no Cartesian column.
+End-effector positions (3-D path, stick figures) come from lvictl.Model.position on a subsample
+of rows: the CSV has no Cartesian column. Run with the lvictl package importable (docs/PYTHON.md:
+pip install ., or PYTHONPATH=<build>/python as tools/reproduce.sh does).
 
 Writes PNG files (dpi 100) and prints one line per file. Any error: one line on stderr, exit 2.
 """
 import argparse
-import concurrent.futures
 import io
 import json
 import os
-import subprocess
 import sys
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "results"))
-import lvi_runs as L  # noqa: E402
-
-import matplotlib  # noqa: E402
+import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from PIL import Image  # noqa: E402  (Debian python3-pil, a matplotlib dependency)
+import numpy as np
+from PIL import Image  # (Debian python3-pil, a matplotlib dependency)
+
+import lvictl
+import lvictl.results as L
 
 DPI = 100
 STRIDE = 10  # plot every 10th tick (100 Hz) for time series
@@ -122,23 +121,13 @@ def fig4(runs, name, out):
     return path
 
 
-def frame_position(lvi_model, urdf, q, frame):
-    args = [lvi_model, "--urdf", urdf, "--frame", frame, "--q", ",".join(repr(float(x)) for x in q)]
-    p = subprocess.run(args, capture_output=True, text=True)
-    if p.returncode != 0:
-        raise L.RunError(f"lvi_model failed: {p.stderr.strip()}")
-    return json.loads(p.stdout)["p"]
+def positions(urdf, qs, frames):
+    """[len(qs)][len(frames)][3]: the frames' positions (lvictl.Model, the controller's model)."""
+    m = lvictl.Model(urdf)
+    return np.array([[m.position(np.asarray(q, dtype=float), f) for f in frames] for q in qs])
 
 
-def positions(lvi_model, urdf, qs, frames):
-    """[len(qs)][len(frames)][3] via lvi_model, two processes at a time (2-core machine)."""
-    jobs = [(q, f) for q in qs for f in frames]
-    with concurrent.futures.ThreadPoolExecutor(max_workers=2) as ex:
-        res = list(ex.map(lambda qf: frame_position(lvi_model, urdf, qf[0], qf[1]), jobs))
-    return np.array(res).reshape(len(qs), len(frames), 3)
-
-
-def fig5(runs, name, scenario, out, lvi_model, n_path=50, n_stick=8):
+def fig5(runs, name, scenario, out, n_path=50, n_stick=8):
     """Like Fig. 5: the end-effector path in 3-D and stick figures of the arm at intervals."""
     schemes = [s for s in L.QP_SCHEMES if s in runs]
     ee = scenario.get("frame", "wrist_center")
@@ -147,11 +136,11 @@ def fig5(runs, name, scenario, out, lvi_model, n_path=50, n_stick=8):
     for k, s in enumerate(schemes):
         r = runs[s]
         rows = np.linspace(0, len(r.t) - 1, n_path).round().astype(int)
-        path = positions(lvi_model, urdf, r.q[rows], [ee])[:, 0, :]
+        path = positions(urdf, r.q[rows], [ee])[:, 0, :]
         sticks_rows = np.linspace(0, np.searchsorted(r.t, r.duration), n_stick).round().astype(int)
         sticks_rows = np.minimum(sticks_rows, len(r.t) - 1)
         frames = STICK_FRAMES if ee == "tool0" else STICK_FRAMES[:-1]
-        sticks = positions(lvi_model, urdf, r.q[sticks_rows], frames)
+        sticks = positions(urdf, r.q[sticks_rows], frames)
         ax = fig.add_subplot(1, len(schemes), k + 1, projection="3d")
         for i, st in enumerate(sticks):
             ax.plot(st[:, 0], st[:, 1], st[:, 2], "-o", ms=1.5, lw=0.8,
@@ -254,7 +243,7 @@ def main():
     ap.add_argument("--scenarios", default="paper,tool,limits", help="comma-separated scenario names")
     ap.add_argument("--scenario-dir", default=None, help="folder of <scenario>.toml (default: repo scenarios/)")
     ap.add_argument("--out", required=True, help="output folder for the PNG files")
-    ap.add_argument("--lvi-model", required=True, help="the lvi_model binary (for positions)")
+    ap.add_argument("--lvi-model", help="ignored (positions come from lvictl.Model; kept for old command lines)")
     ap.add_argument("--motion", default="paper,tool", help="scenarios that get the 3-D motion figure")
     ap.add_argument("--torques", default="paper,paper_exact,tool", help="scenarios that get the Fig. 3 and Fig. 4 figures")
     a = ap.parse_args()
@@ -270,7 +259,7 @@ def main():
             fig3(runs, name, a.out)
             fig4(runs, name, a.out)
         if name in motion:
-            fig5(runs, name, sc, a.out, a.lvi_model)
+            fig5(runs, name, sc, a.out)
         fig_ee_error(runs, name, a.out)
         fig_solver(runs, name, a.out)
         if sc["limits_overridden"]:

@@ -1,4 +1,4 @@
-#!/usr/bin/python3
+#!/usr/bin/env python3
 """Writes docs/RESULTS.md from one full run of the reproduction (tools/reproduce.sh).
 
   make_results.py --runs DIR --scenarios paper,tool,limits --figures docs/figures --out docs/RESULTS.md
@@ -12,10 +12,9 @@ import math
 import os
 import sys
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import lvi_runs as L  # noqa: E402
+import numpy as np
 
-import numpy as np  # noqa: E402
+import lvictl.results as L
 
 PAPER_FAIL_TIME_S = 6.2      # paper, Remark 1: the conventional MTN fails at t = 6.2 s
 PAPER_EE_ERROR_M = 1e-4      # paper, Remark 3

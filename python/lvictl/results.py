@@ -1,4 +1,5 @@
-"""Reading lvi_sim outputs (summary.json + ticks.csv) and the scenario's limits.
+"""lvictl.results: the measures of docs/RESULTS.md over lvi_sim --out directories (read with
+lvictl.read_run) and the scenario's limits (lvictl.Scenario.limits, the controller's own).
 
 Shared by tools/results/make_results.py and tools/plot/plot_figures.py. Pure functions of the
 files: no clock, no randomness, so the same run directory gives the same numbers.
@@ -6,14 +7,13 @@ files: no clock, no randomness, so the same run directory gives the same numbers
 Units follow the logger's CSV (metrics/run_metrics.cc WriteCsvHeader): s, rad, rad/s,
 rad/s^2, N*m, us, m.
 """
-import csv
-import json
-import math
 import os
 import tomllib
-import xml.etree.ElementTree as ET
 
 import numpy as np
+
+from . import _lvictl
+from ._run import read_run
 
 QP_SCHEMES = ["mtn", "iwt", "man", "mke", "mvn"]
 CONVENTIONAL_SCHEMES = ["conventional_mtn", "pinv_man", "pinv_mvn"]
@@ -26,32 +26,6 @@ LIMIT_TOLERANCE = 1e-9  # the logger's default absolute slack (MetricsSettings::
 
 class RunError(RuntimeError):
     pass
-
-
-def load_csv(path):
-    """Returns (columns dict name -> float ndarray, solver_status list of str)."""
-    if not os.path.exists(path):
-        raise RunError(f"{path}: missing (expected lvi_sim --out output)")
-    with open(path, newline="") as f:
-        reader = csv.reader(f)
-        header = next(reader, None)
-        if not header:
-            raise RunError(f"{path}: empty file, expected a header row")
-        rows = list(reader)
-    if not rows:
-        raise RunError(f"{path}: no data rows")
-    status_idx = header.index("solver_status") if "solver_status" in header else -1
-    cols = {name: np.empty(len(rows)) for i, name in enumerate(header) if i != status_idx}
-    status = []
-    for r, row in enumerate(rows):
-        if len(row) != len(header):
-            raise RunError(f"{path}: row {r + 2}: expected {len(header)} fields, got {len(row)}")
-        for i, name in enumerate(header):
-            if i == status_idx:
-                status.append(row[i])
-            else:
-                cols[name][r] = float(row[i]) if row[i] != "" else math.nan
-    return cols, status
 
 
 def joint_count(cols):
@@ -68,63 +42,26 @@ def matrix(cols, prefix, suffix, n):
 
 
 def urdf_limits(urdf_path):
-    """Position, velocity, effort limits from <limit>, acceleration from <lvictl:limits>."""
-    root = ET.parse(urdf_path).getroot()
-    q_min, q_max, qd, qdd, tau = [], [], [], [], []
-    for j in root.findall("joint"):
-        if j.get("type") not in ("revolute", "prismatic", "continuous"):
-            continue
-        lim = j.find("limit")
-        q_min.append(float(lim.get("lower", "-inf")))
-        q_max.append(float(lim.get("upper", "inf")))
-        qd.append(float(lim.get("velocity", "inf")))
-        tau.append(float(lim.get("effort", "inf")))
-        acc = math.inf
-        for child in j:
-            if child.tag.endswith("}limits") and child.get("acceleration"):
-                acc = float(child.get("acceleration"))
-        qdd.append(acc)
-    return {k: np.array(v) for k, v in
-            dict(q_min=q_min, q_max=q_max, qd_max=qd, qdd_max=qdd, tau_max=tau).items()}
-
-
-def _expand(value, n, key):
-    v = value if isinstance(value, list) else [value]
-    if len(v) == 1:
-        v = v * n
-    if len(v) != n:
-        raise RunError(f"limits.{key}: expected 1 or {n} values, got {len(v)}")
-    return np.array(v, dtype=float)
+    """The URDF's limits as the model reads them (lvictl.Model(urdf_path).limits)."""
+    return _lvictl.Model(urdf_path).limits
 
 
 def load_scenario(path, repo_root):
-    """The scenario TOML plus 'urdf_path', 'urdf_limits' and 'limits' (URDF + overrides, as
-    controller/control/scenario.cc ApplyLimits: absolutes first, then scale factors)."""
+    """The scenario TOML plus 'urdf_path', 'urdf_limits' and 'limits_effective' (the URDF's
+    limits with the scenario's overrides, as the controller applies them: Scenario.limits)."""
     with open(path, "rb") as f:
         sc = tomllib.load(f)
-    urdf = sc.get("urdf", "models/puma560/puma560.urdf")
-    cand = [os.path.join(os.path.dirname(path), urdf), os.path.join(repo_root, urdf)]
-    urdf_path = next((c for c in cand if os.path.exists(c)), None)
-    if urdf_path is None:
-        raise RunError(f"{path}: urdf '{urdf}' not found")
-    base = urdf_limits(urdf_path)
-    n = len(base["q_min"])
-    lim = {k: v.copy() for k, v in base.items()}
-    over = sc.get("limits", {})
-    for key in ("q_min", "q_max", "qd_max", "qdd_max", "tau_max"):
-        if key in over:
-            lim[key] = _expand(over[key], n, key)
-    if "q_scale" in over:
-        f = _expand(over["q_scale"], n, "q_scale")
-        mid, half = (lim["q_min"] + lim["q_max"]) / 2, (lim["q_max"] - lim["q_min"]) / 2
-        lim["q_min"], lim["q_max"] = mid - f * half, mid + f * half
-    for key, target in (("qd_scale", "qd_max"), ("qdd_scale", "qdd_max"), ("tau_scale", "tau_max")):
-        if key in over:
-            lim[target] = lim[target] * _expand(over[key], n, key)
+    try:
+        scenario = _lvictl.Scenario(path)
+    except (ValueError, FileNotFoundError) as e:
+        raise RunError(str(e)) from None
+    urdf_path = scenario.urdf
+    if not os.path.exists(urdf_path):
+        raise RunError(f"{path}: urdf '{sc.get('urdf')}' not found")
     sc["urdf_path"] = urdf_path
-    sc["urdf_limits"] = base
-    sc["limits_effective"] = lim
-    sc["limits_overridden"] = bool(over)
+    sc["urdf_limits"] = urdf_limits(urdf_path)
+    sc["limits_effective"] = scenario.limits()
+    sc["limits_overridden"] = bool(sc.get("limits", {}))
     sc["source_path"] = path
     return sc
 
@@ -135,13 +72,14 @@ class Run:
     def __init__(self, directory, scenario):
         self.dir = directory
         self.scenario = scenario
-        spath = os.path.join(directory, "summary.json")
-        if not os.path.exists(spath):
-            raise RunError(f"{spath}: missing (expected lvi_sim --out output)")
-        with open(spath) as f:
-            self.summary = json.load(f)
+        try:
+            run = read_run(directory)
+        except (FileNotFoundError, ValueError) as e:
+            raise RunError(str(e)) from None
+        self.summary = run.summary
         self.scheme = self.summary["scheme"]
-        self.cols, self.status = load_csv(os.path.join(directory, "ticks.csv"))
+        self.cols = {k: v for k, v in run.ticks.items() if v.dtype.kind == "f"}
+        self.status = list(run.ticks.get("solver_status", []))
         self.n = joint_count(self.cols)
         c = self.cols
         self.t = c["t_s"]
