@@ -156,9 +156,9 @@ class PyQpSolver {
     if (llt_.info() != Eigen::Success) throw std::invalid_argument("W is not positive definite");
     const qp::Info& info = solver_.Solve(qp_);
     QpResult res;
-    res.x = nb::cast(NewVector(solver_.x()));
-    res.y = nb::cast(NewVector(solver_.y()));
-    res.lam = nb::cast(NewVector(solver_.lambda()));
+    res.x = NewVector(solver_.x()).obj;
+    res.y = NewVector(solver_.y()).obj;
+    res.lam = NewVector(solver_.lambda()).obj;
     res.status = qp::ToString(info.status);
     res.iterations = info.iterations;
     res.solve_us = info.solve_us;

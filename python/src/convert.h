@@ -19,7 +19,13 @@ namespace lvi::python {
 namespace nb = nanobind;
 
 using InArray = nb::ndarray<const double, nb::device::cpu>;
-using OutArray = nb::ndarray<nb::numpy, double>;
+
+// A new NumPy array (float64, C order) made by numpy.empty and filled through the buffer
+// protocol: about three times cheaper per call than nanobind's ndarray export (measured with
+// bench/python). Appears as numpy.ndarray in signatures and stubs.
+struct OutArray {
+  nb::object obj;
+};
 
 // Thrown for a missing file; the module maps it to FileNotFoundError (module.cc).
 class FileMissing : public std::runtime_error {
@@ -41,3 +47,14 @@ OutArray NewVector(const Eigen::VectorXd& v);
 OutArray NewMatrix(const Eigen::MatrixXd& m);
 
 }  // namespace lvi::python
+
+namespace nanobind::detail {
+template <>
+struct type_caster<lvi::python::OutArray> {
+  NB_TYPE_CASTER(lvi::python::OutArray, const_name("numpy.ndarray"))
+  bool from_python(handle, uint8_t, cleanup_list*) noexcept { return false; }
+  static handle from_cpp(const lvi::python::OutArray& v, rv_policy, cleanup_list*) noexcept {
+    return v.obj.inc_ref();
+  }
+};
+}  // namespace nanobind::detail

@@ -57,21 +57,44 @@ void ToMatrix(const InArray& a, long rows, long cols, const char* what, Eigen::M
     for (long i = 0; i < r; ++i) out(i, j) = p[i * s0 + j * s1];
 }
 
+namespace {
+
+// numpy.empty, looked up once (the module holds the GIL whenever it makes an array).
+nb::handle NumpyEmpty() {
+  // Kept for the life of the process (released, never decref'd at exit, after Python is gone).
+  static nb::handle empty = nb::object(nb::module_::import_("numpy").attr("empty")).release();
+  return empty;
+}
+
+// A new C-contiguous float64 array of the given shape and its first element.
+OutArray NewArray(nb::object shape, double** data) {
+  OutArray out{NumpyEmpty()(shape)};
+  Py_buffer view;
+  if (PyObject_GetBuffer(out.obj.ptr(), &view, PyBUF_WRITABLE | PyBUF_C_CONTIGUOUS) != 0)
+    throw nb::python_error();
+  *data = static_cast<double*>(view.buf);
+  PyBuffer_Release(&view);  // the array (held in out) keeps its memory
+  return out;
+}
+
+}  // namespace
+
 OutArray NewVector(const double* data, long n) {
-  double* buf = new double[static_cast<size_t>(n > 0 ? n : 1)];
+  double* buf = nullptr;
+  OutArray out = NewArray(nb::int_(n), &buf);
   if (n > 0) std::memcpy(buf, data, static_cast<size_t>(n) * sizeof(double));
-  nb::capsule owner(buf, [](void* p) noexcept { delete[] static_cast<double*>(p); });
-  return OutArray(buf, {static_cast<size_t>(n)}, owner);
+  return out;
 }
 
 OutArray NewVector(const Eigen::VectorXd& v) { return NewVector(v.data(), static_cast<long>(v.size())); }
 
 OutArray NewMatrix(const Eigen::MatrixXd& m) {
   const long r = m.rows(), c = m.cols();
-  double* buf = new double[static_cast<size_t>(r * c > 0 ? r * c : 1)];
-  Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(buf, r, c) = m;
-  nb::capsule owner(buf, [](void* p) noexcept { delete[] static_cast<double*>(p); });
-  return OutArray(buf, {static_cast<size_t>(r), static_cast<size_t>(c)}, owner);
+  double* buf = nullptr;
+  OutArray out = NewArray(nb::make_tuple(r, c), &buf);
+  if (r * c > 0)
+    Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(buf, r, c) = m;
+  return out;
 }
 
 }  // namespace lvi::python
