@@ -2,26 +2,14 @@
 """Prints every joint_command_t in an LCM event log as one line: utime seq state_seq and the
 torques as exact hex doubles (float.hex), so two runs can be compared bit for bit with diff.
 The wall-clock, session and MAC fields are left out (they differ by design between runs).
+Reads the log with the lvictl package (lcm's EventLog, lcm-gen's types; docs/PYTHON.md).
 
 Usage: bench/loop/dump_commands.py events.lcmlog [CHANNEL]   (default LVI_COMMAND)
 """
-import struct
+import os
 import sys
 
-
-def events(path):
-    with open(path, "rb") as f:
-        data = f.read()
-    off = 0
-    while off + 28 <= len(data):
-        sync, _num, _ts, clen, dlen = struct.unpack_from(">IqqII", data, off)
-        if sync != 0xEDA1DA01:
-            raise SystemExit("dump_commands.py: bad sync word at byte %d" % off)
-        off += 28
-        channel = data[off:off + clen].decode()
-        off += clen
-        yield channel, data[off:off + dlen]
-        off += dlen
+import lvictl
 
 
 def main():
@@ -29,12 +17,14 @@ def main():
         print(__doc__)
         return 0 if len(sys.argv) >= 2 else 2
     channel = sys.argv[2] if len(sys.argv) > 2 else "LVI_COMMAND"
-    for ch, msg in events(sys.argv[1]):
-        if ch != channel:
+    path = sys.argv[1]
+    run = lvictl.Run({}, {}, os.path.dirname(os.path.abspath(path)))
+    run.event_log = path
+    for ev in run.events():
+        c = ev.message
+        if ev.channel != channel or type(c).__name__ != "joint_command_t":
             continue
-        utime, seq, state_seq, _sess, _wall, _psess, n = struct.unpack_from(">qqqqqqi", msg, 8)
-        tau = struct.unpack_from(">%dd" % n, msg, 8 + 52)
-        print(utime, seq, state_seq, " ".join(float.hex(t) for t in tau))
+        print(c.utime, c.seq, c.state_seq, " ".join(float.hex(t) for t in c.tau))
     return 0
 
 

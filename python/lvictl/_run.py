@@ -68,6 +68,7 @@ class Run:
         self.ticks = ticks
         self.directory = directory
         self._key = key
+        self.event_log = os.path.join(directory, "events.lcmlog") if directory else None
         self.completed = bool(summary.get("completed", completed)) if completed is None else completed
 
     @property
@@ -89,9 +90,9 @@ class Run:
         """The event log's events in order, decoded with lcm-gen's Python types (by their
         fingerprint). With a key (read_run's key_file), each one's MAC is checked first and a
         message that fails raises ValueError naming the event. Needs PyPI's lcm."""
-        if self.directory is None:
+        if self.event_log is None:
             raise FileNotFoundError("this run has no event log (simulate(..., out=DIR) writes one)")
-        path = os.path.join(self.directory, "events.lcmlog")
+        path = self.event_log
         if not os.path.exists(path):
             raise FileNotFoundError(f"{path}: missing (lvi_sim --out without --no-event-log writes it)")
         import lcm  # PyPI's lcm (EventLog); imported here so the rest works without it
