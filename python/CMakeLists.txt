@@ -125,4 +125,11 @@ if(LVI_BUILD_TESTS)
       ENVIRONMENT "PYTHONPATH=${LVI_PY_DIR};LVI_BUILD_DIR=${CMAKE_BINARY_DIR};LVI_SOURCE_DIR=${LVI_SOURCE_DIR}"
       LABELS python)
   endforeach()
+  # pip install . into a fresh venv: minutes, so only with tools/test.sh --full.
+  option(LVI_PYTHON_INSTALL_TEST "Register python_pip_install (pip install . into a fresh venv)" OFF)
+  if(LVI_PYTHON_INSTALL_TEST)
+    add_test(NAME python_pip_install
+      COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/tests/pip_install_test.sh" "${LVI_SOURCE_DIR}")
+    set_tests_properties(python_pip_install PROPERTIES TIMEOUT 3600 LABELS python)
+  endif()
 endif()

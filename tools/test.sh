@@ -8,7 +8,8 @@
 # Usage: tools/test.sh [--full] [extra ctest args]
 #   --full   also the long variants: libFuzzer for LVI_FUZZ_FULL_SECONDS per target (default
 #            300, clang build at -O1) instead of LVI_FUZZ_SECONDS (default 10, -O0), and the
-#            10-minute real-time soak (tools/fault/soak.sh --netns)
+#            10-minute real-time soak (tools/fault/soak.sh --netns), and python_pip_install
+#            (pip install . into a fresh venv, then an example; docs/PYTHON.md)
 #   extra ctest args (e.g. -R fault_) select a subset; the declared minimum is then not checked,
 #   but every selected test must still run and pass.
 # Environment: LVI_BUILD_DIR (default ./build), LVI_JOBS (default nproc), CI (non-empty:
@@ -27,7 +28,7 @@ ctest_args=()
 for a in "$@"; do
   case "$a" in
     --full) full=1 ;;
-    -h|--help) sed -n '2,18p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,19p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) ctest_args+=("$a") ;;
   esac
 done
@@ -36,12 +37,12 @@ done
 
 werror=OFF
 if [ -n "${CI:-}" ]; then werror=ON; fi   # CI builds are -Werror
-fuzz_seconds="${LVI_FUZZ_SECONDS:-10}"; fuzz_opt=0
-if [ "$full" -eq 1 ]; then fuzz_seconds="${LVI_FUZZ_FULL_SECONDS:-300}"; fuzz_opt=1; fi
+fuzz_seconds="${LVI_FUZZ_SECONDS:-10}"; fuzz_opt=0; pip_test=OFF
+if [ "$full" -eq 1 ]; then fuzz_seconds="${LVI_FUZZ_FULL_SECONDS:-300}"; fuzz_opt=1; pip_test=ON; fi
 
 echo "test.sh: configuring $build (LVI_WERROR=$werror, $fuzz_seconds s of libFuzzer per target at -O$fuzz_opt)"
 cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DLVI_WERROR="$werror" \
-  -DLVI_FUZZ_SECONDS="$fuzz_seconds" -DLVI_FUZZ_OPT="$fuzz_opt"
+  -DLVI_FUZZ_SECONDS="$fuzz_seconds" -DLVI_FUZZ_OPT="$fuzz_opt" -DLVI_PYTHON_INSTALL_TEST="$pip_test"
 echo "test.sh: building"
 cmake --build "$build" -j "$jobs"
 
