@@ -2,6 +2,7 @@
 or the result of lvictl.simulate."""
 from __future__ import annotations
 
+import io
 import json
 import os
 from typing import Any, Dict, Iterator, NamedTuple, Optional, Union
@@ -14,38 +15,48 @@ PathLike = Union[str, "os.PathLike[str]"]
 _TEXT_COLUMNS = ("solver_status",)
 
 
+def _fill_empty(body: str) -> str:
+    """Every empty field (between two commas, or at either end of a line) as nan."""
+    b = body.replace(",,", ",nan,").replace(",,", ",nan,").replace("\n,", "\nnan,").replace(",\n", ",nan\n")
+    if b.startswith(","):
+        b = "nan" + b
+    if b.endswith(","):
+        b += "nan"
+    return b
+
+
 def read_ticks(path: PathLike) -> Dict[str, np.ndarray]:
     """ticks.csv as a dict of arrays, one per column: float64 (an empty field is NaN), the
     solver_status column as an array of str. FileNotFoundError / ValueError (one line)."""
     path = os.fspath(path)
     with open(path) as f:
-        text = f.read()
-    lines = text.splitlines()
-    if not lines or not lines[0]:
+        header_line = f.readline()
+        body = f.read()
+    header = header_line.rstrip("\n").split(",")
+    if not header_line.strip():
         raise ValueError(f"{path}: empty file, expected a header row")
-    header = lines[0].split(",")
-    rows = lines[1:]
-    if not rows:
+    lines = body.splitlines()
+    if not lines:
         raise ValueError(f"{path}: no data rows")
     ncol = len(header)
     text_idx = [i for i, h in enumerate(header) if h in _TEXT_COLUMNS]
-    cells = [r.split(",") for r in rows]
-    for k, c in enumerate(cells):
-        if len(c) != ncol:
-            raise ValueError(f"{path}: row {k + 2}: expected {ncol} fields, got {len(c)}")
-    table = np.array(cells, dtype=object)
     out: Dict[str, np.ndarray] = {}
-    for i, name in enumerate(header):
-        col = table[:, i]
-        if i in text_idx:
-            out[name] = col.astype(str)
-            continue
-        col = np.where(col == "", "nan", col)
+    for i in text_idx:
         try:
-            out[name] = col.astype(np.float64)
-        except ValueError as e:
-            raise ValueError(f"{path}: column {name}: {e}") from None
-    return out
+            out[header[i]] = np.array([ln.split(",", i + 1)[i] for ln in lines], dtype=str)
+        except IndexError:
+            raise ValueError(f"{path}: a row has fewer than {ncol} fields") from None
+    numeric = [i for i in range(ncol) if i not in text_idx]
+    try:
+        table = np.loadtxt(io.StringIO(_fill_empty(body)), delimiter=",", usecols=numeric,
+                           dtype=np.float64, ndmin=2, comments=None)
+    except ValueError as e:
+        raise ValueError(f"{path}: {' '.join(str(e).split())}") from None
+    if table.shape != (len(lines), len(numeric)) or any(ln.count(",") != ncol - 1 for ln in lines):
+        raise ValueError(f"{path}: expected {ncol} fields in each of {len(lines)} rows")
+    for k, i in enumerate(numeric):
+        out[header[i]] = table[:, k].copy()
+    return {h: out[h] for h in header}
 
 
 class Event(NamedTuple):

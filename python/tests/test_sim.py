@@ -101,3 +101,22 @@ def test_simulate_bad_input(tmp_path):
     with pytest.raises(FileNotFoundError, match="summary.json"):
         lvictl.read_run(tmp_path)
     assert lvictl.simulate(sc, until=0.01).completed
+
+
+def test_read_ticks_against_the_csv_module(tmp_path):
+    """Empty fields (at either end and in the middle of a row) are NaN, text stays text; every
+    value as Python's csv module and float() read it."""
+    import csv
+    p = tmp_path / "ticks.csv"
+    p.write_text("a,b,solver_status,c\n,1.5,solved,\n2,,task_relaxed,3e-9\n-4,5,,6\n")
+    got = lvictl.read_ticks(p)
+    rows = list(csv.reader(open(p)))
+    for j, name in enumerate(rows[0]):
+        col = [r[j] for r in rows[1:]]
+        if name == "solver_status":
+            assert list(got[name]) == col
+        else:
+            assert np.array_equal(got[name], [float(x) if x else np.nan for x in col], equal_nan=True)
+    (tmp_path / "short.csv").write_text("a,b\n1,2\n3\n")
+    with pytest.raises(ValueError, match="short.csv"):
+        lvictl.read_ticks(tmp_path / "short.csv")
