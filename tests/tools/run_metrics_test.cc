@@ -407,11 +407,12 @@ TEST_F(RunMetricsTest, RowsJoinCommandStatusAndState) {
   std::getline(is, r0);
   std::getline(is, r1);
   auto fields = [](const std::string& line) { return std::count(line.begin(), line.end(), ',') + 1; };
-  EXPECT_EQ(fields(header), 14 + 4 * 2);
+  EXPECT_EQ(fields(header), 14 + 4 * 2 + 3);  // ... and ref_x_m, ref_y_m, ref_z_m last
   EXPECT_EQ(fields(r0), fields(header));
   EXPECT_EQ(fields(r1), fields(header));
   EXPECT_EQ(header.rfind("t_s,controller_t_s,command_seq,state_seq,period_us,latency_us", 0), 0u);
   EXPECT_NE(header.find("tau_cmd1_nm"), std::string::npos);
+  EXPECT_NE(header.find(",ref_x_m,ref_y_m,ref_z_m"), std::string::npos);
   EXPECT_EQ(r0.rfind("0,0,0,0,,150,120,60,12,solved,", 0), 0u) << r0;
 }
 

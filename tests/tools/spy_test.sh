@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # tools/spy.sh under Xvfb inside a fresh network namespace, with stand-in publishers on the three
-# lvi channels: lcm-spy must load the three lvi types from the jar and run without a Java
+# lvi channels: lcm-spy must load the four lvi types from the jar and run without a Java
 # exception. Needs root, xvfb-run and a JDK; ctest label "netns".
 # Usage: spy_test.sh SOURCE_DIR BUILD_DIR LVI_FAKE_PEER
 set -uo pipefail
@@ -22,6 +22,6 @@ url='udpm://239.255.76.67:7667?ttl=0'
   timeout 12 xvfb-run -a "$2/tools/spy.sh" --build "$3" --lcm-url "$4" >"$5" 2>&1
   kill $p $c; wait' _ "$fake" "$src" "$build" "$url" "$out"
 cat "$out"
-grep -q "Found 3 LCM types" "$out" || { echo "FAIL: lcm-spy did not report the 3 lvi types"; exit 1; }
+grep -q "Found 4 LCM types" "$out" || { echo "FAIL: lcm-spy did not report the 4 lvi types"; exit 1; }
 if grep -q "Exception" "$out"; then echo "FAIL: lcm-spy raised an exception"; exit 1; fi
 echo "ok: lcm-spy loaded the lvi types"
