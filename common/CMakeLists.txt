@@ -30,3 +30,10 @@ target_link_libraries(lvi_toml PUBLIC tomlplusplus::tomlplusplus PRIVATE lvi_war
 add_library(lvi_paths paths/paths.cc)
 target_include_directories(lvi_paths PUBLIC ${LVI_SOURCE_DIR})
 target_link_libraries(lvi_paths PRIVATE lvi_warnings)
+
+# lvi_transport: LCM's udpm wire format on one socket read by the caller's thread
+# (common/transport/udpm_bus.h): no receive thread, no per-channel state, fragments refused,
+# bound to the group on one interface. lvi_controller, lvi_plant and lvi_logger use it for udpm://.
+add_library(lvi_transport transport/udpm_bus.cc)
+target_include_directories(lvi_transport PUBLIC ${LVI_SOURCE_DIR})
+target_link_libraries(lvi_transport PUBLIC lvi_clock PRIVATE lvi_warnings)

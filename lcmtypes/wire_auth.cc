@@ -35,6 +35,7 @@ const char* ToString(AuthCheck check) {
     case AuthCheck::kTooShort: return "too_short";
     case AuthCheck::kUnsigned: return "unsigned";
     case AuthCheck::kBadMac: return "bad_mac";
+    case AuthCheck::kTooLong: return "too_long";
     case AuthCheck::kCount: break;
   }
   return "unknown";
@@ -46,6 +47,7 @@ void AuthCounters::Count(AuthCheck c) {
     case AuthCheck::kTooShort: ++too_short; break;
     case AuthCheck::kUnsigned: ++unsigned_mac; break;
     case AuthCheck::kBadMac: ++bad_mac; break;
+    case AuthCheck::kTooLong: ++too_long; break;
     case AuthCheck::kCount: break;
   }
 }
@@ -172,6 +174,7 @@ bool Authenticator::Sign(const std::string& channel, uint8_t* buf, int len) cons
 }
 
 AuthCheck Authenticator::Verify(const std::string& channel, const void* buf, int len) const {
+  if (len > kMaxSignedBytes) return AuthCheck::kTooLong;  // before any hashing: O(1)
   if (!secure_) return AuthCheck::kOk;
   if (buf == nullptr || len < 8 + kMacBytes) return AuthCheck::kTooShort;
   const auto* bytes = static_cast<const uint8_t*>(buf);

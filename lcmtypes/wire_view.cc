@@ -14,6 +14,7 @@ const char* ToString(ViewCheck check) {
     case ViewCheck::kTooShort: return "too_short";
     case ViewCheck::kUnsigned: return "unsigned";
     case ViewCheck::kBadMac: return "bad_mac";
+    case ViewCheck::kTooLong: return "too_long";
     case ViewCheck::kLayout: return "layout";
     case ViewCheck::kJointCount: return "joint_count";
     case ViewCheck::kDecode: return "decode";
@@ -29,6 +30,7 @@ AuthCheck AuthOf(ViewCheck c) {
     case ViewCheck::kTooShort: return AuthCheck::kTooShort;
     case ViewCheck::kUnsigned: return AuthCheck::kUnsigned;
     case ViewCheck::kBadMac: return AuthCheck::kBadMac;
+    case ViewCheck::kTooLong: return AuthCheck::kTooLong;
     default: return AuthCheck::kOk;
   }
 }
@@ -40,6 +42,7 @@ ViewCheck FromAuth(AuthCheck a) {
     case AuthCheck::kOk: return ViewCheck::kOk;
     case AuthCheck::kTooShort: return ViewCheck::kTooShort;
     case AuthCheck::kUnsigned: return ViewCheck::kUnsigned;
+    case AuthCheck::kTooLong: return ViewCheck::kTooLong;
     default: return ViewCheck::kBadMac;
   }
 }

@@ -23,10 +23,25 @@ RejectReason MetricsReason(wire::ViewCheck c, Channel channel) {
 }  // namespace
 
 Logger::Logger(lcm::LCM& lcm, RunMetrics& metrics, LoggerSettings settings)
-    : lcm_(lcm), metrics_(metrics), settings_(std::move(settings)),
+    : lcm_(&lcm), metrics_(metrics), settings_(std::move(settings)),
       state_(metrics_.num_joints()), command_(metrics_.num_joints()),
       status_(metrics_.num_joints()) {
-  if (!lcm_.good()) throw std::runtime_error("LCM is not initialised (bad --lcm-url?)");
+  if (!lcm_->good()) throw std::runtime_error("LCM is not initialised (bad --lcm-url?)");
+  Open();
+  sub_ = lcm_->subscribe(".*", &Logger::OnMessage, this);
+  if (sub_ == nullptr) throw std::runtime_error("LCM subscribe to \".*\" failed");
+  // LCM drops messages beyond 30 queued per subscription by default; a logger descheduled for
+  // 10 ms at 3 messages/ms would lose some. Allow about a minute of traffic instead.
+  sub_->setQueueCapacity(kQueueCapacity);
+}
+
+Logger::Logger(RunMetrics& metrics, LoggerSettings settings)
+    : metrics_(metrics), settings_(std::move(settings)), state_(metrics_.num_joints()),
+      command_(metrics_.num_joints()), status_(metrics_.num_joints()) {
+  Open();
+}
+
+void Logger::Open() {
   if (!settings_.event_log_path.empty()) {
     log_ = std::make_unique<lcm::LogFile>(settings_.event_log_path, "w");
     if (!log_->good()) {
@@ -44,15 +59,10 @@ Logger::Logger(lcm::LCM& lcm, RunMetrics& metrics, LoggerSettings settings)
        {&settings_.state_channel, &settings_.command_channel, &settings_.status_channel}) {
     channels_[*name];
   }
-  sub_ = lcm_.subscribe(".*", &Logger::OnMessage, this);
-  if (sub_ == nullptr) throw std::runtime_error("LCM subscribe to \".*\" failed");
-  // LCM drops messages beyond 30 queued per subscription by default; a logger descheduled for
-  // 10 ms at 3 messages/ms would lose some. Allow about a minute of traffic instead.
-  sub_->setQueueCapacity(kQueueCapacity);
 }
 
 Logger::~Logger() {
-  if (sub_ != nullptr) lcm_.unsubscribe(sub_);
+  if (sub_ != nullptr) lcm_->unsubscribe(sub_);
   if (!settings_.csv_path.empty()) metrics_.SetRowSink(nullptr);
 }
 
@@ -79,14 +89,21 @@ void Logger::Handle(const std::string& channel, const void* data, int len,
     ChannelCounters& cc = CountersFor(channel);
     ++cc.received;
     cc.bytes += len;
-    if (log_) {
-      event_.timestamp = recv_utime;
-      event_.channel = channel;
-      event_.datalen = len;
-      event_.data = const_cast<void*>(data);
-      if (log_->writeEvent(&event_) != 0) ++event_log_errors_;
+    const bool verified = Dispatch(channel, data, len, recv_utime);
+    if (!log_) return;
+    if (!verified) {
+      if (unverified_recorded_bytes_ + len > kUnverifiedRecordBytes) {
+        ++unverified_not_recorded_;
+        unverified_not_recorded_bytes_ += len;
+        return;
+      }
+      unverified_recorded_bytes_ += len;
     }
-    Dispatch(channel, data, len, recv_utime);
+    event_.timestamp = recv_utime;
+    event_.channel = channel;
+    event_.datalen = len;
+    event_.data = const_cast<void*>(data);
+    if (log_->writeEvent(&event_) != 0) ++event_log_errors_;
   } catch (...) {
     ++handler_errors_;
   }
@@ -99,7 +116,7 @@ ChannelCounters& Logger::CountersFor(const std::string& channel) {
   return channels_[channel];
 }
 
-void Logger::Dispatch(const std::string& channel, const void* data, int len,
+bool Logger::Dispatch(const std::string& channel, const void* data, int len,
                       int64_t recv_utime) {
   Channel which;
   if (channel == settings_.state_channel) {
@@ -109,7 +126,7 @@ void Logger::Dispatch(const std::string& channel, const void* data, int len,
   } else if (channel == settings_.status_channel) {
     which = Channel::kStatus;
   } else {
-    return;  // not ours: in the event log only
+    return !settings_.auth.secure();  // not ours: unauthenticated (with a key)
   }
   const wire::Authenticator& auth = settings_.auth;
   const wire::ViewCheck check =
@@ -119,12 +136,12 @@ void Logger::Dispatch(const std::string& channel, const void* data, int len,
   if (wire::IsAuthFailure(check)) {
     auth_.Count(wire::AuthOf(check));
     ++CountersFor(channel).unauthenticated;
-    return;
+    return false;
   }
   if (check != wire::ViewCheck::kOk) {
     ++CountersFor(channel).rejected;
     metrics_.OnRejected(which, MetricsReason(check, which));
-    return;
+    return true;
   }
   switch (which) {
     case Channel::kState: {
@@ -150,6 +167,7 @@ void Logger::Dispatch(const std::string& channel, const void* data, int len,
       }
       break;
   }
+  return true;
 }
 
 bool Logger::IsForeignSession(int64_t session_id) const {

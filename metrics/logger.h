@@ -3,8 +3,11 @@
 // an LCM event log (playable by lcm-logplayer), decodes the lvi types on the configured
 // channels, checks them and feeds RunMetrics, and writes RunMetrics' per-tick rows to CSV.
 //
-// Nothing received is lost: every message goes to the event log first, whatever its
-// channel, whether or not it is authentic and whether or not it decodes.
+// What goes to the event log: every message that authenticates (lvi channels: a valid MAC;
+// with --insecure every message does), whether or not it decodes; messages that do not (a
+// failed MAC, or any message on another channel) only while their total stays within
+// kUnverifiedRecordBytes: beyond it they are counted (unverified_not_recorded()) and not
+// written, so traffic without the key cannot fill the disk.
 //
 // Authentication (lvi/wire_auth.h): on the three lvi channels the MAC is checked before any
 // field is read. A message that fails is counted per channel and reason (unauthenticated())
@@ -65,9 +68,15 @@ class Logger {
  public:
   static constexpr int kQueueCapacity = 200000;  // messages queued in LCM before it drops
 
+  // Unauthenticated bytes (failed MAC, other channels) written to the event log at most.
+  static constexpr int64_t kUnverifiedRecordBytes = 1 << 20;
+
   // Subscribes to ".*" on `lcm` and opens the outputs; throws std::runtime_error if a file
   // cannot be opened. `metrics` must outlive the Logger.
   Logger(lcm::LCM& lcm, RunMetrics& metrics, LoggerSettings settings);
+  // Without a subscription: the caller hands every message to Handle() (lvi_logger on its udpm
+  // bus, common/transport/udpm_bus.h).
+  Logger(RunMetrics& metrics, LoggerSettings settings);
   ~Logger();
   Logger(const Logger&) = delete;
   Logger& operator=(const Logger&) = delete;
@@ -93,17 +102,23 @@ class Logger {
   int64_t foreign_session_statuses() const { return foreign_session_statuses_; }
   // Messages on the lvi channels that failed the MAC check, by reason (all channels together).
   const wire::AuthCounters& auth() const { return auth_; }
+  // Unauthenticated messages (and their bytes) not written to the event log: over the cap.
+  int64_t unverified_not_recorded() const { return unverified_not_recorded_; }
+  int64_t unverified_not_recorded_bytes() const { return unverified_not_recorded_bytes_; }
+  int64_t unverified_recorded_bytes() const { return unverified_recorded_bytes_; }
 
  private:
   void OnMessage(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
-  void Dispatch(const std::string& channel, const void* data, int len, int64_t recv_utime);
+  // Checks and hands to the metrics; true when the message authenticated (lvi channels).
+  bool Dispatch(const std::string& channel, const void* data, int len, int64_t recv_utime);
+  void Open();
   // True when the newest accepted state says the plant is applying another session.
   bool IsForeignSession(int64_t session_id) const;
   // The counters of `channel`; once kMaxChannels names are known, every new name shares the
   // "(other)" entry, so forged traffic on many channels cannot grow the map without bound.
   ChannelCounters& CountersFor(const std::string& channel);
 
-  lcm::LCM& lcm_;
+  lcm::LCM* lcm_ = nullptr;
   RunMetrics& metrics_;
   LoggerSettings settings_;
   lcm::Subscription* sub_ = nullptr;
@@ -128,6 +143,9 @@ class Logger {
   int64_t foreign_session_commands_ = 0;
   int64_t foreign_session_statuses_ = 0;
   wire::AuthCounters auth_;
+  int64_t unverified_recorded_bytes_ = 0;
+  int64_t unverified_not_recorded_ = 0;
+  int64_t unverified_not_recorded_bytes_ = 0;
 };
 
 }  // namespace lvi::tools

@@ -11,7 +11,7 @@ target_link_libraries(lvi_plant_core
 add_library(lvi_plant_lcm plant_lcm.cc plant_loop.cc)
 target_include_directories(lvi_plant_lcm PUBLIC ${LVI_SOURCE_DIR})
 target_link_libraries(lvi_plant_lcm
-  PUBLIC lvi_plant_core lvi_lcmtypes lvi_channels lvi_wire_auth lvi_wire_view PkgConfig::LCM
+  PUBLIC lvi_plant_core lvi_lcmtypes lvi_channels lvi_wire_auth lvi_wire_view lvi_transport PkgConfig::LCM
   PRIVATE nlohmann_json::nlohmann_json Threads::Threads lvi_warnings)
 
 # Configuration (TOML file + flags).

@@ -134,7 +134,7 @@ std::string UrdfPath(const PlantConfig& cfg) { return cfg.urdf.empty() ? paths::
 
 bool ParseCommandLine(int argc, char** argv, PlantConfig& cfg) {
   CLI::App app{"lvi_plant: the Bullet plant of the arm in a URDF (PUMA560 by default) over LCM (lockstep or real time)"};
-  std::string config, mode, q0, qd0, urdf, url, state_ch, cmd_ch, key_file;
+  std::string config, mode, q0, qd0, urdf, url, state_ch, cmd_ch, key_file, transport;
   bool insecure = false;
   double dt = 0, rate = 0, duration = -1, watchdog = 0, republish = 0;
   int substeps = 0;
@@ -143,6 +143,10 @@ bool ParseCommandLine(int argc, char** argv, PlantConfig& cfg) {
   app.add_option("--config", config, "TOML config file (see config/plant.toml)");
   app.add_option("--urdf", urdf, "robot URDF (default: models/puma560/puma560.urdf of the data directory, docs/RUNNING.md)");
   app.add_option("--lcm-url", url, "LCM URL (default: LCM_DEFAULT_URL or LCM's default)");
+  app.add_option("--transport", transport,
+                 "auto (default): udpm:// URLs on lvictl's own udpm socket (bound to the group, "
+                 "fragments refused, docs/SECURITY.md), others on the LCM library; udpm; lcm")
+      ->check(CLI::IsMember({"auto", "udpm", "lcm"}));
   app.add_option("--key-file", key_file,
                  "message-authentication key (32 bytes, mode 0600; lvi_keygen makes one); "
                  "required unless --insecure")
@@ -175,6 +179,7 @@ bool ParseCommandLine(int argc, char** argv, PlantConfig& cfg) {
   if (!config.empty()) LoadConfigFile(config, cfg);
   if (!urdf.empty()) cfg.urdf = urdf;
   if (!url.empty()) cfg.lcm_url = url;
+  if (!transport.empty()) cfg.transport = transport;
   cfg.key_file = key_file;
   cfg.insecure = insecure;
   if (!state_ch.empty()) cfg.loop.state_channel = state_ch;

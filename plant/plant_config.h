@@ -23,6 +23,9 @@ class ConfigError : public std::runtime_error {
 struct PlantConfig {
   std::string urdf;                 // empty = paths::DefaultUrdf() (the PUMA560 of the data directory)
   std::string lcm_url;              // empty = LCM_DEFAULT_URL or LCM's default
+  // --transport: "auto" (udpm:// URLs: common/transport/udpm_bus.h; others: the LCM library),
+  // "udpm" (refuses any other URL), "lcm" (the LCM library for every URL: the fallback).
+  std::string transport = "auto";
   std::string key_file;             // --key-file (or LVI_KEY_FILE): message-authentication key
   bool insecure = false;            // --insecure: no key, nothing signed or verified
   PlantSettings plant;

@@ -39,9 +39,22 @@ PlantLcmAdapter::PlantLcmAdapter(lcm::LCM& lcm, const BulletPlant& plant, Comman
                                  const wire::Authenticator& auth,
                                  const std::string& state_channel,
                                  const std::string& command_channel, double log_interval)
-    : lcm_(lcm), plant_(plant), filter_(filter), auth_(auth), state_channel_(state_channel),
+    : lcm_(&lcm), plant_(plant), filter_(filter), auth_(auth), state_channel_(state_channel),
       command_channel_(command_channel), log_interval_(log_interval), reader_(plant.nq()) {
-  sub_ = lcm_.subscribe(command_channel, &PlantLcmAdapter::OnCommand, this);
+  sub_ = lcm_->subscribe(command_channel, &PlantLcmAdapter::OnCommand, this);
+  const auto un = static_cast<size_t>(plant.nq());
+  state_msg_.q.resize(un);
+  state_msg_.qd.resize(un);
+  state_msg_.tau.resize(un);
+  state_buf_.resize(static_cast<size_t>(state_msg_.getEncodedSize()));
+}
+
+PlantLcmAdapter::PlantLcmAdapter(transport::UdpmBus& bus, const BulletPlant& plant,
+                                 CommandFilter& filter, const wire::Authenticator& auth,
+                                 const std::string& state_channel,
+                                 const std::string& command_channel, double log_interval)
+    : bus_(&bus), plant_(plant), filter_(filter), auth_(auth), state_channel_(state_channel),
+      command_channel_(command_channel), log_interval_(log_interval), reader_(plant.nq()) {
   const auto un = static_cast<size_t>(plant.nq());
   state_msg_.q.resize(un);
   state_msg_.qd.resize(un);
@@ -50,7 +63,7 @@ PlantLcmAdapter::PlantLcmAdapter(lcm::LCM& lcm, const BulletPlant& plant, Comman
 }
 
 PlantLcmAdapter::~PlantLcmAdapter() {
-  if (sub_ != nullptr) lcm_.unsubscribe(sub_);
+  if (sub_ != nullptr) lcm_->unsubscribe(sub_);
 }
 
 bool PlantLcmAdapter::LogDue() {
@@ -60,11 +73,14 @@ bool PlantLcmAdapter::LogDue() {
 }
 
 void PlantLcmAdapter::OnCommand(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
-  // Never let anything escape into LCM's C callback.
+  OnCommandBytes(rbuf->data, static_cast<int>(rbuf->data_size));
+}
+
+void PlantLcmAdapter::OnCommandBytes(const void* data, int len) {
+  // Never let anything escape (into LCM's C callback, or the loop).
   try {
     ++counters_.received;
-    const int len = static_cast<int>(rbuf->data_size);
-    const wire::ViewCheck check = reader_.Read(auth_, command_channel_, rbuf->data, len);
+    const wire::ViewCheck check = reader_.Read(auth_, command_channel_, data, len);
     counters_.auth.Count(wire::AuthOf(check));
     if (wire::IsAuthFailure(check)) {
       if (LogDue()) {
@@ -116,7 +132,9 @@ void PlantLcmAdapter::OnCommand(const lcm::ReceiveBuffer* rbuf, const std::strin
 int PlantLcmAdapter::PublishState(int64_t seq, int32_t flags, int64_t wall_utime) {
   if (last_rejected_) flags |= lvi::joint_state_t::FLAG_COMMAND_REJECTED;
   FillState(plant_, filter_, seq, flags, wall_utime, counters_.auth.dropped(), state_msg_);
-  return wire::PublishSigned(lcm_, auth_, state_channel_, state_msg_, state_buf_);
+  if (lcm_ != nullptr) return wire::PublishSigned(*lcm_, auth_, state_channel_, state_msg_, state_buf_);
+  const int len = auth_.EncodeSigned(state_channel_, state_msg_, state_buf_);
+  return len < 0 ? -1 : bus_->Publish(state_channel_, state_buf_.data(), len);
 }
 
 }  // namespace lvi::plant

@@ -24,6 +24,7 @@
 
 #include <lcm/lcm-cpp.hpp>
 
+#include "common/transport/udpm_bus.h"
 #include "lvi/joint_command_t.hpp"
 #include "lvi/joint_state_t.hpp"
 #include "lvi/wire_auth.h"
@@ -55,6 +56,11 @@ class PlantLcmAdapter {
   PlantLcmAdapter(lcm::LCM& lcm, const BulletPlant& plant, CommandFilter& filter,
                   const wire::Authenticator& auth, const std::string& state_channel,
                   const std::string& command_channel, double log_interval = 1.0);
+  // On a UdpmBus (common/transport/udpm_bus.h): publishes there; the caller reads the bus and
+  // hands each command-channel message to OnCommandBytes. bus must outlive the adapter.
+  PlantLcmAdapter(transport::UdpmBus& bus, const BulletPlant& plant, CommandFilter& filter,
+                  const wire::Authenticator& auth, const std::string& state_channel,
+                  const std::string& command_channel, double log_interval = 1.0);
   ~PlantLcmAdapter();
   PlantLcmAdapter(const PlantLcmAdapter&) = delete;
   PlantLcmAdapter& operator=(const PlantLcmAdapter&) = delete;
@@ -74,6 +80,9 @@ class PlantLcmAdapter {
   // offered command was rejected). Returns LCM's publish status (0 = ok).
   int PublishState(int64_t seq, int32_t flags, int64_t wall_utime);
 
+  // One message of the command channel: the checks above, then the filter. Never throws.
+  void OnCommandBytes(const void* data, int len);
+
   const AdapterCounters& counters() const { return counters_; }
   const lvi::joint_state_t& last_state() const { return state_msg_; }
 
@@ -82,7 +91,8 @@ class PlantLcmAdapter {
   // True (and the rate limiter restarted) when a stderr line is due (log_interval).
   bool LogDue();
 
-  lcm::LCM& lcm_;
+  lcm::LCM* lcm_ = nullptr;             // exactly one of lcm_ and bus_
+  transport::UdpmBus* bus_ = nullptr;
   const BulletPlant& plant_;
   CommandFilter& filter_;
   const wire::Authenticator& auth_;

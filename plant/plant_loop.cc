@@ -8,6 +8,7 @@
 
 #include "common/clock/clock.h"
 #include "lvi/joint_state_t.hpp"
+#include "common/transport/counters_json.h"
 #include "plant/plant_lcm.h"
 
 namespace lvi::plant {
@@ -46,12 +47,15 @@ void Publish(PlantLcmAdapter& adapter, int64_t seq, int32_t flags, LoopCounters&
 
 }  // namespace
 
-LoopCounters RunPlantLoop(lcm::LCM& lcm, BulletPlant& plant, const model::Model& model,
-                          CommandFilter& filter, const LoopSettings& settings,
-                          const std::atomic<bool>& stop) {
+namespace {
+
+// The loop on any transport: pump(until_ns) handles at most one message (waiting until the
+// absolute CLOCK_MONOTONIC time until_ns) and returns > 0 when it handled one.
+template <class Pump>
+LoopCounters RunLoop(PlantLcmAdapter& adapter, Pump&& pump, BulletPlant& plant,
+                     const model::Model& model, CommandFilter& filter,
+                     const LoopSettings& settings, const std::atomic<bool>& stop) {
   LoopCounters c;
-  PlantLcmAdapter adapter(lcm, plant, filter, settings.auth, settings.state_channel,
-                          settings.command_channel, settings.log_interval);
   SafeStop safe_stop(model, plant.settings().dt, settings.safe_stop);
   const double wall0 = MonoNow();
   int64_t seq = 0;
@@ -74,7 +78,7 @@ LoopCounters RunPlantLoop(lcm::LCM& lcm, BulletPlant& plant, const model::Model&
           continue;
         }
         const int ms = std::max(1, static_cast<int>(std::ceil(remaining * 1e3)));
-        lcm.handleTimeout(std::min(ms, 100));  // bounded so that `stop` is seen promptly
+        pump(clock::MonotonicNs() + int64_t{1000000} * std::min(ms, 100));  // `stop` seen promptly
         continue;
       }
       const StepInfo& info = plant.Step(filter.tau());
@@ -95,7 +99,7 @@ LoopCounters RunPlantLoop(lcm::LCM& lcm, BulletPlant& plant, const model::Model&
                           [&] { return stop.load(std::memory_order_relaxed); });
       const double now = MonoNow();
       adapter.set_now(now);
-      for (int k = 0; k < settings.max_messages_per_step && lcm.handleTimeout(0) > 0; ++k) {
+      for (int k = 0; k < settings.max_messages_per_step && pump(0) > 0; ++k) {
       }
       const Mode mode = filter.Update(now);
       const Eigen::VectorXd* tau = &filter.tau();
@@ -134,6 +138,37 @@ LoopCounters RunPlantLoop(lcm::LCM& lcm, BulletPlant& plant, const model::Model&
   return c;
 }
 
+}  // namespace
+
+LoopCounters RunPlantLoop(lcm::LCM& lcm, BulletPlant& plant, const model::Model& model,
+                          CommandFilter& filter, const LoopSettings& settings,
+                          const std::atomic<bool>& stop) {
+  PlantLcmAdapter adapter(lcm, plant, filter, settings.auth, settings.state_channel,
+                          settings.command_channel, settings.log_interval);
+  auto pump = [&lcm](int64_t until_ns) {
+    const int64_t left = until_ns - clock::MonotonicNs();
+    return lcm.handleTimeout(left > 0 ? static_cast<int>((left + 999999) / 1000000) : 0);
+  };
+  return RunLoop(adapter, pump, plant, model, filter, settings, stop);
+}
+
+LoopCounters RunPlantLoop(transport::UdpmBus& bus, BulletPlant& plant, const model::Model& model,
+                          CommandFilter& filter, const LoopSettings& settings,
+                          const std::atomic<bool>& stop) {
+  PlantLcmAdapter adapter(bus, plant, filter, settings.auth, settings.state_channel,
+                          settings.command_channel, settings.log_interval);
+  auto pump = [&](int64_t until_ns) {
+    transport::Message m;
+    const int r = bus.Receive(until_ns, &stop, m);
+    if (r == 1) adapter.OnCommandBytes(m.data, m.len);
+    return r;
+  };
+  LoopCounters c = RunLoop(adapter, pump, plant, model, filter, settings, stop);
+  c.transport = bus.counters();
+  c.has_transport = true;
+  return c;
+}
+
 std::string CountersJson(const LoopCounters& c, LoopMode mode) {
   nlohmann::json j;
   j["mode"] = ToString(mode);
@@ -154,7 +189,8 @@ std::string CountersJson(const LoopCounters& c, LoopMode mode) {
   j["unauthenticated"] = c.auth.dropped();
   j["unauthenticated_by_reason"] = {{"too_short", c.auth.too_short},
                                     {"unsigned", c.auth.unsigned_mac},
-                                    {"bad_mac", c.auth.bad_mac}};
+                                    {"bad_mac", c.auth.bad_mac},
+                                    {"too_long", c.auth.too_long}};
   j["accepted"] = c.filter.accepted;
   j["rejected"] = c.filter.rejected;
   nlohmann::json by;
@@ -163,6 +199,7 @@ std::string CountersJson(const LoopCounters& c, LoopMode mode) {
   }
   j["rejected_by_reason"] = by;
   j["watchdog_trips"] = c.filter.watchdog_trips;
+  if (c.has_transport) j["transport"] = transport::CountersJson(c.transport);
   j["sessions"] = c.filter.sessions;
   j["wall_seconds"] = c.wall_seconds;
   j["sim_seconds"] = c.sim_seconds;

@@ -23,6 +23,7 @@
 #include <lcm/lcm-cpp.hpp>
 
 #include "common/loop/loop_mode.h"
+#include "common/transport/udpm_bus.h"
 
 #include "model/arm_model.h"
 #include "lvi/channels.h"
@@ -66,6 +67,8 @@ struct LoopCounters {
   int64_t received = 0, malformed = 0, handler_errors = 0;
   wire::AuthCounters auth;           // MAC check of every command-channel message
   FilterCounters filter;
+  transport::RxCounters transport;   // the udpm bus's (has_transport), not the LCM library's
+  bool has_transport = false;
   double wall_seconds = 0.0;         // loop wall time
   double sim_seconds = 0.0;
 };
@@ -73,6 +76,12 @@ struct LoopCounters {
 // Runs the loop until a stop condition. `model` is the controller model the plant was built
 // from (SafeStop: its dynamics and limits). The plant state at entry is the start state (state seq 0).
 LoopCounters RunPlantLoop(lcm::LCM& lcm, BulletPlant& plant, const model::Model& model,
+                          CommandFilter& filter, const LoopSettings& settings,
+                          const std::atomic<bool>& stop);
+
+// The same loop on lvictl's udpm socket (common/transport/udpm_bus.h; lvi_plant's default for
+// udpm:// URLs): the bus must have been opened for settings.command_channel.
+LoopCounters RunPlantLoop(transport::UdpmBus& bus, BulletPlant& plant, const model::Model& model,
                           CommandFilter& filter, const LoopSettings& settings,
                           const std::atomic<bool>& stop);
 

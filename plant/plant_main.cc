@@ -6,11 +6,15 @@
 #include <csignal>
 #include <cmath>
 #include <iostream>
+#include <memory>
+#include <string>
+#include <vector>
 
 #include <lcm/lcm-cpp.hpp>
 #include <sodium.h>
 
 #include "common/cli/signals.h"
+#include "common/transport/udpm_bus.h"
 #include "common/cli/run_main.h"
 #include "model/arm_model.h"
 #include "plant/bullet_plant.h"
@@ -46,12 +50,24 @@ int Run(int argc, char** argv) {
   if (qd0.size() == 0) qd0 = Eigen::VectorXd::Zero(model.nq);
   dut.Reset(q0, qd0);
   plant::CommandFilter filter(model.nq, cfg.filter);
-  lcm::LCM lcm(cfg.lcm_url);
-  if (!lcm.good()) throw std::runtime_error("cannot open LCM with URL \"" + cfg.lcm_url + "\"");
+  // udpm:// on the own socket (common/transport/udpm_bus.h) unless --transport lcm; the LCM
+  // library for memq:// and every other URL.
+  const bool udpm = cfg.transport == "udpm" || (cfg.transport == "auto" && transport::IsUdpmUrl(cfg.lcm_url));
+  std::unique_ptr<transport::UdpmBus> bus;
+  std::unique_ptr<lcm::LCM> lcm;
+  if (udpm) {
+    // A command is ~140 bytes: a few KB of buffer, longer datagrams are truncated and dropped.
+    bus = std::make_unique<transport::UdpmBus>(cfg.lcm_url, std::vector<std::string>{cfg.loop.command_channel},
+                                               false, 4096);
+  } else {
+    lcm = std::make_unique<lcm::LCM>(cfg.lcm_url);
+    if (!lcm->good()) throw std::runtime_error("cannot open LCM with URL \"" + cfg.lcm_url + "\"");
+  }
   // Warned only once every input is valid, so that a bad file still gives one line.
   if (!cfg.loop.auth.secure()) std::cerr << wire::InsecureWarning("lvi_plant") << std::endl;
   lvi::cli::InstallStopSignals(OnSignal);
-  const plant::LoopCounters c = plant::RunPlantLoop(lcm, dut, model, filter, cfg.loop, g_stop);
+  const plant::LoopCounters c = bus ? plant::RunPlantLoop(*bus, dut, model, filter, cfg.loop, g_stop)
+                                    : plant::RunPlantLoop(*lcm, dut, model, filter, cfg.loop, g_stop);
   std::cout << plant::CountersJson(c, cfg.loop.mode) << std::endl;
   return 0;
 }

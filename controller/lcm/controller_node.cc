@@ -25,7 +25,7 @@ StateReceiver::StateReceiver(int num_joints, const wire::Authenticator& auth, st
 
 int64_t StateReceiver::unauthenticated() const {
   return unauthenticated(wire::AuthCheck::kTooShort) + unauthenticated(wire::AuthCheck::kUnsigned) +
-         unauthenticated(wire::AuthCheck::kBadMac);
+         unauthenticated(wire::AuthCheck::kBadMac) + unauthenticated(wire::AuthCheck::kTooLong);
 }
 
 StateEvent StateReceiver::OnBytes(const void* data, int len) noexcept {

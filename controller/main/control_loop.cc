@@ -272,6 +272,7 @@ void FillSummary(Run& r) {
   s.unauthenticated_too_short = rx.unauthenticated(wire::AuthCheck::kTooShort);
   s.unauthenticated_unsigned = rx.unauthenticated(wire::AuthCheck::kUnsigned);
   s.unauthenticated_bad_mac = rx.unauthenticated(wire::AuthCheck::kBadMac);
+  s.unauthenticated_too_long = rx.unauthenticated(wire::AuthCheck::kTooLong);
   s.states_republished = dc.republished;
   s.fallbacks = cc.fallbacks;
   s.clamped_ticks = cc.clamped_ticks;
@@ -418,7 +419,8 @@ std::string SummaryJson(const LoopSummary& s) {
       {"states_unauthenticated", s.states_unauthenticated},
       {"unauthenticated", {{"too_short", s.unauthenticated_too_short},
                            {"unsigned", s.unauthenticated_unsigned},
-                           {"bad_mac", s.unauthenticated_bad_mac}}},
+                           {"bad_mac", s.unauthenticated_bad_mac},
+                           {"too_long", s.unauthenticated_too_long}}},
       {"publish_errors", s.publish_errors},
       {"authenticated", s.authenticated},
       {"states_republished", s.states_republished},

@@ -109,8 +109,9 @@ struct LoopSummary {
   int64_t states_malformed = 0;  // failed layout check or decode (truncated, fingerprint, lengths)
   int64_t rejected_size = 0, rejected_non_finite = 0, rejected_duplicate = 0, rejected_out_of_order = 0;
   int64_t rejected_wrong_plant = 0;     // states of another plant run (plant_session_id)
-  int64_t states_unauthenticated = 0;   // dropped by the MAC check (sum of the three below)
+  int64_t states_unauthenticated = 0;   // dropped by the MAC check (sum of the four below)
   int64_t unauthenticated_too_short = 0, unauthenticated_unsigned = 0, unauthenticated_bad_mac = 0;
+  int64_t unauthenticated_too_long = 0;  // longer than any lvi message: refused unhashed
   bool authenticated = false;           // a key was in use (false: --insecure)
   int64_t publish_errors = 0;           // encode or LCM publish failures
   int64_t states_republished = 0;

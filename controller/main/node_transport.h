@@ -12,17 +12,16 @@
 //                     goes to the same instance (LCM's publish is thread safe). Tests use it to
 //                     run the real loop against the real plant loop in one process.
 //
-//   UdpmTransport     LCM's UDP multicast wire format (udpm://GROUP:PORT?ttl=N, short messages
-//                     "LC02": magic, sequence number, channel, NUL, payload) on one socket that
-//                     the loop's thread reads itself: no LCM receive thread and no notify pipe
-//                     between the socket and the tick (one wake-up per state instead of two),
-//                     and its own commands, looped back by the kernel, cost a read, not a thread
-//                     wake-up. Interoperates with every LCM udpm peer (lvi_plant, lvi_logger,
-//                     lcm-spy). lvi_controller uses it for udpm:// URLs (--transport).
+//   UdpmTransport     common/transport/udpm_bus.h (LCM's udpm wire format on one socket that the
+//                     loop's thread reads itself: no LCM receive thread, no notify pipe, no
+//                     per-channel state, fragments refused, bound to the group on one interface,
+//                     the deadline and the stop flag checked between any two datagrams).
+//                     lvi_controller uses it for udpm:// URLs (--transport).
 //
 // None allocates per message (LCM's memq provider itself does; a test that proves the loop
 // heap-free uses a transport of its own, tests/node/).
 #include <array>
+#include <atomic>
 #include <condition_variable>
 #include <cstdint>
 #include <mutex>
@@ -30,6 +29,7 @@
 
 #include <lcm/lcm-cpp.hpp>
 
+#include "common/transport/udpm_bus.h"
 #include "controller/lcm/controller_node.h"
 
 namespace lvi::control {
@@ -67,26 +67,22 @@ class LcmTransport final : public NodeTransport {
 
 class UdpmTransport final : public NodeTransport {
  public:
-  static constexpr int kMaxBytes = 65000;  // short LCM messages only (a state is ~300 bytes)
-  // Parses url ("udpm://239.255.76.67:7667?ttl=0"; "" = LCM_DEFAULT_URL or LCM's default),
-  // joins the group. Throws std::runtime_error on a bad URL or a socket error.
-  UdpmTransport(const std::string& url, const std::string& state_channel);
-  ~UdpmTransport() override;
-  UdpmTransport(const UdpmTransport&) = delete;
-  UdpmTransport& operator=(const UdpmTransport&) = delete;
+  // The receive buffer: a state is ~300 bytes; any longer datagram is truncated and dropped.
+  static constexpr int kMaxBytes = 4096;
+  // Opens url ("" = LCM_DEFAULT_URL or LCM's default) for state_channel. `stop` (may be null):
+  // Receive returns 0 once it is true. Throws std::runtime_error (one line) on a bad URL or a
+  // socket error.
+  UdpmTransport(const std::string& url, const std::string& state_channel,
+                const std::atomic<bool>* stop = nullptr);
   int Publish(const std::string& channel, const uint8_t* data, int len) override;
   int Receive(int64_t until_ns, StateSink& sink) override;
   // True when url is a udpm:// URL this transport handles.
   static bool Handles(const std::string& url);
+  const lvi::transport::RxCounters& counters() const { return bus_.counters(); }
 
  private:
-  int fd_ = -1;
-  std::string state_channel_;
-  uint32_t group_ = 0;  // network order
-  uint16_t port_ = 0;   // network order
-  uint32_t seqno_ = 0;
-  std::array<uint8_t, kMaxBytes> rx_{};
-  std::array<uint8_t, 8 + 256> header_{};
+  lvi::transport::UdpmBus bus_;
+  const std::atomic<bool>* stop_;
 };
 
 class MailboxTransport final : public NodeTransport {

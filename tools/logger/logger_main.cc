@@ -11,6 +11,8 @@
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <memory>
+#include <vector>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -20,6 +22,8 @@
 #include "common/paths/paths.h"
 #include "common/cli/run_main.h"
 #include "common/clock/clock.h"
+#include "common/transport/counters_json.h"
+#include "common/transport/udpm_bus.h"
 #include "model/arm_model.h"
 #include "lvi/channels.h"
 #include "metrics/logger.h"
@@ -28,8 +32,8 @@
 
 namespace {
 
-volatile std::sig_atomic_t g_stop = 0;
-void OnSignal(int) { g_stop = 1; }
+std::atomic<bool> g_stop{false};  // lock-free: safe to set from the handler
+void OnSignal(int) { g_stop.store(true); }
 
 constexpr const char* kHostUrl = "udpm://239.255.76.67:7667?ttl=0";
 
@@ -61,6 +65,7 @@ struct Options {
   bool lock_memory = false;
   std::string key_file;
   bool insecure = false;
+  std::string transport = "auto";
 };
 
 void PrintSummary(const nlohmann::json& j, std::ostream& os) {
@@ -115,16 +120,18 @@ std::string ResolveUrl(const Options& o) {
 
 // Handles messages until a signal, --duration or --idle-timeout; returns the end reason
 // ("signal", "duration", "idle"). Flushes every 500 ms, prints progress lines.
-std::string Record(const Options& o, const std::string& url, lcm::LCM& lcm,
+// pump(timeout_ms) handles at most one message: > 0 handled, 0 none, < 0 a transport error.
+template <class Pump>
+std::string Record(const Options& o, const std::string& url, Pump&& pump,
                    lvi::tools::Logger& logger, const lvi::tools::RunMetrics& metrics) {
   using lvi::clock::MonotonicS;
   const double start = MonotonicS();
   double last_msg = start, last_flush = start, last_progress = start;
   int64_t seen = 0;
-  while (g_stop == 0) {
-    const int r = lcm.handleTimeout(50);
+  while (!g_stop.load()) {
+    const int r = pump(50);
     const double now = MonotonicS();
-    if (r < 0 && g_stop == 0) throw std::runtime_error("LCM handle failed on '" + url + "'");
+    if (r < 0 && !g_stop.load()) throw std::runtime_error("LCM handle failed on '" + url + "'");
     if (logger.messages_received() != seen) {
       seen = logger.messages_received();
       last_msg = now;
@@ -150,7 +157,7 @@ std::string Record(const Options& o, const std::string& url, lcm::LCM& lcm,
 
 nlohmann::json Summary(const Options& o, const std::string& url, const std::string& end_reason,
                        const lvi::tools::Logger& logger, const lvi::tools::RunMetrics& metrics,
-                       bool secure) {
+                       bool secure, const lvi::transport::UdpmBus* bus) {
   lvi::tools::RunInfo info;
   info.scenario = o.scenario;
   info.scheme = o.scheme;
@@ -177,7 +184,8 @@ nlohmann::json Summary(const Options& o, const std::string& url, const std::stri
   j["unauthenticated_messages"] = logger.auth().dropped();
   j["unauthenticated_by_reason"] = {{"too_short", logger.auth().too_short},
                                     {"unsigned", logger.auth().unsigned_mac},
-                                    {"bad_mac", logger.auth().bad_mac}};
+                                    {"bad_mac", logger.auth().bad_mac},
+                                    {"too_long", logger.auth().too_long}};
   // Commands / statuses of a session the plant was not applying (an impostor, a second
   // controller): logged, not in the metrics (see metrics/logger.h).
   j["foreign_session_commands"] = logger.foreign_session_commands();
@@ -185,7 +193,12 @@ nlohmann::json Summary(const Options& o, const std::string& url, const std::stri
   j["logger"] = {{"lcm_url", url},
                  {"messages_received", logger.messages_received()},
                  {"handler_errors", logger.handler_errors()},
-                 {"event_log_errors", logger.event_log_errors()}};
+                 {"event_log_errors", logger.event_log_errors()},
+                 {"transport", bus != nullptr ? "udpm" : "lcm"},
+                 {"unverified_recorded_bytes", logger.unverified_recorded_bytes()},
+                 {"unverified_not_recorded", logger.unverified_not_recorded()},
+                 {"unverified_not_recorded_bytes", logger.unverified_not_recorded_bytes()}};
+  if (bus != nullptr) j["transport"] = lvi::transport::CountersJson(bus->counters());
   return j;
 }
 
@@ -198,9 +211,33 @@ int Run(const Options& o) {
   ms.rate_hz = o.rate;
   lvi::tools::RunMetrics metrics(lvi::tools::LimitsOf(lvi::model::LoadUrdfFile(o.urdf)), ms);
   const std::string url = ResolveUrl(o);
-  lcm::LCM lcm(url);
-  if (!lcm.good()) throw std::runtime_error("cannot open LCM at '" + url + "'");
-  lvi::tools::Logger logger(lcm, metrics, ls);
+  // udpm:// on the own socket (common/transport/udpm_bus.h: every channel, no state per name,
+  // fragments refused) unless --transport lcm; the LCM library for every other URL.
+  const bool udpm = o.transport == "udpm" || (o.transport == "auto" && lvi::transport::IsUdpmUrl(url));
+  std::unique_ptr<lvi::transport::UdpmBus> bus;
+  std::unique_ptr<lcm::LCM> lcm;
+  std::unique_ptr<lvi::tools::Logger> logger_ptr;
+  if (udpm) {
+    bus = std::make_unique<lvi::transport::UdpmBus>(url, std::vector<std::string>{}, true);
+    logger_ptr = std::make_unique<lvi::tools::Logger>(metrics, ls);
+  } else {
+    lcm = std::make_unique<lcm::LCM>(url);
+    if (!lcm->good()) throw std::runtime_error("cannot open LCM at '" + url + "'");
+    logger_ptr = std::make_unique<lvi::tools::Logger>(*lcm, metrics, ls);
+  }
+  lvi::tools::Logger& logger = *logger_ptr;
+  std::string channel;  // reused: no allocation per message once the longest name was seen
+  channel.reserve(lvi::transport::UdpmBus::kMaxChannelBytes + 1);
+  auto pump = [&](int timeout_ms) -> int {
+    if (!bus) return lcm->handleTimeout(timeout_ms);
+    lvi::transport::Message m;
+    const int r = bus->Receive(lvi::clock::MonotonicNs() + int64_t{1000000} * timeout_ms, &g_stop, m);
+    if (r == 1) {
+      channel.assign(m.channel_name);
+      logger.Handle(channel, m.data, m.len, lvi::clock::WallUs());
+    }
+    return r;
+  };
   // Warned only once every input is valid, so that a bad file still gives one line.
   if (!ls.auth.secure()) std::cerr << lvi::wire::InsecureWarning("lvi_logger") << std::endl;
   if (o.lock_memory && mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
@@ -213,12 +250,13 @@ int Run(const Options& o) {
     std::cout << "lvi_logger: listening on " << url << (ls.event_log_path.empty() ? "" : ", log " + ls.event_log_path)
               << std::endl;
   }
-  const std::string end_reason = Record(o, url, lcm, logger, metrics);
-  // Drain whatever is already queued so nothing received is lost.
-  for (int i = 0; i < 100000 && lcm.handleTimeout(0) > 0; ++i) {
+  const std::string end_reason = Record(o, url, pump, logger, metrics);
+  // Drain whatever is already queued so nothing received is lost (the stop flag is set now).
+  g_stop.store(false);
+  for (int i = 0; i < 100000 && pump(0) > 0; ++i) {
   }
   logger.Finish();
-  const nlohmann::json j = Summary(o, url, end_reason, logger, metrics, ls.auth.secure());
+  const nlohmann::json j = Summary(o, url, end_reason, logger, metrics, ls.auth.secure(), bus.get());
   if (!summary_path.empty()) lvi::tools::WriteJsonFile(summary_path, j);
   if (!o.quiet) {
     PrintSummary(j, std::cout);
@@ -237,6 +275,10 @@ int main(int argc, char** argv) {
                "lvi_logger"};
   app.add_option("--lcm-url", o.lcm_url,
                  "LCM URL (default: $LCM_DEFAULT_URL, else udpm://239.255.76.67:7667?ttl=0)");
+  app.add_option("--transport", o.transport,
+                 "auto (default): udpm:// URLs on lvictl's own udpm socket (bound to the group, "
+                 "fragments refused, docs/SECURITY.md), others on the LCM library; udpm; lcm")
+      ->check(CLI::IsMember({"auto", "udpm", "lcm"}))->capture_default_str();
   app.add_option("--out", o.out_dir, "output directory: events.lcmlog, ticks.csv, summary.json");
   app.add_option("--key-file", o.key_file,
                  "message-authentication key (32 bytes, mode 0600; lvi_keygen makes one); "

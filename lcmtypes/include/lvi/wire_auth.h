@@ -39,9 +39,10 @@ enum class AuthCheck : int {
   kTooShort,  // fewer bytes than a fingerprint and a MAC: not one of our messages
   kUnsigned,  // MAC all zero: the sender runs --insecure (or has no key)
   kBadMac,    // wrong key, corrupted, truncated, spliced or forged
+  kTooLong,   // more than kMaxSignedBytes (lvi/wire_check.h): refused unhashed, O(1)
   kCount      // not a reason
 };
-const char* ToString(AuthCheck check);  // "ok", "too_short", "unsigned", "bad_mac"
+const char* ToString(AuthCheck check);  // "ok", "too_short", "unsigned", "bad_mac", "too_long"
 
 // Drops counted per reason. `ok` counts verified messages (all of them when insecure).
 struct AuthCounters {
@@ -49,7 +50,8 @@ struct AuthCounters {
   int64_t too_short = 0;
   int64_t unsigned_mac = 0;
   int64_t bad_mac = 0;
-  int64_t dropped() const { return too_short + unsigned_mac + bad_mac; }
+  int64_t too_long = 0;
+  int64_t dropped() const { return too_short + unsigned_mac + bad_mac + too_long; }
   void Count(AuthCheck c);
 };
 
@@ -88,7 +90,9 @@ class Authenticator {
   // Returns false (and writes nothing) when len < 8 + 32.
   bool Sign(const std::string& channel, uint8_t* buf, int len) const;
 
-  // Checks the MAC of a received message. Insecure: always kOk.
+  // Checks the MAC of a received message. A buffer longer than kMaxSignedBytes is kTooLong
+  // before anything is hashed, with or without a key (a rejection costs O(1) whatever its
+  // claimed length). Insecure: kOk for every other buffer.
   AuthCheck Verify(const std::string& channel, const void* buf, int len) const;
 
   // Encodes an lcm-gen message into buf (resized only when too small) and signs it. Returns

@@ -27,6 +27,20 @@ inline constexpr int kJointCommandNumJointsOffset = 8 + 6 * 8;  // 56
 inline constexpr int kJointCommandFixedBytes = 8 + 6 * 8 + 4 + kMacFieldBytes;  // 92
 inline constexpr int kJointCommandBytesPerJoint = 8;            // tau
 
+// The longest message of any lvi type that a receiver hashes (lvi/wire_auth.h: Verify): every
+// type at kMaxWireJoints joints, control_status_t with both names at their longest (64
+// characters and the NUL, lvi/wire_view.h kMaxNameBytes). A longer buffer (an LCM fragmented
+// message of up to 256 MB, a 65 KB datagram) is refused in O(1), before any byte is hashed.
+inline constexpr int kMaxWireJoints = 64;
+inline constexpr int kMaxWireNameBytes = 64;
+inline constexpr int kStatusMaxBytes =
+    8 + 4 * 8 + 2 * (4 + kMaxWireNameBytes + 1) + (4 + 3 * 8 + 1 + 6 * 8 + 8 + 3 * 8) + 4 +
+    kMaxWireJoints * 2 * 8 + kMacFieldBytes;
+inline constexpr int kStateMaxBytes = kJointStateFixedBytes + kMaxWireJoints * kJointStateBytesPerJoint;
+inline constexpr int kMaxSignedBytes = kStateMaxBytes > kStatusMaxBytes ? kStateMaxBytes : kStatusMaxBytes;
+static_assert(kMaxSignedBytes >= kJointCommandFixedBytes + kMaxWireJoints * kJointCommandBytesPerJoint,
+              "joint_command_t must fit the bound");
+
 // The big-endian int32 at p (4 readable bytes).
 inline int32_t ReadInt32BigEndian(const uint8_t* p) {
   return static_cast<int32_t>((static_cast<uint32_t>(p[0]) << 24) | (static_cast<uint32_t>(p[1]) << 16) |

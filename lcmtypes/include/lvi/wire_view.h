@@ -39,6 +39,7 @@ enum class ViewCheck : int {
   kTooShort,    // MAC: fewer bytes than a fingerprint and a MAC
   kUnsigned,    // MAC: all zero (the sender runs --insecure)
   kBadMac,      // MAC: wrong key, corrupted, truncated, spliced or forged
+  kTooLong,     // longer than any lvi message (kMaxSignedBytes): refused before the MAC, O(1)
   kLayout,      // a length field disagrees with the buffer size (or the buffer is too short)
   kJointCount,  // a consistent message for another number of joints than the receiver's
   kDecode,      // lcm-gen's decode failed (wrong fingerprint)
@@ -46,12 +47,13 @@ enum class ViewCheck : int {
   kBadName,     // control_status_t: scheme or solver_status not 1-64 printable ASCII characters
   kCount        // not a reason
 };
-// "ok", "too_short", "unsigned", "bad_mac", "layout", "joint_count", "decode", "non_finite",
+// "ok", "too_short", "unsigned", "bad_mac", "too_long", "layout", "joint_count", "decode", "non_finite",
 // "bad_name".
 const char* ToString(ViewCheck check);
-// True for kTooShort, kUnsigned, kBadMac: the message did not authenticate.
+// True for kTooShort, kUnsigned, kBadMac, kTooLong: the message did not authenticate.
 inline bool IsAuthFailure(ViewCheck c) {
-  return c == ViewCheck::kTooShort || c == ViewCheck::kUnsigned || c == ViewCheck::kBadMac;
+  return c == ViewCheck::kTooShort || c == ViewCheck::kUnsigned || c == ViewCheck::kBadMac ||
+         c == ViewCheck::kTooLong;
 }
 // The AuthCheck of a ViewCheck (kOk for every reason after the MAC check).
 AuthCheck AuthOf(ViewCheck c);
@@ -68,7 +70,7 @@ ViewCheck CheckFields(const JointCommandView& v);
 ViewCheck CheckFields(const ControlStatusView& v);
 
 // The longest scheme or solver_status name a status may carry.
-inline constexpr int kMaxNameBytes = 64;
+inline constexpr int kMaxNameBytes = kMaxWireNameBytes;  // lvi/wire_check.h
 
 // One reader per message type and receiver. num_joints >= 1 is the receiver's joint count;
 // throws std::invalid_argument otherwise.

@@ -1,0 +1,316 @@
+#include "common/transport/udpm_bus.h"
+
+#include <arpa/inet.h>
+#include <ifaddrs.h>
+#include <net/if.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <sys/uio.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+#include <stdexcept>
+
+#include "common/clock/clock.h"
+
+namespace lvi::transport {
+namespace {
+
+constexpr uint32_t kMagicShort = 0x4c433032;     // "LC02": LCM's unfragmented message
+constexpr uint32_t kMagicFragment = 0x4c433033;  // "LC03": a fragment (refused)
+constexpr int kHeaderBytes = 8;                  // magic, sequence number
+
+bool ParseInt(const std::string& s, int64_t lo, int64_t hi, int64_t& out) {
+  if (s.empty()) return false;
+  char* end = nullptr;
+  errno = 0;
+  const long long v = std::strtoll(s.c_str(), &end, 10);
+  if (errno != 0 || end == nullptr || *end != '\0' || v < lo || v > hi) return false;
+  out = v;
+  return true;
+}
+
+std::string Errno(const char* what) { return std::string(what) + ": " + std::strerror(errno); }
+
+// The interface carrying `local` (an IPv4 address of this host), or "" if none.
+std::string InterfaceOf(in_addr local) {
+  ifaddrs* list = nullptr;
+  if (getifaddrs(&list) != 0) return "";
+  std::string name;
+  for (const ifaddrs* a = list; a != nullptr; a = a->ifa_next) {
+    if (a->ifa_addr == nullptr || a->ifa_addr->sa_family != AF_INET) continue;
+    if (reinterpret_cast<const sockaddr_in*>(a->ifa_addr)->sin_addr.s_addr == local.s_addr) {
+      name = a->ifa_name;
+      break;
+    }
+  }
+  freeifaddrs(list);
+  return name;
+}
+
+// The interface of the kernel's route to group:port (a connected UDP probe's source address).
+std::string RouteInterface(uint32_t group, uint16_t port, std::string& why) {
+  const int probe = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+  if (probe < 0) {
+    why = Errno("socket");
+    return "";
+  }
+  sockaddr_in to{};
+  to.sin_family = AF_INET;
+  to.sin_addr.s_addr = group;
+  to.sin_port = port;
+  sockaddr_in local{};
+  socklen_t len = sizeof local;
+  std::string name;
+  if (connect(probe, reinterpret_cast<const sockaddr*>(&to), sizeof to) != 0) {
+    why = Errno("no route to the group");
+  } else if (getsockname(probe, reinterpret_cast<sockaddr*>(&local), &len) != 0) {
+    why = Errno("getsockname");
+  } else {
+    name = InterfaceOf(local.sin_addr);
+    if (name.empty()) why = "no interface carries the route's source address";
+  }
+  close(probe);
+  return name;
+}
+
+}  // namespace
+
+std::string EffectiveUrl(const std::string& url) {
+  if (!url.empty()) return url;
+  const char* env = std::getenv("LCM_DEFAULT_URL");
+  return env != nullptr && *env != '\0' ? std::string(env) : std::string(kDefaultUdpmUrl);
+}
+
+bool IsUdpmUrl(const std::string& url) { return EffectiveUrl(url).rfind("udpm://", 0) == 0; }
+
+std::string ParseUdpmUrl(const std::string& url, UdpmUrl& out) {
+  const std::string prefix = "udpm://";
+  if (url.compare(0, prefix.size(), prefix) != 0) return "not a udpm:// URL: '" + url + "'";
+  std::string rest = url.substr(prefix.size()), query;
+  const size_t q = rest.find('?');
+  if (q != std::string::npos) {
+    query = rest.substr(q + 1);
+    rest = rest.substr(0, q);
+  }
+  const size_t colon = rest.find(':');
+  out.group = colon == std::string::npos ? rest : rest.substr(0, colon);
+  if (out.group.empty()) out.group = UdpmUrl{}.group;
+  int64_t v = 0;
+  if (colon != std::string::npos) {
+    if (!ParseInt(rest.substr(colon + 1), 1, 65535, v)) return "bad port in '" + url + "'";
+    out.port = static_cast<int>(v);
+  }
+  size_t pos = 0;
+  while (pos < query.size()) {
+    size_t amp = query.find('&', pos);
+    if (amp == std::string::npos) amp = query.size();
+    const std::string kv = query.substr(pos, amp - pos);
+    pos = amp + 1;
+    if (kv.empty()) continue;
+    const size_t eq = kv.find('=');
+    const std::string key = kv.substr(0, eq), value = eq == std::string::npos ? "" : kv.substr(eq + 1);
+    if (key == "ttl") {
+      if (!ParseInt(value, 0, 255, v)) return "bad ttl '" + value + "' in '" + url + "' (0-255)";
+      out.ttl = static_cast<int>(v);
+    } else if (key == "recv_buf_size") {
+      if (!ParseInt(value, 1, int64_t{1} << 31, v)) return "bad recv_buf_size '" + value + "' in '" + url + "'";
+      out.recv_buf_size = v;
+    } else {
+      return "URL option '" + key + "' is not supported by this udpm transport (ttl, recv_buf_size; --transport lcm for others): '" + url + "'";
+    }
+  }
+  return "";
+}
+
+UdpmBus::UdpmBus(const std::string& url_in, std::vector<std::string> channels, bool all_channels,
+                 int max_datagram_bytes)
+    : channels_(std::move(channels)), all_channels_(all_channels) {
+  const std::string url = EffectiveUrl(url_in);
+  const std::string bad = ParseUdpmUrl(url, url_);
+  if (!bad.empty()) throw std::runtime_error(bad);
+  for (const std::string& c : channels_) {
+    if (c.empty() || c.size() > static_cast<size_t>(kMaxChannelBytes)) {
+      throw std::runtime_error("udpm: bad channel name '" + c + "'");
+    }
+  }
+  if (max_datagram_bytes < kHeaderBytes + 2 || max_datagram_bytes > kMaxDatagramBytes) {
+    throw std::invalid_argument("udpm: max_datagram_bytes out of range");
+  }
+  in_addr group{};
+  if (inet_pton(AF_INET, url_.group.c_str(), &group) != 1 || !IN_MULTICAST(ntohl(group.s_addr))) {
+    throw std::runtime_error("udpm: '" + url_.group + "' is not an IPv4 multicast group ('" + url + "')");
+  }
+  group_ = group.s_addr;
+  port_ = htons(static_cast<uint16_t>(url_.port));
+  std::string why;
+  const std::string route_if = RouteInterface(group_, port_, why);
+  if (url_.ttl == 0) {
+    if (route_if != "lo") {
+      throw std::runtime_error("udpm: ttl=0 but the multicast route to " + url_.group + " is not via lo (" +
+                               (route_if.empty() ? why : "via " + route_if) +
+                               "); add it: ip route add 224.0.0.0/4 dev lo (docs/SECURITY.md)");
+    }
+    ifname_ = "lo";
+  } else {
+    if (route_if.empty()) throw std::runtime_error("udpm: cannot find the interface of " + url_.group + ": " + why);
+    ifname_ = route_if;
+  }
+  const int ifindex = static_cast<int>(if_nametoindex(ifname_.c_str()));
+  if (ifindex == 0) throw std::runtime_error(Errno(("udpm: interface " + ifname_).c_str()));
+
+  rx_.assign(static_cast<size_t>(max_datagram_bytes), 0);
+  header_.assign(static_cast<size_t>(kHeaderBytes + kMaxChannelBytes + 1), 0);
+  auto fail = [&](const std::string& what) {
+    const std::string e = Errno(what.c_str());
+    if (fd_ >= 0) close(fd_);
+    if (tx_fd_ >= 0) close(tx_fd_);
+    fd_ = tx_fd_ = -1;
+    throw std::runtime_error("udpm: cannot open '" + url + "' on " + ifname_ + " (" + e + ")");
+  };
+  fd_ = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+  tx_fd_ = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+  if (fd_ < 0 || tx_fd_ < 0) fail("socket");
+  const int one = 1, zero = 0;
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_addr.s_addr = group_;  // the group, not INADDR_ANY: no unicast to the port
+  addr.sin_port = port_;
+  ip_mreqn mreq{};
+  mreq.imr_multiaddr = group;
+  mreq.imr_ifindex = ifindex;
+  if (setsockopt(fd_, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one) != 0) fail("SO_REUSEADDR");
+  if (url_.recv_buf_size > 0) {
+    const int want = static_cast<int>(url_.recv_buf_size);
+    if (setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &want, sizeof want) != 0) fail("SO_RCVBUF");
+  }
+  int granted = 0;
+  socklen_t glen = sizeof granted;
+  if (getsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &granted, &glen) == 0) recv_buf_granted_ = granted / 2;
+  if (bind(fd_, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) != 0) fail("bind");
+  if (setsockopt(fd_, IPPROTO_IP, IP_MULTICAST_ALL, &zero, sizeof zero) != 0) fail("IP_MULTICAST_ALL");
+  if (setsockopt(fd_, IPPROTO_IP, IP_ADD_MEMBERSHIP, &mreq, sizeof mreq) != 0) fail("IP_ADD_MEMBERSHIP");
+  const unsigned char ttl = static_cast<unsigned char>(url_.ttl), loop = 1;
+  ip_mreqn out_if{};
+  out_if.imr_ifindex = ifindex;
+  if (setsockopt(tx_fd_, IPPROTO_IP, IP_MULTICAST_TTL, &ttl, sizeof ttl) != 0) fail("IP_MULTICAST_TTL");
+  if (setsockopt(tx_fd_, IPPROTO_IP, IP_MULTICAST_LOOP, &loop, sizeof loop) != 0) fail("IP_MULTICAST_LOOP");
+  if (setsockopt(tx_fd_, IPPROTO_IP, IP_MULTICAST_IF, &out_if, sizeof out_if) != 0) fail("IP_MULTICAST_IF");
+}
+
+UdpmBus::~UdpmBus() {
+  if (fd_ >= 0) close(fd_);
+  if (tx_fd_ >= 0) close(tx_fd_);
+}
+
+int UdpmBus::Publish(const std::string& channel, const uint8_t* data, int len) {
+  if (channel.empty() || channel.size() > static_cast<size_t>(kMaxChannelBytes) || len < 0 ||
+      len > kMaxDatagramBytes - kHeaderBytes - kMaxChannelBytes - 1 - 28) {
+    return -1;
+  }
+  const uint32_t magic = htonl(kMagicShort), seq = htonl(seqno_++);
+  std::memcpy(header_.data(), &magic, 4);
+  std::memcpy(header_.data() + 4, &seq, 4);
+  std::memcpy(header_.data() + kHeaderBytes, channel.c_str(), channel.size() + 1);
+  iovec iov[2];
+  iov[0].iov_base = header_.data();
+  iov[0].iov_len = kHeaderBytes + channel.size() + 1;
+  iov[1].iov_base = const_cast<uint8_t*>(data);
+  iov[1].iov_len = static_cast<size_t>(len);
+  sockaddr_in to{};
+  to.sin_family = AF_INET;
+  to.sin_addr.s_addr = group_;
+  to.sin_port = port_;
+  msghdr m{};
+  m.msg_name = &to;
+  m.msg_namelen = sizeof to;
+  m.msg_iov = iov;
+  m.msg_iovlen = 2;
+  return sendmsg(tx_fd_, &m, 0) == static_cast<ssize_t>(iov[0].iov_len + iov[1].iov_len) ? 0 : -1;
+}
+
+int UdpmBus::Classify(size_t n, int flags, Message& out) {
+  if ((flags & MSG_TRUNC) != 0) {
+    ++rx_counters_.truncated;
+    return 0;
+  }
+  if (n < static_cast<size_t>(kHeaderBytes) + 2) {
+    ++rx_counters_.malformed;
+    return 0;
+  }
+  uint32_t magic = 0;
+  std::memcpy(&magic, rx_.data(), 4);
+  magic = ntohl(magic);
+  if (magic == kMagicFragment) {
+    ++rx_counters_.fragments;
+    return 0;
+  }
+  if (magic != kMagicShort) {
+    ++rx_counters_.malformed;
+    return 0;
+  }
+  const char* name = reinterpret_cast<const char*>(rx_.data() + kHeaderBytes);
+  const size_t room = n - kHeaderBytes;
+  const size_t max_name = room < static_cast<size_t>(kMaxChannelBytes) + 1 ? room : kMaxChannelBytes + 1;
+  const void* nul = std::memchr(name, '\0', max_name);
+  if (nul == nullptr) {
+    ++rx_counters_.malformed;
+    return 0;
+  }
+  const size_t name_len = static_cast<const char*>(nul) - name;
+  int index = -1;
+  if (!all_channels_) {
+    for (size_t i = 0; i < channels_.size() && index < 0; ++i) {
+      if (channels_[i].size() == name_len && std::memcmp(channels_[i].data(), name, name_len) == 0) {
+        index = static_cast<int>(i);
+      }
+    }
+    if (index < 0) {
+      ++rx_counters_.other_channel;
+      return 0;
+    }
+  }
+  const size_t off = kHeaderBytes + name_len + 1;
+  out.channel = index;
+  out.channel_name = name;
+  out.data = rx_.data() + off;
+  out.len = static_cast<int>(n - off);
+  out.arrival_ns = clock::MonotonicNs();
+  ++rx_counters_.delivered;
+  return 1;
+}
+
+int UdpmBus::Receive(int64_t until_ns, const std::atomic<bool>* stop, Message& out) {
+  int skipped = 0;
+  for (;;) {
+    if (stop != nullptr && stop->load(std::memory_order_relaxed)) return 0;
+    iovec iov{rx_.data(), rx_.size()};
+    msghdr m{};
+    m.msg_iov = &iov;
+    m.msg_iovlen = 1;
+    const ssize_t n = recvmsg(fd_, &m, MSG_DONTWAIT);
+    if (n >= 0) {
+      ++rx_counters_.datagrams;
+      if (Classify(static_cast<size_t>(n), m.msg_flags, out) == 1) return 1;
+      // Not ours: the deadline still holds (a flood cannot keep the caller here).
+      if (++skipped >= kSkipBudget && clock::MonotonicNs() >= until_ns) return 0;
+      continue;
+    }
+    if (errno == EINTR) return 0;
+    if (errno != EAGAIN && errno != EWOULDBLOCK) return -1;
+    const int64_t left = until_ns - clock::MonotonicNs();
+    if (left <= 0) return 0;
+    pollfd pfd{};
+    pfd.fd = fd_;
+    pfd.events = POLLIN;
+    const timespec ts = clock::ToTimespec(left);
+    const int r = ppoll(&pfd, 1, &ts, nullptr);
+    if (r < 0) return errno == EINTR ? 0 : -1;
+    if (r == 0) return 0;
+  }
+}
+
+}  // namespace lvi::transport

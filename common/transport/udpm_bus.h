@@ -1,0 +1,137 @@
+#pragma once
+// UdpmBus: LCM's UDP multicast wire format on one socket that the caller's own thread reads.
+// The one udpm transport of lvi_controller, lvi_plant and lvi_logger (docs/SECURITY.md,
+// "Transport-level defences"); the LCM library stays the fallback for memq:// and other URLs
+// (--transport lcm).
+//
+// Wire format (LCM's, so lcm-spy, lcm-logger and every LCM udpm peer interoperate):
+//   "LC02" short message: magic (4, big-endian 0x4c433032), sequence number (4), channel name,
+//   NUL, payload; one datagram. Sent for every message (ours are < 2 KB).
+//   "LC03" fragment of a message too long for one datagram: never ours. REFUSED and counted
+//   (fragments): no reassembly buffer, so no claimed length (LCM allows 256 MB) costs memory
+//   or time.
+//
+// What it does not keep: no receive thread, no notify pipe, no state per channel name (the
+// subscribed names are fixed at construction; a datagram of any other name is read, counted
+// in other_channel and dropped), so memory is constant under any traffic.
+//
+// Where it listens: the socket is bound to GROUP:PORT (not INADDR_ANY): a unicast datagram to
+// any of the host's addresses on PORT is never delivered to it. It joins GROUP on exactly one
+// interface, with IP_MULTICAST_ALL off (Linux delivers a group's datagrams arriving on ANY
+// interface to every socket bound to the group otherwise):
+//   ttl=0   the loopback interface `lo`; the multicast route to GROUP must be `lo` too (LCM's
+//           recommendation for a single host: `ip route add 224.0.0.0/4 dev lo`), else the
+//           constructor refuses (an LCM peer would send on the route's interface, which we would
+//           not hear). Sends go out on `lo` with TTL 0.
+//   ttl>=1  the interface the kernel's multicast route to GROUP goes out on (`ip route get
+//           GROUP`), found by connecting a probe socket to GROUP:PORT. Sends use it too.
+//           Datagrams for GROUP arriving on any other interface are not delivered.
+//
+// URL: udpm://GROUP:PORT?opt=value&... with LCM's udpm options: ttl (0-255), recv_buf_size
+// (bytes, SO_RCVBUF; the kernel caps it at net.core.rmem_max: the granted size is
+// recv_buf_granted()). Any other option, or a bad value, is refused (std::runtime_error, one
+// line): nothing is silently ignored.
+//
+// Heap-free after construction: Publish and Receive never allocate.
+
+#include <atomic>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace lvi::transport {
+
+inline constexpr const char* kDefaultUdpmUrl = "udpm://239.255.76.67:7667?ttl=0";
+
+struct UdpmUrl {
+  std::string group = "239.255.76.67";
+  int port = 7667;
+  int ttl = 0;
+  int64_t recv_buf_size = 0;  // 0: the kernel's default
+};
+
+// url, or "" -> $LCM_DEFAULT_URL, else kDefaultUdpmUrl (LCM's rule).
+std::string EffectiveUrl(const std::string& url);
+// True when url (after EffectiveUrl) starts with "udpm://".
+bool IsUdpmUrl(const std::string& url);
+// Parses a udpm:// URL. Returns "" on success, else a one-line reason (unknown option, bad
+// port, ttl or buffer size, not udpm://).
+std::string ParseUdpmUrl(const std::string& url, UdpmUrl& out);
+
+// What Receive read and did not deliver, by reason.
+struct RxCounters {
+  int64_t datagrams = 0;      // every datagram read from the socket
+  int64_t delivered = 0;      // LC02 on a subscribed channel, handed to the caller
+  int64_t other_channel = 0;  // LC02 on a channel not subscribed
+  int64_t fragments = 0;      // LC03: refused, never reassembled
+  int64_t truncated = 0;      // longer than kMaxDatagramBytes (MSG_TRUNC): malformed
+  int64_t malformed = 0;      // too short, unknown magic, channel name without NUL or too long
+};
+
+// One delivered message: valid until the next Receive.
+struct Message {
+  int channel = -1;              // index into the subscribed list (-1 when subscribed to all)
+  const char* channel_name = "";  // NUL-terminated, inside the receive buffer
+  const uint8_t* data = nullptr;
+  int len = 0;
+  int64_t arrival_ns = 0;  // CLOCK_MONOTONIC
+};
+
+class UdpmBus {
+ public:
+  static constexpr int kMaxDatagramBytes = 65536;  // the most a datagram can carry
+  static constexpr int kMaxChannelBytes = 63;      // LCM's limit on a channel name
+  // Skipped datagrams Receive may read past its deadline (a caller draining with until_ns = 0
+  // still finds a state queued behind a few others; a flood costs at most this many reads).
+  static constexpr int kSkipBudget = 16;
+
+  // Parses url, opens and binds the receive socket, joins the group, opens the send socket (a
+  // socket bound to a multicast address cannot send). `channels`: the names delivered;
+  // all_channels: deliver every LC02 message (the logger), `channels` ignored.
+  // max_datagram_bytes (<= kMaxDatagramBytes): the receive buffer; a longer datagram is read
+  // only that far (the kernel copies no more), counted in `truncated` and dropped: the plant and
+  // the controller use a few KB, so a 65 KB flood costs them a short copy per datagram.
+  // Throws std::runtime_error with one line on a bad URL or a socket/interface error.
+  UdpmBus(const std::string& url, std::vector<std::string> channels, bool all_channels = false,
+          int max_datagram_bytes = kMaxDatagramBytes);
+  ~UdpmBus();
+  UdpmBus(const UdpmBus&) = delete;
+  UdpmBus& operator=(const UdpmBus&) = delete;
+
+  // Sends one LC02 datagram. 0 on success, -1 (channel too long, payload too long for one
+  // datagram, send error).
+  int Publish(const std::string& channel, const uint8_t* data, int len);
+
+  // Reads until a message on a subscribed channel arrives (returns 1, `out` set), the absolute
+  // CLOCK_MONOTONIC time until_ns passes or *stop becomes true (returns 0; both are checked
+  // between any two datagrams, so a flood of other traffic cannot hold the caller past its
+  // deadline), a signal interrupts the wait (0), or a socket error (-1). until_ns <= now: only
+  // what is already queued. Never throws.
+  int Receive(int64_t until_ns, const std::atomic<bool>* stop, Message& out);
+
+  int fd() const { return fd_; }  // the receive socket
+  const RxCounters& counters() const { return rx_counters_; }
+  const UdpmUrl& url() const { return url_; }
+  const std::string& interface_name() const { return ifname_; }
+  int64_t recv_buf_granted() const { return recv_buf_granted_; }
+
+ private:
+  // 1: out set; 0: not for us (counted).
+  int Classify(size_t n, int flags, Message& out);
+
+  int fd_ = -1;     // receive: bound to GROUP:PORT
+  int tx_fd_ = -1;  // send
+  UdpmUrl url_;
+  std::string ifname_;
+  int64_t recv_buf_granted_ = 0;
+  std::vector<std::string> channels_;
+  bool all_channels_ = false;
+  uint32_t group_ = 0;  // network order
+  uint16_t port_ = 0;   // network order
+  uint32_t seqno_ = 0;
+  RxCounters rx_counters_;
+  std::vector<uint8_t> rx_;      // kMaxDatagramBytes, sized once
+  std::vector<uint8_t> header_;  // 8 + kMaxChannelBytes + 1, sized once
+};
+
+}  // namespace lvi::transport
