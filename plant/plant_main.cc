@@ -58,7 +58,7 @@ int Run(int argc, char** argv) {
   if (udpm) {
     // A command is ~140 bytes: a few KB of buffer, longer datagrams are truncated and dropped.
     bus = std::make_unique<transport::UdpmBus>(cfg.lcm_url, std::vector<std::string>{cfg.loop.command_channel},
-                                               false, 4096);
+                                               false, 4096, transport::UdpmBus::kControlRecvBufBytes);
   } else {
     lcm = std::make_unique<lcm::LCM>(cfg.lcm_url);
     if (!lcm->good()) throw std::runtime_error("cannot open LCM with URL \"" + cfg.lcm_url + "\"");

@@ -51,7 +51,8 @@ std::string InterfaceOf(in_addr local) {
   return name;
 }
 
-// The interface of the kernel's route to group:port (a connected UDP probe's source address).
+// The interface of the kernel's route to group:port: the one that carries a connected UDP
+// probe's source address (the route's interface when it has an address of its own).
 std::string RouteInterface(uint32_t group, uint16_t port, std::string& why) {
   const int probe = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
   if (probe < 0) {
@@ -127,7 +128,7 @@ std::string ParseUdpmUrl(const std::string& url, UdpmUrl& out) {
 }
 
 UdpmBus::UdpmBus(const std::string& url_in, std::vector<std::string> channels, bool all_channels,
-                 int max_datagram_bytes)
+                 int max_datagram_bytes, int64_t default_recv_buf_bytes)
     : channels_(std::move(channels)), all_channels_(all_channels) {
   const std::string url = EffectiveUrl(url_in);
   const std::string bad = ParseUdpmUrl(url, url_);
@@ -146,18 +147,12 @@ UdpmBus::UdpmBus(const std::string& url_in, std::vector<std::string> channels, b
   }
   group_ = group.s_addr;
   port_ = htons(static_cast<uint16_t>(url_.port));
-  std::string why;
-  const std::string route_if = RouteInterface(group_, port_, why);
   if (url_.ttl == 0) {
-    if (route_if != "lo") {
-      throw std::runtime_error("udpm: ttl=0 but the multicast route to " + url_.group + " is not via lo (" +
-                               (route_if.empty() ? why : "via " + route_if) +
-                               "); add it: ip route add 224.0.0.0/4 dev lo (docs/SECURITY.md)");
-    }
-    ifname_ = "lo";
+    ifname_ = "lo";  // ttl=0: this host only (see the header on LCM peers and the route)
   } else {
-    if (route_if.empty()) throw std::runtime_error("udpm: cannot find the interface of " + url_.group + ": " + why);
-    ifname_ = route_if;
+    std::string why;
+    ifname_ = RouteInterface(group_, port_, why);
+    if (ifname_.empty()) throw std::runtime_error("udpm: cannot find the interface of " + url_.group + ": " + why);
   }
   const int ifindex = static_cast<int>(if_nametoindex(ifname_.c_str()));
   if (ifindex == 0) throw std::runtime_error(Errno(("udpm: interface " + ifname_).c_str()));
@@ -183,9 +178,14 @@ UdpmBus::UdpmBus(const std::string& url_in, std::vector<std::string> channels, b
   mreq.imr_multiaddr = group;
   mreq.imr_ifindex = ifindex;
   if (setsockopt(fd_, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one) != 0) fail("SO_REUSEADDR");
-  if (url_.recv_buf_size > 0) {
-    const int want = static_cast<int>(url_.recv_buf_size);
-    if (setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &want, sizeof want) != 0) fail("SO_RCVBUF");
+  const int64_t want_bytes = url_.recv_buf_size > 0 ? url_.recv_buf_size : default_recv_buf_bytes;
+  if (want_bytes > 0) {
+    // SO_RCVBUFFORCE (CAP_NET_ADMIN) may exceed net.core.rmem_max; else SO_RCVBUF, capped there.
+    const int want = static_cast<int>(want_bytes);
+    if (setsockopt(fd_, SOL_SOCKET, SO_RCVBUFFORCE, &want, sizeof want) != 0 &&
+        setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &want, sizeof want) != 0) {
+      fail("SO_RCVBUF");
+    }
   }
   int granted = 0;
   socklen_t glen = sizeof granted;

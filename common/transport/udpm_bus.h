@@ -19,12 +19,14 @@
 // any of the host's addresses on PORT is never delivered to it. It joins GROUP on exactly one
 // interface, with IP_MULTICAST_ALL off (Linux delivers a group's datagrams arriving on ANY
 // interface to every socket bound to the group otherwise):
-//   ttl=0   the loopback interface `lo`; the multicast route to GROUP must be `lo` too (LCM's
-//           recommendation for a single host: `ip route add 224.0.0.0/4 dev lo`), else the
-//           constructor refuses (an LCM peer would send on the route's interface, which we would
-//           not hear). Sends go out on `lo` with TTL 0.
+//   ttl=0   the loopback interface `lo`; sends go out on `lo` with TTL 0. An LCM library peer
+//           (lcm-spy, lcm-logger, --transport lcm) sends on the interface of the multicast
+//           route, so it is heard only when that route is `lo` (LCM's own advice for one host:
+//           `ip route add 224.0.0.0/4 dev lo`; tools/netns.sh sets it in every namespace).
 //   ttl>=1  the interface the kernel's multicast route to GROUP goes out on (`ip route get
-//           GROUP`), found by connecting a probe socket to GROUP:PORT. Sends use it too.
+//           GROUP`), found as the interface that holds the source address the kernel picks
+//           for GROUP (a connected probe socket): the route's interface needs an address.
+//           Sends use it too.
 //           Datagrams for GROUP arriving on any other interface are not delivered.
 //
 // URL: udpm://GROUP:PORT?opt=value&... with LCM's udpm options: ttl (0-255), recv_buf_size
@@ -84,6 +86,9 @@ class UdpmBus {
   // Skipped datagrams Receive may read past its deadline (a caller draining with until_ns = 0
   // still finds a state queued behind a few others; a flood costs at most this many reads).
   static constexpr int kSkipBudget = 16;
+  // The receive buffer lvi_plant and lvi_controller ask for without recv_buf_size: 12 ms of a
+  // 10 000/s flood of 65 KB datagrams (docs/SECURITY.md, "Transport-level defences").
+  static constexpr int64_t kControlRecvBufBytes = 8 << 20;
 
   // Parses url, opens and binds the receive socket, joins the group, opens the send socket (a
   // socket bound to a multicast address cannot send). `channels`: the names delivered;
@@ -91,9 +96,14 @@ class UdpmBus {
   // max_datagram_bytes (<= kMaxDatagramBytes): the receive buffer; a longer datagram is read
   // only that far (the kernel copies no more), counted in `truncated` and dropped: the plant and
   // the controller use a few KB, so a 65 KB flood costs them a short copy per datagram.
+  // default_recv_buf_bytes: the socket receive buffer when the URL has no recv_buf_size (0: the
+  // kernel's default, about 208 KB, which three 65 KB datagrams fill: a flood of them on ANY
+  // channel of the group then makes the kernel drop our own messages). Both are requested with
+  // SO_RCVBUFFORCE when the process may (CAP_NET_ADMIN), else SO_RCVBUF, which the kernel caps
+  // at net.core.rmem_max (recv_buf_granted() is what it gave).
   // Throws std::runtime_error with one line on a bad URL or a socket/interface error.
   UdpmBus(const std::string& url, std::vector<std::string> channels, bool all_channels = false,
-          int max_datagram_bytes = kMaxDatagramBytes);
+          int max_datagram_bytes = kMaxDatagramBytes, int64_t default_recv_buf_bytes = 0);
   ~UdpmBus();
   UdpmBus(const UdpmBus&) = delete;
   UdpmBus& operator=(const UdpmBus&) = delete;

@@ -201,9 +201,12 @@ LoopExit RunLockstep(Run& r) {
 // an overrun the state answered belongs to a release the grid skipped) re-anchors the grid on
 // this arrival at once, so that a slip never leaves every later tick waiting a period for its
 // release. The rate stays fixed: releases stay one period apart.
+// A forward re-anchor skips the periods the state came late by: they are counted as deadline
+// misses (the grid is kept, not the count: a gap never hides the periods it cost).
 void PhaseLock(Run& r, int64_t release, int64_t lead_ns, int64_t& grid0) {
   const int64_t err = (r.new_arrival_ns - release) - lead_ns;
   if (err > r.period_ns / 2 || err < -r.period_ns / 2) {
+    if (err > r.period_ns / 2) r.s.deadline_misses += (err + r.period_ns / 2) / r.period_ns;
     grid0 += err;
   } else {
     grid0 += std::clamp<int64_t>(err / 8, -20000, 20000);

@@ -20,7 +20,8 @@
 // state arrivals: grid0 moves by at most 20 us per tick towards "arrival - phase_us", so the
 // release opens phase_us before the state is due and the tick starts on its arrival. A tick that
 // ends after the next release is an overrun: the missed cycles are counted (deadline_misses) and
-// skipped, never caught up in a burst. Task time is, by default (task_clock_plant), the answered
+// skipped, never caught up in a burst. A state more than half a period late re-anchors the grid
+// on its arrival; the periods it came late by (rounded) are counted in deadline_misses too. Task time is, by default (task_clock_plant), the answered
 // state's plant time minus that of the first state; with task_clock_plant = false it is
 // k / rate_hz for tick k (skipped cycles included).
 // Lockstep (Mode::kLockstep): every new state is answered at once; task time is the plant's

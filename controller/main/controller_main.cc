@@ -13,6 +13,7 @@
 #include "controller/control/controller.h"
 #include "controller/control/resume.h"
 #include "controller/control/scenario.h"
+#include "common/transport/counters_json.h"
 #include "controller/main/control_loop.h"
 #include "lvi/channels.h"
 
@@ -199,6 +200,9 @@ int Run(Cli& c) {
   const int code = Exit(summary, o);
   nlohmann::json j = nlohmann::json::parse(SummaryJson(summary));
   if (c.resume) j["resume"] = resume_json;
+  if (const auto* u = dynamic_cast<const UdpmTransport*>(transport.get())) {
+    j["transport"] = lvi::transport::CountersJson(u->counters());
+  }
   std::printf("%s\n", j.dump().c_str());
   std::fflush(stdout);
   return code;

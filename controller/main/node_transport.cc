@@ -111,7 +111,8 @@ bool UdpmTransport::Handles(const std::string& url) {
 
 UdpmTransport::UdpmTransport(const std::string& url, const std::string& state_channel,
                              const std::atomic<bool>* stop)
-    : bus_(url, {state_channel}, false, kMaxBytes), stop_(stop) {}
+    : bus_(url, {state_channel}, false, kMaxBytes, lvi::transport::UdpmBus::kControlRecvBufBytes),
+      stop_(stop) {}
 
 int UdpmTransport::Publish(const std::string& channel, const uint8_t* data, int len) {
   return bus_.Publish(channel, data, len);

@@ -7,3 +7,5 @@ lvi_add_gtest(run_metrics_timing_test SOURCES run_metrics_timing_test.cc malloc_
 # The one TOML reader (common/config) and the data-directory lookup (common/paths).
 lvi_add_gtest(toml_reader_test SOURCES toml_reader_test.cc LIBS lvi_toml)
 lvi_add_gtest(paths_test SOURCES paths_test.cc LIBS lvi_paths)
+# The udpm transport's URL (common/transport/udpm_bus.h): options honoured or refused.
+lvi_add_gtest(udpm_url_test SOURCES udpm_url_test.cc LIBS lvi_transport)

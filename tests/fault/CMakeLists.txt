@@ -57,3 +57,12 @@ target_compile_options(fault_lcm_length_test PRIVATE $<$<CONFIG:Release>:-O3>)
 add_test(NAME fault_twohost_same COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/twohost_same_test.sh ${CMAKE_BINARY_DIR})
 set_tests_properties(fault_twohost_same PROPERTIES LABELS "netns;fault" TIMEOUT 300 SKIP_RETURN_CODE 77
                      RESOURCE_LOCK lvi_realtime)
+
+# Keyless attacks at the transport (docs/SECURITY.md, "Transport-level defences"): fragment
+# pairs claiming 200 MB, 65 KB and small-junk floods and 200 000 channel names during a real-time
+# run (against two clean runs of the same script: the noise), and unicast to the LCM port from
+# another namespace over a veth pair. --full variant (one million names): tools/test.sh --full.
+add_test(NAME fault_wire_attack COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/wire_attack_test.sh realtime ${CMAKE_BINARY_DIR})
+set_tests_properties(fault_wire_attack PROPERTIES LABELS "netns;fault" TIMEOUT 240 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
+add_test(NAME fault_wire_unicast COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/wire_attack_test.sh unicast ${CMAKE_BINARY_DIR})
+set_tests_properties(fault_wire_unicast PROPERTIES LABELS "netns;fault" TIMEOUT 60 SKIP_RETURN_CODE 77)

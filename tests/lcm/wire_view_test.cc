@@ -213,5 +213,31 @@ TEST(WireView, ReadNeverAllocates) {
   EXPECT_EQ(lvi::test::AllocCount(), 0);
 }
 
+// A length longer than any lvi message is refused before any byte is read or hashed: the buffer
+// here is 64 bytes and the claimed lengths up to 256 MB (LCM's largest reassembled message), so
+// a reader that touched the claimed bytes would read far outside it (ASan, or a fault). The
+// longest real message of each type (kMaxWireJoints joints) is still read to its MAC.
+TEST(WireView, LongerThanAnyMessageIsRefusedUnread) {
+  const Authenticator auth(TestKey());
+  std::vector<uint8_t> small(64, 0x11);
+  StateReader r(kN);
+  CommandReader c(kN);
+  StatusReader s(kN);
+  for (const int len : {kMaxSignedBytes + 1, 65000, 200 * 1000 * 1000, 1 << 28}) {
+    EXPECT_EQ(r.Read(auth, kCh, small.data(), len), ViewCheck::kTooLong) << len;
+    EXPECT_EQ(c.Read(auth, kCh, small.data(), len), ViewCheck::kTooLong) << len;
+    EXPECT_EQ(s.Read(auth, kCh, small.data(), len), ViewCheck::kTooLong) << len;
+    EXPECT_EQ(s.Read(Authenticator(), kCh, small.data(), len), ViewCheck::kTooLong) << len;
+    EXPECT_TRUE(IsAuthFailure(ViewCheck::kTooLong));
+  }
+  const auto widest = Signed(auth, State(kMaxWireJoints));
+  ASSERT_LE(static_cast<int>(widest.size()), kMaxSignedBytes);
+  EXPECT_EQ(r.Read(auth, kCh, widest.data(), static_cast<int>(widest.size())), ViewCheck::kJointCount);
+  const auto widest_status = Signed(auth, Status(kMaxWireJoints, std::string(kMaxNameBytes, 'a')));
+  ASSERT_LE(static_cast<int>(widest_status.size()), kMaxSignedBytes);
+  EXPECT_EQ(s.Read(auth, kCh, widest_status.data(), static_cast<int>(widest_status.size())),
+            ViewCheck::kJointCount);
+}
+
 }  // namespace
 }  // namespace lvi::wire

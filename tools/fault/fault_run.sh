@@ -5,7 +5,7 @@
 #
 # Usage: tools/fault/fault_run.sh --fault NAME --out DIR [options]
 #   --fault NAME     none | kill-controller | kill-plant | drop | impostor | bad-commands |
-#                    bad-states | past-limit | hostile | keyless-controller
+#                    bad-states | past-limit | hostile | keyless-controller | wire-attack
 #                    (hostile: lvi_fault hostile, a keyless publisher of garbage, forgeries and
 #                    replays, for --hostile-duration s from 2 s on; keyless-controller: a
 #                    second lvi_controller started by mistake with --insecure at 2 s)
@@ -21,6 +21,11 @@
 #   --hostile-rate HZ     hostile: messages per second (default 2000)
 #   --hostile-flood       hostile: only random command-sized bytes (the flood of docs/SECURITY.md)
 #   --hostile-start S     hostile: seconds after the controller starts (default 2)
+#   --wire-attack SPEC    wire-attack (repeatable): one `lvi_fault wire-attack` process per SPEC,
+#                    "KINDS:CHANNEL:RATE" (e.g. big:LVI_STATE:10000), all started together
+#                    --hostile-start s after the controller, for --hostile-duration s; the
+#                    resident set (VmRSS, kB) of the plant, controller and logger is sampled
+#                    right before they start and right after they end (fault.json rss_kb)
 #   --no-rt          do not run the processes SCHED_FIFO (chrt -f 20, the default when allowed)
 #   -h, --help       this text
 #
@@ -44,7 +49,7 @@ die_usage() { echo "fault_run.sh: $*" >&2; exit 2; }
 
 fault=""; out=""; build="${LVI_BUILD_DIR:-$root/build}"; scenario=""
 drop=0.05; seed=1; use_rt=1; kill_at=4; restart_after=1; timeout_s=60
-hostile_duration=5; hostile_rate=2000; hostile_flood=(); hostile_start=2
+hostile_duration=5; hostile_rate=2000; hostile_flood=(); hostile_start=2; wire_specs=()
 need_value() { [ $# -ge 2 ] && [ -n "$2" ] || die_usage "$1 needs a value (see --help)"; }
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -62,12 +67,13 @@ while [ $# -gt 0 ]; do
     --hostile-rate) need_value "$@"; hostile_rate="$2"; shift 2 ;;
     --hostile-flood) hostile_flood=(--flood); shift ;;
     --hostile-start) need_value "$@"; hostile_start="$2"; shift 2 ;;
+    --wire-attack) need_value "$@"; wire_specs+=("$2"); shift 2 ;;
     --no-rt) use_rt=0; shift ;;
     *) die_usage "unknown option '$1' (see --help)" ;;
   esac
 done
 case "$fault" in
-  none|kill-controller|kill-plant|drop|impostor|bad-commands|bad-states|past-limit|hostile|keyless-controller) ;;
+  none|kill-controller|kill-plant|drop|impostor|bad-commands|bad-states|past-limit|hostile|keyless-controller|wire-attack) ;;
   "") die_usage "--fault is required (see --help)" ;;
   *) die_usage "--fault: unknown fault '$fault' (see --help)" ;;
 esac
@@ -123,7 +129,8 @@ lvi_netns_create "$ns" || exit 1
 # plant and the controller otherwise lose 100 ms slices to compilers, which is a different
 # fault (a stalled host) from the one under test.
 rt=()
-if [ "$use_rt" -eq 1 ] && chrt -f 20 true 2>/dev/null; then rt=(chrt -f 20); fi
+rt_low=()
+if [ "$use_rt" -eq 1 ] && chrt -f 20 true 2>/dev/null; then rt=(chrt -f 20); rt_low=(chrt -f 10); fi
 start() {  # start NAME CMD...
   local name="$1"; shift
   ip netns exec "$ns" "${rt[@]}" "$@" >"$out/$name.out" 2>"$out/$name.err" &
@@ -254,6 +261,26 @@ print(json.dumps(obj.get("resume")) if obj else "null")' "$out/controller2.out" 
       ns_run "$fault_bin" hostile --lcm-url "$url" --capture 0.5 --duration "$hostile_duration" \
         --rate "$hostile_rate" --seed "$seed" "${hostile_flood[@]}" >"$out/hostile.out" 2>"$out/hostile.err"
       if [ -s "$out/hostile.out" ]; then fact hostile "$(cat "$out/hostile.out")"; else fact hostile null; fi
+      wait_exit controller "$timeout_s"; fact controller_status "\"${rc_of[controller]}\"" ;;
+    wire-attack)
+      [ ${#wire_specs[@]} -gt 0 ] || die_usage "wire-attack needs at least one --wire-attack SPEC"
+      rss() { awk '/^VmRSS:/ {print $2}' "/proc/${pid[$1]}/status" 2>/dev/null || echo 0; }
+      sleep "$hostile_start"
+      rss_before="{\"plant\": $(rss plant), \"controller\": $(rss controller), \"logger\": $(rss logger)}"
+      attackers=()
+      i=0
+      for spec in "${wire_specs[@]}"; do
+        IFS=: read -r kinds chan rate <<<"$spec"
+        # SCHED_FIFO 10, below the processes under test (20): the attacker reaches its rate on a
+        # loaded machine (as one with a CPU of its own on the LAN would) but never preempts them.
+        ip netns exec "$ns" "${rt_low[@]}" "$fault_bin" wire-attack --lcm-url "$url" --attack "$kinds" --channel "$chan" --rate "$rate" \
+          --duration "$hostile_duration" --seed "$((seed + i))" >"$out/attack$i.out" 2>"$out/attack$i.err" &
+        attackers+=($!); i=$((i + 1))
+      done
+      for a in "${attackers[@]}"; do wait "$a"; done
+      rss_after="{\"plant\": $(rss plant), \"controller\": $(rss controller), \"logger\": $(rss logger)}"
+      fact rss_kb "{\"before\": $rss_before, \"after\": $rss_after}"
+      fact attacks "[$(for ((j = 0; j < i; j++)); do [ "$j" -gt 0 ] && printf ', '; if [ -s "$out/attack$j.out" ]; then cat "$out/attack$j.out"; else printf null; fi; done)]"
       wait_exit controller "$timeout_s"; fact controller_status "\"${rc_of[controller]}\"" ;;
     keyless-controller)
       sleep 2

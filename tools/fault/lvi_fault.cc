@@ -31,6 +31,10 @@
 //       garbage, truncated, bit-flipped and forged copies, wrong joint counts, NaN, other
 //       sessions, unsigned commands, and byte-exact replays of genuine states, commands and
 //       statuses. Prints {"hostile": {"sent": {kind: n}, ...}}.
+//   lvi_fault wire-attack --attack fragments,big,junk,names [--channel CH] [--to ADDR] ...
+//       Raw LCM datagrams without the key (tools/fault/wire_attack.cc): LC03 fragment pairs of a
+//       message claiming 200 MB, 65 KB and small junk, many distinct channel names, to the group
+//       or as unicast to --to ADDR. Prints {"wire_attack": {"sent": {kind: n}, ...}}.
 //   lvi_fault analyze --log FILE [--urdf FILE]
 //       Reads an event log written by lvi_logger and prints fault figures as JSON (sessions
 //       with their first/last reference and first measured EE position from the statuses,
@@ -61,7 +65,7 @@ int main(int argc, char** argv) {
   const std::vector<Subcommand> subs = {
       AddRelay(app, common),          AddImpostor(app, common), AddBadCommands(app, common),
       AddBadStates(app, common),      AddSnapshot(app, common), AddResumeScenario(app, common),
-      AddHostile(app, common),        AddAnalyze(app, common)};
+      AddHostile(app, common),        AddAnalyze(app, common),  AddWireAttack(app, common)};
   return lvi::cli::RunMain(app, argc, argv, [&] {
     SetKeyFile(common.key_file);
     InstallSignals();

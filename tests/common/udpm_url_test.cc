@@ -1,0 +1,48 @@
+// common/transport/udpm_bus.h: every option of LCM's udpm URL is honoured or refused with one
+// line; nothing is silently ignored (lvi_controller used to drop recv_buf_size).
+#include "common/transport/udpm_bus.h"
+
+#include <string>
+
+#include <gtest/gtest.h>
+
+namespace lvi::transport {
+namespace {
+
+TEST(UdpmUrl, ParsesGroupPortAndTheOptionsItHonours) {
+  UdpmUrl u;
+  EXPECT_EQ(ParseUdpmUrl("udpm://239.1.2.3:7000?ttl=1&recv_buf_size=1048576", u), "");
+  EXPECT_EQ(u.group, "239.1.2.3");
+  EXPECT_EQ(u.port, 7000);
+  EXPECT_EQ(u.ttl, 1);
+  EXPECT_EQ(u.recv_buf_size, 1048576);
+  UdpmUrl d;
+  EXPECT_EQ(ParseUdpmUrl("udpm://", d), "");
+  EXPECT_EQ(d.group, "239.255.76.67");
+  EXPECT_EQ(d.port, 7667);
+  EXPECT_EQ(d.ttl, 0);
+  EXPECT_EQ(d.recv_buf_size, 0);
+}
+
+TEST(UdpmUrl, RefusesUnknownOptionsAndBadValuesWithOneLine) {
+  for (const std::string url :
+       {"udpm://239.255.76.67:7667?ttl=0&transmit_only=true", "udpm://239.255.76.67:7667?ttl=256",
+        "udpm://239.255.76.67:7667?ttl=-1", "udpm://239.255.76.67:7667?ttl=x",
+        "udpm://239.255.76.67:7667?recv_buf_size=0", "udpm://239.255.76.67:7667?recv_buf_size=1k",
+        "udpm://239.255.76.67:0", "udpm://239.255.76.67:70000", "memq://", "file:///tmp/x"}) {
+    UdpmUrl u;
+    const std::string why = ParseUdpmUrl(url, u);
+    EXPECT_FALSE(why.empty()) << url;
+    EXPECT_EQ(why.find('\n'), std::string::npos) << why;
+  }
+}
+
+TEST(UdpmUrl, TheBusRefusesWhatTheParserRefuses) {
+  EXPECT_THROW(UdpmBus("udpm://239.255.76.67:7667?ttl=0&foo=1", {"LVI_STATE"}), std::runtime_error);
+  EXPECT_THROW(UdpmBus("udpm://10.0.0.1:7667?ttl=0", {"LVI_STATE"}), std::runtime_error);  // not multicast
+  EXPECT_FALSE(IsUdpmUrl("memq://"));
+  EXPECT_TRUE(IsUdpmUrl("udpm://239.255.76.67:7667?ttl=0"));
+}
+
+}  // namespace
+}  // namespace lvi::transport
