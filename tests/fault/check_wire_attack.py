@@ -59,7 +59,11 @@ def realtime(base, names):
     for key in ("late_cycles", "deadline_misses"):
         noise = 2 * max(c[key] for c in clean) + 10
         check(f"attack {key}", att[key], 0 <= att[key] <= noise, f"<= {noise} (2 x max clean + 10)")
-    check("attack watchdog_trips", att["watchdog_trips"], att["watchdog_trips"] == 0, 0)
+    # The plant trips its watchdog once at the end of every run (the controller has finished and
+    # the plant is stopped some 100 ms later): none beyond the clean runs' count.
+    trips = max(c["watchdog_trips"] for c in clean)
+    check("attack watchdog_trips", att["watchdog_trips"], 0 <= att["watchdog_trips"] <= min(trips, 1),
+          f"<= {min(trips, 1)} (the clean runs' end-of-run trip)")
     check("attack plant_missing_events", att["plant_missing_events"], att["plant_missing_events"] == 0, 0)
     check("attack controller exit", att["exit"], att["exit"] == "completed", "completed")
     check("attack logger completed", att["completed"], att["completed"] is True, True)
