@@ -73,7 +73,7 @@ install(FILES ${LVI_SOURCE_DIR}/plant/command_filter.h ${LVI_SOURCE_DIR}/plant/s
 
 set(_lvi_exported lvi_model lvi_qp lvi_control lvi_toml lvi_paths lvi_warnings
                   lvi_robot_core lvi_robot_side lvi_wire lvi_wire_view lvi_wire_auth lvi_lcmtypes
-                  lvi_channels lvi_message_views)
+                  lvi_channels lvi_message_views lvi_transport lvi_clock)
 foreach(_t IN LISTS _lvi_exported)
   get_target_property(_type ${_t} TYPE)
   if(NOT _type STREQUAL "INTERFACE_LIBRARY" AND NOT _t MATCHES "^lvi_wire_")
@@ -85,7 +85,7 @@ endforeach()
 install(TARGETS ${_lvi_exported} EXPORT lvictlTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
-foreach(_d model qp controller/control common/config common/paths)
+foreach(_d model qp controller/control common/config common/paths common/transport common/clock)
   install(DIRECTORY ${LVI_SOURCE_DIR}/${_d}/ DESTINATION ${LVI_INSTALL_INCLUDEDIR}/${_d}
           FILES_MATCHING PATTERN "*.h")
 endforeach()

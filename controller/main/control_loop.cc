@@ -206,9 +206,12 @@ LoopExit RunLockstep(Run& r) {
 // an overrun the state answered belongs to a release the grid skipped) re-anchors the grid on
 // this arrival at once, so that a slip never leaves every later tick waiting a period for its
 // release. The rate stays fixed: releases stay one period apart.
+// A forward re-anchor skips the periods the state came late by: they are counted as deadline
+// misses (the grid is kept, not the count: a gap never hides the periods it cost).
 void PhaseLock(Run& r, int64_t release, int64_t lead_ns, int64_t& grid0) {
   const int64_t err = (r.new_arrival_ns - release) - lead_ns;
   if (err > r.period_ns / 2 || err < -r.period_ns / 2) {
+    if (err > r.period_ns / 2) r.s.deadline_misses += (err + r.period_ns / 2) / r.period_ns;
     grid0 += err;
   } else {
     grid0 += std::clamp<int64_t>(err / 8, -20000, 20000);
@@ -277,6 +280,7 @@ void FillSummary(Run& r) {
   s.unauthenticated_too_short = rx.unauthenticated(wire::AuthCheck::kTooShort);
   s.unauthenticated_unsigned = rx.unauthenticated(wire::AuthCheck::kUnsigned);
   s.unauthenticated_bad_mac = rx.unauthenticated(wire::AuthCheck::kBadMac);
+  s.unauthenticated_too_long = rx.unauthenticated(wire::AuthCheck::kTooLong);
   s.states_republished = dc.republished;
   s.fallbacks = cc.fallbacks;
   s.targets = r.controller.scenario().path == Scenario::Path::kTargets;
@@ -426,7 +430,8 @@ std::string SummaryJson(const LoopSummary& s) {
       {"states_unauthenticated", s.states_unauthenticated},
       {"unauthenticated", {{"too_short", s.unauthenticated_too_short},
                            {"unsigned", s.unauthenticated_unsigned},
-                           {"bad_mac", s.unauthenticated_bad_mac}}},
+                           {"bad_mac", s.unauthenticated_bad_mac},
+                           {"too_long", s.unauthenticated_too_long}}},
       {"publish_errors", s.publish_errors},
       {"authenticated", s.authenticated},
       {"states_republished", s.states_republished},

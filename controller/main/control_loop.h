@@ -20,7 +20,8 @@
 // state arrivals: grid0 moves by at most 20 us per tick towards "arrival - phase_us", so the
 // release opens phase_us before the state is due and the tick starts on its arrival. A tick that
 // ends after the next release is an overrun: the missed cycles are counted (deadline_misses) and
-// skipped, never caught up in a burst. Task time is, by default (task_clock_plant), the answered
+// skipped, never caught up in a burst. A state more than half a period late re-anchors the grid
+// on its arrival; the periods it came late by (rounded) are counted in deadline_misses too. Task time is, by default (task_clock_plant), the answered
 // state's plant time minus that of the first state; with task_clock_plant = false it is
 // k / rate_hz for tick k (skipped cycles included).
 // Lockstep (Mode::kLockstep): every new state is answered at once; task time is the plant's
@@ -110,8 +111,9 @@ struct LoopSummary {
   int64_t states_malformed = 0;  // failed layout check or decode (truncated, fingerprint, lengths)
   int64_t rejected_size = 0, rejected_non_finite = 0, rejected_duplicate = 0, rejected_out_of_order = 0;
   int64_t rejected_wrong_plant = 0;     // states of another plant run (plant_session_id)
-  int64_t states_unauthenticated = 0;   // dropped by the MAC check (sum of the three below)
+  int64_t states_unauthenticated = 0;   // dropped by the MAC check (sum of the four below)
   int64_t unauthenticated_too_short = 0, unauthenticated_unsigned = 0, unauthenticated_bad_mac = 0;
+  int64_t unauthenticated_too_long = 0;  // longer than any lvi message: refused unhashed
   bool authenticated = false;           // a key was in use (false: --insecure)
   int64_t publish_errors = 0;           // encode or LCM publish failures
   int64_t states_republished = 0;
