@@ -571,6 +571,8 @@ Data::Data(const Model& model)
   comp_h.assign(n, Vector3d::Zero());
   comp_I.assign(n, Matrix3d::Zero());
   motion.assign(n, Vector6d::Zero());
+  spatial_velocity.assign(n, Vector6d::Zero());
+  motion_dot.assign(n, Vector6d::Zero());
 }
 
 namespace {
@@ -669,6 +671,71 @@ void PoseJacobianDerivative(const Model& model, const Data& data, int frame_id,
     Jdot_pose.block<3, 1>(0, i) = zd.cross(p - pi) + z.cross(vp - v);
     Jdot_pose.block<3, 1>(3, i) = zd;
     w_prev = w;
+  }
+}
+
+namespace {
+
+using Matrix6d = Eigen::Matrix<double, 6, 6>;
+
+Matrix3d Skew(const Vector3d& a) {
+  Matrix3d s;
+  s << 0.0, -a.z(), a.y(), a.z(), 0.0, -a.x(), -a.y(), a.x(), 0.0;
+  return s;
+}
+
+// Motion cross product V x (.) as a matrix, V = [w; v]: [[w x, 0], [v x, w x]].
+Matrix6d MotionCross(const Vector6d& V) {
+  Matrix6d X = Matrix6d::Zero();
+  const Matrix3d w = Skew(V.head<3>());
+  X.topLeftCorner<3, 3>() = w;
+  X.bottomRightCorner<3, 3>() = w;
+  X.bottomLeftCorner<3, 3>() = Skew(V.tail<3>());
+  return X;
+}
+
+}  // namespace
+
+void MassMatrixDerivative(const Model& model, Data& data, const VectorXd& qd,
+                          Eigen::MatrixXd& Hdot) {
+  CheckJointVector(model, qd, "qd");
+  CheckData(model, data);
+  const int n = model.nq;
+  if (Hdot.rows() != n || Hdot.cols() != n) Hdot.resize(n, n);
+  // Forward: S_k, V_k, dS_k/dt = V_k x S_k.
+  Vector6d V = Vector6d::Zero();
+  for (int k = 0; k < n; ++k) {
+    const std::size_t kk = static_cast<std::size_t>(k);
+    const Vector3d& z = data.axis[kk];
+    data.motion[kk] << z, data.oMi[kk].translation().cross(z);
+    V += data.motion[kk] * qd[k];
+    data.spatial_velocity[kk] = V;
+    data.motion_dot[kk] = MotionCross(V) * data.motion[kk];
+  }
+  // Backward: composite inertia Ic_i and its rate; then column i of Hdot (rows j <= i).
+  Matrix6d Ic = Matrix6d::Zero(), Icdot = Matrix6d::Zero();
+  for (int i = n - 1; i >= 0; --i) {
+    const std::size_t k = static_cast<std::size_t>(i);
+    const double m = model.mass[k];
+    const Vector3d& c = data.com[k];
+    Matrix6d I;  // body i's spatial inertia at the base origin: [[I_o, h x], [-h x, m 1]]
+    const Matrix3d hx = Skew(m * c);
+    I.topLeftCorner<3, 3>() = data.inertia[k] + ParallelAxis(m, c);
+    I.topRightCorner<3, 3>() = hx;
+    I.bottomLeftCorner<3, 3>() = -hx;
+    I.bottomRightCorner<3, 3>() = m * Matrix3d::Identity();
+    const Matrix6d X = MotionCross(data.spatial_velocity[k]);
+    Ic += I;
+    Icdot.noalias() -= X.transpose() * I;  // V x* I = -(V x)' I
+    Icdot.noalias() -= I * X;
+    const Vector6d F = Ic * data.motion[k];
+    const Vector6d Fdot = Icdot * data.motion[k] + Ic * data.motion_dot[k];
+    for (int j = 0; j <= i; ++j) {
+      const std::size_t kj = static_cast<std::size_t>(j);
+      const double v = data.motion_dot[kj].dot(F) + data.motion[kj].dot(Fdot);
+      Hdot(j, i) = v;
+      Hdot(i, j) = v;
+    }
   }
 }
 

@@ -137,6 +137,8 @@ struct Data {
   std::vector<Eigen::Vector3d> comp_h;   // first moment sum m_j c_j
   std::vector<Eigen::Matrix3d> comp_I;   // rotational inertia about the base origin
   std::vector<Eigen::Matrix<double, 6, 1>> motion;  // S_i = [z_i; p_i x z_i] at base origin
+  // MassMatrixDerivative: V_i = sum_{l <= i} S_l qd_l (base origin) and dS_i/dt = V_i x S_i.
+  std::vector<Eigen::Matrix<double, 6, 1>> spatial_velocity, motion_dot;
   Eigen::VectorXd tau_scratch;         // n
   Eigen::LLT<Eigen::MatrixXd> llt;     // for ForwardDynamics, sized once
 };
@@ -155,6 +157,17 @@ void ComputeAll(const Model& model, Data& data, int frame_id,
 // Jdot_pose * qd equals data.Jdot_qd_pose. Allocation-free once Jdot_pose is 6 x n.
 void PoseJacobianDerivative(const Model& model, const Data& data, int frame_id,
                             const Eigen::VectorXd& qd, Eigen::MatrixXd& Jdot_pose);
+
+// dH/dt (n x n, armature constant) along qd, in closed form: H(j, i) = S_j' Ic_i S_i (j <= i,
+// CRBA at the base origin, Ic_i the composite spatial inertia of bodies i..n-1), so
+//   dH(j, i)/dt = (V_j x S_j)' Ic_i S_i + S_j' (dIc_i/dt S_i + Ic_i (V_i x S_i)),
+//   dIc_i/dt = sum_{k >= i} (V_k x* I_k - I_k V_k x),   V_k = sum_{l <= k} S_l qd_l
+// (spatial velocities and inertias at the base origin, base axes; x / x* the motion / force
+// cross products). Needs the positions, COMs and inertias that ComputeAll, ComputeDynamics or
+// ComputeMassMatrix at q left in `data`; call it right after one of them. Hdot * v is
+// d/dt (H v) at fixed v. Allocation-free once Hdot is n x n; throws ModelError for a bad qd.
+void MassMatrixDerivative(const Model& model, Data& data, const Eigen::VectorXd& qd,
+                          Eigen::MatrixXd& Hdot);
 
 // Frame position, rotation and Jacobians only (p, J, R, J_pose).
 void ComputeKinematics(const Model& model, Data& data, int frame_id, const Eigen::VectorXd& q);

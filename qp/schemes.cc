@@ -260,27 +260,14 @@ void BuildQpDerivative(Scheme scheme, const SchemeSettings& s, const JointLimits
 
 void DirectionalDerivatives(const model::Model& model, model::Data& scratch, int frame_id,
                             const Eigen::VectorXd& q, const Eigen::VectorXd& qd,
-                            Eigen::VectorXd& q_tmp, Eigen::MatrixXd& Hdot, Eigen::MatrixXd& Jdot,
-                            double h) {
+                            Eigen::MatrixXd& jdot_pose, Eigen::MatrixXd& Hdot,
+                            Eigen::MatrixXd& Jdot) {
   const int n = model.nq;
-  CheckSize(q, n, "q");
-  CheckSize(qd, n, "qd");
-  if (q_tmp.size() != n) q_tmp.resize(n);
-  if (Hdot.rows() != n || Hdot.cols() != n) Hdot.resize(n, n);
   if (Jdot.rows() != 3 || Jdot.cols() != n) Jdot.resize(3, n);
-  for (int i = 0; i < n; ++i) q_tmp[i] = q[i] + h * qd[i];
-  model::ComputeMassMatrix(model, scratch, q_tmp);
-  model::ComputeKinematics(model, scratch, frame_id, q_tmp);
-  Hdot = scratch.H;
-  Jdot = scratch.J;
-  for (int i = 0; i < n; ++i) q_tmp[i] = q[i] - h * qd[i];
-  model::ComputeMassMatrix(model, scratch, q_tmp);
-  model::ComputeKinematics(model, scratch, frame_id, q_tmp);
-  const double inv = 1.0 / (2.0 * h);
-  for (int i = 0; i < n; ++i)
-    for (int j = 0; j < n; ++j) Hdot(i, j) = (Hdot(i, j) - scratch.H(i, j)) * inv;
-  for (int k = 0; k < 3; ++k)
-    for (int j = 0; j < n; ++j) Jdot(k, j) = (Jdot(k, j) - scratch.J(k, j)) * inv;
+  model::ComputeAll(model, scratch, frame_id, q, qd);
+  model::MassMatrixDerivative(model, scratch, qd, Hdot);
+  model::PoseJacobianDerivative(model, scratch, frame_id, qd, jdot_pose);
+  Jdot = jdot_pose.topRows<3>();
 }
 
 PseudoinverseSolver::PseudoinverseSolver(int n, int m)
@@ -342,7 +329,7 @@ SchemeBuilder::SchemeBuilder(const model::Model& model, int frame_id, Scheme sch
       scratch_(model),
       hdot_(model.nq, model.nq),
       jdot_(3, model.nq),
-      q_tmp_(model.nq) {
+      jdot_pose_(6, model.nq) {
   CheckLimits(limits_, model.nq);
   if (!(settings.eta_p > 0.0 && settings.eta_p < 1.0))
     throw std::invalid_argument("expected eta_p in (0, 1), got " + std::to_string(settings.eta_p));
@@ -361,7 +348,7 @@ void SchemeBuilder::Build(const model::Data& data, const Eigen::VectorXd& q,
 void SchemeBuilder::BuildDerivative(const model::Data& data, const Eigen::VectorXd& q,
                                     const Eigen::VectorXd& qd, const TaskReference& ref,
                                     QpDerivative& dqp) {
-  DirectionalDerivatives(model_, scratch_, frame_id_, q, qd, q_tmp_, hdot_, jdot_);
+  DirectionalDerivatives(model_, scratch_, frame_id_, q, qd, jdot_pose_, hdot_, jdot_);
   BuildQpDerivative(scheme_, settings_, limits_, data, hdot_, jdot_, q, qd, ref, dqp);
 }
 

@@ -178,13 +178,14 @@ void BuildQpDerivative(Scheme scheme, const SchemeSettings& settings, const Join
                        const Eigen::MatrixXd& Jdot, const Eigen::VectorXd& q,
                        const Eigen::VectorXd& qd, const TaskReference& ref, QpDerivative& dqp);
 
-// Hdot = dH/dt and Jdot = dJ/dt along qd, by a central difference of the model in q along
-// the direction qd (step h, in s): (H(q + h qd) - H(q - h qd)) / 2h. Uses `scratch` (a Data
-// of the same model) and `q_tmp` (size n); allocation-free once Hdot/Jdot are sized.
+// Hdot = dH/dt and Jdot = dJ/dt along qd, exact (no finite differences): ComputeAll at (q, qd)
+// into `scratch` (a Data of the same model), then model::MassMatrixDerivative and the linear
+// rows of model::PoseJacobianDerivative (into `jdot_pose`, 6 x n). Allocation-free once Hdot,
+// Jdot and jdot_pose are sized. Throws model::ModelError for bad q / qd / frame_id.
 void DirectionalDerivatives(const model::Model& model, model::Data& scratch, int frame_id,
                             const Eigen::VectorXd& q, const Eigen::VectorXd& qd,
-                            Eigen::VectorXd& q_tmp, Eigen::MatrixXd& Hdot,
-                            Eigen::MatrixXd& Jdot, double h = 1e-6);
+                            Eigen::MatrixXd& jdot_pose, Eigen::MatrixXd& Hdot,
+                            Eigen::MatrixXd& Jdot);
 
 // Closed-form solution of the equality-only QP (bounds ignored):
 //   x = W^-1 (J' y - b),  (J W^-1 J') y = d + J W^-1 b
@@ -226,8 +227,7 @@ class SchemeBuilder {
   SchemeSettings settings_;
   JointLimits limits_;
   model::Data scratch_;
-  Eigen::MatrixXd hdot_, jdot_;
-  Eigen::VectorXd q_tmp_;
+  Eigen::MatrixXd hdot_, jdot_, jdot_pose_;
 };
 
 }  // namespace lvi::qp

@@ -3,8 +3,7 @@
 // velocity level (x = qd: n'J x >= -k d) or acceleration level (x = qdd: n'J x >= -k1 dd - k2 d
 // - n' Jdot qd). The point positions and Jacobians come from the model's frames
 // (model::ComputeKinematics on a scratch Data of this object's own); Jdot qd by a central
-// difference of J along qd, (J(q + h qd) - J(q - h qd)) qd / 2h, h = 1e-6 s (as
-// qp::DirectionalDerivatives). Pure code, no allocation in Build/Clearance after construction.
+// difference of J along qd, (J(q + h qd) - J(q - h qd)) qd / 2h, h = 1e-6 s. Pure code, no allocation in Build/Clearance after construction.
 
 #include <vector>
 

@@ -10,3 +10,5 @@ target_compile_definitions(lvi_model_cli_test PRIVATE LVI_MODEL_BIN="$<TARGET_FI
 add_dependencies(lvi_model_cli_test lvi_model_cli)
 # The Panda against oracles written in the test (URDF read with tinyxml2, independent kinematics).
 lvi_add_gtest(panda_model_test SOURCES panda_test.cc LIBS lvi_model tinyxml2::tinyxml2)
+# dH/dt in closed form and the schemes' exact Hdot / Jdot against finite differences (both arms).
+lvi_add_gtest(mass_matrix_derivative_test SOURCES mass_matrix_derivative_test.cc LIBS lvi_model lvi_qp)

@@ -45,7 +45,7 @@ TEST(ArmModelNoMalloc, PerTickCallsDoNotAllocate) {
 }
 
 // The Panda's pose terms (ComputeAll with R, J_pose, Jdot_qd_pose for the TCP, and the closed-form
-// dJ_pose/dt) allocate nothing either.
+// dJ_pose/dt, the closed-form dH/dt) allocate nothing either.
 TEST(ArmModelNoMalloc, PandaPoseTermsDoNotAllocate) {
   const Model model = LoadUrdfFile(LVI_SOURCE_DIR "/models/panda/panda.urdf");
   Data data(model);
@@ -53,11 +53,12 @@ TEST(ArmModelNoMalloc, PandaPoseTermsDoNotAllocate) {
   Eigen::VectorXd q(7), qd(7);
   q << 0.1, -0.5, 0.2, -2.0, 0.3, 1.5, 0.4;
   qd << 0.3, -0.2, 0.4, 0.5, -0.6, 0.7, 0.1;
-  Eigen::MatrixXd Jdot(6, 7);
+  Eigen::MatrixXd Jdot(6, 7), Hdot(7, 7);
   const test::HeapUse h = test::NoHeap([&] {
     for (int k = 0; k < 3; ++k) {
       ComputeAll(model, data, frame, q, qd);
       PoseJacobianDerivative(model, data, frame, qd, Jdot);
+      MassMatrixDerivative(model, data, qd, Hdot);
       ComputeKinematics(model, data, frame, q);
       q[0] += 0.01;
     }
