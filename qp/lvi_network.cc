@@ -11,6 +11,9 @@ namespace lvi::qp {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr int kNewtonSteps = 12;     // per backward-Euler step (LviNetwork::BackwardEuler)
+constexpr int kLineSearchSteps = 12;  // step halvings per Newton step
+constexpr int kMaxHalvings = 6;  // a substep is split into at most 2^6 pieces
 
 double Clamp(double v, double lo, double hi) { return v < lo ? lo : (v > hi ? hi : v); }
 
@@ -32,6 +35,8 @@ LviNetwork::LviNetwork(int n, int m, const NetworkSettings& s) : n_(n), m_(m), s
   if (s.max_substeps < s.min_substeps)
     fail("expected max_substeps >= min_substeps, got " + std::to_string(s.max_substeps));
   if (!(s.tolerance > 0.0) || !(s.inaccurate_tolerance > 0.0)) fail("expected tolerances > 0");
+  if (s.implicit_substeps < 1)
+    fail("expected implicit_substeps >= 1, got " + std::to_string(s.implicit_substeps));
   x_.setZero(n);
   y_.setZero(m);
   xdot_.setZero(n);
@@ -44,6 +49,19 @@ LviNetwork::LviNetwork(int n, int m, const NetworkSettings& s) : n_(n), m_(m), s
   for (auto* v : {&d0_, &d1_, &db_, &ey_, &cd_, &pd_, &rsc_}) v->assign(mm, 0.0);
   u_.assign(nn + mm, 0.0);
   du_.assign(nn + mm, 0.0);
+  a_.setZero(n + m, n + m);
+  k_.setZero(n + m, n + m);
+  step_.setZero(n + m);
+  rhs_.setZero(n + m);
+  bev_.assign(nn + mm, 0.0);
+  bet_.assign(nn + mm, 0.0);
+  trial_pattern_.assign(nn, 0);
+  pattern_.assign(nn, 0);
+  lu_ = Eigen::PartialPivLU<Eigen::MatrixXd>(n + m);
+}
+
+const char* ToString(NetworkIntegrator integrator) {
+  return integrator == NetworkIntegrator::kExplicitEuler ? "explicit_euler" : "implicit_euler";
 }
 
 void LviNetwork::Reset() {
@@ -144,8 +162,163 @@ void LviNetwork::Field(const double* u, double* du) {
   for (int i = 0; i < n + m; ++i) du[i] *= gamma;
 }
 
+// The projection's pattern at u (-1 / +1 = x_i clamped at its lower / upper bound, 0 = free)
+// with the blended data; returns true if it differs from `pattern` (which it overwrites).
+// Each pattern is a set {z_i < lo_i}, {lo_i <= z_i <= hi_i} or {z_i > hi_i} per coordinate,
+// z = u - (M u + q) affine in u: a segment whose ends share a pattern stays in it.
+bool LviNetwork::ReadPattern(const double* u, std::vector<int>& pattern) const {
+  const int n = n_, m = m_;
+  bool changed = false;
+  for (int i = 0; i < n; ++i) {
+    const double* wr = &wb_[static_cast<size_t>(i) * n];
+    double g = bb_[i];
+    for (int j = 0; j < n; ++j) g += wr[j] * u[j];
+    for (int k = 0; k < m; ++k) g -= jb_[static_cast<size_t>(k) * n + i] * u[n + k];
+    const double z = u[i] - g;
+    const int c = z < lob_[i] ? -1 : (z > hib_[i] ? 1 : 0);
+    changed = changed || c != pattern[static_cast<size_t>(i)];
+    pattern[static_cast<size_t>(i)] = c;
+  }
+  return changed;
+}
+
+// K = I + h gamma (I + M') A for the pattern in pattern_, factorised into lu_. A: rows of M
+// for free x_i and for y, of the identity for clamped x_i (f's Jacobian is -gamma (I + M') A).
+void LviNetwork::FactorStepMatrix(double h) {
+  const int n = n_, m = m_, N = n + m;
+  for (int i = 0; i < n; ++i) {
+    const double* wr = &wb_[static_cast<size_t>(i) * n];
+    for (int j = 0; j < N; ++j) a_(i, j) = 0.0;
+    if (pattern_[static_cast<size_t>(i)] != 0) {
+      a_(i, i) = 1.0;
+    } else {
+      for (int j = 0; j < n; ++j) a_(i, j) = wr[j];
+      for (int k = 0; k < m; ++k) a_(i, n + k) = -jb_[static_cast<size_t>(k) * n + i];
+    }
+  }
+  for (int k = 0; k < m; ++k) {
+    const double* jr = &jb_[static_cast<size_t>(k) * n];
+    for (int j = 0; j < n; ++j) a_(n + k, j) = jr[j];
+    for (int l = 0; l < m; ++l) a_(n + k, n + l) = 0.0;
+  }
+  // (I + M') = [[I + W, J'], [-J, I]].
+  const double hg = h * settings_.gamma;
+  for (int c = 0; c < N; ++c) {
+    for (int i = 0; i < n; ++i) {
+      const double* wr = &wb_[static_cast<size_t>(i) * n];
+      double v = a_(i, c);
+      for (int j = 0; j < n; ++j) v += wr[j] * a_(j, c);
+      for (int k = 0; k < m; ++k) v += jb_[static_cast<size_t>(k) * n + i] * a_(n + k, c);
+      k_(i, c) = hg * v;
+    }
+    for (int k = 0; k < m; ++k) {
+      const double* jr = &jb_[static_cast<size_t>(k) * n];
+      double v = a_(n + k, c);
+      for (int j = 0; j < n; ++j) v -= jr[j] * a_(j, c);
+      k_(n + k, c) = hg * v;
+    }
+    k_(c, c) += 1.0;
+  }
+  lu_.compute(k_);
+}
+
+// R(v) = v - u0 - h f(v) into rhs_ (the blended data); returns |R|^2.
+double LviNetwork::BackwardEulerResidual(double h, const double* u0, const double* v, double* dv) {
+  const int N = n_ + m_;
+  Field(v, dv);
+  double r = 0.0;
+  for (int i = 0; i < N; ++i) {
+    rhs_[i] = v[i] - u0[i] - h * dv[i];
+    r += rhs_[i] * rhs_[i];
+  }
+  return r;
+}
+
+// Backward Euler v = u0 + h f(v) by Newton's method on R(v) = v - u0 - h f(v), with the
+// pattern read at each iterate and a backtracking line search on |R|. Within one pattern R
+// is affine, so a full Newton step that stays in the pattern it was built for solves R(v) = 0
+// exactly; otherwise the step is accepted only if it decreases |R| (the kinks of P otherwise
+// make the iteration cycle between patterns when gamma h is large). Returns false if neither
+// the exact landing nor |R| <= 1e-13 (1 + |u0|) happened within kNewtonSteps (v holds the
+// best iterate then).
+bool LviNetwork::BackwardEuler(double h, const double* u0, double* v, double* dv) {
+  const int N = n_ + m_;
+  double unorm = 0.0;
+  for (int i = 0; i < N; ++i) {
+    v[i] = u0[i];
+    unorm = std::max(unorm, std::abs(u0[i]));
+  }
+  const double tiny = 1e-13 * (1.0 + unorm);
+  double* trial = bet_.data();
+  double rn = BackwardEulerResidual(h, u0, v, dv);
+  for (int it = 0; it < kNewtonSteps; ++it) {
+    if (rn <= tiny * tiny) return true;
+    ReadPattern(v, pattern_);
+    FactorStepMatrix(h);
+    step_.noalias() = lu_.solve(rhs_);
+    ++newton_steps_;
+    double t = 1.0;
+    bool accepted = false;
+    for (int ls = 0; ls < kLineSearchSteps && !accepted; ++ls, t *= 0.5) {
+      for (int i = 0; i < N; ++i) trial[i] = v[i] - t * step_[i];
+      if (t == 1.0) {
+        trial_pattern_ = pattern_;
+        if (!ReadPattern(trial, trial_pattern_)) {  // landed in its own pattern: exact
+          for (int i = 0; i < N; ++i) v[i] = trial[i];
+          return true;
+        }
+      }
+      const double r = BackwardEulerResidual(h, u0, trial, dv);
+      if (r <= (1.0 - 1e-4 * t) * rn) {
+        for (int i = 0; i < N; ++i) v[i] = trial[i];
+        rn = r;
+        accepted = true;
+      }
+    }
+    if (!accepted) return false;
+  }
+  return rn <= tiny * tiny;
+}
+
+// One substep of length h: backward Euler; where Newton does not settle on a pattern (the
+// step crosses a kink of the field), two half steps, down to kMaxHalvings; at that depth the
+// last Newton iterate is taken.
+void LviNetwork::ImplicitSubstep(double h, double* u, double* du, int depth) {
+  const int N = n_ + m_;
+  double* v = bev_.data();
+  if (BackwardEuler(h, u, v, du) || depth >= kMaxHalvings) {
+    for (int i = 0; i < N; ++i) u[i] = v[i];
+    return;
+  }
+  ImplicitSubstep(0.5 * h, u, du, depth + 1);
+  ImplicitSubstep(0.5 * h, u, du, depth + 1);
+}
+
+int LviNetwork::IntegrateExplicit(bool interp, double* u, double* du, double h, int substeps) {
+  for (int s = 0; s < substeps; ++s) {
+    if (interp) Blend(static_cast<double>(s) / substeps);
+    else if (s == 0) Blend(1.0);
+    Field(u, du);
+    for (int i = 0; i < n_ + m_; ++i) u[i] += h * du[i];
+  }
+  return substeps;
+}
+
+int LviNetwork::IntegrateImplicit(bool interp, double* u, double* du) {
+  const int substeps = settings_.implicit_substeps;
+  const double h = settings_.dt_s / substeps;
+  for (int s = 0; s < substeps; ++s) {
+    // Backward Euler: the field (and its pattern's matrix) with the data at the substep's end.
+    if (interp) Blend(static_cast<double>(s + 1) / substeps);
+    else if (s == 0) Blend(1.0);
+    ImplicitSubstep(h, u, du, 0);
+  }
+  return substeps;
+}
+
 const PcInfo& LviNetwork::Step(const QpProblem& qp) {
   info_ = PcInfo();
+  newton_steps_ = 0;
   if (!Validate(qp)) {
     info_.status = PcStatus::kInvalidInput;
     info_.kkt_residual = info_.primal_residual = info_.dual_residual = kInf;
@@ -179,7 +352,9 @@ const PcInfo& LviNetwork::Step(const QpProblem& qp) {
   // The state persists unscaled; integrate it in this tick's scaling.
   for (int i = 0; i < n; ++i) u_[i] /= dsc_[i];
   for (int k = 0; k < m; ++k) u_[n + k] /= rsc_[k];
-  // |M| (max absolute row sum) over both ends, for the stability-driven substep count.
+  const bool implicit = settings_.integrator == NetworkIntegrator::kImplicitEuler;
+  // |M| (max absolute row sum) over both ends, for explicit Euler's stability-driven substep
+  // count.
   double mnorm = 0.0;
   for (const auto* w : {&w0_, &w1_}) {
     const auto& jm = (w == &w0_) ? j0_ : j1_;
@@ -197,8 +372,10 @@ const PcInfo& LviNetwork::Step(const QpProblem& qp) {
   }
   const double dt = settings_.dt_s;
   const double needed = std::ceil(dt * settings_.gamma * (1.0 + mnorm) * mnorm);
-  const int substeps = static_cast<int>(std::min<double>(
-      settings_.max_substeps, std::max<double>(settings_.min_substeps, needed)));
+  const int substeps = implicit ? settings_.implicit_substeps
+                                : static_cast<int>(std::min<double>(
+                                      settings_.max_substeps,
+                                      std::max<double>(settings_.min_substeps, needed)));
   const double h = dt / substeps;
   double* u = u_.data();
   double* du = du_.data();
@@ -217,16 +394,13 @@ const PcInfo& LviNetwork::Step(const QpProblem& qp) {
         for (int k = 0; k < m; ++k) r = std::max(r, std::abs(ey_[k]));
         if (r <= settings_.tolerance) break;
       }
-      for (int i = 0; i < n + m; ++i) u[i] += h * du[i];
+      if (implicit) ImplicitSubstep(h, u, du, 0);
+      else for (int i = 0; i < n + m; ++i) u[i] += h * du[i];
       ++settle_steps;
     }
   }
-  for (int s = 0; s < substeps; ++s) {
-    if (interp) Blend(static_cast<double>(s) / substeps);
-    else if (s == 0) Blend(1.0);
-    Field(u, du);
-    for (int i = 0; i < n + m; ++i) u[i] += h * du[i];
-  }
+  const int steps = implicit ? IntegrateImplicit(interp, u, du)
+                             : IntegrateExplicit(interp, u, du, h, substeps);
   // End of the tick: this tick's QP; xdot = the network's dx/dt there (original variables).
   Blend(1.0);
   Field(u, du);
@@ -253,8 +427,8 @@ const PcInfo& LviNetwork::Step(const QpProblem& qp) {
     for (int j = 0; j < n; ++j) r += cj_[static_cast<size_t>(k) * n + j] * x_[j];
     primal = std::max(primal, std::abs(r));
   }
-  info_.iterations = substeps + settle_steps;
-  info_.matvecs = 2 * (substeps + settle_steps + 1);
+  info_.iterations = steps + settle_steps;
+  info_.matvecs = implicit ? newton_steps_ : 2 * (steps + settle_steps + 1);
   info_.primal_residual = primal;
   info_.dual_residual = dual;
   info_.kkt_residual = std::max(primal, dual);
@@ -275,4 +449,5 @@ const PcInfo& LviNetwork::Step(const QpProblem& qp) {
 
 }  // namespace lvi::qp
 
-#include "qp/inversion_free_check.h"  // last: no decomposition module above
+// Not inversion-free since the implicit integrator (one small LU per substep): no
+// qp/inversion_free_check.h here. The explicit-Euler path still uses products and the clamp only.

@@ -14,11 +14,26 @@
 // dx/dt there (the first n components of du/dt evaluated with this tick's QP), which the
 // velocity-level schemes use as the joint acceleration, as in the paper (after eq. 30).
 //
-// Integration: explicit Euler with S substeps, S >= min_substeps and
-// S >= ceil(dt gamma (1 + |M|) |M|) (|M| the largest absolute row sum of the integrated M over
-// both end QPs, which keeps explicit Euler stable for a large gamma), S <= max_substeps.
-// No factorisation (pc_solver.h's rule; inversion_free_check.h is included last in the .cc),
-// no heap allocation in Step, no clock, deterministic.
+// Integration (NetworkSettings::integrator):
+//   kImplicitEuler (default): linearly implicit (Rosenbrock) Euler with implicit_substeps
+//     substeps per tick. The right-hand side f(u) = gamma (I + M')(P(u - (Mu + q)) - u) is
+//     piecewise affine: where the projection's pattern (x_i clamped at a bound or free) is
+//     fixed, f(u) = -G u + r with G = gamma (I + M') A, A's rows those of M (free x_i and y)
+//     or of the identity (clamped x_i). Each substep (QP interpolated to the substep's end)
+//     is a backward-Euler step v = u + h f(v), solved by Newton's method with the pattern
+//     read at each iterate, (I + h G) dv = v - u - h f(v): a Newton step that lands in the
+//     pattern it was built with solves the step exactly (f is affine there); a step that
+//     leaves it is accepted only if it lowers |v - u - h f(v)| (backtracking). If neither
+//     settles within 12 Newton steps, the substep is halved, down to 1/64. Backward Euler is L-stable and exact at the equilibrium, so any gamma is
+//     integrated with a fixed number of substeps. This is NOT inversion-free: each Newton
+//     step solves one (n + m) x (n + m) linear system (Eigen's PartialPivLU, sized in the
+//     constructor); PcInfo::matvecs counts those solves.
+//   kExplicitEuler: explicit Euler with S substeps, S >= min_substeps and
+//     S >= ceil(dt gamma (1 + |M|) |M|) (|M| the largest absolute row sum of the integrated M
+//     over both end QPs, which keeps explicit Euler stable for a large gamma),
+//     S <= max_substeps. Inversion-free (products with M and the projection only), but the
+//     substep count grows with gamma (MTN needs gamma ~ 1e6: > 1 ms per 1 ms tick).
+// No heap allocation in Step, no clock, deterministic.
 //
 // Status (PcInfo): residual (29) of the end state with this tick's QP <= tolerance: kSolved;
 // <= inaccurate_tolerance: kInaccurate (usable); else kMaxIterations. Inverted box: x_i's
@@ -27,17 +42,23 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/LU>
 
 #include "qp/pc_solver.h"
 #include "qp/qp_problem.h"
 
 namespace lvi::qp {
 
+enum class NetworkIntegrator { kImplicitEuler, kExplicitEuler };
+const char* ToString(NetworkIntegrator integrator);  // "implicit_euler", "explicit_euler"
+
 struct NetworkSettings {
   double gamma = 1e4;            // 1/s, eq. (30)
+  NetworkIntegrator integrator = NetworkIntegrator::kImplicitEuler;
+  int implicit_substeps = 10;    // kImplicitEuler: substeps per Step (>= 1)
   double dt_s = 1e-3;             // s of network time per Step (controller: 1 / rate_hz)
-  int min_substeps = 100;
-  int max_substeps = 100000;
+  int min_substeps = 100;        // kExplicitEuler only
+  int max_substeps = 100000;     // kExplicitEuler only
   double tolerance = 1e-9;
   double inaccurate_tolerance = 1e-6;
   bool interpolate = true;       // false: hold this Step's QP constant over dt (the old mode)
@@ -71,6 +92,16 @@ class LviNetwork {
   void Blend(double lambda);
   // du = gamma (I + M')(P(u - F(u)) - u) with the blended data.
   void Field(const double* u, double* du);
+  // kImplicitEuler (lvi_network.cc): the projection's pattern at u, the substep matrix
+  // I + h G factorised, one backward-Euler step by Newton, one substep (halved on a kink).
+  bool ReadPattern(const double* u, std::vector<int>& pattern) const;
+  void FactorStepMatrix(double h);
+  double BackwardEulerResidual(double h, const double* u0, const double* v, double* dv);
+  bool BackwardEuler(double h, const double* u0, double* v, double* dv);
+  void ImplicitSubstep(double h, double* u, double* du, int depth);
+  // The substeps of one tick (after the optional settle phase); returns their count.
+  int IntegrateExplicit(bool interp, double* u, double* du, double h, int substeps);
+  int IntegrateImplicit(bool interp, double* u, double* du);
   // Raw data scaled with this tick's D, R.
   void ScaleInto(const std::vector<double>& w, const std::vector<double>& j,
                  const std::vector<double>& b, const std::vector<double>& d,
@@ -88,6 +119,13 @@ class LviNetwork {
   // Raw (unscaled) data of this tick's QP (c*) and of the previous one (p*); scaling D, R.
   std::vector<double> cw_, cj_, cb_, cd_, clo_, chi_, pw_, pj_, pb_, pd_, plo_, phi_, dsc_, rsc_;
   std::vector<double> u_, du_, ex_, ey_;
+  // kImplicitEuler: A (the affine field's matrix), K = I + h G, the step; LU of K.
+  Eigen::MatrixXd a_, k_;
+  Eigen::VectorXd step_, rhs_;
+  std::vector<double> bev_, bet_;  // backward-Euler iterate and line-search trial
+  std::vector<int> pattern_, trial_pattern_;  // -1 / +1 = x_i clamped below / above, 0 = free
+  int newton_steps_ = 0;      // this Step's Newton steps (PcInfo::matvecs in implicit mode)
+  Eigen::PartialPivLU<Eigen::MatrixXd> lu_;
   bool have_prev_ = false, inverted_ = false;
 };
 

@@ -12,6 +12,15 @@ namespace lvi::qp {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+// Iterations between two infeasibility tests (PcSolver::CertifiesInfeasible, ~1/3 of an
+// iteration's cost each).
+constexpr int kFarkasPeriod = 4;
+// Iterations between two snapshots of the dual iterate (its increment since the snapshot is
+// the third certificate candidate: the direction in which y diverges, without its start).
+constexpr int kSnapshotPeriod = 64;
+// Accelerated projected-gradient steps on the box least-squares problem behind the third
+// candidate (PcSolver::CertifiesInfeasible), run only when the primal residual stalls.
+constexpr int kRefineSteps = 100;
 
 double Clamp(double v, double lo, double hi) { return v < lo ? lo : (v > hi ? hi : v); }
 
@@ -57,9 +66,11 @@ PcSolver::PcSolver(int n, int m, const PcSettings& s) : n_(n), m_(m), settings_(
   const auto nn = static_cast<size_t>(n), mm = static_cast<size_t>(m);
   ws_.assign(nn * nn, 0.0);
   js_.assign(mm * nn, 0.0);
-  for (auto* v : {&bs_, &lo_, &hi_, &dsc_, &xs_, &fx_, &tx_, &ex_, &mx_, &vx_, &gb_, &vlo_, &vhi_, &dxp_})
+  for (auto* v : {&bs_, &lo_, &hi_, &dsc_, &xs_, &fx_, &tx_, &ex_, &mx_, &vx_, &gb_, &vlo_, &vhi_, &dxp_,
+                  &lsx_, &lsp_, &lsz_})
     v->assign(nn, 0.0);
-  for (auto* v : {&ds_, &rsc_, &ys_, &fy_, &ty_, &ey_, &my_, &vy_, &gd_, &dyp_}) v->assign(mm, 0.0);
+  for (auto* v : {&ds_, &rsc_, &ys_, &fy_, &ty_, &ey_, &my_, &vy_, &gd_, &dyp_, &ysnap_, &lsr_})
+    v->assign(mm, 0.0);
   state_.assign(nn, 0);
   beta_ = dbeta_ = s.beta0;
   gq_.setZero(n);
@@ -182,9 +193,95 @@ double PcSolver::ScaledResidual(const double* xs, const double* fx, const double
   return std::max(p, du);
 }
 
+// Farkas: if some x in [lo, hi] had Js x = ds, then for every w, w'ds = g'x <= sigma(g) :=
+// sum_i max(lo_i g_i, hi_i g_i), g = Js'w. So w'ds - sigma(g) > 0 proves that no feasible x
+// exists, whatever w is and however it was found. The test must beat the rounding of its own
+// terms: margin = 16 eps (n + m) (sum_k |w_k ds_k| + sum_i sum_k |J_ki w_k| max(|lo_i|, |hi_i|)).
+bool PcSolver::FarkasHolds(const double* w, const double* lo, const double* hi) const {
+  const int n = n_, m = m_;
+  double wd = 0.0, scale = 0.0;
+  for (int k = 0; k < m; ++k) {
+    wd += w[k] * ds_[k];
+    scale += std::abs(w[k] * ds_[k]);
+  }
+  double sigma = 0.0;
+  for (int i = 0; i < n; ++i) {
+    double g = 0.0, ga = 0.0;
+    for (int k = 0; k < m; ++k) {
+      const double t = js_[static_cast<size_t>(k) * n + i] * w[k];
+      g += t;
+      ga += std::abs(t);
+    }
+    if (g == 0.0) continue;
+    const double b = g > 0.0 ? hi[i] : lo[i];
+    if (!std::isfinite(b)) return false;  // sigma = +inf: no certificate from this w
+    sigma += g * b;
+    scale += ga * std::max(std::abs(lo[i]), std::abs(hi[i]));
+  }
+  const double margin = 16.0 * std::numeric_limits<double>::epsilon() * (n + m) * scale;
+  return wd - sigma > margin && wd - sigma > 0.0;
+}
+
+// Candidates w for FarkasHolds, each a guess at the direction d - J x_ls of the box
+// least-squares residual (the exact certificate when the QP is infeasible):
+//   1. w = ds - Js xs, the current iterate's residual;
+//   2. w = ys - (ys at the last snapshot), the direction in which the dual iterate grows;
+//   3. when the primal residual has stalled (not halved since the last snapshot):
+//      w = ds - Js xl after kRefineSteps steps of accelerated projected gradient on
+//      min 1/2 |Js x - ds|^2 over the box (step 1 / |Js|_F^2; only products with Js and Js'
+//      and the clamp: inversion-free), from xs at the first stall of a Solve and from the
+//      previous xl at the next ones (xs itself is not changed).
+bool PcSolver::CertifiesInfeasible(const double* xs, const double* ys, const double* fy,
+                                   const double* lo, const double* hi, bool stalled) {
+  const int n = n_, m = m_;
+  if (m == 0) return false;  // a nonempty box is always feasible
+  double* w = lsr_.data();
+  for (int k = 0; k < m; ++k) w[k] = -fy[k];
+  if (FarkasHolds(w, lo, hi)) return true;
+  for (int k = 0; k < m; ++k) w[k] = ys[k] - ysnap_[k];
+  if (FarkasHolds(w, lo, hi)) return true;
+  if (!stalled) return false;
+  double lip = 0.0;
+  for (double v : js_) lip += v * v;
+  if (!(lip > 0.0)) return false;
+  const double step = 1.0 / lip;
+  double* xa = lsx_.data();   // iterate
+  double* xp = lsp_.data();   // previous iterate
+  double* z = lsz_.data();    // extrapolated point, then the gradient
+  if (!refining_) std::copy(xs, xs + n, xa);  // later stalls of this Solve continue from xl
+  refining_ = true;
+  std::copy(xa, xa + n, xp);
+  double t = 1.0;
+  for (int s = 0; s < kRefineSteps; ++s) {
+    const double tn = 0.5 * (1.0 + std::sqrt(1.0 + 4.0 * t * t));
+    const double mom = (t - 1.0) / tn;
+    t = tn;
+    for (int i = 0; i < n; ++i) z[i] = xa[i] + mom * (xa[i] - xp[i]);
+    for (int k = 0; k < m; ++k) {  // w = Js z - ds
+      const double* jr = &js_[static_cast<size_t>(k) * n];
+      double v = -ds_[k];
+      for (int j = 0; j < n; ++j) v += jr[j] * z[j];
+      w[k] = v;
+    }
+    std::copy(xa, xa + n, xp);
+    for (int i = 0; i < n; ++i) {
+      double g = 0.0;
+      for (int k = 0; k < m; ++k) g += js_[static_cast<size_t>(k) * n + i] * w[k];
+      xa[i] = Clamp(z[i] - step * g, lo[i], hi[i]);
+    }
+  }
+  for (int k = 0; k < m; ++k) {
+    const double* jr = &js_[static_cast<size_t>(k) * n];
+    double v = ds_[k];
+    for (int j = 0; j < n; ++j) v -= jr[j] * xa[j];
+    w[k] = v;
+  }
+  return FarkasHolds(w, lo, hi);
+}
+
 int PcSolver::Iterate(const double* bq, const double* dq, const double* lo, const double* hi,
                       double* xs, double* ys, double* beta_io, double target, int budget,
-                      PcInfo* info) {
+                      PcInfo* info, bool detect) {
   const int n = n_, m = m_;
   const PcSettings& s = settings_;
   double* fx = fx_.data();
@@ -199,10 +296,22 @@ int PcSolver::Iterate(const double* bq, const double* dq, const double* lo, cons
   ++info->matvecs;
   double beta = *beta_io;
   int it = 0;
-  double primal = 0.0, dual = 0.0;
+  double primal = 0.0, dual = 0.0, primal_snap = kInf;
   for (;;) {
     const double r = ScaledResidual(xs, fx, fy, lo, hi, &primal, &dual);
     if (r <= target || it >= budget) break;
+    if (detect && it % kFarkasPeriod == kFarkasPeriod - 1 && primal > target) {
+      const bool snapshot = it % kSnapshotPeriod == kFarkasPeriod - 1;
+      const bool stalled = snapshot && it > kSnapshotPeriod && primal > 0.5 * primal_snap;
+      if (CertifiesInfeasible(xs, ys, fy, lo, hi, stalled)) {
+        certified_infeasible_ = true;
+        break;
+      }
+      if (snapshot) {
+        std::copy(ys, ys + m, ysnap_.begin());
+        primal_snap = primal;
+      }
+    }
     ++it;
     if (s.variant == PcVariant::k94Lvi) {
       // e = u - P(u - F(u)); g = (I + M') e; u <- u - (|e|^2 / |g|^2) g.
@@ -329,7 +438,7 @@ void PcSolver::Finish(const QpProblem& qp, PcInfo* info) const {
   info->primal_residual = primal;
   info->dual_residual = dual;
   info->kkt_residual = std::max(primal, dual);
-  if (inverted_) {
+  if (inverted_ || certified_infeasible_) {
     info->status = PcStatus::kInfeasible;
   } else if (info->kkt_residual <= settings_.tolerance) {
     info->status = PcStatus::kSolved;
@@ -380,12 +489,24 @@ const PcInfo& PcSolver::Solve(const QpProblem& qp) {
   // The loop tests the residual (29) derived from the scaled iterate; Finish recomputes it
   // from the original data. When round-off puts the two on opposite sides of the tolerance,
   // iterate on with a tighter target (at most 3 rounds, within the same iteration cap).
+  // The iteration also stops when it proves the QP infeasible (CertifiesInfeasible: a Farkas
+  // certificate from its own iterates; never on a feasible QP, whatever the iterates).
   double target = settings_.tolerance;
+  certified_infeasible_ = refining_ = false;
+  std::copy(ys_.begin(), ys_.end(), ysnap_.begin());
   for (int round = 0; round < 4; ++round) {
     Iterate(bs_.data(), ds_.data(), lo_.data(), hi_.data(), xs_.data(), ys_.data(), &beta_,
-            target, settings_.max_iterations - info_.iterations, &info_);
+            target, settings_.max_iterations - info_.iterations, &info_, true);
+    if (certified_infeasible_) {
+      // x: the last iterate (in the box, near the box least-squares point); the dual iterate
+      // grows without bound on an infeasible LVI: y = 0, also for the next tick's warm start.
+      std::fill(ys_.begin(), ys_.end(), 0.0);
+    }
     for (int i = 0; i < n; ++i) x_[i] = dsc_[i] * xs_[i];
     for (int k = 0; k < m; ++k) y_[k] = rsc_[k] * ys_[k];
+    if (certified_infeasible_)  // x = D xs can leave the box by a rounding
+      for (int i = 0; i < n; ++i)
+        if (qp.xi_lower[i] <= qp.xi_upper[i]) x_[i] = Clamp(x_[i], qp.xi_lower[i], qp.xi_upper[i]);
     Finish(qp, &info_);
     if (info_.status != PcStatus::kMaxIterations && info_.status != PcStatus::kInaccurate) break;
     if (info_.iterations >= settings_.max_iterations) break;

@@ -35,8 +35,13 @@
 //
 // Contract (as LviSolver's, docs/SOLVER.md): NaN/Inf in W, b, J, d, NaN in a bound, W_ii <= 0,
 // wrong sizes -> kInvalidInput, x = y = 0, no iteration. Inverted box (xi-_i > xi+_i): x_i
-// fixed at the midpoint, status kInfeasible. A QP with no feasible point: the iteration does
-// not converge and stops at the cap with status kMaxIterations (finite x, never NaN).
+// fixed at the midpoint, status kInfeasible. A QP with no feasible point (no x in the box
+// with J x = d): every 4th iteration tests a Farkas certificate built from the iterates
+// (w = d - J x and w = y: w'd > max over the box of w'J x proves infeasibility); when one
+// holds beyond rounding the solve stops with kInfeasible, x = the last iterate (in the box),
+// y = 0. The test cannot fire on a feasible QP (it is a proof, not a heuristic); an
+// infeasible QP whose certificate the iterates do not reach within the cap still ends
+// kMaxIterations (finite x, never NaN).
 // No heap allocation in Solve/SolveDerivative (workspace sized in the constructor).
 
 #include <memory>
@@ -52,7 +57,7 @@ namespace lvi::qp {
 enum class PcStatus {
   kSolved,         // residual (29) <= tolerance
   kInaccurate,     // iteration cap reached with residual <= inaccurate_tolerance
-  kInfeasible,     // inverted box (a variable fixed at its midpoint)
+  kInfeasible,     // inverted box (a variable fixed at its midpoint), or infeasibility proven
   kMaxIterations,  // iteration cap reached, residual above inaccurate_tolerance
   kInvalidInput,   // NaN/Inf or inconsistent sizes; no iteration
 };
@@ -132,8 +137,18 @@ class PcSolver {
   // The iteration on the scaled LVI with linear term (bq, dq) and box [lo, hi]; u in (xs, ys)
   // is the start and the result. Returns the iterations; fills info's residuals.
   // Stops at residual <= target or after `budget` iterations (added to info->iterations).
+  // With `detect`, every kFarkasPeriod iterations also CertifiesInfeasible (then stops with
+  // certified_infeasible_ set).
   int Iterate(const double* bq, const double* dq, const double* lo, const double* hi,
-              double* xs, double* ys, double* beta, double target, int budget, PcInfo* info);
+              double* xs, double* ys, double* beta, double target, int budget, PcInfo* info,
+              bool detect = false);
+  // True if w proves that no x in [lo, hi] has Js x = ds (Farkas: w'ds > sum_i
+  // max(lo_i g_i, hi_i g_i), g = Js'w, beyond the rounding of those sums).
+  bool FarkasHolds(const double* w, const double* lo, const double* hi) const;
+  // FarkasHolds for the candidates built from the iterates (pc_solver.cc); `stalled` adds the
+  // one from a short projected-gradient refinement of the box least-squares point.
+  bool CertifiesInfeasible(const double* xs, const double* ys, const double* fy,
+                           const double* lo, const double* hi, bool stalled);
   void Finish(const QpProblem& qp, PcInfo* info) const;
 
   int n_, m_, r_ = 0;
@@ -147,9 +162,13 @@ class PcSolver {
   std::vector<double> ws_, js_, bs_, ds_, lo_, hi_, dsc_, rsc_;
   std::vector<double> xs_, ys_, fx_, fy_, tx_, ty_, ex_, ey_, mx_, my_;
   std::vector<double> vx_, vy_, gb_, gd_, vlo_, vhi_, dxp_, dyp_;  // dxp_/dyp_: last derivative
+  // CertifiesInfeasible: dual iterate at the last snapshot, least-squares scratch.
+  std::vector<double> ysnap_, lsx_, lsp_, lsz_, lsr_;
   std::vector<int> state_;  // -1 lower, 0 free, +1 upper (from the last Solve)
   double beta_ = 1.0, dbeta_ = 1.0;
   bool have_warm_ = false, have_dwarm_ = false, inverted_ = false, solved_ = false;
+  bool certified_infeasible_ = false;  // the last Solve proved the QP infeasible
+  bool refining_ = false;              // lsx_ holds this Solve's least-squares refinement
 };
 
 }  // namespace lvi::qp

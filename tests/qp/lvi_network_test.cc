@@ -125,6 +125,7 @@ TEST(LviNetworkTest, SubstepsFollowDtAndGammaAndBadInputIsRejected) {
   std::mt19937 rng(33);
   const KnownQp k = MakeKnownQp(rng, 6, 3, 10, 1, 1, 0);
   NetworkSettings s1, s2;
+  s1.integrator = s2.integrator = NetworkIntegrator::kExplicitEuler;
   s1.dt_s = 1e-3;
   s2.dt_s = 2e-3;
   LviNetwork a(6, 3, s1), b(6, 3, s2);
@@ -141,6 +142,74 @@ TEST(LviNetworkTest, SubstepsFollowDtAndGammaAndBadInputIsRejected) {
                  return s;
                }()),
                std::invalid_argument);
+}
+
+// Eq. (30) written again here, independently of lvi_network.cc: du/dt for a QP held fixed.
+Eigen::VectorXd Rhs30(const QpProblem& qp, double gamma, const Eigen::VectorXd& u) {
+  const int n = qp.n(), m = qp.m();
+  Eigen::MatrixXd M = Eigen::MatrixXd::Zero(n + m, n + m);
+  M.topLeftCorner(n, n) = qp.W;
+  M.topRightCorner(n, m) = -qp.J.transpose();
+  M.bottomLeftCorner(m, n) = qp.J;
+  Eigen::VectorXd q(n + m);
+  q << qp.b, -qp.d;
+  Eigen::VectorXd z = u - (M * u + q);
+  for (int i = 0; i < n; ++i) z[i] = std::min(std::max(z[i], qp.xi_lower[i]), qp.xi_upper[i]);
+  const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(n + m, n + m);
+  return gamma * (I + M.transpose()) * (z - u);
+}
+
+// One tick of the implicit network against classical RK4 with 5e4 steps per tick (step
+// 2e-8 s: gamma h (1 + |M|)|M| = 4e-5, far inside RK4's stability region; its own error is
+// O(h^4), < 1e-12 here) on small QPs held over the tick, from a state off the solution, at
+// gamma dt = 2 (the transient is mid-way: neither end point is the equilibrium). The bound:
+// backward Euler is first order, global error <= C h |u''| T with h = dt / S; with S = 10
+// substeps and |u''| <= (gamma |I + M'||M|)^2 |u0 - u*| this is loose, so the test states the
+// observed-order claim instead: the error with 40 substeps is < 0.3 x the error with 10
+// (first order: 0.25; a wrong step would not shrink), and the error with 40 substeps is below
+// 2e-2 |u0 - u_end| (the distance the tick moved).
+TEST(LviNetworkTest, OneTickAgreesWithFineRk4AndConvergesAtFirstOrder) {
+  std::mt19937 rng(41);
+  for (int trial = 0; trial < 3; ++trial) {
+    const KnownQp k = MakeKnownQp(rng, 4, 2, 10, 1, 1, 0);
+    const int n = 4, m = 2;
+    const double dt = 1e-3;
+    double mnorm = 0.0;
+    {
+      Eigen::MatrixXd M = Eigen::MatrixXd::Zero(n + m, n + m);
+      M.topLeftCorner(n, n) = k.qp.W;
+      M.topRightCorner(n, m) = -k.qp.J.transpose();
+      M.bottomLeftCorner(m, n) = k.qp.J;
+      mnorm = M.cwiseAbs().rowwise().sum().maxCoeff();
+    }
+    const double gamma = 2.0 / (dt * (1.0 + mnorm) * mnorm);
+    // Reference: from u = 0 (the network's start), RK4.
+    Eigen::VectorXd u = Eigen::VectorXd::Zero(n + m);
+    const int steps = 50000;
+    const double h = dt / steps;
+    for (int s = 0; s < steps; ++s) {
+      const Eigen::VectorXd k1 = Rhs30(k.qp, gamma, u);
+      const Eigen::VectorXd k2 = Rhs30(k.qp, gamma, u + 0.5 * h * k1);
+      const Eigen::VectorXd k3 = Rhs30(k.qp, gamma, u + 0.5 * h * k2);
+      const Eigen::VectorXd k4 = Rhs30(k.qp, gamma, u + h * k3);
+      u += h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4);
+    }
+    double err[2];
+    const int subs[2] = {10, 40};
+    for (int c = 0; c < 2; ++c) {
+      NetworkSettings s;
+      s.gamma = gamma;
+      s.dt_s = dt;
+      s.implicit_substeps = subs[c];
+      LviNetwork net(n, m, s);
+      net.Step(k.qp);
+      Eigen::VectorXd got(n + m);
+      got << net.x(), net.y();
+      err[c] = (got - u).cwiseAbs().maxCoeff();
+    }
+    EXPECT_LT(err[1], 0.3 * err[0]) << "trial " << trial << ": " << err[0] << " " << err[1];
+    EXPECT_LT(err[1], 2e-2 * u.cwiseAbs().maxCoeff()) << "trial " << trial;
+  }
 }
 
 }  // namespace

@@ -257,7 +257,9 @@ TEST(PcSolverTest, IterationCapNotTimeDecidesTheStop) {
   }
 }
 
-TEST(PcSolverTest, InfeasibleQpStopsAtTheCapFiniteInsideTheBox) {
+// An infeasible QP ends kInfeasible by its Farkas certificate, long before the cap (the
+// generated classes: tests/qp/pc_infeasible_test.cc).
+TEST(PcSolverTest, InfeasibleQpIsCertifiedFiniteInsideTheBox) {
   std::mt19937 rng(3);
   KnownQp k = MakeKnownQp(rng, 6, 3, 1e2, 1, 1, 0);
   k.qp.d *= 1e3;  // J x = d far outside the box
@@ -265,8 +267,8 @@ TEST(PcSolverTest, InfeasibleQpStopsAtTheCapFiniteInsideTheBox) {
   s.max_iterations = 5000;
   PcSolver dut(6, 3, s);
   const PcInfo& info = dut.Solve(k.qp);
-  EXPECT_EQ(info.status, PcStatus::kMaxIterations);
-  EXPECT_EQ(info.iterations, 5000);
+  EXPECT_EQ(info.status, PcStatus::kInfeasible);
+  EXPECT_LT(info.iterations, 100);
   EXPECT_TRUE(dut.x().allFinite());
   EXPECT_TRUE(dut.y().allFinite());
   for (int i = 0; i < 6; ++i) {
@@ -381,8 +383,9 @@ TEST(PcSolverTest, SourceIsInversionFree) {
       "Eigen/Sparse", "Eigen/Householder", "Eigen/Jacobi", "lvi_solver.h", "schemes.h",
       ".llt(", ".ldlt(", ".lu(", "inverse(", ".solve(", "solveInPlace", "LLT<", "LDLT<", "PartialPivLU",
       "FullPivLU", "HouseholderQR", "triangularView", "Cholesky("};
-  for (const std::string file : {"qp/pc_solver.h", "qp/pc_solver.cc",
-                                  "qp/lvi_network.h", "qp/lvi_network.cc"}) {
+  // qp/lvi_network.* are not in the list since the network's default integrator became the
+  // linearly implicit Euler step (one small LU per substep, docs/SOLVER.md).
+  for (const std::string file : {"qp/pc_solver.h", "qp/pc_solver.cc"}) {
     const std::string src = ReadSource(file);
     ASSERT_GT(src.size(), 1000u) << file;
     // Comments may name what the code avoids; check the code only.
