@@ -259,5 +259,39 @@ INSTANTIATE_TEST_SUITE_P(Schemes, NetworkClosedLoop,
                                            Run{"paper", "mvn"}),
                          RunName);
 
+class NetworkImplicitClosedLoop : public ::testing::TestWithParam<Run> {};
+
+// The implicit-Euler network (the default integrator, docs/SOLVER.md "The paper's two methods
+// in real time") at the documented gamma = 1e6, accepted up to residual 1e-3: every QP scheme
+// on short versions of paper and tool (1.5 s, the line scaled by 0.15 so the speeds stay those
+// of the full task; 0.2 s hold), Bullet plant. EE error <= 1e-4 m (forward kinematics of the
+// measured q against the task, in this test), no URDF limit violated, no fallback, and the
+// network's own output used on >= 95 % of the ticks (the others: status task_relaxed, the
+// soft-task layer's discrete relaxation; 413 of 10500 on the full tool MTN run).
+TEST_P(NetworkImplicitClosedLoop, AllSchemesAtTheDocumentedGamma) {
+  Scenario s = WithSolver(GetParam().scenario,
+                          "method = \"network\"\ngamma = 1e6\ninaccurate_tolerance = 1e-3\n");
+  s.scheme = GetParam().scheme;
+  s.duration = 1.5;
+  s.hold = 0.2;
+  s.line_delta *= 0.15;
+  const LoopCheck c = RunAndCheck(s);
+  EXPECT_TRUE(c.completed);
+  EXPECT_LE(c.ee_max, 1e-4);
+  EXPECT_EQ(c.position + c.velocity + c.acceleration + c.torque, 0) << c.first_violation;
+  EXPECT_EQ(c.fallbacks, 0);
+  const int used = (c.statuses.count("solved") ? c.statuses.at("solved") : 0) +
+                   (c.statuses.count("inaccurate") ? c.statuses.at("inaccurate") : 0);
+  EXPECT_GE(used, 0.95 * c.ticks) << "network output used on " << used << " of " << c.ticks;
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Schemes, NetworkImplicitClosedLoop,
+    ::testing::Values(Run{"paper", "mtn"}, Run{"paper", "iwt"}, Run{"paper", "man"},
+                      Run{"paper", "mke"}, Run{"paper", "mvn"}, Run{"tool", "mtn"},
+                      Run{"tool", "iwt"}, Run{"tool", "man"}, Run{"tool", "mke"},
+                      Run{"tool", "mvn"}),
+    RunName);
+
 }  // namespace
 }  // namespace lvi::control
