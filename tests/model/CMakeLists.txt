@@ -12,3 +12,5 @@ add_dependencies(lvi_model_cli_test lvi_model_cli)
 lvi_add_gtest(panda_model_test SOURCES panda_test.cc LIBS lvi_model tinyxml2::tinyxml2)
 # Prismatic joints (the UR5 on a rail, random mixed chains) against oracles written in the test.
 lvi_add_gtest(prismatic_model_test SOURCES prismatic_test.cc LIBS lvi_model tinyxml2::tinyxml2)
+# dH/dt in closed form and the schemes' exact Hdot / Jdot against finite differences (both arms).
+lvi_add_gtest(mass_matrix_derivative_test SOURCES mass_matrix_derivative_test.cc LIBS lvi_model lvi_qp)
