@@ -750,7 +750,11 @@ void MassMatrixDerivative(const Model& model, Data& data, const VectorXd& qd,
   for (int k = 0; k < n; ++k) {
     const std::size_t kk = static_cast<std::size_t>(k);
     const Vector3d& z = data.axis[kk];
-    data.motion[kk] << z, data.oMi[kk].translation().cross(z);
+    if (model.joint_type[kk] == JointType::kPrismatic) {
+      data.motion[kk] << Vector3d::Zero(), z;  // S = [0; z]: a translation along the axis
+    } else {
+      data.motion[kk] << z, data.oMi[kk].translation().cross(z);  // S = [z; p x z]
+    }
     V += data.motion[kk] * qd[k];
     data.spatial_velocity[kk] = V;
     data.motion_dot[kk] = MotionCross(V) * data.motion[kk];

@@ -1,6 +1,6 @@
 // dH/dt along qd in closed form (model::MassMatrixDerivative) and the exact derivative terms
 // of the velocity-level schemes (qp::DirectionalDerivatives: Hdot, Jdot), on the PUMA560 and
-// the Panda, against oracles independent of the code under test:
+// the Panda (and the UR5 on its prismatic rail), against oracles independent of the code under test:
 //   - central differences of the model's own H(q) and J(q) along qd (CRBA / kinematics, a
 //     different code path from the spatial-inertia recursion), step 1e-5 s: truncation
 //     O(h^2 |d3H|) and rounding O(eps |H| / h), both far below the bound 1e-7 (1 + max|H|);
@@ -24,6 +24,7 @@ using Eigen::VectorXd;
 struct Arm {
   std::string urdf;
   std::string frame;
+  std::string name;
 };
 
 class MassMatrixDerivativeTest : public ::testing::TestWithParam<Arm> {
@@ -100,11 +101,11 @@ TEST_P(MassMatrixDerivativeTest, DirectionalDerivativesAreExact) {
 
 INSTANTIATE_TEST_SUITE_P(
     Arms, MassMatrixDerivativeTest,
-    ::testing::Values(Arm{LVI_DEFAULT_URDF, "tool0"},
-                      Arm{LVI_SOURCE_DIR "/models/panda/panda.urdf", "panda_hand_tcp"}),
-    [](const ::testing::TestParamInfo<Arm>& info) {
-      return info.param.frame == "tool0" ? std::string("Puma560") : std::string("Panda");
-    });
+    ::testing::Values(Arm{LVI_DEFAULT_URDF, "tool0", "Puma560"},
+                      Arm{LVI_SOURCE_DIR "/models/panda/panda.urdf", "panda_hand_tcp", "Panda"},
+                      // A prismatic joint (the rail): S = [0; z] in the recursion.
+                      Arm{LVI_SOURCE_DIR "/models/ur5/ur5_rail.urdf", "tool0", "Ur5Rail"}),
+    [](const ::testing::TestParamInfo<Arm>& info) { return info.param.name; });
 
 }  // namespace
 }  // namespace lvi::model
