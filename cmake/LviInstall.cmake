@@ -81,6 +81,9 @@ foreach(_t IN LISTS _lvi_exported)
                  "$<BUILD_INTERFACE:${LVI_SOURCE_DIR}>" "$<INSTALL_INTERFACE:${LVI_INSTALL_INCLUDEDIR}>")
   endif()
 endforeach()
+# lvi_clock is header-only (an INTERFACE library: the loop above leaves those alone).
+set_property(TARGET lvi_clock PROPERTY INTERFACE_INCLUDE_DIRECTORIES
+             "$<BUILD_INTERFACE:${LVI_SOURCE_DIR}>" "$<INSTALL_INTERFACE:${LVI_INSTALL_INCLUDEDIR}>")
 # lvi_warnings only reaches consumers as $<LINK_ONLY:...> of the static libraries: no flags.
 install(TARGETS ${_lvi_exported} EXPORT lvictlTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
