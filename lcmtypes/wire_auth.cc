@@ -1,6 +1,7 @@
 #include "lvi/wire_auth.h"
 
 #include <fcntl.h>
+#include <sys/prctl.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -50,11 +51,38 @@ void AuthCounters::Count(AuthCheck c) {
   }
 }
 
+namespace {
+
+// Throws unless the directory holding `path` is safe for a secret: owned by the caller or root,
+// and not writable by group or others unless sticky (/tmp-style: others may not rename or delete
+// a file they do not own there, and the file itself is checked to be the caller's).
+void CheckKeyDirectory(const std::string& path) {
+  const size_t slash = path.find_last_of('/');
+  const std::string dir = slash == std::string::npos ? "." : slash == 0 ? "/" : path.substr(0, slash);
+  struct stat st {};
+  if (::stat(dir.c_str(), &st) != 0) throw KeyError("key file '" + path + "': directory '" + dir + "': " + Errno());
+  if (st.st_uid != ::geteuid() && st.st_uid != 0) {
+    throw KeyError("key file '" + path + "': directory '" + dir + "' belongs to another user (uid " +
+                   std::to_string(st.st_uid) + "), who could replace the key");
+  }
+  if ((st.st_mode & (S_IWGRP | S_IWOTH)) != 0 && (st.st_mode & S_ISVTX) == 0) {
+    throw KeyError("key file '" + path + "': directory '" + dir + "' has mode " + Octal(st.st_mode) +
+                   ": writable by group or others (without the sticky bit), who could replace the key");
+  }
+}
+
+}  // namespace
+
 Key LoadKeyFile(const std::string& path) {
   InitSodium();
   if (path.empty()) throw KeyError("key file: empty path");
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NOCTTY);
-  if (fd < 0) throw KeyError("key file '" + path + "': " + Errno());
+  // O_NOFOLLOW: a symbolic link is refused (ELOOP). O_NONBLOCK: a FIFO or a device does not block
+  // the open (it is then refused as not a regular file); it has no effect on a regular file.
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NOCTTY | O_NOFOLLOW | O_NONBLOCK);
+  if (fd < 0) {
+    if (errno == ELOOP) throw KeyError("key file '" + path + "' is a symbolic link: give the file itself");
+    throw KeyError("key file '" + path + "': " + Errno());
+  }
   struct stat st {};
   if (::fstat(fd, &st) != 0) {
     const std::string e = Errno();
@@ -64,6 +92,11 @@ Key LoadKeyFile(const std::string& path) {
   if (!S_ISREG(st.st_mode)) {
     ::close(fd);
     throw KeyError("key file '" + path + "' is not a regular file");
+  }
+  if (st.st_uid != ::geteuid()) {
+    ::close(fd);
+    throw KeyError("key file '" + path + "' belongs to uid " + std::to_string(st.st_uid) +
+                   ", not to this process's user (uid " + std::to_string(::geteuid()) + ")");
   }
   if ((st.st_mode & 077) != 0) {
     ::close(fd);
@@ -75,6 +108,12 @@ Key LoadKeyFile(const std::string& path) {
     throw KeyError("key file '" + path + "' has " + std::to_string(st.st_size) +
                    " bytes, expected exactly " + std::to_string(kKeyBytes) +
                    " (make one with lvi_keygen)");
+  }
+  try {
+    CheckKeyDirectory(path);
+  } catch (...) {
+    ::close(fd);
+    throw;
   }
   Key key{};
   size_t got = 0;
@@ -132,9 +171,28 @@ void WriteNewKeyFile(const std::string& path) {
 
 Authenticator::Authenticator() { InitSodium(); }
 
-Authenticator::Authenticator(const Key& key) : key_(key), secure_(true) { InitSodium(); }
+Authenticator::Authenticator(const Key& key) : secure_(true) {
+  InitSodium();
+  // One copy of the key, in memory that libsodium allocates between guard pages, excludes from
+  // core dumps (MADV_DONTDUMP) and zeroes when freed; copies of the Authenticator share it.
+  auto* p = static_cast<uint8_t*>(sodium_malloc(kKeyBytes));
+  if (p == nullptr) throw KeyError("cannot allocate protected memory for the key");
+  std::memcpy(p, key.data(), kKeyBytes);
+  key_.reset(p, [](uint8_t* q) { sodium_free(q); });
+  if (sodium_mlock(p, kKeyBytes) != 0) {
+    std::fprintf(stderr, "warning: cannot lock the key in memory (mlock: %s); it may be swapped out\n",
+                 Errno().c_str());
+  }
+}
 
-Authenticator::~Authenticator() { sodium_memzero(key_.data(), key_.size()); }
+Authenticator::~Authenticator() = default;
+
+void ProtectKeyProcess() {
+  // No core dump (it would hold the key) and no ptrace attach by other processes of the user.
+  if (::prctl(PR_SET_DUMPABLE, 0, 0, 0, 0) != 0) {
+    throw KeyError(std::string("prctl(PR_SET_DUMPABLE, 0) failed: ") + Errno());
+  }
+}
 
 Authenticator Authenticator::FromOptions(const std::string& key_file, bool insecure) {
   if (insecure && !key_file.empty()) {
@@ -146,13 +204,17 @@ Authenticator Authenticator::FromOptions(const std::string& key_file, bool insec
         "no key: pass --key-file FILE (make one with lvi_keygen FILE; tools/launch.sh makes one "
         "per run) or --insecure");
   }
-  return Authenticator(LoadKeyFile(key_file));
+  Key key = LoadKeyFile(key_file);
+  ProtectKeyProcess();
+  Authenticator a(key);
+  sodium_memzero(key.data(), key.size());
+  return a;
 }
 
 void Authenticator::Mac(const std::string& channel, const uint8_t* data, int len,
                         uint8_t out[kMacBytes]) const {
   crypto_generichash_state st;
-  crypto_generichash_init(&st, key_.data(), key_.size(), kMacBytes);
+  crypto_generichash_init(&st, key_.get(), kKeyBytes, kMacBytes);
   const uint8_t zero = 0;
   crypto_generichash_update(&st, reinterpret_cast<const uint8_t*>(channel.data()), channel.size());
   crypto_generichash_update(&st, &zero, 1);

@@ -70,6 +70,8 @@ int RequireJoints(int n) {
 
 }  // namespace
 
+static_assert(kCommandFlagHello == lvi::joint_command_t::FLAG_HELLO, "message_views.h");
+
 JointStateView ViewOf(const lvi::joint_state_t& m) noexcept {
   JointStateView v;
   v.utime_us = m.utime;
@@ -86,6 +88,7 @@ JointStateView ViewOf(const lvi::joint_state_t& m) noexcept {
   v.rejected_commands = m.rejected_commands;
   v.plant_session_id = m.plant_session_id;
   v.unauthenticated_commands = m.unauthenticated_commands;
+  v.challenge = m.challenge;
   return v;
 }
 
@@ -99,6 +102,7 @@ JointCommandView ViewOf(const lvi::joint_command_t& m) noexcept {
   v.plant_session_id = m.plant_session_id;
   v.num_joints = m.num_joints;
   v.tau_nm = m.tau.data();
+  v.flags = m.flags;
   return v;
 }
 

@@ -191,26 +191,31 @@ void RunMetrics::OnState(const StateView& s, int64_t /*recv_utime*/) {
   ++states_received_;
   const double t = static_cast<double>(s.utime_us) * 1e-6;
 
-  if (have_state_) {
+  if (have_state_ && s.plant_session_id != plant_run_) {
+    if (!IsNewRun(s)) {
+      ++states_replayed_;  // a recording of a run already seen, or older than this one
+      return;
+    }
+    ++plant_restarts_;  // a new plant run: sequence and FD history start again
+    RememberRun(plant_run_);
+    have_qd_ = false;
+    last_state_seq_ = -1;
+  } else if (have_state_) {
     if (s.seq == last_state_seq_) {
       // Re-publication (lockstep timeout): same physics step, nothing new to check.
       ++states_republished_;
       return;
     }
     if (s.seq < last_state_seq_) {
-      if (s.seq == 0) {
-        ++plant_restarts_;  // a new plant run: sequence and FD history start again
-        have_qd_ = false;
-      } else {
-        ++states_reordered_;
-        return;
-      }
-    } else {
-      AddSaturating(states_lost_, SeqGap(last_state_seq_, s.seq));
+      ++states_reordered_;  // late, or a replay of this run (seq 0 included): never a restart
+      return;
     }
+    AddSaturating(states_lost_, SeqGap(last_state_seq_, s.seq));
   } else {
     first_state_utime_ = s.utime_us;
   }
+  plant_run_ = s.plant_session_id;
+  if (s.publish_wall_utime_us > newest_state_wall_) newest_state_wall_ = s.publish_wall_utime_us;
 
   // Finite-difference acceleration over plant time (see header).
   const double dt = static_cast<double>(s.utime_us - last_state_utime_) * 1e-6;
@@ -265,6 +270,20 @@ void RunMetrics::OnState(const StateView& s, int64_t /*recv_utime*/) {
   last_state_t_s_ = t;
 }
 
+bool RunMetrics::IsNewRun(const StateView& s) const {
+  for (int64_t r : old_runs_) {
+    if (r != 0 && r == s.plant_session_id) return false;
+  }
+  // A plant that restarts publishes later than everything of the run before it; a recording of
+  // an earlier run (never seen here) carries older wall times. 0 = no wall clock (lvi_sim).
+  return s.publish_wall_utime_us <= 0 || s.publish_wall_utime_us > newest_state_wall_;
+}
+
+void RunMetrics::RememberRun(int64_t run) {
+  old_runs_[static_cast<std::size_t>(old_run_next_)] = run;
+  old_run_next_ = (old_run_next_ + 1) % kOldRuns;
+}
+
 void RunMetrics::EmitPending() {
   if (!pending_) return;
   pending_ = false;
@@ -272,6 +291,10 @@ void RunMetrics::EmitPending() {
 }
 
 void RunMetrics::OnCommand(const CommandView& c, int64_t /*recv_utime*/) {
+  if ((c.flags & wire::kCommandFlagHello) != 0) {
+    ++hellos_;  // an announcement (docs/SECURITY.md): no torque, no tick
+    return;
+  }
   if (have_command_ && c.session_id == session_id_ && c.seq <= last_command_seq_) {
     // A re-sent command (the controller answers a re-published state with its last command)
     // or one out of order: not a new tick, no row, no timing sample.
@@ -487,10 +510,12 @@ nlohmann::json RunMetrics::Summary(const RunInfo& info) const {
       {"states_republished", states_republished_},
       {"states_out_of_order", states_reordered_},
       {"plant_restarts", plant_restarts_},
+      {"states_replayed", states_replayed_},
       {"commands_received", commands_received_},
       {"commands_lost", commands_lost_},
       {"commands_repeated_or_out_of_order", commands_reordered_},
       {"command_sessions", sessions_},
+      {"hellos", hellos_},
       {"statuses_received", statuses_received_},
       {"statuses_lost", statuses_lost_},
       {"statuses_repeated", statuses_repeated_},

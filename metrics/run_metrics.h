@@ -34,9 +34,15 @@
 //
 // Loss: messages_lost = gaps in state seq + gaps in command seq (within one session). A
 // re-published state (same seq) and a re-sent command or status (same seq) are neither lost
-// nor counted twice (no tick, no CSV row, no timing sample); a state seq that goes
-// backwards starts a new plant run; a new command session_id starts a new session. Status
-// gaps (by command_seq) are reported separately.
+// nor counted twice (no tick, no CSV row, no timing sample); a new command session_id starts a
+// new session. Status gaps (by command_seq) are reported separately.
+// Plant runs are keyed on joint_state_t.plant_session_id (the plant's random run id), never on
+// seq 0: a state of the current run whose seq goes backwards (seq 0 included) is reordered, not a
+// restart; a state of another run starts a new run (plant_restarts) only when that run was never
+// seen (the last kOldRuns runs are remembered) and its publish_wall_utime is later than every
+// state seen so far (or 0: no wall clock); otherwise it is a recording of an earlier run,
+// counted in states_replayed and ignored. So replays never add restarts nor inflate loss.
+// Hellos (joint_command_t.FLAG_HELLO) are counted (hellos) and otherwise ignored.
 //
 // Limit violations (hard limits from the URDF, via Limits):
 //   position     q < q_min - tol or q > q_max + tol          per state
@@ -61,6 +67,7 @@
 // calls never throw on message content: sizes and values must already be checked by the
 // adapter (the logger reads through lvi/wire_view.h's readers, which check them).
 
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <map>
@@ -207,6 +214,8 @@ class RunMetrics {
   };
   enum Kind { kPosition = 0, kVelocity = 1, kAcceleration = 2, kTorque = 3 };
 
+  bool IsNewRun(const StateView& s) const;
+  void RememberRun(int64_t run);
   const StateSlot* FindState(int64_t seq) const;
   double TimeOfState(int64_t state_seq) const;
   void Diverge(double t, const std::string& reason);
@@ -225,7 +234,11 @@ class RunMetrics {
 
   // States.
   int64_t states_received_ = 0, states_lost_ = 0, states_republished_ = 0, states_reordered_ = 0;
-  int64_t plant_restarts_ = 0;
+  int64_t plant_restarts_ = 0, states_replayed_ = 0, hellos_ = 0;
+  int64_t plant_run_ = 0, newest_state_wall_ = 0;
+  static constexpr int kOldRuns = 16;
+  std::array<int64_t, kOldRuns> old_runs_{};
+  int old_run_next_ = 0;
   bool have_state_ = false;
   int64_t last_state_seq_ = -1, last_state_utime_ = 0;
   std::vector<double> last_qd_, qdd_scratch_;

@@ -54,7 +54,10 @@ RejectReason CommandFilter::Offer(const wire::JointCommandView& cmd, double t) {
     }
   }
   bool takeover = false;
-  if (r == RejectReason::kNone) {
+  const bool hello = IsHello(cmd);
+  if (r == RejectReason::kNone && hello) {
+    r = OfferHello(cmd);
+  } else if (r == RejectReason::kNone) {
     if (settings_.plant_session_id != 0 && cmd.plant_session_id != settings_.plant_session_id) {
       r = RejectReason::kWrongPlant;
     } else if (cmd.session_id == 0) {
@@ -81,6 +84,11 @@ RejectReason CommandFilter::Offer(const wire::JointCommandView& cmd, double t) {
     ++counters_.by_reason[static_cast<size_t>(r)];
     return r;
   }
+  if (hello) {
+    challenge_ = cmd.session_id;
+    ++counters_.hellos;
+    return r;
+  }
   if (takeover) {
     if (session_ != 0) {
       retired_[static_cast<size_t>(retired_next_)] = session_;
@@ -89,6 +97,7 @@ RejectReason CommandFilter::Offer(const wire::JointCommandView& cmd, double t) {
     session_ = cmd.session_id;
     ++counters_.sessions;
   }
+  challenge_ = session_;
   for (int i = 0; i < n_; ++i) tau_[i] = cmd.tau_nm[i];
   last_seq_ = cmd.seq;
   last_state_seq_ = cmd.state_seq;
@@ -96,6 +105,23 @@ RejectReason CommandFilter::Offer(const wire::JointCommandView& cmd, double t) {
   mode_ = Mode::kRunning;
   ++counters_.accepted;
   return r;
+}
+
+bool CommandFilter::IsHello(const wire::JointCommandView& cmd) {
+  return (cmd.flags & wire::kCommandFlagHello) != 0;
+}
+
+RejectReason CommandFilter::OfferHello(const wire::JointCommandView& cmd) const {
+  if (cmd.plant_session_id != 0 && settings_.plant_session_id != 0 &&
+      cmd.plant_session_id != settings_.plant_session_id) {
+    return RejectReason::kWrongPlant;
+  }
+  if (cmd.session_id == 0) return RejectReason::kWrongSession;
+  // A live session keeps the arm and the challenge: a second controller cannot make the plant
+  // answer it (and so cannot even plan) while the first one runs.
+  if (mode_ == Mode::kRunning && cmd.session_id != session_) return RejectReason::kWrongSession;
+  if (IsRetired(cmd.session_id)) return RejectReason::kRetiredSession;
+  return RejectReason::kNone;
 }
 
 bool CommandFilter::IsRetired(int64_t session) const {

@@ -17,6 +17,14 @@
 //      the watchdog has fired (kSafe); its first command may carry any seq.
 //   6. same session, seq == last applied seq             -> kDuplicateSeq
 //   7. same session, seq <  last applied seq             -> kStaleSeq
+// A hello (flags & FLAG_HELLO: a controller announcing its challenge, docs/SECURITY.md "Sessions
+// and freshness") passes rules 1-2, then: plant_session_id 0 (a controller that has seen no
+// state yet) or this run's id, else kWrongPlant; session_id 0 or, while another session is
+// live (kRunning), any other session -> kWrongSession; a retired session -> kRetiredSession.
+// An accepted hello makes its session_id the challenge that every state echoes
+// (joint_state_t.challenge) and changes nothing else: no torque, mode, watchdog or seq; it is
+// counted in `hellos`, not in `accepted`. The challenge is the active session while one is
+// live, and becomes the new session on every takeover.
 // A rejected command changes nothing but the counters: the last good command stays in force,
 // the watchdog keeps its time, the mode does not change.
 // Malformed messages (failed decode: truncated, wrong fingerprint) are counted with
@@ -77,6 +85,7 @@ struct FilterCounters {
   int64_t malformed = 0;                // failed decodes (not part of `rejected`)
   int64_t watchdog_trips = 0;           // kRunning -> kSafe transitions
   int64_t sessions = 0;                 // session takeovers (including the first)
+  int64_t hellos = 0;                   // accepted hellos (FLAG_HELLO; not in `accepted`)
 };
 
 class CommandFilter {
@@ -87,6 +96,8 @@ class CommandFilter {
   // Checks cmd received at time t (s). On acceptance the command is in force, the mode becomes
   // kRunning and the watchdog restarts. Returns the reason (kNone = accepted).
   RejectReason Offer(const wire::JointCommandView& cmd, double t);
+  // True when cmd carries FLAG_HELLO.
+  static bool IsHello(const wire::JointCommandView& cmd);
   void CountMalformed() { ++counters_.malformed; }
 
   // Watchdog at time t (s); returns the mode now in force.
@@ -98,6 +109,8 @@ class CommandFilter {
   int64_t last_seq() const { return last_seq_; }          // -1 before any command
   int64_t last_state_seq() const { return last_state_seq_; }
   int64_t active_session() const { return session_; }     // 0 before any command
+  // The challenge states echo (joint_state_t.challenge): 0 before any hello or command.
+  int64_t challenge() const { return challenge_; }
   int64_t plant_session() const { return settings_.plant_session_id; }
   bool IsRetired(int64_t session) const;
   double last_accept_time() const { return last_accept_t_; }
@@ -106,6 +119,8 @@ class CommandFilter {
   const FilterSettings& settings() const { return settings_; }
 
  private:
+  RejectReason OfferHello(const wire::JointCommandView& cmd) const;
+
   int n_;
   FilterSettings settings_;
   Mode mode_ = Mode::kWaiting;
@@ -113,6 +128,7 @@ class CommandFilter {
   int64_t last_seq_ = -1;
   int64_t last_state_seq_ = -1;
   int64_t session_ = 0;
+  int64_t challenge_ = 0;
   double last_accept_t_ = 0.0;
   RejectReason last_reason_ = RejectReason::kNone;
   FilterCounters counters_;

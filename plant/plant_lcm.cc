@@ -33,6 +33,7 @@ void FillState(const BulletPlant& plant, const CommandFilter& filter, int64_t se
   msg.rejected_commands = filter.counters().rejected;
   msg.plant_session_id = filter.plant_session();
   msg.unauthenticated_commands = unauthenticated;
+  msg.challenge = filter.challenge();
 }
 
 PlantLcmAdapter::PlantLcmAdapter(lcm::LCM& lcm, const BulletPlant& plant, CommandFilter& filter,
@@ -86,7 +87,9 @@ void PlantLcmAdapter::OnCommand(const lcm::ReceiveBuffer* rbuf, const std::strin
     }
     // kOk, kJointCount, kNonFinite: the filter rejects the last two under its own reason.
     const wire::JointCommandView& cmd = reader_.view();
+    const int64_t challenge_before = filter_.challenge();
     const RejectReason r = filter_.Offer(cmd, now_);
+    if (CommandFilter::IsHello(cmd) && filter_.challenge() != challenge_before) challenge_changed_ = true;
     last_rejected_ = r != RejectReason::kNone;
     if (last_rejected_) {
       if (LogDue()) {
@@ -103,6 +106,7 @@ void PlantLcmAdapter::OnCommand(const lcm::ReceiveBuffer* rbuf, const std::strin
       }
       return;
     }
+    if (CommandFilter::IsHello(cmd)) return;  // an announcement: no torque, no answer
     fresh_ = true;
     if (cmd.state_seq == current_state_seq_) {
       answered_ = true;

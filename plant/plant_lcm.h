@@ -69,6 +69,14 @@ class PlantLcmAdapter {
   // True if any command was accepted since the last ClearFresh() (real-time missing count).
   bool fresh() const { return fresh_; }
   void ClearFresh() { fresh_ = false; }
+  // True (once: it clears the flag) when an offer changed the challenge since the last call:
+  // the lockstep loop then re-publishes its current state at once, so that a new controller's
+  // hello is answered without waiting for the republish timeout.
+  bool TakeChallengeChanged() {
+    const bool c = challenge_changed_;
+    challenge_changed_ = false;
+    return c;
+  }
 
   // Publishes the state with the given seq and flags (adds FLAG_COMMAND_REJECTED when the last
   // offered command was rejected). Returns LCM's publish status (0 = ok).
@@ -98,6 +106,7 @@ class PlantLcmAdapter {
   bool answered_ = false;
   bool fresh_ = false;
   bool last_rejected_ = false;
+  bool challenge_changed_ = false;
   wire::CommandReader reader_;
   lvi::joint_state_t state_msg_{};
   AdapterCounters counters_;

@@ -67,7 +67,7 @@ LoopCounters RunPlantLoop(lcm::LCM& lcm, BulletPlant& plant, const model::Model&
       adapter.set_now(now);
       if (!adapter.answered()) {
         const double remaining = settings.republish_timeout - (now - t_pub);
-        if (remaining <= 0.0) {
+        if (remaining <= 0.0 || adapter.TakeChallengeChanged()) {
           Publish(adapter, seq, flags | lvi::joint_state_t::FLAG_REPUBLISHED, c);
           ++c.republished;
           t_pub = MonoNow();

@@ -217,6 +217,12 @@ void RunDirect(const Plan& plan, const SimSettings& s, control::Controller& ctl,
   Progress progress{s, metrics, SteadyClock::now()};
   const auto t0 = SteadyClock::now();
   int32_t flags = 0;
+  // The controller's hello first (its challenge), as over LCM: the plant's states echo it.
+  node.Hello(nullptr);
+  log.Write(cmd_ch, node.hello_msg(), 0);
+  if (filter.Offer(wire::ViewOf(node.hello_msg()), plant.time()) != plant::RejectReason::kNone) {
+    throw std::logic_error("plant rejected the controller's hello");
+  }
   for (int64_t k = 0;; ++k) {
     plant::FillState(plant, filter, k, flags, s.measure_timing ? WallUs() : 0, 0, state);
     log.Write(state_ch, state, s.measure_timing ? state.publish_wall_utime : state.utime);
@@ -280,6 +286,9 @@ class MemqController final : public Publisher {
   void OnState(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
     try {
       const control::StateEvent e = node_.OnBytes(rbuf->data, static_cast<int>(rbuf->data_size));
+      // The plant has not heard this controller's challenge yet: announce it (the lockstep
+      // plant re-publishes its state at once with the challenge).
+      if (node_.receiver().last_wrong_challenge()) node_.Hello(this);
       if (e == control::StateEvent::kDropped) return;
       const control::JointState& st = node_.receiver().state();
       if (st.seq < answer_below_) Answer(node_, e, this);

@@ -20,6 +20,8 @@
 #   --key-file FILE     message-authentication key for all three processes (32 bytes, mode
 #                       0600; default: a fresh key made for this run, DIR/lvi.key)
 #   --insecure          run without a key: nothing signed or verified (every process warns)
+#   --keep-key          keep the run's own key (DIR/lvi.key) after the run; by default it is
+#                       deleted when the run ends (a recording is useless without it)
 #   --spy               also start lcm-spy (tools/spy.sh) on the same URL (needs a display)
 #   --build DIR         build directory with the binaries (default: $LVI_BUILD_DIR, else the
 #                       build/ beside tools/; where there is none, as installed by cmake --install,
@@ -32,19 +34,22 @@
 #   --dry-run           print the commands and exit
 #   -h, --help          this text
 #
-# Outputs in DIR: lvi.key (unless --key-file or --insecure), events.lcmlog (lcm-logplayer),
-# ticks.csv, summary.json, and each process's
+# Outputs in DIR (made with mode 0700; every file 0600: the script runs with umask 077):
+# lvi.key (only with --keep-key; unless --key-file or --insecure), events.lcmlog
+# (lcm-logplayer), ticks.csv, summary.json, and each process's
 # output in logger.log, plant.log, controller.log. Exit status: 0 when every process ended
 # cleanly and the summary says completed and not diverged; 1 on failure; 2 on bad usage;
 # 130 when interrupted. See docs/RUNNING.md.
 set -uo pipefail
+# Everything this script makes (the run directory, the key, the event log, the logs) is private.
+umask 077
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 root="$(cd "$here/.." && pwd)"
 # shellcheck source=tools/netns.sh
 source "$here/netns.sh"
 
-usage() { sed -n '2,39p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,42p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 die_usage() { echo "launch.sh: $*" >&2; exit 2; }
 say() { echo "launch.sh: $*"; }
 
@@ -59,6 +64,7 @@ spy=0
 build="${LVI_BUILD_DIR:-}"
 timeout_s=600
 key_file=""
+keep_key=0
 insecure=0
 quiet=0
 dry_run=0
@@ -79,6 +85,7 @@ while [ $# -gt 0 ]; do
     --netns) use_netns=1; shift ;;
     --lcm-url) need_value "$@"; lcm_url="$2"; shift 2 ;;
     --key-file) need_value "$@"; key_file="$2"; shift 2 ;;
+    --keep-key) keep_key=1; shift ;;
     --insecure) insecure=1; shift ;;
     --spy) spy=1; shift ;;
     --build) need_value "$@"; build="$2"; shift 2 ;;
@@ -227,10 +234,13 @@ if [ "$use_netns" -eq 1 ]; then
   lvi_netns_require_root || exit 2
 fi
 mkdir -p "$out" || die_usage "cannot create --out directory '$out'"
+own_key=""
 if [ "$insecure" -eq 0 ] && [ -z "$key_file" ]; then
-  # A fresh key per run (the default is secure): made before any process starts.
+  # A fresh key per run (the default is secure): made before any process starts, deleted when
+  # the run ends unless --keep-key.
   rm -f "$out/lvi.key"
   "$keygen_bin" "$out/lvi.key" 2>/dev/null || die_usage "cannot make a key in '$out/lvi.key' ($keygen_bin failed)"
+  own_key="$out/lvi.key"
 fi
 
 ns=""
@@ -260,6 +270,7 @@ cleanup() {
   stop_proc logger 5
   wait 2>/dev/null
   if [ -n "$ns" ]; then lvi_netns_delete "$ns"; fi
+  if [ -n "$own_key" ] && [ "$keep_key" -eq 0 ]; then rm -f "$own_key"; fi
 }
 on_interrupt() {
   interrupted=1

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Prints every joint_command_t in an LCM event log as one line: utime seq state_seq and the
 torques as exact hex doubles (float.hex), so two runs can be compared bit for bit with diff.
-The wall-clock, session and MAC fields are left out (they differ by design between runs).
+The wall-clock, session and MAC fields are left out (they differ by design between runs), and so
+are hellos (seq -1: joint_command_t.FLAG_HELLO, the controller's challenge; docs/SECURITY.md).
 
 Usage: bench/loop/dump_commands.py events.lcmlog [CHANNEL]   (default LVI_COMMAND)
 """
@@ -33,6 +34,8 @@ def main():
         if ch != channel:
             continue
         utime, seq, state_seq, _sess, _wall, _psess, n = struct.unpack_from(">qqqqqqi", msg, 8)
+        if seq < 0:
+            continue  # a hello, not a command
         tau = struct.unpack_from(">%dd" % n, msg, 8 + 52)
         print(utime, seq, state_seq, " ".join(float.hex(t) for t in tau))
     return 0

@@ -15,6 +15,7 @@ const char* ToString(StateCheck check) {
     case StateCheck::kDuplicate: return "duplicate";
     case StateCheck::kOutOfOrder: return "out_of_order";
     case StateCheck::kWrongPlant: return "wrong_plant";
+    case StateCheck::kWrongChallenge: return "wrong_challenge";
   }
   return "unknown";
 }
@@ -30,7 +31,7 @@ bool Finite(const double* v, int n) {
 
 }  // namespace
 
-StateDecoder::StateDecoder(int num_joints) : n_(num_joints) {}
+StateDecoder::StateDecoder(int num_joints, int64_t challenge) : n_(num_joints), challenge_(challenge) {}
 
 void StateDecoder::Reset() {
   last_seq_ = -1;
@@ -38,6 +39,7 @@ void StateDecoder::Reset() {
 }
 
 StateCheck StateDecoder::Count(StateCheck result) noexcept {
+  last_check_ = result;
   switch (result) {
     case StateCheck::kAccepted: ++counters_.accepted; break;
     case StateCheck::kRepublished: ++counters_.republished; break;
@@ -46,6 +48,7 @@ StateCheck StateDecoder::Count(StateCheck result) noexcept {
     case StateCheck::kDuplicate: ++counters_.duplicate; ++counters_.rejected; break;
     case StateCheck::kOutOfOrder: ++counters_.out_of_order; ++counters_.rejected; break;
     case StateCheck::kWrongPlant: ++counters_.wrong_plant; ++counters_.rejected; break;
+    case StateCheck::kWrongChallenge: ++counters_.wrong_challenge; ++counters_.rejected; break;
   }
   return result;
 }
@@ -64,6 +67,8 @@ StateCheck StateDecoder::Decode(const wire::JointStateView& v, JointState& out,
     result = StateCheck::kSize;
   } else if (!Finite(v.q_rad, n_) || !Finite(v.qd_rad_s, n_)) {
     result = StateCheck::kNonFinite;
+  } else if (challenge_ != 0 && v.challenge != challenge_) {
+    result = StateCheck::kWrongChallenge;
   } else if (v.plant_session_id == 0 ||
              (plant_session_ != 0 && v.plant_session_id != plant_session_)) {
     result = StateCheck::kWrongPlant;
@@ -91,6 +96,7 @@ StateCheck StateDecoder::Decode(const wire::JointStateView& v, JointState& out,
   meta.last_command_seq = v.last_command_seq;
   meta.active_session_id = v.active_session_id;
   meta.plant_session_id = v.plant_session_id;
+  meta.challenge = v.challenge;
   plant_session_ = v.plant_session_id;
   last_seq_ = v.seq;
   return result;
@@ -104,6 +110,7 @@ void ToLcm(const Command& command, const CommandEnvelope& env, lvi::joint_comman
   msg.session_id = env.session_id;
   msg.publish_wall_utime = env.publish_wall_utime;
   msg.plant_session_id = env.plant_session_id;
+  msg.flags = 0;
   msg.num_joints = static_cast<int32_t>(n);
   msg.tau.resize(n);
   for (size_t i = 0; i < n; ++i) {

@@ -8,6 +8,10 @@
 //   kSize       num_joints != n, or an array (q, qd, tau) whose length is not num_joints (a view
 //               without arrays: lvi::wire::StateReader's kJointCount)
 //   kNonFinite  a NaN/Inf in q or qd (tau, the applied torque reported, is not a control input)
+//   kWrongChallenge challenge != this controller's challenge (its session id), when one is set:
+//               a state the plant published before it heard this controller's hello, i.e. any
+//               recording (of this run or another) replayed, or a plant serving another
+//               controller (docs/SECURITY.md, "Sessions and freshness")
 //   kWrongPlant plant_session_id == 0, or != that of the first accepted state (a state recorded
 //               in another run of the plant, replayed; or a second plant)
 //   kDuplicate  seq equal to the last accepted seq (without FLAG_REPUBLISHED)
@@ -38,6 +42,7 @@ enum class StateCheck {
   kDuplicate,
   kOutOfOrder,
   kWrongPlant,
+  kWrongChallenge,
 };
 const char* ToString(StateCheck check);  // "accepted", "republished", "size", ...
 
@@ -50,22 +55,26 @@ struct StateMeta {
   int64_t last_command_seq = -1;
   int64_t active_session_id = 0;
   int64_t plant_session_id = 0;
+  int64_t challenge = 0;
 };
 
 struct StateDecoderCounters {
   int64_t accepted = 0;
   int64_t republished = 0;
-  int64_t rejected = 0;  // sum of the five below
+  int64_t rejected = 0;  // sum of the six below
   int64_t size = 0;
   int64_t non_finite = 0;
   int64_t duplicate = 0;
   int64_t out_of_order = 0;
   int64_t wrong_plant = 0;
+  int64_t wrong_challenge = 0;
 };
 
 class StateDecoder {
  public:
-  explicit StateDecoder(int num_joints);
+  // challenge: the value every accepted state must echo (the controller's session id); 0 = not
+  // checked (tests of the other rules only: lvi_controller and lvi_sim always set one).
+  explicit StateDecoder(int num_joints, int64_t challenge = 0);
 
   // Checks msg; on kAccepted fills `out` (t = utime * 1e-6 s, seq, q, qd) and `meta`.
   // On any other result `out` is left unchanged. Never throws.
@@ -76,12 +85,16 @@ class StateDecoder {
   const StateDecoderCounters& counters() const { return counters_; }
   int64_t last_seq() const { return last_seq_; }  // -1 before the first accepted state
   int64_t plant_session() const { return plant_session_; }  // 0 before the first
+  int64_t challenge() const { return challenge_; }
+  StateCheck last_check() const { return last_check_; }  // of the last Decode()
   void Reset();  // forget the last seq and the plant run (a new plant session)
 
  private:
   StateCheck Count(StateCheck result) noexcept;
 
   int n_;
+  int64_t challenge_ = 0;
+  StateCheck last_check_ = StateCheck::kAccepted;
   int64_t last_seq_ = -1;
   int64_t plant_session_ = 0;
   StateDecoderCounters counters_;

@@ -17,8 +17,9 @@ const char* ToString(StateEvent e) {
   return "unknown";
 }
 
-StateReceiver::StateReceiver(int num_joints, const wire::Authenticator& auth, std::string channel)
-    : decoder_(num_joints), auth_(auth), channel_(std::move(channel)), reader_(num_joints) {
+StateReceiver::StateReceiver(int num_joints, const wire::Authenticator& auth, std::string channel,
+                             int64_t challenge)
+    : decoder_(num_joints, challenge), auth_(auth), channel_(std::move(channel)), reader_(num_joints) {
   state_.q.setZero(num_joints);
   state_.qd.setZero(num_joints);
 }
@@ -29,6 +30,7 @@ int64_t StateReceiver::unauthenticated() const {
 }
 
 StateEvent StateReceiver::OnBytes(const void* data, int len) noexcept {
+  last_wrong_challenge_ = false;
   const wire::ViewCheck c = reader_.Read(auth_, channel_, data, len);
   if (wire::IsAuthFailure(c)) {
     ++auth_dropped_[static_cast<size_t>(wire::AuthOf(c))];
@@ -49,6 +51,7 @@ StateEvent StateReceiver::OnMessage(const lvi::joint_state_t& msg) noexcept {
 }
 
 StateEvent StateReceiver::Decide(StateCheck check) noexcept {
+  last_wrong_challenge_ = check == StateCheck::kWrongChallenge;
   switch (check) {
     case StateCheck::kAccepted: ++version_; return StateEvent::kNew;
     case StateCheck::kRepublished: ++republished_; return StateEvent::kRepublished;
@@ -56,8 +59,31 @@ StateEvent StateReceiver::Decide(StateCheck check) noexcept {
   }
 }
 
+HelloSender::HelloSender(int num_joints, int64_t session_id, const wire::Authenticator& auth,
+                         std::string channel)
+    : auth_(auth), channel_(std::move(channel)) {
+  const auto n = static_cast<size_t>(num_joints);
+  msg_.seq = -1;
+  msg_.state_seq = -1;
+  msg_.session_id = session_id;
+  msg_.num_joints = static_cast<int32_t>(n);
+  msg_.tau.assign(n, 0.0);
+  msg_.flags = lvi::joint_command_t::FLAG_HELLO;
+  buf_.resize(static_cast<size_t>(msg_.getEncodedSize()));
+}
+
+bool HelloSender::Send(int64_t plant_session, int64_t wall_utime, Publisher* out) noexcept {
+  msg_.plant_session_id = plant_session;
+  msg_.publish_wall_utime = wall_utime;
+  ++sent_;
+  if (out == nullptr) return true;
+  const int len = auth_.EncodeSigned(channel_, msg_, buf_);
+  return len >= 0 && out->Publish(channel_, buf_.data(), len) == 0;
+}
+
 ControllerNode::ControllerNode(Controller& controller, const NodeOptions& options)
-    : controller_(controller), o_(options), rx_(controller.num_joints(), options.auth, options.state_channel) {
+    : controller_(controller), o_(options), rx_(controller.num_joints(), options.auth, options.state_channel, options.session_id),
+      hello_(controller.num_joints(), options.session_id, options.auth, options.command_channel) {
   const auto n = static_cast<size_t>(controller.num_joints());
   env_.session_id = o_.session_id;
   cmd_msg_.tau.resize(n);
@@ -100,6 +126,13 @@ const Command& ControllerNode::Tick(double t, int64_t t_in_ns, int64_t deadline_
   ++counters_.commands;
   have_command_ = true;
   return c;
+}
+
+void ControllerNode::Hello(Publisher* out) noexcept {
+  // The plant run of the newest accepted state (0 before any: the plant accepts that too).
+  if (!hello_.Send(rx_.meta().plant_session_id, o_.measure_timing ? lvi::clock::WallUs() : 0, out)) {
+    ++counters_.publish_errors;
+  }
 }
 
 bool ControllerNode::Resend(Publisher* out) noexcept {

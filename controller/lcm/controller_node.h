@@ -9,6 +9,11 @@
 //   seq) -> newest state
 //   Tick():   Controller::Step on the newest state -> command encoded, signed, PUBLISHED FIRST
 //             -> then the status (with the tick's compute time) -> counters
+//   Hello():  a hello (joint_command_t.FLAG_HELLO) announcing this controller's challenge, its
+//             session id; the plant echoes it in every state while no other controller is live,
+//             and the receiver accepts only states that echo it (StateDecoder kWrongChallenge):
+//             docs/SECURITY.md, "Sessions and freshness". The loop sends one at start and while
+//             states arrive that answer another challenge (control_loop.h).
 //   Resend(): the last command again, byte for byte the same fields (same seq, same state_seq),
 //             only publish_wall_utime and the MAC are new: the answer to a lockstep state the
 //             plant re-published because it did not get the answer. A receiver that did get the
@@ -56,7 +61,10 @@ const char* ToString(StateEvent e);  // "new", "republished", "rejected", "dropp
 // Used alone by lvi_controller --resume.
 class StateReceiver {
  public:
-  StateReceiver(int num_joints, const wire::Authenticator& auth, std::string channel);
+  // challenge: the value accepted states must echo (the controller's session id; 0 = not
+  // checked, tests of the other rules only).
+  StateReceiver(int num_joints, const wire::Authenticator& auth, std::string channel,
+                int64_t challenge = 0);
 
   // Raw bytes as they came off the bus. Never throws, never allocates once sized.
   StateEvent OnBytes(const void* data, int len) noexcept;
@@ -66,6 +74,8 @@ class StateReceiver {
   const JointState& state() const { return state_; }  // the newest accepted state
   const StateMeta& meta() const { return meta_; }
   const StateDecoderCounters& counters() const { return decoder_.counters(); }
+  // The last message was verified but answered another challenge (a hello is due).
+  bool last_wrong_challenge() const { return last_wrong_challenge_; }
   int64_t malformed() const { return malformed_; }  // failed layout or decode
   int64_t unauthenticated(wire::AuthCheck why) const { return auth_dropped_[static_cast<size_t>(why)]; }
   int64_t unauthenticated() const;                  // the three reasons together
@@ -84,10 +94,36 @@ class StateReceiver {
   StateMeta meta_;
   std::array<int64_t, static_cast<size_t>(wire::AuthCheck::kCount)> auth_dropped_{};
   int64_t malformed_ = 0, verified_ = 0, version_ = 0, republished_ = 0;
+  bool last_wrong_challenge_ = false;
+};
+
+// Publishes hellos (joint_command_t.FLAG_HELLO: seq and state_seq -1, zero torques) announcing
+// `session_id` as the challenge, signed; the message and its buffer are sized once here. Used by
+// ControllerNode and by lvi_controller --resume's wait (WaitFirstState).
+class HelloSender {
+ public:
+  HelloSender(int num_joints, int64_t session_id, const wire::Authenticator& auth, std::string channel);
+  // plant_session: the plant run of the newest accepted state, 0 before any. Fills message()
+  // and publishes it (out == nullptr: fills only). Returns false when encoding or publishing
+  // failed. Never throws.
+  bool Send(int64_t plant_session, int64_t wall_utime, Publisher* out) noexcept;
+  int64_t sent() const { return sent_; }
+  const lvi::joint_command_t& message() const { return msg_; }  // the last hello (filled by Send)
+
+  // Rate limit the loops use: at most one hello per this interval, and only while no state was
+  // accepted for as long.
+  static constexpr int64_t kIntervalNs = 5000000;  // 5 ms
+
+ private:
+  wire::Authenticator auth_;
+  std::string channel_;
+  lvi::joint_command_t msg_{};
+  std::vector<uint8_t> buf_;
+  int64_t sent_ = 0;
 };
 
 struct NodeOptions {
-  int64_t session_id = 1;  // non-zero
+  int64_t session_id = 1;  // non-zero; also the challenge (docs/SECURITY.md)
   std::string state_channel = lvi::kStateChannel;
   std::string command_channel = lvi::kCommandChannel;
   std::string status_channel = lvi::kStatusChannel;
@@ -117,7 +153,15 @@ class ControllerNode {
   const Command& Tick(double t, int64_t t_in_ns, int64_t deadline_misses, Publisher* out) noexcept;
   // The last command again (see the header comment); false when there is none yet.
   bool Resend(Publisher* out) noexcept;
+  // A hello announcing session_id() (see the header comment). Never throws.
+  void Hello(Publisher* out) noexcept;
 
+  // This controller's session id and current challenge: the value every accepted state echoes
+  // (joint_state_t.challenge), published as control_status_t.session_id, and the value a
+  // streamed target must carry to be accepted.
+  int64_t session_id() const { return o_.session_id; }
+  int64_t hellos() const { return hello_.sent(); }
+  const lvi::joint_command_t& hello_msg() const { return hello_.message(); }
   Controller& controller() { return controller_; }
   const StateReceiver& receiver() const { return rx_; }
   const NodeCounters& counters() const { return counters_; }
@@ -134,6 +178,7 @@ class ControllerNode {
   StateReceiver rx_;
   CommandEnvelope env_;
   lvi::joint_command_t cmd_msg_{};
+  HelloSender hello_;
   lvi::control_status_t status_msg_{};
   std::vector<uint8_t> cmd_buf_, status_buf_;
   int64_t next_seq_ = 0;

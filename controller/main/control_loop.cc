@@ -68,6 +68,7 @@ struct Run final : StateSink {
   // Transport callback: every state message goes through the node's checks.
   void OnStateBytes(const void* data, int len, int64_t arrival_ns) override {
     const StateEvent e = node.OnBytes(data, len);
+    if (node.receiver().last_wrong_challenge()) MaybeHello(arrival_ns);
     if (e == StateEvent::kNew) {
       pending_new = true;
       pending_rep = false;  // a new state supersedes a re-publication of the old one
@@ -78,6 +79,16 @@ struct Run final : StateSink {
       rep_arrival_ns = arrival_ns;
       alive_ns = arrival_ns;
     }
+  }
+
+  // A verified state answered another challenge: the plant has not heard this controller (it
+  // started, the plant restarted, or a hello was lost), or it serves another live controller,
+  // or the state is a recording. Announce again, at most once per HelloSender::kIntervalNs and
+  // only while no state was accepted for as long (docs/SECURITY.md).
+  void MaybeHello(int64_t now_ns) {
+    if (now_ns - alive_ns < HelloSender::kIntervalNs || now_ns - last_hello_ns < HelloSender::kIntervalNs) return;
+    node.Hello(&tr);
+    last_hello_ns = now_ns;
   }
 
   bool stopped() const { return stop.load(std::memory_order_relaxed); }
@@ -96,6 +107,7 @@ struct Run final : StateSink {
   int64_t new_arrival_ns = 0, alive_ns = 0, receive_errors = 0, next_progress = 0;
   int64_t last_command_ns = 0;  // CLOCK_MONOTONIC when the last command was published
   int64_t rep_arrival_ns = 0;   // arrival of the newest re-publication
+  int64_t last_hello_ns = 0;
   double t_plant0 = 0.0;
 };
 
@@ -268,6 +280,8 @@ void FillSummary(Run& r) {
   s.rejected_duplicate = dc.duplicate;
   s.rejected_out_of_order = dc.out_of_order;
   s.rejected_wrong_plant = dc.wrong_plant;
+  s.rejected_wrong_challenge = dc.wrong_challenge;
+  s.hellos = r.node.hellos();
   s.states_unauthenticated = rx.unauthenticated();
   s.unauthenticated_too_short = rx.unauthenticated(wire::AuthCheck::kTooShort);
   s.unauthenticated_unsigned = rx.unauthenticated(wire::AuthCheck::kUnsigned);
@@ -290,13 +304,23 @@ void CheckOptions(const LoopOptions& o) {
   if (!(o.state_timeout_s > 0.0)) throw std::runtime_error("--state-timeout: expected a value > 0 s");
 }
 
-// Adapts a StateReceiver to the transport's sink (WaitFirstState).
+// Adapts a StateReceiver to the transport's sink (WaitFirstState), with the loop's hello rule
+// (Run::MaybeHello) until a state answers the receiver's challenge.
 struct FirstStateSink final : StateSink {
-  explicit FirstStateSink(StateReceiver& r) : rx(r) {}
-  void OnStateBytes(const void* data, int len, int64_t) override {
+  FirstStateSink(StateReceiver& r, NodeTransport& t, const LoopOptions& o)
+      : rx(r), tr(t), hello(static_cast<int>(r.state().q.size()), o.session_id, o.auth, o.command_channel) {}
+  void OnStateBytes(const void* data, int len, int64_t arrival_ns) override {
     if (rx.OnBytes(data, len) == StateEvent::kNew) have = true;
+    if (rx.last_wrong_challenge() && arrival_ns - last_hello_ns >= HelloSender::kIntervalNs) Hello(arrival_ns);
+  }
+  void Hello(int64_t now_ns) {
+    hello.Send(0, lvi::clock::WallUs(), &tr);
+    last_hello_ns = now_ns;
   }
   StateReceiver& rx;
+  NodeTransport& tr;
+  HelloSender hello;
+  int64_t last_hello_ns = 0;
   bool have = false;
 };
 
@@ -353,7 +377,8 @@ void ApplyRealtimeOptions(const LoopOptions& o, LoopSummary& s) {
 
 bool WaitFirstState(NodeTransport& transport, StateReceiver& receiver, const LoopOptions& o) {
   const std::atomic<bool>& stop = o.stop != nullptr ? *o.stop : g_stop;
-  FirstStateSink sink(receiver);
+  FirstStateSink sink(receiver, transport, o);
+  sink.Hello(MonotonicNs());
   const int64_t until = MonotonicNs() + static_cast<int64_t>(o.startup_timeout_s * 1e9);
   for (int64_t now = MonotonicNs(); !sink.have && !stop.load() && now < until; now = MonotonicNs()) {
     if (transport.Receive(std::min(until, now + kPollSliceNs), sink) < 0) {
@@ -369,11 +394,14 @@ LoopSummary RunControlLoop(Controller& controller, NodeTransport& transport, con
   auto run = std::make_unique<Run>(controller, transport, o);
   Run& r = *run;
   r.s.authenticated = o.auth.secure();
+  r.s.session_id = o.session_id;
   r.s.mode = ToString(o.mode);
   r.s.scheme = controller.scheme();
   r.s.rate_hz = o.rate_hz;
   if (o.apply_realtime) ApplyRealtimeOptions(o, r.s);
 
+  r.node.Hello(&r.tr);  // the challenge first: the plant echoes it from its next state on
+  r.last_hello_ns = MonotonicNs();
   ReceiveUntil(r, MonotonicNs() + static_cast<int64_t>(o.startup_timeout_s * 1e9), false);
   if (!r.pending_new) {
     r.s.exit = r.stopped() ? LoopExit::kInterrupted : LoopExit::kNoFirstState;
@@ -414,7 +442,10 @@ std::string SummaryJson(const LoopSummary& s) {
       {"states_malformed", s.states_malformed},
       {"rejected", {{"size", s.rejected_size}, {"non_finite", s.rejected_non_finite},
                     {"duplicate", s.rejected_duplicate}, {"out_of_order", s.rejected_out_of_order},
-                    {"wrong_plant", s.rejected_wrong_plant}}},
+                    {"wrong_plant", s.rejected_wrong_plant},
+                    {"wrong_challenge", s.rejected_wrong_challenge}}},
+      {"hellos", s.hellos},
+      {"session_id", s.session_id},
       {"states_unauthenticated", s.states_unauthenticated},
       {"unauthenticated", {{"too_short", s.unauthenticated_too_short},
                            {"unsigned", s.unauthenticated_unsigned},

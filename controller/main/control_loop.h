@@ -29,6 +29,11 @@
 // seq: ControllerNode::Resend); one that arrived before it (the loop was late: the plant asked
 // for the answer it has since been sent) is not answered again.
 //
+// Challenge (both modes; docs/SECURITY.md, "Sessions and freshness"): the loop publishes a hello
+// (ControllerNode::Hello) before it waits for its first state, and again, at most every
+// HelloSender::kIntervalNs, whenever a verified state answers another challenge while no state
+// was accepted for that long. Only states echoing this controller's session id are accepted.
+//
 // Plant missing (both modes): no state for state_timeout_s -> the loop stops commanding and
 // reports it on stderr; if states resume within grace_s, the controller is Reset (it
 // initialises from the measured state again) and commanding resumes; otherwise the loop exits
@@ -109,6 +114,9 @@ struct LoopSummary {
   int64_t states_malformed = 0;  // failed layout check or decode (truncated, fingerprint, lengths)
   int64_t rejected_size = 0, rejected_non_finite = 0, rejected_duplicate = 0, rejected_out_of_order = 0;
   int64_t rejected_wrong_plant = 0;     // states of another plant run (plant_session_id)
+  int64_t rejected_wrong_challenge = 0; // states answering another challenge (recorded, replayed)
+  int64_t hellos = 0;                   // hellos published (FLAG_HELLO)
+  int64_t session_id = 0;               // this controller's session id and challenge
   int64_t states_unauthenticated = 0;   // dropped by the MAC check (sum of the three below)
   int64_t unauthenticated_too_short = 0, unauthenticated_unsigned = 0, unauthenticated_bad_mac = 0;
   bool authenticated = false;           // a key was in use (false: --insecure)
@@ -134,7 +142,7 @@ struct LoopSummary {
 // The layout check (after the MAC) before lcm-gen's decoder, which trusts the num_joints field (it
 // resizes the arrays first: -1 throws, 2^31 - 1 allocates 3 x 16 GB): true when the bytes have
 // exactly the layout of a joint_state_t with its own num_joints >= 0, i.e.
-// len == 116 + 24 * num_joints (num_joints at byte 32). Failures count as states_malformed.
+// len == 124 + 24 * num_joints (num_joints at byte 32). Failures count as states_malformed.
 bool StateLayoutOk(const void* data, int len);
 
 // Async-signal-safe: asks the loop to stop at the next tick. The request is never cleared, so
@@ -149,7 +157,10 @@ LoopSummary RunControlLoop(Controller& controller, NodeTransport& transport, con
 LoopSummary RunControlLoop(Controller& controller, const LoopOptions& options);
 
 // lvi_controller --resume: waits up to options.startup_timeout_s for the first state `receiver`
-// accepts (the same MAC, layout and decoder checks as the loop's). False on timeout or stop.
+// accepts (the same MAC, layout and decoder checks as the loop's; `receiver` must have been made
+// with options.session_id as its challenge, so that only a state published after the plant heard
+// this controller's hello counts). Sends a hello at once and again, at most every
+// HelloSender::kIntervalNs, while states answer another challenge. False on timeout or stop.
 bool WaitFirstState(NodeTransport& transport, StateReceiver& receiver, const LoopOptions& options);
 
 // SCHED_FIFO, CPU pinning and mlockall for the calling thread as options ask; a one-line

@@ -110,11 +110,16 @@ nlohmann::json ResumeJson(const ResumePlan& p, const JointState& st) {
 // (and fills `summary` for the report) when none came.
 std::unique_ptr<Controller> Resume(Cli& c, const Controller& original, Scenario& sc, NodeTransport& tr,
                                    LoopSummary& summary, nlohmann::json& resume_json) {
-  StateReceiver rx(original.num_joints(), c.o.auth, c.o.state_channel);
+  // The challenge is this controller's own session id: a state recorded before it started (a
+  // replay of this run or another) never answers it, so the plan starts from the arm's real pose.
+  StateReceiver rx(original.num_joints(), c.o.auth, c.o.state_channel, c.o.session_id);
   if (!WaitFirstState(tr, rx, c.o)) {
     summary.exit = g_signalled ? LoopExit::kInterrupted : LoopExit::kNoFirstState;
     summary.unauthenticated_bad_mac = rx.unauthenticated(lvi::wire::AuthCheck::kBadMac);
     summary.states_unauthenticated = rx.unauthenticated();
+    summary.rejected_wrong_challenge = rx.counters().wrong_challenge;
+    summary.states_rejected = rx.counters().rejected;
+    summary.session_id = c.o.session_id;
     if (!g_signalled && !(rx.verified() == 0 && summary.unauthenticated_bad_mac > 0)) {
       std::fprintf(stderr, "lvi_controller: --resume: no valid state on %s within %.1f s\n",
                    c.o.state_channel.c_str(), c.o.startup_timeout_s);
@@ -135,6 +140,11 @@ int Exit(const LoopSummary& s, const LoopOptions& o) {
     throw std::runtime_error(std::to_string(s.unauthenticated_bad_mac) + " state messages on " + o.state_channel +
                              " failed authentication (bad MAC) and none verified: this key is not the plant's "
                              "(wrong --key-file?)");
+  }
+  if (s.exit == LoopExit::kNoFirstState && s.rejected_wrong_challenge > 0 && s.states_accepted == 0) {
+    std::fprintf(stderr, "lvi_controller: %lld verified states on %s answered another controller's challenge and "
+                 "none this one's: another controller holds the plant (or the states are recordings)\n",
+                 static_cast<long long>(s.rejected_wrong_challenge), o.state_channel.c_str());
   }
   switch (s.exit) {
     case LoopExit::kCompleted: return 0;

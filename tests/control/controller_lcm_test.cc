@@ -52,6 +52,32 @@ TEST_F(StateDecoderTest, AcceptsAGoodState) {
   EXPECT_EQ(dut_.counters().accepted, 1);
 }
 
+// Freshness by challenge (docs/SECURITY.md): a decoder with a challenge accepts only states that
+// echo it, whatever their seq and plant run; nothing else about the decoder changes.
+TEST(StateDecoderChallenge, AcceptsOnlyStatesThatEchoItsChallenge) {
+  StateDecoder dut(6, 0x1234);
+  JointState out;
+  StateMeta meta;
+  lvi::joint_state_t m = MakeState(300);
+  m.challenge = 0x999;  // a recording: answered another controller
+  EXPECT_EQ(dut.Decode(m, out, meta), StateCheck::kWrongChallenge);
+  m.challenge = 0;      // the plant has not heard any hello yet
+  EXPECT_EQ(dut.Decode(m, out, meta), StateCheck::kWrongChallenge);
+  EXPECT_EQ(dut.counters().wrong_challenge, 2);
+  EXPECT_EQ(dut.counters().rejected, 2);
+  EXPECT_EQ(dut.last_seq(), -1);          // nothing accepted, no plant run locked
+  EXPECT_EQ(dut.plant_session(), 0);
+  m = MakeState(5);                       // an older seq, but answering this challenge
+  m.challenge = 0x1234;
+  ASSERT_EQ(dut.Decode(m, out, meta), StateCheck::kAccepted);
+  EXPECT_EQ(out.seq, 5);
+  EXPECT_EQ(meta.challenge, 0x1234);
+  m = MakeState(6);
+  m.challenge = 0x999;
+  EXPECT_EQ(dut.Decode(m, out, meta), StateCheck::kWrongChallenge);
+  EXPECT_EQ(out.seq, 5);                  // left unchanged
+}
+
 TEST_F(StateDecoderTest, RejectsWrongSizes) {
   lvi::joint_state_t m = MakeState(0, 7);
   EXPECT_EQ(dut_.Decode(m, out_, meta_), StateCheck::kSize);

@@ -12,6 +12,16 @@ endfunction()
 
 lvi_fault_test(fault_kill_controller kill-controller)
 lvi_fault_test(fault_kill_plant kill-plant)
+# Replays by a recorder without the key (docs/SECURITY.md, "Sessions and freshness"): the killed
+# controller restarts with --resume while this run's states seq 0 and 300 are replayed at 20
+# copies per ms; then that run's recording, with its key, is replayed at a fresh start.
+set(_replay_short --scenario ${CMAKE_CURRENT_SOURCE_DIR}/short_paper.toml --kill-at 2 --restart-after 0.5)
+lvi_fault_test(fault_replay_resume replay-resume ${_replay_short})
+set_tests_properties(fault_replay_resume PROPERTIES FIXTURES_SETUP replay_recording)
+lvi_fault_test(fault_replay_run replay-run --scenario ${CMAKE_CURRENT_SOURCE_DIR}/short_paper.toml
+               --replay-log ${CMAKE_BINARY_DIR}/fault/replay-resume/events.lcmlog
+               --key-file ${CMAKE_BINARY_DIR}/fault/replay-resume/lvi.key)
+set_tests_properties(fault_replay_run PROPERTIES FIXTURES_REQUIRED replay_recording)
 # Where the fault is the point and not the line (message loss, an impostor, bad messages), the
 # run uses the paper's task shortened to 6 s (short_paper.toml; tools/test.sh time). The kill
 # faults keep the paper's 10 s line: the restarted controller resumes what is left of it.
@@ -44,6 +54,10 @@ set_tests_properties(fault_wrong_key PROPERTIES LABELS "netns;fault" TIMEOUT 60)
 
 # Malformed scenario / config / URDF files and flags: one line on stderr, exit status 2, for
 # every binary. No network (LCM_DEFAULT_URL=memq:// in case a binary got as far as LCM).
+# Key files as secrets: FIFO, symlink, other owner, group/world access, writable folder.
+add_test(NAME fault_key_files COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/key_files_test.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(fault_key_files PROPERTIES LABELS fault TIMEOUT 120 SKIP_RETURN_CODE 77
+                     ENVIRONMENT LCM_DEFAULT_URL=memq://)
 add_test(NAME fault_bad_files COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bad_files_test.sh ${CMAKE_BINARY_DIR})
 set_tests_properties(fault_bad_files PROPERTIES LABELS fault TIMEOUT 120 ENVIRONMENT LCM_DEFAULT_URL=memq://)
 

@@ -26,6 +26,10 @@ PLANT_SILENCE_EXIT_S = 1.6            # state timeout 0.1 s + grace 1.0 s + proc
 EE_ERROR_DROP_M = 1e-3                # EE error bound with 1 % / 5 % loss
 EE_ERROR_IMPOSTOR_M = 1e-3            # EE error bound with an impostor on the channel
 EE_ERROR_HOSTILE_M = 1e-4             # hostile traffic without the key: the paper's bound
+# Replays (docs/SECURITY.md, "Sessions and freshness"): a recorder without the key replays genuine
+# states. Lost messages on this host's loopback without any replay are 0-4 in a run; one replayed
+# seq-0 state counted as a plant restart adds the run's whole seq count (>= 1000) to the loss.
+REPLAY_LOST_MAX = 20
 
 failures = []
 
@@ -129,6 +133,52 @@ def main():
         if len(sess) == 2:
             print(f"second session: max_tau_step_first_100_nm {sess[1]['max_tau_step_first_100_nm']:.3f}, "
                   f"first session max_tau_step_nm {sess[0]['max_tau_step_nm']:.3f}")
+    elif fault == "replay-resume":
+        # The controller is killed, a recorder replays this run's genuine states (seq 0 and 300,
+        # 20 copies per ms) while it restarts with --resume: it must plan from the arm's real state.
+        rep = (facts.get("replayer") or {}).get("replay", {})
+        ctrl2 = last_json_line(os.path.join(out, "controller2.out")) or {}
+        res = facts.get("resume") or {}
+        print(f"replayer: {json.dumps(rep)}")
+        check("replayed copies sent", rep.get("sent", 0), rep.get("sent", 0) > 1000, "> 1000")
+        check("restarted controller exit", facts.get("controller2_status"),
+              facts.get("controller2_status") == "0", '"0" (task finished)')
+        seq_kill_min = int(900 * float(facts.get("kill_at_s", 2.0)))
+        check("state seq --resume planned from", res.get("state_seq"),
+              (res.get("state_seq") or -1) >= max(seq_kill_min, rep.get("seq_last", 0) + 1),
+              f">= {max(seq_kill_min, rep.get('seq_last', 0) + 1)} (after the kill, not a replayed one)")
+        wc = ctrl2.get("rejected", {}).get("wrong_challenge", 0)
+        check("replayed states the resumed controller rejected (wrong_challenge)", wc, wc > 0, "> 0")
+        check("resumed controller max_ee_error_m", ctrl2.get("max_ee_error"),
+              (ctrl2.get("max_ee_error") if ctrl2.get("max_ee_error") is not None else 1e9) <= EE_ERROR_HOSTILE_M,
+              f"<= {EE_ERROR_HOSTILE_M}")
+        check("limit violations", lim, all(v == 0 for v in lim.values()), "all 0")
+        check("logger plant_restarts", summ["messages"]["plant_restarts"], summ["messages"]["plant_restarts"] == 0, "== 0 (one plant run)")
+        check("logger messages_lost", summ["messages_lost"], summ["messages_lost"] <= REPLAY_LOST_MAX,
+              f"<= {REPLAY_LOST_MAX}")
+        check("logger states_out_of_order (the replays)", summ["messages"]["states_out_of_order"],
+              summ["messages"]["states_out_of_order"] > 0, "> 0")
+    elif fault == "replay-run":
+        # A recording of an earlier run with the same key, replayed at a fresh start.
+        rep = (facts.get("replayer") or {}).get("replay", {})
+        print(f"replayer: {json.dumps(rep)}")
+        check("replayed states sent", rep.get("sent", 0), rep.get("sent", 0) > 1000, "> 1000")
+        check("controller exit", facts["controller_status"], facts["controller_status"] == "0", '"0"')
+        # A replayed state accepted first would lock the controller on the earlier plant run and
+        # every genuine state would then be wrong_plant; one accepted later would be wrong_plant.
+        check("controller states rejected wrong_plant", ctrl["rejected"]["wrong_plant"],
+              ctrl["rejected"]["wrong_plant"] == 0, "== 0 (no replayed state accepted)")
+        check("controller states rejected wrong_challenge (the replays)", ctrl["rejected"]["wrong_challenge"],
+              ctrl["rejected"]["wrong_challenge"] > 1000, "> 1000")
+        check("completed", summ["completed"], summ["completed"] is True, "true")
+        check("ee_error_max_m", summ["ee_error_max_m"], summ["ee_error_max_m"] <= EE_ERROR_HOSTILE_M,
+              f"<= {EE_ERROR_HOSTILE_M}")
+        check("limit violations", lim, all(v == 0 for v in lim.values()), "all 0")
+        check("logger plant_restarts", summ["messages"]["plant_restarts"], summ["messages"]["plant_restarts"] == 0, "== 0")
+        check("logger states_replayed", summ["messages"].get("states_replayed"), (summ["messages"].get("states_replayed") or 0) > 1000,
+              "> 1000 (recognised as an earlier run)")
+        check("logger messages_lost", summ["messages_lost"], summ["messages_lost"] <= REPLAY_LOST_MAX,
+              f"<= {REPLAY_LOST_MAX}")
     elif fault == "kill-plant":
         check("controller exit status", facts["controller_status"], facts["controller_status"] == "3",
               '"3" (plant missing)')

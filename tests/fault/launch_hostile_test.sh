@@ -52,13 +52,14 @@ checks = [
     (f"command sessions {s['messages']['command_sessions']} == 1", s["messages"]["command_sessions"] == 1),
     (f"logger unauthenticated {s['unauthenticated_messages']} > 0", s["unauthenticated_messages"] > 0),
     (f"hostile sent {h['total']} > 5000", h["total"] > 5000),
-    # It verifies nothing, so it also believes the hostile node's forged states: the first one
-    # with a seq far ahead makes it reject every genuine state after it (out of order), and it
-    # stops commanding. What it did publish must all have been dropped.
-    (f"keyless controller published {keyless.get('commands', 0)} > 50", keyless.get("commands", 0) > 50),
+    # It verifies nothing, but no state answers its challenge (the plant serves the genuine
+    # controller and drops its unsigned hellos), so it never computes a command; it keeps
+    # announcing itself, and every hello must have been dropped.
+    (f"keyless controller hellos {keyless.get('hellos', 0)} > 50", keyless.get("hellos", 0) > 50),
+    (f"keyless controller commands {keyless.get('commands', 0)} == 0", keyless.get("commands", 0) == 0),
     (f"plant sessions {plant['sessions']} == 1", plant["sessions"] == 1),
-    (f"plant unsigned {plant['unauthenticated_by_reason']['unsigned']} >= keyless commands",
-     plant["unauthenticated_by_reason"]["unsigned"] >= keyless.get("commands", 0)),
+    (f"plant unsigned {plant['unauthenticated_by_reason']['unsigned']} >= keyless hellos",
+     plant["unauthenticated_by_reason"]["unsigned"] >= keyless.get("hellos", 0)),
     (f"plant rejected {plant['rejected']} (stale/duplicate only) <= replays {replays}",
      plant["rejected"] == plant["rejected_by_reason"]["stale_seq"] + plant["rejected_by_reason"]["duplicate_seq"]
      and plant["rejected"] <= replays),
@@ -69,4 +70,9 @@ for what, ok in checks:
     bad += not ok
 sys.exit(1 if bad else 0)
 PY
+# launch.sh keeps its outputs private and deletes its per-run key (docs/SECURITY.md, "Keys").
+if [ -e "$tmp/run/lvi.key" ]; then echo "FAIL: launch.sh left its key behind"; fails=1; else echo "ok: the run's key is deleted"; fi
+modes="$(stat -c '%a' "$tmp/run" "$tmp/run/events.lcmlog" "$tmp/run/summary.json" | tr '\n' ' ')"
+if [ "$modes" = "700 600 600 " ]; then echo "ok: run folder 0700, event log and summary 0600"
+else echo "FAIL: modes of run folder, event log, summary: $modes (want 700 600 600)"; fails=1; fi
 [ "$fails" -eq 0 ]

@@ -102,6 +102,9 @@ class Node final : public control::Publisher {
   void OnState(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
     const int len = static_cast<int>(rbuf->data_size);
     const control::StateEvent e = node_.OnBytes(rbuf->data, len);
+    // The plant has not heard the node's challenge yet (docs/SECURITY.md): announce it; the
+    // lockstep plant re-publishes its state with the challenge at once.
+    if (node_.receiver().last_wrong_challenge()) node_.Hello(this);
     if (e != control::StateEvent::kNew) return;  // no re-publication in these runs (asserted)
     const control::JointState& st = node_.receiver().state();
     if (st.seq >= answer_below_) return;
@@ -204,7 +207,10 @@ TEST(AuthMemq, HostileTrafficWithoutTheKeyChangesNothing) {
   EXPECT_EQ(hostile.plant.steps, clean.plant.steps);
   EXPECT_EQ(hostile.plant.filter.accepted, clean.plant.filter.accepted);
   EXPECT_EQ(hostile.plant.filter.sessions, 1);
-  EXPECT_EQ(hostile.plant.republished, 0);
+  // One re-publication in each run: state 0 again, answering the node's hello (state 0 was
+  // published before the plant heard the node's challenge; docs/SECURITY.md). No timeouts.
+  EXPECT_EQ(clean.plant.republished, 1);
+  EXPECT_EQ(hostile.plant.republished, 1);
   EXPECT_EQ(hostile.plant.malformed, 0);  // nothing without the key reaches the decoder
   EXPECT_EQ(hostile.plant.handler_errors, 0);
   EXPECT_EQ(hostile.last_mode, joint_state_t::MODE_RUNNING);
@@ -224,8 +230,12 @@ TEST(AuthMemq, HostileTrafficWithoutTheKeyChangesNothing) {
   const auto& by = hostile.plant.filter.by_reason;
   const auto stale = by[static_cast<size_t>(plant::RejectReason::kStaleSeq)] +
                      by[static_cast<size_t>(plant::RejectReason::kDuplicateSeq)];
-  EXPECT_EQ(stale, cmd_replays);
-  EXPECT_EQ(hostile.plant.filter.rejected, cmd_replays);
+  // A replay of the node's own hello while its session is live is a no-op hello (accepted,
+  // changes nothing); every other replay is rejected by seq.
+  const int64_t replayed_hellos = hostile.plant.filter.hellos - clean.plant.filter.hellos;
+  EXPECT_EQ(clean.plant.filter.hellos, 1);
+  EXPECT_EQ(stale + replayed_hellos, cmd_replays);
+  EXPECT_EQ(hostile.plant.filter.rejected, cmd_replays - replayed_hellos);
   EXPECT_EQ(hostile.plant.auth.dropped(), cmd_sent - cmd_replays);
   EXPECT_EQ(hostile.plant.auth.ok, clean.plant.auth.ok + cmd_replays);
   EXPECT_GT(hostile.plant.auth.unsigned_mac, 0);

@@ -136,6 +136,7 @@ ReplayResult Replay(const std::vector<Event>& events, control::Controller& ctl, 
       have = true;
     } else if (e.channel == lvi::kCommandChannel) {
       if (!Decode(e, logged_cmd)) continue;
+      if ((logged_cmd.flags & lvi::joint_command_t::FLAG_HELLO) != 0) continue;  // an announcement
       if (!have || logged_cmd.state_seq != replayed_cmd.state_seq) {
         ++r.unanswered_commands;
         continue;

@@ -66,9 +66,10 @@ TEST_F(SimReplayTest, TwoRunsWithoutTimingGiveByteIdenticalLogsAndCsv) {
   const auto ca = ReadBytes(Path("a.csv")), cb = ReadBytes(Path("b.csv"));
   ASSERT_GT(ca.size(), 1000u);
   EXPECT_TRUE(ca == cb) << "CSV files differ";
-  // 10.5 s at 1 kHz: 10500 states answered + the final state, 3 messages per tick.
+  // 10.5 s at 1 kHz: the controller's hello, 10500 states answered + the final state, 3
+  // messages per tick.
   EXPECT_EQ(a.ticks, 10500);
-  EXPECT_EQ(ReadLog(Path("a.lcmlog")).size(), 3u * 10500u + 1u);
+  EXPECT_EQ(ReadLog(Path("a.lcmlog")).size(), 3u * 10500u + 2u);
   nlohmann::json ja = a.summary, jb = b.summary;
   ja.erase("sim");
   jb.erase("sim");
@@ -84,7 +85,7 @@ TEST_P(SimReplaySchemeTest, ReplayedStatesGiveBitIdenticalCommands) {
   s.event_log_path = Path("run.lcmlog");
   const SimResult run = RunSim(Paper(GetParam()), s);
   const std::vector<Event> events = ReadLog(s.event_log_path);
-  ASSERT_EQ(events.size(), static_cast<size_t>(3 * run.ticks + 1));
+  ASSERT_EQ(events.size(), static_cast<size_t>(3 * run.ticks + 2));  // + the hello
 
   control::Controller fresh(Paper(GetParam()));
   const ReplayResult r = Replay(events, fresh);

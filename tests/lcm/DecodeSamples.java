@@ -30,6 +30,7 @@ public class DecodeSamples {
     System.out.println("state.rejected_commands=" + s.rejected_commands);
     System.out.println("state.plant_session_id=" + s.plant_session_id);
     System.out.println("state.unauthenticated_commands=" + s.unauthenticated_commands);
+    System.out.println("state.challenge=" + s.challenge);
     System.out.println("command.utime=" + c.utime);
     System.out.println("command.seq=" + c.seq);
     System.out.println("command.state_seq=" + c.state_seq);
@@ -38,6 +39,7 @@ public class DecodeSamples {
     System.out.println("command.plant_session_id=" + c.plant_session_id);
     System.out.println("command.num_joints=" + c.num_joints);
     arr("command.tau", c.tau);
+    System.out.println("command.flags=" + c.flags);
     System.out.println("status.utime=" + st.utime);
     System.out.println("status.command_seq=" + st.command_seq);
     System.out.println("status.state_seq=" + st.state_seq);

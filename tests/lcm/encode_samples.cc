@@ -65,6 +65,7 @@ int main(int argc, char** argv) {
   s.rejected_commands = 5;
   s.plant_session_id = 123456789012345;
   s.unauthenticated_commands = 77;
+  s.challenge = -0x123456789abcdef;
   lvi::joint_command_t c{};
   c.utime = 999;
   c.seq = 1;
@@ -74,6 +75,7 @@ int main(int argc, char** argv) {
   c.plant_session_id = 271828;
   c.num_joints = 2;
   c.tau = {-3.5, 123.25};
+  c.flags = lvi::joint_command_t::FLAG_HELLO;
   lvi::control_status_t st{};
   st.utime = 5;
   st.command_seq = 6;
@@ -111,10 +113,12 @@ int main(int argc, char** argv) {
   Arr("state.qd", s.qd);
   Arr("state.tau", s.tau);
   std::printf("state.mode=%d\nstate.flags=%d\nstate.last_command_seq=%lld\nstate.active_session_id=%lld\n"
-              "state.rejected_commands=%lld\nstate.plant_session_id=%lld\nstate.unauthenticated_commands=%lld\n",
+              "state.rejected_commands=%lld\nstate.plant_session_id=%lld\nstate.unauthenticated_commands=%lld\n"
+              "state.challenge=%lld\n",
               s.mode, s.flags, static_cast<long long>(s.last_command_seq),
               static_cast<long long>(s.active_session_id), static_cast<long long>(s.rejected_commands),
-              static_cast<long long>(s.plant_session_id), static_cast<long long>(s.unauthenticated_commands));
+              static_cast<long long>(s.plant_session_id), static_cast<long long>(s.unauthenticated_commands),
+              static_cast<long long>(s.challenge));
   std::printf("command.utime=%lld\ncommand.seq=%lld\ncommand.state_seq=%lld\ncommand.session_id=%lld\n"
               "command.publish_wall_utime=%lld\ncommand.plant_session_id=%lld\ncommand.num_joints=%d\n",
               static_cast<long long>(c.utime), static_cast<long long>(c.seq),
@@ -122,6 +126,7 @@ int main(int argc, char** argv) {
               static_cast<long long>(c.publish_wall_utime), static_cast<long long>(c.plant_session_id),
               c.num_joints);
   Arr("command.tau", c.tau);
+  std::printf("command.flags=%d\n", c.flags);
   std::printf("status.utime=%lld\nstatus.command_seq=%lld\nstatus.state_seq=%lld\nstatus.session_id=%lld\n"
               "status.scheme=%s\nstatus.solver_status=%s\nstatus.iterations=%d\nstatus.kkt_residual=%016llx\n"
               "status.solve_us=%016llx\nstatus.tick_us=%016llx\nstatus.fallback=%d\n",

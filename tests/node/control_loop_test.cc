@@ -45,7 +45,10 @@ TEST(NodeLoop, LockstepAnswersEveryStateOfThePlantLoop) {
   // Task time 0, 1 ms, ..., 300 ms: one tick per plant state, each accepted by the plant.
   EXPECT_EQ(s.ticks, ExpectedTicks(0.3, kRate));
   EXPECT_EQ(s.commands, s.ticks);
-  EXPECT_EQ(s.states_rejected, 0);
+  // The only rejections: states the plant published before it heard the loop's hello (they
+  // answer no challenge; docs/SECURITY.md), a few at most.
+  EXPECT_EQ(s.states_rejected, s.rejected_wrong_challenge);
+  EXPECT_LE(s.rejected_wrong_challenge, 10);
   EXPECT_EQ(b.plant.counters().filter.accepted, s.ticks);
   EXPECT_EQ(b.plant.counters().filter.rejected, 0);
   EXPECT_EQ(s.deadline_misses, 0);
@@ -65,7 +68,10 @@ TEST(NodeLoop, RealtimeCompletesAgainstTheRealtimePlant) {
   EXPECT_LE(s.ticks, 501 + s.stale_ticks);
   EXPECT_GE(s.ticks + s.deadline_misses + s.stale_ticks, 450);
   EXPECT_LE(s.overruns, s.deadline_misses);
-  EXPECT_EQ(s.states_rejected, 0);
+  // The only rejections: states the plant published before it heard the loop's hello (they
+  // answer no challenge; docs/SECURITY.md), a few at most.
+  EXPECT_EQ(s.states_rejected, s.rejected_wrong_challenge);
+  EXPECT_LE(s.rejected_wrong_challenge, 10);
   EXPECT_EQ(b.plant.counters().filter.rejected, 0);
 }
 

@@ -44,6 +44,7 @@ lvi::joint_state_t StateMsg(const Scenario& sc, int64_t seq, int32_t flags) {
   m.tau.assign(static_cast<size_t>(n), 0.0);
   m.flags = flags;
   m.plant_session_id = 7;
+  m.challenge = 11;  // NodeBed's session id: the plant heard its hello
   return m;
 }
 

@@ -127,5 +127,70 @@ TEST_F(CommandFilterTest, ConfigurableTimeout) {
   EXPECT_THROW(CommandFilter(0), std::invalid_argument);
 }
 
+// Hellos (docs/SECURITY.md, "Sessions and freshness"): the challenge states echo.
+class HelloTest : public CommandFilterTest {
+ protected:
+  wire::JointCommandView Hello(int64_t session) {
+    wire::JointCommandView v = Cmd(-1, session);
+    v.state_seq = -1;
+    v.flags = wire::kCommandFlagHello;
+    for (double& t : tau_) t = 0.0;
+    return v;
+  }
+};
+
+TEST_F(HelloTest, SetsTheChallengeAndNothingElse) {
+  EXPECT_EQ(dut_.challenge(), 0);
+  EXPECT_EQ(dut_.Offer(Hello(77), 0.0), RejectReason::kNone);
+  EXPECT_EQ(dut_.challenge(), 77);
+  EXPECT_EQ(dut_.mode(), Mode::kWaiting);      // no torque in force, no watchdog
+  EXPECT_EQ(dut_.active_session(), 0);
+  EXPECT_EQ(dut_.last_seq(), -1);
+  EXPECT_EQ(dut_.counters().accepted, 0);
+  EXPECT_EQ(dut_.counters().hellos, 1);
+  tau_.assign(6, 1.0);
+  EXPECT_EQ(dut_.Offer(Cmd(0, 77), 0.0), RejectReason::kNone);  // its first command: takeover
+  EXPECT_EQ(dut_.challenge(), 77);
+  EXPECT_EQ(dut_.active_session(), 77);
+}
+
+TEST_F(HelloTest, ALiveSessionKeepsTheChallenge) {
+  EXPECT_EQ(dut_.Offer(Cmd(0, 42), 0.0), RejectReason::kNone);
+  EXPECT_EQ(dut_.challenge(), 42);  // a takeover makes the session the challenge
+  EXPECT_EQ(dut_.Offer(Hello(99), 0.001), RejectReason::kWrongSession);
+  EXPECT_EQ(dut_.challenge(), 42);
+  EXPECT_EQ(dut_.Offer(Hello(42), 0.002), RejectReason::kNone);  // its own: no change
+  EXPECT_EQ(dut_.challenge(), 42);
+  EXPECT_EQ(dut_.last_seq(), 0);
+  EXPECT_EQ(dut_.mode(), Mode::kRunning);
+  EXPECT_EQ(dut_.last_accept_time(), 0.0);  // a hello does not feed the watchdog
+}
+
+TEST_F(HelloTest, AfterTheWatchdogANewControllerMayAnnounceAndTakeOver) {
+  EXPECT_EQ(dut_.Offer(Cmd(0, 42), 0.0), RejectReason::kNone);
+  EXPECT_EQ(dut_.Update(1.0), Mode::kSafe);
+  EXPECT_EQ(dut_.Offer(Hello(99), 1.0), RejectReason::kNone);
+  EXPECT_EQ(dut_.challenge(), 99);
+  tau_.assign(6, 1.0);
+  EXPECT_EQ(dut_.Offer(Cmd(0, 99), 1.001), RejectReason::kNone);
+  EXPECT_EQ(dut_.active_session(), 99);
+  // The replaced session is retired: its recorded hello cannot take the challenge back, not
+  // even after the new session's watchdog fired.
+  EXPECT_EQ(dut_.Update(2.0), Mode::kSafe);
+  EXPECT_EQ(dut_.Offer(Hello(42), 2.0), RejectReason::kRetiredSession);
+  EXPECT_EQ(dut_.challenge(), 99);
+}
+
+TEST_F(HelloTest, ZeroSessionOrAnotherPlantRunIsRefused) {
+  CommandFilter f(6, FilterSettings{0.02, 5});
+  wire::JointCommandView h = Hello(77);
+  h.plant_session_id = 6;
+  EXPECT_EQ(f.Offer(h, 0.0), RejectReason::kWrongPlant);
+  h.plant_session_id = 0;  // a controller that has seen no state yet
+  EXPECT_EQ(f.Offer(h, 0.0), RejectReason::kNone);
+  EXPECT_EQ(f.Offer(Hello(0), 0.0), RejectReason::kWrongSession);
+  EXPECT_EQ(f.challenge(), 77);
+}
+
 }  // namespace
 }  // namespace lvi::plant

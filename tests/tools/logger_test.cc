@@ -468,9 +468,14 @@ TEST_F(LoggerTest, LossCountersSaturateInsteadOfOverflowing) {
   Publish(kStatusChannel, Encode(MakeStatus(INT64_MAX)));
   Drain();
   EXPECT_EQ(metrics_.states_lost(), INT64_MAX - 1);
-  // A plant restart (seq 0 again) and a second jump: the sum of the two gaps saturates.
-  Publish(kStateChannel, Encode(MakeState(0)));
-  Publish(kStateChannel, Encode(MakeState(INT64_MAX)));
+  // A plant restart (a new run id; no wall clock) and a second jump: the sum of the two gaps
+  // saturates.
+  for (int64_t seq : {int64_t{0}, INT64_MAX}) {
+    lvi::joint_state_t s = MakeState(seq);
+    s.plant_session_id = 2;
+    s.publish_wall_utime = 0;
+    Publish(kStateChannel, Encode(s));
+  }
   Drain();
   dut.Finish();
   EXPECT_EQ(metrics_.states_lost(), INT64_MAX);

@@ -13,7 +13,7 @@ lvi_test_root="$src"
 source "$src/tests/fault/netns_test_lib.sh"
 command -v lcm-logplayer >/dev/null || { echo "FAIL: lcm-logplayer missing (liblcm-bin)"; exit 1; }
 ip netns exec "$ns" "$src/tools/launch.sh" --build "$build" --scenario "$src/tests/fault/short_paper.toml" \
-  --mode lockstep --lcm-url "$url" --out "$tmp/run" --quiet >"$tmp/launch.out" 2>&1 ||
+  --mode lockstep --lcm-url "$url" --out "$tmp/run" --keep-key --quiet >"$tmp/launch.out" 2>&1 ||
   { echo "FAIL: launch.sh"; tail -20 "$tmp/launch.out"; exit 1; }
 ip netns exec "$ns" "$build/tools/logger/lvi_logger" --lcm-url "$url" --key-file "$tmp/run/lvi.key" \
   --out "$tmp/replay" --scenario short_paper --scheme man --mode lockstep --rate 1000 --task-duration 6 \

@@ -48,6 +48,7 @@ class RunMetricsTest : public ::testing::Test {
     s.q_rad = q_.data();
     s.qd_rad_s = qd_.data();
     s.tau_nm = tau_.data();
+    s.plant_session_id = run_;
     dut_.OnState(s, s.publish_wall_utime_us + 10);
   }
 
@@ -92,7 +93,40 @@ class RunMetricsTest : public ::testing::Test {
 
   RunMetrics dut_;
   std::vector<double> q_, qd_, tau_, ctau_;
+  int64_t run_ = 1;  // plant_session_id of the states State() makes
 };
+
+// Plant runs are keyed on the plant's run id, not on seq 0 (docs/SECURITY.md): a recorder
+// replaying the genuine seq-0 state (80 copies) adds no restart and no loss.
+TEST_F(RunMetricsTest, AReplayedSeqZeroStateIsNeitherARestartNorALoss) {
+  for (int64_t k = 0; k < 100; ++k) State(k, static_cast<double>(k), {0.1, 0.2}, {0.0, 0.0});
+  for (int i = 0; i < 80; ++i) State(0, 0.0, {0.1, 0.2}, {0.0, 0.0});  // the same bytes again
+  for (int64_t k = 100; k < 200; ++k) State(k, static_cast<double>(k), {0.1, 0.2}, {0.0, 0.0});
+  const nlohmann::json j = dut_.Summary(RunInfo{});
+  EXPECT_EQ(j["messages"]["plant_restarts"], 0);
+  EXPECT_EQ(j["messages"]["states_out_of_order"], 80);
+  EXPECT_EQ(dut_.states_lost(), 0);
+  EXPECT_EQ(dut_.messages_lost(), 0);
+}
+
+// A new run (never seen, published later than everything so far) is a restart; a recording of an
+// earlier run (seen before, or never seen but older) is a replay: ignored, counted apart.
+TEST_F(RunMetricsTest, OnlyAGenuinelyNewPlantRunIsARestart) {
+  run_ = 5;
+  for (int64_t k = 0; k < 50; ++k) State(k, static_cast<double>(k), {0.1, 0.2}, {0.0, 0.0});
+  run_ = 6;  // the plant restarts: seq 0 again, 1 s later on the wall clock
+  for (int64_t k = 0; k < 50; ++k) State(k, static_cast<double>(k), {0.1, 0.2}, {0.0, 0.0}, 1001000000 + 1000 * k);
+  run_ = 5;  // run 5 replayed (its original wall times)
+  for (int64_t k = 0; k < 30; ++k) State(k, static_cast<double>(k), {0.1, 0.2}, {0.0, 0.0});
+  run_ = 4;  // a run never seen here, recorded before this one
+  for (int64_t k = 0; k < 20; ++k) State(k, static_cast<double>(k), {0.1, 0.2}, {0.0, 0.0}, 900000000 + 1000 * k);
+  run_ = 6;
+  for (int64_t k = 50; k < 60; ++k) State(k, static_cast<double>(k), {0.1, 0.2}, {0.0, 0.0}, 1001000000 + 1000 * k);
+  const nlohmann::json j = dut_.Summary(RunInfo{});
+  EXPECT_EQ(j["messages"]["plant_restarts"], 1);
+  EXPECT_EQ(j["messages"]["states_replayed"], 50);
+  EXPECT_EQ(dut_.states_lost(), 0);
+}
 
 TEST_F(RunMetricsTest, CleanRunHasNoViolationsOrLoss) {
   for (int k = 0; k < 100; ++k) Tick(k);

@@ -42,6 +42,7 @@ Subcommand AddSnapshot(CLI::App& app, CommonOptions& c);
 Subcommand AddResumeScenario(CLI::App& app, CommonOptions& c);
 Subcommand AddHostile(CLI::App& app, CommonOptions& c);
 Subcommand AddAnalyze(CLI::App& app, CommonOptions& c);
+Subcommand AddReplay(CLI::App& app, CommonOptions& c);
 
 // --key-file: what lvi_fault publishes is signed with it and what it reads is verified with it
 // (lvi/wire_auth.h). Without a key nothing is signed (the MAC stays zero: a stranger's traffic,

@@ -8,7 +8,13 @@
 #                    bad-states | past-limit | hostile | keyless-controller
 #                    (hostile: lvi_fault hostile, a keyless publisher of garbage, forgeries and
 #                    replays, for --hostile-duration s from 2 s on; keyless-controller: a
-#                    second lvi_controller started by mistake with --insecure at 2 s)
+#                    second lvi_controller started by mistake with --insecure at 2 s;
+#                    replay-resume: kill-controller, and from the kill on a recorder without
+#                    the key (lvi_fault replay) republishes this run's genuine states seq
+#                    --replay-seqs from the logger's event log at --replay-rate copies per ms
+#                    until the resumed controller ends; replay-run: a recording of an earlier
+#                    run (--replay-log, with that run's key: --key-file) republished at its
+#                    recorded pace from just before the controller starts)
 #   --out DIR        outputs (created)
 #   --build DIR      build directory with the binaries (default: $LVI_BUILD_DIR or ./build)
 #   --scenario FILE  scenario (default: scenarios/paper.toml; past-limit uses its own)
@@ -21,6 +27,10 @@
 #   --hostile-rate HZ     hostile: messages per second (default 2000)
 #   --hostile-flood       hostile: only random command-sized bytes (the flood of docs/SECURITY.md)
 #   --hostile-start S     hostile: seconds after the controller starts (default 2)
+#   --replay-seqs A,B   replay-resume: the recorded state seqs replayed (default 0,300)
+#   --replay-rate R     replay-resume: copies per ms (default 20)
+#   --replay-log FILE   replay-run: the earlier run's events.lcmlog
+#   --key-file FILE     use this key instead of a fresh one (a key reused across runs: replay-run)
 #   --no-rt          do not run the processes SCHED_FIFO (chrt -f 20, the default when allowed)
 #   -h, --help       this text
 #
@@ -39,12 +49,13 @@ root="$(cd "$here/../.." && pwd)"
 # shellcheck source=tools/netns.sh
 source "$root/tools/netns.sh"
 
-usage() { sed -n '2,33p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,43p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 die_usage() { echo "fault_run.sh: $*" >&2; exit 2; }
 
 fault=""; out=""; build="${LVI_BUILD_DIR:-$root/build}"; scenario=""
 drop=0.05; seed=1; use_rt=1; kill_at=4; restart_after=1; timeout_s=60
 hostile_duration=5; hostile_rate=2000; hostile_flood=(); hostile_start=2
+replay_seqs="0,300"; replay_rate=20; replay_log=""; given_key=""
 need_value() { [ $# -ge 2 ] && [ -n "$2" ] || die_usage "$1 needs a value (see --help)"; }
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -62,16 +73,24 @@ while [ $# -gt 0 ]; do
     --hostile-rate) need_value "$@"; hostile_rate="$2"; shift 2 ;;
     --hostile-flood) hostile_flood=(--flood); shift ;;
     --hostile-start) need_value "$@"; hostile_start="$2"; shift 2 ;;
+    --replay-seqs) need_value "$@"; replay_seqs="$2"; shift 2 ;;
+    --replay-rate) need_value "$@"; replay_rate="$2"; shift 2 ;;
+    --replay-log) need_value "$@"; replay_log="$2"; shift 2 ;;
+    --key-file) need_value "$@"; given_key="$2"; shift 2 ;;
     --no-rt) use_rt=0; shift ;;
     *) die_usage "unknown option '$1' (see --help)" ;;
   esac
 done
 case "$fault" in
-  none|kill-controller|kill-plant|drop|impostor|bad-commands|bad-states|past-limit|hostile|keyless-controller) ;;
+  none|kill-controller|kill-plant|drop|impostor|bad-commands|bad-states|past-limit|hostile|keyless-controller|replay-resume|replay-run) ;;
   "") die_usage "--fault is required (see --help)" ;;
   *) die_usage "--fault: unknown fault '$fault' (see --help)" ;;
 esac
 [ -n "$out" ] || die_usage "--out is required"
+if [ "$fault" = replay-run ]; then
+  [ -f "$replay_log" ] || die_usage "replay-run needs --replay-log FILE (an earlier run's events.lcmlog)"
+  replay_log="$(cd "$(dirname "$replay_log")" && pwd)/$(basename "$replay_log")"
+fi
 [[ "$timeout_s" =~ ^[0-9]+$ ]] || die_usage "--timeout: expected whole seconds, got '$timeout_s'"
 if [ -z "$scenario" ]; then
   if [ "$fault" = past-limit ]; then scenario="$root/tests/fault/past_limit.toml"
@@ -91,9 +110,13 @@ done
 lvi_netns_require_root || exit 2
 mkdir -p "$out" || die_usage "cannot create '$out'"
 rm -f "$out"/*.out "$out"/*.err "$out"/summary.json "$out"/events.lcmlog "$out"/analyze.json "$out"/fault.json
-rm -f "$out/lvi.key"
-"$keygen_bin" "$out/lvi.key" 2>/dev/null || die_usage "cannot make a key in '$out/lvi.key'"
-key=(--key-file "$out/lvi.key")
+if [ -n "$given_key" ]; then
+  key=(--key-file "$given_key")
+else
+  rm -f "$out/lvi.key"
+  "$keygen_bin" "$out/lvi.key" 2>/dev/null || die_usage "cannot make a key in '$out/lvi.key'"
+  key=(--key-file "$out/lvi.key")
+fi
 
 toml_top() {  # the raw value of a top-level key of the scenario
   awk -v key="$1" '/^[[:space:]]*\[/{exit}
@@ -202,13 +225,27 @@ if [ "$fault" = bad-commands ]; then
   fact plant_alive_after "$(alive plant && echo true || echo false)"
   stop plant; fact plant_status "\"${rc_of[plant]}\""
 else
+  if [ "$fault" = replay-run ]; then
+    # The earlier run's states, as recorded (its MACs are valid under the reused key), from
+    # before the controller's start on: a fresh controller must accept none of them.
+    start replayer "$fault_bin" replay --lcm-url "$url" --log "$replay_log" --pace --unique --duration "$timeout_s"
+    sleep 0.2
+  fi
   start controller "$controller_bin" "${controller_args[@]}"
   case "$fault" in
-    kill-controller)
+    kill-controller|replay-resume)
+      fact kill_at_s "$kill_at"
       sleep "$kill_at"
       t_kill="$(now_ns)"
       kill -KILL "${pid[controller]}"
       reap controller; fact controller_status "\"${rc_of[controller]}\""
+      if [ "$fault" = replay-resume ]; then
+        # Genuine states of this very run, recorded by the logger (its event log on disk so
+        # far), replayed byte for byte while the controller restarts and resumes.
+        seq_min="${replay_seqs%%,*}"; seq_max="${replay_seqs##*,}"
+        start replayer "$fault_bin" replay --lcm-url "$url" --log "$out/events.lcmlog" \
+          --seq-min "$seq_min" --seq-max "$seq_max" --copies-per-ms "$replay_rate" --duration "$timeout_s"
+      fi
       sleep "$restart_after"
       # The same command line plus --resume: the controller waits for the measured state and
       # finishes the scenario's line from there (controller/control/resume.h).
@@ -229,7 +266,15 @@ for line in open(sys.argv[1]):
 print(json.dumps(obj.get("resume")) if obj else "null")' "$out/controller2.out" 2>/dev/null)"
       [ -n "$resume_json" ] || resume_json=null
       fact resume "$resume_json"
-      fact restart_q "\"$(python3 -c 'import json, sys; r = json.loads(sys.argv[1]); print(",".join("%.17g" % x for x in r["q"]) if r else "")' "$resume_json" 2>/dev/null)\"" ;;
+      fact restart_q "\"$(python3 -c 'import json, sys; r = json.loads(sys.argv[1]); print(",".join("%.17g" % x for x in r["q"]) if r else "")' "$resume_json" 2>/dev/null)\""
+      if [ -n "${pid[replayer]:-}" ]; then
+        stop replayer; fact replayer_status "\"${rc_of[replayer]}\""
+        if [ -s "$out/replayer.out" ]; then fact replayer "$(tail -n 1 "$out/replayer.out")"; else fact replayer null; fi
+      fi ;;
+    replay-run)
+      wait_exit controller "$timeout_s"; fact controller_status "\"${rc_of[controller]}\""
+      stop replayer; fact replayer_status "\"${rc_of[replayer]}\""
+      if [ -s "$out/replayer.out" ]; then fact replayer "$(tail -n 1 "$out/replayer.out")"; else fact replayer null; fi ;;
     kill-plant)
       sleep "$kill_at"
       t_kill="$(now_ns)"

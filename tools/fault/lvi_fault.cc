@@ -31,6 +31,11 @@
 //       garbage, truncated, bit-flipped and forged copies, wrong joint counts, NaN, other
 //       sessions, unsigned commands, and byte-exact replays of genuine states, commands and
 //       statuses. Prints {"hostile": {"sent": {kind: n}, ...}}.
+//   lvi_fault replay --log FILE [--channel CH] [--seq-min A] [--seq-max B] [--copies-per-ms R]
+//                    [--duration S] [--pace] [--unique]
+//       A recorder without the key: republishes recorded messages of CH (default the state
+//       channel) from an event log byte for byte, with their original MAC, R copies per ms (or
+//       once each at the recorded pace). Prints {"replay": {"loaded", "sent", ...}}.
 //   lvi_fault analyze --log FILE [--urdf FILE]
 //       Reads an event log written by lvi_logger and prints fault figures as JSON (sessions
 //       with their first/last reference and first measured EE position from the statuses,
@@ -61,7 +66,7 @@ int main(int argc, char** argv) {
   const std::vector<Subcommand> subs = {
       AddRelay(app, common),          AddImpostor(app, common), AddBadCommands(app, common),
       AddBadStates(app, common),      AddSnapshot(app, common), AddResumeScenario(app, common),
-      AddHostile(app, common),        AddAnalyze(app, common)};
+      AddHostile(app, common),        AddAnalyze(app, common),  AddReplay(app, common)};
   return lvi::cli::RunMain(app, argc, argv, [&] {
     SetKeyFile(common.key_file);
     InstallSignals();

@@ -13,6 +13,7 @@
 #             commands crossed (the plant accepted commands of exactly one session)
 # Needs root. Exit status: 0 ok, 1 failure, 2 bad usage, 77 not root (skipped).
 set -uo pipefail
+umask 077  # the run folder, the key and the logs are private
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 root="$(cd "$here/../.." && pwd)"
 build="${LVI_BUILD_DIR:-$root/build}"; out=""; mode=realtime; scenario="$root/scenarios/paper.toml"
@@ -37,7 +38,8 @@ for b in plant/lvi_plant controller/main/lvi_controller tools/logger/lvi_logger 
 done
 [ -n "$out" ] || out="$build/runs/twohost-$(date -u +%Y%m%dT%H%M%SZ)"
 mkdir -p "$out"; rm -f "$out"/summary.json "$out"/*.out "$out"/*.err "$out/lvi.key"
-# One key for both hosts (on real hosts: made once, copied to each with mode 0600).
+# One fresh key for this run, for both hosts (on real hosts: made for the run, copied to each
+# with mode 0600, deleted after it); deleted when this script ends.
 "$build/tools/keygen/lvi_keygen" "$out/lvi.key" 2>/dev/null || { echo "twohost.sh: cannot make a key in $out" >&2; exit 2; }
 key=(--key-file "$out/lvi.key")
 
@@ -56,6 +58,7 @@ cleanup() {
     ip netns delete "$n" 2>/dev/null
   done
   ip link delete "$vc" 2>/dev/null || true
+  rm -f "$out/lvi.key"
 }
 trap cleanup EXIT
 trap 'exit 130' INT TERM

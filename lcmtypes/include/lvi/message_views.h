@@ -27,7 +27,11 @@ struct JointStateView {
   int64_t rejected_commands = 0;
   int64_t plant_session_id = 0;
   int64_t unauthenticated_commands = 0;
+  int64_t challenge = 0;              // the controller challenge this state answers
 };
+
+// joint_command_t.FLAG_HELLO (checked against the lcm-gen constant in wire_view.cc).
+inline constexpr int32_t kCommandFlagHello = 1;
 
 // joint_command_t.
 struct JointCommandView {
@@ -39,6 +43,7 @@ struct JointCommandView {
   int64_t plant_session_id = 0;
   int32_t num_joints = 0;
   const double* tau_nm = nullptr;
+  int32_t flags = 0;                  // FLAG_HELLO: an announcement, not a command
 };
 
 // control_status_t.

@@ -22,6 +22,7 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -61,24 +62,36 @@ class KeyError : public std::runtime_error {
 
 using Key = std::array<uint8_t, kKeyBytes>;
 
-// Reads a key file: a regular file of exactly 32 bytes with no group or other permission bits
-// (mode 0600 or 0400). Throws KeyError otherwise.
+// Reads a key file, treated as a secret: opened with O_NOFOLLOW | O_NONBLOCK (a symbolic link is
+// refused; a FIFO or device never blocks), then fstat'ed: a regular file owned by the calling
+// (effective) user, exactly 32 bytes, not all zero, with no group or other permission bits (mode
+// 0600 or 0400), in a directory owned by the caller or root that group and others cannot write
+// unless it is sticky (/tmp-style). Throws KeyError (one line naming the file) otherwise; never
+// blocks.
 Key LoadKeyFile(const std::string& path);
 
 // Creates `path` (which must not exist) with mode 0600 and 32 bytes from libsodium's CSPRNG.
 // Throws KeyError.
 void WriteNewKeyFile(const std::string& path);
 
+// Makes the process non-dumpable (prctl(PR_SET_DUMPABLE, 0): no core file, no ptrace attach by
+// the same user), as every process holding a key should. FromOptions calls it. Throws KeyError.
+void ProtectKeyProcess();
+
 class Authenticator {
  public:
   // Insecure: signs nothing, accepts everything.
   Authenticator();
+  // Holds one copy of the key in libsodium's guarded memory (sodium_malloc: guard pages, excluded
+  // from core dumps, zeroed when freed), mlock'ed (a warning on stderr if the lock limit refuses);
+  // copies share it. Throws KeyError if that memory cannot be allocated.
   explicit Authenticator(const Key& key);
   ~Authenticator();
   Authenticator(const Authenticator&) = default;
   Authenticator& operator=(const Authenticator&) = default;
 
   // From the command-line pair every binary has: exactly one of a key file and --insecure.
+  // With a key file: ProtectKeyProcess(), and the key held as in Authenticator(const Key&).
   // Throws KeyError (both or neither given, or a bad key file).
   static Authenticator FromOptions(const std::string& key_file, bool insecure);
 
@@ -104,7 +117,7 @@ class Authenticator {
 
  private:
   void Mac(const std::string& channel, const uint8_t* data, int len, uint8_t out[kMacBytes]) const;
-  Key key_{};
+  std::shared_ptr<const uint8_t> key_;  // kKeyBytes in sodium_malloc'ed memory; null = insecure
   bool secure_ = false;
 };
 

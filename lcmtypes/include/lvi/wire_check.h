@@ -8,9 +8,9 @@
 //
 // Encoding (big-endian): an 8-byte fingerprint, then the fields in order; every type ends with
 // its 32-byte MAC (lvi/wire_auth.h), which is checked before this layout check.
-//   joint_state_t:   3 x int64, int32 num_joints, 3 x double[num_joints], 2 x int32, 5 x int64,
+//   joint_state_t:   3 x int64, int32 num_joints, 3 x double[num_joints], 2 x int32, 6 x int64,
 //                    int8[32] mac
-//   joint_command_t: 6 x int64, int32 num_joints, double[num_joints], int8[32] mac
+//   joint_command_t: 6 x int64, int32 num_joints, double[num_joints], int32 flags, int8[32] mac
 //   control_status_t: 4 x int64, 2 x string (int32 length incl. the NUL, bytes), int32,
 //                    3 x double, int8, 6 x double, double, 3 x int64, int32 num_joints,
 //                    2 x double[num_joints], int8[32] mac
@@ -21,10 +21,10 @@ namespace lvi {
 inline constexpr int kFingerprintBytes = 8;                     // lcm-gen's type hash, first
 inline constexpr int kMacFieldBytes = 32;                       // int8_t mac[32], always last
 inline constexpr int kJointStateNumJointsOffset = 8 + 3 * 8;    // 32
-inline constexpr int kJointStateFixedBytes = 8 + 3 * 8 + 4 + 2 * 4 + 5 * 8 + kMacFieldBytes;  // 116
+inline constexpr int kJointStateFixedBytes = 8 + 3 * 8 + 4 + 2 * 4 + 6 * 8 + kMacFieldBytes;  // 124
 inline constexpr int kJointStateBytesPerJoint = 3 * 8;          // q, qd, tau
 inline constexpr int kJointCommandNumJointsOffset = 8 + 6 * 8;  // 56
-inline constexpr int kJointCommandFixedBytes = 8 + 6 * 8 + 4 + kMacFieldBytes;  // 92
+inline constexpr int kJointCommandFixedBytes = 8 + 6 * 8 + 4 + 4 + kMacFieldBytes;  // 96
 inline constexpr int kJointCommandBytesPerJoint = 8;            // tau
 
 // The big-endian int32 at p (4 readable bytes).
