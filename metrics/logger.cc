@@ -129,10 +129,13 @@ void Logger::Dispatch(const std::string& channel, const void* data, int len,
   switch (which) {
     case Channel::kState: {
       const StateView& v = state_.view();
-      have_plant_state_ = true;
-      plant_mode_ = v.mode;
-      plant_active_session_ = v.active_session_id;
-      metrics_.OnState(v, recv_utime);
+      // Only the newest state of the current plant run says which session is in force: a
+      // replayed state (of this run or an earlier one) must not make genuine commands foreign.
+      if (metrics_.OnState(v, recv_utime)) {
+        have_plant_state_ = true;
+        plant_mode_ = v.mode;
+        plant_active_session_ = v.active_session_id;
+      }
       break;
     }
     case Channel::kCommand:

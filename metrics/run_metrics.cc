@@ -187,14 +187,14 @@ void RunMetrics::Violate(Kind kind, int i, double excess, double t) {
   j.worst_excess = std::max(j.worst_excess, excess);
 }
 
-void RunMetrics::OnState(const StateView& s, int64_t /*recv_utime*/) {
+bool RunMetrics::OnState(const StateView& s, int64_t /*recv_utime*/) {
   ++states_received_;
   const double t = static_cast<double>(s.utime_us) * 1e-6;
 
   if (have_state_ && s.plant_session_id != plant_run_) {
     if (!IsNewRun(s)) {
       ++states_replayed_;  // a recording of a run already seen, or older than this one
-      return;
+      return false;
     }
     ++plant_restarts_;  // a new plant run: sequence and FD history start again
     RememberRun(plant_run_);
@@ -204,11 +204,11 @@ void RunMetrics::OnState(const StateView& s, int64_t /*recv_utime*/) {
     if (s.seq == last_state_seq_) {
       // Re-publication (lockstep timeout): same physics step, nothing new to check.
       ++states_republished_;
-      return;
+      return false;
     }
     if (s.seq < last_state_seq_) {
       ++states_reordered_;  // late, or a replay of this run (seq 0 included): never a restart
-      return;
+      return false;
     }
     AddSaturating(states_lost_, SeqGap(last_state_seq_, s.seq));
   } else {
@@ -268,6 +268,7 @@ void RunMetrics::OnState(const StateView& s, int64_t /*recv_utime*/) {
   last_state_seq_ = s.seq;
   last_state_utime_ = s.utime_us;
   last_state_t_s_ = t;
+  return true;
 }
 
 bool RunMetrics::IsNewRun(const StateView& s) const {

@@ -165,7 +165,9 @@ class RunMetrics {
 
   void SetRowSink(RowSink sink) { sink_ = std::move(sink); }
 
-  void OnState(const StateView& s, int64_t recv_utime);
+  // Returns true when s is the newest state of the current plant run (false: re-published,
+  // out of order, or of an earlier run: see "Plant runs" above).
+  bool OnState(const StateView& s, int64_t recv_utime);
   void OnCommand(const CommandView& c, int64_t recv_utime);
   void OnStatus(const StatusView& s, int64_t recv_utime);
   void OnRejected(Channel channel, RejectReason reason);
