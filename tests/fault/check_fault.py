@@ -168,8 +168,8 @@ def main():
         # every genuine state would then be wrong_plant; one accepted later would be wrong_plant.
         check("controller states rejected wrong_plant", ctrl["rejected"]["wrong_plant"],
               ctrl["rejected"]["wrong_plant"] == 0, "== 0 (no replayed state accepted)")
-        check("controller states rejected wrong_challenge (the replays)", ctrl["rejected"]["wrong_challenge"],
-              ctrl["rejected"]["wrong_challenge"] > 1000, "> 1000")
+        check("controller states rejected wrong_challenge (the replays)", ctrl["rejected"].get("wrong_challenge", 0),
+              ctrl["rejected"].get("wrong_challenge", 0) > 1000, "> 1000")
         check("completed", summ["completed"], summ["completed"] is True, "true")
         check("ee_error_max_m", summ["ee_error_max_m"], summ["ee_error_max_m"] <= EE_ERROR_HOSTILE_M,
               f"<= {EE_ERROR_HOSTILE_M}")
