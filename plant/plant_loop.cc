@@ -164,6 +164,7 @@ std::string CountersJson(const LoopCounters& c, LoopMode mode) {
   j["rejected_by_reason"] = by;
   j["watchdog_trips"] = c.filter.watchdog_trips;
   j["sessions"] = c.filter.sessions;
+  j["hellos"] = c.filter.hellos;
   j["wall_seconds"] = c.wall_seconds;
   j["sim_seconds"] = c.sim_seconds;
   j["realtime_factor"] = c.wall_seconds > 0.0 ? c.sim_seconds / c.wall_seconds : 0.0;
