@@ -85,8 +85,11 @@ struct Run final : StateSink {
   // started, the plant restarted, or a hello was lost), or it serves another live controller,
   // or the state is a recording. Announce again, at most once per HelloSender::kIntervalNs and
   // only while no state was accepted for as long (docs/SECURITY.md).
+  // The first such state after the start-up hello is answered at once (that hello may have gone
+  // out before the plant listened; a lockstep plant then waits for its republish timeout).
   void MaybeHello(int64_t now_ns) {
-    if (now_ns - alive_ns < HelloSender::kIntervalNs || now_ns - last_hello_ns < HelloSender::kIntervalNs) return;
+    if (now_ns - alive_ns < HelloSender::kIntervalNs) return;
+    if (node.hellos() > 1 && now_ns - last_hello_ns < HelloSender::kIntervalNs) return;
     node.Hello(&tr);
     last_hello_ns = now_ns;
   }
@@ -311,7 +314,9 @@ struct FirstStateSink final : StateSink {
       : rx(r), tr(t), hello(static_cast<int>(r.state().q.size()), o.session_id, o.auth, o.command_channel) {}
   void OnStateBytes(const void* data, int len, int64_t arrival_ns) override {
     if (rx.OnBytes(data, len) == StateEvent::kNew) have = true;
-    if (rx.last_wrong_challenge() && arrival_ns - last_hello_ns >= HelloSender::kIntervalNs) Hello(arrival_ns);
+    if (rx.last_wrong_challenge() && (hello.sent() < 2 || arrival_ns - last_hello_ns >= HelloSender::kIntervalNs)) {
+      Hello(arrival_ns);  // the first at once, as Run::MaybeHello
+    }
   }
   void Hello(int64_t now_ns) {
     hello.Send(0, lvi::clock::WallUs(), &tr);

@@ -109,7 +109,8 @@ TEST_P(MemqSchemeTest, PaperTaskWithinOneTenthMillimetreAndNoHardLimitViolation)
   EXPECT_EQ(j["messages_lost"].get<int64_t>(), 0);
   EXPECT_EQ(r.handler_errors, 0);
   EXPECT_EQ(r.plant_rejected_commands, 0);
-  EXPECT_EQ(r.controller_rejected_states, 0);
+  // One: state 0, published before the plant heard the controller's hello (docs/SECURITY.md).
+  EXPECT_EQ(r.controller_rejected_states, 1);
 }
 
 INSTANTIATE_TEST_SUITE_P(QpSchemes, MemqSchemeTest, ::testing::Values("mtn", "iwt", "man", "mke", "mvn"));
@@ -122,7 +123,7 @@ TEST_F(MemqTest, TwoLockstepRunsGiveIdenticalLogsApartFromWallClockFields) {
   s.event_log_path = Path("b.lcmlog");
   RunSim(Paper("mtn"), s);
   const auto a = ReadLog(Path("a.lcmlog")), b = ReadLog(Path("b.lcmlog"));
-  ASSERT_EQ(a.size(), 3u * 3000u + 1u);
+  ASSERT_EQ(a.size(), 3u * 3000u + 1u + 2u);  // + the hello and state 0 re-published answering it
   std::string what;
   const int64_t at = FirstDifference(a, b, &what);
   EXPECT_EQ(at, -1) << "first difference at event " << at << ": " << what;
@@ -140,7 +141,7 @@ TEST_F(MemqTest, LockstepLogReplaysIntoAFreshControllerBitForBit) {
   s.event_log_path = Path("run.lcmlog");
   const SimResult run = RunSim(Paper("mtn"), s);
   const auto events = ReadLog(s.event_log_path);
-  ASSERT_EQ(events.size(), static_cast<size_t>(3 * run.ticks + 1));
+  ASSERT_EQ(events.size(), static_cast<size_t>(3 * run.ticks + 1 + 2));  // + hello, state 0 again
   control::Controller fresh(Paper("mtn"));
   const ReplayResult r = Replay(events, fresh);
   EXPECT_EQ(r.commands_compared, run.ticks);
@@ -196,7 +197,7 @@ TEST_F(MemqTest, RepublishedStatesDoNotChangeTheRun) {
   };
   const auto a = essential(ReadLog(calm.event_log_path));
   const auto b = essential(ReadLog(storm.event_log_path));
-  ASSERT_EQ(a.size(), 3u * 300u + 1u);
+  ASSERT_EQ(a.size(), 3u * 300u + 1u + 2u);  // + the hello and state 0 re-published answering it
   // States differ only in flags (FLAG_COMMAND_REJECTED after a dropped duplicate) and wall
   // time, so compare the physics fields of states and the full commands.
   ASSERT_EQ(a.size(), b.size());
@@ -226,7 +227,7 @@ TEST_F(MemqTest, DirectTransportProducesTheMessagesOfTheMemqLockstepPath) {
     RunSim(Paper(scheme), d);
     std::string what;
     const auto a = ReadLog(m.event_log_path), b = ReadLog(d.event_log_path);
-    ASSERT_EQ(a.size(), 3u * 3000u + 1u) << scheme;
+    ASSERT_EQ(a.size(), 3u * 3000u + 1u + 2u) << scheme;  // + hello, state 0 again
     const int64_t at = FirstDifference(a, b, &what);
     EXPECT_EQ(at, -1) << scheme << ": first difference at event " << at << ": " << what;
   }

@@ -189,7 +189,10 @@ TEST(NodeLoop, RepublicationsQueuedDuringAStallAreNotCountedAsTicks) {
   EXPECT_EQ(s.ticks, ExpectedTicks(0.2, kRate));
   EXPECT_EQ(metrics.ticks(), s.ticks);
   EXPECT_EQ(b.plant.counters().filter.accepted, s.ticks);
-  EXPECT_EQ(b.plant.counters().filter.rejected, 0);
+  EXPECT_EQ(b.plant.counters().filter.rejected, 0)
+      << "duplicate_seq " << b.plant.counters().filter.by_reason[static_cast<size_t>(plant::RejectReason::kDuplicateSeq)]
+      << " wrong_session " << b.plant.counters().filter.by_reason[static_cast<size_t>(plant::RejectReason::kWrongSession)]
+      << " wrong_plant " << b.plant.counters().filter.by_reason[static_cast<size_t>(plant::RejectReason::kWrongPlant)];
 }
 
 std::atomic<bool>* g_test_stop = nullptr;

@@ -52,6 +52,7 @@ class FakePlant final : public NodeTransport {
     msg_.qd.assign(n, 0.0);
     msg_.tau.assign(n, 0.0);
     msg_.plant_session_id = 3;
+    msg_.challenge = LoopOptions{}.session_id;  // as if it had heard the loop's hello (docs/SECURITY.md)
     buf_.resize(static_cast<size_t>(msg_.getEncodedSize()));
   }
   int Publish(const std::string& channel, const uint8_t*, int) override {

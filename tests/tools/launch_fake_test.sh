@@ -53,8 +53,11 @@ check "summary scheme label" json_has "$tmp/ok/summary.json" '"scheme": "mtn"'
 check "summary printed" grep -q "^lvi_logger summary:" "$tmp/ok.out"
 check "CSV has a header and 600 rows" [ "$(wc -l <"$tmp/ok/ticks.csv")" -eq 601 ]
 check "event log written" [ -s "$tmp/ok/events.lcmlog" ]
-check "a fresh key made for the run, mode 0600, 32 bytes" \
-  [ "$(stat -c '%a %s' "$tmp/ok/lvi.key" 2>/dev/null)" = "600 32" ]
+# The run's own key is deleted when the run ends (docs/SECURITY.md, "Keys"; --keep-key keeps it);
+# it was used (the summary says authenticated), and the outputs are private.
+check "the run's key deleted after the run" [ ! -e "$tmp/ok/lvi.key" ]
+check "run folder 0700, event log 0600" \
+  [ "$(stat -c '%a' "$tmp/ok" "$tmp/ok/events.lcmlog" 2>/dev/null | tr '\n' ' ')" = "700 600 " ]
 check "summary: authenticated, nothing unauthenticated" \
   json_has "$tmp/ok/summary.json" '"unauthenticated_messages": 0'
 check "namespace torn down" ns_gone "$tmp/ok.out"

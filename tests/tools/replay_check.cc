@@ -57,6 +57,7 @@ Log ReadLog(const std::string& path, const lvi::wire::Authenticator& auth, int n
     } else if (ev->channel == lvi::kCommandChannel &&
                cr.Read(auth, ev->channel, ev->data, ev->datalen) == lvi::wire::ViewCheck::kOk) {
       const lvi::wire::JointCommandView& v = cr.view();
+      if ((v.flags & lvi::wire::kCommandFlagHello) != 0) continue;  // a hello, not a command
       log.commands.push_back({v.seq, v.state_seq, std::vector<double>(v.tau_nm, v.tau_nm + n)});
     }
   }

@@ -19,7 +19,7 @@ scenario="$tmp/replay_paper.toml"
 sed "s|^urdf = .*|urdf = \"$src/models/puma560/puma560.urdf\"|" "$src/tests/fault/short_paper.toml" >"$scenario"
 printf '\n[solver]\ntime_cap_us = 0.0   # cap off: solves independent of the CPU load\n' >>"$scenario"
 ip netns exec "$ns" "$src/tools/launch.sh" --build "$build" --scenario "$scenario" --scheme man \
-  --mode lockstep --lcm-url "$url" --out "$tmp/run" --quiet >"$tmp/launch.out" 2>&1 ||
+  --mode lockstep --lcm-url "$url" --out "$tmp/run" --keep-key --quiet >"$tmp/launch.out" 2>&1 ||
   { echo "FAIL: launch.sh"; tail -20 "$tmp/launch.out"; exit 1; }
 [ -f "$tmp/run/events.lcmlog" ] || { echo "FAIL: no event log"; ls "$tmp/run"; exit 1; }
 "$check" --log "$tmp/run/events.lcmlog" --scenario "$scenario" --scheme man \

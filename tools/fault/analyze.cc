@@ -133,6 +133,7 @@ class Analyzer {
   }
 
   void OnCommand(const wire::JointCommandView& c, double tr) {
+    if ((c.flags & wire::kCommandFlagHello) != 0) return;  // an announcement: no torque (docs/SECURITY.md)
     last_cmd_recv_ = tr;
     auto it = sessions_.find(c.session_id);
     if (it == sessions_.end()) it = NewSession(c, tr);
