@@ -217,12 +217,21 @@ void RunDirect(const Plan& plan, const SimSettings& s, control::Controller& ctl,
   Progress progress{s, metrics, SteadyClock::now()};
   const auto t0 = SteadyClock::now();
   int32_t flags = 0;
-  // The controller's hello first (its challenge), as over LCM: the plant's states echo it.
+  // As over LCM (the memq path): the plant publishes state 0 before it has heard the controller;
+  // the controller rejects it (it answers no challenge) and announces its challenge with a hello;
+  // the plant re-publishes state 0 with the challenge, and the run starts (docs/SECURITY.md).
+  plant::FillState(plant, filter, 0, flags, s.measure_timing ? WallUs() : 0, 0, state);
+  log.Write(state_ch, state, s.measure_timing ? state.publish_wall_utime : state.utime);
+  metrics.OnState(wire::ViewOf(state), 0);
+  if (node.OnMessage(state) != control::StateEvent::kRejected || !node.receiver().last_wrong_challenge()) {
+    throw std::logic_error("controller accepted a state that answers no challenge");
+  }
   node.Hello(nullptr);
-  log.Write(cmd_ch, node.hello_msg(), 0);
+  log.Write(cmd_ch, node.hello_msg(), stamp(state.utime));
   if (filter.Offer(wire::ViewOf(node.hello_msg()), plant.time()) != plant::RejectReason::kNone) {
     throw std::logic_error("plant rejected the controller's hello");
   }
+  flags |= lvi::joint_state_t::FLAG_REPUBLISHED;
   for (int64_t k = 0;; ++k) {
     plant::FillState(plant, filter, k, flags, s.measure_timing ? WallUs() : 0, 0, state);
     log.Write(state_ch, state, s.measure_timing ? state.publish_wall_utime : state.utime);

@@ -197,7 +197,7 @@ TEST_F(MemqTest, RepublishedStatesDoNotChangeTheRun) {
   };
   const auto a = essential(ReadLog(calm.event_log_path));
   const auto b = essential(ReadLog(storm.event_log_path));
-  ASSERT_EQ(a.size(), 3u * 300u + 1u + 2u);  // + the hello and state 0 re-published answering it
+  ASSERT_EQ(a.size(), 3u * 300u + 1u);  // (the hello and state 0's re-publication are not essential)
   // States differ only in flags (FLAG_COMMAND_REJECTED after a dropped duplicate) and wall
   // time, so compare the physics fields of states and the full commands.
   ASSERT_EQ(a.size(), b.size());

@@ -69,7 +69,7 @@ TEST_F(SimReplayTest, TwoRunsWithoutTimingGiveByteIdenticalLogsAndCsv) {
   // 10.5 s at 1 kHz: the controller's hello, 10500 states answered + the final state, 3
   // messages per tick.
   EXPECT_EQ(a.ticks, 10500);
-  EXPECT_EQ(ReadLog(Path("a.lcmlog")).size(), 3u * 10500u + 2u);
+  EXPECT_EQ(ReadLog(Path("a.lcmlog")).size(), 3u * 10500u + 3u);  // + state 0 before the hello
   nlohmann::json ja = a.summary, jb = b.summary;
   ja.erase("sim");
   jb.erase("sim");
@@ -85,7 +85,7 @@ TEST_P(SimReplaySchemeTest, ReplayedStatesGiveBitIdenticalCommands) {
   s.event_log_path = Path("run.lcmlog");
   const SimResult run = RunSim(Paper(GetParam()), s);
   const std::vector<Event> events = ReadLog(s.event_log_path);
-  ASSERT_EQ(events.size(), static_cast<size_t>(3 * run.ticks + 2));  // + the hello
+  ASSERT_EQ(events.size(), static_cast<size_t>(3 * run.ticks + 3));  // + state 0, the hello, state 0 again
 
   control::Controller fresh(Paper(GetParam()));
   const ReplayResult r = Replay(events, fresh);
