@@ -78,7 +78,7 @@ LoopCounters RunLoop(PlantLcmAdapter& adapter, Pump&& pump, BulletPlant& plant,
       adapter.set_now(now);
       if (!adapter.answered()) {
         const double remaining = settings.republish_timeout - (now - t_pub);
-        if (remaining <= 0.0) {
+        if (remaining <= 0.0 || adapter.TakeChallengeChanged()) {
           Publish(adapter, plant, seq, flags | lvi::joint_state_t::FLAG_REPUBLISHED, c);
           ++c.republished;
           t_pub = MonoNow();
@@ -208,6 +208,7 @@ std::string CountersJson(const LoopCounters& c, LoopMode mode) {
   j["watchdog_trips"] = c.filter.watchdog_trips;
   if (c.has_transport) j["transport"] = transport::CountersJson(c.transport);
   j["sessions"] = c.filter.sessions;
+  j["hellos"] = c.filter.hellos;
   j["wall_seconds"] = c.wall_seconds;
   j["sim_seconds"] = c.sim_seconds;
   j["realtime_factor"] = c.wall_seconds > 0.0 ? c.sim_seconds / c.wall_seconds : 0.0;

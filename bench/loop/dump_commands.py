@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Prints every joint_command_t in an LCM event log as one line: utime seq state_seq and the
 torques as exact hex doubles (float.hex), so two runs can be compared bit for bit with diff.
-The wall-clock, session and MAC fields are left out (they differ by design between runs).
+The wall-clock, session and MAC fields are left out (they differ by design between runs), and so
+are hellos (seq -1: joint_command_t.FLAG_HELLO, the controller's challenge; docs/SECURITY.md).
 Reads the log with the lvictl package (lcm's EventLog, lcm-gen's types; docs/PYTHON.md).
 
 Usage: bench/loop/dump_commands.py events.lcmlog [CHANNEL]   (default LVI_COMMAND)
@@ -24,6 +25,8 @@ def main():
         c = ev.message
         if ev.channel != channel or type(c).__name__ != "joint_command_t":
             continue
+        if c.seq < 0:
+            continue  # a hello, not a command
         print(c.utime, c.seq, c.state_seq, " ".join(float.hex(t) for t in c.tau))
     return 0
 
