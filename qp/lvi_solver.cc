@@ -17,9 +17,11 @@
 //      (dependency check by pivoted QR before a bound is added), Bland's rule after a
 //      degenerate step, the just-freed bound never re-added at zero step. Finite; every
 //      iterate is feasible, so a stop by the time cap returns a feasible point.
-//   (Settings::active_set = false: the paper's 94LVI projection-contraction method only.)
+//   The paper's methods are ProjectionSolver (pc_solver.cc) and NetworkSolver (lvi_network.cc);
+//   this file has no copy of either.
 #include "common/clock/clock.h"
 #include "qp/lvi_solver.h"
+#include "qp/certificate.h"
 
 #include <algorithm>
 #include <chrono>
@@ -140,26 +142,6 @@ void ApplyReflector(const double* a, int rows, int ld, const double* tau, int j,
 
 }  // namespace
 
-const char* ToString(Status status) {
-  switch (status) {
-    case Status::kSolved: return "solved";
-    case Status::kInaccurate: return "inaccurate";
-    case Status::kInfeasible: return "infeasible";
-    case Status::kMaxIterations: return "max_iterations";
-    case Status::kInvalidInput: return "invalid_input";
-  }
-  return "unknown";
-}
-
-const char* ToString(Method method) {
-  switch (method) {
-    case Method::kDiscrete: return "discrete";
-    case Method::kNetwork: return "network";
-    case Method::kProjection: return "projection";
-  }
-  return "unknown";
-}
-
 LviSolver::LviSolver(int n, int m, const Settings& settings) : n_(n), m_(m), settings_(settings) {
   if (n < 1) throw std::invalid_argument("LviSolver: expected n >= 1, got " + std::to_string(n));
   if (m < 0) throw std::invalid_argument("LviSolver: expected m >= 0, got " + std::to_string(m));
@@ -172,8 +154,6 @@ LviSolver::LviSolver(int n, int m, const Settings& settings) : n_(n), m_(m), set
   if (settings.max_iterations < 1)
     throw std::invalid_argument("LviSolver: expected max_iterations >= 1, got " +
                                 std::to_string(settings.max_iterations));
-  if (settings.method == Method::kProjection)
-    throw std::invalid_argument("LviSolver: method projection is qp::PcSolver / qp::QpSolver");
   if (settings.network_substeps < 1)
     throw std::invalid_argument("LviSolver: expected network_substeps >= 1, got " +
                                 std::to_string(settings.network_substeps));
@@ -191,9 +171,6 @@ LviSolver::LviSolver(int n, int m, const Settings& settings) : n_(n), m_(m), set
 
 LviSolver::LviSolver(int n, int m, int r, const Settings& settings) : LviSolver(n, m, settings) {
   if (r < 0) throw std::invalid_argument("LviSolver: expected r >= 0, got " + std::to_string(r));
-  if (r > 0 && settings.method == Method::kNetwork)
-    throw std::invalid_argument("LviSolver: method network does not take inequality rows (r = " +
-                                std::to_string(r) + "); use discrete or projection");
   r_ = r;
   lambda_.setZero(r);
   if (r > 0) {
@@ -250,28 +227,15 @@ bool LviSolver::FastRows(const QpProblem& qp, double* solve_us) {
   if (ri.status != Status::kSolved) return false;
   const Eigen::VectorXd& x = red.x();
   const Eigen::VectorXd& y = red.y();
-  // The original QP's KKT conditions beyond the reduced QP's: inactive rows met (primal test
-  // of Residual(): tolerance + tolerance_rel * scale) and the active rows' multipliers signed.
-  double lmax = 0.0;
-  for (int e = 0; e < act; ++e) lmax = std::max(lmax, std::abs(y[m + e]));
-  const double ltol = settings_.tolerance + settings_.tolerance_rel * lmax;
-  for (int e = 0; e < act; ++e)
-    if (row_state_[row_of_[e]] * y[m + e] > ltol) return false;  // lower: lambda >= 0, upper <= 0
-  for (int k = 0; k < r; ++k) {
-    if (row_state_[k] != 0) continue;
-    double ax = 0.0;
-    for (int j = 0; j < n; ++j) ax += qp.A(k, j) * x[j];
-    const double lo = qp.a_lower[k], hi = qp.a_upper[k];
-    const double scale = std::max(std::abs(ax), std::max(std::isfinite(lo) ? std::abs(lo) : 0.0,
-                                                         std::isfinite(hi) ? std::abs(hi) : 0.0));
-    const double tol = settings_.tolerance + settings_.tolerance_rel * scale;
-    if (ax < lo - tol || ax > hi + tol) return false;
-  }
-  info_ = ri;
-  x_ = x;
-  y_ = y.head(m);
+  // Accepted only if (x, y, lambda) pass the certificate on the original QP (its inactive
+  // rows met, the active rows' multipliers signed; absent limits never count): then it is the
+  // QP's KKT point. Else the lifted solve decides.
   lambda_.setZero();
   for (int e = 0; e < act; ++e) lambda_[row_of_[e]] = y[m + e];
+  y_ = y.head(m);
+  if (!Certify(qp, x, y_, lambda_, settings_.tolerance, settings_.tolerance_rel).ok) return false;
+  info_ = ri;
+  x_ = x;
   xdot_.setZero();
   return true;
 }
@@ -341,8 +305,6 @@ void LviSolver::Workspace::Resize(int n, int m) {
   perm.assign(std::max(nn, mm) + 1, 0);
   qperm.assign(std::max(nn, mm) + 1, 0);
   no_release.assign(nn, 0);
-  net_u.assign(nn + mm, 0.0);
-  net_du.assign(nn + mm, 0.0);
 }
 
 const Eigen::VectorXd& LviSolver::x() const { return x_; }
@@ -353,7 +315,6 @@ const Info& LviSolver::info() const { return info_; }
 void LviSolver::Reset() {
   have_warm_ = false;
   prev_infeasible_ = false;
-  net_init_ = false;
   std::fill(w_.prev_state.begin(), w_.prev_state.end(), 0);
   x_.setZero();
   y_.setZero();
@@ -396,15 +357,11 @@ const Info& LviSolver::SolveImpl(const QpProblem& qp, const QpDerivative* dqp) {
     time_checks_ = 0;
     qp_ = &qp;
     for (int k = 0; k < m_; ++k) w_.target[k] = qp.d[k];
-    if (settings_.method == Method::kNetwork) {
-      SolveNetwork(qp);
-    } else {
-      SolveDiscrete(qp);
-      xdot_.setZero();
-      if (dqp != nullptr && (info_.status == Status::kSolved ||
-                             info_.status == Status::kInaccurate)) {
-        if (!KktSolveDerivative(*dqp)) xdot_.setZero();
-      }
+    SolveDiscrete(qp);
+    xdot_.setZero();
+    if (dqp != nullptr && (info_.status == Status::kSolved ||
+                           info_.status == Status::kInaccurate)) {
+      if (!KktSolveDerivative(*dqp)) xdot_.setZero();
     }
     qp_ = nullptr;
   }
@@ -699,43 +656,6 @@ int LviSolver::RankOfFree() {
   }
   if (nf == 0) return 0;
   return PivotedQr(w_.qa.data(), m, nf, m, kDependencyTolerance, w_.tau.data(), w_.qperm.data());
-}
-
-// One 94LVI projection-contraction step on u = [xs; ys] (scaled problem):
-//   e = u - P_Omega(u - (M u + q)),  u <- u - (|e|^2 / |(I + M')e|^2) (I + M') e.
-void LviSolver::ProjectionStep() {
-  const int n = n_, m = m_;
-  for (int i = 0; i < n; ++i) {
-    double g = w_.bs[i];
-    for (int j = 0; j < n; ++j) g += w_.ws[i * n + j] * w_.xs[j];
-    for (int k = 0; k < m; ++k) g -= w_.js[k * n + i] * w_.ys[k];
-    w_.ex[i] = w_.xs[i] - Clamp(w_.xs[i] - g, w_.lo[i], w_.hi[i]);
-  }
-  for (int k = 0; k < m; ++k) {
-    double g = -w_.ds[k];
-    for (int j = 0; j < n; ++j) g += w_.js[k * n + j] * w_.xs[j];
-    w_.ey[k] = g;
-  }
-  double ee = 0.0, hh = 0.0;
-  for (int i = 0; i < n; ++i) {
-    double h = w_.ex[i];
-    for (int j = 0; j < n; ++j) h += w_.ws[j * n + i] * w_.ex[j];
-    for (int k = 0; k < m; ++k) h += w_.js[k * n + i] * w_.ey[k];
-    w_.gx[i] = h;
-    ee += w_.ex[i] * w_.ex[i];
-    hh += h * h;
-  }
-  for (int k = 0; k < m; ++k) {
-    double h = w_.ey[k];
-    for (int j = 0; j < n; ++j) h -= w_.js[k * n + j] * w_.ex[j];
-    w_.gy[k] = h;
-    ee += w_.ey[k] * w_.ey[k];
-    hh += h * h;
-  }
-  if (!(hh > 0.0)) return;
-  const double step = ee / hh;
-  for (int i = 0; i < n; ++i) w_.xs[i] -= step * w_.gx[i];
-  for (int k = 0; k < m; ++k) w_.ys[k] -= step * w_.gy[k];
 }
 
 // Phase 1: min 1/2 |A x - d|_2^2 over the box, A = J D (original rows, scaled columns), by a
@@ -1044,10 +964,6 @@ void LviSolver::SolveDiscrete(const QpProblem& qp) {
   ScaleProblem(qp);
   const bool warm = settings_.warm_start && have_warm_;
   have_warm_ = true;
-  if (!settings_.active_set) {
-    SolveProjection(qp, warm);
-    return;
-  }
   StartActiveSet(warm);
   DiscreteRun run;
   RunPhases(warm, &run);
@@ -1214,132 +1130,6 @@ void LviSolver::SetStatus(bool accepted, bool infeasible) {
   } else {
     info_.status = Status::kMaxIterations;
   }
-}
-
-// Settings::active_set = false: the paper's 94LVI projection-contraction method, from the
-// warm point (or 0), until accepted, max_iterations or the time cap. An infeasible QP is
-// detected first by phase 1 and answered with its box least-squares point.
-void LviSolver::SolveProjection(const QpProblem& qp, bool warm) {
-  (void)qp;
-  const int n = n_, m = m_;
-  info_.phase = 3;
-  int iters = 0;
-  for (int i = 0; i < n; ++i) w_.xls[i] = warm ? x_[i] / w_.dscale[i] : 0.0;
-  const int feasible = m > 0 ? BoxLeastSquares(&iters) : 1;
-  if (feasible == 0) {
-    for (int i = 0; i < n; ++i) w_.xs[i] = w_.xls[i];
-    std::fill(w_.ys.begin(), w_.ys.end(), 0.0);
-  } else {
-    for (int i = 0; i < n; ++i) w_.xs[i] = Clamp(warm ? x_[i] / w_.dscale[i] : 0.0, w_.lo[i], w_.hi[i]);
-    for (int k = 0; k < m; ++k) w_.ys[k] = warm ? y_[k] / w_.rscale[k] : 0.0;
-  }
-  bool done = false;
-  double best = kInf;
-  while (feasible != 0 && iters < settings_.max_iterations) {
-    if ((iters & 15) == 0 && TimeUp()) break;
-    ProjectionStep();
-    ++iters;
-    const bool ok = Residual();
-    if (info_.relative_residual < best) {
-      best = info_.relative_residual;
-      std::copy(w_.xs.begin(), w_.xs.end(), w_.best_x.begin());
-      std::copy(w_.ys.begin(), w_.ys.end(), w_.best_y.begin());
-    }
-    if (ok) {
-      done = true;
-      break;
-    }
-  }
-  if (feasible != 0 && !done && best < kInf) {
-    for (int i = 0; i < n; ++i) w_.xs[i] = Clamp(w_.best_x[i], w_.lo[i], w_.hi[i]);
-    std::copy(w_.best_y.begin(), w_.best_y.end(), w_.ys.begin());
-  }
-  Residual();
-  for (int i = 0; i < n; ++i) x_[i] = Clamp(x_[i], w_.lo0[i], w_.hi0[i]);
-  for (int i = 0; i < n; ++i)
-    w_.prev_state[i] = w_.lo[i] == w_.hi[i] || w_.xs[i] <= w_.lo[i] ? -1 : (w_.xs[i] >= w_.hi[i] ? 1 : 0);
-  info_.iterations = iters;
-  info_.active_bounds = 0;
-  for (int i = 0; i < n; ++i) info_.active_bounds += w_.prev_state[i] != 0;
-  SetStatus(done, feasible == 0);
-}
-
-// The paper's network (30), du/dt = gamma (I + M') (P_Omega(u - (M u + q)) - u), integrated
-// by explicit Euler over network_dt_s (at least network_substeps steps, more if needed for
-// stability); u persists across calls.
-void LviSolver::SolveNetwork(const QpProblem& qp) {
-  const int n = n_, m = m_;
-  inverted_ = false;
-  for (int i = 0; i < n; ++i) {
-    w_.dscale[i] = 1.0;
-    double lo = qp.xi_lower[i], hi = qp.xi_upper[i];
-    if (lo > hi) {
-      lo = hi = 0.5 * (lo + hi);
-      inverted_ = true;
-    }
-    w_.lo[i] = w_.lo0[i] = lo;
-    w_.hi[i] = w_.hi0[i] = hi;
-  }
-  for (int k = 0; k < m; ++k) w_.rscale[k] = 1.0;
-  if (!net_init_ || !settings_.warm_start) {
-    std::fill(w_.net_u.begin(), w_.net_u.end(), 0.0);
-    net_init_ = true;
-  }
-  double* u = w_.net_u.data();
-  double* du = w_.net_du.data();
-  // Explicit Euler is stable for h gamma |I + M'| |M| < 2: take at least that many substeps
-  // (bounded by network_max_substeps), so a large gamma does not blow the network up.
-  double mnorm = 0.0;
-  for (int i = 0; i < n; ++i) {
-    double r = 0.0;
-    for (int j = 0; j < n; ++j) r += std::abs(qp.W(i, j));
-    for (int k = 0; k < m; ++k) r += std::abs(qp.J(k, i));
-    mnorm = std::max(mnorm, r);
-  }
-  for (int k = 0; k < m; ++k) {
-    double r = 0.0;
-    for (int j = 0; j < n; ++j) r += std::abs(qp.J(k, j));
-    mnorm = std::max(mnorm, r);
-  }
-  const double gamma = settings_.gamma;
-  const double needed = std::ceil(settings_.network_dt_s * gamma * (1.0 + mnorm) * mnorm);
-  const int substeps = static_cast<int>(
-      std::min<double>(settings_.network_max_substeps,
-                       std::max<double>(settings_.network_substeps, needed)));
-  const double h = settings_.network_dt_s / substeps;
-  for (int s = 0; s < substeps; ++s) {
-    for (int i = 0; i < n; ++i) {
-      double g = qp.b[i];
-      for (int j = 0; j < n; ++j) g += qp.W(i, j) * u[j];
-      for (int k = 0; k < m; ++k) g -= qp.J(k, i) * u[n + k];
-      w_.ex[i] = Clamp(u[i] - g, w_.lo[i], w_.hi[i]) - u[i];  // P(u - (Mu + q)) - u, x part
-    }
-    for (int k = 0; k < m; ++k) {
-      double g = -qp.d[k];
-      for (int j = 0; j < n; ++j) g += qp.J(k, j) * u[j];
-      w_.ey[k] = -g;
-    }
-    for (int i = 0; i < n; ++i) {
-      double v = w_.ex[i];
-      for (int j = 0; j < n; ++j) v += qp.W(j, i) * w_.ex[j];
-      for (int k = 0; k < m; ++k) v += qp.J(k, i) * w_.ey[k];
-      du[i] = gamma * v;
-    }
-    for (int k = 0; k < m; ++k) {
-      double v = w_.ey[k];
-      for (int j = 0; j < n; ++j) v -= qp.J(k, j) * w_.ex[j];
-      du[n + k] = gamma * v;
-    }
-    for (int i = 0; i < n + m; ++i) u[i] += h * du[i];
-  }
-  for (int i = 0; i < n; ++i) {
-    w_.xs[i] = u[i];
-    xdot_[i] = du[i];
-  }
-  for (int k = 0; k < m; ++k) w_.ys[k] = u[n + k];
-  const bool ok = Residual();
-  info_.iterations = substeps;
-  SetStatus(ok, false);
 }
 
 }  // namespace lvi::qp

@@ -21,30 +21,15 @@
 #include <Eigen/Core>
 
 #include "qp/qp_problem.h"
+#include "qp/status.h"
 #include "qp/row_lift.h"
 #include "qp/schemes.h"
 
 namespace lvi::qp {
 
-enum class Status {
-  kSolved,         // KKT conditions met: primal and stationarity residuals within eps_abs + eps_rel * scale
-  kInaccurate,     // not accepted (time cap, phase budget or round-off), relative residual <= inaccurate_tolerance
-  kInfeasible,     // J x = d cannot be met inside the box (or an inverted box); best effort returned
-  kMaxIterations,  // stopped early, relative residual above inaccurate_tolerance (x still inside the box)
-  kInvalidInput,   // NaN/Inf or inconsistent sizes; no iteration was made
-};
-const char* ToString(Status status);  // "solved", "inaccurate", "infeasible", "max_iterations", "invalid_input"
-
-enum class Method {
-  kDiscrete,   // active-set method with Cholesky KKT solves (default; LviSolver)
-  kNetwork,    // the paper's network (30); LviSolver: QP held over network_dt_s per call;
-               // qp::QpSolver / qp::LviNetwork: against the QP interpolated between ticks
-  kProjection, // the paper's inversion-free iteration: qp::PcSolver (not LviSolver)
-};
-const char* ToString(Method method);  // "discrete", "network", "projection"
-
 struct Settings {
-  Method method = Method::kDiscrete;
+  // The method MakeSolver (solver.h) builds; LviSolver itself is the active-set method only.
+  Method method = Method::kActiveSet;
   // Acceptance (one scale-aware test, as OSQP / ProxQP), in the original variables:
   //   primal:       max(|J x - d|_inf, box violation) <= tolerance + tolerance_rel * max(|J x|, |d|)
   //   stationarity: |x - P_box(x - nu)|_inf          <= tolerance + tolerance_rel * max(|W x|, |b|, |J'y|)
@@ -66,31 +51,17 @@ struct Settings {
   int network_max_substeps = 100000;   // upper bound on the stability-driven substep count
   double network_settle_time_s = 0.0;    // qp::LviNetwork only: start-up settling, s (lvi_network.h)
   bool network_scaling = false;        // qp::LviNetwork only: run (30) on the Jacobi-scaled LVI
-  // Discrete method ingredients (each can be switched off to measure it, docs/SOLVER.md):
+  // Active-set method ingredients (docs/SOLVER.md):
   bool scaling = true;        // Jacobi scaling D = diag(W)^-1/2 of x and unit rows of J
-  bool active_set = true;     // active-set phases (off: 94LVI projection-contraction only)
   int active_set_steps = 12;  // primal-dual active-set (KKT) solves before the exact fallback
   double rank_tolerance = 1e-10;  // KKT solve: pivoted-QR rank decision, relative to the first
                                   // pivot (dependency checks and phase 1 use 1e-13)
-};
-
-struct Info {
-  Status status = Status::kInvalidInput;
-  int iterations = 0;
-  double primal_residual = 0.0;   // ||Jx - d||_inf and box violation
-  double dual_residual = 0.0;     // stationarity of the LVI
-  double kkt_residual = 0.0;      // ||u - P_Omega(u - (Mu + q))||_inf (absolute)
-  double relative_residual = 0.0; // max(primal / (1 + max(|Jx|,|d|)), dual / (1 + max(|Wx|,|b|,|J'y|)))
-  double solve_us = 0.0;          // wall time of the call (with rows: of the solves inside it)
-  int kkt_solves = 0;             // exact active-set KKT solves (included in iterations)
-  int active_bounds = 0;          // bounds active at the returned solution
-  int phase = 0;                  // last phase run: 0 primal-dual active set, 1 box least squares,
-                                  // 2 primal active set, 3 projection (active_set off)
-  bool time_capped = false;       // the time cap stopped this solve
-  // Inequality rows (r > 0 only; their residuals are part of primal/dual/kkt above, which are
-  // those of the lifted QP, row_lift.h):
-  int active_rows = 0;            // rows with a nonzero multiplier at the returned solution
-  double row_violation = 0.0;     // max_k max(a-_k - A_k x, A_k x - a+_k, 0) at the returned x
+  // A lower limit above its upper one (box or row): true = kInvalidInput (the library's
+  // contract); false = the variable is fixed at the midpoint and the status is kInfeasible
+  // (the controller's choice: a joint past its limit, which the soft task then relaxes).
+  bool inverted_limits_invalid = true;
+  // ActiveSetSolver: outer proximal steps for a semidefinite W (docs/SOLVER.md), at most.
+  int proximal_max_iterations = 50;
 };
 
 // Iterations: one 94LVI projection step or one active-set KKT solve counts as one.
@@ -157,8 +128,6 @@ class LviSolver {
   void FallBackToBestPoint(const DiscreteRun& run);
   void FinishDiscrete(DiscreteRun* run);
   void SetStatus(bool accepted, bool infeasible);
-  void SolveProjection(const QpProblem& qp, bool warm);
-  void SolveNetwork(const QpProblem& qp);
   void ScaleProblem(const QpProblem& qp);
   bool KktFactor();     // reduced KKT on state_'s free set (rank-revealing); false if W_FF singular
   void KktBackSolve();  // with the factors: rhs_f_/rhs_m_ -> tvec_ (x free), rhs_m_ (y)
@@ -235,8 +204,6 @@ class LviSolver {
     std::vector<char> no_release;  // n    bounds not to free again until a positive step
     int nfree = 0;               // free variables in the last factorisation
     int rank = 0;                // numerical rank of X in the last factorisation
-    // Network state u = [x; y] (unscaled), persists across calls in kNetwork.
-    std::vector<double> net_u, net_du;  // n + m
   };
   Workspace w_;
   double ptol_ = 0.0, dtol_ = 0.0;  // the last Residual()'s primal / stationarity tolerances
@@ -245,7 +212,6 @@ class LviSolver {
   bool inverted_ = false;           // this QP has an inverted box (xi-_i > xi+_i)
   double cpu_start_ns_ = -1.0;      // thread CPU time at the first cap check of this solve, ns
   int time_checks_ = 0;
-  bool net_init_ = false;           // kNetwork: net_u holds a state
 };
 
 }  // namespace lvi::qp

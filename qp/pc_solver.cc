@@ -17,17 +17,6 @@ double Clamp(double v, double lo, double hi) { return v < lo ? lo : (v > hi ? hi
 
 }  // namespace
 
-const char* ToString(PcStatus status) {
-  switch (status) {
-    case PcStatus::kSolved: return "solved";
-    case PcStatus::kInaccurate: return "inaccurate";
-    case PcStatus::kInfeasible: return "infeasible";
-    case PcStatus::kMaxIterations: return "max_iterations";
-    case PcStatus::kInvalidInput: return "invalid_input";
-  }
-  return "unknown";
-}
-
 const char* ToString(PcVariant variant) {
   switch (variant) {
     case PcVariant::k94Lvi: return "94lvi";

@@ -46,17 +46,13 @@
 
 #include "qp/qp_problem.h"
 #include "qp/row_lift.h"
+#include "qp/status.h"
 
 namespace lvi::qp {
 
-enum class PcStatus {
-  kSolved,         // residual (29) <= tolerance
-  kInaccurate,     // iteration cap reached with residual <= inaccurate_tolerance
-  kInfeasible,     // inverted box (a variable fixed at its midpoint)
-  kMaxIterations,  // iteration cap reached, residual above inaccurate_tolerance
-  kInvalidInput,   // NaN/Inf or inconsistent sizes; no iteration
-};
-const char* ToString(PcStatus status);  // same names as ToString(qp::Status)
+// The library's one Status and Info (status.h); the old names stay as aliases.
+using PcStatus = Status;
+using PcInfo = Info;
 
 enum class PcVariant { k94Lvi, kHeAdaptive };
 const char* ToString(PcVariant variant);  // "94lvi", "he_adaptive"
@@ -74,16 +70,6 @@ struct PcSettings {
   double beta_grow = 1.5;
   double beta0 = 1.0;
   double relaxation = 1.8;            // in (0, 2)
-};
-
-struct PcInfo {
-  PcStatus status = PcStatus::kInvalidInput;
-  int iterations = 0;        // projection-contraction steps
-  int matvecs = 0;           // products with M or M' (the cost measure; includes beta trials)
-  double primal_residual = 0.0;  // ||Jx - d||_inf and box violation
-  double dual_residual = 0.0;    // x part of (29)
-  double kkt_residual = 0.0;     // (29), infinity norm, original variables
-  int active_bounds = 0;
 };
 
 class PcSolver {

@@ -33,7 +33,7 @@ struct QpProblem {
   int m() const { return static_cast<int>(d.size()); }
   int r() const { return static_cast<int>(a_lower.size()); }
 
-  Eigen::MatrixXd W;         // n x n, symmetric positive definite
+  Eigen::MatrixXd W;         // n x n, symmetric positive semidefinite
   Eigen::VectorXd b;         // n
   Eigen::MatrixXd J;         // m x n
   Eigen::VectorXd d;         // m
@@ -74,7 +74,7 @@ struct QpDerivative {
 };
 
 // The input check every solver applies before it iterates (LviSolver, PcSolver, LviNetwork):
-// sizes (n, m); W, b, J, d finite; W's diagonal positive (W positive definite is assumed, its
+// sizes (n, m); W, b, J, d finite; W's diagonal >= 0 (W positive semidefinite is assumed, its
 // diagonal is checked); bounds not NaN, xi_lower != +inf and xi_upper != -inf (an infinite bound
 // on its own side is allowed). Rows: exactly r of them (r = 0: A has no rows, a_lower and
 // a_upper are empty), A finite, a_lower/a_upper not NaN, a_lower != +inf, a_upper != -inf
@@ -90,7 +90,7 @@ inline bool QpInputOk(const QpProblem& qp, int n, int m, int r = 0) {
       return false;
     for (int j = 0; j < n; ++j)
       if (!std::isfinite(qp.W(i, j))) return false;
-    if (!(qp.W(i, i) > 0.0)) return false;
+    if (!(qp.W(i, i) >= 0.0)) return false;
   }
   for (int k = 0; k < m; ++k) {
     if (!std::isfinite(qp.d[k])) return false;
@@ -110,12 +110,13 @@ inline bool QpInputOk(const QpProblem& qp, int n, int m, int r = 0) {
 }
 
 // The Jacobi scaling every solver runs in (LviSolver, PcSolver, LviNetwork; one definition):
-// x = D xs with D = diag(W)^-1/2 (so the scaled W has a unit diagonal and the box stays a box),
+// x = D xs with D = diag(W)^-1/2 (D_i = 1 where W_ii = 0, semidefinite W; so the scaled W has a unit diagonal and the box stays a box),
 // and each row k of J D scaled by R_k to unit norm (R_k = 1 for a zero row). enabled = false:
 // D = R = 1. dscale has n entries, rscale m; heap-free. Assumes QpInputOk(qp).
 inline void JacobiScaling(const QpProblem& qp, bool enabled, double* dscale, double* rscale) {
   const int n = qp.n(), m = qp.m();
-  for (int i = 0; i < n; ++i) dscale[i] = enabled ? 1.0 / std::sqrt(qp.W(i, i)) : 1.0;
+  for (int i = 0; i < n; ++i)
+    dscale[i] = enabled && qp.W(i, i) > 0.0 ? 1.0 / std::sqrt(qp.W(i, i)) : 1.0;
   for (int k = 0; k < m; ++k) {
     double s = 0.0;
     for (int j = 0; j < n; ++j) {

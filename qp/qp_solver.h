@@ -1,22 +1,18 @@
 #pragma once
-// The controller's QP solver: one interface over the three methods of Settings::method
-// (scenario key [solver] method), with LviSolver's Solve / x / y / xdot / info / Reset.
+// The controller's QP solver: the solver of Settings::method (scenario key [solver] method),
+// built once by MakeSolver (solver.h) and used through the one Solver interface; no switch on
+// the method here.
 //
-//   kDiscrete    "discrete" (default): LviSolver, the primal-dual active-set (semismooth
-//                Newton) method on the LVI's projection equation with exact KKT solves by
-//                Cholesky factorisation, safeguarded; xdot from the differentiated KKT system.
-//                Not the paper's solver; it solves the paper's LVI (28) exactly.
-//   kProjection  "projection": PcSolver (pc_solver.h), the paper's discrete-time primal-dual
-//                LVI iteration, inversion-free (matrix-vector products and the projection onto
-//                Omega only); xdot from the same iteration on the differentiated KKT system.
-//   kNetwork     "network": LviNetwork (lvi_network.h), the paper's network (30) integrated
-//                over each tick (network_dt_s, the controller sets 1 / rate_hz) against the QP
-//                interpolated between ticks; xdot is the network's own dx/dt.
+//   kActiveSet   "active_set" (default): ActiveSetSolver (active_set_solver.h).
+//   kProjection  "projection": ProjectionSolver (projection_solver.h), the paper's
+//                discrete-time primal-dual LVI iteration, inversion-free.
+//   kNetwork     "network": NetworkSolver (network_solver.h), the paper's network (30)
+//                integrated over each tick (network_dt_s, the controller sets 1 / rate_hz).
 //
-// Info is LviSolver's: iterations = projection steps of the solution plus those of the
-// derivative system (kProjection), Euler substeps (kNetwork); kkt_solves = 0 for both.
-// solve_us is the wall time of the call (the only clock reading; it does not affect x).
-// No heap allocation in Solve; deterministic.
+// Every answer is certified (certificate.h) before it is kSolved. No heap allocation in
+// Solve; deterministic (the time caps aside, docs/SOLVER.md).
+
+#include <memory>
 
 #include <Eigen/Core>
 
@@ -25,53 +21,41 @@
 #include "qp/pc_solver.h"
 #include "qp/qp_problem.h"
 #include "qp/schemes.h"
+#include "qp/solver.h"
 
 namespace lvi::qp {
 
+// The per-method settings from the controller's one Settings.
 PcSettings MakePcSettings(const Settings& s);
 NetworkSettings MakeNetworkSettings(const Settings& s);
-Status ToStatus(PcStatus status);
 
 class QpSolver {
  public:
   QpSolver(int n, int m, const Settings& settings = Settings());
-  // With r inequality rows (QpProblem::A; r = 0 is the constructor above): kDiscrete and
-  // kProjection take them (lifted, row_lift.h); kNetwork throws std::invalid_argument.
+  // With r inequality rows (QpProblem::A): active_set and projection take them; network
+  // throws std::invalid_argument.
   QpSolver(int n, int m, int r, const Settings& settings);
-  const Info& Solve(const QpProblem& qp);
-  // Velocity-level schemes: also xdot (see the method list above).
-  const Info& Solve(const QpProblem& qp, const QpDerivative& dqp);
-  const Eigen::VectorXd& x() const;
-  const Eigen::VectorXd& y() const;
-  const Eigen::VectorXd& xdot() const;
-  const Eigen::VectorXd& lambda() const;  // r: the rows' multipliers (kDiscrete, kProjection)
-  const Info& info() const { return info_; }
-  // Forget everything (warm starts, the network's state).
-  void Reset();
-  // After a tick the controller could not use: drop the warm start of kDiscrete/kProjection;
+  const Info& Solve(const QpProblem& qp) { return solver_->Solve(qp); }
+  const Info& Solve(const QpProblem& qp, const QpDerivative& dqp) { return solver_->Solve(qp, dqp); }
+  const Eigen::VectorXd& x() const { return solver_->x(); }
+  const Eigen::VectorXd& y() const { return solver_->y(); }
+  const Eigen::VectorXd& xdot() const { return solver_->xdot(); }
+  const Eigen::VectorXd& lambda() const { return solver_->lambda(); }
+  const Info& info() const { return solver_->info(); }
+  void Reset() { solver_->Reset(); }
+  // After a tick the controller could not use: drop the warm start of active_set/projection;
   // the network keeps its state (a continuous system does not restart from zero).
-  void ResetAfterFailure();
+  void ResetAfterFailure() { solver_->ResetAfterFailure(); }
   Method method() const { return settings_.method; }
   const Settings& settings() const { return settings_; }
-  // Derivative-system iterations of the last kProjection Solve(qp, dqp), and how many of
-  // those solves since construction / Reset did not converge (xdot = 0 then).
-  int last_derivative_iterations() const { return last_dit_; }
-  long derivative_failures() const { return dfail_; }
-  int r() const { return r_; }
+  int last_derivative_iterations() const { return solver_->last_derivative_iterations(); }
+  long derivative_failures() const { return solver_->derivative_failures(); }
+  int r() const { return solver_->r(); }
+  Solver& solver() { return *solver_; }
 
  private:
-  const Info& SolveImpl(const QpProblem& qp, const QpDerivative* dqp);
-  void FromPc(const PcInfo& pi);
-
   Settings settings_;
-  int r_ = 0;
-  LviSolver lvi_;
-  PcSolver pc_;
-  LviNetwork net_;
-  Info info_;
-  Eigen::VectorXd g_, h_;
-  int last_dit_ = 0;
-  long dfail_ = 0;
+  std::unique_ptr<Solver> solver_;
 };
 
 }  // namespace lvi::qp

@@ -15,10 +15,18 @@ double TaskScale(const QpProblem& qp) {
   return (jj > 0.0 && tr_w > 0.0) ? jj / tr_w : 1.0;
 }
 
-// The relaxation stages use the discrete method whatever the scenario's (its infeasibility
+// The relaxation stages use the active-set method whatever the scenario's (its infeasibility
 // decision and m = 0 support are what the stages rely on).
-Settings DiscreteSettings(Settings s) {
-  s.method = Method::kDiscrete;
+Settings ActiveSetSettings(Settings s) {
+  s.method = Method::kActiveSet;
+  s.inverted_limits_invalid = false;
+  return s;
+}
+
+// The scheme's solver: a joint past its limit gives an inverted box, which the soft task
+// relaxes; so the exact solve reports it kInfeasible (midpoint), not kInvalidInput.
+Settings ExactSettings(Settings s) {
+  s.inverted_limits_invalid = false;
   return s;
 }
 
@@ -71,9 +79,9 @@ SoftTaskSolver::SoftTaskSolver(int n, int m, int r, const Settings& settings,
       m_(m),
       rows_(r),
       soft_(soft),
-      exact_(n, m, r, settings),
-      stage1_(n, 0, r, DiscreteSettings(settings)),
-      stage2_(n, m, r, Stage2Settings(DiscreteSettings(settings), soft_.stage2_max_iterations)),
+      exact_(n, m, r, ExactSettings(settings)),
+      stage1_(n, 0, r, ActiveSetSettings(settings)),
+      stage2_(n, m, r, Stage2Settings(ActiveSetSettings(settings), soft_.stage2_max_iterations)),
       qp1_(n, 0, r),
       qp2_(n, m, r),
       dqp1_(n, 0, r),
@@ -189,12 +197,12 @@ const SoftTaskInfo& SoftTaskSolver::SolveImpl(const QpProblem& qp, const QpDeriv
   x_ = exact_.x();
   xdot_ = exact_.xdot();
   info_.usable = e.status == Status::kSolved || e.status == Status::kInaccurate;
-  // Infeasibility relaxes. The discrete method decides it exactly; the projection method and
+  // Infeasibility relaxes. The active-set method decides it exactly; the projection method and
   // the network cannot (an infeasible QP ends at their iteration cap), so for them a capped
-  // solve is handed to the relaxation too, whose stage 1 (discrete) then decides: a feasible
+  // solve is handed to the relaxation too, whose stage 1 (active set) then decides: a feasible
   // QP comes back as its exact solution (task residual ~0), an infeasible one relaxed. Bad
-  // input, and a capped discrete solve, stay failures of the solve.
-  const bool undecided = e.status == Status::kMaxIterations && exact_.method() != Method::kDiscrete;
+  // input, and a capped active-set solve, stay failures of the solve.
+  const bool undecided = e.status == Status::kMaxIterations && exact_.method() != Method::kActiveSet;
   if ((e.status == Status::kInfeasible || undecided) && soft_.enabled) Relax(qp, dqp);
   return info_;
 }

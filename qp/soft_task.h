@@ -53,6 +53,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "qp/lvi_solver.h"
+#include "qp/active_set_solver.h"
 #include "qp/qp_solver.h"
 #include "qp/qp_problem.h"
 #include "qp/schemes.h"
@@ -143,7 +144,7 @@ class SoftTaskSolver {
   int n_, m_, rows_ = 0;
   SoftTaskSettings soft_;
   QpSolver exact_;
-  LviSolver stage1_, stage2_;
+  ActiveSetSolver stage1_, stage2_;
   QpProblem qp1_, qp2_;
   QpDerivative dqp1_, dqp2_;
   double Epsilon(const QpProblem& qp);  // eps of this tick (see SoftTaskSettings)

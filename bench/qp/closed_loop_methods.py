@@ -66,7 +66,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--sim", required=True)
     ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--methods", nargs="+", default=["discrete", "projection"])
+    ap.add_argument("--methods", nargs="+", default=["active_set", "projection"])
     ap.add_argument("--scenarios", nargs="+", default=["paper", "tool"])
     ap.add_argument("--schemes", nargs="+", default=SCHEMES)
     ap.add_argument("--solver", action="append", default=[], help="extra [solver] line")
@@ -81,7 +81,7 @@ def main():
         base = open(os.path.join(root, "scenarios", sc + ".toml")).read()
         paths = {}
         for m in a.methods:
-            extra = "" if m == "discrete" else "".join(l + "\n" for l in a.solver)
+            extra = "" if m == "active_set" else "".join(l + "\n" for l in a.solver)
             path = os.path.join(tmp, f"{sc}_{m}.toml")
             with open(path, "w") as f:
                 f.write(base + f'\n[solver]\nmethod = "{m}"\n' + extra)
@@ -102,8 +102,8 @@ def main():
             continue
         med = lambda key, i: statistics.median(x[key][i] for x in ok)
         ratio = ""
-        base = results.get((sc, scheme, "discrete"))
-        if m != "discrete" and base:
+        base = results.get((sc, scheme, "active_set"))
+        if m != "active_set" and base:
             rs = [x["us"][0] / b["us"][0] for x, b in zip(runs, base) if x and b and b["us"][0] > 0]
             ratio = f"{statistics.median(rs):.1f}" if rs else ""
         comp = "/".join("yes" if x["completed"] else "no" for x in ok)

@@ -219,10 +219,9 @@ void ParseSolver(const Parser& P, const toml::table& t, Scenario& s) {
       s.solver.warm_start = P.Bool(node, full);
     } else if (key == "method") {
       const std::string m = P.String(node, full);
-      if (m == "discrete") s.solver.method = qp::Method::kDiscrete;
-      else if (m == "network") s.solver.method = qp::Method::kNetwork;
-      else if (m == "projection") s.solver.method = qp::Method::kProjection;
-      else P.Fail(full, "expected \"discrete\", \"projection\" or \"network\", got \"" + m + "\"");
+      const char* error = nullptr;
+      if (!qp::ParseMethod(m.c_str(), &s.solver.method, &error))
+        P.Fail(full, std::string(error) + ", got \"" + m + "\"");
     } else if (key == "gamma") {
       s.solver.gamma = P.Number(node, full);
       P.RequirePositive(s.solver.gamma, full);

@@ -43,10 +43,11 @@
 //             q_scale (shrinks [q_min, q_max] about its midpoint by the factor).
 //   [solver]  optional: tolerance, inaccurate_tolerance, max_iterations, time_cap_us,
 //             warm_start (bool), gamma, network_substeps, method:
-//             "discrete"   (default) active-set method with Cholesky KKT solves (qp::LviSolver)
-//             "projection" the paper's inversion-free LVI iteration (qp::PcSolver)
-//             "network"    the paper's network (30) against the moving QP (qp::LviNetwork);
+//             "active_set" (default) active-set method with exact KKT solves (qp::ActiveSetSolver)
+//             "projection" the paper's inversion-free LVI iteration (qp::ProjectionSolver)
+//             "network"    the paper's network (30) against the moving QP (qp::NetworkSolver);
 //                          its integration step network_dt is 1 / rate_hz (set by the Controller)
+//             ("discrete", the old name of active_set, is refused with a line naming it)
 //
 // Errors: unknown keys, wrong types, out-of-range values, a missing file or a TOML syntax
 // error throw ScenarioError with a one-line message that names the key, e.g.

@@ -96,7 +96,7 @@ qdd_max = [1, 2, 3, 4, 5, 6]
 [solver]
 tolerance = 1e-10
 max_iterations = 500
-method = "discrete"
+method = "active_set"
 warm_start = false
 )", "/nonexistent", "all.toml");
   EXPECT_EQ(s.urdf, LVI_SOURCE_DIR "/models/puma560/puma560.urdf");  // repo-root fallback

@@ -46,9 +46,18 @@ Scenario WithSolver(const std::string& name, const std::string& solver_toml) {
 TEST(SolverMethodTest, ScenarioSelectsTheMethod) {
   EXPECT_EQ(WithSolver("paper", "method = \"projection\"\n").solver.method, qp::Method::kProjection);
   EXPECT_EQ(WithSolver("paper", "method = \"network\"\n").solver.method, qp::Method::kNetwork);
-  EXPECT_EQ(WithSolver("paper", "method = \"discrete\"\n").solver.method, qp::Method::kDiscrete);
+  EXPECT_EQ(WithSolver("paper", "method = \"active_set\"\n").solver.method, qp::Method::kActiveSet);
+  // The old name is refused, with one line that names the new one.
+  try {
+    WithSolver("paper", "method = \"discrete\"\n");
+    FAIL() << "expected a ScenarioError";
+  } catch (const ScenarioError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("active_set"), std::string::npos) << msg;
+    EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
+  }
   EXPECT_EQ(LoadScenarioFile(std::string(LVI_SOURCE_DIR) + "/scenarios/paper.toml").solver.method,
-            qp::Method::kDiscrete);  // the default
+            qp::Method::kActiveSet);  // the default
   try {
     WithSolver("paper", "method = \"pc\"\n");
     FAIL() << "expected a ScenarioError";

@@ -188,7 +188,7 @@ struct SimRun {
 };
 
 SimRun RunScenario(const std::string& name, const std::string& scheme, const model::Model& urdf,
-                   qp::Method method = qp::Method::kDiscrete) {
+                   qp::Method method = qp::Method::kActiveSet) {
   control::Scenario sc = control::LoadScenarioFile(LVI_SOURCE_DIR "/scenarios/" + name + ".toml");
   sc.scheme = scheme;
   sc.solver.method = method;

@@ -19,3 +19,4 @@ target_compile_definitions(lvi_qp_cli_test PRIVATE LVI_QP_BIN="$<TARGET_FILE:lvi
 add_dependencies(lvi_qp_cli_test lvi_qp_tool)
 lvi_add_gtest(inequality_rows_test SOURCES inequality_rows_test.cc LIBS lvi_qp)
 lvi_add_gtest(torque_distance_rows_test SOURCES torque_distance_rows_test.cc LIBS lvi_qp lvi_model)
+lvi_add_gtest(qp_property_test SOURCES qp_property_test.cc LIBS lvi_qp)

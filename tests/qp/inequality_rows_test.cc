@@ -272,7 +272,13 @@ TEST(InequalityRowsTest, InfeasibleRowsAreReportedInfeasible) {
   inverted.a_lower[0] = 1.0;
   inverted.a_upper[0] = 0.5;
   EXPECT_EQ(LviSolver(4, 1, 2, Exact()).Solve(inverted).status, Status::kInfeasible);
-  EXPECT_EQ(QpSolver(4, 1, 2, Projection()).Solve(inverted).status, Status::kInfeasible);
+  // The library's classes: an inverted row is bad input (the library's contract), unless the
+  // caller asks for the controller's midpoint rule (inverted_limits_invalid = false).
+  EXPECT_EQ(QpSolver(4, 1, 2, Projection()).Solve(inverted).status, Status::kInvalidInput);
+  EXPECT_EQ(QpSolver(4, 1, 2, Exact()).Solve(inverted).status, Status::kInvalidInput);
+  Settings midpoint = Projection();
+  midpoint.inverted_limits_invalid = false;
+  EXPECT_EQ(QpSolver(4, 1, 2, midpoint).Solve(inverted).status, Status::kInfeasible);
 }
 
 // Degenerate rows: a row repeated (both copies active: their multipliers are not unique, x is),

@@ -12,7 +12,10 @@
 
 #include <gtest/gtest.h>
 
+#include "qp/active_set_solver.h"
 #include "qp/lvi_solver.h"
+#include "qp/network_solver.h"
+#include "qp/projection_solver.h"
 #include "qp/qp_solver.h"
 #include "qp/soft_task.h"
 #include "tests/common/no_heap.h"
@@ -31,16 +34,24 @@ TEST(LviSolverTest, SolveDoesNotAllocate) {
   KnownQp k = MakeKnownQp(rng, 6, 3, 1e3, 2, 1, 0);
   QpDerivative dqp(6, 3);
   dqp.b.setOnes();
-  LviSolver dut(6, 3), pure(6, 3, [] {
-    Settings s;
-    s.active_set = false;
+  LviSolver dut(6, 3);
+  ProjectionSolver pure(6, 3, 0, [] {
+    ProjectionSettings s;
     s.max_iterations = 50;
     return s;
-  }()), net(6, 3, [] {
-    Settings s;
-    s.method = Method::kNetwork;
-    return s;
   }());
+  NetworkSolver net(6, 3);
+  // The library's class for the default method: the certificate, the input gate's copy (limits
+  // at 1e20 are absent) and the proximal loop (semidefinite W: W's last row/column zeroed).
+  ActiveSetSolver exact(6, 3);
+  QpProblem absent = k.qp;
+  absent.xi_upper[0] = 1e20;
+  absent.xi_lower[1] = -1e30;
+  QpProblem semidefinite = k.qp;
+  semidefinite.W.row(5).setZero();
+  semidefinite.W.col(5).setZero();
+  Status prox = Status::kInvalidInput;
+  int prox_iters = 0;
   QpProblem infeasible = k.qp;
   infeasible.d *= 100.0;
   QpProblem nan = k.qp;
@@ -54,10 +65,17 @@ TEST(LviSolverTest, SolveDoesNotAllocate) {
       bad = dut.Solve(nan).status;
       pure.Solve(k.qp);
       net.Solve(k.qp);
+      exact.Solve(absent);
+      exact.Solve(absent, dqp);
+      exact.Reset();
+      prox = exact.Solve(semidefinite).status;
+      prox_iters = exact.info().proximal_iterations;
     }
   });
-  EXPECT_EQ(h.allocs, 0) << "heap allocations in 60 solves";
-  EXPECT_EQ(h.frees, 0) << "frees in 60 solves";
+  EXPECT_EQ(h.allocs, 0) << "heap allocations in 100 solves";
+  EXPECT_EQ(h.frees, 0) << "frees in 100 solves";
+  EXPECT_EQ(prox, Status::kSolved);
+  EXPECT_GT(prox_iters, 0);  // the proximal path was the one exercised
   // The paths meant to be exercised were: solved, infeasible, invalid input.
   EXPECT_EQ(first, Status::kSolved);
   EXPECT_NE(inf, Status::kSolved);

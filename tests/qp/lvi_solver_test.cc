@@ -268,9 +268,8 @@ QpProblem MovingQp(const KnownQp& base, double t) {
 TEST(LviSolverTest, WarmStartReducesIterations) {
   std::mt19937 rng(42);
   KnownQp k = MakeKnownQp(rng, 12, 4, 1e3, 3, 3, 0);
-  for (bool active_set : {true, false}) {
+  {
     Settings warm, cold;
-    warm.active_set = cold.active_set = active_set;
     warm.max_iterations = cold.max_iterations = 2000000;
     warm.time_cap_us = cold.time_cap_us = 0.0;  // the projection runs are long: no cap
     cold.warm_start = false;
@@ -284,7 +283,7 @@ TEST(LviSolverTest, WarmStartReducesIterations) {
       ic += dc.info().iterations;
       EXPECT_LE((dw.x() - dc.x()).cwiseAbs().maxCoeff(), 1e-6);
     }
-    EXPECT_LT(iw, ic) << "active_set " << active_set;
+    EXPECT_LT(iw, ic);
   }
 }
 
@@ -303,41 +302,8 @@ TEST(LviSolverTest, DeterministicBitIdentical) {
 // SolveDoesNotAllocate lives in lvi_solver_alloc_test.cc: it needs the malloc counter and the
 // solver library built with Eigen's allocation guard (lvi_qp_nomalloc).
 
-TEST(LviSolverTest, PlainProjectionConvergesOnWellConditionedQp) {
-  std::mt19937 rng(21);
-  KnownQp k = MakeKnownQp(rng, 6, 3, 5.0, 1, 1, 0);
-  Settings s;
-  s.active_set = false;
-  s.max_iterations = 1000000;
-  s.time_cap_us = 0.0;
-  LviSolver dut(6, 3, s);
-  const Info& info = dut.Solve(k.qp);
-  EXPECT_EQ(info.status, Status::kSolved);
-  EXPECT_EQ(info.kkt_solves, 0);
-  EXPECT_GT(info.iterations, 10);
-  EXPECT_LE((dut.x() - k.x).cwiseAbs().maxCoeff(), 1e-7);
-}
-
-TEST(LviSolverTest, NetworkModeConvergesOnFixedQp) {
-  std::mt19937 rng(4);
-  KnownQp k = MakeKnownQp(rng, 6, 3, 5.0, 1, 1, 0);
-  Settings s;
-  s.method = Method::kNetwork;
-  s.gamma = 1e4;
-  s.network_dt_s = 1e-3;
-  s.network_substeps = 200;
-  LviSolver dut(6, 3, s);
-  double first = 0.0;
-  for (int tick = 0; tick < 400; ++tick) {
-    dut.Solve(k.qp);
-    if (tick == 0) first = dut.info().kkt_residual;
-  }
-  EXPECT_GT(first, 100.0 * dut.info().kkt_residual);
-  EXPECT_LE((dut.x() - k.x).cwiseAbs().maxCoeff(), 1e-6);
-  EXPECT_LE(dut.info().kkt_residual, 1e-6);
-  // At equilibrium the network's xdot vanishes.
-  EXPECT_LE(dut.xdot().cwiseAbs().maxCoeff(), 1e-3);
-}
+// (The 94LVI projection and the network that LviSolver used to carry as second copies are
+// ProjectionSolver / NetworkSolver now: pc_solver_test, lvi_network_test.)
 
 TEST(LviSolverTest, XdotMatchesFiniteDifferenceAlongMovingQp) {
   // QP(t) with analytic derivatives; xdot from the sensitivity vs central differences of

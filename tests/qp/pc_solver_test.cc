@@ -308,9 +308,6 @@ TEST(PcSolverTest, NanOrInfIsInvalidInputWithoutIteration) {
   PcSettings bad;
   bad.relaxation = 2.0;
   EXPECT_THROW(PcSolver(6, 3, bad), std::invalid_argument);
-  Settings proj;
-  proj.method = Method::kProjection;
-  EXPECT_THROW(LviSolver(6, 3, proj), std::invalid_argument);  // PcSolver's job, not LviSolver's
 }
 
 TEST(PcSolverTest, InfiniteBoundsAreAllowed) {

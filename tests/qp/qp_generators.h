@@ -15,6 +15,7 @@
 //                    variables at their midpoints (status kInfeasible by contract)
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 #include <string>
 #include <vector>
@@ -64,6 +65,7 @@ struct GeneratedQp {
   double cond_j = 1.0;         // cond(J) it was built with (1 if not controlled)
   int rank_j = 0;              // rank(J) by construction
   std::vector<int> inverted;   // kInverted: the inverted variables
+  bool bounded = true;         // the objective is bounded below on the feasible set
 };
 
 namespace gen_detail {
@@ -227,6 +229,168 @@ inline GeneratedQp GenerateHardQp(HardClass c, std::mt19937& rng, int n = -1, in
     for (int i = 0; i < n; ++i)
       if (!std::binary_search(g.inverted.begin(), g.inverted.end(), i))
         x0[i] = std::clamp(x0[i], qp.xi_lower[i], qp.xi_upper[i]);
+  }
+  qp.d = qp.J * x0;
+  return g;
+}
+
+// Classes of issue 20 (semidefinite W, absent limits at +-1e20, rows), each with what the
+// answer must be known by construction (feasible or not, bounded below or not):
+//   semidefinite      W = B B' of rank < n, finite box (a minimiser exists), a few rows
+//   null_space_pd     W positive definite on null(J) only (W = N N', N a basis of null(J)),
+//                     no box at all (+-1e20): the minimiser exists and is unique (HS53-like)
+//   one_sided_rows    rows a- <= A x with a+ = 1e20 (some at +inf), some active; SPD W
+//   half_absent_box   half of the box bounds at +-1e20, SPD W, rows two-sided
+//   duplicate_rows    rows repeated (same and scaled), zero rows that hold, rank-deficient J
+//   infeasible_rows   a row no point of J x = d and the box can meet (infeasible)
+//   unbounded         W semidefinite, a direction v with W v = 0, J v = 0, no limit along it,
+//                     b'v < 0 (bounded = false), its "bounds" at +-1e20
+enum class RowClass {
+  kSemidefinite,
+  kNullSpacePd,
+  kOneSidedRows,
+  kHalfAbsentBox,
+  kDuplicateRows,
+  kInfeasibleRows,
+  kUnbounded,
+};
+
+inline const std::vector<RowClass>& AllRowClasses() {
+  static const std::vector<RowClass> all = {
+      RowClass::kSemidefinite,  RowClass::kNullSpacePd,    RowClass::kOneSidedRows,
+      RowClass::kHalfAbsentBox, RowClass::kDuplicateRows,  RowClass::kInfeasibleRows,
+      RowClass::kUnbounded};
+  return all;
+}
+
+inline const char* ToString(RowClass c) {
+  switch (c) {
+    case RowClass::kSemidefinite: return "semidefinite";
+    case RowClass::kNullSpacePd: return "null_space_pd";
+    case RowClass::kOneSidedRows: return "one_sided_rows";
+    case RowClass::kHalfAbsentBox: return "half_absent_box";
+    case RowClass::kDuplicateRows: return "duplicate_rows";
+    case RowClass::kInfeasibleRows: return "infeasible_rows";
+    case RowClass::kUnbounded: return "unbounded";
+  }
+  return "unknown";
+}
+
+// One QP of class c; n in [3, 8], m in [1, n - 2], r in [1, 4] rows unless the class fixes them.
+inline GeneratedQp GenerateRowClassQp(RowClass c, std::mt19937& rng) {
+  using namespace gen_detail;
+  std::uniform_real_distribution<double> u(-1.0, 1.0), u01(0.0, 1.0);
+  const int n = 3 + static_cast<int>(u01(rng) * 6.0) % 6;        // 3..8
+  const int m = 1 + static_cast<int>(u01(rng) * (n - 2)) % (n - 2);  // 1..n-2
+  int r = 1 + static_cast<int>(u01(rng) * 4.0) % 4;               // 1..4
+  if (c == RowClass::kNullSpacePd || c == RowClass::kUnbounded) r = 0;
+  GeneratedQp g;
+  QpProblem& qp = g.qp;
+  qp.Resize(n, m, r);
+  Eigen::VectorXd x0(n);
+  for (int i = 0; i < n; ++i) {
+    x0[i] = u(rng);
+    qp.xi_lower[i] = x0[i] - (0.1 + u01(rng));
+    qp.xi_upper[i] = x0[i] + (0.1 + u01(rng));
+    qp.b[i] = 2.0 * u(rng);
+  }
+  for (int k = 0; k < m; ++k)
+    for (int j = 0; j < n; ++j) qp.J(k, j) = u(rng);
+  qp.W = RandomW(rng, n);
+  // Rows around A x0: lower side, upper side or both, offsets so that some are active.
+  auto place_row = [&](int k, int kind) {
+    const double ax = qp.A.row(k).dot(x0);
+    const double lo = ax - 0.3 * u01(rng) + (u01(rng) < 0.3 ? 0.2 : 0.0);
+    const double hi = ax + 0.3 * u01(rng) - (u01(rng) < 0.3 ? 0.2 : 0.0);
+    qp.a_lower[k] = kind == 1 ? (u01(rng) < 0.5 ? -1e20 : -std::numeric_limits<double>::infinity()) : std::min(lo, ax);
+    qp.a_upper[k] = kind == -1 ? (u01(rng) < 0.5 ? 1e20 : std::numeric_limits<double>::infinity()) : std::max(hi, ax);
+  };
+  for (int k = 0; k < r; ++k)
+    for (int j = 0; j < n; ++j) qp.A(k, j) = u(rng);
+  switch (c) {
+    case RowClass::kSemidefinite: {
+      const int rank = 1 + static_cast<int>(u01(rng) * (n - 1)) % (n - 1);  // 1..n-1
+      Eigen::MatrixXd bm(n, rank);
+      for (int i = 0; i < n; ++i)
+        for (int j = 0; j < rank; ++j) bm(i, j) = u(rng);
+      qp.W = bm * bm.transpose();
+      qp.W /= std::max(1e-300, qp.W.cwiseAbs().maxCoeff());
+      for (int k = 0; k < r; ++k) place_row(k, 0);
+      break;
+    }
+    case RowClass::kNullSpacePd: {
+      Eigen::FullPivLU<Eigen::MatrixXd> lu(qp.J);
+      const Eigen::MatrixXd nb = lu.kernel();  // n x (n - m)
+      Eigen::MatrixXd mix(nb.cols(), nb.cols());
+      for (int i = 0; i < mix.rows(); ++i)
+        for (int j = 0; j < mix.cols(); ++j) mix(i, j) = u(rng) + (i == j ? 2.0 : 0.0);
+      const Eigen::MatrixXd nn = nb * mix;
+      qp.W = nn * nn.transpose();
+      qp.W /= std::max(1e-300, qp.W.cwiseAbs().maxCoeff());
+      for (int i = 0; i < n; ++i) {
+        qp.xi_lower[i] = u01(rng) < 0.5 ? -1e20 : -std::numeric_limits<double>::infinity();
+        qp.xi_upper[i] = 1e20;
+      }
+      break;
+    }
+    case RowClass::kOneSidedRows:
+      for (int k = 0; k < r; ++k) place_row(k, u01(rng) < 0.5 ? -1 : 1);
+      break;
+    case RowClass::kHalfAbsentBox:
+      for (int i = 0; i < n; ++i) {
+        if (u01(rng) < 0.5) qp.xi_lower[i] = -1e20;
+        else qp.xi_upper[i] = 1e20;
+      }
+      for (int k = 0; k < r; ++k) place_row(k, 0);
+      break;
+    case RowClass::kDuplicateRows: {
+      if (m >= 2) qp.J.row(m - 1) = -2.0 * qp.J.row(0);  // rank-deficient J
+      for (int k = 0; k < r; ++k) place_row(k, k % 3 == 2 ? -1 : 0);
+      if (r >= 2) {
+        const double f = u01(rng) < 0.5 ? 1.0 : 3.0;  // the same row, or scaled
+        qp.A.row(r - 1) = f * qp.A.row(0);
+        qp.a_lower[r - 1] = f * qp.a_lower[0];
+        qp.a_upper[r - 1] = f * qp.a_upper[0];
+      }
+      if (r >= 3) {  // a zero row that holds
+        qp.A.row(1).setZero();
+        qp.a_lower[1] = -0.5;
+        qp.a_upper[1] = 1e20;
+      }
+      break;
+    }
+    case RowClass::kInfeasibleRows: {
+      for (int k = 0; k < r; ++k) place_row(k, 0);
+      const int i = static_cast<int>(u01(rng) * n) % n;
+      qp.A.row(0) = Eigen::RowVectorXd::Unit(n, i);
+      qp.a_lower[0] = qp.xi_upper[i] + 0.01 + u01(rng);  // x_i beyond its upper bound
+      qp.a_upper[0] = u01(rng) < 0.5 ? 1e20 : qp.a_lower[0] + 1.0;
+      g.feasible = false;
+      break;
+    }
+    case RowClass::kUnbounded: {
+      // v in null(J); W = B B' with B' v = 0; b'v < 0; the box open (1e20) along v's support.
+      Eigen::FullPivLU<Eigen::MatrixXd> lu(qp.J);
+      const Eigen::MatrixXd nb = lu.kernel();
+      Eigen::VectorXd v = nb.col(0);
+      v /= v.cwiseAbs().maxCoeff();
+      const Eigen::MatrixXd p = Eigen::MatrixXd::Identity(n, n) - v * v.transpose() / v.squaredNorm();
+      Eigen::MatrixXd bm(n, n - 1);
+      for (int i = 0; i < n; ++i)
+        for (int j = 0; j < n - 1; ++j) bm(i, j) = u(rng);
+      const Eigen::MatrixXd pb = p * bm;
+      qp.W = pb * pb.transpose();
+      qp.W /= std::max(1e-300, qp.W.cwiseAbs().maxCoeff());
+      if (qp.b.dot(v) > -0.1) qp.b -= (qp.b.dot(v) + 0.1 + u01(rng)) * v / v.squaredNorm();
+      for (int i = 0; i < n; ++i) {
+        if (std::abs(v[i]) > 1e-12) {
+          qp.xi_lower[i] = -1e20;
+          qp.xi_upper[i] = 1e20;
+        }
+      }
+      g.bounded = false;
+      break;
+    }
   }
   qp.d = qp.J * x0;
   return g;

@@ -44,7 +44,7 @@ TEST(TorqueRowsTest, MtnViolatesALimitUnconstrainedAndMeetsItWithRows) {
   QpProblem qp0;
   BuildQp(Scheme::kMtn, plain, limits, data, q, qd, ref, qp0);
   ASSERT_EQ(qp0.r(), 0);  // off by default: the paper's QP
-  QpSolver free_solver(n, 3, WithMethod(Method::kDiscrete));
+  QpSolver free_solver(n, 3, WithMethod(Method::kActiveSet));
   ASSERT_EQ(free_solver.Solve(qp0).status, Status::kSolved);
   const Eigen::VectorXd tau0 = data.H * free_solver.x() + data.c + data.g;
   int worst = 0;
@@ -59,7 +59,7 @@ TEST(TorqueRowsTest, MtnViolatesALimitUnconstrainedAndMeetsItWithRows) {
   QpProblem qp;
   BuildQp(Scheme::kMtn, rowed, limits, data, q, qd, ref, qp);
   ASSERT_EQ(qp.r(), n);
-  for (Method method : {Method::kDiscrete, Method::kProjection}) {
+  for (Method method : {Method::kActiveSet, Method::kProjection}) {
     QpSolver dut(n, 3, n, WithMethod(method));
     const Info& info = dut.Solve(qp);
     ASSERT_EQ(info.status, Status::kSolved) << ToString(method);
@@ -148,7 +148,7 @@ TEST(DistanceRowsTest, VelocityRowHoldsInTheQp) {
   const double k = 2.0;
   qp.a_lower[0] = VelocityDistanceRow(data.p, data.J, s, 0.05, k, qp.A.row(0));
   const DistanceTerms t = Distance(data.p, data.J, Eigen::VectorXd(), s, 0.05);
-  QpSolver free_solver(n, 0, 0, WithMethod(Method::kDiscrete));
+  QpSolver free_solver(n, 0, 0, WithMethod(Method::kActiveSet));
   QpProblem free_qp(n, 0);
   free_qp.W = qp.W;
   free_qp.b = qp.b;
@@ -156,7 +156,7 @@ TEST(DistanceRowsTest, VelocityRowHoldsInTheQp) {
   free_qp.xi_upper = qp.xi_upper;
   free_solver.Solve(free_qp);
   ASSERT_LT(qp.A.row(0).dot(free_solver.x()), -k * t.distance - 1e-3);  // it would violate
-  QpSolver dut(n, 0, 1, WithMethod(Method::kDiscrete));
+  QpSolver dut(n, 0, 1, WithMethod(Method::kActiveSet));
   ASSERT_EQ(dut.Solve(qp).status, Status::kSolved);
   EXPECT_GE(qp.A.row(0).dot(dut.x()), -k * t.distance - 1e-9);
 }

@@ -3,27 +3,33 @@
 //
 // Input: {"W": [[..],..], "b": [..], "J": [[..],..], "d": [..], "lower": [..], "upper": [..],
 //         "A": [[..],..], "a_lower": [..], "a_upper": [..]}
-// ("lower"/"upper"/"a_lower"/"a_upper" may hold null or +-1e300 for no bound; "J"/"d" may be
+// ("lower"/"upper"/"a_lower"/"a_upper" may hold null, or any value at or beyond +-1e20, for
+// no bound; "J"/"d" may be
 // empty: m = 0; "A", "a_lower", "a_upper" are optional (all three or none): inequality rows
 // a_lower <= A x <= a_upper, r = rows of A).
 // Output: {"x": [..], "y": [..], "lambda": [..] (rows' multipliers; [] without rows),
-//          "status": "solved"|..., "iterations": N, "kkt_residual": r, "solve_us": t}
+//          "status": "solved"|..., "iterations": N, "certified": bool (the certificate,
+//          qp/certificate.h), "relative_residual": r, "kkt_residual": r, "solve_us": t}
+// --method active_set (default) | projection | network: the solver (qp/solver.h); "discrete",
+// the old name of active_set, is refused with a line that says so.
 // Errors (bad JSON, an unknown key, wrong dimensions, W not symmetric or not positive
-// definite, NaN/Inf): one line on stderr, exit status 2 (lvi::cli::RunMain).
+// semidefinite, NaN/Inf, a lower limit above its upper one, anything the library reports as
+// invalid_input): one line on stderr, exit status 2 (lvi::cli::RunMain).
 #include <cmath>
 #include <fstream>
 #include <iostream>
 #include <limits>
+#include <memory>
 #include <sstream>
 #include <stdexcept>
 #include <string>
 
 #include <CLI/CLI.hpp>
-#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 #include <nlohmann/json.hpp>
 
 #include "common/cli/run_main.h"
-#include "qp/lvi_solver.h"
+#include "qp/solver.h"
 
 namespace {
 
@@ -118,18 +124,26 @@ lvi::qp::QpProblem Parse(const json& j) {
         throw InputError("\"W\" is not symmetric: W[" + std::to_string(row) + "][" +
                          std::to_string(c) + "] != W[" + std::to_string(c) + "][" +
                          std::to_string(row) + "]");
-  Eigen::LLT<Eigen::MatrixXd> llt(qp.W);
-  if (llt.info() != Eigen::Success) throw InputError("\"W\" is not positive definite");
+  // Convex: W positive semidefinite (its smallest eigenvalue not below -1e-12 |W|).
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(qp.W, Eigen::EigenvaluesOnly);
+  if (eig.eigenvalues()[0] < -1e-12 * scale)
+    throw InputError("\"W\" is not positive semidefinite (smallest eigenvalue " +
+                     std::to_string(eig.eigenvalues()[0]) + ")");
   return qp;
 }
 
-json Result(const lvi::qp::LviSolver& s) {
+json Result(const lvi::qp::Solver& s, const std::string& where) {
   const auto& info = s.info();
+  if (info.status == lvi::qp::Status::kInvalidInput)
+    throw InputError(where + ": invalid input (a lower limit above its upper one, or a limit "
+                             "that is not a number)");
   return {{"x", std::vector<double>(s.x().data(), s.x().data() + s.x().size())},
           {"y", std::vector<double>(s.y().data(), s.y().data() + s.y().size())},
           {"lambda", std::vector<double>(s.lambda().data(), s.lambda().data() + s.lambda().size())},
           {"status", lvi::qp::ToString(info.status)},
           {"iterations", info.iterations},
+          {"certified", info.certified},
+          {"relative_residual", info.relative_residual},
           {"kkt_residual", info.kkt_residual},
           {"solve_us", info.solve_us}};
 }
@@ -146,19 +160,25 @@ json ReadJson(const std::string& text, const std::string& where) {
 
 int main(int argc, char** argv) {
   CLI::App app{"Solve the unified QP  min 1/2 x'Wx + b'x  s.t.  Jx = d, lower <= x <= upper, "
-               "a_lower <= Ax <= a_upper  with the discrete-time LVI solver; input and output are "
+               "a_lower <= Ax <= a_upper  (W positive semidefinite) with the library's solvers; input and output are "
                "JSON.", "lvi_qp"};
   std::string file, batch;
   app.add_option("file", file, "QP as JSON (default: stdin)");
   app.add_option("--batch", batch, "JSON lines: one QP per line, each warm-started from the last");
+  std::string method_name = "active_set";
+  app.add_option("--method", method_name, "active_set (default), projection or network");
   return lvi::cli::RunMain(app, argc, argv, [&]() -> int {
+    lvi::qp::Settings settings;
+    const char* method_error = nullptr;
+    if (!lvi::qp::ParseMethod(method_name.c_str(), &settings.method, &method_error))
+      throw InputError(std::string("--method: ") + method_error + ", got \"" + method_name + "\"");
     if (!batch.empty()) {
       if (!file.empty()) throw InputError("give either FILE or --batch FILE.jsonl, not both");
       std::ifstream in(batch);
       if (!in) throw InputError("cannot open '" + batch + "'");
       std::string line;
       int lineno = 0;
-      std::unique_ptr<lvi::qp::LviSolver> solver;
+      std::unique_ptr<lvi::qp::Solver> solver;
       std::ostringstream out;  // nothing printed unless every line is good
       while (std::getline(in, line)) {
         ++lineno;
@@ -172,10 +192,9 @@ int main(int argc, char** argv) {
           throw InputError(msg.rfind(where, 0) == 0 ? msg : where + ": " + msg);
         }
         if (!solver || solver->n() != qp.n() || solver->m() != qp.m() || solver->r() != qp.r())
-          solver = std::make_unique<lvi::qp::LviSolver>(qp.n(), qp.m(), qp.r(),
-                                                        lvi::qp::Settings());
+          solver = lvi::qp::MakeSolver(qp.n(), qp.m(), qp.r(), settings);
         solver->Solve(qp);
-        out << Result(*solver).dump() << "\n";
+        out << Result(*solver, where).dump() << "\n";
       }
       if (lineno == 0) throw InputError(batch + ": empty");
       std::cout << out.str();
@@ -193,10 +212,12 @@ int main(int argc, char** argv) {
       ss << in.rdbuf();
       text = ss.str();
     }
-    const lvi::qp::QpProblem qp = Parse(ReadJson(text, file.empty() ? "stdin" : file));
-    lvi::qp::LviSolver solver(qp.n(), qp.m(), qp.r(), lvi::qp::Settings());
-    solver.Solve(qp);
-    std::cout << Result(solver).dump() << "\n";
+    const std::string where = file.empty() ? "stdin" : file;
+    const lvi::qp::QpProblem qp = Parse(ReadJson(text, where));
+    const std::unique_ptr<lvi::qp::Solver> solver =
+        lvi::qp::MakeSolver(qp.n(), qp.m(), qp.r(), settings);
+    solver->Solve(qp);
+    std::cout << Result(*solver, where).dump() << "\n";
     return 0;
   });
 }

@@ -1,0 +1,207 @@
+#include "qp/active_set_solver.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace lvi::qp {
+namespace {
+
+// The proximal weight, relative to W's largest diagonal entry (1 for W = 0): small enough
+// that a direction of positive curvature converges in a step or two (contraction rho /
+// (rho + mu)), large enough that W + rho I stays well inside Cholesky's pivot floor (1e-13).
+constexpr double kProximalRho = 1e-6;
+
+double NowUs() {
+  return std::chrono::duration<double, std::micro>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+int CheckedR(int r) {
+  if (r < 0) throw std::invalid_argument("ActiveSetSolver: expected r >= 0, got " + std::to_string(r));
+  return r;
+}
+
+}  // namespace
+
+ActiveSetSolver::ActiveSetSolver(int n, int m, int r, const Settings& settings)
+    : Solver(n, m, CheckedR(r)),
+      settings_(settings),
+      gate_(n, m, r, !settings.inverted_limits_invalid),
+      lvi_(n, m, r, settings),
+      prox_(n, m, r, settings),
+      prox_qp_(n, m, r) {
+  if (settings.proximal_max_iterations < 0)
+    throw std::invalid_argument("ActiveSetSolver: expected proximal_max_iterations >= 0, got " +
+                                std::to_string(settings.proximal_max_iterations));
+  xk_.setZero(n);
+  dx_.setZero(n);
+}
+
+void ActiveSetSolver::Reset() {
+  lvi_.Reset();
+  prox_.Reset();
+  result_.x.setZero();
+  result_.y.setZero();
+  result_.lambda.setZero();
+  result_.xdot.setZero();
+}
+
+void ActiveSetSolver::Take(const LviSolver& s, const Info& si, bool with_xdot) {
+  const int iters = info_.iterations + si.iterations, kkt = info_.kkt_solves + si.kkt_solves;
+  const int prox = info_.proximal_iterations;
+  info_ = si;
+  info_.iterations = iters;
+  info_.kkt_solves = kkt;
+  info_.proximal_iterations = prox;
+  result_.x = s.x();
+  result_.y = s.y();
+  result_.lambda = s.lambda();
+  if (with_xdot) result_.xdot = s.xdot(); else result_.xdot.setZero();
+}
+
+const Info& ActiveSetSolver::SolveImpl(const QpProblem& qp, const QpDerivative* dqp) {
+  const double t0 = NowUs();
+  info_ = Info();
+  const QpProblem* q = gate_.Admit(qp);
+  if (q == nullptr || (dqp != nullptr && !DerivativeOk(*dqp, n_, m_, r_))) {
+    SetInvalid();
+  } else {
+    const double eps = settings_.tolerance, rel = settings_.tolerance_rel;
+    Take(lvi_, dqp != nullptr ? lvi_.Solve(*q, *dqp) : lvi_.Solve(*q), true);
+    if (info_.status != Status::kInfeasible && info_.status != Status::kInvalidInput) {
+      CertifyResult(*q, eps, rel, settings_.inaccurate_tolerance);
+      if (!info_.certified && !info_.time_capped && settings_.warm_start) {
+        lvi_.Reset();  // step 2: cold
+        Take(lvi_, dqp != nullptr ? lvi_.Solve(*q, *dqp) : lvi_.Solve(*q), true);
+        if (info_.status != Status::kInfeasible) CertifyResult(*q, eps, rel, settings_.inaccurate_tolerance);
+      }
+      if (!info_.certified && info_.status != Status::kInfeasible && !info_.time_capped &&
+          settings_.proximal_max_iterations > 0)
+        Proximal(*q, t0);
+    }
+  }
+  info_.solve_us = NowUs() - t0;
+  return info_;
+}
+
+// Step 3 (file comment). Starts from the current answer (inside the box: LviSolver's answers
+// are), warm-starting the inner solver from its last proximal solve.
+void ActiveSetSolver::Proximal(const QpProblem& qp, double t0_us) {
+  const int n = n_;
+  double dmax = 0.0;
+  for (int i = 0; i < n; ++i) dmax = std::max(dmax, qp.W(i, i));
+  const double rho = kProximalRho * (dmax > 0.0 ? dmax : 1.0);
+  prox_qp_.W = qp.W;
+  for (int i = 0; i < n; ++i) prox_qp_.W(i, i) += rho;
+  prox_qp_.J = qp.J;
+  prox_qp_.d = qp.d;
+  prox_qp_.xi_lower = qp.xi_lower;
+  prox_qp_.xi_upper = qp.xi_upper;
+  prox_qp_.A = qp.A;
+  prox_qp_.a_lower = qp.a_lower;
+  prox_qp_.a_upper = qp.a_upper;
+  xk_ = result_.x;
+  if (!xk_.allFinite()) xk_.setZero();
+  x0_max_ = xk_.cwiseAbs().maxCoeff();
+  bool ray_before = false;
+  info_.phase = 4;
+  const double eps = settings_.tolerance, rel = settings_.tolerance_rel;
+  for (int k = 0; k < settings_.proximal_max_iterations; ++k) {
+    prox_qp_.b = qp.b;
+    prox_qp_.b.noalias() -= rho * xk_;
+    const Info& pi = prox_.Solve(prox_qp_);
+    ++info_.proximal_iterations;
+    info_.iterations += pi.iterations;
+    info_.kkt_solves += pi.kkt_solves;
+    if (pi.status == Status::kInfeasible) {
+      Take(prox_, pi, false);
+      info_.phase = 4;
+      return;
+    }
+    if (pi.status != Status::kSolved && pi.status != Status::kInaccurate) break;
+    dx_ = prox_.x();
+    dx_ -= xk_;
+    result_.x = prox_.x();
+    result_.y = prox_.y();
+    result_.lambda = prox_.lambda();
+    result_.xdot.setZero();
+    info_.status = Status::kMaxIterations;
+    CertifyResult(qp, eps, rel, settings_.inaccurate_tolerance);
+    if (info_.certified) return;
+    // Two proximal steps in a row along a ray of unbounded descent (a direction of small
+    // curvature passes once; its next step is shorter by rho / (rho + mu)).
+    const bool ray = IsDescentRay(qp);
+    if (ray && ray_before) {
+      info_.status = Status::kUnbounded;
+      return;
+    }
+    ray_before = ray;
+    xk_ = prox_.x();
+    if (settings_.time_cap_us > 0.0 && NowUs() - t0_us > settings_.time_cap_us) {
+      info_.time_capped = true;
+      break;
+    }
+  }
+  FinalStatus();
+}
+
+// A proximal step of length >> |x| (x at the loop's start) along a direction v (= dx_ / |dx_|)
+// with W v = 0, J v = 0, b'v < 0 (to 1e-5, relative), that no present bound or row limit stops:
+// the objective decreases without bound along the feasible ray x + t v (the step of a
+// proximal method stays ~|b'v| / rho long there, it does not shrink).
+bool ActiveSetSolver::IsDescentRay(const QpProblem& qp) const {
+  const int n = n_, m = m_, r = r_;
+  const double len = dx_.cwiseAbs().maxCoeff();
+  if (!(len > 1e2 * (1.0 + x0_max_))) return false;
+  constexpr double kTol = 1e-5;
+  double bv = 0.0, bmax = 0.0;
+  for (int i = 0; i < n; ++i) {
+    const double v = dx_[i] / len;
+    bv += qp.b[i] * v;
+    bmax = std::max(bmax, std::abs(qp.b[i]));
+    if ((v < -kTol && LowerPresent(qp.xi_lower[i])) || (v > kTol && UpperPresent(qp.xi_upper[i])))
+      return false;
+    double wv = 0.0, wmax = 0.0;
+    for (int j = 0; j < n; ++j) {
+      wv += qp.W(i, j) * dx_[j] / len;
+      wmax = std::max(wmax, std::abs(qp.W(i, j)));
+    }
+    if (std::abs(wv) > kTol * (1.0 + wmax)) return false;
+  }
+  if (!(bv < -kTol * bmax)) return false;
+  for (int k = 0; k < m; ++k) {
+    double jv = 0.0, jmax = 0.0;
+    for (int j = 0; j < n; ++j) {
+      jv += qp.J(k, j) * dx_[j] / len;
+      jmax = std::max(jmax, std::abs(qp.J(k, j)));
+    }
+    if (std::abs(jv) > kTol * (1.0 + jmax)) return false;
+  }
+  for (int k = 0; k < r; ++k) {
+    double av = 0.0, amax = 0.0;
+    for (int j = 0; j < n; ++j) {
+      av += qp.A(k, j) * dx_[j] / len;
+      amax = std::max(amax, std::abs(qp.A(k, j)));
+    }
+    if ((av < -kTol * amax && LowerPresent(qp.a_lower[k])) ||
+        (av > kTol * amax && UpperPresent(qp.a_upper[k])))
+      return false;
+  }
+  return true;
+}
+
+void ActiveSetSolver::FinalStatus() {
+  if (info_.certified) {
+    info_.status = Status::kSolved;
+  } else if (info_.relative_residual <= settings_.inaccurate_tolerance) {
+    info_.status = Status::kInaccurate;
+  } else {
+    info_.status = Status::kMaxIterations;
+  }
+}
+
+}  // namespace lvi::qp

@@ -1,0 +1,185 @@
+#include "qp/certificate.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace lvi::qp {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// How far v lies outside [lo, hi] (absent limits never violated).
+double Outside(double v, double lo, double hi) {
+  double e = 0.0;
+  if (LowerPresent(lo)) e = std::max(e, lo - v);
+  if (UpperPresent(hi)) e = std::max(e, v - hi);
+  return e;
+}
+
+// The multiplier-sign violation of `mult` for a value at lower (within tol) / upper / neither.
+double SignViolation(double mult, bool at_lower, bool at_upper) {
+  if (at_lower && at_upper) return 0.0;  // fixed: any sign
+  if (at_lower) return std::max(0.0, -mult);
+  if (at_upper) return std::max(0.0, mult);
+  return std::abs(mult);
+}
+
+}  // namespace
+
+Certificate Certify(const QpProblem& qp, const Eigen::VectorXd& x, const Eigen::VectorXd& y,
+                    const Eigen::VectorXd& lambda, double eps_abs, double eps_rel) {
+  const int n = qp.n(), m = qp.m(), r = qp.r();
+  Certificate c;
+  double pscale = 0.0, pfloor = 0.0, dscale = 0.0, dfloor = 0.0, primal = 0.0;
+  for (int i = 0; i < n; ++i) {
+    pscale = std::max(pscale, std::abs(x[i]));
+    primal = std::max(primal, Outside(x[i], qp.xi_lower[i], qp.xi_upper[i]));
+  }
+  for (int k = 0; k < m; ++k) {
+    double jx = 0.0, sum_abs = std::abs(qp.d[k]);
+    for (int j = 0; j < n; ++j) {
+      const double t = qp.J(k, j) * x[j];
+      jx += t;
+      sum_abs += std::abs(t);
+    }
+    pscale = std::max(pscale, std::max(std::abs(jx), std::abs(qp.d[k])));
+    pfloor = std::max(pfloor, sum_abs);
+    primal = std::max(primal, std::abs(jx - qp.d[k]));
+  }
+  // Rows: A x is needed for the primal test and the row activity below; computed twice
+  // (here and in the sign pass) rather than stored, to stay heap-free without a workspace.
+  auto row_value = [&](int k, double* sum_abs) {
+    double ax = 0.0;
+    *sum_abs = 0.0;
+    for (int j = 0; j < n; ++j) {
+      const double t = qp.A(k, j) * x[j];
+      ax += t;
+      *sum_abs += std::abs(t);
+    }
+    return ax;
+  };
+  for (int k = 0; k < r; ++k) {
+    double sa = 0.0;
+    const double ax = row_value(k, &sa);
+    pscale = std::max(pscale, std::abs(ax));
+    pfloor = std::max(pfloor, sa);
+    primal = std::max(primal, Outside(ax, qp.a_lower[k], qp.a_upper[k]));
+  }
+  const double er = 4.0 * (n + m + r + 1) * std::numeric_limits<double>::epsilon();
+  // Stationarity: nu = W x + b - J'y - A'lambda; its scale terms.
+  double nu_viol = 0.0;
+  double lmax = 0.0;
+  for (int k = 0; k < r; ++k) lmax = std::max(lmax, std::abs(lambda[k]));
+  // First pass for the scale (the tolerance must be known before the sign tests).
+  for (int i = 0; i < n; ++i) {
+    double wx = 0.0, jty = 0.0, aty = 0.0, sum_abs = std::abs(qp.b[i]);
+    for (int j = 0; j < n; ++j) {
+      const double t = qp.W(i, j) * x[j];
+      wx += t;
+      sum_abs += std::abs(t);
+    }
+    for (int k = 0; k < m; ++k) {
+      const double t = qp.J(k, i) * y[k];
+      jty += t;
+      sum_abs += std::abs(t);
+    }
+    for (int k = 0; k < r; ++k) {
+      const double t = qp.A(k, i) * lambda[k];
+      aty += t;
+      sum_abs += std::abs(t);
+    }
+    dscale = std::max({dscale, std::abs(wx), std::abs(qp.b[i]), std::abs(jty), std::abs(aty)});
+    dfloor = std::max(dfloor, sum_abs);
+  }
+  const double ptol = eps_abs + eps_rel * pscale + er * pfloor;
+  const double dtol = eps_abs + eps_rel * std::max(dscale, lmax) + er * dfloor;
+  for (int i = 0; i < n; ++i) {
+    double nu = qp.b[i];
+    for (int j = 0; j < n; ++j) nu += qp.W(i, j) * x[j];
+    for (int k = 0; k < m; ++k) nu -= qp.J(k, i) * y[k];
+    for (int k = 0; k < r; ++k) nu -= qp.A(k, i) * lambda[k];
+    const double lo = qp.xi_lower[i], hi = qp.xi_upper[i];
+    const bool at_lo = LowerPresent(lo) && x[i] - lo <= ptol;
+    const bool at_hi = UpperPresent(hi) && hi - x[i] <= ptol;
+    c.active_bounds += at_lo || at_hi;
+    nu_viol = std::max(nu_viol, SignViolation(nu, at_lo, at_hi));
+  }
+  for (int k = 0; k < r; ++k) {
+    double sa = 0.0;
+    const double ax = row_value(k, &sa);
+    const double lo = qp.a_lower[k], hi = qp.a_upper[k];
+    const bool at_lo = LowerPresent(lo) && ax - lo <= ptol;
+    const bool at_hi = UpperPresent(hi) && hi - ax <= ptol;
+    c.active_rows += lambda[k] != 0.0;
+    nu_viol = std::max(nu_viol, SignViolation(lambda[k], at_lo, at_hi));
+  }
+  c.primal = primal;
+  c.dual = nu_viol;
+  c.primal_tol = ptol;
+  c.dual_tol = dtol;
+  c.primal_scale = pscale;
+  c.dual_scale = std::max(dscale, lmax);
+  c.relative = std::max(primal / (1.0 + c.primal_scale), nu_viol / (1.0 + c.dual_scale));
+  // A residual that round-off cannot resolve to kResolvable relative to its scale (e.g. |x|
+  // ~1e16 from a singular solve: every residual is then "within rounding") is not evidence:
+  // not certified.
+  constexpr double kResolvable = 1e-6;
+  const bool resolvable = er * pfloor <= kResolvable * (1.0 + pscale) &&
+                          er * dfloor <= kResolvable * (1.0 + c.dual_scale);
+  c.ok = std::isfinite(c.relative) && resolvable && primal <= ptol && nu_viol <= dtol;
+  return c;
+}
+
+InputGate::InputGate(int n, int m, int r, bool inverted_ok)
+    : n_(n), m_(m), r_(r), inverted_ok_(inverted_ok), copy_(n, m, r) {}
+
+const QpProblem* InputGate::Admit(const QpProblem& qp) {
+  const int n = n_, m = m_, r = r_;
+  if (qp.W.rows() != n || qp.W.cols() != n || qp.b.size() != n || qp.J.rows() != m ||
+      qp.J.cols() != n || qp.d.size() != m || qp.xi_lower.size() != n ||
+      qp.xi_upper.size() != n || qp.A.rows() != r || qp.a_lower.size() != r ||
+      qp.a_upper.size() != r || (r > 0 && qp.A.cols() != n))
+    return nullptr;
+  bool change = false;
+  auto limits_ok = [&change, this](double lo, double hi) {
+    if (std::isnan(lo) || std::isnan(hi) || !(lo < kAbsent) || !(hi > -kAbsent)) return false;
+    const bool lp = LowerPresent(lo), up = UpperPresent(hi);
+    if (lp && up && lo > hi && !inverted_ok_) return false;
+    change |= (!lp && lo != -kInf) || (!up && hi != kInf);
+    return true;
+  };
+  for (int i = 0; i < n; ++i) {
+    if (!std::isfinite(qp.b[i]) || !limits_ok(qp.xi_lower[i], qp.xi_upper[i])) return nullptr;
+    for (int j = 0; j < n; ++j)
+      if (!std::isfinite(qp.W(i, j))) return nullptr;
+    if (!(qp.W(i, i) >= 0.0)) return nullptr;
+  }
+  for (int k = 0; k < m; ++k) {
+    if (!std::isfinite(qp.d[k])) return nullptr;
+    for (int j = 0; j < n; ++j)
+      if (!std::isfinite(qp.J(k, j))) return nullptr;
+  }
+  for (int k = 0; k < r; ++k) {
+    if (!limits_ok(qp.a_lower[k], qp.a_upper[k])) return nullptr;
+    for (int j = 0; j < n; ++j)
+      if (!std::isfinite(qp.A(k, j))) return nullptr;
+  }
+  if (!change) return &qp;
+  copy_.W = qp.W;  // same sizes: no allocation
+  copy_.b = qp.b;
+  copy_.J = qp.J;
+  copy_.d = qp.d;
+  copy_.A = qp.A;
+  for (int i = 0; i < n; ++i) {
+    copy_.xi_lower[i] = LowerPresent(qp.xi_lower[i]) ? qp.xi_lower[i] : -kInf;
+    copy_.xi_upper[i] = UpperPresent(qp.xi_upper[i]) ? qp.xi_upper[i] : kInf;
+  }
+  for (int k = 0; k < r; ++k) {
+    copy_.a_lower[k] = LowerPresent(qp.a_lower[k]) ? qp.a_lower[k] : -kInf;
+    copy_.a_upper[k] = UpperPresent(qp.a_upper[k]) ? qp.a_upper[k] : kInf;
+  }
+  return &copy_;
+}
+
+}  // namespace lvi::qp
