@@ -27,10 +27,12 @@
 #include <nlohmann/json.hpp>
 
 #include "model/arm_model.h"
+#include "qp/active_set_solver.h"
 #include "qp/lvi_solver.h"
 #include "qp/schemes.h"
 #include "tests/qp/qp_certificate.h"
 #include "tests/qp/qp_generators.h"
+#include "tests/qp/qp_judge.h"
 
 #ifdef LVI_HAVE_QPOASES
 #include <qpOASES.hpp>
@@ -183,7 +185,7 @@ Stats RunOurs(const Sequence& seq, int repeats, const lvi::qp::Settings& setting
   std::vector<double> times;
   Stats agg;
   for (int r = 0; r < repeats; ++r) {
-    lvi::qp::LviSolver solver(6, 3, settings);
+    lvi::qp::ActiveSetSolver solver(6, 3, 0, settings);
     for (const auto& qp : seq.qps) {
       const auto t0 = Clock::now();
       const auto& info = solver.Solve(qp);
@@ -194,7 +196,7 @@ Stats RunOurs(const Sequence& seq, int repeats, const lvi::qp::Settings& setting
         agg.max_iterations_per_tick = std::max(agg.max_iterations_per_tick, info.iterations);
         agg.not_solved += info.status != lvi::qp::Status::kSolved &&
                           info.status != lvi::qp::Status::kInfeasible;
-        agg.phase_ticks[std::min(info.phase, 3)]++;
+        agg.phase_ticks[std::min(info.phase, 3)]++;  // (phase 4, proximal, counted as 3)
         if (info.status != lvi::qp::Status::kInfeasible) {
           const Kkt k = RelativeKkt(qp, solver.x(), solver.y());
           agg.worst_residual = std::max(agg.worst_residual, k.relative);
@@ -345,7 +347,7 @@ nlohmann::json RunGenerated(int n_per_class, double time_cap_us) {
               "past phase 0 | time capped |\n|---|---|---|---|---|---|---|---|---|\n");
   for (tq::HardClass c : tq::AllHardClasses()) {
     std::mt19937 rng(2026 + static_cast<int>(c));
-    std::map<int, std::unique_ptr<LviSolver>> pool;
+    std::map<int, std::unique_ptr<ActiveSetSolver>> pool;
     std::vector<double> times;
     times.reserve(n_per_class);
     int solved = 0, fallback = 0, capped = 0;
@@ -358,7 +360,8 @@ nlohmann::json RunGenerated(int n_per_class, double time_cap_us) {
       if (!s) {
         Settings st;
         if (time_cap_us >= 0.0) st.time_cap_us = time_cap_us;
-        s = std::make_unique<LviSolver>(n, m, st);
+        st.inverted_limits_invalid = false;  // the inverted class checks the midpoint rule
+        s = std::make_unique<ActiveSetSolver>(n, m, 0, st);
       }
       // Per-QP time: the fastest of 3 cold solves (Reset, then Solve; the answers are
       // bit-identical), which removes preemption on the shared machine from the figure.
@@ -410,6 +413,62 @@ nlohmann::json RunGenerated(int n_per_class, double time_cap_us) {
                             {"past_phase0", fallback},  {"time_capped", capped},
                             {"first_failure", first_failure}};
     if (!first_failure.empty()) std::fprintf(stderr, "%s: first failure %s\n", tq::ToString(c), first_failure.c_str());
+  }
+  // Issue 20's classes (semidefinite W, limits at +-1e20, one-sided / duplicate / zero /
+  // infeasible rows, unbounded), judged by tests/qp/qp_judge.h (long double, independent of the
+  // solver's certificate): a wrong "solved" is one the judge rejects, or one of an infeasible
+  // or unbounded QP.
+  std::printf("\n| class | QPs | solved | wrong solved | inaccurate | max_iterations | infeasible | "
+              "unbounded | median us | p99 us | max us |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
+  for (tq::RowClass c : tq::AllRowClasses()) {
+    std::mt19937 rng(4046 + static_cast<int>(c));
+    std::map<int, std::unique_ptr<ActiveSetSolver>> pool;
+    std::vector<double> times;
+    times.reserve(n_per_class);
+    int solved = 0, wrong = 0, inaccurate = 0, maxit = 0, infeasible = 0, unbounded = 0;
+    for (int t = 0; t < n_per_class; ++t) {
+      const tq::GeneratedQp g = tq::GenerateRowClassQp(c, rng);
+      const int n = g.qp.n(), m = g.qp.m(), r = g.qp.r();
+      auto& s = pool[(n * 16 + m) * 16 + r];
+      if (!s) {
+        Settings st;
+        if (time_cap_us >= 0.0) st.time_cap_us = time_cap_us;
+        s = std::make_unique<ActiveSetSolver>(n, m, r, st);
+      }
+      double best_us = INFINITY;
+      for (int rep = 0; rep < 3; ++rep) {
+        s->Reset();
+        const auto t0 = Clock::now();
+        s->Solve(g.qp);
+        const auto t1 = Clock::now();
+        best_us = std::min(best_us, std::chrono::duration<double, std::micro>(t1 - t0).count());
+      }
+      times.push_back(best_us);
+      const Info& info = s->info();
+      switch (info.status) {
+        case Status::kSolved: {
+          ++solved;
+          const bool right = g.feasible && g.bounded &&
+                             tq::Judge(g.qp, s->x(), s->y(), s->lambda(), 1e-7L).optimal;
+          wrong += !right;
+          break;
+        }
+        case Status::kInaccurate: ++inaccurate; break;
+        case Status::kMaxIterations: ++maxit; break;
+        case Status::kInfeasible: ++infeasible; break;
+        case Status::kUnbounded: ++unbounded; break;
+        case Status::kInvalidInput: break;
+      }
+    }
+    Stats st = Summarise(times);
+    std::printf("| %s | %d | %d | %d | %d | %d | %d | %d | %.2f | %.2f | %.1f |\n", tq::ToString(c),
+                n_per_class, solved, wrong, inaccurate, maxit, infeasible, unbounded, st.median,
+                st.p99, st.max);
+    std::fflush(stdout);
+    out[tq::ToString(c)] = {{"qps", n_per_class}, {"solved", solved}, {"wrong_solved", wrong},
+                            {"inaccurate", inaccurate}, {"max_iterations", maxit},
+                            {"infeasible", infeasible}, {"unbounded", unbounded},
+                            {"median_us", st.median}, {"p99_us", st.p99}, {"max_us", st.max}};
   }
   return out;
 }
@@ -538,14 +597,14 @@ int main(int argc, char** argv) {
           // Iteration counts of each ingredient (docs/SOLVER.md), capped at 200000 per tick.
           nlohmann::json ing;
           struct V { const char* name; bool scale, warm, active; };
-          for (const V v : {V{"plain_94lvi", false, false, false}, V{"scaling", true, false, false},
-                            V{"scaling_warm", true, true, false},
-                            V{"scaling_warm_active_set", true, true, true},
+          // (The projection-only variants went with LviSolver's second copy of the paper's
+          // iteration; ProjectionSolver's figures are lvi_pc_bench's.)
+          for (const V v : {V{"scaling_warm_active_set", true, true, true},
                             V{"active_set_cold", true, false, true}}) {
             lvi::qp::Settings s;
             s.scaling = v.scale;
             s.warm_start = v.warm;
-            s.active_set = v.active;
+            (void)v.active;
             s.max_iterations = 200000;
             s.time_cap_us = 0.0;  // iteration counts, not a real-time solve
             lvi::qp::LviSolver solver(6, 3, s);
