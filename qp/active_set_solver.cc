@@ -1,5 +1,7 @@
 #include "qp/active_set_solver.h"
 
+#include "common/clock/clock.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -81,7 +83,7 @@ const Info& ActiveSetSolver::SolveImpl(const QpProblem& qp, const QpDerivative* 
       }
       if (!info_.certified && info_.status != Status::kInfeasible && !info_.time_capped &&
           settings_.proximal_max_iterations > 0)
-        Proximal(*q, t0);
+        Proximal(*q);
     }
   }
   info_.solve_us = NowUs() - t0;
@@ -90,8 +92,11 @@ const Info& ActiveSetSolver::SolveImpl(const QpProblem& qp, const QpDerivative* 
 
 // Step 3 (file comment). Starts from the current answer (inside the box: LviSolver's answers
 // are), warm-starting the inner solver from its last proximal solve.
-void ActiveSetSolver::Proximal(const QpProblem& qp, double t0_us) {
+void ActiveSetSolver::Proximal(const QpProblem& qp) {
   const int n = n_;
+  // The loop's time cap counts this thread's CPU time, as LviSolver's (a preempted solve on a
+  // loaded machine must not stop early).
+  const double cpu0_ns = static_cast<double>(clock::ThreadCpuNs());
   double dmax = 0.0;
   for (int i = 0; i < n; ++i) dmax = std::max(dmax, qp.W(i, i));
   const double rho = kProximalRho * (dmax > 0.0 ? dmax : 1.0);
@@ -141,7 +146,8 @@ void ActiveSetSolver::Proximal(const QpProblem& qp, double t0_us) {
     }
     ray_before = ray;
     xk_ = prox_.x();
-    if (settings_.time_cap_us > 0.0 && NowUs() - t0_us > settings_.time_cap_us) {
+    if (settings_.time_cap_us > 0.0 &&
+        static_cast<double>(clock::ThreadCpuNs()) - cpu0_ns > 1e3 * settings_.time_cap_us) {
       info_.time_capped = true;
       break;
     }

@@ -38,7 +38,7 @@ class ActiveSetSolver : public Solver {
  private:
   const Info& SolveImpl(const QpProblem& qp, const QpDerivative* dqp);
   void Take(const LviSolver& s, const Info& si, bool with_xdot);
-  void Proximal(const QpProblem& qp, double t0_us);
+  void Proximal(const QpProblem& qp);
   bool IsDescentRay(const QpProblem& qp) const;  // dx_ (normalised) is an unbounded ray
   void FinalStatus();
 
