@@ -21,3 +21,4 @@ lvi_add_gtest(inequality_rows_test SOURCES inequality_rows_test.cc LIBS lvi_qp)
 lvi_add_gtest(torque_distance_rows_test SOURCES torque_distance_rows_test.cc LIBS lvi_qp lvi_model)
 # The projection method's Farkas infeasibility test on generated infeasible and feasible QPs.
 lvi_add_gtest(pc_infeasible_test SOURCES pc_infeasible_test.cc LIBS lvi_qp)
+lvi_add_gtest(qp_property_test SOURCES qp_property_test.cc LIBS lvi_qp)
