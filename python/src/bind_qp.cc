@@ -1,12 +1,12 @@
 // lvictl.QpSolver, lvictl.QpResult, lvictl.solve_qp, and Scenario.solver_method: the ONLY file of
 // the module that touches the QP solver's API (qp/qp_solver.h: qp::QpSolver, qp::Settings,
-// qp::Method, qp::Info, qp::Status). The Python names of the methods are "active_set"
-// (qp::Method::kDiscrete today), "projection" and "network".
+// qp::Method, qp::Info, qp::Status: qp/status.h). The Python names of the methods are the
+// library's: "active_set", "projection" and "network".
 #include <cmath>
 #include <limits>
 #include <string>
 
-#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 #include <nanobind/stl/optional.h>
 #include <nanobind/stl/string.h>
 
@@ -16,6 +16,7 @@
 #include "convert.h"
 #include "qp/qp_problem.h"
 #include "qp/qp_solver.h"
+#include "qp/status.h"
 
 namespace lvi::python {
 
@@ -23,23 +24,15 @@ namespace {
 
 using OptArray = std::optional<InArray>;
 constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr const char* kMethodList = "active_set, projection, network";
 
 qp::Method ParseMethod(const std::string& name) {
-  if (name == "active_set") return qp::Method::kDiscrete;
-  if (name == "projection") return qp::Method::kProjection;
-  if (name == "network") return qp::Method::kNetwork;
-  throw std::invalid_argument("method: unknown \"" + name + "\" (expected " + kMethodList + ")");
+  qp::Method m{};
+  const char* error = nullptr;
+  if (!qp::ParseMethod(name.c_str(), &m, &error)) throw std::invalid_argument(std::string("method: ") + error);
+  return m;
 }
 
-const char* MethodName(qp::Method method) {
-  switch (method) {
-    case qp::Method::kDiscrete: return "active_set";
-    case qp::Method::kProjection: return "projection";
-    case qp::Method::kNetwork: return "network";
-  }
-  return "unknown";
-}
+const char* MethodName(qp::Method method) { return qp::ToString(method); }
 
 // The keyword settings QpSolver takes (qp::Settings' fields of the same names).
 void ApplySetting(qp::Settings& s, const std::string& key, nb::handle value) {
@@ -115,7 +108,7 @@ class PyQpSolver {
       : settings_(MakeSettings(method, kwargs)),
         solver_(Checked(n, m, r), m, r, settings_),
         qp_(n, m, r),
-        llt_(n) {}
+        eig_(n) {}
 
   QpResult Solve(const InArray& W, const InArray& b, const InArray& J, const InArray& d,
                  const InArray& lower, const InArray& upper, const OptArray& A,
@@ -152,8 +145,11 @@ class PyQpSolver {
           throw std::invalid_argument("W is not symmetric: W[" + std::to_string(i) + "][" +
                                       std::to_string(j) + "] != W[" + std::to_string(j) + "][" +
                                       std::to_string(i) + "]");
-    llt_.compute(qp_.W);
-    if (llt_.info() != Eigen::Success) throw std::invalid_argument("W is not positive definite");
+    // Convex: W positive semidefinite (as lvi_qp: smallest eigenvalue not below -1e-12 |W|).
+    eig_.compute(qp_.W, Eigen::EigenvaluesOnly);
+    if (eig_.info() != Eigen::Success || eig_.eigenvalues()[0] < -1e-12 * scale)
+      throw std::invalid_argument("W is not positive semidefinite (smallest eigenvalue " +
+                                  std::to_string(eig_.eigenvalues()[0]) + ")");
     const qp::Info& info = solver_.Solve(qp_);
     QpResult res;
     res.x = NewVector(solver_.x()).obj;
@@ -192,17 +188,17 @@ class PyQpSolver {
   qp::Settings settings_;
   qp::QpSolver solver_;
   qp::QpProblem qp_;
-  Eigen::LLT<Eigen::MatrixXd> llt_;
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig_;
 };
 
 const char* const kSolveDoc =
     "Solves  min 1/2 x'Wx + b'x  s.t.  J x = d, lower <= x <= upper, a_lower <= A x <= a_upper.\n"
-    "W (n, n) symmetric positive definite, b (n,), J (m, n), d (m,), lower/upper (n,) with -inf/+inf "
+    "W (n, n) symmetric positive semidefinite, b (n,), J (m, n), d (m,), lower/upper (n,) with -inf/+inf "
     "for no bound; A (r, n), a_lower/a_upper (r,) optional (all three or none). float64 arrays "
     "(other dtypes converted). Returns a QpResult: x, y (task multipliers), lam (row multipliers), "
-    "status (\"solved\", \"inaccurate\", \"infeasible\", \"max_iterations\", \"invalid_input\": lvi_qp's "
-    "strings), iterations, solve_us. ValueError for a wrong shape, NaN/Inf, W not symmetric or not "
-    "positive definite.";
+    "status (\"solved\", \"inaccurate\", \"infeasible\", \"unbounded\", \"max_iterations\", "
+    "\"invalid_input\": lvi_qp's strings), iterations, solve_us. ValueError for a wrong shape, NaN/Inf, W not symmetric or not "
+    "positive semidefinite.";
 const char* const kSolveQpDoc =
     "One cold solve with default settings (as lvi_qp) of the QP described in QpSolver.solve: "
     "solve_qp(W, b, J, d, lower, upper, A=None, a_lower=None, a_upper=None, method=\"active_set\").";

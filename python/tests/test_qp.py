@@ -162,7 +162,7 @@ def replace(i, v):
     (replace(4, -np.ones(2)), {}, "lower: expected shape (3,), got (2,)"),
     (replace(1, np.array([0, np.nan, 0])), {}, "b[1] is not finite"),
     (replace(0, np.array([[1, 2, 0], [0, 1, 0], [0, 0, 1.0]])), {}, "W is not symmetric"),
-    (replace(0, -np.eye(3)), {}, "W is not positive definite"),
+    (replace(0, -np.eye(3)), {}, "W is not positive semidefinite"),
     (replace(5, np.array([1, np.nan, 1])), {}, "upper[1] is nan"),
     (list(GOOD), {"method": "simplex"}, 'method: unknown "simplex" (expected active_set, projection, network)'),
     (list(GOOD), {"A": np.ones((1, 3))}, "inequality rows need all of A, a_lower, a_upper"),
