@@ -92,6 +92,8 @@ JointStateView ViewOf(const lvi::joint_state_t& m) noexcept {
   v.plant_session_id = m.plant_session_id;
   v.unauthenticated_commands = m.unauthenticated_commands;
   v.challenge = m.challenge;
+  v.late_cycles = m.late_cycles;
+  v.watchdog_trips = m.watchdog_trips;
   return v;
 }
 
@@ -131,6 +133,7 @@ ControlStatusView ViewOf(const lvi::control_status_t& m) noexcept {
   v.target_seq = m.target_seq;
   v.target_state = m.target_state;
   v.target_distance = m.target_distance;
+  v.plant_missing_events = m.plant_missing_events;
   v.num_joints = m.num_joints;
   v.x = m.x.data();
   v.qdd_rad_s2 = m.qdd.data();

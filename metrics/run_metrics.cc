@@ -202,6 +202,10 @@ bool RunMetrics::OnState(const StateView& s, int64_t /*recv_utime*/) {
     }
     ++plant_restarts_;  // a new plant run: sequence and FD history start again
     RememberRun(plant_run_);
+    late_cycles_done_ += late_cycles_run_;  // the plant's counters start again with its run
+    watchdog_trips_done_ += watchdog_trips_run_;
+    late_cycles_run_ = 0;
+    watchdog_trips_run_ = 0;
     have_qd_ = false;
     last_state_seq_ = -1;
   } else if (have_state_) {
@@ -219,6 +223,8 @@ bool RunMetrics::OnState(const StateView& s, int64_t /*recv_utime*/) {
     first_state_utime_ = s.utime_us;
   }
   plant_run_ = s.plant_session_id;
+  late_cycles_run_ = std::max(late_cycles_run_, s.late_cycles);
+  watchdog_trips_run_ = std::max(watchdog_trips_run_, s.watchdog_trips);
   if (s.publish_wall_utime_us > newest_state_wall_) newest_state_wall_ = s.publish_wall_utime_us;
 
   // Finite-difference acceleration over plant time (see header).
@@ -440,6 +446,7 @@ void RunMetrics::OnStatus(const StatusView& s, int64_t /*recv_utime*/) {
   ee_error_sq_sum_ += s.ee_error_m * s.ee_error_m;
   ++ee_error_count_;
   deadline_misses_ = std::max(deadline_misses_, s.deadline_misses);
+  plant_missing_events_ = std::max(plant_missing_events_, s.plant_missing_events);
   controller_rejected_states_ = std::max(controller_rejected_states_, s.rejected_states);
   if (s.ee_error_m > settings_.divergence_ee_error_m) {
     Diverge(t, "end-effector error beyond " + std::to_string(settings_.divergence_ee_error_m) +
@@ -511,6 +518,9 @@ nlohmann::json RunMetrics::Summary(const RunInfo& info) const {
   j["diverged"] = diverged_;
   j["divergence_time_s"] = diverged_ ? json(divergence_time_s_) : json(nullptr);
   j["deadline_misses"] = deadline_misses_;
+  j["plant_late_cycles"] = plant_late_cycles();
+  j["plant_watchdog_trips"] = plant_watchdog_trips();
+  j["plant_missing_events"] = plant_missing_events();
   j["messages_lost"] = messages_lost();
   j["timing_us"] = {{"period", PercentilesJson(period_us_)},
                     {"latency", PercentilesJson(latency_us_)},

@@ -197,6 +197,11 @@ class RunMetrics {
   double last_controller_time_s() const { return last_controller_t_s_; }
   double duration_s() const;
   int64_t deadline_misses() const { return deadline_misses_; }
+  // The plant's own counts (joint_state_t.late_cycles, watchdog_trips: the largest of each plant
+  // run, summed over the runs) and the controller's plant-missing events (largest reported).
+  int64_t plant_late_cycles() const { return late_cycles_done_ + late_cycles_run_; }
+  int64_t plant_watchdog_trips() const { return watchdog_trips_done_ + watchdog_trips_run_; }
+  int64_t plant_missing_events() const { return plant_missing_events_; }
   const ViolationKind& position() const { return viol_[0]; }
   const ViolationKind& velocity() const { return viol_[1]; }
   const ViolationKind& acceleration() const { return viol_[2]; }
@@ -238,6 +243,9 @@ class RunMetrics {
   // States.
   int64_t states_received_ = 0, states_lost_ = 0, states_republished_ = 0, states_reordered_ = 0;
   int64_t plant_restarts_ = 0, states_replayed_ = 0, hellos_ = 0;
+  int64_t late_cycles_done_ = 0, late_cycles_run_ = 0;        // finished plant runs; this one
+  int64_t watchdog_trips_done_ = 0, watchdog_trips_run_ = 0;
+  int64_t plant_missing_events_ = 0;
   int64_t plant_run_ = 0, newest_state_wall_ = 0;
   static constexpr int kOldRuns = 16;
   std::array<int64_t, kOldRuns> old_runs_{};

@@ -33,6 +33,8 @@ void FillState(const RobotState& robot, const CommandFilter& filter, int64_t seq
   msg.plant_session_id = filter.plant_session();
   msg.unauthenticated_commands = unauthenticated;
   msg.challenge = filter.challenge();
+  msg.late_cycles = robot.late_cycles;
+  msg.watchdog_trips = filter.counters().watchdog_trips;
 }
 
 PlantLcmAdapter::PlantLcmAdapter(lcm::LCM& lcm, int num_joints, CommandFilter& filter,

@@ -49,7 +49,9 @@ void Account(const StepInfo& info, LoopCounters& c) {
 void Publish(PlantLcmAdapter& adapter, const BulletPlant& plant, int64_t seq, int32_t flags,
              LoopCounters& c) {
   ++c.published;
-  if (adapter.PublishState(StateOf(plant), seq, flags, clock::WallUs()) != 0) ++c.publish_errors;
+  RobotState robot = StateOf(plant);
+  robot.late_cycles = c.late_cycles;
+  if (adapter.PublishState(robot, seq, flags, clock::WallUs()) != 0) ++c.publish_errors;
 }
 
 }  // namespace

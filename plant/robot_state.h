@@ -17,6 +17,9 @@ struct RobotState {
   const Eigen::VectorXd& q_rad;      // joint positions, rad
   const Eigen::VectorXd& qd_rad_s;   // joint velocities, rad/s
   const Eigen::VectorXd& tau_nm;     // joint torques applied in the step that led here, N*m
+  // Real time: the robot loop's periods skipped because a deadline had passed, since it started
+  // (joint_state_t.late_cycles; 0 when the robot side does not count them).
+  int64_t late_cycles = 0;
 };
 
 }  // namespace lvi::plant

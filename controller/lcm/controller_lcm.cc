@@ -139,6 +139,7 @@ void ToLcm(const Command& command, const CommandEnvelope& env, lvi::control_stat
   }
   msg.ee_error = s.ee_error;
   msg.deadline_misses = env.deadline_misses;
+  msg.plant_missing_events = env.plant_missing_events;
   msg.rejected_states = env.rejected_states;
   msg.unauthenticated_states = env.unauthenticated_states;
   msg.target_seq = command.status.target_seq;

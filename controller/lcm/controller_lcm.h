@@ -111,6 +111,7 @@ struct CommandEnvelope {
   int64_t deadline_misses = 0;
   int64_t rejected_states = 0;
   int64_t unauthenticated_states = 0;
+  int64_t plant_missing_events = 0;  // the loop's count (control_status_t.plant_missing_events)
 };
 
 // Fill messages from the core's command. Resizes the message arrays to n (no allocation

@@ -172,6 +172,9 @@ class ControllerNode {
   // first, when not null), then the status with tick_us = now - t_in_ns (CLOCK_MONOTONIC ns at
   // the start of the tick). deadline_misses goes into the status. Never throws.
   const Command& Tick(double t, int64_t t_in_ns, int64_t deadline_misses, Publisher* out) noexcept;
+  // The loop's count of plant-missing events, carried by every later status (the logger reports
+  // it). Never throws.
+  void SetPlantMissingEvents(int64_t n) noexcept { env_.plant_missing_events = n; }
   // The last command again (see the header comment); false when there is none yet.
   bool Resend(Publisher* out) noexcept;
   // A hello announcing session_id() (see the header comment). Never throws.

@@ -177,6 +177,7 @@ Health CheckPlant(Run& r, int64_t now) {
     if (!r.missing) {
       r.missing = true;
       ++r.s.plant_missing_events;
+      r.node.SetPlantMissingEvents(r.s.plant_missing_events);
       std::fprintf(stderr, "lvi_controller: no state for %.0f ms: plant missing, commanding stopped\n",
                    r.o.state_timeout_s * 1e3);
     }

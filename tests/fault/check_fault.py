@@ -88,6 +88,10 @@ def main():
               an["position_limit_max_excess_rad"] <= 1e-9, "<= 1e-9")
         check("logger position violations", lim["position"], lim["position"] == 0, "== 0")
         check("plant watchdog_trips", plant["watchdog_trips"], plant["watchdog_trips"] >= 1, ">= 1")
+        # The logger's summary reports the plant's own count from its states (joint_state_t).
+        lw = summ.get("plant_watchdog_trips")
+        check("logger plant_watchdog_trips", lw, lw is not None and 1 <= lw <= plant["watchdog_trips"],
+              ">= 1 and <= the plant's own count")
         check("plant sessions", plant["sessions"], plant["sessions"] == 2, "== 2")
         tk = an["takeovers"]
         check("takeovers", len(tk), len(tk) == 1, "== 1")

@@ -134,11 +134,29 @@ TEST(NodeLoop, StatesResumingWithinTheGraceResumeTheTask) {
     control::LoopOptions o = Options(mode, kRate, &b.stop);
     o.state_timeout_s = 0.03;
     o.grace_s = 1.0;
+    // The logger on the same bus: its summary must report what the plant and the controller
+    // counted themselves (their own counters are the oracle).
+    tools::MetricsSettings ms;
+    ms.rate_hz = kRate;
+    tools::RunMetrics metrics(tools::LimitsOf(model::LoadUrdfFile(b.sc.urdf)), ms);
+    tools::Logger logger(b.lcm, metrics, tools::LoggerSettings{});
     b.plant.Start();
     const LoopSummary s = control::RunControlLoop(ctl, b.tr, o);
     b.plant.Stop();
+    for (int i = 0; i < 1000 && b.lcm.handleTimeout(0) > 0; ++i) {
+    }
     EXPECT_EQ(s.exit, LoopExit::kCompleted) << static_cast<int>(mode);
     EXPECT_EQ(s.plant_missing_events, 1) << static_cast<int>(mode);
+    EXPECT_EQ(metrics.plant_missing_events(), 1) << static_cast<int>(mode);
+    const int64_t trips = b.plant.counters().filter.watchdog_trips;
+    if (mode == LoopMode::kRealtime) {
+      // 80 ms without commands: the plant's watchdog (20 ms) tripped, and its states said so.
+      EXPECT_GE(trips, 1);
+      EXPECT_GE(metrics.plant_watchdog_trips(), 1);
+    }
+    // The logger saw states up to the last one published: never more than the plant counted.
+    EXPECT_LE(metrics.plant_watchdog_trips(), trips) << static_cast<int>(mode);
+    EXPECT_LE(metrics.plant_late_cycles(), b.plant.counters().late_cycles) << static_cast<int>(mode);
   }
 }
 

@@ -49,6 +49,8 @@ class RunMetricsTest : public ::testing::Test {
     s.qd_rad_s = qd_.data();
     s.tau_nm = tau_.data();
     s.plant_session_id = run_;
+    s.late_cycles = late_;
+    s.watchdog_trips = trips_;
     dut_.OnState(s, s.publish_wall_utime_us + 10);
   }
 
@@ -81,6 +83,7 @@ class RunMetricsTest : public ::testing::Test {
     s.solve_us = solve_us;
     s.tick_us = tick_us;
     s.ee_error_m = ee_error;
+    s.plant_missing_events = missing_;
     dut_.OnStatus(s, 0);
   }
 
@@ -94,7 +97,46 @@ class RunMetricsTest : public ::testing::Test {
   RunMetrics dut_;
   std::vector<double> q_, qd_, tau_, ctau_;
   int64_t run_ = 1;  // plant_session_id of the states State() makes
+  int64_t late_ = 0, trips_ = 0;  // joint_state_t.late_cycles, watchdog_trips of those states
+  int64_t missing_ = 0;           // control_status_t.plant_missing_events of Status()
 };
+
+// The plant's late cycles and watchdog trips come from its states (counts since that plant run
+// started): the largest of each run, summed over the runs; a replayed state of an earlier run
+// adds nothing. The controller's plant-missing events: the largest any status reported. Without
+// them a summary could say 0 misses while the plant skipped periods (docs/SECURITY.md).
+TEST_F(RunMetricsTest, PlantAndControllerCountersComeFromTheMessages) {
+  run_ = 5;
+  for (int64_t k = 0; k < 50; ++k) {
+    late_ = k / 10;          // 0 .. 4
+    trips_ = k >= 40 ? 1 : 0;
+    State(k, static_cast<double>(k), {0.1, 0.2}, {0.0, 0.0});
+  }
+  run_ = 6;  // a new plant run: its counters start again
+  for (int64_t k = 0; k < 30; ++k) {
+    late_ = k / 10;          // 0 .. 2
+    trips_ = k >= 20 ? 2 : 0;
+    State(k, static_cast<double>(k), {0.1, 0.2}, {0.0, 0.0}, 1001000000 + 1000 * k);
+  }
+  run_ = 5;  // run 5 replayed with forged-looking counters: a replay, ignored
+  late_ = 999;
+  trips_ = 999;
+  for (int64_t k = 0; k < 10; ++k) State(k, static_cast<double>(k), {0.1, 0.2}, {0.0, 0.0});
+  run_ = 6;
+  late_ = 1;  // an out-of-order state of the current run changes nothing either
+  State(3, 3.0, {0.1, 0.2}, {0.0, 0.0}, 1001000000 + 3000);
+  missing_ = 2;
+  Status(0, 0, 1e-5);
+  missing_ = 1;  // an older status (reordered): the largest stays
+  Status(1, 1, 1e-5);
+  EXPECT_EQ(dut_.plant_late_cycles(), 4 + 2);
+  EXPECT_EQ(dut_.plant_watchdog_trips(), 1 + 2);
+  EXPECT_EQ(dut_.plant_missing_events(), 2);
+  const nlohmann::json j = dut_.Summary(RunInfo{});
+  EXPECT_EQ(j["plant_late_cycles"], 6);
+  EXPECT_EQ(j["plant_watchdog_trips"], 3);
+  EXPECT_EQ(j["plant_missing_events"], 2);
+}
 
 // Plant runs are keyed on the plant's run id, not on seq 0 (docs/SECURITY.md): a recorder
 // replaying the genuine seq-0 state (80 copies) adds no restart and no loss.

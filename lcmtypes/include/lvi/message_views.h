@@ -28,6 +28,8 @@ struct JointStateView {
   int64_t plant_session_id = 0;
   int64_t unauthenticated_commands = 0;
   int64_t challenge = 0;              // the controller challenge this state answers
+  int64_t late_cycles = 0;            // real time: plant periods skipped, since start
+  int64_t watchdog_trips = 0;         // RUNNING -> SAFE transitions, since start
 };
 
 // joint_command_t.FLAG_HELLO (checked against the lcm-gen constant in wire_view.cc).
@@ -68,6 +70,7 @@ struct ControlStatusView {
   int64_t target_seq = -1;            // [targets]: -1 none
   int8_t target_state = 0;            // 0 none, 1 moving, 2 reached, 3 given up
   double target_distance = 0.0;       // m
+  int64_t plant_missing_events = 0;   // the controller's count, since it started
   int32_t num_joints = 0;
   const double* x = nullptr;          // rad/s^2 (acceleration level) or rad/s (velocity level)
   const double* qdd_rad_s2 = nullptr;

@@ -24,7 +24,7 @@ namespace lvi {
 inline constexpr int kFingerprintBytes = 8;                     // lcm-gen's type hash, first
 inline constexpr int kMacFieldBytes = 32;                       // int8_t mac[32], always last
 inline constexpr int kJointStateNumJointsOffset = 8 + 3 * 8;    // 32
-inline constexpr int kJointStateFixedBytes = 8 + 3 * 8 + 4 + 2 * 4 + 6 * 8 + kMacFieldBytes;  // 124
+inline constexpr int kJointStateFixedBytes = 8 + 3 * 8 + 4 + 2 * 4 + 8 * 8 + kMacFieldBytes;  // 140
 inline constexpr int kJointStateBytesPerJoint = 3 * 8;          // q, qd, tau
 inline constexpr int kJointCommandNumJointsOffset = 8 + 6 * 8;  // 56
 inline constexpr int kJointCommandFixedBytes = 8 + 6 * 8 + 4 + 4 + kMacFieldBytes;  // 96
@@ -76,7 +76,7 @@ inline bool JointCommandLayoutOk(const void* data, int len) {
 inline constexpr int kStatusStringsOffset = 8 + 4 * 8;  // fingerprint, utime .. session_id
 inline constexpr int kStatusTargetBytes = 8 + 1 + 8;  // target_seq, target_state, target_distance
 inline constexpr int kStatusBetweenStringsAndJoints =
-    4 + 3 * 8 + 1 + 6 * 8 + 8 + 3 * 8 + kStatusTargetBytes;
+    4 + 3 * 8 + 1 + 6 * 8 + 8 + 3 * 8 + kStatusTargetBytes + 8;  // ... plant_missing_events
 inline constexpr int kStatusBytesPerJoint = 2 * 8;      // x, qdd
 inline bool ControlStatusLayoutOk(const void* data, int len, int max_string_bytes,
                                   int32_t* num_joints) {
