@@ -68,6 +68,12 @@ bool PrintableName(std::string_view v) {
 
 int RequireJoints(int n) {
   if (n < 1) throw std::invalid_argument("wire view: expected num_joints >= 1, got " + std::to_string(n));
+  // Every message fits one datagram and the receivers' length bound (kMaxSignedBytes): an arm
+  // with more joints is refused here, at start-up, not dropped message by message as too_long.
+  if (n > kMaxWireJoints) {
+    throw std::invalid_argument("an arm of " + std::to_string(n) + " joints: lvi messages carry at most " +
+                                std::to_string(kMaxWireJoints) + " joints (lvi/wire_check.h kMaxWireJoints)");
+  }
   return n;
 }
 

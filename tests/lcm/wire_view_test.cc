@@ -217,6 +217,24 @@ TEST(WireView, ReadNeverAllocates) {
 // here is 64 bytes and the claimed lengths up to 256 MB (LCM's largest reassembled message), so
 // a reader that touched the claimed bytes would read far outside it (ASan, or a fault). The
 // longest real message of each type (kMaxWireJoints joints) is still read to its MAC.
+// An arm whose messages could not pass that bound is refused when the readers are made (at
+// start-up: plant, controller, logger), with a line that says why; 64 joints still fit.
+TEST(WireView, AnArmTooWideForTheBoundIsRefusedAtStartUp) {
+  EXPECT_NO_THROW(StateReader(kMaxWireJoints));
+  EXPECT_NO_THROW(CommandReader(kMaxWireJoints));
+  EXPECT_NO_THROW(StatusReader(kMaxWireJoints));
+  for (int n : {kMaxWireJoints + 1, 1000}) {
+    try {
+      StateReader r(n);
+      ADD_FAILURE() << n << " joints accepted";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("at most 64 joints"), std::string::npos) << e.what();
+    }
+    EXPECT_THROW(CommandReader{n}, std::invalid_argument);
+    EXPECT_THROW(StatusReader{n}, std::invalid_argument);
+  }
+}
+
 TEST(WireView, LongerThanAnyMessageIsRefusedUnread) {
   const Authenticator auth(TestKey());
   std::vector<uint8_t> small(64, 0x11);

@@ -36,13 +36,6 @@ inline constexpr int kJointCommandBytesPerJoint = 8;            // tau
 // message of up to 256 MB, a 65 KB datagram) is refused in O(1), before any byte is hashed.
 inline constexpr int kMaxWireJoints = 64;
 inline constexpr int kMaxWireNameBytes = 64;
-inline constexpr int kStatusMaxBytes =
-    8 + 4 * 8 + 2 * (4 + kMaxWireNameBytes + 1) + (4 + 3 * 8 + 1 + 6 * 8 + 8 + 3 * 8) + 4 +
-    kMaxWireJoints * 2 * 8 + kMacFieldBytes;
-inline constexpr int kStateMaxBytes = kJointStateFixedBytes + kMaxWireJoints * kJointStateBytesPerJoint;
-inline constexpr int kMaxSignedBytes = kStateMaxBytes > kStatusMaxBytes ? kStateMaxBytes : kStatusMaxBytes;
-static_assert(kMaxSignedBytes >= kJointCommandFixedBytes + kMaxWireJoints * kJointCommandBytesPerJoint,
-              "joint_command_t must fit the bound");
 
 // The big-endian int32 at p (4 readable bytes).
 inline int32_t ReadInt32BigEndian(const uint8_t* p) {
@@ -105,6 +98,17 @@ inline bool ControlStatusLayoutOk(const void* data, int len, int max_string_byte
 // NUL) is in [1, max_string_bytes + 1] and `len` is exactly the encoded size.
 inline constexpr int kTargetStringOffset = 8 + 3 * 8;                       // fingerprint, 3 x int64
 inline constexpr int kTargetAfterString = 3 * 8 + 1 + 3 * 8 + 2 * 8 + kMacFieldBytes;  // 97
+// (kMaxSignedBytes below: after every layout constant it is made of.)
+inline constexpr int kStatusMaxBytes = kStatusStringsOffset + 2 * (4 + kMaxWireNameBytes + 1) +
+                                       kStatusBetweenStringsAndJoints + 4 +
+                                       kMaxWireJoints * kStatusBytesPerJoint + kMacFieldBytes;
+inline constexpr int kStateMaxBytes = kJointStateFixedBytes + kMaxWireJoints * kJointStateBytesPerJoint;
+inline constexpr int kMaxSignedBytes = kStateMaxBytes > kStatusMaxBytes ? kStateMaxBytes : kStatusMaxBytes;
+static_assert(kMaxSignedBytes == 1676, "the bound documented in docs/SECURITY.md (a 64-joint state)");
+static_assert(kMaxSignedBytes >= kJointCommandFixedBytes + kMaxWireJoints * kJointCommandBytesPerJoint,
+              "joint_command_t must fit the bound");
+static_assert(kMaxSignedBytes >= kTargetStringOffset + 4 + kMaxWireNameBytes + 1 + kTargetAfterString,
+              "task_target_t must fit the bound");
 inline bool TaskTargetLayoutOk(const void* data, int len, int max_string_bytes) {
   if (data == nullptr || len < kTargetStringOffset + 4) return false;
   const int32_t slen = ReadInt32BigEndian(static_cast<const uint8_t*>(data) + kTargetStringOffset);
