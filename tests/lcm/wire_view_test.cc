@@ -220,9 +220,9 @@ TEST(WireView, ReadNeverAllocates) {
 // An arm whose messages could not pass that bound is refused when the readers are made (at
 // start-up: plant, controller, logger), with a line that says why; 64 joints still fit.
 TEST(WireView, AnArmTooWideForTheBoundIsRefusedAtStartUp) {
-  EXPECT_NO_THROW(StateReader(kMaxWireJoints));
-  EXPECT_NO_THROW(CommandReader(kMaxWireJoints));
-  EXPECT_NO_THROW(StatusReader(kMaxWireJoints));
+  EXPECT_NO_THROW(StateReader{kMaxWireJoints});
+  EXPECT_NO_THROW(CommandReader{kMaxWireJoints});
+  EXPECT_NO_THROW(StatusReader{kMaxWireJoints});
   for (int n : {kMaxWireJoints + 1, 1000}) {
     try {
       StateReader r(n);
