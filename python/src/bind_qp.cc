@@ -28,7 +28,9 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 qp::Method ParseMethod(const std::string& name) {
   qp::Method m{};
   const char* error = nullptr;
-  if (!qp::ParseMethod(name.c_str(), &m, &error)) throw std::invalid_argument(std::string("method: ") + error);
+  if (!qp::ParseMethod(name.c_str(), &m, &error)) {
+    throw std::invalid_argument("method: unknown \"" + name + "\" (" + error + ")");
+  }
   return m;
 }
 

@@ -164,7 +164,7 @@ def replace(i, v):
     (replace(0, np.array([[1, 2, 0], [0, 1, 0], [0, 0, 1.0]])), {}, "W is not symmetric"),
     (replace(0, -np.eye(3)), {}, "W is not positive semidefinite"),
     (replace(5, np.array([1, np.nan, 1])), {}, "upper[1] is nan"),
-    (list(GOOD), {"method": "simplex"}, 'method: unknown "simplex" (expected active_set, projection, network)'),
+    (list(GOOD), {"method": "simplex"}, 'method: unknown "simplex" (expected \"active_set\", \"projection\" or \"network\")'),
     (list(GOOD), {"A": np.ones((1, 3))}, "inequality rows need all of A, a_lower, a_upper"),
 ])
 def test_bad_input_raises_value_error(args, kwargs, message):

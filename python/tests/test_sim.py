@@ -62,7 +62,11 @@ def test_events_decode_to_the_ticks(tmp_path):
     events = list(run.events())
     kinds = {type(e.message).__name__ for e in events}
     assert {"joint_state_t", "joint_command_t", "control_status_t"} <= kinds
-    states = [e.message for e in events if type(e.message).__name__ == "joint_state_t"]
+    states, seen = [], set()
+    for e in events:  # each seq once: a re-publication (state 0 answering the hello) keeps its seq
+        if type(e.message).__name__ == "joint_state_t" and e.message.seq not in seen:
+            seen.add(e.message.seq)
+            states.append(e.message)
     q = np.array([s.q for s in states])
     # Every state the plant published, in order, is a row of the CSV's measured q.
     Q = run.joint_matrix("q", "rad")

@@ -45,6 +45,7 @@ TEST(TargetAlloc, ReceivingAndPlanningATargetAllocatesNothing) {
   st.qd.assign(7, 0.0);
   st.tau.assign(7, 0.0);
   st.plant_session_id = 1;
+  st.challenge = node.session_id();  // the state answers this controller's challenge
   std::vector<uint8_t> sb;
   const int slen = o.auth.EncodeSigned(lvi::kStateChannel, st, sb);
   ASSERT_EQ(node.OnBytes(sb.data(), slen), StateEvent::kNew);

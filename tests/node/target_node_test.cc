@@ -135,6 +135,7 @@ TEST(TargetNode, TheStatusCarriesTheTarget) {
   s.qd.assign(7, 0.0);
   s.tau.assign(7, 0.0);
   s.plant_session_id = 1;
+  s.challenge = b.node.session_id();  // the state answers this controller's challenge
   std::vector<uint8_t> buf;
   const int len = auth.EncodeSigned(lvi::kStateChannel, s, buf);
   ASSERT_EQ(b.node.OnBytes(buf.data(), len), StateEvent::kNew);

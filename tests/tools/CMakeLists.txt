@@ -16,7 +16,8 @@ set_tests_properties(scripts_usage_test PROPERTIES TIMEOUT 60)
 # Multicast: runs only inside namespaces that launch.sh creates (needs root).
 add_test(NAME launch_fake_netns_test
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/launch_fake_test.sh ${LVI_SOURCE_DIR}
-                 $<TARGET_FILE:lvi_logger> $<TARGET_FILE:lvi_fake_peer> $<TARGET_FILE:lvi_keygen>)
+                 $<TARGET_FILE:lvi_logger> $<TARGET_FILE:lvi_fake_peer> $<TARGET_FILE:lvi_keygen>
+                 $<TARGET_FILE:lvi_sim>)
 # Both this test and spy_netns_test run lvi_fake_peer, and this one checks that no fake peer is
 # left afterwards: they must not run at the same time.
 set_tests_properties(launch_fake_netns_test PROPERTIES LABELS netns TIMEOUT 240 SKIP_RETURN_CODE 77

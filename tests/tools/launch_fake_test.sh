@@ -3,12 +3,13 @@
 # real lvi_logger: a clean run passes and writes every output; a failing controller, a
 # diverging run and an interrupted run exit non-zero; the namespace is always torn down and
 # no process is left behind. Needs root (network namespaces); ctest label "netns".
-# Usage: launch_fake_test.sh SOURCE_DIR LVI_LOGGER LVI_FAKE_PEER LVI_KEYGEN
+# Usage: launch_fake_test.sh SOURCE_DIR LVI_LOGGER LVI_FAKE_PEER LVI_KEYGEN LVI_SIM
 set -uo pipefail
 src="$1"
 logger="$2"
 fake="$3"
 keygen="$4"
+sim="$5"  # the real lvi_sim: launch.sh reads the scenario through it (--print-scenario)
 [ "$(id -u)" -eq 0 ] || { echo "SKIP: needs root"; exit 77; }
 fails=0
 tmp="$(mktemp -d)"
@@ -16,14 +17,16 @@ trap '[ -n "${KEEP:-}" ] || rm -rf "$tmp"' EXIT
 
 # A build directory whose plant and controller are the fake peer.
 b="$tmp/build"
-mkdir -p "$b/tools/logger" "$b/plant" "$b/controller/main" "$b/tools/keygen"
+mkdir -p "$b/tools/logger" "$b/plant" "$b/controller/main" "$b/tools/keygen" "$b/tools/lvi_sim"
+ln -s "$(cd "$(dirname "$sim")" && pwd)/$(basename "$sim")" "$b/tools/lvi_sim/lvi_sim"
 ln -s "$(cd "$(dirname "$logger")" && pwd)/$(basename "$logger")" "$b/tools/logger/lvi_logger"
 ln -s "$(cd "$(dirname "$keygen")" && pwd)/$(basename "$keygen")" "$b/tools/keygen/lvi_keygen"
 printf '#!/bin/sh\nexec "%s" --role plant --rate 1000 "$@"\n' "$fake" >"$b/plant/lvi_plant"
 printf '#!/bin/sh\nexec "%s" --role controller --ticks 600 "$@"\n' "$fake" >"$b/controller/main/lvi_controller"
 chmod +x "$b/plant/lvi_plant" "$b/controller/main/lvi_controller"
-printf 'name = "short"\nduration = 0.5 # s\n[line]\nduration = 99\n' >"$tmp/short.toml"
-printf 'name = "long"\nduration = 100.0\n' >"$tmp/long.toml"
+# Valid scenarios (the controller's parser reads them): only their durations matter here.
+printf 'name = "short"\nq0 = [0, 0.5, -2, 0, 0, 0]\nduration = 0.5 # s\n[line]\ndelta = [0.01, 0, 0]\n' >"$tmp/short.toml"
+printf 'name = "long"\nq0 = [0, 0.5, -2, 0, 0, 0]\nduration = 100.0\n[line]\ndelta = [0.01, 0, 0]\n' >"$tmp/long.toml"
 
 check() {  # check DESCRIPTION CONDITION...
   local what="$1"; shift
