@@ -108,7 +108,12 @@ LoopCounters RunLoop(PlantLcmAdapter& adapter, Pump&& pump, BulletPlant& plant,
                           [&] { return stop.load(std::memory_order_relaxed); });
       const double now = MonoNow();
       adapter.set_now(now);
-      for (int k = 0; k < settings.max_messages_per_step && pump(0) > 0; ++k) {
+      // Drain what is queued: every command, whatever else the socket holds ahead of it (pump
+      // returns 2 after a run of other traffic), for at most half a period, then step on time.
+      const double drain_until = now + 0.5 * period;
+      for (int k = 0; k < settings.max_messages_per_step; ++k) {
+        const int r = pump(0);
+        if (r <= 0 || (r == 2 && MonoNow() > drain_until)) break;
       }
       const Mode mode = filter.Update(now);
       const Eigen::VectorXd* tau = &filter.tau();

@@ -296,7 +296,7 @@ int UdpmBus::Receive(int64_t until_ns, const std::atomic<bool>* stop, Message& o
       ++rx_counters_.datagrams;
       if (Classify(static_cast<size_t>(n), m.msg_flags, out) == 1) return 1;
       // Not ours: the deadline still holds (a flood cannot keep the caller here).
-      if (++skipped >= kSkipBudget && clock::MonotonicNs() >= until_ns) return 0;
+      if (++skipped >= kSkipBudget && clock::MonotonicNs() >= until_ns) return 2;  // more may wait
       continue;
     }
     if (errno == EINTR) return 0;

@@ -116,7 +116,11 @@ class UdpmBus {
   // CLOCK_MONOTONIC time until_ns passes or *stop becomes true (returns 0; both are checked
   // between any two datagrams, so a flood of other traffic cannot hold the caller past its
   // deadline), a signal interrupts the wait (0), or a socket error (-1). until_ns <= now: only
-  // what is already queued. Never throws.
+  // what is already queued. Returns 2 when it stopped past the deadline after kSkipBudget
+  // datagrams not for us: more may be queued, so a caller draining the socket (until_ns = 0)
+  // calls again within its own time budget instead of leaving its messages behind a flood (a
+  // plant that stopped at the budget fell ever further behind 20 replayed states per ms: its
+  // commands arrived steps late). Never throws.
   int Receive(int64_t until_ns, const std::atomic<bool>* stop, Message& out);
 
   int fd() const { return fd_; }  // the receive socket

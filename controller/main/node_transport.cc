@@ -142,7 +142,7 @@ int UdpmTransport::Publish(const std::string& channel, const uint8_t* data, int 
 int UdpmTransport::Receive(int64_t until_ns, StateSink& sink) {
   lvi::transport::Message m;
   const int r = bus_.Receive(until_ns, stop_, m);
-  if (r != 1) return r;
+  if (r != 1) return r;  // 2: other traffic only, more may be queued (a drain calls again)
   if (m.channel == 1) {
     sink.OnTargetBytes(m.data, m.len);  // the target channel (subscribed second)
   } else {

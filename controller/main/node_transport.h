@@ -47,7 +47,8 @@ class NodeTransport : public Publisher {
  public:
   // Waits until one message arrives (then hands it to sink and returns 1) or until the absolute
   // CLOCK_MONOTONIC time until_ns (returns 0), or a signal interrupts the wait (returns 0).
-  // Returns -1 on a transport error. Never throws.
+  // Returns -1 on a transport error, 2 (udpm only) when it stopped past until_ns after a run of
+  // datagrams not for it: more may be queued, so a drain calls again. Never throws.
   virtual int Receive(int64_t until_ns, StateSink& sink) = 0;
 };
 

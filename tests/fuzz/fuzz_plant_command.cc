@@ -64,7 +64,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   // then it is counted as authenticated, which the sum below still accounts for.
   if (ac.auth.ok + ac.auth.dropped() != ac.received) std::abort();
   if (ac.auth.ok < signed_parts) std::abort();
-  if (fc.accepted + fc.rejected + fc.malformed != ac.auth.ok) std::abort();
+  // An accepted hello (FLAG_HELLO) is counted in `hellos`, not in `accepted`.
+  if (fc.accepted + fc.hellos + fc.rejected + fc.malformed != ac.auth.ok) std::abort();
   if (filter.tau().size() != w.model.nq || !filter.tau().allFinite()) std::abort();
   return 0;
 }

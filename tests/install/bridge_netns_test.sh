@@ -59,10 +59,13 @@ in_ns "$CTL" --lcm-url "$URL" --scenario "$TMP/short.toml" --scheme mtn --quiet 
 python3 - "$TMP/run1.json" <<'PY' || fail "controller summary"
 import json, sys
 d = json.load(open(sys.argv[1]))
+# The only states rejected: those the bridge published before it heard the controller's hello
+# (they answer no challenge; docs/SECURITY.md), a few at most.
+wc = d["rejected"]["wrong_challenge"]
 ok = d["exit"] == "completed" and d["max_ee_error"] <= 1e-3 and d["fallbacks"] == 0 \
-     and d["states_rejected"] == 0
+     and d["states_rejected"] == wc and wc <= 10
 print("run 1: exit", d["exit"], "max_ee_error", d["max_ee_error"], "fallbacks", d["fallbacks"],
-      "states_rejected", d["states_rejected"], "->", "ok" if ok else "FAIL")
+      "states_rejected", d["states_rejected"], "wrong_challenge", wc, "->", "ok" if ok else "FAIL")
 sys.exit(0 if ok else 1)
 PY
 

@@ -232,6 +232,7 @@ int Run(const Options& o) {
     if (!bus) return lcm->handleTimeout(timeout_ms);
     lvi::transport::Message m;
     const int r = bus->Receive(lvi::clock::MonotonicNs() + int64_t{1000000} * timeout_ms, &g_stop, m);
+    if (r == 2) return 0;  // other traffic only (the logger subscribes to all: fragments, junk)
     if (r == 1) {
       channel.assign(m.channel_name);
       logger.Handle(channel, m.data, m.len, lvi::clock::WallUs());
