@@ -105,7 +105,7 @@ INSTANTIATE_TEST_SUITE_P(
                       Arm{LVI_SOURCE_DIR "/models/panda/panda.urdf", "panda_hand_tcp", "Panda"},
                       // A prismatic joint (the rail): S = [0; z] in the recursion.
                       Arm{LVI_SOURCE_DIR "/models/ur5/ur5_rail.urdf", "tool0", "Ur5Rail"}),
-    [](const ::testing::TestParamInfo<Arm>& info) { return info.param.name; });
+    [](const ::testing::TestParamInfo<Arm>& param_info) { return param_info.param.name; });
 
 }  // namespace
 }  // namespace lvi::model
