@@ -76,7 +76,9 @@ void ExpectTracked(const PathRun& r, const std::string& what, bool oriented) {
   EXPECT_EQ(r.vel_viol, 0) << what;
   EXPECT_EQ(r.acc_viol, 0) << what;
   EXPECT_LT(r.max_pos, 1e-4) << what;  // the goal
-  if (oriented) EXPECT_LT(r.max_rot, 1e-4) << what;
+  if (oriented) {
+    EXPECT_LT(r.max_rot, 1e-4) << what;
+  }
   std::printf("%s: max |e_p| = %.3g m, max angle = %.3g rad\n", what.c_str(), r.max_pos, r.max_rot);
 }
 

@@ -99,10 +99,15 @@ TEST(QpPropertyTest, ActiveSetSolvedIsAlwaysRightOnRowClasses) {
     EXPECT_EQ(t.wrong_infeasible, 0) << ToString(c) << ": " << t.first_wrong;
     // A convex QP with a minimiser is solved (semidefinite W included), within 1% here.
     EXPECT_LE(t.not_solved_feasible, t.total / 100) << ToString(c);
-    if (c == testing::RowClass::kUnbounded) EXPECT_GE(t.unbounded_found, t.total * 9 / 10);
-    if (c == testing::RowClass::kInfeasibleRows) EXPECT_EQ(t.infeasible_found, t.total);
-    if (c == testing::RowClass::kSemidefinite || c == testing::RowClass::kNullSpacePd)
+    if (c == testing::RowClass::kUnbounded) {
+      EXPECT_GE(t.unbounded_found, t.total * 9 / 10);
+    }
+    if (c == testing::RowClass::kInfeasibleRows) {
+      EXPECT_EQ(t.infeasible_found, t.total);
+    }
+    if (c == testing::RowClass::kSemidefinite || c == testing::RowClass::kNullSpacePd) {
       EXPECT_GE(t.solved, t.total * 99 / 100);
+    }
   }
 }
 
@@ -132,7 +137,9 @@ TEST(QpPropertyTest, ActiveSetSolvedIsAlwaysRightOnHardClasses) {
     Report(ToString(c), t);
     EXPECT_EQ(t.wrong_solved, 0) << ToString(c) << ": " << t.first_wrong;
     EXPECT_EQ(t.wrong_infeasible, 0) << ToString(c) << ": " << t.first_wrong;
-    if (c == testing::HardClass::kInfeasible) EXPECT_EQ(t.infeasible_found, t.total);
+    if (c == testing::HardClass::kInfeasible) {
+      EXPECT_EQ(t.infeasible_found, t.total);
+    }
   }
 }
 
