@@ -79,9 +79,10 @@ def realtime(base, names):
             sent[k] = sent.get(k, 0) + v
     distinct = min(sent.get("names", 0), names)
     bound_kb = max(1024, 5120 * distinct / 1e6)
-    # The sender is paced by the machine: a quarter of the request is still enough for the bound
-    # to tell (LCM's own receive path kept ~150 bytes per name: 50 000 names = 7.5 MB > 1 MB).
-    check("names sent (distinct)", distinct, distinct >= names // 4, f">= {names // 4}")
+    # The sender is paced by the machine (53 000 to 95 000 of 200 000 sent in its window here): a
+    # tenth of the request is still enough for the bound to tell (LCM's own receive path kept
+    # ~150 bytes per name: 20 000 names = 3 MB > the 1 MB floor).
+    check("names sent (distinct)", distinct, distinct >= names // 10, f">= {names // 10}")
     for p in ("plant", "controller", "logger"):
         b, a = rss.get("before", {}).get(p, 0), rss.get("after", {}).get(p, 0)
         check(f"{p} RSS growth kB", a - b, b > 0 and a > 0 and a - b < bound_kb,
