@@ -35,16 +35,22 @@ std::vector<TimedTarget> ParseTargets(const std::string& text, const std::string
       if (!std::isfinite(x)) fail("expected a finite number, got '" + cell + "'");
       v.push_back(x);
     }
-    if (v.size() != 4 && v.size() != 6) fail("expected 4 or 6 numbers, got " + std::to_string(v.size()));
+    if (v.size() != 4 && v.size() != 6 && v.size() != 9) {
+      fail("expected 4, 6 or 9 numbers, got " + std::to_string(v.size()));
+    }
     TimedTarget t{};
     t.t = v[0];
     if (!out.empty() && t.t < out.back().t) fail("times must not decrease");
     t.target.seq = static_cast<int64_t>(out.size()) + 1;
     t.target.position = Eigen::Vector3d(v[1], v[2], v[3]);
-    if (v.size() == 6) {
+    if (v.size() >= 6) {
       if (v[4] < 0.0 || v[5] < 0.0) fail("max_speed and max_acceleration must be >= 0");
       t.target.max_speed = v[4];
       t.target.max_acceleration = v[5];
+    }
+    if (v.size() == 9) {
+      t.target.has_rotation = true;
+      t.target.rotation = Eigen::Vector3d(v[6], v[7], v[8]);
     }
     out.push_back(t);
   }

@@ -73,7 +73,7 @@ struct Controller::Impl {
     } else if (s.path == Scenario::Path::kCircle) {
       circle = CirclePath(X0.translation(), X0.linear(), s.circle);
     } else if (s.path == Scenario::Path::kTargets) {
-      targets = TargetPlanner(X0.translation(), s.targets);
+      targets = TargetPlanner(X0.translation(), X0.linear(), s.targets, task_type);
     }
     q_ref.setZero(n);
     qd_ref.setZero(n);
@@ -301,8 +301,7 @@ struct Controller::Impl {
       case Scenario::Path::kWaypoints: waypoints.At(t, pos, rot); return;
       case Scenario::Path::kCircle: circle.At(t, pos, rot); return;
       case Scenario::Path::kTargets:
-        targets.At(t, pos);
-        rot = rot_task.At(0.0);  // the start orientation, held
+        targets.At(t, pos, rot);  // a position task: the start orientation, held
         return;
     }
   }
@@ -333,7 +332,7 @@ struct Controller::Impl {
     }
     if (scenario.path != Scenario::Path::kTargets) return TargetReject::kNotTargets;
     if (g.seq <= last_target_seq) return TargetReject::kOutOfOrder;
-    if (g.has_rotation) return TargetReject::kRotation;
+    if (g.has_rotation && task_type == TaskType::kPosition) return TargetReject::kRotation;
     return TargetReject::kNone;
   }
 
@@ -345,11 +344,16 @@ struct Controller::Impl {
   void PlanPendingTarget(double t, const Eigen::VectorXd& q, const Eigen::VectorXd& qd) {
     if (!have_pending_target) return;
     have_pending_target = false;
-    Eigen::Vector3d v = Eigen::Vector3d::Zero();
+    FrameState m;
+    m.p = data.p;
+    m.R = data.R;
     for (int k = 0; k < 3; ++k) {
-      for (int j = 0; j < model.nq; ++j) v[k] += data.J_pose(k, j) * qd[j];
+      for (int j = 0; j < model.nq; ++j) {
+        m.v[k] += data.J_pose(k, j) * qd[j];
+        m.w[k] += data.J_pose(3 + k, j) * qd[j];
+      }
     }
-    if (targets.Plan(pending_target, t, data.p, v)) {
+    if (targets.Plan(pending_target, t, m)) {
       q_ref = q;
       qd_ref = qd;
       x_band = qd;
@@ -358,7 +362,7 @@ struct Controller::Impl {
 
   void UpdateTarget(double t, ControlStatus& st) {
     const TargetState before = targets.state();
-    const TargetState now = targets.Update(t, data.p);
+    const TargetState now = targets.Update(t, data.p, data.R);
     if (now != before && now == TargetState::kReached) {
       const double s = targets.reached_after();
       const int64_t k = counters.targets_reached++;
@@ -374,6 +378,8 @@ struct Controller::Impl {
     st.target_seq = targets.seq();
     st.target_state = now;
     st.target_distance = now == TargetState::kNone ? 0.0 : (targets.goal() - data.p).norm();
+    st.target_angle =
+        now == TargetState::kNone ? 0.0 : OrientationError(targets.goal_rotation(), data.R).norm();
   }
 
   // Controller::SchemeQp: the model terms, the references at t, the scheme's QP and its rows.

@@ -115,6 +115,8 @@ struct ControlStatus {
   int64_t target_seq = -1;
   TargetState target_state = TargetState::kNone;
   double target_distance = 0.0;
+  // |Log(R_target R^T)| (rad; 0: none yet); a position task: to the held start orientation.
+  double target_angle = 0.0;
   Eigen::VectorXd x;                // QP solution (rad/s^2 or rad/s), n
   Eigen::VectorXd qdd;              // qdd_cmd used in the torque law, rad/s^2, n
 };

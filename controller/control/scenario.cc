@@ -158,7 +158,11 @@ void ParseTargets(const Parser& P, const toml::table& t, Scenario& s) {
     else if (key == "max_acceleration") d.max_acceleration = P.Positive(node, full);
     else if (key == "tolerance") d.tolerance = P.Positive(node, full);
     else if (key == "give_up_after") d.give_up_after = P.NonNegative(node, full);
-    else P.Unknown(full, "max_speed, max_acceleration, tolerance, give_up_after");
+    else if (key == "max_angular_speed") d.max_angular_speed = P.Positive(node, full);
+    else if (key == "max_angular_acceleration") d.max_angular_acceleration = P.Positive(node, full);
+    else if (key == "angle_tolerance") d.angle_tolerance = P.Positive(node, full);
+    else P.Unknown(full, "max_speed, max_acceleration, tolerance, give_up_after, max_angular_speed, "
+                         "max_angular_acceleration, angle_tolerance");
   }
 }
 

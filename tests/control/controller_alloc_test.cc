@@ -100,7 +100,11 @@ TEST_P(NoAlloc, PathAndTargetTicksAllocateNothing) {
         if (k == 100 || k == 600) {  // a target at rest and one in mid-move
           g.seq = k;
           g.position.y() += 0.05;
+          // A rotation for the pose task (panda_targets; the position tasks reject it).
+          g.has_rotation = true;
+          g.rotation = Eigen::Vector3d(0.0, 0.0, 0.002 * k);
           dut.SubmitTarget(g, s.frame.c_str());
+          g.has_rotation = false;
           dut.SubmitTarget(g, s.frame.c_str());  // a replay
           dut.SubmitTarget(hostile, s.frame.c_str());
           dut.SubmitTarget(g, "no_such_frame");

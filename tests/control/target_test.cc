@@ -141,6 +141,151 @@ TEST(TargetPlanner, ReachedAndGivenUp) {
   EXPECT_EQ(q.Update(q.plan_end() + d.give_up_after, start), TargetState::kGivenUp);
 }
 
+// Orientation plans. The oracle for w and wd is the reference's own R(t): w = vee(Rdot R^T)
+// and wd = d/dt w by central differences, independent of ExpCoordinateRates' closed form.
+Vector3d Vee(const Eigen::Matrix3d& S) { return Vector3d(S(2, 1), S(0, 2), S(1, 0)); }
+
+struct RotExtremes {
+  double max_w = 0.0, max_wd = 0.0, fd_w = 0.0, fd_wd = 0.0;
+};
+
+RotExtremes ScanRotation(const TargetPlanner& p, double t0, double t1) {
+  RotExtremes e;
+  const double h = 1e-5;
+  TaskReference x;
+  OrientationReference m, c, q;
+  for (double t = t0 + 2 * h; t < t1; t += 0.001) {
+    p.At(t - h, x, m);
+    p.At(t, x, c);
+    p.At(t + h, x, q);
+    e.max_w = std::max(e.max_w, c.w.norm());
+    e.max_wd = std::max(e.max_wd, c.wd.norm());
+    if (t + h < p.plan_end() && t - h > p.plan_start()) {
+      const Vector3d w_fd = Vee((q.R - m.R) / (2 * h) * c.R.transpose());
+      e.fd_w = std::max(e.fd_w, (w_fd - c.w).norm());
+      e.fd_wd = std::max(e.fd_wd, ((q.w - m.w) / (2 * h) - c.wd).norm());
+    }
+  }
+  return e;
+}
+
+TEST(ExpCoordinateRates, MatchesTheDerivativesOfExp) {
+  // phi(t) = p0 + p1 t + p2 t^2 (not along one axis), |phi| from 1e-3 to 2.5 rad.
+  const Vector3d p1(0.3, -0.2, 0.5), p2(-0.4, 0.7, 0.1);
+  const double h = 1e-5;
+  for (const Vector3d& p0 : {Vector3d(1e-3, 0.0, 0.0), Vector3d(0.0, 4e-3, -2e-3),
+                             Vector3d(0.2, -0.1, 0.3), Vector3d(1.5, 1.0, -1.5)}) {
+    const auto phi = [&](double t) -> Vector3d { return p0 + t * p1 + t * t * p2; };
+    const auto R = [&](double t) -> Eigen::Matrix3d { return ExpSO3(phi(t)); };
+    const double t = 0.01;
+    Vector3d w, wd, wm, wdm, wp, wdp;
+    ExpCoordinateRates(phi(t), p1 + 2 * t * p2, 2 * p2, w, wd);
+    ExpCoordinateRates(phi(t - h), p1 + 2 * (t - h) * p2, 2 * p2, wm, wdm);
+    ExpCoordinateRates(phi(t + h), p1 + 2 * (t + h) * p2, 2 * p2, wp, wdp);
+    const Vector3d w_fd = Vee((R(t + h) - R(t - h)) / (2 * h) * R(t).transpose());
+    EXPECT_LT((w - w_fd).norm(), 1e-9) << p0.transpose();
+    EXPECT_LT((wd - (wp - wm) / (2 * h)).norm(), 1e-8) << p0.transpose();
+  }
+}
+
+TEST(TargetPlanner, TurnsRestToRestWithinTheAngularLimits) {
+  const Vector3d start(0.3, 0.0, 0.5);
+  const Eigen::Matrix3d R0 = ExpSO3(Vector3d(0.1, -2.0, 0.3));
+  TargetDefaults d;  // 0.5 rad/s, 2 rad/s^2
+  for (double angle : {0.02, 0.4, 1.5}) {  // acceleration-limited ... speed-limited
+    TargetPlanner p(start, R0, d, TaskType::kPose);
+    Target g;
+    g.seq = 1;
+    g.position = start;
+    g.has_rotation = true;
+    const Eigen::Matrix3d Rg = ExpSO3(angle * Vector3d(2, -1, 2) / 3.0) * R0;
+    g.rotation = LogSO3(Rg);
+    FrameState m;
+    m.p = start;
+    m.R = R0;
+    p.Plan(g, 1.0, m);
+    const RotExtremes e = ScanRotation(p, 1.0, p.plan_end() + 0.5);
+    EXPECT_LE(e.max_w, d.max_angular_speed * (1 + 1e-9)) << angle;
+    EXPECT_LE(e.max_wd, d.max_angular_acceleration * (1 + 1e-6)) << angle;
+    EXPECT_LT(e.fd_w, 1e-6) << angle;
+    EXPECT_LT(e.fd_wd, 1e-5) << angle;
+    TaskReference x;
+    OrientationReference end, before;
+    p.At(p.plan_end(), x, end);
+    EXPECT_LT(OrientationError(Rg, end.R).norm(), 1e-12) << angle;
+    EXPECT_EQ(end.w.norm(), 0.0);
+    p.At(p.plan_end() - 1e-6, x, before);
+    EXPECT_LT(OrientationError(Rg, before.R).norm(), 1e-9) << angle;  // continuous into the rest
+    const double T = p.plan_end() - 1.0;
+    EXPECT_LE(T, OptimalTime(angle, d.max_angular_speed, d.max_angular_acceleration) + 0.5) << angle;
+    EXPECT_EQ(x.r, start);  // the position target is where it is: no move
+    // Reached needs the angle too.
+    EXPECT_EQ(p.Update(p.plan_end(), start, ExpSO3(Vector3d(0, 0, 2e-3)) * Rg), TargetState::kMoving);
+    EXPECT_EQ(p.Update(p.plan_end(), start, ExpSO3(Vector3d(0, 0, 5e-4)) * Rg), TargetState::kReached);
+  }
+}
+
+TEST(TargetPlanner, OrientationReplanInMidTurnIsContinuous) {
+  const Vector3d start(0.3, 0.0, 0.5);
+  const Eigen::Matrix3d R0 = ExpSO3(Vector3d(0.4, 0.2, -0.1));
+  TargetDefaults d;
+  TargetPlanner p(start, R0, d, TaskType::kPose);
+  Target g;
+  g.seq = 1;
+  g.position = start + Vector3d(0.1, 0.0, 0.0);
+  g.has_rotation = true;
+  g.rotation = LogSO3(ExpSO3(Vector3d(0.0, 0.0, 1.2)) * R0);
+  FrameState m;
+  m.p = start;
+  m.R = R0;
+  p.Plan(g, 0.0, m);
+  for (double t_switch : {0.3, 1.2, 2.0}) {  // speeding up, cruising, slowing down
+    TargetPlanner q = p;
+    TaskReference xb, xa;
+    OrientationReference before, after;
+    q.At(t_switch, xb, before);
+    ASSERT_GT(before.w.norm(), 0.05);
+    Target h;
+    h.seq = 2;
+    h.position = start;
+    h.has_rotation = true;
+    h.rotation = LogSO3(ExpSO3(Vector3d(0.8, -0.5, 0.0)) * R0);  // another axis
+    FrameState here;
+    here.p = xb.r;
+    here.v = xb.rd;
+    here.R = before.R;
+    here.w = before.w;
+    EXPECT_FALSE(q.Plan(h, t_switch, here));
+    q.At(t_switch, xa, after);
+    EXPECT_LT(OrientationError(before.R, after.R).norm(), 1e-15) << t_switch;
+    EXPECT_LT((after.w - before.w).norm(), 1e-15) << t_switch;
+    EXPECT_LT((after.wd - before.wd).norm(), 1e-12) << t_switch;
+    const RotExtremes e = ScanRotation(q, t_switch, q.plan_end() + 0.2);
+    EXPECT_LT(e.fd_w, 1e-6) << t_switch;
+    EXPECT_LT(e.fd_wd, 1e-5) << t_switch;
+    EXPECT_LE(e.max_w, before.w.norm() + d.max_angular_speed + 1e-9) << t_switch;
+    TaskReference x;
+    OrientationReference end;
+    q.At(q.plan_end(), x, end);
+    EXPECT_LT(OrientationError(ExpSO3(h.rotation), end.R).norm(), 1e-12) << t_switch;
+  }
+  // A target without a rotation keeps the orientation goal.
+  TargetPlanner k = p;
+  TaskReference x;
+  OrientationReference now;
+  k.At(0.5, x, now);
+  Target pos_only;
+  pos_only.seq = 3;
+  pos_only.position = start;
+  FrameState here;
+  here.p = x.r;
+  here.R = now.R;
+  k.Plan(pos_only, 0.5, here);
+  OrientationReference end;
+  k.At(k.plan_end(), x, end);
+  EXPECT_LT(OrientationError(ExpSO3(g.rotation), end.R).norm(), 1e-12);
+}
+
 // The controller's checks: a rejected target changes nothing but its counter.
 class ControllerTargets : public ::testing::Test {
  protected:
@@ -166,7 +311,8 @@ TEST_F(ControllerTargets, HostileTargetsAreRejectedAndCounted) {
   EXPECT_EQ(ctl_.SubmitTarget(g, nullptr), TargetReject::kUnknownFrame);
   Target rot = g;
   rot.has_rotation = true;
-  EXPECT_EQ(ctl_.SubmitTarget(rot, frame_), TargetReject::kRotation);
+  rot.rotation.z() = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(ctl_.SubmitTarget(rot, frame_), TargetReject::kNonFinite);
   EXPECT_EQ(ctl_.counters().targets_accepted, 0);
   // Nothing was acted on: the reference is still the start.
   TaskReference r0, r;
@@ -183,11 +329,28 @@ TEST_F(ControllerTargets, HostileTargetsAreRejectedAndCounted) {
   EXPECT_EQ(c.targets_received, 9);
   EXPECT_EQ(c.targets_accepted, 1);
   const auto n = [&](TargetReject why) { return c.targets_rejected[static_cast<size_t>(why)]; };
-  EXPECT_EQ(n(TargetReject::kNonFinite), 2);
+  EXPECT_EQ(n(TargetReject::kNonFinite), 3);
+  EXPECT_EQ(n(TargetReject::kRotation), 0);
   EXPECT_EQ(n(TargetReject::kBadLimit), 1);
   EXPECT_EQ(n(TargetReject::kUnknownFrame), 2);
-  EXPECT_EQ(n(TargetReject::kRotation), 1);
   EXPECT_EQ(n(TargetReject::kOutOfOrder), 2);
+}
+
+// A position task does not control the orientation: a rotation for it is rejected, not ignored.
+TEST(ControllerTargetsPath, APositionTaskRejectsARotation) {
+  Scenario s = LoadScenarioFile(LVI_SOURCE_DIR "/scenarios/panda_targets.toml");
+  s.task_type = "position";
+  Controller ctl(s);
+  Target g;
+  g.seq = 1;
+  g.position = Vector3d(0.4, 0.1, 0.4);
+  g.has_rotation = true;
+  g.rotation = Vector3d(0.0, 0.0, 0.1);
+  EXPECT_EQ(ctl.SubmitTarget(g, "panda_hand_tcp"), TargetReject::kRotation);
+  EXPECT_EQ(ctl.counters().targets_rejected[static_cast<size_t>(TargetReject::kRotation)], 1);
+  EXPECT_EQ(ctl.counters().targets_accepted, 0);
+  g.has_rotation = false;
+  EXPECT_EQ(ctl.SubmitTarget(g, "panda_hand_tcp"), TargetReject::kNone);
 }
 
 TEST(ControllerTargetsPath, AScenarioWithoutTargetsRejectsThem) {
@@ -203,6 +366,8 @@ TEST(ControllerTargetsPath, AScenarioWithoutTargetsRejectsThem) {
 struct Timed {
   double t;
   Vector3d p;
+  bool has_rotation = false;
+  Vector3d rotation = Vector3d::Zero();  // rad, base frame
 };
 
 struct TargetRun {
@@ -230,6 +395,8 @@ TargetRun RunTargets(Scenario s, const std::vector<Timed>& plan, double until) {
       Target g;
       g.seq = static_cast<int64_t>(next) + 1;
       g.position = plan[next].p;
+      g.has_rotation = plan[next].has_rotation;
+      g.rotation = plan[next].rotation;
       EXPECT_EQ(ctl.SubmitTarget(g, s.frame.c_str()), TargetReject::kNone);
       ++next;
     }
@@ -302,6 +469,42 @@ TEST(TargetsClosedLoop, OutOfReachIsGivenUpWithEveryHardLimitKept) {
   EXPECT_EQ(r.counters.targets_given_up, 1);
   EXPECT_EQ(r.counters.targets_reached, 1);  // the next, reachable one, after the give-up
   EXPECT_EQ(r.counters.reach_seq[0], 2);
+}
+
+// Pose targets with rotations (pose task, exact plant): each reached (position <= tolerance and
+// angle <= angle_tolerance) within the later of its two optimal times + 0.5 s, one arriving in
+// mid-turn, every hard limit kept.
+TEST(TargetsClosedLoop, RotationTargetsAreReachedInTime) {
+  Scenario s = LoadScenarioFile(LVI_SOURCE_DIR "/scenarios/panda_targets.toml");
+  Controller probe(s);
+  TaskReference r0;
+  OrientationReference o0;
+  probe.Reference(0.0, r0, o0);
+  const Vector3d p0 = r0.r;
+  const Eigen::Matrix3d R0 = o0.R;
+  const Vector3d turn1(0.0, 0.0, 0.6), turn2(0.3, -0.2, 0.0);
+  const Eigen::Matrix3d R1 = ExpSO3(turn1) * R0, R2 = ExpSO3(turn2) * R0;
+  // 2 arrives 0.6 s into the turn to 1 (mid-turn); 3 turns back with no position change.
+  const std::vector<Timed> plan = {{0.2, p0 + Vector3d(0.05, 0.05, 0.0), true, LogSO3(R1)},
+                                   {0.8, p0 + Vector3d(0.0, -0.05, 0.03), true, LogSO3(R2)},
+                                   {5.0, p0 + Vector3d(0.0, -0.05, 0.03), true, LogSO3(R0)}};
+  const double W = s.targets.max_angular_speed, Aw = s.targets.max_angular_acceleration;
+  for (const char* scheme : {"man", "mvn"}) {
+    s.scheme = scheme;
+    const TargetRun r = RunTargets(s, plan, 8.0);
+    EXPECT_EQ(r.pos_viol + r.vel_viol + r.acc_viol, 0) << scheme;
+    EXPECT_EQ(r.fallbacks, 0) << scheme;
+    EXPECT_EQ(r.clamped, 0) << scheme;
+    EXPECT_LT(r.max_rot, 1e-3) << scheme;  // to the moving reference
+    const ControllerCounters& c = r.counters;
+    ASSERT_EQ(c.targets_reached, 2) << scheme;  // 2 and 3 (1 was replaced in mid-turn)
+    EXPECT_EQ(c.reach_seq[0], 2);
+    EXPECT_EQ(c.reach_seq[1], 3);
+    const double a3 = OrientationError(R0, R2).norm();
+    EXPECT_LE(c.reach_s[1], OptimalTime(a3, W, Aw) + 0.5) << scheme;
+    std::printf("%s: reach times %.3f %.3f s (turn 3: %.3f rad, optimal %.3f s)\n", scheme,
+                c.reach_s[0], c.reach_s[1], a3, OptimalTime(a3, W, Aw));
+  }
 }
 
 }  // namespace

@@ -194,8 +194,8 @@ int main(int argc, char** argv) {
   app.add_flag("--insecure", o.insecure, "sign nothing and verify nothing (a controller with a key drops it)");
   app.add_option("--lcm-url", o.lcm_url, "LCM URL (default: $LCM_DEFAULT_URL, else LCM's default)");
   app.add_option("--position", o.position, "target position X Y Z, m, base frame")->expected(3);
-  app.add_option("--rotation", o.rotation, "target rotation vector RX RY RZ, rad (not supported yet: "
-                 "the controller rejects it, reason rotation)")->expected(3);
+  app.add_option("--rotation", o.rotation, "target rotation vector RX RY RZ, rad, base frame (orientation "
+                 "and pose tasks; a position task rejects it, reason rotation)")->expected(3);
   app.add_option("--frame", o.frame, "the task frame the target is for (default: the controller's)");
   app.add_option("--max-speed", o.max_speed, "m/s (0 = the scenario's [targets] max_speed)")->capture_default_str();
   app.add_option("--max-acceleration", o.max_acceleration, "m/s^2 (0 = the scenario's)")->capture_default_str();
@@ -203,7 +203,7 @@ int main(int argc, char** argv) {
   app.add_option("--timeout", o.timeout, "s to wait for the status and, with --wait, for each target")
       ->capture_default_str();
   app.add_option("--from-file", o.from_file, "send the targets of a list (t_s, x, y, z[, max_speed, "
-                 "max_acceleration] per line; t_s ignored), each after the last was reached");
+                 "max_acceleration[, rx, ry, rz]] per line; t_s ignored), each after the last was reached");
   app.add_option("--status-channel", o.status_channel, "control_status_t channel")->capture_default_str();
   app.add_option("--target-channel", o.target_channel, "task_target_t channel")->capture_default_str();
   return lvi::cli::RunMain(app, argc, argv, [&] { return Run(o); });
