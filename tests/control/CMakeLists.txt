@@ -32,7 +32,7 @@ lvi_add_gtest(control_torque_rows_scenario_test SOURCES torque_rows_scenario_tes
 # Full-pose tasks (orientation error on SO(3), m = 6) and the Panda in closed loop.
 lvi_add_gtest(control_pose_task_test SOURCES pose_task_test.cc LIBS lvi_control)
 
-# Issue 22: the waypoint path and the circle in closed loop, every QP scheme.
-lvi_add_gtest(control_path_closed_loop_test SOURCES path_closed_loop_test.cc LIBS lvi_control)
+# Issue 22: the waypoint path and the circle in closed loop, every QP scheme (and on Bullet).
+lvi_add_gtest(control_path_closed_loop_test SOURCES path_closed_loop_test.cc LIBS lvi_sim_core)
 # Issue 22: streamed targets (planner, checks, closed loop).
 lvi_add_gtest(control_target_test SOURCES target_test.cc LIBS lvi_control)

@@ -13,6 +13,7 @@
 #include "controller/control/controller.h"
 #include "controller/control/resume.h"
 #include "tests/control/closed_loop.h"
+#include "tests/control/rows_bullet_loop.h"
 
 namespace lvi::control {
 namespace {
@@ -135,6 +136,24 @@ TEST(PathReference, OnlyALineCanBeResumed) {
     ADD_FAILURE() << "no error";
   } catch (const ScenarioError& e) {
     EXPECT_NE(std::string(e.what()).find("only a [line] task can be resumed"), std::string::npos) << e.what();
+  }
+}
+
+// The circle on the Bullet plant (lockstep, one 1 ms plant step per tick), the torque-minimising
+// schemes: the wrist orientation within the 1e-4 rad, every URDF limit kept. Without the
+// scenario's self-motion damping MTN's self-motion reaches 2.2 rad/s and the plant's first-order
+// step costs 1.4e-4 rad (docs/results/paths_targets.md).
+TEST(PathBullet, PandaCircleOrientationOfTheTorqueMinimisingSchemes) {
+  Scenario s = LoadScenarioFile(LVI_SOURCE_DIR "/scenarios/panda_circle.toml");
+  for (const char* scheme : {"mtn", "iwt"}) {
+    s.scheme = scheme;
+    const testing::RowsLoopResult r = testing::RunRowsBullet(s);
+    EXPECT_LE(r.rot_max, 1e-4) << scheme;
+    EXPECT_LE(r.ee_max, 1e-4) << scheme;
+    EXPECT_EQ(r.limit_violation_ticks, 0) << scheme;
+    EXPECT_EQ(r.fallbacks + r.relaxed, 0) << scheme;
+    std::printf("panda_circle on Bullet, %s: max |e_p| = %.3g m, max angle = %.3g rad\n", scheme,
+                r.ee_max, r.rot_max);
   }
 }
 
