@@ -52,6 +52,7 @@ struct LoggerSettings {
   std::string state_channel = lvi::kStateChannel;
   std::string command_channel = lvi::kCommandChannel;
   std::string status_channel = lvi::kStatusChannel;
+  std::string target_channel = lvi::kTargetChannel;
   std::string event_log_path;  // empty: no event log
   std::string csv_path;        // empty: no CSV
   wire::Authenticator auth;    // no key by default (tests); lvi_logger sets --key-file/--insecure
@@ -62,6 +63,24 @@ struct ChannelCounters {
   int64_t rejected = 0;          // authenticated, but malformed or inconsistent
   int64_t unauthenticated = 0;   // failed the MAC check (lvi channels only)
   int64_t bytes = 0;
+};
+
+// Streamed targets (task_target_t on target_channel) as the logger sees them, checked the way
+// the controller checks them where the bus tells enough (the frame is not checked: the logger
+// does not know the scenario's task frame), beside the controller's own counts: received =
+// authenticated and decoded; rejected by reason; accepted = the rest. reached / given_up and
+// the reach times (arrival = the target's receive time, reached = the receive time of the first
+// status of the current session showing its seq reached) come from the control statuses.
+struct TargetTally {
+  int64_t received = 0, accepted = 0, unauthenticated = 0;
+  int64_t malformed = 0;      // authenticated, but truncated or undecodable
+  int64_t non_finite = 0;     // a position, rotation or limit not finite
+  int64_t bad_limit = 0;      // max_speed or max_acceleration < 0
+  int64_t stale_session = 0;  // session_id is not the one of the newest status
+  int64_t out_of_order = 0;   // seq not above the last accepted one of that session
+  int64_t with_rotation = 0;  // accepted ones that carry a rotation
+  int64_t reached = 0, given_up = 0;
+  double max_reach_s = 0.0, sum_reach_s = 0.0;  // s, from the target's arrival to reached
 };
 
 class Logger {
@@ -102,6 +121,7 @@ class Logger {
   int64_t foreign_session_statuses() const { return foreign_session_statuses_; }
   // Messages on the lvi channels that failed the MAC check, by reason (all channels together).
   const wire::AuthCounters& auth() const { return auth_; }
+  const TargetTally& targets() const { return targets_; }
   // Unauthenticated messages (and their bytes) not written to the event log: over the cap.
   int64_t unverified_not_recorded() const { return unverified_not_recorded_; }
   int64_t unverified_not_recorded_bytes() const { return unverified_not_recorded_bytes_; }
@@ -114,6 +134,10 @@ class Logger {
   void Open();
   // True when the newest accepted state says the plant is applying another session.
   bool IsForeignSession(int64_t session_id) const;
+  // task_target_t on target_channel; true when it authenticated.
+  bool OnTarget(const std::string& channel, const void* data, int len, int64_t recv_utime);
+  // A status of the current session: its target state (reached / given up transitions).
+  void OnTargetStatus(const wire::ControlStatusView& v, int64_t recv_utime);
   // The counters of `channel`; once kMaxChannels names are known, every new name shares the
   // "(other)" entry, so forged traffic on many channels cannot grow the map without bound.
   ChannelCounters& CountersFor(const std::string& channel);
@@ -129,6 +153,13 @@ class Logger {
   wire::StateReader state_;
   wire::CommandReader command_;
   wire::StatusReader status_;
+  wire::TargetReader target_;
+  TargetTally targets_;
+  bool have_status_session_ = false;
+  int64_t status_session_ = 0;
+  int64_t last_target_seq_ = 0, last_target_utime_ = 0;  // the last accepted target
+  bool have_target_ = false;
+  int64_t settled_seq_ = -1;  // the last seq counted reached or given up
 
   static constexpr std::size_t kMaxChannels = 64;
   std::map<std::string, ChannelCounters> channels_;

@@ -18,6 +18,7 @@
 #include "lvi/control_status_t.hpp"
 #include "lvi/joint_command_t.hpp"
 #include "lvi/joint_state_t.hpp"
+#include "lvi/task_target_t.hpp"
 #include "lvi/wire_auth.h"
 #include "lvi/wire_check.h"
 #include "metrics/logger.h"
@@ -100,6 +101,16 @@ void AppendTick(const wire::Authenticator& auth, int64_t k, std::vector<Message>
   add(lvi::kStateChannel, s);
   add(lvi::kCommandChannel, c);
   add(lvi::kStatusChannel, st);
+  if (k % 50 == 0) {  // a streamed target now and then (LVI_TARGET), a long frame name
+    lvi::task_target_t g{};
+    g.seq = k;
+    g.session_id = st.session_id;
+    g.frame = "a_frame_name_longer_than_the_short_string_buffer";
+    g.position[0] = 0.4;
+    g.has_rotation = 1;
+    g.rotation[2] = 0.1;
+    add(lvi::kTargetChannel, g);
+  }
 }
 
 class LoggerAllocTest : public ::testing::Test {

@@ -21,6 +21,7 @@
 #include "lvi/control_status_t.hpp"
 #include "lvi/joint_command_t.hpp"
 #include "lvi/joint_state_t.hpp"
+#include "lvi/task_target_t.hpp"
 #include "metrics/logger.h"
 #include "metrics/run_metrics.h"
 
@@ -454,6 +455,75 @@ TEST_F(LoggerTest, WithAKeyOnlyAuthenticatedMessagesReachTheMetrics) {
   // Everything is still in the event log.
   dut.Flush();
   EXPECT_EQ(EventsInLog(), static_cast<long>(published_.size()));
+}
+
+// Targets on LVI_TARGET: verified first, then checked as the controller checks them (session,
+// numbers, seq); reached / given up and the reach time from the statuses. Expected counts are
+// those of the messages sent, by construction.
+TEST_F(LoggerTest, TargetsAreVerifiedAndCountedByReason) {
+  const wire::Authenticator auth(LoggerKey());
+  const wire::Authenticator other(wire::Key{1, 2, 3});
+  settings_.auth = auth;
+  Logger dut(lcm_, metrics_, settings_);
+  const auto target = [](int64_t seq, int64_t session) {
+    lvi::task_target_t m{};
+    m.seq = seq;
+    m.session_id = session;
+    m.frame = "tcp";
+    m.position[0] = 0.4;
+    return m;
+  };
+  const auto status = [](int64_t seq, int64_t target_seq, int8_t state) {
+    lvi::control_status_t s = MakeStatus(seq);
+    s.target_seq = target_seq;
+    s.target_state = state;
+    return s;
+  };
+  // recv_utime is LCM's receive time: memq gives the wall clock, so the reach time is only
+  // checked for being non-negative and below the test's own wall time.
+  Publish(kStatusChannel, Signed(auth, kStatusChannel, status(1, -1, 0)));
+  Publish(kTargetChannel, Signed(auth, kTargetChannel, target(10, 99)));          // accepted
+  Publish(kTargetChannel, Signed(auth, kTargetChannel, target(10, 99)));          // replay
+  Publish(kTargetChannel, Signed(auth, kTargetChannel, target(9, 99)));           // older
+  Publish(kTargetChannel, Signed(auth, kTargetChannel, target(11, 98)));          // stale session
+  Publish(kTargetChannel, Encode(target(12, 99)));                                // no MAC
+  Publish(kTargetChannel, Signed(other, kTargetChannel, target(13, 99)));         // another key
+  lvi::task_target_t nan = target(14, 99);
+  nan.position[1] = std::numeric_limits<double>::quiet_NaN();
+  Publish(kTargetChannel, Signed(auth, kTargetChannel, nan));
+  lvi::task_target_t neg = target(15, 99);
+  neg.max_speed = -1.0;
+  Publish(kTargetChannel, Signed(auth, kTargetChannel, neg));
+  auto cut = Signed(auth, kTargetChannel, target(16, 99));
+  cut.resize(cut.size() / 2);                                                     // truncated
+  Publish(kTargetChannel, cut);
+  Publish(kStatusChannel, Signed(auth, kStatusChannel, status(2, 10, 1)));
+  Publish(kStatusChannel, Signed(auth, kStatusChannel, status(3, 10, 2)));       // reached
+  Publish(kStatusChannel, Signed(auth, kStatusChannel, status(4, 10, 2)));       // still reached
+  lvi::task_target_t rot = target(20, 99);
+  rot.has_rotation = 1;
+  rot.rotation[2] = 0.3;
+  Publish(kTargetChannel, Signed(auth, kTargetChannel, rot));                     // accepted
+  Publish(kStatusChannel, Signed(auth, kStatusChannel, status(5, 20, 3)));       // given up
+  Drain();
+  dut.Finish();
+  const TargetTally& t = dut.targets();
+  EXPECT_EQ(dut.handler_errors(), 0);
+  // No MAC, another key, truncated (the MAC covers the whole message, read from its end).
+  EXPECT_EQ(t.unauthenticated, 3);
+  EXPECT_EQ(dut.channels().at(kTargetChannel).unauthenticated, 3);
+  EXPECT_EQ(t.malformed, 0);
+  EXPECT_EQ(t.received, 7);
+  EXPECT_EQ(t.accepted, 2);
+  EXPECT_EQ(t.with_rotation, 1);
+  EXPECT_EQ(t.out_of_order, 2);
+  EXPECT_EQ(t.stale_session, 1);
+  EXPECT_EQ(t.non_finite, 1);
+  EXPECT_EQ(t.bad_limit, 1);
+  EXPECT_EQ(t.reached, 1);
+  EXPECT_EQ(t.given_up, 1);
+  EXPECT_GE(t.max_reach_s, 0.0);
+  EXPECT_LT(t.max_reach_s, 60.0);
 }
 
 // Without a key (--insecure) hostile seq values reach the metrics, but no counter wraps: a jump

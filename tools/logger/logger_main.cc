@@ -178,6 +178,22 @@ nlohmann::json Summary(const Options& o, const std::string& url, const std::stri
                 {"unauthenticated", c.unauthenticated}, {"bytes", c.bytes}};
   }
   j["channels"] = ch;
+  // Streamed targets on the target channel (metrics/logger.h TargetTally), beside the
+  // controller's own counts (lvi_controller's summary "targets").
+  const lvi::tools::TargetTally& tt = logger.targets();
+  j["targets"] = {{"received", tt.received},
+                  {"accepted", tt.accepted},
+                  {"with_rotation", tt.with_rotation},
+                  {"unauthenticated", tt.unauthenticated},
+                  {"malformed", tt.malformed},
+                  {"rejected", {{"non_finite", tt.non_finite},
+                                {"bad_limit", tt.bad_limit},
+                                {"stale_session", tt.stale_session},
+                                {"out_of_order", tt.out_of_order}}},
+                  {"reached", tt.reached},
+                  {"given_up", tt.given_up},
+                  {"max_reach_s", tt.max_reach_s},
+                  {"mean_reach_s", tt.reached > 0 ? tt.sum_reach_s / static_cast<double>(tt.reached) : 0.0}};
   // Messages without a valid MAC on the lvi channels: recorded in the event log, kept out of
   // every metric above (docs/SECURITY.md).
   j["authenticated"] = secure;
@@ -309,6 +325,7 @@ int main(int argc, char** argv) {
   app.add_option("--state-channel", o.channels.state_channel)->capture_default_str();
   app.add_option("--command-channel", o.channels.command_channel)->capture_default_str();
   app.add_option("--status-channel", o.channels.status_channel)->capture_default_str();
+  app.add_option("--target-channel", o.channels.target_channel)->capture_default_str();
   app.add_option("--divergence-velocity-factor", o.metrics.divergence_velocity_factor,
                  "diverged when |qd| > factor * qd_max")->capture_default_str();
   app.add_option("--divergence-torque-factor", o.metrics.divergence_torque_factor,
