@@ -1,6 +1,5 @@
 #include "metrics/logger.h"
 
-#include <algorithm>
 #include <stdexcept>
 #include <utility>
 
@@ -126,7 +125,7 @@ bool Logger::Dispatch(const std::string& channel, const void* data, int len,
   } else if (channel == settings_.status_channel) {
     which = Channel::kStatus;
   } else if (channel == settings_.target_channel) {
-    return OnTarget(channel, data, len, recv_utime);
+    return OnTarget(channel, data, len);
   } else {
     return !settings_.auth.secure();  // not ours: unauthenticated (with a key)
   }
@@ -169,14 +168,14 @@ bool Logger::Dispatch(const std::string& channel, const void* data, int len,
         ++foreign_session_statuses_;
       } else {
         metrics_.OnStatus(status_.view(), recv_utime);
-        OnTargetStatus(status_.view(), recv_utime);
+        OnTargetSession(status_.view().session_id);
       }
       break;
   }
   return true;
 }
 
-bool Logger::OnTarget(const std::string& channel, const void* data, int len, int64_t recv_utime) {
+bool Logger::OnTarget(const std::string& channel, const void* data, int len) {
   ChannelCounters& cc = CountersFor(channel);
   const wire::ViewCheck check = target_.Read(settings_.auth, channel, data, len);
   if (wire::IsAuthFailure(check)) {
@@ -207,31 +206,15 @@ bool Logger::OnTarget(const std::string& channel, const void* data, int len, int
     if (v.has_rotation) ++targets_.with_rotation;
     have_target_ = true;
     last_target_seq_ = v.seq;
-    last_target_utime_ = recv_utime;
   }
   return true;
 }
 
-void Logger::OnTargetStatus(const wire::ControlStatusView& v, int64_t recv_utime) {
-  if (!have_status_session_ || v.session_id != status_session_) {
-    have_status_session_ = true;  // a new controller session: seqs start over
-    status_session_ = v.session_id;
-    have_target_ = false;
-    settled_seq_ = -1;
-  }
-  if (v.target_seq < 0 || v.target_seq == settled_seq_) return;
-  if (v.target_state == 2) {
-    ++targets_.reached;
-    if (have_target_ && v.target_seq == last_target_seq_) {
-      const double s = 1e-6 * static_cast<double>(recv_utime - last_target_utime_);
-      targets_.sum_reach_s += s;
-      targets_.max_reach_s = std::max(targets_.max_reach_s, s);
-    }
-    settled_seq_ = v.target_seq;
-  } else if (v.target_state == 3) {
-    ++targets_.given_up;
-    settled_seq_ = v.target_seq;
-  }
+void Logger::OnTargetSession(int64_t session_id) {
+  if (have_status_session_ && session_id == status_session_) return;
+  have_status_session_ = true;  // a new controller session: seqs start over
+  status_session_ = session_id;
+  have_target_ = false;
 }
 
 bool Logger::IsForeignSession(int64_t session_id) const {

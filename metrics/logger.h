@@ -68,9 +68,9 @@ struct ChannelCounters {
 // Streamed targets (task_target_t on target_channel) as the logger sees them, checked the way
 // the controller checks them where the bus tells enough (the frame is not checked: the logger
 // does not know the scenario's task frame), beside the controller's own counts: received =
-// authenticated and decoded; rejected by reason; accepted = the rest. reached / given_up and
-// the reach times (arrival = the target's receive time, reached = the receive time of the first
-// status of the current session showing its seq reached) come from the control statuses.
+// authenticated and decoded; rejected by reason; accepted = the rest. The session is the one of
+// the newest status; a new session starts the seq order over. (Reached / given up come from the
+// statuses: RunMetrics' "targets".)
 struct TargetTally {
   int64_t received = 0, accepted = 0, unauthenticated = 0;
   int64_t malformed = 0;      // authenticated, but truncated or undecodable
@@ -79,8 +79,6 @@ struct TargetTally {
   int64_t stale_session = 0;  // session_id is not the one of the newest status
   int64_t out_of_order = 0;   // seq not above the last accepted one of that session
   int64_t with_rotation = 0;  // accepted ones that carry a rotation
-  int64_t reached = 0, given_up = 0;
-  double max_reach_s = 0.0, sum_reach_s = 0.0;  // s, from the target's arrival to reached
 };
 
 class Logger {
@@ -135,9 +133,9 @@ class Logger {
   // True when the newest accepted state says the plant is applying another session.
   bool IsForeignSession(int64_t session_id) const;
   // task_target_t on target_channel; true when it authenticated.
-  bool OnTarget(const std::string& channel, const void* data, int len, int64_t recv_utime);
-  // A status of the current session: its target state (reached / given up transitions).
-  void OnTargetStatus(const wire::ControlStatusView& v, int64_t recv_utime);
+  bool OnTarget(const std::string& channel, const void* data, int len);
+  // A status of the current session: the controller session targets must carry.
+  void OnTargetSession(int64_t session_id);
   // The counters of `channel`; once kMaxChannels names are known, every new name shares the
   // "(other)" entry, so forged traffic on many channels cannot grow the map without bound.
   ChannelCounters& CountersFor(const std::string& channel);
@@ -157,9 +155,8 @@ class Logger {
   TargetTally targets_;
   bool have_status_session_ = false;
   int64_t status_session_ = 0;
-  int64_t last_target_seq_ = 0, last_target_utime_ = 0;  // the last accepted target
+  int64_t last_target_seq_ = 0;  // the last accepted target of the session
   bool have_target_ = false;
-  int64_t settled_seq_ = -1;  // the last seq counted reached or given up
 
   static constexpr std::size_t kMaxChannels = 64;
   std::map<std::string, ChannelCounters> channels_;

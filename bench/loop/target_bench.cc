@@ -4,6 +4,7 @@
 //                         layout check, the decode, the session check, Controller::SubmitTarget);
 //   BM_TargetPlan         TargetPlanner::Plan in mid-move plus the reference evaluation (what
 //                         the tick after the message adds: Controller::Step plans there);
+//   BM_TargetPlanPose     the same for a pose task with a rotation in every target (mid-turn);
 //   BM_StepMoving         the peer: one Controller::Step on scenarios/panda_targets.toml (the
 //                         state held at q0, so the numbers are a tick's order of size only).
 // Run: build/bench/loop/bench_targets --benchmark_repetitions=5
@@ -110,6 +111,50 @@ void BM_TargetPlan(benchmark::State& state) {
   Report(state, us);
 }
 BENCHMARK(BM_TargetPlan)->Unit(benchmark::kMillisecond)->Iterations(5);
+
+// The same for a pose task with a rotation in every target, replanned in mid-move and mid-turn
+// (position and orientation plans, the SO(3) evaluation with its analytic w, wd).
+void BM_TargetPlanPose(benchmark::State& state) {
+  TargetDefaults d;
+  d.max_speed = 0.15;
+  d.max_acceleration = 0.5;
+  const Eigen::Matrix3d R0 = ExpSO3(Eigen::Vector3d(3.14159, 0.0, 0.0));
+  TargetPlanner p(Eigen::Vector3d(0.3, 0.0, 0.5), R0, d, TaskType::kPose);
+  Target g;
+  g.seq = 1;
+  g.position = Eigen::Vector3d(0.45, 0.1, 0.4);
+  g.has_rotation = true;
+  g.rotation = LogSO3(ExpSO3(Eigen::Vector3d(0.0, 0.0, 0.8)) * R0);
+  FrameState m;
+  m.p = Eigen::Vector3d(0.3, 0.0, 0.5);
+  m.R = R0;
+  p.Plan(g, 0.0, m);
+  std::vector<double> us(kOps);
+  TaskReference ref;
+  OrientationReference rot;
+  double t = 0.3;
+  for (auto _ : state) {
+    for (int k = 0; k < kOps; ++k) {
+      p.At(t, ref, rot);  // where the reference is: the new plan starts there
+      m.p = ref.r;
+      m.v = ref.rd;
+      m.R = rot.R;
+      m.w = rot.w;
+      g.seq += 1;
+      g.position.y() = 0.1 - 1e-3 * (k % 13);
+      g.rotation = LogSO3(ExpSO3(Eigen::Vector3d(0.0, 0.01 * (k % 7), 0.8)) * R0);
+      const double t0 = NowUs();
+      p.Plan(g, t, m);
+      p.At(t + 0.001, ref, rot);
+      benchmark::DoNotOptimize(ref.r.data());
+      benchmark::DoNotOptimize(rot.R.data());
+      us[static_cast<size_t>(k)] = NowUs() - t0;
+      t += 0.001;
+    }
+  }
+  Report(state, us);
+}
+BENCHMARK(BM_TargetPlanPose)->Unit(benchmark::kMillisecond)->Iterations(5);
 
 // The peer in the same run: one whole Controller::Step on the targets scenario (a moving target),
 // so that the two costs above can be read as a fraction of a tick.

@@ -458,8 +458,8 @@ TEST_F(LoggerTest, WithAKeyOnlyAuthenticatedMessagesReachTheMetrics) {
 }
 
 // Targets on LVI_TARGET: verified first, then checked as the controller checks them (session,
-// numbers, seq); reached / given up and the reach time from the statuses. Expected counts are
-// those of the messages sent, by construction.
+// numbers, seq), the session from the statuses. Expected counts are those of the messages
+// sent, by construction.
 TEST_F(LoggerTest, TargetsAreVerifiedAndCountedByReason) {
   const wire::Authenticator auth(LoggerKey());
   const wire::Authenticator other(wire::Key{1, 2, 3});
@@ -479,8 +479,6 @@ TEST_F(LoggerTest, TargetsAreVerifiedAndCountedByReason) {
     s.target_state = state;
     return s;
   };
-  // recv_utime is LCM's receive time: memq gives the wall clock, so the reach time is only
-  // checked for being non-negative and below the test's own wall time.
   Publish(kStatusChannel, Signed(auth, kStatusChannel, status(1, -1, 0)));
   Publish(kTargetChannel, Signed(auth, kTargetChannel, target(10, 99)));          // accepted
   Publish(kTargetChannel, Signed(auth, kTargetChannel, target(10, 99)));          // replay
@@ -505,6 +503,12 @@ TEST_F(LoggerTest, TargetsAreVerifiedAndCountedByReason) {
   rot.rotation[2] = 0.3;
   Publish(kTargetChannel, Signed(auth, kTargetChannel, rot));                     // accepted
   Publish(kStatusChannel, Signed(auth, kStatusChannel, status(5, 20, 3)));       // given up
+  // A new controller session: its seqs start over (seq 5 < 20 is accepted), the old one's are stale.
+  lvi::control_status_t other_session = status(6, -1, 0);
+  other_session.session_id = 100;
+  Publish(kStatusChannel, Signed(auth, kStatusChannel, other_session));
+  Publish(kTargetChannel, Signed(auth, kTargetChannel, target(5, 100)));          // accepted
+  Publish(kTargetChannel, Signed(auth, kTargetChannel, target(30, 99)));          // stale session
   Drain();
   dut.Finish();
   const TargetTally& t = dut.targets();
@@ -513,17 +517,13 @@ TEST_F(LoggerTest, TargetsAreVerifiedAndCountedByReason) {
   EXPECT_EQ(t.unauthenticated, 3);
   EXPECT_EQ(dut.channels().at(kTargetChannel).unauthenticated, 3);
   EXPECT_EQ(t.malformed, 0);
-  EXPECT_EQ(t.received, 7);
-  EXPECT_EQ(t.accepted, 2);
+  EXPECT_EQ(t.received, 9);
+  EXPECT_EQ(t.accepted, 3);
   EXPECT_EQ(t.with_rotation, 1);
   EXPECT_EQ(t.out_of_order, 2);
-  EXPECT_EQ(t.stale_session, 1);
+  EXPECT_EQ(t.stale_session, 2);
   EXPECT_EQ(t.non_finite, 1);
   EXPECT_EQ(t.bad_limit, 1);
-  EXPECT_EQ(t.reached, 1);
-  EXPECT_EQ(t.given_up, 1);
-  EXPECT_GE(t.max_reach_s, 0.0);
-  EXPECT_LT(t.max_reach_s, 60.0);
 }
 
 // Without a key (--insecure) hostile seq values reach the metrics, but no counter wraps: a jump

@@ -178,10 +178,10 @@ nlohmann::json Summary(const Options& o, const std::string& url, const std::stri
                 {"unauthenticated", c.unauthenticated}, {"bytes", c.bytes}};
   }
   j["channels"] = ch;
-  // Streamed targets on the target channel (metrics/logger.h TargetTally), beside the
-  // controller's own counts (lvi_controller's summary "targets").
+  // The messages on the target channel (metrics/logger.h TargetTally), beside the controller's
+  // own counts (lvi_controller's summary "targets"); "targets" itself is the statuses' view.
   const lvi::tools::TargetTally& tt = logger.targets();
-  j["targets"] = {{"received", tt.received},
+  j["targets"]["messages"] = {{"received", tt.received},
                   {"accepted", tt.accepted},
                   {"with_rotation", tt.with_rotation},
                   {"unauthenticated", tt.unauthenticated},
@@ -189,11 +189,7 @@ nlohmann::json Summary(const Options& o, const std::string& url, const std::stri
                   {"rejected", {{"non_finite", tt.non_finite},
                                 {"bad_limit", tt.bad_limit},
                                 {"stale_session", tt.stale_session},
-                                {"out_of_order", tt.out_of_order}}},
-                  {"reached", tt.reached},
-                  {"given_up", tt.given_up},
-                  {"max_reach_s", tt.max_reach_s},
-                  {"mean_reach_s", tt.reached > 0 ? tt.sum_reach_s / static_cast<double>(tt.reached) : 0.0}};
+                                {"out_of_order", tt.out_of_order}}}};
   // Messages without a valid MAC on the lvi channels: recorded in the event log, kept out of
   // every metric above (docs/SECURITY.md).
   j["authenticated"] = secure;
