@@ -34,5 +34,5 @@ lvi_add_gtest(control_pose_task_test SOURCES pose_task_test.cc LIBS lvi_control)
 
 # Issue 22: the waypoint path and the circle in closed loop, every QP scheme (and on Bullet).
 lvi_add_gtest(control_path_closed_loop_test SOURCES path_closed_loop_test.cc LIBS lvi_sim_core)
-# Issue 22: streamed targets (planner, checks, closed loop).
-lvi_add_gtest(control_target_test SOURCES target_test.cc LIBS lvi_control)
+# Issue 22: streamed targets (planner, checks, closed loop, target lists).
+lvi_add_gtest(control_target_test SOURCES target_test.cc LIBS lvi_sim_core)

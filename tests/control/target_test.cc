@@ -7,11 +7,13 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <stdexcept>
 #include <string>
 
 #include <gtest/gtest.h>
 
 #include "controller/control/controller.h"
+#include "sim/targets_file.h"
 #include "tests/control/closed_loop.h"
 
 namespace lvi::control {
@@ -504,6 +506,28 @@ TEST(TargetsClosedLoop, RotationTargetsAreReachedInTime) {
     EXPECT_LE(c.reach_s[1], OptimalTime(a3, W, Aw) + 0.5) << scheme;
     std::printf("%s: reach times %.3f %.3f s (turn 3: %.3f rad, optimal %.3f s)\n", scheme,
                 c.reach_s[0], c.reach_s[1], a3, OptimalTime(a3, W, Aw));
+  }
+}
+
+// Target lists (sim/targets_file.h): 4, 6 or 9 numbers a line, the rotation in the last three.
+TEST(TargetsFile, PositionLimitsAndRotationColumns) {
+  const auto list = tools::ParseTargets(
+      "t_s,x,y,z\n# a comment\n0.5, 0.1, 0.2, 0.3\n1.0, 0.1, 0.2, 0.3, 0.2, 0.4\n"
+      "2.0, 0.1, 0.2, 0.3, 0, 0, 3.1, 0.4, -0.1\n",
+      "t.csv");
+  ASSERT_EQ(list.size(), 3u);
+  EXPECT_FALSE(list[0].target.has_rotation);
+  EXPECT_EQ(list[1].target.max_speed, 0.2);
+  EXPECT_FALSE(list[1].target.has_rotation);
+  EXPECT_TRUE(list[2].target.has_rotation);
+  EXPECT_EQ(list[2].target.rotation, Vector3d(3.1, 0.4, -0.1));
+  EXPECT_EQ(list[2].target.max_speed, 0.0);
+  EXPECT_EQ(list[2].target.seq, 3);
+  try {
+    tools::ParseTargets("0.5, 0.1, 0.2, 0.3, 0, 0, 3.1\n", "t.csv");
+    ADD_FAILURE() << "7 numbers accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_EQ(std::string(e.what()), "t.csv:1: expected 4, 6 or 9 numbers, got 7");
   }
 }
 
