@@ -39,7 +39,8 @@ ip netns exec "$ns" "$root/tools/launch.sh" --build "$build" --scenario "$tmp/ta
   --mode realtime --no-rt --lcm-url "$url" --key-file "$tmp/lvi.key" --out "$tmp/run" --quiet \
   >"$tmp/launch.out" 2>&1 &
 lpid=$!
-target=("$build/tools/lvi_target/lvi_target" --lcm-url "$url" --timeout 4)
+# --timeout: wall s per target (on a loaded machine a target took 4-7 s of wall time to be reached).
+target=("$build/tools/lvi_target/lvi_target" --lcm-url "$url" --timeout 10)
 fail=0
 # lvi_target waits (up to --timeout) for the controller's first status, then sends.
 ip netns exec "$ns" "${target[@]}" --key-file "$tmp/lvi.key" --frame panda_link4 --position 0.33 0 0.49 \
