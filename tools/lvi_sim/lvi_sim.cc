@@ -154,7 +154,7 @@ int main(int argc, char** argv) {
   app.add_option("--transport", o.transport, "direct (function calls) or memq (the LCM adapters over memq://)")
       ->capture_default_str();
   app.add_option("--targets", o.targets, "[targets] scenarios: a target list (t_s, x, y, z[, max_speed, "
-                 "max_acceleration] per line, sim/targets_file.h), each submitted at its task time; direct transport");
+                 "max_acceleration[, rx, ry, rz]] per line, sim/targets_file.h), each submitted at its task time; direct transport");
   app.add_flag("--json", o.json, "print the summary JSON on stdout (one line per scheme with --all-schemes)");
   app.add_flag("--all-schemes", o.all_schemes, "run every scheme (the five QP ones and the conventional ones)");
   app.add_flag("--no-timing", o.no_timing, "do not read the clock inside the loop: timing fields are 0 and the "
