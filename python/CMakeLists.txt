@@ -97,6 +97,15 @@ foreach(f IN LISTS _py_sources)
     DEPENDS "${f}" VERBATIM)
   list(APPEND _py_copies "${LVI_PY_PKG}/${name}")
 endforeach()
+# The viewer (lvictl.view, docs/VIEWER.md): its Python files and its page's template and script.
+file(GLOB_RECURSE _view_sources CONFIGURE_DEPENDS RELATIVE "${CMAKE_CURRENT_SOURCE_DIR}/lvictl"
+     "${CMAKE_CURRENT_SOURCE_DIR}/lvictl/view/*.py" "${CMAKE_CURRENT_SOURCE_DIR}/lvictl/view/web/*")
+foreach(rel IN LISTS _view_sources)
+  add_custom_command(OUTPUT "${LVI_PY_PKG}/${rel}"
+    COMMAND ${CMAKE_COMMAND} -E copy_if_different "${CMAKE_CURRENT_SOURCE_DIR}/lvictl/${rel}" "${LVI_PY_PKG}/${rel}"
+    DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/lvictl/${rel}" VERBATIM)
+  list(APPEND _py_copies "${LVI_PY_PKG}/${rel}")
+endforeach()
 add_custom_target(lvictl_py ALL DEPENDS ${_py_copies} lvi_lcmtypes_python)
 add_dependencies(_lvictl lvictl_py)
 
@@ -108,6 +117,10 @@ if(SKBUILD)
   install(TARGETS _lvictl LIBRARY DESTINATION lvictl)
   install(FILES ${_py_sources} "${LVI_PY_PKG}/_lvictl.pyi" DESTINATION lvictl)
   install(DIRECTORY "${LVI_PY_DIR}/lvi" DESTINATION .)
+  foreach(rel IN LISTS _view_sources)
+    get_filename_component(_dir "${rel}" DIRECTORY)
+    install(FILES "${CMAKE_CURRENT_SOURCE_DIR}/lvictl/${rel}" DESTINATION "lvictl/${_dir}")
+  endforeach()
   foreach(d models scenarios config)
     install(DIRECTORY "${LVI_SOURCE_DIR}/${d}" DESTINATION lvictl/data)
   endforeach()

@@ -24,6 +24,6 @@ endforeach()
 add_test(NAME check_junit_test COMMAND ${LVI_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/check_junit_test.py)
 set_tests_properties(check_junit_test PROPERTIES TIMEOUT 60)
 
-foreach(area common lcm model qp plant control node integration tools paper fault fuzz install)
+foreach(area common lcm model qp plant control node integration tools paper fault fuzz install view)
   add_subdirectory(${area})
 endforeach()

@@ -27,14 +27,21 @@ def test_puma_capsules_have_the_dh_link_lengths():
     # d1 = 0.67183, a2 = 0.4318, the offset (a3, d3) = (0.0203, 0.15005), d4 = 0.4318, the tool 0.1.
     g = ArmGeometry(PUMA)
     assert g["source"] == "capsules"
-    lengths = sorted(round(float(np.linalg.norm(s["b"])), 5) for shapes in g["links"].values() for s in shapes)
+    caps = [s for shapes in g["links"].values() for s in shapes if s["type"] == "capsule"]
+    lengths = sorted(round(float(np.linalg.norm(s["b"])), 5) for s in caps)
     expect = sorted([0.67183, 0.4318, round(float(np.hypot(0.0203, 0.15005)), 5), 0.4318, 0.1])
     assert lengths == expect
-    for shapes in g["links"].values():
-        for s in shapes:
-            length = float(np.linalg.norm(s["b"]))
-            assert s["radius"] == pytest.approx(min(0.06, max(0.025, 0.12 * length)))
-            assert 0.025 <= s["radius"] <= 0.06
+    for s in caps:
+        length = float(np.linalg.norm(s["b"]))
+        assert s["radius"] == pytest.approx(min(0.06, max(0.025, 0.12 * length)))
+        assert 0.025 <= s["radius"] <= 0.06
+
+
+def test_every_joint_moves_a_drawn_shape():
+    # The joint colouring shows each joint on the links it moves: every joint must move one.
+    for urdf, frame in ((PUMA, "tool0"), (PANDA, "panda_hand_tcp")):
+        arm = Arm(urdf, frame)
+        assert sorted(set(j for j in arm.joint_of_link if j >= 0)) == list(range(arm.nq)), urdf
 
 
 def test_puma_capsules_join_the_joint_frames_at_every_configuration():
@@ -52,6 +59,9 @@ def test_puma_capsules_join_the_joint_frames_at_every_configuration():
             assert np.allclose(r @ r.T, np.eye(3), atol=1e-12)
             assert np.allclose(r, arm.model.rotation(q, name), atol=1e-12)
             for s in arm.geometry["links"][name]:
+                if s["type"] != "capsule":
+                    assert np.allclose(s["origin"], [0, 0, 0, 0, 0, 0, 1])   # a joint ball, at the joint
+                    continue
                 assert np.allclose(r @ np.array(s["a"]) + p, arm.model.position(q, name), atol=1e-12)
                 ends.append(r @ np.array(s["b"]) + p)
         origins = [arm.model.position(q, f) for f in ("link2", "link3", "link4", "tool0")]

@@ -28,6 +28,8 @@ kCapsuleRadiusMin = 0.025
 kCapsuleRadiusMax = 0.06
 # Joint offsets shorter than this (m) get no capsule (coincident frames).
 kMinCapsuleLength = 1e-4
+# A joint ball's radius over the radius of the capsule that ends at the joint.
+kJointBallScale = 1.2
 kSidecar = os.path.join("meshes", "visuals.urdf")
 
 
@@ -162,16 +164,21 @@ def CapsuleRadius(length: float) -> float:
 
 def _capsules(root: ET.Element, links: List[str]) -> Dict[str, List[Dict]]:
     """One capsule per joint (fixed ones too) from its parent link's frame origin to the joint's
-    origin, in the parent's frame, and a sphere at each joint origin."""
+    origin, in the parent's frame; and for a movable joint at the end of such a capsule, a ball of
+    kJointBallScale times the capsule's radius on the child link (so a link that is only a joint,
+    like the PUMA560's link5 at the wrist, is drawn and takes its joint's colour)."""
     out: Dict[str, List[Dict]] = {name: [] for name in links}
     for j in root.findall("joint"):
         parent = (j.find("parent").get("link") if j.find("parent") is not None else "")
+        child = (j.find("child").get("link") if j.find("child") is not None else "")
         xyz, _ = _origin(j, f"joint {j.get('name')}")
         length = math.sqrt(sum(x * x for x in xyz))
         if parent not in out or length < kMinCapsuleLength:
             continue
         r = CapsuleRadius(length)
         out[parent].append({"type": "capsule", "radius": r, "a": [0.0, 0.0, 0.0], "b": xyz})
+        if j.get("type") != "fixed" and child in out:
+            out[child].append({"type": "sphere", "radius": kJointBallScale * r, "origin": [0.0] * 6 + [1.0]})
     return {k: v for k, v in out.items() if v}
 
 

@@ -1,0 +1,141 @@
+"""The live view in a real browser, inside a network namespace (ctest runs this file through
+tools/netns.sh run, so the bus, the viewer and the browser share the namespace's localhost):
+a launch.sh --view run whose page moves where the arm is, and forged states that move nothing
+(docs/VIEWER.md, "Tests"). Headless Chromium is started once for the file."""
+import json
+import os
+import subprocess
+import time
+
+import numpy as np
+import pytest
+
+import lvictl
+
+from conftest import BUILD_DIR, SOURCE_DIR, VIEW_SH, canvas_pixels, make_browser, wait_for
+
+kLaunch = os.path.join(SOURCE_DIR, "tools", "launch.sh")
+
+
+@pytest.fixture(scope="module")
+def browser():
+    d = make_browser()
+    yield d
+    d.quit()
+
+
+def _url_line(proc, prefix, timeout=90.0):
+    """Reads proc's stdout until a line starting with prefix; returns the URL in it."""
+    end = time.monotonic() + timeout
+    seen = []
+    while time.monotonic() < end:
+        line = proc.stdout.readline()
+        if not line:
+            if proc.poll() is not None:
+                break
+            continue
+        seen.append(line)
+        if line.startswith(prefix):
+            return line[len(prefix):].split()[0]
+    raise AssertionError(f"no '{prefix}' line: {''.join(seen)[-2000:]}")
+
+
+def _short_paper(tmp_path, seconds):
+    text = open(os.path.join(lvictl.DATA_DIR, "scenarios", "paper.toml")).read()
+    text = text.replace("duration = 10.0", f"duration = {seconds}").replace(
+        'urdf = "models/', f'urdf = "{lvictl.DATA_DIR}/models/')
+    assert f"duration = {seconds}" in text
+    p = tmp_path / "short_paper.toml"
+    p.write_text(text)
+    return p
+
+
+def test_live_run_moves_where_the_arm_is(browser, tmp_path):
+    sc = _short_paper(tmp_path, 3.0)
+    proc = subprocess.Popen([kLaunch, "--scenario", str(sc), "--view", "--view-port", "8091", "--build", BUILD_DIR,
+                             "--out", str(tmp_path / "run"), "--quiet", "--timeout", "120"],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        url = _url_line(proc, "launch.sh: view: ")
+        browser.get(url)
+        wait_for(browser, "window.lviView && lviView.received > 5", timeout=30)
+        n0 = browser.execute_script("return lviView.received")
+        a = canvas_pixels(browser)
+        time.sleep(1.0)
+        b = canvas_pixels(browser)
+        n1, ee = browser.execute_script("return [lviView.received, lviView.last.ee]")
+        assert len(np.unique(a.reshape(-1, 3), axis=0)) > 50, "blank canvas"
+        assert n1 - n0 >= 30, f"{n1 - n0} states in about 1 s: fewer than 30 frames/s"
+        diff = np.abs(a.astype(int) - b.astype(int)).sum(axis=2) > 30
+        assert diff.sum() > 200, "two screenshots a second apart do not differ"
+        x, y = browser.execute_script("return lviView.project(arguments[0])", ee)
+        ys, xs = np.nonzero(diff)
+        assert np.min(np.hypot(xs - x, ys - y)) < 30, "the change is not where the arm (its end effector) is"
+        out, _ = proc.communicate(timeout=120)
+        assert proc.returncode == 0, out
+    finally:
+        if proc.poll() is None:
+            proc.terminate()
+            proc.wait(10)
+    summary = json.load(open(tmp_path / "run" / "summary.json"))
+    print("deadline misses with the view:", summary["deadline_misses"])
+
+
+def _state(nq, q, seq):
+    m = lvictl.lcmtypes.joint_state_t()
+    m.utime, m.seq, m.publish_wall_utime, m.num_joints = seq * 1000, seq, 0, nq
+    m.q, m.qd, m.tau = list(q), [0.0] * nq, [0.0] * nq
+    m.mode, m.flags = 1, 0
+    m.mac = [0] * 32
+    return m.encode()
+
+
+def test_forged_states_move_nothing(browser, tmp_path):
+    import lcm
+    key = tmp_path / "lvi.key"
+    key.write_bytes(os.urandom(32))
+    os.chmod(key, 0o600)
+    other = tmp_path / "other.key"
+    other.write_bytes(os.urandom(32))
+    os.chmod(other, 0o600)
+    env = dict(os.environ, LVI_BUILD_DIR=BUILD_DIR)
+    proc = subprocess.Popen([VIEW_SH, "--key-file", str(key), "--port", "8092", "--scenario", "paper"],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
+    try:
+        url = _url_line(proc, "view: ")
+        lc = lcm.LCM()
+        browser.get(url)
+        wait_for(browser, "window.lviView && lviView.ready")
+        sc = lvictl.Scenario("paper")
+        qa = np.array(sc.q0)
+        qb = qa + np.array([1.0, -0.5, 0.8, 1.0, 1.0, 0.0])
+        good = lvictl.sign("LVI_STATE", _state(6, qa, 1), str(key))
+        for _ in range(3):
+            lc.publish("LVI_STATE", good)
+            time.sleep(0.05)
+        wait_for(browser, "lviView.received >= 1")
+        time.sleep(0.3)
+        n0 = browser.execute_script("return lviView.received")
+        a = canvas_pixels(browser)
+        forged = [lvictl.sign("LVI_STATE", _state(6, qb, 2), str(other)),            # wrong key: bad MAC
+                  _state(6, qb, 3),                                                   # unsigned
+                  lvictl.sign("LVI_STATE", _state(6, [float("nan")] * 6, 4), str(key)),  # NaN, signed
+                  lvictl.sign("LVI_STATE", _state(5, qb[:5], 5), str(key))]           # 5 joints, signed
+        for m in forged:
+            lc.publish("LVI_STATE", m)
+        c = wait_for(browser, "lviView.counts.bad_mac >= 2 && lviView.counts.nan >= 1 && "
+                              "lviView.counts.wrong_joints >= 1 && lviView.counts")
+        assert c["bad_mac"] == 2 and c["nan"] == 1 and c["wrong_joints"] == 1, c
+        time.sleep(0.3)
+        b = canvas_pixels(browser)
+        assert browser.execute_script("return lviView.received") == n0
+        assert np.array_equal(a, b), f"{int((a != b).any(axis=2).sum())} pixels changed"
+        # The control: the same q, signed with the key, does move the arm.
+        lc.publish("LVI_STATE", lvictl.sign("LVI_STATE", _state(6, qb, 6), str(key)))
+        wait_for(browser, f"lviView.received > {n0}")
+        time.sleep(0.3)
+        c2 = canvas_pixels(browser)
+        assert (np.abs(c2.astype(int) - b.astype(int)).sum(axis=2) > 30).sum() > 200
+    finally:
+        proc.terminate()
+        proc.wait(10)
