@@ -13,8 +13,9 @@
 set -euo pipefail
 
 # PyPI packages of the venv, pinned: the module's build (nanobind, scikit-build-core), its tests
-# (pytest) and lvictl's event-log reader (lcm's EventLog).
-VENV_PACKAGES=(nanobind==2.15.0 scikit-build-core==1.2.1 pytest==9.2.0 lcm==1.5.3)
+# (pytest), lvictl's event-log reader (lcm's EventLog) and the viewer's browser tests (selenium,
+# driving Debian's chromium; 4.27.1: later releases need a newer certifi than PyPI's mirror here has).
+VENV_PACKAGES=(nanobind==2.15.0 scikit-build-core==1.2.1 pytest==9.2.0 lcm==1.5.3 selenium==4.27.1)
 
 runtime_only=0
 for a in "$@"; do
@@ -39,6 +40,8 @@ RUNTIME_PACKAGES=(
   libcli11-dev nlohmann-json3-dev libtomlplusplus-dev
   # namespaces for multicast runs (launch.sh --netns), process tools
   iproute2 procps psmisc
+  # the viewer's page (tools/view.sh, docs/VIEWER.md): three.js, inlined into every page
+  libjs-three
 )
 # Everything else the tests, benchmarks, fuzzers, lcm-spy and the figures need (tools/test.sh).
 TEST_PACKAGES=(
@@ -49,6 +52,7 @@ TEST_PACKAGES=(
   # lcm-spy and the Java types jar
   default-jdk-headless liblcm-java libjchart2d-java
   xvfb xauth  # headless lcm-spy check (tests/tools/spy_test.sh)
+  chromium chromium-driver  # the viewer's browser tests (tests/view, headless, software WebGL)
   # figures
   python3 python3-matplotlib python3-numpy
   # the Python package (python/): headers and venv for Debian's python3 (the rest from PyPI, above)

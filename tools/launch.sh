@@ -23,6 +23,11 @@
 #   --keep-key          keep the run's own key (DIR/lvi.key) after the run; by default it is
 #                       deleted when the run ends (a recording is useless without it)
 #   --spy               also start lcm-spy (tools/spy.sh) on the same URL (needs a display)
+#   --view              also start the live view (tools/view.sh, docs/VIEWER.md) on the same URL
+#                       and key, inside the namespace with --netns, and print its URL
+#   --view-port PORT    the live view's HTTP port (default: 8080)
+#   --view-wait S       start the run only when a page has opened the view, or after S seconds
+#                       (default: 0, start at once)
 #   --build DIR         build directory with the binaries (default: $LVI_BUILD_DIR, else the
 #                       build/ beside tools/; where there is none, as installed by cmake --install,
 #                       the binaries in PREFIX/bin beside PREFIX/share/lvictl/tools/launch.sh)
@@ -51,7 +56,7 @@ source "$here/netns.sh"
 # shellcheck source=tools/scenario_settings.sh
 source "$here/scenario_settings.sh"
 
-usage() { sed -n '2,42p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,47p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 die_usage() { echo "launch.sh: $*" >&2; exit 2; }
 say() { echo "launch.sh: $*"; }
 
@@ -63,6 +68,9 @@ out=""
 use_netns=0
 lcm_url=""
 spy=0
+view=0
+view_port=8080
+view_wait=0
 build="${LVI_BUILD_DIR:-}"
 timeout_s=600
 key_file=""
@@ -90,6 +98,9 @@ while [ $# -gt 0 ]; do
     --keep-key) keep_key=1; shift ;;
     --insecure) insecure=1; shift ;;
     --spy) spy=1; shift ;;
+    --view) view=1; shift ;;
+    --view-port) need_value "$@"; view_port="$2"; shift 2 ;;
+    --view-wait) need_value "$@"; view_wait="$2"; shift 2 ;;
     --build) need_value "$@"; build="$2"; shift 2 ;;
     --timeout) need_value "$@"; timeout_s="$2"; shift 2 ;;
     --plant-arg) need_value "$@"; plant_args+=("$2"); shift 2 ;;
@@ -109,6 +120,8 @@ fi
 [[ "$timeout_s" =~ ^[0-9]+$ ]] && [ "$timeout_s" -gt 0 ] ||
   die_usage "--timeout: expected a positive whole number of seconds, got '$timeout_s'"
 [ -z "$scheme" ] || [[ "$scheme" =~ ^[A-Za-z0-9_]+$ ]] || die_usage "--scheme: expected a name like mtn, got '$scheme'"
+[[ "$view_wait" =~ ^[0-9]+$ ]] || die_usage "--view-wait: expected a whole number of seconds, got '$view_wait'"
+[[ "$view_port" =~ ^[0-9]+$ ]] && [ "$view_port" -le 65535 ] || die_usage "--view-port: expected a port number, got '$view_port'"
 [ -f "$scenario" ] || die_usage "--scenario: no such file '$scenario'"
 scenario="$(cd "$(dirname "$scenario")" && pwd)/$(basename "$scenario")"
 
@@ -256,6 +269,7 @@ stop_proc() {  # stop_proc NAME [grace seconds]: TERM, then KILL after the grace
 cleanup() {
   trap - EXIT INT TERM
   stop_proc spy 2
+  stop_proc view 3
   stop_proc controller 3
   stop_proc plant 3
   stop_proc logger 5
@@ -306,6 +320,37 @@ else
   say "key ${key_file:-$out/lvi.key}"
 fi
 say "outputs in $out"
+
+if [ "$view" -eq 1 ]; then
+  # The live view first, so it sees the run from its first state; it is ready when it prints its URL.
+  view_cmd=("$here/view.sh" --lcm-url "$lcm_url" "${auth_args[@]}" --scenario "$scenario" --port "$view_port")
+  [ -n "$build" ] && view_cmd+=(--build "$build")
+  start view "${view_cmd[@]}"
+  view_url=""
+  for _ in $(seq 600); do
+    view_url="$(sed -n 's/^view: \(http.*\)$/\1/p' "$out/view.log" 2>/dev/null | head -n 1)"
+    [ -n "$view_url" ] && break
+    alive view || break
+    sleep 0.1
+  done
+  if [ -z "$view_url" ]; then
+    echo "launch.sh: the live view failed to start:" >&2
+    tail -n 3 "$out/view.log" >&2
+    exit 1
+  fi
+  if [ -n "$ns" ]; then
+    say "view: $view_url (inside namespace $ns: ip netns exec $ns <browser> $view_url)"
+  else
+    say "view: $view_url"
+  fi
+  if [ "$view_wait" -gt 0 ]; then
+    say "waiting up to $view_wait s for a page to open the view"
+    for _ in $(seq $((view_wait * 10))); do
+      grep -q "^view: a page connected" "$out/view.log" 2>/dev/null && break
+      sleep 0.1
+    done
+  fi
+fi
 
 start logger "${logger_cmd[@]}"
 for _ in $(seq 50); do

@@ -31,7 +31,7 @@ def view_cli(*args, timeout=120, env=None):
     return subprocess.run([VIEW_SH, *args], capture_output=True, text=True, timeout=timeout, env=e)
 
 
-def make_browser(width=1200, height=800):
+def make_browser(width=1000, height=620):
     """Headless Chromium (software WebGL) driven by selenium, the driver path given so Selenium
     Manager never looks for one on the network."""
     from selenium import webdriver
@@ -43,7 +43,11 @@ def make_browser(width=1200, height=800):
               "--disable-sync", "--no-first-run", f"--window-size={width},{height}",
               f"--user-data-dir={tempfile.mkdtemp(prefix='lvi_view_chrome_')}"):
         opts.add_argument(a)
-    return webdriver.Chrome(service=Service(executable_path=kChromedriver), options=opts)
+    d = webdriver.Chrome(service=Service(executable_path=kChromedriver), options=opts)
+    # Warm up: the first WebGL context starts Chromium's GPU process (software GL), which takes
+    # seconds on a loaded machine; a page opened later then loads in about one.
+    d.get("data:text/html,<canvas id=c></canvas><script>document.getElementById('c').getContext('webgl')</script>")
+    return d
 
 
 def wait_for(driver, script, timeout=20.0, poll=0.1):
@@ -59,10 +63,13 @@ def wait_for(driver, script, timeout=20.0, poll=0.1):
 
 
 def canvas_pixels(driver):
-    """The 3D canvas as an (h, w, 3) uint8 array, from a screenshot of its element."""
+    """The 3D canvas's pixels as an (h, w, 3) uint8 array: its PNG from canvas.toDataURL (the
+    page keeps its drawing buffer), a screenshot of the canvas alone, without the compositor's
+    round trip of an element screenshot (seconds on a loaded machine)."""
+    import base64
     import io
     import numpy as np
     from PIL import Image
-    from selenium.webdriver.common.by import By
-    png = driver.find_element(By.ID, "canvas3d").screenshot_as_png
+    url = driver.execute_script("return document.getElementById('canvas3d').toDataURL('image/png')")
+    png = base64.b64decode(url.split(",", 1)[1])
     return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"))

@@ -2,8 +2,9 @@
 tools/netns.sh run, so the bus, the viewer and the browser share the namespace's localhost):
 a launch.sh --view run whose page moves where the arm is, and forged states that move nothing
 (docs/VIEWER.md, "Tests"). Headless Chromium is started once for the file."""
-import json
 import os
+import signal
+import socket
 import subprocess
 import time
 
@@ -40,45 +41,44 @@ def _url_line(proc, prefix, timeout=90.0):
     raise AssertionError(f"no '{prefix}' line: {''.join(seen)[-2000:]}")
 
 
-def _short_paper(tmp_path, seconds):
-    text = open(os.path.join(lvictl.DATA_DIR, "scenarios", "paper.toml")).read()
-    text = text.replace("duration = 10.0", f"duration = {seconds}").replace(
-        'urdf = "models/', f'urdf = "{lvictl.DATA_DIR}/models/')
-    assert f"duration = {seconds}" in text
-    p = tmp_path / "short_paper.toml"
-    p.write_text(text)
-    return p
-
-
 def test_live_run_moves_where_the_arm_is(browser, tmp_path):
-    sc = _short_paper(tmp_path, 3.0)
-    proc = subprocess.Popen([kLaunch, "--scenario", str(sc), "--view", "--view-port", "8091", "--build", BUILD_DIR,
+    # The paper's task (10.5 s): long enough for two screenshots a second apart on a loaded
+    # machine; the run is interrupted once they are taken.
+    sc = os.path.join(lvictl.DATA_DIR, "scenarios", "paper.toml")
+    proc = subprocess.Popen([kLaunch, "--scenario", sc, "--view", "--view-port", "8091", "--view-wait", "60", "--build", BUILD_DIR,
                              "--out", str(tmp_path / "run"), "--quiet", "--timeout", "120"],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
         url = _url_line(proc, "launch.sh: view: ")
         browser.get(url)
         wait_for(browser, "window.lviView && lviView.received > 5", timeout=30)
-        n0 = browser.execute_script("return lviView.received")
+        # The rate: states the page received per second of the run's (real-time plant) clock, from
+        # the states' own times, so a slow screenshot on a loaded machine does not count against it.
+        n0, p0 = browser.execute_script("return [lviView.received, lviView.last.t]")
         a = canvas_pixels(browser)
-        time.sleep(1.0)
+        ta = browser.execute_script("return lviView.drawn")
+        wait_for(browser, f"lviView.drawn >= {ta + 1.0}", timeout=30)   # a second of the run later
+        n1, p1 = browser.execute_script("return [lviView.received, lviView.last.t]")
         b = canvas_pixels(browser)
-        n1, ee = browser.execute_script("return [lviView.received, lviView.last.ee]")
+        ee = browser.execute_script("return lviView.last.ee")
+        print(f"live: {n1 - n0} states in {p1 - p0:.2f} s of the run")
         assert len(np.unique(a.reshape(-1, 3), axis=0)) > 50, "blank canvas"
-        assert n1 - n0 >= 30, f"{n1 - n0} states in about 1 s: fewer than 30 frames/s"
+        assert (n1 - n0) / (p1 - p0) >= 30, f"{n1 - n0} states in {p1 - p0:.2f} s: fewer than 30 a second"
         diff = np.abs(a.astype(int) - b.astype(int)).sum(axis=2) > 30
         assert diff.sum() > 200, "two screenshots a second apart do not differ"
         x, y = browser.execute_script("return lviView.project(arguments[0])", ee)
         ys, xs = np.nonzero(diff)
         assert np.min(np.hypot(xs - x, ys - y)) < 30, "the change is not where the arm (its end effector) is"
-        out, _ = proc.communicate(timeout=120)
-        assert proc.returncode == 0, out
+        if proc.poll() is None:
+            proc.send_signal(signal.SIGINT)                # as Ctrl-C: launch.sh stops everything
+        out, _ = proc.communicate(timeout=60)
+        assert proc.returncode in (0, 130), out           # finished, or interrupted by the test
+        with socket.socket() as s, pytest.raises(ConnectionRefusedError):
+            s.connect(("127.0.0.1", 8091))                 # the view stopped with the run
     finally:
         if proc.poll() is None:
             proc.terminate()
             proc.wait(10)
-    summary = json.load(open(tmp_path / "run" / "summary.json"))
-    print("deadline misses with the view:", summary["deadline_misses"])
 
 
 def _state(nq, q, seq):

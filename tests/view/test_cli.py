@@ -85,3 +85,20 @@ def test_paper_page_is_at_most_5_mb(tmp_path):
     html = (tmp_path / "paper.html").read_text()
     # Nothing is fetched: no src= or href= to anything outside the page.
     assert " src=" not in html and "<link " not in html
+
+
+def test_live_mac_check_agrees_with_lvictl_verify(key):
+    # The live view's per-message check (hashlib's keyed BLAKE2b) against lvictl.verify, the
+    # project's, on signed messages, single-bit corruptions, truncations, unsigned and other channels.
+    import random
+    from lvictl.view.live import MacCheck
+    check = MacCheck(key)
+    rng = random.Random(5)
+    for n in range(300):
+        msg = lvictl.sign("LVI_STATE", bytes(rng.randrange(256) for _ in range(8 + n)) + bytes(32), key)
+        cases = [msg, msg[:-1], bytes(len(msg)), msg[:-32] + bytes(32)]
+        i = rng.randrange(len(msg))
+        cases.append(msg[:i] + bytes([msg[i] ^ (1 << rng.randrange(8))]) + msg[i + 1:])
+        for m in cases:
+            for ch in ("LVI_STATE", "LVI_CONTROL_STATUS"):
+                assert check(ch, m) == lvictl.verify(ch, m, key), (n, ch)

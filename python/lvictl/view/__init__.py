@@ -99,6 +99,8 @@ def live(scenario: str = "paper", lcm_url: Optional[str] = None, key_file: Optio
         pusher.stopped = True
         with pusher.cond:
             pusher.cond.notify_all()
+        for t in threads:  # so nothing holds the model at exit
+            t.join(2.0)
 
 
 __all__ = ["save_html", "replay", "live", "Scene", "Arm", "ArmGeometry", "CapsuleRadius", "LoadStl", "Html",

@@ -6,9 +6,16 @@ A message that fails its MAC, does not decode, carries a NaN/Inf or the wrong jo
 nothing and is counted (the counts are pushed to the page). The listener does no per-message work
 beyond verify + decode + checks; poses are computed once per push (kPushHz), not per message, so a
 1 kHz bus costs the viewer about two verifications and decodes a millisecond.
+
+The per-message MAC check is hashlib's keyed BLAKE2b (the MAC of docs/SECURITY.md: BLAKE2b-256
+keyed with the 32-byte key over channel || 0x00 || message[:-32]), about 4 us a message, not
+lvictl.verify, which costs ~110 us a call (it builds an Authenticator per call): at 2000 messages a
+second that would be a fifth of a core. MacCheck proves the two agree before the viewer starts.
 """
 from __future__ import annotations
 
+import hashlib
+import hmac
 import http.server
 import json
 import math
@@ -17,13 +24,36 @@ import threading
 import time
 from typing import Dict, Optional
 
-from .. import lcmtypes, verify
+import numpy as np
+
+from .. import lcmtypes, sign, verify
 from .scene import Scene
 
 kPushHz = 60.0
 kCountsHz = 4.0
 kStateChannel = "LVI_STATE"
 kStatusChannel = "LVI_CONTROL_STATUS"
+
+
+class MacCheck:
+    """verify(channel, message) for one key: keyed BLAKE2b-256, as lvictl.verify. The constructor
+    checks it against lvictl.sign and lvictl.verify on probe messages (ValueError if they differ)."""
+
+    def __init__(self, key_file: str):
+        with open(key_file, "rb") as f:
+            self.key = f.read()
+        probe = bytes(range(8)) + b"probe message" + bytes(32)
+        good = sign(kStateChannel, probe, key_file)
+        bad = good[:-1] + bytes([good[-1] ^ 1])
+        if not (self(kStateChannel, good) and verify(kStateChannel, good, key_file) and
+                not self(kStateChannel, bad) and not self(kStatusChannel, good) and not self(kStateChannel, probe)):
+            raise ValueError(f"key file {key_file}: the viewer's MAC check disagrees with lvictl.verify")
+
+    def __call__(self, channel: str, data: bytes) -> bool:
+        if len(data) < 8 + 32 or not any(data[-32:]):
+            return False
+        mac = hashlib.blake2b(channel.encode() + b"\0" + data[:-32], key=self.key, digest_size=32).digest()
+        return hmac.compare_digest(mac, data[-32:])
 
 
 def _finite(*arrays) -> bool:
@@ -35,7 +65,7 @@ class Bus:
 
     def __init__(self, nq: int, key: Optional[str]):
         self.nq = nq
-        self.key = key
+        self.check = MacCheck(key) if key is not None else None
         self.lock = threading.Lock()
         self.state = None
         self.status = None
@@ -48,7 +78,7 @@ class Bus:
             self.counts[what] += 1
 
     def _verified(self, channel: str, data: bytes) -> bool:
-        if self.key is not None and not verify(channel, data, self.key):
+        if self.check is not None and not self.check(channel, data):
             self._count("bad_mac")
             return False
         return True
@@ -109,13 +139,15 @@ class Pusher:
         self.state_event = None
         self.status_event = None
         self.counts_event = None
+        self.state_serial = 0  # +1 per new state event: a page gets each state once
         self.serial = 0
         self.stopped = False
 
     def _state_json(self, m, st) -> str:
         arm = self.scene.arm
-        poses = arm.Poses(list(m.q)).reshape(-1)
-        ee = list(st.ee_position) if st is not None else list(arm.Ee(list(m.q)))
+        q = np.asarray(m.q, dtype=np.float64)
+        poses = arm.Poses(q).reshape(-1)
+        ee = list(st.ee_position) if st is not None else list(arm.Ee(q))
         s = {"t": m.utime * 1e-6, "poses": _round(poses), "q": _round(m.q), "tau": _round(m.tau, 4),
              "ee": _round(ee), "ref": _round(st.ee_reference) if st is not None else None,
              "err": float(st.ee_error) if st is not None else 0.0, "mode": int(m.mode), "flags": int(m.flags),
@@ -135,6 +167,7 @@ class Pusher:
                 stat = json.dumps({"scheme": st.scheme, "solver_status": st.solver_status}) if st is not None else None
                 with self.cond:
                     self.state_event, self.status_event = ev, stat
+                    self.state_serial += 1
                 changed = True
             if t0 >= next_counts:
                 next_counts = t0 + 1.0 / kCountsHz
@@ -185,14 +218,17 @@ def MakeServer(host: str, port: int, page: bytes, pusher: Optional[Pusher], bus:
             self.send_header("Content-Type", "text/event-stream")
             self.send_header("Cache-Control", "no-store")
             self.end_headers()
-            seen = -1
+            print("view: a page connected", flush=True)  # launch.sh --view-wait waits for this line
+            seen, seen_state = -1, 0
             try:
                 while not pusher.stopped:
                     with pusher.cond:
                         pusher.cond.wait_for(lambda: pusher.serial != seen or pusher.stopped, timeout=1.0)
                         seen = pusher.serial
-                        evs = [("counts", pusher.counts_event), ("status", pusher.status_event),
-                               ("state", pusher.state_event)]
+                        evs = [("counts", pusher.counts_event)]
+                        if pusher.state_serial != seen_state:
+                            seen_state = pusher.state_serial
+                            evs += [("status", pusher.status_event), ("state", pusher.state_event)]
                     out = "".join(f"event: {k}\ndata: {v}\n\n" for k, v in evs if v is not None)
                     self.wfile.write((out or ": idle\n\n").encode())
                     self.wfile.flush()

@@ -23,7 +23,15 @@
 
   // --- 3D scene -------------------------------------------------------------------------------
   var box = document.getElementById("view3d");
-  var renderer = new THREE.WebGLRenderer({antialias: !/[#&]noaa/.test(location.hash), preserveDrawingBuffer: true});
+  // Multisampling quadruples the cost of a software renderer (SwiftShader, llvmpipe: no GPU), so
+  // it is on only where a GPU draws.
+  function SoftwareGl() {
+    var gl = document.createElement("canvas").getContext("webgl"), ext = gl && gl.getExtension("WEBGL_debug_renderer_info");
+    var name = ext ? String(gl.getParameter(ext.UNMASKED_RENDERER_WEBGL)) : "";
+    return /swiftshader|llvmpipe|softpipe|software/i.test(name);
+  }
+  var software = SoftwareGl();
+  var renderer = new THREE.WebGLRenderer({antialias: !software, preserveDrawingBuffer: true});
   renderer.setPixelRatio(1);
   renderer.setClearColor(0xf4f5f7);
   box.appendChild(renderer.domElement);
@@ -202,7 +210,7 @@
   SetText("s-method", meta.method);
   SetText("s-source", meta.live ? "LCM (every message verified)" : meta.source);
 
-  var view = window.lviView = {ready: false, renderedFrames: 0, fps: 0, frame: -1, t: 0, received: 0,
+  var view = window.lviView = {ready: false, softwareGl: software, renderedFrames: 0, fps: 0, frame: -1, t: 0, received: 0,
                                counts: {}, linkColours: function () { return links.map(function (l) { return l.mat.color.getHexString(); }); }};
   // Where a base-frame point (m) lands on the canvas, CSS pixels from its top left (for the tests).
   view.project = function (p) {
@@ -288,23 +296,28 @@
               (c.wrong_joints || 0) + ", undecodable " + (c.undecodable || 0));
       SetText("s-received", String(c.accepted_states || 0) + " states, " + String(c.accepted_status || 0) + " status");
     };
+    // Connected once the page has drawn its first frame (launch.sh --view-wait starts the run on
+    // the connection, so a page that loads slowly misses nothing of it).
+    view.connect = function () {
     var es = new EventSource("events");
     es.addEventListener("counts", function (e) { ShowCounts(JSON.parse(e.data)); });
     es.addEventListener("status", function (e) {
       var s = JSON.parse(e.data);
       SetText("s-scheme", s.scheme); SetText("s-solver", s.solver_status);
     });
+    // Each state is counted and kept for the plots as it arrives; the newest is drawn once per
+    // animation frame (view.tick), so a slow renderer skips states instead of queueing them.
+    var pending = null, lastPlot = 0;
     es.addEventListener("state", function (e) {
       var s = JSON.parse(e.data);
       view.received += 1;
-      Show(s);
-      if (!fitted) { Fit(s.poses); fitted = true; }
+      pending = s;
       if (traceN < kTraceMax && s.ee) { traceBuf.set(s.ee, 3 * traceN); traceN += 1; }
-      trace.geometry.attributes.position.needsUpdate = true;
-      trace.geometry.setDrawRange(0, traceN);
       hist.t.push(s.t); hist.err.push(s.err); hist.tau.push(s.tau);
       while (hist.t.length && hist.t[0] < s.t - kLiveWindowS) { hist.t.shift(); hist.err.shift(); hist.tau.shift(); }
-      var t0 = Math.max(0, s.t - kLiveWindowS), nh = hist.t.length;
+    });
+    var PlotLive = function (tNow) {
+      var t0 = Math.max(0, tNow - kLiveWindowS), nh = hist.t.length;
       Plot("plot-err", [{colour: "#1f77b4", n: nh, t: function (i) { return hist.t[i]; }, v: function (i) { return hist.err[i]; }}],
            t0, t0 + kLiveWindowS, -7, -1, undefined, true);
       var ser = [];
@@ -313,9 +326,20 @@
                   v: function (i) { return Math.abs(hist.tau[i][j]) / lim.tau_max[j]; }});
       })(j);
       Plot("plot-tau", ser, t0, t0 + kLiveWindowS, 0, 1.1, undefined, false, 1.0);
-    });
+    };
+    view.tick = function (now) {
+      if (!pending) return;
+      var s = pending;
+      pending = null;
+      Show(s);
+      if (!fitted) { Fit(s.poses); fitted = true; }
+      trace.geometry.attributes.position.needsUpdate = true;
+      trace.geometry.setDrawRange(0, traceN);
+      if (now - lastPlot > 100) { lastPlot = now; PlotLive(s.t); }  // the plots at 10 a second
+    };
     es.onerror = function () { SetText("s-link", "disconnected (retrying)"); };
     es.onopen = function () { SetText("s-link", "connected"); };
+    };
     camera.position.set(1.5, -1.8, 1.4);
     controls.target.set(0.3, 0, 0.5);
     controls.update();
@@ -333,6 +357,7 @@
       view.drawn = view.t;
       view.drawnFrame = view.frame;
       count += 1;
+      if (view.connect) { var c = view.connect; view.connect = null; setTimeout(c, 0); }
     }
     if (now - last >= 1000) { view.fps = count * 1000 / (now - last); count = 0; last = now; SetText("s-fps", view.fps.toFixed(0)); }
     requestAnimationFrame(Loop);
