@@ -13,6 +13,8 @@
 #                     over several runs (default: 3; 0 = none)
 #   --timing-scenario NAME  scenario of those runs (default: paper)
 #   --no-build        do not run cmake --build (the binaries must exist)
+#   --no-view         do not write the view pages (docs/results/view_paper_<scheme>.html) and
+#                     the screenshots docs/figures/view_*.png (those need chromium)
 #   -h, --help        this text
 #
 # Needs the venv of tools/install-deps.sh (Debian's python3 with matplotlib, numpy and PIL;
@@ -23,7 +25,7 @@ set -uo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 root="$(cd "$here/.." && pwd)"
-usage() { sed -n '2,21p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,23p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 die_usage() { echo "reproduce.sh: $*" >&2; exit 2; }
 fail() { echo "reproduce.sh: $*" >&2; exit 1; }
 say() { echo "reproduce.sh: $*"; }
@@ -33,6 +35,7 @@ runs=""
 scenarios="paper,paper_exact,tool,tool_exact,limits"
 docs="$root/docs"
 do_build=1
+do_view=1
 timing_runs=3
 timing_scenario="paper"
 while [[ $# -gt 0 ]]; do
@@ -44,6 +47,7 @@ while [[ $# -gt 0 ]]; do
     --timing-runs) [[ $# -ge 2 && "$2" =~ ^[0-9]+$ ]] || die_usage "--timing-runs needs a whole number"; timing_runs="$2"; shift 2 ;;
     --timing-scenario) [[ $# -ge 2 ]] || die_usage "--timing-scenario needs a name"; timing_scenario="$2"; shift 2 ;;
     --no-build) do_build=0; shift ;;
+    --no-view) do_view=0; shift ;;
     -h|--help) usage; exit 0 ;;
     *) die_usage "unknown argument '$1' (see --help)" ;;
   esac
@@ -104,4 +108,27 @@ commit="$(git -C "$root" rev-parse --short HEAD 2>/dev/null || true)"
 "$python" "$root/tools/results/make_results.py" --runs "$runs" --scenarios "$scenarios" \
   --figures "$docs/figures" --out "$docs/RESULTS.md" --commit "$commit" \
   --command "tools/reproduce.sh" "${timing_args[@]}" || fail "make_results.py failed"
+# The paper run of each of its five QP schemes as a view page (docs/VIEWER.md) at 30 frames per
+# second of run time (the page's size: docs/VIEWER.md, "Size"), and a screenshot of one.
+if [[ $do_view -eq 1 && ",$scenarios," == *,paper,* ]]; then
+  mkdir -p "$docs/results"
+  for sch in mtn iwt man mke mvn; do
+    "$here/view.sh" --build "$build" --replay "$runs/paper/$sch" --html "$docs/results/view_paper_$sch.html" \
+      --fps 30 > /dev/null || fail "view.sh --html failed for paper/$sch"
+  done
+  say "view pages: $docs/results/view_paper_{mtn,iwt,man,mke,mvn}.html ($(du -ck "$docs"/results/view_paper_*.html | tail -n 1 | cut -f1) KiB)"
+  if [[ -x /usr/bin/chromium && -x /usr/bin/chromedriver ]] && "$python" -c "import selenium" 2>/dev/null; then
+    "$python" "$root/tools/view/screenshot.py" "$docs/results/view_paper_man.html" "$docs/figures/view_paper_man.png" \
+      --t 5 > /dev/null || fail "the view page's screenshot failed"
+    # The joint colouring: paper_exact's MTN run drives wrist joint 5 into its hard stop (t ~ 0.9 s).
+    if [[ -d "$runs/paper_exact/mtn" ]]; then
+      "$here/view.sh" --build "$build" --replay "$runs/paper_exact/mtn" --html "$runs/paper_exact/view_mtn.html" \
+        > /dev/null || fail "view.sh --html failed for paper_exact/mtn"
+      "$python" "$root/tools/view/screenshot.py" "$runs/paper_exact/view_mtn.html" \
+        "$docs/figures/view_paper_exact_limit.png" --t 1.2 > /dev/null || fail "the limit screenshot failed"
+    fi
+  else
+    say "warning: no chromium/chromedriver/selenium (tools/install-deps.sh): docs/figures/view_paper_man.png not made"
+  fi
+fi
 say "done in $(( $(date +%s) - start )) s: $docs/RESULTS.md, $docs/figures/ ($(du -sk "$docs/figures" | cut -f1) KiB), runs in $runs"
