@@ -172,7 +172,9 @@ class Scene:
                           "at_limit": kAtLimit}, **meta),
             "links": [{"name": n, "joint": j, "shapes": [_shape_json(s) for s in self.arm.geometry["links"][n]]}
                       for n, j in zip(self.arm.links, self.arm.joint_of_link)],
-            "limits": {k: [float(x) for x in lim[k]] for k in ("q_min", "q_max", "tau_max")},
+            # No limit (a continuous joint) as +-1e30: JSON has no infinity, and the page then
+            # finds the joint far from any limit.
+            "limits": {k: [float(np.clip(x, -1e30, 1e30)) for x in lim[k]] for k in ("q_min", "q_max", "tau_max")},
             "path": F32(self.path) if self.path is not None and len(self.path) else None,
             "obstacle": self.obstacle,
         }
