@@ -42,7 +42,7 @@
 # Outputs in DIR (made with mode 0700; every file 0600: the script runs with umask 077):
 # lvi.key (only with --keep-key; unless --key-file or --insecure), events.lcmlog
 # (lcm-logplayer), ticks.csv, summary.json, and each process's
-# output in logger.log, plant.log, controller.log. Exit status: 0 when every process ended
+# output in logger.log, plant.log, controller.log (view.log with --view). Exit status: 0 when every process ended
 # cleanly and the summary says completed and not diverged; 1 on failure; 2 on bad usage;
 # 130 when interrupted. See docs/RUNNING.md.
 set -uo pipefail
