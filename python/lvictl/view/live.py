@@ -183,7 +183,9 @@ class Pusher:
 
 class _Server(socketserver.ThreadingMixIn, http.server.HTTPServer):
     daemon_threads = True
-    allow_reuse_address = False
+    # SO_REUSEADDR: a view restarted on the same port while the last one's connections are in
+    # TIME_WAIT binds; a port another process listens on still fails (Linux), "port in use".
+    allow_reuse_address = True
 
 
 def MakeServer(host: str, port: int, page: bytes, pusher: Optional[Pusher], bus: Optional[Bus]) -> _Server:
