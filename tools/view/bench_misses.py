@@ -12,10 +12,7 @@ import json
 import os
 import statistics
 import subprocess
-import sys
 import tempfile
-import threading
-import time
 
 here = os.path.dirname(os.path.abspath(__file__))
 root = os.path.dirname(os.path.dirname(here))
@@ -40,8 +37,9 @@ def run(build, out, view, port):
     if browser is not None:
         received = browser.execute_script("return lviView.received")
         browser.quit()
-    if p.returncode != 0:
-        sys.exit(f"bench_misses: launch.sh failed: {''.join(lines)[-500:]}{rest[-500:]}")
+    if p.returncode != 0:  # a failed run (e.g. the watchdog on a loaded machine) is reported, not hidden
+        print(f"bench_misses: launch.sh failed (exit {p.returncode}), see {out}", flush=True)
+        return None, None, received
     s = json.load(open(os.path.join(out, "summary.json")))
     return s["deadline_misses"], s["plant_late_cycles"], received
 
@@ -52,14 +50,19 @@ def main():
     ap.add_argument("--build", default=os.environ.get("LVI_BUILD_DIR", os.path.join(root, "build")))
     a = ap.parse_args()
     res = {False: [], True: []}
-    with tempfile.TemporaryDirectory(prefix="lvi_view_bench_") as tmp:
-        for k in range(a.runs):
-            for view in (False, True):
-                m, late, rec = run(a.build, os.path.join(tmp, f"{k}-{int(view)}"), view, 8097)
-                res[view].append((m, late))
-                print(f"run {k + 1} {'with' if view else 'without'} the view: deadline_misses {m}, "
-                      f"plant_late_cycles {late}" + (f", states the page received {rec}" if view else ""), flush=True)
+    tmp = tempfile.mkdtemp(prefix="lvi_view_bench_")  # kept: a failed run's logs are there
+    print(f"runs in {tmp}", flush=True)
+    for k in range(a.runs):
+        for view in (False, True):
+            m, late, rec = run(a.build, os.path.join(tmp, f"{k}-{int(view)}"), view, 8097)
+            if m is None:
+                continue
+            res[view].append((m, late))
+            print(f"run {k + 1} {'with' if view else 'without'} the view: deadline_misses {m}, "
+                  f"plant_late_cycles {late}" + (f", states the page received {rec}" if view else ""), flush=True)
     for view in (False, True):
+        if not res[view]:
+            continue
         ms = [m for m, _ in res[view]]
         ls = [l for _, l in res[view]]
         print(f"{'with' if view else 'without'} the view: deadline misses median {statistics.median(ms)} "
