@@ -16,6 +16,9 @@ import lvictl
 from conftest import BUILD_DIR, SOURCE_DIR, VIEW_SH, canvas_pixels, make_browser, wait_for
 
 kLaunch = os.path.join(SOURCE_DIR, "tools", "launch.sh")
+# The canvas position (px) of the middle drawn link's frame origin in the state on the canvas.
+kElbow = ("var k = Math.floor(lviView.last.poses.length / 14), p = lviView.last.poses;"
+          "return lviView.project([p[7 * k], p[7 * k + 1], p[7 * k + 2]]);")
 
 
 @pytest.fixture(scope="module")
@@ -42,10 +45,15 @@ def _url_line(proc, prefix, timeout=90.0):
 
 
 def test_live_run_moves_where_the_arm_is(browser, tmp_path):
-    # The paper's task (10.5 s): long enough for two screenshots a second apart on a loaded
-    # machine; the run is interrupted once they are taken.
-    sc = os.path.join(lvictl.DATA_DIR, "scenarios", "paper.toml")
-    proc = subprocess.Popen([kLaunch, "--scenario", sc, "--view", "--view-port", "8091", "--view-wait", "60", "--build", BUILD_DIR,
+    # The paper's line, slowed to 30 s: long enough for two screenshots a second apart on a loaded
+    # machine (a page took 4-10 s to load there); the run is interrupted once they are taken, so
+    # a fast machine does not wait for it.
+    text = open(os.path.join(lvictl.DATA_DIR, "scenarios", "paper.toml")).read()
+    text = text.replace("duration = 10.0", "duration = 30.0").replace('urdf = "models/', f'urdf = "{lvictl.DATA_DIR}/models/')
+    assert "duration = 30.0" in text
+    sc = tmp_path / "paper_30s.toml"
+    sc.write_text(text)
+    proc = subprocess.Popen([kLaunch, "--scenario", str(sc), "--view", "--view-port", "8091", "--view-wait", "60", "--build", BUILD_DIR,
                              "--out", str(tmp_path / "run"), "--quiet", "--timeout", "120"],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
@@ -55,20 +63,25 @@ def test_live_run_moves_where_the_arm_is(browser, tmp_path):
         # The rate: states the page received per second of the run's (real-time plant) clock, from
         # the states' own times, so a slow screenshot on a loaded machine does not count against it.
         n0, p0 = browser.execute_script("return [lviView.received, lviView.last.t]")
+        elbow_a = browser.execute_script(kElbow)
         a = canvas_pixels(browser)
         ta = browser.execute_script("return lviView.drawn")
         wait_for(browser, f"lviView.drawn >= {ta + 1.0}", timeout=30)   # a second of the run later
         n1, p1 = browser.execute_script("return [lviView.received, lviView.last.t]")
         b = canvas_pixels(browser)
-        ee = browser.execute_script("return lviView.last.ee")
+        elbow_b = browser.execute_script(kElbow)
         print(f"live: {n1 - n0} states in {p1 - p0:.2f} s of the run")
         assert len(np.unique(a.reshape(-1, 3), axis=0)) > 50, "blank canvas"
         assert (n1 - n0) / (p1 - p0) >= 30, f"{n1 - n0} states in {p1 - p0:.2f} s: fewer than 30 a second"
         diff = np.abs(a.astype(int) - b.astype(int)).sum(axis=2) > 30
         assert diff.sum() > 200, "two screenshots a second apart do not differ"
-        x, y = browser.execute_script("return lviView.project(arguments[0])", ee)
+        # Where the arm is: the elbow (the middle drawn link's frame, from the state's poses, which
+        # lvictl.Model computed), not the end-effector trace or the reference marker: it moved
+        # on the canvas, and the pixels around it changed.
+        assert np.hypot(*np.subtract(elbow_a, elbow_b)) > 5, (elbow_a, elbow_b)
         ys, xs = np.nonzero(diff)
-        assert np.min(np.hypot(xs - x, ys - y)) < 30, "the change is not where the arm (its end effector) is"
+        for x, y in (elbow_a, elbow_b):
+            assert np.min(np.hypot(xs - x, ys - y)) < 10, "no change where the arm's elbow is"
         if proc.poll() is None:
             proc.send_signal(signal.SIGINT)                # as Ctrl-C: launch.sh stops everything
         out, _ = proc.communicate(timeout=60)
