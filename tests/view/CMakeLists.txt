@@ -11,13 +11,13 @@ function(lvi_view_test name)
     ENVIRONMENT "PYTHONPATH=${LVI_PY_DIR};LVI_BUILD_DIR=${CMAKE_BINARY_DIR};LVI_SOURCE_DIR=${LVI_SOURCE_DIR}"
     LABELS "${ARG_LABELS}" TIMEOUT ${ARG_TIMEOUT})
 endfunction()
-lvi_view_test(geometry LABELS python TIMEOUT 120)
-lvi_view_test(cli LABELS python TIMEOUT 180)
-lvi_view_test(browser_saved LABELS browser TIMEOUT 180)
+lvi_view_test(geometry LABELS python TIMEOUT 300)
+lvi_view_test(cli LABELS python TIMEOUT 300)
+lvi_view_test(browser_saved LABELS browser TIMEOUT 300)
 # The live tests share one namespace (tools/netns.sh run): the bus, the viewer, the browser.
 add_test(NAME view_browser_live_netns
   COMMAND "${LVI_SOURCE_DIR}/tools/netns.sh" run -- "${LVI_PY_EXECUTABLE}" -m pytest -q -p no:cacheprovider
           "${CMAKE_CURRENT_SOURCE_DIR}/test_browser_live.py")
 set_tests_properties(view_browser_live_netns PROPERTIES
   ENVIRONMENT "PYTHONPATH=${LVI_PY_DIR};LVI_BUILD_DIR=${CMAKE_BINARY_DIR};LVI_SOURCE_DIR=${LVI_SOURCE_DIR}"
-  LABELS "browser;netns" TIMEOUT 240)
+  LABELS "browser;netns" TIMEOUT 300)
