@@ -68,6 +68,12 @@ if(NOT _nb_rc EQUAL 0)
   message(FATAL_ERROR "python: ${Python_EXECUTABLE} has no nanobind (tools/install-deps.sh)")
 endif()
 find_package(nanobind CONFIG REQUIRED)
+# NumPy's C headers (the module makes and reads arrays through NumPy's C API: convert.h).
+execute_process(COMMAND "${Python_EXECUTABLE}" -c "import numpy; print(numpy.get_include())"
+                OUTPUT_STRIP_TRAILING_WHITESPACE OUTPUT_VARIABLE LVI_NUMPY_INCLUDE RESULT_VARIABLE _np_rc)
+if(NOT _np_rc EQUAL 0)
+  message(FATAL_ERROR "python: ${Python_EXECUTABLE} has no numpy")
+endif()
 
 set(LVI_PY_DIR "${CMAKE_BINARY_DIR}/python" CACHE INTERNAL "PYTHONPATH of the built lvictl package")
 set(LVI_PY_EXECUTABLE "${Python_EXECUTABLE}" CACHE INTERNAL "The interpreter lvictl is built for")
@@ -78,6 +84,7 @@ nanobind_add_module(_lvictl NB_STATIC
 target_link_libraries(_lvictl PRIVATE lvi_sim_core lvi_control lvi_model lvi_qp lvi_paths lvi_wire_auth
   nlohmann_json::nlohmann_json lvi_warnings)
 target_include_directories(_lvictl PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_include_directories(_lvictl SYSTEM PRIVATE "${LVI_NUMPY_INCLUDE}")
 # nanobind's headers as SYSTEM, like every other dependency's (LviWarnings.cmake: -Werror in CI).
 get_target_property(_nb_inc nanobind-static INTERFACE_INCLUDE_DIRECTORIES)
 set_target_properties(nanobind-static PROPERTIES INTERFACE_SYSTEM_INCLUDE_DIRECTORIES "${_nb_inc}")

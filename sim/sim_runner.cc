@@ -209,7 +209,12 @@ void RunDirect(const Plan& plan, const SimSettings& s, control::Controller& ctl,
   control::ControllerNode node(ctl, SimNodeOptions(s));
   EventWriter log(s.event_log_path);
   CsvSink csv(s.csv_path, plant.nq());
-  if (csv.enabled()) metrics.SetRowSink([&csv](const TickRow& row) { csv.Row(row); });
+  if (csv.enabled() || s.row_sink) {
+    metrics.SetRowSink([&csv, &s](const TickRow& row) {
+      if (csv.enabled()) csv.Row(row);
+      if (s.row_sink) s.row_sink(row);
+    });
+  }
 
   lvi::joint_state_t state{};
   const std::string state_ch = lvi::kStateChannel, cmd_ch = lvi::kCommandChannel,
@@ -421,6 +426,9 @@ SimResult RunSim(const control::Scenario& scenario, const SimSettings& settings)
   ms.rate_hz = plan.rate_hz;
   RunMetrics metrics(LimitsOf(plant_model), ms);
 
+  if (settings.row_sink && settings.transport != SimTransport::kDirect) {
+    throw std::invalid_argument("row_sink: only with the direct transport");
+  }
   if (!settings.targets.empty() && settings.transport != SimTransport::kDirect) {
     throw std::invalid_argument("targets: only with the direct transport");
   }

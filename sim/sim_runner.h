@@ -93,6 +93,9 @@ struct SimSettings {
   // [targets] scenarios, kDirect only: each submitted to the controller (Controller::SubmitTarget,
   // the scenario's frame) before the first tick whose task time is >= its t.
   std::vector<TimedTarget> targets;
+  // kDirect only: called with every per-tick row, the rows the CSV gets (in addition to it, if
+  // csv_path is set), from the loop's thread; empty = none (lvictl.simulate's in-memory ticks).
+  RunMetrics::RowSink row_sink;
 };
 
 struct SimResult {

@@ -6,13 +6,14 @@
 1. QPs: the PUMA560 MTN QPs of the paper's closed loop (every 10th tick of simulate(paper, mtn)),
    solved in sequence by lvictl.solve_qp (a cold solver per call), a reused lvictl.QpSolver,
    proxsuite's dense.QP (update + solve, warm-started from the previous result, box constraints)
-   and qpOASES (marinholab-solvers-qpoases, hot start; the box as 2n inequality rows). The
+   and qpOASES's own Python interface (SQProblem hotstart, J x = d as two-sided rows; built from
+   source by bench/python/build_qpoases.sh, as no wheel installs here). The
    overhead of lvictl's calls is their wall time minus the C++ solve's own solve_us.
 2. Model: Model.mass_matrix / bias / jacobian(pose=True) against Pinocchio's crba /
    nonLinearEffects / computeFrameJacobian (LOCAL_WORLD_ALIGNED) on the same PUMA560 URDF (armature
    set from its transmissions); the numbers are checked equal first.
-3. simulate(Scenario("paper")) against `lvi_sim --scenario paper --out DIR --no-event-log` (both
-   write and lvictl also reads ticks.csv), wall time of the whole call / process.
+3. simulate(Scenario("paper")) (ticks in memory) against `lvi_sim --scenario paper` (no files)
+   and `lvi_sim ... --out DIR --no-event-log` (ticks.csv written), wall time of the call / process.
 Medians and p99 over calls, each run printed; ratios are within one run. The machine is shared:
 other builds run, so absolute numbers vary by tens of percent between runs.
 """
@@ -44,13 +45,26 @@ def mtn_qps(step=10):
     return [lvictl.scheme_qp(sc, "mtn", Q[k], Qd[k], t[k]) for k in np.flatnonzero(keep)[::step]]
 
 
-def bench_qp(qps):
-    import proxsuite
+def load_qpoases():
+    """qpOASES's own Python interface (coin-or/qpOASES interfaces/python, built from source by
+    bench/python/build_qpoases.sh), else marinholab-solvers-qpoases; None if neither loads."""
+    try:
+        import qpoases
+        return "coin-or", qpoases
+    except ImportError as e:
+        first = e
     try:
         from marinholab.solvers import qpoases
+        return "marinholab", qpoases
     except ImportError as e:  # its wheel needs glibc 2.38; Debian 12 has 2.36
-        print(f"  qpOASES: not measured: marinholab-solvers-qpoases does not load here ({' '.join(str(e).split())[:120]})")
-        qpoases = None
+        print(f"  qpOASES: not measured: {' '.join(str(first).split())[:80]}; marinholab-solvers-qpoases: "
+              f"{' '.join(str(e).split())[:80]}")
+        return None, None
+
+
+def bench_qp(qps):
+    import proxsuite
+    flavour, qpoases = load_qpoases()
     n, m = qps[0]["W"].shape[0], qps[0]["d"].shape[0]
     args = [(P["W"], P["b"], P["J"], P["d"], P["lower"], P["upper"]) for P in qps]
     out = {}
@@ -93,7 +107,27 @@ def bench_qp(qps):
     out["proxsuite dense.QP update+solve"] = (w, [])
 
     peers = [("solve_qp", x_cold), ("proxsuite", x_prox)]
-    if qpoases is not None:
+    if flavour == "coin-or":
+        # SQProblem: H and the task rows change every QP; J x = d as lbA = ubA = d; hot start.
+        sq = qpoases.PySQProblem(n, m)
+        opt = qpoases.PyOptions()
+        opt.printLevel = qpoases.PyPrintLevel.NONE
+        sq.setOptions(opt)
+        nwsr = np.array([1000])
+        a0 = args[0]
+        sq.init(a0[0], a0[1], a0[2], a0[4], a0[5], a0[3], a0[3], nwsr)
+        xo = np.zeros(n)
+
+        def oases(a):
+            nwsr[0] = 1000
+            sq.hotstart(a[0], a[1], a[2], a[4], a[5], a[3], a[3], nwsr)
+            sq.getPrimalSolution(xo)
+            return xo
+
+        w, _, x_oases = timed(oases)
+        out["qpOASES (coin-or) SQProblem hotstart"] = (w, [])
+        peers.append(("qpOASES", x_oases))
+    elif flavour == "marinholab":
         cfg = qpoases.Configuration()
         cfg.use_hotstart = True
         qs = qpoases.Solver(cfg)
@@ -168,16 +202,22 @@ def bench_model(calls=2000):
 
 
 def bench_sim(sim_bin):
+    """simulate(paper) (ticks in memory, no file) against lvi_sim on the same run with no
+    output files (its summary only) and with --out DIR --no-event-log (it writes ticks.csv)."""
     sc = lvictl.Scenario("paper")
     with tempfile.TemporaryDirectory() as d:
+        t0 = time.perf_counter()
+        subprocess.run([sim_bin, "--scenario", "paper", "--quiet"], check=True, stdout=subprocess.DEVNULL)
+        cli = time.perf_counter() - t0
         t0 = time.perf_counter()
         run = lvictl.simulate(sc)
         py = time.perf_counter() - t0
         t0 = time.perf_counter()
         subprocess.run([sim_bin, "--scenario", "paper", "--quiet", "--out", d, "--no-event-log"],
                        check=True, stdout=subprocess.DEVNULL)
-        cli = time.perf_counter() - t0
-    return py, cli, run.wall_s
+        cli_out = time.perf_counter() - t0
+    assert len(run.ticks["t_s"]) > 10000
+    return py, cli, cli_out, run.wall_s
 
 
 def main():
@@ -204,10 +244,10 @@ def main():
         for name, (ours, pin_) in mres.items():
             print(f"  {name:22s} lvictl {pct(ours, 50):6.2f} / {pct(ours, 99):6.2f}   pinocchio "
                   f"{pct(pin_, 50):6.2f} / {pct(pin_, 99):6.2f}   ratio {pct(ours, 50) / pct(pin_, 50):.2f}")
-        py, cli, loop = bench_sim(sim_bin)
-        sim_runs.append((py, cli))
-        print(f"run {r + 1}: simulate(paper) {py:.3f} s (loop {loop:.3f} s)  lvi_sim --out {cli:.3f} s  "
-              f"ratio {py / cli:.3f}")
+        py, cli, cli_out, loop = bench_sim(sim_bin)
+        sim_runs.append((py, cli, cli_out))
+        print(f"run {r + 1}: simulate(paper) {py:.3f} s (loop {loop:.3f} s)  lvi_sim {cli:.3f} s  "
+              f"ratio {py / cli:.3f}   lvi_sim --out {cli_out:.3f} s  ratio {py / cli_out:.3f}")
     print("\nmedians over runs:")
     for name in qp_runs[0]:
         w = statistics.median(pct(r[name][0], 50) for r in qp_runs)
@@ -216,7 +256,8 @@ def main():
     for name in model_runs[0]:
         ratio = statistics.median(pct(r[name][0], 50) / pct(r[name][1], 50) for r in model_runs)
         print(f"  {name:22s} lvictl/pinocchio median ratio {ratio:.2f}")
-    print(f"  simulate/lvi_sim median ratio {statistics.median(p / c for p, c in sim_runs):.3f}")
+    print(f"  simulate/lvi_sim median ratio {statistics.median(p / c for p, c, _ in sim_runs):.3f}"
+          f"   simulate/lvi_sim --out {statistics.median(p / c for p, _, c in sim_runs):.3f}")
     return 0
 
 

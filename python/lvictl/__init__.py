@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from typing import Optional, Union
 
 
@@ -50,23 +49,23 @@ def simulate(scenario: Scenario, scheme: Optional[str] = None, rate: Optional[fl
              measure_timing: bool = True) -> Run:
     """lvi_sim's in-process loop (the controller and the Bullet plant in lockstep) on `scenario`,
     with lvi_sim's --scheme, --rate, --until; the GIL is released while it runs. Returns a Run
-    with `summary` (lvi_sim's summary JSON as a dict) and `ticks` (ticks.csv's columns). With
-    out=DIR, DIR gets what `lvi_sim --out DIR` writes (summary.json, ticks.csv, events.lcmlog),
-    so read_run(DIR) gives the same Run. ValueError for a bad scenario or argument."""
+    with `summary` (lvi_sim's summary JSON as a dict) and `ticks` (ticks.csv's columns, collected
+    in memory at full precision: no file; NaN where the CSV has an empty field). With out=DIR,
+    DIR gets what `lvi_sim --out DIR` writes (summary.json, ticks.csv, events.lcmlog), so
+    read_run(DIR) gives the same Run (its ticks as the CSV's 9 significant digits). ValueError for a bad scenario or argument."""
     if not isinstance(scenario, Scenario):
         raise TypeError(f"scenario: expected an lvictl.Scenario, got {type(scenario).__name__}")
-    with tempfile.TemporaryDirectory(prefix="lvictl_sim_") as tmp:
-        d = os.fspath(out) if out is not None else tmp
+    d = os.fspath(out) if out is not None else None
+    if d is not None:
         os.makedirs(d, exist_ok=True)
-        csv_path = os.path.join(d, "ticks.csv")
-        log_path = os.path.join(d, "events.lcmlog") if out is not None else ""
-        text, completed, wall_s = _lvictl._simulate(scenario, scheme, rate, until, csv_path, log_path,
-                                                    measure_timing)
-        if out is not None:
-            with open(os.path.join(d, "summary.json"), "w") as f:
-                f.write(text + "\n")
-        run = Run(json.loads(text), read_ticks(csv_path), d if out is not None else None,
-                  completed=completed)
+    csv_path = os.path.join(d, "ticks.csv") if d is not None else ""
+    log_path = os.path.join(d, "events.lcmlog") if d is not None else ""
+    text, completed, wall_s, ticks = _lvictl._simulate(scenario, scheme, rate, until, csv_path, log_path,
+                                                       measure_timing)
+    if d is not None:
+        with open(os.path.join(d, "summary.json"), "w") as f:
+            f.write(text + "\n")
+    run = Run(json.loads(text), ticks, d, completed=completed)
     run.wall_s = wall_s
     return run
 

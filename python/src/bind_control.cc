@@ -2,8 +2,11 @@
 // wraps _simulate into a Run).
 #include <cmath>
 #include <filesystem>
+#include <limits>
+#include <sstream>
 #include <string>
 #include <tuple>
+#include <vector>
 
 #include <nanobind/stl/optional.h>
 #include <nanobind/stl/string.h>
@@ -15,6 +18,7 @@
 #include "controller/control/controller.h"
 #include "controller/control/scenario.h"
 #include "convert.h"
+#include "metrics/run_metrics.h"
 #include "sim/sim_runner.h"
 
 namespace lvi::python {
@@ -65,9 +69,100 @@ nb::dict SchemeQp(const Scenario& scenario, const std::string& scheme, const InA
   return d;
 }
 
+// The per-tick rows of one run in memory, one column per column of ticks.csv (the names and
+// order of tools::WriteCsvHeader): the values ticks.csv would hold, at full precision, with NaN
+// where the CSV has an empty field (a missing count, a non-finite value). Filled from the loop's
+// thread without the GIL; ToDict makes the NumPy arrays afterwards, with the GIL.
+class TickColumns {
+ public:
+  // rows: the expected row count (storage reserved once the joint count is known).
+  explicit TickColumns(size_t rows) : reserve_(rows) {}
+
+  void Add(const tools::TickRow& r) {
+    if (names_.empty()) Init(static_cast<int>(r.q.size()));
+    size_t c = 0;
+    auto put = [&](double v) { values_[c++].push_back(std::isfinite(v) ? v : kNaN); };
+    auto count = [&](int64_t v) { put(v >= 0 ? static_cast<double>(v) : kNaN); };
+    put(r.t_s);
+    put(r.controller_t_s);
+    count(r.command_seq);
+    count(r.state_seq);
+    for (double v : {r.period_us, r.latency_us, r.compute_us, r.solve_us}) put(v);
+    count(r.iterations);
+    status_codes_.push_back(StatusCode(r.solver_status));
+    ++c;  // solver_status: a text column
+    put(r.kkt_residual);
+    count(r.fallback);
+    put(r.ee_error_m);
+    count(r.deadline_misses);
+    for (const auto* v : {&r.q, &r.qd, &r.qdd, &r.tau_cmd})
+      for (int i = 0; i < n_; ++i) put(i < static_cast<int>(v->size()) ? (*v)[static_cast<size_t>(i)] : kNaN);
+    for (double v : r.ref_m) put(v);
+    if (c != names_.size()) {  // WriteCsvRow gained a field this mirror does not know
+      throw std::logic_error("ticks: " + std::to_string(c) + " values for " +
+                             std::to_string(names_.size()) + " columns");
+    }
+  }
+
+  // {column: float64 array}, solver_status as an array of str, in the CSV's column order; n
+  // joints for the header when no row came.
+  nb::dict ToDict(int n) {
+    if (names_.empty()) Init(n);
+    nb::dict d;
+    for (size_t c = 0; c < names_.size(); ++c) {
+      if (names_[c] == kStatusColumn) {
+        nb::module_ np = nb::module_::import_("numpy");
+        nb::list names;
+        for (const auto& s : status_names_) names.append(nb::str(s.c_str()));
+        std::vector<double> codes(status_codes_.begin(), status_codes_.end());
+        nb::object index = NewVector(codes.data(), static_cast<long>(codes.size())).obj.attr("astype")(np.attr("intp"));
+        d[names_[c].c_str()] = np.attr("array")(names, nb::arg("dtype") = "str")[index];
+      } else {
+        d[names_[c].c_str()] = NewVector(values_[c].data(), static_cast<long>(values_[c].size())).obj;
+      }
+    }
+    return d;
+  }
+
+ private:
+  static constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  static constexpr const char* kStatusColumn = "solver_status";
+  static constexpr size_t kStatusIndex = 9;  // Add's order: the 10th field of WriteCsvRow
+
+  void Init(int n) {
+    n_ = n;
+    std::ostringstream header;
+    tools::WriteCsvHeader(header, n);
+    std::string line = header.str();
+    if (!line.empty() && line.back() == '\n') line.pop_back();
+    std::istringstream fields(line);
+    for (std::string f; std::getline(fields, f, ',');) names_.push_back(f);
+    if (names_.size() <= kStatusIndex || names_[kStatusIndex] != kStatusColumn)
+      throw std::logic_error("ticks: the CSV header moved its solver_status column");
+    values_.resize(names_.size());
+    for (auto& c : values_) c.reserve(reserve_);
+    status_codes_.reserve(reserve_);
+  }
+
+  int StatusCode(const std::string& s) {
+    for (size_t i = 0; i < status_names_.size(); ++i)
+      if (status_names_[i] == s) return static_cast<int>(i);
+    status_names_.push_back(s);
+    return static_cast<int>(status_names_.size() - 1);
+  }
+
+  size_t reserve_;
+  int n_ = 0;
+  std::vector<std::string> names_;
+  std::vector<std::vector<double>> values_;  // per column (the status column's stays empty)
+  std::vector<std::string> status_names_;
+  std::vector<int> status_codes_;
+};
+
 // One lvi_sim run in process (kDirect, as lvi_sim's default). Returns (summary JSON text,
-// completed, wall_s). The GIL is released for the loop; the scenario is copied first.
-std::tuple<std::string, bool, double> Simulate(const Scenario& scenario, const std::optional<std::string>& scheme,
+// completed, wall_s, ticks: {column: array} as TickColumns::ToDict). The GIL is released for
+// the loop; the scenario is copied first.
+std::tuple<std::string, bool, double, nb::dict> Simulate(const Scenario& scenario, const std::optional<std::string>& scheme,
                                                std::optional<double> rate, std::optional<double> until,
                                                const std::string& csv_path, const std::string& event_log_path,
                                                bool measure_timing) {
@@ -91,12 +186,18 @@ std::tuple<std::string, bool, double> Simulate(const Scenario& scenario, const s
   s.event_log_path = event_log_path;
   s.measure_timing = measure_timing;
   const Scenario copy = scenario;
+  const double planned = (s.stop_time > 0.0 ? s.stop_time : copy.total_time()) *
+                         (s.rate_hz > 0.0 ? s.rate_hz : copy.rate_hz);
+  const size_t reserve = std::isfinite(planned) && planned > 0.0 && planned < 1e8
+                             ? static_cast<size_t>(planned) + 2 : 0;
+  TickColumns ticks(reserve);
+  s.row_sink = [&ticks](const tools::TickRow& row) { ticks.Add(row); };
   tools::SimResult r;
   {
     nb::gil_scoped_release release;
     r = tools::RunSim(copy, s);
   }
-  return {r.summary.dump(2), r.completed, r.wall_s};
+  return {r.summary.dump(2), r.completed, r.wall_s, ticks.ToDict(static_cast<int>(copy.q0.size()))};
 }
 
 }  // namespace

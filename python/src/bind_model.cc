@@ -46,7 +46,8 @@ std::string ResolveUrdf(const std::string& name_or_path) {
   return name_or_path;
 }
 
-// One model and its workspace; every call copies its inputs into q_/qd_ and checks them first.
+// One model and its workspace; every call copies its inputs into q_/qd_ (resized only for a
+// wrong length, which the model call then rejects).
 class PyModel {
  public:
   explicit PyModel(const std::string& name_or_path)
@@ -113,19 +114,21 @@ class PyModel {
   }
 
  private:
-  void Q(const InArray& q) {
-    ToVector(q, model_.nq, "q", q_);
-    model::CheckJointVector(model_, q_, "q");
+  // The shape as far as a 1-D array goes; its length and values are checked by the model's
+  // own model::CheckJointVector inside each call (lvi_model's messages).
+  void Copy(const InArray& a, const char* what, Eigen::VectorXd& out) const {
+    if (a.ndim() != 1)
+      throw std::invalid_argument(std::string(what) + ": expected shape (" + std::to_string(model_.nq) +
+                                  ",), got " + ShapeString(a));
+    ToVector(a, -1, what, out);
   }
+  void Q(const InArray& q) { Copy(q, "q", q_); }
   int Q(const InArray& q, const std::string& frame) {
     const int id = model_.FrameId(frame);
     Q(q);
     return id;
   }
-  void Qd(const InArray& qd) {
-    ToVector(qd, model_.nq, "qd", qd_);
-    model::CheckJointVector(model_, qd_, "qd");
-  }
+  void Qd(const InArray& qd) { Copy(qd, "qd", qd_); }
 
   model::Model model_;
   model::Data data_;

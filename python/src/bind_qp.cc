@@ -4,8 +4,11 @@
 // library's: "active_set", "projection" and "network".
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <string>
+#include <vector>
 
+#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <nanobind/stl/optional.h>
 #include <nanobind/stl/string.h>
@@ -110,6 +113,7 @@ class PyQpSolver {
       : settings_(MakeSettings(method, kwargs)),
         solver_(Checked(n, m, r), m, r, settings_),
         qp_(n, m, r),
+        llt_(n),
         eig_(n) {}
 
   QpResult Solve(const InArray& W, const InArray& b, const InArray& J, const InArray& d,
@@ -147,11 +151,7 @@ class PyQpSolver {
           throw std::invalid_argument("W is not symmetric: W[" + std::to_string(i) + "][" +
                                       std::to_string(j) + "] != W[" + std::to_string(j) + "][" +
                                       std::to_string(i) + "]");
-    // Convex: W positive semidefinite (as lvi_qp: smallest eigenvalue not below -1e-12 |W|).
-    eig_.compute(qp_.W, Eigen::EigenvaluesOnly);
-    if (eig_.info() != Eigen::Success || eig_.eigenvalues()[0] < -1e-12 * scale)
-      throw std::invalid_argument("W is not positive semidefinite (smallest eigenvalue " +
-                                  std::to_string(eig_.eigenvalues()[0]) + ")");
+    CheckConvex(scale);
     const qp::Info& info = solver_.Solve(qp_);
     QpResult res;
     res.x = NewVector(solver_.x()).obj;
@@ -173,6 +173,19 @@ class PyQpSolver {
   std::string method() const { return MethodName(settings_.method); }
 
  private:
+  // Convex: W positive semidefinite, as lvi_qp decides it (smallest eigenvalue not below
+  // -1e-12 |W|). A Cholesky factorization that succeeds proves W positive definite, far inside
+  // that bound, at a tenth of an eigenvalue solve; only a W it fails on (semidefinite,
+  // indefinite) goes to the eigenvalues.
+  void CheckConvex(double scale) {
+    llt_.compute(qp_.W);
+    if (llt_.info() == Eigen::Success) return;
+    eig_.compute(qp_.W, Eigen::EigenvaluesOnly);
+    if (eig_.info() != Eigen::Success || eig_.eigenvalues()[0] < -1e-12 * scale)
+      throw std::invalid_argument("W is not positive semidefinite (smallest eigenvalue " +
+                                  std::to_string(eig_.eigenvalues()[0]) + ")");
+  }
+
   static qp::Settings MakeSettings(const std::string& method, const nb::kwargs& kwargs) {
     qp::Settings s;
     s.method = ParseMethod(method);
@@ -190,8 +203,39 @@ class PyQpSolver {
   qp::Settings settings_;
   qp::QpSolver solver_;
   qp::QpProblem qp_;
+  Eigen::LLT<Eigen::MatrixXd> llt_;
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig_;
 };
+
+// solve_qp's solvers, one per (n, m, r, method), made on first use and reset before each solve:
+// a cold solve with default settings, as a new solver gives, without building one per call.
+// Kept for the life of the process (the module holds the GIL whenever it touches them); at most
+// kMaxCached sizes (the oldest is dropped past that).
+class SolverCache {
+ public:
+  PyQpSolver& Get(int n, int m, int r, qp::Method method) {
+    for (auto& e : entries_)
+      if (e.n == n && e.m == m && e.r == r && e.method == method) return *e.solver;
+    auto solver = std::make_unique<PyQpSolver>(n, m, r, MethodName(method), nb::kwargs());
+    if (entries_.size() >= kMaxCached) entries_.erase(entries_.begin());
+    entries_.push_back({n, m, r, method, std::move(solver)});
+    return *entries_.back().solver;
+  }
+
+ private:
+  static constexpr size_t kMaxCached = 16;
+  struct Entry {
+    int n, m, r;
+    qp::Method method;
+    std::unique_ptr<PyQpSolver> solver;
+  };
+  std::vector<Entry> entries_;
+};
+
+SolverCache& Cache() {
+  static SolverCache* cache = new SolverCache();  // never destroyed (no teardown order issue at exit)
+  return *cache;
+}
 
 const char* const kSolveDoc =
     "Solves  min 1/2 x'Wx + b'x  s.t.  J x = d, lower <= x <= upper, a_lower <= A x <= a_upper.\n"
@@ -260,7 +304,14 @@ void BindQp(nb::module_& m) {
             r = static_cast<int>(A->shape(0));
           }
           if (n < 1) throw std::invalid_argument("b: expected at least 1 entry");
-          PyQpSolver solver(n, mm, r, method, nb::kwargs());
+          // The sizes agree before a solver of that size is made (and cached).
+          CheckShape(W, n, n, "W");
+          CheckShape(J, mm, n, "J");
+          CheckShape(lower, n, kVector, "lower");
+          CheckShape(upper, n, kVector, "upper");
+          if (A) CheckShape(*A, r, n, "A");
+          PyQpSolver& solver = Cache().Get(n, mm, r, ParseMethod(method));
+          solver.Reset();
           return solver.Solve(W, b, J, d, lower, upper, A, a_lower, a_upper);
         },
         nb::arg("W"), nb::arg("b"), nb::arg("J"), nb::arg("d"), nb::arg("lower"), nb::arg("upper"),

@@ -1,28 +1,53 @@
 #pragma once
 // NumPy <-> Eigen for the bindings, and the Python exceptions they raise.
 //
-// Inputs are nanobind ndarrays of float64 (nanobind converts other dtypes and array-likes that
-// export a buffer; a list or a wrong type is a TypeError from nanobind itself). Shapes are
-// checked here and give ValueError with one line naming the argument ("q: expected shape (6,),
-// got (7,)"). Any strides are accepted (views need no copy on the Python side); the values are
-// copied into the caller's pre-sized Eigen storage, which the C++ cores take by reference.
-// Outputs are new C-contiguous float64 arrays that own their memory.
+// Inputs (InArray) are NumPy arrays of float64, read in place through NumPy's C API: an aligned
+// float64 array in native byte order with any strides is taken as it is (no copy, no Python
+// object made: the fast path, tried first by nanobind's no-conversion pass); other arrays and
+// objects that export a buffer (int, float32, bool, big-endian, unaligned) are converted to a
+// float64 copy in nanobind's conversion pass (NumPy's "safe" casts only: complex or text is a
+// TypeError, as a list or any other type is). Shapes are checked here and give ValueError with
+// one line naming the argument ("q: expected shape (6,), got (7,)"); the values are copied into
+// the caller's pre-sized Eigen storage, which the C++ cores take by reference.
+// Outputs (OutArray) are new C-contiguous float64 arrays that own their memory (PyArray_SimpleNew).
 #include <stdexcept>
 #include <string>
 
 #include <Eigen/Core>
 #include <nanobind/nanobind.h>
-#include <nanobind/ndarray.h>
 
 namespace lvi::python {
 
 namespace nb = nanobind;
 
-using InArray = nb::ndarray<const double, nb::device::cpu>;
+// A read-only view of a float64 NumPy array passed in (valid for the call: the array is the
+// caller's argument or a converted copy the call holds). Strides in elements.
+class InArray {
+ public:
+  size_t ndim() const { return static_cast<size_t>(ndim_); }
+  size_t shape(size_t i) const { return static_cast<size_t>(shape_[i]); }
+  int64_t stride(size_t i) const { return static_cast<int64_t>(strides_[i]) / 8; }
+  const double* data() const { return data_; }
 
-// A new NumPy array (float64, C order) made by numpy.empty and filled through the buffer
-// protocol: about three times cheaper per call than nanobind's ndarray export (measured with
-// bench/python). Appears as numpy.ndarray in signatures and stubs.
+ private:
+  friend bool ImportArray(PyObject* obj, bool convert, InArray& out, nb::detail::cleanup_list* cleanup);
+  int ndim_ = 0;
+  const Py_ssize_t* shape_ = nullptr;    // the array's own (npy_intp)
+  const Py_ssize_t* strides_ = nullptr;  // bytes, each a multiple of 8
+  const double* data_ = nullptr;
+};
+
+// Fills `out` from obj as described above; false (no Python error set) when obj is not taken:
+// without `convert` anything but a float64 array as it is; with it, anything NumPy cannot cast
+// safely to float64 or that is neither an array nor a buffer. A converted copy is handed to
+// `cleanup` (released after the call).
+bool ImportArray(PyObject* obj, bool convert, InArray& out, nb::detail::cleanup_list* cleanup);
+
+// Loads NumPy's C API; from the module's init (throws nb::python_error if NumPy is missing).
+void InitNumpy();
+
+// A new NumPy array (float64, C order, owning its memory). Appears as numpy.ndarray in
+// signatures and stubs.
 struct OutArray {
   nb::object obj;
 };
@@ -36,6 +61,11 @@ class FileMissing : public std::runtime_error {
 // "(6,)", "(3, 6)": a shape as NumPy prints it.
 std::string ShapeString(const InArray& a);
 
+// cols for a 1-D shape in CheckShape.
+constexpr long kVector = -2;
+// Throws std::invalid_argument "what: expected shape (rows, cols), got (...)" unless `a` has that
+// shape (cols == kVector: 1-D (rows,)); a negative size is any.
+void CheckShape(const InArray& a, long rows, long cols, const char* what);
 // Copies a 1-D array of exactly n entries (n < 0: any length) into out (resized only when its
 // size differs). Throws std::invalid_argument "what: expected shape (n,), got (...)".
 void ToVector(const InArray& a, long n, const char* what, Eigen::VectorXd& out);
@@ -49,6 +79,15 @@ OutArray NewMatrix(const Eigen::MatrixXd& m);
 }  // namespace lvi::python
 
 namespace nanobind::detail {
+template <>
+struct type_caster<lvi::python::InArray> {
+  NB_TYPE_CASTER(lvi::python::InArray, const_name("numpy.ndarray"))
+  bool from_python(handle src, uint8_t flags, cleanup_list* cleanup) noexcept {
+    return lvi::python::ImportArray(src.ptr(), (flags & static_cast<uint8_t>(cast_flags::convert)) != 0,
+                                    value, cleanup);
+  }
+  static handle from_cpp(const lvi::python::InArray&, rv_policy, cleanup_list*) noexcept { return handle(); }
+};
 template <>
 struct type_caster<lvi::python::OutArray> {
   NB_TYPE_CASTER(lvi::python::OutArray, const_name("numpy.ndarray"))

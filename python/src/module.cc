@@ -6,6 +6,10 @@
 #include <string>
 
 #include "convert.h"
+// NumPy's C API, used in this file only (so no PY_ARRAY_UNIQUE_SYMBOL across files).
+#define NPY_NO_DEPRECATED_API NPY_1_7_API_VERSION
+#include <numpy/arrayobject.h>
+
 #include "bindings.h"
 #include "controller/control/scenario.h"
 #include "model/arm_model.h"
@@ -26,62 +30,96 @@ namespace {
 
 std::string Expected(long rows, long cols) {
   auto dim = [](long d) { return d < 0 ? std::string("*") : std::to_string(d); };
-  return cols == -2 ? "(" + dim(rows) + ",)" : "(" + dim(rows) + ", " + dim(cols) + ")";
+  return cols == kVector ? "(" + dim(rows) + ",)" : "(" + dim(rows) + ", " + dim(cols) + ")";
 }
 
 }  // namespace
 
-void ToVector(const InArray& a, long n, const char* what, Eigen::VectorXd& out) {
-  if (a.ndim() != 1 || (n >= 0 && static_cast<long>(a.shape(0)) != n)) {
-    throw std::invalid_argument(std::string(what) + ": expected shape " + Expected(n, -2) + ", got " +
+void CheckShape(const InArray& a, long rows, long cols, const char* what) {
+  const bool vector = cols == kVector;
+  const bool ok = a.ndim() == (vector ? 1u : 2u) && (rows < 0 || static_cast<long>(a.shape(0)) == rows) &&
+                  (vector || cols < 0 || static_cast<long>(a.shape(1)) == cols);
+  if (!ok) {
+    throw std::invalid_argument(std::string(what) + ": expected shape " + Expected(rows, cols) + ", got " +
                                 ShapeString(a));
   }
+}
+
+void ToVector(const InArray& a, long n, const char* what, Eigen::VectorXd& out) {
+  CheckShape(a, n, kVector, what);
   const long len = static_cast<long>(a.shape(0));
   if (out.size() != len) out.resize(len);
   const double* p = a.data();
   const int64_t s = a.stride(0);
+  if (s == 1) {
+    out = Eigen::Map<const Eigen::VectorXd>(p, len);
+    return;
+  }
   for (long i = 0; i < len; ++i) out[i] = p[i * s];
 }
 
 void ToMatrix(const InArray& a, long rows, long cols, const char* what, Eigen::MatrixXd& out) {
-  if (a.ndim() != 2 || (rows >= 0 && static_cast<long>(a.shape(0)) != rows) ||
-      (cols >= 0 && static_cast<long>(a.shape(1)) != cols)) {
-    throw std::invalid_argument(std::string(what) + ": expected shape " + Expected(rows, cols) +
-                                ", got " + ShapeString(a));
-  }
+  CheckShape(a, rows, cols, what);
   const long r = static_cast<long>(a.shape(0)), c = static_cast<long>(a.shape(1));
   if (out.rows() != r || out.cols() != c) out.resize(r, c);
   const double* p = a.data();
   const int64_t s0 = a.stride(0), s1 = a.stride(1);
+  if (s1 == 1 && s0 == c) {  // C order (NumPy's default)
+    out = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(p, r, c);
+    return;
+  }
   for (long j = 0; j < c; ++j)
     for (long i = 0; i < r; ++i) out(i, j) = p[i * s0 + j * s1];
 }
 
-namespace {
-
-// numpy.empty, looked up once (the module holds the GIL whenever it makes an array).
-nb::handle NumpyEmpty() {
-  // Kept for the life of the process (released, never decref'd at exit, after Python is gone).
-  static nb::handle empty = nb::object(nb::module_::import_("numpy").attr("empty")).release();
-  return empty;
+bool ImportArray(PyObject* obj, bool convert, InArray& out, nb::detail::cleanup_list* cleanup) {
+  auto take = [&out](PyArrayObject* a) {
+    const int nd = PyArray_NDIM(a);
+    for (int i = 0; i < nd; ++i)
+      if (PyArray_STRIDES(a)[i] % static_cast<npy_intp>(sizeof(double)) != 0) return false;
+    out.ndim_ = nd;
+    out.shape_ = PyArray_DIMS(a);
+    out.strides_ = PyArray_STRIDES(a);
+    out.data_ = static_cast<const double*>(PyArray_DATA(a));
+    return true;
+  };
+  if (PyArray_Check(obj)) {
+    auto* a = reinterpret_cast<PyArrayObject*>(obj);
+    if (PyArray_TYPE(a) == NPY_DOUBLE && PyArray_ISALIGNED(a) && PyArray_ISNOTSWAPPED(a) && take(a))
+      return true;
+  }
+  if (!convert || cleanup == nullptr || (!PyArray_Check(obj) && !PyObject_CheckBuffer(obj))) return false;
+  // A float64 copy in C order (NumPy's safe casts; FromAny steals the descriptor reference).
+  PyObject* copy = PyArray_FromAny(obj, PyArray_DescrFromType(NPY_DOUBLE), 0, 0,
+                                   NPY_ARRAY_CARRAY_RO | NPY_ARRAY_ENSURECOPY, nullptr);
+  if (copy == nullptr) {
+    PyErr_Clear();
+    return false;
+  }
+  cleanup->append(copy);  // the call's reference: released after it
+  return take(reinterpret_cast<PyArrayObject*>(copy));
 }
 
+void InitNumpy() {
+  if (_import_array() < 0) throw nb::python_error();
+}
+
+namespace {
+
 // A new C-contiguous float64 array of the given shape and its first element.
-OutArray NewArray(nb::object shape, double** data) {
-  OutArray out{NumpyEmpty()(shape)};
-  Py_buffer view;
-  if (PyObject_GetBuffer(out.obj.ptr(), &view, PyBUF_WRITABLE | PyBUF_C_CONTIGUOUS) != 0)
-    throw nb::python_error();
-  *data = static_cast<double*>(view.buf);
-  PyBuffer_Release(&view);  // the array (held in out) keeps its memory
-  return out;
+OutArray NewArray(int nd, npy_intp* dims, double** data) {
+  PyObject* a = PyArray_SimpleNew(nd, dims, NPY_DOUBLE);
+  if (a == nullptr) throw nb::python_error();
+  *data = static_cast<double*>(PyArray_DATA(reinterpret_cast<PyArrayObject*>(a)));
+  return OutArray{nb::steal(a)};
 }
 
 }  // namespace
 
 OutArray NewVector(const double* data, long n) {
   double* buf = nullptr;
-  OutArray out = NewArray(nb::int_(n), &buf);
+  npy_intp dims[1] = {n};
+  OutArray out = NewArray(1, dims, &buf);
   if (n > 0) std::memcpy(buf, data, static_cast<size_t>(n) * sizeof(double));
   return out;
 }
@@ -91,7 +129,8 @@ OutArray NewVector(const Eigen::VectorXd& v) { return NewVector(v.data(), static
 OutArray NewMatrix(const Eigen::MatrixXd& m) {
   const long r = m.rows(), c = m.cols();
   double* buf = nullptr;
-  OutArray out = NewArray(nb::make_tuple(r, c), &buf);
+  npy_intp dims[2] = {r, c};
+  OutArray out = NewArray(2, dims, &buf);
   if (r * c > 0)
     Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(buf, r, c) = m;
   return out;
@@ -103,6 +142,7 @@ NB_MODULE(_lvictl, m) {
   namespace nb = nanobind;
   m.doc() = "lvictl's C++ core (model, QP solvers, schemes, simulator, message authentication); "
             "import lvictl, not this module.";
+  lvi::python::InitNumpy();
   nb::register_exception_translator([](const std::exception_ptr& p, void*) {
     try {
       std::rethrow_exception(p);

@@ -119,8 +119,44 @@ def test_views_and_other_dtypes_are_taken():
     assert np.array_equal(m.gravity(np.zeros(6, dtype=np.int64)), m.gravity(np.zeros(6)))
 
 
+def test_every_layout_and_dtype_reads_the_same_numbers():
+    """The in-place fast path (aligned native float64, any strides) and the converting path give
+    the numbers of a plain float64 copy; what NumPy cannot cast safely is a TypeError. Outputs are
+    new, writable, C-ordered float64 arrays, never shared between calls."""
+    m = lvictl.Model("puma560")
+    q = np.linspace(-0.7, 0.9, 6)
+    qd = np.linspace(0.3, -0.4, 6)
+    want_g, want_J = m.gravity(q), m.jacobian(q, "tool0", pose=True)
+    raw = np.zeros(6 * 8 + 1, dtype=np.uint8)[1:].view(np.float64)  # 8-byte data at an odd address
+    raw[:] = q
+    assert not raw.flags.aligned
+    layouts = {
+        "reversed view": q[::-1].copy()[::-1],
+        "column of an F-order matrix": np.asfortranarray(np.column_stack([q, q]))[:, 1],
+        "big-endian": q.astype(">f8"),
+        "float32": q.astype(np.float32),
+        "unaligned": raw,
+        "read-only": np.frombuffer(q.tobytes(), dtype=np.float64),
+        "memoryview": memoryview(q.copy()),
+    }
+    for name, v in layouts.items():
+        tol = 1e-6 if name == "float32" else 0.0
+        assert np.allclose(m.gravity(v), m.gravity(np.asarray(v, dtype=np.float64)), rtol=0, atol=0), name
+        assert np.allclose(m.gravity(v), want_g, rtol=tol, atol=tol * 100), name
+        assert np.allclose(m.jacobian(v, "tool0", pose=True), want_J, rtol=tol, atol=tol), name
+    assert np.array_equal(m.bias(q[::-1].copy()[::-1], qd.astype(">f8")), m.bias(q, qd))
+    for bad in ([0.0] * 6, q.astype(np.complex128), np.array(["0"] * 6), None):
+        with pytest.raises(TypeError):
+            m.gravity(bad)
+    a, b = m.mass_matrix(q), m.mass_matrix(q)
+    assert a.dtype == np.float64 and a.flags.c_contiguous and a.flags.writeable and a.flags.owndata
+    a[0, 0] = -1.0
+    assert b[0, 0] > 0 and m.mass_matrix(q)[0, 0] == b[0, 0]
+
+
 @pytest.mark.parametrize("call, message", [
-    (lambda m: m.position(np.zeros(7), "tool0"), "q: expected shape (6,), got (7,)"),
+    (lambda m: m.position(np.zeros(7), "tool0"), "expected 6 joint positions, got 7"),
+    (lambda m: m.bias(np.zeros(6), np.zeros(5)), "expected 6 joint velocities, got 5"),
     (lambda m: m.jacobian(np.zeros((2, 3)), "tool0"), "q: expected shape (6,), got (2, 3)"),
     (lambda m: m.gravity(np.array([0, 0, np.nan, 0, 0, 0])), "q[2] is nan"),
     (lambda m: m.bias(np.zeros(6), np.full(6, np.inf)), "qd[0] is inf"),

@@ -217,3 +217,47 @@ def test_scheme_qp_bad_input():
         lvictl.scheme_qp(sc, "mtn", np.zeros(5), np.zeros(6), 0.0)
     with pytest.raises(ValueError, match="is nan"):
         lvictl.scheme_qp(sc, "mtn", np.zeros(6), np.full(6, np.nan), 0.0)
+
+
+def test_solve_qp_is_a_cold_solve_every_call():
+    """solve_qp reuses a solver per size and method (no construction per call): each answer is
+    bit for bit that of a new QpSolver, whatever was solved before (other sizes and methods in
+    between, more sizes than it keeps, a sequence of nearby QPs that a warm start would change)."""
+    base = random_qp(5, 2)
+    seq = [(base[0], base[1] + 0.05 * k) + tuple(base[2:]) for k in range(6)]
+    others = [random_qp(n, 1) for n in range(1, 21)]
+    for method in ("active_set", "network"):
+        for k, qp in enumerate(seq):
+            got = lvictl.solve_qp(*qp, method=method)
+            want = lvictl.QpSolver(5, 2, method=method).solve(*qp)
+            assert np.array_equal(got.x, want.x) and np.array_equal(got.y, want.y), (method, k)
+            assert (got.status, got.iterations) == (want.status, want.iterations), (method, k)
+            if k == 2:
+                for o in others:  # 20 other sizes in between
+                    assert lvictl.solve_qp(*o, method=method).x.shape == (len(o[1]),)
+    # The results are the caller's: a later call does not overwrite an earlier result's arrays.
+    r1 = lvictl.solve_qp(*seq[0])
+    x1 = r1.x.copy()
+    lvictl.solve_qp(*seq[5])
+    assert np.array_equal(r1.x, x1)
+
+
+@pytest.mark.parametrize("W, ok", [
+    (np.diag([3.0, 2.0, 1.0]), True),                    # definite: the Cholesky path
+    (np.diag([1.0, 0.0, 1.0]), True),                    # semidefinite: Cholesky fails, eigenvalues accept
+    (np.diag([1.0, -1e-14, 1.0]), True),                 # within lvi_qp's -1e-12 |W|
+    (np.diag([1.0, -1e-9, 1.0]), False),                 # beyond it
+    (np.array([[1.0, 2.0, 0], [2.0, 1.0, 0], [0, 0, 1.0]]), False),  # indefinite, positive diagonal
+])
+def test_convexity_check_is_lvi_qps(W, ok):
+    args = (W, np.zeros(3), np.ones((1, 3)), np.ones(1), -np.ones(3), np.ones(3))
+    # The oracle: lvi_qp's rule on NumPy's eigenvalues.
+    assert (np.linalg.eigvalsh(W)[0] >= -1e-12 * max(1.0, np.abs(W).max())) == ok
+    if ok:  # passed to the solver (whatever it then makes of it)
+        assert lvictl.solve_qp(*args).x.shape == (3,)
+        assert lvictl.QpSolver(3, 1).solve(*args).x.shape == (3,)
+    else:
+        with pytest.raises(ValueError, match="W is not positive semidefinite"):
+            lvictl.solve_qp(*args)
+        with pytest.raises(ValueError, match="W is not positive semidefinite"):
+            lvictl.QpSolver(3, 1).solve(*args)

@@ -28,13 +28,23 @@ def strip_wall(summary):
 
 
 @pytest.mark.parametrize("scheme", ["mtn", "mvn", "pinv_man"])
-def test_simulate_gives_lvi_sims_summary(scheme):
+def test_simulate_gives_lvi_sims_summary(scheme, tmp_path):
     expected = json.loads(lvi_sim("--scheme", scheme, "--until", UNTIL, "--json"))
     run = lvictl.simulate(lvictl.Scenario("paper"), scheme=scheme, until=float(UNTIL), measure_timing=False)
     assert strip_wall(run.summary) == strip_wall(expected)
     assert run.completed is True and run.scheme == scheme
     n = int(round(float(UNTIL) * 1000))
     assert run.ticks["t_s"].shape[0] >= n and run.ticks["solver_status"].dtype.kind == "U"
+    assert run.directory is None  # no file behind an in-memory run
+    # Every column against lvi_sim's own ticks.csv of the same run (9 significant digits).
+    lvi_sim("--scheme", scheme, "--until", UNTIL, "--out", str(tmp_path), "--no-event-log")
+    csv = lvictl.read_ticks(tmp_path / "ticks.csv")
+    assert list(csv) == list(run.ticks)
+    for k, v in csv.items():
+        if v.dtype.kind == "f":
+            assert np.allclose(v, run.ticks[k], rtol=5e-9, atol=0, equal_nan=True), k
+        else:
+            assert np.array_equal(v, run.ticks[k]), k
 
 
 def test_read_run_and_out_match_lvi_sim_out(tmp_path):
@@ -44,10 +54,16 @@ def test_read_run_and_out_match_lvi_sim_out(tmp_path):
                           measure_timing=False)
     again = lvictl.read_run(tmp_path / "py")
     assert strip_wall(run.summary) == strip_wall(ref.summary) == strip_wall(again.summary)
-    assert set(ref.ticks) == set(run.ticks)
+    # What simulate(out=) writes is what lvi_sim --out writes, byte for byte.
+    assert (tmp_path / "py" / "ticks.csv").read_bytes() == (tmp_path / "cli" / "ticks.csv").read_bytes()
+    assert list(ref.ticks) == list(run.ticks) == list(again.ticks)
+    # The in-memory ticks are the CSV's values at full precision: equal to its 9 significant
+    # digits (WriteCsvRow's precision), NaN exactly where it has an empty field.
     for k, v in ref.ticks.items():
         if v.dtype.kind == "f":
-            assert np.array_equal(v, run.ticks[k], equal_nan=True), k
+            assert run.ticks[k].dtype == np.float64 and run.ticks[k].shape == v.shape, k
+            assert np.array_equal(np.isnan(v), np.isnan(run.ticks[k])), k
+            assert np.allclose(v, run.ticks[k], rtol=5e-9, atol=0, equal_nan=True), k
         else:
             assert np.array_equal(v, run.ticks[k]), k
     # The CSV as numbers, independently of read_ticks: NumPy's own CSV reader.
