@@ -23,13 +23,14 @@ done
 src="$(cd "$src" && pwd)"
 case "$src/" in "$root"/*) echo "build_qpoases.sh: the checkout must be outside the repository" >&2; exit 2 ;; esac
 [ -x "$venv/bin/python" ] || { echo "build_qpoases.sh: no $venv (run bench/python/setup.sh first)" >&2; exit 2; }
-# The library, position-independent, where interfaces/python/setup.py looks for it (<src>/bin).
+# The library, position-independent, with the integer width interfaces/python/setup.py compiles
+# the interface with (long), where setup.py looks for it (<src>/bin).
 cmake -S "$src" -B "$src/build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_POSITION_INDEPENDENT_CODE=ON \
-  -DBUILD_SHARED_LIBS=OFF >/dev/null
+  -DBUILD_SHARED_LIBS=OFF -DCMAKE_CXX_FLAGS="-D__USE_LONG_INTEGERS__ -D__USE_LONG_FINTS__ -D__NO_COPYRIGHT__" >/dev/null
 cmake --build "$src/build" -j2 --target qpOASES
 mkdir -p "$src/bin"
 cp "$(find "$src/build" -name 'libqpOASES.a' | head -1)" "$src/bin/"
 "$venv/bin/pip" install --quiet --disable-pip-version-check 'cython>=3,<4'
-# Against the venv's numpy (Debian's 1.24), so no build isolation.
+# Against the venv's numpy (1.x, setup.sh), so no build isolation.
 "$venv/bin/pip" install --quiet --disable-pip-version-check --no-build-isolation "$src/interfaces/python"
 "$venv/bin/python" -c "import qpoases; print('build_qpoases.sh: qpoases', qpoases.__file__)"

@@ -71,15 +71,25 @@ void ApplySetting(qp::Settings& s, const std::string& key, nb::handle value) {
                               "network_max_substeps)");
 }
 
+// x is made as a NumPy array by the solve; y and lam are kept as Eigen vectors and made into
+// arrays on first access (most callers read x only), then the same array on every access.
 struct QpResult {
-  nb::object x, y, lam;
-  std::string status;
+  nb::object x;
+  Eigen::VectorXd y_values, lam_values;
+  nb::object y, lam;
+  const char* status = "";  // qp::ToString's static strings
   int iterations = 0;
   double solve_us = 0.0;
   double kkt_residual = 0.0;
   double primal_residual = 0.0;
   double dual_residual = 0.0;
 };
+
+// The array of a lazily converted result field (made on first access, then kept).
+nb::object Lazy(nb::object& slot, const Eigen::VectorXd& values) {
+  if (!slot.is_valid()) slot = NewVector(values).obj;
+  return slot;
+}
 
 void CheckFinite(const Eigen::MatrixXd& a, const char* what) {
   for (long i = 0; i < a.rows(); ++i)
@@ -155,8 +165,8 @@ class PyQpSolver {
     const qp::Info& info = solver_.Solve(qp_);
     QpResult res;
     res.x = NewVector(solver_.x()).obj;
-    res.y = NewVector(solver_.y()).obj;
-    res.lam = NewVector(solver_.lambda()).obj;
+    res.y_values = solver_.y();
+    res.lam_values = solver_.lambda();
     res.status = qp::ToString(info.status);
     res.iterations = info.iterations;
     res.solve_us = info.solve_us;
@@ -259,17 +269,18 @@ void SetScenarioSolverMethod(control::Scenario& s, const std::string& method) {
 void BindQp(nb::module_& m) {
   nb::class_<QpResult>(m, "QpResult", "The answer of solve_qp / QpSolver.solve.")
       .def_ro("x", &QpResult::x, "Solution (n,) float64.")
-      .def_ro("y", &QpResult::y, "Multipliers of J x = d (m,).")
-      .def_ro("lam", &QpResult::lam, "Multipliers of the inequality rows (r,); empty without rows.")
-      .def_ro("status", &QpResult::status, "\"solved\", \"inaccurate\", \"infeasible\", "
-              "\"max_iterations\" or \"invalid_input\".")
+      .def_prop_ro("y", [](QpResult& r) { return Lazy(r.y, r.y_values); }, "Multipliers of J x = d (m,).")
+      .def_prop_ro("lam", [](QpResult& r) { return Lazy(r.lam, r.lam_values); },
+                   "Multipliers of the inequality rows (r,); empty without rows.")
+      .def_prop_ro("status", [](const QpResult& r) { return r.status; }, "\"solved\", \"inaccurate\", "
+                   "\"infeasible\", \"max_iterations\" or \"invalid_input\".")
       .def_ro("iterations", &QpResult::iterations, "Iterations of the solve.")
       .def_ro("solve_us", &QpResult::solve_us, "Wall time of the C++ solve, us.")
       .def_ro("kkt_residual", &QpResult::kkt_residual, "KKT residual (absolute, inf-norm).")
       .def_ro("primal_residual", &QpResult::primal_residual, "|J x - d| and box violation, inf-norm.")
       .def_ro("dual_residual", &QpResult::dual_residual, "Stationarity residual, inf-norm.")
       .def("__repr__", [](const QpResult& r) {
-        return "QpResult(status=" + r.status + ", iterations=" + std::to_string(r.iterations) + ")";
+        return "QpResult(status=" + std::string(r.status) + ", iterations=" + std::to_string(r.iterations) + ")";
       });
 
   nb::class_<PyQpSolver>(m, "QpSolver",
