@@ -49,7 +49,11 @@ def load_qpoases():
     """qpOASES's own Python interface (coin-or/qpOASES interfaces/python, built from source by
     bench/python/build_qpoases.sh), else marinholab-solvers-qpoases; None if neither loads."""
     try:
+        import builtins
         import qpoases
+        # Its init() still says np.asarray(nWSR, dtype=long) (Python 2's long): give it int.
+        if not hasattr(builtins, "long"):
+            builtins.long = int
         return "coin-or", qpoases
     except ImportError as e:
         first = e
@@ -80,10 +84,14 @@ def bench_qp(qps):
             if hasattr(r, "solve_us"):
                 over.append((t1 - t0) / 1e3 - r.solve_us)
                 xs.append(r.x)
-            else:
+            elif r is not a:
                 xs.append(np.array(r))  # a copy: proxsuite returns a view of its workspace
         return wall, over, xs
 
+    # The harness's own cost (the lambda, the argument unpacking, one clock read), in the
+    # overheads below; printed so it can be told apart from the binding's.
+    w, _, _ = timed(lambda a: a)
+    out["harness alone (lambda a: a)"] = (w, [])
     w, o, x_cold = timed(lambda a: lvictl.solve_qp(*a))
     out["lvictl.solve_qp"] = (w, o)
     s = lvictl.QpSolver(n, m)

@@ -32,5 +32,6 @@ mkdir -p "$src/bin"
 cp "$(find "$src/build" -name 'libqpOASES.a' | head -1)" "$src/bin/"
 "$venv/bin/pip" install --quiet --disable-pip-version-check 'cython>=3,<4'
 # Against the venv's numpy (1.x, setup.sh), so no build isolation.
+rm -rf "$src/interfaces/python/build"  # a module linked against an earlier build of the library
 "$venv/bin/pip" install --quiet --disable-pip-version-check --no-build-isolation "$src/interfaces/python"
 "$venv/bin/python" -c "import qpoases; print('build_qpoases.sh: qpoases', qpoases.__file__)"
