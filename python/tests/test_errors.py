@@ -51,6 +51,7 @@ def test_the_interpreter_survives_every_bad_call():
     script = textwrap.dedent("""
         import numpy as np, lvictl
         m = lvictl.Model("puma560"); sc = lvictl.Scenario("paper")
+        bad_frame = sc.copy(); bad_frame.frame = "elbow"
         bad = [
             lambda: m.mass_matrix(np.zeros(0)), lambda: m.jacobian(np.full(6, np.inf), "tool0"),
             lambda: m.position(np.zeros((6, 1)), "tool0"), lambda: m.position(None, "tool0"),
@@ -66,6 +67,22 @@ def test_the_interpreter_survives_every_bad_call():
             lambda: lvictl.sign("x", b"", b""), lambda: lvictl.verify("x", b"", 3),
             lambda: lvictl.read_run("/nonexistent"), lambda: lvictl.Model(""),
             lambda: lvictl.Scenario.from_toml("q0 = 'x'"),
+            # The array conversion's edges: 3-D, 0-D, complex, text, object arrays, a scalar.
+            lambda: m.gravity(np.zeros((1, 2, 3))), lambda: m.gravity(np.float64(0.0)),
+            lambda: m.gravity(np.zeros(6, dtype=complex)), lambda: m.gravity(np.array(["a"] * 6)),
+            lambda: m.gravity(np.array([object()] * 6)), lambda: m.bias(np.zeros(6), 0.0),
+            lambda: m.jdot_qd(np.zeros(6), np.zeros(7), "tool0"),
+            # solve_qp: sizes that disagree are refused before any solver of that size is made.
+            lambda: lvictl.solve_qp(np.eye(6), np.zeros(10000), np.zeros((0, 6)), np.zeros(0),
+                                    np.zeros(6), np.zeros(6)),
+            lambda: lvictl.solve_qp(np.eye(2), np.zeros(2), np.zeros((1, 2)), np.zeros(1),
+                                    np.zeros(2), np.zeros(2), A=np.zeros((5, 3)),
+                                    a_lower=np.zeros(5), a_upper=np.zeros(5)),
+            lambda: lvictl.solve_qp(np.full((2, 2), np.nan), np.zeros(2), np.zeros((0, 2)),
+                                    np.zeros(0), -np.ones(2), np.ones(2)),
+            # A frame the scenario's model does not have, in the controller and in the simulator.
+            lambda: lvictl.scheme_qp(bad_frame, "mtn", np.zeros(6), np.zeros(6), 0.0),
+            lambda: lvictl.simulate(bad_frame, until=0.01),
         ]
         for k, f in enumerate(bad):
             try:
@@ -78,4 +95,4 @@ def test_the_interpreter_survives_every_bad_call():
     """)
     p = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
     assert p.returncode == 0, p.stderr
-    assert p.stdout.strip() == "alive 17"
+    assert p.stdout.strip() == "alive 29"
