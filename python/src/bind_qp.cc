@@ -86,9 +86,9 @@ struct QpResult {
 };
 
 // The array of a lazily converted result field (made on first access, then kept).
-nb::object Lazy(nb::object& slot, const Eigen::VectorXd& values) {
+OutArray Lazy(nb::object& slot, const Eigen::VectorXd& values) {
   if (!slot.is_valid()) slot = NewVector(values).obj;
-  return slot;
+  return OutArray{slot};
 }
 
 void CheckFinite(const Eigen::MatrixXd& a, const char* what) {
@@ -268,7 +268,7 @@ void SetScenarioSolverMethod(control::Scenario& s, const std::string& method) {
 
 void BindQp(nb::module_& m) {
   nb::class_<QpResult>(m, "QpResult", "The answer of solve_qp / QpSolver.solve.")
-      .def_ro("x", &QpResult::x, "Solution (n,) float64.")
+      .def_prop_ro("x", [](const QpResult& r) { return OutArray{r.x}; }, "Solution (n,) float64.")
       .def_prop_ro("y", [](QpResult& r) { return Lazy(r.y, r.y_values); }, "Multipliers of J x = d (m,).")
       .def_prop_ro("lam", [](QpResult& r) { return Lazy(r.lam, r.lam_values); },
                    "Multipliers of the inequality rows (r,); empty without rows.")
