@@ -65,7 +65,7 @@ void ActiveSetSolver::Take(const LviSolver& s, const Info& si, bool with_xdot) {
   if (with_xdot) result_.xdot = s.xdot(); else result_.xdot.setZero();
 }
 
-const Info& ActiveSetSolver::SolveImpl(const QpProblem& qp, const QpDerivative* dqp) {
+const Info& ActiveSetSolver::SolveImpl(const QpProblem& qp, const QpData* dqp) {
   const double t0 = NowUs();
   info_ = Info();
   const QpProblem* q = gate_.Admit(qp);
@@ -73,12 +73,12 @@ const Info& ActiveSetSolver::SolveImpl(const QpProblem& qp, const QpDerivative* 
     SetInvalid();
   } else {
     const double eps = settings_.tolerance, rel = settings_.tolerance_rel;
-    Take(lvi_, dqp != nullptr ? lvi_.Solve(*q, *dqp) : lvi_.Solve(*q), true);
+    Take(lvi_, dqp != nullptr ? lvi_.SolveAdmitted(*q, *dqp) : lvi_.SolveAdmitted(*q), true);
     if (info_.status != Status::kInfeasible && info_.status != Status::kInvalidInput) {
       CertifyResult(*q, eps, rel, settings_.inaccurate_tolerance);
       if (!info_.certified && !info_.time_capped && settings_.warm_start) {
         lvi_.Reset();  // step 2: cold
-        Take(lvi_, dqp != nullptr ? lvi_.Solve(*q, *dqp) : lvi_.Solve(*q), true);
+        Take(lvi_, dqp != nullptr ? lvi_.SolveAdmitted(*q, *dqp) : lvi_.SolveAdmitted(*q), true);
         if (info_.status != Status::kInfeasible) CertifyResult(*q, eps, rel, settings_.inaccurate_tolerance);
       }
       if (!info_.certified && info_.status != Status::kInfeasible && !info_.time_capped &&
@@ -118,7 +118,7 @@ void ActiveSetSolver::Proximal(const QpProblem& qp) {
   for (int k = 0; k < settings_.proximal_max_iterations; ++k) {
     prox_qp_.b = qp.b;
     prox_qp_.b.noalias() -= rho * xk_;
-    const Info& pi = prox_.Solve(prox_qp_);
+    const Info& pi = prox_.SolveAdmitted(prox_qp_);  // built from the admitted QP
     ++info_.proximal_iterations;
     info_.iterations += pi.iterations;
     info_.kkt_solves += pi.kkt_solves;

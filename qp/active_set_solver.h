@@ -27,7 +27,7 @@ class ActiveSetSolver : public Solver {
   // Throws std::invalid_argument for n < 1, m < 0, r < 0 or settings out of range.
   ActiveSetSolver(int n, int m, int r = 0, const Settings& settings = Settings());
   const Info& Solve(const QpProblem& qp) override { return SolveImpl(qp, nullptr); }
-  const Info& Solve(const QpProblem& qp, const QpDerivative& dqp) override {
+  const Info& Solve(const QpProblem& qp, const QpData& dqp) override {
     return SolveImpl(qp, &dqp);
   }
   void Reset() override;
@@ -36,7 +36,7 @@ class ActiveSetSolver : public Solver {
   const Settings& settings() const { return settings_; }
 
  private:
-  const Info& SolveImpl(const QpProblem& qp, const QpDerivative* dqp);
+  const Info& SolveImpl(const QpProblem& qp, const QpData* dqp);
   void Take(const LviSolver& s, const Info& si, bool with_xdot);
   void Proximal(const QpProblem& qp);
   bool IsDescentRay(const QpProblem& qp) const;  // dx_ (normalised) is an unbounded ray

@@ -22,6 +22,7 @@
 #include "common/clock/clock.h"
 #include "qp/lvi_solver.h"
 #include "qp/certificate.h"
+#include "qp/dense_kernels.h"
 
 #include <algorithm>
 #include <chrono>
@@ -34,6 +35,12 @@
 namespace lvi::qp {
 namespace {
 
+using dense::ApplyReflector;
+using dense::BackSub;
+using dense::Cholesky;
+using dense::ForwardSub;
+using dense::PivotedQr;
+
 constexpr double kInf = std::numeric_limits<double>::infinity();
 // Rank decisions on J itself (dependency of a bound, phase 1's least-squares steps): only
 // pivots at round-off level count as zero; the rows of J are unit-norm here or nearly.
@@ -41,103 +48,9 @@ constexpr double kDependencyTolerance = 1e-13;
 
 double Clamp(double v, double lo, double hi) { return v < lo ? lo : (v > hi ? hi : v); }
 
-// In-place Cholesky of the leading k x k block of a (row stride `ld`), lower triangle.
-// Returns false if a pivot is not safely positive (relative to the largest diagonal).
-bool Cholesky(double* a, int k, int ld) {
-  double dmax = 0.0;
-  for (int i = 0; i < k; ++i) dmax = std::max(dmax, a[i * ld + i]);
-  const double floor = 1e-13 * dmax;
-  for (int j = 0; j < k; ++j) {
-    double s = a[j * ld + j];
-    for (int p = 0; p < j; ++p) s -= a[j * ld + p] * a[j * ld + p];
-    if (!(s > floor)) return false;
-    const double l = std::sqrt(s);
-    a[j * ld + j] = l;
-    const double inv = 1.0 / l;
-    for (int i = j + 1; i < k; ++i) {
-      double t = a[i * ld + j];
-      for (int p = 0; p < j; ++p) t -= a[i * ld + p] * a[j * ld + p];
-      a[i * ld + j] = t * inv;
-    }
-  }
-  return true;
-}
-
-// Solves L v = r in place (L lower, k x k, stride ld).
-void ForwardSub(const double* l, int k, int ld, double* v) {
-  for (int i = 0; i < k; ++i) {
-    double s = v[i];
-    for (int p = 0; p < i; ++p) s -= l[i * ld + p] * v[p];
-    v[i] = s / l[i * ld + i];
-  }
-}
-
-// Solves L' v = r in place.
-void BackSub(const double* l, int k, int ld, double* v) {
-  for (int i = k - 1; i >= 0; --i) {
-    double s = v[i];
-    for (int p = i + 1; p < k; ++p) s -= l[p * ld + i] * v[p];
-    v[i] = s / l[i * ld + i];
-  }
-}
-
-// Householder QR with column pivoting of the rows x cols column-major matrix a (column j at
-// a + j * ld): a P = Q R. R is left in the upper triangle, the Householder vectors (unit
-// leading entry implicit) below it, their coefficients in tau, and perm[j] is the original
-// index of column j. Stops at the first pivot whose remaining column norm is not above
-// rank_tol times the first pivot's; returns that numerical rank (0 for a zero matrix).
-int PivotedQr(double* a, int rows, int cols, int ld, double rank_tol, double* tau, int* perm) {
-  for (int j = 0; j < cols; ++j) perm[j] = j;
-  const int kmax = std::min(rows, cols);
-  double first = 0.0;
-  for (int j = 0; j < kmax; ++j) {
-    int best = j;
-    double bn = -1.0;
-    for (int c = j; c < cols; ++c) {
-      const double* col = a + static_cast<size_t>(c) * ld;
-      double s = 0.0;
-      for (int i = j; i < rows; ++i) s += col[i] * col[i];
-      if (s > bn) {
-        bn = s;
-        best = c;
-      }
-    }
-    bn = std::sqrt(bn);
-    if (j == 0) first = bn;
-    if (!(bn > 0.0) || !(bn > rank_tol * first)) return j;
-    if (best != j) {
-      double* cj = a + static_cast<size_t>(j) * ld;
-      double* cb = a + static_cast<size_t>(best) * ld;
-      for (int i = 0; i < rows; ++i) std::swap(cj[i], cb[i]);
-      std::swap(perm[j], perm[best]);
-    }
-    double* x = a + static_cast<size_t>(j) * ld;
-    const double alpha = x[j];
-    const double beta = alpha >= 0.0 ? -bn : bn;
-    tau[j] = (beta - alpha) / beta;
-    const double scale = 1.0 / (alpha - beta);
-    for (int i = j + 1; i < rows; ++i) x[i] *= scale;
-    x[j] = beta;
-    for (int c = j + 1; c < cols; ++c) {
-      double* col = a + static_cast<size_t>(c) * ld;
-      double s = col[j];
-      for (int i = j + 1; i < rows; ++i) s += x[i] * col[i];
-      s *= tau[j];
-      col[j] -= s;
-      for (int i = j + 1; i < rows; ++i) col[i] -= s * x[i];
-    }
-  }
-  return kmax;
-}
-
-// v <- H_j v for the reflector j of PivotedQr (H_j = I - tau_j v_j v_j').
-void ApplyReflector(const double* a, int rows, int ld, const double* tau, int j, double* v) {
-  const double* x = a + static_cast<size_t>(j) * ld;
-  double s = v[j];
-  for (int i = j + 1; i < rows; ++i) s += x[i] * v[i];
-  s *= tau[j];
-  v[j] -= s;
-  for (int i = j + 1; i < rows; ++i) v[i] -= s * x[i];
+// Wall time since t0, us.
+double Elapsed(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
 }
 
 }  // namespace
@@ -187,7 +100,7 @@ LviSolver::LviSolver(int n, int m, int r, const Settings& settings) : LviSolver(
   }
 }
 
-bool LviSolver::FastRows(const QpProblem& qp, double* solve_us) {
+bool LviSolver::FastRows(const QpProblem& qp) {
   const int n = n_, m = m_, r = r_;
   int act = 0;
   for (int k = 0; k < r; ++k) {
@@ -222,8 +135,7 @@ bool LviSolver::FastRows(const QpProblem& qp, double* solve_us) {
     red.prev_infeasible_ = false;
     last_reduced_ = act;
   }
-  const Info& ri = red.Solve(q);
-  *solve_us += ri.solve_us;
+  const Info& ri = red.SolveAdmitted(q);
   if (ri.status != Status::kSolved) return false;
   const Eigen::VectorXd& x = red.x();
   const Eigen::VectorXd& y = red.y();
@@ -240,22 +152,25 @@ bool LviSolver::FastRows(const QpProblem& qp, double* solve_us) {
   return true;
 }
 
-const Info& LviSolver::SolveRows(const QpProblem& qp, const QpDerivative* dqp) {
-  // solve_us: the wall time of the solves inside (fast path and / or lifted), read by them;
-  // the copies into the reduced / lifted QP (O(n (n + m + r))) are not in it.
-  double inner_us = 0.0;
-  if (!QpInputOk(qp, n_, m_, r_) || (dqp != nullptr && !DerivativeOk(*dqp, n_, m_, r_))) {
+const Info& LviSolver::SolveRows(const QpProblem& qp, const QpData* dqp, bool admitted) {
+  // solve_us: the wall time of the whole call (fast path and / or lifted solve, and the copies
+  // into the reduced / lifted QP); 0 when admitted (the caller times it). The inner solvers'
+  // QPs are built from an admitted QP, so they are solved admitted (no check, no clock).
+  using SteadyClock = std::chrono::steady_clock;
+  const auto t0 = admitted ? SteadyClock::time_point() : SteadyClock::now();
+  if (!admitted &&
+      (!QpInputOk(qp, n_, m_, r_) || (dqp != nullptr && !DerivativeOk(*dqp, n_, m_, r_)))) {
     info_ = Info();
     FillInvalid();
     lambda_.setZero();
   } else {
-    const bool fast = dqp == nullptr && settings_.warm_start && FastRows(qp, &inner_us);
+    const bool fast = dqp == nullptr && settings_.warm_start && FastRows(qp);
     if (!fast) {
       lift_->Build(qp);
       const QpProblem& l = lift_->lifted();
       if (dqp != nullptr) lift_->BuildDerivative(qp, *dqp);
-      info_ = dqp != nullptr ? inner_->Solve(l, lift_->lifted_derivative()) : inner_->Solve(l);
-      inner_us += info_.solve_us;
+      info_ = dqp != nullptr ? inner_->SolveAdmitted(l, lift_->lifted_derivative())
+                             : inner_->SolveAdmitted(l);
       x_ = inner_->x().head(n_);
       y_ = inner_->y().head(m_);
       xdot_ = inner_->xdot().head(n_);
@@ -277,7 +192,7 @@ const Info& LviSolver::SolveRows(const QpProblem& qp, const QpDerivative* dqp) {
     info_.active_rows = ActiveRows(lambda_);
     info_.row_violation = RowViolation(qp, x_);
   }
-  info_.solve_us = inner_us;
+  info_.solve_us = admitted ? 0.0 : Elapsed(t0);
   return info_;
 }
 
@@ -325,9 +240,13 @@ void LviSolver::Reset() {
   std::fill(row_state_.begin(), row_state_.end(), 0);
 }
 
-const Info& LviSolver::Solve(const QpProblem& qp) { return SolveImpl(qp, nullptr); }
-const Info& LviSolver::Solve(const QpProblem& qp, const QpDerivative& dqp) {
-  return SolveImpl(qp, &dqp);
+const Info& LviSolver::Solve(const QpProblem& qp) { return SolveImpl(qp, nullptr, false); }
+const Info& LviSolver::Solve(const QpProblem& qp, const QpData& dqp) {
+  return SolveImpl(qp, &dqp, false);
+}
+const Info& LviSolver::SolveAdmitted(const QpProblem& qp) { return SolveImpl(qp, nullptr, true); }
+const Info& LviSolver::SolveAdmitted(const QpProblem& qp, const QpData& dqp) {
+  return SolveImpl(qp, &dqp, true);
 }
 
 void LviSolver::FillInvalid() {
@@ -339,34 +258,37 @@ void LviSolver::FillInvalid() {
   info_.relative_residual = kInf;
 }
 
-bool LviSolver::Validate(const QpProblem& qp) { return QpInputOk(qp, n_, m_); }
+bool LviSolver::Validate(const QpProblem& qp, const QpData* dqp) const {
+  if (!QpInputOk(qp, n_, m_)) return false;
+  return dqp == nullptr ||
+         (dqp->W.rows() == n_ && dqp->W.cols() == n_ && dqp->b.size() == n_ &&
+          dqp->J.rows() == m_ && dqp->J.cols() == n_ && dqp->d.size() == m_ &&
+          dqp->xi_lower.size() == n_ && dqp->xi_upper.size() == n_ && dqp->W.allFinite() &&
+          dqp->b.allFinite() && dqp->J.allFinite() && dqp->d.allFinite());
+}
 
-const Info& LviSolver::SolveImpl(const QpProblem& qp, const QpDerivative* dqp) {
-  if (r_ > 0) return SolveRows(qp, dqp);
-  const auto t0 = std::chrono::steady_clock::now();
+const Info& LviSolver::SolveImpl(const QpProblem& qp, const QpData* dqp, bool admitted) {
+  if (r_ > 0) return SolveRows(qp, dqp, admitted);
+  using SteadyClock = std::chrono::steady_clock;
+  const auto t0 = admitted ? SteadyClock::time_point() : SteadyClock::now();
   info_ = Info();
-  if (!Validate(qp) ||
-      (dqp != nullptr &&
-       (dqp->W.rows() != n_ || dqp->W.cols() != n_ || dqp->b.size() != n_ ||
-        dqp->J.rows() != m_ || dqp->J.cols() != n_ || dqp->d.size() != m_ ||
-        dqp->xi_lower.size() != n_ || dqp->xi_upper.size() != n_ || !dqp->W.allFinite() ||
-        !dqp->b.allFinite() || !dqp->J.allFinite() || !dqp->d.allFinite()))) {
+  if (!admitted && !Validate(qp, dqp)) {
     FillInvalid();
-  } else {
-    cpu_start_ns_ = -1.0;
-    time_checks_ = 0;
-    qp_ = &qp;
-    for (int k = 0; k < m_; ++k) w_.target[k] = qp.d[k];
-    SolveDiscrete(qp);
-    xdot_.setZero();
-    if (dqp != nullptr && (info_.status == Status::kSolved ||
-                           info_.status == Status::kInaccurate)) {
-      if (!KktSolveDerivative(*dqp)) xdot_.setZero();
-    }
-    qp_ = nullptr;
+    info_.solve_us = Elapsed(t0);
+    return info_;
   }
-  info_.solve_us =
-      std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
+  cpu_start_ns_ = -1.0;
+  time_checks_ = 0;
+  qp_ = &qp;
+  for (int k = 0; k < m_; ++k) w_.target[k] = qp.d[k];
+  SolveDiscrete(qp);
+  xdot_.setZero();
+  if (dqp != nullptr &&
+      (info_.status == Status::kSolved || info_.status == Status::kInaccurate)) {
+    if (!KktSolveDerivative(*dqp)) xdot_.setZero();
+  }
+  qp_ = nullptr;
+  info_.solve_us = admitted ? 0.0 : Elapsed(t0);
   return info_;
 }
 
@@ -524,7 +446,7 @@ bool LviSolver::KktSolve() {
 // Differentiating the KKT system on the final active set in time (scaled space, D and R
 // held fixed): Ws xsd - Js' ysd = -(Wsd xs + bsd - Jsd' ys) on free rows,
 // Js xsd = dsd - Jsd xs, xsd_i = dxi_i / D_i on active bounds.
-bool LviSolver::KktSolveDerivative(const QpDerivative& dqp) {
+bool LviSolver::KktSolveDerivative(const QpData& dqp) {
   const int n = n_, m = m_;
   for (int i = 0; i < n; ++i) w_.state[i] = w_.prev_state[i];
   if (!KktFactor()) return false;

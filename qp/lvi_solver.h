@@ -90,7 +90,12 @@ class LviSolver {
   // As Solve(qp), and in the discrete method also the exact sensitivity xdot of the
   // solution: the time derivative of the KKT system on the final active set, with
   // dqp holding dW/dt, db/dt, dJ/dt, dd/dt and dxi+-/dt (no numerical differentiation).
-  const Info& Solve(const QpProblem& qp, const QpDerivative& dqp);
+  const Info& Solve(const QpProblem& qp, const QpData& dqp);
+  // As Solve, for a QP (and dqp) that already passed InputGate and DerivativeOk (the caller
+  // is ActiveSetSolver, which checks them and times the call): no second input check, and
+  // Info::solve_us = 0 (no clock read). The same answer as Solve, bit for bit.
+  const Info& SolveAdmitted(const QpProblem& qp);
+  const Info& SolveAdmitted(const QpProblem& qp, const QpData& dqp);
   const Eigen::VectorXd& x() const;
   const Eigen::VectorXd& y() const;
   // dx/dt of the solution along the problem's motion (for velocity-level schemes,
@@ -105,9 +110,10 @@ class LviSolver {
   int r() const { return r_; }
 
  private:
-  const Info& SolveImpl(const QpProblem& qp, const QpDerivative* dqp);
-  const Info& SolveRows(const QpProblem& qp, const QpDerivative* dqp);  // r > 0
-  bool Validate(const QpProblem& qp);
+  // admitted: the input was checked by the caller (SolveAdmitted): no check, no timing.
+  const Info& SolveImpl(const QpProblem& qp, const QpData* dqp, bool admitted);
+  const Info& SolveRows(const QpProblem& qp, const QpData* dqp, bool admitted);  // r > 0
+  bool Validate(const QpProblem& qp, const QpData* dqp) const;  // sizes, finite (QpInputOk)
   void FillInvalid();
   bool TimeUp();
   // One discrete solve's progress across its phases (SolveDiscrete and its steps).
@@ -132,7 +138,7 @@ class LviSolver {
   bool KktFactor();     // reduced KKT on state_'s free set (rank-revealing); false if W_FF singular
   void KktBackSolve();  // with the factors: rhs_f_/rhs_m_ -> tvec_ (x free), rhs_m_ (y)
   bool KktSolve();      // factor + solve for the current bounds; fills xs_, ys_
-  bool KktSolveDerivative(const QpDerivative& dqp);  // fills xdot_
+  bool KktSolveDerivative(const QpData& dqp);  // fills xdot_
   bool Residual();      // of xs_/ys_ against target_; fills x_, y_, nu_, info_; true if accepted
   bool IdentifyActiveSet();              // from xs_, nu_; true if state_ changed
   void ProjectionStep();                 // one 94LVI step in the scaled space
@@ -153,7 +159,7 @@ class LviSolver {
   // sized in the constructor) from the previous solve's box set; accepted only if the inactive
   // rows hold and the active rows' multipliers have their sign (then it is the QP's KKT point),
   // else the lifted solve decides.
-  bool FastRows(const QpProblem& qp, double* solve_us);
+  bool FastRows(const QpProblem& qp);
   std::vector<std::unique_ptr<LviSolver>> reduced_;
   std::vector<QpProblem> reduced_qp_;
   std::vector<int> row_state_, row_of_;  // row_of_[e]: the row behind equality m + e

@@ -22,7 +22,7 @@ class NetworkSolver : public Solver {
   // Throws std::invalid_argument for n < 1, m < 0, r != 0 or settings out of range.
   NetworkSolver(int n, int m, int r = 0, const Settings& settings = Settings());
   const Info& Solve(const QpProblem& qp) override;
-  const Info& Solve(const QpProblem& qp, const QpDerivative& dqp) override;
+  const Info& Solve(const QpProblem& qp, const QpData& dqp) override;
   void Reset() override;
   // The network is a continuous system: an unusable tick does not restart it.
   void ResetAfterFailure() override {}

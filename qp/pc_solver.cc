@@ -76,7 +76,7 @@ PcSolver::PcSolver(int n, int m, int r, const PcSettings& s) : PcSolver(n, m, s)
   }
 }
 
-const PcInfo& PcSolver::SolveDerivative(const QpProblem& qp, const QpDerivative& dqp) {
+const PcInfo& PcSolver::SolveDerivative(const QpProblem& qp, const QpData& dqp) {
   if (r_ > 0) {
     xdot_.setZero();
     if (!solved_ || !DerivativeOk(dqp, n_, m_, r_)) {

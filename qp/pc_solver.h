@@ -97,7 +97,7 @@ class PcSolver {
   // The same from the QP's derivative: g = dW x + db - dJ'y, h = dd - dJ x (r = 0), or the
   // lifted derivative (row_lift.h) on the inner solver (r > 0; the overload above is then
   // kInvalidInput). Heap-free.
-  const PcInfo& SolveDerivative(const QpProblem& qp, const QpDerivative& dqp);
+  const PcInfo& SolveDerivative(const QpProblem& qp, const QpData& dqp);
 
   const Eigen::VectorXd& x() const { return x_; }
   const Eigen::VectorXd& y() const { return y_; }

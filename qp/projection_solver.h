@@ -22,7 +22,7 @@ class ProjectionSolver : public Solver {
   // Throws std::invalid_argument for n < 1, m < 0, r < 0 or settings out of range.
   ProjectionSolver(int n, int m, int r = 0, const Settings& settings = Settings());
   const Info& Solve(const QpProblem& qp) override { return SolveImpl(qp, nullptr); }
-  const Info& Solve(const QpProblem& qp, const QpDerivative& dqp) override {
+  const Info& Solve(const QpProblem& qp, const QpData& dqp) override {
     return SolveImpl(qp, &dqp);
   }
   void Reset() override;
@@ -33,8 +33,8 @@ class ProjectionSolver : public Solver {
   const Settings& settings() const { return settings_; }
 
  private:
-  const Info& SolveImpl(const QpProblem& qp, const QpDerivative* dqp);
-  void Derivative(const QpProblem& qp, const QpDerivative& dqp);
+  const Info& SolveImpl(const QpProblem& qp, const QpData* dqp);
+  void Derivative(const QpProblem& qp, const QpData& dqp);
 
   Settings settings_;
   InputGate gate_;

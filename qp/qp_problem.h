@@ -14,11 +14,21 @@
 
 namespace lvi::qp {
 
-struct QpProblem {
-  QpProblem() = default;
-  QpProblem(int n, int m, int r = 0) { Resize(n, m, r); }
-  // Rows start unconstrained (a_lower = -inf, a_upper = +inf).
-  void Resize(int n, int m, int r = 0) {
+// One type for both roles of the QP's data:
+//   the QP itself (QpProblem, the name the solvers take it by): QpData(n, m, r) or Resize;
+//     rows start unconstrained (a_lower = -inf, a_upper = +inf);
+//   its time derivative along the motion, for the exact sensitivity xdot of the solution
+//     (Solver::Solve(qp, dqp)): QpData::Derivative(n, m, r) or ResizeDerivative; every entry
+//     starts at zero (W = dW/dt, b = db/dt, J = dJ/dt = Jdot, d = dd/dt, xi_lower/xi_upper =
+//     dxi-+/dt, A = dA/dt, a_lower/a_upper = da-+/dt). A derivative's rows may be left empty
+//     (0 rows) for a QP with rows: they count as zero (rows fixed in time); entries of infinite
+//     bounds are ignored.
+struct QpData {
+  enum class Role { kProblem, kDerivative };
+  QpData() = default;
+  QpData(int n, int m, int r = 0, Role role = Role::kProblem) { Resize(n, m, r, role); }
+  static QpData Derivative(int n, int m, int r = 0) { return QpData(n, m, r, Role::kDerivative); }
+  void Resize(int n, int m, int r = 0, Role role = Role::kProblem) {
     W.setZero(n, n);
     b.setZero(n);
     J.setZero(m, n);
@@ -26,9 +36,11 @@ struct QpProblem {
     xi_lower.setZero(n);
     xi_upper.setZero(n);
     A.setZero(r, n);
-    a_lower.setConstant(r, -std::numeric_limits<double>::infinity());
-    a_upper.setConstant(r, std::numeric_limits<double>::infinity());
+    const double open = role == Role::kProblem ? std::numeric_limits<double>::infinity() : 0.0;
+    a_lower.setConstant(r, -open);
+    a_upper.setConstant(r, open);
   }
+  void ResizeDerivative(int n, int m, int r = 0) { Resize(n, m, r, Role::kDerivative); }
   int n() const { return static_cast<int>(b.size()); }
   int m() const { return static_cast<int>(d.size()); }
   int r() const { return static_cast<int>(a_lower.size()); }
@@ -44,34 +56,8 @@ struct QpProblem {
   Eigen::VectorXd a_upper;   // r      (+inf allowed: no upper side)
 };
 
-// Time derivatives of the QP's data along the motion, for the exact sensitivity xdot of the
-// solution (LviSolver::Solve(qp, dqp)). Sized like the QP; entries of infinite bounds ignored.
-struct QpDerivative {
-  QpDerivative() = default;
-  QpDerivative(int n, int m, int r = 0) { Resize(n, m, r); }
-  void Resize(int n, int m, int r = 0) {
-    W.setZero(n, n);
-    b.setZero(n);
-    J.setZero(m, n);
-    d.setZero(m);
-    xi_lower.setZero(n);
-    xi_upper.setZero(n);
-    A.setZero(r, n);
-    a_lower.setZero(r);
-    a_upper.setZero(r);
-  }
-  Eigen::MatrixXd W;         // dW/dt
-  Eigen::VectorXd b;         // db/dt
-  Eigen::MatrixXd J;         // dJ/dt (Jdot)
-  Eigen::VectorXd d;         // dd/dt
-  Eigen::VectorXd xi_lower;  // dxi-/dt
-  Eigen::VectorXd xi_upper;  // dxi+/dt
-  // Inequality rows (QpProblem::A): dA/dt, da-/dt, da+/dt. Left empty (0 rows) for a QP with
-  // rows, they count as zero (rows fixed in time).
-  Eigen::MatrixXd A;
-  Eigen::VectorXd a_lower;
-  Eigen::VectorXd a_upper;
-};
+// The QP role's name (every solver's Solve(qp) takes one); the same type as a derivative.
+using QpProblem = QpData;
 
 // The input check every solver applies before it iterates (LviSolver, PcSolver, LviNetwork):
 // sizes (n, m); W, b, J, d finite; W's diagonal >= 0 (W positive semidefinite is assumed, its

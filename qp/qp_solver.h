@@ -36,7 +36,7 @@ class QpSolver {
   // throws std::invalid_argument.
   QpSolver(int n, int m, int r, const Settings& settings);
   const Info& Solve(const QpProblem& qp) { return solver_->Solve(qp); }
-  const Info& Solve(const QpProblem& qp, const QpDerivative& dqp) { return solver_->Solve(qp, dqp); }
+  const Info& Solve(const QpProblem& qp, const QpData& dqp) { return solver_->Solve(qp, dqp); }
   const Eigen::VectorXd& x() const { return solver_->x(); }
   const Eigen::VectorXd& y() const { return solver_->y(); }
   const Eigen::VectorXd& xdot() const { return solver_->xdot(); }

@@ -13,7 +13,7 @@ RowLift::RowLift(int n, int m, int r) : n_(n), m_(m), r_(r) {
                                 std::to_string(n) + ", m = " + std::to_string(m) +
                                 ", r = " + std::to_string(r));
   lifted_.Resize(n + r, m + r);
-  dlifted_.Resize(n + r, m + r);
+  dlifted_.ResizeDerivative(n + r, m + r);
   rho_.setOnes(r);
 }
 
@@ -60,11 +60,11 @@ void RowLift::Build(const QpProblem& qp) {
   }
 }
 
-void RowLift::BuildDerivative(const QpProblem& qp, const QpDerivative& dqp) {
+void RowLift::BuildDerivative(const QpProblem& qp, const QpData& dqp) {
   const int n = n_, m = m_, r = r_;
   const bool moving = dqp.A.rows() == r && r > 0;
   const bool dbounds = dqp.a_lower.size() == r && dqp.a_upper.size() == r;
-  QpDerivative& l = dlifted_;
+  QpData& l = dlifted_;
   auto da = [&](int k, int j) { return moving ? dqp.A(k, j) : 0.0; };
   for (int j = 0; j < n; ++j)
     for (int i = 0; i < n; ++i) {
@@ -101,7 +101,7 @@ void RowLift::BuildDerivative(const QpProblem& qp, const QpDerivative& dqp) {
   }
 }
 
-bool DerivativeOk(const QpDerivative& dqp, int n, int m, int r) {
+bool DerivativeOk(const QpData& dqp, int n, int m, int r) {
   if (dqp.W.rows() != n || dqp.W.cols() != n || dqp.b.size() != n || dqp.J.rows() != m ||
       dqp.J.cols() != n || dqp.d.size() != m || dqp.xi_lower.size() != n ||
       dqp.xi_upper.size() != n || !dqp.W.allFinite() || !dqp.b.allFinite() ||

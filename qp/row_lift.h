@@ -32,22 +32,22 @@ class RowLift {
   // The lifted derivative (rho held fixed at Build's value): dW~ = [[dW + A'P dA + dA'P A,
   // -dA'P], [-P dA, 0]], db~ = [db; 0], dJ~ = [[dJ, 0], [dA, 0]], dd~ = [dd; 0],
   // dxi~ = [dxi; da]. dqp's row fields may be empty (rows fixed in time: zero).
-  void BuildDerivative(const QpProblem& qp, const QpDerivative& dqp);
+  void BuildDerivative(const QpProblem& qp, const QpData& dqp);
   const QpProblem& lifted() const { return lifted_; }
-  const QpDerivative& lifted_derivative() const { return dlifted_; }
+  const QpData& lifted_derivative() const { return dlifted_; }
   const Eigen::VectorXd& rho() const { return rho_; }
   int r() const { return r_; }
 
  private:
   int n_, m_, r_;
   QpProblem lifted_;
-  QpDerivative dlifted_;
+  QpData dlifted_;
   Eigen::VectorXd rho_;
 };
 
 // True when dqp's sizes fit a QP of (n, m, r) (row fields empty or r x n / r) and its entries
 // are finite. Heap-free.
-bool DerivativeOk(const QpDerivative& dqp, int n, int m, int r);
+bool DerivativeOk(const QpData& dqp, int n, int m, int r);
 
 // The rows' violation at x: max over k of max(a-_k - A_k x, A_k x - a+_k, 0). Heap-free.
 double RowViolation(const QpProblem& qp, const Eigen::VectorXd& x);

@@ -221,7 +221,7 @@ int TorqueRowCount(Scheme scheme, const SchemeSettings& settings, int n) {
 void BuildQpDerivative(Scheme scheme, const SchemeSettings& s, const JointLimits& limits,
                        const model::Data& data, const Eigen::MatrixXd& Hdot,
                        const Eigen::MatrixXd& Jdot, const Eigen::VectorXd& q,
-                       const Eigen::VectorXd& qd, const TaskReference& ref, QpDerivative& dqp) {
+                       const Eigen::VectorXd& qd, const TaskReference& ref, QpData& dqp) {
   if (!IsVelocityLevel(scheme))
     throw std::invalid_argument(std::string("BuildQpDerivative: expected a velocity-level scheme, "
                                             "got ") + ToString(scheme));
@@ -233,7 +233,7 @@ void BuildQpDerivative(Scheme scheme, const SchemeSettings& s, const JointLimits
   if (Hdot.rows() != n || Hdot.cols() != n || Jdot.rows() != m || Jdot.cols() != n)
     throw std::invalid_argument("expected Hdot " + std::to_string(n) + "x" + std::to_string(n) +
                                 " and Jdot 3x" + std::to_string(n));
-  if (dqp.W.rows() != n || dqp.J.rows() != m || dqp.d.size() != m) dqp.Resize(n, m);
+  if (dqp.W.rows() != n || dqp.J.rows() != m || dqp.d.size() != m) dqp.ResizeDerivative(n, m);
   if (scheme == Scheme::kMke) {
     dqp.W = Hdot;
   } else {
@@ -347,7 +347,7 @@ void SchemeBuilder::Build(const model::Data& data, const Eigen::VectorXd& q,
 
 void SchemeBuilder::BuildDerivative(const model::Data& data, const Eigen::VectorXd& q,
                                     const Eigen::VectorXd& qd, const TaskReference& ref,
-                                    QpDerivative& dqp) {
+                                    QpData& dqp) {
   DirectionalDerivatives(model_, scratch_, frame_id_, q, qd, jdot_pose_, hdot_, jdot_);
   BuildQpDerivative(scheme_, settings_, limits_, data, hdot_, jdot_, q, qd, ref, dqp);
 }

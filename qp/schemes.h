@@ -146,7 +146,7 @@ struct TaskReference {
   Eigen::Vector3d rdd = Eigen::Vector3d::Zero();  // rddot_d, m/s^2
 };
 
-// QpDerivative (the QP data's time derivatives) is in qp_problem.h.
+// The QP data's time derivatives are a QpData in its derivative role (qp_problem.h).
 
 
 // Bounds of eq. (14) (acceleration level) into lower/upper (size n each); with
@@ -176,7 +176,7 @@ void BuildQp(Scheme scheme, const SchemeSettings& settings, const JointLimits& l
 void BuildQpDerivative(Scheme scheme, const SchemeSettings& settings, const JointLimits& limits,
                        const model::Data& data, const Eigen::MatrixXd& Hdot,
                        const Eigen::MatrixXd& Jdot, const Eigen::VectorXd& q,
-                       const Eigen::VectorXd& qd, const TaskReference& ref, QpDerivative& dqp);
+                       const Eigen::VectorXd& qd, const TaskReference& ref, QpData& dqp);
 
 // Hdot = dH/dt and Jdot = dJ/dt along qd, exact (no finite differences): ComputeAll at (q, qd)
 // into `scratch` (a Data of the same model), then model::MassMatrixDerivative and the linear
@@ -218,7 +218,7 @@ class SchemeBuilder {
              const TaskReference& ref, QpProblem& qp) const;
   // Velocity-level schemes: DirectionalDerivatives + BuildQpDerivative.
   void BuildDerivative(const model::Data& data, const Eigen::VectorXd& q,
-                       const Eigen::VectorXd& qd, const TaskReference& ref, QpDerivative& dqp);
+                       const Eigen::VectorXd& qd, const TaskReference& ref, QpData& dqp);
 
  private:
   const model::Model& model_;

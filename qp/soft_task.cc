@@ -49,8 +49,8 @@ double BuildTaskLeastSquares(const QpProblem& qp, double epsilon, QpProblem& qp1
   return s;
 }
 
-void BuildTaskLeastSquaresDerivative(const QpProblem& qp, const QpDerivative& dqp, double epsilon,
-                                     QpDerivative& dqp1) {
+void BuildTaskLeastSquaresDerivative(const QpProblem& qp, const QpData& dqp, double epsilon,
+                                     QpData& dqp1) {
   const double tr_w = qp.W.trace();
   const double jj = qp.J.squaredNorm();
   double s = 1.0, sdot = 0.0;
@@ -84,8 +84,8 @@ SoftTaskSolver::SoftTaskSolver(int n, int m, int r, const Settings& settings,
       stage2_(n, m, r, Stage2Settings(ActiveSetSettings(settings), soft_.stage2_max_iterations)),
       qp1_(n, 0, r),
       qp2_(n, m, r),
-      dqp1_(n, 0, r),
-      dqp2_(n, m, r) {
+      dqp1_(n, 0, r, QpData::Role::kDerivative),
+      dqp2_(n, m, r, QpData::Role::kDerivative) {
   x_.setZero(n);
   xdot_.setZero(n);
   x1_.setZero(n);
@@ -127,7 +127,7 @@ void SoftTaskSolver::ResetAfterFailure() {
 
 const SoftTaskInfo& SoftTaskSolver::Solve(const QpProblem& qp) { return SolveImpl(qp, nullptr); }
 
-const SoftTaskInfo& SoftTaskSolver::Solve(const QpProblem& qp, const QpDerivative& dqp) {
+const SoftTaskInfo& SoftTaskSolver::Solve(const QpProblem& qp, const QpData& dqp) {
   return SolveImpl(qp, &dqp);
 }
 
@@ -175,7 +175,7 @@ void SoftTaskSolver::CopyRows(const QpProblem& from, QpProblem& to) const {
   to.a_upper = from.a_upper;
 }
 
-void SoftTaskSolver::CopyRows(const QpDerivative& from, QpDerivative& to) const {
+void SoftTaskSolver::CopyRows(const QpData& from, QpData& to) const {
   if (rows_ == 0) return;
   if (from.A.rows() == rows_ && from.A.cols() == n_) to.A = from.A; else to.A.setZero();
   if (from.a_lower.size() == rows_ && from.a_upper.size() == rows_) {
@@ -187,7 +187,7 @@ void SoftTaskSolver::CopyRows(const QpDerivative& from, QpDerivative& to) const 
   }
 }
 
-const SoftTaskInfo& SoftTaskSolver::SolveImpl(const QpProblem& qp, const QpDerivative* dqp) {
+const SoftTaskInfo& SoftTaskSolver::SolveImpl(const QpProblem& qp, const QpData* dqp) {
   info_ = SoftTaskInfo();
   const Info& e = dqp != nullptr ? exact_.Solve(qp, *dqp) : exact_.Solve(qp);
   Account(e);
@@ -207,7 +207,7 @@ const SoftTaskInfo& SoftTaskSolver::SolveImpl(const QpProblem& qp, const QpDeriv
   return info_;
 }
 
-void SoftTaskSolver::Relax(const QpProblem& qp, const QpDerivative* dqp) {
+void SoftTaskSolver::Relax(const QpProblem& qp, const QpData* dqp) {
   // Stage 1: the best task approximation inside the box.
   const double eps = Epsilon(qp);
   info_.epsilon = eps;

@@ -99,8 +99,8 @@ struct SoftTaskInfo {
 // b1 = -J'd + eps s b, the box of qp; qp1 must be sized (n, 0). Returns s.
 double BuildTaskLeastSquares(const QpProblem& qp, double epsilon, QpProblem& qp1);
 // Its time derivative (velocity level): dqp1 sized (n, 0).
-void BuildTaskLeastSquaresDerivative(const QpProblem& qp, const QpDerivative& dqp, double epsilon,
-                                     QpDerivative& dqp1);
+void BuildTaskLeastSquaresDerivative(const QpProblem& qp, const QpData& dqp, double epsilon,
+                                     QpData& dqp1);
 
 class SoftTaskSolver {
  public:
@@ -113,7 +113,7 @@ class SoftTaskSolver {
                  const SoftTaskSettings& soft = SoftTaskSettings());
   const SoftTaskInfo& Solve(const QpProblem& qp);
   // As Solve(qp), with xdot (velocity-level schemes).
-  const SoftTaskInfo& Solve(const QpProblem& qp, const QpDerivative& dqp);
+  const SoftTaskInfo& Solve(const QpProblem& qp, const QpData& dqp);
   const Eigen::VectorXd& x() const { return x_; }
   const Eigen::VectorXd& xdot() const { return xdot_; }
   const SoftTaskInfo& info() const { return info_; }
@@ -134,19 +134,19 @@ class SoftTaskSolver {
   const Settings& settings() const { return exact_.settings(); }
 
  private:
-  const SoftTaskInfo& SolveImpl(const QpProblem& qp, const QpDerivative* dqp);
-  void Relax(const QpProblem& qp, const QpDerivative* dqp);
+  const SoftTaskInfo& SolveImpl(const QpProblem& qp, const QpData* dqp);
+  void Relax(const QpProblem& qp, const QpData* dqp);
   void Account(const Info& info);
   int CopyBox(const QpProblem& from, QpProblem& to) const;  // repairs an inverted box
   void CopyRows(const QpProblem& from, QpProblem& to) const;
-  void CopyRows(const QpDerivative& from, QpDerivative& to) const;
+  void CopyRows(const QpData& from, QpData& to) const;
 
   int n_, m_, rows_ = 0;
   SoftTaskSettings soft_;
   QpSolver exact_;
   ActiveSetSolver stage1_, stage2_;
   QpProblem qp1_, qp2_;
-  QpDerivative dqp1_, dqp2_;
+  QpData dqp1_, dqp2_;
   double Epsilon(const QpProblem& qp);  // eps of this tick (see SoftTaskSettings)
 
   Eigen::VectorXd x_, xdot_, x1_, x1dot_, r_, r1_, target_, relax_lo_, relax_hi_;

@@ -84,7 +84,7 @@ void ProjectionSolver::Reset() {
   result_.xdot.setZero();
 }
 
-const Info& ProjectionSolver::SolveImpl(const QpProblem& qp, const QpDerivative* dqp) {
+const Info& ProjectionSolver::SolveImpl(const QpProblem& qp, const QpData* dqp) {
   const double t0 = NowUs();
   last_dit_ = 0;
   const QpProblem* q = gate_.Admit(qp);
@@ -108,7 +108,7 @@ const Info& ProjectionSolver::SolveImpl(const QpProblem& qp, const QpDerivative*
 }
 
 // xdot by the same iteration on the differentiated KKT system (pc_solver.h).
-void ProjectionSolver::Derivative(const QpProblem& qp, const QpDerivative& dqp) {
+void ProjectionSolver::Derivative(const QpProblem& qp, const QpData& dqp) {
   const Info* di = nullptr;
   if (r_ > 0) {
     di = &pc_.SolveDerivative(qp, dqp);
@@ -151,7 +151,7 @@ void NetworkSolver::Reset() {
   result_.xdot.setZero();
 }
 
-const Info& NetworkSolver::Solve(const QpProblem& qp, const QpDerivative& dqp) {
+const Info& NetworkSolver::Solve(const QpProblem& qp, const QpData& dqp) {
   (void)dqp;  // the network's own dx/dt is its xdot
   return Solve(qp);
 }

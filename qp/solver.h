@@ -38,7 +38,7 @@ class Solver {
   virtual ~Solver() = default;
   virtual const Info& Solve(const QpProblem& qp) = 0;
   // Also xdot, from the QP's time derivative dqp (velocity-level schemes).
-  virtual const Info& Solve(const QpProblem& qp, const QpDerivative& dqp) = 0;
+  virtual const Info& Solve(const QpProblem& qp, const QpData& dqp) = 0;
   virtual void Reset() = 0;              // forget everything (warm start, network state)
   virtual void ResetAfterFailure() = 0;  // after an unusable tick (the network keeps its state)
   virtual Method method() const = 0;

@@ -574,9 +574,9 @@ struct Controller::Impl {
   int obstacle_rows;                       // its rows in the QP (0 for conventional schemes)
   qp::QpProblem qp, qp_dot;
   qp::QpProblem qp_rows;  // qp with the obstacle rows (used when obstacle_rows > 0)
-  qp::QpDerivative dqp;
+  qp::QpData dqp;
   qp::QpProblem qp3;          // orientation/pose tasks: W, b, bounds from qp::BuildQp
-  qp::QpDerivative dqp3;
+  qp::QpData dqp3;
   Eigen::MatrixXd jdot_pose;  // 6 x n
   OrientationTask rot_task;
   OrientationReference rot_ref;

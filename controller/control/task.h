@@ -105,7 +105,7 @@ class OrientationTask {
 void FillTaskRows(TaskType type, bool velocity_level, double kp, double kd,
                   const model::Data& data, const Eigen::VectorXd& qd, const TaskReference& pos,
                   const OrientationReference& rot, Eigen::MatrixXd& J, Eigen::VectorXd& d);
-// Velocity level, the rows' time derivatives for the solution's sensitivity (qp::QpDerivative):
+// Velocity level, the rows' time derivatives for the solution's sensitivity (qp::QpData):
 // dJ = Jdot (m x n, from model::PoseJacobianDerivative's 6 x n Jdot_pose) and
 //   dd_p = rdd_d + kp (rd_d - J_v qd),  dd_o = wd_d + kp (w_d - J_w qd).
 void FillTaskRowsDerivative(TaskType type, double kp, const model::Data& data,

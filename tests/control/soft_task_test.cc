@@ -354,7 +354,7 @@ TEST(SoftTask, RelaxedSensitivityMatchesFiniteDifferences) {
   int checked = 0;
   for (int trial = 0; trial < 20; ++trial) {
     const Problem p = RandomInfeasible(rng);
-    QpDerivative dqp(kN, kM);
+    QpData dqp = QpData::Derivative(kN, kM);
     Eigen::MatrixXd a(kN, kN);
     for (int i = 0; i < kN; ++i)
       for (int j = 0; j < kN; ++j) a(i, j) = 0.1 * u(rng);

@@ -354,7 +354,7 @@ TEST(InequalityRowsTest, XdotWithRowsMatchesFiniteDifference) {
   int checked = 0;
   for (int t = 0; t < 20 && checked < 6; ++t) {
     const QpProblem q0 = RandomRowQp(rng, 5, 1, 2);
-    QpDerivative dq(5, 1, 2);
+    QpData dq = QpData::Derivative(5, 1, 2);
     std::uniform_real_distribution<double> u(-1.0, 1.0);
     for (int i = 0; i < 5; ++i) dq.b[i] = u(rng);
     dq.d[0] = u(rng);

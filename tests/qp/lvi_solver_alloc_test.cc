@@ -32,7 +32,7 @@ using testing::MakeKnownQp;
 TEST(LviSolverTest, SolveDoesNotAllocate) {
   std::mt19937 rng(11);
   KnownQp k = MakeKnownQp(rng, 6, 3, 1e3, 2, 1, 0);
-  QpDerivative dqp(6, 3);
+  QpData dqp = QpData::Derivative(6, 3);
   dqp.b.setOnes();
   LviSolver dut(6, 3);
   ProjectionSolver pure(6, 3, 0, [] {
@@ -107,7 +107,7 @@ TEST(LviSolverTest, SolveWithRowsDoesNotAllocate) {
   // Row 0 excludes the row-free optimum k.x: it must be active at the solution.
   qp.a_lower[0] += 0.02;
   qp.a_upper[0] += 0.05;
-  QpDerivative dqp(6, 3, 4);
+  QpData dqp = QpData::Derivative(6, 3, 4);
   dqp.b.setOnes();
   dqp.A.setConstant(0.1);
   QpProblem infeasible = qp;

@@ -310,7 +310,7 @@ TEST(LviSolverTest, XdotMatchesFiniteDifferenceAlongMovingQp) {
   // independently solved QPs at t +- h.
   std::mt19937 rng(31);
   KnownQp k = MakeKnownQp(rng, 8, 3, 1e2, 2, 2, 0);
-  auto at = [&](double t, QpProblem* qp, QpDerivative* dqp) {
+  auto at = [&](double t, QpProblem* qp, QpData* dqp) {
     *qp = k.qp;
     dqp->Resize(8, 3);
     for (int i = 0; i < 8; ++i) {
@@ -335,7 +335,7 @@ TEST(LviSolverTest, XdotMatchesFiniteDifferenceAlongMovingQp) {
     }
   };
   QpProblem qp, qp_p, qp_m;
-  QpDerivative dqp, dummy;
+  QpData dqp, dummy;
   int checked = 0;
   for (double t = 0.0; t < 3.0; t += 0.1) {
     at(t, &qp, &dqp);

@@ -173,7 +173,7 @@ TEST(PcSolverTest, XdotMatchesFiniteDifferenceAlongMovingQp) {
   // central differences of QPs solved independently by the default solver at t +- h.
   std::mt19937 rng(31);
   const KnownQp k = MakeKnownQp(rng, 8, 3, 1e2, 2, 2, 0);
-  auto at = [&](double t, QpProblem* qp, QpDerivative* dqp) {
+  auto at = [&](double t, QpProblem* qp, QpData* dqp) {
     *qp = k.qp;
     dqp->Resize(8, 3);
     for (int i = 0; i < 8; ++i) {
@@ -200,7 +200,7 @@ TEST(PcSolverTest, XdotMatchesFiniteDifferenceAlongMovingQp) {
   s.max_iterations = 2000000;
   QpSolver dut(8, 3, s);  // one solver along the path: warm-started like in the controller
   QpProblem qp, qp_p, qp_m;
-  QpDerivative dqp, dummy;
+  QpData dqp, dummy;
   int checked = 0;
   for (double t = 0.0; t < 3.0; t += 0.1) {
     at(t, &qp, &dqp);
@@ -327,7 +327,7 @@ TEST(PcSolverTest, InfiniteBoundsAreAllowed) {
 TEST(PcSolverTest, SolveDoesNotAllocate) {
   std::mt19937 rng(11);
   const KnownQp k = MakeKnownQp(rng, 6, 3, 1e3, 2, 1, 0);
-  QpDerivative dqp(6, 3);
+  QpData dqp = QpData::Derivative(6, 3);
   dqp.b.setOnes();
   dqp.d.setConstant(0.5);
   Settings sp, sn;

@@ -419,7 +419,7 @@ TEST(SchemesModelTest, MkeXdotMatchesFiniteDifferenceOfSolutions) {
     ref.rd = Eigen::Vector3d(0.1, 0.05, -0.1);
     ref.rdd = Eigen::Vector3d(0.2, -0.1, 0.3);
     QpProblem qp;
-    QpDerivative dqp;
+    QpData dqp;
     builder.Build(data, q, qd, ref, qp);
     builder.BuildDerivative(data, q, qd, ref, dqp);
     LviSolver dut(n, 3);

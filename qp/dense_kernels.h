@@ -1,0 +1,114 @@
+#pragma once
+// The dense kernels of the active-set method's KKT solves (lvi_solver.cc), on raw buffers the
+// caller sized once: no allocation, no exceptions. Kept hand-written rather than Eigen's LLT /
+// ColPivHouseholderQR because they are faster at the sizes the controller solves (n <= ~20);
+// the measured comparison is lvi_kernel_bench (bench/qp/kernel_bench.cc), docs/SOLVER.md
+// "Dense kernels: hand-written or Eigen".
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <utility>
+
+namespace lvi::qp::dense {
+
+// In-place Cholesky of the leading k x k block of a (row stride `ld`), lower triangle.
+// Returns false if a pivot is not safely positive (relative to the largest diagonal).
+inline bool Cholesky(double* a, int k, int ld) {
+  double dmax = 0.0;
+  for (int i = 0; i < k; ++i) dmax = std::max(dmax, a[i * ld + i]);
+  const double floor = 1e-13 * dmax;
+  for (int j = 0; j < k; ++j) {
+    double s = a[j * ld + j];
+    for (int p = 0; p < j; ++p) s -= a[j * ld + p] * a[j * ld + p];
+    if (!(s > floor)) return false;
+    const double l = std::sqrt(s);
+    a[j * ld + j] = l;
+    const double inv = 1.0 / l;
+    for (int i = j + 1; i < k; ++i) {
+      double t = a[i * ld + j];
+      for (int p = 0; p < j; ++p) t -= a[i * ld + p] * a[j * ld + p];
+      a[i * ld + j] = t * inv;
+    }
+  }
+  return true;
+}
+
+// Solves L v = r in place (L lower, k x k, stride ld).
+inline void ForwardSub(const double* l, int k, int ld, double* v) {
+  for (int i = 0; i < k; ++i) {
+    double s = v[i];
+    for (int p = 0; p < i; ++p) s -= l[i * ld + p] * v[p];
+    v[i] = s / l[i * ld + i];
+  }
+}
+
+// Solves L' v = r in place.
+inline void BackSub(const double* l, int k, int ld, double* v) {
+  for (int i = k - 1; i >= 0; --i) {
+    double s = v[i];
+    for (int p = i + 1; p < k; ++p) s -= l[p * ld + i] * v[p];
+    v[i] = s / l[i * ld + i];
+  }
+}
+
+// Householder QR with column pivoting of the rows x cols column-major matrix a (column j at
+// a + j * ld): a P = Q R. R is left in the upper triangle, the Householder vectors (unit
+// leading entry implicit) below it, their coefficients in tau, and perm[j] is the original
+// index of column j. Stops at the first pivot whose remaining column norm is not above
+// rank_tol times the first pivot's; returns that numerical rank (0 for a zero matrix).
+inline int PivotedQr(double* a, int rows, int cols, int ld, double rank_tol, double* tau, int* perm) {
+  for (int j = 0; j < cols; ++j) perm[j] = j;
+  const int kmax = std::min(rows, cols);
+  double first = 0.0;
+  for (int j = 0; j < kmax; ++j) {
+    int best = j;
+    double bn = -1.0;
+    for (int c = j; c < cols; ++c) {
+      const double* col = a + static_cast<size_t>(c) * ld;
+      double s = 0.0;
+      for (int i = j; i < rows; ++i) s += col[i] * col[i];
+      if (s > bn) {
+        bn = s;
+        best = c;
+      }
+    }
+    bn = std::sqrt(bn);
+    if (j == 0) first = bn;
+    if (!(bn > 0.0) || !(bn > rank_tol * first)) return j;
+    if (best != j) {
+      double* cj = a + static_cast<size_t>(j) * ld;
+      double* cb = a + static_cast<size_t>(best) * ld;
+      for (int i = 0; i < rows; ++i) std::swap(cj[i], cb[i]);
+      std::swap(perm[j], perm[best]);
+    }
+    double* x = a + static_cast<size_t>(j) * ld;
+    const double alpha = x[j];
+    const double beta = alpha >= 0.0 ? -bn : bn;
+    tau[j] = (beta - alpha) / beta;
+    const double scale = 1.0 / (alpha - beta);
+    for (int i = j + 1; i < rows; ++i) x[i] *= scale;
+    x[j] = beta;
+    for (int c = j + 1; c < cols; ++c) {
+      double* col = a + static_cast<size_t>(c) * ld;
+      double s = col[j];
+      for (int i = j + 1; i < rows; ++i) s += x[i] * col[i];
+      s *= tau[j];
+      col[j] -= s;
+      for (int i = j + 1; i < rows; ++i) col[i] -= s * x[i];
+    }
+  }
+  return kmax;
+}
+
+// v <- H_j v for the reflector j of PivotedQr (H_j = I - tau_j v_j v_j').
+inline void ApplyReflector(const double* a, int rows, int ld, const double* tau, int j, double* v) {
+  const double* x = a + static_cast<size_t>(j) * ld;
+  double s = v[j];
+  for (int i = j + 1; i < rows; ++i) s += x[i] * v[i];
+  s *= tau[j];
+  v[j] -= s;
+  for (int i = j + 1; i < rows; ++i) v[i] -= s * x[i];
+}
+
+}  // namespace lvi::qp::dense
