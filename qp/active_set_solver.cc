@@ -75,7 +75,8 @@ const Info& ActiveSetSolver::SolveImpl(const QpProblem& qp, const QpData* dqp) {
     const double eps = settings_.tolerance, rel = settings_.tolerance_rel;
     Take(lvi_, dqp != nullptr ? lvi_.SolveAdmitted(*q, *dqp) : lvi_.SolveAdmitted(*q), true);
     if (info_.status != Status::kInfeasible && info_.status != Status::kInvalidInput) {
-      CertifyResult(*q, eps, rel, settings_.inaccurate_tolerance);
+      // (the rows' fast path certified its answer already, with these tolerances: reused)
+      CertifyResult(*q, eps, rel, settings_.inaccurate_tolerance, lvi_.certificate());
       if (!info_.certified && !info_.time_capped && settings_.warm_start) {
         lvi_.Reset();  // step 2: cold
         Take(lvi_, dqp != nullptr ? lvi_.SolveAdmitted(*q, *dqp) : lvi_.SolveAdmitted(*q), true);

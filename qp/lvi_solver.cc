@@ -145,7 +145,9 @@ bool LviSolver::FastRows(const QpProblem& qp) {
   lambda_.setZero();
   for (int e = 0; e < act; ++e) lambda_[row_of_[e]] = y[m + e];
   y_ = y.head(m);
-  if (!Certify(qp, x, y_, lambda_, settings_.tolerance, settings_.tolerance_rel).ok) return false;
+  certificate_ = Certify(qp, x, y_, lambda_, settings_.tolerance, settings_.tolerance_rel);
+  if (!certificate_.ok) return false;
+  certificate_ok_ = true;
   info_ = ri;
   x_ = x;
   xdot_.setZero();
@@ -158,6 +160,7 @@ const Info& LviSolver::SolveRows(const QpProblem& qp, const QpData* dqp, bool ad
   // QPs are built from an admitted QP, so they are solved admitted (no check, no clock).
   using SteadyClock = std::chrono::steady_clock;
   const auto t0 = admitted ? SteadyClock::time_point() : SteadyClock::now();
+  certificate_ok_ = false;
   if (!admitted &&
       (!QpInputOk(qp, n_, m_, r_) || (dqp != nullptr && !DerivativeOk(*dqp, n_, m_, r_)))) {
     info_ = Info();

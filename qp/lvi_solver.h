@@ -20,6 +20,7 @@
 
 #include <Eigen/Core>
 
+#include "qp/certificate.h"
 #include "qp/qp_problem.h"
 #include "qp/status.h"
 #include "qp/row_lift.h"
@@ -103,6 +104,11 @@ class LviSolver {
   const Eigen::VectorXd& xdot() const;
   const Eigen::VectorXd& lambda() const { return lambda_; }  // r: the rows' multipliers
   const Info& info() const;
+  // The certificate (certificate.h) of the last answer on the QP it was given, with
+  // settings().tolerance / tolerance_rel, when this solve already ran it (the rows' fast path
+  // does, to accept its answer); nullptr otherwise. Lets ActiveSetSolver certify that answer
+  // without computing the same certificate twice.
+  const Certificate* certificate() const { return certificate_ok_ ? &certificate_ : nullptr; }
   void Reset();  // forget the warm start
   const Settings& settings() const { return settings_; }
   int n() const { return n_; }
@@ -164,6 +170,8 @@ class LviSolver {
   std::vector<QpProblem> reduced_qp_;
   std::vector<int> row_state_, row_of_;  // row_of_[e]: the row behind equality m + e
   int last_reduced_ = 0;
+  Certificate certificate_;      // FastRows' certificate of the answer it returned
+  bool certificate_ok_ = false;  // certificate_ belongs to this solve's answer
   // Everything a solve works in, sized once by Resize (the constructor); nothing in Solve
   // allocates. "Scaled" = the Jacobi-scaled space of ScaleProblem: x = D xs, D = diag(W)^-1/2,
   // rows of J D scaled to unit norm by R (JacobiScaling, qp_problem.h). Matrices are row-major

@@ -32,8 +32,9 @@ Solver::Solver(int n, int m, int r) : n_(n), m_(m), r_(r) {
 }
 
 void Solver::CertifyResult(const QpProblem& qp, double eps_abs, double eps_rel,
-                           double inaccurate_tolerance) {
-  const Certificate c = Certify(qp, result_.x, result_.y, result_.lambda, eps_abs, eps_rel);
+                           double inaccurate_tolerance, const Certificate* known) {
+  const Certificate c =
+      known != nullptr ? *known : Certify(qp, result_.x, result_.y, result_.lambda, eps_abs, eps_rel);
   info_.certified = c.ok;
   info_.primal_residual = c.primal;
   info_.dual_residual = c.dual;
@@ -42,7 +43,7 @@ void Solver::CertifyResult(const QpProblem& qp, double eps_abs, double eps_rel,
   info_.active_bounds = c.active_bounds;
   if (r_ > 0) {
     info_.active_rows = c.active_rows;
-    info_.row_violation = RowViolation(qp, result_.x);
+    if (known == nullptr) info_.row_violation = RowViolation(qp, result_.x);
   }
   const Status s = info_.status;
   if (s == Status::kInfeasible || s == Status::kInvalidInput || s == Status::kUnbounded) return;

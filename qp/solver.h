@@ -20,6 +20,7 @@
 
 #include <Eigen/Core>
 
+#include "qp/certificate.h"
 #include "qp/lvi_solver.h"
 #include "qp/qp_problem.h"
 #include "qp/status.h"
@@ -60,9 +61,11 @@ class Solver {
  protected:
   Solver(int n, int m, int r);
   // The certificate on (result_.x, y, lambda) against qp; sets info_.certified, the residuals,
-  // and downgrades a kSolved that does not pass (kInaccurate / kMaxIterations).
+  // and downgrades a kSolved that does not pass (kInaccurate / kMaxIterations). known: that
+  // same certificate (same qp, answer and tolerances) already computed by the solve, used
+  // instead of computing it again (then info_.row_violation is the solve's, of the same x).
   void CertifyResult(const QpProblem& qp, double eps_abs, double eps_rel,
-                     double inaccurate_tolerance);
+                     double inaccurate_tolerance, const Certificate* known = nullptr);
   void SetInvalid();  // kInvalidInput, zero result
 
   int n_, m_, r_;

@@ -26,3 +26,7 @@ endif()
 # lvi_pc_bench: the inversion-free projection method on generated QPs (docs/SOLVER.md).
 add_executable(lvi_pc_bench pc_generated_bench.cc)
 target_link_libraries(lvi_pc_bench PRIVATE lvi_qp lvi_warnings)
+# lvi_kernel_bench: the KKT solve's dense kernels, hand-written vs Eigen LLT / ColPivHouseholderQR
+# (docs/SOLVER.md, "Dense kernels"); heap use counted by the tests' malloc-level counter.
+add_executable(lvi_kernel_bench kernel_bench.cc ${LVI_SOURCE_DIR}/tests/common/malloc_counter.cc)
+target_link_libraries(lvi_kernel_bench PRIVATE lvi_qp nlohmann_json::nlohmann_json lvi_warnings)
