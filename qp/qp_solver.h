@@ -25,10 +25,6 @@
 
 namespace lvi::qp {
 
-// The per-method settings from the controller's one Settings.
-PcSettings MakePcSettings(const Settings& s);
-NetworkSettings MakeNetworkSettings(const Settings& s);
-
 class QpSolver {
  public:
   QpSolver(int n, int m, const Settings& settings = Settings());

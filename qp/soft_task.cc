@@ -175,7 +175,7 @@ void SoftTaskSolver::CopyRows(const QpProblem& from, QpProblem& to) const {
   to.a_upper = from.a_upper;
 }
 
-void SoftTaskSolver::CopyRows(const QpData& from, QpData& to) const {
+void SoftTaskSolver::CopyDerivativeRows(const QpData& from, QpData& to) const {
   if (rows_ == 0) return;
   if (from.A.rows() == rows_ && from.A.cols() == n_) to.A = from.A; else to.A.setZero();
   if (from.a_lower.size() == rows_ && from.a_upper.size() == rows_) {
@@ -220,7 +220,7 @@ void SoftTaskSolver::Relax(const QpProblem& qp, const QpData* dqp) {
   const Info* i1 = nullptr;
   if (dqp != nullptr) {
     BuildTaskLeastSquaresDerivative(qp, *dqp, eps, dqp1_);
-    CopyRows(*dqp, dqp1_);
+    CopyDerivativeRows(*dqp, dqp1_);
     i1 = &stage1_.Solve(qp1_, dqp1_);
   } else {
     i1 = &stage1_.Solve(qp1_);
@@ -248,7 +248,7 @@ void SoftTaskSolver::Relax(const QpProblem& qp, const QpData* dqp) {
     dqp2_.d.noalias() += qp.J * x1dot_;
     dqp2_.xi_lower = dqp->xi_lower;
     dqp2_.xi_upper = dqp->xi_upper;
-    CopyRows(*dqp, dqp2_);
+    CopyDerivativeRows(*dqp, dqp2_);
     i2 = &stage2_.Solve(qp2_, dqp2_);
   } else {
     i2 = &stage2_.Solve(qp2_);

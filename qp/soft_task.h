@@ -139,7 +139,7 @@ class SoftTaskSolver {
   void Account(const Info& info);
   int CopyBox(const QpProblem& from, QpProblem& to) const;  // repairs an inverted box
   void CopyRows(const QpProblem& from, QpProblem& to) const;
-  void CopyRows(const QpData& from, QpData& to) const;
+  void CopyDerivativeRows(const QpData& from, QpData& to) const;  // absent or mis-sized: zero
 
   int n_, m_, rows_ = 0;
   SoftTaskSettings soft_;

@@ -178,8 +178,33 @@ const Info& NetworkSolver::Solve(const QpProblem& qp) {
 
 // ---- MakeSolver ------------------------------------------------------------------------
 
-PcSettings MakePcSettings(const Settings& s);
-NetworkSettings MakeNetworkSettings(const Settings& s);
+namespace {
+
+// The per-method settings from the one Settings (the only place that maps them).
+PcSettings MakePcSettings(const Settings& s) {
+  PcSettings p;
+  p.tolerance = s.tolerance;
+  p.inaccurate_tolerance = s.inaccurate_tolerance;
+  p.max_iterations = s.max_iterations;
+  p.warm_start = s.warm_start;
+  p.scaling = s.scaling;
+  return p;
+}
+
+NetworkSettings MakeNetworkSettings(const Settings& s) {
+  NetworkSettings p;
+  p.gamma = s.gamma;
+  p.dt_s = s.network_dt_s;
+  p.min_substeps = s.network_substeps;
+  p.max_substeps = std::max(s.network_max_substeps, s.network_substeps);
+  p.tolerance = s.tolerance;
+  p.inaccurate_tolerance = s.inaccurate_tolerance;
+  p.settle_time_s = s.network_settle_time_s;
+  p.scaling = s.network_scaling;
+  return p;
+}
+
+}  // namespace
 
 std::unique_ptr<Solver> MakeSolver(int n, int m, int r, const Settings& s) {
   switch (s.method) {

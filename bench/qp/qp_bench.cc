@@ -550,6 +550,9 @@ int main(int argc, char** argv) {
         j["infeasible_ticks"] = seq.infeasible;
         lvi::qp::Settings lvi_settings;
         if (time_cap_us >= 0.0) lvi_settings.time_cap_us = time_cap_us;
+        // As the controller: a joint past its limit (an inverted box on a _tight sequence) is
+        // fixed at the midpoint and the tick is infeasible, not invalid input.
+        lvi_settings.inverted_limits_invalid = false;
         const Stats ours = RunOurs(seq, repeats, lvi_settings);
         j["lvi"] = ToJson(ours);
         j["lvi"]["max_iterations_per_tick"] = ours.max_iterations_per_tick;

@@ -1,5 +1,6 @@
 // lvi_rows_bench: a Panda-sized QP with inequality rows, solved as a warm-started sequence by
-// the LVI solver (discrete method, rows lifted, row_lift.h) and, when compiled in
+// the library's default solver, ActiveSetSolver (input gate, LviSolver: the last tick's active
+// rows as equalities, else the rows lifted, row_lift.h; the certificate on every answer), and, when compiled in
 // (setup_peers.sh), by qpOASES (SQProblem hot start) on the same sequence in the same run.
 //
 //   n = 7 variables, m = 6 equality rows (a 6-D task), 14 box bounds, r inequality rows (default
@@ -26,7 +27,7 @@
 
 #include "common/cli/run_main.h"
 #include "common/clock/clock.h"
-#include "qp/lvi_solver.h"
+#include "qp/active_set_solver.h"
 #include "qp/qp_problem.h"
 
 #ifdef LVI_HAVE_QPOASES
@@ -124,7 +125,7 @@ Stats RunLvi(const std::vector<lvi::qp::QpProblem>& seq, int r, int repeats, boo
   lvi::qp::Settings s;
   s.warm_start = warm;
   for (int rep = 0; rep < repeats; ++rep) {
-    lvi::qp::LviSolver solver(kN, kM, r, s);
+    lvi::qp::ActiveSetSolver solver(kN, kM, r, s);  // the library's default (certified) solver
     for (const auto& qp : seq) {
       const int64_t t0 = lvi::clock::MonotonicNs();
       const lvi::qp::Info& info = solver.Solve(qp);
