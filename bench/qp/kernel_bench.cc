@@ -10,8 +10,8 @@
 // random data of each size; the check is independent of both: the KKT residual of each answer,
 // and the two answers' difference. Heap use is counted around every timed loop (the
 // malloc-level counter of tests/common/malloc_counter.cc) and must be 0.
-// Timing: batches of kBatch solves of one QP, steady_clock around the batch; per-solve median
-// and p99 over the batches (ns). Sizes: (6, 3) PUMA560, (7, 6) Panda, (17, 16) Panda with 10
+// Timing: batches of kBatch solves of one QP, steady_clock around the batch, the two paths'
+// batches alternating; per-solve median and p99 over the batches (ns). Sizes: (6, 3) PUMA560, (7, 6) Panda, (17, 16) Panda with 10
 // rows lifted (n + r, m + r), (20, 6).
 //
 // lvi_kernel_bench [--batches N] [--out FILE.json]
@@ -36,7 +36,7 @@
 namespace {
 
 constexpr int kMax = 24;            // the largest size benchmarked
-constexpr int kBatch = 200;         // solves per timed batch
+constexpr int kBatch = 20;          // solves per timed batch
 constexpr double kRankTol = 1e-10;  // Settings::rank_tolerance's default
 
 using MatF = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor, kMax, kMax>;
@@ -177,36 +177,53 @@ struct Timing {
   double residual = 0.0;
 };
 
+// One batch of kBatch solves, ns per solve.
 template <class Path>
-Timing Time(Path& path, const Problem& p, int batches) {
-  Eigen::VectorXd x(p.W.rows()), y(p.J.rows());
-  std::vector<double> per(static_cast<size_t>(batches));
+double Batch(Path& path, const Problem& p, Eigen::VectorXd* x, Eigen::VectorXd* y) {
   volatile double sink = 0.0;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int k = 0; k < kBatch; ++k) {
+    path.Solve(p, x, y);
+    sink = sink + (*x)[0];
+  }
+  const auto t1 = std::chrono::steady_clock::now();
+  return std::chrono::duration<double, std::nano>(t1 - t0).count() / kBatch;
+}
+
+void Summarise(std::vector<double>* per, Timing* t) {
+  std::sort(per->begin(), per->end());
+  t->median_ns = (*per)[per->size() / 2];
+  t->p99_ns = (*per)[std::min(per->size() - 1, static_cast<size_t>(0.99 * per->size()))];
+}
+
+// Batches of the two paths alternate (hand, eigen, hand, ...), so that load changes on this
+// shared machine hit both alike; heap use is counted over all of them.
+void TimeBoth(Hand& hand, EigenPath& eig, const Problem& p, int batches, Timing* th, Timing* te) {
+  Eigen::VectorXd x(p.W.rows()), y(p.J.rows());
+  std::vector<double> ph(static_cast<size_t>(batches)), pe(static_cast<size_t>(batches));
+  for (int b = 0; b < 100; ++b) {  // warm-up (caches, clock frequency), not recorded
+    Batch(hand, p, &x, &y);
+    Batch(eig, p, &x, &y);
+  }
   lvi::test::ArmAllocCounter(true);
   for (int b = 0; b < batches; ++b) {
-    const auto t0 = std::chrono::steady_clock::now();
-    for (int k = 0; k < kBatch; ++k) {
-      path.Solve(p, &x, &y);
-      sink = sink + x[0];
-    }
-    const auto t1 = std::chrono::steady_clock::now();
-    per[static_cast<size_t>(b)] = std::chrono::duration<double, std::nano>(t1 - t0).count() / kBatch;
+    ph[static_cast<size_t>(b)] = Batch(hand, p, &x, &y);
+    pe[static_cast<size_t>(b)] = Batch(eig, p, &x, &y);
   }
   lvi::test::ArmAllocCounter(false);
-  Timing t;
-  t.allocs = lvi::test::AllocCount();
-  std::sort(per.begin(), per.end());
-  t.median_ns = per[per.size() / 2];
-  t.p99_ns = per[std::min(per.size() - 1, static_cast<size_t>(0.99 * per.size()))];
-  path.Solve(p, &x, &y);
-  t.residual = KktResidual(p, x, y);
-  return t;
+  th->allocs = te->allocs = lvi::test::AllocCount();
+  Summarise(&ph, th);
+  Summarise(&pe, te);
+  hand.Solve(p, &x, &y);
+  th->residual = KktResidual(p, x, y);
+  eig.Solve(p, &x, &y);
+  te->residual = KktResidual(p, x, y);
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  int batches = 2000;
+  int batches = 20000;
   std::string out;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -215,7 +232,8 @@ int main(int argc, char** argv) {
           "lvi_kernel_bench [--batches N] [--out FILE.json]\n"
           "  The KKT solve of the active-set method, hand-written kernels vs Eigen (LLT,\n"
           "  ColPivHouseholderQR) on fixed-maximum-size storage, same data, same run.\n"
-          "  Per-solve median / p99 ns over N batches of %d solves (default N = 2000).\n",
+          "  Per-solve median / p99 ns over N batches of %d solves of each (default N = 20000),\n"
+          "  the two paths' batches alternating.\n",
           kBatch);
       return 0;
     } else if (a == "--batches" && i + 1 < argc) {
@@ -235,35 +253,27 @@ int main(int argc, char** argv) {
   std::mt19937_64 rng(20);
   nlohmann::json j = nlohmann::json::array();
   std::printf("| n | m | hand median / p99 ns | eigen median / p99 ns | eigen / hand (median) | "
-              "residual hand / eigen | max |x_hand - x_eigen| | heap allocs hand / eigen |\n"
+              "residual hand / eigen | max |x_hand - x_eigen| | heap allocs (both) |\n"
               "|---|---|---|---|---|---|---|---|\n");
   bool ok = true;
   for (const auto& s : sizes) {
     const Problem p = MakeProblem(s[0], s[1], rng);
     Hand hand(p);
     EigenPath eig(p);
-    // Interleaved (hand, eigen, hand, eigen) so that load changes hit both alike.
-    Timing th = Time(hand, p, batches / 2), te = Time(eig, p, batches / 2);
-    const Timing th2 = Time(hand, p, batches / 2), te2 = Time(eig, p, batches / 2);
-    th.median_ns = 0.5 * (th.median_ns + th2.median_ns);
-    th.p99_ns = std::max(th.p99_ns, th2.p99_ns);
-    te.median_ns = 0.5 * (te.median_ns + te2.median_ns);
-    te.p99_ns = std::max(te.p99_ns, te2.p99_ns);
-    th.allocs += th2.allocs;
-    te.allocs += te2.allocs;
+    Timing th, te;
+    TimeBoth(hand, eig, p, batches, &th, &te);
     Eigen::VectorXd xh(s[0]), yh(s[1]), xe(s[0]), ye(s[1]);
     hand.Solve(p, &xh, &yh);
     eig.Solve(p, &xe, &ye);
     const double dx = (xh - xe).cwiseAbs().maxCoeff();
-    ok = ok && th.residual < 1e-12 && te.residual < 1e-12 && th.allocs == 0 && te.allocs == 0;
-    std::printf("| %d | %d | %.0f / %.0f | %.0f / %.0f | %.2f | %.1e / %.1e | %.1e | %ld / %ld |\n",
+    ok = ok && th.residual < 1e-12 && te.residual < 1e-12 && th.allocs == 0;
+    std::printf("| %d | %d | %.0f / %.0f | %.0f / %.0f | %.2f | %.1e / %.1e | %.1e | %ld |\n",
                 s[0], s[1], th.median_ns, th.p99_ns, te.median_ns, te.p99_ns,
-                te.median_ns / th.median_ns, th.residual, te.residual, dx, th.allocs, te.allocs);
+                te.median_ns / th.median_ns, th.residual, te.residual, dx, th.allocs);
     j.push_back({{"n", s[0]}, {"m", s[1]}, {"hand_median_ns", th.median_ns},
                  {"hand_p99_ns", th.p99_ns}, {"eigen_median_ns", te.median_ns},
                  {"eigen_p99_ns", te.p99_ns}, {"hand_residual", th.residual},
-                 {"eigen_residual", te.residual}, {"max_dx", dx}, {"hand_allocs", th.allocs},
-                 {"eigen_allocs", te.allocs}});
+                 {"eigen_residual", te.residual}, {"max_dx", dx}, {"allocs", th.allocs}});
   }
   if (!out.empty()) std::ofstream(out) << j.dump(2) << "\n";
   if (!ok) {

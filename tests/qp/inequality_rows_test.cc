@@ -13,6 +13,8 @@
 #include <Eigen/Dense>
 #include <gtest/gtest.h>
 
+#include "qp/active_set_solver.h"
+#include "qp/certificate.h"
 #include "qp/lvi_solver.h"
 #include "qp/pc_solver.h"
 #include "qp/qp_solver.h"
@@ -167,6 +169,18 @@ void ExpectKktSigns(const QpProblem& qp, const Eigen::VectorXd& x, const Eigen::
   }
 }
 
+// A QP moving with t (b and the finite row limits), the controller's warm-started use.
+QpProblem MovingRowQp(const QpProblem& base, int t) {
+  QpProblem qp = base;
+  const double s = 0.05 * t;
+  for (int i = 0; i < base.n(); ++i) qp.b[i] += 2.0 * std::sin(s + i);
+  for (int k = 0; k < base.r(); ++k) {
+    if (std::isfinite(qp.a_lower[k])) qp.a_lower[k] += 0.1 * std::sin(2.0 * s + k);
+    if (std::isfinite(qp.a_upper[k])) qp.a_upper[k] += 0.1 * std::sin(2.0 * s + k);
+  }
+  return qp;
+}
+
 TEST(InequalityRowsTest, DiscreteMatchesEnumeratedReference) {
   std::mt19937 rng(101);
   int active_rows = 0, inactive_rows = 0, one_sided_active = 0, cases = 0;
@@ -206,13 +220,7 @@ TEST(InequalityRowsTest, WarmSequenceMatchesEnumeratedReference) {
   LviSolver dut(5, 2, 3, Exact());
   int changes = 0, prev_active = -1, ticks = 0;
   for (int t = 0; t < 80; ++t) {
-    QpProblem qp = base;
-    const double s = 0.05 * t;
-    for (int i = 0; i < 5; ++i) qp.b[i] += 2.0 * std::sin(s + i);
-    for (int k = 0; k < 3; ++k) {
-      if (std::isfinite(qp.a_lower[k])) qp.a_lower[k] += 0.1 * std::sin(2.0 * s + k);
-      if (std::isfinite(qp.a_upper[k])) qp.a_upper[k] += 0.1 * std::sin(2.0 * s + k);
-    }
+    const QpProblem qp = MovingRowQp(base, t);
     const Reference ref = Enumerate(qp);
     if (!ref.feasible) continue;
     ++ticks;
@@ -227,6 +235,92 @@ TEST(InequalityRowsTest, WarmSequenceMatchesEnumeratedReference) {
   }
   EXPECT_GE(ticks, 60);
   EXPECT_GE(changes, 2);  // the active rows changed along the sequence
+}
+
+// The warm moving sequence of WarmSequenceMatchesEnumeratedReference, for the controller's solver (ActiveSetSolver:
+// the rows' fast path certifies its answer itself, and that certificate is reused, not
+// recomputed): every tick's reported certificate must be the certificate of the answer it
+// returned, computed afresh here, and the answer the enumerated minimiser.
+TEST(InequalityRowsTest, ActiveSetSolverReportsTheCertificateOfItsAnswer) {
+  std::mt19937 rng(707);
+  const QpProblem base = RandomRowQp(rng, 5, 2, 3);
+  const Settings st = Exact();
+  ActiveSetSolver dut(5, 2, 3, st);
+  int ticks = 0, changes = 0, prev = -1;
+  for (int t = 0; t < 80; ++t) {
+    const QpProblem qp = MovingRowQp(base, t);
+    const Reference ref = Enumerate(qp);
+    if (!ref.feasible) continue;
+    ++ticks;
+    const Info& info = dut.Solve(qp);
+    const Certificate c = Certify(qp, dut.x(), dut.y(), dut.lambda(), st.tolerance, st.tolerance_rel);
+    ASSERT_TRUE(c.ok) << "tick " << t;
+    EXPECT_EQ(info.status, Status::kSolved) << "tick " << t;
+    EXPECT_EQ(info.certified, c.ok) << "tick " << t;
+    EXPECT_EQ(info.primal_residual, c.primal) << "tick " << t;
+    EXPECT_EQ(info.dual_residual, c.dual) << "tick " << t;
+    EXPECT_EQ(info.relative_residual, c.relative) << "tick " << t;
+    EXPECT_EQ(info.active_rows, c.active_rows) << "tick " << t;
+    double rv = 0.0;
+    for (int k = 0; k < qp.r(); ++k) {
+      const double ax = qp.A.row(k).dot(dut.x());
+      rv = std::max({rv, qp.a_lower[k] - ax, ax - qp.a_upper[k]});
+    }
+    EXPECT_NEAR(info.row_violation, rv, 1e-15) << "tick " << t;
+    EXPECT_LE((dut.x() - ref.x).cwiseAbs().maxCoeff(), 1e-7) << "tick " << t;
+    int pattern = 0;
+    for (int k = 0; k < 3; ++k) pattern = 3 * pattern + (dut.lambda()[k] > 0 ? 1 : (dut.lambda()[k] < 0 ? 2 : 0));
+    changes += prev >= 0 && pattern != prev;
+    prev = pattern;
+  }
+  EXPECT_GE(ticks, 60);
+  EXPECT_GE(changes, 2);  // both the fast path and the lifted solve (on a change) were used
+}
+
+// LviSolver::SolveAdmitted (no input check, no clock; ActiveSetSolver's entry) gives the
+// checked entry's answer bit for bit, with and without rows, and reports solve_us = 0.
+TEST(InequalityRowsTest, SolveAdmittedMatchesSolveBitForBit) {
+  std::mt19937 rng(909);
+  for (const int r : {0, 3}) {
+    const QpProblem base = RandomRowQp(rng, 5, 2, r);
+    LviSolver checked(5, 2, r, Exact()), admitted(5, 2, r, Exact());
+    for (int t = 0; t < 60; ++t) {
+      const QpProblem qp = MovingRowQp(base, t);
+      const Info a = checked.Solve(qp);
+      const Info b = admitted.SolveAdmitted(qp);
+      ASSERT_EQ(a.status, b.status) << "r " << r << " tick " << t;
+      EXPECT_EQ(b.solve_us, 0.0);
+      EXPECT_GT(a.solve_us, 0.0);
+      EXPECT_EQ(a.iterations, b.iterations);
+      for (int i = 0; i < 5; ++i) EXPECT_EQ(checked.x()[i], admitted.x()[i]) << "r " << r << " tick " << t;
+      for (int k = 0; k < 2; ++k) EXPECT_EQ(checked.y()[k], admitted.y()[k]);
+      for (int k = 0; k < r; ++k) EXPECT_EQ(checked.lambda()[k], admitted.lambda()[k]);
+    }
+  }
+}
+
+// One type, two roles (qp_problem.h): a QP's absent row limits are -+inf, its time
+// derivative's are 0 (a fixed limit does not move); everything else starts at zero in both.
+TEST(InequalityRowsTest, QpDataRolesDifferOnlyInTheRowLimits) {
+  const QpData qp(4, 2, 3), dqp = QpData::Derivative(4, 2, 3);
+  for (const QpData* q : {&qp, &dqp}) {
+    EXPECT_EQ(q->n(), 4);
+    EXPECT_EQ(q->m(), 2);
+    EXPECT_EQ(q->r(), 3);
+    EXPECT_EQ(q->W.norm() + q->b.norm() + q->J.norm() + q->d.norm() + q->A.norm(), 0.0);
+    EXPECT_EQ(q->xi_lower.norm() + q->xi_upper.norm(), 0.0);
+  }
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_EQ(qp.a_lower[k], -kInf);
+    EXPECT_EQ(qp.a_upper[k], kInf);
+    EXPECT_EQ(dqp.a_lower[k], 0.0);
+    EXPECT_EQ(dqp.a_upper[k], 0.0);
+  }
+  QpData re = qp;
+  re.ResizeDerivative(2, 1, 1);
+  EXPECT_EQ(re.a_lower[0], 0.0);
+  EXPECT_EQ(re.a_upper[0], 0.0);
+  EXPECT_EQ(re.n(), 2);
 }
 
 TEST(InequalityRowsTest, ProjectionMatchesEnumeratedReference) {
