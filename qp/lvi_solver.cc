@@ -296,18 +296,20 @@ const Info& LviSolver::SolveImpl(const QpProblem& qp, const QpData* dqp, bool ad
 }
 
 // The time cap counts this thread's CPU time (CLOCK_THREAD_CPUTIME_ID), not wall time, so
-// that a preempted solve does not trip it (and change the answer) on a loaded machine; it
-// starts at the first check (the loops check from their first repeated step; the clock is
-// read at every eighth check, ~0.5 us a read here), so normal ticks never read it.
+// that a preempted solve does not trip it (and change the answer) on a loaded machine. That
+// clock is a system call here (~0.5 us, more under load), so it is read only at every eighth
+// check, and first at the eighth, which is the cap's start: a solve with fewer than eight
+// checks (every normal tick, the infeasible ones included) never reads it; the cap then counts
+// from up to seven loop steps after the first check.
 bool LviSolver::TimeUp() {
   if (settings_.time_cap_us <= 0.0) return false;
-  const auto now_ns = []() { return static_cast<double>(clock::ThreadCpuNs()); };
+  if ((++time_checks_ & 7) != 0) return false;
+  const double now_ns = static_cast<double>(clock::ThreadCpuNs());
   if (cpu_start_ns_ < 0.0) {
-    cpu_start_ns_ = now_ns();
+    cpu_start_ns_ = now_ns;
     return false;
   }
-  if ((++time_checks_ & 7) != 0) return false;
-  if (now_ns() - cpu_start_ns_ <= 1e3 * settings_.time_cap_us) return false;
+  if (now_ns - cpu_start_ns_ <= 1e3 * settings_.time_cap_us) return false;
   info_.time_capped = true;
   return true;
 }

@@ -224,7 +224,7 @@ class LviSolver {
   bool have_warm_ = false;          // a previous solve exists (warm start)
   bool prev_infeasible_ = false;    // the previous solve was out of reach
   bool inverted_ = false;           // this QP has an inverted box (xi-_i > xi+_i)
-  double cpu_start_ns_ = -1.0;      // thread CPU time at the first cap check of this solve, ns
+  double cpu_start_ns_ = -1.0;      // thread CPU time at the cap's start (TimeUp) in this solve, ns
   int time_checks_ = 0;
 };
 
