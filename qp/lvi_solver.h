@@ -20,6 +20,7 @@
 
 #include <Eigen/Core>
 
+#include "qp/certificate.h"
 #include "qp/qp_problem.h"
 #include "qp/status.h"
 #include "qp/row_lift.h"
@@ -90,7 +91,12 @@ class LviSolver {
   // As Solve(qp), and in the discrete method also the exact sensitivity xdot of the
   // solution: the time derivative of the KKT system on the final active set, with
   // dqp holding dW/dt, db/dt, dJ/dt, dd/dt and dxi+-/dt (no numerical differentiation).
-  const Info& Solve(const QpProblem& qp, const QpDerivative& dqp);
+  const Info& Solve(const QpProblem& qp, const QpData& dqp);
+  // As Solve, for a QP (and dqp) that already passed InputGate and DerivativeOk (the caller
+  // is ActiveSetSolver, which checks them and times the call): no second input check, and
+  // Info::solve_us = 0 (no clock read). The same answer as Solve, bit for bit.
+  const Info& SolveAdmitted(const QpProblem& qp);
+  const Info& SolveAdmitted(const QpProblem& qp, const QpData& dqp);
   const Eigen::VectorXd& x() const;
   const Eigen::VectorXd& y() const;
   // dx/dt of the solution along the problem's motion (for velocity-level schemes,
@@ -98,6 +104,11 @@ class LviSolver {
   const Eigen::VectorXd& xdot() const;
   const Eigen::VectorXd& lambda() const { return lambda_; }  // r: the rows' multipliers
   const Info& info() const;
+  // The certificate (certificate.h) of the last answer on the QP it was given, with
+  // settings().tolerance / tolerance_rel, when this solve already ran it (the rows' fast path
+  // does, to accept its answer); nullptr otherwise. Lets ActiveSetSolver certify that answer
+  // without computing the same certificate twice.
+  const Certificate* certificate() const { return certificate_ok_ ? &certificate_ : nullptr; }
   void Reset();  // forget the warm start
   const Settings& settings() const { return settings_; }
   int n() const { return n_; }
@@ -105,9 +116,10 @@ class LviSolver {
   int r() const { return r_; }
 
  private:
-  const Info& SolveImpl(const QpProblem& qp, const QpDerivative* dqp);
-  const Info& SolveRows(const QpProblem& qp, const QpDerivative* dqp);  // r > 0
-  bool Validate(const QpProblem& qp);
+  // admitted: the input was checked by the caller (SolveAdmitted): no check, no timing.
+  const Info& SolveImpl(const QpProblem& qp, const QpData* dqp, bool admitted);
+  const Info& SolveRows(const QpProblem& qp, const QpData* dqp, bool admitted);  // r > 0
+  bool Validate(const QpProblem& qp, const QpData* dqp) const;  // sizes, finite (QpInputOk)
   void FillInvalid();
   bool TimeUp();
   // One discrete solve's progress across its phases (SolveDiscrete and its steps).
@@ -132,7 +144,7 @@ class LviSolver {
   bool KktFactor();     // reduced KKT on state_'s free set (rank-revealing); false if W_FF singular
   void KktBackSolve();  // with the factors: rhs_f_/rhs_m_ -> tvec_ (x free), rhs_m_ (y)
   bool KktSolve();      // factor + solve for the current bounds; fills xs_, ys_
-  bool KktSolveDerivative(const QpDerivative& dqp);  // fills xdot_
+  bool KktSolveDerivative(const QpData& dqp);  // fills xdot_
   bool Residual();      // of xs_/ys_ against target_; fills x_, y_, nu_, info_; true if accepted
   bool IdentifyActiveSet();              // from xs_, nu_; true if state_ changed
   void ProjectionStep();                 // one 94LVI step in the scaled space
@@ -153,11 +165,13 @@ class LviSolver {
   // sized in the constructor) from the previous solve's box set; accepted only if the inactive
   // rows hold and the active rows' multipliers have their sign (then it is the QP's KKT point),
   // else the lifted solve decides.
-  bool FastRows(const QpProblem& qp, double* solve_us);
+  bool FastRows(const QpProblem& qp);
   std::vector<std::unique_ptr<LviSolver>> reduced_;
   std::vector<QpProblem> reduced_qp_;
   std::vector<int> row_state_, row_of_;  // row_of_[e]: the row behind equality m + e
   int last_reduced_ = 0;
+  Certificate certificate_;      // FastRows' certificate of the answer it returned
+  bool certificate_ok_ = false;  // certificate_ belongs to this solve's answer
   // Everything a solve works in, sized once by Resize (the constructor); nothing in Solve
   // allocates. "Scaled" = the Jacobi-scaled space of ScaleProblem: x = D xs, D = diag(W)^-1/2,
   // rows of J D scaled to unit norm by R (JacobiScaling, qp_problem.h). Matrices are row-major
@@ -210,7 +224,7 @@ class LviSolver {
   bool have_warm_ = false;          // a previous solve exists (warm start)
   bool prev_infeasible_ = false;    // the previous solve was out of reach
   bool inverted_ = false;           // this QP has an inverted box (xi-_i > xi+_i)
-  double cpu_start_ns_ = -1.0;      // thread CPU time at the first cap check of this solve, ns
+  double cpu_start_ns_ = -1.0;      // thread CPU time at the cap's start (TimeUp) in this solve, ns
   int time_checks_ = 0;
 };
 

@@ -32,8 +32,9 @@ Solver::Solver(int n, int m, int r) : n_(n), m_(m), r_(r) {
 }
 
 void Solver::CertifyResult(const QpProblem& qp, double eps_abs, double eps_rel,
-                           double inaccurate_tolerance) {
-  const Certificate c = Certify(qp, result_.x, result_.y, result_.lambda, eps_abs, eps_rel);
+                           double inaccurate_tolerance, const Certificate* known) {
+  const Certificate c =
+      known != nullptr ? *known : Certify(qp, result_.x, result_.y, result_.lambda, eps_abs, eps_rel);
   info_.certified = c.ok;
   info_.primal_residual = c.primal;
   info_.dual_residual = c.dual;
@@ -42,7 +43,7 @@ void Solver::CertifyResult(const QpProblem& qp, double eps_abs, double eps_rel,
   info_.active_bounds = c.active_bounds;
   if (r_ > 0) {
     info_.active_rows = c.active_rows;
-    info_.row_violation = RowViolation(qp, result_.x);
+    if (known == nullptr) info_.row_violation = RowViolation(qp, result_.x);
   }
   const Status s = info_.status;
   if (s == Status::kInfeasible || s == Status::kInvalidInput || s == Status::kUnbounded) return;
@@ -84,7 +85,7 @@ void ProjectionSolver::Reset() {
   result_.xdot.setZero();
 }
 
-const Info& ProjectionSolver::SolveImpl(const QpProblem& qp, const QpDerivative* dqp) {
+const Info& ProjectionSolver::SolveImpl(const QpProblem& qp, const QpData* dqp) {
   const double t0 = NowUs();
   last_dit_ = 0;
   const QpProblem* q = gate_.Admit(qp);
@@ -108,7 +109,7 @@ const Info& ProjectionSolver::SolveImpl(const QpProblem& qp, const QpDerivative*
 }
 
 // xdot by the same iteration on the differentiated KKT system (pc_solver.h).
-void ProjectionSolver::Derivative(const QpProblem& qp, const QpDerivative& dqp) {
+void ProjectionSolver::Derivative(const QpProblem& qp, const QpData& dqp) {
   const Info* di = nullptr;
   if (r_ > 0) {
     di = &pc_.SolveDerivative(qp, dqp);
@@ -151,7 +152,7 @@ void NetworkSolver::Reset() {
   result_.xdot.setZero();
 }
 
-const Info& NetworkSolver::Solve(const QpProblem& qp, const QpDerivative& dqp) {
+const Info& NetworkSolver::Solve(const QpProblem& qp, const QpData& dqp) {
   (void)dqp;  // the network's own dx/dt is its xdot
   return Solve(qp);
 }
@@ -177,8 +178,33 @@ const Info& NetworkSolver::Solve(const QpProblem& qp) {
 
 // ---- MakeSolver ------------------------------------------------------------------------
 
-PcSettings MakePcSettings(const Settings& s);
-NetworkSettings MakeNetworkSettings(const Settings& s);
+namespace {
+
+// The per-method settings from the one Settings (the only place that maps them).
+PcSettings MakePcSettings(const Settings& s) {
+  PcSettings p;
+  p.tolerance = s.tolerance;
+  p.inaccurate_tolerance = s.inaccurate_tolerance;
+  p.max_iterations = s.max_iterations;
+  p.warm_start = s.warm_start;
+  p.scaling = s.scaling;
+  return p;
+}
+
+NetworkSettings MakeNetworkSettings(const Settings& s) {
+  NetworkSettings p;
+  p.gamma = s.gamma;
+  p.dt_s = s.network_dt_s;
+  p.min_substeps = s.network_substeps;
+  p.max_substeps = std::max(s.network_max_substeps, s.network_substeps);
+  p.tolerance = s.tolerance;
+  p.inaccurate_tolerance = s.inaccurate_tolerance;
+  p.settle_time_s = s.network_settle_time_s;
+  p.scaling = s.network_scaling;
+  return p;
+}
+
+}  // namespace
 
 std::unique_ptr<Solver> MakeSolver(int n, int m, int r, const Settings& s) {
   switch (s.method) {
