@@ -37,3 +37,9 @@ target_link_libraries(lvi_paths PRIVATE lvi_warnings)
 add_library(lvi_transport transport/udpm_bus.cc)
 target_include_directories(lvi_transport PUBLIC ${LVI_SOURCE_DIR})
 target_link_libraries(lvi_transport PUBLIC lvi_clock PRIVATE lvi_warnings)
+
+# lvi_loop_timing: the loop's hop breakdown from the messages' timing stamps
+# (transport/loop_timing.h). Pure: no clock, no socket; lvi_controller's and lvi_logger's summaries.
+add_library(lvi_loop_timing transport/loop_timing.cc)
+target_include_directories(lvi_loop_timing PUBLIC ${LVI_SOURCE_DIR})
+target_link_libraries(lvi_loop_timing PUBLIC lvi_stats PRIVATE lvi_warnings)

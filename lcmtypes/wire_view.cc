@@ -100,6 +100,12 @@ JointStateView ViewOf(const lvi::joint_state_t& m) noexcept {
   v.challenge = m.challenge;
   v.late_cycles = m.late_cycles;
   v.watchdog_trips = m.watchdog_trips;
+  v.step_done_mono_ns = m.step_done_mono_ns;
+  v.publish_mono_ns = m.publish_mono_ns;
+  v.prev_sent_mono_ns = m.prev_sent_mono_ns;
+  v.timed_command_seq = m.timed_command_seq;
+  v.command_receive_mono_ns = m.command_receive_mono_ns;
+  v.command_apply_mono_ns = m.command_apply_mono_ns;
   return v;
 }
 
@@ -136,6 +142,14 @@ ControlStatusView ViewOf(const lvi::control_status_t& m) noexcept {
   v.deadline_misses = m.deadline_misses;
   v.rejected_states = m.rejected_states;
   v.unauthenticated_states = m.unauthenticated_states;
+  v.state_step_done_mono_ns = m.state_step_done_mono_ns;
+  v.state_publish_mono_ns = m.state_publish_mono_ns;
+  v.state_arrival_mono_ns = m.state_arrival_mono_ns;
+  v.state_decoded_mono_ns = m.state_decoded_mono_ns;
+  v.tick_start_mono_ns = m.tick_start_mono_ns;
+  v.step_done_mono_ns = m.step_done_mono_ns;
+  v.command_signed_mono_ns = m.command_signed_mono_ns;
+  v.command_sent_mono_ns = m.command_sent_mono_ns;
   v.target_seq = m.target_seq;
   v.target_state = m.target_state;
   v.target_distance = m.target_distance;

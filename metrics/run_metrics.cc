@@ -9,6 +9,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "common/transport/loop_timing_json.h"
+
 namespace lvi::tools {
 namespace {
 
@@ -208,6 +210,7 @@ bool RunMetrics::OnState(const StateView& s, int64_t /*recv_utime*/) {
     watchdog_trips_run_ = 0;
     have_qd_ = false;
     last_state_seq_ = -1;
+    timer_.NewPlantRun();
   } else if (have_state_) {
     if (s.seq == last_state_seq_) {
       // Re-publication (lockstep timeout): same physics step, nothing new to check.
@@ -223,6 +226,8 @@ bool RunMetrics::OnState(const StateView& s, int64_t /*recv_utime*/) {
     first_state_utime_ = s.utime_us;
   }
   plant_run_ = s.plant_session_id;
+  timer_.OnPlantEcho(s.seq, s.publish_mono_ns, s.prev_sent_mono_ns, s.timed_command_seq,
+                     s.command_receive_mono_ns, s.command_apply_mono_ns);
   late_cycles_run_ = std::max(late_cycles_run_, s.late_cycles);
   watchdog_trips_run_ = std::max(watchdog_trips_run_, s.watchdog_trips);
   if (s.publish_wall_utime_us > newest_state_wall_) newest_state_wall_ = s.publish_wall_utime_us;
@@ -424,6 +429,16 @@ void RunMetrics::OnStatus(const StatusView& s, int64_t /*recv_utime*/) {
   }
   have_status_ = true;
 
+  transport::ChainStamps c;
+  c.state_step_done = s.state_step_done_mono_ns;
+  c.state_publish = s.state_publish_mono_ns;
+  c.arrival = s.state_arrival_mono_ns;
+  c.decoded = s.state_decoded_mono_ns;
+  c.tick_start = s.tick_start_mono_ns;
+  c.step_done = s.step_done_mono_ns;
+  c.command_signed = s.command_signed_mono_ns;
+  c.command_sent = s.command_sent_mono_ns;
+  timer_.OnTick(s.command_seq, c);
   compute_us_.Add(s.tick_us);
   solve_us_.Add(s.solve_us);
   iterations_.Add(static_cast<double>(s.iterations));
@@ -526,6 +541,7 @@ nlohmann::json RunMetrics::Summary(const RunInfo& info) const {
                     {"latency", PercentilesJson(latency_us_)},
                     {"compute", PercentilesJson(compute_us_)},
                     {"solve", PercentilesJson(solve_us_)}};
+  j["hops_us"] = transport::LoopTimingJson(timer_.Summarize());
   json counts = json::object();
   for (const auto& [k, v] : status_counts_) counts[k] = v;
   j["solver_status_counts"] = counts;

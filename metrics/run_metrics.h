@@ -21,6 +21,9 @@
 //   latency  = command.publish_wall_utime - state(command.state_seq).publish_wall_utime
 //              (state -> command on the wall clock; skipped if that state was not seen).
 //   compute  = control_status_t.tick_us;   solve = control_status_t.solve_us.
+//   hops_us  = the loop's hop breakdown (common/transport/loop_timing.h) from the statuses'
+//              CLOCK_MONOTONIC stamps and the states' echo of the plant's (the same figures as
+//              lvi_controller's summary "hops_us", seen from the bus).
 //   period jitter = |period - nominal|, nominal = 1e6 / rate_hz (or the median period
 //              when the rate is unknown).
 //
@@ -80,6 +83,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/stats/histogram.h"
+#include "common/transport/loop_timing.h"
 #include "lvi/message_views.h"
 
 namespace lvi::tools {
@@ -288,6 +292,8 @@ class RunMetrics {
   // against online_nominal_us_ (0: unknown at construction).
   stats::Histogram period_us_, latency_us_, compute_us_, solve_us_, iterations_, jitter_us_;
   double online_nominal_us_ = 0.0;
+  // The hop breakdown (summary "hops_us"): statuses' stamps paired with the states' echo.
+  transport::LoopTimer timer_;
 
   int64_t rejected_[3] = {0, 0, 0};
   int64_t rejected_reason_[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};

@@ -1,5 +1,6 @@
 #include "plant/plant_lcm.h"
 
+#include "common/clock/clock.h"
 #include "lvi/wire_publish.h"
 
 #include <cstdio>
@@ -35,6 +36,12 @@ void FillState(const RobotState& robot, const CommandFilter& filter, int64_t seq
   msg.challenge = filter.challenge();
   msg.late_cycles = robot.late_cycles;
   msg.watchdog_trips = filter.counters().watchdog_trips;
+  msg.step_done_mono_ns = robot.step_done_mono_ns;
+  msg.publish_mono_ns = 0;
+  msg.prev_sent_mono_ns = 0;
+  msg.timed_command_seq = -1;
+  msg.command_receive_mono_ns = 0;
+  msg.command_apply_mono_ns = 0;
 }
 
 PlantLcmAdapter::PlantLcmAdapter(lcm::LCM& lcm, int num_joints, CommandFilter& filter,
@@ -75,10 +82,17 @@ bool PlantLcmAdapter::LogDue() {
 }
 
 void PlantLcmAdapter::OnCommand(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
-  OnCommandBytes(rbuf->data, static_cast<int>(rbuf->data_size));
+  OnCommandBytes(rbuf->data, static_cast<int>(rbuf->data_size), clock::MonotonicNs());
 }
 
-void PlantLcmAdapter::OnCommandBytes(const void* data, int len) {
+void PlantLcmAdapter::MarkApplied(int64_t step_start_ns) {
+  if (newest_seq_ < 0 || newest_seq_ == timed_seq_) return;  // nothing new: the old one holds
+  timed_seq_ = newest_seq_;
+  timed_receive_ns_ = newest_receive_ns_;
+  timed_apply_ns_ = step_start_ns;
+}
+
+void PlantLcmAdapter::OnCommandBytes(const void* data, int len, int64_t arrival_ns) {
   // Never let anything escape (into LCM's C callback, or the loop).
   try {
     ++counters_.received;
@@ -125,6 +139,8 @@ void PlantLcmAdapter::OnCommandBytes(const void* data, int len) {
     }
     if (CommandFilter::IsHello(cmd)) return;  // an announcement: no torque, no answer
     fresh_ = true;
+    newest_seq_ = cmd.seq;
+    newest_receive_ns_ = arrival_ns;
     if (cmd.state_seq == current_state_seq_) {
       answered_ = true;
       ++counters_.answers;
@@ -138,9 +154,20 @@ int PlantLcmAdapter::PublishState(const RobotState& robot, int64_t seq, int32_t 
                                   int64_t wall_utime) {
   if (last_rejected_) flags |= lvi::joint_state_t::FLAG_COMMAND_REJECTED;
   FillState(robot, filter_, seq, flags, wall_utime, counters_.auth.dropped(), state_msg_);
-  if (lcm_ != nullptr) return wire::PublishSigned(*lcm_, auth_, state_channel_, state_msg_, state_buf_);
-  const int len = auth_.EncodeSigned(state_channel_, state_msg_, state_buf_);
-  return len < 0 ? -1 : bus_->Publish(state_channel_, state_buf_.data(), len);
+  state_msg_.prev_sent_mono_ns = prev_sent_ns_;
+  state_msg_.timed_command_seq = timed_seq_;
+  state_msg_.command_receive_mono_ns = timed_receive_ns_;
+  state_msg_.command_apply_mono_ns = timed_apply_ns_;
+  state_msg_.publish_mono_ns = clock::MonotonicNs();  // last: just before signing
+  int rc = -1;
+  if (lcm_ != nullptr) {
+    rc = wire::PublishSigned(*lcm_, auth_, state_channel_, state_msg_, state_buf_);
+  } else {
+    const int len = auth_.EncodeSigned(state_channel_, state_msg_, state_buf_);
+    rc = len < 0 ? -1 : bus_->Publish(state_channel_, state_buf_.data(), len);
+  }
+  prev_sent_ns_ = clock::MonotonicNs();
+  return rc;
 }
 
 }  // namespace lvi::plant

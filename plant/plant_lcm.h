@@ -2,8 +2,11 @@
 // LCM adapter of the plant: translates lvi::joint_command_t into CommandFilter offers and the
 // plant's state into lvi::joint_state_t. It is the robot side's one endpoint on the bus, for the
 // Bullet plant (plant/plant_loop.cc) and for any robot bridge (installed as lvictl::lvi_robot_side,
-// docs/HARDWARE.md): no Bullet, the robot's state comes in as a plant::RobotState. It never reads a clock: the loop tells it the time
-// (set_now) before it calls lcm.handle*(). It never throws through LCM's C callback.
+// docs/HARDWARE.md): no Bullet, the robot's state comes in as a plant::RobotState. The loop tells
+// it the time (set_now) before it calls lcm.handle*(); the only clock it reads itself is
+// CLOCK_MONOTONIC for the loop timing stamps (joint_state_t, "Loop timing stamps": a state's
+// publish and sent stamps, a command's receive stamp on the LCM library path), never for a
+// decision. It never throws through LCM's C callback.
 //
 // Every command message goes through the one checked reader, lvi::wire::CommandReader
 // (lvi/wire_view.h), then the filter:
@@ -39,7 +42,8 @@ namespace lvi::plant {
 // Fills msg from the robot's measured state and the filter's state. `seq` is the state's sequence
 // number, flags the FLAG_* bits, wall_utime the publication time (CLOCK_REALTIME, us). Resizes
 // msg's arrays to the robot's joint count (no allocation once they have that size).
-// unauthenticated: messages dropped by the MAC check so far.
+// unauthenticated: messages dropped by the MAC check so far. Timing stamps: step_done_mono_ns
+// from robot, the others "not taken" (0; timed_command_seq -1): PublishState sets them.
 void FillState(const RobotState& robot, const CommandFilter& filter, int64_t seq,
                int32_t flags, int64_t wall_utime, int64_t unauthenticated,
                lvi::joint_state_t& msg);
@@ -88,11 +92,21 @@ class PlantLcmAdapter {
   }
 
   // Publishes the state with the given seq and flags (adds FLAG_COMMAND_REJECTED when the last
-  // offered command was rejected). Returns LCM's publish status (0 = ok).
+  // offered command was rejected). Returns LCM's publish status (0 = ok). Timing stamps: the
+  // robot's step_done_mono_ns; publish_mono_ns read just before signing; prev_sent_mono_ns, the
+  // return of the previous state's send; the stamps of the command MarkApplied last recorded.
   int PublishState(const RobotState& robot, int64_t seq, int32_t flags, int64_t wall_utime);
 
-  // One message of the command channel: the checks above, then the filter. Never throws.
-  void OnCommandBytes(const void* data, int len);
+  // One message of the command channel: the checks above, then the filter. arrival_ns: when it
+  // was read (CLOCK_MONOTONIC ns; 0 = not known: the command's receive stamp is then 0).
+  // Never throws.
+  void OnCommandBytes(const void* data, int len, int64_t arrival_ns = 0);
+
+  // The step that begins at step_start_ns (CLOCK_MONOTONIC ns) applies the newest accepted
+  // command: when it is one not marked before, its seq, receive stamp and step_start_ns become
+  // the timed command of every later state (joint_state_t.timed_command_seq ...). Call it only
+  // for a step that uses the filter's torque (not SafeStop's).
+  void MarkApplied(int64_t step_start_ns);
 
   const AdapterCounters& counters() const { return counters_; }
   const lvi::joint_state_t& last_state() const { return state_msg_; }
@@ -119,6 +133,10 @@ class PlantLcmAdapter {
   bool fresh_ = false;
   bool last_rejected_ = false;
   bool challenge_changed_ = false;
+  // Loop timing stamps: the newest accepted command (seq, read at), the one last applied.
+  int64_t newest_seq_ = -1, newest_receive_ns_ = 0;
+  int64_t timed_seq_ = -1, timed_receive_ns_ = 0, timed_apply_ns_ = 0;
+  int64_t prev_sent_ns_ = 0;
   wire::CommandReader reader_;
   lvi::joint_state_t state_msg_{};
   AdapterCounters counters_;

@@ -46,11 +46,13 @@ void Account(const StepInfo& info, LoopCounters& c) {
   if (info.at_position_limit) ++c.limit_steps;
 }
 
+// step_done_ns: when the step that produced the state returned (0: the start state, no step).
 void Publish(PlantLcmAdapter& adapter, const BulletPlant& plant, int64_t seq, int32_t flags,
-             LoopCounters& c) {
+             int64_t step_done_ns, LoopCounters& c) {
   ++c.published;
   RobotState robot = StateOf(plant);
   robot.late_cycles = c.late_cycles;
+  robot.step_done_mono_ns = step_done_ns;
   if (adapter.PublishState(robot, seq, flags, clock::WallUs()) != 0) ++c.publish_errors;
 }
 
@@ -59,7 +61,7 @@ void Publish(PlantLcmAdapter& adapter, const BulletPlant& plant, int64_t seq, in
 namespace {
 
 // The loop on any transport: pump(until_ns) handles at most one message (waiting until the
-// absolute CLOCK_MONOTONIC time until_ns) and returns > 0 when it handled one.
+// absolute CLOCK_MONOTONIC time until_ns) and returns how it ended (transport::RxResult).
 template <class Pump>
 LoopCounters RunLoop(PlantLcmAdapter& adapter, Pump&& pump, BulletPlant& plant,
                      const model::Model& model, CommandFilter& filter,
@@ -73,7 +75,8 @@ LoopCounters RunLoop(PlantLcmAdapter& adapter, Pump&& pump, BulletPlant& plant,
   if (settings.mode == LoopMode::kLockstep) {
     adapter.set_current_state_seq(seq);
     adapter.set_now(MonoNow());
-    Publish(adapter, plant, seq, flags, c);
+    int64_t step_done_ns = 0;
+    Publish(adapter, plant, seq, flags, step_done_ns, c);
     double t_pub = MonoNow();
     while (!Done(settings, plant, stop)) {
       const double now = MonoNow();
@@ -81,7 +84,7 @@ LoopCounters RunLoop(PlantLcmAdapter& adapter, Pump&& pump, BulletPlant& plant,
       if (!adapter.answered()) {
         const double remaining = settings.republish_timeout - (now - t_pub);
         if (remaining <= 0.0 || adapter.TakeChallengeChanged()) {
-          Publish(adapter, plant, seq, flags | lvi::joint_state_t::FLAG_REPUBLISHED, c);
+          Publish(adapter, plant, seq, flags | lvi::joint_state_t::FLAG_REPUBLISHED, step_done_ns, c);
           ++c.republished;
           t_pub = MonoNow();
           continue;
@@ -90,18 +93,20 @@ LoopCounters RunLoop(PlantLcmAdapter& adapter, Pump&& pump, BulletPlant& plant,
         pump(clock::MonotonicNs() + int64_t{1000000} * std::min(ms, 100));  // `stop` seen promptly
         continue;
       }
+      adapter.MarkApplied(clock::MonotonicNs());
       const StepInfo& info = plant.Step(filter.tau());
+      step_done_ns = clock::MonotonicNs();
       Account(info, c);
       flags = StepFlags(info);
       ++seq;
       adapter.set_current_state_seq(seq);
-      Publish(adapter, plant, seq, flags, c);
+      Publish(adapter, plant, seq, flags, step_done_ns, c);
       t_pub = MonoNow();
     }
   } else {
     const double period = plant.settings().dt;
     adapter.set_now(MonoNow());
-    Publish(adapter, plant, seq, flags, c);
+    Publish(adapter, plant, seq, flags, 0, c);
     double next = MonoNow() + period;
     while (!Done(settings, plant, stop)) {
       clock::SleepUntilNs(static_cast<int64_t>(next * 1e9),
@@ -112,8 +117,11 @@ LoopCounters RunLoop(PlantLcmAdapter& adapter, Pump&& pump, BulletPlant& plant,
       // returns 2 after a run of other traffic), for at most half a period, then step on time.
       const double drain_until = now + 0.5 * period;
       for (int k = 0; k < settings.max_messages_per_step; ++k) {
-        const int r = pump(0);
-        if (r <= 0 || (r == 2 && MonoNow() > drain_until)) break;
+        const transport::RxResult r = pump(0);
+        if (r != transport::RxResult::kMessage &&
+            (r != transport::RxResult::kBudgetSpent || MonoNow() > drain_until)) {
+          break;
+        }
       }
       const Mode mode = filter.Update(now);
       const Eigen::VectorXd* tau = &filter.tau();
@@ -126,12 +134,14 @@ LoopCounters RunLoop(PlantLcmAdapter& adapter, Pump&& pump, BulletPlant& plant,
       }
       if (filter.active_session() != 0 && !adapter.fresh()) ++c.missing_commands;
       adapter.ClearFresh();
+      if (tau == &filter.tau()) adapter.MarkApplied(clock::MonotonicNs());
       const StepInfo& info = plant.Step(*tau);
+      const int64_t step_done_ns = clock::MonotonicNs();
       Account(info, c);
       flags = StepFlags(info);
       if (standstill) flags |= lvi::joint_state_t::FLAG_STANDSTILL;
       ++seq;
-      Publish(adapter, plant, seq, flags, c);
+      Publish(adapter, plant, seq, flags, step_done_ns, c);  // first, before any bookkeeping
       next += period;
       const double after = MonoNow();
       if (after > next) {
@@ -161,7 +171,8 @@ LoopCounters RunPlantLoop(lcm::LCM& lcm, BulletPlant& plant, const model::Model&
                           settings.command_channel, settings.log_interval);
   auto pump = [&lcm](int64_t until_ns) {
     const int64_t left = until_ns - clock::MonotonicNs();
-    return lcm.handleTimeout(left > 0 ? static_cast<int>((left + 999999) / 1000000) : 0);
+    const int h = lcm.handleTimeout(left > 0 ? static_cast<int>((left + 999999) / 1000000) : 0);
+    return h > 0 ? transport::RxResult::kMessage : h == 0 ? transport::RxResult::kNothing : transport::RxResult::kError;
   };
   return RunLoop(adapter, pump, plant, model, filter, settings, stop);
 }
@@ -173,8 +184,8 @@ LoopCounters RunPlantLoop(transport::UdpmBus& bus, BulletPlant& plant, const mod
                           settings.command_channel, settings.log_interval);
   auto pump = [&](int64_t until_ns) {
     transport::Message m;
-    const int r = bus.Receive(until_ns, &stop, m);
-    if (r == 1) adapter.OnCommandBytes(m.data, m.len);
+    const transport::RxResult r = bus.Receive(until_ns, &stop, m);
+    if (r == transport::RxResult::kMessage) adapter.OnCommandBytes(m.data, m.len, m.arrival_ns);
     return r;
   };
   LoopCounters c = RunLoop(adapter, pump, plant, model, filter, settings, stop);

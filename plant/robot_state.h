@@ -20,6 +20,9 @@ struct RobotState {
   // Real time: the robot loop's periods skipped because a deadline had passed, since it started
   // (joint_state_t.late_cycles; 0 when the robot side does not count them).
   int64_t late_cycles = 0;
+  // CLOCK_MONOTONIC ns when the step (or the robot's measurement) that produced this state was
+  // done (joint_state_t.step_done_mono_ns; 0 = not taken): the first stamp of the loop timing.
+  int64_t step_done_mono_ns = 0;
 };
 
 }  // namespace lvi::plant

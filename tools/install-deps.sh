@@ -46,6 +46,7 @@ TEST_PACKAGES=(
   libssl-dev
   # tests and benchmarks
   libgtest-dev googletest libbenchmark-dev
+  rt-tests  # cyclictest: the machine's floor beside the loop (bench/loop/loop_vs_cyclictest.sh)
   # lcm-spy and the Java types jar
   default-jdk-headless liblcm-java libjchart2d-java
   xvfb xauth  # headless lcm-spy check (tests/tools/spy_test.sh)

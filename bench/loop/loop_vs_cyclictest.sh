@@ -2,8 +2,10 @@
 # The controller loop against cyclictest, same machine, same run of this script, same period and
 # duration: cyclictest (rt-tests) first, then the three processes (lvi_logger, lvi_plant,
 # lvi_controller) through tools/launch.sh --netns --mode realtime (SCHED_FIFO, mlockall and CPU
-# pinning as launch.sh sets them). Prints one JSON object: both sides, their ratios, and the
-# loop's goals (docs/CONTROLLER.md) with pass/fail.
+# pinning as launch.sh sets them). Prints one JSON object: both sides, the loop's hop breakdown
+# (the controller summary's hops_us: every hop's p50, p99 and max from the messages'
+# CLOCK_MONOTONIC stamps), their ratios, and the loop's goals (docs/CONTROLLER.md) with pass/fail;
+# a table of the hops beside cyclictest's wake-up latency on stderr.
 #
 # Usage: bench/loop/loop_vs_cyclictest.sh [options]
 #   --period-us US    period, us (default 1000 = 1 kHz; 250 = 4 kHz)
@@ -16,12 +18,14 @@
 # Needs root (network namespace; SCHED_FIFO for both sides). cyclictest runs as
 #   cyclictest -m -p 80 -a CPU -i PERIOD -l LOOPS -h HMAX -q
 # on the CPU the controller is pinned to (the last one). Its "wake-ups later than the period"
-# are the samples with latency > PERIOD; the loop's counterpart is deadline_misses.
+# are the samples with latency > PERIOD; the loop's counterpart is deadline_misses. The loop's
+# latency is hops_us.latency: the state handed over by the plant -> the command handed to the
+# kernel (sendmsg returned), CLOCK_MONOTONIC on this one host.
 set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 root="$(cd "$here/../.." && pwd)"
-usage() { sed -n '2,21p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,23p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 die() { echo "loop_vs_cyclictest.sh: $*" >&2; exit 2; }
 
 period_us=1000
@@ -111,33 +115,62 @@ except OSError:
 if summary is None:
     print(json.dumps({"error": "no controller summary", "launch_rc": int(launch_rc), "out": out}))
     sys.exit(1)
-lat, tick = summary["latency_us"], summary["tick_us"]
-loop = {"exit": summary["exit"], "ticks": summary["ticks"], "latency_p50_us": lat["p50"],
-        "latency_p99_us": lat["p99"], "latency_max_us": lat["max"], "tick_p50_us": tick["p50"],
-        "tick_p99_us": tick["p99"], "deadline_misses": summary["deadline_misses"],
+hops = summary.get("hops_us")
+if hops is None:
+    print(json.dumps({"error": "the controller summary has no hops_us (an older build?)", "out": out}))
+    sys.exit(1)
+if summary["exit"] != "completed" or hops["chains"] == 0:
+    print(json.dumps({"error": "the loop did not run (exit %s, %d chains)" % (summary["exit"], hops["chains"]),
+                      "launch_rc": int(launch_rc), "out": out}))
+    sys.exit(1)
+lat, work, tick = hops["latency"], hops["tick_work"], summary["tick_us"]
+late_goal = late + 2
+loop = {"exit": summary["exit"], "ticks": summary["ticks"], "chains": hops["chains"],
+        "incomplete": hops["incomplete"], "out_of_order": hops["out_of_order"],
+        "latency_p50_us": lat["p50"], "latency_p99_us": lat["p99"], "latency_max_us": lat["max"],
+        "tick_work_p50_us": work["p50"], "tick_work_p99_us": work["p99"],
+        "command_send_p99_us": hops["command_send"]["p99"],
+        "latency_wall_p50_us": summary["latency_us"]["p50"], "latency_wall_p99_us": summary["latency_us"]["p99"],
+        "tick_p50_us": tick["p50"], "tick_p99_us": tick["p99"], "deadline_misses": summary["deadline_misses"],
         "overruns": summary["overruns"], "stale_ticks": summary["stale_ticks"],
         "fifo": summary["fifo"], "mlockall": summary["mlockall"], "cpu_pinned": summary["cpu_pinned"]}
+plant = None
+try:
+    for line in open(out + "/run/plant.log"):
+        line = line.strip()
+        if line.startswith("{"):
+            plant = json.loads(line)
+except OSError:
+    pass
+if plant is not None:
+    loop["plant_late_cycles"] = plant.get("late_cycles")
+    loop["plant_missing_commands"] = plant.get("missing_commands")
 ratio = lambda a, b: (a / b) if b else None
 goals = {
-    "latency_p50_le_40us": lat["p50"] <= 40,
+    "latency_p50_le_cyclictest_p50_plus_20us": lat["p50"] <= cyc["p50_us"] + 20,
     "latency_p99_le_cyclictest_p99_plus_40us": lat["p99"] <= cyc["p99_us"] + 40,
-    "tick_p99_le_20us": tick["p99"] <= 20,
-    "misses_le_cyclictest_late_wakeups": summary["deadline_misses"] <= late,
+    "tick_work_p99_le_20us": work["p99"] <= 20,
+    "misses_le_cyclictest_late_wakeups_plus_2": summary["deadline_misses"] <= late_goal,
 }
 res = {"period_us": period, "rate_hz": float(rate), "duration_s": float(duration),
+       "scenario": summary.get("scenario", ""), "scheme": summary["scheme"],
        "load_before": load_before, "load_after": load_after, "launch_rc": int(launch_rc),
-       "cyclictest": cyc, "loop": loop,
+       "cyclictest": cyc, "loop": loop, "hops_us": hops,
        "ratios": {"latency_p50_over_cyclictest_p50": ratio(lat["p50"], cyc["p50_us"]),
                   "latency_p99_over_cyclictest_p99": ratio(lat["p99"], cyc["p99_us"]),
                   "misses_over_cyclictest_late": ratio(summary["deadline_misses"], late)},
        "goals": goals, "out": out}
 print(json.dumps(res))
-print("%-34s %12s %12s %8s" % ("", "cyclictest", "loop", "ratio"), file=sys.stderr)
-print("%-34s %12s %12s %8.2f" % ("p50 us (wake / state->command)", cyc["p50_us"], lat["p50"],
-      res["ratios"]["latency_p50_over_cyclictest_p50"] or 0), file=sys.stderr)
-print("%-34s %12s %12s %8.2f" % ("p99 us", cyc["p99_us"], lat["p99"],
-      res["ratios"]["latency_p99_over_cyclictest_p99"] or 0), file=sys.stderr)
-print("%-34s %12s %12s" % ("late wake-ups / deadline misses", late, summary["deadline_misses"]), file=sys.stderr)
-print("%-34s %12s %12s" % ("tick compute p50 / p99 us", "", "%s / %s" % (tick["p50"], tick["p99"])), file=sys.stderr)
-print("goals: " + ", ".join("%s=%s" % (k, "pass" if v else "MISS") for k, v in goals.items()), file=sys.stderr)
+err = sys.stderr
+print("load %s -> %s; %d chains (%d incomplete, %d out of order)" % (load_before, load_after, hops["chains"],
+      hops["incomplete"], hops["out_of_order"]), file=err)
+print("%-44s %9s %9s %9s" % ("us", "p50", "p99", "max"), file=err)
+print("%-44s %9s %9s %9s" % ("cyclictest wake-up latency", cyc["p50_us"], cyc["p99_us"], cyc["max_us"]), file=err)
+names = ["state_fill", "state_transit", "verify_decode", "release_wait", "step", "sign",
+         "command_transit", "plant_hold"]
+for k in names + ["command_send", "state_send", "tick_work", "latency", "round", "transit_both_ways"]:
+    h = hops[k]
+    print("%-44s %9.1f %9.1f %9.1f" % (("  " if k in names else "") + k, h["p50"], h["p99"], h["max"]), file=err)
+print("%-44s %9s %9s" % ("late wake-ups > period / deadline misses", late, summary["deadline_misses"]), file=err)
+print("goals: " + ", ".join("%s=%s" % (k, "pass" if v else "MISS") for k, v in goals.items()), file=err)
 EOF

@@ -283,10 +283,20 @@ int UdpmBus::Classify(size_t n, int flags, Message& out) {
   return 1;
 }
 
-int UdpmBus::Receive(int64_t until_ns, const std::atomic<bool>* stop, Message& out) {
+const char* ToString(RxResult r) {
+  switch (r) {
+    case RxResult::kError: return "error";
+    case RxResult::kNothing: return "nothing";
+    case RxResult::kMessage: return "message";
+    case RxResult::kBudgetSpent: return "budget_spent";
+  }
+  return "unknown";
+}
+
+RxResult UdpmBus::Receive(int64_t until_ns, const std::atomic<bool>* stop, Message& out) {
   int skipped = 0;
   for (;;) {
-    if (stop != nullptr && stop->load(std::memory_order_relaxed)) return 0;
+    if (stop != nullptr && stop->load(std::memory_order_relaxed)) return RxResult::kNothing;
     iovec iov{rx_.data(), rx_.size()};
     msghdr m{};
     m.msg_iov = &iov;
@@ -294,22 +304,22 @@ int UdpmBus::Receive(int64_t until_ns, const std::atomic<bool>* stop, Message& o
     const ssize_t n = recvmsg(fd_, &m, MSG_DONTWAIT);
     if (n >= 0) {
       ++rx_counters_.datagrams;
-      if (Classify(static_cast<size_t>(n), m.msg_flags, out) == 1) return 1;
+      if (Classify(static_cast<size_t>(n), m.msg_flags, out) == 1) return RxResult::kMessage;
       // Not ours: the deadline still holds (a flood cannot keep the caller here).
-      if (++skipped >= kSkipBudget && clock::MonotonicNs() >= until_ns) return 2;  // more may wait
+      if (++skipped >= kSkipBudget && clock::MonotonicNs() >= until_ns) return RxResult::kBudgetSpent;
       continue;
     }
-    if (errno == EINTR) return 0;
-    if (errno != EAGAIN && errno != EWOULDBLOCK) return -1;
+    if (errno == EINTR) return RxResult::kNothing;
+    if (errno != EAGAIN && errno != EWOULDBLOCK) return RxResult::kError;
     const int64_t left = until_ns - clock::MonotonicNs();
-    if (left <= 0) return 0;
+    if (left <= 0) return RxResult::kNothing;
     pollfd pfd{};
     pfd.fd = fd_;
     pfd.events = POLLIN;
     const timespec ts = clock::ToTimespec(left);
     const int r = ppoll(&pfd, 1, &ts, nullptr);
-    if (r < 0) return errno == EINTR ? 0 : -1;
-    if (r == 0) return 0;
+    if (r < 0) return errno == EINTR ? RxResult::kNothing : RxResult::kError;
+    if (r == 0) return RxResult::kNothing;
   }
 }
 

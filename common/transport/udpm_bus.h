@@ -70,6 +70,16 @@ struct RxCounters {
   int64_t malformed = 0;      // too short, unknown magic, channel name without NUL or too long
 };
 
+// How a Receive call ended (UdpmBus::Receive, and every control::NodeTransport::Receive).
+enum class RxResult : int {
+  kError = -1,       // a socket or transport error
+  kNothing = 0,      // the deadline passed, the stop flag was raised or a signal came: nothing
+  kMessage = 1,      // a message on a subscribed channel was delivered
+  kBudgetSpent = 2,  // stopped past the deadline after kSkipBudget datagrams not for us: more may
+                     // be queued, so a caller draining the socket calls again
+};
+const char* ToString(RxResult r);  // "error", "nothing", "message", "budget_spent"
+
 // One delivered message: valid until the next Receive.
 struct Message {
   int channel = -1;              // index into the subscribed list (-1 when subscribed to all)
@@ -112,16 +122,17 @@ class UdpmBus {
   // datagram, send error).
   int Publish(const std::string& channel, const uint8_t* data, int len);
 
-  // Reads until a message on a subscribed channel arrives (returns 1, `out` set), the absolute
-  // CLOCK_MONOTONIC time until_ns passes or *stop becomes true (returns 0; both are checked
-  // between any two datagrams, so a flood of other traffic cannot hold the caller past its
-  // deadline), a signal interrupts the wait (0), or a socket error (-1). until_ns <= now: only
-  // what is already queued. Returns 2 when it stopped past the deadline after kSkipBudget
-  // datagrams not for us: more may be queued, so a caller draining the socket (until_ns = 0)
-  // calls again within its own time budget instead of leaving its messages behind a flood (a
-  // plant that stopped at the budget fell ever further behind 20 replayed states per ms: its
-  // commands arrived steps late). Never throws.
-  int Receive(int64_t until_ns, const std::atomic<bool>* stop, Message& out);
+  // Reads until a message on a subscribed channel arrives (kMessage, `out` set, out.arrival_ns
+  // taken right after the datagram was read), the absolute CLOCK_MONOTONIC time until_ns passes
+  // or *stop becomes true (kNothing; both are checked between any two datagrams, so a flood of
+  // other traffic cannot hold the caller past its deadline), a signal interrupts the wait
+  // (kNothing), or a socket error (kError). until_ns <= now: only what is already queued.
+  // kBudgetSpent when it stopped past the deadline after kSkipBudget datagrams not for us: more
+  // may be queued, so a caller draining the socket (until_ns = 0) calls again within its own
+  // time budget instead of leaving its messages behind a flood (a plant that stopped at the
+  // budget fell ever further behind 20 replayed states per ms: its commands arrived steps late).
+  // Never throws.
+  RxResult Receive(int64_t until_ns, const std::atomic<bool>* stop, Message& out);
 
   int fd() const { return fd_; }  // the receive socket
   const RxCounters& counters() const { return rx_counters_; }

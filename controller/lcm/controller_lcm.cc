@@ -97,6 +97,12 @@ StateCheck StateDecoder::Decode(const wire::JointStateView& v, JointState& out,
   meta.active_session_id = v.active_session_id;
   meta.plant_session_id = v.plant_session_id;
   meta.challenge = v.challenge;
+  meta.step_done_mono_ns = v.step_done_mono_ns;
+  meta.publish_mono_ns = v.publish_mono_ns;
+  meta.prev_sent_mono_ns = v.prev_sent_mono_ns;
+  meta.timed_command_seq = v.timed_command_seq;
+  meta.command_receive_mono_ns = v.command_receive_mono_ns;
+  meta.command_apply_mono_ns = v.command_apply_mono_ns;
   plant_session_ = v.plant_session_id;
   last_seq_ = v.seq;
   return result;
@@ -142,6 +148,15 @@ void ToLcm(const Command& command, const CommandEnvelope& env, lvi::control_stat
   msg.plant_missing_events = env.plant_missing_events;
   msg.rejected_states = env.rejected_states;
   msg.unauthenticated_states = env.unauthenticated_states;
+  const TickStamps& t = env.stamps;
+  msg.state_step_done_mono_ns = t.state_step_done;
+  msg.state_publish_mono_ns = t.state_publish;
+  msg.state_arrival_mono_ns = t.arrival;
+  msg.state_decoded_mono_ns = t.decoded;
+  msg.tick_start_mono_ns = t.tick_start;
+  msg.step_done_mono_ns = t.step_done;
+  msg.command_signed_mono_ns = t.command_signed;
+  msg.command_sent_mono_ns = t.command_sent;
   msg.target_seq = command.status.target_seq;
   msg.target_state = static_cast<int8_t>(command.status.target_state);
   msg.target_distance = command.status.target_distance;

@@ -56,6 +56,13 @@ struct StateMeta {
   int64_t active_session_id = 0;
   int64_t plant_session_id = 0;
   int64_t challenge = 0;
+  // The state's loop timing stamps (joint_state_t, CLOCK_MONOTONIC ns of the plant's host).
+  int64_t step_done_mono_ns = 0;
+  int64_t publish_mono_ns = 0;
+  int64_t prev_sent_mono_ns = 0;
+  int64_t timed_command_seq = -1;
+  int64_t command_receive_mono_ns = 0;
+  int64_t command_apply_mono_ns = 0;
 };
 
 struct StateDecoderCounters {
@@ -100,6 +107,14 @@ class StateDecoder {
   StateDecoderCounters counters_;
 };
 
+// One tick's loop timing stamps (control_status_t, "Loop timing stamps"), CLOCK_MONOTONIC ns;
+// 0 = not taken. The first two are the answered state's (the plant's clock), echoed.
+struct TickStamps {
+  int64_t state_step_done = 0, state_publish = 0;
+  int64_t arrival = 0, decoded = 0, tick_start = 0, step_done = 0;
+  int64_t command_signed = 0, command_sent = 0;
+};
+
 // Per-message fields that come from the loop, not the core.
 struct CommandEnvelope {
   int64_t utime = 0;               // task time of the command, us
@@ -112,6 +127,7 @@ struct CommandEnvelope {
   int64_t rejected_states = 0;
   int64_t unauthenticated_states = 0;
   int64_t plant_missing_events = 0;  // the loop's count (control_status_t.plant_missing_events)
+  TickStamps stamps;                 // status only
 };
 
 // Fill messages from the core's command. Resizes the message arrays to n (no allocation

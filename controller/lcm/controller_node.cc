@@ -95,10 +95,22 @@ ControllerNode::ControllerNode(Controller& controller, const NodeOptions& option
   status_buf_.resize(static_cast<size_t>(status_msg_.getEncodedSize()) + 2 * 64);
 }
 
-void ControllerNode::Send(const std::string& channel, const lvi::joint_command_t& m, Publisher* out) noexcept {
+StateEvent ControllerNode::OnBytes(const void* data, int len, int64_t arrival_ns) noexcept {
+  const StateEvent e = rx_.OnBytes(data, len);
+  if (e == StateEvent::kNew && o_.measure_timing) {
+    newest_arrival_ns_ = arrival_ns;
+    newest_decoded_ns_ = lvi::clock::MonotonicNs();
+  }
+  return e;
+}
+
+void ControllerNode::Send(const std::string& channel, const lvi::joint_command_t& m, Publisher* out,
+                          int64_t* signed_ns, int64_t* sent_ns) noexcept {
   if (out == nullptr) return;
-  const int len = o_.auth.EncodeSigned(channel, m, cmd_buf_);
+  const int len = o_.auth.EncodeSigned(channel, m, cmd_buf_);  // signed in place: sent from here
+  if (signed_ns != nullptr) *signed_ns = lvi::clock::MonotonicNs();
   if (len < 0 || out->Publish(channel, cmd_buf_.data(), len) != 0) ++counters_.publish_errors;
+  if (sent_ns != nullptr) *sent_ns = lvi::clock::MonotonicNs();
 }
 
 void ControllerNode::Send(const std::string& channel, const lvi::control_status_t& m, Publisher* out) noexcept {
@@ -109,6 +121,17 @@ void ControllerNode::Send(const std::string& channel, const lvi::control_status_
 
 const Command& ControllerNode::Tick(double t, int64_t t_in_ns, int64_t deadline_misses, Publisher* out) noexcept {
   const Command& c = controller_.Step(rx_.state(), t);
+  TickStamps& st = env_.stamps;
+  st = TickStamps{};
+  const bool timed = o_.measure_timing;
+  if (timed) {
+    st.step_done = lvi::clock::MonotonicNs();
+    st.state_step_done = rx_.meta().step_done_mono_ns;
+    st.state_publish = rx_.meta().publish_mono_ns;
+    st.arrival = newest_arrival_ns_;
+    st.decoded = newest_decoded_ns_;
+    st.tick_start = t_in_ns;
+  }
   env_.utime = static_cast<int64_t>(std::llround(t * 1e6));
   env_.seq = next_seq_++;
   env_.deadline_misses = deadline_misses;
@@ -117,7 +140,8 @@ const Command& ControllerNode::Tick(double t, int64_t t_in_ns, int64_t deadline_
   env_.plant_session_id = rx_.meta().plant_session_id;
   env_.publish_wall_utime = o_.measure_timing ? lvi::clock::WallUs() : 0;
   ToLcm(c, env_, cmd_msg_);
-  Send(o_.command_channel, cmd_msg_, out);  // the command first: nothing else delays it
+  // The command first: nothing else delays it.
+  Send(o_.command_channel, cmd_msg_, out, timed ? &st.command_signed : nullptr, timed ? &st.command_sent : nullptr);
   env_.tick_us = o_.measure_timing ? 1e-3 * static_cast<double>(lvi::clock::MonotonicNs() - t_in_ns) : 0.0;
   ToLcm(c, env_, status_msg_);
   if (!o_.measure_timing) status_msg_.solve_us = 0.0;

@@ -159,7 +159,10 @@ class ControllerNode {
   ControllerNode(const ControllerNode&) = delete;
   ControllerNode& operator=(const ControllerNode&) = delete;
 
-  StateEvent OnBytes(const void* data, int len) noexcept { return rx_.OnBytes(data, len); }
+  // arrival_ns: when the bytes were read (CLOCK_MONOTONIC ns, 0 = not known). For a kNew state
+  // (and options.measure_timing) the node keeps it and the time the checks passed as the next
+  // tick's arrival and decoded stamps (control_status_t, "Loop timing stamps").
+  StateEvent OnBytes(const void* data, int len, int64_t arrival_ns = 0) noexcept;
   StateEvent OnMessage(const lvi::joint_state_t& msg) noexcept { return rx_.OnMessage(msg); }
   // A task_target_t as it came off the bus: the MAC first, then the layout and decode
   // (wire::TargetReader), then the session id (must be options.session_id: the freshness
@@ -170,7 +173,9 @@ class ControllerNode {
 
   // One tick on the newest accepted state at task time t (s): Step, then the command (to `out`
   // first, when not null), then the status with tick_us = now - t_in_ns (CLOCK_MONOTONIC ns at
-  // the start of the tick). deadline_misses goes into the status. Never throws.
+  // the start of the tick) and the tick's stamps (tick_stamps(): the state's two, its arrival
+  // and decoded stamps, t_in_ns, Step done, the command signed, its send returned; all 0 without
+  // options.measure_timing). deadline_misses goes into the status. Never throws.
   const Command& Tick(double t, int64_t t_in_ns, int64_t deadline_misses, Publisher* out) noexcept;
   // The loop's count of plant-missing events, carried by every later status (the logger reports
   // it). Never throws.
@@ -192,9 +197,13 @@ class ControllerNode {
   bool have_command() const { return have_command_; }
   const lvi::joint_command_t& command_msg() const { return cmd_msg_; }
   const lvi::control_status_t& status_msg() const { return status_msg_; }
+  const TickStamps& tick_stamps() const { return env_.stamps; }  // of the last Tick
 
  private:
-  void Send(const std::string& channel, const lvi::joint_command_t& m, Publisher* out) noexcept;
+  // Encodes, signs and publishes the command; *signed_ns / *sent_ns (when not null): the
+  // CLOCK_MONOTONIC ns after signing and after the send call returned.
+  void Send(const std::string& channel, const lvi::joint_command_t& m, Publisher* out,
+            int64_t* signed_ns = nullptr, int64_t* sent_ns = nullptr) noexcept;
   void Send(const std::string& channel, const lvi::control_status_t& m, Publisher* out) noexcept;
 
   Controller& controller_;
@@ -208,6 +217,7 @@ class ControllerNode {
   lvi::control_status_t status_msg_{};
   std::vector<uint8_t> cmd_buf_, status_buf_;
   int64_t next_seq_ = 0;
+  int64_t newest_arrival_ns_ = 0, newest_decoded_ns_ = 0;  // of the newest accepted state
   bool have_command_ = false;
   NodeCounters counters_;
 };

@@ -2,7 +2,7 @@
 add_library(lvi_control_loop control_loop.cc node_transport.cc)
 target_include_directories(lvi_control_loop PUBLIC ${LVI_SOURCE_DIR})
 target_link_libraries(lvi_control_loop
-  PUBLIC lvi_controller_lcm lvi_channels lvi_wire_auth lvi_transport
+  PUBLIC lvi_controller_lcm lvi_channels lvi_wire_auth lvi_transport lvi_loop_timing
   PRIVATE lvi_stats nlohmann_json::nlohmann_json Threads::Threads lvi_warnings)
 
 add_executable(lvi_controller controller_main.cc)

@@ -19,6 +19,7 @@
 #include "common/clock/clock.h"
 #include "controller/lcm/target_summary.h"
 #include "common/stats/histogram.h"
+#include "common/transport/loop_timing_json.h"
 #include "lvi/wire_check.h"
 
 namespace lvi::control {
@@ -72,7 +73,7 @@ struct Run final : StateSink {
 
   // Transport callback: every state message goes through the node's checks.
   void OnStateBytes(const void* data, int len, int64_t arrival_ns) override {
-    const StateEvent e = node.OnBytes(data, len);
+    const StateEvent e = node.OnBytes(data, len, arrival_ns);
     if (node.receiver().last_wrong_challenge()) MaybeHello(arrival_ns);
     if (e == StateEvent::kNew) {
       pending_new = true;
@@ -111,6 +112,7 @@ struct Run final : StateSink {
   LoopSummary s;
   // Fixed-size histograms allocated once here (nothing grows with the run).
   lvi::stats::Histogram tick_us, latency_us, wake_us;
+  lvi::transport::LoopTimer timer;  // the hop breakdown (hops_us), sized once here
   bool pending_new = false, pending_rep = false, missing = false;
   int64_t new_arrival_ns = 0, alive_ns = 0, receive_errors = 0, next_progress = 0;
   int64_t last_command_ns = 0;  // CLOCK_MONOTONIC when the last command was published
@@ -123,17 +125,37 @@ struct Run final : StateSink {
 // passes or the stop flag is raised; then takes what is already queued without waiting (at most
 // kDrainMax messages), so that a tick after a stall answers the newest state, not a backlog.
 constexpr int kDrainMax = 64;
+bool IsMore(RxResult x) { return x == RxResult::kMessage || x == RxResult::kBudgetSpent; }
 void ReceiveUntil(Run& r, int64_t until_ns, bool republished) {
   while (!r.pending_new && !(republished && r.pending_rep) && !r.stopped()) {
     const int64_t now = MonotonicNs();
     if (now >= until_ns) return;
-    if (r.tr.Receive(std::min(until_ns, now + kPollSliceNs), r) < 0) {
+    if (r.tr.Receive(std::min(until_ns, now + kPollSliceNs), r) == RxResult::kError) {
       ++r.receive_errors;  // do not spin on a broken transport
       lvi::clock::SleepUntilNs(std::min(until_ns, now + 1000000));
     }
   }
-  for (int i = 0; i < kDrainMax && r.tr.Receive(0, r) > 0; ++i) {
+  // kMessage or kBudgetSpent: more may be queued.
+  for (int i = 0; i < kDrainMax && IsMore(r.tr.Receive(0, r)); ++i) {
   }
+}
+
+// The plant's echo in the answered state (its stamps of an earlier command), then this tick's.
+void RecordHops(Run& r) {
+  const StateMeta& m = r.node.receiver().meta();
+  r.timer.OnPlantEcho(r.node.receiver().state().seq, m.publish_mono_ns, m.prev_sent_mono_ns,
+                      m.timed_command_seq, m.command_receive_mono_ns, m.command_apply_mono_ns);
+  const TickStamps& t = r.node.tick_stamps();
+  lvi::transport::ChainStamps c;
+  c.state_step_done = t.state_step_done;
+  c.state_publish = t.state_publish;
+  c.arrival = t.arrival;
+  c.decoded = t.decoded;
+  c.tick_start = t.tick_start;
+  c.step_done = t.step_done;
+  c.command_signed = t.command_signed;
+  c.command_sent = t.command_sent;
+  r.timer.OnTick(r.node.command_msg().seq, c);
 }
 
 void Record(Run& r, const Command& c, double t) {
@@ -147,6 +169,7 @@ void Record(Run& r, const Command& c, double t) {
   if (t <= r.duration) s.max_ee_error_task = std::max(s.max_ee_error_task, c.status.ee_error);
   s.final_ee_error = c.status.ee_error;
   r.tick_us.Add(r.node.status_msg().tick_us);
+  RecordHops(r);
   const int64_t state_wall = r.node.receiver().meta().publish_wall_utime;
   if (state_wall > 0) {
     r.latency_us.Add(static_cast<double>(r.node.command_msg().publish_wall_utime - state_wall));
@@ -310,6 +333,7 @@ void FillSummary(Run& r) {
   s.tick_us = Summarize(r.tick_us);
   s.latency_us = Summarize(r.latency_us);
   s.wake_late_us = Summarize(r.wake_us);
+  s.hops = r.timer.Summarize();
 }
 
 void CheckOptions(const LoopOptions& o) {
@@ -399,7 +423,7 @@ bool WaitFirstState(NodeTransport& transport, StateReceiver& receiver, const Loo
   sink.Hello(MonotonicNs());
   const int64_t until = MonotonicNs() + static_cast<int64_t>(o.startup_timeout_s * 1e9);
   for (int64_t now = MonotonicNs(); !sink.have && !stop.load() && now < until; now = MonotonicNs()) {
-    if (transport.Receive(std::min(until, now + kPollSliceNs), sink) < 0) {
+    if (transport.Receive(std::min(until, now + kPollSliceNs), sink) == RxResult::kError) {
       lvi::clock::SleepUntilNs(std::min(until, now + 1000000));
     }
   }
@@ -486,6 +510,7 @@ std::string SummaryJson(const LoopSummary& s) {
       {"tick_us", pct(s.tick_us)},
       {"latency_us", pct(s.latency_us)},
       {"wake_late_us", pct(s.wake_late_us)},
+      {"hops_us", lvi::transport::LoopTimingJson(s.hops)},
       {"fifo", s.fifo_active},
       {"mlockall", s.memory_locked},
       {"cpu_pinned", s.cpu_pinned},

@@ -50,6 +50,7 @@
 #include "controller/lcm/controller_node.h"
 #include "controller/main/node_transport.h"
 #include "common/loop/loop_mode.h"
+#include "common/transport/loop_timing.h"
 #include "lvi/channels.h"
 #include "lvi/wire_auth.h"
 
@@ -139,6 +140,10 @@ struct LoopSummary {
   Percentiles tick_us;             // compute: state in -> command out
   Percentiles latency_us;          // state publication -> command publication (wall clock)
   Percentiles wake_late_us;        // real time: wake-up after the deadline
+  // Where the time goes, hop by hop, from the messages' CLOCK_MONOTONIC stamps (summary key
+  // "hops_us"; common/transport/loop_timing.h): the chain of every command the plant reported
+  // applied, from the plant's step that produced the answered state to the step that applied it.
+  lvi::transport::LoopTimingSummary hops;
   bool fifo_active = false, memory_locked = false, cpu_pinned = false;
   // [targets] scenarios: the controller's and the node's target counters (the "targets" object).
   bool targets = false;
@@ -149,7 +154,7 @@ struct LoopSummary {
 // The layout check (after the MAC) before lcm-gen's decoder, which trusts the num_joints field (it
 // resizes the arrays first: -1 throws, 2^31 - 1 allocates 3 x 16 GB): true when the bytes have
 // exactly the layout of a joint_state_t with its own num_joints >= 0, i.e.
-// len == 124 + 24 * num_joints (num_joints at byte 32). Failures count as states_malformed.
+// len == 188 + 24 * num_joints (num_joints at byte 32; lvi/wire_check.h). Failures count as states_malformed.
 bool StateLayoutOk(const void* data, int len);
 
 // Async-signal-safe: asks the loop to stop at the next tick. The request is never cleared, so

@@ -42,21 +42,22 @@ void LcmTransport::OnRaw(const lcm::ReceiveBuffer* rbuf, const std::string&) {
   sink_->OnStateBytes(rbuf->data, static_cast<int>(rbuf->data_size), lvi::clock::MonotonicNs());
 }
 
-int LcmTransport::Receive(int64_t until_ns, StateSink& sink) {
+RxResult LcmTransport::Receive(int64_t until_ns, StateSink& sink) {
   const int64_t left = until_ns - lvi::clock::MonotonicNs();
   pollfd pfd{};
   pfd.fd = lcm_.getFileno();
   pfd.events = POLLIN;
   const timespec ts = lvi::clock::ToTimespec(left > 0 ? left : 0);
   const int r = ppoll(&pfd, 1, &ts, nullptr);
-  if (r < 0) return errno == EINTR ? 0 : -1;
-  if (r == 0) return 0;
+  if (r < 0) return errno == EINTR ? RxResult::kNothing : RxResult::kError;
+  if (r == 0) return RxResult::kNothing;
   sink_ = &sink;
   delivered_ = 0;
   const int h = lcm_.handleTimeout(0);  // one message (the fd is readable)
   sink_ = nullptr;
-  if (h < 0) return -1;
-  return delivered_ > 0 ? 1 : 0;  // a message of another channel counts as nothing
+  if (h < 0) return RxResult::kError;
+  // A message of another channel counts as nothing.
+  return delivered_ > 0 ? RxResult::kMessage : RxResult::kNothing;
 }
 
 MailboxTransport::MailboxTransport(lcm::LCM& lcm, const std::string& state_channel) : lcm_(lcm) {
@@ -88,12 +89,12 @@ void MailboxTransport::OnRaw(const lcm::ReceiveBuffer* rbuf, const std::string&)
   cv_.notify_one();
 }
 
-int MailboxTransport::Receive(int64_t until_ns, StateSink& sink) {
+RxResult MailboxTransport::Receive(int64_t until_ns, StateSink& sink) {
   {
     std::unique_lock<std::mutex> lock(mu_);
     // steady_clock is CLOCK_MONOTONIC on Linux (libstdc++).
     const std::chrono::steady_clock::time_point until{std::chrono::nanoseconds(until_ns)};
-    if (!cv_.wait_until(lock, until, [this] { return count_ > 0; })) return 0;
+    if (!cv_.wait_until(lock, until, [this] { return count_ > 0; })) return RxResult::kNothing;
     const Slot& s = ring_[static_cast<size_t>(head_)];
     out_.len = s.len;
     out_.arrival_ns = s.arrival_ns;
@@ -102,7 +103,7 @@ int MailboxTransport::Receive(int64_t until_ns, StateSink& sink) {
     --count_;
   }
   sink.OnStateBytes(out_.data.data(), out_.len, out_.arrival_ns);
-  return 1;
+  return RxResult::kMessage;
 }
 
 int64_t MailboxTransport::overflowed() const {
@@ -139,16 +140,16 @@ int UdpmTransport::Publish(const std::string& channel, const uint8_t* data, int 
   return bus_.Publish(channel, data, len);
 }
 
-int UdpmTransport::Receive(int64_t until_ns, StateSink& sink) {
+RxResult UdpmTransport::Receive(int64_t until_ns, StateSink& sink) {
   lvi::transport::Message m;
-  const int r = bus_.Receive(until_ns, stop_, m);
-  if (r != 1) return r;  // 2: other traffic only, more may be queued (a drain calls again)
+  const RxResult r = bus_.Receive(until_ns, stop_, m);
+  if (r != RxResult::kMessage) return r;  // kBudgetSpent: more may be queued (a drain calls again)
   if (m.channel == 1) {
     sink.OnTargetBytes(m.data, m.len);  // the target channel (subscribed second)
   } else {
     sink.OnStateBytes(m.data, m.len, m.arrival_ns);
   }
-  return 1;
+  return RxResult::kMessage;
 }
 
 }  // namespace lvi::control

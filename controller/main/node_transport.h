@@ -34,6 +34,8 @@
 
 namespace lvi::control {
 
+using lvi::transport::RxResult;
+
 // Receives raw state bytes (the loop's ControllerNode::OnBytes).
 class StateSink {
  public:
@@ -45,11 +47,12 @@ class StateSink {
 
 class NodeTransport : public Publisher {
  public:
-  // Waits until one message arrives (then hands it to sink and returns 1) or until the absolute
-  // CLOCK_MONOTONIC time until_ns (returns 0), or a signal interrupts the wait (returns 0).
-  // Returns -1 on a transport error, 2 (udpm only) when it stopped past until_ns after a run of
-  // datagrams not for it: more may be queued, so a drain calls again. Never throws.
-  virtual int Receive(int64_t until_ns, StateSink& sink) = 0;
+  // Waits until one message arrives (then hands it to sink with its arrival time, CLOCK_MONOTONIC
+  // ns taken when it was read, and returns kMessage) or until the absolute CLOCK_MONOTONIC time
+  // until_ns (kNothing), or a signal interrupts the wait (kNothing). kError on a transport
+  // error; kBudgetSpent (udpm only) when it stopped past until_ns after a run of datagrams not
+  // for it: more may be queued, so a drain calls again. Never throws.
+  virtual RxResult Receive(int64_t until_ns, StateSink& sink) = 0;
 };
 
 class LcmTransport final : public NodeTransport {
@@ -59,7 +62,7 @@ class LcmTransport final : public NodeTransport {
   LcmTransport(lcm::LCM& lcm, const std::string& state_channel, const std::string& target_channel = "");
   ~LcmTransport() override;
   int Publish(const std::string& channel, const uint8_t* data, int len) override;
-  int Receive(int64_t until_ns, StateSink& sink) override;
+  RxResult Receive(int64_t until_ns, StateSink& sink) override;
 
  private:
   void OnRaw(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
@@ -81,7 +84,7 @@ class UdpmTransport final : public NodeTransport {
   UdpmTransport(const std::string& url, const std::string& state_channel,
                 const std::string& target_channel = "", const std::atomic<bool>* stop = nullptr);
   int Publish(const std::string& channel, const uint8_t* data, int len) override;
-  int Receive(int64_t until_ns, StateSink& sink) override;
+  RxResult Receive(int64_t until_ns, StateSink& sink) override;
   // True when url is a udpm:// URL this transport handles.
   static bool Handles(const std::string& url);
   const lvi::transport::RxCounters& counters() const { return bus_.counters(); }
@@ -98,7 +101,7 @@ class MailboxTransport final : public NodeTransport {
   MailboxTransport(lcm::LCM& lcm, const std::string& state_channel);
   ~MailboxTransport() override;
   int Publish(const std::string& channel, const uint8_t* data, int len) override;
-  int Receive(int64_t until_ns, StateSink& sink) override;
+  RxResult Receive(int64_t until_ns, StateSink& sink) override;
   int64_t overflowed() const;  // messages dropped: ring full or too large
 
  private:

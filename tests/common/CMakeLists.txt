@@ -9,3 +9,5 @@ lvi_add_gtest(toml_reader_test SOURCES toml_reader_test.cc LIBS lvi_toml)
 lvi_add_gtest(paths_test SOURCES paths_test.cc LIBS lvi_paths)
 # The udpm transport's URL (common/transport/udpm_bus.h): options honoured or refused.
 lvi_add_gtest(udpm_url_test SOURCES udpm_url_test.cc LIBS lvi_transport)
+# The loop's hop breakdown (common/transport/loop_timing.h): hops, sums, pairing, bad stamps.
+lvi_add_gtest(loop_timing_test SOURCES loop_timing_test.cc LIBS lvi_loop_timing)

@@ -7,6 +7,9 @@
 #include <array>
 #include <atomic>
 #include <cstdlib>
+#include <map>
+#include <mutex>
+#include <vector>
 #include <thread>
 
 #include <gtest/gtest.h>
@@ -211,6 +214,93 @@ TEST(NodeLoop, RepublicationsQueuedDuringAStallAreNotCountedAsTicks) {
       << "duplicate_seq " << b.plant.counters().filter.by_reason[static_cast<size_t>(plant::RejectReason::kDuplicateSeq)]
       << " wrong_session " << b.plant.counters().filter.by_reason[static_cast<size_t>(plant::RejectReason::kWrongSession)]
       << " wrong_plant " << b.plant.counters().filter.by_reason[static_cast<size_t>(plant::RejectReason::kWrongPlant)];
+}
+
+// Every loop timing stamp is taken where its field says (lcmtypes, "Loop timing stamps"), in
+// the real loop against the real plant loop: each status's eight stamps are in order and its two
+// state stamps are the answered state's own; the test transport's own clock readings fall between
+// the stamps that bracket them (a state handed to the loop after its decode, before its tick; a
+// command's publish call between signed and sent); the plant's receive stamp of each command
+// comes after that publish call began, its apply stamp is in the next step of the plant, before
+// that step's done stamp; and the controller's and the logger's (RunMetrics) breakdowns pair
+// every command the plant applied, the same number each, none out of order.
+TEST(NodeLoop, EveryTimingStampIsTakenWhereItSays) {
+  Bed b(0.2, LoopMode::kLockstep);
+  struct Recorder {
+    void OnState(const lcm::ReceiveBuffer*, const std::string&, const lvi::joint_state_t* m) {
+      std::lock_guard<std::mutex> lock(mu);
+      states.push_back(*m);
+    }
+    void OnStatus(const lcm::ReceiveBuffer*, const std::string&, const lvi::control_status_t* m) {
+      std::lock_guard<std::mutex> lock(mu);
+      statuses.push_back(*m);
+    }
+    std::mutex mu;
+    std::vector<lvi::joint_state_t> states;
+    std::vector<lvi::control_status_t> statuses;
+  } rec;
+  lcm::Subscription* s1 = b.lcm.subscribe(lvi::kStateChannel, &Recorder::OnState, &rec);
+  lcm::Subscription* s2 = b.lcm.subscribe(lvi::kStatusChannel, &Recorder::OnStatus, &rec);
+  tools::MetricsSettings ms;
+  ms.rate_hz = kRate;
+  tools::RunMetrics metrics(tools::LimitsOf(model::LoadUrdfFile(b.sc.urdf)), ms);
+  tools::Logger logger(b.lcm, metrics, tools::LoggerSettings{});
+  control::Controller ctl(b.sc);
+  b.plant.Start();
+  const LoopSummary s = control::RunControlLoop(ctl, b.tr, Options(LoopMode::kLockstep, kRate, &b.stop));
+  b.plant.StopAfterLastCommand();
+  for (int i = 0; i < 1000 && b.lcm.handleTimeout(0) > 0; ++i) {
+  }
+  b.lcm.unsubscribe(s1);
+  b.lcm.unsubscribe(s2);
+  ASSERT_EQ(s.exit, LoopExit::kCompleted);
+  // The plant thread has stopped: rec is ours. States by seq (the first publication of each).
+  std::map<int64_t, lvi::joint_state_t> state_of;
+  for (const auto& m : rec.states) state_of.emplace(m.seq, m);
+  ASSERT_EQ(static_cast<int64_t>(rec.statuses.size()), s.ticks);
+  ASSERT_EQ(static_cast<int64_t>(b.tr.command_ns.size()), s.commands + s.hellos);  // both on LVI_COMMAND
+  for (const auto& st : rec.statuses) {
+    SCOPED_TRACE("command " + std::to_string(st.command_seq));
+    const std::array<int64_t, 8> t = {st.state_step_done_mono_ns, st.state_publish_mono_ns,
+                                      st.state_arrival_mono_ns,   st.state_decoded_mono_ns,
+                                      st.tick_start_mono_ns,      st.step_done_mono_ns,
+                                      st.command_signed_mono_ns,  st.command_sent_mono_ns};
+    for (size_t i = 1; i < t.size(); ++i) EXPECT_LE(t[i - 1], t[i]) << "stamp " << i;
+    EXPECT_GT(t[1], 0);
+    ASSERT_TRUE(state_of.count(st.state_seq));
+    const lvi::joint_state_t& answered = state_of.at(st.state_seq);
+    EXPECT_EQ(st.state_publish_mono_ns, answered.publish_mono_ns);
+    EXPECT_EQ(st.state_step_done_mono_ns, answered.step_done_mono_ns);
+    if (st.state_seq > 0) EXPECT_GT(st.state_step_done_mono_ns, 0);  // state 0: no step made it
+    // The transport handed the state over after its decode and before the tick began.
+    bool handed = false;
+    for (const int64_t h : b.tr.state_ns) handed = handed || (h >= st.state_decoded_mono_ns && h <= st.tick_start_mono_ns);
+    EXPECT_TRUE(handed);
+    // The publish call of this command between signed and sent.
+    int64_t call = 0;
+    for (const int64_t c : b.tr.command_ns) {
+      if (c >= st.command_signed_mono_ns && c <= st.command_sent_mono_ns) call = c;
+    }
+    EXPECT_GT(call, 0) << "no publish call between the signed and sent stamps";
+    // The plant's stamps of this command, in the next state (lockstep: the step it answers).
+    auto next = state_of.find(st.state_seq + 1);
+    if (next == state_of.end()) continue;  // the last command: the plant stopped after it
+    const lvi::joint_state_t& echo = next->second;
+    EXPECT_EQ(echo.timed_command_seq, st.command_seq);
+    EXPECT_GE(echo.command_receive_mono_ns, call);
+    EXPECT_GE(echo.command_apply_mono_ns, echo.command_receive_mono_ns);
+    EXPECT_LE(echo.command_apply_mono_ns, echo.step_done_mono_ns);
+    EXPECT_GE(echo.prev_sent_mono_ns, answered.publish_mono_ns);  // the answered state's send
+    EXPECT_LE(echo.prev_sent_mono_ns, echo.command_receive_mono_ns);
+  }
+  // Both breakdowns: every applied command a chain (all but the last, which the plant may not
+  // have stepped with), none disordered; the logger pairs the same stamps from the bus.
+  EXPECT_GE(s.hops.chains, s.ticks - 1);
+  EXPECT_EQ(s.hops.out_of_order, 0);
+  const nlohmann::json j = metrics.Summary(tools::RunInfo{})["hops_us"];
+  EXPECT_EQ(j["chains"].get<int64_t>(), s.hops.chains);
+  EXPECT_EQ(j["out_of_order"].get<int64_t>(), 0);
+  EXPECT_NEAR(j["round"]["p50"].get<double>(), s.hops.round.p50, 1e-9);
 }
 
 std::atomic<bool>* g_test_stop = nullptr;

@@ -59,16 +59,16 @@ class FakePlant final : public NodeTransport {
     if (channel == lvi::kCommandChannel) ++answered_;
     return 0;
   }
-  int Receive(int64_t until_ns, StateSink& sink) override {
+  RxResult Receive(int64_t until_ns, StateSink& sink) override {
     if (t0_ == 0) t0_ = lvi::clock::MonotonicNs();
     if (realtime_) {
       const int64_t due = t0_ + seq_ * period_ns_;
       if (lvi::clock::MonotonicNs() < due) {
         lvi::clock::SleepUntilNs(std::min(due, until_ns));
-        if (lvi::clock::MonotonicNs() < due) return 0;
+        if (lvi::clock::MonotonicNs() < due) return RxResult::kNothing;
       }
     } else if (answered_ < seq_) {
-      return 0;  // lockstep: waits for the answer (never reached: the loop answers at once)
+      return RxResult::kNothing;  // lockstep: waits for the answer (never reached: the loop answers at once)
     }
     if (seq_ == kWarmup) Arm(true);
     if (seq_ == kWarmup + kTicks) Arm(false);
@@ -78,7 +78,7 @@ class FakePlant final : public NodeTransport {
     const int len = auth_.EncodeSigned(lvi::kStateChannel, msg_, buf_);
     ++seq_;
     sink.OnStateBytes(buf_.data(), len, lvi::clock::MonotonicNs());
-    return 1;
+    return RxResult::kMessage;
   }
   bool armed_window_done() const { return seq_ > kWarmup + kTicks; }
 

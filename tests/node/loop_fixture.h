@@ -116,7 +116,7 @@ class TestTransport final : public control::NodeTransport {
     }
     return inner_.Publish(channel, data, len);
   }
-  int Receive(int64_t until_ns, control::StateSink& sink) override {
+  control::RxResult Receive(int64_t until_ns, control::StateSink& sink) override {
     if (received == stall_receive_after && !stalled_) {
       stalled_ = true;
       std::this_thread::sleep_for(std::chrono::nanoseconds(stall_ns));
@@ -127,8 +127,8 @@ class TestTransport final : public control::NodeTransport {
       Discard discard;
       while (lvi::clock::MonotonicNs() < end) inner_.Receive(end, discard);
     }
-    const int r = inner_.Receive(until_ns, sink);
-    if (r > 0) {
+    const control::RxResult r = inner_.Receive(until_ns, sink);
+    if (r == control::RxResult::kMessage) {
       ++received;
       last_state_ns = lvi::clock::MonotonicNs();
       if (state_ns.size() < state_ns.capacity()) state_ns.push_back(last_state_ns);

@@ -231,13 +231,13 @@ int Run(const Options& o) {
   auto pump = [&](int timeout_ms) -> int {
     if (!bus) return lcm->handleTimeout(timeout_ms);
     lvi::transport::Message m;
-    const int r = bus->Receive(lvi::clock::MonotonicNs() + int64_t{1000000} * timeout_ms, &g_stop, m);
-    if (r == 2) return 0;  // other traffic only (the logger subscribes to all: fragments, junk)
-    if (r == 1) {
-      channel.assign(m.channel_name);
-      logger.Handle(channel, m.data, m.len, lvi::clock::WallUs());
-    }
-    return r;
+    using lvi::transport::RxResult;
+    const RxResult r = bus->Receive(lvi::clock::MonotonicNs() + int64_t{1000000} * timeout_ms, &g_stop, m);
+    if (r == RxResult::kError) return -1;
+    if (r != RxResult::kMessage) return 0;  // kBudgetSpent: other traffic only (fragments, junk)
+    channel.assign(m.channel_name);
+    logger.Handle(channel, m.data, m.len, lvi::clock::WallUs());
+    return 1;
   };
   // Warned only once every input is valid, so that a bad file still gives one line.
   if (!ls.auth.secure()) std::cerr << lvi::wire::InsecureWarning("lvi_logger") << std::endl;

@@ -30,6 +30,13 @@ struct JointStateView {
   int64_t challenge = 0;              // the controller challenge this state answers
   int64_t late_cycles = 0;            // real time: plant periods skipped, since start
   int64_t watchdog_trips = 0;         // RUNNING -> SAFE transitions, since start
+  // Loop timing stamps, CLOCK_MONOTONIC ns of the plant's host (0 = not taken).
+  int64_t step_done_mono_ns = 0;
+  int64_t publish_mono_ns = 0;
+  int64_t prev_sent_mono_ns = 0;
+  int64_t timed_command_seq = -1;
+  int64_t command_receive_mono_ns = 0;
+  int64_t command_apply_mono_ns = 0;
 };
 
 // joint_command_t.FLAG_HELLO (checked against the lcm-gen constant in wire_view.cc).
@@ -67,6 +74,16 @@ struct ControlStatusView {
   int64_t deadline_misses = 0;
   int64_t rejected_states = 0;
   int64_t unauthenticated_states = 0;
+  // Loop timing stamps, CLOCK_MONOTONIC ns (0 = not taken): the state's two (plant host), then
+  // the controller's.
+  int64_t state_step_done_mono_ns = 0;
+  int64_t state_publish_mono_ns = 0;
+  int64_t state_arrival_mono_ns = 0;
+  int64_t state_decoded_mono_ns = 0;
+  int64_t tick_start_mono_ns = 0;
+  int64_t step_done_mono_ns = 0;
+  int64_t command_signed_mono_ns = 0;
+  int64_t command_sent_mono_ns = 0;
   int64_t target_seq = -1;            // [targets]: -1 none
   int8_t target_state = 0;            // 0 none, 1 moving, 2 reached, 3 given up
   double target_distance = 0.0;       // m

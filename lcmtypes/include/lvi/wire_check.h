@@ -9,10 +9,10 @@
 // Encoding (big-endian): an 8-byte fingerprint, then the fields in order; every type ends with
 // its 32-byte MAC (lvi/wire_auth.h), which is checked before this layout check.
 //   joint_state_t:   3 x int64, int32 num_joints, 3 x double[num_joints], 2 x int32, 6 x int64,
-//                    int8[32] mac
+//                    6 x int64 (the timing stamps), int8[32] mac
 //   joint_command_t: 6 x int64, int32 num_joints, double[num_joints], int32 flags, int8[32] mac
 //   control_status_t: 4 x int64, 2 x string (int32 length incl. the NUL, bytes), int32,
-//                    3 x double, int8, 6 x double, double, 3 x int64,
+//                    3 x double, int8, 6 x double, double, 3 x int64, 8 x int64 (the timing stamps),
 //                    int64 target_seq, int8 target_state, double target_distance,
 //                    int32 num_joints, 2 x double[num_joints], int8[32] mac
 //   task_target_t:   3 x int64, string frame, 3 x double, int8, 3 x double, 2 x double,
@@ -24,7 +24,9 @@ namespace lvi {
 inline constexpr int kFingerprintBytes = 8;                     // lcm-gen's type hash, first
 inline constexpr int kMacFieldBytes = 32;                       // int8_t mac[32], always last
 inline constexpr int kJointStateNumJointsOffset = 8 + 3 * 8;    // 32
-inline constexpr int kJointStateFixedBytes = 8 + 3 * 8 + 4 + 2 * 4 + 8 * 8 + kMacFieldBytes;  // 140
+inline constexpr int kJointStateStampBytes = 6 * 8;             // step_done .. command_apply
+inline constexpr int kJointStateFixedBytes =
+    8 + 3 * 8 + 4 + 2 * 4 + 8 * 8 + kJointStateStampBytes + kMacFieldBytes;  // 188
 inline constexpr int kJointStateBytesPerJoint = 3 * 8;          // q, qd, tau
 inline constexpr int kJointCommandNumJointsOffset = 8 + 6 * 8;  // 56
 inline constexpr int kJointCommandFixedBytes = 8 + 6 * 8 + 4 + 4 + kMacFieldBytes;  // 96
@@ -68,8 +70,9 @@ inline bool JointCommandLayoutOk(const void* data, int len) {
 // is exactly the encoded size for the num_joints field found (>= 0), stored in *num_joints.
 inline constexpr int kStatusStringsOffset = 8 + 4 * 8;  // fingerprint, utime .. session_id
 inline constexpr int kStatusTargetBytes = 8 + 1 + 8;  // target_seq, target_state, target_distance
+inline constexpr int kStatusStampBytes = 8 * 8;      // state_step_done .. command_sent
 inline constexpr int kStatusBetweenStringsAndJoints =
-    4 + 3 * 8 + 1 + 6 * 8 + 8 + 3 * 8 + kStatusTargetBytes + 8;  // ... plant_missing_events
+    4 + 3 * 8 + 1 + 6 * 8 + 8 + 3 * 8 + kStatusStampBytes + kStatusTargetBytes + 8;  // ... plant_missing_events
 inline constexpr int kStatusBytesPerJoint = 2 * 8;      // x, qdd
 inline bool ControlStatusLayoutOk(const void* data, int len, int max_string_bytes,
                                   int32_t* num_joints) {
@@ -104,7 +107,7 @@ inline constexpr int kStatusMaxBytes = kStatusStringsOffset + 2 * (4 + kMaxWireN
                                        kMaxWireJoints * kStatusBytesPerJoint + kMacFieldBytes;
 inline constexpr int kStateMaxBytes = kJointStateFixedBytes + kMaxWireJoints * kJointStateBytesPerJoint;
 inline constexpr int kMaxSignedBytes = kStateMaxBytes > kStatusMaxBytes ? kStateMaxBytes : kStatusMaxBytes;
-static_assert(kMaxSignedBytes == 1676, "the bound documented in docs/SECURITY.md (a 64-joint state)");
+static_assert(kMaxSignedBytes == 1724, "the bound documented in docs/SECURITY.md (a 64-joint state)");
 static_assert(kMaxSignedBytes >= kJointCommandFixedBytes + kMaxWireJoints * kJointCommandBytesPerJoint,
               "joint_command_t must fit the bound");
 static_assert(kMaxSignedBytes >= kTargetStringOffset + 4 + kMaxWireNameBytes + 1 + kTargetAfterString,

@@ -1,0 +1,30 @@
+#pragma once
+// The one JSON form of a loop's hop breakdown (common/transport/loop_timing.h), as lvi_controller
+// and lvi_logger print it under "hops_us": every hop and sum with count, p50, p99, max and mean
+// in microseconds, and the chain counts.
+#include <nlohmann/json.hpp>
+
+#include "common/transport/loop_timing.h"
+
+namespace lvi::transport {
+
+inline nlohmann::json HopJson(const HopPercentiles& p) {
+  return {{"count", p.count}, {"p50", p.p50}, {"p99", p.p99}, {"max", p.max}, {"mean", p.mean}};
+}
+
+inline nlohmann::json LoopTimingJson(const LoopTimingSummary& s) {
+  nlohmann::json j;
+  for (int h = 0; h < kHopCount; ++h) j[ToString(static_cast<Hop>(h))] = HopJson(s.hops[static_cast<size_t>(h)]);
+  j["command_send"] = HopJson(s.command_send);
+  j["tick_work"] = HopJson(s.tick_work);
+  j["latency"] = HopJson(s.latency);
+  j["round"] = HopJson(s.round);
+  j["state_send"] = HopJson(s.state_send);
+  j["transit_both_ways"] = HopJson(s.transit_both_ways);
+  j["chains"] = s.chains;
+  j["incomplete"] = s.incomplete;
+  j["out_of_order"] = s.out_of_order;
+  return j;
+}
+
+}  // namespace lvi::transport
