@@ -185,7 +185,11 @@ LoopCounters RunPlantLoop(transport::UdpmBus& bus, BulletPlant& plant, const mod
   auto pump = [&](int64_t until_ns) {
     transport::Message m;
     const transport::RxResult r = bus.Receive(until_ns, &stop, m);
-    if (r == transport::RxResult::kMessage) adapter.OnCommandBytes(m.data, m.len, m.arrival_ns);
+    // The command's receive stamp: when the kernel queued it for the plant (the plant reads its
+    // socket at its steps, so the read time would be the plant's period, not the network's).
+    if (r == transport::RxResult::kMessage) {
+      adapter.OnCommandBytes(m.data, m.len, m.kernel_arrival_ns != 0 ? m.kernel_arrival_ns : m.arrival_ns);
+    }
     return r;
   };
   LoopCounters c = RunLoop(adapter, pump, plant, model, filter, settings, stop);

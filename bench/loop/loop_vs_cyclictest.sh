@@ -16,16 +16,17 @@
 #   --out DIR         where the run and cyclictest's histogram go (default: a temporary directory)
 #   -h, --help        this text
 # Needs root (network namespace; SCHED_FIFO for both sides). cyclictest runs as
-#   cyclictest -m -p 80 -a CPU -i PERIOD -l LOOPS -h HMAX -q
-# on the CPU the controller is pinned to (the last one). Its "wake-ups later than the period"
-# are the samples with latency > PERIOD; the loop's counterpart is deadline_misses. The loop's
+#   cyclictest -m -p 80 -t 2 -a PLANT_CPU,CPU -i PERIOD -l LOOPS -h HMAX -q
+# one thread on the CPU the controller is pinned to (the last one: the goals' reference) and one
+# on the plant's. Its "wake-ups later than the period" are the samples with latency > PERIOD; the
+# loop's counterpart is deadline_misses. The loop's
 # latency is hops_us.latency: the state handed over by the plant -> the command handed to the
 # kernel (sendmsg returned), CLOCK_MONOTONIC on this one host.
 set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 root="$(cd "$here/../.." && pwd)"
-usage() { sed -n '2,23p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,24p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 die() { echo "loop_vs_cyclictest.sh: $*" >&2; exit 2; }
 
 period_us=1000
@@ -61,8 +62,11 @@ cpu=$(( $(nproc) - 1 ))
 hmax=$(( period_us * 20 ))
 load_before="$(cut -d' ' -f1-3 /proc/loadavg)"
 
-echo "loop_vs_cyclictest.sh: cyclictest -m -p 80 -a $cpu -i $period_us -l $loops (${duration} s)" >&2
-cyclictest -m -p 80 -a "$cpu" -i "$period_us" -l "$loops" -h "$hmax" -q > "$out/cyclictest.txt" 2>&1 ||
+# One cyclictest thread on the plant's CPU (launch.sh: the one before the last) and one on the
+# controller's: the loop's states come from the first, its ticks run on the second.
+plant_cpu=$(( cpu > 0 ? cpu - 1 : 0 ))
+echo "loop_vs_cyclictest.sh: cyclictest -m -p 80 -t 2 -a $plant_cpu,$cpu -i $period_us -l $loops (${duration} s)" >&2
+cyclictest -m -p 80 -t 2 -a "$plant_cpu,$cpu" -i "$period_us" -l "$loops" -h "$hmax" -q > "$out/cyclictest.txt" 2>&1 ||
   die "cyclictest failed (see $out/cyclictest.txt)"
 
 # The scenario with the same duration (the hold is set to 0: task time = duration).
@@ -80,29 +84,35 @@ import json, sys
 out, period, rate, duration, launch_rc, load_before, load_after = sys.argv[1:]
 period = int(period)
 
-# cyclictest -h: "NNNNNN CCCCCC" lines per us bucket, then "# Histogram Overflows: N".
-hist, overflow, maxlat = {}, 0, None
-for line in open(out + "/cyclictest.txt"):
-    if line.startswith("#"):
-        if "Histogram Overflows" in line:
-            overflow = int(line.split(":")[1].split()[0])
-        if "Max Latencies" in line:
-            maxlat = int(line.split(":")[1].split()[0])
-        continue
-    f = line.split()
-    if len(f) >= 2 and f[0].isdigit():
-        hist[int(f[0])] = int(f[1])
-n = sum(hist.values()) + overflow
-def pct(p):
-    want, acc = p * n, 0
-    for us in sorted(hist):
-        acc += hist[us]
-        if acc >= want:
-            return us
-    return maxlat
-late = sum(c for us, c in hist.items() if us > period) + overflow
-cyc = {"samples": n, "p50_us": pct(0.5), "p99_us": pct(0.99), "max_us": maxlat,
-       "wakeups_later_than_period": late}
+# cyclictest -h: "NNNNNN C0 C1" lines per us bucket (one column per thread: the plant's CPU, then
+# the controller's), then "# Histogram Overflows: N0 N1" and "# Max Latencies: M0 M1".
+def cyclic(col):
+    hist, overflow, maxlat = {}, 0, None
+    for line in open(out + "/cyclictest.txt"):
+        if line.startswith("#"):
+            f = line.split(":")
+            if "Histogram Overflows" in line:
+                overflow = int(f[1].split()[col])
+            if "Max Latencies" in line:
+                maxlat = int(f[1].split()[col])
+            continue
+        f = line.split()
+        if len(f) >= 2 + col and f[0].isdigit():
+            hist[int(f[0])] = int(f[1 + col])
+    n = sum(hist.values()) + overflow
+    def pct(p):
+        want, acc = p * n, 0
+        for us in sorted(hist):
+            acc += hist[us]
+            if acc >= want:
+                return us
+        return maxlat
+    late = sum(c for us, c in hist.items() if us > period) + overflow
+    return {"samples": n, "p50_us": pct(0.5), "p99_us": pct(0.99), "max_us": maxlat,
+            "wakeups_later_than_period": late}
+cyc_plant = cyclic(0)
+cyc = cyclic(1)  # the controller's CPU: the goals' reference
+late = cyc["wakeups_later_than_period"]
 
 summary = None
 try:
@@ -132,7 +142,8 @@ loop = {"exit": summary["exit"], "ticks": summary["ticks"], "chains": hops["chai
         "command_send_p99_us": hops["command_send"]["p99"],
         "latency_wall_p50_us": summary["latency_us"]["p50"], "latency_wall_p99_us": summary["latency_us"]["p99"],
         "tick_p50_us": tick["p50"], "tick_p99_us": tick["p99"], "deadline_misses": summary["deadline_misses"],
-        "overruns": summary["overruns"], "stale_ticks": summary["stale_ticks"],
+        "overruns": summary["overruns"], "misses_overrun": summary.get("misses_overrun"),
+        "misses_late_state": summary.get("misses_late_state"), "stale_ticks": summary["stale_ticks"],
         "fifo": summary["fifo"], "mlockall": summary["mlockall"], "cpu_pinned": summary["cpu_pinned"]}
 plant = None
 try:
@@ -155,7 +166,7 @@ goals = {
 res = {"period_us": period, "rate_hz": float(rate), "duration_s": float(duration),
        "scenario": summary.get("scenario", ""), "scheme": summary["scheme"],
        "load_before": load_before, "load_after": load_after, "launch_rc": int(launch_rc),
-       "cyclictest": cyc, "loop": loop, "hops_us": hops,
+       "cyclictest": cyc, "cyclictest_plant_cpu": cyc_plant, "loop": loop, "hops_us": hops,
        "ratios": {"latency_p50_over_cyclictest_p50": ratio(lat["p50"], cyc["p50_us"]),
                   "latency_p99_over_cyclictest_p99": ratio(lat["p99"], cyc["p99_us"]),
                   "misses_over_cyclictest_late": ratio(summary["deadline_misses"], late)},
@@ -165,12 +176,16 @@ err = sys.stderr
 print("load %s -> %s; %d chains (%d incomplete, %d out of order)" % (load_before, load_after, hops["chains"],
       hops["incomplete"], hops["out_of_order"]), file=err)
 print("%-44s %9s %9s %9s" % ("us", "p50", "p99", "max"), file=err)
-print("%-44s %9s %9s %9s" % ("cyclictest wake-up latency", cyc["p50_us"], cyc["p99_us"], cyc["max_us"]), file=err)
+print("%-44s %9s %9s %9s" % ("cyclictest wake-up latency, controller CPU", cyc["p50_us"], cyc["p99_us"], cyc["max_us"]), file=err)
+print("%-44s %9s %9s %9s" % ("cyclictest wake-up latency, plant CPU", cyc_plant["p50_us"], cyc_plant["p99_us"], cyc_plant["max_us"]), file=err)
 names = ["state_fill", "state_transit", "verify_decode", "release_wait", "step", "sign",
          "command_transit", "plant_hold"]
 for k in names + ["command_send", "state_send", "tick_work", "latency", "round", "transit_both_ways"]:
     h = hops[k]
     print("%-44s %9.1f %9.1f %9.1f" % (("  " if k in names else "") + k, h["p50"], h["p99"], h["max"]), file=err)
-print("%-44s %9s %9s" % ("late wake-ups > period / deadline misses", late, summary["deadline_misses"]), file=err)
+print("late wake-ups > period: controller CPU %d, plant CPU %d; deadline misses %d (overrun %d, late state %d), "
+      "stale ticks %d, plant late cycles %s" % (late, cyc_plant["wakeups_later_than_period"], summary["deadline_misses"],
+      summary.get("misses_overrun", -1), summary.get("misses_late_state", -1), summary["stale_ticks"],
+      loop.get("plant_late_cycles")), file=err)
 print("goals: " + ", ".join("%s=%s" % (k, "pass" if v else "MISS") for k, v in goals.items()), file=err)
 EOF

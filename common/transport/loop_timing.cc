@@ -55,9 +55,19 @@ LoopTimer::LoopTimer() : ring_(kRing), hops_(kHopCount) {}
 void LoopTimer::OnTick(int64_t seq, const ChainStamps& s) noexcept {
   if (seq < 0) return;
   Slot& slot = ring_[static_cast<size_t>(seq % kRing)];
-  if (slot.seq >= 0 && !slot.done) ++incomplete_;  // never applied (or its echo was lost)
+  if (slot.seq == seq && slot.has_echo && !slot.has_tick && !slot.done) {
+    const int64_t receive = slot.s.command_receive, apply = slot.s.command_apply;
+    slot.s = s;  // the echo came first (the plant applied it before this side saw the tick)
+    slot.s.command_receive = receive;
+    slot.s.command_apply = apply;
+    slot.has_tick = true;
+    Record(slot);
+    return;
+  }
+  if (slot.seq >= 0 && slot.has_tick && !slot.done) ++incomplete_;  // never applied, or echo lost
+  slot = Slot{};
   slot.seq = seq;
-  slot.done = false;
+  slot.has_tick = true;
   slot.s = s;
   slot.s.command_receive = slot.s.command_apply = 0;
 }
@@ -73,10 +83,21 @@ void LoopTimer::OnPlantEcho(int64_t state_seq, int64_t publish, int64_t prev_sen
   }
   if (timed_seq < 0 || apply == 0) return;
   Slot& slot = ring_[static_cast<size_t>(timed_seq % kRing)];
-  if (slot.seq != timed_seq || slot.done) return;
+  if (slot.seq == timed_seq) {
+    if (slot.done || slot.has_echo) return;  // recorded, or a repeat of an echo kept
+    slot.s.command_receive = receive;
+    slot.s.command_apply = apply;
+    slot.has_echo = true;
+    Record(slot);
+    return;
+  }
+  if (timed_seq < slot.seq) return;  // older than the slot's command: too late to pair
+  if (slot.seq >= 0 && slot.has_tick && !slot.done) ++incomplete_;
+  slot = Slot{};  // the echo before its tick: kept until OnTick(timed_seq)
+  slot.seq = timed_seq;
+  slot.has_echo = true;
   slot.s.command_receive = receive;
   slot.s.command_apply = apply;
-  Record(slot);
 }
 
 void LoopTimer::Record(Slot& slot) noexcept {

@@ -15,8 +15,9 @@
 //   release_wait    -> the tick began (real time: a state that came early waits for its release)
 //   step            -> Controller::Step returned
 //   sign            -> the command encoded and signed
-//   command_transit -> the plant read the command (controller sendmsg + kernel + plant wake)
-//   plant_hold      -> the plant step that applied it began (zero-order hold: up to a period)
+//   command_transit -> the command queued on the plant's socket (controller sendmsg + kernel)
+//   plant_hold      -> the plant step that applied it began (the plant reads its socket at its
+//                      steps: up to a period)
 // The send calls are reported beside the chain, not in it (a receiver on another core may read a
 // datagram before the sender's sendmsg has returned, so "sent" is not ordered before "receive"):
 //   command_send    C signed -> C sent (the controller's sendmsg of the command)
@@ -82,8 +83,10 @@ struct LoopTimingSummary {
 
 // Pairs the two sides: OnTick with the controller's stamps of command `seq` (from its own tick
 // or its control_status_t), OnPlantEcho with a state's echo of the plant's stamps. A chain is
-// recorded once, when a state first reports the command applied (its apply stamp non-zero).
-// Commands older than kRing ticks when their echo comes are not matched (counted incomplete).
+// recorded once, when both are in: the first echo that reports the command applied (apply stamp
+// non-zero), in either order (a logger may see the plant's echo before the controller's status:
+// the plant applies a command as soon as it has it, the status goes out after it). Commands
+// older than kRing ticks when their echo comes are not matched (counted incomplete).
 class LoopTimer {
  public:
   static constexpr int kRing = 32;
@@ -104,7 +107,7 @@ class LoopTimer {
  private:
   struct Slot {
     int64_t seq = -1;
-    bool done = false;
+    bool has_tick = false, has_echo = false, done = false;
     ChainStamps s;
   };
   void Record(Slot& slot) noexcept;

@@ -190,6 +190,8 @@ UdpmBus::UdpmBus(const std::string& url_in, std::vector<std::string> channels, b
   int granted = 0;
   socklen_t glen = sizeof granted;
   if (getsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &granted, &glen) == 0) recv_buf_granted_ = granted / 2;
+  // The kernel's receive time of every datagram (Message::kernel_arrival_ns); not fatal.
+  (void)setsockopt(fd_, SOL_SOCKET, SO_TIMESTAMPNS, &one, sizeof one);
   if (bind(fd_, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) != 0) fail("bind");
   if (setsockopt(fd_, IPPROTO_IP, IP_MULTICAST_ALL, &zero, sizeof zero) != 0) fail("IP_MULTICAST_ALL");
   if (setsockopt(fd_, IPPROTO_IP, IP_ADD_MEMBERSHIP, &mreq, sizeof mreq) != 0) fail("IP_ADD_MEMBERSHIP");
@@ -232,7 +234,8 @@ int UdpmBus::Publish(const std::string& channel, const uint8_t* data, int len) {
   return sendmsg(tx_fd_, &m, 0) == static_cast<ssize_t>(iov[0].iov_len + iov[1].iov_len) ? 0 : -1;
 }
 
-int UdpmBus::Classify(size_t n, int flags, Message& out) {
+int UdpmBus::Classify(size_t n, msghdr* m, Message& out) {
+  const int flags = m->msg_flags;
   if ((flags & MSG_TRUNC) != 0) {
     ++rx_counters_.truncated;
     return 0;
@@ -279,6 +282,17 @@ int UdpmBus::Classify(size_t n, int flags, Message& out) {
   out.data = rx_.data() + off;
   out.len = static_cast<int>(n - off);
   out.arrival_ns = clock::MonotonicNs();
+  out.kernel_arrival_ns = 0;
+  for (cmsghdr* c = CMSG_FIRSTHDR(m); c != nullptr; c = CMSG_NXTHDR(m, c)) {
+    if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_TIMESTAMPNS) {
+      timespec ts{};
+      std::memcpy(&ts, CMSG_DATA(c), sizeof ts);
+      const int64_t rt = static_cast<int64_t>(ts.tv_sec) * clock::kNsPerS + ts.tv_nsec;
+      const int64_t rt_now = clock::ReadNs(CLOCK_REALTIME);
+      const int64_t mono = out.arrival_ns - (rt_now - rt);  // realtime age, on the monotonic clock
+      out.kernel_arrival_ns = mono <= out.arrival_ns ? mono : out.arrival_ns;
+    }
+  }
   ++rx_counters_.delivered;
   return 1;
 }
@@ -301,10 +315,12 @@ RxResult UdpmBus::Receive(int64_t until_ns, const std::atomic<bool>* stop, Messa
     msghdr m{};
     m.msg_iov = &iov;
     m.msg_iovlen = 1;
+    m.msg_control = control_;
+    m.msg_controllen = sizeof control_;
     const ssize_t n = recvmsg(fd_, &m, MSG_DONTWAIT);
     if (n >= 0) {
       ++rx_counters_.datagrams;
-      if (Classify(static_cast<size_t>(n), m.msg_flags, out) == 1) return RxResult::kMessage;
+      if (Classify(static_cast<size_t>(n), &m, out) == 1) return RxResult::kMessage;
       // Not ours: the deadline still holds (a flood cannot keep the caller here).
       if (++skipped >= kSkipBudget && clock::MonotonicNs() >= until_ns) return RxResult::kBudgetSpent;
       continue;

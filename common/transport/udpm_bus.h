@@ -36,6 +36,8 @@
 //
 // Heap-free after construction: Publish and Receive never allocate.
 
+#include <sys/socket.h>
+
 #include <atomic>
 #include <cstdint>
 #include <string>
@@ -86,7 +88,10 @@ struct Message {
   const char* channel_name = "";  // NUL-terminated, inside the receive buffer
   const uint8_t* data = nullptr;
   int len = 0;
-  int64_t arrival_ns = 0;  // CLOCK_MONOTONIC
+  int64_t arrival_ns = 0;  // CLOCK_MONOTONIC, when Receive read it
+  // When the kernel queued it on this socket (SO_TIMESTAMPNS, moved from CLOCK_REALTIME to
+  // CLOCK_MONOTONIC at the read, ~0.1 us); 0 when the kernel gave none.
+  int64_t kernel_arrival_ns = 0;
 };
 
 class UdpmBus {
@@ -141,8 +146,8 @@ class UdpmBus {
   int64_t recv_buf_granted() const { return recv_buf_granted_; }
 
  private:
-  // 1: out set; 0: not for us (counted).
-  int Classify(size_t n, int flags, Message& out);
+  // 1: out set; 0: not for us (counted). m: the recvmsg header (flags, ancillary data).
+  int Classify(size_t n, msghdr* m, Message& out);
 
   int fd_ = -1;     // receive: bound to GROUP:PORT
   int tx_fd_ = -1;  // send
@@ -157,6 +162,7 @@ class UdpmBus {
   RxCounters rx_counters_;
   std::vector<uint8_t> rx_;      // kMaxDatagramBytes, sized once
   std::vector<uint8_t> header_;  // 8 + kMaxChannelBytes + 1, sized once
+  alignas(8) uint8_t control_[64] = {};  // recvmsg's ancillary data (the SO_TIMESTAMPNS stamp)
 };
 
 }  // namespace lvi::transport

@@ -245,12 +245,19 @@ LoopExit RunLockstep(Run& r) {
 // an overrun the state answered belongs to a release the grid skipped) re-anchors the grid on
 // this arrival at once, so that a slip never leaves every later tick waiting a period for its
 // release. The rate stays fixed: releases stay one period apart.
-// A forward re-anchor skips the periods the state came late by: they are counted as deadline
-// misses (the grid is kept, not the count: a gap never hides the periods it cost).
+// A forward re-anchor skips the whole periods the state came late by: they are counted as
+// deadline misses (the grid is kept, not the count: a gap never hides the periods it cost).
 void PhaseLock(Run& r, int64_t release, int64_t lead_ns, int64_t& grid0) {
   const int64_t err = (r.new_arrival_ns - release) - lead_ns;
   if (err > r.period_ns / 2 || err < -r.period_ns / 2) {
-    if (err > r.period_ns / 2) r.s.deadline_misses += (err + r.period_ns / 2) / r.period_ns;
+    if (err > r.period_ns / 2) {
+      // The whole periods it came late by: a state late by less than one period loses no cycle
+      // (the tick before it was stale, counted in stale_ticks), as cyclictest counts a wake-up
+      // late only past the period.
+      const int64_t late = err / r.period_ns;
+      r.s.deadline_misses += late;
+      r.s.misses_late_state += late;
+    }
     grid0 += err;
   } else {
     grid0 += std::clamp<int64_t>(err / 8, -20000, 20000);
@@ -285,12 +292,15 @@ LoopExit RunRealtime(Run& r) {
                                             : static_cast<double>(k) * period_s;
       if (Tick(r, t, t_in)) return LoopExit::kCompleted;
     }
-    // Overrun: the tick ended after the next release -> skip the missed cycles, no burst.
+    // Overrun: the tick ended after the next state was due (the next release + the phase lead:
+    // a tick that ends before then delays nothing) -> skip the missed cycles, no burst.
     const int64_t next = grid0 + (k + 1) * r.period_ns;
+    const int64_t due = next + lead_ns;
     const int64_t now = MonotonicNs();
-    if (now > next) {
-      const int64_t missed = (now - next) / r.period_ns + 1;
+    if (now > due) {
+      const int64_t missed = (now - due) / r.period_ns + 1;
       r.s.deadline_misses += missed;
+      r.s.misses_overrun += missed;
       ++r.s.overruns;
       k += missed + 1;
     } else {
@@ -478,6 +488,8 @@ std::string SummaryJson(const LoopSummary& s) {
       {"resent", s.resent},
       {"deadline_misses", s.deadline_misses},
       {"overruns", s.overruns},
+      {"misses_overrun", s.misses_overrun},
+      {"misses_late_state", s.misses_late_state},
       {"stale_ticks", s.stale_ticks},
       {"states_accepted", s.states_accepted},
       {"states_rejected", s.states_rejected},

@@ -19,9 +19,11 @@
 // it ticks on the newest state it has (a stale tick, counted). The grid is phase-locked to the
 // state arrivals: grid0 moves by at most 20 us per tick towards "arrival - phase_us", so the
 // release opens phase_us before the state is due and the tick starts on its arrival. A tick that
-// ends after the next release is an overrun: the missed cycles are counted (deadline_misses) and
-// skipped, never caught up in a burst. A state more than half a period late re-anchors the grid
-// on its arrival; the periods it came late by (rounded) are counted in deadline_misses too. Task time is, by default (task_clock_plant), the answered
+// ends after the next state is due (the next release + phase_us; ending earlier delays nothing)
+// is an overrun: the missed cycles are counted (deadline_misses, misses_overrun) and skipped,
+// never caught up in a burst. A state more than half a period late re-anchors the grid
+// on its arrival; the whole periods it came late by are counted in deadline_misses too
+// (misses_late_state; less than a period late: no cycle lost, the tick before it was stale). Task time is, by default (task_clock_plant), the answered
 // state's plant time minus that of the first state; with task_clock_plant = false it is
 // k / rate_hz for tick k (skipped cycles included).
 // Lockstep (Mode::kLockstep): every new state is answered at once; task time is the plant's
@@ -110,7 +112,10 @@ struct LoopSummary {
   int64_t commands = 0;          // commands published (incl. re-sent ones)
   int64_t resent = 0;            // commands re-sent for republished states
   int64_t deadline_misses = 0;   // cycles skipped
-  int64_t overruns = 0;          // ticks that ended after the next deadline
+  int64_t overruns = 0;          // ticks that ended after the next state was due
+  // deadline_misses = misses_overrun + misses_late_state: the cycles skipped after overruns, and
+  // the periods states came late by (the plant's side: a grid re-anchored on a late state).
+  int64_t misses_overrun = 0, misses_late_state = 0;
   int64_t stale_ticks = 0;       // real time: ticks that found no new state
   int64_t states_accepted = 0;
   int64_t states_rejected = 0;

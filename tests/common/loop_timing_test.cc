@@ -86,6 +86,20 @@ TEST(LoopTiming, TimerPairsTheTwoSidesBySeqOnce) {
   EXPECT_DOUBLE_EQ(sum.transit_both_ways.max, 1e-3 * (kHops[1] + kHops[6]));
 }
 
+// The logger's view: the plant's echo of command 9 may come before the controller's status of
+// it; the chain is the same.
+TEST(LoopTiming, TimerPairsAnEchoThatCameBeforeItsTick) {
+  LoopTimer timer;
+  const ChainStamps s = Chain(5000000, kHops, 7000);
+  timer.OnPlantEcho(10, s.state_publish + 1000000, 0, 9, s.command_receive, s.command_apply);
+  EXPECT_EQ(timer.Summarize().chains, 0);
+  timer.OnTick(9, s);
+  const LoopTimingSummary sum = timer.Summarize();
+  EXPECT_EQ(sum.chains, 1);
+  EXPECT_DOUBLE_EQ(sum.round.max, 1e-3 * std::accumulate(kHops.begin(), kHops.end(), int64_t{0}));
+  EXPECT_DOUBLE_EQ(sum.hops[static_cast<size_t>(Hop::kPlantHold)].max, 1e-3 * kHops[7]);
+}
+
 // An echo that reports the command received but not yet applied (apply 0) is not a chain; a
 // command never applied is counted incomplete when its ring slot is reused.
 TEST(LoopTiming, UnappliedCommandsAreCountedIncomplete) {

@@ -254,9 +254,14 @@ TEST(NodeLoop, EveryTimingStampIsTakenWhereItSays) {
   b.lcm.unsubscribe(s1);
   b.lcm.unsubscribe(s2);
   ASSERT_EQ(s.exit, LoopExit::kCompleted);
-  // The plant thread has stopped: rec is ours. States by seq (the first publication of each).
+  // The plant thread has stopped: rec is ours. States by seq (the first publication of each;
+  // state 0 is published again when the loop's hello arrives, with a publish stamp of its own).
   std::map<int64_t, lvi::joint_state_t> state_of;
-  for (const auto& m : rec.states) state_of.emplace(m.seq, m);
+  std::multimap<int64_t, int64_t> publishes_of;  // seq -> every publish stamp
+  for (const auto& m : rec.states) {
+    state_of.emplace(m.seq, m);
+    publishes_of.emplace(m.seq, m.publish_mono_ns);
+  }
   ASSERT_EQ(static_cast<int64_t>(rec.statuses.size()), s.ticks);
   ASSERT_EQ(static_cast<int64_t>(b.tr.command_ns.size()), s.commands + s.hellos);  // both on LVI_COMMAND
   for (const auto& st : rec.statuses) {
@@ -269,9 +274,15 @@ TEST(NodeLoop, EveryTimingStampIsTakenWhereItSays) {
     EXPECT_GT(t[1], 0);
     ASSERT_TRUE(state_of.count(st.state_seq));
     const lvi::joint_state_t& answered = state_of.at(st.state_seq);
-    EXPECT_EQ(st.state_publish_mono_ns, answered.publish_mono_ns);
+    bool published = false;
+    for (auto [it, end] = publishes_of.equal_range(st.state_seq); it != end; ++it) {
+      published = published || it->second == st.state_publish_mono_ns;
+    }
+    EXPECT_TRUE(published) << "the status's state_publish_mono_ns is no publication of its state";
     EXPECT_EQ(st.state_step_done_mono_ns, answered.step_done_mono_ns);
-    if (st.state_seq > 0) EXPECT_GT(st.state_step_done_mono_ns, 0);  // state 0: no step made it
+    if (st.state_seq > 0) {
+      EXPECT_GT(st.state_step_done_mono_ns, 0);  // state 0: no step made it
+    }
     // The transport handed the state over after its decode and before the tick began.
     bool handed = false;
     for (const int64_t h : b.tr.state_ns) handed = handed || (h >= st.state_decoded_mono_ns && h <= st.tick_start_mono_ns);
@@ -290,17 +301,18 @@ TEST(NodeLoop, EveryTimingStampIsTakenWhereItSays) {
     EXPECT_GE(echo.command_receive_mono_ns, call);
     EXPECT_GE(echo.command_apply_mono_ns, echo.command_receive_mono_ns);
     EXPECT_LE(echo.command_apply_mono_ns, echo.step_done_mono_ns);
-    EXPECT_GE(echo.prev_sent_mono_ns, answered.publish_mono_ns);  // the answered state's send
+    EXPECT_GE(echo.prev_sent_mono_ns, st.state_publish_mono_ns);  // the answered state's send
     EXPECT_LE(echo.prev_sent_mono_ns, echo.command_receive_mono_ns);
   }
-  // Both breakdowns: every applied command a chain (all but the last, which the plant may not
-  // have stepped with), none disordered; the logger pairs the same stamps from the bus.
-  EXPECT_GE(s.hops.chains, s.ticks - 1);
+  // Both breakdowns: a chain for every command but the first (state 0 came from no step: no
+  // step_done stamp) and, in the controller's, the last (the state echoing it came after the
+  // loop ended; the logger still sees it), none disordered.
+  EXPECT_EQ(s.hops.chains, s.ticks - 2);
   EXPECT_EQ(s.hops.out_of_order, 0);
   const nlohmann::json j = metrics.Summary(tools::RunInfo{})["hops_us"];
-  EXPECT_EQ(j["chains"].get<int64_t>(), s.hops.chains);
+  EXPECT_GE(j["chains"].get<int64_t>(), s.hops.chains);
+  EXPECT_LE(j["chains"].get<int64_t>(), s.hops.chains + 1);
   EXPECT_EQ(j["out_of_order"].get<int64_t>(), 0);
-  EXPECT_NEAR(j["round"]["p50"].get<double>(), s.hops.round.p50, 1e-9);
 }
 
 std::atomic<bool>* g_test_stop = nullptr;

@@ -3,6 +3,7 @@
 // See docs/RUNNING.md for the outputs and the definitions.
 #include <sys/mman.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <csignal>
@@ -66,6 +67,7 @@ struct Options {
   std::string key_file;
   bool insecure = false;
   std::string transport = "auto";
+  int64_t poll_us = 1000;  // udpm: read in batches every this many us (0: wait on the socket)
 };
 
 void PrintSummary(const nlohmann::json& j, std::ostream& os) {
@@ -232,7 +234,16 @@ int Run(const Options& o) {
     if (!bus) return lcm->handleTimeout(timeout_ms);
     lvi::transport::Message m;
     using lvi::transport::RxResult;
-    const RxResult r = bus->Receive(lvi::clock::MonotonicNs() + int64_t{1000000} * timeout_ms, &g_stop, m);
+    const int64_t now = lvi::clock::MonotonicNs();
+    const int64_t until = now + int64_t{1000000} * timeout_ms;
+    RxResult r = bus->Receive(o.poll_us > 0 ? 0 : until, &g_stop, m);
+    if (r == RxResult::kNothing && o.poll_us > 0 && timeout_ms > 0) {
+      // Nothing queued: sleep on a timer, not on the socket, so that no sender pays for waking
+      // this process per datagram; then take what came meanwhile.
+      lvi::clock::SleepUntilNs(std::min(until, now + int64_t{1000} * o.poll_us),
+                               [] { return g_stop.load(); });
+      r = bus->Receive(0, &g_stop, m);
+    }
     if (r == RxResult::kError) return -1;
     if (r != RxResult::kMessage) return 0;  // kBudgetSpent: other traffic only (fragments, junk)
     channel.assign(m.channel_name);
@@ -318,6 +329,12 @@ int main(int argc, char** argv) {
   app.add_option("--recv-buf-size", o.recv_buf_size,
                  "udpm socket receive buffer, bytes, added to a udpm URL without one (0 = LCM's default)")
       ->check(CLI::NonNegativeNumber)->capture_default_str();
+  app.add_option("--poll-us", o.poll_us,
+                 "udpm transport: when the socket is empty, sleep this many us on a timer and read "
+                 "what came meanwhile, instead of waiting on the socket (no sender then pays for "
+                 "waking the logger per message: docs/CONTROLLER.md, \"Where the loop's time "
+                 "goes\"); 0 = wait on the socket. The receive buffer holds the batch")
+      ->check(CLI::Range(int64_t{0}, int64_t{100000}))->capture_default_str();
   app.add_flag("--quiet", o.quiet, "no progress or summary on stdout");
   app.add_flag("--mlockall", o.lock_memory,
                "lock all memory (mlockall MCL_CURRENT | MCL_FUTURE): no page faults, resident set fixed after start-up");
