@@ -12,6 +12,7 @@
 #   --duration S      seconds of task time, and cyclictest for as long (default 10.5)
 #   --scheme NAME     scheme (default: the scenario's)
 #   --scenario FILE   scenario TOML (default scenarios/paper.toml; its duration is replaced)
+#   --spin-us US      lvi_controller --spin-us US (poll for the state without sleeping; default 0)
 #   --build DIR       build directory (default: $LVI_BUILD_DIR or ./build)
 #   --out DIR         where the run and cyclictest's histogram go (default: a temporary directory)
 #   -h, --help        this text
@@ -26,12 +27,13 @@ set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 root="$(cd "$here/../.." && pwd)"
-usage() { sed -n '2,24p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,25p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 die() { echo "loop_vs_cyclictest.sh: $*" >&2; exit 2; }
 
 period_us=1000
 duration=10.5
 scheme=""
+spin_us=0
 scenario="$root/scenarios/paper.toml"
 build="${LVI_BUILD_DIR:-$root/build}"
 out=""
@@ -41,6 +43,7 @@ while [ $# -gt 0 ]; do
     --period-us) [ $# -ge 2 ] || die "--period-us needs a value"; period_us="$2"; shift 2 ;;
     --duration) [ $# -ge 2 ] || die "--duration needs a value"; duration="$2"; shift 2 ;;
     --scheme) [ $# -ge 2 ] || die "--scheme needs a value"; scheme="$2"; shift 2 ;;
+    --spin-us) [ $# -ge 2 ] || die "--spin-us needs a value"; spin_us="$2"; shift 2 ;;
     --scenario) [ $# -ge 2 ] || die "--scenario needs a value"; scenario="$2"; shift 2 ;;
     --build) [ $# -ge 2 ] || die "--build needs a value"; build="$2"; shift 2 ;;
     --out) [ $# -ge 2 ] || die "--out needs a value"; out="$2"; shift 2 ;;
@@ -51,6 +54,7 @@ done
   die "--period-us: expected a whole number of us in [100, 1000000], got '$period_us'"
 [[ "$duration" =~ ^[0-9]+([.][0-9]+)?$ ]] || die "--duration: expected seconds, got '$duration'"
 [ -f "$scenario" ] || die "--scenario: no such file '$scenario'"
+[[ "$spin_us" =~ ^[0-9]+$ ]] || die "--spin-us: expected a whole number of us, got '$spin_us'"
 command -v cyclictest >/dev/null || die "cyclictest not found (Debian package rt-tests)"
 [ "$(id -u)" -eq 0 ] || die "needs root (network namespace, SCHED_FIFO)"
 if [ -z "$out" ]; then out="$(mktemp -d /tmp/loop_vs_cyclictest.XXXXXX)"; fi
@@ -75,13 +79,14 @@ sed -e "s/^duration *=.*/duration = $duration/" -e "s/^hold *=.*/hold = 0.0/" "$
 echo "loop_vs_cyclictest.sh: tools/launch.sh --netns --mode realtime --rate $rate (${duration} s)" >&2
 args=(--netns --mode realtime --rate "$rate" --scenario "$sc" --out "$out/run" --quiet)
 [ -n "$scheme" ] && args+=(--scheme "$scheme")
+[ "$spin_us" -gt 0 ] && args+=(--controller-arg --spin-us --controller-arg "$spin_us")
 launch_rc=0
 "$root/tools/launch.sh" "${args[@]}" --build "$build" > "$out/launch.log" 2>&1 || launch_rc=$?
 load_after="$(cut -d' ' -f1-3 /proc/loadavg)"
 
-python3 - "$out" "$period_us" "$rate" "$duration" "$launch_rc" "$load_before" "$load_after" <<'EOF'
+python3 - "$out" "$period_us" "$rate" "$duration" "$launch_rc" "$load_before" "$load_after" "$spin_us" <<'EOF'
 import json, sys
-out, period, rate, duration, launch_rc, load_before, load_after = sys.argv[1:]
+out, period, rate, duration, launch_rc, load_before, load_after, spin_us = sys.argv[1:]
 period = int(period)
 
 # cyclictest -h: "NNNNNN C0 C1" lines per us bucket (one column per thread: the plant's CPU, then
@@ -163,7 +168,7 @@ goals = {
     "tick_work_p99_le_20us": work["p99"] <= 20,
     "misses_le_cyclictest_late_wakeups_plus_2": summary["deadline_misses"] <= late_goal,
 }
-res = {"period_us": period, "rate_hz": float(rate), "duration_s": float(duration),
+res = {"period_us": period, "rate_hz": float(rate), "duration_s": float(duration), "spin_us": int(spin_us),
        "scenario": summary.get("scenario", ""), "scheme": summary["scheme"],
        "load_before": load_before, "load_after": load_after, "launch_rc": int(launch_rc),
        "cyclictest": cyc, "cyclictest_plant_cpu": cyc_plant, "loop": loop, "hops_us": hops,

@@ -327,8 +327,10 @@ RxResult UdpmBus::Receive(int64_t until_ns, const std::atomic<bool>* stop, Messa
     }
     if (errno == EINTR) return RxResult::kNothing;
     if (errno != EAGAIN && errno != EWOULDBLOCK) return RxResult::kError;
-    const int64_t left = until_ns - clock::MonotonicNs();
+    const int64_t now = clock::MonotonicNs();
+    const int64_t left = until_ns - now;
     if (left <= 0) return RxResult::kNothing;
+    if (now < spin_until_ns_) continue;  // spinning: poll again, no sleep (stop checked above)
     pollfd pfd{};
     pfd.fd = fd_;
     pfd.events = POLLIN;

@@ -139,6 +139,12 @@ class UdpmBus {
   // Never throws.
   RxResult Receive(int64_t until_ns, const std::atomic<bool>* stop, Message& out);
 
+  // Until the absolute CLOCK_MONOTONIC time spin_until_ns, Receive polls the socket without
+  // sleeping (recvmsg MSG_DONTWAIT in a loop) instead of waiting in ppoll: nothing is asleep on
+  // the socket, so neither the sender's sendmsg nor this thread pays a wake-up (lvi_controller
+  // --spin-us). 0 (the default): never spin. Costs the CPU time spun.
+  void SpinUntil(int64_t spin_until_ns) { spin_until_ns_ = spin_until_ns; }
+
   int fd() const { return fd_; }  // the receive socket
   const RxCounters& counters() const { return rx_counters_; }
   const UdpmUrl& url() const { return url_; }
@@ -162,7 +168,8 @@ class UdpmBus {
   RxCounters rx_counters_;
   std::vector<uint8_t> rx_;      // kMaxDatagramBytes, sized once
   std::vector<uint8_t> header_;  // 8 + kMaxChannelBytes + 1, sized once
-  alignas(8) uint8_t control_[64] = {};  // recvmsg's ancillary data (the SO_TIMESTAMPNS stamp)
+  alignas(8) uint8_t control_[64] = {};
+  int64_t spin_until_ns_ = 0;  // recvmsg's ancillary data (the SO_TIMESTAMPNS stamp)
 };
 
 }  // namespace lvi::transport

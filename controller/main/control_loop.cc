@@ -267,11 +267,13 @@ void PhaseLock(Run& r, int64_t release, int64_t lead_ns, int64_t& grid0) {
 LoopExit RunRealtime(Run& r) {
   const int64_t lead_ns = static_cast<int64_t>(r.o.phase_us * 1e3);
   const int64_t window_ns = std::min(static_cast<int64_t>(r.o.fresh_wait_us * 1e3), r.period_ns * 4 / 5);
+  const int64_t spin_ns = std::min(static_cast<int64_t>(r.o.spin_us * 1e3), window_ns);
   int64_t grid0 = r.new_arrival_ns - lead_ns;  // the first state is answered at once
   const double period_s = static_cast<double>(r.period_ns) * 1e-9;
   int64_t last_start = 0;
   for (int64_t k = 0;;) {
     const int64_t release = grid0 + k * r.period_ns;
+    if (spin_ns > 0) r.tr.SpinUntil(release + spin_ns);
     ReceiveUntil(r, release + window_ns, false);
     if (r.stopped()) return LoopExit::kInterrupted;
     // Never two ticks within half a period (a burst of queued states is one tick: the newest).
@@ -352,6 +354,7 @@ void CheckOptions(const LoopOptions& o) {
   }
   if (o.session_id == 0) throw std::runtime_error("session id must be non-zero");
   if (!(o.state_timeout_s > 0.0)) throw std::runtime_error("--state-timeout: expected a value > 0 s");
+  if (!(o.spin_us >= 0.0)) throw std::runtime_error("--spin-us: expected a value >= 0 us");
 }
 
 // Adapts a StateReceiver to the transport's sink (WaitFirstState), with the loop's hello rule

@@ -81,6 +81,10 @@ struct LoopOptions {
   double startup_timeout_s = 10.0;     // wait this long for the first state
   double phase_us = 100.0;             // real time: a release opens this long before the state is due
   double fresh_wait_us = 300.0;        // real time: wait this long after a release for a new state
+  // Real time: from each release, poll for the state without sleeping for this long (at most the
+  // fresh-wait window; NodeTransport::SpinUntil: udpm only). 0 = sleep in ppoll. Spinning saves
+  // the wake-up of this thread and the sender's cost of waking it, for the CPU time spun.
+  double spin_us = 0.0;
   bool task_clock_plant = true;        // real time: task time from the plant's state time
   // Verifies every state before it is read and signs every command and status
   // (lvi/wire_auth.h). The default has no key; lvi_controller sets it from --key-file or

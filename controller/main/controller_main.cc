@@ -78,6 +78,10 @@ void AddOptions(CLI::App& app, Cli& c) {
   app.add_option("--fresh-wait-us", o.fresh_wait_us, "real time: how long after its release a tick waits for a state "
                                                      "it has not answered yet, us (at most 80 % of the period)")
       ->check(CLI::NonNegativeNumber)->capture_default_str();
+  app.add_option("--spin-us", o.spin_us, "real time, udpm transport: from each release poll for the state without "
+                                         "sleeping for this long, us (at most the fresh-wait window; 0 = sleep). "
+                                         "Saves a wake-up per state for the CPU time spun")
+      ->check(CLI::NonNegativeNumber)->capture_default_str();
   app.add_option("--task-clock", c.task_clock, "real time: task time from the plant's state time (plant) or from the "
                                                "controller's tick count (controller)")
       ->check(CLI::IsMember({"plant", "controller"}))->capture_default_str();

@@ -53,6 +53,9 @@ class NodeTransport : public Publisher {
   // error; kBudgetSpent (udpm only) when it stopped past until_ns after a run of datagrams not
   // for it: more may be queued, so a drain calls again. Never throws.
   virtual RxResult Receive(int64_t until_ns, StateSink& sink) = 0;
+  // Until the absolute CLOCK_MONOTONIC time spin_until_ns, Receive polls without sleeping
+  // (UdpmTransport; the others ignore it). 0: never spin.
+  virtual void SpinUntil(int64_t /*spin_until_ns*/) {}
 };
 
 class LcmTransport final : public NodeTransport {
@@ -85,6 +88,7 @@ class UdpmTransport final : public NodeTransport {
                 const std::string& target_channel = "", const std::atomic<bool>* stop = nullptr);
   int Publish(const std::string& channel, const uint8_t* data, int len) override;
   RxResult Receive(int64_t until_ns, StateSink& sink) override;
+  void SpinUntil(int64_t spin_until_ns) override { bus_.SpinUntil(spin_until_ns); }
   // True when url is a udpm:// URL this transport handles.
   static bool Handles(const std::string& url);
   const lvi::transport::RxCounters& counters() const { return bus_.counters(); }
