@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstdint>
 #include <cstdlib>
 #include <cstring>
 #include <stdexcept>
@@ -288,8 +289,19 @@ int UdpmBus::Classify(size_t n, msghdr* m, Message& out) {
       timespec ts{};
       std::memcpy(&ts, CMSG_DATA(c), sizeof ts);
       const int64_t rt = static_cast<int64_t>(ts.tv_sec) * clock::kNsPerS + ts.tv_nsec;
-      const int64_t rt_now = clock::ReadNs(CLOCK_REALTIME);
-      const int64_t mono = out.arrival_ns - (rt_now - rt);  // realtime age, on the monotonic clock
+      // The clocks' offset from a realtime reading bracketed by two monotonic ones (a preemption
+      // between them would be an error of its length: the tightest of three tries).
+      int64_t best_gap = INT64_MAX, offset = 0;
+      for (int k = 0; k < 3 && best_gap > 1000; ++k) {
+        const int64_t m0 = clock::MonotonicNs();
+        const int64_t rt_now = clock::ReadNs(CLOCK_REALTIME);
+        const int64_t m1 = clock::MonotonicNs();
+        if (m1 - m0 < best_gap) {
+          best_gap = m1 - m0;
+          offset = rt_now - (m0 + (m1 - m0) / 2);
+        }
+      }
+      const int64_t mono = rt - offset;
       out.kernel_arrival_ns = mono <= out.arrival_ns ? mono : out.arrival_ns;
     }
   }
