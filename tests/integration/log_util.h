@@ -69,11 +69,15 @@ std::vector<uint8_t> Encode(const Msg& m) {
 
 // The event's bytes with the wall-clock fields set to 0 (unknown channels unchanged;
 // undecodable data returned as is, so a comparison still sees it).
-inline std::vector<uint8_t> WithoutWallClock(const Event& e) {
+inline std::vector<uint8_t> WithoutWallClock(const Event& e) {  // and the loop timing stamps
   if (e.channel == lvi::kStateChannel) {
     lvi::joint_state_t m{};
     if (!Decode(e, m)) return e.data;
     m.publish_wall_utime = 0;
+    // The loop timing block (CLOCK_MONOTONIC stamps, and the seq they are for).
+    m.step_done_mono_ns = m.publish_mono_ns = m.prev_sent_mono_ns = 0;
+    m.timed_command_seq = 0;
+    m.command_receive_mono_ns = m.command_apply_mono_ns = 0;
     return Encode(m);
   }
   if (e.channel == lvi::kCommandChannel) {
@@ -87,6 +91,9 @@ inline std::vector<uint8_t> WithoutWallClock(const Event& e) {
     if (!Decode(e, m)) return e.data;
     m.solve_us = 0.0;
     m.tick_us = 0.0;
+    m.state_step_done_mono_ns = m.state_publish_mono_ns = m.state_arrival_mono_ns = 0;
+    m.state_decoded_mono_ns = m.tick_start_mono_ns = m.step_done_mono_ns = 0;
+    m.command_signed_mono_ns = m.command_sent_mono_ns = 0;
     return Encode(m);
   }
   return e.data;
