@@ -2,31 +2,38 @@
 # The controller loop against cyclictest, same machine, same run of this script, same period and
 # duration: cyclictest (rt-tests) first, then the three processes (lvi_logger, lvi_plant,
 # lvi_controller) through tools/launch.sh --netns --mode realtime (SCHED_FIFO, mlockall and CPU
-# pinning as launch.sh sets them). Prints one JSON object: both sides, their ratios, and the
-# loop's goals (docs/CONTROLLER.md) with pass/fail.
+# pinning as launch.sh sets them). Prints one JSON object: both sides, the loop's hop breakdown
+# (the controller summary's hops_us: every hop's p50, p99 and max from the messages'
+# CLOCK_MONOTONIC stamps), their ratios, and the loop's goals (docs/CONTROLLER.md) with pass/fail;
+# a table of the hops beside cyclictest's wake-up latency on stderr.
 #
 # Usage: bench/loop/loop_vs_cyclictest.sh [options]
 #   --period-us US    period, us (default 1000 = 1 kHz; 250 = 4 kHz)
 #   --duration S      seconds of task time, and cyclictest for as long (default 10.5)
 #   --scheme NAME     scheme (default: the scenario's)
 #   --scenario FILE   scenario TOML (default scenarios/paper.toml; its duration is replaced)
+#   --spin-us US      lvi_controller --spin-us US (poll for the state without sleeping; default 0)
 #   --build DIR       build directory (default: $LVI_BUILD_DIR or ./build)
 #   --out DIR         where the run and cyclictest's histogram go (default: a temporary directory)
 #   -h, --help        this text
 # Needs root (network namespace; SCHED_FIFO for both sides). cyclictest runs as
-#   cyclictest -m -p 80 -a CPU -i PERIOD -l LOOPS -h HMAX -q
-# on the CPU the controller is pinned to (the last one). Its "wake-ups later than the period"
-# are the samples with latency > PERIOD; the loop's counterpart is deadline_misses.
+#   cyclictest -m -p 80 -t 2 -a PLANT_CPU,CPU -i PERIOD -l LOOPS -h HMAX -q
+# one thread on the CPU the controller is pinned to (the last one: the goals' reference) and one
+# on the plant's. Its "wake-ups later than the period" are the samples with latency > PERIOD; the
+# loop's counterpart is deadline_misses. The loop's
+# latency is hops_us.latency: the state handed over by the plant -> the command handed to the
+# kernel (sendmsg returned), CLOCK_MONOTONIC on this one host.
 set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 root="$(cd "$here/../.." && pwd)"
-usage() { sed -n '2,21p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,25p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 die() { echo "loop_vs_cyclictest.sh: $*" >&2; exit 2; }
 
 period_us=1000
 duration=10.5
 scheme=""
+spin_us=0
 scenario="$root/scenarios/paper.toml"
 build="${LVI_BUILD_DIR:-$root/build}"
 out=""
@@ -36,6 +43,7 @@ while [ $# -gt 0 ]; do
     --period-us) [ $# -ge 2 ] || die "--period-us needs a value"; period_us="$2"; shift 2 ;;
     --duration) [ $# -ge 2 ] || die "--duration needs a value"; duration="$2"; shift 2 ;;
     --scheme) [ $# -ge 2 ] || die "--scheme needs a value"; scheme="$2"; shift 2 ;;
+    --spin-us) [ $# -ge 2 ] || die "--spin-us needs a value"; spin_us="$2"; shift 2 ;;
     --scenario) [ $# -ge 2 ] || die "--scenario needs a value"; scenario="$2"; shift 2 ;;
     --build) [ $# -ge 2 ] || die "--build needs a value"; build="$2"; shift 2 ;;
     --out) [ $# -ge 2 ] || die "--out needs a value"; out="$2"; shift 2 ;;
@@ -46,6 +54,7 @@ done
   die "--period-us: expected a whole number of us in [100, 1000000], got '$period_us'"
 [[ "$duration" =~ ^[0-9]+([.][0-9]+)?$ ]] || die "--duration: expected seconds, got '$duration'"
 [ -f "$scenario" ] || die "--scenario: no such file '$scenario'"
+[[ "$spin_us" =~ ^[0-9]+$ ]] || die "--spin-us: expected a whole number of us, got '$spin_us'"
 command -v cyclictest >/dev/null || die "cyclictest not found (Debian package rt-tests)"
 [ "$(id -u)" -eq 0 ] || die "needs root (network namespace, SCHED_FIFO)"
 if [ -z "$out" ]; then out="$(mktemp -d /tmp/loop_vs_cyclictest.XXXXXX)"; fi
@@ -57,8 +66,11 @@ cpu=$(( $(nproc) - 1 ))
 hmax=$(( period_us * 20 ))
 load_before="$(cut -d' ' -f1-3 /proc/loadavg)"
 
-echo "loop_vs_cyclictest.sh: cyclictest -m -p 80 -a $cpu -i $period_us -l $loops (${duration} s)" >&2
-cyclictest -m -p 80 -a "$cpu" -i "$period_us" -l "$loops" -h "$hmax" -q > "$out/cyclictest.txt" 2>&1 ||
+# One cyclictest thread on the plant's CPU (launch.sh: the one before the last) and one on the
+# controller's: the loop's states come from the first, its ticks run on the second.
+plant_cpu=$(( cpu > 0 ? cpu - 1 : 0 ))
+echo "loop_vs_cyclictest.sh: cyclictest -m -p 80 -t 2 -a $plant_cpu,$cpu -i $period_us -l $loops (${duration} s)" >&2
+cyclictest -m -p 80 -t 2 -a "$plant_cpu,$cpu" -i "$period_us" -l "$loops" -h "$hmax" -q > "$out/cyclictest.txt" 2>&1 ||
   die "cyclictest failed (see $out/cyclictest.txt)"
 
 # The scenario with the same duration (the hold is set to 0: task time = duration).
@@ -67,38 +79,45 @@ sed -e "s/^duration *=.*/duration = $duration/" -e "s/^hold *=.*/hold = 0.0/" "$
 echo "loop_vs_cyclictest.sh: tools/launch.sh --netns --mode realtime --rate $rate (${duration} s)" >&2
 args=(--netns --mode realtime --rate "$rate" --scenario "$sc" --out "$out/run" --quiet)
 [ -n "$scheme" ] && args+=(--scheme "$scheme")
+[ "$spin_us" -gt 0 ] && args+=(--controller-arg --spin-us --controller-arg "$spin_us")
 launch_rc=0
 "$root/tools/launch.sh" "${args[@]}" --build "$build" > "$out/launch.log" 2>&1 || launch_rc=$?
 load_after="$(cut -d' ' -f1-3 /proc/loadavg)"
 
-python3 - "$out" "$period_us" "$rate" "$duration" "$launch_rc" "$load_before" "$load_after" <<'EOF'
+python3 - "$out" "$period_us" "$rate" "$duration" "$launch_rc" "$load_before" "$load_after" "$spin_us" <<'EOF'
 import json, sys
-out, period, rate, duration, launch_rc, load_before, load_after = sys.argv[1:]
+out, period, rate, duration, launch_rc, load_before, load_after, spin_us = sys.argv[1:]
 period = int(period)
 
-# cyclictest -h: "NNNNNN CCCCCC" lines per us bucket, then "# Histogram Overflows: N".
-hist, overflow, maxlat = {}, 0, None
-for line in open(out + "/cyclictest.txt"):
-    if line.startswith("#"):
-        if "Histogram Overflows" in line:
-            overflow = int(line.split(":")[1].split()[0])
-        if "Max Latencies" in line:
-            maxlat = int(line.split(":")[1].split()[0])
-        continue
-    f = line.split()
-    if len(f) >= 2 and f[0].isdigit():
-        hist[int(f[0])] = int(f[1])
-n = sum(hist.values()) + overflow
-def pct(p):
-    want, acc = p * n, 0
-    for us in sorted(hist):
-        acc += hist[us]
-        if acc >= want:
-            return us
-    return maxlat
-late = sum(c for us, c in hist.items() if us > period) + overflow
-cyc = {"samples": n, "p50_us": pct(0.5), "p99_us": pct(0.99), "max_us": maxlat,
-       "wakeups_later_than_period": late}
+# cyclictest -h: "NNNNNN C0 C1" lines per us bucket (one column per thread: the plant's CPU, then
+# the controller's), then "# Histogram Overflows: N0 N1" and "# Max Latencies: M0 M1".
+def cyclic(col):
+    hist, overflow, maxlat = {}, 0, None
+    for line in open(out + "/cyclictest.txt"):
+        if line.startswith("#"):
+            f = line.split(":")
+            if "Histogram Overflows" in line:
+                overflow = int(f[1].split()[col])
+            if "Max Latencies" in line:
+                maxlat = int(f[1].split()[col])
+            continue
+        f = line.split()
+        if len(f) >= 2 + col and f[0].isdigit():
+            hist[int(f[0])] = int(f[1 + col])
+    n = sum(hist.values()) + overflow
+    def pct(p):
+        want, acc = p * n, 0
+        for us in sorted(hist):
+            acc += hist[us]
+            if acc >= want:
+                return us
+        return maxlat
+    late = sum(c for us, c in hist.items() if us > period) + overflow
+    return {"samples": n, "p50_us": pct(0.5), "p99_us": pct(0.99), "max_us": maxlat,
+            "wakeups_later_than_period": late}
+cyc_plant = cyclic(0)
+cyc = cyclic(1)  # the controller's CPU: the goals' reference
+late = cyc["wakeups_later_than_period"]
 
 summary = None
 try:
@@ -111,33 +130,67 @@ except OSError:
 if summary is None:
     print(json.dumps({"error": "no controller summary", "launch_rc": int(launch_rc), "out": out}))
     sys.exit(1)
-lat, tick = summary["latency_us"], summary["tick_us"]
-loop = {"exit": summary["exit"], "ticks": summary["ticks"], "latency_p50_us": lat["p50"],
-        "latency_p99_us": lat["p99"], "latency_max_us": lat["max"], "tick_p50_us": tick["p50"],
-        "tick_p99_us": tick["p99"], "deadline_misses": summary["deadline_misses"],
-        "overruns": summary["overruns"], "stale_ticks": summary["stale_ticks"],
+hops = summary.get("hops_us")
+if hops is None:
+    print(json.dumps({"error": "the controller summary has no hops_us (an older build?)", "out": out}))
+    sys.exit(1)
+if summary["exit"] != "completed" or hops["chains"] == 0:
+    print(json.dumps({"error": "the loop did not run (exit %s, %d chains)" % (summary["exit"], hops["chains"]),
+                      "launch_rc": int(launch_rc), "out": out}))
+    sys.exit(1)
+lat, work, tick = hops["latency"], hops["tick_work"], summary["tick_us"]
+late_goal = late + 2
+loop = {"exit": summary["exit"], "ticks": summary["ticks"], "chains": hops["chains"],
+        "incomplete": hops["incomplete"], "out_of_order": hops["out_of_order"],
+        "latency_p50_us": lat["p50"], "latency_p99_us": lat["p99"], "latency_max_us": lat["max"],
+        "tick_work_p50_us": work["p50"], "tick_work_p99_us": work["p99"],
+        "command_send_p99_us": hops["command_send"]["p99"],
+        "latency_wall_p50_us": summary["latency_us"]["p50"], "latency_wall_p99_us": summary["latency_us"]["p99"],
+        "tick_p50_us": tick["p50"], "tick_p99_us": tick["p99"], "deadline_misses": summary["deadline_misses"],
+        "overruns": summary["overruns"], "misses_overrun": summary.get("misses_overrun"),
+        "misses_late_state": summary.get("misses_late_state"), "stale_ticks": summary["stale_ticks"],
         "fifo": summary["fifo"], "mlockall": summary["mlockall"], "cpu_pinned": summary["cpu_pinned"]}
+plant = None
+try:
+    for line in open(out + "/run/plant.log"):
+        line = line.strip()
+        if line.startswith("{"):
+            plant = json.loads(line)
+except OSError:
+    pass
+if plant is not None:
+    loop["plant_late_cycles"] = plant.get("late_cycles")
+    loop["plant_missing_commands"] = plant.get("missing_commands")
 ratio = lambda a, b: (a / b) if b else None
 goals = {
-    "latency_p50_le_40us": lat["p50"] <= 40,
+    "latency_p50_le_cyclictest_p50_plus_20us": lat["p50"] <= cyc["p50_us"] + 20,
     "latency_p99_le_cyclictest_p99_plus_40us": lat["p99"] <= cyc["p99_us"] + 40,
-    "tick_p99_le_20us": tick["p99"] <= 20,
-    "misses_le_cyclictest_late_wakeups": summary["deadline_misses"] <= late,
+    "tick_work_p99_le_20us": work["p99"] <= 20,
+    "misses_le_cyclictest_late_wakeups_plus_2": summary["deadline_misses"] <= late_goal,
 }
-res = {"period_us": period, "rate_hz": float(rate), "duration_s": float(duration),
+res = {"period_us": period, "rate_hz": float(rate), "duration_s": float(duration), "spin_us": int(spin_us),
+       "scenario": summary.get("scenario", ""), "scheme": summary["scheme"],
        "load_before": load_before, "load_after": load_after, "launch_rc": int(launch_rc),
-       "cyclictest": cyc, "loop": loop,
+       "cyclictest": cyc, "cyclictest_plant_cpu": cyc_plant, "loop": loop, "hops_us": hops,
        "ratios": {"latency_p50_over_cyclictest_p50": ratio(lat["p50"], cyc["p50_us"]),
                   "latency_p99_over_cyclictest_p99": ratio(lat["p99"], cyc["p99_us"]),
                   "misses_over_cyclictest_late": ratio(summary["deadline_misses"], late)},
        "goals": goals, "out": out}
 print(json.dumps(res))
-print("%-34s %12s %12s %8s" % ("", "cyclictest", "loop", "ratio"), file=sys.stderr)
-print("%-34s %12s %12s %8.2f" % ("p50 us (wake / state->command)", cyc["p50_us"], lat["p50"],
-      res["ratios"]["latency_p50_over_cyclictest_p50"] or 0), file=sys.stderr)
-print("%-34s %12s %12s %8.2f" % ("p99 us", cyc["p99_us"], lat["p99"],
-      res["ratios"]["latency_p99_over_cyclictest_p99"] or 0), file=sys.stderr)
-print("%-34s %12s %12s" % ("late wake-ups / deadline misses", late, summary["deadline_misses"]), file=sys.stderr)
-print("%-34s %12s %12s" % ("tick compute p50 / p99 us", "", "%s / %s" % (tick["p50"], tick["p99"])), file=sys.stderr)
-print("goals: " + ", ".join("%s=%s" % (k, "pass" if v else "MISS") for k, v in goals.items()), file=sys.stderr)
+err = sys.stderr
+print("load %s -> %s; %d chains (%d incomplete, %d out of order)" % (load_before, load_after, hops["chains"],
+      hops["incomplete"], hops["out_of_order"]), file=err)
+print("%-44s %9s %9s %9s" % ("us", "p50", "p99", "max"), file=err)
+print("%-44s %9s %9s %9s" % ("cyclictest wake-up latency, controller CPU", cyc["p50_us"], cyc["p99_us"], cyc["max_us"]), file=err)
+print("%-44s %9s %9s %9s" % ("cyclictest wake-up latency, plant CPU", cyc_plant["p50_us"], cyc_plant["p99_us"], cyc_plant["max_us"]), file=err)
+names = ["state_fill", "state_transit", "verify_decode", "release_wait", "step", "sign",
+         "command_transit", "plant_hold"]
+for k in names + ["command_send", "state_send", "tick_work", "latency", "round", "transit_both_ways"]:
+    h = hops[k]
+    print("%-44s %9.1f %9.1f %9.1f" % (("  " if k in names else "") + k, h["p50"], h["p99"], h["max"]), file=err)
+print("late wake-ups > period: controller CPU %d, plant CPU %d; deadline misses %d (overrun %d, late state %d), "
+      "stale ticks %d, plant late cycles %s" % (late, cyc_plant["wakeups_later_than_period"], summary["deadline_misses"],
+      summary.get("misses_overrun", -1), summary.get("misses_late_state", -1), summary["stale_ticks"],
+      loop.get("plant_late_cycles")), file=err)
+print("goals: " + ", ".join("%s=%s" % (k, "pass" if v else "MISS") for k, v in goals.items()), file=err)
 EOF

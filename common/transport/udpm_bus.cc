@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstdint>
 #include <cstdlib>
 #include <cstring>
 #include <stdexcept>
@@ -190,6 +191,8 @@ UdpmBus::UdpmBus(const std::string& url_in, std::vector<std::string> channels, b
   int granted = 0;
   socklen_t glen = sizeof granted;
   if (getsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &granted, &glen) == 0) recv_buf_granted_ = granted / 2;
+  // The kernel's receive time of every datagram (Message::kernel_arrival_ns); not fatal.
+  (void)setsockopt(fd_, SOL_SOCKET, SO_TIMESTAMPNS, &one, sizeof one);
   if (bind(fd_, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) != 0) fail("bind");
   if (setsockopt(fd_, IPPROTO_IP, IP_MULTICAST_ALL, &zero, sizeof zero) != 0) fail("IP_MULTICAST_ALL");
   if (setsockopt(fd_, IPPROTO_IP, IP_ADD_MEMBERSHIP, &mreq, sizeof mreq) != 0) fail("IP_ADD_MEMBERSHIP");
@@ -232,7 +235,8 @@ int UdpmBus::Publish(const std::string& channel, const uint8_t* data, int len) {
   return sendmsg(tx_fd_, &m, 0) == static_cast<ssize_t>(iov[0].iov_len + iov[1].iov_len) ? 0 : -1;
 }
 
-int UdpmBus::Classify(size_t n, int flags, Message& out) {
+int UdpmBus::Classify(size_t n, msghdr* m, Message& out) {
+  const int flags = m->msg_flags;
   if ((flags & MSG_TRUNC) != 0) {
     ++rx_counters_.truncated;
     return 0;
@@ -279,37 +283,73 @@ int UdpmBus::Classify(size_t n, int flags, Message& out) {
   out.data = rx_.data() + off;
   out.len = static_cast<int>(n - off);
   out.arrival_ns = clock::MonotonicNs();
+  out.kernel_arrival_ns = 0;
+  for (cmsghdr* c = CMSG_FIRSTHDR(m); c != nullptr; c = CMSG_NXTHDR(m, c)) {
+    if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_TIMESTAMPNS) {
+      timespec ts{};
+      std::memcpy(&ts, CMSG_DATA(c), sizeof ts);
+      const int64_t rt = static_cast<int64_t>(ts.tv_sec) * clock::kNsPerS + ts.tv_nsec;
+      // The clocks' offset from a realtime reading bracketed by two monotonic ones (a preemption
+      // between them would be an error of its length: the tightest of three tries).
+      int64_t best_gap = INT64_MAX, offset = 0;
+      for (int k = 0; k < 3 && best_gap > 1000; ++k) {
+        const int64_t m0 = clock::MonotonicNs();
+        const int64_t rt_now = clock::ReadNs(CLOCK_REALTIME);
+        const int64_t m1 = clock::MonotonicNs();
+        if (m1 - m0 < best_gap) {
+          best_gap = m1 - m0;
+          offset = rt_now - (m0 + (m1 - m0) / 2);
+        }
+      }
+      const int64_t mono = rt - offset;
+      out.kernel_arrival_ns = mono <= out.arrival_ns ? mono : out.arrival_ns;
+    }
+  }
   ++rx_counters_.delivered;
   return 1;
 }
 
-int UdpmBus::Receive(int64_t until_ns, const std::atomic<bool>* stop, Message& out) {
+const char* ToString(RxResult r) {
+  switch (r) {
+    case RxResult::kError: return "error";
+    case RxResult::kNothing: return "nothing";
+    case RxResult::kMessage: return "message";
+    case RxResult::kBudgetSpent: return "budget_spent";
+  }
+  return "unknown";
+}
+
+RxResult UdpmBus::Receive(int64_t until_ns, const std::atomic<bool>* stop, Message& out) {
   int skipped = 0;
   for (;;) {
-    if (stop != nullptr && stop->load(std::memory_order_relaxed)) return 0;
+    if (stop != nullptr && stop->load(std::memory_order_relaxed)) return RxResult::kNothing;
     iovec iov{rx_.data(), rx_.size()};
     msghdr m{};
     m.msg_iov = &iov;
     m.msg_iovlen = 1;
+    m.msg_control = control_;
+    m.msg_controllen = sizeof control_;
     const ssize_t n = recvmsg(fd_, &m, MSG_DONTWAIT);
     if (n >= 0) {
       ++rx_counters_.datagrams;
-      if (Classify(static_cast<size_t>(n), m.msg_flags, out) == 1) return 1;
+      if (Classify(static_cast<size_t>(n), &m, out) == 1) return RxResult::kMessage;
       // Not ours: the deadline still holds (a flood cannot keep the caller here).
-      if (++skipped >= kSkipBudget && clock::MonotonicNs() >= until_ns) return 2;  // more may wait
+      if (++skipped >= kSkipBudget && clock::MonotonicNs() >= until_ns) return RxResult::kBudgetSpent;
       continue;
     }
-    if (errno == EINTR) return 0;
-    if (errno != EAGAIN && errno != EWOULDBLOCK) return -1;
-    const int64_t left = until_ns - clock::MonotonicNs();
-    if (left <= 0) return 0;
+    if (errno == EINTR) return RxResult::kNothing;
+    if (errno != EAGAIN && errno != EWOULDBLOCK) return RxResult::kError;
+    const int64_t now = clock::MonotonicNs();
+    const int64_t left = until_ns - now;
+    if (left <= 0) return RxResult::kNothing;
+    if (now < spin_until_ns_) continue;  // spinning: poll again, no sleep (stop checked above)
     pollfd pfd{};
     pfd.fd = fd_;
     pfd.events = POLLIN;
     const timespec ts = clock::ToTimespec(left);
     const int r = ppoll(&pfd, 1, &ts, nullptr);
-    if (r < 0) return errno == EINTR ? 0 : -1;
-    if (r == 0) return 0;
+    if (r < 0) return errno == EINTR ? RxResult::kNothing : RxResult::kError;
+    if (r == 0) return RxResult::kNothing;
   }
 }
 

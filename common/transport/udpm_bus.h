@@ -36,6 +36,8 @@
 //
 // Heap-free after construction: Publish and Receive never allocate.
 
+#include <sys/socket.h>
+
 #include <atomic>
 #include <cstdint>
 #include <string>
@@ -70,13 +72,26 @@ struct RxCounters {
   int64_t malformed = 0;      // too short, unknown magic, channel name without NUL or too long
 };
 
+// How a Receive call ended (UdpmBus::Receive, and every control::NodeTransport::Receive).
+enum class RxResult : int {
+  kError = -1,       // a socket or transport error
+  kNothing = 0,      // the deadline passed, the stop flag was raised or a signal came: nothing
+  kMessage = 1,      // a message on a subscribed channel was delivered
+  kBudgetSpent = 2,  // stopped past the deadline after kSkipBudget datagrams not for us: more may
+                     // be queued, so a caller draining the socket calls again
+};
+const char* ToString(RxResult r);  // "error", "nothing", "message", "budget_spent"
+
 // One delivered message: valid until the next Receive.
 struct Message {
   int channel = -1;              // index into the subscribed list (-1 when subscribed to all)
   const char* channel_name = "";  // NUL-terminated, inside the receive buffer
   const uint8_t* data = nullptr;
   int len = 0;
-  int64_t arrival_ns = 0;  // CLOCK_MONOTONIC
+  int64_t arrival_ns = 0;  // CLOCK_MONOTONIC, when Receive read it
+  // When the kernel queued it on this socket (SO_TIMESTAMPNS, moved from CLOCK_REALTIME to
+  // CLOCK_MONOTONIC at the read, ~0.1 us); 0 when the kernel gave none.
+  int64_t kernel_arrival_ns = 0;
 };
 
 class UdpmBus {
@@ -112,16 +127,23 @@ class UdpmBus {
   // datagram, send error).
   int Publish(const std::string& channel, const uint8_t* data, int len);
 
-  // Reads until a message on a subscribed channel arrives (returns 1, `out` set), the absolute
-  // CLOCK_MONOTONIC time until_ns passes or *stop becomes true (returns 0; both are checked
-  // between any two datagrams, so a flood of other traffic cannot hold the caller past its
-  // deadline), a signal interrupts the wait (0), or a socket error (-1). until_ns <= now: only
-  // what is already queued. Returns 2 when it stopped past the deadline after kSkipBudget
-  // datagrams not for us: more may be queued, so a caller draining the socket (until_ns = 0)
-  // calls again within its own time budget instead of leaving its messages behind a flood (a
-  // plant that stopped at the budget fell ever further behind 20 replayed states per ms: its
-  // commands arrived steps late). Never throws.
-  int Receive(int64_t until_ns, const std::atomic<bool>* stop, Message& out);
+  // Reads until a message on a subscribed channel arrives (kMessage, `out` set, out.arrival_ns
+  // taken right after the datagram was read), the absolute CLOCK_MONOTONIC time until_ns passes
+  // or *stop becomes true (kNothing; both are checked between any two datagrams, so a flood of
+  // other traffic cannot hold the caller past its deadline), a signal interrupts the wait
+  // (kNothing), or a socket error (kError). until_ns <= now: only what is already queued.
+  // kBudgetSpent when it stopped past the deadline after kSkipBudget datagrams not for us: more
+  // may be queued, so a caller draining the socket (until_ns = 0) calls again within its own
+  // time budget instead of leaving its messages behind a flood (a plant that stopped at the
+  // budget fell ever further behind 20 replayed states per ms: its commands arrived steps late).
+  // Never throws.
+  RxResult Receive(int64_t until_ns, const std::atomic<bool>* stop, Message& out);
+
+  // Until the absolute CLOCK_MONOTONIC time spin_until_ns, Receive polls the socket without
+  // sleeping (recvmsg MSG_DONTWAIT in a loop) instead of waiting in ppoll: nothing is asleep on
+  // the socket, so neither the sender's sendmsg nor this thread pays a wake-up (lvi_controller
+  // --spin-us). 0 (the default): never spin. Costs the CPU time spun.
+  void SpinUntil(int64_t spin_until_ns) { spin_until_ns_ = spin_until_ns; }
 
   int fd() const { return fd_; }  // the receive socket
   const RxCounters& counters() const { return rx_counters_; }
@@ -130,8 +152,8 @@ class UdpmBus {
   int64_t recv_buf_granted() const { return recv_buf_granted_; }
 
  private:
-  // 1: out set; 0: not for us (counted).
-  int Classify(size_t n, int flags, Message& out);
+  // 1: out set; 0: not for us (counted). m: the recvmsg header (flags, ancillary data).
+  int Classify(size_t n, msghdr* m, Message& out);
 
   int fd_ = -1;     // receive: bound to GROUP:PORT
   int tx_fd_ = -1;  // send
@@ -146,6 +168,8 @@ class UdpmBus {
   RxCounters rx_counters_;
   std::vector<uint8_t> rx_;      // kMaxDatagramBytes, sized once
   std::vector<uint8_t> header_;  // 8 + kMaxChannelBytes + 1, sized once
+  alignas(8) uint8_t control_[64] = {};
+  int64_t spin_until_ns_ = 0;  // recvmsg's ancillary data (the SO_TIMESTAMPNS stamp)
 };
 
 }  // namespace lvi::transport

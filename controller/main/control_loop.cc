@@ -19,6 +19,7 @@
 #include "common/clock/clock.h"
 #include "controller/lcm/target_summary.h"
 #include "common/stats/histogram.h"
+#include "common/transport/loop_timing_json.h"
 #include "lvi/wire_check.h"
 
 namespace lvi::control {
@@ -72,7 +73,7 @@ struct Run final : StateSink {
 
   // Transport callback: every state message goes through the node's checks.
   void OnStateBytes(const void* data, int len, int64_t arrival_ns) override {
-    const StateEvent e = node.OnBytes(data, len);
+    const StateEvent e = node.OnBytes(data, len, arrival_ns);
     if (node.receiver().last_wrong_challenge()) MaybeHello(arrival_ns);
     if (e == StateEvent::kNew) {
       pending_new = true;
@@ -111,6 +112,7 @@ struct Run final : StateSink {
   LoopSummary s;
   // Fixed-size histograms allocated once here (nothing grows with the run).
   lvi::stats::Histogram tick_us, latency_us, wake_us;
+  lvi::transport::LoopTimer timer;  // the hop breakdown (hops_us), sized once here
   bool pending_new = false, pending_rep = false, missing = false;
   int64_t new_arrival_ns = 0, alive_ns = 0, receive_errors = 0, next_progress = 0;
   int64_t last_command_ns = 0;  // CLOCK_MONOTONIC when the last command was published
@@ -123,17 +125,37 @@ struct Run final : StateSink {
 // passes or the stop flag is raised; then takes what is already queued without waiting (at most
 // kDrainMax messages), so that a tick after a stall answers the newest state, not a backlog.
 constexpr int kDrainMax = 64;
+bool IsMore(RxResult x) { return x == RxResult::kMessage || x == RxResult::kBudgetSpent; }
 void ReceiveUntil(Run& r, int64_t until_ns, bool republished) {
   while (!r.pending_new && !(republished && r.pending_rep) && !r.stopped()) {
     const int64_t now = MonotonicNs();
     if (now >= until_ns) return;
-    if (r.tr.Receive(std::min(until_ns, now + kPollSliceNs), r) < 0) {
+    if (r.tr.Receive(std::min(until_ns, now + kPollSliceNs), r) == RxResult::kError) {
       ++r.receive_errors;  // do not spin on a broken transport
       lvi::clock::SleepUntilNs(std::min(until_ns, now + 1000000));
     }
   }
-  for (int i = 0; i < kDrainMax && r.tr.Receive(0, r) > 0; ++i) {
+  // kMessage or kBudgetSpent: more may be queued.
+  for (int i = 0; i < kDrainMax && IsMore(r.tr.Receive(0, r)); ++i) {
   }
+}
+
+// The plant's echo in the answered state (its stamps of an earlier command), then this tick's.
+void RecordHops(Run& r) {
+  const StateMeta& m = r.node.receiver().meta();
+  r.timer.OnPlantEcho(r.node.receiver().state().seq, m.publish_mono_ns, m.prev_sent_mono_ns,
+                      m.timed_command_seq, m.command_receive_mono_ns, m.command_apply_mono_ns);
+  const TickStamps& t = r.node.tick_stamps();
+  lvi::transport::ChainStamps c;
+  c.state_step_done = t.state_step_done;
+  c.state_publish = t.state_publish;
+  c.arrival = t.arrival;
+  c.decoded = t.decoded;
+  c.tick_start = t.tick_start;
+  c.step_done = t.step_done;
+  c.command_signed = t.command_signed;
+  c.command_sent = t.command_sent;
+  r.timer.OnTick(r.node.command_msg().seq, c);
 }
 
 void Record(Run& r, const Command& c, double t) {
@@ -147,6 +169,7 @@ void Record(Run& r, const Command& c, double t) {
   if (t <= r.duration) s.max_ee_error_task = std::max(s.max_ee_error_task, c.status.ee_error);
   s.final_ee_error = c.status.ee_error;
   r.tick_us.Add(r.node.status_msg().tick_us);
+  RecordHops(r);
   const int64_t state_wall = r.node.receiver().meta().publish_wall_utime;
   if (state_wall > 0) {
     r.latency_us.Add(static_cast<double>(r.node.command_msg().publish_wall_utime - state_wall));
@@ -222,12 +245,19 @@ LoopExit RunLockstep(Run& r) {
 // an overrun the state answered belongs to a release the grid skipped) re-anchors the grid on
 // this arrival at once, so that a slip never leaves every later tick waiting a period for its
 // release. The rate stays fixed: releases stay one period apart.
-// A forward re-anchor skips the periods the state came late by: they are counted as deadline
-// misses (the grid is kept, not the count: a gap never hides the periods it cost).
+// A forward re-anchor skips the whole periods the state came late by: they are counted as
+// deadline misses (the grid is kept, not the count: a gap never hides the periods it cost).
 void PhaseLock(Run& r, int64_t release, int64_t lead_ns, int64_t& grid0) {
   const int64_t err = (r.new_arrival_ns - release) - lead_ns;
   if (err > r.period_ns / 2 || err < -r.period_ns / 2) {
-    if (err > r.period_ns / 2) r.s.deadline_misses += (err + r.period_ns / 2) / r.period_ns;
+    if (err > r.period_ns / 2) {
+      // The whole periods it came late by: a state late by less than one period loses no cycle
+      // (the tick before it was stale, counted in stale_ticks), as cyclictest counts a wake-up
+      // late only past the period.
+      const int64_t late = err / r.period_ns;
+      r.s.deadline_misses += late;
+      r.s.misses_late_state += late;
+    }
     grid0 += err;
   } else {
     grid0 += std::clamp<int64_t>(err / 8, -20000, 20000);
@@ -237,11 +267,13 @@ void PhaseLock(Run& r, int64_t release, int64_t lead_ns, int64_t& grid0) {
 LoopExit RunRealtime(Run& r) {
   const int64_t lead_ns = static_cast<int64_t>(r.o.phase_us * 1e3);
   const int64_t window_ns = std::min(static_cast<int64_t>(r.o.fresh_wait_us * 1e3), r.period_ns * 4 / 5);
+  const int64_t spin_ns = std::min(static_cast<int64_t>(r.o.spin_us * 1e3), window_ns);
   int64_t grid0 = r.new_arrival_ns - lead_ns;  // the first state is answered at once
   const double period_s = static_cast<double>(r.period_ns) * 1e-9;
   int64_t last_start = 0;
   for (int64_t k = 0;;) {
     const int64_t release = grid0 + k * r.period_ns;
+    if (spin_ns > 0) r.tr.SpinUntil(release + spin_ns);
     ReceiveUntil(r, release + window_ns, false);
     if (r.stopped()) return LoopExit::kInterrupted;
     // Never two ticks within half a period (a burst of queued states is one tick: the newest).
@@ -262,12 +294,15 @@ LoopExit RunRealtime(Run& r) {
                                             : static_cast<double>(k) * period_s;
       if (Tick(r, t, t_in)) return LoopExit::kCompleted;
     }
-    // Overrun: the tick ended after the next release -> skip the missed cycles, no burst.
+    // Overrun: the tick ended after the next state was due (the next release + the phase lead:
+    // a tick that ends before then delays nothing) -> skip the missed cycles, no burst.
     const int64_t next = grid0 + (k + 1) * r.period_ns;
+    const int64_t due = next + lead_ns;
     const int64_t now = MonotonicNs();
-    if (now > next) {
-      const int64_t missed = (now - next) / r.period_ns + 1;
+    if (now > due) {
+      const int64_t missed = (now - due) / r.period_ns + 1;
       r.s.deadline_misses += missed;
+      r.s.misses_overrun += missed;
       ++r.s.overruns;
       k += missed + 1;
     } else {
@@ -310,6 +345,7 @@ void FillSummary(Run& r) {
   s.tick_us = Summarize(r.tick_us);
   s.latency_us = Summarize(r.latency_us);
   s.wake_late_us = Summarize(r.wake_us);
+  s.hops = r.timer.Summarize();
 }
 
 void CheckOptions(const LoopOptions& o) {
@@ -318,6 +354,7 @@ void CheckOptions(const LoopOptions& o) {
   }
   if (o.session_id == 0) throw std::runtime_error("session id must be non-zero");
   if (!(o.state_timeout_s > 0.0)) throw std::runtime_error("--state-timeout: expected a value > 0 s");
+  if (!(o.spin_us >= 0.0)) throw std::runtime_error("--spin-us: expected a value >= 0 us");
 }
 
 // Adapts a StateReceiver to the transport's sink (WaitFirstState), with the loop's hello rule
@@ -399,7 +436,7 @@ bool WaitFirstState(NodeTransport& transport, StateReceiver& receiver, const Loo
   sink.Hello(MonotonicNs());
   const int64_t until = MonotonicNs() + static_cast<int64_t>(o.startup_timeout_s * 1e9);
   for (int64_t now = MonotonicNs(); !sink.have && !stop.load() && now < until; now = MonotonicNs()) {
-    if (transport.Receive(std::min(until, now + kPollSliceNs), sink) < 0) {
+    if (transport.Receive(std::min(until, now + kPollSliceNs), sink) == RxResult::kError) {
       lvi::clock::SleepUntilNs(std::min(until, now + 1000000));
     }
   }
@@ -454,6 +491,8 @@ std::string SummaryJson(const LoopSummary& s) {
       {"resent", s.resent},
       {"deadline_misses", s.deadline_misses},
       {"overruns", s.overruns},
+      {"misses_overrun", s.misses_overrun},
+      {"misses_late_state", s.misses_late_state},
       {"stale_ticks", s.stale_ticks},
       {"states_accepted", s.states_accepted},
       {"states_rejected", s.states_rejected},
@@ -486,6 +525,7 @@ std::string SummaryJson(const LoopSummary& s) {
       {"tick_us", pct(s.tick_us)},
       {"latency_us", pct(s.latency_us)},
       {"wake_late_us", pct(s.wake_late_us)},
+      {"hops_us", lvi::transport::LoopTimingJson(s.hops)},
       {"fifo", s.fifo_active},
       {"mlockall", s.memory_locked},
       {"cpu_pinned", s.cpu_pinned},

@@ -19,9 +19,11 @@
 // it ticks on the newest state it has (a stale tick, counted). The grid is phase-locked to the
 // state arrivals: grid0 moves by at most 20 us per tick towards "arrival - phase_us", so the
 // release opens phase_us before the state is due and the tick starts on its arrival. A tick that
-// ends after the next release is an overrun: the missed cycles are counted (deadline_misses) and
-// skipped, never caught up in a burst. A state more than half a period late re-anchors the grid
-// on its arrival; the periods it came late by (rounded) are counted in deadline_misses too. Task time is, by default (task_clock_plant), the answered
+// ends after the next state is due (the next release + phase_us; ending earlier delays nothing)
+// is an overrun: the missed cycles are counted (deadline_misses, misses_overrun) and skipped,
+// never caught up in a burst. A state more than half a period late re-anchors the grid
+// on its arrival; the whole periods it came late by are counted in deadline_misses too
+// (misses_late_state; less than a period late: no cycle lost, the tick before it was stale). Task time is, by default (task_clock_plant), the answered
 // state's plant time minus that of the first state; with task_clock_plant = false it is
 // k / rate_hz for tick k (skipped cycles included).
 // Lockstep (Mode::kLockstep): every new state is answered at once; task time is the plant's
@@ -50,6 +52,7 @@
 #include "controller/lcm/controller_node.h"
 #include "controller/main/node_transport.h"
 #include "common/loop/loop_mode.h"
+#include "common/transport/loop_timing.h"
 #include "lvi/channels.h"
 #include "lvi/wire_auth.h"
 
@@ -78,6 +81,10 @@ struct LoopOptions {
   double startup_timeout_s = 10.0;     // wait this long for the first state
   double phase_us = 100.0;             // real time: a release opens this long before the state is due
   double fresh_wait_us = 300.0;        // real time: wait this long after a release for a new state
+  // Real time: from each release, poll for the state without sleeping for this long (at most the
+  // fresh-wait window; NodeTransport::SpinUntil: udpm only). 0 = sleep in ppoll. Spinning saves
+  // the wake-up of this thread and the sender's cost of waking it, for the CPU time spun.
+  double spin_us = 0.0;
   bool task_clock_plant = true;        // real time: task time from the plant's state time
   // Verifies every state before it is read and signs every command and status
   // (lvi/wire_auth.h). The default has no key; lvi_controller sets it from --key-file or
@@ -109,7 +116,10 @@ struct LoopSummary {
   int64_t commands = 0;          // commands published (incl. re-sent ones)
   int64_t resent = 0;            // commands re-sent for republished states
   int64_t deadline_misses = 0;   // cycles skipped
-  int64_t overruns = 0;          // ticks that ended after the next deadline
+  int64_t overruns = 0;          // ticks that ended after the next state was due
+  // deadline_misses = misses_overrun + misses_late_state: the cycles skipped after overruns, and
+  // the periods states came late by (the plant's side: a grid re-anchored on a late state).
+  int64_t misses_overrun = 0, misses_late_state = 0;
   int64_t stale_ticks = 0;       // real time: ticks that found no new state
   int64_t states_accepted = 0;
   int64_t states_rejected = 0;
@@ -139,6 +149,10 @@ struct LoopSummary {
   Percentiles tick_us;             // compute: state in -> command out
   Percentiles latency_us;          // state publication -> command publication (wall clock)
   Percentiles wake_late_us;        // real time: wake-up after the deadline
+  // Where the time goes, hop by hop, from the messages' CLOCK_MONOTONIC stamps (summary key
+  // "hops_us"; common/transport/loop_timing.h): the chain of every command the plant reported
+  // applied, from the plant's step that produced the answered state to the step that applied it.
+  lvi::transport::LoopTimingSummary hops;
   bool fifo_active = false, memory_locked = false, cpu_pinned = false;
   // [targets] scenarios: the controller's and the node's target counters (the "targets" object).
   bool targets = false;
@@ -149,7 +163,7 @@ struct LoopSummary {
 // The layout check (after the MAC) before lcm-gen's decoder, which trusts the num_joints field (it
 // resizes the arrays first: -1 throws, 2^31 - 1 allocates 3 x 16 GB): true when the bytes have
 // exactly the layout of a joint_state_t with its own num_joints >= 0, i.e.
-// len == 124 + 24 * num_joints (num_joints at byte 32). Failures count as states_malformed.
+// len == 188 + 24 * num_joints (num_joints at byte 32; lvi/wire_check.h). Failures count as states_malformed.
 bool StateLayoutOk(const void* data, int len);
 
 // Async-signal-safe: asks the loop to stop at the next tick. The request is never cleared, so
