@@ -2,7 +2,9 @@
 
 #include <cmath>
 #include <cstddef>
+#include <initializer_list>
 #include <stdexcept>
+#include <string_view>
 
 #include "lvi/wire_check.h"
 
@@ -162,14 +164,29 @@ ViewCheck CheckFields(const JointCommandView& v) {
   return AllFinite(v.tau_nm, v.num_joints) ? ViewCheck::kOk : ViewCheck::kNonFinite;
 }
 
-ViewCheck CheckFields(const ControlStatusView& v) {
-  if (!PrintableName(v.scheme) || !PrintableName(v.solver_status)) return ViewCheck::kBadName;
-  // kkt_residual may legitimately be +inf (infeasible); the timing and error fields may not.
-  if (!std::isfinite(v.ee_error_m) || !std::isfinite(v.solve_us) || !std::isfinite(v.tick_us) ||
-      !std::isfinite(v.target_distance)) {
-    return ViewCheck::kNonFinite;
+namespace {
+// The status's and the target's field checks: every name printable (else kBadName), then every
+// scalar and every 3-vector finite (else kNonFinite).
+ViewCheck NamesThenFinite(std::initializer_list<std::string_view> names,
+                          std::initializer_list<double> scalars,
+                          std::initializer_list<const double*> vectors3) {
+  for (const std::string_view name : names) {
+    if (!PrintableName(name)) return ViewCheck::kBadName;
+  }
+  for (const double x : scalars) {
+    if (!std::isfinite(x)) return ViewCheck::kNonFinite;
+  }
+  for (const double* v : vectors3) {
+    if (!AllFinite(v, 3)) return ViewCheck::kNonFinite;
   }
   return ViewCheck::kOk;
+}
+}  // namespace
+
+ViewCheck CheckFields(const ControlStatusView& v) {
+  // kkt_residual may legitimately be +inf (infeasible); the timing and error fields may not.
+  return NamesThenFinite({v.scheme, v.solver_status},
+                         {v.ee_error_m, v.solve_us, v.tick_us, v.target_distance}, {});
 }
 
 TaskTargetView ViewOf(const lvi::task_target_t& m) noexcept {
@@ -187,10 +204,10 @@ TaskTargetView ViewOf(const lvi::task_target_t& m) noexcept {
 }
 
 ViewCheck CheckFields(const TaskTargetView& v) {
-  if (!v.frame.empty() && !PrintableName(v.frame)) return ViewCheck::kBadName;  // "": the task's
-  bool finite = std::isfinite(v.max_speed) && std::isfinite(v.max_acceleration);
-  for (int k = 0; k < 3; ++k) finite = finite && std::isfinite(v.position_m[k]) && std::isfinite(v.rotation[k]);
-  return finite ? ViewCheck::kOk : ViewCheck::kNonFinite;
+  if (v.frame.empty()) {  // "": the task's frame
+    return NamesThenFinite({}, {v.max_speed, v.max_acceleration}, {v.position_m, v.rotation});
+  }
+  return NamesThenFinite({v.frame}, {v.max_speed, v.max_acceleration}, {v.position_m, v.rotation});
 }
 
 // The readers' common second half, once the MAC and the layout are checked and the joint count

@@ -52,7 +52,7 @@ void Logger::Open() {
   if (!settings_.csv_path.empty()) {
     csv_.open(settings_.csv_path, std::ios::trunc);
     if (!csv_) throw std::runtime_error("cannot open CSV '" + settings_.csv_path + "' for writing");
-    WriteCsvHeader(csv_, metrics_.num_joints());
+    WriteCsvHeader(csv_, metrics_.num_joints(), metrics_.prismatic());
     metrics_.SetRowSink([this](const TickRow& row) { WriteCsvRow(csv_, row); });
   }
   for (const auto* name :

@@ -19,6 +19,9 @@ inline Limits LimitsOf(const model::Model& m) {
   l.qd_max = vec(m.qd_max);
   l.qdd_max = vec(m.qdd_max);
   l.tau_max = vec(m.tau_max);
+  for (const model::JointType t : m.joint_type) {
+    l.prismatic.push_back(t == model::JointType::kPrismatic);
+  }
   return l;
 }
 

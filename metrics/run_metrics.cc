@@ -75,6 +75,10 @@ void CheckLimits(const Limits& l) {
                                   name + " values, got " + std::to_string(v.size()));
     }
   };
+  if (!l.prismatic.empty() && l.prismatic.size() != n) {
+    throw std::invalid_argument("limits: expected " + std::to_string(n) +
+                                " prismatic flags or none, got " + std::to_string(l.prismatic.size()));
+  }
   check_size(l.q_max, "q_max");
   check_size(l.qd_max, "qd_max");
   check_size(l.qdd_max, "qdd_max");
@@ -93,13 +97,21 @@ void CheckLimits(const Limits& l) {
   }
 }
 
-void WriteCsvHeader(std::ostream& os, int n) {
+void WriteCsvHeader(std::ostream& os, int n, const std::vector<bool>& prismatic) {
+  if (!prismatic.empty() && prismatic.size() != static_cast<std::size_t>(n)) {
+    throw std::invalid_argument("CSV header: expected " + std::to_string(n) +
+                                " prismatic flags or none, got " + std::to_string(prismatic.size()));
+  }
   os << "t_s,controller_t_s,command_seq,state_seq,period_us,latency_us,compute_us,solve_us,"
         "iterations,solver_status,kkt_residual,fallback,ee_error_m,deadline_misses";
   const char* groups[] = {"q", "qd", "qdd", "tau_cmd"};
-  const char* units[] = {"rad", "rad_s", "rad_s2", "nm"};
+  const char* revolute[] = {"rad", "rad_s", "rad_s2", "nm"};
+  const char* linear[] = {"m", "m_s", "m_s2", "n"};
   for (int g = 0; g < 4; ++g) {
-    for (int i = 0; i < n; ++i) os << ',' << groups[g] << i << '_' << units[g];
+    for (int i = 0; i < n; ++i) {
+      const bool p = !prismatic.empty() && prismatic[static_cast<std::size_t>(i)];
+      os << ',' << groups[g] << i << '_' << (p ? linear[g] : revolute[g]);
+    }
   }
   os << ",ref_x_m,ref_y_m,ref_z_m\n";
 }

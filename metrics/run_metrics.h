@@ -85,11 +85,13 @@
 namespace lvi::tools {
 
 // Hard limits per joint; every vector has the same size n >= 1. +inf disables a check.
+// Per joint; a prismatic joint's values are in m, m/s, m/s^2 and N.
 struct Limits {
   std::vector<double> q_min, q_max;  // rad
   std::vector<double> qd_max;        // rad/s, symmetric
   std::vector<double> qdd_max;       // rad/s^2, symmetric
   std::vector<double> tau_max;       // N*m, symmetric
+  std::vector<bool> prismatic;       // which joints are prismatic; empty = all revolute
   int size() const { return static_cast<int>(q_min.size()); }
 };
 
@@ -134,7 +136,10 @@ struct TickRow {
   double ref_m[3] = {0.0, 0.0, 0.0};         // the reference position r_d (status ee_reference), m
 };
 
-void WriteCsvHeader(std::ostream& os, int n);
+// The CSV's columns for n joints, each joint's unit in its name: q{i}_rad, qd{i}_rad_s,
+// qdd{i}_rad_s2, tau_cmd{i}_nm, or for a joint that `prismatic` marks q{i}_m, qd{i}_m_s,
+// qdd{i}_m_s2, tau_cmd{i}_n (a force). `prismatic` empty = all revolute; else it has n values.
+void WriteCsvHeader(std::ostream& os, int n, const std::vector<bool>& prismatic = {});
 void WriteCsvRow(std::ostream& os, const TickRow& row);
 
 struct JointViolation {
@@ -177,6 +182,7 @@ class RunMetrics {
 
   // --- results -------------------------------------------------------------------------
   int num_joints() const { return n_; }
+  const std::vector<bool>& prismatic() const { return limits_.prismatic; }  // Limits::prismatic
   int64_t ticks() const { return commands_received_; }
   int64_t states_received() const { return states_received_; }
   int64_t statuses_received() const { return statuses_received_; }

@@ -166,11 +166,11 @@ int32_t FlagsOf(const plant::StepInfo& info) {
 
 class CsvSink {
  public:
-  CsvSink(const std::string& path, int n) {
+  CsvSink(const std::string& path, const RunMetrics& metrics) {
     if (path.empty()) return;
     os_.open(path, std::ios::out | std::ios::trunc);
     if (!os_) throw std::runtime_error("cannot open CSV '" + path + "' for writing");
-    WriteCsvHeader(os_, n);
+    WriteCsvHeader(os_, metrics.num_joints(), metrics.prismatic());
   }
   bool enabled() const { return os_.is_open(); }
   void Row(const TickRow& r) { WriteCsvRow(os_, r); }
@@ -208,7 +208,7 @@ void RunDirect(const Plan& plan, const SimSettings& s, control::Controller& ctl,
   plant::CommandFilter filter(plant.nq(), SimFilterSettings());
   control::ControllerNode node(ctl, SimNodeOptions(s));
   EventWriter log(s.event_log_path);
-  CsvSink csv(s.csv_path, plant.nq());
+  CsvSink csv(s.csv_path, metrics);
   if (csv.enabled()) metrics.SetRowSink([&csv](const TickRow& row) { csv.Row(row); });
 
   lvi::joint_state_t state{};

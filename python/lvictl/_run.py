@@ -59,6 +59,26 @@ def read_ticks(path: PathLike) -> Dict[str, np.ndarray]:
     return {h: out[h] for h in header}
 
 
+
+# The CSV names each joint's unit (metrics/run_metrics.cc WriteCsvHeader): a revolute joint's
+# columns end in rad, rad_s, rad_s2, nm; a prismatic joint's in these linear units.
+LINEAR_UNIT = {"rad": "m", "rad_s": "m_s", "rad_s2": "m_s2", "nm": "n"}
+
+
+def count_joints(cols) -> int:
+    """The number of joints of a ticks table: q0, q1, ... in rad or m."""
+    n = 0
+    while f"q{n}_rad" in cols or f"q{n}_m" in cols:
+        n += 1
+    return n
+
+
+def joint_column(cols, prefix: str, i: int, unit: str):
+    """Joint i's column prefix{i}_unit, or its linear-unit column for a prismatic joint."""
+    name = f"{prefix}{i}_{unit}"
+    return cols[name] if name in cols else cols[f"{prefix}{i}_{LINEAR_UNIT[unit]}"]
+
+
 class Event(NamedTuple):
     """One event of an event log: its channel, timestamp (us), raw bytes and decoded message
     (an lcm-gen type of the package lvi; None for a message of no lvictl type)."""
@@ -88,14 +108,12 @@ class Run:
 
     @property
     def nq(self) -> int:
-        n = 0
-        while f"q{n}_rad" in self.ticks:
-            n += 1
-        return n
+        return count_joints(self.ticks)
 
     def joint_matrix(self, prefix: str, unit: str) -> np.ndarray:
-        """(ticks, nq) from the columns prefix{i}_unit, e.g. joint_matrix("q", "rad")."""
-        return np.column_stack([self.ticks[f"{prefix}{i}_{unit}"] for i in range(self.nq)])
+        """(ticks, nq) from the columns prefix{i}_unit, e.g. joint_matrix("q", "rad"); a prismatic
+        joint's column is in its linear unit (q{i}_m for "rad": LINEAR_UNIT)."""
+        return np.column_stack([joint_column(self.ticks, prefix, i, unit) for i in range(self.nq)])
 
     def events(self) -> Iterator[Event]:
         """The event log's events in order, decoded with lcm-gen's Python types (by their

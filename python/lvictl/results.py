@@ -5,7 +5,7 @@ Shared by tools/results/make_results.py and tools/plot/plot_figures.py. Pure fun
 files: no clock, no randomness, so the same run directory gives the same numbers.
 
 Units follow the logger's CSV (metrics/run_metrics.cc WriteCsvHeader): s, rad, rad/s,
-rad/s^2, N*m, us, m.
+rad/s^2, N*m, us, m; a prismatic joint's in m, m/s, m/s^2, N.
 """
 import os
 import tomllib
@@ -13,7 +13,7 @@ import tomllib
 import numpy as np
 
 from . import _lvictl
-from ._run import read_run
+from ._run import count_joints, joint_column, read_run
 
 QP_SCHEMES = ["mtn", "iwt", "man", "mke", "mvn"]
 CONVENTIONAL_SCHEMES = ["conventional_mtn", "pinv_man", "pinv_mvn"]
@@ -29,16 +29,14 @@ class RunError(RuntimeError):
 
 
 def joint_count(cols):
-    n = 0
-    while f"q{n}_rad" in cols:
-        n += 1
+    n = count_joints(cols)
     if n == 0:
-        raise RunError("CSV has no q0_rad column")
+        raise RunError("CSV has no q0_rad or q0_m column")
     return n
 
 
 def matrix(cols, prefix, suffix, n):
-    return np.column_stack([cols[f"{prefix}{i}_{suffix}"] for i in range(n)])
+    return np.column_stack([joint_column(cols, prefix, i, suffix) for i in range(n)])
 
 
 def urdf_limits(urdf_path):

@@ -1,6 +1,6 @@
 # Tests for tools/: the run-metrics core, the logger adapter, and the scripts.
 lvi_add_gtest(run_metrics_test SOURCES run_metrics_test.cc ${LVI_SOURCE_DIR}/tests/common/alloc_counter.cc LIBS lvi_metrics lvi_wire_view)
-lvi_add_gtest(logger_test SOURCES logger_test.cc LIBS lvi_logger_core)
+lvi_add_gtest(logger_test SOURCES logger_test.cc LIBS lvi_logger_core lvi_model)
 # Issue 15: zero allocations per message on the logger's path (malloc interposed).
 lvi_add_alloc_gtest(logger_alloc_test SOURCES logger_alloc_test.cc LIBS lvi_logger_core)
 
@@ -55,3 +55,9 @@ set_tests_properties(replay_netns_test PROPERTIES LABELS netns TIMEOUT 180 RUN_S
 add_test(NAME your_arm_doc_netns_test
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/your_arm_doc_test.sh ${LVI_SOURCE_DIR} ${CMAKE_BINARY_DIR})
 set_tests_properties(your_arm_doc_netns_test PROPERTIES LABELS netns TIMEOUT 300)
+
+# README's first command: tools/demo.sh's run stage on this tree, its printed summary against the
+# paper's bounds (tests/tools/demo_test.sh; needs root for launch.sh --netns).
+add_test(NAME demo_netns_test
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/demo_test.sh ${LVI_SOURCE_DIR} ${CMAKE_BINARY_DIR})
+set_tests_properties(demo_netns_test PROPERTIES LABELS netns TIMEOUT 150 RUN_SERIAL TRUE)

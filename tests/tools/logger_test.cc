@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <limits>
 #include <string>
 #include <vector>
@@ -22,6 +23,7 @@
 #include "lvi/joint_command_t.hpp"
 #include "lvi/joint_state_t.hpp"
 #include "metrics/logger.h"
+#include "metrics/model_limits.h"
 #include "metrics/run_metrics.h"
 
 namespace lvi::tools {
@@ -483,6 +485,51 @@ TEST_F(LoggerTest, LossCountersSaturateInsteadOfOverflowing) {
   EXPECT_EQ(metrics_.statuses_lost(), INT64_MAX - 1);
   EXPECT_EQ(metrics_.messages_lost(), INT64_MAX);  // saturated, not wrapped to a negative count
   EXPECT_GE(metrics_.messages_lost(), 0);
+}
+
+// The CSV names each joint's unit: the UR5 on a rail (models/ur5/ur5_rail.urdf, one joint of type
+// "prismatic" in the file) gets metres for that joint and radians for the six revolute ones.
+TEST(LoggerCsvUnits, ThePrismaticRailJointsColumnsAreInMetres) {
+  const std::string urdf = std::string(LVI_SOURCE_DIR) + "/models/ur5/ur5_rail.urdf";
+  std::ifstream in(urdf);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  int prismatic_in_file = 0;
+  for (std::size_t p = text.find("type=\"prismatic\""); p != std::string::npos;
+       p = text.find("type=\"prismatic\"", p + 1)) {
+    ++prismatic_in_file;
+  }
+  ASSERT_EQ(prismatic_in_file, 1);
+  const model::Model m = model::LoadUrdfFile(urdf);
+  ASSERT_EQ(m.nq, 7);
+  RunMetrics metrics(LimitsOf(m));
+  const fs::path dir = fs::temp_directory_path() / ("lvi_logger_units_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  LoggerSettings settings;
+  settings.csv_path = (dir / "ticks.csv").string();
+  lcm::LCM lcm("memq://");
+  { Logger dut(lcm, metrics, settings); }
+  std::ifstream csv(settings.csv_path);
+  std::string header;
+  std::getline(csv, header);
+  fs::remove_all(dir);
+  auto has = [&header](const std::string& col) {
+    return (header + ",").find("," + col + ",") != std::string::npos;
+  };
+  int metres = 0;
+  for (int i = 0; i < m.nq; ++i) {
+    const std::string k = std::to_string(i);
+    const bool p = m.joint_type[static_cast<std::size_t>(i)] == model::JointType::kPrismatic;
+    metres += p;
+    EXPECT_EQ(has("q" + k + "_m") && has("qd" + k + "_m_s") && has("qdd" + k + "_m_s2") &&
+                  has("tau_cmd" + k + "_n"),
+              p)
+        << "joint " << i << ": " << header;
+    EXPECT_EQ(has("q" + k + "_rad") && has("qd" + k + "_rad_s") && has("qdd" + k + "_rad_s2") &&
+                  has("tau_cmd" + k + "_nm"),
+              !p)
+        << "joint " << i << ": " << header;
+  }
+  EXPECT_EQ(metres, prismatic_in_file);
 }
 
 }  // namespace

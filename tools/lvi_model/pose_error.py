@@ -98,7 +98,9 @@ def main():
             worst, rows = 0.0, 0
             with open(name, newline="") as f:
                 for row in csv.DictReader(f):
-                    q = [float(row[f"q{i}_rad"]) for i in range(len(moving))]
+                    # a prismatic joint's column is q{i}_m (the CSV names each joint's unit)
+                    q = [float(row[f"q{i}_rad"] if f"q{i}_rad" in row else row[f"q{i}_m"])
+                         for i in range(len(moving))]
                     worst = max(worst, angle(R0, rotation(path, moving, q)))
                     rows += 1
             print(json.dumps({"csv": name, "ticks": rows, "max_orientation_error_rad": worst}))
