@@ -8,7 +8,9 @@
 # Usage: tools/test.sh [--full] [extra ctest args]
 #   --full   also the long variants: libFuzzer for LVI_FUZZ_FULL_SECONDS per target (default
 #            300, clang build at -O1) instead of LVI_FUZZ_SECONDS (default 10, -O0), and the
-#            10-minute real-time soak (tools/fault/soak.sh --netns), and python_pip_install
+#            10-minute real-time soak (tools/fault/soak.sh --netns), the transport attack
+#            with one million distinct channel names (tests/fault/wire_attack_test.sh realtime
+#            BUILD --full; ctest's fault_wire_attack sends 200 000), and python_pip_install
 #            (pip install . into a fresh venv, then an example; docs/PYTHON.md)
 #   extra ctest args (e.g. -R fault_) select a subset; the declared minimum is then not checked,
 #   but every selected test must still run and pass.
@@ -28,7 +30,7 @@ ctest_args=()
 for a in "$@"; do
   case "$a" in
     --full) full=1 ;;
-    -h|--help) sed -n '2,19p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,21p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) ctest_args+=("$a") ;;
   esac
 done
@@ -80,6 +82,10 @@ if [ "$full" -eq 1 ]; then
   soak=("$root/tools/fault/soak.sh" --netns --build "$build")
   if [ "$(id -u)" -ne 0 ]; then soak=(sudo "${soak[@]}"); fi
   "${soak[@]}" || rc=1
+  echo "test.sh: --full: the transport attack with one million channel names (tests/fault/wire_attack_test.sh)"
+  names=("$root/tests/fault/wire_attack_test.sh" realtime "$build" --full)
+  if [ "$(id -u)" -ne 0 ]; then names=(sudo "${names[@]}"); fi
+  "${names[@]}" || rc=1
 fi
 
 if [ "$rc" -ne 0 ]; then echo "test.sh: FAILED" >&2; else echo "test.sh: all tests ran and passed"; fi

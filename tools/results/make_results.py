@@ -469,7 +469,7 @@ def main():
     # Hand-written sections, kept across regenerations: solver methods (bench/qp/
     # closed_loop_methods.py measures it) and the reach/singular scenarios (docs/results/soft_task.md).
     # Issue 14's rows scenarios (torque rows, obstacle): hand-written as well.
-    for extra in ("solver_methods.md", "soft_task.md", "puma_torque.md", "panda_obstacle.md", "panda.md", "paths_targets.md"):
+    for extra in ("solver_methods.md", "soft_task.md", "puma_torque.md", "panda_obstacle.md", "panda.md", "ur5.md", "paths_targets.md"):
         path = os.path.join(repo, "docs", "results", extra)
         if os.path.exists(path):
             with open(path) as f:
