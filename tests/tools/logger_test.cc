@@ -11,8 +11,8 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <iterator>
 #include <limits>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -492,7 +492,9 @@ TEST_F(LoggerTest, LossCountersSaturateInsteadOfOverflowing) {
 TEST(LoggerCsvUnits, ThePrismaticRailJointsColumnsAreInMetres) {
   const std::string urdf = std::string(LVI_SOURCE_DIR) + "/models/ur5/ur5_rail.urdf";
   std::ifstream in(urdf);
-  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::ostringstream file;
+  file << in.rdbuf();
+  const std::string text = file.str();
   int prismatic_in_file = 0;
   for (std::size_t p = text.find("type=\"prismatic\""); p != std::string::npos;
        p = text.find("type=\"prismatic\"", p + 1)) {
