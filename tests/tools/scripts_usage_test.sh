@@ -41,6 +41,9 @@ expect_help "run" "$src/tools/netns.sh" --help
 expect_help "--idle-timeout" "$logger" --help
 
 expect_usage_error "unknown option '--bogus'" "$src/tools/launch.sh" --bogus
+expect_help "--no-build" "$src/tools/demo.sh" --help
+expect_usage_error "--build-dir needs a directory" "$src/tools/demo.sh" --build-dir
+expect_usage_error "no built lvi_controller in '/nonexistent'" "$src/tools/demo.sh" --no-install --no-build --build-dir /nonexistent
 expect_usage_error "expected lockstep or realtime, got 'fast'" "$src/tools/launch.sh" --mode fast
 expect_usage_error "expected a positive number of Hz, got 'abc'" "$src/tools/launch.sh" --rate abc
 expect_usage_error "expected a positive number of Hz, got '0'" "$src/tools/launch.sh" --rate 0
