@@ -416,7 +416,7 @@ def differences_section(an):
                      " (the paper's equations are open-loop; the Bullet plant is not the controller's model exactly).")
     items.append("- The plant is a Bullet multibody simulation with the PUMA560's rotor inertia (J_m G²) on the "
                  "joint diagonal, stepped in lockstep at the control rate; the paper does not say how its arm was simulated.")
-    items.append("- The QP is solved by the default method ([solver] method = \"discrete\"): a primal-dual "
+    items.append("- The QP is solved by the default method ([solver] method = \"active_set\"): a primal-dual "
                  "active-set method on the LVI's projection equation with Cholesky KKT solves, not the paper's "
                  "inversion-free solver; iterations and solve times in the tables are of that method. The "
                  "paper's discrete iteration and its network (30) are compared in \"Solver methods in closed loop\".")
