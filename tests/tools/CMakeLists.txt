@@ -54,11 +54,11 @@ set_tests_properties(replay_netns_test PROPERTIES LABELS netns TIMEOUT 180 RUN_S
 # docs/YOUR_ARM.md's fenced sh blocks run as written (lvi_model, lvi_sim, launch.sh --netns).
 add_test(NAME your_arm_doc_netns_test
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/your_arm_doc_test.sh ${LVI_SOURCE_DIR} ${CMAKE_BINARY_DIR})
-set_tests_properties(your_arm_doc_netns_test PROPERTIES LABELS netns TIMEOUT 300)
+set_tests_properties(your_arm_doc_netns_test PROPERTIES LABELS netns TIMEOUT 300 RESOURCE_LOCK lvi_doc_pages)
 # docs/GUIDE.md's fenced sh blocks run as written (lvi_sim, launch.sh --netns lockstep).
 add_test(NAME guide_doc_netns_test
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/your_arm_doc_test.sh ${LVI_SOURCE_DIR} ${CMAKE_BINARY_DIR} GUIDE.md 1)
-set_tests_properties(guide_doc_netns_test PROPERTIES LABELS netns TIMEOUT 120)
+set_tests_properties(guide_doc_netns_test PROPERTIES LABELS netns TIMEOUT 120 RESOURCE_LOCK lvi_doc_pages)
 
 # README's first command: tools/demo.sh's run stage on this tree, its printed summary against the
 # paper's bounds (tests/tools/demo_test.sh; needs root for launch.sh --netns).

@@ -12,7 +12,13 @@ page="${3:-YOUR_ARM.md}"
 min_blocks="${4:-7}"
 [ "$(id -u)" -eq 0 ] || { echo "FAIL: needs root (the page's LCM step uses --netns)"; exit 1; }
 out="$(mktemp -d)"
-trap 'rm -rf "$out" /tmp/your_arm_model.json /tmp/your_arm_mimic.urdf /tmp/your_arm_err.txt /tmp/your_arm_sim /tmp/your_arm_lcm /tmp/your_arm_rail' EXIT
+# The files docs/YOUR_ARM.md's blocks write are removed only after that page's run (ctest runs
+# both pages' tests under one RESOURCE_LOCK, so they never share /tmp at the same time).
+if [ "$page" = YOUR_ARM.md ]; then
+  trap 'rm -rf "$out" /tmp/your_arm_model.json /tmp/your_arm_mimic.urdf /tmp/your_arm_err.txt /tmp/your_arm_sim /tmp/your_arm_lcm /tmp/your_arm_rail' EXIT
+else
+  trap 'rm -rf "$out"' EXIT
+fi
 # A page may name the binaries as the user's build/ (build/tools/lvi_sim/lvi_sim): that is BUILD_DIR here.
 python3 - "$src/docs/$page" "$out" "$min_blocks" "$build" <<'PY' || exit 1
 import re, sys
