@@ -416,7 +416,7 @@ def differences_section(an):
                      " (the paper's equations are open-loop; the Bullet plant is not the controller's model exactly).")
     items.append("- The plant is a Bullet multibody simulation with the PUMA560's rotor inertia (J_m G²) on the "
                  "joint diagonal, stepped in lockstep at the control rate; the paper does not say how its arm was simulated.")
-    items.append("- The QP is solved by the default method ([solver] method = \"discrete\"): a primal-dual "
+    items.append("- The QP is solved by the default method ([solver] method = \"active_set\"): a primal-dual "
                  "active-set method on the LVI's projection equation with Cholesky KKT solves, not the paper's "
                  "inversion-free solver; iterations and solve times in the tables are of that method. The "
                  "paper's discrete iteration and its network (30) are compared in \"Solver methods in closed loop\".")
@@ -469,7 +469,7 @@ def main():
     # Hand-written sections, kept across regenerations: solver methods (bench/qp/
     # closed_loop_methods.py measures it) and the reach/singular scenarios (docs/results/soft_task.md).
     # Issue 14's rows scenarios (torque rows, obstacle): hand-written as well.
-    for extra in ("solver_methods.md", "soft_task.md", "puma_torque.md", "panda_obstacle.md", "panda.md", "paths_targets.md"):
+    for extra in ("solver_methods.md", "soft_task.md", "puma_torque.md", "panda_obstacle.md", "panda.md", "ur5.md", "paths_targets.md"):
         path = os.path.join(repo, "docs", "results", extra)
         if os.path.exists(path):
             with open(path) as f:
