@@ -20,6 +20,7 @@
 #include <map>
 #include <memory>
 #include <random>
+#include <stdexcept>
 #include <iostream>
 #include <string>
 #include <vector>
@@ -339,137 +340,196 @@ Stats RunProxQp(const Sequence& seq, int repeats, const std::vector<char>& feasi
 #endif
 
 // --generate: n_per_class QPs of each hard class, each solved cold with default settings.
-nlohmann::json RunGenerated(int n_per_class, double time_cap_us) {
+// One table for every class (the r = 0 classes of GenerateHardQp and issue 20's row classes of
+// GenerateRowClassQp). "wrong solved" = status solved and tests/qp/qp_judge.h (long double,
+// independent of the solver's certificate) rejects the answer, or the QP is infeasible or
+// unbounded by construction; "false infeasible" / "false unbounded" = that status for a QP
+// that is feasible / bounded by construction; "as required" = the answer the class requires
+// (r = 0 classes: status and the bench's RelativeKkt on the right QP, as before issue 20;
+// row classes: solved and judged right, infeasible, or unbounded, by construction).
+// seed_chunk S seeds class c's generator with base + c + 7919 S (S = 0: the historical seeds),
+// so a 10^6 run can be split into chunks that are each reproducible alone.
+struct GenTally {
+  int qps = 0, solved = 0, wrong = 0, inaccurate = 0, maxit = 0, infeasible = 0, unbounded = 0;
+  int false_infeasible = 0, false_unbounded = 0, required = 0, past_phase0 = 0, capped = 0;
+  double worst_kkt = 0.0, slowest_us = -1.0;
+  int slowest = -1;
+  std::vector<double> times;
+  std::vector<std::string> failures;  // the first few, to reproduce
+};
+
+void NoteFailure(GenTally& t, int index, const lvi::qp::QpProblem& qp, const lvi::qp::Info& info,
+                 const char* what) {
+  if (t.failures.size() >= 8) return;
+  t.failures.push_back("#" + std::to_string(index) + " n " + std::to_string(qp.n()) + " m " +
+                       std::to_string(qp.m()) + " r " + std::to_string(qp.r()) + " status " +
+                       lvi::qp::ToString(info.status) + " phase " + std::to_string(info.phase) +
+                       ": " + what);
+}
+
+// Solves g cold three times (the fastest counts: preemption on the shared machine is not the
+// solver's time), then judges the answer into t.
+void SolveAndJudge(const lvi::qp::testing::GeneratedQp& g, lvi::qp::ActiveSetSolver& s, int index,
+                   bool hard_class, GenTally& t) {
+  using namespace lvi::qp;
+  namespace tq = lvi::qp::testing;
+  double best_us = INFINITY;
+  for (int rep = 0; rep < 3; ++rep) {
+    s.Reset();
+    const auto t0 = Clock::now();
+    s.Solve(g.qp);
+    const auto t1 = Clock::now();
+    best_us = std::min(best_us, std::chrono::duration<double, std::micro>(t1 - t0).count());
+  }
+  if (best_us > t.slowest_us) t.slowest_us = best_us, t.slowest = index;
+  t.times.push_back(best_us);
+  ++t.qps;
+  const Info& info = s.info();
+  t.past_phase0 += info.phase > 0;
+  t.capped += info.time_capped;
+  bool required = false;
+  switch (info.status) {
+    case Status::kSolved: {
+      ++t.solved;
+      const bool right = g.feasible && g.bounded && g.inverted.empty() &&
+                         tq::Judge(g.qp, s.x(), s.y(), s.lambda(), 1e-7L).optimal;
+      if (!right) {
+        ++t.wrong;
+        NoteFailure(t, index, g.qp, info, "wrong solved");
+      }
+      required = right;
+      break;
+    }
+    case Status::kInaccurate: ++t.inaccurate; NoteFailure(t, index, g.qp, info, "inaccurate"); break;
+    case Status::kMaxIterations: ++t.maxit; NoteFailure(t, index, g.qp, info, "max_iterations"); break;
+    case Status::kInfeasible:
+      ++t.infeasible;
+      if (g.feasible && g.inverted.empty()) {
+        ++t.false_infeasible;
+        NoteFailure(t, index, g.qp, info, "false infeasible");
+      }
+      required = !g.feasible || !g.inverted.empty();
+      break;
+    case Status::kUnbounded:
+      ++t.unbounded;
+      if (g.bounded) {
+        ++t.false_unbounded;
+        NoteFailure(t, index, g.qp, info, "false unbounded");
+      }
+      required = !g.bounded;
+      break;
+    case Status::kInvalidInput: NoteFailure(t, index, g.qp, info, "invalid_input"); break;
+  }
+  if (hard_class) {
+    // The r = 0 classes' requirement, as before (RelativeKkt on the right QP).
+    QpProblem ref = g.qp;
+    bool ok = true;
+    if (!g.inverted.empty()) {
+      for (int i : g.inverted)
+        ref.xi_lower[i] = ref.xi_upper[i] = 0.5 * (g.qp.xi_lower[i] + g.qp.xi_upper[i]);
+      ok = info.status == Status::kInfeasible;
+      for (int i : g.inverted) ok = ok && s.x()[i] == ref.xi_lower[i];
+    } else if (!g.feasible) {
+      ok = info.status == Status::kInfeasible && tq::CertifyBoxLeastSquares(g.qp, s.x()) <= 1e-8;
+      ref.d = g.qp.J * s.x();
+    } else {
+      ok = info.status == Status::kSolved;
+    }
+    const Kkt k = RelativeKkt(ref, s.x(), s.y());
+    t.worst_kkt = std::max(t.worst_kkt, k.relative);
+    required = ok && k.pass;
+  }
+  t.required += required;
+}
+
+nlohmann::json PrintTally(const char* name, GenTally& t) {
+  const int slowest = t.slowest;
+  const Stats st = Summarise(t.times);
+  const std::string where = slowest >= 0 ? " (#" + std::to_string(slowest) + ")" : "";
+  std::printf("| %s | %d | %d | %d | %d | %d | %d | %d | %d | %d | %d | %.2f | %.2f | %.1f%s | %d | %d |\n",
+              name, t.qps, t.solved, t.wrong, t.inaccurate, t.maxit, t.infeasible, t.unbounded,
+              t.false_infeasible, t.false_unbounded, t.required, st.median, st.p99, st.max,
+              where.c_str(), t.past_phase0, t.capped);
+  std::fflush(stdout);
+  for (const std::string& f : t.failures) std::fprintf(stderr, "%s: %s\n", name, f.c_str());
+  return {{"qps", t.qps},
+          {"solved", t.solved},
+          {"wrong_solved", t.wrong},
+          {"inaccurate", t.inaccurate},
+          {"max_iterations", t.maxit},
+          {"infeasible", t.infeasible},
+          {"unbounded", t.unbounded},
+          {"false_infeasible", t.false_infeasible},
+          {"false_unbounded", t.false_unbounded},
+          {"as_required", t.required},
+          {"max_relative_kkt", t.worst_kkt},
+          {"median_us", st.median},
+          {"p99_us", st.p99},
+          {"max_us", st.max},
+          {"slowest_index", slowest},
+          {"past_phase0", t.past_phase0},
+          {"time_capped", t.capped},
+          {"failures", t.failures}};
+}
+
+nlohmann::json RunGenerated(int n_per_class, double time_cap_us, int seed_chunk,
+                            const std::string& only_class) {
   using namespace lvi::qp;
   namespace tq = lvi::qp::testing;
   nlohmann::json out;
-  std::printf("| class | QPs | solved | max relative KKT residual | median us | p99 us | max us | "
-              "past phase 0 | time capped |\n|---|---|---|---|---|---|---|---|---|\n");
+  std::printf("| class | QPs | solved | wrong solved | inaccurate | max_iterations | infeasible | "
+              "unbounded | false infeasible | false unbounded | as required | median us | p99 us | "
+              "max us (QP) | past phase 0 | time capped |\n"
+              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  GenTally total;
+  auto add_total = [&](const GenTally& t) {
+    total.qps += t.qps, total.solved += t.solved, total.wrong += t.wrong;
+    total.inaccurate += t.inaccurate, total.maxit += t.maxit, total.infeasible += t.infeasible;
+    total.unbounded += t.unbounded, total.false_infeasible += t.false_infeasible;
+    total.false_unbounded += t.false_unbounded, total.required += t.required;
+    total.past_phase0 += t.past_phase0, total.capped += t.capped;
+    total.worst_kkt = std::max(total.worst_kkt, t.worst_kkt);
+    total.times.insert(total.times.end(), t.times.begin(), t.times.end());
+  };
+  const auto make_settings = [&] {
+    Settings st;
+    if (time_cap_us >= 0.0) st.time_cap_us = time_cap_us;
+    st.inverted_limits_invalid = false;  // the inverted class checks the midpoint rule
+    return st;
+  };
   for (tq::HardClass c : tq::AllHardClasses()) {
-    std::mt19937 rng(2026 + static_cast<int>(c));
+    if (!only_class.empty() && only_class != tq::ToString(c)) continue;
+    std::mt19937 rng(2026 + static_cast<int>(c) + 7919 * seed_chunk);
     std::map<int, std::unique_ptr<ActiveSetSolver>> pool;
-    std::vector<double> times;
-    times.reserve(n_per_class);
-    int solved = 0, fallback = 0, capped = 0;
-    double worst = 0.0;
-    std::string first_failure;
-    for (int t = 0; t < n_per_class; ++t) {
+    GenTally t;
+    t.times.reserve(n_per_class);
+    for (int i = 0; i < n_per_class; ++i) {
       const tq::GeneratedQp g = tq::GenerateHardQp(c, rng);
-      const int n = g.qp.n(), m = g.qp.m();
-      auto& s = pool[n * 16 + m];
-      if (!s) {
-        Settings st;
-        if (time_cap_us >= 0.0) st.time_cap_us = time_cap_us;
-        st.inverted_limits_invalid = false;  // the inverted class checks the midpoint rule
-        s = std::make_unique<ActiveSetSolver>(n, m, 0, st);
-      }
-      // Per-QP time: the fastest of 3 cold solves (Reset, then Solve; the answers are
-      // bit-identical), which removes preemption on the shared machine from the figure.
-      double best_us = INFINITY;
-      for (int rep = 0; rep < 3; ++rep) {
-        s->Reset();
-        const auto t0 = Clock::now();
-        s->Solve(g.qp);
-        const auto t1 = Clock::now();
-        best_us = std::min(best_us, std::chrono::duration<double, std::micro>(t1 - t0).count());
-      }
-      const Info& info = s->info();
-      times.push_back(best_us);
-      fallback += info.phase > 0;
-      capped += info.time_capped;
-      // What the class requires, checked with RelativeKkt on the right QP.
-      QpProblem ref = g.qp;
-      bool ok = true;
-      if (!g.inverted.empty()) {
-        for (int i : g.inverted)
-          ref.xi_lower[i] = ref.xi_upper[i] = 0.5 * (g.qp.xi_lower[i] + g.qp.xi_upper[i]);
-        ok = info.status == Status::kInfeasible;
-        for (int i : g.inverted) ok = ok && s->x()[i] == ref.xi_lower[i];
-      } else if (!g.feasible) {
-        ok = info.status == Status::kInfeasible;
-        // Box least squares optimality of x (sufficient, convex; tests/qp/qp_certificate.h),
-        // then the KKT test on the QP with the reachable target J x.
-        ok = ok && tq::CertifyBoxLeastSquares(g.qp, s->x()) <= 1e-8;
-        ref.d = g.qp.J * s->x();
-      } else {
-        ok = info.status == Status::kSolved;
-      }
-      const Kkt k = RelativeKkt(ref, s->x(), s->y());
-      worst = std::max(worst, k.relative);
-      ok = ok && k.pass;
-      solved += ok;
-      if (!ok && first_failure.empty())
-        first_failure = "#" + std::to_string(t) + " n " + std::to_string(n) + " m " +
-                        std::to_string(m) + " status " + ToString(info.status) + " phase " +
-                        std::to_string(info.phase) + " rel " + std::to_string(k.relative);
+      auto& s = pool[g.qp.n() * 16 + g.qp.m()];
+      if (!s) s = std::make_unique<ActiveSetSolver>(g.qp.n(), g.qp.m(), 0, make_settings());
+      SolveAndJudge(g, *s, i, true, t);
     }
-    Stats st = Summarise(times);
-    std::printf("| %s | %d | %d | %.1e | %.2f | %.2f | %.1f | %d | %d |\n", tq::ToString(c),
-                n_per_class, solved, worst, st.median, st.p99, st.max, fallback, capped);
-    std::fflush(stdout);
-    out[tq::ToString(c)] = {{"qps", n_per_class},      {"solved", solved},
-                            {"max_relative_kkt", worst}, {"median_us", st.median},
-                            {"p99_us", st.p99},         {"max_us", st.max},
-                            {"past_phase0", fallback},  {"time_capped", capped},
-                            {"first_failure", first_failure}};
-    if (!first_failure.empty()) std::fprintf(stderr, "%s: first failure %s\n", tq::ToString(c), first_failure.c_str());
+    add_total(t);
+    out[tq::ToString(c)] = PrintTally(tq::ToString(c), t);
   }
-  // Issue 20's classes (semidefinite W, limits at +-1e20, one-sided / duplicate / zero /
-  // infeasible rows, unbounded), judged by tests/qp/qp_judge.h (long double, independent of the
-  // solver's certificate): a wrong "solved" is one the judge rejects, or one of an infeasible
-  // or unbounded QP.
-  std::printf("\n| class | QPs | solved | wrong solved | inaccurate | max_iterations | infeasible | "
-              "unbounded | median us | p99 us | max us |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
   for (tq::RowClass c : tq::AllRowClasses()) {
-    std::mt19937 rng(4046 + static_cast<int>(c));
+    if (!only_class.empty() && only_class != tq::ToString(c)) continue;
+    std::mt19937 rng(4046 + static_cast<int>(c) + 7919 * seed_chunk);
     std::map<int, std::unique_ptr<ActiveSetSolver>> pool;
-    std::vector<double> times;
-    times.reserve(n_per_class);
-    int solved = 0, wrong = 0, inaccurate = 0, maxit = 0, infeasible = 0, unbounded = 0;
-    for (int t = 0; t < n_per_class; ++t) {
+    GenTally t;
+    t.times.reserve(n_per_class);
+    for (int i = 0; i < n_per_class; ++i) {
       const tq::GeneratedQp g = tq::GenerateRowClassQp(c, rng);
-      const int n = g.qp.n(), m = g.qp.m(), r = g.qp.r();
-      auto& s = pool[(n * 16 + m) * 16 + r];
-      if (!s) {
-        Settings st;
-        if (time_cap_us >= 0.0) st.time_cap_us = time_cap_us;
-        s = std::make_unique<ActiveSetSolver>(n, m, r, st);
-      }
-      double best_us = INFINITY;
-      for (int rep = 0; rep < 3; ++rep) {
-        s->Reset();
-        const auto t0 = Clock::now();
-        s->Solve(g.qp);
-        const auto t1 = Clock::now();
-        best_us = std::min(best_us, std::chrono::duration<double, std::micro>(t1 - t0).count());
-      }
-      times.push_back(best_us);
-      const Info& info = s->info();
-      switch (info.status) {
-        case Status::kSolved: {
-          ++solved;
-          const bool right = g.feasible && g.bounded &&
-                             tq::Judge(g.qp, s->x(), s->y(), s->lambda(), 1e-7L).optimal;
-          wrong += !right;
-          break;
-        }
-        case Status::kInaccurate: ++inaccurate; break;
-        case Status::kMaxIterations: ++maxit; break;
-        case Status::kInfeasible: ++infeasible; break;
-        case Status::kUnbounded: ++unbounded; break;
-        case Status::kInvalidInput: break;
-      }
+      auto& s = pool[(g.qp.n() * 16 + g.qp.m()) * 16 + g.qp.r()];
+      if (!s) s = std::make_unique<ActiveSetSolver>(g.qp.n(), g.qp.m(), g.qp.r(), make_settings());
+      SolveAndJudge(g, *s, i, false, t);
     }
-    Stats st = Summarise(times);
-    std::printf("| %s | %d | %d | %d | %d | %d | %d | %d | %.2f | %.2f | %.1f |\n", tq::ToString(c),
-                n_per_class, solved, wrong, inaccurate, maxit, infeasible, unbounded, st.median,
-                st.p99, st.max);
-    std::fflush(stdout);
-    out[tq::ToString(c)] = {{"qps", n_per_class}, {"solved", solved}, {"wrong_solved", wrong},
-                            {"inaccurate", inaccurate}, {"max_iterations", maxit},
-                            {"infeasible", infeasible}, {"unbounded", unbounded},
-                            {"median_us", st.median}, {"p99_us", st.p99}, {"max_us", st.max}};
+    add_total(t);
+    out[tq::ToString(c)] = PrintTally(tq::ToString(c), t);
   }
+  if (total.qps == 0) throw std::runtime_error("--class: no generated class named '" + only_class + "'");
+  out["total"] = PrintTally("**all**", total);
+  out["seed_chunk"] = seed_chunk;
   return out;
 }
 
@@ -490,13 +550,17 @@ int main(int argc, char** argv) {
   std::string only;  // run just this sequence (e.g. "mtn" or "mke_tight")
   int generate = 0;  // --generate N: the hard-class worst-case table instead of the sequences
   double time_cap_us = -1.0;  // --time-cap-us X: override the solver's default cap (0 = off)
+  int seed_chunk = 0;         // --seed-chunk S: the generators' seeds of chunk S (--generate)
+  std::string only_class;     // --class NAME: one generated class only (--generate)
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--help" || a == "-h") {
       std::printf("lvi_qp_bench [--out FILE.json] [--repeats N] [--frame NAME] [--only SEQ] [--ingredients] [--no-peers]\n"
-                  "             [--generate N] [--time-cap-us X]\n"
+                  "             [--generate N [--seed-chunk S] [--class NAME]] [--time-cap-us X]\n"
                   "  --no-peers: skip qpOASES/ProxQP even when compiled in (e.g. for --ingredients)\n"
                   "  --generate N: N generated QPs of each hard class (n <= 10, m <= 6), LVI only\n"
+                  "  --seed-chunk S: seeds of chunk S (default 0); chunks are disjoint QP streams\n"
+                  "  --class NAME: only that generated class (e.g. semidefinite, ill_conditioned)\n"
                   "  --time-cap-us X: the LVI solver's time cap (default: its default, 200; 0 = off)\n");
       return 0;
     } else if (a == "--time-cap-us" && i + 1 < argc) {
@@ -507,6 +571,14 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "lvi_qp_bench: --generate expects a count >= 1, got '%s'\n", argv[i]);
         return 2;
       }
+    } else if (a == "--seed-chunk" && i + 1 < argc) {
+      seed_chunk = std::atoi(argv[++i]);
+      if (seed_chunk < 0) {
+        std::fprintf(stderr, "lvi_qp_bench: --seed-chunk expects an integer >= 0, got '%s'\n", argv[i]);
+        return 2;
+      }
+    } else if (a == "--class" && i + 1 < argc) {
+      only_class = argv[++i];
     } else if (a == "--out" && i + 1 < argc) {
       out = argv[++i];
     } else if (a == "--repeats" && i + 1 < argc) {
@@ -527,7 +599,7 @@ int main(int argc, char** argv) {
   try {
     if (generate > 0) {
       nlohmann::json report;
-      report["generate"] = RunGenerated(generate, time_cap_us);
+      report["generate"] = RunGenerated(generate, time_cap_us, seed_chunk, only_class);
       std::ofstream(out) << report.dump(2) << "\n";
       std::printf("wrote %s\n", out.c_str());
       return 0;
