@@ -4,12 +4,15 @@
 //    solved tick by tick, warm-started, by the LVI solver and the peers (qpOASES with its
 //    default, MPC and reliable options, ProxQP with native box constraints), and every answer
 //    is checked by the same KKT test (RelativeKkt below);
-//  * --generate N: N generated QPs of each hard class (tests/qp/qp_generators.h), each solved
-//    cold by the LVI solver with its default settings (time cap on); per class: solved (the
-//    answer the class requires, checked independently), max relative KKT residual, median /
-//    p99 / max microseconds. Markdown table on stdout, JSON in --out.
+//  * --generate N: N generated QPs of each hard class (tests/qp/qp_generators.h: the r = 0
+//    classes and issue 20's row classes), each solved cold by ActiveSetSolver with its default
+//    settings (time cap on); per class: statuses, wrong "solved" (tests/qp/qp_judge.h, long
+//    double), false infeasible / unbounded, median / p99 / max microseconds (fastest of 3
+//    cold solves). --seed-chunk S picks disjoint seeds (chunked 10^6 runs), --class NAME one
+//    class. Markdown table on stdout, failures on stderr, JSON in --out.
 //
-// lvi_qp_bench [--out FILE.json] [--repeats N] [--frame tool0|wrist_center] [--generate N]
+// lvi_qp_bench [--out FILE.json] [--repeats N] [--frame tool0|wrist_center]
+//              [--generate N [--seed-chunk S] [--class NAME]] [--time-cap-us X]
 #include <algorithm>
 #include <chrono>
 #include <cmath>
