@@ -47,7 +47,9 @@ def _url_line(proc, prefix, timeout=90.0):
 def test_live_run_moves_where_the_arm_is(browser, tmp_path):
     # The paper's line, slowed to 30 s: long enough for two screenshots a second apart on a loaded
     # machine (a page took 4-10 s to load there); the run is interrupted once they are taken, so
-    # a fast machine does not wait for it.
+    # a fast machine does not wait for it. The line starts from rest: the screenshots are taken from
+    # t = 6 s of the run on, where the arm moves centimetres a second (in the run's first second it
+    # moves a few pixels only, and a fast machine reaches the screenshots within that second).
     text = open(os.path.join(lvictl.DATA_DIR, "scenarios", "paper.toml")).read()
     text = text.replace("duration = 10.0", "duration = 30.0").replace('urdf = "models/', f'urdf = "{lvictl.DATA_DIR}/models/')
     assert "duration = 30.0" in text
@@ -60,6 +62,7 @@ def test_live_run_moves_where_the_arm_is(browser, tmp_path):
         url = _url_line(proc, "launch.sh: view: ")
         browser.get(url)
         wait_for(browser, "window.lviView && lviView.received > 5", timeout=30)
+        wait_for(browser, "lviView.drawn >= 6.0", timeout=60)
         # The rate: states the page received per second of the run's (real-time plant) clock, from
         # the states' own times, so a slow screenshot on a loaded machine does not count against it.
         n0, p0 = browser.execute_script("return [lviView.received, lviView.last.t]")
