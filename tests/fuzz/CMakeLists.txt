@@ -85,5 +85,9 @@ set(LVI_FUZZ_OPT 0 CACHE STRING "optimisation level (0-3) of the fuzz_libfuzzer 
 add_test(NAME fuzz_libfuzzer
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_fuzz.sh --seconds ${LVI_FUZZ_SECONDS} --opt ${LVI_FUZZ_OPT}
                  --build ${CMAKE_BINARY_DIR}/fuzz-clang)
+# COST: the longest test (a clang build and 6 fuzzing runs, ~150 s) starts first, so the rest of the
+# suite runs beside it; a fresh clone has no ctest cost data, and ctest started it last, alone (it
+# was RUN_SERIAL), which made it the suite's 150 s tail. libFuzzer runs for fixed seconds, so a
+# shared CPU means fewer executions, not a failure.
 set_tests_properties(fuzz_libfuzzer PROPERTIES LABELS fuzz TIMEOUT 2400 SKIP_RETURN_CODE 77
-                     RUN_SERIAL TRUE)
+                     COST 10000)
