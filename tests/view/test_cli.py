@@ -102,3 +102,48 @@ def test_live_mac_check_agrees_with_lvictl_verify(key):
         for m in cases:
             for ch in ("LVI_STATE", "LVI_CONTROL_STATUS"):
                 assert check(ch, m) == lvictl.verify(ch, m, key), (n, ch)
+
+
+def test_live_shows_only_a_verified_target_that_the_controller_follows(key, tmp_path):
+    # A streamed target reaches the page only when its MAC checks out and the controller's status
+    # names its seq (target_seq): a forged target, a NaN one, or one the controller does not follow
+    # never shows (docs/VIEWER.md, "Use").
+    from types import SimpleNamespace
+
+    from lvictl import lcmtypes
+    from lvictl.view.live import Bus, Pusher
+    from lvictl.view.scene import Scene
+
+    other = tmp_path / "other.key"
+    other.write_bytes(os.urandom(32))
+    os.chmod(other, 0o600)
+
+    def target(seq, position, key_file):
+        m = lcmtypes.task_target_t()
+        m.seq, m.session_id, m.frame, m.position = seq, 1, "wrist", list(position)
+        m.has_rotation, m.rotation, m.max_speed, m.max_acceleration = 0, [0.0] * 3, 0.0, 0.0
+        m.mac = [0] * 32
+        return lvictl.sign("LVI_TARGET", m.encode(), key_file)
+
+    bus = Bus(6, key)
+    bus.OnTarget("LVI_TARGET", target(3, (0.4, 0.1, 0.5), key))
+    bus.OnTarget("LVI_TARGET", target(4, (0.9, 0.9, 0.9), str(other)))            # forged
+    bus.OnTarget("LVI_TARGET", target(5, (float("nan"), 0.0, 0.0), key))          # NaN
+    bus.OnTarget("LVI_STATE", target(6, (0.2, 0.2, 0.2), key))                    # signed for another channel
+    counts = bus.Snapshot()[3]
+    assert (counts["accepted_targets"], counts["bad_mac"], counts["nan"]) == (1, 2, 1), counts
+
+    def status(seq):
+        return SimpleNamespace(target_seq=seq, ee_position=[0.0] * 3, ee_reference=[0.0] * 3, ee_error=0.0,
+                               deadline_misses=0)
+
+    assert bus.TargetOf(status(3)) == [0.4, 0.1, 0.5]
+    for seq in (-1, 4, 5, 6, 7):
+        assert bus.TargetOf(status(seq)) is None, seq
+    assert bus.TargetOf(None) is None
+
+    pusher = Pusher(Scene("paper", with_path=False), bus)
+    state = SimpleNamespace(q=[0.0] * 6, tau=[0.0] * 6, utime=0, mode=0, flags=0)
+    import json
+    assert json.loads(pusher._state_json(state, status(3)))["goal"] == [0.4, 0.1, 0.5]
+    assert "goal" not in json.loads(pusher._state_json(state, status(4)))

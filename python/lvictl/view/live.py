@@ -33,6 +33,8 @@ kPushHz = 60.0
 kCountsHz = 4.0
 kStateChannel = "LVI_STATE"
 kStatusChannel = "LVI_CONTROL_STATUS"
+kTargetChannel = "LVI_TARGET"
+kTargetsKept = 64  # streamed targets remembered by seq, to show the one the controller follows
 
 
 class MacCheck:
@@ -70,8 +72,9 @@ class Bus:
         self.state = None
         self.status = None
         self.version = 0
-        self.counts: Dict[str, int] = {"accepted_states": 0, "accepted_status": 0, "bad_mac": 0, "nan": 0,
-                                       "wrong_joints": 0, "undecodable": 0}
+        self.targets: Dict[int, list] = {}  # seq -> position (m), verified task_target_t
+        self.counts: Dict[str, int] = {"accepted_states": 0, "accepted_status": 0, "accepted_targets": 0,
+                                       "bad_mac": 0, "nan": 0, "wrong_joints": 0, "undecodable": 0}
 
     def _count(self, what: str) -> None:
         with self.lock:
@@ -120,6 +123,32 @@ class Bus:
             self.status = m
             self.counts["accepted_status"] += 1
 
+    def OnTarget(self, channel: str, data: bytes) -> None:
+        """A streamed target (LVI_TARGET), kept by seq: the page shows the one the controller's
+        verified status says it follows (target_seq), so an unauthenticated target never shows."""
+        if not self._verified(channel, data):
+            return
+        try:
+            m = lcmtypes.task_target_t.decode(data)
+        except Exception:  # noqa: BLE001
+            self._count("undecodable")
+            return
+        if not _finite(m.position):
+            self._count("nan")
+            return
+        with self.lock:
+            self.targets[int(m.seq)] = [float(v) for v in m.position]
+            while len(self.targets) > kTargetsKept:
+                self.targets.pop(min(self.targets))
+            self.counts["accepted_targets"] += 1
+
+    def TargetOf(self, st) -> Optional[list]:
+        """The position of the target the status says the controller follows, or None."""
+        if st is None or getattr(st, "target_seq", -1) < 0:
+            return None
+        with self.lock:
+            return self.targets.get(int(st.target_seq))
+
     def Snapshot(self):
         with self.lock:
             return self.version, self.state, self.status, dict(self.counts)
@@ -152,6 +181,9 @@ class Pusher:
              "ee": _round(ee), "ref": _round(st.ee_reference) if st is not None else None,
              "err": float(st.ee_error) if st is not None else 0.0, "mode": int(m.mode), "flags": int(m.flags),
              "misses": int(st.deadline_misses) if st is not None else 0}
+        goal = self.bus.TargetOf(st)
+        if goal is not None:
+            s["goal"] = _round(goal)
         return json.dumps(s, separators=(",", ":"))
 
     def Run(self) -> None:
@@ -241,7 +273,7 @@ def MakeServer(host: str, port: int, page: bytes, pusher: Optional[Pusher], bus:
 
 
 def OpenBus(url: str, bus: Bus):
-    """An LCM instance on url subscribed to the state and status channels. ValueError (one line)
+    """An LCM instance on url subscribed to the state, status and target channels. ValueError (one line)
     when LCM cannot open the URL."""
     import lcm
     try:
@@ -250,6 +282,7 @@ def OpenBus(url: str, bus: Bus):
         raise ValueError(f"--lcm-url {url}: cannot open ({e})") from None
     lc.subscribe(kStateChannel, bus.OnState)
     lc.subscribe(kStatusChannel, bus.OnStatus)
+    lc.subscribe(kTargetChannel, bus.OnTarget)
     return lc
 
 

@@ -110,6 +110,11 @@
                               new THREE.MeshBasicMaterial({color: 0x1a9850}));
   target.visible = false;
   scene.add(target);
+  // A streamed target the controller follows ([targets] scenarios, live view): a larger blue ball.
+  var goal = new THREE.Mesh(new THREE.SphereBufferGeometry(0.02, 16, 10),
+                            new THREE.MeshBasicMaterial({color: 0x2166ac, wireframe: true}));
+  goal.visible = false;
+  scene.add(goal);
   if (D.obstacle) {
     var ob = D.obstacle, c = new THREE.Vector3().fromArray(ob.center);
     var sph = new THREE.Mesh(new THREE.SphereBufferGeometry(ob.radius, 32, 16),
@@ -217,12 +222,13 @@
     var v = new THREE.Vector3(p[0], p[1], p[2]).project(camera);
     return [(v.x + 1) / 2 * box.clientWidth, (1 - v.y) / 2 * box.clientHeight];
   };
-  function Show(s) {  // s: {t, poses, q, tau, ee, ref, err, mode, flags, misses}
+  function Show(s) {  // s: {t, poses, q, tau, ee, ref, err, mode, flags, misses[, goal]}
     view.last = s;
     dirty = true;
     Frame(s.poses);
     Colour(s.q, s.mode);
     if (s.ref && isFinite(s.ref[0])) { target.position.set(s.ref[0], s.ref[1], s.ref[2]); target.visible = true; }
+    if (s.goal) { goal.position.set(s.goal[0], s.goal[1], s.goal[2]); goal.visible = true; } else { goal.visible = false; }
     view.t = s.t;
     SetText("s-time", s.t.toFixed(3) + " s");
     SetText("s-mode", kModes[s.mode] !== undefined ? kModes[s.mode] : String(s.mode));
