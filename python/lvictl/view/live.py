@@ -86,13 +86,19 @@ class Bus:
             return False
         return True
 
-    def OnState(self, channel: str, data: bytes) -> None:
+    def _decoded(self, channel: str, data: bytes, kind):
+        """The message of type kind when its MAC checks out and it decodes; None (counted) else."""
         if not self._verified(channel, data):
-            return
+            return None
         try:
-            m = lcmtypes.joint_state_t.decode(data)
+            return kind.decode(data)
         except Exception:  # noqa: BLE001 - any malformed encoding is one count
             self._count("undecodable")
+            return None
+
+    def OnState(self, channel: str, data: bytes) -> None:
+        m = self._decoded(channel, data, lcmtypes.joint_state_t)
+        if m is None:
             return
         if m.num_joints != self.nq:
             self._count("wrong_joints")
@@ -106,12 +112,8 @@ class Bus:
             self.counts["accepted_states"] += 1
 
     def OnStatus(self, channel: str, data: bytes) -> None:
-        if not self._verified(channel, data):
-            return
-        try:
-            m = lcmtypes.control_status_t.decode(data)
-        except Exception:  # noqa: BLE001
-            self._count("undecodable")
+        m = self._decoded(channel, data, lcmtypes.control_status_t)
+        if m is None:
             return
         if m.num_joints != self.nq:
             self._count("wrong_joints")
@@ -126,12 +128,8 @@ class Bus:
     def OnTarget(self, channel: str, data: bytes) -> None:
         """A streamed target (LVI_TARGET), kept by seq: the page shows the one the controller's
         verified status says it follows (target_seq), so an unauthenticated target never shows."""
-        if not self._verified(channel, data):
-            return
-        try:
-            m = lcmtypes.task_target_t.decode(data)
-        except Exception:  # noqa: BLE001
-            self._count("undecodable")
+        m = self._decoded(channel, data, lcmtypes.task_target_t)
+        if m is None:
             return
         if not _finite(m.position):
             self._count("nan")
