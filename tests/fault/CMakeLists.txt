@@ -1,13 +1,15 @@
 # Scripted fault tests: tools/fault/fault_run.sh runs the three processes in real time inside a
 # network namespace it creates (LABEL netns: root), check_fault.py asserts on the logger's
 # summary, the plant's counters and the fault analysis of the event log. Real-time runs share
-# the CPU badly: they hold one resource lock so ctest -j never runs two at once.
+# the CPU badly: they hold one resource lock (lvi_realtime) so ctest -j never runs two at once.
+# They run their processes SCHED_FIFO (as root, as in CI), so a unit test or a build beside them
+# on the other core takes only what they leave: they do not need the machine to themselves
+# (RUN_SERIAL made them the suite's serial tail, about 200 s of a fresh-clone run).
 set(_ft ${CMAKE_CURRENT_SOURCE_DIR}/fault_test.sh)
 function(lvi_fault_test name fault)
   add_test(NAME ${name} COMMAND ${_ft} ${fault} ${CMAKE_BINARY_DIR} ${ARGN})
-  # Real-time runs: alone on the machine (RUN_SERIAL), so ctest -j does not starve them.
   set_tests_properties(${name} PROPERTIES LABELS "netns;fault" TIMEOUT 180 SKIP_RETURN_CODE 77
-                       RUN_SERIAL TRUE)
+                       RESOURCE_LOCK lvi_realtime)
 endfunction()
 
 lvi_fault_test(fault_kill_controller kill-controller)
@@ -39,14 +41,14 @@ lvi_fault_test(fault_past_limit past-limit)
 # it, with a hostile publisher and a second controller started by mistake with --insecure.
 lvi_fault_test(fault_hostile hostile)
 add_test(NAME fault_launch_hostile COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/launch_hostile_test.sh ${CMAKE_BINARY_DIR})
-set_tests_properties(fault_launch_hostile PROPERTIES LABELS "netns;fault" TIMEOUT 120 RUN_SERIAL TRUE)
+set_tests_properties(fault_launch_hostile PROPERTIES LABELS "netns;fault" TIMEOUT 120 RESOURCE_LOCK lvi_realtime)
 
 # Controller and plant on two "hosts": two namespaces joined by a veth pair, in real time, on the
 # short line (the transport is the point; fault_twohost_same runs the full paper line in lockstep).
 add_test(NAME fault_twohost COMMAND ${LVI_SOURCE_DIR}/tools/fault/twohost.sh --build ${CMAKE_BINARY_DIR}
          --out ${CMAKE_BINARY_DIR}/fault/twohost --check ${_short})
 set_tests_properties(fault_twohost PROPERTIES LABELS "netns;fault" TIMEOUT 180 SKIP_RETURN_CODE 77
-                     RUN_SERIAL TRUE)
+                     RESOURCE_LOCK lvi_realtime)
 
 # A controller with another key than the plant's: exit 2, one line (docs/SECURITY.md).
 add_test(NAME fault_wrong_key COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/wrong_key_test.sh ${CMAKE_BINARY_DIR})
@@ -75,7 +77,7 @@ set_tests_properties(fault_twohost_same PROPERTIES LABELS "netns;fault" TIMEOUT 
 # Issue 22: ten streamed targets with lvi_target --wait against launch.sh in real time, and two
 # hostile ones (another key, an unknown frame).
 add_test(NAME fault_targets_netns COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/targets_netns_test.sh ${CMAKE_BINARY_DIR})
-set_tests_properties(fault_targets_netns PROPERTIES LABELS "netns;fault" TIMEOUT 120 RUN_SERIAL TRUE)
+set_tests_properties(fault_targets_netns PROPERTIES LABELS "netns;fault" TIMEOUT 120 RESOURCE_LOCK lvi_realtime)
 # Keyless attacks at the transport (docs/SECURITY.md, "Transport-level defences"): fragment
 # pairs claiming 200 MB, 65 KB and small-junk floods and 200 000 channel names during a real-time
 # run (against two clean runs of the same script: the noise), and unicast to the LCM port from

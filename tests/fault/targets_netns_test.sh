@@ -36,7 +36,7 @@ t_s,x,y,z
 CSV
 
 ip netns exec "$ns" "$root/tools/launch.sh" --build "$build" --scenario "$tmp/targets.toml" \
-  --mode realtime --no-rt --lcm-url "$url" --key-file "$tmp/lvi.key" --out "$tmp/run" --quiet \
+  --mode realtime --lcm-url "$url" --key-file "$tmp/lvi.key" --out "$tmp/run" --quiet \
   >"$tmp/launch.out" 2>&1 &
 lpid=$!
 # --timeout: wall s per target (on a loaded machine a target took 4-7 s of wall time to be reached).
