@@ -11,7 +11,9 @@
 #            10-minute real-time soak (tools/fault/soak.sh --netns), the transport attack
 #            with one million distinct channel names (tests/fault/wire_attack_test.sh realtime
 #            BUILD --full; ctest's fault_wire_attack sends 200 000), and python_pip_install
-#            (pip install . into a fresh venv, then an example; docs/PYTHON.md)
+#            (pip install . into a fresh venv, then an example; docs/PYTHON.md), and the
+#            benchmarks (bench/): no test runs them, so the default run does not build them
+#            (about 75 s of a 2-core build; every other build, `cmake -B build`, has them on)
 #   extra ctest args (e.g. -R fault_) select a subset; the declared minimum is then not checked,
 #   but every selected test must still run and pass.
 # Environment: LVI_BUILD_DIR (default ./build), LVI_JOBS (default nproc), CI (non-empty:
@@ -30,7 +32,7 @@ ctest_args=()
 for a in "$@"; do
   case "$a" in
     --full) full=1 ;;
-    -h|--help) sed -n '2,21p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,23p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) ctest_args+=("$a") ;;
   esac
 done
@@ -39,13 +41,14 @@ done
 
 werror=OFF
 if [ -n "${CI:-}" ]; then werror=ON; fi   # CI builds are -Werror
-fuzz_seconds="${LVI_FUZZ_SECONDS:-10}"; fuzz_opt=0; pip_test=OFF
-if [ "$full" -eq 1 ]; then fuzz_seconds="${LVI_FUZZ_FULL_SECONDS:-300}"; fuzz_opt=1; pip_test=ON; fi
+fuzz_seconds="${LVI_FUZZ_SECONDS:-10}"; fuzz_opt=0; pip_test=OFF; bench=OFF
+if [ "$full" -eq 1 ]; then fuzz_seconds="${LVI_FUZZ_FULL_SECONDS:-300}"; fuzz_opt=1; pip_test=ON; bench=ON; fi
 
-echo "test.sh: configuring $build (LVI_WERROR=$werror, $fuzz_seconds s of libFuzzer per target at -O$fuzz_opt)"
-# Everything on (a build directory that tools/demo.sh configured has tests, benchmarks and Java off).
+echo "test.sh: configuring $build (LVI_WERROR=$werror, $fuzz_seconds s of libFuzzer per target at -O$fuzz_opt, benchmarks $bench)"
+# Tests and Java on (a build directory that tools/demo.sh configured has tests, benchmarks and Java
+# off); the benchmarks only with --full.
 cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DLVI_WERROR="$werror" \
-  -DLVI_BUILD_TESTS=ON -DLVI_BUILD_BENCH=ON -DLVI_BUILD_JAVA=ON \
+  -DLVI_BUILD_TESTS=ON -DLVI_BUILD_BENCH="$bench" -DLVI_BUILD_JAVA=ON \
   -DLVI_FUZZ_SECONDS="$fuzz_seconds" -DLVI_FUZZ_OPT="$fuzz_opt" -DLVI_PYTHON_INSTALL_TEST="$pip_test"
 echo "test.sh: building"
 cmake --build "$build" -j "$jobs"
