@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace lvi::control {
 
@@ -59,6 +60,102 @@ void ExpCoordinateRates(const Eigen::Vector3d& phi, const Eigen::Vector3d& phid,
   wd = jl(phidd) + (ar * dot) * pxd + (br * dot) * phi.cross(pxd) + b * phid.cross(pxd);
 }
 
+double BlendStopMax(const Eigen::Vector3d& b, const Eigen::Vector3d& c, int k, double s0) {
+  const double bb = b.squaredNorm(), bc = b.dot(c), cc = c.squaredNorm();
+  const auto f = [&](double s) {
+    const double g = std::max(bb + s * (2.0 * bc + s * cc), 0.0);
+    const double damp = k == 1 ? 1.0 - s : (1.0 - s) * (1.0 - s);
+    return damp * std::sqrt(g);
+  };
+  double m = f(s0);  // f(1) = 0
+  // d/ds log f = 0: -(1 + k) cc s^2 + (cc - (1 + 2k) bc) s + (bc - k bb) = 0.
+  const double qa = -(1.0 + k) * cc, qb = cc - (1.0 + 2.0 * k) * bc, qc = bc - k * bb;
+  const auto consider = [&](double s) {
+    if (s > s0 && s < 1.0) m = std::max(m, f(s));
+  };
+  if (qa != 0.0) {
+    const double disc = qb * qb - 4.0 * qa * qc;
+    if (disc >= 0.0) {
+      const double r = std::sqrt(disc);
+      consider((-qb + r) / (2.0 * qa));
+      consider((-qb - r) / (2.0 * qa));
+    }
+  } else if (qb != 0.0) {
+    consider(-qc / qb);
+  }
+  return m;
+}
+
+namespace {
+
+constexpr int kStopTries = 40;      // T_b = T_min * 1.2^k, k < kStopTries
+constexpr int kDelaySteps = 8;      // delay in {0, T_b / 8, ..., T_b}
+constexpr double kLimitSlack = 1e-12;  // relative: a start exactly at a limit keeps it
+
+}  // namespace
+
+Blend Blend::Make(const Eigen::Vector3d& offset, const Eigen::Vector3d& vc,
+                  const Eigen::Vector3d& ac, double V, double A) {
+  const Eigen::Vector3d zero = Eigen::Vector3d::Zero();
+  Blend b;
+  b.have_stop = vc.squaredNorm() > 0.0 || ac.squaredNorm() > 0.0;
+  double T = 0.0;
+  Eigen::Vector3d w = zero;
+  if (b.have_stop) {  // the shortest T_b keeping both limits (else the nearest to it)
+    const double vmax = std::max(V, vc.norm());
+    double t_try = std::max(0.1, vc.norm() / A), best = std::numeric_limits<double>::infinity();
+    for (int k = 0; k < kStopTries; ++k, t_try *= 1.2) {
+      const Eigen::Vector3d w_try = 2.0 * vc + t_try * ac;
+      const double excess = std::max(BlendStopMax(ac, (-3.0 / t_try) * w_try, 1, 0.0) / A,
+                                     BlendStopMax(vc, w_try, 2, 0.0) / vmax);
+      if (excess < best) {
+        best = excess;
+        T = t_try;
+      }
+      if (excess <= 1.0 + kLimitSlack) break;
+    }
+    w = 2.0 * vc + T * ac;
+    b.stop_offset = 0.5 * T * vc + (T * T / 12.0) * ac;
+    b.stop = QuinticSegment::Make(0.0, T, zero, vc, ac, b.stop_offset, zero, zero);
+    b.stop_end = T;
+  }
+  const Eigen::Vector3d line = offset - b.stop_offset;
+  const double L = line.norm();
+  b.unit = L > 0.0 ? Eigen::Vector3d(line / L) : zero;
+  b.line = RampProfile::Fastest(L, V, A);
+  b.delay = T;
+  b.end = T + b.line.end_time();
+  const int steps = b.have_stop ? kDelaySteps : 0;
+  for (int k = 0; k < steps; ++k) {  // an earlier line start within what the stop leaves
+    const double s0 = static_cast<double>(k) / kDelaySteps, delay = s0 * T;
+    const double a_s = BlendStopMax(ac, (-3.0 / T) * w, 1, s0), v_s = BlendStopMax(vc, w, 2, s0);
+    if (!(a_s < A && v_s < V)) continue;
+    RampProfile l = RampProfile::Fastest(L, V, A - a_s);
+    double sg = 1.0, sd = 0.0, sdd = 0.0;  // the line's speed at the overlap's end: rate sigma
+    if (L > 0.0) Smoothstep5((T - delay) / l.ramp, sg, sd, sdd);
+    if (v_s + l.rate * sg > V) l = RampProfile::Fastest(L, V - v_s, A - a_s);
+    const double end = std::max(T, delay + l.end_time());
+    if (end < b.end) {
+      b.end = end;
+      b.delay = delay;
+      b.line = l;
+    }
+  }
+  return b;
+}
+
+void Blend::Eval(double tau, Eigen::Vector3d& x, Eigen::Vector3d& xd, Eigen::Vector3d& xdd) const {
+  x.setZero();
+  xd.setZero();
+  xdd.setZero();
+  if (have_stop) stop.Eval(tau, x, xd, xdd);
+  double l = 0.0, ld = 0.0, ldd = 0.0;
+  line.Eval(tau - delay, l, ld, ldd);
+  x += l * unit;
+  xd += ld * unit;
+  xdd += ldd * unit;
+}
+
 TargetPlanner::TargetPlanner(const Eigen::Vector3d& start, const TargetDefaults& defaults)
     : defaults_(defaults), base_(start), goal_(start) {}
 
@@ -112,42 +209,44 @@ void TargetPlanner::PlanPosition(const Target& target, const Eigen::Vector3d& pc
                                  const Eigen::Vector3d& vc, const Eigen::Vector3d& ac, double& end) {
   const double V = target.max_speed > 0.0 ? target.max_speed : defaults_.max_speed;
   const double A = target.max_acceleration > 0.0 ? target.max_acceleration : defaults_.max_acceleration;
-  const Eigen::Vector3d zero = Eigen::Vector3d::Zero();
-  have_stop_ = vc.squaredNorm() > 0.0 || ac.squaredNorm() > 0.0;
-  double Tb = 0.0;
-  Eigen::Vector3d d = zero;
-  if (have_stop_) {
-    Tb = std::max(1.875 * vc.norm() / A, 0.1);
-    d = 0.5 * Tb * vc;
-    stop_ = QuinticSegment::Make(0.0, Tb, zero, vc, ac, d, zero, zero);
-  }
-  const Eigen::Vector3d line = target.position - pc - d;
-  const double L = line.norm();
-  unit_ = L > 0.0 ? Eigen::Vector3d(line / L) : zero;
-  line_ = RampProfile::Fastest(L, V, A);
-  end = std::max(Tb, line_.end_time());
+  pos_ = Blend::Make(target.position - pc, vc, ac, V, A);
+  end = pos_.end;
   base_ = pc;
   goal_ = target.position;
 }
 
+namespace {
+
+// Bound of |(d/dt J_l(phi)) phi'| / |phi'|^2 for |phi| <= th (header; |a_r| <= 1/12,
+// |b_r| <= 1/60, b <= 1/6 for every angle).
+double RateTermBound(double th) { return th * th / 12.0 + th * th * th / 60.0 + th / 6.0; }
+
+// A bound of |phi| over the blend: the stop's path length plus the line's.
+double PhiBound(const Blend& b, double vmax) {
+  return (b.have_stop ? b.stop_end * vmax : 0.0) + b.line.total;
+}
+
+}  // namespace
+
 void TargetPlanner::PlanOrientation(const Target& target, const OrientationReference& cur,
                                     double& end) {
   const double V = defaults_.max_angular_speed, A = defaults_.max_angular_acceleration;
-  const Eigen::Vector3d zero = Eigen::Vector3d::Zero();
   if (target.has_rotation) goal_R_ = ExpSO3(target.rotation);
-  have_stop_o_ = cur.w.squaredNorm() > 0.0 || cur.wd.squaredNorm() > 0.0;
-  double Tb = 0.0;
-  Eigen::Vector3d d = zero;
-  if (have_stop_o_) {  // phi' = w_c, phi'' = wd_c at phi = 0 (J_l(0) = I, its rate 0)
-    Tb = std::max(1.875 * cur.w.norm() / A, 0.1);
-    d = 0.5 * Tb * cur.w;
-    stop_o_ = QuinticSegment::Make(0.0, Tb, zero, cur.w, cur.wd, d, zero, zero);
+  const Eigen::Vector3d offset = LogSO3(goal_R_ * cur.R.transpose());
+  // phi'(0) = w_c, phi''(0) = wd_c at phi = 0 (J_l(0) = I, its rate 0). From rest phi and phi'
+  // stay parallel and the rate term vanishes; else plan with A - K (header).
+  rot_ = Blend::Make(offset, cur.w, cur.wd, V, A);
+  if (rot_.have_stop) {
+    const double vmax = std::max(V, cur.w.norm());
+    double A_used = A;
+    for (int i = 0; i < 4; ++i) {
+      const double K = RateTermBound(PhiBound(rot_, vmax)) * vmax * vmax;
+      if (A - K >= A_used) break;  // |wd| <= (A - K) + K at most: kept
+      A_used = std::max(A - K, 0.25 * A);
+      rot_ = Blend::Make(offset, cur.w, cur.wd, V, A_used);
+    }
   }
-  const Eigen::Vector3d line = LogSO3(goal_R_ * cur.R.transpose()) - d;
-  const double L = line.norm();
-  unit_o_ = L > 0.0 ? Eigen::Vector3d(line / L) : zero;
-  line_o_ = RampProfile::Fastest(L, V, A);
-  end = std::max(Tb, line_o_.end_time());
+  end = rot_.end;
   base_R_ = cur.R;
 }
 
@@ -170,29 +269,16 @@ void TargetPlanner::At(double t, TaskReference& ref, OrientationReference& rot) 
     rot.R = plan_orientation_ ? goal_R_ : base_R_;
     return;
   }
-  ref.r = base_;
-  if (have_stop_) {
-    Eigen::Vector3d p, v, a;
-    stop_.Eval(tau, p, v, a);
-    ref.r += p;
-    ref.rd = v;
-    ref.rdd = a;
-  }
-  double x = 0.0, xd = 0.0, xdd = 0.0;
-  line_.Eval(tau, x, xd, xdd);
-  ref.r += x * unit_;
-  ref.rd += xd * unit_;
-  ref.rdd += xdd * unit_;
+  Eigen::Vector3d x, xd, xdd;
+  pos_.Eval(tau, x, xd, xdd);
+  ref.r = base_ + x;
+  ref.rd = xd;
+  ref.rdd = xdd;
   rot.R = base_R_;
   if (!plan_orientation_) return;
-  Eigen::Vector3d phi = Eigen::Vector3d::Zero(), phid = phi, phidd = phi;
-  if (have_stop_o_) stop_o_.Eval(tau, phi, phid, phidd);
-  line_o_.Eval(tau, x, xd, xdd);
-  phi += x * unit_o_;
-  phid += xd * unit_o_;
-  phidd += xdd * unit_o_;
-  rot.R = ExpSO3(phi) * base_R_;
-  ExpCoordinateRates(phi, phid, phidd, rot.w, rot.wd);
+  rot_.Eval(tau, x, xd, xdd);
+  rot.R = ExpSO3(x) * base_R_;
+  ExpCoordinateRates(x, xd, xdd, rot.w, rot.wd);
 }
 
 TargetState TargetPlanner::Update(double t, const Eigen::Vector3d& p) {

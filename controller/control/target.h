@@ -5,24 +5,33 @@
 // acceleration continuous.
 //
 // The plan from the reference state (p_c, v_c, a_c) at the arrival time t_a to the target g,
-// with the target's speed limit V and acceleration limit A (m/s, m/s^2), is the sum of
-//   a stop S(tau): the quintic from (0, v_c, a_c) to (d, 0, 0) over T_b, d = v_c T_b / 2, so its
-//     velocity is v_c (1 - 3 s^2 + 2 s^3) + (a_c terms), s = tau / T_b; T_b = 1.875 |v_c| / A
-//     (at least 0.1 s when v_c or a_c is non-zero; 0 when the reference is at rest);
-//   a line L(tau): from 0 to g - p_c - d along a straight line with RampProfile::Fastest(|.|, V, A)
-//     (smooth ramps, cruise at V when the distance allows).
-// r(t_a + tau) = p_c + S(tau) + L(tau): at tau = 0 it is (p_c, v_c, a_c) (continuous); it ends at
-// g at rest at max(T_b, line end). While the stop slows the old motion the line speeds up the new
-// one, so a replan in mid-move keeps the speed near max(|v_c|, V) (the sum is not bounded by V
-// exactly: measured in tests/control/target_test.cc). When the measured position is more than
+// with the target's speed limit V and acceleration limit A (m/s, m/s^2), is a Blend: the sum of
+//   a stop S(tau) over T_b: the velocity is the cubic Hermite from (v_c, a_c) to (0, 0),
+//     v_S = (1 - s)^2 (v_c + s w), a_S = (1 - s) (a_c - 3 s w / T_b), w = 2 v_c + T_b a_c,
+//     s = tau / T_b; it covers d = v_c T_b / 2 + a_c T_b^2 / 12. T_b is the shortest of
+//     max(0.1, |v_c| / A) * 1.2^k (k < 40) with max |a_S| <= A and max |v_S| <= max(V, |v_c|)
+//     (exact maxima: BlendStopMax); none: the one nearest to it (best effort, see below);
+//     none at all when the reference is at rest;
+//   a line L(tau - delay): from 0 to g - p_c - d along a straight line, RampProfile::Fastest with
+//     the limits left by the stop over the overlap [delay, T_b]: A_l = A - max |a_S|, V_l = V -
+//     max |v_S| there (V_l = V when the line's ramp-up speed on the overlap fits); delay in
+//     {0, T_b / 8, ..., T_b}, the one that ends soonest.
+// So |a| <= |a_S| + |a_L| <= A and |v| <= V by construction (triangle inequality), p, v and a are
+// continuous at the switch (at tau = 0 the line is at rest with zero acceleration) and the plan
+// ends at g at rest at max(T_b, delay + line end). From rest it is the line alone (as before). The
+// limits cannot both be kept when the start is already beyond them (a plan from the measured
+// state faster than V, |a_c| > A) or when a_c pushes a speed at V further (then T_b is the best
+// effort and only the stop can exceed them). When the measured position is more than
 // kReplanFromMeasuredM away from the reference (a target given up, a fallback), the plan starts
 // from the measured position and velocity with a_c = 0 instead.
 //
-// Orientation (orientation and pose tasks): the same plan in exponential coordinates about the
-// orientation reference R_c at t_a: R(t_a + tau) = Exp(phi(tau)) R_c, phi = S_o + L_o with the
-// stop S_o from (0, w_c, wd_c) over T_bo = max(1.875 |w_c| / A_o, 0.1) s and the line L_o to
-// Log(R_g R_c^T) - d_o with RampProfile::Fastest(|.|, V_o, A_o) (V_o, A_o: [targets]
-// max_angular_speed, max_angular_acceleration). The angular velocity and acceleration are
+// Orientation (orientation and pose tasks): the same Blend in exponential coordinates about the
+// orientation reference R_c at t_a: R(t_a + tau) = Exp(phi(tau)) R_c, phi = S_o + L_o from
+// (0, w_c, wd_c) to Log(R_g R_c^T) with the limits V_o and A_o - K (V_o, A_o: [targets]
+// max_angular_speed, max_angular_acceleration). Since |J_l| <= 1, |w| <= |phi'| <= V_o; K bounds
+// the term (d/dt J_l) phi' of wd: K = (th^2 / 12 + th^3 / 60 + th / 6) V_o^2, th = |phi|'s bound
+// |d_o| + |Log(R_g R_c^T) - d_o| (so |wd| <= A_o by construction); K = 0 from rest (phi and phi'
+// parallel: the term vanishes), and A_o - K is kept >= A_o / 4. The angular velocity and acceleration are
 // analytic: w = J_l(phi) phi', wd = J_l(phi) phi'' + (d/dt J_l(phi)) phi' (J_l the left Jacobian
 // of SO(3)); at tau = 0 (phi = 0, J_l = I) they are w_c and wd_c: R, w, wd continuous. From rest
 // the motion is a turn about the fixed axis of Log(R_g R_c^T) with |w| <= V_o and |wd| <= A_o.
@@ -95,6 +104,27 @@ struct FrameState {
   Eigen::Vector3d w = Eigen::Vector3d::Zero();
 };
 
+// The header's plan in one space (position, m; or exponential coordinates, rad): from (0, v_c,
+// a_c) to `offset` at rest with |v| <= V, |a| <= A (see the header for when they cannot be kept).
+struct Blend {
+  bool have_stop = false;
+  QuinticSegment stop;   // the stop S over [0, T_b] (its velocity is the cubic Hermite)
+  double stop_end = 0.0;  // T_b, s
+  double delay = 0.0;    // the line starts at tau = delay, s
+  RampProfile line;
+  Eigen::Vector3d unit = Eigen::Vector3d::Zero();  // the line's direction
+  Eigen::Vector3d stop_offset = Eigen::Vector3d::Zero();  // d
+  double end = 0.0;      // s: at offset, at rest
+  static Blend Make(const Eigen::Vector3d& offset, const Eigen::Vector3d& vc,
+                    const Eigen::Vector3d& ac, double V, double A);
+  void Eval(double tau, Eigen::Vector3d& x, Eigen::Vector3d& xd, Eigen::Vector3d& xdd) const;
+};
+
+// max over s in [s0, 1] of (1 - s)^k |b + s c| (k = 1 or 2; s0 in [0, 1]): the end points and the
+// stationary points (roots of a quadratic). The stop's speed: k = 2, b = v_c, c = w; its
+// acceleration: k = 1, b = a_c, c = -3 w / T_b. Exact up to rounding; allocation-free.
+double BlendStopMax(const Eigen::Vector3d& b, const Eigen::Vector3d& c, int k, double s0);
+
 class TargetPlanner {
  public:
   TargetPlanner() = default;
@@ -136,17 +166,11 @@ class TargetPlanner {
   double t0_ = 0.0, duration_ = 0.0, reached_after_ = 0.0;
   Eigen::Vector3d base_ = Eigen::Vector3d::Zero();  // p_c
   Eigen::Vector3d goal_ = Eigen::Vector3d::Zero();
-  Eigen::Vector3d unit_ = Eigen::Vector3d::Zero();  // the line's direction
-  bool have_stop_ = false;
-  QuinticSegment stop_;
-  RampProfile line_;
-  // Orientation (header): R = Exp(phi) base_R_, phi = stop_o_ + line_o_ unit_o_.
+  Blend pos_;
+  // Orientation (header): R = Exp(phi) base_R_, phi = rot_.
   bool plan_position_ = true, plan_orientation_ = false;
   Eigen::Matrix3d base_R_ = Eigen::Matrix3d::Identity(), goal_R_ = Eigen::Matrix3d::Identity();
-  Eigen::Vector3d unit_o_ = Eigen::Vector3d::Zero();
-  bool have_stop_o_ = false;
-  QuinticSegment stop_o_;
-  RampProfile line_o_;
+  Blend rot_;
 
   void PlanPosition(const Target& target, const Eigen::Vector3d& pc, const Eigen::Vector3d& vc,
                     const Eigen::Vector3d& ac, double& end);

@@ -34,7 +34,9 @@ struct Extremes {
 
 Extremes Scan(const TargetPlanner& p, double t0, double t1) {
   Extremes e;
-  const double h = 1e-5;
+  // The stop's end is a jerk step: there a central difference errs by up to h |jerk step| / 2
+  // (about 8 h), so h is small; rounding adds about 1e-16 / h.
+  const double h = 1e-6;
   TaskReference m, c, q;
   for (double t = t0 + 2 * h; t < t1; t += 0.001) {
     p.At(t - h, m);
@@ -99,7 +101,7 @@ TEST(TargetPlanner, ReplanInMidMoveIsContinuousAndEndsAtTheNewTarget) {
   g.seq = 1;
   g.position = start + Vector3d(0.3, 0.0, 0.0);
   p.Plan(g, 0.0, start, Vector3d::Zero());
-  for (double t_switch : {0.2, 0.8, 1.5}) {  // speeding up, cruising, ...
+  for (double t_switch : {0.15, 0.2, 0.45, 0.55, 0.8, 1.5, 2.2}) {  // speeding up ... slowing down
     TargetPlanner q = p;
     TaskReference before;
     q.At(t_switch, before);
@@ -116,10 +118,17 @@ TEST(TargetPlanner, ReplanInMidMoveIsContinuousAndEndsAtTheNewTarget) {
     const Extremes e = Scan(q, t_switch, q.plan_end() + 0.2);
     EXPECT_LT(e.fd_v, 1e-6);
     EXPECT_LT(e.fd_a, 1e-5);
-    // Triangle bound of the header: |v| <= |v_c| + V.
-    EXPECT_LE(e.max_v, before.rd.norm() + d.max_speed + 1e-9) << t_switch;
-    std::printf("replan at %.1f s: |v_c| = %.3f, max |v| = %.3f m/s, max |a| = %.3f m/s^2\n",
-                t_switch, before.rd.norm(), e.max_v, e.max_a);
+    // The limits hold through the replan (the old planner: max |a| = 0.541, 0.774, 0.833 m/s^2
+    // at 0.2, 0.8, 1.5 s); 1e-9 relative: rounding of the analytic values.
+    EXPECT_LE(e.max_v, d.max_speed * (1 + 1e-9)) << t_switch;
+    EXPECT_LE(e.max_a, d.max_acceleration * (1 + 1e-9)) << t_switch;
+    // Not slower than stopping first and then moving from rest at the stop's end.
+    const double stop_then_go =
+        2.0 * before.rd.norm() / d.max_acceleration + 1.875 * before.rd.norm() / d.max_acceleration +
+        OptimalTime((h.position - before.r).norm() + 0.2, d.max_speed, d.max_acceleration) + 0.5;
+    EXPECT_LE(q.plan_end() - t_switch, stop_then_go) << t_switch;
+    std::printf("replan at %.2f s: |v_c| = %.3f, max |v| = %.3f m/s, max |a| = %.3f m/s^2, %.3f s\n",
+                t_switch, before.rd.norm(), e.max_v, e.max_a, q.plan_end() - t_switch);
     TaskReference end;
     q.At(q.plan_end(), end);
     EXPECT_LT((end.r - h.position).norm(), 1e-15);
@@ -153,7 +162,8 @@ struct RotExtremes {
 
 RotExtremes ScanRotation(const TargetPlanner& p, double t0, double t1) {
   RotExtremes e;
-  const double h = 1e-5;
+  const double h = 1e-6;  // as Scan's
+
   TaskReference x;
   OrientationReference m, c, q;
   for (double t = t0 + 2 * h; t < t1; t += 0.001) {
@@ -241,7 +251,7 @@ TEST(TargetPlanner, OrientationReplanInMidTurnIsContinuous) {
   m.p = start;
   m.R = R0;
   p.Plan(g, 0.0, m);
-  for (double t_switch : {0.3, 1.2, 2.0}) {  // speeding up, cruising, slowing down
+  for (double t_switch : {0.15, 0.3, 0.6, 1.2, 2.0}) {  // speeding up, cruising, slowing down
     TargetPlanner q = p;
     TaskReference xb, xa;
     OrientationReference before, after;
@@ -265,7 +275,11 @@ TEST(TargetPlanner, OrientationReplanInMidTurnIsContinuous) {
     const RotExtremes e = ScanRotation(q, t_switch, q.plan_end() + 0.2);
     EXPECT_LT(e.fd_w, 1e-6) << t_switch;
     EXPECT_LT(e.fd_wd, 1e-5) << t_switch;
-    EXPECT_LE(e.max_w, before.w.norm() + d.max_angular_speed + 1e-9) << t_switch;
+    // The angular limits hold through the replan (1e-9 relative: rounding).
+    EXPECT_LE(e.max_w, d.max_angular_speed * (1 + 1e-9)) << t_switch;
+    EXPECT_LE(e.max_wd, d.max_angular_acceleration * (1 + 1e-9)) << t_switch;
+    std::printf("turn replan at %.1f s: max |w| = %.3f rad/s, max |wd| = %.3f rad/s^2\n", t_switch,
+                e.max_w, e.max_wd);
     TaskReference x;
     OrientationReference end;
     q.At(q.plan_end(), x, end);
