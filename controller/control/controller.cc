@@ -116,11 +116,13 @@ struct Controller::Impl {
     return ss;
   }
 
+  // The counters are the run's and stay (a re-handshake is not a new run); a target in flight is
+  // given up at the next Step (DropTargetInFlight).
   void Reset() {
     initialized = false;
     solver.Reset();
-    counters = ControllerCounters();
     x_prev.setZero();
+    drop_target = true;
   }
 
   // Hold with gravity compensation: tau = H qdd_brake + c + g (eq. 3 with a braking qdd),
@@ -219,7 +221,11 @@ struct Controller::Impl {
       Finish();
       return cmd;
     }
-    if (scenario.path == Scenario::Path::kTargets) PlanPendingTarget(t, q, qd);
+    if (scenario.path == Scenario::Path::kTargets) {
+      DropTargetInFlight(t, qd);
+      PlanPendingTarget(t, q, qd);
+    }
+    drop_target = false;
     Reference(t, qref, rot_ref);
     const TaskReference& ref = qref;
     line_ref = ref;
@@ -344,6 +350,15 @@ struct Controller::Impl {
   void PlanPendingTarget(double t, const Eigen::VectorXd& q, const Eigen::VectorXd& qd) {
     if (!have_pending_target) return;
     have_pending_target = false;
+    if (targets.Plan(pending_target, t, MeasuredFrame(qd))) {
+      q_ref = q;
+      qd_ref = qd;
+      x_band = qd;
+    }
+  }
+
+  // The task frame's measured state from this tick's model terms (data).
+  FrameState MeasuredFrame(const Eigen::VectorXd& qd) const {
     FrameState m;
     m.p = data.p;
     m.R = data.R;
@@ -353,11 +368,16 @@ struct Controller::Impl {
         m.w[k] += data.J_pose(3 + k, j) * qd[j];
       }
     }
-    if (targets.Plan(pending_target, t, m)) {
-      q_ref = q;
-      qd_ref = qd;
-      x_band = qd;
-    }
+    return m;
+  }
+
+  // The first Step after Reset (the plant was missing, the arm may be anywhere near): a target
+  // still moving is given up and counted so; the reference stops from the measured state
+  // (TargetPlanner::Drop). A target submitted meanwhile is planned after it, as usual.
+  void DropTargetInFlight(double t, const Eigen::VectorXd& qd) {
+    if (!drop_target || targets.state() != TargetState::kMoving) return;
+    targets.Drop(t, MeasuredFrame(qd));
+    ++counters.targets_given_up;
   }
 
   void UpdateTarget(double t, ControlStatus& st) {
@@ -596,6 +616,7 @@ struct Controller::Impl {
   TargetPlanner targets;   // [targets]
   Target pending_target;   // submitted, planned at the next Step
   bool have_pending_target = false;
+  bool drop_target = false;  // set by Reset: DropTargetInFlight at the next Step
   int64_t last_target_seq = std::numeric_limits<int64_t>::min();
   Eigen::VectorXd q0, q_ref, qd_ref, x_prev, x_band, x, xdot, qdd_cmd, last_q, relax_lo, relax_hi,
       relax_target;

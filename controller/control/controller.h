@@ -128,7 +128,8 @@ struct Command {
   ControlStatus status;
 };
 
-// Counters over the controller's lifetime (since construction or Reset).
+// Counters over the controller's lifetime (since construction; Reset keeps them: they are the
+// run's, a re-handshake after a missing plant is not a new run).
 struct ControllerCounters {
   int64_t steps = 0;
   int64_t fallbacks = 0;
@@ -181,7 +182,9 @@ class Controller {
   // ModelError for a q or qd of the wrong size or with NaN/Inf.
   const qp::QpProblem& SchemeQp(const Eigen::VectorXd& q, const Eigen::VectorXd& qd, double t);
   // Forget the history: the next Step initialises from the measured state again, and the
-  // solver's warm start is dropped.
+  // solver's warm start is dropped. The counters stay. [targets]: a target still moving is given
+  // up at the next Step (counted in targets_given_up; the reference stops from the measured
+  // state, at rest near it); a submitted one not yet planned is planned then; the seq order stays.
   void Reset();
 
   const model::Model& model() const;

@@ -202,7 +202,35 @@ bool TargetPlanner::Plan(const Target& target, double t, const FrameState& measu
   seq_ = target.seq;
   state_ = TargetState::kMoving;
   reached_after_ = 0.0;
+  rest_ = goal_;
+  rest_R_ = goal_R_;
   return from_measured;
+}
+
+void TargetPlanner::Drop(double t, const FrameState& measured) {
+  const Eigen::Vector3d zero = Eigen::Vector3d::Zero();
+  const auto stop = [](const Eigen::Vector3d& v, double V, double A) {
+    const Blend to_start = Blend::Make(Eigen::Vector3d::Zero(), v, Eigen::Vector3d::Zero(), V, A);
+    return Blend::Make(to_start.stop_offset, v, Eigen::Vector3d::Zero(), V, A);  // no line
+  };
+  double end_p = 0.0, end_o = 0.0;
+  pos_ = Blend::Make(zero, zero, zero, defaults_.max_speed, defaults_.max_acceleration);  // none
+  rest_ = base_;  // an orientation task holds its position reference
+  if (plan_position_) {
+    pos_ = stop(measured.v, defaults_.max_speed, defaults_.max_acceleration);
+    base_ = measured.p;
+    rest_ = measured.p + pos_.stop_offset;
+    end_p = pos_.end;
+  }
+  if (plan_orientation_) {  // a position task keeps its held orientation base_R_
+    rot_ = stop(measured.w, defaults_.max_angular_speed, defaults_.max_angular_acceleration);
+    base_R_ = measured.R;
+    rest_R_ = ExpSO3(rot_.stop_offset) * measured.R;
+    end_o = rot_.end;
+  }
+  t0_ = t;
+  duration_ = std::max(end_p, end_o);
+  state_ = TargetState::kGivenUp;
 }
 
 void TargetPlanner::PlanPosition(const Target& target, const Eigen::Vector3d& pc,
@@ -265,8 +293,8 @@ void TargetPlanner::At(double t, TaskReference& ref, OrientationReference& rot) 
     return;
   }
   if (tau >= duration_) {
-    ref.r = goal_;
-    rot.R = plan_orientation_ ? goal_R_ : base_R_;
+    ref.r = rest_;
+    rot.R = plan_orientation_ ? rest_R_ : base_R_;
     return;
   }
   Eigen::Vector3d x, xd, xdd;

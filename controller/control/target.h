@@ -143,6 +143,11 @@ class TargetPlanner {
   bool Plan(const Target& target, double t, const FrameState& measured);
   // Position only (the measured orientation taken as the reference's).
   bool Plan(const Target& target, double t, const Eigen::Vector3d& p, const Eigen::Vector3d& v);
+  // Abandons the plan at t (the controller's Reset): the reference stops from the measured state
+  // (p, v, R, w; zero acceleration) with the default limits and rests where the stop ends (a
+  // Blend with no line); the state becomes kGivenUp, goal() stays the target's (the reported
+  // distance is to it).
+  void Drop(double t, const FrameState& measured);
   // The reference at t (>= the last Plan's t; earlier t gives the plan's start).
   void At(double t, TaskReference& ref) const;
   void At(double t, TaskReference& ref, OrientationReference& rot) const;
@@ -166,6 +171,8 @@ class TargetPlanner {
   double t0_ = 0.0, duration_ = 0.0, reached_after_ = 0.0;
   Eigen::Vector3d base_ = Eigen::Vector3d::Zero();  // p_c
   Eigen::Vector3d goal_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d rest_ = Eigen::Vector3d::Zero();  // where the plan ends (goal_ but after Drop)
+  Eigen::Matrix3d rest_R_ = Eigen::Matrix3d::Identity();
   Blend pos_;
   // Orientation (header): R = Exp(phi) base_R_, phi = rot_.
   bool plan_position_ = true, plan_orientation_ = false;

@@ -77,7 +77,7 @@ TEST_P(NoAlloc, PoseTaskStepAllocatesNothing) {
 }
 
 // Issue 22: waypoint and circle ticks, and streamed targets (SubmitTarget, accepted and rejected,
-// the replan on the next Step, a replan in mid-move) allocate nothing.
+// the replan on the next Step, a replan in mid-move, a Reset in mid-move) allocate nothing.
 TEST_P(NoAlloc, PathAndTargetTicksAllocateNothing) {
   for (const char* file : {"puma_waypoints.toml", "panda_circle.toml", "panda_targets.toml"}) {
     Scenario s = LoadScenarioFile(std::string(LVI_SOURCE_DIR "/scenarios/") + file);
@@ -109,6 +109,7 @@ TEST_P(NoAlloc, PathAndTargetTicksAllocateNothing) {
           dut.SubmitTarget(hostile, s.frame.c_str());
           dut.SubmitTarget(g, "no_such_frame");
         }
+        if (k == 900) dut.Reset();  // a re-handshake in mid-move: the target in flight dropped
         c = &dut.Step(st, 0.001 * k);
       });
       allocs += h.allocs;
@@ -120,6 +121,7 @@ TEST_P(NoAlloc, PathAndTargetTicksAllocateNothing) {
     if (s.path == Scenario::Path::kTargets) {
       EXPECT_EQ(dut.counters().targets_accepted, 2) << "else this proves nothing";
       EXPECT_EQ(dut.counters().targets_received, 8);
+      EXPECT_EQ(dut.counters().targets_given_up, 1) << "the drop at the Reset";
     }
   }
 }

@@ -390,10 +390,16 @@ struct TargetRun {
   int pos_viol = 0, vel_viol = 0, acc_viol = 0, fallbacks = 0, clamped = 0;
   double max_rot = 0.0;
   double first_violation_t = -1.0;  // s (diagnostic)
+  int64_t steps = 0;
+  bool tau_finite = true;
+  TargetState state_after_reset = TargetState::kNone;
   ControllerCounters counters;
 };
 
-TargetRun RunTargets(Scenario s, const std::vector<Timed>& plan, double until) {
+// reset_at >= 0: Controller::Reset() before the Step at that time (what the node does when the
+// states come back after a missing plant: a re-handshake).
+TargetRun RunTargets(Scenario s, const std::vector<Timed>& plan, double until,
+                     double reset_at = -1.0) {
   Controller ctl(s);
   const model::Model& m = ctl.model();
   const int n = m.nq;
@@ -418,7 +424,11 @@ TargetRun RunTargets(Scenario s, const std::vector<Timed>& plan, double until) {
     }
     st.t = t;
     st.seq = k;
+    if (reset_at >= 0.0 && std::fabs(t - reset_at) < 0.5 * dt) ctl.Reset();
     const Command& c = ctl.Step(st, t);
+    r.steps = k + 1;
+    r.tau_finite &= c.tau.allFinite();
+    if (reset_at >= 0.0 && t >= reset_at && t < reset_at + 0.5 * dt) r.state_after_reset = c.status.target_state;
     r.fallbacks += c.status.fallback;
     r.clamped += c.status.clamped_joints > 0;
     r.max_rot = std::max(r.max_rot, c.status.orientation_error);
@@ -485,6 +495,34 @@ TEST(TargetsClosedLoop, OutOfReachIsGivenUpWithEveryHardLimitKept) {
   EXPECT_EQ(r.counters.targets_given_up, 1);
   EXPECT_EQ(r.counters.targets_reached, 1);  // the next, reachable one, after the give-up
   EXPECT_EQ(r.counters.reach_seq[0], 2);
+}
+
+// A re-handshake (Controller::Reset, as the node does when states resume after a missing plant)
+// in the middle of the move to target 2: the counters are the run's and keep targets 1's reach;
+// target 2, in flight, is given up and counted so (the reference stops from the measured state);
+// target 3 is then reached; every hard limit kept.
+TEST(TargetsClosedLoop, AResetKeepsTheCountersAndGivesUpTheTargetInFlight) {
+  Scenario s = LoadScenarioFile(LVI_SOURCE_DIR "/scenarios/panda_targets.toml");
+  s.scheme = "man";
+  const Vector3d p0(0.30689, 0.0, 0.48688);
+  const std::vector<Timed> plan = {{0.1, p0 + Vector3d(0.05, 0.0, 0.0)},
+                                   {2.0, p0 + Vector3d(0.05, 0.15, 0.0)},  // reset 0.5 s into it
+                                   {4.0, p0 + Vector3d(0.0, 0.05, 0.05)}};
+  const TargetRun r = RunTargets(s, plan, 6.5, 2.5);
+  EXPECT_EQ(r.pos_viol + r.vel_viol + r.acc_viol, 0);
+  EXPECT_EQ(r.fallbacks, 0);
+  EXPECT_TRUE(r.tau_finite);
+  EXPECT_EQ(r.state_after_reset, TargetState::kGivenUp);
+  const ControllerCounters& c = r.counters;
+  EXPECT_EQ(c.steps, r.steps);  // not restarted at the reset
+  EXPECT_EQ(c.targets_received, 3);
+  EXPECT_EQ(c.targets_accepted, 3);
+  ASSERT_EQ(c.targets_reached, 2);
+  EXPECT_EQ(c.reach_seq[0], 1);  // before the reset
+  EXPECT_EQ(c.reach_seq[1], 3);
+  EXPECT_EQ(c.targets_given_up, 1);
+  const double V = s.targets.max_speed, A = s.targets.max_acceleration;
+  EXPECT_LE(c.reach_s[0], OptimalTime(0.05, V, A) + 0.5);
 }
 
 // Pose targets with rotations (pose task, exact plant): each reached (position <= tolerance and
