@@ -278,7 +278,7 @@ TEST(TargetPlanner, OrientationReplanInMidTurnIsContinuous) {
     // The angular limits hold through the replan (1e-9 relative: rounding).
     EXPECT_LE(e.max_w, d.max_angular_speed * (1 + 1e-9)) << t_switch;
     EXPECT_LE(e.max_wd, d.max_angular_acceleration * (1 + 1e-9)) << t_switch;
-    std::printf("turn replan at %.1f s: max |w| = %.3f rad/s, max |wd| = %.3f rad/s^2\n", t_switch,
+    std::printf("turn replan at %.2f s: max |w| = %.3f rad/s, max |wd| = %.3f rad/s^2\n", t_switch,
                 e.max_w, e.max_wd);
     TaskReference x;
     OrientationReference end;
