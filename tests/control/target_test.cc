@@ -484,17 +484,21 @@ TEST(TargetsClosedLoop, OutOfReachIsGivenUpWithEveryHardLimitKept) {
   Scenario s = LoadScenarioFile(LVI_SOURCE_DIR "/scenarios/panda_targets.toml");
   s.targets.give_up_after = 0.5;
   const Vector3d p0(0.30689, 0.0, 0.48688);
-  const std::vector<Timed> plan = {{0.1, Vector3d(1.0, 0.0, 0.5)},  // 0.25 m beyond the Panda's reach
-                                   {10.0, p0 + Vector3d(0.0, 0.05, 0.0)}};
   s.scheme = "man";
-  const TargetRun r = RunTargets(s, plan, 15.0);
-  EXPECT_EQ(r.pos_viol + r.vel_viol + r.acc_viol, 0)
-      << r.pos_viol << " position, " << r.vel_viol << " velocity, " << r.acc_viol
-      << " acceleration; the first at t = " << r.first_violation_t << " s";
-  EXPECT_EQ(r.clamped, 0);
-  EXPECT_EQ(r.counters.targets_given_up, 1);
-  EXPECT_EQ(r.counters.targets_reached, 1);  // the next, reachable one, after the give-up
-  EXPECT_EQ(r.counters.reach_seq[0], 2);
+  // 0.25 m beyond the Panda's reach, and 0.75 m (docs/results/paths_targets.md once reported 55
+  // acceleration violations for this one after the next target replaced it).
+  for (double x : {1.0, 1.5}) {
+    const std::vector<Timed> plan = {{0.1, Vector3d(x, 0.0, 0.5)},
+                                     {10.0, p0 + Vector3d(0.0, 0.05, 0.0)}};
+    const TargetRun r = RunTargets(s, plan, 15.0);
+    EXPECT_EQ(r.pos_viol + r.vel_viol + r.acc_viol, 0)
+        << x << ": " << r.pos_viol << " position, " << r.vel_viol << " velocity, " << r.acc_viol
+        << " acceleration; the first at t = " << r.first_violation_t << " s";
+    EXPECT_EQ(r.clamped, 0) << x;
+    EXPECT_EQ(r.counters.targets_given_up, 1) << x;
+    EXPECT_EQ(r.counters.targets_reached, 1) << x;  // the next, reachable one, after the give-up
+    EXPECT_EQ(r.counters.reach_seq[0], 2) << x;
+  }
 }
 
 // A re-handshake (Controller::Reset, as the node does when states resume after a missing plant)
