@@ -29,10 +29,11 @@
 // orientation reference R_c at t_a: R(t_a + tau) = Exp(phi(tau)) R_c, phi = S_o + L_o from
 // (0, w_c, wd_c) to Log(R_g R_c^T) with the limits V_o and A_o - K (V_o, A_o: [targets]
 // max_angular_speed, max_angular_acceleration). Since |J_l| <= 1, |w| <= |phi'| <= V_o; K bounds
-// the term (d/dt J_l) phi' of wd: K = (th^2 / 12 + th^3 / 60 + th / 6) V_o^2, th = |phi|'s bound
-// |d_o| + |Log(R_g R_c^T) - d_o| (so |wd| <= A_o by construction); K = 0 from rest (phi and phi'
-// parallel: the term vanishes), and A_o - K is kept >= A_o / 4. The angular velocity and acceleration are
-// analytic: w = J_l(phi) phi', wd = J_l(phi) phi'' + (d/dt J_l(phi)) phi' (J_l the left Jacobian
+// the term (d/dt J_l) phi' of wd: K = (th^2 / 12 + th^3 / 60 + th / 6) max(V_o, |w_c|)^2 with th
+// = T_b max(V_o, |w_c|) + |Log(R_g R_c^T) - d_o| bounding |phi| (the stop's path, the line's
+// length), recomputed up to 4 times as the plan lengthens, so |wd| <= A_o by construction; K = 0
+// from rest (phi and phi' parallel: the term vanishes); A_o - K is kept >= A_o / 4 (beyond that,
+// the best effort). The angular velocity and acceleration are analytic: w = J_l(phi) phi', wd = J_l(phi) phi'' + (d/dt J_l(phi)) phi' (J_l the left Jacobian
 // of SO(3)); at tau = 0 (phi = 0, J_l = I) they are w_c and wd_c: R, w, wd continuous. From rest
 // the motion is a turn about the fixed axis of Log(R_g R_c^T) with |w| <= V_o and |wd| <= A_o.
 // A target without a rotation keeps the orientation goal (the last target's rotation, or the
