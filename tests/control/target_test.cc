@@ -34,7 +34,9 @@ struct Extremes {
 
 Extremes Scan(const TargetPlanner& p, double t0, double t1) {
   Extremes e;
-  const double h = 1e-5;
+  // The stop's end is a jerk step: there a central difference errs by up to h |jerk step| / 2
+  // (about 8 h), so h is small; rounding adds about 1e-16 / h.
+  const double h = 1e-6;
   TaskReference m, c, q;
   for (double t = t0 + 2 * h; t < t1; t += 0.001) {
     p.At(t - h, m);
@@ -99,7 +101,7 @@ TEST(TargetPlanner, ReplanInMidMoveIsContinuousAndEndsAtTheNewTarget) {
   g.seq = 1;
   g.position = start + Vector3d(0.3, 0.0, 0.0);
   p.Plan(g, 0.0, start, Vector3d::Zero());
-  for (double t_switch : {0.2, 0.8, 1.5}) {  // speeding up, cruising, ...
+  for (double t_switch : {0.15, 0.2, 0.45, 0.55, 0.8, 1.5, 2.2}) {  // speeding up ... slowing down
     TargetPlanner q = p;
     TaskReference before;
     q.At(t_switch, before);
@@ -116,10 +118,17 @@ TEST(TargetPlanner, ReplanInMidMoveIsContinuousAndEndsAtTheNewTarget) {
     const Extremes e = Scan(q, t_switch, q.plan_end() + 0.2);
     EXPECT_LT(e.fd_v, 1e-6);
     EXPECT_LT(e.fd_a, 1e-5);
-    // Triangle bound of the header: |v| <= |v_c| + V.
-    EXPECT_LE(e.max_v, before.rd.norm() + d.max_speed + 1e-9) << t_switch;
-    std::printf("replan at %.1f s: |v_c| = %.3f, max |v| = %.3f m/s, max |a| = %.3f m/s^2\n",
-                t_switch, before.rd.norm(), e.max_v, e.max_a);
+    // The limits hold through the replan (the old planner: max |a| = 0.541, 0.774, 0.833 m/s^2
+    // at 0.2, 0.8, 1.5 s); 1e-9 relative: rounding of the analytic values.
+    EXPECT_LE(e.max_v, d.max_speed * (1 + 1e-9)) << t_switch;
+    EXPECT_LE(e.max_a, d.max_acceleration * (1 + 1e-9)) << t_switch;
+    // Not slower than stopping first and then moving from rest at the stop's end.
+    const double stop_then_go =
+        2.0 * before.rd.norm() / d.max_acceleration + 1.875 * before.rd.norm() / d.max_acceleration +
+        OptimalTime((h.position - before.r).norm() + 0.2, d.max_speed, d.max_acceleration) + 0.5;
+    EXPECT_LE(q.plan_end() - t_switch, stop_then_go) << t_switch;
+    std::printf("replan at %.2f s: |v_c| = %.3f, max |v| = %.3f m/s, max |a| = %.3f m/s^2, %.3f s\n",
+                t_switch, before.rd.norm(), e.max_v, e.max_a, q.plan_end() - t_switch);
     TaskReference end;
     q.At(q.plan_end(), end);
     EXPECT_LT((end.r - h.position).norm(), 1e-15);
@@ -153,7 +162,8 @@ struct RotExtremes {
 
 RotExtremes ScanRotation(const TargetPlanner& p, double t0, double t1) {
   RotExtremes e;
-  const double h = 1e-5;
+  const double h = 1e-6;  // as Scan's
+
   TaskReference x;
   OrientationReference m, c, q;
   for (double t = t0 + 2 * h; t < t1; t += 0.001) {
@@ -241,7 +251,7 @@ TEST(TargetPlanner, OrientationReplanInMidTurnIsContinuous) {
   m.p = start;
   m.R = R0;
   p.Plan(g, 0.0, m);
-  for (double t_switch : {0.3, 1.2, 2.0}) {  // speeding up, cruising, slowing down
+  for (double t_switch : {0.15, 0.3, 0.6, 1.2, 2.0}) {  // speeding up, cruising, slowing down
     TargetPlanner q = p;
     TaskReference xb, xa;
     OrientationReference before, after;
@@ -265,7 +275,11 @@ TEST(TargetPlanner, OrientationReplanInMidTurnIsContinuous) {
     const RotExtremes e = ScanRotation(q, t_switch, q.plan_end() + 0.2);
     EXPECT_LT(e.fd_w, 1e-6) << t_switch;
     EXPECT_LT(e.fd_wd, 1e-5) << t_switch;
-    EXPECT_LE(e.max_w, before.w.norm() + d.max_angular_speed + 1e-9) << t_switch;
+    // The angular limits hold through the replan (1e-9 relative: rounding).
+    EXPECT_LE(e.max_w, d.max_angular_speed * (1 + 1e-9)) << t_switch;
+    EXPECT_LE(e.max_wd, d.max_angular_acceleration * (1 + 1e-9)) << t_switch;
+    std::printf("turn replan at %.2f s: max |w| = %.3f rad/s, max |wd| = %.3f rad/s^2\n", t_switch,
+                e.max_w, e.max_wd);
     TaskReference x;
     OrientationReference end;
     q.At(q.plan_end(), x, end);
@@ -376,10 +390,16 @@ struct TargetRun {
   int pos_viol = 0, vel_viol = 0, acc_viol = 0, fallbacks = 0, clamped = 0;
   double max_rot = 0.0;
   double first_violation_t = -1.0;  // s (diagnostic)
+  int64_t steps = 0;
+  bool tau_finite = true;
+  TargetState state_after_reset = TargetState::kNone;
   ControllerCounters counters;
 };
 
-TargetRun RunTargets(Scenario s, const std::vector<Timed>& plan, double until) {
+// reset_at >= 0: Controller::Reset() before the Step at that time (what the node does when the
+// states come back after a missing plant: a re-handshake).
+TargetRun RunTargets(Scenario s, const std::vector<Timed>& plan, double until,
+                     double reset_at = -1.0) {
   Controller ctl(s);
   const model::Model& m = ctl.model();
   const int n = m.nq;
@@ -404,7 +424,11 @@ TargetRun RunTargets(Scenario s, const std::vector<Timed>& plan, double until) {
     }
     st.t = t;
     st.seq = k;
+    if (reset_at >= 0.0 && std::fabs(t - reset_at) < 0.5 * dt) ctl.Reset();
     const Command& c = ctl.Step(st, t);
+    r.steps = k + 1;
+    r.tau_finite &= c.tau.allFinite();
+    if (reset_at >= 0.0 && t >= reset_at && t < reset_at + 0.5 * dt) r.state_after_reset = c.status.target_state;
     r.fallbacks += c.status.fallback;
     r.clamped += c.status.clamped_joints > 0;
     r.max_rot = std::max(r.max_rot, c.status.orientation_error);
@@ -460,17 +484,49 @@ TEST(TargetsClosedLoop, OutOfReachIsGivenUpWithEveryHardLimitKept) {
   Scenario s = LoadScenarioFile(LVI_SOURCE_DIR "/scenarios/panda_targets.toml");
   s.targets.give_up_after = 0.5;
   const Vector3d p0(0.30689, 0.0, 0.48688);
-  const std::vector<Timed> plan = {{0.1, Vector3d(1.0, 0.0, 0.5)},  // 0.25 m beyond the Panda's reach
-                                   {10.0, p0 + Vector3d(0.0, 0.05, 0.0)}};
   s.scheme = "man";
-  const TargetRun r = RunTargets(s, plan, 15.0);
-  EXPECT_EQ(r.pos_viol + r.vel_viol + r.acc_viol, 0)
-      << r.pos_viol << " position, " << r.vel_viol << " velocity, " << r.acc_viol
-      << " acceleration; the first at t = " << r.first_violation_t << " s";
-  EXPECT_EQ(r.clamped, 0);
-  EXPECT_EQ(r.counters.targets_given_up, 1);
-  EXPECT_EQ(r.counters.targets_reached, 1);  // the next, reachable one, after the give-up
-  EXPECT_EQ(r.counters.reach_seq[0], 2);
+  // 0.25 m beyond the Panda's reach, and 0.75 m (docs/results/paths_targets.md once reported 55
+  // acceleration violations for this one after the next target replaced it).
+  for (double x : {1.0, 1.5}) {
+    const std::vector<Timed> plan = {{0.1, Vector3d(x, 0.0, 0.5)},
+                                     {10.0, p0 + Vector3d(0.0, 0.05, 0.0)}};
+    const TargetRun r = RunTargets(s, plan, 15.0);
+    EXPECT_EQ(r.pos_viol + r.vel_viol + r.acc_viol, 0)
+        << x << ": " << r.pos_viol << " position, " << r.vel_viol << " velocity, " << r.acc_viol
+        << " acceleration; the first at t = " << r.first_violation_t << " s";
+    EXPECT_EQ(r.clamped, 0) << x;
+    EXPECT_EQ(r.counters.targets_given_up, 1) << x;
+    EXPECT_EQ(r.counters.targets_reached, 1) << x;  // the next, reachable one, after the give-up
+    EXPECT_EQ(r.counters.reach_seq[0], 2) << x;
+  }
+}
+
+// A re-handshake (Controller::Reset, as the node does when states resume after a missing plant)
+// in the middle of the move to target 2: the counters are the run's and keep targets 1's reach;
+// target 2, in flight, is given up and counted so (the reference stops from the measured state);
+// target 3 is then reached; every hard limit kept.
+TEST(TargetsClosedLoop, AResetKeepsTheCountersAndGivesUpTheTargetInFlight) {
+  Scenario s = LoadScenarioFile(LVI_SOURCE_DIR "/scenarios/panda_targets.toml");
+  s.scheme = "man";
+  const Vector3d p0(0.30689, 0.0, 0.48688);
+  const std::vector<Timed> plan = {{0.1, p0 + Vector3d(0.05, 0.0, 0.0)},
+                                   {2.0, p0 + Vector3d(0.05, 0.15, 0.0)},  // reset 0.5 s into it
+                                   {4.0, p0 + Vector3d(0.0, 0.05, 0.05)}};
+  const TargetRun r = RunTargets(s, plan, 6.5, 2.5);
+  EXPECT_EQ(r.pos_viol + r.vel_viol + r.acc_viol, 0);
+  EXPECT_EQ(r.fallbacks, 0);
+  EXPECT_TRUE(r.tau_finite);
+  EXPECT_EQ(r.state_after_reset, TargetState::kGivenUp);
+  const ControllerCounters& c = r.counters;
+  EXPECT_EQ(c.steps, r.steps);  // not restarted at the reset
+  EXPECT_EQ(c.targets_received, 3);
+  EXPECT_EQ(c.targets_accepted, 3);
+  ASSERT_EQ(c.targets_reached, 2);
+  EXPECT_EQ(c.reach_seq[0], 1);  // before the reset
+  EXPECT_EQ(c.reach_seq[1], 3);
+  EXPECT_EQ(c.targets_given_up, 1);
+  const double V = s.targets.max_speed, A = s.targets.max_acceleration;
+  EXPECT_LE(c.reach_s[0], OptimalTime(0.05, V, A) + 0.5);
 }
 
 // Pose targets with rotations (pose task, exact plant): each reached (position <= tolerance and
