@@ -117,8 +117,9 @@ add_custom_target(lvictl_py ALL DEPENDS ${_py_copies} lvi_lcmtypes_python)
 add_dependencies(_lvictl lvictl_py)
 
 # Type stubs from the compiled module's signatures and docstrings.
+# (stubs.pat: the signatures of the calls bound without nanobind, python/src/bind_qp.cc.)
 nanobind_add_stub(lvictl_stub MODULE lvictl._lvictl OUTPUT "${LVI_PY_PKG}/_lvictl.pyi"
-  PYTHON_PATH "${LVI_PY_DIR}" DEPENDS _lvictl lvictl_py)
+  PYTHON_PATH "${LVI_PY_DIR}" DEPENDS _lvictl lvictl_py PATTERN_FILE "${CMAKE_CURRENT_SOURCE_DIR}/stubs.pat")
 
 if(SKBUILD)
   install(TARGETS _lvictl LIBRARY DESTINATION lvictl)

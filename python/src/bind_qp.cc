@@ -2,6 +2,15 @@
 // the module that touches the QP solver's API (qp/qp_solver.h: qp::QpSolver, qp::Settings,
 // qp::Method, qp::Info, qp::Status: qp/status.h). The Python names of the methods are the
 // library's: "active_set", "projection" and "network".
+//
+// QpSolver.solve and solve_qp are the module's two hot calls (a few microseconds of C++ each):
+// they are entered through CPython's vectorcall protocol directly (METH_FASTCALL |
+// METH_KEYWORDS: the arguments as a C array, keywords matched by their interned names), not
+// through nanobind's dispatcher; their result, a QpResult, is a pooled nanobind instance filled
+// in place (its y and lam kept inline, made into arrays on first access). Their stub signatures
+// come from python/stubs.pat (nanobind's stubgen reads their docstrings from here).
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -10,7 +19,6 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
-#include <nanobind/stl/optional.h>
 #include <nanobind/stl/string.h>
 
 #include "bindings.h"
@@ -25,14 +33,13 @@ namespace lvi::python {
 
 namespace {
 
-using OptArray = std::optional<InArray>;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-qp::Method ParseMethod(const std::string& name) {
+qp::Method ParseMethod(const char* name) {
   qp::Method m{};
   const char* error = nullptr;
-  if (!qp::ParseMethod(name.c_str(), &m, &error)) {
-    throw std::invalid_argument("method: unknown \"" + name + "\" (" + error + ")");
+  if (!qp::ParseMethod(name, &m, &error)) {
+    throw std::invalid_argument(std::string("method: unknown \"") + name + "\" (" + error + ")");
   }
   return m;
 }
@@ -71,11 +78,38 @@ void ApplySetting(qp::Settings& s, const std::string& key, nb::handle value) {
                               "network_max_substeps)");
 }
 
-// x is made as a NumPy array by the solve; y and lam are kept as Eigen vectors and made into
-// arrays on first access (most callers read x only), then the same array on every access.
+// The multipliers of one answer, y (m) then lam (r): inline up to kInline values (the QPs of
+// the shipped arms), on the heap beyond.
+class Multipliers {
+ public:
+  static constexpr long kInline = 24;
+  void Assign(const Eigen::VectorXd& y, const Eigen::VectorXd& lam) {
+    m_ = static_cast<long>(y.size());
+    r_ = static_cast<long>(lam.size());
+    double* p = inline_.data();
+    if (m_ + r_ > kInline) {
+      heap_.reset(new double[static_cast<size_t>(m_ + r_)]);
+      p = heap_.get();
+    }
+    std::copy(y.data(), y.data() + m_, p);
+    std::copy(lam.data(), lam.data() + r_, p + m_);
+  }
+  const double* y() const { return heap_ ? heap_.get() : inline_.data(); }
+  const double* lam() const { return y() + m_; }
+  long m() const { return m_; }
+  long r() const { return r_; }
+
+ private:
+  long m_ = 0, r_ = 0;
+  std::array<double, kInline> inline_{};
+  std::unique_ptr<double[]> heap_;
+};
+
+// x is made as a NumPy array by the solve; y and lam are kept as values and made into arrays on
+// first access (most callers read x only), then the same array on every access.
 struct QpResult {
   nb::object x;
-  Eigen::VectorXd y_values, lam_values;
+  Multipliers multipliers;
   nb::object y, lam;
   const char* status = "";  // qp::ToString's static strings
   int iterations = 0;
@@ -86,22 +120,56 @@ struct QpResult {
 };
 
 // The array of a lazily converted result field (made on first access, then kept).
-OutArray Lazy(nb::object& slot, const Eigen::VectorXd& values) {
-  if (!slot.is_valid()) slot = NewVector(values).obj;
+OutArray Lazy(nb::object& slot, const double* values, long n) {
+  if (!slot.is_valid()) slot = NewVector(values, n).obj;
   return OutArray{slot};
 }
 
-void CheckFinite(const Eigen::MatrixXd& a, const char* what) {
+// QpResult's Python type (bound in BindQp; a module-lifetime object).
+PyTypeObject* g_result_type = nullptr;
+
+// Copies a checked-shape array into dense storage (row-major source of any strides into
+// Eigen's column-major) and says whether every value is finite.
+bool CopyFinite(const InArray& a, Eigen::MatrixXd& out) {
+  const long r = static_cast<long>(a.shape(0)), c = static_cast<long>(a.shape(1));
+  if (out.rows() != r || out.cols() != c) out.resize(r, c);
+  const double* p = a.data();
+  const int64_t s0 = a.stride(0), s1 = a.stride(1);
+  bool finite = true;
+  for (long i = 0; i < r; ++i)
+    for (long j = 0; j < c; ++j) {
+      const double v = p[i * s0 + j * s1];
+      finite &= std::isfinite(v);
+      out(i, j) = v;
+    }
+  return finite;
+}
+void CopyVector(const InArray& a, Eigen::VectorXd& out) {
+  const long n = static_cast<long>(a.shape(0));
+  if (out.size() != n) out.resize(n);
+  const double* p = a.data();
+  const int64_t s = a.stride(0);
+  for (long i = 0; i < n; ++i) out[i] = p[i * s];
+}
+bool AllFinite(const Eigen::VectorXd& v) {
+  bool finite = true;
+  for (long i = 0; i < v.size(); ++i) finite &= std::isfinite(v[i]);
+  return finite;
+}
+
+[[noreturn]] void NotFinite(const Eigen::MatrixXd& a, const char* what) {
   for (long i = 0; i < a.rows(); ++i)
     for (long j = 0; j < a.cols(); ++j)
       if (!std::isfinite(a(i, j)))
         throw std::invalid_argument(std::string(what) + "[" + std::to_string(i) + "][" +
                                     std::to_string(j) + "] is not finite");
+  throw std::logic_error(std::string(what) + ": no value is not finite");
 }
-void CheckFinite(const Eigen::VectorXd& v, const char* what) {
+[[noreturn]] void NotFinite(const Eigen::VectorXd& v, const char* what) {
   for (long i = 0; i < v.size(); ++i)
     if (!std::isfinite(v[i]))
       throw std::invalid_argument(std::string(what) + "[" + std::to_string(i) + "] is not finite");
+  throw std::logic_error(std::string(what) + ": no value is not finite");
 }
 // Bounds: +-inf for no bound, never NaN, never a lower +inf or an upper -inf.
 void CheckBounds(const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, const char* lo_name,
@@ -116,6 +184,12 @@ void CheckBounds(const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, const cha
   }
 }
 
+// The arrays of one solve, as the caller passed them (A, a_lower, a_upper: all or none).
+struct QpArrays {
+  InArray W, b, J, d, lower, upper, A, a_lower, a_upper;
+  int rows_given = 0;  // how many of A, a_lower, a_upper were given (not None)
+};
+
 // A solver sized once (n, m, r) and reused: warm starts carry over between solve() calls.
 class PyQpSolver {
  public:
@@ -126,32 +200,44 @@ class PyQpSolver {
         llt_(n),
         eig_(n) {}
 
-  QpResult Solve(const InArray& W, const InArray& b, const InArray& J, const InArray& d,
-                 const InArray& lower, const InArray& upper, const OptArray& A,
-                 const OptArray& a_lower, const OptArray& a_upper) {
+  // Checks and solves; the answer into *res (every field). Throws std::invalid_argument for a
+  // wrong shape or value (the message names the argument).
+  void Solve(const QpArrays& in, QpResult* res) {
     const long n = qp_.n(), m = qp_.m(), r = qp_.r();
-    ToMatrix(W, n, n, "W", qp_.W);
-    ToVector(b, n, "b", qp_.b);
-    ToMatrix(J, m, n, "J", qp_.J);
-    ToVector(d, m, "d", qp_.d);
-    ToVector(lower, n, "lower", qp_.xi_lower);
-    ToVector(upper, n, "upper", qp_.xi_upper);
-    const int given = A.has_value() + a_lower.has_value() + a_upper.has_value();
-    if (given != 0 && given != 3)
+    CheckShape(in.W, n, n, "W");
+    CheckShape(in.b, n, kVector, "b");
+    CheckShape(in.J, m, n, "J");
+    CheckShape(in.d, m, kVector, "d");
+    CheckShape(in.lower, n, kVector, "lower");
+    CheckShape(in.upper, n, kVector, "upper");
+    if (in.rows_given != 0 && in.rows_given != 3)
       throw std::invalid_argument("inequality rows need all of A, a_lower, a_upper");
-    if (given == 0 && r > 0)
+    if (in.rows_given == 0 && r > 0)
       throw std::invalid_argument("A: this solver was made for " + std::to_string(r) +
                                   " inequality rows; pass A, a_lower, a_upper");
-    if (given == 3) {
-      ToMatrix(*A, r, n, "A", qp_.A);
-      ToVector(*a_lower, r, "a_lower", qp_.a_lower);
-      ToVector(*a_upper, r, "a_upper", qp_.a_upper);
+    if (in.rows_given == 3) {
+      CheckShape(in.A, r, n, "A");
+      CheckShape(in.a_lower, r, kVector, "a_lower");
+      CheckShape(in.a_upper, r, kVector, "a_upper");
     }
-    CheckFinite(qp_.W, "W");
-    CheckFinite(qp_.b, "b");
-    CheckFinite(qp_.J, "J");
-    CheckFinite(qp_.d, "d");
-    CheckFinite(qp_.A, "A");
+    // The values: each array copied once, its finiteness found in the same pass.
+    const bool w_ok = CopyFinite(in.W, qp_.W);
+    CopyVector(in.b, qp_.b);
+    const bool j_ok = CopyFinite(in.J, qp_.J);
+    CopyVector(in.d, qp_.d);
+    CopyVector(in.lower, qp_.xi_lower);
+    CopyVector(in.upper, qp_.xi_upper);
+    bool a_ok = true;
+    if (in.rows_given == 3) {
+      a_ok = CopyFinite(in.A, qp_.A);
+      CopyVector(in.a_lower, qp_.a_lower);
+      CopyVector(in.a_upper, qp_.a_upper);
+    }
+    if (!w_ok) NotFinite(qp_.W, "W");
+    if (!AllFinite(qp_.b)) NotFinite(qp_.b, "b");
+    if (!j_ok) NotFinite(qp_.J, "J");
+    if (!AllFinite(qp_.d)) NotFinite(qp_.d, "d");
+    if (!a_ok) NotFinite(qp_.A, "A");
     CheckBounds(qp_.xi_lower, qp_.xi_upper, "lower", "upper");
     CheckBounds(qp_.a_lower, qp_.a_upper, "a_lower", "a_upper");
     const double scale = std::max(1.0, qp_.W.cwiseAbs().maxCoeff());
@@ -163,17 +249,14 @@ class PyQpSolver {
                                       std::to_string(i) + "]");
     CheckConvex(scale);
     const qp::Info& info = solver_.Solve(qp_);
-    QpResult res;
-    res.x = NewVector(solver_.x()).obj;
-    res.y_values = solver_.y();
-    res.lam_values = solver_.lambda();
-    res.status = qp::ToString(info.status);
-    res.iterations = info.iterations;
-    res.solve_us = info.solve_us;
-    res.kkt_residual = info.kkt_residual;
-    res.primal_residual = info.primal_residual;
-    res.dual_residual = info.dual_residual;
-    return res;
+    res->x = NewVector(solver_.x()).obj;
+    res->multipliers.Assign(solver_.y(), solver_.lambda());
+    res->status = qp::ToString(info.status);
+    res->iterations = info.iterations;
+    res->solve_us = info.solve_us;
+    res->kkt_residual = info.kkt_residual;
+    res->primal_residual = info.primal_residual;
+    res->dual_residual = info.dual_residual;
   }
 
   void Reset() { solver_.Reset(); }
@@ -198,7 +281,7 @@ class PyQpSolver {
 
   static qp::Settings MakeSettings(const std::string& method, const nb::kwargs& kwargs) {
     qp::Settings s;
-    s.method = ParseMethod(method);
+    s.method = ParseMethod(method.c_str());
     for (auto [k, v] : kwargs) ApplySetting(s, nb::cast<std::string>(k), v);
     return s;
   }
@@ -247,7 +330,183 @@ SolverCache& Cache() {
   return *cache;
 }
 
+// ---- The vectorcall entry points of QpSolver.solve and solve_qp ---------------------------
+
+// Their parameters, in order (solve takes the first nine, solve_qp all ten).
+enum Param { kW, kB, kJ, kD, kLower, kUpper, kA, kALower, kAUpper, kMethod, kNumParams };
+constexpr int kRequired = 6;  // W .. upper; the rest default to None ("active_set" for method)
+constexpr const char* kParamNames[kNumParams] = {"W",  "b", "J",       "d",       "lower",
+                                                 "upper", "A", "a_lower", "a_upper", "method"};
+PyObject* g_param_names[kNumParams] = {};  // interned at BindQp (module lifetime)
+
+// The arguments of one call: borrowed references, nullptr for a parameter not given.
+// False with CPython's TypeError set for a call the signature does not take.
+bool ParseArgs(const char* fn, int nparams, PyObject* const* args, size_t nargsf, PyObject* kwnames,
+               PyObject** out) {
+  const Py_ssize_t nargs = PyVectorcall_NARGS(nargsf);
+  if (nargs > nparams) {
+    PyErr_Format(PyExc_TypeError, "%s() takes at most %d positional arguments (%zd given)", fn, nparams, nargs);
+    return false;
+  }
+  for (Py_ssize_t i = 0; i < nargs; ++i) out[i] = args[i];
+  const Py_ssize_t nkw = kwnames != nullptr ? PyTuple_GET_SIZE(kwnames) : 0;
+  for (Py_ssize_t k = 0; k < nkw; ++k) {
+    PyObject* key = PyTuple_GET_ITEM(kwnames, k);
+    int i = 0;
+    while (i < nparams && key != g_param_names[i]) ++i;  // interned names: the common case
+    if (i == nparams) {                                   // a name made at run time
+      i = 0;
+      while (i < nparams && PyUnicode_Compare(key, g_param_names[i]) != 0) ++i;
+      if (PyErr_Occurred()) return false;
+    }
+    if (i == nparams) {
+      PyErr_Format(PyExc_TypeError, "%s() got an unexpected keyword argument '%U'", fn, key);
+      return false;
+    }
+    if (out[i] != nullptr) {
+      PyErr_Format(PyExc_TypeError, "%s() got multiple values for argument '%s'", fn, kParamNames[i]);
+      return false;
+    }
+    out[i] = args[nargs + k];
+  }
+  for (int i = 0; i < kRequired; ++i) {
+    if (out[i] == nullptr) {
+      PyErr_Format(PyExc_TypeError, "%s() missing required argument '%s' (pos %d)", fn, kParamNames[i], i + 1);
+      return false;
+    }
+  }
+  return true;
+}
+
+// The arrays of a parsed call, read in place or converted (the copies are released with it).
+class CallArrays {
+ public:
+  ~CallArrays() {
+    for (PyObject* c : copies_) Py_XDECREF(c);
+  }
+  // False with a TypeError set for an argument that is not an array NumPy casts safely to float64.
+  bool Load(const char* fn, PyObject* const* obj, QpArrays& out) {
+    InArray* slots[] = {&out.W, &out.b, &out.J, &out.d, &out.lower, &out.upper, &out.A, &out.a_lower, &out.a_upper};
+    for (int i = 0; i < kMethod; ++i) {
+      PyObject* o = obj[i];
+      if (i >= kRequired) {
+        if (o == nullptr || o == Py_None) continue;
+        ++out.rows_given;
+      }
+      if (o == Py_None || !ImportArray(o, true, *slots[i], &copies_[i])) {
+        PyErr_Format(PyExc_TypeError,
+                     "%s(): %s: expected a float64 array (or an array or buffer NumPy casts safely "
+                     "to float64), got %s", fn, kParamNames[i], Py_TYPE(o)->tp_name);
+        return false;
+      }
+    }
+    return true;
+  }
+
+ private:
+  std::array<PyObject*, kMethod> copies_{};
+};
+
+// The Python exception of a C++ one, as nanobind's dispatcher maps them; returns nullptr.
+PyObject* RaisePythonError() noexcept {
+  try {
+    throw;
+  } catch (nb::python_error& e) {
+    e.restore();
+  } catch (const std::invalid_argument& e) {
+    PyErr_SetString(PyExc_ValueError, e.what());
+  } catch (const std::domain_error& e) {
+    PyErr_SetString(PyExc_ValueError, e.what());
+  } catch (const std::length_error& e) {
+    PyErr_SetString(PyExc_ValueError, e.what());
+  } catch (const std::out_of_range& e) {
+    PyErr_SetString(PyExc_IndexError, e.what());
+  } catch (const std::overflow_error& e) {
+    PyErr_SetString(PyExc_OverflowError, e.what());
+  } catch (const std::bad_alloc&) {
+    PyErr_NoMemory();
+  } catch (const std::exception& e) {
+    PyErr_SetString(PyExc_RuntimeError, e.what());
+  } catch (...) {
+    PyErr_SetString(PyExc_SystemError, "unknown C++ exception");
+  }
+  return nullptr;
+}
+
+// One solve into a new QpResult (a pooled instance, constructed in place); nullptr with a Python
+// error set when it throws.
+PyObject* SolveInto(PyQpSolver& solver, const QpArrays& in) noexcept {
+  try {
+    nb::object out = nb::inst_alloc(nb::handle(reinterpret_cast<PyObject*>(g_result_type)));
+    QpResult* res = new (nb::inst_ptr<QpResult>(out)) QpResult();
+    nb::inst_mark_ready(out);  // from here its destructor runs when it is released
+    solver.Solve(in, res);
+    return out.release().ptr();
+  } catch (...) {
+    return RaisePythonError();
+  }
+}
+
+PyObject* SolveEntry(PyObject* self, PyObject* const* args, Py_ssize_t nargsf, PyObject* kwnames) {
+  // self: a QpSolver (the method descriptor checks its type); ready unless __init__ never ran.
+  if (!nb::inst_ready(self)) {
+    PyErr_SetString(PyExc_TypeError, "QpSolver.solve(): this QpSolver was not initialized (__init__ did not run)");
+    return nullptr;
+  }
+  PyObject* obj[kNumParams] = {};
+  if (!ParseArgs("solve", kMethod, args, static_cast<size_t>(nargsf), kwnames, obj)) return nullptr;
+  QpArrays in;
+  CallArrays arrays;
+  if (!arrays.Load("solve", obj, in)) return nullptr;
+  return SolveInto(*nb::inst_ptr<PyQpSolver>(self), in);
+}
+
+// The method name of solve_qp's `method` argument (a str), or nullptr with a TypeError set.
+const char* MethodArg(PyObject* o) {
+  if (o == nullptr) return "active_set";
+  if (!PyUnicode_Check(o)) {
+    PyErr_Format(PyExc_TypeError, "solve_qp(): method: expected a str, got %s", Py_TYPE(o)->tp_name);
+    return nullptr;
+  }
+  return PyUnicode_AsUTF8(o);  // nullptr with an error set for a str that is not UTF-8
+}
+
+PyObject* SolveQpEntry(PyObject*, PyObject* const* args, Py_ssize_t nargsf, PyObject* kwnames) {
+  PyObject* obj[kNumParams] = {};
+  if (!ParseArgs("solve_qp", kNumParams, args, static_cast<size_t>(nargsf), kwnames, obj)) return nullptr;
+  const char* method = MethodArg(obj[kMethod]);
+  if (method == nullptr) return nullptr;
+  QpArrays in;
+  CallArrays arrays;
+  if (!arrays.Load("solve_qp", obj, in)) return nullptr;
+  try {
+    // The sizes come from b, d and A, and agree before a solver of that size is made (and cached).
+    if (in.b.ndim() != 1) throw std::invalid_argument("b: expected shape (*,), got " + ShapeString(in.b));
+    if (in.d.ndim() != 1) throw std::invalid_argument("d: expected shape (*,), got " + ShapeString(in.d));
+    const int n = static_cast<int>(in.b.shape(0)), mm = static_cast<int>(in.d.shape(0));
+    const bool with_a = obj[kA] != nullptr && obj[kA] != Py_None;
+    int r = 0;
+    if (with_a) {
+      if (in.A.ndim() != 2)
+        throw std::invalid_argument("A: expected shape (*, " + std::to_string(n) + "), got " + ShapeString(in.A));
+      r = static_cast<int>(in.A.shape(0));
+    }
+    if (n < 1) throw std::invalid_argument("b: expected at least 1 entry");
+    CheckShape(in.W, n, n, "W");
+    CheckShape(in.J, mm, n, "J");
+    CheckShape(in.lower, n, kVector, "lower");
+    CheckShape(in.upper, n, kVector, "upper");
+    if (with_a) CheckShape(in.A, r, n, "A");
+    PyQpSolver& solver = Cache().Get(n, mm, r, ParseMethod(method));
+    solver.Reset();
+    return SolveInto(solver, in);
+  } catch (...) {
+    return RaisePythonError();
+  }
+}
+
 const char* const kSolveDoc =
+    "solve($self, W, b, J, d, lower, upper, A=None, a_lower=None, a_upper=None)\n--\n\n"
     "Solves  min 1/2 x'Wx + b'x  s.t.  J x = d, lower <= x <= upper, a_lower <= A x <= a_upper.\n"
     "W (n, n) symmetric positive semidefinite, b (n,), J (m, n), d (m,), lower/upper (n,) with -inf/+inf "
     "for no bound; A (r, n), a_lower/a_upper (r,) optional (all three or none). float64 arrays "
@@ -256,21 +515,33 @@ const char* const kSolveDoc =
     "\"invalid_input\": lvi_qp's strings), iterations, solve_us. ValueError for a wrong shape, NaN/Inf, W not symmetric or not "
     "positive semidefinite.";
 const char* const kSolveQpDoc =
+    "solve_qp(W, b, J, d, lower, upper, A=None, a_lower=None, a_upper=None, method='active_set')\n--\n\n"
     "One cold solve with default settings (as lvi_qp) of the QP described in QpSolver.solve: "
     "solve_qp(W, b, J, d, lower, upper, A=None, a_lower=None, a_upper=None, method=\"active_set\").";
+
+PyMethodDef kSolveDef = {"solve", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(SolveEntry)),
+                         METH_FASTCALL | METH_KEYWORDS, kSolveDoc};
+PyMethodDef kSolveQpDef = {"solve_qp", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(SolveQpEntry)),
+                           METH_FASTCALL | METH_KEYWORDS, kSolveQpDoc};
 
 }  // namespace
 
 std::string ScenarioSolverMethod(const control::Scenario& s) { return MethodName(s.solver.method); }
 void SetScenarioSolverMethod(control::Scenario& s, const std::string& method) {
-  s.solver.method = ParseMethod(method);
+  s.solver.method = ParseMethod(method.c_str());
 }
 
 void BindQp(nb::module_& m) {
-  nb::class_<QpResult>(m, "QpResult", "The answer of solve_qp / QpSolver.solve.")
+  for (int i = 0; i < kNumParams; ++i) {
+    g_param_names[i] = PyUnicode_InternFromString(kParamNames[i]);
+    if (g_param_names[i] == nullptr) throw nb::python_error();
+  }
+
+  auto result = nb::class_<QpResult>(m, "QpResult", "The answer of solve_qp / QpSolver.solve.", nb::pooled())
       .def_prop_ro("x", [](const QpResult& r) { return OutArray{r.x}; }, "Solution (n,) float64.")
-      .def_prop_ro("y", [](QpResult& r) { return Lazy(r.y, r.y_values); }, "Multipliers of J x = d (m,).")
-      .def_prop_ro("lam", [](QpResult& r) { return Lazy(r.lam, r.lam_values); },
+      .def_prop_ro("y", [](QpResult& r) { return Lazy(r.y, r.multipliers.y(), r.multipliers.m()); },
+                   "Multipliers of J x = d (m,).")
+      .def_prop_ro("lam", [](QpResult& r) { return Lazy(r.lam, r.multipliers.lam(), r.multipliers.r()); },
                    "Multipliers of the inequality rows (r,); empty without rows.")
       .def_prop_ro("status", [](const QpResult& r) { return r.status; }, "\"solved\", \"inaccurate\", "
                    "\"infeasible\", \"max_iterations\" or \"invalid_input\".")
@@ -282,8 +553,9 @@ void BindQp(nb::module_& m) {
       .def("__repr__", [](const QpResult& r) {
         return "QpResult(status=" + std::string(r.status) + ", iterations=" + std::to_string(r.iterations) + ")";
       });
+  g_result_type = reinterpret_cast<PyTypeObject*>(result.ptr());
 
-  nb::class_<PyQpSolver>(m, "QpSolver",
+  auto solver = nb::class_<PyQpSolver>(m, "QpSolver",
       "A QP solver sized once for n variables, m task rows and r inequality rows, reused over a "
       "sequence of QPs of that size (warm-started from the last solution, like proxsuite's "
       "dense.QP). method: \"active_set\" (default), \"projection\" or \"network\" (no rows). "
@@ -291,44 +563,20 @@ void BindQp(nb::module_& m) {
       "time_cap_us (default 200; 0 = off), warm_start, scaling, active_set_steps, rank_tolerance, "
       "gamma, network_dt_s, network_substeps, network_max_substeps (docs/SOLVER.md).")
       .def(nb::init<int, int, int, const std::string&, const nb::kwargs&>(), nb::arg("n"),
-           nb::arg("m"), nb::arg("r") = 0, nb::arg("method") = "active_set", nb::arg("settings"))
-      .def("solve", &PyQpSolver::Solve, nb::arg("W"), nb::arg("b"), nb::arg("J"), nb::arg("d"),
-           nb::arg("lower"), nb::arg("upper"), nb::arg("A").none() = nb::none(),
-           nb::arg("a_lower").none() = nb::none(), nb::arg("a_upper").none() = nb::none(), kSolveDoc)
-      .def("reset", &PyQpSolver::Reset, "Forget the warm start (and the network's state).")
+           nb::arg("m"), nb::arg("r") = 0, nb::arg("method") = "active_set", nb::arg("settings"));
+  // solve: a method descriptor of the vectorcall entry (it checks that self is a QpSolver).
+  nb::object solve = nb::steal(PyDescr_NewMethod(reinterpret_cast<PyTypeObject*>(solver.ptr()), &kSolveDef));
+  if (!solve.is_valid()) throw nb::python_error();
+  solver.attr("solve") = solve;
+  solver.def("reset", &PyQpSolver::Reset, "Forget the warm start (and the network's state).")
       .def_prop_ro("n", &PyQpSolver::n)
       .def_prop_ro("m", &PyQpSolver::m)
       .def_prop_ro("r", &PyQpSolver::r)
       .def_prop_ro("method", &PyQpSolver::method);
 
-  m.def("solve_qp",
-        [](const InArray& W, const InArray& b, const InArray& J, const InArray& d, const InArray& lower,
-           const InArray& upper, const OptArray& A, const OptArray& a_lower, const OptArray& a_upper,
-           const std::string& method) {
-          if (b.ndim() != 1) throw std::invalid_argument("b: expected shape (*,), got " + ShapeString(b));
-          if (d.ndim() != 1) throw std::invalid_argument("d: expected shape (*,), got " + ShapeString(d));
-          const int n = static_cast<int>(b.shape(0)), mm = static_cast<int>(d.shape(0));
-          int r = 0;
-          if (A) {
-            if (A->ndim() != 2) throw std::invalid_argument("A: expected shape (*, " + std::to_string(n) +
-                                                            "), got " + ShapeString(*A));
-            r = static_cast<int>(A->shape(0));
-          }
-          if (n < 1) throw std::invalid_argument("b: expected at least 1 entry");
-          // The sizes agree before a solver of that size is made (and cached).
-          CheckShape(W, n, n, "W");
-          CheckShape(J, mm, n, "J");
-          CheckShape(lower, n, kVector, "lower");
-          CheckShape(upper, n, kVector, "upper");
-          if (A) CheckShape(*A, r, n, "A");
-          PyQpSolver& solver = Cache().Get(n, mm, r, ParseMethod(method));
-          solver.Reset();
-          return solver.Solve(W, b, J, d, lower, upper, A, a_lower, a_upper);
-        },
-        nb::arg("W"), nb::arg("b"), nb::arg("J"), nb::arg("d"), nb::arg("lower"), nb::arg("upper"),
-        nb::arg("A").none() = nb::none(), nb::arg("a_lower").none() = nb::none(), nb::arg("a_upper").none() = nb::none(),
-        nb::arg("method") = "active_set",
-        kSolveQpDoc);
+  nb::object solve_qp = nb::steal(PyCFunction_NewEx(&kSolveQpDef, nullptr, m.attr("__name__").ptr()));
+  if (!solve_qp.is_valid()) throw nb::python_error();
+  m.attr("solve_qp") = solve_qp;
 }
 
 }  // namespace lvi::python

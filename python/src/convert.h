@@ -30,7 +30,7 @@ class InArray {
   const double* data() const { return data_; }
 
  private:
-  friend bool ImportArray(PyObject* obj, bool convert, InArray& out, nb::detail::cleanup_list* cleanup);
+  friend bool ImportArray(PyObject* obj, bool convert, InArray& out, PyObject** copy);
   int ndim_ = 0;
   const Py_ssize_t* shape_ = nullptr;    // the array's own (npy_intp)
   const Py_ssize_t* strides_ = nullptr;  // bytes, each a multiple of 8
@@ -39,8 +39,11 @@ class InArray {
 
 // Fills `out` from obj as described above; false (no Python error set) when obj is not taken:
 // without `convert` anything but a float64 array as it is; with it, anything NumPy cannot cast
-// safely to float64 or that is neither an array nor a buffer. A converted copy is handed to
-// `cleanup` (released after the call).
+// safely to float64 or that is neither an array nor a buffer. A converted copy is returned in
+// *copy (a new reference the caller releases after the call; nullptr when obj is read in place).
+bool ImportArray(PyObject* obj, bool convert, InArray& out, PyObject** copy);
+// The same for nanobind's type caster: a converted copy is handed to `cleanup` (released after
+// the call).
 bool ImportArray(PyObject* obj, bool convert, InArray& out, nb::detail::cleanup_list* cleanup);
 
 // Loads NumPy's C API; from the module's init (throws nb::python_error if NumPy is missing).

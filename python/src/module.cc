@@ -72,7 +72,8 @@ void ToMatrix(const InArray& a, long rows, long cols, const char* what, Eigen::M
     for (long i = 0; i < r; ++i) out(i, j) = p[i * s0 + j * s1];
 }
 
-bool ImportArray(PyObject* obj, bool convert, InArray& out, nb::detail::cleanup_list* cleanup) {
+bool ImportArray(PyObject* obj, bool convert, InArray& out, PyObject** copy) {
+  *copy = nullptr;
   auto take = [&out](PyArrayObject* a) {
     const int nd = PyArray_NDIM(a);
     for (int i = 0; i < nd; ++i)
@@ -88,16 +89,24 @@ bool ImportArray(PyObject* obj, bool convert, InArray& out, nb::detail::cleanup_
     if (PyArray_TYPE(a) == NPY_DOUBLE && PyArray_ISALIGNED(a) && PyArray_ISNOTSWAPPED(a) && take(a))
       return true;
   }
-  if (!convert || cleanup == nullptr || (!PyArray_Check(obj) && !PyObject_CheckBuffer(obj))) return false;
+  if (!convert || (!PyArray_Check(obj) && !PyObject_CheckBuffer(obj))) return false;
   // A float64 copy in C order (NumPy's safe casts; FromAny steals the descriptor reference).
-  PyObject* copy = PyArray_FromAny(obj, PyArray_DescrFromType(NPY_DOUBLE), 0, 0,
-                                   NPY_ARRAY_CARRAY_RO | NPY_ARRAY_ENSURECOPY, nullptr);
-  if (copy == nullptr) {
+  PyObject* c = PyArray_FromAny(obj, PyArray_DescrFromType(NPY_DOUBLE), 0, 0,
+                                NPY_ARRAY_CARRAY_RO | NPY_ARRAY_ENSURECOPY, nullptr);
+  if (c == nullptr) {
     PyErr_Clear();
     return false;
   }
-  cleanup->append(copy);  // the call's reference: released after it
-  return take(reinterpret_cast<PyArrayObject*>(copy));
+  *copy = c;
+  return take(reinterpret_cast<PyArrayObject*>(c));
+}
+
+bool ImportArray(PyObject* obj, bool convert, InArray& out, nb::detail::cleanup_list* cleanup) {
+  if (convert && cleanup == nullptr) convert = false;
+  PyObject* copy = nullptr;
+  const bool ok = ImportArray(obj, convert, out, &copy);
+  if (copy != nullptr) cleanup->append(copy);  // the call's reference: released after it
+  return ok;
 }
 
 void InitNumpy() {
