@@ -12,12 +12,13 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <limits>
 #include <memory>
 #include <string>
 #include <vector>
 
-#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <nanobind/stl/string.h>
 
@@ -34,6 +35,7 @@ namespace lvi::python {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr uint64_t kExponentBits = 0x7FF0000000000000ull;  // an IEEE double's: all set = inf or NaN
 
 qp::Method ParseMethod(const char* name) {
   qp::Method m{};
@@ -128,33 +130,68 @@ OutArray Lazy(nb::object& slot, const double* values, long n) {
 // QpResult's Python type (bound in BindQp; a module-lifetime object).
 PyTypeObject* g_result_type = nullptr;
 
-// Copies a checked-shape array into dense storage (row-major source of any strides into
-// Eigen's column-major) and says whether every value is finite.
-bool CopyFinite(const InArray& a, Eigen::MatrixXd& out) {
+// True when no value of v[0..n) is NaN or +-inf (exponent bits not all set: a branch-free pass
+// the compiler vectorizes).
+bool AllFinite(const double* v, long n) {
+  uint64_t bad = 0;
+  for (long i = 0; i < n; ++i) {
+    uint64_t bits;
+    std::memcpy(&bits, &v[i], sizeof bits);
+    bad |= static_cast<uint64_t>((bits & kExponentBits) == kExponentBits);
+  }
+  return bad == 0;
+}
+bool AllFinite(const Eigen::MatrixXd& a) { return AllFinite(a.data(), static_cast<long>(a.size())); }
+bool AllFinite(const Eigen::VectorXd& v) { return AllFinite(v.data(), static_cast<long>(v.size())); }
+
+// Copies a checked-shape array into Eigen's column-major storage (any strides; a C-ordered or
+// contiguous one in one transposing or straight pass).
+void CopyMatrix(const InArray& a, Eigen::MatrixXd& out) {
   const long r = static_cast<long>(a.shape(0)), c = static_cast<long>(a.shape(1));
   if (out.rows() != r || out.cols() != c) out.resize(r, c);
   const double* p = a.data();
   const int64_t s0 = a.stride(0), s1 = a.stride(1);
-  bool finite = true;
-  for (long i = 0; i < r; ++i)
-    for (long j = 0; j < c; ++j) {
-      const double v = p[i * s0 + j * s1];
-      finite &= std::isfinite(v);
-      out(i, j) = v;
-    }
-  return finite;
+  if (s1 == 1 && s0 == c) {
+    out = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(p, r, c);
+    return;
+  }
+  for (long j = 0; j < c; ++j)
+    for (long i = 0; i < r; ++i) out(i, j) = p[i * s0 + j * s1];
 }
 void CopyVector(const InArray& a, Eigen::VectorXd& out) {
   const long n = static_cast<long>(a.shape(0));
   if (out.size() != n) out.resize(n);
   const double* p = a.data();
   const int64_t s = a.stride(0);
+  if (s == 1) {
+    std::memcpy(out.data(), p, static_cast<size_t>(n) * sizeof(double));
+    return;
+  }
   for (long i = 0; i < n; ++i) out[i] = p[i * s];
 }
-bool AllFinite(const Eigen::VectorXd& v) {
-  bool finite = true;
-  for (long i = 0; i < v.size(); ++i) finite &= std::isfinite(v[i]);
-  return finite;
+
+// True when the Cholesky factorization W = L L' runs through with every pivot > 0 (W
+// symmetric: its lower triangle is read). L goes to `scratch` (n*n, row-major: each row's
+// partial sums read contiguously). Floating-point Cholesky is backward stable: success means
+// W + E is positive definite with |E| of order n * 1e-16 * |W|, so W's smallest eigenvalue is
+// far above lvi_qp's -1e-12 |W|.
+bool CholeskySucceeds(const Eigen::MatrixXd& W, double* scratch) {
+  const long n = W.rows();
+  for (long j = 0; j < n; ++j) {
+    double* lj = scratch + j * n;
+    double pivot = W(j, j);
+    for (long k = 0; k < j; ++k) pivot -= lj[k] * lj[k];
+    if (!(pivot > 0.0)) return false;
+    const double ljj = std::sqrt(pivot), inv = 1.0 / ljj;
+    lj[j] = ljj;
+    for (long i = j + 1; i < n; ++i) {
+      const double* li = scratch + i * n;
+      double v = W(i, j);
+      for (long k = 0; k < j; ++k) v -= li[k] * lj[k];
+      scratch[i * n + j] = v * inv;
+    }
+  }
+  return true;
 }
 
 [[noreturn]] void NotFinite(const Eigen::MatrixXd& a, const char* what) {
@@ -197,7 +234,7 @@ class PyQpSolver {
       : settings_(MakeSettings(method, kwargs)),
         solver_(Checked(n, m, r), m, r, settings_),
         qp_(n, m, r),
-        llt_(n),
+        chol_(static_cast<size_t>(n) * static_cast<size_t>(n)),
         eig_(n) {}
 
   // Checks and solves; the answer into *res (every field). Throws std::invalid_argument for a
@@ -220,24 +257,22 @@ class PyQpSolver {
       CheckShape(in.a_lower, r, kVector, "a_lower");
       CheckShape(in.a_upper, r, kVector, "a_upper");
     }
-    // The values: each array copied once, its finiteness found in the same pass.
-    const bool w_ok = CopyFinite(in.W, qp_.W);
+    CopyMatrix(in.W, qp_.W);
     CopyVector(in.b, qp_.b);
-    const bool j_ok = CopyFinite(in.J, qp_.J);
+    CopyMatrix(in.J, qp_.J);
     CopyVector(in.d, qp_.d);
     CopyVector(in.lower, qp_.xi_lower);
     CopyVector(in.upper, qp_.xi_upper);
-    bool a_ok = true;
     if (in.rows_given == 3) {
-      a_ok = CopyFinite(in.A, qp_.A);
+      CopyMatrix(in.A, qp_.A);
       CopyVector(in.a_lower, qp_.a_lower);
       CopyVector(in.a_upper, qp_.a_upper);
     }
-    if (!w_ok) NotFinite(qp_.W, "W");
+    if (!AllFinite(qp_.W)) NotFinite(qp_.W, "W");
     if (!AllFinite(qp_.b)) NotFinite(qp_.b, "b");
-    if (!j_ok) NotFinite(qp_.J, "J");
+    if (!AllFinite(qp_.J)) NotFinite(qp_.J, "J");
     if (!AllFinite(qp_.d)) NotFinite(qp_.d, "d");
-    if (!a_ok) NotFinite(qp_.A, "A");
+    if (!AllFinite(qp_.A)) NotFinite(qp_.A, "A");
     CheckBounds(qp_.xi_lower, qp_.xi_upper, "lower", "upper");
     CheckBounds(qp_.a_lower, qp_.a_upper, "a_lower", "a_upper");
     const double scale = std::max(1.0, qp_.W.cwiseAbs().maxCoeff());
@@ -268,11 +303,10 @@ class PyQpSolver {
  private:
   // Convex: W positive semidefinite, as lvi_qp decides it (smallest eigenvalue not below
   // -1e-12 |W|). A Cholesky factorization that succeeds proves W positive definite, far inside
-  // that bound, at a tenth of an eigenvalue solve; only a W it fails on (semidefinite,
-  // indefinite) goes to the eigenvalues.
+  // that bound, at a small fraction of an eigenvalue solve; only a W it fails on
+  // (semidefinite, indefinite) goes to the eigenvalues.
   void CheckConvex(double scale) {
-    llt_.compute(qp_.W);
-    if (llt_.info() == Eigen::Success) return;
+    if (CholeskySucceeds(qp_.W, chol_.data())) return;
     eig_.compute(qp_.W, Eigen::EigenvaluesOnly);
     if (eig_.info() != Eigen::Success || eig_.eigenvalues()[0] < -1e-12 * scale)
       throw std::invalid_argument("W is not positive semidefinite (smallest eigenvalue " +
@@ -296,7 +330,7 @@ class PyQpSolver {
   qp::Settings settings_;
   qp::QpSolver solver_;
   qp::QpProblem qp_;
-  Eigen::LLT<Eigen::MatrixXd> llt_;
+  std::vector<double> chol_;  // CholeskySucceeds' factor (n * n)
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig_;
 };
 
