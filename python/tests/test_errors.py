@@ -83,6 +83,16 @@ def test_the_interpreter_survives_every_bad_call():
             # A frame the scenario's model does not have, in the controller and in the simulator.
             lambda: lvictl.scheme_qp(bad_frame, "mtn", np.zeros(6), np.zeros(6), 0.0),
             lambda: lvictl.simulate(bad_frame, until=0.01),
+            # solve / solve_qp's own argument parsing (vectorcall): an uninitialized solver,
+            # None or a list for an array, a method that is not a str, a stray keyword.
+            lambda: lvictl.QpSolver.__new__(lvictl.QpSolver).solve(np.eye(2), np.zeros(2), np.zeros((0, 2)),
+                                                                np.zeros(0), -np.ones(2), np.ones(2)),
+            lambda: lvictl.solve_qp(None, None, None, None, None, None),
+            lambda: lvictl.solve_qp([[1.0]], [0.0], [[1.0]], [0.0], [0.0], [1.0]),
+            lambda: lvictl.solve_qp(np.eye(1), np.zeros(1), np.ones((1, 1)), np.zeros(1), np.zeros(1),
+                                    np.ones(1), method=None),
+            lambda: lvictl.QpSolver(1, 1).solve(W=np.eye(1), b=np.zeros(1), J=np.ones((1, 1)), d=np.zeros(1),
+                                                lower=np.zeros(1), upper=np.ones(1), x0=np.zeros(1)),
         ]
         for k, f in enumerate(bad):
             try:
@@ -95,4 +105,4 @@ def test_the_interpreter_survives_every_bad_call():
     """)
     p = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
     assert p.returncode == 0, p.stderr
-    assert p.stdout.strip() == "alive 29"
+    assert p.stdout.strip() == "alive 34"

@@ -1,7 +1,10 @@
 """lvictl.solve_qp / QpSolver against a reference written here in NumPy: every active set of the
 box (and of the rows) enumerated, the KKT system of each solved, and the one that is primal and
 dual feasible kept (the unique optimum of a strictly convex QP)."""
+import inspect
 import itertools
+import os
+import re
 
 import numpy as np
 import pytest
@@ -261,3 +264,63 @@ def test_convexity_check_is_lvi_qps(W, ok):
             lvictl.solve_qp(*args)
         with pytest.raises(ValueError, match="W is not positive semidefinite"):
             lvictl.QpSolver(3, 1).solve(*args)
+
+
+def _qp_with_rows():
+    return random_qp(4, 1, r=2, tight=True)
+
+
+def test_keyword_calls_match_positional_ones():
+    """solve_qp and QpSolver.solve parse their arguments by hand (vectorcall): every parameter
+    by keyword, in any order, under a name made at run time (not interned), gives bit for bit the
+    positional call's answer, which matches the enumeration reference."""
+    qp = _qp_with_rows()
+    names = list(inspect.signature(lvictl.solve_qp).parameters)
+    assert names == ["W", "b", "J", "d", "lower", "upper", "A", "a_lower", "a_upper", "method"]
+    pos = lvictl.solve_qp(*qp, "active_set")
+    assert np.allclose(pos.x, reference(*qp), atol=1e-7)
+    kw = {"".join(list(k)): v for k, v in reversed(list(zip(names, qp)))}  # built at run time
+    for got in (lvictl.solve_qp(**kw, method="active_set"), lvictl.solve_qp(*qp[:3], **{k: kw[k] for k in names[3:9]})):
+        assert np.array_equal(got.x, pos.x) and np.array_equal(got.lam, pos.lam) and got.status == pos.status
+    s_pos, s_kw = lvictl.QpSolver(4, 1, r=2), lvictl.QpSolver(4, 1, r=2)
+    a, b = s_pos.solve(*qp), s_kw.solve(qp[0], qp[1], **{k: kw[k] for k in names[2:9]})
+    assert np.array_equal(a.x, b.x) and np.array_equal(a.y, b.y) and np.array_equal(a.x, pos.x)
+    assert list(inspect.signature(lvictl.QpSolver.solve).parameters) == ["self"] + names[:9]
+    # None for the optional rows is "not given" (a solver without rows), as the defaults say.
+    plain = random_qp(3, 1)
+    assert np.array_equal(lvictl.solve_qp(*plain, None, None, None).x, lvictl.solve_qp(*plain).x)
+
+
+@pytest.mark.parametrize("call, message", [
+    (lambda: lvictl.solve_qp(*GOOD, None, None, None, "active_set", 1), "takes at most 10 positional arguments (11 given)"),
+    (lambda: lvictl.solve_qp(*GOOD, tol=1), "unexpected keyword argument 'tol'"),
+    (lambda: lvictl.solve_qp(*GOOD, W=GOOD[0]), "multiple values for argument 'W'"),
+    (lambda: lvictl.solve_qp(*GOOD[:5]), "missing required argument 'upper' (pos 6)"),
+    (lambda: lvictl.solve_qp(*GOOD[:5], [1.0, 1.0, 1.0]), "upper: expected a float64 array"),
+    (lambda: lvictl.solve_qp(None, *GOOD[1:]), "W: expected a float64 array"),
+    (lambda: lvictl.solve_qp(*GOOD, method=3), "method: expected a str, got int"),
+    (lambda: lvictl.QpSolver(3, 1).solve(*GOOD, None, None, None, None), "takes at most 9 positional arguments (10 given)"),
+    (lambda: lvictl.QpSolver(3, 1).solve(*GOOD, method="active_set"), "unexpected keyword argument 'method'"),
+    (lambda: lvictl.QpSolver.__new__(lvictl.QpSolver).solve(*GOOD), "was not initialized"),
+    (lambda: lvictl.QpSolver.solve(object(), *GOOD), "QpSolver"),
+])
+def test_bad_calls_raise_type_error(call, message):
+    with pytest.raises(TypeError) as e:
+        call()
+    assert message in str(e.value) and "\n" not in str(e.value)
+    assert lvictl.solve_qp(*GOOD).status == "solved"
+
+
+def test_stub_signatures_are_the_functions():
+    """The .pyi's typed signatures of the two hand-bound calls (python/stubs.pat) name the
+    parameters and defaults the functions themselves take."""
+    pyi = open(os.path.join(os.path.dirname(lvictl._lvictl.__file__), "_lvictl.pyi")).read()
+    for fn, name in ((lvictl.QpSolver.solve, "solve"), (lvictl.solve_qp, "solve_qp")):
+        line = re.search(rf"^\s*def {name}\((.*)\) -> QpResult:$", pyi, re.M)
+        assert line, name
+        stub = [(p.split(":")[0].strip(), p.split("=")[1].strip() if "=" in p else None)
+                for p in line.group(1).split(", ")]
+        real = [(p.name, None if p.default is inspect.Parameter.empty else repr(p.default))
+                for p in inspect.signature(fn).parameters.values()]
+        assert stub == real, name
+        assert fn.__doc__.split(".")[0] in pyi  # its docstring, copied by stubgen
