@@ -1,5 +1,6 @@
 // lvictl.Scenario, lvictl.scheme_qp and the simulator behind lvictl.simulate (lvictl/__init__.py
 // wraps _simulate into a Run).
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <limits>
@@ -80,8 +81,12 @@ class TickColumns {
 
   void Add(const tools::TickRow& r) {
     if (names_.empty()) Init(static_cast<int>(r.q.size()));
+    // One row of ncols values, appended in column order (the status column's slot unused).
+    const size_t ncols = names_.size(), at = values_.size();
+    values_.resize(at + ncols);
+    double* out = values_.data() + at;
     size_t c = 0;
-    auto put = [&](double v) { values_[c++].push_back(std::isfinite(v) ? v : kNaN); };
+    auto put = [&](double v) { out[c++] = std::isfinite(v) ? v : kNaN; };
     auto count = [&](int64_t v) { put(v >= 0 ? static_cast<double>(v) : kNaN); };
     put(r.t_s);
     put(r.controller_t_s);
@@ -90,18 +95,23 @@ class TickColumns {
     for (double v : {r.period_us, r.latency_us, r.compute_us, r.solve_us}) put(v);
     count(r.iterations);
     status_codes_.push_back(StatusCode(r.solver_status));
-    ++c;  // solver_status: a text column
+    out[c++] = kNaN;  // solver_status: a text column
     put(r.kkt_residual);
     count(r.fallback);
     put(r.ee_error_m);
     count(r.deadline_misses);
-    for (const auto* v : {&r.q, &r.qd, &r.qdd, &r.tau_cmd})
-      for (int i = 0; i < n_; ++i) put(i < static_cast<int>(v->size()) ? (*v)[static_cast<size_t>(i)] : kNaN);
-    for (double v : r.ref_m) put(v);
-    if (c != names_.size()) {  // WriteCsvRow gained a field this mirror does not know
-      throw std::logic_error("ticks: " + std::to_string(c) + " values for " +
-                             std::to_string(names_.size()) + " columns");
+    for (const auto* v : {&r.q, &r.qd, &r.qdd, &r.tau_cmd}) {
+      const size_t have = std::min(v->size(), static_cast<size_t>(n_));
+      for (size_t i = 0; i < static_cast<size_t>(n_) && c < ncols; ++i) put(i < have ? (*v)[i] : kNaN);
     }
+    for (double v : r.ref_m) {
+      if (c < ncols) put(v);
+      else ++c;
+    }
+    if (c != ncols) {  // WriteCsvRow gained a field this mirror does not know
+      throw std::logic_error("ticks: " + std::to_string(c) + " values for " + std::to_string(ncols) + " columns");
+    }
+    ++rows_;
   }
 
   // {column: float64 array}, solver_status as an array of str, in the CSV's column order; n
@@ -109,6 +119,7 @@ class TickColumns {
   nb::dict ToDict(int n) {
     if (names_.empty()) Init(n);
     nb::dict d;
+    std::vector<double> column;
     for (size_t c = 0; c < names_.size(); ++c) {
       if (names_[c] == kStatusColumn) {
         nb::module_ np = nb::module_::import_("numpy");
@@ -118,7 +129,9 @@ class TickColumns {
         nb::object index = NewVector(codes.data(), static_cast<long>(codes.size())).obj.attr("astype")(np.attr("intp"));
         d[names_[c].c_str()] = np.attr("array")(names, nb::arg("dtype") = "str")[index];
       } else {
-        d[names_[c].c_str()] = NewVector(values_[c].data(), static_cast<long>(values_[c].size())).obj;
+        column.resize(rows_);
+        for (size_t k = 0; k < rows_; ++k) column[k] = values_[k * names_.size() + c];
+        d[names_[c].c_str()] = NewVector(column.data(), static_cast<long>(rows_)).obj;
       }
     }
     return d;
@@ -139,8 +152,7 @@ class TickColumns {
     for (std::string f; std::getline(fields, f, ',');) names_.push_back(f);
     if (names_.size() <= kStatusIndex || names_[kStatusIndex] != kStatusColumn)
       throw std::logic_error("ticks: the CSV header moved its solver_status column");
-    values_.resize(names_.size());
-    for (auto& c : values_) c.reserve(reserve_);
+    values_.reserve(reserve_ * names_.size());
     status_codes_.reserve(reserve_);
   }
 
@@ -154,7 +166,8 @@ class TickColumns {
   size_t reserve_;
   int n_ = 0;
   std::vector<std::string> names_;
-  std::vector<std::vector<double>> values_;  // per column (the status column's stays empty)
+  size_t rows_ = 0;
+  std::vector<double> values_;  // rows_ rows of names_.size() values, row after row
   std::vector<std::string> status_names_;
   std::vector<int> status_codes_;
 };
