@@ -316,11 +316,11 @@ int LviNetwork::IntegrateImplicit(bool interp, double* u, double* du) {
   return substeps;
 }
 
-const PcInfo& LviNetwork::Step(const QpProblem& qp) {
-  info_ = PcInfo();
+const Info& LviNetwork::Step(const QpProblem& qp) {
+  info_ = Info();
   newton_steps_ = 0;
   if (!Validate(qp)) {
-    info_.status = PcStatus::kInvalidInput;
+    info_.status = Status::kInvalidInput;
     info_.kkt_residual = info_.primal_residual = info_.dual_residual = kInf;
     return info_;
   }
@@ -432,10 +432,9 @@ const PcInfo& LviNetwork::Step(const QpProblem& qp) {
   info_.primal_residual = primal;
   info_.dual_residual = dual;
   info_.kkt_residual = std::max(primal, dual);
-  if (inverted_) info_.status = PcStatus::kInfeasible;
-  else if (info_.kkt_residual <= settings_.tolerance) info_.status = PcStatus::kSolved;
-  else if (info_.kkt_residual <= settings_.inaccurate_tolerance) info_.status = PcStatus::kInaccurate;
-  else info_.status = PcStatus::kMaxIterations;
+  info_.status = inverted_ ? Status::kInfeasible
+                           : StatusFromResidual(info_.kkt_residual, settings_.tolerance,
+                                                settings_.inaccurate_tolerance);
   // This QP (raw) becomes the start of the next tick's interpolation.
   pw_ = cw_;  // same sizes: copies, no allocation
   pj_ = cj_;

@@ -27,7 +27,7 @@
 //     settles within 12 Newton steps, the substep is halved, down to 1/64. Backward Euler is L-stable and exact at the equilibrium, so any gamma is
 //     integrated with a fixed number of substeps. This is NOT inversion-free: each Newton
 //     step solves one (n + m) x (n + m) linear system (Eigen's PartialPivLU, sized in the
-//     constructor); PcInfo::matvecs counts those solves.
+//     constructor); Info::matvecs counts those solves.
 //   kExplicitEuler: explicit Euler with S substeps, S >= min_substeps and
 //     S >= ceil(dt gamma (1 + |M|) |M|) (|M| the largest absolute row sum of the integrated M
 //     over both end QPs, which keeps explicit Euler stable for a large gamma),
@@ -35,7 +35,7 @@
 //     substep count grows with gamma (MTN needs gamma ~ 1e6: > 1 ms per 1 ms tick).
 // No heap allocation in Step, no clock, deterministic.
 //
-// Status (PcInfo): residual (29) of the end state with this tick's QP <= tolerance: kSolved;
+// Status (Info, status.h; StatusFromResidual): residual (29) of the end state with this tick's QP <= tolerance: kSolved;
 // <= inaccurate_tolerance: kInaccurate (usable); else kMaxIterations. Inverted box: x_i's
 // bound is the midpoint, kInfeasible. Bad input: kInvalidInput, the state is left unchanged.
 
@@ -78,11 +78,11 @@ class LviNetwork {
   // Throws std::invalid_argument for n < 1, m < 0, gamma <= 0, dt <= 0, bad substep counts.
   LviNetwork(int n, int m, const NetworkSettings& settings = NetworkSettings());
 
-  const PcInfo& Step(const QpProblem& qp);
+  const Info& Step(const QpProblem& qp);
   const Eigen::VectorXd& x() const { return x_; }
   const Eigen::VectorXd& y() const { return y_; }
   const Eigen::VectorXd& xdot() const { return xdot_; }
-  const PcInfo& info() const { return info_; }
+  const Info& info() const { return info_; }
   void Reset();  // u = 0, no previous QP
   const NetworkSettings& settings() const { return settings_; }
 
@@ -111,7 +111,7 @@ class LviNetwork {
 
   int n_, m_;
   NetworkSettings settings_;
-  PcInfo info_;
+  Info info_;
   Eigen::VectorXd x_, y_, xdot_;
   // Previous and current QP (row-major), blended copy, state and scratch.
   std::vector<double> w0_, w1_, wb_, j0_, j1_, jb_, b0_, b1_, bb_, d0_, d1_, db_;
@@ -124,7 +124,7 @@ class LviNetwork {
   Eigen::VectorXd step_, rhs_;
   std::vector<double> bev_, bet_;  // backward-Euler iterate and line-search trial
   std::vector<int> pattern_, trial_pattern_;  // -1 / +1 = x_i clamped below / above, 0 = free
-  int newton_steps_ = 0;      // this Step's Newton steps (PcInfo::matvecs in implicit mode)
+  int newton_steps_ = 0;      // this Step's Newton steps (Info::matvecs in implicit mode)
   Eigen::PartialPivLU<Eigen::MatrixXd> lu_;
   bool have_prev_ = false, inverted_ = false;
 };

@@ -76,12 +76,12 @@ PcSolver::PcSolver(int n, int m, int r, const PcSettings& s) : PcSolver(n, m, s)
   }
 }
 
-const PcInfo& PcSolver::SolveDerivative(const QpProblem& qp, const QpData& dqp) {
+const Info& PcSolver::SolveDerivative(const QpProblem& qp, const QpData& dqp) {
   if (r_ > 0) {
     xdot_.setZero();
     if (!solved_ || !DerivativeOk(dqp, n_, m_, r_)) {
-      dinfo_ = PcInfo();
-      dinfo_.status = PcStatus::kInvalidInput;
+      dinfo_ = Info();
+      dinfo_.status = Status::kInvalidInput;
       return dinfo_;
     }
     lift_->BuildDerivative(qp, dqp);
@@ -90,8 +90,8 @@ const PcInfo& PcSolver::SolveDerivative(const QpProblem& qp, const QpData& dqp) 
     return dinfo_;
   }
   if (!DerivativeOk(dqp, n_, m_, 0)) {
-    dinfo_ = PcInfo();
-    dinfo_.status = PcStatus::kInvalidInput;
+    dinfo_ = Info();
+    dinfo_.status = Status::kInvalidInput;
     xdot_.setZero();
     return dinfo_;
   }
@@ -270,7 +270,7 @@ bool PcSolver::CertifiesInfeasible(const double* xs, const double* ys, const dou
 
 int PcSolver::Iterate(const double* bq, const double* dq, const double* lo, const double* hi,
                       double* xs, double* ys, double* beta_io, double target, int budget,
-                      PcInfo* info, bool detect) {
+                      Info* info, bool detect) {
   const int n = n_, m = m_;
   const PcSettings& s = settings_;
   double* fx = fx_.data();
@@ -409,7 +409,7 @@ int PcSolver::Iterate(const double* bq, const double* dq, const double* lo, cons
 }
 
 // Status from the residual (29) recomputed from the original data at the returned x, y.
-void PcSolver::Finish(const QpProblem& qp, PcInfo* info) const {
+void PcSolver::Finish(const QpProblem& qp, Info* info) const {
   double primal = 0.0, dual = 0.0;
   for (int i = 0; i < n_; ++i) {
     double nu = qp.b[i];
@@ -427,26 +427,21 @@ void PcSolver::Finish(const QpProblem& qp, PcInfo* info) const {
   info->primal_residual = primal;
   info->dual_residual = dual;
   info->kkt_residual = std::max(primal, dual);
-  if (inverted_ || certified_infeasible_) {
-    info->status = PcStatus::kInfeasible;
-  } else if (info->kkt_residual <= settings_.tolerance) {
-    info->status = PcStatus::kSolved;
-  } else if (info->kkt_residual <= settings_.inaccurate_tolerance) {
-    info->status = PcStatus::kInaccurate;
-  } else {
-    info->status = PcStatus::kMaxIterations;
-  }
+  info->status = inverted_ || certified_infeasible_
+                     ? Status::kInfeasible
+                     : StatusFromResidual(info->kkt_residual, settings_.tolerance,
+                                          settings_.inaccurate_tolerance);
 }
 
-const PcInfo& PcSolver::Solve(const QpProblem& qp) {
-  info_ = PcInfo();
+const Info& PcSolver::Solve(const QpProblem& qp) {
+  info_ = Info();
   solved_ = false;
   if (r_ > 0) {
     if (!QpInputOk(qp, n_, m_, r_)) {
       x_.setZero();
       y_.setZero();
       lambda_.setZero();
-      info_.status = PcStatus::kInvalidInput;
+      info_.status = Status::kInvalidInput;
       info_.kkt_residual = info_.primal_residual = info_.dual_residual = kInf;
       return info_;
     }
@@ -458,14 +453,14 @@ const PcInfo& PcSolver::Solve(const QpProblem& qp) {
     int box = 0;
     for (int i = 0; i < n_; ++i) box += x_[i] == qp.xi_lower[i] || x_[i] == qp.xi_upper[i];
     info_.active_bounds = box;
-    solved_ = info_.status == PcStatus::kSolved || info_.status == PcStatus::kInaccurate;
+    solved_ = info_.status == Status::kSolved || info_.status == Status::kInaccurate;
     return info_;
   }
   if (!Validate(qp)) {
     x_.setZero();
     y_.setZero();
     xdot_.setZero();
-    info_.status = PcStatus::kInvalidInput;
+    info_.status = Status::kInvalidInput;
     info_.kkt_residual = info_.primal_residual = info_.dual_residual = kInf;
     return info_;
   }
@@ -497,7 +492,7 @@ const PcInfo& PcSolver::Solve(const QpProblem& qp) {
       for (int i = 0; i < n; ++i)
         if (qp.xi_lower[i] <= qp.xi_upper[i]) x_[i] = Clamp(x_[i], qp.xi_lower[i], qp.xi_upper[i]);
     Finish(qp, &info_);
-    if (info_.status != PcStatus::kMaxIterations && info_.status != PcStatus::kInaccurate) break;
+    if (info_.status != Status::kMaxIterations && info_.status != Status::kInaccurate) break;
     if (info_.iterations >= settings_.max_iterations) break;
     target *= 0.25;
   }
@@ -509,19 +504,19 @@ const PcInfo& PcSolver::Solve(const QpProblem& qp) {
     info_.active_bounds += state_[i] != 0;
   }
   have_warm_ = true;
-  solved_ = info_.status == PcStatus::kSolved || info_.status == PcStatus::kInaccurate;
+  solved_ = info_.status == Status::kSolved || info_.status == Status::kInaccurate;
   return info_;
 }
 
-const PcInfo& PcSolver::SolveDerivative(const QpProblem& qp, const Eigen::VectorXd& g,
+const Info& PcSolver::SolveDerivative(const QpProblem& qp, const Eigen::VectorXd& g,
                                         const Eigen::VectorXd& h, const Eigen::VectorXd& dlo,
                                         const Eigen::VectorXd& dhi) {
   const int n = n_, m = m_;
-  dinfo_ = PcInfo();
+  dinfo_ = Info();
   xdot_.setZero();
   if (r_ > 0 || !solved_ || g.size() != n || h.size() != m || dlo.size() != n || dhi.size() != n ||
       !g.allFinite() || !h.allFinite()) {
-    dinfo_.status = PcStatus::kInvalidInput;
+    dinfo_.status = Status::kInvalidInput;
     return dinfo_;
   }
   (void)qp;  // the scaled data of the last Solve (same qp) are reused
@@ -549,13 +544,10 @@ const PcInfo& PcSolver::SolveDerivative(const QpProblem& qp, const Eigen::Vector
           settings_.tolerance, settings_.max_iterations, &dinfo_);
   for (int i = 0; i < n; ++i) xdot_[i] = dxp_[i] = dsc_[i] * vx_[i];
   for (int k = 0; k < m; ++k) dyp_[k] = rsc_[k] * vy_[k];
-  dinfo_.status = dinfo_.kkt_residual <= settings_.tolerance
-                      ? PcStatus::kSolved
-                      : (dinfo_.kkt_residual <= settings_.inaccurate_tolerance
-                             ? PcStatus::kInaccurate
-                             : PcStatus::kMaxIterations);
+  dinfo_.status = StatusFromResidual(dinfo_.kkt_residual, settings_.tolerance,
+                                     settings_.inaccurate_tolerance);
   have_dwarm_ = true;
-  if (dinfo_.status == PcStatus::kMaxIterations) xdot_.setZero();
+  if (dinfo_.status == Status::kMaxIterations) xdot_.setZero();
   return dinfo_;
 }
 

@@ -55,7 +55,8 @@
 
 namespace lvi::qp {
 
-// The library's one Status and Info (status.h); the old names stay as aliases.
+// PcSolver reports the library's one Status and Info (status.h). The old names are aliases
+// kept for existing callers only (no new code uses them).
 using PcStatus = Status;
 using PcInfo = Info;
 
@@ -86,25 +87,25 @@ class PcSolver {
   // PcSolver of size (n + r, m + r); still only products with M and the projection.
   PcSolver(int n, int m, int r, const PcSettings& settings);
 
-  const PcInfo& Solve(const QpProblem& qp);
+  const Info& Solve(const QpProblem& qp);
   // After a Solve of the same qp that returned kSolved or kInaccurate: xdot, the solution's
   // time derivative. g = dW/dt x + db/dt - dJ/dt' y (n), h = dd/dt - dJ/dt x (m), dlo / dhi the
   // bounds' derivatives (n). Returns the derivative system's info; xdot() = 0 unless it
   // converged (kSolved / kInaccurate).
-  const PcInfo& SolveDerivative(const QpProblem& qp, const Eigen::VectorXd& g,
+  const Info& SolveDerivative(const QpProblem& qp, const Eigen::VectorXd& g,
                                 const Eigen::VectorXd& h, const Eigen::VectorXd& dlo,
                                 const Eigen::VectorXd& dhi);
   // The same from the QP's derivative: g = dW x + db - dJ'y, h = dd - dJ x (r = 0), or the
   // lifted derivative (row_lift.h) on the inner solver (r > 0; the overload above is then
   // kInvalidInput). Heap-free.
-  const PcInfo& SolveDerivative(const QpProblem& qp, const QpData& dqp);
+  const Info& SolveDerivative(const QpProblem& qp, const QpData& dqp);
 
   const Eigen::VectorXd& x() const { return x_; }
   const Eigen::VectorXd& y() const { return y_; }
   const Eigen::VectorXd& xdot() const { return xdot_; }
   const Eigen::VectorXd& lambda() const { return lambda_; }  // r: the rows' multipliers
-  const PcInfo& info() const { return info_; }
-  const PcInfo& derivative_info() const { return dinfo_; }
+  const Info& info() const { return info_; }
+  const Info& derivative_info() const { return dinfo_; }
   void Reset();  // forget the warm start (x, y, xdot, beta)
   const PcSettings& settings() const { return settings_; }
   int n() const { return n_; }
@@ -126,7 +127,7 @@ class PcSolver {
   // With `detect`, every kFarkasPeriod iterations also CertifiesInfeasible (then stops with
   // certified_infeasible_ set).
   int Iterate(const double* bq, const double* dq, const double* lo, const double* hi,
-              double* xs, double* ys, double* beta, double target, int budget, PcInfo* info,
+              double* xs, double* ys, double* beta, double target, int budget, Info* info,
               bool detect = false);
   // True if w proves that no x in [lo, hi] has Js x = ds (Farkas: w'ds > sum_i
   // max(lo_i g_i, hi_i g_i), g = Js'w, beyond the rounding of those sums).
@@ -135,11 +136,11 @@ class PcSolver {
   // one from a short projected-gradient refinement of the box least-squares point.
   bool CertifiesInfeasible(const double* xs, const double* ys, const double* fy,
                            const double* lo, const double* hi, bool stalled);
-  void Finish(const QpProblem& qp, PcInfo* info) const;
+  void Finish(const QpProblem& qp, Info* info) const;
 
   int n_, m_, r_ = 0;
   PcSettings settings_;
-  PcInfo info_, dinfo_;
+  Info info_, dinfo_;
   Eigen::VectorXd x_, y_, xdot_, lambda_;
   Eigen::VectorXd gq_, hq_;  // SolveDerivative(qp, dqp): g and h
   std::unique_ptr<RowLift> lift_;     // r > 0

@@ -50,7 +50,7 @@ void Solver::CertifyResult(const QpProblem& qp, double eps_abs, double eps_rel,
   if (c.ok) {
     info_.status = Status::kSolved;
   } else if (s == Status::kSolved || s == Status::kInaccurate) {
-    info_.status = c.relative <= inaccurate_tolerance ? Status::kInaccurate : Status::kMaxIterations;
+    info_.status = StatusFromResidual(c.relative, -1.0, inaccurate_tolerance);  // not certified
   }
 }
 

@@ -17,6 +17,11 @@ const char* ToString(Status status) {
   return "unknown";
 }
 
+Status StatusFromResidual(double residual, double tolerance, double inaccurate_tolerance) {
+  if (tolerance > 0.0 && residual <= tolerance) return Status::kSolved;
+  return residual <= inaccurate_tolerance ? Status::kInaccurate : Status::kMaxIterations;
+}
+
 const char* ToString(Method method) {
   switch (method) {
     case Method::kActiveSet: return "active_set";

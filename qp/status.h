@@ -16,6 +16,13 @@ enum class Status {
 // "solved", "inaccurate", "infeasible", "max_iterations", "invalid_input", "unbounded".
 const char* ToString(Status status);
 
+// The one rule from a residual to a status, for an answer that is not infeasible, unbounded or
+// invalid: residual <= tolerance kSolved (the method's own stopping test met; a Solver still
+// certifies it, solver.h), <= inaccurate_tolerance kInaccurate (usable), else kMaxIterations
+// (a NaN residual included). tolerance <= 0 (e.g. -1): never kSolved, the form the certificate
+// uses for an answer it did not pass. Every solver and iteration of the library calls this.
+Status StatusFromResidual(double residual, double tolerance, double inaccurate_tolerance);
+
 enum class Method {
   kActiveSet,   // "active_set" (default): ActiveSetSolver, exact KKT solves (not the paper's)
   kNetwork,     // "network": NetworkSolver, the paper's network (30) integrated over each tick

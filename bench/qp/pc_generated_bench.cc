@@ -53,7 +53,7 @@ int main(int argc, char** argv) {
   }
   using lvi::qp::PcSettings;
   using lvi::qp::PcSolver;
-  using lvi::qp::PcStatus;
+  using lvi::qp::Status;
   using lvi::qp::PcVariant;
   using clk = std::chrono::steady_clock;
   std::printf("n = 6, m = 3, one lower and one upper bound active, %d QPs per row, cold start, cap %d\n\n",
@@ -78,7 +78,7 @@ int main(int argc, char** argv) {
         const double u = std::chrono::duration<double, std::micro>(clk::now() - t0).count();
         ref.Solve(k.qp);
         ref_us.push_back(ref.info().solve_us);
-        if (info.status != PcStatus::kSolved) continue;
+        if (info.status != Status::kSolved) continue;
         ++solved;
         its.push_back(info.iterations);
         us.push_back(u);
