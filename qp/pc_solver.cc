@@ -185,7 +185,10 @@ double PcSolver::ScaledResidual(const double* xs, const double* fx, const double
 // Farkas: if some x in [lo, hi] had Js x = ds, then for every w, w'ds = g'x <= sigma(g) :=
 // sum_i max(lo_i g_i, hi_i g_i), g = Js'w. So w'ds - sigma(g) > 0 proves that no feasible x
 // exists, whatever w is and however it was found. The test must beat the rounding of its own
-// terms: margin = 16 eps (n + m) (sum_k |w_k ds_k| + sum_i sum_k |J_ki w_k| max(|lo_i|, |hi_i|)).
+// terms: margin = 16 eps (n + m) (sum_k |w_k ds_k| + sum_i sum_k |J_ki w_k| |b_i|), b_i the bound
+// sigma uses for i (hi_i for g_i > 0, lo_i for g_i < 0). (With max(|lo_i|, |hi_i|) there, the
+// margin was +inf for any variable with one infinite side, e.g. the slack of a one-sided row,
+// and no certificate could ever hold: the obstacle scenarios' infeasible ticks ran to the cap.)
 bool PcSolver::FarkasHolds(const double* w, const double* lo, const double* hi) const {
   const int n = n_, m = m_;
   double wd = 0.0, scale = 0.0;
@@ -205,7 +208,7 @@ bool PcSolver::FarkasHolds(const double* w, const double* lo, const double* hi) 
     const double b = g > 0.0 ? hi[i] : lo[i];
     if (!std::isfinite(b)) return false;  // sigma = +inf: no certificate from this w
     sigma += g * b;
-    scale += ga * std::max(std::abs(lo[i]), std::abs(hi[i]));
+    scale += ga * std::abs(b);  // the bound used (the other side may be infinite)
   }
   const double margin = 16.0 * std::numeric_limits<double>::epsilon() * (n + m) * scale;
   return wd - sigma > margin && wd - sigma > 0.0;

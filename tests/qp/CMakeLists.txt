@@ -22,3 +22,5 @@ lvi_add_gtest(torque_distance_rows_test SOURCES torque_distance_rows_test.cc LIB
 # The projection method's Farkas infeasibility test on generated infeasible and feasible QPs.
 lvi_add_gtest(pc_infeasible_test SOURCES pc_infeasible_test.cc LIBS lvi_qp)
 lvi_add_gtest(qp_property_test SOURCES qp_property_test.cc LIBS lvi_qp)
+# The projection method's infeasibility certificate with one-sided rows; the one status rule.
+lvi_add_gtest(projection_rows_infeasible_test SOURCES projection_rows_infeasible_test.cc LIBS lvi_qp)
