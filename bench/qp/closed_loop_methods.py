@@ -4,14 +4,15 @@ direct transport): per scheme and scenario, iterations and solve time per tick (
 max over the ticks of a run, read from the run's ticks.csv), the end-effector error and the
 limit violations (the run's summary). Each configuration runs --repeats times, the methods
 interleaved, and the table gives the median over the runs of each statistic plus the ratio of
-the median solve times (method / discrete) within each run group.
+the median solve times (method / active_set) within each run group, and the ticks' solver statuses
+(summed over the runs; task_relaxed = the method's tick was unusable and the soft task relaxed it).
 
 Usage (from the repository root, after building lvi_sim):
   bench/qp/closed_loop_methods.py --sim build/tools/lvi_sim/lvi_sim --repeats 3 \
-      --methods discrete projection --scenarios paper tool
+      --methods active_set projection --scenarios paper tool
   bench/qp/closed_loop_methods.py --sim build/tools/lvi_sim/lvi_sim --repeats 1 \
       --methods network --scenarios paper --solver 'gamma = 1e5' --solver 'network_scaling = true'
-Extra [solver] lines (--solver) apply to every method but discrete.
+Extra [solver] lines (--solver) apply to every method but active_set.
 """
 import argparse
 import csv
@@ -93,12 +94,13 @@ def main():
                     res = run(a.sim, paths[m], scheme, out, a.timeout)
                     results.setdefault((sc, scheme, m), []).append(res)
     print("| scenario | scheme | method | completed | EE max (m) | violations | fallbacks | "
-          "iterations median / p99 / max | solve us median / p99 / max | median ratio to discrete |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+          "iterations median / p99 / max | solve us median / p99 / max | median ratio to active_set | "
+          "tick statuses |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for (sc, scheme, m), runs in results.items():
         ok = [x for x in runs if x is not None]
         if not ok:
-            print(f"| {sc} | {scheme} | {m} | timeout ({a.timeout:.0f} s) | | | | | | |")
+            print(f"| {sc} | {scheme} | {m} | timeout ({a.timeout:.0f} s) | | | | | | | |")
             continue
         med = lambda key, i: statistics.median(x[key][i] for x in ok)
         ratio = ""
@@ -107,10 +109,15 @@ def main():
             rs = [x["us"][0] / b["us"][0] for x, b in zip(runs, base) if x and b and b["us"][0] > 0]
             ratio = f"{statistics.median(rs):.1f}" if rs else ""
         comp = "/".join("yes" if x["completed"] else "no" for x in ok)
+        counts = {}
+        for x in ok:
+            for k, v in x["status"].items():
+                counts[k] = counts.get(k, 0) + v
+        statuses = ", ".join(f"{k} {v}" for k, v in sorted(counts.items()))
         print(f"| {sc} | {scheme} | {m} | {comp} | {max(x['ee_max'] for x in ok):.2g} | "
               f"{max(x['violations'] for x in ok)} | {max(x['fallbacks'] for x in ok)} | "
               f"{med('it', 0):.0f} / {med('it', 1):.0f} / {med('it', 2):.0f} | "
-              f"{med('us', 0):.1f} / {med('us', 1):.1f} / {med('us', 2):.0f} | {ratio} |")
+              f"{med('us', 0):.1f} / {med('us', 1):.1f} / {med('us', 2):.0f} | {ratio} | {statuses} |")
     if a.json:
         with open(a.json, "w") as f:
             json.dump({"|".join(k): v for k, v in results.items()}, f, indent=1)
