@@ -76,12 +76,12 @@ PcSolver::PcSolver(int n, int m, int r, const PcSettings& s) : PcSolver(n, m, s)
   }
 }
 
-const PcInfo& PcSolver::SolveDerivative(const QpProblem& qp, const QpData& dqp) {
+const Info& PcSolver::SolveDerivative(const QpProblem& qp, const QpData& dqp) {
   if (r_ > 0) {
     xdot_.setZero();
     if (!solved_ || !DerivativeOk(dqp, n_, m_, r_)) {
-      dinfo_ = PcInfo();
-      dinfo_.status = PcStatus::kInvalidInput;
+      dinfo_ = Info();
+      dinfo_.status = Status::kInvalidInput;
       return dinfo_;
     }
     lift_->BuildDerivative(qp, dqp);
@@ -90,8 +90,8 @@ const PcInfo& PcSolver::SolveDerivative(const QpProblem& qp, const QpData& dqp) 
     return dinfo_;
   }
   if (!DerivativeOk(dqp, n_, m_, 0)) {
-    dinfo_ = PcInfo();
-    dinfo_.status = PcStatus::kInvalidInput;
+    dinfo_ = Info();
+    dinfo_.status = Status::kInvalidInput;
     xdot_.setZero();
     return dinfo_;
   }
@@ -185,7 +185,10 @@ double PcSolver::ScaledResidual(const double* xs, const double* fx, const double
 // Farkas: if some x in [lo, hi] had Js x = ds, then for every w, w'ds = g'x <= sigma(g) :=
 // sum_i max(lo_i g_i, hi_i g_i), g = Js'w. So w'ds - sigma(g) > 0 proves that no feasible x
 // exists, whatever w is and however it was found. The test must beat the rounding of its own
-// terms: margin = 16 eps (n + m) (sum_k |w_k ds_k| + sum_i sum_k |J_ki w_k| max(|lo_i|, |hi_i|)).
+// terms: margin = 16 eps (n + m) (sum_k |w_k ds_k| + sum_i sum_k |J_ki w_k| |b_i|), b_i the bound
+// sigma uses for i (hi_i for g_i > 0, lo_i for g_i < 0). (With max(|lo_i|, |hi_i|) there, the
+// margin was +inf for any variable with one infinite side, e.g. the slack of a one-sided row,
+// and no certificate could ever hold: the obstacle scenarios' infeasible ticks ran to the cap.)
 bool PcSolver::FarkasHolds(const double* w, const double* lo, const double* hi) const {
   const int n = n_, m = m_;
   double wd = 0.0, scale = 0.0;
@@ -205,7 +208,7 @@ bool PcSolver::FarkasHolds(const double* w, const double* lo, const double* hi) 
     const double b = g > 0.0 ? hi[i] : lo[i];
     if (!std::isfinite(b)) return false;  // sigma = +inf: no certificate from this w
     sigma += g * b;
-    scale += ga * std::max(std::abs(lo[i]), std::abs(hi[i]));
+    scale += ga * std::abs(b);  // the bound used (the other side may be infinite)
   }
   const double margin = 16.0 * std::numeric_limits<double>::epsilon() * (n + m) * scale;
   return wd - sigma > margin && wd - sigma > 0.0;
@@ -270,7 +273,7 @@ bool PcSolver::CertifiesInfeasible(const double* xs, const double* ys, const dou
 
 int PcSolver::Iterate(const double* bq, const double* dq, const double* lo, const double* hi,
                       double* xs, double* ys, double* beta_io, double target, int budget,
-                      PcInfo* info, bool detect) {
+                      Info* info, bool detect) {
   const int n = n_, m = m_;
   const PcSettings& s = settings_;
   double* fx = fx_.data();
@@ -409,7 +412,7 @@ int PcSolver::Iterate(const double* bq, const double* dq, const double* lo, cons
 }
 
 // Status from the residual (29) recomputed from the original data at the returned x, y.
-void PcSolver::Finish(const QpProblem& qp, PcInfo* info) const {
+void PcSolver::Finish(const QpProblem& qp, Info* info) const {
   double primal = 0.0, dual = 0.0;
   for (int i = 0; i < n_; ++i) {
     double nu = qp.b[i];
@@ -427,26 +430,21 @@ void PcSolver::Finish(const QpProblem& qp, PcInfo* info) const {
   info->primal_residual = primal;
   info->dual_residual = dual;
   info->kkt_residual = std::max(primal, dual);
-  if (inverted_ || certified_infeasible_) {
-    info->status = PcStatus::kInfeasible;
-  } else if (info->kkt_residual <= settings_.tolerance) {
-    info->status = PcStatus::kSolved;
-  } else if (info->kkt_residual <= settings_.inaccurate_tolerance) {
-    info->status = PcStatus::kInaccurate;
-  } else {
-    info->status = PcStatus::kMaxIterations;
-  }
+  info->status = inverted_ || certified_infeasible_
+                     ? Status::kInfeasible
+                     : StatusFromResidual(info->kkt_residual, settings_.tolerance,
+                                          settings_.inaccurate_tolerance);
 }
 
-const PcInfo& PcSolver::Solve(const QpProblem& qp) {
-  info_ = PcInfo();
+const Info& PcSolver::Solve(const QpProblem& qp) {
+  info_ = Info();
   solved_ = false;
   if (r_ > 0) {
     if (!QpInputOk(qp, n_, m_, r_)) {
       x_.setZero();
       y_.setZero();
       lambda_.setZero();
-      info_.status = PcStatus::kInvalidInput;
+      info_.status = Status::kInvalidInput;
       info_.kkt_residual = info_.primal_residual = info_.dual_residual = kInf;
       return info_;
     }
@@ -458,14 +456,14 @@ const PcInfo& PcSolver::Solve(const QpProblem& qp) {
     int box = 0;
     for (int i = 0; i < n_; ++i) box += x_[i] == qp.xi_lower[i] || x_[i] == qp.xi_upper[i];
     info_.active_bounds = box;
-    solved_ = info_.status == PcStatus::kSolved || info_.status == PcStatus::kInaccurate;
+    solved_ = info_.status == Status::kSolved || info_.status == Status::kInaccurate;
     return info_;
   }
   if (!Validate(qp)) {
     x_.setZero();
     y_.setZero();
     xdot_.setZero();
-    info_.status = PcStatus::kInvalidInput;
+    info_.status = Status::kInvalidInput;
     info_.kkt_residual = info_.primal_residual = info_.dual_residual = kInf;
     return info_;
   }
@@ -497,7 +495,7 @@ const PcInfo& PcSolver::Solve(const QpProblem& qp) {
       for (int i = 0; i < n; ++i)
         if (qp.xi_lower[i] <= qp.xi_upper[i]) x_[i] = Clamp(x_[i], qp.xi_lower[i], qp.xi_upper[i]);
     Finish(qp, &info_);
-    if (info_.status != PcStatus::kMaxIterations && info_.status != PcStatus::kInaccurate) break;
+    if (info_.status != Status::kMaxIterations && info_.status != Status::kInaccurate) break;
     if (info_.iterations >= settings_.max_iterations) break;
     target *= 0.25;
   }
@@ -509,19 +507,19 @@ const PcInfo& PcSolver::Solve(const QpProblem& qp) {
     info_.active_bounds += state_[i] != 0;
   }
   have_warm_ = true;
-  solved_ = info_.status == PcStatus::kSolved || info_.status == PcStatus::kInaccurate;
+  solved_ = info_.status == Status::kSolved || info_.status == Status::kInaccurate;
   return info_;
 }
 
-const PcInfo& PcSolver::SolveDerivative(const QpProblem& qp, const Eigen::VectorXd& g,
+const Info& PcSolver::SolveDerivative(const QpProblem& qp, const Eigen::VectorXd& g,
                                         const Eigen::VectorXd& h, const Eigen::VectorXd& dlo,
                                         const Eigen::VectorXd& dhi) {
   const int n = n_, m = m_;
-  dinfo_ = PcInfo();
+  dinfo_ = Info();
   xdot_.setZero();
   if (r_ > 0 || !solved_ || g.size() != n || h.size() != m || dlo.size() != n || dhi.size() != n ||
       !g.allFinite() || !h.allFinite()) {
-    dinfo_.status = PcStatus::kInvalidInput;
+    dinfo_.status = Status::kInvalidInput;
     return dinfo_;
   }
   (void)qp;  // the scaled data of the last Solve (same qp) are reused
@@ -549,13 +547,10 @@ const PcInfo& PcSolver::SolveDerivative(const QpProblem& qp, const Eigen::Vector
           settings_.tolerance, settings_.max_iterations, &dinfo_);
   for (int i = 0; i < n; ++i) xdot_[i] = dxp_[i] = dsc_[i] * vx_[i];
   for (int k = 0; k < m; ++k) dyp_[k] = rsc_[k] * vy_[k];
-  dinfo_.status = dinfo_.kkt_residual <= settings_.tolerance
-                      ? PcStatus::kSolved
-                      : (dinfo_.kkt_residual <= settings_.inaccurate_tolerance
-                             ? PcStatus::kInaccurate
-                             : PcStatus::kMaxIterations);
+  dinfo_.status = StatusFromResidual(dinfo_.kkt_residual, settings_.tolerance,
+                                     settings_.inaccurate_tolerance);
   have_dwarm_ = true;
-  if (dinfo_.status == PcStatus::kMaxIterations) xdot_.setZero();
+  if (dinfo_.status == Status::kMaxIterations) xdot_.setZero();
   return dinfo_;
 }
 
