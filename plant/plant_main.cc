@@ -53,12 +53,15 @@ int Run(int argc, char** argv) {
   // udpm:// on the own socket (common/transport/udpm_bus.h) unless --transport lcm; the LCM
   // library for memq:// and every other URL.
   const bool udpm = cfg.transport == "udpm" || (cfg.transport == "auto" && transport::IsUdpmUrl(cfg.lcm_url));
+  if (!udpm && transport::IsSplitUrl(cfg.lcm_url)) throw std::runtime_error(transport::SplitNeedsUdpm(cfg.lcm_url));
   std::unique_ptr<transport::UdpmBus> bus;
   std::unique_ptr<lcm::LCM> lcm;
   if (udpm) {
     // A command is ~140 bytes: a few KB of buffer, longer datagrams are truncated and dropped.
+    // split=1 in the URL: the commands on PORT+1, the only port this bus then reads.
     bus = std::make_unique<transport::UdpmBus>(cfg.lcm_url, std::vector<std::string>{cfg.loop.command_channel},
-                                               false, 4096, transport::UdpmBus::kControlRecvBufBytes);
+                                               false, 4096, transport::UdpmBus::kControlRecvBufBytes,
+                                               cfg.loop.command_channel);
   } else {
     lcm = std::make_unique<lcm::LCM>(cfg.lcm_url);
     if (!lcm->good()) throw std::runtime_error("cannot open LCM with URL \"" + cfg.lcm_url + "\"");

@@ -16,7 +16,9 @@
 #   --netns             run every process in a fresh network namespace (needs root), torn
 #                       down afterwards even on Ctrl-C or failure: isolated, no cross-talk
 #   --lcm-url URL       LCM URL (default: $LCM_DEFAULT_URL, else udpm://239.255.76.67:7667?ttl=0,
-#                       which keeps traffic on this host)
+#                       which keeps traffic on this host); add &split=1 for one port per direction
+#                       (the commands on PORT+1; docs/RUNNING.md): --spy and --view then get the
+#                       URL without it and see every channel but the commands
 #   --key-file FILE     message-authentication key for all three processes (32 bytes, mode
 #                       0600; default: a fresh key made for this run, DIR/lvi.key)
 #   --insecure          run without a key: nothing signed or verified (every process warns)
@@ -192,6 +194,9 @@ logger_url="$lcm_url"
 if [[ "$lcm_url" == udpm://* && "$lcm_url" != *recv_buf_size* ]]; then
   if [[ "$lcm_url" == *\?* ]]; then logger_url="$lcm_url&recv_buf_size=4194304"; else logger_url="$lcm_url?recv_buf_size=4194304"; fi
 fi
+# The LCM library's processes (--spy, --view) open one port: the URL without our split option
+# (they would warn about it), so they see PORT, i.e. every channel but the commands.
+lib_url="$(printf '%s' "$lcm_url" | sed -E 's/([?&])split=[01](&|$)/\1/; s/[?&]$//')"
 logger_cmd=("$logger_bin" --lcm-url "$logger_url" --out "$out" --scenario "$scenario_label" --scheme "$scheme"
             --mode "$mode" --idle-timeout 1.0 "${auth_args[@]}")
 if [ -n "$rate" ]; then logger_cmd+=(--rate "$rate"); elif [ -n "$scenario_rate" ]; then logger_cmd+=(--rate "$scenario_rate"); fi
@@ -323,7 +328,7 @@ say "outputs in $out"
 
 if [ "$view" -eq 1 ]; then
   # The live view first, so it sees the run from its first state; it is ready when it prints its URL.
-  view_cmd=("$here/view.sh" --lcm-url "$lcm_url" "${auth_args[@]}" --scenario "$scenario" --port "$view_port")
+  view_cmd=("$here/view.sh" --lcm-url "$lib_url" "${auth_args[@]}" --scenario "$scenario" --port "$view_port")
   [ -n "$build" ] && view_cmd+=(--build "$build")
   start view "${view_cmd[@]}"
   view_url=""
@@ -369,7 +374,7 @@ if [ "$spy" -eq 1 ]; then
   if [ -z "${DISPLAY:-}" ]; then
     echo "launch.sh: --spy needs a display (DISPLAY is not set); continuing without lcm-spy" >&2
   else
-    start spy "$here/spy.sh" --lcm-url "$lcm_url" ${build:+--build "$build"}
+    start spy "$here/spy.sh" --lcm-url "$lib_url" ${build:+--build "$build"}
   fi
 fi
 

@@ -13,6 +13,9 @@
 #   --scheme NAME     scheme (default: the scenario's)
 #   --scenario FILE   scenario TOML (default scenarios/paper.toml; its duration is replaced)
 #   --spin-us US      lvi_controller --spin-us US (poll for the state without sleeping; default 0)
+#   --one-port        one UDP port for every channel (split=0, LCM's own layout); the default is
+#                     split=1: the commands on PORT+1, so no process is queued its own messages
+#                     (common/transport/udpm_bus.h)
 #   --build DIR       build directory (default: $LVI_BUILD_DIR or ./build)
 #   --out DIR         where the run and cyclictest's histogram go (default: a temporary directory)
 #   -h, --help        this text
@@ -27,13 +30,14 @@ set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 root="$(cd "$here/../.." && pwd)"
-usage() { sed -n '2,25p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,28p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 die() { echo "loop_vs_cyclictest.sh: $*" >&2; exit 2; }
 
 period_us=1000
 duration=10.5
 scheme=""
 spin_us=0
+split=1
 scenario="$root/scenarios/paper.toml"
 build="${LVI_BUILD_DIR:-$root/build}"
 out=""
@@ -44,6 +48,7 @@ while [ $# -gt 0 ]; do
     --duration) [ $# -ge 2 ] || die "--duration needs a value"; duration="$2"; shift 2 ;;
     --scheme) [ $# -ge 2 ] || die "--scheme needs a value"; scheme="$2"; shift 2 ;;
     --spin-us) [ $# -ge 2 ] || die "--spin-us needs a value"; spin_us="$2"; shift 2 ;;
+    --one-port) split=0; shift ;;
     --scenario) [ $# -ge 2 ] || die "--scenario needs a value"; scenario="$2"; shift 2 ;;
     --build) [ $# -ge 2 ] || die "--build needs a value"; build="$2"; shift 2 ;;
     --out) [ $# -ge 2 ] || die "--out needs a value"; out="$2"; shift 2 ;;
@@ -76,17 +81,19 @@ cyclictest -m -p 80 -t 2 -a "$plant_cpu,$cpu" -i "$period_us" -l "$loops" -h "$h
 # The scenario with the same duration (the hold is set to 0: task time = duration).
 sc="$out/scenario.toml"
 sed -e "s/^duration *=.*/duration = $duration/" -e "s/^hold *=.*/hold = 0.0/" "$scenario" > "$sc"
-echo "loop_vs_cyclictest.sh: tools/launch.sh --netns --mode realtime --rate $rate (${duration} s)" >&2
-args=(--netns --mode realtime --rate "$rate" --scenario "$sc" --out "$out/run" --quiet)
+echo "loop_vs_cyclictest.sh: tools/launch.sh --netns --mode realtime --rate $rate (${duration} s, split=$split)" >&2
+url="udpm://239.255.76.67:7667?ttl=0"
+[ "$split" -eq 1 ] && url="$url&split=1"
+args=(--netns --mode realtime --rate "$rate" --scenario "$sc" --out "$out/run" --quiet --lcm-url "$url")
 [ -n "$scheme" ] && args+=(--scheme "$scheme")
 [ "$spin_us" -gt 0 ] && args+=(--controller-arg --spin-us --controller-arg "$spin_us")
 launch_rc=0
 "$root/tools/launch.sh" "${args[@]}" --build "$build" > "$out/launch.log" 2>&1 || launch_rc=$?
 load_after="$(cut -d' ' -f1-3 /proc/loadavg)"
 
-python3 - "$out" "$period_us" "$rate" "$duration" "$launch_rc" "$load_before" "$load_after" "$spin_us" <<'EOF'
+python3 - "$out" "$period_us" "$rate" "$duration" "$launch_rc" "$load_before" "$load_after" "$spin_us" "$split" <<'EOF'
 import json, sys
-out, period, rate, duration, launch_rc, load_before, load_after, spin_us = sys.argv[1:]
+out, period, rate, duration, launch_rc, load_before, load_after, spin_us, split = sys.argv[1:]
 period = int(period)
 
 # cyclictest -h: "NNNNNN C0 C1" lines per us bucket (one column per thread: the plant's CPU, then
@@ -169,6 +176,7 @@ goals = {
     "misses_le_cyclictest_late_wakeups_plus_2": summary["deadline_misses"] <= late_goal,
 }
 res = {"period_us": period, "rate_hz": float(rate), "duration_s": float(duration), "spin_us": int(spin_us),
+       "split": int(split),
        "scenario": summary.get("scenario", ""), "scheme": summary["scheme"],
        "load_before": load_before, "load_after": load_after, "launch_rc": int(launch_rc),
        "cyclictest": cyc, "cyclictest_plant_cpu": cyc_plant, "loop": loop, "hops_us": hops,

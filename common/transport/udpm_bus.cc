@@ -89,6 +89,15 @@ std::string EffectiveUrl(const std::string& url) {
 
 bool IsUdpmUrl(const std::string& url) { return EffectiveUrl(url).rfind("udpm://", 0) == 0; }
 
+bool IsSplitUrl(const std::string& url) {
+  UdpmUrl u;
+  return ParseUdpmUrl(EffectiveUrl(url), u).empty() && u.split;
+}
+
+std::string SplitNeedsUdpm(const std::string& url) {
+  return "the URL '" + EffectiveUrl(url) + "' says split=1 (one port per direction), which only the udpm transport reads: drop --transport lcm or the split option";
+}
+
 std::string ParseUdpmUrl(const std::string& url, UdpmUrl& out) {
   const std::string prefix = "udpm://";
   if (url.compare(0, prefix.size(), prefix) != 0) return "not a udpm:// URL: '" + url + "'";
@@ -121,15 +130,20 @@ std::string ParseUdpmUrl(const std::string& url, UdpmUrl& out) {
     } else if (key == "recv_buf_size") {
       if (!ParseInt(value, 1, int64_t{1} << 31, v)) return "bad recv_buf_size '" + value + "' in '" + url + "'";
       out.recv_buf_size = v;
+    } else if (key == "split") {
+      if (!ParseInt(value, 0, 1, v)) return "bad split '" + value + "' in '" + url + "' (0 or 1)";
+      out.split = v == 1;
     } else {
-      return "URL option '" + key + "' is not supported by this udpm transport (ttl, recv_buf_size; --transport lcm for others): '" + url + "'";
+      return "URL option '" + key + "' is not supported by this udpm transport (ttl, recv_buf_size, split; --transport lcm for others): '" + url + "'";
     }
   }
+  if (out.split && out.port == 65535) return "split=1 needs PORT+1 for the commands: port 65535 in '" + url + "'";
   return "";
 }
 
 UdpmBus::UdpmBus(const std::string& url_in, std::vector<std::string> channels, bool all_channels,
-                 int max_datagram_bytes, int64_t default_recv_buf_bytes)
+                 int max_datagram_bytes, int64_t default_recv_buf_bytes,
+                 const std::string& command_channel)
     : channels_(std::move(channels)), all_channels_(all_channels) {
   const std::string url = EffectiveUrl(url_in);
   const std::string bad = ParseUdpmUrl(url, url_);
@@ -148,6 +162,8 @@ UdpmBus::UdpmBus(const std::string& url_in, std::vector<std::string> channels, b
   }
   group_ = group.s_addr;
   port_ = htons(static_cast<uint16_t>(url_.port));
+  if (url_.split) command_channel_ = command_channel;
+  command_port_ = command_channel_.empty() ? port_ : htons(static_cast<uint16_t>(url_.port + 1));
   if (url_.ttl == 0) {
     ifname_ = "lo";  // ttl=0: this host only (see the header on LCM peers and the route)
   } else {
@@ -162,40 +178,31 @@ UdpmBus::UdpmBus(const std::string& url_in, std::vector<std::string> channels, b
   header_.assign(static_cast<size_t>(kHeaderBytes + kMaxChannelBytes + 1), 0);
   auto fail = [&](const std::string& what) {
     const std::string e = Errno(what.c_str());
-    if (fd_ >= 0) close(fd_);
-    if (tx_fd_ >= 0) close(tx_fd_);
-    fd_ = tx_fd_ = -1;
+    CloseAll();
     throw std::runtime_error("udpm: cannot open '" + url + "' on " + ifname_ + " (" + e + ")");
   };
-  fd_ = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-  tx_fd_ = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-  if (fd_ < 0 || tx_fd_ < 0) fail("socket");
-  const int one = 1, zero = 0;
-  sockaddr_in addr{};
-  addr.sin_family = AF_INET;
-  addr.sin_addr.s_addr = group_;  // the group, not INADDR_ANY: no unicast to the port
-  addr.sin_port = port_;
-  ip_mreqn mreq{};
-  mreq.imr_multiaddr = group;
-  mreq.imr_ifindex = ifindex;
-  if (setsockopt(fd_, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one) != 0) fail("SO_REUSEADDR");
+  // The ports this bus reads: PORT for any channel but the command channel, PORT+1 for that one.
+  bool reads_base = all_channels_ || command_port_ == port_, reads_command = all_channels_;
+  for (const std::string& c : channels_) {
+    (c == command_channel_ ? reads_command : reads_base) = true;
+  }
+  if (!reads_base && !reads_command) reads_base = true;  // nothing subscribed: PORT, as before
   const int64_t want_bytes = url_.recv_buf_size > 0 ? url_.recv_buf_size : default_recv_buf_bytes;
-  if (want_bytes > 0) {
-    // SO_RCVBUFFORCE (CAP_NET_ADMIN) may exceed net.core.rmem_max; else SO_RCVBUF, capped there.
-    const int want = static_cast<int>(want_bytes);
-    if (setsockopt(fd_, SOL_SOCKET, SO_RCVBUFFORCE, &want, sizeof want) != 0 &&
-        setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &want, sizeof want) != 0) {
-      fail("SO_RCVBUF");
-    }
+  if (reads_base) {
+    rx_ports_[n_rx_] = port_;
+    rx_fds_[n_rx_] = OpenRx(port_, ifindex, want_bytes);
+    if (rx_fds_[n_rx_++] < 0) fail("receive socket");
+  }
+  if (reads_command && command_port_ != port_) {
+    rx_ports_[n_rx_] = command_port_;
+    rx_fds_[n_rx_] = OpenRx(command_port_, ifindex, want_bytes);
+    if (rx_fds_[n_rx_++] < 0) fail("receive socket");
   }
   int granted = 0;
   socklen_t glen = sizeof granted;
-  if (getsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &granted, &glen) == 0) recv_buf_granted_ = granted / 2;
-  // The kernel's receive time of every datagram (Message::kernel_arrival_ns); not fatal.
-  (void)setsockopt(fd_, SOL_SOCKET, SO_TIMESTAMPNS, &one, sizeof one);
-  if (bind(fd_, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) != 0) fail("bind");
-  if (setsockopt(fd_, IPPROTO_IP, IP_MULTICAST_ALL, &zero, sizeof zero) != 0) fail("IP_MULTICAST_ALL");
-  if (setsockopt(fd_, IPPROTO_IP, IP_ADD_MEMBERSHIP, &mreq, sizeof mreq) != 0) fail("IP_ADD_MEMBERSHIP");
+  if (getsockopt(rx_fds_[0], SOL_SOCKET, SO_RCVBUF, &granted, &glen) == 0) recv_buf_granted_ = granted / 2;
+  tx_fd_ = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+  if (tx_fd_ < 0) fail("socket");
   const unsigned char ttl = static_cast<unsigned char>(url_.ttl), loop = 1;
   ip_mreqn out_if{};
   out_if.imr_ifindex = ifindex;
@@ -204,9 +211,51 @@ UdpmBus::UdpmBus(const std::string& url_in, std::vector<std::string> channels, b
   if (setsockopt(tx_fd_, IPPROTO_IP, IP_MULTICAST_IF, &out_if, sizeof out_if) != 0) fail("IP_MULTICAST_IF");
 }
 
-UdpmBus::~UdpmBus() {
-  if (fd_ >= 0) close(fd_);
+int UdpmBus::OpenRx(uint16_t port, int ifindex, int64_t want_bytes) {
+  const int fd = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+  if (fd < 0) return -1;
+  const int one = 1, zero = 0;
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_addr.s_addr = group_;  // the group, not INADDR_ANY: no unicast to the port
+  addr.sin_port = port;
+  ip_mreqn mreq{};
+  mreq.imr_multiaddr.s_addr = group_;
+  mreq.imr_ifindex = ifindex;
+  bool ok = setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one) == 0;
+  if (ok && want_bytes > 0) {
+    // SO_RCVBUFFORCE (CAP_NET_ADMIN) may exceed net.core.rmem_max; else SO_RCVBUF, capped there.
+    const int want = static_cast<int>(want_bytes);
+    ok = setsockopt(fd, SOL_SOCKET, SO_RCVBUFFORCE, &want, sizeof want) == 0 ||
+         setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &want, sizeof want) == 0;
+  }
+  // The kernel's receive time of every datagram (Message::kernel_arrival_ns); not fatal.
+  if (ok) (void)setsockopt(fd, SOL_SOCKET, SO_TIMESTAMPNS, &one, sizeof one);
+  ok = ok && bind(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) == 0 &&
+       setsockopt(fd, IPPROTO_IP, IP_MULTICAST_ALL, &zero, sizeof zero) == 0 &&
+       setsockopt(fd, IPPROTO_IP, IP_ADD_MEMBERSHIP, &mreq, sizeof mreq) == 0;
+  if (ok) return fd;
+  const int e = errno;
+  close(fd);
+  errno = e;
+  return -1;
+}
+
+void UdpmBus::CloseAll() {
+  for (int& fd : rx_fds_) {
+    if (fd >= 0) close(fd);
+    fd = -1;
+  }
   if (tx_fd_ >= 0) close(tx_fd_);
+  tx_fd_ = -1;
+}
+
+UdpmBus::~UdpmBus() { CloseAll(); }
+
+std::vector<int> UdpmBus::bound_ports() const {
+  std::vector<int> p;
+  for (int i = 0; i < n_rx_; ++i) p.push_back(ntohs(rx_ports_[i]));
+  return p;
 }
 
 int UdpmBus::Publish(const std::string& channel, const uint8_t* data, int len) {
@@ -226,13 +275,13 @@ int UdpmBus::Publish(const std::string& channel, const uint8_t* data, int len) {
   sockaddr_in to{};
   to.sin_family = AF_INET;
   to.sin_addr.s_addr = group_;
-  to.sin_port = port_;
+  to.sin_port = !command_channel_.empty() && channel == command_channel_ ? command_port_ : port_;
   msghdr m{};
   m.msg_name = &to;
   m.msg_namelen = sizeof to;
   m.msg_iov = iov;
   m.msg_iovlen = 2;
-  return sendmsg(tx_fd_, &m, 0) == static_cast<ssize_t>(iov[0].iov_len + iov[1].iov_len) ? 0 : -1;
+  return sendmsg(tx_fd_, &m, MSG_DONTWAIT) == static_cast<ssize_t>(iov[0].iov_len + iov[1].iov_len) ? 0 : -1;
 }
 
 int UdpmBus::Classify(size_t n, msghdr* m, Message& out) {
@@ -323,31 +372,42 @@ RxResult UdpmBus::Receive(int64_t until_ns, const std::atomic<bool>* stop, Messa
   int skipped = 0;
   for (;;) {
     if (stop != nullptr && stop->load(std::memory_order_relaxed)) return RxResult::kNothing;
-    iovec iov{rx_.data(), rx_.size()};
-    msghdr m{};
-    m.msg_iov = &iov;
-    m.msg_iovlen = 1;
-    m.msg_control = control_;
-    m.msg_controllen = sizeof control_;
-    const ssize_t n = recvmsg(fd_, &m, MSG_DONTWAIT);
-    if (n >= 0) {
-      ++rx_counters_.datagrams;
-      if (Classify(static_cast<size_t>(n), &m, out) == 1) return RxResult::kMessage;
+    bool read_one = false;
+    for (int k = 0; k < n_rx_ && !read_one; ++k) {
+      const int i = (next_rx_ + k) % n_rx_;
+      iovec iov{rx_.data(), rx_.size()};
+      msghdr m{};
+      m.msg_iov = &iov;
+      m.msg_iovlen = 1;
+      m.msg_control = control_;
+      m.msg_controllen = sizeof control_;
+      const ssize_t n = recvmsg(rx_fds_[i], &m, MSG_DONTWAIT);
+      if (n >= 0) {
+        read_one = true;
+        next_rx_ = (i + 1) % n_rx_;
+        ++rx_counters_.datagrams;
+        if (Classify(static_cast<size_t>(n), &m, out) == 1) return RxResult::kMessage;
+        continue;
+      }
+      if (errno == EINTR) return RxResult::kNothing;
+      if (errno != EAGAIN && errno != EWOULDBLOCK) return RxResult::kError;
+    }
+    if (read_one) {
       // Not ours: the deadline still holds (a flood cannot keep the caller here).
       if (++skipped >= kSkipBudget && clock::MonotonicNs() >= until_ns) return RxResult::kBudgetSpent;
       continue;
     }
-    if (errno == EINTR) return RxResult::kNothing;
-    if (errno != EAGAIN && errno != EWOULDBLOCK) return RxResult::kError;
     const int64_t now = clock::MonotonicNs();
     const int64_t left = until_ns - now;
     if (left <= 0) return RxResult::kNothing;
     if (now < spin_until_ns_) continue;  // spinning: poll again, no sleep (stop checked above)
-    pollfd pfd{};
-    pfd.fd = fd_;
-    pfd.events = POLLIN;
+    pollfd pfd[2] = {};
+    for (int i = 0; i < n_rx_; ++i) {
+      pfd[i].fd = rx_fds_[i];
+      pfd[i].events = POLLIN;
+    }
     const timespec ts = clock::ToTimespec(left);
-    const int r = ppoll(&pfd, 1, &ts, nullptr);
+    const int r = ppoll(pfd, static_cast<nfds_t>(n_rx_), &ts, nullptr);
     if (r < 0) return errno == EINTR ? RxResult::kNothing : RxResult::kError;
     if (r == 0) return RxResult::kNothing;
   }

@@ -31,8 +31,21 @@
 //
 // URL: udpm://GROUP:PORT?opt=value&... with LCM's udpm options: ttl (0-255), recv_buf_size
 // (bytes, SO_RCVBUF; the kernel caps it at net.core.rmem_max: the granted size is
-// recv_buf_granted()). Any other option, or a bad value, is refused (std::runtime_error, one
-// line): nothing is silently ignored.
+// recv_buf_granted()), and one of ours, split (0 or 1, default 0). Any other option, or a bad
+// value, is refused (std::runtime_error, one line): nothing is silently ignored.
+//
+// split=1: one port per direction. The command channel (the constructor's command_channel) is
+// sent to and read on PORT+1; every other channel (states, statuses, targets, ...) stays on PORT.
+// Each bus binds a receive socket only on the ports of the channels it reads (the plant PORT+1,
+// the controller PORT, an all-channels bus such as lvi_logger's both), so the kernel never queues
+// a datagram to a socket that would only drop it: the plant no longer gets its own states back,
+// the controller no longer its own commands, and neither sender's sendmsg pays for those copies
+// (on one host the receivers' queueing runs inside the sender's sendmsg). The LCM wire format is
+// unchanged; the trade: an LCM library peer (lcm-spy, lcm-logger, --transport lcm, the Python
+// view) opens one port, so with the base URL it sees every channel but the commands, which it
+// sees on udpm://GROUP:PORT+1. Every process of a run must agree on split (split=0, the default,
+// is one port for everything, as LCM itself does). The LCM library ignores the option with a
+// warning ("unknown provider argument split").
 //
 // Heap-free after construction: Publish and Receive never allocate.
 
@@ -52,12 +65,18 @@ struct UdpmUrl {
   int port = 7667;
   int ttl = 0;
   int64_t recv_buf_size = 0;  // 0: the kernel's default
+  bool split = false;         // split=1: the command channel on port + 1 (above)
 };
 
 // url, or "" -> $LCM_DEFAULT_URL, else kDefaultUdpmUrl (LCM's rule).
 std::string EffectiveUrl(const std::string& url);
 // True when url (after EffectiveUrl) starts with "udpm://".
 bool IsUdpmUrl(const std::string& url);
+// True when url (after EffectiveUrl) is a udpm:// URL that parses and says split=1: only this
+// transport reads it (the LCM library would open PORT alone and miss the commands).
+bool IsSplitUrl(const std::string& url);
+// One line for a process asked to open a split=1 URL with the LCM library (--transport lcm).
+std::string SplitNeedsUdpm(const std::string& url);
 // Parses a udpm:// URL. Returns "" on success, else a one-line reason (unknown option, bad
 // port, ttl or buffer size, not udpm://).
 std::string ParseUdpmUrl(const std::string& url, UdpmUrl& out);
@@ -116,15 +135,20 @@ class UdpmBus {
   // channel of the group then makes the kernel drop our own messages). Both are requested with
   // SO_RCVBUFFORCE when the process may (CAP_NET_ADMIN), else SO_RCVBUF, which the kernel caps
   // at net.core.rmem_max (recv_buf_granted() is what it gave).
+  // command_channel: the channel carried on PORT+1 when the URL says split=1 (ignored otherwise;
+  // "" with split=1: every channel on PORT). Sockets bound: PORT when the bus reads any other
+  // channel (or all), PORT+1 when it reads command_channel (or all); at least one.
   // Throws std::runtime_error with one line on a bad URL or a socket/interface error.
   UdpmBus(const std::string& url, std::vector<std::string> channels, bool all_channels = false,
-          int max_datagram_bytes = kMaxDatagramBytes, int64_t default_recv_buf_bytes = 0);
+          int max_datagram_bytes = kMaxDatagramBytes, int64_t default_recv_buf_bytes = 0,
+          const std::string& command_channel = "");
   ~UdpmBus();
   UdpmBus(const UdpmBus&) = delete;
   UdpmBus& operator=(const UdpmBus&) = delete;
 
-  // Sends one LC02 datagram. 0 on success, -1 (channel too long, payload too long for one
-  // datagram, send error).
+  // Sends one LC02 datagram (to PORT+1 for the command channel under split=1, else PORT), never
+  // blocking (MSG_DONTWAIT: a full send buffer is an error, not a wait). 0 on success, -1
+  // (channel too long, payload too long for one datagram, send error).
   int Publish(const std::string& channel, const uint8_t* data, int len);
 
   // Reads until a message on a subscribed channel arrives (kMessage, `out` set, out.arrival_ns
@@ -145,7 +169,9 @@ class UdpmBus {
   // --spin-us). 0 (the default): never spin. Costs the CPU time spun.
   void SpinUntil(int64_t spin_until_ns) { spin_until_ns_ = spin_until_ns; }
 
-  int fd() const { return fd_; }  // the receive socket
+  int fd() const { return rx_fds_[0]; }  // the (first) receive socket
+  // The UDP ports (host order) the bus has receive sockets on: one or, split, two.
+  std::vector<int> bound_ports() const;
   const RxCounters& counters() const { return rx_counters_; }
   const UdpmUrl& url() const { return url_; }
   const std::string& interface_name() const { return ifname_; }
@@ -154,8 +180,14 @@ class UdpmBus {
  private:
   // 1: out set; 0: not for us (counted). m: the recvmsg header (flags, ancillary data).
   int Classify(size_t n, msghdr* m, Message& out);
+  // A receive socket bound to GROUP:port (network order), joined on ifindex; -1 with errno set.
+  int OpenRx(uint16_t port, int ifindex, int64_t want_bytes);
+  void CloseAll();
 
-  int fd_ = -1;     // receive: bound to GROUP:PORT
+  int rx_fds_[2] = {-1, -1};  // receive: bound to GROUP:PORT and/or GROUP:PORT+1
+  uint16_t rx_ports_[2] = {0, 0};  // network order
+  int n_rx_ = 0;
+  int next_rx_ = 0;  // the socket read first (round robin, so neither starves the other)
   int tx_fd_ = -1;  // send
   UdpmUrl url_;
   std::string ifname_;
@@ -164,6 +196,8 @@ class UdpmBus {
   bool all_channels_ = false;
   uint32_t group_ = 0;  // network order
   uint16_t port_ = 0;   // network order
+  uint16_t command_port_ = 0;  // network order: PORT+1 under split, else PORT
+  std::string command_channel_;  // "" unless split
   uint32_t seqno_ = 0;
   RxCounters rx_counters_;
   std::vector<uint8_t> rx_;      // kMaxDatagramBytes, sized once

@@ -60,7 +60,8 @@ void AddOptions(CLI::App& app, Cli& c) {
   app.add_option("--cpu", o.cpu, "pin the control thread to this CPU")->check(CLI::NonNegativeNumber);
   app.add_flag("--quiet", o.quiet, "no progress lines on stderr");
   app.add_option("--transport", c.transport, "auto: in real time with a udpm:// URL, udpm (LCM's multicast wire format read "
-                                             "by the loop's own thread), else lcm (lcm::LCM); lcm: always lcm; udpm: always udpm")
+                                             "by the loop's own thread), and in lockstep too when the URL says split=1; else lcm (lcm::LCM); "
+                                             "lcm: always lcm (refuses split=1); udpm: always udpm")
       ->check(CLI::IsMember({"auto", "lcm", "udpm"}))->capture_default_str();
   app.add_flag("--resume", c.resume,
                "take over a task in progress (a restarted controller): wait for the first valid state, then finish "
@@ -183,10 +184,15 @@ int Run(Cli& c) {
   // auto: udpm only in real time. In lockstep the loop's speed is the whole pipeline's, and with
   // udpm it outruns lvi_logger's recording on a loaded machine (dropped messages); lockstep
   // latency is not a goal.
-  const bool udpm = c.transport == "udpm" || (c.transport == "auto" && o.mode == LoopMode::kRealtime &&
-                                              UdpmTransport::Handles(o.lcm_url));
+  // split=1 (one port per direction) is read by udpm only, in either mode.
+  const bool split = lvi::transport::IsSplitUrl(o.lcm_url);
+  if (split && c.transport == "lcm") throw std::runtime_error(lvi::transport::SplitNeedsUdpm(o.lcm_url));
+  const bool udpm = c.transport == "udpm" ||
+                    (c.transport == "auto" && (o.mode == LoopMode::kRealtime || split) &&
+                     UdpmTransport::Handles(o.lcm_url));
   if (udpm) {
-    transport = std::make_unique<UdpmTransport>(o.lcm_url, o.state_channel, o.target_channel);
+    transport = std::make_unique<UdpmTransport>(o.lcm_url, o.state_channel, o.target_channel, nullptr,
+                                                o.command_channel);
   } else {
     lcm = std::make_unique<lcm::LCM>(o.lcm_url);
     if (!lcm->good()) throw std::runtime_error("cannot open LCM with URL '" + o.lcm_url + "'");

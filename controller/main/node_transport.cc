@@ -131,9 +131,10 @@ std::vector<std::string> ControllerChannels(const std::string& state_channel, co
 }  // namespace
 
 UdpmTransport::UdpmTransport(const std::string& url, const std::string& state_channel,
-                             const std::string& target_channel, const std::atomic<bool>* stop)
+                             const std::string& target_channel, const std::atomic<bool>* stop,
+                             const std::string& command_channel)
     : bus_(url, ControllerChannels(state_channel, target_channel), false, kMaxBytes,
-           lvi::transport::UdpmBus::kControlRecvBufBytes),
+           lvi::transport::UdpmBus::kControlRecvBufBytes, command_channel),
       stop_(stop) {}
 
 int UdpmTransport::Publish(const std::string& channel, const uint8_t* data, int len) {

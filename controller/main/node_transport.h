@@ -83,9 +83,12 @@ class UdpmTransport final : public NodeTransport {
   static constexpr int kMaxBytes = 4096;
   // Opens url ("" = LCM_DEFAULT_URL or LCM's default) for state_channel and, when not "",
   // target_channel (as LcmTransport's). `stop` (may be null): Receive returns 0 once it is true.
+  // command_channel: the channel this loop publishes its commands on, sent to PORT+1 when the
+  // URL says split=1 (UdpmBus); the bus then reads PORT only.
   // Throws std::runtime_error (one line) on a bad URL or a socket error.
   UdpmTransport(const std::string& url, const std::string& state_channel,
-                const std::string& target_channel = "", const std::atomic<bool>* stop = nullptr);
+                const std::string& target_channel = "", const std::atomic<bool>* stop = nullptr,
+                const std::string& command_channel = "");
   int Publish(const std::string& channel, const uint8_t* data, int len) override;
   RxResult Receive(int64_t until_ns, StateSink& sink) override;
   void SpinUntil(int64_t spin_until_ns) override { bus_.SpinUntil(spin_until_ns); }

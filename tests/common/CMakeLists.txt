@@ -11,3 +11,10 @@ lvi_add_gtest(paths_test SOURCES paths_test.cc LIBS lvi_paths)
 lvi_add_gtest(udpm_url_test SOURCES udpm_url_test.cc LIBS lvi_transport)
 # The loop's hop breakdown (common/transport/loop_timing.h): hops, sums, pairing, bad stamps.
 lvi_add_gtest(loop_timing_test SOURCES loop_timing_test.cc LIBS lvi_loop_timing)
+# split=1 (one port per direction) over real multicast: its own network namespace, so one ctest
+# test runs the whole binary (not gtest_discover_tests, whose tests would run outside it).
+add_executable(udpm_split_test udpm_split_test.cc)
+target_link_libraries(udpm_split_test PRIVATE lvi_transport GTest::gtest GTest::gtest_main lvi_warnings)
+add_test(NAME udpm_split_netns
+  COMMAND "${LVI_SOURCE_DIR}/tools/netns.sh" run -- $<TARGET_FILE:udpm_split_test>)
+set_tests_properties(udpm_split_netns PROPERTIES LABELS netns TIMEOUT 60)

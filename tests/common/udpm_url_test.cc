@@ -29,12 +29,26 @@ TEST(UdpmUrl, RefusesUnknownOptionsAndBadValuesWithOneLine) {
        {"udpm://239.255.76.67:7667?ttl=0&transmit_only=true", "udpm://239.255.76.67:7667?ttl=256",
         "udpm://239.255.76.67:7667?ttl=-1", "udpm://239.255.76.67:7667?ttl=x",
         "udpm://239.255.76.67:7667?recv_buf_size=0", "udpm://239.255.76.67:7667?recv_buf_size=1k",
-        "udpm://239.255.76.67:0", "udpm://239.255.76.67:70000", "memq://", "file:///tmp/x"}) {
+        "udpm://239.255.76.67:0", "udpm://239.255.76.67:70000", "memq://", "file:///tmp/x",
+        "udpm://239.255.76.67:7667?split=2", "udpm://239.255.76.67:7667?split=yes",
+        "udpm://239.255.76.67:65535?split=1"}) {
     UdpmUrl u;
     const std::string why = ParseUdpmUrl(url, u);
     EXPECT_FALSE(why.empty()) << url;
     EXPECT_EQ(why.find('\n'), std::string::npos) << why;
   }
+}
+
+TEST(UdpmUrl, SplitIsOffUnlessTheUrlSaysSplitOne) {
+  UdpmUrl u;
+  EXPECT_EQ(ParseUdpmUrl("udpm://239.255.76.67:7667?ttl=0&split=1", u), "");
+  EXPECT_TRUE(u.split);
+  EXPECT_EQ(ParseUdpmUrl("udpm://239.255.76.67:7667?split=0", u), "");
+  EXPECT_FALSE(u.split);
+  EXPECT_TRUE(IsSplitUrl("udpm://239.255.76.67:7667?split=1&ttl=0"));
+  EXPECT_FALSE(IsSplitUrl("udpm://239.255.76.67:7667?ttl=0"));
+  EXPECT_FALSE(IsSplitUrl("udpm://239.255.76.67:7667?split=7"));  // refused, so not split
+  EXPECT_FALSE(IsSplitUrl("memq://"));
 }
 
 TEST(UdpmUrl, TheBusRefusesWhatTheParserRefuses) {

@@ -228,11 +228,15 @@ int Run(const Options& o) {
   // udpm:// on the own socket (common/transport/udpm_bus.h: every channel, no state per name,
   // fragments refused) unless --transport lcm; the LCM library for every other URL.
   const bool udpm = o.transport == "udpm" || (o.transport == "auto" && lvi::transport::IsUdpmUrl(url));
+  if (!udpm && lvi::transport::IsSplitUrl(url)) throw std::runtime_error(lvi::transport::SplitNeedsUdpm(url));
   std::unique_ptr<lvi::transport::UdpmBus> bus;
   std::unique_ptr<lcm::LCM> lcm;
   std::unique_ptr<lvi::tools::Logger> logger_ptr;
   if (udpm) {
-    bus = std::make_unique<lvi::transport::UdpmBus>(url, std::vector<std::string>{}, true);
+    // Every channel: under split=1 both ports (the commands' too).
+    bus = std::make_unique<lvi::transport::UdpmBus>(url, std::vector<std::string>{}, true,
+                                                    lvi::transport::UdpmBus::kMaxDatagramBytes, 0,
+                                                    ls.command_channel);
     logger_ptr = std::make_unique<lvi::tools::Logger>(metrics, ls);
   } else {
     lcm = std::make_unique<lcm::LCM>(url);
@@ -298,7 +302,8 @@ int main(int argc, char** argv) {
                "CSV and a summary JSON; stops on SIGINT/SIGTERM, --duration or --idle-timeout.",
                "lvi_logger"};
   app.add_option("--lcm-url", o.lcm_url,
-                 "LCM URL (default: $LCM_DEFAULT_URL, else udpm://239.255.76.67:7667?ttl=0)");
+                 "LCM URL (default: $LCM_DEFAULT_URL, else udpm://239.255.76.67:7667?ttl=0; with "
+                 "split=1 it reads both ports)");
   app.add_option("--transport", o.transport,
                  "auto (default): udpm:// URLs on lvictl's own udpm socket (bound to the group, "
                  "fragments refused, docs/SECURITY.md), others on the LCM library; udpm; lcm")

@@ -1,0 +1,115 @@
+// common/transport/udpm_bus.h, split=1: one port per direction. Run inside a network namespace
+// (tests/common/CMakeLists.txt: tools/netns.sh run), so the multicast traffic stays in it.
+// Oracle: the channel each datagram was published on, and the ports the header says each kind of
+// bus reads (the plant's: the commands' PORT+1 only; the controller's: PORT only; lvi_logger's:
+// both), so every bus reads exactly the datagrams of its own channels and nothing it would drop.
+#include <unistd.h>
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "common/clock/clock.h"
+#include "common/transport/udpm_bus.h"
+
+namespace lvi::transport {
+namespace {
+
+constexpr const char* kState = "LVI_STATE";
+constexpr const char* kCommand = "LVI_COMMAND";
+constexpr const char* kStatus = "LVI_STATUS";
+constexpr const char* kTarget = "LVI_TARGET";
+constexpr int kEach = 5;  // messages published per channel
+
+// A port of its own per test (the namespace is the test binary's, the tests run one by one).
+std::string Url(int port, bool split) {
+  return "udpm://239.255.76.67:" + std::to_string(port) + "?ttl=0" + (split ? "&split=1" : "");
+}
+
+// Every message the bus has queued (read until 50 ms pass without one), by channel name.
+std::map<std::string, int> Drain(UdpmBus& bus) {
+  std::map<std::string, int> got;
+  for (;;) {
+    Message m;
+    const RxResult r = bus.Receive(clock::MonotonicNs() + 50'000'000, nullptr, m);
+    if (r == RxResult::kMessage) {
+      ++got[m.channel_name];
+    } else if (r != RxResult::kBudgetSpent) {
+      break;
+    }
+  }
+  return got;
+}
+
+// The plant publishes states, the controller commands and statuses, a target tool targets.
+void PublishTraffic(UdpmBus& plant, UdpmBus& controller, UdpmBus& target_tool) {
+  const uint8_t payload[16] = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16};
+  for (int i = 0; i < kEach; ++i) {
+    ASSERT_EQ(plant.Publish(kState, payload, sizeof payload), 0);
+    ASSERT_EQ(controller.Publish(kCommand, payload, sizeof payload), 0);
+    ASSERT_EQ(controller.Publish(kStatus, payload, sizeof payload), 0);
+    ASSERT_EQ(target_tool.Publish(kTarget, payload, sizeof payload), 0);
+  }
+}
+
+TEST(UdpmSplit, EachBusReadsOnlyThePortsOfItsChannels) {
+  const int port = 7701;
+  UdpmBus plant(Url(port, true), {kCommand}, false, 4096, 0, kCommand);
+  UdpmBus controller(Url(port, true), {kState, kTarget}, false, 4096, 0, kCommand);
+  UdpmBus logger(Url(port, true), {}, true, UdpmBus::kMaxDatagramBytes, 0, kCommand);
+  EXPECT_EQ(plant.bound_ports(), std::vector<int>{port + 1});
+  EXPECT_EQ(controller.bound_ports(), std::vector<int>{port});
+  EXPECT_EQ(logger.bound_ports(), (std::vector<int>{port, port + 1}));
+}
+
+TEST(UdpmSplit, NoBusIsQueuedADatagramItWouldDrop) {
+  const int port = 7711;
+  UdpmBus plant(Url(port, true), {kCommand}, false, 4096, 0, kCommand);
+  UdpmBus controller(Url(port, true), {kState, kTarget}, false, 4096, 0, kCommand);
+  UdpmBus target_tool(Url(port, true), {kStatus}, false, 4096, 0, kCommand);
+  UdpmBus logger(Url(port, true), {}, true, UdpmBus::kMaxDatagramBytes, 0, kCommand);
+  PublishTraffic(plant, controller, target_tool);
+
+  EXPECT_EQ(Drain(plant), (std::map<std::string, int>{{kCommand, kEach}}));
+  EXPECT_EQ(Drain(controller), (std::map<std::string, int>{{kState, kEach}, {kTarget, kEach}}));
+  EXPECT_EQ(Drain(logger),
+            (std::map<std::string, int>{{kCommand, kEach}, {kState, kEach}, {kStatus, kEach}, {kTarget, kEach}}));
+  // Read = delivered: the plant never got its own states back, nor the controller its commands.
+  EXPECT_EQ(plant.counters().datagrams, kEach);
+  EXPECT_EQ(plant.counters().other_channel, 0);
+  EXPECT_EQ(controller.counters().datagrams, 2 * kEach);
+  EXPECT_EQ(controller.counters().other_channel, 0);
+}
+
+TEST(UdpmSplit, AOnePortPeerSeesPortOrPortPlusOneAndOnePortRestoresEverything) {
+  const int port = 7721;
+  UdpmBus plant(Url(port, true), {kCommand}, false, 4096, 0, kCommand);
+  UdpmBus controller(Url(port, true), {kState, kTarget}, false, 4096, 0, kCommand);
+  UdpmBus target_tool(Url(port, true), {kStatus}, false, 4096, 0, kCommand);
+  // What lcm-spy opens with the base URL (one port, every channel), and with PORT+1.
+  UdpmBus spy(Url(port, false), {}, true);
+  UdpmBus spy_commands(Url(port + 1, false), {}, true);
+  PublishTraffic(plant, controller, target_tool);
+  EXPECT_EQ(Drain(spy), (std::map<std::string, int>{{kState, kEach}, {kStatus, kEach}, {kTarget, kEach}}));
+  EXPECT_EQ(Drain(spy_commands), (std::map<std::string, int>{{kCommand, kEach}}));
+
+  // split=0 (the default, the way back): one port, and a one-port peer sees every channel.
+  const int one = 7731;
+  UdpmBus plant1(Url(one, false), {kCommand}, false, 4096, 0, kCommand);
+  UdpmBus controller1(Url(one, false), {kState, kTarget}, false, 4096, 0, kCommand);
+  UdpmBus tool1(Url(one, false), {kStatus}, false, 4096, 0, kCommand);
+  UdpmBus spy1(Url(one, false), {}, true);
+  EXPECT_EQ(plant1.bound_ports(), std::vector<int>{one});
+  PublishTraffic(plant1, controller1, tool1);
+  EXPECT_EQ(Drain(spy1),
+            (std::map<std::string, int>{{kCommand, kEach}, {kState, kEach}, {kStatus, kEach}, {kTarget, kEach}}));
+  EXPECT_EQ(Drain(plant1), (std::map<std::string, int>{{kCommand, kEach}}));
+  // ... and the loop-back copies split=1 removes are there again: every other channel's datagram.
+  EXPECT_EQ(plant1.counters().other_channel, 3 * kEach);
+}
+
+}  // namespace
+}  // namespace lvi::transport
