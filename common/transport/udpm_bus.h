@@ -40,7 +40,9 @@
 // the controller PORT, an all-channels bus such as lvi_logger's both), so the kernel never queues
 // a datagram to a socket that would only drop it: the plant no longer gets its own states back,
 // the controller no longer its own commands, and neither sender's sendmsg pays for those copies
-// (on one host the receivers' queueing runs inside the sender's sendmsg). The LCM wire format is
+// (on one host the receivers' queueing runs inside the sender's sendmsg). One copy remains: the
+// statuses stay on PORT with the states (a one-port viewer shows both), so the controller still
+// reads its own statuses back (sent after the command, off the state -> command path). The LCM wire format is
 // unchanged; the trade: an LCM library peer (lcm-spy, lcm-logger, --transport lcm, the Python
 // view) opens one port, so with the base URL it sees every channel but the commands, which it
 // sees on udpm://GROUP:PORT+1. Every process of a run must agree on split (split=0, the default,
