@@ -97,12 +97,7 @@ StateCheck StateDecoder::Decode(const wire::JointStateView& v, JointState& out,
   meta.active_session_id = v.active_session_id;
   meta.plant_session_id = v.plant_session_id;
   meta.challenge = v.challenge;
-  meta.step_done_mono_ns = v.step_done_mono_ns;
-  meta.publish_mono_ns = v.publish_mono_ns;
-  meta.prev_sent_mono_ns = v.prev_sent_mono_ns;
-  meta.timed_command_seq = v.timed_command_seq;
-  meta.command_receive_mono_ns = v.command_receive_mono_ns;
-  meta.command_apply_mono_ns = v.command_apply_mono_ns;
+  static_cast<wire::StateLoopStamps&>(meta) = v;  // every loop timing stamp, as one struct
   plant_session_ = v.plant_session_id;
   last_seq_ = v.seq;
   return result;

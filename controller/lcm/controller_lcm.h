@@ -46,8 +46,9 @@ enum class StateCheck {
 };
 const char* ToString(StateCheck check);  // "accepted", "republished", "size", ...
 
-// The fields of a state message the loop needs besides the core's JointState.
-struct StateMeta {
+// The fields of a state message the loop needs besides the core's JointState; its
+// wire::StateLoopStamps base: the state's loop timing stamps (lvi/message_views.h).
+struct StateMeta : wire::StateLoopStamps {
   int64_t utime = 0;               // plant time, us
   int64_t publish_wall_utime = 0;  // us since the epoch (latency measurement only)
   int32_t mode = 0;
@@ -56,13 +57,6 @@ struct StateMeta {
   int64_t active_session_id = 0;
   int64_t plant_session_id = 0;
   int64_t challenge = 0;
-  // The state's loop timing stamps (joint_state_t, CLOCK_MONOTONIC ns of the plant's host).
-  int64_t step_done_mono_ns = 0;
-  int64_t publish_mono_ns = 0;
-  int64_t prev_sent_mono_ns = 0;
-  int64_t timed_command_seq = -1;
-  int64_t command_receive_mono_ns = 0;
-  int64_t command_apply_mono_ns = 0;
 };
 
 struct StateDecoderCounters {

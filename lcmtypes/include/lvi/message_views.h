@@ -11,8 +11,22 @@
 
 namespace lvi::wire {
 
-// joint_state_t (lcmtypes/joint_state_t.lcm documents each field).
-struct JointStateView {
+// The loop timing stamps a state carries (joint_state_t, "Loop timing stamps"): CLOCK_MONOTONIC
+// ns of the plant's host, 0 = not taken (timed_command_seq -1: no command applied yet). Their one
+// declaration: JointStateView holds them, and so does the controller's StateMeta
+// (controller/lcm/controller_lcm.h), which copies them from the view as one struct.
+struct StateLoopStamps {
+  int64_t step_done_mono_ns = 0;
+  int64_t publish_mono_ns = 0;
+  int64_t prev_sent_mono_ns = 0;
+  int64_t timed_command_seq = -1;
+  int64_t command_receive_mono_ns = 0;
+  int64_t command_apply_mono_ns = 0;
+};
+
+// joint_state_t (lcmtypes/joint_state_t.lcm documents each field); the loop timing stamps are
+// its StateLoopStamps base.
+struct JointStateView : StateLoopStamps {
   int64_t utime_us = 0;               // plant time
   int64_t seq = 0;
   int64_t publish_wall_utime_us = 0;  // since the Unix epoch; <= 0 unknown
@@ -30,13 +44,6 @@ struct JointStateView {
   int64_t challenge = 0;              // the controller challenge this state answers
   int64_t late_cycles = 0;            // real time: plant periods skipped, since start
   int64_t watchdog_trips = 0;         // RUNNING -> SAFE transitions, since start
-  // Loop timing stamps, CLOCK_MONOTONIC ns of the plant's host (0 = not taken).
-  int64_t step_done_mono_ns = 0;
-  int64_t publish_mono_ns = 0;
-  int64_t prev_sent_mono_ns = 0;
-  int64_t timed_command_seq = -1;
-  int64_t command_receive_mono_ns = 0;
-  int64_t command_apply_mono_ns = 0;
 };
 
 // joint_command_t.FLAG_HELLO (checked against the lcm-gen constant in wire_view.cc).
