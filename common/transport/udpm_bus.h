@@ -15,7 +15,8 @@
 // subscribed names are fixed at construction; a datagram of any other name is read, counted
 // in other_channel and dropped), so memory is constant under any traffic.
 //
-// Where it listens: the socket is bound to GROUP:PORT (not INADDR_ANY): a unicast datagram to
+// Where it listens: each receive socket (one; two for an all-channels bus under split=1, below)
+// is bound to GROUP:PORT (not INADDR_ANY): a unicast datagram to
 // any of the host's addresses on PORT is never delivered to it. It joins GROUP on exactly one
 // interface, with IP_MULTICAST_ALL off (Linux delivers a group's datagrams arriving on ANY
 // interface to every socket bound to the group otherwise):
