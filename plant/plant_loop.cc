@@ -143,13 +143,11 @@ LoopCounters RunLoop(PlantLcmAdapter& adapter, Pump&& pump, BulletPlant& plant,
       ++seq;
       Publish(adapter, plant, seq, flags, step_done_ns, c);  // first, before any bookkeeping
       next += period;
-      const double after = MonoNow();
-      if (after > next) {
-        // Overrun: skip the missed periods, never burst to catch up.
-        const auto missed = static_cast<int64_t>(std::floor((after - next) / period)) + 1;
-        c.late_cycles += missed;
-        next += static_cast<double>(missed) * period;
-      }
+      // Overrun by a whole period or more: skip the periods lost, never burst to catch up (late by
+      // less: the next step starts at once).
+      const int64_t missed = PeriodsLost(MonoNow(), next, period);
+      c.late_cycles += missed;
+      next += static_cast<double>(missed) * period;
     }
   }
   c.wall_seconds = MonoNow() - wall0;
@@ -196,6 +194,11 @@ LoopCounters RunPlantLoop(transport::UdpmBus& bus, BulletPlant& plant, const mod
   c.transport = bus.counters();
   c.has_transport = true;
   return c;
+}
+
+int64_t PeriodsLost(double after, double next, double period) {
+  if (!(after > next) || !(period > 0.0)) return 0;
+  return static_cast<int64_t>(std::floor((after - next) / period));
 }
 
 std::string CountersJson(const LoopCounters& c, LoopMode mode) {

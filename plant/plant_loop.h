@@ -58,7 +58,7 @@ struct LoopCounters {
   int64_t steps = 0;
   int64_t published = 0;             // every state publication, re-publications included
   int64_t republished = 0;           // lockstep timeouts
-  int64_t late_cycles = 0;           // real time: periods skipped because a deadline passed
+  int64_t late_cycles = 0;           // real time: whole periods skipped (PeriodsLost)
   int64_t missing_commands = 0;      // real time: steps without a new accepted command
   int64_t hold_steps = 0;            // steps in kWaiting or kSafe (SafeStop)
   int64_t standstill_steps = 0;      // hold steps that started at a monitored standstill
@@ -85,6 +85,15 @@ LoopCounters RunPlantLoop(lcm::LCM& lcm, BulletPlant& plant, const model::Model&
 LoopCounters RunPlantLoop(transport::UdpmBus& bus, BulletPlant& plant, const model::Model& model,
                           CommandFilter& filter, const LoopSettings& settings,
                           const std::atomic<bool>& stop);
+
+// Real time: the whole periods a step lost when its work ended at `after` and the next step was
+// due at `next` (s, one clock; period > 0). 0 when it ended before `next`, and also when it ended
+// less than a period after it: that step then starts at once, late by less than a period, as
+// cyclictest counts a wake-up late only past the period. Else floor((after - next) / period):
+// those periods are skipped, never caught up in a burst. (The rule was "any lateness skips a
+// whole period": at 4 kHz that turned every step that ended a few us late into a state a whole
+// period late, a deadline miss of the controller's.)
+int64_t PeriodsLost(double after, double next, double period);
 
 // One JSON object on one line (no trailing newline) with every counter.
 std::string CountersJson(const LoopCounters& c, LoopMode mode);

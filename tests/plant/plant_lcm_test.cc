@@ -4,6 +4,7 @@
 #include "plant/plant_lcm.h"
 
 #include <atomic>
+#include <cmath>
 #include <cstring>
 #include <vector>
 
@@ -312,3 +313,20 @@ TEST(LoopJsonTest, CountersAreOneJsonLine) {
 
 }  // namespace
 }  // namespace lvi::plant
+
+// The real-time plant's overrun rule (plant/plant_loop.h, PeriodsLost) against cyclictest's
+// definition of a late wake-up (later than the period): a step that ends less than a whole period
+// after the next one was due loses no period; one that ends k.x periods late loses k.
+TEST(PlantPeriodsLost, OnlyWholePeriodsLateAreLost) {
+  const double period = 250e-6, next = 10.0;
+  EXPECT_EQ(lvi::plant::PeriodsLost(next - 1e-6, next, period), 0);           // on time
+  EXPECT_EQ(lvi::plant::PeriodsLost(next, next, period), 0);                  // exactly due
+  EXPECT_EQ(lvi::plant::PeriodsLost(next + 0.04 * period, next, period), 0);  // 10 us late at 4 kHz
+  EXPECT_EQ(lvi::plant::PeriodsLost(next + 0.99 * period, next, period), 0);
+  EXPECT_EQ(lvi::plant::PeriodsLost(next + 1.5 * period, next, period), 1);
+  EXPECT_EQ(lvi::plant::PeriodsLost(next + 7.2 * period, next, period), 7);
+  // Bad input loses nothing and never throws: a zero or NaN period, a NaN time.
+  EXPECT_EQ(lvi::plant::PeriodsLost(next + 1.0, next, 0.0), 0);
+  EXPECT_EQ(lvi::plant::PeriodsLost(next + 1.0, next, std::nan("")), 0);
+  EXPECT_EQ(lvi::plant::PeriodsLost(std::nan(""), next, period), 0);
+}
