@@ -58,7 +58,7 @@ source "$here/netns.sh"
 # shellcheck source=tools/scenario_settings.sh
 source "$here/scenario_settings.sh"
 
-usage() { sed -n '2,47p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,49p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 die_usage() { echo "launch.sh: $*" >&2; exit 2; }
 say() { echo "launch.sh: $*"; }
 
