@@ -16,6 +16,10 @@ namespace {
 // (rho + mu)), large enough that W + rho I stays well inside Cholesky's pivot floor (1e-13).
 constexpr double kProximalRho = 1e-6;
 
+// An unbounded ray's proximal steps keep their length (to rounding); a step shorter than this
+// fraction of the one before means positive curvature (mu >= ~1e-3 rho), a bounded direction.
+constexpr double kRayNoShrink = 0.999;
+
 double NowUs() {
   return std::chrono::duration<double, std::micro>(
              std::chrono::steady_clock::now().time_since_epoch())
@@ -114,6 +118,7 @@ void ActiveSetSolver::Proximal(const QpProblem& qp) {
   if (!xk_.allFinite()) xk_.setZero();
   x0_max_ = xk_.cwiseAbs().maxCoeff();
   bool ray_before = false;
+  double len_before = 0.0;
   info_.phase = 4;
   const double eps = settings_.tolerance, rel = settings_.tolerance_rel;
   for (int k = 0; k < settings_.proximal_max_iterations; ++k) {
@@ -138,14 +143,18 @@ void ActiveSetSolver::Proximal(const QpProblem& qp) {
     info_.status = Status::kMaxIterations;
     CertifyResult(qp, eps, rel, settings_.inaccurate_tolerance);
     if (info_.certified) return;
-    // Two proximal steps in a row along a ray of unbounded descent (a direction of small
-    // curvature passes once; its next step is shorter by rho / (rho + mu)).
+    // Two proximal steps in a row along a ray of unbounded descent, the second not shorter
+    // than the first (along a flat direction every step is -b'v / rho long; along one of small
+    // curvature mu, which |W v| <= 1e-5 cannot tell from zero, each step is shorter by the
+    // factor rho / (rho + mu)).
     const bool ray = IsDescentRay(qp);
-    if (ray && ray_before) {
+    const double len = dx_.cwiseAbs().maxCoeff();
+    if (ray && ray_before && len >= kRayNoShrink * len_before) {
       info_.status = Status::kUnbounded;
       return;
     }
     ray_before = ray;
+    len_before = len;
     xk_ = prox_.x();
     if (settings_.time_cap_us > 0.0 &&
         static_cast<double>(clock::ThreadCpuNs()) - cpu0_ns > 1e3 * settings_.time_cap_us) {

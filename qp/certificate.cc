@@ -2,12 +2,29 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <limits>
 
 namespace lvi::qp {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+// Certify keeps A x and nu of QPs up to this size on the stack (one computation each).
+constexpr int kKept = 64;
+
+// True when all `size` values at p are finite: no exponent field all ones (NaN, +-inf). One
+// branch-free integer pass the compiler vectorises.
+bool AllFinite(const double* p, Eigen::Index size) {
+  constexpr std::uint64_t kExponent = 0x7ff0000000000000ULL;
+  std::uint64_t bad = 0;
+  for (Eigen::Index i = 0; i < size; ++i) {
+    std::uint64_t bits = 0;
+    std::memcpy(&bits, p + i, sizeof bits);
+    bad |= static_cast<std::uint64_t>((bits & kExponent) == kExponent);
+  }
+  return bad == 0;
+}
 
 // How far v lies outside [lo, hi] (absent limits never violated).
 double Outside(double v, double lo, double hi) {
@@ -47,8 +64,11 @@ Certificate Certify(const QpProblem& qp, const Eigen::VectorXd& x, const Eigen::
     pfloor = std::max(pfloor, sum_abs);
     primal = std::max(primal, std::abs(jx - qp.d[k]));
   }
-  // Rows: A x is needed for the primal test and the row activity below; computed twice
-  // (here and in the sign pass) rather than stored, to stay heap-free without a workspace.
+  // A x (rows) and nu (stationarity) are each computed once, kept in these buffers for the
+  // sign pass below (sizes up to kKept; a larger QP recomputes them there, the same
+  // expression in the same order, so the same bits).
+  double ax_kept[kKept], nu_kept[kKept];
+  const bool keep_ax = r <= kKept, keep_nu = n <= kKept;
   auto row_value = [&](int k, double* sum_abs) {
     double ax = 0.0;
     *sum_abs = 0.0;
@@ -62,43 +82,60 @@ Certificate Certify(const QpProblem& qp, const Eigen::VectorXd& x, const Eigen::
   for (int k = 0; k < r; ++k) {
     double sa = 0.0;
     const double ax = row_value(k, &sa);
+    if (keep_ax) ax_kept[k] = ax;
     pscale = std::max(pscale, std::abs(ax));
     pfloor = std::max(pfloor, sa);
     primal = std::max(primal, Outside(ax, qp.a_lower[k], qp.a_upper[k]));
   }
   const double er = 4.0 * (n + m + r + 1) * std::numeric_limits<double>::epsilon();
-  // Stationarity: nu = W x + b - J'y - A'lambda; its scale terms.
+  // Stationarity: nu = W x + b - J'y - A'lambda and its scale terms, in one pass (the
+  // tolerance must be known before the sign tests).
   double nu_viol = 0.0;
   double lmax = 0.0;
   for (int k = 0; k < r; ++k) lmax = std::max(lmax, std::abs(lambda[k]));
-  // First pass for the scale (the tolerance must be known before the sign tests).
-  for (int i = 0; i < n; ++i) {
-    double wx = 0.0, jty = 0.0, aty = 0.0, sum_abs = std::abs(qp.b[i]);
+  // nu accumulated term by term from b (its own sum, not wx + b - jty - aty: the same bits as
+  // the certificate has always computed).
+  auto stationarity = [&](int i, double* wx, double* jty, double* aty, double* sum_abs) {
+    double nu = qp.b[i];
+    *wx = *jty = *aty = 0.0;
+    *sum_abs = std::abs(qp.b[i]);
     for (int j = 0; j < n; ++j) {
       const double t = qp.W(i, j) * x[j];
-      wx += t;
-      sum_abs += std::abs(t);
+      *wx += t;
+      nu += t;
+      *sum_abs += std::abs(t);
     }
     for (int k = 0; k < m; ++k) {
       const double t = qp.J(k, i) * y[k];
-      jty += t;
-      sum_abs += std::abs(t);
+      *jty += t;
+      nu -= t;
+      *sum_abs += std::abs(t);
     }
     for (int k = 0; k < r; ++k) {
       const double t = qp.A(k, i) * lambda[k];
-      aty += t;
-      sum_abs += std::abs(t);
+      *aty += t;
+      nu -= t;
+      *sum_abs += std::abs(t);
     }
+    return nu;
+  };
+  for (int i = 0; i < n; ++i) {
+    double wx = 0.0, jty = 0.0, aty = 0.0, sum_abs = 0.0;
+    const double nu = stationarity(i, &wx, &jty, &aty, &sum_abs);
+    if (keep_nu) nu_kept[i] = nu;
     dscale = std::max({dscale, std::abs(wx), std::abs(qp.b[i]), std::abs(jty), std::abs(aty)});
     dfloor = std::max(dfloor, sum_abs);
   }
   const double ptol = eps_abs + eps_rel * pscale + er * pfloor;
   const double dtol = eps_abs + eps_rel * std::max(dscale, lmax) + er * dfloor;
   for (int i = 0; i < n; ++i) {
-    double nu = qp.b[i];
-    for (int j = 0; j < n; ++j) nu += qp.W(i, j) * x[j];
-    for (int k = 0; k < m; ++k) nu -= qp.J(k, i) * y[k];
-    for (int k = 0; k < r; ++k) nu -= qp.A(k, i) * lambda[k];
+    double nu = 0.0;
+    if (keep_nu) {
+      nu = nu_kept[i];
+    } else {
+      double wx = 0.0, jty = 0.0, aty = 0.0, sum_abs = 0.0;
+      nu = stationarity(i, &wx, &jty, &aty, &sum_abs);
+    }
     const double lo = qp.xi_lower[i], hi = qp.xi_upper[i];
     const bool at_lo = LowerPresent(lo) && x[i] - lo <= ptol;
     const bool at_hi = UpperPresent(hi) && hi - x[i] <= ptol;
@@ -107,7 +144,7 @@ Certificate Certify(const QpProblem& qp, const Eigen::VectorXd& x, const Eigen::
   }
   for (int k = 0; k < r; ++k) {
     double sa = 0.0;
-    const double ax = row_value(k, &sa);
+    const double ax = keep_ax ? ax_kept[k] : row_value(k, &sa);
     const double lo = qp.a_lower[k], hi = qp.a_upper[k];
     const bool at_lo = LowerPresent(lo) && ax - lo <= ptol;
     const bool at_hi = UpperPresent(hi) && hi - ax <= ptol;
@@ -149,22 +186,17 @@ const QpProblem* InputGate::Admit(const QpProblem& qp) {
     change |= (!lp && lo != -kInf) || (!up && hi != kInf);
     return true;
   };
+  // Finite data: one branch-free pass over each array.
+  if (!(AllFinite(qp.W.data(), qp.W.size()) && AllFinite(qp.b.data(), n) &&
+        AllFinite(qp.J.data(), qp.J.size()) && AllFinite(qp.d.data(), m) &&
+        AllFinite(qp.A.data(), qp.A.size())))
+    return nullptr;
   for (int i = 0; i < n; ++i) {
-    if (!std::isfinite(qp.b[i]) || !limits_ok(qp.xi_lower[i], qp.xi_upper[i])) return nullptr;
-    for (int j = 0; j < n; ++j)
-      if (!std::isfinite(qp.W(i, j))) return nullptr;
+    if (!limits_ok(qp.xi_lower[i], qp.xi_upper[i])) return nullptr;
     if (!(qp.W(i, i) >= 0.0)) return nullptr;
   }
-  for (int k = 0; k < m; ++k) {
-    if (!std::isfinite(qp.d[k])) return nullptr;
-    for (int j = 0; j < n; ++j)
-      if (!std::isfinite(qp.J(k, j))) return nullptr;
-  }
-  for (int k = 0; k < r; ++k) {
+  for (int k = 0; k < r; ++k)
     if (!limits_ok(qp.a_lower[k], qp.a_upper[k])) return nullptr;
-    for (int j = 0; j < n; ++j)
-      if (!std::isfinite(qp.A(k, j))) return nullptr;
-  }
   if (!change) return &qp;
   copy_.W = qp.W;  // same sizes: no allocation
   copy_.b = qp.b;

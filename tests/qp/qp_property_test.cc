@@ -180,5 +180,57 @@ TEST(QpPropertyTest, BadLimitsAreInvalidInputNeverNaN) {
   }
 }
 
+// Bad input in every array and every position: NaN, +inf and -inf in W, b, J, d and A are each
+// kInvalidInput (the gate's finiteness check covers every entry, not only the diagonal).
+TEST(QpPropertyTest, EveryNonFiniteEntryIsInvalidInput) {
+  std::mt19937 rng(41);
+  const GeneratedQp g = testing::GenerateRowClassQp(testing::RowClass::kOneSidedRows, rng);
+  ActiveSetSolver dut(g.qp.n(), g.qp.m(), g.qp.r());
+  ASSERT_NE(dut.Solve(g.qp).status, Status::kInvalidInput);  // the clean QP is admitted
+  const double kBad[] = {std::nan(""), INFINITY, -INFINITY};
+  int tried = 0;
+  for (int array = 0; array < 5; ++array) {
+    QpProblem bad = g.qp;
+    double* data[] = {bad.W.data(), bad.b.data(), bad.J.data(), bad.d.data(), bad.A.data()};
+    const Eigen::Index size[] = {bad.W.size(), bad.b.size(), bad.J.size(), bad.d.size(),
+                                 bad.A.size()};
+    for (Eigen::Index e = 0; e < size[array]; ++e) {
+      for (double v : kBad) {
+        const double keep = data[array][e];
+        data[array][e] = v;
+        EXPECT_EQ(dut.Solve(bad).status, Status::kInvalidInput) << "array " << array << " entry " << e;
+        EXPECT_TRUE(dut.x().allFinite() && dut.y().allFinite() && dut.lambda().allFinite());
+        data[array][e] = keep;
+        ++tried;
+      }
+    }
+  }
+  EXPECT_GT(tried, 30);
+}
+
+// A bounded QP whose curvature on null(J) is small (5e-6, which the ray test's |W v| <= 1e-5
+// cannot tell from zero): W = diag(1, 5e-6, 0), J = [0 0 1], b = (0, -1, 0), d = 1, no box.
+// The minimiser is x = (0, 1 / 5e-6, 1) = (0, 2e5, 1) by hand (W x + b = J'y, y = 0). The
+// proximal loop's steps along e2 shrink by rho / (rho + mu) = 1/6: bounded, not `unbounded`.
+TEST(QpPropertyTest, SmallCurvatureOnNullSpaceIsNotUnbounded) {
+  QpProblem qp(3, 1);
+  qp.W.diagonal() << 1.0, 5e-6, 0.0;
+  qp.b << 0.0, -1.0, 0.0;
+  qp.J << 0.0, 0.0, 1.0;
+  qp.d << 1.0;
+  qp.xi_lower.setConstant(-1e20);
+  qp.xi_upper.setConstant(1e20);
+  ActiveSetSolver dut(3, 1);
+  const Info& info = dut.Solve(qp);
+  EXPECT_EQ(info.status, Status::kSolved) << ToString(info.status);
+  EXPECT_NEAR(dut.x()[0], 0.0, 1e-6);
+  EXPECT_NEAR(dut.x()[1], 2e5, 2e5 * 1e-6);
+  EXPECT_NEAR(dut.x()[2], 1.0, 1e-9);
+  // The same QP with the curvature removed (W = diag(1, 0, 0)) is unbounded along e2.
+  qp.W(1, 1) = 0.0;
+  dut.Reset();
+  EXPECT_EQ(dut.Solve(qp).status, Status::kUnbounded);
+}
+
 }  // namespace
 }  // namespace lvi::qp
