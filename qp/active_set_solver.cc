@@ -77,11 +77,12 @@ const Info& ActiveSetSolver::SolveImpl(const QpProblem& qp, const QpData* dqp) {
     SetInvalid();
   } else {
     const double eps = settings_.tolerance, rel = settings_.tolerance_rel;
+    const bool cold = lvi_.fresh() || !settings_.warm_start;  // step 1 is then step 2 already
     Take(lvi_, dqp != nullptr ? lvi_.SolveAdmitted(*q, *dqp) : lvi_.SolveAdmitted(*q), true);
     if (info_.status != Status::kInfeasible && info_.status != Status::kInvalidInput) {
       // (the rows' fast path certified its answer already, with these tolerances: reused)
       CertifyResult(*q, eps, rel, settings_.inaccurate_tolerance, lvi_.certificate());
-      if (!info_.certified && !info_.time_capped && settings_.warm_start) {
+      if (!info_.certified && !info_.time_capped && !cold) {
         lvi_.Reset();  // step 2: cold
         Take(lvi_, dqp != nullptr ? lvi_.SolveAdmitted(*q, *dqp) : lvi_.SolveAdmitted(*q), true);
         if (info_.status != Status::kInfeasible) CertifyResult(*q, eps, rel, settings_.inaccurate_tolerance);

@@ -6,7 +6,9 @@
 //      least squares (feasibility) and a primal active set, Cholesky + pivoted-QR KKT solves;
 //      with rows, first the last tick's active rows as equalities (fast path), else the lifted
 //      QP. Its answer goes through the certificate (certificate.h).
-//   2. Not certified (and not infeasible): the same solve cold (no warm start), certified.
+//   2. Not certified (and not infeasible): the same solve cold (no warm start), certified;
+//      skipped when step 1 was cold already (the first solve, after Reset, or warm_start off:
+//      it would repeat step 1 bit for bit).
 //   3. Still not: a proximal outer loop (semidefinite W, docs/SOLVER.md "Semidefinite W"):
 //      x_{k+1} = argmin 1/2 x'Wx + b'x + rho/2 |x - x_k|^2 over the same constraints, each a
 //      strictly convex QP solved by an inner LviSolver, until (x, y, lambda) pass the

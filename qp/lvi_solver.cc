@@ -231,6 +231,7 @@ const Eigen::VectorXd& LviSolver::xdot() const { return xdot_; }
 const Info& LviSolver::info() const { return info_; }
 
 void LviSolver::Reset() {
+  fresh_ = true;
   have_warm_ = false;
   prev_infeasible_ = false;
   std::fill(w_.prev_state.begin(), w_.prev_state.end(), 0);
@@ -271,6 +272,7 @@ bool LviSolver::Validate(const QpProblem& qp, const QpData* dqp) const {
 }
 
 const Info& LviSolver::SolveImpl(const QpProblem& qp, const QpData* dqp, bool admitted) {
+  fresh_ = false;
   if (r_ > 0) return SolveRows(qp, dqp, admitted);
   using SteadyClock = std::chrono::steady_clock;
   const auto t0 = admitted ? SteadyClock::time_point() : SteadyClock::now();

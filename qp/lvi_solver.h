@@ -110,6 +110,9 @@ class LviSolver {
   // without computing the same certificate twice.
   const Certificate* certificate() const { return certificate_ok_ ? &certificate_ : nullptr; }
   void Reset();  // forget the warm start
+  // True from construction or Reset() until the next Solve: that solve starts from nothing
+  // (no warm start), so it gives the same answer as Reset() then Solve.
+  bool fresh() const { return fresh_; }
   const Settings& settings() const { return settings_; }
   int n() const { return n_; }
   int m() const { return m_; }
@@ -222,6 +225,7 @@ class LviSolver {
   Workspace w_;
   double ptol_ = 0.0, dtol_ = 0.0;  // the last Residual()'s primal / stationarity tolerances
   bool have_warm_ = false;          // a previous solve exists (warm start)
+  bool fresh_ = true;               // no solve since construction / Reset (fresh())
   bool prev_infeasible_ = false;    // the previous solve was out of reach
   bool inverted_ = false;           // this QP has an inverted box (xi-_i > xi+_i)
   double cpu_start_ns_ = -1.0;      // thread CPU time at the cap's start (TimeUp) in this solve, ns
