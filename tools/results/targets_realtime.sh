@@ -84,8 +84,8 @@ def summ(d):
 def viol(j):
     lv = j["limit_violations"]
     return "/".join(str(lv[k]) for k in ("position", "velocity", "acceleration", "torque"))
-print("| scheme | puma_waypoints completed | max |e_p| (m) | violations p/v/a/τ | panda_circle completed "
-      "| max |e_p| (m) | max angle (rad) | violations p/v/a/τ |")
+print("| scheme | puma_waypoints completed | max \\|e_p\\| (m) | violations p/v/a/τ | panda_circle completed "
+      "| max \\|e_p\\| (m) | max angle (rad) | violations p/v/a/τ |")
 print("|---|---|---|---|---|---|---|---|")
 for s in schemes:
     w, c = summ(f"{out}/waypoints-{s}"), summ(f"{out}/circle-{s}")
@@ -205,7 +205,7 @@ for k, seq in enumerate(want):
     else:
         times.append("not reached")
 completed = log["completed"] and not log["diverged"] and ctl.get("exit") == "completed"
-print("| scheme | completed | max |e_p| (m) | violations p/v/a/τ | misses / ticks | reached / sent | "
+print("| scheme | completed | max \\|e_p\\| (m) | violations p/v/a/τ | misses / ticks | reached / sent | "
       "reach time ≤ bound (s), targets 1-7, then the mid-move one |")
 print("|---|---|---|---|---|---|---|")
 print(f"| {scheme} | {'yes' if completed else 'no'} | {log['ee_error_max_m']:.3g} | {viol} | "
