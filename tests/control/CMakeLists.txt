@@ -20,7 +20,7 @@ foreach(scheme mvn)
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/lockstep_netns_test.sh $<TARGET_FILE:lvi_plant>
             $<TARGET_FILE:lvi_controller> ${LVI_SOURCE_DIR}/scenarios/paper.toml ${scheme})
   set_tests_properties(control_lockstep_netns_${scheme} PROPERTIES
-    LABELS netns SKIP_RETURN_CODE 77 TIMEOUT 120)
+    LABELS netns SKIP_RETURN_CODE 77 TIMEOUT 120 RESOURCE_LOCK lvi_realtime)
 endforeach()
 
 # The solver method per scenario; closed loop with the Bullet plant through lvi_sim's core.

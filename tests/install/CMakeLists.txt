@@ -28,4 +28,4 @@ add_test(NAME install_launch_netns_test
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${CMAKE_BINARY_DIR} ${LVI_SOURCE_DIR}
                  ${CMAKE_COMMAND} ${CMAKE_GENERATOR} launch)
 set_tests_properties(install_launch_netns_test PROPERTIES
-  TIMEOUT 120 LABELS "install;netns" SKIP_RETURN_CODE 77)
+  TIMEOUT 120 LABELS "install;netns" SKIP_RETURN_CODE 77 RESOURCE_LOCK lvi_realtime)

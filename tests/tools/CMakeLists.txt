@@ -49,7 +49,7 @@ target_link_libraries(lvi_replay_check PRIVATE lvi_control lvi_wire_view lvi_lcm
 add_test(NAME replay_netns_test
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/replay_netns_test.sh ${LVI_SOURCE_DIR} ${CMAKE_BINARY_DIR}
                  $<TARGET_FILE:lvi_replay_check>)
-set_tests_properties(replay_netns_test PROPERTIES LABELS netns TIMEOUT 180)
+set_tests_properties(replay_netns_test PROPERTIES LABELS netns TIMEOUT 180 RESOURCE_LOCK lvi_realtime)
 
 # docs/YOUR_ARM.md's fenced sh blocks run as written (lvi_model, lvi_sim, launch.sh --netns).
 add_test(NAME your_arm_doc_netns_test
