@@ -95,15 +95,20 @@ def main():
         path, moving = chain(a.urdf, a.frame)
         R0 = rotation(path, moving, q0)
         for name in a.csv:
-            worst, rows = 0.0, 0
+            worst, rows, no_state = 0.0, 0, 0
             with open(name, newline="") as f:
                 for row in csv.DictReader(f):
                     # a prismatic joint's column is q{i}_m (the CSV names each joint's unit)
-                    q = [float(row[f"q{i}_rad"] if f"q{i}_rad" in row else row[f"q{i}_m"])
-                         for i in range(len(moving))]
+                    cells = [row[f"q{i}_rad"] if f"q{i}_rad" in row else row[f"q{i}_m"]
+                             for i in range(len(moving))]
+                    if all(c == "" for c in cells):
+                        no_state += 1  # the logger saw this tick's status but not its state
+                        continue
+                    q = [float(c) for c in cells]
                     worst = max(worst, angle(R0, rotation(path, moving, q)))
                     rows += 1
-            print(json.dumps({"csv": name, "ticks": rows, "max_orientation_error_rad": worst}))
+            print(json.dumps({"csv": name, "ticks": rows, "ticks_without_state": no_state,
+                              "max_orientation_error_rad": worst}))
     except (OSError, KeyError, ValueError, tomllib.TOMLDecodeError) as e:
         print(f"pose_error.py: {e}", file=sys.stderr)
         return 2
