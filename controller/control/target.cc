@@ -60,30 +60,45 @@ void ExpCoordinateRates(const Eigen::Vector3d& phi, const Eigen::Vector3d& phid,
   wd = jl(phidd) + (ar * dot) * pxd + (br * dot) * phi.cross(pxd) + b * phid.cross(pxd);
 }
 
-double BlendStopMax(const Eigen::Vector3d& b, const Eigen::Vector3d& c, int k, double s0) {
-  const double bb = b.squaredNorm(), bc = b.dot(c), cc = c.squaredNorm();
-  const auto f = [&](double s) {
-    const double g = std::max(bb + s * (2.0 * bc + s * cc), 0.0);
-    const double damp = k == 1 ? 1.0 - s : (1.0 - s) * (1.0 - s);
-    return damp * std::sqrt(g);
-  };
-  double m = f(s0);  // f(1) = 0
+StopMaxCurve::StopMaxCurve(const Eigen::Vector3d& b, const Eigen::Vector3d& c, int k)
+    : bb_(b.squaredNorm()), bc_(b.dot(c)), cc_(c.squaredNorm()), k_(k) {
   // d/ds log f = 0: -(1 + k) cc s^2 + (cc - (1 + 2k) bc) s + (bc - k bb) = 0.
-  const double qa = -(1.0 + k) * cc, qb = cc - (1.0 + 2.0 * k) * bc, qc = bc - k * bb;
-  const auto consider = [&](double s) {
-    if (s > s0 && s < 1.0) m = std::max(m, f(s));
+  const double qa = -(1.0 + k) * cc_, qb = cc_ - (1.0 + 2.0 * k) * bc_, qc = bc_ - k * bb_;
+  const auto add = [&](double s) {
+    if (s < 1.0) {  // s > s0 is asked in Max; NaN fails both
+      root_[roots_] = s;
+      value_[roots_] = F(s);
+      ++roots_;
+    }
   };
   if (qa != 0.0) {
     const double disc = qb * qb - 4.0 * qa * qc;
     if (disc >= 0.0) {
       const double r = std::sqrt(disc);
-      consider((-qb + r) / (2.0 * qa));
-      consider((-qb - r) / (2.0 * qa));
+      add((-qb + r) / (2.0 * qa));
+      add((-qb - r) / (2.0 * qa));
     }
   } else if (qb != 0.0) {
-    consider(-qc / qb);
+    add(-qc / qb);
+  }
+}
+
+double StopMaxCurve::F(double s) const {
+  const double g = std::max(bb_ + s * (2.0 * bc_ + s * cc_), 0.0);
+  const double damp = k_ == 1 ? 1.0 - s : (1.0 - s) * (1.0 - s);
+  return damp * std::sqrt(g);
+}
+
+double StopMaxCurve::Max(double s0) const {
+  double m = F(s0);  // F(1) = 0
+  for (int i = 0; i < roots_; ++i) {
+    if (root_[i] > s0) m = std::max(m, value_[i]);
   }
   return m;
+}
+
+double BlendStopMax(const Eigen::Vector3d& b, const Eigen::Vector3d& c, int k, double s0) {
+  return StopMaxCurve(b, c, k).Max(s0);
 }
 
 namespace {
@@ -126,9 +141,15 @@ Blend Blend::Make(const Eigen::Vector3d& offset, const Eigen::Vector3d& vc,
   b.delay = T;
   b.end = T + b.line.end_time();
   const int steps = b.have_stop ? kDelaySteps : 0;
+  // The stop's |a| and |v| after s0, for every s0 below: one curve each (BlendStopMax's roots
+  // found once). A line with less than (V, A) is no faster than b.line at (V, A): once delay +
+  // that line's time reaches the best end, no later start can beat it.
+  const StopMaxCurve stop_a(ac, (-3.0 / T) * w, 1), stop_v(vc, w, 2);
+  const double full_time = b.line.end_time();
   for (int k = 0; k < steps; ++k) {  // an earlier line start within what the stop leaves
     const double s0 = static_cast<double>(k) / kDelaySteps, delay = s0 * T;
-    const double a_s = BlendStopMax(ac, (-3.0 / T) * w, 1, s0), v_s = BlendStopMax(vc, w, 2, s0);
+    if (delay + full_time >= b.end) break;
+    const double a_s = stop_a.Max(s0), v_s = stop_v.Max(s0);
     if (!(a_s < A && v_s < V)) continue;
     RampProfile l = RampProfile::Fastest(L, V, A - a_s);
     double sg = 1.0, sd = 0.0, sdd = 0.0;  // the line's speed at the overlap's end: rate sigma

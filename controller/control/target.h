@@ -126,6 +126,21 @@ struct Blend {
 // acceleration: k = 1, b = a_c, c = -3 w / T_b. Exact up to rounding; allocation-free.
 double BlendStopMax(const Eigen::Vector3d& b, const Eigen::Vector3d& c, int k, double s0);
 
+// The same maximum for one (b, c, k) and many s0: the stationary points and their values are
+// found once, so Max(s0) costs one evaluation. Max(s0) == BlendStopMax(b, c, k, s0), bit for bit.
+class StopMaxCurve {
+ public:
+  StopMaxCurve(const Eigen::Vector3d& b, const Eigen::Vector3d& c, int k);
+  double Max(double s0) const;
+
+ private:
+  double F(double s) const;  // (1 - s)^k |b + s c|
+  double bb_, bc_, cc_;
+  int k_;
+  int roots_ = 0;
+  double root_[2] = {0.0, 0.0}, value_[2] = {0.0, 0.0};
+};
+
 class TargetPlanner {
  public:
   TargetPlanner() = default;
