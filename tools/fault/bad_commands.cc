@@ -82,6 +82,14 @@ class GoodController {
       }
     }
   }
+  // Waits, without answering, until a state says the plant applied command `seq` (or `timeout`
+  // s pass): a good answer to a state already queued would otherwise replace that command before
+  // the plant's next step, and the plant would never apply it.
+  void AwaitApplied(int64_t seq, double timeout) {
+    const double end = NowS() + timeout;
+    while (!Stopped() && NowS() < end && states_.last().last_command_seq < seq) lcm_.handleTimeout(1);
+    seen_ = states_.count();
+  }
   lvi::joint_command_t& last_command() { return cmd_; }
   int64_t NextSeq() { return seq_++; }
   int64_t seq() const { return seq_; }
@@ -177,7 +185,10 @@ int RunBadCommands(const CommonOptions& c, const BadCommandOptions& o) {
       b.publish_wall_utime = WallUs();
       if (MakeBadMessage(k, ctl, o.session, n, b)) {
         PublishMsg(lcm, c.cmd_ch, b);
-        if (k == "huge") ctl.last_command().seq = b.seq;  // accepted (finite): the last applied
+        if (k == "huge") {  // accepted (finite), clamped: each one must be applied at least once
+          ctl.last_command().seq = b.seq;
+          ctl.AwaitApplied(b.seq, 0.015);  // within the plant's 20 ms watchdog
+        }
       } else {
         PublishBytes(lcm, c.cmd_ch, MakeBadBytes(k, b, ctl.seq(), rng));
       }
