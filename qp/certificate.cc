@@ -1,5 +1,7 @@
 #include "qp/certificate.h"
 
+#include "qp/all_finite.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -12,19 +14,6 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 // Certify keeps A x and nu of QPs up to this size on the stack (one computation each).
 constexpr int kKept = 64;
-
-// True when all `size` values at p are finite: no exponent field all ones (NaN, +-inf). One
-// branch-free integer pass the compiler vectorises.
-bool AllFinite(const double* p, Eigen::Index size) {
-  constexpr std::uint64_t kExponent = 0x7ff0000000000000ULL;
-  std::uint64_t bad = 0;
-  for (Eigen::Index i = 0; i < size; ++i) {
-    std::uint64_t bits = 0;
-    std::memcpy(&bits, p + i, sizeof bits);
-    bad |= static_cast<std::uint64_t>((bits & kExponent) == kExponent);
-  }
-  return bad == 0;
-}
 
 // How far v lies outside [lo, hi] (absent limits never violated).
 double Outside(double v, double lo, double hi) {

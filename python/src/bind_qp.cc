@@ -26,6 +26,7 @@
 #include "bind_qp.h"
 #include "controller/control/scenario.h"
 #include "convert.h"
+#include "qp/all_finite.h"
 #include "qp/qp_problem.h"
 #include "qp/qp_solver.h"
 #include "qp/status.h"
@@ -35,7 +36,6 @@ namespace lvi::python {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr uint64_t kExponentBits = 0x7FF0000000000000ull;  // an IEEE double's: all set = inf or NaN
 
 qp::Method ParseMethod(const char* name) {
   qp::Method m{};
@@ -130,19 +130,8 @@ OutArray Lazy(nb::object& slot, const double* values, long n) {
 // QpResult's Python type (bound in BindQp; a module-lifetime object).
 PyTypeObject* g_result_type = nullptr;
 
-// True when no value of v[0..n) is NaN or +-inf (exponent bits not all set: a branch-free pass
-// the compiler vectorizes).
-bool AllFinite(const double* v, long n) {
-  uint64_t bad = 0;
-  for (long i = 0; i < n; ++i) {
-    uint64_t bits;
-    std::memcpy(&bits, &v[i], sizeof bits);
-    bad |= static_cast<uint64_t>((bits & kExponentBits) == kExponentBits);
-  }
-  return bad == 0;
-}
-bool AllFinite(const Eigen::MatrixXd& a) { return AllFinite(a.data(), static_cast<long>(a.size())); }
-bool AllFinite(const Eigen::VectorXd& v) { return AllFinite(v.data(), static_cast<long>(v.size())); }
+bool AllFinite(const Eigen::MatrixXd& a) { return lvi::qp::AllFinite(a.data(), static_cast<long>(a.size())); }
+bool AllFinite(const Eigen::VectorXd& v) { return lvi::qp::AllFinite(v.data(), static_cast<long>(v.size())); }
 
 // Copies a checked-shape array into Eigen's column-major storage (any strides; a C-ordered or
 // contiguous one in one transposing or straight pass).
