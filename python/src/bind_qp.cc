@@ -423,6 +423,7 @@ class CallArrays {
         return false;
       }
     }
+    for (InArray* a : slots) PrefetchValues(*a);  // the copies and checks read them next
     return true;
   }
 
@@ -478,6 +479,7 @@ PyObject* SolveEntry(PyObject* self, PyObject* const* args, Py_ssize_t nargsf, P
   }
   PyObject* obj[kNumParams] = {};
   if (!ParseArgs("solve", kMethod, args, static_cast<size_t>(nargsf), kwnames, obj)) return nullptr;
+  PrefetchArrays(obj, kMethod);
   QpArrays in;
   CallArrays arrays;
   if (!arrays.Load("solve", obj, in)) return nullptr;
@@ -497,6 +499,7 @@ const char* MethodArg(PyObject* o) {
 PyObject* SolveQpEntry(PyObject*, PyObject* const* args, Py_ssize_t nargsf, PyObject* kwnames) {
   PyObject* obj[kNumParams] = {};
   if (!ParseArgs("solve_qp", kNumParams, args, static_cast<size_t>(nargsf), kwnames, obj)) return nullptr;
+  PrefetchArrays(obj, kMethod);
   const char* method = MethodArg(obj[kMethod]);
   if (method == nullptr) return nullptr;
   QpArrays in;

@@ -46,6 +46,14 @@ bool ImportArray(PyObject* obj, bool convert, InArray& out, PyObject** copy);
 // the call).
 bool ImportArray(PyObject* obj, bool convert, InArray& out, nb::detail::cleanup_list* cleanup);
 
+// Starts loading (prefetch hints, no reads that could fault) the headers, shape blocks and first
+// data lines of the `count` objects at objs (nullptr entries and non-arrays skipped), so that the
+// cache misses of a call's arrays, when they come from outside the cache, overlap instead of
+// following one another. Changes nothing; any object is accepted.
+void PrefetchArrays(PyObject* const* objs, int count);
+// The same for all of an imported array's values (its extent from its shape and strides).
+void PrefetchValues(const InArray& a);
+
 // Loads NumPy's C API; from the module's init (throws nb::python_error if NumPy is missing).
 void InitNumpy();
 

@@ -1,6 +1,7 @@
 // lvictl._lvictl: the extension module of the Python package lvictl (docs/PYTHON.md).
 // The pieces are bound in bind_*.cc; this file maps the project's exceptions to Python's and
 // holds the NumPy conversions (convert.h).
+#include <cstdint>
 #include <cstring>
 #include <filesystem>
 #include <string>
@@ -107,6 +108,39 @@ bool ImportArray(PyObject* obj, bool convert, InArray& out, nb::detail::cleanup_
   const bool ok = ImportArray(obj, convert, out, &copy);
   if (copy != nullptr) cleanup->append(copy);  // the call's reference: released after it
   return ok;
+}
+
+void PrefetchArrays(PyObject* const* objs, int count) {
+  // Two passes: every header first (independent loads), then what each header points to.
+  for (int i = 0; i < count; ++i) {
+    if (objs[i] == nullptr) continue;
+    const char* h = reinterpret_cast<const char*>(objs[i]);
+    __builtin_prefetch(h);
+    __builtin_prefetch(h + 64);  // data .. flags span at most two lines
+  }
+  for (int i = 0; i < count; ++i) {
+    if (objs[i] == nullptr || !PyArray_Check(objs[i])) continue;
+    auto* a = reinterpret_cast<PyArrayObject*>(objs[i]);
+    __builtin_prefetch(PyArray_DIMS(a));  // the shape and strides: one block
+    __builtin_prefetch(PyArray_DATA(a));
+  }
+}
+
+void PrefetchValues(const InArray& a) {
+  if (a.data() == nullptr) return;
+  // The span of the values, from the lowest to the highest address any stride reaches.
+  int64_t lo = 0, hi = 0;
+  for (size_t i = 0; i < a.ndim(); ++i) {
+    if (a.shape(i) == 0) return;
+    const int64_t reach = static_cast<int64_t>(a.shape(i) - 1) * a.stride(i);
+    (reach < 0 ? lo : hi) += reach;
+  }
+  constexpr int64_t kLine = 64 / static_cast<int64_t>(sizeof(double)), kMaxLines = 16;
+  if (hi - lo > kLine * kMaxLines) return;  // large arrays: the hardware prefetcher streams them
+  // Addresses as integers: a hint may reach past the array's end (a prefetch never faults).
+  const uintptr_t base = reinterpret_cast<uintptr_t>(a.data());
+  for (int64_t k = lo; k <= hi + kLine - 1; k += kLine)
+    __builtin_prefetch(reinterpret_cast<const void*>(base + static_cast<uintptr_t>(k * 8)));
 }
 
 void InitNumpy() {
