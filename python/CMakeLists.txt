@@ -113,6 +113,12 @@ foreach(rel IN LISTS _view_sources)
     DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/lvictl/${rel}" VERBATIM)
   list(APPEND _py_copies "${LVI_PY_PKG}/${rel}")
 endforeach()
+# The test suites' shared pytest plugin (a skip fails): next to the package, not installed.
+add_custom_command(OUTPUT "${LVI_PY_DIR}/lvi_pytest_skip.py"
+  COMMAND ${CMAKE_COMMAND} -E copy_if_different "${CMAKE_CURRENT_SOURCE_DIR}/testing/lvi_pytest_skip.py"
+          "${LVI_PY_DIR}/lvi_pytest_skip.py"
+  DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/testing/lvi_pytest_skip.py" VERBATIM)
+list(APPEND _py_copies "${LVI_PY_DIR}/lvi_pytest_skip.py")
 add_custom_target(lvictl_py ALL DEPENDS ${_py_copies} lvi_lcmtypes_python)
 add_dependencies(_lvictl lvictl_py)
 

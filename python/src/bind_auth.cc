@@ -1,7 +1,14 @@
 // lvictl.sign / lvictl.verify: the message authentication of lcmtypes/include/lvi/wire_auth.h.
+// The Authenticator of a key (its copy in libsodium's guarded, locked memory: a few system calls
+// to make) is made once and kept for the next calls with the same key.
+#include <array>
 #include <cstring>
 #include <filesystem>
+#include <memory>
 #include <string>
+#include <vector>
+
+#include <sodium.h>
 
 #include <nanobind/stl/string.h>
 
@@ -34,11 +41,42 @@ wire::Key ToKey(nb::handle key) {
   }
 }
 
+// The Authenticators of the last kMaxKeys keys used, found by a digest of the key (BLAKE2b:
+// the key itself is kept only in the Authenticator's guarded memory). Touched with the GIL held.
+class AuthCache {
+ public:
+  const wire::Authenticator& Get(const wire::Key& key) {
+    Digest digest{};
+    crypto_generichash(digest.data(), digest.size(), key.data(), key.size(), nullptr, 0);
+    for (const Entry& e : entries_)
+      if (sodium_memcmp(e.digest.data(), digest.data(), digest.size()) == 0) return *e.auth;
+    auto auth = std::make_unique<wire::Authenticator>(key);
+    if (entries_.size() >= kMaxKeys) entries_.erase(entries_.begin());
+    entries_.push_back({digest, std::move(auth)});
+    return *entries_.back().auth;
+  }
+
+ private:
+  static constexpr size_t kMaxKeys = 8;
+  using Digest = std::array<unsigned char, crypto_generichash_BYTES>;
+  struct Entry {
+    Digest digest;
+    std::unique_ptr<wire::Authenticator> auth;
+  };
+  std::vector<Entry> entries_;
+};
+
+// The Authenticator of a key argument (ToKey's: bytes or a key file, read on every call).
+const wire::Authenticator& AuthFor(nb::handle key) {
+  static AuthCache* cache = new AuthCache();  // never destroyed (no teardown order issue at exit)
+  return cache->Get(ToKey(key));
+}
+
 }  // namespace
 
 void BindAuth(nb::module_& m) {
   m.def("sign", [](const std::string& channel, nb::bytes message, nb::handle key) {
-          const wire::Authenticator auth(ToKey(key));
+          const wire::Authenticator& auth = AuthFor(key);
           std::string buf(message.c_str(), message.size());
           if (!auth.Sign(channel, reinterpret_cast<uint8_t*>(buf.data()), static_cast<int>(buf.size())))
             throw std::invalid_argument("message: expected at least " + std::to_string(8 + wire::kMacBytes) +
@@ -52,7 +90,7 @@ void BindAuth(nb::module_& m) {
         "payload[:-32], written into its last 32 bytes. key: 32 bytes or a key file path (mode "
         "0600/0400, as lvi_keygen makes).");
   m.def("auth_check", [](const std::string& channel, nb::bytes message, nb::handle key) {
-          const wire::Authenticator auth(ToKey(key));
+          const wire::Authenticator& auth = AuthFor(key);
           return std::string(wire::ToString(
               auth.Verify(channel, message.c_str(), static_cast<int>(message.size()))));
         },
@@ -60,7 +98,7 @@ void BindAuth(nb::module_& m) {
         "Checks a received message's MAC as every lvictl receiver does and says why it fails: "
         "\"ok\", \"too_short\", \"unsigned\" (mac all zero) or \"bad_mac\" (constant-time comparison).");
   m.def("verify", [](const std::string& channel, nb::bytes message, nb::handle key) {
-          const wire::Authenticator auth(ToKey(key));
+          const wire::Authenticator& auth = AuthFor(key);
           return auth.Verify(channel, message.c_str(), static_cast<int>(message.size())) ==
                  wire::AuthCheck::kOk;
         },

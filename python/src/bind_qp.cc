@@ -111,6 +111,7 @@ class Multipliers {
 // first access (most callers read x only), then the same array on every access.
 struct QpResult {
   nb::object x;
+  double* x_data = nullptr;  // x's values (x made before or by the solve)
   Multipliers multipliers;
   nb::object y, lam;
   const char* status = "";  // qp::ToString's static strings
@@ -159,25 +160,29 @@ void CopyVector(const InArray& a, Eigen::VectorXd& out) {
   for (long i = 0; i < n; ++i) out[i] = p[i * s];
 }
 
-// True when the Cholesky factorization W = L L' runs through with every pivot > 0 (W
-// symmetric: its lower triangle is read). L goes to `scratch` (n*n, row-major: each row's
-// partial sums read contiguously). Floating-point Cholesky is backward stable: success means
-// W + E is positive definite with |E| of order n * 1e-16 * |W|, so W's smallest eigenvalue is
-// far above lvi_qp's -1e-12 |W|.
-bool CholeskySucceeds(const Eigen::MatrixXd& W, double* scratch) {
+// True when the factorization W = L D L' (L unit lower triangular) runs through with every
+// pivot D_jj > 0 (W symmetric: its lower triangle is read). It is the Cholesky factorization
+// without its square roots (Cholesky's L = L D^1/2, the same pivots), so it has Cholesky's
+// backward stability: success means W + E is positive definite with |E| of order n * 1e-16 * |W|,
+// so W's smallest eigenvalue is far above lvi_qp's -1e-12 |W|. `scratch` holds 2 n * n values:
+// L and L D, each row-major (each row's partial sums read contiguously).
+bool LdltSucceeds(const Eigen::MatrixXd& W, double* scratch) {
   const long n = W.rows();
+  double* l = scratch;       // L(i, k), k < i
+  double* u = scratch + n * n;  // L(i, k) D_kk, k < i
   for (long j = 0; j < n; ++j) {
-    double* lj = scratch + j * n;
+    const double* lj = l + j * n;
+    const double* uj = u + j * n;
     double pivot = W(j, j);
-    for (long k = 0; k < j; ++k) pivot -= lj[k] * lj[k];
+    for (long k = 0; k < j; ++k) pivot -= uj[k] * lj[k];
     if (!(pivot > 0.0)) return false;
-    const double ljj = std::sqrt(pivot), inv = 1.0 / ljj;
-    lj[j] = ljj;
+    const double inv = 1.0 / pivot;
     for (long i = j + 1; i < n; ++i) {
-      const double* li = scratch + i * n;
+      const double* ui = u + i * n;
       double v = W(i, j);
-      for (long k = 0; k < j; ++k) v -= li[k] * lj[k];
-      scratch[i * n + j] = v * inv;
+      for (long k = 0; k < j; ++k) v -= ui[k] * lj[k];
+      u[i * n + j] = v;
+      l[i * n + j] = v * inv;
     }
   }
   return true;
@@ -223,11 +228,13 @@ class PyQpSolver {
       : settings_(MakeSettings(method, kwargs)),
         solver_(Checked(n, m, r), m, r, settings_),
         qp_(n, m, r),
-        chol_(static_cast<size_t>(n) * static_cast<size_t>(n)),
+        ldlt_(2 * static_cast<size_t>(n) * static_cast<size_t>(n)),
+        convex_w_(static_cast<size_t>(n) * static_cast<size_t>(n)),
         eig_(n) {}
 
-  // Checks and solves; the answer into *res (every field). Throws std::invalid_argument for a
-  // wrong shape or value (the message names the argument).
+  // Checks and solves; the answer into *res (every field; res->x made here unless the caller
+  // made it, an array of n values). Throws std::invalid_argument for a wrong shape or value (the
+  // message names the argument).
   void Solve(const QpArrays& in, QpResult* res) {
     const long n = qp_.n(), m = qp_.m(), r = qp_.r();
     CheckShape(in.W, n, n, "W");
@@ -273,7 +280,8 @@ class PyQpSolver {
                                       std::to_string(i) + "]");
     CheckConvex(scale);
     const qp::Info& info = solver_.Solve(qp_);
-    res->x = NewVector(solver_.x()).obj;
+    if (res->x_data == nullptr) res->x = NewVector(n, &res->x_data).obj;
+    std::memcpy(res->x_data, solver_.x().data(), static_cast<size_t>(n) * sizeof(double));
     res->multipliers.Assign(solver_.y(), solver_.lambda());
     res->status = qp::ToString(info.status);
     res->iterations = info.iterations;
@@ -291,15 +299,21 @@ class PyQpSolver {
 
  private:
   // Convex: W positive semidefinite, as lvi_qp decides it (smallest eigenvalue not below
-  // -1e-12 |W|). A Cholesky factorization that succeeds proves W positive definite, far inside
-  // that bound, at a small fraction of an eigenvalue solve; only a W it fails on
-  // (semidefinite, indefinite) goes to the eigenvalues.
+  // -1e-12 |W|). A W bit for bit the last one found convex passes at once (a solver reused
+  // with a constant W). Otherwise an LDL' factorization that succeeds proves W positive
+  // definite, far inside that bound, at a small fraction of an eigenvalue solve; only a W it
+  // fails on (semidefinite, indefinite) goes to the eigenvalues.
   void CheckConvex(double scale) {
-    if (CholeskySucceeds(qp_.W, chol_.data())) return;
-    eig_.compute(qp_.W, Eigen::EigenvaluesOnly);
-    if (eig_.info() != Eigen::Success || eig_.eigenvalues()[0] < -1e-12 * scale)
-      throw std::invalid_argument("W is not positive semidefinite (smallest eigenvalue " +
-                                  std::to_string(eig_.eigenvalues()[0]) + ")");
+    const size_t bytes = static_cast<size_t>(qp_.W.size()) * sizeof(double);
+    if (convex_known_ && std::memcmp(qp_.W.data(), convex_w_.data(), bytes) == 0) return;
+    if (!LdltSucceeds(qp_.W, ldlt_.data())) {
+      eig_.compute(qp_.W, Eigen::EigenvaluesOnly);
+      if (eig_.info() != Eigen::Success || eig_.eigenvalues()[0] < -1e-12 * scale)
+        throw std::invalid_argument("W is not positive semidefinite (smallest eigenvalue " +
+                                    std::to_string(eig_.eigenvalues()[0]) + ")");
+    }
+    std::memcpy(convex_w_.data(), qp_.W.data(), bytes);
+    convex_known_ = true;
   }
 
   static qp::Settings MakeSettings(const std::string& method, const nb::kwargs& kwargs) {
@@ -319,7 +333,9 @@ class PyQpSolver {
   qp::Settings settings_;
   qp::QpSolver solver_;
   qp::QpProblem qp_;
-  std::vector<double> chol_;  // CholeskySucceeds' factor (n * n)
+  std::vector<double> ldlt_;      // LdltSucceeds' factors (2 n * n)
+  std::vector<double> convex_w_;  // the last W found convex (n * n; valid when convex_known_)
+  bool convex_known_ = false;
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig_;
 };
 
@@ -457,13 +473,24 @@ PyObject* RaisePythonError() noexcept {
   return nullptr;
 }
 
-// One solve into a new QpResult (a pooled instance, constructed in place); nullptr with a Python
-// error set when it throws.
-PyObject* SolveInto(PyQpSolver& solver, const QpArrays& in) noexcept {
+// A new QpResult (a pooled instance, constructed in place) in *out; false with a Python error
+// set when that fails. Made before the arrays are read, while their cache misses are pending.
+bool NewResult(nb::object* out, QpResult** res) noexcept {
   try {
-    nb::object out = nb::inst_alloc(nb::handle(reinterpret_cast<PyObject*>(g_result_type)));
-    QpResult* res = new (nb::inst_ptr<QpResult>(out)) QpResult();
-    nb::inst_mark_ready(out);  // from here its destructor runs when it is released
+    *out = nb::inst_alloc(nb::handle(reinterpret_cast<PyObject*>(g_result_type)));
+    *res = new (nb::inst_ptr<QpResult>(*out)) QpResult();
+    nb::inst_mark_ready(*out);  // from here its destructor runs when it is released
+    return true;
+  } catch (...) {
+    RaisePythonError();
+    return false;
+  }
+}
+
+// One solve into `out` (from NewResult): a new reference to it, or nullptr with a Python error set
+// when the solve throws (`out` is then released with its caller's reference).
+PyObject* SolveInto(PyQpSolver& solver, const QpArrays& in, nb::object& out, QpResult* res) noexcept {
+  try {
     solver.Solve(in, res);
     return out.release().ptr();
   } catch (...) {
@@ -480,10 +507,19 @@ PyObject* SolveEntry(PyObject* self, PyObject* const* args, Py_ssize_t nargsf, P
   PyObject* obj[kNumParams] = {};
   if (!ParseArgs("solve", kMethod, args, static_cast<size_t>(nargsf), kwnames, obj)) return nullptr;
   PrefetchArrays(obj, kMethod);
+  PyQpSolver& solver = *nb::inst_ptr<PyQpSolver>(self);
+  nb::object out;
+  QpResult* res = nullptr;
+  if (!NewResult(&out, &res)) return nullptr;
+  try {
+    res->x = NewVector(solver.n(), &res->x_data).obj;
+  } catch (...) {
+    return RaisePythonError();
+  }
   QpArrays in;
   CallArrays arrays;
   if (!arrays.Load("solve", obj, in)) return nullptr;
-  return SolveInto(*nb::inst_ptr<PyQpSolver>(self), in);
+  return SolveInto(solver, in, out, res);
 }
 
 // The method name of solve_qp's `method` argument (a str), or nullptr with a TypeError set.
@@ -502,6 +538,9 @@ PyObject* SolveQpEntry(PyObject*, PyObject* const* args, Py_ssize_t nargsf, PyOb
   PrefetchArrays(obj, kMethod);
   const char* method = MethodArg(obj[kMethod]);
   if (method == nullptr) return nullptr;
+  nb::object out;
+  QpResult* res = nullptr;
+  if (!NewResult(&out, &res)) return nullptr;
   QpArrays in;
   CallArrays arrays;
   if (!arrays.Load("solve_qp", obj, in)) return nullptr;
@@ -525,7 +564,7 @@ PyObject* SolveQpEntry(PyObject*, PyObject* const* args, Py_ssize_t nargsf, PyOb
     if (with_a) CheckShape(in.A, r, n, "A");
     PyQpSolver& solver = Cache().Get(n, mm, r, ParseMethod(method));
     solver.Reset();
-    return SolveInto(solver, in);
+    return SolveInto(solver, in, out, res);
   } catch (...) {
     return RaisePythonError();
   }

@@ -84,6 +84,8 @@ void ToVector(const InArray& a, long n, const char* what, Eigen::VectorXd& out);
 void ToMatrix(const InArray& a, long rows, long cols, const char* what, Eigen::MatrixXd& out);
 
 OutArray NewVector(const double* data, long n);
+// A new array of n values, not yet set: *data points at them (the caller fills all n).
+OutArray NewVector(long n, double** data);
 OutArray NewVector(const Eigen::VectorXd& v);
 OutArray NewMatrix(const Eigen::MatrixXd& m);
 

@@ -167,6 +167,11 @@ OutArray NewVector(const double* data, long n) {
   return out;
 }
 
+OutArray NewVector(long n, double** data) {
+  npy_intp dims[1] = {n};
+  return NewArray(1, dims, data);
+}
+
 OutArray NewVector(const Eigen::VectorXd& v) { return NewVector(v.data(), static_cast<long>(v.size())); }
 
 OutArray NewMatrix(const Eigen::MatrixXd& m) {

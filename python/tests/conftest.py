@@ -6,10 +6,12 @@ import os
 import xml.etree.ElementTree as ET
 
 import numpy as np
-import pytest
 
 SOURCE_DIR = os.environ.get("LVI_SOURCE_DIR", os.path.join(os.path.dirname(__file__), "..", ".."))
 BUILD_DIR = os.environ.get("LVI_BUILD_DIR", os.path.join(SOURCE_DIR, "build"))
+
+# A skip fails (python/testing/lvi_pytest_skip.py, next to the package in build/python).
+pytest_plugins = ["lvi_pytest_skip"]
 
 
 def tool(name):
@@ -17,16 +19,6 @@ def tool(name):
     path = os.path.join(BUILD_DIR, "tools", name, name)
     assert os.path.exists(path), f"{path} missing: build the whole tree first"
     return path
-
-
-@pytest.hookimpl(hookwrapper=True)
-def pytest_runtest_makereport(item, call):
-    """A skipped test is a failed test (tools/test.sh): turn every skip into a failure."""
-    outcome = yield
-    rep = outcome.get_result()
-    if rep.skipped:
-        rep.outcome = "failed"
-        rep.longrepr = f"skipped tests fail the suite: {rep.longrepr}"
 
 
 def _rpy(r, p, y):

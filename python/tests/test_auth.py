@@ -28,6 +28,19 @@ def test_matches_hashlib_on_other_inputs():
         assert lvictl.sign("LVI_STATE", body + bytes(32), key)[n:] == mac
 
 
+
+def test_alternating_keys_each_get_their_own_mac():
+    """The Authenticators are kept per key (at most 8): many keys in turn, more than are kept,
+    and back again; every MAC is hashlib's under the key of that call, and verify accepts it
+    under that key only."""
+    keys = [bytes([k]) * 32 for k in range(12)]
+    for key in keys + keys[::-1] + keys[::3]:
+        mac = hashlib.blake2b(b"LVI_STATE\x00" + BODY, key=key, digest_size=32).digest()
+        signed = lvictl.sign("LVI_STATE", BODY + bytes(32), key)
+        assert signed[100:] == mac
+        assert lvictl.verify("LVI_STATE", signed, key)
+        assert not lvictl.verify("LVI_STATE", signed, keys[(keys.index(key) + 1) % len(keys)])
+
 def test_failures_are_named(tmp_path):
     signed = lvictl.sign("LVI_STATE", BODY + bytes(32), KEY)
     assert lvictl.auth_check("LVI_COMMAND", signed, KEY) == "bad_mac"  # bound to the channel

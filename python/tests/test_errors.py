@@ -106,3 +106,15 @@ def test_the_interpreter_survives_every_bad_call():
     p = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
     assert p.returncode == 0, p.stderr
     assert p.stdout.strip() == "alive 34"
+
+
+def test_a_skipped_test_fails(tmp_path):
+    """The suites' shared plugin (python/testing/lvi_pytest_skip.py, loaded by their conftest.py
+    as here): a test that skips makes pytest fail, and says why; a passing one does not."""
+    (tmp_path / "conftest.py").write_text('pytest_plugins = ["lvi_pytest_skip"]\n')
+    (tmp_path / "test_skips.py").write_text(
+        "import pytest\n\ndef test_ok():\n    pass\n\ndef test_skips():\n    pytest.skip('not here')\n")
+    run = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", str(tmp_path)],
+                         capture_output=True, text=True, timeout=60)
+    assert run.returncode == 1, run.stdout + run.stderr
+    assert "skipped tests fail the suite" in run.stdout and "1 failed, 1 passed" in run.stdout, run.stdout

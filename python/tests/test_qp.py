@@ -246,8 +246,8 @@ def test_solve_qp_is_a_cold_solve_every_call():
 
 
 @pytest.mark.parametrize("W, ok", [
-    (np.diag([3.0, 2.0, 1.0]), True),                    # definite: the Cholesky path
-    (np.diag([1.0, 0.0, 1.0]), True),                    # semidefinite: Cholesky fails, eigenvalues accept
+    (np.diag([3.0, 2.0, 1.0]), True),                    # definite: the LDL' path
+    (np.diag([1.0, 0.0, 1.0]), True),                    # semidefinite: LDL' fails, eigenvalues accept
     (np.diag([1.0, -1e-14, 1.0]), True),                 # within lvi_qp's -1e-12 |W|
     (np.diag([1.0, -1e-9, 1.0]), False),                 # beyond it
     (np.array([[1.0, 2.0, 0], [2.0, 1.0, 0], [0, 0, 1.0]]), False),  # indefinite, positive diagonal
@@ -265,6 +265,29 @@ def test_convexity_check_is_lvi_qps(W, ok):
         with pytest.raises(ValueError, match="W is not positive semidefinite"):
             lvictl.QpSolver(3, 1).solve(*args)
 
+
+
+def test_convexity_is_checked_again_for_every_new_w():
+    """A reused solver skips the convexity check only for a W bit for bit the last one it found
+    convex: a W that differs in one entry (the last one, the first one or one off the diagonal)
+    is checked again, and judged by lvi_qp's eigenvalue rule (the oracle, NumPy's eigvalsh)."""
+    def rule(W):
+        return np.linalg.eigvalsh(W)[0] >= -1e-12 * max(1.0, np.abs(W).max())
+
+    near = np.diag([1.0, 1.0, 0.0])  # semidefinite: accepted by the eigenvalues
+    sequence = [np.diag([2.0, 1.0, 1.0]), near, near.copy(), np.diag([1.0, 1.0, -1e-9]),
+                near, np.diag([-1e-9, 1.0, 0.0]), np.diag([2.0, 1.0, 1.0]),
+                np.array([[2.0, 0, 2.0], [0, 1.0, 0], [2.0, 0, 1.0]]), np.diag([2.0, 1.0, 1.0])]
+    assert [rule(W) for W in sequence] == [True, True, True, False, True, False, True, False, True]
+    s = lvictl.QpSolver(3, 1)
+    for calls in (s.solve, lvictl.solve_qp):
+        for W in sequence:
+            args = (W, np.zeros(3), np.ones((1, 3)), np.ones(1), -np.ones(3), np.ones(3))
+            if rule(W):
+                assert calls(*args).x.shape == (3,)
+            else:
+                with pytest.raises(ValueError, match="W is not positive semidefinite"):
+                    calls(*args)
 
 def _qp_with_rows():
     return random_qp(4, 1, r=2, tight=True)

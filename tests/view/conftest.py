@@ -3,8 +3,6 @@ CLI, and the headless Chromium of lvictl.view.browser (one per test file)."""
 import os
 import subprocess
 
-import pytest
-
 from lvictl.view.browser import CanvasPixels as canvas_pixels  # noqa: F401 (the tests import these)
 from lvictl.view.browser import Headless as make_browser  # noqa: F401
 from lvictl.view.browser import WaitFor as wait_for  # noqa: F401
@@ -13,15 +11,8 @@ SOURCE_DIR = os.environ.get("LVI_SOURCE_DIR", os.path.join(os.path.dirname(__fil
 BUILD_DIR = os.environ.get("LVI_BUILD_DIR", os.path.join(SOURCE_DIR, "build"))
 VIEW_SH = os.path.join(SOURCE_DIR, "tools", "view.sh")
 
-
-@pytest.hookimpl(hookwrapper=True)
-def pytest_runtest_makereport(item, call):
-    """A skipped test is a failed test (tools/test.sh): turn every skip into a failure."""
-    outcome = yield
-    rep = outcome.get_result()
-    if rep.skipped:
-        rep.outcome = "failed"
-        rep.longrepr = f"skipped tests fail the suite: {rep.longrepr}"
+# A skip fails (python/testing/lvi_pytest_skip.py, next to the lvictl package in build/python).
+pytest_plugins = ["lvi_pytest_skip"]
 
 
 def view_cli(*args, timeout=120, env=None):
