@@ -156,7 +156,8 @@ loop = {"exit": summary["exit"], "ticks": summary["ticks"], "chains": hops["chai
         "tick_p50_us": tick["p50"], "tick_p99_us": tick["p99"], "deadline_misses": summary["deadline_misses"],
         "overruns": summary["overruns"], "misses_overrun": summary.get("misses_overrun"),
         "misses_late_state": summary.get("misses_late_state"), "stale_ticks": summary["stale_ticks"],
-        "fifo": summary["fifo"], "mlockall": summary["mlockall"], "cpu_pinned": summary["cpu_pinned"]}
+        "fifo": summary["fifo"], "mlockall": summary["mlockall"], "cpu_pinned": summary["cpu_pinned"],
+        "loop_cpu_share": (summary["loop_cpu_s"] / summary["loop_wall_s"]) if summary.get("loop_wall_s") else None}
 plant = None
 try:
     for line in open(out + "/run/plant.log"):
@@ -200,5 +201,7 @@ print("late wake-ups > period: controller CPU %d, plant CPU %d; deadline misses 
       "stale ticks %d, plant late cycles %s" % (late, cyc_plant["wakeups_later_than_period"], summary["deadline_misses"],
       summary.get("misses_overrun", -1), summary.get("misses_late_state", -1), summary["stale_ticks"],
       loop.get("plant_late_cycles")), file=err)
+if loop["loop_cpu_share"] is not None:
+    print("controller loop thread: %.1f %% of its CPU (spin-us %s)" % (100 * loop["loop_cpu_share"], spin_us), file=err)
 print("goals: " + ", ".join("%s=%s" % (k, "pass" if v else "MISS") for k, v in goals.items()), file=err)
 EOF

@@ -9,6 +9,7 @@
 #include <sys/uio.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdint>
 #include <cstdlib>
@@ -368,6 +369,12 @@ const char* ToString(RxResult r) {
   return "unknown";
 }
 
+int64_t SpinWaitUntilNs(int64_t now, int64_t until_ns, int64_t spin_from_ns, int64_t spin_until_ns) {
+  if (spin_from_ns >= spin_until_ns || now >= spin_until_ns) return until_ns;
+  if (now >= spin_from_ns) return now;
+  return std::min(until_ns, spin_from_ns);
+}
+
 RxResult UdpmBus::Receive(int64_t until_ns, const std::atomic<bool>* stop, Message& out) {
   int skipped = 0;
   for (;;) {
@@ -398,18 +405,18 @@ RxResult UdpmBus::Receive(int64_t until_ns, const std::atomic<bool>* stop, Messa
       continue;
     }
     const int64_t now = clock::MonotonicNs();
-    const int64_t left = until_ns - now;
-    if (left <= 0) return RxResult::kNothing;
-    if (now < spin_until_ns_) continue;  // spinning: poll again, no sleep (stop checked above)
+    if (until_ns - now <= 0) return RxResult::kNothing;
+    const int64_t wait_until = SpinWaitUntilNs(now, until_ns, spin_from_ns_, spin_until_ns_);
+    if (wait_until <= now) continue;  // spinning: poll again, no sleep (stop checked above)
     pollfd pfd[2] = {};
     for (int i = 0; i < n_rx_; ++i) {
       pfd[i].fd = rx_fds_[i];
       pfd[i].events = POLLIN;
     }
-    const timespec ts = clock::ToTimespec(left);
+    const timespec ts = clock::ToTimespec(wait_until - now);
     const int r = ppoll(pfd, static_cast<nfds_t>(n_rx_), &ts, nullptr);
     if (r < 0) return errno == EINTR ? RxResult::kNothing : RxResult::kError;
-    if (r == 0) return RxResult::kNothing;
+    if (r == 0 && wait_until >= until_ns) return RxResult::kNothing;  // else: the window opened
   }
 }
 

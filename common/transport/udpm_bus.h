@@ -116,6 +116,12 @@ struct Message {
   int64_t kernel_arrival_ns = 0;
 };
 
+// Where a receive with nothing queued at `now` waits, under the deadline until_ns and the spin
+// window [spin_from_ns, spin_until_ns): `now` (poll again at once: spin) inside the window; the
+// earlier of the deadline and the window's start before it opens; the deadline otherwise (after
+// the window, or an empty one: spin_from_ns >= spin_until_ns). All absolute CLOCK_MONOTONIC ns.
+int64_t SpinWaitUntilNs(int64_t now, int64_t until_ns, int64_t spin_from_ns, int64_t spin_until_ns);
+
 class UdpmBus {
  public:
   static constexpr int kMaxDatagramBytes = 65536;  // the most a datagram can carry
@@ -166,11 +172,18 @@ class UdpmBus {
   // Never throws.
   RxResult Receive(int64_t until_ns, const std::atomic<bool>* stop, Message& out);
 
-  // Until the absolute CLOCK_MONOTONIC time spin_until_ns, Receive polls the socket without
-  // sleeping (recvmsg MSG_DONTWAIT in a loop) instead of waiting in ppoll: nothing is asleep on
-  // the socket, so neither the sender's sendmsg nor this thread pays a wake-up (lvi_controller
-  // --spin-us). 0 (the default): never spin. Costs the CPU time spun.
-  void SpinUntil(int64_t spin_until_ns) { spin_until_ns_ = spin_until_ns; }
+  // Inside the window [spin_from_ns, spin_until_ns) (absolute CLOCK_MONOTONIC), Receive polls
+  // the socket without sleeping (recvmsg MSG_DONTWAIT in a loop) instead of waiting in ppoll:
+  // nothing is asleep on the socket, so neither the sender's sendmsg nor this thread pays a
+  // wake-up (lvi_controller --spin-us). Before the window it sleeps in ppoll until the window
+  // opens (or a datagram comes), after it until the deadline: the CPU time spun is the window's
+  // (SpinWaitUntilNs). An empty window (the default, 0 and 0): never spin. A SCHED_FIFO thread
+  // that spun from the end of one tick to the next state starved the CPU's other tasks until
+  // the kernel's fair server ran them for 50 ms at once (docs/dev/CONTROLLER-loop.md).
+  void SpinWindow(int64_t spin_from_ns, int64_t spin_until_ns) {
+    spin_from_ns_ = spin_from_ns;
+    spin_until_ns_ = spin_until_ns;
+  }
 
   int fd() const { return rx_fds_[0]; }  // the (first) receive socket
   // The UDP ports (host order) the bus has receive sockets on: one or, split, two.
@@ -205,8 +218,8 @@ class UdpmBus {
   RxCounters rx_counters_;
   std::vector<uint8_t> rx_;      // kMaxDatagramBytes, sized once
   std::vector<uint8_t> header_;  // 8 + kMaxChannelBytes + 1, sized once
-  alignas(8) uint8_t control_[64] = {};
-  int64_t spin_until_ns_ = 0;  // recvmsg's ancillary data (the SO_TIMESTAMPNS stamp)
+  alignas(8) uint8_t control_[64] = {};  // recvmsg's ancillary data (the SO_TIMESTAMPNS stamp)
+  int64_t spin_from_ns_ = 0, spin_until_ns_ = 0;  // the spin window (SpinWindow)
 };
 
 }  // namespace lvi::transport

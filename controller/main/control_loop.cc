@@ -273,7 +273,9 @@ LoopExit RunRealtime(Run& r) {
   int64_t last_start = 0;
   for (int64_t k = 0;;) {
     const int64_t release = grid0 + k * r.period_ns;
-    if (spin_ns > 0) r.tr.SpinUntil(release + spin_ns);
+    // The spin window opens at the release, not before: a thread at SCHED_FIFO that spun from
+    // the end of its last tick starved its CPU until the kernel's fair server preempted it.
+    if (spin_ns > 0) r.tr.SpinWindow(release, release + spin_ns);
     ReceiveUntil(r, release + window_ns, false);
     if (r.stopped()) return LoopExit::kInterrupted;
     // Never two ticks within half a period (a burst of queued states is one tick: the newest).
@@ -462,7 +464,10 @@ LoopSummary RunControlLoop(Controller& controller, NodeTransport& transport, con
     r.s.exit = r.stopped() ? LoopExit::kInterrupted : LoopExit::kNoFirstState;
   } else {
     r.t_plant0 = r.node.receiver().state().t;
+    const int64_t cpu0 = lvi::clock::ThreadCpuNs(), wall0 = MonotonicNs();
     r.s.exit = o.mode == LoopMode::kRealtime ? RunRealtime(r) : RunLockstep(r);
+    r.s.loop_cpu_s = 1e-9 * static_cast<double>(lvi::clock::ThreadCpuNs() - cpu0);
+    r.s.loop_wall_s = 1e-9 * static_cast<double>(MonotonicNs() - wall0);
   }
   FillSummary(r);
   return r.s;
@@ -529,6 +534,8 @@ std::string SummaryJson(const LoopSummary& s) {
       {"fifo", s.fifo_active},
       {"mlockall", s.memory_locked},
       {"cpu_pinned", s.cpu_pinned},
+      {"loop_cpu_s", s.loop_cpu_s},
+      {"loop_wall_s", s.loop_wall_s},
   };
   if (s.targets) j["targets"] = TargetCountsJson(s.controller_counters, s.target_counters);
   return j.dump();

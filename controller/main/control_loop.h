@@ -82,8 +82,9 @@ struct LoopOptions {
   double phase_us = 100.0;             // real time: a release opens this long before the state is due
   double fresh_wait_us = 300.0;        // real time: wait this long after a release for a new state
   // Real time: from each release, poll for the state without sleeping for this long (at most the
-  // fresh-wait window; NodeTransport::SpinUntil: udpm only). 0 = sleep in ppoll. Spinning saves
-  // the wake-up of this thread and the sender's cost of waking it, for the CPU time spun.
+  // fresh-wait window; NodeTransport::SpinWindow: udpm only); it sleeps until the release, and
+  // after the window. 0 = sleep in ppoll. Spinning saves the wake-up of this thread and the
+  // sender's cost of waking it, for the CPU time spun (at most spin_us per period).
   double spin_us = 0.0;
   bool task_clock_plant = true;        // real time: task time from the plant's state time
   // Verifies every state before it is read and signs every command and status
@@ -154,6 +155,10 @@ struct LoopSummary {
   // applied, from the plant's step that produced the answered state to the step that applied it.
   lvi::transport::LoopTimingSummary hops;
   bool fifo_active = false, memory_locked = false, cpu_pinned = false;
+  // The loop thread's CPU time (CLOCK_THREAD_CPUTIME_ID) and the wall time (CLOCK_MONOTONIC) from
+  // the first state to the loop's end, s: their ratio is the share of its CPU the loop took
+  // (what --spin-us costs).
+  double loop_cpu_s = 0.0, loop_wall_s = 0.0;
   // [targets] scenarios: the controller's and the node's target counters (the "targets" object).
   bool targets = false;
   ControllerCounters controller_counters;

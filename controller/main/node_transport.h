@@ -53,9 +53,10 @@ class NodeTransport : public Publisher {
   // error; kBudgetSpent (udpm only) when it stopped past until_ns after a run of datagrams not
   // for it: more may be queued, so a drain calls again. Never throws.
   virtual RxResult Receive(int64_t until_ns, StateSink& sink) = 0;
-  // Until the absolute CLOCK_MONOTONIC time spin_until_ns, Receive polls without sleeping
-  // (UdpmTransport; the others ignore it). 0: never spin.
-  virtual void SpinUntil(int64_t /*spin_until_ns*/) {}
+  // Inside [spin_from_ns, spin_until_ns) (absolute CLOCK_MONOTONIC), Receive polls without
+  // sleeping; before and after, it sleeps (UdpmTransport: UdpmBus::SpinWindow; the others ignore
+  // it). An empty window: never spin.
+  virtual void SpinWindow(int64_t /*spin_from_ns*/, int64_t /*spin_until_ns*/) {}
 };
 
 class LcmTransport final : public NodeTransport {
@@ -91,7 +92,9 @@ class UdpmTransport final : public NodeTransport {
                 const std::string& command_channel = "");
   int Publish(const std::string& channel, const uint8_t* data, int len) override;
   RxResult Receive(int64_t until_ns, StateSink& sink) override;
-  void SpinUntil(int64_t spin_until_ns) override { bus_.SpinUntil(spin_until_ns); }
+  void SpinWindow(int64_t spin_from_ns, int64_t spin_until_ns) override {
+    bus_.SpinWindow(spin_from_ns, spin_until_ns);
+  }
   // True when url is a udpm:// URL this transport handles.
   static bool Handles(const std::string& url);
   const lvi::transport::RxCounters& counters() const { return bus_.counters(); }
