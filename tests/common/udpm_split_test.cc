@@ -4,11 +4,18 @@
 // bus reads (the plant's: the commands' PORT+1 only; the controller's: PORT only; lvi_logger's:
 // both), so every bus reads the datagrams of its own channels and, but for the controller's own
 // statuses (which stay on PORT), nothing it would drop.
+#include <pthread.h>
+#include <sched.h>
+#include <sys/syscall.h>
 #include <unistd.h>
+
+#include <atomic>
+#include <fstream>
 
 #include <cstdint>
 #include <map>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -115,4 +122,94 @@ TEST(UdpmSplit, AOnePortPeerSeesPortOrPortPlusOneAndOnePortRestoresEverything) {
 }
 
 }  // namespace
+// The scheduler state of thread tid of this process ('R' running or runnable, 'S' asleep, ...)
+// from /proc; '?' when unreadable.
+char ThreadState(pid_t tid) {
+  std::ifstream f("/proc/self/task/" + std::to_string(tid) + "/stat");
+  std::string line;
+  std::getline(f, line);
+  const size_t paren = line.rfind(')');
+  return paren != std::string::npos && paren + 2 < line.size() ? line[paren + 2] : '?';
+}
+
+// This thread on CPU cpu at SCHED_FIFO 1; false if not permitted.
+bool RealTimeOn(int cpu) {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  CPU_SET(cpu, &set);
+  sched_param sp{};
+  sp.sched_priority = 1;
+  return pthread_setaffinity_np(pthread_self(), sizeof set, &set) == 0 &&
+         pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp) == 0;
+}
+
+// UdpmBus::SpinWindow over real multicast. Oracle: the receiving thread's state in /proc, read by
+// another thread: asleep ('S', in ppoll) before the window and after it, running or runnable
+// ('R', polling) inside it; independent of how much CPU the machine's load leaves it. (Before the
+// fix the loop spun from the call on.) Only samples taken wholly inside a phase, 2 ms clear of
+// its edges, count; the receiver and the sampler run at SCHED_FIFO 1 (the netns tests run as
+// root) on CPUs of their own, so that the machine's load can neither leave the receiver runnable
+// but waiting for its CPU ('R') when it should be asleep nor keep the sampler from sampling.
+TEST(UdpmSpinWindow, SpinsOnlyInsideTheWindowAndSleepsAroundIt) {
+  UdpmBus bus(Url(7711, true), {kState});
+  constexpr int64_t kMs = 1'000'000;
+  std::atomic<pid_t> tid{0};
+  std::atomic<int64_t> start{0};  // t0, set once both threads run at SCHED_FIFO
+  RxResult r = RxResult::kError;
+  bool fifo = false;
+  std::thread receiver([&] {
+    fifo = RealTimeOn(0);
+    tid.store(static_cast<pid_t>(syscall(SYS_gettid)));
+    while (start.load() == 0) std::this_thread::yield();
+    const int64_t t = start.load();
+    bus.SpinWindow(t + 20 * kMs, t + 40 * kMs);
+    Message m;
+    clock::SleepUntilNs(t);
+    r = bus.Receive(t + 60 * kMs, nullptr, m);
+  });
+  const bool sampler_fifo = RealTimeOn(1);
+  while (tid.load() == 0) std::this_thread::yield();
+  const int64_t t0 = clock::MonotonicNs() + 5 * kMs;
+  const int64_t from = t0 + 20 * kMs, until = t0 + 40 * kMs, deadline = t0 + 60 * kMs;
+  start.store(t0);
+  std::map<char, int> before, inside, after;
+  for (int64_t now = clock::MonotonicNs(); now < deadline; now = clock::MonotonicNs()) {
+    const char st = ThreadState(tid.load());
+    const int64_t done = clock::MonotonicNs();
+    if (now >= t0 + 2 * kMs && done <= from - 2 * kMs) ++before[st];
+    if (now >= from + 2 * kMs && done <= until - 2 * kMs) ++inside[st];
+    if (now >= until + 2 * kMs && done <= deadline - 2 * kMs) ++after[st];
+    clock::SleepUntilNs(done + kMs / 2);
+  }
+  receiver.join();
+  sched_param normal{};
+  pthread_setschedparam(pthread_self(), SCHED_OTHER, &normal);
+  ASSERT_TRUE(fifo && sampler_fifo) << "SCHED_FIFO or pinning not permitted (run as root on 2 CPUs, as ctest does)";
+  EXPECT_EQ(r, RxResult::kNothing);
+  EXPECT_GT(before['S'], 0);
+  EXPECT_EQ(before['R'], 0) << "spun before the window";
+  EXPECT_GT(inside['R'], 0);
+  EXPECT_EQ(inside['S'], 0) << "slept inside the window";
+  EXPECT_GT(after['S'], 0);
+  EXPECT_EQ(after['R'], 0) << "spun after the window";
+}
+
+// A datagram that comes before the window opens wakes the sleep before it: delivered at once,
+// not at the window.
+TEST(UdpmSpinWindow, AMessageBeforeTheWindowIsDeliveredWithoutWaitingForIt) {
+  UdpmBus rx(Url(7712, true), {kState}), tx(Url(7712, true), {});
+  const int64_t t0 = clock::MonotonicNs();
+  rx.SpinWindow(t0 + 200'000'000, t0 + 201'000'000);
+  std::thread sender([&tx] {
+    clock::SleepUntilNs(clock::MonotonicNs() + 5'000'000);
+    const uint8_t payload[4] = {1, 2, 3, 4};
+    EXPECT_EQ(tx.Publish(kState, payload, sizeof payload), 0);
+  });
+  Message m;
+  const RxResult r = rx.Receive(t0 + 400'000'000, nullptr, m);
+  sender.join();
+  EXPECT_EQ(r, RxResult::kMessage);
+  EXPECT_LT(m.arrival_ns - t0, 150'000'000) << "waited for the window";
+}
+
 }  // namespace lvi::transport

@@ -59,4 +59,24 @@ TEST(UdpmUrl, TheBusRefusesWhatTheParserRefuses) {
 }
 
 }  // namespace
+// The spin window's math (SpinWaitUntilNs), oracle: the header's rule. Times in ns from 0: the
+// window [100, 150), the deadline 300.
+TEST(UdpmSpinWindow, SleepsBeforeTheWindowSpinsInsideItAndSleepsToTheDeadlineAfter) {
+  EXPECT_EQ(SpinWaitUntilNs(0, 300, 100, 150), 100);     // not open yet: sleep until it opens
+  EXPECT_EQ(SpinWaitUntilNs(99, 300, 100, 150), 100);
+  EXPECT_EQ(SpinWaitUntilNs(0, 50, 100, 150), 50);       // ... or the earlier deadline
+  EXPECT_EQ(SpinWaitUntilNs(100, 300, 100, 150), 100);   // inside: now (spin)
+  EXPECT_EQ(SpinWaitUntilNs(149, 300, 100, 150), 149);
+  EXPECT_EQ(SpinWaitUntilNs(150, 300, 100, 150), 300);   // closed: sleep to the deadline
+  EXPECT_EQ(SpinWaitUntilNs(200, 300, 100, 150), 300);
+}
+
+TEST(UdpmSpinWindow, AnEmptyWindowNeverSpins) {
+  for (int64_t now : {0, 100, 120, 200}) {
+    EXPECT_EQ(SpinWaitUntilNs(now, 300, 0, 0), 300) << now;      // the default: no window
+    EXPECT_EQ(SpinWaitUntilNs(now, 300, 120, 120), 300) << now;  // from == until
+    EXPECT_EQ(SpinWaitUntilNs(now, 300, 150, 100), 300) << now;  // from > until
+  }
+}
+
 }  // namespace lvi::transport
