@@ -12,7 +12,8 @@
 #   --duration S      seconds of task time, and cyclictest for as long (default 10.5)
 #   --scheme NAME     scheme (default: the scenario's)
 #   --scenario FILE   scenario TOML (default scenarios/paper.toml; its duration is replaced)
-#   --spin-us US      lvi_controller --spin-us US (poll for the state without sleeping; default 0)
+#   --spin-us US      lvi_controller --spin-us US: from each release poll for the state without
+#                     sleeping for US (default 150; 0: sleep in ppoll, lvi_controller's default)
 #   --one-port        one UDP port for every channel (split=0, LCM's own layout); the default is
 #                     split=1: the commands on PORT+1, so no process is queued its own messages
 #                     (common/transport/udpm_bus.h)
@@ -23,20 +24,21 @@
 #   cyclictest -m -p 80 -t 2 -a PLANT_CPU,CPU -i PERIOD -l LOOPS -h HMAX -q
 # one thread on the CPU the controller is pinned to (the last one: the goals' reference) and one
 # on the plant's. Its "wake-ups later than the period" are the samples with latency > PERIOD; the
-# loop's counterpart is deadline_misses. The loop's
-# latency is hops_us.latency: the state handed over by the plant -> the command handed to the
-# kernel (sendmsg returned), CLOCK_MONOTONIC on this one host.
+# loop's counterpart is deadline_misses (which counts periods: its "periods_lost" is
+# the sum of floor(latency / PERIOD) over its samples). The loop's latency is hops_us.latency:
+# the state handed over by the plant -> the command handed to the kernel (sendmsg returned),
+# CLOCK_MONOTONIC on this one host. An old build (--build, e.g. main's) with --spin-us 0.
 set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 root="$(cd "$here/../.." && pwd)"
-usage() { sed -n '2,28p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,31p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 die() { echo "loop_vs_cyclictest.sh: $*" >&2; exit 2; }
 
 period_us=1000
 duration=10.5
 scheme=""
-spin_us=0
+spin_us=150
 split=1
 scenario="$root/scenarios/paper.toml"
 build="${LVI_BUILD_DIR:-$root/build}"
@@ -91,10 +93,10 @@ launch_rc=0
 "$root/tools/launch.sh" "${args[@]}" --build "$build" > "$out/launch.log" 2>&1 || launch_rc=$?
 load_after="$(cut -d' ' -f1-3 /proc/loadavg)"
 
-python3 - "$out" "$period_us" "$rate" "$duration" "$launch_rc" "$load_before" "$load_after" "$spin_us" "$split" <<'EOF'
+python3 - "$out" "$period_us" "$rate" "$duration" "$launch_rc" "$load_before" "$load_after" "$spin_us" "$split" "$hmax" <<'EOF'
 import json, sys
-out, period, rate, duration, launch_rc, load_before, load_after, spin_us, split = sys.argv[1:]
-period = int(period)
+out, period, rate, duration, launch_rc, load_before, load_after, spin_us, split, hmax_us = sys.argv[1:]
+period, hmax_us = int(period), int(hmax_us)
 
 # cyclictest -h: "NNNNNN C0 C1" lines per us bucket (one column per thread: the plant's CPU, then
 # the controller's), then "# Histogram Overflows: N0 N1" and "# Max Latencies: M0 M1".
@@ -120,8 +122,12 @@ def cyclic(col):
                 return us
         return maxlat
     late = sum(c for us, c in hist.items() if us > period) + overflow
+    # The whole periods its late wake-ups lost (a wake-up late by L lost floor(L / period); an
+    # overflow, past HMAX = 20 periods, at least 20): the unit of the loop's deadline_misses,
+    # which counts every period a stall cost, where a late wake-up is one event however long.
+    lost = sum(c * (us // period) for us, c in hist.items()) + overflow * (hmax_us // period)
     return {"samples": n, "p50_us": pct(0.5), "p99_us": pct(0.99), "max_us": maxlat,
-            "wakeups_later_than_period": late}
+            "wakeups_later_than_period": late, "periods_lost": lost}
 cyc_plant = cyclic(0)
 cyc = cyclic(1)  # the controller's CPU: the goals' reference
 late = cyc["wakeups_later_than_period"]
@@ -197,6 +203,8 @@ names = ["state_fill", "state_transit", "verify_decode", "release_wait", "step",
 for k in names + ["command_send", "state_send", "tick_work", "latency", "round", "transit_both_ways"]:
     h = hops[k]
     print("%-44s %9.1f %9.1f %9.1f" % (("  " if k in names else "") + k, h["p50"], h["p99"], h["max"]), file=err)
+print("cyclictest periods lost (sum of floor(latency / period)): controller CPU %d, plant CPU %d" %
+      (cyc["periods_lost"], cyc_plant["periods_lost"]), file=err)
 print("late wake-ups > period: controller CPU %d, plant CPU %d; deadline misses %d (overrun %d, late state %d), "
       "stale ticks %d, plant late cycles %s" % (late, cyc_plant["wakeups_later_than_period"], summary["deadline_misses"],
       summary.get("misses_overrun", -1), summary.get("misses_late_state", -1), summary["stale_ticks"],
