@@ -369,6 +369,36 @@ const char* ToString(RxResult r) {
   return "unknown";
 }
 
+namespace {
+
+// The kernel's receive time (SO_TIMESTAMPNS, CLOCK_REALTIME ns) of the datagram at the head of
+// fd's queue, peeked (not read); INT64_MAX when nothing is queued, INT64_MAX - 1 when it has no
+// stamp (read after any stamped one).
+int64_t PeekKernelStampNs(int fd) {
+  alignas(8) uint8_t control[64];
+  msghdr m{};
+  m.msg_control = control;
+  m.msg_controllen = sizeof control;
+  if (recvmsg(fd, &m, MSG_PEEK | MSG_DONTWAIT) < 0) return INT64_MAX;
+  for (cmsghdr* c = CMSG_FIRSTHDR(&m); c != nullptr; c = CMSG_NXTHDR(&m, c)) {
+    if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_TIMESTAMPNS) {
+      timespec ts{};
+      std::memcpy(&ts, CMSG_DATA(c), sizeof ts);
+      return static_cast<int64_t>(ts.tv_sec) * clock::kNsPerS + ts.tv_nsec;
+    }
+  }
+  return INT64_MAX - 1;
+}
+
+}  // namespace
+
+int UdpmBus::FirstToRead() {
+  if (n_rx_ < 2) return 0;
+  const int64_t t0 = PeekKernelStampNs(rx_fds_[0]), t1 = PeekKernelStampNs(rx_fds_[1]);
+  if (t0 == t1) return next_rx_;  // both empty, or neither stamped: round robin
+  return t0 < t1 ? 0 : 1;
+}
+
 int64_t SpinWaitUntilNs(int64_t now, int64_t until_ns, int64_t spin_from_ns, int64_t spin_until_ns) {
   if (spin_from_ns >= spin_until_ns || now >= spin_until_ns) return until_ns;
   if (now >= spin_from_ns) return now;
@@ -380,8 +410,9 @@ RxResult UdpmBus::Receive(int64_t until_ns, const std::atomic<bool>* stop, Messa
   for (;;) {
     if (stop != nullptr && stop->load(std::memory_order_relaxed)) return RxResult::kNothing;
     bool read_one = false;
+    const int first = FirstToRead();
     for (int k = 0; k < n_rx_ && !read_one; ++k) {
-      const int i = (next_rx_ + k) % n_rx_;
+      const int i = (first + k) % n_rx_;
       iovec iov{rx_.data(), rx_.size()};
       msghdr m{};
       m.msg_iov = &iov;

@@ -194,6 +194,11 @@ class UdpmBus {
   int64_t recv_buf_granted() const { return recv_buf_granted_; }
 
  private:
+  // The receive socket to read first: with two (split=1, all channels), the one whose queued
+  // datagram the kernel received first (both heads' SO_TIMESTAMPNS, peeked), so that the bus
+  // delivers in arrival order across the two ports (lvi_logger saw most commands before the
+  // states they answered when it read the two sockets in turn); round robin on a tie. 0 with one.
+  int FirstToRead();
   // 1: out set; 0: not for us (counted). m: the recvmsg header (flags, ancillary data).
   int Classify(size_t n, msghdr* m, Message& out);
   // A receive socket bound to GROUP:port (network order), joined on ifindex; -1 with errno set.
@@ -203,7 +208,7 @@ class UdpmBus {
   int rx_fds_[2] = {-1, -1};  // receive: bound to GROUP:PORT and/or GROUP:PORT+1
   uint16_t rx_ports_[2] = {0, 0};  // network order
   int n_rx_ = 0;
-  int next_rx_ = 0;  // the socket read first (round robin, so neither starves the other)
+  int next_rx_ = 0;  // the socket read first on a tie of FirstToRead (round robin)
   int tx_fd_ = -1;  // send
   UdpmUrl url_;
   std::string ifname_;

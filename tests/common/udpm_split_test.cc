@@ -122,6 +122,31 @@ TEST(UdpmSplit, AOnePortPeerSeesPortOrPortPlusOneAndOnePortRestoresEverything) {
 }
 
 }  // namespace
+// An all-channels bus under split=1 (lvi_logger's) reads two sockets; it must deliver in the
+// order the datagrams were sent, across the ports. Oracle: the publish order of one sender (state,
+// command, status per tick: the loop's own order). Read in turn, the two queues interleaved
+// wrongly (a command before the state it answers: lvi_logger's CSV rows without their state).
+TEST(UdpmSplit, AnAllChannelsBusDeliversInSendOrderAcrossThePorts) {
+  UdpmBus logger(Url(7713, true), {}, true, UdpmBus::kMaxDatagramBytes, 0, kCommand);
+  UdpmBus tx(Url(7713, true), {}, false, UdpmBus::kMaxDatagramBytes, 0, kCommand);
+  ASSERT_EQ(logger.bound_ports().size(), 2u);
+  std::vector<std::string> sent, got;
+  const uint8_t payload[8] = {1, 2, 3, 4, 5, 6, 7, 8};
+  for (int tick = 0; tick < 20; ++tick) {
+    for (const char* ch : {kState, kCommand, kStatus}) {
+      ASSERT_EQ(tx.Publish(ch, payload, sizeof payload), 0);
+      sent.emplace_back(ch);
+    }
+  }
+  for (;;) {
+    Message m;
+    const RxResult r = logger.Receive(clock::MonotonicNs() + 50'000'000, nullptr, m);
+    if (r != RxResult::kMessage) break;
+    got.emplace_back(m.channel_name);
+  }
+  EXPECT_EQ(got, sent);
+}
+
 // The scheduler state of thread tid of this process ('R' running or runnable, 'S' asleep, ...)
 // from /proc; '?' when unreadable.
 char ThreadState(pid_t tid) {
