@@ -10,7 +10,8 @@ namespace lvi::transport {
 inline nlohmann::json CountersJson(const RxCounters& c) {
   return {{"datagrams", c.datagrams},         {"delivered", c.delivered},
           {"other_channel", c.other_channel}, {"fragments_refused", c.fragments},
-          {"truncated", c.truncated},         {"malformed", c.malformed}};
+          {"truncated", c.truncated},         {"malformed", c.malformed},
+          {"kernel_dropped", c.kernel_dropped}};
 }
 
 }  // namespace lvi::transport

@@ -8,6 +8,7 @@
 #include <sys/socket.h>
 #include <sys/uio.h>
 #include <unistd.h>
+#include <linux/sock_diag.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -391,6 +392,18 @@ int64_t PeekKernelStampNs(int fd) {
 }
 
 }  // namespace
+
+void UdpmBus::RefreshDrops() const {
+  int64_t dropped = 0;
+  for (int i = 0; i < n_rx_; ++i) {
+    uint32_t mem[SK_MEMINFO_VARS] = {};
+    socklen_t len = sizeof mem;
+    if (getsockopt(rx_fds_[i], SOL_SOCKET, SO_MEMINFO, mem, &len) == 0 && len > SK_MEMINFO_DROPS * sizeof mem[0]) {
+      dropped += mem[SK_MEMINFO_DROPS];
+    }
+  }
+  rx_counters_.kernel_dropped = dropped;
+}
 
 int UdpmBus::FirstToRead() {
   if (n_rx_ < 2) return 0;

@@ -92,6 +92,10 @@ struct RxCounters {
   int64_t fragments = 0;      // LC03: refused, never reassembled
   int64_t truncated = 0;      // longer than kMaxDatagramBytes (MSG_TRUNC): malformed
   int64_t malformed = 0;      // too short, unknown magic, channel name without NUL or too long
+  // Datagrams the kernel dropped on the bus's receive sockets (a full buffer: the sockets'
+  // SO_MEMINFO drop counts, read by counters()): never read, so in none of the above. A reader
+  // that drains on a timer (lvi_logger --poll-us) loses nothing without counting it here.
+  int64_t kernel_dropped = 0;
 };
 
 // How a Receive call ended (UdpmBus::Receive, and every control::NodeTransport::Receive).
@@ -188,7 +192,11 @@ class UdpmBus {
   int fd() const { return rx_fds_[0]; }  // the (first) receive socket
   // The UDP ports (host order) the bus has receive sockets on: one or, split, two.
   std::vector<int> bound_ports() const;
-  const RxCounters& counters() const { return rx_counters_; }
+  // The receive counters; kernel_dropped read from the kernel at this call (a syscall per socket).
+  const RxCounters& counters() const {
+    RefreshDrops();
+    return rx_counters_;
+  }
   const UdpmUrl& url() const { return url_; }
   const std::string& interface_name() const { return ifname_; }
   int64_t recv_buf_granted() const { return recv_buf_granted_; }
@@ -199,6 +207,8 @@ class UdpmBus {
   // delivers in arrival order across the two ports (lvi_logger saw most commands before the
   // states they answered when it read the two sockets in turn); round robin on a tie. 0 with one.
   int FirstToRead();
+  // rx_counters_.kernel_dropped from the kernel (getsockopt SO_MEMINFO of every receive socket).
+  void RefreshDrops() const;
   // 1: out set; 0: not for us (counted). m: the recvmsg header (flags, ancillary data).
   int Classify(size_t n, msghdr* m, Message& out);
   // A receive socket bound to GROUP:port (network order), joined on ifindex; -1 with errno set.
@@ -220,7 +230,7 @@ class UdpmBus {
   uint16_t command_port_ = 0;  // network order: PORT+1 under split, else PORT
   std::string command_channel_;  // "" unless split
   uint32_t seqno_ = 0;
-  RxCounters rx_counters_;
+  mutable RxCounters rx_counters_;  // mutable: counters() refreshes kernel_dropped
   std::vector<uint8_t> rx_;      // kMaxDatagramBytes, sized once
   std::vector<uint8_t> header_;  // 8 + kMaxChannelBytes + 1, sized once
   alignas(8) uint8_t control_[64] = {};  // recvmsg's ancillary data (the SO_TIMESTAMPNS stamp)

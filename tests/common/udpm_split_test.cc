@@ -147,6 +147,22 @@ TEST(UdpmSplit, AnAllChannelsBusDeliversInSendOrderAcrossThePorts) {
   EXPECT_EQ(got, sent);
 }
 
+// A full receive buffer: what the kernel drops is counted, never lost silently. Oracle: the
+// number sent; every datagram is either delivered or in kernel_dropped (the smallest buffer the
+// kernel grants, about 4 KB, holds a few 1 KB datagrams of the 200).
+TEST(UdpmSplit, DatagramsDroppedOnAFullBufferAreCounted) {
+  UdpmBus rx("udpm://239.255.76.67:7714?ttl=0&recv_buf_size=4096", {kState});
+  UdpmBus tx("udpm://239.255.76.67:7714?ttl=0", {});
+  std::vector<uint8_t> payload(1000, 7);
+  constexpr int kSent = 200;
+  for (int i = 0; i < kSent; ++i) ASSERT_EQ(tx.Publish(kState, payload.data(), static_cast<int>(payload.size())), 0);
+  const std::map<std::string, int> got = Drain(rx);
+  const int delivered = got.count(kState) != 0 ? got.at(kState) : 0;
+  EXPECT_GT(delivered, 0);
+  EXPECT_GT(rx.counters().kernel_dropped, 0);
+  EXPECT_EQ(delivered + rx.counters().kernel_dropped, kSent);
+}
+
 // The scheduler state of thread tid of this process ('R' running or runnable, 'S' asleep, ...)
 // from /proc; '?' when unreadable.
 char ThreadState(pid_t tid) {
