@@ -8,7 +8,9 @@
 #include <sys/socket.h>
 #include <sys/uio.h>
 #include <unistd.h>
+#include <linux/sock_diag.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdint>
 #include <cstdlib>
@@ -368,13 +370,62 @@ const char* ToString(RxResult r) {
   return "unknown";
 }
 
+namespace {
+
+// The kernel's receive time (SO_TIMESTAMPNS, CLOCK_REALTIME ns) of the datagram at the head of
+// fd's queue, peeked (not read); INT64_MAX when nothing is queued, INT64_MAX - 1 when it has no
+// stamp (read after any stamped one).
+int64_t PeekKernelStampNs(int fd) {
+  alignas(8) uint8_t control[64];
+  msghdr m{};
+  m.msg_control = control;
+  m.msg_controllen = sizeof control;
+  if (recvmsg(fd, &m, MSG_PEEK | MSG_DONTWAIT) < 0) return INT64_MAX;
+  for (cmsghdr* c = CMSG_FIRSTHDR(&m); c != nullptr; c = CMSG_NXTHDR(&m, c)) {
+    if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_TIMESTAMPNS) {
+      timespec ts{};
+      std::memcpy(&ts, CMSG_DATA(c), sizeof ts);
+      return static_cast<int64_t>(ts.tv_sec) * clock::kNsPerS + ts.tv_nsec;
+    }
+  }
+  return INT64_MAX - 1;
+}
+
+}  // namespace
+
+void UdpmBus::RefreshDrops() const {
+  int64_t dropped = 0;
+  for (int i = 0; i < n_rx_; ++i) {
+    uint32_t mem[SK_MEMINFO_VARS] = {};
+    socklen_t len = sizeof mem;
+    if (getsockopt(rx_fds_[i], SOL_SOCKET, SO_MEMINFO, mem, &len) == 0 && len > SK_MEMINFO_DROPS * sizeof mem[0]) {
+      dropped += mem[SK_MEMINFO_DROPS];
+    }
+  }
+  rx_counters_.kernel_dropped = dropped;
+}
+
+int UdpmBus::FirstToRead() {
+  if (n_rx_ < 2) return 0;
+  const int64_t t0 = PeekKernelStampNs(rx_fds_[0]), t1 = PeekKernelStampNs(rx_fds_[1]);
+  if (t0 == t1) return next_rx_;  // both empty, or neither stamped: round robin
+  return t0 < t1 ? 0 : 1;
+}
+
+int64_t SpinWaitUntilNs(int64_t now, int64_t until_ns, int64_t spin_from_ns, int64_t spin_until_ns) {
+  if (spin_from_ns >= spin_until_ns || now >= spin_until_ns) return until_ns;
+  if (now >= spin_from_ns) return now;
+  return std::min(until_ns, spin_from_ns);
+}
+
 RxResult UdpmBus::Receive(int64_t until_ns, const std::atomic<bool>* stop, Message& out) {
   int skipped = 0;
   for (;;) {
     if (stop != nullptr && stop->load(std::memory_order_relaxed)) return RxResult::kNothing;
     bool read_one = false;
+    const int first = FirstToRead();
     for (int k = 0; k < n_rx_ && !read_one; ++k) {
-      const int i = (next_rx_ + k) % n_rx_;
+      const int i = (first + k) % n_rx_;
       iovec iov{rx_.data(), rx_.size()};
       msghdr m{};
       m.msg_iov = &iov;
@@ -398,18 +449,18 @@ RxResult UdpmBus::Receive(int64_t until_ns, const std::atomic<bool>* stop, Messa
       continue;
     }
     const int64_t now = clock::MonotonicNs();
-    const int64_t left = until_ns - now;
-    if (left <= 0) return RxResult::kNothing;
-    if (now < spin_until_ns_) continue;  // spinning: poll again, no sleep (stop checked above)
+    if (until_ns - now <= 0) return RxResult::kNothing;
+    const int64_t wait_until = SpinWaitUntilNs(now, until_ns, spin_from_ns_, spin_until_ns_);
+    if (wait_until <= now) continue;  // spinning: poll again, no sleep (stop checked above)
     pollfd pfd[2] = {};
     for (int i = 0; i < n_rx_; ++i) {
       pfd[i].fd = rx_fds_[i];
       pfd[i].events = POLLIN;
     }
-    const timespec ts = clock::ToTimespec(left);
+    const timespec ts = clock::ToTimespec(wait_until - now);
     const int r = ppoll(pfd, static_cast<nfds_t>(n_rx_), &ts, nullptr);
     if (r < 0) return errno == EINTR ? RxResult::kNothing : RxResult::kError;
-    if (r == 0) return RxResult::kNothing;
+    if (r == 0 && wait_until >= until_ns) return RxResult::kNothing;  // else: the window opened
   }
 }
 

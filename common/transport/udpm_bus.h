@@ -92,6 +92,10 @@ struct RxCounters {
   int64_t fragments = 0;      // LC03: refused, never reassembled
   int64_t truncated = 0;      // longer than kMaxDatagramBytes (MSG_TRUNC): malformed
   int64_t malformed = 0;      // too short, unknown magic, channel name without NUL or too long
+  // Datagrams the kernel dropped on the bus's receive sockets (a full buffer: the sockets'
+  // SO_MEMINFO drop counts, read by counters()): never read, so in none of the above. A reader
+  // that drains on a timer (lvi_logger --poll-us) loses nothing without counting it here.
+  int64_t kernel_dropped = 0;
 };
 
 // How a Receive call ended (UdpmBus::Receive, and every control::NodeTransport::Receive).
@@ -115,6 +119,12 @@ struct Message {
   // CLOCK_MONOTONIC at the read, ~0.1 us); 0 when the kernel gave none.
   int64_t kernel_arrival_ns = 0;
 };
+
+// Where a receive with nothing queued at `now` waits, under the deadline until_ns and the spin
+// window [spin_from_ns, spin_until_ns): `now` (poll again at once: spin) inside the window; the
+// earlier of the deadline and the window's start before it opens; the deadline otherwise (after
+// the window, or an empty one: spin_from_ns >= spin_until_ns). All absolute CLOCK_MONOTONIC ns.
+int64_t SpinWaitUntilNs(int64_t now, int64_t until_ns, int64_t spin_from_ns, int64_t spin_until_ns);
 
 class UdpmBus {
  public:
@@ -166,21 +176,39 @@ class UdpmBus {
   // Never throws.
   RxResult Receive(int64_t until_ns, const std::atomic<bool>* stop, Message& out);
 
-  // Until the absolute CLOCK_MONOTONIC time spin_until_ns, Receive polls the socket without
-  // sleeping (recvmsg MSG_DONTWAIT in a loop) instead of waiting in ppoll: nothing is asleep on
-  // the socket, so neither the sender's sendmsg nor this thread pays a wake-up (lvi_controller
-  // --spin-us). 0 (the default): never spin. Costs the CPU time spun.
-  void SpinUntil(int64_t spin_until_ns) { spin_until_ns_ = spin_until_ns; }
+  // Inside the window [spin_from_ns, spin_until_ns) (absolute CLOCK_MONOTONIC), Receive polls
+  // the socket without sleeping (recvmsg MSG_DONTWAIT in a loop) instead of waiting in ppoll:
+  // nothing is asleep on the socket, so neither the sender's sendmsg nor this thread pays a
+  // wake-up (lvi_controller --spin-us). Before the window it sleeps in ppoll until the window
+  // opens (or a datagram comes), after it until the deadline: the CPU time spun is the window's
+  // (SpinWaitUntilNs). An empty window (the default, 0 and 0): never spin. A SCHED_FIFO thread
+  // that spun from the end of one tick to the next state starved the CPU's other tasks until
+  // the kernel's fair server ran them for 50 ms at once (docs/dev/CONTROLLER-loop.md).
+  void SpinWindow(int64_t spin_from_ns, int64_t spin_until_ns) {
+    spin_from_ns_ = spin_from_ns;
+    spin_until_ns_ = spin_until_ns;
+  }
 
   int fd() const { return rx_fds_[0]; }  // the (first) receive socket
   // The UDP ports (host order) the bus has receive sockets on: one or, split, two.
   std::vector<int> bound_ports() const;
-  const RxCounters& counters() const { return rx_counters_; }
+  // The receive counters; kernel_dropped read from the kernel at this call (a syscall per socket).
+  const RxCounters& counters() const {
+    RefreshDrops();
+    return rx_counters_;
+  }
   const UdpmUrl& url() const { return url_; }
   const std::string& interface_name() const { return ifname_; }
   int64_t recv_buf_granted() const { return recv_buf_granted_; }
 
  private:
+  // The receive socket to read first: with two (split=1, all channels), the one whose queued
+  // datagram the kernel received first (both heads' SO_TIMESTAMPNS, peeked), so that the bus
+  // delivers in arrival order across the two ports (lvi_logger saw most commands before the
+  // states they answered when it read the two sockets in turn); round robin on a tie. 0 with one.
+  int FirstToRead();
+  // rx_counters_.kernel_dropped from the kernel (getsockopt SO_MEMINFO of every receive socket).
+  void RefreshDrops() const;
   // 1: out set; 0: not for us (counted). m: the recvmsg header (flags, ancillary data).
   int Classify(size_t n, msghdr* m, Message& out);
   // A receive socket bound to GROUP:port (network order), joined on ifindex; -1 with errno set.
@@ -190,7 +218,7 @@ class UdpmBus {
   int rx_fds_[2] = {-1, -1};  // receive: bound to GROUP:PORT and/or GROUP:PORT+1
   uint16_t rx_ports_[2] = {0, 0};  // network order
   int n_rx_ = 0;
-  int next_rx_ = 0;  // the socket read first (round robin, so neither starves the other)
+  int next_rx_ = 0;  // the socket read first on a tie of FirstToRead (round robin)
   int tx_fd_ = -1;  // send
   UdpmUrl url_;
   std::string ifname_;
@@ -202,11 +230,11 @@ class UdpmBus {
   uint16_t command_port_ = 0;  // network order: PORT+1 under split, else PORT
   std::string command_channel_;  // "" unless split
   uint32_t seqno_ = 0;
-  RxCounters rx_counters_;
+  mutable RxCounters rx_counters_;  // mutable: counters() refreshes kernel_dropped
   std::vector<uint8_t> rx_;      // kMaxDatagramBytes, sized once
   std::vector<uint8_t> header_;  // 8 + kMaxChannelBytes + 1, sized once
-  alignas(8) uint8_t control_[64] = {};
-  int64_t spin_until_ns_ = 0;  // recvmsg's ancillary data (the SO_TIMESTAMPNS stamp)
+  alignas(8) uint8_t control_[64] = {};  // recvmsg's ancillary data (the SO_TIMESTAMPNS stamp)
+  int64_t spin_from_ns_ = 0, spin_until_ns_ = 0;  // the spin window (SpinWindow)
 };
 
 }  // namespace lvi::transport
