@@ -211,14 +211,12 @@ bool ActiveSetSolver::IsDescentRay(const QpProblem& qp) const {
   return true;
 }
 
+// The one status rule (status.h): certified is kSolved; otherwise the residual decides
+// (tolerance -1: never kSolved without the certificate).
 void ActiveSetSolver::FinalStatus() {
-  if (info_.certified) {
-    info_.status = Status::kSolved;
-  } else if (info_.relative_residual <= settings_.inaccurate_tolerance) {
-    info_.status = Status::kInaccurate;
-  } else {
-    info_.status = Status::kMaxIterations;
-  }
+  info_.status = info_.certified ? Status::kSolved
+                                 : StatusFromResidual(info_.relative_residual, -1.0,
+                                                      settings_.inaccurate_tolerance);
 }
 
 }  // namespace lvi::qp
