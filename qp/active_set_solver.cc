@@ -39,12 +39,19 @@ ActiveSetSolver::ActiveSetSolver(int n, int m, int r, const Settings& settings)
       gate_(n, m, r, !settings.inverted_limits_invalid),
       lvi_(n, m, r, settings),
       prox_(n, m, r, settings),
-      prox_qp_(n, m, r) {
+      prox_qp_(n, m, r),
+      kkt_qr_(n + m + r, n + m + r) {
   if (settings.proximal_max_iterations < 0)
     throw std::invalid_argument("ActiveSetSolver: expected proximal_max_iterations >= 0, got " +
                                 std::to_string(settings.proximal_max_iterations));
   xk_.setZero(n);
   dx_.setZero(n);
+  kkt_.setZero(n + m + r, n + m + r);
+  kkt_rhs_.setZero(n + m + r);
+  kkt_sol_.setZero(n + m + r);
+  cand_x_.setZero(n);
+  cand_y_.setZero(m);
+  cand_l_.setZero(r);
 }
 
 void ActiveSetSolver::Reset() {
@@ -87,6 +94,7 @@ const Info& ActiveSetSolver::SolveImpl(const QpProblem& qp, const QpData* dqp) {
         Take(lvi_, dqp != nullptr ? lvi_.SolveAdmitted(*q, *dqp) : lvi_.SolveAdmitted(*q), true);
         if (info_.status != Status::kInfeasible) CertifyResult(*q, eps, rel, settings_.inaccurate_tolerance);
       }
+      if (info_.certified && info_.relative_residual > std::min(eps, rel)) Refine(*q);
       if (!info_.certified && info_.status != Status::kInfeasible && !info_.time_capped &&
           settings_.proximal_max_iterations > 0)
         Proximal(*q);
@@ -217,6 +225,94 @@ void ActiveSetSolver::FinalStatus() {
   info_.status = info_.certified ? Status::kSolved
                                  : StatusFromResidual(info_.relative_residual, -1.0,
                                                       settings_.inaccurate_tolerance);
+}
+
+// One step of iterative refinement of a certified answer on its active set (the bounds where
+// x sits at a present limit, the rows with a nonzero multiplier, on that multiplier's side):
+//   W dx - J'dy - A_a'dl = -(W x + b - J'y - A'lambda)   (free variables' rows)
+//   J dx = d - J x,   A_a dx = a_side - A_a x,   dx_i = 0 (fixed),   dl_k = 0 (inactive rows)
+// residuals accumulated in long double, solved by rank-revealing QR (dependent rows: a basic
+// solution). With cond(J) ~1e8 the KKT solve's y carries an error ~cond eps |y| whose
+// stationarity residual the certificate's rounding floor (4 (n + m + r + 1) eps sum|terms|)
+// still admits; the refined step removes it. Kept only if certified with a smaller relative
+// residual, so the answer never gets worse. Heap-free (sizes fixed at construction).
+void ActiveSetSolver::Refine(const QpProblem& qp) {
+  const int n = n_, m = m_, r = r_;
+  const Eigen::VectorXd& x = result_.x;
+  const Eigen::VectorXd& y = result_.y;
+  const Eigen::VectorXd& l = result_.lambda;
+  const double eps = settings_.tolerance, rel = settings_.tolerance_rel;
+  kkt_.setZero();
+  for (int i = 0; i < n; ++i) {
+    const double lo = qp.xi_lower[i], hi = qp.xi_upper[i];
+    const bool fixed =
+        (LowerPresent(lo) && x[i] - lo <= eps + rel * std::abs(lo)) ||
+        (UpperPresent(hi) && hi - x[i] <= eps + rel * std::abs(hi));
+    if (fixed) {
+      kkt_(i, i) = 1.0;
+      kkt_rhs_[i] = 0.0;
+      continue;
+    }
+    long double g = qp.b[i];
+    for (int j = 0; j < n; ++j) {
+      kkt_(i, j) = qp.W(i, j);
+      g += static_cast<long double>(qp.W(i, j)) * x[j];
+    }
+    for (int k = 0; k < m; ++k) {
+      kkt_(i, n + k) = -qp.J(k, i);
+      g -= static_cast<long double>(qp.J(k, i)) * y[k];
+    }
+    for (int k = 0; k < r; ++k) {
+      if (l[k] == 0.0) continue;
+      kkt_(i, n + m + k) = -qp.A(k, i);
+      g -= static_cast<long double>(qp.A(k, i)) * l[k];
+    }
+    kkt_rhs_[i] = static_cast<double>(-g);
+  }
+  for (int k = 0; k < m; ++k) {
+    long double e = qp.d[k];
+    for (int j = 0; j < n; ++j) {
+      kkt_(n + k, j) = qp.J(k, j);
+      e -= static_cast<long double>(qp.J(k, j)) * x[j];
+    }
+    kkt_rhs_[n + k] = static_cast<double>(e);
+  }
+  for (int k = 0; k < r; ++k) {
+    const int row = n + m + k;
+    if (l[k] == 0.0) {
+      kkt_(row, row) = 1.0;
+      kkt_rhs_[row] = 0.0;
+      continue;
+    }
+    long double e = l[k] > 0.0 ? qp.a_lower[k] : qp.a_upper[k];
+    if (!std::isfinite(static_cast<double>(e))) return;  // a multiplier on an absent side
+    for (int j = 0; j < n; ++j) {
+      kkt_(row, j) = qp.A(k, j);
+      e -= static_cast<long double>(qp.A(k, j)) * x[j];
+    }
+    kkt_rhs_[row] = static_cast<double>(e);
+  }
+  // QR with column pivoting, applied in place: Q' rhs, then R11 (rank) back substitution.
+  kkt_qr_.compute(kkt_);
+  const int rank = static_cast<int>(kkt_qr_.rank());
+  kkt_rhs_.applyOnTheLeft(kkt_qr_.householderQ().adjoint());
+  kkt_qr_.matrixQR().topLeftCorner(rank, rank).triangularView<Eigen::Upper>().solveInPlace(
+      kkt_rhs_.head(rank));
+  kkt_sol_.setZero();
+  for (int i = 0; i < rank; ++i) kkt_sol_[kkt_qr_.colsPermutation().indices()[i]] = kkt_rhs_[i];
+  if (!kkt_sol_.allFinite()) return;
+  cand_x_ = x + kkt_sol_.head(n);
+  cand_x_ = cand_x_.cwiseMax(qp.xi_lower).cwiseMin(qp.xi_upper);
+  cand_y_ = y + kkt_sol_.segment(n, m);
+  cand_l_ = l + kkt_sol_.tail(r);
+  const Certificate c = Certify(qp, cand_x_, cand_y_, cand_l_, settings_.tolerance,
+                                settings_.tolerance_rel);
+  if (!c.ok || !(c.relative < info_.relative_residual)) return;
+  result_.x = cand_x_;
+  result_.y = cand_y_;
+  result_.lambda = cand_l_;
+  CertifyResult(qp, settings_.tolerance, settings_.tolerance_rel, settings_.inaccurate_tolerance, &c);
+  if (r > 0) info_.row_violation = RowViolation(qp, result_.x);
 }
 
 }  // namespace lvi::qp

@@ -14,8 +14,14 @@
 //      strictly convex QP solved by an inner LviSolver, until (x, y, lambda) pass the
 //      certificate on the original QP (any minimiser, when it is not unique), or a step is a
 //      ray of unbounded descent (kUnbounded), or proximal_max_iterations / the time cap.
+//   After steps 1-2, an answer the certificate passed only inside its rounding floor (relative
+//   residual above min(tolerance, tolerance_rel): an ill-conditioned J, |y| >> |W x + b|) gets
+//   one step of iterative refinement on its active set (Refine; docs/SOLVER.md "Worst case over
+//   generated QPs"), kept when it is certified with a smaller residual.
 // kSolved only when certified; kInfeasible when LviSolver's phase 1 finds no feasible point.
 // xdot: from the KKT sensitivity on the final active set (steps 1-2); 0 after step 3.
+
+#include <Eigen/QR>
 
 #include "qp/certificate.h"
 #include "qp/lvi_solver.h"
@@ -43,6 +49,7 @@ class ActiveSetSolver : public Solver {
   void Proximal(const QpProblem& qp);
   bool IsDescentRay(const QpProblem& qp) const;  // dx_ (normalised) is an unbounded ray
   void FinalStatus();
+  void Refine(const QpProblem& qp);
 
   Settings settings_;
   InputGate gate_;
@@ -51,6 +58,13 @@ class ActiveSetSolver : public Solver {
   QpProblem prox_qp_;   // W + rho I, b - rho x_k, the rest as the QP
   Eigen::VectorXd xk_, dx_;
   double x0_max_ = 0.0;  // |x|_inf at the start of the proximal loop
+  // Refine: the KKT system of the answer's active set in (dx, dy, dlambda), size n + m + r
+  // (a fixed bound or an inactive row as an identity row), its rank-revealing QR and the
+  // candidate answer (x, y, lambda) + the step.
+  Eigen::MatrixXd kkt_;
+  Eigen::VectorXd kkt_rhs_, kkt_sol_;
+  Eigen::ColPivHouseholderQR<Eigen::MatrixXd> kkt_qr_;
+  Eigen::VectorXd cand_x_, cand_y_, cand_l_;
 };
 
 }  // namespace lvi::qp
