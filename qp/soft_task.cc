@@ -30,11 +30,6 @@ Settings ExactSettings(Settings s) {
   return s;
 }
 
-Settings Stage2Settings(Settings s, int cap) {
-  if (cap > 0 && cap < s.max_iterations) s.max_iterations = cap;
-  return s;
-}
-
 }  // namespace
 
 double BuildTaskLeastSquares(const QpProblem& qp, double epsilon, QpProblem& qp1) {
@@ -46,6 +41,8 @@ double BuildTaskLeastSquares(const QpProblem& qp, double epsilon, QpProblem& qp1
   qp1.b += w * qp.b;
   qp1.xi_lower = qp.xi_lower;
   qp1.xi_upper = qp.xi_upper;
+  qp1.J.setZero();
+  qp1.d.setZero();
   return s;
 }
 
@@ -68,6 +65,8 @@ void BuildTaskLeastSquaresDerivative(const QpProblem& qp, const QpData& dqp, dou
   dqp1.b += (epsilon * s) * dqp.b;
   dqp1.xi_lower = dqp.xi_lower;
   dqp1.xi_upper = dqp.xi_upper;
+  dqp1.J.setZero();
+  dqp1.d.setZero();
 }
 
 SoftTaskSolver::SoftTaskSolver(int n, int m, const Settings& settings, const SoftTaskSettings& soft)
@@ -79,12 +78,13 @@ SoftTaskSolver::SoftTaskSolver(int n, int m, int r, const Settings& settings,
       m_(m),
       rows_(r),
       soft_(soft),
-      exact_(n, m, r, ExactSettings(settings)),
-      stage1_(n, 0, r, ActiveSetSettings(settings)),
-      stage2_(n, m, r, Stage2Settings(ActiveSetSettings(settings), soft_.stage2_max_iterations)),
-      qp1_(n, 0, r),
+      settings_(ExactSettings(settings)),
+      solver_(n, m, r, ActiveSetSettings(settings)),
+      other_(settings.method == Method::kActiveSet ? nullptr
+                                                   : MakeSolver(n, m, r, settings_)),
+      qp1_(n, m, r),
       qp2_(n, m, r),
-      dqp1_(n, 0, r, QpData::Role::kDerivative),
+      dqp1_(n, m, r, QpData::Role::kDerivative),
       dqp2_(n, m, r, QpData::Role::kDerivative) {
   x_.setZero(n);
   xdot_.setZero(n);
@@ -114,15 +114,13 @@ void SoftTaskSolver::ClearRelaxationBounds() {
 }
 
 void SoftTaskSolver::Reset() {
-  exact_.Reset();
-  stage1_.Reset();
-  stage2_.Reset();
+  solver_.Reset();
+  if (other_) other_->Reset();
 }
 
 void SoftTaskSolver::ResetAfterFailure() {
-  exact_.ResetAfterFailure();
-  stage1_.Reset();
-  stage2_.Reset();
+  Scheme().ResetAfterFailure();
+  solver_.Reset();
 }
 
 const SoftTaskInfo& SoftTaskSolver::Solve(const QpProblem& qp) { return SolveImpl(qp, nullptr); }
@@ -189,21 +187,23 @@ void SoftTaskSolver::CopyDerivativeRows(const QpData& from, QpData& to) const {
 
 const SoftTaskInfo& SoftTaskSolver::SolveImpl(const QpProblem& qp, const QpData* dqp) {
   info_ = SoftTaskInfo();
-  const Info& e = dqp != nullptr ? exact_.Solve(qp, *dqp) : exact_.Solve(qp);
+  Solver& scheme = Scheme();
+  // (e is scheme's Info: with active_set the stages below overwrite it; read it first)
+  const Info& e = dqp != nullptr ? scheme.Solve(qp, *dqp) : scheme.Solve(qp);
   Account(e);
   info_.status = e.status;
   info_.kkt_residual = e.kkt_residual;
   info_.status_name = ToString(e.status);
-  x_ = exact_.x();
-  xdot_ = exact_.xdot();
+  x_ = scheme.x();
+  xdot_ = scheme.xdot();
   info_.usable = e.status == Status::kSolved || e.status == Status::kInaccurate;
   // Infeasibility relaxes. The active-set method decides it exactly; the projection method and
   // the network cannot (an infeasible QP ends at their iteration cap), so for them a capped
   // solve is handed to the relaxation too, whose stage 1 (active set) then decides: a feasible
   // QP comes back as its exact solution (task residual ~0), an infeasible one relaxed. Bad
   // input, and a capped active-set solve, stay failures of the solve.
-  const bool undecided = e.status == Status::kMaxIterations && exact_.method() != Method::kActiveSet;
-  if ((e.status == Status::kInfeasible || undecided) && soft_.enabled) Relax(qp, dqp);
+  const bool undecided = e.status == Status::kMaxIterations && scheme.method() != Method::kActiveSet;
+  if ((info_.status == Status::kInfeasible || undecided) && soft_.enabled) Relax(qp, dqp);
   return info_;
 }
 
@@ -221,16 +221,17 @@ void SoftTaskSolver::Relax(const QpProblem& qp, const QpData* dqp) {
   if (dqp != nullptr) {
     BuildTaskLeastSquaresDerivative(qp, *dqp, eps, dqp1_);
     CopyDerivativeRows(*dqp, dqp1_);
-    i1 = &stage1_.Solve(qp1_, dqp1_);
+    i1 = &solver_.Solve(qp1_, dqp1_);
   } else {
-    i1 = &stage1_.Solve(qp1_);
+    i1 = &solver_.Solve(qp1_);
   }
   Account(*i1);
   info_.stage1_status = i1->status;
   if (i1->status != Status::kSolved && i1->status != Status::kInaccurate) return;  // not usable
+  const double kkt1 = i1->kkt_residual;  // (stage 2 reuses the solver: its Info is i1)
   // Clip into the (repaired) box so that stage 2 is feasible exactly, not up to the tolerance.
-  x1_ = stage1_.x().cwiseMax(qp1_.xi_lower).cwiseMin(qp1_.xi_upper);
-  x1dot_ = stage1_.xdot();
+  x1_ = solver_.x().cwiseMax(qp1_.xi_lower).cwiseMin(qp1_.xi_upper);
+  x1dot_ = solver_.xdot();
 
   // Stage 2: the scheme's objective among the x with J x = J x1.
   qp2_.W = qp.W;
@@ -249,22 +250,22 @@ void SoftTaskSolver::Relax(const QpProblem& qp, const QpData* dqp) {
     dqp2_.xi_lower = dqp->xi_lower;
     dqp2_.xi_upper = dqp->xi_upper;
     CopyDerivativeRows(*dqp, dqp2_);
-    i2 = &stage2_.Solve(qp2_, dqp2_);
+    i2 = &solver_.Solve(qp2_, dqp2_);
   } else {
-    i2 = &stage2_.Solve(qp2_);
+    i2 = &solver_.Solve(qp2_);
   }
   Account(*i2);
   info_.stage2_status = i2->status;
   info_.stage2_used = i2->status == Status::kSolved || i2->status == Status::kInaccurate;
   if (info_.stage2_used) {
-    x_ = stage2_.x().cwiseMax(qp2_.xi_lower).cwiseMin(qp2_.xi_upper);
+    x_ = solver_.x().cwiseMax(qp2_.xi_lower).cwiseMin(qp2_.xi_upper);
     // With fewer than m free joints stage 2's sensitivity is undefined (the solver returns 0).
-    xdot_ = (n_ - i2->active_bounds >= m_) ? stage2_.xdot() : x1dot_;
+    xdot_ = (n_ - i2->active_bounds >= m_) ? solver_.xdot() : x1dot_;
     info_.kkt_residual = i2->kkt_residual;
   } else {
     x_ = x1_;
     xdot_ = x1dot_;
-    info_.kkt_residual = i1->kkt_residual;
+    info_.kkt_residual = kkt1;
   }
   r_.noalias() = qp.J * x_;
   r_ -= qp.d;

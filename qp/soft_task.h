@@ -23,8 +23,8 @@
 //   stretch singularity at full acceleration (+-10 rad/s^2, period ~0.7 s, for as long as the
 //   target stayed out of reach); with the damping (and the controller's x0 = -task_kd qd) it
 //   comes to rest at the reachable minimum.
-//   If stage 2 does not solve (degenerate face, iteration cap), x = x1 (still in the box,
-//   the task as close as it can be). Status "task_relaxed" (kTaskRelaxedName).
+//   If stage 2 does not solve (degenerate face, time cap), x = x1 (still in the box, the task
+//   as close as it can be). Status "task_relaxed" (kTaskRelaxedName).
 //
 // Relaxation bounds (optional, SetRelaxationBounds): extra bounds that only the relaxed stages
 // use, intersected with the box without ever inverting it (each is clipped to the other side of
@@ -40,23 +40,27 @@
 // + eps (sdot b + s bdot); stage 2 with d2dot = Jdot x1 + J x1dot. Where stage 2's active set
 // leaves fewer than m free joints (its KKT sensitivity is undefined), xdot = x1dot.
 //
-// The scheme's QP is solved with the scenario's method (QpSolver: discrete, projection or
-// network); the two relaxation stages always with the default discrete method (LviSolver),
-// which reports infeasibility exactly. The projection method and the network cannot certify
-// infeasibility (an infeasible QP ends at their iteration cap): for them a capped solve is
-// relaxed too, and stage 1 decides (a feasible QP then comes back exactly, task residual ~0).
-// Those ticks use factorisations: they are counted as relaxed. Three solver instances, each warm-started
-// from its own previous solve; every buffer sized in the constructor: no heap allocation in
-// Solve. Pure code: no clock of its own (solve_us sums the solvers' Info), no LCM.
+// One ActiveSetSolver of size (n, m, r) solves both stages (stage 1 posed with its m task rows
+// zero: J = 0, d = 0, rows 0 = 0 that the solver treats as dependent) and, when the scenario's
+// method is active_set (the default), the scheme's QP too: one solver, one warm start that
+// passes from the scheme's solve to stage 1, stage 2 and the next tick's scheme solve. With
+// the projection method or the network the scheme's QP is solved by that method's own Solver
+// (MakeSolver), the stages by the active-set solver, which reports infeasibility exactly: the
+// projection method and the network cannot certify infeasibility (an infeasible QP ends at
+// their iteration cap), so for them a capped solve is relaxed too, and stage 1 decides (a
+// feasible QP then comes back exactly, task residual ~0). Every buffer sized in the
+// constructor: no heap allocation in Solve. Pure code: no clock of its own (solve_us sums the
+// solvers' Info), no LCM.
 
 #include <Eigen/Core>
 #include <Eigen/Eigenvalues>
 
-#include "qp/lvi_solver.h"
+#include <memory>
+
 #include "qp/active_set_solver.h"
-#include "qp/qp_solver.h"
 #include "qp/qp_problem.h"
 #include "qp/schemes.h"
+#include "qp/solver.h"
 
 namespace lvi::qp {
 
@@ -72,10 +76,6 @@ struct SoftTaskSettings {
   double epsilon = 1e-6;
   double damping_max = 1e-2;
   double singular_ratio = 0.05;
-  // Iteration cap of stage 2 (<= Settings::max_iterations; 0 = that). On a degenerate face
-  // (J x = J x1 met by few points of the box) stage 2 can take the solver's full budget;
-  // past the cap x = x1, whose eps term already follows the scheme's objective.
-  int stage2_max_iterations = 200;
 };
 
 struct SoftTaskInfo {
@@ -95,16 +95,17 @@ struct SoftTaskInfo {
   const char* status_name = "invalid_input";
 };
 
-// Stage 1 of the relaxation as a QP with m = 0 (exposed for tests): W1 = J'J + eps s W,
-// b1 = -J'd + eps s b, the box of qp; qp1 must be sized (n, 0). Returns s.
+// Stage 1 of the relaxation (exposed for tests): W1 = J'J + eps s W, b1 = -J'd + eps s b, the
+// box of qp; qp1 sized (n, m1) for any m1 >= 0, its J and d set to zero (m1 rows 0 = 0; the
+// solver sizes (n, m) of the scheme's QP serve stage 1 so). Returns s.
 double BuildTaskLeastSquares(const QpProblem& qp, double epsilon, QpProblem& qp1);
-// Its time derivative (velocity level): dqp1 sized (n, 0).
+// Its time derivative (velocity level): dqp1 sized (n, m1), its J and d set to zero.
 void BuildTaskLeastSquaresDerivative(const QpProblem& qp, const QpData& dqp, double epsilon,
                                      QpData& dqp1);
 
 class SoftTaskSolver {
  public:
-  // n joints, m task rows, the LVI solver's settings (shared by the three instances).
+  // n joints, m task rows, the solvers' settings (settings.method: the scheme's QP).
   SoftTaskSolver(int n, int m, const Settings& settings = Settings(),
                  const SoftTaskSettings& soft = SoftTaskSettings());
   // With r inequality rows (QpProblem::A, e.g. SchemeSettings::torque_rows): every stage keeps
@@ -128,10 +129,10 @@ class SoftTaskSolver {
   // cannot use). Its time derivative is taken as 0 in xdot. Size n; no allocation.
   void SetRelaxationTarget(const Eigen::Ref<const Eigen::VectorXd>& x0);
   void Reset();  // forget every warm start
-  // After a tick the controller could not use (QpSolver::ResetAfterFailure for the scheme's
-  // solver: the network keeps its state; the stages forget their warm starts).
+  // After a tick the controller could not use (Solver::ResetAfterFailure for the scheme's
+  // solver: the network keeps its state; the active-set solver forgets its warm start).
   void ResetAfterFailure();
-  const Settings& settings() const { return exact_.settings(); }
+  const Settings& settings() const { return settings_; }
 
  private:
   const SoftTaskInfo& SolveImpl(const QpProblem& qp, const QpData* dqp);
@@ -141,10 +142,13 @@ class SoftTaskSolver {
   void CopyRows(const QpProblem& from, QpProblem& to) const;
   void CopyDerivativeRows(const QpData& from, QpData& to) const;  // absent or mis-sized: zero
 
+  Solver& Scheme() { return other_ ? *other_ : solver_; }  // the scheme QP's solver
+
   int n_, m_, rows_ = 0;
   SoftTaskSettings soft_;
-  QpSolver exact_;
-  ActiveSetSolver stage1_, stage2_;
+  Settings settings_;               // the scheme's (settings.method)
+  ActiveSetSolver solver_;          // the stages, and the scheme's QP with active_set
+  std::unique_ptr<Solver> other_;   // the scheme's QP with projection / network; else null
   QpProblem qp1_, qp2_;
   QpData dqp1_, dqp2_;
   double Epsilon(const QpProblem& qp);  // eps of this tick (see SoftTaskSettings)
