@@ -292,12 +292,26 @@ void ActiveSetSolver::Refine(const QpProblem& qp) {
     }
     kkt_rhs_[row] = static_cast<double>(e);
   }
-  // QR with column pivoting, applied in place: Q' rhs, then R11 (rank) back substitution.
+  // QR with column pivoting, applied in place by hand (Eigen's HouseholderSequence and
+  // triangular solve allocate a workspace): Q' rhs = H_{t-1} ... H_0 rhs with
+  // H_k = I - tau_k v_k v_k' (v_k = [1; the column below the diagonal]), then R11 (rank) back
+  // substitution.
   kkt_qr_.compute(kkt_);
+  const int t = n + m + r;
   const int rank = static_cast<int>(kkt_qr_.rank());
-  kkt_rhs_.applyOnTheLeft(kkt_qr_.householderQ().adjoint());
-  kkt_qr_.matrixQR().topLeftCorner(rank, rank).triangularView<Eigen::Upper>().solveInPlace(
-      kkt_rhs_.head(rank));
+  const Eigen::MatrixXd& qr = kkt_qr_.matrixQR();
+  for (int k = 0; k < t; ++k) {
+    double dot = kkt_rhs_[k];
+    for (int i = k + 1; i < t; ++i) dot += qr(i, k) * kkt_rhs_[i];
+    dot *= kkt_qr_.hCoeffs()[k];
+    kkt_rhs_[k] -= dot;
+    for (int i = k + 1; i < t; ++i) kkt_rhs_[i] -= dot * qr(i, k);
+  }
+  for (int i = rank - 1; i >= 0; --i) {
+    double v = kkt_rhs_[i];
+    for (int j = i + 1; j < rank; ++j) v -= qr(i, j) * kkt_rhs_[j];
+    kkt_rhs_[i] = v / qr(i, i);
+  }
   kkt_sol_.setZero();
   for (int i = 0; i < rank; ++i) kkt_sol_[kkt_qr_.colsPermutation().indices()[i]] = kkt_rhs_[i];
   if (!kkt_sol_.allFinite()) return;

@@ -19,6 +19,8 @@
 #include "qp/qp_solver.h"
 #include "qp/soft_task.h"
 #include "tests/common/no_heap.h"
+#include "tests/qp/qp_generators.h"
+#include "tests/qp/qp_judge.h"
 #include "tests/qp/qp_test_util.h"
 
 namespace lvi::qp {
@@ -143,6 +145,30 @@ TEST(LviSolverTest, SolveWithRowsDoesNotAllocate) {
   EXPECT_NE(pfirst, Status::kInvalidInput);
   EXPECT_EQ(soft_inf, Status::kInfeasible);
   EXPECT_GT(dut.Solve(qp).active_rows, 0);  // the rows were active, not decorative
+}
+
+// ActiveSetSolver's refinement step (an answer certified only inside the certificate's rounding
+// floor): the ill_conditioned QP #2909 of `lvi_qp_bench --generate --seed-chunk 3`, the one that
+// takes that path (lvi_solver_hard_test), solved cold and warm: no allocation, and the answer
+// is the refined one (it passes the long-double judge, which the unrefined one failed).
+TEST(LviSolverAlloc, ActiveSetRefinementDoesNotAllocate) {
+  std::mt19937 rng(2026 + static_cast<int>(testing::HardClass::kIllConditioned) + 7919 * 3);
+  testing::GeneratedQp g;
+  for (int i = 0; i <= 2909; ++i) g = testing::GenerateHardQp(testing::HardClass::kIllConditioned, rng);
+  Settings s;
+  s.time_cap_us = 0.0;
+  ActiveSetSolver dut(g.qp.n(), g.qp.m(), 0, s);
+  Status st[4] = {};
+  const test::HeapUse h = test::NoHeap([&] {
+    for (int k = 0; k < 4; ++k) {
+      if (k % 2 == 0) dut.Reset();
+      st[k] = dut.Solve(g.qp).status;
+    }
+  });
+  EXPECT_EQ(h.allocs, 0) << "heap allocations in 4 refined solves";
+  EXPECT_EQ(h.frees, 0);
+  for (Status x : st) EXPECT_EQ(x, Status::kSolved);
+  EXPECT_TRUE(testing::Judge(g.qp, dut.x(), dut.y(), dut.lambda(), 1e-7L).optimal);
 }
 
 // The detectors work in this binary: glibc's and operator new's allocations are counted...

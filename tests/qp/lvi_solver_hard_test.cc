@@ -13,9 +13,11 @@
 
 #include <gtest/gtest.h>
 
+#include "qp/active_set_solver.h"
 #include "qp/lvi_solver.h"
 #include "tests/qp/qp_certificate.h"
 #include "tests/qp/qp_generators.h"
+#include "tests/qp/qp_judge.h"
 
 namespace lvi::qp {
 namespace {
@@ -371,6 +373,35 @@ TEST(LviSolverHardTest, HardPathsDoNotAllocate) {
   }
   Eigen::internal::set_is_malloc_allowed(true);
   EXPECT_TRUE(dut.x().allFinite());
+}
+
+// ActiveSetSolver's refinement of an answer certified only inside the certificate's rounding
+// floor (active_set_solver.h): the ill_conditioned stream of `lvi_qp_bench --generate
+// --seed-chunk 3` (the bench's seed, 2026 + class + 7919 S), QPs #0..#2909, each solved cold
+// by ActiveSetSolver with the default settings but no time cap (exactness, not timing). Every
+// `solved` answer must pass the independent long-double judge (tests/qp/qp_judge.h, 1e-7, the
+// bench's oracle). #2909 (n 8, m 3, cond(J) 8e7, |y| 1.3e8) was `solved` with a stationarity
+// error 3.7e-7 in long double before the refinement: the oracle is the judge, not the solver.
+TEST(ActiveSetSolverHardTest, IllConditionedSolvedAnswersPassTheLongDoubleJudge) {
+  constexpr int kChunk = 3, kLast = 2909;
+  std::mt19937 rng(2026 + static_cast<int>(HardClass::kIllConditioned) + 7919 * kChunk);
+  Settings s = Exact();
+  s.inverted_limits_invalid = false;
+  int solved = 0, wrong = 0;
+  for (int i = 0; i <= kLast; ++i) {
+    const GeneratedQp g = GenerateHardQp(HardClass::kIllConditioned, rng);
+    ActiveSetSolver dut(g.qp.n(), g.qp.m(), 0, s);
+    if (dut.Solve(g.qp).status != Status::kSolved) continue;
+    ++solved;
+    const testing::Verdict v = testing::Judge(g.qp, dut.x(), dut.y(), dut.lambda(), 1e-7L);
+    if (!v.optimal) {
+      ++wrong;
+      ADD_FAILURE() << "#" << i << " solved but judged wrong: primal " << static_cast<double>(v.primal)
+                    << " dual " << static_cast<double>(v.dual);
+    }
+  }
+  EXPECT_EQ(wrong, 0);
+  EXPECT_GT(solved, kLast * 9 / 10);  // the stream is mostly solvable: the check is not vacuous
 }
 
 }  // namespace
