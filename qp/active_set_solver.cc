@@ -38,7 +38,6 @@ ActiveSetSolver::ActiveSetSolver(int n, int m, int r, const Settings& settings)
       settings_(settings),
       gate_(n, m, r, !settings.inverted_limits_invalid),
       lvi_(n, m, r, settings),
-      prox_(n, m, r, settings),
       prox_qp_(n, m, r),
       kkt_qr_(n + m + r, n + m + r) {
   if (settings.proximal_max_iterations < 0)
@@ -56,7 +55,6 @@ ActiveSetSolver::ActiveSetSolver(int n, int m, int r, const Settings& settings)
 
 void ActiveSetSolver::Reset() {
   lvi_.Reset();
-  prox_.Reset();
   result_.x.setZero();
   result_.y.setZero();
   result_.lambda.setZero();
@@ -105,7 +103,8 @@ const Info& ActiveSetSolver::SolveImpl(const QpProblem& qp, const QpData* dqp) {
 }
 
 // Step 3 (file comment). Starts from the current answer (inside the box: LviSolver's answers
-// are), warm-starting the inner solver from its last proximal solve.
+// are); the subproblems are solved by lvi_ itself, warm-started from the failed solve's active
+// set and then from the previous proximal step (the next Solve warm-starts from the last).
 void ActiveSetSolver::Proximal(const QpProblem& qp) {
   const int n = n_;
   // The loop's time cap counts this thread's CPU time, as LviSolver's (a preempted solve on a
@@ -133,24 +132,29 @@ void ActiveSetSolver::Proximal(const QpProblem& qp) {
   for (int k = 0; k < settings_.proximal_max_iterations; ++k) {
     prox_qp_.b = qp.b;
     prox_qp_.b.noalias() -= rho * xk_;
-    const Info& pi = prox_.SolveAdmitted(prox_qp_);  // built from the admitted QP
+    const Info& pi = lvi_.SolveAdmitted(prox_qp_);  // built from the admitted QP
     ++info_.proximal_iterations;
     info_.iterations += pi.iterations;
     info_.kkt_solves += pi.kkt_solves;
     if (pi.status == Status::kInfeasible) {
-      Take(prox_, pi, false);
+      Take(lvi_, pi, false);
       info_.phase = 4;
       return;
     }
     if (pi.status != Status::kSolved && pi.status != Status::kInaccurate) break;
-    dx_ = prox_.x();
+    dx_ = lvi_.x();
     dx_ -= xk_;
-    result_.x = prox_.x();
-    result_.y = prox_.y();
-    result_.lambda = prox_.lambda();
+    result_.x = lvi_.x();
+    result_.y = lvi_.y();
+    result_.lambda = lvi_.lambda();
     result_.xdot.setZero();
     info_.status = Status::kMaxIterations;
     CertifyResult(qp, eps, rel, settings_.inaccurate_tolerance);
+    if (info_.certified) return;
+    // The step's stationarity error on the original QP is rho (x_{k+1} - x_k); a Newton step
+    // on the original KKT system of its active set usually removes it (any minimiser, when W
+    // is singular there: the QR's basic solution), instead of a second proximal step.
+    Refine(qp);
     if (info_.certified) return;
     // Two proximal steps in a row along a ray of unbounded descent, the second not shorter
     // than the first (along a flat direction every step is -b'v / rho long; along one of small
@@ -164,7 +168,7 @@ void ActiveSetSolver::Proximal(const QpProblem& qp) {
     }
     ray_before = ray;
     len_before = len;
-    xk_ = prox_.x();
+    xk_ = lvi_.x();
     if (settings_.time_cap_us > 0.0 &&
         static_cast<double>(clock::ThreadCpuNs()) - cpu0_ns > 1e3 * settings_.time_cap_us) {
       info_.time_capped = true;

@@ -11,10 +11,11 @@
 //      it would repeat step 1 bit for bit).
 //   3. Still not: a proximal outer loop (semidefinite W, docs/SOLVER.md "Semidefinite W"):
 //      x_{k+1} = argmin 1/2 x'Wx + b'x + rho/2 |x - x_k|^2 over the same constraints, each a
-//      strictly convex QP solved by an inner LviSolver, until (x, y, lambda) pass the
-//      certificate on the original QP (any minimiser, when it is not unique), or a step is a
-//      ray of unbounded descent (kUnbounded), or proximal_max_iterations / the time cap.
-//   After steps 1-2, an answer the certificate passed only inside its rounding floor (relative
+//      strictly convex QP solved by the same LviSolver (warm-started from the failed solve),
+//      until (x, y, lambda) pass the certificate on the original QP (any minimiser, when it is
+//      not unique), directly or after one refinement step (below) on the original QP, or a
+//      step is a ray of unbounded descent (kUnbounded), or proximal_max_iterations / the time cap.
+//   Refine: after steps 1-2, an answer the certificate passed only inside its rounding floor (relative
 //   residual above min(tolerance, tolerance_rel): an ill-conditioned J, |y| >> |W x + b|) gets
 //   one step of iterative refinement on its active set (Refine; docs/SOLVER.md "Worst case over
 //   generated QPs"), kept when it is certified with a smaller residual.
@@ -54,7 +55,6 @@ class ActiveSetSolver : public Solver {
   Settings settings_;
   InputGate gate_;
   LviSolver lvi_;
-  LviSolver prox_;      // the proximal subproblems (semidefinite W)
   QpProblem prox_qp_;   // W + rho I, b - rho x_k, the rest as the QP
   Eigen::VectorXd xk_, dx_;
   double x0_max_ = 0.0;  // |x|_inf at the start of the proximal loop
