@@ -38,18 +38,23 @@ ActiveSetSolver::ActiveSetSolver(int n, int m, int r, const Settings& settings)
       settings_(settings),
       gate_(n, m, r, !settings.inverted_limits_invalid),
       lvi_(n, m, r, settings),
-      prox_(n, m, r, settings),
-      prox_qp_(n, m, r) {
+      prox_qp_(n, m, r),
+      kkt_qr_(n + m + r, n + m + r) {
   if (settings.proximal_max_iterations < 0)
     throw std::invalid_argument("ActiveSetSolver: expected proximal_max_iterations >= 0, got " +
                                 std::to_string(settings.proximal_max_iterations));
   xk_.setZero(n);
   dx_.setZero(n);
+  kkt_.setZero(n + m + r, n + m + r);
+  kkt_rhs_.setZero(n + m + r);
+  kkt_sol_.setZero(n + m + r);
+  cand_x_.setZero(n);
+  cand_y_.setZero(m);
+  cand_l_.setZero(r);
 }
 
 void ActiveSetSolver::Reset() {
   lvi_.Reset();
-  prox_.Reset();
   result_.x.setZero();
   result_.y.setZero();
   result_.lambda.setZero();
@@ -87,6 +92,7 @@ const Info& ActiveSetSolver::SolveImpl(const QpProblem& qp, const QpData* dqp) {
         Take(lvi_, dqp != nullptr ? lvi_.SolveAdmitted(*q, *dqp) : lvi_.SolveAdmitted(*q), true);
         if (info_.status != Status::kInfeasible) CertifyResult(*q, eps, rel, settings_.inaccurate_tolerance);
       }
+      if (info_.certified && info_.relative_residual > std::min(eps, rel)) Refine(*q);
       if (!info_.certified && info_.status != Status::kInfeasible && !info_.time_capped &&
           settings_.proximal_max_iterations > 0)
         Proximal(*q);
@@ -97,7 +103,8 @@ const Info& ActiveSetSolver::SolveImpl(const QpProblem& qp, const QpData* dqp) {
 }
 
 // Step 3 (file comment). Starts from the current answer (inside the box: LviSolver's answers
-// are), warm-starting the inner solver from its last proximal solve.
+// are); the subproblems are solved by lvi_ itself, warm-started from the failed solve's active
+// set and then from the previous proximal step (the next Solve warm-starts from the last).
 void ActiveSetSolver::Proximal(const QpProblem& qp) {
   const int n = n_;
   // The loop's time cap counts this thread's CPU time, as LviSolver's (a preempted solve on a
@@ -125,24 +132,29 @@ void ActiveSetSolver::Proximal(const QpProblem& qp) {
   for (int k = 0; k < settings_.proximal_max_iterations; ++k) {
     prox_qp_.b = qp.b;
     prox_qp_.b.noalias() -= rho * xk_;
-    const Info& pi = prox_.SolveAdmitted(prox_qp_);  // built from the admitted QP
+    const Info& pi = lvi_.SolveAdmitted(prox_qp_);  // built from the admitted QP
     ++info_.proximal_iterations;
     info_.iterations += pi.iterations;
     info_.kkt_solves += pi.kkt_solves;
     if (pi.status == Status::kInfeasible) {
-      Take(prox_, pi, false);
+      Take(lvi_, pi, false);
       info_.phase = 4;
       return;
     }
     if (pi.status != Status::kSolved && pi.status != Status::kInaccurate) break;
-    dx_ = prox_.x();
+    dx_ = lvi_.x();
     dx_ -= xk_;
-    result_.x = prox_.x();
-    result_.y = prox_.y();
-    result_.lambda = prox_.lambda();
+    result_.x = lvi_.x();
+    result_.y = lvi_.y();
+    result_.lambda = lvi_.lambda();
     result_.xdot.setZero();
     info_.status = Status::kMaxIterations;
     CertifyResult(qp, eps, rel, settings_.inaccurate_tolerance);
+    if (info_.certified) return;
+    // The step's stationarity error on the original QP is rho (x_{k+1} - x_k); a Newton step
+    // on the original KKT system of its active set usually removes it (any minimiser, when W
+    // is singular there: the QR's basic solution), instead of a second proximal step.
+    Refine(qp);
     if (info_.certified) return;
     // Two proximal steps in a row along a ray of unbounded descent, the second not shorter
     // than the first (along a flat direction every step is -b'v / rho long; along one of small
@@ -156,7 +168,7 @@ void ActiveSetSolver::Proximal(const QpProblem& qp) {
     }
     ray_before = ray;
     len_before = len;
-    xk_ = prox_.x();
+    xk_ = lvi_.x();
     if (settings_.time_cap_us > 0.0 &&
         static_cast<double>(clock::ThreadCpuNs()) - cpu0_ns > 1e3 * settings_.time_cap_us) {
       info_.time_capped = true;
@@ -211,14 +223,114 @@ bool ActiveSetSolver::IsDescentRay(const QpProblem& qp) const {
   return true;
 }
 
+// The one status rule (status.h): certified is kSolved; otherwise the residual decides
+// (tolerance -1: never kSolved without the certificate).
 void ActiveSetSolver::FinalStatus() {
-  if (info_.certified) {
-    info_.status = Status::kSolved;
-  } else if (info_.relative_residual <= settings_.inaccurate_tolerance) {
-    info_.status = Status::kInaccurate;
-  } else {
-    info_.status = Status::kMaxIterations;
+  info_.status = info_.certified ? Status::kSolved
+                                 : StatusFromResidual(info_.relative_residual, -1.0,
+                                                      settings_.inaccurate_tolerance);
+}
+
+// One step of iterative refinement of a certified answer on its active set (the bounds where
+// x sits at a present limit, the rows with a nonzero multiplier, on that multiplier's side):
+//   W dx - J'dy - A_a'dl = -(W x + b - J'y - A'lambda)   (free variables' rows)
+//   J dx = d - J x,   A_a dx = a_side - A_a x,   dx_i = 0 (fixed),   dl_k = 0 (inactive rows)
+// residuals accumulated in long double, solved by rank-revealing QR (dependent rows: a basic
+// solution). With cond(J) ~1e8 the KKT solve's y carries an error ~cond eps |y| whose
+// stationarity residual the certificate's rounding floor (4 (n + m + r + 1) eps sum|terms|)
+// still admits; the refined step removes it. Kept only if certified with a smaller relative
+// residual, so the answer never gets worse. Heap-free (sizes fixed at construction).
+void ActiveSetSolver::Refine(const QpProblem& qp) {
+  const int n = n_, m = m_, r = r_;
+  const Eigen::VectorXd& x = result_.x;
+  const Eigen::VectorXd& y = result_.y;
+  const Eigen::VectorXd& l = result_.lambda;
+  const double eps = settings_.tolerance, rel = settings_.tolerance_rel;
+  kkt_.setZero();
+  for (int i = 0; i < n; ++i) {
+    const double lo = qp.xi_lower[i], hi = qp.xi_upper[i];
+    const bool fixed =
+        (LowerPresent(lo) && x[i] - lo <= eps + rel * std::abs(lo)) ||
+        (UpperPresent(hi) && hi - x[i] <= eps + rel * std::abs(hi));
+    if (fixed) {
+      kkt_(i, i) = 1.0;
+      kkt_rhs_[i] = 0.0;
+      continue;
+    }
+    long double g = qp.b[i];
+    for (int j = 0; j < n; ++j) {
+      kkt_(i, j) = qp.W(i, j);
+      g += static_cast<long double>(qp.W(i, j)) * x[j];
+    }
+    for (int k = 0; k < m; ++k) {
+      kkt_(i, n + k) = -qp.J(k, i);
+      g -= static_cast<long double>(qp.J(k, i)) * y[k];
+    }
+    for (int k = 0; k < r; ++k) {
+      if (l[k] == 0.0) continue;
+      kkt_(i, n + m + k) = -qp.A(k, i);
+      g -= static_cast<long double>(qp.A(k, i)) * l[k];
+    }
+    kkt_rhs_[i] = static_cast<double>(-g);
   }
+  for (int k = 0; k < m; ++k) {
+    long double e = qp.d[k];
+    for (int j = 0; j < n; ++j) {
+      kkt_(n + k, j) = qp.J(k, j);
+      e -= static_cast<long double>(qp.J(k, j)) * x[j];
+    }
+    kkt_rhs_[n + k] = static_cast<double>(e);
+  }
+  for (int k = 0; k < r; ++k) {
+    const int row = n + m + k;
+    if (l[k] == 0.0) {
+      kkt_(row, row) = 1.0;
+      kkt_rhs_[row] = 0.0;
+      continue;
+    }
+    long double e = l[k] > 0.0 ? qp.a_lower[k] : qp.a_upper[k];
+    if (!std::isfinite(static_cast<double>(e))) return;  // a multiplier on an absent side
+    for (int j = 0; j < n; ++j) {
+      kkt_(row, j) = qp.A(k, j);
+      e -= static_cast<long double>(qp.A(k, j)) * x[j];
+    }
+    kkt_rhs_[row] = static_cast<double>(e);
+  }
+  // QR with column pivoting, applied in place by hand (Eigen's HouseholderSequence and
+  // triangular solve allocate a workspace): Q' rhs = H_{t-1} ... H_0 rhs with
+  // H_k = I - tau_k v_k v_k' (v_k = [1; the column below the diagonal]), then R11 (rank) back
+  // substitution.
+  kkt_qr_.compute(kkt_);
+  const int t = n + m + r;
+  const int rank = static_cast<int>(kkt_qr_.rank());
+  const Eigen::MatrixXd& qr = kkt_qr_.matrixQR();
+  for (int k = 0; k < t; ++k) {
+    double dot = kkt_rhs_[k];
+    for (int i = k + 1; i < t; ++i) dot += qr(i, k) * kkt_rhs_[i];
+    dot *= kkt_qr_.hCoeffs()[k];
+    kkt_rhs_[k] -= dot;
+    for (int i = k + 1; i < t; ++i) kkt_rhs_[i] -= dot * qr(i, k);
+  }
+  for (int i = rank - 1; i >= 0; --i) {
+    double v = kkt_rhs_[i];
+    for (int j = i + 1; j < rank; ++j) v -= qr(i, j) * kkt_rhs_[j];
+    kkt_rhs_[i] = v / qr(i, i);
+  }
+  kkt_sol_.setZero();
+  for (int i = 0; i < rank; ++i) kkt_sol_[kkt_qr_.colsPermutation().indices()[i]] = kkt_rhs_[i];
+  if (!kkt_sol_.allFinite()) return;
+  cand_x_ = x + kkt_sol_.head(n);
+  cand_x_ = cand_x_.cwiseMax(qp.xi_lower).cwiseMin(qp.xi_upper);
+  cand_y_ = y + kkt_sol_.segment(n, m);
+  cand_l_ = l + kkt_sol_.tail(r);
+  const Certificate c = Certify(qp, cand_x_, cand_y_, cand_l_, settings_.tolerance,
+                                settings_.tolerance_rel);
+  if (!c.ok || !(c.relative < info_.relative_residual)) return;
+  result_.x = cand_x_;
+  result_.y = cand_y_;
+  result_.lambda = cand_l_;
+  CertifyResult(qp, settings_.tolerance, settings_.tolerance_rel, settings_.inaccurate_tolerance, &c);
+  if (r > 0) info_.row_violation = RowViolation(qp, result_.x);
 }
 
 }  // namespace lvi::qp
