@@ -31,12 +31,57 @@ double SignViolation(double mult, bool at_lower, bool at_upper) {
   return std::abs(mult);
 }
 
+// The tolerances and the sign pass from a certificate's terms (Certify's second half, shared
+// with CertifyFromTerms). nu_of(i) / ax_of(k): the stationarity residual / row value.
+template <typename NuOf, typename AxOf>
+Certificate Finish(const QpProblem& qp, const Eigen::VectorXd& x, const Eigen::VectorXd& lambda,
+                   double lmax, const CertificateTerms& t, double eps_abs, double eps_rel,
+                   NuOf nu_of, AxOf ax_of) {
+  const int n = qp.n(), r = qp.r();
+  const double er = 4.0 * (n + qp.m() + r + 1) * std::numeric_limits<double>::epsilon();
+  const double pscale = t.pscale, pfloor = t.pfloor, primal = t.primal, dfloor = t.dfloor;
+  Certificate c;
+  double nu_viol = 0.0;
+  const double ptol = eps_abs + eps_rel * pscale + er * pfloor;
+  const double dtol = eps_abs + eps_rel * std::max(t.dscale, lmax) + er * dfloor;
+  for (int i = 0; i < n; ++i) {
+    const double nu = nu_of(i);
+    const double lo = qp.xi_lower[i], hi = qp.xi_upper[i];
+    const bool at_lo = LowerPresent(lo) && x[i] - lo <= ptol;
+    const bool at_hi = UpperPresent(hi) && hi - x[i] <= ptol;
+    c.active_bounds += at_lo || at_hi;
+    nu_viol = std::max(nu_viol, SignViolation(nu, at_lo, at_hi));
+  }
+  for (int k = 0; k < r; ++k) {
+    const double ax = ax_of(k);
+    const double lo = qp.a_lower[k], hi = qp.a_upper[k];
+    const bool at_lo = LowerPresent(lo) && ax - lo <= ptol;
+    const bool at_hi = UpperPresent(hi) && hi - ax <= ptol;
+    c.active_rows += lambda[k] != 0.0;
+    nu_viol = std::max(nu_viol, SignViolation(lambda[k], at_lo, at_hi));
+  }
+  c.primal = primal;
+  c.dual = nu_viol;
+  c.primal_tol = ptol;
+  c.dual_tol = dtol;
+  c.primal_scale = pscale;
+  c.dual_scale = std::max(t.dscale, lmax);
+  c.relative = std::max(primal / (1.0 + c.primal_scale), nu_viol / (1.0 + c.dual_scale));
+  // A residual that round-off cannot resolve to kResolvable relative to its scale (e.g. |x|
+  // ~1e16 from a singular solve: every residual is then "within rounding") is not evidence:
+  // not certified.
+  constexpr double kResolvable = 1e-6;
+  const bool resolvable = er * pfloor <= kResolvable * (1.0 + pscale) &&
+                          er * dfloor <= kResolvable * (1.0 + c.dual_scale);
+  c.ok = std::isfinite(c.relative) && resolvable && primal <= ptol && nu_viol <= dtol;
+  return c;
+}
+
 }  // namespace
 
 Certificate Certify(const QpProblem& qp, const Eigen::VectorXd& x, const Eigen::VectorXd& y,
                     const Eigen::VectorXd& lambda, double eps_abs, double eps_rel) {
   const int n = qp.n(), m = qp.m(), r = qp.r();
-  Certificate c;
   double pscale = 0.0, pfloor = 0.0, dscale = 0.0, dfloor = 0.0, primal = 0.0;
   for (int i = 0; i < n; ++i) {
     pscale = std::max(pscale, std::abs(x[i]));
@@ -76,10 +121,8 @@ Certificate Certify(const QpProblem& qp, const Eigen::VectorXd& x, const Eigen::
     pfloor = std::max(pfloor, sa);
     primal = std::max(primal, Outside(ax, qp.a_lower[k], qp.a_upper[k]));
   }
-  const double er = 4.0 * (n + m + r + 1) * std::numeric_limits<double>::epsilon();
   // Stationarity: nu = W x + b - J'y - A'lambda and its scale terms, in one pass (the
   // tolerance must be known before the sign tests).
-  double nu_viol = 0.0;
   double lmax = 0.0;
   for (int k = 0; k < r; ++k) lmax = std::max(lmax, std::abs(lambda[k]));
   // nu accumulated term by term from b (its own sum, not wx + b - jty - aty: the same bits as
@@ -115,46 +158,28 @@ Certificate Certify(const QpProblem& qp, const Eigen::VectorXd& x, const Eigen::
     dscale = std::max({dscale, std::abs(wx), std::abs(qp.b[i]), std::abs(jty), std::abs(aty)});
     dfloor = std::max(dfloor, sum_abs);
   }
-  const double ptol = eps_abs + eps_rel * pscale + er * pfloor;
-  const double dtol = eps_abs + eps_rel * std::max(dscale, lmax) + er * dfloor;
-  for (int i = 0; i < n; ++i) {
-    double nu = 0.0;
-    if (keep_nu) {
-      nu = nu_kept[i];
-    } else {
-      double wx = 0.0, jty = 0.0, aty = 0.0, sum_abs = 0.0;
-      nu = stationarity(i, &wx, &jty, &aty, &sum_abs);
-    }
-    const double lo = qp.xi_lower[i], hi = qp.xi_upper[i];
-    const bool at_lo = LowerPresent(lo) && x[i] - lo <= ptol;
-    const bool at_hi = UpperPresent(hi) && hi - x[i] <= ptol;
-    c.active_bounds += at_lo || at_hi;
-    nu_viol = std::max(nu_viol, SignViolation(nu, at_lo, at_hi));
-  }
-  for (int k = 0; k < r; ++k) {
+  CertificateTerms t;
+  t.pscale = pscale;
+  t.pfloor = pfloor;
+  t.primal = primal;
+  t.dscale = dscale;
+  t.dfloor = dfloor;
+  auto nu_of = [&](int i) {
+    if (keep_nu) return nu_kept[i];
+    double wx = 0.0, jty = 0.0, aty = 0.0, sum_abs = 0.0;
+    return stationarity(i, &wx, &jty, &aty, &sum_abs);
+  };
+  auto ax_of = [&](int k) {
     double sa = 0.0;
-    const double ax = keep_ax ? ax_kept[k] : row_value(k, &sa);
-    const double lo = qp.a_lower[k], hi = qp.a_upper[k];
-    const bool at_lo = LowerPresent(lo) && ax - lo <= ptol;
-    const bool at_hi = UpperPresent(hi) && hi - ax <= ptol;
-    c.active_rows += lambda[k] != 0.0;
-    nu_viol = std::max(nu_viol, SignViolation(lambda[k], at_lo, at_hi));
-  }
-  c.primal = primal;
-  c.dual = nu_viol;
-  c.primal_tol = ptol;
-  c.dual_tol = dtol;
-  c.primal_scale = pscale;
-  c.dual_scale = std::max(dscale, lmax);
-  c.relative = std::max(primal / (1.0 + c.primal_scale), nu_viol / (1.0 + c.dual_scale));
-  // A residual that round-off cannot resolve to kResolvable relative to its scale (e.g. |x|
-  // ~1e16 from a singular solve: every residual is then "within rounding") is not evidence:
-  // not certified.
-  constexpr double kResolvable = 1e-6;
-  const bool resolvable = er * pfloor <= kResolvable * (1.0 + pscale) &&
-                          er * dfloor <= kResolvable * (1.0 + c.dual_scale);
-  c.ok = std::isfinite(c.relative) && resolvable && primal <= ptol && nu_viol <= dtol;
-  return c;
+    return keep_ax ? ax_kept[k] : row_value(k, &sa);
+  };
+  return Finish(qp, x, lambda, lmax, t, eps_abs, eps_rel, nu_of, ax_of);
+}
+
+Certificate CertifyFromTerms(const QpProblem& qp, const Eigen::VectorXd& x,
+                             const CertificateTerms& terms, double eps_abs, double eps_rel) {
+  return Finish(qp, x, Eigen::VectorXd(), 0.0, terms, eps_abs, eps_rel,
+                [&terms](int i) { return terms.nu[i]; }, [](int) { return 0.0; });
 }
 
 InputGate::InputGate(int n, int m, int r, bool inverted_ok)

@@ -204,7 +204,7 @@ void LviSolver::Workspace::Resize(int n, int m) {
   const size_t mn1 = std::max<size_t>(mm, 1);
   ws.assign(nn * nn, 0.0);
   js.assign(mm * nn, 0.0);
-  for (auto* v : {&bs, &lo, &hi, &lo0, &hi0, &dscale, &xs, &nu, &ex, &gx, &best_x, &tvec, &rhs_f,
+  for (auto* v : {&bs, &lo, &hi, &lo0, &hi0, &dscale, &xs, &nu, &nu_cert, &ex, &gx, &best_x, &tvec, &rhs_f,
                   &fixed, &xls, &xcur})
     v->assign(nn, 0.0);
   for (auto* v : {&ds, &rscale, &ys, &ey, &gy, &best_y, &rhs_m, &target, &ev})
@@ -277,6 +277,7 @@ const Info& LviSolver::SolveImpl(const QpProblem& qp, const QpData* dqp, bool ad
   using SteadyClock = std::chrono::steady_clock;
   const auto t0 = admitted ? SteadyClock::time_point() : SteadyClock::now();
   info_ = Info();
+  certificate_ok_ = false;
   if (!admitted && !Validate(qp, dqp)) {
     FillInvalid();
     info_.solve_us = Elapsed(t0);
@@ -284,9 +285,14 @@ const Info& LviSolver::SolveImpl(const QpProblem& qp, const QpData* dqp, bool ad
   }
   cpu_start_ns_ = -1.0;
   time_checks_ = 0;
+  terms_ok_ = false;
   qp_ = &qp;
   for (int k = 0; k < m_; ++k) w_.target[k] = qp.d[k];
   SolveDiscrete(qp);
+  if (terms_ok_) {  // the certificate of (x_, y_) from Residual's sums (certificate.h)
+    certificate_ = CertifyFromTerms(qp, x_, terms_, settings_.tolerance, settings_.tolerance_rel);
+    certificate_ok_ = true;
+  }
   xdot_.setZero();
   if (dqp != nullptr &&
       (info_.status == Status::kSolved || info_.status == Status::kInaccurate)) {
@@ -497,6 +503,7 @@ bool LviSolver::KktSolveDerivative(const QpData& dqp) {
 bool LviSolver::Residual() {
   const QpProblem& qp = *qp_;
   const int n = n_, m = m_;
+  double xabs_max = 0.0;
   for (int i = 0; i < n; ++i) {
     // Points clamped in the scaled box come back within rounding of the original one: snap.
     double v = w_.dscale[i] * w_.xs[i];
@@ -504,21 +511,26 @@ bool LviSolver::Residual() {
     if (v < lo && lo - v <= 1e-13 * (1.0 + std::abs(lo))) v = lo;
     if (v > hi && v - hi <= 1e-13 * (1.0 + std::abs(hi))) v = hi;
     x_[i] = v;
+    xabs_max = std::max(xabs_max, std::abs(v));
   }
   for (int k = 0; k < m; ++k) y_[k] = w_.rscale[k] * w_.ys[k];
   double dual = 0.0, primal = 0.0, wx_max = 0.0, b_max = 0.0, jty_max = 0.0, dfloor = 0.0;
   for (int i = 0; i < n; ++i) {
     double wx = 0.0, jty = 0.0, sum_abs = std::abs(qp.b[i]);
+    double nuc = qp.b[i];  // the certificate's nu, its own sum (CertificateTerms)
     for (int j = 0; j < n; ++j) {
       const double t = qp.W(i, j) * x_[j];
       wx += t;
+      nuc += t;
       sum_abs += std::abs(t);
     }
     for (int k = 0; k < m; ++k) {
       const double t = qp.J(k, i) * y_[k];
       jty += t;
+      nuc -= t;
       sum_abs += std::abs(t);
     }
+    w_.nu_cert[i] = nuc;
     dfloor = std::max(dfloor, sum_abs);
     const double nu = wx + qp.b[i] - jty;
     wx_max = std::max(wx_max, std::abs(wx));
@@ -530,6 +542,7 @@ bool LviSolver::Residual() {
     primal = std::max(primal, std::max(lo - x_[i], x_[i] - hi));
   }
   double jx_max = 0.0, d_max = 0.0, pfloor = 0.0;
+  bool target_is_d = true;
   for (int k = 0; k < m; ++k) {
     double jx = 0.0, sum_abs = std::abs(w_.target[k]);
     for (int j = 0; j < n; ++j) {
@@ -541,9 +554,20 @@ bool LviSolver::Residual() {
     jx_max = std::max(jx_max, std::abs(jx));
     d_max = std::max(d_max, std::abs(w_.target[k]));
     primal = std::max(primal, std::abs(jx - w_.target[k]));
+    target_is_d &= w_.target[k] == qp.d[k];
   }
   const double pscale = std::max(jx_max, d_max);
   const double dscale = std::max(wx_max, std::max(b_max, jty_max));
+  // The certificate's terms: the same sums (maxima of the same values, in any order: the
+  // same bits), its primal scale with |x| too. The box part of `primal` is the certificate's
+  // (absent bounds are infinite here, never violated) unless the box is inverted.
+  terms_ok_ = target_is_d && !inverted_;
+  terms_.pscale = std::max(pscale, xabs_max);
+  terms_.pfloor = pfloor;
+  terms_.primal = primal;
+  terms_.dscale = dscale;
+  terms_.dfloor = dfloor;
+  terms_.nu = w_.nu_cert.data();
   // Plus the rounding floor: a sum of terms t_j is known to ~(terms) eps sum |t_j|, so no
   // test can ask for less (it matters when cancellation is large: multipliers ~1e6 or more).
   const double eps_round = 4.0 * (n + m + 1) * std::numeric_limits<double>::epsilon();
@@ -1038,7 +1062,11 @@ void LviSolver::FinishDiscrete(DiscreteRun* run) {
   if (out) {
     for (int i = 0; i < n; ++i) w_.xs[i] = Clamp(x_[i], w_.lo0[i], w_.hi0[i]) / w_.dscale[i];
     const bool ok = Residual();
-    for (int i = 0; i < n; ++i) x_[i] = Clamp(x_[i], w_.lo0[i], w_.hi0[i]);
+    for (int i = 0; i < n; ++i) {
+      const double c = Clamp(x_[i], w_.lo0[i], w_.hi0[i]);
+      if (c != x_[i]) terms_ok_ = false;  // x_ is no longer the one the terms are of
+      x_[i] = c;
+    }
     run->done = run->done && ok;
   }
   std::copy(w_.state.begin(), w_.state.end(), w_.prev_state.begin());

@@ -4,12 +4,16 @@
 #include <Eigen/Dense>
 
 #include <cmath>
+#include <cstring>
+#include <string>
 #include <limits>
 #include <random>
 
 #include <gtest/gtest.h>
 
+#include "qp/certificate.h"
 #include "qp/lvi_solver.h"
+#include "tests/qp/qp_generators.h"
 #include "tests/qp/qp_test_util.h"
 
 namespace lvi::qp {
@@ -297,6 +301,44 @@ TEST(LviSolverTest, DeterministicBitIdentical) {
     b.Solve(qp);
     for (int i = 0; i < 6; ++i) EXPECT_EQ(a.x()[i], b.x()[i]);
   }
+}
+
+// The certificate LviSolver hands to ActiveSetSolver from its last Residual's sums
+// (certificate(), r = 0) is Certify's on the same answer, bit for bit: Certify (certificate.cc)
+// is the oracle. Every r = 0 hard class, cold and warm (one solver per size, QPs in a row).
+TEST(LviSolverTest, CertificateFromResidualIsCertifyBitForBit) {
+  auto same = [](double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; };
+  std::mt19937 rng(20);
+  int given = 0, total = 0;
+  for (const testing::HardClass c : testing::AllHardClasses()) {
+    for (int k = 0; k < 150; ++k) {
+      const testing::GeneratedQp g = testing::GenerateHardQp(c, rng);
+      const int n = g.qp.n(), m = g.qp.m();
+      InputGate gate(n, m, 0, true);
+      const QpProblem* q = gate.Admit(g.qp);
+      ASSERT_NE(q, nullptr);
+      LviSolver s(n, m);
+      for (int rep = 0; rep < 2; ++rep) {  // cold, then warm from its own answer
+        s.SolveAdmitted(*q);
+        ++total;
+        const Certificate* have = s.certificate();
+        if (have == nullptr) continue;
+        ++given;
+        const Certificate want = Certify(*q, s.x(), s.y(), Eigen::VectorXd(), 1e-9, 1e-9);
+        const std::string where = std::string(testing::ToString(c)) + " #" + std::to_string(k);
+        EXPECT_EQ(have->ok, want.ok) << where;
+        EXPECT_TRUE(same(have->primal, want.primal)) << where;
+        EXPECT_TRUE(same(have->dual, want.dual)) << where << " " << have->dual << " " << want.dual;
+        EXPECT_TRUE(same(have->primal_tol, want.primal_tol)) << where;
+        EXPECT_TRUE(same(have->dual_tol, want.dual_tol)) << where;
+        EXPECT_TRUE(same(have->relative, want.relative)) << where;
+        EXPECT_EQ(have->active_bounds, want.active_bounds) << where;
+      }
+    }
+  }
+  // Handed over on most answers (not for infeasible or inverted QPs, whose target or box is
+  // not the QP's): the comparison is not vacuous.
+  EXPECT_GT(given, total / 2) << given << " of " << total;
 }
 
 // SolveDoesNotAllocate lives in lvi_solver_alloc_test.cc: it needs the malloc counter and the
