@@ -1,4 +1,5 @@
 #include "qp/certificate.h"
+#include "qp/certificate_terms.h"
 
 #include "qp/all_finite.h"
 

@@ -22,6 +22,7 @@
 #include "common/clock/clock.h"
 #include "qp/lvi_solver.h"
 #include "qp/certificate.h"
+#include "qp/certificate_terms.h"
 #include "qp/dense_kernels.h"
 
 #include <algorithm>
@@ -204,7 +205,7 @@ void LviSolver::Workspace::Resize(int n, int m) {
   const size_t mn1 = std::max<size_t>(mm, 1);
   ws.assign(nn * nn, 0.0);
   js.assign(mm * nn, 0.0);
-  for (auto* v : {&bs, &lo, &hi, &lo0, &hi0, &dscale, &xs, &nu, &nu_cert, &ex, &gx, &best_x, &tvec, &rhs_f,
+  for (auto* v : {&bs, &lo, &hi, &lo0, &hi0, &dscale, &xs, &nu, &ex, &gx, &best_x, &tvec, &rhs_f,
                   &fixed, &xls, &xcur})
     v->assign(nn, 0.0);
   for (auto* v : {&ds, &rscale, &ys, &ey, &gy, &best_y, &rhs_m, &target, &ev})
@@ -285,14 +286,11 @@ const Info& LviSolver::SolveImpl(const QpProblem& qp, const QpData* dqp, bool ad
   }
   cpu_start_ns_ = -1.0;
   time_checks_ = 0;
-  terms_ok_ = false;
   qp_ = &qp;
   for (int k = 0; k < m_; ++k) w_.target[k] = qp.d[k];
   SolveDiscrete(qp);
-  if (terms_ok_) {  // the certificate of (x_, y_) from Residual's sums (certificate.h)
-    certificate_ = CertifyFromTerms(qp, x_, terms_, settings_.tolerance, settings_.tolerance_rel);
-    certificate_ok_ = true;
-  }
+  // The last Residual's certificate (an infeasible answer is never certified: not kept).
+  if (info_.status == Status::kInfeasible) certificate_ok_ = false;
   xdot_.setZero();
   if (dqp != nullptr &&
       (info_.status == Status::kSolved || info_.status == Status::kInaccurate)) {
@@ -530,7 +528,7 @@ bool LviSolver::Residual() {
       nuc -= t;
       sum_abs += std::abs(t);
     }
-    w_.nu_cert[i] = nuc;
+    w_.ex[i] = nuc;  // (ex: free in the active-set method; the certificate's nu)
     dfloor = std::max(dfloor, sum_abs);
     const double nu = wx + qp.b[i] - jty;
     wx_max = std::max(wx_max, std::abs(wx));
@@ -558,16 +556,6 @@ bool LviSolver::Residual() {
   }
   const double pscale = std::max(jx_max, d_max);
   const double dscale = std::max(wx_max, std::max(b_max, jty_max));
-  // The certificate's terms: the same sums (maxima of the same values, in any order: the
-  // same bits), its primal scale with |x| too. The box part of `primal` is the certificate's
-  // (absent bounds are infinite here, never violated) unless the box is inverted.
-  terms_ok_ = target_is_d && !inverted_;
-  terms_.pscale = std::max(pscale, xabs_max);
-  terms_.pfloor = pfloor;
-  terms_.primal = primal;
-  terms_.dscale = dscale;
-  terms_.dfloor = dfloor;
-  terms_.nu = w_.nu_cert.data();
   // Plus the rounding floor: a sum of terms t_j is known to ~(terms) eps sum |t_j|, so no
   // test can ask for less (it matters when cancellation is large: multipliers ~1e6 or more).
   const double eps_round = 4.0 * (n + m + 1) * std::numeric_limits<double>::epsilon();
@@ -577,7 +565,23 @@ bool LviSolver::Residual() {
   info_.dual_residual = dual;
   info_.kkt_residual = std::max(primal, dual);
   info_.relative_residual = std::max(primal / (1.0 + pscale), dual / (1.0 + dscale));
-  return primal <= ptol_ && dual <= dtol_;
+  const bool accepted = primal <= ptol_ && dual <= dtol_;
+  // An accepted answer's certificate (certificate_terms.h) from these sums: maxima of the same
+  // values (in any order: the same bits), the primal scale with |x| too; the box part of
+  // `primal` is the certificate's (absent bounds are infinite here, never violated) unless the
+  // box is inverted. Valid while x_, y_ stay this call's (SolveImpl, FinishDiscrete).
+  certificate_ok_ = accepted && target_is_d && !inverted_;
+  if (certificate_ok_) {
+    CertificateTerms terms;
+    terms.pscale = std::max(pscale, xabs_max);
+    terms.pfloor = pfloor;
+    terms.primal = primal;
+    terms.dscale = dscale;
+    terms.dfloor = dfloor;
+    terms.nu = w_.ex.data();
+    certificate_ = CertifyFromTerms(qp, x_, terms, settings_.tolerance, settings_.tolerance_rel);
+  }
+  return accepted;
 }
 
 bool LviSolver::IdentifyActiveSet() {
@@ -1064,7 +1068,7 @@ void LviSolver::FinishDiscrete(DiscreteRun* run) {
     const bool ok = Residual();
     for (int i = 0; i < n; ++i) {
       const double c = Clamp(x_[i], w_.lo0[i], w_.hi0[i]);
-      if (c != x_[i]) terms_ok_ = false;  // x_ is no longer the one the terms are of
+      if (c != x_[i]) certificate_ok_ = false;  // not the x_ it certified
       x_[i] = c;
     }
     run->done = run->done && ok;

@@ -105,10 +105,9 @@ class LviSolver {
   const Eigen::VectorXd& lambda() const { return lambda_; }  // r: the rows' multipliers
   const Info& info() const;
   // The certificate (certificate.h) of the last answer on the QP it was given, with
-  // settings().tolerance / tolerance_rel, when this solve already has it (the rows' fast path
-  // runs it to accept its answer; without rows it comes from the last Residual's sums, bit for
-  // bit Certify's, whenever x, y are that Residual's and the target is d); nullptr otherwise.
-  // Lets ActiveSetSolver certify that answer without computing the same certificate twice.
+  // settings().tolerance / tolerance_rel, when this solve already ran it (the rows' fast path
+  // does, to accept its answer); nullptr otherwise. Lets ActiveSetSolver certify that answer
+  // without computing the same certificate twice.
   const Certificate* certificate() const { return certificate_ok_ ? &certificate_ : nullptr; }
   void Reset();  // forget the warm start
   // True from construction or Reset() until the next Solve: that solve starts from nothing
@@ -195,7 +194,6 @@ class LviSolver {
     // Iterates and residual vectors (scaled).
     std::vector<double> xs, ys;  // n, m   current primal / equality-dual iterate
     std::vector<double> nu;      // n      D (W x + b - J'y), the box multipliers
-    std::vector<double> nu_cert; // n      b + W x - J'y term by term (CertificateTerms)
     std::vector<double> ex, ey;  // n, m   LVI residual e(u) (projection step, network)
     std::vector<double> gx, gy;  // n, m   (I + M')e, least-squares steps, R11 solves
     std::vector<double> best_x, best_y;  // n, m  best phase-0 / projection point so far
@@ -232,11 +230,6 @@ class LviSolver {
   bool inverted_ = false;           // this QP has an inverted box (xi-_i > xi+_i)
   double cpu_start_ns_ = -1.0;      // thread CPU time at the cap's start (TimeUp) in this solve, ns
   int time_checks_ = 0;
-  // The last Residual()'s certificate terms (certificate.h) of x_, y_ against target_; valid
-  // while x_, y_ are unchanged since and target_ is d (r = 0). SolveImpl turns them into
-  // certificate_ with CertifyFromTerms, so ActiveSetSolver does not compute them again.
-  CertificateTerms terms_;
-  bool terms_ok_ = false;
 };
 
 }  // namespace lvi::qp
