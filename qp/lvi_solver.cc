@@ -409,17 +409,20 @@ bool LviSolver::KktSolve() {
   for (int i = 0; i < n; ++i)
     w_.fixed[i] = w_.state[i] < 0 ? w_.lo[i] : (w_.state[i] > 0 ? w_.hi[i] : 0.0);
   const int nf = w_.nfree;
+  const bool any_fixed = nf < n;  // (all free, the common warm tick: nothing to subtract)
   for (int a = 0; a < nf; ++a) {
     const int i = w_.free_idx[a];
     double s = -w_.bs[i];
-    for (int j = 0; j < n; ++j)
-      if (w_.state[j] != 0) s -= w_.ws[i * n + j] * w_.fixed[j];
+    if (any_fixed)
+      for (int j = 0; j < n; ++j)
+        if (w_.state[j] != 0) s -= w_.ws[i * n + j] * w_.fixed[j];
     w_.rhs_f[a] = s;
   }
   for (int k = 0; k < m; ++k) {
     double s = w_.ds[k];
-    for (int j = 0; j < n; ++j)
-      if (w_.state[j] != 0) s -= w_.js[k * n + j] * w_.fixed[j];
+    if (any_fixed)
+      for (int j = 0; j < n; ++j)
+        if (w_.state[j] != 0) s -= w_.js[k * n + j] * w_.fixed[j];
     w_.rhs_m[k] = s;
   }
   KktBackSolve();
@@ -1081,16 +1084,13 @@ void LviSolver::FinishDiscrete(DiscreteRun* run) {
   SetStatus(run->done, run->feasible == 0);
 }
 
+// The one status rule (status.h): an accepted answer is kSolved (tolerance +inf: any finite
+// residual), one not accepted is never (tolerance -1).
 void LviSolver::SetStatus(bool accepted, bool infeasible) {
-  if (inverted_ || infeasible) {
-    info_.status = Status::kInfeasible;
-  } else if (accepted) {
-    info_.status = Status::kSolved;
-  } else if (info_.relative_residual <= settings_.inaccurate_tolerance) {
-    info_.status = Status::kInaccurate;
-  } else {
-    info_.status = Status::kMaxIterations;
-  }
+  info_.status = inverted_ || infeasible
+                     ? Status::kInfeasible
+                     : StatusFromResidual(info_.relative_residual, accepted ? kInf : -1.0,
+                                          settings_.inaccurate_tolerance);
 }
 
 }  // namespace lvi::qp
