@@ -22,6 +22,7 @@
 #include "common/clock/clock.h"
 #include "qp/lvi_solver.h"
 #include "qp/certificate.h"
+#include "qp/certificate_terms.h"
 #include "qp/dense_kernels.h"
 
 #include <algorithm>
@@ -277,6 +278,7 @@ const Info& LviSolver::SolveImpl(const QpProblem& qp, const QpData* dqp, bool ad
   using SteadyClock = std::chrono::steady_clock;
   const auto t0 = admitted ? SteadyClock::time_point() : SteadyClock::now();
   info_ = Info();
+  certificate_ok_ = false;
   if (!admitted && !Validate(qp, dqp)) {
     FillInvalid();
     info_.solve_us = Elapsed(t0);
@@ -287,6 +289,8 @@ const Info& LviSolver::SolveImpl(const QpProblem& qp, const QpData* dqp, bool ad
   qp_ = &qp;
   for (int k = 0; k < m_; ++k) w_.target[k] = qp.d[k];
   SolveDiscrete(qp);
+  // The last Residual's certificate (an infeasible answer is never certified: not kept).
+  if (info_.status == Status::kInfeasible) certificate_ok_ = false;
   xdot_.setZero();
   if (dqp != nullptr &&
       (info_.status == Status::kSolved || info_.status == Status::kInaccurate)) {
@@ -405,17 +409,20 @@ bool LviSolver::KktSolve() {
   for (int i = 0; i < n; ++i)
     w_.fixed[i] = w_.state[i] < 0 ? w_.lo[i] : (w_.state[i] > 0 ? w_.hi[i] : 0.0);
   const int nf = w_.nfree;
+  const bool any_fixed = nf < n;  // (all free, the common warm tick: nothing to subtract)
   for (int a = 0; a < nf; ++a) {
     const int i = w_.free_idx[a];
     double s = -w_.bs[i];
-    for (int j = 0; j < n; ++j)
-      if (w_.state[j] != 0) s -= w_.ws[i * n + j] * w_.fixed[j];
+    if (any_fixed)
+      for (int j = 0; j < n; ++j)
+        if (w_.state[j] != 0) s -= w_.ws[i * n + j] * w_.fixed[j];
     w_.rhs_f[a] = s;
   }
   for (int k = 0; k < m; ++k) {
     double s = w_.ds[k];
-    for (int j = 0; j < n; ++j)
-      if (w_.state[j] != 0) s -= w_.js[k * n + j] * w_.fixed[j];
+    if (any_fixed)
+      for (int j = 0; j < n; ++j)
+        if (w_.state[j] != 0) s -= w_.js[k * n + j] * w_.fixed[j];
     w_.rhs_m[k] = s;
   }
   KktBackSolve();
@@ -497,6 +504,7 @@ bool LviSolver::KktSolveDerivative(const QpData& dqp) {
 bool LviSolver::Residual() {
   const QpProblem& qp = *qp_;
   const int n = n_, m = m_;
+  double xabs_max = 0.0;
   for (int i = 0; i < n; ++i) {
     // Points clamped in the scaled box come back within rounding of the original one: snap.
     double v = w_.dscale[i] * w_.xs[i];
@@ -504,21 +512,26 @@ bool LviSolver::Residual() {
     if (v < lo && lo - v <= 1e-13 * (1.0 + std::abs(lo))) v = lo;
     if (v > hi && v - hi <= 1e-13 * (1.0 + std::abs(hi))) v = hi;
     x_[i] = v;
+    xabs_max = std::max(xabs_max, std::abs(v));
   }
   for (int k = 0; k < m; ++k) y_[k] = w_.rscale[k] * w_.ys[k];
   double dual = 0.0, primal = 0.0, wx_max = 0.0, b_max = 0.0, jty_max = 0.0, dfloor = 0.0;
   for (int i = 0; i < n; ++i) {
     double wx = 0.0, jty = 0.0, sum_abs = std::abs(qp.b[i]);
+    double nuc = qp.b[i];  // the certificate's nu, its own sum (CertificateTerms)
     for (int j = 0; j < n; ++j) {
       const double t = qp.W(i, j) * x_[j];
       wx += t;
+      nuc += t;
       sum_abs += std::abs(t);
     }
     for (int k = 0; k < m; ++k) {
       const double t = qp.J(k, i) * y_[k];
       jty += t;
+      nuc -= t;
       sum_abs += std::abs(t);
     }
+    w_.ex[i] = nuc;  // (ex: free in the active-set method; the certificate's nu)
     dfloor = std::max(dfloor, sum_abs);
     const double nu = wx + qp.b[i] - jty;
     wx_max = std::max(wx_max, std::abs(wx));
@@ -530,6 +543,7 @@ bool LviSolver::Residual() {
     primal = std::max(primal, std::max(lo - x_[i], x_[i] - hi));
   }
   double jx_max = 0.0, d_max = 0.0, pfloor = 0.0;
+  bool target_is_d = true;
   for (int k = 0; k < m; ++k) {
     double jx = 0.0, sum_abs = std::abs(w_.target[k]);
     for (int j = 0; j < n; ++j) {
@@ -541,6 +555,7 @@ bool LviSolver::Residual() {
     jx_max = std::max(jx_max, std::abs(jx));
     d_max = std::max(d_max, std::abs(w_.target[k]));
     primal = std::max(primal, std::abs(jx - w_.target[k]));
+    target_is_d &= w_.target[k] == qp.d[k];
   }
   const double pscale = std::max(jx_max, d_max);
   const double dscale = std::max(wx_max, std::max(b_max, jty_max));
@@ -553,7 +568,23 @@ bool LviSolver::Residual() {
   info_.dual_residual = dual;
   info_.kkt_residual = std::max(primal, dual);
   info_.relative_residual = std::max(primal / (1.0 + pscale), dual / (1.0 + dscale));
-  return primal <= ptol_ && dual <= dtol_;
+  const bool accepted = primal <= ptol_ && dual <= dtol_;
+  // An accepted answer's certificate (certificate_terms.h) from these sums: maxima of the same
+  // values (in any order: the same bits), the primal scale with |x| too; the box part of
+  // `primal` is the certificate's (absent bounds are infinite here, never violated) unless the
+  // box is inverted. Valid while x_, y_ stay this call's (SolveImpl, FinishDiscrete).
+  certificate_ok_ = accepted && target_is_d && !inverted_;
+  if (certificate_ok_) {
+    CertificateTerms terms;
+    terms.pscale = std::max(pscale, xabs_max);
+    terms.pfloor = pfloor;
+    terms.primal = primal;
+    terms.dscale = dscale;
+    terms.dfloor = dfloor;
+    terms.nu = w_.ex.data();
+    certificate_ = CertifyFromTerms(qp, x_, terms, settings_.tolerance, settings_.tolerance_rel);
+  }
+  return accepted;
 }
 
 bool LviSolver::IdentifyActiveSet() {
@@ -1038,7 +1069,11 @@ void LviSolver::FinishDiscrete(DiscreteRun* run) {
   if (out) {
     for (int i = 0; i < n; ++i) w_.xs[i] = Clamp(x_[i], w_.lo0[i], w_.hi0[i]) / w_.dscale[i];
     const bool ok = Residual();
-    for (int i = 0; i < n; ++i) x_[i] = Clamp(x_[i], w_.lo0[i], w_.hi0[i]);
+    for (int i = 0; i < n; ++i) {
+      const double c = Clamp(x_[i], w_.lo0[i], w_.hi0[i]);
+      if (c != x_[i]) certificate_ok_ = false;  // not the x_ it certified
+      x_[i] = c;
+    }
     run->done = run->done && ok;
   }
   std::copy(w_.state.begin(), w_.state.end(), w_.prev_state.begin());
@@ -1049,16 +1084,13 @@ void LviSolver::FinishDiscrete(DiscreteRun* run) {
   SetStatus(run->done, run->feasible == 0);
 }
 
+// The one status rule (status.h): an accepted answer is kSolved (tolerance +inf: any finite
+// residual), one not accepted is never (tolerance -1).
 void LviSolver::SetStatus(bool accepted, bool infeasible) {
-  if (inverted_ || infeasible) {
-    info_.status = Status::kInfeasible;
-  } else if (accepted) {
-    info_.status = Status::kSolved;
-  } else if (info_.relative_residual <= settings_.inaccurate_tolerance) {
-    info_.status = Status::kInaccurate;
-  } else {
-    info_.status = Status::kMaxIterations;
-  }
+  info_.status = inverted_ || infeasible
+                     ? Status::kInfeasible
+                     : StatusFromResidual(info_.relative_residual, accepted ? kInf : -1.0,
+                                          settings_.inaccurate_tolerance);
 }
 
 }  // namespace lvi::qp
