@@ -21,6 +21,13 @@ constexpr int kSnapshotPeriod = 64;
 // Accelerated projected-gradient steps on the box least-squares problem behind the third
 // candidate (PcSolver::CertifiesInfeasible), run only when the primal residual stalls.
 constexpr int kRefineSteps = 100;
+// Tikhonov term of the Anderson Gram system, relative to its trace.
+constexpr double kAndersonRegularisation = 1e-10;
+// An accepted Anderson point has at most this times the last accepted point's residual.
+constexpr double kAndersonDecrease = 0.9;
+// Iterations of one Iterate call after which Anderson is switched off and the plain method
+// (He's adaptive step) runs on: a safety net for ticks where the history does not help.
+constexpr int kAndersonIterations = 200;
 
 double Clamp(double v, double lo, double hi) { return v < lo ? lo : (v > hi ? hi : v); }
 
@@ -49,6 +56,9 @@ PcSolver::PcSolver(int n, int m, const PcSettings& s) : n_(n), m_(m), settings_(
   if (!(s.beta0 > 0.0)) fail("expected beta0 > 0, got " + std::to_string(s.beta0));
   if (!(s.relaxation > 0.0 && s.relaxation < 2.0))
     fail("expected 0 < relaxation < 2, got " + std::to_string(s.relaxation));
+  if (s.anderson_memory < 0 || s.anderson_memory > kMaxAndersonMemory)
+    fail("expected 0 <= anderson_memory <= " + std::to_string(kMaxAndersonMemory) + ", got " +
+         std::to_string(s.anderson_memory));
   x_.setZero(n);
   y_.setZero(m);
   xdot_.setZero(n);
@@ -60,6 +70,16 @@ PcSolver::PcSolver(int n, int m, const PcSettings& s) : n_(n), m_(m), settings_(
     v->assign(nn, 0.0);
   for (auto* v : {&ds_, &rsc_, &ys_, &fy_, &ty_, &ey_, &my_, &vy_, &gd_, &dyp_, &ysnap_, &lsr_})
     v->assign(mm, 0.0);
+  const auto np = static_cast<size_t>(n + m), pp = static_cast<size_t>(s.anderson_memory);
+  adg_.assign(np * pp, 0.0);
+  adf_.assign(np * pp, 0.0);
+  for (auto* v : {&ag_, &af_, &ao_}) v->assign(np, 0.0);
+  for (auto* v : {&aux_, &afx_}) v->assign(nn, 0.0);
+  for (auto* v : {&auy_, &afy_}) v->assign(mm, 0.0);
+  agram_.assign(pp * pp, 0.0);
+  agf_.assign(pp * pp, 0.0);
+  agam_.assign(pp, 0.0);
+  apat_.assign(nn, 0);
   state_.assign(nn, 0);
   beta_ = dbeta_ = s.beta0;
   gq_.setZero(n);
@@ -274,23 +294,20 @@ bool PcSolver::CertifiesInfeasible(const double* xs, const double* ys, const dou
 int PcSolver::Iterate(const double* bq, const double* dq, const double* lo, const double* hi,
                       double* xs, double* ys, double* beta_io, double target, int budget,
                       Info* info, bool detect) {
-  const int n = n_, m = m_;
-  const PcSettings& s = settings_;
+  const int m = m_;
+  aon_ = settings_.anderson_memory > 0;
   double* fx = fx_.data();
   double* fy = fy_.data();
-  double* tx = tx_.data();
-  double* ty = ty_.data();
-  double* ex = ex_.data();
-  double* ey = ey_.data();
-  double* mx = mx_.data();
-  double* my = my_.data();
   Apply(xs, ys, bq, dq, fx, fy);
   ++info->matvecs;
   double beta = *beta_io;
   int it = 0;
   double primal = 0.0, dual = 0.0, primal_snap = kInf;
+  double r = ScaledResidual(xs, fx, fy, lo, hi, &primal, &dual);
+  ahead_ = acount_ = 0;
+  aprev_ = false;
+  aref_ = r;
   for (;;) {
-    const double r = ScaledResidual(xs, fx, fy, lo, hi, &primal, &dual);
     if (r <= target || it >= budget) break;
     if (detect && it % kFarkasPeriod == kFarkasPeriod - 1 && primal > target) {
       const bool snapshot = it % kSnapshotPeriod == kFarkasPeriod - 1;
@@ -305,103 +322,19 @@ int PcSolver::Iterate(const double* bq, const double* dq, const double* lo, cons
       }
     }
     ++it;
-    if (s.variant == PcVariant::k94Lvi) {
-      // e = u - P(u - F(u)); g = (I + M') e; u <- u - (|e|^2 / |g|^2) g.
-      double ee = 0.0;
-      for (int i = 0; i < n; ++i) {
-        ex[i] = xs[i] - Clamp(xs[i] - fx[i], lo[i], hi[i]);
-        ee += ex[i] * ex[i];
-      }
-      for (int k = 0; k < m; ++k) {
-        ey[k] = fy[k];  // y is unconstrained: e_y = F_y
-        ee += ey[k] * ey[k];
-      }
-      // M' = [[W, J'], [-J, 0]] (W symmetric): (M'e)_x = W ex + J' ey, (M'e)_y = -J ex.
-      for (int i = 0; i < n; ++i) {
-        double v = ex[i];
-        const double* wr = &ws_[static_cast<size_t>(i) * n];
-        for (int j = 0; j < n; ++j) v += wr[j] * ex[j];
-        tx[i] = v;
-      }
-      for (int k = 0; k < m; ++k) {
-        const double* jr = &js_[static_cast<size_t>(k) * n];
-        double v = ey[k];
-        for (int j = 0; j < n; ++j) {
-          v -= jr[j] * ex[j];
-          tx[j] += jr[j] * ey[k];
-        }
-        ty[k] = v;
-      }
-      ++info->matvecs;
-      double gg = 0.0;
-      for (int i = 0; i < n; ++i) gg += tx[i] * tx[i];
-      for (int k = 0; k < m; ++k) gg += ty[k] * ty[k];
-      if (!(gg > 0.0)) break;
-      const double rho = ee / gg;
-      for (int i = 0; i < n; ++i) xs[i] -= rho * tx[i];
-      for (int k = 0; k < m; ++k) ys[k] -= rho * ty[k];
-      Apply(xs, ys, bq, dq, fx, fy);
-      ++info->matvecs;
-      continue;
+    if (aon_ && it > kAndersonIterations) {  // the plain method from here on, from the
+      aon_ = false;                          // call's initial beta (Anderson only shrinks it)
+      beta = *beta_io;
     }
-    // He's PC method with self-adaptive beta.
-    double ratio = 0.0, ee = 0.0;
-    for (int trial = 0; trial < 60; ++trial) {
-      ee = 0.0;
-      for (int i = 0; i < n; ++i) {
-        ex[i] = xs[i] - Clamp(xs[i] - beta * fx[i], lo[i], hi[i]);
-        ee += ex[i] * ex[i];
-      }
-      for (int k = 0; k < m; ++k) {
-        ey[k] = beta * fy[k];
-        ee += ey[k] * ey[k];
-      }
-      // M e: (M e)_x = W ex - J' ey, (M e)_y = J ex.
-      for (int i = 0; i < n; ++i) {
-        double v = 0.0;
-        const double* wr = &ws_[static_cast<size_t>(i) * n];
-        for (int j = 0; j < n; ++j) v += wr[j] * ex[j];
-        mx[i] = v;
-      }
-      for (int k = 0; k < m; ++k) {
-        const double* jr = &js_[static_cast<size_t>(k) * n];
-        double v = 0.0;
-        for (int j = 0; j < n; ++j) {
-          v += jr[j] * ex[j];
-          mx[j] -= jr[j] * ey[k];
-        }
-        my[k] = v;
-      }
-      ++info->matvecs;
-      double me = 0.0;
-      for (int i = 0; i < n; ++i) me += mx[i] * mx[i];
-      for (int k = 0; k < m; ++k) me += my[k] * my[k];
-      if (!(ee > 0.0)) break;
-      ratio = beta * std::sqrt(me / ee);
-      if (ratio <= s.nu) break;
-      beta *= 0.9 * s.nu / ratio;
+    if (aon_) {
+      std::copy(xs, xs + n_, ao_.begin());
+      std::copy(ys, ys + m, ao_.begin() + n_);
     }
-    if (!(ee > 0.0)) break;
-    // d = e - beta M e, alpha = e'd / |d|^2; u <- P(u - relaxation alpha beta F(u~)),
-    // F(u~) = F(u) - M e.
-    double ed = 0.0, dd = 0.0;
-    for (int i = 0; i < n; ++i) {
-      const double d = ex[i] - beta * mx[i];
-      ed += ex[i] * d;
-      dd += d * d;
-    }
-    for (int k = 0; k < m; ++k) {
-      const double d = ey[k] - beta * my[k];
-      ed += ey[k] * d;
-      dd += d * d;
-    }
-    if (!(dd > 0.0) || !(ed > 0.0)) break;
-    const double step = s.relaxation * (ed / dd) * beta;
-    for (int i = 0; i < n; ++i) xs[i] = Clamp(xs[i] - step * (fx[i] - mx[i]), lo[i], hi[i]);
-    for (int k = 0; k < m; ++k) ys[k] -= step * (fy[k] - my[k]);
+    if (!Step(lo, hi, xs, ys, &beta, info)) break;
     Apply(xs, ys, bq, dq, fx, fy);
     ++info->matvecs;
-    if (ratio < s.mu) beta *= s.beta_grow;
+    r = ScaledResidual(xs, fx, fy, lo, hi, &primal, &dual);
+    if (aon_) Accelerate(bq, dq, lo, hi, beta, xs, ys, &r, &primal, &dual, info);
   }
   *beta_io = beta;
   info->iterations += it;
@@ -409,6 +342,227 @@ int PcSolver::Iterate(const double* bq, const double* dq, const double* lo, cons
   info->dual_residual = dual;
   info->kkt_residual = std::max(primal, dual);
   return it;
+}
+
+bool PcSolver::Step(const double* lo, const double* hi, double* xs, double* ys, double* beta_io,
+                    Info* info) {
+  const int n = n_, m = m_;
+  const PcSettings& s = settings_;
+  const bool anderson = aon_;
+  const double* fx = fx_.data();
+  const double* fy = fy_.data();
+  double* tx = tx_.data();
+  double* ty = ty_.data();
+  double* ex = ex_.data();
+  double* ey = ey_.data();
+  double* mx = mx_.data();
+  double* my = my_.data();
+  if (s.variant == PcVariant::k94Lvi) {
+    // e = u - P(u - F(u)); g = (I + M') e; u <- u - (|e|^2 / |g|^2) g.
+    double ee = 0.0;
+    for (int i = 0; i < n; ++i) {
+      ex[i] = xs[i] - Clamp(xs[i] - fx[i], lo[i], hi[i]);
+      ee += ex[i] * ex[i];
+    }
+    for (int k = 0; k < m; ++k) {
+      ey[k] = fy[k];  // y is unconstrained: e_y = F_y
+      ee += ey[k] * ey[k];
+    }
+    // M' = [[W, J'], [-J, 0]] (W symmetric): (M'e)_x = W ex + J' ey, (M'e)_y = -J ex.
+    for (int i = 0; i < n; ++i) {
+      double v = ex[i];
+      const double* wr = &ws_[static_cast<size_t>(i) * n];
+      for (int j = 0; j < n; ++j) v += wr[j] * ex[j];
+      tx[i] = v;
+    }
+    for (int k = 0; k < m; ++k) {
+      const double* jr = &js_[static_cast<size_t>(k) * n];
+      double v = ey[k];
+      for (int j = 0; j < n; ++j) {
+        v -= jr[j] * ex[j];
+        tx[j] += jr[j] * ey[k];
+      }
+      ty[k] = v;
+    }
+    ++info->matvecs;
+    double gg = 0.0;
+    for (int i = 0; i < n; ++i) gg += tx[i] * tx[i];
+    for (int k = 0; k < m; ++k) gg += ty[k] * ty[k];
+    if (!(gg > 0.0)) return false;
+    const double rho = ee / gg;
+    for (int i = 0; i < n; ++i) xs[i] -= rho * tx[i];
+    for (int k = 0; k < m; ++k) ys[k] -= rho * ty[k];
+    return true;
+  }
+  // He's PC method with self-adaptive beta.
+  double beta = *beta_io;
+  double ratio = 0.0, ee = 0.0;
+  for (int trial = 0; trial < 60; ++trial) {
+    ee = 0.0;
+    for (int i = 0; i < n; ++i) {
+      ex[i] = xs[i] - Clamp(xs[i] - beta * fx[i], lo[i], hi[i]);
+      ee += ex[i] * ex[i];
+    }
+    for (int k = 0; k < m; ++k) {
+      ey[k] = beta * fy[k];
+      ee += ey[k] * ey[k];
+    }
+    // M e: (M e)_x = W ex - J' ey, (M e)_y = J ex.
+    for (int i = 0; i < n; ++i) {
+      double v = 0.0;
+      const double* wr = &ws_[static_cast<size_t>(i) * n];
+      for (int j = 0; j < n; ++j) v += wr[j] * ex[j];
+      mx[i] = v;
+    }
+    for (int k = 0; k < m; ++k) {
+      const double* jr = &js_[static_cast<size_t>(k) * n];
+      double v = 0.0;
+      for (int j = 0; j < n; ++j) {
+        v += jr[j] * ex[j];
+        mx[j] -= jr[j] * ey[k];
+      }
+      my[k] = v;
+    }
+    ++info->matvecs;
+    double me = 0.0;
+    for (int i = 0; i < n; ++i) me += mx[i] * mx[i];
+    for (int k = 0; k < m; ++k) me += my[k] * my[k];
+    if (!(ee > 0.0)) break;
+    ratio = beta * std::sqrt(me / ee);
+    if (ratio <= s.nu) break;
+    beta *= 0.9 * s.nu / ratio;
+  }
+  *beta_io = beta;
+  if (!(ee > 0.0)) return false;
+  // d = e - beta M e, alpha = e'd / |d|^2; u <- P(u - relaxation alpha beta F(u~)),
+  // F(u~) = F(u) - M e.
+  double ed = 0.0, dd = 0.0;
+  for (int i = 0; i < n; ++i) {
+    const double d = ex[i] - beta * mx[i];
+    ed += ex[i] * d;
+    dd += d * d;
+  }
+  for (int k = 0; k < m; ++k) {
+    const double d = ey[k] - beta * my[k];
+    ed += ey[k] * d;
+    dd += d * d;
+  }
+  if (!(dd > 0.0) || !(ed > 0.0)) return false;
+  // With Anderson, the fixed step alpha relaxation = 1 (u+ = P(u - beta F(u~)), the
+  // extragradient member of the family): then T is affine while beta and the clamp pattern
+  // stay, which is where the acceleration is exact (pc_solver.h).
+  const double step = anderson ? beta : s.relaxation * (ed / dd) * beta;
+  for (int i = 0; i < n; ++i) xs[i] = Clamp(xs[i] - step * (fx[i] - mx[i]), lo[i], hi[i]);
+  for (int k = 0; k < m; ++k) ys[k] -= step * (fy[k] - my[k]);
+  if (ratio < s.mu && !anderson) *beta_io = beta * s.beta_grow;
+  return true;
+}
+
+void PcSolver::Accelerate(const double* bq, const double* dq, const double* lo,
+                          const double* hi, double beta, double* xs, double* ys, double* r,
+                          double* primal, double* dual, Info* info) {
+  const int n = n_, m = m_, np = n + m, p = settings_.anderson_memory;
+  const auto nz = static_cast<size_t>(np);
+  // f = u+ - uo; history columns dG = u+ - (previous u+), dF = f - (previous f).
+  double* dg = &adg_[static_cast<size_t>(ahead_) * nz];
+  double* df = &adf_[static_cast<size_t>(ahead_) * nz];
+  for (int i = 0; i < np; ++i) {
+    const double u = i < n ? xs[i] : ys[i - n];
+    const double f = u - ao_[static_cast<size_t>(i)];
+    dg[i] = u - ag_[static_cast<size_t>(i)];
+    df[i] = f - af_[static_cast<size_t>(i)];
+    ag_[static_cast<size_t>(i)] = u;
+    af_[static_cast<size_t>(i)] = f;
+  }
+  // T is affine while the clamp pattern of u+ and beta stay the same (where Anderson is
+  // exact, as GMRES on the linear system); a change restarts the history.
+  bool same = aprev_ && beta == abeta_;
+  for (int i = 0; i < n; ++i) {
+    const signed char st = xs[i] <= lo[i] ? -1 : (xs[i] >= hi[i] ? 1 : 0);
+    if (st != apat_[static_cast<size_t>(i)]) same = false;
+    apat_[static_cast<size_t>(i)] = st;
+  }
+  abeta_ = beta;
+  if (!same) {  // the first step of a pattern has no difference yet
+    aprev_ = true;
+    acount_ = ahead_ = 0;
+    return;
+  }
+  // The Gram matrix of the columns, kept in agf_ (p x p, by slot): only the new column's
+  // row is recomputed. gamma = argmin |f - dF gamma|: (dF'dF + reg I) gamma = dF'f, by
+  // Cholesky on a q x q copy.
+  const int slot = ahead_;
+  ahead_ = (ahead_ + 1) % p;
+  acount_ = std::min(acount_ + 1, p);
+  const int q = acount_;
+  for (int b = 0; b < q; ++b) {
+    const double* fb = &adf_[static_cast<size_t>(b) * nz];
+    double v = 0.0;
+    for (int i = 0; i < np; ++i) v += df[i] * fb[i];
+    agf_[static_cast<size_t>(slot * p + b)] = agf_[static_cast<size_t>(b * p + slot)] = v;
+  }
+  double* G = agram_.data();
+  double* gam = agam_.data();
+  double trace = 0.0;
+  for (int a = 0; a < q; ++a) {
+    const double* fa = &adf_[static_cast<size_t>(a) * nz];
+    for (int b = 0; b <= a; ++b) G[a * q + b] = agf_[static_cast<size_t>(a * p + b)];
+    double v = 0.0;
+    for (int i = 0; i < np; ++i) v += fa[i] * af_[static_cast<size_t>(i)];
+    gam[a] = v;
+    trace += G[a * q + a];
+  }
+  if (!(trace > 0.0) || !std::isfinite(trace)) return;
+  const double reg = kAndersonRegularisation * trace;
+  for (int a = 0; a < q; ++a) G[a * q + a] += reg;
+  for (int a = 0; a < q; ++a) {  // in-place Cholesky G = L L' (lower triangle)
+    for (int b = 0; b <= a; ++b) {
+      double v = G[a * q + b];
+      for (int c = 0; c < b; ++c) v -= G[a * q + c] * G[b * q + c];
+      if (a == b) {
+        if (!(v > 0.0)) return;
+        G[a * q + a] = std::sqrt(v);
+      } else {
+        G[a * q + b] = v / G[b * q + b];
+      }
+    }
+  }
+  for (int a = 0; a < q; ++a) {  // L z = rhs, then L' gamma = z
+    double v = gam[a];
+    for (int c = 0; c < a; ++c) v -= G[a * q + c] * gam[c];
+    gam[a] = v / G[a * q + a];
+  }
+  for (int a = q - 1; a >= 0; --a) {
+    double v = gam[a];
+    for (int c = a + 1; c < q; ++c) v -= G[c * q + a] * gam[c];
+    gam[a] = v / G[a * q + a];
+  }
+  // u_a = P(u+ - dG gamma).
+  for (int i = 0; i < np; ++i) {
+    double v = i < n ? xs[i] : ys[i - n];
+    for (int a = 0; a < q; ++a)
+      v -= adg_[static_cast<size_t>(a) * nz + static_cast<size_t>(i)] * gam[a];
+    if (i < n)
+      aux_[static_cast<size_t>(i)] = Clamp(v, lo[i], hi[i]);
+    else
+      auy_[static_cast<size_t>(i - n)] = v;
+  }
+  Apply(aux_.data(), auy_.data(), bq, dq, afx_.data(), afy_.data());
+  ++info->matvecs;
+  double pa = 0.0, da = 0.0;
+  const double ra = ScaledResidual(aux_.data(), afx_.data(), afy_.data(), lo, hi, &pa, &da);
+  // Safeguard: u_a only if it beats u+ and kAndersonDecrease times the residual at the last
+  // accepted point (or the start), so accepted points drive the residual to zero and the
+  // plain (convergent) step runs in between; NaN fails both tests.
+  if (!(ra < *r) || !(ra <= kAndersonDecrease * aref_)) return;
+  std::copy(aux_.begin(), aux_.end(), xs);
+  std::copy(auy_.begin(), auy_.end(), ys);
+  std::copy(afx_.begin(), afx_.end(), fx_.begin());
+  std::copy(afy_.begin(), afy_.end(), fy_.begin());
+  *r = ra;
+  aref_ = ra;
+  *primal = pa;
+  *dual = da;
 }
 
 // Status from the residual (29) recomputed from the original data at the returned x, y.

@@ -21,6 +21,14 @@
 //               2002): u~ = P(u - beta F(u)), beta shrunk until beta |M (u - u~)| <= nu |u - u~|,
 //               d = (u - u~) - beta M (u - u~), alpha = (u - u~)'d / |d|^2,
 //               u <- P(u - relaxation alpha beta F(u~)); beta grows again when the test has slack.
+// Anderson acceleration (PcSettings::anderson_memory = p > 0, default 5): the step above is
+// the fixed-point map T; after each step u+ = T(u), f = u+ - u, the accelerated point is
+// u_a = P_Omega(u+ - dG gamma), gamma = argmin |f - dF gamma|_2 over the last p differences
+// dF, dG of f and u+ (Walker & Ni 2011; the safeguard as in Zhang, O'Donoghue & Boyd 2020):
+// u_a replaces u+ only if its residual (29) is smaller. The p x p least-squares system is on
+// the history of the iterates (a Gram matrix solved by a hand-written Cholesky), never on W
+// or J: the method stays free of any factorisation of the QP's data. The history restarts at
+// every Solve / SolveDerivative.
 // Both run in the Jacobi-scaled space (x = D xs, D = diag(W)^-1/2; rows of J D scaled to unit
 // norm), which keeps the box a box, and start from the previous tick's u (warm start).
 //
@@ -76,7 +84,13 @@ struct PcSettings {
   double beta_grow = 1.5;
   double beta0 = 1.0;
   double relaxation = 1.8;            // in (0, 2)
+  // Anderson acceleration (type II, safeguarded) of the fixed-point map u -> T(u), T = one
+  // step of the variant above: memory p in [0, kMaxAndersonMemory], 0 = the plain iteration.
+  int anderson_memory = 16;
 };
+
+// Largest PcSettings::anderson_memory (the history is sized once from it).
+constexpr int kMaxAndersonMemory = 16;
 
 class PcSolver {
  public:
@@ -137,6 +151,15 @@ class PcSolver {
   bool CertifiesInfeasible(const double* xs, const double* ys, const double* fy,
                            const double* lo, const double* hi, bool stalled);
   void Finish(const QpProblem& qp, Info* info) const;
+  // One step u <- T(u) of the chosen variant on the box [lo, hi] from u = (xs, ys) with
+  // F(u) in fx_, fy_; false when no step can be taken (zero residual direction).
+  bool Step(const double* lo, const double* hi, double* xs, double* ys, double* beta,
+            Info* info);
+  // Anderson: records the step uo -> u (uo in ao_), and moves u to the accelerated point when
+  // that lowers the residual (then fx_, fy_, *r, *primal, *dual are the new point's).
+  void Accelerate(const double* bq, const double* dq, const double* lo, const double* hi,
+                  double beta, double* xs, double* ys, double* r, double* primal, double* dual,
+                  Info* info);
 
   int n_, m_, r_ = 0;
   PcSettings settings_;
@@ -151,6 +174,15 @@ class PcSolver {
   std::vector<double> vx_, vy_, gb_, gd_, vlo_, vhi_, dxp_, dyp_;  // dxp_/dyp_: last derivative
   // CertifiesInfeasible: dual iterate at the last snapshot, least-squares scratch.
   std::vector<double> ysnap_, lsx_, lsp_, lsz_, lsr_;
+  // Anderson history (N = n + m per column, p columns, circular), the previous step's u+ and f,
+  // the step's start uo, the accelerated point and its F, the Gram system.
+  std::vector<double> adg_, adf_, ag_, af_, ao_, aux_, auy_, afx_, afy_, agram_, agf_, agam_;
+  std::vector<signed char> apat_;  // clamp pattern of the last u+ (-1 lower, 0 free, +1 upper)
+  double abeta_ = 0.0;             // beta of the last step
+  double aref_ = 0.0;              // residual at the last accepted point (or the start)
+  int ahead_ = 0, acount_ = 0;
+  bool aprev_ = false;
+  bool aon_ = false;  // Anderson active in the current Iterate call
   std::vector<int> state_;  // -1 lower, 0 free, +1 upper (from the last Solve)
   double beta_ = 1.0, dbeta_ = 1.0;
   bool have_warm_ = false, have_dwarm_ = false, inverted_ = false, solved_ = false;
