@@ -25,9 +25,10 @@ constexpr int kRefineSteps = 100;
 constexpr double kAndersonRegularisation = 1e-10;
 // An accepted Anderson point has at most this times the last accepted point's residual.
 constexpr double kAndersonDecrease = 0.9;
-// Iterations of one Iterate call after which Anderson is switched off and the plain method
-// (He's adaptive step) runs on: a safety net for ticks where the history does not help.
-constexpr int kAndersonIterations = 200;
+// Accelerated iterations per Iterate call; when they do not reach the target, the plain method
+// (He's adaptive step) restarts from the call's start: a safety net for ticks where the
+// history does not help (PcSolver::Iterate).
+constexpr int kAndersonIterations = 500;
 
 double Clamp(double v, double lo, double hi) { return v < lo ? lo : (v > hi ? hi : v); }
 
@@ -78,6 +79,8 @@ PcSolver::PcSolver(int n, int m, const PcSettings& s) : n_(n), m_(m), settings_(
   for (auto* v : {&auy_, &afy_}) v->assign(mm, 0.0);
   agram_.assign(pp * pp, 0.0);
   agf_.assign(pp * pp, 0.0);
+  a0x_.assign(nn, 0.0);
+  a0y_.assign(mm, 0.0);
   agam_.assign(pp, 0.0);
   apat_.assign(nn, 0);
   state_.assign(nn, 0);
@@ -291,11 +294,35 @@ bool PcSolver::CertifiesInfeasible(const double* xs, const double* ys, const dou
   return FarkasHolds(w, lo, hi);
 }
 
+// With Anderson: first at most kAndersonIterations accelerated iterations; if they neither
+// converge nor certify, the plain method restarts from the call's start (u, beta, the dual
+// snapshot), so a tick costs at most kAndersonIterations more than without acceleration.
 int PcSolver::Iterate(const double* bq, const double* dq, const double* lo, const double* hi,
                       double* xs, double* ys, double* beta_io, double target, int budget,
                       Info* info, bool detect) {
+  if (settings_.anderson_memory == 0 || budget <= kAndersonIterations)
+    return Run(bq, dq, lo, hi, xs, ys, beta_io, target, budget, info, detect,
+               settings_.anderson_memory > 0);
+  const int n = n_, m = m_;
+  std::copy(xs, xs + n, a0x_.begin());
+  std::copy(ys, ys + m, a0y_.begin());
+  const double beta0 = *beta_io;
+  const int a = Run(bq, dq, lo, hi, xs, ys, beta_io, target, kAndersonIterations, info, detect,
+                    true);
+  if (a < kAndersonIterations || certified_infeasible_) return a;  // converged or stopped
+  std::copy(a0x_.begin(), a0x_.end(), xs);
+  std::copy(a0y_.begin(), a0y_.end(), ys);
+  std::copy(a0y_.begin(), a0y_.end(), ysnap_.begin());
+  *beta_io = beta0;
+  refining_ = false;
+  return a + Run(bq, dq, lo, hi, xs, ys, beta_io, target, budget - a, info, detect, false);
+}
+
+int PcSolver::Run(const double* bq, const double* dq, const double* lo, const double* hi,
+                  double* xs, double* ys, double* beta_io, double target, int budget, Info* info,
+                  bool detect, bool anderson) {
   const int m = m_;
-  aon_ = settings_.anderson_memory > 0;
+  aon_ = anderson;
   double* fx = fx_.data();
   double* fy = fy_.data();
   Apply(xs, ys, bq, dq, fx, fy);
@@ -322,10 +349,6 @@ int PcSolver::Iterate(const double* bq, const double* dq, const double* lo, cons
       }
     }
     ++it;
-    if (aon_ && it > kAndersonIterations) {  // the plain method from here on, from the
-      aon_ = false;                          // call's initial beta (Anderson only shrinks it)
-      beta = *beta_io;
-    }
     if (aon_) {
       std::copy(xs, xs + n_, ao_.begin());
       std::copy(ys, ys + m, ao_.begin() + n_);

@@ -143,6 +143,10 @@ class PcSolver {
   int Iterate(const double* bq, const double* dq, const double* lo, const double* hi,
               double* xs, double* ys, double* beta, double target, int budget, Info* info,
               bool detect = false);
+  // Iterate's loop, with or without Anderson (aon_).
+  int Run(const double* bq, const double* dq, const double* lo, const double* hi, double* xs,
+          double* ys, double* beta, double target, int budget, Info* info, bool detect,
+          bool anderson);
   // True if w proves that no x in [lo, hi] has Js x = ds (Farkas: w'ds > sum_i
   // max(lo_i g_i, hi_i g_i), g = Js'w, beyond the rounding of those sums).
   bool FarkasHolds(const double* w, const double* lo, const double* hi) const;
@@ -177,6 +181,7 @@ class PcSolver {
   // Anderson history (N = n + m per column, p columns, circular), the previous step's u+ and f,
   // the step's start uo, the accelerated point and its F, the Gram system.
   std::vector<double> adg_, adf_, ag_, af_, ao_, aux_, auy_, afx_, afy_, agram_, agf_, agam_;
+  std::vector<double> a0x_, a0y_;  // Iterate's start, for the plain restart
   std::vector<signed char> apat_;  // clamp pattern of the last u+ (-1 lower, 0 free, +1 upper)
   double abeta_ = 0.0;             // beta of the last step
   double aref_ = 0.0;              // residual at the last accepted point (or the start)

@@ -1,7 +1,7 @@
 // lvi_pc_bench: iterations and time of the inversion-free projection method (qp::PcSolver) on
 // generated QPs with a known solution (tests/qp/qp_test_util.h MakeKnownQp), cold start, for
-// both variants and three condition numbers of W; the default solver (LviSolver) timed on the
-// same QPs in the same run. Prints a Markdown table. docs/SOLVER.md quotes it.
+// both variants (He's also with Anderson acceleration) and four condition numbers of W; the
+// default solver (LviSolver) timed on the same QPs in the same run. Prints a Markdown table. docs/SOLVER.md quotes it.
 //   lvi_pc_bench [--qps N] [--cap ITERATIONS] [--seed S]
 #include <algorithm>
 #include <chrono>
@@ -60,8 +60,15 @@ int main(int argc, char** argv) {
               qps, cap);
   std::printf("| cond(W) | variant | solved | iterations median / p90 / max | us per solve median | ns per iteration median | default solver us median | ratio |\n");
   std::printf("|---|---|---|---|---|---|---|---|\n");
-  for (double cond : {10.0, 1e2, 1e3}) {
-    for (PcVariant v : {PcVariant::k94Lvi, PcVariant::kHeAdaptive}) {
+  struct Config {
+    PcVariant v;
+    int anderson;  // PcSettings::anderson_memory (0 = the plain step)
+  };
+  const PcSettings defaults;
+  for (double cond : {10.0, 1e2, 1e3, 1e5}) {
+    for (const Config c : {Config{PcVariant::k94Lvi, 0}, Config{PcVariant::kHeAdaptive, 0},
+                           Config{PcVariant::kHeAdaptive, defaults.anderson_memory}}) {
+      const PcVariant v = c.v;
       std::mt19937 rng(seed);
       std::vector<double> its, us, nspi, ref_us;
       int solved = 0;
@@ -69,6 +76,7 @@ int main(int argc, char** argv) {
         const auto k = lvi::qp::testing::MakeKnownQp(rng, 6, 3, cond, 1, 1, 0);
         PcSettings s;
         s.variant = v;
+        s.anderson_memory = c.anderson;
         s.max_iterations = cap;
         s.warm_start = false;
         PcSolver pc(6, 3, s);
@@ -85,8 +93,8 @@ int main(int argc, char** argv) {
         if (info.iterations > 0) nspi.push_back(1e3 * u / info.iterations);
       }
       const double ref_med = Pct(ref_us, 50);
-      std::printf("| %g | %s | %d/%d | %.0f / %.0f / %.0f | %.1f | %.0f | %.2f | %.0f |\n", cond,
-                  lvi::qp::ToString(v), solved, qps, Pct(its, 50), Pct(its, 90),
+      std::printf("| %g | %s%s | %d/%d | %.0f / %.0f / %.0f | %.1f | %.0f | %.2f | %.0f |\n", cond,
+                  lvi::qp::ToString(v), c.anderson > 0 ? " + anderson" : "", solved, qps, Pct(its, 50), Pct(its, 90),
                   its.empty() ? 0.0 : *std::max_element(its.begin(), its.end()), Pct(us, 50),
                   Pct(nspi, 50), ref_med, ref_med > 0 ? Pct(us, 50) / ref_med : 0.0);
     }

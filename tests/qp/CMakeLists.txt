@@ -24,3 +24,5 @@ lvi_add_gtest(pc_infeasible_test SOURCES pc_infeasible_test.cc LIBS lvi_qp)
 lvi_add_gtest(qp_property_test SOURCES qp_property_test.cc LIBS lvi_qp)
 # The projection method's infeasibility certificate with one-sided rows; the one status rule.
 lvi_add_gtest(projection_rows_infeasible_test SOURCES projection_rows_infeasible_test.cc LIBS lvi_qp)
+# The projection method's Anderson acceleration on badly conditioned QPs (known solutions).
+lvi_add_gtest(projection_anderson_test SOURCES projection_anderson_test.cc LIBS lvi_qp)
