@@ -43,6 +43,11 @@ class ActiveSetSolver : public Solver {
   void ResetAfterFailure() override { Reset(); }
   Method method() const override { return Method::kActiveSet; }
   const Settings& settings() const { return settings_; }
+  // The iteration cap of the next solves (>= 1; LviSolver::set_max_iterations). No allocation.
+  void set_max_iterations(int max_iterations) {
+    lvi_.set_max_iterations(max_iterations);
+    settings_.max_iterations = max_iterations;
+  }
 
  private:
   const Info& SolveImpl(const QpProblem& qp, const QpData* dqp);

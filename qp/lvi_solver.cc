@@ -205,7 +205,7 @@ void LviSolver::Workspace::Resize(int n, int m) {
   const size_t mn1 = std::max<size_t>(mm, 1);
   ws.assign(nn * nn, 0.0);
   js.assign(mm * nn, 0.0);
-  for (auto* v : {&bs, &lo, &hi, &lo0, &hi0, &dscale, &xs, &nu, &ex, &gx, &best_x, &tvec, &rhs_f,
+  for (auto* v : {&bs, &lo, &hi, &lo0, &hi0, &dscale, &xs, &nu, &nu_cert, &ex, &gx, &best_x, &tvec, &rhs_f,
                   &fixed, &xls, &xcur})
     v->assign(nn, 0.0);
   for (auto* v : {&ds, &rscale, &ys, &ey, &gy, &best_y, &rhs_m, &target, &ev})
@@ -230,6 +230,14 @@ const Eigen::VectorXd& LviSolver::x() const { return x_; }
 const Eigen::VectorXd& LviSolver::y() const { return y_; }
 const Eigen::VectorXd& LviSolver::xdot() const { return xdot_; }
 const Info& LviSolver::info() const { return info_; }
+
+void LviSolver::set_max_iterations(int max_iterations) {
+  if (max_iterations < 1)
+    throw std::invalid_argument("LviSolver: expected max_iterations >= 1, got " +
+                                std::to_string(max_iterations));
+  settings_.max_iterations = max_iterations;
+  if (inner_) inner_->set_max_iterations(max_iterations);
+}
 
 void LviSolver::Reset() {
   fresh_ = true;
@@ -531,7 +539,7 @@ bool LviSolver::Residual() {
       nuc -= t;
       sum_abs += std::abs(t);
     }
-    w_.ex[i] = nuc;  // (ex: free in the active-set method; the certificate's nu)
+    w_.nu_cert[i] = nuc;
     dfloor = std::max(dfloor, sum_abs);
     const double nu = wx + qp.b[i] - jty;
     wx_max = std::max(wx_max, std::abs(wx));
@@ -581,7 +589,7 @@ bool LviSolver::Residual() {
     terms.primal = primal;
     terms.dscale = dscale;
     terms.dfloor = dfloor;
-    terms.nu = w_.ex.data();
+    terms.nu = w_.nu_cert.data();
     certificate_ = CertifyFromTerms(qp, x_, terms, settings_.tolerance, settings_.tolerance_rel);
   }
   return accepted;

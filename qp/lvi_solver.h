@@ -114,6 +114,9 @@ class LviSolver {
   // (no warm start), so it gives the same answer as Reset() then Solve.
   bool fresh() const { return fresh_; }
   const Settings& settings() const { return settings_; }
+  // The iteration cap of the next solves (Settings::max_iterations; >= 1, else
+  // std::invalid_argument), the lifted solver's with it; no allocation (a caller's per-stage cap).
+  void set_max_iterations(int max_iterations);
   int n() const { return n_; }
   int m() const { return m_; }
   int r() const { return r_; }
@@ -194,6 +197,7 @@ class LviSolver {
     // Iterates and residual vectors (scaled).
     std::vector<double> xs, ys;  // n, m   current primal / equality-dual iterate
     std::vector<double> nu;      // n      D (W x + b - J'y), the box multipliers
+    std::vector<double> nu_cert; // n      b + W x - J'y unscaled, in the certificate's order (CertificateTerms)
     std::vector<double> ex, ey;  // n, m   LVI residual e(u) (projection step, network)
     std::vector<double> gx, gy;  // n, m   (I + M')e, least-squares steps, R11 solves
     std::vector<double> best_x, best_y;  // n, m  best phase-0 / projection point so far

@@ -96,6 +96,10 @@ SoftTaskSolver::SoftTaskSolver(int n, int m, int r, const Settings& settings,
   jjt_.setZero(m, m);
   eig_ = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(m);
   ClearRelaxationBounds();
+  full_cap_ = solver_.settings().max_iterations;
+  stage2_cap_ = soft_.stage2_max_iterations > 0 && soft_.stage2_max_iterations < full_cap_
+                    ? soft_.stage2_max_iterations
+                    : full_cap_;
 }
 
 void SoftTaskSolver::SetRelaxationBounds(const Eigen::Ref<const Eigen::VectorXd>& lower,
@@ -250,10 +254,13 @@ void SoftTaskSolver::Relax(const QpProblem& qp, const QpData* dqp) {
     dqp2_.xi_lower = dqp->xi_lower;
     dqp2_.xi_upper = dqp->xi_upper;
     CopyDerivativeRows(*dqp, dqp2_);
+    solver_.set_max_iterations(stage2_cap_);
     i2 = &solver_.Solve(qp2_, dqp2_);
   } else {
+    solver_.set_max_iterations(stage2_cap_);
     i2 = &solver_.Solve(qp2_);
   }
+  solver_.set_max_iterations(full_cap_);  // (Info and x stay the solver's until its next Solve)
   Account(*i2);
   info_.stage2_status = i2->status;
   info_.stage2_used = i2->status == Status::kSolved || i2->status == Status::kInaccurate;

@@ -76,6 +76,11 @@ struct SoftTaskSettings {
   double epsilon = 1e-6;
   double damping_max = 1e-2;
   double singular_ratio = 0.05;
+  // Iteration cap of stage 2 (<= Settings::max_iterations; 0 = that), set on the one solver for
+  // stage 2 only. On a degenerate face (J x = J x1 met by few points of the box) stage 2 can
+  // take the solver's full budget; past the cap x = x1, whose eps term already follows the
+  // scheme's objective.
+  int stage2_max_iterations = 200;
 };
 
 struct SoftTaskInfo {
@@ -148,6 +153,7 @@ class SoftTaskSolver {
   SoftTaskSettings soft_;
   Settings settings_;               // the scheme's (settings.method)
   ActiveSetSolver solver_;          // the stages, and the scheme's QP with active_set
+  int full_cap_ = 0, stage2_cap_ = 0;  // solver_'s iteration cap: its own, stage 2's
   std::unique_ptr<Solver> other_;   // the scheme's QP with projection / network; else null
   QpProblem qp1_, qp2_;
   QpData dqp1_, dqp2_;

@@ -129,8 +129,9 @@ TEST(SoftTask, InfeasibleTaskMatchesTheLexicographicReference) {
   std::mt19937 rng(12);
   SoftTaskSettings soft;
   soft.epsilon = 1e-9;  // close to the lexicographic limit; the default is checked below
-  // (stage 2 has the solver's full budget: with the former cap of 200 iterations 2 of 200 such
-  // problems fell back to x1, whose null-space part eps = 1e-9 cannot pin down, 6e-2 off)
+  // The solver's full budget for stage 2: with the default cap (200) 2 of 200 such problems
+  // fall back to x1, whose null-space part eps = 1e-9 cannot pin down (measured 6e-2 off).
+  soft.stage2_max_iterations = 0;
   SoftTaskSolver dut(kN, kM, Settings(), soft);
   for (int trial = 0; trial < 25; ++trial) {
     const Problem p = RandomInfeasible(rng);
