@@ -11,6 +11,7 @@
 
 #include <gtest/gtest.h>
 
+#include "qp/active_set_solver.h"
 #include "qp/certificate.h"
 #include "qp/lvi_solver.h"
 #include "tests/qp/qp_generators.h"
@@ -164,6 +165,26 @@ INSTANTIATE_TEST_SUITE_P(
                       Case{10, 4, 1e4, 3, 3, 2}, Case{30, 6, 1e2, 8, 8, 3},
                       Case{30, 6, 1e6, 10, 10, 4}, Case{30, 6, 1e6, 12, 12, 0},
                       Case{20, 1, 1e5, 9, 9, 9}, Case{8, 0, 1e3, 3, 3, 1}));
+
+// The per-stage iteration cap (SoftTaskSolver's stage 2): set_max_iterations holds for the next
+// solves, and the full budget comes back when it is put back. Oracle: the QP's known solution.
+TEST(LviSolverTest, IterationCapSetBetweenSolvesHoldsAndIsPutBack) {
+  std::mt19937 rng(31);
+  const KnownQp k = MakeKnownQp(rng, 30, 6, 1e2, 8, 8, 3);  // 16 active bounds from a cold start
+  ActiveSetSolver dut(30, 6);
+  const int full = dut.settings().max_iterations;
+  dut.set_max_iterations(1);
+  EXPECT_EQ(dut.settings().max_iterations, 1);
+  EXPECT_NE(dut.Solve(k.qp).status, Status::kSolved);  // one KKT solve cannot find 16 bounds
+  dut.set_max_iterations(full);
+  dut.Reset();
+  const Info& info = dut.Solve(k.qp);
+  EXPECT_EQ(info.status, Status::kSolved);
+  EXPECT_LE((dut.x() - k.x).lpNorm<Eigen::Infinity>(), 1e-8 * (1.0 + k.x.lpNorm<Eigen::Infinity>()));
+  EXPECT_THROW(dut.set_max_iterations(0), std::invalid_argument);
+  LviSolver lvi(30, 6);
+  EXPECT_THROW(lvi.set_max_iterations(-1), std::invalid_argument);
+}
 
 TEST(LviSolverTest, InfeasibleReturnsBestEffortInsideBox) {
   // x1 + x2 = 5 with both in [0, 1]: out of reach.
