@@ -4,17 +4,47 @@
 // ColPivHouseholderQR because they are faster at the sizes the controller solves (n <= ~20);
 // the measured comparison is lvi_kernel_bench (bench/qp/kernel_bench.cc), docs/SOLVER.md
 // "Dense kernels: hand-written or Eigen".
+//
+// Each kernel takes an optional compile-time size K (template argument; 0 = the runtime size
+// only). With K > 0 the runtime size must equal K; the loops then have constant trip counts the
+// compiler unrolls (LviSolver dispatches once per factorisation on the free count, K <= 8). The
+// arithmetic is the same expressions in the same order either way, so the results are the same
+// bits (no reassociation: the project builds without -ffast-math and without FMA contraction).
 
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <type_traits>
 #include <utility>
 
 namespace lvi::qp::dense {
 
+// The largest size with a compile-time instantiation of the kernels (WithFixedSize).
+constexpr int kFixedMax = 8;
+
+// Calls f(std::integral_constant<int, K>()) with K = k when 1 <= k <= kFixedMax, else K = 0
+// (runtime size): one switch per factorisation, the kernels below then take K.
+template <typename F>
+decltype(auto) WithFixedSize(int k, F&& f) {
+  switch (k) {
+    case 1: return f(std::integral_constant<int, 1>());
+    case 2: return f(std::integral_constant<int, 2>());
+    case 3: return f(std::integral_constant<int, 3>());
+    case 4: return f(std::integral_constant<int, 4>());
+    case 5: return f(std::integral_constant<int, 5>());
+    case 6: return f(std::integral_constant<int, 6>());
+    case 7: return f(std::integral_constant<int, 7>());
+    case 8: return f(std::integral_constant<int, 8>());
+    default: return f(std::integral_constant<int, 0>());
+  }
+}
+static_assert(kFixedMax == 8, "WithFixedSize's cases");
+
 // In-place Cholesky of the leading k x k block of a (row stride `ld`), lower triangle.
 // Returns false if a pivot is not safely positive (relative to the largest diagonal).
-inline bool Cholesky(double* a, int k, int ld) {
+template <int K = 0>
+inline bool Cholesky(double* a, int k_runtime, int ld) {
+  const int k = K > 0 ? K : k_runtime;
   double dmax = 0.0;
   for (int i = 0; i < k; ++i) dmax = std::max(dmax, a[i * ld + i]);
   const double floor = 1e-13 * dmax;
@@ -35,7 +65,9 @@ inline bool Cholesky(double* a, int k, int ld) {
 }
 
 // Solves L v = r in place (L lower, k x k, stride ld).
-inline void ForwardSub(const double* l, int k, int ld, double* v) {
+template <int K = 0>
+inline void ForwardSub(const double* l, int k_runtime, int ld, double* v) {
+  const int k = K > 0 ? K : k_runtime;
   for (int i = 0; i < k; ++i) {
     double s = v[i];
     for (int p = 0; p < i; ++p) s -= l[i * ld + p] * v[p];
@@ -44,7 +76,9 @@ inline void ForwardSub(const double* l, int k, int ld, double* v) {
 }
 
 // Solves L' v = r in place.
-inline void BackSub(const double* l, int k, int ld, double* v) {
+template <int K = 0>
+inline void BackSub(const double* l, int k_runtime, int ld, double* v) {
+  const int k = K > 0 ? K : k_runtime;
   for (int i = k - 1; i >= 0; --i) {
     double s = v[i];
     for (int p = i + 1; p < k; ++p) s -= l[p * ld + i] * v[p];
@@ -57,7 +91,11 @@ inline void BackSub(const double* l, int k, int ld, double* v) {
 // leading entry implicit) below it, their coefficients in tau, and perm[j] is the original
 // index of column j. Stops at the first pivot whose remaining column norm is not above
 // rank_tol times the first pivot's; returns that numerical rank (0 for a zero matrix).
-inline int PivotedQr(double* a, int rows, int cols, int ld, double rank_tol, double* tau, int* perm) {
+// K: the compile-time row count (0 = rows_runtime).
+template <int K = 0>
+inline int PivotedQr(double* a, int rows_runtime, int cols, int ld, double rank_tol, double* tau,
+                     int* perm) {
+  const int rows = K > 0 ? K : rows_runtime;
   for (int j = 0; j < cols; ++j) perm[j] = j;
   const int kmax = std::min(rows, cols);
   double first = 0.0;
@@ -101,8 +139,11 @@ inline int PivotedQr(double* a, int rows, int cols, int ld, double rank_tol, dou
   return kmax;
 }
 
-// v <- H_j v for the reflector j of PivotedQr (H_j = I - tau_j v_j v_j').
-inline void ApplyReflector(const double* a, int rows, int ld, const double* tau, int j, double* v) {
+// v <- H_j v for the reflector j of PivotedQr (H_j = I - tau_j v_j v_j'); K as PivotedQr's.
+template <int K = 0>
+inline void ApplyReflector(const double* a, int rows_runtime, int ld, const double* tau, int j,
+                           double* v) {
+  const int rows = K > 0 ? K : rows_runtime;
   const double* x = a + static_cast<size_t>(j) * ld;
   double s = v[j];
   for (int i = j + 1; i < rows; ++i) s += x[i] * v[i];

@@ -332,14 +332,26 @@ void LviSolver::ScaleProblem(const QpProblem& qp) {
   const int n = n_, m = m_;
   inverted_ = false;
   JacobiScaling(qp, settings_.scaling, w_.dscale.data(), w_.rscale.data());
-  for (int j = 0; j < n; ++j)
-    for (int i = 0; i < n; ++i) w_.ws[i * n + j] = w_.dscale[i] * qp.W(i, j) * w_.dscale[j];
+  // D = 1 (W's diagonal all 1, e.g. W = I, or no scaling): products and quotients by 1 are
+  // exact, so the copies below are the scaled problem bit for bit, without them.
+  bool unit = true;
+  for (int i = 0; i < n; ++i) unit &= w_.dscale[i] == 1.0;
+  if (unit) {
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i) w_.ws[i * n + j] = qp.W(i, j);
+  } else {
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i) w_.ws[i * n + j] = w_.dscale[i] * qp.W(i, j) * w_.dscale[j];
+  }
   for (int k = 0; k < m; ++k) {
-    for (int j = 0; j < n; ++j) w_.js[k * n + j] = w_.rscale[k] * qp.J(k, j) * w_.dscale[j];
+    if (unit) {
+      for (int j = 0; j < n; ++j) w_.js[k * n + j] = w_.rscale[k] * qp.J(k, j);
+    } else {
+      for (int j = 0; j < n; ++j) w_.js[k * n + j] = w_.rscale[k] * qp.J(k, j) * w_.dscale[j];
+    }
     w_.ds[k] = w_.rscale[k] * qp.d[k];
   }
   for (int i = 0; i < n; ++i) {
-    w_.bs[i] = w_.dscale[i] * qp.b[i];
     double lo = qp.xi_lower[i], hi = qp.xi_upper[i];
     if (lo > hi) {
       lo = hi = 0.5 * (lo + hi);
@@ -347,8 +359,19 @@ void LviSolver::ScaleProblem(const QpProblem& qp) {
     }
     w_.lo0[i] = lo;
     w_.hi0[i] = hi;
-    w_.lo[i] = lo / w_.dscale[i];
-    w_.hi[i] = hi / w_.dscale[i];
+  }
+  if (unit) {
+    for (int i = 0; i < n; ++i) {
+      w_.bs[i] = qp.b[i];
+      w_.lo[i] = w_.lo0[i];
+      w_.hi[i] = w_.hi0[i];
+    }
+  } else {
+    for (int i = 0; i < n; ++i) {
+      w_.bs[i] = w_.dscale[i] * qp.b[i];
+      w_.lo[i] = w_.lo0[i] / w_.dscale[i];
+      w_.hi[i] = w_.hi0[i] / w_.dscale[i];
+    }
   }
 }
 
@@ -362,53 +385,62 @@ bool LviSolver::KktFactor() {
   w_.nfree = 0;
   for (int i = 0; i < n; ++i)
     if (w_.state[i] == 0) w_.free_idx[w_.nfree++] = i;
-  const int nf = w_.nfree;
-  for (int a = 0; a < nf; ++a)
-    for (int c = 0; c <= a; ++c) w_.chol[a * n + c] = w_.ws[w_.free_idx[a] * n + w_.free_idx[c]];
-  if (nf > 0 && !Cholesky(w_.chol.data(), nf, n)) return false;
-  w_.rank = 0;
-  if (m == 0 || nf == 0) return true;
-  // w_.xmat column-major by constraint: w_.xmat[k * n + a].
-  for (int k = 0; k < m; ++k) {
-    double* col = &w_.xmat[static_cast<size_t>(k) * n];
-    for (int a = 0; a < nf; ++a) col[a] = w_.js[k * n + w_.free_idx[a]];
-    ForwardSub(w_.chol.data(), nf, n, col);
-  }
-  w_.rank = PivotedQr(w_.xmat.data(), nf, m, n, settings_.rank_tolerance, w_.tau.data(), w_.perm.data());
-  return true;
+  // NF: the free count at compile time (1..8), or 0 (any): the same arithmetic (dense_kernels.h).
+  return dense::WithFixedSize(w_.nfree, [this, n, m](auto nf_const) {
+    constexpr int NF = decltype(nf_const)::value;
+    const int nf = NF > 0 ? NF : w_.nfree;
+    for (int a = 0; a < nf; ++a)
+      for (int c = 0; c <= a; ++c) w_.chol[a * n + c] = w_.ws[w_.free_idx[a] * n + w_.free_idx[c]];
+    if (nf > 0 && !Cholesky<NF>(w_.chol.data(), nf, n)) return false;
+    w_.rank = 0;
+    if (m == 0 || nf == 0) return true;
+    // w_.xmat column-major by constraint: w_.xmat[k * n + a].
+    for (int k = 0; k < m; ++k) {
+      double* col = &w_.xmat[static_cast<size_t>(k) * n];
+      for (int a = 0; a < nf; ++a) col[a] = w_.js[k * n + w_.free_idx[a]];
+      ForwardSub<NF>(w_.chol.data(), nf, n, col);
+    }
+    w_.rank = PivotedQr<NF>(w_.xmat.data(), nf, m, n, settings_.rank_tolerance, w_.tau.data(),
+                            w_.perm.data());
+    return true;
+  });
 }
 
 // With z = L' xF and t = L^-1 rf the system is z - X y = t, X' z = rm. In Q's basis
 // (zt = Q'z, tt = Q't): R11' zt1 = (P'rm)_1..r, zt2 = tt2, R11 (P'y)_1..r = zt1 - tt1, (P'y)_r.. = 0.
 // Writes xF into w_.tvec[0..nf) and y into w_.rhs_m.
 void LviSolver::KktBackSolve() {
-  const int n = n_, m = m_, nf = w_.nfree, r = w_.rank;
-  double* t = w_.tvec.data();
-  for (int a = 0; a < nf; ++a) t[a] = w_.rhs_f[a];
-  if (nf > 0) ForwardSub(w_.chol.data(), nf, n, t);
-  if (m > 0) {
-    const double* xm = w_.xmat.data();
-    for (int j = 0; j < r; ++j) ApplyReflector(xm, nf, n, w_.tau.data(), j, t);  // t <- Q't
-    double* h = w_.ev.data();
-    for (int j = 0; j < r; ++j) {  // zt1 = R11'^-1 (P'rm)_1..r
-      double s = w_.rhs_m[w_.perm[j]];
-      for (int p = 0; p < j; ++p) s -= xm[static_cast<size_t>(j) * n + p] * h[p];
-      h[j] = s / xm[static_cast<size_t>(j) * n + j];
+  dense::WithFixedSize(w_.nfree, [this](auto nf_const) {  // NF as in KktFactor
+    constexpr int NF = decltype(nf_const)::value;
+    const int n = n_, m = m_, nf = NF > 0 ? NF : w_.nfree, r = w_.rank;
+    double* t = w_.tvec.data();
+    for (int a = 0; a < nf; ++a) t[a] = w_.rhs_f[a];
+    if (nf > 0) ForwardSub<NF>(w_.chol.data(), nf, n, t);
+    if (m > 0) {
+      const double* xm = w_.xmat.data();
+      for (int j = 0; j < r; ++j) ApplyReflector<NF>(xm, nf, n, w_.tau.data(), j, t);  // t <- Q't
+      double* h = w_.ev.data();
+      for (int j = 0; j < r; ++j) {  // zt1 = R11'^-1 (P'rm)_1..r
+        double s = w_.rhs_m[w_.perm[j]];
+        for (int p = 0; p < j; ++p) s -= xm[static_cast<size_t>(j) * n + p] * h[p];
+        h[j] = s / xm[static_cast<size_t>(j) * n + j];
+      }
+      for (int j = 0; j < r; ++j) {  // c = zt1 - tt1 into w_.gy, zt1 into t
+        w_.gy[j] = h[j] - t[j];
+        t[j] = h[j];
+      }
+      for (int j = r - 1; j >= 0; --j) {  // R11 w = c
+        double s = w_.gy[j];
+        for (int p = j + 1; p < r; ++p) s -= xm[static_cast<size_t>(p) * n + j] * w_.gy[p];
+        w_.gy[j] = s / xm[static_cast<size_t>(j) * n + j];
+      }
+      for (int k = 0; k < m; ++k) w_.rhs_m[k] = 0.0;
+      for (int j = 0; j < r; ++j) w_.rhs_m[w_.perm[j]] = w_.gy[j];
+      for (int j = r - 1; j >= 0; --j)  // z = Q zt
+        ApplyReflector<NF>(xm, nf, n, w_.tau.data(), j, t);
     }
-    for (int j = 0; j < r; ++j) {  // c = zt1 - tt1 into w_.gy, zt1 into t
-      w_.gy[j] = h[j] - t[j];
-      t[j] = h[j];
-    }
-    for (int j = r - 1; j >= 0; --j) {  // R11 w = c
-      double s = w_.gy[j];
-      for (int p = j + 1; p < r; ++p) s -= xm[static_cast<size_t>(p) * n + j] * w_.gy[p];
-      w_.gy[j] = s / xm[static_cast<size_t>(j) * n + j];
-    }
-    for (int k = 0; k < m; ++k) w_.rhs_m[k] = 0.0;
-    for (int j = 0; j < r; ++j) w_.rhs_m[w_.perm[j]] = w_.gy[j];
-    for (int j = r - 1; j >= 0; --j) ApplyReflector(xm, nf, n, w_.tau.data(), j, t);  // z = Q zt
-  }
-  if (nf > 0) BackSub(w_.chol.data(), nf, n, t);
+    if (nf > 0) BackSub<NF>(w_.chol.data(), nf, n, t);
+  });
 }
 
 bool LviSolver::KktSolve() {
@@ -510,89 +542,93 @@ bool LviSolver::KktSolveDerivative(const QpData& dqp) {
 // or the reachable J x for an infeasible QP); writes x_, y_, w_.nu (scaled multipliers
 // D (W x + b - J'y)) and the tolerances ptol_, dtol_. True when both tests pass.
 bool LviSolver::Residual() {
-  const QpProblem& qp = *qp_;
-  const int n = n_, m = m_;
-  double xabs_max = 0.0;
-  for (int i = 0; i < n; ++i) {
-    // Points clamped in the scaled box come back within rounding of the original one: snap.
-    double v = w_.dscale[i] * w_.xs[i];
-    const double lo = w_.lo0[i], hi = w_.hi0[i];
-    if (v < lo && lo - v <= 1e-13 * (1.0 + std::abs(lo))) v = lo;
-    if (v > hi && v - hi <= 1e-13 * (1.0 + std::abs(hi))) v = hi;
-    x_[i] = v;
-    xabs_max = std::max(xabs_max, std::abs(v));
-  }
-  for (int k = 0; k < m; ++k) y_[k] = w_.rscale[k] * w_.ys[k];
-  double dual = 0.0, primal = 0.0, wx_max = 0.0, b_max = 0.0, jty_max = 0.0, dfloor = 0.0;
-  for (int i = 0; i < n; ++i) {
-    double wx = 0.0, jty = 0.0, sum_abs = std::abs(qp.b[i]);
-    double nuc = qp.b[i];  // the certificate's nu, its own sum (CertificateTerms)
-    for (int j = 0; j < n; ++j) {
-      const double t = qp.W(i, j) * x_[j];
-      wx += t;
-      nuc += t;
-      sum_abs += std::abs(t);
+  // N: n at compile time (1..8), or 0 (any n): the same arithmetic.
+  return dense::WithFixedSize(n_, [this](auto n_const) {
+    constexpr int N = decltype(n_const)::value;
+    const QpProblem& qp = *qp_;
+    const int n = N > 0 ? N : n_, m = m_;
+    double xabs_max = 0.0;
+    for (int i = 0; i < n; ++i) {
+      // Points clamped in the scaled box come back within rounding of the original one: snap.
+      double v = w_.dscale[i] * w_.xs[i];
+      const double lo = w_.lo0[i], hi = w_.hi0[i];
+      if (v < lo && lo - v <= 1e-13 * (1.0 + std::abs(lo))) v = lo;
+      if (v > hi && v - hi <= 1e-13 * (1.0 + std::abs(hi))) v = hi;
+      x_[i] = v;
+      xabs_max = std::max(xabs_max, std::abs(v));
     }
+    for (int k = 0; k < m; ++k) y_[k] = w_.rscale[k] * w_.ys[k];
+    double dual = 0.0, primal = 0.0, wx_max = 0.0, b_max = 0.0, jty_max = 0.0, dfloor = 0.0;
+    for (int i = 0; i < n; ++i) {
+      double wx = 0.0, jty = 0.0, sum_abs = std::abs(qp.b[i]);
+      double nuc = qp.b[i];  // the certificate's nu, its own sum (CertificateTerms)
+      for (int j = 0; j < n; ++j) {
+        const double t = qp.W(i, j) * x_[j];
+        wx += t;
+        nuc += t;
+        sum_abs += std::abs(t);
+      }
+      for (int k = 0; k < m; ++k) {
+        const double t = qp.J(k, i) * y_[k];
+        jty += t;
+        nuc -= t;
+        sum_abs += std::abs(t);
+      }
+      w_.nu_cert[i] = nuc;
+      dfloor = std::max(dfloor, sum_abs);
+      const double nu = wx + qp.b[i] - jty;
+      wx_max = std::max(wx_max, std::abs(wx));
+      b_max = std::max(b_max, std::abs(qp.b[i]));
+      jty_max = std::max(jty_max, std::abs(jty));
+      w_.nu[i] = w_.dscale[i] * nu;
+      const double lo = w_.lo0[i], hi = w_.hi0[i];
+      dual = std::max(dual, std::abs(x_[i] - Clamp(x_[i] - nu, lo, hi)));
+      primal = std::max(primal, std::max(lo - x_[i], x_[i] - hi));
+    }
+    double jx_max = 0.0, d_max = 0.0, pfloor = 0.0;
+    bool target_is_d = true;
     for (int k = 0; k < m; ++k) {
-      const double t = qp.J(k, i) * y_[k];
-      jty += t;
-      nuc -= t;
-      sum_abs += std::abs(t);
+      double jx = 0.0, sum_abs = std::abs(w_.target[k]);
+      for (int j = 0; j < n; ++j) {
+        const double t = qp.J(k, j) * x_[j];
+        jx += t;
+        sum_abs += std::abs(t);
+      }
+      pfloor = std::max(pfloor, sum_abs);
+      jx_max = std::max(jx_max, std::abs(jx));
+      d_max = std::max(d_max, std::abs(w_.target[k]));
+      primal = std::max(primal, std::abs(jx - w_.target[k]));
+      target_is_d &= w_.target[k] == qp.d[k];
     }
-    w_.nu_cert[i] = nuc;
-    dfloor = std::max(dfloor, sum_abs);
-    const double nu = wx + qp.b[i] - jty;
-    wx_max = std::max(wx_max, std::abs(wx));
-    b_max = std::max(b_max, std::abs(qp.b[i]));
-    jty_max = std::max(jty_max, std::abs(jty));
-    w_.nu[i] = w_.dscale[i] * nu;
-    const double lo = w_.lo0[i], hi = w_.hi0[i];
-    dual = std::max(dual, std::abs(x_[i] - Clamp(x_[i] - nu, lo, hi)));
-    primal = std::max(primal, std::max(lo - x_[i], x_[i] - hi));
-  }
-  double jx_max = 0.0, d_max = 0.0, pfloor = 0.0;
-  bool target_is_d = true;
-  for (int k = 0; k < m; ++k) {
-    double jx = 0.0, sum_abs = std::abs(w_.target[k]);
-    for (int j = 0; j < n; ++j) {
-      const double t = qp.J(k, j) * x_[j];
-      jx += t;
-      sum_abs += std::abs(t);
+    const double pscale = std::max(jx_max, d_max);
+    const double dscale = std::max(wx_max, std::max(b_max, jty_max));
+    // Plus the rounding floor: a sum of terms t_j is known to ~(terms) eps sum |t_j|, so no
+    // test can ask for less (it matters when cancellation is large: multipliers ~1e6 or more).
+    const double eps_round = 4.0 * (n + m + 1) * std::numeric_limits<double>::epsilon();
+    ptol_ = settings_.tolerance + settings_.tolerance_rel * pscale + eps_round * pfloor;
+    dtol_ = settings_.tolerance + settings_.tolerance_rel * dscale + eps_round * dfloor;
+    info_.primal_residual = primal;
+    info_.dual_residual = dual;
+    info_.kkt_residual = std::max(primal, dual);
+    info_.relative_residual = std::max(primal / (1.0 + pscale), dual / (1.0 + dscale));
+    const bool accepted = primal <= ptol_ && dual <= dtol_;
+    // An accepted answer's certificate (certificate_terms.h) from these sums: maxima of the same
+    // values (in any order: the same bits), the primal scale with |x| too; the box part of
+    // `primal` is the certificate's (absent bounds are infinite here, never violated) unless the
+    // box is inverted. Valid while x_, y_ stay this call's (SolveImpl, FinishDiscrete).
+    certificate_ok_ = accepted && target_is_d && !inverted_;
+    if (certificate_ok_) {
+      CertificateTerms terms;
+      terms.pscale = std::max(pscale, xabs_max);
+      terms.pfloor = pfloor;
+      terms.primal = primal;
+      terms.dscale = dscale;
+      terms.dfloor = dfloor;
+      terms.nu = w_.nu_cert.data();
+      certificate_ = CertifyFromTerms(qp, x_, terms, settings_.tolerance, settings_.tolerance_rel);
     }
-    pfloor = std::max(pfloor, sum_abs);
-    jx_max = std::max(jx_max, std::abs(jx));
-    d_max = std::max(d_max, std::abs(w_.target[k]));
-    primal = std::max(primal, std::abs(jx - w_.target[k]));
-    target_is_d &= w_.target[k] == qp.d[k];
-  }
-  const double pscale = std::max(jx_max, d_max);
-  const double dscale = std::max(wx_max, std::max(b_max, jty_max));
-  // Plus the rounding floor: a sum of terms t_j is known to ~(terms) eps sum |t_j|, so no
-  // test can ask for less (it matters when cancellation is large: multipliers ~1e6 or more).
-  const double eps_round = 4.0 * (n + m + 1) * std::numeric_limits<double>::epsilon();
-  ptol_ = settings_.tolerance + settings_.tolerance_rel * pscale + eps_round * pfloor;
-  dtol_ = settings_.tolerance + settings_.tolerance_rel * dscale + eps_round * dfloor;
-  info_.primal_residual = primal;
-  info_.dual_residual = dual;
-  info_.kkt_residual = std::max(primal, dual);
-  info_.relative_residual = std::max(primal / (1.0 + pscale), dual / (1.0 + dscale));
-  const bool accepted = primal <= ptol_ && dual <= dtol_;
-  // An accepted answer's certificate (certificate_terms.h) from these sums: maxima of the same
-  // values (in any order: the same bits), the primal scale with |x| too; the box part of
-  // `primal` is the certificate's (absent bounds are infinite here, never violated) unless the
-  // box is inverted. Valid while x_, y_ stay this call's (SolveImpl, FinishDiscrete).
-  certificate_ok_ = accepted && target_is_d && !inverted_;
-  if (certificate_ok_) {
-    CertificateTerms terms;
-    terms.pscale = std::max(pscale, xabs_max);
-    terms.pfloor = pfloor;
-    terms.primal = primal;
-    terms.dscale = dscale;
-    terms.dfloor = dfloor;
-    terms.nu = w_.nu_cert.data();
-    certificate_ = CertifyFromTerms(qp, x_, terms, settings_.tolerance, settings_.tolerance_rel);
-  }
-  return accepted;
+    return accepted;
+  });
 }
 
 bool LviSolver::IdentifyActiveSet() {
