@@ -99,13 +99,10 @@ inline bool QpInputOk(const QpProblem& qp, int n, int m, int r = 0) {
 // x = D xs with D = diag(W)^-1/2 (D_i = 1 where W_ii = 0, semidefinite W; so the scaled W has a unit diagonal and the box stays a box),
 // and each row k of J D scaled by R_k to unit norm (R_k = 1 for a zero row). enabled = false:
 // D = R = 1. dscale has n entries, rscale m; heap-free. Assumes QpInputOk(qp).
-// (W_ii = 1 gives D_i = 1 without the square root and division: the same value, exactly.)
 inline void JacobiScaling(const QpProblem& qp, bool enabled, double* dscale, double* rscale) {
   const int n = qp.n(), m = qp.m();
-  for (int i = 0; i < n; ++i) {
-    const double w = qp.W(i, i);
-    dscale[i] = enabled && w > 0.0 && w != 1.0 ? 1.0 / std::sqrt(w) : 1.0;
-  }
+  for (int i = 0; i < n; ++i)
+    dscale[i] = enabled && qp.W(i, i) > 0.0 ? 1.0 / std::sqrt(qp.W(i, i)) : 1.0;
   for (int k = 0; k < m; ++k) {
     double s = 0.0;
     for (int j = 0; j < n; ++j) {
