@@ -23,8 +23,14 @@ constexpr int kSnapshotPeriod = 64;
 constexpr int kRefineSteps = 100;
 // Tikhonov term of the Anderson Gram system, relative to its trace.
 constexpr double kAndersonRegularisation = 1e-10;
-// An accepted Anderson point has at most this times the last accepted point's residual.
-constexpr double kAndersonDecrease = 0.9;
+// Safeguard of an accepted Anderson point (Zhang, O'Donoghue & Boyd 2020, with their
+// constants D = 1e6, epsilon = 1e-6): its residual is at most
+// kAndersonSafeguardScale * r0 * (k + 1)^-kAndersonSafeguardPower, r0 the residual at the start of
+// the Run and k the points accepted so far in it. The bound is summable, so accepted points
+// drive the residual to zero, yet it does not ask each accepted point to beat the last one
+// (which rejected ~9 of 10 GMRES-like points on the Panda's MTN: docs/dev/SOLVER-methods.md).
+constexpr double kAndersonSafeguardScale = 1e6;
+constexpr double kAndersonSafeguardPower = 1.0 + 1e-6;
 // Accelerated iterations per Iterate call; when they do not reach the target, the plain method
 // (He's adaptive step) restarts from the call's start: a safety net for ticks where the
 // history does not help (PcSolver::Iterate).
@@ -333,7 +339,8 @@ int PcSolver::Run(const double* bq, const double* dq, const double* lo, const do
   double r = ScaledResidual(xs, fx, fy, lo, hi, &primal, &dual);
   ahead_ = acount_ = 0;
   aprev_ = false;
-  aref_ = r;
+  ar0_ = r;
+  aaccepted_ = 0;
   for (;;) {
     if (r <= target || it >= budget) break;
     if (detect && it % kFarkasPeriod == kFarkasPeriod - 1 && primal > target) {
@@ -574,16 +581,17 @@ void PcSolver::Accelerate(const double* bq, const double* dq, const double* lo,
   ++info->matvecs;
   double pa = 0.0, da = 0.0;
   const double ra = ScaledResidual(aux_.data(), afx_.data(), afy_.data(), lo, hi, &pa, &da);
-  // Safeguard: u_a only if it beats u+ and kAndersonDecrease times the residual at the last
-  // accepted point (or the start), so accepted points drive the residual to zero and the
-  // plain (convergent) step runs in between; NaN fails both tests.
-  if (!(ra < *r) || !(ra <= kAndersonDecrease * aref_)) return;
+  // Safeguard: u_a only if it beats u+ and the summable bound above (the plain, convergent
+  // step runs in between); NaN fails both tests.
+  const double bound =
+      kAndersonSafeguardScale * ar0_ * std::pow(aaccepted_ + 1.0, -kAndersonSafeguardPower);
+  if (!(ra < *r) || !(ra <= bound)) return;
+  ++aaccepted_;
   std::copy(aux_.begin(), aux_.end(), xs);
   std::copy(auy_.begin(), auy_.end(), ys);
   std::copy(afx_.begin(), afx_.end(), fx_.begin());
   std::copy(afy_.begin(), afy_.end(), fy_.begin());
   *r = ra;
-  aref_ = ra;
   *primal = pa;
   *dual = da;
 }

@@ -21,11 +21,13 @@
 //               2002): u~ = P(u - beta F(u)), beta shrunk until beta |M (u - u~)| <= nu |u - u~|,
 //               d = (u - u~) - beta M (u - u~), alpha = (u - u~)'d / |d|^2,
 //               u <- P(u - relaxation alpha beta F(u~)); beta grows again when the test has slack.
-// Anderson acceleration (PcSettings::anderson_memory = p > 0, default 5): the step above is
+// Anderson acceleration (PcSettings::anderson_memory = p > 0, default 16): the step above is
 // the fixed-point map T; after each step u+ = T(u), f = u+ - u, the accelerated point is
 // u_a = P_Omega(u+ - dG gamma), gamma = argmin |f - dF gamma|_2 over the last p differences
 // dF, dG of f and u+ (Walker & Ni 2011; the safeguard as in Zhang, O'Donoghue & Boyd 2020):
-// u_a replaces u+ only if its residual (29) is smaller. The p x p least-squares system is on
+// u_a replaces u+ only if its residual (29) is below u+'s and below 1e6 r0 (k + 1)^-(1 + 1e-6)
+// (r0 the call's starting residual, k the points accepted so far: a summable bound, their
+// D and epsilon). The p x p least-squares system is on
 // the history of the iterates (a Gram matrix solved by a hand-written Cholesky), never on W
 // or J: the method stays free of any factorisation of the QP's data. The history restarts at
 // every Solve / SolveDerivative.
@@ -184,7 +186,8 @@ class PcSolver {
   std::vector<double> a0x_, a0y_;  // Iterate's start, for the plain restart
   std::vector<signed char> apat_;  // clamp pattern of the last u+ (-1 lower, 0 free, +1 upper)
   double abeta_ = 0.0;             // beta of the last step
-  double aref_ = 0.0;              // residual at the last accepted point (or the start)
+  double ar0_ = 0.0;               // residual at the start of the Run (the safeguard's scale)
+  int aaccepted_ = 0;              // Anderson points accepted in the current Run
   int ahead_ = 0, acount_ = 0;
   bool aprev_ = false;
   bool aon_ = false;  // Anderson active in the current Iterate call
