@@ -21,6 +21,8 @@ constexpr int kSnapshotPeriod = 64;
 // Accelerated projected-gradient steps on the box least-squares problem behind the third
 // candidate (PcSolver::CertifiesInfeasible), run only when the primal residual stalls.
 constexpr int kRefineSteps = 100;
+// Refinement steps between two certificate tests inside it (a test costs ~2 steps).
+constexpr int kRefineCheck = 10;
 // Tikhonov term of the Anderson Gram system, relative to its trace.
 constexpr double kAndersonRegularisation = 1e-10;
 // Safeguard of an accepted Anderson point (Zhang, O'Donoghue & Boyd 2020, with their
@@ -73,7 +75,7 @@ PcSolver::PcSolver(int n, int m, const PcSettings& s) : n_(n), m_(m), settings_(
   ws_.assign(nn * nn, 0.0);
   js_.assign(mm * nn, 0.0);
   for (auto* v : {&bs_, &lo_, &hi_, &dsc_, &xs_, &fx_, &tx_, &ex_, &mx_, &vx_, &gb_, &vlo_, &vhi_, &dxp_,
-                  &lsx_, &lsp_, &lsz_})
+                  &lsx_, &lsp_, &lsz_, &lsorig_})
     v->assign(nn, 0.0);
   for (auto* v : {&ds_, &rsc_, &ys_, &fy_, &ty_, &ey_, &my_, &vy_, &gd_, &dyp_, &ysnap_, &lsr_})
     v->assign(mm, 0.0);
@@ -139,7 +141,7 @@ const Info& PcSolver::SolveDerivative(const QpProblem& qp, const QpData& dqp) {
 }
 
 void PcSolver::Reset() {
-  have_warm_ = have_dwarm_ = solved_ = false;
+  have_warm_ = have_dwarm_ = solved_ = last_infeasible_ = false;
   beta_ = dbeta_ = settings_.beta0;
   x_.setZero();
   y_.setZero();
@@ -262,18 +264,27 @@ bool PcSolver::CertifiesInfeasible(const double* xs, const double* ys, const dou
   for (int k = 0; k < m; ++k) w[k] = ys[k] - ysnap_[k];
   if (FarkasHolds(w, lo, hi)) return true;
   if (!stalled) return false;
+  if (!refining_) std::copy(xs, xs + n, lsx_.begin());  // later stalls continue from xl
+  refining_ = true;
+  return RefineCertifies(lo, hi);
+}
+
+// Accelerated projected gradient (FISTA) on min 1/2 |Js x - ds|^2 over the box from lsx_, for
+// kRefineSteps steps; every kRefineCheck steps w = ds - Js xl is tried as a certificate (the
+// refinement stops at the first that holds).
+bool PcSolver::RefineCertifies(const double* lo, const double* hi) {
+  const int n = n_, m = m_;
+  double* w = lsr_.data();
   double lip = 0.0;
   for (double v : js_) lip += v * v;
   if (!(lip > 0.0)) return false;
   const double step = 1.0 / lip;
   double* xa = lsx_.data();   // iterate
   double* xp = lsp_.data();   // previous iterate
-  double* z = lsz_.data();    // extrapolated point, then the gradient
-  if (!refining_) std::copy(xs, xs + n, xa);  // later stalls of this Solve continue from xl
-  refining_ = true;
+  double* z = lsz_.data();    // extrapolated point
   std::copy(xa, xa + n, xp);
   double t = 1.0;
-  for (int s = 0; s < kRefineSteps; ++s) {
+  for (int s = 1; s <= kRefineSteps; ++s) {
     const double tn = 0.5 * (1.0 + std::sqrt(1.0 + 4.0 * t * t));
     const double mom = (t - 1.0) / tn;
     t = tn;
@@ -290,14 +301,16 @@ bool PcSolver::CertifiesInfeasible(const double* xs, const double* ys, const dou
       for (int k = 0; k < m; ++k) g += js_[static_cast<size_t>(k) * n + i] * w[k];
       xa[i] = Clamp(z[i] - step * g, lo[i], hi[i]);
     }
+    if (s % kRefineCheck != 0) continue;
+    for (int k = 0; k < m; ++k) {
+      const double* jr = &js_[static_cast<size_t>(k) * n];
+      double v = ds_[k];
+      for (int j = 0; j < n; ++j) v -= jr[j] * xa[j];
+      w[k] = v;
+    }
+    if (FarkasHolds(w, lo, hi)) return true;
   }
-  for (int k = 0; k < m; ++k) {
-    const double* jr = &js_[static_cast<size_t>(k) * n];
-    double v = ds_[k];
-    for (int j = 0; j < n; ++j) v -= jr[j] * xa[j];
-    w[k] = v;
-  }
-  return FarkasHolds(w, lo, hi);
+  return false;
 }
 
 // With Anderson: first at most kAndersonIterations accelerated iterations; if they neither
@@ -345,7 +358,9 @@ int PcSolver::Run(const double* bq, const double* dq, const double* lo, const do
     if (r <= target || it >= budget) break;
     if (detect && it % kFarkasPeriod == kFarkasPeriod - 1 && primal > target) {
       const bool snapshot = it % kSnapshotPeriod == kFarkasPeriod - 1;
-      const bool stalled = snapshot && it > kSnapshotPeriod && primal > 0.5 * primal_snap;
+      const bool stalled =
+          refine_first_ || (snapshot && it > kSnapshotPeriod && primal > 0.5 * primal_snap);
+      refine_first_ = false;
       if (CertifiesInfeasible(xs, ys, fy, lo, hi, stalled)) {
         certified_infeasible_ = true;
         break;
@@ -664,7 +679,14 @@ const Info& PcSolver::Solve(const QpProblem& qp) {
   // The iteration also stops when it proves the QP infeasible (CertifiesInfeasible: a Farkas
   // certificate from its own iterates; never on a feasible QP, whatever the iterates).
   double target = settings_.tolerance;
-  certified_infeasible_ = refining_ = false;
+  certified_infeasible_ = refining_ = refine_first_ = false;
+  if (warm && last_infeasible_) {
+    // The last tick was proved infeasible: start the refinement from its least-squares point
+    // at the first certificate test (consecutive infeasible ticks are the rule, e.g. a torque
+    // row out of reach for a while), instead of waiting for a stall.
+    for (int i = 0; i < n; ++i) lsx_[i] = Clamp(lsorig_[i] / dsc_[i], lo_[i], hi_[i]);
+    refining_ = refine_first_ = true;
+  }
   std::copy(ys_.begin(), ys_.end(), ysnap_.begin());
   for (int round = 0; round < 4; ++round) {
     Iterate(bs_.data(), ds_.data(), lo_.data(), hi_.data(), xs_.data(), ys_.data(), &beta_,
@@ -684,6 +706,9 @@ const Info& PcSolver::Solve(const QpProblem& qp) {
     if (info_.iterations >= settings_.max_iterations) break;
     target *= 0.25;
   }
+  last_infeasible_ = certified_infeasible_;
+  if (certified_infeasible_)
+    for (int i = 0; i < n; ++i) lsorig_[i] = dsc_[i] * (refining_ ? lsx_[i] : xs_[i]);
   // Active set read off the projection (fx_ holds D nu at the returned point).
   info_.active_bounds = 0;
   for (int i = 0; i < n; ++i) {

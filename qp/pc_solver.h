@@ -156,6 +156,9 @@ class PcSolver {
   // one from a short projected-gradient refinement of the box least-squares point.
   bool CertifiesInfeasible(const double* xs, const double* ys, const double* fy,
                            const double* lo, const double* hi, bool stalled);
+  // The projected-gradient refinement behind the third candidate, from lsx_ (continued in
+  // place); true when its point's residual proves infeasibility.
+  bool RefineCertifies(const double* lo, const double* hi);
   void Finish(const QpProblem& qp, Info* info) const;
   // One step u <- T(u) of the chosen variant on the box [lo, hi] from u = (xs, ys) with
   // F(u) in fx_, fy_; false when no step can be taken (zero residual direction).
@@ -180,6 +183,9 @@ class PcSolver {
   std::vector<double> vx_, vy_, gb_, gd_, vlo_, vhi_, dxp_, dyp_;  // dxp_/dyp_: last derivative
   // CertifiesInfeasible: dual iterate at the last snapshot, least-squares scratch.
   std::vector<double> ysnap_, lsx_, lsp_, lsz_, lsr_;
+  std::vector<double> lsorig_;  // original variables: the last certified tick's point
+  bool last_infeasible_ = false;  // the last Solve proved infeasibility (lsorig_ is set)
+  bool refine_first_ = false;     // refine at this Solve's first certificate test
   // Anderson history (N = n + m per column, p columns, circular), the previous step's u+ and f,
   // the step's start uo, the accelerated point and its F, the Gram system.
   std::vector<double> adg_, adf_, ag_, af_, ao_, aux_, auy_, afx_, afy_, agram_, agf_, agam_;
