@@ -4,6 +4,14 @@
 // (lvi_network.h / lvi_network.cc); this class is the library's interface to it (solver.h):
 // the input gate, the certificate, Result, Info. xdot is the network's own dx/dt. No rows
 // (r = 0 only).
+// The answer (Result::x) is the network's state x read off on the projection's active set:
+// x_i is set on its bound where x_i - nu_i (nu = W x + b - J'y, this tick's QP) lies beyond
+// that bound, i.e. where P_Omega(u - (M u + q)) clamps it; every other x_i and y are the
+// state's. The change of each x_i is at most its component of the residual (29), e(u).
+// Without it a state a distance delta inside an active bound (the network approaches the
+// bound continuously) is "at neither bound" for the certificate, whose stationarity test then
+// sees the bound's multiplier nu_i (tens on tool MTN) instead of delta: docs/SOLVER.md,
+// "Network: the answer on the active set". The network's state itself is not changed.
 
 #include "qp/certificate.h"
 #include "qp/lvi_network.h"
@@ -32,7 +40,10 @@ class NetworkSolver : public Solver {
  private:
   Settings settings_;
   InputGate gate_;
+  void ReadAnswer(const QpProblem& qp);
+
   LviNetwork net_;
+  Eigen::VectorXd nu_;  // n: W x + b - J'y at the state (the readout)
 };
 
 }  // namespace lvi::qp

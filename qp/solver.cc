@@ -143,7 +143,23 @@ NetworkSolver::NetworkSolver(int n, int m, int r, const Settings& settings)
     : Solver(n, m, NetworkRows(r)),
       settings_(settings),
       gate_(n, m, 0, !settings.inverted_limits_invalid),
-      net_(n, m, settings) {}
+      net_(n, m, settings) {
+  nu_.setZero(n);
+}
+
+// Result::x from the state on the projection's active set (network_solver.h).
+void NetworkSolver::ReadAnswer(const QpProblem& qp) {
+  result_.x = net_.x();
+  result_.y = net_.y();
+  nu_.noalias() = qp.W * result_.x;
+  nu_ += qp.b;
+  nu_.noalias() -= qp.J.transpose() * result_.y;
+  for (int i = 0; i < n_; ++i) {
+    const double z = result_.x[i] - nu_[i];
+    if (z <= qp.xi_lower[i]) result_.x[i] = qp.xi_lower[i];
+    else if (z >= qp.xi_upper[i]) result_.x[i] = qp.xi_upper[i];
+  }
+}
 
 void NetworkSolver::Reset() {
   net_.Reset();
@@ -165,8 +181,7 @@ const Info& NetworkSolver::Solve(const QpProblem& qp) {
     result_.x = net_.x();  // the network's state is left unchanged by bad input
   } else {
     info_ = net_.Step(*q);
-    result_.x = net_.x();
-    result_.y = net_.y();
+    ReadAnswer(*q);
     result_.xdot = net_.xdot();
     if (info_.status != Status::kInvalidInput)
       CertifyResult(*q, settings_.tolerance, settings_.tolerance_rel,
