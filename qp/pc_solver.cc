@@ -270,8 +270,8 @@ bool PcSolver::CertifiesInfeasible(const double* xs, const double* ys, const dou
 }
 
 // Accelerated projected gradient (FISTA) on min 1/2 |Js x - ds|^2 over the box from lsx_, for
-// kRefineSteps steps; every kRefineCheck steps w = ds - Js xl is tried as a certificate (the
-// refinement stops at the first that holds).
+// kRefineSteps steps; at the start and every kRefineCheck steps w = ds - Js xl is tried as a
+// certificate (the refinement stops at the first that holds).
 bool PcSolver::RefineCertifies(const double* lo, const double* hi) {
   const int n = n_, m = m_;
   double* w = lsr_.data();
@@ -284,7 +284,17 @@ bool PcSolver::RefineCertifies(const double* lo, const double* hi) {
   double* z = lsz_.data();    // extrapolated point
   std::copy(xa, xa + n, xp);
   double t = 1.0;
-  for (int s = 1; s <= kRefineSteps; ++s) {
+  for (int s = 0;; ++s) {
+    if (s % kRefineCheck == 0) {  // w = ds - Js xl, also at the start point (a warm start)
+      for (int k = 0; k < m; ++k) {
+        const double* jr = &js_[static_cast<size_t>(k) * n];
+        double v = ds_[k];
+        for (int j = 0; j < n; ++j) v -= jr[j] * xa[j];
+        w[k] = v;
+      }
+      if (FarkasHolds(w, lo, hi)) return true;
+    }
+    if (s == kRefineSteps) break;
     const double tn = 0.5 * (1.0 + std::sqrt(1.0 + 4.0 * t * t));
     const double mom = (t - 1.0) / tn;
     t = tn;
@@ -301,14 +311,6 @@ bool PcSolver::RefineCertifies(const double* lo, const double* hi) {
       for (int k = 0; k < m; ++k) g += js_[static_cast<size_t>(k) * n + i] * w[k];
       xa[i] = Clamp(z[i] - step * g, lo[i], hi[i]);
     }
-    if (s % kRefineCheck != 0) continue;
-    for (int k = 0; k < m; ++k) {
-      const double* jr = &js_[static_cast<size_t>(k) * n];
-      double v = ds_[k];
-      for (int j = 0; j < n; ++j) v -= jr[j] * xa[j];
-      w[k] = v;
-    }
-    if (FarkasHolds(w, lo, hi)) return true;
   }
   return false;
 }

@@ -90,5 +90,36 @@ TEST(PcInfeasibleTest, FeasibleTickAfterAnInfeasibleOneIsSolved) {
   EXPECT_EQ(dut.Solve(good).status, PcStatus::kSolved);
 }
 
+// Consecutive infeasible ticks (a torque or obstacle row out of reach for a while): the
+// objective moves (b changes every tick) but J, d and the box, which alone decide
+// feasibility, stay, so every tick is infeasible by construction (the generator's oracle).
+// After the first certified tick the next one starts its least-squares refinement from the
+// last tick's point at the first certificate test (iteration kFarkasPeriod - 1 = 3): the
+// stated bound is that every later tick ends kInfeasible within 4 iterations, against a
+// cold tick's mean 21 and max 195 (InfeasibleQpsEndInfeasibleBeforeTheCap prints them).
+TEST(PcInfeasibleTest, InfeasibleTicksAfterAnInfeasibleOneAreCertifiedAtTheFirstTest) {
+  std::mt19937 rng(23);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  int worst = 0, ticks = 0;
+  for (int t = 0; t < 200; ++t) {
+    const testing::GeneratedQp g = GenerateHardQp(HardClass::kInfeasible, rng);
+    ASSERT_FALSE(g.feasible);
+    QpProblem q = g.qp;
+    PcSolver dut(q.n(), q.m());
+    ASSERT_EQ(dut.Solve(q).status, PcStatus::kInfeasible) << "QP " << t;
+    for (int k = 1; k <= 5; ++k) {
+      for (int i = 0; i < q.n(); ++i) q.b[i] += 0.05 * u(rng) * (1.0 + std::abs(q.b[i]));
+      const PcInfo& info = dut.Solve(q);
+      EXPECT_EQ(info.status, PcStatus::kInfeasible) << "QP " << t << ", tick " << k;
+      EXPECT_LE(info.iterations, 4) << "QP " << t << ", tick " << k;
+      EXPECT_EQ(dut.y().cwiseAbs().maxCoeff(), 0.0);
+      worst = std::max(worst, info.iterations);
+      ++ticks;
+    }
+  }
+  RecordProperty("max_iterations", worst);
+  EXPECT_EQ(ticks, 1000);
+}
+
 }  // namespace
 }  // namespace lvi::qp

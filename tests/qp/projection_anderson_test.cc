@@ -1,6 +1,7 @@
 // The projection method's Anderson acceleration (PcSettings::anderson_memory, pc_solver.h) on
 // badly conditioned QPs (cond(W) = 1e3-1e5, the range of W = H^2 on a 7-joint arm): the
 // accelerated solve reaches the known solution, in far fewer iterations than the plain one.
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -51,6 +52,42 @@ TEST(ProjectionAndersonTest, IllConditionedEqualityQpsSolvedInAFifthOfThePlainIt
   // The plain count is measured here on the same QPs; the bound is the property (the
   // acceleration pays for its ~3x cost per iteration), not a pinned figure.
   EXPECT_LE(5 * acc_total, plain_total) << "accelerated " << acc_total << ", plain " << plain_total;
+}
+
+// The safeguard must let the GMRES-like points through: on an affine map of dimension
+// N = n + m <= the memory, type-II Anderson reaches the fixed point within N + 1 steps in exact
+// arithmetic (Walker & Ni 2011: it is GMRES there), whatever the conditioning. The bound asserted
+// per solve, 5 (N + 1), is O(N) with a factor 5 for round-off and beta settling in the first
+// steps (measured worst 31 of 55 for m = 3, 51 of 70 for m = 6). A safeguard that rejects most
+// accelerated points (the previous rule, each accepted point below 0.9 x the last accepted
+// residual: ~9 of 10 rejected on the Panda's MTN tail, n = 7, m = 6) runs the plain step in
+// between: 72-103 for m = 3 and up to 386 for m = 6 on these QPs, red. Shapes of the
+// controller's QPs: n = 7, m = 3 and 6.
+TEST(ProjectionAndersonTest, EqualityQpsSolvedWithinFiveTimesGmresFiniteTermination) {
+  const PcSettings acc;
+  ASSERT_GE(acc.anderson_memory, 7 + 6);  // the property needs memory >= N
+  const double inf = std::numeric_limits<double>::infinity();
+  int worst = 0, solves = 0;
+  for (const int m : {3, 6}) {
+    for (const double cond : {1e1, 1e2, 1e3}) {
+      std::mt19937 rng(static_cast<unsigned>(cond) + 17u * static_cast<unsigned>(m));
+      for (int trial = 0; trial < 8; ++trial) {
+        const int n = 7;
+        KnownQp k = MakeKnownQp(rng, n, m, cond, 0, 0, 0);
+        k.qp.xi_lower.setConstant(-inf);
+        k.qp.xi_upper.setConstant(inf);
+        PcSolver sa(n, m, acc);
+        ASSERT_EQ(sa.Solve(k.qp).status, Status::kSolved) << "m " << m << ", trial " << trial;
+        EXPECT_LE(LviResidual(k.qp, sa.x(), sa.y()), acc.tolerance * (1.0 + 1e-6));
+        const int it = sa.info().iterations;
+        EXPECT_LE(it, 5 * (n + m + 1)) << "m " << m << ", cond " << cond << ", trial " << trial;
+        worst = std::max(worst, it);
+        ++solves;
+      }
+    }
+  }
+  RecordProperty("worst_iterations", worst);
+  EXPECT_EQ(solves, 48);
 }
 
 TEST(ProjectionAndersonTest, MemoryOutOfRangeIsRejected) {
