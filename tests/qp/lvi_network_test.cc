@@ -2,12 +2,14 @@
 // qp::QpSolver with method network).
 #include <Eigen/Dense>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
 #include <gtest/gtest.h>
 
 #include "qp/lvi_network.h"
+#include "qp/network_solver.h"
 #include "qp/qp_solver.h"
 #include "tests/qp/qp_test_util.h"
 
@@ -210,6 +212,55 @@ TEST(LviNetworkTest, OneTickAgreesWithFineRk4AndConvergesAtFirstOrder) {
     EXPECT_LT(err[1], 0.3 * err[0]) << "trial " << trial << ": " << err[0] << " " << err[1];
     EXPECT_LT(err[1], 2e-2 * u.cwiseAbs().maxCoeff()) << "trial " << trial;
   }
+}
+
+
+// NetworkSolver's answer on the active set (network_solver.h). The network approaches an
+// active bound continuously, so its state sits a distance delta inside it while the bound's
+// multiplier is large; the QP: W = I, b = (-10, 0, 0), J = [0 1 1], d = 1, box [-1, 1]^3, so
+// x* = (1, 0.5, 0.5), y* = 0.5, nu_0 = -9 at the upper bound of x_0. A second LviNetwork with
+// the same settings gives the state (the integration is deterministic). On every tick whose
+// state has residual (29) r <= the acceptance 1e-3 (recomputed here from the QP): the status is
+// usable (solved or inaccurate, never max_iterations), x_0 is exactly on its bound, x_1, x_2
+// and y are the state's bit for bit, |answer - state| <= r, and the answer's KKT conditions,
+// recomputed here, hold to 1e-3 with the multiplier sign at the bound (nu_0 <= 0). gamma =
+// 1e3 puts several ticks in the regime 1e-6 < r <= 1e-3 (asserted, so the test exercises it).
+TEST(NetworkSolverTest, AnswerOnTheActiveSetIsUsableWheneverTheStateIs) {
+  QpProblem qp;
+  qp.Resize(3, 1);
+  qp.W.setIdentity();
+  qp.b << -10.0, 0.0, 0.0;
+  qp.J << 0.0, 1.0, 1.0;
+  qp.d << 1.0;
+  qp.xi_lower.setConstant(-1.0);
+  qp.xi_upper.setConstant(1.0);
+  NetworkSolverSettings s;
+  s.gamma = 1e3;
+  s.inaccurate_tolerance = 1e-3;
+  NetworkSolver dut(3, 1, 0, s);
+  LviNetwork state(3, 1, s);
+  int regime = 0;
+  for (int tick = 0; tick < 200; ++tick) {
+    state.Step(qp);
+    const Info& info = dut.Solve(qp);
+    const Eigen::VectorXd& xs = state.x();
+    const double r = LviResidual(qp, xs, state.y());
+    if (r > s.inaccurate_tolerance) continue;
+    regime += r > 1e-6;
+    const Eigen::VectorXd& x = dut.result().x;
+    EXPECT_TRUE(info.status == Status::kSolved || info.status == Status::kInaccurate)
+        << "tick " << tick << ", state residual " << r << ", status " << ToString(info.status);
+    EXPECT_EQ(x[0], 1.0) << "tick " << tick;
+    EXPECT_EQ(x[1], xs[1]);
+    EXPECT_EQ(x[2], xs[2]);
+    EXPECT_EQ(dut.result().y[0], state.y()[0]);
+    EXPECT_LE((x - xs).cwiseAbs().maxCoeff(), r);
+    const Eigen::VectorXd nu = qp.W * x + qp.b - qp.J.transpose() * dut.result().y;
+    EXPECT_LE(nu[0], 0.0);
+    EXPECT_LE(std::max(std::abs(nu[1]), std::abs(nu[2])), 1e-3);
+    EXPECT_LE(std::abs((qp.J * x - qp.d)[0]), 1e-3);
+  }
+  EXPECT_GE(regime, 3);  // 4 here
 }
 
 }  // namespace
