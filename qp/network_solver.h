@@ -6,8 +6,9 @@
 // (r = 0 only).
 // The answer (Result::x) is the network's state x read off on the projection's active set:
 // x_i is set on its bound where x_i - nu_i (nu = W x + b - J'y, this tick's QP) lies beyond
-// that bound, i.e. where P_Omega(u - (M u + q)) clamps it; every other x_i and y are the
-// state's. The change of each x_i is at most its component of the residual (29), e(u).
+// that bound, i.e. where P_Omega(u - (M u + q)) clamps it; every other x_i is the state's
+// clamped into the box (a transient can take the state outside), y is the state's. The change
+// of each x_i is at most the residual (29) of the state (its box violation is part of it).
 // Without it a state a distance delta inside an active bound (the network approaches the
 // bound continuously) is "at neither bound" for the certificate, whose stationarity test then
 // sees the bound's multiplier nu_i (tens on tool MTN) instead of delta: docs/SOLVER.md,

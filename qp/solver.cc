@@ -156,8 +156,10 @@ void NetworkSolver::ReadAnswer(const QpProblem& qp) {
   nu_.noalias() -= qp.J.transpose() * result_.y;
   for (int i = 0; i < n_; ++i) {
     const double z = result_.x[i] - nu_[i];
-    if (z <= qp.xi_lower[i]) result_.x[i] = qp.xi_lower[i];
-    else if (z >= qp.xi_upper[i]) result_.x[i] = qp.xi_upper[i];
+    const double lo = qp.xi_lower[i], hi = qp.xi_upper[i];
+    if (z <= lo) result_.x[i] = lo;
+    else if (z >= hi) result_.x[i] = hi;
+    else result_.x[i] = std::min(std::max(result_.x[i], lo), hi);  // a transient outside
   }
 }
 
