@@ -21,11 +21,13 @@
 //               2002): u~ = P(u - beta F(u)), beta shrunk until beta |M (u - u~)| <= nu |u - u~|,
 //               d = (u - u~) - beta M (u - u~), alpha = (u - u~)'d / |d|^2,
 //               u <- P(u - relaxation alpha beta F(u~)); beta grows again when the test has slack.
-// Anderson acceleration (PcSettings::anderson_memory = p > 0, default 5): the step above is
+// Anderson acceleration (PcSettings::anderson_memory = p > 0, default 16): the step above is
 // the fixed-point map T; after each step u+ = T(u), f = u+ - u, the accelerated point is
 // u_a = P_Omega(u+ - dG gamma), gamma = argmin |f - dF gamma|_2 over the last p differences
 // dF, dG of f and u+ (Walker & Ni 2011; the safeguard as in Zhang, O'Donoghue & Boyd 2020):
-// u_a replaces u+ only if its residual (29) is smaller. The p x p least-squares system is on
+// u_a replaces u+ only if its residual (29) is below u+'s and below 1e6 r0 (k + 1)^-(1 + 1e-6)
+// (r0 the call's starting residual, k the points accepted so far: a summable bound, their
+// D and epsilon). The p x p least-squares system is on
 // the history of the iterates (a Gram matrix solved by a hand-written Cholesky), never on W
 // or J: the method stays free of any factorisation of the QP's data. The history restarts at
 // every Solve / SolveDerivative.
@@ -154,6 +156,9 @@ class PcSolver {
   // one from a short projected-gradient refinement of the box least-squares point.
   bool CertifiesInfeasible(const double* xs, const double* ys, const double* fy,
                            const double* lo, const double* hi, bool stalled);
+  // The projected-gradient refinement behind the third candidate, from lsx_ (continued in
+  // place); true when its point's residual proves infeasibility.
+  bool RefineCertifies(const double* lo, const double* hi);
   void Finish(const QpProblem& qp, Info* info) const;
   // One step u <- T(u) of the chosen variant on the box [lo, hi] from u = (xs, ys) with
   // F(u) in fx_, fy_; false when no step can be taken (zero residual direction).
@@ -178,13 +183,17 @@ class PcSolver {
   std::vector<double> vx_, vy_, gb_, gd_, vlo_, vhi_, dxp_, dyp_;  // dxp_/dyp_: last derivative
   // CertifiesInfeasible: dual iterate at the last snapshot, least-squares scratch.
   std::vector<double> ysnap_, lsx_, lsp_, lsz_, lsr_;
+  std::vector<double> lsorig_;  // original variables: the last certified tick's point
+  bool last_infeasible_ = false;  // the last Solve proved infeasibility (lsorig_ is set)
+  bool refine_first_ = false;     // refine at this Solve's first certificate test
   // Anderson history (N = n + m per column, p columns, circular), the previous step's u+ and f,
   // the step's start uo, the accelerated point and its F, the Gram system.
   std::vector<double> adg_, adf_, ag_, af_, ao_, aux_, auy_, afx_, afy_, agram_, agf_, agam_;
   std::vector<double> a0x_, a0y_;  // Iterate's start, for the plain restart
   std::vector<signed char> apat_;  // clamp pattern of the last u+ (-1 lower, 0 free, +1 upper)
   double abeta_ = 0.0;             // beta of the last step
-  double aref_ = 0.0;              // residual at the last accepted point (or the start)
+  double ar0_ = 0.0;               // residual at the start of the Run (the safeguard's scale)
+  int aaccepted_ = 0;              // Anderson points accepted in the current Run
   int ahead_ = 0, acount_ = 0;
   bool aprev_ = false;
   bool aon_ = false;  // Anderson active in the current Iterate call
