@@ -346,15 +346,23 @@ class PyQpSolver {
 class SolverCache {
  public:
   PyQpSolver& Get(int n, int m, int r, qp::Method method) {
-    for (auto& e : entries_)
-      if (e.n == n && e.m == m && e.r == r && e.method == method) return *e.solver;
+    for (auto& e : entries_) {
+      if (e.n == n && e.m == m && e.r == r && e.method == method) {
+        last_n_ = n;
+        return *e.solver;
+      }
+    }
     auto solver = std::make_unique<PyQpSolver>(n, m, r, MethodName(method), nb::kwargs());
     if (entries_.size() >= kMaxCached) entries_.erase(entries_.begin());
     entries_.push_back({n, m, r, method, std::move(solver)});
+    last_n_ = n;
     return *entries_.back().solver;
   }
+  // n of the solver Get returned last (0 before the first).
+  int last_n() const { return last_n_; }
 
  private:
+  int last_n_ = 0;
   static constexpr size_t kMaxCached = 16;
   struct Entry {
     int n, m, r;
@@ -415,6 +423,12 @@ bool ParseArgs(const char* fn, int nparams, PyObject* const* args, size_t nargsf
     }
   }
   return true;
+}
+
+// How many argument objects a vectorcall passed (positional and keyword values), at most `cap`.
+int ArgCount(Py_ssize_t nargsf, PyObject* kwnames, int cap) {
+  const Py_ssize_t n = PyVectorcall_NARGS(nargsf) + (kwnames != nullptr ? PyTuple_GET_SIZE(kwnames) : 0);
+  return static_cast<int>(std::min<Py_ssize_t>(n, cap));
 }
 
 // The arrays of a parsed call, read in place or converted (the copies are released with it).
@@ -504,9 +518,11 @@ PyObject* SolveEntry(PyObject* self, PyObject* const* args, Py_ssize_t nargsf, P
     PyErr_SetString(PyExc_TypeError, "QpSolver.solve(): this QpSolver was not initialized (__init__ did not run)");
     return nullptr;
   }
+  // The arrays' headers load (hints for every argument as it came, before the arguments are
+  // parsed) while the result and its x are made; then their shapes and values.
+  PrefetchHeaders(args, ArgCount(nargsf, kwnames, kMethod));
   PyObject* obj[kNumParams] = {};
   if (!ParseArgs("solve", kMethod, args, static_cast<size_t>(nargsf), kwnames, obj)) return nullptr;
-  PrefetchArrays(obj, kMethod);
   PyQpSolver& solver = *nb::inst_ptr<PyQpSolver>(self);
   nb::object out;
   QpResult* res = nullptr;
@@ -516,6 +532,7 @@ PyObject* SolveEntry(PyObject* self, PyObject* const* args, Py_ssize_t nargsf, P
   } catch (...) {
     return RaisePythonError();
   }
+  PrefetchBlocks(obj, kMethod);
   QpArrays in;
   CallArrays arrays;
   if (!arrays.Load("solve", obj, in)) return nullptr;
@@ -533,14 +550,25 @@ const char* MethodArg(PyObject* o) {
 }
 
 PyObject* SolveQpEntry(PyObject*, PyObject* const* args, Py_ssize_t nargsf, PyObject* kwnames) {
+  // As in SolveEntry: the headers load while the result is made, x with the size of the last
+  // solve_qp (a sequence of QPs of one size; remade by the solve if this one's n differs).
+  PrefetchHeaders(args, ArgCount(nargsf, kwnames, kNumParams));
   PyObject* obj[kNumParams] = {};
   if (!ParseArgs("solve_qp", kNumParams, args, static_cast<size_t>(nargsf), kwnames, obj)) return nullptr;
-  PrefetchArrays(obj, kMethod);
   const char* method = MethodArg(obj[kMethod]);
   if (method == nullptr) return nullptr;
   nb::object out;
   QpResult* res = nullptr;
   if (!NewResult(&out, &res)) return nullptr;
+  const int last_n = Cache().last_n();
+  if (last_n > 0) {
+    try {
+      res->x = NewVector(last_n, &res->x_data).obj;
+    } catch (...) {
+      return RaisePythonError();
+    }
+  }
+  PrefetchBlocks(obj, kMethod);
   QpArrays in;
   CallArrays arrays;
   if (!arrays.Load("solve_qp", obj, in)) return nullptr;
@@ -563,6 +591,10 @@ PyObject* SolveQpEntry(PyObject*, PyObject* const* args, Py_ssize_t nargsf, PyOb
     CheckShape(in.upper, n, kVector, "upper");
     if (with_a) CheckShape(in.A, r, n, "A");
     PyQpSolver& solver = Cache().Get(n, mm, r, ParseMethod(method));
+    if (n != last_n) {  // x was made for another size (or not at all)
+      res->x = nb::object();
+      res->x_data = nullptr;
+    }
     solver.Reset();
     return SolveInto(solver, in, out, res);
   } catch (...) {

@@ -46,11 +46,15 @@ bool ImportArray(PyObject* obj, bool convert, InArray& out, PyObject** copy);
 // the call).
 bool ImportArray(PyObject* obj, bool convert, InArray& out, nb::detail::cleanup_list* cleanup);
 
-// Starts loading (prefetch hints, no reads that could fault) the headers, shape blocks and first
-// data lines of the `count` objects at objs (nullptr entries and non-arrays skipped), so that the
-// cache misses of a call's arrays, when they come from outside the cache, overlap instead of
-// following one another. Changes nothing; any object is accepted.
-void PrefetchArrays(PyObject* const* objs, int count);
+// Prefetch hints (no reads that could fault; nullptr entries and non-arrays skipped) for the
+// arrays of one call, in two steps, so that their cache misses, when they come from outside the
+// cache, overlap instead of following one another: PrefetchHeaders starts loading the object
+// headers of the `count` objects at objs (reading nothing); PrefetchBlocks reads those headers
+// and starts loading each array's shape block and first data line. Call PrefetchHeaders as early
+// as possible and PrefetchBlocks after some other work (the headers' misses then pending behind
+// it). Change nothing; any object is accepted.
+void PrefetchHeaders(PyObject* const* objs, int count);
+void PrefetchBlocks(PyObject* const* objs, int count);
 // The same for all of an imported array's values (its extent from its shape and strides).
 void PrefetchValues(const InArray& a);
 

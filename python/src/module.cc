@@ -110,19 +110,28 @@ bool ImportArray(PyObject* obj, bool convert, InArray& out, nb::detail::cleanup_
   return ok;
 }
 
-void PrefetchArrays(PyObject* const* objs, int count) {
-  // Two passes: every header first (independent loads), then what each header points to.
+void PrefetchHeaders(PyObject* const* objs, int count) {
   for (int i = 0; i < count; ++i) {
     if (objs[i] == nullptr) continue;
     const char* h = reinterpret_cast<const char*>(objs[i]);
     __builtin_prefetch(h);
     __builtin_prefetch(h + 64);  // data .. flags span at most two lines
   }
+}
+
+void PrefetchBlocks(PyObject* const* objs, int count) {
+  // The values' extent needs the shape, one miss later: so the first lines of the values now,
+  // as many as a small QP's arrays take (a matrix up to 8 x 8, a vector up to 8 values, either
+  // straddling a line), and PrefetchValues the rest of a larger array after the import.
+  constexpr uintptr_t kLine = 64, kMatrixLines = 9, kVectorLines = 2;
   for (int i = 0; i < count; ++i) {
     if (objs[i] == nullptr || !PyArray_Check(objs[i])) continue;
     auto* a = reinterpret_cast<PyArrayObject*>(objs[i]);
     __builtin_prefetch(PyArray_DIMS(a));  // the shape and strides: one block
-    __builtin_prefetch(PyArray_DATA(a));
+    const uintptr_t data = reinterpret_cast<uintptr_t>(PyArray_DATA(a));
+    const uintptr_t lines = PyArray_NDIM(a) == 2 ? kMatrixLines : kVectorLines;
+    for (uintptr_t k = 0; k < lines; ++k)  // as integers: a hint may reach past the values
+      __builtin_prefetch(reinterpret_cast<const void*>(data + k * kLine));
   }
 }
 
@@ -151,7 +160,11 @@ namespace {
 
 // A new C-contiguous float64 array of the given shape and its first element.
 OutArray NewArray(int nd, npy_intp* dims, double** data) {
-  PyObject* a = PyArray_SimpleNew(nd, dims, NPY_DOUBLE);
+  // NumPy's float64 descriptor (a static singleton: new references to it, never freed); taken
+  // once, as PyArray_SimpleNew would look it up on every call. NewFromDescr steals a reference.
+  static PyArray_Descr* const kFloat64 = PyArray_DescrFromType(NPY_DOUBLE);
+  Py_INCREF(kFloat64);
+  PyObject* a = PyArray_NewFromDescr(&PyArray_Type, kFloat64, nd, dims, nullptr, nullptr, 0, nullptr);
   if (a == nullptr) throw nb::python_error();
   *data = static_cast<double*>(PyArray_DATA(reinterpret_cast<PyArrayObject*>(a)));
   return OutArray{nb::steal(a)};
