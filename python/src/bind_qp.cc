@@ -134,30 +134,56 @@ PyTypeObject* g_result_type = nullptr;
 bool AllFinite(const Eigen::MatrixXd& a) { return lvi::qp::AllFinite(a.data(), static_cast<long>(a.size())); }
 bool AllFinite(const Eigen::VectorXd& v) { return lvi::qp::AllFinite(v.data(), static_cast<long>(v.size())); }
 
-// Copies a checked-shape array into Eigen's column-major storage (any strides; a C-ordered or
-// contiguous one in one transposing or straight pass).
-void CopyMatrix(const InArray& a, Eigen::MatrixXd& out) {
+// 1 when v is NaN or +-inf (its exponent field all ones), else 0: branch-free, as qp::AllFinite.
+inline uint64_t NotFiniteBit(double v) {
+  constexpr uint64_t kExponent = 0x7ff0000000000000ULL;
+  uint64_t bits = 0;
+  std::memcpy(&bits, &v, sizeof bits);
+  return static_cast<uint64_t>((bits & kExponent) == kExponent);
+}
+
+// Copies a checked-shape array into Eigen's column-major storage (any strides; a C-ordered one
+// in one transposing pass) and tests its values on the way: true when every value is finite.
+// With max_abs, also the largest |value| (meaningful only when true is returned).
+bool CopyMatrix(const InArray& a, Eigen::MatrixXd& out, double* max_abs = nullptr) {
   const long r = static_cast<long>(a.shape(0)), c = static_cast<long>(a.shape(1));
   if (out.rows() != r || out.cols() != c) out.resize(r, c);
   const double* p = a.data();
   const int64_t s0 = a.stride(0), s1 = a.stride(1);
-  if (s1 == 1 && s0 == c) {
-    out = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(p, r, c);
-    return;
+  double* o = out.data();
+  uint64_t bad = 0;
+  double top = 0.0;
+  for (long i = 0; i < r; ++i) {
+    const double* row = p + i * s0;
+    for (long j = 0; j < c; ++j) {
+      const double v = row[j * s1];
+      o[j * r + i] = v;
+      bad |= NotFiniteBit(v);
+      top = std::max(top, std::abs(v));
+    }
   }
-  for (long j = 0; j < c; ++j)
-    for (long i = 0; i < r; ++i) out(i, j) = p[i * s0 + j * s1];
+  if (max_abs != nullptr) *max_abs = top;
+  return bad == 0;
 }
-void CopyVector(const InArray& a, Eigen::VectorXd& out) {
+// The same for a vector (contiguous or strided).
+bool CopyVector(const InArray& a, Eigen::VectorXd& out) {
   const long n = static_cast<long>(a.shape(0));
   if (out.size() != n) out.resize(n);
   const double* p = a.data();
   const int64_t s = a.stride(0);
-  if (s == 1) {
-    std::memcpy(out.data(), p, static_cast<size_t>(n) * sizeof(double));
-    return;
+  double* o = out.data();
+  uint64_t bad = 0;
+  for (long i = 0; i < n; ++i) {
+    o[i] = p[i * s];
+    bad |= NotFiniteBit(o[i]);
   }
-  for (long i = 0; i < n; ++i) out[i] = p[i * s];
+  return bad == 0;
+}
+// True when lo, hi are bounds CheckBounds takes (each pair: no NaN, lo not +inf, hi not -inf).
+bool BoundsOk(const Eigen::VectorXd& lo, const Eigen::VectorXd& hi) {
+  bool ok = true;
+  for (long i = 0; i < lo.size(); ++i) ok &= (lo[i] < kInf) & (hi[i] > -kInf);  // false for NaN too
+  return ok;
 }
 
 // True when the factorization W = L D L' (L unit lower triangular) runs through with every
@@ -253,25 +279,30 @@ class PyQpSolver {
       CheckShape(in.a_lower, r, kVector, "a_lower");
       CheckShape(in.a_upper, r, kVector, "a_upper");
     }
-    CopyMatrix(in.W, qp_.W);
-    CopyVector(in.b, qp_.b);
-    CopyMatrix(in.J, qp_.J);
-    CopyVector(in.d, qp_.d);
-    CopyVector(in.lower, qp_.xi_lower);
+    // One pass per array: the copy, its finiteness and (W) its largest |value|. Only when a
+    // test fails are the values checked again in order, for the message of the first bad one.
+    double w_max = 0.0;
+    bool finite = CopyMatrix(in.W, qp_.W, &w_max);
+    finite &= CopyVector(in.b, qp_.b);
+    finite &= CopyMatrix(in.J, qp_.J);
+    finite &= CopyVector(in.d, qp_.d);
+    CopyVector(in.lower, qp_.xi_lower);  // +-inf allowed: BoundsOk tests them
     CopyVector(in.upper, qp_.xi_upper);
     if (in.rows_given == 3) {
-      CopyMatrix(in.A, qp_.A);
+      finite &= CopyMatrix(in.A, qp_.A);
       CopyVector(in.a_lower, qp_.a_lower);
       CopyVector(in.a_upper, qp_.a_upper);
     }
-    if (!AllFinite(qp_.W)) NotFinite(qp_.W, "W");
-    if (!AllFinite(qp_.b)) NotFinite(qp_.b, "b");
-    if (!AllFinite(qp_.J)) NotFinite(qp_.J, "J");
-    if (!AllFinite(qp_.d)) NotFinite(qp_.d, "d");
-    if (!AllFinite(qp_.A)) NotFinite(qp_.A, "A");
-    CheckBounds(qp_.xi_lower, qp_.xi_upper, "lower", "upper");
-    CheckBounds(qp_.a_lower, qp_.a_upper, "a_lower", "a_upper");
-    const double scale = std::max(1.0, qp_.W.cwiseAbs().maxCoeff());
+    if (!finite || !BoundsOk(qp_.xi_lower, qp_.xi_upper) || !BoundsOk(qp_.a_lower, qp_.a_upper)) {
+      if (!AllFinite(qp_.W)) NotFinite(qp_.W, "W");
+      if (!AllFinite(qp_.b)) NotFinite(qp_.b, "b");
+      if (!AllFinite(qp_.J)) NotFinite(qp_.J, "J");
+      if (!AllFinite(qp_.d)) NotFinite(qp_.d, "d");
+      if (!AllFinite(qp_.A)) NotFinite(qp_.A, "A");
+      CheckBounds(qp_.xi_lower, qp_.xi_upper, "lower", "upper");
+      CheckBounds(qp_.a_lower, qp_.a_upper, "a_lower", "a_upper");
+    }
+    const double scale = std::max(1.0, w_max);
     for (long i = 0; i < n; ++i)
       for (long j = i + 1; j < n; ++j)
         if (std::abs(qp_.W(i, j) - qp_.W(j, i)) > 1e-12 * scale)

@@ -55,7 +55,8 @@ bool ImportArray(PyObject* obj, bool convert, InArray& out, nb::detail::cleanup_
 // it). Change nothing; any object is accepted.
 void PrefetchHeaders(PyObject* const* objs, int count);
 void PrefetchBlocks(PyObject* const* objs, int count);
-// The same for all of an imported array's values (its extent from its shape and strides).
+// The same for the rest of an imported array's values (its extent from its shape and strides;
+// nothing when PrefetchBlocks' first lines cover them).
 void PrefetchValues(const InArray& a);
 
 // Loads NumPy's C API; from the module's init (throws nb::python_error if NumPy is missing).
@@ -80,7 +81,14 @@ std::string ShapeString(const InArray& a);
 constexpr long kVector = -2;
 // Throws std::invalid_argument "what: expected shape (rows, cols), got (...)" unless `a` has that
 // shape (cols == kVector: 1-D (rows,)); a negative size is any.
-void CheckShape(const InArray& a, long rows, long cols, const char* what);
+// CheckShape's throw (out of line).
+[[noreturn]] void ShapeError(const InArray& a, long rows, long cols, const char* what);
+inline void CheckShape(const InArray& a, long rows, long cols, const char* what) {
+  const bool vector = cols == kVector;
+  const bool ok = a.ndim() == (vector ? 1u : 2u) && (rows < 0 || static_cast<long>(a.shape(0)) == rows) &&
+                  (vector || cols < 0 || static_cast<long>(a.shape(1)) == cols);
+  if (!ok) ShapeError(a, rows, cols, what);
+}
 // Copies a 1-D array of exactly n entries (n < 0: any length) into out (resized only when its
 // size differs). Throws std::invalid_argument "what: expected shape (n,), got (...)".
 void ToVector(const InArray& a, long n, const char* what, Eigen::VectorXd& out);

@@ -36,14 +36,9 @@ std::string Expected(long rows, long cols) {
 
 }  // namespace
 
-void CheckShape(const InArray& a, long rows, long cols, const char* what) {
-  const bool vector = cols == kVector;
-  const bool ok = a.ndim() == (vector ? 1u : 2u) && (rows < 0 || static_cast<long>(a.shape(0)) == rows) &&
-                  (vector || cols < 0 || static_cast<long>(a.shape(1)) == cols);
-  if (!ok) {
-    throw std::invalid_argument(std::string(what) + ": expected shape " + Expected(rows, cols) + ", got " +
-                                ShapeString(a));
-  }
+void ShapeError(const InArray& a, long rows, long cols, const char* what) {
+  throw std::invalid_argument(std::string(what) + ": expected shape " + Expected(rows, cols) + ", got " +
+                              ShapeString(a));
 }
 
 void ToVector(const InArray& a, long n, const char* what, Eigen::VectorXd& out) {
@@ -119,19 +114,27 @@ void PrefetchHeaders(PyObject* const* objs, int count) {
   }
 }
 
+namespace {
+
+// The lines of values PrefetchBlocks hints for each array before its shape is known: as many as a
+// small QP's arrays take (a matrix up to 8 x 8, a vector up to 8 values, either straddling a line).
+constexpr uintptr_t kLineBytes = 64;
+constexpr int kMatrixLines = 9, kVectorLines = 2;
+int HintedLines(int ndim) { return ndim == 2 ? kMatrixLines : kVectorLines; }
+
+}  // namespace
+
 void PrefetchBlocks(PyObject* const* objs, int count) {
-  // The values' extent needs the shape, one miss later: so the first lines of the values now,
-  // as many as a small QP's arrays take (a matrix up to 8 x 8, a vector up to 8 values, either
-  // straddling a line), and PrefetchValues the rest of a larger array after the import.
-  constexpr uintptr_t kLine = 64, kMatrixLines = 9, kVectorLines = 2;
+  // The values' extent needs the shape, one miss later: so their first lines now (HintedLines),
+  // and PrefetchValues the rest of a larger array after the import.
   for (int i = 0; i < count; ++i) {
     if (objs[i] == nullptr || !PyArray_Check(objs[i])) continue;
     auto* a = reinterpret_cast<PyArrayObject*>(objs[i]);
     __builtin_prefetch(PyArray_DIMS(a));  // the shape and strides: one block
     const uintptr_t data = reinterpret_cast<uintptr_t>(PyArray_DATA(a));
-    const uintptr_t lines = PyArray_NDIM(a) == 2 ? kMatrixLines : kVectorLines;
-    for (uintptr_t k = 0; k < lines; ++k)  // as integers: a hint may reach past the values
-      __builtin_prefetch(reinterpret_cast<const void*>(data + k * kLine));
+    const int lines = HintedLines(PyArray_NDIM(a));
+    for (int k = 0; k < lines; ++k)  // as integers: a hint may reach past the values
+      __builtin_prefetch(reinterpret_cast<const void*>(data + static_cast<uintptr_t>(k) * kLineBytes));
   }
 }
 
@@ -146,6 +149,7 @@ void PrefetchValues(const InArray& a) {
   }
   constexpr int64_t kLine = 64 / static_cast<int64_t>(sizeof(double)), kMaxLines = 16;
   if (hi - lo > kLine * kMaxLines) return;  // large arrays: the hardware prefetcher streams them
+  if (lo == 0 && hi < HintedLines(static_cast<int>(a.ndim())) * kLine) return;  // PrefetchBlocks' already
   // Addresses as integers: a hint may reach past the array's end (a prefetch never faults).
   const uintptr_t base = reinterpret_cast<uintptr_t>(a.data());
   for (int64_t k = lo; k <= hi + kLine - 1; k += kLine)
