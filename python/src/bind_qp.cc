@@ -134,50 +134,57 @@ PyTypeObject* g_result_type = nullptr;
 bool AllFinite(const Eigen::MatrixXd& a) { return lvi::qp::AllFinite(a.data(), static_cast<long>(a.size())); }
 bool AllFinite(const Eigen::VectorXd& v) { return lvi::qp::AllFinite(v.data(), static_cast<long>(v.size())); }
 
-// 1 when v is NaN or +-inf (its exponent field all ones), else 0: branch-free, as qp::AllFinite.
-inline uint64_t NotFiniteBit(double v) {
-  constexpr uint64_t kExponent = 0x7ff0000000000000ULL;
+// Finiteness and the largest |value| in one reduction: a double's bits with the sign cleared,
+// read as an unsigned integer, order the non-negative doubles as their values do, and are at or
+// above kExponent exactly for +-inf and NaN. So max(AbsBits) < kExponent means all finite, and
+// then it is the bits of the largest |value| (an integer max: no dependency on FP compares).
+constexpr uint64_t kExponent = 0x7ff0000000000000ULL;
+inline uint64_t AbsBits(double v) {
   uint64_t bits = 0;
   std::memcpy(&bits, &v, sizeof bits);
-  return static_cast<uint64_t>((bits & kExponent) == kExponent);
+  return bits & ~(uint64_t{1} << 63);
+}
+inline double FromBits(uint64_t bits) {
+  double v = 0.0;
+  std::memcpy(&v, &bits, sizeof v);
+  return v;
 }
 
 // Copies a checked-shape array into Eigen's column-major storage (any strides; a C-ordered one
-// in one transposing pass) and tests its values on the way: true when every value is finite.
-// With max_abs, also the largest |value| (meaningful only when true is returned).
-bool CopyMatrix(const InArray& a, Eigen::MatrixXd& out, double* max_abs = nullptr) {
+// in one transposing pass) and returns the largest AbsBits of its values (see kExponent).
+uint64_t CopyMatrix(const InArray& a, Eigen::MatrixXd& out) {
   const long r = static_cast<long>(a.shape(0)), c = static_cast<long>(a.shape(1));
   if (out.rows() != r || out.cols() != c) out.resize(r, c);
   const double* p = a.data();
   const int64_t s0 = a.stride(0), s1 = a.stride(1);
-  double* o = out.data();
-  uint64_t bad = 0;
-  double top = 0.0;
-  for (long i = 0; i < r; ++i) {
-    const double* row = p + i * s0;
-    for (long j = 0; j < c; ++j) {
-      const double v = row[j * s1];
-      o[j * r + i] = v;
-      bad |= NotFiniteBit(v);
-      top = std::max(top, std::abs(v));
+  uint64_t top = 0;
+  if (s1 == 1 && s0 == c) {  // C order: the values are one contiguous run
+    out = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(p, r, c);
+    for (long k = 0; k < r * c; ++k) top = std::max(top, AbsBits(p[k]));
+    return top;
+  }
+  for (long j = 0; j < c; ++j) {
+    for (long i = 0; i < r; ++i) {
+      out(i, j) = p[i * s0 + j * s1];
+      top = std::max(top, AbsBits(out(i, j)));
     }
   }
-  if (max_abs != nullptr) *max_abs = top;
-  return bad == 0;
+  return top;
 }
 // The same for a vector (contiguous or strided).
-bool CopyVector(const InArray& a, Eigen::VectorXd& out) {
+uint64_t CopyVector(const InArray& a, Eigen::VectorXd& out) {
   const long n = static_cast<long>(a.shape(0));
   if (out.size() != n) out.resize(n);
   const double* p = a.data();
   const int64_t s = a.stride(0);
-  double* o = out.data();
-  uint64_t bad = 0;
-  for (long i = 0; i < n; ++i) {
-    o[i] = p[i * s];
-    bad |= NotFiniteBit(o[i]);
+  if (s == 1) {
+    std::memcpy(out.data(), p, static_cast<size_t>(n) * sizeof(double));
+  } else {
+    for (long i = 0; i < n; ++i) out[i] = p[i * s];
   }
-  return bad == 0;
+  uint64_t top = 0;
+  for (long i = 0; i < n; ++i) top = std::max(top, AbsBits(out[i]));
+  return top;
 }
 // True when lo, hi are bounds CheckBounds takes (each pair: no NaN, lo not +inf, hi not -inf).
 bool BoundsOk(const Eigen::VectorXd& lo, const Eigen::VectorXd& hi) {
@@ -279,21 +286,22 @@ class PyQpSolver {
       CheckShape(in.a_lower, r, kVector, "a_lower");
       CheckShape(in.a_upper, r, kVector, "a_upper");
     }
-    // One pass per array: the copy, its finiteness and (W) its largest |value|. Only when a
-    // test fails are the values checked again in order, for the message of the first bad one.
-    double w_max = 0.0;
-    bool finite = CopyMatrix(in.W, qp_.W, &w_max);
-    finite &= CopyVector(in.b, qp_.b);
-    finite &= CopyMatrix(in.J, qp_.J);
-    finite &= CopyVector(in.d, qp_.d);
+    // Each array: its copy and its largest AbsBits (finiteness, and W's largest |value|, the
+    // symmetry test's scale). Only when a test fails are the values checked again, in order, for
+    // the message of the first bad one.
+    const uint64_t w_top = CopyMatrix(in.W, qp_.W);
+    uint64_t top = w_top;
+    top = std::max(top, CopyVector(in.b, qp_.b));
+    top = std::max(top, CopyMatrix(in.J, qp_.J));
+    top = std::max(top, CopyVector(in.d, qp_.d));
     CopyVector(in.lower, qp_.xi_lower);  // +-inf allowed: BoundsOk tests them
     CopyVector(in.upper, qp_.xi_upper);
     if (in.rows_given == 3) {
-      finite &= CopyMatrix(in.A, qp_.A);
+      top = std::max(top, CopyMatrix(in.A, qp_.A));
       CopyVector(in.a_lower, qp_.a_lower);
       CopyVector(in.a_upper, qp_.a_upper);
     }
-    if (!finite || !BoundsOk(qp_.xi_lower, qp_.xi_upper) || !BoundsOk(qp_.a_lower, qp_.a_upper)) {
+    if (top >= kExponent || !BoundsOk(qp_.xi_lower, qp_.xi_upper) || !BoundsOk(qp_.a_lower, qp_.a_upper)) {
       if (!AllFinite(qp_.W)) NotFinite(qp_.W, "W");
       if (!AllFinite(qp_.b)) NotFinite(qp_.b, "b");
       if (!AllFinite(qp_.J)) NotFinite(qp_.J, "J");
@@ -302,7 +310,7 @@ class PyQpSolver {
       CheckBounds(qp_.xi_lower, qp_.xi_upper, "lower", "upper");
       CheckBounds(qp_.a_lower, qp_.a_upper, "a_lower", "a_upper");
     }
-    const double scale = std::max(1.0, w_max);
+    const double scale = std::max(1.0, FromBits(w_top));  // W's largest |value| (all finite here)
     for (long i = 0; i < n; ++i)
       for (long j = i + 1; j < n; ++j)
         if (std::abs(qp_.W(i, j) - qp_.W(j, i)) > 1e-12 * scale)
