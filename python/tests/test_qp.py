@@ -177,6 +177,73 @@ def test_bad_input_raises_value_error(args, kwargs, message):
     assert lvictl.solve_qp(*GOOD).status == "solved"
 
 
+def _layouts(a):
+    """The same values as a C-ordered array, a Fortran-ordered one and a strided view."""
+    wide = np.zeros(a.shape[:-1] + (2 * a.shape[-1],))
+    wide[..., ::2] = a
+    return [np.ascontiguousarray(a), np.asfortranarray(a), wide[..., ::2]]
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+def test_every_non_finite_value_is_named(bad):
+    """NaN, +inf or -inf anywhere in W, b, J, d or A (any memory layout) is a ValueError naming
+    the argument and the first bad entry in row-major order; in the bounds NaN, a lower +inf and
+    an upper -inf are (by name and index) and the other infinities mean no bound. When several
+    arguments are bad, the first in the order W, b, J, d, A, bounds is named. The oracle: the
+    position where the value was put."""
+    n, m, r = 3, 2, 2
+    good = dict(W=np.diag([2.0, 1.0, 3.0]), b=np.ones(n), J=np.ones((m, n)) * [[1], [2]] + np.eye(m, n),
+                d=np.ones(m), lower=-np.ones(n), upper=np.ones(n), A=np.eye(r, n), a_lower=-np.ones(r),
+                a_upper=np.ones(r))
+    calls = [lambda **k: lvictl.solve_qp(**k), lambda **k: lvictl.QpSolver(n, m, r).solve(**k)]
+    for name in ("W", "b", "J", "d", "A"):
+        for index in np.ndindex(good[name].shape):
+            for value in _layouts(good[name]):
+                value = value.copy() if value.base is None else value
+                value[index] = bad
+                if name == "W" and len(index) == 2:  # keep W symmetric: the symmetric entry too
+                    value[index[::-1]] = bad
+                first = min(index, index[::-1]) if name == "W" else index
+                want = name + "".join(f"[{i}]" for i in first) + " is not finite"
+                for call in calls:
+                    for other in ({}, {"upper": np.array([1.0, np.nan, 1.0])}):  # alone, or first
+                        with pytest.raises(ValueError) as e:
+                            call(**{**good, name: value, **other})
+                        assert str(e.value) == want, (name, index, other)
+    for name, index_bad in (("lower", (np.nan, np.inf)), ("upper", (np.nan, -np.inf)),
+                            ("a_lower", (np.nan, np.inf)), ("a_upper", (np.nan, -np.inf))):
+        size = good[name].shape[0]
+        for i in range(size):
+            v = good[name].copy()
+            v[i] = bad
+            for call in calls:
+                if any(bad == x or (np.isnan(bad) and np.isnan(x)) for x in index_bad):
+                    with pytest.raises(ValueError) as e:
+                        call(**{**good, name: v})
+                    assert str(e.value) == f"{name}[{i}] is {'nan' if np.isnan(bad) else ('+inf' if bad > 0 else '-inf')}"
+                else:  # no bound there: accepted
+                    assert call(**{**good, name: v}).x.shape == (n,)
+
+
+def test_symmetry_tolerance_scales_with_w():
+    """W is symmetric when |W[i][j] - W[j][i]| <= 1e-12 max(1, max |W|) (lvi_qp's rule): a W of
+    entries about 1e6 may differ by 5e-7 between its triangles and not by 2e-5, whatever its
+    memory layout; a W of entries about 1 by neither."""
+    for big, ok in ((1e6, True), (1e6, False), (1.0, False)):
+        W = big * np.array([[3.0, 1.0, 0.0], [1.0, 2.0, 0.5], [0.0, 0.5, 4.0]])
+        W[1, 2] += 5e-7 if ok else 2e-5
+        tol = 1e-12 * max(1.0, np.abs(W).max())  # the oracle
+        assert (abs(W[1, 2] - W[2, 1]) <= tol) == ok
+        for w in _layouts(W):
+            args = (w, np.zeros(3), np.ones((1, 3)), np.ones(1), -np.ones(3), np.ones(3))
+            for call in (lvictl.solve_qp, lvictl.QpSolver(3, 1).solve):
+                if ok:
+                    assert call(*args).status == "solved"
+                else:
+                    with pytest.raises(ValueError, match=r"W is not symmetric: W\[1\]\[2\] != W\[2\]\[1\]"):
+                        call(*args)
+
+
 def test_bad_settings():
     with pytest.raises(ValueError, match='unknown setting "tol"'):
         lvictl.QpSolver(3, 1, tol=1e-6)
