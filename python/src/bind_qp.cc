@@ -103,7 +103,7 @@ class Multipliers {
 
  private:
   long m_ = 0, r_ = 0;
-  std::array<double, kInline> inline_{};
+  std::array<double, kInline> inline_;  // not zeroed: Assign writes what y() and lam() read
   std::unique_ptr<double[]> heap_;
 };
 
