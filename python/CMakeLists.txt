@@ -80,7 +80,7 @@ set(LVI_PY_EXECUTABLE "${Python_EXECUTABLE}" CACHE INTERNAL "The interpreter lvi
 set(LVI_PY_PKG "${LVI_PY_DIR}/lvictl")
 
 # NOMINSIZE: the module's own sources at the build type's -O3, not nanobind's default -Os (the
-# QP calls' argument checks and copies run per call: about 7 % less overhead, docs/dev/PYTHON.md).
+# QP calls' argument checks and copies run per call: 0.86-0.88 of the overhead, docs/dev/PYTHON.md).
 nanobind_add_module(_lvictl NB_STATIC NOMINSIZE
   src/module.cc src/bind_model.cc src/bind_qp.cc src/bind_control.cc src/bind_auth.cc)
 target_link_libraries(_lvictl PRIVATE lvi_sim_core lvi_control lvi_model lvi_qp lvi_paths lvi_wire_auth
