@@ -103,7 +103,7 @@ class Multipliers {
 
  private:
   long m_ = 0, r_ = 0;
-  std::array<double, kInline> inline_{};
+  std::array<double, kInline> inline_;  // not zeroed: Assign writes what y() and lam() read
   std::unique_ptr<double[]> heap_;
 };
 
@@ -134,30 +134,63 @@ PyTypeObject* g_result_type = nullptr;
 bool AllFinite(const Eigen::MatrixXd& a) { return lvi::qp::AllFinite(a.data(), static_cast<long>(a.size())); }
 bool AllFinite(const Eigen::VectorXd& v) { return lvi::qp::AllFinite(v.data(), static_cast<long>(v.size())); }
 
-// Copies a checked-shape array into Eigen's column-major storage (any strides; a C-ordered or
-// contiguous one in one transposing or straight pass).
-void CopyMatrix(const InArray& a, Eigen::MatrixXd& out) {
+// Finiteness and the largest |value| in one reduction: a double's bits with the sign cleared,
+// read as an unsigned integer, order the non-negative doubles as their values do, and are at or
+// above kExponent exactly for +-inf and NaN. So max(AbsBits) < kExponent means all finite, and
+// then it is the bits of the largest |value| (an integer max: no dependency on FP compares).
+constexpr uint64_t kExponent = 0x7ff0000000000000ULL;
+inline uint64_t AbsBits(double v) {
+  uint64_t bits = 0;
+  std::memcpy(&bits, &v, sizeof bits);
+  return bits & ~(uint64_t{1} << 63);
+}
+inline double FromBits(uint64_t bits) {
+  double v = 0.0;
+  std::memcpy(&v, &bits, sizeof v);
+  return v;
+}
+
+// Copies a checked-shape array into Eigen's column-major storage (any strides; a C-ordered one
+// in one transposing pass) and returns the largest AbsBits of its values (see kExponent).
+uint64_t CopyMatrix(const InArray& a, Eigen::MatrixXd& out) {
   const long r = static_cast<long>(a.shape(0)), c = static_cast<long>(a.shape(1));
   if (out.rows() != r || out.cols() != c) out.resize(r, c);
   const double* p = a.data();
   const int64_t s0 = a.stride(0), s1 = a.stride(1);
-  if (s1 == 1 && s0 == c) {
+  uint64_t top = 0;
+  if (s1 == 1 && s0 == c) {  // C order: the values are one contiguous run
     out = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(p, r, c);
-    return;
+    for (long k = 0; k < r * c; ++k) top = std::max(top, AbsBits(p[k]));
+    return top;
   }
-  for (long j = 0; j < c; ++j)
-    for (long i = 0; i < r; ++i) out(i, j) = p[i * s0 + j * s1];
+  for (long j = 0; j < c; ++j) {
+    for (long i = 0; i < r; ++i) {
+      out(i, j) = p[i * s0 + j * s1];
+      top = std::max(top, AbsBits(out(i, j)));
+    }
+  }
+  return top;
 }
-void CopyVector(const InArray& a, Eigen::VectorXd& out) {
+// The same for a vector (contiguous or strided).
+uint64_t CopyVector(const InArray& a, Eigen::VectorXd& out) {
   const long n = static_cast<long>(a.shape(0));
   if (out.size() != n) out.resize(n);
   const double* p = a.data();
   const int64_t s = a.stride(0);
   if (s == 1) {
     std::memcpy(out.data(), p, static_cast<size_t>(n) * sizeof(double));
-    return;
+  } else {
+    for (long i = 0; i < n; ++i) out[i] = p[i * s];
   }
-  for (long i = 0; i < n; ++i) out[i] = p[i * s];
+  uint64_t top = 0;
+  for (long i = 0; i < n; ++i) top = std::max(top, AbsBits(out[i]));
+  return top;
+}
+// True when lo, hi are bounds CheckBounds takes (each pair: no NaN, lo not +inf, hi not -inf).
+bool BoundsOk(const Eigen::VectorXd& lo, const Eigen::VectorXd& hi) {
+  bool ok = true;
+  for (long i = 0; i < lo.size(); ++i) ok &= (lo[i] < kInf) & (hi[i] > -kInf);  // false for NaN too
+  return ok;
 }
 
 // True when the factorization W = L D L' (L unit lower triangular) runs through with every
@@ -253,25 +286,31 @@ class PyQpSolver {
       CheckShape(in.a_lower, r, kVector, "a_lower");
       CheckShape(in.a_upper, r, kVector, "a_upper");
     }
-    CopyMatrix(in.W, qp_.W);
-    CopyVector(in.b, qp_.b);
-    CopyMatrix(in.J, qp_.J);
-    CopyVector(in.d, qp_.d);
-    CopyVector(in.lower, qp_.xi_lower);
+    // Each array: its copy and its largest AbsBits (finiteness, and W's largest |value|, the
+    // symmetry test's scale). Only when a test fails are the values checked again, in order, for
+    // the message of the first bad one.
+    const uint64_t w_top = CopyMatrix(in.W, qp_.W);
+    uint64_t top = w_top;
+    top = std::max(top, CopyVector(in.b, qp_.b));
+    top = std::max(top, CopyMatrix(in.J, qp_.J));
+    top = std::max(top, CopyVector(in.d, qp_.d));
+    CopyVector(in.lower, qp_.xi_lower);  // +-inf allowed: BoundsOk tests them
     CopyVector(in.upper, qp_.xi_upper);
     if (in.rows_given == 3) {
-      CopyMatrix(in.A, qp_.A);
+      top = std::max(top, CopyMatrix(in.A, qp_.A));
       CopyVector(in.a_lower, qp_.a_lower);
       CopyVector(in.a_upper, qp_.a_upper);
     }
-    if (!AllFinite(qp_.W)) NotFinite(qp_.W, "W");
-    if (!AllFinite(qp_.b)) NotFinite(qp_.b, "b");
-    if (!AllFinite(qp_.J)) NotFinite(qp_.J, "J");
-    if (!AllFinite(qp_.d)) NotFinite(qp_.d, "d");
-    if (!AllFinite(qp_.A)) NotFinite(qp_.A, "A");
-    CheckBounds(qp_.xi_lower, qp_.xi_upper, "lower", "upper");
-    CheckBounds(qp_.a_lower, qp_.a_upper, "a_lower", "a_upper");
-    const double scale = std::max(1.0, qp_.W.cwiseAbs().maxCoeff());
+    if (top >= kExponent || !BoundsOk(qp_.xi_lower, qp_.xi_upper) || !BoundsOk(qp_.a_lower, qp_.a_upper)) {
+      if (!AllFinite(qp_.W)) NotFinite(qp_.W, "W");
+      if (!AllFinite(qp_.b)) NotFinite(qp_.b, "b");
+      if (!AllFinite(qp_.J)) NotFinite(qp_.J, "J");
+      if (!AllFinite(qp_.d)) NotFinite(qp_.d, "d");
+      if (!AllFinite(qp_.A)) NotFinite(qp_.A, "A");
+      CheckBounds(qp_.xi_lower, qp_.xi_upper, "lower", "upper");
+      CheckBounds(qp_.a_lower, qp_.a_upper, "a_lower", "a_upper");
+    }
+    const double scale = std::max(1.0, FromBits(w_top));  // W's largest |value| (all finite here)
     for (long i = 0; i < n; ++i)
       for (long j = i + 1; j < n; ++j)
         if (std::abs(qp_.W(i, j) - qp_.W(j, i)) > 1e-12 * scale)
@@ -346,15 +385,23 @@ class PyQpSolver {
 class SolverCache {
  public:
   PyQpSolver& Get(int n, int m, int r, qp::Method method) {
-    for (auto& e : entries_)
-      if (e.n == n && e.m == m && e.r == r && e.method == method) return *e.solver;
+    for (auto& e : entries_) {
+      if (e.n == n && e.m == m && e.r == r && e.method == method) {
+        last_n_ = n;
+        return *e.solver;
+      }
+    }
     auto solver = std::make_unique<PyQpSolver>(n, m, r, MethodName(method), nb::kwargs());
     if (entries_.size() >= kMaxCached) entries_.erase(entries_.begin());
     entries_.push_back({n, m, r, method, std::move(solver)});
+    last_n_ = n;
     return *entries_.back().solver;
   }
+  // n of the solver Get returned last (0 before the first).
+  int last_n() const { return last_n_; }
 
  private:
+  int last_n_ = 0;
   static constexpr size_t kMaxCached = 16;
   struct Entry {
     int n, m, r;
@@ -415,6 +462,12 @@ bool ParseArgs(const char* fn, int nparams, PyObject* const* args, size_t nargsf
     }
   }
   return true;
+}
+
+// How many argument objects a vectorcall passed (positional and keyword values), at most `cap`.
+int ArgCount(Py_ssize_t nargsf, PyObject* kwnames, int cap) {
+  const Py_ssize_t n = PyVectorcall_NARGS(nargsf) + (kwnames != nullptr ? PyTuple_GET_SIZE(kwnames) : 0);
+  return static_cast<int>(std::min<Py_ssize_t>(n, cap));
 }
 
 // The arrays of a parsed call, read in place or converted (the copies are released with it).
@@ -504,9 +557,11 @@ PyObject* SolveEntry(PyObject* self, PyObject* const* args, Py_ssize_t nargsf, P
     PyErr_SetString(PyExc_TypeError, "QpSolver.solve(): this QpSolver was not initialized (__init__ did not run)");
     return nullptr;
   }
+  // The arrays' headers load (hints for every argument as it came, before the arguments are
+  // parsed) while the result and its x are made; then their shapes and values.
+  PrefetchHeaders(args, ArgCount(nargsf, kwnames, kMethod));
   PyObject* obj[kNumParams] = {};
   if (!ParseArgs("solve", kMethod, args, static_cast<size_t>(nargsf), kwnames, obj)) return nullptr;
-  PrefetchArrays(obj, kMethod);
   PyQpSolver& solver = *nb::inst_ptr<PyQpSolver>(self);
   nb::object out;
   QpResult* res = nullptr;
@@ -516,6 +571,7 @@ PyObject* SolveEntry(PyObject* self, PyObject* const* args, Py_ssize_t nargsf, P
   } catch (...) {
     return RaisePythonError();
   }
+  PrefetchBlocks(obj, kMethod);
   QpArrays in;
   CallArrays arrays;
   if (!arrays.Load("solve", obj, in)) return nullptr;
@@ -533,14 +589,25 @@ const char* MethodArg(PyObject* o) {
 }
 
 PyObject* SolveQpEntry(PyObject*, PyObject* const* args, Py_ssize_t nargsf, PyObject* kwnames) {
+  // As in SolveEntry: the headers load while the result is made, x with the size of the last
+  // solve_qp (a sequence of QPs of one size; remade by the solve if this one's n differs).
+  PrefetchHeaders(args, ArgCount(nargsf, kwnames, kNumParams));
   PyObject* obj[kNumParams] = {};
   if (!ParseArgs("solve_qp", kNumParams, args, static_cast<size_t>(nargsf), kwnames, obj)) return nullptr;
-  PrefetchArrays(obj, kMethod);
   const char* method = MethodArg(obj[kMethod]);
   if (method == nullptr) return nullptr;
   nb::object out;
   QpResult* res = nullptr;
   if (!NewResult(&out, &res)) return nullptr;
+  const int last_n = Cache().last_n();
+  if (last_n > 0) {
+    try {
+      res->x = NewVector(last_n, &res->x_data).obj;
+    } catch (...) {
+      return RaisePythonError();
+    }
+  }
+  PrefetchBlocks(obj, kMethod);
   QpArrays in;
   CallArrays arrays;
   if (!arrays.Load("solve_qp", obj, in)) return nullptr;
@@ -563,6 +630,10 @@ PyObject* SolveQpEntry(PyObject*, PyObject* const* args, Py_ssize_t nargsf, PyOb
     CheckShape(in.upper, n, kVector, "upper");
     if (with_a) CheckShape(in.A, r, n, "A");
     PyQpSolver& solver = Cache().Get(n, mm, r, ParseMethod(method));
+    if (n != last_n) {  // x was made for another size (or not at all)
+      res->x = nb::object();
+      res->x_data = nullptr;
+    }
     solver.Reset();
     return SolveInto(solver, in, out, res);
   } catch (...) {

@@ -36,14 +36,9 @@ std::string Expected(long rows, long cols) {
 
 }  // namespace
 
-void CheckShape(const InArray& a, long rows, long cols, const char* what) {
-  const bool vector = cols == kVector;
-  const bool ok = a.ndim() == (vector ? 1u : 2u) && (rows < 0 || static_cast<long>(a.shape(0)) == rows) &&
-                  (vector || cols < 0 || static_cast<long>(a.shape(1)) == cols);
-  if (!ok) {
-    throw std::invalid_argument(std::string(what) + ": expected shape " + Expected(rows, cols) + ", got " +
-                                ShapeString(a));
-  }
+void ShapeError(const InArray& a, long rows, long cols, const char* what) {
+  throw std::invalid_argument(std::string(what) + ": expected shape " + Expected(rows, cols) + ", got " +
+                              ShapeString(a));
 }
 
 void ToVector(const InArray& a, long n, const char* what, Eigen::VectorXd& out) {
@@ -110,19 +105,36 @@ bool ImportArray(PyObject* obj, bool convert, InArray& out, nb::detail::cleanup_
   return ok;
 }
 
-void PrefetchArrays(PyObject* const* objs, int count) {
-  // Two passes: every header first (independent loads), then what each header points to.
+void PrefetchHeaders(PyObject* const* objs, int count) {
   for (int i = 0; i < count; ++i) {
     if (objs[i] == nullptr) continue;
     const char* h = reinterpret_cast<const char*>(objs[i]);
     __builtin_prefetch(h);
     __builtin_prefetch(h + 64);  // data .. flags span at most two lines
   }
+}
+
+namespace {
+
+// The lines of values PrefetchBlocks hints for each array before its shape is known: as many as a
+// small QP's arrays take (a matrix up to 8 x 8, a vector up to 8 values, either straddling a line).
+constexpr uintptr_t kLineBytes = 64;
+constexpr int kMatrixLines = 9, kVectorLines = 2;
+int HintedLines(int ndim) { return ndim == 2 ? kMatrixLines : kVectorLines; }
+
+}  // namespace
+
+void PrefetchBlocks(PyObject* const* objs, int count) {
+  // The values' extent needs the shape, one miss later: so their first lines now (HintedLines),
+  // and PrefetchValues the rest of a larger array after the import.
   for (int i = 0; i < count; ++i) {
     if (objs[i] == nullptr || !PyArray_Check(objs[i])) continue;
     auto* a = reinterpret_cast<PyArrayObject*>(objs[i]);
     __builtin_prefetch(PyArray_DIMS(a));  // the shape and strides: one block
-    __builtin_prefetch(PyArray_DATA(a));
+    const uintptr_t data = reinterpret_cast<uintptr_t>(PyArray_DATA(a));
+    const int lines = HintedLines(PyArray_NDIM(a));
+    for (int k = 0; k < lines; ++k)  // as integers: a hint may reach past the values
+      __builtin_prefetch(reinterpret_cast<const void*>(data + static_cast<uintptr_t>(k) * kLineBytes));
   }
 }
 
@@ -137,6 +149,7 @@ void PrefetchValues(const InArray& a) {
   }
   constexpr int64_t kLine = 64 / static_cast<int64_t>(sizeof(double)), kMaxLines = 16;
   if (hi - lo > kLine * kMaxLines) return;  // large arrays: the hardware prefetcher streams them
+  if (lo == 0 && hi < HintedLines(static_cast<int>(a.ndim())) * kLine) return;  // PrefetchBlocks' already
   // Addresses as integers: a hint may reach past the array's end (a prefetch never faults).
   const uintptr_t base = reinterpret_cast<uintptr_t>(a.data());
   for (int64_t k = lo; k <= hi + kLine - 1; k += kLine)
@@ -151,7 +164,11 @@ namespace {
 
 // A new C-contiguous float64 array of the given shape and its first element.
 OutArray NewArray(int nd, npy_intp* dims, double** data) {
-  PyObject* a = PyArray_SimpleNew(nd, dims, NPY_DOUBLE);
+  // NumPy's float64 descriptor (a static singleton: new references to it, never freed); taken
+  // once, as PyArray_SimpleNew would look it up on every call. NewFromDescr steals a reference.
+  static PyArray_Descr* const kFloat64 = PyArray_DescrFromType(NPY_DOUBLE);
+  Py_INCREF(kFloat64);
+  PyObject* a = PyArray_NewFromDescr(&PyArray_Type, kFloat64, nd, dims, nullptr, nullptr, 0, nullptr);
   if (a == nullptr) throw nb::python_error();
   *data = static_cast<double*>(PyArray_DATA(reinterpret_cast<PyArrayObject*>(a)));
   return OutArray{nb::steal(a)};
