@@ -203,6 +203,12 @@ names = ["state_fill", "state_transit", "verify_decode", "release_wait", "step",
 for k in names + ["command_send", "state_send", "tick_work", "latency", "round", "transit_both_ways"]:
     h = hops[k]
     print("%-44s %9.1f %9.1f %9.1f" % (("  " if k in names else "") + k, h["p50"], h["p99"], h["max"]), file=err)
+    if k == "state_transit":
+        # Split at the kernel's receive stamp (an older build has no such keys).
+        for sub in ("state_queue", "state_pickup", "state_pickup_woken"):
+            if sub in hops:
+                g = hops[sub]
+                print("%-44s %9.1f %9.1f %9.1f  (n %d)" % ("    " + sub, g["p50"], g["p99"], g["max"], g["count"]), file=err)
 print("cyclictest periods lost (sum of floor(latency / period)): controller CPU %d, plant CPU %d" %
       (cyc["periods_lost"], cyc_plant["periods_lost"]), file=err)
 print("late wake-ups > period: controller CPU %d, plant CPU %d; deadline misses %d (overrun %d, late state %d), "

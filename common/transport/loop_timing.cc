@@ -100,6 +100,16 @@ void LoopTimer::OnPlantEcho(int64_t state_seq, int64_t publish, int64_t prev_sen
   slot.s.command_apply = apply;
 }
 
+void LoopTimer::OnStateRead(int64_t publish, int64_t kernel, int64_t read, bool woken) noexcept {
+  if (!(publish > 0 && kernel >= publish && read >= kernel)) {
+    ++reads_unsplit_;
+    return;
+  }
+  state_queue_.Add(Us(publish, kernel));
+  state_pickup_.Add(Us(kernel, read));
+  if (woken) state_pickup_woken_.Add(Us(kernel, read));
+}
+
 void LoopTimer::Record(Slot& slot) noexcept {
   slot.done = true;
   const ChainStamps& s = slot.s;
@@ -134,6 +144,10 @@ LoopTimingSummary LoopTimer::Summarize() const {
   out.round = Percentiles(round_);
   out.state_send = Percentiles(state_send_);
   out.transit_both_ways = Percentiles(both_ways_);
+  out.state_queue = Percentiles(state_queue_);
+  out.state_pickup = Percentiles(state_pickup_);
+  out.state_pickup_woken = Percentiles(state_pickup_woken_);
+  out.state_reads_unsplit = reads_unsplit_;
   out.chains = chains_;
   out.incomplete = incomplete_;
   out.out_of_order = out_of_order_;

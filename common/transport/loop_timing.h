@@ -22,6 +22,15 @@
 // datagram before the sender's sendmsg has returned, so "sent" is not ordered before "receive"):
 //   command_send    C signed -> C sent (the controller's sendmsg of the command)
 //   state_send      P publish -> P prev_sent of the next state (the plant's sign + sendmsg)
+// and, for the reader that has the kernel's receive stamp of each state (lvi_controller on udpm;
+// OnStateRead), state_transit split in two at that stamp:
+//   state_queue     P publish -> the kernel queued the state on the controller's socket (the
+//                   plant's sign + sendmsg up to the controller's socket: on one host the receive
+//                   path runs inside the sender's sendmsg)
+//   state_pickup    -> the controller read it (~1 us when it was polling for it, --spin-us; the
+//                   wake-up of its thread when it slept in ppoll)
+//   state_pickup_woken  the same for the reads whose reader slept and was woken by the state
+//                   (the rest were read by polling, or were queued before the read began)
 // and three sums: tick_work (arrival -> signed: the tick's own work, the send excluded), latency
 // (P publish -> C sent: state handed over -> command handed to the kernel) and round
 // (step_done -> apply: the eight hops, exactly their sum).
@@ -76,6 +85,8 @@ struct HopPercentiles {
 struct LoopTimingSummary {
   std::array<HopPercentiles, kHopCount> hops{};
   HopPercentiles command_send, state_send, tick_work, latency, round, transit_both_ways;
+  HopPercentiles state_queue, state_pickup, state_pickup_woken;  // OnStateRead (count 0 if never)
+  int64_t state_reads_unsplit = 0;  // OnStateRead calls with a stamp missing or out of order
   int64_t chains = 0;        // complete chains recorded
   int64_t incomplete = 0;    // a stamp missing (e.g. a command the plant never applied)
   int64_t out_of_order = 0;  // a stamp earlier than its predecessor (a clock or stamping bug)
@@ -99,6 +110,13 @@ class LoopTimer {
   void OnPlantEcho(int64_t state_seq, int64_t publish, int64_t prev_sent, int64_t timed_seq,
                    int64_t receive, int64_t apply) noexcept;
 
+  // A state read by this side: `publish` (its plant stamp), `kernel` (when the kernel queued it on
+  // this side's socket, SO_TIMESTAMPNS on CLOCK_MONOTONIC) and `read` (when it was read), ns.
+  // Recorded in state_queue and state_pickup when 0 < publish <= kernel <= read; otherwise
+  // counted in state_reads_unsplit (no kernel stamp, e.g. memq, or an inconsistent one).
+  // woken: the reader slept and the state woke it (state_pickup_woken too).
+  void OnStateRead(int64_t publish, int64_t kernel, int64_t read, bool woken) noexcept;
+
   // A new plant run (its state seqs start again): state_send pairs only states of one run.
   void NewPlantRun() noexcept { last_state_seq_ = -1; last_publish_ = 0; }
 
@@ -115,7 +133,8 @@ class LoopTimer {
   std::vector<Slot> ring_;
   std::vector<stats::Histogram> hops_;
   stats::Histogram command_send_, state_send_, tick_work_, latency_, round_, both_ways_;
-  int64_t last_state_seq_ = -1, last_publish_ = 0;
+  stats::Histogram state_queue_, state_pickup_, state_pickup_woken_;
+  int64_t last_state_seq_ = -1, last_publish_ = 0, reads_unsplit_ = 0;
   int64_t chains_ = 0, incomplete_ = 0, out_of_order_ = 0;
 };
 

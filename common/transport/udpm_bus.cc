@@ -420,6 +420,7 @@ int64_t SpinWaitUntilNs(int64_t now, int64_t until_ns, int64_t spin_from_ns, int
 
 RxResult UdpmBus::Receive(int64_t until_ns, const std::atomic<bool>* stop, Message& out) {
   int skipped = 0;
+  bool woken = false;  // the last wait was a ppoll that a datagram ended (Message::woken)
   for (;;) {
     if (stop != nullptr && stop->load(std::memory_order_relaxed)) return RxResult::kNothing;
     bool read_one = false;
@@ -437,7 +438,10 @@ RxResult UdpmBus::Receive(int64_t until_ns, const std::atomic<bool>* stop, Messa
         read_one = true;
         next_rx_ = (i + 1) % n_rx_;
         ++rx_counters_.datagrams;
-        if (Classify(static_cast<size_t>(n), &m, out) == 1) return RxResult::kMessage;
+        if (Classify(static_cast<size_t>(n), &m, out) == 1) {
+          out.woken = woken;
+          return RxResult::kMessage;
+        }
         continue;
       }
       if (errno == EINTR) return RxResult::kNothing;
@@ -451,7 +455,10 @@ RxResult UdpmBus::Receive(int64_t until_ns, const std::atomic<bool>* stop, Messa
     const int64_t now = clock::MonotonicNs();
     if (until_ns - now <= 0) return RxResult::kNothing;
     const int64_t wait_until = SpinWaitUntilNs(now, until_ns, spin_from_ns_, spin_until_ns_);
-    if (wait_until <= now) continue;  // spinning: poll again, no sleep (stop checked above)
+    if (wait_until <= now) {  // spinning: poll again, no sleep (stop checked above)
+      woken = false;
+      continue;
+    }
     pollfd pfd[2] = {};
     for (int i = 0; i < n_rx_; ++i) {
       pfd[i].fd = rx_fds_[i];
@@ -460,6 +467,7 @@ RxResult UdpmBus::Receive(int64_t until_ns, const std::atomic<bool>* stop, Messa
     const timespec ts = clock::ToTimespec(wait_until - now);
     const int r = ppoll(pfd, static_cast<nfds_t>(n_rx_), &ts, nullptr);
     if (r < 0) return errno == EINTR ? RxResult::kNothing : RxResult::kError;
+    woken = r > 0;
     if (r == 0 && wait_until >= until_ns) return RxResult::kNothing;  // else: the window opened
   }
 }

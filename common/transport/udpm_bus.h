@@ -118,6 +118,10 @@ struct Message {
   // When the kernel queued it on this socket (SO_TIMESTAMPNS, moved from CLOCK_REALTIME to
   // CLOCK_MONOTONIC at the read, ~0.1 us); 0 when the kernel gave none.
   int64_t kernel_arrival_ns = 0;
+  // True when this Receive slept in ppoll and a datagram's arrival ended that sleep right before
+  // it was read (the reader paid a wake-up); false when it was read by polling (the spin window)
+  // or was already queued when Receive was called.
+  bool woken = false;
 };
 
 // Where a receive with nothing queued at `now` waits, under the deadline until_ns and the spin

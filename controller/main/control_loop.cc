@@ -72,10 +72,17 @@ struct Run final : StateSink {
   void OnTargetBytes(const void* data, int len) override { node.OnTargetBytes(data, len); }
 
   // Transport callback: every state message goes through the node's checks.
-  void OnStateBytes(const void* data, int len, int64_t arrival_ns) override {
+  void OnStateBytes(const void* data, int len, int64_t arrival_ns, RxInfo rx) override {
     const StateEvent e = node.OnBytes(data, len, arrival_ns);
     if (node.receiver().last_wrong_challenge()) MaybeHello(arrival_ns);
     if (e == StateEvent::kNew) {
+      // state_transit split at the kernel's stamp (hops_us.state_queue / state_pickup): udpm only.
+      if (rx.kernel_arrival_ns != 0) {
+        timer.OnStateRead(node.receiver().meta().publish_mono_ns, rx.kernel_arrival_ns, arrival_ns, rx.woken);
+      }
+      if (rx.woken && spin_until_ns > spin_from_ns) {  // a wake-up the spin window did not save
+        ++(rx.kernel_arrival_ns < spin_from_ns ? s.woken_before_window : s.woken_after_window);
+      }
       pending_new = true;
       pending_rep = false;  // a new state supersedes a re-publication of the old one
       new_arrival_ns = arrival_ns;
@@ -118,6 +125,7 @@ struct Run final : StateSink {
   int64_t last_command_ns = 0;  // CLOCK_MONOTONIC when the last command was published
   int64_t rep_arrival_ns = 0;   // arrival of the newest re-publication
   int64_t last_hello_ns = 0;
+  int64_t spin_from_ns = 0, spin_until_ns = 0;  // real time: the current spin window
   double t_plant0 = 0.0;
 };
 
@@ -275,7 +283,11 @@ LoopExit RunRealtime(Run& r) {
     const int64_t release = grid0 + k * r.period_ns;
     // The spin window opens at the release, not before: a thread at SCHED_FIFO that spun from
     // the end of its last tick starved its CPU until the kernel's fair server preempted it.
-    if (spin_ns > 0) r.tr.SpinWindow(release, release + spin_ns);
+    if (spin_ns > 0) {
+      r.spin_from_ns = release;
+      r.spin_until_ns = release + spin_ns;
+      r.tr.SpinWindow(r.spin_from_ns, r.spin_until_ns);
+    }
     ReceiveUntil(r, release + window_ns, false);
     if (r.stopped()) return LoopExit::kInterrupted;
     // Never two ticks within half a period (a burst of queued states is one tick: the newest).
@@ -364,7 +376,7 @@ void CheckOptions(const LoopOptions& o) {
 struct FirstStateSink final : StateSink {
   FirstStateSink(StateReceiver& r, NodeTransport& t, const LoopOptions& o)
       : rx(r), tr(t), hello(static_cast<int>(r.state().q.size()), o.session_id, o.auth, o.command_channel) {}
-  void OnStateBytes(const void* data, int len, int64_t arrival_ns) override {
+  void OnStateBytes(const void* data, int len, int64_t arrival_ns, RxInfo /*rx*/) override {
     if (rx.OnBytes(data, len) == StateEvent::kNew) have = true;
     if (rx.last_wrong_challenge() && (hello.sent() < 2 || arrival_ns - last_hello_ns >= HelloSender::kIntervalNs)) {
       Hello(arrival_ns);  // the first at once, as Run::MaybeHello
@@ -536,6 +548,7 @@ std::string SummaryJson(const LoopSummary& s) {
       {"cpu_pinned", s.cpu_pinned},
       {"loop_cpu_s", s.loop_cpu_s},
       {"loop_wall_s", s.loop_wall_s},
+      {"states_woken", {{"before_window", s.woken_before_window}, {"after_window", s.woken_after_window}}},
   };
   if (s.targets) j["targets"] = TargetCountsJson(s.controller_counters, s.target_counters);
   return j.dump();

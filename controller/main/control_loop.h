@@ -159,6 +159,10 @@ struct LoopSummary {
   // the first state to the loop's end, s: their ratio is the share of its CPU the loop took
   // (what --spin-us costs).
   double loop_cpu_s = 0.0, loop_wall_s = 0.0;
+  // Real time with --spin-us, udpm: new states whose read woke the loop from a sleep in the
+  // transport (hops_us.state_pickup_woken), by where the kernel queued them: before the spin
+  // window opened (an early state), or after it closed (a late one). Summary key "states_woken".
+  int64_t woken_before_window = 0, woken_after_window = 0;
   // [targets] scenarios: the controller's and the node's target counters (the "targets" object).
   bool targets = false;
   ControllerCounters controller_counters;

@@ -39,7 +39,7 @@ int LcmTransport::Publish(const std::string& channel, const uint8_t* data, int l
 void LcmTransport::OnRaw(const lcm::ReceiveBuffer* rbuf, const std::string&) {
   if (sink_ == nullptr) return;
   ++delivered_;
-  sink_->OnStateBytes(rbuf->data, static_cast<int>(rbuf->data_size), lvi::clock::MonotonicNs());
+  sink_->OnStateBytes(rbuf->data, static_cast<int>(rbuf->data_size), lvi::clock::MonotonicNs(), {});
 }
 
 RxResult LcmTransport::Receive(int64_t until_ns, StateSink& sink) {
@@ -102,7 +102,7 @@ RxResult MailboxTransport::Receive(int64_t until_ns, StateSink& sink) {
     head_ = (head_ + 1) % kSlots;
     --count_;
   }
-  sink.OnStateBytes(out_.data.data(), out_.len, out_.arrival_ns);
+  sink.OnStateBytes(out_.data.data(), out_.len, out_.arrival_ns, {});
   return RxResult::kMessage;
 }
 
@@ -148,7 +148,7 @@ RxResult UdpmTransport::Receive(int64_t until_ns, StateSink& sink) {
   if (m.channel == 1) {
     sink.OnTargetBytes(m.data, m.len);  // the target channel (subscribed second)
   } else {
-    sink.OnStateBytes(m.data, m.len, m.arrival_ns);
+    sink.OnStateBytes(m.data, m.len, m.arrival_ns, {m.kernel_arrival_ns, m.woken});
   }
   return RxResult::kMessage;
 }

@@ -40,7 +40,13 @@ using lvi::transport::RxResult;
 class StateSink {
  public:
   virtual ~StateSink() = default;
-  virtual void OnStateBytes(const void* data, int len, int64_t arrival_ns) = 0;
+  // arrival_ns: when it was read. rx: what the transport knows of the read (udpm only; zeros
+  // elsewhere): the kernel's receive stamp and whether the reader was woken by it.
+  struct RxInfo {
+    int64_t kernel_arrival_ns = 0;  // SO_TIMESTAMPNS on CLOCK_MONOTONIC; 0 = none
+    bool woken = false;             // lvi::transport::Message::woken
+  };
+  virtual void OnStateBytes(const void* data, int len, int64_t arrival_ns, RxInfo rx) = 0;
   // Raw task_target_t bytes (transports given a target channel); ignored by default.
   virtual void OnTargetBytes(const void* /*data*/, int /*len*/) {}
 };

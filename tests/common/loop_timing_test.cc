@@ -129,6 +129,41 @@ TEST(LoopTiming, StateSendPairsConsecutiveStates) {
 
 // Two hosts: the plant's clock 1000 s ahead of the controller's. The chain is out of order (and
 // not recorded), but both network legs together are still exact: each side's own difference.
+TEST(LoopTiming, StateReadSplitsTheTransitAtTheKernelStamp) {
+  LoopTimer timer;
+  // Three reads: queue 12 / 14 / 16 us, pickup 1 / 30 / 2 us (hand-chosen; the split of each
+  // read adds up to its transit, read - publish).
+  const int64_t publish[3] = {1000000, 2000000, 3000000};
+  const int64_t queue[3] = {12000, 14000, 16000}, pickup[3] = {1000, 30000, 2000};
+  for (int i = 0; i < 3; ++i) {
+    timer.OnStateRead(publish[i], publish[i] + queue[i], publish[i] + queue[i] + pickup[i], i == 1);  // the 30 us one woken
+  }
+  const LoopTimingSummary s = timer.Summarize();
+  EXPECT_EQ(s.state_queue.count, 3);
+  EXPECT_EQ(s.state_pickup.count, 3);
+  EXPECT_EQ(s.state_reads_unsplit, 0);
+  EXPECT_NEAR(s.state_queue.mean, 14.0, 1e-9);  // (12 + 14 + 16) / 3
+  EXPECT_NEAR(s.state_pickup.mean, 11.0, 1e-9);  // (1 + 30 + 2) / 3
+  EXPECT_NEAR(s.state_pickup.max, 30.0, 1e-9);
+  EXPECT_NEAR(s.state_queue.max, 16.0, 1e-9);
+  EXPECT_EQ(s.state_pickup_woken.count, 1);  // only the woken read
+  EXPECT_NEAR(s.state_pickup_woken.max, 30.0, 1e-9);
+}
+
+TEST(LoopTiming, StateReadWithoutAConsistentKernelStampIsNotSplit) {
+  LoopTimer timer;
+  timer.OnStateRead(1000, 0, 5000, false);     // no kernel stamp (memq, LCM library)
+  timer.OnStateRead(0, 2000, 5000, false);     // no publish stamp
+  timer.OnStateRead(3000, 2000, 5000, false);  // queued before it was published
+  timer.OnStateRead(1000, 6000, 5000, false);  // read before it was queued
+  const LoopTimingSummary s = timer.Summarize();
+  EXPECT_EQ(s.state_reads_unsplit, 4);
+  EXPECT_EQ(s.state_queue.count, 0);
+  EXPECT_EQ(s.state_pickup.count, 0);
+  timer.OnStateRead(1000, 1000, 1000, false);  // all equal: a zero split is a valid one
+  EXPECT_EQ(timer.Summarize().state_pickup.count, 1);
+}
+
 TEST(LoopTiming, TransitBothWaysIsFreeOfTheClockOffset) {
   LoopTimer timer;
   ChainStamps s = Chain(5000000, kHops, 7000);

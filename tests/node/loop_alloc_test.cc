@@ -77,7 +77,7 @@ class FakePlant final : public NodeTransport {
     msg_.publish_wall_utime = lvi::clock::WallUs();
     const int len = auth_.EncodeSigned(lvi::kStateChannel, msg_, buf_);
     ++seq_;
-    sink.OnStateBytes(buf_.data(), len, lvi::clock::MonotonicNs());
+    sink.OnStateBytes(buf_.data(), len, lvi::clock::MonotonicNs(), {});
     return RxResult::kMessage;
   }
   bool armed_window_done() const { return seq_ > kWarmup + kTicks; }

@@ -144,7 +144,7 @@ class TestTransport final : public control::NodeTransport {
 
  private:
   struct Discard final : control::StateSink {
-    void OnStateBytes(const void*, int, int64_t) override {}
+    void OnStateBytes(const void*, int, int64_t, RxInfo) override {}
   };
   control::MailboxTransport inner_;
   bool stalled_ = false, gated_ = false;
