@@ -136,7 +136,7 @@ bool ParseCommandLine(int argc, char** argv, PlantConfig& cfg) {
   CLI::App app{"lvi_plant: the Bullet plant of the arm in a URDF (PUMA560 by default) over LCM (lockstep or real time)"};
   std::string config, mode, q0, qd0, urdf, url, state_ch, cmd_ch, key_file, transport;
   bool insecure = false;
-  double dt = 0, rate = 0, duration = -1, watchdog = 0, republish = 0;
+  double dt = 0, rate = 0, duration = -1, watchdog = 0, republish = 0, spin_us = 0;
   int substeps = 0;
   int64_t max_steps = -1;
   bool friction = false, no_limits = false, no_rotor = false, no_saturation = false;
@@ -164,6 +164,8 @@ bool ParseCommandLine(int argc, char** argv, PlantConfig& cfg) {
   app.add_option("--duration", duration, "stop after this much simulated time, s (0 = no limit)");
   app.add_option("--watchdog-timeout", watchdog, "safe mode after this long without a valid command, s (default 0.02)");
   app.add_option("--republish-timeout", republish, "lockstep: re-publish the state after this long, s (default 0.05)");
+  app.add_option("--spin-us", spin_us, "realtime: sleep until this long before each step is due, then poll the clock until it is "
+                 "(the step starts on time, not a timer wake-up after it; CPU time, at most half the period; default 0: sleep)");
   app.add_flag("--friction", friction, "enable motor viscous and Coulomb friction");
   app.add_flag("--no-limits", no_limits, "disable the hard position stops");
   app.add_flag("--no-rotor-inertia", no_rotor, "drop the rotor inertia (for experiments)");
@@ -214,6 +216,10 @@ bool ParseCommandLine(int argc, char** argv, PlantConfig& cfg) {
   if (app.count("--republish-timeout") > 0) {
     if (!(republish > 0.0) || !std::isfinite(republish)) throw ConfigError("--republish-timeout: expected a value > 0 s, got " + std::to_string(republish));
     cfg.loop.republish_timeout = republish;
+  }
+  if (app.count("--spin-us") > 0) {
+    if (!(spin_us >= 0.0) || !std::isfinite(spin_us)) throw ConfigError("--spin-us: expected a value >= 0 us, got " + std::to_string(spin_us));
+    cfg.loop.spin_s = spin_us * 1e-6;
   }
   if (friction) cfg.plant.friction = true;
   if (no_limits) cfg.plant.position_limits = false;

@@ -16,6 +16,16 @@ namespace {
 
 double MonoNow() { return clock::MonotonicS(); }
 
+// Waits for the step due at due_ns: a timer sleep to PlantWakeNs, then polls the clock up to
+// due_ns (no sleep: the step starts on time, not a wake-up latency after it). Returns early when
+// `stop` is raised (the loop's Done() sees it).
+void WaitForStep(int64_t due_ns, int64_t spin_ns, int64_t period_ns, const std::atomic<bool>& stop) {
+  auto stopped = [&stop] { return stop.load(std::memory_order_relaxed); };
+  if (!clock::SleepUntilNs(PlantWakeNs(due_ns, spin_ns, period_ns), stopped)) return;
+  while (clock::MonotonicNs() < due_ns && !stopped()) {
+  }
+}
+
 }  // namespace
 
 RobotState StateOf(const BulletPlant& plant) {
@@ -69,6 +79,7 @@ LoopCounters RunLoop(PlantLcmAdapter& adapter, Pump&& pump, BulletPlant& plant,
   LoopCounters c;
   SafeStop safe_stop(model, plant.settings().dt, settings.safe_stop);
   const double wall0 = MonoNow();
+  const int64_t cpu0 = clock::ThreadCpuNs();
   int64_t seq = 0;
   int32_t flags = StepFlags(plant.last_step());
 
@@ -105,12 +116,13 @@ LoopCounters RunLoop(PlantLcmAdapter& adapter, Pump&& pump, BulletPlant& plant,
     }
   } else {
     const double period = plant.settings().dt;
+    const int64_t period_ns = static_cast<int64_t>(std::llround(period * 1e9));
+    const int64_t spin_ns = static_cast<int64_t>(std::llround(settings.spin_s * 1e9));
     adapter.set_now(MonoNow());
     Publish(adapter, plant, seq, flags, 0, c);
     double next = MonoNow() + period;
     while (!Done(settings, plant, stop)) {
-      clock::SleepUntilNs(static_cast<int64_t>(next * 1e9),
-                          [&] { return stop.load(std::memory_order_relaxed); });
+      WaitForStep(static_cast<int64_t>(next * 1e9), spin_ns, period_ns, stop);
       const double now = MonoNow();
       adapter.set_now(now);
       // Drain what is queued: every command, whatever else the socket holds ahead of it (pump
@@ -151,6 +163,7 @@ LoopCounters RunLoop(PlantLcmAdapter& adapter, Pump&& pump, BulletPlant& plant,
     }
   }
   c.wall_seconds = MonoNow() - wall0;
+  c.cpu_seconds = 1e-9 * static_cast<double>(clock::ThreadCpuNs() - cpu0);
   c.sim_seconds = plant.time();
   c.received = adapter.counters().received;
   c.malformed = adapter.counters().malformed;
@@ -196,6 +209,10 @@ LoopCounters RunPlantLoop(transport::UdpmBus& bus, BulletPlant& plant, const mod
   return c;
 }
 
+int64_t PlantWakeNs(int64_t due_ns, int64_t spin_ns, int64_t period_ns) {
+  return due_ns - std::clamp<int64_t>(spin_ns, 0, std::max<int64_t>(period_ns, 0) / 2);
+}
+
 int64_t PeriodsLost(double after, double next, double period) {
   if (!(after > next) || !(period > 0.0)) return 0;
   return static_cast<int64_t>(std::floor((after - next) / period));
@@ -235,6 +252,7 @@ std::string CountersJson(const LoopCounters& c, LoopMode mode) {
   j["sessions"] = c.filter.sessions;
   j["hellos"] = c.filter.hellos;
   j["wall_seconds"] = c.wall_seconds;
+  j["cpu_seconds"] = c.cpu_seconds;
   j["sim_seconds"] = c.sim_seconds;
   j["realtime_factor"] = c.wall_seconds > 0.0 ? c.sim_seconds / c.wall_seconds : 0.0;
   return j.dump();

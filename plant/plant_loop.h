@@ -52,6 +52,11 @@ struct LoopSettings {
   // cannot stall the physics (the rest wait in LCM's receive queue).
   int max_messages_per_step = 256;
   SafeStopSettings safe_stop;        // real time: the stop and hold of kWaiting/kSafe
+  // Real time: sleep until this long before each step is due, then poll the clock until it is
+  // (lvi_plant --spin-us; at most half the period, PlantWakeNs). 0: sleep until the step is due.
+  // The timer's wake-up latency (30-60 us p50 on a VM) then delays the step, and its variance
+  // moves the states' arrival at the controller out of the controller's spin window.
+  double spin_s = 0.0;
 };
 
 struct LoopCounters {
@@ -71,6 +76,7 @@ struct LoopCounters {
   transport::RxCounters transport;   // the udpm bus's (has_transport), not the LCM library's
   bool has_transport = false;
   double wall_seconds = 0.0;         // loop wall time
+  double cpu_seconds = 0.0;          // the loop thread's CPU time over it (what --spin-us costs)
   double sim_seconds = 0.0;
 };
 
@@ -94,6 +100,11 @@ LoopCounters RunPlantLoop(transport::UdpmBus& bus, BulletPlant& plant, const mod
 // whole period": at 4 kHz that turned every step that ended a few us late into a state a whole
 // period late, a deadline miss of the controller's.)
 int64_t PeriodsLost(double after, double next, double period);
+
+// Real time: when the plant's timer sleep before a step due at due_ns ends (CLOCK_MONOTONIC ns),
+// the rest up to due_ns being spun: due_ns - spin_ns, with spin_ns clamped to [0, period_ns / 2]
+// (the spin never takes more than half of the CPU; a negative or NaN-born value spins nothing).
+int64_t PlantWakeNs(int64_t due_ns, int64_t spin_ns, int64_t period_ns);
 
 // One JSON object on one line (no trailing newline) with every counter.
 std::string CountersJson(const LoopCounters& c, LoopMode mode);

@@ -14,6 +14,9 @@
 #   --scenario FILE   scenario TOML (default scenarios/paper.toml; its duration is replaced)
 #   --spin-us US      lvi_controller --spin-us US: from each release poll for the state without
 #                     sleeping for US (default 150; 0: sleep in ppoll, lvi_controller's default)
+#   --plant-spin-us US  lvi_plant --spin-us US: the plant's timer sleep ends US before each step
+#                     is due and it polls the clock for the rest (default 0: sleep to the step,
+#                     lvi_plant's default)
 #   --one-port        one UDP port for every channel (split=0, LCM's own layout); the default is
 #                     split=1: the commands on PORT+1, so no process is queued its own messages
 #                     (common/transport/udpm_bus.h)
@@ -39,6 +42,7 @@ period_us=1000
 duration=10.5
 scheme=""
 spin_us=150
+plant_spin_us=0
 split=1
 scenario="$root/scenarios/paper.toml"
 build="${LVI_BUILD_DIR:-$root/build}"
@@ -50,6 +54,7 @@ while [ $# -gt 0 ]; do
     --duration) [ $# -ge 2 ] || die "--duration needs a value"; duration="$2"; shift 2 ;;
     --scheme) [ $# -ge 2 ] || die "--scheme needs a value"; scheme="$2"; shift 2 ;;
     --spin-us) [ $# -ge 2 ] || die "--spin-us needs a value"; spin_us="$2"; shift 2 ;;
+    --plant-spin-us) [ $# -ge 2 ] || die "--plant-spin-us needs a value"; plant_spin_us="$2"; shift 2 ;;
     --one-port) split=0; shift ;;
     --scenario) [ $# -ge 2 ] || die "--scenario needs a value"; scenario="$2"; shift 2 ;;
     --build) [ $# -ge 2 ] || die "--build needs a value"; build="$2"; shift 2 ;;
@@ -62,6 +67,7 @@ done
 [[ "$duration" =~ ^[0-9]+([.][0-9]+)?$ ]] || die "--duration: expected seconds, got '$duration'"
 [ -f "$scenario" ] || die "--scenario: no such file '$scenario'"
 [[ "$spin_us" =~ ^[0-9]+$ ]] || die "--spin-us: expected a whole number of us, got '$spin_us'"
+[[ "$plant_spin_us" =~ ^[0-9]+$ ]] || die "--plant-spin-us: expected a whole number of us, got '$plant_spin_us'"
 command -v cyclictest >/dev/null || die "cyclictest not found (Debian package rt-tests)"
 [ "$(id -u)" -eq 0 ] || die "needs root (network namespace, SCHED_FIFO)"
 if [ -z "$out" ]; then out="$(mktemp -d /tmp/loop_vs_cyclictest.XXXXXX)"; fi
@@ -89,13 +95,14 @@ url="udpm://239.255.76.67:7667?ttl=0"
 args=(--netns --mode realtime --rate "$rate" --scenario "$sc" --out "$out/run" --quiet --lcm-url "$url")
 [ -n "$scheme" ] && args+=(--scheme "$scheme")
 [ "$spin_us" -gt 0 ] && args+=(--controller-arg --spin-us --controller-arg "$spin_us")
+[ "$plant_spin_us" -gt 0 ] && args+=(--plant-arg --spin-us --plant-arg "$plant_spin_us")
 launch_rc=0
 "$root/tools/launch.sh" "${args[@]}" --build "$build" > "$out/launch.log" 2>&1 || launch_rc=$?
 load_after="$(cut -d' ' -f1-3 /proc/loadavg)"
 
-python3 - "$out" "$period_us" "$rate" "$duration" "$launch_rc" "$load_before" "$load_after" "$spin_us" "$split" "$hmax" <<'EOF'
+python3 - "$out" "$period_us" "$rate" "$duration" "$launch_rc" "$load_before" "$load_after" "$spin_us" "$split" "$hmax" "$plant_spin_us" <<'EOF'
 import json, sys
-out, period, rate, duration, launch_rc, load_before, load_after, spin_us, split, hmax_us = sys.argv[1:]
+out, period, rate, duration, launch_rc, load_before, load_after, spin_us, split, hmax_us, plant_spin_us = sys.argv[1:]
 period, hmax_us = int(period), int(hmax_us)
 
 # cyclictest -h: "NNNNNN C0 C1" lines per us bucket (one column per thread: the plant's CPU, then
@@ -162,6 +169,7 @@ loop = {"exit": summary["exit"], "ticks": summary["ticks"], "chains": hops["chai
         "tick_p50_us": tick["p50"], "tick_p99_us": tick["p99"], "deadline_misses": summary["deadline_misses"],
         "overruns": summary["overruns"], "misses_overrun": summary.get("misses_overrun"),
         "misses_late_state": summary.get("misses_late_state"), "stale_ticks": summary["stale_ticks"],
+        "states_woken": summary.get("states_woken"),
         "fifo": summary["fifo"], "mlockall": summary["mlockall"], "cpu_pinned": summary["cpu_pinned"],
         "loop_cpu_share": (summary["loop_cpu_s"] / summary["loop_wall_s"]) if summary.get("loop_wall_s") else None}
 plant = None
@@ -175,6 +183,8 @@ except OSError:
 if plant is not None:
     loop["plant_late_cycles"] = plant.get("late_cycles")
     loop["plant_missing_commands"] = plant.get("missing_commands")
+    if plant.get("cpu_seconds") is not None and plant.get("wall_seconds"):
+        loop["plant_cpu_share"] = plant["cpu_seconds"] / plant["wall_seconds"]
 ratio = lambda a, b: (a / b) if b else None
 goals = {
     "latency_p50_le_cyclictest_p50_plus_20us": lat["p50"] <= cyc["p50_us"] + 20,
@@ -183,6 +193,7 @@ goals = {
     "misses_le_cyclictest_late_wakeups_plus_2": summary["deadline_misses"] <= late_goal,
 }
 res = {"period_us": period, "rate_hz": float(rate), "duration_s": float(duration), "spin_us": int(spin_us),
+       "plant_spin_us": int(plant_spin_us),
        "split": int(split),
        "scenario": summary.get("scenario", ""), "scheme": summary["scheme"],
        "load_before": load_before, "load_after": load_after, "launch_rc": int(launch_rc),
@@ -217,5 +228,11 @@ print("late wake-ups > period: controller CPU %d, plant CPU %d; deadline misses 
       loop.get("plant_late_cycles")), file=err)
 if loop["loop_cpu_share"] is not None:
     print("controller loop thread: %.1f %% of its CPU (spin-us %s)" % (100 * loop["loop_cpu_share"], spin_us), file=err)
+if loop.get("plant_cpu_share") is not None:
+    print("plant loop thread: %.1f %% of its CPU (spin-us %s)" % (100 * loop["plant_cpu_share"], plant_spin_us), file=err)
+woken = summary.get("states_woken")
+if woken is not None:
+    print("new states that woke the controller: %d before its spin window opened, %d after it closed"
+          % (woken["before_window"], woken["after_window"]), file=err)
 print("goals: " + ", ".join("%s=%s" % (k, "pass" if v else "MISS") for k, v in goals.items()), file=err)
 EOF

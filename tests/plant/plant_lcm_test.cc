@@ -300,6 +300,38 @@ TEST_F(PlantLcmTest, RealtimeWatchdogSwitchesToSafeAndNewSessionTakesOver) {
   EXPECT_LT(plant_.qd().norm(), 0.05);
 }
 
+// lvi_plant --spin-us: the timer sleep ends spin_s before a step is due and the rest is polled,
+// so a step never starts before it is due (the clock bounds it: no timing figure is asserted,
+// and a loaded machine can only make a step later). State k's step_done stamp is then at least
+// k periods after the start state's publish stamp (the first step is due a period after it).
+TEST_F(PlantLcmTest, RealtimeSpinStartsNoStepBeforeItIsDue) {
+  TestController ctl(lcm_, model_);
+  settings_.mode = LoopMode::kRealtime;
+  settings_.spin_s = 400e-6;  // of a 1 ms period
+  const LoopCounters c = Run(60);
+  EXPECT_EQ(c.steps, 60);
+  ASSERT_GE(ctl.states.size(), 50u);
+  const int64_t t0 = ctl.states.front().publish_mono_ns;
+  ASSERT_GT(t0, 0);
+  const int64_t period_ns = static_cast<int64_t>(std::llround(plant_.settings().dt * 1e9));
+  int early = 0;
+  for (const auto& st : ctl.states) {
+    if (st.seq > 0 && st.step_done_mono_ns < t0 + st.seq * period_ns) ++early;
+  }
+  EXPECT_EQ(early, 0);
+}
+
+// PlantWakeNs: the sleep ends spin_ns before the step, spin_ns clamped to [0, period / 2].
+TEST(PlantWakeNs, SpinsAtMostHalfThePeriod) {
+  const int64_t due = 5000000000, period = 250000;
+  EXPECT_EQ(PlantWakeNs(due, 0, period), due);             // no spin: sleep to the step
+  EXPECT_EQ(PlantWakeNs(due, 50000, period), due - 50000);  // 50 us at 4 kHz
+  EXPECT_EQ(PlantWakeNs(due, 125000, period), due - 125000);
+  EXPECT_EQ(PlantWakeNs(due, 300000, period), due - 125000);  // more than half: half
+  EXPECT_EQ(PlantWakeNs(due, -7, period), due);               // negative: none
+  EXPECT_EQ(PlantWakeNs(due, 50000, 0), due);                 // no period: none
+}
+
 TEST(LoopJsonTest, CountersAreOneJsonLine) {
   LoopCounters c;
   c.steps = 3;
