@@ -15,8 +15,9 @@
 #   --spin-us US      lvi_controller --spin-us US: from each release poll for the state without
 #                     sleeping for US (default 150; 0: sleep in ppoll, lvi_controller's default)
 #   --plant-spin-us US  lvi_plant --spin-us US: the plant's timer sleep ends US before each step
-#                     is due and it polls the clock for the rest (default 0: sleep to the step,
-#                     lvi_plant's default)
+#                     is due and it polls the clock for the rest (default: the smaller of 100 us
+#                     and a fifth of the period, so 100 at 1 kHz and 50 at 4 kHz; 0: sleep to the
+#                     step, lvi_plant's default)
 #   --one-port        one UDP port for every channel (split=0, LCM's own layout); the default is
 #                     split=1: the commands on PORT+1, so no process is queued its own messages
 #                     (common/transport/udpm_bus.h)
@@ -30,19 +31,20 @@
 # loop's counterpart is deadline_misses (which counts periods: its "periods_lost" is
 # the sum of floor(latency / PERIOD) over its samples). The loop's latency is hops_us.latency:
 # the state handed over by the plant -> the command handed to the kernel (sendmsg returned),
-# CLOCK_MONOTONIC on this one host. An old build (--build, e.g. main's) with --spin-us 0.
+# CLOCK_MONOTONIC on this one host. A build whose lvi_plant has no --spin-us (main before it):
+# --plant-spin-us 0.
 set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 root="$(cd "$here/../.." && pwd)"
-usage() { sed -n '2,30p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,35p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 die() { echo "loop_vs_cyclictest.sh: $*" >&2; exit 2; }
 
 period_us=1000
 duration=10.5
 scheme=""
 spin_us=150
-plant_spin_us=0
+plant_spin_us=""
 split=1
 scenario="$root/scenarios/paper.toml"
 build="${LVI_BUILD_DIR:-$root/build}"
@@ -67,6 +69,7 @@ done
 [[ "$duration" =~ ^[0-9]+([.][0-9]+)?$ ]] || die "--duration: expected seconds, got '$duration'"
 [ -f "$scenario" ] || die "--scenario: no such file '$scenario'"
 [[ "$spin_us" =~ ^[0-9]+$ ]] || die "--spin-us: expected a whole number of us, got '$spin_us'"
+if [ -z "$plant_spin_us" ]; then plant_spin_us=$(( period_us / 5 < 100 ? period_us / 5 : 100 )); fi
 [[ "$plant_spin_us" =~ ^[0-9]+$ ]] || die "--plant-spin-us: expected a whole number of us, got '$plant_spin_us'"
 command -v cyclictest >/dev/null || die "cyclictest not found (Debian package rt-tests)"
 [ "$(id -u)" -eq 0 ] || die "needs root (network namespace, SCHED_FIFO)"
@@ -232,7 +235,8 @@ if loop.get("plant_cpu_share") is not None:
     print("plant loop thread: %.1f %% of its CPU (spin-us %s)" % (100 * loop["plant_cpu_share"], plant_spin_us), file=err)
 woken = summary.get("states_woken")
 if woken is not None:
-    print("new states that woke the controller: %d before its spin window opened, %d after it closed"
-          % (woken["before_window"], woken["after_window"]), file=err)
+    print("new states that woke the controller: %d before its spin window opened, %d after it closed; "
+          "grid re-anchored %d times" % (woken["before_window"], woken["after_window"],
+                                         summary.get("grid_reanchors", -1)), file=err)
 print("goals: " + ", ".join("%s=%s" % (k, "pass" if v else "MISS") for k, v in goals.items()), file=err)
 EOF

@@ -258,6 +258,7 @@ LoopExit RunLockstep(Run& r) {
 void PhaseLock(Run& r, int64_t release, int64_t lead_ns, int64_t& grid0) {
   const int64_t err = (r.new_arrival_ns - release) - lead_ns;
   if (err > r.period_ns / 2 || err < -r.period_ns / 2) {
+    ++r.s.grid_reanchors;
     if (err > r.period_ns / 2) {
       // The whole periods it came late by: a state late by less than one period loses no cycle
       // (the tick before it was stale, counted in stale_ticks), as cyclictest counts a wake-up
@@ -549,6 +550,7 @@ std::string SummaryJson(const LoopSummary& s) {
       {"loop_cpu_s", s.loop_cpu_s},
       {"loop_wall_s", s.loop_wall_s},
       {"states_woken", {{"before_window", s.woken_before_window}, {"after_window", s.woken_after_window}}},
+      {"grid_reanchors", s.grid_reanchors},
   };
   if (s.targets) j["targets"] = TargetCountsJson(s.controller_counters, s.target_counters);
   return j.dump();

@@ -163,6 +163,7 @@ struct LoopSummary {
   // transport (hops_us.state_pickup_woken), by where the kernel queued them: before the spin
   // window opened (an early state), or after it closed (a late one). Summary key "states_woken".
   int64_t woken_before_window = 0, woken_after_window = 0;
+  int64_t grid_reanchors = 0;  // real time: states more than half a period off the grid (PhaseLock)
   // [targets] scenarios: the controller's and the node's target counters (the "targets" object).
   bool targets = false;
   ControllerCounters controller_counters;

@@ -75,9 +75,13 @@ class FakePlant final : public NodeTransport {
     msg_.seq = seq_;
     msg_.utime = seq_ * period_ns_ / 1000;
     msg_.publish_wall_utime = lvi::clock::WallUs();
+    msg_.publish_mono_ns = lvi::clock::MonotonicNs();
     const int len = auth_.EncodeSigned(lvi::kStateChannel, msg_, buf_);
     ++seq_;
-    sink.OnStateBytes(buf_.data(), len, lvi::clock::MonotonicNs(), {});
+    // A kernel receive stamp as udpm gives, every other state "woken": the loop's split of
+    // state_transit (LoopTimer::OnStateRead, states_woken) runs inside the armed window too.
+    const int64_t kernel_ns = lvi::clock::MonotonicNs();
+    sink.OnStateBytes(buf_.data(), len, lvi::clock::MonotonicNs(), {kernel_ns, seq_ % 2 == 0});
     return RxResult::kMessage;
   }
   bool armed_window_done() const { return seq_ > kWarmup + kTicks; }
@@ -124,6 +128,8 @@ void ExpectHeapFreeTicks(LoopMode mode) {
   std::printf("[ alloc ] ticks %lld, deadline misses %lld, stale %lld\n", static_cast<long long>(s.ticks),
               static_cast<long long>(s.deadline_misses), static_cast<long long>(s.stale_ticks));
   EXPECT_GE(s.ticks, kTicks / 4);  // the window held ticks (misses on a loaded machine skip some)
+  EXPECT_GE(s.hops.state_pickup.count, s.ticks / 2);  // the state_transit split ran per state
+  EXPECT_GT(s.hops.state_pickup_woken.count, 0);
   EXPECT_EQ(test::AllocCount(), 0);
   EXPECT_EQ(test::FreeCount(), 0);
 }
