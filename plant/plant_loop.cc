@@ -16,17 +16,14 @@ namespace {
 
 double MonoNow() { return clock::MonotonicS(); }
 
-// Waits for the step due at due_ns: a timer sleep to PlantWakeNs, then polls the clock up to
-// due_ns (no sleep: the step starts on time, not a wake-up latency after it). Returns early when
-// `stop` is raised (the loop's Done() sees it).
+}  // namespace
+
 void WaitForStep(int64_t due_ns, int64_t spin_ns, int64_t period_ns, const std::atomic<bool>& stop) {
   auto stopped = [&stop] { return stop.load(std::memory_order_relaxed); };
   if (!clock::SleepUntilNs(PlantWakeNs(due_ns, spin_ns, period_ns), stopped)) return;
   while (clock::MonotonicNs() < due_ns && !stopped()) {
   }
 }
-
-}  // namespace
 
 RobotState StateOf(const BulletPlant& plant) {
   const int64_t utime =

@@ -106,6 +106,12 @@ int64_t PeriodsLost(double after, double next, double period);
 // (the spin never takes more than half of the CPU; a negative or NaN-born value spins nothing).
 int64_t PlantWakeNs(int64_t due_ns, int64_t spin_ns, int64_t period_ns);
 
+// Real time: waits for the step due at due_ns (CLOCK_MONOTONIC ns): a timer sleep to PlantWakeNs,
+// then polls the clock up to due_ns, so it returns at due_ns or later (never before), and with
+// spin_ns > 0 not a timer wake-up latency after it. A raised `stop` ends the poll (the sleep ends
+// early only on a signal, as clock::SleepUntilNs; the loop's stop handler raises one).
+void WaitForStep(int64_t due_ns, int64_t spin_ns, int64_t period_ns, const std::atomic<bool>& stop);
+
 // One JSON object on one line (no trailing newline) with every counter.
 std::string CountersJson(const LoopCounters& c, LoopMode mode);
 

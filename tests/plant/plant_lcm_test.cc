@@ -16,6 +16,7 @@
 #include "lvi/joint_command_t.hpp"
 #include "lvi/joint_state_t.hpp"
 #include "plant/plant_loop.h"
+#include "common/clock/clock.h"
 
 namespace lvi::plant {
 namespace {
@@ -300,23 +301,17 @@ TEST_F(PlantLcmTest, RealtimeWatchdogSwitchesToSafeAndNewSessionTakesOver) {
   EXPECT_LT(plant_.qd().norm(), 0.05);
 }
 
-// lvi_plant --spin-us: the timer sleep ends spin_s before a step is due and the rest is polled,
-// so a step never starts before it is due (the clock bounds it: no timing figure is asserted,
-// and a loaded machine can only make a step later). State k's step_done stamp is then at least
-// k periods after the start state's publish stamp (the first step is due a period after it).
-TEST_F(PlantLcmTest, RealtimeSpinStartsNoStepBeforeItIsDue) {
-  TestController ctl(lcm_, model_);
-  settings_.mode = LoopMode::kRealtime;
-  settings_.spin_s = 400e-6;  // of a 1 ms period
-  const LoopCounters c = Run(60);
-  EXPECT_EQ(c.steps, 60);
-  ASSERT_GE(ctl.states.size(), 50u);
-  const int64_t t0 = ctl.states.front().publish_mono_ns;
-  ASSERT_GT(t0, 0);
-  const int64_t period_ns = static_cast<int64_t>(std::llround(plant_.settings().dt * 1e9));
+// lvi_plant --spin-us: WaitForStep sleeps to PlantWakeNs and polls the clock for the rest, so it
+// never returns before the step is due (the clock bounds it: a loaded machine can only make it
+// later; no timing figure is asserted). A spin of 1 ms of a 4 ms period: without the poll it would
+// return up to 1 ms early.
+TEST(PlantWaitForStep, NeverReturnsBeforeTheStepIsDue) {
+  std::atomic<bool> stop{false};
   int early = 0;
-  for (const auto& st : ctl.states) {
-    if (st.seq > 0 && st.step_done_mono_ns < t0 + st.seq * period_ns) ++early;
+  for (int i = 0; i < 10; ++i) {
+    const int64_t due = clock::MonotonicNs() + 2000000;
+    WaitForStep(due, 1000000, 4000000, stop);
+    if (clock::MonotonicNs() < due) ++early;
   }
   EXPECT_EQ(early, 0);
 }
