@@ -16,6 +16,7 @@
 #include "lvi/joint_command_t.hpp"
 #include "lvi/joint_state_t.hpp"
 #include "plant/plant_loop.h"
+#include "common/clock/clock.h"
 
 namespace lvi::plant {
 namespace {
@@ -298,6 +299,32 @@ TEST_F(PlantLcmTest, RealtimeWatchdogSwitchesToSafeAndNewSessionTakesOver) {
   EXPECT_EQ(ctl.states.back().active_session_id, 8);
   // Stopped and held in safe mode, then taken over: the arm has not fallen.
   EXPECT_LT(plant_.qd().norm(), 0.05);
+}
+
+// lvi_plant --spin-us: WaitForStep sleeps to PlantWakeNs and polls the clock for the rest, so it
+// never returns before the step is due (the clock bounds it: a loaded machine can only make it
+// later; no timing figure is asserted). A spin of 1 ms of a 4 ms period: without the poll it would
+// return up to 1 ms early.
+TEST(PlantWaitForStep, NeverReturnsBeforeTheStepIsDue) {
+  std::atomic<bool> stop{false};
+  int early = 0;
+  for (int i = 0; i < 10; ++i) {
+    const int64_t due = clock::MonotonicNs() + 2000000;
+    WaitForStep(due, 1000000, 4000000, stop);
+    if (clock::MonotonicNs() < due) ++early;
+  }
+  EXPECT_EQ(early, 0);
+}
+
+// PlantWakeNs: the sleep ends spin_ns before the step, spin_ns clamped to [0, period / 2].
+TEST(PlantWakeNs, SpinsAtMostHalfThePeriod) {
+  const int64_t due = 5000000000, period = 250000;
+  EXPECT_EQ(PlantWakeNs(due, 0, period), due);             // no spin: sleep to the step
+  EXPECT_EQ(PlantWakeNs(due, 50000, period), due - 50000);  // 50 us at 4 kHz
+  EXPECT_EQ(PlantWakeNs(due, 125000, period), due - 125000);
+  EXPECT_EQ(PlantWakeNs(due, 300000, period), due - 125000);  // more than half: half
+  EXPECT_EQ(PlantWakeNs(due, -7, period), due);               // negative: none
+  EXPECT_EQ(PlantWakeNs(due, 50000, 0), due);                 // no period: none
 }
 
 TEST(LoopJsonTest, CountersAreOneJsonLine) {
