@@ -12,7 +12,8 @@
 // Without it a state a distance delta inside an active bound (the network approaches the
 // bound continuously) is "at neither bound" for the certificate, whose stationarity test then
 // sees the bound's multiplier nu_i (tens on tool MTN) instead of delta: docs/SOLVER.md,
-// "Network: the answer on the active set". The network's state itself is not changed.
+// "Network: the answer on the active set". The network's state itself is not changed. An
+// inverted box component keeps the state's value (the network's midpoint; kInfeasible).
 
 #include "qp/certificate.h"
 #include "qp/lvi_network.h"
@@ -39,10 +40,11 @@ class NetworkSolver : public Solver {
   const Settings& settings() const { return settings_; }
 
  private:
-  Settings settings_;
-  InputGate gate_;
+  // Result::x and y from the network's state on the projection's active set (above).
   void ReadAnswer(const QpProblem& qp);
 
+  Settings settings_;
+  InputGate gate_;
   LviNetwork net_;
   Eigen::VectorXd nu_;  // n: W x + b - J'y at the state (the readout)
 };

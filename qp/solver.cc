@@ -157,6 +157,7 @@ void NetworkSolver::ReadAnswer(const QpProblem& qp) {
   for (int i = 0; i < n_; ++i) {
     const double z = result_.x[i] - nu_[i];
     const double lo = qp.xi_lower[i], hi = qp.xi_upper[i];
+    if (!(lo <= hi)) continue;  // inverted box: the network's midpoint (status infeasible)
     if (z <= lo) result_.x[i] = lo;
     else if (z >= hi) result_.x[i] = hi;
     else result_.x[i] = std::min(std::max(result_.x[i], lo), hi);  // a transient outside
