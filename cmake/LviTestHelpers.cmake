@@ -3,9 +3,9 @@
 # lvi_nomalloc_copy(<target>)
 #   Defines <target>_nomalloc: a static library built from <target>'s own source list (read from
 #   the target, so it never drifts), with its include directories, definitions, options and
-#   link libraries, plus EIGEN_RUNTIME_NO_MALLOC and -UNDEBUG as PUBLIC flags: Eigen's runtime
-#   allocation guard (an eigen_assert) is compiled into the library code under test and into
-#   every test that links the copy. Links to another library that already has a _nomalloc copy
+#   link libraries (its own sources at -O1), plus EIGEN_RUNTIME_NO_MALLOC and -UNDEBUG as PUBLIC
+#   flags: Eigen's runtime allocation guard (an eigen_assert) is compiled into the library code
+#   under test and into every test that links the copy. Links to another library that already has a _nomalloc copy
 #   are redirected to it, so a test binary holds one definition of every Eigen inline (call
 #   lvi_nomalloc_copy on dependencies first). Built only for the allocation tests (EXCLUDE_FROM_ALL
 #   unless a test links it).
@@ -61,6 +61,11 @@ function(lvi_nomalloc_copy target)
   endforeach()
   target_compile_definitions(${copy} PUBLIC EIGEN_RUNTIME_NO_MALLOC)
   target_compile_options(${copy} PUBLIC -UNDEBUG)
+  # The copy's own sources at -O1 in Release (after -O3, so it wins), like the tests' sources:
+  # these copies serve only the allocation tests, which count allocations, not time, and an
+  # optimiser removes heap allocations (unused pairs) rather than adds them, so -O1 hides none
+  # that -O3 makes. At -O3 they were about a tenth of a fresh build's compile time.
+  target_compile_options(${copy} PRIVATE $<$<CONFIG:Release>:-O1>)
 endfunction()
 
 # lvi_add_alloc_gtest(<name> SOURCES ... LIBS ...)

@@ -10,3 +10,12 @@ if(LVI_WERROR)
   # inlined diagnostics). It stays a warning, not an error.
   target_compile_options(lvi_warnings INTERFACE -Werror -Wno-error=maybe-uninitialized)
 endif()
+
+# lvi_cli_opt: a command-line tool's own sources (argument parsing, JSON, files) at -O1 in
+# Release (after -O3, so it wins), as the tests' sources are: they compile in about three
+# quarters of the time. The libraries they call keep the build type's flags, so no solve, step
+# or timing they report changes. Linked by tools whose own code is not on a timed path; not by
+# lvi_controller, lvi_plant, lvi_logger (real-time loops) or lvi_sim (timed against Python's
+# simulate in bench/python).
+add_library(lvi_cli_opt INTERFACE)
+target_compile_options(lvi_cli_opt INTERFACE $<$<CONFIG:Release>:-O1>)

@@ -65,3 +65,4 @@ set_tests_properties(guide_doc_netns_test PROPERTIES LABELS netns TIMEOUT 120 RE
 add_test(NAME demo_netns_test
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/demo_test.sh ${LVI_SOURCE_DIR} ${CMAKE_BINARY_DIR})
 set_tests_properties(demo_netns_test PROPERTIES LABELS netns TIMEOUT 150 RESOURCE_LOCK lvi_realtime)
+target_link_libraries(lvi_replay_check PRIVATE lvi_cli_opt)   # its own sources at -O1 (cmake/LviWarnings.cmake)

@@ -7,3 +7,4 @@ target_link_libraries(lvi_fault PRIVATE lvi_fault_hostile lvi_control lvi_model 
   lvi_wire_auth lvi_wire_view PkgConfig::LCM CLI11::CLI11 nlohmann_json::nlohmann_json
   tomlplusplus::tomlplusplus lvi_warnings)
 target_link_libraries(lvi_fault PRIVATE lvi_paths lvi_transport)
+target_link_libraries(lvi_fault PRIVATE lvi_cli_opt)   # its own sources at -O1 (cmake/LviWarnings.cmake)

@@ -5,3 +5,4 @@ set_target_properties(lvi_model_cli PROPERTIES OUTPUT_NAME lvi_model)
 target_link_libraries(lvi_model_cli PRIVATE lvi_model CLI11::CLI11 nlohmann_json::nlohmann_json
                                             lvi_warnings)
 target_link_libraries(lvi_model_cli PRIVATE lvi_paths)
+target_link_libraries(lvi_model_cli PRIVATE lvi_cli_opt)   # its own sources at -O1 (cmake/LviWarnings.cmake)
