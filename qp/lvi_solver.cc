@@ -32,6 +32,7 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 
 namespace lvi::qp {
 namespace {
@@ -333,45 +334,36 @@ void LviSolver::ScaleProblem(const QpProblem& qp) {
   inverted_ = false;
   JacobiScaling(qp, settings_.scaling, w_.dscale.data(), w_.rscale.data());
   // D = 1 (W's diagonal all 1, e.g. W = I, or no scaling): products and quotients by 1 are
-  // exact, so the copies below are the scaled problem bit for bit, without them.
+  // exact, so the body instantiated with kUnit (D read as the constant 1, the compiler drops
+  // the products) gives the scaled problem bit for bit, without them.
   bool unit = true;
   for (int i = 0; i < n; ++i) unit &= w_.dscale[i] == 1.0;
-  if (unit) {
+  auto fill = [&](auto unit_const) {
+    constexpr bool kUnit = decltype(unit_const)::value;
+    auto dscale = [&](int i) { return kUnit ? 1.0 : w_.dscale[i]; };
     for (int j = 0; j < n; ++j)
-      for (int i = 0; i < n; ++i) w_.ws[i * n + j] = qp.W(i, j);
-  } else {
-    for (int j = 0; j < n; ++j)
-      for (int i = 0; i < n; ++i) w_.ws[i * n + j] = w_.dscale[i] * qp.W(i, j) * w_.dscale[j];
-  }
-  for (int k = 0; k < m; ++k) {
-    if (unit) {
-      for (int j = 0; j < n; ++j) w_.js[k * n + j] = w_.rscale[k] * qp.J(k, j);
-    } else {
-      for (int j = 0; j < n; ++j) w_.js[k * n + j] = w_.rscale[k] * qp.J(k, j) * w_.dscale[j];
+      for (int i = 0; i < n; ++i) w_.ws[i * n + j] = dscale(i) * qp.W(i, j) * dscale(j);
+    for (int k = 0; k < m; ++k) {
+      for (int j = 0; j < n; ++j) w_.js[k * n + j] = w_.rscale[k] * qp.J(k, j) * dscale(j);
+      w_.ds[k] = w_.rscale[k] * qp.d[k];
     }
-    w_.ds[k] = w_.rscale[k] * qp.d[k];
-  }
-  for (int i = 0; i < n; ++i) {
-    double lo = qp.xi_lower[i], hi = qp.xi_upper[i];
-    if (lo > hi) {
-      lo = hi = 0.5 * (lo + hi);
-      inverted_ = true;
+    for (int i = 0; i < n; ++i) {
+      double lo = qp.xi_lower[i], hi = qp.xi_upper[i];
+      if (lo > hi) {
+        lo = hi = 0.5 * (lo + hi);
+        inverted_ = true;
+      }
+      w_.lo0[i] = lo;
+      w_.hi0[i] = hi;
+      w_.bs[i] = dscale(i) * qp.b[i];
+      w_.lo[i] = lo / dscale(i);
+      w_.hi[i] = hi / dscale(i);
     }
-    w_.lo0[i] = lo;
-    w_.hi0[i] = hi;
-  }
+  };
   if (unit) {
-    for (int i = 0; i < n; ++i) {
-      w_.bs[i] = qp.b[i];
-      w_.lo[i] = w_.lo0[i];
-      w_.hi[i] = w_.hi0[i];
-    }
+    fill(std::true_type{});
   } else {
-    for (int i = 0; i < n; ++i) {
-      w_.bs[i] = w_.dscale[i] * qp.b[i];
-      w_.lo[i] = w_.lo0[i] / w_.dscale[i];
-      w_.hi[i] = w_.hi0[i] / w_.dscale[i];
-    }
+    fill(std::false_type{});
   }
 }
 
