@@ -171,7 +171,9 @@ INSTANTIATE_TEST_SUITE_P(
 TEST(LviSolverTest, IterationCapSetBetweenSolvesHoldsAndIsPutBack) {
   std::mt19937 rng(31);
   const KnownQp k = MakeKnownQp(rng, 30, 6, 1e2, 8, 8, 3);  // 16 active bounds from a cold start
-  ActiveSetSolver dut(30, 6);
+  Settings s;
+  s.time_cap_us = 0.0;  // the iteration cap alone: a preempted cold solve must not trip the CPU-time cap
+  ActiveSetSolver dut(30, 6, 0, s);
   const int full = dut.settings().max_iterations;
   dut.set_max_iterations(1);
   EXPECT_EQ(dut.settings().max_iterations, 1);
