@@ -1,9 +1,9 @@
-lvi_add_gtest(lvi_solver_test SOURCES lvi_solver_test.cc LIBS lvi_qp)
-lvi_add_gtest(lvi_solver_hard_test SOURCES lvi_solver_hard_test.cc LIBS lvi_qp)
-lvi_add_alloc_gtest(lvi_solver_alloc_test SOURCES lvi_solver_alloc_test.cc LIBS lvi_qp_nomalloc)
+lvi_add_gtest(lvi_solver_test SOURCES lvi_solver_test.cc LIBS lvi_qp lvi_qp_test_support)
+lvi_add_gtest(lvi_solver_hard_test SOURCES lvi_solver_hard_test.cc LIBS lvi_qp lvi_qp_test_support)
+lvi_add_alloc_gtest(lvi_solver_alloc_test SOURCES lvi_solver_alloc_test.cc LIBS lvi_qp_nomalloc lvi_qp_test_support)
 lvi_add_gtest(schemes_test SOURCES schemes_test.cc LIBS lvi_qp lvi_model)
-lvi_add_gtest(pc_solver_test SOURCES pc_solver_test.cc ${LVI_SOURCE_DIR}/tests/common/alloc_counter.cc LIBS lvi_qp)
-lvi_add_gtest(lvi_network_test SOURCES lvi_network_test.cc LIBS lvi_qp)
+lvi_add_gtest(pc_solver_test SOURCES pc_solver_test.cc ${LVI_SOURCE_DIR}/tests/common/alloc_counter.cc LIBS lvi_qp lvi_qp_test_support)
+lvi_add_gtest(lvi_network_test SOURCES lvi_network_test.cc LIBS lvi_qp lvi_qp_test_support)
 # Negative compile test of qp/inversion_free_check.h: a translation unit that
 # includes <Eigen/Cholesky> before the guard must fail with the guard's message.
 add_executable(qp_inversion_free_negative EXCLUDE_FROM_ALL inversion_free_negative.cc)
@@ -20,11 +20,11 @@ add_dependencies(lvi_qp_cli_test lvi_qp_tool)
 lvi_add_gtest(inequality_rows_test SOURCES inequality_rows_test.cc LIBS lvi_qp)
 lvi_add_gtest(torque_distance_rows_test SOURCES torque_distance_rows_test.cc LIBS lvi_qp lvi_model)
 # The projection method's Farkas infeasibility test on generated infeasible and feasible QPs.
-lvi_add_gtest(pc_infeasible_test SOURCES pc_infeasible_test.cc LIBS lvi_qp)
-lvi_add_gtest(qp_property_test SOURCES qp_property_test.cc LIBS lvi_qp)
+lvi_add_gtest(pc_infeasible_test SOURCES pc_infeasible_test.cc LIBS lvi_qp lvi_qp_test_support)
+lvi_add_gtest(qp_property_test SOURCES qp_property_test.cc LIBS lvi_qp lvi_qp_test_support)
 # The projection method's infeasibility certificate with one-sided rows; the one status rule.
 lvi_add_gtest(projection_rows_infeasible_test SOURCES projection_rows_infeasible_test.cc LIBS lvi_qp)
 # The projection method's Anderson acceleration on badly conditioned QPs (known solutions).
-lvi_add_gtest(projection_anderson_test SOURCES projection_anderson_test.cc LIBS lvi_qp)
+lvi_add_gtest(projection_anderson_test SOURCES projection_anderson_test.cc LIBS lvi_qp lvi_qp_test_support)
 # The compile-time-size kernel paths against the runtime-size path (padded QPs), and AllFinite.
-lvi_add_gtest(fixed_size_kernels_test SOURCES fixed_size_kernels_test.cc LIBS lvi_qp)
+lvi_add_gtest(fixed_size_kernels_test SOURCES fixed_size_kernels_test.cc LIBS lvi_qp lvi_qp_test_support)
