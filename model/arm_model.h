@@ -3,7 +3,7 @@
 //
 // Model/Data split (Pinocchio style): `Model` is the read-only description built once
 // from a URDF; `Data` is a workspace sized once from a Model. The evaluation functions
-// write into Data and allocate nothing (checked with EIGEN_RUNTIME_NO_MALLOC in tests).
+// write into Data and allocate nothing (checked by the malloc-level counter in tests/model).
 //
 // Units: SI throughout (m, rad, kg, s, N*m). Positions and Jacobians are in the URDF
 // base (root link) frame. Joint order is the chain order, root to tip. A prismatic joint's

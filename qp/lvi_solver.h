@@ -11,7 +11,7 @@
 //
 // Four parts (OSQP / proxsuite style): Settings (every default here), a workspace sized
 // once in the constructor, the solution (x, y, xdot), and Info per solve.
-// No heap allocation inside Solve (tested with EIGEN_RUNTIME_NO_MALLOC).
+// No heap allocation inside Solve (tested with the malloc-level counter, tests/qp/lvi_solver_alloc_test.cc).
 
 #include <chrono>
 #include <limits>

@@ -14,11 +14,6 @@ function(lvi_add_gtest name)
 endfunction()
 
 include(${LVI_SOURCE_DIR}/cmake/LviTestHelpers.cmake)
-# Copies of the per-tick libraries with Eigen's allocation guard compiled in, for the allocation
-# tests only (dependencies first: each copy links the copies of the ones before it).
-foreach(_lib lvi_model lvi_qp lvi_control lvi_robot_core lvi_plant_core)
-  lvi_nomalloc_copy(${_lib})
-endforeach()
 
 # The checker tools/test.sh trusts to say what ran (tests/check_junit.py) fails when it should.
 add_test(NAME check_junit_test COMMAND ${LVI_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/check_junit_test.py)

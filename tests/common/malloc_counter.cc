@@ -25,11 +25,15 @@ std::atomic<bool> g_armed{false};
 std::atomic<long> g_allocs{0};
 std::atomic<long> g_frees{0};
 std::atomic<long> g_probe{0};  // every allocation, armed or not (MallocIsInterposed)
+std::atomic<bool> g_abort{false};  // LVI_ALLOC_ABORT=1: abort() at the first armed allocation
 void* volatile g_sink = nullptr;
 
 inline void CountAlloc() {
   g_probe.fetch_add(1, std::memory_order_relaxed);
-  if (g_armed.load(std::memory_order_relaxed)) g_allocs.fetch_add(1, std::memory_order_relaxed);
+  if (g_armed.load(std::memory_order_relaxed)) {
+    g_allocs.fetch_add(1, std::memory_order_relaxed);
+    if (g_abort.load(std::memory_order_relaxed)) abort();  // the allocating call is on the stack
+  }
 }
 }  // namespace
 
@@ -38,6 +42,8 @@ void ArmAllocCounter(bool on) {
   if (on) {
     g_allocs = 0;
     g_frees = 0;
+    const char* a = getenv("LVI_ALLOC_ABORT");  // read before arming: getenv does not allocate
+    g_abort = a != nullptr && a[0] == '1';
   }
   g_armed = on;
 }

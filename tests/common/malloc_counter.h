@@ -10,6 +10,10 @@
 // Not interposed: reallocarray (glibc forwards it to its internal realloc; nothing on the per-tick
 // paths calls it) and memory that is not heap (mmap, stack).
 //
+// With LVI_ALLOC_ABORT=1 in the environment, the first allocation counted while armed calls
+// abort(), so a debugger (`gdb -ex run --args TEST --gtest_filter=...`) or a core dump shows the
+// call that allocated; tests that allocate on purpose (the counter's own checks) then abort too.
+//
 // It implements the alloc_counter.h interface (ArmAllocCounter / AllocCount), counting
 // allocations at the malloc level instead of operator new only; link one of the two, never
 // both.

@@ -1,20 +1,10 @@
 #pragma once
-// Runs a callable with the heap forbidden twice over: the malloc-level counter armed
-// (malloc_counter.cc, linked into the test) and Eigen's runtime guard switched off
-// (Eigen::internal::set_is_malloc_allowed(false): any Eigen heap allocation aborts with
-// "heap allocation is forbidden"). The guard is live only in code compiled with
-// EIGEN_RUNTIME_NO_MALLOC and without NDEBUG: the <lib>_nomalloc copies of the libraries
-// (cmake/LviTestHelpers.cmake) carry both as PUBLIC flags, so a test that includes this header
-// without linking them does not compile.
-#ifndef EIGEN_RUNTIME_NO_MALLOC
-#error "no_heap.h: link the *_nomalloc library copies (they define EIGEN_RUNTIME_NO_MALLOC)"
-#endif
-#ifdef NDEBUG
-#error "no_heap.h: Eigen's guard is an eigen_assert and needs -UNDEBUG (the *_nomalloc copies add it)"
-#endif
-
-#include <Eigen/Core>
-
+// Runs a callable with the malloc-level counter armed (malloc_counter.cc, linked into the test by
+// lvi_add_alloc_gtest) and returns what it counted: every malloc-family call and every operator
+// new in the process while f runs, the libraries' code included (Eigen allocates through malloc,
+// not operator new). The libraries are the ones that ship (Release flags), not test copies.
+// LVI_ALLOC_ABORT=1 in the environment makes the first counted allocation abort(), so a
+// debugger or a core dump shows where it happened (tests/common/malloc_counter.h).
 #include "tests/common/malloc_counter.h"
 
 namespace lvi::test {
@@ -27,9 +17,7 @@ struct HeapUse {
 template <class F>
 HeapUse NoHeap(F&& f) {
   ArmAllocCounter(true);
-  Eigen::internal::set_is_malloc_allowed(false);
   f();
-  Eigen::internal::set_is_malloc_allowed(true);
   ArmAllocCounter(false);
   return HeapUse{AllocCount(), FreeCount()};
 }

@@ -5,10 +5,10 @@ lvi_add_gtest(control_scenario_test SOURCES scenario_test.cc LIBS lvi_control)
 lvi_add_gtest(control_safety_test SOURCES safety_test.cc LIBS lvi_control)
 lvi_add_gtest(control_soft_task_test SOURCES soft_task_test.cc LIBS lvi_control)
 lvi_add_gtest(control_controller_test SOURCES controller_test.cc LIBS lvi_control)
-lvi_add_alloc_gtest(control_alloc_test SOURCES controller_alloc_test.cc LIBS lvi_control_nomalloc)
+lvi_add_alloc_gtest(control_alloc_test SOURCES controller_alloc_test.cc LIBS lvi_control)
 lvi_add_gtest(control_lcm_test SOURCES controller_lcm_test.cc LIBS lvi_controller_lcm)
 lvi_add_gtest(control_resume_test SOURCES resume_test.cc LIBS lvi_control)
-lvi_add_gtest(control_solver_method_alloc_test SOURCES solver_method_alloc_test.cc ${LVI_SOURCE_DIR}/tests/common/alloc_counter.cc LIBS lvi_control)
+lvi_add_alloc_gtest(control_solver_method_alloc_test SOURCES solver_method_alloc_test.cc LIBS lvi_control)
 
 # Closed loop through LCM with the Bullet plant (lockstep, UDP multicast inside a private
 # network namespace; needs root). One scheme, at velocity level (the launch.sh lockstep runs in

@@ -1,11 +1,7 @@
-// Controller::Step allocates nothing after construction. Two independent detectors, both live
-// inside the library code under test:
-//   - malloc, calloc, realloc, free, the aligned allocators and every operator new of this
-//     process are counted (tests/common/malloc_counter.cc): Eigen, the C++ library and glibc
-//     all allocate through them;
-//   - Eigen's runtime guard (EIGEN_RUNTIME_NO_MALLOC, assertions on) is compiled into the
-//     controller, QP and model libraries this test links (lvi_control_nomalloc and the copies
-//     it links, cmake/LviTestHelpers.cmake): an Eigen allocation while it is armed aborts.
+// Controller::Step allocates nothing after construction: malloc, calloc, realloc, free, the
+// aligned allocators and every operator new of this process are counted
+// (tests/common/malloc_counter.cc) while Step runs, inside the controller, QP and model
+// libraries as they ship: Eigen, the C++ library and glibc all allocate through them.
 #include <cmath>
 #include <string>
 #include <utility>
@@ -204,19 +200,15 @@ TEST(NoAllocSelfCheck, CounterSeesMallocAndNew) {
   EXPECT_EQ(h.frees, 2);
 }
 
-// ...and Eigen's guard is armed inside the libraries' code, not only in this file: the
-// Controller constructor (the model is moved in, so nothing Eigen allocates at this call site)
-// sizes its Eigen workspaces in the library and must abort under the guard.
-TEST(NoAllocSelfCheckDeathTest, EigenGuardIsLiveInTheLibraries) {
+// ...and the counter sees the libraries' own heap calls, not only this file's: the Controller
+// constructor (the model is moved in, so nothing allocates at this call site) sizes its Eigen
+// workspaces inside lvi_control and lvi_qp.
+TEST(NoAllocSelfCheck, CounterSeesTheLibrariesAllocations) {
   const Scenario s = LoadScenarioFile(LVI_SOURCE_DIR "/scenarios/paper.toml");
   const model::Model m = model::LoadUrdfFile(LVI_DEFAULT_URDF);
-  EXPECT_DEATH(
-      {
-        model::Model moved = m;
-        Eigen::internal::set_is_malloc_allowed(false);
-        Controller dut(std::move(moved), s);
-      },
-      "heap allocation is forbidden");
+  model::Model moved = m;
+  const test::HeapUse h = test::NoHeap([&] { Controller dut(std::move(moved), s); });
+  EXPECT_GT(h.allocs, 0);
 }
 
 }  // namespace

@@ -1,7 +1,7 @@
 // Controller::Step allocates nothing after construction with the paper's solvers too
-// ([solver] method = "projection" and "network"): every operator new in this binary is counted
-// and Eigen's guard (EIGEN_RUNTIME_NO_MALLOC) is armed around each Step, fallback path included.
-#define EIGEN_RUNTIME_NO_MALLOC
+// ([solver] method = "projection" and "network"): every malloc-family call and operator new of
+// this process is counted around each Step (tests/common/malloc_counter.cc; Eigen allocates
+// through malloc), fallback path included.
 #include <string>
 #include <ostream>
 
@@ -48,9 +48,7 @@ TEST_P(MethodNoAlloc, StepAllocatesNothing) {
       const double t = 0.001 * k;
       if (k == 150) dut.InjectSolverFailureForTest(2);
       test::ArmAllocCounter(true);
-      Eigen::internal::set_is_malloc_allowed(false);
       const Command& c = dut.Step(k == 250 ? bad : st, t);
-      Eigen::internal::set_is_malloc_allowed(true);
       test::ArmAllocCounter(false);
       news += test::AllocCount();
       if (k != 250) plant.Step(st.q, st.qd, c.tau, 0.001);

@@ -1,9 +1,7 @@
 lvi_add_gtest(arm_model_test SOURCES arm_model_test.cc LIBS lvi_model)
-# The model library built with EIGEN_RUNTIME_NO_MALLOC and assertions on (-UNDEBUG), so Eigen's
-# allocation guard is live inside the library code too: lvi_model_nomalloc (tests/CMakeLists.txt,
-# cmake/LviTestHelpers.cmake), the copy the other allocation tests link, built once; heap calls
-# counted by tests/common/malloc_counter.cc.
-lvi_add_alloc_gtest(arm_model_nomalloc_test SOURCES arm_model_nomalloc_test.cc LIBS lvi_model_nomalloc)
+# The model's per-tick calls allocate nothing: heap calls counted at malloc
+# (tests/common/malloc_counter.cc) in the library as it ships.
+lvi_add_alloc_gtest(arm_model_nomalloc_test SOURCES arm_model_nomalloc_test.cc LIBS lvi_model)
 lvi_add_gtest(urdf_test SOURCES urdf_test.cc LIBS lvi_model)
 lvi_add_gtest(lvi_model_cli_test SOURCES lvi_model_cli_test.cc LIBS nlohmann_json::nlohmann_json)
 target_compile_definitions(lvi_model_cli_test PRIVATE LVI_MODEL_BIN="$<TARGET_FILE:lvi_model_cli>")

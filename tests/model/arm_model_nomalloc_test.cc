@@ -1,7 +1,6 @@
-// Per-tick evaluations allocate nothing once Data exists: Eigen's EIGEN_RUNTIME_NO_MALLOC guard
-// (compiled into lvi_model_nomalloc) plus the malloc-level counter of tests/common/malloc_counter.cc
-// (every malloc-family call and operator new) for everything else.
-#include <cstdlib>
+// Per-tick evaluations allocate nothing once Data exists: the malloc-level counter of
+// tests/common/malloc_counter.cc (every malloc-family call and operator new of the process, Eigen's
+// heap calls inside lvi_model included) around the calls.
 #include <vector>
 
 #include <Eigen/Core>
@@ -97,16 +96,15 @@ TEST(ArmModelNoMalloc, PrismaticJointDoesNotAllocate) {
   EXPECT_EQ(h.frees, 0);
 }
 
-// The guards themselves work in this binary: a heap-allocating Eigen expression aborts
-// while forbidden, and operator new is counted.
-TEST(ArmModelNoMallocDeathTest, EigenGuardIsActive) {
-  EXPECT_DEATH(
-      {
-        Eigen::internal::set_is_malloc_allowed(false);
-        Eigen::VectorXd v = Eigen::VectorXd::Zero(50);
-        std::abort();  // not reached if the guard fires first
-      },
-      "heap allocation is forbidden");
+// The counter itself works in this binary: an Eigen heap allocation (malloc, not operator new)
+// is counted, and so is operator new.
+TEST(ArmModelNoMalloc, EigenAllocationIsCounted) {
+  const test::HeapUse h = test::NoHeap([] {
+    Eigen::VectorXd v = Eigen::VectorXd::Zero(50);
+    g_sink = v.data();  // escaped (volatile): the allocation cannot be elided
+  });
+  EXPECT_EQ(h.allocs, 1);
+  EXPECT_EQ(h.frees, 1);
 }
 
 TEST(ArmModelNoMalloc, NewCounterIsActive) {
@@ -121,17 +119,15 @@ TEST(ArmModelNoMalloc, NewCounterIsActive) {
   EXPECT_EQ(h.frees, 2);
 }
 
-// A wrongly-sized output is the one place a call may allocate (it resizes): the guard sees it.
-TEST(ArmModelNoMallocDeathTest, ResizingOutputIsCaught) {
+// A wrongly-sized output is the one place a call may allocate (it resizes), inside the library:
+// the counter sees it.
+TEST(ArmModelNoMalloc, ResizingOutputIsCaught) {
   const Model model = LoadUrdfFile(LVI_DEFAULT_URDF);
   Data data(model);
   Eigen::VectorXd q = Eigen::VectorXd::Zero(6), tau;
-  EXPECT_DEATH(
-      {
-        Eigen::internal::set_is_malloc_allowed(false);
-        InverseDynamics(model, data, q, q, q, tau);
-      },
-      "heap allocation is forbidden");
+  const test::HeapUse h = test::NoHeap([&] { InverseDynamics(model, data, q, q, q, tau); });
+  EXPECT_GE(h.allocs, 1);
+  EXPECT_EQ(tau.size(), 6);
 }
 
 }  // namespace

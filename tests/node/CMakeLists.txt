@@ -5,10 +5,7 @@ target_include_directories(node_control_loop_test PRIVATE ${LVI_SOURCE_DIR})
 target_compile_definitions(node_control_loop_test PRIVATE LVI_CONTROLLER_BIN="$<TARGET_FILE:lvi_controller>")
 add_dependencies(node_control_loop_test lvi_controller)
 lvi_add_gtest(node_controller_node_test SOURCES controller_node_test.cc LIBS lvi_controller_lcm lvi_sim_core)
-# The allocation proof: copies of the loop and the node with Eigen's guard compiled in (they
-# link the copies of lvi_control, lvi_qp and lvi_model made in tests/CMakeLists.txt).
-lvi_nomalloc_copy(lvi_controller_lcm)
-lvi_nomalloc_copy(lvi_control_loop)
-lvi_add_alloc_gtest(node_loop_alloc_test SOURCES loop_alloc_test.cc LIBS lvi_control_loop_nomalloc)
+# The allocation proofs: the loop and the node as they ship, heap calls counted at malloc.
+lvi_add_alloc_gtest(node_loop_alloc_test SOURCES loop_alloc_test.cc LIBS lvi_control_loop)
 lvi_add_gtest(node_target_node_test SOURCES target_node_test.cc LIBS lvi_controller_lcm)
-lvi_add_alloc_gtest(node_target_alloc_test SOURCES target_alloc_test.cc LIBS lvi_controller_lcm_nomalloc)
+lvi_add_alloc_gtest(node_target_alloc_test SOURCES target_alloc_test.cc LIBS lvi_controller_lcm)

@@ -2,12 +2,9 @@
 // loop: ControllerNode with a key -- MAC check, layout check, decode, StateDecoder, Controller::Step,
 // ToLcm, encode and sign, publish command then status --, the statistics, the real-time grid)
 // on a fake plant transport that builds each state in fixed buffers on the loop's own thread.
-// After a warm-up of kWarmup ticks the transport arms two guards for kTicks ticks:
-//   - the malloc-level counter (tests/common/malloc_counter.cc: malloc, calloc, realloc, free,
-//     the aligned allocators and operator new of the whole process), and
-//   - Eigen's runtime guard (set_is_malloc_allowed(false)), compiled into the _nomalloc copies
-//     of lvi_control_loop, lvi_controller_lcm, lvi_control, lvi_qp and lvi_model: any Eigen heap
-//     allocation aborts the test.
+// After a warm-up of kWarmup ticks the transport arms the malloc-level counter for kTicks ticks
+// (tests/common/malloc_counter.cc: malloc, calloc, realloc, free, the aligned allocators and
+// operator new of the whole process, so Eigen's heap calls inside the libraries too).
 // (LCM's memq provider mallocs a copy of every message, so the proof cannot run over memq://;
 // the transport is the one part of the loop not covered here.)
 #include <cstdio>
@@ -23,10 +20,6 @@
 #include "lvi/channels.h"
 #include "lvi/joint_state_t.hpp"
 #include "tests/common/malloc_counter.h"
-
-#ifndef EIGEN_RUNTIME_NO_MALLOC
-#error "loop_alloc_test: link the *_nomalloc library copies (they define EIGEN_RUNTIME_NO_MALLOC)"
-#endif
 
 namespace lvi::control {
 namespace {
@@ -87,15 +80,7 @@ class FakePlant final : public NodeTransport {
   bool armed_window_done() const { return seq_ > kWarmup + kTicks; }
 
  private:
-  static void Arm(bool on) {
-    if (on) {
-      test::ArmAllocCounter(true);
-      Eigen::internal::set_is_malloc_allowed(false);
-    } else {
-      Eigen::internal::set_is_malloc_allowed(true);
-      test::ArmAllocCounter(false);
-    }
-  }
+  static void Arm(bool on) { test::ArmAllocCounter(on); }
   wire::Authenticator auth_;
   bool realtime_;
   int64_t period_ns_;

@@ -1,8 +1,6 @@
 // Proves that BulletPlant::Step() allocates nothing after construction: this binary counts
 // malloc and friends (which Eigen, Bullet's btAlignedAlloc and operator new all end in;
-// tests/common/malloc_counter.cc), and runs the step under Eigen's EIGEN_RUNTIME_NO_MALLOC
-// guard, which is compiled into the plant and model libraries it links (lvi_plant_core_nomalloc,
-// cmake/LviTestHelpers.cmake).
+// tests/common/malloc_counter.cc), in the plant and model libraries as they ship.
 #include <cstdlib>
 
 #include <gtest/gtest.h>
@@ -93,16 +91,13 @@ TEST(BulletPlantAllocTest, StepAllocatesNothingFreeOrAtAStop) {
   EXPECT_GE(braked, 100);  // 1.5 rad/s at 10 rad/s^2: 150 steps of braking were counted
 }
 
-// Eigen's guard is armed inside the plant library's code: the constructor sizes its Eigen
-// members in bullet_plant.cc (the model is loaded before the guard goes up).
-TEST(BulletPlantAllocDeathTest, EigenGuardIsLiveInThePlantLibrary) {
+// The counter sees the plant library's own heap calls: the constructor sizes its Eigen members
+// and Bullet's world in bullet_plant.cc (the model is loaded before the counter is armed).
+TEST(BulletPlantAlloc, CounterSeesThePlantLibrarysAllocations) {
   const model::Model m = model::LoadUrdfFile(LVI_DEFAULT_URDF);
-  EXPECT_DEATH(
-      {
-        Eigen::internal::set_is_malloc_allowed(false);
-        BulletPlant dut(m, PlantSettings{});
-      },
-      "heap allocation is forbidden");
+  const test::HeapUse h = test::NoHeap([&] { BulletPlant dut(m, PlantSettings{}); });
+  EXPECT_GT(h.allocs, 0);
+  EXPECT_EQ(h.frees, h.allocs);  // the plant is destroyed inside: everything it took is given back
 }
 
 }  // namespace

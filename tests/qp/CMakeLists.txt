@@ -1,8 +1,8 @@
 lvi_add_gtest(lvi_solver_test SOURCES lvi_solver_test.cc LIBS lvi_qp lvi_qp_test_support)
 lvi_add_gtest(lvi_solver_hard_test SOURCES lvi_solver_hard_test.cc LIBS lvi_qp lvi_qp_test_support)
-lvi_add_alloc_gtest(lvi_solver_alloc_test SOURCES lvi_solver_alloc_test.cc LIBS lvi_qp_nomalloc lvi_qp_test_support)
+lvi_add_alloc_gtest(lvi_solver_alloc_test SOURCES lvi_solver_alloc_test.cc LIBS lvi_qp lvi_qp_test_support)
 lvi_add_gtest(schemes_test SOURCES schemes_test.cc LIBS lvi_qp lvi_model)
-lvi_add_gtest(pc_solver_test SOURCES pc_solver_test.cc ${LVI_SOURCE_DIR}/tests/common/alloc_counter.cc LIBS lvi_qp lvi_qp_test_support)
+lvi_add_alloc_gtest(pc_solver_test SOURCES pc_solver_test.cc LIBS lvi_qp lvi_qp_test_support)
 lvi_add_gtest(lvi_network_test SOURCES lvi_network_test.cc LIBS lvi_qp lvi_qp_test_support)
 # Negative compile test of qp/inversion_free_check.h: a translation unit that
 # includes <Eigen/Cholesky> before the guard must fail with the guard's message.

@@ -1,11 +1,8 @@
 // LviSolver::Solve allocates nothing: on a solved, an infeasible and a NaN problem, with the
 // sensitivity (xdot) overload, without the active-set step and in the network method.
-// Two detectors, both live in the solver's own code: the malloc-level counter linked into this
+// The detector is live in the solver's own code: the malloc-level counter linked into this
 // binary (tests/common/malloc_counter.cc: malloc, calloc, realloc, free, aligned allocators,
-// operator new) and Eigen's runtime guard compiled into lvi_qp_nomalloc (a copy of lvi_qp
-// built with EIGEN_RUNTIME_NO_MALLOC and assertions on; cmake/LviTestHelpers.cmake).
-// (Moved here from lvi_solver_test.cc, where only the test file had the guard and nothing
-// counted malloc.)
+// operator new), around calls into lvi_qp as it ships.
 #include <limits>
 #include <random>
 #include <vector>
@@ -151,6 +148,28 @@ TEST(LviSolverTest, SolveWithRowsDoesNotAllocate) {
 // floor): the ill_conditioned QP #2909 of `lvi_qp_bench --generate --seed-chunk 3`, the one that
 // takes that path (lvi_solver_hard_test), solved cold and warm: no allocation, and the answer
 // is the refined one (it passes the long-double judge, which the unrefined one failed).
+// Every hard class's paths (phase 1, infeasible, inverted, degenerate, ...), with the default
+// settings and with the time cap off. (Until this moved here from lvi_solver_hard_test.cc it
+// armed only Eigen's guard, which NDEBUG compiles out in that binary: it could not fail.)
+TEST(LviSolverAlloc, HardPathsDoNotAllocate) {
+  std::mt19937 rng(2);
+  std::vector<testing::GeneratedQp> qps;
+  for (testing::HardClass c : testing::AllHardClasses())
+    for (int t = 0; t < 20; ++t) qps.push_back(testing::GenerateHardQp(c, rng, 8, 4));
+  Settings exact;
+  exact.time_cap_us = 0.0;
+  LviSolver dut(8, 4), uncapped(8, 4, exact);
+  const test::HeapUse h = test::NoHeap([&] {
+    for (const auto& g : qps) {
+      dut.Solve(g.qp);
+      uncapped.Solve(g.qp);
+    }
+  });
+  EXPECT_EQ(h.allocs, 0);
+  EXPECT_EQ(h.frees, 0);
+  EXPECT_TRUE(dut.x().allFinite());
+}
+
 TEST(LviSolverAlloc, ActiveSetRefinementDoesNotAllocate) {
   std::mt19937 rng(2026 + static_cast<int>(testing::HardClass::kIllConditioned) + 7919 * 3);
   testing::GeneratedQp g;
@@ -184,14 +203,12 @@ TEST(LviSolverAllocSelfCheck, CounterSeesMallocAndNew) {
   EXPECT_EQ(h.frees, 2);
 }
 
-// ...and Eigen's guard is armed in lvi_solver.cc: the constructor sizes its workspaces there.
-TEST(LviSolverAllocSelfCheckDeathTest, EigenGuardIsLiveInTheSolver) {
-  EXPECT_DEATH(
-      {
-        Eigen::internal::set_is_malloc_allowed(false);
-        LviSolver dut(6, 3);
-      },
-      "heap allocation is forbidden");
+// ...and the counter sees the solver library's own heap calls: the constructor sizes its Eigen
+// workspaces in lvi_solver.cc.
+TEST(LviSolverAllocSelfCheck, CounterSeesTheSolversAllocations) {
+  const test::HeapUse h = test::NoHeap([] { LviSolver dut(6, 3); });
+  EXPECT_GT(h.allocs, 0);
+  EXPECT_EQ(h.frees, h.allocs);
 }
 
 }  // namespace

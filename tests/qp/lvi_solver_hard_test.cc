@@ -1,7 +1,6 @@
 // The solver off the happy path: generated QPs of every hard class (tests/qp/qp_generators.h)
 // checked against independent certificates (tests/qp/qp_certificate.h), m = 0 (box QPs, as
 // the soft-task layer uses), the time cap and its safe answer, determinism.
-#define EIGEN_RUNTIME_NO_MALLOC
 #include <Eigen/Dense>
 
 #include <cmath>
@@ -360,20 +359,7 @@ TEST(LviSolverHardTest, DeterministicOnHardQps) {
   }
 }
 
-TEST(LviSolverHardTest, HardPathsDoNotAllocate) {
-  std::mt19937 rng(2);
-  std::vector<GeneratedQp> qps;
-  for (HardClass c : testing::AllHardClasses())
-    for (int t = 0; t < 20; ++t) qps.push_back(GenerateHardQp(c, rng, 8, 4));
-  LviSolver dut(8, 4), exact(8, 4, Exact());
-  Eigen::internal::set_is_malloc_allowed(false);
-  for (const auto& g : qps) {
-    dut.Solve(g.qp);
-    exact.Solve(g.qp);
-  }
-  Eigen::internal::set_is_malloc_allowed(true);
-  EXPECT_TRUE(dut.x().allFinite());
-}
+// HardPathsDoNotAllocate lives in lvi_solver_alloc_test.cc (it needs the malloc counter).
 
 // ActiveSetSolver's refinement of an answer certified only inside the certificate's rounding
 // floor (active_set_solver.h): the ill_conditioned stream of `lvi_qp_bench --generate

@@ -1,6 +1,5 @@
 // Tests of the discrete-time LVI solver: optimality on random QPs against exact references,
 // infeasible and invalid input, warm start, no allocation, network mode, xdot.
-#define EIGEN_RUNTIME_NO_MALLOC
 #include <Eigen/Dense>
 
 #include <cmath>
@@ -364,8 +363,7 @@ TEST(LviSolverTest, CertificateFromResidualIsCertifyBitForBit) {
   EXPECT_GT(given, total / 2) << given << " of " << total;
 }
 
-// SolveDoesNotAllocate lives in lvi_solver_alloc_test.cc: it needs the malloc counter and the
-// solver library built with Eigen's allocation guard (lvi_qp_nomalloc).
+// SolveDoesNotAllocate lives in lvi_solver_alloc_test.cc: it needs the malloc counter.
 
 // (The 94LVI projection and the network that LviSolver used to carry as second copies are
 // ProjectionSolver / NetworkSolver now: pc_solver_test, lvi_network_test.)

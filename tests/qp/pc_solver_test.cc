@@ -2,7 +2,6 @@
 // switch qp::QpSolver: agreement with the default solver and with the known solution within a
 // bound derived from the stopping criterion, xdot against finite differences, determinism,
 // the iteration cap, bad input, no allocation, and that the source stays inversion-free.
-#define EIGEN_RUNTIME_NO_MALLOC
 #include <Eigen/Dense>
 
 #include <cmath>
@@ -345,7 +344,6 @@ TEST(PcSolverTest, SolveDoesNotAllocate) {
   std::vector<QpProblem> qps;
   for (int tick = 0; tick < 10; ++tick) qps.push_back(MovingQp(k, 0.01 * tick));
   lvi::test::ArmAllocCounter(true);
-  Eigen::internal::set_is_malloc_allowed(false);
   for (int tick = 0; tick < 10; ++tick) {
     proj.Solve(qps[tick], dqp);  // solution and derivative system
     proj.Solve(qps[tick]);
@@ -357,7 +355,6 @@ TEST(PcSolverTest, SolveDoesNotAllocate) {
     proj.ResetAfterFailure();
     net.ResetAfterFailure();
   }
-  Eigen::internal::set_is_malloc_allowed(true);
   lvi::test::ArmAllocCounter(false);
   EXPECT_EQ(lvi::test::AllocCount(), 0);
   EXPECT_EQ(proj.Solve(k.qp).status, Status::kSolved);
