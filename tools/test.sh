@@ -16,7 +16,9 @@
 #            (about 75 s of a 2-core build; every other build, `cmake -B build`, has them on)
 #   extra ctest args (e.g. -R fault_) select a subset; the declared minimum is then not checked,
 #   but every selected test must still run and pass.
-# Environment: LVI_BUILD_DIR (default ./build), LVI_JOBS (default nproc), CI (non-empty:
+# Environment: LVI_BUILD_DIR (default ./build), LVI_JOBS (default nproc: build jobs),
+# LVI_CTEST_JOBS (default LVI_JOBS + 1: tests at once; the real-time runs, one at a time under
+# the lvi_realtime lock, sleep most of each period, and a core idled beside them), CI (non-empty:
 # -DLVI_WERROR=ON).
 #
 # Tests labelled "netns" create network namespaces and need root: when this script runs
@@ -26,13 +28,14 @@ here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 root="$(cd "$here/.." && pwd)"
 build="${LVI_BUILD_DIR:-$root/build}"
 jobs="${LVI_JOBS:-$(nproc)}"
+ctest_jobs="${LVI_CTEST_JOBS:-$((jobs + 1))}"
 
 full=0
 ctest_args=()
 for a in "$@"; do
   case "$a" in
     --full) full=1 ;;
-    -h|--help) sed -n '2,23p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,25p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) ctest_args+=("$a") ;;
   esac
 done
@@ -63,11 +66,11 @@ registered() { ctest -N "$@" | sed -n 's/^Total Tests: \([0-9]*\)$/\1/p'; }
 rc=0
 if [ "$(id -u)" -eq 0 ]; then
   total="$(registered "${ctest_args[@]}")"
-  ctest --output-on-failure --no-tests=error -j "$jobs" --output-junit "$build/junit-all.xml" \
+  ctest --output-on-failure --no-tests=error -j "$ctest_jobs" --output-junit "$build/junit-all.xml" \
     "${ctest_args[@]}" || rc=$?
 else
   total=$(( $(registered -LE netns "${ctest_args[@]}") + $(registered -L netns "${ctest_args[@]}") ))
-  ctest --output-on-failure --no-tests=error -j "$jobs" -LE netns --output-junit "$build/junit-user.xml" \
+  ctest --output-on-failure --no-tests=error -j "$ctest_jobs" -LE netns --output-junit "$build/junit-user.xml" \
     "${ctest_args[@]}" || rc=$?
   if [ "$(registered -L netns "${ctest_args[@]}")" -gt 0 ]; then
     echo "test.sh: running the network-namespace tests through sudo"

@@ -88,6 +88,8 @@ add_test(NAME fuzz_libfuzzer
 # COST: the longest test (a clang build and 6 fuzzing runs, ~150 s) starts first, so the rest of the
 # suite runs beside it; a fresh clone has no ctest cost data, and ctest started it last, alone (it
 # was RUN_SERIAL), which made it the suite's 150 s tail. libFuzzer runs for fixed seconds, so a
-# shared CPU means fewer executions, not a failure.
+# shared CPU means fewer executions, not a failure. PROCESSORS 2: its clang build runs two
+# compile jobs (LVI_JOBS), so ctest -j counts it as two tests (tools/test.sh runs one test more
+# than there are cores).
 set_tests_properties(fuzz_libfuzzer PROPERTIES LABELS fuzz TIMEOUT 2400 SKIP_RETURN_CODE 77
-                     COST 10000)
+                     COST 10000 PROCESSORS 2)
