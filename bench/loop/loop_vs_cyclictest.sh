@@ -18,6 +18,9 @@
 #                     is due and it polls the clock for the rest (default: the smaller of 100 us
 #                     and a fifth of the period, so 100 at 1 kHz and 50 at 4 kHz; 0: sleep to the
 #                     step, lvi_plant's default)
+#   --reanchor MODE   lvi_controller --reanchor MODE (periods, its default: a state more than half
+#                     a period off the grid moves it by whole periods; arrival: onto the arrival,
+#                     the behaviour before); not passed unless given (a build without the option)
 #   --one-port        one UDP port for every channel (split=0, LCM's own layout); the default is
 #                     split=1: the commands on PORT+1, so no process is queued its own messages
 #                     (common/transport/udpm_bus.h)
@@ -37,7 +40,7 @@ set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 root="$(cd "$here/../.." && pwd)"
-usage() { sed -n '2,35p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,38p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 die() { echo "loop_vs_cyclictest.sh: $*" >&2; exit 2; }
 
 period_us=1000
@@ -45,6 +48,7 @@ duration=10.5
 scheme=""
 spin_us=150
 plant_spin_us=""
+reanchor=""
 split=1
 scenario="$root/scenarios/paper.toml"
 build="${LVI_BUILD_DIR:-$root/build}"
@@ -57,6 +61,7 @@ while [ $# -gt 0 ]; do
     --scheme) [ $# -ge 2 ] || die "--scheme needs a value"; scheme="$2"; shift 2 ;;
     --spin-us) [ $# -ge 2 ] || die "--spin-us needs a value"; spin_us="$2"; shift 2 ;;
     --plant-spin-us) [ $# -ge 2 ] || die "--plant-spin-us needs a value"; plant_spin_us="$2"; shift 2 ;;
+    --reanchor) [ $# -ge 2 ] || die "--reanchor needs a value"; reanchor="$2"; shift 2 ;;
     --one-port) split=0; shift ;;
     --scenario) [ $# -ge 2 ] || die "--scenario needs a value"; scenario="$2"; shift 2 ;;
     --build) [ $# -ge 2 ] || die "--build needs a value"; build="$2"; shift 2 ;;
@@ -71,6 +76,8 @@ done
 [[ "$spin_us" =~ ^[0-9]+$ ]] || die "--spin-us: expected a whole number of us, got '$spin_us'"
 if [ -z "$plant_spin_us" ]; then plant_spin_us=$(( period_us / 5 < 100 ? period_us / 5 : 100 )); fi
 [[ "$plant_spin_us" =~ ^[0-9]+$ ]] || die "--plant-spin-us: expected a whole number of us, got '$plant_spin_us'"
+[ -z "$reanchor" ] || [ "$reanchor" = periods ] || [ "$reanchor" = arrival ] ||
+  die "--reanchor: expected periods or arrival, got '$reanchor'"
 command -v cyclictest >/dev/null || die "cyclictest not found (Debian package rt-tests)"
 [ "$(id -u)" -eq 0 ] || die "needs root (network namespace, SCHED_FIFO)"
 if [ -z "$out" ]; then out="$(mktemp -d /tmp/loop_vs_cyclictest.XXXXXX)"; fi
@@ -99,6 +106,7 @@ args=(--netns --mode realtime --rate "$rate" --scenario "$sc" --out "$out/run" -
 [ -n "$scheme" ] && args+=(--scheme "$scheme")
 [ "$spin_us" -gt 0 ] && args+=(--controller-arg --spin-us --controller-arg "$spin_us")
 [ "$plant_spin_us" -gt 0 ] && args+=(--plant-arg --spin-us --plant-arg "$plant_spin_us")
+[ -n "$reanchor" ] && args+=(--controller-arg --reanchor --controller-arg "$reanchor")
 launch_rc=0
 "$root/tools/launch.sh" "${args[@]}" --build "$build" > "$out/launch.log" 2>&1 || launch_rc=$?
 load_after="$(cut -d' ' -f1-3 /proc/loadavg)"
@@ -172,7 +180,8 @@ loop = {"exit": summary["exit"], "ticks": summary["ticks"], "chains": hops["chai
         "tick_p50_us": tick["p50"], "tick_p99_us": tick["p99"], "deadline_misses": summary["deadline_misses"],
         "overruns": summary["overruns"], "misses_overrun": summary.get("misses_overrun"),
         "misses_late_state": summary.get("misses_late_state"), "stale_ticks": summary["stale_ticks"],
-        "states_woken": summary.get("states_woken"),
+        "states_woken": summary.get("states_woken"), "grid_reanchors": summary.get("grid_reanchors"),
+        "reanchor": summary.get("reanchor"),
         "fifo": summary["fifo"], "mlockall": summary["mlockall"], "cpu_pinned": summary["cpu_pinned"],
         "loop_cpu_share": (summary["loop_cpu_s"] / summary["loop_wall_s"]) if summary.get("loop_wall_s") else None}
 plant = None

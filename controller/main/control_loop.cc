@@ -26,6 +26,28 @@ namespace lvi::control {
 
 bool StateLayoutOk(const void* data, int len) { return lvi::JointStateLayoutOk(data, len); }
 
+const char* ToString(Reanchor r) { return r == Reanchor::kPeriods ? "periods" : "arrival"; }
+
+GridCorrection PhaseLockCorrection(int64_t err_ns, int64_t period_ns, Reanchor mode, bool previous_off_grid) {
+  GridCorrection c;
+  if (period_ns <= 0) return c;
+  if (err_ns <= period_ns / 2 && err_ns >= -period_ns / 2) {
+    c.shift_ns = std::clamp<int64_t>(err_ns / 8, -20000, 20000);
+    return c;
+  }
+  c.reanchored = true;
+  // A state late by less than one period loses no cycle (the tick before it was stale, counted
+  // in stale_ticks), as cyclictest counts a wake-up late only past the period.
+  if (err_ns > 0) c.late_periods = err_ns / period_ns;
+  if (mode == Reanchor::kArrival || previous_off_grid) {
+    c.shift_ns = err_ns;
+    return c;
+  }
+  const int64_t whole = err_ns / period_ns - (err_ns % period_ns < 0 ? 1 : 0);  // floor
+  c.shift_ns = whole * period_ns;
+  return c;
+}
+
 namespace {
 
 std::atomic<bool> g_stop{false};
@@ -126,6 +148,7 @@ struct Run final : StateSink {
   int64_t rep_arrival_ns = 0;   // arrival of the newest re-publication
   int64_t last_hello_ns = 0;
   int64_t spin_from_ns = 0, spin_until_ns = 0;  // real time: the current spin window
+  bool off_grid = false;  // real time: the last new state re-anchored the grid (PhaseLock)
   double t_plant0 = 0.0;
 };
 
@@ -248,29 +271,21 @@ LoopExit RunLockstep(Run& r) {
   }
 }
 
-// Phase lock: moves the grid so that releases fall phase_us before state arrivals. A small error
-// is corrected by at most 20 us per tick; an error of more than half a period (after a stall or
-// an overrun the state answered belongs to a release the grid skipped) re-anchors the grid on
-// this arrival at once, so that a slip never leaves every later tick waiting a period for its
-// release. The rate stays fixed: releases stay one period apart.
+// Phase lock: moves the grid so that releases fall phase_us before state arrivals
+// (PhaseLockCorrection, control_loop.h). A small error is corrected by at most 20 us per tick; an
+// error of more than half a period (after a stall or an overrun the state answered belongs to a
+// release the grid skipped) re-anchors the grid at once, so that a slip never leaves every later
+// tick waiting a period for its release. The rate stays fixed: releases stay one period apart.
 // A forward re-anchor skips the whole periods the state came late by: they are counted as
 // deadline misses (the grid is kept, not the count: a gap never hides the periods it cost).
 void PhaseLock(Run& r, int64_t release, int64_t lead_ns, int64_t& grid0) {
   const int64_t err = (r.new_arrival_ns - release) - lead_ns;
-  if (err > r.period_ns / 2 || err < -r.period_ns / 2) {
-    ++r.s.grid_reanchors;
-    if (err > r.period_ns / 2) {
-      // The whole periods it came late by: a state late by less than one period loses no cycle
-      // (the tick before it was stale, counted in stale_ticks), as cyclictest counts a wake-up
-      // late only past the period.
-      const int64_t late = err / r.period_ns;
-      r.s.deadline_misses += late;
-      r.s.misses_late_state += late;
-    }
-    grid0 += err;
-  } else {
-    grid0 += std::clamp<int64_t>(err / 8, -20000, 20000);
-  }
+  const GridCorrection c = PhaseLockCorrection(err, r.period_ns, r.o.reanchor, r.off_grid);
+  r.off_grid = c.reanchored;
+  if (c.reanchored) ++r.s.grid_reanchors;
+  r.s.deadline_misses += c.late_periods;
+  r.s.misses_late_state += c.late_periods;
+  grid0 += c.shift_ns;
 }
 
 LoopExit RunRealtime(Run& r) {
@@ -468,6 +483,7 @@ LoopSummary RunControlLoop(Controller& controller, NodeTransport& transport, con
   r.s.mode = ToString(o.mode);
   r.s.scheme = controller.scheme();
   r.s.rate_hz = o.rate_hz;
+  r.s.reanchor = ToString(o.reanchor);
   if (o.apply_realtime) ApplyRealtimeOptions(o, r.s);
 
   r.node.Hello(&r.tr);  // the challenge first: the plant echoes it from its next state on
@@ -551,6 +567,7 @@ std::string SummaryJson(const LoopSummary& s) {
       {"loop_wall_s", s.loop_wall_s},
       {"states_woken", {{"before_window", s.woken_before_window}, {"after_window", s.woken_after_window}}},
       {"grid_reanchors", s.grid_reanchors},
+      {"reanchor", s.reanchor},
   };
   if (s.targets) j["targets"] = TargetCountsJson(s.controller_counters, s.target_counters);
   return j.dump();

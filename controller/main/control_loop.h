@@ -23,7 +23,11 @@
 // is an overrun: the missed cycles are counted (deadline_misses, misses_overrun) and skipped,
 // never caught up in a burst. A state more than half a period late re-anchors the grid
 // on its arrival; the whole periods it came late by are counted in deadline_misses too
-// (misses_late_state; less than a period late: no cycle lost, the tick before it was stale). Task time is, by default (task_clock_plant), the answered
+// (misses_late_state; less than a period late: no cycle lost, the tick before it was stale). The
+// re-anchor (Reanchor, PhaseLockCorrection below) moves the grid by whole periods by default,
+// keeping its phase (the plant steps on a fixed grid and skips, never shifts: its next state
+// comes on the old phase); only a second off-grid state in a row re-anchors on the arrival.
+// Task time is, by default (task_clock_plant), the answered
 // state's plant time minus that of the first state; with task_clock_plant = false it is
 // k / rate_hz for tick k (skipped cycles included).
 // Lockstep (Mode::kLockstep): every new state is answered at once; task time is the plant's
@@ -60,6 +64,29 @@ namespace lvi::control {
 
 using lvi::LoopMode;  // common/loop/loop_mode.h: the one loop-mode enum (the plant's too)
 
+// How the real-time grid re-anchors on a state more than half a period off it (lvi_controller
+// --reanchor): kPeriods moves it by whole periods (the phase kept) unless the previous new state
+// was off the grid too; kArrival moves it onto the arrival (the phase too; the behaviour before).
+enum class Reanchor { kPeriods, kArrival };
+const char* ToString(Reanchor r);  // "periods", "arrival"
+
+// One phase-lock correction of the grid (pure; RunControlLoop applies it to each new state).
+// err_ns: the state's arrival minus the time it was due (its release + the phase lead), ns
+// (negative: early); period_ns > 0 (otherwise the result is all zero). previous_off_grid: the
+// new state before this one was off the grid too (a re-anchor).
+//  |err_ns| <= period_ns / 2: shift_ns = err_ns / 8 clamped to +-20 us (the slew), no re-anchor;
+//  otherwise reanchored = true, late_periods = the whole periods it came late by (err_ns / period_ns
+//  for err_ns > 0, else 0), and shift_ns = floor(err_ns / period_ns) * period_ns with kPeriods
+//  (the grid keeps its phase: its next release + the lead is the first due time on the old phase
+//  after the arrival), or err_ns (the next release + the lead is the arrival + a period) with
+//  kArrival or when previous_off_grid (two in a row: the plant's phase itself moved).
+struct GridCorrection {
+  int64_t shift_ns = 0;      // add to the grid's origin, ns
+  int64_t late_periods = 0;  // deadline misses (misses_late_state)
+  bool reanchored = false;   // counted in grid_reanchors
+};
+GridCorrection PhaseLockCorrection(int64_t err_ns, int64_t period_ns, Reanchor mode, bool previous_off_grid);
+
 struct LoopOptions {
   LoopMode mode = LoopMode::kRealtime;
   double rate_hz = 1000.0;             // (0, 10000]
@@ -87,6 +114,7 @@ struct LoopOptions {
   // sender's cost of waking it, for the CPU time spun (at most spin_us per period).
   double spin_us = 0.0;
   bool task_clock_plant = true;        // real time: task time from the plant's state time
+  Reanchor reanchor = Reanchor::kPeriods;  // real time: see PhaseLockCorrection
   // Verifies every state before it is read and signs every command and status
   // (lvi/wire_auth.h). The default has no key; lvi_controller sets it from --key-file or
   // --insecure.
@@ -164,6 +192,7 @@ struct LoopSummary {
   // window opened (an early state), or after it closed (a late one). Summary key "states_woken".
   int64_t woken_before_window = 0, woken_after_window = 0;
   int64_t grid_reanchors = 0;  // real time: states more than half a period off the grid (PhaseLock)
+  std::string reanchor;        // LoopOptions::reanchor ("periods", "arrival"; summary key "reanchor")
   // [targets] scenarios: the controller's and the node's target counters (the "targets" object).
   bool targets = false;
   ControllerCounters controller_counters;

@@ -28,7 +28,7 @@ void OnSignal(int) {
 
 struct Cli {
   std::string scenario = "paper";  // scenarios/paper.toml of the data directory (common/paths)
-  std::string scheme, mode = "realtime", key_file, task_clock = "plant", transport = "auto";
+  std::string scheme, mode = "realtime", key_file, task_clock = "plant", transport = "auto", reanchor = "periods";
   double rate = 0.0;
   bool insecure = false, resume = false;
   LoopOptions o;
@@ -83,6 +83,10 @@ void AddOptions(CLI::App& app, Cli& c) {
                                          "sleeping for this long, us (at most the fresh-wait window; 0 = sleep). "
                                          "Saves a wake-up per state for the CPU time spun")
       ->check(CLI::NonNegativeNumber)->capture_default_str();
+  app.add_option("--reanchor", c.reanchor, "real time: a state more than half a period off the grid moves it by whole "
+                                           "periods, keeping the phase the plant steps on (periods; a second one in a "
+                                           "row: onto the arrival), or onto its arrival (arrival: the behaviour before)")
+      ->check(CLI::IsMember({"periods", "arrival"}))->capture_default_str();
   app.add_option("--task-clock", c.task_clock, "real time: task time from the plant's state time (plant) or from the "
                                                "controller's tick count (controller)")
       ->check(CLI::IsMember({"plant", "controller"}))->capture_default_str();
@@ -171,6 +175,7 @@ int Run(Cli& c) {
   o.mode = c.mode == "lockstep" ? LoopMode::kLockstep : LoopMode::kRealtime;
   o.session_id = DrawSessionId();
   o.task_clock_plant = c.task_clock == "plant";
+  o.reanchor = c.reanchor == "periods" ? Reanchor::kPeriods : Reanchor::kArrival;
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
   // SCHED_FIFO, pinning and mlockall first: LCM's receive thread (started by the subscription

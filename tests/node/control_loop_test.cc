@@ -11,6 +11,7 @@
 #include <mutex>
 #include <vector>
 #include <thread>
+#include <utility>
 
 #include <gtest/gtest.h>
 
@@ -405,6 +406,82 @@ TEST(NodeLoop, WatchdogTripsWithinItsTimeoutWhenTheControllerStops) {
   EXPECT_GT(dt_ms, timeout_ms);
   EXPECT_LE(dt_ms, timeout_ms + 2.0 + 25.0);
   EXPECT_GE(b.plant.counters().filter.watchdog_trips, 1);
+}
+
+// PhaseLockCorrection (the grid's re-anchor), against a direct count on the plant's grid: the
+// grid's origin at 0, the answered release at 0, the state due at the lead L and arriving at L +
+// err; the plant's later states are due at j * P + L (it steps on a fixed grid and skips periods,
+// never shifts). The next release after the correction is shift + P.
+struct GridCase {
+  int64_t period, lead;
+};
+constexpr GridCase kGrids[] = {{1000000, 100000}, {250000, 100000}, {333333, 20000}};
+
+// The first due time on the plant's grid strictly after the arrival, by walking the grid.
+int64_t FirstDueAfter(int64_t arrival, const GridCase& g) {
+  int64_t j = -10;
+  while (j * g.period + g.lead <= arrival) ++j;
+  return j * g.period + g.lead;
+}
+
+// The plant's due times after the answered one that had passed when the state arrived.
+int64_t DueTimesPassed(int64_t arrival, const GridCase& g) {
+  int64_t n = 0;
+  for (int64_t j = 1; j * g.period + g.lead <= arrival; ++j) ++n;
+  return n;
+}
+
+TEST(PhaseLock, AnOffGridStateMovesTheGridByWholePeriodsKeepingThePlantsPhase) {
+  int checked = 0;
+  for (const GridCase& g : kGrids) {
+    for (int64_t err = -3 * g.period - 7777; err <= 3 * g.period + 7777; err += g.period / 37 + 1) {
+      if (err <= g.period / 2 && err >= -g.period / 2) continue;
+      const control::GridCorrection c = control::PhaseLockCorrection(err, g.period, control::Reanchor::kPeriods, false);
+      const int64_t arrival = g.lead + err;
+      EXPECT_TRUE(c.reanchored) << err;
+      EXPECT_EQ(c.shift_ns % g.period, 0) << err;  // whole periods: the phase is kept
+      // The next release opens the lead before the plant's next state, not a period after this one.
+      EXPECT_EQ(c.shift_ns + g.period + g.lead, FirstDueAfter(arrival, g)) << err;
+      EXPECT_EQ(c.late_periods, DueTimesPassed(arrival, g)) << err;
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 400);
+}
+
+TEST(PhaseLock, ASecondOffGridStateInARowOrTheArrivalModeReanchorsOnTheArrival) {
+  for (const GridCase& g : kGrids) {
+    for (const int64_t err : {-2 * g.period - 1, -g.period / 2 - 1, g.period / 2 + 1, 5 * g.period / 3}) {
+      const int64_t arrival = g.lead + err;
+      for (const auto& [mode, previous] : {std::pair{control::Reanchor::kPeriods, true},
+                                           std::pair{control::Reanchor::kArrival, false},
+                                           std::pair{control::Reanchor::kArrival, true}}) {
+        const control::GridCorrection c = control::PhaseLockCorrection(err, g.period, mode, previous);
+        EXPECT_TRUE(c.reanchored) << err;
+        EXPECT_EQ(c.shift_ns + g.period + g.lead, arrival + g.period) << err;  // the next one a period on
+        EXPECT_EQ(c.late_periods, DueTimesPassed(arrival, g)) << err;
+      }
+    }
+  }
+}
+
+TEST(PhaseLock, AnErrorWithinHalfAPeriodSlewsAtMost20UsWithoutAReanchor) {
+  for (const GridCase& g : kGrids) {
+    for (int64_t err = -g.period / 2; err <= g.period / 2; err += g.period / 101 + 1) {
+      for (const control::Reanchor mode : {control::Reanchor::kPeriods, control::Reanchor::kArrival}) {
+        const control::GridCorrection c = control::PhaseLockCorrection(err, g.period, mode, true);
+        EXPECT_FALSE(c.reanchored) << err;
+        EXPECT_EQ(c.late_periods, 0) << err;
+        EXPECT_LE(std::abs(c.shift_ns), 20000) << err;
+        EXPECT_LE(std::abs(c.shift_ns), std::abs(err) / 8) << err;  // towards the arrival, never past it
+        EXPECT_GE(c.shift_ns * err, 0) << err;
+        if (std::abs(err) >= 8 * 20000) {
+          EXPECT_EQ(std::abs(c.shift_ns), 20000) << err;
+        }
+      }
+    }
+  }
+  EXPECT_EQ(control::PhaseLockCorrection(5000000, 0, control::Reanchor::kPeriods, false).shift_ns, 0);  // no period
 }
 
 }  // namespace
