@@ -117,10 +117,13 @@ LoopCounters RunLoop(PlantLcmAdapter& adapter, Pump&& pump, BulletPlant& plant,
     const int64_t spin_ns = static_cast<int64_t>(std::llround(settings.spin_s * 1e9));
     adapter.set_now(MonoNow());
     Publish(adapter, plant, seq, flags, 0, c);
+    // Allocated here, before the first step: Add never allocates.
+    stats::Histogram wake_late_us, step_us, state_late_us;
     double next = MonoNow() + period;
     while (!Done(settings, plant, stop)) {
       WaitForStep(static_cast<int64_t>(next * 1e9), spin_ns, period_ns, stop);
       const double now = MonoNow();
+      wake_late_us.Add(std::max(0.0, 1e6 * (now - next)));
       adapter.set_now(now);
       // Drain what is queued: every command, whatever else the socket holds ahead of it (pump
       // returns 2 after a run of other traffic), for at most half a period, then step on time.
@@ -143,14 +146,18 @@ LoopCounters RunLoop(PlantLcmAdapter& adapter, Pump&& pump, BulletPlant& plant,
       }
       if (filter.active_session() != 0 && !adapter.fresh()) ++c.missing_commands;
       adapter.ClearFresh();
-      if (tau == &filter.tau()) adapter.MarkApplied(clock::MonotonicNs());
+      const int64_t step_start_ns = clock::MonotonicNs();
+      if (tau == &filter.tau()) adapter.MarkApplied(step_start_ns);
       const StepInfo& info = plant.Step(*tau);
       const int64_t step_done_ns = clock::MonotonicNs();
+      step_us.Add(1e-3 * static_cast<double>(step_done_ns - step_start_ns));
       Account(info, c);
       flags = StepFlags(info);
       if (standstill) flags |= lvi::joint_state_t::FLAG_STANDSTILL;
       ++seq;
+      const double publish_s = MonoNow();
       Publish(adapter, plant, seq, flags, step_done_ns, c);  // first, before any bookkeeping
+      state_late_us.Add(std::max(0.0, 1e6 * (publish_s - next)));
       next += period;
       // Overrun by a whole period or more: skip the periods lost, never burst to catch up (late by
       // less: the next step starts at once).
@@ -158,6 +165,9 @@ LoopCounters RunLoop(PlantLcmAdapter& adapter, Pump&& pump, BulletPlant& plant,
       c.late_cycles += missed;
       next += static_cast<double>(missed) * period;
     }
+    c.wake_late_us = wake_late_us.Summarize();
+    c.step_us = step_us.Summarize();
+    c.state_late_us = state_late_us.Summarize();
   }
   c.wall_seconds = MonoNow() - wall0;
   c.cpu_seconds = 1e-9 * static_cast<double>(clock::ThreadCpuNs() - cpu0);
@@ -252,6 +262,14 @@ std::string CountersJson(const LoopCounters& c, LoopMode mode) {
   j["cpu_seconds"] = c.cpu_seconds;
   j["sim_seconds"] = c.sim_seconds;
   j["realtime_factor"] = c.wall_seconds > 0.0 ? c.sim_seconds / c.wall_seconds : 0.0;
+  auto us = [](const stats::HistogramSummary& h) {
+    const bool any = h.count > 0;  // NaN is no JSON number: 0 when empty (lockstep)
+    return nlohmann::json{{"count", h.count}, {"p50", any ? h.p50 : 0.0}, {"p99", any ? h.p99 : 0.0},
+                          {"max", any ? h.max : 0.0}};
+  };
+  j["wake_late_us"] = us(c.wake_late_us);
+  j["step_us"] = us(c.step_us);
+  j["state_late_us"] = us(c.state_late_us);
   return j.dump();
 }
 

@@ -23,6 +23,7 @@
 #include <lcm/lcm-cpp.hpp>
 
 #include "common/loop/loop_mode.h"
+#include "common/stats/histogram.h"
 #include "common/transport/udpm_bus.h"
 
 #include "model/arm_model.h"
@@ -78,6 +79,12 @@ struct LoopCounters {
   double wall_seconds = 0.0;         // loop wall time
   double cpu_seconds = 0.0;          // the loop thread's CPU time over it (what --spin-us costs)
   double sim_seconds = 0.0;
+  // Real time, us, from fixed-memory histograms filled per step (common/stats/histogram.h; count
+  // 0 in lockstep): the step's wake-up after it was due (WaitForStep's return - due: the timer's
+  // lateness, or a preemption of the spin), the physics (BulletPlant::Step alone) and the state's
+  // lateness as the plant publishes it (due -> the state handed to Publish: wake-up, drain,
+  // filter, physics and fill). Summary keys "wake_late_us", "step_us", "state_late_us".
+  stats::HistogramSummary wake_late_us, step_us, state_late_us;
 };
 
 // Runs the loop until a stop condition. `model` is the controller model the plant was built

@@ -37,6 +37,9 @@
 #   --plant-arg ARG     extra argument for lvi_plant (repeatable)
 #   --controller-arg ARG  extra argument for lvi_controller (repeatable)
 #   --logger-arg ARG    extra argument for lvi_logger (repeatable)
+#   --logger-cpu N      pin lvi_logger to CPU N (taskset -c N; default: not pinned, the kernel's
+#                       choice). In real time, the plant's CPU (the one before the last) keeps the
+#                       logger off the controller's (docs/RUNNING.md, "Polling instead of sleeping")
 #   --quiet             no progress lines (the summary is still printed)
 #   --dry-run           print the commands and exit
 #   -h, --help          this text
@@ -58,7 +61,7 @@ source "$here/netns.sh"
 # shellcheck source=tools/scenario_settings.sh
 source "$here/scenario_settings.sh"
 
-usage() { sed -n '2,49p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,52p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 die_usage() { echo "launch.sh: $*" >&2; exit 2; }
 say() { echo "launch.sh: $*"; }
 
@@ -84,6 +87,7 @@ rt=1
 plant_args=()
 controller_args=()
 logger_args=()
+logger_cpu=""
 
 need_value() { [ $# -ge 2 ] && [ -n "$2" ] || die_usage "$1 needs a value (see --help)"; }
 while [ $# -gt 0 ]; do
@@ -108,6 +112,7 @@ while [ $# -gt 0 ]; do
     --plant-arg) need_value "$@"; plant_args+=("$2"); shift 2 ;;
     --controller-arg) need_value "$@"; controller_args+=("$2"); shift 2 ;;
     --logger-arg) need_value "$@"; logger_args+=("$2"); shift 2 ;;
+    --logger-cpu) need_value "$@"; logger_cpu="$2"; shift 2 ;;
     --quiet) quiet=1; shift ;;
     --no-rt) rt=0; shift ;;
     --dry-run) dry_run=1; shift ;;
@@ -122,6 +127,11 @@ fi
 [[ "$timeout_s" =~ ^[0-9]+$ ]] && [ "$timeout_s" -gt 0 ] ||
   die_usage "--timeout: expected a positive whole number of seconds, got '$timeout_s'"
 [ -z "$scheme" ] || [[ "$scheme" =~ ^[A-Za-z0-9_]+$ ]] || die_usage "--scheme: expected a name like mtn, got '$scheme'"
+if [ -n "$logger_cpu" ]; then
+  [[ "$logger_cpu" =~ ^[0-9]+$ ]] && [ "$logger_cpu" -lt "$(nproc 2>/dev/null || echo 1)" ] ||
+    die_usage "--logger-cpu: expected a CPU number below $(nproc 2>/dev/null || echo 1), got '$logger_cpu'"
+  command -v taskset >/dev/null || die_usage "--logger-cpu: taskset not found (util-linux)"
+fi
 [[ "$view_wait" =~ ^[0-9]+$ ]] || die_usage "--view-wait: expected a whole number of seconds, got '$view_wait'"
 [[ "$view_port" =~ ^[0-9]+$ ]] && [ "$view_port" -le 65535 ] || die_usage "--view-port: expected a port number, got '$view_port'"
 [ -f "$scenario" ] || die_usage "--scenario: no such file '$scenario'"
@@ -204,6 +214,7 @@ if [ -n "$rate" ]; then logger_cmd+=(--rate "$rate"); elif [ -n "$scenario_rate"
 [ -n "$urdf" ] && logger_cmd+=(--urdf "$urdf")
 [ "$quiet" -eq 1 ] && logger_cmd+=(--progress 0)
 logger_cmd+=("${logger_args[@]}")
+[ -n "$logger_cpu" ] && logger_cmd=(taskset -c "$logger_cpu" "${logger_cmd[@]}")
 plant_cmd=("$plant_bin" --mode "$mode" --lcm-url "$lcm_url" "${auth_args[@]}")
 [ -n "$q0" ] && plant_cmd+=(--q0 "$q0")
 [ -n "$urdf" ] && plant_cmd+=(--urdf "$urdf")

@@ -21,6 +21,8 @@
 #   --reanchor MODE   lvi_controller --reanchor MODE (periods, its default: a state more than half
 #                     a period off the grid moves it by whole periods; arrival: onto the arrival,
 #                     the behaviour before); not passed unless given (a build without the option)
+#   --logger-cpu WHERE  plant: lvi_logger pinned to the plant's CPU (launch.sh --logger-cpu),
+#                     off the controller's; any: not pinned (default: any)
 #   --one-port        one UDP port for every channel (split=0, LCM's own layout); the default is
 #                     split=1: the commands on PORT+1, so no process is queued its own messages
 #                     (common/transport/udpm_bus.h)
@@ -40,7 +42,7 @@ set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 root="$(cd "$here/../.." && pwd)"
-usage() { sed -n '2,38p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,40p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 die() { echo "loop_vs_cyclictest.sh: $*" >&2; exit 2; }
 
 period_us=1000
@@ -49,6 +51,7 @@ scheme=""
 spin_us=150
 plant_spin_us=""
 reanchor=""
+logger_cpu=any
 split=1
 scenario="$root/scenarios/paper.toml"
 build="${LVI_BUILD_DIR:-$root/build}"
@@ -62,6 +65,7 @@ while [ $# -gt 0 ]; do
     --spin-us) [ $# -ge 2 ] || die "--spin-us needs a value"; spin_us="$2"; shift 2 ;;
     --plant-spin-us) [ $# -ge 2 ] || die "--plant-spin-us needs a value"; plant_spin_us="$2"; shift 2 ;;
     --reanchor) [ $# -ge 2 ] || die "--reanchor needs a value"; reanchor="$2"; shift 2 ;;
+    --logger-cpu) [ $# -ge 2 ] || die "--logger-cpu needs a value"; logger_cpu="$2"; shift 2 ;;
     --one-port) split=0; shift ;;
     --scenario) [ $# -ge 2 ] || die "--scenario needs a value"; scenario="$2"; shift 2 ;;
     --build) [ $# -ge 2 ] || die "--build needs a value"; build="$2"; shift 2 ;;
@@ -78,6 +82,7 @@ if [ -z "$plant_spin_us" ]; then plant_spin_us=$(( period_us / 5 < 100 ? period_
 [[ "$plant_spin_us" =~ ^[0-9]+$ ]] || die "--plant-spin-us: expected a whole number of us, got '$plant_spin_us'"
 [ -z "$reanchor" ] || [ "$reanchor" = periods ] || [ "$reanchor" = arrival ] ||
   die "--reanchor: expected periods or arrival, got '$reanchor'"
+[ "$logger_cpu" = plant ] || [ "$logger_cpu" = any ] || die "--logger-cpu: expected plant or any, got '$logger_cpu'"
 command -v cyclictest >/dev/null || die "cyclictest not found (Debian package rt-tests)"
 [ "$(id -u)" -eq 0 ] || die "needs root (network namespace, SCHED_FIFO)"
 if [ -z "$out" ]; then out="$(mktemp -d /tmp/loop_vs_cyclictest.XXXXXX)"; fi
@@ -107,13 +112,14 @@ args=(--netns --mode realtime --rate "$rate" --scenario "$sc" --out "$out/run" -
 [ "$spin_us" -gt 0 ] && args+=(--controller-arg --spin-us --controller-arg "$spin_us")
 [ "$plant_spin_us" -gt 0 ] && args+=(--plant-arg --spin-us --plant-arg "$plant_spin_us")
 [ -n "$reanchor" ] && args+=(--controller-arg --reanchor --controller-arg "$reanchor")
+[ "$logger_cpu" = plant ] && args+=(--logger-cpu "$plant_cpu")
 launch_rc=0
 "$root/tools/launch.sh" "${args[@]}" --build "$build" > "$out/launch.log" 2>&1 || launch_rc=$?
 load_after="$(cut -d' ' -f1-3 /proc/loadavg)"
 
-python3 - "$out" "$period_us" "$rate" "$duration" "$launch_rc" "$load_before" "$load_after" "$spin_us" "$split" "$hmax" "$plant_spin_us" <<'EOF'
+python3 - "$out" "$period_us" "$rate" "$duration" "$launch_rc" "$load_before" "$load_after" "$spin_us" "$split" "$hmax" "$plant_spin_us" "$logger_cpu" <<'EOF'
 import json, sys
-out, period, rate, duration, launch_rc, load_before, load_after, spin_us, split, hmax_us, plant_spin_us = sys.argv[1:]
+out, period, rate, duration, launch_rc, load_before, load_after, spin_us, split, hmax_us, plant_spin_us, logger_cpu = sys.argv[1:]
 period, hmax_us = int(period), int(hmax_us)
 
 # cyclictest -h: "NNNNNN C0 C1" lines per us bucket (one column per thread: the plant's CPU, then
@@ -197,6 +203,13 @@ if plant is not None:
     loop["plant_missing_commands"] = plant.get("missing_commands")
     if plant.get("cpu_seconds") is not None and plant.get("wall_seconds"):
         loop["plant_cpu_share"] = plant["cpu_seconds"] / plant["wall_seconds"]
+    for k in ("wake_late_us", "step_us", "state_late_us"):  # an older lvi_plant has none
+        if k in plant:
+            loop["plant_" + k] = plant[k]
+try:
+    loop["logger_kernel_dropped"] = json.load(open(out + "/run/summary.json"))["transport"]["kernel_dropped"]
+except (OSError, KeyError, ValueError):
+    loop["logger_kernel_dropped"] = None
 ratio = lambda a, b: (a / b) if b else None
 goals = {
     "latency_p50_le_cyclictest_p50_plus_20us": lat["p50"] <= cyc["p50_us"] + 20,
@@ -205,7 +218,7 @@ goals = {
     "misses_le_cyclictest_late_wakeups_plus_2": summary["deadline_misses"] <= late_goal,
 }
 res = {"period_us": period, "rate_hz": float(rate), "duration_s": float(duration), "spin_us": int(spin_us),
-       "plant_spin_us": int(plant_spin_us),
+       "plant_spin_us": int(plant_spin_us), "logger_cpu": logger_cpu,
        "split": int(split),
        "scenario": summary.get("scenario", ""), "scheme": summary["scheme"],
        "load_before": load_before, "load_after": load_after, "launch_rc": int(launch_rc),
@@ -242,6 +255,12 @@ if loop["loop_cpu_share"] is not None:
     print("controller loop thread: %.1f %% of its CPU (spin-us %s)" % (100 * loop["loop_cpu_share"], spin_us), file=err)
 if loop.get("plant_cpu_share") is not None:
     print("plant loop thread: %.1f %% of its CPU (spin-us %s)" % (100 * loop["plant_cpu_share"], plant_spin_us), file=err)
+if "plant_step_us" in loop:
+    print("plant, us (p50 / p99 / max): wake-up after due %s, physics step %s, state late at publish %s" % tuple(
+        "%.1f / %.1f / %.1f" % (loop[k]["p50"], loop[k]["p99"], loop[k]["max"])
+        for k in ("plant_wake_late_us", "plant_step_us", "plant_state_late_us")), file=err)
+print("logger: %s datagrams dropped by the kernel (logger %s)" % (loop["logger_kernel_dropped"],
+      "on the plant's CPU" if logger_cpu == "plant" else "not pinned"), file=err)
 woken = summary.get("states_woken")
 if woken is not None:
     print("new states that woke the controller: %d before its spin window opened, %d after it closed; "
