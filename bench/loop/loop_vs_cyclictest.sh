@@ -187,7 +187,7 @@ loop = {"exit": summary["exit"], "ticks": summary["ticks"], "chains": hops["chai
         "overruns": summary["overruns"], "misses_overrun": summary.get("misses_overrun"),
         "misses_late_state": summary.get("misses_late_state"), "stale_ticks": summary["stale_ticks"],
         "states_woken": summary.get("states_woken"), "grid_reanchors": summary.get("grid_reanchors"),
-        "reanchor": summary.get("reanchor"),
+        "reanchor": summary.get("reanchor"), "grid_phase_moves": summary.get("grid_phase_moves"),
         "fifo": summary["fifo"], "mlockall": summary["mlockall"], "cpu_pinned": summary["cpu_pinned"],
         "loop_cpu_share": (summary["loop_cpu_s"] / summary["loop_wall_s"]) if summary.get("loop_wall_s") else None}
 plant = None
@@ -264,7 +264,8 @@ print("logger: %s datagrams dropped by the kernel (logger %s)" % (loop["logger_k
 woken = summary.get("states_woken")
 if woken is not None:
     print("new states that woke the controller: %d before its spin window opened, %d after it closed; "
-          "grid re-anchored %d times" % (woken["before_window"], woken["after_window"],
-                                         summary.get("grid_reanchors", -1)), file=err)
+          "grid re-anchored %d times (%s onto the arrival, reanchor %s)" % (
+              woken["before_window"], woken["after_window"], summary.get("grid_reanchors", -1),
+              summary.get("grid_phase_moves", "all"), summary.get("reanchor", "arrival")), file=err)
 print("goals: " + ", ".join("%s=%s" % (k, "pass" if v else "MISS") for k, v in goals.items()), file=err)
 EOF

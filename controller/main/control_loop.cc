@@ -283,6 +283,7 @@ void PhaseLock(Run& r, int64_t release, int64_t lead_ns, int64_t& grid0) {
   const GridCorrection c = PhaseLockCorrection(err, r.period_ns, r.o.reanchor, r.off_grid);
   r.off_grid = c.reanchored;
   if (c.reanchored) ++r.s.grid_reanchors;
+  if (c.reanchored && c.shift_ns % r.period_ns != 0) ++r.s.grid_phase_moves;
   r.s.deadline_misses += c.late_periods;
   r.s.misses_late_state += c.late_periods;
   grid0 += c.shift_ns;
@@ -568,6 +569,7 @@ std::string SummaryJson(const LoopSummary& s) {
       {"states_woken", {{"before_window", s.woken_before_window}, {"after_window", s.woken_after_window}}},
       {"grid_reanchors", s.grid_reanchors},
       {"reanchor", s.reanchor},
+      {"grid_phase_moves", s.grid_phase_moves},
   };
   if (s.targets) j["targets"] = TargetCountsJson(s.controller_counters, s.target_counters);
   return j.dump();

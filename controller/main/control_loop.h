@@ -193,6 +193,7 @@ struct LoopSummary {
   int64_t woken_before_window = 0, woken_after_window = 0;
   int64_t grid_reanchors = 0;  // real time: states more than half a period off the grid (PhaseLock)
   std::string reanchor;        // LoopOptions::reanchor ("periods", "arrival"; summary key "reanchor")
+  int64_t grid_phase_moves = 0;  // re-anchors that moved the grid's phase (onto the arrival)
   // [targets] scenarios: the controller's and the node's target counters (the "targets" object).
   bool targets = false;
   ControllerCounters controller_counters;
