@@ -299,6 +299,16 @@ TEST_F(PlantLcmTest, RealtimeWatchdogSwitchesToSafeAndNewSessionTakesOver) {
   EXPECT_EQ(ctl.states.back().active_session_id, 8);
   // Stopped and held in safe mode, then taken over: the arm has not fallen.
   EXPECT_LT(plant_.qd().norm(), 0.05);
+  // The step's timing figures, one sample per step. Each step's state_late (due -> publish)
+  // contains its wake_late (due -> awake) and its physics (step_us), so its exact max bounds
+  // theirs; no speed is asserted.
+  EXPECT_EQ(c.wake_late_us.count, c.steps);
+  EXPECT_EQ(c.step_us.count, c.steps);
+  EXPECT_EQ(c.state_late_us.count, c.steps);
+  EXPECT_GT(c.step_us.min, 0.0);
+  EXPECT_GE(c.state_late_us.max, c.wake_late_us.max);
+  EXPECT_GE(c.state_late_us.max, c.step_us.max);
+  EXPECT_GE(c.state_late_us.min, c.step_us.min);
 }
 
 // lvi_plant --spin-us: WaitForStep sleeps to PlantWakeNs and polls the clock for the rest, so it
@@ -336,6 +346,8 @@ TEST(LoopJsonTest, CountersAreOneJsonLine) {
   EXPECT_NE(j.find("\"steps\":3"), std::string::npos);
   EXPECT_NE(j.find("\"stale_seq\":2"), std::string::npos);
   EXPECT_NE(j.find("\"mode\":\"lockstep\""), std::string::npos);
+  // Lockstep has no step timing: the figures are 0 with count 0 (NaN is no JSON number).
+  EXPECT_NE(j.find("\"step_us\":{\"count\":0,\"max\":0.0,\"p50\":0.0,\"p99\":0.0}"), std::string::npos) << j;
 }
 
 }  // namespace
