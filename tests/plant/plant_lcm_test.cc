@@ -309,6 +309,8 @@ TEST_F(PlantLcmTest, RealtimeWatchdogSwitchesToSafeAndNewSessionTakesOver) {
   EXPECT_GE(c.state_late_us.max, c.wake_late_us.max);
   EXPECT_GE(c.state_late_us.max, c.step_us.max);
   EXPECT_GE(c.state_late_us.min, c.step_us.min);
+  // Summed over the steps (the means are exact): due -> publish holds the wake-up and the physics.
+  EXPECT_GE(c.state_late_us.mean + 1e-6, c.wake_late_us.mean + c.step_us.mean);
 }
 
 // lvi_plant --spin-us: WaitForStep sleeps to PlantWakeNs and polls the clock for the rest, so it
