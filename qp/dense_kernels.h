@@ -10,6 +10,12 @@
 // compiler unrolls (LviSolver dispatches once per factorisation on the free count, K <= 8). The
 // arithmetic is the same expressions in the same order either way, so the results are the same
 // bits (no reassociation: the project builds without -ffast-math and without FMA contraction).
+//
+// Pivots: Cholesky stores the reciprocal of each pivot, 1 / L_jj (the one its column update
+// multiplies by), and the triangular solves multiply by it instead of dividing: a division has
+// ~4x a multiplication's latency and the solves' pivots are on one serial chain (each v[i] waits
+// for the last). The product differs from the quotient by at most one rounding (relative error
+// <= 2 eps against 1 eps); every answer still passes the certificate (certificate.h).
 
 #include <algorithm>
 #include <cmath>
@@ -40,10 +46,11 @@ decltype(auto) WithFixedSize(int k, F&& f) {
 }
 static_assert(kFixedMax == 8, "WithFixedSize's cases");
 
-// In-place Cholesky of the leading k x k block of a (row stride `ld`), lower triangle.
-// Returns false if a pivot is not safely positive (relative to the largest diagonal).
+// In-place Cholesky of the leading k x k block of a (row stride `ld`), lower triangle, and
+// inv_diag[j] = 1 / L_jj (k entries). Returns false if a pivot is not safely positive (relative
+// to the largest diagonal); inv_diag is then valid only for the columns before it.
 template <int K = 0>
-inline bool Cholesky(double* a, int k_runtime, int ld) {
+inline bool Cholesky(double* a, int k_runtime, int ld, double* inv_diag) {
   const int k = K > 0 ? K : k_runtime;
   double dmax = 0.0;
   for (int i = 0; i < k; ++i) dmax = std::max(dmax, a[i * ld + i]);
@@ -55,6 +62,7 @@ inline bool Cholesky(double* a, int k_runtime, int ld) {
     const double l = std::sqrt(s);
     a[j * ld + j] = l;
     const double inv = 1.0 / l;
+    inv_diag[j] = inv;
     for (int i = j + 1; i < k; ++i) {
       double t = a[i * ld + j];
       for (int p = 0; p < j; ++p) t -= a[i * ld + p] * a[j * ld + p];
@@ -64,25 +72,26 @@ inline bool Cholesky(double* a, int k_runtime, int ld) {
   return true;
 }
 
-// Solves L v = r in place (L lower, k x k, stride ld).
+// Solves L v = r in place (L lower, k x k, stride ld; inv_diag its pivots' reciprocals from
+// Cholesky).
 template <int K = 0>
-inline void ForwardSub(const double* l, int k_runtime, int ld, double* v) {
+inline void ForwardSub(const double* l, const double* inv_diag, int k_runtime, int ld, double* v) {
   const int k = K > 0 ? K : k_runtime;
   for (int i = 0; i < k; ++i) {
     double s = v[i];
     for (int p = 0; p < i; ++p) s -= l[i * ld + p] * v[p];
-    v[i] = s / l[i * ld + i];
+    v[i] = s * inv_diag[i];
   }
 }
 
-// Solves L' v = r in place.
+// Solves L' v = r in place (as ForwardSub).
 template <int K = 0>
-inline void BackSub(const double* l, int k_runtime, int ld, double* v) {
+inline void BackSub(const double* l, const double* inv_diag, int k_runtime, int ld, double* v) {
   const int k = K > 0 ? K : k_runtime;
   for (int i = k - 1; i >= 0; --i) {
     double s = v[i];
     for (int p = i + 1; p < k; ++p) s -= l[p * ld + i] * v[p];
-    v[i] = s / l[i * ld + i];
+    v[i] = s * inv_diag[i];
   }
 }
 

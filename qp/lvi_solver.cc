@@ -216,6 +216,8 @@ void LviSolver::Workspace::Resize(int n, int m) {
   qa.assign(nn * mn1, 0.0);
   ac.assign(nn * mn1, 0.0);
   tau.assign(std::max(nn, mm) + 1, 0.0);
+  dinv.assign(nn, 0.0);
+  rinv.assign(std::max(nn, mm) + 1, 0.0);
   state.assign(nn, 0);
   prev_state.assign(nn, 0);
   ls_state.assign(nn, 0);
@@ -383,17 +385,19 @@ bool LviSolver::KktFactor() {
     const int nf = NF > 0 ? NF : w_.nfree;
     for (int a = 0; a < nf; ++a)
       for (int c = 0; c <= a; ++c) w_.chol[a * n + c] = w_.ws[w_.free_idx[a] * n + w_.free_idx[c]];
-    if (nf > 0 && !Cholesky<NF>(w_.chol.data(), nf, n)) return false;
+    if (nf > 0 && !Cholesky<NF>(w_.chol.data(), nf, n, w_.dinv.data())) return false;
     w_.rank = 0;
     if (m == 0 || nf == 0) return true;
     // w_.xmat column-major by constraint: w_.xmat[k * n + a].
     for (int k = 0; k < m; ++k) {
       double* col = &w_.xmat[static_cast<size_t>(k) * n];
       for (int a = 0; a < nf; ++a) col[a] = w_.js[k * n + w_.free_idx[a]];
-      ForwardSub<NF>(w_.chol.data(), nf, n, col);
+      ForwardSub<NF>(w_.chol.data(), w_.dinv.data(), nf, n, col);
     }
     w_.rank = PivotedQr<NF>(w_.xmat.data(), nf, m, n, settings_.rank_tolerance, w_.tau.data(),
                             w_.perm.data());
+    // R11's pivots as reciprocals, for KktBackSolve's two triangular solves (dense_kernels.h).
+    for (int j = 0; j < w_.rank; ++j) w_.rinv[j] = 1.0 / w_.xmat[static_cast<size_t>(j) * n + j];
     return true;
   });
 }
@@ -407,7 +411,7 @@ void LviSolver::KktBackSolve() {
     const int n = n_, m = m_, nf = NF > 0 ? NF : w_.nfree, r = w_.rank;
     double* t = w_.tvec.data();
     for (int a = 0; a < nf; ++a) t[a] = w_.rhs_f[a];
-    if (nf > 0) ForwardSub<NF>(w_.chol.data(), nf, n, t);
+    if (nf > 0) ForwardSub<NF>(w_.chol.data(), w_.dinv.data(), nf, n, t);
     if (m > 0) {
       const double* xm = w_.xmat.data();
       for (int j = 0; j < r; ++j) ApplyReflector<NF>(xm, nf, n, w_.tau.data(), j, t);  // t <- Q't
@@ -415,7 +419,7 @@ void LviSolver::KktBackSolve() {
       for (int j = 0; j < r; ++j) {  // zt1 = R11'^-1 (P'rm)_1..r
         double s = w_.rhs_m[w_.perm[j]];
         for (int p = 0; p < j; ++p) s -= xm[static_cast<size_t>(j) * n + p] * h[p];
-        h[j] = s / xm[static_cast<size_t>(j) * n + j];
+        h[j] = s * w_.rinv[j];
       }
       for (int j = 0; j < r; ++j) {  // c = zt1 - tt1 into w_.gy, zt1 into t
         w_.gy[j] = h[j] - t[j];
@@ -424,14 +428,14 @@ void LviSolver::KktBackSolve() {
       for (int j = r - 1; j >= 0; --j) {  // R11 w = c
         double s = w_.gy[j];
         for (int p = j + 1; p < r; ++p) s -= xm[static_cast<size_t>(p) * n + j] * w_.gy[p];
-        w_.gy[j] = s / xm[static_cast<size_t>(j) * n + j];
+        w_.gy[j] = s * w_.rinv[j];
       }
       for (int k = 0; k < m; ++k) w_.rhs_m[k] = 0.0;
       for (int j = 0; j < r; ++j) w_.rhs_m[w_.perm[j]] = w_.gy[j];
       for (int j = r - 1; j >= 0; --j)  // z = Q zt
         ApplyReflector<NF>(xm, nf, n, w_.tau.data(), j, t);
     }
-    if (nf > 0) BackSub<NF>(w_.chol.data(), nf, n, t);
+    if (nf > 0) BackSub<NF>(w_.chol.data(), w_.dinv.data(), nf, n, t);
   });
 }
 

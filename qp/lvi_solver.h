@@ -209,6 +209,8 @@ class LviSolver {
     std::vector<double> rhs_m;   // m      right-hand side of the rows; y on return
     std::vector<double> fixed;   // n      values of the fixed (active) variables
     std::vector<double> tau;     // max(n,m)+1  Householder coefficients
+    std::vector<double> dinv;    // n      1 / L_ii (Cholesky's pivots' reciprocals)
+    std::vector<double> rinv;    // max(n,m)+1  1 / R_jj, X's QR's pivots (rank of them)
     std::vector<double> qa;      // m x n, column-major: J_F for rank checks / least squares
     std::vector<double> ac;      // m x n  J D (rows unscaled) for phase 1
     std::vector<double> ev;      // m      R11' solve scratch
