@@ -12,10 +12,11 @@
 // bits (no reassociation: the project builds without -ffast-math and without FMA contraction).
 //
 // Pivots: Cholesky stores the reciprocal of each pivot, 1 / L_jj (the one its column update
-// multiplies by), and the triangular solves multiply by it instead of dividing: a division has
-// ~4x a multiplication's latency and the solves' pivots are on one serial chain (each v[i] waits
-// for the last). The product differs from the quotient by at most one rounding (relative error
-// <= 2 eps against 1 eps); every answer still passes the certificate (certificate.h).
+// multiplies by), and the triangular solves can multiply by it instead of dividing: a division
+// has ~4x a multiplication's latency and the solves' pivots are on one serial chain (each v[i]
+// waits for the last). The product differs from the quotient by at most one rounding (relative
+// error <= 2 eps against 1 eps). LviSolver multiplies in its phase 0 (the warm fast path) and
+// divides in its exact phases 1-2 (lvi_solver.cc, KktBackSolve).
 
 #include <algorithm>
 #include <cmath>
@@ -72,15 +73,15 @@ inline bool Cholesky(double* a, int k_runtime, int ld, double* inv_diag) {
   return true;
 }
 
-// Solves L v = r in place (L lower, k x k, stride ld; inv_diag its pivots' reciprocals from
-// Cholesky).
+// Solves L v = r in place (L lower, k x k, stride ld): multiplying by inv_diag[i] (its pivots'
+// reciprocals from Cholesky), or, with inv_diag = nullptr, dividing by L_ii.
 template <int K = 0>
 inline void ForwardSub(const double* l, const double* inv_diag, int k_runtime, int ld, double* v) {
   const int k = K > 0 ? K : k_runtime;
   for (int i = 0; i < k; ++i) {
     double s = v[i];
     for (int p = 0; p < i; ++p) s -= l[i * ld + p] * v[p];
-    v[i] = s * inv_diag[i];
+    v[i] = inv_diag != nullptr ? s * inv_diag[i] : s / l[i * ld + i];
   }
 }
 
@@ -91,7 +92,7 @@ inline void BackSub(const double* l, const double* inv_diag, int k_runtime, int 
   for (int i = k - 1; i >= 0; --i) {
     double s = v[i];
     for (int p = i + 1; p < k; ++p) s -= l[p * ld + i] * v[p];
-    v[i] = s * inv_diag[i];
+    v[i] = inv_diag != nullptr ? s * inv_diag[i] : s / l[i * ld + i];
   }
 }
 

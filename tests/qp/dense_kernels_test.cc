@@ -1,5 +1,6 @@
 // The active-set solver's Cholesky and triangular solves (qp/dense_kernels.h) with reciprocal
-// pivots: Cholesky stores inv_diag[j] = 1 / L_jj, ForwardSub / BackSub multiply by it.
+// pivots: Cholesky stores inv_diag[j] = 1 / L_jj, ForwardSub / BackSub multiply by it (or, given
+// nullptr, divide by L_ii: both modes are checked).
 //
 // Oracle, independent of the kernels: the residuals of L L' = A, L v = r and L' v = r computed
 // in long double, against the backward-error bounds of the textbook algorithms (Higham,
@@ -66,9 +67,11 @@ TEST(DenseKernelsTest, ReciprocalPivotSolvesMeetTheBackwardErrorBounds) {
         }
       std::vector<double> r(static_cast<size_t>(k)), v(static_cast<size_t>(k));
       for (double& x : r) x = g(rng);
+      // Both modes of the solves: by the reciprocals (phase 0) and dividing (inv_diag = nullptr).
+      const double* iv = rep % 2 == 0 ? inv.data() : nullptr;
       // L v = r.
       v = r;
-      WithFixedSize(k, [&](auto kc) { ForwardSub<decltype(kc)::value>(l.data(), inv.data(), k, ld, v.data()); });
+      WithFixedSize(k, [&](auto kc) { ForwardSub<decltype(kc)::value>(l.data(), iv, k, ld, v.data()); });
       for (int i = 0; i < k; ++i) {
         long double s = r[i], bound = 0.0L;
         for (int p = 0; p <= i; ++p) {
@@ -79,7 +82,7 @@ TEST(DenseKernelsTest, ReciprocalPivotSolvesMeetTheBackwardErrorBounds) {
       }
       // L' v = r.
       v = r;
-      WithFixedSize(k, [&](auto kc) { BackSub<decltype(kc)::value>(l.data(), inv.data(), k, ld, v.data()); });
+      WithFixedSize(k, [&](auto kc) { BackSub<decltype(kc)::value>(l.data(), iv, k, ld, v.data()); });
       for (int i = 0; i < k; ++i) {
         long double s = r[i], bound = 0.0L;
         for (int p = i; p < k; ++p) {
