@@ -152,6 +152,34 @@ void PcSolver::Reset() {
   if (inner_) inner_->Reset();
 }
 
+void PcSolver::WarmStart(const Eigen::VectorXd& x, const Eigen::VectorXd& y,
+                         const Eigen::VectorXd& lambda) {
+  if (x.size() != n_ || y.size() != m_ || lambda.size() != r_ || !x.allFinite() ||
+      !y.allFinite() || !lambda.allFinite())
+    return;
+  if (r_ > 0) {
+    // The inner solver's u = [x; s; y; lambda]; s = A x from the lifted rows [A -I] of J~.
+    const QpProblem& lifted = lift_->lifted();
+    PcSolver& in = *inner_;
+    in.x_.head(n_) = x;
+    for (int k = 0; k < r_; ++k) {
+      const double s = lifted.J.row(m_ + k).head(n_).dot(x);
+      in.x_[n_ + k] = Clamp(s, lifted.xi_lower[n_ + k], lifted.xi_upper[n_ + k]);
+    }
+    in.y_.head(m_) = y;
+    in.y_.tail(r_) = lambda;
+    in.have_warm_ = true;
+    in.last_infeasible_ = false;
+    in.beta_ = settings_.beta0;
+    return;
+  }
+  x_ = x;
+  y_ = y;
+  have_warm_ = true;
+  last_infeasible_ = false;
+  beta_ = settings_.beta0;
+}
+
 bool PcSolver::Validate(const QpProblem& qp) const { return QpInputOk(qp, n_, m_); }
 
 void PcSolver::Scale(const QpProblem& qp) {

@@ -123,6 +123,11 @@ class PcSolver {
   const Info& info() const { return info_; }
   const Info& derivative_info() const { return dinfo_; }
   void Reset();  // forget the warm start (x, y, xdot, beta)
+  // Start the next Solve from x (n), y (m), lambda (r) instead of the last iterate, with beta =
+  // beta0 and no carried infeasibility (r > 0: the rows' slack s = A x of the last Solve's
+  // rows, clamped to [a-, a+]). Wrong sizes or non-finite values: ignored. No allocation.
+  void WarmStart(const Eigen::VectorXd& x, const Eigen::VectorXd& y,
+                 const Eigen::VectorXd& lambda);
   const PcSettings& settings() const { return settings_; }
   int n() const { return n_; }
   int m() const { return m_; }

@@ -27,6 +27,7 @@ class ProjectionSolver : public Solver {
   }
   void Reset() override;
   void ResetAfterFailure() override { pc_.Reset(); }
+  void WarmStart(const Result& from) override { pc_.WarmStart(from.x, from.y, from.lambda); }
   Method method() const override { return Method::kProjection; }
   int last_derivative_iterations() const override { return last_dit_; }
   long derivative_failures() const override { return dfail_; }

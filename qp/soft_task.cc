@@ -30,6 +30,14 @@ Settings ExactSettings(Settings s) {
   return s;
 }
 
+// The scheme solver's settings for a method other than active_set: the projection method's
+// per-tick cap (SoftTaskSettings::projection_max_iterations).
+Settings OtherMethodSettings(Settings s, const SoftTaskSettings& soft) {
+  if (s.method == Method::kProjection && soft.projection_max_iterations > 0)
+    s.max_iterations = std::min(s.max_iterations, soft.projection_max_iterations);
+  return s;
+}
+
 }  // namespace
 
 double BuildTaskLeastSquares(const QpProblem& qp, double epsilon, QpProblem& qp1) {
@@ -81,7 +89,7 @@ SoftTaskSolver::SoftTaskSolver(int n, int m, int r, const Settings& settings,
       settings_(ExactSettings(settings)),
       solver_(n, m, r, ActiveSetSettings(settings)),
       other_(settings.method == Method::kActiveSet ? nullptr
-                                                   : MakeSolver(n, m, r, settings_)),
+                                                   : MakeSolver(n, m, r, OtherMethodSettings(settings_, soft))),
       qp1_(n, m, r),
       qp2_(n, m, r),
       dqp1_(n, m, r, QpData::Role::kDerivative),
@@ -207,7 +215,10 @@ const SoftTaskInfo& SoftTaskSolver::SolveImpl(const QpProblem& qp, const QpData*
   // QP comes back as its exact solution (task residual ~0), an infeasible one relaxed. Bad
   // input, and a capped active-set solve, stay failures of the solve.
   const bool undecided = e.status == Status::kMaxIterations && scheme.method() != Method::kActiveSet;
+  info_.capped = undecided;
   if ((info_.status == Status::kInfeasible || undecided) && soft_.enabled) Relax(qp, dqp);
+  // A capped solve: the next tick starts from this tick's answer, not from the capped iterate.
+  if (undecided && info_.stage2_used) scheme.WarmStart(solver_.result());
   return info_;
 }
 

@@ -81,11 +81,19 @@ struct SoftTaskSettings {
   // take the solver's full budget; past the cap x = x1, whose eps term already follows the
   // scheme's objective.
   int stage2_max_iterations = 200;
+  // Iteration cap per tick of the projection method's scheme solve (method "projection";
+  // <= Settings::max_iterations; 0 = that), set on its solver at construction. A tick that
+  // reaches it ends kMaxIterations and is relaxed (stage 1 with the active-set method decides:
+  // a feasible QP comes back as its exact solution, an infeasible one relaxed), so that no
+  // tick runs the projection to its 10 000-iteration cap. Counted: SoftTaskInfo::capped.
+  // docs/SOLVER.md, "Projection: the per-tick budget".
+  int projection_max_iterations = 100;
 };
 
 struct SoftTaskInfo {
   Status status = Status::kInvalidInput;   // the scheme QP's own status (first solve)
   bool relaxed = false;                    // stages 1-2 produced x
+  bool capped = false;                     // the scheme's solve (projection, network) ended at its cap
   bool usable = false;                     // x (and xdot) can be commanded
   Status stage1_status = Status::kInvalidInput;
   Status stage2_status = Status::kInvalidInput;

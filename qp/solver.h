@@ -43,6 +43,10 @@ class Solver {
   virtual void Reset() = 0;              // forget everything (warm start, network state)
   virtual void ResetAfterFailure() = 0;  // after an unusable tick (the network keeps its state)
   virtual Method method() const = 0;
+  // Projection only: start the next Solve from `from` (x, y, lambda of the same sizes: another
+  // solver's answer to this tick's QP, e.g. the soft task's relaxation after a capped tick),
+  // with the step size reset; no allocation. The others ignore it.
+  virtual void WarmStart(const Result& from) { (void)from; }
   // Projection only: the derivative system's iterations in the last Solve(qp, dqp) and how
   // many of those did not converge since construction / Reset (0 for the other methods).
   virtual int last_derivative_iterations() const { return 0; }
