@@ -5,7 +5,11 @@ max over the ticks of a run, read from the run's ticks.csv), the end-effector er
 limit violations (the run's summary). Each configuration runs --repeats times, the methods
 interleaved, and the table gives the median over the runs of each statistic plus the ratio of
 the median solve times (method / active_set) within each run group, and the ticks' solver statuses
-(summed over the runs; task_relaxed = the method's tick was unusable and the soft task relaxed it).
+(summed over the runs; task_relaxed = the method's tick was unusable and the soft task relaxed it),
+and "capped" = the task_relaxed ticks whose projection solve reached its per-tick budget
+(--budget, SoftTaskSettings::projection_max_iterations; read off ticks.csv as task_relaxed with
+iterations >= the budget: the capped solve's own iterations are the budget, a certified
+infeasible one stops below it).
 
 Usage (from the repository root, after building lvi_sim):
   bench/qp/closed_loop_methods.py --sim build/tools/lvi_sim/lvi_sim --repeats 3 \
@@ -35,7 +39,7 @@ def pct(values, p):
     return v[k]
 
 
-def run(sim, scenario_path, scheme, out_dir, timeout):
+def run(sim, scenario_path, scheme, out_dir, timeout, budget):
     cmd = [sim, "--scenario", scenario_path, "--scheme", scheme, "--json", "--quiet",
            "--out", out_dir, "--no-event-log"]
     try:
@@ -46,11 +50,12 @@ def run(sim, scenario_path, scheme, out_dir, timeout):
         sys.exit("lvi_sim failed: " + p.stderr.strip())
     with open(os.path.join(out_dir, "summary.json")) as f:
         summary = json.load(f)
-    iters, solve = [], []
+    iters, solve, capped = [], [], 0
     with open(os.path.join(out_dir, "ticks.csv")) as f:
         for row in csv.DictReader(f):
             iters.append(float(row["iterations"]))
             solve.append(float(row["solve_us"]))
+            capped += row["solver_status"] == "task_relaxed" and iters[-1] >= budget
     lv = summary["limit_violations"]
     return {
         "completed": summary["completed"],
@@ -58,6 +63,7 @@ def run(sim, scenario_path, scheme, out_dir, timeout):
         "violations": lv["position"] + lv["velocity"] + lv["acceleration"] + lv["torque"],
         "fallbacks": summary["messages"]["fallback_ticks"],
         "status": summary["solver_status_counts"],
+        "capped": capped,
         "it": (statistics.median(iters), pct(iters, 99), max(iters)),
         "us": (statistics.median(solve), pct(solve, 99), max(solve)),
     }
@@ -72,6 +78,8 @@ def main():
     ap.add_argument("--schemes", nargs="+", default=SCHEMES)
     ap.add_argument("--solver", action="append", default=[], help="extra [solver] line")
     ap.add_argument("--timeout", type=float, default=600.0, help="s per run")
+    ap.add_argument("--budget", type=int, default=100,
+                    help="the projection's per-tick iteration budget (for the capped count)")
     ap.add_argument("--json", help="write every run's numbers here")
     ap.add_argument("--keep", action="store_true", help="keep the runs' folders (printed)")
     a = ap.parse_args()
@@ -91,16 +99,17 @@ def main():
             for r in range(a.repeats):
                 for m in a.methods:
                     out = os.path.join(tmp, f"{sc}_{m}_{scheme}_{r}")
-                    res = run(a.sim, paths[m], scheme, out, a.timeout)
+                    res = run(a.sim, paths[m], scheme, out, a.timeout,
+                              a.budget if m == "projection" else float("inf"))
                     results.setdefault((sc, scheme, m), []).append(res)
     print("| scenario | scheme | method | completed | EE max (m) | violations | fallbacks | "
           "iterations median / p99 / max | solve us median / p99 / max | median ratio to active_set | "
-          "tick statuses |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+          "tick statuses | capped |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for (sc, scheme, m), runs in results.items():
         ok = [x for x in runs if x is not None]
         if not ok:
-            print(f"| {sc} | {scheme} | {m} | timeout ({a.timeout:.0f} s) | | | | | | | |")
+            print(f"| {sc} | {scheme} | {m} | timeout ({a.timeout:.0f} s) | | | | | | | | |")
             continue
         med = lambda key, i: statistics.median(x[key][i] for x in ok)
         ratio = ""
@@ -117,7 +126,7 @@ def main():
         print(f"| {sc} | {scheme} | {m} | {comp} | {max(x['ee_max'] for x in ok):.2g} | "
               f"{max(x['violations'] for x in ok)} | {max(x['fallbacks'] for x in ok)} | "
               f"{med('it', 0):.0f} / {med('it', 1):.0f} / {med('it', 2):.0f} | "
-              f"{med('us', 0):.1f} / {med('us', 1):.1f} / {med('us', 2):.0f} | {ratio} | {statuses} |")
+              f"{med('us', 0):.1f} / {med('us', 1):.1f} / {med('us', 2):.0f} | {ratio} | {statuses} | {sum(x['capped'] for x in ok)} |")
     if a.json:
         with open(a.json, "w") as f:
             json.dump({"|".join(k): v for k, v in results.items()}, f, indent=1)

@@ -28,3 +28,5 @@ lvi_add_gtest(projection_rows_infeasible_test SOURCES projection_rows_infeasible
 lvi_add_gtest(projection_anderson_test SOURCES projection_anderson_test.cc LIBS lvi_qp)
 # The compile-time-size kernel paths against the runtime-size path (padded QPs), and AllFinite.
 lvi_add_gtest(fixed_size_kernels_test SOURCES fixed_size_kernels_test.cc LIBS lvi_qp)
+# The projection method's per-tick iteration budget in the soft task (capped ticks relaxed).
+lvi_add_gtest(projection_budget_test SOURCES projection_budget_test.cc ${LVI_SOURCE_DIR}/tests/common/alloc_counter.cc LIBS lvi_qp)
