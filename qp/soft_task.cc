@@ -33,7 +33,7 @@ Settings ExactSettings(Settings s) {
 // The scheme solver's settings for a method other than active_set: the projection method's
 // per-tick cap (SoftTaskSettings::projection_max_iterations).
 Settings OtherMethodSettings(Settings s, const SoftTaskSettings& soft) {
-  if (s.method == Method::kProjection && soft.projection_max_iterations > 0)
+  if (s.method == Method::kProjection && soft.enabled && soft.projection_max_iterations > 0)
     s.max_iterations = std::min(s.max_iterations, soft.projection_max_iterations);
   return s;
 }
@@ -216,10 +216,28 @@ const SoftTaskInfo& SoftTaskSolver::SolveImpl(const QpProblem& qp, const QpData*
   // input, and a capped active-set solve, stay failures of the solve.
   const bool undecided = e.status == Status::kMaxIterations && scheme.method() != Method::kActiveSet;
   info_.capped = undecided;
+  if (undecided && soft_.enabled && SolveExactly(qp, dqp)) {
+    scheme.WarmStart(solver_.result());  // the next tick starts from this tick's optimum
+    return info_;
+  }
   if ((info_.status == Status::kInfeasible || undecided) && soft_.enabled) Relax(qp, dqp);
   // A capped solve: the next tick starts from this tick's answer, not from the capped iterate.
   if (undecided && info_.stage2_used) scheme.WarmStart(solver_.result());
   return info_;
+}
+
+// A capped scheme solve (projection, network): the same QP by the active-set method. Solved:
+// its x (and xdot) is the tick's answer, status kCappedName; otherwise (infeasible) false.
+bool SoftTaskSolver::SolveExactly(const QpProblem& qp, const QpData* dqp) {
+  const Info& i = dqp != nullptr ? solver_.Solve(qp, *dqp) : solver_.Solve(qp);
+  Account(i);
+  if (i.status != Status::kSolved && i.status != Status::kInaccurate) return false;
+  x_ = solver_.x();
+  xdot_ = solver_.xdot();
+  info_.usable = true;
+  info_.kkt_residual = i.kkt_residual;
+  info_.status_name = kCappedName;
+  return true;
 }
 
 void SoftTaskSolver::Relax(const QpProblem& qp, const QpData* dqp) {

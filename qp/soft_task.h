@@ -66,6 +66,9 @@ namespace lvi::qp {
 
 // Status name of a relaxed solution (control_status_t.solver_status).
 inline constexpr const char* kTaskRelaxedName = "task_relaxed";
+// Status name of a tick whose scheme solve (projection, network) reached its iteration cap and
+// whose QP the active-set method then solved exactly (SoftTaskInfo::capped; not relaxed).
+inline constexpr const char* kCappedName = "capped_exact";
 
 struct SoftTaskSettings {
   bool enabled = true;     // false: the scheme's QP only (infeasible stays infeasible)
@@ -81,11 +84,12 @@ struct SoftTaskSettings {
   // take the solver's full budget; past the cap x = x1, whose eps term already follows the
   // scheme's objective.
   int stage2_max_iterations = 200;
-  // Iteration cap per tick of the projection method's scheme solve (method "projection";
-  // <= Settings::max_iterations; 0 = that), set on its solver at construction. A tick that
-  // reaches it ends kMaxIterations and is relaxed (stage 1 with the active-set method decides:
-  // a feasible QP comes back as its exact solution, an infeasible one relaxed), so that no
-  // tick runs the projection to its 10 000-iteration cap. Counted: SoftTaskInfo::capped.
+  // Iteration cap per tick of the projection method's scheme solve (method "projection", with
+  // enabled; <= Settings::max_iterations; 0 = that), set on its solver at construction, so
+  // that no tick runs the projection to its 10 000-iteration cap. A tick that reaches it
+  // (kMaxIterations, SoftTaskInfo::capped) is solved by the active-set method: solved, that is
+  // the answer (status kCappedName); infeasible, the tick is relaxed (stages 1-2). Either way
+  // the projection's next tick starts from this answer (Solver::WarmStart).
   // docs/SOLVER.md, "Projection: the per-tick budget".
   int projection_max_iterations = 100;
 };
@@ -150,6 +154,7 @@ class SoftTaskSolver {
  private:
   const SoftTaskInfo& SolveImpl(const QpProblem& qp, const QpData* dqp);
   void Relax(const QpProblem& qp, const QpData* dqp);
+  bool SolveExactly(const QpProblem& qp, const QpData* dqp);  // after a capped solve
   void Account(const Info& info);
   int CopyBox(const QpProblem& from, QpProblem& to) const;  // repairs an inverted box
   void CopyRows(const QpProblem& from, QpProblem& to) const;

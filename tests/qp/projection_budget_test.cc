@@ -2,9 +2,9 @@
 // (SoftTaskSettings::projection_max_iterations, docs/SOLVER.md "Projection: the per-tick budget"):
 //   * a tick is capped exactly when the uncapped projection iteration needs more than the budget
 //     (oracle: a separate ProjectionSolver with the 10 000 cap on the same QP, same cold start);
-//   * a capped tick is relaxed by the active-set stages and its x agrees with the active-set
-//     solver's exact optimum of the same QP (a feasible QP: stage 1 meets J x = d up to its weight
-//     eps = 1e-6, so the answers differ by O(eps), bounded here by 1e-4 (1 + |x*|));
+//   * a capped (feasible) tick is solved by the active-set method, not relaxed, and its x agrees
+//     with a separate active-set solver's optimum of the same QP (two certified answers, KKT
+//     residual <= 1e-9, of one strictly convex QP of this class: within 1e-6 (1 + |x*|));
 //   * the tick after a capped one starts from that answer (Solver::WarmStart) and is solved by the
 //     projection within the budget;
 //   * a capped tick does not allocate.
@@ -53,13 +53,13 @@ TEST(ProjectionBudget, CappedExactlyWhenTheIterationNeedsMoreAndAnswerIsTheOptim
       continue;
     }
     ++hard;
-    EXPECT_TRUE(is.relaxed);
+    EXPECT_FALSE(is.relaxed);  // feasible: solved exactly by the active-set method
     EXPECT_TRUE(is.usable);
-    EXPECT_TRUE(is.stage2_used);
+    EXPECT_STREQ(is.status_name, kCappedName);
     ActiveSetSolver exact(kN, kM, 0, Settings());
     ASSERT_EQ(exact.Solve(g.qp).status, Status::kSolved);
     const double scale = 1.0 + exact.x().lpNorm<Eigen::Infinity>();
-    EXPECT_LE((soft.x() - exact.x()).lpNorm<Eigen::Infinity>(), 1e-4 * scale) << "trial " << trial;
+    EXPECT_LE((soft.x() - exact.x()).lpNorm<Eigen::Infinity>(), 1e-6 * scale) << "trial " << trial;
     // Next tick: the QP moved a little; it starts from the capped tick's answer.
     QpProblem next = g.qp;
     next.b *= 1.0 + 1e-4;
