@@ -216,7 +216,10 @@ const SoftTaskInfo& SoftTaskSolver::SolveImpl(const QpProblem& qp, const QpData*
   // input, and a capped active-set solve, stay failures of the solve.
   const bool undecided = e.status == Status::kMaxIterations && scheme.method() != Method::kActiveSet;
   info_.capped = undecided;
-  if (undecided && soft_.enabled && SolveExactly(qp, dqp)) {
+  // The projection's per-tick budget (SoftTaskSettings::projection_max_iterations): a capped
+  // tick is solved by the active-set method; relaxed only if that finds it infeasible.
+  if (undecided && soft_.enabled && scheme.method() == Method::kProjection &&
+      SolveExactly(qp, dqp)) {
     scheme.WarmStart(solver_.result());  // the next tick starts from this tick's optimum
     return info_;
   }
@@ -226,7 +229,7 @@ const SoftTaskInfo& SoftTaskSolver::SolveImpl(const QpProblem& qp, const QpData*
   return info_;
 }
 
-// A capped scheme solve (projection, network): the same QP by the active-set method. Solved:
+// A capped projection solve: the same QP by the active-set method. Solved:
 // its x (and xdot) is the tick's answer, status kCappedName; otherwise (infeasible) false.
 bool SoftTaskSolver::SolveExactly(const QpProblem& qp, const QpData* dqp) {
   const Info& i = dqp != nullptr ? solver_.Solve(qp, *dqp) : solver_.Solve(qp);

@@ -45,10 +45,12 @@
 // method is active_set (the default), the scheme's QP too: one solver, one warm start that
 // passes from the scheme's solve to stage 1, stage 2 and the next tick's scheme solve. With
 // the projection method or the network the scheme's QP is solved by that method's own Solver
-// (MakeSolver), the stages by the active-set solver, which reports infeasibility exactly: the
-// projection method and the network cannot certify infeasibility (an infeasible QP ends at
-// their iteration cap), so for them a capped solve is relaxed too, and stage 1 decides (a
-// feasible QP then comes back exactly, task residual ~0). Every buffer sized in the
+// (MakeSolver), the stages by the active-set solver, which reports infeasibility exactly. A
+// solve of theirs that ends at its iteration cap is relaxed (stage 1 decides: a feasible QP
+// comes back exactly); the projection's cap is a per-tick budget
+// (SoftTaskSettings::projection_max_iterations) and a projection tick that reaches it is first
+// solved by the active-set solver: solved, that is the tick's answer (status kCappedName);
+// infeasible, the tick is relaxed. Every buffer sized in the
 // constructor: no heap allocation in Solve. Pure code: no clock of its own (solve_us sums the
 // solvers' Info), no LCM.
 
@@ -66,7 +68,7 @@ namespace lvi::qp {
 
 // Status name of a relaxed solution (control_status_t.solver_status).
 inline constexpr const char* kTaskRelaxedName = "task_relaxed";
-// Status name of a tick whose scheme solve (projection, network) reached its iteration cap and
+// Status name of a tick whose projection solve reached its per-tick iteration budget and
 // whose QP the active-set method then solved exactly (SoftTaskInfo::capped; not relaxed).
 inline constexpr const char* kCappedName = "capped_exact";
 

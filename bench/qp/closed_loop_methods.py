@@ -6,10 +6,10 @@ limit violations (the run's summary). Each configuration runs --repeats times, t
 interleaved, and the table gives the median over the runs of each statistic plus the ratio of
 the median solve times (method / active_set) within each run group, and the ticks' solver statuses
 (summed over the runs; task_relaxed = the method's tick was unusable and the soft task relaxed it),
-and "capped" = the task_relaxed ticks whose projection solve reached its per-tick budget
-(--budget, SoftTaskSettings::projection_max_iterations; read off ticks.csv as task_relaxed with
-iterations >= the budget: the capped solve's own iterations are the budget, a certified
-infeasible one stops below it).
+and "capped" = the ticks whose projection solve reached its per-tick budget (--budget,
+SoftTaskSettings::projection_max_iterations): status capped_exact (then solved by the active-set
+method) plus the task_relaxed ticks with iterations >= the budget (capped, then found infeasible;
+a certified-infeasible projection solve stops below the budget).
 
 Usage (from the repository root, after building lvi_sim):
   bench/qp/closed_loop_methods.py --sim build/tools/lvi_sim/lvi_sim --repeats 3 \
@@ -55,7 +55,8 @@ def run(sim, scenario_path, scheme, out_dir, timeout, budget):
         for row in csv.DictReader(f):
             iters.append(float(row["iterations"]))
             solve.append(float(row["solve_us"]))
-            capped += row["solver_status"] == "task_relaxed" and iters[-1] >= budget
+            st = row["solver_status"]
+            capped += st == "capped_exact" or (st == "task_relaxed" and iters[-1] >= budget)
     lv = summary["limit_violations"]
     return {
         "completed": summary["completed"],
