@@ -45,10 +45,12 @@
 // method is active_set (the default), the scheme's QP too: one solver, one warm start that
 // passes from the scheme's solve to stage 1, stage 2 and the next tick's scheme solve. With
 // the projection method or the network the scheme's QP is solved by that method's own Solver
-// (MakeSolver), the stages by the active-set solver, which reports infeasibility exactly: the
-// projection method and the network cannot certify infeasibility (an infeasible QP ends at
-// their iteration cap), so for them a capped solve is relaxed too, and stage 1 decides (a
-// feasible QP then comes back exactly, task residual ~0). Every buffer sized in the
+// (MakeSolver), the stages by the active-set solver, which reports infeasibility exactly. A
+// solve of theirs that ends at its iteration cap is relaxed (stage 1 decides: a feasible QP
+// comes back exactly); the projection's cap is a per-tick budget
+// (SoftTaskSettings::projection_max_iterations) and a projection tick that reaches it is first
+// solved by the active-set solver: solved, that is the tick's answer (status kCappedName);
+// infeasible, the tick is relaxed. Every buffer sized in the
 // constructor: no heap allocation in Solve. Pure code: no clock of its own (solve_us sums the
 // solvers' Info), no LCM.
 
@@ -66,6 +68,9 @@ namespace lvi::qp {
 
 // Status name of a relaxed solution (control_status_t.solver_status).
 inline constexpr const char* kTaskRelaxedName = "task_relaxed";
+// Status name of a tick whose projection solve reached its per-tick iteration budget and
+// whose QP the active-set method then solved exactly (SoftTaskInfo::capped; not relaxed).
+inline constexpr const char* kCappedName = "capped_exact";
 
 struct SoftTaskSettings {
   bool enabled = true;     // false: the scheme's QP only (infeasible stays infeasible)
@@ -81,11 +86,20 @@ struct SoftTaskSettings {
   // take the solver's full budget; past the cap x = x1, whose eps term already follows the
   // scheme's objective.
   int stage2_max_iterations = 200;
+  // Iteration cap per tick of the projection method's scheme solve (method "projection", with
+  // enabled; <= Settings::max_iterations; 0 = that), set on its solver at construction, so
+  // that no tick runs the projection to its 10 000-iteration cap. A tick that reaches it
+  // (kMaxIterations, SoftTaskInfo::capped) is solved by the active-set method: solved, that is
+  // the answer (status kCappedName); infeasible, the tick is relaxed (stages 1-2). Either way
+  // the projection's next tick starts from this answer (Solver::WarmStart).
+  // docs/SOLVER.md, "Projection: the per-tick budget".
+  int projection_max_iterations = 100;
 };
 
 struct SoftTaskInfo {
   Status status = Status::kInvalidInput;   // the scheme QP's own status (first solve)
   bool relaxed = false;                    // stages 1-2 produced x
+  bool capped = false;                     // the scheme's solve (projection, network) ended at its cap
   bool usable = false;                     // x (and xdot) can be commanded
   Status stage1_status = Status::kInvalidInput;
   Status stage2_status = Status::kInvalidInput;
@@ -142,6 +156,7 @@ class SoftTaskSolver {
  private:
   const SoftTaskInfo& SolveImpl(const QpProblem& qp, const QpData* dqp);
   void Relax(const QpProblem& qp, const QpData* dqp);
+  bool SolveExactly(const QpProblem& qp, const QpData* dqp);  // after a capped solve
   void Account(const Info& info);
   int CopyBox(const QpProblem& from, QpProblem& to) const;  // repairs an inverted box
   void CopyRows(const QpProblem& from, QpProblem& to) const;
