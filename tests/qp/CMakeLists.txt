@@ -31,4 +31,4 @@ lvi_add_gtest(projection_anderson_test SOURCES projection_anderson_test.cc LIBS 
 lvi_add_gtest(fixed_size_kernels_test SOURCES fixed_size_kernels_test.cc dense_kernels_test.cc LIBS lvi_qp lvi_qp_test_support)
 # The projection method's per-tick iteration budget in the soft task (capped ticks relaxed);
 # heap calls counted at malloc level.
-lvi_add_alloc_gtest(projection_budget_test SOURCES projection_budget_test.cc LIBS lvi_qp)
+lvi_add_alloc_gtest(projection_budget_test SOURCES projection_budget_test.cc LIBS lvi_qp lvi_qp_test_support)
