@@ -9,10 +9,12 @@
 //    settings (time cap on); per class: statuses, wrong "solved" (tests/qp/qp_judge.h, long
 //    double), false infeasible / unbounded, median / p99 / max microseconds (fastest of 3
 //    cold solves). --seed-chunk S picks disjoint seeds (chunked 10^6 runs), --class NAME one
-//    class. Markdown table on stdout, failures on stderr, JSON in --out.
+//    class, --slowest K lists each class's K slowest QPs (what phases, iterations, KKT
+//    solves and proximal steps they took). Markdown table on stdout, failures (and the
+//    slowest) on stderr, JSON in --out.
 //
 // lvi_qp_bench [--out FILE.json] [--repeats N] [--frame tool0|wrist_center]
-//              [--generate N [--seed-chunk S] [--class NAME]] [--time-cap-us X]
+//              [--generate N [--seed-chunk S] [--class NAME] [--slowest K]] [--time-cap-us X]
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -358,6 +360,14 @@ struct GenTally {
   double worst_kkt = 0.0, slowest_us = -1.0;
   int slowest = -1;
   std::vector<double> times;
+  // --slowest K: per QP what explains its time (phases, iterations, KKT solves, proximal steps).
+  struct Solve {
+    double us;
+    int index, n, m, r, phase, iterations, kkt_solves, proximal;
+    lvi::qp::Status status;
+    bool capped;
+  };
+  std::vector<Solve> solves;
   std::vector<std::string> failures;  // the first few, to reproduce
 };
 
@@ -388,6 +398,8 @@ void SolveAndJudge(const lvi::qp::testing::GeneratedQp& g, lvi::qp::ActiveSetSol
   t.times.push_back(best_us);
   ++t.qps;
   const Info& info = s.info();
+  t.solves.push_back({best_us, index, g.qp.n(), g.qp.m(), g.qp.r(), info.phase, info.iterations,
+                      info.kkt_solves, info.proximal_iterations, info.status, info.time_capped});
   t.past_phase0 += info.phase > 0;
   t.capped += info.time_capped;
   bool required = false;
@@ -445,6 +457,27 @@ void SolveAndJudge(const lvi::qp::testing::GeneratedQp& g, lvi::qp::ActiveSetSol
   t.required += required;
 }
 
+// The k slowest QPs of t, slowest first, on stderr (one line each), and as JSON.
+nlohmann::json PrintSlowest(const char* name, GenTally& t, int k) {
+  nlohmann::json out = nlohmann::json::array();
+  k = std::min<int>(k, static_cast<int>(t.solves.size()));
+  std::partial_sort(t.solves.begin(), t.solves.begin() + k, t.solves.end(),
+                    [](const GenTally::Solve& a, const GenTally::Solve& b) { return a.us > b.us; });
+  for (int i = 0; i < k; ++i) {
+    const GenTally::Solve& q = t.solves[static_cast<size_t>(i)];
+    std::fprintf(stderr,
+                 "%s slowest %d: #%d %.1f us n %d m %d r %d status %s phase %d iterations %d "
+                 "kkt_solves %d proximal %d%s\n",
+                 name, i + 1, q.index, q.us, q.n, q.m, q.r, lvi::qp::ToString(q.status), q.phase,
+                 q.iterations, q.kkt_solves, q.proximal, q.capped ? " time_capped" : "");
+    out.push_back({{"index", q.index}, {"us", q.us}, {"n", q.n}, {"m", q.m}, {"r", q.r},
+                   {"status", lvi::qp::ToString(q.status)}, {"phase", q.phase},
+                   {"iterations", q.iterations}, {"kkt_solves", q.kkt_solves},
+                   {"proximal_iterations", q.proximal}, {"time_capped", q.capped}});
+  }
+  return out;
+}
+
 nlohmann::json PrintTally(const char* name, GenTally& t) {
   const int slowest = t.slowest;
   const Stats st = Summarise(t.times);
@@ -476,7 +509,7 @@ nlohmann::json PrintTally(const char* name, GenTally& t) {
 }
 
 nlohmann::json RunGenerated(int n_per_class, double time_cap_us, int seed_chunk,
-                            const std::string& only_class) {
+                            const std::string& only_class, int slowest_k) {
   using namespace lvi::qp;
   namespace tq = lvi::qp::testing;
   nlohmann::json out;
@@ -514,6 +547,7 @@ nlohmann::json RunGenerated(int n_per_class, double time_cap_us, int seed_chunk,
     }
     add_total(t);
     out[tq::ToString(c)] = PrintTally(tq::ToString(c), t);
+    if (slowest_k > 0) out[tq::ToString(c)]["slowest"] = PrintSlowest(tq::ToString(c), t, slowest_k);
   }
   for (tq::RowClass c : tq::AllRowClasses()) {
     if (!only_class.empty() && only_class != tq::ToString(c)) continue;
@@ -529,6 +563,7 @@ nlohmann::json RunGenerated(int n_per_class, double time_cap_us, int seed_chunk,
     }
     add_total(t);
     out[tq::ToString(c)] = PrintTally(tq::ToString(c), t);
+    if (slowest_k > 0) out[tq::ToString(c)]["slowest"] = PrintSlowest(tq::ToString(c), t, slowest_k);
   }
   if (total.qps == 0) throw std::runtime_error("--class: no generated class named '" + only_class + "'");
   out["total"] = PrintTally("**all**", total);
@@ -555,15 +590,18 @@ int main(int argc, char** argv) {
   double time_cap_us = -1.0;  // --time-cap-us X: override the solver's default cap (0 = off)
   int seed_chunk = 0;         // --seed-chunk S: the generators' seeds of chunk S (--generate)
   std::string only_class;     // --class NAME: one generated class only (--generate)
+  int slowest_k = 0;          // --slowest K: list each class's K slowest QPs (--generate)
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--help" || a == "-h") {
       std::printf("lvi_qp_bench [--out FILE.json] [--repeats N] [--frame NAME] [--only SEQ] [--ingredients] [--no-peers]\n"
-                  "             [--generate N [--seed-chunk S] [--class NAME]] [--time-cap-us X]\n"
+                  "             [--generate N [--seed-chunk S] [--class NAME] [--slowest K]] [--time-cap-us X]\n"
                   "  --no-peers: skip qpOASES/ProxQP even when compiled in (e.g. for --ingredients)\n"
                   "  --generate N: N generated QPs of each hard class (n <= 10, m <= 6), LVI only\n"
                   "  --seed-chunk S: seeds of chunk S (default 0); chunks are disjoint QP streams\n"
                   "  --class NAME: only that generated class (e.g. semidefinite, ill_conditioned)\n"
+                  "  --slowest K: list each class's K slowest QPs on stderr (index, n, m, r, status,\n"
+                  "               phase, iterations, KKT solves, proximal steps, time cap)\n"
                   "  --time-cap-us X: the LVI solver's time cap (default: its default, 200; 0 = off)\n");
       return 0;
     } else if (a == "--time-cap-us" && i + 1 < argc) {
@@ -582,6 +620,12 @@ int main(int argc, char** argv) {
       }
     } else if (a == "--class" && i + 1 < argc) {
       only_class = argv[++i];
+    } else if (a == "--slowest" && i + 1 < argc) {
+      slowest_k = std::atoi(argv[++i]);
+      if (slowest_k < 1) {
+        std::fprintf(stderr, "lvi_qp_bench: --slowest expects a count >= 1, got '%s'\n", argv[i]);
+        return 2;
+      }
     } else if (a == "--out" && i + 1 < argc) {
       out = argv[++i];
     } else if (a == "--repeats" && i + 1 < argc) {
@@ -602,7 +646,7 @@ int main(int argc, char** argv) {
   try {
     if (generate > 0) {
       nlohmann::json report;
-      report["generate"] = RunGenerated(generate, time_cap_us, seed_chunk, only_class);
+      report["generate"] = RunGenerated(generate, time_cap_us, seed_chunk, only_class, slowest_k);
       std::ofstream(out) << report.dump(2) << "\n";
       std::printf("wrote %s\n", out.c_str());
       return 0;
