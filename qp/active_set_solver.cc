@@ -20,6 +20,10 @@ constexpr double kProximalRho = 1e-6;
 // fraction of the one before means positive curvature (mu >= ~1e-3 rho), a bounded direction.
 constexpr double kRayNoShrink = 0.999;
 
+// A proximal start farther out than this fraction of the longest step along a flat direction
+// (|b|_inf / rho) would hide that step in its round-off: the loop starts nearer 0 instead.
+constexpr double kFarStart = 1e-3;
+
 double NowUs() {
   return std::chrono::duration<double, std::micro>(
              std::chrono::steady_clock::now().time_since_epoch())
@@ -123,7 +127,13 @@ void ActiveSetSolver::Proximal(const QpProblem& qp) {
   prox_qp_.a_lower = qp.a_lower;
   prox_qp_.a_upper = qp.a_upper;
   xk_ = result_.x;
-  if (!xk_.allFinite()) xk_.setZero();
+  double bmax = 0.0;
+  for (int i = 0; i < n; ++i) bmax = std::max(bmax, std::abs(qp.b[i]));
+  // A failed solve's x can lie ~1e16 out along a flat direction (a KKT solve on a nearly
+  // singular W_FF): from there a proximal step (<= |b| / rho long) is round-off of x, and no
+  // step ever looks like a ray. Such a start is replaced by the box's point nearest 0.
+  if (!xk_.allFinite() || xk_.cwiseAbs().maxCoeff() > kFarStart * std::max(bmax, dmax) / rho)
+    xk_ = Eigen::VectorXd::Zero(n).cwiseMax(qp.xi_lower).cwiseMin(qp.xi_upper);
   x0_max_ = xk_.cwiseAbs().maxCoeff();
   bool ray_before = false;
   double len_before = 0.0;
