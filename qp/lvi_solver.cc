@@ -47,6 +47,10 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // Rank decisions on J itself (dependency of a bound, phase 1's least-squares steps): only
 // pivots at round-off level count as zero; the rows of J are unit-norm here or nearly.
 constexpr double kDependencyTolerance = 1e-13;
+// Phase 0 stops after this many KKT solves in a row without a new best relative residual:
+// the primal-dual active set then wanders among sets (measured, cold hard QPs: of the
+// phase-0 runs that end accepted, ~1.5 % get there only after such a stall; docs/SOLVER.md).
+constexpr int kPhaseZeroStall = 3;
 
 double Clamp(double v, double lo, double hi) { return v < lo ? lo : (v > hi ? hi : v); }
 
@@ -983,6 +987,7 @@ void LviSolver::StartActiveSet(bool warm) {
 // relative residual) in best_x / best_y. True when accepted.
 bool LviSolver::PhaseZero(DiscreteRun* run) {
   const int n = n_;
+  int stalled = 0;  // steps in a row that did not improve the best residual
   for (int s = 0; s < settings_.active_set_steps; ++s) {
     if (s > 0 && run->iters >= settings_.max_iterations) break;
     if (s > 1 && TimeUp()) break;  // from the third solve (normal ticks need one or two)
@@ -994,6 +999,9 @@ bool LviSolver::PhaseZero(DiscreteRun* run) {
       run->best = info_.relative_residual;
       std::copy(w_.xs.begin(), w_.xs.end(), w_.best_x.begin());
       std::copy(w_.ys.begin(), w_.ys.end(), w_.best_y.begin());
+      stalled = 0;
+    } else if (!ok && ++stalled >= kPhaseZeroStall) {
+      break;  // wandering among sets (a cold start on a hard QP): the exact phases decide
     }
     if (ok) {
       // Accepted, but a phase-0 point may leave the box by up to the primal tolerance: the
