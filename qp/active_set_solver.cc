@@ -139,8 +139,9 @@ void ActiveSetSolver::Proximal(const QpProblem& qp) {
   // A failed solve's x can lie ~1e16 out along a flat direction (a KKT solve on a nearly
   // singular W_FF): from there a proximal step (<= |b| / rho long) is round-off of x, and no
   // step ever looks like a ray. Such a start is replaced by the box's point nearest 0.
-  if (!xk_.allFinite() || xk_.cwiseAbs().maxCoeff() > kFarStart * std::max(bmax, dmax) / rho)
-    xk_ = Eigen::VectorXd::Zero(n).cwiseMax(qp.xi_lower).cwiseMin(qp.xi_upper);
+  const bool far =
+      !xk_.allFinite() || xk_.cwiseAbs().maxCoeff() > kFarStart * std::max(bmax, dmax) / rho;
+  if (far) xk_ = Eigen::VectorXd::Zero(n).cwiseMax(qp.xi_lower).cwiseMin(qp.xi_upper);
   x0_max_ = xk_.cwiseAbs().maxCoeff();
   bool ray_before = false;
   double len_before = 0.0;
@@ -152,7 +153,13 @@ void ActiveSetSolver::Proximal(const QpProblem& qp) {
 #ifdef QPI_DEBUG
     const double tp = NowUs();
 #endif
+    // The first step from the failed solve's point (feasible, or phase 1 makes it so) by the
+    // primal active set, not phase 0: that point's set is what phase 0 would start from, and
+    // on W + rho I (cond ~1 / rho) its primal-dual steps wander (docs/SOLVER.md). Not from a
+    // far point (phase 1 there works in round-off).
+    lvi_.set_feasible_start(k == 0 && !far);
     const Info& pi = lvi_.SolveAdmitted(prox_qp_);  // built from the admitted QP
+    lvi_.set_feasible_start(false);
 #ifdef QPI_DEBUG
     std::fprintf(stderr, "prox %d sub %.1f us status %s phase %d it %d kkt %d\n", k, NowUs() - tp, ToString(pi.status), pi.phase, pi.iterations, pi.kkt_solves);
 #endif

@@ -1043,12 +1043,17 @@ bool LviSolver::CanContinue(const DiscreteRun& run) const {
   return !run.done && !info_.time_capped && run.iters < settings_.max_iterations;
 }
 
-// The phases in their order. After an out-of-reach tick (typically so is this one): phase 1
+// The phases in their order. With a feasible start (set_feasible_start): phase 1 from the
+// previous point, then phase 2. After an out-of-reach tick (typically so is this one): phase 1
 // first, from the previous point, then phase 0 from the previous set on the QP it leaves,
 // then phase 2. Else phase 0, then phases 1 and 2 from its best point.
 void LviSolver::RunPhases(bool warm, DiscreteRun* run) {
   const int n = n_;
-  if (warm && prev_infeasible_) {
+  if (warm && feasible_start_) {  // (set_feasible_start) phase 1 from the last point, phase 2
+    for (int i = 0; i < n; ++i) w_.xls[i] = x_[i] / w_.dscale[i];
+    RunBoxLeastSquares(run);
+    if (run->feasible < 0) return;
+  } else if (warm && prev_infeasible_) {
     for (int i = 0; i < n; ++i) w_.xls[i] = x_[i] / w_.dscale[i];
     RunBoxLeastSquares(run);
     if (run->feasible < 0) return;

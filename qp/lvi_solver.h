@@ -113,6 +113,14 @@ class LviSolver {
   // True from construction or Reset() until the next Solve: that solve starts from nothing
   // (no warm start), so it gives the same answer as Reset() then Solve.
   bool fresh() const { return fresh_; }
+  // The next solves start from the previous solve's point, in phase 1 (feasibility, one step
+  // when that point is feasible) then phase 2 (primal active set), without phase 0: for a QP
+  // with the same constraints as the last one (ActiveSetSolver's proximal steps); the lifted
+  // solver's with it. No allocation.
+  void set_feasible_start(bool on) {
+    feasible_start_ = on;
+    if (inner_) inner_->set_feasible_start(on);
+  }
   const Settings& settings() const { return settings_; }
   // The iteration cap of the next solves (Settings::max_iterations; >= 1, else
   // std::invalid_argument), the lifted solver's with it; no allocation (a caller's per-stage cap).
@@ -230,6 +238,7 @@ class LviSolver {
   double ptol_ = 0.0, dtol_ = 0.0;  // the last Residual()'s primal / stationarity tolerances
   bool have_warm_ = false;          // a previous solve exists (warm start)
   bool fresh_ = true;               // no solve since construction / Reset (fresh())
+  bool feasible_start_ = false;     // set_feasible_start
   bool prev_infeasible_ = false;    // the previous solve was out of reach
   bool inverted_ = false;           // this QP has an inverted box (xi-_i > xi+_i)
   double cpu_start_ns_ = -1.0;      // thread CPU time at the cap's start (TimeUp) in this solve, ns
