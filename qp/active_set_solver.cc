@@ -3,7 +3,6 @@
 #include "common/clock/clock.h"
 
 #include <algorithm>
-#include <cstdio>
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
@@ -89,9 +88,6 @@ const Info& ActiveSetSolver::SolveImpl(const QpProblem& qp, const QpData* dqp) {
     const double eps = settings_.tolerance, rel = settings_.tolerance_rel;
     const bool cold = lvi_.fresh() || !settings_.warm_start;  // step 1 is then step 2 already
     Take(lvi_, dqp != nullptr ? lvi_.SolveAdmitted(*q, *dqp) : lvi_.SolveAdmitted(*q), true);
-#ifdef QPI_DEBUG
-    std::fprintf(stderr, "step1 %.1f us status %s phase %d it %d kkt %d\n", NowUs() - t0, ToString(info_.status), info_.phase, info_.iterations, info_.kkt_solves);
-#endif
     if (info_.status != Status::kInfeasible && info_.status != Status::kInvalidInput) {
       // (the rows' fast path certified its answer already, with these tolerances: reused)
       CertifyResult(*q, eps, rel, settings_.inaccurate_tolerance, lvi_.certificate());
@@ -100,9 +96,6 @@ const Info& ActiveSetSolver::SolveImpl(const QpProblem& qp, const QpData* dqp) {
         Take(lvi_, dqp != nullptr ? lvi_.SolveAdmitted(*q, *dqp) : lvi_.SolveAdmitted(*q), true);
         if (info_.status != Status::kInfeasible) CertifyResult(*q, eps, rel, settings_.inaccurate_tolerance);
       }
-#ifdef QPI_DEBUG
-    std::fprintf(stderr, "cert %d %.1f us\n", info_.certified, NowUs() - t0);
-#endif
       if (info_.certified && info_.relative_residual > std::min(eps, rel)) Refine(*q);
       if (!info_.certified && info_.status != Status::kInfeasible && !info_.time_capped &&
           settings_.proximal_max_iterations > 0)
@@ -150,28 +143,29 @@ void ActiveSetSolver::Proximal(const QpProblem& qp) {
   for (int k = 0; k < settings_.proximal_max_iterations; ++k) {
     prox_qp_.b = qp.b;
     prox_qp_.b.noalias() -= rho * xk_;
-#ifdef QPI_DEBUG
-    const double tp = NowUs();
-#endif
     // The first step from the failed solve's point (feasible, or phase 1 makes it so) by the
     // primal active set, not phase 0: that point's set is what phase 0 would start from, and
     // on W + rho I (cond ~1 / rho) its primal-dual steps wander (docs/SOLVER.md). Not from a
     // far point (phase 1 there works in round-off).
-    lvi_.set_feasible_start(k == 0 && !far);
-    const Info& pi = lvi_.SolveAdmitted(prox_qp_);  // built from the admitted QP
+    const bool feasible_start = k == 0 && !far;
+    lvi_.set_feasible_start(feasible_start);
+    const Info* pi = &lvi_.SolveAdmitted(prox_qp_);  // built from the admitted QP
     lvi_.set_feasible_start(false);
-#ifdef QPI_DEBUG
-    std::fprintf(stderr, "prox %d sub %.1f us status %s phase %d it %d kkt %d\n", k, NowUs() - tp, ToString(pi.status), pi.phase, pi.iterations, pi.kkt_solves);
-#endif
+    info_.iterations += pi->iterations;
+    info_.kkt_solves += pi->kkt_solves;
+    if (feasible_start && pi->status != Status::kSolved && pi->status != Status::kInaccurate &&
+        pi->status != Status::kInfeasible) {
+      pi = &lvi_.SolveAdmitted(prox_qp_);  // phase 2 stopped (ill-conditioned): with phase 0
+      info_.iterations += pi->iterations;
+      info_.kkt_solves += pi->kkt_solves;
+    }
     ++info_.proximal_iterations;
-    info_.iterations += pi.iterations;
-    info_.kkt_solves += pi.kkt_solves;
-    if (pi.status == Status::kInfeasible) {
-      Take(lvi_, pi, false);
+    if (pi->status == Status::kInfeasible) {
+      Take(lvi_, *pi, false);
       info_.phase = 4;
       return;
     }
-    if (pi.status != Status::kSolved && pi.status != Status::kInaccurate) break;
+    if (pi->status != Status::kSolved && pi->status != Status::kInaccurate) break;
     dx_ = lvi_.x();
     dx_ -= xk_;
     result_.x = lvi_.x();
@@ -184,13 +178,7 @@ void ActiveSetSolver::Proximal(const QpProblem& qp) {
     // The step's stationarity error on the original QP is rho (x_{k+1} - x_k); a Newton step
     // on the original KKT system of its active set usually removes it (any minimiser, when W
     // is singular there: the QR's basic solution), instead of a second proximal step.
-#ifdef QPI_DEBUG
-    const double tr = NowUs();
-#endif
     Refine(qp);
-#ifdef QPI_DEBUG
-    std::fprintf(stderr, "refine %.1f us cert %d\n", NowUs() - tr, info_.certified);
-#endif
     if (info_.certified) return;
     // Two proximal steps in a row along a ray of unbounded descent, the second not shorter
     // than the first (along a flat direction every step is -b'v / rho long; along one of small

@@ -171,6 +171,45 @@ TEST(LviSolverAlloc, ActiveSetRefinementDoesNotAllocate) {
   EXPECT_TRUE(testing::Judge(g.qp, dut.x(), dut.y(), dut.lambda(), 1e-7L).optimal);
 }
 
+// The proximal loop's two starts (docs/SOLVER.md "Semidefinite W and unbounded QPs"), QPs of
+// `lvi_qp_bench --generate --seed-chunk 1`: unbounded #607 (its failed first solve lies ~1e16
+// out: the loop restarts near 0) and semidefinite #2789 (rows; the first proximal step from the
+// failed solve's point by phases 1 and 2), each solved cold and warm: no allocation, and the
+// statuses their classes require (the semidefinite answer judged in long double).
+TEST(LviSolverAlloc, ProximalStartsDoNotAllocate) {
+  const auto nth = [](testing::RowClass c, int index) {
+    std::mt19937 rng(4046 + static_cast<int>(c) + 7919 * 1);
+    testing::GeneratedQp g;
+    for (int i = 0; i <= index; ++i) g = testing::GenerateRowClassQp(c, rng);
+    return g;
+  };
+  const testing::GeneratedQp unb = nth(testing::RowClass::kUnbounded, 607);
+  const testing::GeneratedQp sd = nth(testing::RowClass::kSemidefinite, 2789);
+  Settings s;
+  s.time_cap_us = 0.0;
+  ActiveSetSolver du(unb.qp.n(), unb.qp.m(), unb.qp.r(), s);
+  ActiveSetSolver ds(sd.qp.n(), sd.qp.m(), sd.qp.r(), s);
+  Status su[4] = {}, ss[4] = {};
+  int prox = 0;
+  const test::HeapUse h = test::NoHeap([&] {
+    for (int k = 0; k < 4; ++k) {
+      if (k % 2 == 0) {
+        du.Reset();
+        ds.Reset();
+      }
+      su[k] = du.Solve(unb.qp).status;
+      ss[k] = ds.Solve(sd.qp).status;
+      prox += ds.info().proximal_iterations;
+    }
+  });
+  EXPECT_EQ(h.allocs, 0) << "heap allocations in 8 proximal solves";
+  EXPECT_EQ(h.frees, 0);
+  for (Status x : su) EXPECT_EQ(x, Status::kUnbounded);
+  for (Status x : ss) EXPECT_EQ(x, Status::kSolved);
+  EXPECT_GE(prox, 2);  // the cold solves went through the proximal loop
+  EXPECT_TRUE(testing::Judge(sd.qp, ds.x(), ds.y(), ds.lambda(), 1e-7L).optimal);
+}
+
 // The detectors work in this binary: glibc's and operator new's allocations are counted...
 TEST(LviSolverAllocSelfCheck, CounterSeesMallocAndNew) {
   ASSERT_TRUE(test::MallocIsInterposed());

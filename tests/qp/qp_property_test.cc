@@ -208,6 +208,36 @@ TEST(QpPropertyTest, EveryNonFiniteEntryIsInvalidInput) {
   EXPECT_GT(tried, 30);
 }
 
+// The unbounded class (by construction: v in null(J), W v = 0, b'v < 0, the box open along
+// v) of `lvi_qp_bench --generate --seed-chunk 1`, its first 800 QPs: every one ends
+// `unbounded`. Among them #56, #83, #383, #455, #607, #674, #715 and #770, whose failed first
+// solve leaves x ~1e16 out along v, where no proximal step can be told from round-off (they
+// ended max_iterations before the proximal loop restarted from near 0).
+TEST(QpPropertyTest, UnboundedClassEndsUnboundedFromAFarFirstSolve) {
+  std::mt19937 rng(4046 + static_cast<int>(testing::RowClass::kUnbounded) + 7919 * 1);
+  int unbounded = 0, far_first = 0;
+  std::string first_other;
+  for (int i = 0; i < 800; ++i) {
+    const GeneratedQp g = testing::GenerateRowClassQp(testing::RowClass::kUnbounded, rng);
+    ASSERT_FALSE(g.bounded);
+    Settings s;
+    s.time_cap_us = 0.0;
+    ActiveSetSolver dut(g.qp.n(), g.qp.m(), 0, s);
+    const Info& info = dut.Solve(g.qp);
+    unbounded += info.status == Status::kUnbounded;
+    if (info.status != Status::kUnbounded && first_other.empty())
+      first_other = "#" + std::to_string(i) + " " + ToString(info.status);
+    // The far first solve, seen independently: the same QP solved without the proximal loop.
+    Settings no_prox = s;
+    no_prox.proximal_max_iterations = 0;
+    ActiveSetSolver first(g.qp.n(), g.qp.m(), 0, no_prox);
+    first.Solve(g.qp);
+    far_first += first.x().cwiseAbs().maxCoeff() > 1e12;
+  }
+  EXPECT_EQ(unbounded, 800) << "first not unbounded: " << first_other;
+  EXPECT_GE(far_first, 8);  // the case this test is about is in the sample
+}
+
 // A bounded QP whose curvature on null(J) is small (5e-6, which the ray test's |W v| <= 1e-5
 // cannot tell from zero): W = diag(1, 5e-6, 0), J = [0 0 1], b = (0, -1, 0), d = 1, no box.
 // The minimiser is x = (0, 1 / 5e-6, 1) = (0, 2e5, 1) by hand (W x + b = J'y, y = 0). The
