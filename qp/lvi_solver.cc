@@ -47,9 +47,11 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // Rank decisions on J itself (dependency of a bound, phase 1's least-squares steps): only
 // pivots at round-off level count as zero; the rows of J are unit-norm here or nearly.
 constexpr double kDependencyTolerance = 1e-13;
-// Phase 0 stops after this many KKT solves in a row without a new best relative residual:
-// the primal-dual active set then wanders among sets (measured, cold hard QPs: of the
-// phase-0 runs that end accepted, ~1.5 % get there only after such a stall; docs/SOLVER.md).
+// A cold phase 0 (no previous set) stops after this many KKT solves in a row without a new
+// best relative residual: the primal-dual active set then wanders among sets (measured, cold
+// hard QPs: of the phase-0 runs that end accepted, ~1.5-3 % get there only after such a
+// stall; docs/dev/SOLVER-speed.md). Warm starts (every controller tick but the first) keep
+// the full active_set_steps.
 constexpr int kPhaseZeroStall = 3;
 
 double Clamp(double v, double lo, double hi) { return v < lo ? lo : (v > hi ? hi : v); }
@@ -963,10 +965,10 @@ bool LviSolver::PrimalActiveSet(int* iters) {
 void LviSolver::SolveDiscrete(const QpProblem& qp) {
   ScaleProblem(qp);
   const bool warm = settings_.warm_start && have_warm_;
-  have_warm_ = true;
   StartActiveSet(warm);
   DiscreteRun run;
-  RunPhases(warm, &run);
+  RunPhases(warm, &run);  // (PhaseZero reads have_warm_ as this solve's: set after)
+  have_warm_ = true;
   info_.phase = run.reached;
   if (!run.done) FallBackToBestPoint(run);
   FinishDiscrete(&run);
@@ -987,7 +989,8 @@ void LviSolver::StartActiveSet(bool warm) {
 // relative residual) in best_x / best_y. True when accepted.
 bool LviSolver::PhaseZero(DiscreteRun* run) {
   const int n = n_;
-  int stalled = 0;  // steps in a row that did not improve the best residual
+  int stalled = 0;  // steps in a row that did not improve the best residual (cold starts)
+  const bool cold = !(settings_.warm_start && have_warm_);
   for (int s = 0; s < settings_.active_set_steps; ++s) {
     if (s > 0 && run->iters >= settings_.max_iterations) break;
     if (s > 1 && TimeUp()) break;  // from the third solve (normal ticks need one or two)
@@ -1000,7 +1003,7 @@ bool LviSolver::PhaseZero(DiscreteRun* run) {
       std::copy(w_.xs.begin(), w_.xs.end(), w_.best_x.begin());
       std::copy(w_.ys.begin(), w_.ys.end(), w_.best_y.begin());
       stalled = 0;
-    } else if (!ok && ++stalled >= kPhaseZeroStall) {
+    } else if (cold && !ok && ++stalled >= kPhaseZeroStall) {
       break;  // wandering among sets (a cold start on a hard QP): the exact phases decide
     }
     if (ok) {
