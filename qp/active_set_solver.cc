@@ -20,6 +20,10 @@ constexpr double kProximalRho = 1e-6;
 // fraction of the one before means positive curvature (mu >= ~1e-3 rho), a bounded direction.
 constexpr double kRayNoShrink = 0.999;
 
+// A proximal start farther out than this fraction of the longest step along a flat direction
+// (|b|_inf / rho) would hide that step in its round-off: the loop starts nearer 0 instead.
+constexpr double kFarStart = 1e-3;
+
 double NowUs() {
   return std::chrono::duration<double, std::micro>(
              std::chrono::steady_clock::now().time_since_epoch())
@@ -123,7 +127,14 @@ void ActiveSetSolver::Proximal(const QpProblem& qp) {
   prox_qp_.a_lower = qp.a_lower;
   prox_qp_.a_upper = qp.a_upper;
   xk_ = result_.x;
-  if (!xk_.allFinite()) xk_.setZero();
+  double bmax = 0.0;
+  for (int i = 0; i < n; ++i) bmax = std::max(bmax, std::abs(qp.b[i]));
+  // A failed solve's x can lie ~1e16 out along a flat direction (a KKT solve on a nearly
+  // singular W_FF): from there a proximal step (<= |b| / rho long) is round-off of x, and no
+  // step ever looks like a ray. Such a start is replaced by the box's point nearest 0.
+  const bool far =
+      !xk_.allFinite() || xk_.cwiseAbs().maxCoeff() > kFarStart * std::max(bmax, dmax) / rho;
+  if (far) xk_ = Eigen::VectorXd::Zero(n).cwiseMax(qp.xi_lower).cwiseMin(qp.xi_upper);
   x0_max_ = xk_.cwiseAbs().maxCoeff();
   bool ray_before = false;
   double len_before = 0.0;
@@ -132,16 +143,29 @@ void ActiveSetSolver::Proximal(const QpProblem& qp) {
   for (int k = 0; k < settings_.proximal_max_iterations; ++k) {
     prox_qp_.b = qp.b;
     prox_qp_.b.noalias() -= rho * xk_;
-    const Info& pi = lvi_.SolveAdmitted(prox_qp_);  // built from the admitted QP
+    // The first step from the failed solve's point (feasible, or phase 1 makes it so) by the
+    // primal active set, not phase 0: that point's set is what phase 0 would start from, and
+    // on W + rho I (cond ~1 / rho) its primal-dual steps wander (docs/SOLVER.md). Not from a
+    // far point (phase 1 there works in round-off).
+    const bool feasible_start = k == 0 && !far;
+    lvi_.set_feasible_start(feasible_start);
+    const Info* pi = &lvi_.SolveAdmitted(prox_qp_);  // built from the admitted QP
+    lvi_.set_feasible_start(false);
+    info_.iterations += pi->iterations;
+    info_.kkt_solves += pi->kkt_solves;
+    if (feasible_start && pi->status != Status::kSolved && pi->status != Status::kInaccurate &&
+        pi->status != Status::kInfeasible) {
+      pi = &lvi_.SolveAdmitted(prox_qp_);  // phase 2 stopped (ill-conditioned): with phase 0
+      info_.iterations += pi->iterations;
+      info_.kkt_solves += pi->kkt_solves;
+    }
     ++info_.proximal_iterations;
-    info_.iterations += pi.iterations;
-    info_.kkt_solves += pi.kkt_solves;
-    if (pi.status == Status::kInfeasible) {
-      Take(lvi_, pi, false);
+    if (pi->status == Status::kInfeasible) {
+      Take(lvi_, *pi, false);
       info_.phase = 4;
       return;
     }
-    if (pi.status != Status::kSolved && pi.status != Status::kInaccurate) break;
+    if (pi->status != Status::kSolved && pi->status != Status::kInaccurate) break;
     dx_ = lvi_.x();
     dx_ -= xk_;
     result_.x = lvi_.x();

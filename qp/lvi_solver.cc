@@ -47,6 +47,12 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // Rank decisions on J itself (dependency of a bound, phase 1's least-squares steps): only
 // pivots at round-off level count as zero; the rows of J are unit-norm here or nearly.
 constexpr double kDependencyTolerance = 1e-13;
+// A cold phase 0 (no previous set) stops after this many KKT solves in a row without a new
+// best relative residual: the primal-dual active set then wanders among sets (measured, cold
+// hard QPs: of the phase-0 runs that end accepted, ~1.5-3 % get there only after such a
+// stall; docs/dev/SOLVER-speed.md). Warm starts (every controller tick but the first) keep
+// the full active_set_steps.
+constexpr int kPhaseZeroStall = 3;
 
 double Clamp(double v, double lo, double hi) { return v < lo ? lo : (v > hi ? hi : v); }
 
@@ -973,10 +979,10 @@ void LviSolver::SolveDiscrete(const QpProblem& qp) {
   w_.divide = false;  // phase 0 first (KktBackSolve)
   ScaleProblem(qp);
   const bool warm = settings_.warm_start && have_warm_;
-  have_warm_ = true;
   StartActiveSet(warm);
   DiscreteRun run;
-  RunPhases(warm, &run);
+  RunPhases(warm, &run);  // (PhaseZero reads have_warm_ as this solve's: set after)
+  have_warm_ = true;
   info_.phase = run.reached;
   if (!run.done) FallBackToBestPoint(run);
   FinishDiscrete(&run);
@@ -997,6 +1003,8 @@ void LviSolver::StartActiveSet(bool warm) {
 // relative residual) in best_x / best_y. True when accepted.
 bool LviSolver::PhaseZero(DiscreteRun* run) {
   const int n = n_;
+  int stalled = 0;  // steps in a row that did not improve the best residual (cold starts)
+  const bool cold = !(settings_.warm_start && have_warm_);
   for (int s = 0; s < settings_.active_set_steps; ++s) {
     if (s > 0 && run->iters >= settings_.max_iterations) break;
     if (s > 1 && TimeUp()) break;  // from the third solve (normal ticks need one or two)
@@ -1008,6 +1016,9 @@ bool LviSolver::PhaseZero(DiscreteRun* run) {
       run->best = info_.relative_residual;
       std::copy(w_.xs.begin(), w_.xs.end(), w_.best_x.begin());
       std::copy(w_.ys.begin(), w_.ys.end(), w_.best_y.begin());
+      stalled = 0;
+    } else if (cold && !ok && ++stalled >= kPhaseZeroStall) {
+      break;  // wandering among sets (a cold start on a hard QP): the exact phases decide
     }
     if (ok) {
       // Accepted, but a phase-0 point may leave the box by up to the primal tolerance: the
@@ -1050,12 +1061,17 @@ bool LviSolver::CanContinue(const DiscreteRun& run) const {
   return !run.done && !info_.time_capped && run.iters < settings_.max_iterations;
 }
 
-// The phases in their order. After an out-of-reach tick (typically so is this one): phase 1
+// The phases in their order. With a feasible start (set_feasible_start): phase 1 from the
+// previous point, then phase 2. After an out-of-reach tick (typically so is this one): phase 1
 // first, from the previous point, then phase 0 from the previous set on the QP it leaves,
 // then phase 2. Else phase 0, then phases 1 and 2 from its best point.
 void LviSolver::RunPhases(bool warm, DiscreteRun* run) {
   const int n = n_;
-  if (warm && prev_infeasible_) {
+  if (warm && feasible_start_) {  // (set_feasible_start) phase 1 from the last point, phase 2
+    for (int i = 0; i < n; ++i) w_.xls[i] = x_[i] / w_.dscale[i];
+    RunBoxLeastSquares(run);
+    if (run->feasible < 0) return;
+  } else if (warm && prev_infeasible_) {
     for (int i = 0; i < n; ++i) w_.xls[i] = x_[i] / w_.dscale[i];
     RunBoxLeastSquares(run);
     if (run->feasible < 0) return;
