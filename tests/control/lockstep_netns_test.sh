@@ -1,7 +1,8 @@
 #!/bin/bash
 # Closed loop through LCM (UDP multicast on lo) with the Bullet plant, in lockstep, inside a
 # network namespace this script creates and removes. Checks: lvi_controller exits 0 (task
-# completed), EE error max <= 1e-4 m, no fallback, no plant hard-stop state.
+# completed), EE error max <= 1e-4 m, no fallback, no plant hard-stop state, no state rejected
+# but at most 3 stale answers to an earlier hello (wrong_challenge).
 # usage: lockstep_netns_test.sh LVI_PLANT LVI_CONTROLLER SCENARIO SCHEME
 # Exit 77 (skipped) without root; as root, a namespace that cannot be created is a failure
 # (exit 1), not a skip. tools/test.sh fails on any skip.
@@ -32,9 +33,15 @@ cat "$OUT"
 python3 - "$OUT" <<'PY'
 import json, sys
 d = json.load(open(sys.argv[1]))
+# A state answering an earlier hello (the controller says hello again while the plant is slow to
+# answer: a busy machine) is rejected as wrong_challenge and the handshake goes on; every other
+# rejection fails the run.
+rej = d["rejected"]
 ok = d["exit"] == "completed" and d["max_ee_error"] <= 1e-4 and d["fallbacks"] == 0 \
-     and d["plant_at_limit_states"] == 0 and d["states_rejected"] == 0
+     and d["plant_at_limit_states"] == 0 \
+     and d["states_rejected"] == rej["wrong_challenge"] and rej["wrong_challenge"] <= 3
 print("max_ee_error", d["max_ee_error"], "fallbacks", d["fallbacks"],
-      "at_limit", d["plant_at_limit_states"], "->", "PASS" if ok else "FAIL")
+      "at_limit", d["plant_at_limit_states"], "rejected", d["states_rejected"], rej,
+      "->", "PASS" if ok else "FAIL")
 sys.exit(0 if ok else 1)
 PY

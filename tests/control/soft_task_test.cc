@@ -304,7 +304,11 @@ TEST(SoftTask, RelaxationBoundsTightenOnlyRelaxedTicksAndNeverInvert) {
   LviSolver ref(kN, kM);
   ref.Solve(p.qp);
   ASSERT_FALSE(dut.Solve(p.qp).relaxed);
-  EXPECT_EQ((dut.x() - ref.x()).cwiseAbs().maxCoeff(), 0.0);
+  // Applied, the bounds would move x by O(1): joint 1 would be pinned at its lower bound.
+  ASSERT_GT(ref.x()[1] - p.qp.xi_lower[1], 1e-3);
+  // dut starts warm from the relaxed tick, ref cold: the same certified answer to rounding (the
+  // warm fast path multiplies by reciprocal pivots, qp/dense_kernels.h), not bit for bit.
+  EXPECT_LE((dut.x() - ref.x()).cwiseAbs().maxCoeff(), 1e-12 * (1.0 + ref.x().cwiseAbs().maxCoeff()));
 }
 
 // The variable damping: eps = epsilon away from a singularity, damping_max at a rank-deficient J.
