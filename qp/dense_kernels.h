@@ -10,13 +10,6 @@
 // compiler unrolls (LviSolver dispatches once per factorisation on the free count, K <= 8). The
 // arithmetic is the same expressions in the same order either way, so the results are the same
 // bits (no reassociation: the project builds without -ffast-math and without FMA contraction).
-//
-// Pivots: Cholesky stores the reciprocal of each pivot, 1 / L_jj (the one its column update
-// multiplies by), and the triangular solves can multiply by it instead of dividing: a division
-// has ~4x a multiplication's latency and the solves' pivots are on one serial chain (each v[i]
-// waits for the last). The product differs from the quotient by at most one rounding (relative
-// error <= 2 eps against 1 eps). LviSolver multiplies in its phase 0 (the warm fast path) and
-// divides in its exact phases 1-2 (lvi_solver.cc, KktBackSolve).
 
 #include <algorithm>
 #include <cmath>
@@ -47,11 +40,10 @@ decltype(auto) WithFixedSize(int k, F&& f) {
 }
 static_assert(kFixedMax == 8, "WithFixedSize's cases");
 
-// In-place Cholesky of the leading k x k block of a (row stride `ld`), lower triangle, and
-// inv_diag[j] = 1 / L_jj (k entries). Returns false if a pivot is not safely positive (relative
-// to the largest diagonal); inv_diag is then valid only for the columns before it.
+// In-place Cholesky of the leading k x k block of a (row stride `ld`), lower triangle.
+// Returns false if a pivot is not safely positive (relative to the largest diagonal).
 template <int K = 0>
-inline bool Cholesky(double* a, int k_runtime, int ld, double* inv_diag) {
+inline bool Cholesky(double* a, int k_runtime, int ld) {
   const int k = K > 0 ? K : k_runtime;
   double dmax = 0.0;
   for (int i = 0; i < k; ++i) dmax = std::max(dmax, a[i * ld + i]);
@@ -63,7 +55,6 @@ inline bool Cholesky(double* a, int k_runtime, int ld, double* inv_diag) {
     const double l = std::sqrt(s);
     a[j * ld + j] = l;
     const double inv = 1.0 / l;
-    inv_diag[j] = inv;
     for (int i = j + 1; i < k; ++i) {
       double t = a[i * ld + j];
       for (int p = 0; p < j; ++p) t -= a[i * ld + p] * a[j * ld + p];
@@ -73,26 +64,25 @@ inline bool Cholesky(double* a, int k_runtime, int ld, double* inv_diag) {
   return true;
 }
 
-// Solves L v = r in place (L lower, k x k, stride ld): multiplying by inv_diag[i] (its pivots'
-// reciprocals from Cholesky), or, with inv_diag = nullptr, dividing by L_ii.
+// Solves L v = r in place (L lower, k x k, stride ld).
 template <int K = 0>
-inline void ForwardSub(const double* l, const double* inv_diag, int k_runtime, int ld, double* v) {
+inline void ForwardSub(const double* l, int k_runtime, int ld, double* v) {
   const int k = K > 0 ? K : k_runtime;
   for (int i = 0; i < k; ++i) {
     double s = v[i];
     for (int p = 0; p < i; ++p) s -= l[i * ld + p] * v[p];
-    v[i] = inv_diag != nullptr ? s * inv_diag[i] : s / l[i * ld + i];
+    v[i] = s / l[i * ld + i];
   }
 }
 
-// Solves L' v = r in place (as ForwardSub).
+// Solves L' v = r in place.
 template <int K = 0>
-inline void BackSub(const double* l, const double* inv_diag, int k_runtime, int ld, double* v) {
+inline void BackSub(const double* l, int k_runtime, int ld, double* v) {
   const int k = K > 0 ? K : k_runtime;
   for (int i = k - 1; i >= 0; --i) {
     double s = v[i];
     for (int p = i + 1; p < k; ++p) s -= l[p * ld + i] * v[p];
-    v[i] = inv_diag != nullptr ? s * inv_diag[i] : s / l[i * ld + i];
+    v[i] = s / l[i * ld + i];
   }
 }
 

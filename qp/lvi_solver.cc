@@ -222,8 +222,6 @@ void LviSolver::Workspace::Resize(int n, int m) {
   qa.assign(nn * mn1, 0.0);
   ac.assign(nn * mn1, 0.0);
   tau.assign(std::max(nn, mm) + 1, 0.0);
-  dinv.assign(nn, 0.0);
-  rinv.assign(std::max(nn, mm) + 1, 0.0);
   state.assign(nn, 0);
   prev_state.assign(nn, 0);
   ls_state.assign(nn, 0);
@@ -391,20 +389,17 @@ bool LviSolver::KktFactor() {
     const int nf = NF > 0 ? NF : w_.nfree;
     for (int a = 0; a < nf; ++a)
       for (int c = 0; c <= a; ++c) w_.chol[a * n + c] = w_.ws[w_.free_idx[a] * n + w_.free_idx[c]];
-    if (nf > 0 && !Cholesky<NF>(w_.chol.data(), nf, n, w_.dinv.data())) return false;
+    if (nf > 0 && !Cholesky<NF>(w_.chol.data(), nf, n)) return false;
     w_.rank = 0;
     if (m == 0 || nf == 0) return true;
-    const double* inv = w_.divide ? nullptr : w_.dinv.data();  // (KktBackSolve)
     // w_.xmat column-major by constraint: w_.xmat[k * n + a].
     for (int k = 0; k < m; ++k) {
       double* col = &w_.xmat[static_cast<size_t>(k) * n];
       for (int a = 0; a < nf; ++a) col[a] = w_.js[k * n + w_.free_idx[a]];
-      ForwardSub<NF>(w_.chol.data(), inv, nf, n, col);
+      ForwardSub<NF>(w_.chol.data(), nf, n, col);
     }
     w_.rank = PivotedQr<NF>(w_.xmat.data(), nf, m, n, settings_.rank_tolerance, w_.tau.data(),
                             w_.perm.data());
-    // R11's pivots as reciprocals, for KktBackSolve's two triangular solves (dense_kernels.h).
-    for (int j = 0; j < w_.rank; ++j) w_.rinv[j] = 1.0 / w_.xmat[static_cast<size_t>(j) * n + j];
     return true;
   });
 }
@@ -416,25 +411,17 @@ void LviSolver::KktBackSolve() {
   dense::WithFixedSize(w_.nfree, [this](auto nf_const) {  // NF as in KktFactor
     constexpr int NF = decltype(nf_const)::value;
     const int n = n_, m = m_, nf = NF > 0 ? NF : w_.nfree, r = w_.rank;
-    // Phase 0 (the warm fast path, nearly every controller tick) multiplies by the pivots'
-    // reciprocals (dense_kernels.h); the exact phases 1-2 divide, as they always have: on
-    // ill-conditioned QPs (cond(J) ~1e8) their answers sit at the tolerance, where one more
-    // rounding per pivot can change the outcome (docs/dev/SOLVER-speed.md, 2026-12-25 qph).
-    const double* inv = w_.divide ? nullptr : w_.dinv.data();
-    const double* xm = w_.xmat.data();
-    auto pivot = [&](double s, int j) {
-      return w_.divide ? s / xm[static_cast<size_t>(j) * n + j] : s * w_.rinv[j];
-    };
     double* t = w_.tvec.data();
     for (int a = 0; a < nf; ++a) t[a] = w_.rhs_f[a];
-    if (nf > 0) ForwardSub<NF>(w_.chol.data(), inv, nf, n, t);
+    if (nf > 0) ForwardSub<NF>(w_.chol.data(), nf, n, t);
     if (m > 0) {
+      const double* xm = w_.xmat.data();
       for (int j = 0; j < r; ++j) ApplyReflector<NF>(xm, nf, n, w_.tau.data(), j, t);  // t <- Q't
       double* h = w_.ev.data();
       for (int j = 0; j < r; ++j) {  // zt1 = R11'^-1 (P'rm)_1..r
         double s = w_.rhs_m[w_.perm[j]];
         for (int p = 0; p < j; ++p) s -= xm[static_cast<size_t>(j) * n + p] * h[p];
-        h[j] = pivot(s, j);
+        h[j] = s / xm[static_cast<size_t>(j) * n + j];
       }
       for (int j = 0; j < r; ++j) {  // c = zt1 - tt1 into w_.gy, zt1 into t
         w_.gy[j] = h[j] - t[j];
@@ -443,14 +430,14 @@ void LviSolver::KktBackSolve() {
       for (int j = r - 1; j >= 0; --j) {  // R11 w = c
         double s = w_.gy[j];
         for (int p = j + 1; p < r; ++p) s -= xm[static_cast<size_t>(p) * n + j] * w_.gy[p];
-        w_.gy[j] = pivot(s, j);
+        w_.gy[j] = s / xm[static_cast<size_t>(j) * n + j];
       }
       for (int k = 0; k < m; ++k) w_.rhs_m[k] = 0.0;
       for (int j = 0; j < r; ++j) w_.rhs_m[w_.perm[j]] = w_.gy[j];
       for (int j = r - 1; j >= 0; --j)  // z = Q zt
         ApplyReflector<NF>(xm, nf, n, w_.tau.data(), j, t);
     }
-    if (nf > 0) BackSub<NF>(w_.chol.data(), inv, nf, n, t);
+    if (nf > 0) BackSub<NF>(w_.chol.data(), nf, n, t);
   });
 }
 
@@ -976,7 +963,6 @@ bool LviSolver::PrimalActiveSet(int* iters) {
 // The discrete method: scale, then the phases (file comment) until one accepts, then the
 // answer in the original variables with its status. Each step below is one function.
 void LviSolver::SolveDiscrete(const QpProblem& qp) {
-  w_.divide = false;  // phase 0 first (KktBackSolve)
   ScaleProblem(qp);
   const bool warm = settings_.warm_start && have_warm_;
   StartActiveSet(warm);
@@ -1052,7 +1038,6 @@ void LviSolver::RelaxTarget() {
 // Phase 1 from the point in xls; relaxes the target when the QP is out of reach.
 void LviSolver::RunBoxLeastSquares(DiscreteRun* run) {
   run->reached = 1;
-  w_.divide = true;  // (KktBackSolve)
   run->feasible = BoxLeastSquares(&run->iters);
   if (run->feasible == 0 || run->feasible == 2) RelaxTarget();
 }
@@ -1086,7 +1071,6 @@ void LviSolver::RunPhases(bool warm, DiscreteRun* run) {
     if (run->feasible < 0) return;  // (phase 2 runs even if phase 1 met the cap: it stops itself)
   }
   run->reached = 2;
-  w_.divide = true;  // (KktBackSolve)
   run->done = PrimalActiveSet(&run->iters);
 }
 

@@ -217,8 +217,6 @@ class LviSolver {
     std::vector<double> rhs_m;   // m      right-hand side of the rows; y on return
     std::vector<double> fixed;   // n      values of the fixed (active) variables
     std::vector<double> tau;     // max(n,m)+1  Householder coefficients
-    std::vector<double> dinv;    // n      1 / L_ii (Cholesky's pivots' reciprocals)
-    std::vector<double> rinv;    // max(n,m)+1  1 / R_jj, X's QR's pivots (rank of them)
     std::vector<double> qa;      // m x n, column-major: J_F for rank checks / least squares
     std::vector<double> ac;      // m x n  J D (rows unscaled) for phase 1
     std::vector<double> ev;      // m      R11' solve scratch
@@ -234,7 +232,6 @@ class LviSolver {
     std::vector<int> perm, qperm;  // max(n,m)+1  column permutations of the pivoted QRs
     std::vector<char> no_release;  // n    bounds not to free again until a positive step
     int nfree = 0;               // free variables in the last factorisation
-    bool divide = false;         // phases 1-2: the triangular solves divide by the pivots
     int rank = 0;                // numerical rank of X in the last factorisation
   };
   Workspace w_;

@@ -67,7 +67,7 @@ Problem MakeProblem(int n, int m, std::mt19937_64& rng) {
 // The hand-written path, the steps of LviSolver::KktFactor / KktBackSolve on all-free
 // variables: row-major W (stride n), X column-major (column k at k * n).
 struct Hand {
-  std::vector<double> w, chol, dinv, rinv, xmat, tau, t, h, c, y;
+  std::vector<double> w, chol, xmat, tau, t, h, c, y;
   std::vector<int> perm;
   int n = 0, m = 0;
   Hand(const Problem& p) : n(static_cast<int>(p.W.rows())), m(static_cast<int>(p.J.rows())) {
@@ -75,8 +75,6 @@ struct Hand {
     for (int i = 0; i < n; ++i)
       for (int j = 0; j < n; ++j) w[i * n + j] = p.W(i, j);
     chol.resize(n * n);
-    dinv.resize(n);
-    rinv.resize(std::max(n, m) + 1);
     xmat.resize(n * m);
     tau.resize(std::max(n, m) + 1);
     perm.resize(std::max(n, m) + 1);
@@ -89,22 +87,21 @@ struct Hand {
     using namespace lvi::qp::dense;
     for (int a = 0; a < n; ++a)
       for (int b = 0; b <= a; ++b) chol[a * n + b] = w[a * n + b];
-    if (!Cholesky(chol.data(), n, n, dinv.data())) return false;
+    if (!Cholesky(chol.data(), n, n)) return false;
     for (int k = 0; k < m; ++k) {
       double* col = &xmat[static_cast<size_t>(k) * n];
       for (int a = 0; a < n; ++a) col[a] = p.J(k, a);
-      ForwardSub(chol.data(), dinv.data(), n, n, col);
+      ForwardSub(chol.data(), n, n, col);
     }
     const int r = PivotedQr(xmat.data(), n, m, n, kRankTol, tau.data(), perm.data());
-    for (int j = 0; j < r; ++j) rinv[j] = 1.0 / xmat[static_cast<size_t>(j) * n + j];
     for (int a = 0; a < n; ++a) t[a] = p.f[a];
-    ForwardSub(chol.data(), dinv.data(), n, n, t.data());
+    ForwardSub(chol.data(), n, n, t.data());
     const double* xm = xmat.data();
     for (int j = 0; j < r; ++j) ApplyReflector(xm, n, n, tau.data(), j, t.data());
     for (int j = 0; j < r; ++j) {
       double s = p.g[perm[j]];
       for (int q = 0; q < j; ++q) s -= xm[static_cast<size_t>(j) * n + q] * h[q];
-      h[j] = s * rinv[j];
+      h[j] = s / xm[static_cast<size_t>(j) * n + j];
     }
     for (int j = 0; j < r; ++j) {
       c[j] = h[j] - t[j];
@@ -113,12 +110,12 @@ struct Hand {
     for (int j = r - 1; j >= 0; --j) {
       double s = c[j];
       for (int q = j + 1; q < r; ++q) s -= xm[static_cast<size_t>(q) * n + j] * c[q];
-      c[j] = s * rinv[j];
+      c[j] = s / xm[static_cast<size_t>(j) * n + j];
     }
     for (int k = 0; k < m; ++k) y[k] = 0.0;
     for (int j = 0; j < r; ++j) y[perm[j]] = c[j];
     for (int j = r - 1; j >= 0; --j) ApplyReflector(xm, n, n, tau.data(), j, t.data());
-    BackSub(chol.data(), dinv.data(), n, n, t.data());
+    BackSub(chol.data(), n, n, t.data());
     for (int a = 0; a < n; ++a) (*x)[a] = t[a];
     for (int k = 0; k < m; ++k) (*yo)[k] = y[k];
     return true;

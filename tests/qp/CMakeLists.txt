@@ -26,9 +26,8 @@ lvi_add_gtest(qp_property_test SOURCES qp_property_test.cc LIBS lvi_qp lvi_qp_te
 lvi_add_gtest(projection_rows_infeasible_test SOURCES projection_rows_infeasible_test.cc LIBS lvi_qp)
 # The projection method's Anderson acceleration on badly conditioned QPs (known solutions).
 lvi_add_gtest(projection_anderson_test SOURCES projection_anderson_test.cc LIBS lvi_qp lvi_qp_test_support)
-# The compile-time-size kernel paths against the runtime-size path (padded QPs), and AllFinite;
-# the reciprocal-pivot Cholesky and triangular solves against their backward-error bounds.
-lvi_add_gtest(fixed_size_kernels_test SOURCES fixed_size_kernels_test.cc dense_kernels_test.cc LIBS lvi_qp lvi_qp_test_support)
+# The compile-time-size kernel paths against the runtime-size path (padded QPs), and AllFinite.
+lvi_add_gtest(fixed_size_kernels_test SOURCES fixed_size_kernels_test.cc LIBS lvi_qp lvi_qp_test_support)
 # The projection method's per-tick iteration budget in the soft task (capped ticks relaxed);
 # heap calls counted at malloc level.
 lvi_add_alloc_gtest(projection_budget_test SOURCES projection_budget_test.cc LIBS lvi_qp lvi_qp_test_support)
