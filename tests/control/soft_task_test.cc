@@ -306,8 +306,8 @@ TEST(SoftTask, RelaxationBoundsTightenOnlyRelaxedTicksAndNeverInvert) {
   ASSERT_FALSE(dut.Solve(p.qp).relaxed);
   // Applied, the bounds would move x by O(1): joint 1 would be pinned at its lower bound.
   ASSERT_GT(ref.x()[1] - p.qp.xi_lower[1], 1e-3);
-  // dut starts warm from the relaxed tick, ref cold: the same certified answer to rounding (the
-  // warm fast path multiplies by reciprocal pivots, qp/dense_kernels.h), not bit for bit.
+  // dut starts warm from the relaxed tick, ref cold: the same certified answer, to rounding (the
+  // two take different paths through the active-set phases).
   EXPECT_LE((dut.x() - ref.x()).cwiseAbs().maxCoeff(), 1e-12 * (1.0 + ref.x().cwiseAbs().maxCoeff()));
 }
 
