@@ -7,6 +7,7 @@
 #include <pthread.h>
 #include <sched.h>
 #include <sys/syscall.h>
+#include <time.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -184,19 +185,43 @@ bool RealTimeOn(int cpu) {
          pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp) == 0;
 }
 
-// UdpmBus::SpinWindow over real multicast. Oracle: the receiving thread's state in /proc, read by
-// another thread: asleep ('S', in ppoll) before the window and after it, running or runnable
-// ('R', polling) inside it; independent of how much CPU the machine's load leaves it. (Before the
-// fix the loop spun from the call on.) Only samples taken wholly inside a phase, 2 ms clear of
-// its edges, count; the receiver and the sampler run at SCHED_FIFO 1 (the netns tests run as
-// root) on CPUs of their own, so that the machine's load can neither leave the receiver runnable
-// but waiting for its CPU ('R') when it should be asleep nor keep the sampler from sampling.
-TEST(UdpmSpinWindow, SpinsOnlyInsideTheWindowAndSleepsAroundIt) {
-  UdpmBus bus(Url(7711, true), {kState});
+// UdpmBus::SpinWindow over real multicast. Oracles, read by a sampling thread:
+// - the receiver's own CPU time (its thread CPU clock): a thread asleep in ppoll uses almost none,
+//   one that spins uses all the CPU it gets. Before and after the window it must use at most a
+//   quarter of the phase (a spin on its own CPU uses nearly all of it; before the fix the loop
+//   spun from the call on);
+// - its scheduler state in /proc ('S' asleep, 'R' running or runnable): asleep at some point
+//   before and after the window, never asleep inside it.
+// Neither can be fooled by load the other way: a thread that should sleep but waits for its CPU
+// shows 'R' but uses no CPU time (CI runs the other netns tests' SCHED_FIFO processes, at higher
+// priorities, on the same two CPUs: the first version of this test counted 'R' samples before
+// the window and failed there), and a spinning thread preempted for a while is 'R', never 'S'.
+// Only samples taken wholly inside a phase, 2 ms clear of its edges, count; the receiver and the
+// sampler run at SCHED_FIFO 1 (the netns tests run as root) on CPUs of their own.
+// One phase's samples: states, and the first and last (wall time, receiver CPU time) pair.
+struct Phase {
+  std::map<char, int> state;
+  int64_t wall_first = -1, wall_last = -1, cpu_first = 0, cpu_last = 0;
+  void Add(char st, int64_t wall, int64_t cpu) {
+    ++state[st];
+    if (wall_first < 0) wall_first = wall, cpu_first = cpu;
+    wall_last = wall, cpu_last = cpu;
+  }
+  int64_t wall() const { return wall_last - wall_first; }
+  int64_t cpu() const { return cpu_last - cpu_first; }
+};
+struct SpinRun {
+  bool fifo = false;  // both threads pinned at SCHED_FIFO
+  RxResult r = RxResult::kError;
+  Phase before, inside, after;
+};
+
+// One run: a window 20..40 ms after t0, Receive until 60 ms, sampled every 0.5 ms.
+SpinRun RunSpinWindow(UdpmBus& bus) {
   constexpr int64_t kMs = 1'000'000;
+  SpinRun run;
   std::atomic<pid_t> tid{0};
   std::atomic<int64_t> start{0};  // t0, set once both threads run at SCHED_FIFO
-  RxResult r = RxResult::kError;
   bool fifo = false;
   std::thread receiver([&] {
     fifo = RealTimeOn(0);
@@ -206,33 +231,59 @@ TEST(UdpmSpinWindow, SpinsOnlyInsideTheWindowAndSleepsAroundIt) {
     bus.SpinWindow(t + 20 * kMs, t + 40 * kMs);
     Message m;
     clock::SleepUntilNs(t);
-    r = bus.Receive(t + 60 * kMs, nullptr, m);
+    run.r = bus.Receive(t + 60 * kMs, nullptr, m);
   });
   const bool sampler_fifo = RealTimeOn(1);
   while (tid.load() == 0) std::this_thread::yield();
+  clockid_t cpu_clock{};
+  const bool have_clock = pthread_getcpuclockid(receiver.native_handle(), &cpu_clock) == 0;
+  auto cpu_ns = [cpu_clock] {
+    timespec ts{};
+    clock_gettime(cpu_clock, &ts);
+    return static_cast<int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+  };
   const int64_t t0 = clock::MonotonicNs() + 5 * kMs;
   const int64_t from = t0 + 20 * kMs, until = t0 + 40 * kMs, deadline = t0 + 60 * kMs;
   start.store(t0);
-  std::map<char, int> before, inside, after;
   for (int64_t now = clock::MonotonicNs(); now < deadline; now = clock::MonotonicNs()) {
     const char st = ThreadState(tid.load());
+    const int64_t cpu = have_clock ? cpu_ns() : 0;
     const int64_t done = clock::MonotonicNs();
-    if (now >= t0 + 2 * kMs && done <= from - 2 * kMs) ++before[st];
-    if (now >= from + 2 * kMs && done <= until - 2 * kMs) ++inside[st];
-    if (now >= until + 2 * kMs && done <= deadline - 2 * kMs) ++after[st];
+    if (now >= t0 + 2 * kMs && done <= from - 2 * kMs) run.before.Add(st, done, cpu);
+    if (now >= from + 2 * kMs && done <= until - 2 * kMs) run.inside.Add(st, done, cpu);
+    if (now >= until + 2 * kMs && done <= deadline - 2 * kMs) run.after.Add(st, done, cpu);
     clock::SleepUntilNs(done + kMs / 2);
   }
   receiver.join();
   sched_param normal{};
   pthread_setschedparam(pthread_self(), SCHED_OTHER, &normal);
-  ASSERT_TRUE(fifo && sampler_fifo) << "SCHED_FIFO or pinning not permitted (run as root on 2 CPUs, as ctest does)";
-  EXPECT_EQ(r, RxResult::kNothing);
-  EXPECT_GT(before['S'], 0);
-  EXPECT_EQ(before['R'], 0) << "spun before the window";
-  EXPECT_GT(inside['R'], 0);
-  EXPECT_EQ(inside['S'], 0) << "slept inside the window";
-  EXPECT_GT(after['S'], 0);
-  EXPECT_EQ(after['R'], 0) << "spun after the window";
+  run.fifo = fifo && sampler_fifo && have_clock;
+  return run;
+}
+
+TEST(UdpmSpinWindow, SpinsOnlyInsideTheWindowAndSleepsAroundIt) {
+  constexpr int64_t kMs = 1'000'000;
+  UdpmBus bus(Url(7711, true), {kState});
+  // Each phase must be sampled over at least 8 of its 16 ms (so that a quarter of an outer one is
+  // 2 ms of CPU); a run whose sampler was kept off its CPU longer (another test's SCHED_FIFO
+  // process at a higher priority) is run again, up to 10 times, and only a covered run is judged.
+  SpinRun run;
+  int runs = 0;
+  do {
+    run = RunSpinWindow(bus);
+    ASSERT_TRUE(run.fifo) << "SCHED_FIFO, pinning or the thread CPU clock not permitted (run as root on 2 CPUs, as ctest does)";
+  } while (++runs < 10 &&
+           (run.before.wall() <= 8 * kMs || run.inside.wall() <= 8 * kMs || run.after.wall() <= 8 * kMs));
+  ASSERT_GT(run.before.wall(), 8 * kMs) << "no run of " << runs << " sampled the phase before the window";
+  ASSERT_GT(run.inside.wall(), 8 * kMs) << "no run of " << runs << " sampled the window";
+  ASSERT_GT(run.after.wall(), 8 * kMs) << "no run of " << runs << " sampled the phase after the window";
+  EXPECT_EQ(run.r, RxResult::kNothing);
+  EXPECT_GT(run.before.state['S'], 0);
+  EXPECT_LE(run.before.cpu(), run.before.wall() / 4) << "spun before the window";
+  EXPECT_GT(run.inside.state['R'], 0);
+  EXPECT_EQ(run.inside.state['S'], 0) << "slept inside the window";
+  EXPECT_GT(run.after.state['S'], 0);
+  EXPECT_LE(run.after.cpu(), run.after.wall() / 4) << "spun after the window";
 }
 
 // A datagram that comes before the window opens wakes the sleep before it: delivered at once,
