@@ -17,7 +17,7 @@ set_tests_properties(qp_inversion_free_guard_fires PROPERTIES
 lvi_add_gtest(lvi_qp_cli_test SOURCES lvi_qp_cli_test.cc LIBS nlohmann_json::nlohmann_json)
 target_compile_definitions(lvi_qp_cli_test PRIVATE LVI_QP_BIN="$<TARGET_FILE:lvi_qp_tool>")
 add_dependencies(lvi_qp_cli_test lvi_qp_tool)
-lvi_add_gtest(inequality_rows_test SOURCES inequality_rows_test.cc LIBS lvi_qp)
+lvi_add_gtest(inequality_rows_test SOURCES inequality_rows_test.cc LIBS lvi_qp lvi_qp_test_support)
 lvi_add_gtest(torque_distance_rows_test SOURCES torque_distance_rows_test.cc LIBS lvi_qp lvi_model)
 # The projection method's Farkas infeasibility test on generated infeasible and feasible QPs.
 lvi_add_gtest(pc_infeasible_test SOURCES pc_infeasible_test.cc LIBS lvi_qp lvi_qp_test_support)

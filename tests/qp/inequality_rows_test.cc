@@ -1,9 +1,10 @@
 // General inequality rows a- <= A x <= a+ in LviSolver (discrete), PcSolver (projection) and
-// QpSolver, against this file's own reference: for a strictly convex QP the minimiser is the
-// equality-constrained minimiser of some active set (each bound / row side at equality or
-// not) that is feasible, and no feasible equality-constrained minimiser has a lower objective;
-// so enumerating all active sets (3^(n + r) for small n, r) and keeping the feasible candidate
-// of least objective gives x* exactly, and "no feasible candidate" means infeasible.
+// QpSolver, against an enumerated reference (testing::EnumerateMinimum, tests/qp/qp_judge.h): for a
+// strictly convex QP the minimiser is the equality-constrained minimiser of some active set (each
+// bound / row side at equality or not) that is feasible, and no feasible equality-constrained
+// minimiser has a lower objective; so enumerating all active sets (3^(n + r) for small n, r) and
+// keeping the feasible candidate of least objective gives x* exactly, and "no feasible candidate"
+// means infeasible.
 #include <cmath>
 #include <limits>
 #include <random>
@@ -18,84 +19,15 @@
 #include "qp/lvi_solver.h"
 #include "qp/pc_solver.h"
 #include "qp/qp_solver.h"
+#include "tests/qp/qp_judge.h"
 
 namespace lvi::qp {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-struct Reference {
-  bool feasible = false;
-  Eigen::VectorXd x;
-  double objective = kInf;
-};
-
-double Objective(const QpProblem& qp, const Eigen::VectorXd& x) {
-  return 0.5 * x.dot(qp.W * x) + qp.b.dot(x);
-}
-
-// Max violation of all constraints of qp at x.
-double Violation(const QpProblem& qp, const Eigen::VectorXd& x) {
-  double v = qp.m() > 0 ? (qp.J * x - qp.d).cwiseAbs().maxCoeff() : 0.0;
-  for (int i = 0; i < qp.n(); ++i) v = std::max({v, qp.xi_lower[i] - x[i], x[i] - qp.xi_upper[i]});
-  for (int k = 0; k < qp.r(); ++k) {
-    const double ax = qp.A.row(k).dot(x);
-    v = std::max({v, qp.a_lower[k] - ax, ax - qp.a_upper[k]});
-  }
-  return v;
-}
-
-Reference Enumerate(const QpProblem& qp) {
-  const int n = qp.n(), m = qp.m(), r = qp.r(), c = n + r;
-  Reference best;
-  long total = 1;
-  for (int i = 0; i < c; ++i) total *= 3;
-  for (long code = 0; code < total; ++code) {
-    long t = code;
-    Eigen::MatrixXd C(m + c, n);
-    Eigen::VectorXd e(m + c);
-    int rows = 0;
-    C.topRows(m) = qp.J;
-    e.head(m) = qp.d;
-    rows = m;
-    bool skip = false;
-    for (int i = 0; i < c; ++i) {
-      const int side = static_cast<int>(t % 3) - 1;  // -1 lower, 0 off, +1 upper
-      t /= 3;
-      if (side == 0) continue;
-      const double bound = i < n ? (side < 0 ? qp.xi_lower[i] : qp.xi_upper[i])
-                                 : (side < 0 ? qp.a_lower[i - n] : qp.a_upper[i - n]);
-      if (!std::isfinite(bound)) {
-        skip = true;
-        break;
-      }
-      C.row(rows) = i < n ? Eigen::RowVectorXd::Unit(n, i) : Eigen::RowVectorXd(qp.A.row(i - n));
-      e[rows] = bound;
-      ++rows;
-    }
-    if (skip) continue;
-    Eigen::MatrixXd K = Eigen::MatrixXd::Zero(n + rows, n + rows);
-    K.topLeftCorner(n, n) = qp.W;
-    K.topRightCorner(n, rows) = C.topRows(rows).transpose();
-    K.bottomLeftCorner(rows, n) = C.topRows(rows);
-    Eigen::VectorXd rhs(n + rows);
-    rhs.head(n) = -qp.b;
-    rhs.tail(rows) = e.head(rows);
-    const Eigen::VectorXd sol = K.completeOrthogonalDecomposition().solve(rhs);
-    const Eigen::VectorXd x = sol.head(n);
-    if (!x.allFinite()) continue;
-    // The candidate must meet its own equalities (a dependent, inconsistent set does not).
-    if (rows > 0 && (C.topRows(rows) * x - e.head(rows)).cwiseAbs().maxCoeff() > 1e-9) continue;
-    if (Violation(qp, x) > 1e-9) continue;
-    const double f = Objective(qp, x);
-    if (f < best.objective) {
-      best.feasible = true;
-      best.objective = f;
-      best.x = x;
-    }
-  }
-  return best;
-}
+// The reference of the file comment (feasibility to 1e-9 (1 + max|x|), limits at 1e20 absent).
+using testing::EnumerateMinimum;
 
 // A random QP with rows: W SPD, box around x0, m equality rows through x0, r rows with bounds
 // placed around A x0 so that some are active at the optimum and some are not; some one-sided.
@@ -187,8 +119,8 @@ TEST(InequalityRowsTest, DiscreteMatchesEnumeratedReference) {
   for (int t = 0; t < 60; ++t) {
     const int n = 3 + t % 3, m = t % 3 == 0 ? 0 : 1 + t % 2, r = 1 + t % 3;
     const QpProblem qp = RandomRowQp(rng, n, m, r);
-    const Reference ref = Enumerate(qp);
-    if (!ref.feasible) continue;
+    const testing::Enumerated ref = EnumerateMinimum(qp);
+    if (!ref.any_feasible) continue;
     ++cases;
     LviSolver dut(n, m, r, Exact());
     const Info& info = dut.Solve(qp);
@@ -221,8 +153,8 @@ TEST(InequalityRowsTest, WarmSequenceMatchesEnumeratedReference) {
   int changes = 0, prev_active = -1, ticks = 0;
   for (int t = 0; t < 80; ++t) {
     const QpProblem qp = MovingRowQp(base, t);
-    const Reference ref = Enumerate(qp);
-    if (!ref.feasible) continue;
+    const testing::Enumerated ref = EnumerateMinimum(qp);
+    if (!ref.any_feasible) continue;
     ++ticks;
     const Info& info = dut.Solve(qp);
     ASSERT_EQ(info.status, Status::kSolved) << "tick " << t;
@@ -328,8 +260,8 @@ TEST(InequalityRowsTest, ProjectionMatchesEnumeratedReference) {
   for (int t = 0; t < 25; ++t) {
     const int n = 3 + t % 2, m = t % 2, r = 1 + t % 3;
     const QpProblem qp = RandomRowQp(rng, n, m, r);
-    const Reference ref = Enumerate(qp);
-    if (!ref.feasible) continue;
+    const testing::Enumerated ref = EnumerateMinimum(qp);
+    if (!ref.any_feasible) continue;
     ++cases;
     QpSolver dut(n, m, r, Projection());
     const Info& info = dut.Solve(qp);
@@ -349,7 +281,7 @@ TEST(InequalityRowsTest, InfeasibleRowsAreReportedInfeasible) {
   qp.A.row(1) = Eigen::RowVectorXd::Unit(4, 0);
   qp.a_lower[1] = qp.xi_upper[0] + 0.5;  // x0 >= beyond its upper bound
   qp.a_upper[1] = kInf;
-  ASSERT_FALSE(Enumerate(qp).feasible);
+  ASSERT_FALSE(EnumerateMinimum(qp).any_feasible);
   LviSolver dut(4, 1, 2, Exact());
   const Info& info = dut.Solve(qp);
   EXPECT_EQ(info.status, Status::kInfeasible);
@@ -387,8 +319,8 @@ TEST(InequalityRowsTest, DegenerateRowsDuplicateAndZero) {
     qp.A.row(2).setZero();
     qp.a_lower[2] = -0.1;
     qp.a_upper[2] = t % 2 == 0 ? 0.2 : kInf;
-    const Reference ref = Enumerate(qp);
-    if (!ref.feasible) continue;
+    const testing::Enumerated ref = EnumerateMinimum(qp);
+    if (!ref.any_feasible) continue;
     const double ax = qp.A.row(0).dot(ref.x);
     active_duplicates += std::abs(ax - qp.a_lower[0]) < 1e-9 || std::abs(ax - qp.a_upper[0]) < 1e-9;
     LviSolver dut(4, 1, 3, Exact());
@@ -404,7 +336,7 @@ TEST(InequalityRowsTest, DegenerateRowsDuplicateAndZero) {
   QpProblem qp = RandomRowQp(rng, 4, 1, 1);
   qp.A.row(0).setZero();
   qp.a_lower[0] = 0.1;  // 0 >= 0.1: never
-  ASSERT_FALSE(Enumerate(qp).feasible);
+  ASSERT_FALSE(EnumerateMinimum(qp).any_feasible);
   EXPECT_EQ(LviSolver(4, 1, 1, Exact()).Solve(qp).status, Status::kInfeasible);
 }
 
