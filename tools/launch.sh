@@ -283,7 +283,12 @@ stop_proc() {  # stop_proc NAME [grace seconds]: TERM, then KILL after the grace
 }
 
 cleanup() {
-  trap - EXIT INT TERM
+  # Once: no EXIT trap again, and INT/TERM ignored rather than reset, so that a Ctrl-C (or a
+  # test's SIGINT) arriving during the teardown neither kills the script halfway (processes left
+  # running, the network namespace left behind) nor starts it again. The teardown is bounded by
+  # stop_proc's grace periods.
+  trap - EXIT
+  trap '' INT TERM
   stop_proc spy 2
   stop_proc view 3
   stop_proc controller 3
