@@ -231,6 +231,7 @@ void LviSolver::Workspace::Resize(int n, int m) {
   perm.assign(std::max(nn, mm) + 1, 0);
   qperm.assign(std::max(nn, mm) + 1, 0);
   no_release.assign(nn, 0);
+  ls_factored.assign(nn, 0);
 }
 
 const Eigen::VectorXd& LviSolver::x() const { return x_; }
@@ -678,8 +679,8 @@ int LviSolver::BoxLeastSquares(int* iters) {
     w_.ls_state[i] = w_.lo[i] == w_.hi[i] || w_.xls[i] == w_.lo[i] ? -1 : (w_.xls[i] == w_.hi[i] ? 1 : 0);
     w_.no_release[i] = 0;
   }
-  int just_freed = -1, full_steps = 0;
-  bool bland = false, at_min = false, met = false, restarted = false;
+  int just_freed = -1, full_steps = 0, qr_rank = 0;
+  bool bland = false, at_min = false, met = false, restarted = false, factored = false;
   const int cap = 8 * n + 10;  // the restart below can need a second pass
   for (int step = 0; step < cap; ++step) {
     if (*iters >= settings_.max_iterations || TimeUp()) return met ? 2 : -1;
@@ -709,17 +710,29 @@ int LviSolver::BoxLeastSquares(int* iters) {
     if (emax <= 1e-3 * ptol) return 1;
     met = emax <= ptol;
     if (!at_min) {
+      // The QR of A_F depends on the free set only: after a step that left it unchanged (a
+      // full step, the face's refinement) the factor in qa / tau / qperm is reused (the same
+      // bits as factorising the same columns again).
+      bool same_free = factored;
+      for (int i = 0; i < n && same_free; ++i) same_free = (w_.ls_state[i] == 0) == (w_.ls_factored[i] != 0);
       int nf = 0;
       for (int i = 0; i < n; ++i) {
         w_.gx[i] = 0.0;
         if (w_.ls_state[i] != 0) continue;
-        double* col = &w_.qa[static_cast<size_t>(nf) * m];
-        for (int k = 0; k < m; ++k) col[k] = w_.ac[k * n + i];
+        if (!same_free) {
+          double* col = &w_.qa[static_cast<size_t>(nf) * m];
+          for (int k = 0; k < m; ++k) col[k] = w_.ac[k * n + i];
+        }
         w_.free_idx[nf++] = i;
       }
       if (nf > 0) {
-        const int r =
-            PivotedQr(w_.qa.data(), m, nf, m, kDependencyTolerance, w_.tau.data(), w_.qperm.data());
+        if (!same_free) {
+          qr_rank = PivotedQr(w_.qa.data(), m, nf, m, kDependencyTolerance, w_.tau.data(),
+                              w_.qperm.data());
+          for (int i = 0; i < n; ++i) w_.ls_factored[i] = w_.ls_state[i] == 0;
+          factored = true;
+        }
+        const int r = qr_rank;
         for (int k = 0; k < m; ++k) w_.gy[k] = w_.ey[k];
         for (int j = 0; j < r; ++j) ApplyReflector(w_.qa.data(), m, m, w_.tau.data(), j, w_.gy.data());
         for (int j = r - 1; j >= 0; --j) {

@@ -231,6 +231,7 @@ class LviSolver {
     std::vector<int> free_idx;   // n      indices of the free variables
     std::vector<int> perm, qperm;  // max(n,m)+1  column permutations of the pivoted QRs
     std::vector<char> no_release;  // n    bounds not to free again until a positive step
+    std::vector<char> ls_factored; // n    phase 1: the free set whose QR qa holds (reused)
     int nfree = 0;               // free variables in the last factorisation
     int rank = 0;                // numerical rank of X in the last factorisation
   };
