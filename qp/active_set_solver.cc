@@ -1,10 +1,12 @@
 #include "qp/active_set_solver.h"
 
 #include "common/clock/clock.h"
+#include "qp/dense_kernels.h"
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -24,6 +26,10 @@ constexpr double kRayNoShrink = 0.999;
 // (|b|_inf / rho) would hide that step in its round-off: the loop starts nearer 0 instead.
 constexpr double kFarStart = 1e-3;
 
+// Refine's rank decision: a pivot at or below this times the system's size times the first
+// pivot counts as zero (Eigen's ColPivHouseholderQR default threshold, which it replaces).
+constexpr double kRefineRankTolerance = std::numeric_limits<double>::epsilon();
+
 double NowUs() {
   return std::chrono::duration<double, std::micro>(
              std::chrono::steady_clock::now().time_since_epoch())
@@ -42,8 +48,7 @@ ActiveSetSolver::ActiveSetSolver(int n, int m, int r, const Settings& settings)
       settings_(settings),
       gate_(n, m, r, !settings.inverted_limits_invalid),
       lvi_(n, m, r, settings),
-      prox_qp_(n, m, r),
-      kkt_qr_(n + m + r, n + m + r) {
+      prox_qp_(n, m, r) {
   if (settings.proximal_max_iterations < 0)
     throw std::invalid_argument("ActiveSetSolver: expected proximal_max_iterations >= 0, got " +
                                 std::to_string(settings.proximal_max_iterations));
@@ -52,6 +57,10 @@ ActiveSetSolver::ActiveSetSolver(int n, int m, int r, const Settings& settings)
   kkt_.setZero(n + m + r, n + m + r);
   kkt_rhs_.setZero(n + m + r);
   kkt_sol_.setZero(n + m + r);
+  kkt_tau_.setZero(n + m + r + 1);
+  kkt_perm_.setZero(n + m + r + 1);
+  refine_free_.setZero(n);
+  refine_rows_.setZero(r);
   cand_x_.setZero(n);
   cand_y_.setZero(m);
   cand_l_.setZero(r);
@@ -257,96 +266,88 @@ void ActiveSetSolver::FinalStatus() {
 
 // One step of iterative refinement of a certified answer on its active set (the bounds where
 // x sits at a present limit, the rows with a nonzero multiplier, on that multiplier's side):
-//   W dx - J'dy - A_a'dl = -(W x + b - J'y - A'lambda)   (free variables' rows)
-//   J dx = d - J x,   A_a dx = a_side - A_a x,   dx_i = 0 (fixed),   dl_k = 0 (inactive rows)
-// residuals accumulated in long double, solved by rank-revealing QR (dependent rows: a basic
-// solution). With cond(J) ~1e8 the KKT solve's y carries an error ~cond eps |y| whose
-// stationarity residual the certificate's rounding floor (4 (n + m + r + 1) eps sum|terms|)
-// still admits; the refined step removes it. Kept only if certified with a smaller relative
-// residual, so the answer never gets worse. Heap-free (sizes fixed at construction).
+//   W_FF dx_F - J_F'dy - A_aF'dl_a = -(W x + b - J'y - A'lambda)_F   (free variables' rows)
+//   J_F dx_F = d - J x,   A_aF dx_F = a_side - A_a x
+// with dx = 0 on the fixed variables and dl = 0 on the inactive rows (left out of the system),
+// residuals accumulated in long double, solved by the pivoted QR of dense_kernels.h (dependent
+// rows: a basic solution). With cond(J) ~1e8 the KKT solve's y carries an error ~cond eps |y|
+// whose stationarity residual the certificate's rounding floor (4 (n + m + r + 1) eps
+// sum|terms|) still admits; the refined step removes it. Kept only if certified with a smaller
+// relative residual, so the answer never gets worse. Heap-free (sizes fixed at construction).
 void ActiveSetSolver::Refine(const QpProblem& qp) {
   const int n = n_, m = m_, r = r_;
   const Eigen::VectorXd& x = result_.x;
   const Eigen::VectorXd& y = result_.y;
   const Eigen::VectorXd& l = result_.lambda;
   const double eps = settings_.tolerance, rel = settings_.tolerance_rel;
-  kkt_.setZero();
+  int nf = 0, na = 0;
   for (int i = 0; i < n; ++i) {
     const double lo = qp.xi_lower[i], hi = qp.xi_upper[i];
     const bool fixed =
         (LowerPresent(lo) && x[i] - lo <= eps + rel * std::abs(lo)) ||
         (UpperPresent(hi) && hi - x[i] <= eps + rel * std::abs(hi));
-    if (fixed) {
-      kkt_(i, i) = 1.0;
-      kkt_rhs_[i] = 0.0;
-      continue;
-    }
+    if (!fixed) refine_free_[nf++] = i;
+  }
+  for (int k = 0; k < r; ++k) {
+    if (l[k] == 0.0) continue;
+    if (!std::isfinite(l[k] > 0.0 ? qp.a_lower[k] : qp.a_upper[k])) return;  // an absent side
+    refine_rows_[na++] = k;
+  }
+  // Column-major t x t in kkt_'s storage: unknowns (dx_F, dy, dl_a), equations in that order.
+  const int t = nf + m + na;
+  if (t == 0) return;
+  double* a = kkt_.data();
+  std::fill(a, a + static_cast<size_t>(t) * t, 0.0);
+  auto at = [a, t](int row, int col) -> double& { return a[static_cast<size_t>(col) * t + row]; };
+  double* rhs = kkt_rhs_.data();
+  for (int p = 0; p < nf; ++p) {
+    const int i = refine_free_[p];
     long double g = qp.b[i];
-    for (int j = 0; j < n; ++j) {
-      kkt_(i, j) = qp.W(i, j);
-      g += static_cast<long double>(qp.W(i, j)) * x[j];
-    }
+    for (int j = 0; j < n; ++j) g += static_cast<long double>(qp.W(i, j)) * x[j];
+    for (int q = 0; q < nf; ++q) at(p, q) = qp.W(i, refine_free_[q]);
     for (int k = 0; k < m; ++k) {
-      kkt_(i, n + k) = -qp.J(k, i);
+      at(p, nf + k) = -qp.J(k, i);
       g -= static_cast<long double>(qp.J(k, i)) * y[k];
     }
-    for (int k = 0; k < r; ++k) {
-      if (l[k] == 0.0) continue;
-      kkt_(i, n + m + k) = -qp.A(k, i);
+    for (int e = 0; e < na; ++e) {
+      const int k = refine_rows_[e];
+      at(p, nf + m + e) = -qp.A(k, i);
       g -= static_cast<long double>(qp.A(k, i)) * l[k];
     }
-    kkt_rhs_[i] = static_cast<double>(-g);
+    rhs[p] = static_cast<double>(-g);
   }
   for (int k = 0; k < m; ++k) {
     long double e = qp.d[k];
-    for (int j = 0; j < n; ++j) {
-      kkt_(n + k, j) = qp.J(k, j);
-      e -= static_cast<long double>(qp.J(k, j)) * x[j];
-    }
-    kkt_rhs_[n + k] = static_cast<double>(e);
+    for (int j = 0; j < n; ++j) e -= static_cast<long double>(qp.J(k, j)) * x[j];
+    for (int q = 0; q < nf; ++q) at(nf + k, q) = qp.J(k, refine_free_[q]);
+    rhs[nf + k] = static_cast<double>(e);
   }
-  for (int k = 0; k < r; ++k) {
-    const int row = n + m + k;
-    if (l[k] == 0.0) {
-      kkt_(row, row) = 1.0;
-      kkt_rhs_[row] = 0.0;
-      continue;
-    }
-    long double e = l[k] > 0.0 ? qp.a_lower[k] : qp.a_upper[k];
-    if (!std::isfinite(static_cast<double>(e))) return;  // a multiplier on an absent side
-    for (int j = 0; j < n; ++j) {
-      kkt_(row, j) = qp.A(k, j);
-      e -= static_cast<long double>(qp.A(k, j)) * x[j];
-    }
-    kkt_rhs_[row] = static_cast<double>(e);
+  for (int e = 0; e < na; ++e) {
+    const int k = refine_rows_[e];
+    long double v = l[k] > 0.0 ? qp.a_lower[k] : qp.a_upper[k];
+    for (int j = 0; j < n; ++j) v -= static_cast<long double>(qp.A(k, j)) * x[j];
+    for (int q = 0; q < nf; ++q) at(nf + m + e, q) = qp.A(k, refine_free_[q]);
+    rhs[nf + m + e] = static_cast<double>(v);
   }
-  // QR with column pivoting, applied in place by hand (Eigen's HouseholderSequence and
-  // triangular solve allocate a workspace): Q' rhs = H_{t-1} ... H_0 rhs with
-  // H_k = I - tau_k v_k v_k' (v_k = [1; the column below the diagonal]), then R11 (rank) back
-  // substitution.
-  kkt_qr_.compute(kkt_);
-  const int t = n + m + r;
-  const int rank = static_cast<int>(kkt_qr_.rank());
-  const Eigen::MatrixXd& qr = kkt_qr_.matrixQR();
-  for (int k = 0; k < t; ++k) {
-    double dot = kkt_rhs_[k];
-    for (int i = k + 1; i < t; ++i) dot += qr(i, k) * kkt_rhs_[i];
-    dot *= kkt_qr_.hCoeffs()[k];
-    kkt_rhs_[k] -= dot;
-    for (int i = k + 1; i < t; ++i) kkt_rhs_[i] -= dot * qr(i, k);
-  }
+  // a P = Q R (rank-revealing, pivots at round-off level of the first count as zero), then
+  // Q' rhs and the R11 back substitution: the basic solution.
+  const int rank = dense::PivotedQr(a, t, t, t, kRefineRankTolerance * t, kkt_tau_.data(),
+                                    kkt_perm_.data());
+  for (int j = 0; j < rank; ++j) dense::ApplyReflector(a, t, t, kkt_tau_.data(), j, rhs);
   for (int i = rank - 1; i >= 0; --i) {
-    double v = kkt_rhs_[i];
-    for (int j = i + 1; j < rank; ++j) v -= qr(i, j) * kkt_rhs_[j];
-    kkt_rhs_[i] = v / qr(i, i);
+    double v = rhs[i];
+    for (int j = i + 1; j < rank; ++j) v -= at(i, j) * rhs[j];
+    rhs[i] = v / at(i, i);
   }
   kkt_sol_.setZero();
-  for (int i = 0; i < rank; ++i) kkt_sol_[kkt_qr_.colsPermutation().indices()[i]] = kkt_rhs_[i];
-  if (!kkt_sol_.allFinite()) return;
-  cand_x_ = x + kkt_sol_.head(n);
+  for (int i = 0; i < rank; ++i) kkt_sol_[kkt_perm_[i]] = rhs[i];
+  if (!kkt_sol_.head(t).allFinite()) return;
+  cand_x_ = x;
+  for (int q = 0; q < nf; ++q) cand_x_[refine_free_[q]] += kkt_sol_[q];
   cand_x_ = cand_x_.cwiseMax(qp.xi_lower).cwiseMin(qp.xi_upper);
-  cand_y_ = y + kkt_sol_.segment(n, m);
-  cand_l_ = l + kkt_sol_.tail(r);
+  cand_y_ = y + kkt_sol_.segment(nf, m);
+  cand_l_ = l;
+  for (int e = 0; e < na; ++e) cand_l_[refine_rows_[e]] += kkt_sol_[nf + m + e];
   const Certificate c = Certify(qp, cand_x_, cand_y_, cand_l_, settings_.tolerance,
                                 settings_.tolerance_rel);
   if (!c.ok || !(c.relative < info_.relative_residual)) return;

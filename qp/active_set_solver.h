@@ -22,7 +22,7 @@
 // kSolved only when certified; kInfeasible when LviSolver's phase 1 finds no feasible point.
 // xdot: from the KKT sensitivity on the final active set (steps 1-2); 0 after step 3.
 
-#include <Eigen/QR>
+#include <Eigen/Core>
 
 #include "qp/certificate.h"
 #include "qp/lvi_solver.h"
@@ -63,12 +63,13 @@ class ActiveSetSolver : public Solver {
   QpProblem prox_qp_;   // W + rho I, b - rho x_k, the rest as the QP
   Eigen::VectorXd xk_, dx_;
   double x0_max_ = 0.0;  // |x|_inf at the start of the proximal loop
-  // Refine: the KKT system of the answer's active set in (dx, dy, dlambda), size n + m + r
-  // (a fixed bound or an inactive row as an identity row), its rank-revealing QR and the
-  // candidate answer (x, y, lambda) + the step.
+  // Refine: the KKT system of the answer's active set in (dx_F, dy, dlambda_a), at most
+  // n + m + r square (column-major in kkt_'s storage), its pivoted QR's coefficients and
+  // permutation, the free variables and active rows, and the candidate answer (x, y, lambda)
+  // + the step.
   Eigen::MatrixXd kkt_;
-  Eigen::VectorXd kkt_rhs_, kkt_sol_;
-  Eigen::ColPivHouseholderQR<Eigen::MatrixXd> kkt_qr_;
+  Eigen::VectorXd kkt_rhs_, kkt_sol_, kkt_tau_;
+  Eigen::VectorXi kkt_perm_, refine_free_, refine_rows_;
   Eigen::VectorXd cand_x_, cand_y_, cand_l_;
 };
 
