@@ -121,8 +121,9 @@ const Info& ActiveSetSolver::SolveImpl(const QpProblem& qp, const QpData* dqp) {
 void ActiveSetSolver::Proximal(const QpProblem& qp) {
   const int n = n_;
   // The loop's time cap counts this thread's CPU time, as LviSolver's (a preempted solve on a
-  // loaded machine must not stop early).
-  const double cpu0_ns = static_cast<double>(clock::ThreadCpuNs());
+  // loaded machine must not stop early), from the end of the first step (which LviSolver caps
+  // itself): a loop that ends in one step, the common case, reads no clock (a system call).
+  double cpu0_ns = -1.0;
   double dmax = 0.0;
   for (int i = 0; i < n; ++i) dmax = std::max(dmax, qp.W(i, i));
   const double rho = kProximalRho * (dmax > 0.0 ? dmax : 1.0);
@@ -202,10 +203,13 @@ void ActiveSetSolver::Proximal(const QpProblem& qp) {
     ray_before = ray;
     len_before = len;
     xk_ = lvi_.x();
-    if (settings_.time_cap_us > 0.0 &&
-        static_cast<double>(clock::ThreadCpuNs()) - cpu0_ns > 1e3 * settings_.time_cap_us) {
-      info_.time_capped = true;
-      break;
+    if (settings_.time_cap_us > 0.0) {
+      const double now_ns = static_cast<double>(clock::ThreadCpuNs());
+      if (cpu0_ns < 0.0) cpu0_ns = now_ns;
+      if (now_ns - cpu0_ns > 1e3 * settings_.time_cap_us) {
+        info_.time_capped = true;
+        break;
+      }
     }
   }
   FinalStatus();

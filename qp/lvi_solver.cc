@@ -175,7 +175,7 @@ const Info& LviSolver::SolveRows(const QpProblem& qp, const QpData* dqp, bool ad
     FillInvalid();
     lambda_.setZero();
   } else {
-    const bool fast = dqp == nullptr && settings_.warm_start && FastRows(qp);
+    const bool fast = dqp == nullptr && settings_.warm_start && !feasible_start_ && FastRows(qp);
     if (!fast) {
       lift_->Build(qp);
       const QpProblem& l = lift_->lifted();
