@@ -359,6 +359,8 @@ struct GenTally {
   int false_infeasible = 0, false_unbounded = 0, required = 0, past_phase0 = 0, capped = 0;
   double worst_kkt = 0.0, slowest_us = -1.0;
   int slowest = -1;
+  double retimed_us = -1.0;  // Retime: the largest re-timed cost, and its QP
+  int retimed = -1;
   std::vector<double> times;
   // --slowest K: per QP what explains its time (phases, iterations, KKT solves, proximal steps).
   struct Solve {
@@ -457,6 +459,38 @@ void SolveAndJudge(const lvi::qp::testing::GeneratedQp& g, lvi::qp::ActiveSetSol
   t.required += required;
 }
 
+// Re-timing of a class's slowest QPs: the slowest kRetimeShare of them by the first pass (at
+// least kRetimeMin), each the fastest of kRetimeRepeats cold solves. The first pass's fastest
+// of 3 stays preempted when all three repeats are (a shared or loaded machine); this is what
+// those QPs cost. The largest goes into t.retimed_us / t.retimed.
+constexpr double kRetimeShare = 0.01;
+constexpr int kRetimeMin = 20;
+constexpr int kRetimeRepeats = 30;
+
+template <class SolverFor>
+void Retime(const std::vector<lvi::qp::testing::GeneratedQp>& qps, SolverFor solver_for,
+            GenTally& t) {
+  std::vector<std::pair<double, int>> order;
+  order.reserve(t.solves.size());
+  for (const GenTally::Solve& q : t.solves) order.push_back({q.us, q.index});
+  const int k = std::min<int>(static_cast<int>(order.size()),
+                              std::max(kRetimeMin, static_cast<int>(kRetimeShare * order.size())));
+  std::partial_sort(order.begin(), order.begin() + k, order.end(),
+                    [](const auto& a, const auto& b) { return a.first > b.first; });
+  for (int i = 0; i < k; ++i) {
+    const lvi::qp::testing::GeneratedQp& g = qps[static_cast<size_t>(order[i].second)];
+    lvi::qp::ActiveSetSolver& s = solver_for(g);
+    double best_us = INFINITY;
+    for (int rep = 0; rep < kRetimeRepeats; ++rep) {
+      s.Reset();
+      const auto t0 = Clock::now();
+      s.Solve(g.qp);
+      best_us = std::min(best_us, std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
+    }
+    if (best_us > t.retimed_us) t.retimed_us = best_us, t.retimed = order[i].second;
+  }
+}
+
 // The k slowest QPs of t, slowest first, on stderr (one line each), and as JSON.
 nlohmann::json PrintSlowest(const char* name, GenTally& t, int k) {
   nlohmann::json out = nlohmann::json::array();
@@ -482,10 +516,11 @@ nlohmann::json PrintTally(const char* name, GenTally& t) {
   const int slowest = t.slowest;
   const Stats st = Summarise(t.times);
   const std::string where = slowest >= 0 ? " (#" + std::to_string(slowest) + ")" : "";
-  std::printf("| %s | %d | %d | %d | %d | %d | %d | %d | %d | %d | %d | %.2f | %.2f | %.1f%s | %d | %d |\n",
+  const std::string rwhere = t.retimed >= 0 ? " (#" + std::to_string(t.retimed) + ")" : "";
+  std::printf("| %s | %d | %d | %d | %d | %d | %d | %d | %d | %d | %d | %.2f | %.2f | %.1f%s | %.1f%s | %d | %d |\n",
               name, t.qps, t.solved, t.wrong, t.inaccurate, t.maxit, t.infeasible, t.unbounded,
               t.false_infeasible, t.false_unbounded, t.required, st.median, st.p99, st.max,
-              where.c_str(), t.past_phase0, t.capped);
+              where.c_str(), t.retimed_us, rwhere.c_str(), t.past_phase0, t.capped);
   std::fflush(stdout);
   for (const std::string& f : t.failures) std::fprintf(stderr, "%s: %s\n", name, f.c_str());
   return {{"qps", t.qps},
@@ -503,6 +538,8 @@ nlohmann::json PrintTally(const char* name, GenTally& t) {
           {"p99_us", st.p99},
           {"max_us", st.max},
           {"slowest_index", slowest},
+          {"max_retimed_us", t.retimed_us},
+          {"max_retimed_index", t.retimed},
           {"past_phase0", t.past_phase0},
           {"time_capped", t.capped},
           {"failures", t.failures}};
@@ -515,8 +552,8 @@ nlohmann::json RunGenerated(int n_per_class, double time_cap_us, int seed_chunk,
   nlohmann::json out;
   std::printf("| class | QPs | solved | wrong solved | inaccurate | max_iterations | infeasible | "
               "unbounded | false infeasible | false unbounded | as required | median us | p99 us | "
-              "max us (QP) | past phase 0 | time capped |\n"
-              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+              "max us (QP) | max re-timed us (QP) | past phase 0 | time capped |\n"
+              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   GenTally total;
   auto add_total = [&](const GenTally& t) {
     total.qps += t.qps, total.solved += t.solved, total.wrong += t.wrong;
@@ -525,6 +562,7 @@ nlohmann::json RunGenerated(int n_per_class, double time_cap_us, int seed_chunk,
     total.false_unbounded += t.false_unbounded, total.required += t.required;
     total.past_phase0 += t.past_phase0, total.capped += t.capped;
     total.worst_kkt = std::max(total.worst_kkt, t.worst_kkt);
+    total.retimed_us = std::max(total.retimed_us, t.retimed_us);
     total.times.insert(total.times.end(), t.times.begin(), t.times.end());
   };
   const auto make_settings = [&] {
@@ -539,12 +577,17 @@ nlohmann::json RunGenerated(int n_per_class, double time_cap_us, int seed_chunk,
     std::map<int, std::unique_ptr<ActiveSetSolver>> pool;
     GenTally t;
     t.times.reserve(n_per_class);
-    for (int i = 0; i < n_per_class; ++i) {
-      const tq::GeneratedQp g = tq::GenerateHardQp(c, rng);
+    std::vector<tq::GeneratedQp> qps;
+    const auto solver_for = [&](const tq::GeneratedQp& g) -> ActiveSetSolver& {
       auto& s = pool[g.qp.n() * 16 + g.qp.m()];
       if (!s) s = std::make_unique<ActiveSetSolver>(g.qp.n(), g.qp.m(), 0, make_settings());
-      SolveAndJudge(g, *s, i, true, t);
+      return *s;
+    };
+    for (int i = 0; i < n_per_class; ++i) {
+      qps.push_back(tq::GenerateHardQp(c, rng));
+      SolveAndJudge(qps.back(), solver_for(qps.back()), i, true, t);
     }
+    Retime(qps, solver_for, t);
     add_total(t);
     out[tq::ToString(c)] = PrintTally(tq::ToString(c), t);
     if (slowest_k > 0) out[tq::ToString(c)]["slowest"] = PrintSlowest(tq::ToString(c), t, slowest_k);
@@ -555,12 +598,17 @@ nlohmann::json RunGenerated(int n_per_class, double time_cap_us, int seed_chunk,
     std::map<int, std::unique_ptr<ActiveSetSolver>> pool;
     GenTally t;
     t.times.reserve(n_per_class);
-    for (int i = 0; i < n_per_class; ++i) {
-      const tq::GeneratedQp g = tq::GenerateRowClassQp(c, rng);
+    std::vector<tq::GeneratedQp> qps;
+    const auto solver_for = [&](const tq::GeneratedQp& g) -> ActiveSetSolver& {
       auto& s = pool[(g.qp.n() * 16 + g.qp.m()) * 16 + g.qp.r()];
       if (!s) s = std::make_unique<ActiveSetSolver>(g.qp.n(), g.qp.m(), g.qp.r(), make_settings());
-      SolveAndJudge(g, *s, i, false, t);
+      return *s;
+    };
+    for (int i = 0; i < n_per_class; ++i) {
+      qps.push_back(tq::GenerateRowClassQp(c, rng));
+      SolveAndJudge(qps.back(), solver_for(qps.back()), i, false, t);
     }
+    Retime(qps, solver_for, t);
     add_total(t);
     out[tq::ToString(c)] = PrintTally(tq::ToString(c), t);
     if (slowest_k > 0) out[tq::ToString(c)]["slowest"] = PrintSlowest(tq::ToString(c), t, slowest_k);
@@ -597,7 +645,9 @@ int main(int argc, char** argv) {
       std::printf("lvi_qp_bench [--out FILE.json] [--repeats N] [--frame NAME] [--only SEQ] [--ingredients] [--no-peers]\n"
                   "             [--generate N [--seed-chunk S] [--class NAME] [--slowest K]] [--time-cap-us X]\n"
                   "  --no-peers: skip qpOASES/ProxQP even when compiled in (e.g. for --ingredients)\n"
-                  "  --generate N: N generated QPs of each hard class (n <= 10, m <= 6), LVI only\n"
+                  "  --generate N: N generated QPs of each hard class (n <= 10, m <= 6), LVI only;\n"
+                  "               each QP's time is the fastest of 3 cold solves, and each class's\n"
+                  "               slowest 1 %% (>= 20) are re-timed (fastest of 30: 'max re-timed')\n"
                   "  --seed-chunk S: seeds of chunk S (default 0); chunks are disjoint QP streams\n"
                   "  --class NAME: only that generated class (e.g. semidefinite, ill_conditioned)\n"
                   "  --slowest K: list each class's K slowest QPs on stderr (index, n, m, r, status,\n"
