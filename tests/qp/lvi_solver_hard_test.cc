@@ -390,5 +390,42 @@ TEST(ActiveSetSolverHardTest, IllConditionedSolvedAnswersPassTheLongDoubleJudge)
   EXPECT_GT(solved, kLast * 9 / 10);  // the stream is mostly solvable: the check is not vacuous
 }
 
+// Regression check of the proximal loop's refinement (ActiveSetSolver::Refine on the free
+// variables and active rows, active_set_solver.h): one proximal step on W + rho I ends on the
+// minimiser's active set with a stationarity error rho (x_1 - x_0) on the original QP, and one
+// Newton step on that set's KKT system (fixed bounds held, inactive rows' multipliers zero)
+// removes it, so every QP that enters the loop leaves it certified after one step. The
+// semidefinite (rows, bounds active) and null_space_pd (no box) streams of `lvi_qp_bench
+// --generate --seed-chunk 1` (the bench's seeds, 4046 + class + 7919 S), the first 300 each,
+// cold, no time cap: every answer `solved` and judged right by the independent long-double
+// judge (1e-7), and no proximal run longer than one step. Measured before this test: without
+// the refinement 192 of the 214 semidefinite runs among the first 500 take 2 steps (null_space_pd: all 500),
+// with the fixed bounds left free in it 120.
+TEST(ActiveSetSolverHardTest, ProximalLoopEndsCertifiedAfterOneStepWithRefinement) {
+  constexpr int kChunk = 1, kCount = 300;
+  for (testing::RowClass c : {testing::RowClass::kSemidefinite, testing::RowClass::kNullSpacePd}) {
+    std::mt19937 rng(4046 + static_cast<int>(c) + 7919 * kChunk);
+    int in_loop = 0, with_bounds = 0;
+    for (int i = 0; i < kCount; ++i) {
+      const GeneratedQp g = testing::GenerateRowClassQp(c, rng);
+      ActiveSetSolver dut(g.qp.n(), g.qp.m(), g.qp.r(), Exact());
+      const Info& info = dut.Solve(g.qp);
+      ASSERT_EQ(info.status, Status::kSolved) << testing::ToString(c) << " #" << i;
+      const testing::Verdict v = testing::Judge(g.qp, dut.x(), dut.y(), dut.lambda(), 1e-7L);
+      EXPECT_TRUE(v.optimal) << testing::ToString(c) << " #" << i << " primal "
+                             << static_cast<double>(v.primal) << " dual " << static_cast<double>(v.dual);
+      if (info.proximal_iterations == 0) continue;
+      ++in_loop;
+      bool at_bound = false;  // the refined x on a bound: Refine's fixed variables are exercised
+      for (int j = 0; j < g.qp.n(); ++j)
+        at_bound |= dut.x()[j] == g.qp.xi_lower[j] || dut.x()[j] == g.qp.xi_upper[j];
+      with_bounds += at_bound;
+      EXPECT_EQ(info.proximal_iterations, 1) << testing::ToString(c) << " #" << i;
+    }
+    EXPECT_GT(in_loop, kCount / 4) << testing::ToString(c);  // the loop is exercised
+    if (c == testing::RowClass::kSemidefinite) EXPECT_GT(with_bounds, 0);  // with fixed bounds
+  }
+}
+
 }  // namespace
 }  // namespace lvi::qp
