@@ -423,7 +423,9 @@ TEST(ActiveSetSolverHardTest, ProximalLoopEndsCertifiedAfterOneStepWithRefinemen
       EXPECT_EQ(info.proximal_iterations, 1) << testing::ToString(c) << " #" << i;
     }
     EXPECT_GT(in_loop, kCount / 4) << testing::ToString(c);  // the loop is exercised
-    if (c == testing::RowClass::kSemidefinite) EXPECT_GT(with_bounds, 0);  // with fixed bounds
+    if (c == testing::RowClass::kSemidefinite) {
+      EXPECT_GT(with_bounds, 0);  // with fixed bounds
+    }
   }
 }
 
