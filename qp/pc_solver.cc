@@ -23,7 +23,7 @@ constexpr int kSnapshotPeriod = 64;
 constexpr int kRefineSteps = 100;
 // Refinement steps between two certificate tests inside it (a test costs ~2 steps).
 constexpr int kRefineCheck = 10;
-// Tikhonov term of the Anderson Gram system, relative to its trace.
+// Tikhonov term of the Anderson Gram system, relative to each column's squared norm.
 constexpr double kAndersonRegularisation = 1e-10;
 // Safeguard of an accepted Anderson point (Zhang, O'Donoghue & Boyd 2020, with their
 // constants D = 1e6, epsilon = 1e-6): its residual is at most
@@ -39,6 +39,60 @@ constexpr double kAndersonSafeguardPower = 1.0 + 1e-6;
 constexpr int kAndersonIterations = 500;
 
 double Clamp(double v, double lo, double hi) { return v < lo ? lo : (v > hi ? hi : v); }
+
+// Cholesky factor L (lower, row-major, row stride ld) of a k x k Gram matrix G = L L':
+// appends row k for a new column with inner products g (k) and diagonal gkk. False (L
+// unchanged beyond row k) when the new diagonal is not positive: the column lies in the span.
+bool CholeskyAppend(double* L, int k, int ld, const double* g, double gkk) {
+  double* lk = L + static_cast<size_t>(k) * ld;
+  double d = gkk;
+  for (int j = 0; j < k; ++j) {
+    const double* lj = L + static_cast<size_t>(j) * ld;
+    double v = g[j];
+    for (int c = 0; c < j; ++c) v -= lj[c] * lk[c];
+    lk[j] = v / lj[j];
+    d -= lk[j] * lk[j];
+  }
+  if (!(d > 0.0) || !std::isfinite(d)) return false;
+  lk[k] = std::sqrt(d);
+  return true;
+}
+
+// Removes the first column of the factored Gram matrix (k x k -> k - 1): the trailing block
+// L22 L22' + l21 l21' refactored by a rank-1 update (stable: an update, not a downdate), then
+// shifted to the top left. x: scratch of k doubles.
+void CholeskyDropFirst(double* L, int k, int ld, double* x) {
+  auto at = [L, ld](int i, int j) -> double& { return L[static_cast<size_t>(i) * ld + j]; };
+  for (int i = 1; i < k; ++i) {
+    x[i - 1] = at(i, 0);
+    for (int j = 1; j <= i; ++j) at(i - 1, j - 1) = at(i, j);
+  }
+  for (int j = 0; j < k - 1; ++j) {
+    const double ljj = at(j, j);
+    const double r = std::sqrt(ljj * ljj + x[j] * x[j]);
+    const double c = r / ljj, s = x[j] / ljj;
+    at(j, j) = r;
+    for (int i = j + 1; i < k - 1; ++i) {
+      at(i, j) = (at(i, j) + s * x[i]) / c;
+      x[i] = c * x[i] - s * at(i, j);
+    }
+  }
+}
+
+// Solves L L' z = rhs in place (rhs: k).
+void CholeskySolve(const double* L, int k, int ld, double* z) {
+  for (int a = 0; a < k; ++a) {
+    const double* la = L + static_cast<size_t>(a) * ld;
+    double v = z[a];
+    for (int c = 0; c < a; ++c) v -= la[c] * z[c];
+    z[a] = v / la[a];
+  }
+  for (int a = k - 1; a >= 0; --a) {
+    double v = z[a];
+    for (int c = a + 1; c < k; ++c) v -= L[static_cast<size_t>(c) * ld + a] * z[c];
+    z[a] = v / L[static_cast<size_t>(a) * ld + a];
+  }
+}
 
 }  // namespace
 
@@ -85,8 +139,9 @@ PcSolver::PcSolver(int n, int m, const PcSettings& s) : n_(n), m_(m), settings_(
   for (auto* v : {&ag_, &af_, &ao_}) v->assign(np, 0.0);
   for (auto* v : {&aux_, &afx_}) v->assign(nn, 0.0);
   for (auto* v : {&auy_, &afy_}) v->assign(mm, 0.0);
-  agram_.assign(pp * pp, 0.0);
-  agf_.assign(pp * pp, 0.0);
+  alanc_.assign(pp * pp, 0.0);
+  arow_.assign(pp, 0.0);
+  adrop_.assign(pp, 0.0);
   a0x_.assign(nn, 0.0);
   a0y_.assign(mm, 0.0);
   agam_.assign(pp, 0.0);
@@ -563,65 +618,53 @@ void PcSolver::Accelerate(const double* bq, const double* dq, const double* lo,
     acount_ = ahead_ = 0;
     return;
   }
-  // The Gram matrix of the columns, kept in agf_ (p x p, by slot): only the new column's
-  // row is recomputed. gamma = argmin |f - dF gamma|: (dF'dF + reg I) gamma = dF'f, by
-  // Cholesky on a q x q copy.
+  // gamma = argmin |f - dF gamma|: (dF'dF + reg) gamma = dF'f through the Cholesky factor L of
+  // the Gram matrix, kept up to date (alanc_, columns in chronological order, stride p): the
+  // oldest column leaves by a rank-1 update of the trailing block, the new one enters as a
+  // new last row; O(p^2 + p (n + m)) per iteration instead of refactorising (p^3 / 6).
+  // reg: each column's diagonal entry times (1 + kAndersonRegularisation).
   const int slot = ahead_;
+  double* L = alanc_.data();
+  if (acount_ == p) {  // the slot just written held the oldest column
+    CholeskyDropFirst(L, p, p, adrop_.data());
+    --acount_;
+  }
   ahead_ = (ahead_ + 1) % p;
-  acount_ = std::min(acount_ + 1, p);
-  const int q = acount_;
-  for (int b = 0; b < q; ++b) {
-    const double* fb = &adf_[static_cast<size_t>(b) * nz];
+  const int q0 = acount_;                   // columns before the new one
+  const int oldest = (slot - q0 + p) % p;   // chronological index j <-> slot (oldest + j) % p
+  double* row = arow_.data();
+  double gnn = 0.0;
+  for (int i = 0; i < np; ++i) gnn += df[i] * df[i];
+  for (int j = 0; j < q0; ++j) {
+    const double* fb = &adf_[static_cast<size_t>((oldest + j) % p) * nz];
     double v = 0.0;
     for (int i = 0; i < np; ++i) v += df[i] * fb[i];
-    agf_[static_cast<size_t>(slot * p + b)] = agf_[static_cast<size_t>(b * p + slot)] = v;
+    row[j] = v;
   }
-  double* G = agram_.data();
+  if (!(gnn > 0.0) || !std::isfinite(gnn) ||
+      !CholeskyAppend(L, q0, p, row, gnn * (1.0 + kAndersonRegularisation))) {
+    acount_ = ahead_ = 0;  // the new column depends on the history (or is zero): start over
+    return;
+  }
+  acount_ = q0 + 1;
+  const int q = acount_;
   double* gam = agam_.data();
-  double trace = 0.0;
-  for (int a = 0; a < q; ++a) {
-    const double* fa = &adf_[static_cast<size_t>(a) * nz];
-    for (int b = 0; b <= a; ++b) G[a * q + b] = agf_[static_cast<size_t>(a * p + b)];
+  for (int j = 0; j < q; ++j) {
+    const double* fa = &adf_[static_cast<size_t>((oldest + j) % p) * nz];
     double v = 0.0;
     for (int i = 0; i < np; ++i) v += fa[i] * af_[static_cast<size_t>(i)];
-    gam[a] = v;
-    trace += G[a * q + a];
+    gam[j] = v;
   }
-  if (!(trace > 0.0) || !std::isfinite(trace)) return;
-  const double reg = kAndersonRegularisation * trace;
-  for (int a = 0; a < q; ++a) G[a * q + a] += reg;
-  for (int a = 0; a < q; ++a) {  // in-place Cholesky G = L L' (lower triangle)
-    for (int b = 0; b <= a; ++b) {
-      double v = G[a * q + b];
-      for (int c = 0; c < b; ++c) v -= G[a * q + c] * G[b * q + c];
-      if (a == b) {
-        if (!(v > 0.0)) return;
-        G[a * q + a] = std::sqrt(v);
-      } else {
-        G[a * q + b] = v / G[b * q + b];
-      }
-    }
-  }
-  for (int a = 0; a < q; ++a) {  // L z = rhs, then L' gamma = z
-    double v = gam[a];
-    for (int c = 0; c < a; ++c) v -= G[a * q + c] * gam[c];
-    gam[a] = v / G[a * q + a];
-  }
-  for (int a = q - 1; a >= 0; --a) {
-    double v = gam[a];
-    for (int c = a + 1; c < q; ++c) v -= G[c * q + a] * gam[c];
-    gam[a] = v / G[a * q + a];
-  }
+  CholeskySolve(L, q, p, gam);
   // u_a = P(u+ - dG gamma).
-  for (int i = 0; i < np; ++i) {
-    double v = i < n ? xs[i] : ys[i - n];
-    for (int a = 0; a < q; ++a)
-      v -= adg_[static_cast<size_t>(a) * nz + static_cast<size_t>(i)] * gam[a];
-    if (i < n)
-      aux_[static_cast<size_t>(i)] = Clamp(v, lo[i], hi[i]);
-    else
-      auy_[static_cast<size_t>(i - n)] = v;
+  double* ua = ao_.data();  // (the step's start is not needed any more)
+  for (int i = 0; i < np; ++i) ua[i] = i < n ? xs[i] : ys[i - n];
+  for (int a = 0; a < q; ++a) {
+    const double* ga = &adg_[static_cast<size_t>((oldest + a) % p) * nz];
+    for (int i = 0; i < np; ++i) ua[i] -= ga[i] * gam[a];
   }
+  for (int i = 0; i < n; ++i) aux_[static_cast<size_t>(i)] = Clamp(ua[i], lo[i], hi[i]);
+  for (int k = 0; k < m; ++k) auy_[static_cast<size_t>(k)] = ua[n + k];
   Apply(aux_.data(), auy_.data(), bq, dq, afx_.data(), afy_.data());
   ++info->matvecs;
   double pa = 0.0, da = 0.0;

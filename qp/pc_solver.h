@@ -193,7 +193,10 @@ class PcSolver {
   bool refine_first_ = false;     // refine at this Solve's first certificate test
   // Anderson history (N = n + m per column, p columns, circular), the previous step's u+ and f,
   // the step's start uo, the accelerated point and its F, the Gram system.
-  std::vector<double> adg_, adf_, ag_, af_, ao_, aux_, auy_, afx_, afy_, agram_, agf_, agam_;
+  std::vector<double> adg_, adf_, ag_, af_, ao_, aux_, auy_, afx_, afy_, agam_;
+  // The Gram system's Cholesky factor (p x p, chronological order), the new column's inner
+  // products, scratch of the update that drops the oldest column.
+  std::vector<double> alanc_, arow_, adrop_;
   std::vector<double> a0x_, a0y_;  // Iterate's start, for the plain restart
   std::vector<signed char> apat_;  // clamp pattern of the last u+ (-1 lower, 0 free, +1 upper)
   double abeta_ = 0.0;             // beta of the last step
