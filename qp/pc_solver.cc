@@ -119,6 +119,9 @@ PcSolver::PcSolver(int n, int m, const PcSettings& s) : n_(n), m_(m), settings_(
   if (!(s.beta0 > 0.0)) fail("expected beta0 > 0, got " + std::to_string(s.beta0));
   if (!(s.relaxation > 0.0 && s.relaxation < 2.0))
     fail("expected 0 < relaxation < 2, got " + std::to_string(s.relaxation));
+  if (s.stall_window < 0 || s.stall_window > kMaxStallWindow)
+    fail("expected 0 <= stall_window <= " + std::to_string(kMaxStallWindow) + ", got " +
+         std::to_string(s.stall_window));
   if (s.anderson_memory < 0 || s.anderson_memory > kMaxAndersonMemory)
     fail("expected 0 <= anderson_memory <= " + std::to_string(kMaxAndersonMemory) + ", got " +
          std::to_string(s.anderson_memory));
@@ -147,6 +150,7 @@ PcSolver::PcSolver(int n, int m, const PcSettings& s) : n_(n), m_(m), settings_(
   agam_.assign(pp, 0.0);
   apat_.assign(nn, 0);
   state_.assign(nn, 0);
+  stall_.assign(static_cast<size_t>(s.stall_window), 0.0);
   beta_ = dbeta_ = s.beta0;
   gq_.setZero(n);
   hq_.setZero(m);
@@ -413,7 +417,7 @@ int PcSolver::Iterate(const double* bq, const double* dq, const double* lo, cons
   const double beta0 = *beta_io;
   const int a = Run(bq, dq, lo, hi, xs, ys, beta_io, target, kAndersonIterations, info, detect,
                     true);
-  if (a < kAndersonIterations || certified_infeasible_) return a;  // converged or stopped
+  if (a < kAndersonIterations || certified_infeasible_ || stalled_) return a;  // stopped
   std::copy(a0x_.begin(), a0x_.end(), xs);
   std::copy(a0y_.begin(), a0y_.end(), ys);
   std::copy(a0y_.begin(), a0y_.end(), ysnap_.begin());
@@ -465,6 +469,15 @@ int PcSolver::Run(const double* bq, const double* dq, const double* lo, const do
     ++info->matvecs;
     r = ScaledResidual(xs, fx, fy, lo, hi, &primal, &dual);
     if (aon_) Accelerate(bq, dq, lo, hi, beta, xs, ys, &r, &primal, &dual, info);
+    if (detect && Stalls(r, it)) {
+      // The stall is where the box least-squares certificate helps (an infeasible QP's
+      // iterates stop moving too): tried once more before the solve gives up.
+      if (primal > target && CertifiesInfeasible(xs, ys, fy, lo, hi, true))
+        certified_infeasible_ = true;
+      else
+        stalled_ = r > target;
+      break;
+    }
   }
   *beta_io = beta;
   info->iterations += it;
@@ -472,6 +485,15 @@ int PcSolver::Run(const double* bq, const double* dq, const double* lo, const do
   info->dual_residual = dual;
   info->kkt_residual = std::max(primal, dual);
   return it;
+}
+
+bool PcSolver::Stalls(double r, int it) {
+  const int w = settings_.stall_window;
+  if (w == 0) return false;
+  stall_[static_cast<size_t>(it % w)] = r;  // it >= 1: the residual after iteration it
+  if (it < std::max(w, kStallMinIterations)) return false;
+  const auto [lo, hi] = std::minmax_element(stall_.begin(), stall_.end());
+  return *hi <= (1.0 + kStallSpread) * *lo;
 }
 
 bool PcSolver::Step(const double* lo, const double* hi, double* xs, double* ys, double* beta_io,
@@ -752,7 +774,7 @@ const Info& PcSolver::Solve(const QpProblem& qp) {
   // The iteration also stops when it proves the QP infeasible (CertifiesInfeasible: a Farkas
   // certificate from its own iterates; never on a feasible QP, whatever the iterates).
   double target = settings_.tolerance;
-  certified_infeasible_ = refining_ = refine_first_ = false;
+  certified_infeasible_ = refining_ = refine_first_ = stalled_ = false;
   if (warm && last_infeasible_) {
     // The last tick was proved infeasible: start the refinement from its least-squares point
     // at the first certificate test (consecutive infeasible ticks are the rule, e.g. a torque
@@ -776,7 +798,7 @@ const Info& PcSolver::Solve(const QpProblem& qp) {
         if (qp.xi_lower[i] <= qp.xi_upper[i]) x_[i] = Clamp(x_[i], qp.xi_lower[i], qp.xi_upper[i]);
     Finish(qp, &info_);
     if (info_.status != Status::kMaxIterations && info_.status != Status::kInaccurate) break;
-    if (info_.iterations >= settings_.max_iterations) break;
+    if (info_.iterations >= settings_.max_iterations || stalled_) break;
     target *= 0.25;
   }
   last_infeasible_ = certified_infeasible_;

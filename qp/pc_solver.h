@@ -89,7 +89,20 @@ struct PcSettings {
   // Anderson acceleration (type II, safeguarded) of the fixed-point map u -> T(u), T = one
   // step of the variant above: memory p in [0, kMaxAndersonMemory], 0 = the plain iteration.
   int anderson_memory = 16;
+  // Stall stop (0 = off, the library's default; the soft task sets it with its per-tick
+  // budget): the Solve ends after it >= max(stall_window, kStallMinIterations) iterations when
+  // the residual (29) of the last stall_window iterates spread by at most kStallSpread
+  // (max <= (1 + kStallSpread) min): the iterate has stopped moving. The box least-squares
+  // certificate is tried first (an infeasible QP ends kInfeasible); otherwise the status is
+  // the residual's (kMaxIterations above inaccurate_tolerance) and stalled() is true.
+  // Iteration-counted: deterministic. In [0, kMaxStallWindow].
+  int stall_window = 0;
 };
+
+// Largest PcSettings::stall_window; the stall rule's spread and the iterations before it applies.
+constexpr int kMaxStallWindow = 64;
+constexpr double kStallSpread = 0.02;
+constexpr int kStallMinIterations = 20;
 
 // Largest PcSettings::anderson_memory (the history is sized once from it).
 constexpr int kMaxAndersonMemory = 16;
@@ -122,6 +135,9 @@ class PcSolver {
   const Eigen::VectorXd& lambda() const { return lambda_; }  // r: the rows' multipliers
   const Info& info() const { return info_; }
   const Info& derivative_info() const { return dinfo_; }
+  // The last Solve ended by the stall rule (PcSettings::stall_window), not by convergence,
+  // a certificate or the iteration cap.
+  bool stalled() const { return r_ > 0 ? inner_->stalled() : stalled_; }
   void Reset();  // forget the warm start (x, y, xdot, beta)
   // Start the next Solve from x (n), y (m), lambda (r) instead of the last iterate, with beta =
   // beta0 and no carried infeasibility (r > 0: the rows' slack s = A x of the last Solve's
@@ -164,6 +180,9 @@ class PcSolver {
   // The projected-gradient refinement behind the third candidate, from lsx_ (continued in
   // place); true when its point's residual proves infeasibility.
   bool RefineCertifies(const double* lo, const double* hi);
+  // The stall rule (PcSettings::stall_window) after iteration it (>= 1) of a Run with
+  // residual r.
+  bool Stalls(double r, int it);
   void Finish(const QpProblem& qp, Info* info) const;
   // One step u <- T(u) of the chosen variant on the box [lo, hi] from u = (xs, ys) with
   // F(u) in fx_, fy_; false when no step can be taken (zero residual direction).
@@ -210,6 +229,8 @@ class PcSolver {
   bool have_warm_ = false, have_dwarm_ = false, inverted_ = false, solved_ = false;
   bool certified_infeasible_ = false;  // the last Solve proved the QP infeasible
   bool refining_ = false;              // lsx_ holds this Solve's least-squares refinement
+  bool stalled_ = false;               // the last Solve ended by the stall rule
+  std::vector<double> stall_;          // residuals of the last stall_window iterations (ring)
 };
 
 }  // namespace lvi::qp

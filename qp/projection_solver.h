@@ -16,6 +16,9 @@ struct ProjectionSettings : PcSettings {
   bool inverted_limits_invalid = true;   // as Settings::inverted_limits_invalid
 };
 
+// The projection method's settings from the library's one Settings (what MakeSolver uses).
+ProjectionSettings MakeProjectionSettings(const Settings& settings);
+
 class ProjectionSolver : public Solver {
  public:
   using Settings = ProjectionSettings;
@@ -31,6 +34,9 @@ class ProjectionSolver : public Solver {
   Method method() const override { return Method::kProjection; }
   int last_derivative_iterations() const override { return last_dit_; }
   long derivative_failures() const override { return dfail_; }
+  // The last Solve ended by the stall rule (PcSettings::stall_window; status kMaxIterations
+  // or kInaccurate by its residual).
+  bool stalled() const { return pc_.stalled(); }
   const Settings& settings() const { return settings_; }
 
  private:

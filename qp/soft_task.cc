@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include "qp/projection_solver.h"
+
 namespace lvi::qp {
 
 namespace {
@@ -36,6 +38,19 @@ Settings OtherMethodSettings(Settings s, const SoftTaskSettings& soft) {
   if (s.method == Method::kProjection && soft.enabled && soft.projection_max_iterations > 0)
     s.max_iterations = std::min(s.max_iterations, soft.projection_max_iterations);
   return s;
+}
+
+// The scheme's solver for a method other than active_set; the projection with the budget's
+// stall rule (SoftTaskSettings::projection_stall_window) when the budget applies.
+std::unique_ptr<Solver> MakeOtherSolver(int n, int m, int r, const Settings& s,
+                                        const SoftTaskSettings& soft) {
+  if (s.method == Method::kActiveSet) return nullptr;
+  const Settings o = OtherMethodSettings(s, soft);
+  if (s.method != Method::kProjection || !soft.enabled || soft.projection_max_iterations <= 0)
+    return MakeSolver(n, m, r, o);
+  ProjectionSettings p = MakeProjectionSettings(o);
+  p.stall_window = soft.projection_stall_window;
+  return std::make_unique<ProjectionSolver>(n, m, r, p);
 }
 
 }  // namespace
@@ -88,8 +103,7 @@ SoftTaskSolver::SoftTaskSolver(int n, int m, int r, const Settings& settings,
       soft_(soft),
       settings_(ExactSettings(settings)),
       solver_(n, m, r, ActiveSetSettings(settings)),
-      other_(settings.method == Method::kActiveSet ? nullptr
-                                                   : MakeSolver(n, m, r, OtherMethodSettings(settings_, soft))),
+      other_(MakeOtherSolver(n, m, r, settings_, soft)),
       qp1_(n, m, r),
       qp2_(n, m, r),
       dqp1_(n, m, r, QpData::Role::kDerivative),

@@ -94,6 +94,11 @@ struct SoftTaskSettings {
   // the projection's next tick starts from this answer (Solver::WarmStart).
   // docs/SOLVER.md, "Projection: the per-tick budget".
   int projection_max_iterations = 100;
+  // With that budget, the projection's stall rule (PcSettings::stall_window, 0 = off): a
+  // tick whose residual (29) has stopped moving (spread <= 2 % over this many iterations,
+  // after at least 20) is handed to the active-set method then, as a capped tick, instead of
+  // at the budget. docs/SOLVER.md, "Projection: the per-tick budget".
+  int projection_stall_window = 10;
 };
 
 struct SoftTaskInfo {

@@ -224,15 +224,18 @@ NetworkSettings MakeNetworkSettings(const Settings& s) {
 
 }  // namespace
 
+ProjectionSettings MakeProjectionSettings(const Settings& s) {
+  ProjectionSettings p;
+  static_cast<PcSettings&>(p) = MakePcSettings(s);
+  p.tolerance_rel = s.tolerance_rel;
+  p.inverted_limits_invalid = s.inverted_limits_invalid;
+  return p;
+}
+
 std::unique_ptr<Solver> MakeSolver(int n, int m, int r, const Settings& s) {
   switch (s.method) {
-    case Method::kProjection: {
-      ProjectionSettings p;
-      static_cast<PcSettings&>(p) = MakePcSettings(s);
-      p.tolerance_rel = s.tolerance_rel;
-      p.inverted_limits_invalid = s.inverted_limits_invalid;
-      return std::make_unique<ProjectionSolver>(n, m, r, p);
-    }
+    case Method::kProjection:
+      return std::make_unique<ProjectionSolver>(n, m, r, MakeProjectionSettings(s));
     case Method::kNetwork: {
       NetworkSolverSettings p;
       static_cast<NetworkSettings&>(p) = MakeNetworkSettings(s);
