@@ -491,7 +491,8 @@ bool PcSolver::Stalls(double r, int it) {
   const int w = settings_.stall_window;
   if (w == 0) return false;
   stall_[static_cast<size_t>(it % w)] = r;  // it >= 1: the residual after iteration it
-  if (it < std::max(w, kStallMinIterations)) return false;
+  // Only where the answer would be unusable: in the inaccurate band the iteration goes on.
+  if (it < std::max(w, kStallMinIterations) || !(r > settings_.inaccurate_tolerance)) return false;
   const auto [lo, hi] = std::minmax_element(stall_.begin(), stall_.end());
   return *hi <= (1.0 + kStallSpread) * *lo;
 }

@@ -91,10 +91,11 @@ struct PcSettings {
   int anderson_memory = 16;
   // Stall stop (0 = off, the library's default; the soft task sets it with its per-tick
   // budget): the Solve ends after it >= max(stall_window, kStallMinIterations) iterations when
-  // the residual (29) of the last stall_window iterates spread by at most kStallSpread
-  // (max <= (1 + kStallSpread) min): the iterate has stopped moving. The box least-squares
-  // certificate is tried first (an infeasible QP ends kInfeasible); otherwise the status is
-  // the residual's (kMaxIterations above inaccurate_tolerance) and stalled() is true.
+  // the residual (29) is above inaccurate_tolerance and the residuals of the last
+  // stall_window iterates spread by at most kStallSpread (max <= (1 + kStallSpread) min): the
+  // iterate has stopped moving short of a usable answer. The box least-squares certificate is
+  // tried first (an infeasible QP ends kInfeasible); otherwise the status is kMaxIterations
+  // and stalled() is true.
   // Iteration-counted: deterministic. In [0, kMaxStallWindow].
   int stall_window = 0;
 };

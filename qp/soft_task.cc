@@ -238,6 +238,8 @@ const SoftTaskInfo& SoftTaskSolver::SolveImpl(const QpProblem& qp, const QpData*
     return info_;
   }
   if ((info_.status == Status::kInfeasible || undecided) && soft_.enabled) Relax(qp, dqp);
+  if (undecided && info_.relaxed && scheme.method() == Method::kProjection)
+    info_.status_name = kCappedRelaxedName;  // counted apart from certified-infeasible ticks
   // A capped solve: the next tick starts from this tick's answer, not from the capped iterate.
   if (undecided && info_.stage2_used) scheme.WarmStart(solver_.result());
   return info_;

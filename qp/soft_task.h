@@ -71,6 +71,10 @@ inline constexpr const char* kTaskRelaxedName = "task_relaxed";
 // Status name of a tick whose projection solve reached its per-tick iteration budget and
 // whose QP the active-set method then solved exactly (SoftTaskInfo::capped; not relaxed).
 inline constexpr const char* kCappedName = "capped_exact";
+// Status name of a tick whose projection solve reached its budget (or stalled) and whose QP
+// the active-set method then found infeasible: relaxed as a kTaskRelaxedName tick is
+// (SoftTaskInfo::relaxed), named apart so that every capped tick is counted.
+inline constexpr const char* kCappedRelaxedName = "capped_relaxed";
 
 struct SoftTaskSettings {
   bool enabled = true;     // false: the scheme's QP only (infeasible stays infeasible)
@@ -115,7 +119,8 @@ struct SoftTaskInfo {
   double solve_us = 0.0;                   // summed over the solvers' own timing
   double task_residual = 0.0;              // |J x - d|_2 of the returned x (0 when exact)
   double epsilon = 0.0;                    // stage 1's eps this tick (0 when exact)
-  // "solved", "inaccurate", ... (qp::ToString of status) or kTaskRelaxedName.
+  // "solved", "inaccurate", ... (qp::ToString of status), kTaskRelaxedName, kCappedName or
+  // kCappedRelaxedName.
   const char* status_name = "invalid_input";
 };
 

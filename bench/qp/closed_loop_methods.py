@@ -7,9 +7,10 @@ interleaved, and the table gives the median over the runs of each statistic plus
 the median solve times (method / active_set) within each run group, and the ticks' solver statuses
 (summed over the runs; task_relaxed = the method's tick was unusable and the soft task relaxed it),
 and "capped" = the ticks whose projection solve reached its per-tick budget (--budget,
-SoftTaskSettings::projection_max_iterations): status capped_exact (then solved by the active-set
-method) plus the task_relaxed ticks with iterations >= the budget (capped, then found infeasible;
-a certified-infeasible projection solve stops below the budget).
+SoftTaskSettings::projection_max_iterations) or stopped by its stall rule
+(SoftTaskSettings::projection_stall_window): status capped_exact (then solved by the active-set
+method) plus capped_relaxed (then found infeasible and relaxed). --legacy-capped, for builds
+before capped_relaxed existed: also the task_relaxed ticks with iterations >= the budget.
 
 Usage (from the repository root, after building lvi_sim):
   bench/qp/closed_loop_methods.py --sim build/tools/lvi_sim/lvi_sim --repeats 3 \
@@ -39,7 +40,7 @@ def pct(values, p):
     return v[k]
 
 
-def run(sim, scenario_path, scheme, out_dir, timeout, budget):
+def run(sim, scenario_path, scheme, out_dir, timeout, budget, legacy=False):
     cmd = [sim, "--scenario", scenario_path, "--scheme", scheme, "--json", "--quiet",
            "--out", out_dir, "--no-event-log"]
     try:
@@ -56,7 +57,8 @@ def run(sim, scenario_path, scheme, out_dir, timeout, budget):
             iters.append(float(row["iterations"]))
             solve.append(float(row["solve_us"]))
             st = row["solver_status"]
-            capped += st == "capped_exact" or (st == "task_relaxed" and iters[-1] >= budget)
+            capped += st in ("capped_exact", "capped_relaxed") or (
+                legacy and st == "task_relaxed" and iters[-1] >= budget)
     lv = summary["limit_violations"]
     return {
         "completed": summary["completed"],
@@ -81,6 +83,9 @@ def main():
     ap.add_argument("--timeout", type=float, default=600.0, help="s per run")
     ap.add_argument("--budget", type=int, default=100,
                     help="the projection's per-tick iteration budget (for the capped count)")
+    ap.add_argument("--legacy-capped", action="store_true",
+                    help="builds before status capped_relaxed (main 8684fbc and older): count "
+                         "the task_relaxed ticks with iterations >= --budget as capped too")
     ap.add_argument("--json", help="write every run's numbers here")
     ap.add_argument("--keep", action="store_true", help="keep the runs' folders (printed)")
     a = ap.parse_args()
@@ -101,7 +106,7 @@ def main():
                 for m in a.methods:
                     out = os.path.join(tmp, f"{sc}_{m}_{scheme}_{r}")
                     res = run(a.sim, paths[m], scheme, out, a.timeout,
-                              a.budget if m == "projection" else float("inf"))
+                              a.budget if m == "projection" else float("inf"), a.legacy_capped)
                     results.setdefault((sc, scheme, m), []).append(res)
     print("| scenario | scheme | method | completed | EE max (m) | violations | fallbacks | "
           "iterations median / p99 / max | solve us median / p99 / max | median ratio to active_set | "
