@@ -157,5 +157,35 @@ TEST(ProjectionBudget, CappedExactlyWhenTheIterationNeedsMoreOrStallsAndAnswerIs
   EXPECT_GE(far_capped, 1);  // the heap-free check covered a capped tick
 }
 
+// An infeasible tick (generator class kInfeasible: no x in the box meets J x = d, by
+// construction, and the active-set method's stage-free solve reports it) is relaxed either way;
+// its status names how: certified by the projection within the budget -> task_relaxed; capped
+// first (a budget of 2 iterations, before the first certificate test at iteration 3) ->
+// capped_relaxed, so that the capped ticks can be counted.
+TEST(ProjectionBudget, InfeasibleTickCappedFirstIsNamedCappedRelaxed) {
+  std::mt19937 rng(20261226);
+  SoftTaskSettings tiny;
+  tiny.projection_max_iterations = 2;
+  int checked = 0;
+  for (int trial = 0; trial < 40; ++trial) {
+    testing::GeneratedQp g = testing::GenerateHardQp(testing::HardClass::kInfeasible, rng, kN, kM);
+    ActiveSetSolver exact(kN, kM, 0, Settings());
+    if (exact.Solve(g.qp).status != Status::kInfeasible) continue;  // the oracle must agree
+    SoftTaskSolver capped(kN, kM, ProjectionMethod(), tiny);
+    const SoftTaskInfo& ic = capped.Solve(g.qp);
+    EXPECT_TRUE(ic.capped) << "trial " << trial;
+    EXPECT_TRUE(ic.relaxed) << "trial " << trial;
+    EXPECT_STREQ(ic.status_name, kCappedRelaxedName) << "trial " << trial;
+    SoftTaskSolver budget(kN, kM, ProjectionMethod());
+    const SoftTaskInfo& ib = budget.Solve(g.qp);
+    if (ib.capped) continue;  // not certified within the budget: named as above
+    EXPECT_EQ(ib.status, Status::kInfeasible) << "trial " << trial;
+    EXPECT_TRUE(ib.relaxed) << "trial " << trial;
+    EXPECT_STREQ(ib.status_name, kTaskRelaxedName) << "trial " << trial;
+    ++checked;
+  }
+  EXPECT_GE(checked, 20);
+}
+
 }  // namespace
 }  // namespace lvi::qp
