@@ -89,7 +89,21 @@ struct PcSettings {
   // Anderson acceleration (type II, safeguarded) of the fixed-point map u -> T(u), T = one
   // step of the variant above: memory p in [0, kMaxAndersonMemory], 0 = the plain iteration.
   int anderson_memory = 16;
+  // Stall stop (0 = off, the library's default; the soft task sets it with its per-tick
+  // budget): the Solve ends after it >= max(stall_window, kStallMinIterations) iterations when
+  // the residual (29) is above inaccurate_tolerance and the residuals of the last
+  // stall_window iterates spread by at most kStallSpread (max <= (1 + kStallSpread) min): the
+  // iterate has stopped moving short of a usable answer. The box least-squares certificate is
+  // tried first (an infeasible QP ends kInfeasible); otherwise the status is kMaxIterations
+  // and stalled() is true.
+  // Iteration-counted: deterministic. In [0, kMaxStallWindow].
+  int stall_window = 0;
 };
+
+// Largest PcSettings::stall_window; the stall rule's spread and the iterations before it applies.
+constexpr int kMaxStallWindow = 64;
+constexpr double kStallSpread = 0.02;
+constexpr int kStallMinIterations = 20;
 
 // Largest PcSettings::anderson_memory (the history is sized once from it).
 constexpr int kMaxAndersonMemory = 16;
@@ -122,6 +136,9 @@ class PcSolver {
   const Eigen::VectorXd& lambda() const { return lambda_; }  // r: the rows' multipliers
   const Info& info() const { return info_; }
   const Info& derivative_info() const { return dinfo_; }
+  // The last Solve ended by the stall rule (PcSettings::stall_window), not by convergence,
+  // a certificate or the iteration cap.
+  bool stalled() const { return r_ > 0 ? inner_->stalled() : stalled_; }
   void Reset();  // forget the warm start (x, y, xdot, beta)
   // Start the next Solve from x (n), y (m), lambda (r) instead of the last iterate, with beta =
   // beta0 and no carried infeasibility (r > 0: the rows' slack s = A x of the last Solve's
@@ -164,6 +181,9 @@ class PcSolver {
   // The projected-gradient refinement behind the third candidate, from lsx_ (continued in
   // place); true when its point's residual proves infeasibility.
   bool RefineCertifies(const double* lo, const double* hi);
+  // The stall rule (PcSettings::stall_window) after iteration it (>= 1) of a Run with
+  // residual r.
+  bool Stalls(double r, int it);
   void Finish(const QpProblem& qp, Info* info) const;
   // One step u <- T(u) of the chosen variant on the box [lo, hi] from u = (xs, ys) with
   // F(u) in fx_, fy_; false when no step can be taken (zero residual direction).
@@ -193,7 +213,10 @@ class PcSolver {
   bool refine_first_ = false;     // refine at this Solve's first certificate test
   // Anderson history (N = n + m per column, p columns, circular), the previous step's u+ and f,
   // the step's start uo, the accelerated point and its F, the Gram system.
-  std::vector<double> adg_, adf_, ag_, af_, ao_, aux_, auy_, afx_, afy_, agram_, agf_, agam_;
+  std::vector<double> adg_, adf_, ag_, af_, ao_, aux_, auy_, afx_, afy_, agam_;
+  // The Gram system's Cholesky factor (p x p, chronological order), the new column's inner
+  // products, scratch of the update that drops the oldest column.
+  std::vector<double> alanc_, arow_, adrop_;
   std::vector<double> a0x_, a0y_;  // Iterate's start, for the plain restart
   std::vector<signed char> apat_;  // clamp pattern of the last u+ (-1 lower, 0 free, +1 upper)
   double abeta_ = 0.0;             // beta of the last step
@@ -207,6 +230,8 @@ class PcSolver {
   bool have_warm_ = false, have_dwarm_ = false, inverted_ = false, solved_ = false;
   bool certified_infeasible_ = false;  // the last Solve proved the QP infeasible
   bool refining_ = false;              // lsx_ holds this Solve's least-squares refinement
+  bool stalled_ = false;               // the last Solve ended by the stall rule
+  std::vector<double> stall_;          // residuals of the last stall_window iterations (ring)
 };
 
 }  // namespace lvi::qp

@@ -71,6 +71,10 @@ inline constexpr const char* kTaskRelaxedName = "task_relaxed";
 // Status name of a tick whose projection solve reached its per-tick iteration budget and
 // whose QP the active-set method then solved exactly (SoftTaskInfo::capped; not relaxed).
 inline constexpr const char* kCappedName = "capped_exact";
+// Status name of a tick whose projection solve reached its budget (or stalled) and whose QP
+// the active-set method then found infeasible: relaxed as a kTaskRelaxedName tick is
+// (SoftTaskInfo::relaxed), named apart so that every capped tick is counted.
+inline constexpr const char* kCappedRelaxedName = "capped_relaxed";
 
 struct SoftTaskSettings {
   bool enabled = true;     // false: the scheme's QP only (infeasible stays infeasible)
@@ -94,6 +98,11 @@ struct SoftTaskSettings {
   // the projection's next tick starts from this answer (Solver::WarmStart).
   // docs/SOLVER.md, "Projection: the per-tick budget".
   int projection_max_iterations = 100;
+  // With that budget, the projection's stall rule (PcSettings::stall_window, 0 = off): a
+  // tick whose residual (29) has stopped moving (spread <= 2 % over this many iterations,
+  // after at least 20) is handed to the active-set method then, as a capped tick, instead of
+  // at the budget. docs/SOLVER.md, "Projection: the per-tick budget".
+  int projection_stall_window = 10;
 };
 
 struct SoftTaskInfo {
@@ -110,7 +119,8 @@ struct SoftTaskInfo {
   double solve_us = 0.0;                   // summed over the solvers' own timing
   double task_residual = 0.0;              // |J x - d|_2 of the returned x (0 when exact)
   double epsilon = 0.0;                    // stage 1's eps this tick (0 when exact)
-  // "solved", "inaccurate", ... (qp::ToString of status) or kTaskRelaxedName.
+  // "solved", "inaccurate", ... (qp::ToString of status), kTaskRelaxedName, kCappedName or
+  // kCappedRelaxedName.
   const char* status_name = "invalid_input";
 };
 
