@@ -18,6 +18,9 @@
 #                     is due and it polls the clock for the rest (default: the smaller of 100 us
 #                     and a fifth of the period, so 100 at 1 kHz and 50 at 4 kHz; 0: sleep to the
 #                     step, lvi_plant's default)
+#   --warm            lvi_controller --warm: at each release, before the state comes, rebuild the
+#                     scheme's QP on the newest state so that Step finds its memory cached
+#                     (not passed unless given: a build without the option)
 #   --reanchor MODE   lvi_controller --reanchor MODE (periods, its default: a state more than half
 #                     a period off the grid moves it by whole periods; arrival: onto the arrival,
 #                     the behaviour before); not passed unless given (a build without the option)
@@ -42,7 +45,7 @@ set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 root="$(cd "$here/../.." && pwd)"
-usage() { sed -n '2,40p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,43p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 die() { echo "loop_vs_cyclictest.sh: $*" >&2; exit 2; }
 
 period_us=1000
@@ -51,6 +54,7 @@ scheme=""
 spin_us=150
 plant_spin_us=""
 reanchor=""
+warm=0
 logger_cpu=any
 split=1
 scenario="$root/scenarios/paper.toml"
@@ -67,6 +71,7 @@ while [ $# -gt 0 ]; do
     --reanchor) [ $# -ge 2 ] || die "--reanchor needs a value"; reanchor="$2"; shift 2 ;;
     --logger-cpu) [ $# -ge 2 ] || die "--logger-cpu needs a value"; logger_cpu="$2"; shift 2 ;;
     --one-port) split=0; shift ;;
+    --warm) warm=1; shift ;;
     --scenario) [ $# -ge 2 ] || die "--scenario needs a value"; scenario="$2"; shift 2 ;;
     --build) [ $# -ge 2 ] || die "--build needs a value"; build="$2"; shift 2 ;;
     --out) [ $# -ge 2 ] || die "--out needs a value"; out="$2"; shift 2 ;;
@@ -112,6 +117,7 @@ args=(--netns --mode realtime --rate "$rate" --scenario "$sc" --out "$out/run" -
 [ "$spin_us" -gt 0 ] && args+=(--controller-arg --spin-us --controller-arg "$spin_us")
 [ "$plant_spin_us" -gt 0 ] && args+=(--plant-arg --spin-us --plant-arg "$plant_spin_us")
 [ -n "$reanchor" ] && args+=(--controller-arg --reanchor --controller-arg "$reanchor")
+[ "$warm" -eq 1 ] && args+=(--controller-arg --warm)
 [ "$logger_cpu" = plant ] && args+=(--logger-cpu "$plant_cpu")
 launch_rc=0
 "$root/tools/launch.sh" "${args[@]}" --build "$build" > "$out/launch.log" 2>&1 || launch_rc=$?
@@ -188,6 +194,7 @@ loop = {"exit": summary["exit"], "ticks": summary["ticks"], "chains": hops["chai
         "misses_late_state": summary.get("misses_late_state"), "stale_ticks": summary["stale_ticks"],
         "states_woken": summary.get("states_woken"), "grid_reanchors": summary.get("grid_reanchors"),
         "reanchor": summary.get("reanchor"), "grid_phase_moves": summary.get("grid_phase_moves"),
+        "warm_ups": summary.get("warm_ups"),
         "fifo": summary["fifo"], "mlockall": summary["mlockall"], "cpu_pinned": summary["cpu_pinned"],
         "loop_cpu_share": (summary["loop_cpu_s"] / summary["loop_wall_s"]) if summary.get("loop_wall_s") else None}
 plant = None

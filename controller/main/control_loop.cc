@@ -289,6 +289,18 @@ void PhaseLock(Run& r, int64_t release, int64_t lead_ns, int64_t& grid0) {
   grid0 += c.shift_ns;
 }
 
+// LoopOptions::warm: the scheme's QP on the newest accepted state at the last tick's task time,
+// its result unused (Step recomputes every term SchemeQp writes). An accepted state has the
+// model's sizes and finite values, so SchemeQp cannot throw; the catch keeps the loop's no-throw.
+void WarmUp(Run& r) {
+  const JointState& st = r.node.receiver().state();
+  try {
+    r.controller.SchemeQp(st.q, st.qd, r.s.task_time);
+    ++r.s.warm_ups;
+  } catch (...) {
+  }
+}
+
 LoopExit RunRealtime(Run& r) {
   const int64_t lead_ns = static_cast<int64_t>(r.o.phase_us * 1e3);
   const int64_t window_ns = std::min(static_cast<int64_t>(r.o.fresh_wait_us * 1e3), r.period_ns * 4 / 5);
@@ -304,6 +316,10 @@ LoopExit RunRealtime(Run& r) {
       r.spin_from_ns = release;
       r.spin_until_ns = release + spin_ns;
       r.tr.SpinWindow(r.spin_from_ns, r.spin_until_ns);
+    }
+    if (r.o.warm && r.s.ticks > 0) {  // up to the release (a state that comes earlier ends it)
+      if (!r.pending_new) ReceiveUntil(r, release, false);
+      if (!r.pending_new && !r.stopped()) WarmUp(r);
     }
     ReceiveUntil(r, release + window_ns, false);
     if (r.stopped()) return LoopExit::kInterrupted;
@@ -485,6 +501,7 @@ LoopSummary RunControlLoop(Controller& controller, NodeTransport& transport, con
   r.s.scheme = controller.scheme();
   r.s.rate_hz = o.rate_hz;
   r.s.reanchor = ToString(o.reanchor);
+  r.s.warm = o.mode == LoopMode::kRealtime && o.warm;
   if (o.apply_realtime) ApplyRealtimeOptions(o, r.s);
 
   r.node.Hello(&r.tr);  // the challenge first: the plant echoes it from its next state on
@@ -570,6 +587,8 @@ std::string SummaryJson(const LoopSummary& s) {
       {"grid_reanchors", s.grid_reanchors},
       {"reanchor", s.reanchor},
       {"grid_phase_moves", s.grid_phase_moves},
+      {"warm", s.warm},
+      {"warm_ups", s.warm_ups},
   };
   if (s.targets) j["targets"] = TargetCountsJson(s.controller_counters, s.target_counters);
   return j.dump();

@@ -113,6 +113,14 @@ struct LoopOptions {
   // after the window. 0 = sleep in ppoll. Spinning saves the wake-up of this thread and the
   // sender's cost of waking it, for the CPU time spun (at most spin_us per period).
   double spin_us = 0.0;
+  // Real time: at each release, when no new state is pending yet, rebuild the scheme's QP on the
+  // newest accepted state (Controller::SchemeQp: the model terms, the reference and the QP that
+  // Step builds; allocation-free, and Step after it is as without it, so no command changes) while
+  // the state is still on its way: the tick's Step then finds the model's and the QP's memory and
+  // code in the caches that the CPU's other tasks used while this thread slept (lvi_controller
+  // --warm). Costs one QP build per period (a few us of CPU) and, without spin_us, a wake-up at
+  // each release. Counted in LoopSummary::warm_ups.
+  bool warm = false;
   bool task_clock_plant = true;        // real time: task time from the plant's state time
   Reanchor reanchor = Reanchor::kPeriods;  // real time: see PhaseLockCorrection
   // Verifies every state before it is read and signs every command and status
@@ -194,6 +202,8 @@ struct LoopSummary {
   int64_t grid_reanchors = 0;  // real time: states more than half a period off the grid (PhaseLock)
   std::string reanchor;        // LoopOptions::reanchor ("periods", "arrival"; summary key "reanchor")
   int64_t grid_phase_moves = 0;  // re-anchors that moved the grid's phase (onto the arrival)
+  bool warm = false;             // LoopOptions::warm, in real time (summary key "warm")
+  int64_t warm_ups = 0;          // real time, LoopOptions::warm: SchemeQp builds at releases (key "warm_ups")
   // [targets] scenarios: the controller's and the node's target counters (the "targets" object).
   bool targets = false;
   ControllerCounters controller_counters;

@@ -83,6 +83,10 @@ void AddOptions(CLI::App& app, Cli& c) {
                                          "sleeping for this long, us (at most the fresh-wait window; 0 = sleep). "
                                          "Saves a wake-up per state for the CPU time spun")
       ->check(CLI::NonNegativeNumber)->capture_default_str();
+  app.add_flag("--warm", o.warm, "real time: at each release, before the state comes, rebuild the scheme's QP on the "
+                                 "newest state (its result unused: no command changes), so that Step runs on warm "
+                                 "caches; one QP build of CPU per period (and a wake-up at the release without "
+                                 "--spin-us)");
   app.add_option("--reanchor", c.reanchor, "real time: a state more than half a period off the grid moves it by whole "
                                            "periods, keeping the phase the plant steps on (periods; a second one in a "
                                            "row: onto the arrival), or onto its arrival (arrival: the behaviour before)")

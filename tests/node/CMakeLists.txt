@@ -9,3 +9,6 @@ lvi_add_gtest(node_controller_node_test SOURCES controller_node_test.cc LIBS lvi
 lvi_add_alloc_gtest(node_loop_alloc_test SOURCES loop_alloc_test.cc LIBS lvi_control_loop)
 lvi_add_gtest(node_target_node_test SOURCES target_node_test.cc LIBS lvi_controller_lcm)
 lvi_add_alloc_gtest(node_target_alloc_test SOURCES target_alloc_test.cc LIBS lvi_controller_lcm)
+# lvi_controller --warm: a SchemeQp between two Steps changes no command (bit for bit).
+lvi_add_gtest(node_warm_test SOURCES warm_test.cc LIBS lvi_control)
+target_include_directories(node_warm_test PRIVATE ${LVI_SOURCE_DIR})

@@ -8,6 +8,7 @@
 // (LCM's memq provider mallocs a copy of every message, so the proof cannot run over memq://;
 // the transport is the one part of the loop not covered here.)
 #include <cstdio>
+#include <string>
 #include <vector>
 
 #include <Eigen/Core>
@@ -89,7 +90,7 @@ class FakePlant final : public NodeTransport {
   int64_t seq_ = 0, answered_ = 0, t0_ = 0;
 };
 
-void ExpectHeapFreeTicks(LoopMode mode) {
+void ExpectHeapFreeTicks(LoopMode mode, bool warm = false) {
   Scenario sc = LoadScenarioFile(LVI_SOURCE_DIR "/scenarios/paper.toml");
   sc.rate_hz = 2000.0;
   sc.hold = 0.0;
@@ -100,6 +101,7 @@ void ExpectHeapFreeTicks(LoopMode mode) {
   o.mode = mode;
   o.rate_hz = sc.rate_hz;
   o.quiet = true;
+  o.warm = warm;
   o.auth = wire::Authenticator(TestKey());
   std::atomic<bool> stop{false};
   o.stop = &stop;
@@ -117,10 +119,48 @@ void ExpectHeapFreeTicks(LoopMode mode) {
   EXPECT_GT(s.hops.state_pickup_woken.count, 0);
   EXPECT_EQ(test::AllocCount(), 0);
   EXPECT_EQ(test::FreeCount(), 0);
+  // --warm: a SchemeQp at each release that no state beat (one release per tick at most; the
+  // first tick answers at once). How many fall inside the armed window depends on the machine's
+  // load (a late loop finds the state pending); WarmUpSchemeQpAndStepAreHeapFree below counts
+  // the warm-up's own calls without the timing.
+  if (warm) {
+    std::printf("[ alloc ] warm-ups %lld\n", static_cast<long long>(s.warm_ups));
+    EXPECT_GT(s.warm_ups, 0);
+    EXPECT_LT(s.warm_ups, s.ticks);
+  } else {
+    EXPECT_EQ(s.warm_ups, 0);
+  }
 }
 
 TEST(LoopAlloc, LockstepTicksAreHeapFree) { ExpectHeapFreeTicks(LoopMode::kLockstep); }
 TEST(LoopAlloc, RealtimeTicksAreHeapFree) { ExpectHeapFreeTicks(LoopMode::kRealtime); }
+// The same with --warm: the SchemeQp at each release is inside the counted window.
+TEST(LoopAlloc, RealtimeWarmTicksAreHeapFree) { ExpectHeapFreeTicks(LoopMode::kRealtime, true); }
+
+// The warm-up's own calls (control_loop.cc, WarmUp: SchemeQp on the newest accepted state, then
+// the tick's Step), counted at malloc without the loop's timing: a position task (the paper's)
+// and a pose task (the Panda's, whose QP is built through the 3-row scratch and FillTaskRows).
+TEST(LoopAlloc, WarmUpSchemeQpAndStepAreHeapFree) {
+  for (const char* file : {"/scenarios/paper.toml", "/scenarios/panda_line.toml"}) {
+    const Scenario sc = LoadScenarioFile(std::string(LVI_SOURCE_DIR) + file);
+    Controller ctl(sc);
+    JointState st;
+    const int n = static_cast<int>(sc.q0.size());
+    st.q = Eigen::Map<const Eigen::VectorXd>(sc.q0.data(), n);
+    st.qd = Eigen::VectorXd::Constant(n, 0.01);
+    const double dt = 1.0 / sc.rate_hz;
+    for (int k = 0; k < 5; ++k) ctl.Step(st, k * dt);  // the first Steps initialise
+    test::ArmAllocCounter(true);
+    for (int k = 5; k < 105; ++k) {
+      ctl.SchemeQp(st.q, st.qd, (k - 1) * dt);
+      ctl.Step(st, k * dt);
+    }
+    test::ArmAllocCounter(false);
+    ASSERT_TRUE(test::MallocIsInterposed());
+    EXPECT_EQ(test::AllocCount(), 0) << file;
+    EXPECT_EQ(test::FreeCount(), 0) << file;
+  }
+}
 
 }  // namespace
 }  // namespace lvi::control
