@@ -21,6 +21,9 @@
 #   --warm            lvi_controller --warm: at each release, before the state comes, rebuild the
 #                     scheme's QP on the newest state so that Step finds its memory cached
 #                     (not passed unless given: a build without the option)
+#   --spacing MODE    lvi_controller --spacing MODE (release, its default: a tick starts half a
+#                     period after the one before or at its release if that comes first;
+#                     half-period: never within half a period); not passed unless given
 #   --reanchor MODE   lvi_controller --reanchor MODE (periods, its default: a state more than half
 #                     a period off the grid moves it by whole periods; arrival: onto the arrival,
 #                     the behaviour before); not passed unless given (a build without the option)
@@ -45,7 +48,7 @@ set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 root="$(cd "$here/../.." && pwd)"
-usage() { sed -n '2,43p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,46p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 die() { echo "loop_vs_cyclictest.sh: $*" >&2; exit 2; }
 
 period_us=1000
@@ -54,6 +57,7 @@ scheme=""
 spin_us=150
 plant_spin_us=""
 reanchor=""
+spacing=""
 warm=0
 logger_cpu=any
 split=1
@@ -72,6 +76,7 @@ while [ $# -gt 0 ]; do
     --logger-cpu) [ $# -ge 2 ] || die "--logger-cpu needs a value"; logger_cpu="$2"; shift 2 ;;
     --one-port) split=0; shift ;;
     --warm) warm=1; shift ;;
+    --spacing) [ $# -ge 2 ] || die "--spacing needs a value"; spacing="$2"; shift 2 ;;
     --scenario) [ $# -ge 2 ] || die "--scenario needs a value"; scenario="$2"; shift 2 ;;
     --build) [ $# -ge 2 ] || die "--build needs a value"; build="$2"; shift 2 ;;
     --out) [ $# -ge 2 ] || die "--out needs a value"; out="$2"; shift 2 ;;
@@ -87,6 +92,8 @@ if [ -z "$plant_spin_us" ]; then plant_spin_us=$(( period_us / 5 < 100 ? period_
 [[ "$plant_spin_us" =~ ^[0-9]+$ ]] || die "--plant-spin-us: expected a whole number of us, got '$plant_spin_us'"
 [ -z "$reanchor" ] || [ "$reanchor" = periods ] || [ "$reanchor" = arrival ] ||
   die "--reanchor: expected periods or arrival, got '$reanchor'"
+[ -z "$spacing" ] || [ "$spacing" = release ] || [ "$spacing" = half-period ] ||
+  die "--spacing: expected release or half-period, got '$spacing'"
 [ "$logger_cpu" = plant ] || [ "$logger_cpu" = any ] || die "--logger-cpu: expected plant or any, got '$logger_cpu'"
 command -v cyclictest >/dev/null || die "cyclictest not found (Debian package rt-tests)"
 [ "$(id -u)" -eq 0 ] || die "needs root (network namespace, SCHED_FIFO)"
@@ -118,6 +125,7 @@ args=(--netns --mode realtime --rate "$rate" --scenario "$sc" --out "$out/run" -
 [ "$plant_spin_us" -gt 0 ] && args+=(--plant-arg --spin-us --plant-arg "$plant_spin_us")
 [ -n "$reanchor" ] && args+=(--controller-arg --reanchor --controller-arg "$reanchor")
 [ "$warm" -eq 1 ] && args+=(--controller-arg --warm)
+[ -n "$spacing" ] && args+=(--controller-arg --spacing --controller-arg "$spacing")
 [ "$logger_cpu" = plant ] && args+=(--logger-cpu "$plant_cpu")
 launch_rc=0
 "$root/tools/launch.sh" "${args[@]}" --build "$build" > "$out/launch.log" 2>&1 || launch_rc=$?
@@ -194,7 +202,7 @@ loop = {"exit": summary["exit"], "ticks": summary["ticks"], "chains": hops["chai
         "misses_late_state": summary.get("misses_late_state"), "stale_ticks": summary["stale_ticks"],
         "states_woken": summary.get("states_woken"), "grid_reanchors": summary.get("grid_reanchors"),
         "reanchor": summary.get("reanchor"), "grid_phase_moves": summary.get("grid_phase_moves"),
-        "warm_ups": summary.get("warm_ups"),
+        "warm_ups": summary.get("warm_ups"), "spacing": summary.get("spacing"),
         "fifo": summary["fifo"], "mlockall": summary["mlockall"], "cpu_pinned": summary["cpu_pinned"],
         "loop_cpu_share": (summary["loop_cpu_s"] / summary["loop_wall_s"]) if summary.get("loop_wall_s") else None}
 plant = None

@@ -28,6 +28,14 @@ bool StateLayoutOk(const void* data, int len) { return lvi::JointStateLayoutOk(d
 
 const char* ToString(Reanchor r) { return r == Reanchor::kPeriods ? "periods" : "arrival"; }
 
+const char* ToString(Spacing s) { return s == Spacing::kRelease ? "release" : "half-period"; }
+
+int64_t EarliestStartNs(int64_t last_start_ns, int64_t release_ns, int64_t period_ns, Spacing spacing) {
+  if (period_ns <= 0) return last_start_ns;
+  const int64_t half = last_start_ns + period_ns / 2;
+  return spacing == Spacing::kRelease ? std::min(half, release_ns) : half;
+}
+
 GridCorrection PhaseLockCorrection(int64_t err_ns, int64_t period_ns, Reanchor mode, bool previous_off_grid) {
   GridCorrection c;
   if (period_ns <= 0) return c;
@@ -323,8 +331,9 @@ LoopExit RunRealtime(Run& r) {
     }
     ReceiveUntil(r, release + window_ns, false);
     if (r.stopped()) return LoopExit::kInterrupted;
-    // Never two ticks within half a period (a burst of queued states is one tick: the newest).
-    const int64_t earliest = last_start + r.period_ns / 2;
+    // Never two ticks within half a period (a burst of queued states is one tick: the newest),
+    // with Spacing::kRelease unless the tick's release has passed (EarliestStartNs).
+    const int64_t earliest = EarliestStartNs(last_start, release, r.period_ns, r.o.spacing);
     if (MonotonicNs() < earliest) lvi::clock::SleepUntilNs(earliest, [&r] { return r.stopped(); });
     const int64_t t_in = MonotonicNs();
     last_start = t_in;
@@ -501,6 +510,7 @@ LoopSummary RunControlLoop(Controller& controller, NodeTransport& transport, con
   r.s.scheme = controller.scheme();
   r.s.rate_hz = o.rate_hz;
   r.s.reanchor = ToString(o.reanchor);
+  r.s.spacing = ToString(o.spacing);
   r.s.warm = o.mode == LoopMode::kRealtime && o.warm;
   if (o.apply_realtime) ApplyRealtimeOptions(o, r.s);
 
@@ -587,6 +597,7 @@ std::string SummaryJson(const LoopSummary& s) {
       {"grid_reanchors", s.grid_reanchors},
       {"reanchor", s.reanchor},
       {"grid_phase_moves", s.grid_phase_moves},
+      {"spacing", s.spacing},
       {"warm", s.warm},
       {"warm_ups", s.warm_ups},
   };

@@ -87,6 +87,18 @@ struct GridCorrection {
 };
 GridCorrection PhaseLockCorrection(int64_t err_ns, int64_t period_ns, Reanchor mode, bool previous_off_grid);
 
+// How soon after the tick before a tick may start (lvi_controller --spacing): kHalfPeriod never
+// two ticks within half a period (the rule before); kRelease the same, but never later than the
+// tick's own release, so that a state that came after its release is answered at once even when
+// the tick before started late (it answered a late state) less than half a period earlier.
+enum class Spacing { kRelease, kHalfPeriod };
+const char* ToString(Spacing s);  // "release", "half-period"
+
+// The earliest start of the tick of the release at release_ns after a tick that started at
+// last_start_ns (CLOCK_MONOTONIC ns; pure). period_ns > 0 (otherwise last_start_ns):
+// last_start_ns + period_ns / 2, and with kRelease at most release_ns.
+int64_t EarliestStartNs(int64_t last_start_ns, int64_t release_ns, int64_t period_ns, Spacing spacing);
+
 struct LoopOptions {
   LoopMode mode = LoopMode::kRealtime;
   double rate_hz = 1000.0;             // (0, 10000]
@@ -123,6 +135,7 @@ struct LoopOptions {
   bool warm = false;
   bool task_clock_plant = true;        // real time: task time from the plant's state time
   Reanchor reanchor = Reanchor::kPeriods;  // real time: see PhaseLockCorrection
+  Spacing spacing = Spacing::kRelease;     // real time: see EarliestStartNs
   // Verifies every state before it is read and signs every command and status
   // (lvi/wire_auth.h). The default has no key; lvi_controller sets it from --key-file or
   // --insecure.
@@ -202,6 +215,7 @@ struct LoopSummary {
   int64_t grid_reanchors = 0;  // real time: states more than half a period off the grid (PhaseLock)
   std::string reanchor;        // LoopOptions::reanchor ("periods", "arrival"; summary key "reanchor")
   int64_t grid_phase_moves = 0;  // re-anchors that moved the grid's phase (onto the arrival)
+  std::string spacing;           // LoopOptions::spacing ("release", "half-period"; summary key "spacing")
   bool warm = false;             // LoopOptions::warm, in real time (summary key "warm")
   int64_t warm_ups = 0;          // real time, LoopOptions::warm: SchemeQp builds at releases (key "warm_ups")
   // [targets] scenarios: the controller's and the node's target counters (the "targets" object).

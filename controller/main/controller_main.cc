@@ -28,7 +28,8 @@ void OnSignal(int) {
 
 struct Cli {
   std::string scenario = "paper";  // scenarios/paper.toml of the data directory (common/paths)
-  std::string scheme, mode = "realtime", key_file, task_clock = "plant", transport = "auto", reanchor = "periods";
+  std::string scheme, mode = "realtime", key_file, task_clock = "plant", transport = "auto", reanchor = "periods",
+              spacing = "release";
   double rate = 0.0;
   bool insecure = false, resume = false;
   LoopOptions o;
@@ -91,6 +92,11 @@ void AddOptions(CLI::App& app, Cli& c) {
                                            "periods, keeping the phase the plant steps on (periods; a second one in a "
                                            "row: onto the arrival), or onto its arrival (arrival: the behaviour before)")
       ->check(CLI::IsMember({"periods", "arrival"}))->capture_default_str();
+  app.add_option("--spacing", c.spacing, "real time: a tick starts at least half a period after the one before, or at "
+                                         "its release if that comes first (release: a state that came after its "
+                                         "release is answered at once), or never within half a period (half-period: "
+                                         "the behaviour before)")
+      ->check(CLI::IsMember({"release", "half-period"}))->capture_default_str();
   app.add_option("--task-clock", c.task_clock, "real time: task time from the plant's state time (plant) or from the "
                                                "controller's tick count (controller)")
       ->check(CLI::IsMember({"plant", "controller"}))->capture_default_str();
@@ -180,6 +186,7 @@ int Run(Cli& c) {
   o.session_id = DrawSessionId();
   o.task_clock_plant = c.task_clock == "plant";
   o.reanchor = c.reanchor == "periods" ? Reanchor::kPeriods : Reanchor::kArrival;
+  o.spacing = c.spacing == "release" ? Spacing::kRelease : Spacing::kHalfPeriod;
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
   // SCHED_FIFO, pinning and mlockall first: LCM's receive thread (started by the subscription

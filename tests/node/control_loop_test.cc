@@ -484,5 +484,34 @@ TEST(PhaseLock, AnErrorWithinHalfAPeriodSlewsAtMost20UsWithoutAReanchor) {
   EXPECT_EQ(control::PhaseLockCorrection(5000000, 0, control::Reanchor::kPeriods, false).shift_ns, 0);  // no period
 }
 
+// --spacing: the earliest start of a tick after the one before (EarliestStartNs). Oracle: the
+// rule's two cases by when the tick before started, over a sweep of its start around the release.
+TEST(Spacing, ATickStartsHalfAPeriodAfterTheOneBeforeOrAtItsReleaseIfThatComesFirst) {
+  int late = 0, on_time = 0;
+  for (const GridCase& g : kGrids) {
+    const int64_t release = 10 * g.period;  // the tick's own release
+    for (int64_t last = release - 2 * g.period; last <= release + g.period; last += g.period / 53 + 1) {
+      const int64_t half = control::EarliestStartNs(last, release, g.period, control::Spacing::kHalfPeriod);
+      const int64_t rel = control::EarliestStartNs(last, release, g.period, control::Spacing::kRelease);
+      EXPECT_EQ(half, last + g.period / 2) << last;  // the rule before: never two ticks within half a period
+      if (last + g.period / 2 <= release) {
+        EXPECT_EQ(rel, last + g.period / 2) << last;  // the tick before started on time: the same rule
+        ++on_time;
+      } else {
+        EXPECT_EQ(rel, release) << last;  // it started late: a state after the release goes at once
+        ++late;
+      }
+    }
+  }
+  EXPECT_GT(late, 50);
+  EXPECT_GT(on_time, 50);
+  // At 4 kHz, a stale tick at the end of its 200 us window, then the late state 20 us later, 30 us
+  // before the next release: it waited 105 us for "half a period after", 30 us now.
+  const int64_t p = 250000, stale_start = 200000, next_release = 250000;
+  EXPECT_EQ(control::EarliestStartNs(stale_start, next_release, p, control::Spacing::kHalfPeriod), 325000);
+  EXPECT_EQ(control::EarliestStartNs(stale_start, next_release, p, control::Spacing::kRelease), 250000);
+  EXPECT_EQ(control::EarliestStartNs(777, 5000, 0, control::Spacing::kRelease), 777);  // no period
+}
+
 }  // namespace
 }  // namespace lvi::test
