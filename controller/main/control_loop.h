@@ -14,7 +14,8 @@
 // Real time (Mode::kRealtime): a fixed-rate grid of releases on CLOCK_MONOTONIC, release k =
 // grid0 + k / rate_hz. Tick k waits (in the transport) for a state it has not answered, from its
 // release until release + fresh_wait_us (at most 80 % of the period); it starts the moment that
-// state arrives, never before its release (a state that comes early waits for the release with
+// state arrives, but not within half a period of the tick before, unless its own release has
+// passed (LoopOptions::spacing, EarliestStartNs; a state that comes early waits with
 // clock_nanosleep TIMER_ABSTIME: never two ticks in one period). With no new state in that window
 // it ticks on the newest state it has (a stale tick, counted). The grid is phase-locked to the
 // state arrivals: grid0 moves by at most 20 us per tick towards "arrival - phase_us", so the
