@@ -28,6 +28,14 @@ bool StateLayoutOk(const void* data, int len) { return lvi::JointStateLayoutOk(d
 
 const char* ToString(Reanchor r) { return r == Reanchor::kPeriods ? "periods" : "arrival"; }
 
+const char* ToString(Spacing s) { return s == Spacing::kRelease ? "release" : "half-period"; }
+
+int64_t EarliestStartNs(int64_t last_start_ns, int64_t release_ns, int64_t period_ns, Spacing spacing) {
+  if (period_ns <= 0) return last_start_ns;
+  const int64_t half = last_start_ns + period_ns / 2;
+  return spacing == Spacing::kRelease ? std::min(half, release_ns) : half;
+}
+
 GridCorrection PhaseLockCorrection(int64_t err_ns, int64_t period_ns, Reanchor mode, bool previous_off_grid) {
   GridCorrection c;
   if (period_ns <= 0) return c;
@@ -289,6 +297,18 @@ void PhaseLock(Run& r, int64_t release, int64_t lead_ns, int64_t& grid0) {
   grid0 += c.shift_ns;
 }
 
+// LoopOptions::warm: the scheme's QP on the newest accepted state at the last tick's task time,
+// its result unused (Step recomputes every term SchemeQp writes). An accepted state has the
+// model's sizes and finite values, so SchemeQp cannot throw; the catch keeps the loop's no-throw.
+void WarmUp(Run& r) {
+  const JointState& st = r.node.receiver().state();
+  try {
+    r.controller.SchemeQp(st.q, st.qd, r.s.task_time);
+    ++r.s.warm_ups;
+  } catch (...) {
+  }
+}
+
 LoopExit RunRealtime(Run& r) {
   const int64_t lead_ns = static_cast<int64_t>(r.o.phase_us * 1e3);
   const int64_t window_ns = std::min(static_cast<int64_t>(r.o.fresh_wait_us * 1e3), r.period_ns * 4 / 5);
@@ -305,10 +325,15 @@ LoopExit RunRealtime(Run& r) {
       r.spin_until_ns = release + spin_ns;
       r.tr.SpinWindow(r.spin_from_ns, r.spin_until_ns);
     }
+    if (r.o.warm && r.s.ticks > 0) {  // up to the release (a state that comes earlier ends it)
+      if (!r.pending_new) ReceiveUntil(r, release, false);
+      if (!r.pending_new && !r.stopped()) WarmUp(r);
+    }
     ReceiveUntil(r, release + window_ns, false);
     if (r.stopped()) return LoopExit::kInterrupted;
-    // Never two ticks within half a period (a burst of queued states is one tick: the newest).
-    const int64_t earliest = last_start + r.period_ns / 2;
+    // Never two ticks within half a period (a burst of queued states is one tick: the newest),
+    // with Spacing::kRelease unless the tick's release has passed (EarliestStartNs).
+    const int64_t earliest = EarliestStartNs(last_start, release, r.period_ns, r.o.spacing);
     if (MonotonicNs() < earliest) lvi::clock::SleepUntilNs(earliest, [&r] { return r.stopped(); });
     const int64_t t_in = MonotonicNs();
     last_start = t_in;
@@ -485,6 +510,8 @@ LoopSummary RunControlLoop(Controller& controller, NodeTransport& transport, con
   r.s.scheme = controller.scheme();
   r.s.rate_hz = o.rate_hz;
   r.s.reanchor = ToString(o.reanchor);
+  r.s.spacing = ToString(o.spacing);
+  r.s.warm = o.mode == LoopMode::kRealtime && o.warm;
   if (o.apply_realtime) ApplyRealtimeOptions(o, r.s);
 
   r.node.Hello(&r.tr);  // the challenge first: the plant echoes it from its next state on
@@ -570,6 +597,9 @@ std::string SummaryJson(const LoopSummary& s) {
       {"grid_reanchors", s.grid_reanchors},
       {"reanchor", s.reanchor},
       {"grid_phase_moves", s.grid_phase_moves},
+      {"spacing", s.spacing},
+      {"warm", s.warm},
+      {"warm_ups", s.warm_ups},
   };
   if (s.targets) j["targets"] = TargetCountsJson(s.controller_counters, s.target_counters);
   return j.dump();

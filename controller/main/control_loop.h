@@ -14,7 +14,8 @@
 // Real time (Mode::kRealtime): a fixed-rate grid of releases on CLOCK_MONOTONIC, release k =
 // grid0 + k / rate_hz. Tick k waits (in the transport) for a state it has not answered, from its
 // release until release + fresh_wait_us (at most 80 % of the period); it starts the moment that
-// state arrives, never before its release (a state that comes early waits for the release with
+// state arrives, but not within half a period of the tick before, unless its own release has
+// passed (LoopOptions::spacing, EarliestStartNs; a state that comes early waits with
 // clock_nanosleep TIMER_ABSTIME: never two ticks in one period). With no new state in that window
 // it ticks on the newest state it has (a stale tick, counted). The grid is phase-locked to the
 // state arrivals: grid0 moves by at most 20 us per tick towards "arrival - phase_us", so the
@@ -87,6 +88,18 @@ struct GridCorrection {
 };
 GridCorrection PhaseLockCorrection(int64_t err_ns, int64_t period_ns, Reanchor mode, bool previous_off_grid);
 
+// How soon after the tick before a tick may start (lvi_controller --spacing): kHalfPeriod never
+// two ticks within half a period (the rule before); kRelease the same, but never later than the
+// tick's own release, so that a state that came after its release is answered at once even when
+// the tick before started late (it answered a late state) less than half a period earlier.
+enum class Spacing { kRelease, kHalfPeriod };
+const char* ToString(Spacing s);  // "release", "half-period"
+
+// The earliest start of the tick of the release at release_ns after a tick that started at
+// last_start_ns (CLOCK_MONOTONIC ns; pure). period_ns > 0 (otherwise last_start_ns):
+// last_start_ns + period_ns / 2, and with kRelease at most release_ns.
+int64_t EarliestStartNs(int64_t last_start_ns, int64_t release_ns, int64_t period_ns, Spacing spacing);
+
 struct LoopOptions {
   LoopMode mode = LoopMode::kRealtime;
   double rate_hz = 1000.0;             // (0, 10000]
@@ -113,8 +126,17 @@ struct LoopOptions {
   // after the window. 0 = sleep in ppoll. Spinning saves the wake-up of this thread and the
   // sender's cost of waking it, for the CPU time spun (at most spin_us per period).
   double spin_us = 0.0;
+  // Real time: at each release, when no new state is pending yet, rebuild the scheme's QP on the
+  // newest accepted state (Controller::SchemeQp: the model terms, the reference and the QP that
+  // Step builds; allocation-free, and Step after it is as without it, so no command changes) while
+  // the state is still on its way: the tick's Step then finds the model's and the QP's memory and
+  // code in the caches that the CPU's other tasks used while this thread slept (lvi_controller
+  // --warm). Costs one QP build per period (a few us of CPU) and, without spin_us, a wake-up at
+  // each release. Counted in LoopSummary::warm_ups.
+  bool warm = false;
   bool task_clock_plant = true;        // real time: task time from the plant's state time
   Reanchor reanchor = Reanchor::kPeriods;  // real time: see PhaseLockCorrection
+  Spacing spacing = Spacing::kRelease;     // real time: see EarliestStartNs
   // Verifies every state before it is read and signs every command and status
   // (lvi/wire_auth.h). The default has no key; lvi_controller sets it from --key-file or
   // --insecure.
@@ -194,6 +216,9 @@ struct LoopSummary {
   int64_t grid_reanchors = 0;  // real time: states more than half a period off the grid (PhaseLock)
   std::string reanchor;        // LoopOptions::reanchor ("periods", "arrival"; summary key "reanchor")
   int64_t grid_phase_moves = 0;  // re-anchors that moved the grid's phase (onto the arrival)
+  std::string spacing;           // LoopOptions::spacing ("release", "half-period"; summary key "spacing")
+  bool warm = false;             // LoopOptions::warm, in real time (summary key "warm")
+  int64_t warm_ups = 0;          // real time, LoopOptions::warm: SchemeQp builds at releases (key "warm_ups")
   // [targets] scenarios: the controller's and the node's target counters (the "targets" object).
   bool targets = false;
   ControllerCounters controller_counters;
