@@ -86,6 +86,55 @@ inline void BackSub(const double* l, int k_runtime, int ld, double* v) {
   }
 }
 
+// The three kernels above for a matrix whose lower off-diagonal entries are all +0 (bit
+// pattern zero: a diagonal W_FF, e.g. W = I): the same bits, without the serial chain. In
+// Cholesky such a column's update subtracts only +0 * +0 and scales +0, so L = diag(sqrt(a_jj))
+// with +0 below it; in ForwardSub / BackSub every term l_ip v_p is then a zero whose sign is
+// v_p's, and subtracting zeros changes v_i only when v_i is itself zero: a -0 becomes +0 once
+// any term is -0, i.e. once any v_p already solved (their signs are those of the quotients'
+// numerators, l_pp > 0) has its sign bit set. The divisions are then independent of each other.
+// The caller must check the +0 pattern (LviSolver::KktFactor); l's off-diagonal entries are
+// neither read nor written. Same floor test and return value as Cholesky.
+template <int K = 0>
+inline bool CholeskyDiagonal(double* a, int k_runtime, int ld) {
+  const int k = K > 0 ? K : k_runtime;
+  double dmax = 0.0;
+  for (int i = 0; i < k; ++i) dmax = std::max(dmax, a[i * ld + i]);
+  const double floor = 1e-13 * dmax;
+  for (int j = 0; j < k; ++j) {
+    if (!(a[j * ld + j] > floor)) return false;
+    a[j * ld + j] = std::sqrt(a[j * ld + j]);
+  }
+  return true;
+}
+
+// ForwardSub (Reverse = false) or BackSub (true) for CholeskyDiagonal's factor.
+template <int K = 0, bool Reverse = false>
+inline void DiagonalSub(const double* l, int k_runtime, int ld, double* v) {
+  const int k = K > 0 ? K : k_runtime;
+  bool negative_term = false;  // some v_p solved before v_i has its sign bit set
+  for (int c = 0; c < k; ++c) {
+    const int i = Reverse ? k - 1 - c : c;
+    double s = v[i];
+    if (negative_term && s == 0.0) s = 0.0;  // -0 - (-0) = +0
+    negative_term |= std::signbit(s);
+    v[i] = s / l[i * ld + i];
+  }
+}
+
+// True when the lower off-diagonal entries of the k x k block of a (row stride ld) picked by
+// idx (a[idx[r] * ld + idx[c]], c < r) are all +0: CholeskyDiagonal / DiagonalSub then apply.
+template <int K = 0>
+inline bool LowerIsPositiveZero(const double* a, int k_runtime, int ld, const int* idx) {
+  const int k = K > 0 ? K : k_runtime;
+  for (int r = 1; r < k; ++r)
+    for (int c = 0; c < r; ++c) {
+      const double v = a[idx[r] * ld + idx[c]];
+      if (v != 0.0 || std::signbit(v)) return false;
+    }
+  return true;
+}
+
 // Householder QR with column pivoting of the rows x cols column-major matrix a (column j at
 // a + j * ld): a P = Q R. R is left in the upper triangle, the Householder vectors (unit
 // leading entry implicit) below it, their coefficients in tau, and perm[j] is the original

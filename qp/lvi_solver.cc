@@ -40,7 +40,10 @@ namespace {
 using dense::ApplyReflector;
 using dense::BackSub;
 using dense::Cholesky;
+using dense::CholeskyDiagonal;
+using dense::DiagonalSub;
 using dense::ForwardSub;
+using dense::LowerIsPositiveZero;
 using dense::PivotedQr;
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -387,16 +390,27 @@ bool LviSolver::KktFactor() {
   return dense::WithFixedSize(w_.nfree, [this, n, m](auto nf_const) {
     constexpr int NF = decltype(nf_const)::value;
     const int nf = NF > 0 ? NF : w_.nfree;
-    for (int a = 0; a < nf; ++a)
-      for (int c = 0; c <= a; ++c) w_.chol[a * n + c] = w_.ws[w_.free_idx[a] * n + w_.free_idx[c]];
-    if (nf > 0 && !Cholesky<NF>(w_.chol.data(), nf, n)) return false;
+    // A diagonal W_FF (+0 off the diagonal, e.g. MAN's W = I): the diagonal kernels, the same bits.
+    const bool diagonal = w_.diagonal = LowerIsPositiveZero<NF>(w_.ws.data(), nf, n, w_.free_idx.data());
+    if (diagonal) {
+      for (int a = 0; a < nf; ++a) w_.chol[a * n + a] = w_.ws[w_.free_idx[a] * (n + 1)];
+      if (nf > 0 && !CholeskyDiagonal<NF>(w_.chol.data(), nf, n)) return false;
+    } else {
+      for (int a = 0; a < nf; ++a)
+        for (int c = 0; c <= a; ++c) w_.chol[a * n + c] = w_.ws[w_.free_idx[a] * n + w_.free_idx[c]];
+      if (nf > 0 && !Cholesky<NF>(w_.chol.data(), nf, n)) return false;
+    }
     w_.rank = 0;
     if (m == 0 || nf == 0) return true;
     // w_.xmat column-major by constraint: w_.xmat[k * n + a].
     for (int k = 0; k < m; ++k) {
       double* col = &w_.xmat[static_cast<size_t>(k) * n];
       for (int a = 0; a < nf; ++a) col[a] = w_.js[k * n + w_.free_idx[a]];
-      ForwardSub<NF>(w_.chol.data(), nf, n, col);
+      if (diagonal) {
+        DiagonalSub<NF>(w_.chol.data(), nf, n, col);
+      } else {
+        ForwardSub<NF>(w_.chol.data(), nf, n, col);
+      }
     }
     w_.rank = PivotedQr<NF>(w_.xmat.data(), nf, m, n, settings_.rank_tolerance, w_.tau.data(),
                             w_.perm.data());
@@ -413,7 +427,8 @@ void LviSolver::KktBackSolve() {
     const int n = n_, m = m_, nf = NF > 0 ? NF : w_.nfree, r = w_.rank;
     double* t = w_.tvec.data();
     for (int a = 0; a < nf; ++a) t[a] = w_.rhs_f[a];
-    if (nf > 0) ForwardSub<NF>(w_.chol.data(), nf, n, t);
+    if (nf > 0 && w_.diagonal) DiagonalSub<NF>(w_.chol.data(), nf, n, t);
+    if (nf > 0 && !w_.diagonal) ForwardSub<NF>(w_.chol.data(), nf, n, t);
     if (m > 0) {
       const double* xm = w_.xmat.data();
       for (int j = 0; j < r; ++j) ApplyReflector<NF>(xm, nf, n, w_.tau.data(), j, t);  // t <- Q't
@@ -437,7 +452,8 @@ void LviSolver::KktBackSolve() {
       for (int j = r - 1; j >= 0; --j)  // z = Q zt
         ApplyReflector<NF>(xm, nf, n, w_.tau.data(), j, t);
     }
-    if (nf > 0) BackSub<NF>(w_.chol.data(), nf, n, t);
+    if (nf > 0 && w_.diagonal) DiagonalSub<NF, true>(w_.chol.data(), nf, n, t);
+    if (nf > 0 && !w_.diagonal) BackSub<NF>(w_.chol.data(), nf, n, t);
   });
 }
 

@@ -31,3 +31,5 @@ lvi_add_gtest(fixed_size_kernels_test SOURCES fixed_size_kernels_test.cc LIBS lv
 # The projection method's per-tick iteration budget in the soft task (capped ticks relaxed);
 # heap calls counted at malloc level.
 lvi_add_alloc_gtest(projection_budget_test SOURCES projection_budget_test.cc LIBS lvi_qp lvi_qp_test_support)
+# The diagonal-W KKT kernels against the general ones (bits) and in whole solves (-0 pattern).
+lvi_add_gtest(diagonal_kernels_test SOURCES diagonal_kernels_test.cc LIBS lvi_qp lvi_qp_test_support)
