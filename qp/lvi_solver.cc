@@ -339,17 +339,19 @@ bool LviSolver::TimeUp() {
 }
 
 void LviSolver::ScaleProblem(const QpProblem& qp) {
-  const int n = n_, m = m_;
   inverted_ = false;
   JacobiScaling(qp, settings_.scaling, w_.dscale.data(), w_.rscale.data());
   // D = 1 (W's diagonal all 1, e.g. W = I, or no scaling): products and quotients by 1 are
   // exact, so the body instantiated with kUnit (D read as the constant 1, the compiler drops
-  // the products) gives the scaled problem bit for bit, without them.
+  // the products) gives the scaled problem bit for bit, without them. N: n at compile time
+  // (1..8) or 0 (any n), the same arithmetic (dense_kernels.h).
   bool unit = true;
-  for (int i = 0; i < n; ++i) unit &= w_.dscale[i] == 1.0;
-  auto fill = [&](auto unit_const) {
+  for (int i = 0; i < n_; ++i) unit &= w_.dscale[i] == 1.0;
+  auto fill = [this, &qp](auto n_const, auto unit_const) {
+    constexpr int N = decltype(n_const)::value;
     constexpr bool kUnit = decltype(unit_const)::value;
-    auto dscale = [&](int i) { return kUnit ? 1.0 : w_.dscale[i]; };
+    const int n = N > 0 ? N : n_, m = m_;
+    auto dscale = [this](int i) { return kUnit ? 1.0 : w_.dscale[i]; };
     for (int j = 0; j < n; ++j)
       for (int i = 0; i < n; ++i) w_.ws[i * n + j] = dscale(i) * qp.W(i, j) * dscale(j);
     for (int k = 0; k < m; ++k) {
@@ -369,11 +371,13 @@ void LviSolver::ScaleProblem(const QpProblem& qp) {
       w_.hi[i] = hi / dscale(i);
     }
   };
-  if (unit) {
-    fill(std::true_type{});
-  } else {
-    fill(std::false_type{});
-  }
+  dense::WithFixedSize(n_, [&fill, unit](auto n_const) {
+    if (unit) {
+      fill(n_const, std::true_type{});
+    } else {
+      fill(n_const, std::false_type{});
+    }
+  });
 }
 
 // Reduced KKT on the free set F (scaled space):  W_FF xF - J_F' y = rf,  J_F xF = rm.
@@ -458,56 +462,60 @@ void LviSolver::KktBackSolve() {
 }
 
 bool LviSolver::KktSolve() {
-  const int n = n_, m = m_;
   if (!KktFactor()) return false;
-  for (int i = 0; i < n; ++i)
-    w_.fixed[i] = w_.state[i] < 0 ? w_.lo[i] : (w_.state[i] > 0 ? w_.hi[i] : 0.0);
-  const int nf = w_.nfree;
-  const bool any_fixed = nf < n;  // (all free, the common warm tick: nothing to subtract)
-  for (int a = 0; a < nf; ++a) {
-    const int i = w_.free_idx[a];
-    double s = -w_.bs[i];
-    if (any_fixed)
-      for (int j = 0; j < n; ++j)
-        if (w_.state[j] != 0) s -= w_.ws[i * n + j] * w_.fixed[j];
-    w_.rhs_f[a] = s;
-  }
-  for (int k = 0; k < m; ++k) {
-    double s = w_.ds[k];
-    if (any_fixed)
-      for (int j = 0; j < n; ++j)
-        if (w_.state[j] != 0) s -= w_.js[k * n + j] * w_.fixed[j];
-    w_.rhs_m[k] = s;
-  }
-  KktBackSolve();
-  for (int i = 0; i < n; ++i) w_.xs[i] = w_.fixed[i];
-  for (int a = 0; a < nf; ++a) w_.xs[w_.free_idx[a]] = w_.tvec[a];
-  for (int k = 0; k < m; ++k) w_.ys[k] = w_.rhs_m[k];
-  // One step of iterative refinement when the equality rows are not met to near round-off
-  // (ill-conditioned J_F: the first solve is accurate only to ~eps cond): same factors,
-  // right-hand side = the residuals of both block rows.
-  if (m > 0 && nf > 0) {
-    double rmax = 0.0, dmax = 0.0;
+  // N: n at compile time (1..8), or 0 (any n): the same arithmetic (dense_kernels.h).
+  dense::WithFixedSize(n_, [this](auto n_const) {
+    constexpr int N = decltype(n_const)::value;
+    const int n = N > 0 ? N : n_, m = m_;
+    for (int i = 0; i < n; ++i)
+      w_.fixed[i] = w_.state[i] < 0 ? w_.lo[i] : (w_.state[i] > 0 ? w_.hi[i] : 0.0);
+    const int nf = w_.nfree;
+    const bool any_fixed = nf < n;  // (all free, the common warm tick: nothing to subtract)
+    for (int a = 0; a < nf; ++a) {
+      const int i = w_.free_idx[a];
+      double s = -w_.bs[i];
+      if (any_fixed)
+        for (int j = 0; j < n; ++j)
+          if (w_.state[j] != 0) s -= w_.ws[i * n + j] * w_.fixed[j];
+      w_.rhs_f[a] = s;
+    }
     for (int k = 0; k < m; ++k) {
-      double r = w_.ds[k];
-      for (int j = 0; j < n; ++j) r -= w_.js[k * n + j] * w_.xs[j];
-      w_.rhs_m[k] = r;
-      rmax = std::max(rmax, std::abs(r));
-      dmax = std::max(dmax, std::abs(w_.ds[k]));
+      double s = w_.ds[k];
+      if (any_fixed)
+        for (int j = 0; j < n; ++j)
+          if (w_.state[j] != 0) s -= w_.js[k * n + j] * w_.fixed[j];
+      w_.rhs_m[k] = s;
     }
-    if (rmax > 1e-13 * (1.0 + dmax)) {
-      for (int a = 0; a < nf; ++a) {
-        const int i = w_.free_idx[a];
-        double r = -w_.bs[i];
-        for (int j = 0; j < n; ++j) r -= w_.ws[i * n + j] * w_.xs[j];
-        for (int k = 0; k < m; ++k) r += w_.js[k * n + i] * w_.ys[k];
-        w_.rhs_f[a] = r;
+    KktBackSolve();
+    for (int i = 0; i < n; ++i) w_.xs[i] = w_.fixed[i];
+    for (int a = 0; a < nf; ++a) w_.xs[w_.free_idx[a]] = w_.tvec[a];
+    for (int k = 0; k < m; ++k) w_.ys[k] = w_.rhs_m[k];
+    // One step of iterative refinement when the equality rows are not met to near round-off
+    // (ill-conditioned J_F: the first solve is accurate only to ~eps cond): same factors,
+    // right-hand side = the residuals of both block rows.
+    if (m > 0 && nf > 0) {
+      double rmax = 0.0, dmax = 0.0;
+      for (int k = 0; k < m; ++k) {
+        double r = w_.ds[k];
+        for (int j = 0; j < n; ++j) r -= w_.js[k * n + j] * w_.xs[j];
+        w_.rhs_m[k] = r;
+        rmax = std::max(rmax, std::abs(r));
+        dmax = std::max(dmax, std::abs(w_.ds[k]));
       }
-      KktBackSolve();
-      for (int a = 0; a < nf; ++a) w_.xs[w_.free_idx[a]] += w_.tvec[a];
-      for (int k = 0; k < m; ++k) w_.ys[k] += w_.rhs_m[k];
+      if (rmax > 1e-13 * (1.0 + dmax)) {
+        for (int a = 0; a < nf; ++a) {
+          const int i = w_.free_idx[a];
+          double r = -w_.bs[i];
+          for (int j = 0; j < n; ++j) r -= w_.ws[i * n + j] * w_.xs[j];
+          for (int k = 0; k < m; ++k) r += w_.js[k * n + i] * w_.ys[k];
+          w_.rhs_f[a] = r;
+        }
+        KktBackSolve();
+        for (int a = 0; a < nf; ++a) w_.xs[w_.free_idx[a]] += w_.tvec[a];
+        for (int k = 0; k < m; ++k) w_.ys[k] += w_.rhs_m[k];
+      }
     }
-  }
+  });
   return true;
 }
 
