@@ -75,6 +75,24 @@ inline void ForwardSub(const double* l, int k_runtime, int ld, double* v) {
   }
 }
 
+// ForwardSub on `count` vectors at once (vector c at v + c * stride), row by row: each
+// vector's operations are ForwardSub's, in its order (the same bits), but the vectors'
+// independent division chains interleave instead of running one after the other.
+template <int K = 0>
+inline void ForwardSubMany(const double* l, int k_runtime, int ld, double* v, int count,
+                           int stride) {
+  const int k = K > 0 ? K : k_runtime;
+  for (int i = 0; i < k; ++i) {
+    const double* li = l + i * ld;
+    for (int c = 0; c < count; ++c) {
+      double* vc = v + static_cast<size_t>(c) * stride;
+      double s = vc[i];
+      for (int p = 0; p < i; ++p) s -= li[p] * vc[p];
+      vc[i] = s / li[i];
+    }
+  }
+}
+
 // Solves L' v = r in place.
 template <int K = 0>
 inline void BackSub(const double* l, int k_runtime, int ld, double* v) {

@@ -43,6 +43,7 @@ using dense::Cholesky;
 using dense::CholeskyDiagonal;
 using dense::DiagonalSub;
 using dense::ForwardSub;
+using dense::ForwardSubMany;
 using dense::LowerIsPositiveZero;
 using dense::PivotedQr;
 
@@ -410,12 +411,9 @@ bool LviSolver::KktFactor() {
     for (int k = 0; k < m; ++k) {
       double* col = &w_.xmat[static_cast<size_t>(k) * n];
       for (int a = 0; a < nf; ++a) col[a] = w_.js[k * n + w_.free_idx[a]];
-      if (diagonal) {
-        DiagonalSub<NF>(w_.chol.data(), nf, n, col);
-      } else {
-        ForwardSub<NF>(w_.chol.data(), nf, n, col);
-      }
+      if (diagonal) DiagonalSub<NF>(w_.chol.data(), nf, n, col);
     }
+    if (!diagonal) ForwardSubMany<NF>(w_.chol.data(), nf, n, w_.xmat.data(), m, n);
     w_.rank = PivotedQr<NF>(w_.xmat.data(), nf, m, n, settings_.rank_tolerance, w_.tau.data(),
                             w_.perm.data());
     return true;

@@ -11,6 +11,9 @@
 // general path): both warm-started sequences must give the same statuses, iteration counts
 // and values of x and y, and each solved answer must pass the LVI residual written from its
 // definition (qp_test_util.h).
+//
+// Also ForwardSubMany (several right-hand sides row by row, KktFactor's X = L^-1 J_F') against
+// ForwardSub on each vector, bit for bit.
 #include <cmath>
 #include <cstring>
 #include <random>
@@ -90,6 +93,46 @@ TEST(DiagonalKernelsTest, DiagonalKernelsAreTheGeneralKernelsBitForBit) {
   EXPECT_GT(resigned, 100);
   EXPECT_GT(failed_factors, 0);
   EXPECT_LT(failed_factors, cases / 10);
+}
+
+TEST(DiagonalKernelsTest, ForwardSubManyIsForwardSubPerVectorBitForBit) {
+  std::mt19937 rng(1225);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  int factored = 0;
+  for (int k = 1; k <= 11; ++k) {
+    for (int count = 1; count <= 7; ++count) {
+      const int ld = k + 1, stride = k + 2;
+      // A random SPD matrix (B B' + k I), factorised by the general Cholesky.
+      std::vector<double> b(static_cast<size_t>(k * k)), a(static_cast<size_t>(k * ld), 0.0);
+      for (double& v : b) v = normal(rng);
+      for (int i = 0; i < k; ++i)
+        for (int j = 0; j < k; ++j) {
+          double s = i == j ? k : 0.0;
+          for (int p = 0; p < k; ++p) s += b[i * k + p] * b[j * k + p];
+          a[i * ld + j] = s;
+        }
+      ASSERT_TRUE(dense::Cholesky<0>(a.data(), k, ld));
+      ++factored;
+      std::vector<double> v(static_cast<size_t>(count * stride));
+      for (double& x : v) x = normal(rng);
+      std::vector<double> one = v, many = v, many_fixed = v;
+      for (int c = 0; c < count; ++c) dense::ForwardSub<0>(a.data(), k, ld, one.data() + c * stride);
+      dense::ForwardSubMany<0>(a.data(), k, ld, many.data(), count, stride);
+      dense::WithFixedSize(k, [&](auto kc) {
+        dense::ForwardSubMany<decltype(kc)::value>(a.data(), k, ld, many_fixed.data(), count, stride);
+      });
+      ASSERT_TRUE(SameBits(one.data(), many.data(), count * stride)) << "k " << k << " count " << count;
+      ASSERT_TRUE(SameBits(one.data(), many_fixed.data(), count * stride)) << "k " << k << " count " << count;
+      // And it solved the system: L v = the right-hand side, to rounding.
+      for (int c = 0; c < count; ++c)
+        for (int i = 0; i < k; ++i) {
+          double s = 0.0;
+          for (int p = 0; p <= i; ++p) s += a[i * ld + p] * many[c * stride + p];
+          ASSERT_NEAR(s, v[c * stride + i], 1e-12 * (1.0 + std::abs(v[c * stride + i]))) << k;
+        }
+    }
+  }
+  EXPECT_EQ(factored, 11 * 7);
 }
 
 TEST(DiagonalKernelsTest, PositiveZeroPatternIsExact) {
