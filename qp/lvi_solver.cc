@@ -396,7 +396,7 @@ bool LviSolver::KktFactor() {
     constexpr int NF = decltype(nf_const)::value;
     const int nf = NF > 0 ? NF : w_.nfree;
     // A diagonal W_FF (+0 off the diagonal, e.g. MAN's W = I): the diagonal kernels, the same bits.
-    const bool diagonal = w_.diagonal = LowerIsPositiveZero<NF>(w_.ws.data(), nf, n, w_.free_idx.data());
+    const bool diagonal = LowerIsPositiveZero<NF>(w_.ws.data(), nf, n, w_.free_idx.data());
     if (diagonal) {
       for (int a = 0; a < nf; ++a) w_.chol[a * n + a] = w_.ws[w_.free_idx[a] * (n + 1)];
       if (nf > 0 && !CholeskyDiagonal<NF>(w_.chol.data(), nf, n)) return false;
@@ -429,8 +429,10 @@ void LviSolver::KktBackSolve() {
     const int n = n_, m = m_, nf = NF > 0 ? NF : w_.nfree, r = w_.rank;
     double* t = w_.tvec.data();
     for (int a = 0; a < nf; ++a) t[a] = w_.rhs_f[a];
-    if (nf > 0 && w_.diagonal) DiagonalSub<NF>(w_.chol.data(), nf, n, t);
-    if (nf > 0 && !w_.diagonal) ForwardSub<NF>(w_.chol.data(), nf, n, t);
+    // KktFactor's choice of kernels (the same ws and free set): chol holds only the diagonal.
+    const bool diagonal = LowerIsPositiveZero<NF>(w_.ws.data(), nf, n, w_.free_idx.data());
+    if (nf > 0 && diagonal) DiagonalSub<NF>(w_.chol.data(), nf, n, t);
+    if (nf > 0 && !diagonal) ForwardSub<NF>(w_.chol.data(), nf, n, t);
     if (m > 0) {
       const double* xm = w_.xmat.data();
       for (int j = 0; j < r; ++j) ApplyReflector<NF>(xm, nf, n, w_.tau.data(), j, t);  // t <- Q't
@@ -454,8 +456,8 @@ void LviSolver::KktBackSolve() {
       for (int j = r - 1; j >= 0; --j)  // z = Q zt
         ApplyReflector<NF>(xm, nf, n, w_.tau.data(), j, t);
     }
-    if (nf > 0 && w_.diagonal) DiagonalSub<NF, true>(w_.chol.data(), nf, n, t);
-    if (nf > 0 && !w_.diagonal) BackSub<NF>(w_.chol.data(), nf, n, t);
+    if (nf > 0 && diagonal) DiagonalSub<NF, true>(w_.chol.data(), nf, n, t);
+    if (nf > 0 && !diagonal) BackSub<NF>(w_.chol.data(), nf, n, t);
   });
 }
 

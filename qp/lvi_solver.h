@@ -232,7 +232,6 @@ class LviSolver {
     std::vector<int> perm, qperm;  // max(n,m)+1  column permutations of the pivoted QRs
     std::vector<char> no_release;  // n    bounds not to free again until a positive step
     int nfree = 0;               // free variables in the last factorisation
-    bool diagonal = false;       // W_FF of the last factorisation diagonal: chol holds its diagonal only
     int rank = 0;                // numerical rank of X in the last factorisation
   };
   Workspace w_;
