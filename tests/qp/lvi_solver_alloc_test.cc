@@ -55,13 +55,17 @@ TEST(LviSolverTest, SolveDoesNotAllocate) {
   infeasible.d *= 100.0;
   QpProblem nan = k.qp;
   nan.b[0] = std::numeric_limits<double>::quiet_NaN();
+  QpProblem unit = k.qp;  // W = I: the diagonal-W kernels (dense_kernels.h)
+  unit.W.setIdentity();
   Status first = Status::kInvalidInput, inf = Status::kSolved, bad = Status::kSolved;
+  Status diag = Status::kInvalidInput;
   const test::HeapUse h = test::NoHeap([&] {
     for (int tick = 0; tick < 10; ++tick) {
       first = dut.Solve(k.qp).status;
       dut.Solve(k.qp, dqp);
       inf = dut.Solve(infeasible).status;
       bad = dut.Solve(nan).status;
+      diag = dut.Solve(unit, dqp).status;
       pure.Solve(k.qp);
       net.Solve(k.qp);
       exact.Solve(absent);
@@ -79,6 +83,7 @@ TEST(LviSolverTest, SolveDoesNotAllocate) {
   EXPECT_EQ(first, Status::kSolved);
   EXPECT_NE(inf, Status::kSolved);
   EXPECT_EQ(bad, Status::kInvalidInput);
+  EXPECT_EQ(diag, Status::kSolved);
   EXPECT_EQ(dut.Solve(k.qp).status, Status::kSolved);
 }
 
