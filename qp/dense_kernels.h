@@ -40,14 +40,20 @@ decltype(auto) WithFixedSize(int k, F&& f) {
 }
 static_assert(kFixedMax == 8, "WithFixedSize's cases");
 
+// The Cholesky kernels' pivot floor: 1e-13 times the largest diagonal entry of the leading
+// k x k block of a (row stride ld).
+inline double PivotFloor(const double* a, int k, int ld) {
+  double dmax = 0.0;
+  for (int i = 0; i < k; ++i) dmax = std::max(dmax, a[i * ld + i]);
+  return 1e-13 * dmax;
+}
+
 // In-place Cholesky of the leading k x k block of a (row stride `ld`), lower triangle.
 // Returns false if a pivot is not safely positive (relative to the largest diagonal).
 template <int K = 0>
 inline bool Cholesky(double* a, int k_runtime, int ld) {
   const int k = K > 0 ? K : k_runtime;
-  double dmax = 0.0;
-  for (int i = 0; i < k; ++i) dmax = std::max(dmax, a[i * ld + i]);
-  const double floor = 1e-13 * dmax;
+  const double floor = PivotFloor(a, k, ld);
   for (int j = 0; j < k; ++j) {
     double s = a[j * ld + j];
     for (int p = 0; p < j; ++p) s -= a[j * ld + p] * a[j * ld + p];
@@ -116,9 +122,7 @@ inline void BackSub(const double* l, int k_runtime, int ld, double* v) {
 template <int K = 0>
 inline bool CholeskyDiagonal(double* a, int k_runtime, int ld) {
   const int k = K > 0 ? K : k_runtime;
-  double dmax = 0.0;
-  for (int i = 0; i < k; ++i) dmax = std::max(dmax, a[i * ld + i]);
-  const double floor = 1e-13 * dmax;
+  const double floor = PivotFloor(a, k, ld);
   for (int j = 0; j < k; ++j) {
     if (!(a[j * ld + j] > floor)) return false;
     a[j * ld + j] = std::sqrt(a[j * ld + j]);
