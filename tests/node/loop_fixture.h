@@ -3,6 +3,7 @@
 // one process over memq://: one lcm::LCM whose handle() the plant thread runs (memq:// delivers
 // on the publishing instance), the controller on a MailboxTransport subscribed to it, wrapped in
 // a TestTransport that can stall, gate or record.
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -121,11 +122,18 @@ class TestTransport final : public control::NodeTransport {
       stalled_ = true;
       std::this_thread::sleep_for(std::chrono::nanoseconds(stall_ns));
     }
-    if (received >= gate_after && !gated_) {  // drop every state for gate_ns
-      gated_ = true;
-      const int64_t end = lvi::clock::MonotonicNs() + gate_ns;
+    // After gate_after states, drop every state for gate_ns: no state reaches the loop then, and
+    // each call returns at its own deadline with nothing, as a silent bus does, so the loop sees
+    // the silence at its deadlines. (Blocking one call for the whole gate instead let the loop's
+    // first look after it be a drain that could catch a state published right at the gate's
+    // end: then it never saw the silence, and StatesResumingWithinTheGrace failed in CI.)
+    if (received >= gate_after && gate_end_ns_ == 0) gate_end_ns_ = lvi::clock::MonotonicNs() + gate_ns;
+    if (gate_end_ns_ > 0 && !gated_) {
+      const int64_t end = std::min(until_ns, gate_end_ns_);
       Discard discard;
       while (lvi::clock::MonotonicNs() < end) inner_.Receive(end, discard);
+      if (lvi::clock::MonotonicNs() < gate_end_ns_) return control::RxResult::kNothing;
+      gated_ = true;
     }
     const control::RxResult r = inner_.Receive(until_ns, sink);
     if (r == control::RxResult::kMessage) {
@@ -148,6 +156,7 @@ class TestTransport final : public control::NodeTransport {
   };
   control::MailboxTransport inner_;
   bool stalled_ = false, gated_ = false;
+  int64_t gate_end_ns_ = 0;  // when the gate (gate_after, gate_ns) ends; 0 before it starts
 };
 
 inline control::LoopOptions Options(control::LoopMode mode, double rate_hz, const std::atomic<bool>* stop) {
