@@ -32,23 +32,15 @@ Settings ExactSettings(Settings s) {
   return s;
 }
 
-// The scheme solver's settings for a method other than active_set: the projection method's
-// per-tick cap (SoftTaskSettings::projection_max_iterations).
-Settings OtherMethodSettings(Settings s, const SoftTaskSettings& soft) {
-  if (s.method == Method::kProjection && soft.enabled && soft.projection_max_iterations > 0)
-    s.max_iterations = std::min(s.max_iterations, soft.projection_max_iterations);
-  return s;
-}
-
-// The scheme's solver for a method other than active_set; the projection with the budget's
-// stall rule (SoftTaskSettings::projection_stall_window) when the budget applies.
-std::unique_ptr<Solver> MakeOtherSolver(int n, int m, int r, const Settings& s,
-                                        const SoftTaskSettings& soft) {
+// The scheme's solver for a method other than active_set. With the projection's per-tick budget
+// (SoftTaskSettings::projection_max_iterations), the projection capped at it and with the
+// budget's stall rule (SoftTaskSettings::projection_stall_window).
+std::unique_ptr<Solver> MakeOtherSolver(int n, int m, int r, Settings s, const SoftTaskSettings& soft) {
   if (s.method == Method::kActiveSet) return nullptr;
-  const Settings o = OtherMethodSettings(s, soft);
   if (s.method != Method::kProjection || !soft.enabled || soft.projection_max_iterations <= 0)
-    return MakeSolver(n, m, r, o);
-  ProjectionSettings p = MakeProjectionSettings(o);
+    return MakeSolver(n, m, r, s);
+  s.max_iterations = std::min(s.max_iterations, soft.projection_max_iterations);
+  ProjectionSettings p = MakeProjectionSettings(s);
   p.stall_window = soft.projection_stall_window;
   return std::make_unique<ProjectionSolver>(n, m, r, p);
 }
