@@ -694,11 +694,20 @@ int LviSolver::RankOfFree() {
 // until a step of positive length. Stops as soon as the primal test of Residual() holds
 // (returns 1), or at the optimum with the residual above it (0: infeasible), or at its
 // budget or the time cap (-1). w_.xls stays in the box and |A x - d| never increases.
+// Hot start: when the previous solve ended out of reach and this one runs phase 1 first (the
+// second case of RunPhases), the bounds that phase 1 ended on then (w_.ls_state, kept) start
+// at their new values: on a slowly moving QP the first step is then already on the optimum's
+// face (one QR instead of a walk from the previous point's bounds). The optimum is the same;
+// the path, and so the last bits of x_ls, may differ from a start at the previous point.
 int LviSolver::BoxLeastSquares(int* iters) {
   const int n = n_, m = m_;
   for (int k = 0; k < m; ++k)
     for (int j = 0; j < n; ++j) w_.ac[k * n + j] = w_.js[k * n + j] / w_.rscale[k];
+  const bool hot = settings_.warm_start && have_warm_ && prev_infeasible_ && !feasible_start_;
   for (int i = 0; i < n; ++i) {
+    const int s = w_.ls_state[i];
+    if (hot && s < 0 && w_.lo[i] != -kInf) w_.xls[i] = w_.lo[i];
+    if (hot && s > 0 && w_.hi[i] != kInf) w_.xls[i] = w_.hi[i];
     w_.xls[i] = Clamp(w_.xls[i], w_.lo[i], w_.hi[i]);
     w_.ls_state[i] = w_.lo[i] == w_.hi[i] || w_.xls[i] == w_.lo[i] ? -1 : (w_.xls[i] == w_.hi[i] ? 1 : 0);
     w_.no_release[i] = 0;
