@@ -563,7 +563,9 @@ bool LviSolver::KktSolveDerivative(const QpData& dqp) {
 
 // KKT residuals of the scaled iterate (w_.xs, w_.ys) in the original space against w_.target (d,
 // or the reachable J x for an infeasible QP); writes x_, y_, w_.nu (scaled multipliers
-// D (W x + b - J'y)) and the tolerances ptol_, dtol_. True when both tests pass.
+// D (W x + b - J'y)) and the tolerances ptol_, dtol_. True when both tests pass. The part
+// that does not depend on the target (x_, y_, nu, the stationarity test, the box part of the
+// primal residual) is kept in res_ for RowResidual.
 bool LviSolver::Residual() {
   // N: n at compile time (1..8), or 0 (any n): the same arithmetic.
   return dense::WithFixedSize(n_, [this](auto n_const) {
@@ -608,50 +610,66 @@ bool LviSolver::Residual() {
       dual = std::max(dual, std::abs(x_[i] - Clamp(x_[i] - nu, lo, hi)));
       primal = std::max(primal, std::max(lo - x_[i], x_[i] - hi));
     }
-    double jx_max = 0.0, d_max = 0.0, pfloor = 0.0;
-    bool target_is_d = true;
-    for (int k = 0; k < m; ++k) {
-      double jx = 0.0, sum_abs = std::abs(w_.target[k]);
-      for (int j = 0; j < n; ++j) {
-        const double t = qp.J(k, j) * x_[j];
-        jx += t;
-        sum_abs += std::abs(t);
-      }
-      pfloor = std::max(pfloor, sum_abs);
-      jx_max = std::max(jx_max, std::abs(jx));
-      d_max = std::max(d_max, std::abs(w_.target[k]));
-      primal = std::max(primal, std::abs(jx - w_.target[k]));
-      target_is_d &= w_.target[k] == qp.d[k];
-    }
-    const double pscale = std::max(jx_max, d_max);
-    const double dscale = std::max(wx_max, std::max(b_max, jty_max));
-    // Plus the rounding floor: a sum of terms t_j is known to ~(terms) eps sum |t_j|, so no
-    // test can ask for less (it matters when cancellation is large: multipliers ~1e6 or more).
-    const double eps_round = 4.0 * (n + m + 1) * std::numeric_limits<double>::epsilon();
-    ptol_ = settings_.tolerance + settings_.tolerance_rel * pscale + eps_round * pfloor;
-    dtol_ = settings_.tolerance + settings_.tolerance_rel * dscale + eps_round * dfloor;
-    info_.primal_residual = primal;
-    info_.dual_residual = dual;
-    info_.kkt_residual = std::max(primal, dual);
-    info_.relative_residual = std::max(primal / (1.0 + pscale), dual / (1.0 + dscale));
-    const bool accepted = primal <= ptol_ && dual <= dtol_;
-    // An accepted answer's certificate (certificate_terms.h) from these sums: maxima of the same
-    // values (in any order: the same bits), the primal scale with |x| too; the box part of
-    // `primal` is the certificate's (absent bounds are infinite here, never violated) unless the
-    // box is inverted. Valid while x_, y_ stay this call's (SolveImpl, FinishDiscrete).
-    certificate_ok_ = accepted && target_is_d && !inverted_;
-    if (certificate_ok_) {
-      CertificateTerms terms;
-      terms.pscale = std::max(pscale, xabs_max);
-      terms.pfloor = pfloor;
-      terms.primal = primal;
-      terms.dscale = dscale;
-      terms.dfloor = dfloor;
-      terms.nu = w_.nu_cert.data();
-      certificate_ = CertifyFromTerms(qp, x_, terms, settings_.tolerance, settings_.tolerance_rel);
-    }
-    return accepted;
+    res_.xabs_max = xabs_max;
+    res_.dual = dual;
+    res_.box_primal = primal;
+    res_.dscale = std::max(wx_max, std::max(b_max, jty_max));
+    res_.dfloor = dfloor;
+    return RowResidual<N>();
   });
+}
+
+// The rest of Residual: the rows' part against w_.target, the tolerances, the test and the
+// certificate, from res_ and the x_, y_, nu of the last Residual. Called alone (the target
+// changed, the point did not) it gives what Residual would, bit for bit: the same values
+// combined in the same order.
+template <int N>
+bool LviSolver::RowResidual() {
+  const QpProblem& qp = *qp_;
+  const int n = N > 0 ? N : n_, m = m_;
+  double primal = res_.box_primal;
+  double jx_max = 0.0, d_max = 0.0, pfloor = 0.0;
+  bool target_is_d = true;
+  for (int k = 0; k < m; ++k) {
+    double jx = 0.0, sum_abs = std::abs(w_.target[k]);
+    for (int j = 0; j < n; ++j) {
+      const double t = qp.J(k, j) * x_[j];
+      jx += t;
+      sum_abs += std::abs(t);
+    }
+    pfloor = std::max(pfloor, sum_abs);
+    jx_max = std::max(jx_max, std::abs(jx));
+    d_max = std::max(d_max, std::abs(w_.target[k]));
+    primal = std::max(primal, std::abs(jx - w_.target[k]));
+    target_is_d &= w_.target[k] == qp.d[k];
+  }
+  const double pscale = std::max(jx_max, d_max), dscale = res_.dscale, dual = res_.dual;
+  // Plus the rounding floor: a sum of terms t_j is known to ~(terms) eps sum |t_j|, so no
+  // test can ask for less (it matters when cancellation is large: multipliers ~1e6 or more).
+  const double eps_round = 4.0 * (n + m + 1) * std::numeric_limits<double>::epsilon();
+  ptol_ = settings_.tolerance + settings_.tolerance_rel * pscale + eps_round * pfloor;
+  dtol_ = settings_.tolerance + settings_.tolerance_rel * dscale + eps_round * res_.dfloor;
+  info_.primal_residual = primal;
+  info_.dual_residual = dual;
+  info_.kkt_residual = std::max(primal, dual);
+  info_.relative_residual = std::max(primal / (1.0 + pscale), dual / (1.0 + dscale));
+  const bool accepted = primal <= ptol_ && dual <= dtol_;
+  // An accepted answer's certificate (certificate_terms.h) from these sums: maxima of the same
+  // values (in any order: the same bits), the primal scale with |x| too; the box part of
+  // `primal` is the certificate's (absent bounds are infinite here, never violated) unless the
+  // box is inverted. Valid while x_, y_ stay this call's (SolveImpl, FinishDiscrete).
+  certificate_ok_ = accepted && target_is_d && !inverted_;
+  if (certificate_ok_) {
+    CertificateTerms terms;
+    terms.pscale = std::max(pscale, res_.xabs_max);
+    terms.pfloor = pfloor;
+    terms.primal = primal;
+    terms.dscale = dscale;
+    terms.dfloor = res_.dfloor;
+    terms.nu = w_.nu_cert.data();
+    certificate_ = CertifyFromTerms(qp, x_, terms, settings_.tolerance, settings_.tolerance_rel);
+  }
+  return accepted;
 }
 
 bool LviSolver::IdentifyActiveSet() {
@@ -1155,10 +1173,17 @@ void LviSolver::FinishDiscrete(DiscreteRun* run) {
       w_.ds[k] = w_.rscale[k] * qp.d[k];
     }
   }
+  // An accepted run's last step was an accepting Residual on this very point (x_, y_, nu): only
+  // its rows' part changes with the target (RowResidual, the same bits as Residual).
+  auto against_d = [this, run] {
+    return run->done ? dense::WithFixedSize(n_, [this](auto n_const) {
+      return RowResidual<decltype(n_const)::value>();
+    }) : Residual();
+  };
   if (run->feasible == 2) {
-    run->done = Residual() && run->done;  // the edge-of-reach answer must pass the test against d
+    run->done = against_d() && run->done;  // the edge-of-reach answer must pass the test against d
   } else if (run->feasible == 0 || !run->done) {
-    Residual();
+    against_d();
   }
   // The answer is always inside the box: an accepted phase-0 point may leave it by up to
   // the primal tolerance; clamp it and re-check (the status is that of the clamped point).

@@ -160,6 +160,10 @@ class LviSolver {
   bool KktSolve();      // factor + solve for the current bounds; fills xs_, ys_
   bool KktSolveDerivative(const QpData& dqp);  // fills xdot_
   bool Residual();      // of xs_/ys_ against target_; fills x_, y_, nu_, info_; true if accepted
+  // Residual's rows part alone, for the last Residual's point against a changed target_ (N:
+  // n at compile time or 0, as dense::WithFixedSize).
+  template <int N>
+  bool RowResidual();
   bool IdentifyActiveSet();              // from xs_, nu_; true if state_ changed
   void ProjectionStep();                 // one 94LVI step in the scaled space
   int RankOfFree();                      // rank of the scaled J on state_'s free columns
@@ -237,6 +241,12 @@ class LviSolver {
   };
   Workspace w_;
   double ptol_ = 0.0, dtol_ = 0.0;  // the last Residual()'s primal / stationarity tolerances
+  // The last Residual()'s target-free part (original units): max |x|, the stationarity
+  // residual, the box part of the primal residual, the dual scale and rounding floor.
+  struct ResidualParts {
+    double xabs_max = 0.0, dual = 0.0, box_primal = 0.0, dscale = 0.0, dfloor = 0.0;
+  };
+  ResidualParts res_;
   bool have_warm_ = false;          // a previous solve exists (warm start)
   bool fresh_ = true;               // no solve since construction / Reset (fresh())
   bool feasible_start_ = false;     // set_feasible_start

@@ -2,6 +2,7 @@
 // infeasible and invalid input, warm start, no allocation, network mode, xdot.
 #include <Eigen/Dense>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <string>
@@ -227,6 +228,66 @@ TEST(LviSolverTest, InfeasibleSixJointTarget) {
       z[i] = k.qp.xi_lower[i] + u(rng) * (k.qp.xi_upper[i] - k.qp.xi_lower[i]);
     EXPECT_GE((k.qp.J * z - k.qp.d).norm(), best - 1e-6);
   }
+}
+
+// After an out-of-reach solve, phase 1 of the next starts on the bounds it ended on (hot
+// phase 1). The same QP again is then at its phase-1 optimum from the first step: one phase-1
+// step (no descent left, no bound to free) and one phase-0 KKT solve on the relaxed target,
+// and the same answer as the first solve.
+TEST(LviSolverTest, OutOfReachQpSolvedAgainTakesOnePhaseOneStep) {
+  for (int seed = 5; seed < 25; ++seed) {
+    std::mt19937 rng(seed);
+    KnownQp k = MakeKnownQp(rng, 6, 3, 100.0, 0, 0, 0);
+    k.qp.d *= 100.0;  // far out of reach of the box
+    LviSolver dut(6, 3);
+    ASSERT_EQ(dut.Solve(k.qp).status, Status::kInfeasible) << "seed " << seed;
+    const Eigen::VectorXd x1 = dut.x();
+    const Info& info = dut.Solve(k.qp);
+    EXPECT_EQ(info.status, Status::kInfeasible) << "seed " << seed;
+    EXPECT_EQ(info.phase, 1) << "seed " << seed;
+    EXPECT_EQ(info.iterations, 2) << "seed " << seed;
+    EXPECT_LE((dut.x() - x1).cwiseAbs().maxCoeff(), 1e-12 * (1.0 + x1.cwiseAbs().maxCoeff()))
+        << "seed " << seed;
+  }
+}
+
+// A slowly moving out-of-reach sequence (the target turns, the box shifts): every warm (hot
+// phase 1) answer is the box least-squares optimum a fresh solver finds from nothing, and the
+// residuals it reports are its own point's against d, recomputed here from x and y.
+TEST(LviSolverTest, OutOfReachSequenceMatchesColdSolvesAndReportsItsResidualsAgainstD) {
+  std::mt19937 rng(7);
+  KnownQp k = MakeKnownQp(rng, 6, 3, 100.0, 0, 0, 0);
+  const Eigen::VectorXd d0 = 100.0 * k.qp.d, lo0 = k.qp.xi_lower, hi0 = k.qp.xi_upper;
+  LviSolver warm(6, 3);
+  int out_of_reach = 0;
+  for (int t = 0; t < 200; ++t) {
+    const double a = 1e-3 * t;
+    QpProblem qp = k.qp;
+    qp.d = d0 * std::cos(a);
+    qp.d[0] += 100.0 * std::sin(a);
+    qp.xi_lower = lo0.array() + 0.02 * std::sin(3.0 * a);
+    qp.xi_upper = hi0.array() + 0.02 * std::sin(3.0 * a);
+    const Info& info = warm.Solve(qp);
+    LviSolver cold(6, 3);
+    const Info& cinfo = cold.Solve(qp);
+    ASSERT_EQ(info.status, cinfo.status) << "tick " << t;
+    if (info.status != Status::kInfeasible) continue;
+    ++out_of_reach;
+    const Eigen::VectorXd& x = warm.x();
+    EXPECT_LE((x - cold.x()).cwiseAbs().maxCoeff(), 1e-9 * (1.0 + x.cwiseAbs().maxCoeff()))
+        << "tick " << t;
+    double primal = 0.0, dual = 0.0;
+    const Eigen::VectorXd jx = qp.J * x, nu = qp.W * x + qp.b - qp.J.transpose() * warm.y();
+    for (int i = 0; i < 6; ++i) {
+      primal = std::max({primal, qp.xi_lower[i] - x[i], x[i] - qp.xi_upper[i]});
+      dual = std::max(dual, std::abs(x[i] - std::clamp(x[i] - nu[i], qp.xi_lower[i], qp.xi_upper[i])));
+    }
+    for (int r = 0; r < 3; ++r) primal = std::max(primal, std::abs(jx[r] - qp.d[r]));
+    EXPECT_GT(primal, 1.0) << "tick " << t;  // far out of reach
+    EXPECT_NEAR(info.primal_residual, primal, 1e-12 * primal) << "tick " << t;
+    EXPECT_NEAR(info.dual_residual, dual, 1e-12 * (1.0 + nu.cwiseAbs().maxCoeff())) << "tick " << t;
+  }
+  EXPECT_EQ(out_of_reach, 200);
 }
 
 TEST(LviSolverTest, InvertedBoxFixesMidpointAndReportsInfeasible) {
