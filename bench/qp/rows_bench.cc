@@ -118,7 +118,10 @@ Stats Summarise(std::vector<double>& t) {
 
 double UsSince(int64_t t0) { return 1e-3 * static_cast<double>(lvi::clock::MonotonicNs() - t0); }
 
-Stats RunLvi(const std::vector<lvi::qp::QpProblem>& seq, int r, int repeats, bool warm) {
+// dump: when open, every answer of the first pass (x, y, lambda, status) as exact hex floats,
+// one line per tick, so that two builds' answers can be compared with cmp.
+Stats RunLvi(const std::vector<lvi::qp::QpProblem>& seq, int r, int repeats, bool warm,
+             std::FILE* dump) {
   std::vector<double> times;
   int not_solved = 0, active = 0;
   double viol = 0.0;
@@ -130,6 +133,12 @@ Stats RunLvi(const std::vector<lvi::qp::QpProblem>& seq, int r, int repeats, boo
       const int64_t t0 = lvi::clock::MonotonicNs();
       const lvi::qp::Info& info = solver.Solve(qp);
       times.push_back(UsSince(t0));
+      if (rep == 0 && dump != nullptr) {
+        std::fprintf(dump, "%d", static_cast<int>(info.status));
+        for (const Eigen::VectorXd* v : {&solver.x(), &solver.y(), &solver.lambda()})
+          for (Eigen::Index i = 0; i < v->size(); ++i) std::fprintf(dump, " %a", (*v)[i]);
+        std::fprintf(dump, "\n");
+      }
       if (rep == 0) {
         not_solved += info.status != lvi::qp::Status::kSolved;
         active += info.active_rows > 0;
@@ -220,11 +229,16 @@ int main(int argc, char** argv) {
   int ticks = 2000, rows = 10, repeats = 5;
   unsigned seed = 1;
   std::string out;
+  std::string dump;
+  bool no_cold = false, no_peers = false;
   app.add_option("--ticks", ticks, "QPs in the sequence")->check(CLI::Range(10, 1000000));
   app.add_option("--rows", rows, "inequality rows r (0..10)")->check(CLI::Range(0, 10));
   app.add_option("--repeats", repeats, "passes over the sequence")->check(CLI::Range(1, 1000));
   app.add_option("--seed", seed, "sequence seed");
   app.add_option("--out", out, "write the JSON here instead of stdout");
+  app.add_option("--dump", dump, "write every warm answer of the first pass (status, x, y, lambda as %a hex) here");
+  app.add_flag("--no-cold", no_cold, "skip the cold (warm_start = false) LVI run (e.g. to profile the warm path)");
+  app.add_flag("--no-peers", no_peers, "skip qpOASES even when compiled in (no ratios then)");
   return lvi::cli::RunMain(app, argc, argv, [&] {
     const auto seq = MakeSequence(ticks, rows, seed);
     nlohmann::json report;
@@ -233,19 +247,26 @@ int main(int argc, char** argv) {
     report["r"] = rows;
     report["ticks"] = ticks;
     report["repeats"] = repeats;
-    const Stats warm = RunLvi(seq, rows, repeats, true);
-    const Stats cold = RunLvi(seq, rows, repeats, false);
+    std::FILE* dump_file = nullptr;
+    if (!dump.empty() && (dump_file = std::fopen(dump.c_str(), "w")) == nullptr)
+      throw std::runtime_error("cannot write '" + dump + "'");
+    const Stats warm = RunLvi(seq, rows, repeats, true, dump_file);
+    if (dump_file != nullptr) std::fclose(dump_file);
     report["lvi_discrete_warm"] = ToJson(warm);
-    report["lvi_discrete_cold"] = ToJson(cold);
+    if (!no_cold) report["lvi_discrete_cold"] = ToJson(RunLvi(seq, rows, repeats, false, nullptr));
 #ifdef LVI_HAVE_QPOASES
-    const Stats qd = RunQpOases(seq, rows, repeats, false);
-    const Stats qm = RunQpOases(seq, rows, repeats, true);
-    report["qpoases_default"] = ToJson(qd);
-    report["qpoases_mpc"] = ToJson(qm);
-    report["ratio_median_vs_qpoases_default"] = warm.median / qd.median;
-    report["ratio_p99_vs_qpoases_default"] = warm.p99 / qd.p99;
-    report["ratio_median_vs_qpoases_mpc"] = warm.median / qm.median;
-    report["ratio_p99_vs_qpoases_mpc"] = warm.p99 / qm.p99;
+    if (no_peers) {
+      report["qpoases"] = "skipped (--no-peers)";
+    } else {
+      const Stats qd = RunQpOases(seq, rows, repeats, false);
+      const Stats qm = RunQpOases(seq, rows, repeats, true);
+      report["qpoases_default"] = ToJson(qd);
+      report["qpoases_mpc"] = ToJson(qm);
+      report["ratio_median_vs_qpoases_default"] = warm.median / qd.median;
+      report["ratio_p99_vs_qpoases_default"] = warm.p99 / qd.p99;
+      report["ratio_median_vs_qpoases_mpc"] = warm.median / qm.median;
+      report["ratio_p99_vs_qpoases_mpc"] = warm.p99 / qm.p99;
+    }
 #else
     report["qpoases"] = "not compiled in (bench/qp/setup_peers.sh)";
 #endif
