@@ -58,6 +58,7 @@ Certificate Finish(const QpProblem& qp, const Eigen::VectorXd& x, const Eigen::V
     const double lo = qp.a_lower[k], hi = qp.a_upper[k];
     const bool at_lo = LowerPresent(lo) && ax - lo <= ptol;
     const bool at_hi = UpperPresent(hi) && hi - ax <= ptol;
+    c.row_violation = std::max(c.row_violation, Outside(ax, lo, hi));
     c.active_rows += lambda[k] != 0.0;
     nu_viol = std::max(nu_viol, SignViolation(lambda[k], at_lo, at_hi));
   }

@@ -36,6 +36,10 @@ struct Certificate {
   double primal_scale = 0.0, dual_scale = 0.0;
   double relative = 0.0;  // max(primal / (1 + primal_scale), dual / (1 + dual_scale))
   int active_bounds = 0, active_rows = 0;
+  // max_k max(a-_k - A_k x, A_k x - a+_k, 0) over the present sides (0 for r = 0), from the
+  // A x computed above: row_lift.h's RowViolation bit for bit when absent limits are infinite
+  // (as InputGate makes them).
+  double row_violation = 0.0;
 };
 
 // lambda has qp.r() entries (empty for r = 0). Assumes the sizes match (InputGate).

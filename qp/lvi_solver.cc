@@ -112,8 +112,27 @@ LviSolver::LviSolver(int n, int m, int r, const Settings& settings) : LviSolver(
   }
 }
 
+// The (n, m + act) QP of the fast path in reduced_qp_[act]: qp's W, b, box, J, d, and the
+// active rows row_of_[0..act) as equalities at their active side. Whole-array copies (same
+// sizes: no allocation), column by column for J's block.
+void LviSolver::BuildReduced(const QpProblem& qp, int act) {
+  const int m = m_;
+  QpProblem& q = reduced_qp_[act];
+  q.W = qp.W;
+  q.b = qp.b;
+  q.xi_lower = qp.xi_lower;
+  q.xi_upper = qp.xi_upper;
+  q.J.topRows(m) = qp.J;
+  q.d.head(m) = qp.d;
+  for (int e = 0; e < act; ++e) {
+    const int k = row_of_[e];
+    q.J.row(m + e) = qp.A.row(k);
+    q.d[m + e] = row_state_[k] < 0 ? qp.a_lower[k] : qp.a_upper[k];
+  }
+}
+
 bool LviSolver::FastRows(const QpProblem& qp) {
-  const int n = n_, m = m_, r = r_;
+  const int m = m_, r = r_;
   int act = 0;
   for (int k = 0; k < r; ++k) {
     int& side = row_state_[k];
@@ -121,23 +140,8 @@ bool LviSolver::FastRows(const QpProblem& qp) {
       side = 0;
     if (side != 0) row_of_[act++] = k;
   }
+  BuildReduced(qp, act);
   QpProblem& q = reduced_qp_[act];
-  for (int j = 0; j < n; ++j)
-    for (int i = 0; i < n; ++i) q.W(i, j) = qp.W(i, j);
-  for (int i = 0; i < n; ++i) {
-    q.b[i] = qp.b[i];
-    q.xi_lower[i] = qp.xi_lower[i];
-    q.xi_upper[i] = qp.xi_upper[i];
-  }
-  for (int e = 0; e < m; ++e) {
-    for (int j = 0; j < n; ++j) q.J(e, j) = qp.J(e, j);
-    q.d[e] = qp.d[e];
-  }
-  for (int e = 0; e < act; ++e) {
-    const int k = row_of_[e];
-    for (int j = 0; j < n; ++j) q.J(m + e, j) = qp.A(k, j);
-    q.d[m + e] = row_state_[k] < 0 ? qp.a_lower[k] : qp.a_upper[k];
-  }
   // Warm start: the box set of the last reduced solve (whatever its row count).
   LviSolver& red = *reduced_[act];
   if (act != last_reduced_) {
@@ -205,7 +209,8 @@ const Info& LviSolver::SolveRows(const QpProblem& qp, const QpData* dqp, bool ad
     for (int i = 0; i < n_; ++i) box += x_[i] == qp.xi_lower[i] || x_[i] == qp.xi_upper[i];
     info_.active_bounds = box;
     info_.active_rows = ActiveRows(lambda_);
-    info_.row_violation = RowViolation(qp, x_);
+    // (the fast path's certificate computed A x already: its row violation, the same bits)
+    info_.row_violation = fast ? certificate_.row_violation : RowViolation(qp, x_);
   }
   info_.solve_us = admitted ? 0.0 : Elapsed(t0);
   return info_;

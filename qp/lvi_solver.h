@@ -180,6 +180,7 @@ class LviSolver {
   // rows hold and the active rows' multipliers have their sign (then it is the QP's KKT point),
   // else the lifted solve decides.
   bool FastRows(const QpProblem& qp);
+  void BuildReduced(const QpProblem& qp, int act);  // reduced_qp_[act] from qp and row_of_
   std::vector<std::unique_ptr<LviSolver>> reduced_;
   std::vector<QpProblem> reduced_qp_;
   std::vector<int> row_state_, row_of_;  // row_of_[e]: the row behind equality m + e

@@ -104,6 +104,7 @@ std::vector<lvi::qp::QpProblem> MakeSequence(int ticks, int r, unsigned seed) {
 struct Stats {
   double median = 0.0, p99 = 0.0, max = 0.0;
   int not_solved = 0, ticks_with_active_rows = 0;
+  int kkt_solves = 0, phase_past_zero = 0;  // over the first pass (LVI only)
   double worst_row_violation = 0.0;
 };
 
@@ -123,7 +124,7 @@ double UsSince(int64_t t0) { return 1e-3 * static_cast<double>(lvi::clock::Monot
 Stats RunLvi(const std::vector<lvi::qp::QpProblem>& seq, int r, int repeats, bool warm,
              std::FILE* dump) {
   std::vector<double> times;
-  int not_solved = 0, active = 0;
+  int not_solved = 0, active = 0, kkt = 0, past_zero = 0;
   double viol = 0.0;
   lvi::qp::Settings s;
   s.warm_start = warm;
@@ -142,6 +143,8 @@ Stats RunLvi(const std::vector<lvi::qp::QpProblem>& seq, int r, int repeats, boo
       if (rep == 0) {
         not_solved += info.status != lvi::qp::Status::kSolved;
         active += info.active_rows > 0;
+        kkt += info.kkt_solves;
+        past_zero += info.phase > 0;
         viol = std::max(viol, info.row_violation);
       }
     }
@@ -149,6 +152,8 @@ Stats RunLvi(const std::vector<lvi::qp::QpProblem>& seq, int r, int repeats, boo
   Stats st = Summarise(times);
   st.not_solved = not_solved;
   st.ticks_with_active_rows = active;
+  st.kkt_solves = kkt;
+  st.phase_past_zero = past_zero;
   st.worst_row_violation = viol;
   return st;
 }
@@ -217,6 +222,7 @@ Stats RunQpOases(const std::vector<lvi::qp::QpProblem>& seq, int r, int repeats,
 nlohmann::json ToJson(const Stats& s) {
   return {{"median_us", s.median}, {"p99_us", s.p99}, {"max_us", s.max},
           {"not_solved", s.not_solved}, {"ticks_with_active_rows", s.ticks_with_active_rows},
+          {"kkt_solves", s.kkt_solves}, {"ticks_past_phase_zero", s.phase_past_zero},
           {"worst_row_violation", s.worst_row_violation}};
 }
 
