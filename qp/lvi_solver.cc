@@ -208,7 +208,7 @@ const Info& LviSolver::SolveRows(const QpProblem& qp, const QpData* dqp, bool ad
     int box = 0;  // the box bounds at x (the inner count includes the slacks)
     for (int i = 0; i < n_; ++i) box += x_[i] == qp.xi_lower[i] || x_[i] == qp.xi_upper[i];
     info_.active_bounds = box;
-    info_.active_rows = ActiveRows(lambda_);
+    info_.active_rows = fast ? certificate_.active_rows : ActiveRows(lambda_);  // the same count
     // (the fast path's certificate computed A x already: its row violation, the same bits)
     info_.row_violation = fast ? certificate_.row_violation : RowViolation(qp, x_);
   }

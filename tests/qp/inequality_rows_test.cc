@@ -19,6 +19,7 @@
 #include "qp/lvi_solver.h"
 #include "qp/pc_solver.h"
 #include "qp/qp_solver.h"
+#include "qp/row_lift.h"
 #include "tests/qp/qp_judge.h"
 
 namespace lvi::qp {
@@ -413,6 +414,60 @@ TEST(InequalityRowsTest, XdotWithRowsMatchesFiniteDifference) {
     ++checked;
   }
   EXPECT_GE(checked, 3);
+}
+
+// The certificate's row terms against their definitions, computed here with Eigen's products
+// (another summation order: agreement to round-off, 1e-12 relative): Certificate::row_violation
+// = max_k max(a-_k - A_k x, A_k x - a+_k, 0) (and RowViolation's value bit for bit), and the
+// stationarity nu = W x + b - J'y - A'lambda over every row, whichever multipliers are zero
+// (Certify sums only the nonzero ones' terms: with all rows, the dual residual, its scale and
+// the relative residual must come out the same). Points off the optimum (rows violated and
+// slack), multipliers with zeros (+0 and -0) among both signs.
+TEST(InequalityRowsTest, CertificateRowTermsMatchTheirDefinitions) {
+  std::mt19937 rng(4242);
+  std::uniform_real_distribution<double> u(-1.0, 1.0), u01(0.0, 1.0);
+  int violated = 0, mixed = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    const int n = 3 + trial % 5, m = trial % 3, r = 1 + trial % 10;
+    const QpProblem qp = RandomRowQp(rng, n, m, r);
+    Eigen::VectorXd x(n), y(m), lambda(r);
+    for (int i = 0; i < n; ++i) x[i] = u(rng);
+    for (int k = 0; k < m; ++k) y[k] = 2.0 * u(rng);
+    int zeros = 0;
+    for (int k = 0; k < r; ++k) {
+      const double p = u01(rng);
+      lambda[k] = p < 0.3 ? 0.0 : (p < 0.5 ? -0.0 : 3.0 * u(rng));
+      zeros += lambda[k] == 0.0;
+    }
+    mixed += zeros > 0 && zeros < r;
+    const Certificate c = Certify(qp, x, y, lambda, 1e-9, 1e-9);
+    double rv = 0.0;
+    const Eigen::VectorXd ax = qp.A * x;
+    for (int k = 0; k < r; ++k) rv = std::max({rv, qp.a_lower[k] - ax[k], ax[k] - qp.a_upper[k]});
+    violated += rv > 0.0;
+    EXPECT_NEAR(c.row_violation, rv, 1e-12 * (1.0 + ax.cwiseAbs().maxCoeff())) << "trial " << trial;
+    EXPECT_EQ(c.row_violation, RowViolation(qp, x)) << "trial " << trial;
+    // The dual side from the definitions (certificate.h): nu's sign test at each box bound.
+    const Eigen::VectorXd wx = qp.W * x, jty = qp.J.transpose() * y, aty = qp.A.transpose() * lambda;
+    const Eigen::VectorXd nu = wx + qp.b - jty - aty;
+    double dscale = lambda.cwiseAbs().maxCoeff();
+    for (int i = 0; i < n; ++i)
+      dscale = std::max({dscale, std::abs(wx[i]), std::abs(qp.b[i]), std::abs(jty[i]), std::abs(aty[i])});
+    double dual = 0.0;
+    for (int i = 0; i < n; ++i) {
+      const bool lo = x[i] - qp.xi_lower[i] <= c.primal_tol, hi = qp.xi_upper[i] - x[i] <= c.primal_tol;
+      dual = std::max(dual, lo && hi ? 0.0 : (lo ? std::max(0.0, -nu[i]) : (hi ? std::max(0.0, nu[i]) : std::abs(nu[i]))));
+    }
+    for (int k = 0; k < r; ++k) {
+      const bool lo = ax[k] - qp.a_lower[k] <= c.primal_tol, hi = qp.a_upper[k] - ax[k] <= c.primal_tol;
+      const double l = lambda[k];
+      dual = std::max(dual, lo && hi ? 0.0 : (lo ? std::max(0.0, -l) : (hi ? std::max(0.0, l) : std::abs(l))));
+    }
+    EXPECT_NEAR(c.dual_scale, dscale, 1e-12 * (1.0 + dscale)) << "trial " << trial;
+    EXPECT_NEAR(c.dual, dual, 1e-12 * (1.0 + dscale)) << "trial " << trial;
+  }
+  EXPECT_GE(violated, 50);  // both kinds of point were drawn
+  EXPECT_GE(mixed, 100);
 }
 
 }  // namespace
