@@ -125,17 +125,8 @@ Certificate Certify(const QpProblem& qp, const Eigen::VectorXd& x, const Eigen::
   }
   // Stationarity: nu = W x + b - J'y - A'lambda and its scale terms, in one pass (the
   // tolerance must be known before the sign tests).
-  // The rows' terms A_ki lambda_k enter only for lambda_k != 0: a zero multiplier's term is
-  // +-0 (A finite, as InputGate admits it), which changes no sum but for the sign of a zero (never read: every use below takes
-  // |.| or max(0, +-.)), so skipping it gives the same certificate bit for bit (the rows' fast
-  // path has one or two nonzero of r = 10). Up to kKept rows; more: all rows, as before.
   double lmax = 0.0;
-  int nonzero[kKept], nnz = 0;
-  for (int k = 0; k < r; ++k) {
-    lmax = std::max(lmax, std::abs(lambda[k]));
-    if (r <= kKept && lambda[k] != 0.0) nonzero[nnz++] = k;
-  }
-  const bool sparse = r <= kKept;
+  for (int k = 0; k < r; ++k) lmax = std::max(lmax, std::abs(lambda[k]));
   // nu accumulated term by term from b (its own sum, not wx + b - jty - aty: the same bits as
   // the certificate has always computed).
   auto stationarity = [&](int i, double* wx, double* jty, double* aty, double* sum_abs) {
@@ -154,8 +145,7 @@ Certificate Certify(const QpProblem& qp, const Eigen::VectorXd& x, const Eigen::
       nu -= t;
       *sum_abs += std::abs(t);
     }
-    for (int e = 0, e_end = sparse ? nnz : r; e < e_end; ++e) {
-      const int k = sparse ? nonzero[e] : e;
+    for (int k = 0; k < r; ++k) {
       const double t = qp.A(k, i) * lambda[k];
       *aty += t;
       nu -= t;
