@@ -65,6 +65,60 @@ double Elapsed(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
 }
 
+// The rows' fast path when its equality rows [J; A_act] (rows_of[e]: the row behind equality
+// m + e, side[k] < 0 its lower limit, > 0 its upper) are as many as the variables (m + act = n)
+// and every bound is free: the QP's KKT point on that set is the unique solution of
+//   [J; A_act] x = [d; a_act],   [J; A_act]' [y; lambda_act] = W x + b   (nu = 0),
+// solved here by one Householder QR with column pivoting of X = [J; A_act]' (X P = Q R):
+// R' (Q'x) = P'[d; a_act] and R (P'[y; lambda_act]) = Q'(W x + b). False (nothing usable) when
+// X is rank-deficient (pivot <= rank_tol times the first) or the answer is not finite. xmat:
+// n x n scratch (column-major), tau, perm: n + 1, h: n; x: n, yl: n ([y; lambda_act]).
+bool SolveSquareRows(const QpProblem& qp, const int* row_of, const int* side, double rank_tol,
+                     double* xmat, double* tau, int* perm, double* h, double* x, double* yl) {
+  const int n = qp.n(), m = qp.m();
+  auto limit = [&](int c) {  // right-hand side of equality c
+    if (c < m) return qp.d[c];
+    const int k = row_of[c - m];
+    return side[k] < 0 ? qp.a_lower[k] : qp.a_upper[k];
+  };
+  for (int c = 0; c < n; ++c) {
+    double* col = xmat + static_cast<size_t>(c) * n;
+    if (c < m) {
+      for (int i = 0; i < n; ++i) col[i] = qp.J(c, i);
+    } else {
+      for (int i = 0; i < n; ++i) col[i] = qp.A(row_of[c - m], i);
+    }
+  }
+  return dense::WithFixedSize(n, [&](auto n_const) {
+    constexpr int N = decltype(n_const)::value;
+    if (PivotedQr<N>(xmat, n, n, n, rank_tol, tau, perm) < n) return false;
+    auto r_at = [xmat, n](int row, int col) { return xmat[static_cast<size_t>(col) * n + row]; };
+    for (int j = 0; j < n; ++j) {  // R' w = P'[d; a_act], w = Q'x
+      double s = limit(perm[j]);
+      for (int p = 0; p < j; ++p) s -= r_at(p, j) * x[p];
+      x[j] = s / r_at(j, j);
+    }
+    for (int j = n - 1; j >= 0; --j) ApplyReflector<N>(xmat, n, n, tau, j, x);  // x = Q w
+    for (int i = 0; i < n; ++i) {  // h = W x + b
+      double s = qp.b[i];
+      for (int j = 0; j < n; ++j) s += qp.W(i, j) * x[j];
+      h[i] = s;
+    }
+    for (int j = 0; j < n; ++j) ApplyReflector<N>(xmat, n, n, tau, j, h);  // h <- Q'h
+    for (int j = n - 1; j >= 0; --j) {  // R u = Q'h, [y; lambda_act] = P u
+      double s = h[j];
+      for (int p = j + 1; p < n; ++p) s -= r_at(j, p) * h[p];
+      h[j] = s / r_at(j, j);
+    }
+    bool finite = true;
+    for (int j = 0; j < n; ++j) {
+      yl[perm[j]] = h[j];
+      finite &= std::isfinite(h[j]) && std::isfinite(x[j]);
+    }
+    return finite;
+  });
+}
+
 }  // namespace
 
 LviSolver::LviSolver(int n, int m, const Settings& settings) : n_(n), m_(m), settings_(settings) {
@@ -131,6 +185,39 @@ void LviSolver::BuildReduced(const QpProblem& qp, int act) {
   }
 }
 
+// FastRows' square case (SolveSquareRows): tried when m + act = n and the reduced solver would
+// start with every bound free (its last box set all free, no fixed variable), i.e. its first KKT
+// solve would be this one; accepted, as FastRows' answers, only if the certificate passes on
+// qp. Otherwise (rank-deficient, a bound or sign violated) the reduced solver runs as before.
+// Works in this solver's own workspace, which a solver with rows never uses otherwise.
+bool LviSolver::SquareRows(const QpProblem& qp, int act) {
+  const int n = n_, m = m_;
+  const LviSolver& red = *reduced_[act];
+  if (m + act != n || !red.have_warm_) return false;
+  for (int i = 0; i < n; ++i)
+    if (red.w_.prev_state[i] != 0 || !(qp.xi_lower[i] < qp.xi_upper[i])) return false;
+  if (!SolveSquareRows(qp, row_of_.data(), row_state_.data(), settings_.rank_tolerance,
+                       w_.chol.data(), w_.tau.data(), w_.perm.data(), w_.rhs_f.data(),
+                       x_.data(), w_.tvec.data()))
+    return false;
+  lambda_.setZero();
+  for (int e = 0; e < act; ++e) lambda_[row_of_[e]] = w_.tvec[m + e];
+  for (int k = 0; k < m; ++k) y_[k] = w_.tvec[k];
+  certificate_ = Certify(qp, x_, y_, lambda_, settings_.tolerance, settings_.tolerance_rel);
+  if (!certificate_.ok) return false;
+  certificate_ok_ = true;
+  info_ = Info();
+  info_.status = Status::kSolved;
+  info_.iterations = info_.kkt_solves = 1;
+  info_.primal_residual = certificate_.primal;
+  info_.dual_residual = certificate_.dual;
+  info_.kkt_residual = std::max(certificate_.primal, certificate_.dual);
+  info_.relative_residual = certificate_.relative;
+  xdot_.setZero();
+  ++square_solves_;
+  return true;
+}
+
 bool LviSolver::FastRows(const QpProblem& qp) {
   const int m = m_, r = r_;
   int act = 0;
@@ -140,8 +227,6 @@ bool LviSolver::FastRows(const QpProblem& qp) {
       side = 0;
     if (side != 0) row_of_[act++] = k;
   }
-  BuildReduced(qp, act);
-  QpProblem& q = reduced_qp_[act];
   // Warm start: the box set of the last reduced solve (whatever its row count).
   LviSolver& red = *reduced_[act];
   if (act != last_reduced_) {
@@ -151,6 +236,9 @@ bool LviSolver::FastRows(const QpProblem& qp) {
     red.prev_infeasible_ = false;
     last_reduced_ = act;
   }
+  if (SquareRows(qp, act)) return true;
+  BuildReduced(qp, act);
+  QpProblem& q = reduced_qp_[act];
   const Info& ri = red.SolveAdmitted(q);
   if (ri.status != Status::kSolved) return false;
   const Eigen::VectorXd& x = red.x();

@@ -109,6 +109,9 @@ class LviSolver {
   // does, to accept its answer); nullptr otherwise. Lets ActiveSetSolver certify that answer
   // without computing the same certificate twice.
   const Certificate* certificate() const { return certificate_ok_ ? &certificate_ : nullptr; }
+  // Answers of the rows' fast path that its square case gave (m + active rows = n, every bound
+  // free: one QR, no reduced solve; lvi_solver.cc SquareRows) since construction.
+  long square_solves() const { return square_solves_; }
   void Reset();  // forget the warm start
   // True from construction or Reset() until the next Solve: that solve starts from nothing
   // (no warm start), so it gives the same answer as Reset() then Solve.
@@ -181,10 +184,12 @@ class LviSolver {
   // else the lifted solve decides.
   bool FastRows(const QpProblem& qp);
   void BuildReduced(const QpProblem& qp, int act);  // reduced_qp_[act] from qp and row_of_
+  bool SquareRows(const QpProblem& qp, int act);    // m + act = n, all free: one QR (lvi_solver.cc)
   std::vector<std::unique_ptr<LviSolver>> reduced_;
   std::vector<QpProblem> reduced_qp_;
   std::vector<int> row_state_, row_of_;  // row_of_[e]: the row behind equality m + e
   int last_reduced_ = 0;
+  long square_solves_ = 0;       // square_solves()
   Certificate certificate_;      // FastRows' certificate of the answer it returned
   bool certificate_ok_ = false;  // certificate_ belongs to this solve's answer
   // Everything a solve works in, sized once by Resize (the constructor); nothing in Solve
