@@ -65,7 +65,7 @@ double Elapsed(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
 }
 
-// The rows' fast path when its equality rows [J; A_act] (rows_of[e]: the row behind equality
+// The rows' fast path when its equality rows [J; A_act] (row_of[e]: the row behind equality
 // m + e, side[k] < 0 its lower limit, > 0 its upper) are as many as the variables (m + act = n)
 // and every bound is free: the QP's KKT point on that set is the unique solution of
 //   [J; A_act] x = [d; a_act],   [J; A_act]' [y; lambda_act] = W x + b   (nu = 0),
@@ -186,14 +186,15 @@ void LviSolver::BuildReduced(const QpProblem& qp, int act) {
 }
 
 // FastRows' square case (SolveSquareRows): tried when m + act = n and the reduced solver would
-// start with every bound free (its last box set all free, no fixed variable), i.e. its first KKT
-// solve would be this one; accepted, as FastRows' answers, only if the certificate passes on
-// qp. Otherwise (rank-deficient, a bound or sign violated) the reduced solver runs as before.
-// Works in this solver's own workspace, which a solver with rows never uses otherwise.
+// start with every bound free (its last box set all free, or none yet; no fixed variable), i.e.
+// its first KKT solve would be this one; accepted, as every FastRows answer, only if the
+// certificate passes on qp. Otherwise (rank-deficient, a bound or a sign violated) the reduced
+// solver runs as before. Works in this solver's own workspace w_, which a solver with rows
+// (r > 0: every solve goes to SolveRows) uses for nothing else.
 bool LviSolver::SquareRows(const QpProblem& qp, int act) {
   const int n = n_, m = m_;
   const LviSolver& red = *reduced_[act];
-  if (m + act != n || !red.have_warm_) return false;
+  if (m + act != n) return false;
   for (int i = 0; i < n; ++i)
     if (red.w_.prev_state[i] != 0 || !(qp.xi_lower[i] < qp.xi_upper[i])) return false;
   if (!SolveSquareRows(qp, row_of_.data(), row_state_.data(), settings_.rank_tolerance,

@@ -242,8 +242,10 @@ int main(int argc, char** argv) {
   app.add_option("--repeats", repeats, "passes over the sequence")->check(CLI::Range(1, 1000));
   app.add_option("--seed", seed, "sequence seed");
   app.add_option("--out", out, "write the JSON here instead of stdout");
-  app.add_option("--dump", dump, "write every warm answer of the first pass (status, x, y, lambda as %a hex) here");
-  app.add_flag("--no-cold", no_cold, "skip the cold (warm_start = false) LVI run (e.g. to profile the warm path)");
+  app.add_option("--dump", dump,
+                 "write every warm answer of the first pass (status, x, y, lambda as %a hex) here");
+  app.add_flag("--no-cold", no_cold,
+               "skip the cold (warm_start = false) LVI run (e.g. to profile the warm path)");
   app.add_flag("--no-peers", no_peers, "skip qpOASES even when compiled in (no ratios then)");
   return lvi::cli::RunMain(app, argc, argv, [&] {
     const auto seq = MakeSequence(ticks, rows, seed);

@@ -10,6 +10,7 @@
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <tuple>
 
 #include <Eigen/Dense>
 #include <gtest/gtest.h>
@@ -445,29 +446,76 @@ TEST(InequalityRowsTest, CertificateRowTermsMatchTheirDefinitions) {
     const Eigen::VectorXd ax = qp.A * x;
     for (int k = 0; k < r; ++k) rv = std::max({rv, qp.a_lower[k] - ax[k], ax[k] - qp.a_upper[k]});
     violated += rv > 0.0;
-    EXPECT_NEAR(c.row_violation, rv, 1e-12 * (1.0 + ax.cwiseAbs().maxCoeff())) << "trial " << trial;
+    EXPECT_NEAR(c.row_violation, rv, 1e-12 * (1.0 + ax.cwiseAbs().maxCoeff()))
+        << "trial " << trial;
     EXPECT_EQ(c.row_violation, RowViolation(qp, x)) << "trial " << trial;
     // The dual side from the definitions (certificate.h): nu's sign test at each box bound.
-    const Eigen::VectorXd wx = qp.W * x, jty = qp.J.transpose() * y, aty = qp.A.transpose() * lambda;
+    const Eigen::VectorXd wx = qp.W * x, jty = qp.J.transpose() * y;
+    const Eigen::VectorXd aty = qp.A.transpose() * lambda;
     const Eigen::VectorXd nu = wx + qp.b - jty - aty;
     double dscale = lambda.cwiseAbs().maxCoeff();
     for (int i = 0; i < n; ++i)
-      dscale = std::max({dscale, std::abs(wx[i]), std::abs(qp.b[i]), std::abs(jty[i]), std::abs(aty[i])});
+      dscale = std::max({dscale, std::abs(wx[i]), std::abs(qp.b[i]), std::abs(jty[i]),
+                         std::abs(aty[i])});
+    // A multiplier's sign violation for a value v in [lo, hi] (at a side within the primal tol).
+    auto violation = [&c](double mult, double v, double lo, double hi) {
+      const bool at_lo = v - lo <= c.primal_tol, at_hi = hi - v <= c.primal_tol;
+      if (at_lo && at_hi) return 0.0;
+      if (at_lo) return std::max(0.0, -mult);
+      return at_hi ? std::max(0.0, mult) : std::abs(mult);
+    };
     double dual = 0.0;
-    for (int i = 0; i < n; ++i) {
-      const bool lo = x[i] - qp.xi_lower[i] <= c.primal_tol, hi = qp.xi_upper[i] - x[i] <= c.primal_tol;
-      dual = std::max(dual, lo && hi ? 0.0 : (lo ? std::max(0.0, -nu[i]) : (hi ? std::max(0.0, nu[i]) : std::abs(nu[i]))));
-    }
-    for (int k = 0; k < r; ++k) {
-      const bool lo = ax[k] - qp.a_lower[k] <= c.primal_tol, hi = qp.a_upper[k] - ax[k] <= c.primal_tol;
-      const double l = lambda[k];
-      dual = std::max(dual, lo && hi ? 0.0 : (lo ? std::max(0.0, -l) : (hi ? std::max(0.0, l) : std::abs(l))));
-    }
+    for (int i = 0; i < n; ++i)
+      dual = std::max(dual, violation(nu[i], x[i], qp.xi_lower[i], qp.xi_upper[i]));
+    for (int k = 0; k < r; ++k)
+      dual = std::max(dual, violation(lambda[k], ax[k], qp.a_lower[k], qp.a_upper[k]));
     EXPECT_NEAR(c.dual_scale, dscale, 1e-12 * (1.0 + dscale)) << "trial " << trial;
     EXPECT_NEAR(c.dual, dual, 1e-12 * (1.0 + dscale)) << "trial " << trial;
   }
   EXPECT_GE(violated, 50);  // both kinds of point were drawn
   EXPECT_GE(mixed, 100);
+}
+
+// The rows' fast path's square case (lvi_solver.cc SquareRows: m equality rows plus the active
+// rows as many as the variables, every bound free): rows with a- = a+ are active at every
+// feasible point, one more row is one-sided and far, the box is wide; so from the second tick on
+// (the first has no previous active rows) every tick is that case, x is the solution of
+// [J; A_eq] x = [d; a_eq] (Eigen's FullPivLU here) and (x, y, lambda) must pass the
+// long-double KKT judge (qp_judge.h). Shapes: (n, m, rows with a- = a+) = (3, 2, 1), (5, 3, 2),
+// (7, 6, 1) (the Panda bench's).
+TEST(InequalityRowsTest, SquareFastPathAnswersAreKktPoints) {
+  std::mt19937 rng(5151);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (const auto& [n, m, eq] : {std::tuple{3, 2, 1}, std::tuple{5, 3, 2}, std::tuple{7, 6, 1}}) {
+    const int r = eq + 1;
+    QpProblem base = RandomRowQp(rng, n, m, r);
+    base.xi_lower.setConstant(-100.0);
+    base.xi_upper.setConstant(100.0);
+    for (int k = 0; k < eq; ++k) base.a_lower[k] = base.a_upper[k] = 0.1 * (k + 1);
+    base.a_lower[eq] = -kInf;
+    base.a_upper[eq] = 1e3;
+    LviSolver dut(n, m, r, Exact());
+    const int ticks = 40;
+    for (int t = 0; t < ticks; ++t) {
+      QpProblem qp = base;
+      for (int i = 0; i < n; ++i) qp.b[i] += 2.0 * std::sin(0.1 * t + i);
+      for (int k = 0; k < eq; ++k)
+        qp.a_lower[k] = qp.a_upper[k] = base.a_lower[k] + 0.05 * std::sin(0.2 * t + k);
+      const Info& info = dut.Solve(qp);
+      ASSERT_EQ(info.status, Status::kSolved) << "n " << n << " tick " << t;
+      Eigen::MatrixXd ja(n, n);
+      Eigen::VectorXd da(n);
+      ja << qp.J, qp.A.topRows(eq);
+      da << qp.d, qp.a_lower.head(eq);
+      const Eigen::VectorXd want = ja.fullPivLu().solve(da);
+      EXPECT_LE((dut.x() - want).cwiseAbs().maxCoeff(), 1e-10 * (1.0 + want.cwiseAbs().maxCoeff()))
+          << "n " << n << " tick " << t;
+      EXPECT_TRUE(testing::Judge(qp, dut.x(), dut.y(), dut.lambda(), 1e-9L).optimal)
+          << "n " << n << " tick " << t;
+      EXPECT_EQ(dut.lambda()[eq], 0.0) << "n " << n << " tick " << t;  // the far row inactive
+    }
+    EXPECT_EQ(dut.square_solves(), ticks - 1) << "n " << n;
+  }
 }
 
 }  // namespace

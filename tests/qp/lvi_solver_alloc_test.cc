@@ -119,6 +119,20 @@ TEST(LviSolverTest, SolveWithRowsDoesNotAllocate) {
   infeasible.a_upper[0] = 2e3;
   QpProblem nan = qp;
   nan.A(3, 3) = std::numeric_limits<double>::quiet_NaN();
+  // The fast path's square case (m + active rows = n, every bound free: SquareRows): row 0 of
+  // `square` has a- = a+ (active at every feasible point), row 1 is far, the box wide.
+  QpProblem square(3, 2, 2);
+  square.W = k.qp.W.topLeftCorner(3, 3);
+  square.b = k.qp.b.head(3);
+  square.J = k.qp.J.topLeftCorner(2, 3);
+  square.A = qp.A.topLeftCorner(2, 3);
+  square.d = square.J * Eigen::Vector3d(0.1, -0.2, 0.3);
+  square.a_lower[0] = square.a_upper[0] = square.A.row(0).dot(Eigen::Vector3d(0.1, -0.2, 0.3));
+  square.a_lower[1] = -std::numeric_limits<double>::infinity();
+  square.a_upper[1] = 1e3;
+  square.xi_lower.setConstant(-1e3);
+  square.xi_upper.setConstant(1e3);
+  LviSolver sq(3, 2, 2, Settings());
   Settings ps;
   ps.method = Method::kProjection;
   ps.max_iterations = 2000;
@@ -137,9 +151,11 @@ TEST(LviSolverTest, SolveWithRowsDoesNotAllocate) {
       proj.Solve(qp, dqp);
       soft.Solve(qp);
       soft_inf = soft.Solve(infeasible).status;
+      sq.Solve(square);
     }
   });
-  EXPECT_EQ(h.allocs, 0) << "heap allocations in 80 solves with rows";
+  EXPECT_EQ(sq.square_solves(), 9);  // every tick but the first (no active rows known yet)
+  EXPECT_EQ(h.allocs, 0) << "heap allocations in 90 solves with rows";
   EXPECT_EQ(h.frees, 0);
   EXPECT_EQ(first, Status::kSolved);
   EXPECT_EQ(inf, Status::kInfeasible);
