@@ -65,6 +65,60 @@ double Elapsed(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
 }
 
+// The rows' fast path when its equality rows [J; A_act] (row_of[e]: the row behind equality
+// m + e, side[k] < 0 its lower limit, > 0 its upper) are as many as the variables (m + act = n)
+// and every bound is free: the QP's KKT point on that set is the unique solution of
+//   [J; A_act] x = [d; a_act],   [J; A_act]' [y; lambda_act] = W x + b   (nu = 0),
+// solved here by one Householder QR with column pivoting of X = [J; A_act]' (X P = Q R):
+// R' (Q'x) = P'[d; a_act] and R (P'[y; lambda_act]) = Q'(W x + b). False (nothing usable) when
+// X is rank-deficient (pivot <= rank_tol times the first) or the answer is not finite. xmat:
+// n x n scratch (column-major), tau, perm: n + 1, h: n; x: n, yl: n ([y; lambda_act]).
+bool SolveSquareRows(const QpProblem& qp, const int* row_of, const int* side, double rank_tol,
+                     double* xmat, double* tau, int* perm, double* h, double* x, double* yl) {
+  const int n = qp.n(), m = qp.m();
+  auto limit = [&](int c) {  // right-hand side of equality c
+    if (c < m) return qp.d[c];
+    const int k = row_of[c - m];
+    return side[k] < 0 ? qp.a_lower[k] : qp.a_upper[k];
+  };
+  for (int c = 0; c < n; ++c) {
+    double* col = xmat + static_cast<size_t>(c) * n;
+    if (c < m) {
+      for (int i = 0; i < n; ++i) col[i] = qp.J(c, i);
+    } else {
+      for (int i = 0; i < n; ++i) col[i] = qp.A(row_of[c - m], i);
+    }
+  }
+  return dense::WithFixedSize(n, [&](auto n_const) {
+    constexpr int N = decltype(n_const)::value;
+    if (PivotedQr<N>(xmat, n, n, n, rank_tol, tau, perm) < n) return false;
+    auto r_at = [xmat, n](int row, int col) { return xmat[static_cast<size_t>(col) * n + row]; };
+    for (int j = 0; j < n; ++j) {  // R' w = P'[d; a_act], w = Q'x
+      double s = limit(perm[j]);
+      for (int p = 0; p < j; ++p) s -= r_at(p, j) * x[p];
+      x[j] = s / r_at(j, j);
+    }
+    for (int j = n - 1; j >= 0; --j) ApplyReflector<N>(xmat, n, n, tau, j, x);  // x = Q w
+    for (int i = 0; i < n; ++i) {  // h = W x + b
+      double s = qp.b[i];
+      for (int j = 0; j < n; ++j) s += qp.W(i, j) * x[j];
+      h[i] = s;
+    }
+    for (int j = 0; j < n; ++j) ApplyReflector<N>(xmat, n, n, tau, j, h);  // h <- Q'h
+    for (int j = n - 1; j >= 0; --j) {  // R u = Q'h, [y; lambda_act] = P u
+      double s = h[j];
+      for (int p = j + 1; p < n; ++p) s -= r_at(j, p) * h[p];
+      h[j] = s / r_at(j, j);
+    }
+    bool finite = true;
+    for (int j = 0; j < n; ++j) {
+      yl[perm[j]] = h[j];
+      finite &= std::isfinite(h[j]) && std::isfinite(x[j]);
+    }
+    return finite;
+  });
+}
+
 }  // namespace
 
 LviSolver::LviSolver(int n, int m, const Settings& settings) : n_(n), m_(m), settings_(settings) {
@@ -112,31 +166,67 @@ LviSolver::LviSolver(int n, int m, int r, const Settings& settings) : LviSolver(
   }
 }
 
+// The (n, m + act) QP of the fast path in reduced_qp_[act]: qp's W, b, box, J, d, and the
+// active rows row_of_[0..act) as equalities at their active side. Whole-array copies (same
+// sizes: no allocation), column by column for J's block.
+void LviSolver::BuildReduced(const QpProblem& qp, int act) {
+  const int m = m_;
+  QpProblem& q = reduced_qp_[act];
+  q.W = qp.W;
+  q.b = qp.b;
+  q.xi_lower = qp.xi_lower;
+  q.xi_upper = qp.xi_upper;
+  q.J.topRows(m) = qp.J;
+  q.d.head(m) = qp.d;
+  for (int e = 0; e < act; ++e) {
+    const int k = row_of_[e];
+    q.J.row(m + e) = qp.A.row(k);
+    q.d[m + e] = row_state_[k] < 0 ? qp.a_lower[k] : qp.a_upper[k];
+  }
+}
+
+// FastRows' square case (SolveSquareRows): tried when m + act = n and the reduced solver would
+// start with every bound free (its last box set all free, or none yet; no fixed variable), i.e.
+// its first KKT solve would be this one; accepted, as every FastRows answer, only if the
+// certificate passes on qp. Otherwise (rank-deficient, a bound or a sign violated) the reduced
+// solver runs as before. Works in this solver's own workspace w_, which a solver with rows
+// (r > 0: every solve goes to SolveRows) uses for nothing else.
+bool LviSolver::SquareRows(const QpProblem& qp, int act) {
+  const int n = n_, m = m_;
+  const LviSolver& red = *reduced_[act];
+  if (m + act != n) return false;
+  for (int i = 0; i < n; ++i)
+    if (red.w_.prev_state[i] != 0 || !(qp.xi_lower[i] < qp.xi_upper[i])) return false;
+  if (!SolveSquareRows(qp, row_of_.data(), row_state_.data(), settings_.rank_tolerance,
+                       w_.chol.data(), w_.tau.data(), w_.perm.data(), w_.rhs_f.data(),
+                       x_.data(), w_.tvec.data()))
+    return false;
+  lambda_.setZero();
+  for (int e = 0; e < act; ++e) lambda_[row_of_[e]] = w_.tvec[m + e];
+  for (int k = 0; k < m; ++k) y_[k] = w_.tvec[k];
+  certificate_ = Certify(qp, x_, y_, lambda_, settings_.tolerance, settings_.tolerance_rel);
+  if (!certificate_.ok) return false;
+  certificate_ok_ = true;
+  info_ = Info();
+  info_.status = Status::kSolved;
+  info_.iterations = info_.kkt_solves = 1;
+  info_.primal_residual = certificate_.primal;
+  info_.dual_residual = certificate_.dual;
+  info_.kkt_residual = std::max(certificate_.primal, certificate_.dual);
+  info_.relative_residual = certificate_.relative;
+  xdot_.setZero();
+  ++square_solves_;
+  return true;
+}
+
 bool LviSolver::FastRows(const QpProblem& qp) {
-  const int n = n_, m = m_, r = r_;
+  const int m = m_, r = r_;
   int act = 0;
   for (int k = 0; k < r; ++k) {
     int& side = row_state_[k];
     if ((side < 0 && !std::isfinite(qp.a_lower[k])) || (side > 0 && !std::isfinite(qp.a_upper[k])))
       side = 0;
     if (side != 0) row_of_[act++] = k;
-  }
-  QpProblem& q = reduced_qp_[act];
-  for (int j = 0; j < n; ++j)
-    for (int i = 0; i < n; ++i) q.W(i, j) = qp.W(i, j);
-  for (int i = 0; i < n; ++i) {
-    q.b[i] = qp.b[i];
-    q.xi_lower[i] = qp.xi_lower[i];
-    q.xi_upper[i] = qp.xi_upper[i];
-  }
-  for (int e = 0; e < m; ++e) {
-    for (int j = 0; j < n; ++j) q.J(e, j) = qp.J(e, j);
-    q.d[e] = qp.d[e];
-  }
-  for (int e = 0; e < act; ++e) {
-    const int k = row_of_[e];
-    for (int j = 0; j < n; ++j) q.J(m + e, j) = qp.A(k, j);
-    q.d[m + e] = row_state_[k] < 0 ? qp.a_lower[k] : qp.a_upper[k];
   }
   // Warm start: the box set of the last reduced solve (whatever its row count).
   LviSolver& red = *reduced_[act];
@@ -147,6 +237,9 @@ bool LviSolver::FastRows(const QpProblem& qp) {
     red.prev_infeasible_ = false;
     last_reduced_ = act;
   }
+  if (SquareRows(qp, act)) return true;
+  BuildReduced(qp, act);
+  QpProblem& q = reduced_qp_[act];
   const Info& ri = red.SolveAdmitted(q);
   if (ri.status != Status::kSolved) return false;
   const Eigen::VectorXd& x = red.x();
@@ -204,8 +297,9 @@ const Info& LviSolver::SolveRows(const QpProblem& qp, const QpData* dqp, bool ad
     int box = 0;  // the box bounds at x (the inner count includes the slacks)
     for (int i = 0; i < n_; ++i) box += x_[i] == qp.xi_lower[i] || x_[i] == qp.xi_upper[i];
     info_.active_bounds = box;
-    info_.active_rows = ActiveRows(lambda_);
-    info_.row_violation = RowViolation(qp, x_);
+    info_.active_rows = fast ? certificate_.active_rows : ActiveRows(lambda_);  // the same count
+    // (the fast path's certificate computed A x already: its row violation, the same bits)
+    info_.row_violation = fast ? certificate_.row_violation : RowViolation(qp, x_);
   }
   info_.solve_us = admitted ? 0.0 : Elapsed(t0);
   return info_;
