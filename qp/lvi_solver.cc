@@ -57,8 +57,23 @@ constexpr double kDependencyTolerance = 1e-13;
 // stall; docs/dev/SOLVER-speed.md). Warm starts (every controller tick but the first) keep
 // the full active_set_steps.
 constexpr int kPhaseZeroStall = 3;
+// Phase 1 ending infeasible within this factor of the primal tolerance is retried once from
+// the box's interior (RunFeasibility).
+constexpr double kMarginalMiss = 1e3;
 
 double Clamp(double v, double lo, double hi) { return v < lo ? lo : (v > hi ? hi : v); }
+
+// A point strictly inside [lo, hi] (scaled units): the midpoint of a finite interval, one unit
+// inside a one-sided one (x itself when already farther in), x when there is no bound; a
+// fixed variable (lo = hi) stays at its value.
+double InteriorPoint(double lo, double hi, double x) {
+  const bool has_lo = lo > -std::numeric_limits<double>::infinity();
+  const bool has_hi = hi < std::numeric_limits<double>::infinity();
+  if (has_lo && has_hi) return lo + 0.5 * (hi - lo);
+  if (has_lo) return std::max(x, lo + 1.0);
+  if (has_hi) return std::min(x, hi - 1.0);
+  return x;
+}
 
 // Wall time since t0, us.
 double Elapsed(std::chrono::steady_clock::time_point t0) {
@@ -1083,6 +1098,51 @@ bool LviSolver::CanContinue(const DiscreteRun& run) const {
   return !run.done && !info_.time_capped && run.iters < settings_.max_iterations;
 }
 
+// Phase 1, and once more from the box's interior when it ends infeasible by a small margin
+// (|J x - d| within kMarginalMiss of the primal tolerance). Near a thin reachable set
+// (cond(J) ~ 1e7, rows nearly parallel) phase 1's face steps and gradient signs are round-off:
+// from a start on the box's boundary it can stop on a face whose steps all point out of the
+// box, although an interior point meets J x = d (ill_conditioned chunk 2 #4571 of the
+// generator: 5.8e-9 against 1.1e-9). The second pass starts where every bound is inactive;
+// the better of the two ends (by |J x - d|, the first on a tie) is kept, so the retry never
+// loses what the first pass found. A clear miss (the common infeasible tick) is not retried.
+void LviSolver::RunFeasibility(DiscreteRun* run) {
+  RunBoxLeastSquares(run);
+  if (run->feasible != 0 || !CanContinue(*run)) return;
+  const QpProblem& qp = *qp_;
+  const int n = n_, m = m_;
+  double miss = 0.0, scale = 0.0;  // RelaxTarget left target = J x_ls
+  for (int k = 0; k < m; ++k) {
+    miss = std::max(miss, std::abs(w_.target[k] - qp.d[k]));
+    scale = std::max(scale, std::max(std::abs(w_.target[k]), std::abs(qp.d[k])));
+  }
+  const double ptol = settings_.tolerance + settings_.tolerance_rel * scale;
+  if (miss > kMarginalMiss * ptol) return;
+  for (int i = 0; i < n; ++i) {  // stash the first pass's end (phase 0 / 2 buffers, free here)
+    w_.xcur[i] = w_.xls[i];
+    w_.two_ago[i] = w_.ls_state[i];
+  }
+  for (int k = 0; k < m; ++k) {  // back to the target d
+    w_.target[k] = qp.d[k];
+    w_.ds[k] = w_.rscale[k] * qp.d[k];
+  }
+  for (int i = 0; i < n; ++i) w_.xls[i] = InteriorPoint(w_.lo[i], w_.hi[i], w_.xls[i]);
+  RunBoxLeastSquares(run);
+  if (run->feasible > 0) return;
+  // Infeasible again: keep the nearer end. Stopped by the cap or budget: the first pass's end
+  // (a finished phase 1) is the answer, with the status the stop gives.
+  if (run->feasible == 0) {
+    double miss2 = 0.0;
+    for (int k = 0; k < m; ++k) miss2 = std::max(miss2, std::abs(w_.target[k] - qp.d[k]));
+    if (miss2 < miss) return;
+  }
+  for (int i = 0; i < n; ++i) {  // the first pass was better: its end, its relaxed target
+    w_.xls[i] = w_.xcur[i];
+    w_.ls_state[i] = w_.two_ago[i];
+  }
+  if (run->feasible == 0) RelaxTarget();  // (stopped: the target stays d, as for any stop)
+}
+
 // The phases in their order. With a feasible start (set_feasible_start): phase 1 from the
 // previous point, then phase 2. After an out-of-reach tick (typically so is this one): phase 1
 // first, from the previous point, then phase 0 from the previous set on the QP it leaves,
@@ -1091,11 +1151,11 @@ void LviSolver::RunPhases(bool warm, DiscreteRun* run) {
   const int n = n_;
   if (warm && feasible_start_) {  // (set_feasible_start) phase 1 from the last point, phase 2
     for (int i = 0; i < n; ++i) w_.xls[i] = x_[i] / w_.dscale[i];
-    RunBoxLeastSquares(run);
+    RunFeasibility(run);
     if (run->feasible < 0) return;
   } else if (warm && prev_infeasible_) {
     for (int i = 0; i < n; ++i) w_.xls[i] = x_[i] / w_.dscale[i];
-    RunBoxLeastSquares(run);
+    RunFeasibility(run);
     if (run->feasible < 0) return;
     run->done = PhaseZero(run);
     if (!CanContinue(*run)) return;
@@ -1104,7 +1164,7 @@ void LviSolver::RunPhases(bool warm, DiscreteRun* run) {
     if (!CanContinue(*run)) return;
     for (int i = 0; i < n; ++i)
       w_.xls[i] = run->best < kInf ? w_.best_x[i] : (warm ? x_[i] / w_.dscale[i] : 0.0);
-    RunBoxLeastSquares(run);
+    RunFeasibility(run);
     if (run->feasible < 0) return;  // (phase 2 runs even if phase 1 met the cap: it stops itself)
   }
   run->reached = 2;

@@ -150,6 +150,7 @@ class LviSolver {
   void RelaxTarget();
   void RunBoxLeastSquares(DiscreteRun* run);
   bool CanContinue(const DiscreteRun& run) const;
+  void RunFeasibility(DiscreteRun* run);  // phase 1, retried from inside on a marginal miss
   void RunPhases(bool warm, DiscreteRun* run);
   void FallBackToBestPoint(const DiscreteRun& run);
   void FinishDiscrete(DiscreteRun* run);
