@@ -8,6 +8,7 @@
 #include <memory>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -388,6 +389,43 @@ TEST(ActiveSetSolverHardTest, IllConditionedSolvedAnswersPassTheLongDoubleJudge)
   }
   EXPECT_EQ(wrong, 0);
   EXPECT_GT(solved, kLast * 9 / 10);  // the stream is mostly solvable: the check is not vacuous
+}
+
+// No false `infeasible` near a thin reachable set (LviSolver::RunFeasibility): every QP of the
+// ill_conditioned streams of `lvi_qp_bench --generate --seed-chunk 2` (#0..#4571) and
+// `--seed-chunk 3` (#0..#7569) has a feasible point by construction (d = J x0, x0 at least 0.1
+// inside its box), so none may end `infeasible`; each is solved cold by ActiveSetSolver
+// (default settings, no time cap) and every `solved` answer must pass the independent
+// long-double judge (1e-7). #4571 (n 4, m 2, cond(J) 3.6e7) and #7569 (cond 1.3e7) ended
+// `infeasible` before the retry: phase 1 stopped 5.8e-9 / 1.6e-8 from d against a tolerance
+// of ~1e-9, on a face whose least-squares steps all pointed out of the box.
+TEST(ActiveSetSolverHardTest, ThinReachableSetsAreNeverCalledInfeasible) {
+  Settings s = Exact();
+  s.inverted_limits_invalid = false;
+  int solved = 0, wrong = 0, false_infeasible = 0, total = 0;
+  for (const auto& [chunk, last] : {std::pair{2, 4571}, std::pair{3, 7569}}) {
+    std::mt19937 rng(2026 + static_cast<int>(HardClass::kIllConditioned) + 7919 * chunk);
+    for (int i = 0; i <= last; ++i, ++total) {
+      const GeneratedQp g = GenerateHardQp(HardClass::kIllConditioned, rng);
+      ASSERT_TRUE(g.feasible);
+      ActiveSetSolver dut(g.qp.n(), g.qp.m(), 0, s);
+      const Status status = dut.Solve(g.qp).status;
+      if (status == Status::kInfeasible) {
+        ++false_infeasible;
+        ADD_FAILURE() << "chunk " << chunk << " #" << i << ": infeasible, but d = J x0 with x0 in the box";
+      }
+      if (status != Status::kSolved) continue;
+      ++solved;
+      const testing::Verdict v = testing::Judge(g.qp, dut.x(), dut.y(), dut.lambda(), 1e-7L);
+      if (!v.optimal) {
+        ++wrong;
+        ADD_FAILURE() << "chunk " << chunk << " #" << i << " solved but judged wrong";
+      }
+    }
+  }
+  EXPECT_EQ(false_infeasible, 0);
+  EXPECT_EQ(wrong, 0);
+  EXPECT_GT(solved, total * 99 / 100);  // the streams are solvable: the check is not vacuous
 }
 
 // Regression check of the proximal loop's refinement (ActiveSetSolver::Refine on the free
