@@ -58,8 +58,11 @@ constexpr double kDependencyTolerance = 1e-13;
 // the full active_set_steps.
 constexpr int kPhaseZeroStall = 3;
 // Phase 1 ending infeasible within this factor of the primal tolerance is retried once from
-// the box's interior (RunFeasibility).
-constexpr double kMarginalMiss = 1e3;
+// the box's interior (RunFeasibility). Measured (lvi_qp_bench --generate, chunks 2, 3): the
+// two false `infeasible` ended 5.4x and 15x the tolerance away; the nearest truly infeasible
+// QPs of the infeasible class (d 1e-6 relative beyond reach at the least) 660-1000x (chunk 1),
+// which a 1e3 window would retry in vain (65 of 8000).
+constexpr double kMarginalMiss = 1e2;
 
 double Clamp(double v, double lo, double hi) { return v < lo ? lo : (v > hi ? hi : v); }
 
