@@ -135,7 +135,7 @@ std::string UrdfPath(const PlantConfig& cfg) { return cfg.urdf.empty() ? paths::
 bool ParseCommandLine(int argc, char** argv, PlantConfig& cfg) {
   CLI::App app{"lvi_plant: the Bullet plant of the arm in a URDF (PUMA560 by default) over LCM (lockstep or real time)"};
   std::string config, mode, q0, qd0, urdf, url, state_ch, cmd_ch, key_file, transport;
-  bool insecure = false;
+  bool insecure = false, lock_memory = false;
   double dt = 0, rate = 0, duration = -1, watchdog = 0, republish = 0, spin_us = 0;
   int substeps = 0;
   int64_t max_steps = -1;
@@ -166,6 +166,9 @@ bool ParseCommandLine(int argc, char** argv, PlantConfig& cfg) {
   app.add_option("--republish-timeout", republish, "lockstep: re-publish the state after this long, s (default 0.05)");
   app.add_option("--spin-us", spin_us, "realtime: sleep until this long before each step is due, then poll the clock until it is "
                  "(the step starts on time, not a timer wake-up after it; CPU time, at most half the period; default 0: sleep)");
+  app.add_flag("--mlockall", lock_memory,
+               "lock all memory (mlockall MCL_CURRENT | MCL_FUTURE) and prefault the stack before the loop: "
+               "no page faults in it (a one-line warning where the kernel refuses)");
   app.add_flag("--friction", friction, "enable motor viscous and Coulomb friction");
   app.add_flag("--no-limits", no_limits, "disable the hard position stops");
   app.add_flag("--no-rotor-inertia", no_rotor, "drop the rotor inertia (for experiments)");
@@ -184,6 +187,7 @@ bool ParseCommandLine(int argc, char** argv, PlantConfig& cfg) {
   if (!transport.empty()) cfg.transport = transport;
   cfg.key_file = key_file;
   cfg.insecure = insecure;
+  if (lock_memory) cfg.lock_memory = true;
   if (!state_ch.empty()) cfg.loop.state_channel = state_ch;
   if (!cmd_ch.empty()) cfg.loop.command_channel = cmd_ch;
   if (!mode.empty()) cfg.loop.mode = ParseMode(mode, "--mode");

@@ -28,6 +28,9 @@ struct PlantConfig {
   std::string transport = "auto";
   std::string key_file;             // --key-file (or LVI_KEY_FILE): message-authentication key
   bool insecure = false;            // --insecure: no key, nothing signed or verified
+  // --mlockall: lock all memory and prefault the stack before the loop (common/loop/
+  // memory_lock.h); refused by the kernel -> a one-line warning, the plant runs pageable.
+  bool lock_memory = false;
   PlantSettings plant;
   FilterSettings filter;
   LoopSettings loop;

@@ -77,6 +77,7 @@ LoopCounters RunLoop(PlantLcmAdapter& adapter, Pump&& pump, BulletPlant& plant,
   SafeStop safe_stop(model, plant.settings().dt, settings.safe_stop);
   const double wall0 = MonoNow();
   const int64_t cpu0 = clock::ThreadCpuNs();
+  const loop::PageFaults faults0 = loop::ThreadFaults();
   int64_t seq = 0;
   int32_t flags = StepFlags(plant.last_step());
 
@@ -171,6 +172,7 @@ LoopCounters RunLoop(PlantLcmAdapter& adapter, Pump&& pump, BulletPlant& plant,
   }
   c.wall_seconds = MonoNow() - wall0;
   c.cpu_seconds = 1e-9 * static_cast<double>(clock::ThreadCpuNs() - cpu0);
+  c.faults = loop::ThreadFaults() - faults0;
   c.sim_seconds = plant.time();
   c.received = adapter.counters().received;
   c.malformed = adapter.counters().malformed;
@@ -261,6 +263,8 @@ std::string CountersJson(const LoopCounters& c, LoopMode mode) {
   j["wall_seconds"] = c.wall_seconds;
   j["cpu_seconds"] = c.cpu_seconds;
   j["sim_seconds"] = c.sim_seconds;
+  j["page_faults"] = {{"minor", c.faults.minor}, {"major", c.faults.major}};
+  j["mlockall"] = c.memory_locked;
   j["realtime_factor"] = c.wall_seconds > 0.0 ? c.sim_seconds / c.wall_seconds : 0.0;
   auto us = [](const stats::HistogramSummary& h) {
     const bool any = h.count > 0;  // NaN is no JSON number: 0 when empty (lockstep)

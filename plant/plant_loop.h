@@ -23,6 +23,7 @@
 #include <lcm/lcm-cpp.hpp>
 
 #include "common/loop/loop_mode.h"
+#include "common/loop/memory_lock.h"
 #include "common/stats/histogram.h"
 #include "common/transport/udpm_bus.h"
 
@@ -79,6 +80,10 @@ struct LoopCounters {
   double wall_seconds = 0.0;         // loop wall time
   double cpu_seconds = 0.0;          // the loop thread's CPU time over it (what --spin-us costs)
   double sim_seconds = 0.0;
+  // The loop thread's page faults from the loop's start to its end (common/loop/memory_lock.h;
+  // summary key "page_faults"), and whether lvi_plant locked its memory (key "mlockall").
+  loop::PageFaults faults;
+  bool memory_locked = false;
   // Real time, us, from fixed-memory histograms filled per step (common/stats/histogram.h; count
   // 0 in lockstep): the step's wake-up after it was due (WaitForStep's return - due: the timer's
   // lateness, or a preemption of the spin), the physics (BulletPlant::Step alone) and the state's

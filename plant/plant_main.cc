@@ -4,7 +4,9 @@
 // cleanly and prints its counters as one JSON line on stdout.
 #include <atomic>
 #include <csignal>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <iostream>
 #include <memory>
 #include <string>
@@ -16,6 +18,7 @@
 #include "common/cli/signals.h"
 #include "common/transport/udpm_bus.h"
 #include "common/cli/run_main.h"
+#include "common/loop/memory_lock.h"
 #include "model/arm_model.h"
 #include "plant/bullet_plant.h"
 #include "plant/command_filter.h"
@@ -68,9 +71,20 @@ int Run(int argc, char** argv) {
   }
   // Warned only once every input is valid, so that a bad file still gives one line.
   if (!cfg.loop.auth.secure()) std::cerr << wire::InsecureWarning("lvi_plant") << std::endl;
+  // --mlockall last, once everything is built: the pages the loop uses are resident, its
+  // stack prefaulted, and what is mapped later is locked when mapped.
+  bool locked = false;
+  if (cfg.lock_memory) {
+    locked = loop::LockMemory();
+    if (!locked) {
+      std::cerr << "lvi_plant: warning: mlockall failed (" << std::strerror(errno)
+                << "); running with pageable memory" << std::endl;
+    }
+  }
   lvi::cli::InstallStopSignals(OnSignal);
-  const plant::LoopCounters c = bus ? plant::RunPlantLoop(*bus, dut, model, filter, cfg.loop, g_stop)
-                                    : plant::RunPlantLoop(*lcm, dut, model, filter, cfg.loop, g_stop);
+  plant::LoopCounters c = bus ? plant::RunPlantLoop(*bus, dut, model, filter, cfg.loop, g_stop)
+                              : plant::RunPlantLoop(*lcm, dut, model, filter, cfg.loop, g_stop);
+  c.memory_locked = locked;
   std::cout << plant::CountersJson(c, cfg.loop.mode) << std::endl;
   return 0;
 }

@@ -10,7 +10,9 @@
 #   --rate HZ           control and plant step rate (default: the scenario's)
 #   --no-rt             realtime mode: do not ask for SCHED_FIFO, mlockall and CPU pinning (on by
 #                       default where permitted: controller --fifo 80 --mlockall on the last CPU,
-#                       plant chrt -f 79 on the one before; a one-line warning where not)
+#                       plant chrt -f 79 --mlockall on the one before; a one-line warning where not)
+#   --plant-pageable    realtime mode: no --mlockall for lvi_plant (the rest as above; also
+#                       implied for a build whose lvi_plant has no --mlockall)
 #   --out DIR           output directory (default: BUILD/runs/<UTC time>-<scheme>-<mode>; from
 #                       an install: ./runs/<UTC time>-<scheme>-<mode>)
 #   --netns             run every process in a fresh network namespace (needs root), torn
@@ -61,13 +63,14 @@ source "$here/netns.sh"
 # shellcheck source=tools/scenario_settings.sh
 source "$here/scenario_settings.sh"
 
-usage() { sed -n '2,52p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,54p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 die_usage() { echo "launch.sh: $*" >&2; exit 2; }
 say() { echo "launch.sh: $*"; }
 
 scenario="$root/scenarios/paper.toml"
 scheme=""
 mode="realtime"
+plant_lock=1
 rate=""
 out=""
 use_netns=0
@@ -113,6 +116,7 @@ while [ $# -gt 0 ]; do
     --controller-arg) need_value "$@"; controller_args+=("$2"); shift 2 ;;
     --logger-arg) need_value "$@"; logger_args+=("$2"); shift 2 ;;
     --logger-cpu) need_value "$@"; logger_cpu="$2"; shift 2 ;;
+    --plant-pageable) plant_lock=0; shift ;;
     --quiet) quiet=1; shift ;;
     --no-rt) rt=0; shift ;;
     --dry-run) dry_run=1; shift ;;
@@ -229,6 +233,10 @@ if [ "$mode" = realtime ] && [ "$rt" -eq 1 ]; then
   ncpu="$(nproc 2>/dev/null || echo 1)"
   if chrt -f 1 true 2>/dev/null; then
     controller_cmd+=(--fifo 80 --mlockall)
+    # An older build's lvi_plant has no --mlockall: run it pageable, as it always ran.
+    if [ "$plant_lock" -eq 1 ] && "$plant_bin" --help 2>/dev/null | grep -q -- '--mlockall'; then
+      plant_cmd+=(--mlockall)
+    fi
     plant_cmd=(chrt -f 79 "${plant_cmd[@]}")
   else
     echo "launch.sh: warning: SCHED_FIFO not permitted here (needs root or an rtprio limit); real time on the default scheduler" >&2

@@ -451,7 +451,7 @@ void RequestStop() { g_stop.store(true); }
 
 void ApplyRealtimeOptions(const LoopOptions& o, LoopSummary& s) {
   if (o.lock_memory) {
-    if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
+    if (lvi::loop::LockMemory()) {  // and the stack prefaulted
       s.memory_locked = true;
     } else {
       std::fprintf(stderr, "lvi_controller: warning: mlockall failed (%s); running with pageable memory\n",
@@ -522,7 +522,9 @@ LoopSummary RunControlLoop(Controller& controller, NodeTransport& transport, con
   } else {
     r.t_plant0 = r.node.receiver().state().t;
     const int64_t cpu0 = lvi::clock::ThreadCpuNs(), wall0 = MonotonicNs();
+    const lvi::loop::PageFaults faults0 = lvi::loop::ThreadFaults();
     r.s.exit = o.mode == LoopMode::kRealtime ? RunRealtime(r) : RunLockstep(r);
+    r.s.page_faults = lvi::loop::ThreadFaults() - faults0;
     r.s.loop_cpu_s = 1e-9 * static_cast<double>(lvi::clock::ThreadCpuNs() - cpu0);
     r.s.loop_wall_s = 1e-9 * static_cast<double>(MonotonicNs() - wall0);
   }
@@ -593,6 +595,7 @@ std::string SummaryJson(const LoopSummary& s) {
       {"cpu_pinned", s.cpu_pinned},
       {"loop_cpu_s", s.loop_cpu_s},
       {"loop_wall_s", s.loop_wall_s},
+      {"page_faults", {{"minor", s.page_faults.minor}, {"major", s.page_faults.major}}},
       {"states_woken", {{"before_window", s.woken_before_window}, {"after_window", s.woken_after_window}}},
       {"grid_reanchors", s.grid_reanchors},
       {"reanchor", s.reanchor},

@@ -57,6 +57,7 @@
 #include "controller/lcm/controller_node.h"
 #include "controller/main/node_transport.h"
 #include "common/loop/loop_mode.h"
+#include "common/loop/memory_lock.h"
 #include "common/transport/loop_timing.h"
 #include "lvi/channels.h"
 #include "lvi/wire_auth.h"
@@ -110,7 +111,7 @@ struct LoopOptions {
   std::string target_channel = lvi::kTargetChannel;  // task_target_t ([targets] scenarios)
   int64_t session_id = 1;              // non-zero; drawn at random by main
   int fifo_priority = 0;               // 0 = no SCHED_FIFO; 1..99
-  bool lock_memory = false;            // mlockall(MCL_CURRENT | MCL_FUTURE)
+  bool lock_memory = false;            // mlockall(MCL_CURRENT | MCL_FUTURE), the stack prefaulted
   int cpu = -1;                        // pin the control thread to this CPU; -1 = no pinning
   // RunControlLoop applies the three above to its thread. lvi_controller applies them itself
   // before it opens LCM (so that LCM's own receive thread inherits them) and sets this false.
@@ -209,6 +210,9 @@ struct LoopSummary {
   // the first state to the loop's end, s: their ratio is the share of its CPU the loop took
   // (what --spin-us costs).
   double loop_cpu_s = 0.0, loop_wall_s = 0.0;
+  // The loop thread's page faults over the same span (summary key "page_faults"; none expected
+  // with lock_memory: common/loop/memory_lock.h).
+  lvi::loop::PageFaults page_faults;
   // Real time with --spin-us, udpm: new states whose read woke the loop from a sleep in the
   // transport (hops_us.state_pickup_woken), by where the kernel queued them: before the spin
   // window opened (an early state), or after it closed (a late one). Summary key "states_woken".
