@@ -1,5 +1,5 @@
 # lvi_controller: the controller process (clock and transport around the pure core).
-add_library(lvi_control_loop control_loop.cc node_transport.cc)
+add_library(lvi_control_loop control_loop.cc node_transport.cc tick_warmer.cc)
 target_include_directories(lvi_control_loop PUBLIC ${LVI_SOURCE_DIR})
 target_link_libraries(lvi_control_loop
   PUBLIC lvi_controller_lcm lvi_channels lvi_wire_auth lvi_transport lvi_loop_timing

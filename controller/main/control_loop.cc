@@ -81,6 +81,8 @@ Percentiles Summarize(const lvi::stats::Histogram& h) {
 struct Run final : StateSink {
   Run(Controller& c, NodeTransport& t, const LoopOptions& opt)
       : controller(c), node(c, NodeOptionsOf(opt)), tr(t), o(opt),
+        warmer(c.num_joints(), opt.auth, opt.state_channel, opt.command_channel),
+        warm_wire(opt.mode == LoopMode::kRealtime && opt.warm && opt.warm_wire),
         stop(opt.stop != nullptr ? *opt.stop : g_stop),
         period_ns(static_cast<int64_t>(std::llround(1e9 / opt.rate_hz))),
         timeout_ns(static_cast<int64_t>(opt.state_timeout_s * 1e9)),
@@ -113,6 +115,7 @@ struct Run final : StateSink {
       if (rx.woken && spin_until_ns > spin_from_ns) {  // a wake-up the spin window did not save
         ++(rx.kernel_arrival_ns < spin_from_ns ? s.woken_before_window : s.woken_after_window);
       }
+      if (warm_wire) warmer.Remember(data, len);  // the next warm-up's read
       pending_new = true;
       pending_rep = false;  // a new state supersedes a re-publication of the old one
       new_arrival_ns = arrival_ns;
@@ -143,6 +146,8 @@ struct Run final : StateSink {
   ControllerNode node;
   NodeTransport& tr;
   const LoopOptions& o;
+  TickWarmer warmer;  // LoopOptions::warm_wire
+  const bool warm_wire;
   const std::atomic<bool>& stop;
   const int64_t period_ns, timeout_ns, grace_ns;
   const double duration;
@@ -298,7 +303,8 @@ void PhaseLock(Run& r, int64_t release, int64_t lead_ns, int64_t& grid0) {
 }
 
 // LoopOptions::warm: the scheme's QP on the newest accepted state at the last tick's task time,
-// its result unused (Step recomputes every term SchemeQp writes). An accepted state has the
+// its result unused (Step recomputes every term SchemeQp writes), then (warm_wire) the tick's
+// read and encode on copies (TickWarmer: nothing of the node changes). An accepted state has the
 // model's sizes and finite values, so SchemeQp cannot throw; the catch keeps the loop's no-throw.
 void WarmUp(Run& r) {
   const JointState& st = r.node.receiver().state();
@@ -307,6 +313,7 @@ void WarmUp(Run& r) {
     ++r.s.warm_ups;
   } catch (...) {
   }
+  if (r.warm_wire && r.node.have_command()) r.warmer.Warm(r.node.command_msg());
 }
 
 LoopExit RunRealtime(Run& r) {
@@ -402,6 +409,7 @@ void FillSummary(Run& r) {
   s.latency_us = Summarize(r.latency_us);
   s.wake_late_us = Summarize(r.wake_us);
   s.hops = r.timer.Summarize();
+  s.warm_wire_ups = r.warmer.warmed();
 }
 
 void CheckOptions(const LoopOptions& o) {
@@ -512,6 +520,7 @@ LoopSummary RunControlLoop(Controller& controller, NodeTransport& transport, con
   r.s.reanchor = ToString(o.reanchor);
   r.s.spacing = ToString(o.spacing);
   r.s.warm = o.mode == LoopMode::kRealtime && o.warm;
+  r.s.warm_wire = r.warm_wire;
   if (o.apply_realtime) ApplyRealtimeOptions(o, r.s);
 
   r.node.Hello(&r.tr);  // the challenge first: the plant echoes it from its next state on
@@ -603,6 +612,8 @@ std::string SummaryJson(const LoopSummary& s) {
       {"spacing", s.spacing},
       {"warm", s.warm},
       {"warm_ups", s.warm_ups},
+      {"warm_wire", s.warm_wire},
+      {"warm_wire_ups", s.warm_wire_ups},
   };
   if (s.targets) j["targets"] = TargetCountsJson(s.controller_counters, s.target_counters);
   return j.dump();

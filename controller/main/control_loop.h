@@ -56,6 +56,7 @@
 #include "controller/control/controller.h"
 #include "controller/lcm/controller_node.h"
 #include "controller/main/node_transport.h"
+#include "controller/main/tick_warmer.h"
 #include "common/loop/loop_mode.h"
 #include "common/loop/memory_lock.h"
 #include "common/transport/loop_timing.h"
@@ -135,6 +136,10 @@ struct LoopOptions {
   // --warm). Costs one QP build per period (a few us of CPU) and, without spin_us, a wake-up at
   // each release. Counted in LoopSummary::warm_ups.
   bool warm = false;
+  // With warm: the warm-up also runs the tick's wire code on copies (tick_warmer.h: the MAC check
+  // and decode of the last state's datagram, the encode and signature of the last command into a
+  // scratch buffer; no command changes). false (lvi_controller --warm-qp-only): the QP alone.
+  bool warm_wire = true;
   bool task_clock_plant = true;        // real time: task time from the plant's state time
   Reanchor reanchor = Reanchor::kPeriods;  // real time: see PhaseLockCorrection
   Spacing spacing = Spacing::kRelease;     // real time: see EarliestStartNs
@@ -223,6 +228,8 @@ struct LoopSummary {
   std::string spacing;           // LoopOptions::spacing ("release", "half-period"; summary key "spacing")
   bool warm = false;             // LoopOptions::warm, in real time (summary key "warm")
   int64_t warm_ups = 0;          // real time, LoopOptions::warm: SchemeQp builds at releases (key "warm_ups")
+  bool warm_wire = false;        // the warm-up's wire half ran (warm and warm_wire; key "warm_wire")
+  int64_t warm_wire_ups = 0;     // its reads + encodes that passed (TickWarmer::warmed; key "warm_wire_ups")
   // [targets] scenarios: the controller's and the node's target counters (the "targets" object).
   bool targets = false;
   ControllerCounters controller_counters;

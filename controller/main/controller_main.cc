@@ -85,9 +85,13 @@ void AddOptions(CLI::App& app, Cli& c) {
                                          "Saves a wake-up per state for the CPU time spun")
       ->check(CLI::NonNegativeNumber)->capture_default_str();
   app.add_flag("--warm", o.warm, "real time: at each release, before the state comes, rebuild the scheme's QP on the "
-                                 "newest state (its result unused: no command changes), so that Step runs on warm "
-                                 "caches; one QP build of CPU per period (and a wake-up at the release without "
+                                 "newest state and run the tick's wire code on copies (the MAC check and decode of "
+                                 "the last state's datagram, the encode and signature of the last command; results "
+                                 "unused: no command changes), so that the tick runs on warm caches; one QP build "
+                                 "and one verify + sign of CPU per period (and a wake-up at the release without "
                                  "--spin-us)");
+  app.add_flag_callback("--warm-qp-only", [&o] { o.warm_wire = false; },
+                        "with --warm: rebuild the QP alone (no wire warm-up)");
   app.add_option("--reanchor", c.reanchor, "real time: a state more than half a period off the grid moves it by whole "
                                            "periods, keeping the phase the plant steps on (periods; a second one in a "
                                            "row: onto the arrival), or onto its arrival (arrival: the behaviour before)")

@@ -9,6 +9,9 @@ lvi_add_gtest(toml_reader_test SOURCES toml_reader_test.cc LIBS lvi_toml)
 lvi_add_gtest(paths_test SOURCES paths_test.cc LIBS lvi_paths)
 # The udpm transport's URL (common/transport/udpm_bus.h): options honoured or refused.
 lvi_add_gtest(udpm_url_test SOURCES udpm_url_test.cc LIBS lvi_transport)
+# The loops' page-fault count (common/loop/memory_lock.h) against pages the test faults in itself.
+lvi_add_gtest(memory_lock_test SOURCES memory_lock_test.cc)
+target_include_directories(memory_lock_test PRIVATE ${LVI_SOURCE_DIR})
 # The loop's hop breakdown (common/transport/loop_timing.h): hops, sums, pairing, bad stamps.
 lvi_add_gtest(loop_timing_test SOURCES loop_timing_test.cc LIBS lvi_loop_timing)
 # split=1 (one port per direction) over real multicast: its own network namespace, so one ctest

@@ -12,3 +12,5 @@ lvi_add_alloc_gtest(node_target_alloc_test SOURCES target_alloc_test.cc LIBS lvi
 # lvi_controller --warm: a SchemeQp between two Steps changes no command (bit for bit).
 lvi_add_gtest(node_warm_test SOURCES warm_test.cc LIBS lvi_control)
 target_include_directories(node_warm_test PRIVATE ${LVI_SOURCE_DIR})
+# lvi_controller --warm's wire half (controller/main/tick_warmer.h): the node's bytes, the node's state.
+lvi_add_gtest(node_tick_warmer_test SOURCES tick_warmer_test.cc LIBS lvi_control_loop)

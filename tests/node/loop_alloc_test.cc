@@ -18,6 +18,7 @@
 #include "controller/control/controller.h"
 #include "controller/control/scenario.h"
 #include "controller/main/control_loop.h"
+#include "controller/main/tick_warmer.h"
 #include "lvi/channels.h"
 #include "lvi/joint_state_t.hpp"
 #include "tests/common/malloc_counter.h"
@@ -127,8 +128,14 @@ void ExpectHeapFreeTicks(LoopMode mode, bool warm = false) {
     std::printf("[ alloc ] warm-ups %lld\n", static_cast<long long>(s.warm_ups));
     EXPECT_GT(s.warm_ups, 0);
     EXPECT_LT(s.warm_ups, s.ticks);
+    // The wire half (TickWarmer: the last state's MAC check and decode, the last command's encode
+    // and signature) ran at those releases too, and passed.
+    EXPECT_TRUE(s.warm_wire);
+    EXPECT_GT(s.warm_wire_ups, 0);
+    EXPECT_LE(s.warm_wire_ups, s.warm_ups);
   } else {
     EXPECT_EQ(s.warm_ups, 0);
+    EXPECT_EQ(s.warm_wire_ups, 0);
   }
 }
 
@@ -136,6 +143,38 @@ TEST(LoopAlloc, LockstepTicksAreHeapFree) { ExpectHeapFreeTicks(LoopMode::kLocks
 TEST(LoopAlloc, RealtimeTicksAreHeapFree) { ExpectHeapFreeTicks(LoopMode::kRealtime); }
 // The same with --warm: the SchemeQp at each release is inside the counted window.
 TEST(LoopAlloc, RealtimeWarmTicksAreHeapFree) { ExpectHeapFreeTicks(LoopMode::kRealtime, true); }
+
+// The wire half's own calls (TickWarmer::Remember and Warm on a signed 6-joint state and a
+// command the node sent), counted at malloc without the loop's timing.
+TEST(LoopAlloc, TickWarmerRememberAndWarmAreHeapFree) {
+  const Scenario sc = LoadScenarioFile(LVI_SOURCE_DIR "/scenarios/paper.toml");
+  const wire::Authenticator auth(TestKey());
+  lvi::joint_state_t m{};
+  const auto n = sc.q0.size();
+  m.num_joints = static_cast<int32_t>(n);
+  m.q = sc.q0;
+  m.qd.assign(n, 0.0);
+  m.tau.assign(n, 0.0);
+  std::vector<uint8_t> st;
+  const int len = auth.EncodeSigned(lvi::kStateChannel, m, st);
+  lvi::joint_command_t cmd{};
+  cmd.num_joints = static_cast<int32_t>(n);
+  cmd.tau.assign(n, 0.5);
+  TickWarmer w(static_cast<int>(n), auth, lvi::kStateChannel, lvi::kCommandChannel);
+  w.Remember(st.data(), len);
+  ASSERT_TRUE(w.Warm(cmd));  // any first-call set-up (sodium's) outside the window
+  test::ArmAllocCounter(true);
+  int ok = 0;
+  for (int k = 0; k < 100; ++k) {
+    w.Remember(st.data(), len);
+    ok += w.Warm(cmd) ? 1 : 0;
+  }
+  test::ArmAllocCounter(false);
+  ASSERT_TRUE(test::MallocIsInterposed());
+  EXPECT_EQ(ok, 100);
+  EXPECT_EQ(test::AllocCount(), 0);
+  EXPECT_EQ(test::FreeCount(), 0);
+}
 
 // The warm-up's own calls (control_loop.cc, WarmUp: SchemeQp on the newest accepted state, then
 // the tick's Step), counted at malloc without the loop's timing: a position task (the paper's)

@@ -46,7 +46,7 @@ TEST(PlantConfigTest, FlagsOverride) {
   PlantConfig cfg;
   std::vector<std::string> args = {"lvi_plant", "--mode", "realtime", "--rate", "500",
                                    "--q0",      "0,0.5,-1,0,0,0", "--max-steps", "10",
-                                   "--lcm-url", "memq://", "--friction"};
+                                   "--lcm-url", "memq://", "--friction", "--mlockall"};
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
   ASSERT_TRUE(ParseCommandLine(static_cast<int>(argv.size()), argv.data(), cfg));
@@ -55,6 +55,8 @@ TEST(PlantConfigTest, FlagsOverride) {
   EXPECT_EQ(cfg.loop.max_steps, 10);
   EXPECT_EQ(cfg.lcm_url, "memq://");
   EXPECT_TRUE(cfg.plant.friction);
+  EXPECT_TRUE(cfg.lock_memory);
+  EXPECT_FALSE(PlantConfig{}.lock_memory);  // pageable unless asked
   ASSERT_EQ(cfg.q0.size(), 6);
   EXPECT_DOUBLE_EQ(cfg.q0[1], 0.5);
 }
