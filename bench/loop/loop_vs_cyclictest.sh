@@ -19,8 +19,12 @@
 #                     and a fifth of the period, so 100 at 1 kHz and 50 at 4 kHz; 0: sleep to the
 #                     step, lvi_plant's default)
 #   --warm            lvi_controller --warm: at each release, before the state comes, rebuild the
-#                     scheme's QP on the newest state so that Step finds its memory cached
+#                     scheme's QP on the newest state and run the tick's wire code (verify +
+#                     decode, encode + sign) on copies, so that the tick finds its memory cached
 #                     (not passed unless given: a build without the option)
+#   --warm-qp-only    with --warm: lvi_controller --warm-qp-only (the QP alone, as before)
+#   --plant-pageable  launch.sh --plant-pageable: lvi_plant without --mlockall (launch.sh passes
+#                     it in real time where the build's lvi_plant has it)
 #   --spacing MODE    lvi_controller --spacing MODE (release, its default: a tick starts half a
 #                     period after the one before or at its release if that comes first;
 #                     half-period: never within half a period); not passed unless given
@@ -48,7 +52,7 @@ set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 root="$(cd "$here/../.." && pwd)"
-usage() { sed -n '2,46p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,50p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 die() { echo "loop_vs_cyclictest.sh: $*" >&2; exit 2; }
 
 period_us=1000
@@ -59,6 +63,8 @@ plant_spin_us=""
 reanchor=""
 spacing=""
 warm=0
+warm_qp_only=0
+plant_pageable=0
 logger_cpu=any
 split=1
 scenario="$root/scenarios/paper.toml"
@@ -76,6 +82,8 @@ while [ $# -gt 0 ]; do
     --logger-cpu) [ $# -ge 2 ] || die "--logger-cpu needs a value"; logger_cpu="$2"; shift 2 ;;
     --one-port) split=0; shift ;;
     --warm) warm=1; shift ;;
+    --warm-qp-only) warm_qp_only=1; shift ;;
+    --plant-pageable) plant_pageable=1; shift ;;
     --spacing) [ $# -ge 2 ] || die "--spacing needs a value"; spacing="$2"; shift 2 ;;
     --scenario) [ $# -ge 2 ] || die "--scenario needs a value"; scenario="$2"; shift 2 ;;
     --build) [ $# -ge 2 ] || die "--build needs a value"; build="$2"; shift 2 ;;
@@ -125,6 +133,8 @@ args=(--netns --mode realtime --rate "$rate" --scenario "$sc" --out "$out/run" -
 [ "$plant_spin_us" -gt 0 ] && args+=(--plant-arg --spin-us --plant-arg "$plant_spin_us")
 [ -n "$reanchor" ] && args+=(--controller-arg --reanchor --controller-arg "$reanchor")
 [ "$warm" -eq 1 ] && args+=(--controller-arg --warm)
+[ "$warm_qp_only" -eq 1 ] && args+=(--controller-arg --warm-qp-only)
+[ "$plant_pageable" -eq 1 ] && args+=(--plant-pageable)
 [ -n "$spacing" ] && args+=(--controller-arg --spacing --controller-arg "$spacing")
 [ "$logger_cpu" = plant ] && args+=(--logger-cpu "$plant_cpu")
 launch_rc=0
@@ -202,7 +212,8 @@ loop = {"exit": summary["exit"], "ticks": summary["ticks"], "chains": hops["chai
         "misses_late_state": summary.get("misses_late_state"), "stale_ticks": summary["stale_ticks"],
         "states_woken": summary.get("states_woken"), "grid_reanchors": summary.get("grid_reanchors"),
         "reanchor": summary.get("reanchor"), "grid_phase_moves": summary.get("grid_phase_moves"),
-        "warm_ups": summary.get("warm_ups"), "spacing": summary.get("spacing"),
+        "warm_ups": summary.get("warm_ups"), "warm_wire_ups": summary.get("warm_wire_ups"),
+        "spacing": summary.get("spacing"), "page_faults": summary.get("page_faults"),
         "fifo": summary["fifo"], "mlockall": summary["mlockall"], "cpu_pinned": summary["cpu_pinned"],
         "loop_cpu_share": (summary["loop_cpu_s"] / summary["loop_wall_s"]) if summary.get("loop_wall_s") else None}
 plant = None
@@ -215,6 +226,8 @@ except OSError:
     pass
 if plant is not None:
     loop["plant_late_cycles"] = plant.get("late_cycles")
+    loop["plant_mlockall"] = plant.get("mlockall")  # an older lvi_plant has neither key
+    loop["plant_page_faults"] = plant.get("page_faults")
     loop["plant_missing_commands"] = plant.get("missing_commands")
     if plant.get("cpu_seconds") is not None and plant.get("wall_seconds"):
         loop["plant_cpu_share"] = plant["cpu_seconds"] / plant["wall_seconds"]
@@ -241,7 +254,16 @@ res = {"period_us": period, "rate_hz": float(rate), "duration_s": float(duration
        "ratios": {"latency_p50_over_cyclictest_p50": ratio(lat["p50"], cyc["p50_us"]),
                   "latency_p99_over_cyclictest_p99": ratio(lat["p99"], cyc["p99_us"]),
                   "misses_over_cyclictest_late": ratio(summary["deadline_misses"], late)},
-       "goals": goals, "out": out}
+       "goals": goals,
+       # The misses beside cyclictest's late wake-ups on each CPU (the goal counts the controller's
+       # only; the loop is two processes on two CPUs: a late state is the plant CPU's).
+       "misses_breakdown": {"deadline_misses": summary["deadline_misses"],
+                            "misses_overrun": summary.get("misses_overrun"),
+                            "misses_late_state": summary.get("misses_late_state"),
+                            "cyclictest_late_controller_cpu": late,
+                            "cyclictest_late_plant_cpu": cyc_plant["wakeups_later_than_period"],
+                            "cyclictest_late_both_cpus": late + cyc_plant["wakeups_later_than_period"]},
+       "out": out}
 print(json.dumps(res))
 err = sys.stderr
 print("load %s -> %s; %d chains (%d incomplete, %d out of order)" % (load_before, load_after, hops["chains"],
@@ -266,6 +288,14 @@ print("late wake-ups > period: controller CPU %d, plant CPU %d; deadline misses 
       "stale ticks %d, plant late cycles %s" % (late, cyc_plant["wakeups_later_than_period"], summary["deadline_misses"],
       summary.get("misses_overrun", -1), summary.get("misses_late_state", -1), summary["stale_ticks"],
       loop.get("plant_late_cycles")), file=err)
+print("misses beside cyclictest: overrun %s vs controller CPU late %d; late state %s vs plant CPU late %d; "
+      "total %d vs both CPUs %d" % (summary.get("misses_overrun"), late, summary.get("misses_late_state"),
+      cyc_plant["wakeups_later_than_period"], summary["deadline_misses"], late + cyc_plant["wakeups_later_than_period"]),
+      file=err)
+pf = lambda d: "%d minor / %d major" % (d["minor"], d["major"]) if d else "-"
+print("page faults in the loop: controller %s (mlockall %s), plant %s (mlockall %s)" % (
+      pf(summary.get("page_faults")), summary["mlockall"], pf(loop.get("plant_page_faults")),
+      loop.get("plant_mlockall")), file=err)
 if loop["loop_cpu_share"] is not None:
     print("controller loop thread: %.1f %% of its CPU (spin-us %s)" % (100 * loop["loop_cpu_share"], spin_us), file=err)
 if loop.get("plant_cpu_share") is not None:
