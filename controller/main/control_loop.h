@@ -56,7 +56,9 @@
 #include "controller/control/controller.h"
 #include "controller/lcm/controller_node.h"
 #include "controller/main/node_transport.h"
+#include "controller/main/tick_warmer.h"
 #include "common/loop/loop_mode.h"
+#include "common/loop/memory_lock.h"
 #include "common/transport/loop_timing.h"
 #include "lvi/channels.h"
 #include "lvi/wire_auth.h"
@@ -110,7 +112,7 @@ struct LoopOptions {
   std::string target_channel = lvi::kTargetChannel;  // task_target_t ([targets] scenarios)
   int64_t session_id = 1;              // non-zero; drawn at random by main
   int fifo_priority = 0;               // 0 = no SCHED_FIFO; 1..99
-  bool lock_memory = false;            // mlockall(MCL_CURRENT | MCL_FUTURE)
+  bool lock_memory = false;            // mlockall(MCL_CURRENT | MCL_FUTURE), the stack prefaulted
   int cpu = -1;                        // pin the control thread to this CPU; -1 = no pinning
   // RunControlLoop applies the three above to its thread. lvi_controller applies them itself
   // before it opens LCM (so that LCM's own receive thread inherits them) and sets this false.
@@ -134,6 +136,10 @@ struct LoopOptions {
   // --warm). Costs one QP build per period (a few us of CPU) and, without spin_us, a wake-up at
   // each release. Counted in LoopSummary::warm_ups.
   bool warm = false;
+  // With warm: the warm-up also runs the tick's wire code on copies (tick_warmer.h: the MAC check
+  // and decode of the last state's datagram, the encode and signature of the last command into a
+  // scratch buffer; no command changes). false (lvi_controller --warm-qp-only): the QP alone.
+  bool warm_wire = true;
   bool task_clock_plant = true;        // real time: task time from the plant's state time
   Reanchor reanchor = Reanchor::kPeriods;  // real time: see PhaseLockCorrection
   Spacing spacing = Spacing::kRelease;     // real time: see EarliestStartNs
@@ -209,6 +215,9 @@ struct LoopSummary {
   // the first state to the loop's end, s: their ratio is the share of its CPU the loop took
   // (what --spin-us costs).
   double loop_cpu_s = 0.0, loop_wall_s = 0.0;
+  // The loop thread's page faults over the same span (summary key "page_faults"; none expected
+  // with lock_memory: common/loop/memory_lock.h).
+  lvi::loop::PageFaults page_faults;
   // Real time with --spin-us, udpm: new states whose read woke the loop from a sleep in the
   // transport (hops_us.state_pickup_woken), by where the kernel queued them: before the spin
   // window opened (an early state), or after it closed (a late one). Summary key "states_woken".
@@ -219,6 +228,8 @@ struct LoopSummary {
   std::string spacing;           // LoopOptions::spacing ("release", "half-period"; summary key "spacing")
   bool warm = false;             // LoopOptions::warm, in real time (summary key "warm")
   int64_t warm_ups = 0;          // real time, LoopOptions::warm: SchemeQp builds at releases (key "warm_ups")
+  bool warm_wire = false;        // the warm-up's wire half ran (warm and warm_wire; key "warm_wire")
+  int64_t warm_wire_ups = 0;     // its reads + encodes that passed (TickWarmer::warmed; key "warm_wire_ups")
   // [targets] scenarios: the controller's and the node's target counters (the "targets" object).
   bool targets = false;
   ControllerCounters controller_counters;
