@@ -22,7 +22,10 @@
 #                     scheme's QP on the newest state and run the tick's wire code (verify +
 #                     decode, encode + sign) on copies, so that the tick finds its memory cached
 #                     (not passed unless given: a build without the option)
-#   --warm-qp-only    with --warm: lvi_controller --warm-qp-only (the QP alone, as before)
+#                     (lvi_controller's real-time default since --no-warm exists; --warm is
+#                     for a build where it is not)
+#   --no-warm         lvi_controller --no-warm: no warm-up (not passed unless given)
+#   --warm-qp-only    lvi_controller --warm-qp-only (the QP alone, as before)
 #   --plant-pageable  launch.sh --plant-pageable: lvi_plant without --mlockall (launch.sh passes
 #                     it in real time where the build's lvi_plant has it)
 #   --spacing MODE    lvi_controller --spacing MODE (release, its default: a tick starts half a
@@ -52,7 +55,7 @@ set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 root="$(cd "$here/../.." && pwd)"
-usage() { sed -n '2,50p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,53p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 die() { echo "loop_vs_cyclictest.sh: $*" >&2; exit 2; }
 
 period_us=1000
@@ -64,6 +67,7 @@ reanchor=""
 spacing=""
 warm=0
 warm_qp_only=0
+no_warm=0
 plant_pageable=0
 logger_cpu=any
 split=1
@@ -83,6 +87,7 @@ while [ $# -gt 0 ]; do
     --one-port) split=0; shift ;;
     --warm) warm=1; shift ;;
     --warm-qp-only) warm_qp_only=1; shift ;;
+    --no-warm) no_warm=1; shift ;;
     --plant-pageable) plant_pageable=1; shift ;;
     --spacing) [ $# -ge 2 ] || die "--spacing needs a value"; spacing="$2"; shift 2 ;;
     --scenario) [ $# -ge 2 ] || die "--scenario needs a value"; scenario="$2"; shift 2 ;;
@@ -134,6 +139,7 @@ args=(--netns --mode realtime --rate "$rate" --scenario "$sc" --out "$out/run" -
 [ -n "$reanchor" ] && args+=(--controller-arg --reanchor --controller-arg "$reanchor")
 [ "$warm" -eq 1 ] && args+=(--controller-arg --warm)
 [ "$warm_qp_only" -eq 1 ] && args+=(--controller-arg --warm-qp-only)
+[ "$no_warm" -eq 1 ] && args+=(--controller-arg --no-warm)
 [ "$plant_pageable" -eq 1 ] && args+=(--plant-pageable)
 [ -n "$spacing" ] && args+=(--controller-arg --spacing --controller-arg "$spacing")
 [ "$logger_cpu" = plant ] && args+=(--logger-cpu "$plant_cpu")

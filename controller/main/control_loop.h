@@ -134,7 +134,9 @@ struct LoopOptions {
   // the state is still on its way: the tick's Step then finds the model's and the QP's memory and
   // code in the caches that the CPU's other tasks used while this thread slept (lvi_controller
   // --warm). Costs one QP build per period (a few us of CPU) and, without spin_us, a wake-up at
-  // each release. Counted in LoopSummary::warm_ups.
+  // each release. Counted in LoopSummary::warm_ups. Off here; lvi_controller turns it on in real
+  // time unless --no-warm (docs/dev/CONTROLLER-loop.md, seventh round: tick_work p99 lower in
+  // 14 of 16 paired runs).
   bool warm = false;
   // With warm: the warm-up also runs the tick's wire code on copies (tick_warmer.h: the MAC check
   // and decode of the last state's datagram, the encode and signature of the last command into a

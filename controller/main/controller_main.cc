@@ -40,6 +40,7 @@ void AddOptions(CLI::App& app, Cli& c) {
   o.state_channel = lvi::kStateChannel;
   o.command_channel = lvi::kCommandChannel;
   o.status_channel = lvi::kStatusChannel;
+  o.warm = true;  // the real-time default here (--no-warm); LoopOptions' own default is off
   app.add_option("--scenario", c.scenario, "scenario TOML file, or a name in the data directory's scenarios/ (paper, tool, ...)")->capture_default_str();
   app.add_option("--scheme", c.scheme, "override the scenario's scheme: " + SchemeNameList());
   app.add_option("--mode", c.mode, "realtime (fixed rate on the monotonic clock) or lockstep (driven by state messages)")
@@ -84,7 +85,7 @@ void AddOptions(CLI::App& app, Cli& c) {
                                          "sleeping for this long, us (at most the fresh-wait window; 0 = sleep). "
                                          "Saves a wake-up per state for the CPU time spun")
       ->check(CLI::NonNegativeNumber)->capture_default_str();
-  app.add_flag("--warm", o.warm, "real time: at each release, before the state comes, rebuild the scheme's QP on the "
+  app.add_flag("--warm,!--no-warm", o.warm, "real time (the default; --no-warm: off): at each release, before the state comes, rebuild the scheme's QP on the "
                                  "newest state and run the tick's wire code on copies (the MAC check and decode of "
                                  "the last state's datagram, the encode and signature of the last command; results "
                                  "unused: no command changes), so that the tick runs on warm caches; one QP build "
