@@ -41,6 +41,11 @@ expect_help "run" "$src/tools/netns.sh" --help
 expect_help "--idle-timeout" "$logger" --help
 
 expect_usage_error "unknown option '--bogus'" "$src/tools/launch.sh" --bogus
+expect_help "--plant-pageable" "$src/tools/launch.sh" --help
+expect_help "--rounds" "$src/bench/loop/alternate.sh" --help
+expect_usage_error "--out is required" "$src/bench/loop/alternate.sh" old=/nonexistent
+expect_usage_error "variant 'old=/nonexistent': no lvi_controller in '/nonexistent'" "$src/bench/loop/alternate.sh" --out "$tmp/ab.jsonl" old=/nonexistent
+expect_usage_error "--rounds: expected a whole number" "$src/bench/loop/alternate.sh" --rounds 0 --out "$tmp/ab.jsonl" old=/nonexistent
 expect_help "--no-build" "$src/tools/demo.sh" --help
 expect_usage_error "--build-dir needs a directory" "$src/tools/demo.sh" --build-dir
 expect_usage_error "no built lvi_controller in '/nonexistent'" "$src/tools/demo.sh" --no-install --no-build --build-dir /nonexistent
