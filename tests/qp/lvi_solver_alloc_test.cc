@@ -195,6 +195,30 @@ TEST(LviSolverAlloc, ActiveSetRefinementDoesNotAllocate) {
   EXPECT_TRUE(testing::Judge(g.qp, dut.x(), dut.y(), dut.lambda(), 1e-7L).optimal);
 }
 
+// Phase 1's retry from the box's interior (LviSolver::RunFeasibility, a marginal infeasible):
+// ill_conditioned #4571 of `lvi_qp_bench --generate --seed-chunk 2` (n 4, m 2, cond(J) 3.6e7,
+// feasible by construction), the QP whose first phase-1 pass ends 5.4x the tolerance from d.
+// Solved cold and warm: no allocation, and `solved`, judged right in long double.
+TEST(LviSolverAlloc, MarginalInfeasibleRetryDoesNotAllocate) {
+  std::mt19937 rng(2026 + static_cast<int>(testing::HardClass::kIllConditioned) + 7919 * 2);
+  testing::GeneratedQp g;
+  for (int i = 0; i <= 4571; ++i) g = testing::GenerateHardQp(testing::HardClass::kIllConditioned, rng);
+  Settings s;
+  s.time_cap_us = 0.0;
+  ActiveSetSolver dut(g.qp.n(), g.qp.m(), 0, s);
+  Status st[4] = {};
+  const test::HeapUse h = test::NoHeap([&] {
+    for (int k = 0; k < 4; ++k) {
+      if (k % 2 == 0) dut.Reset();
+      st[k] = dut.Solve(g.qp).status;
+    }
+  });
+  EXPECT_EQ(h.allocs, 0) << "heap allocations in 4 solves through the retry";
+  EXPECT_EQ(h.frees, 0);
+  for (Status x : st) EXPECT_EQ(x, Status::kSolved);
+  EXPECT_TRUE(testing::Judge(g.qp, dut.x(), dut.y(), dut.lambda(), 1e-7L).optimal);
+}
+
 // The proximal loop's two starts (docs/SOLVER.md "Semidefinite W and unbounded QPs"), QPs of
 // `lvi_qp_bench --generate --seed-chunk 1`: unbounded #607 (its failed first solve lies ~1e16
 // out: the loop restarts near 0) and semidefinite #2789 (rows; the first proximal step from the
