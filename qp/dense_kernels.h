@@ -7,7 +7,7 @@
 //
 // Each kernel takes an optional compile-time size K (template argument; 0 = the runtime size
 // only). With K > 0 the runtime size must equal K; the loops then have constant trip counts the
-// compiler unrolls (LviSolver dispatches once per factorisation on the free count, K <= 8). The
+// compiler unrolls (LviSolver dispatches once per factorisation on the free count, K <= kFixedMax = 12). The
 // arithmetic is the same expressions in the same order either way, so the results are the same
 // bits (no reassociation: the project builds without -ffast-math and without FMA contraction).
 
@@ -20,7 +20,7 @@
 namespace lvi::qp::dense {
 
 // The largest size with a compile-time instantiation of the kernels (WithFixedSize).
-constexpr int kFixedMax = 8;
+constexpr int kFixedMax = 12;
 
 // Calls f(std::integral_constant<int, K>()) with K = k when 1 <= k <= kFixedMax, else K = 0
 // (runtime size): one switch per factorisation, the kernels below then take K.
@@ -35,10 +35,14 @@ decltype(auto) WithFixedSize(int k, F&& f) {
     case 6: return f(std::integral_constant<int, 6>());
     case 7: return f(std::integral_constant<int, 7>());
     case 8: return f(std::integral_constant<int, 8>());
+    case 9: return f(std::integral_constant<int, 9>());
+    case 10: return f(std::integral_constant<int, 10>());
+    case 11: return f(std::integral_constant<int, 11>());
+    case 12: return f(std::integral_constant<int, 12>());
     default: return f(std::integral_constant<int, 0>());
   }
 }
-static_assert(kFixedMax == 8, "WithFixedSize's cases");
+static_assert(kFixedMax == 12, "WithFixedSize's cases");
 
 // The Cholesky kernels' pivot floor: 1e-13 times the largest diagonal entry of the leading
 // k x k block of a (row stride ld).

@@ -458,7 +458,7 @@ void LviSolver::ScaleProblem(const QpProblem& qp) {
   // D = 1 (W's diagonal all 1, e.g. W = I, or no scaling): products and quotients by 1 are
   // exact, so the body instantiated with kUnit (D read as the constant 1, the compiler drops
   // the products) gives the scaled problem bit for bit, without them. N: n at compile time
-  // (1..8) or 0 (any n), the same arithmetic (dense_kernels.h).
+  // (1..kFixedMax = 12) or 0 (any n), the same arithmetic (dense_kernels.h).
   bool unit = true;
   for (int i = 0; i < n_; ++i) unit &= w_.dscale[i] == 1.0;
   auto fill = [this, &qp](auto n_const, auto unit_const) {
@@ -504,7 +504,7 @@ bool LviSolver::KktFactor() {
   w_.nfree = 0;
   for (int i = 0; i < n; ++i)
     if (w_.state[i] == 0) w_.free_idx[w_.nfree++] = i;
-  // NF: the free count at compile time (1..8), or 0 (any): the same arithmetic (dense_kernels.h).
+  // NF: the free count at compile time (1..kFixedMax = 12), or 0 (any): the same arithmetic (dense_kernels.h).
   return dense::WithFixedSize(w_.nfree, [this, n, m](auto nf_const) {
     constexpr int NF = decltype(nf_const)::value;
     const int nf = NF > 0 ? NF : w_.nfree;
@@ -576,7 +576,7 @@ void LviSolver::KktBackSolve() {
 
 bool LviSolver::KktSolve() {
   if (!KktFactor()) return false;
-  // N: n at compile time (1..8), or 0 (any n): the same arithmetic (dense_kernels.h).
+  // N: n at compile time (1..kFixedMax = 12), or 0 (any n): the same arithmetic (dense_kernels.h).
   dense::WithFixedSize(n_, [this](auto n_const) {
     constexpr int N = decltype(n_const)::value;
     const int n = N > 0 ? N : n_, m = m_;
@@ -679,7 +679,7 @@ bool LviSolver::KktSolveDerivative(const QpData& dqp) {
 // that does not depend on the target (x_, y_, nu, the stationarity test, the box part of the
 // primal residual) is kept in res_ for RowResidual.
 bool LviSolver::Residual() {
-  // N: n at compile time (1..8), or 0 (any n): the same arithmetic.
+  // N: n at compile time (1..kFixedMax = 12), or 0 (any n): the same arithmetic.
   return dense::WithFixedSize(n_, [this](auto n_const) {
     constexpr int N = decltype(n_const)::value;
     const QpProblem& qp = *qp_;
