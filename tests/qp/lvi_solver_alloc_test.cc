@@ -191,10 +191,13 @@ TEST(LviSolverAlloc, HardPathsDoNotAllocate) {
   EXPECT_TRUE(dut.x().allFinite());
 }
 
-TEST(LviSolverAlloc, ActiveSetRefinementDoesNotAllocate) {
-  std::mt19937 rng(2026 + static_cast<int>(testing::HardClass::kIllConditioned) + 7919 * 3);
+// Ill-conditioned QP #index of `lvi_qp_bench --generate --seed-chunk chunk`, solved four
+// times (cold, warm, cold, warm) inside the no-heap region: no allocation, every solve
+// `solved`, the answer judged right in long double.
+void ExpectIllConditionedSolvesHeapFree(int chunk, int index, const char* what) {
+  std::mt19937 rng(2026 + static_cast<int>(testing::HardClass::kIllConditioned) + 7919 * chunk);
   testing::GeneratedQp g;
-  for (int i = 0; i <= 2909; ++i) g = testing::GenerateHardQp(testing::HardClass::kIllConditioned, rng);
+  for (int i = 0; i <= index; ++i) g = testing::GenerateHardQp(testing::HardClass::kIllConditioned, rng);
   Settings s;
   s.time_cap_us = 0.0;
   ActiveSetSolver dut(g.qp.n(), g.qp.m(), 0, s);
@@ -205,10 +208,14 @@ TEST(LviSolverAlloc, ActiveSetRefinementDoesNotAllocate) {
       st[k] = dut.Solve(g.qp).status;
     }
   });
-  EXPECT_EQ(h.allocs, 0) << "heap allocations in 4 refined solves";
+  EXPECT_EQ(h.allocs, 0) << "heap allocations in 4 " << what;
   EXPECT_EQ(h.frees, 0);
   for (Status x : st) EXPECT_EQ(x, Status::kSolved);
   EXPECT_TRUE(testing::Judge(g.qp, dut.x(), dut.y(), dut.lambda(), 1e-7L).optimal);
+}
+
+TEST(LviSolverAlloc, ActiveSetRefinementDoesNotAllocate) {
+  ExpectIllConditionedSolvesHeapFree(3, 2909, "refined solves");
 }
 
 // Phase 1's retry from the box's interior (LviSolver::RunFeasibility, a marginal infeasible):
@@ -216,23 +223,7 @@ TEST(LviSolverAlloc, ActiveSetRefinementDoesNotAllocate) {
 // feasible by construction), the QP whose first phase-1 pass ends 5.4x the tolerance from d.
 // Solved cold and warm: no allocation, and `solved`, judged right in long double.
 TEST(LviSolverAlloc, MarginalInfeasibleRetryDoesNotAllocate) {
-  std::mt19937 rng(2026 + static_cast<int>(testing::HardClass::kIllConditioned) + 7919 * 2);
-  testing::GeneratedQp g;
-  for (int i = 0; i <= 4571; ++i) g = testing::GenerateHardQp(testing::HardClass::kIllConditioned, rng);
-  Settings s;
-  s.time_cap_us = 0.0;
-  ActiveSetSolver dut(g.qp.n(), g.qp.m(), 0, s);
-  Status st[4] = {};
-  const test::HeapUse h = test::NoHeap([&] {
-    for (int k = 0; k < 4; ++k) {
-      if (k % 2 == 0) dut.Reset();
-      st[k] = dut.Solve(g.qp).status;
-    }
-  });
-  EXPECT_EQ(h.allocs, 0) << "heap allocations in 4 solves through the retry";
-  EXPECT_EQ(h.frees, 0);
-  for (Status x : st) EXPECT_EQ(x, Status::kSolved);
-  EXPECT_TRUE(testing::Judge(g.qp, dut.x(), dut.y(), dut.lambda(), 1e-7L).optimal);
+  ExpectIllConditionedSolvesHeapFree(2, 4571, "solves through the retry");
 }
 
 // The proximal loop's two starts (docs/SOLVER.md "Semidefinite W and unbounded QPs"), QPs of
