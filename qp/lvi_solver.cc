@@ -70,12 +70,16 @@ double Clamp(double v, double lo, double hi) { return v < lo ? lo : (v > hi ? hi
 // inside a one-sided one (x itself when already farther in), x when there is no bound; a
 // fixed variable (lo = hi) stays at its value.
 double InteriorPoint(double lo, double hi, double x) {
-  const bool has_lo = lo > -std::numeric_limits<double>::infinity();
-  const bool has_hi = hi < std::numeric_limits<double>::infinity();
+  const bool has_lo = lo > -kInf, has_hi = hi < kInf;
   if (has_lo && has_hi) return lo + 0.5 * (hi - lo);
   if (has_lo) return std::max(x, lo + 1.0);
   if (has_hi) return std::min(x, hi - 1.0);
   return x;
+}
+
+// The limit of row k at its active side (side < 0: the lower, else the upper).
+double RowLimit(const QpProblem& qp, int k, int side) {
+  return side < 0 ? qp.a_lower[k] : qp.a_upper[k];
 }
 
 // Wall time since t0, us.
@@ -97,7 +101,7 @@ bool SolveSquareRows(const QpProblem& qp, const int* row_of, const int* side, do
   auto limit = [&](int c) {  // right-hand side of equality c
     if (c < m) return qp.d[c];
     const int k = row_of[c - m];
-    return side[k] < 0 ? qp.a_lower[k] : qp.a_upper[k];
+    return RowLimit(qp, k, side[k]);
   };
   for (int c = 0; c < n; ++c) {
     double* col = xmat + static_cast<size_t>(c) * n;
@@ -199,7 +203,7 @@ void LviSolver::BuildReduced(const QpProblem& qp, int act) {
   for (int e = 0; e < act; ++e) {
     const int k = row_of_[e];
     q.J.row(m + e) = qp.A.row(k);
-    q.d[m + e] = row_state_[k] < 0 ? qp.a_lower[k] : qp.a_upper[k];
+    q.d[m + e] = RowLimit(qp, k, row_state_[k]);
   }
 }
 
@@ -1201,6 +1205,14 @@ bool LviSolver::PhaseZero(DiscreteRun* run) {
 }
 
 // Out of reach: the rows' target becomes the reachable J x_ls (phase 1's point).
+void LviSolver::TargetD() {
+  const QpProblem& qp = *qp_;
+  for (int k = 0; k < m_; ++k) {
+    w_.target[k] = qp.d[k];
+    w_.ds[k] = w_.rscale[k] * qp.d[k];
+  }
+}
+
 void LviSolver::RelaxTarget() {
   const QpProblem& qp = *qp_;
   for (int k = 0; k < m_; ++k) {
@@ -1235,31 +1247,27 @@ void LviSolver::RunFeasibility(DiscreteRun* run) {
   if (run->feasible != 0 || !CanContinue(*run)) return;
   const QpProblem& qp = *qp_;
   const int n = n_, m = m_;
-  double miss = 0.0, scale = 0.0;  // RelaxTarget left target = J x_ls
-  for (int k = 0; k < m; ++k) {
-    miss = std::max(miss, std::abs(w_.target[k] - qp.d[k]));
-    scale = std::max(scale, std::max(std::abs(w_.target[k]), std::abs(qp.d[k])));
-  }
+  auto miss_of_target = [&] {  // max_k |target_k - d_k|; RelaxTarget left target = J x_ls
+    double v = 0.0;
+    for (int k = 0; k < m; ++k) v = std::max(v, std::abs(w_.target[k] - qp.d[k]));
+    return v;
+  };
+  const double miss = miss_of_target();
+  double scale = 0.0;
+  for (int k = 0; k < m; ++k) scale = std::max(scale, std::max(std::abs(w_.target[k]), std::abs(qp.d[k])));
   const double ptol = settings_.tolerance + settings_.tolerance_rel * scale;
   if (miss > kMarginalMiss * ptol) return;
   for (int i = 0; i < n; ++i) {  // stash the first pass's end (phase 0 / 2 buffers, free here)
     w_.xcur[i] = w_.xls[i];
     w_.two_ago[i] = w_.ls_state[i];
   }
-  for (int k = 0; k < m; ++k) {  // back to the target d
-    w_.target[k] = qp.d[k];
-    w_.ds[k] = w_.rscale[k] * qp.d[k];
-  }
+  TargetD();
   for (int i = 0; i < n; ++i) w_.xls[i] = InteriorPoint(w_.lo[i], w_.hi[i], w_.xls[i]);
   RunBoxLeastSquares(run);
   if (run->feasible > 0) return;
   // Infeasible again: keep the nearer end. Stopped by the cap or budget: the first pass's end
   // (a finished phase 1) is the answer, with the status the stop gives.
-  if (run->feasible == 0) {
-    double miss2 = 0.0;
-    for (int k = 0; k < m; ++k) miss2 = std::max(miss2, std::abs(w_.target[k] - qp.d[k]));
-    if (miss2 < miss) return;
-  }
+  if (run->feasible == 0 && miss_of_target() < miss) return;
   for (int i = 0; i < n; ++i) {  // the first pass was better: its end, its relaxed target
     w_.xls[i] = w_.xcur[i];
     w_.ls_state[i] = w_.two_ago[i];
@@ -1321,15 +1329,9 @@ void LviSolver::FallBackToBestPoint(const DiscreteRun& run) {
 // The answer against d (an out-of-reach run solved against the reachable target), inside the
 // box, the warm start for the next solve, and the status.
 void LviSolver::FinishDiscrete(DiscreteRun* run) {
-  const QpProblem& qp = *qp_;
   const int n = n_;
   const bool out_of_reach = run->feasible == 0 || run->feasible == 2;
-  if (out_of_reach) {  // report against d; y stays the reachable-target QP's
-    for (int k = 0; k < m_; ++k) {
-      w_.target[k] = qp.d[k];
-      w_.ds[k] = w_.rscale[k] * qp.d[k];
-    }
-  }
+  if (out_of_reach) TargetD();  // report against d; y stays the reachable-target QP's
   // An accepted run's last step was an accepting Residual on this very point (x_, y_, nu): only
   // its rows' part changes with the target (RowResidual, the same bits as Residual).
   auto against_d = [this, run] {

@@ -150,6 +150,7 @@ class LviSolver {
   void SolveDiscrete(const QpProblem& qp);
   void StartActiveSet(bool warm);
   bool PhaseZero(DiscreteRun* run);
+  void TargetD();  // w_.target = d, w_.ds its scaled copy (RelaxTarget's opposite)
   void RelaxTarget();
   void RunBoxLeastSquares(DiscreteRun* run);
   bool CanContinue(const DiscreteRun& run) const;
