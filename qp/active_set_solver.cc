@@ -88,7 +88,8 @@ void ActiveSetSolver::Take(const LviSolver& s, const Info& si, bool with_xdot) {
 }
 
 const Info& ActiveSetSolver::SolveImpl(const QpProblem& qp, const QpData* dqp) {
-  const double t0 = NowUs();
+  const bool timed = settings_.measure_solve_time;  // (else solve_us = 0: no clock read)
+  const double t0 = timed ? NowUs() : 0.0;
   info_ = Info();
   const QpProblem* q = gate_.Admit(qp);
   if (q == nullptr || (dqp != nullptr && !DerivativeOk(*dqp, n_, m_, r_))) {
@@ -111,7 +112,7 @@ const Info& ActiveSetSolver::SolveImpl(const QpProblem& qp, const QpData* dqp) {
         Proximal(*q);
     }
   }
-  info_.solve_us = NowUs() - t0;
+  info_.solve_us = timed ? NowUs() - t0 : 0.0;
   return info_;
 }
 

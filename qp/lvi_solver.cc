@@ -283,10 +283,12 @@ bool LviSolver::FastRows(const QpProblem& qp) {
 
 const Info& LviSolver::SolveRows(const QpProblem& qp, const QpData* dqp, bool admitted) {
   // solve_us: the wall time of the whole call (fast path and / or lifted solve, and the copies
-  // into the reduced / lifted QP); 0 when admitted (the caller times it). The inner solvers'
-  // QPs are built from an admitted QP, so they are solved admitted (no check, no clock).
+  // into the reduced / lifted QP); 0 when admitted (the caller times it) or not measured
+  // (settings.measure_solve_time). The inner solvers' QPs are built from an admitted QP, so
+  // they are solved admitted (no check, no clock).
   using SteadyClock = std::chrono::steady_clock;
-  const auto t0 = admitted ? SteadyClock::time_point() : SteadyClock::now();
+  const bool timed = !admitted && settings_.measure_solve_time;
+  const auto t0 = timed ? SteadyClock::now() : SteadyClock::time_point();
   certificate_ok_ = false;
   if (!admitted &&
       (!QpInputOk(qp, n_, m_, r_) || (dqp != nullptr && !DerivativeOk(*dqp, n_, m_, r_)))) {
@@ -323,7 +325,7 @@ const Info& LviSolver::SolveRows(const QpProblem& qp, const QpData* dqp, bool ad
     // (the fast path's certificate computed A x already: its row violation, the same bits)
     info_.row_violation = fast ? certificate_.row_violation : RowViolation(qp, x_);
   }
-  info_.solve_us = admitted ? 0.0 : Elapsed(t0);
+  info_.solve_us = timed ? Elapsed(t0) : 0.0;
   return info_;
 }
 
@@ -412,12 +414,13 @@ const Info& LviSolver::SolveImpl(const QpProblem& qp, const QpData* dqp, bool ad
   fresh_ = false;
   if (r_ > 0) return SolveRows(qp, dqp, admitted);
   using SteadyClock = std::chrono::steady_clock;
-  const auto t0 = admitted ? SteadyClock::time_point() : SteadyClock::now();
+  const bool timed = !admitted && settings_.measure_solve_time;  // (else solve_us = 0)
+  const auto t0 = timed ? SteadyClock::now() : SteadyClock::time_point();
   info_ = Info();
   certificate_ok_ = false;
   if (!admitted && !Validate(qp, dqp)) {
     FillInvalid();
-    info_.solve_us = Elapsed(t0);
+    info_.solve_us = timed ? Elapsed(t0) : 0.0;
     return info_;
   }
   cpu_start_ns_ = -1.0;
@@ -433,7 +436,7 @@ const Info& LviSolver::SolveImpl(const QpProblem& qp, const QpData* dqp, bool ad
     if (!KktSolveDerivative(*dqp)) xdot_.setZero();
   }
   qp_ = nullptr;
-  info_.solve_us = admitted ? 0.0 : Elapsed(t0);
+  info_.solve_us = timed ? Elapsed(t0) : 0.0;
   return info_;
 }
 

@@ -63,6 +63,13 @@ struct Settings {
   bool inverted_limits_invalid = true;
   // ActiveSetSolver: outer proximal steps for a semidefinite W (docs/SOLVER.md), at most.
   int proximal_max_iterations = 50;
+  // Info::solve_us of the active-set method (ActiveSetSolver, LviSolver::Solve): true = the
+  // wall time of the call (two steady_clock reads, ~20 ns each); false = 0, no clock read, for
+  // a caller that times the call itself (the benchmarks, as their peers: ProxQP's
+  // compute_timings is off by default, qpOASES's hotstart without its cputime argument). The
+  // answer is the same bits either way; the time cap (CPU time, read lazily) is unaffected.
+  // The projection and network methods always measure.
+  bool measure_solve_time = true;
 };
 
 // Iterations: one 94LVI projection step or one active-set KKT solve counts as one.
@@ -94,7 +101,8 @@ class LviSolver {
   const Info& Solve(const QpProblem& qp, const QpData& dqp);
   // As Solve, for a QP (and dqp) that already passed InputGate and DerivativeOk (the caller
   // is ActiveSetSolver, which checks them and times the call): no second input check, and
-  // Info::solve_us = 0 (no clock read). The same answer as Solve, bit for bit.
+  // Info::solve_us = 0 (no clock read). The same answer as Solve, bit for bit. (Solve itself
+  // reads the clock only with settings.measure_solve_time; else its solve_us is 0 too.)
   const Info& SolveAdmitted(const QpProblem& qp);
   const Info& SolveAdmitted(const QpProblem& qp, const QpData& dqp);
   const Eigen::VectorXd& x() const;

@@ -43,7 +43,8 @@ struct Info {
   double dual_residual = 0.0;     // stationarity / multiplier signs (certificate.h)
   double kkt_residual = 0.0;      // max(primal, dual) (absolute)
   double relative_residual = 0.0; // max(primal / (1 + pscale), dual / (1 + dscale))
-  double solve_us = 0.0;          // wall time of the call
+  double solve_us = 0.0;          // wall time of the call, us; 0 when not measured (active
+                                  // set with Settings::measure_solve_time = false)
   int kkt_solves = 0;             // exact active-set KKT solves (included in iterations)
   int active_bounds = 0;          // bounds active at the returned solution
   int phase = 0;                  // active set: last phase run (0 primal-dual active set, 1 box

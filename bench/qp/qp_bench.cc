@@ -15,6 +15,10 @@
 //
 // lvi_qp_bench [--out FILE.json] [--repeats N] [--frame tool0|wrist_center]
 //              [--generate N [--seed-chunk S] [--class NAME] [--slowest K]] [--time-cap-us X]
+//              [--solver-clock]
+// The sequences' LVI solves run with Settings::measure_solve_time = false (the bench times
+// each call itself, as it does the peers, which do not time themselves either); --solver-clock
+// turns the solver's own two clock reads (Info::solve_us, the controller's setting) back on.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -634,6 +638,7 @@ int main(int argc, char** argv) {
   bool ingredients = false;
   bool peers = true;
   std::string only;  // run just this sequence (e.g. "mtn" or "mke_tight")
+  bool solver_clock = false;  // --solver-clock: the sequences' solves measure Info::solve_us
   int generate = 0;  // --generate N: the hard-class worst-case table instead of the sequences
   double time_cap_us = -1.0;  // --time-cap-us X: override the solver's default cap (0 = off)
   int seed_chunk = 0;         // --seed-chunk S: the generators' seeds of chunk S (--generate)
@@ -644,6 +649,7 @@ int main(int argc, char** argv) {
     if (a == "--help" || a == "-h") {
       std::printf("lvi_qp_bench [--out FILE.json] [--repeats N] [--frame NAME] [--only SEQ] [--ingredients] [--no-peers]\n"
                   "             [--generate N [--seed-chunk S] [--class NAME] [--slowest K]] [--time-cap-us X]\n"
+                  "             [--solver-clock]\n"
                   "  --no-peers: skip qpOASES/ProxQP even when compiled in (e.g. for --ingredients)\n"
                   "  --generate N: N generated QPs of each hard class (n <= 10, m <= 6), LVI only;\n"
                   "               each QP's time is the fastest of 3 cold solves, and each class's\n"
@@ -652,7 +658,10 @@ int main(int argc, char** argv) {
                   "  --class NAME: only that generated class (e.g. semidefinite, ill_conditioned)\n"
                   "  --slowest K: list each class's K slowest QPs on stderr (index, n, m, r, status,\n"
                   "               phase, iterations, KKT solves, proximal steps, time cap)\n"
-                  "  --time-cap-us X: the LVI solver's time cap (default: its default, 200; 0 = off)\n");
+                  "  --time-cap-us X: the LVI solver's time cap (default: its default, 200; 0 = off)\n"
+                  "  --solver-clock: the sequences' LVI solves also time themselves (Info::solve_us,\n"
+                  "               two clock reads per solve, as in the controller); default off: the\n"
+                  "               bench times every call itself, peers included\n");
       return 0;
     } else if (a == "--time-cap-us" && i + 1 < argc) {
       time_cap_us = std::atof(argv[++i]);
@@ -688,6 +697,8 @@ int main(int argc, char** argv) {
       ingredients = true;
     } else if (a == "--no-peers") {
       peers = false;
+    } else if (a == "--solver-clock") {
+      solver_clock = true;
     } else {
       std::fprintf(stderr, "lvi_qp_bench: unknown argument '%s' (see --help)\n", a.c_str());
       return 2;
@@ -722,6 +733,7 @@ int main(int argc, char** argv) {
         // As the controller: a joint past its limit (an inverted box on a _tight sequence) is
         // fixed at the midpoint and the tick is infeasible, not invalid input.
         lvi_settings.inverted_limits_invalid = false;
+        lvi_settings.measure_solve_time = solver_clock;
         const Stats ours = RunOurs(seq, repeats, lvi_settings);
         j["lvi"] = ToJson(ours);
         j["lvi"]["max_iterations_per_tick"] = ours.max_iterations_per_tick;

@@ -232,6 +232,43 @@ TEST(InequalityRowsTest, SolveAdmittedMatchesSolveBitForBit) {
   }
 }
 
+// Settings::measure_solve_time = false: Info::solve_us is exactly 0 (nothing measured) and
+// the answers are those of the measured solver bit for bit, in ActiveSetSolver and in
+// LviSolver::Solve, with and without rows, invalid input included; measured, solve_us > 0.
+TEST(InequalityRowsTest, UnmeasuredSolveTimeIsZeroAndChangesNoBit) {
+  std::mt19937 rng(911);
+  Settings unmeasured = Exact();
+  unmeasured.measure_solve_time = false;
+  for (const int r : {0, 3}) {
+    const QpProblem base = RandomRowQp(rng, 5, 2, r);
+    ActiveSetSolver as_on(5, 2, r, Exact()), as_off(5, 2, r, unmeasured);
+    LviSolver lvi_on(5, 2, r, Exact()), lvi_off(5, 2, r, unmeasured);
+    for (int t = 0; t < 41; ++t) {
+      QpProblem qp = MovingRowQp(base, t);
+      if (t == 40) qp.b[1] = std::numeric_limits<double>::quiet_NaN();  // invalid input too
+      const std::string at = "r " + std::to_string(r) + " tick " + std::to_string(t);
+      const Info a = as_on.Solve(qp), b = as_off.Solve(qp);
+      const Info c = lvi_on.Solve(qp), d = lvi_off.Solve(qp);
+      EXPECT_EQ(t == 40, b.status == Status::kInvalidInput) << at;
+      EXPECT_EQ(b.solve_us, 0.0) << at;
+      EXPECT_EQ(d.solve_us, 0.0) << at;
+      EXPECT_GT(a.solve_us, 0.0) << at;
+      EXPECT_GT(c.solve_us, 0.0) << at;
+      EXPECT_EQ(a.status, b.status) << at;
+      EXPECT_EQ(c.status, d.status) << at;
+      EXPECT_EQ(a.iterations, b.iterations) << at;
+      EXPECT_EQ(c.iterations, d.iterations) << at;
+      EXPECT_EQ(a.kkt_residual, b.kkt_residual) << at;
+      for (int i = 0; i < 5; ++i) {
+        EXPECT_EQ(as_on.x()[i], as_off.x()[i]) << at;
+        EXPECT_EQ(lvi_on.x()[i], lvi_off.x()[i]) << at;
+      }
+      for (int k = 0; k < 2; ++k) EXPECT_EQ(as_on.y()[k], as_off.y()[k]) << at;
+      for (int k = 0; k < r; ++k) EXPECT_EQ(as_on.lambda()[k], as_off.lambda()[k]) << at;
+    }
+  }
+}
+
 // One type, two roles (qp_problem.h): a QP's absent row limits are -+inf, its time
 // derivative's are 0 (a fixed limit does not move); everything else starts at zero in both.
 TEST(InequalityRowsTest, QpDataRolesDifferOnlyInTheRowLimits) {
