@@ -517,6 +517,7 @@ bool LviSolver::KktFactor() {
     const int nf = NF > 0 ? NF : w_.nfree;
     // A diagonal W_FF (+0 off the diagonal, e.g. MAN's W = I): the diagonal kernels, the same bits.
     const bool diagonal = LowerIsPositiveZero<NF>(w_.ws.data(), nf, n, w_.free_idx.data());
+    w_.diagonal = diagonal;  // (for KktBackSolve)
     if (diagonal) {
       for (int a = 0; a < nf; ++a) w_.chol[a * n + a] = w_.ws[w_.free_idx[a] * (n + 1)];
       if (nf > 0 && !CholeskyDiagonal<NF>(w_.chol.data(), nf, n)) return false;
@@ -549,8 +550,8 @@ void LviSolver::KktBackSolve() {
     const int n = n_, m = m_, nf = NF > 0 ? NF : w_.nfree, r = w_.rank;
     double* t = w_.tvec.data();
     for (int a = 0; a < nf; ++a) t[a] = w_.rhs_f[a];
-    // KktFactor's choice of kernels (the same ws and free set): chol holds only the diagonal.
-    const bool diagonal = LowerIsPositiveZero<NF>(w_.ws.data(), nf, n, w_.free_idx.data());
+    // KktFactor's choice of kernels (the factorisation chol holds): its diagonal only, or L.
+    const bool diagonal = w_.diagonal;
     if (nf > 0 && diagonal) DiagonalSub<NF>(w_.chol.data(), nf, n, t);
     if (nf > 0 && !diagonal) ForwardSub<NF>(w_.chol.data(), nf, n, t);
     if (m > 0) {

@@ -254,6 +254,7 @@ class LviSolver {
     std::vector<char> ls_factored; // n    phase 1: the free set whose QR qa holds (reused)
     int nfree = 0;               // free variables in the last factorisation
     int rank = 0;                // numerical rank of X in the last factorisation
+    bool diagonal = false;       // its W_FF was diagonal (+0 below it): chol holds the diagonal only
   };
   Workspace w_;
   double ptol_ = 0.0, dtol_ = 0.0;  // the last Residual()'s primal / stationarity tolerances

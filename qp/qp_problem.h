@@ -101,8 +101,9 @@ inline bool QpInputOk(const QpProblem& qp, int n, int m, int r = 0) {
 // D = R = 1. dscale has n entries, rscale m; heap-free. Assumes QpInputOk(qp).
 inline void JacobiScaling(const QpProblem& qp, bool enabled, double* dscale, double* rscale) {
   const int n = qp.n(), m = qp.m();
+  // (W_ii = 1, e.g. W = I: D_i = 1 / sqrt(1) = 1 exactly, without the square root and division.)
   for (int i = 0; i < n; ++i)
-    dscale[i] = enabled && qp.W(i, i) > 0.0 ? 1.0 / std::sqrt(qp.W(i, i)) : 1.0;
+    dscale[i] = enabled && qp.W(i, i) > 0.0 && qp.W(i, i) != 1.0 ? 1.0 / std::sqrt(qp.W(i, i)) : 1.0;
   for (int k = 0; k < m; ++k) {
     double s = 0.0;
     for (int j = 0; j < n; ++j) {
