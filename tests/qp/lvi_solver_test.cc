@@ -485,6 +485,32 @@ TEST(LviSolverTest, XdotMatchesFiniteDifferenceAlongMovingQp) {
   EXPECT_EQ(dut.xdot().cwiseAbs().maxCoeff(), 0.0);
 }
 
+// JacobiScaling (qp_problem.h) skips the square root and division for W_ii = 1 (exactly:
+// 1 / sqrt(1) = 1). Every D_i must still be the definition's 1 / sqrt(W_ii) bit for bit, in
+// particular for the diagonals next to 1 (1 -+ one ulp, 1 -+ 1e-12), and D_i = 1 for W_ii = 0;
+// R_k is the definition's too.
+TEST(LviSolverTest, JacobiScalingIsItsDefinitionNextToUnitDiagonals) {
+  const double one_up = std::nextafter(1.0, 2.0), one_down = std::nextafter(1.0, 0.0);
+  const double diag[] = {1.0, one_up, one_down, 1.0 + 1e-12, 1.0 - 1e-12, 4.0, 0.0, 1e-8};
+  const int n = 8, m = 2;
+  QpProblem qp(n, m, 0);
+  qp.W.setZero();
+  for (int i = 0; i < n; ++i) qp.W(i, i) = diag[i];
+  for (int k = 0; k < m; ++k)
+    for (int j = 0; j < n; ++j) qp.J(k, j) = 0.3 * (k + 1) + 0.1 * j - 0.4;
+  double dscale[n], rscale[m];
+  JacobiScaling(qp, true, dscale, rscale);
+  for (int i = 0; i < n; ++i) {
+    const double want = diag[i] > 0.0 ? 1.0 / std::sqrt(diag[i]) : 1.0;
+    EXPECT_EQ(std::memcmp(&dscale[i], &want, sizeof want), 0) << "i " << i << ": " << dscale[i];
+  }
+  for (int k = 0; k < m; ++k) {
+    double sum = 0.0;
+    for (int j = 0; j < n; ++j) sum += (qp.J(k, j) * dscale[j]) * (qp.J(k, j) * dscale[j]);
+    EXPECT_EQ(rscale[k], 1.0 / std::sqrt(sum)) << "k " << k;
+  }
+}
+
 TEST(LviSolverTest, ConstructorRejectsBadSettings) {
   Settings s;
   s.tolerance = 0.0;
