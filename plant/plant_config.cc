@@ -10,6 +10,7 @@
 
 #include "common/cli/parse_list.h"
 #include "common/config/toml_reader.h"
+#include "common/loop/cpu_latency.h"
 #include "common/paths/paths.h"
 #include "lvi/channels.h"
 
@@ -137,7 +138,7 @@ bool ParseCommandLine(int argc, char** argv, PlantConfig& cfg) {
   std::string config, mode, q0, qd0, urdf, url, state_ch, cmd_ch, key_file, transport;
   bool insecure = false, lock_memory = false;
   double dt = 0, rate = 0, duration = -1, watchdog = 0, republish = 0, spin_us = 0;
-  int substeps = 0;
+  int substeps = 0, cpu_latency_us = -1;
   int64_t max_steps = -1;
   bool friction = false, no_limits = false, no_rotor = false, no_saturation = false;
   app.add_option("--config", config, "TOML config file (see config/plant.toml)");
@@ -169,6 +170,11 @@ bool ParseCommandLine(int argc, char** argv, PlantConfig& cfg) {
   app.add_flag("--mlockall", lock_memory,
                "lock all memory (mlockall MCL_CURRENT | MCL_FUTURE) and prefault the stack before the loop: "
                "no page faults in it (a one-line warning where the kernel refuses)");
+  app.add_option("--cpu-latency-us", cpu_latency_us,
+                 "hold the kernel's PM QoS CPU-latency request (/dev/cpu_dma_latency, as cyclictest does) at this "
+                 "many us (0 .. 1000000) while running, so that idle CPUs do not enter deeper idle states (they "
+                 "poll: power, heat); needs root, else a one-line warning (default: none; tools/launch.sh passes "
+                 "0 in real time)");
   app.add_flag("--friction", friction, "enable motor viscous and Coulomb friction");
   app.add_flag("--no-limits", no_limits, "disable the hard position stops");
   app.add_flag("--no-rotor-inertia", no_rotor, "drop the rotor inertia (for experiments)");
@@ -188,6 +194,13 @@ bool ParseCommandLine(int argc, char** argv, PlantConfig& cfg) {
   cfg.key_file = key_file;
   cfg.insecure = insecure;
   if (lock_memory) cfg.lock_memory = true;
+  if (app.count("--cpu-latency-us") > 0) {
+    if (cpu_latency_us < 0 || cpu_latency_us > loop::kCpuLatencyMaxUs) {
+      throw ConfigError("--cpu-latency-us: expected a whole number of us in [0, " +
+                        std::to_string(loop::kCpuLatencyMaxUs) + "], got " + std::to_string(cpu_latency_us));
+    }
+    cfg.cpu_latency_us = cpu_latency_us;
+  }
   if (!state_ch.empty()) cfg.loop.state_channel = state_ch;
   if (!cmd_ch.empty()) cfg.loop.command_channel = cmd_ch;
   if (!mode.empty()) cfg.loop.mode = ParseMode(mode, "--mode");

@@ -31,6 +31,10 @@ struct PlantConfig {
   // --mlockall: lock all memory and prefault the stack before the loop (common/loop/
   // memory_lock.h); refused by the kernel -> a one-line warning, the plant runs pageable.
   bool lock_memory = false;
+  // --cpu-latency-us: hold the kernel's PM QoS CPU-latency request at this many us through the
+  // loop (common/loop/cpu_latency.h; 0 .. kCpuLatencyMaxUs); -1 (the default): none. Refused by
+  // the kernel -> a one-line warning, none held (summary key "cpu_latency_request_us" -1).
+  int cpu_latency_us = -1;
   PlantSettings plant;
   FilterSettings filter;
   LoopSettings loop;

@@ -265,6 +265,7 @@ std::string CountersJson(const LoopCounters& c, LoopMode mode) {
   j["sim_seconds"] = c.sim_seconds;
   j["page_faults"] = {{"minor", c.faults.minor}, {"major", c.faults.major}};
   j["mlockall"] = c.memory_locked;
+  j["cpu_latency_request_us"] = c.cpu_latency_request_us;
   j["realtime_factor"] = c.wall_seconds > 0.0 ? c.sim_seconds / c.wall_seconds : 0.0;
   auto us = [](const stats::HistogramSummary& h) {
     const bool any = h.count > 0;  // NaN is no JSON number: 0 when empty (lockstep)

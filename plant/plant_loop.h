@@ -84,6 +84,9 @@ struct LoopCounters {
   // summary key "page_faults"), and whether lvi_plant locked its memory (key "mlockall").
   loop::PageFaults faults;
   bool memory_locked = false;
+  // The CPU-latency request lvi_plant held through the loop, us (--cpu-latency-us; summary key
+  // "cpu_latency_request_us"); -1 when none was held.
+  int32_t cpu_latency_request_us = -1;
   // Real time, us, from fixed-memory histograms filled per step (common/stats/histogram.h; count
   // 0 in lockstep): the step's wake-up after it was due (WaitForStep's return - due: the timer's
   // lateness, or a preemption of the spin), the physics (BulletPlant::Step alone) and the state's

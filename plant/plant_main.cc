@@ -9,6 +9,7 @@
 #include <cstring>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -18,6 +19,7 @@
 #include "common/cli/signals.h"
 #include "common/transport/udpm_bus.h"
 #include "common/cli/run_main.h"
+#include "common/loop/cpu_latency.h"
 #include "common/loop/memory_lock.h"
 #include "model/arm_model.h"
 #include "plant/bullet_plant.h"
@@ -81,10 +83,20 @@ int Run(int argc, char** argv) {
                 << "); running with pageable memory" << std::endl;
     }
   }
+  std::optional<loop::CpuLatencyRequest> cpu_latency;  // held until Run returns
+  if (cfg.cpu_latency_us >= 0) {
+    cpu_latency.emplace(cfg.cpu_latency_us);
+    if (!cpu_latency->held()) {
+      std::cerr << "lvi_plant: warning: cannot hold a CPU-latency request of " << cfg.cpu_latency_us << " us on "
+                << loop::kCpuLatencyDevice << " (" << std::strerror(cpu_latency->error())
+                << "); idle CPUs may enter deep idle states" << std::endl;
+    }
+  }
   lvi::cli::InstallStopSignals(OnSignal);
   plant::LoopCounters c = bus ? plant::RunPlantLoop(*bus, dut, model, filter, cfg.loop, g_stop)
                               : plant::RunPlantLoop(*lcm, dut, model, filter, cfg.loop, g_stop);
   c.memory_locked = locked;
+  c.cpu_latency_request_us = cpu_latency ? cpu_latency->us() : -1;
   std::cout << plant::CountersJson(c, cfg.loop.mode) << std::endl;
   return 0;
 }

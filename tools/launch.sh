@@ -8,9 +8,13 @@
 #   --scheme NAME       redundancy-resolution scheme (default: the scenario's, else mtn)
 #   --mode MODE         lockstep | realtime (default: realtime)
 #   --rate HZ           control and plant step rate (default: the scenario's)
-#   --no-rt             realtime mode: do not ask for SCHED_FIFO, mlockall and CPU pinning (on by
-#                       default where permitted: controller --fifo 80 --mlockall on the last CPU,
-#                       plant chrt -f 79 --mlockall on the one before; a one-line warning where not)
+#   --no-rt             realtime mode: do not ask for SCHED_FIFO, mlockall, CPU pinning and the
+#                       CPU-latency request (on by default where permitted: controller --fifo 80
+#                       --mlockall on the last CPU, plant chrt -f 79 --mlockall on the one before,
+#                       both holding the request; a one-line warning where not)
+#   --no-cpu-latency-request  realtime mode: neither process holds the kernel's PM QoS CPU-latency
+#                       request (by default both hold 0 us on /dev/cpu_dma_latency, as cyclictest
+#                       does: idle CPUs poll instead of entering deep idle states; docs/RUNNING.md)
 #   --plant-pageable    realtime mode: no --mlockall for lvi_plant (the rest as above; also
 #                       implied for a build whose lvi_plant has no --mlockall)
 #   --out DIR           output directory (default: BUILD/runs/<UTC time>-<scheme>-<mode>; from
@@ -63,7 +67,7 @@ source "$here/netns.sh"
 # shellcheck source=tools/scenario_settings.sh
 source "$here/scenario_settings.sh"
 
-usage() { sed -n '2,54p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,58p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 die_usage() { echo "launch.sh: $*" >&2; exit 2; }
 say() { echo "launch.sh: $*"; }
 
@@ -87,6 +91,7 @@ insecure=0
 quiet=0
 dry_run=0
 rt=1
+cpu_latency=1
 plant_args=()
 controller_args=()
 logger_args=()
@@ -119,6 +124,7 @@ while [ $# -gt 0 ]; do
     --plant-pageable) plant_lock=0; shift ;;
     --quiet) quiet=1; shift ;;
     --no-rt) rt=0; shift ;;
+    --no-cpu-latency-request) cpu_latency=0; shift ;;
     --dry-run) dry_run=1; shift ;;
     *) die_usage "unknown option '$1' (see --help)" ;;
   esac
@@ -246,6 +252,22 @@ if [ "$mode" = realtime ] && [ "$rt" -eq 1 ]; then
     plant_cmd=(taskset -c "$((ncpu - 2))" "${plant_cmd[@]}")
   else
     echo "launch.sh: warning: fewer than 2 CPUs (or no taskset): controller and plant not pinned" >&2
+  fi
+fi
+# Real time: the kernel's CPU-latency request (0 us), held by the controller by default and by
+# the plant with --cpu-latency-us; only as root (the device is mode 0600), else off with one line.
+# A build without the options: as it always ran.
+if [ "$mode" = realtime ]; then
+  if [ "$rt" -eq 1 ] && [ "$cpu_latency" -eq 1 ] && [ ! -w /dev/cpu_dma_latency ]; then
+    echo "launch.sh: warning: /dev/cpu_dma_latency not writable (needs root): no CPU-latency request" >&2
+    cpu_latency=0
+  fi
+  if [ "$rt" -eq 1 ] && [ "$cpu_latency" -eq 1 ]; then
+    if "$plant_bin" --help 2>/dev/null | grep -q -- '--cpu-latency-us'; then
+      plant_cmd+=(--cpu-latency-us 0)
+    fi
+  elif "$controller_bin" --help 2>/dev/null | grep -q -- '--no-cpu-latency-request'; then
+    controller_cmd+=(--no-cpu-latency-request)
   fi
 fi
 controller_cmd+=("${controller_args[@]}")

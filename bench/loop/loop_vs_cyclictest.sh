@@ -28,6 +28,10 @@
 #   --warm-qp-only    lvi_controller --warm-qp-only (the QP alone, as before)
 #   --plant-pageable  launch.sh --plant-pageable: lvi_plant without --mlockall (launch.sh passes
 #                     it in real time where the build's lvi_plant has it)
+#   --no-cpu-latency-request  launch.sh --no-cpu-latency-request: neither lvi_controller nor
+#                     lvi_plant holds the kernel's PM QoS CPU-latency request (by default, where
+#                     the build has it, both hold 0 us on /dev/cpu_dma_latency through the run, as
+#                     cyclictest does through its own: "cpu_latency_request_us" in the output)
 #   --spacing MODE    lvi_controller --spacing MODE (release, its default: a tick starts half a
 #                     period after the one before or at its release if that comes first;
 #                     half-period: never within half a period); not passed unless given
@@ -55,7 +59,7 @@ set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 root="$(cd "$here/../.." && pwd)"
-usage() { sed -n '2,53p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,57p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 die() { echo "loop_vs_cyclictest.sh: $*" >&2; exit 2; }
 
 period_us=1000
@@ -69,6 +73,7 @@ warm=0
 warm_qp_only=0
 no_warm=0
 plant_pageable=0
+cpu_latency=1
 logger_cpu=any
 split=1
 scenario="$root/scenarios/paper.toml"
@@ -89,6 +94,7 @@ while [ $# -gt 0 ]; do
     --warm-qp-only) warm_qp_only=1; shift ;;
     --no-warm) no_warm=1; shift ;;
     --plant-pageable) plant_pageable=1; shift ;;
+    --no-cpu-latency-request) cpu_latency=0; shift ;;
     --spacing) [ $# -ge 2 ] || die "--spacing needs a value"; spacing="$2"; shift 2 ;;
     --scenario) [ $# -ge 2 ] || die "--scenario needs a value"; scenario="$2"; shift 2 ;;
     --build) [ $# -ge 2 ] || die "--build needs a value"; build="$2"; shift 2 ;;
@@ -141,15 +147,16 @@ args=(--netns --mode realtime --rate "$rate" --scenario "$sc" --out "$out/run" -
 [ "$warm_qp_only" -eq 1 ] && args+=(--controller-arg --warm-qp-only)
 [ "$no_warm" -eq 1 ] && args+=(--controller-arg --no-warm)
 [ "$plant_pageable" -eq 1 ] && args+=(--plant-pageable)
+[ "$cpu_latency" -eq 0 ] && args+=(--no-cpu-latency-request)
 [ -n "$spacing" ] && args+=(--controller-arg --spacing --controller-arg "$spacing")
 [ "$logger_cpu" = plant ] && args+=(--logger-cpu "$plant_cpu")
 launch_rc=0
 "$root/tools/launch.sh" "${args[@]}" --build "$build" > "$out/launch.log" 2>&1 || launch_rc=$?
 load_after="$(cut -d' ' -f1-3 /proc/loadavg)"
 
-python3 - "$out" "$period_us" "$rate" "$duration" "$launch_rc" "$load_before" "$load_after" "$spin_us" "$split" "$hmax" "$plant_spin_us" "$logger_cpu" <<'EOF'
+python3 - "$out" "$period_us" "$rate" "$duration" "$launch_rc" "$load_before" "$load_after" "$spin_us" "$split" "$hmax" "$plant_spin_us" "$logger_cpu" "$cpu_latency" <<'EOF'
 import json, sys
-out, period, rate, duration, launch_rc, load_before, load_after, spin_us, split, hmax_us, plant_spin_us, logger_cpu = sys.argv[1:]
+out, period, rate, duration, launch_rc, load_before, load_after, spin_us, split, hmax_us, plant_spin_us, logger_cpu, cpu_latency = sys.argv[1:]
 period, hmax_us = int(period), int(hmax_us)
 
 # cyclictest -h: "NNNNNN C0 C1" lines per us bucket (one column per thread: the plant's CPU, then
@@ -221,6 +228,7 @@ loop = {"exit": summary["exit"], "ticks": summary["ticks"], "chains": hops["chai
         "warm_ups": summary.get("warm_ups"), "warm_wire_ups": summary.get("warm_wire_ups"),
         "spacing": summary.get("spacing"), "page_faults": summary.get("page_faults"),
         "fifo": summary["fifo"], "mlockall": summary["mlockall"], "cpu_pinned": summary["cpu_pinned"],
+        "cpu_latency_request_us": summary.get("cpu_latency_request_us"),  # None: a build without it
         "loop_cpu_share": (summary["loop_cpu_s"] / summary["loop_wall_s"]) if summary.get("loop_wall_s") else None}
 plant = None
 try:
@@ -234,6 +242,7 @@ if plant is not None:
     loop["plant_late_cycles"] = plant.get("late_cycles")
     loop["plant_mlockall"] = plant.get("mlockall")  # an older lvi_plant has neither key
     loop["plant_page_faults"] = plant.get("page_faults")
+    loop["plant_cpu_latency_request_us"] = plant.get("cpu_latency_request_us")
     loop["plant_missing_commands"] = plant.get("missing_commands")
     if plant.get("cpu_seconds") is not None and plant.get("wall_seconds"):
         loop["plant_cpu_share"] = plant["cpu_seconds"] / plant["wall_seconds"]
@@ -253,6 +262,7 @@ goals = {
 }
 res = {"period_us": period, "rate_hz": float(rate), "duration_s": float(duration), "spin_us": int(spin_us),
        "plant_spin_us": int(plant_spin_us), "logger_cpu": logger_cpu,
+       "cpu_latency_request": int(cpu_latency),
        "split": int(split),
        "scenario": summary.get("scenario", ""), "scheme": summary["scheme"],
        "load_before": load_before, "load_after": load_after, "launch_rc": int(launch_rc),
@@ -299,6 +309,8 @@ print("misses beside cyclictest: overrun %s vs controller CPU late %d; late stat
       cyc_plant["wakeups_later_than_period"], summary["deadline_misses"], late + cyc_plant["wakeups_later_than_period"]),
       file=err)
 pf = lambda d: "%d minor / %d major" % (d["minor"], d["major"]) if d else "-"
+print("CPU-latency request held, us (-1: none; None: a build without it): controller %s, plant %s" % (
+      loop["cpu_latency_request_us"], loop.get("plant_cpu_latency_request_us")), file=err)
 print("page faults in the loop: controller %s (mlockall %s), plant %s (mlockall %s)" % (
       pf(summary.get("page_faults")), summary["mlockall"], pf(loop.get("plant_page_faults")),
       loop.get("plant_mlockall")), file=err)

@@ -602,6 +602,7 @@ std::string SummaryJson(const LoopSummary& s) {
       {"fifo", s.fifo_active},
       {"mlockall", s.memory_locked},
       {"cpu_pinned", s.cpu_pinned},
+      {"cpu_latency_request_us", s.cpu_latency_request_us},
       {"loop_cpu_s", s.loop_cpu_s},
       {"loop_wall_s", s.loop_wall_s},
       {"page_faults", {{"minor", s.page_faults.minor}, {"major", s.page_faults.major}}},

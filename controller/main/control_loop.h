@@ -213,6 +213,10 @@ struct LoopSummary {
   // applied, from the plant's step that produced the answered state to the step that applied it.
   lvi::transport::LoopTimingSummary hops;
   bool fifo_active = false, memory_locked = false, cpu_pinned = false;
+  // lvi_controller in real time: the PM QoS CPU-latency request it held through the loop, us
+  // (common/loop/cpu_latency.h; summary key "cpu_latency_request_us"); -1 when none was held
+  // (lockstep, --no-cpu-latency-request, or the kernel refused it).
+  int32_t cpu_latency_request_us = -1;
   // The loop thread's CPU time (CLOCK_THREAD_CPUTIME_ID) and the wall time (CLOCK_MONOTONIC) from
   // the first state to the loop's end, s: their ratio is the share of its CPU the loop took
   // (what --spin-us costs).

@@ -1,7 +1,9 @@
 // lvi_controller: the fixed-rate (or lockstep) controller process. See docs/CONTROLLER.md.
 #include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <memory>
+#include <optional>
 #include <random>
 #include <string>
 
@@ -10,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/cli/run_main.h"
+#include "common/loop/cpu_latency.h"
 #include "controller/control/controller.h"
 #include "controller/control/resume.h"
 #include "controller/control/scenario.h"
@@ -32,6 +35,9 @@ struct Cli {
               spacing = "release";
   double rate = 0.0;
   bool insecure = false, resume = false;
+  // Real time: the PM QoS CPU-latency request held through the run (common/loop/cpu_latency.h).
+  bool cpu_latency_request = true;
+  int cpu_latency_us = 0;
   LoopOptions o;
 };
 
@@ -60,6 +66,14 @@ void AddOptions(CLI::App& app, Cli& c) {
       ->check(CLI::Range(1, 99));
   app.add_flag("--mlockall", o.lock_memory, "lock all memory (mlockall)");
   app.add_option("--cpu", o.cpu, "pin the control thread to this CPU")->check(CLI::NonNegativeNumber);
+  app.add_option("--cpu-latency-us", c.cpu_latency_us, "real time: hold the kernel's PM QoS CPU-latency request "
+                                                       "(/dev/cpu_dma_latency, as cyclictest does) at this many us "
+                                                       "for the whole run, so that idle CPUs do not enter deeper "
+                                                       "idle states (they poll: power, heat); needs root, else a "
+                                                       "one-line warning")
+      ->check(CLI::Range(0, static_cast<int>(lvi::loop::kCpuLatencyMaxUs)))->capture_default_str();
+  app.add_flag_callback("--no-cpu-latency-request", [&c] { c.cpu_latency_request = false; },
+                        "real time: hold no CPU-latency request (idle CPUs may enter deep idle states between ticks)");
   app.add_flag("--quiet", o.quiet, "no progress lines on stderr");
   app.add_option("--transport", c.transport, "auto: in real time with a udpm:// URL, udpm (LCM's multicast wire format read "
                                              "by the loop's own thread), and in lockstep too when the URL says split=1; else lcm (lcm::LCM); "
@@ -182,6 +196,18 @@ int Exit(const LoopSummary& s, const LoopOptions& o) {
   return 1;
 }
 
+// Opens the CPU-latency request into `held` and records it in s; refused: one line, none held.
+void HoldCpuLatency(int us, std::optional<lvi::loop::CpuLatencyRequest>& held, LoopSummary& s) {
+  held.emplace(us);
+  if (held->held()) {
+    s.cpu_latency_request_us = held->us();
+  } else {
+    std::fprintf(stderr, "lvi_controller: warning: cannot hold a CPU-latency request of %d us on %s (%s); "
+                 "idle CPUs may enter deep idle states\n", us, lvi::loop::kCpuLatencyDevice,
+                 std::strerror(held->error()));
+  }
+}
+
 int Run(Cli& c) {
   LoopOptions& o = c.o;
   o.auth = lvi::wire::Authenticator::FromOptions(c.key_file, c.insecure);
@@ -199,6 +225,8 @@ int Run(Cli& c) {
   LoopSummary rt;
   ApplyRealtimeOptions(o, rt);
   o.apply_realtime = false;
+  std::optional<lvi::loop::CpuLatencyRequest> cpu_latency;  // held until Run returns
+  if (o.mode == LoopMode::kRealtime && c.cpu_latency_request) HoldCpuLatency(c.cpu_latency_us, cpu_latency, rt);
   // The one transport: --resume's wait, then the loop.
   std::unique_ptr<lcm::LCM> lcm;
   std::unique_ptr<NodeTransport> transport;
@@ -240,6 +268,7 @@ int Run(Cli& c) {
   summary.fifo_active = rt.fifo_active;
   summary.memory_locked = rt.memory_locked;
   summary.cpu_pinned = rt.cpu_pinned;
+  summary.cpu_latency_request_us = rt.cpu_latency_request_us;
   const int code = Exit(summary, o);
   nlohmann::json j = nlohmann::json::parse(SummaryJson(summary));
   if (c.resume) j["resume"] = resume_json;

@@ -12,6 +12,10 @@ lvi_add_gtest(udpm_url_test SOURCES udpm_url_test.cc LIBS lvi_transport)
 # The loops' page-fault count (common/loop/memory_lock.h) against pages the test faults in itself.
 lvi_add_gtest(memory_lock_test SOURCES memory_lock_test.cc)
 target_include_directories(memory_lock_test PRIVATE ${LVI_SOURCE_DIR})
+# The CPU-latency request (common/loop/cpu_latency.h): the bytes written, the fd held and closed,
+# the kernel's effective value while held.
+lvi_add_gtest(cpu_latency_test SOURCES cpu_latency_test.cc)
+target_include_directories(cpu_latency_test PRIVATE ${LVI_SOURCE_DIR})
 # The loop's hop breakdown (common/transport/loop_timing.h): hops, sums, pairing, bad stamps.
 lvi_add_gtest(loop_timing_test SOURCES loop_timing_test.cc LIBS lvi_loop_timing)
 # split=1 (one port per direction) over real multicast: its own network namespace, so one ctest

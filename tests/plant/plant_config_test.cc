@@ -46,7 +46,8 @@ TEST(PlantConfigTest, FlagsOverride) {
   PlantConfig cfg;
   std::vector<std::string> args = {"lvi_plant", "--mode", "realtime", "--rate", "500",
                                    "--q0",      "0,0.5,-1,0,0,0", "--max-steps", "10",
-                                   "--lcm-url", "memq://", "--friction", "--mlockall"};
+                                   "--lcm-url", "memq://", "--friction", "--mlockall",
+                                   "--cpu-latency-us", "5"};
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
   ASSERT_TRUE(ParseCommandLine(static_cast<int>(argv.size()), argv.data(), cfg));
@@ -57,6 +58,8 @@ TEST(PlantConfigTest, FlagsOverride) {
   EXPECT_TRUE(cfg.plant.friction);
   EXPECT_TRUE(cfg.lock_memory);
   EXPECT_FALSE(PlantConfig{}.lock_memory);  // pageable unless asked
+  EXPECT_EQ(cfg.cpu_latency_us, 5);
+  EXPECT_EQ(PlantConfig{}.cpu_latency_us, -1);  // no CPU-latency request unless asked
   ASSERT_EQ(cfg.q0.size(), 6);
   EXPECT_DOUBLE_EQ(cfg.q0[1], 0.5);
 }
@@ -64,7 +67,8 @@ TEST(PlantConfigTest, FlagsOverride) {
 TEST(PlantConfigTest, BadFlagsThrow) {
   for (const std::vector<std::string>& args :
        {std::vector<std::string>{"p", "--mode", "x"}, {"p", "--dt", "0"}, {"p", "--q0", "1,a"},
-        {"p", "--bogus"}, {"p", "--substeps", "0"}, {"p", "--config", "/nonexistent.toml"}}) {
+        {"p", "--bogus"}, {"p", "--substeps", "0"}, {"p", "--config", "/nonexistent.toml"},
+        {"p", "--cpu-latency-us", "-1"}, {"p", "--cpu-latency-us", "1000001"}, {"p", "--cpu-latency-us", "1e3"}}) {
     PlantConfig cfg;
     std::vector<std::string> copy = args;
     std::vector<char*> argv;

@@ -99,5 +99,40 @@ fi
 printf 'name = "broken"\nq0 = [0.1,\n' >"$tmp/broken.toml"
 expect_usage_error "broken.toml" "$src/tools/launch.sh" --dry-run --build "$build" --scenario "$tmp/broken.toml"
 
+# The CPU-latency request (common/loop/cpu_latency.h): the flags' bad values, launch.sh's
+# passthrough in real time, and the controller's summary key (memq, no plant: it exits 3 after
+# the start-up timeout and still prints its summary). The device is writable by root only.
+expect_help "--no-cpu-latency-request" "$src/tools/launch.sh" --help
+expect_help "--no-cpu-latency-request" "$src/bench/loop/loop_vs_cyclictest.sh" --help
+expect_usage_error "--cpu-latency-us" "$build/controller/main/lvi_controller" --cpu-latency-us -1
+expect_usage_error "--cpu-latency-us" "$build/controller/main/lvi_controller" --cpu-latency-us 1000001
+expect_usage_error "--cpu-latency-us: expected a whole number of us" "$build/plant/lvi_plant" --cpu-latency-us -1
+held=-1; [ -w /dev/cpu_dma_latency ] && held=0
+rc=0
+"$src/tools/launch.sh" --dry-run --build "$build" --mode realtime >"$tmp/on" 2>&1 || rc=$?
+"$src/tools/launch.sh" --dry-run --build "$build" --mode realtime --no-cpu-latency-request >"$tmp/off" 2>&1 || rc=$?
+if [ "$held" -eq 0 ]; then
+  grep -q -- "^plant:.*--cpu-latency-us 0" "$tmp/on" && ! grep -q -- "--no-cpu-latency-request" "$tmp/on" || rc=1
+else
+  grep -q "not writable" "$tmp/on" && grep -q -- "^controller:.*--no-cpu-latency-request" "$tmp/on" || rc=1
+fi
+grep -q -- "^controller:.*--no-cpu-latency-request" "$tmp/off" && ! grep -q -- "--cpu-latency-us" "$tmp/off" || rc=1
+if [ "$rc" -ne 0 ]; then
+  echo "FAIL: launch.sh's CPU-latency request in real time"; cat "$tmp/on" "$tmp/off"; fails=$((fails + 1))
+else
+  echo "ok: launch.sh --dry-run --mode realtime [--no-cpu-latency-request]"
+fi
+latency_key() {  # latency_key ARGS...: the controller summary's cpu_latency_request_us
+  "$build/controller/main/lvi_controller" --lcm-url memq:// --insecure --quiet --startup-timeout 0.05 "$@" 2>/dev/null |
+    python3 -c 'import json, sys; print(json.loads(sys.stdin.read())["cpu_latency_request_us"])'
+}
+got="$(latency_key --mode realtime) $(latency_key --mode realtime --cpu-latency-us 9) $(latency_key --mode realtime --no-cpu-latency-request) $(latency_key --mode lockstep)"
+want="$held $([ "$held" -eq 0 ] && echo 9 || echo -1) -1 -1"
+if [ "$got" != "$want" ]; then
+  echo "FAIL: lvi_controller cpu_latency_request_us: got '$got', want '$want'"; fails=$((fails + 1))
+else
+  echo "ok: lvi_controller cpu_latency_request_us $got"
+fi
+
 [ "$fails" -eq 0 ] || { echo "$fails check(s) failed"; exit 1; }
 echo "all checks passed"
