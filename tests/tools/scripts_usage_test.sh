@@ -104,6 +104,9 @@ expect_usage_error "broken.toml" "$src/tools/launch.sh" --dry-run --build "$buil
 # the start-up timeout and still prints its summary). The device is writable by root only.
 expect_help "--no-cpu-latency-request" "$src/tools/launch.sh" --help
 expect_help "--no-cpu-latency-request" "$src/bench/loop/loop_vs_cyclictest.sh" --help
+expect_help "--laptop" "$src/bench/loop/cpu_latency_floor.sh" --help
+expect_usage_error "--rounds: expected a whole number" "$src/bench/loop/cpu_latency_floor.sh" --rounds 0
+expect_usage_error "no lvi_controller in '/nonexistent'" "$src/bench/loop/cpu_latency_floor.sh" --build /nonexistent
 expect_usage_error "--cpu-latency-us" "$build/controller/main/lvi_controller" --cpu-latency-us -1
 expect_usage_error "--cpu-latency-us" "$build/controller/main/lvi_controller" --cpu-latency-us 1000001
 expect_usage_error "--cpu-latency-us: expected a whole number of us" "$build/plant/lvi_plant" --cpu-latency-us -1
