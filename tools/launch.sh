@@ -233,6 +233,9 @@ controller_cmd=("$controller_bin" --scenario "$scenario" --scheme "$scheme" --mo
                 "${auth_args[@]}")
 [ -n "$rate" ] && controller_cmd+=(--rate "$rate")
 [ -n "$rate" ] && plant_cmd+=(--rate "$rate")
+# has_option BIN FLAG: BIN's --help names FLAG (an older build's may not). The help is read whole
+# first: `--help | grep -q` fails under pipefail when grep exits before BIN has written it all.
+has_option() { local h; h="$("$1" --help 2>/dev/null)" || true; [[ "$h" == *"$2"* ]]; }
 # Real time: the controller's own SCHED_FIFO, mlockall and pinning; the plant through chrt and
 # taskset. Each only where this host permits it (root or an rtprio limit; two CPUs or more).
 if [ "$mode" = realtime ] && [ "$rt" -eq 1 ]; then
@@ -240,7 +243,7 @@ if [ "$mode" = realtime ] && [ "$rt" -eq 1 ]; then
   if chrt -f 1 true 2>/dev/null; then
     controller_cmd+=(--fifo 80 --mlockall)
     # An older build's lvi_plant has no --mlockall: run it pageable, as it always ran.
-    if [ "$plant_lock" -eq 1 ] && "$plant_bin" --help 2>/dev/null | grep -q -- '--mlockall'; then
+    if [ "$plant_lock" -eq 1 ] && has_option "$plant_bin" --mlockall; then
       plant_cmd+=(--mlockall)
     fi
     plant_cmd=(chrt -f 79 "${plant_cmd[@]}")
@@ -263,10 +266,10 @@ if [ "$mode" = realtime ]; then
     cpu_latency=0
   fi
   if [ "$rt" -eq 1 ] && [ "$cpu_latency" -eq 1 ]; then
-    if "$plant_bin" --help 2>/dev/null | grep -q -- '--cpu-latency-us'; then
+    if has_option "$plant_bin" --cpu-latency-us; then
       plant_cmd+=(--cpu-latency-us 0)
     fi
-  elif "$controller_bin" --help 2>/dev/null | grep -q -- '--no-cpu-latency-request'; then
+  elif has_option "$controller_bin" --no-cpu-latency-request; then
     controller_cmd+=(--no-cpu-latency-request)
   fi
 fi
