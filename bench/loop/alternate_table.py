@@ -26,6 +26,10 @@ def row_of(d):
         "misses": "%d (%s + %s)" % (lp["deadline_misses"], lp.get("misses_overrun"), lp.get("misses_late_state")),
         "pstate": "%.1f" % lp["plant_state_late_us"]["p99"] if "plant_state_late_us" in lp else "-",
         "faults": "%s / %s" % (cf.get("minor", "-"), pf.get("minor", "-")),
+        "pwake": "%.1f" % lp["plant_wake_late_us"]["p99"] if "plant_wake_late_us" in lp else "-",
+        # The CPU-latency request each loop held, us (-1 none; "-" a build without the key).
+        "req": "%s / %s" % tuple("-" if lp.get(k) is None else lp[k]
+                                 for k in ("cpu_latency_request_us", "plant_cpu_latency_request_us")),
         "goals": "".join("P" if v else "m" for v in d["goals"].values()),
         "_num": {"lat99": lp["latency_p99_us"], "work99": lp["tick_work_p99_us"],
                  "step99": d["hops_us"]["step"]["p99"], "misses": lp["deadline_misses"],
@@ -44,7 +48,8 @@ def main():
             ("cyc", "cyclictest p50 / p99"), ("late", "late (ctl / plant)"), ("lat", "latency p50 / p99"),
             ("work", "tick_work p50 / p99"), ("step", "step p50 / p99"), ("vd", "verify_decode p99"),
             ("sign", "sign p99"), ("misses", "misses (overrun + late state)"), ("pstate", "plant state_late p99"),
-            ("faults", "page faults (ctl / plant)"), ("goals", "goals")]
+            ("pwake", "plant wake_late p99"), ("faults", "page faults (ctl / plant)"),
+            ("req", "latency request (ctl / plant)"), ("goals", "goals")]
     print("| " + " | ".join(c[1] for c in cols) + " |")
     print("|" + "---|" * len(cols))
     for r in sorted(rows, key=lambda r: (r["arm"] != "puma", r["rate"] != "1 kHz", r["round"])):
