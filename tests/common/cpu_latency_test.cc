@@ -75,13 +75,19 @@ TEST(CpuLatencyRequest, WithoutTheFileOrWithABadValueHoldsNothingAndLeaksNoFd) {
 }
 
 // The kernel's side: as root, the effective request is at most ours while it is held (other
-// processes may hold lower ones, never raise it); not as root: the device refuses the open.
+// processes may hold lower ones, never raise it); not as root: the device refuses the open;
+// without the device (a container's /dev): nothing held, ENOENT.
 TEST(CpuLatencyRequest, TheKernelsEffectiveRequestIsAtMostOursWhileHeld) {
   struct stat st;
-  ASSERT_EQ(stat(kCpuLatencyDevice, &st), 0) << "no " << kCpuLatencyDevice << " on this kernel";
+  const bool device = stat(kCpuLatencyDevice, &st) == 0;
   const int before = OpenFds();
   {
     const CpuLatencyRequest r(3);
+    if (!device) {
+      EXPECT_FALSE(r.held());
+      EXPECT_EQ(r.error(), ENOENT);
+      return;
+    }
     if (geteuid() != 0) {
       EXPECT_FALSE(r.held());
       EXPECT_EQ(r.error(), EACCES);
