@@ -86,11 +86,7 @@ int Run(int argc, char** argv) {
   std::optional<loop::CpuLatencyRequest> cpu_latency;  // held until Run returns
   if (cfg.cpu_latency_us >= 0) {
     cpu_latency.emplace(cfg.cpu_latency_us);
-    if (!cpu_latency->held()) {
-      std::cerr << "lvi_plant: warning: cannot hold a CPU-latency request of " << cfg.cpu_latency_us << " us on "
-                << loop::kCpuLatencyDevice << " (" << std::strerror(cpu_latency->error())
-                << "); idle CPUs may enter deep idle states" << std::endl;
-    }
+    if (!cpu_latency->held()) std::cerr << cpu_latency->RefusedWarning("lvi_plant") << std::endl;
   }
   lvi::cli::InstallStopSignals(OnSignal);
   plant::LoopCounters c = bus ? plant::RunPlantLoop(*bus, dut, model, filter, cfg.loop, g_stop)

@@ -23,6 +23,8 @@
 
 #include <cerrno>
 #include <cstdint>
+#include <cstring>
+#include <string>
 
 namespace lvi::loop {
 
@@ -35,7 +37,7 @@ class CpuLatencyRequest {
  public:
   // us in [0, kCpuLatencyMaxUs] (the flag parsers reject the rest; here anything else is not
   // written: held() false, error() EINVAL). path: the device (another file in tests).
-  explicit CpuLatencyRequest(int32_t us, const char* path = kCpuLatencyDevice) {
+  explicit CpuLatencyRequest(int32_t us, const char* path = kCpuLatencyDevice) : requested_us_(us), path_(path) {
     if (us < 0 || us > kCpuLatencyMaxUs) {
       error_ = EINVAL;
       return;
@@ -59,12 +61,19 @@ class CpuLatencyRequest {
   bool held() const { return fd_ >= 0; }
   int32_t us() const { return held() ? us_ : -1; }  // the request held, us; -1 when none
   int error() const { return error_; }               // errno of the failed open or write; 0 when held
+  // The one-line warning for a request not held (the caller prints it): "PROGRAM: warning: ...".
+  std::string RefusedWarning(const std::string& program) const {
+    return program + ": warning: cannot hold a CPU-latency request of " + std::to_string(requested_us_) + " us on " +
+           path_ + " (" + std::strerror(error_) + "); idle CPUs may enter deep idle states";
+  }
 
  private:
   void Release() {
     if (fd_ >= 0) ::close(fd_);
     fd_ = -1;
   }
+  int32_t requested_us_;
+  const char* path_;
   int fd_ = -1;
   int32_t us_ = -1;
   int error_ = 0;

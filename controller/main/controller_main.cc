@@ -1,7 +1,6 @@
 // lvi_controller: the fixed-rate (or lockstep) controller process. See docs/CONTROLLER.md.
 #include <csignal>
 #include <cstdio>
-#include <cstring>
 #include <memory>
 #include <optional>
 #include <random>
@@ -202,9 +201,7 @@ void HoldCpuLatency(int us, std::optional<lvi::loop::CpuLatencyRequest>& held, L
   if (held->held()) {
     s.cpu_latency_request_us = held->us();
   } else {
-    std::fprintf(stderr, "lvi_controller: warning: cannot hold a CPU-latency request of %d us on %s (%s); "
-                 "idle CPUs may enter deep idle states\n", us, lvi::loop::kCpuLatencyDevice,
-                 std::strerror(held->error()));
+    std::fprintf(stderr, "%s\n", held->RefusedWarning("lvi_controller").c_str());
   }
 }
 

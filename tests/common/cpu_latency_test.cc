@@ -60,6 +60,9 @@ TEST(CpuLatencyRequest, WithoutTheFileOrWithABadValueHoldsNothingAndLeaksNoFd) {
   EXPECT_FALSE(missing.held());
   EXPECT_EQ(missing.us(), -1);
   EXPECT_EQ(missing.error(), ENOENT);
+  EXPECT_EQ(missing.RefusedWarning("lvi_x"), "lvi_x: warning: cannot hold a CPU-latency request of 0 us on "
+                                             "/nonexistent/cpu_dma_latency (No such file or directory); idle CPUs "
+                                             "may enter deep idle states");
   const std::string path = TempPath("lvi_cpu_latency_bad");
   { std::ofstream(path, std::ios::trunc); }
   for (const int32_t bad : {-1, kCpuLatencyMaxUs + 1}) {
