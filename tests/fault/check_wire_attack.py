@@ -33,6 +33,8 @@ def run_figures(d):
     log = os.path.join(d, "events.lcmlog")
     return {
         "late_cycles": plant.get("late_cycles", -1),
+        "plant_cpu_s": plant.get("cpu_seconds", -1.0),
+        "plant_state_late_p99_us": (plant.get("state_late_us") or {}).get("p99", -1.0),
         "watchdog_trips": plant.get("watchdog_trips", -1),
         "deadline_misses": ctrl.get("deadline_misses", -1),
         "plant_missing_events": ctrl.get("plant_missing_events", -1),
@@ -54,11 +56,31 @@ def realtime(base, names):
           "(late cycles, deadline misses)")
     for c in clean:
         check("clean run completed", c["completed"], c["completed"] is True, True)
-    # Noise: a clean run on this machine has a handful of late cycles; the allowance is twice
-    # the larger of the two clean runs plus 10 (the attack of the issue gave 1 649).
-    for key in ("late_cycles", "deadline_misses"):
-        noise = 2 * max(c[key] for c in clean) + 10
-        check(f"attack {key}", att[key], 0 <= att[key] <= noise, f"<= {noise} (2 x max clean + 10)")
+    # What the flood costs the plant, measured where scheduling noise cannot reach it: the CPU
+    # time of the plant's loop thread (not advanced while the thread waits for a CPU) per
+    # datagram the attack added to its socket, against the clean runs. The defences reject a
+    # datagram in about 1-3 us; the unprotected path hashed 200 MB reassemblies (0.4-0.6 s each).
+    extra = att["plant_transport"] and att["plant_transport"].get("datagrams", 0) - max(
+        (c["plant_transport"] or {}).get("datagrams", 0) for c in clean)
+    extra = max(1, extra or 0)
+    cost_us = 1e6 * (att["plant_cpu_s"] - max(c["plant_cpu_s"] for c in clean)) / extra
+    check("plant CPU per attack datagram (us)", round(cost_us, 2), cost_us <= 10.0,
+          f"<= 10 us ({extra} datagrams more than the clean runs)")
+    # The flood does not delay the plant's cycles: the p99 of its state publication lateness
+    # (drain of the socket + step + publish, over ~6 900 cycles) within twice the clean runs'.
+    p99 = att["plant_state_late_p99_us"]
+    p99_bound = 2 * max(c["plant_state_late_p99_us"] for c in clean)
+    check("attack plant state lateness p99 (us)", p99, 0 <= p99 <= p99_bound, f"<= {p99_bound} (2 x max clean)")
+    # Late cycles are whole periods lost, and on this 2-core machine they come from a few
+    # multi-ms stalls of the host that the clean runs have too (wake-up late by up to 9 ms:
+    # 0-8 periods lost per clean run; docs/SECURITY.md): a count that no two clean runs bound.
+    # Here it guards against a sustained loss of rate: at most 1 % of the attack's 3 000
+    # periods (the unprotected path lost 10 002).
+    check("attack late_cycles", att["late_cycles"], 0 <= att["late_cycles"] <= 30,
+          "<= 30 (1 % of the attack window; the per-cycle claims are the two checks above)")
+    noise = 2 * max(c["deadline_misses"] for c in clean) + 10
+    check("attack deadline_misses", att["deadline_misses"], 0 <= att["deadline_misses"] <= noise,
+          f"<= {noise} (2 x max clean + 10)")
     # The plant trips its watchdog once at the end of every run (the controller has finished and
     # the plant is stopped some 100 ms later): none beyond the clean runs' count.
     trips = max(c["watchdog_trips"] for c in clean)

@@ -8,8 +8,12 @@
 #   the command channel and at 10 000/s on the state channel, alternating with 65 KB datagrams
 #   there (10 000/s), and 100-byte junk at 10 000/s on the command channel; then one run under
 #   200 000 distinct channel names (--full: one million) in 3 s. check_wire_attack.py asserts:
-#   plant late cycles and controller deadline misses within the clean runs' noise (at most 2 x
-#   the larger clean value + 10), no watchdog trip, no plant-missing event, the run completed,
+#   the plant's loop CPU time per datagram the attack added <= 10 us (against the clean runs:
+#   the rejection cost, which preemption cannot inflate), the p99 of the plant's state
+#   lateness within 2 x the clean runs', plant late cycles <= 30 (1 % of the attack window: no
+#   sustained loss of rate; host stalls of several ms cost clean runs 0-17 periods),
+#   controller deadline misses within the clean runs' noise (at most 2 x the larger clean
+#   value + 10), no watchdog trip, no plant-missing event, the run completed,
 #   EE error <= 1e-4 m, event log < 50 MB; in the names run the resident set of the plant, the
 #   controller and the logger grown by < 5 MB per million names (at least 1 MB allowed); and
 #   that the attacks arrived and were refused (the transports' fragment and truncation
