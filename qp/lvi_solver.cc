@@ -352,6 +352,7 @@ void LviSolver::Workspace::Resize(int n, int m) {
   qperm.assign(std::max(nn, mm) + 1, 0);
   no_release.assign(nn, 0);
   ls_factored.assign(nn, 0);
+  schur.Resize(n, m);
 }
 
 const Eigen::VectorXd& LviSolver::x() const { return x_; }
@@ -1031,7 +1032,155 @@ int LviSolver::BoxLeastSquares(int* iters) {
 // multiplier (Bland: the lowest index, once a zero-length step has happened) is freed; a
 // bound freed and blocking again at zero step is put back and not freed again until a step
 // of positive length. Every iterate w_.xcur is feasible. True when accepted.
+void LviSolver::SchurFactor::Resize(int n, int m) {
+  const auto nn = static_cast<size_t>(n), nm = static_cast<size_t>(n + m);
+  col.assign(nn * nm, 0.0);
+  have.assign(nn, 0);
+  u0.assign(nm, 0.0);
+  c.assign(nn * nn, 0.0);
+  v.assign(nm, 0.0);
+  nu.assign(nn, 0.0);
+  tau.assign(std::max(n, m) + 1, 0.0);
+  set.assign(nn, 0);
+  state.assign(nn, 0);
+}
+
+// K0 = [[Ws, -Js'], [Js, 0]] by KktFactor with every variable free (w_.state kept),
+// u0 = K0^-1 [-bs; ds]; no column of K0^-1 yet.
+bool LviSolver::SchurStart() {
+  const int n = n_, m = m_;
+  SchurFactor& f = w_.schur;
+  std::copy(w_.state.begin(), w_.state.end(), f.state.begin());
+  std::fill(w_.state.begin(), w_.state.end(), 0);
+  const bool ok = KktFactor() && w_.rank == m;
+  std::copy(f.state.begin(), f.state.end(), w_.state.begin());
+  if (!ok) return false;
+  std::copy(w_.tau.begin(), w_.tau.end(), f.tau.begin());
+  f.k = 0;
+  for (int i = 0; i < n; ++i) w_.rhs_f[i] = -w_.bs[i];
+  for (int k = 0; k < m; ++k) w_.rhs_m[k] = w_.ds[k];
+  SchurCombine(nullptr, nullptr, f.u0.data());
+  std::fill(f.have.begin(), f.have.end(), 0);
+  return true;
+}
+
+void LviSolver::SchurColumn(int i) {
+  SchurFactor& f = w_.schur;
+  const int n = n_, nm = n_ + m_;
+  std::fill(w_.rhs_f.begin(), w_.rhs_f.end(), 0.0);
+  std::fill(w_.rhs_m.begin(), w_.rhs_m.end(), 0.0);
+  w_.rhs_f[i] = 1.0;
+  std::copy(f.tau.begin(), f.tau.end(), w_.tau.begin());
+  KktBackSolve();
+  double* col = &f.col[static_cast<size_t>(i) * nm];
+  for (int a = 0; a < n; ++a) col[a] = w_.tvec[a];
+  for (int k = 0; k < m_; ++k) col[n + k] = w_.rhs_m[k];
+  f.have[i] = 1;
+}
+
+// base == nullptr: base = K0^-1 [w_.rhs_f; w_.rhs_m] first (KktBackSolve on K0's factor).
+// Then out = base + sum_b nu_b col(S_b) with C nu = target_S - base_S (C's factor in f.c), so
+// that out's S part is target_S in exact arithmetic: the KKT solution on the working set.
+void LviSolver::SchurCombine(const double* base, const double* target_s, double* out) {
+  SchurFactor& f = w_.schur;
+  const int n = n_, m = m_, nm = n + m;
+  if (base == nullptr) {
+    std::copy(f.tau.begin(), f.tau.end(), w_.tau.begin());
+    KktBackSolve();
+    for (int a = 0; a < n; ++a) out[a] = w_.tvec[a];
+    for (int k = 0; k < m; ++k) out[n + k] = w_.rhs_m[k];
+    base = out;
+  } else if (base != out) {
+    std::copy(base, base + nm, out);
+  }
+  const int ks = f.k;
+  if (ks == 0) return;
+  double* nu = f.nu.data();
+  for (int a = 0; a < ks; ++a) nu[a] = (target_s ? target_s[a] : 0.0) - out[f.set[a]];
+  dense::ForwardSub(f.c.data(), ks, n, nu);
+  dense::BackSub(f.c.data(), ks, n, nu);
+  for (int b = 0; b < ks; ++b) {
+    const double* col = &f.col[static_cast<size_t>(f.set[b]) * nm];
+    const double t = nu[b];
+    for (int e = 0; e < nm; ++e) out[e] += t * col[e];
+  }
+}
+
+// The KKT solution on w_.state's working set (as KktSolve: fixed variables exactly at their
+// bounds; one refinement step when a block row's residual is above round-off).
+bool LviSolver::SchurSolve() {
+  SchurFactor& f = w_.schur;
+  const int n = n_, m = m_, nm = n + m;
+  int ks = 0;
+  for (int i = 0; i < n; ++i) {
+    if (w_.state[i] == 0) continue;
+    f.set[ks++] = i;
+    if (!f.have[i]) SchurColumn(i);
+    w_.fixed[i] = w_.state[i] < 0 ? w_.lo[i] : w_.hi[i];
+  }
+  f.k = ks;
+  for (int a = 0; a < ks; ++a)
+    for (int b = 0; b <= a; ++b) f.c[a * n + b] = f.col[static_cast<size_t>(f.set[b]) * nm + f.set[a]];
+  if (ks > 0 && !dense::Cholesky(f.c.data(), ks, n)) return false;
+  double* xy = f.v.data();
+  for (int a = 0; a < ks; ++a) w_.gx[a] = w_.fixed[f.set[a]];
+  SchurCombine(f.u0.data(), w_.gx.data(), xy);
+  for (int i = 0; i < n; ++i) w_.xs[i] = w_.state[i] != 0 ? w_.fixed[i] : xy[i];
+  for (int k = 0; k < m; ++k) w_.ys[k] = xy[n + k];
+  // Residuals of both block rows (free rows of the stationarity, the equality rows), each
+  // against the size of its terms.
+  bool refine = false;
+  for (int i = 0; i < n; ++i) {
+    w_.rhs_f[i] = 0.0;
+    if (w_.state[i] != 0) continue;
+    double r = -w_.bs[i], mag = std::abs(w_.bs[i]);
+    for (int j = 0; j < n; ++j) {
+      r -= w_.ws[i * n + j] * w_.xs[j];
+      mag += std::abs(w_.ws[i * n + j] * w_.xs[j]);
+    }
+    for (int k = 0; k < m; ++k) {
+      r += w_.js[k * n + i] * w_.ys[k];
+      mag += std::abs(w_.js[k * n + i] * w_.ys[k]);
+    }
+    w_.rhs_f[i] = r;
+    refine |= std::abs(r) > 1e-13 * (1.0 + mag);
+  }
+  for (int k = 0; k < m; ++k) {
+    double r = w_.ds[k], mag = std::abs(w_.ds[k]);
+    for (int j = 0; j < n; ++j) {
+      r -= w_.js[k * n + j] * w_.xs[j];
+      mag += std::abs(w_.js[k * n + j] * w_.xs[j]);
+    }
+    w_.rhs_m[k] = r;
+    refine |= std::abs(r) > 1e-13 * (1.0 + mag);
+  }
+  if (refine) {
+    SchurCombine(nullptr, nullptr, xy);
+    for (int i = 0; i < n; ++i)
+      if (w_.state[i] == 0) w_.xs[i] += xy[i];
+    for (int k = 0; k < m; ++k) w_.ys[k] += xy[n + k];
+  }
+  return true;
+}
+
+// One KKT solve on w_.state's working set: by SchurSolve while *schur, else (and from a
+// failed SchurSolve on: K0's factor is gone with KktSolve's) by KktSolve.
+bool LviSolver::KktStep(bool* schur) {
+  if (*schur && SchurSolve()) return true;
+  *schur = false;
+  return KktSolve();
+}
+
+// Cold (or feasible-start) solves walk with SchurSolve's steps; a walk that way that does not
+// end accepted is redone from its start by factorisations from scratch (KktSolve), as a warm
+// solve's is, so the Schur steps never decide a status the scratch walk would not.
 bool LviSolver::PrimalActiveSet(int* iters) {
+  const bool cold = !(settings_.warm_start && have_warm_);
+  if ((cold || feasible_start_) && SchurStart() && PrimalWalk(iters, true)) return true;
+  return PrimalWalk(iters, false);
+}
+
+bool LviSolver::PrimalWalk(int* iters, bool schur) {
   const int n = n_;
   for (int i = 0; i < n; ++i) {
     w_.xcur[i] = w_.xls[i];
@@ -1063,7 +1212,7 @@ bool LviSolver::PrimalActiveSet(int* iters) {
     ++info_.kkt_solves;
     const int freed_last = just_freed;  // the zero-step rule covers the step after a release
     just_freed = -1;
-    if (!KktSolve()) return false;
+    if (!KktStep(&schur)) return false;
     double pmax = 0.0, xmax = 1.0;
     for (int i = 0; i < n; ++i) {
       pmax = std::max(pmax, std::abs(w_.xs[i] - w_.xcur[i]));

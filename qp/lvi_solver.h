@@ -174,6 +174,35 @@ class LviSolver {
   int RankOfFree();                      // rank of the scaled J on state_'s free columns
   int BoxLeastSquares(int* iters);       // 1 feasible, 0 infeasible, -1 stopped (cap)
   bool PrimalActiveSet(int* iters);      // from the feasible xls_; true if accepted
+  // PrimalActiveSet's walk; schur: each step's KKT system by SchurSolve while it can, else
+  // every step by KktSolve (a factorisation from scratch).
+  bool PrimalWalk(int* iters, bool schur);
+  // Phase 2 of a cold (or feasible-start) solve, where the walk changes one bound per step:
+  // the KKT system of each working set by the Schur complement of its fixed bounds S in the
+  // all-free KKT matrix K0 = [[W, -J'], [J, 0]] (scaled), factorised once (KktFactor with
+  // every variable free). A step then factorises only C = (K0^-1)_SS (|S| x |S|, positive
+  // semidefinite, definite iff the working set is independent) by Cholesky.
+  bool SchurStart();        // false: K0 not usable (W not PD, or J not of full row rank)
+  bool KktStep(bool* schur);  // SchurSolve while *schur, else KktSolve (lvi_solver.cc)
+  bool SchurSolve();        // w_.xs, w_.ys for w_.state; false: C not PD (no answer)
+  void SchurColumn(int i);  // w_.schur.col of variable i, K0^-1 [e_i; 0] (once per phase 2)
+  // K0^-1 applied to [w_.rhs_f; w_.rhs_m] (all free) plus the columns of S that make its S
+  // part target_s (|S| values; nullptr = 0): into out (n + m).
+  void SchurCombine(const double* base, const double* target_s, double* out);
+  struct SchurFactor {  // SchurStart / SchurSolve's storage, sized once (Workspace::Resize)
+    void Resize(int n, int m);
+    std::vector<double> col;  // n x (n + m): K0^-1 [e_i; 0] at i (n + m), when have[i]
+    std::vector<char> have;   // n
+    std::vector<double> u0;   // n + m: K0^-1 [-bs; ds]
+    std::vector<double> c;    // n x n: C, then its Cholesky factor (stride n)
+    std::vector<double> v;    // n + m: a residual's K0^-1 image
+    std::vector<double> nu;   // n: C^-1 (target_S - base_S)
+    std::vector<double> tau;  // max(n, m) + 1: K0's Householder coefficients (RankOfFree
+                              // overwrites w_.tau between steps)
+    std::vector<int> set;     // n: the fixed variables S, in index order
+    std::vector<int> state;   // n: SchurStart's copy of w_.state
+    int k = 0;                // |S| of the last SchurSolve (C's size)
+  };
 
   int n_, m_, r_ = 0;
   Settings settings_;
@@ -244,6 +273,7 @@ class LviSolver {
     std::vector<int> perm, qperm;  // max(n,m)+1  column permutations of the pivoted QRs
     std::vector<char> no_release;  // n    bounds not to free again until a positive step
     std::vector<char> ls_factored; // n    phase 1: the free set whose QR qa holds (reused)
+    SchurFactor schur;           // phase 2's factor of K0 (SchurStart)
     int nfree = 0;               // free variables in the last factorisation
     int rank = 0;                // numerical rank of X in the last factorisation
   };
