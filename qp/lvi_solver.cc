@@ -64,6 +64,12 @@ constexpr int kPhaseZeroStall = 3;
 // which a 1e3 window would retry in vain (65 of 8000).
 constexpr double kMarginalMiss = 1e2;
 
+// Phase 2's walk (PrimalWalk) factorises each working set from scratch for its first
+// kSchurFromStep steps, then (cold or feasible-start solves) by the Schur complement of K0
+// (SchurStart: one factorisation of K0 and one back-solve per bound that joins): the short
+// walks of most solves never pay for K0, the long ones (15-20 steps at the slowest) do.
+constexpr int kSchurFromStep = 4;
+
 double Clamp(double v, double lo, double hi) { return v < lo ? lo : (v > hi ? hi : v); }
 
 // A point strictly inside [lo, hi] (scaled units): the midpoint of a finite interval, one unit
@@ -1176,11 +1182,12 @@ bool LviSolver::KktStep(bool* schur) {
 // solve's is, so the Schur steps never decide a status the scratch walk would not.
 bool LviSolver::PrimalActiveSet(int* iters) {
   const bool cold = !(settings_.warm_start && have_warm_);
-  if ((cold || feasible_start_) && SchurStart() && PrimalWalk(iters, true)) return true;
-  return PrimalWalk(iters, false);
+  bool used_schur = false;
+  if (PrimalWalk(iters, cold || feasible_start_, &used_schur)) return true;
+  return used_schur && PrimalWalk(iters, false, &used_schur);
 }
 
-bool LviSolver::PrimalWalk(int* iters, bool schur) {
+bool LviSolver::PrimalWalk(int* iters, bool schur_allowed, bool* used_schur) {
   const int n = n_;
   for (int i = 0; i < n; ++i) {
     w_.xcur[i] = w_.xls[i];
@@ -1203,6 +1210,7 @@ bool LviSolver::PrimalWalk(int* iters, bool schur) {
       if (RankOfFree() < rj) w_.state[i] = 0;
     }
   }
+  bool schur = false;  // this step by SchurSolve
   int just_freed = -1;
   bool bland = false;
   const int cap = 5 * n + 10;
@@ -1212,6 +1220,7 @@ bool LviSolver::PrimalWalk(int* iters, bool schur) {
     ++info_.kkt_solves;
     const int freed_last = just_freed;  // the zero-step rule covers the step after a release
     just_freed = -1;
+    if (schur_allowed && step == kSchurFromStep) *used_schur = schur = SchurStart();
     if (!KktStep(&schur)) return false;
     double pmax = 0.0, xmax = 1.0;
     for (int i = 0; i < n; ++i) {

@@ -174,9 +174,10 @@ class LviSolver {
   int RankOfFree();                      // rank of the scaled J on state_'s free columns
   int BoxLeastSquares(int* iters);       // 1 feasible, 0 infeasible, -1 stopped (cap)
   bool PrimalActiveSet(int* iters);      // from the feasible xls_; true if accepted
-  // PrimalActiveSet's walk; schur: each step's KKT system by SchurSolve while it can, else
-  // every step by KktSolve (a factorisation from scratch).
-  bool PrimalWalk(int* iters, bool schur);
+  // PrimalActiveSet's walk: each step's KKT system by KktSolve (a factorisation from scratch),
+  // or, when schur_allowed, from step kSchurFromStep on by SchurSolve while it can (then
+  // *used_schur = true).
+  bool PrimalWalk(int* iters, bool schur_allowed, bool* used_schur);
   // Phase 2 of a cold (or feasible-start) solve, where the walk changes one bound per step:
   // the KKT system of each working set by the Schur complement of its fixed bounds S in the
   // all-free KKT matrix K0 = [[W, -J'], [J, 0]] (scaled), factorised once (KktFactor with
