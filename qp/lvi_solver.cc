@@ -1183,8 +1183,11 @@ bool LviSolver::KktStep(bool* schur) {
 bool LviSolver::PrimalActiveSet(int* iters) {
   const bool cold = !(settings_.warm_start && have_warm_);
   bool used_schur = false;
-  if (PrimalWalk(iters, cold || feasible_start_, &used_schur)) return true;
-  return used_schur && PrimalWalk(iters, false, &used_schur);
+  const bool accepted = PrimalWalk(iters, cold || feasible_start_, &used_schur);
+  schur_walks_ += used_schur;
+  if (accepted || !used_schur) return accepted;
+  ++schur_redos_;
+  return PrimalWalk(iters, false, &used_schur);
 }
 
 bool LviSolver::PrimalWalk(int* iters, bool schur_allowed, bool* used_schur) {

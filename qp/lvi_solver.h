@@ -112,6 +112,11 @@ class LviSolver {
   // Answers of the rows' fast path that its square case gave (m + active rows = n, every bound
   // free: one QR, no reduced solve; lvi_solver.cc SquareRows) since construction.
   long square_solves() const { return square_solves_; }
+  // Phase-2 walks since construction (the lifted solver's included) that took Schur steps
+  // (lvi_solver.cc kSchurFromStep), and those of them redone from scratch because the Schur
+  // walk did not end accepted.
+  long schur_walks() const { return schur_walks_ + (inner_ ? inner_->schur_walks() : 0); }
+  long schur_redos() const { return schur_redos_ + (inner_ ? inner_->schur_redos() : 0); }
   void Reset();  // forget the warm start
   // True from construction or Reset() until the next Solve: that solve starts from nothing
   // (no warm start), so it gives the same answer as Reset() then Solve.
@@ -226,6 +231,7 @@ class LviSolver {
   std::vector<int> row_state_, row_of_;  // row_of_[e]: the row behind equality m + e
   int last_reduced_ = 0;
   long square_solves_ = 0;       // square_solves()
+  long schur_walks_ = 0, schur_redos_ = 0;  // schur_walks(), schur_redos()
   Certificate certificate_;      // FastRows' certificate of the answer it returned
   bool certificate_ok_ = false;  // certificate_ belongs to this solve's answer
   // Everything a solve works in, sized once by Resize (the constructor); nothing in Solve

@@ -467,5 +467,40 @@ TEST(ActiveSetSolverHardTest, ProximalLoopEndsCertifiedAfterOneStepWithRefinemen
   }
 }
 
+// Phase 2's Schur steps (lvi_solver.cc SchurSolve: each working set's KKT system by the Schur
+// complement of its fixed bounds in the all-free KKT matrix, factorised once per walk). The
+// one_sided_rows and half_absent_box streams of `lvi_qp_bench --generate --seed-chunk 7` (the
+// bench's seeds), the first 600 each, solved cold by LviSolver (lifted, n + r <= 14), no
+// time cap: the walks long enough to take Schur steps (from their fifth) end accepted by them
+// (a walk that does not is redone from scratch, which would hide a wrong Schur step: redos are
+// counted, and must be none), and every `solved` is judged right by the independent
+// long-double judge (1e-7). Not vacuous: at least 20 such walks.
+TEST(ActiveSetSolverHardTest, LongPhaseTwoWalksEndAcceptedBySchurSteps) {
+  constexpr int kChunk = 7, kCount = 600;
+  long walks = 0, redos = 0;
+  int solved = 0, wrong = 0, total = 0;
+  for (testing::RowClass c : {testing::RowClass::kOneSidedRows, testing::RowClass::kHalfAbsentBox}) {
+    std::mt19937 rng(4046 + static_cast<int>(c) + 7919 * kChunk);
+    for (int i = 0; i < kCount; ++i, ++total) {
+      const GeneratedQp g = testing::GenerateRowClassQp(c, rng);
+      ASSERT_TRUE(g.feasible && g.bounded);
+      LviSolver dut(g.qp.n(), g.qp.m(), g.qp.r(), Exact());
+      const Status status = dut.Solve(g.qp).status;
+      walks += dut.schur_walks();
+      redos += dut.schur_redos();
+      if (status != Status::kSolved) continue;
+      ++solved;
+      if (!testing::Judge(g.qp, dut.x(), dut.y(), dut.lambda(), 1e-7L).optimal) {
+        ++wrong;
+        ADD_FAILURE() << testing::ToString(c) << " #" << i << " solved but judged wrong";
+      }
+    }
+  }
+  EXPECT_GE(walks, 20);
+  EXPECT_EQ(redos, 0) << "of " << walks << " Schur walks";
+  EXPECT_EQ(wrong, 0);
+  EXPECT_GT(solved, total * 99 / 100);
+}
+
 }  // namespace
 }  // namespace lvi::qp
