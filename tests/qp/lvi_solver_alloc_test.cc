@@ -226,6 +226,32 @@ TEST(LviSolverAlloc, MarginalInfeasibleRetryDoesNotAllocate) {
   ExpectIllConditionedSolvesHeapFree(2, 4571, "solves through the retry");
 }
 
+// Phase 2's Schur steps (lvi_solver.cc SchurSolve): half_absent_box #3227 of `lvi_qp_bench
+// --generate --seed-chunk 7` (lifted n + r = 12, a 15-step vertex walk in phase 2), solved cold
+// and warm by LviSolver: no allocation, both cold solves' walks took Schur steps, and the answer
+// is `solved`, judged right in long double.
+TEST(LviSolverAlloc, SchurStepsDoNotAllocate) {
+  std::mt19937 rng(4046 + static_cast<int>(testing::RowClass::kHalfAbsentBox) + 7919 * 7);
+  testing::GeneratedQp g;
+  for (int i = 0; i <= 3227; ++i) g = testing::GenerateRowClassQp(testing::RowClass::kHalfAbsentBox, rng);
+  Settings s;
+  s.time_cap_us = 0.0;
+  LviSolver dut(g.qp.n(), g.qp.m(), g.qp.r(), s);
+  Status st[4] = {};
+  const test::HeapUse h = test::NoHeap([&] {
+    for (int k = 0; k < 4; ++k) {
+      if (k % 2 == 0) dut.Reset();
+      st[k] = dut.Solve(g.qp).status;
+    }
+  });
+  EXPECT_EQ(h.allocs, 0) << "heap allocations in 4 solves with Schur steps";
+  EXPECT_EQ(h.frees, 0);
+  EXPECT_GE(dut.schur_walks(), 2);
+  EXPECT_EQ(dut.schur_redos(), 0);
+  for (Status x : st) EXPECT_EQ(x, Status::kSolved);
+  EXPECT_TRUE(testing::Judge(g.qp, dut.x(), dut.y(), dut.lambda(), 1e-7L).optimal);
+}
+
 // The proximal loop's two starts (docs/SOLVER.md "Semidefinite W and unbounded QPs"), QPs of
 // `lvi_qp_bench --generate --seed-chunk 1`: unbounded #607 (its failed first solve lies ~1e16
 // out: the loop restarts near 0) and semidefinite #2789 (rows; the first proximal step from the
