@@ -10,11 +10,12 @@
 //    double), false infeasible / unbounded, median / p99 / max microseconds (fastest of 3
 //    cold solves). --seed-chunk S picks disjoint seeds (chunked 10^6 runs), --class NAME one
 //    class, --slowest K lists each class's K slowest QPs (what phases, iterations, KKT
-//    solves and proximal steps they took). Markdown table on stdout, failures (and the
+//    solves and proximal steps they took), --index I solves (and re-times) QP #I only. Markdown table on stdout, failures (and the
 //    slowest) on stderr, JSON in --out.
 //
 // lvi_qp_bench [--out FILE.json] [--repeats N] [--frame tool0|wrist_center]
-//              [--generate N [--seed-chunk S] [--class NAME] [--slowest K]] [--time-cap-us X]
+//              [--generate N [--seed-chunk S] [--class NAME] [--slowest K] [--index I]]
+//              [--time-cap-us X]
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -546,7 +547,7 @@ nlohmann::json PrintTally(const char* name, GenTally& t) {
 }
 
 nlohmann::json RunGenerated(int n_per_class, double time_cap_us, int seed_chunk,
-                            const std::string& only_class, int slowest_k) {
+                            const std::string& only_class, int slowest_k, int only_index) {
   using namespace lvi::qp;
   namespace tq = lvi::qp::testing;
   nlohmann::json out;
@@ -583,8 +584,9 @@ nlohmann::json RunGenerated(int n_per_class, double time_cap_us, int seed_chunk,
       if (!s) s = std::make_unique<ActiveSetSolver>(g.qp.n(), g.qp.m(), 0, make_settings());
       return *s;
     };
-    for (int i = 0; i < n_per_class; ++i) {
+    for (int i = 0; i < n_per_class && (only_index < 0 || i <= only_index); ++i) {
       qps.push_back(tq::GenerateHardQp(c, rng));
+      if (only_index >= 0 && i != only_index) continue;  // --index: that QP only
       SolveAndJudge(qps.back(), solver_for(qps.back()), i, true, t);
     }
     Retime(qps, solver_for, t);
@@ -604,8 +606,9 @@ nlohmann::json RunGenerated(int n_per_class, double time_cap_us, int seed_chunk,
       if (!s) s = std::make_unique<ActiveSetSolver>(g.qp.n(), g.qp.m(), g.qp.r(), make_settings());
       return *s;
     };
-    for (int i = 0; i < n_per_class; ++i) {
+    for (int i = 0; i < n_per_class && (only_index < 0 || i <= only_index); ++i) {
       qps.push_back(tq::GenerateRowClassQp(c, rng));
+      if (only_index >= 0 && i != only_index) continue;  // --index: that QP only
       SolveAndJudge(qps.back(), solver_for(qps.back()), i, false, t);
     }
     Retime(qps, solver_for, t);
@@ -639,11 +642,12 @@ int main(int argc, char** argv) {
   int seed_chunk = 0;         // --seed-chunk S: the generators' seeds of chunk S (--generate)
   std::string only_class;     // --class NAME: one generated class only (--generate)
   int slowest_k = 0;          // --slowest K: list each class's K slowest QPs (--generate)
+  int only_index = -1;        // --index I: QP #I of each class only (--generate)
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--help" || a == "-h") {
       std::printf("lvi_qp_bench [--out FILE.json] [--repeats N] [--frame NAME] [--only SEQ] [--ingredients] [--no-peers]\n"
-                  "             [--generate N [--seed-chunk S] [--class NAME] [--slowest K]] [--time-cap-us X]\n"
+                  "             [--generate N [--seed-chunk S] [--class NAME] [--slowest K] [--index I]] [--time-cap-us X]\n"
                   "  --no-peers: skip qpOASES/ProxQP even when compiled in (e.g. for --ingredients)\n"
                   "  --generate N: N generated QPs of each hard class (n <= 10, m <= 6), LVI only;\n"
                   "               each QP's time is the fastest of 3 cold solves, and each class's\n"
@@ -652,6 +656,8 @@ int main(int argc, char** argv) {
                   "  --class NAME: only that generated class (e.g. semidefinite, ill_conditioned)\n"
                   "  --slowest K: list each class's K slowest QPs on stderr (index, n, m, r, status,\n"
                   "               phase, iterations, KKT solves, proximal steps, time cap)\n"
+                  "  --index I: only QP #I of each class (I < N; the stream up to it is generated,\n"
+                  "               not solved): its status, and its time re-timed (fastest of 30)\n"
                   "  --time-cap-us X: the LVI solver's time cap (default: its default, 200; 0 = off)\n");
       return 0;
     } else if (a == "--time-cap-us" && i + 1 < argc) {
@@ -676,6 +682,12 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "lvi_qp_bench: --slowest expects a count >= 1, got '%s'\n", argv[i]);
         return 2;
       }
+    } else if (a == "--index" && i + 1 < argc) {
+      only_index = std::atoi(argv[++i]);
+      if (only_index < 0 || std::to_string(only_index) != argv[i]) {
+        std::fprintf(stderr, "lvi_qp_bench: --index expects an integer >= 0, got '%s'\n", argv[i]);
+        return 2;
+      }
     } else if (a == "--out" && i + 1 < argc) {
       out = argv[++i];
     } else if (a == "--repeats" && i + 1 < argc) {
@@ -694,9 +706,13 @@ int main(int argc, char** argv) {
     }
   }
   try {
+    if (only_index >= generate && generate > 0) {
+      std::fprintf(stderr, "lvi_qp_bench: --index %d is not below --generate %d\n", only_index, generate);
+      return 2;
+    }
     if (generate > 0) {
       nlohmann::json report;
-      report["generate"] = RunGenerated(generate, time_cap_us, seed_chunk, only_class, slowest_k);
+      report["generate"] = RunGenerated(generate, time_cap_us, seed_chunk, only_class, slowest_k, only_index);
       std::ofstream(out) << report.dump(2) << "\n";
       std::printf("wrote %s\n", out.c_str());
       return 0;
