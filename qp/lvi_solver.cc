@@ -1185,7 +1185,9 @@ bool LviSolver::PrimalActiveSet(int* iters) {
   bool used_schur = false;
   const bool accepted = PrimalWalk(iters, cold || feasible_start_, &used_schur);
   schur_walks_ += used_schur;
-  if (accepted || !used_schur) return accepted;
+  // (A walk stopped by the time cap or the iteration budget is not redone.)
+  if (accepted || !used_schur || info_.time_capped || *iters >= settings_.max_iterations)
+    return accepted;
   ++schur_redos_;
   return PrimalWalk(iters, false, &used_schur);
 }
@@ -1277,7 +1279,16 @@ bool LviSolver::PrimalWalk(int* iters, bool schur_allowed, bool* used_schur) {
       continue;
     }
     for (int i = 0; i < n; ++i) w_.xcur[i] = w_.xs[i] = Clamp(w_.xs[i], w_.lo[i], w_.hi[i]);
-    if (Residual()) return true;
+    if (Residual()) {
+      if (!schur) return true;
+      // Accepted on a Schur step: the answer is this working set's factorisation from scratch
+      // (the scratch walk's arithmetic on the same set); if that one does not pass, the caller
+      // redoes the walk from scratch.
+      ++info_.kkt_solves;
+      if (!KktSolve()) return false;
+      for (int i = 0; i < n; ++i) w_.xcur[i] = w_.xs[i] = Clamp(w_.xs[i], w_.lo[i], w_.hi[i]);
+      return Residual();
+    }
     int rel = -1;
     double worst = 0.0;
     for (int i = 0; i < n; ++i) {
