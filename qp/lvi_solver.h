@@ -120,6 +120,11 @@ class LviSolver {
   // Answers of the rows' fast path that its square case gave (m + active rows = n, every bound
   // free: one QR, no reduced solve; lvi_solver.cc SquareRows) since construction.
   long square_solves() const { return square_solves_; }
+  // Phase-2 walks since construction (the lifted solver's included) that took Schur steps
+  // (lvi_solver.cc kSchurFromStep), and those of them redone from scratch because the Schur
+  // walk did not end accepted.
+  long schur_walks() const { return schur_walks_ + (inner_ ? inner_->schur_walks() : 0); }
+  long schur_redos() const { return schur_redos_ + (inner_ ? inner_->schur_redos() : 0); }
   void Reset();  // forget the warm start
   // True from construction or Reset() until the next Solve: that solve starts from nothing
   // (no warm start), so it gives the same answer as Reset() then Solve.
@@ -182,6 +187,36 @@ class LviSolver {
   int RankOfFree();                      // rank of the scaled J on state_'s free columns
   int BoxLeastSquares(int* iters);       // 1 feasible, 0 infeasible, -1 stopped (cap)
   bool PrimalActiveSet(int* iters);      // from the feasible xls_; true if accepted
+  // PrimalActiveSet's walk: each step's KKT system by KktSolve (a factorisation from scratch),
+  // or, when schur_allowed, from step kSchurFromStep on by SchurSolve while it can (then
+  // *used_schur = true).
+  bool PrimalWalk(int* iters, bool schur_allowed, bool* used_schur);
+  // Phase 2 of a cold (or feasible-start) solve, where the walk changes one bound per step:
+  // the KKT system of each working set by the Schur complement of its fixed bounds S in the
+  // all-free KKT matrix K0 = [[W, -J'], [J, 0]] (scaled), factorised once (KktFactor with
+  // every variable free). A step then factorises only C = (K0^-1)_SS (|S| x |S|, positive
+  // semidefinite, definite iff the working set is independent) by Cholesky.
+  bool SchurStart();        // false: K0 not usable (W not PD, or J not of full row rank)
+  bool KktStep(bool* schur);  // SchurSolve while *schur, else KktSolve (lvi_solver.cc)
+  bool SchurSolve();        // w_.xs, w_.ys for w_.state; false: C not PD (no answer)
+  void SchurColumn(int i);  // w_.schur.col of variable i, K0^-1 [e_i; 0] (once per phase 2)
+  // K0^-1 applied to [w_.rhs_f; w_.rhs_m] (all free) plus the columns of S that make its S
+  // part target_s (|S| values; nullptr = 0): into out (n + m).
+  void SchurCombine(const double* base, const double* target_s, double* out);
+  struct SchurFactor {  // SchurStart / SchurSolve's storage, sized once (Workspace::Resize)
+    void Resize(int n, int m);
+    std::vector<double> col;  // n x (n + m): K0^-1 [e_i; 0] at i (n + m), when have[i]
+    std::vector<char> have;   // n
+    std::vector<double> u0;   // n + m: K0^-1 [-bs; ds]
+    std::vector<double> c;    // n x n: C, then its Cholesky factor (stride n)
+    std::vector<double> v;    // n + m: a residual's K0^-1 image
+    std::vector<double> nu;   // n: C^-1 (target_S - base_S)
+    std::vector<double> tau;  // max(n, m) + 1: K0's Householder coefficients (RankOfFree
+                              // overwrites w_.tau between steps)
+    std::vector<int> set;     // n: the fixed variables S, in index order
+    std::vector<int> state;   // n: SchurStart's copy of w_.state
+    int k = 0;                // |S| of the last SchurSolve (C's size)
+  };
 
   int n_, m_, r_ = 0;
   Settings settings_;
@@ -204,6 +239,7 @@ class LviSolver {
   std::vector<int> row_state_, row_of_;  // row_of_[e]: the row behind equality m + e
   int last_reduced_ = 0;
   long square_solves_ = 0;       // square_solves()
+  long schur_walks_ = 0, schur_redos_ = 0;  // schur_walks(), schur_redos()
   Certificate certificate_;      // FastRows' certificate of the answer it returned
   bool certificate_ok_ = false;  // certificate_ belongs to this solve's answer
   // Everything a solve works in, sized once by Resize (the constructor); nothing in Solve
@@ -252,6 +288,7 @@ class LviSolver {
     std::vector<int> perm, qperm;  // max(n,m)+1  column permutations of the pivoted QRs
     std::vector<char> no_release;  // n    bounds not to free again until a positive step
     std::vector<char> ls_factored; // n    phase 1: the free set whose QR qa holds (reused)
+    SchurFactor schur;           // phase 2's factor of K0 (SchurStart)
     int nfree = 0;               // free variables in the last factorisation
     int rank = 0;                // numerical rank of X in the last factorisation
     bool diagonal = false;       // its W_FF was diagonal (+0 below it): chol holds the diagonal only
