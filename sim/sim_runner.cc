@@ -56,6 +56,8 @@ struct Plan {
 Plan MakePlan(const control::Scenario& in, const SimSettings& s) {
   Plan p;
   p.scenario = in;
+  // Without timing the solver reads no clock for Info::solve_us either (the node zeroes it).
+  if (!s.measure_timing) p.scenario.solver.measure_solve_time = false;
   if (!s.scheme.empty()) {
     if (!control::IsKnownScheme(s.scheme)) {
       throw std::invalid_argument(control::UnknownSchemeMessage(s.scheme));

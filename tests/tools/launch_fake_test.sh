@@ -36,7 +36,9 @@ ns_of() { sed -n 's/^launch.sh: network namespace \(lvi-[0-9-]*\)$/\1/p' "$1" | 
 ns_gone() { local ns; ns="$(ns_of "$1")"; [ -n "$ns" ] && ! ip netns list | awk '{print $1}' | grep -qx "$ns"; }
 # Only this test's processes: other netns tests may run loggers from the same build in parallel.
 # Every process this test starts has "$tmp/" in its arguments (scenario or output paths).
-no_leftovers() { ! pgrep -f "lvi_fake_peer --role" >/dev/null && ! pgrep -f -- "$tmp/" >/dev/null; }
+# The fake peers of this build only ("$fake" is its absolute path): another build's on the same
+# machine are not this test's.
+no_leftovers() { ! pgrep -f -- "$fake --role" >/dev/null && ! pgrep -f -- "$tmp/" >/dev/null; }
 json_has() { grep -q "$2" "$1"; }
 
 run() {  # run NAME [launch args...]: sets rc
