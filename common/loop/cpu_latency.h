@@ -52,14 +52,13 @@ class CpuLatencyRequest {
       Release();
       return;
     }
-    us_ = us;
   }
   ~CpuLatencyRequest() { Release(); }
   CpuLatencyRequest(const CpuLatencyRequest&) = delete;
   CpuLatencyRequest& operator=(const CpuLatencyRequest&) = delete;
 
   bool held() const { return fd_ >= 0; }
-  int32_t us() const { return held() ? us_ : -1; }  // the request held, us; -1 when none
+  int32_t us() const { return held() ? requested_us_ : -1; }  // the request held, us; -1 when none
   int error() const { return error_; }               // errno of the failed open or write; 0 when held
   // The one-line warning for a request not held (the caller prints it): "PROGRAM: warning: ...".
   std::string RefusedWarning(const std::string& program) const {
@@ -75,7 +74,6 @@ class CpuLatencyRequest {
   int32_t requested_us_;
   const char* path_;
   int fd_ = -1;
-  int32_t us_ = -1;
   int error_ = 0;
 };
 
